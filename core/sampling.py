@@ -1,0 +1,176 @@
+"""DEM rasters as grids of samples: validity masks, geotransforms and cell centres.
+
+A DEM band is read into a :class:`DemGrid`: its elevations, a mask of valid cells (nodata and NaN
+excluded) and the GDAL geotransform.  A sample is a valid cell centre ``(x, y, z)``; the samples are
+the point set ``S`` of Agarwal & Suri, Section 1, that an ε-approximation must stay close to.
+"""
+
+import os
+from dataclasses import dataclass
+
+import numpy as np
+
+# Bytes of working memory per DEM cell during simplification: the float64 grid, the mask and the
+# refinement's per-cell buffers (cell ids, triangle ids and errors of one rasterization batch).
+BYTES_PER_CELL = 48
+
+
+@dataclass(frozen=True)
+class DemGrid:
+    """Elevations of a north-up raster band with the mask of its valid cells.
+
+    Attributes
+    ----------
+    z : ndarray of float64, shape (rows, cols)
+        Elevations; meaningless where ``valid`` is False.
+    valid : ndarray of bool, shape (rows, cols)
+        True at cells that hold data (not nodata, not NaN).
+    geotransform : tuple of 6 floats
+        GDAL order ``(x0, dx, 0, y0, 0, dy)``: cell ``(row, col)`` has its centre at
+        ``x0 + (col + 0.5) dx``, ``y0 + (row + 0.5) dy``.
+    """
+
+    z: np.ndarray
+    valid: np.ndarray
+    geotransform: tuple
+
+    @property
+    def shape(self):
+        return self.z.shape
+
+
+@dataclass(frozen=True)
+class Samples:
+    """Valid cell centres as parallel 1-D arrays: world ``x``, ``y``, ``z`` and grid ``row``, ``col``."""
+
+    x: np.ndarray
+    y: np.ndarray
+    z: np.ndarray
+    row: np.ndarray
+    col: np.ndarray
+
+
+def check_geotransform(geotransform):
+    """Return ``geotransform`` as a tuple of 6 floats, or raise ValueError if it is not north-up.
+
+    Rotated or sheared rasters (non-zero terms 2 and 4) are refused: warp them first, for example
+    with ``gdalwarp`` or QGIS's "Warp (reproject)".
+    """
+    gt = tuple(float(v) for v in geotransform)
+    if len(gt) != 6 or not np.all(np.isfinite(gt)):
+        raise ValueError(f"a geotransform has 6 finite numbers, got {geotransform!r}")
+    if gt[2] != 0.0 or gt[4] != 0.0:
+        raise ValueError(
+            "the raster is rotated or sheared (geotransform terms 2 and 4 are "
+            f"{gt[2]:g} and {gt[4]:g}); warp it to a north-up grid first, e.g. with gdalwarp"
+        )
+    if gt[1] == 0.0 or gt[5] == 0.0:
+        raise ValueError(f"the raster's pixel size is zero ({gt[1]:g} x {gt[5]:g})")
+    return gt
+
+
+def grid_from_array(array, geotransform, nodata=None):
+    """Build a :class:`DemGrid` from a 2-D band array.
+
+    Parameters
+    ----------
+    array : array_like, shape (rows, cols)
+        Band values of any real dtype; it is copied, never modified.
+    geotransform : sequence of 6 floats
+        GDAL geotransform; must be north-up (no rotation or shear).
+    nodata : float, optional
+        Value marking cells without data.  NaN cells are always invalid.
+
+    Raises
+    ------
+    ValueError
+        If the array is not 2-D or is empty, the geotransform is rotated, sheared or has a zero
+        pixel size, or no cell holds valid data.
+    """
+    z = np.array(array, dtype=np.float64)
+    if z.ndim != 2 or z.size == 0:
+        raise ValueError(f"a DEM band is a non-empty 2-D array, got shape {z.shape}")
+    gt = check_geotransform(geotransform)
+    valid = np.isfinite(z)
+    if nodata is not None and np.isfinite(nodata):
+        valid &= z != np.float64(np.asarray(nodata, dtype=np.asarray(array).dtype))
+    if not valid.any():
+        raise ValueError(
+            "the raster has no valid cell: every cell is nodata or NaN; check the band and its nodata value"
+        )
+    z[~valid] = 0.0
+    z.setflags(write=False)
+    valid.setflags(write=False)
+    return DemGrid(z=z, valid=valid, geotransform=gt)
+
+
+def read_dem(path, band=1):
+    """Read band ``band`` (1-based) of the raster at ``path`` into a :class:`DemGrid` with GDAL.
+
+    Raises
+    ------
+    ValueError
+        If the file cannot be opened, the band does not exist, or :func:`grid_from_array` refuses it.
+    """
+    from osgeo import gdal
+
+    gdal.UseExceptions()
+    try:
+        dataset = gdal.Open(os.fspath(path))
+    except RuntimeError as error:
+        raise ValueError(f"cannot open raster {path}: {error}") from None
+    if not 1 <= band <= dataset.RasterCount:
+        raise ValueError(f"band {band} does not exist: {path} has {dataset.RasterCount} band(s)")
+    check_memory(dataset.RasterYSize, dataset.RasterXSize)
+    raster_band = dataset.GetRasterBand(band)
+    return grid_from_array(raster_band.ReadAsArray(), dataset.GetGeoTransform(), raster_band.GetNoDataValue())
+
+
+def estimate_memory_bytes(rows, cols):
+    """Working memory, in bytes, that simplifying a ``rows`` x ``cols`` DEM needs at its peak."""
+    return int(rows) * int(cols) * BYTES_PER_CELL
+
+
+def available_memory_bytes():
+    """Memory the system can give this process now (MemAvailable on Linux, else physical memory)."""
+    try:
+        with open("/proc/meminfo") as meminfo:
+            for line in meminfo:
+                if line.startswith("MemAvailable:"):
+                    return int(line.split()[1]) * 1024
+    except OSError:
+        pass
+    return os.sysconf("SC_PAGE_SIZE") * os.sysconf("SC_PHYS_PAGES")
+
+
+def check_memory(rows, cols):
+    """Raise ValueError with advice when a ``rows`` x ``cols`` DEM will not fit in memory."""
+    needed = estimate_memory_bytes(rows, cols)
+    available = available_memory_bytes()
+    if needed > available:
+        raise ValueError(
+            f"a {rows} x {cols} raster needs about {needed / 2**30:.1f} GiB of memory but only "
+            f"{available / 2**30:.1f} GiB is available; clip it to a smaller extent or resample it "
+            "to a coarser cell size first"
+        )
+
+
+def cell_centres(geotransform, rows, cols):
+    """World coordinates ``(x, y)`` of the centres of cells ``(rows, cols)`` (arrays broadcast)."""
+    x0, dx, _, y0, _, dy = geotransform
+    return x0 + (np.asarray(cols) + 0.5) * dx, y0 + (np.asarray(rows) + 0.5) * dy
+
+
+def sample_points(grid, stride=1):
+    """The valid cell centres of ``grid`` as :class:`Samples`, in row-major order.
+
+    With ``stride`` > 1 only cells whose row and column are multiples of ``stride`` are kept.
+    """
+    stride = int(stride)
+    if stride < 1:
+        raise ValueError(f"the stride is a whole number of cells >= 1, got {stride}")
+    keep = np.zeros(grid.shape, dtype=bool)
+    keep[::stride, ::stride] = grid.valid[::stride, ::stride]
+    row, col = np.nonzero(keep)
+    x, y = cell_centres(grid.geotransform, row, col)
+    return Samples(x=x, y=y, z=grid.z[row, col], row=row.astype(np.int64), col=col.astype(np.int64))

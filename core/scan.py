@@ -1,0 +1,94 @@
+"""Exact scan conversion of lattice triangles onto grid cell centres.
+
+DEM cells are addressed by integer ``(col, row)``; a triangle whose vertices are cell centres is a
+lattice triangle.  :func:`row_spans` lists, for every triangle and every grid row it meets, the
+closed run of columns ``lo..hi`` whose centres lie inside or on the triangle.  The bounds are found
+with integer arithmetic only, so a centre on an edge is never lost to rounding.
+"""
+
+import numpy as np
+
+
+def doubled_areas(cols, rows, triangles):
+    """Twice the signed area of each lattice triangle, as int64 (positive when counter-clockwise
+    in ``(col, row)`` axes)."""
+    x = cols[triangles]
+    y = rows[triangles]
+    return (x[:, 1] - x[:, 0]) * (y[:, 2] - y[:, 0]) - (x[:, 2] - x[:, 0]) * (y[:, 1] - y[:, 0])
+
+
+def _ceil_div(numerator, denominator):
+    return -((-numerator) // denominator)
+
+
+def row_spans(cols, rows, triangles):
+    """Runs of cell centres covered by each triangle, one run per (triangle, grid row).
+
+    Parameters
+    ----------
+    cols, rows : ndarray of int64, shape (n,)
+        Vertex positions in grid index space.
+    triangles : ndarray of int, shape (m,) x 3
+        Vertex ids of triangles with non-zero area, in either orientation.
+
+    Returns
+    -------
+    triangle, row, lo, hi : ndarray of int64, shape (k,)
+        Run ``j`` covers cells ``(row[j], lo[j]..hi[j])`` of triangle ``triangle[j]``; empty runs are
+        left out.  Runs are ordered by triangle, then by row.
+    """
+    x = cols[triangles].astype(np.int64)
+    y = rows[triangles].astype(np.int64)
+    flip = doubled_areas(cols, rows, triangles) < 0
+    x[flip] = x[flip][:, ::-1]
+    y[flip] = y[flip][:, ::-1]
+    top = y.min(axis=1)
+    heights = y.max(axis=1) - top + 1
+    triangle = np.repeat(np.arange(len(triangles)), heights)
+    first = np.cumsum(heights) - heights
+    row = top[triangle] + np.arange(triangle.size) - first[triangle]
+
+    lo = np.full(triangle.size, np.iinfo(np.int64).min)
+    hi = np.full(triangle.size, np.iinfo(np.int64).max)
+    outside = np.zeros(triangle.size, dtype=bool)
+    for start, end in ((0, 1), (1, 2), (2, 0)):
+        # Inside edge a->b of a counter-clockwise triangle: (bx-ax)(py-ay) - (by-ay)(px-ax) >= 0,
+        # that is  dy * (px - ax) <= dx * (py - ay)  for this row's py.
+        ax, ay = x[triangle, start], y[triangle, start]
+        dx = x[triangle, end] - ax
+        dy = y[triangle, end] - ay
+        rhs = dx * (row - ay)
+        rising = dy > 0
+        falling = dy < 0
+        safe_dy = np.where(dy == 0, 1, np.abs(dy))
+        hi = np.where(rising, np.minimum(hi, ax + rhs // safe_dy), hi)
+        lo = np.where(falling, np.maximum(lo, ax + _ceil_div(-rhs, safe_dy)), lo)
+        # A horizontal edge admits its row only from the inner side.
+        outside |= (dy == 0) & (rhs < 0)
+    keep = (hi >= lo) & ~outside
+    return triangle[keep], row[keep], lo[keep], hi[keep]
+
+
+def chunk_bounds(run_lengths, max_cells):
+    """Split consecutive runs into chunks of at most ``max_cells`` cells (a longer run is alone).
+
+    Returns the run index where each chunk starts, followed by ``len(run_lengths)``.
+    """
+    ends = np.cumsum(run_lengths)
+    bounds = [0]
+    total = len(run_lengths)
+    while bounds[-1] < total:
+        start = bounds[-1]
+        before = ends[start - 1] if start else 0
+        stop = int(np.searchsorted(ends, before + max_cells, side="right"))
+        bounds.append(max(stop, start + 1))
+    return np.array(bounds)
+
+
+def expand_runs(row, lo, hi):
+    """Cells of the runs as ``(run_index, col)`` arrays, runs in order, columns increasing."""
+    lengths = hi - lo + 1
+    run = np.repeat(np.arange(len(lengths)), lengths)
+    starts = np.cumsum(lengths) - lengths
+    col = lo[run] + np.arange(run.size) - starts[run]
+    return run, col

@@ -1,0 +1,178 @@
+"""DEM to TIN: the end-to-end simplification with its independent check.
+
+:func:`simplify_grid` runs the greedy refinement of :mod:`.refine` on a :class:`~.sampling.DemGrid`,
+checks the result with the independent evaluator of :mod:`.evaluate`, and returns a :class:`Tin`
+in world coordinates with per-triangle attributes.
+"""
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from .evaluate import evaluate_tin
+from .refine import greedy_refinement
+from .sampling import cell_centres, check_memory
+
+# Metres per degree of latitude, and of longitude at the equator (WGS 84 mean values).
+METRES_PER_DEGREE_LATITUDE = 110_574.0
+METRES_PER_DEGREE_LONGITUDE = 111_320.0
+
+
+@dataclass(frozen=True)
+class Tin:
+    """A triangulated irregular network fitted to a DEM.
+
+    Attributes
+    ----------
+    vertices : ndarray of float64, shape (n, 3)
+        World ``x, y, z`` of the vertices; each vertex is a DEM sample.
+    vertex_row, vertex_col : ndarray of int64, shape (n,)
+        The DEM cell of each vertex.
+    triangles : ndarray of int64, shape (m, 3)
+        Vertex ids, counter-clockwise in world ``x, y``.
+    triangle_max_error : ndarray of float64, shape (m,)
+        Largest vertical distance to a valid sample inside or on the triangle, in z units.
+    triangle_n_samples : ndarray of int64, shape (m,)
+        Valid cell centres inside or on the triangle.
+    slope_deg, aspect_deg : ndarray of float64, shape (m,)
+        Slope from horizontal, and downslope direction clockwise from north (NaN when flat).
+    max_error : float
+        Largest vertical distance to any valid sample, from the independent evaluator.
+    tolerance : float
+        The requested ε.
+    within_tolerance : bool
+        True when ``max_error <= tolerance`` holds for every valid sample; False only when the
+        vertex budget stopped the refinement first.
+    n_samples : int
+        Valid samples of the DEM.
+    n_uncovered : int
+        Valid samples left outside the TIN: zero unless the vertex budget stopped refinement
+        before the triangles reached around every void.
+    """
+
+    vertices: np.ndarray
+    vertex_row: np.ndarray
+    vertex_col: np.ndarray
+    triangles: np.ndarray
+    triangle_max_error: np.ndarray
+    triangle_n_samples: np.ndarray
+    slope_deg: np.ndarray
+    aspect_deg: np.ndarray
+    max_error: float
+    tolerance: float
+    within_tolerance: bool
+    n_samples: int
+    n_uncovered: int
+
+
+def slope_aspect(vertices, triangles, geographic=False):
+    """Slope and aspect, in degrees, of each planar triangle.
+
+    Parameters
+    ----------
+    vertices : ndarray, shape (n, 3)
+        World coordinates; with ``geographic=True`` x and y are longitude and latitude in
+        degrees and z is in metres.
+    triangles : ndarray of int, shape (m, 3)
+    geographic : bool
+        Convert degrees to metres at each triangle's mean latitude.
+
+    Returns
+    -------
+    slope_deg, aspect_deg : ndarray, shape (m,)
+        Slope from horizontal; aspect is the downslope azimuth clockwise from north in
+        ``[0, 360)``, NaN on flat triangles.
+    """
+    p = vertices[triangles]
+    u = p[:, 1] - p[:, 0]
+    v = p[:, 2] - p[:, 0]
+    if geographic:
+        scale_x = METRES_PER_DEGREE_LONGITUDE * np.cos(np.radians(p[:, :, 1].mean(axis=1)))
+        u = u * np.column_stack([scale_x, np.full_like(scale_x, METRES_PER_DEGREE_LATITUDE), np.ones_like(scale_x)])
+        v = v * np.column_stack([scale_x, np.full_like(scale_x, METRES_PER_DEGREE_LATITUDE), np.ones_like(scale_x)])
+    normal = np.cross(u, v)
+    # Gradient of the plane n . (x, y, z) = d: dz/dx = -nx/nz, dz/dy = -ny/nz.
+    gx = -normal[:, 0] / normal[:, 2]
+    gy = -normal[:, 1] / normal[:, 2]
+    slope = np.degrees(np.arctan(np.hypot(gx, gy)))
+    aspect = np.degrees(np.arctan2(-gx, -gy)) % 360.0
+    aspect[(gx == 0) & (gy == 0)] = np.nan
+    return slope, aspect
+
+
+def simplify_grid(grid, tolerance, max_vertices=0, geographic=False, progress=None, is_cancelled=None):
+    """Approximate a DEM by a TIN within a vertical tolerance of every valid cell centre.
+
+    Parameters
+    ----------
+    grid : DemGrid
+        The DEM; it is not modified.
+    tolerance : float
+        ε, in the DEM's z units, > 0.
+    max_vertices : int
+        Vertex budget, 0 for none.  When it is reached before ε, the TIN is returned with
+        ``within_tolerance=False`` and its achieved ``max_error``.
+    geographic : bool
+        The geotransform is in degrees: slope is computed in metres.
+    progress : callable(float), optional
+        Receives percentages in [0, 100].
+    is_cancelled : callable() -> bool, optional
+        Polled between batches; True raises :class:`~.errors.Cancelled`.
+
+    Returns
+    -------
+    Tin
+
+    Raises
+    ------
+    ValueError
+        For a tolerance that is not a positive finite number, a negative or too small budget, or
+        valid cells that are collinear.
+    RuntimeError
+        If the independent evaluator finds a sample farther than ε from a TIN that the
+        refinement reported as converged (a bug: nothing is returned).
+    """
+    tolerance = float(tolerance)
+    if not math.isfinite(tolerance) or tolerance <= 0:
+        raise ValueError(f"the tolerance ε must be a positive number of z units, got {tolerance!r}")
+    max_vertices = int(max_vertices)
+    if max_vertices < 0 or 0 < max_vertices < 3:
+        raise ValueError(f"the vertex budget is 0 (none) or at least 3 vertices, got {max_vertices}")
+    check_memory(*grid.shape)
+
+    refinement = greedy_refinement(
+        grid.z, grid.valid, tolerance, max_vertices=max_vertices, progress=progress, is_cancelled=is_cancelled
+    )
+    vertex_z = grid.z[refinement.rows, refinement.cols]
+    evaluation = evaluate_tin(grid.z, grid.valid, refinement.cols, refinement.rows, vertex_z, refinement.triangles)
+    if refinement.converged and (
+        evaluation.max_error > tolerance or evaluation.n_uncovered or evaluation.n_nodata_inside
+    ):
+        raise RuntimeError(
+            f"internal error: the independent check measured {evaluation.max_error:g} > ε = {tolerance:g} "
+            f"({evaluation.n_uncovered} samples uncovered, {evaluation.n_nodata_inside} nodata cells inside); "
+            "please report this with the DEM"
+        )
+    x, y = cell_centres(grid.geotransform, refinement.rows, refinement.cols)
+    vertices = np.column_stack([x, y, vertex_z])
+    triangles = refinement.triangles.copy()
+    # Counter-clockwise in (col, row) is clockwise in world x, y when rows run southwards.
+    if grid.geotransform[1] * grid.geotransform[5] < 0:
+        triangles = triangles[:, ::-1]
+    slope, aspect = slope_aspect(vertices, triangles, geographic=geographic)
+    return Tin(
+        vertices=vertices,
+        vertex_row=refinement.rows,
+        vertex_col=refinement.cols,
+        triangles=triangles,
+        triangle_max_error=evaluation.triangle_max_error,
+        triangle_n_samples=evaluation.triangle_n_samples,
+        slope_deg=slope,
+        aspect_deg=aspect,
+        max_error=evaluation.max_error,
+        tolerance=tolerance,
+        within_tolerance=refinement.converged and evaluation.max_error <= tolerance,
+        n_samples=int(np.count_nonzero(grid.valid)),
+        n_uncovered=evaluation.n_uncovered,
+    )

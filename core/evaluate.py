@@ -1,7 +1,8 @@
 """Independent check of a TIN against the DEM samples it approximates.
 
-This module shares no code or bookkeeping with the refinement: it rasterizes every output triangle
-onto the cell centres of its bounding box with floating-point barycentric coordinates, and measures
+This module shares no geometry or bookkeeping with the refinement: it rasterizes every output
+triangle onto the cell centres itself, in floating point with barycentric interpolation (the
+refinement scans in exact integer arithmetic with plane equations), and measures
 the vertical distance ``|Σ(x_p, y_p) - z_p|`` of Agarwal & Suri's ε-approximation condition
 (Section 1) at every valid sample.
 """
@@ -10,9 +11,11 @@ from dataclasses import dataclass
 
 import numpy as np
 
-# Bounding-box cells tested per vectorized batch.
+from .batching import batch_bounds
+
+# Cells tested per vectorized batch.
 MAX_CELLS_PER_BATCH = 1 << 21
-# Barycentric slack that keeps centres on an edge inside both triangles sharing it.
+# Slack, in cells, that keeps centres on an edge inside both triangles sharing it.
 EDGE_SLACK = 1e-9
 
 
@@ -61,62 +64,93 @@ def evaluate_tin(z, valid, vertex_cols, vertex_rows, vertex_z, triangles):
 
     Notes
     -----
-    Every cell of every triangle's bounding box is tested, in batches of ``MAX_CELLS_PER_BATCH``;
-    the cost is the total bounding-box area, about twice the area of the triangulated domain.
+    Each triangle is cut by the grid rows it spans; where a row meets the triangle, the cell
+    centres between the two crossings of its boundary (found in floating point, with a slack of
+    ``EDGE_SLACK`` cells) are inside, and the TIN there is the barycentric interpolation of the
+    vertex elevations.  Batches of about ``MAX_CELLS_PER_BATCH`` cells keep memory bounded.
     """
     x = np.asarray(vertex_cols, dtype=np.float64)
     y = np.asarray(vertex_rows, dtype=np.float64)
     h = np.asarray(vertex_z, dtype=np.float64)
     triangles = np.asarray(triangles, dtype=np.int64).reshape(-1, 3)
-    tx, ty, th = x[triangles], y[triangles], h[triangles]
-    covered = np.zeros(z.shape, dtype=bool)
-    covered[np.rint(y).astype(np.int64), np.rint(x).astype(np.int64)] = True
-
-    col0 = np.clip(np.ceil(tx.min(axis=1) - EDGE_SLACK), 0, z.shape[1] - 1).astype(np.int64)
-    col1 = np.clip(np.floor(tx.max(axis=1) + EDGE_SLACK), 0, z.shape[1] - 1).astype(np.int64)
-    row0 = np.clip(np.ceil(ty.min(axis=1) - EDGE_SLACK), 0, z.shape[0] - 1).astype(np.int64)
-    row1 = np.clip(np.floor(ty.max(axis=1) + EDGE_SLACK), 0, z.shape[0] - 1).astype(np.int64)
-    width = col1 - col0 + 1
-    box_cells = width * (row1 - row0 + 1)
-    box_end = np.cumsum(box_cells)
+    covered = np.zeros(z.size, dtype=bool)
+    covered[np.rint(y).astype(np.int64) * z.shape[1] + np.rint(x).astype(np.int64)] = True
     triangle_max = np.zeros(len(triangles))
     triangle_count = np.zeros(len(triangles), dtype=np.int64)
     nodata_inside = 0
-    total = int(box_end[-1]) if len(box_end) else 0
-    for first in range(0, total, MAX_CELLS_PER_BATCH):
-        index = np.arange(first, min(first + MAX_CELLS_PER_BATCH, total))
-        t = np.searchsorted(box_end, index, side="right")
-        local = index - (box_end[t] - box_cells[t])
-        row = row0[t] + local // width[t]
-        col = col0[t] + local % width[t]
-        weights, inside = _barycentric(tx[t], ty[t], col, row)
-        t, row, col = t[inside], row[inside], col[inside]
-        surface = np.einsum("ij,ij->i", weights[inside], th[t])
-        ok = valid[row, col]
-        covered[row[ok], col[ok]] = True
-        nodata_inside += int(np.count_nonzero(~ok))
-        error = np.where(ok, np.abs(surface - z[row, col]), 0.0)
-        starts = np.flatnonzero(np.diff(t, prepend=-1))
-        hit = t[starts]
+    z_flat, valid_flat = z.ravel(), valid.ravel()
+    all_valid = bool(valid_flat.all())
+
+    triangle, row, first, last, base, slope = _row_crossings(x[triangles], y[triangles], h[triangles], z.shape)
+    width = last - first + 1
+    bounds = batch_bounds(width, MAX_CELLS_PER_BATCH)
+    for start, stop in zip(bounds[:-1], bounds[1:]):
+        part = slice(start, stop)
+        n = width[part]
+        run_start = np.cumsum(n) - n
+        offset = np.arange(n.sum()) - np.repeat(run_start, n)
+        cell = np.repeat(row[part] * z.shape[1] + first[part], n) + offset
+        surface = np.repeat(base[part] + slope[part] * first[part], n) + np.repeat(slope[part], n) * offset
+        error = np.abs(surface - z_flat[cell])
+        # Rows of one triangle are consecutive: reduce per triangle from where its first row starts.
+        new_triangle = np.flatnonzero(np.diff(triangle[part], prepend=-1))
+        starts = run_start[new_triangle]
+        hit = triangle[part][new_triangle]
+        if all_valid:
+            covered[cell] = True
+            triangle_count[hit] += np.add.reduceat(n, new_triangle)
+        else:
+            ok = valid_flat[cell]
+            covered[cell[ok]] = True
+            nodata_inside += int(ok.size - np.count_nonzero(ok))
+            error[~ok] = 0.0
+            triangle_count[hit] += np.add.reduceat(ok, starts, dtype=np.int64)
         triangle_max[hit] = np.maximum(triangle_max[hit], np.maximum.reduceat(error, starts))
-        triangle_count[hit] += np.add.reduceat(ok, starts, dtype=np.int64)
     return Evaluation(
         max_error=float(triangle_max.max(initial=0.0)),
         triangle_max_error=triangle_max,
         triangle_n_samples=triangle_count,
-        n_uncovered=int(np.count_nonzero(valid & ~covered)),
+        n_uncovered=int(np.count_nonzero(valid_flat & ~covered)),
         n_nodata_inside=nodata_inside,
     )
 
 
-def _barycentric(tx, ty, px, py):
-    """Barycentric weights, shape (k, 3), of points ``(px, py)`` in triangles ``(tx, ty)`` (k x 3),
-    and whether each point is inside or on its triangle."""
-    e1x, e1y = tx[:, 1] - tx[:, 0], ty[:, 1] - ty[:, 0]
-    e2x, e2y = tx[:, 2] - tx[:, 0], ty[:, 2] - ty[:, 0]
-    qx, qy = px - tx[:, 0], py - ty[:, 0]
+def _row_crossings(tx, ty, th, shape):
+    """Where grid rows cross triangles ``(tx, ty)`` (m x 3) with vertex elevations ``th``.
+
+    Returns, for each (triangle, row) that holds at least one cell centre, the triangle, the row,
+    the first and last column inside, and the TIN along that row as ``base + slope * col``.
+    """
+    # Name the vertices top (a), middle (b) and bottom (c) by row: a row crosses the long edge
+    # a-c and, above b, the edge a-b, below it b-c.
+    order = np.argsort(ty, axis=1, kind="stable")
+    (xa, xb, xc), (ya, yb, yc) = np.take_along_axis(tx, order, 1).T, np.take_along_axis(ty, order, 1).T
+    step_ac = (xc - xa) / (yc - ya)
+    step_ab = np.divide(xb - xa, yb - ya, out=np.zeros_like(xa), where=yb != ya)
+    step_bc = np.divide(xc - xb, yc - yb, out=np.zeros_like(xa), where=yc != yb)
+    top = np.clip(np.ceil(ya - EDGE_SLACK), 0, shape[0] - 1).astype(np.int64)
+    bottom = np.clip(np.floor(yc + EDGE_SLACK), 0, shape[0] - 1).astype(np.int64)
+    heights = bottom - top + 1
+    triangle = np.repeat(np.arange(len(tx)), heights)
+    row = np.repeat(top - (np.cumsum(heights) - heights), heights) + np.arange(triangle.size)
+    long_edge = xa[triangle] + step_ac[triangle] * (row - ya[triangle])
+    upper = row < yb[triangle]
+    short_edge = np.where(
+        upper,
+        xa[triangle] + step_ab[triangle] * (row - ya[triangle]),
+        xb[triangle] + step_bc[triangle] * (row - yb[triangle]),
+    )
+    first = np.maximum(np.ceil(np.minimum(long_edge, short_edge) - EDGE_SLACK), 0).astype(np.int64)
+    last = np.minimum(np.floor(np.maximum(long_edge, short_edge) + EDGE_SLACK), shape[1] - 1).astype(np.int64)
+    keep = last >= first
+    triangle, row, first, last = triangle[keep], row[keep], first[keep], last[keep]
+    # The barycentric interpolation sum_i w_i(x, y) h_i is linear: h = p + q x + r y.
+    x0, y0, h0 = tx[:, 0], ty[:, 0], th[:, 0]
+    e1x, e1y, e1h = tx[:, 1] - x0, ty[:, 1] - y0, th[:, 1] - h0
+    e2x, e2y, e2h = tx[:, 2] - x0, ty[:, 2] - y0, th[:, 2] - h0
     det = e1x * e2y - e2x * e1y
-    w1 = (qx * e2y - e2x * qy) / det
-    w2 = (e1x * qy - qx * e1y) / det
-    weights = np.column_stack([1.0 - w1 - w2, w1, w2])
-    return weights, np.all(weights >= -EDGE_SLACK, axis=1)
+    # w1 = ((x - x0) e2y - e2x (y - y0)) / det,  w2 = (e1x (y - y0) - (x - x0) e1y) / det
+    q = (e2y * e1h - e1y * e2h) / det
+    r = (e1x * e2h - e2x * e1h) / det
+    p = h0 - q * x0 - r * y0
+    return triangle, row, first, last, p[triangle] + r[triangle] * row, q[triangle]

@@ -1,12 +1,15 @@
 """ε-approximation of a DEM by greedy refinement of a Delaunay triangulation.
 
 The method is the classical greedy insertion (Garland & Heckbert's "Greedy Insertion", the
-method behind hmm/pydelatin), run in vectorized batches: every round, each triangle whose
-worst-fit sample is farther than ε from its plane receives that sample as a new vertex, the
-Delaunay triangulation is rebuilt, and only triangles that did not exist in the previous round
-are scanned again.  It yields a continuous piecewise-linear ε-approximation in the sense of
-Agarwal & Suri, Section 1, whose vertices are samples; it carries no size guarantee (the
-``O(K_o log K_o)`` bound of their Theorem is for the partition algorithms, not for this heuristic).
+method behind hmm/pydelatin), run in vectorized rounds: every round, each triangle whose
+worst-fit sample is farther than ε from its plane, and farther than those of its neighbours,
+receives that sample as a new vertex; the Delaunay triangulation is updated by local flips
+(:mod:`.triangulation`) and only the triangles that changed are scanned again.  The result is a
+continuous piecewise-linear ε-approximation in the sense of Agarwal & Suri, Section 1, whose
+vertices are samples.  It is a heuristic with no size guarantee: the problem is NP-hard
+(their Theorem 2.2), and the ``O(K_o log K_o)`` bound of their Theorem 6.3 belongs to the
+partition algorithm, not to greedy insertion (their Section 4 explains why greedy covers can
+be far from optimal).
 
 Triangles whose closure contains a nodata cell centre are not part of the TIN: while such a
 triangle still contains a valid cell that is not a vertex, a valid cell next to the void is
@@ -17,13 +20,20 @@ from dataclasses import dataclass
 
 import numpy as np
 from scipy.ndimage import binary_dilation
-from scipy.spatial import Delaunay
+from scipy.spatial import ConvexHull
 
 from .errors import Cancelled
-from .scan import chunk_bounds, doubled_areas, expand_runs, row_spans
+from .batching import batch_bounds
+from .scan import doubled_areas, row_spans
+from .triangulation import LatticeTriangulation
 
-# Cells scanned per vectorized batch; bounds the working memory at about 80 bytes per cell.
+# Cells scanned per vectorized batch; bounds the scan buffers at about 60 bytes per cell.
 MAX_CELLS_PER_CHUNK = 1 << 21
+# Large triangles are scanned first on a sparse lattice of about this many cells.
+COARSE_SAMPLES = 256
+MAX_COARSE_STRIDE = 64
+# Triangles this many times ε off are split in the same round as their neighbours.
+SURE_SPLIT_FACTOR = 16.0
 
 
 @dataclass(frozen=True)
@@ -60,20 +70,32 @@ class _Fit:
     def take(self, index):
         return _Fit(self.key[index], self.cell[index], self.n_valid[index], self.n_cells[index])
 
+    def grown(self, size):
+        """This fit with room for ``size`` triangles; new entries are empty."""
+        if size <= len(self.key):
+            return self
+        grown = _Fit.empty(size)
+        grown.put(slice(0, len(self.key)), self)
+        return grown
+
     def put(self, index, other):
         for name in ("key", "cell", "n_valid", "n_cells"):
             getattr(self, name)[index] = getattr(other, name)
 
     @classmethod
     def empty(cls, size):
-        return cls(np.empty(size), np.empty(size, np.int64), np.empty(size, np.int64), np.empty(size, np.int64))
+        """A fit of ``size`` triangles with no cell: key -1, cell 0, no counts."""
+        return cls(np.full(size, -1.0), np.zeros(size, np.int64), np.zeros(size, np.int64), np.zeros(size, np.int64))
 
 
-def _segment_max(values, starts):
-    """Maximum of each segment ``values[starts[i]:starts[i+1]]`` and the index where it first occurs."""
+def _segment_max(values, starts, segment=None):
+    """Maximum of each segment ``values[starts[i]:starts[i+1]]`` and the index where it first occurs.
+
+    ``segment`` (the segment of each value) is derived from ``starts`` when not given.
+    """
     maxima = np.maximum.reduceat(values, starts)
-    lengths = np.diff(np.append(starts, len(values)))
-    segment = np.repeat(np.arange(len(starts)), lengths)
+    if segment is None:
+        segment = np.repeat(np.arange(len(starts)), np.diff(np.append(starts, len(values))))
     hits = np.flatnonzero(values == maxima[segment])
     first = np.ones(hits.size, dtype=bool)
     first[1:] = segment[hits[1:]] != segment[hits[:-1]]
@@ -93,71 +115,109 @@ def _planes(cols, rows, z, triangles):
     return a, b, h[:, 0] - a * x[:, 0] - b * y[:, 0]
 
 
-def _scan(grid_z, grid_valid, cols, rows, vertex_z, triangles, preference=None, is_cancelled=None):
+class _Runs:
+    """Row runs of cells with the plane of their triangle, ready to score cell by cell.
+
+    Run ``r`` covers the flat cells ``first[r] + k * step`` for ``k < length[r]``, where the plane
+    is ``base[r] + slope[r] * k * step``.
+    """
+
+    def __init__(self, first, length, base, slope, step):
+        self.first, self.length, self.base, self.slope, self.step = first, length, base, slope, step
+
+    def keys(self, select, z_flat, valid_flat, preference):
+        """Keys of the cells of runs ``select`` (a slice or index array), their flat ids, the run
+        starts, and which cells hold data (None when the whole grid does)."""
+        length = self.length[select]
+        starts = np.cumsum(length) - length
+        k = np.arange(starts[-1] + length[-1]) - np.repeat(starts, length)
+        if self.step != 1:
+            k *= self.step
+        cell = np.repeat(self.first[select], length) + k
+        key = np.abs(np.repeat(self.base[select], length) + np.repeat(self.slope[select], length) * k - z_flat[cell])
+        valid = None if valid_flat is None else valid_flat[cell]
+        usable = valid
+        if preference is not None:
+            eligible, bonus = preference
+            key += bonus[cell]
+            usable = eligible[cell] if valid is None else valid & eligible[cell]
+        if usable is not None:
+            key[~usable] = -1.0
+        return key, cell, starts, valid
+
+
+def _scan(grid_z, valid_flat, cols, rows, vertex_z, triangles, preference=None, is_cancelled=None, stride=1):
     """Scan ``triangles`` over the grid and return a :class:`_Fit`.
 
-    The key of a cell is its vertical distance to the triangle's plane, -1 for nodata cells.  With
+    ``valid_flat`` is the flattened validity mask, or None when every cell is valid.  The key of a cell is its vertical distance to the triangle's plane, -1 for nodata cells.  With
     ``preference = (eligible, bonus)`` (flat grid arrays) the key is ``distance + bonus`` on
-    eligible cells and -1 elsewhere.
+    eligible cells and -1 elsewhere.  With ``stride`` > 1 only cells whose row and column are
+    multiples of it are scanned: the key is then a lower bound, and the counts are of those cells.
     """
+    if len(triangles) == 0:
+        return _Fit.empty(0)
     ncols = grid_z.shape[1]
-    z_flat, valid_flat = grid_z.ravel(), grid_valid.ravel()
+    z_flat = grid_z.ravel()
     a, b, c = _planes(cols, rows, vertex_z, triangles)
     triangle, row, lo, hi = row_spans(cols, rows, triangles)
-    lengths = hi - lo + 1
+    if stride != 1:
+        lo, hi = -((-lo) // stride) * stride, hi // stride * stride
+        keep = (row % stride == 0) & (hi >= lo)
+        triangle, row, lo, hi = triangle[keep], row[keep], lo[keep], hi[keep]
+        if len(row) == 0:
+            return _Fit.empty(len(triangles))
+    runs = _Runs(
+        first=row * ncols + lo,
+        length=(hi - lo) // stride + 1,
+        base=b[triangle] * row + c[triangle] + a[triangle] * lo,
+        slope=a[triangle],
+        step=stride,
+    )
     run_key = np.empty(len(row))
-    run_cell = np.empty(len(row), np.int64)
-    run_valid = np.empty(len(row), np.int64)
-    # Per run the plane is base + slope * col.
-    slope = a[triangle]
-    base = b[triangle] * row + c[triangle]
-    offset = row * ncols
-    bounds = chunk_bounds(lengths, MAX_CELLS_PER_CHUNK)
+    run_valid = runs.length.copy()
+    bounds = batch_bounds(runs.length, MAX_CELLS_PER_CHUNK)
     for start, stop in zip(bounds[:-1], bounds[1:]):
         if is_cancelled is not None and is_cancelled():
             raise Cancelled()
-        run, col = expand_runs(row[start:stop], lo[start:stop], hi[start:stop])
-        run += start
-        cell = offset[run] + col
-        valid = valid_flat[cell]
-        key = np.abs(base[run] + slope[run] * col - z_flat[cell])
-        if preference is None:
-            key[~valid] = -1.0
-        else:
-            eligible, bonus = preference
-            key += bonus[cell]
-            key[~(valid & eligible[cell])] = -1.0
-        starts = np.cumsum(lengths[start:stop]) - lengths[start:stop]
-        run_key[start:stop], where = _segment_max(key, starts)
-        run_cell[start:stop] = cell[where]
-        run_valid[start:stop] = np.add.reduceat(valid, starts, dtype=np.int64)
+        key, _, starts, valid = runs.keys(slice(start, stop), z_flat, valid_flat, preference)
+        run_key[start:stop] = np.maximum.reduceat(key, starts)
+        if valid_flat is not None:
+            run_valid[start:stop] = np.add.reduceat(valid, starts, dtype=np.int64)
     triangle_starts = np.flatnonzero(np.diff(triangle, prepend=-1))
-    key, where = _segment_max(run_key, triangle_starts)
-    return _Fit(
-        key=key,
-        cell=run_cell[where],
-        n_valid=np.add.reduceat(run_valid, triangle_starts),
-        n_cells=np.add.reduceat(lengths, triangle_starts),
+    key, best_run = _segment_max(run_key, triangle_starts)
+    # The worst cell of each triangle lies in its best run: score those runs again for the argmax.
+    best_key, best_cell, starts, _ = runs.keys(best_run, z_flat, valid_flat, preference)
+    segment = np.repeat(np.arange(len(best_run)), runs.length[best_run])
+    _, where = _segment_max(best_key, starts, segment)
+    # Subsampling may miss thin triangles altogether: they keep the empty fit.
+    fit = _Fit.empty(len(triangles))
+    fit.put(
+        triangle[triangle_starts],
+        _Fit(
+            key=key,
+            cell=best_cell[where],
+            n_valid=np.add.reduceat(run_valid, triangle_starts),
+            n_cells=np.add.reduceat(runs.length, triangle_starts),
+        ),
     )
+    return fit
 
 
-def _match_rows(old, new):
-    """For each row of ``new`` (sorted vertex triples) the index of the equal row of ``old``, or -1."""
-    match = np.full(len(new), -1, dtype=np.int64)
-    if len(old) == 0:
-        return match
-    both = np.concatenate([old, new])
-    source = np.repeat([0, 1], [len(old), len(new)])
-    order = np.lexsort((source, both[:, 2], both[:, 1], both[:, 0]))
-    ranked = both[order]
-    same = np.all(ranked[1:] == ranked[:-1], axis=1) & (source[order[:-1]] == 0) & (source[order[1:]] == 1)
-    pairs = np.flatnonzero(same)
-    match[order[pairs + 1] - len(old)] = order[pairs]
-    return match
+def _coarse_strides(doubled_area):
+    """Sampling stride for a first, sparse scan of triangles: a power of two that leaves about
+    COARSE_SAMPLES cells, or 1 (no sparse scan) for triangles too small to gain from one."""
+    ratio = np.maximum(doubled_area / (2.0 * COARSE_SAMPLES), 1.0)
+    return np.minimum(2 ** np.floor(0.5 * np.log2(ratio)), MAX_COARSE_STRIDE).astype(np.int64)
+
+
+def _grown(flags, size):
+    """``flags`` padded with False to ``size`` entries."""
+    return flags if size <= len(flags) else np.concatenate([flags, np.zeros(size - len(flags), bool)])
 
 
 def _hull_cells(valid):
-    """Flat ids of valid cells that span the convex hull of the valid cell centres.
+    """Valid cells ``(cols, rows)`` at the corners of the convex hull of the valid cell centres,
+    counter-clockwise.
 
     Raises ValueError when the valid cells are collinear, so no triangle can be formed.
     """
@@ -176,10 +236,9 @@ def _hull_cells(valid):
             "the valid cells are collinear (a single row, column or cell): a TIN needs at least "
             "three valid cells that are not in one line"
         )
-    from scipy.spatial import ConvexHull
-
     hull = ConvexHull(np.column_stack([col, row]).astype(np.float64))
-    return np.unique(row[hull.vertices] * valid.shape[1] + col[hull.vertices])
+    # Qhull lists the vertices of a 2-D hull counter-clockwise.
+    return col[hull.vertices], row[hull.vertices]
 
 
 def greedy_refinement(z, valid, tolerance, max_vertices=0, progress=None, is_cancelled=None):
@@ -208,102 +267,111 @@ def greedy_refinement(z, valid, tolerance, max_vertices=0, progress=None, is_can
 
     Notes
     -----
-    Each round costs one Delaunay triangulation of the current vertices (Qhull) plus a scan of
-    the cells of the triangles that are new in that round; a vertex inserted into a
-    triangle only changes the triangles whose circumcircle contains it, so late rounds scan few
-    cells.  Memory is the grid itself plus ``MAX_CELLS_PER_CHUNK`` cells of scan buffers.
+    The first triangulation is the convex hull of the valid cells.  Each round inserts its batch
+    with local Delaunay flips and rescans only the triangles that changed, so late rounds scan
+    few cells.  Large triangles are first scanned on a sparse lattice (about
+    ``COARSE_SAMPLES`` cells): a sparse sample beyond ε proves the split is needed, and only
+    triangles that pass the sparse test are scanned in full, so every accepted triangle has been
+    checked at every cell.  Measured cost is about 20 to 30 cell scans per DEM cell, against one
+    to a few per cell for the final independent check.  Memory is the grid, one byte per cell of
+    flags, and ``MAX_CELLS_PER_CHUNK`` cells of scan buffers.
     """
     z = np.asarray(z, dtype=np.float64)
     valid = np.asarray(valid, dtype=bool)
     ncols = z.shape[1]
     z_flat = z.ravel()
-    relief = float(np.ptp(z[valid]))
+    lowest = float(np.min(z, where=valid, initial=np.inf))
+    highest = float(np.max(z, where=valid, initial=-np.inf))
+    relief = highest - lowest
+    largest = max(abs(lowest), abs(highest))
     # Rounding of the plane through three samples is a few ulps of the largest elevation.
-    margin = 1e-9 * tolerance + 64 * np.finfo(np.float64).eps * float(np.abs(z[valid]).max())
+    margin = 1e-9 * tolerance + 64 * np.finfo(np.float64).eps * largest
     threshold = tolerance - margin
     if threshold <= 0:
         raise ValueError(
             f"the tolerance {tolerance:g} is below the floating-point resolution of elevations "
-            f"near {np.abs(z[valid]).max():g}; use a larger tolerance"
+            f"near {largest:g}; use a larger tolerance"
         )
 
     is_vertex = np.zeros(z.size, dtype=bool)
-    next_to_void = (valid & binary_dilation(~valid, structure=np.ones((3, 3), bool))).ravel()
-    hole_bonus = next_to_void * (relief + 1.0)
-    cells = _hull_cells(valid)
-    triangles = np.empty((0, 3), np.int64)
+    if valid.all():
+        valid_flat = hole_bonus = None
+    else:
+        valid_flat = valid.ravel()
+        next_to_void = (valid & binary_dilation(~valid, structure=np.ones((3, 3), bool))).ravel()
+        hole_bonus = next_to_void * (relief + 1.0)
+    triangulation = LatticeTriangulation(*_hull_cells(valid))
     fit = _Fit.empty(0)
     hole_fit = _Fit.empty(0)
-    converged = False
+    changed = np.arange(len(triangulation.vertices))
+    exact = np.zeros(0, dtype=bool)
+    n_valid_total = max(int(np.count_nonzero(valid)), 1)
     while True:
         if is_cancelled is not None and is_cancelled():
             raise Cancelled()
-        is_vertex[cells] = True
-        cols, rows = cells % ncols, cells // ncols
-        vertex_z = z_flat[cells]
-        delaunay = Delaunay(np.column_stack([cols, rows]).astype(np.float64))
-        simplices = delaunay.simplices.astype(np.int64)
-        nonflat = doubled_areas(cols, rows, simplices) != 0
-        neighbours = delaunay.neighbors
-        renumber = np.full(len(simplices) + 1, -1)
-        renumber[:-1][nonflat] = np.arange(nonflat.sum())
-        neighbours = renumber[neighbours[nonflat]]
-        simplices = simplices[nonflat]
-        previous = np.sort(triangles, axis=1)
-        match = _match_rows(previous, np.sort(simplices, axis=1))
-        old, new = match >= 0, match < 0
-        triangles = simplices
-        new_fit = _scan(z, valid, cols, rows, vertex_z, triangles[new], is_cancelled=is_cancelled)
-        fit_next = _Fit.empty(len(triangles))
-        fit_next.put(old, fit.take(match[old]))
-        fit_next.put(new, new_fit)
-        fit = fit_next
+        cols, rows = triangulation.cols, triangulation.rows
+        is_vertex[rows * ncols + cols] = True
+        vertex_z = z_flat[rows * ncols + cols]
+        triangles = triangulation.vertices
+        fit = fit.grown(len(triangles))
+        exact = _grown(exact, len(triangles))
+        exact[changed] = True
+        # Large triangles are first scanned on a sparse lattice: a sparse sample farther than ε
+        # already proves the triangle must be split, at a fraction of the cost of a full scan.
+        stride = _coarse_strides(doubled_areas(cols, rows, triangles[changed]))
+        for step in np.unique(stride[stride > 1]):
+            large = changed[stride == step]
+            coarse = _scan(z, valid_flat, cols, rows, vertex_z, triangles[large], None, is_cancelled, int(step))
+            proven = (coarse.key > threshold) & (coarse.n_valid == coarse.n_cells)
+            fit.put(large[proven], coarse.take(proven))
+            exact[large[proven]] = False
+        fine = changed[exact[changed]]
+        fit.put(fine, _scan(z, valid_flat, cols, rows, vertex_z, triangles[fine], is_cancelled=is_cancelled))
         has_void = fit.n_valid < fit.n_cells
-        # For triangles over voids, the preferred insertion is a non-vertex valid cell next to a void.
-        hole_next = _Fit.empty(len(triangles))
-        hole_next.key[:] = -1.0
-        hole_next.cell[:] = 0
-        reuse = old & has_void
-        hole_next.put(reuse, hole_fit.take(match[reuse]))
-        rescan = new & has_void
-        if rescan.any():
-            preference = (~is_vertex, hole_bonus)
-            hole_next.put(rescan, _scan(z, valid, cols, rows, vertex_z, triangles[rescan], preference, is_cancelled))
-        # A cached preference may point at a cell that became a vertex since; rescan those.
-        stale = reuse & is_vertex[hole_next.cell] & (hole_next.key >= 0)
+        # For triangles over voids, the preferred insertion is a non-vertex valid cell next to a
+        # void.  A cached choice that has become a vertex since is chosen again.
+        hole_fit = hole_fit.grown(len(triangles))
+        hole_fit.key[changed] = -1.0
+        stale = np.zeros(len(triangles), dtype=bool)
+        stale[changed] = True
+        stale &= has_void
+        stale |= has_void & (hole_fit.key >= 0) & is_vertex[hole_fit.cell]
         if stale.any():
             preference = (~is_vertex, hole_bonus)
-            hole_next.put(stale, _scan(z, valid, cols, rows, vertex_z, triangles[stale], preference, is_cancelled))
-        hole_fit = hole_next
+            hole_fit.put(stale, _scan(z, valid_flat, cols, rows, vertex_z, triangles[stale], preference, is_cancelled))
 
         too_far = ~has_void & (fit.key > threshold)
+        over_void = has_void & (hole_fit.key >= 0)
+        if progress is not None:
+            progress(100.0 * fit.n_valid[~too_far & ~over_void].sum() / n_valid_total)
         # Insert only where a triangle is worse than its neighbours: the same feature often spoils
         # adjacent triangles, and one vertex resolves it, as in one-at-a-time greedy insertion.
         score = np.append(np.where(too_far, fit.key, -1.0), -1.0)
-        local_worst = too_far & (score[:-1] >= score[neighbours].max(axis=1))
-        over_void = has_void & (hole_fit.key >= 0)
-        if progress is not None:
-            accepted = fit.n_valid[~too_far & ~over_void].sum()
-            progress(100.0 * accepted / max(fit.n_valid.sum(), 1))
+        local_worst = too_far & (score[:-1] >= score[triangulation.neighbours].max(axis=1))
+        # Far above ε a triangle is split whatever its neighbours do; splitting it now saves rounds.
+        local_worst |= fit.key > SURE_SPLIT_FACTOR * threshold
         # Voids first (they decide the domain), then the worst fits.
-        candidates = np.concatenate([hole_fit.cell[over_void], fit.cell[local_worst]])
+        slots = np.concatenate([np.flatnonzero(over_void), np.flatnonzero(local_worst)])
+        cells = np.concatenate([hole_fit.cell[over_void], fit.cell[local_worst]])
         priority = np.concatenate([hole_fit.key[over_void] + 2 * relief + 2, fit.key[local_worst]])
         order = np.argsort(-priority, kind="stable")
-        candidates, first = np.unique(candidates[order], return_index=True)
-        candidates = candidates[np.argsort(first)]
-        candidates = candidates[~is_vertex[candidates]]
-        if candidates.size == 0:
+        slots, cells = slots[order], cells[order]
+        _, first = np.unique(cells, return_index=True)
+        first.sort()
+        slots, cells = slots[first], cells[first]
+        if cells.size == 0:
             converged = not too_far.any()
             break
         if max_vertices:
-            room = max_vertices - len(cells)
+            room = max_vertices - len(cols)
             if room <= 0:
+                converged = False
                 break
-            candidates = candidates[:room]
-        cells = np.concatenate([cells, candidates])
+            slots, cells = slots[:room], cells[:room]
+        _, changed = triangulation.insert(slots, cells % ncols, cells // ncols)
 
+    # A budget stop can leave triangles that were only scanned sparsely.
+    rough = np.flatnonzero(~exact)
+    fit.put(rough, _scan(z, valid_flat, cols, rows, vertex_z, triangles[rough], is_cancelled=is_cancelled))
     keep = fit.n_valid == fit.n_cells
-    kept = triangles[keep]
-    flip = doubled_areas(cols, rows, kept) < 0
-    kept[flip] = kept[flip][:, ::-1]
-    return Refinement(cols=cols, rows=rows, triangles=kept, converged=converged)
+    return Refinement(cols=cols, rows=rows, triangles=triangles[keep], converged=converged)

@@ -67,28 +67,3 @@ def row_spans(cols, rows, triangles):
         outside |= (dy == 0) & (rhs < 0)
     keep = (hi >= lo) & ~outside
     return triangle[keep], row[keep], lo[keep], hi[keep]
-
-
-def chunk_bounds(run_lengths, max_cells):
-    """Split consecutive runs into chunks of at most ``max_cells`` cells (a longer run is alone).
-
-    Returns the run index where each chunk starts, followed by ``len(run_lengths)``.
-    """
-    ends = np.cumsum(run_lengths)
-    bounds = [0]
-    total = len(run_lengths)
-    while bounds[-1] < total:
-        start = bounds[-1]
-        before = ends[start - 1] if start else 0
-        stop = int(np.searchsorted(ends, before + max_cells, side="right"))
-        bounds.append(max(stop, start + 1))
-    return np.array(bounds)
-
-
-def expand_runs(row, lo, hi):
-    """Cells of the runs as ``(run_index, col)`` arrays, runs in order, columns increasing."""
-    lengths = hi - lo + 1
-    run = np.repeat(np.arange(len(lengths)), lengths)
-    starts = np.cumsum(lengths) - lengths
-    col = lo[run] + np.arange(run.size) - starts[run]
-    return run, col

@@ -1,0 +1,19 @@
+"""Splitting long runs of work into batches of bounded size, to bound working memory."""
+
+import numpy as np
+
+
+def batch_bounds(lengths, max_total):
+    """Split consecutive items into batches whose ``lengths`` add up to at most ``max_total``.
+
+    An item longer than ``max_total`` forms a batch of its own.  Returns the index where each
+    batch starts, followed by ``len(lengths)``; pairs of neighbours are ``start, stop`` slices.
+    """
+    ends = np.cumsum(lengths)
+    bounds = [0]
+    while bounds[-1] < len(lengths):
+        start = bounds[-1]
+        done = ends[start - 1] if start else 0
+        stop = int(np.searchsorted(ends, done + max_total, side="right"))
+        bounds.append(max(stop, start + 1))
+    return np.array(bounds)

@@ -1,0 +1,352 @@
+"""Incremental Delaunay triangulation of lattice points, with vectorized batch insertion.
+
+Vertices are grid cells with integer coordinates ``(col, row)``, so every predicate (orientation,
+in-circle) is evaluated exactly in integers.  A batch inserts at most one point per triangle: points
+strictly inside a triangle split it in three, points on an edge split the two triangles sharing it in
+four (two on the hull), and Lawson's edge flips then restore the Delaunay property, many flips at a
+time on triangles that do not touch each other.  Cocircular points, which lattices are full of, are
+left unflipped, so ties are broken by insertion order.
+
+Triangles are stored in slots: ``vertices[t]`` holds three vertex ids counter-clockwise in
+``(col, row)`` axes, and ``neighbours[t, i]`` the triangle across edge ``vertices[t, i] ->
+vertices[t, (i + 1) % 3]``, or -1 on the hull.  A slot keeps its id when the triangle in it is
+replaced, so callers can cache per-slot data and refresh only the slots listed as changed.
+"""
+
+import numpy as np
+
+# In-circle determinants are exact in int64 while coordinate differences stay below this.
+_EXACT_INT64_SPAN = 25_000
+
+
+def orientation(ax, ay, bx, by, cx, cy):
+    """Twice the signed area of triangles ``abc``: > 0 counter-clockwise, 0 collinear (int64)."""
+    return (bx - ax) * (cy - ay) - (by - ay) * (cx - ax)
+
+
+def in_circle(ax, ay, bx, by, cx, cy, dx, dy):
+    """Sign of the in-circle determinant: > 0 where ``d`` is strictly inside the circle through the
+    counter-clockwise triangle ``abc``, 0 where the four points are cocircular."""
+    adx, ady, bdx, bdy, cdx, cdy = ax - dx, ay - dy, bx - dx, by - dy, cx - dx, cy - dy
+    span = np.max(np.abs([adx, ady, bdx, bdy, cdx, cdy]), axis=0, initial=0)
+    wide = span >= _EXACT_INT64_SPAN
+    if wide.any():
+        # Python integers never overflow; only huge triangles take this slow path.
+        adx, ady, bdx, bdy, cdx, cdy = (v.astype(object) for v in (adx, ady, bdx, bdy, cdx, cdy))
+    det = (
+        (adx * adx + ady * ady) * (bdx * cdy - cdx * bdy)
+        + (bdx * bdx + bdy * bdy) * (cdx * ady - adx * cdy)
+        + (cdx * cdx + cdy * cdy) * (adx * bdy - bdx * ady)
+    )
+    return np.sign(det).astype(np.int64)
+
+
+class LatticeTriangulation:
+    """Delaunay triangulation of integer points that grows by batches of insertions.
+
+    Parameters
+    ----------
+    cols, rows : ndarray of int64
+        The vertices of a strictly convex polygon, counter-clockwise in ``(col, row)`` axes; they
+        are the first vertices and their fan triangulation, made Delaunay, the first triangles.
+
+    Attributes
+    ----------
+    cols, rows : ndarray of int64, shape (n,)
+        Vertex coordinates.
+    vertices : ndarray of int64, shape (m, 3)
+    neighbours : ndarray of int64, shape (m, 3)
+    """
+
+    def __init__(self, cols, rows):
+        cols = np.asarray(cols, dtype=np.int64)
+        rows = np.asarray(rows, dtype=np.int64)
+        n = len(cols)
+        if n < 3:
+            raise ValueError("a triangulation needs at least three vertices")
+        self._cols, self._rows = cols.copy(), rows.copy()
+        self._n_vertices = n
+        fan = np.arange(1, n - 1)
+        self._vertices = np.column_stack([np.zeros(n - 2, np.int64), fan, fan + 1])
+        m = n - 2
+        self._neighbours = np.full((m, 3), -1, dtype=np.int64)
+        # Triangle k = (0, k+1, k+2) meets k-1 across 0 -> k+1 and k+1 across k+2 -> 0.
+        self._neighbours[1:, 0] = np.arange(m - 1)
+        self._neighbours[:-1, 2] = np.arange(1, m)
+        self._n_triangles = m
+        if np.any(self._areas(np.arange(m)) <= 0):
+            raise ValueError("the initial polygon must be strictly convex and counter-clockwise")
+        self.legalize(np.column_stack([np.arange(1, m), np.zeros(m - 1, np.int64)]))
+
+    @property
+    def cols(self):
+        return self._cols[: self._n_vertices]
+
+    @property
+    def rows(self):
+        return self._rows[: self._n_vertices]
+
+    @property
+    def vertices(self):
+        return self._vertices[: self._n_triangles]
+
+    @property
+    def neighbours(self):
+        return self._neighbours[: self._n_triangles]
+
+    def _areas(self, triangles):
+        v = self._vertices[triangles]
+        x, y = self._cols[v], self._rows[v]
+        return orientation(x[:, 0], y[:, 0], x[:, 1], y[:, 1], x[:, 2], y[:, 2])
+
+    def _reserve(self, n_vertices, n_triangles):
+        """Grow the storage so that it holds ``n_vertices`` and ``n_triangles``."""
+        if n_vertices > len(self._cols):
+            size = max(n_vertices, 2 * len(self._cols))
+            self._cols = np.resize(self._cols, size)
+            self._rows = np.resize(self._rows, size)
+        if n_triangles > len(self._vertices):
+            size = max(n_triangles, 2 * len(self._vertices))
+            self._vertices = np.resize(self._vertices, (size, 3))
+            self._neighbours = np.resize(self._neighbours, (size, 3))
+
+    def _slot_towards(self, triangles, others):
+        """Edge slot of each of ``triangles`` whose neighbour is the matching one of ``others``."""
+        return np.argmax(self._neighbours[triangles] == others[:, None], axis=1)
+
+    def _rewire(self, old, owner, new_slots, new_edges):
+        """Point triangles outside a replaced group at the triangles that now own their edges.
+
+        ``old`` holds replaced slot ids (before replacement their neighbours were read into
+        ``new_edges``); ``owner[k, s]`` is the new triangle that owns old edge ``s`` of ``old[k]``
+        (-1 if that edge vanished).  ``new_slots, new_edges`` list, for each new triangle edge that
+        faces outwards, ``(triangle, slot)`` and the pair ``(old triangle, old slot)`` it inherits.
+        """
+        owner_of = np.full(self._n_triangles, -1, dtype=np.int64)
+        owner_of[old] = np.arange(len(old))
+        new_t, new_s = new_slots
+        old_t, old_s = new_edges
+        outside = self._old_neighbours[old_t, old_s]
+        resolved = np.full(len(new_t), -1, dtype=np.int64)
+        has = outside >= 0
+        back = np.zeros(len(new_t), dtype=np.int64)
+        back[has] = self._slot_towards_old(outside[has], old_t[has])
+        replaced = has & (owner_of[np.maximum(outside, 0)] >= 0)
+        resolved[replaced] = owner[owner_of[outside[replaced]], back[replaced]]
+        kept = has & ~replaced
+        resolved[kept] = outside[kept]
+        self._neighbours[new_t, new_s] = resolved
+        self._neighbours[outside[kept], back[kept]] = new_t[kept]
+
+    def locate_on_edge(self, triangles, cols, rows):
+        """For points inside or on ``triangles``: the slot of the edge each lies on, or -1."""
+        v = self._vertices[triangles]
+        x, y = self._cols[v], self._rows[v]
+        slot = np.full(len(triangles), -1, dtype=np.int64)
+        for i in range(3):
+            j = (i + 1) % 3
+            on = orientation(x[:, i], y[:, i], x[:, j], y[:, j], cols, rows) == 0
+            slot[on] = i
+        return slot
+
+    def insert(self, triangles, cols, rows):
+        """Insert points, each inside or on the boundary of its triangle, at most one per triangle.
+
+        Points on an edge also split the triangle across it; a point whose split would touch a
+        triangle already claimed by an earlier point of the batch is deferred.
+
+        Parameters
+        ----------
+        triangles : ndarray of int64, shape (k,)
+            Containing triangle of each point, all different.
+        cols, rows : ndarray of int64, shape (k,)
+            The points, none equal to a vertex; earlier points take precedence.
+
+        Returns
+        -------
+        inserted : ndarray of bool, shape (k,)
+            Points that were inserted (the others were deferred).
+        changed : ndarray of int64
+            Slots whose triangle is new or replaced, after the Delaunay property is restored.
+        """
+        triangles = np.asarray(triangles, dtype=np.int64)
+        cols = np.asarray(cols, dtype=np.int64)
+        rows = np.asarray(rows, dtype=np.int64)
+        edge = self.locate_on_edge(triangles, cols, rows)
+        across = np.where(edge >= 0, self._neighbours[triangles, np.maximum(edge, 0)], -1)
+        # Each point claims its triangle, and the one across its edge; the first claim wins.
+        claims = np.concatenate([triangles, across[across >= 0]])
+        claimant = np.concatenate([np.arange(len(triangles)), np.flatnonzero(across >= 0)])
+        first = np.full(self._n_triangles, len(triangles), dtype=np.int64)
+        np.minimum.at(first, claims, claimant)
+        inserted = first[triangles] == np.arange(len(triangles))
+        inserted[across >= 0] &= first[across[across >= 0]] == np.flatnonzero(across >= 0)
+
+        triangles, cols, rows = triangles[inserted], cols[inserted], rows[inserted]
+        edge, across = edge[inserted], across[inserted]
+        k = len(triangles)
+        first_vertex = self._n_vertices
+        self._reserve(first_vertex + k, self._n_triangles + 3 * k)
+        self._cols[first_vertex : first_vertex + k] = cols
+        self._rows[first_vertex : first_vertex + k] = rows
+        self._n_vertices += k
+        point = np.arange(first_vertex, first_vertex + k)
+        self._old_neighbours = self._neighbours[: self._n_triangles].copy()
+
+        inside = edge < 0
+        parts = [
+            self._split_inside(triangles[inside], point[inside]),
+            self._split_edge(triangles[~inside], edge[~inside], across[~inside], point[~inside]),
+        ]
+        changed, old, owner, slot_t, slot_s, edge_t, edge_s = (np.concatenate(p) for p in zip(*parts))
+        self._rewire(old, owner, (slot_t, slot_s), (edge_t, edge_s))
+        del self._old_neighbours
+        flagged = np.column_stack([np.repeat(changed, 3), np.tile(np.arange(3), len(changed))])
+        return inserted, np.union1d(changed, self.legalize(flagged))
+
+    def _append(self, count):
+        start = self._n_triangles
+        self._n_triangles += count
+        return np.arange(start, start + count)
+
+    def _split_inside(self, triangles, point):
+        """1 -> 3 splits: triangle ``(a, b, c)`` becomes ``(a, b, p)``, ``(b, c, p)``, ``(c, a, p)``."""
+        k = len(triangles)
+        a, b, c = self._vertices[triangles].T
+        t0, t1, t2 = triangles, self._append(k), self._append(k)
+        for t, (u, v) in ((t0, (a, b)), (t1, (b, c)), (t2, (c, a))):
+            self._vertices[t] = np.column_stack([u, v, point])
+        # Edge 1 (v -> p) faces the next sub-triangle, edge 2 (p -> u) the previous one.
+        for t, after, before in ((t0, t1, t2), (t1, t2, t0), (t2, t0, t1)):
+            self._neighbours[t, 1] = after
+            self._neighbours[t, 2] = before
+        new = np.concatenate([t0, t1, t2])
+        owner = np.column_stack([t0, t1, t2])
+        return new, triangles, owner, new, np.zeros(3 * k, np.int64), np.tile(triangles, 3), np.repeat(np.arange(3), k)
+
+    def _split_edge(self, triangles, edge, across, point):
+        """Splits of the triangles on both sides of the edge each point lies on.
+
+        With ``p`` on edge ``a -> b`` of ``(a, b, c)``, that triangle becomes ``(a, p, c)`` and
+        ``(p, b, c)``; the triangle ``(b, a, d)`` across becomes ``(b, p, d)`` and ``(p, a, d)``.
+        """
+        k = len(triangles)
+        rotate = (np.arange(3)[None, :] + edge[:, None]) % 3
+        a, b, c = np.take_along_axis(self._vertices[triangles], rotate, axis=1).T
+        t_ap, t_pb = triangles, self._append(k)
+        self._vertices[t_ap] = np.column_stack([a, point, c])
+        self._vertices[t_pb] = np.column_stack([point, b, c])
+        # Old slots of t's edges b -> c and c -> a.
+        slot_bc, slot_ca = (edge + 1) % 3, (edge + 2) % 3
+        self._neighbours[t_ap, 1] = t_pb
+        self._neighbours[t_pb, 2] = t_ap
+        owner_t = np.full((k, 3), -1, dtype=np.int64)
+        owner_t[np.arange(k), slot_bc] = t_pb
+        owner_t[np.arange(k), slot_ca] = t_ap
+
+        paired = across >= 0
+        u = across[paired]
+        q = paired.sum()
+        u_bp, u_pa = u, self._append(q)
+        slot_ab_in_u = self._slot_towards_old(u, triangles[paired])
+        d = self._vertices[u, (slot_ab_in_u + 2) % 3]
+        slot_ad, slot_db = (slot_ab_in_u + 1) % 3, (slot_ab_in_u + 2) % 3
+        self._vertices[u_bp] = np.column_stack([b[paired], point[paired], d])
+        self._vertices[u_pa] = np.column_stack([point[paired], a[paired], d])
+        self._neighbours[u_bp, 1] = u_pa
+        self._neighbours[u_pa, 2] = u_bp
+        # The split edge: a -> p faces p -> a, p -> b faces b -> p, or the hull.
+        self._neighbours[t_ap, 0] = -1
+        self._neighbours[t_pb, 0] = -1
+        self._neighbours[t_ap[paired], 0] = u_pa
+        self._neighbours[t_pb[paired], 0] = u_bp
+        self._neighbours[u_bp, 0] = t_pb[paired]
+        self._neighbours[u_pa, 0] = t_ap[paired]
+        owner_u = np.full((q, 3), -1, dtype=np.int64)
+        owner_u[np.arange(q), slot_ad] = u_pa
+        owner_u[np.arange(q), slot_db] = u_bp
+
+        # Outward edges: c -> a of (a, p, c), b -> c of (p, b, c), d -> b of (b, p, d), a -> d of (p, a, d).
+        new = np.concatenate([t_ap, t_pb, u_bp, u_pa])
+        new_slot = np.repeat([2, 1, 2, 1], [k, k, q, q])
+        return (
+            new,
+            np.concatenate([triangles, u]),
+            np.concatenate([owner_t, owner_u]),
+            new,
+            new_slot,
+            np.concatenate([triangles, triangles, u, u]),
+            np.concatenate([slot_ca, slot_bc, slot_db, slot_ad]),
+        )
+
+    def _slot_towards_old(self, triangles, others):
+        return np.argmax(self._old_neighbours[triangles] == others[:, None], axis=1)
+
+    def legalize(self, flagged):
+        """Flip edges until none of ``flagged`` (rows of ``(triangle, slot)``) or the edges that the
+        flips expose violates the Delaunay condition.  Returns the slots whose triangle changed."""
+        changed = []
+        flagged = np.asarray(flagged, dtype=np.int64).reshape(-1, 2)
+        while len(flagged):
+            t, i = flagged[:, 0], flagged[:, 1]
+            u = self._neighbours[t, i]
+            inner = u >= 0
+            t, i, u = t[inner], i[inner], u[inner]
+            # One row per edge: seen from the lower triangle id.
+            j = self._slot_towards(u, t)
+            swap = u < t
+            t, i, u, j = np.where(swap, u, t), np.where(swap, j, i), np.where(swap, t, u), np.where(swap, i, j)
+            key = np.unique(t * 3 + i)
+            t, i = key // 3, key % 3
+            u = self._neighbours[t, i]
+            j = self._slot_towards(u, t)
+            a = self._vertices[t, i]
+            b = self._vertices[t, (i + 1) % 3]
+            c = self._vertices[t, (i + 2) % 3]
+            d = self._vertices[u, (j + 2) % 3]
+            x, y = self._cols, self._rows
+            illegal = in_circle(x[a], y[a], x[b], y[b], x[c], y[c], x[d], y[d]) > 0
+            t, i, u, j = t[illegal], i[illegal], u[illegal], j[illegal]
+            if len(t) == 0:
+                break
+            # Flip a set of edges no two of which share a triangle: each triangle goes to the
+            # first illegal edge that touches it.
+            first = np.full(self._n_triangles, len(t), dtype=np.int64)
+            order = np.arange(len(t))
+            np.minimum.at(first, t, order)
+            np.minimum.at(first, u, order)
+            chosen = (first[t] == order) & (first[u] == order)
+            waiting = np.column_stack([t[~chosen], i[~chosen]])
+            exposed = self._flip(t[chosen], i[chosen], u[chosen], j[chosen])
+            changed.append(t[chosen])
+            changed.append(u[chosen])
+            flagged = np.concatenate([waiting, exposed])
+        return np.unique(np.concatenate(changed)) if changed else np.empty(0, np.int64)
+
+    def _flip(self, t, i, u, j):
+        """Replace ``(a, b, c)`` in ``t`` and ``(b, a, d)`` in ``u`` by ``(a, d, c)`` and ``(d, b, c)``.
+
+        Returns the four outer edges of each flipped quadrilateral as ``(triangle, slot)`` rows.
+        """
+        a = self._vertices[t, i]
+        b = self._vertices[t, (i + 1) % 3]
+        c = self._vertices[t, (i + 2) % 3]
+        d = self._vertices[u, (j + 2) % 3]
+        self._old_neighbours = self._neighbours[: self._n_triangles].copy()
+        self._vertices[t] = np.column_stack([a, d, c])
+        self._vertices[u] = np.column_stack([d, b, c])
+        self._neighbours[t, 1] = u
+        self._neighbours[u, 2] = t
+        k = len(t)
+        rows = np.arange(k)
+        owner_t = np.full((k, 3), -1, dtype=np.int64)
+        owner_u = np.full((k, 3), -1, dtype=np.int64)
+        owner_t[rows, (i + 1) % 3] = u  # b -> c
+        owner_t[rows, (i + 2) % 3] = t  # c -> a
+        owner_u[rows, (j + 1) % 3] = t  # a -> d
+        owner_u[rows, (j + 2) % 3] = u  # d -> b
+        new_slots = (np.concatenate([t, t, u, u]), np.repeat([0, 2, 0, 1], k))
+        new_edges = (np.concatenate([u, t, u, t]), np.concatenate([(j + 1) % 3, (i + 2) % 3, (j + 2) % 3, (i + 1) % 3]))
+        self._rewire(np.concatenate([t, u]), np.concatenate([owner_t, owner_u]), new_slots, new_edges)
+        del self._old_neighbours
+        return np.column_stack(new_slots)

@@ -300,7 +300,13 @@ def greedy_refinement(z, valid, tolerance, max_vertices=0, progress=None, is_can
         valid_flat = valid.ravel()
         next_to_void = (valid & binary_dilation(~valid, structure=np.ones((3, 3), bool))).ravel()
         hole_bonus = next_to_void * (relief + 1.0)
-    triangulation = LatticeTriangulation(*_hull_cells(valid))
+    hull_cols, hull_rows = _hull_cells(valid)
+    if 0 < max_vertices < len(hull_cols):
+        raise ValueError(
+            f"the vertex budget {max_vertices} is below the {len(hull_cols)} corners of the valid "
+            "area's convex hull, which every TIN of it needs; raise the budget or set it to 0"
+        )
+    triangulation = LatticeTriangulation(hull_cols, hull_rows)
     fit = _Fit.empty(0)
     hole_fit = _Fit.empty(0)
     changed = np.arange(len(triangulation.vertices))
@@ -343,7 +349,8 @@ def greedy_refinement(z, valid, tolerance, max_vertices=0, progress=None, is_can
         too_far = ~has_void & (fit.key > threshold)
         over_void = has_void & (hole_fit.key >= 0)
         if progress is not None:
-            progress(100.0 * fit.n_valid[~too_far & ~over_void].sum() / n_valid_total)
+            # Centres on shared edges count twice: cap the estimate.
+            progress(min(100.0, 100.0 * fit.n_valid[~too_far & ~over_void].sum() / n_valid_total))
         # Insert only where a triangle is worse than its neighbours: the same feature often spoils
         # adjacent triangles, and one vertex resolves it, as in one-at-a-time greedy insertion.
         score = np.append(np.where(too_far, fit.key, -1.0), -1.0)

@@ -127,8 +127,8 @@ def simplify_grid(grid, tolerance, max_vertices=0, geographic=False, progress=No
     Raises
     ------
     ValueError
-        For a tolerance that is not a positive finite number, a negative or too small budget, or
-        valid cells that are collinear.
+        For a tolerance that is not a positive finite number, a negative budget or one below the
+        corners of the valid area's convex hull, or valid cells that are collinear.
     RuntimeError
         If the independent evaluator finds a sample farther than ε from a TIN that the
         refinement reported as converged (a bug: nothing is returned).
@@ -137,8 +137,8 @@ def simplify_grid(grid, tolerance, max_vertices=0, geographic=False, progress=No
     if not math.isfinite(tolerance) or tolerance <= 0:
         raise ValueError(f"the tolerance ε must be a positive number of z units, got {tolerance!r}")
     max_vertices = int(max_vertices)
-    if max_vertices < 0 or 0 < max_vertices < 3:
-        raise ValueError(f"the vertex budget is 0 (none) or at least 3 vertices, got {max_vertices}")
+    if max_vertices < 0:
+        raise ValueError(f"the vertex budget is 0 (none) or a positive number of vertices, got {max_vertices}")
     check_memory(*grid.shape)
 
     refinement = greedy_refinement(

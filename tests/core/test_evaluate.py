@@ -1,0 +1,47 @@
+import numpy as np
+import pytest
+
+from dem_simplifier.core.evaluate import evaluate_tin
+
+
+def test_a_tin_through_a_plane_fits_it_exactly():
+    rows, cols = np.mgrid[0:9, 0:13]
+    z = 2.0 * cols - 0.5 * rows + 3
+    valid = np.ones(z.shape, bool)
+    vc, vr = np.array([0, 12, 12, 0]), np.array([0, 0, 8, 8])
+    result = evaluate_tin(z, valid, vc, vr, z[vr, vc], np.array([[0, 1, 2], [0, 2, 3]]))
+    assert result.max_error == pytest.approx(0.0, abs=1e-12)
+    assert result.n_uncovered == 0 and result.n_nodata_inside == 0
+    # The diagonal's 5 centres lie on both triangles.
+    assert result.triangle_n_samples.sum() == z.size + 5
+
+
+def test_errors_match_a_brute_force_evaluation():
+    rng = np.random.default_rng(5)
+    z = rng.normal(size=(7, 9))
+    valid = np.ones(z.shape, bool)
+    vc, vr = np.array([0, 8, 8, 0, 4]), np.array([0, 0, 6, 6, 3])
+    triangles = np.array([[0, 1, 4], [1, 2, 4], [2, 3, 4], [3, 0, 4]])
+    result = evaluate_tin(z, valid, vc, vr, z[vr, vc], triangles)
+    expected = np.zeros(len(triangles))
+    for t, tri in enumerate(triangles):
+        p = np.column_stack([vc[tri], vr[tri]]).astype(float)
+        m = np.array([[p[1, 0] - p[0, 0], p[2, 0] - p[0, 0]], [p[1, 1] - p[0, 1], p[2, 1] - p[0, 1]]])
+        for r in range(7):
+            for c in range(9):
+                w1, w2 = np.linalg.solve(m, [c - p[0, 0], r - p[0, 1]])
+                if min(w1, w2, 1 - w1 - w2) >= -1e-12:
+                    surface = z[vr[tri], vc[tri]] @ [1 - w1 - w2, w1, w2]
+                    expected[t] = max(expected[t], abs(surface - z[r, c]))
+    np.testing.assert_allclose(result.triangle_max_error, expected, atol=1e-12)
+    assert result.max_error == pytest.approx(expected.max())
+
+
+def test_uncovered_samples_and_nodata_inside_are_counted():
+    z = np.zeros((5, 5))
+    valid = np.ones(z.shape, bool)
+    valid[1, 1] = False
+    # One triangle over the lower-left half: the upper-right cells stay uncovered.
+    result = evaluate_tin(z, valid, np.array([0, 4, 0]), np.array([0, 4, 4]), np.zeros(3), np.array([[0, 1, 2]]))
+    assert result.n_nodata_inside == 1
+    assert result.n_uncovered == 10

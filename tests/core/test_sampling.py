@@ -1,0 +1,110 @@
+import numpy as np
+import pytest
+from conftest import GEOTRANSFORM, SHARED_DEMS
+from osgeo import gdal
+
+from dem_simplifier.core.sampling import (
+    cell_centres,
+    check_memory,
+    estimate_memory_bytes,
+    grid_from_array,
+    read_dem,
+    sample_points,
+)
+
+
+def test_nodata_and_nan_cells_are_invalid():
+    band = np.array([[1.0, -9999.0, 3.0], [np.nan, 5.0, 6.0]])
+    grid = grid_from_array(band, GEOTRANSFORM, nodata=-9999.0)
+    assert grid.valid.tolist() == [[True, False, True], [False, True, True]]
+    assert grid.z[grid.valid].tolist() == [1.0, 3.0, 5.0, 6.0]
+
+
+def test_input_array_is_not_modified_and_grid_is_read_only():
+    band = np.array([[1.0, -9999.0], [np.nan, 4.0]])
+    before = band.copy()
+    grid = grid_from_array(band, GEOTRANSFORM, nodata=-9999.0)
+    np.testing.assert_array_equal(band, before)
+    with pytest.raises(ValueError):
+        grid.z[0, 0] = 0.0
+
+
+def test_integer_band_nodata_is_compared_in_the_band_type():
+    band = np.array([[-32768, 10], [20, 30]], dtype=np.int16)
+    grid = grid_from_array(band, GEOTRANSFORM, nodata=-32768.0)
+    assert grid.valid.sum() == 3 and grid.z.dtype == np.float64
+
+
+@pytest.mark.parametrize(
+    "geotransform, message",
+    [
+        ((0.0, 1.0, 0.5, 0.0, 0.0, -1.0), "rotated or sheared"),
+        ((0.0, 1.0, 0.0, 0.0, 0.2, -1.0), "rotated or sheared"),
+        ((0.0, 0.0, 0.0, 0.0, 0.0, -1.0), "pixel size is zero"),
+        ((0.0, 1.0, 0.0), "6 finite numbers"),
+    ],
+)
+def test_unusable_geotransforms_are_refused(geotransform, message):
+    with pytest.raises(ValueError, match=message):
+        grid_from_array(np.ones((2, 2)), geotransform)
+
+
+@pytest.mark.parametrize("band", [np.full((3, 3), -9999.0), np.full((2, 2), np.nan)])
+def test_raster_without_valid_cells_is_refused(band):
+    with pytest.raises(ValueError, match="no valid cell"):
+        grid_from_array(band, GEOTRANSFORM, nodata=-9999.0)
+
+
+@pytest.mark.parametrize("band", [np.ones(4), np.ones((0, 3)), np.ones((2, 2, 2))])
+def test_band_must_be_a_non_empty_matrix(band):
+    with pytest.raises(ValueError, match="non-empty 2-D"):
+        grid_from_array(band, GEOTRANSFORM)
+
+
+def test_cell_centres_follow_non_square_geotransform():
+    x, y = cell_centres(GEOTRANSFORM, np.array([0, 2]), np.array([0, 3]))
+    np.testing.assert_allclose(x, [500_015.0, 500_105.0])
+    np.testing.assert_allclose(y, [4_199_990.0, 4_199_950.0])
+
+
+def test_sample_points_lists_valid_cells_row_major_with_stride():
+    band = np.arange(20.0).reshape(4, 5)
+    band[0, 2] = -9999.0
+    grid = grid_from_array(band, GEOTRANSFORM, nodata=-9999.0)
+    every = sample_points(grid)
+    assert len(every.z) == 19 and every.row.tolist() == sorted(every.row.tolist())
+    np.testing.assert_array_equal(every.z, band[every.row, every.col])
+    strided = sample_points(grid, stride=2)
+    assert list(zip(strided.row.tolist(), strided.col.tolist())) == [(0, 0), (0, 4), (2, 0), (2, 2), (2, 4)]
+    with pytest.raises(ValueError, match="stride"):
+        sample_points(grid, stride=0)
+
+
+def test_read_dem_respects_band_and_nodata(tmp_path):
+    path = tmp_path / "two_bands.tif"
+    dataset = gdal.GetDriverByName("GTiff").Create(str(path), 3, 2, 2, gdal.GDT_Float32)
+    dataset.SetGeoTransform(GEOTRANSFORM)
+    for index, value in ((1, 10.0), (2, 20.0)):
+        band = dataset.GetRasterBand(index)
+        band.WriteArray(np.array([[value, value, -1.0], [value, value, value]], dtype=np.float32))
+        band.SetNoDataValue(-1.0)
+    dataset = None
+    grid = read_dem(path, band=2)
+    assert grid.valid.sum() == 5 and set(grid.z[grid.valid]) == {20.0}
+    assert grid.geotransform == GEOTRANSFORM
+    with pytest.raises(ValueError, match="band 3 does not exist"):
+        read_dem(path, band=3)
+
+
+@pytest.mark.skipif(not SHARED_DEMS.is_dir(), reason="../shared/data/dems is not beside the checkout")
+def test_read_dem_masks_the_voids_of_a_real_dem():
+    grid = read_dem(SHARED_DEMS / "rterra_elev_luxembourg.tif")
+    assert grid.shape == (90, 95)
+    assert np.count_nonzero(~grid.valid) == 3942
+
+
+def test_memory_check_refuses_rasters_that_cannot_fit():
+    assert estimate_memory_bytes(1000, 1000) < estimate_memory_bytes(2000, 1000)
+    check_memory(100, 100)
+    with pytest.raises(ValueError, match="clip it to a smaller extent or resample it"):
+        check_memory(10**6, 10**6)

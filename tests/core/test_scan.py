@@ -1,0 +1,40 @@
+import numpy as np
+import pytest
+
+from dem_simplifier.core.scan import doubled_areas, row_spans
+
+
+def brute_force_cells(x, y):
+    """Lattice points inside or on a triangle, by exact orientation tests over its bounding box."""
+    cells = set()
+    sign = np.sign((x[1] - x[0]) * (y[2] - y[0]) - (x[2] - x[0]) * (y[1] - y[0]))
+    for row in range(min(y), max(y) + 1):
+        for col in range(min(x), max(x) + 1):
+            if all(
+                sign * ((x[j] - x[i]) * (row - y[i]) - (y[j] - y[i]) * (col - x[i])) >= 0
+                for i, j in ((0, 1), (1, 2), (2, 0))
+            ):
+                cells.add((row, col))
+    return cells
+
+
+@pytest.mark.parametrize("seed", range(3))
+def test_row_spans_cover_exactly_the_lattice_points_of_each_triangle(seed):
+    rng = np.random.default_rng(seed)
+    cols = rng.integers(0, 30, 90)
+    rows = rng.integers(0, 30, 90)
+    triangles = np.arange(90).reshape(30, 3)
+    # Axis-aligned and sliver triangles have many points exactly on edges.
+    cols[:3], rows[:3] = [0, 20, 0], [0, 0, 20]
+    cols[3:6], rows[3:6] = [0, 29, 15], [5, 6, 6]
+    triangles = triangles[doubled_areas(cols, rows, triangles) != 0]
+    triangle, row, lo, hi = row_spans(cols, rows, triangles)
+    assert (np.diff(triangle) >= 0).all() and (hi >= lo).all()
+    for t, (a, b, c) in enumerate(triangles):
+        mine = {(r, col) for r, l, h in zip(row[triangle == t], lo[triangle == t], hi[triangle == t]) for col in range(l, h + 1)}
+        assert mine == brute_force_cells(cols[[a, b, c]], rows[[a, b, c]])
+
+
+def test_doubled_area_sign_follows_orientation():
+    cols, rows = np.array([0, 4, 0]), np.array([0, 0, 3])
+    assert doubled_areas(cols, rows, np.array([[0, 1, 2], [0, 2, 1]])).tolist() == [12, -12]

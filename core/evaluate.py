@@ -134,11 +134,14 @@ def _row_crossings(tx, ty, th, shape):
     triangle = np.repeat(np.arange(len(tx)), heights)
     row = np.repeat(top - (np.cumsum(heights) - heights), heights) + np.arange(triangle.size)
     long_edge = xa[triangle] + step_ac[triangle] * (row - ya[triangle])
-    upper = row < yb[triangle]
+    # A row within the slack of b passes through b: this keeps nearly flat edges from rounding
+    # noise in the vertex positions.
+    above = row < yb[triangle] - EDGE_SLACK
+    below = row > yb[triangle] + EDGE_SLACK
     short_edge = np.where(
-        upper,
+        above,
         xa[triangle] + step_ab[triangle] * (row - ya[triangle]),
-        xb[triangle] + step_bc[triangle] * (row - yb[triangle]),
+        np.where(below, xb[triangle] + step_bc[triangle] * (row - yb[triangle]), xb[triangle]),
     )
     first = np.maximum(np.ceil(np.minimum(long_edge, short_edge) - EDGE_SLACK), 0).astype(np.int64)
     last = np.minimum(np.floor(np.maximum(long_edge, short_edge) + EDGE_SLACK), shape[1] - 1).astype(np.int64)

@@ -293,92 +293,124 @@ def greedy_refinement(z, valid, tolerance, max_vertices=0, progress=None, is_can
             f"near {largest:g}; use a larger tolerance"
         )
 
-    is_vertex = np.zeros(z.size, dtype=bool)
-    if valid.all():
-        valid_flat = hole_bonus = None
-    else:
-        valid_flat = valid.ravel()
-        next_to_void = (valid & binary_dilation(~valid, structure=np.ones((3, 3), bool))).ravel()
-        hole_bonus = next_to_void * (relief + 1.0)
     hull_cols, hull_rows = _hull_cells(valid)
     if 0 < max_vertices < len(hull_cols):
         raise ValueError(
             f"the vertex budget {max_vertices} is below the {len(hull_cols)} corners of the valid "
             "area's convex hull, which every TIN of it needs; raise the budget or set it to 0"
         )
-    triangulation = LatticeTriangulation(hull_cols, hull_rows)
-    fit = _Fit.empty(0)
-    hole_fit = _Fit.empty(0)
-    changed = np.arange(len(triangulation.vertices))
-    exact = np.zeros(0, dtype=bool)
+    state = _Refiner(z, valid, threshold, relief, LatticeTriangulation(hull_cols, hull_rows), is_cancelled)
     n_valid_total = max(int(np.count_nonzero(valid)), 1)
+    changed = np.arange(len(state.triangulation.vertices))
     while True:
         if is_cancelled is not None and is_cancelled():
             raise Cancelled()
-        cols, rows = triangulation.cols, triangulation.rows
-        is_vertex[rows * ncols + cols] = True
-        vertex_z = z_flat[rows * ncols + cols]
-        triangles = triangulation.vertices
-        fit = fit.grown(len(triangles))
-        exact = _grown(exact, len(triangles))
-        exact[changed] = True
-        # Large triangles are first scanned on a sparse lattice: a sparse sample farther than ε
-        # already proves the triangle must be split, at a fraction of the cost of a full scan.
-        stride = _coarse_strides(doubled_areas(cols, rows, triangles[changed]))
-        for step in np.unique(stride[stride > 1]):
-            large = changed[stride == step]
-            coarse = _scan(z, valid_flat, cols, rows, vertex_z, triangles[large], None, is_cancelled, int(step))
-            proven = (coarse.key > threshold) & (coarse.n_valid == coarse.n_cells)
-            fit.put(large[proven], coarse.take(proven))
-            exact[large[proven]] = False
-        fine = changed[exact[changed]]
-        fit.put(fine, _scan(z, valid_flat, cols, rows, vertex_z, triangles[fine], is_cancelled=is_cancelled))
-        has_void = fit.n_valid < fit.n_cells
-        # For triangles over voids, the preferred insertion is a non-vertex valid cell next to a
-        # void.  A cached choice that has become a vertex since is chosen again.
-        hole_fit = hole_fit.grown(len(triangles))
-        hole_fit.key[changed] = -1.0
-        stale = np.zeros(len(triangles), dtype=bool)
-        stale[changed] = True
-        stale &= has_void
-        stale |= has_void & (hole_fit.key >= 0) & is_vertex[hole_fit.cell]
-        if stale.any():
-            preference = (~is_vertex, hole_bonus)
-            hole_fit.put(stale, _scan(z, valid_flat, cols, rows, vertex_z, triangles[stale], preference, is_cancelled))
-
-        too_far = ~has_void & (fit.key > threshold)
-        over_void = has_void & (hole_fit.key >= 0)
+        state.refit(changed)
+        too_far, over_void = state.verdicts()
         if progress is not None:
             # Centres on shared edges count twice: cap the estimate.
-            progress(min(100.0, 100.0 * fit.n_valid[~too_far & ~over_void].sum() / n_valid_total))
-        # Insert only where a triangle is worse than its neighbours: the same feature often spoils
-        # adjacent triangles, and one vertex resolves it, as in one-at-a-time greedy insertion.
-        score = np.append(np.where(too_far, fit.key, -1.0), -1.0)
-        local_worst = too_far & (score[:-1] >= score[triangulation.neighbours].max(axis=1))
-        # Far above ε a triangle is split whatever its neighbours do; splitting it now saves rounds.
-        local_worst |= fit.key > SURE_SPLIT_FACTOR * threshold
-        # Voids first (they decide the domain), then the worst fits.
-        slots = np.concatenate([np.flatnonzero(over_void), np.flatnonzero(local_worst)])
-        cells = np.concatenate([hole_fit.cell[over_void], fit.cell[local_worst]])
-        priority = np.concatenate([hole_fit.key[over_void] + 2 * relief + 2, fit.key[local_worst]])
-        order = np.argsort(-priority, kind="stable")
-        slots, cells = slots[order], cells[order]
-        _, first = np.unique(cells, return_index=True)
-        first.sort()
-        slots, cells = slots[first], cells[first]
+            progress(min(100.0, 100.0 * state.fit.n_valid[~too_far & ~over_void].sum() / n_valid_total))
+        slots, cells = state.insertions(too_far, over_void)
         if cells.size == 0:
             converged = not too_far.any()
             break
         if max_vertices:
-            room = max_vertices - len(cols)
+            room = max_vertices - len(state.triangulation.cols)
             if room <= 0:
                 converged = False
                 break
             slots, cells = slots[:room], cells[:room]
-        _, changed = triangulation.insert(slots, cells % ncols, cells // ncols)
+        _, changed = state.triangulation.insert(slots, cells % state.ncols, cells // state.ncols)
+    return Refinement(
+        cols=state.triangulation.cols, rows=state.triangulation.rows, triangles=state.accepted(), converged=converged
+    )
 
-    # A budget stop can leave triangles that were only scanned sparsely.
-    rough = np.flatnonzero(~exact)
-    fit.put(rough, _scan(z, valid_flat, cols, rows, vertex_z, triangles[rough], is_cancelled=is_cancelled))
-    keep = fit.n_valid == fit.n_cells
-    return Refinement(cols=cols, rows=rows, triangles=triangles[keep], converged=converged)
+
+class _Refiner:
+    """The state of a greedy refinement: the triangulation and the cached scan of each triangle."""
+
+    def __init__(self, z, valid, threshold, relief, triangulation, is_cancelled):
+        self.z, self.ncols, self.threshold, self.relief = z, z.shape[1], threshold, relief
+        self.triangulation = triangulation
+        self.is_cancelled = is_cancelled
+        self.is_vertex = np.zeros(z.size, dtype=bool)
+        if valid.all():
+            self.valid_flat = self.void_bonus = None
+        else:
+            self.valid_flat = valid.ravel()
+            next_to_void = valid & binary_dilation(~valid, structure=np.ones((3, 3), bool))
+            self.void_bonus = next_to_void.ravel() * (relief + 1.0)
+        self.fit = _Fit.empty(0)  # distance to the plane, for every triangle
+        self.void_fit = _Fit.empty(0)  # preferred insertion, for triangles over voids
+        self.exact = np.zeros(0, dtype=bool)  # False where ``fit`` comes from a sparse scan
+
+    def _scan(self, triangles, preference=None, stride=1):
+        tri = self.triangulation
+        cells = tri.rows * self.ncols + tri.cols
+        return _scan(
+            self.z, self.valid_flat, tri.cols, tri.rows, self.z.ravel()[cells], tri.vertices[triangles],
+            preference, self.is_cancelled, stride,
+        )
+
+    def refit(self, changed):
+        """Scan the triangles in slots ``changed`` again, and refresh the void preferences."""
+        tri = self.triangulation
+        self.is_vertex[tri.rows * self.ncols + tri.cols] = True
+        m = len(tri.vertices)
+        self.fit = self.fit.grown(m)
+        self.void_fit = self.void_fit.grown(m)
+        self.exact = _grown(self.exact, m)
+        self.exact[changed] = True
+        # Large triangles are first scanned on a sparse lattice: a sparse sample farther than ε
+        # already proves the triangle must be split, at a fraction of the cost of a full scan.
+        stride = _coarse_strides(doubled_areas(tri.cols, tri.rows, tri.vertices[changed]))
+        for step in np.unique(stride[stride > 1]):
+            large = changed[stride == step]
+            coarse = self._scan(large, stride=int(step))
+            proven = (coarse.key > self.threshold) & (coarse.n_valid == coarse.n_cells)
+            self.fit.put(large[proven], coarse.take(proven))
+            self.exact[large[proven]] = False
+        fine = changed[self.exact[changed]]
+        self.fit.put(fine, self._scan(fine))
+        # Over a void the preferred insertion is a valid non-vertex cell next to the void; a
+        # cached choice that has become a vertex since is chosen again.
+        has_void = self.fit.n_valid < self.fit.n_cells
+        self.void_fit.key[changed] = -1.0
+        stale = np.zeros(m, dtype=bool)
+        stale[changed] = True
+        stale |= (self.void_fit.key >= 0) & self.is_vertex[self.void_fit.cell]
+        stale = np.flatnonzero(stale & has_void)
+        if stale.size:
+            self.void_fit.put(stale, self._scan(stale, preference=(~self.is_vertex, self.void_bonus)))
+
+    def verdicts(self):
+        """Triangles free of voids that are farther than ε, and triangles over voids that still
+        hold a valid cell that is not a vertex."""
+        has_void = self.fit.n_valid < self.fit.n_cells
+        return ~has_void & (self.fit.key > self.threshold), has_void & (self.void_fit.key >= 0)
+
+    def insertions(self, too_far, over_void):
+        """The cells to insert this round and their triangles, most urgent first."""
+        # Insert only where a triangle is worse than its neighbours: the same feature often spoils
+        # adjacent triangles, and one vertex resolves it, as in one-at-a-time greedy insertion.
+        # Far above ε a triangle is split whatever its neighbours do; splitting it now saves rounds.
+        score = np.append(np.where(too_far, self.fit.key, -1.0), -1.0)
+        local_worst = too_far & (score[:-1] >= score[self.triangulation.neighbours].max(axis=1))
+        local_worst |= too_far & (self.fit.key > SURE_SPLIT_FACTOR * self.threshold)
+        # Voids first (they decide the domain), then the worst fits.
+        slots = np.concatenate([np.flatnonzero(over_void), np.flatnonzero(local_worst)])
+        cells = np.concatenate([self.void_fit.cell[over_void], self.fit.cell[local_worst]])
+        priority = np.concatenate([self.void_fit.key[over_void] + 2 * self.relief + 2, self.fit.key[local_worst]])
+        order = np.argsort(-priority, kind="stable")
+        slots, cells = slots[order], cells[order]
+        # A cell on an edge can be the worst of both triangles: insert it once.
+        _, first = np.unique(cells, return_index=True)
+        first.sort()
+        return slots[first], cells[first]
+
+    def accepted(self):
+        """The triangles free of nodata cell centres, after scanning any left sparse in full."""
+        rough = np.flatnonzero(~self.exact)
+        self.fit.put(rough, self._scan(rough))
+        self.exact[rough] = True
+        return self.triangulation.vertices[self.fit.n_valid == self.fit.n_cells]

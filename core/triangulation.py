@@ -17,6 +17,7 @@ import numpy as np
 
 # In-circle determinants are exact in int64 while coordinate differences stay below this.
 _EXACT_INT64_SPAN = 25_000
+_NO_CLAIM = np.iinfo(np.int64).max
 
 
 def orientation(ax, ay, bx, by, cx, cy):
@@ -74,6 +75,10 @@ class LatticeTriangulation:
         self._neighbours[1:, 0] = np.arange(m - 1)
         self._neighbours[:-1, 2] = np.arange(1, m)
         self._n_triangles = m
+        # Scratch, all -1 / _NO_CLAIM between operations: the position of each replaced triangle
+        # in the saved copy of its neighbours, and the first claim on each triangle.
+        self._position = np.full(m, -1, dtype=np.int64)
+        self._claim = np.full(m, _NO_CLAIM, dtype=np.int64)
         if np.any(self._areas(np.arange(m)) <= 0):
             raise ValueError("the initial polygon must be strictly convex and counter-clockwise")
         self.legalize(np.column_stack([np.arange(1, m), np.zeros(m - 1, np.int64)]))
@@ -109,6 +114,29 @@ class LatticeTriangulation:
             size = max(n_triangles, 2 * len(self._vertices))
             self._vertices = np.resize(self._vertices, (size, 3))
             self._neighbours = np.resize(self._neighbours, (size, 3))
+            grow = size - len(self._position)
+            self._position = np.concatenate([self._position, np.full(grow, -1, dtype=np.int64)])
+            self._claim = np.concatenate([self._claim, np.full(grow, _NO_CLAIM, dtype=np.int64)])
+
+    def _first_claims(self, claims, claimants):
+        """Whether each claim ``claimants[i]`` on triangle ``claims[i]`` is the lowest one on it."""
+        np.minimum.at(self._claim, claims, claimants)
+        won = self._claim[claims] == claimants
+        self._claim[claims] = _NO_CLAIM
+        return won
+
+    def _save(self, old):
+        """Keep the neighbours of triangles ``old`` as they are before replacing them."""
+        self._saved = self._neighbours[old].copy()
+        self._position[old] = np.arange(len(old))
+
+    def _saved_neighbours(self, triangles):
+        """Neighbour rows of ``triangles`` as they were at the last :meth:`_save`."""
+        position = self._position[triangles]
+        rows = self._neighbours[triangles]
+        replaced = position >= 0
+        rows[replaced] = self._saved[position[replaced]]
+        return rows
 
     def _slot_towards(self, triangles, others):
         """Edge slot of each of ``triangles`` whose neighbour is the matching one of ``others``."""
@@ -117,16 +145,15 @@ class LatticeTriangulation:
     def _rewire(self, old, owner, new_slots, new_edges):
         """Point triangles outside a replaced group at the triangles that now own their edges.
 
-        ``old`` holds replaced slot ids (before replacement their neighbours were read into
-        ``new_edges``); ``owner[k, s]`` is the new triangle that owns old edge ``s`` of ``old[k]``
+        ``old`` holds the replaced slot ids, in the order they were passed to :meth:`_save`;
+        ``owner[k, s]`` is the new triangle that owns old edge ``s`` of ``old[k]``
         (-1 if that edge vanished).  ``new_slots, new_edges`` list, for each new triangle edge that
         faces outwards, ``(triangle, slot)`` and the pair ``(old triangle, old slot)`` it inherits.
         """
-        owner_of = np.full(self._n_triangles, -1, dtype=np.int64)
-        owner_of[old] = np.arange(len(old))
+        owner_of = self._position
         new_t, new_s = new_slots
         old_t, old_s = new_edges
-        outside = self._old_neighbours[old_t, old_s]
+        outside = self._saved[owner_of[old_t], old_s]
         resolved = np.full(len(new_t), -1, dtype=np.int64)
         has = outside >= 0
         back = np.zeros(len(new_t), dtype=np.int64)
@@ -137,6 +164,8 @@ class LatticeTriangulation:
         resolved[kept] = outside[kept]
         self._neighbours[new_t, new_s] = resolved
         self._neighbours[outside[kept], back[kept]] = new_t[kept]
+        owner_of[old] = -1
+        del self._saved
 
     def locate_on_edge(self, triangles, cols, rows):
         """For points inside or on ``triangles``: the slot of the edge each lies on, or -1."""
@@ -176,11 +205,9 @@ class LatticeTriangulation:
         across = np.where(edge >= 0, self._neighbours[triangles, np.maximum(edge, 0)], -1)
         # Each point claims its triangle, and the one across its edge; the first claim wins.
         claims = np.concatenate([triangles, across[across >= 0]])
-        claimant = np.concatenate([np.arange(len(triangles)), np.flatnonzero(across >= 0)])
-        first = np.full(self._n_triangles, len(triangles), dtype=np.int64)
-        np.minimum.at(first, claims, claimant)
-        inserted = first[triangles] == np.arange(len(triangles))
-        inserted[across >= 0] &= first[across[across >= 0]] == np.flatnonzero(across >= 0)
+        claimants = np.concatenate([np.arange(len(triangles)), np.flatnonzero(across >= 0)])
+        inserted = np.ones(len(triangles), dtype=bool)
+        inserted[claimants[~self._first_claims(claims, claimants)]] = False
 
         triangles, cols, rows = triangles[inserted], cols[inserted], rows[inserted]
         edge, across = edge[inserted], across[inserted]
@@ -191,18 +218,16 @@ class LatticeTriangulation:
         self._rows[first_vertex : first_vertex + k] = rows
         self._n_vertices += k
         point = np.arange(first_vertex, first_vertex + k)
-        self._old_neighbours = self._neighbours[: self._n_triangles].copy()
-
         inside = edge < 0
+        self._save(np.concatenate([triangles[inside], triangles[~inside], across[~inside & (across >= 0)]]))
         parts = [
             self._split_inside(triangles[inside], point[inside]),
             self._split_edge(triangles[~inside], edge[~inside], across[~inside], point[~inside]),
         ]
         changed, old, owner, slot_t, slot_s, edge_t, edge_s = (np.concatenate(p) for p in zip(*parts))
         self._rewire(old, owner, (slot_t, slot_s), (edge_t, edge_s))
-        del self._old_neighbours
-        flagged = np.column_stack([np.repeat(changed, 3), np.tile(np.arange(3), len(changed))])
-        return inserted, np.union1d(changed, self.legalize(flagged))
+        # Edges at a new point are Delaunay; only the outer edges of the splits need checking.
+        return inserted, np.union1d(changed, self.legalize(np.column_stack([slot_t, slot_s])))
 
     def _append(self, count):
         start = self._n_triangles
@@ -280,7 +305,8 @@ class LatticeTriangulation:
         )
 
     def _slot_towards_old(self, triangles, others):
-        return np.argmax(self._old_neighbours[triangles] == others[:, None], axis=1)
+        """Like :meth:`_slot_towards`, on the neighbours as they were at the last :meth:`_save`."""
+        return np.argmax(self._saved_neighbours(triangles) == others[:, None], axis=1)
 
     def legalize(self, flagged):
         """Flip edges until none of ``flagged`` (rows of ``(triangle, slot)``) or the edges that the
@@ -291,14 +317,9 @@ class LatticeTriangulation:
             t, i = flagged[:, 0], flagged[:, 1]
             u = self._neighbours[t, i]
             inner = u >= 0
+            # An edge flagged twice is flipped once: the second claim on its triangles loses, and
+            # by the next pass the slot holds a new edge, which is checked afresh.
             t, i, u = t[inner], i[inner], u[inner]
-            # One row per edge: seen from the lower triangle id.
-            j = self._slot_towards(u, t)
-            swap = u < t
-            t, i, u, j = np.where(swap, u, t), np.where(swap, j, i), np.where(swap, t, u), np.where(swap, i, j)
-            key = np.unique(t * 3 + i)
-            t, i = key // 3, key % 3
-            u = self._neighbours[t, i]
             j = self._slot_towards(u, t)
             a = self._vertices[t, i]
             b = self._vertices[t, (i + 1) % 3]
@@ -311,11 +332,10 @@ class LatticeTriangulation:
                 break
             # Flip a set of edges no two of which share a triangle: each triangle goes to the
             # first illegal edge that touches it.
-            first = np.full(self._n_triangles, len(t), dtype=np.int64)
             order = np.arange(len(t))
-            np.minimum.at(first, t, order)
-            np.minimum.at(first, u, order)
-            chosen = (first[t] == order) & (first[u] == order)
+            claimants = np.concatenate([order, order])
+            chosen = np.ones(len(t), dtype=bool)
+            chosen[claimants[~self._first_claims(np.concatenate([t, u]), claimants)]] = False
             waiting = np.column_stack([t[~chosen], i[~chosen]])
             exposed = self._flip(t[chosen], i[chosen], u[chosen], j[chosen])
             changed.append(t[chosen])
@@ -332,7 +352,7 @@ class LatticeTriangulation:
         b = self._vertices[t, (i + 1) % 3]
         c = self._vertices[t, (i + 2) % 3]
         d = self._vertices[u, (j + 2) % 3]
-        self._old_neighbours = self._neighbours[: self._n_triangles].copy()
+        self._save(np.concatenate([t, u]))
         self._vertices[t] = np.column_stack([a, d, c])
         self._vertices[u] = np.column_stack([d, b, c])
         self._neighbours[t, 1] = u
@@ -348,5 +368,4 @@ class LatticeTriangulation:
         new_slots = (np.concatenate([t, t, u, u]), np.repeat([0, 2, 0, 1], k))
         new_edges = (np.concatenate([u, t, u, t]), np.concatenate([(j + 1) % 3, (i + 2) % 3, (j + 2) % 3, (i + 1) % 3]))
         self._rewire(np.concatenate([t, u]), np.concatenate([owner_t, owner_u]), new_slots, new_edges)
-        del self._old_neighbours
         return np.column_stack(new_slots)

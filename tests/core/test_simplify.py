@@ -23,7 +23,6 @@ def assert_within(grid, tin, tolerance):
     # Vertices are cell centres: their grid positions are whole numbers, up to rounding.
     np.testing.assert_allclose(cols, np.rint(cols), atol=1e-6)
     np.testing.assert_allclose(rows, np.rint(rows), atol=1e-6)
-    cols, rows = np.rint(cols), np.rint(rows)
     result = evaluate_tin(grid.z, grid.valid, cols, rows, tin.vertices[:, 2], tin.triangles)
     assert result.max_error <= tolerance
     assert result.n_uncovered == 0

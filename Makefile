@@ -1,0 +1,129 @@
+SHELL := bash
+.SHELLFLAGS := -euo pipefail -c
+.DEFAULT_GOAL := help
+
+# Local overrides of the variables below, e.g. `DEMO_TOLERANCE = 5` (not committed).
+-include .localconfig.mk
+
+#
+# Configure
+#
+
+PLUGIN_NAME = dem_simplifier
+VERSION := $(shell sed -n 's/^version=//p' metadata.txt)
+
+# Debian 12 is the reference platform: QGIS's Python is the system one, and its qgis_process
+# wrapper is broken, so the real binary is called.
+SYSTEM_PYTHON ?= /usr/bin/python3
+QGIS_PROCESS ?= qgis_process.bin
+VENV ?= .venv
+PYTHON ?= $(VENV)/bin/python
+SUDO ?= $(if $(filter 0,$(shell id -u)),,sudo)
+
+APT_PACKAGES ?= qgis python3-qgis qgis-providers gdal-bin python3-gdal python3-scipy python3-numpy \
+	python3-pytest python3-venv python3-pip
+# The Debian packages are installed when the system Python cannot import one of these modules.
+SYSTEM_MODULES ?= qgis.core,osgeo.gdal,numpy,scipy,pytest,ensurepip
+# pip-only tools of the venv, as package:module pairs.
+TEST_PIP_PACKAGES ?= pytest-qgis:pytest_qgis
+BENCH_PIP_PACKAGES ?= pydelatin:pydelatin pymartini:pymartini
+
+BUILD_DIR ?= build
+DIST_DIR ?= dist
+PYTEST_ARGS ?= -q
+
+DEMO_DEM ?= resources/sample_dem/landlab_srtm_frontrange_CO.tif
+DEMO_TOLERANCE ?= 10
+DEMO_OUTPUT ?= $(BUILD_DIR)/demo_tin.gpkg
+
+export QT_QPA_PLATFORM ?= offscreen
+
+.PHONY: help deps bench-deps demo test package bench clean
+
+help:
+	@echo "make deps       install what is missing: Debian packages, $(VENV) and its test tools"
+	@echo "make demo       simplify $(DEMO_DEM) with qgis_process, ε = $(DEMO_TOLERANCE)"
+	@echo "make test       run the whole test suite"
+	@echo "make package    build $(PACKAGE_ZIP) for the QGIS plugin repository"
+	@echo "make bench      compare with pydelatin and pymartini on the benchmark DEMs"
+
+#
+# Set-up: each step runs only when what it provides is missing
+#
+
+# pip_install(package:module ...): pip-install each package whose module the venv cannot import.
+define pip_install
+@for spec in $(1); do \
+		$(PYTHON) -c "import $${spec#*:}" 2>/dev/null || $(PYTHON) -m pip install --quiet "$${spec%%:*}"; \
+	done
+endef
+
+deps:
+	@if ! $(SYSTEM_PYTHON) -c 'import $(SYSTEM_MODULES)' 2>/dev/null || ! command -v $(QGIS_PROCESS) >/dev/null; then \
+		echo "Installing Debian packages: $(APT_PACKAGES)"; \
+		$(SUDO) apt-get update; \
+		$(SUDO) env DEBIAN_FRONTEND=noninteractive apt-get install -y --no-install-recommends $(APT_PACKAGES); \
+	fi
+	@[ -x $(PYTHON) ] || $(SYSTEM_PYTHON) -m venv --system-site-packages $(VENV)
+	$(call pip_install,$(TEST_PIP_PACKAGES))
+
+bench-deps: deps
+	$(call pip_install,$(BENCH_PIP_PACKAGES))
+
+#
+# Demo: the checkout as plugin $(PLUGIN_NAME) in a throwaway QGIS profile, run headless
+#
+
+demo: deps
+	@profile=$$(mktemp -d); trap 'rm -rf "$$profile"' EXIT; \
+	mkdir -p "$$profile/plugins" $(BUILD_DIR); \
+	ln -s "$(CURDIR)" "$$profile/plugins/$(PLUGIN_NAME)"; \
+	export QGIS_CUSTOM_CONFIG_PATH="$$profile/config" QGIS_PLUGINPATH="$$profile/plugins" GDAL_PAM_ENABLED=NO; \
+	$(QGIS_PROCESS) plugins enable $(PLUGIN_NAME) > $(BUILD_DIR)/demo.log 2>&1 || { cat $(BUILD_DIR)/demo.log; exit 1; }; \
+	rm -f $(DEMO_OUTPUT); \
+	echo "qgis_process run demsimplifier:simplifydem on $(DEMO_DEM), ε = $(DEMO_TOLERANCE)"; \
+	started=$$(date +%s.%N); \
+	$(QGIS_PROCESS) run demsimplifier:simplifydem --json -- \
+		INPUT=$(abspath $(DEMO_DEM)) BAND=1 TOLERANCE=$(DEMO_TOLERANCE) OUTPUT=$(abspath $(DEMO_OUTPUT)) \
+		> $(BUILD_DIR)/demo.json 2> $(BUILD_DIR)/demo.log || { cat $(BUILD_DIR)/demo.log; exit 1; }; \
+	finished=$$(date +%s.%N); \
+	$(SYSTEM_PYTHON) -c 'import json, sys; \
+		r = json.load(open(sys.argv[1]))["results"]; \
+		print("vertices:  %d" % r["VERTEX_COUNT"]); \
+		print("triangles: %d" % r["TRIANGLE_COUNT"]); \
+		print("max error: %g (tolerance %s)" % (r["MAX_ERROR"], sys.argv[2])); \
+		print("seconds:   %.1f (whole qgis_process run)" % (float(sys.argv[4]) - float(sys.argv[3]))); \
+		print("written:   %s" % r["OUTPUT"])' \
+		$(BUILD_DIR)/demo.json $(DEMO_TOLERANCE) $$started $$finished
+
+#
+# Tests
+#
+
+test: deps
+	$(PYTHON) -m pytest $(PYTEST_ARGS) tests
+
+#
+# Packaging: the zip the QGIS plugin repository accepts
+#
+
+PACKAGE_FILES = metadata.txt __init__.py LICENSE README.md plugin core resources
+
+PACKAGE_ZIP = $(DIST_DIR)/$(PLUGIN_NAME)-$(VERSION).zip
+
+package:
+	@rm -rf $(BUILD_DIR)/package && mkdir -p $(BUILD_DIR)/package/$(PLUGIN_NAME) $(DIST_DIR)
+	@cp -r $(PACKAGE_FILES) $(BUILD_DIR)/package/$(PLUGIN_NAME)/
+	@find $(BUILD_DIR)/package \( -name __pycache__ -o -name '*.aux.xml' \) -prune -exec rm -rf {} +
+	@rm -f $(PACKAGE_ZIP) && $(SYSTEM_PYTHON) -m zipfile -c $(PACKAGE_ZIP) $(BUILD_DIR)/package/$(PLUGIN_NAME)
+	@echo "$(PACKAGE_ZIP)"
+
+#
+# Benchmark (a measurement, never a test)
+#
+
+bench: bench-deps
+	$(PYTHON) tests/benchmarks/run_bench.py
+
+clean:
+	rm -rf $(BUILD_DIR) $(DIST_DIR)

@@ -1,0 +1,1 @@
+"""QGIS side of DEM Simplifier: the plugin, its Processing provider and algorithms."""

@@ -1,0 +1,100 @@
+"""What the DEM Simplifier algorithms share: the DEM input, error translation and sink writing."""
+
+from contextlib import contextmanager
+from pathlib import Path
+
+from qgis.core import (
+    QgsProcessingAlgorithm,
+    QgsProcessingException,
+    QgsProcessingParameterBand,
+    QgsProcessingParameterRasterLayer,
+)
+from qgis.PyQt.QtCore import QCoreApplication
+from qgis.PyQt.QtGui import QIcon
+
+from ..core.errors import Cancelled
+from .compat import FAST_INSERT, PARAMETER_OPTIONAL
+from .raster import dem_grid
+
+ICONS = Path(__file__).resolve().parent.parent / "resources" / "icons"
+
+
+class DemAlgorithm(QgsProcessingAlgorithm):
+    """Base of the algorithms that read one band of a DEM raster layer.
+
+    Subclasses set ``ICON`` (a file in resources/icons) and implement the usual
+    ``QgsProcessingAlgorithm`` methods, calling :meth:`add_dem_parameters` first in
+    ``initAlgorithm``.
+    """
+
+    INPUT = "INPUT"
+    BAND = "BAND"
+    ICON = "dem_simplifier.svg"
+
+    def tr(self, string):
+        return QCoreApplication.translate("DemSimplifier", string)
+
+    def createInstance(self):
+        return type(self)()
+
+    def group(self):
+        return self.tr("Terrain")
+
+    def groupId(self):
+        return "terrain"
+
+    def icon(self):
+        return QIcon(self.svgIconPath())
+
+    def svgIconPath(self):
+        return str(ICONS / self.ICON)
+
+    def add_dem_parameters(self):
+        self.addParameter(QgsProcessingParameterRasterLayer(self.INPUT, self.tr("DEM")))
+        self.addParameter(
+            QgsProcessingParameterBand(self.BAND, self.tr("Elevation band"), 1, self.INPUT)
+        )
+
+    def dem_layer_and_grid(self, parameters, context):
+        """The INPUT layer and its BAND as a core ``DemGrid``, read before any output exists."""
+        layer = self.parameterAsRasterLayer(parameters, self.INPUT, context)
+        if layer is None:
+            raise QgsProcessingException(self.invalidRasterError(parameters, self.INPUT))
+        with self.core_errors():
+            return layer, dem_grid(layer, self.parameterAsInt(parameters, self.BAND, context))
+
+    @contextmanager
+    def core_errors(self):
+        """Turn the core's exceptions into ``QgsProcessingException`` for the user.
+
+        The core's ``ValueError`` messages name the problem and what to do about it.
+        """
+        try:
+            yield
+        except Cancelled:
+            raise QgsProcessingException(self.tr("Cancelled: no output was written.")) from None
+        except ValueError as error:
+            message = str(error).rstrip(".")
+            raise QgsProcessingException(f"{message[:1].upper()}{message[1:]}.") from None
+
+    def write_sink(self, parameters, name, context, fields, wkb_type, crs, features, count, feedback):
+        """Create the feature sink ``name`` and write ``features`` (``count`` of them) to it.
+
+        Returns the sink's destination id, or None for an optional sink the user did not ask for.
+        """
+        sink, dest_id = self.parameterAsSink(parameters, name, context, fields, wkb_type, crs)
+        if sink is None:
+            if self.parameterDefinition(name).flags() & PARAMETER_OPTIONAL:
+                return None
+            raise QgsProcessingException(self.invalidSinkError(parameters, name))
+        description = self.parameterDefinition(name).description()
+        feedback.setProgressText(self.tr("Writing {}…").format(description))
+        step = 100.0 / count if count else 0.0
+        for current, feature in enumerate(features, start=1):
+            if feedback.isCanceled():
+                raise QgsProcessingException(
+                    self.tr("Cancelled while writing {}: that output is incomplete.").format(description)
+                )
+            sink.addFeature(feature, FAST_INSERT)
+            feedback.setProgress(current * step)
+        return dest_id

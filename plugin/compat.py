@@ -1,0 +1,47 @@
+"""PyQGIS spellings that differ between QGIS 3.22, 3.40 and QGIS 4 (Qt 6).
+
+QGIS 3.30 moved the geometry types to ``Qgis.WkbType``, QGIS 3.36 moved the Processing enums to
+the ``Qgis`` namespace and QGIS 3.38 switched field types from ``QVariant.Type`` to
+``QMetaType.Type``; QGIS 4 drops the old spellings.  The rest of the plugin uses only the names
+defined here, so following a new QGIS release means editing this module alone.
+"""
+
+from qgis.core import (
+    Qgis,
+    QgsFeatureSink,
+    QgsProcessing,
+    QgsProcessingParameterDefinition,
+    QgsProcessingParameterNumber,
+    QgsWkbTypes,
+)
+from qgis.PyQt.QtCore import QMetaType, QVariant
+
+if hasattr(Qgis, "WkbType"):  # QGIS >= 3.30
+    WKB_POINT_Z = Qgis.WkbType.PointZ
+    WKB_POLYGON_Z = Qgis.WkbType.PolygonZ
+else:
+    WKB_POINT_Z = QgsWkbTypes.Type.PointZ
+    WKB_POLYGON_Z = QgsWkbTypes.Type.PolygonZ
+
+if hasattr(Qgis, "ProcessingSourceType"):  # QGIS >= 3.36
+    SOURCE_POINT = Qgis.ProcessingSourceType.VectorPoint
+    SOURCE_POLYGON = Qgis.ProcessingSourceType.VectorPolygon
+    NUMBER_INTEGER = Qgis.ProcessingNumberParameterType.Integer
+    NUMBER_DOUBLE = Qgis.ProcessingNumberParameterType.Double
+    PARAMETER_OPTIONAL = Qgis.ProcessingParameterFlag.Optional
+else:
+    SOURCE_POINT = QgsProcessing.SourceType.TypeVectorPoint
+    SOURCE_POLYGON = QgsProcessing.SourceType.TypeVectorPolygon
+    NUMBER_INTEGER = QgsProcessingParameterNumber.Type.Integer
+    NUMBER_DOUBLE = QgsProcessingParameterNumber.Type.Double
+    PARAMETER_OPTIONAL = QgsProcessingParameterDefinition.Flag.FlagOptional
+
+if Qgis.versionInt() >= 33800:
+    FIELD_INT = QMetaType.Type.Int
+    FIELD_DOUBLE = QMetaType.Type.Double
+else:
+    FIELD_INT = QVariant.Int
+    FIELD_DOUBLE = QVariant.Double
+
+# The scoped spelling works from QGIS 3.22 on; QGIS 4 removed the unscoped QgsFeatureSink.FastInsert.
+FAST_INSERT = QgsFeatureSink.Flag.FastInsert

@@ -1,0 +1,194 @@
+"""Processing algorithm demsimplifier:simplifydem, "Simplify DEM to TIN"."""
+
+import math
+import time
+
+from qgis.core import (
+    QgsProcessingContext,
+    QgsProcessingLayerPostProcessorInterface,
+    QgsProcessingOutputNumber,
+    QgsProcessingParameterFeatureSink,
+    QgsProcessingParameterFileDestination,
+    QgsProcessingParameterNumber,
+    QgsProcessingUtils,
+)
+
+from ..core.mesh2dm import write_2dm
+from ..core.simplify import simplify_grid
+from .algorithm import DemAlgorithm
+from .compat import NUMBER_DOUBLE, NUMBER_INTEGER, SOURCE_POINT, SOURCE_POLYGON, WKB_POINT_Z, WKB_POLYGON_Z
+from .features import triangle_features, triangle_fields, vertex_features, vertex_fields
+
+
+class SimplifyDemAlgorithm(DemAlgorithm):
+    TOLERANCE = "TOLERANCE"
+    MAX_VERTICES = "MAX_VERTICES"
+    OUTPUT = "OUTPUT"
+    OUTPUT_VERTICES = "OUTPUT_VERTICES"
+    OUTPUT_MESH = "OUTPUT_MESH"
+    VERTEX_COUNT = "VERTEX_COUNT"
+    TRIANGLE_COUNT = "TRIANGLE_COUNT"
+    MAX_ERROR = "MAX_ERROR"
+
+    def name(self):
+        return "simplifydem"
+
+    def displayName(self):
+        return self.tr("Simplify DEM to TIN")
+
+    def tags(self):
+        return self.tr("tin,triangulation,mesh,terrain,dem,elevation,simplify,error,tolerance").split(",")
+
+    def shortHelpString(self):
+        return self.tr(
+            "Approximates a DEM band by a triangulated irregular network (TIN) whose surface is "
+            "within a vertical tolerance ε of every valid cell centre of the DEM.\n\n"
+            "Guarantee: for every valid cell, |TIN(x, y) − z| ≤ ε, where (x, y) is the cell "
+            "centre and z its value. An independent check measures this at every valid cell after "
+            "the triangulation is built; if it fails, the algorithm stops with an error instead of "
+            "writing a wrong result. The guarantee does not hold when a vertex budget stops the "
+            "refinement first (see Maximum vertices).\n\n"
+            "Every vertex is a DEM cell centre. Nodata cells are left out: no triangle contains a "
+            "nodata cell centre, voids and irregular footprints stay holes, and separate valid "
+            "regions give separate TINs in the same layer.\n\n"
+            "DEM: the elevation raster. It must be north-up; warp rotated or sheared rasters first. "
+            "The nodata settings of the layer (source and user nodata) are honoured.\n"
+            "Elevation band: the band holding elevations.\n"
+            "Tolerance ε: the largest vertical error you accept, in the DEM's z units (for example "
+            "metres); greater than 0. A smaller ε gives more triangles.\n"
+            "Maximum vertices: a size cap; 0 means none. When the cap is reached before ε, the run "
+            "succeeds with a warning, MAX_ERROR reports the error achieved, and ε is not "
+            "guaranteed.\n"
+            "TIN: one PolygonZ feature per triangle, in the DEM's CRS, with its vertex ids (v1, v2, "
+            "v3), max_error and n_samples over the cell centres inside it, slope_deg and "
+            "aspect_deg (degrees clockwise from north, downslope; NULL for flat triangles).\n"
+            "TIN vertices: optional PointZ layer of the vertices with vertex_id, z and the DEM "
+            "row and col they come from.\n"
+            "TIN mesh: optional 2DM mesh file, loaded as a mesh layer when the algorithm "
+            "completes.\n\n"
+            "The vertex count, triangle count and achieved maximum error are also returned as "
+            "VERTEX_COUNT, TRIANGLE_COUNT and MAX_ERROR, for use in models."
+        )
+
+    def initAlgorithm(self, config=None):
+        self.add_dem_parameters()
+        self.addParameter(
+            QgsProcessingParameterNumber(
+                self.TOLERANCE, self.tr("Tolerance ε (z units)"), NUMBER_DOUBLE, 1.0, minValue=0.0
+            )
+        )
+        self.addParameter(
+            QgsProcessingParameterNumber(
+                self.MAX_VERTICES, self.tr("Maximum vertices (0 = no limit)"), NUMBER_INTEGER, 0, minValue=0
+            )
+        )
+        self.addParameter(QgsProcessingParameterFeatureSink(self.OUTPUT, self.tr("TIN"), SOURCE_POLYGON))
+        self.addParameter(
+            QgsProcessingParameterFeatureSink(
+                self.OUTPUT_VERTICES, self.tr("TIN vertices"), SOURCE_POINT, optional=True, createByDefault=False
+            )
+        )
+        self.addParameter(
+            QgsProcessingParameterFileDestination(
+                self.OUTPUT_MESH, self.tr("TIN mesh"), self.tr("2DM mesh (*.2dm)"),
+                optional=True, createByDefault=False,
+            )
+        )
+        self.addOutput(QgsProcessingOutputNumber(self.VERTEX_COUNT, self.tr("Number of vertices")))
+        self.addOutput(QgsProcessingOutputNumber(self.TRIANGLE_COUNT, self.tr("Number of triangles")))
+        self.addOutput(QgsProcessingOutputNumber(self.MAX_ERROR, self.tr("Maximum vertical error")))
+
+    def checkParameterValues(self, parameters, context):
+        tolerance = self.parameterAsDouble(parameters, self.TOLERANCE, context)
+        if not (math.isfinite(tolerance) and tolerance > 0):
+            return False, self.tr(
+                "The tolerance ε must be a finite number greater than 0, got {}: set TOLERANCE to the "
+                "largest vertical error you accept, in the DEM's z units."
+            ).format(tolerance)
+        return super().checkParameterValues(parameters, context)
+
+    def processAlgorithm(self, parameters, context, feedback):
+        started = time.perf_counter()
+        layer, grid = self.dem_layer_and_grid(parameters, context)
+        tolerance = self.parameterAsDouble(parameters, self.TOLERANCE, context)
+        max_vertices = self.parameterAsInt(parameters, self.MAX_VERTICES, context)
+        mesh_path = self.parameterAsFileOutput(parameters, self.OUTPUT_MESH, context)
+
+        feedback.setProgressText(self.tr("Simplifying the DEM…"))
+        with self.core_errors():
+            tin = simplify_grid(
+                grid, tolerance, max_vertices, geographic=layer.crs().isGeographic(),
+                progress=feedback.setProgress, is_cancelled=feedback.isCanceled,
+            )
+        if not tin.within_tolerance:
+            feedback.pushWarning(
+                self.tr(
+                    "The vertex budget of {} was reached before the tolerance: ε = {:g} was NOT "
+                    "reached, the achieved maximum error is {:g}. Raise MAX_VERTICES, or set it to 0, "
+                    "to guarantee ε."
+                ).format(max_vertices, tolerance, tin.max_error)
+            )
+
+        crs = layer.crs()
+        results = {
+            self.VERTEX_COUNT: len(tin.vertices),
+            self.TRIANGLE_COUNT: len(tin.triangles),
+            self.MAX_ERROR: tin.max_error,
+        }
+        fields = triangle_fields()
+        results[self.OUTPUT] = self.write_sink(
+            parameters, self.OUTPUT, context, fields, WKB_POLYGON_Z, crs,
+            triangle_features(tin, fields), len(tin.triangles), feedback,
+        )
+        fields = vertex_fields()
+        vertices_id = self.write_sink(
+            parameters, self.OUTPUT_VERTICES, context, fields, WKB_POINT_Z, crs,
+            vertex_features(tin, fields), len(tin.vertices), feedback,
+        )
+        if vertices_id is not None:
+            results[self.OUTPUT_VERTICES] = vertices_id
+        if mesh_path:
+            write_2dm(mesh_path, tin.vertices, tin.triangles)
+            self.load_mesh_on_completion(mesh_path, crs, context)
+            results[self.OUTPUT_MESH] = mesh_path
+
+        seconds = time.perf_counter() - started
+        feedback.pushInfo(
+            self.tr("TIN of {} vertices and {} triangles from {} samples; maximum error {:g} (ε = {:g}); {:.2f} s.")
+            .format(len(tin.vertices), len(tin.triangles), tin.n_samples, tin.max_error, tolerance, seconds)
+        )
+        return results
+
+    def load_mesh_on_completion(self, path, crs, context):
+        """Have QGIS load the 2DM file at ``path`` as a mesh layer in ``crs`` when the run ends.
+
+        A 2DM file stores no CRS, so the layer is given the DEM's once loaded.
+        """
+        details = QgsProcessingContext.LayerDetails(
+            self.tr("TIN mesh"), context.project(), self.OUTPUT_MESH, QgsProcessingUtils.LayerHint.Mesh
+        )
+        details.setPostProcessor(_SetCrs.for_layer(path, crs))
+        context.addLayerToLoadOnCompletion(path, details)
+
+
+class _SetCrs(QgsProcessingLayerPostProcessorInterface):
+    """Gives a layer loaded on completion the CRS its file does not store.
+
+    The context keeps a plain pointer to its post-processors, and the algorithm instance that
+    ran is deleted before the layers are loaded, so the post-processors live in ``_by_path``:
+    one per output path, replaced when the path is written again.
+    """
+
+    _by_path = {}
+
+    def __init__(self, crs):
+        super().__init__()
+        self.crs = crs
+
+    @classmethod
+    def for_layer(cls, path, crs):
+        cls._by_path[path] = cls(crs)
+        return cls._by_path[path]
+
+    def postProcessLayer(self, layer, context, feedback):
+        layer.setCrs(self.crs)

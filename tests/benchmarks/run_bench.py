@@ -1,0 +1,735 @@
+"""Benchmark: DEM Simplifier's ``simplify_grid`` against pydelatin (and pymartini, for reference).
+
+Run from the repository root::
+
+    .venv/bin/python tests/benchmarks/run_bench.py            # full run (several minutes)
+    .venv/bin/python tests/benchmarks/run_bench.py --quick    # 1025 x 1025 synthetic only, no 4097
+    .venv/bin/python tests/benchmarks/run_bench.py --only jacksboro --only fractal1025
+
+For every DEM and every tolerance ε = 0.2 %, 1 % and 3 % of the DEM's relief (max - min of its valid
+cells) each method runs in a fresh Python process, so that the peak resident memory (VmHWM) that
+process reports is that method's alone; loading the DEM happens in that process too, the same way for
+every method.  Wall time covers the simplification call only.  Every mesh is then checked by the
+evaluator in this file, which is independent of ``core``: it rasterizes each triangle over the cell
+centres of its bounding box with exact integer edge functions and interpolates barycentrically, so it
+reports the largest vertical error over *all* valid cells (and counts valid cells no triangle covers).
+
+pydelatin cannot handle nodata: voids are filled with the value of the nearest valid cell before
+it runs, and its error is measured on valid cells only.  Its vertices come back as
+``(x = col, y = rows - 1 - row, z)`` (flipped in y) with float32 z; the mesh is checked as it is,
+with its own float32 vertex heights.  pymartini needs a ``2**k + 1`` square float32 grid, so other
+grids are padded by repeating their edges; its ``max_error`` is not a strict bound (it only looks at
+hypotenuse midpoints), so its rows are shown for reference only.
+
+The Markdown report is printed and written to ``build/bench.md``.  The exit status is 0 even when a
+performance target is missed; it is 1 when a verified error of *our* mesh exceeds ε (or a valid cell
+is left uncovered, or ``within_tolerance`` is False), and 3 when our simplifier fails to run.
+"""
+
+import argparse
+import atexit
+import importlib.util
+import json
+import math
+import os
+import platform
+import shutil
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+import numpy as np
+
+REPO = Path(__file__).resolve().parents[2]
+SHARED_DEMS = REPO.parent / "shared" / "data" / "dems"
+BUNDLED_DEMS = REPO / "resources" / "sample_dem"
+REPORT = REPO / "build" / "bench.md"
+
+FRACTIONS = (0.002, 0.01, 0.03)  # ε as a fraction of the DEM's relief
+TARGET_DEM = "fractal4097"
+TARGET_FRACTION = 0.01
+TARGET_VERTEX_RATIO = 1.05
+TARGET_TIME_RATIO = 3.0
+TARGET_PEAK_MB = 2048.0  # 2 GiB, in MiB
+SYNTHETIC_CELL = 10.0  # metres; synthetic grids get a north-up geotransform with this cell size
+CHILD_TIMEOUT = 900  # default seconds per (method, DEM, ε) process; --timeout changes it
+# A verified error above ε by more than this relative slack (float rounding) counts as a failure.
+REL_SLACK = 1e-9
+
+_IMPORT_DIR = None
+
+
+# --------------------------------------------------------------------------------------------------
+# Imports of the project
+
+
+def import_project():
+    """Import ``dem_simplifier.core`` through a temp dir holding a ``dem_simplifier`` symlink."""
+    global _IMPORT_DIR
+    if _IMPORT_DIR is None:
+        _IMPORT_DIR = tempfile.mkdtemp(prefix="dem_bench_pkg_")
+        atexit.register(shutil.rmtree, _IMPORT_DIR, True)
+        os.symlink(REPO, os.path.join(_IMPORT_DIR, "dem_simplifier"))
+        sys.path.insert(0, _IMPORT_DIR)
+    import dem_simplifier.core.sampling as sampling  # noqa: E402
+
+    return sampling
+
+
+def import_terrain():
+    """The synthetic terrain module ``tests/terrain.py``, loaded from its file."""
+    spec = importlib.util.spec_from_file_location("bench_terrain", REPO / "tests" / "terrain.py")
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module
+
+
+def synthetic_geotransform(size):
+    return (0.0, SYNTHETIC_CELL, 0.0, size * SYNTHETIC_CELL, 0.0, -SYNTHETIC_CELL)
+
+
+def load_grid(dem):
+    """The DemGrid of a DEM description, loaded the same way for every method."""
+    sampling = import_project()
+    if dem["kind"] == "tif":
+        return sampling.read_dem(dem["path"])
+    z = np.load(dem["path"])
+    return sampling.grid_from_array(z, synthetic_geotransform(z.shape[0]))
+
+
+# --------------------------------------------------------------------------------------------------
+# Memory
+
+
+def proc_status_mb(key):
+    """A ``/proc/self/status`` field (VmHWM, VmRSS) in MiB."""
+    with open("/proc/self/status") as status:
+        for line in status:
+            if line.startswith(key + ":"):
+                return int(line.split()[1]) / 1024.0
+    raise RuntimeError(f"{key} missing from /proc/self/status")
+
+
+# --------------------------------------------------------------------------------------------------
+# Independent evaluator
+
+
+def mesh_errors(z, valid, vrow, vcol, vz, triangles, max_cells=4_000_000, piece_cells=1_000_000):
+    """Largest |TIN - DEM| over the valid cells of ``z`` for a mesh whose vertices are cell centres.
+
+    Parameters
+    ----------
+    z, valid : (rows, cols) float and bool arrays: the DEM and its valid-cell mask.
+    vrow, vcol : (n,) integer grid positions of the vertices (may lie outside the grid, e.g. padding).
+    vz : (n,) float vertex heights, as the mesh holds them.
+    triangles : (m, 3) vertex ids, either orientation.
+
+    Returns a dict: max_error, where (row, col) of the worst cell, uncovered (valid cells that are
+    neither a vertex nor in a triangle), isolated_vertices (vertices of no triangle), nodata_inside
+    (invalid cells inside or on a triangle), overlap_cells (excess hits of cells strictly inside
+    more than one triangle), degenerate (zero-area triangles), checked (cell-triangle pairs tested).
+    """
+    rows, cols = z.shape
+    z = np.ascontiguousarray(z, dtype=np.float64).ravel()
+    valid = np.ascontiguousarray(valid, dtype=bool).ravel()
+    vrow = np.asarray(vrow, dtype=np.int64)
+    vcol = np.asarray(vcol, dtype=np.int64)
+    vz = np.asarray(vz, dtype=np.float64)
+    tri = np.asarray(triangles, dtype=np.int64)
+    if tri.size and (tri.min() < 0 or tri.max() >= len(vrow)):
+        raise ValueError("triangle refers to a missing vertex")
+    R = vrow[tri]
+    C = vcol[tri]
+    area2 = (C[:, 1] - C[:, 0]) * (R[:, 2] - R[:, 0]) - (C[:, 2] - C[:, 0]) * (R[:, 1] - R[:, 0])
+    degenerate = int(np.count_nonzero(area2 == 0))
+    keep = area2 != 0
+    R, C, area2, tri = R[keep], C[keep], area2[keep], tri[keep]
+    sign = np.sign(area2)
+    ZV = vz[tri]
+    rmin = np.maximum(R.min(axis=1), 0)
+    rmax = np.minimum(R.max(axis=1), rows - 1)
+    cmin = np.maximum(C.min(axis=1), 0)
+    cmax = np.minimum(C.max(axis=1), cols - 1)
+    height = np.maximum(rmax - rmin + 1, 0)
+    width = np.maximum(cmax - cmin + 1, 0)
+    # Split tall bounding boxes into row bands ("pieces") so one huge triangle never makes a huge batch.
+    band = np.maximum(1, piece_cells // np.maximum(width, 1))
+    n_pieces = np.where(height * width > 0, -(-height // band), 0)
+    piece_tri = np.repeat(np.arange(len(tri)), n_pieces)
+    piece_k = np.arange(piece_tri.size) - np.repeat(np.cumsum(n_pieces) - n_pieces, n_pieces)
+    piece_r0 = rmin[piece_tri] + piece_k * band[piece_tri]
+    piece_h = np.minimum(band[piece_tri], rmax[piece_tri] + 1 - piece_r0)
+    piece_w = width[piece_tri]
+    piece_n = piece_h * piece_w
+    ends = np.cumsum(piece_n)
+
+    covered = np.zeros(rows * cols, dtype=bool)
+    # A vertex is a sample of the mesh even when no triangle uses it (core counts such isolated
+    # vertices, e.g. on one-cell-wide strips between voids, as covered): its error is |vz - z|.
+    used = np.zeros(len(vrow), dtype=bool)
+    used[tri.ravel()] = True
+    on_grid = (vrow >= 0) & (vrow < rows) & (vcol >= 0) & (vcol < cols)
+    vflat = vrow[on_grid] * cols + vcol[on_grid]
+    covered[vflat] = True
+    vertex_err = np.where(valid[vflat], np.abs(vz[on_grid] - z[vflat]), -1.0)
+    best = float(vertex_err.max(initial=-1.0))
+    where = divmod(int(vflat[np.argmax(vertex_err)]), cols) if best >= 0 else (-1, -1)
+    strict_seen = np.zeros(rows * cols, dtype=bool)
+    strict_hits = 0
+    nodata_inside = 0
+    checked = 0
+    start = 0
+    while start < piece_tri.size:
+        before = ends[start - 1] if start else 0
+        stop = max(int(np.searchsorted(ends, before + max_cells, side="right")), start + 1)
+        p = slice(start, stop)
+        counts = piece_n[p]
+        total = int(counts.sum())
+        checked += total
+        owner = np.repeat(np.arange(stop - start), counts)
+        k = np.arange(total) - np.repeat(np.cumsum(counts) - counts, counts)
+        w = piece_w[p][owner]
+        dr = k // w
+        rr = piece_r0[p][owner] + dr
+        t = piece_tri[p][owner]
+        cc = cmin[t] + (k - dr * w)
+        del k, dr, w, owner
+        Rt, Ct, s = R[t], C[t], sign[t]
+        # Edge functions = barycentric weights times 2*area, exact in int64, made >= 0 inside.
+        w0 = s * ((Ct[:, 2] - Ct[:, 1]) * (rr - Rt[:, 1]) - (Rt[:, 2] - Rt[:, 1]) * (cc - Ct[:, 1]))
+        w1 = s * ((Ct[:, 0] - Ct[:, 2]) * (rr - Rt[:, 2]) - (Rt[:, 0] - Rt[:, 2]) * (cc - Ct[:, 2]))
+        w2 = s * ((Ct[:, 1] - Ct[:, 0]) * (rr - Rt[:, 0]) - (Rt[:, 1] - Rt[:, 0]) * (cc - Ct[:, 0]))
+        del Rt, Ct, s
+        inside = (w0 >= 0) & (w1 >= 0) & (w2 >= 0)
+        strict = (w0 > 0) & (w1 > 0) & (w2 > 0)
+        flat = rr * cols + cc
+        del rr, cc
+        covered[flat[inside]] = True
+        nodata_inside += int(np.count_nonzero(~valid[flat[inside]]))
+        # Overlap check: a cell strictly inside two triangles is hit twice, so the hit count exceeds
+        # the number of distinct strictly-interior cells.
+        sflat = flat[strict]
+        strict_hits += sflat.size
+        strict_seen[sflat] = True
+        del sflat, strict
+        sel = np.nonzero(inside)[0]
+        sel = sel[valid[flat[sel]]]
+        if sel.size:
+            tt = t[sel]
+            zt = ZV[tt]
+            interp = (w0[sel] * zt[:, 0] + w1[sel] * zt[:, 1] + w2[sel] * zt[:, 2]) / np.abs(area2[tt])
+            err = np.abs(interp - z[flat[sel]])
+            i = int(np.argmax(err))
+            if err[i] > best:
+                best = float(err[i])
+                where = divmod(int(flat[sel[i]]), cols)
+        del w0, w1, w2, inside, flat, t, sel
+        start = stop
+    uncovered = int(np.count_nonzero(valid & ~covered))
+    return {
+        "max_error": best if best >= 0 else float("nan"),
+        "where": [int(where[0]), int(where[1])],
+        "uncovered": uncovered,
+        "overlap_cells": int(strict_hits - np.count_nonzero(strict_seen)),
+        "degenerate": degenerate,
+        "nodata_inside": nodata_inside,
+        "isolated_vertices": int(np.count_nonzero(~used)),
+        "checked": checked,
+    }
+
+
+# --------------------------------------------------------------------------------------------------
+# Methods (each run in a child process)
+
+
+def run_ours(grid, eps):
+    from dem_simplifier.core.simplify import simplify_grid
+
+    t0 = time.perf_counter()
+    tin = simplify_grid(grid, eps)
+    seconds = time.perf_counter() - t0
+    peak = proc_status_mb("VmHWM")
+    vrow = np.asarray(tin.vertex_row, dtype=np.int64)
+    vcol = np.asarray(tin.vertex_col, dtype=np.int64)
+    verts = np.asarray(tin.vertices, dtype=np.float64)
+    # Every vertex must be a valid DEM sample at the centre of its cell.
+    inside = (vrow >= 0) & (vrow < grid.shape[0]) & (vcol >= 0) & (vcol < grid.shape[1])
+    vr, vc = np.clip(vrow, 0, grid.shape[0] - 1), np.clip(vcol, 0, grid.shape[1] - 1)
+    x0, dx, _, y0, _, dy = grid.geotransform
+    checks = {
+        "vertices_outside_grid": int(np.count_nonzero(~inside)),
+        "vertices_on_invalid_cells": int(np.count_nonzero(~grid.valid[vr, vc] & inside)),
+        "vertex_z_mismatch": float(np.max(np.abs(verts[:, 2] - grid.z[vr, vc]), initial=0.0)),
+        "vertex_xy_mismatch": float(
+            max(
+                np.max(np.abs(verts[:, 0] - (x0 + (vcol + 0.5) * dx)), initial=0.0),
+                np.max(np.abs(verts[:, 1] - (y0 + (vrow + 0.5) * dy)), initial=0.0),
+            )
+        ),
+        "self_max_error": float(tin.max_error),
+        "within_tolerance": bool(tin.within_tolerance),
+        "n_samples": int(tin.n_samples),
+    }
+    mesh = (vrow, vcol, verts[:, 2], np.asarray(tin.triangles))
+    return mesh, seconds, peak, checks
+
+
+def fill_voids(grid):
+    """Elevations with every invalid cell set to its nearest valid cell's value (for pydelatin)."""
+    if grid.valid.all():
+        return grid.z, 0
+    from scipy import ndimage
+
+    index = ndimage.distance_transform_edt(~grid.valid, return_distances=False, return_indices=True)
+    return grid.z[tuple(index)], int(np.count_nonzero(~grid.valid))
+
+
+def run_delatin(grid, eps):
+    from pydelatin import Delatin
+
+    z, filled = fill_voids(grid)
+    rows = z.shape[0]
+    t0 = time.perf_counter()
+    tin = Delatin(z, max_error=eps)
+    verts = tin.vertices
+    tris = tin.triangles
+    seconds = time.perf_counter() - t0
+    peak = proc_status_mb("VmHWM")
+    x = verts[:, 0].astype(np.float64)
+    y = verts[:, 1].astype(np.float64)
+    vcol = np.rint(x).astype(np.int64)
+    vrow = (rows - 1) - np.rint(y).astype(np.int64)  # pydelatin's y axis points up: y = rows-1-row
+    checks = {
+        "self_max_error": float(tin.error),
+        "filled_cells": filled,
+        "non_integer_vertices": int(np.count_nonzero((x != vcol) | (y != np.rint(y)))),
+        "vertex_z_mismatch": float(np.max(np.abs(verts[:, 2] - z[vrow, vcol]), initial=0.0)),
+    }
+    mesh = (vrow, vcol, verts[:, 2].astype(np.float64), tris)
+    checks["_dem_z_vertices"] = z[vrow, vcol]  # popped by the child: same mesh with float64 heights
+    checks["_core_evaluate"] = True
+    return mesh, seconds, peak, checks
+
+
+def run_martini(grid, eps):
+    from pymartini import Martini
+
+    rows, cols = grid.shape
+    size = 2 ** max(1, math.ceil(math.log2(max(rows, cols) - 1))) + 1 if max(rows, cols) > 2 else 3
+    z, _ = fill_voids(grid)
+    terrain = np.pad(z, ((0, size - rows), (0, size - cols)), mode="edge").astype(np.float32)
+    t0 = time.perf_counter()
+    martini = Martini(size)
+    tile = martini.create_tile(terrain)
+    verts, tris = tile.get_mesh(eps)
+    seconds = time.perf_counter() - t0
+    peak = proc_status_mb("VmHWM")
+    vcol = verts[:, 0].astype(np.int64)  # pymartini: vertex (x, y) is terrain[y, x], no flip
+    vrow = verts[:, 1].astype(np.int64)
+    checks = {
+        "padded_to": size,
+        "vertices_in_grid": int(np.count_nonzero((vrow < rows) & (vcol < cols))),
+    }
+    mesh = (vrow, vcol, terrain[vrow, vcol].astype(np.float64), tris)
+    return mesh, seconds, peak, checks
+
+
+METHODS = {"ours": run_ours, "delatin": run_delatin, "martini": run_martini}
+
+
+def child_main(spec_json, out_path):
+    spec = json.loads(spec_json)
+    result = {"method": spec["method"], "dem": spec["dem"]["name"], "eps": spec["eps"]}
+    try:
+        grid = load_grid(spec["dem"])
+        result["loaded_rss_mb"] = proc_status_mb("VmRSS")
+        mesh, seconds, peak, checks = METHODS[spec["method"]](grid, spec["eps"])
+        dem_z_vertices = checks.pop("_dem_z_vertices", None)
+        core_evaluate = checks.pop("_core_evaluate", False)
+        vrow, vcol, vz, tris = mesh
+        result.update(seconds=seconds, peak_mb=peak, vertices=int(len(vrow)), triangles=int(len(tris)))
+        result.update(checks)
+        t0 = time.perf_counter()
+        result["verify"] = mesh_errors(grid.z, grid.valid, vrow, vcol, vz, tris)
+        if dem_z_vertices is not None:
+            result["verify_dem_z"] = mesh_errors(grid.z, grid.valid, vrow, vcol, dem_z_vertices, tris)
+        result["verify_seconds"] = time.perf_counter() - t0
+        if core_evaluate and (REPO / "core" / "evaluate.py").exists():
+            # Cross-check the competitor's mesh with the lead's evaluator too.
+            from dem_simplifier.core.evaluate import evaluate_tin
+
+            ev = evaluate_tin(grid.z, grid.valid, vcol, vrow, vz, tris)
+            result["core_eval"] = {"max_error": float(ev.max_error), "uncovered": int(ev.n_uncovered)}
+        result["ok"] = True
+    except Exception as error:  # reported in the table; the parent decides the exit status
+        import traceback
+
+        result["ok"] = False
+        result["error"] = f"{type(error).__name__}: {error}"
+        result["traceback"] = traceback.format_exc()
+    with open(out_path, "w") as out:
+        json.dump(result, out)
+
+
+# --------------------------------------------------------------------------------------------------
+# Parent: DEMs, runs, report
+
+
+def discover_dems(quick, workdir, only=None):
+    def wanted(name):
+        return not only or any(n.lower() in name.lower() for n in only)
+
+    dems = []
+    seen = set()
+    for folder, source in ((BUNDLED_DEMS, "bundled"), (SHARED_DEMS, "shared")):
+        if folder.is_dir():
+            for path in sorted(folder.glob("*.tif")):
+                if path.name in seen:  # a bundled copy of a shared DEM: run it once
+                    continue
+                seen.add(path.name)
+                if wanted(path.stem):
+                    dems.append({"name": path.stem, "kind": "tif", "path": str(path), "source": source})
+    terrain = import_terrain()
+    for size in (1025,) if quick else (1025, 4097):
+        if not wanted(f"fractal{size}"):
+            continue
+        path = os.path.join(workdir, f"fractal{size}.npy")
+        np.save(path, terrain.fractal_terrain(size, seed=0))
+        dems.append({"name": f"fractal{size}", "kind": "npy", "path": path, "source": "synthetic"})
+    return dems
+
+
+def run_child(spec, workdir, log, timeout=CHILD_TIMEOUT):
+    out = os.path.join(workdir, f"{spec['method']}_{spec['dem']['name']}_{spec['fraction']}.json")
+    command = [sys.executable, os.path.abspath(__file__), "--child", json.dumps(spec), out]
+    started = time.perf_counter()
+    try:
+        proc = subprocess.run(command, capture_output=True, text=True, timeout=timeout)
+    except subprocess.TimeoutExpired:
+        return {"ok": False, "error": f"timeout after {timeout:g} s"}
+    if proc.returncode != 0 or not os.path.exists(out):
+        tail = (proc.stderr or proc.stdout or "").strip().splitlines()[-5:]
+        return {"ok": False, "error": f"child exit {proc.returncode}: " + " | ".join(tail)}
+    with open(out) as f:
+        result = json.load(f)
+    result["process_seconds"] = time.perf_counter() - started
+    if proc.stderr.strip():
+        log.append(f"{spec['method']} {spec['dem']['name']} {spec['fraction']}: stderr: "
+                   + proc.stderr.strip().splitlines()[-1][:300])
+    return result
+
+
+def fmt_num(value, digits=3):
+    if value is None or (isinstance(value, float) and math.isnan(value)):
+        return "–"
+    return f"{value:.{digits}g}" if abs(value) < 10 ** digits else f"{value:.0f}"
+
+
+def fmt_err(result, eps):
+    """Verified max error with its ratio to ε; '!' marks error > ε, 'U' uncovered valid cells."""
+    if not result or not result.get("ok"):
+        return "FAILED"
+    v = result["verify"]
+    if v["max_error"] > eps * (1 + REL_SLACK):
+        text = f"{v['max_error']:.6g} (ε{v['max_error'] - eps:+.2g}) **>ε**"
+    else:
+        text = f"{v['max_error']:.4g} ({v['max_error'] / eps:.3f}ε)"
+    if v["uncovered"]:
+        text += f" **{v['uncovered']} uncovered**"
+    return text
+
+
+def fmt_ratio(value):
+    return "–" if value is None else f"{value:.3f}"
+
+
+def ratio(a, b):
+    return a / b if a is not None and b else None
+
+
+def get(result, key):
+    return result.get(key) if result and result.get("ok") else None
+
+
+def build_report(dems, results, meta, with_martini, notes):
+    lines = ["# DEM Simplifier benchmark", ""]
+    lines += [f"- {k}: {v}" for k, v in meta.items()]
+    lines += [
+        "- ε is a fraction of each DEM's relief (max - min of valid cells). Times are wall seconds of "
+        "the simplification call only; peak MB is the VmHWM (peak RSS, MiB) of a fresh process that "
+        "loaded the DEM and ran that one method once. Verified max error: the benchmark's own "
+        "rasterizing evaluator over every valid cell, on each method's own mesh.",
+        "- † DEM has nodata: voids filled with the nearest valid value for pydelatin/pymartini; "
+        "errors counted on valid cells only.",
+        "",
+        "| dem | ε (% relief) | ours V | delatin V | V ours/delatin | ours s | delatin s | "
+        "t ours/delatin | ours peak MB | delatin peak MB | ours verified max err | "
+        "delatin verified max err |",
+        "|---|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|",
+    ]
+    for dem in dems:
+        for fraction in FRACTIONS:
+            key = (dem["name"], fraction)
+            if key not in results:
+                continue
+            eps = results[key]["eps"]
+            o, d = results[key].get("ours"), results[key].get("delatin")
+            name = f"{dem['name']} {dem['rows']}×{dem['cols']}" + (" †" if dem["voids"] else "")
+            lines.append(
+                "| "
+                + " | ".join(
+                    [
+                        name,
+                        f"{fmt_num(eps, 4)} ({fraction * 100:g} %)",
+                        str(get(o, "vertices") or "FAILED"),
+                        str(get(d, "vertices") or "FAILED"),
+                        fmt_ratio(ratio(get(o, "vertices"), get(d, "vertices"))),
+                        fmt_num(get(o, "seconds")),
+                        fmt_num(get(d, "seconds")),
+                        fmt_ratio(ratio(get(o, "seconds"), get(d, "seconds"))),
+                        fmt_num(get(o, "peak_mb"), 4),
+                        fmt_num(get(d, "peak_mb"), 4),
+                        fmt_err(o, eps),
+                        fmt_err(d, eps),
+                    ]
+                )
+                + " |"
+            )
+    # Targets
+    target_dem = TARGET_DEM
+    target = results.get((TARGET_DEM, TARGET_FRACTION))
+    if target is None:  # --quick / --only: show the largest synthetic DEM run, as an indication
+        synthetic = [d["name"] for d in dems if d["source"] == "synthetic" and (d["name"], TARGET_FRACTION) in results]
+        if synthetic:
+            target_dem = synthetic[-1]
+            target = results[(target_dem, TARGET_FRACTION)]
+    lines += ["", f"## Targets ({target_dem}, ε = {TARGET_FRACTION * 100:g} % of relief)", ""]
+    if target_dem != TARGET_DEM:
+        lines += [f"**Indicative only**: {TARGET_DEM} was not run (--quick or --only).", ""]
+    if target is None:
+        lines.append("Not evaluated: no synthetic DEM was run.")
+    else:
+        o, d = target.get("ours"), target.get("delatin")
+        checks = [
+            ("vertices ≤ 1.05 × pydelatin's", ratio(get(o, "vertices"), get(d, "vertices")),
+             TARGET_VERTEX_RATIO, lambda r: f"{get(o, 'vertices')} vs {get(d, 'vertices')} = {r:.3f}×"),
+            ("wall time ≤ 3 × pydelatin's", ratio(get(o, "seconds"), get(d, "seconds")),
+             TARGET_TIME_RATIO,
+             lambda r: f"{get(o, 'seconds'):.2f} s vs {get(d, 'seconds'):.2f} s = {r:.2f}×"),
+            ("peak memory ≤ 2 GB (2048 MiB)", get(o, "peak_mb"), TARGET_PEAK_MB,
+             lambda r: f"{r:.0f} MiB (pydelatin {fmt_num(get(d, 'peak_mb'), 4)} MiB)"),
+        ]
+        lines += ["| target | measured | result |", "|---|---|---|"]
+        for label, value, limit, describe in checks:
+            if value is None:
+                lines.append(f"| {label} | – | FAIL (no result) |")
+            else:
+                lines.append(f"| {label} | {describe(value)} | {'PASS' if value <= limit else 'FAIL'} |")
+    # Details
+    lines += [
+        "",
+        "## Details",
+        "",
+        "Self-reported errors (ours: Tin.max_error from core's evaluator; pydelatin: .error), "
+        "triangle counts, resident memory right after loading the DEM, verification time. "
+        "'delatin err, DEM z' re-checks pydelatin's mesh with float64 DEM heights at its vertices "
+        "instead of its float32 ones; 'delatin err, core eval' is core.evaluate.evaluate_tin on "
+        "pydelatin's own mesh (cross-check of the two evaluators). 'ours checks': vertices on valid "
+        "cells with DEM z and consistent world xy, no nodata cell inside a triangle, no overlapping "
+        "triangles, Tin.max_error equal to the benchmark's verified error.",
+        "",
+        "| dem | ε | ours T | delatin T | ours self err | delatin self err | delatin err, DEM z | "
+        "delatin err, core eval | ours loaded MB | delatin loaded MB | ours verify s | ours checks |",
+        "|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---|",
+    ]
+    for dem in dems:
+        for fraction in FRACTIONS:
+            key = (dem["name"], fraction)
+            if key not in results:
+                continue
+            o, d = results[key].get("ours"), results[key].get("delatin")
+            eps = results[key]["eps"]
+            dz = d.get("verify_dem_z") if d and d.get("ok") else None
+            dc = d.get("core_eval") if d and d.get("ok") else None
+            checks_text = "–"
+            if o and o.get("ok"):
+                bad = []
+                if o["vertices_outside_grid"] or o["vertices_on_invalid_cells"]:
+                    bad.append(f"{o['vertices_outside_grid']}+{o['vertices_on_invalid_cells']} bad vertices")
+                if o["vertex_z_mismatch"] > 0:
+                    bad.append(f"vertex z off by {o['vertex_z_mismatch']:.3g}")
+                if o["vertex_xy_mismatch"] > 1e-6 * max(1.0, abs(SYNTHETIC_CELL)):
+                    bad.append(f"vertex xy off by {o['vertex_xy_mismatch']:.3g}")
+                if not o["within_tolerance"]:
+                    bad.append("within_tolerance False")
+                if o["verify"]["overlap_cells"]:
+                    bad.append(f"{o['verify']['overlap_cells']} overlap cells")
+                if o["verify"]["nodata_inside"]:
+                    bad.append(f"{o['verify']['nodata_inside']} nodata cells inside triangles")
+                if o["verify"]["isolated_vertices"]:
+                    bad.append(f"{o['verify']['isolated_vertices']} isolated vertices (in no triangle)")
+                if o["verify"]["degenerate"]:
+                    bad.append(f"{o['verify']['degenerate']} zero-area triangles")
+                if abs(o["self_max_error"] - o["verify"]["max_error"]) > 1e-9 * max(1.0, eps):
+                    bad.append(f"self err ≠ verified ({o['self_max_error']:.6g} vs {o['verify']['max_error']:.6g})")
+                checks_text = "; ".join(bad) if bad else "ok"
+            elif o:
+                checks_text = "FAILED: " + o.get("error", "?")[:200]
+            lines.append(
+                f"| {dem['name']} | {fraction * 100:g} % | {get(o, 'triangles') or '–'} | "
+                f"{get(d, 'triangles') or '–'} | {fmt_num(get(o, 'self_max_error'), 5)} | "
+                f"{fmt_num(get(d, 'self_max_error'), 5)} | "
+                f"{fmt_num(dz['max_error'] if dz else None, 5)} | "
+                f"{fmt_num(dc['max_error'] if dc else None, 5)} | "
+                f"{fmt_num(get(o, 'loaded_rss_mb'), 4)} | {fmt_num(get(d, 'loaded_rss_mb'), 4)} | "
+                f"{fmt_num(get(o, 'verify_seconds'))} | "
+                f"{checks_text} |"
+            )
+    if with_martini:
+        lines += [
+            "",
+            "## pymartini (reference only — NOT a strict bound: its meshes can exceed their own max_error)",
+            "",
+            "Square 2^k+1 float32 grid required: other grids are padded by repeating edges "
+            "(vertex count includes the padding).",
+            "",
+            "| dem | ε | martini V (in grid) | padded to | s | peak MB | verified max err |",
+            "|---|---:|---:|---:|---:|---:|---:|",
+        ]
+        for dem in dems:
+            for fraction in FRACTIONS:
+                key = (dem["name"], fraction)
+                if key not in results:
+                    continue
+                m = results[key].get("martini")
+                eps = results[key]["eps"]
+                if not m or not m.get("ok"):
+                    lines.append(f"| {dem['name']} | {fraction * 100:g} % | FAILED | | | | "
+                                 f"{(m or {}).get('error', '')[:120]} |")
+                    continue
+                lines.append(
+                    f"| {dem['name']} | {fraction * 100:g} % | {m['vertices']} ({m['vertices_in_grid']}) | "
+                    f"{m['padded_to']} | {fmt_num(m['seconds'])} | {fmt_num(m['peak_mb'], 4)} | "
+                    f"{fmt_err(m, eps)} |"
+                )
+    if notes:
+        lines += ["", "## Notes", ""] + [f"- {n}" for n in notes]
+    return "\n".join(lines) + "\n"
+
+
+def main(argv=None):
+    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    parser.add_argument("--quick", action="store_true", help="skip the 4097 x 4097 synthetic DEM")
+    parser.add_argument("--only", action="append", metavar="NAME",
+                        help="run only DEMs whose name contains NAME (repeatable)")
+    parser.add_argument("--no-martini", action="store_true", help="skip pymartini")
+    parser.add_argument("--pct", action="append", type=float, choices=[f * 100 for f in FRACTIONS],
+                        help="run only this ε, in %% of relief (repeatable; default all)")
+    parser.add_argument("--timeout", type=float, default=CHILD_TIMEOUT,
+                        help=f"seconds allowed per method run (default {CHILD_TIMEOUT})")
+    parser.add_argument("--child", nargs=2, help=argparse.SUPPRESS)
+    args = parser.parse_args(argv)
+    if args.child:
+        child_main(*args.child)
+        return 0
+
+    started = time.perf_counter()
+    sampling = import_project()
+    workdir = tempfile.mkdtemp(prefix="dem_bench_")
+    atexit.register(shutil.rmtree, workdir, True)
+    load_before = os.getloadavg()
+    dems = discover_dems(args.quick, workdir, args.only)
+    if args.only:
+        if not dems:
+            print(f"no DEM matches {args.only}", file=sys.stderr)
+            return 2
+    methods = ["ours", "delatin"] + ([] if args.no_martini else ["martini"])
+    notes = []
+    results = {}
+    for dem in dems:
+        grid = load_grid(dem)
+        zv = grid.z[grid.valid]
+        relief = float(zv.max() - zv.min())
+        dem.update(rows=grid.shape[0], cols=grid.shape[1], voids=int(grid.valid.size - zv.size),
+                   relief=relief)
+        del grid, zv
+        if relief <= 0:
+            notes.append(f"{dem['name']}: flat (relief 0), skipped")
+            continue
+        for fraction in FRACTIONS:
+            if args.pct and not any(abs(fraction * 100 - p) < 1e-9 for p in args.pct):
+                continue
+            eps = fraction * relief
+            entry = results.setdefault((dem["name"], fraction), {"eps": eps})
+            for method in methods:
+                spec = {"method": method, "dem": dem, "eps": eps, "fraction": fraction}
+                r = run_child(spec, workdir, notes, args.timeout)
+                entry[method] = r
+                status = (f"V={r['vertices']} {r['seconds']:.2f}s {r['peak_mb']:.0f}MiB "
+                          f"err={r['verify']['max_error']:.4g}/{eps:.4g}") if r.get("ok") else r["error"]
+                print(f"[{time.perf_counter() - started:7.1f}s] {dem['name']:<40} {fraction * 100:>4g}% "
+                      f"{method:<8} {status}", file=sys.stderr, flush=True)
+
+    # Status and notes
+    exit_code = 0
+    for (name, fraction), entry in results.items():
+        eps = entry["eps"]
+        o = entry.get("ours")
+        if not o or not o.get("ok"):
+            notes.append(f"OURS FAILED on {name} at {fraction * 100:g} %: {(o or {}).get('error')}")
+            exit_code = max(exit_code, 3)
+            continue
+        v = o["verify"]
+        if v["max_error"] > eps * (1 + REL_SLACK) or v["uncovered"] or not o["within_tolerance"]:
+            notes.append(f"OURS EXCEEDS ε on {name} at {fraction * 100:g} %: verified {v['max_error']:.6g} "
+                         f"at (row, col) {tuple(v['where'])}, ε {eps:.6g}, uncovered {v['uncovered']}, "
+                         f"within_tolerance {o['within_tolerance']}")
+            exit_code = 1 if exit_code in (0, 1) else exit_code
+        for method in ("delatin", "martini"):
+            r = entry.get(method)
+            if r and r.get("ok") and r["verify"]["max_error"] > eps * (1 + REL_SLACK):
+                own = r.get("self_max_error")
+                notes.append(
+                    f"{method} exceeds ε on {name} at {fraction * 100:g} %: verified "
+                    f"{r['verify']['max_error']:.6g} vs ε {eps:.6g}"
+                    + (f" (self-reported {own:.6g})" if own is not None else "")
+                    + (f"; with float64 DEM heights at its vertices {r['verify_dem_z']['max_error']:.6g}"
+                       if "verify_dem_z" in r else "")
+                )
+            if r and r.get("ok") and r["verify"]["uncovered"]:
+                notes.append(f"{method} leaves {r['verify']['uncovered']} valid cells uncovered on {name}")
+    meta = {
+        "date": time.strftime("%Y-%m-%d %H:%M:%S"),
+        "machine": f"{platform.machine()}, {os.cpu_count()} CPUs, Python {platform.python_version()}, "
+                   f"numpy {np.__version__}",
+        "versions": versions(),
+        "mode": "quick" if args.quick else "full",
+        "total wall": f"{time.perf_counter() - started:.0f} s",
+        "load average (1 min) before / after": f"{load_before[0]:.2f} / {os.getloadavg()[0]:.2f}",
+        "timing": "one run per cell of the table; 'ours s' includes core's own independent check "
+                  "(evaluate_tin) inside simplify_grid, pydelatin's time is its triangulation only",
+    }
+    report = build_report(dems, results, meta, not args.no_martini, notes)
+    REPORT.parent.mkdir(parents=True, exist_ok=True)
+    REPORT.write_text(report)
+    print(report)
+    print(f"written {REPORT}; exit status {exit_code}", file=sys.stderr)
+    return exit_code
+
+
+def versions():
+    from importlib.metadata import PackageNotFoundError, version
+
+    out = []
+    for name in ("pydelatin", "pymartini"):
+        try:
+            out.append(f"{name} {version(name)}")
+        except PackageNotFoundError:
+            out.append(f"{name} missing")
+    return ", ".join(out)
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,185 @@
+"""Shared test set-up and the fixtures of the plugin tests.
+
+The checkout is the plugin folder, so the tests import it under its plugin name: at import time
+this conftest links the repository root as ``dem_simplifier`` in a temporary folder put first on
+``sys.path``, which makes ``import dem_simplifier.core`` and ``import dem_simplifier.plugin`` work
+from any checkout directory name.  Nothing here imports qgis at module level, so the core tests
+run without QGIS; the QGIS fixtures build on pytest-qgis's ``qgis_app`` and ``qgis_processing``.
+
+The plugin fixtures live here rather than in tests/plugin/conftest.py: pytest keeps one module
+named ``conftest`` at a time, and the core tests import constants from tests/core/conftest.py.
+"""
+
+import os
+import shutil
+import subprocess
+import sys
+import tempfile
+from pathlib import Path
+
+import numpy as np
+import pytest
+from osgeo import gdal
+from sample_dems import FRONT_RANGE, TIDAL_MARSH
+
+REPO = Path(__file__).resolve().parent.parent
+
+_PACKAGE_PARENT = Path(tempfile.mkdtemp(prefix="dem_simplifier_tests_"))
+(_PACKAGE_PARENT / "dem_simplifier").symlink_to(REPO, target_is_directory=True)
+sys.path.insert(0, str(_PACKAGE_PARENT))
+
+
+# Leave no .aux.xml statistics files beside the bundled DEMs, here and in qgis_process runs.
+os.environ["GDAL_PAM_ENABLED"] = "NO"
+
+
+def pytest_unconfigure(config):
+    shutil.rmtree(_PACKAGE_PARENT, ignore_errors=True)
+
+
+PROVIDER_ID = "demsimplifier"
+
+
+@pytest.fixture(scope="session")
+def provider(qgis_app, qgis_processing):
+    """Register the DEM Simplifier provider for the session, remove it afterwards; yields its id.
+
+    The id, not the provider object, is handed out: the registry owns the object and deletes it
+    when a test takes the provider down (see ``unregistered_provider``).
+    """
+    from qgis.core import QgsApplication
+
+    from dem_simplifier.plugin.provider import DemSimplifierProvider
+
+    registry = QgsApplication.processingRegistry()
+    assert registry.addProvider(DemSimplifierProvider())
+    yield PROVIDER_ID
+    if registry.providerById(PROVIDER_ID) is not None:
+        registry.removeProvider(PROVIDER_ID)
+
+
+@pytest.fixture
+def unregistered_provider(qgis_app, qgis_processing):
+    """Take the session's provider registration down for a test that registers it itself.
+
+    Yields the provider id; the registration is restored afterwards if there was one.
+    """
+    from qgis.core import QgsApplication
+
+    from dem_simplifier.plugin.provider import DemSimplifierProvider
+
+    registry = QgsApplication.processingRegistry()
+    was_registered = registry.providerById(PROVIDER_ID) is not None
+    if was_registered:
+        registry.removeProvider(PROVIDER_ID)
+    yield PROVIDER_ID
+    if was_registered and registry.providerById(PROVIDER_ID) is None:
+        registry.addProvider(DemSimplifierProvider())
+
+
+@pytest.fixture
+def front_range_layer(qgis_app):
+    return _raster_layer(FRONT_RANGE)
+
+
+@pytest.fixture
+def tidal_marsh_layer(qgis_app):
+    return _raster_layer(TIDAL_MARSH)
+
+
+def _raster_layer(path):
+    from qgis.core import QgsRasterLayer
+
+    layer = QgsRasterLayer(str(path), path.stem, "gdal")
+    assert layer.isValid(), f"QGIS cannot open {path}"
+    return layer
+
+
+@pytest.fixture
+def make_geotiff(tmp_path):
+    """Write a one-band Float32 GeoTIFF in ``tmp_path``; returns its path."""
+
+    def make(name, values, geotransform=(0.0, 1.0, 0.0, 0.0, 0.0, -1.0), nodata=None, scale=None, offset=None):
+        path = tmp_path / name
+        values = np.asarray(values, dtype=np.float32)
+        dataset = gdal.GetDriverByName("GTiff").Create(str(path), values.shape[1], values.shape[0], 1, gdal.GDT_Float32)
+        dataset.SetGeoTransform(geotransform)
+        band = dataset.GetRasterBand(1)
+        if nodata is not None:
+            band.SetNoDataValue(nodata)
+        if scale is not None:
+            band.SetScale(scale)
+        if offset is not None:
+            band.SetOffset(offset)
+        band.WriteArray(values)
+        dataset = None  # closes and flushes the file
+        return path
+
+    return make
+
+
+@pytest.fixture
+def recording_feedback(qgis_app):
+    """A processing feedback that records what the algorithm reports."""
+    from qgis.core import QgsProcessingFeedback
+
+    class RecordingFeedback(QgsProcessingFeedback):
+        def __init__(self):
+            super().__init__()
+            self.infos, self.warnings, self.progress = [], [], []
+            self.progressChanged.connect(self.progress.append)
+
+        def pushInfo(self, info):
+            self.infos.append(info)
+            super().pushInfo(info)
+
+        def pushWarning(self, warning):
+            self.warnings.append(warning)
+            super().pushWarning(warning)
+
+    return RecordingFeedback()
+
+
+@pytest.fixture
+def run(provider):
+    """Run a Processing algorithm by id with ``processing.run``; returns its results."""
+    import processing
+    from qgis.core import QgsProcessingContext, QgsProcessingFeedback, QgsProject
+
+    def run_algorithm(algorithm_id, parameters, feedback=None, context=None):
+        if context is None:
+            context = QgsProcessingContext()
+            context.setProject(QgsProject.instance())
+        return processing.run(algorithm_id, parameters, feedback=feedback or QgsProcessingFeedback(), context=context)
+
+    return run_algorithm
+
+
+@pytest.fixture(scope="session")
+def qgis_process(tmp_path_factory):
+    """Run ``qgis_process run`` with the checkout enabled as plugin dem_simplifier.
+
+    The plugin is linked into a throwaway profile, as `make demo` does.  Returns a function taking
+    the algorithm id and ``NAME=value`` arguments and returning the completed process.
+    """
+    executable = shutil.which("qgis_process.bin") or shutil.which("qgis_process")
+    assert executable, "qgis_process is not installed: run `make deps`"
+    root = tmp_path_factory.mktemp("qgis_process")
+    (root / "plugins").mkdir()
+    (root / "plugins" / "dem_simplifier").symlink_to(REPO, target_is_directory=True)
+    env = dict(
+        os.environ,
+        QT_QPA_PLATFORM="offscreen",
+        QGIS_CUSTOM_CONFIG_PATH=str(root / "profile"),
+        QGIS_OPTIONS_PATH=str(root / "profile"),
+        QGIS_PLUGINPATH=str(root / "plugins"),
+    )
+    subprocess.run([executable, "plugins", "enable", "dem_simplifier"], env=env, check=True, capture_output=True)
+
+    def run_qgis_process(algorithm_id, *arguments):
+        return subprocess.run(
+            [executable, "run", algorithm_id, "--json", "--", *arguments],
+            env=env, capture_output=True, text=True, timeout=600,
+        )
+
+    return run_qgis_process

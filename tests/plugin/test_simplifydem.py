@@ -1,0 +1,257 @@
+"""demsimplifier:simplifydem through processing.run, on the bundled DEMs and made-up rasters."""
+
+import hashlib
+import math
+
+import numpy as np
+import pytest
+from osgeo import ogr
+
+from dem_simplifier.core.evaluate import evaluate_tin
+from dem_simplifier.core.sampling import read_dem
+
+from sample_dems import FRONT_RANGE, FRONT_RANGE_TOLERANCE, TIDAL_MARSH, TIDAL_MARSH_TOLERANCE
+
+ALGORITHM = "demsimplifier:simplifydem"
+
+
+@pytest.fixture
+def algorithm(provider):
+    from qgis.core import QgsApplication
+
+    return QgsApplication.processingRegistry().createAlgorithmById(ALGORITHM)
+
+
+def simplify(run, dem, tolerance, output, feedback=None, context=None, **parameters):
+    parameters = {"INPUT": str(dem), "BAND": 1, "TOLERANCE": tolerance, "OUTPUT": str(output), **parameters}
+    return run(ALGORITHM, parameters, feedback=feedback, context=context)
+
+
+def read_tin(path):
+    """Triangles of a written TIN layer, read with OGR: corners (m, 3, xyz) and attribute rows."""
+    dataset = ogr.Open(str(path))
+    corners, rows = [], []
+    for feature in dataset.GetLayer(0):
+        ring = feature.GetGeometryRef().GetGeometryRef(0)
+        assert ring.GetPointCount() == 4, "a triangle ring has 3 corners and the closing point"
+        corners.append(ring.GetPoints()[:3])
+        rows.append(feature.items())
+    return np.array(corners), rows
+
+
+def measure_tin(dem, corners, rows):
+    """Error of a read-back TIN at every valid cell of ``dem``, with core's independent evaluator."""
+    grid = read_dem(dem)
+    x0, dx, _, y0, _, dy = grid.geotransform
+    triangles = np.array([[row["v1"], row["v2"], row["v3"]] for row in rows])
+    vertices = np.zeros((triangles.max() + 1, 3))
+    vertices[triangles.ravel()] = corners.reshape(-1, 3)
+    cols = (vertices[:, 0] - x0) / dx - 0.5
+    grid_rows = (vertices[:, 1] - y0) / dy - 0.5
+    # Every vertex is a cell centre: snap away the rounding of the world coordinates.
+    assert np.abs(cols - np.rint(cols)).max() < 1e-6 and np.abs(grid_rows - np.rint(grid_rows)).max() < 1e-6
+    return evaluate_tin(grid.z, grid.valid, np.rint(cols), np.rint(grid_rows), vertices[:, 2], triangles)
+
+
+def test_parameters(algorithm):
+    from dem_simplifier.plugin.compat import PARAMETER_OPTIONAL
+
+    expected = {
+        "INPUT": "raster", "BAND": "band", "TOLERANCE": "number", "MAX_VERTICES": "number",
+        "OUTPUT": "sink", "OUTPUT_VERTICES": "sink", "OUTPUT_MESH": "fileDestination",
+    }
+    assert {p.name(): p.type() for p in algorithm.parameterDefinitions()} == expected
+    optional = {p.name() for p in algorithm.parameterDefinitions() if p.flags() & PARAMETER_OPTIONAL}
+    assert optional == {"OUTPUT_VERTICES", "OUTPUT_MESH"}
+    assert algorithm.parameterDefinition("BAND").defaultValue() == 1
+    assert algorithm.parameterDefinition("TOLERANCE").defaultValue() == 1.0
+    assert algorithm.parameterDefinition("MAX_VERTICES").defaultValue() == 0
+    assert "2dm" in algorithm.parameterDefinition("OUTPUT_MESH").fileFilter()
+    outputs = {o.name(): o.type() for o in algorithm.outputDefinitions()}
+    for name in ("VERTEX_COUNT", "TRIANGLE_COUNT", "MAX_ERROR"):
+        assert outputs[name] == "outputNumber"
+
+
+def test_metadata(algorithm):
+    assert algorithm.displayName() == "Simplify DEM to TIN"
+    assert algorithm.group() == "Terrain" and algorithm.groupId() == "terrain"
+    assert not algorithm.icon().isNull()
+    help_text = algorithm.shortHelpString()
+    for topic in ("Tolerance ε", "Elevation band", "Maximum vertices", "TIN vertices", "TIN mesh", "Guarantee"):
+        assert topic in help_text
+
+
+def test_front_range_within_tolerance(run, tmp_path, recording_feedback, front_range_layer):
+    from qgis.core import QgsVectorLayer
+
+    from dem_simplifier.plugin.compat import WKB_POLYGON_Z
+
+    results = simplify(run, FRONT_RANGE, FRONT_RANGE_TOLERANCE, tmp_path / "tin.gpkg", feedback=recording_feedback)
+
+    tin = QgsVectorLayer(results["OUTPUT"])
+    assert tin.wkbType() == WKB_POLYGON_Z
+    assert tin.crs() == front_range_layer.crs()
+    corners, rows = read_tin(results["OUTPUT"])
+    assert len(rows) == results["TRIANGLE_COUNT"] > 0
+    assert 3 <= results["VERTEX_COUNT"] < 144 * 240
+    assert results["MAX_ERROR"] <= FRONT_RANGE_TOLERANCE
+    assert list(rows[0]) == ["tri_id", "v1", "v2", "v3", "max_error", "n_samples", "slope_deg", "aspect_deg"]
+    assert [row["tri_id"] for row in rows] == list(range(len(rows)))
+    assert max(row["max_error"] for row in rows) == pytest.approx(results["MAX_ERROR"])
+
+    measured = measure_tin(FRONT_RANGE, corners, rows)
+    assert measured.max_error <= FRONT_RANGE_TOLERANCE
+    assert measured.n_uncovered == 0
+    assert measured.max_error == pytest.approx(results["MAX_ERROR"])
+    assert any(f"{results['TRIANGLE_COUNT']} triangles" in info for info in recording_feedback.infos)
+    assert recording_feedback.warnings == []
+    assert recording_feedback.progress[-1] == pytest.approx(100.0)
+
+
+def test_tidal_marsh_nodata_stays_out(run, tmp_path):
+    checksum = hashlib.sha256(TIDAL_MARSH.read_bytes()).hexdigest()
+
+    results = simplify(run, TIDAL_MARSH, TIDAL_MARSH_TOLERANCE, tmp_path / "tin.gpkg")
+
+    assert hashlib.sha256(TIDAL_MARSH.read_bytes()).hexdigest() == checksum, "the input DEM is never modified"
+    measured = measure_tin(TIDAL_MARSH, *read_tin(results["OUTPUT"]))
+    assert measured.n_nodata_inside == 0
+    assert measured.n_uncovered == 0
+    assert measured.max_error <= TIDAL_MARSH_TOLERANCE
+
+
+def test_vertices_output(run, tmp_path):
+    from qgis.core import QgsVectorLayer
+
+    from dem_simplifier.plugin.compat import WKB_POINT_Z
+
+    results = simplify(
+        run, FRONT_RANGE, FRONT_RANGE_TOLERANCE, tmp_path / "tin.gpkg", OUTPUT_VERTICES=str(tmp_path / "vertices.gpkg")
+    )
+
+    vertices = QgsVectorLayer(results["OUTPUT_VERTICES"])
+    assert vertices.wkbType() == WKB_POINT_Z
+    assert vertices.featureCount() == results["VERTEX_COUNT"]
+    assert vertices.fields().names() == ["fid", "vertex_id", "z", "row", "col"]
+    grid = read_dem(FRONT_RANGE)
+    for feature in vertices.getFeatures():
+        point = feature.geometry().constGet()
+        assert point.z() == feature["z"] == grid.z[feature["row"], feature["col"]]
+
+
+def test_mesh_output_is_loaded_in_dem_crs(provider, tmp_path, qgis_new_project, front_range_layer):
+    import processing
+
+    mesh_path = tmp_path / "tin.2dm"
+    results = processing.runAndLoadResults(
+        ALGORITHM,
+        {
+            "INPUT": str(FRONT_RANGE), "BAND": 1, "TOLERANCE": FRONT_RANGE_TOLERANCE,
+            "OUTPUT": "TEMPORARY_OUTPUT", "OUTPUT_MESH": str(mesh_path),
+        },
+    )
+
+    assert results["OUTPUT_MESH"] == str(mesh_path)
+    meshes = [layer for layer in qgis_new_project.mapLayers().values() if layer.providerType() == "mdal"]
+    assert len(meshes) == 1
+    mesh = meshes[0]
+    assert mesh.isValid() and mesh.source() == str(mesh_path)
+    assert mesh.crs() == front_range_layer.crs()
+    assert mesh.dataProvider().vertexCount() == results["VERTEX_COUNT"]
+    assert mesh.dataProvider().faceCount() == results["TRIANGLE_COUNT"]
+
+
+def test_optional_outputs_not_written_by_default(run, tmp_path):
+    results = simplify(run, FRONT_RANGE, FRONT_RANGE_TOLERANCE, tmp_path / "tin.gpkg")
+
+    assert "OUTPUT_VERTICES" not in results and "OUTPUT_MESH" not in results
+    assert sorted(path.name for path in tmp_path.iterdir()) == ["tin.gpkg"]
+
+
+def test_vertex_budget_warns_that_tolerance_is_not_reached(run, tmp_path, recording_feedback):
+    results = simplify(
+        run, FRONT_RANGE, 1.0, tmp_path / "tin.gpkg", MAX_VERTICES=50, feedback=recording_feedback
+    )
+
+    assert results["VERTEX_COUNT"] <= 50
+    assert results["MAX_ERROR"] > 1.0
+    assert len(recording_feedback.warnings) == 1
+    warning = recording_feedback.warnings[0]
+    assert "NOT reached" in warning and f"{results['MAX_ERROR']:g}" in warning
+
+
+@pytest.mark.parametrize("tolerance", [0.0, -1.0, math.nan, math.inf])
+def test_tolerance_must_be_positive_and_finite(run, tmp_path, tolerance):
+    from qgis.core import QgsProcessingException
+
+    message = "tolerance ε must be a finite number greater than 0.*set TOLERANCE"
+    with pytest.raises(QgsProcessingException, match=message):
+        simplify(run, FRONT_RANGE, tolerance, tmp_path / "tin.gpkg")
+    assert not (tmp_path / "tin.gpkg").exists()
+
+
+def test_band_out_of_range(run, tmp_path):
+    from qgis.core import QgsProcessingException
+
+    with pytest.raises(QgsProcessingException, match="Band 5 does not exist.*has 1 band.*between 1 and 1"):
+        simplify(run, FRONT_RANGE, FRONT_RANGE_TOLERANCE, tmp_path / "tin.gpkg", BAND=5)
+
+
+def test_all_nodata_raster(run, tmp_path, make_geotiff):
+    from qgis.core import QgsProcessingException
+
+    dem = make_geotiff("voids.tif", np.full((8, 8), -9999.0), nodata=-9999.0)
+    with pytest.raises(QgsProcessingException, match="no valid cell.*nodata"):
+        simplify(run, dem, 1.0, tmp_path / "tin.gpkg")
+    assert not (tmp_path / "tin.gpkg").exists()
+
+
+def test_rotated_raster(run, tmp_path, make_geotiff):
+    from qgis.core import QgsProcessingException
+
+    dem = make_geotiff("rotated.tif", np.arange(64.0).reshape(8, 8), geotransform=(0.0, 1.0, 0.2, 0.0, 0.2, -1.0))
+    with pytest.raises(QgsProcessingException, match="rotated or sheared.*warp it"):
+        simplify(run, dem, 1.0, tmp_path / "tin.gpkg")
+    assert not (tmp_path / "tin.gpkg").exists()
+
+
+def test_raster_too_large_for_memory(run, tmp_path, monkeypatch):
+    from qgis.core import QgsProcessingException
+
+    from dem_simplifier.core import sampling
+
+    monkeypatch.setattr(sampling, "available_memory_bytes", lambda: 1024)
+    with pytest.raises(QgsProcessingException, match="needs about .* of memory.*clip it"):
+        simplify(run, FRONT_RANGE, FRONT_RANGE_TOLERANCE, tmp_path / "tin.gpkg")
+    assert not (tmp_path / "tin.gpkg").exists()
+
+
+def test_cancel_leaves_no_output(run, tmp_path):
+    from qgis.core import QgsProcessingException, QgsProcessingFeedback
+
+    feedback = QgsProcessingFeedback()
+    feedback.progressChanged.connect(lambda progress: feedback.cancel())
+    with pytest.raises(QgsProcessingException, match="Cancelled"):
+        simplify(
+            run, FRONT_RANGE, 1.0, tmp_path / "tin.gpkg", feedback=feedback,
+            OUTPUT_VERTICES=str(tmp_path / "vertices.gpkg"), OUTPUT_MESH=str(tmp_path / "tin.2dm"),
+        )
+    assert list(tmp_path.iterdir()) == []
+
+
+def test_core_refusal_becomes_processing_exception(run, tmp_path):
+    from qgis.core import QgsProcessingException
+
+    with pytest.raises(QgsProcessingException, match=r"^The vertex budget 2 .*\.$"):
+        simplify(run, FRONT_RANGE, FRONT_RANGE_TOLERANCE, tmp_path / "tin.gpkg", MAX_VERTICES=2)
+    assert not (tmp_path / "tin.gpkg").exists()
+
+
+def test_flat_triangles_have_null_aspect(run, tmp_path, make_geotiff):
+    dem = make_geotiff("flat.tif", np.full((5, 6), 7.0))
+
+    results = simplify(run, dem, 0.1, tmp_path / "tin.gpkg")
+
+    _, rows = read_tin(results["OUTPUT"])
+    assert results["MAX_ERROR"] == 0.0
+    assert rows and all(row["slope_deg"] == 0.0 and row["aspect_deg"] is None for row in rows)

@@ -115,27 +115,57 @@ def _planes(cols, rows, z, triangles):
     return a, b, h[:, 0] - a * x[:, 0] - b * y[:, 0]
 
 
-class _Runs:
-    """Row runs of cells with the plane of their triangle, ready to score cell by cell.
+@dataclass(frozen=True)
+class _Lattice:
+    """The DEM cells whose row and column are multiples of ``stride``, stored contiguously.
 
-    Run ``r`` covers the flat cells ``first[r] + k * step`` for ``k < length[r]``, where the plane
-    is ``base[r] + slope[r] * k * step``.
+    ``z`` and ``valid`` (None when every cell is valid) are flat, ``ncols`` wide; the DEM is
+    ``grid_ncols`` wide.
     """
 
-    def __init__(self, first, length, base, slope, step):
-        self.first, self.length, self.base, self.slope, self.step = first, length, base, slope, step
+    z: np.ndarray
+    valid: np.ndarray
+    ncols: int
+    stride: int
+    grid_ncols: int
 
-    def keys(self, select, z_flat, valid_flat, preference):
-        """Keys of the cells of runs ``select`` (a slice or index array), their flat ids, the run
-        starts, and which cells hold data (None when the whole grid does)."""
+    def grid_cells(self, cells):
+        """Flat DEM ids of flat lattice ids ``cells``."""
+        if self.stride == 1:
+            return cells
+        return (cells // self.ncols) * self.stride * self.grid_ncols + (cells % self.ncols) * self.stride
+
+    @classmethod
+    def of(cls, z, valid, stride=1):
+        sub = (slice(None, None, stride),) * 2
+        return cls(
+            z=np.ascontiguousarray(z[sub]).ravel(),
+            valid=None if valid is None else np.ascontiguousarray(valid[sub]).ravel(),
+            ncols=len(range(0, z.shape[1], stride)),
+            stride=stride,
+            grid_ncols=z.shape[1],
+        )
+
+
+class _Runs:
+    """Row runs of lattice cells with the plane of their triangle, ready to score cell by cell.
+
+    Run ``r`` covers the flat lattice cells ``first[r] + k`` for ``k < length[r]``, where the
+    plane is ``base[r] + slope[r] * k``.
+    """
+
+    def __init__(self, first, length, base, slope):
+        self.first, self.length, self.base, self.slope = first, length, base, slope
+
+    def keys(self, select, lattice, preference):
+        """Keys of the cells of runs ``select`` (a slice or index array), their flat lattice ids,
+        the run starts, and which cells hold data (None when the whole grid does)."""
         length = self.length[select]
         starts = np.cumsum(length) - length
         k = np.arange(starts[-1] + length[-1]) - np.repeat(starts, length)
-        if self.step != 1:
-            k *= self.step
         cell = np.repeat(self.first[select], length) + k
-        key = np.abs(np.repeat(self.base[select], length) + np.repeat(self.slope[select], length) * k - z_flat[cell])
-        valid = None if valid_flat is None else valid_flat[cell]
+        key = np.abs(np.repeat(self.base[select], length) + np.repeat(self.slope[select], length) * k - lattice.z[cell])
+        valid = None if lattice.valid is None else lattice.valid[cell]
         usable = valid
         if preference is not None:
             eligible, bonus = preference
@@ -146,20 +176,20 @@ class _Runs:
         return key, cell, starts, valid
 
 
-def _scan(grid_z, valid_flat, cols, rows, vertex_z, triangles, preference=None, is_cancelled=None, stride=1):
-    """Scan ``triangles`` over the grid and return a :class:`_Fit`.
+def _scan(lattice, cols, rows, vertex_z, triangles, preference=None, is_cancelled=None):
+    """Scan ``triangles`` over the cells of ``lattice`` and return a :class:`_Fit`.
 
-    ``valid_flat`` is the flattened validity mask, or None when every cell is valid.  The key of a cell is its vertical distance to the triangle's plane, -1 for nodata cells.  With
-    ``preference = (eligible, bonus)`` (flat grid arrays) the key is ``distance + bonus`` on
-    eligible cells and -1 elsewhere.  With ``stride`` > 1 only cells whose row and column are
-    multiples of it are scanned: the key is then a lower bound, and the counts are of those cells.
+    The key of a cell is its vertical distance to the triangle's plane, -1 for nodata cells.  With
+    ``preference = (eligible, bonus)`` (flat arrays over the lattice) the key is ``distance +
+    bonus`` on eligible cells and -1 elsewhere.  On a lattice of stride > 1 the key is a lower
+    bound of the full scan's, and the counts are of lattice cells.  Cells are returned as flat
+    ids of the DEM.
     """
     if len(triangles) == 0:
         return _Fit.empty(0)
-    ncols = grid_z.shape[1]
-    z_flat = grid_z.ravel()
     a, b, c = _planes(cols, rows, vertex_z, triangles)
     triangle, row, lo, hi = row_spans(cols, rows, triangles)
+    stride = lattice.stride
     if stride != 1:
         lo, hi = -((-lo) // stride) * stride, hi // stride * stride
         keep = (row % stride == 0) & (hi >= lo)
@@ -167,11 +197,10 @@ def _scan(grid_z, valid_flat, cols, rows, vertex_z, triangles, preference=None, 
         if len(row) == 0:
             return _Fit.empty(len(triangles))
     runs = _Runs(
-        first=row * ncols + lo,
+        first=(row // stride) * lattice.ncols + lo // stride,
         length=(hi - lo) // stride + 1,
         base=b[triangle] * row + c[triangle] + a[triangle] * lo,
-        slope=a[triangle],
-        step=stride,
+        slope=a[triangle] * stride,
     )
     run_key = np.empty(len(row))
     run_valid = runs.length.copy()
@@ -179,23 +208,24 @@ def _scan(grid_z, valid_flat, cols, rows, vertex_z, triangles, preference=None, 
     for start, stop in zip(bounds[:-1], bounds[1:]):
         if is_cancelled is not None and is_cancelled():
             raise Cancelled()
-        key, _, starts, valid = runs.keys(slice(start, stop), z_flat, valid_flat, preference)
+        key, _, starts, valid = runs.keys(slice(start, stop), lattice, preference)
         run_key[start:stop] = np.maximum.reduceat(key, starts)
-        if valid_flat is not None:
+        if valid is not None:
             run_valid[start:stop] = np.add.reduceat(valid, starts, dtype=np.int64)
     triangle_starts = np.flatnonzero(np.diff(triangle, prepend=-1))
     key, best_run = _segment_max(run_key, triangle_starts)
     # The worst cell of each triangle lies in its best run: score those runs again for the argmax.
-    best_key, best_cell, starts, _ = runs.keys(best_run, z_flat, valid_flat, preference)
+    best_key, best_cell, starts, _ = runs.keys(best_run, lattice, preference)
     segment = np.repeat(np.arange(len(best_run)), runs.length[best_run])
     _, where = _segment_max(best_key, starts, segment)
+    best_cell = lattice.grid_cells(best_cell[where])
     # Subsampling may miss thin triangles altogether: they keep the empty fit.
     fit = _Fit.empty(len(triangles))
     fit.put(
         triangle[triangle_starts],
         _Fit(
             key=key,
-            cell=best_cell[where],
+            cell=best_cell,
             n_valid=np.add.reduceat(run_valid, triangle_starts),
             n_cells=np.add.reduceat(runs.length, triangle_starts),
         ),
@@ -335,21 +365,23 @@ class _Refiner:
         self.is_cancelled = is_cancelled
         self.is_vertex = np.zeros(z.size, dtype=bool)
         if valid.all():
-            self.valid_flat = self.void_bonus = None
+            valid = self.void_bonus = None
         else:
-            self.valid_flat = valid.ravel()
             next_to_void = valid & binary_dilation(~valid, structure=np.ones((3, 3), bool))
             self.void_bonus = next_to_void.ravel() * (relief + 1.0)
+        self._valid = valid
+        self._lattices = {1: _Lattice.of(z, valid)}
         self.fit = _Fit.empty(0)  # distance to the plane, for every triangle
         self.void_fit = _Fit.empty(0)  # preferred insertion, for triangles over voids
         self.exact = np.zeros(0, dtype=bool)  # False where ``fit`` comes from a sparse scan
 
     def _scan(self, triangles, preference=None, stride=1):
+        if stride not in self._lattices:
+            self._lattices[stride] = _Lattice.of(self.z, self._valid, stride)
         tri = self.triangulation
-        cells = tri.rows * self.ncols + tri.cols
+        vertex_z = self.z.ravel()[tri.rows * self.ncols + tri.cols]
         return _scan(
-            self.z, self.valid_flat, tri.cols, tri.rows, self.z.ravel()[cells], tri.vertices[triangles],
-            preference, self.is_cancelled, stride,
+            self._lattices[stride], tri.cols, tri.rows, vertex_z, tri.vertices[triangles], preference, self.is_cancelled
         )
 
     def refit(self, changed):

@@ -12,9 +12,11 @@ from dataclasses import dataclass
 import numpy as np
 
 from .batching import batch_bounds
+from .errors import Cancelled
 
-# Cells tested per vectorized batch.
+# Cells tested per vectorized batch, and triangles whose row crossings are found at once.
 MAX_CELLS_PER_BATCH = 1 << 21
+MAX_TRIANGLES_PER_BATCH = 1 << 16
 # Slack, in cells, that keeps centres on an edge inside both triangles sharing it.
 EDGE_SLACK = 1e-9
 
@@ -44,7 +46,7 @@ class Evaluation:
     n_nodata_inside: int
 
 
-def evaluate_tin(z, valid, vertex_cols, vertex_rows, vertex_z, triangles):
+def evaluate_tin(z, valid, vertex_cols, vertex_rows, vertex_z, triangles, is_cancelled=None):
     """Measure the vertical error of a TIN at every valid cell centre of a grid.
 
     Parameters
@@ -57,6 +59,8 @@ def evaluate_tin(z, valid, vertex_cols, vertex_rows, vertex_z, triangles):
         Vertex elevations.
     triangles : ndarray of int, shape (m, 3)
         Vertex ids, either orientation, non-zero area.
+    is_cancelled : callable() -> bool, optional
+        Polled between batches; True raises :class:`~.errors.Cancelled`.
 
     Returns
     -------
@@ -67,7 +71,7 @@ def evaluate_tin(z, valid, vertex_cols, vertex_rows, vertex_z, triangles):
     Each triangle is cut by the grid rows it spans; where a row meets the triangle, the cell
     centres between the two crossings of its boundary (found in floating point, with a slack of
     ``EDGE_SLACK`` cells) are inside, and the TIN there is the barycentric interpolation of the
-    vertex elevations.  Batches of about ``MAX_CELLS_PER_BATCH`` cells keep memory bounded.
+    vertex elevations.  Batches of triangles and of cells keep memory bounded.
     """
     x = np.asarray(vertex_cols, dtype=np.float64)
     y = np.asarray(vertex_rows, dtype=np.float64)
@@ -79,33 +83,16 @@ def evaluate_tin(z, valid, vertex_cols, vertex_rows, vertex_z, triangles):
     triangle_count = np.zeros(len(triangles), dtype=np.int64)
     nodata_inside = 0
     z_flat, valid_flat = z.ravel(), valid.ravel()
-    all_valid = bool(valid_flat.all())
 
-    triangle, row, first, last, base, slope = _row_crossings(x[triangles], y[triangles], h[triangles], z.shape)
-    width = last - first + 1
-    bounds = batch_bounds(width, MAX_CELLS_PER_BATCH)
-    for start, stop in zip(bounds[:-1], bounds[1:]):
-        part = slice(start, stop)
-        n = width[part]
-        run_start = np.cumsum(n) - n
-        offset = np.arange(n.sum()) - np.repeat(run_start, n)
-        cell = np.repeat(row[part] * z.shape[1] + first[part], n) + offset
-        surface = np.repeat(base[part] + slope[part] * first[part], n) + np.repeat(slope[part], n) * offset
-        error = np.abs(surface - z_flat[cell])
-        # Rows of one triangle are consecutive: reduce per triangle from where its first row starts.
-        new_triangle = np.flatnonzero(np.diff(triangle[part], prepend=-1))
-        starts = run_start[new_triangle]
-        hit = triangle[part][new_triangle]
-        if all_valid:
-            covered[cell] = True
-            triangle_count[hit] += np.add.reduceat(n, new_triangle)
-        else:
-            ok = valid_flat[cell]
-            covered[cell[ok]] = True
-            nodata_inside += int(ok.size - np.count_nonzero(ok))
-            error[~ok] = 0.0
-            triangle_count[hit] += np.add.reduceat(ok, starts, dtype=np.int64)
-        triangle_max[hit] = np.maximum(triangle_max[hit], np.maximum.reduceat(error, starts))
+    for group in range(0, len(triangles), MAX_TRIANGLES_PER_BATCH):
+        corners = triangles[group : group + MAX_TRIANGLES_PER_BATCH]
+        crossings = _row_crossings(x[corners], y[corners], h[corners], z.shape)
+        for hit, error, count, cell, ok in _measured_rows(z_flat, valid_flat, z.shape[1], crossings, is_cancelled):
+            hit += group
+            triangle_max[hit] = np.maximum(triangle_max[hit], error)
+            triangle_count[hit] += count
+            covered[cell if ok is None else cell[ok]] = True
+            nodata_inside += 0 if ok is None else int(ok.size - np.count_nonzero(ok))
     return Evaluation(
         max_error=float(triangle_max.max(initial=0.0)),
         triangle_max_error=triangle_max,
@@ -113,6 +100,39 @@ def evaluate_tin(z, valid, vertex_cols, vertex_rows, vertex_z, triangles):
         n_uncovered=int(np.count_nonzero(valid_flat & ~covered)),
         n_nodata_inside=nodata_inside,
     )
+
+
+def _measured_rows(z_flat, valid_flat, ncols, crossings, is_cancelled):
+    """Measure the rows of :func:`_row_crossings` in batches of about MAX_CELLS_PER_BATCH cells.
+
+    Yields, per batch, the triangles met, their largest error and valid-cell count in the batch,
+    the flat ids of the cells inside, and which of those are valid (None when the grid has no
+    nodata).
+    """
+    triangle, row, first, last, base, slope = crossings
+    all_valid = valid_flat.all()
+    width = last - first + 1
+    bounds = batch_bounds(width, MAX_CELLS_PER_BATCH)
+    for start, stop in zip(bounds[:-1], bounds[1:]):
+        if is_cancelled is not None and is_cancelled():
+            raise Cancelled()
+        part = slice(start, stop)
+        n = width[part]
+        run_start = np.cumsum(n) - n
+        offset = np.arange(n.sum()) - np.repeat(run_start, n)
+        cell = np.repeat(row[part] * ncols + first[part], n) + offset
+        surface = np.repeat(base[part] + slope[part] * first[part], n) + np.repeat(slope[part], n) * offset
+        error = np.abs(surface - z_flat[cell])
+        # Rows of one triangle are consecutive: reduce per triangle from where its first row starts.
+        new_triangle = np.flatnonzero(np.diff(triangle[part], prepend=-1))
+        starts = run_start[new_triangle]
+        if all_valid:
+            ok, count = None, np.add.reduceat(n, new_triangle)
+        else:
+            ok = valid_flat[cell]
+            error[~ok] = 0.0
+            count = np.add.reduceat(ok, starts, dtype=np.int64)
+        yield triangle[part][new_triangle], np.maximum.reduceat(error, starts), count, cell, ok
 
 
 def _row_crossings(tx, ty, th, shape):

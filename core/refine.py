@@ -27,8 +27,10 @@ from .batching import batch_bounds
 from .scan import doubled_areas, row_spans
 from .triangulation import LatticeTriangulation
 
-# Cells scanned per vectorized batch; bounds the scan buffers at about 60 bytes per cell.
+# Cells scanned per vectorized batch (scan buffers of about 60 bytes per cell), and triangles
+# per scan (run buffers of about 500 bytes per triangle).
 MAX_CELLS_PER_CHUNK = 1 << 21
+MAX_TRIANGLES_PER_SCAN = 1 << 16
 # Large triangles are scanned first on a sparse lattice of about this many cells.
 COARSE_SAMPLES = 256
 MAX_COARSE_STRIDE = 64
@@ -302,9 +304,11 @@ def greedy_refinement(z, valid, tolerance, max_vertices=0, progress=None, is_can
     few cells.  Large triangles are first scanned on a sparse lattice (about
     ``COARSE_SAMPLES`` cells): a sparse sample beyond ε proves the split is needed, and only
     triangles that pass the sparse test are scanned in full, so every accepted triangle has been
-    checked at every cell.  Measured cost is about 20 to 30 cell scans per DEM cell, against one
-    to a few per cell for the final independent check.  Memory is the grid, one byte per cell of
-    flags, and ``MAX_CELLS_PER_CHUNK`` cells of scan buffers.
+    checked at every cell.  Measured on a 4097 x 4097 fractal terrain at ε = 1 % of its relief:
+    2.9 full cell scans and 1.1 sparse samples per DEM cell; at ε = 0.2 % of a 1025 x 1025 one,
+    where 40 % of the cells become vertices, 21 cell scans per DEM cell.  Memory is the grid,
+    one byte per cell of flags, the sparse lattices (a third of the grid at most), and
+    ``MAX_CELLS_PER_CHUNK`` cells of scan buffers.
     """
     z = np.asarray(z, dtype=np.float64)
     valid = np.asarray(valid, dtype=bool)
@@ -380,9 +384,15 @@ class _Refiner:
             self._lattices[stride] = _Lattice.of(self.z, self._valid, stride)
         tri = self.triangulation
         vertex_z = self.z.ravel()[tri.rows * self.ncols + tri.cols]
-        return _scan(
-            self._lattices[stride], tri.cols, tri.rows, vertex_z, tri.vertices[triangles], preference, self.is_cancelled
-        )
+        fit = _Fit.empty(len(triangles))
+        # Batches of triangles bound the run arrays of a scan.
+        for start in range(0, len(triangles), MAX_TRIANGLES_PER_SCAN):
+            part = slice(start, start + MAX_TRIANGLES_PER_SCAN)
+            fit.put(part, _scan(
+                self._lattices[stride], tri.cols, tri.rows, vertex_z, tri.vertices[triangles[part]],
+                preference, self.is_cancelled,
+            ))
+        return fit
 
     def refit(self, changed):
         """Scan the triangles in slots ``changed`` again, and refresh the void preferences."""

@@ -10,9 +10,10 @@ from dataclasses import dataclass
 
 import numpy as np
 
-# Bytes of working memory per DEM cell during simplification: the float64 grid, the mask and the
-# refinement's per-cell buffers (cell ids, triangle ids and errors of one rasterization batch).
-BYTES_PER_CELL = 48
+# Peak bytes per DEM cell while simplifying, measured with ``make bench``: 27 on a 4097 x 4097
+# terrain at ε = 1 % of its relief, 93 at ε = 0.2 % (a vertex for every 17 cells).  A tolerance
+# so small that most cells become vertices needs up to about 550.
+BYTES_PER_CELL = 100
 
 
 @dataclass(frozen=True)
@@ -127,7 +128,8 @@ def read_dem(path, band=1):
 
 
 def estimate_memory_bytes(rows, cols):
-    """Working memory, in bytes, that simplifying a ``rows`` x ``cols`` DEM needs at its peak."""
+    """Working memory, in bytes, that simplifying a ``rows`` x ``cols`` DEM needs at its peak,
+    unless the tolerance is so small that a large share of the cells become vertices."""
     return int(rows) * int(cols) * BYTES_PER_CELL
 
 

@@ -145,7 +145,9 @@ def simplify_grid(grid, tolerance, max_vertices=0, geographic=False, progress=No
         grid.z, grid.valid, tolerance, max_vertices=max_vertices, progress=progress, is_cancelled=is_cancelled
     )
     vertex_z = grid.z[refinement.rows, refinement.cols]
-    evaluation = evaluate_tin(grid.z, grid.valid, refinement.cols, refinement.rows, vertex_z, refinement.triangles)
+    evaluation = evaluate_tin(
+        grid.z, grid.valid, refinement.cols, refinement.rows, vertex_z, refinement.triangles, is_cancelled
+    )
     if refinement.converged and (
         evaluation.max_error > tolerance or evaluation.n_uncovered or evaluation.n_nodata_inside
     ):

@@ -5,11 +5,17 @@ Run from the repository root::
     .venv/bin/python tests/benchmarks/run_bench.py            # full run (several minutes)
     .venv/bin/python tests/benchmarks/run_bench.py --quick    # 1025 x 1025 synthetic only, no 4097
     .venv/bin/python tests/benchmarks/run_bench.py --only jacksboro --only fractal1025
+    .venv/bin/python tests/benchmarks/run_bench.py --only fractal4097 --pct 1 --no-martini
+
+Options: ``--only NAME`` (substring of a DEM name, repeatable), ``--pct P`` (only ε = P % of relief,
+P in 0.2, 1, 3; repeatable), ``--no-martini``, ``--timeout S`` (per method run, default 900 s).
 
 For every DEM and every tolerance ε = 0.2 %, 1 % and 3 % of the DEM's relief (max - min of its valid
 cells) each method runs in a fresh Python process, so that the peak resident memory (VmHWM) that
 process reports is that method's alone; loading the DEM happens in that process too, the same way for
-every method.  Wall time covers the simplification call only.  Every mesh is then checked by the
+every method.  Wall time covers the simplification call only (for ours it includes core's own
+independent check inside ``simplify_grid``); the target cell (4097 x 4097, ε = 1 %) is timed
+3 times per method, interleaved, and its targets use the medians.  Every mesh is then checked by the
 evaluator in this file, which is independent of ``core``: it rasterizes each triangle over the cell
 centres of its bounding box with exact integer edge functions and interpolates barycentrically, so it
 reports the largest vertical error over *all* valid cells (and counts valid cells no triangle covers).
@@ -53,6 +59,7 @@ TARGET_FRACTION = 0.01
 TARGET_VERTEX_RATIO = 1.05
 TARGET_TIME_RATIO = 3.0
 TARGET_PEAK_MB = 2048.0  # 2 GiB, in MiB
+TARGET_RUNS = 3  # the target cell's times are the median of this many runs (fresh processes each)
 SYNTHETIC_CELL = 10.0  # metres; synthetic grids get a north-up geotransform with this cell size
 CHILD_TIMEOUT = 900  # default seconds per (method, DEM, ε) process; --timeout changes it
 # A verified error above ε by more than this relative slack (float rounding) counts as a failure.
@@ -339,6 +346,10 @@ def run_martini(grid, eps):
 METHODS = {"ours": run_ours, "delatin": run_delatin, "martini": run_martini}
 
 
+class _Done(Exception):
+    """Ends a child early (timing repeats skip verification)."""
+
+
 def child_main(spec_json, out_path):
     spec = json.loads(spec_json)
     result = {"method": spec["method"], "dem": spec["dem"]["name"], "eps": spec["eps"]}
@@ -351,6 +362,9 @@ def child_main(spec_json, out_path):
         vrow, vcol, vz, tris = mesh
         result.update(seconds=seconds, peak_mb=peak, vertices=int(len(vrow)), triangles=int(len(tris)))
         result.update(checks)
+        if not spec.get("verify", True):  # a timing repeat
+            result["ok"] = True
+            raise _Done
         t0 = time.perf_counter()
         result["verify"] = mesh_errors(grid.z, grid.valid, vrow, vcol, vz, tris)
         if dem_z_vertices is not None:
@@ -363,6 +377,8 @@ def child_main(spec_json, out_path):
             ev = evaluate_tin(grid.z, grid.valid, vcol, vrow, vz, tris)
             result["core_eval"] = {"max_error": float(ev.max_error), "uncovered": int(ev.n_uncovered)}
         result["ok"] = True
+    except _Done:
+        pass
     except Exception as error:  # reported in the table; the parent decides the exit status
         import traceback
 
@@ -512,6 +528,20 @@ def build_report(dems, results, meta, with_martini, notes):
         lines.append("Not evaluated: no synthetic DEM was run.")
     else:
         o, d = target.get("ours"), target.get("delatin")
+        times = {}
+        for method, first in (("ours", o), ("delatin", d)):
+            runs = [first] + target.get("repeats", {}).get(method, [])
+            times[method] = [r["seconds"] for r in runs if r and r.get("ok")]
+        if all(times.values()) and len(times["ours"]) > 1:
+            o = dict(o, seconds=float(np.median(times["ours"])))
+            d = dict(d, seconds=float(np.median(times["delatin"])))
+            lines += [
+                f"Times are medians of {len(times['ours'])} runs each, interleaved: ours "
+                + ", ".join(f"{t:.2f}" for t in times["ours"]) + " s; pydelatin "
+                + ", ".join(f"{t:.2f}" for t in times["delatin"]) + " s. Peak memory is the first "
+                "(verified) run's.",
+                "",
+            ]
         checks = [
             ("vertices ≤ 1.05 × pydelatin's", ratio(get(o, "vertices"), get(d, "vertices")),
              TARGET_VERTEX_RATIO, lambda r: f"{get(o, 'vertices')} vs {get(d, 'vertices')} = {r:.3f}×"),
@@ -640,6 +670,7 @@ def main(argv=None):
     workdir = tempfile.mkdtemp(prefix="dem_bench_")
     atexit.register(shutil.rmtree, workdir, True)
     load_before = os.getloadavg()
+    core_before, git_before = core_fingerprint(), git_description()
     dems = discover_dems(args.quick, workdir, args.only)
     if args.only:
         if not dems:
@@ -648,6 +679,8 @@ def main(argv=None):
     methods = ["ours", "delatin"] + ([] if args.no_martini else ["martini"])
     notes = []
     results = {}
+    synthetic = [d["name"] for d in dems if d["source"] == "synthetic"]
+    repeat_dem = TARGET_DEM if TARGET_DEM in synthetic else (synthetic[-1] if synthetic else None)
     for dem in dems:
         grid = load_grid(dem)
         zv = grid.z[grid.valid]
@@ -671,9 +704,22 @@ def main(argv=None):
                           f"err={r['verify']['max_error']:.4g}/{eps:.4g}") if r.get("ok") else r["error"]
                 print(f"[{time.perf_counter() - started:7.1f}s] {dem['name']:<40} {fraction * 100:>4g}% "
                       f"{method:<8} {status}", file=sys.stderr, flush=True)
+            if dem["name"] == repeat_dem and fraction == TARGET_FRACTION and TARGET_RUNS > 1:
+                # Extra timing runs of the target cell, interleaved so both see the same machine load.
+                for _ in range(TARGET_RUNS - 1):
+                    for method in ("ours", "delatin"):
+                        spec = {"method": method, "dem": dem, "eps": eps, "fraction": fraction,
+                                "verify": False}
+                        r = run_child(spec, workdir, notes, args.timeout)
+                        entry.setdefault("repeats", {}).setdefault(method, []).append(r)
+                        print(f"[{time.perf_counter() - started:7.1f}s] {dem['name']:<40} "
+                              f"{fraction * 100:>4g}% {method:<8} timing repeat: "
+                              + (f"{r['seconds']:.2f}s {r['peak_mb']:.0f}MiB" if r.get("ok") else r["error"]),
+                              file=sys.stderr, flush=True)
 
     # Status and notes
     exit_code = 0
+    martini_cells, martini_over = 0, []
     for (name, fraction), entry in results.items():
         eps = entry["eps"]
         o = entry.get("ours")
@@ -687,7 +733,12 @@ def main(argv=None):
                          f"at (row, col) {tuple(v['where'])}, ε {eps:.6g}, uncovered {v['uncovered']}, "
                          f"within_tolerance {o['within_tolerance']}")
             exit_code = 1 if exit_code in (0, 1) else exit_code
-        for method in ("delatin", "martini"):
+        m = entry.get("martini")
+        if m and m.get("ok"):
+            martini_cells += 1
+            if m["verify"]["max_error"] > eps * (1 + REL_SLACK):
+                martini_over.append(m["verify"]["max_error"] / eps)
+        for method in ("delatin",):
             r = entry.get(method)
             if r and r.get("ok") and r["verify"]["max_error"] > eps * (1 + REL_SLACK):
                 own = r.get("self_max_error")
@@ -700,16 +751,30 @@ def main(argv=None):
                 )
             if r and r.get("ok") and r["verify"]["uncovered"]:
                 notes.append(f"{method} leaves {r['verify']['uncovered']} valid cells uncovered on {name}")
+    if martini_over:
+        notes.append(f"pymartini exceeds its own max_error = ε in {len(martini_over)} of {martini_cells} runs, "
+                     f"by up to {max(martini_over):.2f}ε (not a strict bound, as expected)")
+    if any(e.get("delatin", {}).get("ok") for e in results.values()):
+        notes.append("pydelatin works in float32: its vertex heights are float32 and its own error "
+                     "measure can be a few float32 ulps optimistic, so it may exceed ε by ~1e-5 relative")
+    core_after = core_fingerprint()
+    if core_after != core_before:
+        notes.insert(0, f"**core/ changed during the run** (core hash {core_before} -> {core_after}, "
+                        f"git {git_before} -> {git_description()}): results mix library versions; run again")
     meta = {
+        "core": f"git {git_before}, core/*.py hash {core_before}",
         "date": time.strftime("%Y-%m-%d %H:%M:%S"),
         "machine": f"{platform.machine()}, {os.cpu_count()} CPUs, Python {platform.python_version()}, "
                    f"numpy {np.__version__}",
         "versions": versions(),
         "mode": "quick" if args.quick else "full",
+        "synthetic DEMs": "tests/terrain.py fractal_terrain(size, seed=0), roughness 0.55, relief 1000, "
+                          f"{SYNTHETIC_CELL:g} m cells, loaded from .npy (fractal1025 is fractal4097[::4, ::4])",
         "total wall": f"{time.perf_counter() - started:.0f} s",
         "load average (1 min) before / after": f"{load_before[0]:.2f} / {os.getloadavg()[0]:.2f}",
-        "timing": "one run per cell of the table; 'ours s' includes core's own independent check "
-                  "(evaluate_tin) inside simplify_grid, pydelatin's time is its triangulation only",
+        "timing": f"one run per cell of the table (the target cell: median of {TARGET_RUNS}, see Targets); "
+                  "'ours s' includes core's own independent check (evaluate_tin) inside simplify_grid, "
+                  "pydelatin's time is its triangulation only",
     }
     report = build_report(dems, results, meta, not args.no_martini, notes)
     REPORT.parent.mkdir(parents=True, exist_ok=True)
@@ -717,6 +782,27 @@ def main(argv=None):
     print(report)
     print(f"written {REPORT}; exit status {exit_code}", file=sys.stderr)
     return exit_code
+
+
+def core_fingerprint():
+    """Hash of core/*.py, to notice the library changing under a running benchmark."""
+    import hashlib
+
+    digest = hashlib.sha256()
+    for path in sorted((REPO / "core").glob("*.py")):
+        digest.update(path.name.encode() + b"\0" + path.read_bytes())
+    return digest.hexdigest()[:12]
+
+
+def git_description():
+    try:
+        head = subprocess.run(["git", "-C", str(REPO), "rev-parse", "--short", "HEAD"],
+                              capture_output=True, text=True, timeout=10).stdout.strip()
+        dirty = subprocess.run(["git", "-C", str(REPO), "status", "--porcelain", "--", "core"],
+                               capture_output=True, text=True, timeout=10).stdout.strip()
+    except (OSError, subprocess.SubprocessError):
+        return "unknown"
+    return (head or "no commit") + (" + uncommitted changes in core/" if dirty else "")
 
 
 def versions():

@@ -1,8 +1,10 @@
 """What the DEM Simplifier algorithms share: the DEM input, error translation and sink writing."""
 
+import re
 from contextlib import contextmanager
 from pathlib import Path
 
+from osgeo import gdal
 from qgis.core import (
     QgsProcessingAlgorithm,
     QgsProcessingException,
@@ -77,24 +79,74 @@ class DemAlgorithm(QgsProcessingAlgorithm):
             message = str(error).rstrip(".")
             raise QgsProcessingException(f"{message[:1].upper()}{message[1:]}.") from None
 
+    @contextmanager
+    def outputs_removed_on_failure(self):
+        """Remove the outputs that :meth:`write_sink` wrote inside the block if the block fails
+        or is cancelled, so that a run leaves either all its outputs or none."""
+        self._written = []
+        try:
+            yield
+        except BaseException:
+            for destination, existed in reversed(self._written):
+                _remove_output(destination, existed)
+            raise
+        finally:
+            self._written = []
+
     def write_sink(self, parameters, name, context, fields, wkb_type, crs, features, count, feedback):
         """Create the feature sink ``name`` and write ``features`` (``count`` of them) to it.
 
         Returns the sink's destination id, or None for an optional sink the user did not ask for.
+        Call it inside :meth:`outputs_removed_on_failure`.
         """
+        existed = _output_file(self.parameterAsOutputLayer(parameters, name, context)).exists()
         sink, dest_id = self.parameterAsSink(parameters, name, context, fields, wkb_type, crs)
         if sink is None:
             if self.parameterDefinition(name).flags() & PARAMETER_OPTIONAL:
                 return None
             raise QgsProcessingException(self.invalidSinkError(parameters, name))
+        self._written.append((dest_id, existed))
         description = self.parameterDefinition(name).description()
         feedback.setProgressText(self.tr("Writing {}…").format(description))
         step = 100.0 / count if count else 0.0
-        for current, feature in enumerate(features, start=1):
-            if feedback.isCanceled():
-                raise QgsProcessingException(
-                    self.tr("Cancelled while writing {}: that output is incomplete.").format(description)
-                )
-            sink.addFeature(feature, FAST_INSERT)
-            feedback.setProgress(current * step)
+        try:
+            for current, feature in enumerate(features, start=1):
+                if feedback.isCanceled():
+                    raise QgsProcessingException(self.tr("Cancelled: no output was written."))
+                sink.addFeature(feature, FAST_INSERT)
+                feedback.setProgress(current * step)
+        except BaseException:
+            del sink  # closes the file, so that it can be removed
+            raise
         return dest_id
+
+
+def _output_file(destination):
+    """The file of an output layer given as ``path``, ``path|layername=…`` or an
+    ``ogr:dbname='path' table=…`` URI."""
+    if destination.startswith("ogr:"):
+        match = re.search(r"dbname='((?:[^']|'')*)'", destination)
+        return Path(match.group(1).replace("''", "'") if match else "")
+    return Path(destination.partition("|")[0])
+
+
+def _remove_output(destination, existed):
+    """Remove a sink's output: its layer from a file that existed before, else the whole file.
+
+    ``destination`` is a sink's destination id: a file path, possibly with ``|layername=``; ids
+    of memory layers match no file and are left alone (they are discarded with the context).
+    """
+    path = _output_file(destination)
+    if not path.is_file():
+        return
+    layer = destination.partition("|layername=")[2]
+    dataset = gdal.OpenEx(str(path), gdal.OF_VECTOR | gdal.OF_UPDATE)
+    if existed and layer:
+        names = [dataset.GetLayer(i).GetName() for i in range(dataset.GetLayerCount())]
+        if layer in names:
+            dataset.DeleteLayer(names.index(layer))
+        return
+    # The driver removes every file of the dataset (a shapefile's .shx, .dbf, .prj…).
+    driver = dataset.GetDriver()
+    dataset = None
+    driver.Delete(str(path))

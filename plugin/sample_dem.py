@@ -48,9 +48,10 @@ class SampleDemAlgorithm(DemAlgorithm):
         with self.core_errors():
             samples = sample_points(grid, self.parameterAsInt(parameters, self.STRIDE, context))
         fields = sample_fields()
-        dest_id = self.write_sink(
-            parameters, self.OUTPUT, context, fields, WKB_POINT_Z, layer.crs(),
-            sample_features(samples, fields), len(samples.z), feedback,
-        )
+        with self.outputs_removed_on_failure():
+            dest_id = self.write_sink(
+                parameters, self.OUTPUT, context, fields, WKB_POINT_Z, layer.crs(),
+                sample_features(samples, fields), len(samples.z), feedback,
+            )
         feedback.pushInfo(self.tr("{} sample points.").format(len(samples.z)))
         return {self.OUTPUT: dest_id}

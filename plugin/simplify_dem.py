@@ -135,20 +135,22 @@ class SimplifyDemAlgorithm(DemAlgorithm):
             self.TRIANGLE_COUNT: len(tin.triangles),
             self.MAX_ERROR: tin.max_error,
         }
-        fields = triangle_fields()
-        results[self.OUTPUT] = self.write_sink(
-            parameters, self.OUTPUT, context, fields, WKB_POLYGON_Z, crs,
-            triangle_features(tin, fields), len(tin.triangles), feedback,
-        )
-        fields = vertex_fields()
-        vertices_id = self.write_sink(
-            parameters, self.OUTPUT_VERTICES, context, fields, WKB_POINT_Z, crs,
-            vertex_features(tin, fields), len(tin.vertices), feedback,
-        )
+        with self.outputs_removed_on_failure():
+            fields = triangle_fields()
+            results[self.OUTPUT] = self.write_sink(
+                parameters, self.OUTPUT, context, fields, WKB_POLYGON_Z, crs,
+                triangle_features(tin, fields), len(tin.triangles), feedback,
+            )
+            fields = vertex_fields()
+            vertices_id = self.write_sink(
+                parameters, self.OUTPUT_VERTICES, context, fields, WKB_POINT_Z, crs,
+                vertex_features(tin, fields), len(tin.vertices), feedback,
+            )
+            if mesh_path:
+                write_2dm(mesh_path, tin.vertices, tin.triangles)
         if vertices_id is not None:
             results[self.OUTPUT_VERTICES] = vertices_id
         if mesh_path:
-            write_2dm(mesh_path, tin.vertices, tin.triangles)
             self.load_mesh_on_completion(mesh_path, crs, context)
             results[self.OUTPUT_MESH] = mesh_path
 

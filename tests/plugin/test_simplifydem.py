@@ -255,3 +255,49 @@ def test_flat_triangles_have_null_aspect(run, tmp_path, make_geotiff):
     _, rows = read_tin(results["OUTPUT"])
     assert results["MAX_ERROR"] == 0.0
     assert rows and all(row["slope_deg"] == 0.0 and row["aspect_deg"] is None for row in rows)
+
+
+def cancel_while_writing(output):
+    """A feedback that cancels once ``output`` (its description) is being written."""
+    from qgis.core import QgsProcessingFeedback
+
+    class CancelWhileWriting(QgsProcessingFeedback):
+        writing = False
+
+        def setProgressText(self, text):
+            super().setProgressText(text)
+            self.writing = text == f"Writing {output}…"
+
+        def setProgress(self, progress):
+            super().setProgress(progress)
+            if self.writing and progress > 10:
+                self.cancel()
+
+    return CancelWhileWriting()
+
+
+@pytest.mark.parametrize("output", ["TIN", "TIN vertices"])
+@pytest.mark.parametrize("extension", ["gpkg", "shp"])
+def test_cancel_while_writing_removes_every_output(run, tmp_path, output, extension):
+    from qgis.core import QgsProcessingException
+
+    with pytest.raises(QgsProcessingException, match="Cancelled"):
+        simplify(
+            run, FRONT_RANGE, FRONT_RANGE_TOLERANCE / 4, tmp_path / f"tin.{extension}",
+            feedback=cancel_while_writing(output),
+            OUTPUT_VERTICES=str(tmp_path / f"vertices.{extension}"), OUTPUT_MESH=str(tmp_path / "tin.2dm"),
+        )
+    assert list(tmp_path.iterdir()) == []
+
+
+def test_cancel_while_writing_keeps_the_other_layers_of_a_geopackage(run, tmp_path):
+    from qgis.core import QgsProcessingException
+
+    existing = tmp_path / "project.gpkg"
+    simplify(run, FRONT_RANGE, FRONT_RANGE_TOLERANCE, f"ogr:dbname='{existing}' table=\"first\" (geom)")
+    with pytest.raises(QgsProcessingException, match="Cancelled"):
+        simplify(
+            run, FRONT_RANGE, FRONT_RANGE_TOLERANCE / 4, f"ogr:dbname='{existing}' table=\"second\" (geom)",
+            feedback=cancel_while_writing("TIN"),
+        )
+    assert [layer.GetName() for layer in ogr.Open(str(existing))] == ["first"]

@@ -121,15 +121,34 @@ def _planes(cols, rows, z, triangles):
 class _Lattice:
     """The DEM cells whose row and column are multiples of ``stride``, stored contiguously.
 
-    ``z`` and ``valid`` (None when every cell is valid) are flat, ``ncols`` wide; the DEM is
-    ``grid_ncols`` wide.
+    ``z``, ``valid`` (None when every cell is valid) and ``next_to_void`` (valid cells with a
+    nodata neighbour on this lattice) are flat, ``ncols`` wide; the DEM is ``grid_ncols`` wide.
     """
 
     z: np.ndarray
     valid: np.ndarray
+    next_to_void: np.ndarray
     ncols: int
     stride: int
     grid_ncols: int
+
+    @classmethod
+    def of(cls, z, valid, stride=1):
+        sub = (slice(None, None, stride),) * 2
+        if valid is not None:
+            valid = np.ascontiguousarray(valid[sub])
+            next_to_void = (valid & binary_dilation(~valid, structure=np.ones((3, 3), bool))).ravel()
+            valid = valid.ravel()
+        else:
+            next_to_void = None
+        return cls(
+            z=np.ascontiguousarray(z[sub]).ravel(),
+            valid=valid,
+            next_to_void=next_to_void,
+            ncols=len(range(0, z.shape[1], stride)),
+            stride=stride,
+            grid_ncols=z.shape[1],
+        )
 
     def grid_cells(self, cells):
         """Flat DEM ids of flat lattice ids ``cells``."""
@@ -137,16 +156,11 @@ class _Lattice:
             return cells
         return (cells // self.ncols) * self.stride * self.grid_ncols + (cells % self.ncols) * self.stride
 
-    @classmethod
-    def of(cls, z, valid, stride=1):
-        sub = (slice(None, None, stride),) * 2
-        return cls(
-            z=np.ascontiguousarray(z[sub]).ravel(),
-            valid=None if valid is None else np.ascontiguousarray(valid[sub]).ravel(),
-            ncols=len(range(0, z.shape[1], stride)),
-            stride=stride,
-            grid_ncols=z.shape[1],
-        )
+    def subsample(self, flags):
+        """The lattice's share of flat per-cell DEM ``flags``."""
+        if self.stride == 1:
+            return flags
+        return np.ascontiguousarray(flags.reshape(-1, self.grid_ncols)[:: self.stride, :: self.stride]).ravel()
 
 
 class _Runs:
@@ -368,20 +382,22 @@ class _Refiner:
         self.triangulation = triangulation
         self.is_cancelled = is_cancelled
         self.is_vertex = np.zeros(z.size, dtype=bool)
-        if valid.all():
-            valid = self.void_bonus = None
-        else:
-            next_to_void = valid & binary_dilation(~valid, structure=np.ones((3, 3), bool))
-            self.void_bonus = next_to_void.ravel() * (relief + 1.0)
-        self._valid = valid
-        self._lattices = {1: _Lattice.of(z, valid)}
+        self._valid = None if valid.all() else valid
+        self._lattices = {}
         self.fit = _Fit.empty(0)  # distance to the plane, for every triangle
         self.void_fit = _Fit.empty(0)  # preferred insertion, for triangles over voids
         self.exact = np.zeros(0, dtype=bool)  # False where ``fit`` comes from a sparse scan
 
-    def _scan(self, triangles, preference=None, stride=1):
+    def _scan(self, triangles, stride=1, toward_voids=False):
+        """Scan ``triangles`` on the lattice of ``stride``; with ``toward_voids``, for the
+        preferred insertion over a void: the worst valid non-vertex cell next to a void, else the
+        worst valid non-vertex cell."""
         if stride not in self._lattices:
             self._lattices[stride] = _Lattice.of(self.z, self._valid, stride)
+        lattice = self._lattices[stride]
+        preference = None
+        if toward_voids:
+            preference = (~lattice.subsample(self.is_vertex), lattice.next_to_void * (self.relief + 1.0))
         tri = self.triangulation
         vertex_z = self.z.ravel()[tri.rows * self.ncols + tri.cols]
         fit = _Fit.empty(len(triangles))
@@ -389,10 +405,27 @@ class _Refiner:
         for start in range(0, len(triangles), MAX_TRIANGLES_PER_SCAN):
             part = slice(start, start + MAX_TRIANGLES_PER_SCAN)
             fit.put(part, _scan(
-                self._lattices[stride], tri.cols, tri.rows, vertex_z, tri.vertices[triangles[part]],
-                preference, self.is_cancelled,
+                lattice, tri.cols, tri.rows, vertex_z, tri.vertices[triangles[part]], preference, self.is_cancelled
             ))
         return fit
+
+    def _scan_sparse_first(self, triangles, proves, toward_voids=False):
+        """Scan ``triangles``, large ones first on sparse lattices, keeping the sparse result
+        where ``proves(fit)`` says it settles the triangle.  Returns the fit and which entries
+        come from full scans."""
+        tri = self.triangulation
+        fit = _Fit.empty(len(triangles))
+        exact = np.ones(len(triangles), dtype=bool)
+        stride = _coarse_strides(doubled_areas(tri.cols, tri.rows, tri.vertices[triangles]))
+        for step in np.unique(stride[stride > 1]):
+            large = np.flatnonzero(stride == step)
+            coarse = self._scan(triangles[large], int(step), toward_voids)
+            proven = proves(coarse)
+            fit.put(large[proven], coarse.take(proven))
+            exact[large[proven]] = False
+        fine = np.flatnonzero(exact)
+        fit.put(fine, self._scan(triangles[fine], 1, toward_voids))
+        return fit, exact
 
     def refit(self, changed):
         """Scan the triangles in slots ``changed`` again, and refresh the void preferences."""
@@ -402,18 +435,11 @@ class _Refiner:
         self.fit = self.fit.grown(m)
         self.void_fit = self.void_fit.grown(m)
         self.exact = _grown(self.exact, m)
-        self.exact[changed] = True
-        # Large triangles are first scanned on a sparse lattice: a sparse sample farther than ε
-        # already proves the triangle must be split, at a fraction of the cost of a full scan.
-        stride = _coarse_strides(doubled_areas(tri.cols, tri.rows, tri.vertices[changed]))
-        for step in np.unique(stride[stride > 1]):
-            large = changed[stride == step]
-            coarse = self._scan(large, stride=int(step))
-            proven = (coarse.key > self.threshold) & (coarse.n_valid == coarse.n_cells)
-            self.fit.put(large[proven], coarse.take(proven))
-            self.exact[large[proven]] = False
-        fine = changed[self.exact[changed]]
-        self.fit.put(fine, self._scan(fine))
+        # A sparse sample farther than ε, or on nodata, already proves that a triangle must be
+        # split, at a fraction of the cost of a full scan.
+        fit, exact = self._scan_sparse_first(changed, lambda f: (f.n_valid < f.n_cells) | (f.key > self.threshold))
+        self.fit.put(changed, fit)
+        self.exact[changed] = exact
         # Over a void the preferred insertion is a valid non-vertex cell next to the void; a
         # cached choice that has become a vertex since is chosen again.
         has_void = self.fit.n_valid < self.fit.n_cells
@@ -423,7 +449,8 @@ class _Refiner:
         stale |= (self.void_fit.key >= 0) & self.is_vertex[self.void_fit.cell]
         stale = np.flatnonzero(stale & has_void)
         if stale.size:
-            self.void_fit.put(stale, self._scan(stale, preference=(~self.is_vertex, self.void_bonus)))
+            void_fit, _ = self._scan_sparse_first(stale, lambda f: f.key >= 0, toward_voids=True)
+            self.void_fit.put(stale, void_fit)
 
     def verdicts(self):
         """Triangles free of voids that are farther than ε, and triangles over voids that still

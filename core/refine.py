@@ -32,7 +32,7 @@ from .triangulation import LatticeTriangulation
 MAX_CELLS_PER_CHUNK = 1 << 21
 MAX_TRIANGLES_PER_SCAN = 1 << 16
 # Large triangles are scanned first on a sparse lattice of about this many cells.
-COARSE_SAMPLES = 256
+COARSE_SAMPLES = 64
 MAX_COARSE_STRIDE = 64
 # Triangles this many times ε off are split in the same round as their neighbours.
 SURE_SPLIT_FACTOR = 16.0
@@ -204,11 +204,11 @@ def _scan(lattice, cols, rows, vertex_z, triangles, preference=None, is_cancelle
     if len(triangles) == 0:
         return _Fit.empty(0)
     a, b, c = _planes(cols, rows, vertex_z, triangles)
-    triangle, row, lo, hi = row_spans(cols, rows, triangles)
     stride = lattice.stride
+    triangle, row, lo, hi = row_spans(cols, rows, triangles, row_step=stride)
     if stride != 1:
         lo, hi = -((-lo) // stride) * stride, hi // stride * stride
-        keep = (row % stride == 0) & (hi >= lo)
+        keep = hi >= lo
         triangle, row, lo, hi = triangle[keep], row[keep], lo[keep], hi[keep]
         if len(row) == 0:
             return _Fit.empty(len(triangles))
@@ -272,8 +272,9 @@ def _hull_cells(valid):
     right = valid.shape[1] - 1 - np.argmax(valid[rows, ::-1], axis=1)
     row = np.concatenate([rows, rows])
     col = np.concatenate([left, right])
-    # The extreme points in x and y with the two farthest from their chord span a triangle
-    # unless all points are collinear; checked exactly in integers.
+    # The leftmost and rightmost valid cell of each row span the same hull as all valid cells.
+    # They are collinear exactly when all lie on the line through the first and the one
+    # farthest from it; checked in integers.
     d_row, d_col = row - row[0], col - col[0]
     far = np.argmax(np.abs(d_row) + np.abs(d_col))
     cross = d_col[far] * d_row - d_row[far] * d_col

@@ -21,7 +21,7 @@ def _ceil_div(numerator, denominator):
     return -((-numerator) // denominator)
 
 
-def row_spans(cols, rows, triangles):
+def row_spans(cols, rows, triangles, row_step=1):
     """Runs of cell centres covered by each triangle, one run per (triangle, grid row).
 
     Parameters
@@ -30,6 +30,8 @@ def row_spans(cols, rows, triangles):
         Vertex positions in grid index space.
     triangles : ndarray of int, shape (m,) x 3
         Vertex ids of triangles with non-zero area, in either orientation.
+    row_step : int
+        Only rows that are multiples of ``row_step`` are listed.
 
     Returns
     -------
@@ -42,27 +44,25 @@ def row_spans(cols, rows, triangles):
     flip = doubled_areas(cols, rows, triangles) < 0
     x[flip] = x[flip][:, ::-1]
     y[flip] = y[flip][:, ::-1]
-    top = y.min(axis=1)
-    heights = y.max(axis=1) - top + 1
+    top = _ceil_div(y.min(axis=1), row_step) * row_step
+    heights = np.maximum((y.max(axis=1) - top) // row_step + 1, 0)
     triangle = np.repeat(np.arange(len(triangles)), heights)
-    first = np.cumsum(heights) - heights
-    row = top[triangle] + np.arange(triangle.size) - first[triangle]
+    row = np.repeat(top - row_step * (np.cumsum(heights) - heights), heights) + row_step * np.arange(triangle.size)
 
     lo = np.full(triangle.size, np.iinfo(np.int64).min)
     hi = np.full(triangle.size, np.iinfo(np.int64).max)
     outside = np.zeros(triangle.size, dtype=bool)
     for start, end in ((0, 1), (1, 2), (2, 0)):
         # Inside edge a->b of a counter-clockwise triangle: (bx-ax)(py-ay) - (by-ay)(px-ax) >= 0,
-        # that is  dy * (px - ax) <= dx * (py - ay)  for this row's py.
-        ax, ay = x[triangle, start], y[triangle, start]
-        dx = x[triangle, end] - ax
-        dy = y[triangle, end] - ay
+        # that is  dy * (px - ax) <= dx * (py - ay)  for this row's py.  Edge terms are constant
+        # along a triangle's runs, which are consecutive: repeat them rather than gather them.
+        ax, ay = np.repeat(x[:, start], heights), np.repeat(y[:, start], heights)
+        dx = np.repeat(x[:, end] - x[:, start], heights)
+        dy = np.repeat(y[:, end] - y[:, start], heights)
         rhs = dx * (row - ay)
-        rising = dy > 0
-        falling = dy < 0
         safe_dy = np.where(dy == 0, 1, np.abs(dy))
-        hi = np.where(rising, np.minimum(hi, ax + rhs // safe_dy), hi)
-        lo = np.where(falling, np.maximum(lo, ax + _ceil_div(-rhs, safe_dy)), lo)
+        hi = np.where(dy > 0, np.minimum(hi, ax + rhs // safe_dy), hi)
+        lo = np.where(dy < 0, np.maximum(lo, ax + _ceil_div(-rhs, safe_dy)), lo)
         # A horizontal edge admits its row only from the inner side.
         outside |= (dy == 0) & (rhs < 0)
     keep = (hi >= lo) & ~outside

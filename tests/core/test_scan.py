@@ -38,3 +38,15 @@ def test_row_spans_cover_exactly_the_lattice_points_of_each_triangle(seed):
 def test_doubled_area_sign_follows_orientation():
     cols, rows = np.array([0, 4, 0]), np.array([0, 0, 3])
     assert doubled_areas(cols, rows, np.array([[0, 1, 2], [0, 2, 1]])).tolist() == [12, -12]
+
+
+@pytest.mark.parametrize("step", [2, 3, 8])
+def test_row_step_keeps_exactly_the_rows_that_are_multiples_of_it(step):
+    rng = np.random.default_rng(step)
+    cols, rows = rng.integers(0, 60, 300), rng.integers(0, 60, 300)
+    triangles = np.arange(300).reshape(100, 3)
+    triangles = triangles[doubled_areas(cols, rows, triangles) != 0]
+    every = row_spans(cols, rows, triangles)
+    kept = every[1] % step == 0
+    for got, expected in zip(row_spans(cols, rows, triangles, row_step=step), every):
+        np.testing.assert_array_equal(got, expected[kept])

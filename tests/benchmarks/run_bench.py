@@ -469,6 +469,15 @@ def get(result, key):
     return result.get(key) if result and result.get("ok") else None
 
 
+def measured(dems, results):
+    """(dem, fraction, entry) for every DEM and tolerance that has results, in table order."""
+    for dem in dems:
+        for fraction in FRACTIONS:
+            entry = results.get((dem["name"], fraction))
+            if entry is not None:
+                yield dem, fraction, entry
+
+
 def build_report(dems, results, meta, with_martini, notes):
     lines = ["# DEM Simplifier benchmark", ""]
     lines += [f"- {k}: {v}" for k, v in meta.items()]
@@ -485,34 +494,30 @@ def build_report(dems, results, meta, with_martini, notes):
         "delatin verified max err |",
         "|---|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|",
     ]
-    for dem in dems:
-        for fraction in FRACTIONS:
-            key = (dem["name"], fraction)
-            if key not in results:
-                continue
-            eps = results[key]["eps"]
-            o, d = results[key].get("ours"), results[key].get("delatin")
-            name = f"{dem['name']} {dem['rows']}×{dem['cols']}" + (" †" if dem["voids"] else "")
-            lines.append(
-                "| "
-                + " | ".join(
-                    [
-                        name,
-                        f"{fmt_num(eps, 4)} ({fraction * 100:g} %)",
-                        str(get(o, "vertices") or "FAILED"),
-                        str(get(d, "vertices") or "FAILED"),
-                        fmt_ratio(ratio(get(o, "vertices"), get(d, "vertices"))),
-                        fmt_num(get(o, "seconds")),
-                        fmt_num(get(d, "seconds")),
-                        fmt_ratio(ratio(get(o, "seconds"), get(d, "seconds"))),
-                        fmt_num(get(o, "peak_mb"), 4),
-                        fmt_num(get(d, "peak_mb"), 4),
-                        fmt_err(o, eps),
-                        fmt_err(d, eps),
-                    ]
-                )
-                + " |"
+    for dem, fraction, entry in measured(dems, results):
+        eps = entry["eps"]
+        o, d = entry.get("ours"), entry.get("delatin")
+        name = f"{dem['name']} {dem['rows']}×{dem['cols']}" + (" †" if dem["voids"] else "")
+        lines.append(
+            "| "
+            + " | ".join(
+                [
+                    name,
+                    f"{fmt_num(eps, 4)} ({fraction * 100:g} %)",
+                    str(get(o, "vertices") or "FAILED"),
+                    str(get(d, "vertices") or "FAILED"),
+                    fmt_ratio(ratio(get(o, "vertices"), get(d, "vertices"))),
+                    fmt_num(get(o, "seconds")),
+                    fmt_num(get(d, "seconds")),
+                    fmt_ratio(ratio(get(o, "seconds"), get(d, "seconds"))),
+                    fmt_num(get(o, "peak_mb"), 4),
+                    fmt_num(get(d, "peak_mb"), 4),
+                    fmt_err(o, eps),
+                    fmt_err(d, eps),
+                ]
             )
+            + " |"
+        )
     # Targets
     target_dem = TARGET_DEM
     target = results.get((TARGET_DEM, TARGET_FRACTION))
@@ -574,49 +579,45 @@ def build_report(dems, results, meta, with_martini, notes):
         "delatin err, core eval | ours loaded MB | delatin loaded MB | ours verify s | ours checks |",
         "|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---|",
     ]
-    for dem in dems:
-        for fraction in FRACTIONS:
-            key = (dem["name"], fraction)
-            if key not in results:
-                continue
-            o, d = results[key].get("ours"), results[key].get("delatin")
-            eps = results[key]["eps"]
-            dz = d.get("verify_dem_z") if d and d.get("ok") else None
-            dc = d.get("core_eval") if d and d.get("ok") else None
-            checks_text = "–"
-            if o and o.get("ok"):
-                bad = []
-                if o["vertices_outside_grid"] or o["vertices_on_invalid_cells"]:
-                    bad.append(f"{o['vertices_outside_grid']}+{o['vertices_on_invalid_cells']} bad vertices")
-                if o["vertex_z_mismatch"] > 0:
-                    bad.append(f"vertex z off by {o['vertex_z_mismatch']:.3g}")
-                if o["vertex_xy_mismatch"] > 1e-6 * max(1.0, abs(SYNTHETIC_CELL)):
-                    bad.append(f"vertex xy off by {o['vertex_xy_mismatch']:.3g}")
-                if not o["within_tolerance"]:
-                    bad.append("within_tolerance False")
-                if o["verify"]["overlap_cells"]:
-                    bad.append(f"{o['verify']['overlap_cells']} overlap cells")
-                if o["verify"]["nodata_inside"]:
-                    bad.append(f"{o['verify']['nodata_inside']} nodata cells inside triangles")
-                if o["verify"]["isolated_vertices"]:
-                    bad.append(f"{o['verify']['isolated_vertices']} isolated vertices (in no triangle)")
-                if o["verify"]["degenerate"]:
-                    bad.append(f"{o['verify']['degenerate']} zero-area triangles")
-                if abs(o["self_max_error"] - o["verify"]["max_error"]) > 1e-9 * max(1.0, eps):
-                    bad.append(f"self err ≠ verified ({o['self_max_error']:.6g} vs {o['verify']['max_error']:.6g})")
-                checks_text = "; ".join(bad) if bad else "ok"
-            elif o:
-                checks_text = "FAILED: " + o.get("error", "?")[:200]
-            lines.append(
-                f"| {dem['name']} | {fraction * 100:g} % | {get(o, 'triangles') or '–'} | "
-                f"{get(d, 'triangles') or '–'} | {fmt_num(get(o, 'self_max_error'), 5)} | "
-                f"{fmt_num(get(d, 'self_max_error'), 5)} | "
-                f"{fmt_num(dz['max_error'] if dz else None, 5)} | "
-                f"{fmt_num(dc['max_error'] if dc else None, 5)} | "
-                f"{fmt_num(get(o, 'loaded_rss_mb'), 4)} | {fmt_num(get(d, 'loaded_rss_mb'), 4)} | "
-                f"{fmt_num(get(o, 'verify_seconds'))} | "
-                f"{checks_text} |"
-            )
+    for dem, fraction, entry in measured(dems, results):
+        o, d = entry.get("ours"), entry.get("delatin")
+        eps = entry["eps"]
+        dz = d.get("verify_dem_z") if d and d.get("ok") else None
+        dc = d.get("core_eval") if d and d.get("ok") else None
+        checks_text = "–"
+        if o and o.get("ok"):
+            bad = []
+            if o["vertices_outside_grid"] or o["vertices_on_invalid_cells"]:
+                bad.append(f"{o['vertices_outside_grid']}+{o['vertices_on_invalid_cells']} bad vertices")
+            if o["vertex_z_mismatch"] > 0:
+                bad.append(f"vertex z off by {o['vertex_z_mismatch']:.3g}")
+            if o["vertex_xy_mismatch"] > 1e-6 * max(1.0, abs(SYNTHETIC_CELL)):
+                bad.append(f"vertex xy off by {o['vertex_xy_mismatch']:.3g}")
+            if not o["within_tolerance"]:
+                bad.append("within_tolerance False")
+            if o["verify"]["overlap_cells"]:
+                bad.append(f"{o['verify']['overlap_cells']} overlap cells")
+            if o["verify"]["nodata_inside"]:
+                bad.append(f"{o['verify']['nodata_inside']} nodata cells inside triangles")
+            if o["verify"]["isolated_vertices"]:
+                bad.append(f"{o['verify']['isolated_vertices']} isolated vertices (in no triangle)")
+            if o["verify"]["degenerate"]:
+                bad.append(f"{o['verify']['degenerate']} zero-area triangles")
+            if abs(o["self_max_error"] - o["verify"]["max_error"]) > 1e-9 * max(1.0, eps):
+                bad.append(f"self err ≠ verified ({o['self_max_error']:.6g} vs {o['verify']['max_error']:.6g})")
+            checks_text = "; ".join(bad) if bad else "ok"
+        elif o:
+            checks_text = "FAILED: " + o.get("error", "?")[:200]
+        lines.append(
+            f"| {dem['name']} | {fraction * 100:g} % | {get(o, 'triangles') or '–'} | "
+            f"{get(d, 'triangles') or '–'} | {fmt_num(get(o, 'self_max_error'), 5)} | "
+            f"{fmt_num(get(d, 'self_max_error'), 5)} | "
+            f"{fmt_num(dz['max_error'] if dz else None, 5)} | "
+            f"{fmt_num(dc['max_error'] if dc else None, 5)} | "
+            f"{fmt_num(get(o, 'loaded_rss_mb'), 4)} | {fmt_num(get(d, 'loaded_rss_mb'), 4)} | "
+            f"{fmt_num(get(o, 'verify_seconds'))} | "
+            f"{checks_text} |"
+        )
     if with_martini:
         lines += [
             "",
@@ -628,22 +629,18 @@ def build_report(dems, results, meta, with_martini, notes):
             "| dem | ε | martini V (in grid) | padded to | s | peak MB | verified max err |",
             "|---|---:|---:|---:|---:|---:|---:|",
         ]
-        for dem in dems:
-            for fraction in FRACTIONS:
-                key = (dem["name"], fraction)
-                if key not in results:
-                    continue
-                m = results[key].get("martini")
-                eps = results[key]["eps"]
-                if not m or not m.get("ok"):
-                    lines.append(f"| {dem['name']} | {fraction * 100:g} % | FAILED | | | | "
-                                 f"{(m or {}).get('error', '')[:120]} |")
-                    continue
-                lines.append(
-                    f"| {dem['name']} | {fraction * 100:g} % | {m['vertices']} ({m['vertices_in_grid']}) | "
-                    f"{m['padded_to']} | {fmt_num(m['seconds'])} | {fmt_num(m['peak_mb'], 4)} | "
-                    f"{fmt_err(m, eps)} |"
-                )
+        for dem, fraction, entry in measured(dems, results):
+            m = entry.get("martini")
+            eps = entry["eps"]
+            if not m or not m.get("ok"):
+                lines.append(f"| {dem['name']} | {fraction * 100:g} % | FAILED | | | | "
+                             f"{(m or {}).get('error', '')[:120]} |")
+                continue
+            lines.append(
+                f"| {dem['name']} | {fraction * 100:g} % | {m['vertices']} ({m['vertices_in_grid']}) | "
+                f"{m['padded_to']} | {fmt_num(m['seconds'])} | {fmt_num(m['peak_mb'], 4)} | "
+                f"{fmt_err(m, eps)} |"
+            )
     if notes:
         lines += ["", "## Notes", ""] + [f"- {n}" for n in notes]
     return "\n".join(lines) + "\n"

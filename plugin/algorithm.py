@@ -9,6 +9,7 @@ from qgis.core import (
     QgsProcessingAlgorithm,
     QgsProcessingException,
     QgsProcessingParameterBand,
+    QgsProcessingParameterFeatureSink,
     QgsProcessingParameterRasterLayer,
 )
 from qgis.PyQt.QtCore import QCoreApplication
@@ -56,6 +57,15 @@ class DemAlgorithm(QgsProcessingAlgorithm):
         self.addParameter(
             QgsProcessingParameterBand(self.BAND, self.tr("Elevation band"), 1, self.INPUT)
         )
+
+    def add_layer_output(self, name, description, source_type, optional=False):
+        """Declare a feature sink written to a file (a GeoPackage by default), never to a
+        memory layer, so that even a temporary result survives the session."""
+        sink = QgsProcessingParameterFeatureSink(
+            name, description, source_type, optional=optional, createByDefault=not optional
+        )
+        sink.setSupportsNonFileBasedOutput(False)
+        self.addParameter(sink)
 
     def dem_layer_and_grid(self, parameters, context):
         """The INPUT layer and its BAND as a core ``DemGrid``, read before any output exists."""

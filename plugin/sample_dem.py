@@ -1,6 +1,6 @@
 """Processing algorithm demsimplifier:sampledem, "Sample DEM to points"."""
 
-from qgis.core import QgsProcessingParameterFeatureSink, QgsProcessingParameterNumber
+from qgis.core import QgsProcessingParameterNumber
 
 from ..core.sampling import sample_points
 from .algorithm import DemAlgorithm
@@ -41,7 +41,7 @@ class SampleDemAlgorithm(DemAlgorithm):
         self.addParameter(
             QgsProcessingParameterNumber(self.STRIDE, self.tr("Stride (cells)"), NUMBER_INTEGER, 1, minValue=1)
         )
-        self.addParameter(QgsProcessingParameterFeatureSink(self.OUTPUT, self.tr("Samples"), SOURCE_POINT))
+        self.add_layer_output(self.OUTPUT, self.tr("Samples"), SOURCE_POINT)
 
     def processAlgorithm(self, parameters, context, feedback):
         layer, grid = self.dem_layer_and_grid(parameters, context)

@@ -7,7 +7,6 @@ from qgis.core import (
     QgsProcessingContext,
     QgsProcessingLayerPostProcessorInterface,
     QgsProcessingOutputNumber,
-    QgsProcessingParameterFeatureSink,
     QgsProcessingParameterFileDestination,
     QgsProcessingParameterNumber,
     QgsProcessingUtils,
@@ -82,12 +81,8 @@ class SimplifyDemAlgorithm(DemAlgorithm):
                 self.MAX_VERTICES, self.tr("Maximum vertices (0 = no limit)"), NUMBER_INTEGER, 0, minValue=0
             )
         )
-        self.addParameter(QgsProcessingParameterFeatureSink(self.OUTPUT, self.tr("TIN"), SOURCE_POLYGON))
-        self.addParameter(
-            QgsProcessingParameterFeatureSink(
-                self.OUTPUT_VERTICES, self.tr("TIN vertices"), SOURCE_POINT, optional=True, createByDefault=False
-            )
-        )
+        self.add_layer_output(self.OUTPUT, self.tr("TIN"), SOURCE_POLYGON)
+        self.add_layer_output(self.OUTPUT_VERTICES, self.tr("TIN vertices"), SOURCE_POINT, optional=True)
         self.addParameter(
             QgsProcessingParameterFileDestination(
                 self.OUTPUT_MESH, self.tr("TIN mesh"), self.tr("2DM mesh (*.2dm)"),

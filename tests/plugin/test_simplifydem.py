@@ -301,3 +301,10 @@ def test_cancel_while_writing_keeps_the_other_layers_of_a_geopackage(run, tmp_pa
             feedback=cancel_while_writing("TIN"),
         )
     assert [layer.GetName() for layer in ogr.Open(str(existing))] == ["first"]
+
+
+def test_temporary_output_is_a_geopackage(run):
+    results = simplify(run, FRONT_RANGE, FRONT_RANGE_TOLERANCE, "TEMPORARY_OUTPUT")
+
+    assert isinstance(results["OUTPUT"], str) and results["OUTPUT"].endswith(".gpkg")
+    assert ogr.Open(results["OUTPUT"]).GetLayer(0).GetFeatureCount() == results["TRIANGLE_COUNT"]

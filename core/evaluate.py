@@ -83,11 +83,12 @@ def evaluate_tin(z, valid, vertex_cols, vertex_rows, vertex_z, triangles, is_can
     triangle_count = np.zeros(len(triangles), dtype=np.int64)
     nodata_inside = 0
     z_flat, valid_flat = z.ravel(), valid.ravel()
+    nodata = None if valid_flat.all() else valid_flat  # None skips the validity lookups
 
     for group in range(0, len(triangles), MAX_TRIANGLES_PER_BATCH):
         corners = triangles[group : group + MAX_TRIANGLES_PER_BATCH]
         crossings = _row_crossings(x[corners], y[corners], h[corners], z.shape)
-        for hit, error, count, cell, ok in _measured_rows(z_flat, valid_flat, z.shape[1], crossings, is_cancelled):
+        for hit, error, count, cell, ok in _measured_rows(z_flat, nodata, z.shape[1], crossings, is_cancelled):
             hit += group
             triangle_max[hit] = np.maximum(triangle_max[hit], error)
             triangle_count[hit] += count
@@ -105,12 +106,11 @@ def evaluate_tin(z, valid, vertex_cols, vertex_rows, vertex_z, triangles, is_can
 def _measured_rows(z_flat, valid_flat, ncols, crossings, is_cancelled):
     """Measure the rows of :func:`_row_crossings` in batches of about MAX_CELLS_PER_BATCH cells.
 
-    Yields, per batch, the triangles met, their largest error and valid-cell count in the batch,
-    the flat ids of the cells inside, and which of those are valid (None when the grid has no
-    nodata).
+    ``valid_flat`` is None when every cell is valid.  Yields, per batch, the triangles met, their
+    largest error and valid-cell count in the batch, the flat ids of the cells inside, and which
+    of those are valid (None when every cell is).
     """
     triangle, row, first, last, base, slope = crossings
-    all_valid = valid_flat.all()
     width = last - first + 1
     bounds = batch_bounds(width, MAX_CELLS_PER_BATCH)
     for start, stop in zip(bounds[:-1], bounds[1:]):
@@ -126,7 +126,7 @@ def _measured_rows(z_flat, valid_flat, ncols, crossings, is_cancelled):
         # Rows of one triangle are consecutive: reduce per triangle from where its first row starts.
         new_triangle = np.flatnonzero(np.diff(triangle[part], prepend=-1))
         starts = run_start[new_triangle]
-        if all_valid:
+        if valid_flat is None:
             ok, count = None, np.add.reduceat(n, new_triangle)
         else:
             ok = valid_flat[cell]

@@ -383,6 +383,7 @@ class _Refiner:
         self.triangulation = triangulation
         self.is_cancelled = is_cancelled
         self.is_vertex = np.zeros(z.size, dtype=bool)
+        self.vertex_z = np.zeros(0)  # elevations of the vertices, refreshed by refit
         self._valid = None if valid.all() else valid
         self._lattices = {}
         self.fit = _Fit.empty(0)  # distance to the plane, for every triangle
@@ -400,14 +401,12 @@ class _Refiner:
         if toward_voids:
             preference = (~lattice.subsample(self.is_vertex), lattice.next_to_void * (self.relief + 1.0))
         tri = self.triangulation
-        vertex_z = self.z.ravel()[tri.rows * self.ncols + tri.cols]
         fit = _Fit.empty(len(triangles))
         # Batches of triangles bound the run arrays of a scan.
         for start in range(0, len(triangles), MAX_TRIANGLES_PER_SCAN):
             part = slice(start, start + MAX_TRIANGLES_PER_SCAN)
-            fit.put(part, _scan(
-                lattice, tri.cols, tri.rows, vertex_z, tri.vertices[triangles[part]], preference, self.is_cancelled
-            ))
+            corners = tri.vertices[triangles[part]]
+            fit.put(part, _scan(lattice, tri.cols, tri.rows, self.vertex_z, corners, preference, self.is_cancelled))
         return fit
 
     def _scan_sparse_first(self, triangles, proves, toward_voids=False):
@@ -431,7 +430,9 @@ class _Refiner:
     def refit(self, changed):
         """Scan the triangles in slots ``changed`` again, and refresh the void preferences."""
         tri = self.triangulation
-        self.is_vertex[tri.rows * self.ncols + tri.cols] = True
+        vertex_cells = tri.rows * self.ncols + tri.cols
+        self.is_vertex[vertex_cells] = True
+        self.vertex_z = self.z.ravel()[vertex_cells]
         m = len(tri.vertices)
         self.fit = self.fit.grown(m)
         self.void_fit = self.void_fit.grown(m)

@@ -89,8 +89,8 @@ def slope_aspect(vertices, triangles, geographic=False):
     v = p[:, 2] - p[:, 0]
     if geographic:
         scale_x = METRES_PER_DEGREE_LONGITUDE * np.cos(np.radians(p[:, :, 1].mean(axis=1)))
-        u = u * np.column_stack([scale_x, np.full_like(scale_x, METRES_PER_DEGREE_LATITUDE), np.ones_like(scale_x)])
-        v = v * np.column_stack([scale_x, np.full_like(scale_x, METRES_PER_DEGREE_LATITUDE), np.ones_like(scale_x)])
+        scale = np.column_stack([scale_x, np.full_like(scale_x, METRES_PER_DEGREE_LATITUDE), np.ones_like(scale_x)])
+        u, v = u * scale, v * scale
     normal = np.cross(u, v)
     # Gradient of the plane n . (x, y, z) = d: dz/dx = -nx/nz, dz/dy = -ny/nz.
     gx = -normal[:, 0] / normal[:, 2]

@@ -40,6 +40,7 @@ at most u_v, z_v ≤ fill(s)_v ≤ u_v because g ≤ s; for the others, g ≤ u_
 outlet, so z_v ≤ u_v.
 """
 
+import sys
 from concurrent.futures import ThreadPoolExecutor
 
 import numpy as np
@@ -88,13 +89,16 @@ def fewest_minima(graph, lo, hi, start=None, boundary_drains=False, is_cancelled
     _poll(is_cancelled)
 
     filled = surface.fill(outlet_mask)
-    too_high = graph.valid & (filled > hi)
+    too_high = filled > hi
+    if not graph.all_valid:
+        too_high &= graph.valid
     if too_high.any():
         _poll(is_cancelled)
-        cap = lower.drain_path_caps(outlet_mask, too_high, hi)
-        g = np.maximum(lo, np.minimum(s, cap))
-        filled = surface.lowered(g).fill(outlet_mask)
-    z = np.where(graph.valid, filled, s)
+        cells, cap = lower.drain_path_caps(outlet_mask, too_high, hi)
+        g = s.copy()
+        g[cells] = np.maximum(lo[cells], np.minimum(s[cells], cap))
+        filled = surface.lowered(g, cells).fill(outlet_mask)
+    z = filled if graph.all_valid else np.where(graph.valid, filled, s)
     return z, outlets
 
 
@@ -135,27 +139,29 @@ class _Basins:
         sorted_h = None if like is None else h[like.node_of_rank]
         if like is not None and _non_decreasing(sorted_h):
             # Same order, same forest and same reduced graph: only the values differ.
-            self.__dict__.update({key: value for key, value in like.__dict__.items() if key not in ("h", "sorted_h")})
-            self.sorted_h = sorted_h
+            self.__dict__.update({key: value for key, value in like.__dict__.items() if key != "h"})
             u, v, _ = like.edges
             self.edges = (u, v, h[self.pass_cell])  # the same passes, at this surface's heights
             return
         valid = graph.valid
+        # Node ids and ranks in int32 when they fit: half the memory traffic of int64.
         index_type = np.int32 if graph.n < 2**31 else np.int64
         # Any order consistent with h will do: ties need not follow node ids.  Starting from the
         # order of a similar surface, the stable sort (a merge sort) has little left to do.
         if like is None:
-            order = _order(h, np.flatnonzero(valid)).astype(index_type)
+            order = _order(h, None if graph.all_valid else np.flatnonzero(valid), index_type)
         else:
             order = like.node_of_rank[np.argsort(sorted_h, kind="stable")]
         del sorted_h
         self.node_of_rank = order
-        self.sorted_h = h[order]
         rank = np.full(graph.n, -1, dtype=index_type)
         rank[order] = np.arange(len(order), dtype=index_type)
         self.rank = rank
         lowest = graph.lowest_neighbours(rank)
-        self.parent = np.where(valid, order[np.maximum(lowest, 0)], np.arange(graph.n, dtype=index_type))
+        if graph.all_valid:
+            self.parent = order[lowest]
+        else:
+            self.parent = np.where(valid, order[np.maximum(lowest, 0)], np.arange(graph.n, dtype=index_type))
         del lowest
         root = _roots(self.parent)
         self.bottom = np.flatnonzero(valid & (root == np.arange(graph.n)))
@@ -167,18 +173,18 @@ class _Basins:
         del root, basin_of_bottom
         self.edges = self._reduce()
 
-    def lowered(self, g):
-        """These basins for a surface ``g <= h`` that still descends along the forest (each
-        parent no higher than its child): only the passes next to lowered nodes change, and a
-        pass can only get lower, so each pair's new height is the least of its old one and of
-        its edges at a lowered node.  Otherwise the basins of ``g`` are built afresh."""
-        valid = self.graph.valid
-        if np.any(valid & (g > self.h)) or not np.all(~valid | (g[self.parent] <= g)):
+    def lowered(self, g, cells):
+        """These basins for a surface ``g`` that equals ``h`` except at the valid nodes
+        ``cells``.  When g <= h there and g still descends along the forest (each parent no
+        higher than its child), only the passes next to lowered nodes change, and a pass can
+        only get lower, so each pair's new height is the least of its old one and of its edges
+        at a lowered node.  Otherwise the basins of ``g`` are built afresh."""
+        if np.any(g[cells] > self.h[cells]) or np.any(g[self.parent[cells]] > g[cells]):
             return _Basins(self.graph, g, like=self)
         lowered = _Basins.__new__(_Basins)
         lowered.__dict__.update(self.__dict__)
-        lowered.h, lowered.sorted_h, lowered.rank, lowered.node_of_rank = g, None, None, None
-        changed = np.flatnonzero(valid & (g < self.h))
+        lowered.h, lowered.rank, lowered.node_of_rank = g, None, None
+        changed = cells[g[cells] < self.h[cells]]
         which, neighbour = self.graph.neighbours(changed)
         a = changed[which]
         la, lb = self.label[a].astype(np.int64), self.label[neighbour].astype(np.int64)
@@ -204,9 +210,9 @@ class _Basins:
         (basins) and ``w`` (the pass's height, max of its two ends); ``pass_cell`` is set to the
         pass's higher end."""
         label, rank, k = self.label, self.rank, self.k
-        n = max(len(self.node_of_rank), 1)
-        # One sortable int64 per edge, (pair, rank of the higher end), when it fits.
-        packed = (k + 1) * (k + 1) * n < 2**63
+        # One sortable uint64 per edge, the pair above the rank of the higher end, when it fits.
+        shift = max(len(self.node_of_rank) - 1, 1).bit_length()
+        packed = (k + 1) * (k + 1) < 2 ** (64 - shift)
 
         def pass_keys(cross_edges):
             la, lb, w = cross_edges()
@@ -215,12 +221,13 @@ class _Basins:
             key += np.maximum(la, lb)
             del la, lb
             # Neighbouring edges along a basin border repeat a pair: keep each run's lowest pass.
-            run = np.flatnonzero(np.diff(key, prepend=-1))
+            run = _run_starts(key)
             key, w = key[run], np.minimum.reduceat(w, run).astype(np.int64)
             if not packed:
                 return key, w
-            key *= n
-            key += w
+            key = key.view(np.uint64)
+            key <<= np.uint64(shift)
+            key |= w.view(np.uint64)
             return key
 
         parts = self.graph.cross_edges(label, rank)
@@ -230,18 +237,22 @@ class _Basins:
             self.pass_cell = np.empty(0, np.int64)
             return np.empty(0, np.int64), np.empty(0, np.int64), np.empty(0)
         if packed:
-            combined = _sorted(np.concatenate(parts))
-            key, w = np.divmod(combined, n)
+            combined = np.concatenate(parts)
+            del parts
+            _sort(combined)
+            key = (combined >> np.uint64(shift)).view(np.int64)
+            combined &= np.uint64((1 << shift) - 1)
+            w = combined.view(np.int64)
         else:
             key = np.concatenate([p[0] for p in parts])
             w = np.concatenate([p[1] for p in parts])
             order = np.lexsort((w, key))
             key, w = key[order], w[order]
-        first = np.flatnonzero(np.diff(key, prepend=-1))
+        first = _run_starts(key)
         key, w = key[first], w[first]
         u, v = np.divmod(key, k + 1)
         self.pass_cell = self.node_of_rank[w].astype(np.int64)
-        return u, v, self.sorted_h[w]
+        return u, v, self.h[self.pass_cell]
 
     def _with_outlets(self, outlet_mask):
         """The reduced graph plus a root node ``k`` joined to each basin holding an outlet, by its
@@ -250,7 +261,7 @@ class _Basins:
         k = self.k
         outlets = np.flatnonzero(outlet_mask & self.graph.valid)
         outlets = outlets[np.lexsort((self.h[outlets], self.label[outlets]))]
-        first = outlets[np.flatnonzero(np.diff(self.label[outlets], prepend=-1))]
+        first = outlets[_run_starts(self.label[outlets])]
         basins = self.label[first].astype(np.int64)
         u, v, w = self.edges
         return (np.concatenate([u, basins]), np.concatenate([v, np.full(len(basins), k)]),
@@ -321,8 +332,8 @@ class _Basins:
                 "a connected part of the terrain has no outlet to drain to; give it a boundary or an outlet"
             )
         # Invalid nodes have label -1, which picks the appended -inf: they keep their h.
-        filled = np.maximum(self.h, np.append(level, -np.inf)[self.label])
-        return filled
+        filled = np.append(level, -np.inf)[self.label.astype(np.intp)]
+        return np.maximum(filled, self.h, out=filled)
 
     def drain_path_caps(self, outlet_mask, sources, hi):
         """Caps along the drain paths of the ``sources`` nodes (see the module docstring).
@@ -330,6 +341,8 @@ class _Basins:
         A node's drain path descends its basin to the bottom, climbs to the pass towards the
         parent basin (the reverse of the pass cell's descent), crosses, and so on to an outlet.
         Every node on the path of a source v gets a cap of at most ``hi[v]``.
+
+        Returns the capped nodes (sorted) and their caps.
         """
         k = self.k
         parent, _, edge, (_, v, w, cell) = self._drain_tree(outlet_mask)
@@ -370,7 +383,8 @@ class _Basins:
             down = self.parent[walkers]
             moving = (down != walkers) & (values < cap[down])
             walkers, values = down[moving], values[moving]
-        return cap
+        cells = np.flatnonzero(cap < np.inf)
+        return cells, cap[cells]
 
 
 def _necessary_outlets(basins, hi, drains):
@@ -436,55 +450,71 @@ def _necessary_outlets(basins, hi, drains):
     return np.array(outlets, dtype=np.int64)
 
 
-def _sorted(keys):
-    """``keys`` sorted: each half on its own thread (numpy's sort releases the GIL), then one
-    merge sort, which does a single linear merge of the two sorted runs."""
+def _sort(keys):
+    """Sort ``keys`` in place: each half on its own thread (numpy's sort releases the GIL), then
+    one merge sort of the whole, which does a single linear merge of the two sorted runs."""
     if len(keys) < 1 << 20:
-        return np.sort(keys)
-    halves = np.array_split(keys, 2)
+        keys.sort()
+        return
+    middle = len(keys) // 2
     with ThreadPoolExecutor(max_workers=2) as pool:
-        list(pool.map(np.ndarray.sort, halves))
-    return np.sort(np.concatenate(halves), kind="stable")
+        list(pool.map(np.ndarray.sort, (keys[:middle], keys[middle:])))
+    keys.sort(kind="stable")
 
 
-def _order(h, nodes):
-    """``nodes`` sorted by ``h``: h rounded to float32, its bits sorted as two 16-bit digits by
-    numpy's radix sort (linear, stable, so ties keep the node order), then a merge sort, quick on
-    the nearly sorted result, for the values that rounding tied or their signs put out of order
-    (negatives come after positives in the bits' order)."""
-    values = h[nodes]
-    if len(nodes) >= 2**32:
-        return nodes[np.argsort(values, kind="stable")]
-    narrow = values.astype(np.float32)
-    bits = narrow.view(np.int32)
-    # Values of one sign that float32 holds exactly (a float32 DEM, bounds narrowed to float32)
-    # are in order after the first sort.
-    negative = bits < 0
-    in_order = (negative.all() or not negative.any()) and np.array_equal(narrow, values)
-    del negative
-    bits ^= (bits >> 31) & 0x7FFFFFFF  # negative floats: reverse their order
-    bits = bits.view(np.uint32)
-    position = np.argsort((bits & 0xFFFF).astype(np.uint16), kind="stable")
-    position = position[np.argsort((bits >> 16).astype(np.uint16)[position], kind="stable")]
-    del narrow, bits
-    if not in_order and np.any(np.diff(values[position]) < 0):
-        position = position[np.argsort(values[position], kind="stable")]
-    return nodes[position]
+def _order(h, nodes=None, dtype=np.intp):
+    """``nodes`` (default: all) sorted by ``h`` (ties in node order), as ``dtype``.
+
+    When float32 holds the values exactly (a float32 DEM, bounds narrowed to float32) each node
+    becomes one uint64, its value's sortable bits above its id, and a plain sort of those keys
+    (on two threads, see :func:`_sort`) replaces an argsort and its gathers; otherwise a stable
+    argsort of the values."""
+    values = h if nodes is None else h[nodes]
+    bits = _sortable_bits(values) if len(values) < 2**32 else None
+    if bits is None:
+        order = np.argsort(values, kind="stable")
+        return (order if nodes is None else nodes[order]).astype(dtype)
+    del values
+    key = np.empty(len(bits), dtype=np.uint64)
+    high, low = (1, 0) if sys.byteorder == "little" else (0, 1)
+    words = key.view(np.uint32).reshape(-1, 2)
+    words[:, high] = bits
+    words[:, low] = np.arange(len(key)) if nodes is None else nodes
+    del bits
+    _sort(key)
+    return words[:, low].astype(dtype)
 
 
 def _stable_argsort(values):
     """``np.argsort(values, kind="stable")``; by two passes of numpy's radix sort over 16-bit
     digits when float32 holds the values exactly (a float32 DEM, bounds narrowed to float32)."""
-    narrow = values.astype(np.float32)
-    if len(values) < 1 << 16 or not np.array_equal(narrow, values):
+    bits = _sortable_bits(values) if len(values) >= 1 << 16 else None
+    if bits is None:
         return np.argsort(values, kind="stable")
-    narrow += np.float32(0)  # -0.0 becomes 0.0: equal values tie, in index order
+    position = np.argsort((bits & 0xFFFF).astype(np.uint16), kind="stable")
+    return position[np.argsort((bits >> 16).astype(np.uint16)[position], kind="stable")]
+
+
+def _sortable_bits(values):
+    """uint32 codes ordered as ``values`` (equal values, -0.0 and 0.0 included, get equal
+    codes), or None when float32 does not hold every value exactly."""
+    narrow = values.astype(np.float32)
+    if not np.array_equal(narrow, values):
+        return None
+    narrow += np.float32(0)  # -0.0 becomes 0.0
     bits = narrow.view(np.int32)
     bits ^= (bits >> 31) & 0x7FFFFFFF  # negative floats: reverse their order
     bits = bits.view(np.uint32)
     bits ^= np.uint32(0x80000000)  # negatives before positives, as unsigned
-    position = np.argsort((bits & 0xFFFF).astype(np.uint16), kind="stable")
-    return position[np.argsort((bits >> 16).astype(np.uint16)[position], kind="stable")]
+    return bits
+
+
+def _run_starts(values):
+    """Indices where a run of equal ``values`` starts."""
+    change = np.empty(len(values), dtype=bool)
+    change[:1] = True
+    np.not_equal(values[1:], values[:-1], out=change[1:])
+    return np.flatnonzero(change)
 
 
 def _non_decreasing(values):

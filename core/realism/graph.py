@@ -34,6 +34,8 @@ class GridGraph:
     valid : ndarray of bool, shape (n,)
     boundary : ndarray of bool, shape (n,)
         Valid cells on the raster's edge or with a nodata neighbour (in the same connectivity).
+    all_valid : bool
+        No nodata: masks by ``valid`` may be skipped.
     """
 
     unique_endpoints = True  # within a chunk, no node appears twice on the same side
@@ -47,6 +49,7 @@ class GridGraph:
         self.n = valid.size
         self._valid2d = valid
         self.valid = valid.ravel()
+        self.all_valid = bool(valid.all())
         padded = np.pad(valid, 1, constant_values=False)
         rows, cols = valid.shape
         all_neighbours_valid = np.ones_like(valid)
@@ -79,13 +82,17 @@ class GridGraph:
 
     def lowest_neighbours(self, rank):
         """The smallest ``rank`` among each node and its neighbours (invalid nodes keep theirs)."""
-        sentinel = np.iinfo(rank.dtype).max
-        rank2d = np.where(self._valid2d, rank.reshape(self.shape), sentinel)
+        if self.all_valid:
+            rank2d = rank.reshape(self.shape)
+        else:
+            rank2d = np.where(self._valid2d, rank.reshape(self.shape), np.iinfo(rank.dtype).max)
         best = rank2d.copy()
         for first, second, _ in self._pairs():
             np.minimum(best[first], rank2d[second], out=best[first])
             np.minimum(best[second], rank2d[first], out=best[second])
-        return np.where(self._valid2d, best, rank.reshape(self.shape)).ravel()
+        if not self.all_valid:
+            best = np.where(self._valid2d, best, rank.reshape(self.shape))
+        return best.ravel()
 
     def cross_edges(self, label, key):
         """One function per offset computing ``(label_a, label_b, max(key_a, key_b))`` over its
@@ -157,6 +164,7 @@ class EdgeGraph:
     """
 
     unique_endpoints = False
+    all_valid = True
 
     def __init__(self, n, a, b, boundary):
         self.n = int(n)

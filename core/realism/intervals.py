@@ -7,7 +7,7 @@ constant ±δ, a per-node uncertainty (a raster band of ±, or separate lo/hi ba
 """
 
 import math
-from dataclasses import dataclass
+from dataclasses import InitVar, dataclass
 
 import numpy as np
 
@@ -15,6 +15,9 @@ import numpy as np
 @dataclass(frozen=True)
 class Intervals:
     """Elevation intervals ``lo <= z <= hi``, one per node, in z units (read-only arrays).
+
+    ``copy=False`` adopts float64 arrays that nobody else holds (made for the intervals) instead
+    of copying them; the builders below use it.
 
     Raises
     ------
@@ -24,9 +27,11 @@ class Intervals:
 
     lo: np.ndarray
     hi: np.ndarray
+    copy: InitVar[bool] = True
 
-    def __post_init__(self):
-        lo, hi = np.array(self.lo, dtype=np.float64), np.array(self.hi, dtype=np.float64)
+    def __post_init__(self, copy):
+        adopt = np.array if copy else np.asarray
+        lo, hi = (adopt(bound, dtype=np.float64) for bound in (self.lo, self.hi))
         if lo.shape != hi.shape:
             raise ValueError(f"lower and upper bounds differ in shape: {lo.shape} and {hi.shape}")
         if not (np.all(np.isfinite(lo)) and np.all(np.isfinite(hi))):
@@ -62,7 +67,7 @@ def constant_intervals(z, delta):
     if not math.isfinite(delta) or delta < 0:
         raise ValueError(f"the uncertainty ±δ must be a finite number >= 0 of z units, got {delta!r}")
     z = np.asarray(z, dtype=np.float64)
-    return Intervals(z - delta, z + delta)
+    return Intervals(z - delta, z + delta, copy=False)
 
 
 def uncertainty_intervals(z, uncertainty, valid=None):
@@ -96,7 +101,7 @@ def uncertainty_intervals(z, uncertainty, valid=None):
     if negative.any():
         raise ValueError(f"{int(negative.sum())} cell(s) have a negative uncertainty (smallest {u[negative].min():g}); an uncertainty is a ± half-width >= 0")
     u = np.where(valid, u, 0.0)
-    return Intervals(z - u, z + u)
+    return Intervals(z - u, z + u, copy=False)
 
 
 def tin_slack(n_vertices, triangles, triangle_max_error, tolerance):
@@ -154,4 +159,4 @@ def slack_intervals(z, triangles, triangle_max_error, tolerance):
     """``[z_v - s_v, z_v + s_v]`` with the slack of :func:`tin_slack`."""
     z = np.asarray(z, dtype=np.float64)
     slack = tin_slack(len(z), triangles, triangle_max_error, tolerance)
-    return Intervals(z - slack, z + slack)
+    return Intervals(z - slack, z + slack, copy=False)

@@ -88,25 +88,30 @@ def remove_extrema(grid, intervals, mode="pits", connectivity=8, boundary_drains
     graph = GridGraph(grid.valid, connectivity)
     reference = grid.z.ravel()
     lo, hi = _representable(intervals.lo.ravel(), intervals.hi.ravel(), dtype)
-    start = np.clip(reference, lo, hi)
-    # The input's extrema are counted on the second core while the first chooses (numpy
-    # releases the GIL in its array loops).
+    valid = grid.valid.ravel()
+    # The extrema of the input, and later of the result, are counted on the second core while
+    # the first works on (numpy releases the GIL in its array loops).
     with ThreadPoolExecutor(max_workers=1) as pool:
-        counting = pool.submit(count_extrema, graph, reference, boundary_drains)
+        before = pool.submit(count_extrema, graph, reference, boundary_drains)
         report(10)
         _poll(is_cancelled)
         if mode == "pits":
-            z, _ = fewest_minima(graph, lo, hi, start, boundary_drains, is_cancelled)
+            z, _ = fewest_minima(graph, lo, hi, reference, boundary_drains, is_cancelled)
         elif mode == "peaks":
-            z, _ = fewest_maxima(graph, lo, hi, start, boundary_drains, is_cancelled)
+            z, _ = fewest_maxima(graph, lo, hi, reference, boundary_drains, is_cancelled)
         else:
-            z = alternate_extrema(graph, lo, hi, start, boundary_drains, RASTER_ROUNDS, is_cancelled)
-        before = counting.result()
-    report(80)
-    _poll(is_cancelled)
-    z = _stored(np.where(grid.valid.ravel(), z, reference), grid.valid.ravel(), dtype)
-    after = count_extrema(graph, z, boundary_drains)
-    change = np.abs(z - reference)[grid.valid.ravel()]
+            z = alternate_extrema(graph, lo, hi, reference, boundary_drains, RASTER_ROUNDS, is_cancelled)
+        report(80)
+        _poll(is_cancelled)
+        if not graph.all_valid:
+            z = np.where(valid, z, reference)
+        z = _stored(z, valid, dtype)
+        after = pool.submit(count_extrema, graph, z, boundary_drains)
+        change = z - reference
+        np.abs(change, out=change)
+        if not graph.all_valid:
+            change = change[valid]
+        before, after = before.result(), after.result()
     report(100)
     return RasterRealism(
         z=z.reshape(grid.shape),
@@ -129,13 +134,18 @@ def _representable(lo, hi, dtype):
     np.nextafter(low, np.asarray(np.inf, dtype=dtype), out=low, where=low < lo)
     np.nextafter(high, np.asarray(-np.inf, dtype=dtype), out=high, where=high > hi)
     empty = low > high
-    low[empty], high[empty] = high[empty], low[empty]
+    if empty.any():
+        low[empty], high[empty] = high[empty], low[empty]
     return low.astype(np.float64), high.astype(np.float64)
 
 
 def _stored(z, valid, dtype):
-    """``z`` as stored in ``dtype`` (exact: every chosen value is one of ``dtype``'s)."""
-    return np.where(valid, z.astype(dtype).astype(np.float64), z)
+    """``z`` as stored in ``dtype`` (exact: every chosen value is one of ``dtype``'s); nodata
+    cells keep their value."""
+    if np.dtype(dtype) == np.float64:
+        return z
+    stored = z.astype(dtype).astype(np.float64)
+    return stored if valid.all() else np.where(valid, stored, z)
 
 
 def _poll(is_cancelled):

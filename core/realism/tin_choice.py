@@ -80,7 +80,7 @@ def realistic_tin(grid, tin, tolerance, objective, geographic=False, boundary_dr
     # A vertex of no triangle is a sample of its own: it keeps its elevation.
     slack[np.bincount(tin.triangles.ravel(), minlength=len(z)) == 0] = 0.0
     choice = choose_elevations(
-        tin_graph(len(z), tin.triangles), Intervals(z - slack, z + slack), objective, reference=z,
+        tin_graph(len(z), tin.triangles), Intervals(z - slack, z + slack, copy=False), objective, reference=z,
         triangles=tin.triangles, boundary_drains=boundary_drains, is_cancelled=is_cancelled,
         xy=tin.vertices[:, :2], geographic=geographic,
     )

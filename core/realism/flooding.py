@@ -57,7 +57,8 @@ def fewest_minima(graph, lo, hi, start=None, boundary_drains=False, is_cancelled
     ----------
     graph : GridGraph or EdgeGraph
     lo, hi : ndarray, shape (n,)
-        Interval bounds of the valid nodes, lo <= hi, in z units.
+        Interval bounds of the valid nodes, lo <= hi, in z units.  When both are float32 the
+        work is done in float32 (half the memory traffic) and ``start`` is rounded to it.
     start : ndarray, shape (n,), optional
         Reference elevations the result should stay close to (default: interval midpoints).
     boundary_drains : bool
@@ -67,15 +68,16 @@ def fewest_minima(graph, lo, hi, start=None, boundary_drains=False, is_cancelled
 
     Returns
     -------
-    z : ndarray of float64, shape (n,)
+    z : ndarray of float64 (float32 for float32 bounds), shape (n,)
         Chosen elevations, inside their intervals on valid nodes (invalid nodes keep ``start``).
     outlets : ndarray of int64
         The nodes chosen as the minima that no choice can avoid, one per minimal component; their
         count (plus nothing on the boundary when it drains) is the optimum number of minima.
     """
-    lo, hi = np.asarray(lo, dtype=np.float64).ravel(), np.asarray(hi, dtype=np.float64).ravel()
-    s = (lo + hi) / 2 if start is None else np.asarray(start, dtype=np.float64).ravel()
-    s = np.minimum(np.maximum(s, lo), hi)  # np.clip, twice as fast on numpy 1.24
+    lo, hi = _heights(lo, hi)
+    s = (lo + hi) / 2 if start is None else np.asarray(start).ravel().astype(lo.dtype, copy=False)
+    s = np.maximum(s, lo)  # np.clip, twice as fast on numpy 1.24
+    np.minimum(s, hi, out=s)
     drains = graph.boundary if boundary_drains else np.zeros(graph.n, dtype=bool)
 
     # The surface's order usually orders lo too (it does for a constant ±: rounding keeps the
@@ -104,8 +106,8 @@ def fewest_minima(graph, lo, hi, start=None, boundary_drains=False, is_cancelled
 
 def fewest_maxima(graph, lo, hi, start=None, boundary_drains=False, is_cancelled=None):
     """The mirror image of :func:`fewest_minima`: the fewest local maximum plateaus (Gray et al.)."""
-    lo, hi = np.asarray(lo, dtype=np.float64).ravel(), np.asarray(hi, dtype=np.float64).ravel()
-    mirrored = None if start is None else -np.asarray(start, dtype=np.float64).ravel()
+    lo, hi = _heights(lo, hi)
+    mirrored = None if start is None else -np.asarray(start).ravel().astype(lo.dtype, copy=False)
     z, outlets = fewest_minima(graph, -hi, -lo, mirrored, boundary_drains, is_cancelled)
     return -z, outlets
 
@@ -117,6 +119,13 @@ def fill(graph, h, outlets):
     of the largest ``h`` on the path (a priority-flood fill computed without a priority queue).
     """
     return _Basins(graph, np.asarray(h, dtype=np.float64).ravel()).fill(np.asarray(outlets, dtype=bool))
+
+
+def _heights(lo, hi):
+    """The bounds as flat arrays of one float type: float32 when both are, else float64."""
+    lo, hi = np.asarray(lo), np.asarray(hi)
+    dtype = np.float32 if lo.dtype == hi.dtype == np.float32 else np.float64
+    return lo.astype(dtype, copy=False).ravel(), hi.astype(dtype, copy=False).ravel()
 
 
 def _poll(is_cancelled):
@@ -332,7 +341,7 @@ class _Basins:
                 "a connected part of the terrain has no outlet to drain to; give it a boundary or an outlet"
             )
         # Invalid nodes have label -1, which picks the appended -inf: they keep their h.
-        filled = np.append(level, -np.inf)[self.label.astype(np.intp)]
+        filled = np.append(level, -np.inf).astype(self.h.dtype)[self.label.astype(np.intp)]
         return np.maximum(filled, self.h, out=filled)
 
     def drain_path_caps(self, outlet_mask, sources, hi):
@@ -372,7 +381,7 @@ class _Basins:
         low[across[which[fits]]] = neighbour[fits]
         walkers = np.concatenate([source, high, low[low >= 0]])
         values = np.concatenate([hi[source], need[needy], need[needy][low >= 0]])
-        cap = np.full(self.graph.n, np.inf)
+        cap = np.full(self.graph.n, np.inf, dtype=hi.dtype)
         # Walk the descent forest from every start at once, each cell keeping the smallest cap.
         while len(walkers):
             np.minimum.at(cap, walkers, values)
@@ -499,7 +508,7 @@ def _sortable_bits(values):
     """uint32 codes ordered as ``values`` (equal values, -0.0 and 0.0 included, get equal
     codes), or None when float32 does not hold every value exactly."""
     narrow = values.astype(np.float32)
-    if not np.array_equal(narrow, values):
+    if values.dtype != np.float32 and not np.array_equal(narrow, values):
         return None
     narrow += np.float32(0)  # -0.0 becomes 0.0
     bits = narrow.view(np.int32)

@@ -126,8 +126,9 @@ def remove_extrema(grid, intervals, mode="pits", connectivity=8, boundary_drains
 
 
 def _representable(lo, hi, dtype):
-    """``[lo, hi]`` narrowed to its smallest and largest values of ``dtype``; an interval that
-    holds none keeps its bounds (rounded outwards to ``dtype``, the nearest it can store)."""
+    """``[lo, hi]`` narrowed to its smallest and largest values of ``dtype``, as ``dtype``
+    arrays; an interval that holds none keeps its bounds (rounded outwards to ``dtype``, the
+    nearest it can store)."""
     if np.dtype(dtype) == np.float64:
         return lo, hi
     low, high = lo.astype(dtype), hi.astype(dtype)
@@ -136,7 +137,7 @@ def _representable(lo, hi, dtype):
     empty = low > high
     if empty.any():
         low[empty], high[empty] = high[empty], low[empty]
-    return low.astype(np.float64), high.astype(np.float64)
+    return low, high
 
 
 def _stored(z, valid, dtype):
@@ -144,7 +145,7 @@ def _stored(z, valid, dtype):
     cells keep their value."""
     if np.dtype(dtype) == np.float64:
         return z
-    stored = z.astype(dtype).astype(np.float64)
+    stored = z.astype(dtype, copy=False).astype(np.float64)
     return stored if valid.all() else np.where(valid, stored, z)
 
 

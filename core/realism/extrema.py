@@ -17,7 +17,7 @@ from scipy.sparse.csgraph import connected_components
 
 @dataclass(frozen=True)
 class Extrema:
-    """The extreme plateaus of a terrain.
+    """The number of extreme plateaus of a terrain.
 
     Attributes
     ----------
@@ -25,53 +25,18 @@ class Extrema:
         Minimum and maximum plateaus.
     n_extrema : int
         Plateaus that are a minimum or a maximum (a flat component counts once).
-    plateau : ndarray of int64, shape (n,)
-        Plateau id of each node, -1 for invalid nodes.
-    minimum, maximum : ndarray of bool, shape (n_plateaus,)
-        Which plateaus are minima and maxima.
     """
 
     n_minima: int
     n_maxima: int
     n_extrema: int
-    plateau: np.ndarray
-    minimum: np.ndarray
-    maximum: np.ndarray
-
-    def minimum_nodes(self):
-        """Mask of the nodes that lie on a minimum plateau."""
-        return np.where(self.plateau >= 0, self.minimum[np.maximum(self.plateau, 0)], False)
-
-    def maximum_nodes(self):
-        return np.where(self.plateau >= 0, self.maximum[np.maximum(self.plateau, 0)], False)
-
-
-def plateaus(graph, z):
-    """Label the plateaus of ``z`` on ``graph``: returns ``(labels, count)``, -1 on invalid nodes."""
-    return _plateaus(graph, graph.neighbour_comparison(np.asarray(z, dtype=np.float64).ravel()))
-
-
-def _plateaus(graph, comparison):
-    """Plateau labels from a neighbour comparison: nodes with no equal neighbour are plateaus of
-    their own; the others are joined by connected components of their equal edges."""
-    _, _, equal, a, b = comparison
-    labels = np.full(graph.n, -1, dtype=np.int64)
-    single = graph.valid & ~equal
-    labels[single] = np.arange(np.count_nonzero(single))
-    count = np.count_nonzero(single)
-    flat = np.flatnonzero(equal)
-    if len(flat):
-        position = np.full(graph.n, -1, dtype=np.int64)
-        position[flat] = np.arange(len(flat))
-        joined = coo_matrix((np.ones(len(a), dtype=np.int8), (position[a], position[b])), shape=(len(flat),) * 2)
-        n_flat, flat_labels = connected_components(joined.tocsr(), directed=False)
-        labels[flat] = count + flat_labels
-        count += n_flat
-    return labels, count
 
 
 def count_extrema(graph, z, boundary_drains=False):
     """Count the local minimum and maximum plateaus of elevations ``z`` on ``graph``.
+
+    A node with no equal neighbour is a plateau of its own, judged by its neighbours alone; the
+    other plateaus are the connected components of the edges between equal nodes.
 
     Parameters
     ----------
@@ -86,25 +51,28 @@ def count_extrema(graph, z, boundary_drains=False):
     Extrema
     """
     z = np.asarray(z, dtype=np.float64).ravel()
-    comparison = graph.neighbour_comparison(z)
-    labels, count = _plateaus(graph, comparison)
-    lower, higher, _, _, _ = comparison
-    valid = graph.valid
-    has_lower = np.zeros(count, dtype=bool)
-    has_higher = np.zeros(count, dtype=bool)
-    has_lower[labels[valid & lower]] = True
-    has_higher[labels[valid & higher]] = True
-    minimum, maximum = ~has_lower, ~has_higher
+    lower, higher, equal, a, b = graph.neighbour_comparison(z)
+    single = graph.valid & ~equal
     if boundary_drains:
-        open_plateau = np.zeros(count, dtype=bool)
-        open_plateau[labels[graph.boundary]] = True
-        minimum &= ~open_plateau
-        maximum &= ~open_plateau
-    return Extrema(
-        n_minima=int(minimum.sum()),
-        n_maxima=int(maximum.sum()),
-        n_extrema=int((minimum | maximum).sum()),
-        plateau=labels,
-        minimum=minimum,
-        maximum=maximum,
-    )
+        single &= ~graph.boundary
+    single_minimum, single_maximum = single & ~lower, single & ~higher
+    n_minima, n_maxima = np.count_nonzero(single_minimum), np.count_nonzero(single_maximum)
+    n_both = np.count_nonzero(single_minimum & single_maximum)
+    flat = np.flatnonzero(equal)
+    if len(flat):
+        # Only flat nodes are looked up, so the other positions may hold anything.
+        position = np.empty(graph.n, dtype=np.int32 if graph.n < 2**31 else np.int64)
+        position[flat] = np.arange(len(flat))
+        joined = coo_matrix((np.ones(len(a), dtype=np.int8), (position[a], position[b])), shape=(len(flat),) * 2)
+        del position
+        n_flat, label = connected_components(joined.tocsr(), directed=False)
+        has_lower, has_higher = np.zeros(n_flat, dtype=bool), np.zeros(n_flat, dtype=bool)
+        has_lower[label[lower[flat]]] = True
+        has_higher[label[higher[flat]]] = True
+        if boundary_drains:
+            has_lower[label[graph.boundary[flat]]] = True
+            has_higher[label[graph.boundary[flat]]] = True
+        n_minima += np.count_nonzero(~has_lower)
+        n_maxima += np.count_nonzero(~has_higher)
+        n_both += np.count_nonzero(~has_lower & ~has_higher)
+    return Extrema(n_minima=int(n_minima), n_maxima=int(n_maxima), n_extrema=int(n_minima + n_maxima - n_both))

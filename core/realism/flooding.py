@@ -149,6 +149,7 @@ class _Basins:
         if like is not None and _non_decreasing(sorted_h):
             # Same order, same forest and same reduced graph: only the values differ.
             self.__dict__.update({key: value for key, value in like.__dict__.items() if key != "h"})
+            self.forest = None
             u, v, _ = like.edges
             self.edges = (u, v, h[self.pass_cell])  # the same passes, at this surface's heights
             return
@@ -181,6 +182,7 @@ class _Basins:
         self.label = basin_of_bottom[root]
         del root, basin_of_bottom
         self.edges = self._reduce()
+        self.forest = None  # see _spanning_edges
 
     def lowered(self, g, cells):
         """These basins for a surface ``g`` that equals ``h`` except at the valid nodes
@@ -208,6 +210,9 @@ class _Basins:
         cell = self.pass_cell.copy()
         cell[position[improved]] = np.where(g[a] >= g[b], a, b)[improved]
         lowered.edges, lowered.pass_cell = (u, v, w), cell
+        if self.forest is not None:
+            pairs, to_root = self.forest
+            lowered.forest = np.union1d(pairs, position[height < self.edges[2][position]]), to_root
         return lowered
 
     def same_order(self, h):
@@ -277,19 +282,37 @@ class _Basins:
                 np.concatenate([w, self.h[first]]), np.concatenate([self.pass_cell, first]))
 
     def _spanning_edges(self, outlet_mask):
-        """The edges (with the root's) and the indices of those in a minimum spanning forest."""
+        """The edges (with the root's) and the indices of those in a minimum spanning forest.
+
+        Once a forest is known (``forest``: its basin pairs, the pairs lowered since, and the
+        height of each basin's edge to the root), only those pairs and the root's edges are
+        candidates while no root edge is gone or higher: a minimum spanning forest of a graph
+        with edges added or lowered lies in the old forest plus those edges (an edge left out
+        is the highest on its cycle in the forest, and stays so).
+        """
         k = self.k
-        u, v, w, _ = edges = self._with_outlets(outlet_mask)
+        edges = self._with_outlets(outlet_mask)
+        n_pairs = len(self.edges[0])
+        to_root = np.full(k, np.inf)
+        to_root[edges[0][n_pairs:]] = edges[2][n_pairs:]
+        candidates = None
+        if self.forest is not None and np.all(to_root <= self.forest[1]):
+            candidates = np.concatenate([self.forest[0], np.arange(n_pairs, len(edges[0]))])
+        u, v, w = (array if candidates is None else array[candidates] for array in edges[:3])
         # scipy wants positive weights: the ranks of the heights (one edge per pair of nodes).
         rank = np.empty(len(w))
         rank[_stable_argsort(w)] = np.arange(1, len(w) + 1)
         graph = coo_matrix((rank, (u, v)), shape=(k + 1, k + 1)).tocsr()
         tree = minimum_spanning_tree(graph).tocoo()
         key = u * (k + 1) + v
-        # Unique keys in two sorted runs (the basin pairs, the root's edges): a merge sort is linear.
+        # Unique keys in sorted runs (the basin pairs, the root's edges): a merge sort is linear.
         by_key = np.argsort(key, kind="stable")
         a, b = np.minimum(tree.row, tree.col).astype(np.int64), np.maximum(tree.row, tree.col).astype(np.int64)
-        return edges, by_key[np.searchsorted(key[by_key], a * (k + 1) + b)]
+        spanning = by_key[np.searchsorted(key[by_key], a * (k + 1) + b)]
+        if candidates is not None:
+            spanning = candidates[spanning]
+        self.forest = np.sort(spanning[spanning < n_pairs]), to_root
+        return edges, spanning
 
     def _drain_tree(self, outlet_mask, spanning=None):
         """The minimum spanning tree of the reduced graph with its root, hung from the root

@@ -86,3 +86,45 @@ def test_a_tin_graph_counts_its_separate_parts():
     triangles = np.array([[0, 1, 2], [1, 3, 2], [4, 5, 6]])
     assert tin_graph(7, triangles).n_components() == 2
     assert tin_graph(4, triangles[:2]).n_components() == 1
+
+
+def _flood_fill_counts(z, valid, connectivity, drains):
+    """Plateaus by a breadth-first flood over equal neighbours, each judged by its rim."""
+    rows, cols = z.shape
+    steps = [(dr, dc) for dr in (-1, 0, 1) for dc in (-1, 0, 1) if (dr or dc) and (connectivity == 8 or not (dr and dc))]
+    neighbours = {
+        (r, c): [(r + dr, c + dc) for dr, dc in steps if 0 <= r + dr < rows and 0 <= c + dc < cols and valid[r + dr, c + dc]]
+        for r in range(rows) for c in range(cols) if valid[r, c]
+    }
+    seen, minima, maxima, extrema = set(), 0, 0, 0
+    for start in neighbours:
+        if start in seen:
+            continue
+        plateau, queue = {start}, [start]
+        while queue:
+            cell = queue.pop()
+            for other in neighbours[cell]:
+                if other not in plateau and z[other] == z[start]:
+                    plateau.add(other)
+                    queue.append(other)
+        seen |= plateau
+        rim = [z[other] for cell in plateau for other in neighbours[cell] if other not in plateau]
+        touches = any(len(neighbours[cell]) < len(steps) for cell in plateau)
+        if drains and touches:
+            continue
+        low, high = all(value > z[start] for value in rim), all(value < z[start] for value in rim)
+        minima, maxima, extrema = minima + low, maxima + high, extrema + (low or high)
+    return minima, maxima, extrema
+
+
+def test_counts_equal_a_flood_fill_of_the_plateaus():
+    rng = np.random.default_rng(21)
+    for trial in range(60):
+        shape = tuple(int(size) for size in rng.integers(1, 9, 2))
+        z = rng.integers(0, 3, shape).astype(float)
+        valid = rng.random(shape) > 0.15
+        for connectivity in (4, 8):
+            for drains in (False, True):
+                counts = count_extrema(GridGraph(valid, connectivity), z, drains)
+                expected = _flood_fill_counts(z, valid, connectivity, drains)
+                assert (counts.n_minima, counts.n_maxima, counts.n_extrema) == expected, (trial, connectivity, drains)

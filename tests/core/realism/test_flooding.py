@@ -7,7 +7,7 @@ import pytest
 from realism_brute import claim4_optimum, random_tin
 
 from dem_simplifier.core.realism.extrema import count_extrema
-from dem_simplifier.core.realism.flooding import fewest_maxima, fewest_minima, fill
+from dem_simplifier.core.realism.flooding import _Basins, _order, fewest_maxima, fewest_minima, fill
 from dem_simplifier.core.realism.graph import EdgeGraph, GridGraph, tin_graph
 
 
@@ -93,3 +93,57 @@ def test_every_part_of_a_disconnected_terrain_keeps_its_lowest_pit():
     graph = EdgeGraph(4, [0, 2], [1, 3], np.zeros(4, dtype=bool))
     z, outlets = fewest_minima(graph, np.array([0.0, 1, 5, 6]), np.array([0.0, 1, 5, 6]))
     assert sorted(outlets.tolist()) == [0, 2]
+
+
+def _rough_grid(rng, shape):
+    """A random terrain with ties and signs of both kinds, float32-exact, on a grid with nodata."""
+    z = np.round(np.cumsum(rng.normal(size=shape), axis=1) * 2) / 2
+    z[rng.random(shape) < 0.05] = -0.0
+    return z, GridGraph(rng.random(shape) > 0.1, 8)
+
+
+def test_the_order_of_heights_is_a_stable_argsort():
+    """The packed-key sort (float32-exact heights) and the argsort (others) both order by
+    height with ties in node order; -0.0 ties with 0.0."""
+    rng = np.random.default_rng(11)
+    for scale in (1.0, 1 / 3):  # a third is not float32-exact: the argsort path
+        h = np.round(rng.normal(size=5000) * 4) * scale
+        h[rng.random(h.size) < 0.05] = -0.0
+        assert np.array_equal(_order(h), np.argsort(h + 0.0, kind="stable"))
+        nodes = np.flatnonzero(rng.random(h.size) < 0.5)
+        assert np.array_equal(_order(h, nodes), nodes[np.argsort(h[nodes] + 0.0, kind="stable")])
+
+
+def test_later_spanning_forests_are_found_among_the_first_ones_edges():
+    """With more outlets, or after lowering along drain paths, the drain levels computed from
+    the kept forest equal those of basins built afresh."""
+    rng = np.random.default_rng(5)
+    for _ in range(20):
+        z, graph = _rough_grid(rng, (16, 19))
+        basins = _Basins(graph, z.ravel())
+        basins._spanning_edges(graph.boundary)
+        more = graph.boundary | (graph.valid & (rng.random(graph.n) < 0.02))
+        _, kept, _, _ = basins._drain_tree(more)
+        _, fresh, _, _ = _Basins(graph, z.ravel())._drain_tree(more)
+        assert np.array_equal(kept, fresh)
+        # Lowered no further than the parent's height: the forest still descends.
+        h = z.ravel()
+        cells = np.flatnonzero(graph.valid & (rng.random(graph.n) < 0.1))
+        g = h.copy()
+        g[cells] = np.maximum(h[basins.parent[cells]], h[cells] - rng.random(len(cells)))
+        lowered = basins.lowered(g, cells)
+        assert lowered.rank is None  # updated, not built afresh
+        assert np.array_equal(lowered.fill(more), fill(graph, g, more))
+
+
+def test_float32_bounds_are_worked_in_float32_with_the_same_optimum():
+    rng = np.random.default_rng(8)
+    for _ in range(10):
+        z, graph = _rough_grid(rng, (20, 17))
+        lo, hi = (z - 1).ravel(), (z + 1).ravel()
+        wide, wide_outlets = fewest_minima(graph, lo, hi, z.ravel(), boundary_drains=True)
+        narrow, outlets = fewest_minima(graph, lo.astype(np.float32), hi.astype(np.float32), z.ravel(), True)
+        assert narrow.dtype == np.float32 and len(outlets) == len(wide_outlets)
+        valid = graph.valid
+        assert np.all((narrow[valid] >= lo[valid]) & (narrow[valid] <= hi[valid]))
+        assert count_extrema(graph, narrow, True).n_minima == len(outlets)

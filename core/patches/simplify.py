@@ -131,13 +131,14 @@ def simplify_patches(
     z_filled = z if valid.all() else filled_elevations(z, valid)
     planning = planning_tolerance(z, valid, tolerance)
     # Corner merging (:mod:`.decimate`) removes the vertices a decimation would.
-    fit_elevations, flip_edges, _ = METHODS[method]
+    techniques = METHODS[method]
 
     def refine(window=(slice(None), slice(None)), initial=None, progress=None, budget=0):
         cover = coverable[window]
         return greedy_refinement(
             z_filled[window], valid[window], tolerance, max_vertices=budget,
-            coverable=None if coverable is valid else cover, fit_elevations=fit_elevations, flip_edges=flip_edges,
+            coverable=None if coverable is valid else cover, fit_elevations=techniques.fit_elevations,
+            flip_edges=techniques.flip_edges, fit_large_triangles=techniques.fit_large_triangles,
             progress=progress, is_cancelled=is_cancelled, initial=initial,
         )
 

@@ -190,7 +190,7 @@ def simplify_raster(
     than one worker must do so under ``if __name__ == "__main__":``.
     """
     tolerance, _, outline_tolerance = check_options(tolerance, 0, method, nodata_mode, outline_tolerance)
-    if METHODS[method][2]:
+    if METHODS[method].decimate:
         raise ValueError(f"tiles are not decimated (their seams are fixed): choose the method optimized, not {method!r}")
     if output is not None and vertices_output is not None and os.path.abspath(output) == os.path.abspath(vertices_output):
         raise ValueError("write the vertices to another GeoPackage than the triangles")
@@ -247,7 +247,7 @@ class _Run:
                 source, segment, (node_z[_cell(segment, 0)], node_z[_cell(segment, segment.length - 1)]), self.tolerance,
                 self.nodata_mode, self.outline_tolerance,
                 tuple(index is not None and tile_shape[index][segment.axis] >= 3 for index in (segment.before, segment.after)),
-                sampled=not METHODS[self.method][0],
+                sampled=not METHODS[self.method].fit_elevations,
             )
             for segment in segments
         ]

@@ -153,9 +153,10 @@ def _refine(task, z, valid, coverable, rows, cols, supported, is_cancelled, prog
         triangulation, np.concatenate([task.boundary_z, z[support_rows, support_cols]]),
         fixed=np.arange(len(all_cols)) < n_boundary, taken=taken.ravel(),
     )
-    fit_elevations, flip_edges, _ = METHODS[task.method]
+    techniques = METHODS[task.method]
     refinement = greedy_refinement(
-        z, valid, task.tolerance, coverable=coverable, fit_elevations=fit_elevations, flip_edges=flip_edges,
+        z, valid, task.tolerance, coverable=coverable, fit_elevations=techniques.fit_elevations,
+        flip_edges=techniques.flip_edges, fit_large_triangles=techniques.fit_large_triangles,
         progress=progress, is_cancelled=is_cancelled, initial=initial,
     )
     return refinement, len(all_cols)

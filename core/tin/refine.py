@@ -337,7 +337,7 @@ def hull_cells(valid):
 
 def greedy_refinement(
     z, valid, tolerance, max_vertices=0, coverable=None, fit_elevations=False, flip_edges=False, decimate=False,
-    progress=None, is_cancelled=None, initial=None,
+    fit_large_triangles=False, progress=None, is_cancelled=None, initial=None,
 ):
     """Greedy ε-approximation of a grid of samples by a TIN whose vertices are cell centres.
 
@@ -368,6 +368,11 @@ def greedy_refinement(
     decimate : bool
         After the refinement, remove the vertices whose removal keeps ε
         (:meth:`_Refiner.decimate`).
+    fit_large_triangles : bool
+        With ``fit_elevations``: a large triangle whose sparse samples are beyond ε but within
+        the fit's reach is scanned in full and offered to the fit instead of being split on the
+        sparse evidence.  On large triangles (big DEMs, large ε) this saves a quarter to a third
+        of the vertices in 1.5-3 times the time (measured in bench_tin).
     progress : callable(float), optional
         Receives the percentage of valid cells already in accepted triangles.
     is_cancelled : callable() -> bool, optional
@@ -418,6 +423,8 @@ def greedy_refinement(
     else:
         triangulation = initial.triangulation
     state = _Refiner(z, valid, coverable, threshold, triangulation, is_cancelled)
+    if fit_elevations and fit_large_triangles:
+        state.split_proof = state.reach
     if initial is not None:
         state.seed(initial)
     fitter = StarFit(state.lattice(1), threshold, fit_margin(tolerance, largest)) if fit_elevations else None
@@ -492,6 +499,8 @@ class _Refiner:
         self.z, self.ncols, self.threshold = z, z.shape[1], threshold
         # On integer DEMs at ε below a unit every open triangle is a unit off: within reach.
         self.reach = max(FIT_REACH * threshold, threshold + _elevation_step(z))
+        # A sparse sample farther than this proves that a triangle must be split.
+        self.split_proof = threshold
         self.triangulation = triangulation
         self.is_cancelled = is_cancelled
         self.is_vertex = np.zeros(z.size, dtype=bool)
@@ -625,10 +634,10 @@ class _Refiner:
     def refit(self, changed):
         """Scan the triangles in slots ``changed`` again, and refresh their void preferences."""
         self._grow()
-        # A sparse sample farther than ε, or outside the coverable cells, already proves that a
-        # triangle must be split, at a fraction of the cost of a full scan.
+        # A sparse sample farther than ``split_proof``, or outside the coverable cells, already
+        # proves that a triangle must be split, at a fraction of the cost of a full scan.
         fit, exact = self._scan_sparse_first(
-            changed, lambda f: (f.n_coverable < f.n_cells) | (f.key > self.threshold)
+            changed, lambda f: (f.n_coverable < f.n_cells) | (f.key > self.split_proof)
         )
         self.fit.put(changed, fit)
         self.exact[changed] = exact

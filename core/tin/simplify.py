@@ -8,6 +8,7 @@ the refinement of :mod:`.refine` (plain greedy insertion, or with the free verte
 
 import math
 from dataclasses import dataclass
+from typing import NamedTuple
 
 import numpy as np
 
@@ -16,14 +17,26 @@ from .evaluate import evaluate_tin
 from .refine import greedy_refinement
 from ..sampling import cell_centres, check_memory
 
-# The refinement's techniques by method, (free vertex elevations, data-dependent flips,
-# decimation): "greedy" is Garland & Heckbert's greedy insertion, as in hmm/pydelatin; "fit" adds
+
+
+class Techniques(NamedTuple):
+    """The refinement's techniques (the options of :func:`.refine.greedy_refinement`)."""
+
+    fit_elevations: bool
+    flip_edges: bool
+    decimate: bool
+    fit_large_triangles: bool
+
+
+# By method: "greedy" is Garland & Heckbert's greedy insertion, as in hmm/pydelatin; "fit" adds
 # the Chebyshev star fit of :mod:`.fit`, "flip" the data-dependent flips, "decimate" the removal of
-# vertices after the refinement; "optimized" is fit and flips, "smallest" all three (decimation
-# removes 7-22 % of the vertices in 1.1-3 times the time, measured in bench_tin).
+# vertices after the refinement; "optimized" is fit and flips, "smallest" all of them, large
+# triangles fitted too (together 7-30 % fewer vertices than "optimized" in 1.1-3 times the time,
+# measured in bench_tin).
 METHODS = {
-    "greedy": (False, False, False), "fit": (True, False, False), "flip": (False, True, False),
-    "decimate": (False, False, True), "optimized": (True, True, False), "smallest": (True, True, True),
+    "greedy": Techniques(False, False, False, False), "fit": Techniques(True, False, False, False),
+    "flip": Techniques(False, True, False, False), "decimate": Techniques(False, False, True, False),
+    "optimized": Techniques(True, True, False, False), "smallest": Techniques(True, True, True, True),
 }
 
 # Metres per degree of latitude, and of longitude at the equator (WGS 84 mean values).
@@ -206,8 +219,7 @@ def simplify_grid(
     refinement = greedy_refinement(
         grid.z if exact_outline else filled_elevations(grid.z, grid.valid), grid.valid, tolerance,
         max_vertices=max_vertices, coverable=None if exact_outline else coverable,
-        fit_elevations=METHODS[method][0], flip_edges=METHODS[method][1], decimate=METHODS[method][2],
-        progress=progress,
+        **METHODS[method]._asdict(), progress=progress,
         is_cancelled=is_cancelled,
     )
     return checked_tin(grid, refinement, tolerance, coverable, method, nodata_mode, geographic, is_cancelled)

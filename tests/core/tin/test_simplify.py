@@ -3,11 +3,12 @@ from fractions import Fraction
 import numpy as np
 import pytest
 from sample_dems import real_dems
-from terrain import GEOTRANSFORM, TERRAINS
+from terrain import GEOTRANSFORM, TERRAINS, fractal_terrain
 from tin_checks import assert_within, coverable_by_brute_force, relief
 
 from dem_simplifier.core.errors import Cancelled
 from dem_simplifier.core.tin.evaluate import evaluate_tin
+from dem_simplifier.core.tin.refine import greedy_refinement
 from dem_simplifier.core.sampling import grid_from_array, read_dem
 from dem_simplifier.core.tin.simplify import simplify_grid, slope_aspect
 
@@ -155,3 +156,18 @@ def test_constant_dem_needs_only_its_hull():
     grid = grid_from_array(np.full((50, 70), 12.5), GEOTRANSFORM)
     tin = simplify_grid(grid, 0.1)
     assert len(tin.vertices) == 4 and len(tin.triangles) == 2 and tin.max_error == 0
+
+
+def test_fitting_large_triangles_keeps_the_tolerance_with_fewer_vertices():
+    """Large triangles whose sparse samples the fit can still reach are scanned in full and
+    fitted instead of split: within ε (independent evaluator), and fewer vertices here."""
+    z = fractal_terrain(513, seed=4)
+    valid = np.ones(z.shape, dtype=bool)
+    tolerance = 0.03 * float(np.ptp(z))
+    counts = []
+    for fit_large_triangles in (False, True):
+        refinement = greedy_refinement(z, valid, tolerance, fit_elevations=True, fit_large_triangles=fit_large_triangles)
+        evaluation = evaluate_tin(z, valid, refinement.cols, refinement.rows, refinement.vertex_z, refinement.triangles)
+        assert refinement.converged and evaluation.max_error <= tolerance and evaluation.n_uncovered == 0
+        counts.append(len(refinement.cols))
+    assert counts[1] < counts[0]

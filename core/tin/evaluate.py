@@ -182,9 +182,11 @@ def _cells_in_rows(crossings, ncols, is_cancelled):
             raise Cancelled()
         part = slice(start, stop)
         n = width[part]
-        offset = np.arange(n.sum()) - np.repeat(np.cumsum(n) - n, n)
-        cell = np.repeat(row[part] * ncols + first[part], n) + offset
-        surface = np.repeat(base[part] + slope[part] * first[part], n) + np.repeat(slope[part], n) * offset
+        # Each cell's run, then gathers by it: cheaper than repeating every per-run array.
+        run = np.repeat(np.arange(len(n)), n)
+        offset = np.arange(len(run)) - (np.cumsum(n) - n)[run]
+        cell = (row[part] * ncols + first[part])[run] + offset
+        surface = (base[part] + slope[part] * first[part])[run] + slope[part][run] * offset
         yield triangle[part], n, cell, surface
 
 

@@ -167,13 +167,15 @@ class _Runs:
         the run starts, and which cells are coverable (None when the whole grid is)."""
         length = self.length[select]
         starts = np.cumsum(length) - length
-        k = np.arange(starts[-1] + length[-1]) - np.repeat(starts, length)
-        cell = np.repeat(self.first[select], length) + k
-        if self.base.ndim == 2:
-            key = np.min([np.repeat(self.base[select, j], length) + np.repeat(self.slope[select, j], length) * k
-                          for j in range(3)], axis=0)
+        # Each cell's run, then gathers by it: cheaper than repeating every per-run array.
+        run = np.repeat(np.arange(len(length)), length)
+        k = np.arange(len(run)) - starts[run]
+        first, base, slope = self.first[select], self.base[select], self.slope[select]
+        cell = first[run] + k
+        if base.ndim == 2:
+            key = np.min([base[run, j] + slope[run, j] * k for j in range(3)], axis=0)
         else:
-            key = np.abs(np.repeat(self.base[select], length) + np.repeat(self.slope[select], length) * k - lattice.z[cell])
+            key = np.abs(base[run] + slope[run] * k - lattice.z[cell])
         key, inside = _usable_keys(key, cell, lattice, preference)
         return key, cell, starts, inside
 

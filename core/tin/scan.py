@@ -141,10 +141,12 @@ def triangle_cells(cols, rows, triangles):
         # Runs of one triangle are consecutive: each starts where the ones before it end.
         run_start = np.cumsum(length) - length
         run_start += offset[run_triangle] - run_start[np.searchsorted(run_triangle, run_triangle)]
-        k = np.arange(int(length.sum())) - np.repeat(np.cumsum(length) - length, length)
-        at = np.repeat(run_start, length) + k
-        col[at] = np.repeat(lo, length) + k
-        row[at] = np.repeat(run_row, length)
+        # Each point's run, then gathers by it: cheaper than repeating every per-run array.
+        run = np.repeat(np.arange(len(length)), length)
+        k = np.arange(len(run)) - (np.cumsum(length) - length)[run]
+        at = run_start[run] + k
+        col[at] = lo[run] + k
+        row[at] = run_row[run]
     return triangle, col, row
 
 

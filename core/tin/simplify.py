@@ -31,7 +31,7 @@ class Techniques(NamedTuple):
 # By method: "greedy" is Garland & Heckbert's greedy insertion, as in hmm/pydelatin; "fit" adds
 # the Chebyshev star fit of :mod:`.fit`, "flip" the data-dependent flips, "decimate" the removal of
 # vertices after the refinement; "optimized" is fit and flips, "smallest" all of them, large
-# triangles fitted too (together 7-30 % fewer vertices than "optimized" in 1.1-3 times the time,
+# triangles fitted too (together 3-44 % fewer vertices than "optimized" in up to 3.2 times the time,
 # measured in bench_tin).
 METHODS = {
     "greedy": Techniques(False, False, False, False), "fit": Techniques(True, False, False, False),

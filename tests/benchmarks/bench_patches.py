@@ -31,11 +31,9 @@ targets are reported, not fatal).
 import argparse
 import atexit
 import importlib.util
-import json
 import math
 import os
 import shutil
-import subprocess
 import sys
 import tempfile
 import time
@@ -97,21 +95,6 @@ PATCH_METHODS = {
     "partition_no_cuts": lambda grid, eps: run_patches(grid, eps, cuts=False),
     "partition_no_merging": lambda grid, eps: run_patches(grid, eps, merge_corners=False),
 }
-
-
-def run_child(spec, workdir, timeout=CHILD_TIMEOUT):
-    """One method on one DEM at one ε, in a fresh process running this file's ``--child``."""
-    out = os.path.join(workdir, f"{spec['method']}_{spec['dem']['name']}_{spec['fraction']}_{spec.get('run', 0)}.json")
-    command = [sys.executable, os.path.abspath(__file__), "--child", json.dumps(spec), out]
-    try:
-        proc = subprocess.run(command, capture_output=True, text=True, timeout=timeout)
-    except subprocess.TimeoutExpired:
-        return {"ok": False, "error": f"timeout after {timeout:g} s"}
-    if proc.returncode != 0 or not os.path.exists(out):
-        tail = (proc.stderr or proc.stdout or "").strip().splitlines()[-3:]
-        return {"ok": False, "error": f"child exit {proc.returncode}: " + " | ".join(tail)}
-    with open(out) as f:
-        return json.load(f)
 
 
 def discover(workdir, quick, only):
@@ -190,7 +173,7 @@ def main(argv=None):
             for method in methods:
                 for run in range(runs.get(method, 1)):
                     spec = {"method": method, "dem": dem, "eps": eps, "fraction": fraction, "run": run, "verify": run == 0}
-                    result = run_child(spec, workdir)
+                    result = bench.run_child(spec, workdir, timeout=CHILD_TIMEOUT, script=__file__)
                     entry.setdefault(method + "_runs", []).append(result)
                     if run == 0:
                         entry[method] = result

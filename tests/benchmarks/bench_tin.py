@@ -511,9 +511,14 @@ def discover_dems(quick, workdir, only=None):
     return dems
 
 
-def run_child(spec, workdir, log, timeout=CHILD_TIMEOUT):
-    out = os.path.join(workdir, f"{spec['method']}_{spec.get('nodata_mode', '')}_{spec['dem']['name']}_{spec['fraction']}.json")
-    command = [sys.executable, os.path.abspath(__file__), "--child", json.dumps(spec), out]
+def run_child(spec, workdir, log=None, timeout=CHILD_TIMEOUT, script=__file__):
+    """One method on one DEM at one ε, in a fresh process running ``script --child`` (this file's
+    by default; bench_patches.py passes its own): the child's JSON result, with the process's wall
+    seconds, or ``{"ok": False, "error": …}``.  The child's last stderr line goes to ``log``."""
+    name = "_".join(str(part) for part in (
+        spec["method"], spec.get("nodata_mode", ""), spec["dem"]["name"], spec["fraction"], spec.get("run", 0)))
+    out = os.path.join(workdir, f"{name}.json")
+    command = [sys.executable, os.path.abspath(script), "--child", json.dumps(spec), out]
     started = time.perf_counter()
     try:
         proc = subprocess.run(command, capture_output=True, text=True, timeout=timeout)
@@ -525,7 +530,7 @@ def run_child(spec, workdir, log, timeout=CHILD_TIMEOUT):
     with open(out) as f:
         result = json.load(f)
     result["process_seconds"] = time.perf_counter() - started
-    if proc.stderr.strip():
+    if log is not None and proc.stderr.strip():
         log.append(f"{spec['method']} {spec['dem']['name']} {spec['fraction']}: stderr: "
                    + proc.stderr.strip().splitlines()[-1][:300])
     return result

@@ -150,10 +150,11 @@ def gdal_call(function, *arguments, what):
     return result
 
 
-def estimate_memory_bytes(rows, cols):
+def estimate_memory_bytes(rows, cols, bytes_per_cell=BYTES_PER_CELL):
     """Working memory, in bytes, that simplifying a ``rows`` x ``cols`` DEM needs at its peak,
-    unless the tolerance is so small that a large share of the cells become vertices."""
-    return int(rows) * int(cols) * BYTES_PER_CELL
+    unless the tolerance is so small that a large share of the cells become vertices (other
+    work passes its own ``bytes_per_cell``)."""
+    return int(rows) * int(cols) * bytes_per_cell
 
 
 def available_memory_bytes():
@@ -168,9 +169,10 @@ def available_memory_bytes():
     return os.sysconf("SC_PAGE_SIZE") * os.sysconf("SC_PHYS_PAGES")
 
 
-def check_memory(rows, cols):
-    """Raise ValueError with advice when a ``rows`` x ``cols`` DEM will not fit in memory."""
-    needed = estimate_memory_bytes(rows, cols)
+def check_memory(rows, cols, bytes_per_cell=BYTES_PER_CELL):
+    """Raise ValueError with advice when a ``rows`` x ``cols`` DEM will not fit in memory, at
+    ``bytes_per_cell`` of working memory a cell."""
+    needed = estimate_memory_bytes(rows, cols, bytes_per_cell)
     available = available_memory_bytes()
     if needed > available:
         raise ValueError(

@@ -13,6 +13,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..errors import Cancelled
+from ..sampling import check_memory
 from .choose import alternate_extrema
 from .extrema import count_extrema
 from .flooding import fewest_maxima, fewest_minima
@@ -21,6 +22,9 @@ from .graph import GridGraph
 MODES = ("pits", "peaks", "both")
 # Rounds of the pit and peak passes (two each) for mode "both" on a raster.
 RASTER_ROUNDS = 1
+# Peak resident memory a cell, the DEM included: measured on a 4097² terrain, 106 bytes for pits
+# in float32, 118 in float64, 155 for pits and peaks together (bench_realism).
+BYTES_PER_CELL = 160
 
 
 @dataclass(frozen=True)
@@ -76,6 +80,12 @@ def remove_extrema(grid, intervals, mode="pits", connectivity=8, boundary_drains
     Returns
     -------
     RasterRealism
+
+    Raises
+    ------
+    ValueError
+        For an unknown mode, intervals of another shape, or a raster that will not fit in the
+        memory available (about ``BYTES_PER_CELL`` bytes a cell).
     """
     if mode not in MODES:
         raise ValueError(f"the mode is one of {', '.join(MODES)}, got {mode!r}")
@@ -84,6 +94,7 @@ def remove_extrema(grid, intervals, mode="pits", connectivity=8, boundary_drains
             f"the intervals have shape {intervals.lo.shape} but the DEM {grid.shape}: resample the "
             "uncertainty onto the DEM's grid"
         )
+    check_memory(*grid.shape, bytes_per_cell=BYTES_PER_CELL)
     report = progress or (lambda percent: None)
     graph = GridGraph(grid.valid, connectivity)
     reference = grid.z.ravel()

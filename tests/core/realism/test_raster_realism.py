@@ -54,3 +54,13 @@ def test_an_uncertainty_raster_on_another_grid_is_refused(dem):
 def test_cancel_stops_the_work(dem):
     with pytest.raises(Cancelled):
         remove_extrema(dem, constant_intervals(dem.z, 1.0), is_cancelled=lambda: True)
+
+
+def test_a_raster_too_large_for_memory_is_refused_with_advice(dem, monkeypatch):
+    from dem_simplifier.core import sampling
+
+    box = constant_intervals(dem.z, 1.0)
+    # Enough for the simplifier's 100 bytes a cell, not for the realism's 160.
+    monkeypatch.setattr(sampling, "available_memory_bytes", lambda: 120 * dem.z.size)
+    with pytest.raises(ValueError, match="memory.*clip it to a smaller extent"):
+        remove_extrema(dem, box, "pits")

@@ -69,7 +69,8 @@ def fewest_minima(graph, lo, hi, start=None, boundary_drains=False, is_cancelled
     Returns
     -------
     z : ndarray of float64 (float32 for float32 bounds), shape (n,)
-        Chosen elevations, inside their intervals on valid nodes (invalid nodes keep ``start``).
+        Chosen elevations, inside their intervals on valid nodes (invalid nodes keep ``start``,
+        clipped and in the bounds' type).
     outlets : ndarray of int64
         The nodes chosen as the minima that no choice can avoid, one per minimal component; their
         count (plus nothing on the boundary when it drains) is the optimum number of minima.

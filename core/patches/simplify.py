@@ -131,14 +131,13 @@ def simplify_patches(
     z_filled = z if valid.all() else filled_elevations(z, valid)
     planning = planning_tolerance(z, valid, tolerance)
     # Corner merging (:mod:`.decimate`) removes the vertices a decimation would.
-    techniques = METHODS[method]
+    techniques = METHODS[method]._replace(decimate=False)._asdict()
 
     def refine(window=(slice(None), slice(None)), initial=None, progress=None, budget=0):
         cover = coverable[window]
         return greedy_refinement(
             z_filled[window], valid[window], tolerance, max_vertices=budget,
-            coverable=None if coverable is valid else cover, fit_elevations=techniques.fit_elevations,
-            flip_edges=techniques.flip_edges, fit_large_triangles=techniques.fit_large_triangles,
+            coverable=None if coverable is valid else cover, **techniques,
             progress=progress, is_cancelled=is_cancelled, initial=initial,
         )
 

@@ -153,10 +153,9 @@ def _refine(task, z, valid, coverable, rows, cols, supported, is_cancelled, prog
         triangulation, np.concatenate([task.boundary_z, z[support_rows, support_cols]]),
         fixed=np.arange(len(all_cols)) < n_boundary, taken=taken.ravel(),
     )
-    techniques = METHODS[task.method]
+    # A tile is never decimated: its seams are fixed.
     refinement = greedy_refinement(
-        z, valid, task.tolerance, coverable=coverable, fit_elevations=techniques.fit_elevations,
-        flip_edges=techniques.flip_edges, fit_large_triangles=techniques.fit_large_triangles,
+        z, valid, task.tolerance, coverable=coverable, **METHODS[task.method]._replace(decimate=False)._asdict(),
         progress=progress, is_cancelled=is_cancelled, initial=initial,
     )
     return refinement, len(all_cols)

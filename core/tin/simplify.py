@@ -18,7 +18,6 @@ from .refine import greedy_refinement
 from ..sampling import cell_centres, check_memory
 
 
-
 class Techniques(NamedTuple):
     """The refinement's techniques (the options of :func:`.refine.greedy_refinement`)."""
 
@@ -219,8 +218,7 @@ def simplify_grid(
     refinement = greedy_refinement(
         grid.z if exact_outline else filled_elevations(grid.z, grid.valid), grid.valid, tolerance,
         max_vertices=max_vertices, coverable=None if exact_outline else coverable,
-        **METHODS[method]._asdict(), progress=progress,
-        is_cancelled=is_cancelled,
+        **METHODS[method]._asdict(), progress=progress, is_cancelled=is_cancelled,
     )
     return checked_tin(grid, refinement, tolerance, coverable, method, nodata_mode, geographic, is_cancelled)
 

@@ -114,9 +114,9 @@ def remove_extrema(grid, intervals, mode="pits", connectivity=8, boundary_drains
             z = alternate_extrema(graph, lo, hi, reference, boundary_drains, RASTER_ROUNDS, is_cancelled)
         report(80)
         _poll(is_cancelled)
+        z = _stored(z, dtype)
         if not graph.all_valid:
             z = np.where(valid, z, reference)
-        z = _stored(z, valid, dtype)
         after = pool.submit(count_extrema, graph, z, boundary_drains)
         change = z - reference
         np.abs(change, out=change)
@@ -151,13 +151,11 @@ def _representable(lo, hi, dtype):
     return low, high
 
 
-def _stored(z, valid, dtype):
-    """``z`` as stored in ``dtype`` (exact: every chosen value is one of ``dtype``'s); nodata
-    cells keep their value."""
+def _stored(z, dtype):
+    """``z`` as stored in ``dtype``, in float64 (exact: every chosen value is one of ``dtype``'s)."""
     if np.dtype(dtype) == np.float64:
         return z
-    stored = z.astype(dtype, copy=False).astype(np.float64)
-    return stored if valid.all() else np.where(valid, stored, z)
+    return z.astype(dtype, copy=False).astype(np.float64)
 
 
 def _poll(is_cancelled):

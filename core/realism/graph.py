@@ -2,9 +2,10 @@
 
 Lubiw & Stroud (Section 1) and Gray et al. define plateaus and extrema on the vertices of a
 triangulation "connected by edges"; a raster is the same model on its grid graph.  Both graphs
-here give their edges in chunks of two parallel arrays of node ids, so that algorithms over
-them stay vectorized and their memory bounded, and mark their *boundary* nodes: a TIN vertex
-on an edge of only one triangle, or a raster cell on the raster's edge or next to nodata.
+answer the same questions over all their edges at once (lowest neighbours, edges across labels,
+neighbour comparisons), so that algorithms over them stay vectorized, and mark their *boundary*
+nodes: a TIN vertex on an edge of only one triangle, or a raster cell on the raster's edge or
+next to nodata.
 """
 
 from concurrent.futures import ThreadPoolExecutor
@@ -38,8 +39,6 @@ class GridGraph:
         No nodata: masks by ``valid`` may be skipped.
     """
 
-    unique_endpoints = True  # within a chunk, no node appears twice on the same side
-
     def __init__(self, valid, connectivity=8):
         if connectivity not in _OFFSETS:
             raise ValueError(f"a raster is 4- or 8-connected, got connectivity {connectivity!r}")
@@ -58,17 +57,6 @@ class GridGraph:
                 r, c = 1 + sign * dr, 1 + sign * dc
                 all_neighbours_valid &= padded[r : r + rows, c : c + cols]
         self.boundary = (valid & ~all_neighbours_valid).ravel()
-
-    def edge_chunks(self):
-        """Yield ``(a, b)``: the flat ids of the two valid cells of each edge, one direction at a time."""
-        rows, cols = self.shape
-        ids = np.arange(self.n, dtype=np.int64).reshape(self.shape)
-        for dr, dc in _OFFSETS[self.connectivity]:
-            c0, c1 = max(0, -dc), cols - max(0, dc)
-            first = (slice(0, rows - dr), slice(c0, c1))
-            second = (slice(dr, rows), slice(c0 + dc, c1 + dc))
-            both = self._valid2d[first] & self._valid2d[second]
-            yield ids[first][both], ids[second][both]
 
     def _pairs(self):
         """Per undirected offset, the slices of the first and second cell of each edge and the mask of
@@ -163,7 +151,6 @@ class EdgeGraph:
     boundary : ndarray of bool, shape (n,)
     """
 
-    unique_endpoints = False
     all_valid = True
 
     def __init__(self, n, a, b, boundary):
@@ -172,9 +159,6 @@ class EdgeGraph:
         self.b = np.asarray(b, dtype=np.int64)
         self.valid = np.ones(self.n, dtype=bool)
         self.boundary = np.asarray(boundary, dtype=bool)
-
-    def edge_chunks(self):
-        yield self.a, self.b
 
     def n_components(self):
         """The number of connected parts (a TIN's separate pieces)."""

@@ -25,8 +25,8 @@ APT_PACKAGES ?= qgis python3-qgis qgis-providers gdal-bin python3-gdal python3-s
 # The Debian packages are installed when the system Python cannot import one of these modules.
 SYSTEM_MODULES ?= qgis.core,osgeo.gdal,numpy,scipy,matplotlib,pytest,ensurepip
 # pip-only packages of the venv (test tools; dask.distributed, for tiled runs on Dask; clarabel, the realism
-# cone solver), as package:module pairs.
-TEST_PIP_PACKAGES ?= pytest-qgis:pytest_qgis dask[distributed]:distributed clarabel:clarabel
+# cone solver; numba, the ε-TIN's compiled loops), as package:module pairs.
+TEST_PIP_PACKAGES ?= pytest-qgis:pytest_qgis dask[distributed]:distributed clarabel:clarabel numba:numba
 BENCH_PIP_PACKAGES ?= pydelatin:pydelatin pymartini:pymartini
 # Debian packages of the benchmarks' peers, as package:command pairs (installed when a command is missing).
 BENCH_APT_PACKAGES ?= saga:saga_cmd grass-core:grass

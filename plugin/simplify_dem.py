@@ -14,6 +14,7 @@ from qgis.core import (
     QgsProcessingUtils,
 )
 
+from ..core.compiled import NUMBA_AVAILABLE, SPEED_HINT
 from ..core.patches.simplify import simplify_patches
 from ..core.realism.choose import Objective
 from ..core.realism.tin_choice import RESERVE, realistic_tin, refinement_tolerance
@@ -154,7 +155,10 @@ class SimplifyDemAlgorithm(DemAlgorithm):
             "TILE_COUNT, for use in models; with Realism, "
             "REALISM_BEFORE and REALISM_AFTER give its objective for the refined elevations and the "
             "chosen ones (a count, an area in squared map units, metres on a geographic CRS, or a slope "
-            "in degrees)."
+            "in degrees).\n\n"
+            "Speed: with the Python package numba installed in QGIS's Python, the refinement and the "
+            "check run as compiled loops, 1.5-3 times faster on large DEMs, with the same result; "
+            "without it the log says how to install it."
         )
 
     def initAlgorithm(self, config=None):
@@ -250,6 +254,8 @@ class SimplifyDemAlgorithm(DemAlgorithm):
 
     def processAlgorithm(self, parameters, context, feedback):
         started = time.perf_counter()
+        if not NUMBA_AVAILABLE:
+            feedback.pushInfo(self.tr(SPEED_HINT))
         layer = self.parameterAsRasterLayer(parameters, self.INPUT, context)
         if layer is None:
             raise QgsProcessingException(self.invalidRasterError(parameters, self.INPUT))

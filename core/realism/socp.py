@@ -15,21 +15,14 @@ import numpy as np
 import scipy.sparse as sp
 
 from ..errors import Cancelled
+from ..install import install_hint
 
 # Interior-point iterations before a solve counts as stalled (Clarabel's default).
 MAX_ITERATIONS = 200
 # Duality gap and feasibility tolerances, relative: far below what elevations need.
 TOLERANCE = 1e-8
 
-INSTALL_HINT = (
-    "install the Python package clarabel into the Python that QGIS runs, then restart QGIS: "
-    "on Windows, in the OSGeo4W Shell: python -m pip install clarabel; "
-    "on macOS: /Applications/QGIS.app/Contents/MacOS/bin/python3 -m pip install clarabel "
-    "(QGIS-LTR.app for the long-term release); "
-    "on Debian or Ubuntu with QGIS from the distribution: "
-    "python3 -m pip install --user --break-system-packages clarabel; "
-    "elsewhere: pip install clarabel in QGIS's Python. The other objectives work without it"
-)
+INSTALL_HINT = install_hint("clarabel") + ". The other objectives work without it"
 
 
 class ConeSolverMissing(ValueError):

@@ -14,6 +14,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..batching import batch_bounds
+from ..compiled import use_compiled
 from ..errors import Cancelled
 
 # Cells tested per vectorized batch, and triangles whose row crossings are found at once.
@@ -103,6 +104,18 @@ def evaluate_tin(z, valid, vertex_cols, vertex_rows, vertex_z, triangles, is_can
 
     for group in range(0, len(triangles), MAX_TRIANGLES_PER_BATCH):
         corners = triangles[group : group + MAX_TRIANGLES_PER_BATCH]
+        if use_compiled():
+            if is_cancelled is not None and is_cancelled():
+                raise Cancelled()
+            from .compiled_evaluate import measure_triangles
+
+            part = slice(group, group + len(corners))
+            measure_triangles(
+                z, np.zeros((0, 0), bool) if nodata is None else valid, x, y, h, corners, EDGE_SLACK,
+                triangle_max[part], triangle_count[part], triangle_nodata[part],
+                in_triangle.reshape(z.shape), nodata_hit.reshape(z.shape),
+            )
+            continue
         crossings = _row_crossings(x[corners], y[corners], h[corners], z.shape)
         for hit, error, count, n_cells, cell, ok in _measured_rows(
             z_flat, nodata, z.shape[1], crossings, is_cancelled

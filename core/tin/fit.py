@@ -27,6 +27,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..batching import batch_bounds
+from ..compiled import use_compiled
 from .scan import doubled_areas, planes, segment_max, triangle_cells
 from .triangulation import first_claims
 
@@ -50,10 +51,15 @@ def stars(triangulation, vertices, starts):
     Returns
     -------
     owner, triangle : ndarray of int64
-        Pairs (index into ``vertices``, triangle slot), every star triangle once, by owner.
+        Pairs (index into ``vertices``, triangle slot), every star triangle once, by owner, then
+        triangle.
     """
     corners = triangulation.vertices
     neighbours = triangulation.neighbours
+    if use_compiled():
+        from .compiled_fit import walked_stars
+
+        return walked_stars(corners, neighbours, np.asarray(vertices, np.int64), np.asarray(starts, np.int64))
     owner, triangle = [np.arange(len(vertices))], [starts]
 
     def walk(active, turn):
@@ -125,6 +131,10 @@ class StarFit:
         self.z, self.valid, self.ncols = lattice.z, lattice.valid, lattice.ncols
         self.bound = threshold - margin
 
+    def _valid_flags(self):
+        """:attr:`valid` for the compiled loops: empty when every cell is valid."""
+        return np.zeros(0, dtype=bool) if self.valid is None else self.valid
+
     def fit(self, triangulation, vertex_z, vertices, starts, constrained, worst_cells):
         """Move the elevations of a maximal independent subset of ``vertices`` to the middle of
         their intervals.
@@ -187,6 +197,13 @@ class StarFit:
         owner, triangle, cells = owner[has], triangle[has], cells[has]
         corners = triangulation.vertices[triangle]
         cols, rows = triangulation.cols, triangulation.rows
+        if use_compiled():
+            from .compiled_fit import worst_cell_intervals
+
+            return worst_cell_intervals(
+                self.z, self._valid_flags(), self.ncols, cols, rows, vertex_z, vertices, corners, owner, cells,
+                self.bound, MIN_WEIGHT,
+            )
         x, y = (cells % self.ncols).astype(np.float64), (cells // self.ncols).astype(np.float64)
         surface = planes(cols, rows, vertex_z[corners], corners)
         hat = planes(cols, rows, (corners == vertices[owner][:, None]).astype(np.float64), corners)
@@ -228,6 +245,14 @@ class StarFit:
             return (lower, upper, middle), key, best
         cols, rows = triangulation.cols, triangulation.rows
         corners = triangulation.vertices[triangle]
+        if use_compiled():
+            from .compiled_fit import star_intervals
+
+            lower, upper, middle, key, best = star_intervals(
+                self.z, self._valid_flags(), self.ncols, cols, rows, vertex_z, corners, owner, vertices[owner],
+                len(vertices), self.bound, MIN_WEIGHT,
+            )
+            return (lower, upper, middle), key, best
         surface = planes(cols, rows, vertex_z[corners], corners)
         hat = planes(cols, rows, (corners == vertices[owner][:, None]).astype(np.float64), corners)
         # Cells per star, about: half the doubled areas, and the corners.
@@ -266,6 +291,13 @@ def independent_stars(owner, triangle, n_owners):
     """A maximal set of owners no two of which share a triangle, preferring lower indices (the
     more urgent): in rounds, an owner that comes first on every triangle of its star among the
     owners still undecided is chosen, and the owners that share a triangle with it drop out."""
+    if use_compiled():
+        from .compiled_fit import greedy_independent_stars
+
+        if np.any(owner[1:] < owner[:-1]):
+            order = np.argsort(owner, kind="stable")
+            owner, triangle = owner[order], triangle[order]
+        return greedy_independent_stars(owner, triangle, n_owners, int(triangle.max(initial=-1)) + 1)
     chosen = np.zeros(n_owners, dtype=bool)
     undecided = np.ones(n_owners, dtype=bool)
     while True:

@@ -29,8 +29,9 @@ import numpy as np
 from scipy.ndimage import binary_dilation
 from scipy.spatial import ConvexHull
 
-from ..errors import Cancelled
 from ..batching import batch_bounds
+from ..compiled import use_compiled
+from ..errors import Cancelled
 from .fit import StarFit, fit_margin, independent_stars, stars
 from .scan import doubled_areas, planes, row_spans, segment_max, tiny_cells
 from .triangulation import LatticeTriangulation, orientation
@@ -213,6 +214,13 @@ def _scan(lattice, cols, rows, vertex_z, triangles, preference=None, is_cancelle
     """
     if len(triangles) == 0:
         return _Fit.empty(0)
+    if preference is None and use_compiled():
+        from .compiled_scan import scan_distances
+
+        return _Fit(*scan_distances(
+            lattice.z, _flags(lattice.valid), _flags(lattice.coverable), lattice.ncols, lattice.stride,
+            lattice.grid_ncols, cols, rows, vertex_z, np.ascontiguousarray(triangles, dtype=np.int64),
+        ))
     if lattice.stride == 1:
         tiny = np.abs(doubled_areas(cols, rows, triangles)) <= 2
         if tiny.any():
@@ -266,6 +274,11 @@ def _scan(lattice, cols, rows, vertex_z, triangles, preference=None, is_cancelle
         ),
     )
     return fit
+
+
+def _flags(mask):
+    """A lattice mask for the compiled loops: the mask, or an empty one for None (every cell)."""
+    return np.zeros(0, dtype=bool) if mask is None else mask
 
 
 def _scan_tiny(lattice, cols, rows, vertex_z, triangles, preference):

@@ -19,6 +19,8 @@ replaced, so callers can cache per-slot data and refresh only the slots listed a
 
 import numpy as np
 
+from ..compiled import use_compiled
+
 # In-circle determinants are exact in int64 while coordinate differences stay below this.
 _EXACT_INT64_SPAN = 25_000
 
@@ -305,6 +307,15 @@ class LatticeTriangulation:
         triangles = np.asarray(triangles, dtype=np.int64)
         cols = np.asarray(cols, dtype=np.int64)
         rows = np.asarray(rows, dtype=np.int64)
+        if use_compiled() and self._small and type(self)._flippable is LatticeTriangulation._flippable:
+            from .compiled_triangulation import insert_points
+
+            self._reserve(self._n_vertices + len(triangles), self._n_triangles + 3 * len(triangles))
+            inserted, changed, self._n_vertices, self._n_triangles = insert_points(
+                self._cols, self._rows, self._vertices, self._neighbours, self._n_vertices, self._n_triangles,
+                triangles, cols, rows,
+            )
+            return inserted, changed
         edge = self.locate_on_edge(triangles, cols, rows)
         across = np.where(edge >= 0, self._neighbours[triangles, np.maximum(edge, 0)], -1)
         # Each point claims its triangle, and the one across its edge; the first claim wins.

@@ -87,6 +87,35 @@ def test_batches_of_insertions_keep_a_delaunay_triangulation(seed, shape):
     assert len(tri.cols) == len(points)
 
 
+@pytest.mark.parametrize("seed", range(4))
+@pytest.mark.parametrize("shape", ["square", "blob"])
+def test_the_compiled_insertion_makes_the_numpy_triangulation_slot_for_slot(monkeypatch, seed, shape):
+    pytest.importorskip("numba")
+    from dem_simplifier.core import compiled
+
+    rng = np.random.default_rng(seed)
+    points = _lattice_points(rng, 40, shape, 40)
+    corners = points[ConvexHull(points.astype(float)).vertices]
+    numpy_tri, compiled_tri = (LatticeTriangulation(corners[:, 0], corners[:, 1]) for _ in range(2))
+    free = {tuple(p) for p in points} - {tuple(p) for p in corners}
+    while free:
+        pool = np.array(sorted(free))
+        batch = pool[rng.choice(len(pool), size=min(len(pool), int(rng.integers(1, 120))), replace=False)]
+        owner = locate(numpy_tri, batch[:, 0], batch[:, 1])
+        _, keep = np.unique(owner, return_index=True)
+        keep.sort()
+        results = []
+        for flag, tri in ((False, numpy_tri), (True, compiled_tri)):
+            monkeypatch.setattr(compiled, "enabled", flag)
+            results.append(tri.insert(owner[keep], batch[keep, 0], batch[keep, 1]))
+        (inserted, changed), (compiled_inserted, compiled_changed) = results
+        assert np.array_equal(inserted, compiled_inserted) and np.array_equal(changed, compiled_changed)
+        for name in ("cols", "rows", "vertices", "neighbours"):
+            assert np.array_equal(getattr(numpy_tri, name), getattr(compiled_tri, name)), name
+        free -= {tuple(p) for p in batch[keep][inserted]}
+    assert_valid_delaunay(compiled_tri, int(round(2 * ConvexHull(points.astype(float)).volume)))
+
+
 def test_points_on_hull_edges_split_one_triangle_in_two():
     tri = LatticeTriangulation(np.array([0, 4, 4, 0]), np.array([0, 0, 4, 4]))
     owner = locate(tri, [2], [0])

@@ -1,0 +1,40 @@
+"""Optional compiled loops: numba, when it is installed.
+
+The hot loops of the ε-TIN (the refinement's scans, the star fit, the independent check) exist
+twice: vectorized numpy, always available, and plain loops compiled by numba, which visit each
+cell once instead of building arrays of every (triangle, cell) pair.  Both give the same TIN bit
+for bit; the tests check it.  numba is imported only when a compiled loop first runs, and its
+machine code is cached beside the modules (``cache=True``), so only the first run on a machine
+pays for the compilation.
+
+Install numba (``pip install numba``) for the speed; set ``DEM_SIMPLIFIER_COMPILED=0`` to use
+numpy only.
+"""
+
+import importlib.util
+import os
+
+from .install import install_hint
+
+NUMBA_AVAILABLE = importlib.util.find_spec("numba") is not None
+SPEED_HINT = (
+    "numba is not installed, so the ε-TIN runs on numpy alone, 1.5-3 times slower on large DEMs; "
+    "for the speed, " + install_hint("numba")
+)
+# Read at every call: tests and benchmarks switch it.
+enabled = NUMBA_AVAILABLE and os.environ.get("DEM_SIMPLIFIER_COMPILED", "1") != "0"
+
+
+def use_compiled():
+    """True when the compiled loops are to be used."""
+    return enabled
+
+
+def jit(function):
+    """``function`` compiled by numba in nopython mode, its machine code cached on disk.
+
+    Call only from modules imported lazily, once :func:`use_compiled` said yes.
+    """
+    import numba
+
+    return numba.njit(cache=True, nogil=True)(function)

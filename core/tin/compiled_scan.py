@@ -1,0 +1,188 @@
+"""The refinement's scans as compiled loops (:mod:`..compiled`): each triangle's cells visited once.
+
+The loops repeat the arithmetic of :mod:`.scan` and :func:`.refine._scan` operation for
+operation (the same planes, the same exact row crossings, cells in the same order, ties broken
+the same way), so they return the same floats as the numpy code; they only skip building the
+arrays of all (triangle, run, cell) triples.  Import this module only when
+:func:`..compiled.use_compiled` is true: importing it imports numba.
+"""
+
+import math
+
+import numpy as np
+
+from ..compiled import jit
+
+
+@jit
+def _plane(cols, rows, i0, i1, i2, h0, h1, h2):
+    """``(a, b, c)`` of ``h = a col + b row + c`` through heights ``h0, h1, h2`` at vertices
+    ``i0, i1, i2`` (:func:`.scan.planes`)."""
+    x0, y0 = float(cols[i0]), float(rows[i0])
+    ux, uy, uh = float(cols[i1]) - x0, float(rows[i1]) - y0, h1 - h0
+    vx, vy, vh = float(cols[i2]) - x0, float(rows[i2]) - y0, h2 - h0
+    normal_z = ux * vy - uy * vx
+    a = -(uy * vh - uh * vy) / normal_z
+    b = -(uh * vx - ux * vh) / normal_z
+    return a, b, h0 - a * x0 - b * y0
+
+
+@jit
+def _by_row(xa, xb, xc, ya, yb, yc):
+    """The corners ordered by row with :func:`.scan._by_row`'s three compare-and-swap steps."""
+    if ya > yb:
+        xa, xb, ya, yb = xb, xa, yb, ya
+    if yb > yc:
+        xb, xc, yb, yc = xc, xb, yc, yb
+    if ya > yb:
+        xa, xb, ya, yb = xb, xa, yb, ya
+    return xa, xb, xc, ya, yb, yc
+
+
+@jit
+def row_spans(x0, y0, x1, y1, x2, y2, row_step, out):
+    """:func:`.scan.row_spans` of one triangle: writes ``row, lo, hi`` of its non-empty runs on
+    rows that are multiples of ``row_step`` into ``out`` (k x 3, large enough) and returns k."""
+    xa, xb, xc, ya, yb, yc = _by_row(x0, x1, x2, y0, y1, y2)
+    top = math.ceil(ya / row_step) * row_step
+    height = max(math.floor((yc - top) / row_step) + 1, 0.0)
+    short_left = (xb - xa) * (yc - ya) - (xc - xa) * (yb - ya) < 0
+    n = 0
+    for i in range(int(height)):
+        row = top + row_step * i
+        long_edge = (xc - xa) * (row - ya) / (yc - ya) + xa
+        if row < yb:
+            short_edge = (xb - xa) * (row - ya) / (yb - ya) + xa
+        elif row > yb:
+            short_edge = (xc - xb) * (row - yb) / (yc - yb) + xb
+        else:
+            short_edge = 0.0 + xb
+        if short_left:
+            lo, hi = math.ceil(short_edge), math.floor(long_edge)
+        else:
+            lo, hi = math.ceil(long_edge), math.floor(short_edge)
+        if hi >= lo:
+            out[n, 0], out[n, 1], out[n, 2] = int(row), int(lo), int(hi)
+            n += 1
+    return n
+
+
+@jit
+def scan_distances(z, valid, coverable, ncols, stride, grid_ncols, cols, rows, vertex_z, triangles):
+    """Each triangle's largest vertical distance from its plane to a valid lattice cell, as
+    :func:`.refine._scan` without a preference computes it.
+
+    Parameters
+    ----------
+    z, valid, coverable : ndarray, flat over the lattice
+        The lattice's elevations and masks; ``valid`` and ``coverable`` of size 0 when every
+        cell is.
+    ncols, stride, grid_ncols : int
+        Lattice width, its stride in DEM cells, and the DEM's width.
+    cols, rows, vertex_z, triangles
+        The triangulation's vertices (grid index space), their elevations, and the triangles
+        to scan (m x 3 vertex ids).
+
+    Returns
+    -------
+    key, cell, n_coverable, n_cells : ndarray, shape (m,)
+        The fields of :class:`.refine._Fit`; ``cell`` is a flat DEM id.
+    """
+    m = triangles.shape[0]
+    key = np.full(m, -1.0)
+    cell = np.zeros(m, np.int64)
+    n_coverable = np.zeros(m, np.int64)
+    n_cells = np.zeros(m, np.int64)
+    all_valid, all_coverable = valid.size == 0, coverable.size == 0
+    spans = np.empty((1, 3), np.int64)
+    tiny_col, tiny_row = np.empty(4, np.int64), np.empty(4, np.int64)
+    for t in range(m):
+        i0, i1, i2 = triangles[t, 0], triangles[t, 1], triangles[t, 2]
+        a, b, c = _plane(cols, rows, i0, i1, i2, vertex_z[i0], vertex_z[i1], vertex_z[i2])
+        doubled = (cols[i1] - cols[i0]) * (rows[i2] - rows[i0]) - (cols[i2] - cols[i0]) * (rows[i1] - rows[i0])
+        best, best_cell, covered, count = -np.inf, 0, 0, 0
+        if stride == 1 and abs(doubled) <= 2:
+            # :func:`.refine._scan_tiny`: the corners, then an edge midpoint (or the first corner).
+            count = tiny_cells(cols, rows, i0, i1, i2, tiny_col, tiny_row)
+            for p in range(4):
+                at = tiny_row[p] * ncols + tiny_col[p]
+                distance = abs(a * tiny_col[p] + b * tiny_row[p] + c - z[at])
+                if not (all_valid or valid[at]):
+                    distance = -1.0
+                if distance > best:
+                    best, best_cell = distance, at
+                if p < count and (all_coverable or coverable[at]):
+                    covered += 1
+        else:
+            height = abs(rows[i0] - rows[i1]) + abs(rows[i1] - rows[i2]) + abs(rows[i2] - rows[i0])
+            if spans.shape[0] < height // 2 + 1:
+                spans = np.empty((height // 2 + 1, 3), np.int64)
+            n = row_spans(
+                float(cols[i0]), float(rows[i0]), float(cols[i1]), float(rows[i1]), float(cols[i2]), float(rows[i2]),
+                float(stride), spans,
+            )
+            for s in range(n):
+                row, lo, hi = spans[s, 0], spans[s, 1], spans[s, 2]
+                if stride != 1:
+                    lo, hi = -((-lo) // stride) * stride, hi // stride * stride
+                    if hi < lo:
+                        continue
+                base = b * row + c + a * lo
+                slope = a * stride
+                first = (row // stride) * ncols + lo // stride
+                length = (hi - lo) // stride + 1
+                for k in range(length):
+                    at = first + k
+                    distance = abs(base + slope * k - z[at])
+                    if not (all_valid or valid[at]):
+                        distance = -1.0
+                    if distance > best:
+                        best, best_cell = distance, row * grid_ncols + lo + k * stride
+                    if all_coverable or coverable[at]:
+                        covered += 1
+                count += length
+        if count:
+            key[t], cell[t], n_coverable[t], n_cells[t] = best, best_cell, covered, count
+    return key, cell, n_coverable, n_cells
+
+
+@jit
+def tiny_cells(cols, rows, i0, i1, i2, col, row):
+    """:func:`.scan.tiny_cells` of one triangle, into ``col, row`` (4 each); returns 3 or 4."""
+    corners = (i0, i1, i2)
+    count = 3
+    col[3], row[3] = cols[i0], rows[i0]
+    for j in range(3):
+        col[j], row[j] = cols[corners[j]], rows[corners[j]]
+    for j in range(3):
+        following = corners[(j + 1) % 3]
+        dx, dy = cols[following] - cols[corners[j]], rows[following] - rows[corners[j]]
+        if dx % 2 == 0 and dy % 2 == 0:
+            col[3], row[3] = cols[corners[j]] + dx // 2, rows[corners[j]] + dy // 2
+            count = 4
+            break
+    return count
+
+
+@jit
+def lattice_points(cols, rows, i0, i1, i2, col, row, spans):
+    """:func:`.scan.triangle_cells` of one triangle: its lattice points in the same order, in
+    ``col, row`` (grown when too small, hence returned) with their count."""
+    doubled = (cols[i1] - cols[i0]) * (rows[i2] - rows[i0]) - (cols[i2] - cols[i0]) * (rows[i1] - rows[i0])
+    if abs(doubled) <= 2:
+        return tiny_cells(cols, rows, i0, i1, i2, col, row), col, row, spans
+    width = max(cols[i0], cols[i1], cols[i2]) - min(cols[i0], cols[i1], cols[i2]) + 1
+    height = max(rows[i0], rows[i1], rows[i2]) - min(rows[i0], rows[i1], rows[i2]) + 1
+    if col.size < width * height:
+        col, row = np.empty(width * height, np.int64), np.empty(width * height, np.int64)
+    if spans.shape[0] < height:
+        spans = np.empty((height, 3), np.int64)
+    n = row_spans(
+        float(cols[i0]), float(rows[i0]), float(cols[i1]), float(rows[i1]), float(cols[i2]), float(rows[i2]), 1.0, spans
+    )
+    count = 0
+    for s in range(n):
+        for c in range(spans[s, 1], spans[s, 2] + 1):
+            col[count], row[count] = c, spans[s, 0]
+            count += 1
+    return count, col, row, spans

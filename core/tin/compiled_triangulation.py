@@ -1,0 +1,245 @@
+"""Batch insertion into a lattice triangulation as a compiled loop (:mod:`..compiled`).
+
+:meth:`.triangulation.LatticeTriangulation.insert` splits each triangle of a batch and restores
+the Delaunay property in passes of independent flips.  This loop makes the same batch: the same
+deferred points, the same slots for the new triangles with their corners in the same order, and
+the same legalization passes (the same edges flagged in the same order, the same flips chosen in
+each pass), so the triangulation it leaves is the numpy one, slot for slot.  Splits and flips are
+applied one at a time with the neighbours of the triangles around them updated at once; as no
+two of a batch touch the same triangle, the result does not depend on that order.  Import this
+module only when :func:`..compiled.use_compiled` is true: importing it imports numba.
+"""
+
+import numpy as np
+
+from ..compiled import jit
+
+
+@jit
+def _orientation(cols, rows, a, b, px, py):
+    return (cols[b] - cols[a]) * (py - rows[a]) - (rows[b] - rows[a]) * (px - cols[a])
+
+
+@jit
+def _in_circle(cols, rows, a, b, c, d):
+    """The sign of the in-circle determinant of :func:`.triangulation.in_circle`, in int64
+    (coordinate differences below ``_EXACT_INT64_SPAN``)."""
+    adx, ady = cols[a] - cols[d], rows[a] - rows[d]
+    bdx, bdy = cols[b] - cols[d], rows[b] - rows[d]
+    cdx, cdy = cols[c] - cols[d], rows[c] - rows[d]
+    det = (
+        (adx * adx + ady * ady) * (bdx * cdy - cdx * bdy)
+        + (bdx * bdx + bdy * bdy) * (cdx * ady - adx * cdy)
+        + (cdx * cdx + cdy * cdy) * (adx * bdy - bdx * ady)
+    )
+    return (det > 0) - (det < 0)
+
+
+@jit
+def _slot_towards(neighbours, triangle, other):
+    """:func:`.triangulation._slot_of`: the edge of ``triangle`` facing ``other`` (2 when none)."""
+    if neighbours[triangle, 0] == other:
+        return 0
+    if neighbours[triangle, 1] == other:
+        return 1
+    return 2
+
+
+@jit
+def _point_back(neighbours, outside, old, new):
+    """Make triangle ``outside`` (if any) face ``new`` where it faced ``old``."""
+    if outside >= 0:
+        neighbours[outside, _slot_towards(neighbours, outside, old)] = new
+
+
+@jit
+def _flip(vertices, neighbours, t, i, u, j):
+    """:meth:`.triangulation.LatticeTriangulation._flip` of one edge: ``(a, b, c)`` in ``t`` and
+    ``(b, a, d)`` in ``u`` become ``(a, d, c)`` and ``(d, b, c)``."""
+    a, b, c = vertices[t, i], vertices[t, (i + 1) % 3], vertices[t, (i + 2) % 3]
+    d = vertices[u, (j + 2) % 3]
+    across_bc, across_ca = neighbours[t, (i + 1) % 3], neighbours[t, (i + 2) % 3]
+    across_ad, across_db = neighbours[u, (j + 1) % 3], neighbours[u, (j + 2) % 3]
+    vertices[t, 0], vertices[t, 1], vertices[t, 2] = a, d, c
+    vertices[u, 0], vertices[u, 1], vertices[u, 2] = d, b, c
+    neighbours[t, 0], neighbours[t, 1], neighbours[t, 2] = across_ad, u, across_ca
+    neighbours[u, 0], neighbours[u, 1], neighbours[u, 2] = across_db, across_bc, t
+    _point_back(neighbours, across_ad, u, t)
+    _point_back(neighbours, across_bc, t, u)
+
+
+@jit
+def _legalize(cols, rows, vertices, neighbours, flagged_t, flagged_s, n_flagged, changed, claim):
+    """:meth:`.triangulation.LatticeTriangulation.legalize` of the first ``n_flagged`` edges
+    ``(flagged_t, flagged_s)``; sets ``changed`` at the slots that change.  ``claim``, -1 at
+    every slot, is scratch and left so."""
+    t_pass, i_pass = np.empty(n_flagged, np.int64), np.empty(n_flagged, np.int64)
+    u_pass, j_pass = np.empty(n_flagged, np.int64), np.empty(n_flagged, np.int64)
+    chosen = np.empty(n_flagged, np.bool_)
+    while n_flagged:
+        if t_pass.size < n_flagged:
+            t_pass, i_pass = np.empty(n_flagged, np.int64), np.empty(n_flagged, np.int64)
+            u_pass, j_pass = np.empty(n_flagged, np.int64), np.empty(n_flagged, np.int64)
+            chosen = np.empty(n_flagged, np.bool_)
+        # Every flagged edge is judged on the triangulation as the pass finds it.
+        n = 0
+        for e in range(n_flagged):
+            t, i = flagged_t[e], flagged_s[e]
+            u = neighbours[t, i]
+            if u < 0:
+                continue
+            j = _slot_towards(neighbours, u, t)
+            a, b, c = vertices[t, i], vertices[t, (i + 1) % 3], vertices[t, (i + 2) % 3]
+            if _in_circle(cols, rows, a, b, c, vertices[u, (j + 2) % 3]) > 0:
+                t_pass[n], i_pass[n], u_pass[n], j_pass[n] = t, i, u, j
+                n += 1
+        if n == 0:
+            break
+        # Each triangle goes to the first illegal edge that touches it; the other edges wait.
+        for e in range(n):
+            for triangle in (t_pass[e], u_pass[e]):
+                if claim[triangle] < 0:
+                    claim[triangle] = e
+        n_waiting = 0
+        for e in range(n):
+            chosen[e] = claim[t_pass[e]] == e and claim[u_pass[e]] == e
+            if not chosen[e]:
+                flagged_t[n_waiting], flagged_s[n_waiting] = t_pass[e], i_pass[e]
+                n_waiting += 1
+        for e in range(n):
+            claim[t_pass[e]] = -1
+            claim[u_pass[e]] = -1
+        n_chosen = n - n_waiting
+        n_flagged = n_waiting + 4 * n_chosen
+        if flagged_t.size < n_flagged:
+            flagged_t, flagged_s = _grown(flagged_t, n_flagged), _grown(flagged_s, n_flagged)
+        # The exposed edges in the numpy order: t's slot 0, t's slot 2, u's slot 0, u's slot 1.
+        k = n_waiting
+        for e in range(n):
+            if not chosen[e]:
+                continue
+            t, u = t_pass[e], u_pass[e]
+            _flip(vertices, neighbours, t, i_pass[e], u, j_pass[e])
+            changed[t] = True
+            changed[u] = True
+            flagged_t[k], flagged_s[k] = t, 0
+            flagged_t[k + n_chosen], flagged_s[k + n_chosen] = t, 2
+            flagged_t[k + 2 * n_chosen], flagged_s[k + 2 * n_chosen] = u, 0
+            flagged_t[k + 3 * n_chosen], flagged_s[k + 3 * n_chosen] = u, 1
+            k += 1
+
+
+@jit
+def _grown(values, size):
+    grown = np.empty(max(size, 2 * values.size), values.dtype)
+    grown[: values.size] = values
+    return grown
+
+
+@jit
+def insert_points(cols, rows, vertices, neighbours, n_vertices, n_triangles, triangles, point_cols, point_rows):
+    """:meth:`.triangulation.LatticeTriangulation.insert` on the storage arrays, which must have
+    room for every point and three new triangles per point.
+
+    Returns ``inserted`` (per point), the mask of changed slots, and the new vertex and triangle
+    counts.
+    """
+    k_all = triangles.size
+    claim = np.full(vertices.shape[0], -1, np.int64)
+    changed = np.zeros(vertices.shape[0], np.bool_)
+    edge = np.full(k_all, -1, np.int64)
+    across = np.full(k_all, -1, np.int64)
+    for p in range(k_all):
+        t = triangles[p]
+        for i in range(3):
+            a, b = vertices[t, i], vertices[t, (i + 1) % 3]
+            if _orientation(cols, rows, a, b, point_cols[p], point_rows[p]) == 0:
+                edge[p] = i
+        if edge[p] >= 0:
+            across[p] = neighbours[t, edge[p]]
+    # Each point claims its triangle and the one across its edge; the first claim wins.
+    for p in range(k_all):
+        for triangle in (triangles[p], across[p]):
+            if triangle >= 0 and claim[triangle] < 0:
+                claim[triangle] = p
+    inserted = np.zeros(k_all, np.bool_)
+    k_inside = k_edge = k_paired = 0
+    for p in range(k_all):
+        inserted[p] = claim[triangles[p]] == p and (across[p] < 0 or claim[across[p]] == p)
+        if inserted[p]:
+            if edge[p] < 0:
+                k_inside += 1
+            else:
+                k_edge += 1
+                k_paired += across[p] >= 0
+    for p in range(k_all):
+        for triangle in (triangles[p], across[p]):
+            if triangle >= 0:
+                claim[triangle] = -1
+    # New slots as the numpy splits append them: the 1 -> 3 splits' second and third triangles,
+    # then the edge splits' second triangles, then those of the triangles across.
+    second, third = n_triangles, n_triangles + k_inside
+    edge_second, across_second = n_triangles + 2 * k_inside, n_triangles + 2 * k_inside + k_edge
+    n_flagged = 3 * k_inside + 2 * k_edge + 2 * k_paired
+    flagged_t, flagged_s = np.empty(n_flagged, np.int64), np.empty(n_flagged, np.int64)
+    r_inside = r_edge = r_paired = 0
+    point = n_vertices
+    for p in range(k_all):
+        if not inserted[p]:
+            continue
+        cols[point], rows[point] = point_cols[p], point_rows[p]
+        t = triangles[p]
+        if edge[p] < 0:
+            a, b, c = vertices[t, 0], vertices[t, 1], vertices[t, 2]
+            t1, t2 = second + r_inside, third + r_inside
+            n0, n1, n2 = neighbours[t, 0], neighbours[t, 1], neighbours[t, 2]
+            vertices[t, 0], vertices[t, 1], vertices[t, 2] = a, b, point
+            vertices[t1, 0], vertices[t1, 1], vertices[t1, 2] = b, c, point
+            vertices[t2, 0], vertices[t2, 1], vertices[t2, 2] = c, a, point
+            neighbours[t, 0], neighbours[t, 1], neighbours[t, 2] = n0, t1, t2
+            neighbours[t1, 0], neighbours[t1, 1], neighbours[t1, 2] = n1, t2, t
+            neighbours[t2, 0], neighbours[t2, 1], neighbours[t2, 2] = n2, t, t1
+            _point_back(neighbours, n1, t, t1)
+            _point_back(neighbours, n2, t, t2)
+            for part, triangle in enumerate((t, t1, t2)):
+                flagged_t[part * k_inside + r_inside], flagged_s[part * k_inside + r_inside] = triangle, 0
+                changed[triangle] = True
+            r_inside += 1
+        else:
+            e = edge[p]
+            a, b, c = vertices[t, e], vertices[t, (e + 1) % 3], vertices[t, (e + 2) % 3]
+            across_bc, across_ca = neighbours[t, (e + 1) % 3], neighbours[t, (e + 2) % 3]
+            pb = edge_second + r_edge
+            vertices[t, 0], vertices[t, 1], vertices[t, 2] = a, point, c
+            vertices[pb, 0], vertices[pb, 1], vertices[pb, 2] = point, b, c
+            neighbours[t, 0], neighbours[t, 1], neighbours[t, 2] = -1, pb, across_ca
+            neighbours[pb, 0], neighbours[pb, 1], neighbours[pb, 2] = -1, across_bc, t
+            _point_back(neighbours, across_bc, t, pb)
+            base = 3 * k_inside
+            flagged_t[base + r_edge], flagged_s[base + r_edge] = t, 2
+            flagged_t[base + k_edge + r_edge], flagged_s[base + k_edge + r_edge] = pb, 1
+            changed[t] = True
+            changed[pb] = True
+            u = across[p]
+            if u >= 0:
+                s = _slot_towards(neighbours, u, t)
+                d = vertices[u, (s + 2) % 3]
+                across_ad, across_db = neighbours[u, (s + 1) % 3], neighbours[u, (s + 2) % 3]
+                pa = across_second + r_paired
+                vertices[u, 0], vertices[u, 1], vertices[u, 2] = b, point, d
+                vertices[pa, 0], vertices[pa, 1], vertices[pa, 2] = point, a, d
+                neighbours[u, 0], neighbours[u, 1], neighbours[u, 2] = pb, pa, across_db
+                neighbours[pa, 0], neighbours[pa, 1], neighbours[pa, 2] = t, across_ad, u
+                neighbours[t, 0], neighbours[pb, 0] = pa, u
+                _point_back(neighbours, across_ad, u, pa)
+                base = 3 * k_inside + 2 * k_edge
+                flagged_t[base + r_paired], flagged_s[base + r_paired] = u, 2
+                flagged_t[base + k_paired + r_paired], flagged_s[base + k_paired + r_paired] = pa, 1
+                changed[u] = True
+                changed[pa] = True
+                r_paired += 1
+            r_edge += 1
+        point += 1
+    n_triangles += 2 * k_inside + k_edge + k_paired
+    _legalize(cols, rows, vertices, neighbours, flagged_t, flagged_s, n_flagged, changed, claim)
+    return inserted, np.flatnonzero(changed[:n_triangles]), point, n_triangles

@@ -1,0 +1,94 @@
+"""The compiled loops (numba) give the numpy code's results bit for bit.
+
+Every test runs the same computation twice, with :data:`core.compiled.enabled` off and on, and
+compares the results exactly: the refinement's scans and star fit through whole TINs (every
+method and nodata mode), the independent check on TINs with vertices anywhere.
+"""
+
+import dataclasses
+import os
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+from scipy.spatial import Delaunay
+from terrain import GEOTRANSFORM, TERRAINS, fractal_terrain
+from tin_checks import relief
+
+from dem_simplifier.core import compiled
+from dem_simplifier.core.sampling import grid_from_array
+from dem_simplifier.core.tin.evaluate import evaluate_tin
+from dem_simplifier.core.tin.simplify import METHODS, NODATA_MODES, simplify_grid
+
+pytest.importorskip("numba")
+
+
+def both(monkeypatch, compute):
+    """``compute()`` with numpy only, then with the compiled loops."""
+    results = []
+    for flag in (False, True):
+        monkeypatch.setattr(compiled, "enabled", flag)
+        results.append(compute())
+    return results
+
+
+def assert_same_fields(numpy_result, compiled_result):
+    for field in dataclasses.fields(numpy_result):
+        expected, actual = getattr(numpy_result, field.name), getattr(compiled_result, field.name)
+        assert np.array_equal(expected, actual, equal_nan=np.asarray(expected).dtype.kind == "f"), field.name
+
+
+@pytest.mark.parametrize("method", sorted(METHODS))
+@pytest.mark.parametrize("name", sorted(TERRAINS))
+def test_every_method_makes_the_same_tin(monkeypatch, name, method):
+    grid = grid_from_array(TERRAINS[name](), GEOTRANSFORM, nodata=-9999)
+    tolerance = max(0.01 * relief(grid), 1e-3)
+    assert_same_fields(*both(monkeypatch, lambda: simplify_grid(grid, tolerance, method=method)))
+
+
+@pytest.mark.parametrize("nodata_mode", NODATA_MODES)
+@pytest.mark.parametrize("fraction", [0.002, 0.03])
+def test_every_nodata_mode_makes_the_same_tin(monkeypatch, nodata_mode, fraction):
+    band = fractal_terrain(129, seed=3)
+    rng = np.random.default_rng(3)
+    band[30:50, 10:90] = -9999
+    band[rng.random(band.shape) < 0.02] = -9999
+    grid = grid_from_array(band, GEOTRANSFORM, nodata=-9999)
+    tolerance = fraction * relief(grid)
+    for method in ("optimized", "smallest"):
+        assert_same_fields(*both(
+            monkeypatch, lambda: simplify_grid(grid, tolerance, method=method, nodata_mode=nodata_mode)
+        ))
+
+
+@pytest.mark.parametrize("seed", range(6))
+def test_the_check_measures_the_same_with_vertices_anywhere(monkeypatch, seed):
+    rng = np.random.default_rng(seed)
+    shape = (37, 53)
+    z = rng.normal(size=shape).cumsum(axis=0)
+    valid = rng.random(shape) > 0.1 * (seed % 3)
+    # Vertices off the cell centres, and some on them.
+    points = rng.uniform(0, [shape[1] - 1, shape[0] - 1], size=(80, 2))
+    points[:20] = np.rint(points[:20])
+    triangles = Delaunay(points).simplices
+    vertex_z = rng.normal(size=len(points)) * 3
+    numpy_result, compiled_result = both(
+        monkeypatch, lambda: evaluate_tin(z, valid, points[:, 0], points[:, 1], vertex_z, triangles)
+    )
+    assert_same_fields(numpy_result, compiled_result)
+    assert compiled_result.triangle_n_samples.sum() > 0
+
+
+def test_the_numpy_code_runs_without_numba(tmp_path):
+    """With the compiled loops switched off, a whole simplification never imports numba."""
+    script = (
+        "import sys, numpy as np\n"
+        "from dem_simplifier.core.sampling import grid_from_array\n"
+        "from dem_simplifier.core.tin.simplify import simplify_grid\n"
+        "z = np.add.outer(np.arange(40.0), np.arange(30.0) ** 1.5)\n"
+        "tin = simplify_grid(grid_from_array(z, (0, 1, 0, 0, 0, -1)), 0.5)\n"
+        "assert tin.within_tolerance and 'numba' not in sys.modules\n"
+    )
+    environment = dict(os.environ, DEM_SIMPLIFIER_COMPILED="0", PYTHONPATH=os.pathsep.join(sys.path))
+    subprocess.run([sys.executable, "-c", script], check=True, env=environment, cwd=tmp_path)

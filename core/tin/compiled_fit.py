@@ -36,7 +36,7 @@ def _corner(corners, triangle, vertex):
 
 
 @jit
-def walked_stars(corners, neighbours, vertices, starts):
+def walked_stars(corners, neighbours, n_vertices, vertices, starts):
     """:func:`.fit.stars`: every (owner, triangle) pair of the stars of ``vertices``, walked from
     ``starts``, sorted by owner, then triangle.
 
@@ -44,7 +44,7 @@ def walked_stars(corners, neighbours, vertices, starts):
     reads memory in order, is cheaper and finds the same stars.
     """
     if vertices.size * WALK_STEPS_PER_PASS > corners.shape[0]:
-        return _stars_by_pass(corners, vertices)
+        return _stars_by_pass(corners, n_vertices, vertices)
     owner = np.empty(8 * vertices.size + 8, np.int64)
     triangle = np.empty(8 * vertices.size + 8, np.int64)
     found = np.empty(16, np.int64)
@@ -85,10 +85,10 @@ def walked_stars(corners, neighbours, vertices, starts):
 
 
 @jit
-def _stars_by_pass(corners, vertices):
-    """The stars of ``vertices`` (all different) from one pass over every triangle, by owner,
-    then triangle."""
-    index = np.full(corners.max() + 1 if corners.size else 0, -1, np.int64)
+def _stars_by_pass(corners, n_vertices, vertices):
+    """The stars of ``vertices`` (all different, below ``n_vertices``) from one pass over every
+    triangle, by owner, then triangle."""
+    index = np.full(n_vertices, -1, np.int64)
     index[vertices] = np.arange(vertices.size)
     degree = np.zeros(vertices.size + 1, np.int64)
     for t in range(corners.shape[0]):

@@ -59,7 +59,9 @@ def stars(triangulation, vertices, starts):
     if use_compiled():
         from .compiled_fit import walked_stars
 
-        return walked_stars(corners, neighbours, np.asarray(vertices, np.int64), np.asarray(starts, np.int64))
+        return walked_stars(
+            corners, neighbours, len(triangulation.cols), np.asarray(vertices, np.int64), np.asarray(starts, np.int64)
+        )
     owner, triangle = [np.arange(len(vertices))], [starts]
 
     def walk(active, turn):

@@ -19,7 +19,8 @@ at their samples, Delaunay: what pydelatin does), ``fit`` (free vertex elevation
 fit), ``flip`` (data-dependent edge flips), ``decimate`` (vertices removed after the refinement),
 ``optimized`` (fit and flips: the default) and ``smallest`` (all three).  Wall time covers
 the simplification call only; for ours it includes core's own independent check inside
-``simplify_grid``.  The target cells (4097 x 4097 at 1 % and 0.2 %, the 600 x 600 DEM at 0.2 %) are
+``simplify_grid``, and it follows a warm-up run on a 65 x 65 corner that loads the compiled loops
+(numba; its seconds are reported apart, as pydelatin's import is left out of its time).  The target cells (4097 x 4097 at 1 % and 0.2 %, the 600 x 600 DEM at 0.2 %) are
 timed 3 times for ``optimized`` and pydelatin, interleaved, and their targets use the medians.
 Every mesh is then checked by the evaluator in this file, which is independent of ``core``: it
 rasterizes each triangle over the cell centres of its bounding box with exact integer edge
@@ -290,9 +291,28 @@ def coverable_cells(valid, nodata_mode):
     return ndimage.maximum_filter(valid, size=3, mode="constant")
 
 
+def warm_up(grid, eps, method, nodata_mode):
+    """Run ours once on a corner of ``grid``, so that the compiled loops (numba, and their machine
+    code cached on disk) are loaded before the timer, as pydelatin's extension is imported before
+    its own; returns the seconds that took (reported apart)."""
+    from dem_simplifier.core.sampling import DemGrid
+    from dem_simplifier.core.tin.simplify import simplify_grid
+
+    corner = (slice(0, 65), slice(0, 65))
+    small = DemGrid(z=np.array(grid.z[corner]), valid=np.array(grid.valid[corner]), geotransform=grid.geotransform)
+    t0 = time.perf_counter()
+    if np.count_nonzero(small.valid) >= 3:
+        try:
+            simplify_grid(small, eps, method=method, nodata_mode=nodata_mode)
+        except ValueError:  # a corner of collinear valid cells: nothing to warm
+            pass
+    return time.perf_counter() - t0
+
+
 def run_ours(grid, eps, method=DEFAULT, nodata_mode="outline"):
     from dem_simplifier.core.tin.simplify import simplify_grid
 
+    warmup_seconds = warm_up(grid, eps, method, nodata_mode)
     t0 = time.perf_counter()
     tin = simplify_grid(grid, eps, method=method, nodata_mode=nodata_mode)
     seconds = time.perf_counter() - t0
@@ -320,6 +340,7 @@ def run_ours(grid, eps, method=DEFAULT, nodata_mode="outline"):
         "within_tolerance": bool(tin.within_tolerance),
         "n_samples": int(tin.n_samples),
         "nodata_mode": nodata_mode,
+        "warmup_seconds": warmup_seconds,
     }
     mesh = (vrow, vcol, verts[:, 2], np.asarray(tin.triangles))
     checks["_coverable"] = coverable_cells(grid.valid, nodata_mode)
@@ -921,6 +942,12 @@ def main(argv=None):
     if any(e.get("delatin", {}).get("ok") for e in results.values()):
         notes.append("pydelatin works in float32: its vertex heights are float32 and its own error "
                      "measure can be a few float32 ulps optimistic, so it may exceed ε by ~1e-5 relative")
+    warmups = [r["warmup_seconds"] for e in results.values() for r in e.values()
+               if isinstance(r, dict) and "warmup_seconds" in r]
+    if warmups:
+        notes.append(f"ours run once on a 65² corner before the timer, which loads the compiled loops (numba and "
+                     f"their cached machine code), as pydelatin's extension is imported before its timer: "
+                     f"median {np.median(warmups):.2f} s, at most {max(warmups):.2f} s a process")
     core_after = core_fingerprint()
     if core_after != core_before:
         notes.insert(0, f"**core/ changed during the run** (core hash {core_before} -> {core_after}, "
@@ -971,7 +998,7 @@ def versions():
     from importlib.metadata import PackageNotFoundError, version
 
     out = []
-    for name in ("pydelatin", "pymartini"):
+    for name in ("pydelatin", "pymartini", "numba"):
         try:
             out.append(f"{name} {version(name)}")
         except PackageNotFoundError:

@@ -29,14 +29,16 @@ def _containing(tri, col, row):
 
 
 @pytest.mark.parametrize("seed", range(3))
-def test_stars_are_the_triangles_around_each_vertex(seed):
-    tri = _triangulation(seed)
-    vertices = np.arange(len(tri.cols))
-    starts = np.array([np.flatnonzero((tri.vertices == v).any(axis=1))[0] for v in vertices])
-    owner, triangle = stars(tri, vertices, starts)
-    found = {(int(o), int(t)) for o, t in zip(owner, triangle)}
-    expected = {(int(v), int(t)) for v in vertices for t in np.flatnonzero((tri.vertices == v).any(axis=1))}
-    assert found == expected
+@pytest.mark.parametrize("few", [False, True], ids=["all vertices", "one at a time"])
+def test_stars_are_the_triangles_around_each_vertex(backend, seed, few):
+    # One vertex at a time among many triangles, the compiled stars are walked; else found in a pass.
+    tri = _triangulation(seed, points=150 if few else 40)
+    groups = [np.array([v]) for v in (0, 1, 5, 60, 149)] if few else [np.arange(len(tri.cols))]
+    for vertices in groups:
+        starts = np.array([np.flatnonzero((tri.vertices == v).any(axis=1))[-1] for v in vertices])
+        owner, triangle = stars(tri, vertices, starts)
+        expected = [(k, t) for k, v in enumerate(vertices) for t in np.flatnonzero((tri.vertices == v).any(axis=1))]
+        assert list(zip(owner.tolist(), triangle.tolist())) == expected
 
 
 def _star_constraints(tri, vertex_z, z, vertex):

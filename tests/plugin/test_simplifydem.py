@@ -129,6 +129,18 @@ def test_front_range_within_tolerance(run, tmp_path, recording_feedback, front_r
     assert recording_feedback.progress[-1] == pytest.approx(100.0)
 
 
+@pytest.mark.parametrize("installed", [True, False], ids=["with numba", "without numba"])
+def test_the_log_says_how_to_install_numba_when_it_is_missing(run, tmp_path, recording_feedback, monkeypatch, installed):
+    from dem_simplifier.plugin import simplify_dem
+
+    monkeypatch.setattr(simplify_dem, "NUMBA_AVAILABLE", installed)
+    simplify(run, FRONT_RANGE, FRONT_RANGE_TOLERANCE, tmp_path / "tin.gpkg", feedback=recording_feedback)
+    hints = [info for info in recording_feedback.infos if "numba" in info]
+    assert len(hints) == (0 if installed else 1)
+    if hints:
+        assert "pip install numba" in hints[0] and "OSGeo4W" in hints[0]
+
+
 def test_tidal_marsh_nodata_stays_out(run, tmp_path):
     checksum = hashlib.sha256(TIDAL_MARSH.read_bytes()).hexdigest()
 

@@ -14,6 +14,8 @@ numpy only.
 import importlib.util
 import os
 
+import numpy as np
+
 from .install import install_hint
 
 NUMBA_AVAILABLE = importlib.util.find_spec("numba") is not None
@@ -28,6 +30,12 @@ enabled = NUMBA_AVAILABLE and os.environ.get("DEM_SIMPLIFIER_COMPILED", "1") != 
 def use_compiled():
     """True when the compiled loops are to be used."""
     return enabled
+
+
+def flags(mask, ndim=1):
+    """``mask`` for the compiled loops, which take an empty mask (of ``ndim`` dimensions) for
+    None, "every cell"."""
+    return np.zeros((0,) * ndim, dtype=bool) if mask is None else mask
 
 
 def jit(function):

@@ -14,7 +14,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..batching import batch_bounds
-from ..compiled import use_compiled
+from ..compiled import flags, use_compiled
 from ..errors import Cancelled
 
 # Cells tested per vectorized batch, and triangles whose row crossings are found at once.
@@ -111,7 +111,7 @@ def evaluate_tin(z, valid, vertex_cols, vertex_rows, vertex_z, triangles, is_can
 
             part = slice(group, group + len(corners))
             measure_triangles(
-                z, np.zeros((0, 0), bool) if nodata is None else valid, x, y, h, corners, EDGE_SLACK,
+                z, flags(None if nodata is None else valid, ndim=2), x, y, h, corners, EDGE_SLACK,
                 triangle_max[part], triangle_count[part], triangle_nodata[part],
                 in_triangle.reshape(z.shape), nodata_hit.reshape(z.shape),
             )

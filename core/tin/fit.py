@@ -27,7 +27,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..batching import batch_bounds
-from ..compiled import use_compiled
+from ..compiled import flags, use_compiled
 from .scan import doubled_areas, planes, segment_max, triangle_cells
 from .triangulation import first_claims
 
@@ -133,10 +133,6 @@ class StarFit:
         self.z, self.valid, self.ncols = lattice.z, lattice.valid, lattice.ncols
         self.bound = threshold - margin
 
-    def _valid_flags(self):
-        """:attr:`valid` for the compiled loops: empty when every cell is valid."""
-        return np.zeros(0, dtype=bool) if self.valid is None else self.valid
-
     def fit(self, triangulation, vertex_z, vertices, starts, constrained, worst_cells):
         """Move the elevations of a maximal independent subset of ``vertices`` to the middle of
         their intervals.
@@ -203,7 +199,7 @@ class StarFit:
             from .compiled_fit import worst_cell_intervals
 
             return worst_cell_intervals(
-                self.z, self._valid_flags(), self.ncols, cols, rows, vertex_z, vertices, corners, owner, cells,
+                self.z, flags(self.valid), self.ncols, cols, rows, vertex_z, vertices, corners, owner, cells,
                 self.bound, MIN_WEIGHT,
             )
         x, y = (cells % self.ncols).astype(np.float64), (cells // self.ncols).astype(np.float64)
@@ -251,7 +247,7 @@ class StarFit:
             from .compiled_fit import star_intervals
 
             lower, upper, middle, key, best = star_intervals(
-                self.z, self._valid_flags(), self.ncols, cols, rows, vertex_z, corners, owner, vertices[owner],
+                self.z, flags(self.valid), self.ncols, cols, rows, vertex_z, corners, owner, vertices[owner],
                 len(vertices), self.bound, MIN_WEIGHT,
             )
             return (lower, upper, middle), key, best

@@ -30,7 +30,7 @@ from scipy.ndimage import binary_dilation
 from scipy.spatial import ConvexHull
 
 from ..batching import batch_bounds
-from ..compiled import use_compiled
+from ..compiled import flags, use_compiled
 from ..errors import Cancelled
 from .fit import StarFit, fit_margin, independent_stars, stars
 from .scan import doubled_areas, planes, row_spans, segment_max, tiny_cells
@@ -217,8 +217,10 @@ def _scan(lattice, cols, rows, vertex_z, triangles, preference=None, is_cancelle
     if preference is None and use_compiled():
         from .compiled_scan import scan_distances
 
+        if is_cancelled is not None and is_cancelled():
+            raise Cancelled()
         return _Fit(*scan_distances(
-            lattice.z, _flags(lattice.valid), _flags(lattice.coverable), lattice.ncols, lattice.stride,
+            lattice.z, flags(lattice.valid), flags(lattice.coverable), lattice.ncols, lattice.stride,
             lattice.grid_ncols, cols, rows, vertex_z, np.ascontiguousarray(triangles, dtype=np.int64),
         ))
     if lattice.stride == 1:
@@ -274,11 +276,6 @@ def _scan(lattice, cols, rows, vertex_z, triangles, preference=None, is_cancelle
         ),
     )
     return fit
-
-
-def _flags(mask):
-    """A lattice mask for the compiled loops: the mask, or an empty one for None (every cell)."""
-    return np.zeros(0, dtype=bool) if mask is None else mask
 
 
 def _scan_tiny(lattice, cols, rows, vertex_z, triangles, preference):

@@ -307,6 +307,7 @@ class LatticeTriangulation:
         triangles = np.asarray(triangles, dtype=np.int64)
         cols = np.asarray(cols, dtype=np.int64)
         rows = np.asarray(rows, dtype=np.int64)
+        # The compiled loop knows int64 in-circle tests and no pinned edges (see _flippable).
         if use_compiled() and self._small and type(self)._flippable is LatticeTriangulation._flippable:
             from .compiled_triangulation import insert_points
 

@@ -143,15 +143,19 @@ def _hat(cols, rows, i0, i1, i2, vertex):
 
 
 @jit
-def worst_cell_intervals(z, valid, ncols, cols, rows, vertex_z, vertices, corners, owner, cells, bound, min_weight):
+def worst_cell_intervals(z, valid, ncols, cols, rows, vertex_z, vertices, corners, owner, triangle, cells, bound, min_weight):
     """:meth:`.fit.StarFit._intervals_at_worst_cells`: ``lower, upper`` per vertex from the worst
-    cell ``cells`` of each constrained star triangle (``owner, corners`` pairs) and the vertex's
-    own cell; ``valid`` of size 0 when every cell is valid."""
+    cell ``cells`` (-1: none) of each constrained star triangle (``owner, triangle`` pairs, the
+    triangles' corners in ``corners``) and the vertex's own cell; ``valid`` of size 0 when every
+    cell is valid."""
     lower = np.full(vertices.size, -np.inf)
     upper = np.full(vertices.size, np.inf)
     constrained = np.zeros(vertices.size, np.bool_)
     for pair in range(owner.size):
-        i0, i1, i2 = corners[pair, 0], corners[pair, 1], corners[pair, 2]
+        if cells[pair] < 0:
+            continue
+        t = triangle[pair]
+        i0, i1, i2 = corners[t, 0], corners[t, 1], corners[t, 2]
         star = owner[pair]
         s0, s1, s2 = _plane(cols, rows, i0, i1, i2, vertex_z[i0], vertex_z[i1], vertex_z[i2])
         w0, w1, w2 = _hat(cols, rows, i0, i1, i2, vertices[star])
@@ -186,6 +190,9 @@ def star_intervals(z, valid, ncols, cols, rows, vertex_z, corners, owner, own, n
     best = np.zeros(owner.size, np.int64)
     all_valid = valid.size == 0
     col, row, spans = np.empty(64, np.int64), np.empty(64, np.int64), np.empty((8, 3), np.int64)
+    # The star's cells, with their error and weight, kept from the interval to the rescoring.
+    cell, usable, error, weight = np.empty(256, np.int64), np.empty(256, np.bool_), np.empty(256), np.empty(256)
+    first = np.empty(64, np.int64)
     start = 0
     while start < owner.size:
         stop = start
@@ -193,29 +200,53 @@ def star_intervals(z, valid, ncols, cols, rows, vertex_z, corners, owner, own, n
             stop += 1
         star = owner[start]
         # First the star's interval of moves, then each triangle's largest distance after the move.
-        for sweep in range(2):
-            for pair in range(start, stop):
-                i0, i1, i2 = corners[pair, 0], corners[pair, 1], corners[pair, 2]
-                s0, s1, s2 = _plane(cols, rows, i0, i1, i2, vertex_z[i0], vertex_z[i1], vertex_z[i2])
-                w0, w1, w2 = _hat(cols, rows, i0, i1, i2, own[pair])
-                count, col, row, spans = lattice_points(cols, rows, i0, i1, i2, col, row, spans)
-                top, where = -np.inf, 0
-                for j in range(count):
-                    cell = row[j] * ncols + col[j]
-                    error = s0 * col[j] + s1 * row[j] + s2 - z[cell]
-                    weight = w0 * col[j] + w1 * row[j] + w2
-                    usable = all_valid or valid[cell]
-                    if sweep == 0:
-                        if usable and weight > min_weight:
-                            lower[star] = max(lower[star], (-bound - error) / weight)
-                            upper[star] = min(upper[star], (bound - error) / weight)
-                    else:
-                        after = abs(error + weight * middle[star]) if usable else -1.0
-                        if after > top:
-                            top, where = after, cell
-                if sweep == 1:
-                    key[pair], best[pair] = top, where
-            if sweep == 0 and math.isfinite(lower[star]) and lower[star] <= upper[star]:
-                middle[star] = 0.5 * (lower[star] + upper[star])
+        n = 0
+        first = _grown(first, stop - start + 1)
+        for pair in range(start, stop):
+            i0, i1, i2 = corners[pair, 0], corners[pair, 1], corners[pair, 2]
+            s0, s1, s2 = _plane(cols, rows, i0, i1, i2, vertex_z[i0], vertex_z[i1], vertex_z[i2])
+            w0, w1, w2 = _hat(cols, rows, i0, i1, i2, own[pair])
+            count, col, row, spans = lattice_points(cols, rows, i0, i1, i2, col, row, spans)
+            cell, usable = _grown(cell, n + count), _grown(usable, n + count)
+            error, weight = _grown(error, n + count), _grown(weight, n + count)
+            first[pair - start] = n
+            for j in range(count):
+                cell[n] = row[j] * ncols + col[j]
+                usable[n] = all_valid or valid[cell[n]]
+                error[n] = s0 * col[j] + s1 * row[j] + s2 - z[cell[n]]
+                weight[n] = w0 * col[j] + w1 * row[j] + w2
+                if usable[n] and weight[n] > min_weight:
+                    lower[star] = max(lower[star], (-bound - error[n]) / weight[n])
+                    upper[star] = min(upper[star], (bound - error[n]) / weight[n])
+                n += 1
+        first[stop - start] = n
+        if math.isfinite(lower[star]) and lower[star] <= upper[star]:
+            middle[star] = 0.5 * (lower[star] + upper[star])
+        for pair in range(start, stop):
+            top, where = -np.inf, 0
+            for j in range(first[pair - start], first[pair - start + 1]):
+                after = abs(error[j] + weight[j] * middle[star]) if usable[j] else -1.0
+                if after > top:
+                    top, where = after, cell[j]
+            key[pair], best[pair] = top, where
         start = stop
     return lower, upper, middle, key, best
+
+
+@jit
+def first_corners(corners, triangles, n_vertices):
+    """The corners of ``triangles`` in the order they first appear, each with the triangle it
+    first appears in (the vertices and starts that :meth:`.refine._Refiner.fit_elevations`
+    offers the fit)."""
+    seen = np.zeros(n_vertices, np.bool_)
+    vertex = np.empty(3 * triangles.size, np.int64)
+    start = np.empty(3 * triangles.size, np.int64)
+    n = 0
+    for t in triangles:
+        for c in range(3):
+            v = corners[t, c]
+            if not seen[v]:
+                seen[v] = True
+                vertex[n], start[n] = v, t
+                n += 1
+    return vertex[:n].copy(), start[:n].copy()

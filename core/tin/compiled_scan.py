@@ -56,7 +56,7 @@ def row_spans(x0, y0, x1, y1, x2, y2, row_step, out):
         elif row > yb:
             short_edge = (xc - xb) * (row - yb) / (yc - yb) + xb
         else:
-            short_edge = 0.0 + xb
+            short_edge = xb
         if short_left:
             lo, hi = math.ceil(short_edge), math.floor(long_edge)
         else:

@@ -46,6 +46,12 @@ def _slot_towards(neighbours, triangle, other):
 
 
 @jit
+def _put(rows, t, first, second, third):
+    """Row ``t`` of ``rows`` (corners or neighbours) set to ``first, second, third``."""
+    rows[t, 0], rows[t, 1], rows[t, 2] = first, second, third
+
+
+@jit
 def _point_back(neighbours, outside, old, new):
     """Make triangle ``outside`` (if any) face ``new`` where it faced ``old``."""
     if outside >= 0:
@@ -60,10 +66,10 @@ def _flip(vertices, neighbours, t, i, u, j):
     d = vertices[u, (j + 2) % 3]
     across_bc, across_ca = neighbours[t, (i + 1) % 3], neighbours[t, (i + 2) % 3]
     across_ad, across_db = neighbours[u, (j + 1) % 3], neighbours[u, (j + 2) % 3]
-    vertices[t, 0], vertices[t, 1], vertices[t, 2] = a, d, c
-    vertices[u, 0], vertices[u, 1], vertices[u, 2] = d, b, c
-    neighbours[t, 0], neighbours[t, 1], neighbours[t, 2] = across_ad, u, across_ca
-    neighbours[u, 0], neighbours[u, 1], neighbours[u, 2] = across_db, across_bc, t
+    _put(vertices, t, a, d, c)
+    _put(vertices, u, d, b, c)
+    _put(neighbours, t, across_ad, u, across_ca)
+    _put(neighbours, u, across_db, across_bc, t)
     _point_back(neighbours, across_ad, u, t)
     _point_back(neighbours, across_bc, t, u)
 
@@ -193,12 +199,12 @@ def insert_points(cols, rows, vertices, neighbours, n_vertices, n_triangles, tri
             a, b, c = vertices[t, 0], vertices[t, 1], vertices[t, 2]
             t1, t2 = second + r_inside, third + r_inside
             n0, n1, n2 = neighbours[t, 0], neighbours[t, 1], neighbours[t, 2]
-            vertices[t, 0], vertices[t, 1], vertices[t, 2] = a, b, point
-            vertices[t1, 0], vertices[t1, 1], vertices[t1, 2] = b, c, point
-            vertices[t2, 0], vertices[t2, 1], vertices[t2, 2] = c, a, point
-            neighbours[t, 0], neighbours[t, 1], neighbours[t, 2] = n0, t1, t2
-            neighbours[t1, 0], neighbours[t1, 1], neighbours[t1, 2] = n1, t2, t
-            neighbours[t2, 0], neighbours[t2, 1], neighbours[t2, 2] = n2, t, t1
+            _put(vertices, t, a, b, point)
+            _put(vertices, t1, b, c, point)
+            _put(vertices, t2, c, a, point)
+            _put(neighbours, t, n0, t1, t2)
+            _put(neighbours, t1, n1, t2, t)
+            _put(neighbours, t2, n2, t, t1)
             _point_back(neighbours, n1, t, t1)
             _point_back(neighbours, n2, t, t2)
             for part, triangle in enumerate((t, t1, t2)):
@@ -210,10 +216,10 @@ def insert_points(cols, rows, vertices, neighbours, n_vertices, n_triangles, tri
             a, b, c = vertices[t, e], vertices[t, (e + 1) % 3], vertices[t, (e + 2) % 3]
             across_bc, across_ca = neighbours[t, (e + 1) % 3], neighbours[t, (e + 2) % 3]
             pb = edge_second + r_edge
-            vertices[t, 0], vertices[t, 1], vertices[t, 2] = a, point, c
-            vertices[pb, 0], vertices[pb, 1], vertices[pb, 2] = point, b, c
-            neighbours[t, 0], neighbours[t, 1], neighbours[t, 2] = -1, pb, across_ca
-            neighbours[pb, 0], neighbours[pb, 1], neighbours[pb, 2] = -1, across_bc, t
+            _put(vertices, t, a, point, c)
+            _put(vertices, pb, point, b, c)
+            _put(neighbours, t, -1, pb, across_ca)
+            _put(neighbours, pb, -1, across_bc, t)
             _point_back(neighbours, across_bc, t, pb)
             base = 3 * k_inside
             flagged_t[base + r_edge], flagged_s[base + r_edge] = t, 2
@@ -226,10 +232,10 @@ def insert_points(cols, rows, vertices, neighbours, n_vertices, n_triangles, tri
                 d = vertices[u, (s + 2) % 3]
                 across_ad, across_db = neighbours[u, (s + 1) % 3], neighbours[u, (s + 2) % 3]
                 pa = across_second + r_paired
-                vertices[u, 0], vertices[u, 1], vertices[u, 2] = b, point, d
-                vertices[pa, 0], vertices[pa, 1], vertices[pa, 2] = point, a, d
-                neighbours[u, 0], neighbours[u, 1], neighbours[u, 2] = pb, pa, across_db
-                neighbours[pa, 0], neighbours[pa, 1], neighbours[pa, 2] = t, across_ad, u
+                _put(vertices, u, b, point, d)
+                _put(vertices, pa, point, a, d)
+                _put(neighbours, u, pb, pa, across_db)
+                _put(neighbours, pa, t, across_ad, u)
                 neighbours[t, 0], neighbours[pb, 0] = pa, u
                 _point_back(neighbours, across_ad, u, pa)
                 base = 3 * k_inside + 2 * k_edge

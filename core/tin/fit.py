@@ -188,20 +188,20 @@ class StarFit:
         """Intervals of moves that keep the vertex's own cell and the worst cell of each of its
         constrained star triangles (``owner, triangle`` pairs) within the bound: they contain the
         full intervals of :meth:`_moves`, so an empty one proves there is no move."""
-        lower = np.full(len(vertices), -np.inf)
-        upper = np.full(len(vertices), np.inf)
         cells = worst_cells(triangle)
-        has = cells >= 0
-        owner, triangle, cells = owner[has], triangle[has], cells[has]
-        corners = triangulation.vertices[triangle]
         cols, rows = triangulation.cols, triangulation.rows
         if use_compiled():
             from .compiled_fit import worst_cell_intervals
 
             return worst_cell_intervals(
-                self.z, flags(self.valid), self.ncols, cols, rows, vertex_z, vertices, corners, owner, cells,
-                self.bound, MIN_WEIGHT,
+                self.z, flags(self.valid), self.ncols, cols, rows, vertex_z, vertices, triangulation.vertices, owner,
+                triangle, cells, self.bound, MIN_WEIGHT,
             )
+        lower = np.full(len(vertices), -np.inf)
+        upper = np.full(len(vertices), np.inf)
+        has = cells >= 0
+        owner, triangle, cells = owner[has], triangle[has], cells[has]
+        corners = triangulation.vertices[triangle]
         x, y = (cells % self.ncols).astype(np.float64), (cells // self.ncols).astype(np.float64)
         surface = planes(cols, rows, vertex_z[corners], corners)
         hat = planes(cols, rows, (corners == vertices[owner][:, None]).astype(np.float64), corners)

@@ -298,6 +298,18 @@ def _scan_tiny(lattice, cols, rows, vertex_z, triangles, preference):
     return _Fit(key=key[at, best], cell=cell[at, best], n_coverable=n_coverable, n_cells=count)
 
 
+def _first_corners(triangulation, triangles):
+    """The corners of ``triangles`` (slots) in the order they first appear, each with the
+    triangle it first appears in."""
+    if use_compiled():
+        from .compiled_fit import first_corners
+
+        return first_corners(triangulation.vertices, triangles, len(triangulation.cols))
+    vertex, first = np.unique(triangulation.vertices[triangles].ravel(), return_index=True)
+    order = np.argsort(first, kind="stable")
+    return vertex[order], np.repeat(triangles, 3)[first[order]]
+
+
 def _coarse_strides(doubled_area):
     """Sampling stride for a first, sparse scan of triangles: a power of two that leaves about
     COARSE_SAMPLES cells, or 1 (no sparse scan) for triangles too small to gain from one."""
@@ -689,10 +701,7 @@ class _Refiner:
         other triangles whose planes moved are scanned again."""
         tri = self.triangulation
         for _ in range(FIT_SWEEPS):
-            near = self._near()
-            vertex, first = np.unique(tri.vertices[near].ravel(), return_index=True)
-            order = np.argsort(first, kind="stable")
-            vertex, start = vertex[order], np.repeat(near, 3)[first[order]]
+            vertex, start = _first_corners(tri, self._near())
             fresh = ~self.unfit[vertex]
             if not fresh.any():
                 return

@@ -4,6 +4,7 @@ import numpy as np
 import pytest
 from scipy.spatial import ConvexHull
 
+from dem_simplifier.core import compiled
 from dem_simplifier.core.tin.triangulation import LatticeTriangulation, in_circle, orientation
 
 
@@ -64,12 +65,16 @@ def _lattice_points(rng, side, shape, roughness):
 
 @pytest.mark.parametrize("seed", range(4))
 @pytest.mark.parametrize("shape", ["square", "blob"])
-def test_batches_of_insertions_keep_a_delaunay_triangulation(seed, shape):
+def test_batches_of_insertions_keep_a_delaunay_triangulation(monkeypatch, seed, shape):
+    """With numba, a twin triangulation takes the same batches through the compiled loop and must
+    match the numpy one slot for slot after every batch."""
     rng = np.random.default_rng(seed)
     points = _lattice_points(rng, 40, shape, 40)
     hull = ConvexHull(points.astype(float))
     corners = points[hull.vertices]
-    tri = LatticeTriangulation(corners[:, 0], corners[:, 1])
+    backends = (False, True) if compiled.NUMBA_AVAILABLE else (False,)
+    twins = {flag: LatticeTriangulation(corners[:, 0], corners[:, 1]) for flag in backends}
+    tri = twins[False]
     hull_area2 = int(round(2 * hull.volume))
     assert_valid_delaunay(tri, hull_area2)
     free = {tuple(p) for p in points} - {tuple(p) for p in corners}
@@ -79,41 +84,21 @@ def test_batches_of_insertions_keep_a_delaunay_triangulation(seed, shape):
         owner = locate(tri, batch[:, 0], batch[:, 1])
         _, first = np.unique(owner, return_index=True)
         first.sort()
-        inserted, changed = tri.insert(owner[first], batch[first, 0], batch[first, 1])
+        results = {}
+        for flag, twin in twins.items():
+            monkeypatch.setattr(compiled, "enabled", flag)
+            results[flag] = twin.insert(owner[first], batch[first, 0], batch[first, 1])
+        inserted, changed = results[False]
         assert inserted[0], "the first point of a batch is never deferred"
         assert len(changed) >= 2 * inserted.sum()
+        for twin_inserted, twin_changed in results.values():
+            assert np.array_equal(twin_inserted, inserted) and np.array_equal(twin_changed, changed)
+        for twin in twins.values():
+            for name in ("cols", "rows", "vertices", "neighbours"):
+                assert np.array_equal(getattr(twin, name), getattr(tri, name)), name
         free -= {tuple(p) for p in batch[first][inserted]}
         assert_valid_delaunay(tri, hull_area2)
     assert len(tri.cols) == len(points)
-
-
-@pytest.mark.parametrize("seed", range(4))
-@pytest.mark.parametrize("shape", ["square", "blob"])
-def test_the_compiled_insertion_makes_the_numpy_triangulation_slot_for_slot(monkeypatch, seed, shape):
-    pytest.importorskip("numba")
-    from dem_simplifier.core import compiled
-
-    rng = np.random.default_rng(seed)
-    points = _lattice_points(rng, 40, shape, 40)
-    corners = points[ConvexHull(points.astype(float)).vertices]
-    numpy_tri, compiled_tri = (LatticeTriangulation(corners[:, 0], corners[:, 1]) for _ in range(2))
-    free = {tuple(p) for p in points} - {tuple(p) for p in corners}
-    while free:
-        pool = np.array(sorted(free))
-        batch = pool[rng.choice(len(pool), size=min(len(pool), int(rng.integers(1, 120))), replace=False)]
-        owner = locate(numpy_tri, batch[:, 0], batch[:, 1])
-        _, keep = np.unique(owner, return_index=True)
-        keep.sort()
-        results = []
-        for flag, tri in ((False, numpy_tri), (True, compiled_tri)):
-            monkeypatch.setattr(compiled, "enabled", flag)
-            results.append(tri.insert(owner[keep], batch[keep, 0], batch[keep, 1]))
-        (inserted, changed), (compiled_inserted, compiled_changed) = results
-        assert np.array_equal(inserted, compiled_inserted) and np.array_equal(changed, compiled_changed)
-        for name in ("cols", "rows", "vertices", "neighbours"):
-            assert np.array_equal(getattr(numpy_tri, name), getattr(compiled_tri, name)), name
-        free -= {tuple(p) for p in batch[keep][inserted]}
-    assert_valid_delaunay(compiled_tri, int(round(2 * ConvexHull(points.astype(float)).volume)))
 
 
 def test_points_on_hull_edges_split_one_triangle_in_two():

@@ -1,7 +1,8 @@
 """DEM Simplifier core: DEM rasters to triangulated irregular networks with a vertical error bound.
 
-The package depends on numpy, scipy and GDAL only and never imports qgis, so it can be used from
-plain Python as well as from the QGIS plugin.  Its subsystems are packages of their own:
+The package depends on numpy, scipy and GDAL (numba, clarabel and dask are optional) and never
+imports qgis, so it can be used from plain Python as well as from the QGIS plugin.  Its
+subsystems are packages of their own:
 
 - :mod:`.sampling`: DEM bands as grids of valid samples;
 - :mod:`.tin`: the ε-TIN of a DEM grid by greedy refinement, with its independent check;
@@ -13,7 +14,8 @@ plain Python as well as from the QGIS plugin.  Its subsystems are packages of th
   fewest pits or peaks on TINs and rasters, coplanar patches, surface area and steepness (cone
   programs with the optional Clarabel), and the choice inside an ε-TIN's slack;
 - :mod:`.tiles`: rasters beyond memory: tiles with shared seams simplified once, refined in
-  parallel (local processes or Dask) and streamed to the outputs, conforming and within ε.
+  parallel (local processes or Dask) and streamed to the outputs, conforming and within ε;
+- :mod:`.compiled`: the ε-TIN's hot loops compiled by the optional numba, with the same results.
 """
 
 from .sampling import DemGrid, grid_from_array, read_dem, sample_points

@@ -13,7 +13,9 @@ from ..compiled import jit
 
 
 @jit
-def measure_triangles(z, valid, x, y, h, triangles, slack, triangle_max, triangle_count, triangle_nodata, in_triangle, nodata_hit):
+def measure_triangles(
+    z, valid, x, y, h, triangles, slack, triangle_max, triangle_count, triangle_nodata, in_triangle, nodata_hit
+):
     """Measure each triangle at the cell centres inside or on it.
 
     Parameters

@@ -10,20 +10,10 @@ import math
 import numpy as np
 
 from ..compiled import jit
-from .compiled_scan import _plane, lattice_points
+from .compiled_scan import grown, lattice_points, plane
 
 # A star walk takes about this many times as long per vertex as one pass takes per triangle.
 WALK_STEPS_PER_PASS = 200
-
-
-@jit
-def _grown(values, size):
-    """``values`` with room for ``size`` entries (at least doubled)."""
-    if size <= values.size:
-        return values
-    grown = np.empty(max(size, 2 * values.size), values.dtype)
-    grown[: values.size] = values
-    return grown
 
 
 @jit
@@ -60,13 +50,13 @@ def walked_stars(corners, neighbours, n_vertices, vertices, starts):
                 following = neighbours[current, (_corner(corners, current, v) + turn) % 3]
                 if following < 0 or following == start:
                     break
-                found = _grown(found, count + 1)
+                found = grown(found, count + 1)
                 found[count] = following
                 count += 1
                 current = following
             if following != -1:
                 break
-        owner, triangle = _grown(owner, n + count), _grown(triangle, n + count)
+        owner, triangle = grown(owner, n + count), grown(triangle, n + count)
         # Sorted by insertion (stars are small), without repeats.
         first = n
         for j in range(count):
@@ -137,13 +127,15 @@ def greedy_independent_stars(owner, triangle, n_owners, n_slots):
 @jit
 def _hat(cols, rows, i0, i1, i2, vertex):
     """The plane of the barycentric weight of ``vertex`` over triangle ``i0, i1, i2``."""
-    return _plane(
+    return plane(
         cols, rows, i0, i1, i2, 1.0 if i0 == vertex else 0.0, 1.0 if i1 == vertex else 0.0, 1.0 if i2 == vertex else 0.0
     )
 
 
 @jit
-def worst_cell_intervals(z, valid, ncols, cols, rows, vertex_z, vertices, corners, owner, triangle, cells, bound, min_weight):
+def worst_cell_intervals(
+    z, valid, ncols, cols, rows, vertex_z, vertices, corners, owner, triangle, cells, bound, min_weight
+):
     """:meth:`.fit.StarFit._intervals_at_worst_cells`: ``lower, upper`` per vertex from the worst
     cell ``cells`` (-1: none) of each constrained star triangle (``owner, triangle`` pairs, the
     triangles' corners in ``corners``) and the vertex's own cell; ``valid`` of size 0 when every
@@ -157,7 +149,7 @@ def worst_cell_intervals(z, valid, ncols, cols, rows, vertex_z, vertices, corner
         t = triangle[pair]
         i0, i1, i2 = corners[t, 0], corners[t, 1], corners[t, 2]
         star = owner[pair]
-        s0, s1, s2 = _plane(cols, rows, i0, i1, i2, vertex_z[i0], vertex_z[i1], vertex_z[i2])
+        s0, s1, s2 = plane(cols, rows, i0, i1, i2, vertex_z[i0], vertex_z[i1], vertex_z[i2])
         w0, w1, w2 = _hat(cols, rows, i0, i1, i2, vertices[star])
         x, y = float(cells[pair] % ncols), float(cells[pair] // ncols)
         error = s0 * x + s1 * y + s2 - z[cells[pair]]
@@ -201,14 +193,14 @@ def star_intervals(z, valid, ncols, cols, rows, vertex_z, corners, owner, own, n
         star = owner[start]
         # First the star's interval of moves, then each triangle's largest distance after the move.
         n = 0
-        first = _grown(first, stop - start + 1)
+        first = grown(first, stop - start + 1)
         for pair in range(start, stop):
             i0, i1, i2 = corners[pair, 0], corners[pair, 1], corners[pair, 2]
-            s0, s1, s2 = _plane(cols, rows, i0, i1, i2, vertex_z[i0], vertex_z[i1], vertex_z[i2])
+            s0, s1, s2 = plane(cols, rows, i0, i1, i2, vertex_z[i0], vertex_z[i1], vertex_z[i2])
             w0, w1, w2 = _hat(cols, rows, i0, i1, i2, own[pair])
             count, col, row, spans = lattice_points(cols, rows, i0, i1, i2, col, row, spans)
-            cell, usable = _grown(cell, n + count), _grown(usable, n + count)
-            error, weight = _grown(error, n + count), _grown(weight, n + count)
+            cell, usable = grown(cell, n + count), grown(usable, n + count)
+            error, weight = grown(error, n + count), grown(weight, n + count)
             first[pair - start] = n
             for j in range(count):
                 cell[n] = row[j] * ncols + col[j]

@@ -15,7 +15,17 @@ from ..compiled import jit
 
 
 @jit
-def _plane(cols, rows, i0, i1, i2, h0, h1, h2):
+def grown(values, size):
+    """``values`` with room for ``size`` entries (at least doubled when it grows)."""
+    if size <= values.size:
+        return values
+    larger = np.empty(max(size, 2 * values.size), values.dtype)
+    larger[: values.size] = values
+    return larger
+
+
+@jit
+def plane(cols, rows, i0, i1, i2, h0, h1, h2):
     """``(a, b, c)`` of ``h = a col + b row + c`` through heights ``h0, h1, h2`` at vertices
     ``i0, i1, i2`` (:func:`.scan.planes`)."""
     x0, y0 = float(cols[i0]), float(rows[i0])
@@ -98,7 +108,7 @@ def scan_distances(z, valid, coverable, ncols, stride, grid_ncols, cols, rows, v
     tiny_col, tiny_row = np.empty(4, np.int64), np.empty(4, np.int64)
     for t in range(m):
         i0, i1, i2 = triangles[t, 0], triangles[t, 1], triangles[t, 2]
-        a, b, c = _plane(cols, rows, i0, i1, i2, vertex_z[i0], vertex_z[i1], vertex_z[i2])
+        a, b, c = plane(cols, rows, i0, i1, i2, vertex_z[i0], vertex_z[i1], vertex_z[i2])
         doubled = (cols[i1] - cols[i0]) * (rows[i2] - rows[i0]) - (cols[i2] - cols[i0]) * (rows[i1] - rows[i0])
         best, best_cell, covered, count = -np.inf, 0, 0, 0
         if stride == 1 and abs(doubled) <= 2:

@@ -13,6 +13,7 @@ module only when :func:`..compiled.use_compiled` is true: importing it imports n
 import numpy as np
 
 from ..compiled import jit
+from .compiled_scan import grown
 
 
 @jit
@@ -118,7 +119,7 @@ def _legalize(cols, rows, vertices, neighbours, flagged_t, flagged_s, n_flagged,
         n_chosen = n - n_waiting
         n_flagged = n_waiting + 4 * n_chosen
         if flagged_t.size < n_flagged:
-            flagged_t, flagged_s = _grown(flagged_t, n_flagged), _grown(flagged_s, n_flagged)
+            flagged_t, flagged_s = grown(flagged_t, n_flagged), grown(flagged_s, n_flagged)
         # The exposed edges in the numpy order: t's slot 0, t's slot 2, u's slot 0, u's slot 1.
         k = n_waiting
         for e in range(n):
@@ -133,13 +134,6 @@ def _legalize(cols, rows, vertices, neighbours, flagged_t, flagged_s, n_flagged,
             flagged_t[k + 2 * n_chosen], flagged_s[k + 2 * n_chosen] = u, 0
             flagged_t[k + 3 * n_chosen], flagged_s[k + 3 * n_chosen] = u, 1
             k += 1
-
-
-@jit
-def _grown(values, size):
-    grown = np.empty(max(size, 2 * values.size), values.dtype)
-    grown[: values.size] = values
-    return grown
 
 
 @jit

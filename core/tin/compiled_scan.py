@@ -78,6 +78,26 @@ def row_spans(x0, y0, x1, y1, x2, y2, row_step, out):
 
 
 @jit
+def doubled_area(cols, rows, i0, i1, i2):
+    """:func:`.scan.doubled_areas` of one triangle (int64)."""
+    return (cols[i1] - cols[i0]) * (rows[i2] - rows[i0]) - (cols[i2] - cols[i0]) * (rows[i1] - rows[i0])
+
+
+@jit
+def triangle_spans(cols, rows, i0, i1, i2, row_step, spans):
+    """:func:`row_spans` of triangle ``i0, i1, i2`` into ``spans``, grown to the triangle's rows
+    when too small; returns the number of runs and ``spans``."""
+    height = max(rows[i0], rows[i1], rows[i2]) - min(rows[i0], rows[i1], rows[i2]) + 1
+    if spans.shape[0] < height:
+        spans = np.empty((height, 3), np.int64)
+    n = row_spans(
+        float(cols[i0]), float(rows[i0]), float(cols[i1]), float(rows[i1]), float(cols[i2]), float(rows[i2]),
+        float(row_step), spans,
+    )
+    return n, spans
+
+
+@jit
 def scan_distances(z, valid, coverable, ncols, stride, grid_ncols, cols, rows, vertex_z, triangles):
     """Each triangle's largest vertical distance from its plane to a valid lattice cell, as
     :func:`.refine._scan` without a preference computes it.
@@ -109,9 +129,8 @@ def scan_distances(z, valid, coverable, ncols, stride, grid_ncols, cols, rows, v
     for t in range(m):
         i0, i1, i2 = triangles[t, 0], triangles[t, 1], triangles[t, 2]
         a, b, c = plane(cols, rows, i0, i1, i2, vertex_z[i0], vertex_z[i1], vertex_z[i2])
-        doubled = (cols[i1] - cols[i0]) * (rows[i2] - rows[i0]) - (cols[i2] - cols[i0]) * (rows[i1] - rows[i0])
         best, best_cell, covered, count = -np.inf, 0, 0, 0
-        if stride == 1 and abs(doubled) <= 2:
+        if stride == 1 and abs(doubled_area(cols, rows, i0, i1, i2)) <= 2:
             # :func:`.refine._scan_tiny`: the corners, then an edge midpoint (or the first corner).
             count = tiny_cells(cols, rows, i0, i1, i2, tiny_col, tiny_row)
             for p in range(4):
@@ -124,13 +143,7 @@ def scan_distances(z, valid, coverable, ncols, stride, grid_ncols, cols, rows, v
                 if p < count and (all_coverable or coverable[at]):
                     covered += 1
         else:
-            height = abs(rows[i0] - rows[i1]) + abs(rows[i1] - rows[i2]) + abs(rows[i2] - rows[i0])
-            if spans.shape[0] < height // 2 + 1:
-                spans = np.empty((height // 2 + 1, 3), np.int64)
-            n = row_spans(
-                float(cols[i0]), float(rows[i0]), float(cols[i1]), float(rows[i1]), float(cols[i2]), float(rows[i2]),
-                float(stride), spans,
-            )
+            n, spans = triangle_spans(cols, rows, i0, i1, i2, stride, spans)
             for s in range(n):
                 row, lo, hi = spans[s, 0], spans[s, 1], spans[s, 2]
                 if stride != 1:
@@ -178,18 +191,13 @@ def tiny_cells(cols, rows, i0, i1, i2, col, row):
 def lattice_points(cols, rows, i0, i1, i2, col, row, spans):
     """:func:`.scan.triangle_cells` of one triangle: its lattice points in the same order, in
     ``col, row`` (grown when too small, hence returned) with their count."""
-    doubled = (cols[i1] - cols[i0]) * (rows[i2] - rows[i0]) - (cols[i2] - cols[i0]) * (rows[i1] - rows[i0])
-    if abs(doubled) <= 2:
+    if abs(doubled_area(cols, rows, i0, i1, i2)) <= 2:
         return tiny_cells(cols, rows, i0, i1, i2, col, row), col, row, spans
     width = max(cols[i0], cols[i1], cols[i2]) - min(cols[i0], cols[i1], cols[i2]) + 1
     height = max(rows[i0], rows[i1], rows[i2]) - min(rows[i0], rows[i1], rows[i2]) + 1
     if col.size < width * height:
         col, row = np.empty(width * height, np.int64), np.empty(width * height, np.int64)
-    if spans.shape[0] < height:
-        spans = np.empty((height, 3), np.int64)
-    n = row_spans(
-        float(cols[i0]), float(rows[i0]), float(cols[i1]), float(rows[i1]), float(cols[i2]), float(rows[i2]), 1.0, spans
-    )
+    n, spans = triangle_spans(cols, rows, i0, i1, i2, 1, spans)
     count = 0
     for s in range(n):
         for c in range(spans[s, 1], spans[s, 2] + 1):

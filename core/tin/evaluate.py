@@ -102,18 +102,21 @@ def evaluate_tin(z, valid, vertex_cols, vertex_rows, vertex_z, triangles, is_can
     triangle_nodata = np.zeros(len(triangles), dtype=np.int64)
     nodata = None if valid_flat.all() else valid_flat  # None skips the validity lookups
 
+    compiled = use_compiled()
+    if compiled:
+        from .compiled_evaluate import measure_triangles
+
+        valid_flags = flags(None if nodata is None else valid, ndim=2)
+
     for group in range(0, len(triangles), MAX_TRIANGLES_PER_BATCH):
         corners = triangles[group : group + MAX_TRIANGLES_PER_BATCH]
-        if use_compiled():
+        if compiled:
             if is_cancelled is not None and is_cancelled():
                 raise Cancelled()
-            from .compiled_evaluate import measure_triangles
-
             part = slice(group, group + len(corners))
             measure_triangles(
-                z, flags(None if nodata is None else valid, ndim=2), x, y, h, corners, EDGE_SLACK,
-                triangle_max[part], triangle_count[part], triangle_nodata[part],
-                in_triangle.reshape(z.shape), nodata_hit.reshape(z.shape),
+                z, valid_flags, x, y, h, corners, EDGE_SLACK, triangle_max[part], triangle_count[part],
+                triangle_nodata[part], in_triangle.reshape(z.shape), nodata_hit.reshape(z.shape),
             )
             continue
         crossings = _row_crossings(x[corners], y[corners], h[corners], z.shape)

@@ -1,11 +1,11 @@
 """Optional compiled loops: numba, when it is installed.
 
-The hot loops of the ε-TIN (the refinement's scans, the star fit, the independent check) exist
-twice: vectorized numpy, always available, and plain loops compiled by numba, which visit each
-cell once instead of building arrays of every (triangle, cell) pair.  Both give the same TIN bit
-for bit; the tests check it.  numba is imported only when a compiled loop first runs, and its
-machine code is cached beside the modules (``cache=True``), so only the first run on a machine
-pays for the compilation.
+The hot loops of the ε-TIN (the refinement's scans, flips and bookkeeping, the star fit, the
+insertion, the independent check) exist twice: vectorized numpy, always available, and plain
+loops compiled by numba, which visit each cell once instead of building arrays of every
+(triangle, cell) pair.  Both give the same TIN bit for bit; the tests check it.  numba is
+imported only when a compiled loop first runs, and its machine code is cached beside the modules
+(``cache=True``), so only the first run on a machine pays for the compilation.
 
 Install numba (``pip install numba``) for the speed; set ``DEM_SIMPLIFIER_COMPILED=0`` to use
 numpy only.

@@ -10,10 +10,10 @@ import math
 import numpy as np
 
 from ..compiled import jit
-from .compiled_scan import grown, lattice_points, plane
+from .compiled_scan import gathered_corners, grown, lattice_points, plane, tile_order
 
 # A star walk takes about this many times as long per vertex as one pass takes per triangle.
-WALK_STEPS_PER_PASS = 200
+WALK_STEPS_PER_PASS = 150
 
 
 @jit
@@ -80,19 +80,21 @@ def _stars_by_pass(corners, n_vertices, vertices):
     triangle, by owner, then triangle."""
     index = np.full(n_vertices, -1, np.int64)
     index[vertices] = np.arange(vertices.size)
+    # Most corners are not asked for: a flag per vertex, eight times smaller, stays in cache.
+    asked = np.zeros(n_vertices, np.bool_)
+    asked[vertices] = True
     degree = np.zeros(vertices.size + 1, np.int64)
     for t in range(corners.shape[0]):
         for c in range(3):
-            k = index[corners[t, c]]
-            if k >= 0:
-                degree[k + 1] += 1
+            if asked[corners[t, c]]:
+                degree[index[corners[t, c]] + 1] += 1
     offset = np.cumsum(degree)
     owner = np.empty(offset[-1], np.int64)
     triangle = np.empty(offset[-1], np.int64)
     for t in range(corners.shape[0]):
         for c in range(3):
-            k = index[corners[t, c]]
-            if k >= 0:
+            if asked[corners[t, c]]:
+                k = index[corners[t, c]]
                 owner[offset[k]], triangle[offset[k]] = k, t
                 offset[k] += 1
     return owner, triangle
@@ -125,11 +127,26 @@ def greedy_independent_stars(owner, triangle, n_owners, n_slots):
 
 
 @jit
-def _hat(cols, rows, i0, i1, i2, vertex):
-    """The plane of the barycentric weight of ``vertex`` over triangle ``i0, i1, i2``."""
+def _hat(cols, rows, i0, i1, i2, col, row):
+    """The plane of the barycentric weight of the corner at ``col, row`` over triangle
+    ``i0, i1, i2`` (a vertex is the only one at its cell)."""
     return plane(
-        cols, rows, i0, i1, i2, 1.0 if i0 == vertex else 0.0, 1.0 if i1 == vertex else 0.0, 1.0 if i2 == vertex else 0.0
+        cols, rows, i0, i1, i2, 1.0 if cols[i0] == col and rows[i0] == row else 0.0,
+        1.0 if cols[i1] == col and rows[i1] == row else 0.0, 1.0 if cols[i2] == col and rows[i2] == row else 0.0,
     )
+
+
+@jit
+def _pairs(cols, rows, vertex_z, corners, vertices, owner, triangle, order):
+    """``owner, triangle`` pairs visited in ``order``: the
+    :func:`.compiled_scan.gathered_corners` of their triangles, and the cell (``col, row``) of
+    their star vertices."""
+    corner_cols, corner_rows, corner_z = gathered_corners(cols, rows, vertex_z, corners, triangle[order])
+    own_col, own_row = np.empty(order.size, np.int64), np.empty(order.size, np.int64)
+    for j in range(order.size):
+        vertex = vertices[owner[order[j]]]
+        own_col[j], own_row[j] = cols[vertex], rows[vertex]
+    return corner_cols, corner_rows, corner_z, own_col, own_row
 
 
 @jit
@@ -143,16 +160,22 @@ def worst_cell_intervals(
     lower = np.full(vertices.size, -np.inf)
     upper = np.full(vertices.size, np.inf)
     constrained = np.zeros(vertices.size, np.bool_)
+    corner_cols, corner_rows, corner_z, own_col, own_row = _pairs(
+        cols, rows, vertex_z, corners, vertices, owner, triangle, np.arange(owner.size)
+    )
+    cell_z = np.zeros(owner.size)
+    for pair in range(owner.size):
+        if cells[pair] >= 0:
+            cell_z[pair] = z[cells[pair]]
     for pair in range(owner.size):
         if cells[pair] < 0:
             continue
-        t = triangle[pair]
-        i0, i1, i2 = corners[t, 0], corners[t, 1], corners[t, 2]
+        i0, i1, i2 = 3 * pair, 3 * pair + 1, 3 * pair + 2
         star = owner[pair]
-        s0, s1, s2 = plane(cols, rows, i0, i1, i2, vertex_z[i0], vertex_z[i1], vertex_z[i2])
-        w0, w1, w2 = _hat(cols, rows, i0, i1, i2, vertices[star])
+        s0, s1, s2 = plane(corner_cols, corner_rows, i0, i1, i2, corner_z[i0], corner_z[i1], corner_z[i2])
+        w0, w1, w2 = _hat(corner_cols, corner_rows, i0, i1, i2, own_col[pair], own_row[pair])
         x, y = float(cells[pair] % ncols), float(cells[pair] // ncols)
-        error = s0 * x + s1 * y + s2 - z[cells[pair]]
+        error = s0 * x + s1 * y + s2 - cell_z[pair]
         weight = w0 * x + w1 * y + w2
         constrained[star] = True
         if weight > min_weight:
@@ -168,19 +191,24 @@ def worst_cell_intervals(
 
 
 @jit
-def star_intervals(z, valid, ncols, cols, rows, vertex_z, corners, owner, own, n_owners, bound, min_weight):
+def star_intervals(z, valid, ncols, cols, rows, vertex_z, vertices, corners, owner, triangle, bound, min_weight):
     """:meth:`.fit.StarFit._moves` over every star at once.
 
-    ``corners`` (p x 3) are the constrained star triangles, ``owner`` (p,, sorted) the index of
-    the star each belongs to, ``own`` (p,) the star's vertex; ``valid`` of size 0 when every cell
-    is valid.  Returns ``lower, upper, middle`` per star and ``key, best`` per pair.
+    ``owner, triangle`` (p,, sorted by owner) are the constrained star triangles, as indices into
+    ``vertices`` and slots of ``corners`` (the triangles' vertex ids); ``valid`` of size 0 when
+    every cell is valid.  Returns ``lower, upper, middle`` per vertex and ``key, best`` per pair.
     """
-    lower = np.full(n_owners, -np.inf)
-    upper = np.full(n_owners, np.inf)
-    middle = np.zeros(n_owners)
+    lower = np.full(vertices.size, -np.inf)
+    upper = np.full(vertices.size, np.inf)
+    middle = np.zeros(vertices.size)
     key = np.full(owner.size, -1.0)
     best = np.zeros(owner.size, np.int64)
     all_valid = valid.size == 0
+    # Stars in the tile order of their vertices: each star's pairs stay together and in order.
+    order = tile_order(cols, rows, vertices[owner])
+    corner_cols, corner_rows, corner_z, own_col, own_row = _pairs(
+        cols, rows, vertex_z, corners, vertices, owner, triangle, order
+    )
     col, row, spans = np.empty(64, np.int64), np.empty(64, np.int64), np.empty((8, 3), np.int64)
     # The star's cells, with their error and weight, kept from the interval to the rescoring.
     cell, usable, error, weight = np.empty(256, np.int64), np.empty(256, np.bool_), np.empty(256), np.empty(256)
@@ -188,17 +216,17 @@ def star_intervals(z, valid, ncols, cols, rows, vertex_z, corners, owner, own, n
     start = 0
     while start < owner.size:
         stop = start
-        while stop < owner.size and owner[stop] == owner[start]:
+        while stop < owner.size and owner[order[stop]] == owner[order[start]]:
             stop += 1
-        star = owner[start]
+        star = owner[order[start]]
         # First the star's interval of moves, then each triangle's largest distance after the move.
-        n = 0
+        n, low, high = 0, -np.inf, np.inf
         first = grown(first, stop - start + 1)
         for pair in range(start, stop):
-            i0, i1, i2 = corners[pair, 0], corners[pair, 1], corners[pair, 2]
-            s0, s1, s2 = plane(cols, rows, i0, i1, i2, vertex_z[i0], vertex_z[i1], vertex_z[i2])
-            w0, w1, w2 = _hat(cols, rows, i0, i1, i2, own[pair])
-            count, col, row, spans = lattice_points(cols, rows, i0, i1, i2, col, row, spans)
+            i0, i1, i2 = 3 * pair, 3 * pair + 1, 3 * pair + 2
+            s0, s1, s2 = plane(corner_cols, corner_rows, i0, i1, i2, corner_z[i0], corner_z[i1], corner_z[i2])
+            w0, w1, w2 = _hat(corner_cols, corner_rows, i0, i1, i2, own_col[pair], own_row[pair])
+            count, col, row, spans = lattice_points(corner_cols, corner_rows, i0, i1, i2, col, row, spans)
             cell, usable = grown(cell, n + count), grown(usable, n + count)
             error, weight = grown(error, n + count), grown(weight, n + count)
             first[pair - start] = n
@@ -208,37 +236,19 @@ def star_intervals(z, valid, ncols, cols, rows, vertex_z, corners, owner, own, n
                 error[n] = s0 * col[j] + s1 * row[j] + s2 - z[cell[n]]
                 weight[n] = w0 * col[j] + w1 * row[j] + w2
                 if usable[n] and weight[n] > min_weight:
-                    lower[star] = max(lower[star], (-bound - error[n]) / weight[n])
-                    upper[star] = min(upper[star], (bound - error[n]) / weight[n])
+                    low = max(low, (-bound - error[n]) / weight[n])
+                    high = min(high, (bound - error[n]) / weight[n])
                 n += 1
         first[stop - start] = n
-        if math.isfinite(lower[star]) and lower[star] <= upper[star]:
-            middle[star] = 0.5 * (lower[star] + upper[star])
+        lower[star], upper[star] = low, high
+        if math.isfinite(low) and low <= high:
+            middle[star] = 0.5 * (low + high)
         for pair in range(start, stop):
             top, where = -np.inf, 0
             for j in range(first[pair - start], first[pair - start + 1]):
                 after = abs(error[j] + weight[j] * middle[star]) if usable[j] else -1.0
                 if after > top:
                     top, where = after, cell[j]
-            key[pair], best[pair] = top, where
+            key[order[pair]], best[order[pair]] = top, where
         start = stop
     return lower, upper, middle, key, best
-
-
-@jit
-def first_corners(corners, triangles, n_vertices):
-    """The corners of ``triangles`` in the order they first appear, each with the triangle it
-    first appears in (the vertices and starts that :meth:`.refine._Refiner.fit_elevations`
-    offers the fit)."""
-    seen = np.zeros(n_vertices, np.bool_)
-    vertex = np.empty(3 * triangles.size, np.int64)
-    start = np.empty(3 * triangles.size, np.int64)
-    n = 0
-    for t in triangles:
-        for c in range(3):
-            v = corners[t, c]
-            if not seen[v]:
-                seen[v] = True
-                vertex[n], start[n] = v, t
-                n += 1
-    return vertex[:n].copy(), start[:n].copy()

@@ -3,7 +3,9 @@
 The loops repeat the arithmetic of :mod:`.scan` and :func:`.refine._scan` operation for
 operation (the same planes, the same exact row crossings, cells in the same order, ties broken
 the same way), so they return the same floats as the numpy code; they only skip building the
-arrays of all (triangle, run, cell) triples.  Import this module only when
+arrays of all (triangle, run, cell) triples.  They visit the triangles tile by tile
+(:func:`tile_order`), from corners gathered beforehand (:func:`gathered_corners`): the loops are
+bound by waiting for memory, not by arithmetic.  Import this module only when
 :func:`..compiled.use_compiled` is true: importing it imports numba.
 """
 
@@ -12,6 +14,10 @@ import math
 import numpy as np
 
 from ..compiled import jit
+
+# The loops visit triangles and stars tile by tile of this many DEM rows and columns, so that
+# neighbours share the cached rows of the DEM and their corners.  No result depends on the order.
+TILE_CELLS = 64
 
 
 @jit
@@ -22,6 +28,56 @@ def grown(values, size):
     larger = np.empty(max(size, 2 * values.size), values.dtype)
     larger[: values.size] = values
     return larger
+
+
+@jit
+def tile_order(cols, rows, vertices):
+    """Indices that visit items tile by tile of :data:`TILE_CELLS` x :data:`TILE_CELLS` cells,
+    by the tile of each item's vertex in ``vertices``, tiles row by row, items in their order
+    within a tile (a stable counting sort)."""
+    m = vertices.size
+    tile_row, tile_col = np.empty(m, np.int64), np.empty(m, np.int64)
+    for k in range(m):
+        tile_row[k], tile_col[k] = rows[vertices[k]] // TILE_CELLS, cols[vertices[k]] // TILE_CELLS
+    tile_cols = tile_col.max() + 1 if m else 1
+    start = np.zeros(tile_cols * (tile_row.max() + 1 if m else 1) + 1, np.int64)
+    for k in range(m):
+        start[tile_row[k] * tile_cols + tile_col[k] + 1] += 1
+    for k in range(1, start.size):
+        start[k] += start[k - 1]
+    order = np.empty(m, np.int64)
+    for k in range(m):
+        tile = tile_row[k] * tile_cols + tile_col[k]
+        order[start[tile]] = k
+        start[tile] += 1
+    return order
+
+
+@jit
+def gathered_corners(cols, rows, heights, corners, triangles):
+    """The ``cols, rows, heights`` of the corners of ``triangles`` (rows of ``corners``, the
+    m x 3 vertex ids), each triangle with corners of its own: triangle ``triangles[j]`` has
+    corners ``3j, 3j + 1, 3j + 2``.
+
+    The long loops that follow then read in order: a gather in a short loop overlaps its cache
+    misses, a long loop body does not (a full scan of a 4097² DEM's TIN ran twice as fast).
+    """
+    m = triangles.size
+    corner_cols, corner_rows, corner_heights = np.empty(3 * m, np.int64), np.empty(3 * m, np.int64), np.empty(3 * m)
+    for j in range(m):
+        for k in range(3):
+            v = corners[triangles[j], k]
+            corner_cols[3 * j + k], corner_rows[3 * j + k], corner_heights[3 * j + k] = cols[v], rows[v], heights[v]
+    return corner_cols, corner_rows, corner_heights
+
+
+@jit
+def unsorted(order, values):
+    """``values`` given in ``order`` (of :func:`in_tiles`) put back in the original order."""
+    out = np.empty_like(values)
+    for j in range(order.size):
+        out[order[j]] = values[j]
+    return out
 
 
 @jit
@@ -119,6 +175,7 @@ def scan_distances(z, valid, coverable, ncols, stride, grid_ncols, cols, rows, v
         The fields of :class:`.refine._Fit`; ``cell`` is a flat DEM id.
     """
     m = triangles.shape[0]
+    # Filled in tile order, returned in the triangles' order.
     key = np.full(m, -1.0)
     cell = np.zeros(m, np.int64)
     n_coverable = np.zeros(m, np.int64)
@@ -126,13 +183,15 @@ def scan_distances(z, valid, coverable, ncols, stride, grid_ncols, cols, rows, v
     all_valid, all_coverable = valid.size == 0, coverable.size == 0
     spans = np.empty((1, 3), np.int64)
     tiny_col, tiny_row = np.empty(4, np.int64), np.empty(4, np.int64)
+    order = tile_order(cols, rows, triangles[:, 0])
+    corner_cols, corner_rows, corner_z = gathered_corners(cols, rows, vertex_z, triangles, order)
     for t in range(m):
-        i0, i1, i2 = triangles[t, 0], triangles[t, 1], triangles[t, 2]
-        a, b, c = plane(cols, rows, i0, i1, i2, vertex_z[i0], vertex_z[i1], vertex_z[i2])
+        i0, i1, i2 = 3 * t, 3 * t + 1, 3 * t + 2
+        a, b, c = plane(corner_cols, corner_rows, i0, i1, i2, corner_z[i0], corner_z[i1], corner_z[i2])
         best, best_cell, covered, count = -np.inf, 0, 0, 0
-        if stride == 1 and abs(doubled_area(cols, rows, i0, i1, i2)) <= 2:
+        if stride == 1 and abs(doubled_area(corner_cols, corner_rows, i0, i1, i2)) <= 2:
             # :func:`.refine._scan_tiny`: the corners, then an edge midpoint (or the first corner).
-            count = tiny_cells(cols, rows, i0, i1, i2, tiny_col, tiny_row)
+            count = tiny_cells(corner_cols, corner_rows, i0, i1, i2, tiny_col, tiny_row)
             for p in range(4):
                 at = tiny_row[p] * ncols + tiny_col[p]
                 distance = abs(a * tiny_col[p] + b * tiny_row[p] + c - z[at])
@@ -143,17 +202,19 @@ def scan_distances(z, valid, coverable, ncols, stride, grid_ncols, cols, rows, v
                 if p < count and (all_coverable or coverable[at]):
                     covered += 1
         else:
-            n, spans = triangle_spans(cols, rows, i0, i1, i2, stride, spans)
+            n, spans = triangle_spans(corner_cols, corner_rows, i0, i1, i2, stride, spans)
             for s in range(n):
                 row, lo, hi = spans[s, 0], spans[s, 1], spans[s, 2]
-                if stride != 1:
+                # Integer division costs tens of cycles: none on the full lattice.
+                if stride == 1:
+                    first, length = row * ncols + lo, hi - lo + 1
+                else:
                     lo, hi = -((-lo) // stride) * stride, hi // stride * stride
                     if hi < lo:
                         continue
+                    first, length = (row // stride) * ncols + lo // stride, (hi - lo) // stride + 1
                 base = b * row + c + a * lo
                 slope = a * stride
-                first = (row // stride) * ncols + lo // stride
-                length = (hi - lo) // stride + 1
                 for k in range(length):
                     at = first + k
                     distance = abs(base + slope * k - z[at])
@@ -166,7 +227,7 @@ def scan_distances(z, valid, coverable, ncols, stride, grid_ncols, cols, rows, v
                 count += length
         if count:
             key[t], cell[t], n_coverable[t], n_cells[t] = best, best_cell, covered, count
-    return key, cell, n_coverable, n_cells
+    return unsorted(order, key), unsorted(order, cell), unsorted(order, n_coverable), unsorted(order, n_cells)
 
 
 @jit

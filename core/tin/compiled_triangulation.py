@@ -17,7 +17,8 @@ from .compiled_scan import grown
 
 
 @jit
-def _orientation(cols, rows, a, b, px, py):
+def orientation(cols, rows, a, b, px, py):
+    """:func:`.triangulation.orientation` of vertices ``a, b`` (ids) and the point ``px, py``."""
     return (cols[b] - cols[a]) * (py - rows[a]) - (rows[b] - rows[a]) * (px - cols[a])
 
 
@@ -37,7 +38,7 @@ def _in_circle(cols, rows, a, b, c, d):
 
 
 @jit
-def _slot_towards(neighbours, triangle, other):
+def slot_towards(neighbours, triangle, other):
     """:func:`.triangulation._slot_of`: the edge of ``triangle`` facing ``other`` (2 when none)."""
     if neighbours[triangle, 0] == other:
         return 0
@@ -56,7 +57,7 @@ def _put(rows, t, first, second, third):
 def _point_back(neighbours, outside, old, new):
     """Make triangle ``outside`` (if any) face ``new`` where it faced ``old``."""
     if outside >= 0:
-        neighbours[outside, _slot_towards(neighbours, outside, old)] = new
+        neighbours[outside, slot_towards(neighbours, outside, old)] = new
 
 
 @jit
@@ -95,7 +96,7 @@ def _legalize(cols, rows, vertices, neighbours, flagged_t, flagged_s, n_flagged,
             u = neighbours[t, i]
             if u < 0:
                 continue
-            j = _slot_towards(neighbours, u, t)
+            j = slot_towards(neighbours, u, t)
             a, b, c = vertices[t, i], vertices[t, (i + 1) % 3], vertices[t, (i + 2) % 3]
             if _in_circle(cols, rows, a, b, c, vertices[u, (j + 2) % 3]) > 0:
                 t_pass[n], i_pass[n], u_pass[n], j_pass[n] = t, i, u, j
@@ -153,7 +154,7 @@ def insert_points(cols, rows, vertices, neighbours, n_vertices, n_triangles, tri
         t = triangles[p]
         for i in range(3):
             a, b = vertices[t, i], vertices[t, (i + 1) % 3]
-            if _orientation(cols, rows, a, b, point_cols[p], point_rows[p]) == 0:
+            if orientation(cols, rows, a, b, point_cols[p], point_rows[p]) == 0:
                 edge[p] = i
         if edge[p] >= 0:
             across[p] = neighbours[t, edge[p]]
@@ -222,7 +223,7 @@ def insert_points(cols, rows, vertices, neighbours, n_vertices, n_triangles, tri
             changed[pb] = True
             u = across[p]
             if u >= 0:
-                s = _slot_towards(neighbours, u, t)
+                s = slot_towards(neighbours, u, t)
                 d = vertices[u, (s + 2) % 3]
                 across_ad, across_db = neighbours[u, (s + 1) % 3], neighbours[u, (s + 2) % 3]
                 pa = across_second + r_paired

@@ -108,22 +108,29 @@ def evaluate_tin(z, valid, vertex_cols, vertex_rows, vertex_z, triangles, is_can
 
         valid_flags = flags(None if nodata is None else valid, ndim=2)
 
+    # Triangles by tiles of the grid share its cached rows (twice as fast on large DEMs); the
+    # results do not depend on the order.
+    order = _by_tile(x, y, triangles, z.shape[1])
     for group in range(0, len(triangles), MAX_TRIANGLES_PER_BATCH):
-        corners = triangles[group : group + MAX_TRIANGLES_PER_BATCH]
+        part = order[group : group + MAX_TRIANGLES_PER_BATCH]
+        corners = triangles[part]
         if compiled:
             if is_cancelled is not None and is_cancelled():
                 raise Cancelled()
-            part = slice(group, group + len(corners))
+            # Each triangle with corners of its own: the loop then reads them in order.
+            measured = np.zeros(len(part)), np.zeros(len(part), dtype=np.int64), np.zeros(len(part), dtype=np.int64)
             measure_triangles(
-                z, valid_flags, x, y, h, corners, EDGE_SLACK, triangle_max[part], triangle_count[part],
-                triangle_nodata[part], in_triangle.reshape(z.shape), nodata_hit.reshape(z.shape),
+                z, valid_flags, x[corners].ravel(), y[corners].ravel(), h[corners].ravel(),
+                np.arange(corners.size).reshape(-1, 3), EDGE_SLACK, *measured, in_triangle.reshape(z.shape),
+                nodata_hit.reshape(z.shape),
             )
+            triangle_max[part], triangle_count[part], triangle_nodata[part] = measured
             continue
         crossings = _row_crossings(x[corners], y[corners], h[corners], z.shape)
         for hit, error, count, n_cells, cell, ok in _measured_rows(
             z_flat, nodata, z.shape[1], crossings, is_cancelled
         ):
-            hit += group
+            hit = part[hit]
             triangle_max[hit] = np.maximum(triangle_max[hit], error)
             triangle_count[hit] += count
             triangle_nodata[hit] += n_cells - count
@@ -172,6 +179,13 @@ def tin_at_cells(vertex_cols, vertex_rows, vertex_z, triangles, shape, is_cancel
         crossings = _row_crossings(x[corners], y[corners], h[corners], shape)
         for run_triangle, n, cell, surface in _cells_in_rows(crossings, shape[1], is_cancelled):
             yield np.repeat(run_triangle + group, n), cell, surface
+
+
+def _by_tile(x, y, triangles, ncols, tile=64):
+    """The order of ``triangles`` by the ``tile`` x ``tile`` cells tile of their first corner,
+    tiles row by row, stable."""
+    first = triangles[:, 0]
+    return np.argsort(np.floor(y[first] / tile) * (ncols // tile + 1) + np.floor(x[first] / tile), kind="stable")
 
 
 def _vertex_arrays(vertex_cols, vertex_rows, vertex_z, triangles):

@@ -242,15 +242,15 @@ class StarFit:
         if triangle.size == 0:
             return (lower, upper, middle), key, best
         cols, rows = triangulation.cols, triangulation.rows
-        corners = triangulation.vertices[triangle]
         if use_compiled():
             from .compiled_fit import star_intervals
 
             lower, upper, middle, key, best = star_intervals(
-                self.z, flags(self.valid), self.ncols, cols, rows, vertex_z, corners, owner, vertices[owner],
-                len(vertices), self.bound, MIN_WEIGHT,
+                self.z, flags(self.valid), self.ncols, cols, rows, vertex_z, vertices, triangulation.vertices, owner,
+                triangle, self.bound, MIN_WEIGHT,
             )
             return (lower, upper, middle), key, best
+        corners = triangulation.vertices[triangle]
         surface = planes(cols, rows, vertex_z[corners], corners)
         hat = planes(cols, rows, (corners == vertices[owner][:, None]).astype(np.float64), corners)
         # Cells per star, about: half the doubled areas, and the corners.

@@ -302,7 +302,7 @@ def _first_corners(triangulation, triangles):
     """The corners of ``triangles`` (slots) in the order they first appear, each with the
     triangle it first appears in."""
     if use_compiled():
-        from .compiled_fit import first_corners
+        from .compiled_refine import first_corners
 
         return first_corners(triangulation.vertices, triangles, len(triangulation.cols))
     vertex, first = np.unique(triangulation.vertices[triangles].ravel(), return_index=True)
@@ -646,6 +646,16 @@ class _Refiner:
         stored): their vertices may fit again, they and their neighbours may flip again, and
         the open list is brought up to date."""
         tri = self.triangulation
+        if use_compiled():
+            from .compiled_refine import mark_touched, still_open
+
+            mark_touched(changed, tri.vertices, tri.neighbours, self.unfit, self.unflippable)
+            self.unfit[: len(self.fixed)] |= self.fixed
+            self.open = still_open(
+                self.open, changed, self.fit.key, self.fit.n_coverable, self.fit.n_cells, self.void_fit.key,
+                self.threshold,
+            )
+            return
         self.unfit[tri.vertices[changed].ravel()] = False
         self.unfit[: len(self.fixed)] |= self.fixed
         # A flip depends on the triangle and the one across: a change to either may allow it.
@@ -686,6 +696,10 @@ class _Refiner:
         """Which triangles a fit must keep within ε: scanned in full, free of uncoverable cells
         and within reach."""
         fit = self.fit
+        if use_compiled():
+            from .compiled_refine import settled
+
+            return settled(triangles, self.exact, fit.key, fit.n_coverable, fit.n_cells, self.reach)
         return (
             self.exact[triangles] & (fit.n_coverable[triangles] == fit.n_cells[triangles])
             & (fit.key[triangles] <= self.reach)
@@ -693,6 +707,10 @@ class _Refiner:
 
     def _worst_cells(self, triangles):
         """The cell of each triangle's largest distance to a valid sample, -1 where it has none."""
+        if use_compiled():
+            from .compiled_refine import worst_cells
+
+            return worst_cells(triangles, self.fit.key, self.fit.cell)
         return np.where(self.fit.key[triangles] >= 0, self.fit.cell[triangles], -1)
 
     def fit_elevations(self, fitter):
@@ -733,26 +751,7 @@ class _Refiner:
             return
         # Tried now; refit clears the mark of the triangles it touches, the flipped ones included.
         self.unflippable[near] = True
-        triangles, slots = np.repeat(near, 3), np.tile(np.arange(3), near.size)
-        across = tri.neighbours[triangles, slots]
-        usable = across >= 0
-        usable[usable] = self.exact[across[usable]] & (self.fit.n_coverable == self.fit.n_cells)[across[usable]]
-        triangles, slots = triangles[usable], slots[usable]
-        convex = tri.convex_flips(triangles, slots)
-        triangles, slots = triangles[convex], slots[convex]
-        if triangles.size == 0:
-            return
-        across = tri.neighbours[triangles, slots]
-        a = tri.vertices[triangles, slots]
-        b = tri.vertices[triangles, (slots + 1) % 3]
-        c = tri.vertices[triangles, (slots + 2) % 3]
-        d = tri.vertices[across, (np.argmax(tri.neighbours[across] == triangles[:, None], axis=1) + 2) % 3]
-        # The worst cells of both triangles must be within ε after the flip: a test at two cells
-        # that rejects most candidates (measured: 94 %) before their quadrilaterals are scanned.
-        promising = self._within_after_flip(a, b, c, d, self.fit.cell[triangles])
-        promising &= (self.fit.key[across] < 0) | self._within_after_flip(a, b, c, d, self.fit.cell[across])
-        triangles, slots, across = triangles[promising], slots[promising], across[promising]
-        a, b, c, d = a[promising], b[promising], c[promising], d[promising]
+        triangles, slots, across, a, b, c, d = self._flip_candidates(near)
         if triangles.size == 0:
             return
         fit = self._scan_corners(np.concatenate([np.column_stack([a, d, c]), np.column_stack([d, b, c])]))
@@ -775,6 +774,38 @@ class _Refiner:
         self.fit.put(flipped, fit.take(np.concatenate([chosen, chosen + k])))
         self.exact[flipped] = True
         self.touched(flipped)
+
+    def _flip_candidates(self, near):
+        """The edges of the triangles ``near`` worth a full test of a flip, in order: inner, the
+        triangle across scanned in full and free of uncoverable cells, the diagonal of a strictly
+        convex quadrilateral, and within ε after the flip at the worst cells of both triangles
+        (a test at two cells that rejects most candidates, measured: 94 %, before their
+        quadrilaterals are scanned).  Returns ``triangles, slots, across`` and the corners
+        ``a, b, c, d`` of each: the edge ``a -> b`` of ``(a, b, c)`` becomes ``c - d``."""
+        tri = self.triangulation
+        fit = self.fit
+        if use_compiled() and not tri.pins_edges:
+            from .compiled_refine import flip_candidates
+
+            return flip_candidates(
+                tri.vertices, tri.neighbours, tri.cols, tri.rows, self.vertex_z, self.z.ravel(), self.ncols, self.exact,
+                fit.key, fit.cell, fit.n_coverable, fit.n_cells, near, self.threshold,
+            )
+        triangles, slots = np.repeat(near, 3), np.tile(np.arange(3), near.size)
+        across = tri.neighbours[triangles, slots]
+        usable = across >= 0
+        usable[usable] = self.exact[across[usable]] & (fit.n_coverable == fit.n_cells)[across[usable]]
+        triangles, slots = triangles[usable], slots[usable]
+        convex = tri.convex_flips(triangles, slots)
+        triangles, slots = triangles[convex], slots[convex]
+        across = tri.neighbours[triangles, slots]
+        a = tri.vertices[triangles, slots]
+        b = tri.vertices[triangles, (slots + 1) % 3]
+        c = tri.vertices[triangles, (slots + 2) % 3]
+        d = tri.vertices[across, (np.argmax(tri.neighbours[across] == triangles[:, None], axis=1) + 2) % 3]
+        promising = self._within_after_flip(a, b, c, d, fit.cell[triangles])
+        promising &= (fit.key[across] < 0) | self._within_after_flip(a, b, c, d, fit.cell[across])
+        return triangles[promising], slots[promising], across[promising], a[promising], b[promising], c[promising], d[promising]
 
     def _within_after_flip(self, a, b, c, d, cells):
         """Whether the surface after flipping edge ``a -> b`` of ``(a, b, c)`` to ``c - d`` is

@@ -198,6 +198,12 @@ class LatticeTriangulation:
         return np.ones(len(a), dtype=bool)
 
     @property
+    def pins_edges(self):
+        """Whether a subclass pins edges (overrides :meth:`_flippable`): the compiled loops
+        know no pinned edges."""
+        return type(self)._flippable is not LatticeTriangulation._flippable
+
+    @property
     def cols(self):
         return self._cols[: self._n_vertices]
 
@@ -307,8 +313,8 @@ class LatticeTriangulation:
         triangles = np.asarray(triangles, dtype=np.int64)
         cols = np.asarray(cols, dtype=np.int64)
         rows = np.asarray(rows, dtype=np.int64)
-        # The compiled loop knows int64 in-circle tests and no pinned edges (see _flippable).
-        if use_compiled() and self._small and type(self)._flippable is LatticeTriangulation._flippable:
+        # The compiled loop knows int64 in-circle tests only.
+        if use_compiled() and self._small and not self.pins_edges:
             from .compiled_triangulation import insert_points
 
             self._reserve(self._n_vertices + len(triangles), self._n_triangles + 3 * len(triangles))

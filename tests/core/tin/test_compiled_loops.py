@@ -1,8 +1,9 @@
 """The compiled loops (numba) give the numpy code's results bit for bit.
 
-Every test runs the same computation twice, with :data:`core.compiled.enabled` off and on, and
-compares the results exactly: the refinement's scans and star fit through whole TINs (every
-method and nodata mode), the independent check on TINs with vertices anywhere.
+Most tests run the same computation twice, with :data:`core.compiled.enabled` off and on, and
+compare the results exactly: the refinement's scans, star fit, flips and bookkeeping through
+whole TINs (every method and nodata mode), the independent check on TINs with vertices anywhere.
+The open list and the tile order are checked against their numpy definitions, ties included.
 """
 
 import dataclasses
@@ -92,3 +93,38 @@ def test_the_numpy_code_runs_without_numba(tmp_path):
     )
     environment = dict(os.environ, DEM_SIMPLIFIER_COMPILED="0", PYTHONPATH=os.pathsep.join(sys.path))
     subprocess.run([sys.executable, "-c", script], check=True, env=environment, cwd=tmp_path)
+
+
+@pytest.mark.parametrize("seed", range(4))
+def test_the_open_list_is_the_numpy_union(seed):
+    """The compiled open list keeps what the numpy union and masks keep, ties at ε included."""
+    from dem_simplifier.core.tin.compiled_refine import still_open
+
+    rng = np.random.default_rng(seed)
+    slots = 500
+    key = rng.choice([-1.0, 0.5, 1.0, 2.0], size=slots)  # 1.0 is ε: not farther
+    n_cells = rng.integers(1, 4, size=slots)
+    n_coverable = np.minimum(n_cells, rng.integers(0, 4, size=slots))
+    void_key = rng.choice([-1.0, 0.0, 0.3], size=slots)
+    open_slots = np.unique(rng.integers(0, slots, size=120))
+    changed = rng.integers(0, slots, size=80)  # with repeats, unsorted
+    candidates = np.union1d(open_slots, changed)
+    far = (n_coverable == n_cells)[candidates] & (key[candidates] > 1.0)
+    over_void = (n_coverable < n_cells)[candidates] & (void_key[candidates] >= 0)
+    expected = candidates[far | over_void]
+    actual = still_open(open_slots, changed, key, n_coverable, n_cells, void_key, 1.0)
+    assert np.array_equal(actual, expected)
+
+
+def test_tiles_are_visited_row_by_row_in_order():
+    from dem_simplifier.core.tin.compiled_scan import TILE_CELLS, tile_order
+
+    rng = np.random.default_rng(0)
+    cols, rows = rng.integers(0, 5 * TILE_CELLS, size=300), rng.integers(0, 3 * TILE_CELLS, size=300)
+    vertices = rng.integers(0, 300, size=1000)
+    order = tile_order(cols, rows, vertices)
+    assert np.array_equal(np.sort(order), np.arange(1000))
+    tile = (rows[vertices] // TILE_CELLS * 5 + cols[vertices] // TILE_CELLS)[order]
+    assert np.all(np.diff(tile) >= 0)
+    same_tile = np.diff(tile) == 0
+    assert np.all(np.diff(order)[same_tile] > 0)

@@ -98,7 +98,9 @@ def _within_after_flip(cols, rows, heights, a, b, c, d, cell, cell_z, ncols, thr
 
 
 @jit
-def flip_candidates(corners, neighbours, cols, rows, vertex_z, z, ncols, exact, key, cell, n_coverable, n_cells, near, threshold):
+def flip_candidates(
+    corners, neighbours, cols, rows, vertex_z, z, ncols, exact, key, cell, n_coverable, n_cells, near, threshold
+):
     """:meth:`.refine._Refiner._flip_candidates`: the edges of the triangles ``near`` (in order,
     slots 0-2) that may flip, as rows ``triangle, slot, across, a, b, c, d``.
 
@@ -113,7 +115,8 @@ def flip_candidates(corners, neighbours, cols, rows, vertex_z, z, ncols, exact, 
             u = neighbours[t, slot]
             if u >= 0 and exact[u] and n_coverable[u] == n_cells[u]:
                 found[0, n], found[1, n], found[2, n] = t, slot, u
-                found[3, n], found[4, n], found[5, n] = corners[t, slot], corners[t, (slot + 1) % 3], corners[t, (slot + 2) % 3]
+                found[3, n], found[4, n] = corners[t, slot], corners[t, (slot + 1) % 3]
+                found[5, n] = corners[t, (slot + 2) % 3]
                 found[6, n] = corners[u, (slot_towards(neighbours, u, t) + 2) % 3]
                 n += 1
     # Corners a, b, c, d of edge k are 4k ... 4k + 3.
@@ -131,15 +134,20 @@ def flip_candidates(corners, neighbours, cols, rows, vertex_z, z, ncols, exact, 
     kept = 0
     for k in range(n):
         a, b, c, d = 4 * k, 4 * k + 1, 4 * k + 2, 4 * k + 3
-        cc, rc = corner_cols[c], corner_rows[c]
-        if orientation(corner_cols, corner_rows, a, d, cc, rc) <= 0 or orientation(corner_cols, corner_rows, d, b, cc, rc) <= 0:
-            continue
-        if not _within_after_flip(corner_cols, corner_rows, corner_z, a, b, c, d, own_cell[k], own_z[k], ncols, threshold):
-            continue
-        if other_key[k] >= 0 and not _within_after_flip(
-            corner_cols, corner_rows, corner_z, a, b, c, d, other_cell[k], other_z[k], ncols, threshold
+        convex = (
+            orientation(corner_cols, corner_rows, a, d, corner_cols[c], corner_rows[c]) > 0
+            and orientation(corner_cols, corner_rows, d, b, corner_cols[c], corner_rows[c]) > 0
+        )
+        if (
+            convex
+            and _within_after_flip(corner_cols, corner_rows, corner_z, a, b, c, d, own_cell[k], own_z[k], ncols, threshold)
+            and (
+                other_key[k] < 0
+                or _within_after_flip(
+                    corner_cols, corner_rows, corner_z, a, b, c, d, other_cell[k], other_z[k], ncols, threshold
+                )
+            )
         ):
-            continue
-        found[:, kept] = found[:, k]
-        kept += 1
+            found[:, kept] = found[:, k]
+            kept += 1
     return found[:, :kept].copy()

@@ -118,7 +118,7 @@ def evaluate_tin(z, valid, vertex_cols, vertex_rows, vertex_z, triangles, is_can
             if is_cancelled is not None and is_cancelled():
                 raise Cancelled()
             # Each triangle with corners of its own: the loop then reads them in order.
-            measured = np.zeros(len(part)), np.zeros(len(part), dtype=np.int64), np.zeros(len(part), dtype=np.int64)
+            measured = (np.zeros(len(part)),) + tuple(np.zeros(len(part), dtype=np.int64) for _ in range(2))
             measure_triangles(
                 z, valid_flags, x[corners].ravel(), y[corners].ravel(), h[corners].ravel(),
                 np.arange(corners.size).reshape(-1, 3), EDGE_SLACK, *measured, in_triangle.reshape(z.shape),

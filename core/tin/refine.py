@@ -805,7 +805,7 @@ class _Refiner:
         d = tri.vertices[across, (np.argmax(tri.neighbours[across] == triangles[:, None], axis=1) + 2) % 3]
         promising = self._within_after_flip(a, b, c, d, fit.cell[triangles])
         promising &= (fit.key[across] < 0) | self._within_after_flip(a, b, c, d, fit.cell[across])
-        return triangles[promising], slots[promising], across[promising], a[promising], b[promising], c[promising], d[promising]
+        return tuple(values[promising] for values in (triangles, slots, across, a, b, c, d))
 
     def _within_after_flip(self, a, b, c, d, cells):
         """Whether the surface after flipping edge ``a -> b`` of ``(a, b, c)`` to ``c - d`` is

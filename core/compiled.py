@@ -20,7 +20,7 @@ from .install import install_hint
 
 NUMBA_AVAILABLE = importlib.util.find_spec("numba") is not None
 SPEED_HINT = (
-    "numba is not installed, so the ε-TIN runs on numpy alone, 1.5-3 times slower on large DEMs; "
+    "numba is not installed, so the ε-TIN runs on numpy alone, 2-3 times slower on large DEMs; "
     "for the speed, " + install_hint("numba")
 )
 # Read at every call: tests and benchmarks switch it.

@@ -97,7 +97,7 @@ class SimplifyDemAlgorithm(DemAlgorithm):
             "vertices; Greedy keeps every vertex at its cell's value and the triangulation "
             "Delaunay, as greedy insertion tools such as pydelatin do; Smallest runs Optimized, "
             "fitting large triangles too before it splits them, then removes every vertex whose "
-            "hole, re-triangulated, keeps ε (3-44 % fewer vertices, in about twice the time, up to 4.5 times); "
+            "hole, re-triangulated, keeps ε (3-44 % fewer vertices, in about twice the time, up to 4 times); "
             "Partition finds the planar patches of the DEM (roofs, terraces, fields, engineered "
             "ground) and outlines each by a few corners on its plane, the rest refined as "
             "Optimized does, in one triangulation without cracks (the partition method of Agarwal & Suri at DEM scale: ε is guaranteed, "
@@ -157,7 +157,7 @@ class SimplifyDemAlgorithm(DemAlgorithm):
             "chosen ones (a count, an area in squared map units, metres on a geographic CRS, or a slope "
             "in degrees).\n\n"
             "Speed: with the Python package numba installed in QGIS's Python, the refinement and the "
-            "check run as compiled loops, 1.5-3 times faster on large DEMs, with the same result; "
+            "check run as compiled loops, 2-3 times faster on large DEMs, with the same result; "
             "without it the log says how to install it."
         )
 

@@ -73,7 +73,7 @@ def gathered_corners(cols, rows, heights, corners, triangles):
 
 @jit
 def unsorted(order, values):
-    """``values`` given in ``order`` (of :func:`in_tiles`) put back in the original order."""
+    """``values`` given in ``order`` (of :func:`tile_order`) put back in the original order."""
     out = np.empty_like(values)
     for j in range(order.size):
         out[order[j]] = values[j]

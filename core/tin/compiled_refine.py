@@ -6,7 +6,7 @@ Import this module only when :func:`..compiled.use_compiled` is true: importing 
 import numpy as np
 
 from ..compiled import jit
-from .compiled_scan import plane
+from .compiled_scan import gathered_corners, plane
 from .compiled_triangulation import orientation, slot_towards
 
 
@@ -120,11 +120,8 @@ def flip_candidates(
                 found[6, n] = corners[u, (slot_towards(neighbours, u, t) + 2) % 3]
                 n += 1
     # Corners a, b, c, d of edge k are 4k ... 4k + 3.
-    corner_cols, corner_rows, corner_z = np.empty(4 * n, np.int64), np.empty(4 * n, np.int64), np.empty(4 * n)
-    for k in range(n):
-        for j in range(4):
-            v = found[3 + j, k]
-            corner_cols[4 * k + j], corner_rows[4 * k + j], corner_z[4 * k + j] = cols[v], rows[v], vertex_z[v]
+    quadrilaterals = np.ascontiguousarray(found[3:, :n].T)
+    corner_cols, corner_rows, corner_z = gathered_corners(cols, rows, vertex_z, quadrilaterals, np.arange(n))
     own_cell, other_cell, other_key = np.empty(n, np.int64), np.empty(n, np.int64), np.empty(n)
     for k in range(n):
         own_cell[k], other_cell[k], other_key[k] = cell[found[0, k]], cell[found[2, k]], key[found[2, k]]

@@ -55,19 +55,20 @@ def tile_order(cols, rows, vertices):
 
 @jit
 def gathered_corners(cols, rows, heights, corners, triangles):
-    """The ``cols, rows, heights`` of the corners of ``triangles`` (rows of ``corners``, the
-    m x 3 vertex ids), each triangle with corners of its own: triangle ``triangles[j]`` has
-    corners ``3j, 3j + 1, 3j + 2``.
+    """The ``cols, rows, heights`` of the corners of ``triangles`` (rows of ``corners``, vertex
+    ids, w per row), each with corners of its own: row ``triangles[j]`` has corners
+    ``w j, ..., w j + w - 1``.
 
     The long loops that follow then read in order: a gather in a short loop overlaps its cache
     misses, a long loop body does not (a full scan of a 4097² DEM's TIN ran twice as fast).
     """
-    m = triangles.size
-    corner_cols, corner_rows, corner_heights = np.empty(3 * m, np.int64), np.empty(3 * m, np.int64), np.empty(3 * m)
+    m, width = triangles.size, corners.shape[1]
+    corner_cols, corner_rows = np.empty(width * m, np.int64), np.empty(width * m, np.int64)
+    corner_heights = np.empty(width * m)
     for j in range(m):
-        for k in range(3):
-            v = corners[triangles[j], k]
-            corner_cols[3 * j + k], corner_rows[3 * j + k], corner_heights[3 * j + k] = cols[v], rows[v], heights[v]
+        for k in range(width):
+            v, at = corners[triangles[j], k], width * j + k
+            corner_cols[at], corner_rows[at], corner_heights[at] = cols[v], rows[v], heights[v]
     return corner_cols, corner_rows, corner_heights
 
 

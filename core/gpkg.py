@@ -11,16 +11,26 @@ packing (Leutenegger, Lopez & Edgington, "STR: a simple and efficient algorithm 
 packing", ICDE 1997), its nodes written straight into the R-tree's shadow tables in SQLite's
 node format.  The geometry blobs follow the GeoPackage encoding (OGC 12-128r18, section 2.1.3):
 the ``GP`` header with the SRS id and the x, y envelope, then ISO WKB.
+
+Nothing is lost on the way (:mod:`.outputs`): a new file is written beside its destination and
+moved into place once complete; a layer added to an existing file is written under a temporary
+name and swapped for the old one in a single transaction.  Every SQL identifier is quoted, so a
+layer may be called anything GDAL accepts.
 """
 
 import os
+import re
+import secrets
 import sqlite3
+from contextlib import closing, contextmanager
 from itertools import chain
 from pathlib import Path
 
 import numpy as np
 
-from .errors import Cancelled
+from .errors import Cancelled, OutputError
+from .outputs import OutputSet
+from .sampling import gdal_call
 
 # Rows inserted between progress reports and cancel polls.
 ROWS_PER_BATCH = 1 << 15
@@ -31,6 +41,11 @@ _PARAMETERS_PER_INSERT = 999
 _FLAGS = 0b0000_0011
 # ISO WKB geometry types and their OGR names.
 _POINT_Z, _POLYGON_Z = 1001, 1003
+# The characters GDAL's GeoPackage driver refuses at the start of a layer name.
+_SPECIAL_LEADING = "`~!@#$%^&*()+-={}|[]\\:\";'<>?,./"
+# A layer added to an existing file is written as "<layer>__staged_<8 hex digits>" until swapped in.
+_STAGED_LAYER = "__staged_"
+_STALE_LAYER = re.compile(rf"{_STAGED_LAYER}[0-9a-f]{{8}}$")
 
 
 def _blobs(srs_id, wkb_prefix, coordinates, xs, ys):
@@ -66,7 +81,8 @@ def point_z_blobs(srs_id, xyz):
     return _blobs(srs_id, b"\x01" + _POINT_Z.to_bytes(4, "little"), xyz, xyz[:, :1], xyz[:, 1:2])
 
 
-def write_layer(path, layer, srs_wkt, geometry, columns, geometries, replace_file, progress=None, is_cancelled=None):
+def write_layer(path, layer, srs_wkt, geometry, columns, geometries, replace_file, progress=None, is_cancelled=None,
+                outputs=None):
     """Write a layer of a GeoPackage in one transaction.
 
     Parameters
@@ -88,17 +104,25 @@ def write_layer(path, layer, srs_wkt, geometry, columns, geometries, replace_fil
     progress : callable(float), optional
         Receives percentages of rows written.
     is_cancelled : callable() -> bool, optional
-        Polled between batches; True rolls the transaction back and raises
-        :class:`~.errors.Cancelled` (the empty layer is left for the caller to remove).
+        Polled between batches; True raises :class:`~.errors.Cancelled`, and ``path`` is left as
+        it was.
+    outputs : OutputSet, optional
+        The run's outputs (:class:`..outputs.OutputSet`): the layer replaces what ``path`` held when
+        they commit; by default, when it is written.
 
     Returns
     -------
     str
         The layer's id as GDAL and QGIS read it: ``path|layername=layer``.
+
+    Raises
+    ------
+    OutputError
+        When the file cannot be written (see :class:`LayerWriter`); ``path`` is left as it was.
     """
     count = len(columns[0][1]) if columns else 0
     fields = [(name, values.dtype) for name, values in columns]
-    with LayerWriter(path, layer, srs_wkt, geometry, fields, replace_file) as writer:
+    with LayerWriter(path, layer, srs_wkt, geometry, fields, replace_file, outputs) as writer:
         for start in range(0, count, ROWS_PER_BATCH):
             if is_cancelled is not None and is_cancelled():
                 raise Cancelled()
@@ -112,18 +136,50 @@ def write_layer(path, layer, srs_wkt, geometry, columns, geometries, replace_fil
     return writer.layer_id
 
 
+def layer_name(name):
+    """A layer name that GDAL's GeoPackage driver accepts, made from ``name`` (a file's name):
+    leading special characters and spaces removed, and ``layer_`` put before a name that starts
+    with the reserved prefix ``gpkg``; what is left is kept as it is (SQL identifiers are quoted)."""
+    name = name.lstrip(_SPECIAL_LEADING + " \t")
+    if name.lower().startswith("gpkg"):
+        name = f"layer_{name}"
+    return name or "layer"
+
+
+def check_layer_name(name):
+    """Raise :class:`~.errors.OutputError` for a layer name GDAL's GeoPackage driver refuses."""
+    if not name or name[0] in _SPECIAL_LEADING or name.lower().startswith("gpkg"):
+        raise OutputError(
+            f"{name!r} cannot name a GeoPackage layer: it must not be empty, start with one of "
+            f"{_SPECIAL_LEADING} or with the reserved prefix 'gpkg'; choose another, e.g. {layer_name(name)!r}"
+        )
+
+
 class LayerWriter:
     """A GeoPackage layer written batch by batch, in one transaction: rows are appended as they
     come (a tiled run streams them tile by tile) and the spatial index, feature count and extent
-    are made when the block that holds the writer ends; if it raises, the transaction is rolled
-    back and the empty layer is left for the caller to remove.
+    are made when the block that holds the writer ends.
+
+    Nothing at ``path`` changes before the layer is complete: a new file is written beside it
+    (:meth:`..outputs.OutputSet.stage`) and moved into place; a layer added to an existing file
+    is written under a temporary name, committed, and swapped for the old layer of its name in
+    one transaction.  Both happen when the block ends, or with the other outputs of the run when
+    ``outputs`` is given.  If the block raises, the temporary is removed and ``path`` is left
+    untouched.
 
     Parameters
     ----------
-    path, layer, srs_wkt, geometry, replace_file
+    path, layer, srs_wkt, geometry, replace_file, outputs
         As for :func:`write_layer`.
     fields : list of (name, dtype)
         Attribute fields in order: integer dtypes become INTEGER fields, floating-point ones REAL.
+
+    Raises
+    ------
+    OutputError
+        For a layer name the GeoPackage driver refuses, a file that cannot be written (missing or
+        read-only folder, another run writing it, a full disk), or an existing file that is not a
+        GeoPackage.
 
     Notes
     -----
@@ -131,59 +187,62 @@ class LayerWriter:
     R-tree's bulk load needs at the end.
     """
 
-    def __init__(self, path, layer, srs_wkt, geometry, fields, replace_file):
-        from osgeo import ogr, osr
-
+    def __init__(self, path, layer, srs_wkt, geometry, fields, replace_file, outputs=None):
+        check_layer_name(layer)
         path = os.fspath(path)
-        driver = ogr.GetDriverByName("GPKG")
-        if replace_file and Path(path).exists():
-            driver.DeleteDataSource(path)
-        dataset = driver.CreateDataSource(path) if not Path(path).exists() else ogr.Open(path, 1)
-        if dataset is None:
-            raise ValueError(f"cannot write the GeoPackage {path}: check the folder exists and is writable")
-        for index in range(dataset.GetLayerCount()):
-            if dataset.GetLayer(index).GetName() == layer:
-                dataset.DeleteLayer(index)
-                break
-        srs = None
-        if srs_wkt:
-            srs = osr.SpatialReference()
-            srs.ImportFromWkt(srs_wkt)
-            srs.SetAxisMappingStrategy(osr.OAMS_TRADITIONAL_GIS_ORDER)
-        kind = {"PolygonZ": ogr.wkbPolygon25D, "PointZ": ogr.wkbPoint25D}[geometry]
-        created = dataset.CreateLayer(layer, srs, kind, ["GEOMETRY_NAME=geom", "FID=fid"])
-        for name, dtype in fields:
-            created.CreateField(ogr.FieldDefn(name, ogr.OFTReal if np.dtype(dtype).kind == "f" else ogr.OFTInteger))
-        created = dataset = None  # closes the file before sqlite3 opens it
-
         self.layer = layer
         self.layer_id = f"{path}|layername={layer}"
         self.count = 0
-        self._connection = connection = sqlite3.connect(path, isolation_level=None)
-        if replace_file:
-            # A file made by this writer alone: a rollback journal in memory, no syncs until the
-            # end (a failure removes the file anyway); another file's layers keep full safety.
+        self._own_outputs = OutputSet() if outputs is None else None
+        self._outputs = outputs or self._own_outputs
+        self._connection = None
+        try:
+            self._open(path, srs_wkt, geometry, fields, replace_file)
+        except BaseException:
+            if self._connection is not None:
+                self._connection.close()
+            if self._own_outputs is not None:
+                self._own_outputs.abort()
+            raise
+
+    def _open(self, path, srs_wkt, geometry, fields, replace_file):
+        from osgeo import ogr
+
+        if replace_file or not Path(path).exists():
+            self._file = self._outputs.stage(path, check=self._check)
+            self._table = self.layer
+            dataset = _gdal_dataset(ogr.GetDriverByName("GPKG").CreateDataSource, self._file, path)
+        else:
+            self._file = self._outputs.lock(path, self.layer)
+            self._table = f"{self.layer}{_STAGED_LAYER}{secrets.token_hex(4)}"
+            dataset = _gdal_dataset(ogr.Open, self._file, path, 1)
+            _drop_stale_layers(dataset)
+            self._outputs.add(_StagedLayer(self._file, self.layer, self._table, self._check))
+        with _database_errors(path):
+            _create_layer(dataset, self._table, srs_wkt, geometry, fields)
+        dataset = None  # closes the file before sqlite3 opens it
+        self._connection = connection = sqlite3.connect(self._file, isolation_level=None)
+        if self._table == self.layer:
+            # A file of its own, not yet in place: a rollback journal in memory and no syncs (the
+            # file is synced once complete, before it is moved into place).
             connection.execute("PRAGMA journal_mode = MEMORY")
             connection.execute("PRAGMA synchronous = OFF")
         (self.srs_id,) = connection.execute(
-            "SELECT srs_id FROM gpkg_geometry_columns WHERE table_name = ?", (layer,)
+            "SELECT srs_id FROM gpkg_geometry_columns WHERE table_name = ?", (self._table,)
         ).fetchone()
         self._columns = ["fid", "geom"] + [name for name, _ in fields]
         self._extent = [np.inf, np.inf, -np.inf, -np.inf]
         self._envelopes = []
-        connection.execute("BEGIN")
-        # GDAL's triggers keep the feature count and the R-tree row by row, with its own SQL
-        # functions: both are filled once, after the rows, and the triggers made again.
-        self._triggers = connection.execute(
-            "SELECT name, sql FROM sqlite_master WHERE type = 'trigger' AND tbl_name = ? AND name IN (?, ?)",
-            (layer, f"trigger_insert_feature_count_{layer}", f"rtree_{layer}_geom_insert"),
-        ).fetchall()
-        try:
+        with _database_errors(path):
+            connection.execute("BEGIN")
+            # GDAL's triggers keep the feature count and the R-tree row by row, with its own SQL
+            # functions: both are filled once, after the rows, and the triggers made again.
+            self._triggers = connection.execute(
+                "SELECT name, sql FROM sqlite_master WHERE type = 'trigger' AND tbl_name = ? AND name IN (?, ?)",
+                (self._table, f"trigger_insert_feature_count_{self._table}", f"rtree_{self._table}_geom_insert"),
+            ).fetchall()
             for name, _ in self._triggers:
-                connection.execute(f'DROP TRIGGER "{name}"')
-        except BaseException:
-            self._rollback()
-            raise
+                connection.execute(f"DROP TRIGGER {quoted(name)}")
 
     def append(self, blobs, columns):
         """Insert rows: their geometry ``blobs`` (k, width) and one array of k values per field."""
@@ -198,47 +257,144 @@ class LayerWriter:
         ]
         width = blobs.shape[1]
         data = blobs.tobytes()
-        _insert_rows(self._connection, self.layer, self._columns, [
-            range(self.count + 1, self.count + 1 + len(blobs)),
-            [data[k : k + width] for k in range(0, len(data), width)],
-            *(_sql_values(values) for values in columns),
-        ])
+        with _database_errors(self.layer_id):
+            _insert_rows(self._connection, self._table, self._columns, [
+                range(self.count + 1, self.count + 1 + len(blobs)),
+                [data[k : k + width] for k in range(0, len(data), width)],
+                *(_sql_values(values) for values in columns),
+            ])
         self.count += len(blobs)
 
     def __enter__(self):
         return self
 
     def __exit__(self, kind, value, traceback):
-        if kind is not None:
-            self._rollback()
-            return False
         try:
-            self._commit()
-        except BaseException:
-            self._rollback()
-            raise
+            if kind is None:
+                with _database_errors(self.layer_id):
+                    self._commit()
+        finally:
+            self._connection.close()  # an open transaction is rolled back
+            if self._own_outputs is not None:
+                if kind is None:
+                    self._own_outputs.commit()
+                else:
+                    self._own_outputs.abort()
         return False
 
     def _commit(self):
-        connection, layer = self._connection, self.layer
+        connection, table = self._connection, self._table
         if self._envelopes:
-            _bulk_load_rtree(connection, f"rtree_{layer}_geom", np.concatenate(self._envelopes))
+            _bulk_load_rtree(connection, f"rtree_{table}_geom", np.concatenate(self._envelopes))
         connection.execute(
-            "UPDATE gpkg_ogr_contents SET feature_count = ? WHERE lower(table_name) = lower(?)", (self.count, layer)
+            "UPDATE gpkg_ogr_contents SET feature_count = ? WHERE lower(table_name) = lower(?)", (self.count, table)
         )
         for _, sql in self._triggers:
             connection.execute(sql)
         if self.count:
             connection.execute(
                 "UPDATE gpkg_contents SET min_x = ?, min_y = ?, max_x = ?, max_y = ? WHERE table_name = ?",
-                (*map(float, self._extent), layer),
+                (*map(float, self._extent), table),
             )
         connection.execute("COMMIT")
-        connection.close()
 
-    def _rollback(self):
-        self._connection.execute("ROLLBACK")
-        self._connection.close()
+    def _check(self, path):
+        """Read the layer back: as many rows as written."""
+        with _database_errors(self.layer_id), closing(sqlite3.connect(f"{Path(path).as_uri()}?mode=ro", uri=True)) as db:
+            (rows,) = db.execute(f"SELECT count(*) FROM {quoted(self._table)}").fetchone()
+        if rows != self.count:
+            raise OutputError(f"the layer {self.layer_id} just written reads back {rows} of its {self.count} rows: "
+                              "check the disk; whatever it held before is left as it was")
+
+
+class _StagedLayer:
+    """A layer written into an existing GeoPackage under a temporary name (committed, invisible to
+    its users under that name), swapped for the layer it replaces by :meth:`publish`."""
+
+    def __init__(self, path, layer, table, check):
+        self.destination, self.layer, self.table, self._check = path, layer, table, check
+
+    def check(self):
+        self._check(self.destination)
+
+    def publish(self):
+        from osgeo import ogr
+
+        with _database_errors(self.destination):
+            dataset = _gdal_dataset(ogr.Open, self.destination, self.destination, 1)
+            if dataset.StartTransaction() != 0:
+                raise OutputError(f"cannot start a transaction in {self.destination}")
+            names = [dataset.GetLayer(index).GetName() for index in range(dataset.GetLayerCount())]
+            if self.layer in names:
+                dataset.DeleteLayer(names.index(self.layer))
+            dataset.GetLayerByName(self.table).Rename(self.layer)
+            if dataset.CommitTransaction() != 0:
+                dataset.RollbackTransaction()
+                raise OutputError(f"cannot replace the layer {self.layer} of {self.destination}")
+            dataset = None
+
+    def discard(self):
+        from osgeo import ogr
+
+        try:
+            dataset = _gdal_dataset(ogr.Open, self.destination, self.destination, 1)
+        except OutputError:
+            return
+        _drop_stale_layers(dataset, self.table)
+        dataset = None
+
+
+def _drop_stale_layers(dataset, table=None):
+    """Remove from ``dataset`` the temporary layer ``table``, or by default every temporary
+    layer a killed run left (the file is locked, so no run is writing them)."""
+    names = [dataset.GetLayer(index).GetName() for index in range(dataset.GetLayerCount())]
+    for index in reversed(range(len(names))):
+        if names[index] == table or (table is None and _STALE_LAYER.search(names[index])):
+            dataset.DeleteLayer(index)
+
+
+def _gdal_dataset(opener, file, path, *arguments):
+    """``opener(file, *arguments)``, the GeoPackage ``path`` (``file`` is where it is written), or
+    :class:`~.errors.OutputError`."""
+    try:
+        return gdal_call(opener, file, *arguments, what=f"cannot write the GeoPackage {path}")
+    except ValueError as error:
+        raise OutputError(f"{error}; check it is a GeoPackage, and its folder exists and is writable") from None
+
+
+def _create_layer(dataset, table, srs_wkt, geometry, fields):
+    """Create the empty layer ``table`` of ``dataset`` with GDAL: its tables, SRS, R-tree and
+    triggers exactly as GDAL's GeoPackage driver makes them."""
+    from osgeo import ogr, osr
+
+    srs = None
+    if srs_wkt:
+        srs = osr.SpatialReference()
+        srs.ImportFromWkt(srs_wkt)
+        srs.SetAxisMappingStrategy(osr.OAMS_TRADITIONAL_GIS_ORDER)
+    kind = {"PolygonZ": ogr.wkbPolygon25D, "PointZ": ogr.wkbPoint25D}[geometry]
+    created = gdal_call(dataset.CreateLayer, table, srs, kind, ["GEOMETRY_NAME=geom", "FID=fid"],
+                        what=f"cannot create the layer {table}")
+    for name, dtype in fields:
+        created.CreateField(ogr.FieldDefn(name, ogr.OFTReal if np.dtype(dtype).kind == "f" else ogr.OFTInteger))
+
+
+@contextmanager
+def _database_errors(path):
+    """SQLite's failures (a full disk, a read-only file) as :class:`~.errors.OutputError`."""
+    try:
+        yield
+    except sqlite3.Error as error:
+        if isinstance(error, sqlite3.OperationalError) and "full" in str(error):
+            reason = "the disk (or the quota, or the file size limit) is full: free space or write elsewhere"
+        else:
+            reason = f"SQLite reports {error}: check the file and its folder"
+        raise OutputError(f"cannot write {path}: {reason}; whatever it held before is left as it was") from None
+
+
+def quoted(identifier):
+    """``identifier`` as an SQL identifier, whatever characters it holds."""
+    return '"' + identifier.replace('"', '""') + '"'
 
 
 def _bulk_load_rtree(connection, rtree, envelopes):
@@ -252,7 +408,7 @@ def _bulk_load_rtree(connection, rtree, envelopes):
     ``<rtree>_rowid`` maps each rowid to its leaf, ``<rtree>_parent`` each non-root node to its
     parent.
     """
-    (node_size,) = connection.execute(f'SELECT length(data) FROM "{rtree}_node" WHERE nodeno = 1').fetchone()
+    (node_size,) = connection.execute(f"SELECT length(data) FROM {quoted(rtree + '_node')} WHERE nodeno = 1").fetchone()
     capacity = (node_size - 4) // 24
     lower = envelopes[:, [0, 2]].astype(np.float32)
     upper = envelopes[:, [1, 3]].astype(np.float32)
@@ -305,9 +461,9 @@ def _bulk_load_rtree(connection, rtree, envelopes):
             _insert_rows(connection, f"{rtree}_rowid", ["rowid", "nodeno"], [range(1, len(leaf) + 1), leaf.tolist()])
         else:
             parent_rows += zip(entries.tolist(), numbers[node].tolist())
-    connection.execute(f'DELETE FROM "{rtree}_node"')
-    connection.executemany(f'INSERT INTO "{rtree}_node" (nodeno, data) VALUES (?, ?)', node_rows)
-    connection.executemany(f'INSERT INTO "{rtree}_parent" (nodeno, parentnode) VALUES (?, ?)', parent_rows)
+    connection.execute(f"DELETE FROM {quoted(rtree + '_node')}")
+    connection.executemany(f"INSERT INTO {quoted(rtree + '_node')} (nodeno, data) VALUES (?, ?)", node_rows)
+    connection.executemany(f"INSERT INTO {quoted(rtree + '_parent')} (nodeno, parentnode) VALUES (?, ?)", parent_rows)
 
 
 def _str_nodes(boxes, capacity):
@@ -337,8 +493,7 @@ def _insert_rows(connection, table, names, columns):
     count, width = len(columns[0]), len(names)
     values = list(chain.from_iterable(zip(*columns)))
     rows_per_insert = max(1, _PARAMETERS_PER_INSERT // width)
-    quoted = ", ".join(f'"{name}"' for name in names)
-    head = f'INSERT INTO "{table}" ({quoted}) VALUES '
+    head = f"INSERT INTO {quoted(table)} ({', '.join(map(quoted, names))}) VALUES "
     row = f'({", ".join("?" * width)})'
     step = rows_per_insert * width
     whole = count // rows_per_insert * step

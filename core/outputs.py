@@ -1,47 +1,331 @@
-"""Writing result files so that a failure never leaves a partial one: any file, and raster bands.
+"""Writing result files so that nothing is ever lost: the outputs of a run appear whole and
+together, or not at all.
 
-Every writer puts its bytes into a temporary file beside the destination and moves it into place
-only once it is complete, so the destination holds either the whole new result or what it held
-before.
+An :class:`OutputSet` holds the outputs of one run.  Each is written into a private folder made
+beside its destination, under the destination's own file name (so that what a format names after
+the file, a GeoPackage's layer or a shapefile's sidecars, is named as it will be), and moved into
+place only once every output of the run is complete, checked and flushed to disk.  If anything
+fails, is cancelled or interrupted, the private folders are removed and every destination holds
+what it held before; after a kill, the next run writing the same destination removes what is
+left.  Meanwhile each destination is locked (an advisory lock on a hidden ``.<name>.lock`` file
+beside it), so that a second run writing the same file fails at once with a clear message
+instead of replacing the first's file under it.  This is ``rsync``'s and ``git``'s discipline:
+write a temporary, then rename it, which POSIX makes atomic within a folder.
 """
 
+import errno
 import os
+import re
+import shutil
 import tempfile
 from contextlib import contextmanager
 
 import numpy as np
 
+from .errors import OutputError
 from .sampling import gdal_call
+
+# The suffix of the private folders in which outputs are written: ".<name>.<8 characters>.tmp".
+_STAGING_SUFFIX = ".tmp"
+# The file extensions write_geotiff writes; another one would name a format it does not write.
+GEOTIFF_EXTENSIONS = (".tif", ".tiff")
+
+try:
+    import fcntl
+except ImportError:  # Windows
+    fcntl = None
+    import msvcrt
+
+
+class OutputSet:
+    """The outputs of one run, moved into place together when the run succeeds.
+
+    Use it as a context manager: the block stages outputs with :meth:`stage` (or, for a
+    layer added to an existing file, :meth:`lock` and :meth:`add`) and writes them; when the
+    block ends without an exception, every output is checked, flushed and moved into place
+    (:meth:`commit`); when it raises (a failure, a cancel, ``KeyboardInterrupt``), every temporary
+    is removed and every destination is left untouched (:meth:`abort`).
+
+    Raises
+    ------
+    OutputError
+        From :meth:`stage` or :meth:`lock` for a destination that cannot be written (its folder is
+        missing or read-only, it is a folder, it cannot be replaced), that another run is writing,
+        or that another output of this run writes too; from :meth:`commit` for an output that
+        fails its check (e.g. on a full disk).
+    """
+
+    def __init__(self):
+        self._entries = []
+        self._locks = {}  # resolved destination -> (descriptor, lock file)
+        self._claims = {}  # resolved destination -> whole file (None) or set of layer names
+
+    def lock(self, path, layer=None):
+        """Lock the destination ``path`` for this run and return it resolved (symlinks followed).
+
+        ``layer`` claims one layer of an existing multi-layer file, so that several outputs of
+        the run may add different layers to it; without it the whole file is claimed.
+
+        Raises
+        ------
+        OutputError
+            When another run holds the lock, when an output of this run claimed the same file
+            (or layer) already, or when the file cannot be written (see the class).
+        """
+        destination = os.path.realpath(os.fspath(path))
+        claim = self._claims.get(destination, set())
+        if claim is None or (layer is None and claim) or layer in claim:
+            what = f"the layer {layer!r} of {destination}" if layer is not None and claim else destination
+            raise OutputError(f"two outputs of this run write {what}: give each output its own file or layer")
+        _check_destination(destination)
+        if destination not in self._locks:
+            self._locks[destination] = _acquire_lock(destination)
+            _remove_stale_staging(destination)
+        self._claims[destination] = None if layer is None else claim | {layer}
+        return destination
+
+    def stage(self, path, check=None):
+        """A temporary path for the output ``path``, moved to ``path`` at :meth:`commit`.
+
+        The temporary has ``path``'s file name, in a new private folder beside it; it does not
+        exist yet.  Every file the writer puts in that folder (sidecars too) moves with it.
+
+        Parameters
+        ----------
+        path : str or os.PathLike
+            The destination.
+        check : callable(str), optional
+            Called with the temporary path at :meth:`commit`, before anything is moved: raises
+            (``ValueError``, ``OSError``) when the written file is not complete.
+        """
+        destination = self.lock(path)
+        try:
+            entry = _StagedFile(destination, check)
+        except OSError as error:
+            raise output_error(destination, error) from None
+        self._entries.append(entry)
+        return entry.path
+
+    def add(self, entry):
+        """Add an output that is published its own way, e.g. a layer swapped into an existing
+        GeoPackage: an object with ``destination``, ``check()``, ``publish()`` and ``discard()``,
+        whose destination was :meth:`lock` ed."""
+        self._entries.append(entry)
+
+    def commit(self):
+        """Check and flush every output, then move each into place; on any failure, remove every
+        temporary not yet moved and raise."""
+        try:
+            for entry in self._entries:
+                try:
+                    entry.check()
+                except OSError as error:
+                    raise output_error(entry.destination, error) from None
+            for published, entry in enumerate(self._entries):
+                try:
+                    entry.publish()
+                except OSError as error:
+                    done = [e.destination for e in self._entries[:published]]
+                    raise output_error(
+                        entry.destination, error, f" ({', '.join(done)} already replaced)" if done else ""
+                    ) from None
+            for folder in {os.path.dirname(entry.destination) for entry in self._entries}:
+                _sync_folder(folder)
+            self._entries = []
+        finally:
+            self.abort()
+
+    def abort(self):
+        """Remove every temporary not yet moved and release the locks."""
+        entries, self._entries = self._entries, []
+        for entry in reversed(entries):
+            entry.discard()
+        locks, self._locks = self._locks, {}
+        for descriptor, lock_path in locks.values():
+            _release_lock(descriptor, lock_path)
+        self._claims = {}
+
+    def __enter__(self):
+        return self
+
+    def __exit__(self, kind, value, traceback):
+        if kind is None:
+            self.commit()
+        else:
+            self.abort()
+        return False
+
+
+class _StagedFile:
+    """An output written in a private folder beside its destination (see :meth:`OutputSet.stage`)."""
+
+    def __init__(self, destination, check):
+        folder, name = os.path.split(destination)
+        self.destination = destination
+        self.folder = tempfile.mkdtemp(prefix=f".{name}.", suffix=_STAGING_SUFFIX, dir=folder)
+        self.path = os.path.join(self.folder, name)
+        self._check = check
+
+    def check(self):
+        if not os.path.isfile(self.path):
+            raise OutputError(f"{self.destination} was not written: the run ended before its writer finished")
+        if self._check is not None:
+            self._check(self.path)
+        for name in os.listdir(self.folder):
+            _sync_file(os.path.join(self.folder, name))
+
+    def publish(self):
+        names = sorted(os.listdir(self.folder), key=lambda name: name == os.path.basename(self.path))
+        for name in names:  # the sidecars first, the file itself last
+            os.replace(os.path.join(self.folder, name), os.path.join(os.path.dirname(self.destination), name))
+        os.rmdir(self.folder)
+
+    def discard(self):
+        shutil.rmtree(self.folder, ignore_errors=True)
 
 
 @contextmanager
-def atomic_path(path):
-    """A temporary path in the folder of ``path``, moved to ``path`` when the block succeeds.
+def atomic_path(path, outputs=None, check=None):
+    """A temporary path for the output ``path``: staged in ``outputs`` (moved into place when that
+    :class:`OutputSet` commits), or, by default, moved into place when the block succeeds.
 
-    The block writes the temporary file (it exists, empty, on entry); if the block raises, the
-    temporary file is removed and ``path`` is left untouched.
+    The block writes the temporary file, which does not exist on entry; if the block raises, the
+    temporary is removed and ``path`` is left untouched.  ``check`` is as for
+    :meth:`OutputSet.stage`.
     """
-    path = os.fspath(path)
+    if outputs is not None:
+        yield outputs.stage(path, check)
+        return
+    with OutputSet() as own:
+        yield own.stage(path, check)
+
+
+def output_error(path, error, detail=""):
+    """The :class:`OutputError` that says what the ``OSError`` ``error`` means for the output
+    ``path`` and what to do about it."""
     folder = os.path.dirname(os.path.abspath(path))
-    handle, temporary = tempfile.mkstemp(suffix=os.path.splitext(path)[1], dir=folder)
-    os.close(handle)
+    code = error.errno
+    if code in (errno.ENOSPC, errno.EFBIG, errno.EDQUOT):
+        reason = f"the disk (or the quota, or the file size limit) is full: free space in {folder} or write elsewhere"
+    elif code == errno.EROFS:
+        reason = f"the folder {folder} is on a read-only file system: choose another folder"
+    elif code in (errno.EACCES, errno.EPERM):
+        reason = f"permission denied ({error.strerror}): choose a folder you may write in, or a file that may be replaced"
+    elif code == errno.ENOENT and not os.path.isdir(folder):
+        reason = f"the folder {folder} does not exist: create it or choose another output"
+    else:
+        reason = f"{error.strerror or error}: check the folder and the disk"
+    return OutputError(f"cannot write {path}{detail}: {reason}; whatever it held before is left as it was")
+
+
+def _check_destination(destination):
+    """Refuse a destination that cannot be written before any work is spent on it."""
+    folder = os.path.dirname(destination)
+    if not os.path.isdir(folder):
+        raise output_error(destination, OSError(errno.ENOENT, os.strerror(errno.ENOENT)))
+    if os.path.isdir(destination):
+        raise OutputError(f"cannot write {destination}: it is a folder; give a file name")
+    if os.path.exists(destination) and not os.path.isfile(destination):
+        raise OutputError(f"cannot write {destination}: it is not a regular file; give another name")
+    if os.path.isfile(destination):
+        try:  # an immutable or append-only file refuses this, and would refuse the final rename
+            os.close(os.open(destination, os.O_WRONLY | os.O_NONBLOCK))
+        except OSError as error:
+            if error.errno == errno.EPERM:
+                raise OutputError(
+                    f"cannot replace {destination}: the file is protected (immutable or append-only); "
+                    "lift the protection or choose another output"
+                ) from None
+
+
+def _acquire_lock(destination):
+    """An exclusive, non-blocking lock on the hidden lock file of ``destination``.
+
+    The lock file is removed on release; a run that opened the file just before its removal finds,
+    once it holds the lock, that the name now points elsewhere, and tries again.
+    """
+    folder, name = os.path.split(destination)
+    lock_path = os.path.join(folder, f".{name}.lock")
+    while True:
+        try:
+            descriptor = os.open(lock_path, os.O_RDWR | os.O_CREAT, 0o666)
+        except OSError as error:
+            raise output_error(destination, error) from None
+        try:
+            if fcntl is not None:
+                fcntl.flock(descriptor, fcntl.LOCK_EX | fcntl.LOCK_NB)
+            else:
+                msvcrt.locking(descriptor, msvcrt.LK_NBLCK, 1)
+        except OSError:
+            os.close(descriptor)
+            raise OutputError(
+                f"another run is writing {destination}: wait for it to finish or choose another output"
+            ) from None
+        try:
+            if os.path.samestat(os.fstat(descriptor), os.stat(lock_path)):
+                return descriptor, lock_path
+        except FileNotFoundError:
+            pass
+        os.close(descriptor)
+
+
+def _release_lock(descriptor, lock_path):
     try:
-        os.chmod(temporary, 0o666 & ~_umask())  # mkstemp makes it private; results are not
-        yield temporary
-        os.replace(temporary, path)
-    except BaseException:
-        if os.path.exists(temporary):
-            os.unlink(temporary)
-        raise
+        os.unlink(lock_path)  # while locked, so that no other run holds a lock on a removed file
+    except OSError:
+        pass  # Windows keeps an open file; the next run reuses it
+    os.close(descriptor)
 
 
-def _umask():
-    mask = os.umask(0)
-    os.umask(mask)
-    return mask
+def _remove_stale_staging(destination):
+    """Remove the private folders that a killed run left for ``destination`` (the lock is held,
+    so no run is writing them)."""
+    folder, name = os.path.split(destination)
+    stale = re.compile(rf"\.{re.escape(name)}\.[A-Za-z0-9_]{{8}}{re.escape(_STAGING_SUFFIX)}")
+    for entry in os.listdir(folder):
+        if stale.fullmatch(entry) and os.path.isdir(os.path.join(folder, entry)):
+            shutil.rmtree(os.path.join(folder, entry), ignore_errors=True)
 
 
-def write_geotiff(path, band, geotransform, crs_wkt="", nodata=None, dtype=np.float32):
+def _sync_file(path):
+    descriptor = os.open(path, os.O_RDONLY)
+    try:
+        os.fsync(descriptor)
+    finally:
+        os.close(descriptor)
+
+
+def _sync_folder(folder):
+    """Make the renames in ``folder`` durable (where folders can be opened: not on Windows)."""
+    try:
+        descriptor = os.open(folder, os.O_RDONLY)
+    except OSError:
+        return
+    try:
+        os.fsync(descriptor)
+    except OSError:
+        pass  # some file systems do not sync folders
+    finally:
+        os.close(descriptor)
+
+
+def check_geotiff_path(path):
+    """Refuse, before any work, a raster output whose extension names another format than GeoTIFF.
+
+    Raises
+    ------
+    ValueError
+        For an extension other than ``.tif`` or ``.tiff``.
+    """
+    extension = os.path.splitext(os.fspath(path))[1].lower()
+    if extension not in GEOTIFF_EXTENSIONS:
+        raise ValueError(
+            f"the raster output {path} is written as a GeoTIFF, not as {extension or 'a file without extension'}: "
+            "give it the extension .tif (convert it afterwards with Raster > Conversion > Translate)"
+        )
+
+
+def write_geotiff(path, band, geotransform, crs_wkt="", nodata=None, dtype=np.float32, outputs=None):
     """Write one raster band as a tiled, DEFLATE-compressed GeoTIFF, atomically.
 
     Parameters
@@ -58,27 +342,78 @@ def write_geotiff(path, band, geotransform, crs_wkt="", nodata=None, dtype=np.fl
         The band's nodata value.
     dtype : numpy dtype
         float32 or float64.
+    outputs : OutputSet, optional
+        The run's outputs, to move the file into place with them; by default it is moved into
+        place when written.
+
+    Raises
+    ------
+    ValueError
+        For an extension other than ``.tif``; :class:`~.errors.OutputError` when GDAL cannot
+        create or write the file (a full disk, a read-only folder...): ``path`` is then untouched.
     """
     from osgeo import gdal
 
+    check_geotiff_path(path)
     gdal_type = {np.dtype(np.float32): gdal.GDT_Float32, np.dtype(np.float64): gdal.GDT_Float64}[np.dtype(dtype)]
     values = np.asarray(band, dtype=dtype)
     if nodata is not None:
         values = np.where(np.isnan(values), np.asarray(nodata, dtype=dtype), values)
     rows, cols = values.shape
-    with atomic_path(path) as temporary:
+    with atomic_path(path, outputs, check=_check_raster) as temporary:
         # DEFLATE at its fastest level on every core: twice as fast as level 6 for 3 % more bytes.
         options = ["TILED=YES", "COMPRESS=DEFLATE", "PREDICTOR=3", "ZLEVEL=1", "NUM_THREADS=ALL_CPUS", "BIGTIFF=IF_SAFER"]
-        dataset = gdal_call(
-            lambda: gdal.GetDriverByName("GTiff").Create(temporary, cols, rows, 1, gdal_type, options),
-            what=f"cannot create the GeoTIFF {path}",
+        with _gdal_failures(path):
+            dataset = gdal_call(
+                lambda: gdal.GetDriverByName("GTiff").Create(temporary, cols, rows, 1, gdal_type, options),
+                what=f"cannot create the GeoTIFF {path}",
+            )
+            dataset.SetGeoTransform(tuple(geotransform))
+            if crs_wkt:
+                dataset.SetProjection(crs_wkt)
+            raster_band = dataset.GetRasterBand(1)
+            if nodata is not None:
+                raster_band.SetNoDataValue(float(nodata))
+            raster_band.WriteArray(values)
+            dataset.FlushCache()
+            raster_band = dataset = None  # closes the file: its last blocks are written now
+
+
+@contextmanager
+def _gdal_failures(path):
+    """Raise :class:`~.errors.OutputError` when GDAL reports a failure inside the block (it
+    reports write errors, such as a full disk, without failing the call that made them)."""
+    from osgeo import gdal
+
+    failures = []
+
+    def collect(kind, number, message):
+        if kind >= gdal.CE_Failure:
+            failures.append(message)
+
+    gdal.PushErrorHandler(collect)
+    try:
+        yield
+    except RuntimeError as error:  # GDAL's exceptions are on
+        failures.append(str(error))
+    finally:
+        gdal.PopErrorHandler()
+    if failures:
+        raise OutputError(
+            f"cannot write {path}: GDAL reports {failures[0].strip()}; check there is space left in its folder "
+            "and that it is writable; whatever it held before is left as it was"
         )
-        dataset.SetGeoTransform(tuple(geotransform))
-        if crs_wkt:
-            dataset.SetProjection(crs_wkt)
-        raster_band = dataset.GetRasterBand(1)
-        if nodata is not None:
-            raster_band.SetNoDataValue(float(nodata))
-        raster_band.WriteArray(values)
-        dataset.FlushCache()
-        dataset = None  # closes the file before it is moved into place
+
+
+def _check_raster(path):
+    """Open the raster just written and read its first and last rows, where a file cut short
+    (on a full disk) shows."""
+    from osgeo import gdal
+
+    with _gdal_failures(path):
+        dataset = gdal_call(gdal.Open, path, what=f"the raster {path} just written cannot be read back")
+        band = dataset.GetRasterBand(1)
+        for row in (0, dataset.RasterYSize - 1):
+            if band.ReadRaster(0, row, dataset.RasterXSize, 1) is None:
+                raise OutputError(f"the raster {path} just written is incomplete at row {row}")
+        band = dataset = None

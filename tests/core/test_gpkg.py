@@ -88,8 +88,7 @@ def test_cancel_rolls_back_every_row(tmp_path):
     polls = []
     with pytest.raises(Cancelled):
         write(tmp_path / "t.gpkg", "tin", triangles(40_000), is_cancelled=lambda: polls.append(1) or len(polls) > 1)
-    dataset = ogr.Open(str(tmp_path / "t.gpkg"))
-    assert dataset.GetLayerByName("tin").GetFeatureCount() == 0
+    assert list(tmp_path.iterdir()) == []  # no file: a new file appears only complete
 
 
 def test_an_unwritable_place_is_refused(tmp_path):

@@ -1,0 +1,214 @@
+"""Outputs that are never lost: staged beside the destination, moved into place together, locked,
+checked (a full disk is an error, not a truncated file), and given the user's umask."""
+
+import os
+import resource
+import signal
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+from osgeo import gdal
+
+import dem_simplifier
+from dem_simplifier.core.errors import OutputError
+from dem_simplifier.core.outputs import OutputSet, atomic_path, write_geotiff
+from dem_simplifier.core.tin.mesh2dm import write_2dm
+
+GEOTRANSFORM = (0.0, 1.0, 0.0, 0.0, 0.0, -1.0)
+PACKAGE_PARENT = str(Path(dem_simplifier.__path__[0]).parent)
+
+
+def old_file(path, content=b"the good old result\n"):
+    path.write_bytes(content)
+    return content
+
+
+def test_outputs_move_into_place_together_and_only_at_commit(tmp_path):
+    first, second = tmp_path / "a.txt", tmp_path / "b.txt"
+    old = old_file(first)
+    with OutputSet() as outputs:
+        for path in (first, second):
+            Path(outputs.stage(path)).write_text(f"new {path.name}")
+        assert first.read_bytes() == old and not second.exists()
+    assert first.read_text() == "new a.txt" and second.read_text() == "new b.txt"
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["a.txt", "b.txt"]  # no temporary, no lock left
+
+
+@pytest.mark.parametrize("failure", [RuntimeError, KeyboardInterrupt])
+def test_a_failure_of_a_later_output_leaves_every_destination_as_it_was(tmp_path, failure):
+    first = tmp_path / "a.txt"
+    old = old_file(first)
+    with pytest.raises(failure):
+        with OutputSet() as outputs:
+            Path(outputs.stage(first)).write_text("new")
+            Path(outputs.stage(tmp_path / "b.txt")).write_text("half")
+            raise failure()
+    assert first.read_bytes() == old
+    assert [p.name for p in tmp_path.iterdir()] == ["a.txt"]
+
+
+def test_a_missing_folder_is_refused_before_anything_moves(tmp_path):
+    first = tmp_path / "a.txt"
+    old = old_file(first)
+    with pytest.raises(OutputError, match="does not exist: create it"):
+        with OutputSet() as outputs:
+            Path(outputs.stage(first)).write_text("new")
+            outputs.stage(tmp_path / "missing" / "b.txt")
+    assert first.read_bytes() == old and [p.name for p in tmp_path.iterdir()] == ["a.txt"]
+
+
+def test_an_output_that_was_not_written_fails_the_commit(tmp_path):
+    first = tmp_path / "a.txt"
+    old = old_file(first)
+    with pytest.raises(OutputError, match="was not written"):
+        with OutputSet() as outputs:
+            Path(outputs.stage(first)).write_text("new")
+            outputs.stage(tmp_path / "b.txt")
+    assert first.read_bytes() == old
+
+
+def test_a_second_writer_of_the_same_file_is_refused_and_the_first_completes(tmp_path):
+    path = tmp_path / "tin.gpkg"
+    with OutputSet() as first:
+        Path(first.stage(path)).write_text("first")
+        with pytest.raises(OutputError, match="another run is writing .*tin.gpkg: wait for it"):
+            with OutputSet() as second:
+                second.stage(path)
+    assert path.read_text() == "first"
+    with OutputSet() as third:  # the lock went with the first run
+        Path(third.stage(path)).write_text("third")
+    assert path.read_text() == "third"
+
+
+def test_two_outputs_of_one_run_cannot_write_one_file(tmp_path):
+    outputs = OutputSet()
+    outputs.stage(tmp_path / "t.txt")
+    with pytest.raises(OutputError, match="two outputs of this run write"):
+        outputs.stage(tmp_path / "." / "t.txt")
+    outputs.abort()
+    assert list(tmp_path.iterdir()) == []
+
+
+def test_a_symlinked_destination_replaces_the_file_it_points_to(tmp_path):
+    (tmp_path / "real").mkdir()
+    target = tmp_path / "real" / "t.txt"
+    old_file(target)
+    (tmp_path / "link.txt").symlink_to(target)
+    with atomic_path(tmp_path / "link.txt") as temporary:
+        Path(temporary).write_text("new")
+    assert (tmp_path / "link.txt").is_symlink() and target.read_text() == "new"
+
+
+def test_a_killed_run_leaves_the_old_file_and_the_next_run_removes_its_remains(tmp_path):
+    path = tmp_path / "t.txt"
+    old = old_file(path)
+    script = (
+        "import os, sys; from pathlib import Path; from dem_simplifier.core.outputs import OutputSet\n"
+        "outputs = OutputSet(); Path(outputs.stage(sys.argv[1])).write_text('partial'); os.kill(os.getpid(), 9)\n"
+    )
+    subprocess.run([sys.executable, "-c", script, str(path)], env=dict(os.environ, PYTHONPATH=PACKAGE_PARENT))
+    assert path.read_bytes() == old
+    assert any(p.name.endswith(".tmp") for p in tmp_path.iterdir())  # what the kill left
+    with atomic_path(path) as temporary:
+        Path(temporary).write_text("new")
+    assert [p.name for p in tmp_path.iterdir()] == ["t.txt"] and path.read_text() == "new"
+
+
+def test_a_protected_destination_is_refused_before_the_work(tmp_path):
+    path = tmp_path / "t.txt"
+    old = old_file(path)
+    if subprocess.run(["chattr", "+i", str(path)], capture_output=True).returncode != 0:
+        pytest.skip("chattr +i is not allowed here")
+    try:
+        with pytest.raises(OutputError, match="protected"):
+            with OutputSet() as outputs:
+                outputs.stage(path)
+    finally:
+        subprocess.run(["chattr", "-i", str(path)])
+    assert path.read_bytes() == old
+
+
+def write_in_a_full_disk(writer, path, limit=64 << 10):
+    """Run ``writer`` (Python source using ``path``) in a process whose files cannot grow past
+    ``limit`` bytes, as on a full disk: SIGXFSZ ignored, so writes fail with EFBIG."""
+
+    def full_disk():
+        signal.signal(signal.SIGXFSZ, signal.SIG_IGN)
+        resource.setrlimit(resource.RLIMIT_FSIZE, (limit, limit))
+
+    return subprocess.run(
+        [sys.executable, "-c", writer, str(path)], env=dict(os.environ, PYTHONPATH=PACKAGE_PARENT),
+        preexec_fn=full_disk, capture_output=True, text=True,
+    )
+
+
+def test_a_geotiff_on_a_full_disk_raises_and_leaves_the_old_file(tmp_path):
+    path = tmp_path / "dem.tif"
+    write_geotiff(path, np.arange(100.0).reshape(10, 10), GEOTRANSFORM)
+    old = path.read_bytes()
+    completed = write_in_a_full_disk(
+        "import sys, numpy as np\n"
+        "from dem_simplifier.core.outputs import write_geotiff\n"
+        "rng = np.random.default_rng(0)\n"
+        "try:\n"
+        "    write_geotiff(sys.argv[1], rng.normal(size=(600, 600)), (0, 1, 0, 0, 0, -1))\n"
+        "except ValueError as error:\n"
+        "    print(error); sys.exit(3)\n",
+        path,
+    )
+    assert completed.returncode == 3, completed.stderr
+    assert "cannot write" in completed.stdout and "space" in completed.stdout
+    assert path.read_bytes() == old
+    assert [p.name for p in tmp_path.iterdir()] == ["dem.tif"]
+
+
+def test_a_2dm_mesh_on_a_full_disk_raises_and_leaves_the_old_file(tmp_path):
+    path = tmp_path / "tin.2dm"
+    old = old_file(path)
+    completed = write_in_a_full_disk(
+        "import sys, numpy as np\n"
+        "from dem_simplifier.core.tin.mesh2dm import write_2dm\n"
+        "try:\n"
+        "    write_2dm(sys.argv[1], np.random.default_rng(0).normal(size=(30_000, 3)), np.zeros((30_000, 3), int))\n"
+        "except ValueError as error:\n"
+        "    print(error); sys.exit(3)\n",
+        path,
+    )
+    assert completed.returncode == 3, completed.stderr
+    assert "full" in completed.stdout
+    assert path.read_bytes() == old and [p.name for p in tmp_path.iterdir()] == ["tin.2dm"]
+
+
+def test_write_geotiff_refuses_another_format_s_extension(tmp_path):
+    with pytest.raises(ValueError, match=r"give it the extension \.tif"):
+        write_geotiff(tmp_path / "o.asc", np.zeros((3, 3)), GEOTRANSFORM)
+    assert list(tmp_path.iterdir()) == []
+
+
+def test_a_read_only_folder_is_a_clear_error(tmp_path):
+    folder = tmp_path / "ro"
+    folder.mkdir()
+    folder.chmod(0o555)
+    try:
+        if os.access(folder, os.W_OK):
+            pytest.skip("the user writes in read-only folders (root)")
+        with pytest.raises(OutputError, match="cannot write .*permission denied"):
+            write_geotiff(folder / "o.tif", np.zeros((3, 3)), GEOTRANSFORM)
+    finally:
+        folder.chmod(0o755)
+
+
+@pytest.mark.parametrize("umask", [0o022, 0o002])
+def test_outputs_get_the_user_s_umask(tmp_path, umask):
+    previous = os.umask(umask)
+    try:
+        write_2dm(tmp_path / "tin.2dm", np.zeros((3, 3)), np.array([[0, 1, 2]]))
+        write_geotiff(tmp_path / "dem.tif", np.zeros((3, 3)), GEOTRANSFORM)
+    finally:
+        os.umask(previous)
+    for name in ("tin.2dm", "dem.tif"):
+        assert (tmp_path / name).stat().st_mode & 0o777 == 0o666 & ~umask
+    assert gdal.Open(str(tmp_path / "dem.tif")).RasterXSize == 3

@@ -385,8 +385,8 @@ def _database_errors(path):
     try:
         yield
     except sqlite3.Error as error:
-        if isinstance(error, sqlite3.OperationalError) and "full" in str(error):
-            reason = "the disk (or the quota, or the file size limit) is full: free space or write elsewhere"
+        if isinstance(error, sqlite3.OperationalError) and ("full" in str(error) or "I/O" in str(error)):
+            reason = f"{error}: the disk (or the quota, or the file size limit) is full, or failing; free space or write elsewhere"
         else:
             reason = f"SQLite reports {error}: check the file and its folder"
         raise OutputError(f"cannot write {path}: {reason}; whatever it held before is left as it was") from None

@@ -6,8 +6,9 @@ import numpy as np
 import pytest
 from osgeo import ogr, osr
 
-from dem_simplifier.core.errors import Cancelled
-from dem_simplifier.core.gpkg import point_z_blobs, polygon_z_blobs, write_layer
+from dem_simplifier.core.errors import Cancelled, OutputError
+from dem_simplifier.core.gpkg import LayerWriter, layer_name, point_z_blobs, polygon_z_blobs, write_layer
+from dem_simplifier.core.outputs import OutputSet
 
 
 def utm13():
@@ -94,3 +95,115 @@ def test_cancel_rolls_back_every_row(tmp_path):
 def test_an_unwritable_place_is_refused(tmp_path):
     with pytest.raises(ValueError, match="cannot write"):
         write(tmp_path / "missing" / "t.gpkg", "tin", triangles(3))
+
+
+@pytest.mark.parametrize("name", ['a"b', "a b", "été", "1tin", "copy) tin", "x'; DROP TABLE gpkg_contents; --"])
+def test_layer_names_with_any_character_round_trip(tmp_path, name):
+    path = tmp_path / "t.gpkg"
+    write(path, name, triangles(5))
+    write(path, name, triangles(4), replace_file=False)  # replaced in place, through the quoted SQL
+    dataset = ogr.Open(str(path))
+    assert [layer.GetName() for layer in dataset] == [name]
+    assert dataset.GetLayerByName(name).GetFeatureCount() == 4
+    with sqlite3.connect(path) as connection:
+        assert connection.execute(f"SELECT rtreecheck('rtree_{name.replace(chr(39), 2 * chr(39))}_geom')").fetchone() == ("ok",)
+
+
+@pytest.mark.parametrize("stem, expected", [
+    ("gpkg_tin", "layer_gpkg_tin"), ("-tin", "tin"), ("(copy) tin", "copy) tin"), ("$(rm -rf x)", "rm -rf x)"),
+    (";tin", "tin"), ("`tin`", "tin`"), ('a"b', 'a"b'), ("été", "été"), ("1tin", "1tin"), ("---", "layer"),
+])
+def test_a_layer_name_from_any_file_name_is_one_gdal_accepts(tmp_path, stem, expected):
+    assert layer_name(stem) == expected
+    write(tmp_path / "t.gpkg", expected, triangles(2))
+    assert ogr.Open(str(tmp_path / "t.gpkg")).GetLayer(0).GetName() == expected
+
+
+@pytest.mark.parametrize("name", ["gpkg_tin", "-tin", "$(x)", ";x", "`x", ""])
+def test_a_layer_name_gdal_refuses_is_a_clear_error(tmp_path, name):
+    with pytest.raises(OutputError, match="cannot name a GeoPackage layer"):
+        write(tmp_path / "t.gpkg", name, triangles(2))
+    assert list(tmp_path.iterdir()) == []
+
+
+def test_replacing_a_file_leaves_the_old_one_until_the_new_one_is_complete(tmp_path):
+    path = tmp_path / "t.gpkg"
+    write(path, "tin", triangles(10))
+    old = path.read_bytes()
+    with pytest.raises(RuntimeError):
+        with LayerWriter(path, "tin", "", "PolygonZ", [], True) as writer:
+            writer.append(polygon_z_blobs(writer.srs_id, triangles(3)), [])
+            assert path.read_bytes() == old
+            raise RuntimeError("a later output failed")
+    assert path.read_bytes() == old and [p.name for p in tmp_path.iterdir()] == ["t.gpkg"]
+
+
+def test_a_layer_added_to_an_existing_file_replaces_the_old_one_only_at_commit(tmp_path):
+    path = tmp_path / "t.gpkg"
+    write(path, "tin", triangles(10))
+    write(path, "other", triangles(2), replace_file=False)
+    with OutputSet() as outputs:
+        write(path, "tin", triangles(3), replace_file=False, outputs=outputs)
+        dataset = ogr.Open(str(path))
+        assert dataset.GetLayerByName("tin").GetFeatureCount() == 10  # the old layer, until commit
+        dataset = None
+    dataset = ogr.Open(str(path))
+    assert sorted((layer.GetName(), layer.GetFeatureCount()) for layer in dataset) == [("other", 2), ("tin", 3)]
+
+
+def test_a_failed_layer_in_an_existing_file_leaves_every_layer_as_it_was(tmp_path):
+    path = tmp_path / "t.gpkg"
+    write(path, "tin", triangles(10))
+    with pytest.raises(RuntimeError):
+        with OutputSet() as outputs:
+            write(path, "tin", triangles(3), replace_file=False, outputs=outputs)
+            raise RuntimeError("a later output failed")
+    dataset = ogr.Open(str(path))
+    assert [(layer.GetName(), layer.GetFeatureCount()) for layer in dataset] == [("tin", 10)]
+    assert [p.name for p in tmp_path.iterdir()] == ["t.gpkg"]  # no journal, no lock
+
+
+def test_a_second_writer_of_the_same_geopackage_is_refused(tmp_path):
+    path = tmp_path / "t.gpkg"
+    with LayerWriter(path, "tin", "", "PolygonZ", [], True) as writer:
+        writer.append(polygon_z_blobs(writer.srs_id, triangles(3)), [])
+        with pytest.raises(OutputError, match="another run is writing"):
+            write(path, "tin", triangles(5))
+    assert ogr.Open(str(path)).GetLayer(0).GetFeatureCount() == 3
+
+
+def test_a_geopackage_on_a_full_disk_is_a_clear_error_and_the_old_file_stays(tmp_path):
+    import os
+    import resource
+    import signal
+    import subprocess
+    import sys
+    from pathlib import Path
+
+    import dem_simplifier
+
+    path = tmp_path / "t.gpkg"
+    write(path, "tin", triangles(10))
+    old = path.read_bytes()
+
+    def full_disk():
+        signal.signal(signal.SIGXFSZ, signal.SIG_IGN)
+        resource.setrlimit(resource.RLIMIT_FSIZE, (1 << 20, 1 << 20))
+
+    script = (
+        "import sys, numpy as np\n"
+        "from dem_simplifier.core.gpkg import polygon_z_blobs, write_layer\n"
+        "corners = np.random.default_rng(0).uniform(0, 100, (200_000, 3, 3))\n"
+        "try:\n"
+        "    write_layer(sys.argv[1], 'tin', '', 'PolygonZ', [('v', np.arange(200_000))],\n"
+        "                lambda s, part: polygon_z_blobs(s, corners[part]), True)\n"
+        "except ValueError as error:\n"
+        "    print(error); sys.exit(3)\n"
+    )
+    completed = subprocess.run(
+        [sys.executable, "-c", script, str(path)], preexec_fn=full_disk, capture_output=True, text=True,
+        env=dict(os.environ, PYTHONPATH=str(Path(dem_simplifier.__path__[0]).parent)),
+    )
+    assert completed.returncode == 3, completed.stderr
+    assert "is full" in completed.stdout and "left as it was" in completed.stdout
+    assert path.read_bytes() == old and [p.name for p in tmp_path.iterdir()] == ["t.gpkg"]

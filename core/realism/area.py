@@ -16,7 +16,7 @@ import numpy as np
 import scipy.sparse as sp
 
 from .socp import solve_cone_program
-from .tiles import MAX_TILE_ELEMENTS, box_rows, gradient_cone_rows, solve_in_tiles
+from .tiles import MAX_TILE_ELEMENTS, box_rows, check_program_inputs, gradient_cone_rows, solve_in_tiles
 
 PURPOSE = "the smallest surface area"
 
@@ -60,8 +60,15 @@ def smallest_area(gradients, lo, hi, start, is_cancelled=None, max_tile_elements
     Returns
     -------
     AreaResult
+
+    Raises
+    ------
+    ValueError
+        If ``lo``, ``hi`` or ``start`` is not one finite value per vertex of ``gradients``, some
+        lo > hi, or ``max_tile_elements`` is not a whole number >= 1 (see
+        :func:`~.tiles.check_program_inputs`); :class:`~.socp.ConeSolverError` if the solver fails.
     """
-    lo, hi = np.asarray(lo, dtype=np.float64), np.asarray(hi, dtype=np.float64)
+    lo, hi, start = check_program_inputs(gradients, lo, hi, start, max_tile_elements)
     z, n_tiles = solve_in_tiles(gradients, lo, hi, start, lambda problem: _solve_tile(gradients, problem, is_cancelled),
                                 max_tile_elements, is_cancelled)
     return AreaResult(z=z, area=float(gradients.surface(z).sum()), n_tiles=n_tiles)

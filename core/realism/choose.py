@@ -32,9 +32,12 @@ from enum import Enum
 import numpy as np
 
 from .area import smallest_area
+from .checks import check_node_shape, check_points, check_triangles, node_values
 from .coplanar import count_patches, fewest_bends_strip, flat_tolerance, grow_patches, strip_order
 from .extrema import count_extrema
-from .flooding import fewest_maxima, fewest_minima
+from .flooding import maxima_sweep, minima_sweep
+from .graph import check_graph
+from .intervals import Intervals
 from .measures import TerrainMeasures, measure_terrain, slope_degrees
 from .polygon import fewest_extrema_polygon, polygon_order
 from .socp import cone_solver
@@ -78,6 +81,13 @@ class Objective(str, Enum):
     def of(self, measures):
         """This objective's value in a :class:`~.measures.TerrainMeasures`."""
         return getattr(measures, _MEASURE[self])
+
+    @classmethod
+    def _missing_(cls, value):
+        raise ValueError(
+            f"the objective {value!r} is unknown: choose one of {', '.join(repr(o.value) for o in cls)} "
+            "(or an Objective)"
+        )
 
 
 _LABELS = {
@@ -197,19 +207,34 @@ def choose_elevations(graph, intervals, objective, reference=None, triangles=Non
     Raises
     ------
     ValueError
-        If a geometric objective lacks ``xy`` or ``triangles``, the triangles overlap
-        (:func:`~.triangles.check_triangulation`), Clarabel is missing for a cone program
-        (:class:`~.socp.ConeSolverMissing`, with what to install) or the cone solver fails
-        (:class:`~.socp.ConeSolverError`).
+        If the objective is unknown, the intervals, ``reference``, ``xy`` or ``triangles`` do
+        not have one entry per node (or vertex), ``reference`` or ``xy`` is NaN or infinite at a
+        valid node, a triangle names a vertex outside the graph, a geometric objective lacks
+        ``xy`` or ``triangles``, the triangles overlap (:func:`~.triangles.check_triangulation`),
+        Clarabel is missing for a cone program (:class:`~.socp.ConeSolverMissing`, with what to
+        install) or the cone solver fails (:class:`~.socp.ConeSolverError`).
     Cancelled
     """
     objective = Objective(objective)
+    valid = None if check_graph(graph).all_valid else graph.valid
+    if not isinstance(intervals, Intervals):
+        raise ValueError(
+            f"intervals must be an Intervals (see constant_intervals and uncertainty_intervals), got "
+            f"{type(intervals).__name__}"
+        )
+    check_node_shape(intervals.lo, "intervals.lo", graph.shape)
+    if reference is not None:
+        reference = node_values(reference, "reference", graph.shape, valid)
+    if triangles is not None:
+        triangles = check_triangles(triangles, graph.n)
+    if xy is not None:
+        xy = check_points(xy, "xy", graph.n)
     if objective.needs_cone_solver:
         cone_solver(objective.label)
     if objective.geometric and (xy is None or triangles is None):
         raise ValueError(f"{objective.label} needs the TIN's triangles and the x, y of its vertices")
     lo, hi = intervals.lo.ravel(), intervals.hi.ravel()
-    start = np.clip((lo + hi) / 2 if reference is None else np.asarray(reference, dtype=np.float64).ravel(), lo, hi)
+    start = np.clip((lo + hi) / 2 if reference is None else reference.astype(np.float64, copy=False), lo, hi)
     geometry = tin_geometry(xy, triangles, geographic) if xy is not None and triangles is not None else None
     tolerance = flat_tolerance(lo, hi)
     before = measure_terrain(graph, start, boundary_drains, geometry, tolerance)
@@ -245,12 +270,12 @@ def _number(value):
 
 
 def _minima(problem):
-    z, _ = fewest_minima(problem.graph, problem.lo, problem.hi, problem.start, problem.boundary_drains, problem.is_cancelled)
+    z, _ = minima_sweep(problem.graph, problem.lo, problem.hi, problem.start, problem.boundary_drains, problem.is_cancelled)
     return Solved(z, True, "Gray et al.'s minima sweep (optimal)")
 
 
 def _maxima(problem):
-    z, _ = fewest_maxima(problem.graph, problem.lo, problem.hi, problem.start, problem.boundary_drains, problem.is_cancelled)
+    z, _ = maxima_sweep(problem.graph, problem.lo, problem.hi, problem.start, problem.boundary_drains, problem.is_cancelled)
     return Solved(z, True, "Gray et al.'s maxima sweep (optimal)")
 
 
@@ -272,12 +297,13 @@ def _extrema(problem):
 def alternate_extrema(graph, lo, hi, start, boundary_drains=False, rounds=ALTERNATING_ROUNDS, is_cancelled=None):
     """The heuristic for minima and maxima together: alternate Gray et al.'s exact minima and
     maxima passes, each from the previous result, and return the terrain with the fewest
-    extrema seen (the start included)."""
+    extrema seen (the start included).  The inputs are the callers' checked flat arrays (see
+    :func:`~.flooding.minima_sweep`)."""
     best = np.clip(start, lo, hi)
     best_count = count_extrema(graph, best, boundary_drains).n_extrema
     z = best
     for step in range(rounds):
-        passes = (fewest_minima, fewest_maxima) if step % 2 == 0 else (fewest_maxima, fewest_minima)
+        passes = (minima_sweep, maxima_sweep) if step % 2 == 0 else (maxima_sweep, minima_sweep)
         for solver in passes:
             z, _ = solver(graph, lo, hi, z, boundary_drains, is_cancelled)
             count = count_extrema(graph, z, boundary_drains).n_extrema

@@ -14,6 +14,9 @@ import numpy as np
 from scipy.sparse import coo_matrix
 from scipy.sparse.csgraph import connected_components
 
+from .checks import node_values
+from .graph import check_graph
+
 
 @dataclass(frozen=True)
 class Extrema:
@@ -49,8 +52,13 @@ def count_extrema(graph, z, boundary_drains=False):
     Returns
     -------
     Extrema
+
+    Raises
+    ------
+    ValueError
+        If ``z`` is not one value per node or is NaN or infinite at a valid node.
     """
-    z = np.asarray(z, dtype=np.float64).ravel()
+    z = node_values(z, "z", check_graph(graph).shape, None if graph.all_valid else graph.valid).astype(np.float64, copy=False)
     lower, higher, equal, a, b = graph.neighbour_comparison(z)
     single = graph.valid & ~equal
     if boundary_drains:

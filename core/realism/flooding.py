@@ -48,6 +48,8 @@ from scipy.sparse import coo_matrix
 from scipy.sparse.csgraph import breadth_first_order, minimum_spanning_tree
 
 from ..errors import Cancelled
+from .checks import node_bounds, node_values
+from .graph import check_graph
 
 
 def fewest_minima(graph, lo, hi, start=None, boundary_drains=False, is_cancelled=None):
@@ -74,8 +76,31 @@ def fewest_minima(graph, lo, hi, start=None, boundary_drains=False, is_cancelled
     outlets : ndarray of int64
         The nodes chosen as the minima that no choice can avoid, one per minimal component; their
         count (plus nothing on the boundary when it drains) is the optimum number of minima.
+
+    Raises
+    ------
+    ValueError
+        If ``lo``, ``hi`` or ``start`` is not one value per node, is NaN or infinite at a valid
+        node, or some valid node has lo > hi.
     """
-    lo, hi = _heights(lo, hi)
+    return minima_sweep(graph, *_checked(graph, lo, hi, start), boundary_drains, is_cancelled)
+
+
+def fewest_maxima(graph, lo, hi, start=None, boundary_drains=False, is_cancelled=None):
+    """The mirror image of :func:`fewest_minima`: the fewest local maximum plateaus (Gray et al.)."""
+    return maxima_sweep(graph, *_checked(graph, lo, hi, start), boundary_drains, is_cancelled)
+
+
+def _checked(graph, lo, hi, start):
+    """The inputs of :func:`fewest_minima` checked: flat bounds of one float type, and ``start``."""
+    valid = None if check_graph(graph).all_valid else graph.valid
+    lo, hi = node_bounds(lo, hi, graph.shape, valid)
+    return lo, hi, None if start is None else node_values(start, "start", graph.shape, valid)
+
+
+def minima_sweep(graph, lo, hi, start=None, boundary_drains=False, is_cancelled=None):
+    """:func:`fewest_minima` on checked inputs (flat bounds of one float type, lo <= hi): the
+    work, for callers that checked them once."""
     s = (lo + hi) / 2 if start is None else np.asarray(start).ravel().astype(lo.dtype, copy=False)
     s = np.maximum(s, lo)  # np.clip, twice as fast on numpy 1.24
     np.minimum(s, hi, out=s)
@@ -105,11 +130,10 @@ def fewest_minima(graph, lo, hi, start=None, boundary_drains=False, is_cancelled
     return z, outlets
 
 
-def fewest_maxima(graph, lo, hi, start=None, boundary_drains=False, is_cancelled=None):
-    """The mirror image of :func:`fewest_minima`: the fewest local maximum plateaus (Gray et al.)."""
-    lo, hi = _heights(lo, hi)
+def maxima_sweep(graph, lo, hi, start=None, boundary_drains=False, is_cancelled=None):
+    """:func:`fewest_maxima` on checked inputs, as :func:`minima_sweep`."""
     mirrored = None if start is None else -np.asarray(start).ravel().astype(lo.dtype, copy=False)
-    z, outlets = fewest_minima(graph, -hi, -lo, mirrored, boundary_drains, is_cancelled)
+    z, outlets = minima_sweep(graph, -hi, -lo, mirrored, boundary_drains, is_cancelled)
     return -z, outlets
 
 
@@ -120,13 +144,6 @@ def fill(graph, h, outlets):
     of the largest ``h`` on the path (a priority-flood fill computed without a priority queue).
     """
     return _Basins(graph, np.asarray(h, dtype=np.float64).ravel()).fill(np.asarray(outlets, dtype=bool))
-
-
-def _heights(lo, hi):
-    """The bounds as flat arrays of one float type: float32 when both are, else float64."""
-    lo, hi = np.asarray(lo), np.asarray(hi)
-    dtype = np.float32 if lo.dtype == hi.dtype == np.float32 else np.float64
-    return lo.astype(dtype, copy=False).ravel(), hi.astype(dtype, copy=False).ravel()
 
 
 def _poll(is_cancelled):

@@ -14,6 +14,8 @@ import numpy as np
 from scipy.sparse import coo_matrix
 from scipy.sparse.csgraph import connected_components
 
+from .checks import check_count, check_triangles, real_array
+
 # Neighbour offsets (row, col) listed once per undirected edge.
 _OFFSETS = {4: ((0, 1), (1, 0)), 8: ((0, 1), (1, 0), (1, 1), (1, -1))}
 
@@ -37,12 +39,25 @@ class GridGraph:
         Valid cells on the raster's edge or with a nodata neighbour (in the same connectivity).
     all_valid : bool
         No nodata: masks by ``valid`` may be skipped.
+
+    Raises
+    ------
+    ValueError
+        If ``valid`` is not a 2-D mask of True/False (or 0/1) with at least one valid cell, or
+        the connectivity is not 4 or 8.
     """
 
     def __init__(self, valid, connectivity=8):
         if connectivity not in _OFFSETS:
             raise ValueError(f"a raster is 4- or 8-connected, got connectivity {connectivity!r}")
-        valid = np.asarray(valid, dtype=bool)
+        valid = _mask(valid, "valid")
+        if valid.ndim != 2:
+            raise ValueError(f"valid has shape {valid.shape}: a raster's mask is a 2-D array (rows, cols)")
+        if not valid.any():
+            raise ValueError(
+                "valid has no True cell: a grid without valid cells has no node to choose; give a mask with at "
+                "least one valid cell (False marks nodata)"
+            )
         self.shape = valid.shape
         self.connectivity = connectivity
         self.n = valid.size
@@ -149,16 +164,29 @@ class EdgeGraph:
     a, b : ndarray of int, shape (e,)
         The two ends of each undirected edge, each edge once.
     boundary : ndarray of bool, shape (n,)
+
+    Attributes
+    ----------
+    shape : tuple
+        ``(n,)``: arrays of node values have this shape.
+
+    Raises
+    ------
+    ValueError
+        If there is no node, the edge ends differ in length, are not whole numbers or name a
+        node outside ``0 .. n - 1``, or ``boundary`` is not one flag per node.
     """
 
     all_valid = True
 
     def __init__(self, n, a, b, boundary):
-        self.n = int(n)
-        self.a = np.asarray(a, dtype=np.int64)
-        self.b = np.asarray(b, dtype=np.int64)
+        self.n = check_count(n, "the number of nodes n", minimum=1)
+        self.shape = (self.n,)
+        self.a, self.b = _edge_ends(a, b, self.n)
         self.valid = np.ones(self.n, dtype=bool)
-        self.boundary = np.asarray(boundary, dtype=bool)
+        self.boundary = _mask(boundary, "boundary")
+        if self.boundary.shape != self.shape:
+            raise ValueError(f"boundary has shape {self.boundary.shape}: give one flag per node, shape {self.shape}")
 
     def n_components(self):
         """The number of connected parts (a TIN's separate pieces)."""
@@ -213,6 +241,42 @@ class EdgeGraph:
         return by_cell[np.repeat(starts[which], repeat) + offsets], np.repeat(found, repeat)
 
 
+def check_graph(graph):
+    """Refuse anything but a :class:`GridGraph` or an :class:`EdgeGraph` (whose constructors check
+    them: at least one valid node, edges between existing nodes)."""
+    if not isinstance(graph, (GridGraph, EdgeGraph)):
+        raise ValueError(
+            f"graph must be a GridGraph (a raster) or an EdgeGraph (see tin_graph for a TIN), got "
+            f"{type(graph).__name__}"
+        )
+    return graph
+
+
+def _mask(flags, name):
+    """``flags`` as a bool array, or ValueError unless they are True/False (or 0/1)."""
+    flags = real_array(flags, name)
+    if flags.dtype.kind != "b" and not np.all((flags == 0) | (flags == 1)):
+        raise ValueError(f"{name} must be a mask of True/False (or 0/1), got other values; give a boolean array")
+    return flags.astype(bool, copy=False)
+
+
+def _edge_ends(a, b, n):
+    """The edge ends ``a``, ``b`` as int64 arrays of one length, each a node of ``0 .. n - 1``."""
+    ends = []
+    for end, name in ((a, "a"), (b, "b")):
+        end = real_array(end, f"the edge ends {name}")
+        if end.ndim != 1 or (end.size and end.dtype.kind not in "iu"):
+            raise ValueError(f"the edge ends {name} must be a 1-D array of node ids (integers), got shape "
+                             f"{end.shape} and dtype {end.dtype}")
+        if len(end) and (end.min() < 0 or end.max() >= n):
+            raise ValueError(f"the edge ends {name} name a node outside 0 .. {n - 1}; give ids of the {n} nodes")
+        ends.append(end.astype(np.int64, copy=False))
+    if len(ends[0]) != len(ends[1]):
+        raise ValueError(f"the edge ends a and b differ in length ({len(ends[0])} and {len(ends[1])}): give both "
+                         "ends of every edge")
+    return ends
+
+
 def tin_graph(n_vertices, triangles):
     """The vertex graph of a triangulation: its edges, and its boundary vertices.
 
@@ -229,12 +293,12 @@ def tin_graph(n_vertices, triangles):
     Raises
     ------
     ValueError
-        If a triangle names a vertex that does not exist or repeats a vertex, or an edge belongs
-        to more than two triangles (the triangles overlap or are duplicated).
+        If there is no vertex, ``triangles`` is not an (m, 3) array of whole vertex ids, a
+        triangle names a vertex that does not exist or repeats a vertex, or an edge belongs to
+        more than two triangles (the triangles overlap or are duplicated).
     """
-    triangles = np.asarray(triangles, dtype=np.int64).reshape(-1, 3)
-    if triangles.size and (triangles.min() < 0 or triangles.max() >= n_vertices):
-        raise ValueError(f"a triangle names a vertex outside 0 .. {n_vertices - 1}")
+    n_vertices = check_count(n_vertices, "n_vertices", minimum=1)
+    triangles = check_triangles(triangles, n_vertices)
     t = np.sort(triangles, axis=1)
     if np.any((t[:, 0] == t[:, 1]) | (t[:, 1] == t[:, 2])):
         raise ValueError("a triangle repeats a vertex: it has no area; remove degenerate triangles")

@@ -11,6 +11,8 @@ from dataclasses import InitVar, dataclass
 
 import numpy as np
 
+from .checks import check_count, check_finite, check_order, check_triangles, real_array
+
 
 @dataclass(frozen=True)
 class Intervals:
@@ -31,18 +33,12 @@ class Intervals:
 
     def __post_init__(self, copy):
         adopt = np.array if copy else np.asarray
-        lo, hi = (adopt(bound, dtype=np.float64) for bound in (self.lo, self.hi))
+        lo, hi = (adopt(real_array(bound, name), dtype=np.float64) for bound, name in ((self.lo, "lo"), (self.hi, "hi")))
         if lo.shape != hi.shape:
             raise ValueError(f"lower and upper bounds differ in shape: {lo.shape} and {hi.shape}")
-        if not (np.all(np.isfinite(lo)) and np.all(np.isfinite(hi))):
-            raise ValueError("an interval bound is NaN or infinite; give every node finite bounds")
-        above = lo > hi
-        if above.any():
-            i = int(np.flatnonzero(above.ravel())[0])
-            raise ValueError(
-                f"{int(above.sum())} interval(s) have lo above hi (the first, node {i}: "
-                f"lo = {lo.ravel()[i]:g} > hi = {hi.ravel()[i]:g}); swap or fix the bounds"
-            )
+        for bound, name in ((lo, "lo"), (hi, "hi")):
+            check_finite(bound, name, fix="give every node finite bounds")
+        check_order(lo, hi)
         lo.setflags(write=False)
         hi.setflags(write=False)
         object.__setattr__(self, "lo", lo)
@@ -66,7 +62,7 @@ def constant_intervals(z, delta):
     delta = float(delta)
     if not math.isfinite(delta) or delta < 0:
         raise ValueError(f"the uncertainty ±δ must be a finite number >= 0 of z units, got {delta!r}")
-    z = np.asarray(z, dtype=np.float64)
+    z = _elevations(z)
     return Intervals(z - delta, z + delta, copy=False)
 
 
@@ -83,20 +79,25 @@ def uncertainty_intervals(z, uncertainty, valid=None):
     ------
     ValueError
         If the shapes differ (an uncertainty raster on another grid: resample it onto the DEM's
-        grid), or a valid node's uncertainty is negative, NaN or infinite.
+        grid), or a valid node's elevation or uncertainty is NaN or infinite, or its uncertainty
+        is negative.
     """
-    z = np.asarray(z, dtype=np.float64)
-    u = np.asarray(uncertainty, dtype=np.float64)
+    u = real_array(uncertainty, "the uncertainty").astype(np.float64, copy=False)
+    z = real_array(z, "z").astype(np.float64, copy=False)
     if u.shape != z.shape:
         raise ValueError(
             f"the uncertainty has shape {u.shape} but the elevations {z.shape}: an uncertainty raster "
             "must be on the DEM's grid; resample it to the DEM first (e.g. with gdalwarp or QGIS's "
             "\"Align rasters\")"
         )
-    valid = np.ones(z.shape, dtype=bool) if valid is None else np.asarray(valid, dtype=bool)
-    bad = valid & ~np.isfinite(u)
-    if bad.any():
-        raise ValueError(f"{int(bad.sum())} valid cell(s) have no uncertainty (NaN or infinite); fill them or mark them nodata")
+    if valid is None:
+        valid = np.ones(z.shape, dtype=bool)
+    else:
+        valid = real_array(valid, "valid").astype(bool)
+        if valid.shape != z.shape:
+            raise ValueError(f"valid has shape {valid.shape} but the elevations {z.shape}: give one flag per node")
+    check_finite(z, "z", valid)
+    check_finite(u, "the uncertainty", valid, fix="fill them or mark them nodata")
     negative = valid & (u < 0)
     if negative.any():
         raise ValueError(f"{int(negative.sum())} cell(s) have a negative uncertainty (smallest {u[negative].min():g}); an uncertainty is a ± half-width >= 0")
@@ -137,10 +138,23 @@ def tin_slack(n_vertices, triangles, triangle_max_error, tolerance):
     Raises
     ------
     ValueError
-        If a triangle is already farther than ε from a sample (the TIN was not built within ε).
+        If a triangle is already farther than ε from a sample (the TIN was not built within ε),
+        the triangles name vertices that do not exist, or the errors are not one finite value
+        >= 0 per triangle.
     """
     tolerance = float(tolerance)
-    error = np.asarray(triangle_max_error, dtype=np.float64)
+    n_vertices = check_count(n_vertices, "n_vertices")
+    triangles = check_triangles(triangles, n_vertices)
+    error = real_array(triangle_max_error, "triangle_max_error").astype(np.float64, copy=False)
+    if error.shape != (len(triangles),):
+        raise ValueError(
+            f"triangle_max_error has shape {error.shape} but there are {len(triangles)} triangles: give one "
+            "error per triangle (the evaluator's triangle_max_error)"
+        )
+    check_finite(error, "triangle_max_error", fix="measure every triangle with the evaluator")
+    if np.any(error < 0):
+        raise ValueError("triangle_max_error holds a negative error: it is a largest |TIN - DEM|, >= 0; measure it "
+                         "with the evaluator")
     if not math.isfinite(tolerance) or tolerance <= 0:
         raise ValueError(f"the tolerance ε must be a positive number of z units, got {tolerance!r}")
     if error.size and error.max() > tolerance:
@@ -149,7 +163,6 @@ def tin_slack(n_vertices, triangles, triangle_max_error, tolerance):
             "slack; give the tolerance it was built with, or a larger one"
         )
     worst = np.zeros(n_vertices)
-    triangles = np.asarray(triangles, dtype=np.int64).reshape(-1, 3)
     for corner in range(3):
         np.maximum.at(worst, triangles[:, corner], error)
     return tolerance - worst
@@ -157,6 +170,15 @@ def tin_slack(n_vertices, triangles, triangle_max_error, tolerance):
 
 def slack_intervals(z, triangles, triangle_max_error, tolerance):
     """``[z_v - s_v, z_v + s_v]`` with the slack of :func:`tin_slack`."""
-    z = np.asarray(z, dtype=np.float64)
+    z = _elevations(z)
+    if z.ndim != 1:
+        raise ValueError(f"z has shape {z.shape}: give the TIN's vertex elevations, one per vertex, as a 1-D array")
     slack = tin_slack(len(z), triangles, triangle_max_error, tolerance)
     return Intervals(z - slack, z + slack, copy=False)
+
+
+def _elevations(z):
+    """The reference elevations of an interval source as float64, finite."""
+    z = real_array(z, "z").astype(np.float64, copy=False)
+    check_finite(z, "z", fix="give every node a finite elevation")
+    return z

@@ -7,10 +7,15 @@ steepness (#4), so that results can say what the choice cost in the other measur
 
 from dataclasses import dataclass
 
+import math
+import numbers
+
 import numpy as np
 
+from .checks import node_values
 from .coplanar import count_patches
 from .extrema import count_extrema
+from .graph import check_graph
 
 
 @dataclass(frozen=True)
@@ -53,11 +58,28 @@ def measure_terrain(graph, z, boundary_drains=False, geometry=None, flat_toleran
     flat_tolerance : float, optional
         Vertical tolerance of coplanarity (:func:`~.coplanar.flat_tolerance`); needed with
         ``geometry``.
+
+    Raises
+    ------
+    ValueError
+        If ``z`` is not one value per node or is NaN or infinite at a valid node, ``geometry``
+        has another number of vertices than the graph has nodes, or ``flat_tolerance`` is
+        missing, negative or not finite with ``geometry``.
     """
-    z = np.asarray(z, dtype=np.float64).ravel()
+    valid = None if check_graph(graph).all_valid else graph.valid
+    z = node_values(z, "z", graph.shape, valid).astype(np.float64, copy=False)
     extrema = count_extrema(graph, z, boundary_drains)
     if geometry is None:
         return TerrainMeasures(extrema.n_minima, extrema.n_maxima, extrema.n_extrema)
+    if len(geometry.xy) != graph.n:
+        raise ValueError(
+            f"the geometry has {len(geometry.xy)} vertices but the graph {graph.n} nodes: build both from the same TIN"
+        )
+    if not isinstance(flat_tolerance, numbers.Real) or not math.isfinite(flat_tolerance) or flat_tolerance < 0:
+        raise ValueError(
+            f"with a geometry, flat_tolerance must be a finite number >= 0 of z units, got {flat_tolerance!r}; "
+            "see coplanar.flat_tolerance"
+        )
     gradients = geometry.gradients
     patches, bends = count_patches(len(gradients.corners), geometry.adjacency, z, flat_tolerance)
     steepest = float(gradients.steepness(z).max(initial=0.0))

@@ -16,6 +16,7 @@ the brute force over E confirms.  O(n) edges, O(|E|^2) states each, O(|E|) choic
 
 import numpy as np
 
+from .checks import node_bounds, real_array
 from .graph import tin_graph
 
 _INFINITE = np.iinfo(np.int64).max // 4
@@ -81,10 +82,13 @@ def fewest_extrema_polygon(triangles, lo, hi):
     Raises
     ------
     ValueError
-        If the triangles are not a triangulation of a polygon (see :func:`polygon_order`).
+        If ``lo`` and ``hi`` are not two finite 1-D arrays of one length with lo <= hi, or the
+        triangles are not a triangulation of a polygon on those vertices (see
+        :func:`polygon_order`).
     """
-    lo, hi = np.asarray(lo, dtype=np.float64), np.asarray(hi, dtype=np.float64)
-    n = len(lo)
+    n = real_array(lo, "lo").size
+    lo, hi = node_bounds(lo, hi, (n,), owner="lo")
+    lo, hi = lo.astype(np.float64, copy=False), hi.astype(np.float64, copy=False)
     order = polygon_order(n, triangles)
     position = np.empty(n, dtype=np.int64)
     position[order] = np.arange(n)

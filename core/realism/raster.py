@@ -14,10 +14,12 @@ import numpy as np
 
 from ..errors import Cancelled
 from ..sampling import check_memory
+from .checks import node_values
 from .choose import alternate_extrema
 from .extrema import count_extrema
-from .flooding import fewest_maxima, fewest_minima
+from .flooding import maxima_sweep, minima_sweep
 from .graph import GridGraph
+from .intervals import Intervals
 
 MODES = ("pits", "peaks", "both")
 # Rounds of the pit and peak passes (two each) for mode "both" on a raster.
@@ -84,11 +86,23 @@ def remove_extrema(grid, intervals, mode="pits", connectivity=8, boundary_drains
     Raises
     ------
     ValueError
-        For an unknown mode, intervals of another shape, or a raster that will not fit in the
-        memory available (about ``BYTES_PER_CELL`` bytes a cell).
+        For an unknown mode or dtype, a grid whose mask is not of its shape or has no valid cell,
+        elevations NaN or infinite at a valid cell, intervals of another shape, or a raster that
+        will not fit in the memory available (about ``BYTES_PER_CELL`` bytes a cell).
     """
     if mode not in MODES:
         raise ValueError(f"the mode is one of {', '.join(MODES)}, got {mode!r}")
+    if np.dtype(dtype) not in (np.float32, np.float64):
+        raise ValueError(f"the result is stored as float32 or float64, got dtype {np.dtype(dtype)}")
+    if np.shape(grid.valid) != np.shape(grid.z):
+        raise ValueError(
+            f"the grid's valid mask has shape {np.shape(grid.valid)} but its elevations {np.shape(grid.z)}: give one "
+            "flag per cell (grid_from_array builds both)"
+        )
+    graph = GridGraph(grid.valid, connectivity)
+    reference = node_values(grid.z, "grid.z", grid.shape, graph.valid).astype(np.float64, copy=False)
+    if not isinstance(intervals, Intervals):
+        raise ValueError(f"intervals must be an Intervals (see constant_intervals), got {type(intervals).__name__}")
     if intervals.lo.shape != grid.shape:
         raise ValueError(
             f"the intervals have shape {intervals.lo.shape} but the DEM {grid.shape}: resample the "
@@ -96,8 +110,6 @@ def remove_extrema(grid, intervals, mode="pits", connectivity=8, boundary_drains
         )
     check_memory(*grid.shape, bytes_per_cell=BYTES_PER_CELL)
     report = progress or (lambda percent: None)
-    graph = GridGraph(grid.valid, connectivity)
-    reference = grid.z.ravel()
     lo, hi = _representable(intervals.lo.ravel(), intervals.hi.ravel(), dtype)
     valid = grid.valid.ravel()
     # The extrema of the input, and later of the result, are counted on the second core while
@@ -107,9 +119,9 @@ def remove_extrema(grid, intervals, mode="pits", connectivity=8, boundary_drains
         report(10)
         _poll(is_cancelled)
         if mode == "pits":
-            z, _ = fewest_minima(graph, lo, hi, reference, boundary_drains, is_cancelled)
+            z, _ = minima_sweep(graph, lo, hi, reference, boundary_drains, is_cancelled)
         elif mode == "peaks":
-            z, _ = fewest_maxima(graph, lo, hi, reference, boundary_drains, is_cancelled)
+            z, _ = maxima_sweep(graph, lo, hi, reference, boundary_drains, is_cancelled)
         else:
             z = alternate_extrema(graph, lo, hi, reference, boundary_drains, RASTER_ROUNDS, is_cancelled)
         report(80)

@@ -27,7 +27,7 @@ import numpy as np
 import scipy.sparse as sp
 
 from .socp import ConeSolverError, solve_cone_program
-from .tiles import MAX_TILE_ELEMENTS, box_rows, gradient_cone_rows, solve_in_tiles
+from .tiles import MAX_TILE_ELEMENTS, box_rows, check_program_inputs, gradient_cone_rows, solve_in_tiles
 
 PURPOSE = "the least maximum steepness"
 # A bottleneck's multiplier (they sum to 1) must exceed this, and its steepness be within this
@@ -96,8 +96,13 @@ def least_steep(gradients, lo, hi, start, lexicographic=True, is_cancelled=None,
     Returns
     -------
     SteepnessResult
+
+    Raises
+    ------
+    ValueError
+        As :func:`~.area.smallest_area`.
     """
-    lo, hi = np.asarray(lo, dtype=np.float64), np.asarray(hi, dtype=np.float64)
+    lo, hi, start = check_program_inputs(gradients, lo, hi, start, max_tile_elements)
     levels = {}
 
     def solve_tile(problem):

@@ -16,6 +16,8 @@ import numpy as np
 import scipy.sparse as sp
 
 from ..errors import Cancelled
+from .checks import check_count, node_bounds, node_values
+from .triangles import Gradients
 
 # Elements (triangles) of one cone program: measured to solve in a few seconds on one core
 # (``make bench``), and to keep the solver's factorisation within a few hundred MB.
@@ -89,6 +91,21 @@ def tiles(gradients, max_elements=MAX_TILE_ELEMENTS, overlap=TILE_OVERLAP):
     shared = int(overlap * max_elements)
     step = max_elements - shared
     return [order[max(0, start - shared) : start + step] for start in range(0, m, step)]
+
+
+def check_program_inputs(gradients, lo, hi, start, max_elements):
+    """The inputs of a cone program over ``gradients`` (:func:`~.area.smallest_area`,
+    :func:`~.steepness.least_steep`) checked: ``lo``, ``hi``, ``start`` as flat float64 arrays of
+    one finite value per vertex with lo <= hi, or ValueError naming the problem."""
+    if not isinstance(gradients, Gradients):
+        raise ValueError(
+            f"gradients must be a Gradients (see triangle_gradients and profile_gradients), got {type(gradients).__name__}"
+        )
+    check_count(max_elements, "max_tile_elements", minimum=1)
+    shape = (gradients.n_vertices,)
+    lo, hi = node_bounds(lo, hi, shape, owner="the gradients")
+    start = node_values(start, "start", shape, owner="the gradients")
+    return tuple(array.astype(np.float64, copy=False) for array in (lo, hi, start))
 
 
 def solve_in_tiles(gradients, lo, hi, start, solve_tile, max_elements=MAX_TILE_ELEMENTS, is_cancelled=None):

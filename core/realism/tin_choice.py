@@ -14,7 +14,8 @@ import numpy as np
 
 from ..tin.evaluate import evaluate_tin
 from ..tin.simplify import slope_aspect
-from .choose import choose_elevations
+from .checks import check_points
+from .choose import Objective, choose_elevations
 from .graph import tin_graph
 from .intervals import Intervals, tin_slack
 
@@ -69,12 +70,15 @@ def realistic_tin(grid, tin, tolerance, objective, geographic=False, boundary_dr
     Raises
     ------
     ValueError
-        If the TIN is farther than ε from the DEM (it has no slack), or the objective's solver
-        refuses (see :func:`~.choose.choose_elevations`).
+        If the objective is unknown, the TIN's vertices are not finite x, y, z rows, the TIN is
+        farther than ε from the DEM (it has no slack) or ε is not a positive number (see
+        :func:`~.intervals.tin_slack`), or the objective's solver refuses (see
+        :func:`~.choose.choose_elevations`).
     RuntimeError
         If the evaluator measures the result farther than ε (a bug: nothing is returned).
     """
-    z = tin.vertices[:, 2]
+    objective = Objective(objective)
+    z = check_points(tin.vertices, "tin.vertices", columns=3)[:, 2]
     slack = tin_slack(len(z), tin.triangles, tin.triangle_max_error, tolerance)
     slack = np.maximum(slack - ROUNDING_MARGIN * tolerance, 0.0)
     # A vertex of no triangle is a sample of its own: it keeps its elevation.

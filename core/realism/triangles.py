@@ -14,6 +14,8 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.spatial import cKDTree
 
+from .checks import check_points, check_triangles
+
 # A triangle whose doubled area is below this fraction of its longest edge squared is treated as
 # having no area: its gradient is undefined (or would swamp the cone programs' conditioning).
 DEGENERATE_RELATIVE_AREA = 1e-9
@@ -100,14 +102,20 @@ def triangle_gradients(xy, triangles, geographic=False):
         With d = 2, k = 3; triangles whose area is zero up to ``DEGENERATE_RELATIVE_AREA`` are
         dropped and counted.
 
+    Raises
+    ------
+    ValueError
+        If ``xy`` is not an (n, 2) array of finite coordinates or ``triangles`` not an (m, 3)
+        array of ids of those vertices.
+
     Notes
     -----
     With edge vectors e1 = p1 - p0 and e2 = p2 - p0 (rows of M), the plane's gradient g solves
     M g = (z1 - z0, z2 - z0), so g = M⁻¹ (z1 - z0, z2 - z0): the coefficients of z1 and z2 are the
     columns of M⁻¹ and that of z0 minus their sum.
     """
-    xy = np.asarray(xy, dtype=np.float64)
-    triangles = np.asarray(triangles, dtype=np.int64).reshape(-1, 3)
+    xy = check_points(xy, "xy")
+    triangles = check_triangles(triangles, len(xy))
     first, second = metric_edges(xy, triangles, geographic)
     det = first[:, 0] * second[:, 1] - first[:, 1] * second[:, 0]
     third = second - first
@@ -231,9 +239,16 @@ class TinGeometry:
 
 
 def tin_geometry(xy, triangles, geographic=False):
-    """The :class:`TinGeometry` of a triangulation, after :func:`check_triangulation`."""
-    xy = np.asarray(xy, dtype=np.float64).reshape(-1, 2)
-    triangles = np.asarray(triangles, dtype=np.int64).reshape(-1, 3)
+    """The :class:`TinGeometry` of a triangulation, after :func:`check_triangulation`.
+
+    Raises
+    ------
+    ValueError
+        If ``xy`` is not an (n, 2) array of finite coordinates, ``triangles`` not an (m, 3) array
+        of ids of those vertices, or the triangles overlap (see :func:`check_triangulation`).
+    """
+    xy = check_points(xy, "xy")
+    triangles = check_triangles(triangles, len(xy))
     check_triangulation(xy, triangles)
     gradients = triangle_gradients(xy, triangles, geographic)
     return TinGeometry(xy, triangles, gradients, triangle_adjacency(xy, gradients.corners))

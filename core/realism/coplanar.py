@@ -383,6 +383,8 @@ def fewest_bends_strip(xy, triangles, lo, hi, is_cancelled=None):
         In path order T_1 .. T_N (:func:`strip_order`).
     lo, hi : ndarray, shape (n,)
     is_cancelled : callable() -> bool, optional
+        Polled before each run and, through :func:`~.profile.min_link_profile`, once per window
+        of each fan's minimum-link path.
 
     Returns
     -------
@@ -427,7 +429,7 @@ def fewest_bends_strip(xy, triangles, lo, hi, is_cancelled=None):
             base = free[xy[free, 1] != xy[pivot, 1]]
             if len(base) >= 2:
                 order = base[np.argsort(xy[base, 0])]
-                z[order], _ = min_link_profile(xy[order, 0], lo[order], hi[order])
+                z[order], _ = min_link_profile(xy[order, 0], lo[order], hi[order], is_cancelled)
                 done[order] = True
             # The rest (a lone base vertex, or one on the pivot's line at the strip's end):
             # on the plane of the triangle before the first one it is a corner of.

@@ -8,9 +8,13 @@ which by Theorem 1 and Proposition 1 is at once optimal for #1 (fewest local ext
 minimum-link path of P from ℓ_1 to ℓ_n, the 2-approximation of #2 (fewest bends) of Theorem 2.
 """
 
+from bisect import bisect_left, bisect_right
 from collections import deque
+from fractions import Fraction
 
 import numpy as np
+
+from ..errors import Cancelled
 
 
 def check_profile(x, lo, hi):
@@ -131,98 +135,138 @@ def _funnel(x, lo, hi, start, start_z, end, end_z):
     return np.array(path_x), np.array(path_z)
 
 
-def min_link_profile(x, lo, hi):
+def min_link_profile(x, lo, hi, is_cancelled=None):
     """A 1.5D terrain from a minimum-link path from ℓ_1 to ℓ_n in the corridor (Theorem 2).
+
+    Parameters
+    ----------
+    x : ndarray, shape (n,)
+        Strictly increasing distances along the profile.
+    lo, hi : ndarray, shape (n,)
+        Elevation bounds, lo <= hi, in z units; zero-width intervals are allowed.
+    is_cancelled : callable() -> bool, optional
+        Polled once per window; :class:`~..errors.Cancelled` is raised when it returns True.
 
     Returns
     -------
     z : ndarray of float64, shape (n,)
-        The path's heights at ``x``: at most twice the fewest possible bends.
+        The path's heights at ``x``, inside ``[lo, hi]``: at most twice the fewest possible bends
+        (each bend of the path becomes at most two bends of the terrain, Theorem 2).
     links : int
-        Links of the minimum-link path, a lower bound on the links (bends + 1) of any terrain.
+        Links of the minimum-link path: ``links - 1`` is a lower bound on the bends of any
+        terrain in the intervals.
 
     Notes
     -----
-    The greedy window method of Suri (and Imai & Iri) for x-monotone paths: the lines through
-    the current window (first ℓ_1) that stay in the corridor form, in the dual plane of
-    (intercept, slope), at most two convex polygons (a line meets a segment PQ when P and Q lie
-    on opposite sides of it); they are clipped by each next segment's bounds until none is
-    left.  The line of the last polygons that leaves the corridor farthest (a polygon vertex,
-    the exit being a linear-fractional function of the line) gives the next window: its part
-    from the current window to its exit point.  Any monotone path reaches no farther with as
-    many links, so the number of windows is minimum.  The bends are then fixed backwards: each
-    link runs from a point of the previous window, chosen in the interval of points that see
-    the next bend, to that bend.
+    The greedy window method of Suri (and Imai & Iri) for x-monotone paths.  The lines
+    ``z = a + s x`` through the current window (first ℓ_1) that stay in the corridor form, in
+    the dual plane of (intercept, slope), convex polygons (per piece of the window between the
+    segments inside its x-range, two wedges: a line meets a segment PQ when P and Q lie on
+    opposite sides of it, or on it); they are clipped by each next segment's bounds until none
+    is left.  Among their vertices, the line leaving the corridor farthest (the exit is a
+    linear-fractional function of the line), and of those the one bounding the visible region
+    (steepest when it leaves through the top, least steep through the bottom), gives the next
+    window: its part from where it crosses the current window to its exit point.  The window's
+    end sees the whole of the next segment, so each window reaches at least one segment more
+    than the last, and any monotone path reaches no farther with as many links: the number of
+    windows is minimum.  The path bends where each window's line crosses the previous window.
+
+    Everything is decided in exact rational arithmetic (:class:`fractions.Fraction`; every float
+    is a rational), with closed half-planes, so feasible sets that are a segment or a single
+    line (zero-width intervals, integer elevations) are kept.  The cost is linear in practice
+    (windows pivoting on each other lengthen the rationals, but such chains are short on
+    terrain): about 0.6 ms per point for integer bounds, 1.3 ms for general floats.
     """
     x, lo, hi = check_profile(x, lo, hi)
     n = len(x)
     if n <= 2:
-        return (lo + hi) / 2 if n == 1 else _two_point(lo, hi), 1
-    span = max(np.ptp(np.concatenate([lo, hi])), 1.0)
-    windows = [((x[0], lo[0]), (x[0], hi[0]))]
+        return (lo + hi) / 2, 1
+    origin = Fraction(float(x[0]))
+    xs = [Fraction(v) - origin for v in x.tolist()]
+    los, his = [Fraction(v) for v in lo.tolist()], [Fraction(v) for v in hi.tolist()]
+    corridor = (xs, los, his, min(los), max(his))
+    window = ((xs[0], los[0]), (xs[0], his[0]))
+    bends = []
     i = 1
-    final = None
-    while final is None:
-        (p1, p2) = windows[-1]
-        ref = p1[0]
-        polygons = _lines_through_window(p1, p2, ref, x, lo, hi, span)
-        while True:
-            clipped = [_clip_bounds(p, ref, x[i], lo[i], hi[i]) for p in polygons]
-            clipped = [p for p in clipped if p]
-            if not clipped:
-                break
-            polygons = clipped
-            if i == n - 1:
-                final = polygons
-                break
-            i += 1
-        if final is None:
-            windows.append(_next_window(polygons, ref, x, lo, hi, i, (p1, p2)))
-    # The last link: the centroid of a final polygon's vertices.
-    a, s = np.mean(np.array(final[0]), axis=0)
-    bends = [(x[-1], a + s * (x[-1] - windows[-1][0][0]))]
-    ref = windows[-1][0][0]
-    bends.insert(0, _line_window_point(a, s, ref, windows[-1]))
-    for w in range(len(windows) - 2, -1, -1):
-        bends.insert(0, _point_seeing(windows[w], bends[0], x, lo, hi))
-    bx, bz = np.array(bends).T
-    order = np.argsort(bx, kind="stable")
-    z = np.interp(x, bx[order], bz[order])
-    return np.clip(z, lo, hi), len(windows)
+    while True:
+        if is_cancelled is not None and is_cancelled():
+            raise Cancelled()
+        polygons = _lines_through_window(window, corridor, i)
+        reached, polygons = _stab(polygons, corridor, i)
+        if reached < i:  # impossible in exact arithmetic: the window's end sees segment i
+            raise RuntimeError(f"internal error: a window of the minimum-link path reaches no further than x = {float(xs[i - 1] + origin):g}")
+        if reached == n - 1:
+            line = tuple(sum(vertex[k] for vertex in polygons[0]) / len(polygons[0]) for k in (0, 1))
+            bends.append(_crossing(line, window))
+            bends.append((xs[-1], line[0] + line[1] * xs[-1]))
+            break
+        line, exit_point = _farthest_line(polygons, corridor, reached + 1)
+        bends.append(_crossing(line, window))
+        window = (bends[-1], exit_point)
+        i = reached + 1
+    return _heights(bends, xs, lo, hi), len(bends) - 1
 
 
-def _lines_through_window(p1, p2, ref, x, lo, hi, span):
-    """The lines z = a + s (x - ref) that cross the window P1P2 and stay in the corridor up to
-    its right end, as convex polygons in (a, s): per piece of the window between the segments
-    x_i inside its x-range, the lines crossing that piece (two wedges) and within the bounds of
-    the segments to its right."""
-    reach = 4.0 * span / max(np.min(np.diff(x)), 1e-300) + 1.0
-    low, high = np.min(lo) - 2 * reach * (x[-1] - x[0]), np.max(hi) + 2 * reach * (x[-1] - x[0])
-    box = [(low, -reach), (high, -reach), (high, reach), (low, reach)]
-    (x1, z1), (x2, z2) = p1, p2
-    inside = np.flatnonzero((x > x1) & (x < x2)).tolist() if x2 > x1 else []
-    cuts = [(x[i] - x1) / (x2 - x1) for i in inside]
-    breaks = [0.0, *cuts, 1.0]
+def _heights(bends, xs, lo, hi):
+    """The heights at ``xs`` of the path through ``bends`` (increasing x), as floats in [lo, hi]."""
+    z = np.empty(len(xs))
+    link = 0
+    for k, xk in enumerate(xs):
+        while link < len(bends) - 2 and bends[link + 1][0] < xk:
+            link += 1
+        (x1, z1), (x2, z2) = bends[link], bends[link + 1]
+        z[k] = float(z1 + (z2 - z1) * (xk - x1) / (x2 - x1)) if x2 != x1 else float(z1)
+    # The exact heights lie in the intervals; rounding to the nearest float keeps them there.
+    return np.clip(z, lo, hi)
+
+
+def _lines_through_window(window, corridor, i):
+    """The lines z = a + s x that cross the window P1P2 (P1 left of or below P2) and stay in the
+    corridor up to segment i - 1, as convex polygons in (a, s): per piece of the window between
+    the segments inside its x-range, the lines crossing that piece (two wedges) and within the
+    bounds of the segments from the piece's right end on."""
+    xs, los, his, low, high = corridor
+    (x1, z1), (x2, z2) = window
+    inside = [j for j in range(bisect_right(xs, x1), bisect_left(xs, x2))]
+    breaks = [x1, *(xs[j] for j in inside), x2]
+    points = [(b, z1 + (z2 - z1) * (b - x1) / (x2 - x1) if x2 != x1 else z1) for b in breaks]
+    points[0], points[-1] = (x1, z1), (x2, z2)
     polygons = []
-    for piece, (t_start, t_stop) in enumerate(zip(breaks[:-1], breaks[1:])):
-        q1 = (x1 + t_start * (x2 - x1), z1 + t_start * (z2 - z1))
-        q2 = (x1 + t_stop * (x2 - x1), z1 + t_stop * (z2 - z1))
-        for side in (1, -1):
-            polygon = _clip_crossing(box, ref, q1, q2, side)
-            for i in inside[piece:]:
-                polygon = _clip_bounds(polygon, ref, x[i], lo[i], hi[i])
+    for q1, q2 in zip(points[:-1], points[1:]):
+        first = bisect_left(xs, q2[0])  # the segments at or right of the piece's end bind it
+        nearest = xs[bisect_right(xs, q2[0])]
+        steepest = (high - low) / (nearest - q2[0]) + 1  # no line through the piece and that segment is steeper
+        farthest = max(abs(low), abs(high)) + steepest * max(abs(q1[0]), abs(q2[0])) + 1
+        box = [(-farthest, -steepest), (farthest, -steepest), (farthest, steepest), (-farthest, steepest)]
+        for side in (1, -1) if q1 != q2 and q1[0] != q2[0] else (1,):
+            polygon = _clip_crossing(box, q1, q2, side)
+            for j in range(first, i):
+                polygon = _clip_bounds(polygon, xs[j], los[j], his[j])
             if polygon:
                 polygons.append(polygon)
     return polygons
 
 
-def _two_point(lo, hi):
-    """Two points: one link; any pair of heights, the middle of each interval."""
-    return (lo + hi) / 2
+def _stab(polygons, corridor, i):
+    """``(reached, polygons)``: clip the polygons by segments i, i + 1, ... while some line is
+    left; ``reached`` is the last segment stabbed and ``polygons`` the lines that stab it."""
+    xs, los, his, _, _ = corridor
+    while i < len(xs):
+        clipped = [p for p in (_clip_bounds(p, xs[i], los[i], his[i]) for p in polygons) if p]
+        if not clipped:
+            break
+        polygons = clipped
+        i += 1
+    return i - 1, polygons
 
 
 def _clip(polygon, alpha, beta, gamma):
-    """The part of a convex polygon (list of (a, s)) where alpha * a + beta * s <= gamma."""
+    """The part of a convex polygon (list of (a, s)) where alpha * a + beta * s <= gamma.
+
+    The half-plane is closed, so a polygon that degenerates to a segment or a point is kept (in
+    exact arithmetic, exactly); consecutive repeated vertices are merged.  Works on floats and on
+    :class:`fractions.Fraction` alike.
+    """
     out = []
     count = len(polygon)
     for k in range(count):
@@ -235,95 +279,45 @@ def _clip(polygon, alpha, beta, gamma):
         if (fp < 0 < fq) or (fq < 0 < fp):
             t = fp / (fp - fq)
             out.append((pa + t * (qa - pa), ps + t * (qs - ps)))
-    return out
+    merged = [vertex for k, vertex in enumerate(out) if vertex != out[k - 1]]
+    return merged or out[:1]
 
 
-def _clip_bounds(polygon, ref, xi, low, high):
-    """Lines z = a + s (x - ref) with low <= z(xi) <= high."""
-    d = xi - ref
-    return _clip(_clip(polygon, 1.0, d, high), -1.0, -d, -low) if polygon else []
+def _clip_bounds(polygon, xi, low, high):
+    """Lines z = a + s x with low <= z(xi) <= high."""
+    return _clip(_clip(polygon, 1, xi, high), -1, -xi, -low) if polygon else []
 
 
-def _clip_crossing(polygon, ref, p1, p2, side):
+def _clip_crossing(polygon, p1, p2, side):
     """Lines with p1 on one side (``side`` +1: the line at or above p1) and p2 on the other."""
-    d1, d2 = p1[0] - ref, p2[0] - ref
-    polygon = _clip(polygon, -side, -side * d1, -side * p1[1])  # side * (L(p1) - p1z) >= 0
-    return _clip(polygon, side, side * d2, side * p2[1]) if polygon else []  # side * (L(p2) - p2z) <= 0
+    polygon = _clip(polygon, -side, -side * p1[0], -side * p1[1])  # side * (L(p1) - p1z) >= 0
+    return _clip(polygon, side, side * p2[0], side * p2[1]) if polygon else []  # side * (L(p2) - p2z) <= 0
 
 
-def _exit(a, s, ref, x, lo, hi, i):
-    """Where the line leaves the trapezoid between x[i-1] and x[i] (it is outside at x[i])."""
-    z0, z1 = a + s * (x[i - 1] - ref), a + s * (x[i] - ref)
-    if z1 > hi[i]:
-        edge0, edge1 = hi[i - 1], hi[i]
-    else:
-        edge0, edge1 = lo[i - 1], lo[i]
-    denominator = (z1 - z0) - (edge1 - edge0)
-    t = (edge0 - z0) / denominator if denominator != 0 else 0.0
-    t = min(max(t, 0.0), 1.0)
-    return x[i - 1] + t * (x[i] - x[i - 1]), z0 + t * (z1 - z0)
-
-
-def _next_window(polygons, ref, x, lo, hi, i, window):
-    """The window of the line (a polygon vertex) leaving the corridor farthest before x[i]: its
-    part from where it crosses the current ``window`` to its exit point."""
+def _farthest_line(polygons, corridor, i):
+    """``(line, exit_point)``: of the polygons' vertices (lines inside the corridor up to segment
+    i - 1, outside at segment i), the one leaving the corridor farthest, and of those the one
+    bounding the region seen (steepest through the top, least steep through the bottom)."""
+    xs, los, his, _, _ = corridor
     best = None
     for polygon in polygons:
         for a, s in polygon:
-            exit_point = _exit(a, s, ref, x, lo, hi, i)
-            if best is None or exit_point[0] > best[0][0]:
-                best = (exit_point, a, s)
-    exit_point, a, s = best
-    return _line_window_point(a, s, ref, window), exit_point
+            z0, z1 = a + s * xs[i - 1], a + s * xs[i]
+            top = z1 > his[i]
+            edge0, edge1 = (his[i - 1], his[i]) if top else (los[i - 1], los[i])
+            t = (edge0 - z0) / ((z1 - z0) - (edge1 - edge0))  # > 0 below: inside at i - 1, outside at i
+            key = (t, s if top else -s)
+            if best is None or key > best[0]:
+                best = (key, (a, s), (xs[i - 1] + t * (xs[i] - xs[i - 1]), z0 + t * (z1 - z0)))
+    return best[1], best[2]
 
 
-def _line_window_point(a, s, ref, window):
-    """Where the line z = a + s (x - ref) meets the window segment (nearest point on it)."""
+def _crossing(line, window):
+    """Where the line z = a + s x crosses the window segment (which it meets)."""
+    a, s = line
     (x1, z1), (x2, z2) = window
-    f1 = a + s * (x1 - ref) - z1
-    f2 = a + s * (x2 - ref) - z2
-    t = f1 / (f1 - f2) if f1 != f2 else 0.5
-    t = min(max(t, 0.0), 1.0)
-    return x1 + t * (x2 - x1), z1 + t * (z2 - z1)
-
-
-def _point_seeing(window, target, x, lo, hi):
-    """A point of ``window`` whose segment to ``target`` stays inside the corridor.
-
-    With Q(t) = P1 + t (P2 - P1) on the window, the segment's height at each x_i between Q(t)
-    and the target obeys two inequalities linear in t.  A segment x_i inside the window's own
-    x-range binds only while Q(t) lies left of it, so [0, 1] is cut at those t and each piece
-    solved as an interval; the middle of the first feasible piece is returned.
-    """
-    (x1, z1), (x2, z2) = window
-    cx, cz = target
-    # A bend that sits on a segment (up to rounding) is not constrained by that segment again.
-    near = 1e-9 * (x[-1] - x[0])
-    beyond = np.flatnonzero((x > x2 + near) & (x < cx - near)).tolist()
-    inside = np.flatnonzero((x > x1) & (x < x2)).tolist() if x2 > x1 else []
-    cut = {i: (x[i] - x1) / (x2 - x1) for i in inside}
-    breaks = sorted({0.0, 1.0, *cut.values()})
-    best = None
-    for t_start, t_stop in zip(breaks[:-1], breaks[1:]):
-        t_low, t_high = t_start, t_stop
-        for i in beyond + [i for i in inside if cut[i] >= t_stop]:
-            for bound, sense in ((lo[i], 1.0), (hi[i], -1.0)):
-                # With Q_x(t) < c_x: lo_i <= h_i  <=>  (lo_i - c_z)(Q_x - c_x) >= (Q_z - c_z)(x_i - c_x),
-                # and the mirror for hi_i: sense * f(t) >= 0 with f linear in t.
-                f0 = sense * ((bound - cz) * (x1 - cx) - (z1 - cz) * (x[i] - cx))
-                f1 = sense * ((bound - cz) * (x2 - cx) - (z2 - cz) * (x[i] - cx))
-                if f1 > f0:
-                    t_low = max(t_low, -f0 / (f1 - f0))
-                elif f1 < f0:
-                    t_high = min(t_high, -f0 / (f1 - f0))
-                elif f0 < 0:
-                    t_high = -1.0
-        # A bend on the window beyond the point where the previous link touches the corridor
-        # is seen along that link only: a single t, which rounding may leave a hair infeasible.
-        if t_low <= t_high + 1e-9:
-            best = (t_low + t_high) / 2
-            break
-    t = 1.0 if best is None else min(max(best, 0.0), 1.0)
+    f1, f2 = a + s * x1 - z1, a + s * x2 - z2
+    t = f1 / (f1 - f2) if f1 != f2 else 0
     return x1 + t * (x2 - x1), z1 + t * (z2 - z1)
 
 

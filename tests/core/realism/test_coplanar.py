@@ -6,10 +6,12 @@ import pytest
 from realism_brute import coplanar_optimum, random_strip, roof_strip_case, two_plane_tin_case
 from scipy.spatial import Delaunay
 
+from dem_simplifier.core.errors import Cancelled
 from dem_simplifier.core.realism.coplanar import (
     _helly_plane, central_plane, count_patches, fewest_bends_strip, flat_tolerance, grow_patches, plane_at,
     strip_order,
 )
+from dem_simplifier.core.realism.profile import min_link_profile
 from dem_simplifier.core.realism.triangles import triangle_adjacency
 
 
@@ -46,6 +48,51 @@ def test_strip_five_approximation_against_brute_force():
         if optimum:
             ratios.append(bends / optimum)
     assert max(ratios) <= 4 and np.mean(ratios) < 2
+
+
+def fan_strip(base_x, base_lo, base_hi):
+    """A strip (Lubiw & Stroud, Figure 6) whose first triangle, flat at z = 0, cannot be coplanar
+    with the next, followed by a fan around the pivot (9, 1) over base vertices on y = 0: the
+    fan F of Theorem 5 is then the whole base.  Returns ``xy, triangles, lo, hi``."""
+    m = len(base_x)
+    xy = np.array([(0.0, 1.0), (-1.0, 0.0), (9.0, 1.0)] + [(float(x), 0.0) for x in base_x])
+    triangles = np.array([(0, 1, 2), (2, 1, 3)] + [(2, 3 + t, 4 + t) for t in range(m - 1)])
+    lo = np.concatenate([[0.0, 0.0, 0.0], np.asarray(base_lo, float)])
+    hi = np.concatenate([[0.0, 0.0, 0.0], np.asarray(base_hi, float)])
+    return xy, triangles, lo, hi
+
+
+def assert_theorem_5(xy, triangles, lo, hi):
+    assert strip_order(xy, triangles) is not None
+    chosen = fewest_bends_strip(xy, triangles, lo, hi)
+    assert np.all((chosen >= lo) & (chosen <= hi))
+    patches, bends = count_patches(len(triangles), triangle_adjacency(xy, triangles), chosen, flat_tolerance(lo, hi))
+    assert patches == bends + 1 and bends <= 5 * coplanar_optimum(xy, triangles, lo, hi)
+
+
+def test_the_issue_18_fan_finishes_and_polls_cancel():
+    """Issue 18: this fan's base made the minimum-link path loop for ever."""
+    xy, triangles, lo, hi = fan_strip([3, 4, 7, 10, 13, 15], [1, 5, 1, 1, 0, 0], [1, 8, 3, 1, 0, 2])
+    assert_theorem_5(xy, triangles, lo, hi)
+    polls = []
+    _, links = min_link_profile(xy[3:, 0], lo[3:], hi[3:])
+    assert links >= 2
+    # The first poll is the run's, the next ones one per window of the fan's path: the third
+    # poll, which cancels, is in the path's second window.
+    with pytest.raises(Cancelled):
+        fewest_bends_strip(xy, triangles, lo, hi, is_cancelled=lambda: len(polls) == 2 or polls.append(1))
+    assert len(polls) == 2
+
+
+def test_fans_over_integer_intervals_of_width_zero_to_three():
+    """Theorem 5 against brute force where the fan's minimum-link windows degenerate."""
+    rng = np.random.default_rng(18)
+    for _ in range(40):
+        m = int(rng.integers(3, 7))
+        base_x = np.cumsum(rng.integers(1, 4, m)) - 1
+        base_lo = rng.integers(1, 5, m)  # above 0: the first triangle stays apart
+        xy, triangles, lo, hi = fan_strip(base_x, base_lo, base_lo + rng.integers(0, 4, m))
+        assert_theorem_5(xy, triangles, lo, hi)
 
 
 def test_strip_order_refuses_what_is_not_a_strip():

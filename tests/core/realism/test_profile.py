@@ -1,13 +1,13 @@
 """1.5D (Lubiw & Stroud, Section 2): the corridor's shortest path (Theorem 1, Proposition 1) and
 the minimum-link 2-approximation of fewest bends (Theorem 2)."""
 
-import itertools
-
 import numpy as np
 import pytest
+from profile_brute import bends_of, fewest_bends, fewest_runs
 from realism_brute import claim4_optimum
 from scipy.optimize import linprog, minimize
 
+from dem_simplifier.core.errors import Cancelled
 from dem_simplifier.core.realism.extrema import count_extrema
 from dem_simplifier.core.realism.graph import EdgeGraph
 from dem_simplifier.core.realism.profile import min_link_profile, shortest_path_profile
@@ -73,33 +73,79 @@ def test_shortest_path_is_shortest_and_lexicographically_least_steep():
             assert len(first) == 0 or difference[first[0]] < 0
 
 
-def _fewest_bends(x, lo, hi):
-    """Brute force: the fewest bends, over the sets of vertices allowed to bend (an LP each)."""
-    n = len(x)
-    for count in range(n - 1):
-        for bends in itertools.combinations(range(1, n - 1), count):
-            rows = []
-            for i in set(range(1, n - 1)) - set(bends):
-                row = np.zeros(n)  # z_i on the chord of its neighbours
-                row[i - 1], row[i], row[i + 1] = x[i + 1] - x[i], -(x[i + 1] - x[i - 1]), x[i] - x[i - 1]
-                rows.append(row)
-            if not rows or linprog(np.zeros(n), A_eq=np.array(rows), b_eq=np.zeros(len(rows)),
-                                   bounds=list(zip(lo, hi))).status == 0:
-                return count
-    return n - 2
+def assert_theorem_2(x, lo, hi):
+    """Theorem 2 against the exact brute forces of profile_brute: the terrain lies in the
+    intervals; the path's links are at least the fewest stabbed runs (any k-link path gives k)
+    and at most the fewest bends + 1 (its bends are a lower bound); each of its bends becomes at
+    most two of the terrain, so the terrain has at most twice the fewest bends."""
+    z, links = min_link_profile(x, lo, hi)
+    assert np.all((z >= lo) & (z <= hi))
+    fewest = fewest_bends(x, lo, hi)
+    bends = bends_of(x, z)
+    assert fewest_runs(x, lo, hi) <= links <= fewest + 1
+    assert fewest <= bends <= 2 * (links - 1) <= 2 * fewest
+    return z, links, fewest
 
 
 def test_min_link_path_is_within_twice_the_fewest_bends():
-    """Theorem 2: the min-link path's links bound any terrain's from below, and its terrain has
-    at most twice the fewest bends."""
     for x, lo, hi in corridors(2, 80, n_max=7, integer=False):
-        z, links = min_link_profile(x, lo, hi)
-        assert np.all((z >= lo) & (z <= hi))
-        fewest = _fewest_bends(x, lo, hi)
-        slopes = np.diff(z) / np.diff(x)
-        bends = int(np.sum(np.abs(np.diff(slopes)) > 1e-7))
-        assert links - 1 <= fewest
-        assert bends <= 2 * fewest
+        assert_theorem_2(x, lo, hi)
+
+
+def test_min_link_path_on_integer_intervals_of_width_zero_to_three():
+    """The degenerate class: integer distances and bounds, widths 0-3, so feasible sets of lines
+    are often a segment or a single line (1 200 profiles of 3 to 8 points)."""
+    rng = np.random.default_rng(18)
+    single_lines = 0
+    for _ in range(1200):
+        n = int(rng.integers(3, 9))
+        x = np.cumsum(rng.integers(1, 4, n)).astype(float)
+        lo = rng.integers(-2, 4, n).astype(float)
+        hi = lo + rng.integers(0, 4, n)
+        _, links, fewest = assert_theorem_2(x, lo, hi)
+        single_lines += links == 1 and fewest == 0
+    assert single_lines > 50  # the class holds many one-link profiles, the case that vanished
+
+
+def test_the_only_line_is_found():
+    """Issue 18: the only line through the intervals is (0, 3) - (2, -1), tangent at x = 1."""
+    z, links = min_link_profile([0, 1, 2], [3, -2, -1], [5, 1, 1])
+    assert links == 1 and np.array_equal(z, [3, 1, -1])
+
+
+def test_degenerate_windows_keep_the_factor_two():
+    """Issue 18: 5 bends were returned where 2 suffice."""
+    x, lo, hi = [3, 6, 9, 10, 13, 15, 18], [2, -1, 0, 0, 3, 1, -1], [4, 1, 1, 2, 5, 3, 1]
+    _, links, fewest = assert_theorem_2(np.array(x, float), np.array(lo, float), np.array(hi, float))
+    assert fewest == 2 and links <= 3
+
+
+def test_a_window_on_a_zero_width_interval_advances():
+    """Issue 18: this profile never returned.  Each window reaches at least one segment more
+    than the last, so the windows, and the polls for cancel (one per window), are at most n - 1."""
+    x, lo, hi = np.array([3, 4, 7, 10, 13, 15.0]), np.array([1, 5, 1, 1, 0, 0.0]), np.array([1, 8, 3, 1, 0, 2.0])
+    polls = []
+    _, links = min_link_profile(x, lo, hi, is_cancelled=lambda: polls.append(1) and False)
+    assert len(polls) == links <= len(x) - 1
+    assert_theorem_2(x, lo, hi)
+    with pytest.raises(Cancelled):
+        min_link_profile(x, lo, hi, is_cancelled=lambda: True)
+
+
+def test_exact_on_float_inputs_far_from_the_origin():
+    """Floats are rationals, decided exactly: points on one line at UTM-like distances, most of
+    zero width, are one link followed exactly; with one of them an ulp above the line, the path
+    must climb to it and come back: 3 bends (the brute force), 4 links."""
+    x = 5e5 + np.arange(7) * 0.125
+    line = 1234.5 + (x - x[0]) * 0.25  # exact in binary
+    widths = np.array([0, 2.0 ** -30, 0, 0, 2.0 ** -30, 0, 0])
+    z, links = min_link_profile(x, line, line + widths)
+    assert links == 1 and np.array_equal(z, line)
+    off = line.copy()
+    off[3] = np.nextafter(off[3], np.inf)
+    z, links = min_link_profile(x, off, off + widths)
+    assert links == fewest_bends(x, off, off + widths) + 1 == 4
+    assert np.array_equal(z[widths == 0], off[widths == 0]) and np.all((z >= off) & (z <= off + widths))
 
 
 def test_free_ends_and_flat_corridors():

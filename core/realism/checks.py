@@ -7,6 +7,7 @@ Lubiw & Stroud, Section 1), triangles naming existing vertices.  Each raises Val
 the argument, what is wrong with it (the first offending node) and how to fix it.
 """
 
+import math
 import numbers
 
 import numpy as np
@@ -31,6 +32,14 @@ def check_count(value, name, minimum=0):
     if isinstance(value, (bool, np.bool_)) or not isinstance(value, numbers.Integral) or value < minimum:
         raise ValueError(f"{name} must be a whole number >= {minimum}, got {value!r}")
     return int(value)
+
+
+def check_tolerance(tolerance):
+    """ε as a float, or ValueError unless it is a finite number > 0."""
+    tolerance = float(tolerance)
+    if not math.isfinite(tolerance) or tolerance <= 0:
+        raise ValueError(f"the tolerance ε must be a positive number of z units, got {tolerance!r}")
+    return tolerance
 
 
 def node_name(index, shape):

@@ -11,7 +11,7 @@ from dataclasses import InitVar, dataclass
 
 import numpy as np
 
-from .checks import check_count, check_finite, check_order, check_triangles, real_array
+from .checks import check_count, check_finite, check_order, check_tolerance, check_triangles, real_array
 
 
 @dataclass(frozen=True)
@@ -142,7 +142,7 @@ def tin_slack(n_vertices, triangles, triangle_max_error, tolerance):
         the triangles name vertices that do not exist, or the errors are not one finite value
         >= 0 per triangle.
     """
-    tolerance = float(tolerance)
+    tolerance = check_tolerance(tolerance)
     n_vertices = check_count(n_vertices, "n_vertices")
     triangles = check_triangles(triangles, n_vertices)
     error = real_array(triangle_max_error, "triangle_max_error").astype(np.float64, copy=False)
@@ -155,8 +155,6 @@ def tin_slack(n_vertices, triangles, triangle_max_error, tolerance):
     if np.any(error < 0):
         raise ValueError("triangle_max_error holds a negative error: it is a largest |TIN - DEM|, >= 0; measure it "
                          "with the evaluator")
-    if not math.isfinite(tolerance) or tolerance <= 0:
-        raise ValueError(f"the tolerance ε must be a positive number of z units, got {tolerance!r}")
     if error.size and error.max() > tolerance:
         raise ValueError(
             f"the TIN is {error.max():g} from the DEM somewhere, more than ε = {tolerance:g}: it has no "

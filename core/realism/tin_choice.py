@@ -14,7 +14,7 @@ import numpy as np
 
 from ..tin.evaluate import evaluate_tin
 from ..tin.simplify import slope_aspect
-from .checks import check_points
+from .checks import check_points, check_tolerance
 from .choose import Objective, choose_elevations
 from .graph import tin_graph
 from .intervals import Intervals, tin_slack
@@ -31,12 +31,12 @@ def refinement_tolerance(tolerance, reserve):
     Raises
     ------
     ValueError
-        If r is not in [0, 1).
+        If r is not in [0, 1) or ε is not a positive number.
     """
     reserve = float(reserve)
     if not 0 <= reserve < 1:
         raise ValueError(f"the reserve is a fraction of ε from 0 (none) up to but not including 1, got {reserve!r}")
-    return (1 - reserve) * float(tolerance)
+    return (1 - reserve) * check_tolerance(tolerance)
 
 
 def realistic_tin(grid, tin, tolerance, objective, geographic=False, boundary_drains=False, is_cancelled=None):

@@ -21,7 +21,7 @@ from dem_simplifier.core.realism.measures import measure_terrain
 from dem_simplifier.core.realism.polygon import fewest_extrema_polygon
 from dem_simplifier.core.realism.raster import remove_extrema
 from dem_simplifier.core.realism.steepness import least_steep
-from dem_simplifier.core.realism.tin_choice import realistic_tin
+from dem_simplifier.core.realism.tin_choice import realistic_tin, refinement_tolerance
 from dem_simplifier.core.realism.triangles import tin_geometry, triangle_gradients
 from dem_simplifier.core.sampling import DemGrid, grid_from_array
 from dem_simplifier.core.tin.simplify import simplify_grid
@@ -184,6 +184,7 @@ CASES = [
     ("tin NaN vertex", lambda: realistic_tin(TIN_DEM, dataclasses.replace(TIN, vertices=with_value(TIN.vertices, 2, NAN)), 0.1, "minima"),
      r"tin.vertices is NaN or infinite at 1 vertex\(es\) \(the first: vertex 0\)"),
     ("tin NaN tolerance", lambda: realistic_tin(TIN_DEM, TIN, NAN, "minima"), "tolerance ε must be a positive number"),
+    ("refinement NaN tolerance", lambda: refinement_tolerance(NAN, 0.25), "tolerance ε must be a positive number"),
     # tin_geometry, triangle_gradients
     ("geometry xy of three columns", lambda: tin_geometry(np.zeros((4, 3)), TRIANGLES), r"xy has shape \(4, 3\)"),
     ("geometry triangle outside the vertices", lambda: tin_geometry(XY, [[0, 1, 7]]), r"names a vertex outside 0 \.\. 3"),

@@ -68,18 +68,19 @@ def measure_terrain(graph, z, boundary_drains=False, geometry=None, flat_toleran
     """
     valid = None if check_graph(graph).all_valid else graph.valid
     z = node_values(z, "z", graph.shape, valid).astype(np.float64, copy=False)
+    if geometry is not None:
+        if len(geometry.xy) != graph.n:
+            raise ValueError(
+                f"the geometry has {len(geometry.xy)} vertices but the graph {graph.n} nodes: build both from the same TIN"
+            )
+        if not isinstance(flat_tolerance, numbers.Real) or not math.isfinite(flat_tolerance) or flat_tolerance < 0:
+            raise ValueError(
+                f"with a geometry, flat_tolerance must be a finite number >= 0 of z units, got {flat_tolerance!r}; "
+                "see coplanar.flat_tolerance"
+            )
     extrema = count_extrema(graph, z, boundary_drains)
     if geometry is None:
         return TerrainMeasures(extrema.n_minima, extrema.n_maxima, extrema.n_extrema)
-    if len(geometry.xy) != graph.n:
-        raise ValueError(
-            f"the geometry has {len(geometry.xy)} vertices but the graph {graph.n} nodes: build both from the same TIN"
-        )
-    if not isinstance(flat_tolerance, numbers.Real) or not math.isfinite(flat_tolerance) or flat_tolerance < 0:
-        raise ValueError(
-            f"with a geometry, flat_tolerance must be a finite number >= 0 of z units, got {flat_tolerance!r}; "
-            "see coplanar.flat_tolerance"
-        )
     gradients = geometry.gradients
     patches, bends = count_patches(len(gradients.corners), geometry.adjacency, z, flat_tolerance)
     steepest = float(gradients.steepness(z).max(initial=0.0))

@@ -7,11 +7,14 @@ Modules, one idea each: :mod:`.geometry` (exact lines, trapezoids and the shear)
 bichromatic, horizontal triangles), :mod:`.canonical` (canonical lines and trapezoids, Lemma 3.1),
 :mod:`.greedy_cover` (Theorem 4.1), :mod:`.separable` (recursively separable partitions,
 Lemma 5.1), :mod:`.compliant` (the dynamic program, Theorem 6.2), :mod:`.stitch` (one terrain from
-the pieces, Section 1), :mod:`.decision_tree` (Theorem 6.5) and :mod:`.bichromatic` (the red/blue
-partition, Theorem 6.4).
+the pieces, Section 1), :mod:`.decision_tree` (Theorem 6.5), :mod:`.bichromatic` (the red/blue
+partition, Theorem 6.4) with :mod:`.outlines` (its pieces as at most two float triangles each),
+:mod:`.delaunay_merge` (its method for large sets) and :mod:`.checks` (its independent check).
 """
 
 from .bichromatic import BichromaticPartition, bichromatic_partition
+from .checks import check_red_blue
+from .delaunay_merge import delaunay_merge
 from .canonical import canonical_lines, canonicalize
 from .compliant import compliant_partition
 from .constraints import Bichromatic, HorizontalTriangles, PlaneFit
@@ -22,6 +25,7 @@ from .separable import separable_from_partition
 
 __all__ = [
     "Bichromatic", "BichromaticPartition", "DecisionTree", "HorizontalTriangles", "PlaneFit",
-    "bichromatic_partition", "canonical_lines", "canonicalize", "compliant_partition", "general_position",
+    "bichromatic_partition", "canonical_lines", "canonicalize", "check_red_blue", "compliant_partition",
+    "delaunay_merge", "general_position",
     "greedy_cover", "separable_from_partition", "snap_to_lattice",
 ]

@@ -1,79 +1,99 @@
 """The planar bichromatic partition (Agarwal & Suri, Theorem 6.4) and its decision tree
 (Theorem 6.5): disjoint triangles that cover every blue point and contain no red point.
 
-Up to ``EXACT_LIMIT`` blue points the optimal compliant partition (Theorem 6.2) is used, with
-O(K_o log K_o) pieces; above it, up to ``GREEDY_COVER_LIMIT``, the greedy cover of Theorem 4.1,
-made recursively separable by Lemma 5.1 for the tree.  Both run in the general-position frame of
-:mod:`.position`, so any point set is handled, DEM samples on a grid included.  Each piece is a
-closed trapezoid (sides at infinity are cut at the bounding box of all points) written as one or
-two triangles.
+Methods:
 
-Pieces may have zero area: a blue point whose every canonical trapezoid of positive area would
-take in a red point gets a zero-height one (a segment or point).  Such a piece is written as a thin
-triangle of positive area around its blue points, within a quarter of the distance to the nearest
-red point, other triangle and other such piece, so the triangles stay disjoint and red-free
-(:func:`_thin_triangles`); blue points it shares with a triangle of positive area need none.  The
-decision tree keeps the pieces themselves as its +1 regions.
+- ``"exact"`` (up to ``EXACT_LIMIT`` blue points): the optimal compliant partition (Theorem 6.2),
+  with O(K_o log K_o) pieces;
+- ``"greedy_cover"`` (up to ``GREEDY_COVER_LIMIT``): the greedy cover of Theorem 4.1, made
+  recursively separable by Lemma 5.1 for the tree;
+- ``"delaunay_merge"`` (any number of points): the all-blue triangles of the Delaunay
+  triangulation merged into convex quadrilaterals (:mod:`.delaunay_merge`); no size guarantee
+  and no decision tree;
+- ``"auto"``: exact up to ``EXACT_LIMIT`` blue points, else the Delaunay merge.
 
-Points that round to a lattice (DEM cell centres in degrees) are partitioned in their integer
-lattice coordinates (:func:`.position.snap_to_lattice`), so that a red point on a grid row between
-two blue ones is exactly on their line; triangles and the tree are mapped back to world
-coordinates.
+The two partition methods run in the general-position frame of :mod:`.position`, so any point set
+is handled, DEM samples on a grid included; points that round to a lattice (DEM cell centres in
+degrees) are partitioned in their integer lattice coordinates (:func:`.position.snap_to_lattice`),
+where a red point on a grid row between two blue ones is exactly on their line.  Each piece, a
+closed trapezoid, is written as at most two triangles around the blue points routed to it
+(:mod:`.outlines`): its tight trapezoid grown by a small margin, which also gives a piece of zero
+area (a segment or point, where every wider canonical trapezoid would take in a red point) a thin
+quadrilateral of positive area.  The decision tree keeps the pieces themselves as its +1 regions.
+
+Float arithmetic runs in centred, scaled coordinates (:class:`.outlines.LocalFrame`).  A red point
+closer to a blue one than ``SEPARATION`` times the independent check's tolerance (a few hundred
+units in the last place of the coordinates, :mod:`.checks`) is refused with both points named: no
+float triangles can keep them apart reliably.  Every result passes :func:`.checks.check_red_blue`.
 """
 
 from dataclasses import dataclass
 from fractions import Fraction
 
 import numpy as np
+from scipy.spatial import cKDTree
 
+from .checks import check_red_blue, coordinate_tolerance
 from .compliant import compliant_partition
 from .constraints import Bichromatic
 from .decision_tree import DecisionTree
-from .geometry import on_segment, orientation
+from .delaunay_merge import delaunay_merge
 from .greedy_cover import GREEDY_COVER_LIMIT, greedy_cover
+from .outlines import LocalFrame, piece_outlines
 from .position import snap_to_lattice
-from .separable import leaves, separable_from_partition
-from ..points.evaluate import check_partition
+from .separable import leaves, route, separable_from_partition
 
 EXACT_LIMIT = 16
+METHODS = ("auto", "exact", "greedy_cover", "delaunay_merge")
+# Closest red and blue points accepted, in tolerances of the independent check.
+SEPARATION = 16
 
 
 @dataclass(frozen=True)
 class BichromaticPartition:
-    """Disjoint triangles covering the blue points and no red one, with a consistent tree.
+    """Disjoint triangles covering the blue points and no red one, and (for the partition methods)
+    a consistent decision tree.
 
     Attributes
     ----------
-    pieces : list of Trapezoid
-        The partition's trapezoids (some may have zero area), in world coordinates, or in the
-        lattice coordinates of ``lattice`` when the points were snapped to one.
+    pieces : list
+        The partition's pieces: closed trapezoids (some may have zero area) in world coordinates,
+        or in the lattice coordinates of ``lattice`` when the points were snapped to one; for
+        ``"delaunay_merge"`` convex polygons, arrays (k, 2) of world corners.
     triangles : ndarray of float64, shape (m, 3, 2)
-        Counter-clockwise triangles of positive area: one or two per piece of positive area, thin
-        ones around the blue points of the zero-area pieces.
+        Counter-clockwise triangles of positive area, in world coordinates.
     triangle_piece : ndarray of int64, shape (m,)
+        The piece of each triangle.
     area : ndarray of float64, shape (m,)
-    tree : DecisionTree
-        Consistent with R and B: +1 on every blue point, -1 on every red one.
+    tree : DecisionTree or None
+        Consistent with R and B (+1 on every blue point, -1 on every red one); None for
+        ``"delaunay_merge"``.
     method : str
-        "exact" or "greedy_cover".
+        "exact", "greedy_cover" or "delaunay_merge".
     n_zero_area : int
-        Pieces of zero area (written as thin triangles, or as none when their blue points are in
-        other triangles).
-    shear : Fraction
+        Pieces of zero area (written as thin quadrilaterals).
+    shear : Fraction or None
         δ of the general-position frame (:mod:`.position`).
     lattice : Lattice or None
         The lattice the points were snapped to.
+    n_pieces : int
+        Quadrilaterals or triangles written, each as one or two triangles: the pieces that hold
+        blue points (a zero-area piece written point by point counts once per point).
+    tolerance : float
+        τ of the independent check (world units).
     """
 
     pieces: list
     triangles: np.ndarray
     triangle_piece: np.ndarray
     area: np.ndarray
-    tree: DecisionTree
+    tree: object
     method: str
     n_zero_area: int
     shear: object
     lattice: object
+    n_pieces: int
+    tolerance: float
 
 
 def bichromatic_partition(red_xy, blue_xy, method="auto", progress=None, is_cancelled=None):
@@ -83,19 +103,20 @@ def bichromatic_partition(red_xy, blue_xy, method="auto", progress=None, is_canc
     ----------
     red_xy, blue_xy : array_like, shape (r, 2) and (b, 2)
         Red and blue points (duplicates allowed); at least one blue point.
-    method : {"auto", "exact", "greedy_cover"}
-        "auto" is exact up to ``EXACT_LIMIT`` distinct blue points, else the greedy cover.
+    method : {"auto", "exact", "greedy_cover", "delaunay_merge"}
+        "auto" is exact up to ``EXACT_LIMIT`` distinct blue points, else the Delaunay merge.
 
     Returns
     -------
     BichromaticPartition
+        At most two triangles per piece (``len(triangles) <= 2 * n_pieces``).
 
     Raises
     ------
     ValueError
-        No blue point, non-finite coordinates, a red and a blue point at the same place (named),
-        or more blue points than the exact limit with ``method="exact"`` or than the greedy
-        cover's.
+        No blue point, non-finite coordinates, a red and a blue point at the same place or closer
+        than float coordinates of their size separate (both named), or more blue points than the
+        exact limit with ``method="exact"`` or than the greedy cover's.
     RuntimeError
         If the independent check finds a red point in a triangle, an uncovered blue point,
         overlapping triangles or a misclassified point (a bug).
@@ -117,23 +138,41 @@ def bichromatic_partition(red_xy, blue_xy, method="auto", progress=None, is_canc
                 f"{len(both)} places hold both a red and a blue point, e.g. {shown}: no partition can cover the "
                 "blue one without containing the red one; fix or remove those points"
             )
-    if method not in ("auto", "exact", "greedy_cover"):
-        raise ValueError(f"the method is auto, exact or greedy_cover, got {method!r}")
+    if method not in METHODS:
+        raise ValueError(f"the method is auto, exact or greedy_cover, or delaunay_merge for large sets, got {method!r}")
     if method == "auto":
-        method = "exact" if len(blue_unique) <= EXACT_LIMIT else "greedy_cover"
+        method = "exact" if len(blue_unique) <= EXACT_LIMIT else "delaunay_merge"
     if method == "exact" and len(blue_unique) > EXACT_LIMIT:
         raise ValueError(
             f"the exact partition supports at most {EXACT_LIMIT} distinct blue points, these are "
-            f"{len(blue_unique)}; use the greedy cover (Theorem 4.1) for larger sets"
+            f"{len(blue_unique)}; use the Delaunay merge (or the greedy cover up to {GREEDY_COVER_LIMIT}) for larger sets"
         )
-    if len(blue_unique) > GREEDY_COVER_LIMIT:
+    if method == "greedy_cover" and len(blue_unique) > GREEDY_COVER_LIMIT:
         raise ValueError(
-            f"the partition engine handles at most {GREEDY_COVER_LIMIT} distinct blue points (its tables grow "
-            f"as n^6), these are {len(blue_unique)}; partition smaller areas separately"
+            f"the greedy cover handles at most {GREEDY_COVER_LIMIT} distinct blue points (its tables grow "
+            f"as n^6), these are {len(blue_unique)}; use the Delaunay merge, or partition smaller areas separately"
         )
-    snapped = snap_to_lattice(np.concatenate([blue_unique, red_unique]))
+    tolerance = coordinate_tolerance(blue_unique, red_unique)
+    frame = LocalFrame.around(blue_unique, red_unique)
+    _refuse_inseparable(red_unique, blue_unique, frame, tolerance)
+    if method == "delaunay_merge":
+        merged = delaunay_merge(red_unique, blue_unique, frame, tolerance, is_cancelled)
+        result = BichromaticPartition(
+            pieces=merged.pieces, triangles=merged.triangles, triangle_piece=merged.triangle_piece,
+            area=_areas(merged.triangles), tree=None, method=method, n_zero_area=merged.n_fillers, shear=None,
+            lattice=None, n_pieces=len(merged.pieces), tolerance=tolerance,
+        )
+    else:
+        result = _partition(red_unique, blue_unique, method, frame, tolerance, progress, is_cancelled)
+    _check(result, red, blue)
+    return result
+
+
+def _partition(red, blue, method, frame, tolerance, progress, is_cancelled):
+    """The exact or greedy-cover partition, its tree and its outlines."""
+    snapped = snap_to_lattice(np.concatenate([blue, red]))
     lattice = None if snapped is None else snapped[0]
-    blue_at, red_at = (blue_unique, red_unique) if snapped is None else np.split(snapped[1], [len(blue_unique)])
+    blue_at, red_at = (blue, red) if snapped is None else np.split(snapped[1], [len(blue)])
     constraint = Bichromatic(red_at)
     if method == "exact":
         partition = compliant_partition(blue_at, constraint, progress, is_cancelled)
@@ -142,34 +181,46 @@ def bichromatic_partition(red_xy, blue_xy, method="auto", progress=None, is_canc
         cover = greedy_cover(blue_at, constraint, progress=progress, is_cancelled=is_cancelled)
         tree, shear = separable_from_partition(cover.pieces, blue_at), cover.shear
     pieces = leaves(tree)
+    owner = route(tree, blue_at[:, 0], blue_at[:, 1])
     every = np.concatenate([blue_at, red_at])
     box = (every[:, 0].min(), every[:, 0].max())
     polygons = [_bounded_polygon(piece, box) for piece in pieces]
-    exact, triangle_piece = _piece_triangles(pieces, polygons, blue_at)
-    in_frame = np.array([[[float(x), float(y)] for x, y in t] for t in exact], dtype=np.float64).reshape(-1, 3, 2)
-    thin, thin_piece, n_zero = _thin_triangles(pieces, polygons, in_frame, triangle_piece, blue_at, red_at)
-    # Blue points are written at their input coordinates, other corners by the lattice's map.
-    originals = {(Fraction(x), Fraction(y)): tuple(w) for (x, y), w in zip(blue_at, blue_unique)}
-    to_world = (lambda p: tuple(map(float, p))) if lattice is None else (lambda p: tuple(map(float, lattice.to_world(p))))
-    triangles = np.array([[originals.get(p) or to_world(p) for p in t] for t in exact], dtype=np.float64).reshape(-1, 3, 2)
+    positive = [(k, polygon) for k, polygon in enumerate(polygons) if len(polygon) >= 3 and _area(polygon) != 0]
+    to_world = (lambda p: p) if lattice is None else lattice.to_world
     if lattice is not None:
-        thin = lattice.points_to_world(thin.reshape(-1, 2)).reshape(-1, 3, 2)
-    triangles = np.concatenate([triangles, thin])
-    triangle_piece = np.concatenate([triangle_piece, thin_piece])
+        # The input points are within the lattice's residual of their nodes.
+        tolerance = max(tolerance, 4 * lattice.residual)
+    outlines = piece_outlines(pieces, owner, blue_at, red_at, to_world, frame, tolerance, positive)
     tree = DecisionTree.from_partition(tree)
-    result = BichromaticPartition(
+    return BichromaticPartition(
         pieces=pieces,
-        triangles=triangles,
-        triangle_piece=triangle_piece,
-        area=np.abs(_turn(triangles[:, 0], triangles[:, 1], triangles[:, 2])) / 2,
+        triangles=outlines.triangles,
+        triangle_piece=outlines.triangle_piece,
+        area=_areas(outlines.triangles),
         tree=tree if lattice is None else tree.map_lines(lattice.line_to_world),
         method=method,
-        n_zero_area=n_zero,
+        n_zero_area=len(polygons) - len(positive),
         shear=shear,
         lattice=lattice,
+        n_pieces=outlines.n_outlines,
+        tolerance=tolerance,
     )
-    _check(result, red, blue)
-    return result
+
+
+def _refuse_inseparable(red, blue, frame, tolerance):
+    """ValueError naming the closest red and blue points when they are closer than ``SEPARATION``
+    tolerances: float triangles of this size cannot reliably keep one in and the other out."""
+    if not len(red):
+        return
+    distance, nearest = cKDTree(frame.local(red)).query(frame.local(blue))
+    i = int(np.argmin(distance))
+    if distance[i] * frame.unit < SEPARATION * tolerance:
+        (bx, by), (rx, ry) = blue[i], red[nearest[i]]
+        raise ValueError(
+            f"the blue point ({bx:.17g}, {by:.17g}) and the red point ({rx:.17g}, {ry:.17g}) are "
+            f"{distance[i] * frame.unit:.3g} apart, closer than {SEPARATION * tolerance:.3g}, what float triangles at "
+            "coordinates of this size can separate: merge, move or remove one of them"
+        )
 
 
 def _bounded_polygon(piece, box):
@@ -192,51 +243,6 @@ def _bounded_polygon(piece, box):
     return [tuple(Fraction(v) for v in frame.point_back(p)) for p in unique]
 
 
-def _piece_triangles(pieces, polygons, blue):
-    """Exact triangles of the pieces of positive area (with the blue points on a piece's boundary
-    among their corners), and the piece of each."""
-    triangles, triangle_piece = [], []
-    for k, (piece, polygon) in enumerate(zip(pieces, polygons)):
-        if len(polygon) >= 3 and _area(polygon) != 0:
-            members = blue[piece.contains(blue[:, 0], blue[:, 1])]
-            for triangle in _ear_clipped(_with_boundary_points(polygon, members)):
-                triangles.append(triangle)
-                triangle_piece.append(k)
-    return triangles, np.array(triangle_piece, dtype=np.int64)
-
-
-def _with_boundary_points(polygon, points):
-    """The ring of a convex polygon (exact, counter-clockwise) with the ``points`` that lie inside
-    its edges inserted in order: written as corners, they stay in the triangles after rounding."""
-    ring = []
-    for a, b in zip(polygon, polygon[1:] + polygon[:1]):
-        ring.append(a)
-        between = []
-        for x, y in points:
-            p = (Fraction(x), Fraction(y))
-            if p not in (a, b) and on_segment(a, b, p):
-                between.append(((p[0] - a[0]) ** 2 + (p[1] - a[1]) ** 2, p))
-        ring += [p for _, p in sorted(between)]
-    return ring
-
-
-def _ear_clipped(ring):
-    """Counter-clockwise triangles of positive area covering a convex ring whose vertices may be
-    flat (on an edge): cut off a strictly convex vertex at a time, which keeps the ring convex."""
-    ring, triangles = list(ring), []
-    while len(ring) > 3:
-        for i in range(len(ring)):
-            a, b, c = ring[i - 1], ring[i], ring[(i + 1) % len(ring)]
-            if orientation(a, b, c) > 0:
-                triangles.append((a, b, c))
-                del ring[i]
-                break
-        else:
-            raise RuntimeError("internal error: a piece's polygon has no convex corner")
-    triangles.append(tuple(ring))
-    return triangles
-
-
 def _clip(polygon, line, keep):
     """Sutherland–Hodgman: the part of a convex polygon on the ``keep`` side (or on) of ``line``."""
     (dx, dy), (ox, oy) = line.direction, line.anchor
@@ -253,108 +259,24 @@ def _clip(polygon, line, keep):
     return out
 
 
-def _thin_triangles(pieces, polygons, triangles, triangle_piece, blue, red):
-    """Thin triangles of positive area for the blue points of the zero-area pieces.
-
-    Each zero-area piece is a point or a segment holding collinear blue points.  Those already in
-    a triangle of positive area (closed pieces share boundaries) need nothing; the others are
-    split into runs of consecutive points whose segment meets no triangle, and each run ``ab`` gets
-    the triangle with base ``2h`` across ``a - h d`` and apex ``b + h d`` (``d`` the direction from
-    ``a`` to ``b``; around a lone point, a triangle of size ``h``), which holds the run in its
-    interior and lies within ``1.5 h`` of it.  With ``h`` a quarter of the run's distance to every
-    red point, every triangle of positive area and every other run, the thin triangles contain no
-    red point and overlap neither the other triangles nor each other.
-
-    Returns
-    -------
-    thin : ndarray, shape (k, 3, 2)
-    thin_piece : ndarray of int64, shape (k,)
-    n_zero : int
-        Zero-area pieces.
-    """
-    zero = [k for k, polygon in enumerate(polygons) if len(polygon) < 3 or _area(polygon) == 0]
-    covered = np.zeros(len(blue), dtype=bool)
-    for k in np.unique(triangle_piece):
-        covered |= pieces[k].contains(blue[:, 0], blue[:, 1])
-    starts, ends, run_piece = [], [], []
-    for k in zero:
-        mine = pieces[k].contains(blue[:, 0], blue[:, 1]) & ~covered
-        covered |= mine
-        members = blue[mine][np.lexsort((blue[mine, 1], blue[mine, 0]))]  # in order along the segment
-        if not len(members):
-            continue
-        gaps = _segment_triangle_distances(members[:-1], members[1:], triangles).min(axis=1, initial=np.inf)
-        for run in np.split(np.arange(len(members)), np.flatnonzero(gaps <= 0) + 1):
-            starts.append(members[run[0]])
-            ends.append(members[run[-1]])
-            run_piece.append(k)
-    if not starts:
-        return np.zeros((0, 3, 2)), np.zeros(0, dtype=np.int64), len(zero)
-    a, b = np.array(starts), np.array(ends)
-    others = _segment_distances(a, b, a, b)
-    np.fill_diagonal(others, np.inf)
-    clearance = np.minimum.reduce([
-        others.min(axis=1),
-        _segment_triangle_distances(a, b, triangles).min(axis=1, initial=np.inf),
-        _point_segment_distances(red, a, b).min(axis=0, initial=np.inf),
-    ])
-    if not np.all(clearance > 0):
-        raise RuntimeError("internal error: a blue point of a zero-area piece touches another triangle or a red point")
-    h = clearance[:, None] / 4
-    length = np.hypot(*(b - a).T)[:, None]
-    d = np.where(length > 0, (b - a) / np.where(length > 0, length, 1), [1.0, 0.0])
-    n = np.column_stack([-d[:, 1], d[:, 0]])
-    thin = np.stack([a - h * d - h * n, b + h * d, a - h * d + h * n], axis=1)
-    return thin, np.array(run_piece, dtype=np.int64), len(zero)
-
-
-def _point_segment_distances(p, a, b):
-    """Distances (k, m) from points ``p`` (k, 2) to segments ``ab`` (m, 2 each)."""
-    p = np.asarray(p, dtype=np.float64).reshape(-1, 2)
-    ab = b - a
-    length2 = (ab**2).sum(axis=1)
-    t = ((p[:, None, :] - a[None]) * ab[None]).sum(axis=2) / np.where(length2 > 0, length2, 1)
-    closest = a[None] + np.clip(t, 0, 1)[:, :, None] * ab[None]
-    return np.hypot(*(p[:, None, :] - closest).transpose(2, 0, 1))
-
-
-def _turn(a, b, c):
-    return (b[..., 0] - a[..., 0]) * (c[..., 1] - a[..., 1]) - (b[..., 1] - a[..., 1]) * (c[..., 0] - a[..., 0])
-
-
-def _segment_distances(a, b, c, d):
-    """Distances (k, m) between segments ``ab`` (k) and ``cd`` (m); 0 where they cross."""
-    distance = np.minimum.reduce([
-        _point_segment_distances(a, c, d), _point_segment_distances(b, c, d),
-        _point_segment_distances(c, a, b).T, _point_segment_distances(d, a, b).T,
-    ])
-    A, B, C, D = a[:, None], b[:, None], c[None], d[None]
-    cross = (np.sign(_turn(A, B, C)) * np.sign(_turn(A, B, D)) < 0) & (np.sign(_turn(C, D, A)) * np.sign(_turn(C, D, B)) < 0)
-    return np.where(cross, 0.0, distance)
-
-
-def _segment_triangle_distances(a, b, triangles):
-    """Distances (k, t) between segments ``ab`` (k) and triangles (t, 3, 2); 0 where they meet."""
-    if not len(triangles) or not len(a):
-        return np.full((len(a), len(triangles)), np.inf)
-    edges = [_segment_distances(a, b, triangles[:, i], triangles[:, (i + 1) % 3]) for i in range(3)]
-    distance = np.minimum.reduce(edges)
-    A = a[:, None]
-    turns = np.stack([_turn(triangles[None, :, i], triangles[None, :, (i + 1) % 3], A) for i in range(3)])
-    inside = (turns >= 0).all(axis=0) | (turns <= 0).all(axis=0)
-    return np.where(inside, 0.0, distance)
-
-
 def _area(polygon):
     return sum(a[0] * b[1] - b[0] * a[1] for a, b in zip(polygon, polygon[1:] + polygon[:1])) / 2
 
 
+def _areas(triangles):
+    a, b, c = triangles[:, 0], triangles[:, 1], triangles[:, 2]
+    return np.abs((b[:, 0] - a[:, 0]) * (c[:, 1] - a[:, 1]) - (b[:, 1] - a[:, 1]) * (c[:, 0] - a[:, 0])) / 2
+
+
 def _check(result, red, blue):
-    """The independent check of :mod:`..points.evaluate` for partitions, run on every result."""
-    problem = check_partition(result.triangles, red, blue)
-    labels_blue = result.tree.classify(blue[:, 0], blue[:, 1])
-    labels_red = result.tree.classify(red[:, 0], red[:, 1]) if len(red) else np.zeros(0)
-    if not problem and (np.any(labels_blue != 1) or np.any(labels_red != -1)):
-        problem = "the decision tree misclassifies an input point"
+    """The independent check of :mod:`.checks`, and the tree's labels, on every result."""
+    problem = check_red_blue(result.triangles, red, blue, result.tolerance)
+    if not problem and len(result.triangles) > 2 * result.n_pieces:
+        problem = f"{len(result.triangles)} triangles for {result.n_pieces} pieces, more than two a piece"
+    if not problem and result.tree is not None:
+        labels_blue = result.tree.classify(blue[:, 0], blue[:, 1])
+        labels_red = result.tree.classify(red[:, 0], red[:, 1]) if len(red) else np.zeros(0)
+        if np.any(labels_blue != 1) or np.any(labels_red != -1):
+            problem = "the decision tree misclassifies an input point"
     if problem:
         raise RuntimeError(f"internal error: the independent check of the red/blue partition failed: {problem}")

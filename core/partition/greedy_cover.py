@@ -6,7 +6,9 @@ by horizontal lines through every vertex (corners and crossings of sides), keep 
 some chosen trapezoid, and merge cells stacked with the same sides where no vertex or horizontal
 edge separates them, which gives the trapezoidal decomposition of the arrangement's faces.  Each
 cell lies in a valid trapezoid, so the constraint holds on it by (3.1); the result has
-O((K_o log K_o)²) pieces, and Ω(K_o²) in the worst case (the theorem's remark).
+O((K_o log K_o)²) pieces, and Ω(K_o²) in the worst case (the theorem's remark).  Cells that own
+no point to cover are dropped: they are needed by no one, and counting them would overstate the
+partition (``GreedyCover.n_cells`` keeps the arrangement's count).
 
 Like the dynamic program it works in the general-position frame of :mod:`.position` (every point
 on a level of its own) and returns its trapezoids in the original frame.
@@ -35,19 +37,23 @@ class GreedyCover:
     chosen : list of Trapezoid
         The greedy set cover (overlapping), sides at infinity replaced by bounded ones.
     pieces : list of Trapezoid
-        Disjoint trapezoids refining it; a point covered only by degenerate chosen trapezoids is a
-        piece of its own (a point-sized trapezoid).  Both in the original frame (their ``shear``
-        is the general-position δ).
+        Disjoint trapezoids refining it, only those that own a point to cover (cells of the
+        arrangement that hold none are left out); a point covered only by degenerate chosen
+        trapezoids is a piece of its own (a point-sized trapezoid).  Both in the original frame
+        (their ``shear`` is the general-position δ).
     owner : ndarray of int64, shape (n,)
-        A piece containing each point to cover (-1 for the others).
+        The piece each point to cover is assigned to (-1 for the others); every piece owns one.
     shear : Fraction
         δ of the general-position frame (:mod:`.position`).
+    n_cells : int
+        Cells of the disjoint refinement, the empty ones included (the paper's count).
     """
 
     chosen: list
     pieces: list
     owner: np.ndarray
     shear: object
+    n_cells: int = 0
 
 
 def greedy_cover(points, constraint, must_cover=None, progress=None, is_cancelled=None):
@@ -91,17 +97,22 @@ def greedy_cover(points, constraint, must_cover=None, progress=None, is_cancelle
         uncovered &= ~sets[pick]
         if progress is not None:
             progress(100.0 * (1.0 - bitmasks.popcount(uncovered) / max(1, must.sum())))
-    pieces = disjoint_refinement(chosen)
+    cells = disjoint_refinement(chosen)
     owner = np.full(n, -1, dtype=np.int64)
-    for k, piece in enumerate(pieces):
-        free = (owner < 0) & must
-        owner[np.flatnonzero(free)[piece.contains(points[free, 0], points[free, 1])]] = k
+    pieces = []
+    for cell in cells:
+        free = np.flatnonzero((owner < 0) & must)
+        inside = free[cell.contains(points[free, 0], points[free, 1])]
+        if len(inside):
+            owner[inside] = len(pieces)
+            pieces.append(cell)
     for i in np.flatnonzero((owner < 0) & must):
         owner[i] = len(pieces)
         pieces.append(point_trapezoid(points[i, 0], points[i, 1]))
     back = lambda trapezoid: replace(trapezoid, shear=lines.shear.delta)
     return GreedyCover(
-        chosen=[back(t) for t in chosen], pieces=[back(t) for t in pieces], owner=owner, shear=lines.shear.delta
+        chosen=[back(t) for t in chosen], pieces=[back(t) for t in pieces], owner=owner, shear=lines.shear.delta,
+        n_cells=len(cells),
     )
 
 

@@ -209,3 +209,55 @@ def test_cancel_while_choosing_writes_nothing(run, tmp_path, front_range_tin, ob
         run(ALGORITHM, {"INPUT": str(front_range_tin), "OBJECTIVE": objective, "UNCERTAINTY": 20.0, "OUTPUT": str(output)},
             feedback=CancelWhileChoosing())
     assert not output.exists()
+
+
+def test_a_strip_whose_fan_degenerates_finishes(qgis_process, tmp_path):
+    """Issue 18: a strip (Lubiw & Stroud, Figure 6) whose fan has the base x = 3 .. 15 with
+    zero-width intervals, where the minimum-link path (Theorem 2) looped for ever.  Run in a
+    qgis_process so that a hang fails (its timeout) instead of stopping the session; the chosen
+    elevations are inside the vertex layer's bounds and as good as the core's strip answer."""
+    from osgeo import osr
+
+    from dem_simplifier.core.realism.coplanar import count_patches, fewest_bends_strip
+    from dem_simplifier.core.realism.triangles import triangle_adjacency
+
+    # A first triangle flat at z = 0 that cannot be coplanar with the second, then the fan
+    # around the pivot (9, 1): Theorem 5's fan is the whole base.
+    base_x, base_lo, base_hi = [3, 4, 7, 10, 13, 15], [1, 5, 1, 1, 0, 0], [1, 8, 3, 1, 0, 2]
+    xy = np.array([(0.0, 1.0), (-1.0, 0.0), (9.0, 1.0)] + [(float(x), 0.0) for x in base_x])
+    lo, hi = np.array([0.0, 0, 0, *base_lo]), np.array([0.0, 0, 0, *base_hi])
+    triangles = np.array([(0, 1, 2), (2, 1, 3)] + [(2, 3 + t, 4 + t) for t in range(len(base_x) - 1)])
+    middle = (lo + hi) / 2
+    reference = osr.SpatialReference()
+    reference.ImportFromEPSG(32613)
+    tin, points = tmp_path / "strip.gpkg", tmp_path / "bounds.gpkg"
+    dataset = ogr.GetDriverByName("GPKG").CreateDataSource(str(tin))
+    layer = dataset.CreateLayer("strip", reference, ogr.wkbPolygon25D)
+    for triangle in triangles:
+        ring = ", ".join(f"{xy[v, 0]:.17g} {xy[v, 1]:.17g} {middle[v]:.17g}" for v in [*triangle, triangle[0]])
+        feature = ogr.Feature(layer.GetLayerDefn())
+        feature.SetGeometry(ogr.CreateGeometryFromWkt(f"POLYGON Z (({ring}))"))
+        layer.CreateFeature(feature)
+    dataset = ogr.GetDriverByName("GPKG").CreateDataSource(str(points))
+    layer = dataset.CreateLayer("bounds", reference, ogr.wkbPoint25D)
+    for name in ("lo", "hi"):
+        layer.CreateField(ogr.FieldDefn(name, ogr.OFTReal))
+    for v in range(len(xy)):
+        feature = ogr.Feature(layer.GetLayerDefn())
+        feature.SetField("lo", float(lo[v]))
+        feature.SetField("hi", float(hi[v]))
+        feature.SetGeometry(ogr.CreateGeometryFromWkt(f"POINT Z ({xy[v, 0]:.17g} {xy[v, 1]:.17g} {middle[v]:.17g})"))
+        layer.CreateFeature(feature)
+    dataset = layer = None
+    output = tmp_path / "out.gpkg"
+    completed = qgis_process(ALGORITHM, f"INPUT={tin}", f"OBJECTIVE={list(Objective).index(Objective.PATCHES)}",
+                             f"VERTICES={points}", "LO_FIELD=lo", "HI_FIELD=hi", f"OUTPUT={output}")
+    assert completed.returncode == 0, completed.stderr
+    results = json.loads(completed.stdout)["results"]
+    corners = corners_of(output)
+    vertex = {(round(x, 6), round(y, 6)): v for v, (x, y) in enumerate(xy.tolist())}
+    index = np.array([[vertex[round(x, 6), round(y, 6)] for x, y, _ in triangle] for triangle in corners.tolist()])
+    assert np.all((corners[:, :, 2] >= lo[index]) & (corners[:, :, 2] <= hi[index]))
+    strip = fewest_bends_strip(xy, triangles, lo, hi)
+    _, strip_bends = count_patches(len(triangles), triangle_adjacency(xy, triangles), strip, flat_tolerance(lo, hi))
+    assert results["BENDS_AFTER"] <= strip_bends

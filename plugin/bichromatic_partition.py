@@ -14,13 +14,11 @@ from qgis.core import (
     QgsProcessingParameterFileDestination,
 )
 
-from ..core.partition.bichromatic import EXACT_LIMIT, bichromatic_partition
+from ..core.partition.bichromatic import EXACT_LIMIT, METHODS, bichromatic_partition
 from ..core.partition.greedy_cover import GREEDY_COVER_LIMIT
 from .compat import SOURCE_POINT, SOURCE_POLYGON, WKB_POLYGON
 from .features import partition_features, partition_fields
 from .point_layers import PointAlgorithm
-
-METHODS = ("auto", "exact", "greedy_cover")
 
 
 class BichromaticPartitionAlgorithm(PointAlgorithm):
@@ -50,19 +48,25 @@ class BichromaticPartitionAlgorithm(PointAlgorithm):
             "Blue points: an expression, true for blue points and false for red ones (for example "
             "\"class\" = 'forest'); NULL is refused.\n"
             "Method:\n"
-            "• Automatic: exact up to {exact} distinct blue points, else the greedy cover.\n"
+            "• Automatic: exact up to {exact} distinct blue points, else the Delaunay merge.\n"
             "• Exact partition: the optimal compliant partition (Theorem 6.2): O(K_o log K_o) "
             "trapezoids, K_o the fewest triangles any solution needs. At most {exact} blue points.\n"
             "• Greedy cover (Theorem 4.1): no size guarantee beyond O((K_o log K_o)²). At most {greedy} "
             "blue points: the engine's tables grow as n⁶.\n"
-            "Partition: one polygon per triangle with tri_id, piece_id (its trapezoid) and area. Pieces "
-            "are closed trapezoids, cut at the points' bounding box where they are unbounded; a "
-            "trapezoid of zero area (a segment or point, where every wider canonical trapezoid would "
-            "take in a red point, e.g. a blue point between red ones on a grid row) is written as a "
-            "thin triangle around its blue points, a quarter of the way to the nearest red point or "
-            "other triangle, and counted in the log. Any point layout works, DEM samples on a grid "
-            "included.\n"
-            "Decision tree: optional JSON file; nested nodes {{\"line\": {{\"through\": [[x, y], [x, y]], "
+            "• Delaunay merge: for any number of points (10⁴ in seconds). The Delaunay triangles whose "
+            "three corners are blue are merged into convex pieces of at most four corners; blue points "
+            "on no such triangle get a small triangle of their own. Every guarantee below holds, but "
+            "there is no bound against the optimum (on small sets it takes about twice the exact "
+            "partition's triangles), and no decision tree.\n"
+            "Partition: one polygon per triangle with tri_id, piece_id (its piece) and area; each piece "
+            "is one or two triangles. For the exact and greedy methods a piece is the trapezoid of the "
+            "partition shrunk to its blue points and grown by a small margin, so a trapezoid of zero "
+            "area (a segment or point, where every wider canonical trapezoid would take in a red point, "
+            "e.g. a blue point between red ones on a grid row) becomes a thin quadrilateral; they are "
+            "counted in the log. Any point layout works, DEM samples on a grid included. A red point "
+            "closer to a blue one than float coordinates of their size can separate (a few hundred "
+            "units in the last place) is refused with both named.\n"
+            "Decision tree (exact and greedy methods): optional JSON file; nested nodes {{\"line\": {{\"through\": [[x, y], [x, y]], "
             "\"coefficients\": [a, b, c]}}, \"positive\": …, \"non_positive\": …}}: a point goes to "
             "\"positive\" when a x + b y + c > 0; leaves are {{\"label\": 1}} or {{\"label\": -1}}.\n\n"
             "TRIANGLE_COUNT, PIECE_COUNT and METHOD_USED are returned for models."
@@ -74,7 +78,8 @@ class BichromaticPartitionAlgorithm(PointAlgorithm):
         self.addParameter(
             QgsProcessingParameterEnum(
                 self.METHOD, self.tr("Method"),
-                [self.tr("Automatic"), self.tr("Exact partition (Theorem 6.4)"), self.tr("Greedy cover (Theorem 4.1)")],
+                [self.tr("Automatic"), self.tr("Exact partition (Theorem 6.4)"), self.tr("Greedy cover (Theorem 4.1)"),
+                 self.tr("Delaunay merge (any size)")],
                 defaultValue=0,
             )
         )
@@ -85,7 +90,7 @@ class BichromaticPartitionAlgorithm(PointAlgorithm):
             )
         )
         self.addOutput(QgsProcessingOutputNumber(self.TRIANGLE_COUNT, self.tr("Number of triangles")))
-        self.addOutput(QgsProcessingOutputNumber(self.PIECE_COUNT, self.tr("Number of trapezoids")))
+        self.addOutput(QgsProcessingOutputNumber(self.PIECE_COUNT, self.tr("Number of pieces")))
         self.addOutput(QgsProcessingOutputString(self.METHOD_USED, self.tr("Method used")))
 
     def processAlgorithm(self, parameters, context, feedback):
@@ -119,20 +124,25 @@ class BichromaticPartitionAlgorithm(PointAlgorithm):
             result = bichromatic_partition(
                 xy[~blue], xy[blue], method, progress=feedback.setProgress, is_cancelled=feedback.isCanceled
             )
-        if result.method == "greedy_cover" and method == "auto":
+        if result.method == "delaunay_merge" and method == "auto":
             feedback.pushInfo(
-                self.tr("{} blue points are above the exact limit of {}: the greedy cover (Theorem 4.1) was used.")
+                self.tr("{} blue points are above the exact limit of {}: the Delaunay merge was used.")
                 .format(int(blue.sum()), EXACT_LIMIT)
             )
         if result.n_zero_area:
             feedback.pushInfo(
-                self.tr("{} trapezoids have zero area (segments or points through blue points that no wider "
-                        "canonical trapezoid can take without a red point): they are written as thin triangles.")
+                self.tr("{} pieces have zero area (segments or points through blue points that no wider "
+                        "piece can take without a red point): they are written as thin quadrilaterals.")
                 .format(result.n_zero_area)
+            )
+        if tree_path and result.tree is None:
+            feedback.pushWarning(
+                self.tr("The Delaunay merge builds no decision tree: no tree file was written. Use the exact "
+                        "method (at most {} blue points) or the greedy cover for a tree.").format(EXACT_LIMIT)
             )
         results = {
             self.TRIANGLE_COUNT: len(result.triangles),
-            self.PIECE_COUNT: len(result.pieces),
+            self.PIECE_COUNT: result.n_pieces,
             self.METHOD_USED: result.method,
         }
         with self.outputs_removed_on_failure():
@@ -141,15 +151,14 @@ class BichromaticPartitionAlgorithm(PointAlgorithm):
                 parameters, self.OUTPUT, context, fields, WKB_POLYGON, source.sourceCrs(),
                 partition_features(result, fields), len(result.triangles), feedback,
             )
-            if tree_path:
+            if tree_path and result.tree is not None:
                 self.remove_on_failure(tree_path)
                 with open(tree_path, "w", encoding="utf-8") as stream:
                     json.dump(result.tree.to_json(), stream, indent=1)
                 results[self.OUTPUT_TREE] = tree_path
+        nodes = self.tr("; decision tree of {} nodes").format(result.tree.n_nodes) if result.tree is not None else ""
         feedback.pushInfo(
-            self.tr("Method {}: {} trapezoids as {} triangles cover {} blue points and avoid {} red points; "
-                    "decision tree of {} nodes.")
-            .format(result.method, len(result.pieces), len(result.triangles), int(blue.sum()), int((~blue).sum()),
-                    result.tree.n_nodes)
+            self.tr("Method {}: {} pieces as {} triangles cover {} blue points and avoid {} red points{}.")
+            .format(result.method, result.n_pieces, len(result.triangles), int(blue.sum()), int((~blue).sum()), nodes)
         )
         return results

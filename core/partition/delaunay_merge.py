@@ -247,7 +247,8 @@ def _run(cycle, shared):
 
 
 def _fillers(points, simplices, usable, left_over, frame):
-    """Filler triangles (world corners) for the ``left_over`` blue points (step 3)."""
+    """Filler triangles (world corners) for the ``left_over`` blue points (step 3); their blue
+    corners are the input points themselves, so the points are covered exactly."""
     incident = {}
     for t in np.flatnonzero(usable):
         for v in simplices[t]:
@@ -271,13 +272,13 @@ def _fillers(points, simplices, usable, left_over, frame):
             corners = [c for c in simplices[host] if c not in (v, w)]
             weights = np.array([_EDGE_APEX])
             apex = weights @ local[[v, w, corners[0]]]
-            fillers.append(frame.world(np.vstack([local[v], local[w], apex])))
+            fillers.append(np.vstack([points[[v, w]], frame.world(apex)]))
         else:
             host = hosts[0]
             others = [int(c) for c in simplices[host] if c != v]
             ring = local[[v] + others]
             corners = np.array(_POINT_CORNERS) @ ring
-            fillers.append(frame.world(np.vstack([local[v], corners])))
+            fillers.append(np.vstack([points[[v]], frame.world(corners)]))
     return [_counter_clockwise(f) for f in fillers]
 
 

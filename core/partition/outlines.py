@@ -7,7 +7,8 @@ the same four edge directions, each edge moved inwards until it meets one of its
 tight trapezoids are closed subsets of the pieces (disjoint interiors, no red point, at a positive
 distance from every red point).  Each is then grown by a margin ``m``: its four edge lines moved
 outwards by ``m``, which keeps it a quadrilateral (two triangles) of positive area even when the
-tight trapezoid is a segment or a point (collinear blue points, a zero-height piece).  ``m`` is a
+tight trapezoid is a segment (collinear blue points, a zero-height piece); a tight trapezoid
+shaped as a triangle grows as a triangle, a point into a small equilateral triangle (one each).  ``m`` is a
 quarter of the piece's distance to the red points and to the other pieces, divided by how far a
 corner moves per unit of ``m`` (acute corners move farther), and at most ``MARGIN`` of the points'
 extent: grown pieces stay at least half their distance apart and away from every red point.
@@ -190,32 +191,56 @@ def _moved_into_positive(pieces, owner, blue, positive):
 
 @dataclass(frozen=True)
 class _LocalQuads:
-    """Tight trapezoids in local coordinates: ``corners`` (k, 4, 2) counter-clockwise from the
-    bottom left, and ``growth`` (k, 4, 2), how each corner moves per unit of margin when the four
-    edge lines move outwards."""
+    """Tight trapezoids in local coordinates, as the corners of what they are grown into:
+    ``corners`` (k, 4, 2) counter-clockwise and ``growth`` (k, 4, 2), how each corner moves per
+    unit of margin.  A trapezoid is grown by moving its edge lines outwards; one shaped as a
+    triangle (its top or bottom edge of zero length) by moving its three lines, and a point into
+    the equilateral triangle of inradius ``m`` around it: both are written with their last corner
+    repeated, one triangle."""
 
     corners: np.ndarray
     growth: np.ndarray
 
     @classmethod
     def of(cls, outlines, to_world, frame):
-        corners = np.array([[frame.exact_local(to_world(c)) for c in t.corners()] for t in outlines]).reshape(-1, 4, 2)
         scale = np.array([float(Fraction(v)) for v in _axis_scale(to_world)])
-        directions = []
+        corners, growth = [], []
         for t in outlines:
-            delta = Fraction(t.shear)
-            level = (Fraction(1), -delta)
-            left, right = ((d[0], d[1] - delta * d[0]) for d in (t.left.direction, t.right.direction))
-            # Edges in counter-clockwise order: bottom, right (upwards), top, left (downwards).
-            edges = [level, right, (-level[0], -level[1]), (-left[0], -left[1])]
-            directions.append([[float(e[0]) * scale[0], float(e[1]) * scale[1]] for e in edges])
-        directions = np.array(directions, dtype=np.float64).reshape(-1, 4, 2)
-        normals = np.stack([directions[..., 1], -directions[..., 0]], axis=-1)
-        normals /= np.hypot(normals[..., 0], normals[..., 1])[..., None]
-        # Corner i is where edge i - 1 meets edge i: n_{i-1} . g = 1 and n_i . g = 1.
-        system = np.stack([np.roll(normals, 1, axis=1), normals], axis=2)
-        growth = np.linalg.solve(system, np.ones(system.shape[:3] + (1,)))[..., 0]
-        return cls(corners, growth)
+            exact = t.corners()
+            local = np.array([frame.exact_local(to_world(c)) for c in exact])
+            if exact[0] == exact[1] == exact[2] == exact[3]:
+                corners.append(local)
+                growth.append(np.vstack([_POINT_GROWTH, _POINT_GROWTH[-1:]]))
+                continue
+            normals = _edge_normals(t, scale)
+            if exact[0] == exact[1] and exact[2] != exact[3]:
+                pairs, keep = [(3, 1), (1, 2), (2, 3), (2, 3)], [0, 2, 3, 3]
+            elif exact[2] == exact[3] and exact[0] != exact[1]:
+                pairs, keep = [(3, 0), (0, 1), (1, 3), (1, 3)], [0, 1, 2, 2]
+            else:
+                pairs, keep = [(3, 0), (0, 1), (1, 2), (2, 3)], [0, 1, 2, 3]
+            system = np.array([[normals[a], normals[b]] for a, b in pairs])
+            corners.append(local[keep])
+            growth.append(np.linalg.solve(system, np.ones((4, 2))))
+        empty = np.zeros((0, 4, 2))
+        return cls(np.array(corners).reshape(-1, 4, 2) if corners else empty,
+                   np.array(growth).reshape(-1, 4, 2) if growth else empty)
+
+
+# Corners of the equilateral triangle of inradius 1 around the origin, counter-clockwise.
+_POINT_GROWTH = 2 * np.array([[np.cos(a), np.sin(a)] for a in np.radians([90, 210, 330])])
+
+
+def _edge_normals(trapezoid, scale):
+    """Unit outward normals (4, 2), in local axes, of a trapezoid's edge lines in counter-clockwise
+    order: bottom, right, top, left (the levels have slope -δ in the original frame)."""
+    delta = Fraction(trapezoid.shear)
+    level = (Fraction(1), -delta)
+    left, right = ((d[0], d[1] - delta * d[0]) for d in (trapezoid.left.direction, trapezoid.right.direction))
+    edges = np.array([[float(e[0]) * scale[0], float(e[1]) * scale[1]]
+                      for e in (level, right, (-level[0], -level[1]), (-left[0], -left[1]))])
+    normals = np.column_stack([edges[:, 1], -edges[:, 0]])
+    return normals / np.hypot(normals[:, 0], normals[:, 1])[:, None]
 
 
 def _axis_scale(to_world):

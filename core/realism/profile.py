@@ -8,6 +8,7 @@ which by Theorem 1 and Proposition 1 is at once optimal for #1 (fewest local ext
 minimum-link path of P from ℓ_1 to ℓ_n, the 2-approximation of #2 (fewest bends) of Theorem 2.
 """
 
+import math
 from bisect import bisect_left, bisect_right
 from collections import deque
 from fractions import Fraction
@@ -171,20 +172,20 @@ def min_link_profile(x, lo, hi, is_cancelled=None):
     than the last, and any monotone path reaches no farther with as many links: the number of
     windows is minimum.  The path bends where each window's line crosses the previous window.
 
-    Everything is decided in exact rational arithmetic (:class:`fractions.Fraction`; every float
-    is a rational), with closed half-planes, so feasible sets that are a segment or a single
-    line (zero-width intervals, integer elevations) are kept.  The cost is linear in practice
-    (windows pivoting on each other lengthen the rationals, but such chains are short on
-    terrain): about 0.6 ms per point for integer bounds, 1.3 ms for general floats.
+    Everything is decided exactly, with closed half-planes, so feasible sets that are a segment
+    or a single line (zero-width intervals, integer elevations) are kept: every float is a
+    dyadic rational, so the profile is scaled to Python integers by one power of two, the
+    polygons' vertices are homogeneous integer points and the windows rationals
+    (:class:`fractions.Fraction`).  Windows pivoting on each other lengthen the numbers, but
+    such chains are short on terrain: the cost stays linear, a few tenths of a millisecond
+    per point.
     """
     x, lo, hi = check_profile(x, lo, hi)
     n = len(x)
     if n <= 2:
         return (lo + hi) / 2, 1
-    origin = Fraction(float(x[0]))
-    xs = [Fraction(v) - origin for v in x.tolist()]
-    los, his = [Fraction(v) for v in lo.tolist()], [Fraction(v) for v in hi.tolist()]
-    corridor = (xs, los, his, min(los), max(his))
+    corridor, scale = _integer_corridor(x, lo, hi)
+    xs, los, his, _, _ = corridor
     window = ((xs[0], los[0]), (xs[0], his[0]))
     bends = []
     i = 1
@@ -194,9 +195,9 @@ def min_link_profile(x, lo, hi, is_cancelled=None):
         polygons = _lines_through_window(window, corridor, i)
         reached, polygons = _stab(polygons, corridor, i)
         if reached < i:  # impossible in exact arithmetic: the window's end sees segment i
-            raise RuntimeError(f"internal error: a window of the minimum-link path reaches no further than x = {float(xs[i - 1] + origin):g}")
+            raise RuntimeError(f"internal error: a window of the minimum-link path reaches no further than x = {x[i - 1]:g}")
         if reached == n - 1:
-            line = tuple(sum(vertex[k] for vertex in polygons[0]) / len(polygons[0]) for k in (0, 1))
+            line = _central_line(polygons[0])
             bends.append(_crossing(line, window))
             bends.append((xs[-1], line[0] + line[1] * xs[-1]))
             break
@@ -204,10 +205,21 @@ def min_link_profile(x, lo, hi, is_cancelled=None):
         bends.append(_crossing(line, window))
         window = (bends[-1], exit_point)
         i = reached + 1
-    return _heights(bends, xs, lo, hi), len(bends) - 1
+    return _heights(bends, xs, scale, lo, hi), len(bends) - 1
 
 
-def _heights(bends, xs, lo, hi):
+def _integer_corridor(x, lo, hi):
+    """``((xs, los, his, lowest, highest), scale)``: the profile as Python integers, exactly,
+    in units of ``1 / scale`` (floats are dyadic rationals, so one power of two serves), with
+    the distances from the first point."""
+    origin = Fraction(float(x[0]))
+    values = [[Fraction(v) - origin for v in x.tolist()], [Fraction(v) for v in lo.tolist()], [Fraction(v) for v in hi.tolist()]]
+    scale = max(v.denominator for row in values for v in row)
+    xs, los, his = ([int(v * scale) for v in row] for row in values)
+    return (xs, los, his, min(los), max(his)), scale
+
+
+def _heights(bends, xs, scale, lo, hi):
     """The heights at ``xs`` of the path through ``bends`` (increasing x), as floats in [lo, hi]."""
     z = np.empty(len(xs))
     link = 0
@@ -215,30 +227,30 @@ def _heights(bends, xs, lo, hi):
         while link < len(bends) - 2 and bends[link + 1][0] < xk:
             link += 1
         (x1, z1), (x2, z2) = bends[link], bends[link + 1]
-        z[k] = float(z1 + (z2 - z1) * (xk - x1) / (x2 - x1)) if x2 != x1 else float(z1)
+        z[k] = float((z1 + (z2 - z1) * (xk - x1) / (x2 - x1) if x2 != x1 else z1) / scale)
     # The exact heights lie in the intervals; rounding to the nearest float keeps them there.
     return np.clip(z, lo, hi)
 
 
 def _lines_through_window(window, corridor, i):
-    """The lines z = a + s x that cross the window P1P2 (P1 left of or below P2) and stay in the
-    corridor up to segment i - 1, as convex polygons in (a, s): per piece of the window between
-    the segments inside its x-range, the lines crossing that piece (two wedges) and within the
+    """The lines z = a + s x that cross the window P1P2 (P1 left of or below P2; rational points)
+    and stay in the corridor up to segment i - 1, as convex polygons of homogeneous integer
+    points (A, S, W), W > 0, for (a, s) = (A / W, S / W): per piece of the window between the
+    segments inside its x-range, the lines crossing that piece (two wedges) and within the
     bounds of the segments from the piece's right end on."""
     xs, los, his, low, high = corridor
     (x1, z1), (x2, z2) = window
-    inside = [j for j in range(bisect_right(xs, x1), bisect_left(xs, x2))]
-    breaks = [x1, *(xs[j] for j in inside), x2]
-    points = [(b, z1 + (z2 - z1) * (b - x1) / (x2 - x1) if x2 != x1 else z1) for b in breaks]
-    points[0], points[-1] = (x1, z1), (x2, z2)
+    inside = range(bisect_right(xs, x1), bisect_left(xs, x2))
+    points = [(x1, z1), *((xs[j], z1 + (z2 - z1) * (xs[j] - x1) / (x2 - x1)) for j in inside), (x2, z2)]
     polygons = []
     for q1, q2 in zip(points[:-1], points[1:]):
         first = bisect_left(xs, q2[0])  # the segments at or right of the piece's end bind it
         nearest = xs[bisect_right(xs, q2[0])]
-        steepest = (high - low) / (nearest - q2[0]) + 1  # no line through the piece and that segment is steeper
-        farthest = max(abs(low), abs(high)) + steepest * max(abs(q1[0]), abs(q2[0])) + 1
-        box = [(-farthest, -steepest), (farthest, -steepest), (farthest, steepest), (-farthest, steepest)]
-        for side in (1, -1) if q1 != q2 and q1[0] != q2[0] else (1,):
+        # No line through the piece and that nearest segment is steeper, or meets x = 0 farther.
+        steepest = math.ceil(Fraction(high - low) / (nearest - q2[0])) + 1
+        farthest = max(abs(low), abs(high)) + steepest * math.ceil(max(abs(q1[0]), abs(q2[0]))) + 1
+        box = [(-farthest, -steepest, 1), (farthest, -steepest, 1), (farthest, steepest, 1), (-farthest, steepest, 1)]
+        for side in (1, -1) if q1[0] != q2[0] else (1,):
             polygon = _clip_crossing(box, q1, q2, side)
             for j in range(first, i):
                 polygon = _clip_bounds(polygon, xs[j], los[j], his[j])
@@ -261,37 +273,69 @@ def _stab(polygons, corridor, i):
 
 
 def _clip(polygon, alpha, beta, gamma):
-    """The part of a convex polygon (list of (a, s)) where alpha * a + beta * s <= gamma.
+    """The part of a convex polygon (list of (a, s)) where alpha * a + beta * s <= gamma, on
+    floats or :class:`fractions.Fraction` alike (see :func:`_cut`)."""
+    return _cut(polygon, [alpha * a + beta * s - gamma for a, s in polygon], _interpolated)
 
-    The half-plane is closed, so a polygon that degenerates to a segment or a point is kept (in
-    exact arithmetic, exactly); consecutive repeated vertices are merged.  Works on floats and on
-    :class:`fractions.Fraction` alike.
-    """
+
+def _interpolated(p, q, fp, fq):
+    t = fp / (fp - fq)
+    return p[0] + t * (q[0] - p[0]), p[1] + t * (q[1] - p[1])
+
+
+def _clip_exact(polygon, alpha, beta, gamma):
+    """:func:`_clip` on homogeneous integer points (A, S, W), W > 0, and integer coefficients:
+    exact, and each new vertex reduced to lowest terms (so equal points compare equal)."""
+    return _cut(polygon, [alpha * a + beta * s - gamma * w for a, s, w in polygon], _combined)
+
+
+def _combined(p, q, fp, fq):
+    # fq p - fp q is where the form vanishes on pq (it is linear in the homogeneous point).
+    sign = 1 if fq > 0 else -1
+    point = [sign * (fq * u - fp * v) for u, v in zip(p, q)]
+    common = math.gcd(*point)
+    return tuple(u // common for u in point)
+
+
+def _cut(polygon, values, cut):
+    """Sutherland-Hodgman on one closed half-plane: the vertices where ``values <= 0`` and the
+    crossings ``cut(p, q, fp, fq)`` of the edges that change sign.  The half-plane is closed, so
+    a polygon that degenerates to a segment or a point is kept; consecutive repeated vertices
+    are merged."""
+    if not polygon or max(values) <= 0:
+        return polygon
+    if min(values) > 0:
+        return []
     out = []
     count = len(polygon)
     for k in range(count):
-        pa, ps = polygon[k]
-        qa, qs = polygon[(k + 1) % count]
-        fp = alpha * pa + beta * ps - gamma
-        fq = alpha * qa + beta * qs - gamma
+        fp, fq = values[k], values[(k + 1) % count]
         if fp <= 0:
-            out.append((pa, ps))
+            out.append(polygon[k])
         if (fp < 0 < fq) or (fq < 0 < fp):
-            t = fp / (fp - fq)
-            out.append((pa + t * (qa - pa), ps + t * (qs - ps)))
+            out.append(cut(polygon[k], polygon[(k + 1) % count], fp, fq))
     merged = [vertex for k, vertex in enumerate(out) if vertex != out[k - 1]]
     return merged or out[:1]
 
 
 def _clip_bounds(polygon, xi, low, high):
-    """Lines z = a + s x with low <= z(xi) <= high."""
-    return _clip(_clip(polygon, 1, xi, high), -1, -xi, -low) if polygon else []
+    """Lines z = a + s x with low <= z(xi) <= high (integers)."""
+    return _clip_exact(_clip_exact(polygon, 1, xi, high), -1, -xi, -low)
 
 
 def _clip_crossing(polygon, p1, p2, side):
-    """Lines with p1 on one side (``side`` +1: the line at or above p1) and p2 on the other."""
-    polygon = _clip(polygon, -side, -side * p1[0], -side * p1[1])  # side * (L(p1) - p1z) >= 0
-    return _clip(polygon, side, side * p2[0], side * p2[1]) if polygon else []  # side * (L(p2) - p2z) <= 0
+    """Lines with p1 on one side (``side`` +1: the line at or above p1) and p2 on the other (p1,
+    p2 rational points): side * (L(p1) - p1z) >= 0 and side * (L(p2) - p2z) <= 0."""
+    for point, sense in ((p1, -side), (p2, side)):
+        if polygon:
+            (x, z), w = point, math.lcm(point[0].denominator, point[1].denominator)
+            polygon = _clip_exact(polygon, sense * w, sense * int(x * w), sense * int(z * w))
+    return polygon
+
+
+def _central_line(polygon):
+    """The mean of the polygon's vertices, inside it, as a rational line (a, s)."""
+    return tuple(sum(Fraction(vertex[k], vertex[2]) for vertex in polygon) / len(polygon) for k in (0, 1))
 
 
 def _farthest_line(polygons, corridor, i):
@@ -301,7 +345,8 @@ def _farthest_line(polygons, corridor, i):
     xs, los, his, _, _ = corridor
     best = None
     for polygon in polygons:
-        for a, s in polygon:
+        for vertex in polygon:
+            a, s = Fraction(vertex[0], vertex[2]), Fraction(vertex[1], vertex[2])
             z0, z1 = a + s * xs[i - 1], a + s * xs[i]
             top = z1 > his[i]
             edge0, edge1 = (his[i - 1], his[i]) if top else (los[i - 1], los[i])

@@ -214,8 +214,19 @@ class TrapezoidTable:
         subsets the constraint decided."""
         if self.occupied is not None:
             return ~self.occupied[index], 0
+        return self._per_subset(constraint.holds, index)
+
+    def needs_piece(self, constraint, index):
+        """Whether the states ``index`` hold part of the region a :attr:`~.constraints.Constraint.covers_area`
+        constraint must cover (:meth:`~.constraints.Constraint.needs_piece`); False for the others."""
+        if not constraint.covers_area:
+            return np.zeros(len(index[0]), dtype=bool)
+        return self._per_subset(constraint.needs_piece, index)[0]
+
+    def _per_subset(self, decide, index):
+        """``decide`` on each distinct witness mask of the states ``index``, spread back to them."""
         unique, inverse = np.unique(self.witness[index], axis=0, return_inverse=True)
-        return constraint.holds(unique)[inverse.ravel()], len(unique)
+        return decide(unique)[inverse.ravel()], len(unique)
 
     def _point_sides(self):
         lines = self.lines

@@ -14,6 +14,14 @@ where ``u`` runs over the levels with ``b <= u < t`` and ℓ over the sloped can
 both the bottom and the top edge of Δ (other than L and R); the answer is σ of the containing
 trapezoid.  The partition itself is rebuilt from the table as a :class:`~.separable.Split` tree.
 
+The paper's halves Δ ∩ ℓ⁺ and Δ ∩ ℓ⁻ of a horizontal split share ℓ.  For a point set the
+program instead gives the level ``u`` (and its one point) to the lower part and starts the upper
+one at the next level, ``u + 1``: the open strip between holds no point of P, and red points in
+it need not be kept out of a piece.  A constraint whose pieces must cover a region
+(:attr:`~.constraints.Constraint.covers_area`: Section 7's triangles) needs the paper's tiling,
+so there the parts are ``(b, u)`` and ``(u, t)`` with ``b < u < t``, a trapezoid needs a piece
+exactly where it holds part of that region, and the pieces together cover all of it.
+
 Departures from the text, all of which keep σ the paper's quantity or smaller:
 
 - general position (:mod:`.position`): the program runs on the sheared set ``(x, y + δ x)``, in
@@ -24,7 +32,8 @@ Departures from the text, all of which keep σ the paper's quantity or smaller:
   partition is mapped back, where its top and bottom edges have slope -δ;
 - the containing trapezoid is the slab between the lowest and highest levels bounded by lines at
   infinity (the unbounded T the proof of Lemma 5.1 starts from), so no bounded canonical T is needed;
-- an empty trapezoid costs 0, not 1 (it needs no piece);
+- an empty trapezoid costs 0, not 1 (it needs no piece): one that covers no point of P, or for
+  a constraint that covers area, one that holds none of the region;
 - among partitions of the same size the program prefers fewer zero-height pieces (a secondary
   key), which only chooses between optima.
 
@@ -97,6 +106,10 @@ def compliant_partition(points, constraint, progress=None, is_cancelled=None):
     Returns
     -------
     CompliantPartition
+        For a point constraint every point of P is routed by the tree to a piece that covers it.
+        For one that covers area (:class:`~.constraints.HorizontalTriangles`) the pieces cover
+        the whole region (every triangle), and a point on a separating line may be covered by
+        the pieces on the side it is not routed to.
 
     Raises
     ------
@@ -115,6 +128,7 @@ def compliant_partition(points, constraint, progress=None, is_cancelled=None):
     lines = constraint.canonical_lines(points)
     table = TrapezoidTable.for_constraint(lines, constraint)
     holds, base, checks = _base_costs(table, constraint)
+    tiles = constraint.covers_area
     cost = base.copy()
     rank = lines.rank
     sloped = np.arange(1, lines.n_lines - 1)
@@ -129,9 +143,10 @@ def compliant_partition(points, constraint, progress=None, is_cancelled=None):
         if not todo.any():
             continue
         here = cost[pair]
-        if t > b:
-            below = cost[table.pair_index[b, b:t]]
-            above = cost[table.pair_index[np.arange(b + 1, t + 1), t]]
+        tops, bottoms = _horizontal_parts(b, t, tiles)
+        if len(tops):
+            below = cost[table.pair_index[b, tops]]
+            above = cost[table.pair_index[bottoms, t]]
             np.minimum(here, (below + above).min(axis=0), out=here, where=todo)
         rb, rt = rank[b], rank[t]
         width = (rb[None, :] - rb[:, None]) + (rt[None, :] - rt[:, None])
@@ -153,7 +168,7 @@ def compliant_partition(points, constraint, progress=None, is_cancelled=None):
             "no partition into canonical trapezoids respects the constraint: it fails even on a "
             "trapezoid that holds a single point"
         )
-    tree = _rebuild(table, cost, holds, base, root, sloped)
+    tree = _rebuild(table, cost, holds, base, root, sloped, tiles)
     return CompliantPartition(
         tree=tree_back(tree, lines.shear),
         size=total // SIZE_WEIGHT,
@@ -166,7 +181,12 @@ def compliant_partition(points, constraint, progress=None, is_cancelled=None):
 
 def _base_costs(table, constraint):
     """σ where no split is needed: 0 for empty trapezoids, a piece's cost where C holds."""
-    nonempty = table.cover.any(axis=-1)
+    if constraint.covers_area:
+        nonempty = np.zeros(table.valid.shape, dtype=bool)
+        valid = np.nonzero(table.valid)
+        nonempty[valid] = table.needs_piece(constraint, valid)
+    else:
+        nonempty = table.cover.any(axis=-1)
     candidate = table.valid & nonempty
     index = np.nonzero(candidate)
     holds = np.zeros(table.valid.shape, dtype=bool)
@@ -179,6 +199,16 @@ def _base_costs(table, constraint):
     return holds, base, checks
 
 
+def _horizontal_parts(b, t, tiles):
+    """For the horizontal splits of a state with levels (b, t): the top level of each lower part
+    and the bottom level of the matching upper part (the same level when the parts tile)."""
+    if tiles:
+        tops = np.arange(b + 1, t)
+        return tops, tops
+    tops = np.arange(b, t)
+    return tops, tops + 1
+
+
 def _crossing_lines(rb, rt, left, right, sloped):
     """For trapezoids (left[i], right[i]) at levels with ranks rb, rt: which sloped lines meet
     both their bottom and top edges and differ from both sides."""
@@ -189,7 +219,7 @@ def _crossing_lines(rb, rt, left, right, sloped):
     return inside & ~((cb == lb) & (ct == lt)) & ~((cb == hb) & (ct == ht))
 
 
-def _rebuild(table, cost, holds, base, state, sloped):
+def _rebuild(table, cost, holds, base, state, sloped, tiles):
     """The partition of a state, from the table: a tree of Splits over Trapezoid leaves."""
     pair, left, right = state
     b, t = table.pairs[pair]
@@ -198,14 +228,14 @@ def _rebuild(table, cost, holds, base, state, sloped):
         return None
     if holds[state]:
         return table.lines.trapezoid(b, t, left, right)
-    for u in range(b, t):
+    for u, above_from in zip(*_horizontal_parts(b, t, tiles)):
         below = (table.pair_index[b, u], left, right)
-        above = (table.pair_index[u + 1, t], left, right)
+        above = (table.pair_index[above_from, t], left, right)
         if cost[below] + cost[above] == value:
             return split(
                 horizontal(table.lines.levels[u]),
-                _rebuild(table, cost, holds, base, above, sloped),
-                _rebuild(table, cost, holds, base, below, sloped),
+                _rebuild(table, cost, holds, base, above, sloped, tiles),
+                _rebuild(table, cost, holds, base, below, sloped, tiles),
             )
     rank = table.lines.rank
     crosses = _crossing_lines(rank[b], rank[t], np.array([left]), np.array([right]), sloped)[0]
@@ -214,7 +244,7 @@ def _rebuild(table, cost, holds, base, state, sloped):
         if cost[west] + cost[east] == value:
             return split(
                 table.lines.line(line_id),
-                _rebuild(table, cost, holds, base, west, sloped),
-                _rebuild(table, cost, holds, base, east, sloped),
+                _rebuild(table, cost, holds, base, west, sloped, tiles),
+                _rebuild(table, cost, holds, base, east, sloped, tiles),
             )
     raise RuntimeError("internal error: the compliant-partition table has no split for a state")

@@ -9,7 +9,8 @@ a yes into a no, which is condition (3.1).
 - :class:`PlaneFit` (Theorem 6.3): some plane is within ε of every covered sample;
 - :class:`Bichromatic` (Theorem 6.4): the region covers no red point;
 - :class:`HorizontalTriangles` (Section 7): some plane is within ε of the parts of given horizontal
-  triangles inside the region.
+  triangles inside the region; its pieces must cover the triangles' area, not only their vertices
+  (:attr:`Constraint.covers_area`).
 """
 
 import itertools
@@ -25,6 +26,8 @@ from .position import general_position
 
 # Subsets of at most this many points get the four-point certificates of infeasibility.
 MAX_POINTS_FOR_CERTIFICATES = 24
+# Witness masks compared with the canonical lines per vectorized batch.
+_MASKS_PER_BATCH = 1024
 
 
 class Constraint:
@@ -40,10 +43,16 @@ class Constraint:
         the engine's tables then keep one bit per trapezoid instead of a mask of witnesses.
     separate : ndarray or None
         Witnesses that no level of the point set may pass through (see :mod:`.position`).
+    covers_area : bool
+        True when the pieces must cover a region of the plane (Section 7's triangles), not only
+        the point set: the dynamic program then tiles its trapezoids (both parts of a horizontal
+        split keep the separating level) and :meth:`needs_piece` says which trapezoids hold some
+        of that region.
     """
 
     forbids_witnesses = False
     separate = None
+    covers_area = False
 
     def __init__(self, witnesses):
         self.witnesses = witnesses
@@ -57,21 +66,28 @@ class Constraint:
 
     def holds(self, masks):
         """Whether C = 1 for each packed mask of covered witnesses (shape (k, w_bytes))."""
+        return self._memoized(masks, self._memo, self._decide, count=True)
+
+    def needs_piece(self, masks):
+        """For :attr:`covers_area` constraints: whether a trapezoid covering each packed mask of
+        witnesses holds part of the region to cover (none for point constraints)."""
+        return np.zeros(len(np.asarray(masks).reshape(-1, bitmasks.n_bytes(len(self.witnesses)))), dtype=bool)
+
+    def _memoized(self, masks, memo, decide, count=False):
+        """``decide`` per distinct packed mask, each mask decided once over the constraint's life."""
         masks = np.asarray(masks, dtype=np.uint8).reshape(-1, bitmasks.n_bytes(len(self.witnesses)))
         keys = [row.tobytes() for row in masks]
-        answer = np.zeros(len(keys), dtype=bool)
         unknown = {}
         for i, key in enumerate(keys):
-            if key not in self._memo:
+            if key not in memo:
                 unknown.setdefault(key, i)
-        self.decided["memo"] += len(keys) - len(unknown)
+        if count:
+            self.decided["memo"] += len(keys) - len(unknown)
         if unknown:
             rows = list(unknown.values())
-            for i, value in zip(rows, self._decide(masks[rows])):
-                self._memo[keys[i]] = bool(value)
-        for i, key in enumerate(keys):
-            answer[i] = self._memo[key]
-        return answer
+            for i, value in zip(rows, decide(masks[rows])):
+                memo[keys[i]] = bool(value)
+        return np.array([memo[key] for key in keys], dtype=bool)
 
     def _decide(self, masks):
         raise NotImplementedError
@@ -318,10 +334,19 @@ class HorizontalTriangles(PlaneFit):
     covers, exact for every canonical trapezoid of ``lines``.  They are found in the working frame
     of ``lines`` and stored in the original one.
 
+    The pieces must cover the triangles themselves, not only their vertices (the paper reaches
+    that by Lemma 7.3's supplement of the partition of the vertices; here the dynamic program does
+    it directly, :attr:`covers_area`): a canonical trapezoid Δ needs a piece when ``T_i ∩ Δ`` has
+    positive area for some i, which holds exactly when the witnesses of ``T_i`` that Δ covers
+    (among them the corners of ``T_i ∩ Δ``) are not all on one line (:meth:`needs_piece`).  A
+    flat ``T_i ∩ Δ`` lies on an edge of Δ or of ``T_i``, all of them on canonical lines, so the
+    test only asks whether the covered witnesses of ``T_i`` are at least three and all on one
+    canonical line.
+
     Parameters
     ----------
     triangles : array_like, shape (t, 3, 2)
-        Plane coordinates of the triangles (pairwise disjoint interiors).
+        Plane coordinates of the triangles: each of positive area, pairwise disjoint.
     heights : array_like, shape (t,)
     tolerance : float
         ε.
@@ -330,36 +355,45 @@ class HorizontalTriangles(PlaneFit):
         of ``triangles.reshape(-1, 2)``); the partition must be of those same points.
     """
 
+    covers_area = True
+
     def __init__(self, triangles, heights, tolerance, lines=None):
         triangles = np.asarray(triangles, dtype=np.float64).reshape(-1, 3, 2)
         heights = np.asarray(heights, dtype=np.float64)
+        for index, triangle in enumerate(triangles):
+            if orientation(*(tuple(corner) for corner in triangle)) == 0:
+                raise ValueError(
+                    f"horizontal triangle {index} has no area (its corners are on one line): "
+                    "leave it out or give the triangles of a polygon's triangulation"
+                )
         self.lines = canonical_lines(triangles.reshape(-1, 2)) if lines is None else lines
         shear = self.lines.shear
         found = {}
 
-        def add(point, height):
-            found.setdefault((Fraction(point[0]), Fraction(point[1]), float(height)), None)
+        for owner, (triangle, height) in enumerate(zip(triangles, heights)):
 
-        for triangle, height in zip(triangles, heights):
+            def add(point, owner=owner, height=height):
+                found.setdefault((Fraction(point[0]), Fraction(point[1]), float(height)), owner)
+
             corners = [shear.point(corner) for corner in triangle]
             for corner in corners:
-                add(corner, height)
+                add(corner)
             edges = [(corners[i], corners[(i + 1) % 3]) for i in range(3)]
             for level in self.lines.levels:
                 for a, b in edges:
                     if min(a[1], b[1]) <= level <= max(a[1], b[1]) and a[1] != b[1]:
-                        add((Line(a, b).x_at(level), level), height)
+                        add((Line(a, b).x_at(level), level))
             for line in self.lines.sloped:
                 for a, b in edges:
                     crossing = _crossing(line, a, b)
                     if crossing is not None:
-                        add(crossing, height)
+                        add(crossing)
             inside = _triangle_test(corners)
             for line in self.lines.sloped:
                 for level in self.lines.levels:
                     corner = (line.x_at(level), level)
                     if inside(corner):
-                        add(corner, height)
+                        add(corner)
         xy = np.empty((len(found), 2), dtype=object)
         for i, (x, y, _) in enumerate(found):
             xy[i] = shear.point_back((x, y))
@@ -367,6 +401,35 @@ class HorizontalTriangles(PlaneFit):
         super().__init__(xy, z - tolerance, z + tolerance)
         self.triangles = triangles
         self.heights = heights
+        self.witness_triangle = np.fromiter(found.values(), dtype=np.int64, count=len(found))
+        self._on_lines = self._witnesses_on_lines([(x, y) for x, y, _ in found])
+        self._area_memo = {}
+
+    def _witnesses_on_lines(self, work):
+        """Packed masks of the witnesses (working frame ``work``) on each level and each sloped
+        canonical line; exact."""
+        x = np.array([p[0] for p in work], dtype=object)
+        y = np.array([p[1] for p in work], dtype=object)
+        rows = [y == level for level in self.lines.levels] + [line.side(x, y) == 0 for line in self.lines.sloped]
+        return bitmasks.pack(np.array(rows, dtype=bool).reshape(-1, len(work)))
+
+    def needs_piece(self, masks):
+        """Whether a trapezoid covering each packed mask of witnesses meets some triangle in
+        positive area: the witnesses of one triangle it covers span more than a line; exact."""
+        return self._memoized(masks, self._area_memo, self._meets_area)
+
+    def _meets_area(self, masks):
+        members = bitmasks.unpack(masks, len(self.witnesses))
+        answer = np.zeros(len(masks), dtype=bool)
+        for owner in range(len(self.triangles)):
+            part = members & (self.witness_triangle == owner)
+            rows = np.flatnonzero(~answer & (part.sum(axis=1) >= 3))
+            for start in range(0, len(rows), _MASKS_PER_BATCH):
+                chunk = rows[start : start + _MASKS_PER_BATCH]
+                packed = bitmasks.pack(part[chunk])
+                on_one_line = (~(packed[:, None, :] & ~self._on_lines[None, :, :]).any(axis=2)).any(axis=1)
+                answer[chunk] = ~on_one_line
+        return answer
 
     def canonical_lines(self, points):
         if not np.array_equal(np.asarray(points, dtype=np.float64).reshape(-1, 2), self.lines.original):

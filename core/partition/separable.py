@@ -143,6 +143,12 @@ def separable_from_partition(trapezoids, points, must_cover=None):
     points on a horizontal cut go below, and one that only a trapezoid above covers is given a
     point-sized trapezoid below (inside that trapezoid) so that routing stays covered.  Such
     additions, and degenerate input trapezoids, are counted in the output size.
+
+    Size, the proof's O(k log k) with its constant: at most ``k (2 floor(log2 k) + 4)`` trapezoids
+    plus the point-sized ones (at most one per point on the horizontal line of an input edge).
+    Each horizontal cut halves the interior vertex heights of both parts, so there are at most
+    ``floor(log2 k) + 2`` rounds of cuts, and each cut adds one piece to each of the at most two
+    parts of an input trapezoid that still have a vertex inside their region.
     """
     frame = common_shear(trapezoids)
     points = np.asarray(points, dtype=np.float64).reshape(-1, 2)
@@ -166,7 +172,11 @@ def _lemma51(region, pieces, points, rows):
         return pieces[0]
     crossing = next((p for p in pieces if p.bottom == region.bottom and p.top == region.top), None)
     if crossing is not None:
-        others = [q for q in pieces if q is not crossing]
+        # A piece inside the crossing one (one of zero area, on its edge or within it) adds no
+        # point, and no cut along a side of the crossing trapezoid would separate it from it.
+        others = [q for q in pieces if q is not crossing and not _within(q, crossing)]
+        if not others:
+            return crossing
         west = [q for q in others if _lies_west_of(q, crossing.left)]
         if not west:
             # Leftmost: cut along its right side, directed downwards so that the crossing
@@ -252,11 +262,21 @@ def point_trapezoid(px, py):
 def _lies_west_of(piece, line):
     """For a trapezoid on one side of ``line``: is it on the positive side (some point strictly
     there)?  Pieces lying on the line count as not west."""
+    return bool((line.side(*_extent(piece)) > 0).any())
+
+
+def _within(piece, other):
+    """Is the trapezoid ``piece`` inside the trapezoid ``other`` (both of one frame)?  Exact."""
+    return bool(other.contains(*_extent(piece)).all())
+
+
+def _extent(piece):
+    """The points whose hull is the trapezoid, as two object arrays of exact coordinates."""
     probe = piece.extent_points()
     px = np.empty(len(probe), dtype=object)
     py = np.empty(len(probe), dtype=object)
     px[:], py[:] = [p[0] for p in probe], [p[1] for p in probe]
-    return bool((line.side(px, py) > 0).any())
+    return px, py
 
 
 def _median_interior_vertex(region, pieces):

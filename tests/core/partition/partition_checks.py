@@ -95,3 +95,66 @@ def assert_valid_red_blue(result, blue, red):
     for p in blue:
         assert any(inside(shapes[k], p) for k in positive) or any(inside(shape, p) for shape in thin), (
             "a blue point of a zero-area piece is in no triangle")
+
+
+def clip(subject, convex):
+    """The exact intersection of the convex polygon ``subject`` with the closed convex polygon
+    ``convex`` (counter-clockwise, 3 or more vertices): Sutherland-Hodgman in Fractions.  Points
+    of ``subject`` on the boundary of ``convex`` are kept, so a touching part comes back as a
+    segment or a point."""
+    result = list(subject)
+    for a, b in zip(convex, convex[1:] + convex[:1]):
+        before, result = result, []
+        for k, current in enumerate(before):
+            previous = before[k - 1]
+            now, then = _cross(a, b, current), _cross(a, b, previous)
+            if (now >= 0) != (then >= 0):
+                t = then / (then - now)
+                result.append((previous[0] + t * (current[0] - previous[0]), previous[1] + t * (current[1] - previous[1])))
+            if now >= 0:
+                result.append(current)
+        if not result:
+            return []
+    return result
+
+
+def assert_recursively_separable(node):
+    """Section 5's definition on a tree of ``Split(line, positive, non_positive)`` nodes, in exact
+    arithmetic: both sides of every inner node hold a piece, and every corner of every piece below
+    the positive (non-positive) side is on the closed positive (non-positive) side of the line, so
+    that the line meets the interior of no piece."""
+    if not hasattr(node, "line"):
+        return [node] if node is not None else []
+    positive, non_positive = assert_recursively_separable(node.positive), assert_recursively_separable(node.non_positive)
+    assert positive and non_positive, "a separating line with no piece on one side"
+    (ax, ay), (dx, dy) = map(Fraction, node.line.anchor), node.line.direction
+    for pieces, sign in ((positive, 1), (non_positive, -1)):
+        for piece in pieces:
+            for x, y in polygon(piece):
+                assert sign * (dx * (y - ay) - dy * (x - ax)) >= 0, "a separating line crosses a piece"
+    return positive + non_positive
+
+
+def lemma_5_1_bound(k, points_on_cuts=0):
+    """The size bound of Lemma 5.1 with its constant, as the proof's recursion gives it: at most
+    ``k (2 floor(log2 k) + 4) + points_on_cuts`` trapezoids from a partition of ``k``.
+
+    A horizontal cut goes through the median of the interior vertex heights (each counted for both
+    corners), so each part has at most half of them, and after ``floor(log2 k) + 2`` rounds of cuts
+    none is left.  A trapezoid is cut only while a vertex of its remaining part is inside the
+    region: the first cut leaves at most two such parts, each later cut one more piece from each,
+    so a trapezoid ends as at most ``2 (floor(log2 k) + 2)`` pieces.  ``points_on_cuts`` bounds
+    the point-sized pieces added for points on a horizontal cut that only a trapezoid above covers
+    (the points of P on the horizontal lines of the partition's edges)."""
+    if k == 0:
+        return points_on_cuts
+    return k * (2 * (k.bit_length() - 1) + 4) + points_on_cuts
+
+
+def on_horizontal_edge_lines(points, trapezoids):
+    """How many of ``points`` lie on the line of a top or bottom edge of one of ``trapezoids``
+    (in the trapezoids' frame: the sheared heights when they are sheared)."""
+    heights = {Fraction(h) for piece in trapezoids for h in (piece.bottom, piece.top)}
+    delta = {Fraction(piece.shear) for piece in trapezoids} or {Fraction(0)}
+    (delta,) = delta
+    return sum(Fraction(y) + delta * Fraction(x) in heights for x, y in points)

@@ -44,6 +44,23 @@ def grid_partition(rng, size, sloped):
     return pieces
 
 
+def pinwheel_partition(rng, count, slant):
+    """``count`` x ``count`` pinwheels side by side, each five trapezoids (four arms around a
+    centre) that no line separates: every cut of Lemma 5.1 must go through a trapezoid.  Inner
+    corners are jittered; ``slant`` maps (x, y) to (x + slant y, y), which keeps the top and
+    bottom edges horizontal and makes the sides sloped."""
+    pieces = []
+    for i in range(count):
+        for j in range(count):
+            x0, y0 = 3.0 * i, 3.0 * j
+            a, b = x0 + 1 + rng.uniform(-0.3, 0.3), x0 + 2 + rng.uniform(-0.3, 0.3)
+            c, d = y0 + 1 + rng.uniform(-0.3, 0.3), y0 + 2 + rng.uniform(-0.3, 0.3)
+            boxes = [(x0, b, y0, c), (b, x0 + 3, y0, d), (a, x0 + 3, d, y0 + 3), (x0, a, c, y0 + 3), (a, b, c, d)]
+            side = lambda x: Line((x, 0.0), (x + slant, 1.0))  # one exact line for each x
+            pieces += [Trapezoid(low, high, side(west), side(east)) for west, east, low, high in boxes]
+    return pieces
+
+
 GRID_SIZE = 6
 GRID = np.array([[x, y] for y in range(GRID_SIZE) for x in range(GRID_SIZE)], dtype=float)
 

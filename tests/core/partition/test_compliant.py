@@ -1,16 +1,15 @@
 """Theorem 6.2's dynamic program against a plain recursion, and the validity of its partitions,
 on random points and on points of a grid (rows sharing a y, collinear triples)."""
 
-from fractions import Fraction
-
 import numpy as np
 import pytest
-from partition_brute_force import brute_force_size
-from partition_checks import assert_valid_partition
+from partition_brute_force import brute_force_size, general_position_shear, sheared
+from dataclasses import replace
+
+from partition_checks import assert_recursively_separable, assert_valid_partition, lemma_5_1_bound, on_horizontal_edge_lines
 from scipy.optimize import linprog
 
-from dem_simplifier.core.partition import Bichromatic, PlaneFit, compliant_partition
-from dem_simplifier.core.partition.position import general_position
+from dem_simplifier.core.partition import Bichromatic, PlaneFit, canonicalize, compliant_partition, separable_from_partition
 from dem_simplifier.core.partition.separable import is_recursively_separable, leaves, route
 
 EPSILON = 0.3
@@ -39,21 +38,17 @@ def grid_instance(seed, n_blue, n_red, columns=4, rows=3):
     return grid[chosen[:n_blue]], grid[chosen[n_blue:]]
 
 
-def sheared(points, delta):
-    """The points moved into general position by plain rational arithmetic: (x, y + δ x)."""
-    return [(Fraction(x), Fraction(y) + delta * Fraction(x)) for x, y in points]
-
-
 def red_blue_brute_force(blue, red):
-    """The brute-force optimum of the red/blue problem in the engine's general-position frame."""
-    delta = general_position(blue, red).delta
+    """The brute-force optimum of the red/blue problem in a general-position frame of the test's
+    own (:func:`general_position_shear`), red points decided by the brute force's containment."""
+    delta = general_position_shear(blue, red)
     exact_red = sheared(red, delta)
     _, inside = brute_force_size(sheared(blue, delta), lambda covered, region: True)
     return brute_force_size(sheared(blue, delta), lambda covered, region: not any(inside(region, r) for r in exact_red))[0]
 
 
 def plane_fit_brute_force(xy, z, epsilon):
-    delta = general_position(xy).delta
+    delta = general_position_shear(xy)
     fits = lambda covered, region: lp_fits(xy[sorted(covered)], z[sorted(covered)], epsilon)
     return brute_force_size(sheared(xy, delta), fits)[0]
 
@@ -139,7 +134,7 @@ def test_checkerboard_rows_are_partitioned():
     result = compliant_partition(grid[black], Bichromatic(grid[~black]))
 
     assert_valid_partition(leaves(result.tree), grid[black], forbidden=grid[~black])
-    assert result.size <= black.sum()  # the diagonals x - y = const hold several blue points each
+    assert result.size == red_blue_brute_force(grid[black], grid[~black])
 
 
 def test_one_plane_needs_one_piece():
@@ -147,3 +142,30 @@ def test_one_plane_needs_one_piece():
     z = 2 * xy[:, 0] - xy[:, 1] + 5
 
     assert compliant_partition(xy, PlaneFit.within(xy, z, 1e-6)).size == 1
+
+
+@pytest.mark.parametrize("seed", range(4))
+def test_theorem_6_1_the_optimum_is_at_most_the_compliant_refinement_of_any_partition(seed):
+    """Theorem 6.1 made concrete: samples of k planes over k trapezoids (a valid partition of size
+    k, so K_o <= k) become, by Lemma 3.1 and Lemma 5.1, a valid recursively separable partition of
+    at most lemma_5_1_bound(4 k) pieces; the optimal compliant partition is no larger."""
+    from test_canonical import random_partition
+
+    rng = np.random.default_rng(300 + seed)
+    xy = 0.9 * rng.random((10, 2))
+    delta = general_position_shear(xy)
+    partition = [replace(piece, shear=delta) for piece in random_partition(rng, 4)]
+    owner = np.argmax([piece.contains(xy[:, 0], xy[:, 1]) for piece in partition], axis=0)
+    planes = rng.normal(size=(len(partition), 3))
+    z = planes[owner, 0] * xy[:, 0] + planes[owner, 1] * xy[:, 1] + planes[owner, 2]
+    fits = lambda inner: lp_fits(xy[inner], z[inner], 0.01)
+    assert_valid_partition(partition, xy, fits=fits)
+
+    canonical = [piece for pieces in canonicalize(xy, partition) for piece in pieces]
+    refinement = separable_from_partition(canonical, xy)
+    pieces = assert_recursively_separable(refinement)
+    assert_valid_partition(pieces, xy, fits=fits)
+    assert len(canonical) <= 4 * len(partition)
+    assert len(pieces) <= lemma_5_1_bound(len(canonical), on_horizontal_edge_lines(xy, canonical))
+
+    assert compliant_partition(xy, PlaneFit.within(xy, z, 0.01)).size <= len(pieces)

@@ -1,23 +1,28 @@
-"""Lemma 5.1, Theorem 4.1's greedy cover, Theorem 6.5's decision tree and Section 7's constraint."""
+"""Lemma 5.1, Theorem 4.1's greedy cover and Theorem 6.5's decision tree (Section 7's constraint:
+test_horizontal_triangles.py)."""
 
 import json
+from fractions import Fraction
 
 import numpy as np
 import pytest
 
 from dem_simplifier.core.partition import (
-    Bichromatic, DecisionTree, HorizontalTriangles, PlaneFit, bichromatic_partition, canonical_lines,
-    compliant_partition, greedy_cover, separable_from_partition,
+    Bichromatic, DecisionTree, PlaneFit, bichromatic_partition, canonicalize, compliant_partition,
+    greedy_cover, separable_from_partition,
 )
 from dem_simplifier.core.partition import masks as bitmasks
 from dem_simplifier.core.partition.bichromatic import EXACT_LIMIT
 from dem_simplifier.core.partition.greedy_cover import GREEDY_COVER_LIMIT
-from dem_simplifier.core.partition.separable import is_recursively_separable, leaves
+from dem_simplifier.core.partition.separable import is_recursively_separable
 from dem_simplifier.core.points.evaluate import check_partition
 from dem_simplifier.core.sampling import read_dem, sample_points
 from sample_dems import FRONT_RANGE
-from partition_checks import assert_valid_partition, assert_valid_red_blue, inside, polygon
-from test_canonical import GRID, GRID_SIZE, grid_partition, random_partition
+from partition_checks import (
+    assert_recursively_separable, assert_valid_partition, assert_valid_red_blue, inside, lemma_5_1_bound,
+    on_horizontal_edge_lines, polygon,
+)
+from test_canonical import GRID, GRID_SIZE, grid_partition, pinwheel_partition, random_partition
 from test_compliant import EPSILON, grid_instance, lp_fits
 
 # Found by a seeded search: the greedy cover needs 8 pieces where the optimal compliant one has 4.
@@ -25,34 +30,71 @@ GREEDY_WORSE_BLUE = [[0.0, 6.0], [1.0, 7.0], [2.0, 2.0], [2.0, 5.0], [3.0, 1.0],
 GREEDY_WORSE_RED = [[1.0, 3.0], [4.0, 2.0], [5.0, 4.0], [5.0, 7.0]]
 
 
+def separating_lines(node):
+    return [node.line] + separating_lines(node.positive) + separating_lines(node.non_positive) if hasattr(node, "line") else []
+
+
+def on_line(line, point):
+    (ax, ay), (dx, dy) = map(Fraction, line.anchor), line.direction
+    return dx * (Fraction(point[1]) - ay) == dy * (Fraction(point[0]) - ax)
+
+
+def check_lemma_5_1(points, partition):
+    """Lemma 5.1's statement, checked exactly on the tree built from ``partition`` (k trapezoids
+    holding points): it is recursively separable, it refines the partition (every piece inside
+    one trapezoid, pieces interior-disjoint, every point covered), it has at most
+    ``k (2 floor(log2 k) + 4)`` pieces plus one per point on a horizontal edge line
+    (:func:`lemma_5_1_bound`), and every separating line is horizontal through a vertex of the
+    partition or supports an edge of one of its trapezoids."""
+    tree = separable_from_partition(partition, points)
+
+    pieces = assert_recursively_separable(tree)
+    assert is_recursively_separable(tree, points[:, 0], points[:, 1])  # ... and routes every point to its piece
+    assert_valid_partition(pieces, points)
+    outlines = [polygon(original) for original in partition]
+    for piece in pieces:
+        assert any(all(inside(outline, corner) for corner in polygon(piece)) for outline in outlines)
+    holding = [original for original in partition if any(inside(polygon(original), p) for p in points)]
+    assert len(pieces) <= lemma_5_1_bound(len(holding), on_horizontal_edge_lines(points, partition))
+    heights = {Fraction(h) for original in partition for h in (original.bottom, original.top)}
+    sides = [side for original in partition for side in (original.left, original.right)]
+    for line in separating_lines(tree):
+        horizontal = line.direction[1] == 0 and Fraction(line.anchor[1]) in heights
+        assert horizontal or any(on_line(side, line.anchor) and on_line(side, line.head) for side in sides)
+
+
 @pytest.mark.parametrize("seed", range(6))
 def test_lemma_5_1_gives_a_recursively_separable_refinement(seed):
     rng = np.random.default_rng(seed)
-    points = rng.random((40, 2))
-    partition = random_partition(rng, 8)
 
-    tree = separable_from_partition(partition, points)
+    check_lemma_5_1(rng.random((40, 2)), random_partition(rng, 8))
 
-    assert is_recursively_separable(tree, points[:, 0], points[:, 1])
-    pieces = leaves(tree)
-    assert len(pieces) >= len([p for p in partition if p.contains(points[:, 0], points[:, 1]).any()])
-    for piece in pieces:
-        members = piece.contains(points[:, 0], points[:, 1])
-        assert any(not (members & ~original.contains(points[:, 0], points[:, 1])).any() for original in partition)
+
+@pytest.mark.parametrize("seed", range(6))
+def test_lemma_5_1_cuts_pinwheels_that_no_line_separates(seed):
+    rng = np.random.default_rng(seed)
+    count = 1 + seed % 3
+    partition = pinwheel_partition(rng, count, slant=rng.uniform(-0.5, 0.5) if seed % 2 else 0.0)
+    points = np.column_stack([rng.uniform(-1.5, 3 * count + 1.5, 30 * count**2), rng.uniform(0, 3 * count, 30 * count**2)])
+    points = points[[any(inside(polygon(original), p) for original in partition) for p in points]]
+
+    check_lemma_5_1(points, partition)
+
+
+@pytest.mark.parametrize("seed", range(6))
+def test_lemma_5_1_on_lemma_3_1_pieces(seed):
+    """Lemma 3.1's pieces (triangles, points at a corner of a neighbour) as the partition: a point
+    piece on the side of a crossing trapezoid made the recursion cut along that side forever."""
+    rng = np.random.default_rng(seed)
+    points = 0.9 * rng.random((12, 2))
+    canonical = [piece for pieces in canonicalize(points, random_partition(rng, 4)) for piece in pieces]
+
+    check_lemma_5_1(points, canonical)
 
 
 @pytest.mark.parametrize("seed", range(8))
 def test_lemma_5_1_on_a_grid_with_points_on_the_cuts(seed):
-    partition = grid_partition(np.random.default_rng(seed), GRID_SIZE, sloped=seed % 2 == 0)
-
-    tree = separable_from_partition(partition, GRID)
-
-    assert is_recursively_separable(tree, GRID[:, 0], GRID[:, 1])
-    pieces = leaves(tree)
-    assert_valid_partition(pieces, GRID)
-    outlines = [polygon(original) for original in partition]
-    for piece in pieces:
-        assert any(all(inside(outline, corner) for corner in polygon(piece)) for outline in outlines)
+    check_lemma_5_1(GRID, grid_partition(np.random.default_rng(seed), GRID_SIZE, sloped=seed % 2 == 0))
 
 
 @pytest.mark.parametrize("seed", range(4))
@@ -173,14 +215,6 @@ def test_bad_red_blue_input_is_refused_with_advice(blue_count, blue_nan, method,
         bichromatic_partition(red, blue, method=method)
 
 
-def test_horizontal_triangles_are_tied_to_their_points():
-    triangles = np.array([[[0, 0], [2, 0], [1, 1]]], dtype=float)
-    constraint = HorizontalTriangles(triangles, [0.0], 0.2)
-
-    with pytest.raises(ValueError, match="other points"):
-        compliant_partition(triangles.reshape(-1, 2)[::-1], constraint)
-
-
 @pytest.mark.parametrize("seed", range(20))
 def test_plane_fit_filters_agree_with_the_lp(seed):
     rng = np.random.default_rng(seed)
@@ -191,26 +225,3 @@ def test_plane_fit_filters_agree_with_the_lp(seed):
     answers = constraint.holds(bitmasks.pack(members))
 
     assert answers.tolist() == [constraint.fit(row) is not None for row in members]
-
-
-def test_horizontal_triangles_constraint_bounds_the_plane_on_the_triangles():
-    triangles = np.array([[[0, 0], [2, 0], [1, 1]], [[3, 0], [5, 0], [4, 2]], [[0, 3], [2, 3], [1, 5]]], dtype=float)
-    heights = np.array([0.0, 1.0, 0.1])
-    vertices = triangles.reshape(-1, 2)
-    lines = canonical_lines(vertices)
-    constraint = HorizontalTriangles(triangles, heights, 0.2, lines)
-
-    result = compliant_partition(vertices, constraint)
-
-    assert result.size >= 2  # one plane cannot stay within 0.2 of heights 0 and 1
-    for piece in leaves(result.tree):
-        inside = piece.contains(constraint.witnesses[:, 0], constraint.witnesses[:, 1])
-        plane = constraint.fit(inside)
-        assert plane is not None
-        for triangle, height in zip(triangles, heights):
-            # The plane at points of the triangle inside the piece (a fine sample) is within ε.
-            weights = np.random.default_rng(0).dirichlet(np.ones(3), 400)
-            sample = weights @ triangle
-            keep = piece.contains(sample[:, 0], sample[:, 1])
-            surface = plane[0] * sample[keep, 0] + plane[1] * sample[keep, 1] + plane[2]
-            assert np.all(np.abs(surface - height) <= 0.2 + 1e-9)

@@ -213,10 +213,12 @@ class LayerWriter:
             self._table = self.layer
             dataset = _gdal_dataset(ogr.GetDriverByName("GPKG").CreateDataSource, self._file, path)
         else:
+            first_layer = not self._outputs.holds(path)
             self._file = self._outputs.lock(path, self.layer)
             self._table = f"{self.layer}{_STAGED_LAYER}{secrets.token_hex(4)}"
             dataset = _gdal_dataset(ogr.Open, self._file, path, 1)
-            _drop_stale_layers(dataset)
+            if first_layer:  # the run's other layers in this file are not stale
+                _drop_stale_layers(dataset)
             self._outputs.add(_StagedLayer(self._file, self.layer, self._table, self._check))
         with _database_errors(path):
             _create_layer(dataset, self._table, srs_wkt, geometry, fields)

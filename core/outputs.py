@@ -84,6 +84,10 @@ class OutputSet:
         self._claims[destination] = None if layer is None else claim | {layer}
         return destination
 
+    def holds(self, path):
+        """Whether this run has locked the destination ``path`` already."""
+        return os.path.realpath(os.fspath(path)) in self._locks
+
     def stage(self, path, check=None):
         """A temporary path for the output ``path``, moved to ``path`` at :meth:`commit`.
 

@@ -1,5 +1,6 @@
 """What the DEM Simplifier algorithms share: the DEM input, error translation and sink writing."""
 
+import os
 import re
 from contextlib import contextmanager
 from pathlib import Path
@@ -16,17 +17,22 @@ from qgis.core import (
     QgsProcessingParameterRasterLayer,
     QgsProcessingUtils,
     QgsProperty,
+    QgsProviderRegistry,
 )
 from qgis.PyQt.QtCore import QCoreApplication
 from qgis.PyQt.QtGui import QIcon
 
-from ..core.errors import Cancelled
-from ..core.gpkg import write_layer
+from ..core.errors import Cancelled, OutputError
+from ..core.gpkg import check_layer_name, layer_name, write_layer
+from ..core.outputs import OutputSet, output_error
 from .compat import FAST_INSERT, PARAMETER_OPTIONAL, WKB_POINT_Z, WKB_POLYGON_Z, WKT_PREFERRED
 from .gpkg_writer import geopackage_destination
 from .raster import dem_grid
 
 ICONS = Path(__file__).resolve().parent.parent / "resources" / "icons"
+# A destination that names a provider's data source (ogr:…, postgres:…, memory:), not a file;
+# a drive letter (C:/…, C:\\…) is a file's.
+_PROVIDER_URI = re.compile(r"[A-Za-z][A-Za-z0-9_]+:(?![\\/])")
 
 
 class DemAlgorithm(QgsProcessingAlgorithm):
@@ -40,6 +46,8 @@ class DemAlgorithm(QgsProcessingAlgorithm):
     INPUT = "INPUT"
     BAND = "BAND"
     ICON = "dem_simplifier.svg"
+    # The run's OutputSet inside outputs_removed_on_failure, None elsewhere.
+    outputs = None
 
     def tr(self, string):
         return QCoreApplication.translate("DemSimplifier", string)
@@ -124,25 +132,132 @@ class DemAlgorithm(QgsProcessingAlgorithm):
                         "than their corners.").format(stats["patches_refined_instead"])
             )
 
+    def checkParameterValues(self, parameters, context):
+        """Refuse, before the run, an output that would overwrite an input or another output."""
+        try:
+            refuse_overlapping_outputs(self._input_files(parameters, context), self._output_files(parameters, context))
+        except OutputError as error:
+            return False, f"{str(error)[:1].upper()}{str(error)[1:]}."
+        return super().checkParameterValues(parameters, context)
+
+    def prepareAlgorithm(self, parameters, context, feedback):
+        """The same refusal for a caller that runs the algorithm without checking its parameters."""
+        with self.core_errors():
+            refuse_overlapping_outputs(self._input_files(parameters, context), self._output_files(parameters, context))
+        return True
+
+    def _input_files(self, parameters, context):
+        """``(file, layer or None, description)`` of every input read from a file."""
+        files = []
+        for definition in self.parameterDefinitions():
+            if definition.isDestination() or parameters.get(definition.name()) in (None, ""):
+                continue
+            kind, name = definition.type(), definition.name()
+            if kind == "file":
+                files.append((self.parameterAsFile(parameters, name, context), None, definition.description()))
+                continue
+            if kind == "raster":
+                layers = [self.parameterAsRasterLayer(parameters, name, context)]
+            elif kind in ("source", "vector"):
+                layers = [self.parameterAsVectorLayer(parameters, name, context)]
+            elif kind in ("layer", "mesh"):
+                layers = [self.parameterAsLayer(parameters, name, context)]
+            elif kind == "multilayer":
+                layers = self.parameterAsLayerList(parameters, name, context)
+            else:
+                continue
+            for layer in filter(None, layers):
+                parts = QgsProviderRegistry.instance().decodeUri(layer.providerType(), layer.source())
+                if parts.get("path"):
+                    files.append((parts["path"], parts.get("layerName") or None, definition.description()))
+        return files
+
+    def _output_files(self, parameters, context):
+        """``(file, layer or None, description)`` of every output the user sent to a file: the
+        layer when it is added to a GeoPackage, None when the whole file is written."""
+        files = []
+        for definition in self.destinationParameterDefinitions():
+            value = _destination_value(parameters.get(definition.name()), context)
+            if not value:
+                continue  # not asked for, or a temporary output
+            target = geopackage_destination(definition, value, context) if definition.type() == "sink" else None
+            if target is not None:
+                if not target.replace_file:
+                    check_layer_name(target.layer)
+                files.append((target.path, None if target.replace_file else target.layer, definition.description()))
+            elif not _PROVIDER_URI.match(value):
+                extension = definition.defaultFileExtension() if hasattr(definition, "defaultFileExtension") else ""
+                if extension and not Path(value).suffix:
+                    value = f"{value}.{extension}"  # as parameterAsOutputLayer completes it
+                files.append((value, None, definition.description()))
+        return files
+
     @contextmanager
     def outputs_removed_on_failure(self):
-        """Remove the outputs that :meth:`write_sink` wrote, and the files given to
-        :meth:`remove_on_failure`, inside the block if the block fails or is cancelled, so that
-        a run leaves either all its outputs or none."""
+        """Write the outputs of the block as one: each is staged beside its destination and all
+        are moved into place when the block succeeds (:class:`..core.outputs.OutputSet`); if it
+        fails or is cancelled, every destination keeps what it held.  Output errors (a missing
+        folder, a full disk, another run writing the file) become ``QgsProcessingException``.
+
+        Outputs that are not files (a PostGIS table, say) cannot be staged: they are removed on
+        failure instead, as are the files given to :meth:`remove_on_failure`.
+        """
+        self.outputs = OutputSet()
         self._written = []
         try:
-            yield
+            with self.core_errors():
+                try:
+                    with self.outputs:
+                        yield
+                except OSError as error:
+                    raise output_error(error.filename or self.tr("an output"), error) from None
         except BaseException:
             for destination, existed in reversed(self._written):
                 _remove_output(destination, existed)
             raise
         finally:
-            self._written = []
+            self.outputs, self._written = None, []
+
+    def staged_path(self, path, check=None):
+        """Where to write the file output ``path`` inside :meth:`outputs_removed_on_failure`: a
+        temporary moved to ``path`` with the run's other outputs (``check`` as for
+        :meth:`..core.outputs.OutputSet.stage`)."""
+        with self.core_errors():
+            return self.outputs.stage(path, check)
 
     def remove_on_failure(self, path):
         """Have :meth:`outputs_removed_on_failure` remove the file ``path`` (written, or about to
-        be, by the algorithm itself) if its block fails."""
+        be, by the algorithm itself) if its block fails; prefer :meth:`staged_path`, which
+        leaves the file's old content in place on failure."""
         self._written.append((str(path), False))
+
+    def open_sink(self, parameters, name, context, fields, wkb_type, crs):
+        """The feature sink ``name`` and its destination id, or ``(None, None)`` for an optional
+        sink the user did not ask for.  A file destination (and its sidecars) is staged in the
+        run's outputs; call it inside :meth:`outputs_removed_on_failure`."""
+        definition = self.parameterDefinition(name)
+        value = parameters.get(name)
+        destination = _destination_value(value, context)
+        if destination == "":
+            destination = definition.generateTemporaryDestination()  # as parameterAsSink would
+        counted = []
+        if destination is None or _PROVIDER_URI.match(destination):
+            existed = _existing_destination(value, context)
+            sink, dest_id = self.parameterAsSink(parameters, name, context, fields, wkb_type, crs)
+            if sink is not None:
+                self._written.append((dest_id, existed))
+        else:
+            staged = self.staged_path(destination, check=lambda path: _check_vector(path, counted))
+            sink, dest_id = self.parameterAsSink(
+                {**parameters, name: _with_sink(value, staged)}, name, context, fields, wkb_type, crs
+            )
+            if sink is not None:
+                dest_id = _moved_to_destination(dest_id, staged, destination, context)
+        if sink is None:
+            if definition.flags() & PARAMETER_OPTIONAL:
+                return None, None
+            raise QgsProcessingException(self.invalidSinkError(parameters, name))
+        return _CountingSink(sink, counted), dest_id
 
     def write_sink(self, parameters, name, context, fields, wkb_type, crs, features, count, feedback):
         """Create the feature sink ``name`` and write ``features`` (``count`` of them) to it.
@@ -150,13 +265,9 @@ class DemAlgorithm(QgsProcessingAlgorithm):
         Returns the sink's destination id, or None for an optional sink the user did not ask for.
         Call it inside :meth:`outputs_removed_on_failure`.
         """
-        existed = _existing_destination(parameters.get(name), context)
-        sink, dest_id = self.parameterAsSink(parameters, name, context, fields, wkb_type, crs)
+        sink, dest_id = self.open_sink(parameters, name, context, fields, wkb_type, crs)
         if sink is None:
-            if self.parameterDefinition(name).flags() & PARAMETER_OPTIONAL:
-                return None
-            raise QgsProcessingException(self.invalidSinkError(parameters, name))
-        self._written.append((dest_id, existed))
+            return None
         description = self.parameterDefinition(name).description()
         feedback.setProgressText(self.tr("Writing {}…").format(description))
         step = 100.0 / count if count else 0.0
@@ -164,12 +275,26 @@ class DemAlgorithm(QgsProcessingAlgorithm):
             for current, feature in enumerate(features, start=1):
                 if feedback.isCanceled():
                     raise QgsProcessingException(self.tr("Cancelled: no output was written."))
-                sink.addFeature(feature, FAST_INSERT)
+                sink.addFeature(feature)
                 feedback.setProgress(current * step)
-        except BaseException:
-            del sink  # closes the file, so that it can be removed
-            raise
+        finally:
+            sink.close()  # closes the file, so that it can be checked and moved, or removed
         return dest_id
+
+    def geopackage_target(self, parameters, name, context):
+        """The :class:`.gpkg_writer.GeoPackageDestination` of the layer output ``name``, registered
+        to load on completion as the sink would register it, or None when the feature sink
+        writes it."""
+        definition = self.parameterDefinition(name)
+        target = geopackage_destination(definition, parameters.get(name), context)
+        if target is not None and target.project is not None:  # registered on creation, as the sink registers it
+            context.addLayerToLoadOnCompletion(
+                target.destination_id,
+                QgsProcessingContext.LayerDetails(
+                    definition.description(), target.project, name, QgsProcessingUtils.LayerHint.Vector
+                ),
+            )
+        return target
 
     def write_layer(self, parameters, name, context, rows, crs, feedback):
         """Write the :class:`.features.LayerRows` ``rows`` to the layer output ``name``: straight
@@ -180,33 +305,109 @@ class DemAlgorithm(QgsProcessingAlgorithm):
         the written layer is registered to load on completion as the sink would register it.
         Call it inside :meth:`outputs_removed_on_failure`.
         """
-        definition = self.parameterDefinition(name)
-        value = parameters.get(name)
-        target = geopackage_destination(definition, value, context)
+        target = self.geopackage_target(parameters, name, context)
         if target is None:
             wkb_type = WKB_POLYGON_Z if rows.geometry == "PolygonZ" else WKB_POINT_Z
             return self.write_sink(
                 parameters, name, context, rows.fields, wkb_type, crs, rows.features(), len(rows), feedback
             )
-        self._written.append((target.destination_id, _existing_destination(value, context)))
-        if target.project is not None:  # registered on creation, as the sink registers it
-            context.addLayerToLoadOnCompletion(
-                target.destination_id,
-                QgsProcessingContext.LayerDetails(
-                    definition.description(), target.project, name, QgsProcessingUtils.LayerHint.Vector
-                ),
-            )
-        feedback.setProgressText(self.tr("Writing {}…").format(definition.description()))
+        feedback.setProgressText(self.tr("Writing {}…").format(self.parameterDefinition(name).description()))
         with self.core_errors():
             write_layer(
                 target.path, target.layer, crs.toWkt(WKT_PREFERRED), rows.geometry, rows.named_columns(), rows.blobs,
                 replace_file=target.replace_file, progress=feedback.setProgress, is_cancelled=feedback.isCanceled,
+                outputs=self.outputs,
             )
         return target.destination_id
 
 
-def _existing_destination(value, context):
-    """Whether the destination ``value`` of a sink parameter names a file that exists already.
+def refuse_overlapping_outputs(inputs, outputs):
+    """Refuse outputs that would overwrite an input, or each other.
+
+    Parameters
+    ----------
+    inputs, outputs : list of (file, layer or None, description)
+        Files as given (they are compared with symlinks resolved); a layer of None stands for
+        the whole file (for an input, the file's layer QGIS opens).  Adding a layer of another
+        name to a GeoPackage that holds an input, or another output's layer, is allowed; writing
+        the whole file, or the same layer, is not.
+
+    Raises
+    ------
+    OutputError
+        Naming the two parameters and the file.
+    """
+    seen = [(os.path.realpath(file), layer, description, True) for file, layer, description in inputs]
+    for file, layer, description in outputs:
+        resolved = os.path.realpath(file)
+        for other, other_layer, other_description, is_input in seen:
+            # A layer added beside an input's leaves it alone; a layer beside an output's file does not.
+            if other == resolved and (layer is None or layer == other_layer or other_layer is None and not is_input):
+                if is_input:
+                    raise OutputError(
+                        f"{description} ({file}) would overwrite the input {other_description}: choose another file"
+                    )
+                raise OutputError(f"{other_description} and {description} both write {file}: give each its own file")
+        seen.append((resolved, layer, description, False))
+
+
+class _CountingSink:
+    """A feature sink that counts what it is given, raises when the writer refuses a feature (a
+    full disk), and closes its file on :meth:`close`."""
+
+    def __init__(self, sink, counted):
+        self._sink, self._counted = sink, counted
+
+    def addFeature(self, feature, flags=FAST_INSERT):
+        if not self._sink.addFeature(feature, flags):
+            raise QgsProcessingException(
+                f"Cannot write the feature {feature.id()}: {self._sink.lastError() or 'the writer refused it'}; "
+                "check there is space left. Whatever the output held before is left as it was."
+            )
+        self._counted.append(1)
+        return True
+
+    def close(self):
+        self._sink = None
+
+
+def _check_vector(path, counted):
+    """Read the vector file just written back: as many features as were written."""
+    from qgis.core import QgsVectorLayer
+
+    layer = QgsVectorLayer(path, "check", "ogr")
+    if not layer.isValid() or layer.featureCount() != len(counted):
+        raise OutputError(f"the layer {path} just written reads back damaged: check the disk")
+
+
+def _with_sink(value, path):
+    """The sink parameter ``value`` sent to ``path`` instead, its other settings kept; a
+    GeoPackage's layer is named as QGIS names it after the file, made a name GDAL accepts."""
+    stem, extension = os.path.splitext(os.path.basename(path))
+    layer = layer_name(stem) if extension.lower() == ".gpkg" else stem
+    if not isinstance(value, QgsProcessingOutputLayerDefinition) and layer == stem:
+        return path
+    staged = QgsProcessingOutputLayerDefinition(value if isinstance(value, QgsProcessingOutputLayerDefinition) else path)
+    staged.sink = QgsProperty.fromValue(path)
+    if layer != stem:
+        staged.createOptions = {**staged.createOptions, "layerName": layer}
+    return staged
+
+
+def _moved_to_destination(dest_id, staged, destination, context):
+    """The destination id that the sink written at ``staged`` will have at ``destination``; a
+    layer registered to load on completion from the staged file is registered from there instead."""
+    moved = destination + dest_id[len(staged):] if dest_id.startswith(staged) else dest_id
+    layers = context.layersToLoadOnCompletion()
+    if dest_id in layers:
+        layers[moved] = layers.pop(dest_id)
+        context.setLayersToLoadOnCompletion(layers)
+    return moved
+
+
+def _destination_value(value, context):
+    """The destination given for an output, as a string: empty for a temporary output, None
+    when the output is not asked for.
 
     The value is read as given, without resolving it through ``parameterAsOutputLayer``: for a
     temporary output that call makes up a path of its own and, when the value carries a
@@ -218,9 +419,16 @@ def _existing_destination(value, context):
         value = value.sink
     if isinstance(value, QgsProperty):
         value = value.valueAsString(context.expressionContext(), "")[0]
-    if not value or value == QgsProcessing.TEMPORARY_OUTPUT:
-        return False
-    return _output_file(str(value)).exists()
+    if value is None:
+        return None
+    value = str(value)
+    return "" if value == QgsProcessing.TEMPORARY_OUTPUT else value
+
+
+def _existing_destination(value, context):
+    """Whether the destination ``value`` of a sink parameter names a file that exists already."""
+    value = _destination_value(value, context)
+    return bool(value) and _output_file(value).exists()
 
 
 def _output_file(destination):

@@ -13,6 +13,8 @@ from dataclasses import dataclass
 
 from qgis.core import QgsProcessing, QgsProcessingOutputLayerDefinition, QgsProperty
 
+from ..core.gpkg import layer_name
+
 _OGR_TABLE = re.compile(r"""ogr:dbname='((?:[^']|'')*\.gpkg)' table="([^"]+)" \(geom\)""", re.IGNORECASE)
 
 
@@ -25,7 +27,8 @@ class GeoPackageDestination:
     path : str
         The file.
     layer : str
-        The layer's name, as the sink would choose it.
+        The layer's name: the file's, as the sink would choose it, made one that GDAL accepts
+        (:func:`..core.gpkg.layer_name`: no leading special characters or ``gpkg`` prefix).
     replace_file : bool
         The destination names the whole file (the sink overwrites it), not one of its layers.
     destination_id : str
@@ -64,7 +67,7 @@ def geopackage_destination(parameter, value, context):
         path = table.group(1).replace("''", "'")
         return GeoPackageDestination(path, table.group(2), False, f"{path}|layername={table.group(2)}", project)
     if value.lower().endswith(".gpkg") and "|" not in value:
-        # QGIS names the layer of a new GeoPackage after its file.
-        layer = re.sub(r"\.gpkg$", "", value.replace("\\", "/").rsplit("/", 1)[-1], flags=re.IGNORECASE)
+        # QGIS names the layer of a new GeoPackage after its file, as far as GDAL accepts the name.
+        layer = layer_name(re.sub(r"\.gpkg$", "", value.replace("\\", "/").rsplit("/", 1)[-1], flags=re.IGNORECASE))
         return GeoPackageDestination(value, layer, True, value, project)
     return None

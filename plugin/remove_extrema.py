@@ -12,7 +12,7 @@ from qgis.core import (
     QgsProcessingParameterRasterDestination,
 )
 
-from ..core.outputs import write_geotiff
+from ..core.outputs import check_geotiff_path, write_geotiff
 from ..core.realism.raster import MODES, remove_extrema
 from .realism_algorithm import UNCERTAINTY_HELP, RealismAlgorithm
 
@@ -56,7 +56,8 @@ class RemoveExtremaAlgorithm(RealismAlgorithm):
             "tools) or 4 (sides only).\n"
             "Edges and nodata drain: plateaus touching the raster's edge or nodata are open (water leaves "
             "the DEM there; the terrain may continue beyond) and are counted neither as pits nor peaks.\n"
-            "Output: the chosen DEM, on the same grid, CRS and nodata, Float32 (Float64 if the input is).\n\n"
+            "Output: the chosen DEM, on the same grid, CRS and nodata, Float32 (Float64 if the input is), as a "
+            "GeoTIFF (.tif); it may not be the input DEM.\n\n"
             "Results: PITS_BEFORE, PITS_AFTER, PEAKS_BEFORE, PEAKS_AFTER, MAX_CHANGE and MEAN_CHANGE (z units, "
             "over valid cells) and CELLS_CHANGED."
         )
@@ -92,18 +93,21 @@ class RemoveExtremaAlgorithm(RealismAlgorithm):
         wide = layer.dataProvider().dataType(band) == Qgis.DataType.Float64
         dtype = np.float64 if wide else np.float32
 
+        output = self.parameterAsOutputLayer(parameters, self.OUTPUT, context)
+        with self.core_errors():
+            check_geotiff_path(output)  # before the work
+
         feedback.setProgressText(self.tr("Choosing elevations…"))
         with self.core_errors():
             result = remove_extrema(
                 grid, intervals, mode, connectivity, drains, dtype,
                 progress=feedback.setProgress, is_cancelled=feedback.isCanceled,
             )
-        output = self.parameterAsOutputLayer(parameters, self.OUTPUT, context)
         nodata = self._nodata(layer, band)
-        with self.outputs_removed_on_failure(), self.core_errors():
-            self.remove_on_failure(output)
+        with self.outputs_removed_on_failure():
             values = np.where(grid.valid, result.z, np.nan)
-            write_geotiff(output, values, grid.geotransform, layer.crs().toWkt(), nodata=nodata, dtype=dtype)
+            write_geotiff(output, values, grid.geotransform, layer.crs().toWkt(), nodata=nodata, dtype=dtype,
+                          outputs=self.outputs)
         results = {
             self.OUTPUT: output,
             "PITS_BEFORE": result.pits_before, "PITS_AFTER": result.pits_after,

@@ -147,7 +147,9 @@ class SimplifyDemAlgorithm(DemAlgorithm):
             "plugin's package; needs dask.distributed. Empty: local processes.\n"
             "A tiled run takes the Optimized or Greedy method, no vertex budget and no Realism.\n"
             "A GeoPackage output is written directly, in one transaction; other formats go "
-            "through QGIS's writer, with the same content.\n"
+            "through QGIS's writer, with the same content. Outputs are written beside their files and "
+            "replace them together only once all are complete: a failure, a cancel or a kill leaves "
+            "the previous files as they were, and no output may overwrite the DEM.\n"
             "TIN mesh: optional 2DM mesh file, loaded as a mesh layer when the algorithm "
             "completes.\n\n"
             "The vertex count, triangle count and achieved maximum error are also returned as "
@@ -320,7 +322,8 @@ class SimplifyDemAlgorithm(DemAlgorithm):
                 parameters, self.OUTPUT_VERTICES, context, vertex_rows(tin), crs, feedback
             )
             if mesh_path:
-                write_2dm(mesh_path, tin.vertices, tin.triangles)
+                with self.core_errors():
+                    write_2dm(mesh_path, tin.vertices, tin.triangles, outputs=self.outputs)
         if vertices_id is not None:
             results[self.OUTPUT_VERTICES] = vertices_id
         if mesh_path:
@@ -364,7 +367,7 @@ class SimplifyDemAlgorithm(DemAlgorithm):
                             "PointZ"),
             ]
             if mesh_path:
-                streams.append(Mesh2dmSink(mesh_path))
+                streams.append(Mesh2dmSink(self.staged_path(mesh_path)))
             with self.core_errors():
                 run = simplify_raster(
                     None, tolerance, source=source, sinks=streams,

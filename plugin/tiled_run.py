@@ -7,14 +7,12 @@ into a GeoPackage as :meth:`.algorithm.DemAlgorithm.write_layer` does, or throug
 """
 
 import numpy as np
-from qgis.core import QgsProcessingContext, QgsProcessingException, QgsProcessingUtils, QgsRasterRange
+from qgis.core import QgsRasterRange
 
 from ..core.gpkg import LayerWriter
 from ..core import sampling
 from ..core.tiles import RasterSource
-from .algorithm import _existing_destination
-from .compat import FAST_INSERT, FIELD_DOUBLE, PARAMETER_OPTIONAL, WKB_POINT_Z, WKB_POLYGON_Z, WKT_PREFERRED
-from .gpkg_writer import geopackage_destination
+from .compat import FIELD_DOUBLE, WKB_POINT_Z, WKB_POLYGON_Z, WKT_PREFERRED
 
 
 def tiling_reason(layer, memory_limit, tile_size, scheduler):
@@ -64,8 +62,9 @@ def raster_source(layer, band):
 
 class LayerStream:
     """The layer output ``name`` of ``algorithm`` as a sink of core ``TinBlock`` s: ``rows_of(block)``
-    gives each block's :class:`.features.LayerRows`.  Entered once the input is checked, it makes
-    the output (registered for removal on failure, and to load on completion, as
+    gives each block's :class:`.features.LayerRows`.  Entered once the input is checked, inside the
+    algorithm's :meth:`.algorithm.DemAlgorithm.outputs_removed_on_failure`, it stages the output
+    with the run's others (registered to load on completion, as
     :meth:`.algorithm.DemAlgorithm.write_layer` does); an optional output the user did not ask for
     takes nothing."""
 
@@ -77,30 +76,15 @@ class LayerStream:
 
     def __enter__(self):
         algorithm, name, context = self.algorithm, self.name, self.context
-        definition = algorithm.parameterDefinition(name)
-        value = self.parameters.get(name)
-        target = geopackage_destination(definition, value, context)
+        target = algorithm.geopackage_target(self.parameters, name, context)
         if target is None:
             wkb = WKB_POLYGON_Z if self.geometry == "PolygonZ" else WKB_POINT_Z
-            existed = _existing_destination(value, context)
-            sink, dest_id = algorithm.parameterAsSink(self.parameters, name, context, self.fields, wkb, self.crs)
-            if sink is None:
-                if definition.flags() & PARAMETER_OPTIONAL:
-                    return self
-                raise QgsProcessingException(algorithm.invalidSinkError(self.parameters, name))
-            algorithm._written.append((dest_id, existed))
-            self._sink, self.destination_id = sink, dest_id
+            self._sink, self.destination_id = algorithm.open_sink(self.parameters, name, context, self.fields, wkb,
+                                                                  self.crs)
             return self
-        algorithm._written.append((target.destination_id, _existing_destination(value, context)))
-        if target.project is not None:
-            context.addLayerToLoadOnCompletion(
-                target.destination_id,
-                QgsProcessingContext.LayerDetails(definition.description(), target.project, name,
-                                                  QgsProcessingUtils.LayerHint.Vector),
-            )
         dtypes = [(f.name(), np.float64 if f.type() == FIELD_DOUBLE else np.int64) for f in self.fields]
         self._writer = LayerWriter(target.path, target.layer, self.crs.toWkt(WKT_PREFERRED), self.geometry, dtypes,
-                                   target.replace_file)
+                                   target.replace_file, algorithm.outputs)
         self.destination_id = target.destination_id
         return self
 
@@ -112,10 +96,11 @@ class LayerStream:
             self._writer.append(rows.blobs(self._writer.srs_id, slice(None)), rows.columns)
         else:
             for feature in rows.features():
-                self._sink.addFeature(feature, FAST_INSERT)
+                self._sink.addFeature(feature)
 
     def __exit__(self, kind, value, traceback):
         if self._writer is not None:
             self._writer.__exit__(kind, value, traceback)
-        self._sink = None  # closes the file, so that a failure can remove it
+        if self._sink is not None:
+            self._sink.close()  # closes the file, so that it can be checked and moved, or removed
         return False

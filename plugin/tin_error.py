@@ -12,7 +12,7 @@ from qgis.core import (
     QgsProcessingParameterRasterDestination,
 )
 
-from ..core.outputs import write_geotiff
+from ..core.outputs import check_geotiff_path, write_geotiff
 from ..core.report import measure_tin, tin_from_corners, write_report
 from ..core.report.html import MISSING_MATPLOTLIB
 from .algorithm import DemAlgorithm
@@ -122,6 +122,10 @@ class TinErrorAlgorithm(DemAlgorithm):
         tolerance = self._tolerance(parameters, context)
         crs = self._tin_crs(layer.crs(), source.sourceCrs(), feedback)
         steps = QgsProcessingMultiStepFeedback(3, feedback)
+        error_path = self.parameterAsOutputLayer(parameters, self.OUTPUT_ERROR, context)
+        html_path = self.parameterAsFileOutput(parameters, self.OUTPUT_HTML, context)
+        with self.core_errors():
+            check_geotiff_path(error_path)  # before the work
 
         steps.setProgressText(self.tr("Reading the triangles…"))
         with self.core_errors():
@@ -139,18 +143,16 @@ class TinErrorAlgorithm(DemAlgorithm):
             steps.setProgressText(self.tr("Measuring the TIN at every valid cell…"))
             measured = measure_tin(grid, vertices, triangles, is_cancelled=steps.isCanceled)
 
-        error_path = self.parameterAsOutputLayer(parameters, self.OUTPUT_ERROR, context)
-        html_path = self.parameterAsFileOutput(parameters, self.OUTPUT_HTML, context)
         steps.setCurrentStep(2)
         steps.setProgressText(self.tr("Writing the results…"))
-        with self.outputs_removed_on_failure(), self.core_errors():
-            self.remove_on_failure(error_path)
-            write_geotiff(error_path, measured.error, grid.geotransform, layer.crs().toWkt(), nodata=math.nan)
+        with self.outputs_removed_on_failure():
+            write_geotiff(error_path, measured.error, grid.geotransform, layer.crs().toWkt(), nodata=math.nan,
+                          outputs=self.outputs)
             if html_path:
-                self.remove_on_failure(html_path)
                 if not write_report(
                     html_path, grid, measured, vertices, triangles, tolerance, n_non_triangles,
                     geographic=layer.crs().isGeographic(), title=self.tr("TIN error report: {}").format(source.sourceName()),
+                    outputs=self.outputs,
                 ):
                     feedback.pushWarning(MISSING_MATPLOTLIB)
             if steps.isCanceled():

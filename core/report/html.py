@@ -44,7 +44,7 @@ def report_rows(measured, tolerance=None, n_non_triangles=0):
 
 
 def write_report(path, grid, measured, vertices, triangles, tolerance=None, n_non_triangles=0,
-                 geographic=False, title="TIN error report"):
+                 geographic=False, title="TIN error report", outputs=None):
     """Write the HTML report of a measured TIN to ``path``, atomically.
 
     Parameters
@@ -65,6 +65,9 @@ def write_report(path, grid, measured, vertices, triangles, tolerance=None, n_no
         The DEM's x and y are degrees (hillshades are computed in metres).
     title : str
         The page's heading.
+    outputs : OutputSet, optional
+        The run's outputs (:class:`..outputs.OutputSet`), to move the file into place with them;
+        by default it is moved into place when written.
 
     Returns
     -------
@@ -88,7 +91,7 @@ def write_report(path, grid, measured, vertices, triangles, tolerance=None, n_no
             for caption, data in pictures
         )
     page = _PAGE.format(title=html.escape(title), table=table, body=body)
-    with atomic_path(path) as temporary:
+    with atomic_path(path, outputs) as temporary:
         with open(temporary, "w", encoding="utf-8") as stream:
             stream.write(page)
     return pictures is not None

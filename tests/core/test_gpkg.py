@@ -207,3 +207,14 @@ def test_a_geopackage_on_a_full_disk_is_a_clear_error_and_the_old_file_stays(tmp
     assert completed.returncode == 3, completed.stderr
     assert "is full" in completed.stdout and "left as it was" in completed.stdout
     assert path.read_bytes() == old and [p.name for p in tmp_path.iterdir()] == ["t.gpkg"]
+
+
+def test_two_layers_of_one_run_added_to_one_file_and_a_killed_run_s_layer_removed(tmp_path):
+    path = tmp_path / "t.gpkg"
+    write(path, "tin", triangles(10))
+    write(path, "tin__staged_0123abcd", triangles(1), replace_file=False)  # as a killed run leaves it
+    with OutputSet() as outputs:
+        write(path, "a", triangles(2), replace_file=False, outputs=outputs)
+        write(path, "b", triangles(3), replace_file=False, outputs=outputs)
+    dataset = ogr.Open(str(path))
+    assert sorted((layer.GetName(), layer.GetFeatureCount()) for layer in dataset) == [("a", 2), ("b", 3), ("tin", 10)]

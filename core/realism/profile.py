@@ -177,8 +177,7 @@ def min_link_profile(x, lo, hi, is_cancelled=None):
     dyadic rational, so the profile is scaled to Python integers by one power of two, the
     polygons' vertices are homogeneous integer points and the windows rationals
     (:class:`fractions.Fraction`).  Windows pivoting on each other lengthen the numbers, but
-    such chains are short on terrain: the cost stays linear, a few tenths of a millisecond
-    per point.
+    such chains are short on terrain: the cost stays linear, about 0.1-0.2 ms per point.
     """
     x, lo, hi = check_profile(x, lo, hi)
     n = len(x)

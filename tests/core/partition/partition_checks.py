@@ -135,6 +135,37 @@ def assert_recursively_separable(node):
     return positive + non_positive
 
 
+def separating_lines(node):
+    """The lines of the inner nodes of a tree of ``Split`` nodes, depth first."""
+    return [node.line] + separating_lines(node.positive) + separating_lines(node.non_positive) if hasattr(node, "line") else []
+
+
+def on_line(line, point):
+    """Is ``point`` exactly on the line (its anchor and direction)?"""
+    (ax, ay), (dx, dy) = map(Fraction, line.anchor), line.direction
+    return dx * (Fraction(point[1]) - ay) == dy * (Fraction(point[0]) - ax)
+
+
+def assert_compliant(tree, points, delta):
+    """Section 6's compliant partition, exactly, in the sheared frame of ``delta`` (computed by the
+    caller, not taken from the engine): every piece has its bottom and top on levels of
+    ``P' = {(x, y + δ x)}`` and its sides, where not at infinity, on lines through two points of
+    P'; every separating line (in the original frame) is a level of P' mapped back (slope -δ
+    through a point) or a line through two points of P."""
+    work = [(Fraction(x), Fraction(y) + delta * Fraction(x)) for x, y in points]
+    original = [(Fraction(x), Fraction(y)) for x, y in points]
+    levels = {y for _, y in work}
+    through_two = lambda line, where: sum(on_line(line, p) for p in where) >= 2
+    for piece in assert_recursively_separable(tree):
+        assert Fraction(piece.shear) == delta, "a piece in another frame"
+        assert Fraction(piece.bottom) in levels and Fraction(piece.top) in levels, "a piece edge off the levels"
+        assert all(side is None or through_two(side, work) for side in (piece.left, piece.right)), "a side off L(P')"
+    for line in separating_lines(tree):
+        dx, dy = line.direction
+        level = dy == -delta * dx and any(on_line(line, p) for p in original)
+        assert level or through_two(line, original), "a separating line off L(P)"
+
+
 def lemma_5_1_bound(k, points_on_cuts=0):
     """The size bound of Lemma 5.1 with its constant, as the proof's recursion gives it: at most
     ``k (2 floor(log2 k) + 4) + points_on_cuts`` trapezoids from a partition of ``k``.

@@ -134,3 +134,13 @@ def test_lemma_3_1_on_a_grid_with_points_on_the_edges(seed):
     rng = np.random.default_rng(seed)
     partition = grid_partition(rng, GRID_SIZE, sloped=seed % 2 == 0)
     check_lemma_3_1(GRID, partition)
+
+
+@pytest.mark.parametrize("seed", range(4))
+def test_lemma_3_1_on_pinwheels_with_sloped_sides(seed):
+    rng = np.random.default_rng(seed)
+    count = 1 + seed % 2
+    partition = pinwheel_partition(rng, count, slant=rng.uniform(-0.5, 0.5))
+    points = np.column_stack([rng.uniform(0, 3 * count, 20 * count**2), rng.uniform(0, 3 * count, 20 * count**2)])
+
+    check_lemma_3_1(points, partition)

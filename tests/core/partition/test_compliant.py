@@ -6,7 +6,9 @@ import pytest
 from partition_brute_force import brute_force_size, general_position_shear, sheared
 from dataclasses import replace
 
-from partition_checks import assert_recursively_separable, assert_valid_partition, lemma_5_1_bound, on_horizontal_edge_lines
+from partition_checks import (
+    assert_compliant, assert_recursively_separable, assert_valid_partition, lemma_5_1_bound, on_horizontal_edge_lines,
+)
 from scipy.optimize import linprog
 
 from dem_simplifier.core.partition import Bichromatic, PlaneFit, canonicalize, compliant_partition, separable_from_partition
@@ -80,6 +82,7 @@ def test_red_blue_on_a_grid_equals_brute_force_and_is_valid(seed):
     pieces = leaves(result.tree)
     assert len(pieces) == result.size
     assert_valid_partition(pieces, blue, forbidden=red)
+    assert_compliant(result.tree, blue, general_position_shear(blue, red))
     assert is_recursively_separable(result.tree, blue[:, 0], blue[:, 1])
 
 
@@ -92,6 +95,7 @@ def test_plane_fit_on_a_grid_equals_brute_force_and_is_valid(seed):
 
     assert result.size == plane_fit_brute_force(xy, z, EPSILON)
     assert_valid_partition(leaves(result.tree), xy, fits=lambda inner: lp_fits(xy[inner], z[inner], EPSILON))
+    assert_compliant(result.tree, xy, general_position_shear(xy))
 
 
 @pytest.mark.parametrize("seed", range(6))
@@ -104,6 +108,7 @@ def test_partition_is_valid_compliant_and_separable(seed):
 
     assert len(pieces) == result.size
     assert is_recursively_separable(result.tree, xy[:, 0], xy[:, 1])
+    assert_compliant(result.tree, xy, general_position_shear(xy))
     assert_valid_partition(pieces, xy, fits=lambda inner: lp_fits(xy[inner], z[inner], 0.1))
     inside = np.array([piece.contains(xy[:, 0], xy[:, 1]) for piece in pieces])
     owner = route(result.tree, xy[:, 0], xy[:, 1])
@@ -134,6 +139,7 @@ def test_checkerboard_rows_are_partitioned():
     result = compliant_partition(grid[black], Bichromatic(grid[~black]))
 
     assert_valid_partition(leaves(result.tree), grid[black], forbidden=grid[~black])
+    assert_compliant(result.tree, grid[black], general_position_shear(grid[black], grid[~black]))
     assert result.size == red_blue_brute_force(grid[black], grid[~black])
 
 

@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 from partition_brute_force import brute_force_size, general_position_shear, sheared
 from partition_checks import (
-    area, assert_recursively_separable, assert_valid_partition, clip, interiors_disjoint, polygon,
+    area, assert_compliant, assert_recursively_separable, assert_valid_partition, clip, polygon,
 )
 from test_compliant import lp_fits
 
@@ -98,8 +98,10 @@ def horizontal_triangles_brute_force(triangles, heights):
 
 
 def partition_of(triangles, heights):
-    triangles = np.asarray(triangles, dtype=float)
-    result = compliant_partition(triangles.reshape(-1, 2), HorizontalTriangles(triangles, heights, EPSILON))
+    """The optimal compliant partition, checked compliant (which includes recursively separable)."""
+    vertices = np.asarray(triangles, dtype=float).reshape(-1, 2)
+    result = compliant_partition(vertices, HorizontalTriangles(triangles, heights, EPSILON))
+    assert_compliant(result.tree, vertices, general_position_shear(vertices))
     return result, assert_recursively_separable(result.tree)
 
 

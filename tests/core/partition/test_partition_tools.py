@@ -20,7 +20,7 @@ from dem_simplifier.core.sampling import read_dem, sample_points
 from sample_dems import FRONT_RANGE
 from partition_checks import (
     assert_recursively_separable, assert_valid_partition, assert_valid_red_blue, inside, lemma_5_1_bound,
-    on_horizontal_edge_lines, polygon,
+    on_horizontal_edge_lines, on_line, polygon, separating_lines,
 )
 from test_canonical import GRID, GRID_SIZE, grid_partition, pinwheel_partition, random_partition
 from test_compliant import EPSILON, grid_instance, lp_fits
@@ -28,15 +28,6 @@ from test_compliant import EPSILON, grid_instance, lp_fits
 # Found by a seeded search: the greedy cover needs 8 pieces where the optimal compliant one has 4.
 GREEDY_WORSE_BLUE = [[0.0, 6.0], [1.0, 7.0], [2.0, 2.0], [2.0, 5.0], [3.0, 1.0], [6.0, 1.0]]
 GREEDY_WORSE_RED = [[1.0, 3.0], [4.0, 2.0], [5.0, 4.0], [5.0, 7.0]]
-
-
-def separating_lines(node):
-    return [node.line] + separating_lines(node.positive) + separating_lines(node.non_positive) if hasattr(node, "line") else []
-
-
-def on_line(line, point):
-    (ax, ay), (dx, dy) = map(Fraction, line.anchor), line.direction
-    return dx * (Fraction(point[1]) - ay) == dy * (Fraction(point[0]) - ax)
 
 
 def check_lemma_5_1(points, partition):
@@ -225,3 +216,4 @@ def test_plane_fit_filters_agree_with_the_lp(seed):
     answers = constraint.holds(bitmasks.pack(members))
 
     assert answers.tolist() == [constraint.fit(row) is not None for row in members]
+    assert answers.tolist() == [lp_fits(xy[row], z[row], 0.2) for row in members]  # the test's own LP

@@ -4,6 +4,7 @@ from fractions import Fraction
 
 import numpy as np
 import pytest
+from partition_brute_force import general_position_shear
 from sample_dems import FRONT_RANGE
 
 from dem_simplifier.core.partition.position import general_position, snap_to_lattice
@@ -34,7 +35,26 @@ def test_red_points_are_kept_off_the_levels_of_the_blue_ones():
 
     assert not set(heights(blue, delta)) & set(heights(red, delta))
     ratios = [abs((b[1] - r[1]) / (b[0] - r[0])) for b in blue for r in red if b[0] != r[0] and b[1] != r[1]]
-    assert delta < min(ratios) / 2
+    assert delta <= min(ratios) / 4
+
+
+@pytest.mark.parametrize("seed", range(6))
+def test_the_shear_is_the_largest_power_of_two_below_a_quarter_of_every_slope_ratio(seed):
+    """The promise of general_position, against exact ratios computed here: δ = 2^-k at most a
+    quarter of every |Δy / Δx| (point pairs and point-witness pairs) and 1/16, and no larger power
+    of two is; the float ratios of the code must not let rounding pick a δ above the exact bound."""
+    rng = np.random.default_rng(seed)
+    scale = 10.0 ** rng.integers(-3, 4)
+    points = scale * rng.random((12, 2))
+    witnesses = scale * rng.random((5, 2)) if seed % 2 else ()
+    # Nearly horizontal pairs, whose ratios are small: they decide δ.
+    points[1] = points[0] + scale * np.array([0.5, 3e-7])
+
+    delta = general_position(points, witnesses if len(witnesses) else None).delta
+
+    assert delta == general_position_shear(points, witnesses)
+    levels = heights(points, delta)
+    assert len(set(levels)) == len(points) and not set(levels) & set(heights(np.reshape(witnesses, (-1, 2)), delta))
 
 
 def test_a_red_point_on_a_blue_one_is_refused():

@@ -233,7 +233,7 @@ def _check_destination(destination):
         raise OutputError(f"cannot write {destination}: it is not a regular file; give another name")
     if os.path.isfile(destination):
         try:  # an immutable or append-only file refuses this, and would refuse the final rename
-            os.close(os.open(destination, os.O_WRONLY | os.O_NONBLOCK))
+            os.close(os.open(destination, os.O_WRONLY | getattr(os, "O_NONBLOCK", 0)))
         except OSError as error:
             if error.errno == errno.EPERM:
                 raise OutputError(

@@ -11,7 +11,7 @@ import io
 
 import numpy as np
 
-from ..outputs import atomic_path
+from ..outputs import atomic_path, output_error
 from .hillshade import hillshade
 
 FIGURE_DPI = 100
@@ -73,6 +73,12 @@ def write_report(path, grid, measured, vertices, triangles, tolerance=None, n_no
     -------
     bool
         True when the pictures are in the report, False when matplotlib is missing.
+
+    Raises
+    ------
+    OutputError
+        When the file cannot be written (a missing or read-only folder, a full disk); ``path`` is
+        then left as it was.
     """
     try:
         pictures = _pictures(grid, measured, vertices, triangles, tolerance, geographic)
@@ -91,9 +97,11 @@ def write_report(path, grid, measured, vertices, triangles, tolerance=None, n_no
             for caption, data in pictures
         )
     page = _PAGE.format(title=html.escape(title), table=table, body=body)
-    with atomic_path(path, outputs) as temporary:
-        with open(temporary, "w", encoding="utf-8") as stream:
+    try:
+        with atomic_path(path, outputs) as temporary, open(temporary, "w", encoding="utf-8") as stream:
             stream.write(page)
+    except OSError as error:
+        raise output_error(path, error) from None
     return pictures is not None
 
 

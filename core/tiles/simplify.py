@@ -39,7 +39,7 @@ from .seams import SeamTask, simplify_seam
 from .sinks import GeoPackageSink, Mesh2dmSink, TinBlock
 from .source import RasterSource
 from .tile import TileTask, simplify_tile
-from .workers import DaskWorkers, ProcessWorkers, SerialWorkers
+from .workers import DaskWorkers, ProcessWorkers, SerialWorkers, terminate_as_cancel
 
 # Memory of one worker process besides its tile (an interpreter with numpy, scipy and GDAL
 # loaded: 97 MiB measured), and the share of the available memory a run takes by default.
@@ -187,7 +187,10 @@ def simplify_raster(
     Notes
     -----
     The local pool starts its workers with *spawn*: a script that calls this function with more
-    than one worker must do so under ``if __name__ == "__main__":``.
+    than one worker must do so under ``if __name__ == "__main__":``.  The workers end with the
+    calling process, however it ends, and a SIGTERM to it while the run lasts (called from the
+    main thread) is a cancel: :class:`~..errors.Cancelled` is raised once the workers stopped and
+    the outputs are removed (:func:`.workers.terminate_as_cancel`).
     """
     tolerance, _, outline_tolerance = check_options(tolerance, 0, method, nodata_mode, outline_tolerance)
     if METHODS[method].decimate:
@@ -197,10 +200,6 @@ def simplify_raster(
     source = source if source is not None else RasterSource.open(path, band)
     layout, n_workers = plan_tiles(source.shape, memory_limit, tile_size, workers, on_dask=client is not None)
     source.check_readable()
-    pool = _pool(client, n_workers)
-    if log is not None:
-        where = f"{pool.count} Dask worker(s)" if isinstance(pool, DaskWorkers) else f"{pool.count} process(es)"
-        log(f"{source.shape[0]} x {source.shape[1]} cells in {layout.describe()}, on {where}")
     outputs = list(sinks)
     if output is not None:
         outputs.append(GeoPackageSink(output, "tin", source.crs_wkt, "triangles"))
@@ -208,13 +207,26 @@ def simplify_raster(
         outputs.append(GeoPackageSink(vertices_output, "tin_vertices", source.crs_wkt, "vertices"))
     if mesh_output is not None:
         outputs.append(Mesh2dmSink(mesh_output))
-    run = _Run(source, layout, tolerance, method, nodata_mode, outline_tolerance, geographic, progress, is_cancelled)
-    try:
-        with ExitStack() as stack:
-            entered = [stack.enter_context(sink) for sink in outputs]
-            return run.run(pool, entered)
-    finally:
-        pool.close()
+    with terminate_as_cancel() as terminated:
+        pool = _pool(client, n_workers)
+        try:
+            if log is not None:
+                where = f"{pool.count} Dask worker(s)" if isinstance(pool, DaskWorkers) else f"{pool.count} process(es)"
+                log(f"{source.shape[0]} x {source.shape[1]} cells in {layout.describe()}, on {where}")
+            run = _Run(source, layout, tolerance, method, nodata_mode, outline_tolerance, geographic, progress,
+                       _either(is_cancelled, terminated))
+            with ExitStack() as stack:
+                entered = [stack.enter_context(sink) for sink in outputs]
+                return run.run(pool, entered)
+        finally:
+            pool.close()
+
+
+def _either(is_cancelled, terminated):
+    """The run's cancel: the caller's, or a SIGTERM."""
+    if is_cancelled is None:
+        return terminated
+    return lambda: terminated() or is_cancelled()
 
 
 def _pool(client, count):

@@ -8,13 +8,25 @@ name (a tile's rows and columns).  The local pool is :class:`concurrent.futures.
 with the *spawn* start method (a fresh interpreter per worker, which also works inside QGIS); a
 shared event is the workers' cancel flag and a queue carries their progress.  On Dask the tasks
 are futures of a ``distributed.Client`` and the cancel flag is a ``distributed.Event``.
+
+A local worker never outlives the process that started it: on Linux the kernel kills it when its
+parent ends (``PR_SET_PDEATHSIG``), elsewhere a watchdog thread ends it when the parent's sentinel
+closes (:func:`_die_with_parent`); once the workers are gone, multiprocessing's resource tracker
+sees its pipe close, removes the run's semaphores and exits too.  Workers ignore SIGINT and
+SIGTERM, which the parent turns into a cancel (:func:`terminate_as_cancel`), so that a signal to
+the whole process group stops the run as cleanly as one to the parent alone.
 """
 
+import ctypes
 import multiprocessing
+import multiprocessing.connection
 import os
+import signal
 import sys
+import threading
 import time
 import uuid
+from contextlib import contextmanager
 from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
 
 from ..errors import Cancelled
@@ -26,6 +38,8 @@ POLL_SECONDS = 0.2
 REPORT_SECONDS = 0.5
 # Seconds to wait for a Dask scheduler.
 CONNECT_SECONDS = 10
+# prctl(2)'s option that sends the calling process a signal when its parent ends.
+PR_SET_PDEATHSIG = 1
 
 
 def named(error, name):
@@ -110,6 +124,9 @@ class ProcessWorkers:
     def close(self):
         self._cancel.set()
         self._pool.shutdown(wait=True, cancel_futures=True)
+        # Let the semaphores go now, not at exit: a failed run's traceback keeps this object.
+        self._progress.close()
+        self._pool = self._cancel = self._progress = None
 
 
 def python_executable():
@@ -137,8 +154,63 @@ _worker = {}
 def _start_worker(cancel, progress):
     from osgeo import gdal
 
+    _die_with_parent()
+    # The parent turns these into a cancel, which reaches the tasks through the cancel flag.
+    for number in (signal.SIGINT, signal.SIGTERM):
+        signal.signal(number, signal.SIG_IGN)
     _worker["cancel"], _worker["progress"] = cancel, progress
     gdal.SetCacheMax(GDAL_CACHE_BYTES)
+
+
+def _die_with_parent():
+    """End this worker process when its parent ends, however it ends (kill -9 included): a
+    worker left behind would wait for tasks forever, holding its memory and the run's semaphores.
+
+    On Linux the kernel sends SIGKILL when the parent ends (``PR_SET_PDEATHSIG``; the worker
+    ends at once even inside compiled code); elsewhere a daemon thread waits on the sentinel of
+    the parent (a pipe only it writes to, or its process handle) and exits when it closes.
+    """
+    parent = multiprocessing.parent_process()
+    if _set_parent_death_signal():
+        if os.getppid() != parent.pid:  # the parent ended before the signal was set
+            os._exit(1)
+        return
+    threading.Thread(target=_exit_when_ready, args=(parent.sentinel,), name="parent watchdog", daemon=True).start()
+
+
+def _set_parent_death_signal():
+    """Ask Linux to SIGKILL this process when its parent ends; False where prctl is not there."""
+    if not sys.platform.startswith("linux"):
+        return False
+    try:
+        prctl = ctypes.CDLL(None, use_errno=True).prctl
+    except (OSError, AttributeError):
+        return False
+    return prctl(PR_SET_PDEATHSIG, int(signal.SIGKILL), 0, 0, 0) == 0
+
+
+def _exit_when_ready(sentinel):
+    multiprocessing.connection.wait([sentinel])
+    os._exit(1)
+
+
+@contextmanager
+def terminate_as_cancel():
+    """Inside the block, SIGTERM asks for a cancel instead of ending the process at once: yields
+    a function that says whether it came, for the run to poll, so that the run stops its workers
+    and removes its partial outputs as a cancel does.  The previous handler is restored when the
+    block ends.  Signal handlers belong to the main thread: elsewhere (a QGIS background task)
+    nothing is installed and the function always says False."""
+    received = threading.Event()
+    if threading.current_thread() is not threading.main_thread():
+        yield received.is_set
+        return
+    previous = signal.signal(signal.SIGTERM, lambda number, frame: received.set())
+    try:
+        yield received.is_set
+    finally:
+        # None: the handler was not set from Python; the default is what Python started with.
+        signal.signal(signal.SIGTERM, signal.SIG_DFL if previous is None else previous)
 
 
 def _call(function, task, index):

@@ -1,0 +1,53 @@
+"""Processes seen through /proc (Linux): a process's children, command line and state, for the
+tests that kill runs and look for what survived them."""
+
+import os
+import signal
+import time
+
+
+def children(pid):
+    """Pids of the children of process ``pid`` (of any of its threads)."""
+    found = []
+    for task in os.listdir(f"/proc/{pid}/task"):
+        try:
+            with open(f"/proc/{pid}/task/{task}/children") as listed:
+                found += [int(child) for child in listed.read().split()]
+        except OSError:  # the thread ended meanwhile
+            pass
+    return found
+
+
+def command_line(pid):
+    """The command line of ``pid``, arguments joined by spaces; empty once it has ended."""
+    try:
+        with open(f"/proc/{pid}/cmdline") as cmdline:
+            return cmdline.read().replace("\0", " ")
+    except OSError:
+        return ""
+
+
+def is_running(pid):
+    """True while ``pid`` exists and is not a zombie (which PID 1 of a container may not reap)."""
+    try:
+        with open(f"/proc/{pid}/stat") as stat:
+            return stat.read().rsplit(")", 1)[1].split()[0] != "Z"
+    except OSError:
+        return False
+
+
+def still_running(pids, seconds):
+    """Those of ``pids`` still running once all have ended or ``seconds`` have passed."""
+    deadline = time.monotonic() + seconds
+    while time.monotonic() < deadline and any(map(is_running, pids)):
+        time.sleep(0.05)
+    return [pid for pid in pids if is_running(pid)]
+
+
+def kill(pids):
+    """SIGKILL each of ``pids`` that still exists."""
+    for pid in pids:
+        try:
+            os.kill(pid, signal.SIGKILL)
+        except ProcessLookupError:
+            pass

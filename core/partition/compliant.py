@@ -20,9 +20,13 @@ one at the next level, ``u + 1``: the open strip between holds no point of P, an
 it need not be kept out of a piece.  A constraint whose pieces must cover a region
 (:attr:`~.constraints.Constraint.covers_area`: Section 7's triangles) needs the paper's tiling,
 so there the parts are ``(b, u)`` and ``(u, t)`` with ``b < u < t``, a trapezoid needs a piece
-exactly where it holds part of that region, and the pieces together cover all of it.
+exactly where it holds part of that region, and the pieces together cover all of it.  Such a
+cover always exists (cut at every level, then each strip along the triangles' edges in their
+left-to-right order).  Its σ is the size of the optimal compliant *cover of the triangles*, at
+least the paper's σ of their vertices; Theorem 7.4's O(K_o log K_o) is proven for that partition
+plus Lemma 7.3's supplement, not for this cover, and the terrain of Theorem 7.4 is not built here.
 
-Departures from the text, all of which keep σ the paper's quantity or smaller:
+Departures from the text, all of which keep σ the paper's quantity or smaller (for point constraints):
 
 - general position (:mod:`.position`): the program runs on the sheared set ``(x, y + δ x)``, in
   which no two points and no point and red witness share a level, so that every point has a

@@ -193,7 +193,7 @@ def test_red_and_blue_at_one_place_are_named():
         (5, True, "auto", "not a finite number"),
         (5, False, "fastest", "auto, exact or greedy_cover"),
         (EXACT_LIMIT + 1, False, "exact", "greedy cover"),
-        (GREEDY_COVER_LIMIT + 1, False, "auto", "partition smaller areas"),
+        (GREEDY_COVER_LIMIT + 1, False, "greedy_cover", "partition smaller areas"),
     ],
 )
 def test_bad_red_blue_input_is_refused_with_advice(blue_count, blue_nan, method, message):

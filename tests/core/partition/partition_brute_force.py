@@ -22,8 +22,9 @@ def general_position_shear(points, separate=()):
     """The shear ``δ`` of the engine's general-position rule, in exact rationals: the largest power
     of two at most a quarter of every ratio ``|Δy| / |Δx|`` (both non-zero) between two points of
     ``points`` or between a point and one of ``separate``, and at most 1/16.  Any δ below all those
-    ratios orders the levels ``y + δ x`` as ``(y, x)``, so the compliant partitions of points are
-    the same for all of them."""
+    ratios orders the levels ``y + δ x`` as ``(y, x)``; the same rule is used because the family of
+    compliant partitions can still change with δ where two canonical lines cross nearly level with
+    a point."""
     exact = [(Fraction(x), Fraction(y)) for x, y in points]
     others = exact + [(Fraction(x), Fraction(y)) for x, y in separate]
     ratios = [abs((a[1] - b[1]) / (a[0] - b[0])) for a, b in product(exact, others) if a[0] != b[0] and a[1] != b[1]]

@@ -48,11 +48,15 @@ class BichromaticPartitionAlgorithm(PointAlgorithm):
             "Blue points: an expression, true for blue points and false for red ones (for example "
             "\"class\" = 'forest'); NULL is refused.\n"
             "Method:\n"
-            "• Automatic: exact up to {exact} distinct blue points, else the Delaunay merge.\n"
+            "• Automatic: exact up to {exact} distinct blue points, else the rectangles.\n"
             "• Exact partition: the optimal compliant partition (Theorem 6.2): O(K_o log K_o) "
             "trapezoids, K_o the fewest triangles any solution needs. At most {exact} blue points.\n"
             "• Greedy cover (Theorem 4.1): no size guarantee beyond O((K_o log K_o)²). At most {greedy} "
             "blue points: the engine's tables grow as n⁶.\n"
+            "• Rectangles: for any number of points (10⁵ in seconds). A decision tree of vertical and "
+            "horizontal cuts is grown as classification trees are (each cut leaves the purest sides); "
+            "each all-blue leaf gives the bounding box of its points. No bound against the optimum, but "
+            "few pieces where colours come in regions, and a decision tree.\n"
             "• Delaunay merge: for any number of points (10⁴ in seconds). The Delaunay triangles whose "
             "three corners are blue are merged into convex pieces of at most four corners; blue points "
             "on no such triangle get a small triangle of their own. Every guarantee below holds, but "
@@ -79,7 +83,7 @@ class BichromaticPartitionAlgorithm(PointAlgorithm):
             QgsProcessingParameterEnum(
                 self.METHOD, self.tr("Method"),
                 [self.tr("Automatic"), self.tr("Exact partition (Theorem 6.4)"), self.tr("Greedy cover (Theorem 4.1)"),
-                 self.tr("Delaunay merge (any size)")],
+                 self.tr("Rectangles (any size)"), self.tr("Delaunay merge (any size)")],
                 defaultValue=0,
             )
         )
@@ -124,9 +128,9 @@ class BichromaticPartitionAlgorithm(PointAlgorithm):
             result = bichromatic_partition(
                 xy[~blue], xy[blue], method, progress=feedback.setProgress, is_cancelled=feedback.isCanceled
             )
-        if result.method == "delaunay_merge" and method == "auto":
+        if result.method == "rectangles" and method == "auto":
             feedback.pushInfo(
-                self.tr("{} blue points are above the exact limit of {}: the Delaunay merge was used.")
+                self.tr("{} blue points are above the exact limit of {}: the rectangles were used.")
                 .format(int(blue.sum()), EXACT_LIMIT)
             )
         if result.n_zero_area:
@@ -137,8 +141,8 @@ class BichromaticPartitionAlgorithm(PointAlgorithm):
             )
         if tree_path and result.tree is None:
             feedback.pushWarning(
-                self.tr("The Delaunay merge builds no decision tree: no tree file was written. Use the exact "
-                        "method (at most {} blue points) or the greedy cover for a tree.").format(EXACT_LIMIT)
+                self.tr("The Delaunay merge builds no decision tree: no tree file was written. Use another "
+                        "method for a tree.")
             )
         results = {
             self.TRIANGLE_COUNT: len(result.triangles),

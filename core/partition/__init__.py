@@ -9,7 +9,8 @@ bichromatic, horizontal triangles), :mod:`.canonical` (canonical lines and trape
 Lemma 5.1), :mod:`.compliant` (the dynamic program, Theorem 6.2), :mod:`.stitch` (one terrain from
 the pieces, Section 1), :mod:`.decision_tree` (Theorem 6.5), :mod:`.bichromatic` (the red/blue
 partition, Theorem 6.4) with :mod:`.outlines` (its pieces as at most two float triangles each),
-:mod:`.delaunay_merge` (its method for large sets) and :mod:`.checks` (its independent check).
+:mod:`.rectangles` and :mod:`.delaunay_merge` (its methods for large sets) and :mod:`.checks` (its
+independent check).
 """
 
 from .bichromatic import BichromaticPartition, bichromatic_partition
@@ -21,11 +22,12 @@ from .constraints import Bichromatic, HorizontalTriangles, PlaneFit
 from .decision_tree import DecisionTree
 from .greedy_cover import greedy_cover
 from .position import general_position, snap_to_lattice
+from .rectangles import rectangle_tree
 from .separable import separable_from_partition
 
 __all__ = [
     "Bichromatic", "BichromaticPartition", "DecisionTree", "HorizontalTriangles", "PlaneFit",
     "bichromatic_partition", "canonical_lines", "canonicalize", "check_red_blue", "compliant_partition",
     "delaunay_merge", "general_position",
-    "greedy_cover", "separable_from_partition", "snap_to_lattice",
+    "greedy_cover", "rectangle_tree", "separable_from_partition", "snap_to_lattice",
 ]

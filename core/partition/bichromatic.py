@@ -7,10 +7,12 @@ Methods:
   with O(K_o log K_o) pieces;
 - ``"greedy_cover"`` (up to ``GREEDY_COVER_LIMIT``): the greedy cover of Theorem 4.1, made
   recursively separable by Lemma 5.1 for the tree;
+- ``"rectangles"`` (any number of points): disjoint boxes from a greedy axis-parallel decision
+  tree (:mod:`.rectangles`), with the tree; no size guarantee;
 - ``"delaunay_merge"`` (any number of points): the all-blue triangles of the Delaunay
   triangulation merged into convex quadrilaterals (:mod:`.delaunay_merge`); no size guarantee
   and no decision tree;
-- ``"auto"``: exact up to ``EXACT_LIMIT`` blue points, else the Delaunay merge.
+- ``"auto"``: exact up to ``EXACT_LIMIT`` blue points, else the rectangles.
 
 The two partition methods run in the general-position frame of :mod:`.position`, so any point set
 is handled, DEM samples on a grid included; points that round to a lattice (DEM cell centres in
@@ -41,10 +43,11 @@ from .delaunay_merge import delaunay_merge
 from .greedy_cover import GREEDY_COVER_LIMIT, greedy_cover
 from .outlines import LocalFrame, piece_outlines
 from .position import snap_to_lattice
+from .rectangles import rectangle_tree
 from .separable import leaves, route, separable_from_partition
 
 EXACT_LIMIT = 16
-METHODS = ("auto", "exact", "greedy_cover", "delaunay_merge")
+METHODS = ("auto", "exact", "greedy_cover", "rectangles", "delaunay_merge")
 # Closest red and blue points accepted, in tolerances of the independent check.
 SEPARATION = 16
 
@@ -59,7 +62,7 @@ class BichromaticPartition:
     pieces : list
         The partition's pieces: closed trapezoids (some may have zero area) in world coordinates,
         or in the lattice coordinates of ``lattice`` when the points were snapped to one; for
-        ``"delaunay_merge"`` convex polygons, arrays (k, 2) of world corners.
+        ``"rectangles"`` and ``"delaunay_merge"`` convex polygons, arrays (k, 2) of world corners.
     triangles : ndarray of float64, shape (m, 3, 2)
         Counter-clockwise triangles of positive area, in world coordinates.
     triangle_piece : ndarray of int64, shape (m,)
@@ -69,7 +72,7 @@ class BichromaticPartition:
         Consistent with R and B (+1 on every blue point, -1 on every red one); None for
         ``"delaunay_merge"``.
     method : str
-        "exact", "greedy_cover" or "delaunay_merge".
+        "exact", "greedy_cover", "rectangles" or "delaunay_merge".
     n_zero_area : int
         Pieces of zero area (written as thin quadrilaterals).
     shear : Fraction or None
@@ -103,8 +106,8 @@ def bichromatic_partition(red_xy, blue_xy, method="auto", progress=None, is_canc
     ----------
     red_xy, blue_xy : array_like, shape (r, 2) and (b, 2)
         Red and blue points (duplicates allowed); at least one blue point.
-    method : {"auto", "exact", "greedy_cover", "delaunay_merge"}
-        "auto" is exact up to ``EXACT_LIMIT`` distinct blue points, else the Delaunay merge.
+    method : {"auto", "exact", "greedy_cover", "rectangles", "delaunay_merge"}
+        "auto" is exact up to ``EXACT_LIMIT`` distinct blue points, else the rectangles.
 
     Returns
     -------
@@ -139,18 +142,18 @@ def bichromatic_partition(red_xy, blue_xy, method="auto", progress=None, is_canc
                 "blue one without containing the red one; fix or remove those points"
             )
     if method not in METHODS:
-        raise ValueError(f"the method is auto, exact or greedy_cover, or delaunay_merge for large sets, got {method!r}")
+        raise ValueError(f"the method is auto, exact or greedy_cover, or rectangles or delaunay_merge for large sets, got {method!r}")
     if method == "auto":
-        method = "exact" if len(blue_unique) <= EXACT_LIMIT else "delaunay_merge"
+        method = "exact" if len(blue_unique) <= EXACT_LIMIT else "rectangles"
     if method == "exact" and len(blue_unique) > EXACT_LIMIT:
         raise ValueError(
             f"the exact partition supports at most {EXACT_LIMIT} distinct blue points, these are "
-            f"{len(blue_unique)}; use the Delaunay merge (or the greedy cover up to {GREEDY_COVER_LIMIT}) for larger sets"
+            f"{len(blue_unique)}; use the rectangles or the Delaunay merge (or the greedy cover up to {GREEDY_COVER_LIMIT}) for larger sets"
         )
     if method == "greedy_cover" and len(blue_unique) > GREEDY_COVER_LIMIT:
         raise ValueError(
             f"the greedy cover handles at most {GREEDY_COVER_LIMIT} distinct blue points (its tables grow "
-            f"as n^6), these are {len(blue_unique)}; use the Delaunay merge, or partition smaller areas separately"
+            f"as n^6), these are {len(blue_unique)}; use the rectangles or the Delaunay merge, or partition smaller areas separately"
         )
     tolerance = coordinate_tolerance(blue_unique, red_unique)
     frame = LocalFrame.around(blue_unique, red_unique)
@@ -161,6 +164,15 @@ def bichromatic_partition(red_xy, blue_xy, method="auto", progress=None, is_canc
             pieces=merged.pieces, triangles=merged.triangles, triangle_piece=merged.triangle_piece,
             area=_areas(merged.triangles), tree=None, method=method, n_zero_area=merged.n_fillers, shear=None,
             lattice=None, n_pieces=len(merged.pieces), tolerance=tolerance,
+        )
+    elif method == "rectangles":
+        boxes = rectangle_tree(red_unique, blue_unique, frame, tolerance, is_cancelled)
+        pieces = [np.column_stack([box[[0, 1, 1, 0], 0], box[[0, 0, 1, 1], 1]]) for box in boxes.boxes]
+        triangles = np.array([corners[[0, 1, 2, 0, 2, 3]] for corners in pieces]).reshape(-1, 3, 2)
+        result = BichromaticPartition(
+            pieces=pieces, triangles=triangles, triangle_piece=np.repeat(np.arange(len(pieces)), 2),
+            area=_areas(triangles), tree=boxes.tree, method=method, n_zero_area=0, shear=None, lattice=None,
+            n_pieces=len(pieces), tolerance=tolerance,
         )
     else:
         result = _partition(red_unique, blue_unique, method, frame, tolerance, progress, is_cancelled)

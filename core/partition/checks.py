@@ -13,8 +13,8 @@ means inside the triangle grown by ``τ`` along each edge's normal, and
   projections overlap by at most ``τ`` (the separating-axis test; touching along an edge or at a
   corner passes).
 
-Candidate pairs come from sorted bounding boxes, so a check of 10⁴ triangles and 10⁵ points is a
-few vectorized passes.
+Candidate pairs come from a uniform grid of bounding boxes, so a check of 10⁵ triangles and points
+is a few vectorized passes.
 """
 
 import numpy as np
@@ -86,24 +86,57 @@ def _edge_lines(corners):
 
 
 def _candidates(low, high, queries_low, queries_high):
-    """Pairs (i, j) with box i = [low[i], high[i]] (m, 2) meeting query box j; generator of
-    batches, by a sort on x and a filter on y."""
-    order = np.argsort(low[:, 0], kind="stable")
-    sorted_low = low[order, 0]
-    last = np.searchsorted(sorted_low, queries_high[:, 0], side="right")
-    # Boxes starting left of the query may still reach it: start from the widest reach.
-    reach = np.maximum.accumulate(high[order, 0])
-    first = np.searchsorted(reach, queries_low[:, 0], side="left")
-    counts = np.maximum(last - first, 0)
+    """Pairs (i, j) with box i = [low[i], high[i]] (m, 2) meeting query box j, as a generator of
+    batches.  Boxes and queries are hashed to the cells of a uniform grid about the size of a
+    typical box; a pair is reported once, in the cell holding the lower left corner of the two
+    boxes' intersection, so the work grows with the pairs that nearly meet, not with m²."""
+    every_low = np.minimum(low.min(axis=0, initial=np.inf), queries_low.min(axis=0, initial=np.inf))
+    every_high = np.maximum(high.max(axis=0, initial=-np.inf), queries_high.max(axis=0, initial=-np.inf))
+    extent = float(max((every_high - every_low).max(), np.finfo(np.float64).tiny))
+    side = max(float(np.median((high - low).max(axis=1))) if len(low) else extent, extent / _GRID_CELLS)
+    while True:
+        box_cells, box_of = _cells(low, high, every_low, side)
+        if len(box_cells) <= _REPLICAS * max(len(low), 1) or side >= extent:
+            break
+        side *= 2
+    query_cells, query_of = _cells(queries_low, queries_high, every_low, side)
+    order = np.argsort(box_cells, kind="stable")
+    box_cells, box_of = box_cells[order], box_of[order]
+    first = np.searchsorted(box_cells, query_cells, side="left")
+    counts = np.searchsorted(box_cells, query_cells, side="right") - first
     bounds = batch_bounds(counts, PAIRS_PER_BATCH)
     for start, stop in zip(bounds[:-1], bounds[1:]):
-        query = np.repeat(np.arange(start, stop), counts[start:stop])
+        replica = np.repeat(np.arange(start, stop), counts[start:stop])
         run = np.cumsum(counts[start:stop]) - counts[start:stop]
-        offset = np.arange(query.size) - np.repeat(run, counts[start:stop])
-        box = order[np.repeat(first[start:stop], counts[start:stop]) + offset]
-        keep = (low[box, 0] <= queries_high[query, 0]) & (high[box, 0] >= queries_low[query, 0])
-        keep &= (low[box, 1] <= queries_high[query, 1]) & (high[box, 1] >= queries_low[query, 1])
+        offset = np.arange(replica.size) - np.repeat(run, counts[start:stop])
+        box = box_of[np.repeat(first[start:stop], counts[start:stop]) + offset]
+        query = query_of[replica]
+        meet = np.all(low[box] <= queries_high[query], axis=1) & np.all(high[box] >= queries_low[query], axis=1)
+        corner = np.maximum(low[box], queries_low[query])
+        home = _cell_keys(np.floor((corner - every_low) / side).astype(np.int64))
+        keep = meet & (home == query_cells[replica])
         yield box[keep], query[keep]
+
+
+# Grid cells along the longer side at most, and replicas of boxes in cells per box at most.
+_GRID_CELLS = 1 << 12
+_REPLICAS = 16
+
+
+def _cell_keys(index):
+    return index[..., 0] * (2 * _GRID_CELLS + 2) + index[..., 1]
+
+
+def _cells(low, high, origin, side):
+    """Keys of the grid cells each box covers, and the box of each key."""
+    first = np.floor((low - origin) / side).astype(np.int64)
+    last = np.floor((high - origin) / side).astype(np.int64)
+    span = last - first + 1
+    counts = span[:, 0] * span[:, 1]
+    box = np.repeat(np.arange(len(low)), counts)
+    offset = np.arange(box.size) - np.repeat(np.cumsum(counts) - counts, counts)
+    index = first[box] + np.column_stack([offset // span[box, 1], offset % span[box, 1]])
+    return _cell_keys(index), box
 
 
 def _points_near(corners, normals, offsets, points, tolerance):

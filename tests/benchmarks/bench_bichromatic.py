@@ -1,6 +1,6 @@
-"""Benchmark of the red/blue partition (Theorem 6.4): the Delaunay merge against the exact partition
-on small sets (triangles and pieces, median and worst ratio), and its seconds and size on 10⁴ and
-10⁵ points against the target (10⁴ points within 10 s).
+"""Benchmark of the red/blue partition (Theorem 6.4): the two scalable methods (rectangles, the
+Delaunay merge) against the exact partition on small sets (triangles, median and worst ratio), and
+their seconds and size on 10⁴ and 10⁵ points against the target (10⁴ points within 10 s).
 
 Writes build/bench_bichromatic.md and prints the table.  ``--quick`` uses fewer and smaller small
 sets and skips 10⁵ points.
@@ -54,36 +54,43 @@ def main():
     sys.path.insert(0, str(parent))
     from dem_simplifier.core.partition import bichromatic_partition
 
+    scalable = ("rectangles", "delaunay_merge")
     rows = {}
     sizes, seeds = ((6, 10, 12), 5) if args.quick else ((6, 10, 14, 16), 8)
     for name, blue, red in small_sets(sizes, seeds):
-        exact = bichromatic_partition(red, blue, method="exact")
-        merged = bichromatic_partition(red, blue, method="delaunay_merge")
-        rows.setdefault(name, []).append((len(exact.triangles), exact.n_pieces, len(merged.triangles), merged.n_pieces))
+        exact = len(bichromatic_partition(red, blue, method="exact").triangles)
+        counts = [len(bichromatic_partition(red, blue, method=m).triangles) for m in scalable]
+        rows.setdefault(name, []).append([exact] + counts)
     lines = [
-        "| small sets (Delaunay merge / exact) | sets | exact triangles (mean) | merge triangles (mean) | "
-        "triangle ratio median | triangle ratio worst | piece ratio median | piece ratio worst |",
-        "|---|---:|---:|---:|---:|---:|---:|---:|",
+        "| small sets: triangles / exact's | sets | exact triangles (mean) | rectangles median | rectangles worst | "
+        "Delaunay merge median | Delaunay merge worst |",
+        "|---|---:|---:|---:|---:|---:|---:|",
     ]
     for name, values in rows.items():
         values = np.array(values, dtype=float)
-        triangles, pieces = values[:, 2] / values[:, 0], values[:, 3] / values[:, 1]
-        lines.append(f"| {name} | {len(values)} | {values[:, 0].mean():.1f} | {values[:, 2].mean():.1f} | "
-                     f"{np.median(triangles):.2f} | {triangles.max():.2f} | {np.median(pieces):.2f} | {pieces.max():.2f} |")
+        ratios = values[:, 1:] / values[:, :1]
+        cells = " | ".join(f"{np.median(r):.2f} | {r.max():.2f}" for r in ratios.T)
+        lines.append(f"| {name} | {len(values)} | {values[:, 0].mean():.1f} | {cells} |")
 
-    lines += ["", "| large sets (Delaunay merge) | blue | red | seconds | triangles | pieces | triangles per blue point |",
-              "|---|---:|---:|---:|---:|---:|---:|"]
+    lines += ["", "| large sets | method | blue | red | seconds | triangles | pieces | triangles per blue point |",
+              "|---|---|---:|---:|---:|---:|---:|---:|"]
     measured = {}
     for name, blue, red in large_sets(args.quick):
-        start = time.perf_counter()
-        result = bichromatic_partition(red, blue)
-        seconds = time.perf_counter() - start
-        measured[len(blue) + len(red)] = max(seconds, measured.get(len(blue) + len(red), 0.0))
-        lines.append(f"| {name} | {len(blue)} | {len(red)} | {seconds:.2f} | {len(result.triangles)} | "
-                     f"{result.n_pieces} | {len(result.triangles) / len(blue):.3f} |")
+        for method in scalable:
+            start = time.perf_counter()
+            result = bichromatic_partition(red, blue, method=method)
+            seconds = time.perf_counter() - start
+            n = len(blue) + len(red)
+            measured[(method, n)] = max(seconds, measured.get((method, n), 0.0))
+            lines.append(f"| {name} | {method} | {len(blue)} | {len(red)} | {seconds:.2f} | {len(result.triangles)} | "
+                         f"{result.n_pieces} | {len(result.triangles) / len(blue):.3f} |")
     n, limit = TARGET
-    verdict = "PASS" if measured[n] <= limit else "FAIL"
-    lines += ["", f"Target: {n} points within {limit:.0f} s: {verdict} (slowest {measured[n]:.2f} s, independent check included)."]
+    lines.append("")
+    for method in scalable:
+        seconds = measured[(method, n)]
+        verdict = "PASS" if seconds <= limit else "FAIL"
+        lines.append(f"Target {method}: {n} points within {limit:.0f} s: {verdict} (slowest {seconds:.2f} s, "
+                     "independent check included).")
     table = "\n".join(lines)
     (REPO / "build").mkdir(exist_ok=True)
     (REPO / "build" / "bench_bichromatic.md").write_text(table + "\n")

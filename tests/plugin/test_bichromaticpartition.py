@@ -48,7 +48,7 @@ def test_parameters(provider):
     assert "Theorem 6.4" in algorithm.shortHelpString()
 
 
-@pytest.mark.parametrize("method", [1, 2, 3])
+@pytest.mark.parametrize("method", [1, 2, 3, 4])
 def test_triangles_cover_blue_avoid_red_and_the_tree_agrees(run, tmp_path, method):
     xy, blue = coloured_points()
     source = write_coloured(tmp_path / "points.gpkg", xy, blue)
@@ -63,7 +63,7 @@ def test_triangles_cover_blue_avoid_red_and_the_tree_agrees(run, tmp_path, metho
         point = ogr.CreateGeometryFromWkt(f"POINT ({x:.17g} {y:.17g})")
         inside = any(shape.Intersects(point) for shape in shapes)
         assert inside == is_blue
-    if method == 3:  # the Delaunay merge builds no tree
+    if method == 4:  # the Delaunay merge builds no tree
         assert not (tmp_path / "tree.json").exists()
         return
     tree = DecisionTree.from_json(json.loads((tmp_path / "tree.json").read_text()))
@@ -71,14 +71,14 @@ def test_triangles_cover_blue_avoid_red_and_the_tree_agrees(run, tmp_path, metho
 
 
 def test_automatic_scales_past_the_exact_limit(run, tmp_path):
-    """300 points (150 blue) at UTM offsets: Automatic takes the Delaunay merge."""
+    """300 points (150 blue) at UTM offsets: Automatic takes the rectangles."""
     xy, blue = coloured_points(4, 300)
     xy = xy * 10 + [5e5, 4.4e6]
     source = write_coloured(tmp_path / "points.gpkg", xy, blue)
     results = run(ALGORITHM, {"INPUT": str(source), "BLUE_EXPRESSION": "\"colour\" = 'blue'",
                               "OUTPUT": str(tmp_path / "partition.gpkg")})
 
-    assert results["METHOD_USED"] == "delaunay_merge"
+    assert results["METHOD_USED"] == "rectangles"
     shapes = polygons(results["OUTPUT"])
     assert len(shapes) == results["TRIANGLE_COUNT"] <= 2 * results["PIECE_COUNT"]
     for (x, y), is_blue in zip(xy, blue):

@@ -1,5 +1,5 @@
 """The red/blue partition (Theorem 6.4): at most two triangles a piece, any grid, real coordinates,
-the greedy cover's pieces, and the Delaunay merge for large sets.
+the greedy cover's pieces, and the rectangles and the Delaunay merge for large sets.
 
 The triangles are checked here with GDAL's geometry engine (OGR), which shares nothing with the
 code under test: every blue point within the tolerance of a triangle, every red point farther,
@@ -54,7 +54,7 @@ def two_clusters():
     return blue, red
 
 
-@pytest.mark.parametrize("method", ["exact", "greedy_cover", "delaunay_merge"])
+@pytest.mark.parametrize("method", ["exact", "greedy_cover", "rectangles", "delaunay_merge"])
 def test_two_clusters_across_a_red_wall_are_two_pieces_of_two_triangles(method):
     """Blue points on a piece's edges used to become corners: 2 pieces came back as 8 triangles."""
     blue, red = two_clusters()
@@ -202,12 +202,47 @@ def test_delaunay_merge_of_collinear_points(with_red):
     assert result.n_pieces == (5 if with_red else 1)
 
 
-def test_auto_uses_the_delaunay_merge_above_the_exact_limit():
+def test_auto_uses_the_rectangles_above_the_exact_limit():
     rng = np.random.default_rng(3)
     blue, red = rng.random((EXACT_LIMIT + 1, 2)), rng.random((10, 2))
 
-    assert bichromatic_partition(red, blue).method == "delaunay_merge"
+    assert bichromatic_partition(red, blue).method == "rectangles"
     assert bichromatic_partition(red, blue[:EXACT_LIMIT]).method == "exact"
+
+
+@pytest.mark.parametrize("layout", ["random", "grid at UTM offsets", "columns", "one blue"])
+def test_rectangles_are_disjoint_boxes_with_a_consistent_tree(layout):
+    rng = np.random.default_rng(7)
+    if layout == "random":
+        xy = rng.random((300, 2)) * 100
+        blue = np.sin(xy[:, 0] / 15) + np.cos(xy[:, 1] / 12) > 0.2
+    elif layout == "grid at UTM offsets":
+        xy = np.array([[x, y] for y in range(15) for x in range(15)], dtype=float) * 30 + [5e5, 4.4e6]
+        blue = rng.random(len(xy)) < 0.5
+    elif layout == "columns":  # every cut is horizontal, every box a thin vertical segment grown
+        xy = np.array([[x, y] for y in range(20) for x in (0.0, 1.0)])
+        blue = (np.arange(len(xy)) // 2) % 3 != 0
+    else:
+        xy = rng.random((50, 2))
+        blue = np.arange(50) == 17
+    red = xy[~blue]
+
+    result = bichromatic_partition(red, xy[blue], method="rectangles")
+
+    assert_valid(result, red, xy[blue])
+    for corners in result.pieces:  # axis-parallel boxes
+        assert len(corners) == 4 and len(np.unique(corners[:, 0])) == 2 and len(np.unique(corners[:, 1])) == 2
+    assert (result.tree.classify(*xy[blue].T) == 1).all()
+    assert (result.tree.classify(*red.T) == -1).all()
+
+
+def test_rectangles_take_one_box_per_cluster():
+    """The two clusters behind a wall of red points: one box each."""
+    blue, red = two_clusters()
+
+    result = bichromatic_partition(red, blue, method="rectangles")
+
+    assert result.n_pieces == 2 and len(result.triangles) == 4
 
 
 def test_the_check_finds_each_kind_of_problem():

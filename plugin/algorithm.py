@@ -178,8 +178,8 @@ class DemAlgorithm(QgsProcessingAlgorithm):
         files = []
         for definition in self.destinationParameterDefinitions():
             value = _destination_value(parameters.get(definition.name()), context)
-            if not value:
-                continue  # not asked for, or a temporary output
+            if value in (None, QgsProcessing.TEMPORARY_OUTPUT):
+                continue  # a temporary output is a new file
             target = geopackage_destination(definition, value, context) if definition.type() == "sink" else None
             if target is not None:
                 if not target.replace_file:
@@ -238,7 +238,7 @@ class DemAlgorithm(QgsProcessingAlgorithm):
         definition = self.parameterDefinition(name)
         value = parameters.get(name)
         destination = _destination_value(value, context)
-        if destination == "":
+        if destination == QgsProcessing.TEMPORARY_OUTPUT:
             destination = definition.generateTemporaryDestination()  # as parameterAsSink would
         counted = []
         if destination is None or _PROVIDER_URI.match(destination):
@@ -406,8 +406,8 @@ def _moved_to_destination(dest_id, staged, destination, context):
 
 
 def _destination_value(value, context):
-    """The destination given for an output, as a string: empty for a temporary output, None
-    when the output is not asked for.
+    """The destination given for an output, as a string (``TEMPORARY_OUTPUT`` for a temporary
+    output), or None when the output is not asked for (no value, or an empty one).
 
     The value is read as given, without resolving it through ``parameterAsOutputLayer``: for a
     temporary output that call makes up a path of its own and, when the value carries a
@@ -419,16 +419,13 @@ def _destination_value(value, context):
         value = value.sink
     if isinstance(value, QgsProperty):
         value = value.valueAsString(context.expressionContext(), "")[0]
-    if value is None:
-        return None
-    value = str(value)
-    return "" if value == QgsProcessing.TEMPORARY_OUTPUT else value
+    return str(value) if value not in (None, "") else None
 
 
 def _existing_destination(value, context):
     """Whether the destination ``value`` of a sink parameter names a file that exists already."""
     value = _destination_value(value, context)
-    return bool(value) and _output_file(value).exists()
+    return value not in (None, QgsProcessing.TEMPORARY_OUTPUT) and _output_file(value).exists()
 
 
 def _output_file(destination):

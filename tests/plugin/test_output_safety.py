@@ -294,24 +294,31 @@ def test_a_qgis_process_run_writing_a_file_another_process_writes_fails_and_the_
     assert leftovers(tmp_path) == []
 
 
-def test_a_full_disk_is_a_message_and_the_old_raster_stays(qgis_process, dem, tmp_path):
-    output = tmp_path / "realistic.tif"
+@pytest.mark.parametrize("kind", ["raster", "geopackage"])
+def test_a_full_disk_is_a_message_and_the_old_file_stays(qgis_process, dem, tmp_path, kind):
     noise = np.random.default_rng(1).normal(size=(700, 700))
     write_geotiff(tmp_path / "noise.tif", noise, (0.0, 1.0, 0.0, 700.0, 0.0, -1.0))
-    write_geotiff(output, noise[:10, :10], (0.0, 1.0, 0.0, 10.0, 0.0, -1.0))
+    if kind == "raster":
+        output = tmp_path / "realistic.tif"
+        write_geotiff(output, noise[:10, :10], (0.0, 1.0, 0.0, 10.0, 0.0, -1.0))
+        arguments = ("demsimplifier:removeextrema", f"INPUT={tmp_path / 'noise.tif'}", "BAND=1", "UNCERTAINTY=0.01",
+                     f"OUTPUT={output}")
+    else:
+        output = tmp_path / "tin.gpkg"  # (a 2DM mesh on a full disk: tests/core/test_outputs.py)
+        output.write_bytes(b"the good old result")
+        arguments = (SIMPLIFY, f"INPUT={tmp_path / 'noise.tif'}", "BAND=1", "TOLERANCE=2", f"OUTPUT={output}")
     old = output.read_bytes()
-    limit = 1 << 20  # the output is about 1.9 MB
+    limit = 1 << 20  # each output is a few MB
 
     def full_disk():
         signal.signal(signal.SIGXFSZ, signal.SIG_IGN)
         resource.setrlimit(resource.RLIMIT_FSIZE, (limit, limit))
 
     with launched(full_disk):
-        process = qgis_process("demsimplifier:removeextrema", f"INPUT={tmp_path / 'noise.tif'}", "BAND=1",
-                               "UNCERTAINTY=0.01", f"OUTPUT={output}")
+        process = qgis_process(*arguments)
     out, err = process.communicate(timeout=600)
     assert process.returncode != 0
-    assert "Cannot write" in out + err and "space left" in out + err
+    assert "Cannot write" in err and ("space" in err or "is full" in err), err
     assert "Traceback" not in out + err
     assert output.read_bytes() == old
     assert leftovers(tmp_path) == []

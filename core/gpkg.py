@@ -29,7 +29,7 @@ from pathlib import Path
 import numpy as np
 
 from .errors import Cancelled, OutputError
-from .outputs import OutputSet
+from .outputs import OutputSet, companions
 from .sampling import gdal_call
 
 # Rows inserted between progress reports and cancel polls.
@@ -209,7 +209,7 @@ class LayerWriter:
         from osgeo import ogr
 
         if replace_file or not Path(path).exists():
-            self._file = self._outputs.stage(path, check=self._check)
+            self._file = self._outputs.stage(path, check=self._check, companions=companions(path))
             self._table = self.layer
             dataset = _gdal_dataset(ogr.GetDriverByName("GPKG").CreateDataSource, self._file, path)
         else:

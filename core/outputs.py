@@ -27,6 +27,8 @@ from .sampling import gdal_call
 
 # The suffix of the private folders in which outputs are written: ".<name>.<8 characters>.tmp".
 _STAGING_SUFFIX = ".tmp"
+# The files beside a shapefile that describe it (OGR's and ESRI's).
+_SHAPEFILE_SIDECARS = (".shx", ".dbf", ".prj", ".cpg", ".qix", ".sbn", ".sbx", ".qpj", ".shp.xml", ".fix", ".atx")
 # The file extensions write_geotiff writes; another one would name a format it does not write.
 GEOTIFF_EXTENSIONS = (".tif", ".tiff")
 
@@ -88,7 +90,7 @@ class OutputSet:
         """Whether this run has locked the destination ``path`` already."""
         return os.path.realpath(os.fspath(path)) in self._locks
 
-    def stage(self, path, check=None):
+    def stage(self, path, check=None, companions=()):
         """A temporary path for the output ``path``, moved to ``path`` at :meth:`commit`.
 
         The temporary has ``path``'s file name, in a new private folder beside it; it does not
@@ -101,10 +103,15 @@ class OutputSet:
         check : callable(str), optional
             Called with the temporary path at :meth:`commit`, before anything is moved: raises
             (``ValueError``, ``OSError``) when the written file is not complete.
+        companions : sequence of str, optional
+            Names of the files that belong to the old file at ``path`` and would be wrong beside
+            the new one (a database's journals, a shapefile's index, a raster's statistics):
+            removed at :meth:`commit`, just before the new file moves in, unless the writer made
+            new ones.  :func:`companions` lists them by format.
         """
         destination = self.lock(path)
         try:
-            entry = _StagedFile(destination, check)
+            entry = _StagedFile(destination, check, companions)
         except OSError as error:
             raise output_error(destination, error) from None
         self._entries.append(entry)
@@ -163,9 +170,9 @@ class OutputSet:
 class _StagedFile:
     """An output written in a private folder beside its destination (see :meth:`OutputSet.stage`)."""
 
-    def __init__(self, destination, check):
+    def __init__(self, destination, check, companions):
         folder, name = os.path.split(destination)
-        self.destination = destination
+        self.destination, self.companions = destination, companions
         self.folder = tempfile.mkdtemp(prefix=f".{name}.", suffix=_STAGING_SUFFIX, dir=folder)
         self.path = os.path.join(self.folder, name)
         self._check = check
@@ -180,8 +187,12 @@ class _StagedFile:
 
     def publish(self):
         names = sorted(os.listdir(self.folder), key=lambda name: name == os.path.basename(self.path))
+        folder = os.path.dirname(self.destination)
+        for name in set(self.companions) - set(names):
+            if os.path.isfile(os.path.join(folder, name)):
+                os.unlink(os.path.join(folder, name))
         for name in names:  # the sidecars first, the file itself last
-            os.replace(os.path.join(self.folder, name), os.path.join(os.path.dirname(self.destination), name))
+            os.replace(os.path.join(self.folder, name), os.path.join(folder, name))
         os.rmdir(self.folder)
 
     def discard(self):
@@ -189,19 +200,33 @@ class _StagedFile:
 
 
 @contextmanager
-def atomic_path(path, outputs=None, check=None):
+def atomic_path(path, outputs=None, check=None, companions=()):
     """A temporary path for the output ``path``: staged in ``outputs`` (moved into place when that
     :class:`OutputSet` commits), or, by default, moved into place when the block succeeds.
 
     The block writes the temporary file, which does not exist on entry; if the block raises, the
-    temporary is removed and ``path`` is left untouched.  ``check`` is as for
-    :meth:`OutputSet.stage`.
+    temporary is removed and ``path`` is left untouched.  ``check`` and ``companions`` are as
+    for :meth:`OutputSet.stage`.
     """
     if outputs is not None:
-        yield outputs.stage(path, check)
+        yield outputs.stage(path, check, companions)
         return
     with OutputSet() as own:
-        yield own.stage(path, check)
+        yield own.stage(path, check, companions)
+
+
+def companions(path):
+    """The names of the files beside ``path`` that belong to it, by its format (see
+    :meth:`OutputSet.stage`): SQLite's journals of a GeoPackage, a shapefile's sidecars, the
+    statistics and overviews GDAL keeps beside any raster."""
+    name = os.path.basename(os.fspath(path))
+    stem, extension = os.path.splitext(name)
+    extension = extension.lower()
+    if extension in (".gpkg", ".sqlite", ".db"):
+        return [f"{name}{suffix}" for suffix in ("-journal", "-wal", "-shm")]
+    if extension == ".shp":
+        return [f"{stem}{suffix}" for suffix in _SHAPEFILE_SIDECARS]
+    return [f"{name}{suffix}" for suffix in (".aux.xml", ".ovr", ".msk")]
 
 
 def output_error(path, error, detail=""):
@@ -364,7 +389,7 @@ def write_geotiff(path, band, geotransform, crs_wkt="", nodata=None, dtype=np.fl
     if nodata is not None:
         values = np.where(np.isnan(values), np.asarray(nodata, dtype=dtype), values)
     rows, cols = values.shape
-    with atomic_path(path, outputs, check=_check_raster) as temporary:
+    with atomic_path(path, outputs, check=_check_raster, companions=companions(path)) as temporary:
         # DEFLATE at its fastest level on every core: twice as fast as level 6 for 3 % more bytes.
         options = ["TILED=YES", "COMPRESS=DEFLATE", "PREDICTOR=3", "ZLEVEL=1", "NUM_THREADS=ALL_CPUS", "BIGTIFF=IF_SAFER"]
         with _gdal_failures(path):

@@ -24,7 +24,7 @@ from qgis.PyQt.QtGui import QIcon
 
 from ..core.errors import Cancelled, OutputError
 from ..core.gpkg import check_layer_name, layer_name, write_layer
-from ..core.outputs import OutputSet, output_error
+from ..core.outputs import OutputSet, companions, output_error
 from .compat import FAST_INSERT, PARAMETER_OPTIONAL, WKB_POINT_Z, WKB_POLYGON_Z, WKT_PREFERRED
 from .gpkg_writer import geopackage_destination
 from .raster import dem_grid
@@ -218,12 +218,12 @@ class DemAlgorithm(QgsProcessingAlgorithm):
         finally:
             self.outputs, self._written = None, []
 
-    def staged_path(self, path, check=None):
+    def staged_path(self, path, check=None, companions=()):
         """Where to write the file output ``path`` inside :meth:`outputs_removed_on_failure`: a
-        temporary moved to ``path`` with the run's other outputs (``check`` as for
-        :meth:`..core.outputs.OutputSet.stage`)."""
+        temporary moved to ``path`` with the run's other outputs (``check`` and ``companions`` as
+        for :meth:`..core.outputs.OutputSet.stage`)."""
         with self.core_errors():
-            return self.outputs.stage(path, check)
+            return self.outputs.stage(path, check, companions)
 
     def remove_on_failure(self, path):
         """Have :meth:`outputs_removed_on_failure` remove the file ``path`` (written, or about to
@@ -247,7 +247,7 @@ class DemAlgorithm(QgsProcessingAlgorithm):
             if sink is not None:
                 self._written.append((dest_id, existed))
         else:
-            staged = self.staged_path(destination, check=lambda path: _check_vector(path, counted))
+            staged = self.staged_path(destination, lambda path: _check_vector(path, counted), companions(destination))
             sink, dest_id = self.parameterAsSink(
                 {**parameters, name: _with_sink(value, staged)}, name, context, fields, wkb_type, crs
             )

@@ -218,3 +218,13 @@ def test_two_layers_of_one_run_added_to_one_file_and_a_killed_run_s_layer_remove
         write(path, "b", triangles(3), replace_file=False, outputs=outputs)
     dataset = ogr.Open(str(path))
     assert sorted((layer.GetName(), layer.GetFeatureCount()) for layer in dataset) == [("a", 2), ("b", 3), ("tin", 10)]
+
+
+def test_a_new_file_does_not_inherit_the_old_one_s_journals(tmp_path):
+    path = tmp_path / "t.gpkg"
+    write(path, "tin", triangles(10))
+    (tmp_path / "t.gpkg-wal").write_bytes(b"the old file's log")
+    (tmp_path / "t.gpkg-shm").write_bytes(b"its index")
+    write(path, "tin", triangles(4))
+    assert [p.name for p in tmp_path.iterdir()] == ["t.gpkg"]
+    assert ogr.Open(str(path)).GetLayer(0).GetFeatureCount() == 4

@@ -212,3 +212,22 @@ def test_outputs_get_the_user_s_umask(tmp_path, umask):
     for name in ("tin.2dm", "dem.tif"):
         assert (tmp_path / name).stat().st_mode & 0o777 == 0o666 & ~umask
     assert gdal.Open(str(tmp_path / "dem.tif")).RasterXSize == 3
+
+
+def test_what_belonged_to_the_old_file_goes_with_it(tmp_path):
+    path = tmp_path / "dem.tif"
+    write_geotiff(path, np.zeros((3, 3)), GEOTRANSFORM)
+    (tmp_path / "dem.tif.aux.xml").write_text("<PAMDataset>the old file's statistics</PAMDataset>")
+    (tmp_path / "dem.tif.ovr").write_bytes(b"the old file's overviews")
+    write_geotiff(path, np.ones((3, 3)), GEOTRANSFORM)
+    assert [p.name for p in tmp_path.iterdir()] == ["dem.tif"]
+    dataset = gdal.Open(str(path))
+    assert dataset.GetRasterBand(1).ComputeRasterMinMax() == (1.0, 1.0)
+
+
+def test_companions_by_format():
+    from dem_simplifier.core.outputs import companions
+
+    assert companions("/x/tin.gpkg") == ["tin.gpkg-journal", "tin.gpkg-wal", "tin.gpkg-shm"]
+    assert {"tin.dbf", "tin.shx", "tin.qix"} <= set(companions("tin.shp"))
+    assert companions("dem.tif")[0] == "dem.tif.aux.xml"

@@ -200,8 +200,10 @@ def test_a_cancelled_shapefile_leaves_every_old_sidecar_and_a_new_one_replaces_t
         run("demsimplifier:sampledem", {"INPUT": str(dem), "BAND": 1, "STRIDE": 1, "OUTPUT": str(path)},
             feedback=CancelMidway())
     assert {p.name: p.read_bytes() for p in tmp_path.iterdir() if p.stem == "samples"} == old
+    (tmp_path / "samples.qix").write_bytes(b"the old shapefile's spatial index")
     run("demsimplifier:sampledem", {"INPUT": str(dem), "BAND": 1, "STRIDE": 2, "OUTPUT": str(path)})
     assert feature_count(path) == 72 * 120
+    assert not (tmp_path / "samples.qix").exists()
     assert leftovers(tmp_path) == []
 
 

@@ -6,10 +6,14 @@ the point set ``S`` of Agarwal & Suri, Section 1, that an ε-approximation must 
 """
 
 import os
+import re
 import warnings
 from dataclasses import dataclass
 
 import numpy as np
+
+# How GDAL names a block it could not read (the block's x and y among the band's blocks).
+_FAILED_BLOCK = re.compile(r"IReadBlock failed at X offset (\d+), Y offset (\d+)")
 
 # Peak bytes per DEM cell while simplifying, measured with ``make bench``: 27 on a 4097 x 4097
 # terrain at ε = 1 % of its relief, 93 at ε = 0.2 % (a vertex for every 17 cells).  A tolerance
@@ -112,17 +116,55 @@ def read_dem(path, band=1):
     Raises
     ------
     ValueError
-        If the file cannot be opened, the band does not exist, or :func:`grid_from_array` refuses it.
+        If the file is not a raster GDAL can read, the band does not exist, a block of it is
+        damaged (:func:`read_band`), or :func:`grid_from_array` refuses it.
     """
-    from osgeo import gdal
-
-    dataset = gdal_call(gdal.Open, os.fspath(path), what=f"cannot open raster {path}")
+    dataset = open_raster(path)
     if not 1 <= band <= dataset.RasterCount:
         raise ValueError(f"band {band} does not exist: {path} has {dataset.RasterCount} band(s)")
     check_memory(dataset.RasterYSize, dataset.RasterXSize)
     raster_band = dataset.GetRasterBand(band)
-    values = gdal_call(raster_band.ReadAsArray, what=f"cannot read band {band} of {path}")
+    values = read_band(raster_band, what=f"cannot read band {band} of {path}")
     return grid_from_array(values, dataset.GetGeoTransform(), raster_band.GetNoDataValue())
+
+
+def open_raster(path):
+    """The GDAL dataset of the raster at ``path`` (a file, a ``/vsi…`` path, a URL), read-only.
+
+    Raises
+    ------
+    ValueError
+        "not a raster GDAL can read", with GDAL's reason (no such file, a format it does not
+        recognise, a damaged header).
+    """
+    from osgeo import gdal
+
+    flags = gdal.OF_RASTER | gdal.OF_READONLY | gdal.OF_VERBOSE_ERROR
+    return gdal_call(gdal.OpenEx, os.fspath(path), flags, what=f"not a raster GDAL can read: {path}")
+
+
+def read_band(band, *window, what, **options):
+    """``band.ReadAsArray(*window, **options)``, a GDAL failure raised as ``ValueError(what:
+    reason)``; when GDAL names the block it could not read, the reason says that the file is
+    damaged there, with the block's rows and columns and libtiff's or the driver's own words."""
+    values, errors = _collecting_gdal_errors(band.ReadAsArray, *window, **options)
+    if values is None:
+        raise ValueError(f"{what}: {_read_failure(band, errors)}")
+    return values
+
+
+def _read_failure(band, errors):
+    """Why a read of ``band`` failed, from GDAL's messages ``errors`` (first to last)."""
+    for message in errors:
+        block = _FAILED_BLOCK.search(message)
+        if block:
+            x, y = int(block[1]), int(block[2])
+            width, height = band.GetBlockSize()
+            rows = f"{y * height}-{min((y + 1) * height, band.YSize) - 1}"
+            cols = f"{x * width}-{min((x + 1) * width, band.XSize) - 1}"
+            return (f"the file is damaged at block {x}, {y} (rows {rows}, columns {cols}; GDAL: {errors[0]}); "
+                    "replace it by a good copy (gdalinfo -checksum reads every block)")
+    return errors[-1] if errors else "GDAL gave no reason"
 
 
 def gdal_call(function, *arguments, what):
@@ -132,22 +174,36 @@ def gdal_call(function, *arguments, what):
     both a ``None`` result with GDAL's last error and a raised ``RuntimeError`` are handled, and
     GDAL >= 3.9's FutureWarning that nobody chose a mode is not ours to answer.
     """
+    result, errors = _collecting_gdal_errors(function, *arguments)
+    if result is None:
+        raise ValueError(f"{what}: {errors[-1] if errors else 'GDAL gave no reason'}")
+    return result
+
+
+def _collecting_gdal_errors(function, *arguments, **options):
+    """``(function(*arguments, **options), messages)``: the result, None when GDAL failed, and
+    the messages GDAL gave meanwhile, first to last, none of them printed."""
     from osgeo import gdal
 
+    errors = []
+
+    def note(kind, number, message):
+        if kind >= gdal.CE_Warning:  # not debug output
+            errors.append(message)
+
     gdal.ErrorReset()
-    gdal.PushErrorHandler("CPLQuietErrorHandler")
+    gdal.PushErrorHandler(note)
     try:
         with warnings.catch_warnings():
             warnings.filterwarnings("ignore", "Neither gdal.UseExceptions", FutureWarning)
-            result = function(*arguments)
-        reason = gdal.GetLastErrorMsg()
+            result = function(*arguments, **options)
     except RuntimeError as error:
-        result, reason = None, str(error)
+        result = None
+        if str(error) not in errors:
+            errors.append(str(error))
     finally:
         gdal.PopErrorHandler()
-    if result is None:
-        raise ValueError(f"{what}: {reason or 'GDAL gave no reason'}")
-    return result
+    return result, errors
 
 
 def estimate_memory_bytes(rows, cols, bytes_per_cell=BYTES_PER_CELL):

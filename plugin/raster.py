@@ -8,11 +8,12 @@ keeps their true geotransform (QGIS would warp a rotated raster on the fly; core
 advice instead).  Layers of other providers are read through their data provider's block.
 """
 
+import os
+
 import numpy as np
-from osgeo import gdal
 from qgis.core import Qgis, QgsRasterRange
 
-from ..core.sampling import check_memory, grid_from_array
+from ..core.sampling import check_memory, grid_from_array, open_raster, read_band
 
 _NUMPY_TYPES = {
     Qgis.DataType.Byte: np.uint8,
@@ -58,15 +59,27 @@ def dem_grid(layer, band):
     return grid_from_array(np.where(valid, z, np.nan), geotransform)
 
 
+def unreadable_raster_file(value):
+    """The message for a raster parameter's ``value`` that names a file which exists but which
+    GDAL cannot read (QGIS itself says "not found"), or None for any other value.
+
+    A message starts with a capital and ends with a full stop, as Processing shows it.
+    """
+    if not isinstance(value, str) or not os.path.isfile(value):
+        return None
+    try:
+        open_raster(value)
+    except ValueError as error:
+        message = str(error).rstrip(".")
+        return f"{message[:1].upper()}{message[1:]}; choose a raster file (GeoTIFF, VRT, …)."
+    return None
+
+
 def _read_with_gdal(source, band):
     """Band values and geotransform of the GDAL dataset ``source``."""
-    try:
-        dataset = gdal.Open(source, gdal.GA_ReadOnly)
-    except RuntimeError:  # raised instead of returning None when GDAL exceptions are enabled
-        dataset = None
-    if dataset is None:
-        raise ValueError(f"GDAL cannot open {source}: {gdal.GetLastErrorMsg()}")
-    return dataset.GetRasterBand(band).ReadAsArray(), dataset.GetGeoTransform()
+    dataset = open_raster(source)
+    values = read_band(dataset.GetRasterBand(band), what=f"cannot read band {band} of {source}")
+    return values, dataset.GetGeoTransform()
 
 
 def _read_with_provider(layer, band):

@@ -2,7 +2,9 @@
 
 A :class:`RasterSource` is plain data (a path or URL GDAL can open — a file, ``/vsicurl/…``, a VRT
 mosaic — a band and how to read its values), so it travels to worker processes and Dask workers,
-which open the dataset themselves and read only the windows they work on.
+which open the dataset themselves and read only the windows they work on.  Every read opens the
+dataset anew: a dataset kept open until the interpreter exits may outlive GDAL's drivers (QGIS
+tears them down first) and crash it.
 GDAL's block cache is bounded while they read (:func:`bounded_gdal_cache`), so that the cache does
 not grow to its default share of the machine's memory.
 """
@@ -15,7 +17,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..sampling import gdal_call, check_geotransform
+from ..sampling import check_geotransform, open_raster, read_band
 
 # GDAL's block cache while tiles are read, in bytes.
 GDAL_CACHE_BYTES = 64 << 20
@@ -64,11 +66,11 @@ class RasterSource:
         Raises
         ------
         ValueError
-            If GDAL cannot open it, the band does not exist, or the raster is rotated.
+            If it is not a raster GDAL can read, the band does not exist, or the raster is rotated.
         """
         path = os.fspath(path)
         with bounded_gdal_cache():
-            dataset = _open(path)
+            dataset = open_raster(path)
             if not 1 <= band <= dataset.RasterCount:
                 raise ValueError(f"band {band} does not exist: {path} has {dataset.RasterCount} band(s)")
             raster_band = dataset.GetRasterBand(band)
@@ -93,9 +95,9 @@ class RasterSource:
         r0, r1 = max(rows[0], 0), min(rows[1], self.shape[0] - 1)
         c0, c1 = max(cols[0], 0), min(cols[1], self.shape[1] - 1)
         with bounded_gdal_cache():
-            dataset = _open(self.path)
-            raw = gdal_call(
-                dataset.GetRasterBand(self.band).ReadAsArray, c0, r0, c1 - c0 + 1, r1 - r0 + 1,
+            dataset = open_raster(self.path)
+            raw = read_band(
+                dataset.GetRasterBand(self.band), c0, r0, c1 - c0 + 1, r1 - r0 + 1,
                 what=f"cannot read rows {r0}-{r1}, columns {c0}-{c1} of band {self.band} of {self.path}",
             )
         return self._values(raw)
@@ -108,10 +110,9 @@ class RasterSource:
         height, width = r1 - r0 + 1, c1 - c0 + 1
         out_h, out_w = min(height, size), min(width, size)
         with bounded_gdal_cache():
-            dataset = _open(self.path)
-            band = dataset.GetRasterBand(self.band)
-            raw = gdal_call(
-                lambda: band.ReadAsArray(c0, r0, width, height, buf_xsize=out_w, buf_ysize=out_h),
+            dataset = open_raster(self.path)
+            raw = read_band(
+                dataset.GetRasterBand(self.band), c0, r0, width, height, buf_xsize=out_w, buf_ysize=out_h,
                 what=f"cannot read rows {r0}-{r1}, columns {c0}-{c1} of band {self.band} of {self.path}",
             )
         z, valid = self._values(raw)
@@ -121,7 +122,7 @@ class RasterSource:
         """Read the first and the last block, so that an unreadable raster is refused before any
         output exists (a corrupt block elsewhere fails the tile that reads it)."""
         with bounded_gdal_cache():
-            dataset = _open(self.path)
+            dataset = open_raster(self.path)
             block_cols, block_rows = dataset.GetRasterBand(self.band).GetBlockSize()
         rows, cols = self.shape
         self.read((0, min(block_rows, rows) - 1), (0, min(block_cols, cols) - 1))
@@ -141,14 +142,6 @@ class RasterSource:
             valid &= ~(above & below)
         z[~valid] = 0.0
         return z, valid
-
-
-def _open(path):
-    """The dataset of ``path``, opened for one read: a dataset kept open until the interpreter
-    exits may outlive GDAL's drivers (QGIS tears them down first) and crash it."""
-    from osgeo import gdal
-
-    return gdal_call(gdal.OpenEx, path, gdal.OF_RASTER | gdal.OF_READONLY, what=f"cannot open raster {path}")
 
 
 _cache_lock = threading.Lock()

@@ -1,8 +1,13 @@
+import os
+
 import numpy as np
 import pytest
 from osgeo import gdal
 from sample_dems import SHARED_DEMS
-from terrain import GEOTRANSFORM
+from terrain import GEOTRANSFORM, fractal_terrain
+from tile_checks import corrupt_block
+
+from dem_simplifier.core.outputs import write_geotiff
 
 from dem_simplifier.core.sampling import (
     cell_centres,
@@ -105,11 +110,31 @@ def test_read_dem_reports_an_unreadable_file_and_keeps_gdal_exception_mode(tmp_p
     try:
         (tmp_path / "not_a_raster.tif").write_text("plain text")
         for path in (tmp_path / "missing.tif", tmp_path / "not_a_raster.tif"):
-            with pytest.raises(ValueError, match=f"cannot open raster {path}: ."):
+            with pytest.raises(ValueError, match=f"not a raster GDAL can read: {path}: ."):
                 read_dem(path)
             assert gdal.GetUseExceptions() == exceptions
     finally:
         (gdal.UseExceptions if was_using_exceptions else gdal.DontUseExceptions)()
+
+
+def damage(path, how):
+    """Spoil the tiled GeoTIFF at ``path``: garbage in its block 1, 0, or the file cut in half."""
+    if how == "corrupt":
+        corrupt_block(path, (1, 0))
+    else:
+        os.truncate(path, os.path.getsize(path) // 2)
+
+
+@pytest.mark.parametrize("how, block", [
+    ("corrupt", r"block 1, 0 \(rows 0-255, columns 256-511; GDAL: ZIPDecode"),
+    ("truncated", r"block 0, 1 \(rows 256-511, columns 0-255; GDAL: TIFFFillTile:Read error"),
+])
+def test_read_dem_names_the_damaged_block(tmp_path, how, block):
+    path = tmp_path / "dem.tif"
+    write_geotiff(path, fractal_terrain(513, seed=1), GEOTRANSFORM)  # blocks of 256 x 256
+    damage(path, how)
+    with pytest.raises(ValueError, match=f"cannot read band 1 of {path}: the file is damaged at {block}.*good copy"):
+        read_dem(path)
 
 
 @pytest.mark.skipif(not SHARED_DEMS.is_dir(), reason="../shared/data/dems is not beside the checkout")

@@ -1,12 +1,15 @@
 """Raster layers to core grids: the nodata, scale and offset QGIS uses are honoured."""
 
+import os
+
 import numpy as np
 import pytest
+from sample_dems import TIDAL_MARSH
+from terrain import GEOTRANSFORM, fractal_terrain
 
+from dem_simplifier.core.outputs import write_geotiff
 from dem_simplifier.core.sampling import read_dem
 from dem_simplifier.plugin import raster
-
-from sample_dems import TIDAL_MARSH
 
 
 def layer_of(path):
@@ -62,3 +65,40 @@ def test_band_scale_and_offset_are_applied(qgis_app, make_geotiff):
 
     assert not grid.valid[0, 0]
     np.testing.assert_array_equal(grid.z[grid.valid], values[values != 0] * 0.5 + 100.0)
+
+
+def truncated_geotiff(tmp_path):
+    """A tiled GeoTIFF cut in half: QGIS opens it, its second row of blocks is gone."""
+    path = tmp_path / "truncated.tif"
+    write_geotiff(path, fractal_terrain(513, seed=1), GEOTRANSFORM)  # blocks of 256 x 256
+    os.truncate(path, os.path.getsize(path) // 2)
+    return path
+
+
+def test_a_truncated_geotiff_is_named_damaged_at_its_block(qgis_app, tmp_path):
+    path = truncated_geotiff(tmp_path)
+    with pytest.raises(ValueError, match=rf"cannot read band 1 of {path}: the file is damaged at block 0, 1 "
+                                         r"\(rows 256-511, columns 0-255; GDAL: TIFFFillTile"):
+        raster.dem_grid(layer_of(path), 1)
+
+
+def test_simplifydem_says_a_truncated_geotiff_is_damaged(run, tmp_path):
+    from qgis.core import QgsProcessingException
+
+    path = truncated_geotiff(tmp_path)
+    with pytest.raises(QgsProcessingException, match="the file is damaged at block 0, 1"):
+        run("demsimplifier:simplifydem", {"INPUT": str(path), "BAND": 1, "TOLERANCE": 1.0,
+                                          "OUTPUT": str(tmp_path / "tin.gpkg")})
+    assert not (tmp_path / "tin.gpkg").exists()
+
+
+def test_a_file_gdal_cannot_read_is_named_as_such(qgis_app, tmp_path, make_geotiff):
+    text = tmp_path / "notes.tif"
+    text.write_text("not a raster")
+    assert raster.unreadable_raster_file(str(text)) == (
+        f"Not a raster GDAL can read: {text}: `{text}' not recognized as a supported file format; "
+        "choose a raster file (GeoTIFF, VRT, …)."
+    )
+    # A missing file is QGIS's "not found", and a raster is readable.
+    assert raster.unreadable_raster_file(str(tmp_path / "missing.tif")) is None
+    assert raster.unreadable_raster_file(str(make_geotiff("dem.tif", np.ones((3, 3))))) is None

@@ -108,7 +108,7 @@ def test_unreadable_raster_is_refused_before_any_output(run, tmp_path):
     dem = tmp_path / "deflated.tif"
     write_geotiff(dem, fractal_terrain(257, seed=9), GEOTRANSFORM)  # tiled and compressed
     corrupt_block(dem, (0, 0))
-    with pytest.raises(QgsProcessingException, match="Cannot read rows 0-"):
+    with pytest.raises(QgsProcessingException, match="Cannot read rows 0-.*: the file is damaged at block 0, 0 "):
         simplify(run, dem, 5.0, tmp_path / "tin.gpkg", TILE_SIZE=64)
     assert not (tmp_path / "tin.gpkg").exists()
 

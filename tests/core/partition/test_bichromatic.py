@@ -253,3 +253,27 @@ def test_the_check_finds_each_kind_of_problem():
     assert "overlap" in check_red_blue(np.concatenate([triangle, triangle + 0.1]), NO_RED, [[0.2, 0.2]])
     assert check_red_blue(np.concatenate([triangle, 1 - triangle]), NO_RED, [[0.2, 0.2]]) == ""  # touching
     assert "flat or clockwise" in check_red_blue(triangle[:, ::-1], NO_RED, [[0.2, 0.2]])
+
+
+def test_zero_area_pieces_that_touch_are_written_point_by_point():
+    """A segment piece and a point piece on it (zero-area pieces may overlap): no margin fits
+    between their tight trapezoids, so each blue point gets a small triangle of its own."""
+    from types import SimpleNamespace
+
+    from dem_simplifier.core.partition.checks import coordinate_tolerance
+    from dem_simplifier.core.partition.geometry import Line, Trapezoid
+    from dem_simplifier.core.partition.outlines import LocalFrame, piece_outlines
+    from dem_simplifier.core.partition.separable import point_trapezoid
+
+    blue = np.array([[0.0, 0.0], [2.0, 0.0], [1.0, 0.0]])
+    red = np.array([[1.0, 1.0], [1.0, -1.0]])
+    segment = Trapezoid(0.0, 0.0, Line((0.0, 0.0), (0.0, 1.0)), Line((2.0, 0.0), (2.0, 1.0)))
+    pieces = [segment, point_trapezoid(1.0, 0.0)]
+    tolerance = coordinate_tolerance(blue, red)
+
+    outlines = piece_outlines(pieces, np.array([0, 0, 1]), blue, red, lambda p: p, LocalFrame.around(blue, red), tolerance)
+
+    assert outlines.n_outlines == 3 and len(outlines.triangles) == 3
+    result = SimpleNamespace(triangles=outlines.triangles, triangle_piece=outlines.triangle_piece,
+                             n_pieces=outlines.n_outlines, tolerance=tolerance)
+    assert_valid(result, red, blue)

@@ -310,8 +310,8 @@ class LayerWriter:
 
 
 class _StagedLayer:
-    """A layer written into an existing GeoPackage under a temporary name (committed, invisible to
-    its users under that name), swapped for the layer it replaces by :meth:`publish`."""
+    """A layer written into an existing GeoPackage under a temporary name (committed under that
+    name, so the layer it replaces is left as it is), swapped for that layer by :meth:`publish`."""
 
     def __init__(self, path, layer, table, check):
         self.destination, self.layer, self.table, self._check = path, layer, table, check
@@ -320,20 +320,30 @@ class _StagedLayer:
         self._check(self.destination)
 
     def publish(self):
-        from osgeo import ogr
+        """Drop the old layer and rename the new one in one transaction: both, or neither."""
+        from osgeo import gdal, ogr
 
-        with _database_errors(self.destination):
-            dataset = _gdal_dataset(ogr.Open, self.destination, self.destination, 1)
-            if dataset.StartTransaction() != 0:
-                raise OutputError(f"cannot start a transaction in {self.destination}")
-            names = [dataset.GetLayer(index).GetName() for index in range(dataset.GetLayerCount())]
-            if self.layer in names:
-                dataset.DeleteLayer(names.index(self.layer))
-            dataset.GetLayerByName(self.table).Rename(self.layer)
-            if dataset.CommitTransaction() != 0:
-                dataset.RollbackTransaction()
-                raise OutputError(f"cannot replace the layer {self.layer} of {self.destination}")
+        dataset = _gdal_dataset(ogr.Open, self.destination, self.destination, 1)
+        gdal.ErrorReset()
+        gdal.PushErrorHandler("CPLQuietErrorHandler")
+        try:
+            swapped = dataset.StartTransaction() == 0
+            if swapped:
+                names = [dataset.GetLayer(index).GetName() for index in range(dataset.GetLayerCount())]
+                swapped = (self.layer not in names or dataset.DeleteLayer(names.index(self.layer)) == 0) \
+                    and dataset.GetLayerByName(self.table).Rename(self.layer) == 0
+                if not (swapped and dataset.CommitTransaction() == 0):
+                    swapped = False
+                    dataset.RollbackTransaction()
+        except RuntimeError:  # GDAL's exceptions are on: the transaction, if any, is not committed
+            swapped = False
+        finally:
+            reason = gdal.GetLastErrorMsg()
+            gdal.PopErrorHandler()
             dataset = None
+        if not swapped:
+            raise OutputError(f"cannot replace the layer {self.layer} of {self.destination}: "
+                              f"{reason or 'GDAL gave no reason'}; the old layer is left as it was")
 
     def discard(self):
         from osgeo import ogr

@@ -5,9 +5,9 @@ and avoiding R are a restricted, much cheaper family; Theorem 6.5's linear decis
 axis-parallel.  This module builds such a tree greedily, as classification trees are grown
 (CART): a cell holding both colours is cut by the vertical or horizontal line, between two
 consecutive coordinates of its points, that leaves the smallest Gini impurity (the number of
-points weighted by ``1 - p_blue² - p_red²`` on each side), preferring cuts whose smaller side
-holds at least ``1 / BALANCE`` of the points so that the tree stays shallow, then cuts that leave
-one side of one colour; a cell of one colour is a leaf.  Each blue leaf's piece is the bounding box of its points, grown by a margin that keeps
+points weighted by ``1 - p_blue² - p_red²`` on each side); beyond depth ``FREE_DEPTH`` cuts whose
+smaller side holds at least ``1 / BALANCE`` of the points come first, so that the tree stays
+shallow; a cell of one colour is a leaf.  Each blue leaf's piece is the bounding box of its points, grown by a margin that keeps
 it inside the leaf's cell: the cells are disjoint and a blue cell holds no red point, so the boxes
 are disjoint and red-free by construction, and comparisons of input coordinates decide everything
 (no arithmetic on them but the midpoints of the cuts and the margins).
@@ -26,7 +26,10 @@ from .decision_tree import DecisionTree, Test
 from .geometry import Line, horizontal
 from .outlines import MARGIN
 
-# A cut is preferred when its smaller side holds at least 1 / BALANCE of the cell's points.
+# Below this depth the cut of least impurity is taken; deeper, a cut whose smaller side holds at
+# least 1 / BALANCE of the cell's points is preferred, so that peeling a point at a time (alternating
+# colours) cannot make the tree deeper than about FREE_DEPTH + log(n) / log(BALANCE / (BALANCE - 1)).
+FREE_DEPTH = 48
 BALANCE = 8
 # Cuts between coordinates closer than this many check tolerances are avoided: the boxes on
 # either side need room for their margins.
@@ -71,7 +74,7 @@ def rectangle_tree(red, blue, frame, tolerance, is_cancelled=None):
     xy = np.concatenate([blue, red])
     is_blue = np.arange(len(xy)) < len(blue)
     # Cells: point rows and the cut values bounding them (x_low, x_high, y_low, y_high).
-    cells = [(np.arange(len(xy)), (-np.inf, np.inf, -np.inf, np.inf))]
+    cells = [(np.arange(len(xy)), (-np.inf, np.inf, -np.inf, np.inf), 0)]
     children = {}  # cell -> (line, positive child, non-positive child)
     labels = {}
     boxes = []
@@ -79,11 +82,12 @@ def rectangle_tree(red, blue, frame, tolerance, is_cancelled=None):
         k = len(labels) + len(children)
         if is_cancelled is not None and is_cancelled():
             raise Cancelled()
-        rows, bounds = cells[k]
+        rows, bounds, depth = cells[k]
         colours = is_blue[rows]
-        cut = None if colours.all() or not colours.any() else _best_cut(xy[rows], colours, MIN_GAP * tolerance)
+        mixed = colours.any() and not colours.all()
+        cut = _best_cut(xy[rows], colours, MIN_GAP * tolerance, depth >= FREE_DEPTH) if mixed else None
         if cut is None:
-            if not colours.all() and colours.any():
+            if mixed:
                 raise RuntimeError("internal error: a cell of both colours has no cut between distinct coordinates")
             labels[k] = 1 if colours.all() else -1
             if colours.all():
@@ -93,7 +97,7 @@ def rectangle_tree(red, blue, frame, tolerance, is_cancelled=None):
         low = xy[rows, axis] < value
         low_bounds, high_bounds = list(bounds), list(bounds)
         low_bounds[2 * axis + 1] = high_bounds[2 * axis] = value
-        cells += [(rows[low], tuple(low_bounds)), (rows[~low], tuple(high_bounds))]
+        cells += [(rows[low], tuple(low_bounds), depth + 1), (rows[~low], tuple(high_bounds), depth + 1)]
         # A vertical line directed upwards has x < value on its positive side; a horizontal one
         # directed eastwards has y > value there.
         line = Line((value, 0.0), (value, 1.0)) if axis == 0 else horizontal(value)
@@ -102,10 +106,11 @@ def rectangle_tree(red, blue, frame, tolerance, is_cancelled=None):
     return RectangleTree(np.array(boxes).reshape(-1, 2, 2), DecisionTree(_tree(children, labels)), len(labels))
 
 
-def _best_cut(points, colours, min_gap):
+def _best_cut(points, colours, min_gap, balanced_first):
     """``(axis, value)`` of the cut to make, or None: among the cuts with a gap of at least
-    ``min_gap`` between their coordinates (else any with a float strictly inside the gap), a
-    balanced one, else one with a side of one colour, else any, of least Gini impurity."""
+    ``min_gap`` between their coordinates (else any with a float strictly inside the gap), the one
+    of least Gini impurity; with ``balanced_first``, a balanced one if there is one, else one with
+    a side of one colour, else any."""
     m = len(points)
     for gap_needed in (min_gap, 0.0):
         candidates = []
@@ -121,8 +126,10 @@ def _best_cut(points, colours, min_gap):
             blue_left = np.cumsum(colours[order])[after]
             blue_right = colours.sum() - blue_left
             impurity = 2 * (blue_left * (left - blue_left) / left + blue_right * (right - blue_right) / right)
-            pure_side = (blue_left == 0) | (blue_left == left) | (blue_right == 0) | (blue_right == right)
-            kind = np.where(np.minimum(left, right) * BALANCE >= m, 0, np.where(pure_side, 1, 2))
+            kind = np.zeros(len(after), dtype=np.int64)
+            if balanced_first:
+                pure_side = (blue_left == 0) | (blue_left == left) | (blue_right == 0) | (blue_right == right)
+                kind = np.where(np.minimum(left, right) * BALANCE >= m, 0, np.where(pure_side, 1, 2))
             i = int(np.lexsort((impurity, kind))[0])
             candidates.append((int(kind[i]), float(impurity[i]), axis, float(middle[after[i]])))
         if candidates:

@@ -6,6 +6,8 @@ code under test: every blue point within the tolerance of a triangle, every red 
 and no two triangles overlapping by more than slivers of that width.
 """
 
+import json
+
 import numpy as np
 import pytest
 from osgeo import ogr
@@ -66,19 +68,21 @@ def test_two_clusters_across_a_red_wall_are_two_pieces_of_two_triangles(method):
         assert result.n_pieces == 2 and len(result.triangles) <= 4
 
 
+@pytest.mark.parametrize("method", ["exact", "greedy_cover", "rectangles", "delaunay_merge"])
 @pytest.mark.parametrize("far_red", [False, True])
 @pytest.mark.parametrize("rows", range(1, 5))
 @pytest.mark.parametrize("columns", range(1, 5))
-def test_blue_grids_are_partitioned(columns, rows, far_red):
+def test_blue_grids_are_partitioned(columns, rows, far_red, method):
     """2 x 4, 3 x 4 and 4 x 4 grids failed with "a piece's polygon has no convex corner", columns
     of blue points without red ones with "blue points in no triangle"."""
     blue = np.array([[x, y] for y in range(rows) for x in range(columns)], dtype=float)
     red = np.array([[100.0, 100.0]]) if far_red else NO_RED
 
-    result = bichromatic_partition(red, blue, method="exact")
+    result = bichromatic_partition(red, blue, method=method)
 
     assert_valid(result, red, blue)
-    assert result.n_pieces == 1  # no red point in the blue points' hull: one piece
+    if method in ("exact", "rectangles"):  # no red point in the blue points' hull: one piece
+        assert result.n_pieces == 1
 
 
 def test_coordinates_near_ten_million_with_unit_extent():
@@ -234,6 +238,25 @@ def test_rectangles_are_disjoint_boxes_with_a_consistent_tree(layout):
         assert len(corners) == 4 and len(np.unique(corners[:, 0])) == 2 and len(np.unique(corners[:, 1])) == 2
     assert (result.tree.classify(*xy[blue].T) == 1).all()
     assert (result.tree.classify(*red.T) == -1).all()
+
+
+@pytest.mark.parametrize("layout", ["alternating diagonal", "checkerboard"])
+def test_rectangles_stay_shallow_where_every_cut_peels_one_point(layout):
+    """Alternating colours: the purest cut peels one point at a time; deep down, balanced cuts
+    take over, so the tree stays shallow enough to classify and write."""
+    if layout == "alternating diagonal":
+        xy = np.column_stack([np.arange(600.0), 1.5 * np.arange(600.0)])
+        blue = np.arange(600) % 2 == 0
+    else:
+        xy = np.array([[x, y] for y in range(30) for x in range(30)], dtype=float)
+        blue = xy.sum(axis=1) % 2 == 0
+
+    result = bichromatic_partition(xy[~blue], xy[blue], method="rectangles")
+
+    assert result.n_pieces == blue.sum()  # no two blue points share a red-free box
+    assert check_red_blue(result.triangles, xy[~blue], xy[blue], result.tolerance) == ""
+    assert (result.tree.classify(*xy.T) == np.where(blue, 1, -1)).all()
+    json.dumps(result.tree.to_json())
 
 
 def test_rectangles_take_one_box_per_cluster():

@@ -324,3 +324,18 @@ def test_a_full_disk_is_a_message_and_the_old_file_stays(qgis_process, dem, tmp_
     assert "Traceback" not in out + err
     assert output.read_bytes() == old
     assert leftovers(tmp_path) == []
+
+
+def test_an_immutable_old_output_is_a_message_not_a_traceback(run, dem, tmp_path, old_tin):
+    from qgis.core import QgsProcessingException
+
+    path, old = old_tin
+    if subprocess.run(["chattr", "+i", str(path)], capture_output=True).returncode != 0:
+        pytest.skip("chattr +i is not allowed here")
+    try:
+        with pytest.raises(QgsProcessingException, match="the file is protected .*lift the protection"):
+            simplify(run, dem, path, TOLERANCE=5.0)
+    finally:
+        subprocess.run(["chattr", "-i", str(path)])
+    assert path.read_bytes() == old
+    assert leftovers(tmp_path) == []

@@ -3,8 +3,9 @@
 The run, in the order of its steps:
 
 1. the input is checked and the tile layout chosen (:mod:`.layout`, from the memory limit unless
-   a tile size is given), the first and last blocks read, the Dask scheduler reached, all before
-   any output exists;
+   a tile size is given), the first and last blocks read, the Dask scheduler reached, the run's
+   time estimated (:mod:`.estimate`: a run longer than the limit is refused), all before any
+   output exists;
 2. the *nodes* (where tile cuts cross) get their elevations: the cell's own, else the nearest
    valid cell's (read in this process: a few small windows);
 3. every seam segment is simplified once, as a 1.5D profile within ε (:mod:`.seams`), on the
@@ -34,6 +35,7 @@ from ..errors import Cancelled
 from .. import sampling
 from ..sampling import BYTES_PER_CELL, cell_centres
 from ..tin.simplify import METHODS, check_options
+from .estimate import DEFAULT_MAX_HOURS, duration, estimate_work
 from .layout import TileLayout, check_tile_size, tile_size_for_memory
 from .seams import SeamTask, simplify_seam
 from .sinks import GeoPackageSink, Mesh2dmSink, TinBlock
@@ -126,7 +128,7 @@ def plan_tiles(shape, memory_limit=0, tile_size=0, workers=0, on_dask=False):
 def simplify_raster(
     path, tolerance, *, band=1, output=None, vertices_output=None, mesh_output=None, memory_limit=0, tile_size=0,
     workers=0, client=None, method="optimized", nodata_mode="outline", outline_tolerance=1, geographic=False,
-    progress=None, is_cancelled=None, sinks=(), source=None, log=None,
+    progress=None, is_cancelled=None, sinks=(), source=None, log=None, max_hours=DEFAULT_MAX_HOURS,
 ):
     """Approximate a raster of any size by a TIN within ε of every valid cell, tile by tile,
     never holding the whole band, and stream the TIN to its outputs.
@@ -169,7 +171,9 @@ def simplify_raster(
     source : RasterSource, optional
         Instead of ``path`` and ``band``: a source with its nodata settings (QGIS's user nodata).
     log : callable(str), optional
-        Receives a line on how the raster was tiled.
+        Receives a line on how the raster was tiled and how long the run should take.
+    max_hours : float
+        The longest expected run accepted, in hours (:func:`.estimate.estimate_work`); 0 for none.
 
     Returns
     -------
@@ -179,8 +183,8 @@ def simplify_raster(
     ------
     ValueError
         For bad input (as :func:`..tin.simplify.simplify_grid`, and :func:`plan_tiles`), an
-        unreachable scheduler, an unreadable raster or block (the tile is named), or a raster
-        without a valid cell; no output is left.
+        unreachable scheduler, a run expected to take longer than ``max_hours``, an unreadable
+        raster or block (the tile is named), or a raster without a valid cell; no output is left.
     RuntimeError
         If an independent check fails (a bug; the tile is named); no output is left.
 
@@ -210,9 +214,11 @@ def simplify_raster(
     with terminate_as_cancel() as terminated:
         pool = _pool(client, n_workers)
         try:
+            work = estimate_work(layout, pool.count, max_hours)
             if log is not None:
                 where = f"{pool.count} Dask worker(s)" if isinstance(pool, DaskWorkers) else f"{pool.count} process(es)"
-                log(f"{source.shape[0]} x {source.shape[1]} cells in {layout.describe()}, on {where}")
+                log(f"{source.shape[0]} x {source.shape[1]} cells in {layout.describe()}, on {where}; "
+                    f"expected to take about {duration(work.seconds)}")
             run = _Run(source, layout, tolerance, method, nodata_mode, outline_tolerance, geographic, progress,
                        _either(is_cancelled, terminated))
             with ExitStack() as stack:

@@ -4,6 +4,7 @@ output exists."""
 
 import numpy as np
 import pytest
+from huge_rasters import huge_vrt
 from osgeo import ogr
 from terrain import fractal_terrain
 from test_simplifydem import ALGORITHM, algorithm, measure_tin, read_tin, simplify  # noqa: F401 (a fixture)
@@ -141,3 +142,17 @@ def test_tiled_run_through_qgis_process_on_two_workers(qgis_process, tmp_path, d
     corners, rows = read_tin(tmp_path / "tin.gpkg")
     assert len(rows) == results["TRIANGLE_COUNT"]
     assert measure_tin(dem, corners, rows).max_error <= 15.0
+
+
+def test_a_raster_that_would_take_days_is_refused_before_any_output(run, tmp_path):
+    from qgis.core import QgsProcessingException, QgsProcessingFeedback
+
+    dem = huge_vrt(tmp_path)  # 200 000 x 200 000 cells
+    feedback = QgsProcessingFeedback()
+    feedback.cancel()  # were the run to start, it would stop at once instead of taking days
+    outputs = tmp_path / "out"
+    outputs.mkdir()
+    with pytest.raises(QgsProcessingException, match=r"^The tiled run would take 40,000,000,000 cells .* about \d+ h "
+                                                     r".*clip the raster .* raise the time limit"):
+        simplify(run, dem, 5.0, outputs / "tin.gpkg", feedback=feedback, WORKERS=2)
+    assert list(outputs.iterdir()) == []

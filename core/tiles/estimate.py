@@ -1,0 +1,98 @@
+"""How long a tiled run will take, said before it starts, and a run far too long refused:
+:func:`estimate_work`.
+
+A raster of any size can be tiled, so a mosaic of a whole country, or a VRT whose extent is far
+larger than its data, would start hundreds of tiles that take days, without a word.  The estimate
+is the cells the workers simplify at a rate measured on this code, tile after tile; a run that
+would take longer than a limit is refused until the caller clips the raster or raises the limit.
+"""
+
+import math
+from dataclasses import dataclass
+
+# Cells one worker simplifies per second.  Measured on a 2049 x 2049 fractal terrain (relief
+# 1000) cut in 3 x 3 tiles of up to 684 x 684 cells, run in one process (WORKERS = 1, no outputs), by
+# CPU time on a 2-core machine under load: at ε = 0.2 % of the relief (a vertex every 11 cells)
+# 355 000 cells a CPU second with numpy alone and 690 000 with numba; at ε = 1 % (a vertex every
+# 361 cells) 1.6 million with numpy, 2.5 million with numba.  The estimate takes the slowest of
+# these: the time of a small ε without numba.
+CELLS_PER_SECOND = 350_000
+# Runs expected to last longer than this many hours are refused unless the limit is raised.
+DEFAULT_MAX_HOURS = 8.0
+
+
+@dataclass(frozen=True)
+class WorkEstimate:
+    """What a tiled run has to do, and how long it should take.
+
+    Attributes
+    ----------
+    cells : int
+        Cells of the raster.
+    tiles : int
+    workers : int
+        Processes (or Dask workers) that simplify tiles at once.
+    seconds : float
+        Expected time: as many rounds of the largest tile as the tiles need on the workers.
+    """
+
+    cells: int
+    tiles: int
+    workers: int
+    seconds: float
+
+    def describe(self):
+        return f"{self.cells:,} cells in {self.tiles} tile(s) on {self.workers} worker(s), about {duration(self.seconds)}"
+
+
+def estimate_work(layout, workers, max_hours=DEFAULT_MAX_HOURS, cells_per_second=CELLS_PER_SECOND):
+    """The work of simplifying the tiles of ``layout`` (a :class:`.layout.TileLayout`) on
+    ``workers`` processes at once, refused when it would take longer than ``max_hours``.
+
+    Parameters
+    ----------
+    layout : TileLayout
+    workers : int
+        Workers that run tiles at once (at least 1).
+    max_hours : float
+        The longest expected run accepted, in hours; 0 accepts any.
+    cells_per_second : float
+        One worker's rate (see :data:`CELLS_PER_SECOND`, and how it was measured).
+
+    Returns
+    -------
+    WorkEstimate
+
+    Raises
+    ------
+    ValueError
+        For a negative or non-finite limit; or, with the estimate and what to do (clip or
+        resample the raster, use more workers, or raise the limit), when the run would take
+        longer than ``max_hours``.
+    """
+    max_hours = float(max_hours)
+    if not math.isfinite(max_hours) or max_hours < 0:
+        raise ValueError(f"the time limit is 0 (none) or a number of hours, got {max_hours:g}")
+    rows, cols = layout.tile_shape
+    rounds = math.ceil(layout.n_tiles / workers)
+    estimate = WorkEstimate(
+        cells=layout.shape[0] * layout.shape[1], tiles=layout.n_tiles, workers=workers,
+        seconds=rounds * rows * cols / cells_per_second,
+    )
+    if max_hours and estimate.seconds > max_hours * 3600:
+        raise ValueError(
+            f"the tiled run would take {estimate.describe()} (at {cells_per_second:,.0f} cells a second a worker), "
+            f"longer than the time limit of {max_hours:g} h: clip the raster to the extent you need or resample it "
+            f"to a coarser cell size, use more workers, or raise the time limit to at least "
+            f"{math.ceil(estimate.seconds / 3600)} h (0 for none)"
+        )
+    return estimate
+
+
+def duration(seconds):
+    """``seconds`` said for people: "40 s", "25 min", "16 h"."""
+    if seconds < 90:
+        return f"{max(seconds, 1):.0f} s"
+    if seconds < 90 * 60:
+        return f"{seconds / 60:.0f} min"
+    return f"{seconds / 3600:.0f} h"

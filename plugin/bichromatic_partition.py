@@ -56,7 +56,7 @@ class BichromaticPartitionAlgorithm(PointAlgorithm):
             "• Rectangles: for any number of points (10⁵ in seconds). A decision tree of vertical and "
             "horizontal cuts is grown as classification trees are (each cut leaves the purest sides); "
             "each all-blue leaf gives the bounding box of its points. No bound against the optimum "
-            "(measured: 1.2 to 1.5 times the exact partition's triangles on up to 16 blue points), few "
+            "(measured on up to 16 blue points: 1.1 to 1.5 times the exact partition's triangles, at worst 2), few "
             "pieces where colours come in regions, and a decision tree.\n"
             "• Delaunay merge: for any number of points (10⁴ in seconds). The Delaunay triangles whose "
             "three corners are blue are merged into convex pieces of at most four corners; blue points "

@@ -27,6 +27,7 @@ class SimplifyPointsAlgorithm(PointAlgorithm):
     OUTPUT = "OUTPUT"
     OUTPUT_VERTICES = "OUTPUT_VERTICES"
     VERTEX_COUNT = "VERTEX_COUNT"
+    PIECE_COUNT = "PIECE_COUNT"
     TRIANGLE_COUNT = "TRIANGLE_COUNT"
     MAX_ERROR = "MAX_ERROR"
     METHOD_USED = "METHOD_USED"
@@ -57,8 +58,9 @@ class SimplifyPointsAlgorithm(PointAlgorithm):
             "fewer corners than refinement puts vertices on their cells; else refinement.\n"
             "• Exact partition (Agarwal & Suri, Theorem 6.3): the optimal compliant partition of the "
             "points into canonical trapezoids that each fit a plane within ε (the dynamic program of "
-            "Theorem 6.2), stitched into one terrain. Guarantee: ε, and O(K_o log K_o) pieces, K_o the "
-            "size of an optimal terrain. At most {exact} distinct points (seconds at the limit). Any "
+            "Theorem 6.2), stitched into one terrain whose vertices are the pieces' corners (at most 4 "
+            "a piece, 6 where a piece's sides are nearly level). Guarantee: ε, and O(K_o log K_o) pieces, "
+            "K_o the size of an optimal terrain. At most {exact} distinct points (seconds at the limit). Any "
             "point layout works, DEM samples on a grid included.\n"
             "• Greedy cover (Theorem 4.1): a greedy set cover by canonical trapezoids, made disjoint "
             "through their arrangement and stitched. Guarantee: ε only. At most {greedy} points.\n"
@@ -72,8 +74,11 @@ class SimplifyPointsAlgorithm(PointAlgorithm):
             "v1, v2, v3, max_error and n_samples over the input points inside it, slope_deg, aspect_deg, "
             "and over_void, always 0: point sets have no nodata).\n"
             "TIN vertices: optional PointZ layer with vertex_id, z and point_fid, the input feature at "
-            "the vertex (NULL for a vertex of the partition method where the grid has no point).\n\n"
-            "VERTEX_COUNT, TRIANGLE_COUNT, MAX_ERROR and METHOD_USED are returned for models."
+            "the vertex (NULL for a vertex at no input point: a corner of a partition piece, or a node of "
+            "the grid without a point for the partition method).\n\n"
+            "VERTEX_COUNT, PIECE_COUNT (the partition's pieces that hold a point, the planar patches "
+            "of the partition method, 0 for refinement), TRIANGLE_COUNT, MAX_ERROR and METHOD_USED are "
+            "returned for models."
         ).format(exact=EXACT_LIMIT, greedy=GREEDY_COVER_LIMIT)
 
     def initAlgorithm(self, config=None):
@@ -101,6 +106,9 @@ class SimplifyPointsAlgorithm(PointAlgorithm):
         self.add_layer_output(self.OUTPUT, self.tr("TIN"), SOURCE_POLYGON)
         self.add_layer_output(self.OUTPUT_VERTICES, self.tr("TIN vertices"), SOURCE_POINT, optional=True)
         self.addOutput(QgsProcessingOutputNumber(self.VERTEX_COUNT, self.tr("Number of vertices")))
+        self.addOutput(QgsProcessingOutputNumber(
+            self.PIECE_COUNT, self.tr("Number of partition pieces holding a point (planar patches; 0 for refinement)")
+        ))
         self.addOutput(QgsProcessingOutputNumber(self.TRIANGLE_COUNT, self.tr("Number of triangles")))
         self.addOutput(QgsProcessingOutputNumber(self.MAX_ERROR, self.tr("Maximum vertical error")))
         self.addOutput(QgsProcessingOutputString(self.METHOD_USED, self.tr("Method used")))
@@ -132,6 +140,7 @@ class SimplifyPointsAlgorithm(PointAlgorithm):
         crs = source.sourceCrs()
         results = {
             self.VERTEX_COUNT: len(tin.vertices),
+            self.PIECE_COUNT: tin.n_pieces,
             self.TRIANGLE_COUNT: len(tin.triangles),
             self.MAX_ERROR: tin.max_error,
             self.METHOD_USED: tin.method,

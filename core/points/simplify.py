@@ -22,6 +22,7 @@ import numpy as np
 
 from ..partition.compliant import compliant_partition
 from ..partition.constraints import PlaneFit
+from ..partition.geometry import orientation
 from ..partition.greedy_cover import GREEDY_COVER_LIMIT, greedy_cover
 from ..partition.position import snap_to_lattice
 from ..partition.separable import leaves, route
@@ -47,8 +48,9 @@ class PointTin:
     vertices : ndarray of float64, shape (v, 3)
         Vertex x, y (input positions) and z (on the TIN).
     vertex_point : ndarray of int64, shape (v,)
-        The input point at each vertex (the first of duplicates); -1 for a vertex of the partition
-        method at a node of the points' grid that holds no point.
+        The input point at each vertex (the first of duplicates); -1 for a vertex that is no input
+        point: a corner of a piece of the exact or greedy-cover partition, or a vertex of the
+        partition method at a node of the points' grid that holds no point.
     triangles : ndarray of int64, shape (m, 3)
         Counter-clockwise vertex ids.
     triangle_max_error, triangle_n_samples : ndarray, shape (m,)
@@ -64,7 +66,8 @@ class PointTin:
     n_points : int
         Input points (duplicates included).
     n_pieces : int
-        Pieces of the partition (0 for refinement), planar patches for the partition method.
+        Pieces of the partition that hold a point (0 for refinement), planar patches for the
+        partition method.  The exact and greedy-cover TINs have at most 4 vertices per piece.
     triangle_patch : ndarray of int64, shape (m,) or None
         The partition method's patch of each triangle (-1 outside patches); None for the others.
     stats : dict or None
@@ -124,7 +127,9 @@ def merge_points(x, y, z, tolerance):
     ValueError
         Fewer than 3 points, a coordinate or elevation that is not finite, a tolerance that is
         not a positive number, points at one xy whose elevations differ by more than 2ε, fewer than
-        3 distinct positions, or all positions on one line.
+        3 distinct positions, or all positions on one line (decided exactly, on the integer
+        lattice coordinates for points that round to a lattice: a diagonal of DEM cell centres in
+        degrees is a line there, though its float coordinates are not exactly collinear).
     """
     tolerance = float(tolerance)
     if not math.isfinite(tolerance) or tolerance <= 0:
@@ -158,14 +163,28 @@ def merge_points(x, y, z, tolerance):
         )
     if len(keys) < 3:
         raise ValueError(f"a TIN needs at least 3 distinct positions, the points have {len(keys)}")
-    if _collinear(keys):
+    if _on_one_line(keys):
         raise ValueError("all points lie on one line: no triangle can be formed; add points off that line")
     return MergedPoints(xy=keys, lower=highest - planning, upper=lowest + planning, first=first.astype(np.int64))
 
 
-def _collinear(xy):
-    from ..partition.geometry import orientation
+def _on_one_line(xy):
+    """Are the positions on one line, exactly, or in the integer coordinates of the lattice they
+    round to (where the partition methods work, :func:`..partition.position.snap_to_lattice`)?
+    Only nearly collinear positions can be collinear there: snapping moves each by at most 1e-6
+    of a step, so the lattice is not looked for when they are far from a line."""
+    if _collinear(xy):
+        return True
+    a = xy[0]
+    b = xy[np.argmax(np.abs(xy - a).sum(axis=1))]
+    offset = (b[0] - a[0]) * (xy[:, 1] - a[1]) - (b[1] - a[1]) * (xy[:, 0] - a[0])
+    if np.abs(offset).max() > 1e-4 * np.sum((b - a) ** 2):
+        return False
+    snapped = snap_to_lattice(xy)
+    return snapped is not None and _collinear(snapped[1])
 
+
+def _collinear(xy):
     a = tuple(xy[0])
     far = np.argmax(np.abs(xy - xy[0]).sum(axis=1))
     b = tuple(xy[far])
@@ -276,12 +295,18 @@ def _patch_terrain(merged, gridded, measured, progress, is_cancelled):
 
 
 def _partition_terrain(merged, method, progress, is_cancelled):
-    """Partition the merged points under the plane-fit constraint and stitch the pieces.
+    """Partition the merged points under the plane-fit constraint and stitch the pieces
+    (:func:`..partition.stitch.stitch`: at most four vertices per piece that holds a point).
 
     Points that round to a lattice (DEM cell centres in degrees) are partitioned and stitched in
     their integer lattice coordinates, where grid rows are exactly collinear (:mod:`..partition.
     position`); the plane fits are affine-invariant, and the TIN's vertices are put back at the
-    input positions.
+    input positions (vertices at points) or mapped by the lattice (pieces' corners).
+
+    Returns
+    -------
+    vertex_ids, vertices, triangles, n_pieces
+        ``n_pieces`` counts the pieces that hold a point (a partition may have empty ones).
     """
     snapped = snap_to_lattice(merged.xy)
     xy = merged.xy if snapped is None else snapped[1]
@@ -293,12 +318,17 @@ def _partition_terrain(merged, method, progress, is_cancelled):
     else:
         cover = greedy_cover(xy, constraint, progress=progress, is_cancelled=is_cancelled)
         pieces, owner = cover.pieces, cover.owner
-    planes = []
+    planes, n_pieces = [], 0
     for piece in pieces:
-        plane = constraint.fit(piece.contains(xy[:, 0], xy[:, 1]))
+        members = piece.contains(xy[:, 0], xy[:, 1])
+        plane = constraint.fit(members)
         if plane is None:
             raise RuntimeError("internal error: a piece of the partition has no plane within ε")
         planes.append(plane)
+        n_pieces += bool(members.any())
     terrain = stitch(xy, pieces, planes, owner)
-    vertices = np.column_stack([merged.xy[terrain.vertex_ids], terrain.vertices[:, 2]])
-    return terrain.vertex_ids, vertices, terrain.triangles, len(pieces)
+    at_point = terrain.vertex_ids >= 0
+    xy_world = terrain.vertices[:, :2] if snapped is None else snapped[0].points_to_world(terrain.vertices[:, :2])
+    xy_world[at_point] = merged.xy[terrain.vertex_ids[at_point]]
+    vertices = np.column_stack([xy_world, terrain.vertices[:, 2]])
+    return terrain.vertex_ids, vertices, terrain.triangles, n_pieces

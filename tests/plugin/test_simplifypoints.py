@@ -53,7 +53,9 @@ def test_parameters(provider):
         "OUTPUT": "sink", "OUTPUT_VERTICES": "sink",
     }
     assert algorithm.groupId() == "partition" and algorithm.group() == "Partition"
-    assert {o.name() for o in algorithm.outputDefinitions()} >= {"VERTEX_COUNT", "TRIANGLE_COUNT", "MAX_ERROR", "METHOD_USED"}
+    assert {o.name() for o in algorithm.outputDefinitions()} >= {
+        "VERTEX_COUNT", "PIECE_COUNT", "TRIANGLE_COUNT", "MAX_ERROR", "METHOD_USED"}
+    assert "PIECE_COUNT" in algorithm.shortHelpString()
     assert "Theorem 6.3" in algorithm.shortHelpString() and "ε only" in algorithm.shortHelpString()
 
 
@@ -73,6 +75,10 @@ def test_every_method_writes_a_tin_within_tolerance(run, tmp_path, method, name)
     check = evaluate_point_tin(x, y, z, vertices, np.arange(len(vertices)).reshape(-1, 3))
     assert check.n_uncovered == 0 and check.max_error <= 2.0
     assert ogr.Open(results["OUTPUT_VERTICES"]).GetLayer(0).GetFeatureCount() == results["VERTEX_COUNT"]
+    if name == "refinement":
+        assert results["PIECE_COUNT"] == 0
+    else:  # the stitched pieces give at most four corners each (Section 1)
+        assert 1 <= results["PIECE_COUNT"] and results["VERTEX_COUNT"] <= 4 * results["PIECE_COUNT"] + 4
 
 
 def test_elevation_field_instead_of_z(run, tmp_path):

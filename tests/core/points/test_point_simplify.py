@@ -2,7 +2,9 @@
 
 import numpy as np
 import pytest
+from partition.partition_brute_force import brute_force_size, general_position_shear, sheared
 from sample_dems import FRONT_RANGE
+from scipy.optimize import linprog
 
 from dem_simplifier.core.points import simplify_points
 from dem_simplifier.core.points.evaluate import evaluate_point_tin
@@ -92,7 +94,44 @@ def test_exact_partition_of_dem_samples_passes_the_raster_evaluator():
     rows = ((tin.vertices[:, 1] - y0) / dy - 0.5 - first_row) / stride
     evaluation = evaluate_tin(grid.z[window], grid.valid[window], cols, rows, tin.vertices[:, 2], tin.triangles)
     assert evaluation.n_uncovered == 0 and evaluation.max_error <= tolerance
-    assert tin.n_pieces < size * size
+    assert len(tin.vertices) <= 4 * tin.n_pieces
+
+
+def fits_a_plane(xy, z, tolerance):
+    """The test's own plane-fit decision: the least largest vertical distance to a plane (one LP
+    over a, b, c and the distance t) is at most the tolerance."""
+    design = np.column_stack([xy, np.ones(len(xy)), -np.ones(len(xy))])
+    flipped = design * [-1, -1, -1, 1]
+    result = linprog(
+        [0, 0, 0, 1], A_ub=np.vstack([design, flipped]), b_ub=np.concatenate([z, -z]),
+        bounds=[(None, None)] * 3 + [(0, None)], method="highs",
+    )
+    return result.status == 0 and result.fun <= tolerance
+
+
+@pytest.mark.parametrize("first_row, tolerance", [(40, 5.0), (80, 5.0)])
+def test_exact_partition_of_dem_samples_has_the_optimal_number_of_pieces(first_row, tolerance):
+    """Theorem 6.2: the exact method's pieces are an optimal compliant partition, here against
+    the plain recursion over all compliant splits on the window's integer grid (the affine image
+    the method partitions, with the brute force's own shear and LP), and at most 4 vertices each."""
+    x, y, z = dem_window(first_row, 3)
+    col = np.round((x - x.min()) / (x.max() - x.min()) * 2)
+    row = np.round((y - y.min()) / (y.max() - y.min()) * 2)
+    nodes = np.column_stack([col, row])
+    decided = {}
+
+    def fits(covered, region):
+        key = frozenset(covered)
+        if key not in decided:
+            decided[key] = fits_a_plane(nodes[sorted(key)], z[sorted(key)], tolerance)
+        return decided[key]
+
+    optimum = brute_force_size(sheared(nodes, general_position_shear(nodes)), fits)[0]
+
+    tin = simplify_points(x, y, z, tolerance, method="exact")
+
+    assert tin.n_pieces == optimum
+    assert len(tin.vertices) <= 4 * tin.n_pieces
 
 
 def test_exact_partition_of_projected_grid_samples_is_within_tolerance():
@@ -103,6 +142,61 @@ def test_exact_partition_of_projected_grid_samples_is_within_tolerance():
     tin = simplify_points(x, y, z, 5.0, method="exact")
 
     assert evaluate_point_tin(x, y, z, tin.vertices, tin.triangles).max_error <= 5.0
+
+
+def circle(n=18):
+    angle = 2 * np.pi * np.arange(n) / n
+    x, y = 50 + 40 * np.cos(angle), 50 + 40 * np.sin(angle)
+    return x, y, 0.3 * x + 0.2 * y + 5
+
+
+def integer_grid(rows, cols, seed):
+    rng = np.random.default_rng(seed)
+    row, col = np.divmod(np.arange(rows * cols), cols)
+    return 10.0 * col, 10.0 * row, rng.integers(0, 3, rows * cols).astype(np.float64)
+
+
+@pytest.mark.parametrize("method", ["exact", "greedy_cover"])
+@pytest.mark.parametrize(
+    "points, tolerance",
+    [(hills(12, seed), 0.5) for seed in range(3)] + [(hills(16, 1), 2.0)]
+    + [(integer_grid(3, 4, seed), 0.6) for seed in range(2)] + [(integer_grid(4, 4, 0), 0.6), (circle(), 0.5)],
+    ids=["hills12-0", "hills12-1", "hills12-2", "hills16", "grid3x4-0", "grid3x4-1", "grid4x4", "circle"],
+)
+def test_stitched_partitions_have_at_most_four_vertices_per_piece(method, points, tolerance):
+    """Section 1's stitching adds at most a constant factor: each piece that holds a point gives
+    at most the four corners of its trapezoid (the old stitching took every hull vertex)."""
+    x, y, z = points
+
+    tin = simplify_points(x, y, z, tolerance, method=method)
+
+    assert len(tin.vertices) <= 4 * tin.n_pieces + 4
+    check = evaluate_point_tin(x, y, z, tin.vertices, tin.triangles)
+    assert check.problem == "" and check.n_uncovered == 0 and check.max_error <= tolerance
+
+
+@pytest.mark.parametrize("method, corners", [("exact", 4), ("greedy_cover", 6)])
+def test_coplanar_points_on_a_circle_are_one_trapezoid(method, corners):
+    """18 coplanar points on a circle are one piece (K_o = 3): its trapezoid's 4 corners, not the
+    18-vertex hull the old stitching returned.  The greedy cover's piece has sides through two
+    points of almost the same height (nearly level), so the points' box cuts it to a hexagon."""
+    tin = simplify_points(*circle(), 0.5, method=method)
+
+    assert tin.n_pieces == 1
+    assert len(tin.vertices) == corners and len(tin.triangles) == corners - 2
+
+
+@pytest.mark.parametrize("method", ["auto", "exact", "greedy_cover", "refinement"])
+def test_a_diagonal_of_cell_centres_in_degrees_is_collinear(method):
+    """Cell centres along a diagonal, in degrees with float noise: not exactly collinear as floats,
+    collinear on the lattice they round to, where the partition methods work; refused as any
+    collinear input is (it once gave "TIN has no triangle")."""
+    k = np.arange(8)
+    noise = np.random.default_rng(0).normal(0, 1e-15, (2, 8))
+    x, y = 7.0 + k * 0.000833333 + noise[0], 46.0 + k * 0.000833333 + noise[1]
+
+    with pytest.raises(ValueError, match="all points lie on one line"):
+        simplify_points(x, y, np.sin(k), 0.5, method=method)
 
 
 def test_duplicates_within_two_tolerances_are_merged():

@@ -200,7 +200,7 @@ class DemAlgorithm(QgsProcessingAlgorithm):
         folder, a full disk, another run writing the file) become ``QgsProcessingException``.
 
         Outputs that are not files (a PostGIS table, say) cannot be staged: they are removed on
-        failure instead, as are the files given to :meth:`remove_on_failure`.
+        failure instead.
         """
         self.outputs = OutputSet()
         self._written = []
@@ -224,12 +224,6 @@ class DemAlgorithm(QgsProcessingAlgorithm):
         for :meth:`..core.outputs.OutputSet.stage`)."""
         with self.core_errors():
             return self.outputs.stage(path, check, companions)
-
-    def remove_on_failure(self, path):
-        """Have :meth:`outputs_removed_on_failure` remove the file ``path`` (written, or about to
-        be, by the algorithm itself) if its block fails; prefer :meth:`staged_path`, which
-        leaves the file's old content in place on failure."""
-        self._written.append((str(path), False))
 
     def open_sink(self, parameters, name, context, fields, wkb_type, crs):
         """The feature sink ``name`` and its destination id, or ``(None, None)`` for an optional

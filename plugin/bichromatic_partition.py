@@ -158,8 +158,7 @@ class BichromaticPartitionAlgorithm(PointAlgorithm):
                 partition_features(result, fields), len(result.triangles), feedback,
             )
             if tree_path and result.tree is not None:
-                self.remove_on_failure(tree_path)
-                with open(tree_path, "w", encoding="utf-8") as stream:
+                with open(self.staged_path(tree_path), "w", encoding="utf-8") as stream:
                     json.dump(result.tree.to_json(), stream, indent=1)
                 results[self.OUTPUT_TREE] = tree_path
         nodes = self.tr("; decision tree of {} nodes").format(result.tree.n_nodes) if result.tree is not None else ""

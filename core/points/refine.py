@@ -10,8 +10,11 @@ Section 1, checked at every point).
 Qhull decides in floating point relative to the coordinates' magnitude, so every geometric kernel
 here runs on :func:`local_coordinates` (projected or geographic coordinates far from the origin
 would otherwise lose the points' layout to rounding).  Even there Qhull merges points within about
-1e-13 of the extent of each other (``Delaunay.coplanar``): such a point is not a vertex, and is
-checked like any other point inside a triangle; if it needs to be a vertex, it is refused by name.
+1e-13 of the extent of each other, more in tight clusters (``Delaunay.coplanar``): such a point is
+not a vertex, and is checked like any other point inside a triangle; if it needs to be a vertex, it
+is refused by name.  Qhull's triangles are checked in exact arithmetic (orientation, each edge once
+in each direction): points collinear or cocircular to within rounding, where Qhull's floating
+point output is no triangulation, are refused with advice rather than returned as a wrong TIN.
 """
 
 import math
@@ -22,9 +25,10 @@ from scipy.spatial import ConvexHull, Delaunay, QhullError
 from ..errors import Cancelled
 from .predicates import orientation_signs
 
-COLLINEAR_MESSAGE = (
-    "the points lie on one line to within rounding (closer to it than about 1e-13 of their extent): "
-    "no triangle can be formed reliably; add points off that line"
+DEGENERATE_MESSAGE = (
+    "the points are collinear or cocircular to within rounding (nearly on one line, or a grid with "
+    "noise in the last digits of its coordinates), where Qhull's triangulation is not valid in exact "
+    "arithmetic: round the coordinates (e.g. to a millimetre), or add points off the line"
 )
 
 
@@ -72,9 +76,9 @@ def greedy_insertion(xy, lower, upper, progress=None, is_cancelled=None):
     Raises
     ------
     ValueError
-        If the points lie on one line to within rounding (Qhull cannot triangulate them, or gives
-        flat or overlapping triangles), or if a point needs to be a vertex but lies closer to
-        another than Qhull separates (about 1e-13 of the extent).
+        If the points are collinear or cocircular to within rounding (Qhull cannot triangulate
+        them, or gives flat or overlapping triangles), or if a point needs to be a vertex but lies closer to
+        another than Qhull separates (about 1e-13 of the extent, more in tight clusters).
     """
     xy = np.asarray(xy, dtype=np.float64)
     local = local_coordinates(xy)
@@ -122,11 +126,11 @@ def _delaunay(local, requested):
 
 def _qhull(kernel, points):
     """``kernel(points)``; Qhull's precision errors on points that are not exactly collinear
-    (those were refused before) mean collinear to within rounding."""
+    (those were refused before) mean degenerate to within rounding."""
     try:
         return kernel(points)
     except QhullError as error:
-        raise ValueError(f"{COLLINEAR_MESSAGE} (Qhull: {str(error).splitlines()[0].strip()})") from None
+        raise ValueError(f"{DEGENERATE_MESSAGE} (Qhull: {str(error).splitlines()[0].strip()})") from None
 
 
 def _interpolate(triangulation, local, vertex_z):
@@ -160,13 +164,14 @@ def _interpolate(triangulation, local, vertex_z):
 def _counter_clockwise(xy, simplices):
     """Qhull's triangles turned counter-clockwise by the exact orientation (a float one misjudges
     slivers).  A flat triangle, or two using one edge in the same direction (Qhull, deciding in
-    floating point, can overlap slivers), means the points are collinear to within rounding."""
+    floating point, overlaps slivers and the fans of nearly cocircular points), means the points
+    are degenerate to within rounding."""
     turn = orientation_signs(*(xy[simplices[:, k]] for k in range(3)))
     simplices = simplices.astype(np.int64)
     simplices[turn < 0] = simplices[turn < 0][:, ::-1]
     directed = np.concatenate([simplices[:, [0, 1]], simplices[:, [1, 2]], simplices[:, [2, 0]]])
     if np.any(turn == 0) or len(np.unique(directed, axis=0)) < len(directed):
-        raise ValueError(COLLINEAR_MESSAGE)
+        raise ValueError(DEGENERATE_MESSAGE)
     return simplices
 
 
@@ -174,7 +179,8 @@ def _merged_message(xy, pair, count):
     point, vertex = xy[pair[0]], xy[pair[1]]
     return (
         f"{count} points lie closer to another point than the triangulation separates (about 1e-13 of the "
-        f"points' extent) and need elevations the other's vertex does not give: e.g. ({point[0]!r}, {point[1]!r}) "
+        f"points' extent for a pair, more in a tight cluster) and need elevations the other's vertex does "
+        f"not give: e.g. ({point[0]!r}, {point[1]!r}) "
         f"is {np.hypot(*(point - vertex)):.3g} from ({vertex[0]!r}, {vertex[1]!r}); merge such points (one "
         "position, elevations within 2ε), or, for small sets, use the exact or greedy cover method"
     )

@@ -167,8 +167,25 @@ def test_points_on_a_line_to_within_rounding_are_refused(across, seeds):
         x, y = 0.8 * along - 0.6 * offset, 0.6 * along + 0.8 * offset
         z = np.sin(0.6 * x) + rng.normal(0, 0.05, 40)
 
-        with pytest.raises(ValueError, match="on one line to within rounding"):
+        with pytest.raises(ValueError, match="collinear or cocircular to within rounding"):
             simplify_points(x, y, z, TOLERANCE, method="refinement")
+
+
+@pytest.mark.parametrize("seed", range(4))
+def test_a_grid_with_noise_in_its_last_digits_is_refused_with_advice_that_works(seed):
+    # Four units in the last place of jitter make Qhull's fans of nearly cocircular points overlap
+    # in exact arithmetic (the old code: "internal error"); rounding the coordinates, as the
+    # message advises, gives an exact grid that triangulates.
+    rng = np.random.default_rng(seed)
+    grid = np.stack(np.meshgrid(np.arange(20), np.arange(20)), axis=-1).reshape(-1, 2) * 2.5
+    xy = grid + rng.choice([-1, 0, 1], grid.shape) * 4 * np.spacing(50.0)
+    z = np.sin(xy[:, 0] / 5) + rng.normal(0, 0.02, len(xy))
+
+    with pytest.raises(ValueError, match="cocircular to within rounding.*round the coordinates"):
+        simplify_points(xy[:, 0], xy[:, 1], z, TOLERANCE, method="refinement")
+    rounded = np.round(xy, 3)
+    tin = simplify_points(rounded[:, 0], rounded[:, 1], z, TOLERANCE, method="refinement")
+    assert check_point_tin(rounded[:, 0], rounded[:, 1], z, tin.vertices, tin.triangles, TOLERANCE) == []
 
 
 def test_refinement_keeps_near_collinear_points_one_tenth_micrometre_off_a_line():
@@ -181,3 +198,33 @@ def test_refinement_keeps_near_collinear_points_one_tenth_micrometre_off_a_line(
     tin = simplify_points(x, y, z, TOLERANCE, method="refinement")
 
     assert check_point_tin(x, y, z, tin.vertices, tin.triangles, TOLERANCE) == []
+
+
+def _hard_layout(kind, rng):
+    if kind == "clusters":  # five clusters a billionth of the extent across
+        centres = rng.uniform(0, 50, (5, 2))
+        return centres[rng.integers(0, 5, 200)] + rng.normal(0, 5e-8, (200, 2))
+    if kind == "jittered_grid":
+        grid = np.stack(np.meshgrid(np.arange(14), np.arange(14)), axis=-1).reshape(-1, 2) * 3.5
+        return grid + rng.choice([-1, 0, 1], grid.shape) * rng.integers(1, 5) * np.spacing(50.0)
+    along = np.sort(rng.uniform(0, 50, 200))
+    across = rng.uniform(-1, 1, 200) * 50 * 10.0 ** rng.uniform(-15, -7)
+    return np.column_stack([0.8 * along - 0.6 * across, 0.6 * along + 0.8 * across])
+
+
+@pytest.mark.parametrize("frame", ["origin", "utm", "degrees"])
+@pytest.mark.parametrize("kind", ["clusters", "jittered_grid", "nearly_on_a_line"])
+def test_refinement_is_never_silently_wrong_on_degenerate_layouts(kind, frame):
+    # Either a TIN the exact check accepts, or a refusal that names the degeneracy: never an
+    # internal error, a raw QhullError, or a wrong TIN.
+    offset, extent = FRAMES[frame]
+    for seed in range(3):
+        rng = np.random.default_rng(seed)
+        xy = _hard_layout(kind, rng) * (extent / 5.0) / 10 + offset
+        z = np.sin(xy[:, 0] - offset[0]) + rng.normal(0, 0.02, len(xy))
+        try:
+            tin = simplify_points(xy[:, 0], xy[:, 1], z, TOLERANCE, method="refinement")
+        except ValueError as refusal:
+            assert "closer to another point" in str(refusal) or "to within rounding" in str(refusal)
+            continue
+        assert check_point_tin(xy[:, 0], xy[:, 1], z, tin.vertices, tin.triangles, TOLERANCE) == []

@@ -10,12 +10,7 @@ would take longer than a limit is refused until the caller clips the raster or r
 import math
 from dataclasses import dataclass
 
-# Cells one worker simplifies per second.  Measured on a 2049 x 2049 fractal terrain (relief
-# 1000) cut in 3 x 3 tiles of up to 684 x 684 cells, run in one process (WORKERS = 1, no outputs), by
-# CPU time on a 2-core machine under load: at ε = 0.2 % of the relief (a vertex every 11 cells)
-# 355 000 cells a CPU second with numpy alone and 690 000 with numba; at ε = 1 % (a vertex every
-# 361 cells) 1.6 million with numpy, 2.5 million with numba.  The estimate takes the slowest of
-# these: the time of a small ε without numba.
+# Cells one worker simplifies per second: see :func:`estimate_work`'s notes for how it was measured.
 CELLS_PER_SECOND = 350_000
 # Runs expected to last longer than this many hours are refused unless the limit is raised.
 DEFAULT_MAX_HOURS = 8.0
@@ -69,6 +64,16 @@ def estimate_work(layout, workers, max_hours=DEFAULT_MAX_HOURS, cells_per_second
         For a negative or non-finite limit; or, with the estimate and what to do (clip or
         resample the raster, use more workers, or raise the limit), when the run would take
         longer than ``max_hours``.
+
+    Notes
+    -----
+    :data:`CELLS_PER_SECOND` was measured on a 2049 x 2049 fractal terrain (relief 1000) cut in
+    3 x 3 tiles of up to 684 x 684 cells, simplified by :func:`.simplify.simplify_raster` in one
+    process (one worker, no outputs), its cells divided by the CPU seconds of the run, on this
+    project's 2-core test machine: at ε = 0.2 % of the relief (a vertex every 11 cells) 355 000
+    cells a second with numpy alone and 690 000 with numba; at ε = 1 % (a vertex every 361 cells)
+    1.6 million with numpy and 2.5 million with numba.  The estimate takes the slowest, rounded
+    down: a small ε without numba.  A smaller ε is slower still, a larger one up to 7 times faster.
     """
     max_hours = float(max_hours)
     if not math.isfinite(max_hours) or max_hours < 0:

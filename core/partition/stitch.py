@@ -100,12 +100,12 @@ def stitch(points, pieces, planes, owner):
     ValueError
         If a point's ``owner`` does not contain it.
     RuntimeError
-        If the pieces overlap (their shapes cannot be separated) or rounding the corners to
-        floats made two shape edges cross: a bug in the partition that produced them.
+        If the pieces overlap, so that their shapes cannot be separated: a bug in the partition
+        that produced them.
     """
     points = np.asarray(points, dtype=np.float64).reshape(-1, 2)
     frame = common_shear(pieces)
-    work = frame.apply(points) if frame.delta else _as_fractions(points)
+    work = frame.apply(points)
     plain = [piece.unsheared() for piece in pieces]
     holds = np.array([piece.contains(work[:, 0], work[:, 1]) for piece in plain], dtype=bool).reshape(-1, len(points))
     owner = np.asarray(owner, dtype=np.int64).ravel().copy()
@@ -118,13 +118,7 @@ def stitch(points, pieces, planes, owner):
         )
     owner = _owners_beyond(work, plain, holds, owner)
     shapes = _separated_shapes(work, plain, holds, owner)
-    return _terrain(points, work, frame, shapes, planes, owner)
-
-
-def _as_fractions(points):
-    out = np.empty(points.shape, dtype=object)
-    out[:] = [[Fraction(v) for v in p] for p in points]
-    return out
+    return _terrain(work, frame, shapes, planes, owner)
 
 
 def _owners_beyond(work, pieces, holds, owner):
@@ -226,7 +220,7 @@ def _area(corners):
 def _clip(corners, line):
     """The convex polygon (counter-clockwise) cut to the closed non-positive side of ``line``;
     exact, repeated and collinear corners removed."""
-    (dx, dy), (ox, oy) = line.direction, line.anchor
+    (dx, dy), (ox, oy) = line.direction, (Fraction(v) for v in line.anchor)
     side = [dx * (y - oy) - dy * (x - ox) for x, y in corners]
     out = []
     for i, p in enumerate(corners):
@@ -354,7 +348,7 @@ def _boxes_meet(first, second):
     )
 
 
-def _terrain(points, work, frame, shapes, planes, owner):
+def _terrain(work, frame, shapes, planes, owner):
     """Step 3: the shapes' corners lifted and triangulated (exactly) with the shapes' edges as
     constraints, then rounded to floats."""
     point_at = {tuple(p): i for i, p in enumerate(work)}
@@ -371,8 +365,7 @@ def _terrain(points, work, frame, shapes, planes, owner):
     exact_xy[:] = exact
     triangles = constrained_triangulation(exact_xy, np.array(constraints, dtype=np.int64).reshape(-1, 2))
     vertex_ids = np.array(vertex_ids, dtype=np.int64)
-    xy = exact_xy.astype(np.float64)
-    xy[vertex_ids >= 0] = points[vertex_ids[vertex_ids >= 0]]
+    xy = exact_xy.astype(np.float64)  # input points' own floats at vertices that are points
     coefficients = np.array([planes[k] for k in vertex_piece], dtype=np.float64).reshape(-1, 3)
     z = coefficients[:, 0] * xy[:, 0] + coefficients[:, 1] * xy[:, 1] + coefficients[:, 2]
     return Terrain(

@@ -4,7 +4,8 @@ the independent evaluator of :mod:`.evaluate`.
 Methods (``method``):
 
 - ``"exact"``: the optimal compliant partition of Agarwal & Suri (Theorem 6.2) under the plane-fit
-  constraint, stitched into a terrain (Section 1): O(K_o log K_o) pieces (Theorem 6.3), for up to
+  constraint, stitched into a terrain (Section 1) whose vertices are the pieces' corners (4 a
+  piece as a rule, :func:`..partition.stitch.stitch`): O(K_o log K_o) pieces (Theorem 6.3), for up to
   ``EXACT_LIMIT`` distinct points;
 - ``"greedy_cover"``: Theorem 4.1's greedy cover by canonical trapezoids, made disjoint through their
   arrangement and stitched: ε only, for up to ``GREEDY_COVER_LIMIT`` points;
@@ -67,7 +68,8 @@ class PointTin:
         Input points (duplicates included).
     n_pieces : int
         Pieces of the partition that hold a point (0 for refinement), planar patches for the
-        partition method.  The exact and greedy-cover TINs have at most 4 vertices per piece.
+        partition method.  The exact and greedy-cover TINs' vertices are their pieces' corners: at
+        most 4 a piece (6 for a piece whose sides are nearly level).
     triangle_patch : ndarray of int64, shape (m,) or None
         The partition method's patch of each triangle (-1 outside patches); None for the others.
     stats : dict or None

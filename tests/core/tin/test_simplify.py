@@ -152,6 +152,15 @@ def test_slope_and_aspect_of_known_planes():
     assert slope[0] == pytest.approx(45.0, abs=0.5) and aspect[0] == pytest.approx(270.0)
 
 
+def test_a_triangle_with_no_area_in_plan_is_vertical_not_nan():
+    # Collinear in x, y (a sliver of the exact partition) but not in z: facing east or west.
+    vertices = np.array([[0, 0, 0], [1, 1, 0], [2, 2, 5], [0, 0, 0], [1e-300, 0, 0], [0, 1, 0]], dtype=float)
+    with np.errstate(all="raise"):
+        slope, aspect = slope_aspect(vertices, np.array([[0, 1, 2], [3, 4, 5]]))
+    assert slope[0] == 90.0 and np.isfinite(aspect[0]) and aspect[0] % 180.0 == pytest.approx(135.0)
+    assert slope[1] == 0.0 and np.isnan(aspect[1])
+
+
 def test_constant_dem_needs_only_its_hull():
     grid = grid_from_array(np.full((50, 70), 12.5), GEOTRANSFORM)
     tin = simplify_grid(grid, 0.1)

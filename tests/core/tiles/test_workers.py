@@ -6,7 +6,6 @@ import signal
 import subprocess
 import sys
 import threading
-import time
 
 import pytest
 from process_checks import kill, still_running
@@ -83,7 +82,10 @@ def orphan(ready):
 
 if __name__ == "__main__":
     multiprocessing.get_context("spawn").Process(target=orphan, args=(sys.argv[1],)).start()
-    os._exit(0)  # at once, without multiprocessing's wait for its children
+    deadline = time.monotonic() + 60
+    while not os.path.exists(sys.argv[1]) and time.monotonic() < deadline:
+        time.sleep(0.05)
+    os._exit(0)  # once the worker watches, without multiprocessing's wait for its children
 """
 
 
@@ -92,10 +94,7 @@ def test_a_worker_without_the_parent_death_signal_ends_with_its_parent(tmp_path)
     script.write_text(ORPHAN_SCRIPT.format(path=sys.path))
     errors = tmp_path / "stderr"
     with errors.open("w") as stderr:  # a file, which the worker inherits: a pipe would wait for it
-        subprocess.run([sys.executable, str(script), str(ready)], stderr=stderr, check=True, timeout=60)
-    deadline = time.monotonic() + 60
-    while not ready.exists() and time.monotonic() < deadline:
-        time.sleep(0.05)
+        subprocess.run([sys.executable, str(script), str(ready)], stderr=stderr, check=True, timeout=120)
     assert ready.exists(), f"the worker did not start: {errors.read_text()}"
     survivors = still_running([int(ready.read_text())], 20)
     kill(survivors)

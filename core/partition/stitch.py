@@ -349,10 +349,10 @@ def _boxes_meet(first, second):
 
 
 def _terrain(work, frame, shapes, planes, owner):
-    """Step 3: the shapes' corners lifted and triangulated (exactly) with the shapes' edges as
-    constraints, then rounded to floats."""
+    """Step 3: the shapes' corners triangulated exactly with the shapes' edges as constraints,
+    rounded to floats (outwards, :func:`_rounded_outwards`) and lifted onto their planes."""
     point_at = {tuple(p): i for i, p in enumerate(work)}
-    vertex_ids, exact, vertex_piece, constraints = [], [], [], []
+    vertex_ids, exact, vertex_piece, constraints, rings = [], [], [], [], []
     for k in sorted(shapes):
         first = len(exact)
         for corner in shapes[k].corners:
@@ -361,11 +361,12 @@ def _terrain(work, frame, shapes, planes, owner):
             vertex_piece.append(k)
         count = len(exact) - first
         constraints += [(first + i, first + (i + 1) % count) for i in range(count if count > 2 else count - 1)]
+        rings.append(list(range(first, len(exact))))
     exact_xy = np.empty((len(exact), 2), dtype=object)
     exact_xy[:] = exact
     triangles = constrained_triangulation(exact_xy, np.array(constraints, dtype=np.int64).reshape(-1, 2))
     vertex_ids = np.array(vertex_ids, dtype=np.int64)
-    xy = exact_xy.astype(np.float64)  # input points' own floats at vertices that are points
+    xy = _rounded_outwards(exact_xy, rings, vertex_ids >= 0, triangles)
     coefficients = np.array([planes[k] for k in vertex_piece], dtype=np.float64).reshape(-1, 3)
     z = coefficients[:, 0] * xy[:, 0] + coefficients[:, 1] * xy[:, 1] + coefficients[:, 2]
     return Terrain(
@@ -375,6 +376,42 @@ def _terrain(work, frame, shapes, planes, owner):
         triangles=triangles,
         owner=owner,
     )
+
+
+def _rounded_outwards(exact_xy, rings, fixed, triangles):
+    """Float vertices for exact ones such that each shape (a ring of vertex ids) still holds its
+    exact self, so that a point on a shape's edge stays on or in the shape's triangles: corners
+    that are no input point are pushed away from the shape's centre by a little more than their
+    rounding before they are rounded (corners at input points are floats already).  Plain
+    rounding where that would turn a triangle (never for shapes apart by more than the push)."""
+    rounded = exact_xy.astype(np.float64)
+    pushed = rounded.copy()
+    for ring in rings:
+        movable = [v for v in ring if not fixed[v]]
+        if len(ring) < 3 or not movable:
+            continue
+        corners = [exact_xy[v] for v in ring]
+        centre = (sum(c[0] for c in corners) / len(ring), sum(c[1] for c in corners) / len(ring))
+        near = min(_distance_to_line(centre, a, b) for a, b in zip(corners, corners[1:] + corners[:1]))
+        push = 8 * _EPS * float(np.abs(rounded[ring]).max()) / near
+        for _ in range(8):
+            for v in movable:
+                pushed[v] = [float(c + (1 + Fraction(push)) * (p - c)) for p, c in zip(exact_xy[v], centre)]
+            ring_floats = [tuple(map(float, pushed[v])) for v in ring]
+            if all(_in_polygon(ring_floats, corner) for corner in corners):
+                break
+            push *= 2
+        else:
+            pushed[ring] = rounded[ring]
+    if len(triangles) and (_Vertices(pushed).orientations(*triangles.T) <= 0).any():
+        return rounded
+    return pushed
+
+
+def _distance_to_line(p, a, b):
+    """Distance (float) from ``p`` to the line through ``a`` and ``b`` (exact inputs)."""
+    cross = (b[0] - a[0]) * (p[1] - a[1]) - (b[1] - a[1]) * (p[0] - a[0])
+    return abs(float(cross)) / float(np.hypot(float(b[0] - a[0]), float(b[1] - a[1])))
 
 
 def constrained_triangulation(xy, constraints):

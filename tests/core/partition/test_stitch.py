@@ -6,7 +6,9 @@ from fractions import Fraction
 import numpy as np
 import pytest
 
+from dem_simplifier.core.partition import PlaneFit, compliant_partition, stitch as stitching
 from dem_simplifier.core.partition.geometry import Line, Trapezoid, vertical
+from dem_simplifier.core.partition.separable import leaves, route
 from dem_simplifier.core.partition.stitch import constrained_triangulation, stitch
 from dem_simplifier.core.points.evaluate import evaluate_point_tin
 
@@ -148,6 +150,33 @@ def test_random_brick_partitions(seed, keep):
     assert_triangulation(terrain, points)
     if keep == 1.0:
         assert len(terrain.vertices) <= 4 * holds.any(axis=1).sum()
+
+
+@pytest.mark.parametrize("seed", range(6))
+def test_exact_partitions_need_no_hand_over(seed, monkeypatch):
+    """Theorem 6.2's pieces meet only on split lines, whose points the tree routes east (or
+    below): the tight trapezoids are disjoint from the start, so every piece keeps at most four
+    corners.  Random points and points of a grid (rows and diagonals collinear)."""
+    rng = np.random.default_rng(seed)
+    if seed % 2:
+        xy = rng.random((8, 2)) * 10
+    else:
+        xy = np.array([[x, y] for x in range(3) for y in range(3)], dtype=float)
+    z = rng.integers(0, 4, len(xy)).astype(float)
+    constraint = PlaneFit.within(xy, z, 0.6)
+    tree = compliant_partition(xy, constraint).tree
+    pieces = leaves(tree)
+    planes = [constraint.fit(piece.contains(xy[:, 0], xy[:, 1])) for piece in pieces]
+
+    def no_hand_over(*args):
+        raise AssertionError("two shapes of an exact partition met")
+
+    monkeypatch.setattr(stitching, "_hand_over", no_hand_over)
+    terrain = stitch(xy, pieces, planes, route(tree, xy[:, 0], xy[:, 1]))
+
+    assert len(terrain.vertices) <= 4 * len(pieces)
+    assert_on_own_planes(terrain, xy, pieces, planes)
+    assert_triangulation(terrain, xy)
 
 
 def test_owner_must_contain_its_point():

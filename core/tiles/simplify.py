@@ -32,6 +32,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..errors import Cancelled
+from ..outputs import OutputSet
 from .. import sampling
 from ..sampling import BYTES_PER_CELL, cell_centres
 from ..tin.simplify import METHODS, check_options
@@ -204,13 +205,15 @@ def simplify_raster(
     source = source if source is not None else RasterSource.open(path, band)
     layout, n_workers = plan_tiles(source.shape, memory_limit, tile_size, workers, on_dask=client is not None)
     source.check_readable()
+    # The files asked for here are published together, once the whole run succeeded.
+    staged = OutputSet()
     outputs = list(sinks)
     if output is not None:
-        outputs.append(GeoPackageSink(output, "tin", source.crs_wkt, "triangles"))
+        outputs.append(GeoPackageSink(output, "tin", source.crs_wkt, "triangles", outputs=staged))
     if vertices_output is not None:
-        outputs.append(GeoPackageSink(vertices_output, "tin_vertices", source.crs_wkt, "vertices"))
+        outputs.append(GeoPackageSink(vertices_output, "tin_vertices", source.crs_wkt, "vertices", outputs=staged))
     if mesh_output is not None:
-        outputs.append(Mesh2dmSink(mesh_output))
+        outputs.append(Mesh2dmSink(mesh_output, outputs=staged))
     with terminate_as_cancel() as terminated:
         pool = _pool(client, n_workers)
         try:
@@ -222,6 +225,7 @@ def simplify_raster(
             run = _Run(source, layout, tolerance, method, nodata_mode, outline_tolerance, geographic, progress,
                        _either(is_cancelled, terminated))
             with ExitStack() as stack:
+                stack.enter_context(staged)
                 entered = [stack.enter_context(sink) for sink in outputs]
                 return run.run(pool, entered)
         finally:

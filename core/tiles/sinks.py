@@ -76,16 +76,22 @@ class TinBlock:
 class GeoPackageSink:
     """The triangles (``part="triangles"``, PolygonZ) or the vertices (``part="vertices"``, PointZ)
     of the TIN as a layer of a GeoPackage, rows appended tile by tile in one transaction
-    (:class:`..gpkg.LayerWriter`).  With ``replace_file`` the file is made anew, and removed if
-    the run fails; else the layer is added to the file (replacing one of that name)."""
+    (:class:`..gpkg.LayerWriter`).  With ``replace_file`` the file is made anew, else the layer is
+    added to the file (replacing one of that name); either way it is staged and published only when
+    the run succeeds, so a failure leaves the file as it was.  ``outputs`` is the run's
+    :class:`..outputs.OutputSet`, to publish it with the run's other outputs; None publishes it when
+    the sink closes."""
 
-    def __init__(self, path, layer, srs_wkt="", part="triangles", replace_file=True):
+    def __init__(self, path, layer, srs_wkt="", part="triangles", replace_file=True, outputs=None):
         self.path, self.layer, self.srs_wkt, self.part, self.replace_file = os.fspath(path), layer, srs_wkt, part, replace_file
+        self.outputs = outputs
 
     def __enter__(self):
         fields = TRIANGLE_FIELDS if self.part == "triangles" else VERTEX_FIELDS
         geometry = "PolygonZ" if self.part == "triangles" else "PointZ"
-        self._writer = LayerWriter(self.path, self.layer, self.srs_wkt, geometry, list(fields), self.replace_file)
+        self._writer = LayerWriter(
+            self.path, self.layer, self.srs_wkt, geometry, list(fields), self.replace_file, outputs=self.outputs
+        )
         return self
 
     def add(self, block):
@@ -96,23 +102,19 @@ class GeoPackageSink:
             writer.append(point_z_blobs(writer.srs_id, block.xyz), block.vertex_columns())
 
     def __exit__(self, kind, value, traceback):
-        try:
-            self._writer.__exit__(kind, value, traceback)
-        finally:
-            if kind is not None and self.replace_file and os.path.exists(self.path):
-                os.unlink(self.path)
+        self._writer.__exit__(kind, value, traceback)
         return False
 
 
 class Mesh2dmSink:
     """The TIN as a MESH2D file (:class:`..tin.mesh2dm.Mesh2dmWriter`): node ids are the global
-    vertex ids plus one."""
+    vertex ids plus one; staged like :class:`GeoPackageSink`, with ``outputs`` as there."""
 
-    def __init__(self, path):
-        self.path = os.fspath(path)
+    def __init__(self, path, outputs=None):
+        self.path, self.outputs = os.fspath(path), outputs
 
     def __enter__(self):
-        self._writer = Mesh2dmWriter(self.path)
+        self._writer = Mesh2dmWriter(self.path, outputs=self.outputs)
         return self
 
     def add(self, block):

@@ -228,3 +228,18 @@ def test_dask_local_cluster_gives_the_same_tin_as_the_local_pool(tmp_path):
     assert result.workers == 2
     assert canonical(on_dask) == canonical(local)
     np.testing.assert_array_equal(np.unique(on_dask.vertices, axis=0), np.unique(local.vertices, axis=0))
+
+
+def test_a_failed_run_leaves_the_previous_outputs_as_they_were(tmp_path):
+    path = geotiff(tmp_path, fractal_terrain(129, seed=1))
+    outputs = {name: tmp_path / name for name in ("tin.gpkg", "vertices.gpkg", "tin.2dm")}
+    simplify_raster(path, 20.0, tile_size=65, workers=1, output=outputs["tin.gpkg"],
+                    vertices_output=outputs["vertices.gpkg"], mesh_output=outputs["tin.2dm"])
+    before = {name: target.read_bytes() for name, target in outputs.items()}
+    calls = []
+    with pytest.raises(Cancelled):
+        simplify_raster(path, 1.0, tile_size=33, workers=1, output=outputs["tin.gpkg"],
+                        vertices_output=outputs["vertices.gpkg"], mesh_output=outputs["tin.2dm"],
+                        is_cancelled=lambda: calls.append(1) or len(calls) > 5)
+    assert {name: target.read_bytes() for name, target in outputs.items()} == before
+    assert sorted(entry.name for entry in tmp_path.iterdir()) == sorted([path.name, *outputs])

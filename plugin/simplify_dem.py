@@ -19,6 +19,7 @@ from ..core.patches.simplify import simplify_patches
 from ..core.realism.choose import Objective
 from ..core.realism.tin_choice import RESERVE, realistic_tin, refinement_tolerance
 from ..core.tiles import Mesh2dmSink, simplify_raster
+from ..core.tiles.estimate import DEFAULT_MAX_HOURS
 from ..core.tiles.layout import check_tile_size
 from ..core.tin.mesh2dm import write_2dm
 from ..core.tin.simplify import simplify_grid
@@ -61,6 +62,7 @@ class SimplifyDemAlgorithm(DemAlgorithm):
     MEMORY_LIMIT = "MEMORY_LIMIT"
     TILE_SIZE = "TILE_SIZE"
     WORKERS = "WORKERS"
+    MAX_HOURS = "MAX_HOURS"
     DASK_SCHEDULER = "DASK_SCHEDULER"
     TILE_COUNT = "TILE_COUNT"
 
@@ -145,6 +147,9 @@ class SimplifyDemAlgorithm(DemAlgorithm):
             "Dask scheduler: the address of a Dask scheduler (e.g. tcp://10.0.0.5:8786) to run the "
             "tiles on a cluster instead; its workers must reach the raster's path and import this "
             "plugin's package; needs dask.distributed. Empty: local processes.\n"
+            "Time limit: a tiled run expected to take longer (its cells and tiles on the workers, at a "
+            "rate measured without numba at a small ε) is refused before it starts; 0 accepts any. The "
+            "log says how long the run should take.\n"
             "A tiled run takes the Optimized or Greedy method, no vertex budget and no Realism.\n"
             "A GeoPackage output is written directly, in one transaction; other formats go "
             "through QGIS's writer, with the same content. Outputs are written beside their files and "
@@ -220,6 +225,10 @@ class SimplifyDemAlgorithm(DemAlgorithm):
                 self.TILE_SIZE, self.tr("Tile size (cells, 0 = from the memory limit)"), NUMBER_INTEGER, 0, minValue=0
             ),
             QgsProcessingParameterNumber(self.WORKERS, self.tr("Workers (0 = every core)"), NUMBER_INTEGER, 0, minValue=0),
+            QgsProcessingParameterNumber(
+                self.MAX_HOURS, self.tr("Time limit of a tiled run (expected hours, 0 = none)"), NUMBER_DOUBLE,
+                DEFAULT_MAX_HOURS, minValue=0.0,
+            ),
             QgsProcessingParameterString(
                 self.DASK_SCHEDULER, self.tr("Dask scheduler (address; empty = local processes)"), "", optional=True
             ),
@@ -367,13 +376,14 @@ class SimplifyDemAlgorithm(DemAlgorithm):
                             "PointZ"),
             ]
             if mesh_path:
-                streams.append(Mesh2dmSink(self.staged_path(mesh_path)))
+                streams.append(Mesh2dmSink(mesh_path, self.outputs))
             with self.core_errors():
                 run = simplify_raster(
                     None, tolerance, source=source, sinks=streams,
                     memory_limit=self.parameterAsInt(parameters, self.MEMORY_LIMIT, context),
                     tile_size=self.parameterAsInt(parameters, self.TILE_SIZE, context),
                     workers=self.parameterAsInt(parameters, self.WORKERS, context),
+                    max_hours=self.parameterAsDouble(parameters, self.MAX_HOURS, context),
                     client=self.parameterAsString(parameters, self.DASK_SCHEDULER, context).strip() or None,
                     method=method, nodata_mode=NODATA_MODES[self.parameterAsEnum(parameters, self.NODATA_MODE, context)],
                     outline_tolerance=self.parameterAsInt(parameters, self.OUTLINE_TOLERANCE, context),

@@ -25,7 +25,8 @@ def test_tiled_parameters_are_advanced_with_automatic_defaults_and_help(algorith
 
     help_text = algorithm.shortHelpString()
     for name, default, topic in (("MEMORY_LIMIT", 0, "Memory limit:"), ("TILE_SIZE", 0, "Tile size:"),
-                                 ("WORKERS", 0, "Workers:"), ("DASK_SCHEDULER", "", "Dask scheduler:")):
+                                 ("WORKERS", 0, "Workers:"), ("DASK_SCHEDULER", "", "Dask scheduler:"),
+                                 ("MAX_HOURS", 8.0, "Time limit:")):
         definition = algorithm.parameterDefinition(name)
         assert definition.flags() & PARAMETER_ADVANCED
         assert definition.defaultValue() == default
@@ -156,3 +157,15 @@ def test_a_raster_that_would_take_days_is_refused_before_any_output(run, tmp_pat
                                                      r".*clip the raster .* raise the time limit"):
         simplify(run, dem, 5.0, outputs / "tin.gpkg", feedback=feedback, WORKERS=2)
     assert list(outputs.iterdir()) == []
+
+
+def test_the_time_limit_is_the_users_to_set(run, tmp_path, dem):
+    from qgis.core import QgsProcessingException
+
+    outputs = tmp_path / "out"
+    outputs.mkdir()
+    with pytest.raises(QgsProcessingException, match=r"longer than the time limit of 1e-06 h: .* raise the time limit"):
+        simplify(run, dem, 5.0, outputs / "tin.gpkg", TILE_SIZE=64, WORKERS=1, MAX_HOURS=1e-6)
+    assert list(outputs.iterdir()) == []
+    results = simplify(run, dem, 5.0, outputs / "tin.gpkg", TILE_SIZE=64, WORKERS=1, MAX_HOURS=0)
+    assert results["TILE_COUNT"] > 1

@@ -27,7 +27,7 @@ from ..core.gpkg import check_layer_name, layer_name, write_layer
 from ..core.outputs import OutputSet, companions, output_error
 from .compat import FAST_INSERT, PARAMETER_OPTIONAL, WKB_POINT_Z, WKB_POLYGON_Z, WKT_PREFERRED
 from .gpkg_writer import geopackage_destination
-from .raster import dem_grid
+from .raster import dem_grid, unreadable_raster_file
 
 ICONS = Path(__file__).resolve().parent.parent / "resources" / "icons"
 # A destination that names a provider's data source (ogr:…, postgres:…, memory:), not a file;
@@ -133,7 +133,13 @@ class DemAlgorithm(QgsProcessingAlgorithm):
             )
 
     def checkParameterValues(self, parameters, context):
-        """Refuse, before the run, an output that would overwrite an input or another output."""
+        """Refuse, before the run, a raster file GDAL cannot read (QGIS would say "not found"),
+        and an output that would overwrite an input or another output."""
+        for definition in self.parameterDefinitions():
+            if definition.type() == "raster" and not definition.isDestination():
+                problem = unreadable_raster_file(parameters.get(definition.name()))
+                if problem is not None:
+                    return False, problem
         try:
             refuse_overlapping_outputs(self._input_files(parameters, context), self._output_files(parameters, context))
         except OutputError as error:

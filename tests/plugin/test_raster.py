@@ -102,3 +102,17 @@ def test_a_file_gdal_cannot_read_is_named_as_such(qgis_app, tmp_path, make_geoti
     # A missing file is QGIS's "not found", and a raster is readable.
     assert raster.unreadable_raster_file(str(tmp_path / "missing.tif")) is None
     assert raster.unreadable_raster_file(str(make_geotiff("dem.tif", np.ones((3, 3))))) is None
+
+
+@pytest.mark.parametrize("algorithm, output", [("simplifydem", "OUTPUT=tin.gpkg"), ("sampledem", "OUTPUT=points.gpkg"),
+                                               ("removeextrema", "OUTPUT=filled.tif")])
+def test_qgis_process_names_a_file_that_is_no_raster(qgis_process, tmp_path, algorithm, output):
+    text = tmp_path / "notes.tif"
+    text.write_text("not a raster")
+    name, _, file_name = output.partition("=")
+    completed = qgis_process(f"demsimplifier:{algorithm}", f"INPUT={text}", "BAND=1", "TOLERANCE=1",
+                             f"{name}={tmp_path / file_name}")
+    assert completed.returncode != 0
+    assert f"Not a raster GDAL can read: {text}" in completed.stdout + completed.stderr
+    assert "Traceback" not in completed.stdout + completed.stderr
+    assert sorted(path.name for path in tmp_path.iterdir()) == ["notes.tif"]

@@ -365,6 +365,11 @@ def _crossing(line, window):
     return x1 + t * (x2 - x1), z1 + t * (z2 - z1)
 
 
+# Vertices a profile may have (about 1 GB of arrays): a spacing that asks for more is refused
+# before its arrays are made.
+MAX_PROFILE_VERTICES = 10_000_000
+
+
 def profile_points(line, geotransform, shape, spacing=0.0, geographic=False):
     """The vertices of a DEM profile along a polyline, and the cell under each.
 
@@ -405,6 +410,12 @@ def profile_points(line, geotransform, shape, spacing=0.0, geographic=False):
     at = np.concatenate([[0.0], np.cumsum(segment)])
     x0, dx, _, y0, _, dy = geotransform
     if spacing > 0:
+        if at[-1] / spacing > MAX_PROFILE_VERTICES:
+            raise ValueError(
+                f"a spacing of {spacing:g} puts {at[-1] / spacing:,.0f} vertices on a line {at[-1]:g} long, more than "
+                f"the {MAX_PROFILE_VERTICES:,} a profile takes: use a spacing of at least "
+                f"{at[-1] / MAX_PROFILE_VERTICES:.3g}, or 0 for a vertex in every cell the line crosses"
+            )
         distance = np.append(np.arange(0.0, at[-1], spacing), at[-1])
     else:
         # Where the line crosses cell borders (grid lines), per segment, as distances.

@@ -73,3 +73,14 @@ def test_qgis_process_json(qgis_process, tmp_path, lines):
     completed = qgis_process(ALGORITHM, f"LINES={lines}", f"INPUT={FRONT_RANGE}", "BAND=1", "UNCERTAINTY=5", f"OUTPUT={output}")
     assert completed.returncode == 0, completed.stderr
     assert json.loads(completed.stdout)["results"]["PROFILE_COUNT"] == 3
+
+
+def test_a_spacing_too_small_for_memory_is_refused_with_the_smallest_that_works(run, tmp_path, lines):
+    from qgis.core import QgsProcessingException
+
+    output = tmp_path / "profiles.gpkg"
+    with pytest.raises(QgsProcessingException, match=r"A spacing of 1e-06 puts [\d,]+ vertices on a line .* use a "
+                                                     r"spacing of at least [\d.e+-]+, or 0 for a vertex in every cell"):
+        run(ALGORITHM, {"LINES": str(lines), "INPUT": str(FRONT_RANGE), "BAND": 1, "UNCERTAINTY": 10.0,
+                        "SPACING": 1e-6, "OUTPUT": str(output)})
+    assert not output.exists()

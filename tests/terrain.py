@@ -49,8 +49,7 @@ def fractal_terrain(size, seed=0, roughness=0.55, relief=1000.0):
                 count += inside
             z[rows, cols] = total / count + amplitude * rng.normal(size=total.shape)
         step = half
-    z -= z.min()
-    return z * (relief / z.max()) if z.max() > 0 else z
+    return _scaled(z, relief)
 
 
 def coastal_terrain(size, seed=0, sea_fraction=0.45):
@@ -157,3 +156,42 @@ TERRAINS = {
 
 # A north-up geotransform with non-square 30 m x 20 m cells.
 GEOTRANSFORM = (500_000.0, 30.0, 0.0, 4_200_000.0, 0.0, -20.0)
+
+
+def smooth_surface(rows, cols, seed=0, relief=100.0):
+    """A smooth surface on a ``rows`` x ``cols`` grid: a random quadratic plus two long sine
+    waves, scaled to ``relief`` (``max - min``, up to rounding; 0 on a single cell)."""
+    rng = np.random.default_rng(seed)
+    y, x = np.mgrid[0:rows, 0:cols] / max(rows, cols, 2)
+    a = rng.normal(size=6)
+    z = a[0] * x + a[1] * y + a[2] * x * x + a[3] * x * y + a[4] * y * y
+    for _ in range(2):
+        frequency = rng.uniform(0.5, 3.0, size=2) * np.pi
+        z = z + a[5] * np.sin(frequency[0] * x + frequency[1] * y + rng.uniform(0, 2 * np.pi))
+    return _scaled(z, relief)
+
+
+def stepped_surface(rows, cols, seed=0, relief=100.0):
+    """Terraces and a cliff on a ``rows`` x ``cols`` grid: :func:`smooth_surface` floored to
+    2 to 6 flat steps, with a cliff of half the relief along a random straight line."""
+    rng = np.random.default_rng(seed)
+    z = smooth_surface(rows, cols, seed, relief=1.0)
+    z = np.floor(z * rng.integers(2, 7))
+    y, x = np.mgrid[0:rows, 0:cols]
+    angle = rng.uniform(0, np.pi)
+    across = np.cos(angle) * (x - rng.uniform(0, cols)) + np.sin(angle) * (y - rng.uniform(0, rows))
+    z = z + 0.5 * (z.max() - z.min() + 1.0) * (across > 0)
+    return _scaled(z, relief)
+
+
+def fractal_window(rows, cols, seed=0, roughness=0.55, relief=1000.0):
+    """A ``rows`` x ``cols`` window of :func:`fractal_terrain` (made at the next ``2**k + 1``
+    size), scaled to ``relief``."""
+    size = 2 ** int(np.ceil(np.log2(max(rows, cols, 2) - 1))) + 1
+    return _scaled(fractal_terrain(size, seed=seed, roughness=roughness)[:rows, :cols], relief)
+
+
+def _scaled(z, relief):
+    """``z`` shifted to a minimum of 0 and scaled to a range of ``relief`` (unless flat)."""
+    z = z - z.min()
+    return z * (relief / z.max()) if z.max() > 0 else z

@@ -28,14 +28,18 @@ def assert_within(grid, tin, tolerance, outline_tolerance=1):
     x0, dx, _, y0, _, dy = grid.geotransform
     cols = (tin.vertices[:, 0] - x0) / dx - 0.5
     rows = (tin.vertices[:, 1] - y0) / dy - 0.5
-    # Vertices are cell centres: their grid positions are whole numbers, up to rounding.
+    # Vertices are cell centres: their grid positions are whole numbers, up to rounding.  The
+    # error is measured at those whole positions: the rounding of world coordinates (1e-11 cells
+    # on geographic grids) would otherwise tilt steep triangles by more than a tiny ε.
     np.testing.assert_allclose(cols, np.rint(cols), atol=1e-6)
     np.testing.assert_allclose(rows, np.rint(rows), atol=1e-6)
+    cols, rows = np.rint(cols), np.rint(rows)
     coverable = coverable_by_brute_force(grid.valid, tin.nodata_mode, outline_tolerance)
     result = evaluate_tin(grid.z, grid.valid, cols, rows, tin.vertices[:, 2], tin.triangles, coverable=coverable)
     assert result.max_error <= tolerance
     assert result.n_not_coverable == 0
-    if tin.nodata_mode == "holes":
+    # An outline tolerance of 0 is holes mode: lone valid cells can only be vertices.
+    if tin.nodata_mode == "holes" or (tin.nodata_mode == "outline" and outline_tolerance == 0):
         assert result.n_uncovered == 0 and result.n_nodata_inside == 0
     else:
         assert result.n_outside_triangles == 0, "a valid cell is inside no triangle"

@@ -78,7 +78,8 @@ class Tin:
         Valid samples of the DEM.
     n_uncovered : int
         Valid samples left outside the TIN: neither a vertex nor inside a triangle in ``holes``
-        mode, inside no triangle in the other modes.  Zero unless the vertex budget stopped
+        mode (and ``outline`` mode with an outline tolerance of 0, the same), inside no triangle
+        in the other modes.  Zero unless the vertex budget stopped
         refinement before the triangles reached around every void.
     method, nodata_mode : str
         How the TIN was made (see :func:`simplify_grid`).
@@ -243,9 +244,11 @@ def checked_tin(grid, refinement, tolerance, coverable, method, nodata_mode, geo
         grid.z, grid.valid, refinement.cols, refinement.rows, vertex_z, refinement.triangles, is_cancelled,
         coverable=coverable,
     )
-    # In holes mode a lone valid cell can only be a vertex; in the other modes every valid cell
-    # must be inside a triangle.
-    n_uncovered = evaluation.n_uncovered if nodata_mode == "holes" else evaluation.n_outside_triangles
+    # Where triangles may cover no nodata centre (holes mode, and outline mode with an outline
+    # tolerance of 0) a lone valid cell can only be a vertex; elsewhere every valid cell must be
+    # inside a triangle.
+    exact_outline = np.array_equal(coverable, grid.valid)
+    n_uncovered = evaluation.n_uncovered if exact_outline else evaluation.n_outside_triangles
     if refinement.converged and (evaluation.max_error > tolerance or n_uncovered or evaluation.n_not_coverable):
         raise RuntimeError(
             f"internal error: the independent check measured {evaluation.max_error:g} > ε = {tolerance:g} "

@@ -130,14 +130,16 @@ def slope_aspect(vertices, triangles, geographic=False):
         scale = np.column_stack([scale_x, np.full_like(scale_x, METRES_PER_DEGREE_LATITUDE), np.ones_like(scale_x)])
         u, v = u * scale, v * scale
     normal = np.cross(u, v)
-    # The plane n . (x, y, z) = d falls along (nx, ny) / nz, the negative gradient; written without
-    # the division, a triangle with no area in plan (a sliver of the exact partition) is vertical
-    # (90°) rather than inf or NaN.
-    upward = np.where(normal[:, 2:] < 0, -normal, normal)
-    horizontal = np.hypot(upward[:, 0], upward[:, 1])
-    slope = np.degrees(np.arctan2(horizontal, upward[:, 2]))
-    aspect = np.degrees(np.arctan2(upward[:, 0], upward[:, 1])) % 360.0
-    aspect[horizontal == 0] = np.nan
+    # Gradient of the plane n . (x, y, z) = d: dz/dx = -nx/nz, dz/dy = -ny/nz.  A triangle with no
+    # area in plan (nz = 0, a sliver of the exact partition) is vertical, facing along (nx, ny).
+    vertical = normal[:, 2] == 0
+    nz = np.where(vertical, 1.0, normal[:, 2])
+    gx = -normal[:, 0] / nz
+    gy = -normal[:, 1] / nz
+    slope = np.degrees(np.arctan(np.hypot(gx, gy)))
+    slope[vertical] = 90.0
+    aspect = np.degrees(np.arctan2(-gx, -gy)) % 360.0
+    aspect[(gx == 0) & (gy == 0)] = np.nan
     return slope, aspect
 
 

@@ -64,7 +64,8 @@ def test_parameters(algorithm):
         "INPUT": "raster", "BAND": "band", "TOLERANCE": "number", "MAX_VERTICES": "number",
         "METHOD": "enum", "NODATA_MODE": "enum", "OUTLINE_TOLERANCE": "number",
         "REALISM": "enum", "RESERVE": "number",
-        "MEMORY_LIMIT": "number", "TILE_SIZE": "number", "WORKERS": "number", "DASK_SCHEDULER": "string",
+        "MEMORY_LIMIT": "number", "TILE_SIZE": "number", "WORKERS": "number", "MAX_HOURS": "number",
+        "DASK_SCHEDULER": "string",
         "OUTPUT": "sink", "OUTPUT_VERTICES": "sink", "OUTPUT_MESH": "fileDestination",
     }
     assert {p.name(): p.type() for p in algorithm.parameterDefinitions()} == expected

@@ -223,19 +223,20 @@ class LayerWriter:
         with _database_errors(path):
             _create_layer(dataset, self._table, srs_wkt, geometry, fields)
         dataset = None  # closes the file before sqlite3 opens it
-        self._connection = connection = sqlite3.connect(self._file, isolation_level=None)
-        if self._table == self.layer:
-            # A file of its own, not yet in place: a rollback journal in memory and no syncs (the
-            # file is synced once complete, before it is moved into place).
-            connection.execute("PRAGMA journal_mode = MEMORY")
-            connection.execute("PRAGMA synchronous = OFF")
-        (self.srs_id,) = connection.execute(
-            "SELECT srs_id FROM gpkg_geometry_columns WHERE table_name = ?", (self._table,)
-        ).fetchone()
         self._columns = ["fid", "geom"] + [name for name, _ in fields]
         self._extent = [np.inf, np.inf, -np.inf, -np.inf]
         self._envelopes = []
+        # Even reading may write, on a full disk too: SQLite rolls back what a failed write left.
         with _database_errors(path):
+            self._connection = connection = sqlite3.connect(self._file, isolation_level=None)
+            if self._table == self.layer:
+                # A file of its own, not yet in place: a rollback journal in memory and no syncs (the
+                # file is synced once complete, before it is moved into place).
+                connection.execute("PRAGMA journal_mode = MEMORY")
+                connection.execute("PRAGMA synchronous = OFF")
+            (self.srs_id,) = connection.execute(
+                "SELECT srs_id FROM gpkg_geometry_columns WHERE table_name = ?", (self._table,)
+            ).fetchone()
             connection.execute("BEGIN")
             # GDAL's triggers keep the feature count and the R-tree row by row, with its own SQL
             # functions: both are filled once, after the rows, and the triggers made again.

@@ -1,5 +1,6 @@
 """What the DEM Simplifier algorithms share: the DEM input, error translation and sink writing."""
 
+import functools
 import os
 import re
 from contextlib import contextmanager
@@ -25,6 +26,7 @@ from qgis.PyQt.QtGui import QIcon
 from ..core.errors import Cancelled, OutputError
 from ..core.gpkg import check_layer_name, layer_name, write_layer
 from ..core.outputs import OutputSet, companions, output_error
+from ..core.tiles.workers import terminate_as_cancel
 from .compat import FAST_INSERT, PARAMETER_OPTIONAL, WKB_POINT_Z, WKB_POLYGON_Z, WKT_PREFERRED
 from .gpkg_writer import geopackage_destination
 from .raster import dem_grid, unreadable_raster_file
@@ -48,6 +50,14 @@ class DemAlgorithm(QgsProcessingAlgorithm):
     ICON = "dem_simplifier.svg"
     # The run's OutputSet inside outputs_removed_on_failure, None elsewhere.
     outputs = None
+    # The run's feedback while processAlgorithm runs, None elsewhere.
+    _feedback = None
+
+    def __init_subclass__(cls, **kwargs):
+        """Every algorithm's ``processAlgorithm`` takes SIGTERM as a cancel (:func:`_sigterm_cancels`)."""
+        super().__init_subclass__(**kwargs)
+        if "processAlgorithm" in cls.__dict__:
+            cls.processAlgorithm = _sigterm_cancels(cls.__dict__["processAlgorithm"])
 
     def tr(self, string):
         return QCoreApplication.translate("DemSimplifier", string)
@@ -202,7 +212,8 @@ class DemAlgorithm(QgsProcessingAlgorithm):
     def outputs_removed_on_failure(self):
         """Write the outputs of the block as one: each is staged beside its destination and all
         are moved into place when the block succeeds (:class:`..core.outputs.OutputSet`); if it
-        fails or is cancelled, every destination keeps what it held.  Output errors (a missing
+        fails or is cancelled, every destination keeps what it held; a cancel (or a SIGTERM) that
+        came after the block's last poll still publishes nothing.  Output errors (a missing
         folder, a full disk, another run writing the file) become ``QgsProcessingException``.
 
         Outputs that are not files (a PostGIS table, say) cannot be staged: they are removed on
@@ -215,6 +226,8 @@ class DemAlgorithm(QgsProcessingAlgorithm):
                 try:
                     with self.outputs:
                         yield
+                        if self._feedback is not None and self._feedback.isCanceled():
+                            raise Cancelled()
                 except OSError as error:
                     raise output_error(error.filename or self.tr("an output"), error) from None
         except BaseException:
@@ -319,6 +332,26 @@ class DemAlgorithm(QgsProcessingAlgorithm):
                 outputs=self.outputs,
             )
         return target.destination_id
+
+
+def _sigterm_cancels(process):
+    """``process``, an algorithm's ``processAlgorithm``, with SIGTERM turned into a cancel of its
+    feedback while it runs (in the main thread, as in qgis_process): the run stops at its next
+    poll, removes its staged outputs and fails with "Cancelled", instead of dying with its outputs
+    half written.  The previous handler is restored when it returns."""
+
+    @functools.wraps(process)
+    def process_algorithm(self, parameters, context, feedback):
+        if feedback is None:
+            return process(self, parameters, context, feedback)
+        with terminate_as_cancel(feedback.cancel):
+            self._feedback = feedback
+            try:
+                return process(self, parameters, context, feedback)
+            finally:
+                self._feedback = None
+
+    return process_algorithm
 
 
 def refuse_overlapping_outputs(inputs, outputs):

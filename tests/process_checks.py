@@ -27,6 +27,20 @@ def command_line(pid):
         return ""
 
 
+def session_members(session):
+    """Pids of the processes of session ``session`` (a run started with ``setsid``): what it
+    started stays in it, reparented or not, unless it made a session of its own."""
+    members = []
+    for entry in os.listdir("/proc"):
+        try:
+            with open(f"/proc/{entry}/stat") as stat:
+                if int(stat.read().rsplit(")", 1)[1].split()[3]) == session:
+                    members.append(int(entry))
+        except (OSError, ValueError):  # not a process, or one that ended meanwhile
+            pass
+    return members
+
+
 def is_running(pid):
     """True while ``pid`` exists and is not a zombie (which PID 1 of a container may not reap)."""
     try:

@@ -195,17 +195,24 @@ def _exit_when_ready(sentinel):
 
 
 @contextmanager
-def terminate_as_cancel():
+def terminate_as_cancel(cancel=None):
     """Inside the block, SIGTERM asks for a cancel instead of ending the process at once: yields
     a function that says whether it came, for the run to poll, so that the run stops its workers
-    and removes its partial outputs as a cancel does.  The previous handler is restored when the
-    block ends.  Signal handlers belong to the main thread: elsewhere (a QGIS background task)
-    nothing is installed and the function always says False."""
+    and removes its partial outputs as a cancel does; ``cancel``, when given, is called too (a
+    QGIS feedback's ``cancel``, which the run polls already).  The previous handler is restored
+    when the block ends.  Signal handlers belong to the main thread: elsewhere (a QGIS background
+    task) nothing is installed and the function always says False."""
     received = threading.Event()
     if threading.current_thread() is not threading.main_thread():
         yield received.is_set
         return
-    previous = signal.signal(signal.SIGTERM, lambda number, frame: received.set())
+
+    def terminated(number, frame):
+        received.set()
+        if cancel is not None:
+            cancel()
+
+    previous = signal.signal(signal.SIGTERM, terminated)
     try:
         yield received.is_set
     finally:

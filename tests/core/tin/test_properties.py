@@ -50,6 +50,9 @@ GEOTRANSFORMS = {
 }
 # ε exactly at the steps of integer data, where an error equal to ε must pass.
 WHOLE_TOLERANCES = (0.5, 1.0, 2.0, 5.0)
+# The smallest ε, relative to the largest elevation, that every method must accept: 450 units of
+# float64 rounding.  Below about 64 units it is refused.
+RESOLUTION = 1e-13
 
 
 @dataclass(frozen=True)
@@ -132,18 +135,21 @@ def encoded(z, valid, encoding, draw):
 
 @st.composite
 def tolerances(draw, z, valid):
-    """ε relative to the relief (1e-7 to 3 times it), at a whole step, or a few hundred to a
-    hundred thousand units of float64 rounding of the largest elevation."""
+    """ε relative to the relief (1e-7 to 3 times it), at a whole step, or near the resolution of
+    the elevations; never below ``RESOLUTION`` of the largest, which may be refused (see
+    test_a_tolerance_below_the_resolution_of_the_elevations_is_refused)."""
     values = z[valid] if valid.any() else np.zeros(1)
     relief = float(np.ptp(values)) or 1.0
     largest = max(float(np.abs(values).max()), 1.0)
     kind = draw(st.sampled_from(["relative", "whole", "near resolution"]))
     event(f"tolerance: {kind}")
     if kind == "relative":
-        return relief * 10 ** draw(st.floats(-7.0, 0.5))
-    if kind == "whole":
-        return draw(st.sampled_from(WHOLE_TOLERANCES))
-    return largest * 10 ** draw(st.floats(-13.0, -10.0))
+        tolerance = relief * 10 ** draw(st.floats(-7.0, 0.5))
+    elif kind == "whole":
+        tolerance = draw(st.sampled_from(WHOLE_TOLERANCES))
+    else:
+        tolerance = largest * 10 ** draw(st.floats(np.log10(RESOLUTION), -10.0))
+    return max(tolerance, RESOLUTION * largest)
 
 
 @st.composite
@@ -214,6 +220,34 @@ def test_the_patch_methods_keep_the_bound_and_the_coverage(measured, nodata_mode
         return tin
 
     check_simplification(dem, simplify, nodata_mode, outline_tolerance)
+
+
+@pytest.mark.parametrize("simplify", [simplify_grid, simplify_patches], ids=["tin", "patches"])
+@given(dem=dems(), nodata_mode=st.sampled_from(NODATA_MODES), exponent=st.floats(-18.0, -15.0))
+def test_a_tolerance_below_the_resolution_of_the_elevations_is_refused(simplify, dem, nodata_mode, exponent):
+    # Elevations near z are float64 multiples of about 2e-16 z: no TIN can promise less.
+    hypothesis.assume(dem.valid.any())
+    grid = dem.grid()
+    largest = float(np.abs(grid.z[grid.valid]).max())
+    hypothesis.assume(largest > 0)
+    if collinear(coverable_by_brute_force(grid.valid, nodata_mode)):
+        return  # refused as collinear first (see check_simplification)
+    with pytest.raises(ValueError, match="below the floating-point resolution of elevations"):
+        simplify(grid, largest * 10**exponent, nodata_mode=nodata_mode)
+
+
+@given(dem=dems(), nodata_mode=st.sampled_from(NODATA_MODES), method=st.sampled_from(sorted(METHODS)))
+def test_the_compiled_loops_make_the_same_tin_as_numpy(dem, nodata_mode, method):
+    pytest.importorskip("numba")
+    from test_compiled_loops import assert_same_fields, both
+
+    hypothesis.assume(dem.valid.any())
+    grid = dem.grid()
+    hypothesis.assume(not collinear(coverable_by_brute_force(grid.valid, nodata_mode)))
+    with pytest.MonkeyPatch.context() as monkeypatch:
+        assert_same_fields(*both(
+            monkeypatch, lambda: simplify_grid(grid, dem.tolerance, method=method, nodata_mode=nodata_mode)
+        ))
 
 
 # Minimal counterexamples the property tests found, kept as explicit regression tests.

@@ -28,6 +28,15 @@ else:
     WKB_POLYGON = QgsWkbTypes.Type.Polygon
     WKB_LINESTRING_Z = QgsWkbTypes.Type.LineStringZ
 
+if hasattr(Qgis, "GeometryType"):  # QGIS >= 3.30
+    GEOMETRY_POINT = Qgis.GeometryType.Point
+    GEOMETRY_LINE = Qgis.GeometryType.Line
+    GEOMETRY_POLYGON = Qgis.GeometryType.Polygon
+else:
+    GEOMETRY_POINT = QgsWkbTypes.GeometryType.PointGeometry
+    GEOMETRY_LINE = QgsWkbTypes.GeometryType.LineGeometry
+    GEOMETRY_POLYGON = QgsWkbTypes.GeometryType.PolygonGeometry
+
 # QgsProcessingParameterField's data type: Qgis.ProcessingFieldParameterDataType from QGIS 3.36.
 if hasattr(Qgis, "ProcessingFieldParameterDataType"):
     FIELD_PARAMETER_NUMERIC = Qgis.ProcessingFieldParameterDataType.Numeric

@@ -5,10 +5,10 @@ import math
 import numpy as np
 from qgis.core import QgsProcessingException, QgsWkbTypes
 
-from .algorithm import DemAlgorithm
+from .checked_algorithm import CheckedAlgorithm
 
 
-class PointAlgorithm(DemAlgorithm):
+class PointAlgorithm(CheckedAlgorithm):
     """Base of the algorithms of the "Partition" group, which read a point layer."""
 
     def group(self):

@@ -11,7 +11,7 @@ from qgis.core import (
 
 from ..core.realism.intervals import constant_intervals, uncertainty_intervals
 from ..core.realism.socp import cone_solver
-from .algorithm import DemAlgorithm
+from .checked_algorithm import CheckedAlgorithm
 from .compat import NUMBER_DOUBLE
 from .raster import dem_grid
 
@@ -31,7 +31,7 @@ UNCERTAINTY_HELP = (
 )
 
 
-class RealismAlgorithm(DemAlgorithm):
+class RealismAlgorithm(CheckedAlgorithm):
     """Base of the algorithms that choose elevations inside their uncertainty."""
 
     UNCERTAINTY = "UNCERTAINTY"

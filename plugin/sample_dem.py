@@ -3,12 +3,12 @@
 from qgis.core import QgsProcessingParameterNumber
 
 from ..core.sampling import sample_points
-from .algorithm import DemAlgorithm
+from .checked_algorithm import CheckedAlgorithm
 from .compat import NUMBER_INTEGER, SOURCE_POINT, WKB_POINT_Z
 from .features import sample_features, sample_fields
 
 
-class SampleDemAlgorithm(DemAlgorithm):
+class SampleDemAlgorithm(CheckedAlgorithm):
     STRIDE = "STRIDE"
     OUTPUT = "OUTPUT"
     ICON = "sample_dem.svg"

@@ -23,7 +23,7 @@ from ..core.tiles.estimate import DEFAULT_MAX_HOURS
 from ..core.tiles.layout import check_tile_size
 from ..core.tin.mesh2dm import write_2dm
 from ..core.tin.simplify import simplify_grid
-from .algorithm import DemAlgorithm
+from .checked_algorithm import CheckedAlgorithm
 from .compat import NUMBER_DOUBLE, NUMBER_INTEGER, PARAMETER_ADVANCED, SOURCE_POINT, SOURCE_POLYGON
 from .features import (
     block_triangle_rows, block_vertex_rows, triangle_fields_with_void, triangle_rows, vertex_fields, vertex_rows,
@@ -43,7 +43,7 @@ REALISMS = (None, Objective.EXTREMA, Objective.PATCHES, Objective.AREA, Objectiv
 TIN_STYLE = "tin_slope.qml"
 
 
-class SimplifyDemAlgorithm(DemAlgorithm):
+class SimplifyDemAlgorithm(CheckedAlgorithm):
     TOLERANCE = "TOLERANCE"
     MAX_VERTICES = "MAX_VERTICES"
     METHOD = "METHOD"
@@ -256,7 +256,7 @@ class SimplifyDemAlgorithm(DemAlgorithm):
             return False, self.tr(
                 "The tolerance ε must be a finite number greater than 0, got {}: set TOLERANCE to the "
                 "largest vertical error you accept, in the DEM's z units."
-            ).format(tolerance)
+            ).format(parameters.get(self.TOLERANCE))  # as given: "ten" reads as 0
         try:
             check_tile_size(self.parameterAsInt(parameters, self.TILE_SIZE, context))
         except ValueError as error:

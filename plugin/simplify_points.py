@@ -119,7 +119,7 @@ class SimplifyPointsAlgorithm(PointAlgorithm):
             return False, self.tr(
                 "The tolerance ε must be a finite number greater than 0, got {}: set TOLERANCE to the "
                 "largest vertical error you accept, in z units."
-            ).format(tolerance)
+            ).format(parameters.get(self.TOLERANCE))  # as given: "ten" reads as 0
         return super().checkParameterValues(parameters, context)
 
     def processAlgorithm(self, parameters, context, feedback):

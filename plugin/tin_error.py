@@ -15,7 +15,7 @@ from qgis.core import (
 from ..core.outputs import check_geotiff_path, write_geotiff
 from ..core.report import measure_tin, tin_from_corners, write_report
 from ..core.report.html import MISSING_MATPLOTLIB
-from .algorithm import DemAlgorithm
+from .checked_algorithm import CheckedAlgorithm
 from .compat import NUMBER_DOUBLE, SOURCE_POLYGON
 from .postprocessing import set_up_on_completion
 from .tin_source import triangle_corners
@@ -23,7 +23,7 @@ from .tin_source import triangle_corners
 ERROR_STYLE = "error_diverging.qml"
 
 
-class TinErrorAlgorithm(DemAlgorithm):
+class TinErrorAlgorithm(CheckedAlgorithm):
     ICON = "tin_error.svg"
     INPUT = "DEM"
     TIN = "TIN"
@@ -106,7 +106,7 @@ class TinErrorAlgorithm(DemAlgorithm):
             return False, self.tr(
                 "The tolerance ε must be a finite number greater than 0, got {}: set TOLERANCE to the "
                 "vertical error you accept, or leave it empty."
-            ).format(tolerance)
+            ).format(parameters.get(self.TOLERANCE))  # as given: "ten" reads as 0
         return super().checkParameterValues(parameters, context)
 
     def _tolerance(self, parameters, context):

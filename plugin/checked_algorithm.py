@@ -1,0 +1,181 @@
+"""The parameter values that QGIS's own check lets through, or refuses with only "Incorrect
+parameter value for NAME", refused before the run with what is wrong and what to give instead."""
+
+import math
+import os
+
+from osgeo import gdal
+from qgis.core import QgsProcessingException, QgsProcessingUtils, QgsVectorFileWriter, QgsVectorLayer, QgsWkbTypes
+
+from .algorithm import DemAlgorithm
+from .compat import (
+    FIELD_PARAMETER_NUMERIC,
+    GEOMETRY_LINE,
+    GEOMETRY_POINT,
+    GEOMETRY_POLYGON,
+    NUMBER_INTEGER,
+    SOURCE_LINE,
+    SOURCE_POINT,
+    SOURCE_POLYGON,
+)
+
+# Integer parameters reach the algorithm as C ints: a larger value would arrive as another one.
+_LARGEST_INTEGER = 2**31 - 1
+# What a feature source parameter asks for, as QgsWkbTypes.geometryType() names it.
+_GEOMETRIES = {
+    SOURCE_POINT: (GEOMETRY_POINT, "points"), SOURCE_LINE: (GEOMETRY_LINE, "lines"),
+    SOURCE_POLYGON: (GEOMETRY_POLYGON, "polygons"),
+}
+_GEOMETRY_NAMES = {geometry: name for geometry, name in _GEOMETRIES.values()}
+
+
+class CheckedAlgorithm(DemAlgorithm):
+    """A :class:`.algorithm.DemAlgorithm` whose ``checkParameterValues`` also refuses, naming the
+    parameter and the fix: a number that is not one, not finite or out of its range; a choice
+    or band that is not one; a field its layer does not have, or a text field where a number is
+    asked for; a file that is no vector layer; a layer of other geometries than the parameter's;
+    a layer output whose extension no vector format has.
+
+    Subclasses that check their own parameters call ``super().checkParameterValues`` last.
+    """
+
+    def checkParameterValues(self, parameters, context):
+        problem = self.parameter_problem(parameters, context, _INPUT_CHECKS)
+        if problem is not None:
+            return False, problem
+        checked, message = super().checkParameterValues(parameters, context)
+        if not checked:  # an output over an input is said as such, whatever its extension
+            return checked, message
+        problem = self.parameter_problem(parameters, context, _OUTPUT_CHECKS)
+        return (False, problem) if problem is not None else (True, message)
+
+    def prepareAlgorithm(self, parameters, context, feedback):
+        """The same refusals where the parameters are not checked first: a step of a model."""
+        for checks in (_INPUT_CHECKS, _OUTPUT_CHECKS):
+            problem = self.parameter_problem(parameters, context, checks)
+            if problem is not None:
+                raise QgsProcessingException(problem)
+        return super().prepareAlgorithm(parameters, context, feedback)
+
+    def parameter_problem(self, parameters, context, checks):
+        """The message for the first parameter value that ``checks`` (parameter type -> check)
+        refuses, or None."""
+        for definition in self.parameterDefinitions():
+            value = parameters.get(definition.name())
+            check = checks.get(definition.type())
+            if value is None or value == "" or check is None:
+                continue
+            problem = check(definition, value, parameters, context)
+            if problem is not None:
+                return f"{definition.description()} ({definition.name()}): {problem}."
+        return None
+
+
+def _plain(value):
+    """``value`` as a plain string or number, or None for anything else (a layer, a property)."""
+    return value if isinstance(value, (str, int, float)) and not isinstance(value, bool) else None
+
+
+def _number_problem(definition, value, parameters, context):
+    value = _plain(value)
+    if value is None:
+        return None
+    low, high = definition.minimum(), definition.maximum()
+    kind = "a whole number" if definition.dataType() == NUMBER_INTEGER else "a number"
+    limits = f" ≥ {low:g}" + (f" and ≤ {high:g}" if high < 1e300 else "")
+    try:
+        number = float(value)
+    except ValueError:
+        return f"{value!r} is not a number: give {kind}{limits}"
+    if not math.isfinite(number) or not low <= number <= high:
+        return f"{value!r} is not a finite number{limits}: give {kind}{limits}"
+    if definition.dataType() == NUMBER_INTEGER and abs(number) > _LARGEST_INTEGER:
+        return f"{value!r} is beyond the largest whole number QGIS passes on, {_LARGEST_INTEGER:,}: give a smaller one"
+    return None
+
+
+def _choice_problem(definition, value, parameters, context):
+    value = _plain(value)
+    if value is None or isinstance(value, str) and not value.strip().lstrip("-").isdigit():
+        return None  # an option given by its name, which QGIS checks
+    options = definition.options()
+    if 0 <= int(value) < len(options):
+        return None
+    listed = ", ".join(f"{i} {option}" for i, option in enumerate(options))
+    return f"there is no choice {value}: give one of {listed}"
+
+
+def _band_problem(definition, value, parameters, context):
+    value = _plain(value)
+    if value is None or str(value).strip().isdigit():
+        return None
+    return f"{value!r} is not a band number: give the band's number, 1 for the first band"
+
+
+def _field_problem(definition, value, parameters, context):
+    value = _plain(value)
+    layer = _vector_layer(parameters.get(definition.parentLayerParameterName()), context)
+    if value is None or layer is None:
+        return None
+    fields = layer.fields()
+    index = fields.lookupField(str(value))
+    if index < 0:
+        names = ", ".join(fields.names()) or "none"
+        return f"{layer.name()} has no field {value!r} (its fields: {names}): choose one of its fields"
+    if definition.dataType() == FIELD_PARAMETER_NUMERIC and not fields.at(index).isNumeric():
+        return f"the field {value!r} holds {fields.at(index).typeName()}, not numbers: choose a numeric field"
+    return None
+
+
+def _source_problem(definition, value, parameters, context):
+    value = _plain(value)
+    if not isinstance(value, str):
+        return None
+    path = value.split("|", 1)[0]
+    if os.path.isfile(path) and not _is_vector_file(path):
+        return f"{path} is not a vector layer GDAL can read: choose a vector file (GeoPackage, Shapefile, …)"
+    layer = _vector_layer(value, context)
+    asked = [_GEOMETRIES[kind] for kind in definition.dataTypes() if kind in _GEOMETRIES]
+    if layer is None or not asked:
+        return None
+    geometry = QgsWkbTypes.geometryType(layer.wkbType())
+    if geometry in [asked_geometry for asked_geometry, _ in asked] or geometry not in _GEOMETRY_NAMES:
+        return None
+    wanted = " or ".join(name for _, name in asked)
+    return f"{layer.name()} holds {_GEOMETRY_NAMES[geometry]}, not {wanted}: choose a layer of {wanted}"
+
+
+def _sink_problem(definition, value, parameters, context):
+    value = _plain(value)
+    if not isinstance(value, str) or ":" in value.split("/", 1)[0] or "|" in value:
+        return None  # a provider's URI (ogr:, postgres:, memory:…), or a layer of a file
+    extension = os.path.splitext(value)[1].lstrip(".").lower()
+    if not extension or extension in QgsVectorFileWriter.supportedFormatExtensions():
+        return None
+    return (f"no vector format has the extension .{extension} ({value}): give the file the extension .gpkg, or "
+            ".shp, .geojson…")
+
+
+def _is_vector_file(path):
+    gdal.PushErrorHandler("CPLQuietErrorHandler")
+    try:
+        return gdal.OpenEx(path, gdal.OF_VECTOR) is not None
+    except RuntimeError:  # GDAL exceptions are on
+        return False
+    finally:
+        gdal.PopErrorHandler()
+
+
+def _vector_layer(value, context):
+    """The vector layer the source value names, or None."""
+    if not isinstance(value, str) or not value:
+        return value if isinstance(value, QgsVectorLayer) else None
+    layer = QgsProcessingUtils.mapLayerFromString(value, context)
+    return layer if isinstance(layer, QgsVectorLayer) and layer.isValid() else None
+
+
+_INPUT_CHECKS = {
+    "number": _number_problem, "enum": _choice_problem, "band": _band_problem, "field": _field_problem,
+    "source": _source_problem, "vector": _source_problem,
+}
+_OUTPUT_CHECKS = {"sink": _sink_problem}

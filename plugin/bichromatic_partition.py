@@ -5,6 +5,7 @@ import json
 import numpy as np
 from qgis.core import (
     QgsExpression,
+    QgsFeatureRequest,
     QgsProcessingException,
     QgsProcessingOutputNumber,
     QgsProcessingOutputString,
@@ -19,6 +20,8 @@ from ..core.partition.greedy_cover import GREEDY_COVER_LIMIT
 from .compat import SOURCE_POINT, SOURCE_POLYGON, WKB_POLYGON
 from .features import partition_features, partition_fields
 from .point_layers import PointAlgorithm
+
+ALL_ATTRIBUTES = QgsFeatureRequest.ALL_ATTRIBUTES  # what referencedColumns() holds for an expression using every field
 
 
 class BichromaticPartitionAlgorithm(PointAlgorithm):
@@ -104,7 +107,15 @@ class BichromaticPartitionAlgorithm(PointAlgorithm):
         expression = QgsExpression(self.parameterAsExpression(parameters, self.BLUE, context))
         if expression.hasParserError():
             raise QgsProcessingException(
-                self.tr("The blue-point expression is invalid: {}").format(expression.parserErrorString())
+                self.tr("The blue-point expression is invalid: {}; correct it, e.g. \"class\" = 'forest'.")
+                .format(expression.parserErrorString().strip())
+            )
+        unknown = sorted(set(expression.referencedColumns()) - set(source.fields().names()) - {"", ALL_ATTRIBUTES})
+        if unknown:
+            raise QgsProcessingException(
+                self.tr("The blue-point expression uses {}, which the input points do not have (their fields: {}): "
+                        "name one of their fields.").format(", ".join(f'"{name}"' for name in unknown),
+                                                             ", ".join(source.fields().names()) or self.tr("none"))
             )
         expression_context = self.createExpressionContext(parameters, context, source)
         expression.prepare(expression_context)
@@ -118,7 +129,13 @@ class BichromaticPartitionAlgorithm(PointAlgorithm):
                             "and false for red points.").format(
                         feature.id(), ": " + expression.evalErrorString() if expression.hasEvalError() else " (NULL)")
                 )
-            return bool(value)
+            # Comparisons give 1 and 0; any other value (a number, a text) is no colour.
+            if isinstance(value, bool) or isinstance(value, (int, float)) and value in (0, 1):
+                return bool(value)
+            raise QgsProcessingException(
+                self.tr("The blue-point expression gives {!r} for feature {}, not true or false: make it a condition, "
+                        "for example \"class\" = 'forest'.").format(value, feature.id())
+            )
 
         x, y, _, blue = self.read_points(source, feedback, colour)
         blue = np.array(blue, dtype=bool)

@@ -107,6 +107,12 @@ class RealisticProfileAlgorithm(RealismAlgorithm):
                 attributes = feature.attributes()
                 profiles.append(([attributes[i] for i in kept], profile))
             feedback.setProgress(80.0 * (index + 1) / total)
+        if skipped and not profiles:
+            raise QgsProcessingException(
+                self.tr("None of the {} line part(s) has two vertices over valid cells of the DEM, so there is no "
+                        "profile to write: give lines that cross the DEM's valid cells, or check the lines' CRS (the DEM's is {}).")
+                .format(skipped, crs.authid() or crs.description() or self.tr("none"))
+            )
         if skipped:
             feedback.pushWarning(
                 self.tr("{} line part(s) have fewer than two vertices over valid DEM cells and give no profile.").format(skipped)

@@ -135,7 +135,10 @@ def merge_points(x, y, z, tolerance):
     """
     tolerance = float(tolerance)
     if not math.isfinite(tolerance) or tolerance <= 0:
-        raise ValueError(f"the tolerance ε must be a positive number of z units, got {tolerance!r}")
+        raise ValueError(
+            f"the tolerance ε must be a positive number of z units, got {tolerance!r}: set it to the largest "
+            "vertical error you accept"
+        )
     x, y, z = (np.asarray(a, dtype=np.float64).ravel() for a in (x, y, z))
     if not len(x) == len(y) == len(z):
         raise ValueError("x, y and z must have one value per point")

@@ -38,7 +38,10 @@ def check_tolerance(tolerance):
     """ε as a float, or ValueError unless it is a finite number > 0."""
     tolerance = float(tolerance)
     if not math.isfinite(tolerance) or tolerance <= 0:
-        raise ValueError(f"the tolerance ε must be a positive number of z units, got {tolerance!r}")
+        raise ValueError(
+            f"the tolerance ε must be a positive number of z units, got {tolerance!r}: set it to the largest "
+            "vertical error you accept"
+        )
     return tolerance
 
 

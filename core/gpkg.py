@@ -29,7 +29,7 @@ from pathlib import Path
 import numpy as np
 
 from .errors import Cancelled, OutputError
-from .outputs import OutputSet, companions
+from .outputs import OutputSet, companions, gdal_failures
 from .sampling import gdal_call
 
 # Rows inserted between progress reports and cancel polls.
@@ -220,9 +220,10 @@ class LayerWriter:
             if first_layer:  # the run's other layers in this file are not stale
                 _drop_stale_layers(dataset)
             self._outputs.add(_StagedLayer(self._file, self.layer, self._table, self._check))
-        with _database_errors(path):
+        # GDAL reports a full disk without failing its calls, the closing one included.
+        with _database_errors(path), gdal_failures(path):
             _create_layer(dataset, self._table, srs_wkt, geometry, fields)
-        dataset = None  # closes the file before sqlite3 opens it
+            dataset = None  # closes the file before sqlite3 opens it
         self._columns = ["fid", "geom"] + [name for name, _ in fields]
         self._extent = [np.inf, np.inf, -np.inf, -np.inf]
         self._envelopes = []
@@ -234,9 +235,13 @@ class LayerWriter:
                 # file is synced once complete, before it is moved into place).
                 connection.execute("PRAGMA journal_mode = MEMORY")
                 connection.execute("PRAGMA synchronous = OFF")
-            (self.srs_id,) = connection.execute(
+            created = connection.execute(
                 "SELECT srs_id FROM gpkg_geometry_columns WHERE table_name = ?", (self._table,)
             ).fetchone()
+            if created is None:
+                raise OutputError(f"cannot write {path}: GDAL did not create the layer {self.layer}; check there is "
+                                  "space left in its folder; whatever it held before is left as it was")
+            (self.srs_id,) = created
             connection.execute("BEGIN")
             # GDAL's triggers keep the feature count and the R-tree row by row, with its own SQL
             # functions: both are filled once, after the rows, and the triggers made again.

@@ -7,9 +7,10 @@ the file, a GeoPackage's layer or a shapefile's sidecars, is named as it will be
 place only once every output of the run is complete, checked and flushed to disk.  If anything
 fails, is cancelled or interrupted, the private folders are removed and every destination holds
 what it held before; after a kill, the next run writing the same destination removes what is
-left.  Meanwhile each destination is locked (an advisory lock on a hidden ``.<name>.lock`` file
-beside it), so that a second run writing the same file fails at once with a clear message
-instead of replacing the first's file under it.  This is ``rsync``'s and ``git``'s discipline:
+left, or, when the run was killed while moving its files into place (a shapefile's several
+cannot move in one step), finishes the move.  Meanwhile each destination is locked (an advisory
+lock on a hidden ``.<name>.lock`` file beside it), so that a second run writing the same file
+fails at once with a clear message instead of replacing the first's file under it.  This is ``rsync``'s and ``git``'s discipline:
 write a temporary, then rename it, which POSIX makes atomic within a folder.
 """
 
@@ -27,6 +28,8 @@ from .sampling import gdal_call
 
 # The suffix of the private folders in which outputs are written: ".<name>.<8 characters>.tmp".
 _STAGING_SUFFIX = ".tmp"
+# The file a private folder holds while its files are moved into place: the old file's companions to remove.
+_PUBLISHING = ".publishing"
 # The files beside a shapefile that describe it (OGR's and ESRI's).
 _SHAPEFILE_SIDECARS = (".shx", ".dbf", ".prj", ".cpg", ".qix", ".sbn", ".sbx", ".qpj", ".shp.xml", ".fix", ".atx")
 # The file extensions write_geotiff writes; another one would name a format it does not write.
@@ -186,14 +189,11 @@ class _StagedFile:
             _sync_file(os.path.join(self.folder, name))
 
     def publish(self):
-        names = sorted(os.listdir(self.folder), key=lambda name: name == os.path.basename(self.path))
-        folder = os.path.dirname(self.destination)
-        for name in set(self.companions) - set(names):
-            if os.path.isfile(os.path.join(folder, name)):
-                os.unlink(os.path.join(folder, name))
-        for name in names:  # the sidecars first, the file itself last
-            os.replace(os.path.join(self.folder, name), os.path.join(folder, name))
-        os.rmdir(self.folder)
+        # From the marker on the output is committed: a run killed while moving its files (a
+        # shapefile's several) has the move finished by the next one (_remove_stale_staging).
+        with open(os.path.join(self.folder, _PUBLISHING), "w", encoding="utf-8") as marker:
+            marker.write("\n".join(sorted(set(self.companions) - set(os.listdir(self.folder)))))
+        _finish_publishing(self.folder, self.destination)
 
     def discard(self):
         shutil.rmtree(self.folder, ignore_errors=True)
@@ -306,14 +306,39 @@ def _release_lock(descriptor, lock_path):
     os.close(descriptor)
 
 
+def _finish_publishing(staging, destination):
+    """Move the files of the private folder ``staging`` to ``destination``'s folder: first remove
+    the old file's companions that its marker lists, then move the sidecars, the file itself
+    last; then remove the folder.  Run again on what a killed run left, it finishes the move."""
+    folder, name = os.path.split(destination)
+    marker = os.path.join(staging, _PUBLISHING)
+    with open(marker, encoding="utf-8") as listed:
+        for companion in filter(None, listed.read().split("\n")):
+            if os.path.isfile(os.path.join(folder, companion)):
+                os.unlink(os.path.join(folder, companion))
+    names = sorted((entry for entry in os.listdir(staging) if entry != _PUBLISHING), key=lambda entry: entry == name)
+    for entry in names:
+        os.replace(os.path.join(staging, entry), os.path.join(folder, entry))
+    os.unlink(marker)
+    os.rmdir(staging)
+
+
 def _remove_stale_staging(destination):
     """Remove the private folders that a killed run left for ``destination`` (the lock is held,
-    so no run is writing them)."""
+    so no run is writing them), or finish moving one into place that the run had committed."""
     folder, name = os.path.split(destination)
     stale = re.compile(rf"\.{re.escape(name)}\.[A-Za-z0-9_]{{8}}{re.escape(_STAGING_SUFFIX)}")
     for entry in os.listdir(folder):
-        if stale.fullmatch(entry) and os.path.isdir(os.path.join(folder, entry)):
-            shutil.rmtree(os.path.join(folder, entry), ignore_errors=True)
+        staging = os.path.join(folder, entry)
+        if not (stale.fullmatch(entry) and os.path.isdir(staging)):
+            continue
+        if os.path.isfile(os.path.join(staging, _PUBLISHING)):
+            try:
+                _finish_publishing(staging, destination)
+                continue
+            except OSError:  # cannot be finished: what is left of it goes
+                pass
+        shutil.rmtree(staging, ignore_errors=True)
 
 
 def _sync_file(path):
@@ -392,7 +417,7 @@ def write_geotiff(path, band, geotransform, crs_wkt="", nodata=None, dtype=np.fl
     with atomic_path(path, outputs, check=_check_raster, companions=companions(path)) as temporary:
         # DEFLATE at its fastest level on every core: twice as fast as level 6 for 3 % more bytes.
         options = ["TILED=YES", "COMPRESS=DEFLATE", "PREDICTOR=3", "ZLEVEL=1", "NUM_THREADS=ALL_CPUS", "BIGTIFF=IF_SAFER"]
-        with _gdal_failures(path):
+        with gdal_failures(path):
             dataset = gdal_call(
                 lambda: gdal.GetDriverByName("GTiff").Create(temporary, cols, rows, 1, gdal_type, options),
                 what=f"cannot create the GeoTIFF {path}",
@@ -409,7 +434,7 @@ def write_geotiff(path, band, geotransform, crs_wkt="", nodata=None, dtype=np.fl
 
 
 @contextmanager
-def _gdal_failures(path):
+def gdal_failures(path):
     """Raise :class:`~.errors.OutputError` when GDAL reports a failure inside the block (it
     reports write errors, such as a full disk, without failing the call that made them)."""
     from osgeo import gdal
@@ -439,7 +464,7 @@ def _check_raster(path):
     (on a full disk) shows."""
     from osgeo import gdal
 
-    with _gdal_failures(path):
+    with gdal_failures(path):
         dataset = gdal_call(gdal.Open, path, what=f"the raster {path} just written cannot be read back")
         band = dataset.GetRasterBand(1)
         for row in (0, dataset.RasterYSize - 1):

@@ -28,6 +28,8 @@ import shutil
 import signal
 import sqlite3
 import struct
+import subprocess
+import sys
 import threading
 import time
 from collections import Counter
@@ -49,8 +51,13 @@ END_SECONDS = 10
 # The share of kill -9 and SIGTERM that strike at any moment of the run, QGIS's start-up included;
 # the others strike while the outputs are written, from the moment the first staging folder appears.
 ANYWHERE = 0.25
-# File size limits of the full disk, drawn log-uniformly from this many bytes up to twice the largest output.
+# File size limits of the full disk, drawn log-uniformly from this many bytes up to LARGEST_LIMIT times the
+# largest output (which lets some runs through).
 SMALLEST_LIMIT = 8 << 10
+LARGEST_LIMIT = 3
+# Faults in the writes strike up to this many times the measured time from the first staging folder to
+# the end of the run, so that some land while the files are moved into place, or after.
+WRITES_SPAN = 1.5
 # What a killed run may leave beside a destination: its staging folder and its lock file.
 KILLED_RUN_LEFTOVER = re.compile(r"\.(?P<destination>.+)\.(?:[A-Za-z0-9_]{8}\.tmp|lock)")
 STAGED_LAYER = re.compile(r"__staged_[0-9a-f]{8}$")
@@ -117,6 +124,9 @@ def shapefile_content(path):
     shp, shx, dbf = (path.with_suffix(suffix).read_bytes() for suffix in (".shp", ".shx", ".dbf"))
     count = (len(shx) - 100) // 8
     assert struct.unpack(">i", shp[24:28])[0] * 2 == len(shp), f"{path} is cut short"
+    if count:  # the .shx's last record (offset and length in 16-bit words, past its header) ends the .shp
+        offset, length = struct.unpack(">ii", shx[-8:])
+        assert (offset + 4 + length) * 2 == len(shp), f"{path}'s .shx does not index its .shp"
     records, header, width = struct.unpack("<IHH", dbf[4:12])
     assert records == count and len(dbf) in (header + records * width, header + records * width + 1), \
         f"{path}'s .dbf holds {records} records, its .shx {count}"
@@ -254,7 +264,7 @@ def injection_counts():
 @pytest.fixture(scope="module")
 def inputs(tmp_path_factory, provider):
     """The runs' inputs, in a folder of their own: a copy of the Front Range DEM, a coarse and a
-    fine TIN of it, and two sets of coloured points."""
+    fine TIN of it, and two sets of 3000 coloured points (partitioned by rectangles, with a tree)."""
     import processing
 
     folder = tmp_path_factory.mktemp("inputs")
@@ -266,7 +276,7 @@ def inputs(tmp_path_factory, provider):
         processing.run("demsimplifier:simplifydem", {"INPUT": str(dem), "BAND": 1, "TOLERANCE": tolerance,
                                                      "OUTPUT": str(found[name])})
     for name, seed in (("old points", 2), ("new points", 1)):
-        found[name] = write_coloured(folder / f"{name.replace(' ', '_')}.gpkg", *coloured_points(seed, 16))
+        found[name] = write_coloured(folder / f"{name.replace(' ', '_')}.gpkg", *coloured_points(seed, 3000))
     return found
 
 
@@ -295,10 +305,10 @@ class Fault:
     def draw(cls, kind, rng, measured, largest):
         """A fault of ``kind`` at a moment of a run timed as ``measured``, or a limit below ``largest``."""
         if kind == "full disk":
-            return cls(kind, limit=int(np.exp(rng.uniform(np.log(SMALLEST_LIMIT), np.log(2 * largest)))))
+            return cls(kind, limit=int(np.exp(rng.uniform(np.log(SMALLEST_LIMIT), np.log(LARGEST_LIMIT * largest)))))
         if rng.random() < ANYWHERE:
             return cls(kind, rng.uniform(0.0, measured.seconds))
-        return cls(kind, rng.uniform(0.0, 1.1 * (measured.seconds - measured.staged_at)), in_writes=True)
+        return cls(kind, rng.uniform(0.0, WRITES_SPAN * (measured.seconds - measured.staged_at)), in_writes=True)
 
 
 class Run:
@@ -479,3 +489,54 @@ def test_sigterm_cancels_a_run_that_is_not_tiled_and_the_handler_is_restored(run
     assert handler is noting and noted == []
     assert path.read_bytes() == old
     assert sorted(p.name for p in tmp_path.iterdir()) == ["tin.gpkg"]
+
+
+KILLED_WHILE_PUBLISHING = """
+import os, signal, sys
+sys.path[:0] = {path!r}
+from osgeo import ogr
+from dem_simplifier.core.outputs import OutputSet, companions
+
+
+def write_points(path, count):
+    dataset = ogr.GetDriverByName("ESRI Shapefile").CreateDataSource(path)
+    layer = dataset.CreateLayer("points", None, ogr.wkbPoint)
+    layer.CreateField(ogr.FieldDefn("n", ogr.OFTInteger))
+    for n in range(count):
+        feature = ogr.Feature(layer.GetLayerDefn())
+        feature.SetGeometry(ogr.CreateGeometryFromWkt(f"POINT ({{n}} {{n}})"))
+        feature.SetField("n", n)
+        layer.CreateFeature(feature)
+
+
+destination = {destination!r}
+write_points(destination, 3)
+open(destination[:-4] + ".qix", "w").write("the old shapefile's index")
+
+
+def replace_but_die_before_the_shp(source, target, replace=os.replace):
+    if target.endswith(".shp"):
+        os.kill(os.getpid(), signal.SIGKILL)
+    replace(source, target)
+
+
+with OutputSet() as outputs:
+    write_points(outputs.stage(destination, companions=companions(destination)), 5)
+    os.replace = replace_but_die_before_the_shp
+"""
+
+
+def test_a_run_killed_while_moving_a_shapefile_into_place_has_the_move_finished_by_the_next(tmp_path):
+    from dem_simplifier.core.outputs import OutputSet
+
+    destination = tmp_path / "points.shp"
+    script = tmp_path / "killed.py"
+    script.write_text(KILLED_WHILE_PUBLISHING.format(path=sys.path, destination=str(destination)))
+    killed = subprocess.run([sys.executable, str(script)], capture_output=True, text=True)
+    assert killed.returncode == -signal.SIGKILL, killed.stderr
+    with pytest.raises(AssertionError, match="does not index"):  # the new sidecars beside the old .shp
+        shapefile_content(destination)
+    with OutputSet() as next_run:
+        next_run.lock(destination)
+    assert shapefile_content(destination)[0] == 5
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["killed.py", "points.dbf", "points.shp", "points.shx"]

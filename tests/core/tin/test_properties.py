@@ -74,7 +74,9 @@ def valid_masks(draw, rows, cols):
     """Which cells hold data: all or none to start with (data with voids, or a sea of nodata
     with islets), speckled at random, then edited by blocks, whole rows and columns, diagonals,
     lone cells and one-cell-wide strips of data between two strips of nodata."""
-    mask = np.full((rows, cols), draw(st.sampled_from(["data", "sea"])) == "data")
+    start = draw(st.sampled_from(["data", "sea"]))
+    event(f"mask: {start}")
+    mask = np.full((rows, cols), start == "data")
     speckle = draw(st.sampled_from([0.0, 0.05, 0.2, 0.5]))
     if speckle:
         rng = np.random.default_rng(draw(st.integers(0, 2**16)))
@@ -154,6 +156,8 @@ def tolerances(draw, z, valid):
 
 @st.composite
 def dems(draw):
+    """A :class:`Dem`: a surface of one of the ``SURFACES`` scaled to a relief and offset, a mask
+    of valid cells, nodata written in one of the ``ENCODINGS``, cells and ε."""
     rows, cols = draw(st.integers(1, MAX_SIDE)), draw(st.integers(1, MAX_SIDE))
     surface = draw(st.sampled_from(sorted(SURFACES)))
     z = SURFACES[surface](rows, cols, draw(st.integers(0, 2**16)))
@@ -166,6 +170,7 @@ def dems(draw):
     event(f"surface: {surface}")
     event(f"nodata: {encoding}")
     event(f"cells: {cells}")
+    event(f"size: {'a row or column' if min(rows, cols) == 1 else 'up to 10' if max(rows, cols) <= 10 else 'larger'}")
     return Dem(band, nodata, valid, GEOTRANSFORMS[cells], draw(tolerances(z, valid)))
 
 

@@ -33,8 +33,9 @@ class CheckedAlgorithm(DemAlgorithm):
     """A :class:`.algorithm.DemAlgorithm` whose ``checkParameterValues`` also refuses, naming the
     parameter and the fix: a number that is not one, not finite or out of its range; a choice
     or band that is not one; a field its layer does not have, or a text field where a number is
-    asked for; a file that is no vector layer; a layer of other geometries than the parameter's;
-    a layer output whose extension no vector format has.
+    asked for; a layer's file that does not exist (QGIS: "not found"), a file that is no vector
+    layer; a layer of other geometries than the parameter's; a layer output whose extension no
+    vector format has.
 
     Subclasses that check their own parameters call ``super().checkParameterValues`` last.
     """
@@ -132,6 +133,8 @@ def _source_problem(definition, value, parameters, context):
     if not isinstance(value, str):
         return None
     path = value.split("|", 1)[0]
+    if _is_missing_file(path, value, context):
+        return f"{path} does not exist: check the path, or choose another file"
     if os.path.isfile(path) and not _is_vector_file(path):
         return f"{path} is not a vector layer GDAL can read: choose a vector file (GeoPackage, Shapefile, …)"
     layer = _vector_layer(value, context)
@@ -145,6 +148,13 @@ def _source_problem(definition, value, parameters, context):
     return f"{layer.name()} holds {_GEOMETRY_NAMES[geometry]}, not {wanted}: choose a layer of {wanted}"
 
 
+def _raster_problem(definition, value, parameters, context):
+    value = _plain(value)
+    if isinstance(value, str) and _is_missing_file(value, value, context):
+        return f"{value} does not exist: check the path, or choose another file"
+    return None
+
+
 def _sink_problem(definition, value, parameters, context):
     value = _plain(value)
     if not isinstance(value, str) or ":" in value.split("/", 1)[0] or "|" in value:
@@ -154,6 +164,13 @@ def _sink_problem(definition, value, parameters, context):
         return None
     return (f"no vector format has the extension .{extension} ({value}): give the file the extension .gpkg, or "
             ".shp, .geojson…")
+
+
+def _is_missing_file(path, value, context):
+    """Whether the layer ``value`` names the file ``path``, which does not exist (and is no layer
+    of the project or URI that QGIS opens)."""
+    return ("/" in path or os.sep in path) and not os.path.exists(path) and \
+        QgsProcessingUtils.mapLayerFromString(value, context) is None
 
 
 def _is_vector_file(path):
@@ -176,6 +193,6 @@ def _vector_layer(value, context):
 
 _INPUT_CHECKS = {
     "number": _number_problem, "enum": _choice_problem, "band": _band_problem, "field": _field_problem,
-    "source": _source_problem, "vector": _source_problem,
+    "source": _source_problem, "vector": _source_problem, "raster": _raster_problem,
 }
 _OUTPUT_CHECKS = {"sink": _sink_problem}

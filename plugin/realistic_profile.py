@@ -107,11 +107,13 @@ class RealisticProfileAlgorithm(RealismAlgorithm):
                 attributes = feature.attributes()
                 profiles.append(([attributes[i] for i in kept], profile))
             feedback.setProgress(80.0 * (index + 1) / total)
-        if skipped and not profiles:
+        if not profiles:
+            found = (self.tr("None of the {} line part(s) has two vertices over valid cells of the DEM").format(skipped)
+                     if skipped else self.tr("The line layer holds no line"))
             raise QgsProcessingException(
-                self.tr("None of the {} line part(s) has two vertices over valid cells of the DEM, so there is no "
-                        "profile to write: give lines that cross the DEM's valid cells, or check the lines' CRS (the DEM's is {}).")
-                .format(skipped, crs.authid() or crs.description() or self.tr("none"))
+                self.tr("{}, so there is no profile to write: give lines that cross the DEM's valid cells, or check "
+                        "the lines' CRS (the DEM's is {}).")
+                .format(found, crs.authid() or crs.description() or self.tr("none"))
             )
         if skipped:
             feedback.pushWarning(

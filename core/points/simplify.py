@@ -143,7 +143,9 @@ def merge_points(x, y, z, tolerance):
     if not len(x) == len(y) == len(z):
         raise ValueError("x, y and z must have one value per point")
     if len(x) < 3:
-        raise ValueError(f"a TIN needs at least 3 points, got {len(x)}")
+        raise ValueError(
+            f"a TIN needs at least 3 points, got {len(x)}: give a layer of 3 or more points, not all on one line"
+        )
     bad = np.flatnonzero(~(np.isfinite(x) & np.isfinite(y) & np.isfinite(z)))
     if len(bad):
         raise ValueError(

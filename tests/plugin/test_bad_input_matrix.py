@@ -77,22 +77,23 @@ FILE_OUTPUTS = {"simplifydem": ["OUTPUT_MESH"], "bichromaticpartition": ["OUTPUT
 INPUTS = {"dem": "dem.tif", "small_dem": "small.tif", "text_tif": "text.tif", "text_gpkg": "text.gpkg",
           "truncated": "truncated.tif", "points": "points.gpkg", "flat_points": "flat_points.gpkg",
           "lines": "lines.gpkg", "far_lines": "far_lines.gpkg", "tin": "tin.gpkg", "flat_tin": "flat_tin.gpkg",
-          "squares": "squares.gpkg"}
+          "squares": "squares.gpkg", "empty_points": "empty_points.gpkg", "two_points": "two_points.gpkg",
+          "empty_lines": "empty_lines.gpkg", "empty_tin": "empty_tin.gpkg", "tin_without_crs": "tin_without_crs.gpkg"}
 MODELS = {"Steep triangles", "DEM to partition TIN"}
 # Models whose layer output a QGIS algorithm writes (it adds .gpkg to an extension it cannot
 # write, an input's path included): only their inputs are the plugin's to check.
 NATIVE_OUTPUTS = {"Steep triangles"}
 
-NOT_FOUND = r"{missing}.* not found"
+NOT_FOUND = r"\({name}\): {{inputs}}/{file} does not exist: check the path, or choose another file"
 NOT_A_RASTER = r"Not a raster GDAL can read: {inputs}/text\.tif.*choose a raster file"
 NOT_A_VECTOR = r"\({name}\): {file} is not a vector layer GDAL can read: choose a vector file"
 DAMAGED = r"the file is damaged at block 0, 1"
 NO_BAND = r"[Bb]and 2 does not exist: .* has 1 band\(s\); choose a band between 1 and 1"
 NUMBER = r"\({name}\): .* give a (whole )?number ≥|set {name} to"
-# A model checks its own parameters as QGIS does (saying no more than which), its steps as the
-# algorithms do; what reaches the core is said by the core.
+# A model checks its own parameters as QGIS does (saying no more than which, and "not found" of
+# a file that is no raster), its steps as the algorithms do; what reaches the core is said by it.
 MODEL_NUMBER = NUMBER + r"|Incorrect parameter value for {name}$|tolerance ε must be .*: set it to"
-MODEL_NOT_A_RASTER = r"Could not load source layer for DEM: {inputs}/text\.tif not found"
+MODEL_NOT_FOUND = r"Could not load source layer for DEM: {{inputs}}/{file}\.tif not found"
 NO_CHOICE = r"\({name}\): there is no choice 99: give one of 0 "
 OVERWRITES = r"would overwrite the input .*: choose another file"
 BOTH_WRITE = r"both write .*: give each its own file"
@@ -111,16 +112,18 @@ def cases():
         for name in RASTERS.get(algorithm, []) + OPTIONAL_RASTERS.get(algorithm, []):
             # With a DEM, realisticelevations also needs the tolerance, which it checks first.
             needs = {"TOLERANCE": 1.0} if algorithm == "realisticelevations" else {}
-            yield (algorithm, f"{name}-missing", {name: "{inputs}/missing.tif", **needs},
-                   NOT_FOUND.format(missing="missing.tif"))
-            yield (algorithm, f"{name}-not-a-raster", {name: "{text_tif}", **needs},
-                   MODEL_NOT_A_RASTER if algorithm in MODELS else NOT_A_RASTER)
+            missing, no_raster = NOT_FOUND.format(name=name, file="missing.tif"), NOT_A_RASTER
+            if algorithm in MODELS:
+                missing, no_raster = MODEL_NOT_FOUND.format(file="missing"), MODEL_NOT_FOUND.format(file="text")
+            yield algorithm, f"{name}-missing", {name: "{inputs}/missing.tif", **needs}, missing
+            yield algorithm, f"{name}-not-a-raster", {name: "{text_tif}", **needs}, no_raster
             yield algorithm, f"{name}-truncated", {name: "{truncated}", **needs}, DAMAGED
         if algorithm in BANDS:
             yield algorithm, "BAND-2", {"BAND": 2}, NO_BAND
             yield algorithm, "BAND-text", {"BAND": "one"}, r"\(BAND\): 'one' is not a band number: give the band's"
         for name in VECTORS.get(algorithm, []):
-            yield algorithm, f"{name}-missing", {name: "{inputs}/missing.gpkg"}, NOT_FOUND.format(missing="missing.gpkg")
+            missing = NOT_FOUND.format(name=name, file="missing.gpkg")
+            yield algorithm, f"{name}-missing", {name: "{inputs}/missing.gpkg"}, missing
             for case, file in (("not-a-vector", "text_gpkg"), ("a-raster", "dem")):
                 yield (algorithm, f"{name}-{case}", {name: f"{{{file}}}"},
                        NOT_A_VECTOR.format(name=name, file=f"{{{file}}}"))
@@ -156,28 +159,35 @@ def cases():
         for name in LAYER_OUTPUTS.get(algorithm, []):
             for layer in ("gpkg_tin", "$(touch x)", ";tin", "`tin`"):
                 uri = f"ogr:dbname='{{out}}/o.gpkg' table=\"{layer}\" (geom)"
-                yield algorithm, f"{name}-layer-{layer}", {name: uri}, "cannot name a GeoPackage layer: .* choose another"
+                yield algorithm, f"{name}-layer-{layer}", {name: uri}, "cannot name a GeoPackage layer: .* choose"
     yield from SPECIFIC
 
 
+BLUE = "BLUE_EXPRESSION"
 SPECIFIC = [
     ("simplifypoints", "INPUT-without-Z", {"INPUT": "{flat_points}"}, r"no Z coordinates: choose the field"),
     ("simplifypoints", "Z_FIELD-missing", {"Z_FIELD": "height"},
      r"\(Z_FIELD\): points has no field 'height' \(its fields: fid, z, class\): choose one of its fields"),
     ("simplifypoints", "Z_FIELD-text", {"Z_FIELD": "class"}, r"the field 'class' holds .*, not numbers: choose a"),
+    ("simplifypoints", "INPUT-empty", {"INPUT": "{empty_points}"}, r"at least 3 points, got 0: give a layer of 3"),
+    ("simplifypoints", "INPUT-two-points", {"INPUT": "{two_points}"}, r"at least 3 points, got 2: give a layer of 3"),
     ("simplifypoints", "INPUT-lines", {"INPUT": "{lines}"}, r"lines holds lines, not points: choose a layer of points"),
-    ("bichromaticpartition", "BLUE-invalid", {"BLUE_EXPRESSION": "\"class\" ="}, r"is invalid: syntax error.*; correct"),
-    ("bichromaticpartition", "BLUE-number", {"BLUE_EXPRESSION": "\"z\""}, r"gives 10\d\.\d+ for feature \d+, not true or"),
-    ("bichromaticpartition", "BLUE-text", {"BLUE_EXPRESSION": "\"class\""}, r"gives '(red|blue)' for feature \d+, not true"),
-    ("bichromaticpartition", "BLUE-null", {"BLUE_EXPRESSION": "NULL"}, r"gives no true or false .*NULL.*: make it true"),
-    ("bichromaticpartition", "BLUE-no-field", {"BLUE_EXPRESSION": "\"colour\" = 'blue'"},
+    ("bichromaticpartition", "BLUE-invalid", {BLUE: "\"class\" ="}, r"is invalid: syntax error.*; correct"),
+    ("bichromaticpartition", "BLUE-number", {BLUE: "\"z\""}, r"gives 10\d\.\d+ for feature \d+, not true or"),
+    ("bichromaticpartition", "BLUE-text", {BLUE: "\"class\""}, r"gives '(red|blue)' for feature \d+, not true"),
+    ("bichromaticpartition", "BLUE-null", {BLUE: "NULL"}, r"gives no true or false .*NULL.*: make it true"),
+    ("bichromaticpartition", "BLUE-no-field", {BLUE: "\"colour\" = 'blue'"},
      r'uses "colour", which the input points do not have \(their fields: .*z, class\): name one of their fields'),
+    ("bichromaticpartition", "BLUE-none", {BLUE: "false"}, r"no blue point to cover: mark at least one"),
     ("bichromaticpartition", "INPUT-polygons", {"INPUT": "{tin}"}, r"tin holds polygons, not points"),
     ("tinerror", "TIN-without-Z", {"TIN": "{flat_tin}"}, r"TIN layer has no Z: .*give a PolygonZ"),
     ("tinerror", "TIN-without-triangles", {"TIN": "{squares}"}, r"holds no triangle: .* give a layer of triangles"),
+    ("tinerror", "TIN-empty", {"TIN": "{empty_tin}"}, r"TIN layer has no feature: give a layer of triangles"),
+    ("tinerror", "TIN-without-CRS", {"TIN": "{tin_without_crs}"}, r"TIN layer has no CRS .* set the TIN layer's CRS"),
     ("tinerror", "TIN-points", {"TIN": "{points}"}, r"points holds points, not polygons: choose a layer of"),
     ("realisticelevations", "INPUT-without-Z", {"INPUT": "{flat_tin}"}, r"TIN layer has no Z: .*give a PolygonZ"),
     ("realisticelevations", "INPUT-without-triangles", {"INPUT": "{squares}"}, r"no triangle with an area; give a"),
+    ("realisticelevations", "INPUT-empty", {"INPUT": "{empty_tin}"}, r"TIN layer has no feature: give a layer of"),
     ("realisticelevations", "VERTICES-without-fields", {"VERTICES": "{points}"}, r"choose its lower and upper bound "),
     ("realisticelevations", "VERTICES-lines", {"VERTICES": "{lines}"}, r"lines holds lines, not points"),
     ("realisticelevations", "LO_FIELD-missing", {"VERTICES": "{points}", "LO_FIELD": "lo", "HI_FIELD": "z"},
@@ -186,6 +196,7 @@ SPECIFIC = [
     ("realisticelevations", "TOLERANCE-nan", {"DEM": "{dem}", "TOLERANCE": "nan"}, NUMBER.format(name="TOLERANCE")),
     ("realisticprofile", "LINES-off-the-DEM", {"LINES": "{far_lines}"},
      r"None of the 1 line part\(s\) has two vertices over valid cells of the DEM.*check the lines' CRS"),
+    ("realisticprofile", "LINES-empty", {"LINES": "{empty_lines}"}, r"The line layer holds no line, so there is no"),
     ("realisticprofile", "LINES-points", {"LINES": "{points}"}, r"points holds points, not lines"),
     ("realisticprofile", "SPACING-tiny", {"SPACING": 1e-6}, r"use a spacing of at least"),
     ("removeextrema", "UNCERTAINTY_RASTER-other-grid", {"UNCERTAINTY_RASTER": "{small_dem}"},
@@ -205,11 +216,13 @@ CASES = [pytest.param(algorithm, changed, pattern, id=f"{algorithm}-{case}",
          for algorithm, case, changed, pattern in cases()]
 
 
-def write_vector(path, geometry_type, rows, fields=()):
-    """A GeoPackage of one layer in EPSG:32613 named after the file: ``rows`` of
+def write_vector(path, geometry_type, rows, fields=(), epsg=EPSG):
+    """A GeoPackage of one layer named after the file, in CRS ``epsg`` (None: no CRS): ``rows`` of
     (WKT, {field: value}), ``fields`` of (name, OGR type)."""
-    srs = osr.SpatialReference()
-    srs.ImportFromEPSG(EPSG)
+    srs = None
+    if epsg is not None:
+        srs = osr.SpatialReference()
+        srs.ImportFromEPSG(epsg)
     dataset = ogr.GetDriverByName("GPKG").CreateDataSource(str(path))
     layer = dataset.CreateLayer(path.stem, srs, geometry_type)
     for name, kind in fields:
@@ -276,6 +289,12 @@ def inputs(tmp_path_factory):
                                  ("flat_tin", ogr.wkbPolygon, triangles_wkt(z, with_z=False)),
                                  ("squares", ogr.wkbPolygon25D, triangles_wkt(z, squares=True))):
         write_vector(folder / f"{name}.gpkg", kind, [(wkt, {}) for wkt in polygons])
+    write_vector(folder / "tin_without_crs.gpkg", ogr.wkbPolygon25D, [(wkt, {}) for wkt in triangles_wkt(z)], epsg=None)
+    for name, kind in (("empty_points", ogr.wkbPoint25D), ("empty_lines", ogr.wkbLineString),
+                       ("empty_tin", ogr.wkbPolygon25D)):
+        write_vector(folder / f"{name}.gpkg", kind, [])
+    write_vector(folder / "two_points.gpkg", ogr.wkbPoint25D,
+                 [(f"POINT Z ({px} {py} {pz})", {}) for px, py, pz in samples[:2]])
     paths = {name: str(folder / file) for name, file in INPUTS.items()}
     for name, path in list(paths.items()):
         link = folder / f"link_to_{Path(path).name}"

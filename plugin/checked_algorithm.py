@@ -3,11 +3,19 @@ parameter value for NAME", refused before the run with what is wrong and what to
 
 import math
 import os
+import re
 
 from osgeo import gdal
-from qgis.core import QgsProcessingException, QgsProcessingUtils, QgsVectorFileWriter, QgsVectorLayer, QgsWkbTypes
+from qgis.core import (
+    QgsProcessing,
+    QgsProcessingException,
+    QgsProcessingUtils,
+    QgsVectorFileWriter,
+    QgsVectorLayer,
+    QgsWkbTypes,
+)
 
-from .algorithm import DemAlgorithm
+from .algorithm import _PROVIDER_URI, DemAlgorithm
 from .compat import (
     FIELD_PARAMETER_NUMERIC,
     GEOMETRY_LINE,
@@ -35,7 +43,8 @@ class CheckedAlgorithm(DemAlgorithm):
     or band that is not one; a field its layer does not have, or a text field where a number is
     asked for; a layer's file that does not exist (QGIS: "not found"), a file that is no vector
     layer; a layer of other geometries than the parameter's; a layer output whose extension no
-    vector format has.
+    vector format has, or given as ``file|layername=…``; a file output under another format's
+    extension.
 
     Subclasses that check their own parameters call ``super().checkParameterValues`` last.
     """
@@ -157,13 +166,31 @@ def _raster_problem(definition, value, parameters, context):
 
 def _sink_problem(definition, value, parameters, context):
     value = _plain(value)
-    if not isinstance(value, str) or ":" in value.split("/", 1)[0] or "|" in value:
-        return None  # a provider's URI (ogr:, postgres:, memory:…), or a layer of a file
+    if not isinstance(value, str) or _PROVIDER_URI.match(value) or value == QgsProcessing.TEMPORARY_OUTPUT:
+        return None  # a provider's URI (ogr:, postgres:, memory:…)
+    path, _, options = value.partition("|")
+    if options:
+        layer = options.partition("layername=")[2] or "name"
+        return (f"{value} names a layer as inputs do: give an output layer as "
+                f"ogr:dbname='{path}' table=\"{layer}\" (geom)")
     extension = os.path.splitext(value)[1].lstrip(".").lower()
     if not extension or extension in QgsVectorFileWriter.supportedFormatExtensions():
         return None
     return (f"no vector format has the extension .{extension} ({value}): give the file the extension .gpkg, or "
             ".shp, .geojson…")
+
+
+def _file_problem(definition, value, parameters, context):
+    """A file output whose extension is not its format's: a 2DM mesh in mesh.gpkg, say."""
+    value = _plain(value)
+    extensions = re.findall(r"\*\.(\w+)", definition.fileFilter())
+    if not isinstance(value, str) or value == QgsProcessing.TEMPORARY_OUTPUT or not extensions:
+        return None
+    extension = os.path.splitext(value)[1].lstrip(".").lower()
+    if not extension or extension in extensions:
+        return None
+    return (f"the file is written as {definition.fileFilter()}, not as .{extension} ({value}): give it the "
+            f"extension .{extensions[0]}")
 
 
 def _is_missing_file(path, value, context):
@@ -195,4 +222,4 @@ _INPUT_CHECKS = {
     "number": _number_problem, "enum": _choice_problem, "band": _band_problem, "field": _field_problem,
     "source": _source_problem, "vector": _source_problem, "raster": _raster_problem,
 }
-_OUTPUT_CHECKS = {"sink": _sink_problem}
+_OUTPUT_CHECKS = {"sink": _sink_problem, "fileDestination": _file_problem}

@@ -102,6 +102,7 @@ NOT_A_FOLDER = r"text\.tif is a file, not a folder"
 PROTECTED = r"permission denied .*: choose a folder you may write in"
 UNKNOWN_EXTENSION = {".gpkg": r"no vector format has the extension \.xyz .*: give the file the extension \.gpkg",
                      ".tif": r"written as a GeoTIFF, not as \.xyz: give it the extension \.tif"}
+OTHER_FORMAT = r"written as .* \(\*\.(2dm|json|html)\), not as \.xyz .*: give it the extension \.(2dm|json|html)"
 # core/outputs.py's output_error says "does not exist: create it" of a folder that is a file.
 FOLDER_IS_A_FILE = pytest.mark.xfail(strict=True, reason="core/outputs.py names a file in the way as a missing folder")
 
@@ -153,10 +154,12 @@ def cases():
             for other in outputs:
                 if other != name:
                     yield algorithm, f"{name}-into-{other}", {name: base[other]}, BOTH_WRITE
-        for name in LAYER_OUTPUTS.get(algorithm, []) + RASTER_OUTPUTS.get(algorithm, []):
-            yield (algorithm, f"{name}-unknown-extension", {name: "{out}/o.xyz"},
-                   UNKNOWN_EXTENSION[Path(base[name]).suffix])
+        for name in outputs:
+            refusal = UNKNOWN_EXTENSION.get(Path(base[name]).suffix, OTHER_FORMAT)
+            yield algorithm, f"{name}-unknown-extension", {name: "{out}/o.xyz"}, refusal
         for name in LAYER_OUTPUTS.get(algorithm, []):
+            yield (algorithm, f"{name}-layername", {name: "{out}/o.gpkg|layername=tin"},
+                   r"names a layer as inputs do: give an output layer as ogr:dbname='.*o\.gpkg' table=\"tin\"")
             for layer in ("gpkg_tin", "$(touch x)", ";tin", "`tin`"):
                 uri = f"ogr:dbname='{{out}}/o.gpkg' table=\"{layer}\" (geom)"
                 yield algorithm, f"{name}-layer-{layer}", {name: uri}, "cannot name a GeoPackage layer: .* choose"

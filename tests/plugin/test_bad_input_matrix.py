@@ -13,6 +13,7 @@ Parameter values are templates: ``{name}`` is the path of the module's input ``n
 """
 
 import hashlib
+import json
 import os
 import re
 import subprocess
@@ -424,3 +425,31 @@ def test_any_file_name_gives_a_readable_layer(run, inputs, tmp_path, algorithm, 
     assert dataset.GetLayerCount() == 1 and dataset.GetLayer(0).GetFeatureCount() > 0
     dataset = None
     assert [p.name for p in tmp_path.iterdir()] == [path.name]
+
+
+@pytest.mark.parametrize("table", ["a b", "été", "1tin", "tin's", "select"])
+def test_a_layer_named_in_an_ogr_uri_keeps_its_name(run, inputs, tmp_path, table):
+    path = tmp_path / "o.gpkg"
+    results = run("demsimplifier:simplifydem", parameters_of("simplifydem", {
+        "OUTPUT": f"ogr:dbname='{path}' table=\"{table}\" (geom)", "OUTPUT_VERTICES": None, "OUTPUT_MESH": None,
+    }, {**inputs, "out": str(tmp_path)}))
+    dataset = ogr.Open(str(path))
+    assert [layer.GetName() for layer in dataset] == [table]
+    assert dataset.GetLayer(0).GetFeatureCount() == results["TRIANGLE_COUNT"]
+    dataset = None
+    assert [p.name for p in tmp_path.iterdir()] == ["o.gpkg"]
+
+
+def test_qgis_process_takes_an_output_name_literally(qgis_process, inputs, tmp_path):
+    """Shell metacharacters, quotes, spaces and accents in the folder and file names are names."""
+    folder = tmp_path / "a b été"
+    folder.mkdir()
+    path = folder / '$(touch pwned);`touch pwned` a"b.gpkg'
+    completed = qgis_process("demsimplifier:simplifydem", f"INPUT={inputs['dem']}", "BAND=1", "TOLERANCE=1",
+                             f"OUTPUT={path}")
+    assert completed.returncode == 0, completed.stdout + completed.stderr
+    dataset = ogr.Open(str(path))
+    assert dataset.GetLayer(0).GetFeatureCount() == json.loads(completed.stdout)["results"]["TRIANGLE_COUNT"]
+    dataset = None
+    assert sorted(p.name for p in tmp_path.rglob("*")) == sorted([folder.name, path.name])
+    assert not Path("pwned").exists()

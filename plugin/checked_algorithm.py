@@ -31,8 +31,9 @@ from .compat import (
 _LARGEST_INTEGER = 2**31 - 1
 # What a feature source parameter asks for, as QgsWkbTypes.geometryType() names it.
 _GEOMETRIES = {
-    SOURCE_POINT: (GEOMETRY_POINT, "points"), SOURCE_LINE: (GEOMETRY_LINE, "lines"),
-    SOURCE_POLYGON: (GEOMETRY_POLYGON, "polygons"),
+    int(getattr(kind, "value", kind)): geometry  # the scoped enums of QGIS >= 3.36 are ints by their value
+    for kind, geometry in ((SOURCE_POINT, (GEOMETRY_POINT, "points")), (SOURCE_LINE, (GEOMETRY_LINE, "lines")),
+                           (SOURCE_POLYGON, (GEOMETRY_POLYGON, "polygons")))
 }
 _GEOMETRY_NAMES = {geometry: name for geometry, name in _GEOMETRIES.values()}
 
@@ -147,7 +148,8 @@ def _source_problem(definition, value, parameters, context):
     if os.path.isfile(path) and not _is_vector_file(path):
         return f"{path} is not a vector layer GDAL can read: choose a vector file (GeoPackage, Shapefile, …)"
     layer = _vector_layer(value, context)
-    asked = [_GEOMETRIES[kind] for kind in definition.dataTypes() if kind in _GEOMETRIES]
+    kinds = [int(getattr(kind, "value", kind)) for kind in definition.dataTypes()]
+    asked = [_GEOMETRIES[kind] for kind in kinds if kind in _GEOMETRIES]
     if layer is None or not asked:
         return None
     geometry = QgsWkbTypes.geometryType(layer.wkbType())

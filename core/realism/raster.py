@@ -154,7 +154,8 @@ def _representable(lo, hi, dtype):
     nearest it can store)."""
     if np.dtype(dtype) == np.float64:
         return lo, hi
-    low, high = lo.astype(dtype), hi.astype(dtype)
+    with np.errstate(over="ignore"):  # a bound beyond dtype's range casts to ±inf, stepped back in below
+        low, high = lo.astype(dtype), hi.astype(dtype)
     np.nextafter(low, np.asarray(np.inf, dtype=dtype), out=low, where=low < lo)
     np.nextafter(high, np.asarray(-np.inf, dtype=dtype), out=high, where=high > hi)
     empty = low > high

@@ -453,3 +453,16 @@ def test_qgis_process_takes_an_output_name_literally(qgis_process, inputs, tmp_p
     dataset = None
     assert sorted(p.name for p in tmp_path.rglob("*")) == sorted([folder.name, path.name])
     assert not Path("pwned").exists()
+
+
+@pytest.mark.parametrize("algorithm, name", [
+    ("simplifydem", "TOLERANCE"), ("simplifypoints", "TOLERANCE"), ("tinerror", "TOLERANCE"),
+    ("removeextrema", "UNCERTAINTY"), ("realisticprofile", "UNCERTAINTY"), ("realisticprofile", "SPACING"),
+    ("realisticelevations", "UNCERTAINTY"),
+])
+def test_a_huge_finite_number_runs(run, inputs, tmp_path, algorithm, name):
+    """1e300 is a tolerance, an uncertainty or a spacing like another: the run writes its outputs."""
+    parameters = parameters_of(algorithm, {name: 1e300}, {**inputs, "out": str(tmp_path)})
+    run(f"demsimplifier:{algorithm}", parameters)
+    written = sorted(p.name for p in tmp_path.iterdir())
+    assert written == sorted(Path(value).name for value in parameters.values() if str(value).startswith(str(tmp_path)))

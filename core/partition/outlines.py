@@ -221,7 +221,7 @@ class _LocalQuads:
                 pairs, keep = [(3, 0), (0, 1), (1, 2), (2, 3)], [0, 1, 2, 3]
             system = np.array([[normals[a], normals[b]] for a, b in pairs])
             corners.append(local[keep])
-            growth.append(np.linalg.solve(system, np.ones((4, 2))))
+            growth.append(np.linalg.solve(system, np.ones((4, 2, 1)))[..., 0])  # b as a stack of columns in numpy 1 and 2
         empty = np.zeros((0, 4, 2))
         return cls(np.array(corners).reshape(-1, 4, 2) if corners else empty,
                    np.array(growth).reshape(-1, 4, 2) if growth else empty)

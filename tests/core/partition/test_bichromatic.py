@@ -19,12 +19,13 @@ NO_RED = np.zeros((0, 2))
 
 
 def polygon(triangle):
-    ring = ", ".join(f"{x!r} {y!r}" for x, y in list(triangle) + [triangle[0]])
+    # float() first: numpy 2 writes np.float64(…) for a scalar's repr.
+    ring = ", ".join(f"{float(x)!r} {float(y)!r}" for x, y in list(triangle) + [triangle[0]])
     return ogr.CreateGeometryFromWkt(f"POLYGON (({ring}))")
 
 
 def point(p):
-    return ogr.CreateGeometryFromWkt(f"POINT ({p[0]!r} {p[1]!r})")
+    return ogr.CreateGeometryFromWkt(f"POINT ({float(p[0])!r} {float(p[1])!r})")
 
 
 def assert_valid(result, red, blue):

@@ -7,9 +7,11 @@ back independently (a GeoPackage passes SQLite's integrity check and holds the n
 R-tree as many; a GeoTIFF gives the new checksum; a 2DM mesh parses whole; a shapefile's .shp,
 .shx and .dbf agree; JSON and HTML are whole), and a run that reports success has replaced them
 all.  No process of the run is left (it runs in a session of its own, which its workers inherit).
-A killed run leaves only its hidden staging folders and lock files, and the next run writing the
-same files removes them (README, "Nothing is lost"); SIGTERM is a cancel (exit 1, "Cancelled")
-and, like a full disk, leaves nothing.
+A killed run leaves only its hidden staging folders and lock files (and, in a GeoPackage it was
+adding a layer to, its staged layer and SQLite's journal), and the next run writing the same
+files removes them (README, "Nothing is lost"), or finishes moving the files of an output the
+killed run had begun to move into place; SIGTERM is a cancel (exit 1, "Cancelled") and, like a
+full disk, leaves nothing.
 
 Before each injection the old files are put back, and what a killed run left is kept, so that
 every injection starts from the old files and is also the next run of the one before.  The
@@ -34,7 +36,6 @@ import threading
 import time
 from collections import Counter
 from contextlib import closing
-from pathlib import Path
 
 import numpy as np
 import pytest
@@ -303,7 +304,8 @@ class Fault:
 
     @classmethod
     def draw(cls, kind, rng, measured, largest):
-        """A fault of ``kind`` at a moment of a run timed as ``measured``, or a limit below ``largest``."""
+        """A fault of ``kind`` at a moment of a run timed as ``measured``, or a file size limit
+        about as large as ``largest``, the size of the largest output."""
         if kind == "full disk":
             return cls(kind, limit=int(np.exp(rng.uniform(np.log(SMALLEST_LIMIT), np.log(LARGEST_LIMIT * largest)))))
         if rng.random() < ANYWHERE:

@@ -4,8 +4,8 @@ Hypothesis draws small DEMs (1 to 40 rows and columns) of every kind: smooth, fr
 (terraces and a cliff), constant, integer-valued; with voids, islets in a sea of nodata, lone
 cells, cutting rows and columns and one-cell-wide strips between voids; nodata as NaN, as a
 number, or both; in float64, float32 or integers; on square, oblong, geographic and south-up
-cells; and ε from near the floating-point resolution of the elevations to twice their relief.
-Each TIN is checked by :func:`tin_checks.assert_within`, which re-measures the error and the
+cells; and ε from near the floating-point resolution of the elevations to three times their
+relief.  Each TIN is checked by :func:`tin_checks.assert_within`, which re-measures the error and the
 coverage from the returned world coordinates.  The only refusals allowed are the documented
 ones, each where its condition holds and with its message.
 
@@ -38,6 +38,8 @@ SURFACES = {
     "stepped": stepped_surface,
     "constant": lambda rows, cols, seed: np.zeros((rows, cols)),
 }
+# Terraces give the patch methods planes to outline; the other surfaces rarely do.
+PATCH_SURFACES = ("stepped",) * 4 + tuple(sorted(SURFACES))
 RELIEFS = (1e-3, 1.0, 100.0, 5000.0)
 OFFSETS = (0.0, -420.5, 8848.0, 1e5)
 # How nodata is written in the band.
@@ -155,11 +157,14 @@ def tolerances(draw, z, valid):
 
 
 @st.composite
-def dems(draw):
-    """A :class:`Dem`: a surface of one of the ``SURFACES`` scaled to a relief and offset, a mask
-    of valid cells, nodata written in one of the ``ENCODINGS``, cells and ε."""
-    rows, cols = draw(st.integers(1, MAX_SIDE)), draw(st.integers(1, MAX_SIDE))
-    surface = draw(st.sampled_from(sorted(SURFACES)))
+def dems(draw, surfaces=tuple(sorted(SURFACES))):
+    """A :class:`Dem`: a surface of one of ``surfaces`` (names of ``SURFACES``, repeated to draw
+    it more often) scaled to a relief and offset, a mask of valid cells, nodata written in one of
+    the ``ENCODINGS``, cells and ε.  One in ten is a single row or column."""
+    rows, cols = draw(st.integers(2, MAX_SIDE)), draw(st.integers(2, MAX_SIDE))
+    line = draw(st.sampled_from(["grid"] * 18 + ["row", "column"]))
+    rows, cols = (1 if line == "row" else rows), (1 if line == "column" else cols)
+    surface = draw(st.sampled_from(surfaces))
     z = SURFACES[surface](rows, cols, draw(st.integers(0, 2**16)))
     z = z * draw(st.sampled_from(RELIEFS)) / max(float(np.ptp(z)), 1e-300) + draw(st.sampled_from(OFFSETS))
     valid = draw(valid_masks(rows, cols))
@@ -217,7 +222,7 @@ def test_every_method_keeps_the_bound_and_the_coverage(method, nodata_mode, dem,
 
 @pytest.mark.parametrize("nodata_mode", NODATA_MODES)
 @pytest.mark.parametrize("measured", [False, True], ids=["partition", "auto"])
-@given(dem=dems(), outline_tolerance=st.integers(0, 2), method=st.sampled_from(sorted(METHODS)))
+@given(dem=dems(PATCH_SURFACES), outline_tolerance=st.integers(0, 2), method=st.sampled_from(sorted(METHODS)))
 def test_the_patch_methods_keep_the_bound_and_the_coverage(measured, nodata_mode, dem, outline_tolerance, method):
     def simplify(grid, tolerance, **options):
         tin = simplify_patches(grid, tolerance, method=method, measured=measured, **options)
@@ -235,9 +240,10 @@ def test_a_tolerance_below_the_resolution_of_the_elevations_is_refused(simplify,
     grid = dem.grid()
     largest = float(np.abs(grid.z[grid.valid]).max())
     hypothesis.assume(largest > 0)
+    refusal = "below the floating-point resolution of elevations"
     if collinear(coverable_by_brute_force(grid.valid, nodata_mode)):
-        return  # refused as collinear first (see check_simplification)
-    with pytest.raises(ValueError, match="below the floating-point resolution of elevations"):
+        refusal += "|the valid cells are collinear"  # whichever is checked first
+    with pytest.raises(ValueError, match=refusal):
         simplify(grid, largest * 10**exponent, nodata_mode=nodata_mode)
 
 

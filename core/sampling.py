@@ -162,9 +162,18 @@ def _read_failure(band, errors):
             width, height = band.GetBlockSize()
             rows = f"{y * height}-{min((y + 1) * height, band.YSize) - 1}"
             cols = f"{x * width}-{min((x + 1) * width, band.XSize) - 1}"
-            return (f"the file is damaged at block {x}, {y} (rows {rows}, columns {cols}; GDAL: {errors[0]}); "
+            return (f"the file is damaged at block {x}, {y} (rows {rows}, columns {cols}; GDAL: {_causes(errors)}); "
                     "replace it by a good copy (gdalinfo -checksum reads every block)")
     return errors[-1] if errors else "GDAL gave no reason"
+
+
+def _causes(errors):
+    """The driver's own words in GDAL's messages ``errors``, on one line: GDAL 3.6 reports each cause
+    as a message of its own, GDAL >= 3.9 one message with "May be caused by:" lines; the generic
+    IReadBlock line, already said as the block, is left out."""
+    lines = (line.removeprefix("May be caused by: ").strip() for message in errors for line in message.splitlines())
+    causes = [line for line in dict.fromkeys(lines) if line and not _FAILED_BLOCK.search(line)]
+    return "; ".join(causes) or errors[0]
 
 
 def gdal_call(function, *arguments, what):

@@ -16,7 +16,6 @@ import hashlib
 import json
 import os
 import re
-import subprocess
 from pathlib import Path
 
 import numpy as np
@@ -25,6 +24,7 @@ from osgeo import ogr, osr
 
 from dem_simplifier.core.outputs import write_geotiff
 
+from immutable_files import made_immutable, made_mutable
 from test_raster import truncated_geotiff
 
 CELL = 10.0
@@ -306,11 +306,11 @@ def inputs(tmp_path_factory):
         paths[f"link_to_{name}"] = str(link)
     immutable = folder / "immutable"
     immutable.mkdir()
-    protected = subprocess.run(["chattr", "+i", str(immutable)], capture_output=True).returncode == 0
+    protected = made_immutable(immutable)
     paths.update(inputs=str(folder), immutable=str(immutable) if protected else None)
     yield paths
     if protected:
-        subprocess.run(["chattr", "-i", str(immutable)], check=True)
+        made_mutable(immutable)
 
 
 def snapshot(*folders):

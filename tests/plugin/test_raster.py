@@ -78,7 +78,8 @@ def truncated_geotiff(tmp_path):
 def test_a_truncated_geotiff_is_named_damaged_at_its_block(qgis_app, tmp_path):
     path = truncated_geotiff(tmp_path)
     with pytest.raises(ValueError, match=rf"cannot read band 1 of {path}: the file is damaged at block 0, 1 "
-                                         r"\(rows 256-511, columns 0-255; GDAL: TIFFFillTile"):
+                                         r"\(rows 256-511, columns 0-255; GDAL: [^\n]*TIFFFillTile:Read error[^\n]*\); "
+                                         r"replace it by a good copy"):
         raster.dem_grid(layer_of(path), 1)
 
 
@@ -95,10 +96,11 @@ def test_simplifydem_says_a_truncated_geotiff_is_damaged(run, tmp_path):
 def test_a_file_gdal_cannot_read_is_named_as_such(qgis_app, tmp_path, make_geotiff):
     text = tmp_path / "notes.tif"
     text.write_text("not a raster")
-    assert raster.unreadable_raster_file(str(text)) == (
-        f"Not a raster GDAL can read: {text}: `{text}' not recognized as a supported file format; "
-        "choose a raster file (GeoTIFF, VRT, …)."
-    )
+    message = raster.unreadable_raster_file(str(text))
+    # GDAL's own words between the two differ across versions ("… not recognized as [being in] a
+    # supported file format").
+    assert message.startswith(f"Not a raster GDAL can read: {text}: `{text}' not recognized as ")
+    assert message.endswith("supported file format; choose a raster file (GeoTIFF, VRT, …).")
     # A missing file is QGIS's "not found", and a raster is readable.
     assert raster.unreadable_raster_file(str(tmp_path / "missing.tif")) is None
     assert raster.unreadable_raster_file(str(make_geotiff("dem.tif", np.ones((3, 3))))) is None

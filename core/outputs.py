@@ -10,8 +10,9 @@ what it held before; after a kill, the next run writing the same destination rem
 left, or, when the run was killed while moving its files into place (a shapefile's several
 cannot move in one step), finishes the move.  Meanwhile each destination is locked (an advisory
 lock on a hidden ``.<name>.lock`` file beside it), so that a second run writing the same file
-fails at once with a clear message instead of replacing the first's file under it.  This is ``rsync``'s and ``git``'s discipline:
-write a temporary, then rename it, which POSIX makes atomic within a folder.
+fails at once with a clear message instead of replacing the first's file under it.  This is
+``rsync``'s and ``git``'s discipline: write a temporary, then rename it, which POSIX makes atomic
+within a folder.
 """
 
 import errno

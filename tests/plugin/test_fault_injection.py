@@ -1,6 +1,6 @@
 """Fault injection through qgis_process: every kind of output, with a good old file at its
-destination, meets kill -9, SIGTERM or a full disk (``RLIMIT_FSIZE`` with SIGXFSZ ignored) at a
-random moment of the run.
+destination, meets kill -9, SIGTERM or a full disk (``RLIMIT_FSIZE`` with SIGXFSZ ignored, and,
+where this process may mount one, a tmpfs with little space left) at a random moment of the run.
 
 After each fault the destination holds the old file byte-identical or a complete new one, read
 back independently (a GeoPackage passes SQLite's integrity check and holds the new rows, its
@@ -47,17 +47,22 @@ from test_output_safety import launched
 
 SEED = int(os.environ.get("DEM_SIMPLIFIER_FAULT_SEED", "21"))
 FAULTS = ("kill -9", "SIGTERM", "full disk")
+# Where this process may mount one (root, as in a container), half the full disks are a full file system
+# for real: the outputs' folder is a tmpfs of TMPFS_SIZE, shrunk for the run to what it holds plus a drawn size.
+FULL_TMPFS = "full tmpfs"
+TMPFS_SIZE = "1g"
 # Seconds for the run's processes to end once it has ended or been killed (its workers die with it).
 END_SECONDS = 10
 # The share of kill -9 and SIGTERM that strike at any moment of the run, QGIS's start-up included;
-# the others strike while the outputs are written, from the moment the first staging folder appears.
+# the others strike while the outputs are written, from the moment the run's first lock file or staging
+# folder appears.
 ANYWHERE = 0.25
-# File size limits of the full disk, drawn log-uniformly from this many bytes up to LARGEST_LIMIT times the
-# largest output (which lets some runs through).
+# File size limits of the full disk (free space of the full tmpfs), drawn log-uniformly from this many
+# bytes up to LARGEST_LIMIT times the largest output (which lets some runs through).
 SMALLEST_LIMIT = 8 << 10
 LARGEST_LIMIT = 3
-# Faults in the writes strike up to this many times the measured time from the first staging folder to
-# the end of the run, so that some land while the files are moved into place, or after.
+# Faults in the writes strike up to this many times the measured time from the first lock file to the end
+# of the run, so that some land while the files are moved into place, or after.
 WRITES_SPAN = 1.5
 # What a killed run may leave beside a destination: its staging folder and its lock file.
 KILLED_RUN_LEFTOVER = re.compile(r"\.(?P<destination>.+)\.(?:[A-Za-z0-9_]{8}\.tmp|lock)")
@@ -220,8 +225,9 @@ SCENARIOS = [
     Scenario(
         "simplifydem tiled, a layer added and a shapefile", "demsimplifier:simplifydem",
         lambda out, inputs: [dict(INPUT=inputs["dem"], BAND=1, TOLERANCE=20, OUTPUT=out / "multi.gpkg"),
-                             dict(INPUT=inputs["dem"], BAND=1, TOLERANCE=10, OUTPUT=ogr_layer(out / "multi.gpkg", "second"),
-                                  OUTPUT_VERTICES=out / "vertices.shp", OUTPUT_MESH=out / "tiled.2dm")],
+                             dict(INPUT=inputs["dem"], BAND=1, TOLERANCE=10,
+                                  OUTPUT=ogr_layer(out / "multi.gpkg", "second"), OUTPUT_VERTICES=out / "vertices.shp",
+                                  OUTPUT_MESH=out / "tiled.2dm")],
         lambda out, inputs: dict(INPUT=inputs["dem"], BAND=1, TOLERANCE=1, TILE_SIZE=64, WORKERS=2,
                                  OUTPUT=ogr_layer(out / "multi.gpkg", "second"), OUTPUT_VERTICES=out / "vertices.shp",
                                  OUTPUT_MESH=out / "tiled.2dm"),
@@ -262,6 +268,28 @@ def injection_counts():
     return [total // len(SCENARIOS) + (index < total % len(SCENARIOS)) for index in range(len(SCENARIOS))]
 
 
+@pytest.fixture
+def outputs_folder(tmp_path):
+    """The scenario's output folder, and whether it is a tmpfs of its own (see FULL_TMPFS)."""
+    folder = tmp_path / "out"
+    folder.mkdir()
+    mounted = os.geteuid() == 0 and shutil.which("mount") is not None and subprocess.run(
+        ["mount", "-t", "tmpfs", "-o", f"size={TMPFS_SIZE}", "tmpfs", str(folder)], capture_output=True
+    ).returncode == 0
+    yield folder, mounted
+    if mounted:
+        subprocess.run(["umount", str(folder)], check=True)
+
+
+def resize_tmpfs(folder, size):
+    subprocess.run(["mount", "-o", f"remount,size={size}", str(folder)], check=True, capture_output=True)
+
+
+def used_bytes(folder):
+    stats = os.statvfs(folder)
+    return (stats.f_blocks - stats.f_bfree) * stats.f_frsize
+
+
 @pytest.fixture(scope="module")
 def inputs(tmp_path_factory, provider):
     """The runs' inputs, in a folder of their own: a copy of the Front Range DEM, a coarse and a
@@ -286,40 +314,46 @@ def leftovers(folder):
     return sorted(p.name for p in folder.iterdir() if p.name.startswith(".") or p.name.endswith("-journal"))
 
 
-def new_staging_folders(folder, before):
-    return [name for name in leftovers(folder) if name.endswith(".tmp") and name not in before]
+def new_hidden(folder, before):
+    """The lock files and staging folders of a run that ``before`` did not list."""
+    return [name for name in leftovers(folder) if name.startswith(".") and name not in before]
 
 
 class Fault:
-    """A fault to inject: ``kind`` one of FAULTS; ``seconds`` after the start of the run (or after
-    the first new staging folder appears, when ``in_writes``), or a file size ``limit``."""
+    """A fault to inject: ``kind`` one of FAULTS or FULL_TMPFS; ``seconds`` after the start of the
+    run (or after its first lock file or staging folder appears, when ``in_writes``), or a file
+    size ``limit`` (the bytes left free on the tmpfs)."""
 
     def __init__(self, kind, seconds=None, in_writes=False, limit=None):
         self.kind, self.seconds, self.in_writes, self.limit = kind, seconds, in_writes, limit
 
     def __repr__(self):
         if self.limit is not None:
-            return f"{self.kind} at {self.limit} bytes"
-        return f"{self.kind} {self.seconds:.3f} s after {'the first staging folder' if self.in_writes else 'the start'}"
+            return f"{self.kind} with {self.limit} bytes {'free' if self.kind == FULL_TMPFS else 'a file'}"
+        return f"{self.kind} {self.seconds:.3f} s after {'the first lock' if self.in_writes else 'the start'}"
 
     @classmethod
-    def draw(cls, kind, rng, measured, largest):
+    def draw(cls, kind, rng, measured, largest, on_tmpfs):
         """A fault of ``kind`` at a moment of a run timed as ``measured``, or a file size limit
-        about as large as ``largest``, the size of the largest output."""
+        (or free space, ``on_tmpfs``) about as large as ``largest``, the size of the largest output."""
         if kind == "full disk":
+            if on_tmpfs and rng.random() < 0.5:
+                kind = FULL_TMPFS
             return cls(kind, limit=int(np.exp(rng.uniform(np.log(SMALLEST_LIMIT), np.log(LARGEST_LIMIT * largest)))))
+        if measured.locked_at is None:  # the writes took less than a poll: any moment, up to past the end
+            return cls(kind, rng.uniform(0.0, WRITES_SPAN * measured.seconds))
         if rng.random() < ANYWHERE:
             return cls(kind, rng.uniform(0.0, measured.seconds))
-        return cls(kind, rng.uniform(0.0, WRITES_SPAN * (measured.seconds - measured.staged_at)), in_writes=True)
+        return cls(kind, rng.uniform(0.0, WRITES_SPAN * (measured.seconds - measured.locked_at)), in_writes=True)
 
 
 class Run:
     """A qgis_process run in a session of its own, with a fault injected: its exit code, output,
-    the moment its first staging folder appeared, its duration, and its processes still running
-    ``END_SECONDS`` after it ended (they are killed then)."""
+    the moment its first lock file or staging folder appeared (None if none was seen), its
+    duration, and its processes still running ``END_SECONDS`` after it ended (then killed)."""
 
     def __init__(self, qgis_process, algorithm, parameters, folder, fault=None):
-        limit = fault.limit if fault is not None else None
+        limit = fault.limit if fault is not None and fault.kind == "full disk" else None
 
         def own_session():
             os.setsid()
@@ -334,14 +368,14 @@ class Run:
         streams = []
         reader = threading.Thread(target=lambda: streams.extend(process.communicate()), daemon=True)
         reader.start()
-        self.staged_at = None
-        signalled = fault is None or fault.limit is not None
+        self.locked_at = None
+        signalled = fault is None or fault.kind not in ("kill -9", "SIGTERM")
         while reader.is_alive():
             now = time.monotonic() - started
-            if self.staged_at is None and new_staging_folders(folder, before):
-                self.staged_at = now
+            if self.locked_at is None and new_hidden(folder, before):
+                self.locked_at = now
             if not signalled:
-                since = self.staged_at if fault.in_writes else 0.0
+                since = self.locked_at if fault.in_writes else 0.0
                 if since is not None and now - since >= fault.seconds:
                     process.send_signal(signal.SIGKILL if fault.kind == "kill -9" else signal.SIGTERM)
                     signalled = True
@@ -415,11 +449,11 @@ def check_outcome(scenario, fault, run, folder, old, new, reported, before, befo
 
 
 @pytest.mark.parametrize("index", range(len(SCENARIOS)), ids=[scenario.name for scenario in SCENARIOS])
-def test_a_fault_leaves_the_old_file_or_a_complete_new_one(run, qgis_process, inputs, tmp_path, index, capsys):
+def test_a_fault_leaves_the_old_file_or_a_complete_new_one(run, qgis_process, inputs, tmp_path, outputs_folder, index,
+                                                           capsys):
     scenario = SCENARIOS[index]
     rng = np.random.default_rng([SEED, index])
-    folder, pristine = tmp_path / "out", tmp_path / "old"
-    folder.mkdir()
+    (folder, on_tmpfs), pristine = outputs_folder, tmp_path / "old"
     for parameters in scenario.old(folder, inputs):
         run(scenario.algorithm, {key: str(value) for key, value in parameters.items()})
     old = {output.name: output.state(folder) for output in scenario.outputs}
@@ -432,17 +466,21 @@ def test_a_fault_leaves_the_old_file_or_a_complete_new_one(run, qgis_process, in
     for output in scenario.outputs:
         assert new[output.name] != output.read(pristine), f"{output.name}: the old and new files are alike"
         assert output.agrees(new[output.name], measured.results), f"{output.name} is not what the run reported"
-    assert leftovers(folder) == [] and measured.staged_at is not None
+    assert leftovers(folder) == []
     largest = max(path.stat().st_size for output in scenario.outputs for path in output.files(folder))
 
     added_layers = [folder / output.name for output in scenario.outputs if isinstance(output, AddedLayer)]
     tally = Counter()
     for number in range(injection_counts()[index]):
-        fault = Fault.draw(FAULTS[(index + number) % len(FAULTS)], rng, measured, largest)
+        fault = Fault.draw(FAULTS[(index + number) % len(FAULTS)], rng, measured, largest, on_tmpfs)
         put_back(scenario.outputs, old, pristine, folder)
         before = leftovers(folder)
         before_layers = {path: staged_layers(path) for path in added_layers}
+        if fault.kind == FULL_TMPFS:
+            resize_tmpfs(folder, used_bytes(folder) + fault.limit)
         injected = Run(qgis_process, scenario.algorithm, new_parameters, folder, fault)
+        if fault.kind == FULL_TMPFS:
+            resize_tmpfs(folder, TMPFS_SIZE)
         outcome = check_outcome(scenario, fault, injected, folder, old, new, measured.results, before, before_layers)
         tally[fault.kind, injected.returncode, tuple(sorted(set(outcome.values())))] += 1
         with capsys.disabled():

@@ -125,9 +125,10 @@ def damage(path, how):
         os.truncate(path, os.path.getsize(path) // 2)
 
 
+# The driver's words come first on GDAL 3.6, after the generic ones on GDAL >= 3.9.
 @pytest.mark.parametrize("how, block", [
-    ("corrupt", r"block 1, 0 \(rows 0-255, columns 256-511; GDAL: ZIPDecode"),
-    ("truncated", r"block 0, 1 \(rows 256-511, columns 0-255; GDAL: TIFFFillTile:Read error"),
+    ("corrupt", r"block 1, 0 \(rows 0-255, columns 256-511; GDAL: [^\n]*ZIPDecode"),
+    ("truncated", r"block 0, 1 \(rows 256-511, columns 0-255; GDAL: [^\n]*TIFFFillTile:Read error"),
 ])
 def test_read_dem_names_the_damaged_block(tmp_path, how, block):
     path = tmp_path / "dem.tif"

@@ -10,8 +10,9 @@ all.  No process of the run is left (it runs in a session of its own, which its 
 A killed run leaves only its hidden staging folders and lock files (and, in a GeoPackage it was
 adding a layer to, its staged layer and SQLite's journal), and the next run writing the same
 files removes them (README, "Nothing is lost"), or finishes moving the files of an output the
-killed run had begun to move into place; SIGTERM is a cancel (exit 1, "Cancelled") and, like a
-full disk, leaves nothing.
+killed run had begun to move into place; SIGTERM is a cancel (exit 1, "Cancelled") and leaves
+nothing, nor does a full disk, but for the staged layer of a GeoPackage it was adding to, which
+a full disk leaves no room to drop (the next run drops it).
 
 Before each injection the old files are put back, and what a killed run left is kept, so that
 every injection starts from the old files and is also the next run of the one before.  The
@@ -443,8 +444,12 @@ def check_outcome(scenario, fault, run, folder, old, new, reported, before, befo
         assert stray == [], f"{fault}: the killed run left {stray} outside its staging folders"
     else:
         assert set(left) <= set(before), f"{fault}: the run left {sorted(set(left) - set(before))}"
+    # A run killed, or failing on a full disk (which has no room to drop it), may leave its staged
+    # layer in a GeoPackage it was adding to; the next run writing there drops it.
+    no_room = fault.kind in ("full disk", FULL_TMPFS)
     for path, layers in before_layers.items():
-        assert killed or set(staged_layers(path)) <= set(layers), f"{fault}: the run left a staged layer in {path.name}"
+        assert killed or no_room or set(staged_layers(path)) <= set(layers), \
+            f"{fault}: the run left a staged layer in {path.name}"
     return outcome
 
 

@@ -469,6 +469,8 @@ def greedy_refinement(
             changed = np.zeros(0, dtype=np.int64)
             continue
         if cells.size == 0:
+            slots, cells = state.orphan_insertions()
+        if cells.size == 0:
             converged = not state.too_far(state.open).any()
             break
         if max_vertices:
@@ -863,6 +865,7 @@ class _Refiner:
         cornered[tri.vertices[accepted].ravel()] = True
         orphan = self._valid.ravel()[tri.rows * self.ncols + tri.cols] & ~cornered
         if not orphan.any():
+            self.near_orphans = None
             return False
         rows, cols = self.z.shape
         near = np.zeros(self.z.shape, dtype=bool)
@@ -877,6 +880,24 @@ class _Refiner:
         self.void_fit.put(around, void_fit)
         self.touched(around)
         return bool((void_fit.key >= 0).any())
+
+    def orphan_insertions(self):
+        """Where :meth:`cover_orphans` found no cell to insert, the cells next to orphans that lie
+        in accepted triangles instead (a sliver through a gap of the outline may hold every
+        neighbour of an orphan without having it as a corner): the deepest such non-vertex cell
+        of each accepted triangle, and the triangle, to insert as :meth:`insertions` gives them.
+        Each round makes a neighbour of an orphan a vertex, until small triangles hold it."""
+        if self.near_orphans is None:
+            return np.zeros(0, dtype=np.int64), np.zeros(0, dtype=np.int64)
+        m = len(self.triangulation.vertices)
+        accepted = np.flatnonzero(self.fit.n_coverable[:m] == self.fit.n_cells[:m])
+        fit = self._scan(accepted, 1, toward_voids="orphans")
+        found = fit.key >= 0
+        slots, cells = accepted[found], fit.cell[found]
+        # A cell on an edge is found in both triangles: insert it once.
+        _, first = np.unique(cells, return_index=True)
+        first.sort()
+        return slots[first], cells[first]
 
     def decimate(self):
         """Remove vertices whose removal keeps every valid cell within ε and covered, in rounds

@@ -274,3 +274,18 @@ def test_an_outline_tolerance_of_0_leaves_cells_between_voids_as_vertices_like_h
         tin = simplify(grid, 1.0, nodata_mode=nodata_mode, outline_tolerance=0)
         assert len(tin.triangles) == 0 and len(tin.vertices) == 4 and tin.n_uncovered == 0
         assert_within(grid, tin, 1.0, outline_tolerance=0)
+
+
+@pytest.mark.parametrize("simplify", [simplify_grid, simplify_patches], ids=["tin", "patches"])
+def test_a_cell_whose_neighbours_lie_in_a_sliver_through_a_gap_is_still_covered(simplify):
+    # A lone cell above a one-cell column of data, two rows of uncoverable cells between them:
+    # a sliver triangle through the gap held every neighbour of the column's top cell (8, 0)
+    # without having it as a corner, so no triangle came to hold it (RuntimeError "1 samples
+    # uncovered" in outline mode, found by the nightly profile).
+    band = np.full((13, 6), np.nan)
+    band[3, 1] = 0.00054788908544532
+    band[8:12, 0] = [0.0008951892377405683, 0.0007706031205254959, 0.000843927537220984, 0.0006559771034055173]
+    grid = grid_from_array(band, GEOTRANSFORMS["geographic"])
+    tolerance = 3.473001522952484e-05
+    tin = simplify(grid, tolerance, method="fit", nodata_mode="outline", outline_tolerance=1)
+    assert_within(grid, tin, tolerance, outline_tolerance=1)

@@ -241,6 +241,8 @@ def output_error(path, error, detail=""):
         reason = f"the folder {folder} is on a read-only file system: choose another folder"
     elif code in (errno.EACCES, errno.EPERM):
         reason = f"permission denied ({error.strerror}): choose a folder you may write in, or a file that may be replaced"
+    elif code in (errno.ENOENT, errno.ENOTDIR) and os.path.exists(folder) and not os.path.isdir(folder):
+        reason = f"{folder} is a file, not a folder: choose an output inside a folder"
     elif code == errno.ENOENT and not os.path.isdir(folder):
         reason = f"the folder {folder} does not exist: create it or choose another output"
     else:

@@ -375,6 +375,11 @@ def refuse_overlapping_outputs(inputs, outputs):
         resolved = os.path.realpath(file)
         for other, other_layer, other_description, is_input in seen:
             # A layer added beside an input's leaves it alone; a layer beside an output's file does not.
+            if other == resolved and not is_input and not os.path.exists(resolved):
+                raise OutputError(
+                    f"{other_description} and {description} both write into {file}, which does not exist yet: "
+                    "give each its own file, or write one of them first and add the other's layer in a second run"
+                )
             if other == resolved and (layer is None or layer == other_layer or other_layer is None and not is_input):
                 if is_input:
                     raise OutputError(

@@ -104,8 +104,6 @@ PROTECTED = r"permission denied .*: choose a folder you may write in"
 UNKNOWN_EXTENSION = {".gpkg": r"no vector format has the extension \.xyz .*: give the file the extension \.gpkg",
                      ".tif": r"written as a GeoTIFF, not as \.xyz: give it the extension \.tif"}
 OTHER_FORMAT = r"written as .* \(\*\.(2dm|json|html)\), not as \.xyz .*: give it the extension \.(2dm|json|html)"
-# core/outputs.py's output_error says "does not exist: create it" of a folder that is a file.
-FOLDER_IS_A_FILE = pytest.mark.xfail(strict=True, reason="core/outputs.py names a file in the way as a missing folder")
 
 
 def cases():
@@ -214,7 +212,7 @@ SPECIFIC = [
 ]
 # core/tin/simplify.py's refusal of ε = 0, which the model's step reaches, says no fix.
 TIN_TOLERANCE_FIX = pytest.mark.xfail(strict=True, reason="core/tin/simplify.py's ε message says no fix")
-KNOWN = {"file-as-folder": FOLDER_IS_A_FILE, "Steep triangles-TOLERANCE-0": TIN_TOLERANCE_FIX}
+KNOWN = {"Steep triangles-TOLERANCE-0": TIN_TOLERANCE_FIX}
 CASES = [pytest.param(algorithm, changed, pattern, id=f"{algorithm}-{case}",
                       marks=[mark for known, mark in KNOWN.items() if f"{algorithm}-{case}".endswith(known)])
          for algorithm, case, changed, pattern in cases()]

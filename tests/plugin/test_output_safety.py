@@ -7,9 +7,7 @@ import os
 import resource
 import shutil
 import signal
-import subprocess
 import time
-from contextlib import contextmanager
 from pathlib import Path
 
 import numpy as np
@@ -19,6 +17,8 @@ from osgeo import gdal, ogr
 from dem_simplifier.core.gpkg import LayerWriter, polygon_z_blobs
 from dem_simplifier.core.outputs import OutputSet, write_geotiff
 
+from immutable_files import immutable
+from process_checks import launched
 from sample_dems import FRONT_RANGE, FRONT_RANGE_TOLERANCE
 from terrain import fractal_terrain
 
@@ -229,22 +229,6 @@ def test_outputs_follow_the_umask(run, dem, tmp_path):
         assert (tmp_path / name).stat().st_mode & 0o777 == 0o640, name
 
 
-@contextmanager
-def launched(preexec_fn=None):
-    """Have the ``qgis_process`` fixture start its run (a ``Popen``) instead of waiting for it."""
-    run = subprocess.run
-
-    def start(command, env, capture_output, text, timeout):
-        return subprocess.Popen(command, env=env, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=text,
-                                preexec_fn=preexec_fn)
-
-    subprocess.run = start
-    try:
-        yield
-    finally:
-        subprocess.run = run
-
-
 def wait_for(condition, process, seconds=120):
     deadline = time.monotonic() + seconds
     while not condition():
@@ -330,12 +314,18 @@ def test_an_immutable_old_output_is_a_message_not_a_traceback(run, dem, tmp_path
     from qgis.core import QgsProcessingException
 
     path, old = old_tin
-    if subprocess.run(["chattr", "+i", str(path)], capture_output=True).returncode != 0:
-        pytest.skip("chattr +i is not allowed here")
-    try:
-        with pytest.raises(QgsProcessingException, match="the file is protected .*lift the protection"):
-            simplify(run, dem, path, TOLERANCE=5.0)
-    finally:
-        subprocess.run(["chattr", "-i", str(path)])
+    with immutable(path), pytest.raises(QgsProcessingException, match="the file is protected .*lift the protection"):
+        simplify(run, dem, path, TOLERANCE=5.0)
     assert path.read_bytes() == old
     assert leftovers(tmp_path) == []
+
+
+def test_two_layers_into_a_geopackage_that_does_not_exist_are_refused_before_the_work(run, dem, tmp_path):
+    from qgis.core import QgsProcessingException
+
+    package = tmp_path / "new.gpkg"
+    with pytest.raises(QgsProcessingException, match=r"TIN and TIN vertices both write into .*new\.gpkg, which does "
+                                                     r"not exist yet: give each its own file"):
+        simplify(run, dem, f"ogr:dbname='{package}' table=\"tin\" (geom)",
+                 OUTPUT_VERTICES=f"ogr:dbname='{package}' table=\"vertices\" (geom)")
+    assert not package.exists() and leftovers(tmp_path) == []

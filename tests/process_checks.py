@@ -1,9 +1,12 @@
 """Processes seen through /proc (Linux): a process's children, command line and state, for the
-tests that kill runs and look for what survived them."""
+tests that kill runs and look for what survived them; and :func:`launched`, to start a run
+without waiting for it."""
 
 import os
 import signal
+import subprocess
 import time
+from contextlib import contextmanager
 
 
 def children(pid):
@@ -65,3 +68,19 @@ def kill(pids):
             os.kill(pid, signal.SIGKILL)
         except ProcessLookupError:
             pass
+
+
+@contextmanager
+def launched(preexec_fn=None):
+    """Have the ``qgis_process`` fixture start its run (a ``Popen``) instead of waiting for it."""
+    run = subprocess.run
+
+    def start(command, env, capture_output, text, timeout):
+        return subprocess.Popen(command, env=env, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=text,
+                                preexec_fn=preexec_fn)
+
+    subprocess.run = start
+    try:
+        yield
+    finally:
+        subprocess.run = run

@@ -17,6 +17,8 @@ from dem_simplifier.core.errors import OutputError
 from dem_simplifier.core.outputs import OutputSet, atomic_path, write_geotiff
 from dem_simplifier.core.tin.mesh2dm import write_2dm
 
+from immutable_files import immutable
+
 GEOTRANSFORM = (0.0, 1.0, 0.0, 0.0, 0.0, -1.0)
 PACKAGE_PARENT = str(Path(dem_simplifier.__path__[0]).parent)
 
@@ -120,14 +122,8 @@ def test_a_killed_run_leaves_the_old_file_and_the_next_run_removes_its_remains(t
 def test_a_protected_destination_is_refused_before_the_work(tmp_path):
     path = tmp_path / "t.txt"
     old = old_file(path)
-    if subprocess.run(["chattr", "+i", str(path)], capture_output=True).returncode != 0:
-        pytest.skip("chattr +i is not allowed here")
-    try:
-        with pytest.raises(OutputError, match="protected"):
-            with OutputSet() as outputs:
-                outputs.stage(path)
-    finally:
-        subprocess.run(["chattr", "-i", str(path)])
+    with immutable(path), pytest.raises(OutputError, match="protected"), OutputSet() as outputs:
+        outputs.stage(path)
     assert path.read_bytes() == old
 
 

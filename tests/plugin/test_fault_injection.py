@@ -41,10 +41,9 @@ from contextlib import closing
 import numpy as np
 import pytest
 from osgeo import gdal, ogr
-from process_checks import kill, session_members, still_running
+from process_checks import kill, launched, session_members, still_running
 from sample_dems import FRONT_RANGE
 from test_bichromaticpartition import coloured_points, write_coloured
-from test_output_safety import launched
 
 SEED = int(os.environ.get("DEM_SIMPLIFIER_FAULT_SEED", "21"))
 FAULTS = ("kill -9", "SIGTERM", "full disk")

@@ -179,7 +179,7 @@ class TrapezoidTable:
 
     def __init__(self, lines, witnesses=None, occupancy=False):
         self.lines = lines
-        m, n_lines = len(lines.levels), lines.n_lines
+        m = len(lines.levels)
         self.pairs = np.array(
             sorted(((b, t) for b in range(m) for t in range(b, m)), key=lambda bt: (bt[1] - bt[0], bt[0])),
             dtype=np.int64,

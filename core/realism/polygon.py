@@ -93,7 +93,6 @@ def fewest_extrema_polygon(triangles, lo, hi):
     position = np.empty(n, dtype=np.int64)
     position[order] = np.arange(n)
     values = np.unique(np.concatenate([lo, hi]))
-    m = len(values)
     allowed = (values[None, :] >= lo[order][:, None]) & (values[None, :] <= hi[order][:, None])
     by_edge = {}
     for triangle in np.sort(position[np.asarray(triangles, dtype=np.int64)], axis=1).tolist():

@@ -3,7 +3,6 @@ import builtins
 import re
 from html.parser import HTMLParser
 
-import numpy as np
 import pytest
 from terrain import GEOTRANSFORM, fractal_terrain
 

@@ -29,7 +29,7 @@ from pathlib import Path
 import numpy as np
 
 from .errors import Cancelled, OutputError
-from .outputs import OutputSet, companions, gdal_failures
+from .outputs import OutputSet, close_dataset, companions, gdal_failures
 from .sampling import gdal_call
 
 # Rows inserted between progress reports and cancel polls.
@@ -223,7 +223,7 @@ class LayerWriter:
         # GDAL reports a full disk without failing its calls, the closing one included.
         with _database_errors(path), gdal_failures(path):
             _create_layer(dataset, self._table, srs_wkt, geometry, fields)
-            dataset = None  # closes the file before sqlite3 opens it
+            dataset = close_dataset(dataset)  # before sqlite3 opens the file
         self._columns = ["fid", "geom"] + [name for name, _ in fields]
         self._extent = [np.inf, np.inf, -np.inf, -np.inf]
         self._envelopes = []

@@ -433,7 +433,20 @@ def write_geotiff(path, band, geotransform, crs_wkt="", nodata=None, dtype=np.fl
                 raster_band.SetNoDataValue(float(nodata))
             raster_band.WriteArray(values)
             dataset.FlushCache()
-            raster_band = dataset = None  # closes the file: its last blocks are written now
+            raster_band = None
+            dataset = close_dataset(dataset)  # its last blocks are written now
+
+
+def close_dataset(dataset):
+    """Close the GDAL ``dataset`` and return None, for the caller to drop its last reference.
+
+    GDAL >= 3.8 has ``Close()``, which raises (with GDAL's exceptions on) when the file cannot be
+    finished, inside the caller's :func:`gdal_failures`; the destructor would only print it.
+    Older GDAL closes the file when the reference is dropped, reporting to the error handler.
+    """
+    if hasattr(dataset, "Close"):
+        dataset.Close()
+    return None
 
 
 @contextmanager

@@ -35,6 +35,7 @@ from ..errors import Cancelled
 from ..outputs import OutputSet
 from .. import sampling
 from ..sampling import BYTES_PER_CELL, cell_centres
+from ..tin.domain import covers_valid_cells_only
 from ..tin.simplify import METHODS, check_options
 from .estimate import DEFAULT_MAX_HOURS, duration, estimate_work
 from .layout import TileLayout, check_tile_size, tile_size_for_memory
@@ -303,7 +304,9 @@ class _Run:
         if rest is not None:
             for sink in sinks:
                 sink.add(rest)
-        n_uncovered, n_seam_valid, worst = registry.seam_coverage(self.nodata_mode)
+        n_uncovered, n_seam_valid, worst = registry.seam_coverage(
+            covers_valid_cells_only(self.nodata_mode, self.outline_tolerance)
+        )
         n_samples = stats.n_inner_valid + n_seam_valid
         if n_samples == 0:
             raise ValueError(
@@ -448,15 +451,16 @@ class _SeamRegistry:
             aspect_deg=empty, over_void=np.zeros(0, bool),
         )
 
-    def seam_coverage(self, nodata_mode):
-        """Valid seam cells outside every triangle (vertices excepted in ``holes`` mode), the
-        seams' valid cells, each once, and the first seam with an uncovered cell."""
+    def seam_coverage(self, vertices_covered):
+        """Valid seam cells outside every triangle (vertices excepted when ``vertices_covered``:
+        where triangles cover valid cells only), the seams' valid cells, each once, and the first
+        seam with an uncovered cell."""
         node_covered, node_valid = {}, {}
         uncovered = valid_count = 0
         worst = None
         for k, segment in enumerate(self.segments):
             seam, covered = self.seams[k], self.covered[k].copy()
-            if nodata_mode == "holes":
+            if vertices_covered:
                 covered[_positions(seam, segment)] = True
             for end in (0, segment.length - 1):
                 cell = _cell(segment, end)

@@ -24,7 +24,7 @@ import numpy as np
 
 from ..patches.cdt import ConstrainedTriangulation, delaunay, has_edges
 from ..sampling import cell_centres
-from ..tin.domain import coverable_cells, filled_elevations
+from ..tin.domain import coverable_cells, covers_valid_cells_only, filled_elevations
 from ..tin.evaluate import evaluate_tin, tin_at_cells
 from ..tin.refine import InitialTin, greedy_refinement
 from ..tin.simplify import METHODS, slope_aspect
@@ -189,7 +189,7 @@ def _mesh(task, z, valid, coverable, rows, cols, vertex_z, triangles, converged,
     rows, cols, vertex_z = rows[keep], cols[keep], vertex_z[keep]
     evaluation = evaluate_tin(z, valid, cols, rows, vertex_z, triangles, is_cancelled, coverable=coverable)
     sides = _side_coverage(z.shape, rows, cols, vertex_z, triangles)
-    holes = task.nodata_mode == "holes"
+    holes = covers_valid_cells_only(task.nodata_mode, task.outline_tolerance)
     is_vertex = np.zeros(z.shape, dtype=bool)
     is_vertex[rows, cols] = True
     border = np.zeros(z.shape, dtype=bool)

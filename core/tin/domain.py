@@ -23,6 +23,13 @@ from scipy import ndimage
 NODATA_MODES = ("holes", "outline", "fill")
 
 
+def covers_valid_cells_only(mode, outline_tolerance=1):
+    """Whether triangles may cover no nodata centre: in ``holes`` mode, and in ``outline`` mode
+    with an outline tolerance of 0.  There a valid cell that no triangle can reach without covering
+    nodata (a lone cell, a one-cell strip) is a vertex of no triangle, and counts as covered."""
+    return mode == "holes" or (mode == "outline" and int(outline_tolerance) == 0)
+
+
 def coverable_cells(valid, mode="outline", outline_tolerance=1):
     """The mask of cells whose centres the TIN's triangles may cover.
 

@@ -243,3 +243,16 @@ def test_a_failed_run_leaves_the_previous_outputs_as_they_were(tmp_path):
                         is_cancelled=lambda: calls.append(1) or len(calls) > 5)
     assert {name: target.read_bytes() for name, target in outputs.items()} == before
     assert sorted(entry.name for entry in tmp_path.iterdir()) == sorted([path.name, *outputs])
+
+
+@pytest.mark.parametrize("nodata_mode, outline_tolerance", [("holes", 1), ("outline", 0)])
+def test_one_cell_rows_between_voids_are_vertices_where_triangles_cover_valid_cells_only(
+        tmp_path, nodata_mode, outline_tolerance):
+    # Rows of data one cell high between rows of nodata: no triangle can hold them without
+    # covering nodata, so they are vertices of no triangle (an outline tolerance of 0 is holes).
+    z = fractal_terrain(129, seed=3)[:20, :20]
+    z[1::2, :] = np.nan
+    path = geotiff(tmp_path, z)
+    result, tin = tiled(path, 1.0, 8, nodata_mode=nodata_mode, outline_tolerance=outline_tolerance)
+    assert result.layout.n_tiles > 1
+    check(path, result, tin, 1.0, outline_tolerance)

@@ -149,7 +149,10 @@ def check_options(tolerance, max_vertices, method, nodata_mode, outline_toleranc
     outline tolerance."""
     tolerance = float(tolerance)
     if not math.isfinite(tolerance) or tolerance <= 0:
-        raise ValueError(f"the tolerance ε must be a positive number of z units, got {tolerance!r}")
+        raise ValueError(
+            f"the tolerance ε must be a positive number of z units, got {tolerance!r}: set it to the largest "
+            "vertical error you accept"
+        )
     max_vertices = int(max_vertices)
     if max_vertices < 0:
         raise ValueError(f"the vertex budget is 0 (none) or a positive number of vertices, got {max_vertices}")

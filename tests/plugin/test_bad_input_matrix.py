@@ -210,11 +210,7 @@ SPECIFIC = [
     ("simplifydem", "WORKERS--1", {"WORKERS": -1}, NUMBER.format(name="WORKERS")),
     ("simplifydem", "MAX_HOURS--1", {"MAX_HOURS": -1}, NUMBER.format(name="MAX_HOURS")),
 ]
-# core/tin/simplify.py's refusal of ε = 0, which the model's step reaches, says no fix.
-TIN_TOLERANCE_FIX = pytest.mark.xfail(strict=True, reason="core/tin/simplify.py's ε message says no fix")
-KNOWN = {"Steep triangles-TOLERANCE-0": TIN_TOLERANCE_FIX}
-CASES = [pytest.param(algorithm, changed, pattern, id=f"{algorithm}-{case}",
-                      marks=[mark for known, mark in KNOWN.items() if f"{algorithm}-{case}".endswith(known)])
+CASES = [pytest.param(algorithm, changed, pattern, id=f"{algorithm}-{case}")
          for algorithm, case, changed, pattern in cases()]
 
 

@@ -25,8 +25,8 @@ APT_PACKAGES ?= qgis python3-qgis qgis-providers gdal-bin python3-gdal python3-s
 # The Debian packages are installed when the system Python cannot import one of these modules.
 SYSTEM_MODULES ?= qgis.core,osgeo.gdal,numpy,scipy,matplotlib,pytest,ensurepip
 # pip-only packages of the venv (test tools; dask.distributed, for tiled runs on Dask; clarabel, the realism
-# cone solver; numba, the ε-TIN's compiled loops), as package:module pairs.
-TEST_PIP_PACKAGES ?= pytest-qgis:pytest_qgis dask[distributed]:distributed clarabel:clarabel numba:numba
+# cone solver; numba, the ε-TIN's compiled loops; hypothesis, the property tests), as package:module pairs.
+TEST_PIP_PACKAGES ?= pytest-qgis:pytest_qgis dask[distributed]:distributed clarabel:clarabel numba:numba hypothesis:hypothesis
 BENCH_PIP_PACKAGES ?= pydelatin:pydelatin pymartini:pymartini
 # Debian packages of the benchmarks' peers, as package:command pairs (installed when a command is missing).
 BENCH_APT_PACKAGES ?= saga:saga_cmd grass-core:grass
@@ -41,12 +41,13 @@ DEMO_OUTPUT ?= $(BUILD_DIR)/demo_tin.gpkg
 
 export QT_QPA_PLATFORM ?= offscreen
 
-.PHONY: help deps bench-deps demo test package bench screenshots clean
+.PHONY: help deps bench-deps demo test test-nightly package bench screenshots clean
 
 help:
 	@echo "make deps         install what is missing: Debian packages, $(VENV) and its test tools"
 	@echo "make demo         simplify $(DEMO_DEM) with qgis_process, ε = $(DEMO_TOLERANCE)"
 	@echo "make test         run the whole test suite"
+	@echo "make test-nightly the property tests and the fault injections at nightly size"
 	@echo "make package      build $(PACKAGE_ZIP) for the QGIS plugin repository"
 	@echo "make screenshots  render the README's pictures into resources/doc with QGIS, headless"
 	@echo "make bench        measure every subsystem side by side with its peers (BENCHES=$(BENCHES))"
@@ -114,6 +115,12 @@ demo: deps
 
 test: deps
 	$(PYTHON) -m pytest $(PYTEST_ARGS) tests
+
+# The property tests with 1000 fresh examples per method and nodata mode (about 6 minutes), and a
+# fault-injection soak of 200 kills, SIGTERMs and full disks (about 10 minutes).
+test-nightly: deps
+	DEM_SIMPLIFIER_HYPOTHESIS=nightly $(PYTHON) -m pytest $(PYTEST_ARGS) tests/core/tin/test_properties.py
+	DEM_SIMPLIFIER_FAULTS=200 $(PYTHON) -m pytest $(PYTEST_ARGS) tests/plugin/test_fault_injection.py
 
 #
 # Packaging: the zip the QGIS plugin repository accepts

@@ -13,8 +13,10 @@ node format.  The geometry blobs follow the GeoPackage encoding (OGC 12-128r18, 
 the ``GP`` header with the SRS id and the x, y envelope, then ISO WKB.
 
 Nothing is lost on the way (:mod:`.outputs`): a new file is written beside its destination and
-moved into place once complete; a layer added to an existing file is written under a temporary
-name and swapped for the old one in a single transaction.  Every SQL identifier is quoted, so a
+moved into place once complete; the layers a run adds to an existing file are written in one
+SQLite transaction that also drops the old layers of their names, committed with the run's other
+outputs: a failure, a cancel or a kill leaves the file as it was (SQLite rolls back what a killed
+transaction left when the file is next opened).  Every SQL identifier is quoted, so a
 layer may be called anything GDAL accepts.
 """
 
@@ -23,6 +25,7 @@ import re
 import secrets
 import sqlite3
 from contextlib import closing, contextmanager
+from functools import partial
 from itertools import chain
 from pathlib import Path
 
@@ -43,9 +46,12 @@ _FLAGS = 0b0000_0011
 _POINT_Z, _POLYGON_Z = 1001, 1003
 # The characters GDAL's GeoPackage driver refuses at the start of a layer name.
 _SPECIAL_LEADING = "`~!@#$%^&*()+-={}|[]\\:\";'<>?,./"
-# A layer added to an existing file is written as "<layer>__staged_<8 hex digits>" until swapped in.
-_STAGED_LAYER = "__staged_"
-_STALE_LAYER = re.compile(rf"{_STAGED_LAYER}[0-9a-f]{{8}}$")
+# Earlier versions wrote a layer added to an existing file as "<layer>__staged_<8 hex digits>" until
+# swapped in; a run they did not finish left it in the file.
+_STALE_LAYER = re.compile(r"__staged_[0-9a-f]{8}$")
+# The layers' geometry column, and the metadata tables that describe a layer.
+_GEOMETRY = "geom"
+_LAYER_METADATA = ("gpkg_contents", "gpkg_geometry_columns", "gpkg_extensions", "gpkg_ogr_contents")
 
 
 def _blobs(srs_id, wkb_prefix, coordinates, xs, ys):
@@ -162,10 +168,11 @@ class LayerWriter:
 
     Nothing at ``path`` changes before the layer is complete: a new file is written beside it
     (:meth:`..outputs.OutputSet.stage`) and moved into place; a layer added to an existing file
-    is written under a temporary name, committed, and swapped for the old layer of its name in
-    one transaction.  Both happen when the block ends, or with the other outputs of the run when
-    ``outputs`` is given.  If the block raises, the temporary is removed and ``path`` is left
-    untouched.
+    is written inside the file's transaction (:class:`_FileTransaction`), which drops the old
+    layer of its name, creates the layer as GDAL would, fills and indexes it, and commits.  Both
+    happen when the block ends, or with the other outputs of the run when ``outputs`` is given.
+    If the block raises, the temporary is removed or the transaction rolled back: ``path`` is
+    left untouched.
 
     Parameters
     ----------
@@ -195,11 +202,13 @@ class LayerWriter:
         self.count = 0
         self._own_outputs = OutputSet() if outputs is None else None
         self._outputs = outputs or self._own_outputs
-        self._connection = None
+        self._connection = self._transaction = None
         try:
             self._open(path, srs_wkt, geometry, fields, replace_file)
         except BaseException:
-            if self._connection is not None:
+            if self._transaction is not None:
+                self._transaction.discard()  # the file's other layers of this run with it
+            elif self._connection is not None:
                 self._connection.close()
             if self._own_outputs is not None:
                 self._own_outputs.abort()
@@ -208,35 +217,43 @@ class LayerWriter:
     def _open(self, path, srs_wkt, geometry, fields, replace_file):
         from osgeo import ogr
 
-        if replace_file or not Path(path).exists():
-            self._file = self._outputs.stage(path, check=self._check, companions=companions(path))
-            self._table = self.layer
-            dataset = _gdal_dataset(ogr.GetDriverByName("GPKG").CreateDataSource, self._file, path)
-        else:
-            first_layer = not self._outputs.holds(path)
-            self._file = self._outputs.lock(path, self.layer)
-            self._table = f"{self.layer}{_STAGED_LAYER}{secrets.token_hex(4)}"
-            dataset = _gdal_dataset(ogr.Open, self._file, path, 1)
-            if first_layer:  # the run's other layers in this file are not stale
-                _drop_stale_layers(dataset)
-            self._outputs.add(_StagedLayer(self._file, self.layer, self._table, self._check))
-        # GDAL reports a full disk without failing its calls, the closing one included.
-        with _database_errors(path), gdal_failures(path):
-            _create_layer(dataset, self._table, srs_wkt, geometry, fields)
-            dataset = close_dataset(dataset)  # before sqlite3 opens the file
-        self._columns = ["fid", "geom"] + [name for name, _ in fields]
+        self._columns = ["fid", _GEOMETRY] + [name for name, _ in fields]
         self._extent = [np.inf, np.inf, -np.inf, -np.inf]
         self._envelopes = []
+        if replace_file or not Path(path).exists():
+            self._file = self._outputs.stage(path, check=self._check, companions=companions(path))
+            dataset = _gdal_dataset(ogr.GetDriverByName("GPKG").CreateDataSource, self._file, path)
+            # GDAL reports a full disk without failing its calls, the closing one included.
+            with _database_errors(path), gdal_failures(path):
+                _create_layer(dataset, self.layer, srs_wkt, geometry, fields)
+                dataset = close_dataset(dataset)  # before sqlite3 opens the file
+            self._open_new_file(path)
+        else:
+            self._add_to_file(path, srs_wkt, geometry, fields)
+
+    def _add_to_file(self, path, srs_wkt, geometry, fields):
+        """Create the layer in the transaction of the existing file ``path``."""
+        destination = self._outputs.lock(path, self.layer)
+        self._transaction = self._outputs.added(destination, _FileTransaction)
+        if self._transaction is None:
+            self._transaction = _FileTransaction(destination)
+            self._outputs.add(self._transaction)
+        template = _layer_template(path, self.layer, srs_wkt, geometry, fields)
+        with closing(template), _database_errors(path):
+            self.srs_id, self._triggers = self._transaction.create_layer(self.layer, template, self._check_rows)
+        self._connection = self._transaction.connection
+
+    def _open_new_file(self, path):
+        """Open the new file GDAL made with sqlite3 and begin its transaction."""
         # Even reading may write, on a full disk too: SQLite rolls back what a failed write left.
         with _database_errors(path):
             self._connection = connection = sqlite3.connect(self._file, isolation_level=None)
-            if self._table == self.layer:
-                # A file of its own, not yet in place: a rollback journal in memory and no syncs (the
-                # file is synced once complete, before it is moved into place).
-                connection.execute("PRAGMA journal_mode = MEMORY")
-                connection.execute("PRAGMA synchronous = OFF")
+            # A file of its own, not yet in place: a rollback journal in memory and no syncs (the
+            # file is synced once complete, before it is moved into place).
+            connection.execute("PRAGMA journal_mode = MEMORY")
+            connection.execute("PRAGMA synchronous = OFF")
             created = connection.execute(
-                "SELECT srs_id FROM gpkg_geometry_columns WHERE table_name = ?", (self._table,)
+                "SELECT srs_id FROM gpkg_geometry_columns WHERE table_name = ?", (self.layer,)
             ).fetchone()
             if created is None:
                 raise OutputError(f"cannot write {path}: GDAL did not create the layer {self.layer}; check there is "
@@ -245,12 +262,13 @@ class LayerWriter:
             connection.execute("BEGIN")
             # GDAL's triggers keep the feature count and the R-tree row by row, with its own SQL
             # functions: both are filled once, after the rows, and the triggers made again.
-            self._triggers = connection.execute(
+            triggers = connection.execute(
                 "SELECT name, sql FROM sqlite_master WHERE type = 'trigger' AND tbl_name = ? AND name IN (?, ?)",
-                (self._table, f"trigger_insert_feature_count_{self._table}", f"rtree_{self._table}_geom_insert"),
+                (self.layer, f"trigger_insert_feature_count_{self.layer}", f"rtree_{self.layer}_{_GEOMETRY}_insert"),
             ).fetchall()
-            for name, _ in self._triggers:
+            for name, _ in triggers:
                 connection.execute(f"DROP TRIGGER {quoted(name)}")
+            self._triggers = [sql for _, sql in triggers]
 
     def append(self, blobs, columns):
         """Insert rows: their geometry ``blobs`` (k, width) and one array of k values per field."""
@@ -266,7 +284,7 @@ class LayerWriter:
         width = blobs.shape[1]
         data = blobs.tobytes()
         with _database_errors(self.layer_id):
-            _insert_rows(self._connection, self._table, self._columns, [
+            _insert_rows(self._connection, self.layer, self._columns, [
                 range(self.count + 1, self.count + 1 + len(blobs)),
                 [data[k : k + width] for k in range(0, len(data), width)],
                 *(_sql_values(values) for values in columns),
@@ -277,97 +295,239 @@ class LayerWriter:
         return self
 
     def __exit__(self, kind, value, traceback):
+        written = False
         try:
             if kind is None:
                 with _database_errors(self.layer_id):
                     self._commit()
+                written = True
         finally:
-            self._connection.close()  # an open transaction is rolled back
+            if self._transaction is None:
+                self._connection.close()  # an open transaction is rolled back
+            elif not written:
+                self._transaction.discard()  # the file's other layers of this run with it
             if self._own_outputs is not None:
-                if kind is None:
+                if written:
                     self._own_outputs.commit()
                 else:
                     self._own_outputs.abort()
         return False
 
     def _commit(self):
-        connection, table = self._connection, self._table
+        connection, table = self._connection, self.layer
         if self._envelopes:
-            _bulk_load_rtree(connection, f"rtree_{table}_geom", np.concatenate(self._envelopes))
-        connection.execute(
-            "UPDATE gpkg_ogr_contents SET feature_count = ? WHERE lower(table_name) = lower(?)", (self.count, table)
-        )
-        for _, sql in self._triggers:
+            _bulk_load_rtree(connection, f"rtree_{table}_{_GEOMETRY}", np.concatenate(self._envelopes))
+        if _has_table(connection, "gpkg_ogr_contents"):
+            connection.execute(
+                "UPDATE gpkg_ogr_contents SET feature_count = ? WHERE lower(table_name) = lower(?)", (self.count, table)
+            )
+        for sql in self._triggers:
             connection.execute(sql)
         if self.count:
             connection.execute(
                 "UPDATE gpkg_contents SET min_x = ?, min_y = ?, max_x = ?, max_y = ? WHERE table_name = ?",
                 (*map(float, self._extent), table),
             )
-        connection.execute("COMMIT")
+        if self._transaction is None:
+            connection.execute("COMMIT")
 
     def _check(self, path):
-        """Read the layer back: as many rows as written."""
+        """Read the layer back from the new file ``path``."""
         with _database_errors(self.layer_id), closing(sqlite3.connect(f"{Path(path).as_uri()}?mode=ro", uri=True)) as db:
-            (rows,) = db.execute(f"SELECT count(*) FROM {quoted(self._table)}").fetchone()
+            self._check_rows(db)
+
+    def _check_rows(self, db):
+        """As many rows in the layer as written, read through the connection ``db``."""
+        (rows,) = db.execute(f"SELECT count(*) FROM {quoted(self.layer)}").fetchone()
         if rows != self.count:
             raise OutputError(f"the layer {self.layer_id} just written reads back {rows} of its {self.count} rows: "
                               "check the disk; whatever it held before is left as it was")
 
 
-class _StagedLayer:
-    """A layer written into an existing GeoPackage under a temporary name (committed under that
-    name, so the layer it replaces is left as it is), swapped for that layer by :meth:`publish`."""
+class _FileTransaction:
+    """The layers a run adds to an existing GeoPackage: one SQLite transaction on the file, begun
+    (``BEGIN IMMEDIATE``, so that no other writer comes between) when the first layer is added,
+    and committed by :meth:`publish` with the run's other outputs.  Each layer's creation, rows
+    and index, and the drop of the old layer of its name, are in it: the swap is the commit, and
+    a failure, a cancel or a kill before it leaves the file as it was.
 
-    def __init__(self, path, layer, table, check):
-        self.destination, self.layer, self.table, self._check = path, layer, table, check
+    The run's first layer in the file also removes, with GDAL and committed at once, the staged
+    layers that a killed run of an earlier version of this plugin left (the file is locked, so no
+    run is writing them).
+    """
 
-    def check(self):
-        self._check(self.destination)
-
-    def publish(self):
-        """Drop the old layer and rename the new one in one transaction: both, or neither."""
-        from osgeo import gdal, ogr
-
-        dataset = _gdal_dataset(ogr.Open, self.destination, self.destination, 1)
-        gdal.ErrorReset()
-        gdal.PushErrorHandler("CPLQuietErrorHandler")
-        try:
-            swapped = dataset.StartTransaction() == 0
-            if swapped:
-                names = [dataset.GetLayer(index).GetName() for index in range(dataset.GetLayerCount())]
-                swapped = (self.layer not in names or dataset.DeleteLayer(names.index(self.layer)) == 0) \
-                    and dataset.GetLayerByName(self.table).Rename(self.layer) == 0
-                if not (swapped and dataset.CommitTransaction() == 0):
-                    swapped = False
-                    dataset.RollbackTransaction()
-        except RuntimeError:  # GDAL's exceptions are on: the transaction, if any, is not committed
-            swapped = False
-        finally:
-            reason = gdal.GetLastErrorMsg()
-            gdal.PopErrorHandler()
-            dataset = None
-        if not swapped:
-            raise OutputError(f"cannot replace the layer {self.layer} of {self.destination}: "
-                              f"{reason or 'GDAL gave no reason'}; the old layer is left as it was")
-
-    def discard(self):
+    def __init__(self, destination):
         from osgeo import ogr
 
+        self.destination = destination
+        self.connection = None
+        self._checks = []
+        dataset = _gdal_dataset(ogr.Open, destination, destination, 1)
+        with _database_errors(destination), gdal_failures(destination):
+            _drop_stale_layers(dataset)
+            dataset = close_dataset(dataset)  # before sqlite3 opens the file
+        with _database_errors(destination):
+            connection = sqlite3.connect(destination, isolation_level=None)
+            try:
+                connection.execute("BEGIN IMMEDIATE")
+            except sqlite3.Error:
+                connection.close()
+                raise
+        self.connection = connection
+
+    def create_layer(self, layer, template, check):
+        """Drop the layer ``layer`` if the file has one and create it empty, as GDAL created it in
+        the GeoPackage ``template`` (a sqlite3 connection); ``check(connection)`` checks it once
+        filled.  Returns its SRS id in this file and the SQL of its triggers, which the caller runs
+        once the rows are in."""
+        if self.connection is None:
+            raise OutputError(f"cannot write the layer {layer} of {self.destination}: another layer of this run "
+                              "in the same file failed; whatever it held before is left as it was")
+        self._checks.append(check)
+        _drop_layer(self.connection, layer)
+        return _copy_layer(template, self.connection, layer)
+
+    def check(self):
+        if self.connection is None:
+            raise OutputError(f"{self.destination} was not written: a layer of this run in it failed; "
+                              "whatever it held before is left as it was")
+        with _database_errors(self.destination):
+            for check in self._checks:
+                check(self.connection)
+
+    def publish(self):
+        with _database_errors(self.destination):
+            self.connection.execute("COMMIT")
+        self.discard()
+
+    def discard(self):
+        """Roll back what is not committed, and close the file."""
+        if self.connection is not None:
+            self.connection.close()
+            self.connection = None
+
+
+def _has_table(connection, table):
+    return connection.execute("SELECT 1 FROM sqlite_master WHERE type = 'table' AND name = ?", (table,)).fetchone() \
+        is not None
+
+
+def _layer_template(path, layer, srs_wkt, geometry, fields):
+    """A GeoPackage in memory (a sqlite3 connection) in which GDAL created the empty layer, for
+    :func:`_copy_layer` to create it in ``path`` as GDAL's GeoPackage driver would."""
+    from osgeo import gdal, ogr
+
+    name = f"/vsimem/dem_simplifier_{secrets.token_hex(8)}.gpkg"
+    try:
+        with gdal_failures(path):
+            dataset = _gdal_dataset(ogr.GetDriverByName("GPKG").CreateDataSource, name, path)
+            _create_layer(dataset, layer, srs_wkt, geometry, fields)
+            dataset = close_dataset(dataset)
+        handle = gdal.VSIFOpenL(name, "rb")
         try:
-            dataset = _gdal_dataset(ogr.Open, self.destination, self.destination, 1)
-        except OutputError:
-            return
-        _drop_stale_layers(dataset, self.table)
-        dataset = None
+            data = gdal.VSIFReadL(1, gdal.VSIStatL(name).size, handle)
+        finally:
+            gdal.VSIFCloseL(handle)
+    finally:
+        gdal.Unlink(name)
+    template = sqlite3.connect(":memory:")
+    template.deserialize(data)
+    return template
 
 
-def _drop_stale_layers(dataset, table=None):
-    """Remove from ``dataset`` the temporary layer ``table``, or by default every temporary
-    layer a killed run left (the file is locked, so no run is writing them)."""
+def _columns(connection, table):
+    return [row[1] for row in connection.execute(f"PRAGMA table_info({quoted(table)})")]
+
+
+def _shared_columns(template, connection, table):
+    """The columns of ``table`` in ``template`` that ``connection``'s table of that name has too."""
+    present = set(_columns(connection, table))
+    return [name for name in _columns(template, table) if name in present]
+
+
+def _drop_layer(connection, layer):
+    """Drop the table or view ``layer`` (any case), its R-trees and its rows in the GeoPackage's
+    metadata tables, as GDAL's ``DeleteLayer`` does; nothing if the file has no such table."""
+    found = connection.execute(
+        "SELECT type, name FROM sqlite_master WHERE type IN ('table', 'view') AND lower(name) = lower(?)", (layer,)
+    ).fetchone()
+    if found is None:
+        return
+    kind, name = found
+    for (column,) in connection.execute(
+        "SELECT column_name FROM gpkg_geometry_columns WHERE lower(table_name) = lower(?)", (name,)
+    ).fetchall():
+        connection.execute(f"DROP TABLE IF EXISTS {quoted(f'rtree_{name}_{column}')}")
+    for (metadata,) in connection.execute(
+        "SELECT name FROM sqlite_master WHERE type = 'table' AND name LIKE 'gpkg%'"
+    ).fetchall():
+        if "table_name" in _columns(connection, metadata):
+            connection.execute(f"DELETE FROM {quoted(metadata)} WHERE lower(table_name) = lower(?)", (name,))
+    connection.execute(f"DROP {kind.upper()} {quoted(name)}")
+
+
+def _copy_layer(template, connection, layer):
+    """Create in ``connection``'s GeoPackage the empty layer ``layer`` of the GeoPackage
+    ``template``: its table, its R-tree, its rows in the metadata tables (``gpkg_extensions``
+    made if the file has none) and its SRS, found in the file or added to it.  A file without
+    ``gpkg_ogr_contents`` (not made by GDAL) gets no feature count, as GDAL does.  Returns the
+    layer's SRS id and the SQL of its triggers (not yet run)."""
+    objects = template.execute("SELECT type, name, tbl_name, sql FROM sqlite_master WHERE sql IS NOT NULL").fetchall()
+    if not _has_table(connection, "gpkg_extensions"):
+        connection.execute(next(sql for kind, name, _, sql in objects if kind == "table" and name == "gpkg_extensions"))
+    counted = _has_table(connection, "gpkg_ogr_contents")
+    rtree = f"rtree_{layer}_{_GEOMETRY}"
+    triggers = []
+    for kind, name, table, sql in objects:
+        if kind == "trigger" and table == layer and (counted or "gpkg_ogr_contents" not in sql):
+            triggers.append(sql)
+        elif kind in ("table", "index") and (table == layer or name == rtree):
+            connection.execute(sql)
+    (template_srs,) = template.execute(
+        "SELECT srs_id FROM gpkg_geometry_columns WHERE table_name = ?", (layer,)
+    ).fetchone()
+    srs_id = _srs_id(template, connection, template_srs)
+    for metadata in filter(partial(_has_table, connection), _LAYER_METADATA):
+        names = _shared_columns(template, connection, metadata)
+        rows = template.execute(
+            f"SELECT {', '.join(map(quoted, names))} FROM {quoted(metadata)} WHERE table_name = ?", (layer,)
+        ).fetchall()
+        if "srs_id" in names:
+            rows = [row[: names.index("srs_id")] + (srs_id,) + row[names.index("srs_id") + 1 :] for row in rows]
+        if rows:
+            _insert_rows(connection, metadata, names, list(zip(*rows)))
+    return srs_id, triggers
+
+
+def _srs_id(template, connection, srs_id):
+    """The id in ``connection``'s GeoPackage of the SRS ``srs_id`` of ``template``, as GDAL finds
+    it (the same id and definition, else the same authority and code, else the same definition),
+    or added under that id if it is free, else the next one."""
+    names = _shared_columns(template, connection, "gpkg_spatial_ref_sys")
+    row = dict(zip(names, template.execute(
+        f"SELECT {', '.join(map(quoted, names))} FROM gpkg_spatial_ref_sys WHERE srs_id = ?", (srs_id,)
+    ).fetchone()))
+    for condition, values in (
+        ("srs_id = ? AND definition = ?", (srs_id, row["definition"])),
+        ("upper(organization) = upper(?) AND organization_coordsys_id = ? AND upper(organization) != 'NONE'",
+         (row["organization"], row["organization_coordsys_id"])),
+        ("definition = ?", (row["definition"],)),
+    ):
+        found = connection.execute(f"SELECT srs_id FROM gpkg_spatial_ref_sys WHERE {condition}", values).fetchone()
+        if found is not None:
+            return found[0]
+    if connection.execute("SELECT 1 FROM gpkg_spatial_ref_sys WHERE srs_id = ?", (srs_id,)).fetchone() is not None:
+        (srs_id,) = connection.execute("SELECT max(srs_id) + 1 FROM gpkg_spatial_ref_sys").fetchone()
+    row["srs_id"] = srs_id
+    _insert_rows(connection, "gpkg_spatial_ref_sys", names, [[row[name]] for name in names])
+    return srs_id
+
+
+def _drop_stale_layers(dataset):
+    """Remove from ``dataset`` every staged layer that a killed run of an earlier version left."""
     names = [dataset.GetLayer(index).GetName() for index in range(dataset.GetLayerCount())]
     for index in reversed(range(len(names))):
-        if names[index] == table or (table is None and _STALE_LAYER.search(names[index])):
+        if _STALE_LAYER.search(names[index]):
             dataset.DeleteLayer(index)
 
 
@@ -391,7 +551,7 @@ def _create_layer(dataset, table, srs_wkt, geometry, fields):
         srs.ImportFromWkt(srs_wkt)
         srs.SetAxisMappingStrategy(osr.OAMS_TRADITIONAL_GIS_ORDER)
     kind = {"PolygonZ": ogr.wkbPolygon25D, "PointZ": ogr.wkbPoint25D}[geometry]
-    created = gdal_call(dataset.CreateLayer, table, srs, kind, ["GEOMETRY_NAME=geom", "FID=fid"],
+    created = gdal_call(dataset.CreateLayer, table, srs, kind, [f"GEOMETRY_NAME={_GEOMETRY}", "FID=fid"],
                         what=f"cannot create the layer {table}")
     for name, dtype in fields:
         created.CreateField(ogr.FieldDefn(name, ogr.OFTReal if np.dtype(dtype).kind == "f" else ogr.OFTInteger))

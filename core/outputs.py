@@ -90,10 +90,6 @@ class OutputSet:
         self._claims[destination] = None if layer is None else claim | {layer}
         return destination
 
-    def holds(self, path):
-        """Whether this run has locked the destination ``path`` already."""
-        return os.path.realpath(os.fspath(path)) in self._locks
-
     def stage(self, path, check=None, companions=()):
         """A temporary path for the output ``path``, moved to ``path`` at :meth:`commit`.
 
@@ -122,10 +118,16 @@ class OutputSet:
         return entry.path
 
     def add(self, entry):
-        """Add an output that is published its own way, e.g. a layer swapped into an existing
-        GeoPackage: an object with ``destination``, ``check()``, ``publish()`` and ``discard()``,
-        whose destination was :meth:`lock` ed."""
+        """Add an output that is published its own way, e.g. the transaction that adds layers to an
+        existing GeoPackage: an object with ``destination``, ``check()``, ``publish()`` and
+        ``discard()``, whose destination was :meth:`lock` ed."""
         self._entries.append(entry)
+
+    def added(self, path, kind):
+        """The output of the class ``kind`` that :meth:`add` added for the destination ``path``, or None."""
+        destination = os.path.realpath(os.fspath(path))
+        return next((entry for entry in self._entries if isinstance(entry, kind) and entry.destination == destination),
+                    None)
 
     def commit(self):
         """Check and flush every output, then move each into place; on any failure, remove every

@@ -1,6 +1,7 @@
 """The direct GeoPackage writer: blobs, rows, extent, spatial index, replace/add, cancel."""
 
 import sqlite3
+from contextlib import closing
 
 import numpy as np
 import pytest
@@ -228,3 +229,140 @@ def test_a_new_file_does_not_inherit_the_old_one_s_journals(tmp_path):
     write(path, "tin", triangles(4))
     assert [p.name for p in tmp_path.iterdir()] == ["t.gpkg"]
     assert ogr.Open(str(path)).GetLayer(0).GetFeatureCount() == 4
+
+
+def layers_read_by_gdal(path):
+    """Every layer of the GeoPackage ``path`` as GDAL reads it: per name, its features (fid,
+    geometry as ISO WKB, fields) in fid order."""
+    dataset = ogr.Open(str(path))
+    content = {}
+    for layer in dataset:
+        content[layer.GetName()] = [
+            (feature.GetFID(), bytes(feature.GetGeometryRef().ExportToIsoWkb()),
+             tuple(feature.GetField(index) for index in range(feature.GetFieldCount())))
+            for feature in layer
+        ]
+    return content
+
+
+def test_a_run_killed_while_adding_layers_leaves_the_old_layers_or_the_complete_new_ones(tmp_path):
+    """kill -9 at random moments (seeded) of a run that replaces one layer of a GeoPackage and adds
+    another: GDAL then reads exactly the old layers, or the old one kept and the two new ones."""
+    import os
+    import signal
+    import subprocess
+    import sys
+    import time
+    from pathlib import Path
+
+    import dem_simplifier
+
+    path = tmp_path / "t.gpkg"
+    write(path, "tin", triangles(10))
+    write(path, "other", triangles(5, seed=2), replace_file=False)
+    old = layers_read_by_gdal(path)
+    pristine = path.read_bytes()
+    script = (
+        "import sys, numpy as np\n"
+        "from dem_simplifier.core.gpkg import point_z_blobs, polygon_z_blobs, write_layer\n"
+        "from dem_simplifier.core.outputs import OutputSet\n"
+        "rng = np.random.default_rng(3)\n"
+        "corners, xyz = rng.uniform(0, 100, (150_000, 3, 3)), rng.uniform(0, 100, (50_000, 3))\n"
+        "print('writing', flush=True)\n"
+        "with OutputSet() as outputs:\n"
+        "    write_layer(sys.argv[1], 'tin', '', 'PolygonZ', [('v', np.arange(150_000))],\n"
+        "                lambda s, part: polygon_z_blobs(s, corners[part]), False, outputs=outputs)\n"
+        "    write_layer(sys.argv[1], 'vertices', '', 'PointZ', [('z', xyz[:, 2])],\n"
+        "                lambda s, part: point_z_blobs(s, xyz[part]), False, outputs=outputs)\n"
+    )
+    env = dict(os.environ, PYTHONPATH=str(Path(dem_simplifier.__path__[0]).parent))
+
+    def run(kill_after=None):
+        process = subprocess.Popen([sys.executable, "-c", script, str(path)], stdout=subprocess.PIPE, env=env)
+        assert process.stdout.readline() == b"writing\n"
+        start = time.monotonic()
+        if kill_after is not None:
+            time.sleep(kill_after)
+            process.send_signal(signal.SIGKILL)
+        process.wait()
+        process.stdout.close()
+        return process.returncode, time.monotonic() - start
+
+    returncode, duration = run()
+    assert returncode == 0
+    new = layers_read_by_gdal(path)
+    assert sorted(new) == ["other", "tin", "vertices"] and new["other"] == old["other"]
+    assert len(new["tin"]) == 150_000 and len(new["vertices"]) == 50_000
+    rng = np.random.default_rng(21)
+    outcomes = []
+    for kill_after in rng.uniform(0, 1.2 * duration, 12):
+        path.write_bytes(pristine)
+        returncode, _ = run(kill_after)
+        # A lock file and SQLite's journal of the killed transaction, which the next reader rolls back.
+        assert {p.name for p in tmp_path.iterdir()} <= {"t.gpkg", "t.gpkg-journal", ".t.gpkg.lock"}
+        with closing(sqlite3.connect(path)) as connection:
+            assert connection.execute("PRAGMA integrity_check").fetchall() == [("ok",)]
+        content = layers_read_by_gdal(path)
+        assert content in (old, new), f"killed after {kill_after:.3f} s: layers {sorted(content)}"
+        outcomes.append((returncode, "old" if content == old else "new"))
+    assert (-signal.SIGKILL, "old") in outcomes, outcomes  # some kills struck before the commit
+
+
+def schema_and_metadata(path, layer):
+    """What describes ``layer`` in the GeoPackage ``path``: its tables, R-tree and triggers, and its
+    rows in the metadata tables (with its SRS), the time it was made apart."""
+    with closing(sqlite3.connect(path)) as db:
+        schema = sorted(db.execute("SELECT type, name, tbl_name, sql FROM sqlite_master WHERE sql IS NOT NULL"))
+        metadata = {table: db.execute(f"SELECT * FROM {table} WHERE table_name = ?", (layer,)).fetchall()
+                    for table in ("gpkg_geometry_columns", "gpkg_extensions", "gpkg_ogr_contents")}
+        metadata["gpkg_contents"] = db.execute(
+            "SELECT table_name, data_type, identifier, description, srs_id FROM gpkg_contents WHERE table_name = ?",
+            (layer,),
+        ).fetchall()
+        metadata["srs"] = db.execute(
+            "SELECT s.* FROM gpkg_spatial_ref_sys s JOIN gpkg_geometry_columns g USING (srs_id) WHERE g.table_name = ?",
+            (layer,),
+        ).fetchall()
+    return schema, metadata
+
+
+def test_a_layer_added_to_an_existing_file_is_made_as_gdal_makes_it(tmp_path):
+    ours, gdal_s = tmp_path / "ours.gpkg", tmp_path / "gdal.gpkg"
+    for path in (ours, gdal_s):
+        write(path, "base", triangles(3))
+    srs = osr.SpatialReference()
+    srs.ImportFromEPSG(2056)  # a CRS the file does not hold yet
+    xyz = np.array([[1.0, 2.0, 3.0], [4.0, 5.0, 6.5]])
+    write_layer(ours, "points", srs.ExportToWkt(), "PointZ", [("z", xyz[:, 2]), ("n", np.arange(2))],
+                lambda s, part: point_z_blobs(s, xyz[part]), False)
+    dataset = ogr.Open(str(gdal_s), 1)
+    layer = dataset.CreateLayer("points", srs, ogr.wkbPoint25D, ["GEOMETRY_NAME=geom", "FID=fid"])
+    layer.CreateField(ogr.FieldDefn("z", ogr.OFTReal))
+    layer.CreateField(ogr.FieldDefn("n", ogr.OFTInteger))
+    for index, (x, y, z) in enumerate(xyz):
+        feature = ogr.Feature(layer.GetLayerDefn())
+        feature.SetGeometry(ogr.CreateGeometryFromWkt(f"POINT Z ({x} {y} {z})"))
+        feature["z"], feature["n"] = z, index
+        layer.CreateFeature(feature)
+    layer = dataset = None
+    assert schema_and_metadata(ours, "points") == schema_and_metadata(gdal_s, "points")
+    assert layers_read_by_gdal(ours) == layers_read_by_gdal(gdal_s)
+
+
+def test_a_layer_is_added_to_a_geopackage_without_gdal_s_optional_tables(tmp_path):
+    path = tmp_path / "t.gpkg"
+    write(path, "base", triangles(3))
+    with closing(sqlite3.connect(path)) as connection:  # as a program other than GDAL may make it
+        for (trigger,) in connection.execute("SELECT name FROM sqlite_master WHERE sql LIKE '%gpkg_ogr_contents%' "
+                                             "AND type = 'trigger'").fetchall():
+            connection.execute(f'DROP TRIGGER "{trigger}"')
+        connection.execute("DROP TABLE gpkg_ogr_contents")
+        connection.execute("DROP TABLE gpkg_extensions")
+        connection.commit()
+    write(path, "tin", triangles(20), replace_file=False)
+    dataset = ogr.Open(str(path))
+    layer = dataset.GetLayerByName("tin")
+    assert layer.GetFeatureCount() == 20 and layer.TestCapability(ogr.OLCFastSpatialFilter)
+    with closing(sqlite3.connect(path)) as connection:
+        assert connection.execute("SELECT rtreecheck('rtree_tin_geom')").fetchone() == ("ok",)
+        assert connection.execute("PRAGMA integrity_check").fetchall() == [("ok",)]

@@ -8,11 +8,11 @@ R-tree as many; a GeoTIFF gives the new checksum; a 2DM mesh parses whole; a sha
 .shx and .dbf agree; JSON and HTML are whole), and a run that reports success has replaced them
 all.  No process of the run is left (it runs in a session of its own, which its workers inherit).
 A killed run leaves only its hidden staging folders and lock files (and, in a GeoPackage it was
-adding a layer to, its staged layer and SQLite's journal), and the next run writing the same
-files removes them (README, "Nothing is lost"), or finishes moving the files of an output the
-killed run had begun to move into place; SIGTERM is a cancel (exit 1, "Cancelled") and leaves
-nothing, nor does a full disk, but for the staged layer of a GeoPackage it was adding to, which
-a full disk leaves no room to drop (the next run drops it).
+adding a layer to, SQLite's journal of the transaction, which the next reader rolls back), and the
+next run writing the same files removes them (README, "Nothing is lost"), or finishes moving the
+files of an output the killed run had begun to move into place; SIGTERM is a cancel (exit 1,
+"Cancelled") and leaves nothing, nor does a full disk.  A GeoPackage a layer is added to holds,
+after any fault, exactly its old layers or the old ones and the complete new one: no staged layer.
 
 Before each injection the old files are put back, and what a killed run left is kept, so that
 every injection starts from the old files and is also the next run of the one before.  The
@@ -76,18 +76,16 @@ def digest(blobs):
 
 
 def geopackage_content(path, writable=False):
-    """Per layer (the staged layers of :func:`staged_layers` apart): its rows counted and its
-    geometries hashed in any order (a tiled run's workers finish in any order), after SQLite's
-    integrity check and a check that the R-tree indexes every row.  ``writable`` lets SQLite roll back what
-    a killed transaction left in the file, as any reader of it would."""
+    """Per layer: its rows counted and its geometries hashed in any order (a tiled run's workers
+    finish in any order), after SQLite's integrity check and a check that the R-tree indexes every
+    row.  ``writable`` lets SQLite roll back what a killed transaction left in the file, as any
+    reader of it would."""
     uri = f"{path.as_uri()}?mode={'rw' if writable else 'ro'}"
     with closing(sqlite3.connect(uri, uri=True)) as db:
         assert db.execute("PRAGMA integrity_check").fetchall() == [("ok",)], f"{path} is damaged"
         content = {}
         layers = db.execute("SELECT table_name, column_name FROM gpkg_geometry_columns ORDER BY table_name").fetchall()
         for table, column in layers:
-            if STAGED_LAYER.search(table):
-                continue
             name, column = (identifier.replace('"', '""') for identifier in (table, column))
             geometries = sorted(blob for (blob,) in db.execute(f'SELECT "{column}" FROM "{name}"'))
             (indexed,) = db.execute(f'SELECT count(*) FROM "rtree_{name}_{column}"').fetchone()
@@ -406,10 +404,10 @@ def put_back(outputs, old, pristine, folder):
             shutil.copy2(path, folder / path.name)
 
 
-def check_outcome(scenario, fault, run, folder, old, new, reported, before, before_layers):
+def check_outcome(scenario, fault, run, folder, old, new, reported, before, added_layers):
     """The checks after a fault (``old`` states, ``new`` contents and ``reported`` results of the
-    run without a fault, ``before`` leftovers and staged layers ``before_layers``); returns, per
-    output, "kept" or "replaced"."""
+    run without a fault, ``before`` leftovers, the GeoPackages ``added_layers`` adds layers to);
+    returns, per output, "kept" or "replaced"."""
     assert run.survivors == [], f"{fault}: processes of the run survived"
     assert not run.says("Traceback"), run.stderr[-3000:]
     killed = run.returncode == -signal.SIGKILL
@@ -443,12 +441,8 @@ def check_outcome(scenario, fault, run, folder, old, new, reported, before, befo
         assert stray == [], f"{fault}: the killed run left {stray} outside its staging folders"
     else:
         assert set(left) <= set(before), f"{fault}: the run left {sorted(set(left) - set(before))}"
-    # A run killed, or failing on a full disk (which has no room to drop it), may leave its staged
-    # layer in a GeoPackage it was adding to; the next run writing there drops it.
-    no_room = fault.kind in ("full disk", FULL_TMPFS)
-    for path, layers in before_layers.items():
-        assert killed or no_room or set(staged_layers(path)) <= set(layers), \
-            f"{fault}: the run left a staged layer in {path.name}"
+    for path in added_layers:
+        assert staged_layers(path) == [], f"{fault}: the run left a staged layer in {path.name}"
     return outcome
 
 
@@ -479,24 +473,22 @@ def test_a_fault_leaves_the_old_file_or_a_complete_new_one(run, qgis_process, in
         fault = Fault.draw(FAULTS[(index + number) % len(FAULTS)], rng, measured, largest, on_tmpfs)
         put_back(scenario.outputs, old, pristine, folder)
         before = leftovers(folder)
-        before_layers = {path: staged_layers(path) for path in added_layers}
         if fault.kind == FULL_TMPFS:
             resize_tmpfs(folder, used_bytes(folder) + fault.limit)
         injected = Run(qgis_process, scenario.algorithm, new_parameters, folder, fault)
         if fault.kind == FULL_TMPFS:
             resize_tmpfs(folder, TMPFS_SIZE)
-        outcome = check_outcome(scenario, fault, injected, folder, old, new, measured.results, before, before_layers)
+        outcome = check_outcome(scenario, fault, injected, folder, old, new, measured.results, before, added_layers)
         tally[fault.kind, injected.returncode, tuple(sorted(set(outcome.values())))] += 1
         with capsys.disabled():
             print(f"\n{scenario.name}: {fault}: exit {injected.returncode}, {outcome}", end="")
 
-    if leftovers(folder) or any(map(staged_layers, added_layers)):
+    if leftovers(folder):
         # The next run writing the same files removes what a killed run left.
         final = Run(qgis_process, scenario.algorithm, new_parameters, folder)
         assert final.returncode == 0, final.stderr[-3000:]
         assert {output.name: output.read(folder) for output in scenario.outputs} == new
     assert leftovers(folder) == []
-    assert not any(map(staged_layers, added_layers))
     with capsys.disabled():
         print(f"\n{scenario.name}: {dict(tally)}", end="")
 

@@ -34,7 +34,7 @@ from .raster import dem_grid, unreadable_raster_file
 ICONS = Path(__file__).resolve().parent.parent / "resources" / "icons"
 # A destination that names a provider's data source (ogr:…, postgres:…, memory:), not a file;
 # a drive letter (C:/…, C:\\…) is a file's.
-_PROVIDER_URI = re.compile(r"[A-Za-z][A-Za-z0-9_]+:(?![\\/])")
+PROVIDER_URI = re.compile(r"[A-Za-z][A-Za-z0-9_]+:(?![\\/])")
 
 
 class DemAlgorithm(QgsProcessingAlgorithm):
@@ -201,7 +201,7 @@ class DemAlgorithm(QgsProcessingAlgorithm):
                 if not target.replace_file:
                     check_layer_name(target.layer)
                 files.append((target.path, None if target.replace_file else target.layer, definition.description()))
-            elif not _PROVIDER_URI.match(value):
+            elif not PROVIDER_URI.match(value):
                 extension = definition.defaultFileExtension() if hasattr(definition, "defaultFileExtension") else ""
                 if extension and not Path(value).suffix:
                     value = f"{value}.{extension}"  # as parameterAsOutputLayer completes it
@@ -254,7 +254,7 @@ class DemAlgorithm(QgsProcessingAlgorithm):
         if destination == QgsProcessing.TEMPORARY_OUTPUT:
             destination = definition.generateTemporaryDestination()  # as parameterAsSink would
         counted = []
-        if destination is None or _PROVIDER_URI.match(destination):
+        if destination is None or PROVIDER_URI.match(destination):
             existed = _existing_destination(value, context)
             sink, dest_id = self.parameterAsSink(parameters, name, context, fields, wkb_type, crs)
             if sink is not None:

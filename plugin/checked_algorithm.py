@@ -15,7 +15,7 @@ from qgis.core import (
     QgsWkbTypes,
 )
 
-from .algorithm import _PROVIDER_URI, DemAlgorithm
+from .algorithm import PROVIDER_URI, DemAlgorithm
 from .compat import (
     FIELD_PARAMETER_NUMERIC,
     GEOMETRY_LINE,
@@ -168,7 +168,7 @@ def _raster_problem(definition, value, parameters, context):
 
 def _sink_problem(definition, value, parameters, context):
     value = _plain(value)
-    if not isinstance(value, str) or _PROVIDER_URI.match(value) or value == QgsProcessing.TEMPORARY_OUTPUT:
+    if not isinstance(value, str) or PROVIDER_URI.match(value) or value == QgsProcessing.TEMPORARY_OUTPUT:
         return None  # a provider's URI (ogr:, postgres:, memory:…)
     path, _, options = value.partition("|")
     if options:

@@ -3,7 +3,7 @@
 import configparser
 from pathlib import Path
 
-from qgis.core import QgsMessageLog, QgsProcessingModelAlgorithm, QgsProcessingProvider
+from qgis.core import QgsApplication, QgsMessageLog, QgsProcessingModelAlgorithm, QgsProcessingProvider
 from qgis.PyQt.QtGui import QIcon
 
 from .algorithm import ICONS
@@ -27,6 +27,39 @@ def plugin_version():
     return metadata["general"]["version"]
 
 
+class ShippedModel(QgsProcessingModelAlgorithm):
+    """A model of resources/models, filed in the toolbox group of the plugin's own algorithms.
+
+    A .model3 file names its group only by its display name (``model_group``), which QGIS also
+    uses as the group id, so "Terrain" would make a second group beside the algorithms' "terrain".
+    ``group_id`` is the id of the algorithms' group of that name.  A model parameter left out of
+    the parameters of a run (``qgis_process``, ``processing.run``) takes its default, as in the
+    dialog, rather than the child algorithm's own default; an output left out takes its default, a
+    temporary layer, as the plugin's algorithms do.
+    """
+
+    def __init__(self, group_id=""):
+        super().__init__()
+        self._group_id = group_id
+
+    def groupId(self):
+        return self._group_id or super().groupId()
+
+    def createInstance(self):
+        model = ShippedModel(self._group_id)
+        model.loadVariant(self.toVariant())
+        model.setSourceFilePath(self.sourceFilePath())
+        return model
+
+    def processAlgorithm(self, parameters, context, feedback):
+        parameters = dict(parameters)
+        for definition in self.parameterDefinitions():
+            name = definition.name()
+            if parameters.get(name) is None and definition.defaultValue() is not None:
+                parameters[name] = definition.defaultValue()
+        return super().processAlgorithm(parameters, context, feedback)
+
+
 class DemSimplifierProvider(QgsProcessingProvider):
     def id(self):
         return "demsimplifier"
@@ -47,17 +80,33 @@ class DemSimplifierProvider(QgsProcessingProvider):
         return ["tif"]
 
     def loadAlgorithms(self):
-        self.addAlgorithm(SimplifyDemAlgorithm())
-        self.addAlgorithm(SampleDemAlgorithm())
-        self.addAlgorithm(SimplifyPointsAlgorithm())
-        self.addAlgorithm(BichromaticPartitionAlgorithm())
-        self.addAlgorithm(TinErrorAlgorithm())
-        self.addAlgorithm(RemoveExtremaAlgorithm())
-        self.addAlgorithm(RealisticProfileAlgorithm())
-        self.addAlgorithm(RealisticElevationsAlgorithm())
+        for algorithm in (
+            SimplifyDemAlgorithm(), SampleDemAlgorithm(), SimplifyPointsAlgorithm(), BichromaticPartitionAlgorithm(),
+            TinErrorAlgorithm(), RemoveExtremaAlgorithm(), RealisticProfileAlgorithm(), RealisticElevationsAlgorithm(),
+        ):
+            self.addAlgorithm(algorithm)
+        self._load_models()
+        registry = QgsApplication.processingRegistry()
+        if registry.providerById(self.id()) is None and not getattr(self, "_reload_when_added", False):
+            # A model resolves its child algorithms through the registry, which lists this
+            # provider only once it has loaded: models read now lack their children, and with them
+            # their destination parameters.  Read them again once the provider is registered.
+            self._reload_when_added = True
+            registry.providerAdded.connect(self._provider_added)
+
+    def _provider_added(self, provider_id):
+        if provider_id != self.id():
+            return
+        QgsApplication.processingRegistry().providerAdded.disconnect(self._provider_added)
+        self._reload_when_added = False
+        self.refreshAlgorithms()
+
+    def _load_models(self):
+        group_ids = {algorithm.group(): algorithm.groupId() for algorithm in self.algorithms()}
         for path in sorted(MODELS.glob("*.model3")):
-            model = QgsProcessingModelAlgorithm()
+            model = ShippedModel()
             if model.fromFile(str(path)):
+                model._group_id = group_ids.get(model.group(), "")
                 self.addAlgorithm(model)
             else:
                 QgsMessageLog.logMessage(f"Cannot read the model {path}", self.name())

@@ -76,8 +76,10 @@ class RealisticElevationsAlgorithm(RealismAlgorithm):
             "Uncertainty ± (z units): the intervals [z − ±, z + ±] when neither a vertex layer nor a DEM is given.\n"
             "Vertices with bounds, lower bound field, upper bound field: optional point layer whose points sit "
             "on the TIN's vertices (same x, y) with numeric fields giving each vertex's interval.\n"
-            "DEM, Elevation band, Tolerance ε: optional; the TIN's slack against this DEM (the TIN's vertices "
-            "must be its cell centres, as in Simplify DEM to TIN's output) for the tolerance the TIN keeps.\n"
+            "DEM, Elevation band: optional; the TIN's slack against this DEM (the TIN's vertices must be its "
+            "cell centres, as in Simplify DEM to TIN's output).\n"
+            "Tolerance ε: optional, used only with a DEM, and then required: the ε the TIN keeps, in the DEM's "
+            "z units.\n"
             "Edges drain: plateaus on the TIN's outer edges count neither as pits nor peaks (default: the "
             "papers' definition, they count).\n"
             "Result: PolygonZ triangles with tri_id, v1, v2, v3, max_change (largest change of a corner) and "
@@ -86,14 +88,16 @@ class RealisticElevationsAlgorithm(RealismAlgorithm):
             "slope in degrees); every objective is also reported, whatever was chosen: EXTREMA_*, MINIMA_*, "
             "MAXIMA_*, PATCHES_* (maximal sets of coplanar neighbouring triangles), BENDS_* (edges between "
             "triangles that are not coplanar), AREA_*, MAX_SLOPE_* (degrees), with _BEFORE and _AFTER; "
-            "SECOND_SLOPE the second steepness level when least steepness was chosen; DROPPED_TRIANGLES the "
-            "triangles without area left out."
+            "SECOND_SLOPE the second steepness level, only when least steepness was chosen; DROPPED_TRIANGLES the "
+            "triangles without area left out. A measure that does not apply is left out of the results, never "
+            "reported as NaN."
         )
 
     def initAlgorithm(self, config=None):
         self.addParameter(QgsProcessingParameterFeatureSource(self.TIN, self.tr("TIN"), [SOURCE_POLYGON]))
         self.addParameter(
-            QgsProcessingParameterEnum(self.OBJECTIVE, self.tr("Objective"), options=[o.label for o in OBJECTIVES], defaultValue=0)
+            QgsProcessingParameterEnum(self.OBJECTIVE, self.tr("Objective"),
+                                       options=[self.tr(objective_label(o)) for o in OBJECTIVES], defaultValue=0)
         )
         self.add_uncertainty_parameters(raster=False)
         self.addParameter(
@@ -107,7 +111,8 @@ class RealisticElevationsAlgorithm(RealismAlgorithm):
         self.addParameter(QgsProcessingParameterRasterLayer(self.DEM, self.tr("DEM (for the ε slack)"), optional=True))
         self.addParameter(QgsProcessingParameterBand(self.DEM_BAND, self.tr("Elevation band"), 1, self.DEM, optional=True))
         self.addParameter(
-            QgsProcessingParameterNumber(self.TOLERANCE, self.tr("Tolerance ε (z units)"), NUMBER_DOUBLE, 0.0, minValue=0.0)
+            QgsProcessingParameterNumber(self.TOLERANCE, self.tr("Tolerance ε (z units, only with a DEM)"), NUMBER_DOUBLE,
+                                         None, optional=True, minValue=0.0)
         )
         self.addParameter(QgsProcessingParameterBoolean(self.BOUNDARY_DRAINS, self.tr("Edges drain"), False))
         self.add_layer_output(self.OUTPUT, self.tr("Realistic TIN"), SOURCE_POLYGON)
@@ -125,6 +130,8 @@ class RealisticElevationsAlgorithm(RealismAlgorithm):
         crs = dem.crs() if dem is not None else source.sourceCrs()
         objective = OBJECTIVES[self.parameterAsEnum(parameters, self.OBJECTIVE, context)]
         require_cone_solver(self, objective)
+        if dem is None and self._tolerance(parameters, context):
+            feedback.pushInfo(self.tr("Tolerance ε is used only with a DEM; without one it is ignored."))
         with self.core_errors():
             corners, _ = triangle_corners(source, crs, context.transformContext(), feedback)
             vertices, triangles, n_degenerate = tin_from_corners(corners)
@@ -155,17 +162,18 @@ class RealisticElevationsAlgorithm(RealismAlgorithm):
                 parameters, self.OUTPUT, context, realistic_triangle_rows(chosen, triangles, vertices[:, 2], crs.isGeographic()), crs, feedback
             )
         report_choice(self, feedback, choice)
-        return {
+        results = {
             self.OUTPUT: dest_id, "OBJECTIVE_BEFORE": choice.before, "OBJECTIVE_AFTER": choice.after,
-            **measure_results(choice),
-            "SECOND_SLOPE": float("nan") if choice.second_slope_deg is None else choice.second_slope_deg,
+            **measure_results(choice), "SECOND_SLOPE": choice.second_slope_deg,
             "DROPPED_TRIANGLES": n_degenerate + choice.n_dropped,
         }
+        # A measure that does not apply (None, or NaN from measure_results) is left out, never reported as NaN.
+        return {name: value for name, value in results.items() if not _missing(value)}
 
     def _intervals(self, parameters, context, vertices, triangles, dem, crs):
         """The vertices' intervals from the DEM's slack, the vertex layer's fields, or the ±."""
         if dem is not None:
-            tolerance = self.parameterAsDouble(parameters, self.TOLERANCE, context)
+            tolerance = self._tolerance(parameters, context)
             if not (math.isfinite(tolerance) and tolerance > 0):
                 raise ValueError("with a DEM, set TOLERANCE to the ε the TIN keeps (> 0), in the DEM's z units")
             grid, cols, rows = self._on_grid(parameters, context, dem, vertices)
@@ -175,6 +183,14 @@ class RealisticElevationsAlgorithm(RealismAlgorithm):
         if points is not None:
             return self._field_intervals(parameters, context, points, vertices, crs)
         return constant_intervals(vertices[:, 2], self.parameterAsDouble(parameters, self.UNCERTAINTY, context))
+
+    def _tolerance(self, parameters, context):
+        """TOLERANCE, 0 when it is left empty (it is optional: only a DEM needs it), whatever
+        parameterAsDouble makes of a missing optional number on this QGIS version."""
+        value = parameters.get(self.TOLERANCE)
+        if value is None or (isinstance(value, str) and not value.strip()):
+            return 0.0
+        return self.parameterAsDouble(parameters, self.TOLERANCE, context)
 
     def _on_grid(self, parameters, context, dem, vertices):
         """The DEM grid and the vertices' columns and rows on it; they must be cell centres."""
@@ -216,7 +232,7 @@ class RealisticElevationsAlgorithm(RealismAlgorithm):
 
     def _check_tolerance(self, parameters, context, dem, chosen, triangles):
         """The independent check of the ε bound after the choice (the slack guarantees it)."""
-        tolerance = self.parameterAsDouble(parameters, self.TOLERANCE, context)
+        tolerance = self._tolerance(parameters, context)
         grid, cols, rows = self._on_grid(parameters, context, dem, chosen)
         fit = evaluate_tin(grid.z, grid.valid, cols, rows, chosen[:, 2], triangles)
         if fit.max_error > tolerance * (1 + 1e-9):
@@ -224,6 +240,15 @@ class RealisticElevationsAlgorithm(RealismAlgorithm):
                 self.tr("Internal error: the chosen TIN is {:g} from the DEM, above ε = {:g}; nothing was written. "
                         "Please report this with the data.").format(fit.max_error, tolerance)
             )
+
+
+def objective_label(objective):
+    """The objective's label as the Objective list shows it: capitalised, like the other algorithms' options."""
+    return objective.label[:1].upper() + objective.label[1:]
+
+
+def _missing(value):
+    return value is None or (isinstance(value, float) and math.isnan(value))
 
 
 def _number(value):

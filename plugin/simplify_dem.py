@@ -162,7 +162,7 @@ class SimplifyDemAlgorithm(CheckedAlgorithm):
             "TILE_COUNT, for use in models; with Realism, "
             "REALISM_BEFORE and REALISM_AFTER give its objective for the refined elevations and the "
             "chosen ones (a count, an area in squared map units, metres on a geographic CRS, or a slope "
-            "in degrees).\n\n"
+            "in degrees); they are left out of the results when Realism is None or was skipped.\n\n"
             "Speed: with the Python package numba installed in QGIS's Python, the refinement and the "
             "check run as compiled loops, 2-3 times faster on large DEMs, with the same result; "
             "without it the log says how to install it."
@@ -392,8 +392,7 @@ class SimplifyDemAlgorithm(CheckedAlgorithm):
                 )
         results = {
             self.VERTEX_COUNT: run.n_vertices, self.TRIANGLE_COUNT: run.n_triangles, self.MAX_ERROR: run.max_error,
-            self.TILE_COUNT: run.tile_count, self.REALISM_BEFORE: float("nan"), self.REALISM_AFTER: float("nan"),
-            self.OUTPUT: streams[0].destination_id,
+            self.TILE_COUNT: run.tile_count, self.OUTPUT: streams[0].destination_id,
         }
         set_up_on_completion(context, results[self.OUTPUT], style=TIN_STYLE)
         if streams[1].destination_id is not None:
@@ -413,9 +412,9 @@ class SimplifyDemAlgorithm(CheckedAlgorithm):
 
     def choose_realism(self, grid, tin, tolerance, objective, geographic, feedback):
         """The TIN with its elevations chosen for ``objective`` inside its slack for ε, and the
-        REALISM_* results (NaN, and the TIN as it is, without an objective or when the vertex budget
-        left the TIN without slack)."""
-        unchosen = {self.REALISM_BEFORE: float("nan"), self.REALISM_AFTER: float("nan")}
+        REALISM_* results (none, and the TIN as it is, without an objective or when the vertex budget
+        left the TIN without slack: the results leave them out rather than report NaN)."""
+        unchosen = {}
         if objective is None:
             return tin, unchosen
         if tin.max_error > tolerance:

@@ -50,6 +50,36 @@ def measured(corners, objective, input_corners, uncertainty):
     return list(Objective)[objective].of(measures), measures
 
 
+def test_tolerance_is_optional_and_objectives_are_capitalised(provider):
+    from qgis.core import QgsApplication
+
+    from dem_simplifier.plugin.compat import PARAMETER_OPTIONAL
+
+    algorithm = QgsApplication.processingRegistry().createAlgorithmById(ALGORITHM)
+    tolerance = algorithm.parameterDefinition("TOLERANCE")
+    assert tolerance.flags() & PARAMETER_OPTIONAL
+    assert tolerance.defaultValue() is None and "only with a DEM" in tolerance.description()
+    assert "Tolerance ε: optional, used only with a DEM" in algorithm.shortHelpString()
+    options = algorithm.parameterDefinition("OBJECTIVE").options()
+    assert options[0] == "Fewest local extrema (pits and peaks)" and len(options) == len(Objective)
+    assert all(option[:1].isupper() for option in options)
+    assert "never reported as NaN" in algorithm.shortHelpString()
+
+
+def test_a_dem_without_tolerance_is_refused_and_a_tolerance_without_dem_ignored(
+        run, tmp_path, front_range_tin, recording_feedback):
+    from qgis.core import QgsProcessingException
+
+    with pytest.raises(QgsProcessingException, match="With a DEM, set TOLERANCE"):
+        run(ALGORITHM, {"INPUT": str(front_range_tin), "OBJECTIVE": 0, "DEM": str(FRONT_RANGE),
+                        "OUTPUT": str(tmp_path / "refused.gpkg")})
+    assert not (tmp_path / "refused.gpkg").exists()
+    results = run(ALGORITHM, {"INPUT": str(front_range_tin), "OBJECTIVE": 0, "UNCERTAINTY": 5.0, "TOLERANCE": 3.0,
+                              "OUTPUT": str(tmp_path / "out.gpkg")}, feedback=recording_feedback)
+    assert results["OBJECTIVE_AFTER"] <= results["OBJECTIVE_BEFORE"]
+    assert any("used only with a DEM" in info for info in recording_feedback.infos)
+
+
 @pytest.mark.parametrize("objective", range(len(Objective)))
 def test_constant_uncertainty(run, tmp_path, front_range_tin, objective):
     output = tmp_path / "out.gpkg"
@@ -58,6 +88,8 @@ def test_constant_uncertainty(run, tmp_path, front_range_tin, objective):
     assert np.array_equal(before[:, :, :2], after[:, :, :2])  # the same triangles
     assert np.all(np.abs(after[:, :, 2] - before[:, :, 2]) <= 20.0 + 1e-9)
     assert results["OBJECTIVE_AFTER"] < results["OBJECTIVE_BEFORE"]
+    assert not any(isinstance(value, float) and np.isnan(value) for value in results.values())
+    assert ("SECOND_SLOPE" in results) == (list(Objective)[objective] is Objective.STEEPNESS)
     value, measures = measured(after, objective, before, 20.0)
     assert results["OBJECTIVE_AFTER"] == pytest.approx(value, rel=1e-9)
     assert results["OBJECTIVE_BEFORE"] == pytest.approx(measured(before, objective, before, 20.0)[0], rel=1e-9)

@@ -89,6 +89,7 @@ def test_parameters(algorithm):
     assert [o.split()[-1] for o in realism.options()[1:]] == ["extrema", "patches", "area", "steepness"]
     assert algorithm.parameterDefinition("RESERVE").defaultValue() == 0.25
     assert outputs["REALISM_BEFORE"] == outputs["REALISM_AFTER"] == "outputNumber"
+    assert "left out of the results when Realism is None or was skipped" in algorithm.shortHelpString()
 
 
 def test_metadata(algorithm):
@@ -117,6 +118,8 @@ def test_front_range_within_tolerance(run, tmp_path, recording_feedback, front_r
     assert len(rows) == results["TRIANGLE_COUNT"] > 0
     assert 3 <= results["VERTEX_COUNT"] < 144 * 240
     assert results["MAX_ERROR"] <= FRONT_RANGE_TOLERANCE
+    assert not any(name.startswith("REALISM") for name in results)  # Realism None: left out, never NaN
+    assert not any(isinstance(value, float) and math.isnan(value) for value in results.values())
     assert list(rows[0]) == ["tri_id", "v1", "v2", "v3", "max_error", "n_samples", "slope_deg", "aspect_deg", "over_void"]
     assert [row["tri_id"] for row in rows] == list(range(len(rows)))
     assert max(row["max_error"] for row in rows) == pytest.approx(results["MAX_ERROR"])
@@ -524,5 +527,6 @@ def test_reserve_zero_chooses_in_what_slack_is_left_and_a_reserve_of_one_is_refu
 def test_realism_is_skipped_with_a_warning_when_the_budget_leaves_no_slack(run, tmp_path, recording_feedback):
     results = simplify(run, FRONT_RANGE, 1.0, tmp_path / "tin.gpkg", MAX_VERTICES=50, REALISM=3,
                        feedback=recording_feedback)
-    assert results["MAX_ERROR"] > 1.0 and math.isnan(results["REALISM_AFTER"])
+    assert results["MAX_ERROR"] > 1.0
+    assert "REALISM_BEFORE" not in results and "REALISM_AFTER" not in results  # left out, never NaN
     assert any("Realism skipped" in warning for warning in recording_feedback.warnings)

@@ -8,7 +8,7 @@ cross), and every segment is simplified once (:mod:`.seams`).
 """
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 # Tiles have at least this many cells a side, so that a tile has inner rows and columns.
 MIN_TILE_SIZE = 3
@@ -65,16 +65,18 @@ class Segment:
 @dataclass(frozen=True)
 class TileLayout:
     """Where a ``shape = (rows, cols)`` raster is cut: ``row_cuts`` and ``col_cuts`` start at 0
-    and end at the last row and column."""
+    and end at the last row and column; ``tile_size`` is the size asked for (0 when unknown),
+    which :meth:`describe` explains when the tiles came out smaller."""
 
     shape: tuple
     row_cuts: tuple
     col_cuts: tuple
+    tile_size: int = field(default=0, compare=False)
 
     @classmethod
     def regular(cls, shape, tile_size):
         """Tiles of at most ``tile_size`` cells a side (seams included), as even as possible."""
-        return cls(tuple(shape), _cuts(shape[0], tile_size), _cuts(shape[1], tile_size))
+        return cls(tuple(shape), _cuts(shape[0], tile_size), _cuts(shape[1], tile_size), int(tile_size))
 
     @property
     def grid(self):
@@ -118,8 +120,16 @@ class TileLayout:
         return [(row, col) for row in self.row_cuts for col in self.col_cuts]
 
     def describe(self):
+        """The layout in one line; when the tiles are smaller than the tile size asked for, why."""
         rows, cols = self.tile_shape
-        return f"{self.grid[0]} x {self.grid[1]} tiles of up to {rows} x {cols} cells"
+        text = f"{self.grid[0]} x {self.grid[1]} tiles of up to {rows} x {cols} cells"
+        if self.tile_size and max(rows, cols) < self.tile_size:
+            if self.n_tiles == 1:
+                text += f" (the raster is smaller than the tile size of {self.tile_size})"
+            else:
+                text += (f" (not {self.tile_size}: the raster is cut into the fewest tiles of at most "
+                         f"{self.tile_size} cells a side, made equal, neighbours sharing their seam row or column)")
+        return text
 
 
 def _cuts(size, tile_size):

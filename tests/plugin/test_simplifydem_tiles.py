@@ -40,7 +40,10 @@ def test_tiled_run_is_within_tolerance_and_conforming(run, tmp_path, dem, record
     )
     assert results["TILE_COUNT"] == 9
     assert any("Tiled run: a tile size of 100 cells was given" in info for info in recording_feedback.infos)
-    assert any("3 x 3 tiles" in info for info in recording_feedback.infos)
+    # 257 cells at most 100 a side: tiles of up to 87 sharing their seams, and the log says why not 100.
+    assert any("3 x 3 tiles of up to 87 x 87 cells (not 100: the raster is cut into the fewest tiles of at most 100 "
+               "cells a side, made equal" in info for info in recording_feedback.infos)
+    assert not any(name.startswith("REALISM") for name in results)  # no NaN for a realism that was not run
     corners, rows = read_tin(tmp_path / "tin.gpkg")
     assert len(rows) == results["TRIANGLE_COUNT"]
     evaluation = measure_tin(dem, corners, rows)

@@ -68,3 +68,14 @@ def test_the_log_says_how_long_the_run_should_take(tmp_path):
     lines = []
     simplify_raster(path, 5.0, tile_size=65, workers=1, sinks=[MemorySink()], log=lines.append)
     assert lines == ["129 x 129 cells in 2 x 2 tiles of up to 65 x 65 cells, on 1 process(es); expected to take about 1 s"]
+
+
+def test_the_log_says_why_tiles_are_smaller_than_the_size_asked_for():
+    # 241 cells at most 150 a side: two tiles sharing their seam, 121 cells each.
+    described = TileLayout.regular((241, 241), 150).describe()
+    assert described.startswith("2 x 2 tiles of up to 121 x 121 cells (not 150: ")
+    assert "fewest tiles of at most 150 cells a side, made equal" in described
+    assert "\n" not in described
+    assert TileLayout.regular((40, 50), 150).describe().endswith("(the raster is smaller than the tile size of 150)")
+    assert TileLayout.regular((129, 129), 65).describe() == "2 x 2 tiles of up to 65 x 65 cells"
+    assert TileLayout.regular((241, 241), 150) == TileLayout((241, 241), (0, 120, 240), (0, 120, 240))

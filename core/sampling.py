@@ -275,16 +275,49 @@ def centre_cells(grid, x, y, tolerance=1e-6):
     return col.astype(np.int64), row.astype(np.int64)
 
 
-def sample_points(grid, stride=1):
+def sample_points(grid, stride=1, edges=False):
     """The valid cell centres of ``grid`` as :class:`Samples`, in row-major order.
 
-    With ``stride`` > 1 only cells whose row and column are multiples of ``stride`` are kept.
+    With ``stride`` > 1 only cells whose row and column are multiples of ``stride`` are kept: a
+    lattice, which stops up to ``stride - 1`` cells short of the valid cells' last row and column.
+    With ``edges`` the samples span the valid cells' extent instead (what a TIN of them needs): a
+    cell is kept on the *lines* of the stride, the rows and columns that are multiples of
+    ``stride`` and the first and last rows and columns holding valid cells (the DEM's last row and
+    column when it has no nodata border); kept are the valid cells where a line row crosses a line
+    column, and the outermost valid cells at both ends of every line row and line column.  The
+    samples' bounding box is then the valid cells' bounding box.
     """
     stride = int(stride)
     if stride < 1:
         raise ValueError(f"the stride is a whole number of cells >= 1, got {stride}")
-    keep = np.zeros(grid.shape, dtype=bool)
-    keep[::stride, ::stride] = grid.valid[::stride, ::stride]
+    valid = np.asarray(grid.valid)
+    if stride == 1:
+        keep = valid
+    elif not edges:
+        keep = np.zeros(valid.shape, dtype=bool)
+        keep[::stride, ::stride] = valid[::stride, ::stride]
+    else:
+        keep = valid & _stride_lines(valid.any(axis=1), stride)[:, None] & _stride_lines(valid.any(axis=0), stride)
+        for axis in (0, 1):
+            lines = _stride_lines(valid.any(axis=1 - axis), stride)
+            on_lines = np.moveaxis(valid, axis, 0)[lines]  # one line a row
+            index = np.flatnonzero(lines)
+            has = on_lines.any(axis=1)
+            first = on_lines.argmax(axis=1)
+            last = on_lines.shape[1] - 1 - on_lines[:, ::-1].argmax(axis=1)
+            for along in (first[has], last[has]):
+                cells = (index[has], along) if axis == 0 else (along, index[has])
+                keep[cells] = True
     row, col = np.nonzero(keep)
     x, y = cell_centres(grid.geotransform, row, col)
     return Samples(x=x, y=y, z=grid.z[row, col], row=row.astype(np.int64), col=col.astype(np.int64))
+
+
+def _stride_lines(holds_valid, stride):
+    """Which rows (or columns) are lines of ``stride``: the multiples of ``stride``, and the first
+    and last of those ``holds_valid`` marks as holding valid cells (at least one does)."""
+    lines = np.zeros(len(holds_valid), dtype=bool)
+    lines[::stride] = True
+    with_data = np.flatnonzero(holds_valid)
+    lines[[with_data[0], with_data[-1]]] = True
+    return lines

@@ -30,8 +30,10 @@ class SampleDemAlgorithm(CheckedAlgorithm):
             "The nodata settings of the layer (source and user nodata) are honoured, and nodata "
             "cells give no point.\n"
             "Elevation band: the band holding elevations.\n"
-            "Stride: keep only the cells whose row and column are multiples of the stride; 1 keeps "
-            "every valid cell.\n"
+            "Stride: keep only the cells whose row and column are multiples of the stride, and the "
+            "first and last rows and columns holding valid cells, with the outermost valid cell at "
+            "both ends of every kept row and column, so the samples (and a TIN of them) span the "
+            "valid cells' whole extent; 1 keeps every valid cell.\n"
             "Samples: one PointZ feature per kept cell, in the DEM's CRS, with its elevation z and "
             "its DEM row and col. Points come in row-major order."
         )
@@ -46,7 +48,7 @@ class SampleDemAlgorithm(CheckedAlgorithm):
     def processAlgorithm(self, parameters, context, feedback):
         layer, grid = self.dem_layer_and_grid(parameters, context)
         with self.core_errors():
-            samples = sample_points(grid, self.parameterAsInt(parameters, self.STRIDE, context))
+            samples = sample_points(grid, self.parameterAsInt(parameters, self.STRIDE, context), edges=True)
         fields = sample_fields()
         with self.outputs_removed_on_failure():
             dest_id = self.write_sink(

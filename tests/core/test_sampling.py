@@ -81,10 +81,59 @@ def test_sample_points_lists_valid_cells_row_major_with_stride():
     every = sample_points(grid)
     assert len(every.z) == 19 and every.row.tolist() == sorted(every.row.tolist())
     np.testing.assert_array_equal(every.z, band[every.row, every.col])
-    strided = sample_points(grid, stride=2)
-    assert list(zip(strided.row.tolist(), strided.col.tolist())) == [(0, 0), (0, 4), (2, 0), (2, 2), (2, 4)]
+    lattice = sample_points(grid, stride=2)
+    assert list(zip(lattice.row.tolist(), lattice.col.tolist())) == [(0, 0), (0, 4), (2, 0), (2, 2), (2, 4)]
+    strided = sample_points(grid, stride=2, edges=True)
+    # Rows 0, 2 and the last, 3; columns 0, 2, 4; (1, 2) is column 2's first valid cell, below the nodata one.
+    assert list(zip(strided.row.tolist(), strided.col.tolist())) == [
+        (0, 0), (0, 4), (1, 2), (2, 0), (2, 2), (2, 4), (3, 0), (3, 2), (3, 4)
+    ]
     with pytest.raises(ValueError, match="stride"):
         sample_points(grid, stride=0)
+
+
+def valid_box(valid):
+    rows, cols = np.nonzero(valid)
+    return rows.min(), rows.max(), cols.min(), cols.max()
+
+
+@pytest.mark.parametrize("stride", [2, 3, 7, 8, 50])
+def test_strided_samples_span_the_valid_cells_of_a_dem_with_nodata_borders(stride):
+    """The partition model's TIN stopped up to stride - 1 cells short of the DEM's right and
+    bottom edges: the last row and column, and the first ones inside nodata borders, were dropped."""
+    band = np.arange(40.0 * 61).reshape(40, 61)
+    band[:3] = band[-5:] = band[:, :2] = band[:, -4:] = -9999.0  # nodata borders of 3, 5, 2 and 4 cells
+    band[10:20, 2:9] = -9999.0  # a notch in the left edge
+    grid = grid_from_array(band, GEOTRANSFORM, nodata=-9999.0)
+
+    samples = sample_points(grid, stride=stride, edges=True)
+
+    assert (samples.row.min(), samples.row.max(), samples.col.min(), samples.col.max()) == valid_box(grid.valid)
+    x0, dx, _, y0, _, dy = GEOTRANSFORM
+    centres_x, centres_y = x0 + (np.nonzero(grid.valid)[1] + 0.5) * dx, y0 + (np.nonzero(grid.valid)[0] + 0.5) * dy
+    assert (samples.x.min(), samples.x.max()) == (centres_x.min(), centres_x.max())
+    assert (samples.y.min(), samples.y.max()) == (centres_y.min(), centres_y.max())
+    assert grid.valid[samples.row, samples.col].all()
+    np.testing.assert_array_equal(samples.z, band[samples.row, samples.col])
+    order = samples.row * 61 + samples.col
+    assert np.all(np.diff(order) > 0)  # row-major, no cell twice
+    # The lattice of the stride is kept, and the strided set is much smaller than every cell.
+    lattice = np.zeros_like(grid.valid)
+    lattice[::stride, ::stride] = grid.valid[::stride, ::stride]
+    assert set(zip(*np.nonzero(lattice))) <= set(zip(samples.row.tolist(), samples.col.tolist()))
+    # Every line row's outermost valid cells are kept, so the notch's edge is followed.
+    for row in range(0, 40, stride):
+        cols = np.flatnonzero(grid.valid[row])
+        if len(cols):
+            assert {cols[0], cols[-1]} <= set(samples.col[samples.row == row].tolist())
+
+
+def test_strided_samples_of_a_full_dem_include_its_last_row_and_column():
+    grid = grid_from_array(np.zeros((10, 17)), GEOTRANSFORM)
+    samples = sample_points(grid, stride=4, edges=True)
+    assert sorted(set(samples.row.tolist())) == [0, 4, 8, 9]
+    assert sorted(set(samples.col.tolist())) == [0, 4, 8, 12, 16]
+    assert len(samples.z) == 4 * 5
 
 
 def test_read_dem_respects_band_and_nodata(tmp_path):

@@ -64,14 +64,32 @@ def test_one_point_per_valid_cell(run, tmp_path):
         assert (point.x(), point.y()) == (x0 + (col + 0.5) * dx, y0 + (row + 0.5) * dy)
 
 
-def test_stride_keeps_rows_and_columns_multiple_of_it(run, tmp_path):
+def test_stride_keeps_its_lattice_and_spans_the_valid_extent(run, tmp_path):
+    """With a stride the samples used to stop up to stride - 1 cells short of the DEM's last row
+    and column (the partition model's TIN did): the lattice of the stride is kept, and so are the
+    first and last valid rows and columns and the outermost valid cells of every kept line."""
     from qgis.core import QgsVectorLayer
 
-    points = QgsVectorLayer(sample(run, TIDAL_MARSH, tmp_path / "samples.gpkg", stride=4)["OUTPUT"])
+    stride = 8
+    points = QgsVectorLayer(sample(run, TIDAL_MARSH, tmp_path / "samples.gpkg", stride=stride)["OUTPUT"])
 
-    values, nodata, _ = read_band(TIDAL_MARSH)
-    assert points.featureCount() == np.count_nonzero(values[::4, ::4] != nodata)
-    assert all(f["row"] % 4 == 0 and f["col"] % 4 == 0 for f in points.getFeatures())
+    values, nodata, (x0, dx, _, y0, _, dy) = read_band(TIDAL_MARSH)
+    valid = values != nodata
+    kept = {(f["row"], f["col"]) for f in points.getFeatures()}
+    assert points.featureCount() == len(kept) < np.count_nonzero(valid) / 10
+    assert all(valid[cell] for cell in kept)
+    lattice = np.zeros_like(valid)
+    lattice[::stride, ::stride] = valid[::stride, ::stride]
+    assert set(zip(*(a.tolist() for a in np.nonzero(lattice)))) <= kept
+    rows, cols = np.nonzero(valid)
+    kept_rows, kept_cols = (np.array(a) for a in zip(*kept))
+    assert (kept_rows.min(), kept_rows.max(), kept_cols.min(), kept_cols.max()) == (
+        rows.min(), rows.max(), cols.min(), cols.max()
+    )
+    assert rows.max() % stride or cols.max() % stride  # where the lattice alone fell short
+    extent = points.extent()
+    assert (extent.xMinimum(), extent.xMaximum()) == (x0 + (cols.min() + 0.5) * dx, x0 + (cols.max() + 0.5) * dx)
+    assert (extent.yMaximum(), extent.yMinimum()) == (y0 + (rows.min() + 0.5) * dy, y0 + (rows.max() + 0.5) * dy)
 
 
 def test_stride_below_one_is_refused(run, tmp_path):
@@ -79,3 +97,21 @@ def test_stride_below_one_is_refused(run, tmp_path):
 
     with pytest.raises(QgsProcessingException, match="STRIDE"):
         sample(run, TIDAL_MARSH, tmp_path / "samples.gpkg", stride=0)
+
+
+def test_a_tin_of_strided_samples_spans_the_dem(run, tmp_path):
+    """The partition model's chain, sampledem then simplifypoints: its TIN stopped about
+    stride - 1 cells short of the DEM's right and bottom edges; it now reaches its outer cell centres."""
+    from qgis.core import QgsVectorLayer
+
+    samples = sample(run, FRONT_RANGE, tmp_path / "samples.gpkg", stride=7)["OUTPUT"]
+    tin = run("demsimplifier:simplifypoints", {"INPUT": samples, "TOLERANCE": 20.0, "OUTPUT": str(tmp_path / "tin.gpkg")})
+
+    values, _, (x0, dx, _, y0, _, dy) = read_band(FRONT_RANGE)
+    rows, cols = values.shape
+    assert (rows - 1) % 7 and (cols - 1) % 7  # the lattice alone misses the last row and column
+    extent = QgsVectorLayer(tin["OUTPUT"]).extent()
+    assert extent.xMinimum() == pytest.approx(x0 + 0.5 * dx, abs=1e-9 * abs(dx))
+    assert extent.xMaximum() == pytest.approx(x0 + (cols - 0.5) * dx, abs=1e-9 * abs(dx))
+    assert extent.yMaximum() == pytest.approx(y0 + 0.5 * dy, abs=1e-9 * abs(dy))
+    assert extent.yMinimum() == pytest.approx(y0 + (rows - 0.5) * dy, abs=1e-9 * abs(dy))

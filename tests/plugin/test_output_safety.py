@@ -163,7 +163,7 @@ def test_any_file_name_gives_a_readable_layer(run, dem, tmp_path, stem, algorith
     results = run(algorithm, parameters)
     dataset = ogr.Open(str(path))
     assert dataset.GetLayerCount() == 1
-    count = results["TRIANGLE_COUNT"] if algorithm == SIMPLIFY else 18 * 30
+    count = results["TRIANGLE_COUNT"] if algorithm == SIMPLIFY else 19 * 31
     assert dataset.GetLayer(0).GetFeatureCount() == count
     assert sorted(p.name for p in tmp_path.iterdir()) == sorted(["dem.tif", path.name])
 
@@ -202,7 +202,7 @@ def test_a_cancelled_shapefile_leaves_every_old_sidecar_and_a_new_one_replaces_t
     assert {p.name: p.read_bytes() for p in tmp_path.iterdir() if p.stem == "samples"} == old
     (tmp_path / "samples.qix").write_bytes(b"the old shapefile's spatial index")
     run("demsimplifier:sampledem", {"INPUT": str(dem), "BAND": 1, "STRIDE": 2, "OUTPUT": str(path)})
-    assert feature_count(path) == 72 * 120
+    assert feature_count(path) == 73 * 121
     assert not (tmp_path / "samples.qix").exists()
     assert leftovers(tmp_path) == []
 

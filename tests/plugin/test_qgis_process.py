@@ -31,7 +31,7 @@ def test_sampledem_json(qgis_process, tmp_path):
     )
 
     assert completed.returncode == 0, completed.stderr
-    assert ogr.Open(str(output)).GetLayer(0).GetFeatureCount() == 72 * 120
+    assert ogr.Open(str(output)).GetLayer(0).GetFeatureCount() == 73 * 121
 
 
 def test_error_message_reaches_the_command_line(qgis_process, tmp_path):

@@ -40,6 +40,7 @@ from .compliant import compliant_partition
 from .constraints import Bichromatic
 from .decision_tree import DecisionTree
 from .delaunay_merge import delaunay_merge
+from .geometry import clip_convex, distinct_ring, polygon_area
 from .greedy_cover import GREEDY_COVER_LIMIT, greedy_cover
 from .outlines import LocalFrame, piece_outlines
 from .position import snap_to_lattice
@@ -197,7 +198,7 @@ def _partition(red, blue, method, frame, tolerance, progress, is_cancelled):
     every = np.concatenate([blue_at, red_at])
     box = (every[:, 0].min(), every[:, 0].max())
     polygons = [_bounded_polygon(piece, box) for piece in pieces]
-    positive = [(k, polygon) for k, polygon in enumerate(polygons) if len(polygon) >= 3 and _area(polygon) != 0]
+    positive = [(k, polygon) for k, polygon in enumerate(polygons) if len(polygon) >= 3 and polygon_area(polygon) != 0]
     to_world = (lambda p: p) if lattice is None else lattice.to_world
     if lattice is not None:
         # The input points are within the lattice's residual of their nodes.
@@ -243,36 +244,10 @@ def _bounded_polygon(piece, box):
     bottom, top = Fraction(piece.bottom), Fraction(piece.top)
     polygon = [(x0, bottom), (x1, bottom), (x1, top), (x0, top)]
     if piece.left is not None:
-        polygon = _clip(polygon, piece.left, keep=-1)
+        polygon = clip_convex(polygon, piece.left, keep=-1)
     if piece.right is not None:
-        polygon = _clip(polygon, piece.right, keep=1)
-    unique = []
-    for p in polygon:
-        if not unique or unique[-1] != p:
-            unique.append(p)
-    while len(unique) > 1 and unique[0] == unique[-1]:
-        unique.pop()
-    return [tuple(Fraction(v) for v in frame.point_back(p)) for p in unique]
-
-
-def _clip(polygon, line, keep):
-    """Sutherland–Hodgman: the part of a convex polygon on the ``keep`` side (or on) of ``line``."""
-    (dx, dy), (ox, oy) = line.direction, line.anchor
-    side = lambda p: dx * (p[1] - Fraction(oy)) - dy * (p[0] - Fraction(ox))
-    out = []
-    for i, p in enumerate(polygon):
-        q = polygon[(i + 1) % len(polygon)]
-        sp, sq = side(p) * keep, side(q) * keep
-        if sp >= 0:
-            out.append(p)
-        if (sp > 0 and sq < 0) or (sp < 0 and sq > 0):
-            t = sp / (sp - sq)
-            out.append((p[0] + t * (q[0] - p[0]), p[1] + t * (q[1] - p[1])))
-    return out
-
-
-def _area(polygon):
-    return sum(a[0] * b[1] - b[0] * a[1] for a, b in zip(polygon, polygon[1:] + polygon[:1])) / 2
+        polygon = clip_convex(polygon, piece.right, keep=1)
+    return [tuple(Fraction(v) for v in frame.point_back(p)) for p in distinct_ring(polygon)]
 
 
 def _areas(triangles):

@@ -319,6 +319,40 @@ def orientation(a, b, c):
     return (det > 0) - (det < 0)
 
 
+def polygon_area(corners):
+    """Signed area of the polygon ``corners``, positive counter-clockwise; exact for rationals."""
+    return sum(a[0] * b[1] - b[0] * a[1] for a, b in zip(corners, corners[1:] + corners[:1])) / 2
+
+
+def distinct_ring(points):
+    """The closed ring ``points`` without repeated consecutive points (the last one included)."""
+    ring = []
+    for p in points:
+        if not ring or ring[-1] != p:
+            ring.append(p)
+    while len(ring) > 1 and ring[0] == ring[-1]:
+        ring.pop()
+    return ring
+
+
+def clip_convex(corners, line, keep=-1):
+    """Sutherland–Hodgman: the part of the convex polygon ``corners`` on the closed side ``keep`` of
+    ``line`` (-1: where ``direction × (p − anchor) <= 0``; +1: where it is >= 0), repeated corners
+    merged (:func:`distinct_ring`); exact for rational corners."""
+    (dx, dy), (ox, oy) = line.direction, (Fraction(v) for v in line.anchor)
+    side = [keep * (dx * (y - oy) - dy * (x - ox)) for x, y in corners]
+    out = []
+    for i, p in enumerate(corners):
+        j = (i + 1) % len(corners)
+        if side[i] >= 0:
+            out.append(p)
+        if (side[i] < 0 < side[j]) or (side[j] < 0 < side[i]):
+            t = side[i] / (side[i] - side[j])
+            q = corners[j]
+            out.append((p[0] + t * (q[0] - p[0]), p[1] + t * (q[1] - p[1])))
+    return distinct_ring(out)
+
+
 def convex_hull(points):
     """Indices of the extreme points of ``points`` (n x 2) counter-clockwise (Andrew's monotone
     chain with exact orientation); collinear boundary points are left out.  One index for a

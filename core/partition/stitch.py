@@ -40,7 +40,10 @@ from itertools import combinations
 import numpy as np
 
 from .canonical import extreme_point
-from .geometry import Line, Trapezoid, common_shear, convex_hull, on_segment, orientation, segments_meet, vertical
+from .geometry import (
+    Line, Trapezoid, clip_convex, common_shear, convex_hull, on_segment, orientation, polygon_area, segments_meet,
+    vertical,
+)
 
 _EPS = np.finfo(np.float64).eps
 # Absolute allowance for products that underflow.
@@ -164,7 +167,7 @@ def _shape_of(work, piece, members, tight):
     reach = 2 * max(high[0] - low[0], high[1] - low[1])
     centre = ((low[0] + high[0]) / 2, (low[1] + high[1]) / 2)
     frame = [(centre[0] + dx * reach, centre[1] + dy * reach) for dx, dy in ((-1, -1), (1, -1), (1, 1), (-1, 1))]
-    best = (len(hull), _area(hull), hull)
+    best = (len(hull), polygon_area(hull), hull)
     for count in (3, 4, 6):
         for chosen in combinations(half_planes, count):
             corners = frame
@@ -176,7 +179,7 @@ def _shape_of(work, piece, members, tight):
             xs[:], ys[:] = [p[0] for p in corners], [p[1] for p in corners]
             if not tight_piece.contains(xs, ys).all():
                 continue
-            candidate = (len(corners), _area(corners), corners)
+            candidate = (len(corners), polygon_area(corners), corners)
             if candidate[:2] < best[:2]:
                 best = candidate
     return best[2]
@@ -213,30 +216,10 @@ def _on_frame(p, centre, reach):
     return abs(p[0] - centre[0]) == reach or abs(p[1] - centre[1]) == reach
 
 
-def _area(corners):
-    return sum(a[0] * b[1] - b[0] * a[1] for a, b in zip(corners, corners[1:] + corners[:1])) / 2
-
-
 def _clip(corners, line):
     """The convex polygon (counter-clockwise) cut to the closed non-positive side of ``line``;
     exact, repeated and collinear corners removed."""
-    (dx, dy), (ox, oy) = line.direction, (Fraction(v) for v in line.anchor)
-    side = [dx * (y - oy) - dy * (x - ox) for x, y in corners]
-    out = []
-    for i, p in enumerate(corners):
-        j = (i + 1) % len(corners)
-        if side[i] <= 0:
-            out.append(p)
-        if (side[i] < 0 < side[j]) or (side[j] < 0 < side[i]):
-            t = side[i] / (side[i] - side[j])
-            q = corners[j]
-            out.append((p[0] + t * (q[0] - p[0]), p[1] + t * (q[1] - p[1])))
-    ring = []
-    for p in out:
-        if not ring or ring[-1] != p:
-            ring.append(p)
-    while len(ring) > 1 and ring[0] == ring[-1]:
-        ring.pop()
+    ring = clip_convex(corners, line)
     changed = True
     while changed and len(ring) > 2:
         changed = False

@@ -297,9 +297,9 @@ def sample_points(grid, stride=1, edges=False):
         keep = np.zeros(valid.shape, dtype=bool)
         keep[::stride, ::stride] = valid[::stride, ::stride]
     else:
-        keep = valid & _stride_lines(valid.any(axis=1), stride)[:, None] & _stride_lines(valid.any(axis=0), stride)
-        for axis in (0, 1):
-            lines = _stride_lines(valid.any(axis=1 - axis), stride)
+        row_lines, col_lines = _stride_lines(valid.any(axis=1), stride), _stride_lines(valid.any(axis=0), stride)
+        keep = valid & row_lines[:, None] & col_lines
+        for axis, lines in ((0, row_lines), (1, col_lines)):
             on_lines = np.moveaxis(valid, axis, 0)[lines]  # one line a row
             index = np.flatnonzero(lines)
             has = on_lines.any(axis=1)

@@ -253,7 +253,7 @@ class DemAlgorithm(QgsProcessingAlgorithm):
         destination = _destination_value(value, context)
         if destination == QgsProcessing.TEMPORARY_OUTPUT:
             destination = definition.generateTemporaryDestination()  # as parameterAsSink would
-        counted = []
+        counted = [0]  # features written, read by the check at commit
         if destination is None or PROVIDER_URI.match(destination):
             existed = _existing_destination(value, context)
             sink, dest_id = self.parameterAsSink(parameters, name, context, fields, wkb_type, crs)
@@ -402,7 +402,7 @@ class _CountingSink:
                 f"Cannot write the feature {feature.id()}: {self._sink.lastError() or 'the writer refused it'}; "
                 "check there is space left. Whatever the output held before is left as it was."
             )
-        self._counted.append(1)
+        self._counted[0] += 1
         return True
 
     def close(self):
@@ -414,7 +414,7 @@ def _check_vector(path, counted):
     from qgis.core import QgsVectorLayer
 
     layer = QgsVectorLayer(path, "check", "ogr")
-    if not layer.isValid() or layer.featureCount() != len(counted):
+    if not layer.isValid() or layer.featureCount() != counted[0]:
         raise OutputError(f"the layer {path} just written reads back damaged: check the disk")
 
 

@@ -15,6 +15,7 @@ from qgis.core import (
     QgsWkbTypes,
 )
 
+from ..core.sampling import gdal_call
 from .algorithm import PROVIDER_URI, DemAlgorithm
 from .compat import (
     FIELD_PARAMETER_NUMERIC,
@@ -203,13 +204,11 @@ def _is_missing_file(path, value, context):
 
 
 def _is_vector_file(path):
-    gdal.PushErrorHandler("CPLQuietErrorHandler")
     try:
-        return gdal.OpenEx(path, gdal.OF_VECTOR) is not None
-    except RuntimeError:  # GDAL exceptions are on
+        gdal_call(gdal.OpenEx, path, gdal.OF_VECTOR, what=path)
+    except ValueError:
         return False
-    finally:
-        gdal.PopErrorHandler()
+    return True
 
 
 def _vector_layer(value, context):

@@ -28,8 +28,7 @@ from .predicates import orientation_signs, resolve_orientation, turn_with_bound
 
 # Point-triangle pairs tested per vectorized batch.
 MAX_PAIRS_PER_BATCH = 1 << 21
-# Barycentric slack within which a point outside every triangle still counts as covered (and, for
-# check_partition, as inside).
+# Barycentric slack within which a point outside every triangle still counts as covered.
 EDGE_SLACK = 1e-9
 # A point this many units in the last place of the coordinates outside every triangle is on one:
 # the input's positions are known no better.
@@ -82,11 +81,12 @@ def evaluate_point_tin(x, y, z, vertices, triangles, is_cancelled=None):
         order = np.argsort(x, kind="stable")
         xs = x[order]
         corners = vertices[triangles]
-        low = np.searchsorted(xs, corners[:, :, 0].min(axis=1) - _slack(corners), side="left")
-        high = np.searchsorted(xs, corners[:, :, 0].max(axis=1) + _slack(corners), side="right")
+        slack = _slack(corners)
+        low = np.searchsorted(xs, corners[:, :, 0].min(axis=1) - slack, side="left")
+        high = np.searchsorted(xs, corners[:, :, 0].max(axis=1) + slack, side="right")
         counts = high - low
-        y_low = corners[:, :, 1].min(axis=1) - _slack(corners)
-        y_high = corners[:, :, 1].max(axis=1) + _slack(corners)
+        y_low = corners[:, :, 1].min(axis=1) - slack
+        y_high = corners[:, :, 1].max(axis=1) + slack
         bounds = batch_bounds(counts, MAX_PAIRS_PER_BATCH)
         for start, stop in zip(bounds[:-1], bounds[1:]):
             if is_cancelled is not None and is_cancelled():
@@ -184,17 +184,6 @@ def _slack(corners):
     return EDGE_SLACK * np.maximum(extent, 1.0) + 2 * _resolution(corners)
 
 
-def _barycentric(corners, px, py):
-    """Which points lie in their triangle (with a relative slack), and the interpolated z."""
-    (x0, y0, h0), (x1, y1, h1), (x2, y2, h2) = (corners[:, i].T for i in range(3))
-    det = (x1 - x0) * (y2 - y0) - (x2 - x0) * (y1 - y0)
-    w1 = ((px - x0) * (y2 - y0) - (x2 - x0) * (py - y0)) / det
-    w2 = ((x1 - x0) * (py - y0) - (px - x0) * (y1 - y0)) / det
-    w0 = 1.0 - w1 - w2
-    inside = (w0 >= -EDGE_SLACK) & (w1 >= -EDGE_SLACK) & (w2 >= -EDGE_SLACK)
-    return inside, w0 * h0 + w1 * h1 + w2 * h2
-
-
 def _triangulation_problem(vertices, triangles):
     """Empty if the triangles are a triangulation of the region inside their boundary, else what
     is wrong: a triangle clockwise or flat, an edge used twice in one direction, triangles winding
@@ -258,70 +247,3 @@ def _crossing_edges(xy, edges):
         if len(crossed):
             return edges[first[crossed[0]]], edges[second[crossed[0]]]
     return None
-
-
-def check_partition(triangles, red, blue):
-    """Independent check of a red/blue partition by triangles (m, 3, 2), in floating point.
-
-    Returns an empty string when every blue point is in a triangle, no red point is in one (on
-    the boundary counts as in), and no two triangles overlap (separating-axis test on their edge
-    normals, with a relative slack); else what is wrong.
-    """
-    triangles = np.asarray(triangles, dtype=np.float64).reshape(-1, 3, 2)
-    corners = np.concatenate([triangles, np.zeros(triangles.shape[:2] + (1,))], axis=2)
-    area = np.abs(_triangle_areas(corners))
-    for name, points, want in (("blue", blue, True), ("red", red, False)):
-        points = np.asarray(points, dtype=np.float64).reshape(-1, 2)
-        if not len(points):
-            continue
-        inside = np.zeros(len(points), dtype=bool)
-        per_batch = max(1, MAX_PAIRS_PER_BATCH // max(1, len(triangles)))
-        for start in range(0, len(points), per_batch):
-            px, py = points[start : start + per_batch, 0], points[start : start + per_batch, 1]
-            tri = np.repeat(np.arange(len(triangles)), len(px))
-            x, y = np.tile(px, len(triangles)), np.tile(py, len(triangles))
-            with np.errstate(divide="ignore", invalid="ignore"):
-                hit, _ = _barycentric(corners[tri], x, y)
-            hit = (hit & (area[tri] > 0)) | (_on_flat_triangle(corners[tri], x, y) & (area[tri] == 0))
-            inside[start : start + per_batch] = hit.reshape(len(triangles), len(px)).any(axis=0)
-        if want and not inside.all():
-            return f"{np.count_nonzero(~inside)} blue points are in no triangle"
-        if not want and inside.any():
-            return f"{np.count_nonzero(inside)} red points are in a triangle"
-    proper = area > 0
-    for i in np.flatnonzero(proper):
-        for j in np.flatnonzero(proper)[np.flatnonzero(proper) > i]:
-            if _overlap(triangles[i], triangles[j]):
-                return f"triangles {i} and {j} overlap"
-    return ""
-
-
-def _triangle_areas(corners):
-    a, b, c = corners[:, 0], corners[:, 1], corners[:, 2]
-    return ((b[:, 0] - a[:, 0]) * (c[:, 1] - a[:, 1]) - (c[:, 0] - a[:, 0]) * (b[:, 1] - a[:, 1])) / 2
-
-
-def _on_flat_triangle(corners, px, py):
-    """For zero-area triangles (segments or points): is the point on them, within a slack?"""
-    lo = corners[:, :, :2].min(axis=1)
-    hi = corners[:, :, :2].max(axis=1)
-    scale = EDGE_SLACK * np.maximum(np.abs(hi - lo).max(axis=1), 1.0)
-    a, b = corners[:, 0, :2], np.where(
-        (np.abs(corners[:, 1, :2] - corners[:, 0, :2]).sum(axis=1) > 0)[:, None], corners[:, 1, :2], corners[:, 2, :2])
-    cross = (b[:, 0] - a[:, 0]) * (py - a[:, 1]) - (b[:, 1] - a[:, 1]) * (px - a[:, 0])
-    within = (px >= lo[:, 0] - scale) & (px <= hi[:, 0] + scale) & (py >= lo[:, 1] - scale) & (py <= hi[:, 1] + scale)
-    return within & (np.abs(cross) <= scale * np.maximum(np.abs(b - a).max(axis=1), 1.0))
-
-
-def _overlap(first, second):
-    """Do two triangles share interior points (beyond a relative slack)?"""
-    scale = EDGE_SLACK * max(np.ptp(np.concatenate([first, second]), axis=0).max(), 1.0)
-    for triangle in (first, second):
-        for k in range(3):
-            edge = triangle[(k + 1) % 3] - triangle[k]
-            normal = np.array([-edge[1], edge[0]])
-            normal /= np.hypot(*normal)
-            p, q = first @ normal, second @ normal
-            if min(p.max(), q.max()) - max(p.min(), q.min()) <= scale:
-                return False
-    return True

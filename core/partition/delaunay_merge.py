@@ -33,9 +33,8 @@ from scipy.spatial import Delaunay, QhullError
 from ..errors import Cancelled
 from .geometry import Line, orientation
 from .outlines import MARGIN
+from .predicates import orientation_signs
 
-# Relative rounding bound of a float orientation determinant of float points (as in .geometry).
-_ORIENTATION_ERROR = 8.0 * np.finfo(np.float64).eps
 # Corners a merged piece may have: a quadrilateral is two triangles.
 MAX_CORNERS = 4
 # Barycentric weights of the fillers' corners in their host triangle: an edge filler's apex
@@ -109,7 +108,7 @@ def delaunay_merge(red, blue, frame, tolerance, is_cancelled=None):
             "remove near-duplicate points"
         )
     simplices = qhull.simplices.astype(np.int64)
-    turn = _orientations(points, simplices)
+    turn = orientation_signs(*(points[simplices[:, k]] for k in range(3)))
     simplices[turn < 0] = simplices[turn < 0][:, [0, 2, 1]]
     usable = turn != 0
     # A flat simplex may hide a point on its neighbours' edge: those neighbours are not used.
@@ -156,19 +155,6 @@ def _collinear_runs(points, is_blue, frame):
         pieces.append(frame.world(np.array([a - h * normal, b - h * normal, b + h * normal, a + h * normal])))
     triangles, triangle_piece = _fans(pieces)
     return DelaunayMerge(pieces, triangles, triangle_piece, len(pieces), 0)
-
-
-def _orientations(points, simplices):
-    """Exact signs of the simplices' turns (float determinant where it decides, else rational)."""
-    a, b, c = (points[simplices[:, i]] for i in range(3))
-    first = (b[:, 0] - a[:, 0]) * (c[:, 1] - a[:, 1])
-    second = (b[:, 1] - a[:, 1]) * (c[:, 0] - a[:, 0])
-    det = first - second
-    sign = np.sign(det).astype(np.int64)
-    unsure = np.abs(det) <= _ORIENTATION_ERROR * (np.abs(first) + np.abs(second))
-    for t in np.flatnonzero(unsure):
-        sign[t] = orientation(*(tuple(map(float, points[v])) for v in simplices[t]))
-    return sign
 
 
 class _Merger:

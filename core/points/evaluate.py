@@ -24,7 +24,7 @@ import numpy as np
 
 from ..batching import batch_bounds
 from ..errors import Cancelled
-from .predicates import orientation_signs, resolve_orientation, turn_with_bound
+from ..partition.predicates import orientation_signs, resolve_orientation, turn_with_bound
 
 # Point-triangle pairs tested per vectorized batch.
 MAX_PAIRS_PER_BATCH = 1 << 21

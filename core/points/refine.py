@@ -23,7 +23,7 @@ import numpy as np
 from scipy.spatial import ConvexHull, Delaunay, QhullError
 
 from ..errors import Cancelled
-from .predicates import orientation_signs
+from ..partition.predicates import orientation_signs
 
 DEGENERATE_MESSAGE = (
     "the points are collinear or cocircular to within rounding (nearly on one line, or a grid with "

@@ -1,13 +1,13 @@
-"""Exact orientation of many point triples at once, for the scattered-point modules.
+"""Exact orientation of many point triples at once (scattered points, Delaunay merges).
 
 The float determinant of each turn decides where it exceeds its rounding bound or is exactly zero;
 the rest (near-collinear triples: slivers, grid points on an edge) are decided in rational
-arithmetic by :func:`..partition.geometry.orientation`, which is exact for binary floats.
+arithmetic by :func:`.geometry.orientation`, which is exact for binary floats.
 """
 
 import numpy as np
 
-from ..partition.geometry import orientation
+from .geometry import orientation
 
 # Bound on the rounding of a 2x2 determinant of coordinate differences, relative to the sum of its
 # two products' magnitudes (Shewchuk's ccwerrboundA is 3.3e-16, with room for one more rounding).

@@ -168,7 +168,7 @@ def snap_to_lattice(points, tolerance=LATTICE_TOLERANCE):
         already exactly collinear where the lattice is, and nothing is gained).
     """
     points = np.asarray(points, dtype=np.float64).reshape(-1, 2)
-    axes = [_axis_lattice(points[:, k], tolerance) for k in range(2)]
+    axes = [axis_lattice(points[:, k], tolerance) for k in range(2)]
     if any(axis is None for axis in axes):
         return None
     (x0, dx, i), (y0, dy, j) = axes
@@ -182,8 +182,13 @@ def snap_to_lattice(points, tolerance=LATTICE_TOLERANCE):
     return Lattice((x0, y0), (dx, dy), residual), nodes
 
 
-def _axis_lattice(values, tolerance):
-    """``(origin, step, indices)`` of one coordinate on an arithmetic progression, or None."""
+def axis_lattice(values, tolerance):
+    """``(origin, step, indices)`` of one coordinate on an arithmetic progression, or None.
+
+    ``values`` (n,) lie within ``tolerance`` steps of ``origin + indices * step``, with the
+    origin their smallest and the indices float64 integers; None when no step that divides
+    their smallest gap into 1 to 4 parts fits them.
+    """
     distinct = np.unique(values)
     if len(distinct) == 1:
         return float(distinct[0]), 1.0, np.zeros(len(values))

@@ -7,7 +7,7 @@ progression are the valid cells of one, the grid's other nodes nodata.
 
 import numpy as np
 
-from ..partition.position import LATTICE_TOLERANCE, _axis_lattice
+from ..partition.position import LATTICE_TOLERANCE, axis_lattice
 from ..sampling import grid_from_array
 
 
@@ -28,7 +28,7 @@ def lattice_grid(xy, z):
         point's row and column; None when the points are on no lattice or the lattice would hold
         more than 16 nodes per point (too sparse to be a DEM's samples).
     """
-    axes = [_axis_lattice(xy[:, k], LATTICE_TOLERANCE) for k in range(2)]
+    axes = [axis_lattice(xy[:, k], LATTICE_TOLERANCE) for k in range(2)]
     if any(axis is None for axis in axes):
         return None
     (x0, dx, col), (y0, dy, row) = axes

@@ -271,9 +271,10 @@ def _stab(polygons, corridor, i):
     return i - 1, polygons
 
 
-def _clip(polygon, alpha, beta, gamma):
-    """The part of a convex polygon (list of (a, s)) where alpha * a + beta * s <= gamma, on
-    floats or :class:`fractions.Fraction` alike (see :func:`_cut`)."""
+def clip_lines(polygon, alpha, beta, gamma):
+    """The part of a convex polygon of lines z = a + s x (a list of (a, s)) where
+    alpha * a + beta * s <= gamma, on floats or :class:`fractions.Fraction` alike (see
+    :func:`_cut`)."""
     return _cut(polygon, [alpha * a + beta * s - gamma for a, s in polygon], _interpolated)
 
 
@@ -283,7 +284,7 @@ def _interpolated(p, q, fp, fq):
 
 
 def _clip_exact(polygon, alpha, beta, gamma):
-    """:func:`_clip` on homogeneous integer points (A, S, W), W > 0, and integer coefficients:
+    """:func:`clip_lines` on homogeneous integer points (A, S, W), W > 0, and integer coefficients:
     exact, and each new vertex reduced to lowest terms (so equal points compare equal)."""
     return _cut(polygon, [alpha * a + beta * s - gamma * w for a, s, w in polygon], _combined)
 

@@ -31,7 +31,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..realism.profile import _clip
+from ..realism.profile import clip_lines
 from ..tin.domain import coverable_cells, filled_elevations
 
 # Width, as a fraction of the tolerance, of the interval a fixed elevation is given in the
@@ -164,8 +164,8 @@ class _Reach:
         out = []
         for k in range(start + 1, len(xs)):
             d = xs[k] - xs[start]
-            clipped = _clip(polygon, 1.0, d, his[k])
-            clipped = _clip(clipped, -1.0, -d, -los[k]) if clipped else clipped
+            clipped = clip_lines(polygon, 1.0, d, his[k])
+            clipped = clip_lines(clipped, -1.0, -d, -los[k]) if clipped else clipped
             if not clipped:
                 break
             polygon = clipped

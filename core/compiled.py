@@ -7,8 +7,8 @@ loops compiled by numba, which visit each cell once instead of building arrays o
 imported only when a compiled loop first runs, and its machine code is cached beside the modules
 (``cache=True``), so only the first run on a machine pays for the compilation.
 
-Install numba (``pip install numba``) for the speed; set ``DEM_SIMPLIFIER_COMPILED=0`` to use
-numpy only.
+Install numba for the speed (Plugins ▸ DEM Simplifier ▸ Optional packages…, or ``pip install
+numba``); set ``DEM_SIMPLIFIER_COMPILED=0`` to use numpy only.
 """
 
 import importlib.util
@@ -16,13 +16,7 @@ import os
 
 import numpy as np
 
-from .install import install_hint
-
 NUMBA_AVAILABLE = importlib.util.find_spec("numba") is not None
-SPEED_HINT = (
-    "numba is not installed, so the ε-TIN runs on numpy alone, 2-3 times slower on large DEMs; "
-    "for the speed, " + install_hint("numba")
-)
 # Read at every call: tests and benchmarks switch it.
 enabled = NUMBA_AVAILABLE and os.environ.get("DEM_SIMPLIFIER_COMPILED", "1") != "0"
 

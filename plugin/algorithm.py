@@ -25,6 +25,7 @@ from qgis.PyQt.QtGui import QIcon
 
 from ..core.errors import Cancelled, OutputError
 from ..core.gpkg import check_layer_name, layer_name, write_layer
+from ..core.install import missing_note
 from ..core.outputs import OutputSet, companions, output_error
 from ..core.tiles.workers import terminate_as_cancel
 from .compat import FAST_INSERT, PARAMETER_OPTIONAL, WKB_POINT_Z, WKB_POLYGON_Z, WKT_PREFERRED
@@ -332,6 +333,16 @@ class DemAlgorithm(QgsProcessingAlgorithm):
                 outputs=self.outputs,
             )
         return target.destination_id
+
+    # The optional packages already said missing in this QGIS session, shared by every algorithm.
+    packages_said_missing = set()
+
+    def say_missing_package(self, name, feedback):
+        """Log, once per QGIS session, the one line saying that the optional package ``name`` is
+        missing and where to install it (:func:`..core.install.missing_note`)."""
+        if name not in DemAlgorithm.packages_said_missing:
+            DemAlgorithm.packages_said_missing.add(name)
+            feedback.pushInfo(missing_note(name))
 
 
 def _sigterm_cancels(process):

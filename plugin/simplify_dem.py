@@ -14,7 +14,7 @@ from qgis.core import (
     QgsProcessingUtils,
 )
 
-from ..core.compiled import NUMBA_AVAILABLE, SPEED_HINT
+from ..core.compiled import NUMBA_AVAILABLE
 from ..core.patches.simplify import simplify_patches
 from ..core.realism.choose import Objective
 from ..core.realism.tin_choice import RESERVE, realistic_tin, refinement_tolerance
@@ -266,7 +266,7 @@ class SimplifyDemAlgorithm(CheckedAlgorithm):
     def processAlgorithm(self, parameters, context, feedback):
         started = time.perf_counter()
         if not NUMBA_AVAILABLE:
-            feedback.pushInfo(self.tr(SPEED_HINT))
+            self.say_missing_package("numba", feedback)
         layer = self.parameterAsRasterLayer(parameters, self.INPUT, context)
         if layer is None:
             raise QgsProcessingException(self.invalidRasterError(parameters, self.INPUT))

@@ -5,8 +5,9 @@ minimise ``qᵀx`` subject to ``A x + s = b`` with ``s`` in a product of cones (
 orthants and second-order cones ``{(t, u) : ||u|| <= t}``), Clarabel's standard form.  Clarabel
 (PyPI ``clarabel``, an interior-point solver) is an optional dependency: it is imported only
 when a program is solved, and :class:`ConeSolverMissing` says how to install it into QGIS's
-Python.  :func:`solve_cone_program` polls ``is_cancelled`` between the solver's iterations and
-turns every failure into a :class:`ConeSolverError` that says what happened.
+Python (the plugin's dialog, or pip by hand).  :func:`solve_cone_program` polls
+``is_cancelled`` between the solver's iterations and turns every failure into a
+:class:`ConeSolverError` that says what happened.
 """
 
 from dataclasses import dataclass
@@ -15,14 +16,14 @@ import numpy as np
 import scipy.sparse as sp
 
 from ..errors import Cancelled
-from ..install import install_hint
+from ..install import install_advice
 
 # Interior-point iterations before a solve counts as stalled (Clarabel's default).
 MAX_ITERATIONS = 200
 # Duality gap and feasibility tolerances, relative: far below what elevations need.
 TOLERANCE = 1e-8
 
-INSTALL_HINT = install_hint("clarabel") + ". The other objectives work without it"
+INSTALL_HINT = install_advice("clarabel") + ". The other objectives work without it"
 
 
 class ConeSolverMissing(ValueError):

@@ -6,9 +6,9 @@ The plugin works without them; each makes something faster or possible
 ``sys.executable`` inside QGIS on Windows and macOS (:func:`qgis_python`), and a pip command line
 that suits it (:func:`pip_command`): ``--user`` outside a virtual environment, so that no
 administrator rights are needed, plus ``--break-system-packages`` where the Python belongs to
-the system's package manager (PEP 668, e.g. Debian 12).  :func:`install` runs that command,
-streaming pip's output, and can be cancelled.  A package installed while QGIS runs is imported
-only after QGIS restarts.
+the system's package manager (PEP 668, e.g. Debian 12).  :func:`install_packages` runs that
+command, streaming pip's output, and can be cancelled.  A package installed while QGIS runs is
+imported only after QGIS restarts.
 """
 
 import importlib.util
@@ -38,11 +38,13 @@ _NO_WINDOW = getattr(subprocess, "CREATE_NO_WINDOW", 0)
 # sys.executable is a Python interpreter (python, python3, python3.11, python.exe), not QGIS's own program.
 _PYTHON_NAME = re.compile(r"python(\d+(\.\d+)?)?(\.exe)?", re.IGNORECASE)
 
-# Run by the interpreter to install into: what decides the pip command line.
+# Run by the interpreter to install into: what decides the pip command line.  A venv is never
+# externally managed (PEP 668), though it shares the managed Python's standard library.
 _FACTS_SCRIPT = (
     "import importlib.util, json, os, sys, sysconfig; print(json.dumps({"
     "'version': sys.version_info[:2], 'in_venv': sys.prefix != sys.base_prefix, "
-    "'externally_managed': os.path.isfile(os.path.join(sysconfig.get_path('stdlib'), 'EXTERNALLY-MANAGED')), "
+    "'externally_managed': sys.prefix == sys.base_prefix "
+    "and os.path.isfile(os.path.join(sysconfig.get_path('stdlib'), 'EXTERNALLY-MANAGED')), "
     "'has_pip': importlib.util.find_spec('pip') is not None}))"
 )
 
@@ -104,7 +106,7 @@ class Interpreter:
 
 @dataclass(frozen=True)
 class InstallResult:
-    """How :func:`install` ended: ``succeeded``, the ``command`` run and every line of its ``log``
+    """How :func:`install_packages` ended: ``succeeded``, the ``command`` run and every line of its ``log``
     (the command first, then pip's output)."""
 
     succeeded: bool
@@ -117,7 +119,8 @@ def optional_package(name):
     for package in OPTIONAL_PACKAGES:
         if package.name == name:
             return package
-    raise ValueError(f"no optional package is called {name!r}: choose one of {', '.join(p.name for p in OPTIONAL_PACKAGES)}")
+    names = ", ".join(package.name for package in OPTIONAL_PACKAGES)
+    raise ValueError(f"no optional package is called {name!r}: choose one of {names}")
 
 
 def is_installed(package):
@@ -201,7 +204,9 @@ def inspect_interpreter(python):
         )
         facts = json.loads(completed.stdout)
     except (OSError, subprocess.SubprocessError, ValueError) as error:
-        raise ValueError(f"cannot run the Python interpreter {python} ({error}): check that it exists and runs") from None
+        raise ValueError(
+            f"cannot run the Python interpreter {python} ({error}): check that it exists and runs"
+        ) from None
     return Interpreter(
         python, tuple(facts["version"]), facts["in_venv"], facts["externally_managed"], facts["has_pip"]
     )
@@ -249,13 +254,13 @@ def install_command(requirements, python=None):
     running = sys.version_info[:2]
     if interpreter.version != running:
         raise ValueError(
-            "the Python interpreter {} is Python {}.{}, but QGIS runs Python {}.{}, which would not find the "
-            "packages installed there: install with QGIS's own Python".format(interpreter.path, *interpreter.version, *running)
+            "the Python interpreter {} is Python {}.{}, but QGIS runs Python {}.{}, which would not find the packages "
+            "installed there: install with QGIS's own Python".format(interpreter.path, *interpreter.version, *running)
         )
     return pip_command(requirements, interpreter)
 
 
-def install(requirements, python=None, on_line=None, is_cancelled=None):
+def install_packages(requirements, python=None, on_line=None, is_cancelled=None):
     """Install the pip ``requirements`` into ``python`` (see :func:`install_command`).
 
     Parameters

@@ -150,7 +150,7 @@ def realistic_triangle_rows(vertices, triangles, reference_z, geographic=False):
     """The triangles of a TIN whose vertex elevations were chosen (``vertices[:, 2]``), with
     their vertex ids, the largest change of a corner from ``reference_z``, and slope (in metres
     on a ``geographic`` CRS)."""
-    from ..core.tin.simplify import slope_aspect
+    from ..core.slope import slope_aspect
 
     fields = _fields(
         ("tri_id", FIELD_INT), ("v1", FIELD_INT), ("v2", FIELD_INT), ("v3", FIELD_INT),

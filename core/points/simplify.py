@@ -30,7 +30,7 @@ from ..partition.separable import leaves, route
 from ..partition.stitch import stitch
 from ..patches.points import lattice_grid
 from ..patches.simplify import simplify_patches
-from ..tin.simplify import slope_aspect
+from ..slope import slope_aspect
 from .evaluate import evaluate_point_tin
 from .refine import greedy_insertion
 

@@ -16,6 +16,7 @@ from fractions import Fraction
 import numpy as np
 
 from ..errors import Cancelled
+from ..slope import degree_lengths
 
 
 def check_profile(x, lo, hi):
@@ -397,14 +398,10 @@ def profile_points(line, geotransform, shape, spacing=0.0, geographic=False):
     row, col : ndarray of int64
         The cell under each vertex, -1 outside the raster.
     """
-    from ..tin.simplify import METRES_PER_DEGREE_LATITUDE, METRES_PER_DEGREE_LONGITUDE
-
     line = np.asarray(line, dtype=np.float64).reshape(-1, 2)
     step = np.diff(line, axis=0)
     if geographic:
-        latitude = np.radians((line[:-1, 1] + line[1:, 1]) / 2)
-        scale = np.column_stack([METRES_PER_DEGREE_LONGITUDE * np.cos(latitude), np.full(len(step), METRES_PER_DEGREE_LATITUDE)])
-        metric = step * scale
+        metric = step * degree_lengths((line[:-1, 1] + line[1:, 1]) / 2)
     else:
         metric = step
     segment = np.hypot(metric[:, 0], metric[:, 1])

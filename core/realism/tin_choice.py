@@ -12,8 +12,8 @@ import dataclasses
 
 import numpy as np
 
+from ..slope import slope_aspect
 from ..tin.evaluate import evaluate_tin
-from ..tin.simplify import slope_aspect
 from .checks import check_points, check_tolerance
 from .choose import Objective, choose_elevations
 from .graph import tin_graph

@@ -14,6 +14,7 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.spatial import cKDTree
 
+from ..slope import degree_lengths
 from .checks import check_points, check_triangles
 
 # A triangle whose doubled area is below this fraction of its longest edge squared is treated as
@@ -72,16 +73,11 @@ class Gradients:
 def metric_edges(xy, triangles, geographic=False):
     """The two edge vectors ``p1 - p0`` and ``p2 - p0`` of every triangle, in metres when the
     coordinates are ``geographic`` (degrees, scaled at each triangle's mean latitude as
-    :func:`~..tin.simplify.slope_aspect` does), else in the coordinates' own unit."""
-    from ..tin.simplify import METRES_PER_DEGREE_LATITUDE, METRES_PER_DEGREE_LONGITUDE
-
+    :func:`~..slope.slope_aspect` does), else in the coordinates' own unit."""
     p = xy[triangles]
     first, second = p[:, 1] - p[:, 0], p[:, 2] - p[:, 0]
     if geographic:
-        scale = np.column_stack([
-            METRES_PER_DEGREE_LONGITUDE * np.cos(np.radians(p[:, :, 1].mean(axis=1))),
-            np.full(len(p), METRES_PER_DEGREE_LATITUDE),
-        ])
+        scale = degree_lengths(p[:, :, 1].mean(axis=1))
         first, second = first * scale, second * scale
     return first, second
 

@@ -2,7 +2,7 @@
 
 import numpy as np
 
-from ..tin.simplify import METRES_PER_DEGREE_LATITUDE, METRES_PER_DEGREE_LONGITUDE
+from ..slope import METRES_PER_DEGREE_LATITUDE, METRES_PER_DEGREE_LONGITUDE
 
 
 def hillshade(surface, geotransform, geographic=False, azimuth=315.0, altitude=45.0, z_factor=1.0):

@@ -24,10 +24,11 @@ import numpy as np
 
 from ..patches.cdt import ConstrainedTriangulation, delaunay, has_edges
 from ..sampling import cell_centres
+from ..slope import slope_aspect
 from ..tin.domain import coverable_cells, covers_valid_cells_only, filled_elevations
 from ..tin.evaluate import evaluate_tin, tin_at_cells
 from ..tin.refine import InitialTin, greedy_refinement
-from ..tin.simplify import METHODS, slope_aspect
+from ..tin.simplify import METHODS
 
 # Refinements of a tile before its edges all have their triangle: none pinned, the missing ones
 # pinned (twice), every one pinned.

@@ -16,6 +16,7 @@ from .domain import NODATA_MODES, coverable_cells, filled_elevations
 from .evaluate import evaluate_tin
 from .refine import greedy_refinement
 from ..sampling import cell_centres, check_memory
+from ..slope import slope_aspect
 
 
 class Techniques(NamedTuple):
@@ -37,11 +38,6 @@ METHODS = {
     "flip": Techniques(False, True, False, False), "decimate": Techniques(False, False, True, False),
     "optimized": Techniques(True, True, False, False), "smallest": Techniques(True, True, True, True),
 }
-
-# Metres per degree of latitude, and of longitude at the equator (WGS 84 mean values).
-METRES_PER_DEGREE_LATITUDE = 110_574.0
-METRES_PER_DEGREE_LONGITUDE = 111_320.0
-
 
 @dataclass(frozen=True)
 class Tin:
@@ -102,45 +98,6 @@ class Tin:
     n_uncovered: int
     method: str
     nodata_mode: str
-
-
-def slope_aspect(vertices, triangles, geographic=False):
-    """Slope and aspect, in degrees, of each planar triangle.
-
-    Parameters
-    ----------
-    vertices : ndarray, shape (n, 3)
-        World coordinates; with ``geographic=True`` x and y are longitude and latitude in
-        degrees and z is in metres.
-    triangles : ndarray of int, shape (m, 3)
-    geographic : bool
-        Convert degrees to metres at each triangle's mean latitude.
-
-    Returns
-    -------
-    slope_deg, aspect_deg : ndarray, shape (m,)
-        Slope from horizontal; aspect is the downslope azimuth clockwise from north in
-        ``[0, 360)``, NaN on flat triangles.
-    """
-    p = vertices[triangles]
-    u = p[:, 1] - p[:, 0]
-    v = p[:, 2] - p[:, 0]
-    if geographic:
-        scale_x = METRES_PER_DEGREE_LONGITUDE * np.cos(np.radians(p[:, :, 1].mean(axis=1)))
-        scale = np.column_stack([scale_x, np.full_like(scale_x, METRES_PER_DEGREE_LATITUDE), np.ones_like(scale_x)])
-        u, v = u * scale, v * scale
-    normal = np.cross(u, v)
-    # Gradient of the plane n . (x, y, z) = d: dz/dx = -nx/nz, dz/dy = -ny/nz.  A triangle with no
-    # area in plan (nz = 0, a sliver of the exact partition) is vertical, facing along (nx, ny).
-    vertical = normal[:, 2] == 0
-    nz = np.where(vertical, 1.0, normal[:, 2])
-    gx = -normal[:, 0] / nz
-    gy = -normal[:, 1] / nz
-    slope = np.degrees(np.arctan(np.hypot(gx, gy)))
-    slope[vertical] = 90.0
-    aspect = np.degrees(np.arctan2(-gx, -gy)) % 360.0
-    aspect[(gx == 0) & (gy == 0)] = np.nan
-    return slope, aspect
 
 
 def check_options(tolerance, max_vertices, method, nodata_mode, outline_tolerance):

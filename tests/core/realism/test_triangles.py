@@ -6,7 +6,7 @@ import pytest
 from scipy.spatial import Delaunay
 
 from dem_simplifier.core.realism.triangles import check_triangulation, tin_geometry, triangle_gradients
-from dem_simplifier.core.tin.simplify import slope_aspect
+from dem_simplifier.core.slope import slope_aspect
 
 
 def random_tin(seed, n=40):

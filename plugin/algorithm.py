@@ -28,8 +28,9 @@ from ..core.gpkg import check_layer_name, layer_name, write_layer
 from ..core.install import missing_note
 from ..core.outputs import OutputSet, companions, output_error
 from ..core.tiles.workers import terminate_as_cancel
-from .compat import FAST_INSERT, PARAMETER_OPTIONAL, WKB_POINT_Z, WKB_POLYGON_Z, WKT_PREFERRED
+from .compat import FAST_INSERT, PARAMETER_ADVANCED, PARAMETER_OPTIONAL, WKB_POINT_Z, WKB_POLYGON_Z, WKT_PREFERRED
 from .gpkg_writer import geopackage_destination
+from .help import reference_url
 from .raster import dem_grid, unreadable_raster_file
 
 ICONS = Path(__file__).resolve().parent.parent / "resources" / "icons"
@@ -42,8 +43,10 @@ class DemAlgorithm(QgsProcessingAlgorithm):
     """Base of the algorithms that read one band of a DEM raster layer.
 
     Subclasses set ``ICON`` (a file in resources/icons) and implement the usual
-    ``QgsProcessingAlgorithm`` methods, calling :meth:`add_dem_parameters` first in
-    ``initAlgorithm``.
+    ``QgsProcessingAlgorithm`` methods; ``initAlgorithm`` declares every parameter and output
+    with its one-sentence help (:meth:`add`, :meth:`add_output`, :meth:`add_dem_parameters`,
+    :meth:`add_layer_output`), from which :mod:`.help` makes ``shortHelpString`` and the
+    reference page that ``helpUrl`` points to.
     """
 
     INPUT = "INPUT"
@@ -59,6 +62,11 @@ class DemAlgorithm(QgsProcessingAlgorithm):
         super().__init_subclass__(**kwargs)
         if "processAlgorithm" in cls.__dict__:
             cls.processAlgorithm = _sigterm_cancels(cls.__dict__["processAlgorithm"])
+
+    def __init__(self):
+        super().__init__()
+        # The help of each result (number, string) output, by name: QgsProcessingOutputDefinition has none.
+        self.output_help = {}
 
     def tr(self, string):
         return QCoreApplication.translate("DemSimplifier", string)
@@ -78,20 +86,43 @@ class DemAlgorithm(QgsProcessingAlgorithm):
     def svgIconPath(self):
         return str(ICONS / self.ICON)
 
-    def add_dem_parameters(self):
-        self.addParameter(QgsProcessingParameterRasterLayer(self.INPUT, self.tr("DEM")))
-        self.addParameter(
-            QgsProcessingParameterBand(self.BAND, self.tr("Elevation band"), 1, self.INPUT)
+    def helpUrl(self):
+        return reference_url(self.name())
+
+    def add(self, parameter, help, advanced=False):
+        """Declare ``parameter`` with ``help``, its one sentence (written to follow its label and a
+        colon) in the help panel, its tooltip and its reference page; ``advanced`` files it under
+        the dialog's advanced parameters."""
+        parameter.setHelp(help)
+        if advanced:
+            parameter.setFlags(parameter.flags() | PARAMETER_ADVANCED)
+        self.addParameter(parameter)
+
+    def add_output(self, output, help):
+        """Declare the result ``output`` (a ``QgsProcessingOutputNumber``, say) with its one-sentence help."""
+        self.output_help[output.name()] = help
+        self.addOutput(output)
+
+    def add_dem_parameters(self, help=None):
+        """Declare the DEM (``help`` says what it is for, when not the DEM to work on) and its band."""
+        self.add(
+            QgsProcessingParameterRasterLayer(self.INPUT, self.tr("DEM")),
+            help or self.tr("the elevation raster; it must be north-up (warp a rotated or sheared raster first), and "
+                            "the layer's nodata settings (source and user nodata) are honoured."),
+        )
+        self.add(
+            QgsProcessingParameterBand(self.BAND, self.tr("Elevation band"), 1, self.INPUT),
+            self.tr("the band holding the elevations."),
         )
 
-    def add_layer_output(self, name, description, source_type, optional=False):
+    def add_layer_output(self, name, description, source_type, help, optional=False):
         """Declare a feature sink written to a file (a GeoPackage by default), never to a
         memory layer, so that even a temporary result survives the session."""
         sink = QgsProcessingParameterFeatureSink(
             name, description, source_type, optional=optional, createByDefault=not optional
         )
         sink.setSupportsNonFileBasedOutput(False)
-        self.addParameter(sink)
+        self.add(sink, help)
 
     def destination_project(self, parameters, name, context):
         """The project that the file output ``name`` is loaded into on completion, or None.

@@ -19,6 +19,7 @@ from ..core.partition.bichromatic import EXACT_LIMIT, METHODS, bichromatic_parti
 from ..core.partition.greedy_cover import GREEDY_COVER_LIMIT
 from .compat import SOURCE_POINT, SOURCE_POLYGON, WKB_POLYGON
 from .features import partition_features, partition_fields
+from .help import short_help
 from .point_layers import PointAlgorithm
 
 ALL_ATTRIBUTES = QgsFeatureRequest.ALL_ATTRIBUTES  # what referencedColumns() holds for an expression using every field
@@ -43,64 +44,61 @@ class BichromaticPartitionAlgorithm(PointAlgorithm):
         return self.tr("bichromatic,red,blue,partition,triangles,decision tree,classification,agarwal,suri").split(",")
 
     def shortHelpString(self):
-        return self.tr(
-            "Finds pairwise disjoint triangles that cover every blue point and contain no red point "
-            "(Agarwal & Suri, Theorem 6.4), and a linear decision tree that labels every blue point +1 "
-            "and every red point −1 (Theorem 6.5). An independent check of both runs at the end.\n\n"
-            "Input points: the red and blue points, in one point layer.\n"
-            "Blue points: an expression, true for blue points and false for red ones (for example "
-            "\"class\" = 'forest'); NULL is refused.\n"
-            "Method:\n"
-            "• Automatic: exact up to {exact} distinct blue points, else the rectangles.\n"
-            "• Exact partition: the optimal compliant partition (Theorem 6.2): O(K_o log K_o) "
-            "trapezoids, K_o the fewest triangles any solution needs. At most {exact} blue points.\n"
-            "• Greedy cover (Theorem 4.1): no size guarantee beyond O((K_o log K_o)²). At most {greedy} "
-            "blue points: the engine's tables grow as n⁶.\n"
-            "• Rectangles: for any number of points (10⁵ in seconds). A decision tree of vertical and "
-            "horizontal cuts is grown as classification trees are (each cut leaves the purest sides); "
-            "each all-blue leaf gives the bounding box of its points. No bound against the optimum "
-            "(measured on up to 16 blue points: 1.1 to 1.5 times the exact partition's triangles, at worst 2), few "
-            "pieces where colours come in regions, and a decision tree.\n"
-            "• Delaunay merge: for any number of points (10⁴ in seconds). The Delaunay triangles whose "
-            "three corners are blue are merged into convex pieces of at most four corners; blue points "
-            "on no such triangle get a small triangle of their own. Every guarantee below holds, but "
-            "there is no bound against the optimum: fewer triangles than the exact partition on small "
-            "sets, but about two per blue point inside large blue regions of scattered points; no "
-            "decision tree.\n"
-            "Partition: one polygon per triangle with tri_id, piece_id (its piece) and area; each piece "
-            "is one or two triangles. For the exact and greedy methods a piece is the trapezoid of the "
-            "partition shrunk to its blue points and grown by a small margin, so a trapezoid of zero "
-            "area (a segment or point, where every wider canonical trapezoid would take in a red point, "
-            "e.g. a blue point between red ones on a grid row) becomes a thin quadrilateral; they are "
-            "counted in the log. Any point layout works, DEM samples on a grid included. A red point "
-            "closer to a blue one than float coordinates of their size can separate (a few hundred "
-            "units in the last place) is refused with both named.\n"
-            "Decision tree (exact and greedy methods): optional JSON file; nested nodes {{\"line\": {{\"through\": [[x, y], [x, y]], "
-            "\"coefficients\": [a, b, c]}}, \"positive\": …, \"non_positive\": …}}: a point goes to "
-            "\"positive\" when a x + b y + c > 0; leaves are {{\"label\": 1}} or {{\"label\": -1}}.\n\n"
-            "TRIANGLE_COUNT, PIECE_COUNT and METHOD_USED are returned for models."
-        ).format(exact=EXACT_LIMIT, greedy=GREEDY_COVER_LIMIT)
+        return short_help(self, self.tr(
+            "Finds pairwise disjoint triangles that cover every blue point and contain no red point (Agarwal & "
+            "Suri, Theorem 6.4), and a linear decision tree that labels every blue point +1 and every red point −1 "
+            "(Theorem 6.5).\n\n"
+            "Guarantee: an independent check runs at the end of every run: every blue point is covered, no red "
+            "point is inside a triangle, no two triangles overlap, and the decision tree, where there is one, "
+            "labels every point right. The exact "
+            "partition also has O(K_o log K_o) pieces, K_o the fewest triangles any solution needs, for up to "
+            "{exact} blue points; the rectangles and the Delaunay merge take any number of points, with no bound "
+            "against the optimum. Any point layout works, DEM samples on a grid included."
+        ).format(exact=EXACT_LIMIT))
 
     def initAlgorithm(self, config=None):
-        self.addParameter(QgsProcessingParameterFeatureSource(self.INPUT, self.tr("Input points"), [SOURCE_POINT]))
-        self.addParameter(QgsProcessingParameterExpression(self.BLUE, self.tr("Blue points (expression)"), None, self.INPUT))
-        self.addParameter(
+        self.add(
+            QgsProcessingParameterFeatureSource(self.INPUT, self.tr("Input points"), [SOURCE_POINT]),
+            self.tr("the red and the blue points, in one point layer."),
+        )
+        self.add(
+            QgsProcessingParameterExpression(self.BLUE, self.tr("Blue points (expression)"), None, self.INPUT),
+            self.tr("an expression, true for blue points and false for red ones (for example \"class\" = 'forest'); "
+                    "NULL is refused."),
+        )
+        self.add(
             QgsProcessingParameterEnum(
                 self.METHOD, self.tr("Method"),
                 [self.tr("Automatic"), self.tr("Exact partition (Theorem 6.4)"), self.tr("Greedy cover (Theorem 4.1)"),
                  self.tr("Rectangles (any size)"), self.tr("Delaunay merge (any size)")],
                 defaultValue=0,
-            )
+            ),
+            self.tr("Automatic is exact up to {exact} distinct blue points, else the rectangles; Exact partition is "
+                    "the optimal compliant partition (at most {exact} blue points); Greedy cover has no size "
+                    "guarantee beyond O((K_o log K_o)²) (at most {greedy} blue points); Rectangles covers each "
+                    "all-blue leaf of an axis-parallel decision tree by its box (10⁵ points in seconds); Delaunay "
+                    "merge merges the all-blue Delaunay triangles into convex pieces (10⁴ points in seconds, no "
+                    "decision tree).").format(exact=EXACT_LIMIT, greedy=GREEDY_COVER_LIMIT),
         )
-        self.add_layer_output(self.OUTPUT, self.tr("Partition"), SOURCE_POLYGON)
-        self.addParameter(
+        self.add_layer_output(
+            self.OUTPUT, self.tr("Partition"), SOURCE_POLYGON,
+            self.tr("one polygon per triangle with tri_id, piece_id (its piece, of one or two triangles) and area."),
+        )
+        self.add(
             QgsProcessingParameterFileDestination(
                 self.OUTPUT_TREE, self.tr("Decision tree"), self.tr("JSON (*.json)"), optional=True, createByDefault=False
-            )
+            ),
+            self.tr("a JSON file of nested nodes {\"line\": {\"through\": [[x, y], [x, y]], \"coefficients\": [a, b, "
+                    "c]}, \"positive\": …, \"non_positive\": …} whose leaves are {\"label\": 1} or {\"label\": -1}: a "
+                    "point goes to \"positive\" when a x + b y + c > 0 (not written by the Delaunay merge)."),
         )
-        self.addOutput(QgsProcessingOutputNumber(self.TRIANGLE_COUNT, self.tr("Number of triangles")))
-        self.addOutput(QgsProcessingOutputNumber(self.PIECE_COUNT, self.tr("Number of pieces")))
-        self.addOutput(QgsProcessingOutputString(self.METHOD_USED, self.tr("Method used")))
+        self.add_output(QgsProcessingOutputNumber(self.TRIANGLE_COUNT, self.tr("Number of triangles")),
+                        self.tr("the partition's triangles, at most two a piece."))
+        self.add_output(QgsProcessingOutputNumber(self.PIECE_COUNT, self.tr("Number of pieces")),
+                        self.tr("the partition's pieces."))
+        self.add_output(QgsProcessingOutputString(self.METHOD_USED, self.tr("Method used")),
+                        self.tr("the method that ran (exact, greedy_cover, rectangles or delaunay_merge), the one "
+                                "Automatic chose."))
 
     def processAlgorithm(self, parameters, context, feedback):
         source = self.point_source(parameters, self.INPUT, context)

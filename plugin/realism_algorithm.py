@@ -15,19 +15,15 @@ from .checked_algorithm import CheckedAlgorithm
 from .compat import NUMBER_DOUBLE
 from .raster import dem_grid
 
-# Every objective's measure, as (output name, TerrainMeasures attribute, label).
+# Every objective's measure, as (output name, TerrainMeasures attribute, label, what it counts or measures).
 MEASURES = (
-    ("EXTREMA", "n_extrema", "Local extrema"), ("MINIMA", "n_minima", "Local minima"),
-    ("MAXIMA", "n_maxima", "Local maxima"), ("PATCHES", "patches", "Coplanar patches"), ("BENDS", "bends", "Bends"),
-    ("AREA", "area", "Surface area"), ("MAX_SLOPE", "max_slope_deg", "Maximum slope (degrees)"),
-)
-
-UNCERTAINTY_HELP = (
-    "Uncertainty ± (z units): every elevation is known only to lie within ± this value of the DEM's; "
-    "the result stays inside. 0 changes nothing.\n"
-    "Uncertainty raster: optional; a raster on the DEM's grid (same size, cell size and origin) whose "
-    "band 1 holds each cell's ± (>= 0). It replaces the constant ±. Resample it onto the DEM's grid "
-    "first if it is on another one.\n"
+    ("EXTREMA", "n_extrema", "Local extrema", "the local extrema (pits and peaks)"),
+    ("MINIMA", "n_minima", "Local minima", "the local minima (pits)"),
+    ("MAXIMA", "n_maxima", "Local maxima", "the local maxima (peaks)"),
+    ("PATCHES", "patches", "Coplanar patches", "the coplanar patches (maximal sets of coplanar triangles joined by edges)"),
+    ("BENDS", "bends", "Bends", "the bends (interior edges whose two triangles are not coplanar)"),
+    ("AREA", "area", "Surface area", "the 3D surface area (squared map units, square metres on a geographic CRS)"),
+    ("MAX_SLOPE", "max_slope_deg", "Maximum slope (degrees)", "the steepest triangle's slope, in degrees"),
 )
 
 
@@ -44,17 +40,24 @@ class RealismAlgorithm(CheckedAlgorithm):
     def groupId(self):
         return "realisticelevations"
 
-    def add_uncertainty_parameters(self, raster=True):
-        self.addParameter(
+    def add_uncertainty_parameters(self, help=None, raster=True):
+        """Declare the constant ± (``help`` says what it is for, when not the DEM's cells) and,
+        with ``raster``, the raster of each cell's ±."""
+        self.add(
             QgsProcessingParameterNumber(
                 self.UNCERTAINTY, self.tr("Uncertainty ± (z units)"), NUMBER_DOUBLE, 1.0, minValue=0.0
-            )
+            ),
+            help or self.tr("every elevation is known only to lie within ± this value of the DEM's, and the result "
+                            "stays inside; 0 changes nothing."),
         )
         if raster:
-            self.addParameter(
+            self.add(
                 QgsProcessingParameterRasterLayer(
                     self.UNCERTAINTY_RASTER, self.tr("Uncertainty raster (± per cell, band 1)"), optional=True
-                )
+                ),
+                self.tr("a raster on the DEM's grid (same size, cell size and origin) whose band 1 holds each cell's "
+                        "± (≥ 0), in place of the constant ±; resample it onto the DEM's grid first if it is on "
+                        "another one."),
             )
 
     def grid_intervals(self, parameters, context, grid):
@@ -86,15 +89,18 @@ def require_cone_solver(algorithm, objective):
 
 def add_measure_outputs(algorithm):
     """Declare ``<MEASURE>_BEFORE`` and ``<MEASURE>_AFTER`` for every objective's measure."""
-    for name, _, label in MEASURES:
-        for when in ("BEFORE", "AFTER"):
-            algorithm.addOutput(QgsProcessingOutputNumber(f"{name}_{when}", algorithm.tr(f"{label} ({when.lower()})")))
+    for name, _, label, measured in MEASURES:
+        for when, elevations in (("BEFORE", "input"), ("AFTER", "chosen")):
+            algorithm.add_output(
+                QgsProcessingOutputNumber(f"{name}_{when}", algorithm.tr(f"{label} ({when.lower()})")),
+                algorithm.tr(f"{measured}, with the {elevations} elevations."),
+            )
 
 
 def measure_results(choice):
     """The values of :func:`add_measure_outputs` for a choice."""
     results = {}
-    for name, attribute, _ in MEASURES:
+    for name, attribute, *_ in MEASURES:
         for when, measures in (("BEFORE", choice.terrain_before), ("AFTER", choice.terrain_after)):
             value = getattr(measures, attribute)
             results[f"{name}_{when}"] = float("nan") if value is None else value

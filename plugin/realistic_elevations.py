@@ -25,6 +25,7 @@ from ..core.sampling import centre_cells
 from ..core.tin.evaluate import evaluate_tin
 from .compat import FIELD_PARAMETER_NUMERIC, NUMBER_DOUBLE, SOURCE_POINT, SOURCE_POLYGON
 from .features import realistic_triangle_rows
+from .help import short_help
 from .raster import dem_grid
 from .realism_algorithm import RealismAlgorithm, add_measure_outputs, measure_results, report_choice, require_cone_solver
 from .tin_source import triangle_corners
@@ -57,70 +58,86 @@ class RealisticElevationsAlgorithm(RealismAlgorithm):
         ).split(",")
 
     def shortHelpString(self):
-        return self.tr(
+        return short_help(self, self.tr(
             "Chooses the elevation of every TIN vertex inside its uncertainty interval so that the TIN is as "
-            "realistic as possible for the chosen objective, and writes the same triangles with the chosen z.\n\n"
-            "Objectives: fewest local extrema (pits and peaks together: exact on a triangulated polygon by the "
-            "dynamic program of Lubiw & Stroud's Theorem 3, otherwise a heuristic, as the problem is NP-hard); "
-            "fewest local minima (pits) or fewest local maxima (peaks) alone (optimal, Gray et al.); fewest "
-            "coplanar patches (NP-hard: Theorem 5's 5-approximation when the triangles form a strip, a region-growing "
-            "heuristic otherwise); smallest surface area and least maximum steepness (optimal: second-order cone "
-            "programs; steepness also minimises its second level). The last two need the Python package clarabel "
-            "(pip install clarabel into QGIS's Python; the message says how on each system); TINs of more than "
-            "50 000 triangles are solved in overlapping tiles, which is no longer a proven optimum.\n\n"
-            "Guarantee: every vertex stays inside its interval. With a DEM and a tolerance ε the intervals are "
-            "the TIN's slack: any choice inside them keeps the TIN within ε of every valid DEM cell, and the "
-            "result is checked at every cell.\n\n"
-            "TIN: a layer of triangles with Z (e.g. the output of Simplify DEM to TIN).\n"
-            "Objective: what to minimise.\n"
-            "Uncertainty ± (z units): the intervals [z − ±, z + ±] when neither a vertex layer nor a DEM is given.\n"
-            "Vertices with bounds, lower bound field, upper bound field: optional point layer whose points sit "
-            "on the TIN's vertices (same x, y) with numeric fields giving each vertex's interval.\n"
-            "DEM, Elevation band: optional; the TIN's slack against this DEM (the TIN's vertices must be its "
-            "cell centres, as in Simplify DEM to TIN's output).\n"
-            "Tolerance ε: optional, used only with a DEM, and then required: the ε the TIN keeps, in the DEM's "
-            "z units.\n"
-            "Edges drain: plateaus on the TIN's outer edges count neither as pits nor peaks (default: the "
-            "papers' definition, they count).\n"
-            "Result: PolygonZ triangles with tri_id, v1, v2, v3, max_change (largest change of a corner) and "
-            "slope_deg. OBJECTIVE_BEFORE and OBJECTIVE_AFTER give the objective for the input elevations "
-            "and the chosen ones (a count, an area in squared map units — metres on a geographic CRS — or a "
-            "slope in degrees); every objective is also reported, whatever was chosen: EXTREMA_*, MINIMA_*, "
-            "MAXIMA_*, PATCHES_* (maximal sets of coplanar neighbouring triangles), BENDS_* (edges between "
-            "triangles that are not coplanar), AREA_*, MAX_SLOPE_* (degrees), with _BEFORE and _AFTER; "
-            "SECOND_SLOPE the second steepness level, only when least steepness was chosen; DROPPED_TRIANGLES the "
-            "triangles without area left out. A measure that does not apply is left out of the results, never "
-            "reported as NaN."
-        )
+            "realistic as possible for the chosen objective, and writes the same triangles with the chosen z. Fewest "
+            "local minima or maxima alone (Gray et al.), smallest surface area and least maximum steepness (cone "
+            "programs, which need the Python package clarabel) are optimal; fewest local extrema is exact on a "
+            "triangulated polygon (Lubiw & Stroud, Theorem 3) and fewest coplanar patches a 5-approximation on a "
+            "strip of triangles (Theorem 5), both NP-hard and heuristics elsewhere.\n\n"
+            "Guarantee: every vertex stays inside its interval. With a DEM and a tolerance ε the intervals are the "
+            "TIN's slack: any choice inside them keeps the TIN within ε of every valid DEM cell, and the result is "
+            "checked at every cell."
+        ))
 
     def initAlgorithm(self, config=None):
-        self.addParameter(QgsProcessingParameterFeatureSource(self.TIN, self.tr("TIN"), [SOURCE_POLYGON]))
-        self.addParameter(
+        self.add(
+            QgsProcessingParameterFeatureSource(self.TIN, self.tr("TIN"), [SOURCE_POLYGON]),
+            self.tr("a layer of triangles with Z, e.g. the output of \"Simplify DEM to TIN\"."),
+        )
+        self.add(
             QgsProcessingParameterEnum(self.OBJECTIVE, self.tr("Objective"),
-                                       options=[self.tr(objective_label(o)) for o in OBJECTIVES], defaultValue=0)
+                                       options=[self.tr(objective_label(o)) for o in OBJECTIVES], defaultValue=0),
+            self.tr("what the chosen elevations minimise; least maximum steepness then also minimises the second "
+                    "steepness level."),
         )
-        self.add_uncertainty_parameters(raster=False)
-        self.addParameter(
-            QgsProcessingParameterFeatureSource(self.VERTICES, self.tr("Vertices with bounds"), [SOURCE_POINT], optional=True)
+        self.add_uncertainty_parameters(
+            self.tr("the intervals [z − ±, z + ±] of the vertices' elevations z, when neither a vertex layer nor a "
+                    "DEM is given."),
+            raster=False,
         )
-        for name, label in ((self.LO_FIELD, "Lower bound field"), (self.HI_FIELD, "Upper bound field")):
-            self.addParameter(
+        self.add(
+            QgsProcessingParameterFeatureSource(self.VERTICES, self.tr("Vertices with bounds"), [SOURCE_POINT], optional=True),
+            self.tr("a point layer whose points sit on the TIN's vertices (same x, y), with numeric fields giving each "
+                    "vertex's interval."),
+        )
+        for name, label, bound in ((self.LO_FIELD, "Lower bound field", "lower"),
+                                   (self.HI_FIELD, "Upper bound field", "upper")):
+            self.add(
                 QgsProcessingParameterField(name, self.tr(label), parentLayerParameterName=self.VERTICES,
-                                            type=FIELD_PARAMETER_NUMERIC, optional=True)
+                                            type=FIELD_PARAMETER_NUMERIC, optional=True),
+                self.tr(f"the vertex layer's field holding each vertex's {bound} bound."),
             )
-        self.addParameter(QgsProcessingParameterRasterLayer(self.DEM, self.tr("DEM (for the ε slack)"), optional=True))
-        self.addParameter(QgsProcessingParameterBand(self.DEM_BAND, self.tr("Elevation band"), 1, self.DEM, optional=True))
-        self.addParameter(
-            QgsProcessingParameterNumber(self.TOLERANCE, self.tr("Tolerance ε (z units, only with a DEM)"), NUMBER_DOUBLE,
-                                         None, optional=True, minValue=0.0)
+        self.add(
+            QgsProcessingParameterRasterLayer(self.DEM, self.tr("DEM (for the ε slack)"), optional=True),
+            self.tr("the DEM the TIN was made from, its vertices at the DEM's cell centres: the intervals are then the "
+                    "TIN's slack for ε, and the result is checked at every valid cell."),
         )
-        self.addParameter(QgsProcessingParameterBoolean(self.BOUNDARY_DRAINS, self.tr("Edges drain"), False))
-        self.add_layer_output(self.OUTPUT, self.tr("Realistic TIN"), SOURCE_POLYGON)
-        for name in ("OBJECTIVE_BEFORE", "OBJECTIVE_AFTER"):
-            self.addOutput(QgsProcessingOutputNumber(name, name.replace("_", " ").capitalize()))
+        self.add(
+            QgsProcessingParameterBand(self.DEM_BAND, self.tr("Elevation band"), 1, self.DEM, optional=True),
+            self.tr("the DEM's band holding the elevations."),
+        )
+        self.add(
+            QgsProcessingParameterNumber(self.TOLERANCE, self.tr("Tolerance ε (z units, only with a DEM)"), NUMBER_DOUBLE,
+                                         None, optional=True, minValue=0.0),
+            self.tr("used only with a DEM, and then required: the ε the TIN keeps, in the DEM's z units."),
+        )
+        self.add(
+            QgsProcessingParameterBoolean(self.BOUNDARY_DRAINS, self.tr("Edges drain"), False),
+            self.tr("plateaus on the TIN's outer edges count neither as pits nor as peaks; unchecked, they count, as "
+                    "the papers define them."),
+        )
+        self.add_layer_output(
+            self.OUTPUT, self.tr("Realistic TIN"), SOURCE_POLYGON,
+            self.tr("PolygonZ triangles with tri_id, v1, v2, v3, max_change (the largest change of a corner) and "
+                    "slope_deg."),
+        )
+        self.add_output(
+            QgsProcessingOutputNumber("OBJECTIVE_BEFORE", self.tr("Objective before")),
+            self.tr("the objective for the input elevations: a count, an area in squared map units (square metres "
+                    "on a geographic CRS) or a slope in degrees."),
+        )
+        self.add_output(QgsProcessingOutputNumber("OBJECTIVE_AFTER", self.tr("Objective after")),
+                        self.tr("the objective for the chosen elevations."))
         add_measure_outputs(self)
-        self.addOutput(QgsProcessingOutputNumber("SECOND_SLOPE", self.tr("Second steepness level (degrees)")))
-        self.addOutput(QgsProcessingOutputNumber("DROPPED_TRIANGLES", self.tr("Triangles without area left out")))
+        self.add_output(
+            QgsProcessingOutputNumber("SECOND_SLOPE", self.tr("Second steepness level (degrees)")),
+            self.tr("the steepest slope off the steepest triangles, only when least maximum steepness was chosen: "
+                    "like every measure that does not apply, it is left out of the results otherwise, never "
+                    "reported as NaN."),
+        )
+        self.add_output(QgsProcessingOutputNumber("DROPPED_TRIANGLES", self.tr("Triangles without area left out")),
+                        self.tr("the triangles without area, left out of the objectives."))
 
     def processAlgorithm(self, parameters, context, feedback):
         source = self.parameterAsSource(parameters, self.TIN, context)

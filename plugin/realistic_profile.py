@@ -15,7 +15,8 @@ from qgis.core import (
 from ..core.realism.profile import profile_points, profile_summary, shortest_path_profile
 from .compat import FIELD_DOUBLE, FIELD_INT, NUMBER_DOUBLE, SOURCE_LINE, WKB_LINESTRING_Z
 from .features import line_z_geometry
-from .realism_algorithm import UNCERTAINTY_HELP, RealismAlgorithm
+from .help import short_help
+from .realism_algorithm import RealismAlgorithm
 
 _STATISTICS = (
     ("n_vertices", FIELD_INT), ("extrema_before", FIELD_INT), ("extrema_after", FIELD_INT),
@@ -40,36 +41,40 @@ class RealisticProfileAlgorithm(RealismAlgorithm):
         return self.tr("profile,section,line,elevation,uncertainty,shortest path,extrema,realistic,dem").split(",")
 
     def shortHelpString(self):
-        return self.tr(
-            "Drapes lines over a DEM and chooses, inside each elevation's uncertainty, the most realistic "
-            "profile: the shortest path through the corridor of the intervals (Lubiw & Stroud, Computing "
-            "Realistic Terrains from Imprecise Elevations, Section 2). By their Theorem 1 and Proposition 1 "
-            "this one profile is at once optimal for the fewest local extrema (bumps and dips), the shortest "
-            "length and the least steepness (lexicographically: the steepest slope, then the next…).\n\n"
-            "Guarantee: every profile vertex lies within ± its uncertainty of the DEM cell under it.\n\n"
-            "Lines: the line layer to profile (reprojected to the DEM's CRS); each part of a multi-line "
-            "gives its own profile.\n"
-            "DEM: the elevation raster; Elevation band: its band.\n"
-            + UNCERTAINTY_HELP +
-            "Spacing: 0 puts a vertex in every cell the line crosses (at the middle of its piece in the "
-            "cell) and at both ends; a positive value puts one every so many distance units (metres on a "
-            "geographic CRS) along the line. Vertices over nodata or off the DEM are left out.\n"
-            "Profiles: LineStringZ features with the chosen elevations and the input attributes, plus "
-            "n_vertices, extrema_before/after (local extreme plateaus, ends included), length_before/after "
-            "(3D length) and max_slope_before/after (degrees), before meaning the DEM's own values."
-        )
+        return short_help(self, self.tr(
+            "Drapes lines over a DEM and chooses, inside each elevation's uncertainty, the most realistic profile: "
+            "the shortest path through the corridor of the intervals (Lubiw & Stroud, Computing Realistic Terrains "
+            "from Imprecise Elevations, Section 2). By their Theorem 1 and Proposition 1 this one profile is at once "
+            "optimal for the fewest local extrema (bumps and dips), the shortest length and the least steepness "
+            "(lexicographically: the steepest slope, then the next…).\n\n"
+            "Guarantee: every profile vertex lies within ± its uncertainty of the DEM cell under it."
+        ))
 
     def initAlgorithm(self, config=None):
-        self.addParameter(QgsProcessingParameterFeatureSource(self.LINES, self.tr("Lines"), [SOURCE_LINE]))
+        self.add(
+            QgsProcessingParameterFeatureSource(self.LINES, self.tr("Lines"), [SOURCE_LINE]),
+            self.tr("the lines to profile, reprojected to the DEM's CRS; each part of a multi-line gives its own "
+                    "profile."),
+        )
         self.add_dem_parameters()
         self.add_uncertainty_parameters()
-        self.addParameter(
+        self.add(
             QgsProcessingParameterNumber(
                 self.SPACING, self.tr("Spacing (0 = every cell crossed)"), NUMBER_DOUBLE, 0.0, minValue=0.0
-            )
+            ),
+            self.tr("0 puts a vertex in every cell the line crosses (at the middle of its piece in the cell) and at "
+                    "both ends; a positive value puts one every so many distance units along the line (metres on a "
+                    "geographic CRS); vertices over nodata or off the DEM are left out."),
         )
-        self.add_layer_output(self.OUTPUT, self.tr("Realistic profiles"), SOURCE_LINE)
-        self.addOutput(QgsProcessingOutputNumber(self.PROFILE_COUNT, self.tr("Number of profiles")))
+        self.add_layer_output(
+            self.OUTPUT, self.tr("Realistic profiles"), SOURCE_LINE,
+            self.tr("LineStringZ features with the chosen elevations and the input's attributes (less a GeoPackage's "
+                    "fid), plus n_vertices, extrema_before and extrema_after (local extreme plateaus, ends included), "
+                    "length_before and length_after (3D length) and max_slope_before and max_slope_after (degrees), "
+                    "before meaning the DEM's own values."),
+        )
+        self.add_output(QgsProcessingOutputNumber(self.PROFILE_COUNT, self.tr("Number of profiles")),
+                        self.tr("the profiles written, one per line part over at least two valid cells."))
 
     def processAlgorithm(self, parameters, context, feedback):
         source = self.parameterAsSource(parameters, self.LINES, context)

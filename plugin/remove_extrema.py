@@ -14,7 +14,8 @@ from qgis.core import (
 
 from ..core.outputs import check_geotiff_path, write_geotiff
 from ..core.realism.raster import MODES, remove_extrema
-from .realism_algorithm import UNCERTAINTY_HELP, RealismAlgorithm
+from .help import short_help
+from .realism_algorithm import RealismAlgorithm
 
 CONNECTIVITIES = (8, 4)
 
@@ -24,7 +25,16 @@ class RemoveExtremaAlgorithm(RealismAlgorithm):
     CONNECTIVITY = "CONNECTIVITY"
     BOUNDARY_DRAINS = "BOUNDARY_DRAINS"
     OUTPUT = "OUTPUT"
-    RESULTS = ("PITS_BEFORE", "PITS_AFTER", "PEAKS_BEFORE", "PEAKS_AFTER", "MAX_CHANGE", "MEAN_CHANGE", "CELLS_CHANGED")
+    # The results, as name: help; each labelled by its name ("Pits before").
+    RESULTS = {
+        "PITS_BEFORE": "the pits of the input DEM.",
+        "PITS_AFTER": "the pits left.",
+        "PEAKS_BEFORE": "the peaks of the input DEM.",
+        "PEAKS_AFTER": "the peaks left.",
+        "MAX_CHANGE": "the largest change of a cell, in z units.",
+        "MEAN_CHANGE": "the mean change over the valid cells, in z units.",
+        "CELLS_CHANGED": "the cells whose elevation changed.",
+    }
 
     def name(self):
         return "removeextrema"
@@ -36,51 +46,48 @@ class RemoveExtremaAlgorithm(RealismAlgorithm):
         return self.tr("pits,sinks,fill,depressions,peaks,extrema,hydrology,uncertainty,dem,realistic").split(",")
 
     def shortHelpString(self):
-        return self.tr(
-            "Removes spurious pits (sinks) and/or peaks from a DEM without moving any cell outside its "
-            "uncertainty: each cell's elevation is only known to lie within ± the uncertainty, and the "
-            "algorithm chooses, inside those intervals, a surface with as few local minima and/or maxima as "
-            "possible. Unlike a sink fill, no cell changes by more than its uncertainty.\n\n"
-            "Guarantee: every output cell lies within its interval; nodata stays nodata. For pits alone "
-            "(or peaks alone) the number left is the smallest possible (Gray, Kammer, Löffler & Silveira, "
-            "Removing Local Extrema from Imprecise Terrains): the pits that remain cannot be removed by any "
-            "choice inside the intervals. Removing both at once is NP-hard; mode \"both\" alternates the two "
-            "optimal passes, a heuristic.\n\n"
-            "A pit or peak is a plateau (connected cells of equal elevation) whose neighbours are all higher "
-            "(lower).\n\n"
-            "DEM: the elevation raster (north-up; nodata honoured).\n"
-            "Elevation band: the band holding elevations.\n"
-            + UNCERTAINTY_HELP +
-            "Remove: pits, peaks, or both.\n"
-            "Connectivity: 8 (cells sharing a side or a corner are neighbours, as in SAGA's and GRASS's fill "
-            "tools) or 4 (sides only).\n"
-            "Edges and nodata drain: plateaus touching the raster's edge or nodata are open (water leaves "
-            "the DEM there; the terrain may continue beyond) and are counted neither as pits nor peaks.\n"
-            "Output: the chosen DEM, on the same grid, CRS and nodata, Float32 (Float64 if the input is), as a "
-            "GeoTIFF (.tif); it may not be the input DEM.\n\n"
-            "Results: PITS_BEFORE, PITS_AFTER, PEAKS_BEFORE, PEAKS_AFTER, MAX_CHANGE and MEAN_CHANGE (z units, "
-            "over valid cells) and CELLS_CHANGED."
-        )
+        return short_help(self, self.tr(
+            "Removes spurious pits (sinks) and/or peaks from a DEM without moving any cell outside its uncertainty: "
+            "each elevation is only known to lie within ± the uncertainty, and the algorithm chooses inside those "
+            "intervals a surface with as few local minima and/or maxima as possible. Unlike a sink fill, no cell "
+            "changes by more than its uncertainty. A pit (peak) is a plateau, connected cells of equal elevation, "
+            "whose neighbours are all higher (lower).\n\n"
+            "Guarantee: every output cell lies within its interval; nodata stays nodata. For pits alone (or peaks "
+            "alone) the number left is the smallest possible (Gray, Kammer, Löffler & Silveira, Removing Local "
+            "Extrema from Imprecise Terrains): no choice inside the intervals removes the pits that remain. "
+            "Removing both is NP-hard; Pits and peaks alternates the two optimal passes, a heuristic."
+        ))
 
     def initAlgorithm(self, config=None):
         self.add_dem_parameters()
         self.add_uncertainty_parameters()
-        self.addParameter(
+        self.add(
             QgsProcessingParameterEnum(
                 self.MODE, self.tr("Remove"), options=[self.tr("Pits"), self.tr("Peaks"), self.tr("Pits and peaks")],
                 defaultValue=0,
-            )
+            ),
+            self.tr("the local minima (pits), the local maxima (peaks), or both."),
         )
-        self.addParameter(
+        self.add(
             QgsProcessingParameterEnum(
                 self.CONNECTIVITY, self.tr("Connectivity"),
                 options=[self.tr("8 neighbours"), self.tr("4 neighbours")], defaultValue=0,
-            )
+            ),
+            self.tr("8: cells sharing a side or a corner are neighbours, as in SAGA's and GRASS's fill tools; 4: "
+                    "sides only."),
         )
-        self.addParameter(QgsProcessingParameterBoolean(self.BOUNDARY_DRAINS, self.tr("Edges and nodata drain"), True))
-        self.addParameter(QgsProcessingParameterRasterDestination(self.OUTPUT, self.tr("Realistic DEM")))
-        for name in self.RESULTS:
-            self.addOutput(QgsProcessingOutputNumber(name, name.replace("_", " ").capitalize()))
+        self.add(
+            QgsProcessingParameterBoolean(self.BOUNDARY_DRAINS, self.tr("Edges and nodata drain"), True),
+            self.tr("plateaus touching the raster's edge or nodata are open (water leaves the DEM there; the terrain "
+                    "may continue beyond) and count neither as pits nor as peaks."),
+        )
+        self.add(
+            QgsProcessingParameterRasterDestination(self.OUTPUT, self.tr("Realistic DEM")),
+            self.tr("the chosen DEM, as a GeoTIFF (.tif) on the same grid, CRS and nodata, Float32 (Float64 if the "
+                    "input is); it may not be the input DEM."),
+        )
+        for name, help_text in self.RESULTS.items():
+            self.add_output(QgsProcessingOutputNumber(name, name.replace("_", " ").capitalize()), self.tr(help_text))
 
     def processAlgorithm(self, parameters, context, feedback):
         started = time.perf_counter()

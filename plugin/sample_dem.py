@@ -6,6 +6,7 @@ from ..core.sampling import sample_points
 from .checked_algorithm import CheckedAlgorithm
 from .compat import NUMBER_INTEGER, SOURCE_POINT, WKB_POINT_Z
 from .features import sample_features, sample_fields
+from .help import short_help
 
 
 class SampleDemAlgorithm(CheckedAlgorithm):
@@ -23,27 +24,26 @@ class SampleDemAlgorithm(CheckedAlgorithm):
         return self.tr("points,samples,cell centres,terrain,dem,elevation").split(",")
 
     def shortHelpString(self):
-        return self.tr(
-            "Turns the valid cells of a DEM band into a PointZ layer of their cell centres: the "
-            "samples that \"Simplify DEM to TIN\" approximates, read the same way.\n\n"
-            "DEM: the elevation raster. It must be north-up; warp rotated or sheared rasters first. "
-            "The nodata settings of the layer (source and user nodata) are honoured, and nodata "
-            "cells give no point.\n"
-            "Elevation band: the band holding elevations.\n"
-            "Stride: keep only the cells whose row and column are multiples of the stride, and the "
-            "first and last rows and columns holding valid cells, with the outermost valid cell at "
-            "both ends of every kept row and column, so the samples (and a TIN of them) span the "
-            "valid cells' whole extent; 1 keeps every valid cell.\n"
-            "Samples: one PointZ feature per kept cell, in the DEM's CRS, with its elevation z and "
-            "its DEM row and col. Points come in row-major order."
-        )
+        return short_help(self, self.tr(
+            "Turns the valid cells of a DEM band into a PointZ layer of their cell centres: the samples that "
+            "\"Simplify DEM to TIN\" approximates, read the same way. Nodata cells give no point. It is the first "
+            "step of the point-based tools: DEM, then points, then a partition or a TIN of scattered points."
+        ))
 
     def initAlgorithm(self, config=None):
         self.add_dem_parameters()
-        self.addParameter(
-            QgsProcessingParameterNumber(self.STRIDE, self.tr("Stride (cells)"), NUMBER_INTEGER, 1, minValue=1)
+        self.add(
+            QgsProcessingParameterNumber(self.STRIDE, self.tr("Stride (cells)"), NUMBER_INTEGER, 1, minValue=1),
+            self.tr("keep the cells whose row and column are multiples of the stride, the first and last rows and "
+                    "columns holding valid cells, and the outermost valid cell at both ends of every kept row and "
+                    "column, so that the samples (and a TIN of them) span the valid cells' whole extent; 1 keeps every "
+                    "valid cell."),
         )
-        self.add_layer_output(self.OUTPUT, self.tr("Samples"), SOURCE_POINT)
+        self.add_layer_output(
+            self.OUTPUT, self.tr("Samples"), SOURCE_POINT,
+            self.tr("one PointZ feature per kept cell, at its centre in the DEM's CRS, with its elevation z and its "
+                    "DEM row and col, in row-major order."),
+        )
 
     def processAlgorithm(self, parameters, context, feedback):
         layer, grid = self.dem_layer_and_grid(parameters, context)

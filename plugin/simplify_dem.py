@@ -24,10 +24,11 @@ from ..core.tiles.layout import check_tile_size
 from ..core.tin.mesh2dm import write_2dm
 from ..core.tin.simplify import simplify_grid
 from .checked_algorithm import CheckedAlgorithm
-from .compat import NUMBER_DOUBLE, NUMBER_INTEGER, PARAMETER_ADVANCED, SOURCE_POINT, SOURCE_POLYGON
+from .compat import NUMBER_DOUBLE, NUMBER_INTEGER, SOURCE_POINT, SOURCE_POLYGON
 from .features import (
     block_triangle_rows, block_vertex_rows, triangle_fields_with_void, triangle_rows, vertex_fields, vertex_rows,
 )
+from .help import short_help
 from .postprocessing import set_up_on_completion
 from .realism_algorithm import report_choice, require_cone_solver
 from .tiled_run import LayerStream, raster_source, tiling_reason
@@ -76,179 +77,171 @@ class SimplifyDemAlgorithm(CheckedAlgorithm):
         return self.tr("tin,triangulation,mesh,terrain,dem,elevation,simplify,error,tolerance").split(",")
 
     def shortHelpString(self):
-        return self.tr(
-            "Approximates a DEM band by a triangulated irregular network (TIN) whose surface is "
-            "within a vertical tolerance ε of every valid cell centre of the DEM.\n\n"
-            "Guarantee: for every valid cell, |TIN(x, y) − z| ≤ ε, where (x, y) is the cell "
-            "centre and z its value. An independent check measures this at every valid cell after "
-            "the triangulation is built; if it fails, the algorithm stops with an error instead of "
-            "writing a wrong result. The guarantee does not hold when a vertex budget stops the "
-            "refinement first (see Maximum vertices).\n\n"
-            "Every vertex is at a DEM cell centre; errors are measured at valid cells only.\n\n"
-            "DEM: the elevation raster. It must be north-up; warp rotated or sheared rasters first. "
-            "The nodata settings of the layer (source and user nodata) are honoured.\n"
-            "Elevation band: the band holding elevations.\n"
-            "Tolerance ε: the largest vertical error you accept, in the DEM's z units (for example "
-            "metres); greater than 0. A smaller ε gives more triangles.\n"
-            "Maximum vertices: a size cap; 0 means none. When the cap is reached before ε, the run "
-            "succeeds with a warning, MAX_ERROR reports the error achieved, and ε is not "
-            "guaranteed.\n"
-            "Method: Optimized (the default) chooses each vertex's elevation to fit the cells "
-            "around it (a Chebyshev fit, never farther than ε from any valid cell) and flips "
-            "edges where that fits the data better than the Delaunay rule, which needs fewer "
-            "vertices; Greedy keeps every vertex at its cell's value and the triangulation "
-            "Delaunay, as greedy insertion tools such as pydelatin do; Smallest runs Optimized, "
-            "fitting large triangles too before it splits them, then removes every vertex whose "
-            "hole, re-triangulated, keeps ε (3-44 % fewer vertices, in about twice the time, up to 4 times); "
-            "Partition finds the planar patches of the DEM (roofs, terraces, fields, engineered "
-            "ground) and outlines each by a few corners on its plane, the rest refined as "
-            "Optimized does, in one triangulation without cracks (the partition method of Agarwal & Suri at DEM scale: ε is guaranteed, "
-            "not the exact method's size bound); Automatic keeps a patch only where it measured "
-            "fewer corners than the vertices Optimized puts on its cells, so it stays at about "
-            "Optimized's size on natural terrain. The log says how many patches were found and "
-            "kept.\n"
-            "Nodata: what triangles may do over nodata cells. Outline (the default): triangles may "
-            "cover nodata cells within the outline tolerance of a valid cell, so the TIN follows "
-            "the data's outline within that distance and every valid cell, lone cells and "
-            "one-cell strips included, is inside a triangle. Holes: no triangle contains a nodata "
-            "cell centre; voids stay exact holes, and lone valid cells can only be vertices. "
-            "Fill: one TIN over the whole raster extent, voids bridged (what 3D viewers want); "
-            "their triangles are flagged by over_void = 1. Separate valid regions give separate "
-            "TINs in the same layer unless the outline or fill bridges them.\n"
-            "Outline tolerance: for Outline, how many cells (diagonal neighbours count as 1) a "
-            "covered nodata cell may be from a valid cell.\n"
-            "Realism: optionally, make the TIN more realistic without losing ε: it is refined to "
-            "(1 − reserve)·ε, then every vertex's elevation is chosen inside its slack (the room each "
-            "vertex has before the TIN leaves ε somewhere) for fewest local extrema, fewest coplanar "
-            "patches, smallest surface area or least maximum steepness (the last two need the Python "
-            "package clarabel), and the result is checked at every valid cell. See Realistic TIN "
-            "elevations for the methods.\n"
-            "Reserve: the fraction r of ε kept for Realism (default 0.25): more room to choose, at the "
-            "cost of the vertices a refinement to (1 − r)·ε needs.\n"
-            "TIN: one PolygonZ feature per triangle, in the DEM's CRS, with its vertex ids (v1, v2, "
-            "v3), max_error and n_samples over the cell centres inside it, slope_deg and "
-            "aspect_deg (degrees clockwise from north, downslope; NULL for flat triangles), and "
-            "over_void (1 for a triangle over nodata cells); with Partition and Automatic, also "
-            "patch_id, the planar patch the triangle lies on (NULL for the gaps between patches and "
-            "the refined regions).\n"
-            "TIN vertices: optional PointZ layer of the vertices with vertex_id, z (the chosen "
-            "elevation), sample_z (the DEM value at that cell, NULL on nodata) and the DEM row and "
-            "col they come from.\n"
-            "Memory limit: MiB the run may use besides QGIS itself; 0 takes three quarters of the "
-            "memory available. A raster that does not fit is cut into tiles sized from it, with "
-            "shared seams: every seam is simplified once within ε and both tiles keep its vertices, "
-            "so the TIN has no cracks or T-junctions and the guarantee holds at every cell; the log "
-            "says how the raster was tiled. The smallest tiles are 64 cells a side: the limit must "
-            "leave room for them (about 130 MiB per worker).\n"
-            "Tile size: cells a tile side (at least 3); 0 sizes tiles from the memory limit. Setting "
-            "it tiles the raster even when it would fit.\n"
-            "Workers: processes that simplify tiles at once, 0 for every core; 1 runs them in QGIS "
-            "itself.\n"
-            "Dask scheduler: the address of a Dask scheduler (e.g. tcp://10.0.0.5:8786) to run the "
-            "tiles on a cluster instead; its workers must reach the raster's path and import this "
-            "plugin's package; needs dask.distributed. Empty: local processes.\n"
-            "Time limit: a tiled run expected to take longer (its cells and tiles on the workers, at a "
-            "rate measured without numba at a small ε) is refused before it starts; 0 accepts any. The "
-            "log says how long the run should take.\n"
-            "A tiled run takes the Optimized or Greedy method, no vertex budget and no Realism.\n"
-            "A GeoPackage output is written directly, in one transaction; other formats go "
-            "through QGIS's writer, with the same content. Outputs are written beside their files and "
-            "replace them together only once all are complete: a failure, a cancel or a kill leaves "
-            "the previous files as they were, and no output may overwrite the DEM.\n"
-            "TIN mesh: optional 2DM mesh file, loaded as a mesh layer when the algorithm "
-            "completes.\n\n"
-            "The vertex count, triangle count and achieved maximum error are also returned as "
-            "VERTEX_COUNT, TRIANGLE_COUNT and MAX_ERROR, and the number of tiles (1 when whole) as "
-            "TILE_COUNT, for use in models; with Realism, "
-            "REALISM_BEFORE and REALISM_AFTER give its objective for the refined elevations and the "
-            "chosen ones (a count, an area in squared map units, metres on a geographic CRS, or a slope "
-            "in degrees); they are left out of the results when Realism is None or was skipped.\n\n"
-            "Speed: with the Python package numba installed in QGIS's Python, the refinement and the "
-            "check run as compiled loops, 2-3 times faster on large DEMs, with the same result; "
-            "without it the log says how to install it."
-        )
+        return short_help(self, self.tr(
+            "Approximates a DEM band by a triangulated irregular network (TIN) whose surface is within a vertical "
+            "tolerance ε of every valid cell centre.\n\n"
+            "Guarantee: for every valid cell, |TIN(x, y) − z| ≤ ε, where (x, y) is the cell centre and z its value. "
+            "An independent check measures this at every valid cell once the TIN is built; if it fails, the run "
+            "stops with an error instead of writing a wrong result. A vertex budget reached first (Maximum "
+            "vertices) lifts the guarantee, with a warning. Every vertex stands at a cell centre; nodata cells are "
+            "never measured, and Nodata says what triangles may do over them.\n\n"
+            "A raster too large for memory is simplified in tiles with shared seams: one TIN without cracks, with "
+            "the same guarantee. With the Python package numba installed in QGIS's Python the run is 2-3 times "
+            "faster, with the same TIN."
+        ))
 
     def initAlgorithm(self, config=None):
         self.add_dem_parameters()
-        self.addParameter(
+        self.add(
             QgsProcessingParameterNumber(
                 self.TOLERANCE, self.tr("Tolerance ε (z units)"), NUMBER_DOUBLE, 1.0, minValue=0.0
-            )
+            ),
+            self.tr("the largest vertical error you accept, in the DEM's z units (metres, say); greater than 0, and a "
+                    "smaller ε gives more triangles."),
         )
-        self.addParameter(
+        self.add(
             QgsProcessingParameterNumber(
                 self.MAX_VERTICES, self.tr("Maximum vertices (0 = no limit)"), NUMBER_INTEGER, 0, minValue=0
-            )
+            ),
+            self.tr("a cap on the TIN's size, 0 for none; when it is reached before ε the run succeeds with a "
+                    "warning, MAX_ERROR reports the error achieved and ε is not guaranteed."),
         )
-        self.addParameter(
+        self.add(
             QgsProcessingParameterEnum(
                 self.METHOD, self.tr("Method"),
                 [self.tr("Optimized (fewer vertices)"), self.tr("Greedy"), self.tr("Partition (planar patches)"),
                  self.tr("Automatic (patches where they pay)"), self.tr("Smallest (Optimized, then decimation; slower)")],
                 defaultValue=0,
-            )
+            ),
+            self.tr("Optimized fits each vertex's elevation to the cells around it and flips edges where that fits "
+                    "better, for fewer vertices; Greedy keeps every vertex at its cell's value in a Delaunay "
+                    "triangulation, as pydelatin does; Partition outlines the DEM's planar patches (roofs, terraces) "
+                    "by a few corners and refines the rest; Automatic keeps a patch only where it measured fewer "
+                    "corners than Optimized's vertices on its cells; Smallest runs Optimized, then removes every "
+                    "vertex it can (3-44 % fewer vertices, in 2-4 times the time)."),
         )
-        self.addParameter(
+        self.add(
             QgsProcessingParameterEnum(
                 self.NODATA_MODE, self.tr("Nodata"),
                 [self.tr("Outline (follow within the outline tolerance)"), self.tr("Holes (exact)"),
                  self.tr("Fill (bridge voids)")],
                 defaultValue=0,
-            )
+            ),
+            self.tr("what triangles may do over nodata cells: Outline lets them cover nodata cells within the "
+                    "outline tolerance of a valid cell, so that every valid cell is inside a triangle; Holes keeps "
+                    "voids exact holes (a lone valid cell is then only a vertex); Fill bridges the voids, for one TIN "
+                    "over the whole extent whose triangles over nodata have over_void = 1."),
         )
-        self.addParameter(
+        self.add(
             QgsProcessingParameterNumber(
                 self.OUTLINE_TOLERANCE, self.tr("Outline tolerance (cells)"), NUMBER_INTEGER, 1, minValue=0
-            )
+            ),
+            self.tr("for Outline, how many cells (diagonal neighbours count as 1) a covered nodata cell may be from a "
+                    "valid cell; 0 is the same as Holes."),
         )
-        self.addParameter(
+        self.add(
             QgsProcessingParameterEnum(
                 self.REALISM, self.tr("Realism"),
                 [self.tr("None"), self.tr("Fewest local extrema"), self.tr("Fewest coplanar patches"),
                  self.tr("Smallest surface area"), self.tr("Least maximum steepness")],
                 defaultValue=0,
-            )
+            ),
+            self.tr("None keeps the fitted elevations; the others choose every vertex's elevation inside its slack "
+                    "for ε (the room it has before the TIN leaves ε somewhere) for fewest local extrema, fewest "
+                    "coplanar patches, smallest surface area or least maximum steepness (the last two need the Python "
+                    "package clarabel), and check the result at every valid cell again."),
         )
-        self.addParameter(
+        self.add(
             QgsProcessingParameterNumber(
                 self.RESERVE, self.tr("Reserve (fraction of ε kept for Realism)"), NUMBER_DOUBLE, RESERVE,
                 minValue=0.0, maxValue=0.99,
-            )
+            ),
+            self.tr("the fraction r of ε kept for Realism: the TIN is refined to (1 − r)·ε, so that every vertex may "
+                    "move by at least r·ε, at the cost of the vertices the finer refinement needs."),
         )
         # The tiled run's settings: advanced, as their defaults suit every raster.
-        for parameter in (
+        self.add(
             QgsProcessingParameterNumber(
                 self.MEMORY_LIMIT, self.tr("Memory limit (MiB, 0 = from the available memory)"), NUMBER_INTEGER, 0,
                 minValue=0,
             ),
+            self.tr("MiB the run may use besides QGIS itself, 0 for three quarters of the memory available; a raster "
+                    "that does not fit is cut into tiles with shared seams, and the smallest tiles (64 cells a side) "
+                    "need about 130 MiB a worker."),
+            advanced=True,
+        )
+        self.add(
             QgsProcessingParameterNumber(
                 self.TILE_SIZE, self.tr("Tile size (cells, 0 = from the memory limit)"), NUMBER_INTEGER, 0, minValue=0
             ),
+            self.tr("cells a tile side, seams included, at least 3; 0 sizes the tiles from the memory limit, and "
+                    "another value tiles the raster even when it would fit."),
+            advanced=True,
+        )
+        self.add(
             QgsProcessingParameterNumber(self.WORKERS, self.tr("Workers (0 = every core)"), NUMBER_INTEGER, 0, minValue=0),
+            self.tr("processes that simplify tiles at once, 0 for every core; 1 runs them inside QGIS itself."),
+            advanced=True,
+        )
+        self.add(
             QgsProcessingParameterNumber(
-                self.MAX_HOURS, self.tr("Time limit of a tiled run (expected hours, 0 = none)"), NUMBER_DOUBLE,
+                self.MAX_HOURS, self.tr("Time limit (expected hours of a tiled run, 0 = none)"), NUMBER_DOUBLE,
                 DEFAULT_MAX_HOURS, minValue=0.0,
             ),
+            self.tr("a tiled run expected to take longer (from its cells and tiles, at a rate measured without numba "
+                    "at a small ε) is refused before it starts; 0 accepts any, and the log says how long the run "
+                    "should take."),
+            advanced=True,
+        )
+        self.add(
             QgsProcessingParameterString(
                 self.DASK_SCHEDULER, self.tr("Dask scheduler (address; empty = local processes)"), "", optional=True
             ),
-        ):
-            parameter.setFlags(parameter.flags() | PARAMETER_ADVANCED)
-            self.addParameter(parameter)
-        self.add_layer_output(self.OUTPUT, self.tr("TIN"), SOURCE_POLYGON)
-        self.add_layer_output(self.OUTPUT_VERTICES, self.tr("TIN vertices"), SOURCE_POINT, optional=True)
-        self.addParameter(
+            self.tr("the address of a Dask scheduler (e.g. tcp://10.0.0.5:8786) to run the tiles on instead of local "
+                    "processes; its workers must reach the raster's path and import this plugin's package, and it "
+                    "needs dask.distributed."),
+            advanced=True,
+        )
+        self.add_layer_output(
+            self.OUTPUT, self.tr("TIN"), SOURCE_POLYGON,
+            self.tr("one PolygonZ feature per triangle, in the DEM's CRS, with tri_id, its vertex ids v1, v2, v3 "
+                    "(counter-clockwise), max_error and n_samples over the valid cell centres in it, slope_deg, "
+                    "aspect_deg (degrees clockwise from north, downslope; NULL when flat), over_void (1 over nodata) "
+                    "and, with Partition and Automatic, patch_id (its planar patch, NULL outside patches)."),
+        )
+        self.add_layer_output(
+            self.OUTPUT_VERTICES, self.tr("TIN vertices"), SOURCE_POINT,
+            self.tr("a PointZ layer of the vertices with vertex_id, z (the chosen elevation), sample_z (the DEM's "
+                    "value at that cell, NULL on nodata) and the DEM row and col they stand on."),
+            optional=True,
+        )
+        self.add(
             QgsProcessingParameterFileDestination(
                 self.OUTPUT_MESH, self.tr("TIN mesh"), self.tr("2DM mesh (*.2dm)"),
                 optional=True, createByDefault=False,
-            )
+            ),
+            self.tr("the TIN as a 2DM mesh file, loaded as a mesh layer in the DEM's CRS when the run completes."),
         )
-        self.addOutput(QgsProcessingOutputNumber(self.VERTEX_COUNT, self.tr("Number of vertices")))
-        self.addOutput(QgsProcessingOutputNumber(self.TRIANGLE_COUNT, self.tr("Number of triangles")))
-        self.addOutput(QgsProcessingOutputNumber(self.MAX_ERROR, self.tr("Maximum vertical error")))
-        self.addOutput(QgsProcessingOutputNumber(self.REALISM_BEFORE, self.tr("Realism objective before")))
-        self.addOutput(QgsProcessingOutputNumber(self.REALISM_AFTER, self.tr("Realism objective after")))
-        self.addOutput(QgsProcessingOutputNumber(self.TILE_COUNT, self.tr("Number of tiles")))
+        self.add_output(QgsProcessingOutputNumber(self.VERTEX_COUNT, self.tr("Number of vertices")),
+                        self.tr("the TIN's vertices."))
+        self.add_output(QgsProcessingOutputNumber(self.TRIANGLE_COUNT, self.tr("Number of triangles")),
+                        self.tr("the TIN's triangles."))
+        self.add_output(QgsProcessingOutputNumber(self.MAX_ERROR, self.tr("Maximum vertical error")),
+                        self.tr("the largest |TIN − DEM| at a valid cell centre, as the independent check measured it: "
+                                "at most ε unless a vertex budget stopped the refinement."))
+        self.add_output(
+            QgsProcessingOutputNumber(self.REALISM_BEFORE, self.tr("Realism objective before")),
+            self.tr("Realism's objective for the refined elevations (a count, an area in squared map units, square "
+                    "metres on a geographic CRS, or a slope in degrees); left out of the results when Realism is None "
+                    "or was skipped."),
+        )
+        self.add_output(
+            QgsProcessingOutputNumber(self.REALISM_AFTER, self.tr("Realism objective after")),
+            self.tr("Realism's objective for the chosen elevations; left out of the results when Realism is None or "
+                    "was skipped."),
+        )
+        self.add_output(QgsProcessingOutputNumber(self.TILE_COUNT, self.tr("Number of tiles")),
+                        self.tr("the tiles the raster was simplified in, 1 when whole."))
 
     def checkParameterValues(self, parameters, context):
         tolerance = self.parameterAsDouble(parameters, self.TOLERANCE, context)

@@ -15,6 +15,7 @@ from ..core.partition.greedy_cover import GREEDY_COVER_LIMIT
 from ..core.points.simplify import EXACT_LIMIT, simplify_points
 from .compat import FIELD_PARAMETER_NUMERIC, NUMBER_DOUBLE, SOURCE_POINT, SOURCE_POLYGON
 from .features import point_vertex_rows, triangle_rows
+from .help import short_help
 from .point_layers import PointAlgorithm, elevations
 
 METHODS = ("auto", "exact", "greedy_cover", "refinement", "partition")
@@ -42,76 +43,79 @@ class SimplifyPointsAlgorithm(PointAlgorithm):
         return self.tr("tin,points,scattered,lidar,partition,agarwal,suri,simplify,tolerance").split(",")
 
     def shortHelpString(self):
-        return self.tr(
-            "Approximates scattered elevation points by a TIN whose surface is within a vertical "
-            "tolerance ε of every point: |TIN(x, y) − z| ≤ ε. An independent check measures this at "
-            "every input point at the end of every run and stops with an error instead of writing a "
-            "wrong result.\n\n"
-            "Input points: a point layer; multipoint parts count as points. Points at the same x, y are "
-            "merged; their elevations must be within 2ε of each other.\n"
-            "Elevation field: the numeric field holding the elevations; leave it empty to use the "
-            "geometries' Z.\n"
-            "Tolerance ε: the largest vertical error accepted, in z units; greater than 0.\n"
-            "Method:\n"
-            "• Automatic: the exact partition when the points fit its limit; above it, for points on a "
-            "regular grid (DEM samples), the partition method keeping patches only where they have "
-            "fewer corners than refinement puts vertices on their cells; else refinement.\n"
-            "• Exact partition (Agarwal & Suri, Theorem 6.3): the optimal compliant partition of the "
-            "points into canonical trapezoids that each fit a plane within ε (the dynamic program of "
-            "Theorem 6.2), stitched into one terrain whose vertices are the pieces' corners (at most 4 "
-            "a piece, 6 where a piece's sides are nearly level). Guarantee: ε, and O(K_o log K_o) pieces, "
-            "K_o the size of an optimal terrain. At most {exact} distinct points (seconds at the limit). Any "
-            "point layout works, DEM samples on a grid included.\n"
-            "• Greedy cover (Theorem 4.1): a greedy set cover by canonical trapezoids, made disjoint "
-            "through their arrangement and stitched. Guarantee: ε only. At most {greedy} points.\n"
-            "• Refinement: greedy insertion on a Delaunay triangulation. Guarantee: ε only; any number "
-            "of points.\n"
-            "• Partition (DEM scale): for points on a regular grid, such as DEM samples from \"Sample "
-            "DEM to points\": planar patches (roofs, terraces, fields) outlined by a few corners, the "
-            "rest refined, as \"Simplify DEM to TIN\" does; the TIN gets a patch_id field. Guarantee: ε "
-            "only; any number of points; refused for points off a grid.\n"
-            "TIN: one PolygonZ triangle per feature with the fields of \"Simplify DEM to TIN\" (tri_id, "
-            "v1, v2, v3, max_error and n_samples over the input points inside it, slope_deg, aspect_deg, "
-            "and over_void, always 0: point sets have no nodata).\n"
-            "TIN vertices: optional PointZ layer with vertex_id, z and point_fid, the input feature at "
-            "the vertex (NULL for a vertex at no input point: a corner of a partition piece, or a node of "
-            "the grid without a point for the partition method).\n\n"
-            "VERTEX_COUNT, PIECE_COUNT (the partition's pieces that hold a point, the planar patches "
-            "of the partition method, 0 for refinement), TRIANGLE_COUNT, MAX_ERROR and METHOD_USED are "
-            "returned for models."
-        ).format(exact=EXACT_LIMIT, greedy=GREEDY_COVER_LIMIT)
+        return short_help(self, self.tr(
+            "Approximates scattered elevation points by a TIN whose surface is within a vertical tolerance ε of "
+            "every point: |TIN(x, y) − z| ≤ ε. An independent check measures this at every input point at the end "
+            "of every run and stops with an error instead of writing a wrong result.\n\n"
+            "Guarantee: ε, for every method; the exact partition (Agarwal & Suri, Theorem 6.3) also has "
+            "O(K_o log K_o) pieces, K_o the size of an optimal terrain, for up to {exact} distinct points. The other "
+            "methods guarantee ε only, and take larger point sets. Any point layout works, DEM samples on a grid "
+            "included; points at the same x, y are merged, and their elevations must be within 2ε of each other."
+        ).format(exact=EXACT_LIMIT))
 
     def initAlgorithm(self, config=None):
-        self.addParameter(QgsProcessingParameterFeatureSource(self.INPUT, self.tr("Input points"), [SOURCE_POINT]))
-        self.addParameter(
+        self.add(
+            QgsProcessingParameterFeatureSource(self.INPUT, self.tr("Input points"), [SOURCE_POINT]),
+            self.tr("a point layer; the parts of multipoint features count as points."),
+        )
+        self.add(
             QgsProcessingParameterField(
                 self.Z_FIELD, self.tr("Elevation field (empty: the geometries' Z)"), None, self.INPUT,
                 FIELD_PARAMETER_NUMERIC, optional=True,
-            )
+            ),
+            self.tr("the numeric field holding the elevations; left empty, the geometries' Z."),
         )
-        self.addParameter(
+        self.add(
             QgsProcessingParameterNumber(
                 self.TOLERANCE, self.tr("Tolerance ε (z units)"), NUMBER_DOUBLE, 1.0, minValue=0.0
-            )
+            ),
+            self.tr("the largest vertical error you accept, in z units; greater than 0."),
         )
-        self.addParameter(
+        self.add(
             QgsProcessingParameterEnum(
                 self.METHOD, self.tr("Method"),
                 [self.tr("Automatic"), self.tr("Exact partition (Theorem 6.3)"),
                  self.tr("Greedy cover (Theorem 4.1)"), self.tr("Refinement (greedy insertion)"),
                  self.tr("Partition at DEM scale (points on a grid)")],
                 defaultValue=0,
-            )
+            ),
+            self.tr("Automatic takes the exact partition up to its limit, above it the partition at DEM scale for "
+                    "points on a grid and refinement for others; Exact partition is the optimal compliant partition "
+                    "into trapezoids that each fit a plane within ε (at most {exact} points); Greedy cover covers the "
+                    "points greedily by such trapezoids (at most {greedy}); Refinement is greedy insertion on a "
+                    "Delaunay triangulation (any number); Partition at DEM scale outlines the planar patches of points "
+                    "on a regular grid as \"Simplify DEM to TIN\" does (any number).")
+            .format(exact=EXACT_LIMIT, greedy=GREEDY_COVER_LIMIT),
         )
-        self.add_layer_output(self.OUTPUT, self.tr("TIN"), SOURCE_POLYGON)
-        self.add_layer_output(self.OUTPUT_VERTICES, self.tr("TIN vertices"), SOURCE_POINT, optional=True)
-        self.addOutput(QgsProcessingOutputNumber(self.VERTEX_COUNT, self.tr("Number of vertices")))
-        self.addOutput(QgsProcessingOutputNumber(
-            self.PIECE_COUNT, self.tr("Number of partition pieces holding a point (planar patches; 0 for refinement)")
-        ))
-        self.addOutput(QgsProcessingOutputNumber(self.TRIANGLE_COUNT, self.tr("Number of triangles")))
-        self.addOutput(QgsProcessingOutputNumber(self.MAX_ERROR, self.tr("Maximum vertical error")))
-        self.addOutput(QgsProcessingOutputString(self.METHOD_USED, self.tr("Method used")))
+        self.add_layer_output(
+            self.OUTPUT, self.tr("TIN"), SOURCE_POLYGON,
+            self.tr("one PolygonZ feature per triangle with the fields of \"Simplify DEM to TIN\": tri_id, v1, v2, v3, "
+                    "max_error and n_samples over the input points in it, slope_deg, aspect_deg, over_void (always 0: "
+                    "point sets have no nodata) and, for the partition at DEM scale, patch_id."),
+        )
+        self.add_layer_output(
+            self.OUTPUT_VERTICES, self.tr("TIN vertices"), SOURCE_POINT,
+            self.tr("a PointZ layer of the vertices with vertex_id, z and point_fid, the input feature at the vertex "
+                    "(NULL for a vertex at no input point: a partition piece's corner, or a node of the grid without "
+                    "a point)."),
+            optional=True,
+        )
+        self.add_output(QgsProcessingOutputNumber(self.VERTEX_COUNT, self.tr("Number of vertices")),
+                        self.tr("the TIN's vertices."))
+        self.add_output(
+            QgsProcessingOutputNumber(
+                self.PIECE_COUNT, self.tr("Number of partition pieces holding a point (planar patches; 0 for refinement)")
+            ),
+            self.tr("the partition's pieces that hold a point, the planar patches for the partition at DEM scale, "
+                    "0 for refinement."),
+        )
+        self.add_output(QgsProcessingOutputNumber(self.TRIANGLE_COUNT, self.tr("Number of triangles")),
+                        self.tr("the TIN's triangles."))
+        self.add_output(QgsProcessingOutputNumber(self.MAX_ERROR, self.tr("Maximum vertical error")),
+                        self.tr("the largest |TIN − z| at an input point, as the independent check measured it."))
+        self.add_output(QgsProcessingOutputString(self.METHOD_USED, self.tr("Method used")),
+                        self.tr("the method that ran (exact, greedy_cover, refinement or partition), the one "
+                                "Automatic chose."))
 
     def checkParameterValues(self, parameters, context):
         tolerance = self.parameterAsDouble(parameters, self.TOLERANCE, context)

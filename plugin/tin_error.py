@@ -17,6 +17,7 @@ from ..core.report import measure_tin, tin_from_corners, write_report
 from ..core.report.html import MISSING_MATPLOTLIB
 from .checked_algorithm import CheckedAlgorithm
 from .compat import NUMBER_DOUBLE, SOURCE_POLYGON
+from .help import short_help
 from .postprocessing import set_up_on_completion
 from .tin_source import triangle_corners
 
@@ -30,17 +31,20 @@ class TinErrorAlgorithm(CheckedAlgorithm):
     TOLERANCE = "TOLERANCE"
     OUTPUT_ERROR = "OUTPUT_ERROR"
     OUTPUT_HTML = "OUTPUT_HTML"
+    # The results, as name: (label, help).
     NUMBERS = {
-        "MAX_ERROR": "Maximum |TIN − DEM|",
-        "RMSE": "Root mean square error",
-        "MEAN_ERROR": "Mean error (TIN − DEM)",
-        "P95_ERROR": "95th percentile of |TIN − DEM|",
-        "UNCOVERED_CELLS": "Valid cells outside every triangle",
-        "OVERLAP_CELLS": "Cells where overlapping triangles disagree",
-        "NON_TRIANGLES": "Features or parts that are not triangles",
-        "VERTEX_COUNT": "Number of vertices",
-        "TRIANGLE_COUNT": "Number of triangles",
-        "COMPRESSION": "Valid cells per vertex",
+        "MAX_ERROR": ("Maximum |TIN − DEM|", "the largest |TIN − DEM| over the covered valid cells."),
+        "RMSE": ("Root mean square error", "the root mean square of TIN − DEM over the covered valid cells."),
+        "MEAN_ERROR": ("Mean error (TIN − DEM)", "the mean of TIN − DEM, signed, over the covered valid cells."),
+        "P95_ERROR": ("95th percentile of |TIN − DEM|", "the 95th percentile of |TIN − DEM| over the covered valid cells."),
+        "UNCOVERED_CELLS": ("Valid cells outside every triangle", "the valid cells that no triangle covers."),
+        "OVERLAP_CELLS": ("Cells where overlapping triangles disagree",
+                          "the cells claimed by two triangles that disagree there (triangles sharing an edge agree on it)."),
+        "NON_TRIANGLES": ("Features or parts that are not triangles",
+                          "the features or parts left out because they are not triangles."),
+        "VERTEX_COUNT": ("Number of vertices", "the TIN's distinct vertices."),
+        "TRIANGLE_COUNT": ("Number of triangles", "the triangles measured."),
+        "COMPRESSION": ("Valid cells per vertex", "the DEM's valid cells per TIN vertex."),
     }
 
     def name(self):
@@ -53,52 +57,46 @@ class TinErrorAlgorithm(CheckedAlgorithm):
         return self.tr("tin,error,accuracy,rmse,validation,quality,report,dem,compare").split(",")
 
     def shortHelpString(self):
-        return self.tr(
-            "Measures how far a TIN is from a DEM at every valid cell centre, whichever tool made "
-            "the TIN (this plugin, pydelatin, tin-terrain, a LandXML import…), and writes the error "
-            "raster and an optional HTML report.\n\n"
-            "The TIN's triangles are rasterized afresh onto the DEM's cell centres and interpolated "
-            "linearly inside each triangle; nothing the TIN's maker recorded is trusted.\n\n"
-            "DEM: the reference elevation raster; its nodata cells are not measured.\n"
-            "Elevation band: the band holding elevations.\n"
-            "TIN: a layer of triangles with Z: PolygonZ or MultiPolygonZ features of triangles, or "
-            "TIN geometries. Features or parts that are not triangles (other polygons, holes, "
-            "collinear corners) are left out and counted in NON_TRIANGLES. A TIN in another CRS "
-            "than the DEM is reprojected to the DEM's CRS; a TIN without a CRS is refused when the "
-            "DEM has one.\n"
-            "Tolerance ε: optional; when set, it is marked on the histogram, it scales the error "
-            "raster's colour ramp, and the report says whether every valid cell is within ε.\n"
-            "Error raster: TIN − DEM at every valid cell centre (positive where the TIN is above "
-            "the DEM), on the DEM's grid, Float32; nodata where the cell is nodata or no triangle "
-            "covers it. It opens with a diverging ramp centred on 0.\n"
-            "HTML report: optional single file with its pictures embedded: hillshades of the DEM "
-            "and of the TIN, the error map, the error histogram, the wireframe, and the numbers "
-            "(pictures need matplotlib).\n\n"
-            "Results: MAX_ERROR, RMSE, MEAN_ERROR and P95_ERROR over the covered valid cells; "
-            "UNCOVERED_CELLS (valid cells outside every triangle); OVERLAP_CELLS (cells claimed by "
-            "two triangles that disagree there); NON_TRIANGLES; VERTEX_COUNT and TRIANGLE_COUNT; "
-            "COMPRESSION (valid cells per vertex)."
-        )
+        return short_help(self, self.tr(
+            "Measures how far a TIN is from a DEM at every valid cell centre, whichever tool made the TIN (this "
+            "plugin, pydelatin, tin-terrain, a LandXML import…), and writes the error raster and an optional HTML "
+            "report.\n\n"
+            "The TIN's triangles are rasterized afresh onto the DEM's cell centres and interpolated linearly inside "
+            "each triangle, by the same independent evaluator that checks \"Simplify DEM to TIN\"; nothing the TIN's "
+            "maker recorded is trusted. A TIN in another CRS than the DEM is reprojected to the DEM's."
+        ))
 
     def initAlgorithm(self, config=None):
-        self.add_dem_parameters()
-        self.addParameter(
-            QgsProcessingParameterFeatureSource(self.TIN, self.tr("TIN (triangles with Z)"), [SOURCE_POLYGON])
+        self.add_dem_parameters(self.tr("the reference elevation raster; its nodata cells are not measured."))
+        self.add(
+            QgsProcessingParameterFeatureSource(self.TIN, self.tr("TIN (triangles with Z)"), [SOURCE_POLYGON]),
+            self.tr("PolygonZ or MultiPolygonZ features of triangles, or TIN geometries; features or parts that are "
+                    "not triangles (other polygons, holes, collinear corners) are left out and counted in "
+                    "NON_TRIANGLES, and a TIN without a CRS is refused when the DEM has one."),
         )
-        self.addParameter(
+        self.add(
             QgsProcessingParameterNumber(
                 self.TOLERANCE, self.tr("Tolerance ε to mark (z units)"), NUMBER_DOUBLE, optional=True, minValue=0.0
-            )
+            ),
+            self.tr("when set, ε is marked on the histogram, scales the error raster's colour ramp, and the report "
+                    "says whether every valid cell is within it."),
         )
-        self.addParameter(QgsProcessingParameterRasterDestination(self.OUTPUT_ERROR, self.tr("Error raster (TIN − DEM)")))
-        self.addParameter(
+        self.add(
+            QgsProcessingParameterRasterDestination(self.OUTPUT_ERROR, self.tr("Error raster (TIN − DEM)")),
+            self.tr("TIN − DEM at every valid cell centre (positive where the TIN is above the DEM), on the DEM's "
+                    "grid, Float32, nodata where the cell is nodata or outside every triangle; it opens with a "
+                    "diverging colour ramp centred on 0."),
+        )
+        self.add(
             QgsProcessingParameterFileDestination(
                 self.OUTPUT_HTML, self.tr("HTML report"), self.tr("HTML files (*.html)"), optional=True,
                 createByDefault=False,
-            )
+            ),
+            self.tr("a single HTML file with its pictures embedded: hillshades of the DEM and of the TIN, the error "
+                    "map, the error histogram, the wireframe and the numbers (the pictures need matplotlib)."),
         )
-        for name, description in self.NUMBERS.items():
-            self.addOutput(QgsProcessingOutputNumber(name, self.tr(description)))
+        for name, (label, help_text) in self.NUMBERS.items():
+            self.add_output(QgsProcessingOutputNumber(name, self.tr(label)), self.tr(help_text))
 
     def checkParameterValues(self, parameters, context):
         tolerance = self._tolerance(parameters, context)

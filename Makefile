@@ -126,16 +126,28 @@ test-nightly: deps
 # Packaging: the zip the QGIS plugin repository accepts
 #
 
-PACKAGE_FILES = metadata.txt __init__.py LICENSE README.md plugin core resources
+# Hand-written, not qgis-plugin-ci: that tool stops when metadata.txt lacks `repository` or
+# `tracker` (values only the maintainers can give), zips `git archive` of a plugin folder (here the
+# checkout itself, tests and all) as <name>.<version>.zip, and edits metadata.txt in place, then
+# undoes that with `git reset --hard` or `git checkout -- .` on a working tree several people share.
+# The files are those git tracks (`git ls-files`), so untracked ones (numba caches, .aux.xml
+# statistics, editor backups) never get in; their working-tree content is what the tests ran.
+PACKAGE_FILES = metadata.txt __init__.py LICENSE README.md CHANGELOG.md plugin core resources
+# Documentation stays out, apart from README.md: resources/doc holds the README's pictures.
+PACKAGE_EXCLUDES = resources/doc **/__pycache__/** **/*.pyc **/*.nbi **/*.nbc **/.* **/*.aux.xml
 
 PACKAGE_ZIP = $(DIST_DIR)/$(PLUGIN_NAME)-$(VERSION).zip
 
 package:
 	@rm -rf $(BUILD_DIR)/package && mkdir -p $(BUILD_DIR)/package/$(PLUGIN_NAME) $(DIST_DIR)
-	@cp -r $(PACKAGE_FILES) $(BUILD_DIR)/package/$(PLUGIN_NAME)/
-	@find $(BUILD_DIR)/package \( -name __pycache__ -o -name '*.aux.xml' \) -prune -exec rm -rf {} +
-	@rm -f $(PACKAGE_ZIP) && $(SYSTEM_PYTHON) -m zipfile -c $(PACKAGE_ZIP) $(BUILD_DIR)/package/$(PLUGIN_NAME)
-	@echo "$(PACKAGE_ZIP)"
+	@git ls-files -z -- $(PACKAGE_FILES) $(foreach pattern,$(PACKAGE_EXCLUDES),':(exclude,glob)$(pattern)') \
+		| xargs -0 cp --parents -t $(BUILD_DIR)/package/$(PLUGIN_NAME)
+	@rm -f $(PACKAGE_ZIP) && $(SYSTEM_PYTHON) -c 'import os, shutil, sys, zipfile; \
+		shutil.make_archive(sys.argv[1][:-len(".zip")], "zip", sys.argv[2], sys.argv[3]); \
+		print("%s: %d files, %d KiB" % (sys.argv[1], \
+			sum(not name.endswith("/") for name in zipfile.ZipFile(sys.argv[1]).namelist()), \
+			os.path.getsize(sys.argv[1]) // 1024))' \
+		$(PACKAGE_ZIP) $(BUILD_DIR)/package $(PLUGIN_NAME)
 
 #
 # Documentation pictures: QGIS renders them offscreen, at fixed sizes, extents and fonts

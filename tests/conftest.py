@@ -20,6 +20,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 from osgeo import gdal
+from process_checks import QGIS_PROCESS, plugin_environment
 from sample_dems import FRONT_RANGE, TIDAL_MARSH
 
 REPO = Path(__file__).resolve().parent.parent
@@ -162,23 +163,14 @@ def qgis_process(tmp_path_factory):
     The plugin is linked into a throwaway profile, as `make demo` does.  Returns a function taking
     the algorithm id and ``NAME=value`` arguments and returning the completed process.
     """
-    executable = shutil.which("qgis_process.bin") or shutil.which("qgis_process")
-    assert executable, "qgis_process is not installed: run `make deps`"
     root = tmp_path_factory.mktemp("qgis_process")
     (root / "plugins").mkdir()
     (root / "plugins" / "dem_simplifier").symlink_to(REPO, target_is_directory=True)
-    env = dict(
-        os.environ,
-        QT_QPA_PLATFORM="offscreen",
-        QGIS_CUSTOM_CONFIG_PATH=str(root / "profile"),
-        QGIS_OPTIONS_PATH=str(root / "profile"),
-        QGIS_PLUGINPATH=str(root / "plugins"),
-    )
-    subprocess.run([executable, "plugins", "enable", "dem_simplifier"], env=env, check=True, capture_output=True)
+    env = plugin_environment(root / "plugins", root / "profile")
 
     def run_qgis_process(algorithm_id, *arguments):
         return subprocess.run(
-            [executable, "run", algorithm_id, "--json", "--", *arguments],
+            [QGIS_PROCESS, "run", algorithm_id, "--json", "--", *arguments],
             env=env, capture_output=True, text=True, timeout=600,
         )
 

@@ -1,12 +1,15 @@
 """Processes seen through /proc (Linux): a process's children, command line and state, for the
-tests that kill runs and look for what survived them; and :func:`launched`, to start a run
-without waiting for it."""
+tests that kill runs and look for what survived them; :func:`launched`, to start a run without
+waiting for it; and :func:`plugin_environment`, a headless qgis_process with the plugin enabled."""
 
 import os
+import shutil
 import signal
 import subprocess
 import time
 from contextlib import contextmanager
+
+QGIS_PROCESS = shutil.which("qgis_process.bin") or shutil.which("qgis_process")
 
 
 def children(pid):
@@ -84,3 +87,22 @@ def launched(preexec_fn=None):
         yield
     finally:
         subprocess.run = run
+
+
+def plugin_environment(plugins, profile, **variables):
+    """The environment of a headless ``qgis_process`` that loads plugins from folder ``plugins``
+    into the throwaway profile ``profile``, with plugin dem_simplifier enabled there; ``variables``
+    are set on top of this process's environment."""
+    assert QGIS_PROCESS, "qgis_process is not installed: run `make deps`"
+    env = dict(
+        os.environ,
+        QT_QPA_PLATFORM="offscreen",
+        QGIS_CUSTOM_CONFIG_PATH=str(profile),
+        QGIS_OPTIONS_PATH=str(profile),
+        QGIS_PLUGINPATH=str(plugins),
+        **variables,
+    )
+    enabled = subprocess.run([QGIS_PROCESS, "plugins", "enable", "dem_simplifier"], env=env,
+                             capture_output=True, text=True)
+    assert enabled.returncode == 0, enabled.stdout + enabled.stderr
+    return env

@@ -39,7 +39,7 @@ def test_provider_metadata(provider):
 
     registered_provider = registered(provider)
     assert registered_provider.name() == "DEM Simplifier"
-    assert registered_provider.versionInfo() == metadata["general"]["version"] == "0.1.0"
+    assert registered_provider.versionInfo() == metadata["general"]["version"] == "0.2.0"
     assert not registered_provider.icon().isNull()
     assert Path(registered_provider.svgIconPath()).is_file()
 

@@ -21,7 +21,7 @@ def test_simplifydem_json(qgis_process, tmp_path):
     assert results["MAX_ERROR"] <= FRONT_RANGE_TOLERANCE
     assert results["VERTEX_COUNT"] > 3
     assert ogr.Open(str(output)).GetLayer(0).GetFeatureCount() == results["TRIANGLE_COUNT"]
-    assert report["provider_details"]["version"] == "0.1.0"
+    assert report["provider_details"]["version"] == "0.2.0"
 
 
 def test_sampledem_json(qgis_process, tmp_path):

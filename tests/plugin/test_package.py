@@ -206,11 +206,13 @@ def test_plugin_runs_from_the_zip_alone(package, provider, tmp_path):
         completed = subprocess.run([QGIS_PROCESS, *arguments], env=env, cwd=tmp_path, capture_output=True,
                                    text=True, timeout=600)
         assert completed.returncode == 0, completed.stdout + completed.stderr
-        return completed.stdout
+        return completed
 
-    listed = set(re.findall(r"^\t(demsimplifier:[^\t]+)\t", qgis_process("list"), flags=re.M))
-    registered = {algorithm.id() for algorithm in QgsApplication.processingRegistry().providerById(provider).algorithms()}
-    assert listed == registered
+    listing = qgis_process("list")
+    listed = set(re.findall(r"^\t(demsimplifier:[^\t]+)\t", listing.stdout, flags=re.M))
+    registered = QgsApplication.processingRegistry().providerById(provider).algorithms()
+    # A plugin that fails to load lists nothing; QGIS's traceback is on stderr.
+    assert listed == {algorithm.id() for algorithm in registered}, listing.stderr
 
     output = tmp_path / "samples.gpkg"
     dem = plugins / PLUGIN / "resources" / "sample_dem" / "landlab_srtm_frontrange_CO.tif"

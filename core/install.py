@@ -106,10 +106,11 @@ class Interpreter:
 
 @dataclass(frozen=True)
 class InstallResult:
-    """How :func:`install_packages` ended: ``succeeded``, the ``command`` run and every line of its ``log``
-    (the command first, then pip's output)."""
+    """How :func:`install_packages` ended: ``succeeded``, or ``cancelled``; the ``command`` run and
+    every line of its ``log`` (the command first, then pip's output)."""
 
     succeeded: bool
+    cancelled: bool
     command: tuple
     log: tuple
 
@@ -324,7 +325,7 @@ def install_packages(requirements, python=None, on_line=None, is_cancelled=None)
     returncode = process.wait()
     if cancelled:
         record("Cancelled: pip was stopped.")
-    return InstallResult(returncode == 0 and not cancelled, tuple(command), tuple(log))
+    return InstallResult(returncode == 0 and not cancelled, cancelled, tuple(command), tuple(log))
 
 
 

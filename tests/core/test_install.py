@@ -145,7 +145,7 @@ def test_a_real_install_streams_pip_output_and_the_package_imports(venv_python, 
     streamed = []
     result = install_packages([str(wheel)], python=str(venv_python), on_line=streamed.append)
 
-    assert result.succeeded, "\n".join(result.log)
+    assert result.succeeded and not result.cancelled, "\n".join(result.log)
     assert list(result.log) == streamed
     assert result.command == (str(venv_python), "-m", "pip", "install", str(wheel))
     assert result.log[0].startswith(str(venv_python)) and str(wheel) in result.log[0]
@@ -157,7 +157,7 @@ def test_a_real_install_streams_pip_output_and_the_package_imports(venv_python, 
 def test_a_failed_install_returns_failure_with_pip_output(venv_python, offline):
     missing = "dem-simplifier-no-such-package"
     result = install_packages([missing], python=str(venv_python))
-    assert not result.succeeded
+    assert not result.succeeded and not result.cancelled
     errors = [line for line in result.log[1:] if line.startswith("ERROR")]
     assert errors and any(missing in line for line in errors), "\n".join(result.log)
 
@@ -165,7 +165,7 @@ def test_a_failed_install_returns_failure_with_pip_output(venv_python, offline):
 def test_a_cancelled_install_stops_pip_and_fails(venv_python, tmp_path, offline):
     wheel = make_wheel(tmp_path, "dem_simplifier_cancelled")
     result = install_packages([str(wheel)], python=str(venv_python), is_cancelled=lambda: True)
-    assert not result.succeeded
+    assert result.cancelled and not result.succeeded
     assert result.log[-1] == "Cancelled: pip was stopped."
     assert imports_in(venv_python, "dem_simplifier_cancelled") is None
 
@@ -195,3 +195,14 @@ def test_the_missing_note_is_one_line_pointing_to_the_dialog_and_naming_pip():
         assert note.startswith(f"{package.name} is not installed: {package.without}; {DIALOG_PATH} installs it")
     assert 'pip install "dask[distributed]"' in missing_note("dask")
     assert "pip install numba" in missing_note("numba")
+
+
+def test_the_missing_cone_solver_points_to_the_dialog_and_names_pip(monkeypatch):
+    from dem_simplifier.core.realism.socp import ConeSolverMissing, cone_solver
+
+    monkeypatch.setitem(sys.modules, "clarabel", None)  # import clarabel now raises ImportError
+    with pytest.raises(ConeSolverMissing, match="smallest surface area needs the cone solver Clarabel") as raised:
+        cone_solver("smallest surface area")
+    message = str(raised.value)
+    assert f"{DIALOG_PATH} installs it" in message and "pip install clarabel" in message
+    assert message.endswith("The other objectives work without it")

@@ -2,8 +2,10 @@
 independent evaluator.
 
 Modules: :mod:`.triangulation` (exact incremental lattice Delaunay), :mod:`.scan` (integer row
-runs of lattice triangles), :mod:`.refine` (batched greedy insertion), :mod:`.evaluate` (the
-independent check), :mod:`.simplify` (the pipeline) and :mod:`.mesh2dm` (a 2DM writer).
+runs of lattice triangles), :mod:`.lattice_scan` (each triangle's worst cell), :mod:`.refine`
+(batched greedy insertion), :mod:`.fit` (free vertex elevations), :mod:`.flips` (data-dependent
+flips), :mod:`.decimation` (vertex removal), :mod:`.evaluate` (the independent check),
+:mod:`.simplify` (the pipeline) and :mod:`.mesh2dm` (a 2DM writer).
 """
 
 from .simplify import Tin, simplify_grid

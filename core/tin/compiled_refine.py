@@ -1,19 +1,17 @@
-"""The refinement's bookkeeping and flip candidates as compiled loops (:mod:`..compiled`): the
-same results as :mod:`.refine`'s numpy, without its temporary arrays and sorts of whole lists.
-Import this module only when :func:`..compiled.use_compiled` is true: importing it imports numba.
+"""The refinement's bookkeeping as compiled loops (:mod:`..compiled`): the same results as
+:mod:`.refine`'s numpy, without its temporary arrays and sorts of whole lists.  Import this module
+only when :func:`..compiled.use_compiled` is true: importing it imports numba.
 """
 
 import numpy as np
 
 from ..compiled import jit
-from .compiled_scan import gathered_corners, plane
-from .compiled_triangulation import orientation, slot_towards
 
 
 @jit
 def first_corners(corners, triangles, n_vertices):
     """The corners of ``triangles`` in the order they first appear, each with the triangle it
-    first appears in (the vertices and starts that :meth:`.refine._Refiner.fit_elevations`
+    first appears in (the vertices and starts that :meth:`.refine.Refiner.fit_elevations`
     offers the fit)."""
     seen = np.zeros(n_vertices, np.bool_)
     vertex = np.empty(3 * triangles.size, np.int64)
@@ -31,7 +29,7 @@ def first_corners(corners, triangles, n_vertices):
 
 @jit
 def mark_touched(changed, corners, neighbours, unfit, unflippable):
-    """:meth:`.refine._Refiner.touched`'s marks: the corners of the triangles ``changed`` may fit
+    """:meth:`.refine.Refiner.touched`'s marks: the corners of the triangles ``changed`` may fit
     again, and they and their neighbours may flip again (in place)."""
     for t in changed:
         unflippable[t] = False
@@ -43,7 +41,7 @@ def mark_touched(changed, corners, neighbours, unfit, unflippable):
 
 @jit
 def settled(triangles, exact, key, n_coverable, n_cells, reach):
-    """:meth:`.refine._Refiner._settled`."""
+    """:meth:`.refine.Refiner._settled`."""
     out = np.empty(triangles.size, np.bool_)
     for k in range(triangles.size):
         t = triangles[k]
@@ -53,7 +51,7 @@ def settled(triangles, exact, key, n_coverable, n_cells, reach):
 
 @jit
 def worst_cells(triangles, key, cell):
-    """:meth:`.refine._Refiner._worst_cells`."""
+    """:meth:`.refine.Refiner._worst_cells`."""
     out = np.empty(triangles.size, np.int64)
     for k in range(triangles.size):
         out[k] = cell[triangles[k]] if key[triangles[k]] >= 0 else -1
@@ -62,7 +60,7 @@ def worst_cells(triangles, key, cell):
 
 @jit
 def still_open(open_slots, changed, key, n_coverable, n_cells, void_key, threshold):
-    """:meth:`.refine._Refiner.touched`'s open list: the sorted union of ``open_slots`` (sorted,
+    """:meth:`.refine.Refiner.touched`'s open list: the sorted union of ``open_slots`` (sorted,
     without repeats) and ``changed``, keeping the triangles free of uncoverable cells and farther
     than ``threshold``, and those holding an uncoverable cell with a void preference
     (``void_key >= 0``)."""
@@ -82,69 +80,3 @@ def still_open(open_slots, changed, key, n_coverable, n_cells, void_key, thresho
             kept[n] = t
             n += 1
     return kept[:n].copy()
-
-
-@jit
-def _within_after_flip(cols, rows, heights, a, b, c, d, cell, cell_z, ncols, threshold):
-    """:meth:`.refine._Refiner._within_after_flip` of one edge at one cell (flat id ``cell`` of
-    elevation ``cell_z``)."""
-    x, y = cell % ncols, cell // ncols
-    if orientation(cols, rows, d, c, x, y) >= 0:
-        i0, i1, i2 = a, d, c
-    else:
-        i0, i1, i2 = d, b, c
-    pa, pb, pc = plane(cols, rows, i0, i1, i2, heights[i0], heights[i1], heights[i2])
-    return abs(pa * x + pb * y + pc - cell_z) <= threshold
-
-
-@jit
-def flip_candidates(
-    corners, neighbours, cols, rows, vertex_z, z, ncols, exact, key, cell, n_coverable, n_cells, near, threshold
-):
-    """:meth:`.refine._Refiner._flip_candidates`: the edges of the triangles ``near`` (in order,
-    slots 0-2) that may flip, as rows ``triangle, slot, across, a, b, c, d``.
-
-    ``z`` is the DEM, flat; ``exact, key, cell, n_coverable, n_cells`` are the refinement's
-    per-slot scans.  The edges are found first, then everything the tests read is gathered in
-    short loops, which overlap their cache misses, then the tests run on it in order.
-    """
-    found = np.empty((7, 3 * near.size), np.int64)
-    n = 0
-    for t in near:
-        for slot in range(3):
-            u = neighbours[t, slot]
-            if u >= 0 and exact[u] and n_coverable[u] == n_cells[u]:
-                found[0, n], found[1, n], found[2, n] = t, slot, u
-                found[3, n], found[4, n] = corners[t, slot], corners[t, (slot + 1) % 3]
-                found[5, n] = corners[t, (slot + 2) % 3]
-                found[6, n] = corners[u, (slot_towards(neighbours, u, t) + 2) % 3]
-                n += 1
-    # Corners a, b, c, d of edge k are 4k ... 4k + 3.
-    quadrilaterals = np.ascontiguousarray(found[3:, :n].T)
-    corner_cols, corner_rows, corner_z = gathered_corners(cols, rows, vertex_z, quadrilaterals, np.arange(n))
-    own_cell, other_cell, other_key = np.empty(n, np.int64), np.empty(n, np.int64), np.empty(n)
-    for k in range(n):
-        own_cell[k], other_cell[k], other_key[k] = cell[found[0, k]], cell[found[2, k]], key[found[2, k]]
-    own_z, other_z = np.empty(n), np.empty(n)
-    for k in range(n):
-        own_z[k], other_z[k] = z[own_cell[k]], z[other_cell[k]]
-    kept = 0
-    for k in range(n):
-        a, b, c, d = 4 * k, 4 * k + 1, 4 * k + 2, 4 * k + 3
-        convex = (
-            orientation(corner_cols, corner_rows, a, d, corner_cols[c], corner_rows[c]) > 0
-            and orientation(corner_cols, corner_rows, d, b, corner_cols[c], corner_rows[c]) > 0
-        )
-        if (
-            convex
-            and _within_after_flip(corner_cols, corner_rows, corner_z, a, b, c, d, own_cell[k], own_z[k], ncols, threshold)
-            and (
-                other_key[k] < 0
-                or _within_after_flip(
-                    corner_cols, corner_rows, corner_z, a, b, c, d, other_cell[k], other_z[k], ncols, threshold
-                )
-            )
-        ):
-            found[:, kept] = found[:, k]
-            kept += 1
-    return found[:, :kept].copy()

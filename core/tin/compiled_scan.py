@@ -1,6 +1,6 @@
 """The refinement's scans as compiled loops (:mod:`..compiled`): each triangle's cells visited once.
 
-The loops repeat the arithmetic of :mod:`.scan` and :func:`.refine._scan` operation for
+The loops repeat the arithmetic of :mod:`.scan` and :mod:`.lattice_scan` operation for
 operation (the same planes, the same exact row crossings, cells in the same order, ties broken
 the same way), so they return the same floats as the numpy code; they only skip building the
 arrays of all (triangle, run, cell) triples.  They visit the triangles tile by tile
@@ -157,7 +157,7 @@ def triangle_spans(cols, rows, i0, i1, i2, row_step, spans):
 @jit
 def scan_distances(z, valid, coverable, ncols, stride, grid_ncols, cols, rows, vertex_z, triangles):
     """Each triangle's largest vertical distance from its plane to a valid lattice cell, as
-    :func:`.refine._scan` without a preference computes it.
+    :func:`.lattice_scan.scan_triangles` without a preference computes it.
 
     Parameters
     ----------
@@ -173,7 +173,7 @@ def scan_distances(z, valid, coverable, ncols, stride, grid_ncols, cols, rows, v
     Returns
     -------
     key, cell, n_coverable, n_cells : ndarray, shape (m,)
-        The fields of :class:`.refine._Fit`; ``cell`` is a flat DEM id.
+        The fields of :class:`.lattice_scan.TriangleScan`; ``cell`` is a flat DEM id.
     """
     m = triangles.shape[0]
     # Filled in tile order, returned in the triangles' order.
@@ -191,7 +191,7 @@ def scan_distances(z, valid, coverable, ncols, stride, grid_ncols, cols, rows, v
         a, b, c = plane(corner_cols, corner_rows, i0, i1, i2, corner_z[i0], corner_z[i1], corner_z[i2])
         best, best_cell, covered, count = -np.inf, 0, 0, 0
         if stride == 1 and abs(doubled_area(corner_cols, corner_rows, i0, i1, i2)) <= 2:
-            # :func:`.refine._scan_tiny`: the corners, then an edge midpoint (or the first corner).
+            # :func:`.lattice_scan._scan_tiny`: the corners, then an edge midpoint (or the first corner).
             count = tiny_cells(corner_cols, corner_rows, i0, i1, i2, tiny_col, tiny_row)
             for p in range(4):
                 at = tiny_row[p] * ncols + tiny_col[p]

@@ -37,6 +37,16 @@ MAX_CELLS_PER_BATCH = 1 << 17
 MIN_WEIGHT = 1e-9
 
 
+def _compiled():
+    """:mod:`.compiled_fit` when the compiled loops are to run (:func:`..compiled.use_compiled`,
+    read at every call), else None."""
+    if not use_compiled():
+        return None
+    from . import compiled_fit
+
+    return compiled_fit
+
+
 def fit_margin(tolerance, largest):
     """Extra tightening of the fit's constraints, in z units, so that the elevations it chooses
     stay within the refinement's threshold after the rounding of the rescan: a few ulps of the
@@ -56,10 +66,9 @@ def stars(triangulation, vertices, starts):
     """
     corners = triangulation.vertices
     neighbours = triangulation.neighbours
-    if use_compiled():
-        from .compiled_fit import walked_stars
-
-        return walked_stars(
+    compiled = _compiled()
+    if compiled is not None:
+        return compiled.walked_stars(
             corners, neighbours, len(triangulation.cols), np.asarray(vertices, np.int64), np.asarray(starts, np.int64)
         )
     owner, triangle = [np.arange(len(vertices))], [starts]
@@ -121,7 +130,7 @@ class StarFit:
 
     Parameters
     ----------
-    lattice : refine._Lattice
+    lattice : lattice_scan.Lattice
         The full-resolution cells: flat ``z``, ``valid`` (None when all are), ``ncols``.
     threshold : float
         The refinement's bound on the distance to a sample, in z units.
@@ -190,10 +199,9 @@ class StarFit:
         full intervals of :meth:`_moves`, so an empty one proves there is no move."""
         cells = worst_cells(triangle)
         cols, rows = triangulation.cols, triangulation.rows
-        if use_compiled():
-            from .compiled_fit import worst_cell_intervals
-
-            return worst_cell_intervals(
+        compiled = _compiled()
+        if compiled is not None:
+            return compiled.worst_cell_intervals(
                 self.z, flags(self.valid), self.ncols, cols, rows, vertex_z, vertices, triangulation.vertices, owner,
                 triangle, cells, self.bound, MIN_WEIGHT,
             )
@@ -242,10 +250,9 @@ class StarFit:
         if triangle.size == 0:
             return (lower, upper, middle), key, best
         cols, rows = triangulation.cols, triangulation.rows
-        if use_compiled():
-            from .compiled_fit import star_intervals
-
-            lower, upper, middle, key, best = star_intervals(
+        compiled = _compiled()
+        if compiled is not None:
+            lower, upper, middle, key, best = compiled.star_intervals(
                 self.z, flags(self.valid), self.ncols, cols, rows, vertex_z, vertices, triangulation.vertices, owner,
                 triangle, self.bound, MIN_WEIGHT,
             )
@@ -289,13 +296,12 @@ def independent_stars(owner, triangle, n_owners):
     """A maximal set of owners no two of which share a triangle, preferring lower indices (the
     more urgent): in rounds, an owner that comes first on every triangle of its star among the
     owners still undecided is chosen, and the owners that share a triangle with it drop out."""
-    if use_compiled():
-        from .compiled_fit import greedy_independent_stars
-
+    compiled = _compiled()
+    if compiled is not None:
         if np.any(owner[1:] < owner[:-1]):
             order = np.argsort(owner, kind="stable")
             owner, triangle = owner[order], triangle[order]
-        return greedy_independent_stars(owner, triangle, n_owners, int(triangle.max(initial=-1)) + 1)
+        return compiled.greedy_independent_stars(owner, triangle, n_owners, int(triangle.max(initial=-1)) + 1)
     chosen = np.zeros(n_owners, dtype=bool)
     undecided = np.ones(n_owners, dtype=bool)
     while True:

@@ -21,6 +21,10 @@ coverable cell.
 With ``fit_elevations`` (:mod:`.fit`) vertex elevations are free: before inserting, the
 refinement tries to bring a triangle within ε by moving the elevations of its vertices, and it
 refines against the fitted surface, not the interpolating one.
+
+Here are the refiner's rounds and bookkeeping; the scan of triangles over cells is
+:mod:`.lattice_scan`, the data-dependent flips :mod:`.flips` and the removal of vertices after
+the refinement :mod:`.decimation`.
 """
 
 from dataclasses import dataclass
@@ -29,28 +33,29 @@ import numpy as np
 from scipy.ndimage import binary_dilation
 from scipy.spatial import ConvexHull
 
-from ..batching import batch_bounds
-from ..compiled import flags, use_compiled
+from ..compiled import use_compiled
 from ..errors import Cancelled
-from .fit import StarFit, fit_margin, independent_stars, stars
-from .scan import doubled_areas, planes, row_spans, segment_max, tiny_cells
-from .triangulation import LatticeTriangulation, orientation
+from . import decimation, flips
+from .fit import StarFit, fit_margin
+from .lattice_scan import Lattice, TriangleScan, coarse_strides, scan_triangles
+from .scan import doubled_areas
+from .triangulation import LatticeTriangulation
 
-# Cells scanned per vectorized batch (scan buffers of about 60 bytes per cell), and triangles
-# per scan (run buffers of about 500 bytes per triangle).
-MAX_CELLS_PER_CHUNK = 1 << 17
-MAX_TRIANGLES_PER_SCAN = 1 << 16
-# Large triangles are scanned first on a sparse lattice of about this many cells.
-COARSE_SAMPLES = 64
-MAX_COARSE_STRIDE = 64
 # The elevation fit tries triangles up to this many times ε off (or ε plus one step of a
 # quantized DEM's elevations, if more), in this many sweeps a round.
 FIT_REACH = 1.5
 QUANTUM_SAMPLE = 65_536  # cells sampled to find the step of a quantized DEM
 FIT_SWEEPS = 2
-# Decimation stops after this many rounds, or once a round removes under this share of the vertices.
-MAX_DECIMATION_ROUNDS = 20
-MIN_DECIMATION_SHARE = 0.002
+
+
+def _compiled():
+    """:mod:`.compiled_refine` when the compiled loops are to run (:func:`..compiled.use_compiled`,
+    read at every call), else None."""
+    if not use_compiled():
+        return None
+    from . import compiled_refine
+
+    return compiled_refine
 
 
 @dataclass(frozen=True)
@@ -78,243 +83,15 @@ class Refinement:
     converged: bool
 
 
-@dataclass
-class _Fit:
-    """Per-triangle scan results: the largest key, the cell holding it, and counts of the
-    coverable cells and of all cells inside."""
-
-    key: np.ndarray
-    cell: np.ndarray
-    n_coverable: np.ndarray
-    n_cells: np.ndarray
-
-    def take(self, index):
-        return _Fit(self.key[index], self.cell[index], self.n_coverable[index], self.n_cells[index])
-
-    def grown(self, size):
-        """This fit with room for at least ``size`` triangles (doubling); new entries are empty."""
-        if size <= len(self.key):
-            return self
-        grown = _Fit.empty(max(size, 2 * len(self.key)))
-        grown.put(slice(0, len(self.key)), self)
-        return grown
-
-    def put(self, index, other):
-        for name in ("key", "cell", "n_coverable", "n_cells"):
-            getattr(self, name)[index] = getattr(other, name)
-
-    @classmethod
-    def empty(cls, size):
-        """A fit of ``size`` triangles with no cell: key -1, cell 0, no counts."""
-        return cls(np.full(size, -1.0), np.zeros(size, np.int64), np.zeros(size, np.int64), np.zeros(size, np.int64))
-
-
-@dataclass(frozen=True)
-class _Lattice:
-    """The DEM cells whose row and column are multiples of ``stride``, stored contiguously.
-
-    ``z``, ``valid`` (None when every cell is valid), ``coverable`` (None when every cell is) and
-    ``coast`` (valid cells with a nodata neighbour in the DEM; None when every cell is valid)
-    are flat, ``ncols`` wide; the DEM is ``grid_ncols`` wide.
-    """
-
-    z: np.ndarray
-    valid: np.ndarray
-    coverable: np.ndarray
-    coast: np.ndarray
-    ncols: int
-    stride: int
-    grid_ncols: int
-
-    @classmethod
-    def of(cls, z, valid, coverable, coast=None, stride=1):
-        sub = (slice(None, None, stride),) * 2
-        return cls(
-            z=np.ascontiguousarray(z[sub]).ravel(),
-            valid=None if valid is None else np.ascontiguousarray(valid[sub]).ravel(),
-            coverable=None if coverable is None else np.ascontiguousarray(coverable[sub]).ravel(),
-            coast=None if coast is None else np.ascontiguousarray(coast[sub]).ravel(),
-            ncols=len(range(0, z.shape[1], stride)),
-            stride=stride,
-            grid_ncols=z.shape[1],
-        )
-
-    def grid_cells(self, cells):
-        """Flat DEM ids of flat lattice ids ``cells``."""
-        if self.stride == 1:
-            return cells
-        return (cells // self.ncols) * self.stride * self.grid_ncols + (cells % self.ncols) * self.stride
-
-    def subsample(self, flags):
-        """The lattice's share of flat per-cell DEM ``flags``."""
-        if self.stride == 1:
-            return flags
-        return np.ascontiguousarray(flags.reshape(-1, self.grid_ncols)[:: self.stride, :: self.stride]).ravel()
-
-
-class _Runs:
-    """Row runs of lattice cells with the plane of their triangle, ready to score cell by cell.
-
-    Run ``r`` covers the flat lattice cells ``first[r] + k`` for ``k < length[r]``, where the
-    plane is ``base[r] + slope[r] * k``; with ``base`` and ``slope`` of shape (runs, 3), the three
-    barycentric weights of the triangle instead, whose smallest is the key.
-    """
-
-    def __init__(self, first, length, base, slope):
-        self.first, self.length, self.base, self.slope = first, length, base, slope
-
-    def keys(self, select, lattice, preference):
-        """Keys of the cells of runs ``select`` (a slice or index array), their flat lattice ids,
-        the run starts, and which cells are coverable (None when the whole grid is)."""
-        length = self.length[select]
-        starts = np.cumsum(length) - length
-        # Each cell's run, then gathers by it: cheaper than repeating every per-run array.
-        run = np.repeat(np.arange(len(length)), length)
-        k = np.arange(len(run)) - starts[run]
-        first, base, slope = self.first[select], self.base[select], self.slope[select]
-        cell = first[run] + k
-        if base.ndim == 2:
-            key = np.min([base[run, j] + slope[run, j] * k for j in range(3)], axis=0)
-        else:
-            key = np.abs(base[run] + slope[run] * k - lattice.z[cell])
-        key, inside = _usable_keys(key, cell, lattice, preference)
-        return key, cell, starts, inside
-
-
-def _usable_keys(key, cell, lattice, preference):
-    """Raw keys of ``cell`` (flat lattice ids) made the keys of :func:`_scan`: the bonus added
-    with a preference, -1 where the cell may not be chosen; and which cells are coverable
-    (None when the whole grid is)."""
-    inside = None if lattice.coverable is None else lattice.coverable[cell]
-    if preference is None:
-        usable = None if lattice.valid is None else lattice.valid[cell]
-    else:
-        eligible, taken, bonus = preference
-        if bonus is not None:
-            key += bonus[cell]
-        usable = ~taken[lattice.grid_cells(cell)]
-        if eligible is not None:
-            usable &= eligible[cell]
-    if usable is not None:
-        key[~usable] = -1.0
-    return key, inside
-
-
-def _scan(lattice, cols, rows, vertex_z, triangles, preference=None, is_cancelled=None):
-    """Scan ``triangles`` over the cells of ``lattice`` and return a :class:`_Fit`.
-
-    The key of a cell is its vertical distance to the triangle's plane, -1 for nodata cells.  With
-    ``preference = (eligible, taken, bonus)`` the key is ``depth + bonus`` on eligible cells that
-    are not taken and -1 elsewhere, where the depth is the cell's smallest barycentric weight:
-    the deepest cell splits the triangle most evenly (measured: 5 % fewer vertices along voids
-    than choosing by vertical distance).  ``eligible`` and ``bonus`` (True adds 1) are flat over the lattice
-    (None: every cell, no bonus), ``taken`` flat over the DEM.  On a lattice of stride > 1 the key is a lower
-    bound of the full scan's, and the counts are of lattice cells.  Cells are returned as flat
-    ids of the DEM.
-    """
-    if len(triangles) == 0:
-        return _Fit.empty(0)
-    if preference is None and use_compiled():
-        from .compiled_scan import scan_distances
-
-        if is_cancelled is not None and is_cancelled():
-            raise Cancelled()
-        return _Fit(*scan_distances(
-            lattice.z, flags(lattice.valid), flags(lattice.coverable), lattice.ncols, lattice.stride,
-            lattice.grid_ncols, cols, rows, vertex_z, np.ascontiguousarray(triangles, dtype=np.int64),
-        ))
-    if lattice.stride == 1:
-        tiny = np.abs(doubled_areas(cols, rows, triangles)) <= 2
-        if tiny.any():
-            fit = _Fit.empty(len(triangles))
-            fit.put(tiny, _scan_tiny(lattice, cols, rows, vertex_z, triangles[tiny], preference))
-            fit.put(~tiny, _scan(lattice, cols, rows, vertex_z, triangles[~tiny], preference, is_cancelled))
-            return fit
-    a, b, c = planes(cols, rows, vertex_z[triangles], triangles)
-    stride = lattice.stride
-    triangle, row, lo, hi = row_spans(cols, rows, triangles, row_step=stride)
-    if stride != 1:
-        lo, hi = -((-lo) // stride) * stride, hi // stride * stride
-        keep = hi >= lo
-        triangle, row, lo, hi = triangle[keep], row[keep], lo[keep], hi[keep]
-        if len(row) == 0:
-            return _Fit.empty(len(triangles))
-    if preference is not None:
-        # Depth in the triangle: three barycentric weights, each linear along a run.
-        hats = [planes(cols, rows, np.tile(np.eye(3)[j], (len(triangles), 1)), triangles) for j in range(3)]
-        base = np.column_stack([hb[triangle] * row + hc[triangle] + ha[triangle] * lo for ha, hb, hc in hats])
-        slope = np.column_stack([ha[triangle] * stride for ha, _, _ in hats])
-    else:
-        base, slope = b[triangle] * row + c[triangle] + a[triangle] * lo, a[triangle] * stride
-    runs = _Runs(first=(row // stride) * lattice.ncols + lo // stride, length=(hi - lo) // stride + 1, base=base, slope=slope)
-    run_key = np.empty(len(row))
-    run_coverable = runs.length.copy()
-    bounds = batch_bounds(runs.length, MAX_CELLS_PER_CHUNK)
-    for start, stop in zip(bounds[:-1], bounds[1:]):
-        if is_cancelled is not None and is_cancelled():
-            raise Cancelled()
-        key, _, starts, inside = runs.keys(slice(start, stop), lattice, preference)
-        run_key[start:stop] = np.maximum.reduceat(key, starts)
-        if inside is not None:
-            run_coverable[start:stop] = np.add.reduceat(inside, starts, dtype=np.int64)
-    triangle_starts = np.flatnonzero(np.diff(triangle, prepend=-1))
-    key, best_run = segment_max(run_key, triangle_starts)
-    # The worst cell of each triangle lies in its best run: score those runs again for the argmax.
-    best_key, best_cell, starts, _ = runs.keys(best_run, lattice, preference)
-    segment = np.repeat(np.arange(len(best_run)), runs.length[best_run])
-    _, where = segment_max(best_key, starts, segment)
-    best_cell = lattice.grid_cells(best_cell[where])
-    # Subsampling may miss thin triangles altogether: they keep the empty fit.
-    fit = _Fit.empty(len(triangles))
-    fit.put(
-        triangle[triangle_starts],
-        _Fit(
-            key=key,
-            cell=best_cell,
-            n_coverable=np.add.reduceat(run_coverable, triangle_starts),
-            n_cells=np.add.reduceat(runs.length, triangle_starts),
-        ),
-    )
-    return fit
-
-
-def _scan_tiny(lattice, cols, rows, vertex_z, triangles, preference):
-    """:func:`_scan` of triangles of doubled area 1 or 2 (full resolution), whose cells are their
-    corners and perhaps an edge midpoint (:func:`.scan.tiny_cells`)."""
-    col, row, count = tiny_cells(cols, rows, triangles)
-    cell = row * lattice.ncols + col
-    if preference is None:
-        a, b, c = planes(cols, rows, vertex_z[triangles], triangles)
-        key = np.abs(a[:, None] * col + b[:, None] * row + c[:, None] - lattice.z[cell])
-    else:
-        hats = [planes(cols, rows, np.tile(np.eye(3)[j], (len(triangles), 1)), triangles) for j in range(3)]
-        key = np.min([ha[:, None] * col + hb[:, None] * row + hc[:, None] for ha, hb, hc in hats], axis=0)
-    key, inside = _usable_keys(key.ravel(), cell.ravel(), lattice, preference)
-    key = key.reshape(cell.shape)
-    # The fourth point repeats the first corner where there is no midpoint: maxima are unchanged.
-    best = np.argmax(key, axis=1)
-    at = np.arange(len(triangles))
-    n_coverable = count if inside is None else (inside.reshape(cell.shape) & (np.arange(4) < count[:, None])).sum(axis=1)
-    return _Fit(key=key[at, best], cell=cell[at, best], n_coverable=n_coverable, n_cells=count)
-
-
 def _first_corners(triangulation, triangles):
     """The corners of ``triangles`` (slots) in the order they first appear, each with the
     triangle it first appears in."""
-    if use_compiled():
-        from .compiled_refine import first_corners
-
-        return first_corners(triangulation.vertices, triangles, len(triangulation.cols))
+    compiled = _compiled()
+    if compiled is not None:
+        return compiled.first_corners(triangulation.vertices, triangles, len(triangulation.cols))
     vertex, first = np.unique(triangulation.vertices[triangles].ravel(), return_index=True)
     order = np.argsort(first, kind="stable")
     return vertex[order], np.repeat(triangles, 3)[first[order]]
-
-
-def _coarse_strides(doubled_area):
-    """Sampling stride for a first, sparse scan of triangles: a power of two that leaves about
-    COARSE_SAMPLES cells, or 1 (no sparse scan) for triangles too small to gain from one."""
-    ratio = np.maximum(doubled_area / (2.0 * COARSE_SAMPLES), 1.0)
-    return np.minimum(2 ** np.floor(0.5 * np.log2(ratio)), MAX_COARSE_STRIDE).astype(np.int64)
 
 
 def _elevation_step(z):
@@ -387,11 +164,11 @@ def greedy_refinement(
         every vertex at its cell's elevation (plain greedy insertion).
     flip_edges : bool
         Data-dependent flips: a triangle farther than ε may be brought within it by flipping an
-        edge, before it is split (:meth:`_Refiner.flip_edges`).  False keeps the triangulation
+        edge, before it is split (:func:`.flips.flip_edges`).  False keeps the triangulation
         Delaunay.
     decimate : bool
         After the refinement, remove the vertices whose removal keeps ε
-        (:meth:`_Refiner.decimate`).
+        (:func:`.decimation.decimate`).
     fit_large_triangles : bool
         With ``fit_elevations``: a large triangle whose sparse samples are beyond ε but within
         the fit's reach is scanned in full and offered to the fit instead of being split on the
@@ -446,7 +223,7 @@ def greedy_refinement(
         triangulation = LatticeTriangulation(hull_cols, hull_rows)
     else:
         triangulation = initial.triangulation
-    state = _Refiner(z, valid, coverable, threshold, triangulation, is_cancelled)
+    state = Refiner(z, valid, coverable, threshold, triangulation, is_cancelled)
     if fit_elevations and fit_large_triangles:
         state.split_proof = state.reach
     if initial is not None:
@@ -461,7 +238,7 @@ def greedy_refinement(
         if fitter is not None:
             state.fit_elevations(fitter)
         if flip_edges:
-            state.flip_edges()
+            flips.flip_edges(state)
         if progress is not None:
             progress(state.progress(n_valid_total))
         slots, cells = state.insertions()
@@ -481,7 +258,7 @@ def greedy_refinement(
             slots, cells = slots[:room], cells[:room]
         _, changed = state.triangulation.insert(slots, cells % state.ncols, cells // state.ncols)
     if decimate and converged:
-        state.decimate()
+        decimation.decimate(state)
     tri = state.triangulation
     triangles = state.accepted()
     # Removed vertices go; the others keep their order (isolated valid vertices included).
@@ -515,7 +292,7 @@ class InitialTin:
     taken: np.ndarray
 
 
-class _Refiner:
+class Refiner:
     """The state of a greedy refinement: the triangulation, the vertex elevations, the cached
     scan of each triangle, and the triangles still open (farther than ε, or over a void with a
     cell left to insert).  Every step works on the open triangles and on what it changes, never
@@ -532,16 +309,17 @@ class _Refiner:
         self.is_vertex = np.zeros(z.size, dtype=bool)
         self._vertex_z = np.zeros(0)  # elevations of the vertices, extended by refit
         self._n_vertices = 0
-        self._valid = None if valid.all() else valid
-        self._coverable = None if coverable.all() else coverable
+        # The masks, None where they hold every cell (so the scans skip their lookups).
+        self.valid = None if valid.all() else valid
+        self.coverable = None if coverable.all() else coverable
         # Valid cells with a nodata neighbour, once for every lattice.
-        self._coast = None if self._valid is None else valid & binary_dilation(~valid, structure=np.ones((3, 3), bool))
+        self._coast = None if self.valid is None else valid & binary_dilation(~valid, structure=np.ones((3, 3), bool))
         # Outline mode: triangles may cover some nodata cells and must hold every valid one.
-        self._covers_valid = self._valid is not None and self._coverable is not None and bool((coverable & ~valid).any())
+        self._covers_valid = self.valid is not None and self.coverable is not None and bool((coverable & ~valid).any())
         self.near_orphans = None  # coverable cells next to valid vertices in no accepted triangle
         self._lattices = {}
-        self.fit = _Fit.empty(0)  # distance to the plane, for every triangle
-        self.void_fit = _Fit.empty(0)  # preferred insertion, for triangles over voids
+        self.fit = TriangleScan.empty(0)  # distance to the plane, for every triangle
+        self.void_fit = TriangleScan.empty(0)  # preferred insertion, for triangles over voids
         self.exact = np.zeros(0, dtype=bool)  # False where ``fit`` comes from a sparse scan
         self.unfit = np.zeros(0, dtype=bool)  # vertices whose star the fit could not improve
         self.fixed = np.zeros(0, dtype=bool)  # vertices the fit never moves
@@ -566,9 +344,9 @@ class _Refiner:
         self.removed = _grown(self.removed, len(self.fixed))
 
     def lattice(self, stride):
-        """The :class:`_Lattice` of ``stride``, made on first use."""
+        """The :class:`Lattice` of ``stride``, made on first use."""
         if stride not in self._lattices:
-            self._lattices[stride] = _Lattice.of(self.z, self._valid, self._coverable, self._coast, stride)
+            self._lattices[stride] = Lattice.of(self.z, self.valid, self.coverable, self._coast, stride)
         return self._lattices[stride]
 
     def too_far(self, triangles):
@@ -586,9 +364,9 @@ class _Refiner:
         preferred insertion over a void: the deepest valid non-vertex cell next to nodata, else
         the deepest valid non-vertex cell (with ``toward_voids="orphans"``, the deepest cell of
         :attr:`near_orphans` that is not a vertex)."""
-        return self._scan_corners(self.triangulation.vertices[triangles], stride, toward_voids)
+        return self.scan_corners(self.triangulation.vertices[triangles], stride, toward_voids)
 
-    def _scan_corners(self, corners, stride=1, toward_voids=False):
+    def scan_corners(self, corners, stride=1, toward_voids=False):
         """:meth:`_scan` of triangles given by their corners (vertex ids, m x 3)."""
         lattice = self.lattice(stride)
         preference = None
@@ -598,30 +376,25 @@ class _Refiner:
             # Depths are at most 1/3: the bonus puts every cell next to nodata first.
             preference = (lattice.valid, self.is_vertex, lattice.coast)
         tri = self.triangulation
-        fit = _Fit.empty(len(corners))
-        # Batches of triangles bound the run arrays of a scan.
-        for start in range(0, len(corners), MAX_TRIANGLES_PER_SCAN):
-            part = slice(start, start + MAX_TRIANGLES_PER_SCAN)
-            fit.put(part, _scan(lattice, tri.cols, tri.rows, self.vertex_z, corners[part], preference, self.is_cancelled))
-        return fit
+        return scan_triangles(lattice, tri.cols, tri.rows, self.vertex_z, corners, preference, self.is_cancelled)
 
-    def _scan_sparse_first(self, triangles, proves, toward_voids=False):
+    def scan_sparse_first(self, triangles, proves, toward_voids=False):
         """Scan ``triangles`` (slots, or corners m x 3), large ones first on sparse lattices,
         keeping the sparse result where ``proves(fit)`` says it settles the triangle.  Returns
         the fit and which entries come from full scans."""
         tri = self.triangulation
         corners = triangles if triangles.ndim == 2 else tri.vertices[triangles]
-        fit = _Fit.empty(len(corners))
+        fit = TriangleScan.empty(len(corners))
         exact = np.ones(len(corners), dtype=bool)
-        stride = _coarse_strides(doubled_areas(tri.cols, tri.rows, corners))
+        stride = coarse_strides(doubled_areas(tri.cols, tri.rows, corners))
         for step in np.unique(stride[stride > 1]):
             large = np.flatnonzero(stride == step)
-            coarse = self._scan_corners(corners[large], int(step), toward_voids)
+            coarse = self.scan_corners(corners[large], int(step), toward_voids)
             proven = proves(coarse)
             fit.put(large[proven], coarse.take(proven))
             exact[large[proven]] = False
         fine = np.flatnonzero(exact)
-        fit.put(fine, self._scan_corners(corners[fine], 1, toward_voids))
+        fit.put(fine, self.scan_corners(corners[fine], 1, toward_voids))
         return fit, exact
 
     def _grow(self):
@@ -648,12 +421,11 @@ class _Refiner:
         stored): their vertices may fit again, they and their neighbours may flip again, and
         the open list is brought up to date."""
         tri = self.triangulation
-        if use_compiled():
-            from .compiled_refine import mark_touched, still_open
-
-            mark_touched(changed, tri.vertices, tri.neighbours, self.unfit, self.unflippable)
+        compiled = _compiled()
+        if compiled is not None:
+            compiled.mark_touched(changed, tri.vertices, tri.neighbours, self.unfit, self.unflippable)
             self.unfit[: len(self.fixed)] |= self.fixed
-            self.open = still_open(
+            self.open = compiled.still_open(
                 self.open, changed, self.fit.key, self.fit.n_coverable, self.fit.n_cells, self.void_fit.key,
                 self.threshold,
             )
@@ -672,7 +444,7 @@ class _Refiner:
         self._grow()
         # A sparse sample farther than ``split_proof``, or outside the coverable cells, already
         # proves that a triangle must be split, at a fraction of the cost of a full scan.
-        fit, exact = self._scan_sparse_first(
+        fit, exact = self.scan_sparse_first(
             changed, lambda f: (f.n_coverable < f.n_cells) | (f.key > self.split_proof)
         )
         self.fit.put(changed, fit)
@@ -682,11 +454,11 @@ class _Refiner:
         self.void_fit.key[changed] = -1.0
         over = changed[fit.n_coverable < fit.n_cells]
         if over.size:
-            void_fit, _ = self._scan_sparse_first(over, lambda f: f.key >= 0, toward_voids=True)
+            void_fit, _ = self.scan_sparse_first(over, lambda f: f.key >= 0, toward_voids=True)
             self.void_fit.put(over, void_fit)
         self.touched(changed)
 
-    def _near(self):
+    def near(self):
         """Open triangles within reach of the repairs: farther than ε but at most ``reach``,
         and scanned in full (triangles far off, or only scanned sparsely, are split
         whatever their vertices or edges do), most urgent first."""
@@ -698,10 +470,9 @@ class _Refiner:
         """Which triangles a fit must keep within ε: scanned in full, free of uncoverable cells
         and within reach."""
         fit = self.fit
-        if use_compiled():
-            from .compiled_refine import settled
-
-            return settled(triangles, self.exact, fit.key, fit.n_coverable, fit.n_cells, self.reach)
+        compiled = _compiled()
+        if compiled is not None:
+            return compiled.settled(triangles, self.exact, fit.key, fit.n_coverable, fit.n_cells, self.reach)
         return (
             self.exact[triangles] & (fit.n_coverable[triangles] == fit.n_cells[triangles])
             & (fit.key[triangles] <= self.reach)
@@ -709,10 +480,9 @@ class _Refiner:
 
     def _worst_cells(self, triangles):
         """The cell of each triangle's largest distance to a valid sample, -1 where it has none."""
-        if use_compiled():
-            from .compiled_refine import worst_cells
-
-            return worst_cells(triangles, self.fit.key, self.fit.cell)
+        compiled = _compiled()
+        if compiled is not None:
+            return compiled.worst_cells(triangles, self.fit.key, self.fit.cell)
         return np.where(self.fit.key[triangles] >= 0, self.fit.cell[triangles], -1)
 
     def fit_elevations(self, fitter):
@@ -721,7 +491,7 @@ class _Refiner:
         other triangles whose planes moved are scanned again."""
         tri = self.triangulation
         for _ in range(FIT_SWEEPS):
-            vertex, start = _first_corners(tri, self._near())
+            vertex, start = _first_corners(tri, self.near())
             fresh = ~self.unfit[vertex]
             if not fresh.any():
                 return
@@ -735,91 +505,6 @@ class _Refiner:
             if moves.stale.size:
                 self.refit(moves.stale)
             self.touched(moves.rescored)
-
-    def flip_edges(self):
-        """Data-dependent edge flips: an edge of a triangle farther than ε is flipped when both
-        triangles it then separates are within ε, which spares the insertion.
-
-        This is the data-dependent triangulation of Dyn, Levin & Rippa ("Data dependent
-        triangulations for piecewise linear interpolation", IMA J. Numer. Anal. 10, 1990), with
-        the cost of Garland & Heckbert's data-dependent greedy insertion (CMU-CS-95-181,
-        Section 4.3): the largest vertical error of the two triangles, here only accepted
-        within ε.  Later insertions restore the Delaunay property only around themselves.
-        """
-        tri = self.triangulation
-        near = self._near()
-        near = near[~self.unflippable[near]]
-        if near.size == 0:
-            return
-        # Tried now; refit clears the mark of the triangles it touches, the flipped ones included.
-        self.unflippable[near] = True
-        triangles, slots, across, a, b, c, d = self._flip_candidates(near)
-        if triangles.size == 0:
-            return
-        fit = self._scan_corners(np.concatenate([np.column_stack([a, d, c]), np.column_stack([d, b, c])]))
-        k = len(triangles)
-        within = (fit.key <= self.threshold) & (fit.n_coverable == fit.n_cells)
-        good = np.flatnonzero(within[:k] & within[k:])
-        if good.size == 0:
-            return
-        # No two flips may share a triangle: the most urgent claim on each triangle wins.
-        claimed = np.concatenate([triangles[good], across[good]])
-        owner = np.concatenate([good, good])
-        order = np.lexsort((owner, claimed))
-        lost = np.zeros(k, dtype=bool)
-        repeated = np.flatnonzero(claimed[order][1:] == claimed[order][:-1]) + 1
-        lost[owner[order][repeated]] = True
-        chosen = good[~lost[good]]
-        across = tri.flip(triangles[chosen], slots[chosen])
-        # The flipped triangles were just scanned: store those scans.
-        flipped = np.concatenate([triangles[chosen], across])
-        self.fit.put(flipped, fit.take(np.concatenate([chosen, chosen + k])))
-        self.exact[flipped] = True
-        self.touched(flipped)
-
-    def _flip_candidates(self, near):
-        """The edges of the triangles ``near`` worth a full test of a flip, in order: inner, the
-        triangle across scanned in full and free of uncoverable cells, the diagonal of a strictly
-        convex quadrilateral, and within ε after the flip at the worst cells of both triangles
-        (a test at two cells that rejects most candidates, measured: 94 %, before their
-        quadrilaterals are scanned).  Returns ``triangles, slots, across`` and the corners
-        ``a, b, c, d`` of each: the edge ``a -> b`` of ``(a, b, c)`` becomes ``c - d``."""
-        tri = self.triangulation
-        fit = self.fit
-        if use_compiled() and not tri.pins_edges:
-            from .compiled_refine import flip_candidates
-
-            return flip_candidates(
-                tri.vertices, tri.neighbours, tri.cols, tri.rows, self.vertex_z, self.z.ravel(), self.ncols, self.exact,
-                fit.key, fit.cell, fit.n_coverable, fit.n_cells, near, self.threshold,
-            )
-        triangles, slots = np.repeat(near, 3), np.tile(np.arange(3), near.size)
-        across = tri.neighbours[triangles, slots]
-        usable = across >= 0
-        usable[usable] = self.exact[across[usable]] & (fit.n_coverable == fit.n_cells)[across[usable]]
-        triangles, slots = triangles[usable], slots[usable]
-        convex = tri.convex_flips(triangles, slots)
-        triangles, slots = triangles[convex], slots[convex]
-        across = tri.neighbours[triangles, slots]
-        a = tri.vertices[triangles, slots]
-        b = tri.vertices[triangles, (slots + 1) % 3]
-        c = tri.vertices[triangles, (slots + 2) % 3]
-        d = tri.vertices[across, (np.argmax(tri.neighbours[across] == triangles[:, None], axis=1) + 2) % 3]
-        promising = self._within_after_flip(a, b, c, d, fit.cell[triangles])
-        promising &= (fit.key[across] < 0) | self._within_after_flip(a, b, c, d, fit.cell[across])
-        return tuple(values[promising] for values in (triangles, slots, across, a, b, c, d))
-
-    def _within_after_flip(self, a, b, c, d, cells):
-        """Whether the surface after flipping edge ``a -> b`` of ``(a, b, c)`` to ``c - d`` is
-        within ε at ``cells``, flat ids of valid cells inside the quadrilateral ``a, d, b, c``."""
-        tri = self.triangulation
-        x, y = cells % self.ncols, cells // self.ncols
-        cols, rows = tri.cols, tri.rows
-        # Left of d -> c lies (a, d, c), right of it (d, b, c); on it, both planes agree.
-        in_adc = orientation(cols[d], rows[d], cols[c], rows[c], x, y) >= 0
-        corners = np.where(in_adc[:, None], np.column_stack([a, d, c]), np.column_stack([d, b, c]))
-        pa, pb, pc = planes(cols, rows, self.vertex_z[corners], corners)
-        return np.abs(pa * x + pb * y + pc - self.z.ravel()[cells]) <= self.threshold
 
     def insertions(self):
         """The cells to insert this round and their triangles, most urgent first."""
@@ -863,7 +548,7 @@ class _Refiner:
         accepted = self.fit.n_coverable[:m] == self.fit.n_cells[:m]
         cornered = np.zeros(len(tri.cols), dtype=bool)
         cornered[tri.vertices[accepted].ravel()] = True
-        orphan = self._valid.ravel()[tri.rows * self.ncols + tri.cols] & ~cornered
+        orphan = self.valid.ravel()[tri.rows * self.ncols + tri.cols] & ~cornered
         if not orphan.any():
             self.near_orphans = None
             return False
@@ -874,7 +559,7 @@ class _Refiner:
                 r, c = tri.rows[orphan] + d_row, tri.cols[orphan] + d_col
                 inside = (r >= 0) & (r < rows) & (c >= 0) & (c < cols)
                 near[r[inside], c[inside]] = True
-        self.near_orphans = (near & self._coverable).ravel()
+        self.near_orphans = (near & self.coverable).ravel()
         around = np.flatnonzero(orphan[tri.vertices].any(axis=1) & ~accepted)
         void_fit = self._scan(around, 1, toward_voids="orphans")
         self.void_fit.put(around, void_fit)
@@ -898,138 +583,6 @@ class _Refiner:
         _, first = np.unique(cells, return_index=True)
         first.sort()
         return slots[first], cells[first]
-
-    def decimate(self):
-        """Remove vertices whose removal keeps every valid cell within ε and covered, in rounds
-        of vertices no two of which are neighbours (their holes are disjoint).
-
-        The hole a vertex leaves is re-triangulated as
-        :meth:`.triangulation.LatticeTriangulation.hole_triangulations` does, on the current
-        vertex elevations.  The removal is kept when every new triangle is free of uncoverable
-        cells and within ε at its valid cells, or, outside the TIN, holds no valid cell at all;
-        the removed vertex's cell and the worst cells of its old triangles are tested first,
-        which rejects most candidates before their holes are scanned.  Vertices on the hull,
-        fixed ones and those whose last removal failed (until their star changes) are not
-        tried; the least loaded stars (smallest error relative to ε) go first.  Decimation in
-        the sense of Garland & Heckbert's survey (CMU-CS-95-181, Section 2.4), run after greedy
-        insertion with the same guarantee.
-        """
-        tri = self.triangulation
-        tried = np.zeros(len(tri.cols), dtype=bool)  # failed since their star last changed
-        for _ in range(MAX_DECIMATION_ROUNDS):
-            if self.is_cancelled is not None and self.is_cancelled():
-                raise Cancelled()
-            m, n = len(tri.vertices), len(tri.cols)
-            start = np.full(n, -1, dtype=np.int64)
-            start[tri.vertices.ravel()] = np.repeat(np.arange(m), 3)
-            on_hull = np.zeros(n, dtype=bool)
-            hull_t, hull_s = np.nonzero(tri.neighbours < 0)
-            on_hull[tri.vertices[hull_t, hull_s]] = True
-            on_hull[tri.vertices[hull_t, (hull_s + 1) % 3]] = True
-            fixed = np.zeros(n, dtype=bool)
-            fixed[: len(self.fixed)] = self.fixed
-            candidates = np.flatnonzero((start >= 0) & ~on_hull & ~fixed & ~tried & ~self.removed[:n])
-            if candidates.size == 0:
-                return
-            owner, triangle = stars(tri, candidates, start[candidates])
-            # Whatever fills a hole interpolates its link vertices: a test cell of the star
-            # farther than ε outside their range of elevations rules the removal out.
-            hopeless = self._outside_link_range(candidates, owner, triangle)
-            tried[candidates[hopeless]] = True
-            keep = ~hopeless[owner]
-            candidates, owner, triangle = candidates[~hopeless], np.cumsum(~hopeless)[owner[keep]] - 1, triangle[keep]
-            if candidates.size == 0:
-                return
-            load = np.maximum.reduceat(np.maximum(self.fit.key[triangle], 0.0), np.flatnonzero(np.diff(owner, prepend=-1)))
-            rank = np.empty(len(candidates), dtype=np.int64)
-            rank[np.argsort(load, kind="stable")] = np.arange(len(candidates))
-            chosen = candidates[independent_stars(rank[owner], triangle, len(candidates))[rank]]
-            new_owner, corners = tri.hole_triangulations(chosen, start[chosen])
-            tried[chosen] = True
-            # Cheap tests first, then the new triangles of the holes that pass, sparse first.
-            hopeful = self._within_after_removal(chosen, new_owner, corners, owner, triangle, candidates)
-            scanned = hopeful[new_owner]
-            fit, _ = self._scan_sparse_first(corners[scanned], self._removal_spoils)
-            spoiled = np.zeros(len(chosen), dtype=bool)
-            spoiled[new_owner[scanned][self._removal_spoils(fit)]] = True
-            removed = np.flatnonzero(hopeful & ~spoiled)
-            if removed.size == 0:
-                continue
-            done = np.flatnonzero(np.isin(new_owner[scanned], removed))
-            changed, moved_from, moved_to = tri.remove(chosen[removed], start[chosen[removed]])
-            for cache in (self.fit, self.void_fit):
-                cache.put(moved_to, cache.take(moved_from))
-            for flags in (self.exact, self.unflippable):
-                flags[moved_to] = flags[moved_from]
-            self.fit.put(changed, fit.take(done))
-            self.exact[changed] = True
-            self.void_fit.key[changed] = -1.0
-            self.removed[chosen[removed]] = True
-            # Vertices whose star changed may go now.
-            tried[tri.vertices[changed].ravel()] = False
-            if removed.size < MIN_DECIMATION_SHARE * n:
-                return
-
-    def _outside_link_range(self, vertices, owner, triangle):
-        """Which of ``vertices`` (with their stars as ``owner, triangle`` pairs, by owner) have a
-        valid test cell (their own, or the worst of a star triangle) farther than ε above the
-        highest or below the lowest elevation of their link vertices."""
-        tri = self.triangulation
-        corners = tri.vertices[triangle]
-        link_z = np.where(corners == vertices[owner][:, None], np.nan, self.vertex_z[corners])
-        starts = np.flatnonzero(np.diff(owner, prepend=-1))
-        high = np.fmax.reduceat(np.nanmax(link_z, axis=1), starts)
-        low = np.fmin.reduceat(np.nanmin(link_z, axis=1), starts)
-        cells = np.concatenate([self.fit.cell[triangle], tri.rows[vertices] * self.ncols + tri.cols[vertices]])
-        who = np.concatenate([owner, np.arange(len(vertices))])
-        usable = np.concatenate([self.fit.key[triangle] >= 0, np.ones(len(vertices), dtype=bool)])
-        if self._valid is not None:
-            usable &= self._valid.ravel()[cells]
-        z = self.z.ravel()[cells[usable]]
-        who = who[usable]
-        out = (z > high[who] + self.threshold) | (z < low[who] - self.threshold)
-        hopeless = np.zeros(len(vertices), dtype=bool)
-        hopeless[who[out]] = True
-        return hopeless
-
-    def _removal_spoils(self, fit):
-        """Which scanned new triangles forbid a removal: a valid cell farther than ε, or a valid
-        cell in a triangle with uncoverable cells (on a sparse lattice too, both are proofs)."""
-        return (fit.key > self.threshold) | ((fit.n_coverable < fit.n_cells) & (fit.key >= 0))
-
-    def _within_after_removal(self, vertices, new_owner, corners, owner, triangle, candidates):
-        """Whether the new triangles of each removal (``new_owner, corners``) are within ε at the
-        removed vertex's cell and at the worst cells of its old triangles (``owner, triangle``
-        pairs over ``candidates``), where those are valid."""
-        tri = self.triangulation
-        ok = np.ones(len(vertices), dtype=bool)
-        # Test points per hole: the worst cells of the old star, the vertex's own cell.
-        index = np.searchsorted(candidates, vertices)
-        pair = np.flatnonzero(np.isin(owner, index))
-        hole = np.searchsorted(index, owner[pair])
-        cells = np.concatenate([self.fit.cell[triangle[pair]], tri.rows[vertices] * self.ncols + tri.cols[vertices]])
-        point_hole = np.concatenate([hole, np.arange(len(vertices))])
-        usable = np.concatenate([self.fit.key[triangle[pair]] >= 0, np.ones(len(vertices), dtype=bool)])
-        if self._valid is not None:
-            usable &= self._valid.ravel()[cells]
-        cells, point_hole = cells[usable], point_hole[usable]
-        # Pair each point with the new triangles of its hole; keep the first that holds it.
-        first = np.searchsorted(new_owner, np.arange(len(vertices)))
-        count = np.diff(np.append(first, len(new_owner)))[point_hole]
-        point = np.repeat(np.arange(len(cells)), count)
-        candidate = np.repeat(first[point_hole], count) + np.arange(count.sum()) - np.repeat(np.cumsum(count) - count, count)
-        x, y = cells[point] % self.ncols, cells[point] // self.ncols
-        c = corners[candidate]
-        cols, rows = tri.cols, tri.rows
-        inside = np.ones(len(point), dtype=bool)
-        for i in range(3):
-            j = (i + 1) % 3
-            inside &= orientation(cols[c[:, i]], rows[c[:, i]], cols[c[:, j]], rows[c[:, j]], x, y) >= 0
-        point, candidate, x, y = point[inside], candidate[inside], x[inside], y[inside]
-        pa, pb, pc = planes(cols, rows, self.vertex_z[corners[candidate]], corners[candidate])
-        far = np.abs(pa * x + pb * y + pc - self.z.ravel()[cells[point]]) > self.threshold
-        ok[point_hole[point[far]]] = False
-        return ok
 
     def progress(self, n_valid):
         """Percentage of the valid cells in triangles that are not open (centres on shared

@@ -7,7 +7,7 @@ from terrain import fractal_terrain
 
 from dem_simplifier.core.tin.evaluate import tin_at_cells
 from dem_simplifier.core.tin.fit import StarFit, stars
-from dem_simplifier.core.tin.refine import _Lattice
+from dem_simplifier.core.tin.lattice_scan import Lattice
 from dem_simplifier.core.tin.triangulation import LatticeTriangulation
 
 
@@ -70,7 +70,7 @@ def test_moves_solve_the_one_vertex_chebyshev_lp(seed):
     tri = _triangulation(seed)
     z = fractal_terrain(33, seed=seed, relief=100.0)
     vertex_z = z[tri.rows, tri.cols] + np.random.default_rng(seed).normal(scale=3.0, size=len(tri.cols))
-    lattice = _Lattice.of(z, None, None)
+    lattice = Lattice.of(z, None, None)
     # A bound that some stars can meet by one move and others cannot.
     worst = np.array([np.abs(_star_constraints(tri, vertex_z, z, v)[:, 1]).max() for v in range(len(tri.cols))])
     bound = float(np.median(worst))
@@ -109,7 +109,7 @@ def test_triangles_that_need_not_hold_are_left_to_a_rescan():
     tri = _triangulation(7)
     z = fractal_terrain(33, seed=7, relief=100.0)
     vertex_z = z[tri.rows, tri.cols] + 1.0
-    fitter = StarFit(_Lattice.of(z, None, None), 50.0, 0.0)
+    fitter = StarFit(Lattice.of(z, None, None), 50.0, 0.0)
     vertices = np.arange(len(tri.cols))
     starts = np.array([np.flatnonzero((tri.vertices == v).any(axis=1))[0] for v in vertices])
     free = np.zeros(len(tri.vertices), bool)

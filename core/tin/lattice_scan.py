@@ -1,0 +1,274 @@
+"""The refinement's scan: each triangle's worst cell, over the DEM or a sparse lattice of it.
+
+:func:`scan_triangles` scores every cell centre inside or on each triangle (the row runs of
+:mod:`.scan`) and keeps, per triangle, the largest key and its cell, with counts of the cells and
+of the coverable ones: a :class:`TriangleScan`.  The key is the vertical distance to the
+triangle's plane, or, for the preferred insertion over voids, the cell's depth in the triangle.
+A :class:`Lattice` of stride > 1 holds every stride-th row and column, for the first, sparse scan
+of large triangles (:func:`coarse_strides`).  The loops of the distance scan have a compiled
+twin, :func:`.compiled_scan.scan_distances`, with the same results.
+"""
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..batching import batch_bounds
+from ..compiled import flags, use_compiled
+from ..errors import Cancelled
+from .scan import doubled_areas, planes, row_spans, segment_max, tiny_cells
+
+# Cells scanned per vectorized batch (scan buffers of about 60 bytes per cell), and triangles
+# per scan (run buffers of about 500 bytes per triangle).
+MAX_CELLS_PER_CHUNK = 1 << 17
+MAX_TRIANGLES_PER_SCAN = 1 << 16
+# Large triangles are scanned first on a sparse lattice of about this many cells.
+COARSE_SAMPLES = 64
+MAX_COARSE_STRIDE = 64
+
+
+def _compiled():
+    """:mod:`.compiled_scan` when the compiled loops are to run (:func:`..compiled.use_compiled`,
+    read at every call), else None."""
+    if not use_compiled():
+        return None
+    from . import compiled_scan
+
+    return compiled_scan
+
+
+@dataclass
+class TriangleScan:
+    """Per-triangle scan results: the largest key, the cell holding it, and counts of the
+    coverable cells and of all cells inside."""
+
+    key: np.ndarray
+    cell: np.ndarray
+    n_coverable: np.ndarray
+    n_cells: np.ndarray
+
+    def take(self, index):
+        return TriangleScan(self.key[index], self.cell[index], self.n_coverable[index], self.n_cells[index])
+
+    def grown(self, size):
+        """This fit with room for at least ``size`` triangles (doubling); new entries are empty."""
+        if size <= len(self.key):
+            return self
+        grown = TriangleScan.empty(max(size, 2 * len(self.key)))
+        grown.put(slice(0, len(self.key)), self)
+        return grown
+
+    def put(self, index, other):
+        for name in ("key", "cell", "n_coverable", "n_cells"):
+            getattr(self, name)[index] = getattr(other, name)
+
+    @classmethod
+    def empty(cls, size):
+        """A fit of ``size`` triangles with no cell: key -1, cell 0, no counts."""
+        return cls(np.full(size, -1.0), np.zeros(size, np.int64), np.zeros(size, np.int64), np.zeros(size, np.int64))
+
+
+@dataclass(frozen=True)
+class Lattice:
+    """The DEM cells whose row and column are multiples of ``stride``, stored contiguously.
+
+    ``z``, ``valid`` (None when every cell is valid), ``coverable`` (None when every cell is) and
+    ``coast`` (valid cells with a nodata neighbour in the DEM; None when every cell is valid)
+    are flat, ``ncols`` wide; the DEM is ``grid_ncols`` wide.
+    """
+
+    z: np.ndarray
+    valid: np.ndarray
+    coverable: np.ndarray
+    coast: np.ndarray
+    ncols: int
+    stride: int
+    grid_ncols: int
+
+    @classmethod
+    def of(cls, z, valid, coverable, coast=None, stride=1):
+        sub = (slice(None, None, stride),) * 2
+        return cls(
+            z=np.ascontiguousarray(z[sub]).ravel(),
+            valid=None if valid is None else np.ascontiguousarray(valid[sub]).ravel(),
+            coverable=None if coverable is None else np.ascontiguousarray(coverable[sub]).ravel(),
+            coast=None if coast is None else np.ascontiguousarray(coast[sub]).ravel(),
+            ncols=len(range(0, z.shape[1], stride)),
+            stride=stride,
+            grid_ncols=z.shape[1],
+        )
+
+    def grid_cells(self, cells):
+        """Flat DEM ids of flat lattice ids ``cells``."""
+        if self.stride == 1:
+            return cells
+        return (cells // self.ncols) * self.stride * self.grid_ncols + (cells % self.ncols) * self.stride
+
+    def subsample(self, flags):
+        """The lattice's share of flat per-cell DEM ``flags``."""
+        if self.stride == 1:
+            return flags
+        return np.ascontiguousarray(flags.reshape(-1, self.grid_ncols)[:: self.stride, :: self.stride]).ravel()
+
+
+class _Runs:
+    """Row runs of lattice cells with the plane of their triangle, ready to score cell by cell.
+
+    Run ``r`` covers the flat lattice cells ``first[r] + k`` for ``k < length[r]``, where the
+    plane is ``base[r] + slope[r] * k``; with ``base`` and ``slope`` of shape (runs, 3), the three
+    barycentric weights of the triangle instead, whose smallest is the key.
+    """
+
+    def __init__(self, first, length, base, slope):
+        self.first, self.length, self.base, self.slope = first, length, base, slope
+
+    def keys(self, select, lattice, preference):
+        """Keys of the cells of runs ``select`` (a slice or index array), their flat lattice ids,
+        the run starts, and which cells are coverable (None when the whole grid is)."""
+        length = self.length[select]
+        starts = np.cumsum(length) - length
+        # Each cell's run, then gathers by it: cheaper than repeating every per-run array.
+        run = np.repeat(np.arange(len(length)), length)
+        k = np.arange(len(run)) - starts[run]
+        first, base, slope = self.first[select], self.base[select], self.slope[select]
+        cell = first[run] + k
+        if base.ndim == 2:
+            key = np.min([base[run, j] + slope[run, j] * k for j in range(3)], axis=0)
+        else:
+            key = np.abs(base[run] + slope[run] * k - lattice.z[cell])
+        key, inside = _usable_keys(key, cell, lattice, preference)
+        return key, cell, starts, inside
+
+
+def _usable_keys(key, cell, lattice, preference):
+    """Raw keys of ``cell`` (flat lattice ids) made the keys of :func:`scan_triangles`: the bonus
+    with a preference, -1 where the cell may not be chosen; and which cells are coverable
+    (None when the whole grid is)."""
+    inside = None if lattice.coverable is None else lattice.coverable[cell]
+    if preference is None:
+        usable = None if lattice.valid is None else lattice.valid[cell]
+    else:
+        eligible, taken, bonus = preference
+        if bonus is not None:
+            key += bonus[cell]
+        usable = ~taken[lattice.grid_cells(cell)]
+        if eligible is not None:
+            usable &= eligible[cell]
+    if usable is not None:
+        key[~usable] = -1.0
+    return key, inside
+
+
+def scan_triangles(lattice, cols, rows, vertex_z, corners, preference=None, is_cancelled=None):
+    """Scan the triangles ``corners`` (vertex ids, m x 3) over the cells of ``lattice``, in
+    batches of ``MAX_TRIANGLES_PER_SCAN``; a :class:`TriangleScan` of them.
+
+    The key of a cell is its vertical distance to the triangle's plane, -1 for nodata cells.  With
+    ``preference = (eligible, taken, bonus)`` the key is ``depth + bonus`` on eligible cells that
+    are not taken and -1 elsewhere, where the depth is the cell's smallest barycentric weight:
+    the deepest cell splits the triangle most evenly (measured: 5 % fewer vertices along voids
+    than choosing by vertical distance).  ``eligible`` and ``bonus`` (True adds 1) are flat over the lattice
+    (None: every cell, no bonus), ``taken`` flat over the DEM.  On a lattice of stride > 1 the key is a lower
+    bound of the full scan's, and the counts are of lattice cells.  Cells are returned as flat
+    ids of the DEM.  ``is_cancelled`` is polled between batches.
+    """
+    fit = TriangleScan.empty(len(corners))
+    # Batches of triangles bound the run arrays of a scan.
+    for start in range(0, len(corners), MAX_TRIANGLES_PER_SCAN):
+        part = slice(start, start + MAX_TRIANGLES_PER_SCAN)
+        fit.put(part, _scan(lattice, cols, rows, vertex_z, corners[part], preference, is_cancelled))
+    return fit
+
+
+def _scan(lattice, cols, rows, vertex_z, triangles, preference=None, is_cancelled=None):
+    """:func:`scan_triangles` of one batch of triangles."""
+    if len(triangles) == 0:
+        return TriangleScan.empty(0)
+    compiled = _compiled()
+    if compiled is not None and preference is None:
+        if is_cancelled is not None and is_cancelled():
+            raise Cancelled()
+        return TriangleScan(*compiled.scan_distances(
+            lattice.z, flags(lattice.valid), flags(lattice.coverable), lattice.ncols, lattice.stride,
+            lattice.grid_ncols, cols, rows, vertex_z, np.ascontiguousarray(triangles, dtype=np.int64),
+        ))
+    if lattice.stride == 1:
+        tiny = np.abs(doubled_areas(cols, rows, triangles)) <= 2
+        if tiny.any():
+            fit = TriangleScan.empty(len(triangles))
+            fit.put(tiny, _scan_tiny(lattice, cols, rows, vertex_z, triangles[tiny], preference))
+            fit.put(~tiny, _scan(lattice, cols, rows, vertex_z, triangles[~tiny], preference, is_cancelled))
+            return fit
+    a, b, c = planes(cols, rows, vertex_z[triangles], triangles)
+    stride = lattice.stride
+    triangle, row, lo, hi = row_spans(cols, rows, triangles, row_step=stride)
+    if stride != 1:
+        lo, hi = -((-lo) // stride) * stride, hi // stride * stride
+        keep = hi >= lo
+        triangle, row, lo, hi = triangle[keep], row[keep], lo[keep], hi[keep]
+        if len(row) == 0:
+            return TriangleScan.empty(len(triangles))
+    if preference is not None:
+        # Depth in the triangle: three barycentric weights, each linear along a run.
+        hats = [planes(cols, rows, np.tile(np.eye(3)[j], (len(triangles), 1)), triangles) for j in range(3)]
+        base = np.column_stack([hb[triangle] * row + hc[triangle] + ha[triangle] * lo for ha, hb, hc in hats])
+        slope = np.column_stack([ha[triangle] * stride for ha, _, _ in hats])
+    else:
+        base, slope = b[triangle] * row + c[triangle] + a[triangle] * lo, a[triangle] * stride
+    runs = _Runs(first=(row // stride) * lattice.ncols + lo // stride, length=(hi - lo) // stride + 1, base=base, slope=slope)
+    run_key = np.empty(len(row))
+    run_coverable = runs.length.copy()
+    bounds = batch_bounds(runs.length, MAX_CELLS_PER_CHUNK)
+    for start, stop in zip(bounds[:-1], bounds[1:]):
+        if is_cancelled is not None and is_cancelled():
+            raise Cancelled()
+        key, _, starts, inside = runs.keys(slice(start, stop), lattice, preference)
+        run_key[start:stop] = np.maximum.reduceat(key, starts)
+        if inside is not None:
+            run_coverable[start:stop] = np.add.reduceat(inside, starts, dtype=np.int64)
+    triangle_starts = np.flatnonzero(np.diff(triangle, prepend=-1))
+    key, best_run = segment_max(run_key, triangle_starts)
+    # The worst cell of each triangle lies in its best run: score those runs again for the argmax.
+    best_key, best_cell, starts, _ = runs.keys(best_run, lattice, preference)
+    segment = np.repeat(np.arange(len(best_run)), runs.length[best_run])
+    _, where = segment_max(best_key, starts, segment)
+    best_cell = lattice.grid_cells(best_cell[where])
+    # Subsampling may miss thin triangles altogether: they keep the empty fit.
+    fit = TriangleScan.empty(len(triangles))
+    fit.put(
+        triangle[triangle_starts],
+        TriangleScan(
+            key=key,
+            cell=best_cell,
+            n_coverable=np.add.reduceat(run_coverable, triangle_starts),
+            n_cells=np.add.reduceat(runs.length, triangle_starts),
+        ),
+    )
+    return fit
+
+
+def _scan_tiny(lattice, cols, rows, vertex_z, triangles, preference):
+    """:func:`_scan` of triangles of doubled area 1 or 2 (full resolution), whose cells are their
+    corners and perhaps an edge midpoint (:func:`.scan.tiny_cells`)."""
+    col, row, count = tiny_cells(cols, rows, triangles)
+    cell = row * lattice.ncols + col
+    if preference is None:
+        a, b, c = planes(cols, rows, vertex_z[triangles], triangles)
+        key = np.abs(a[:, None] * col + b[:, None] * row + c[:, None] - lattice.z[cell])
+    else:
+        hats = [planes(cols, rows, np.tile(np.eye(3)[j], (len(triangles), 1)), triangles) for j in range(3)]
+        key = np.min([ha[:, None] * col + hb[:, None] * row + hc[:, None] for ha, hb, hc in hats], axis=0)
+    key, inside = _usable_keys(key.ravel(), cell.ravel(), lattice, preference)
+    key = key.reshape(cell.shape)
+    # The fourth point repeats the first corner where there is no midpoint: maxima are unchanged.
+    best = np.argmax(key, axis=1)
+    at = np.arange(len(triangles))
+    n_coverable = count if inside is None else (inside.reshape(cell.shape) & (np.arange(4) < count[:, None])).sum(axis=1)
+    return TriangleScan(key=key[at, best], cell=cell[at, best], n_coverable=n_coverable, n_cells=count)
+
+
+def coarse_strides(doubled_area):
+    """Sampling stride for a first, sparse scan of triangles: a power of two that leaves about
+    COARSE_SAMPLES cells, or 1 (no sparse scan) for triangles too small to gain from one."""
+    ratio = np.maximum(doubled_area / (2.0 * COARSE_SAMPLES), 1.0)
+    return np.minimum(2 ** np.floor(0.5 * np.log2(ratio)), MAX_COARSE_STRIDE).astype(np.int64)

@@ -50,6 +50,7 @@ help:
 	@echo "make test-nightly the property tests and the fault injections at nightly size"
 	@echo "make package      build $(PACKAGE_ZIP) for the QGIS plugin repository"
 	@echo "make screenshots  render the README's pictures into resources/doc with QGIS, headless"
+	@echo "make docs         rewrite the parameter tables of docs/algorithms from the algorithms' declarations"
 	@echo "make bench        measure every subsystem side by side with its peers (BENCHES=$(BENCHES))"
 
 #
@@ -155,6 +156,16 @@ package:
 
 screenshots: deps
 	$(PYTHON) tests/docs/make_screenshots.py resources/doc
+
+#
+# Documentation: the tables of docs/algorithms/<name>.md, generated from the declarations in plugin/
+#
+
+.PHONY: docs
+
+# Rewrites only each page's block between its "generated" markers; the prose around it is kept.
+docs: deps
+	$(PYTHON) tests/docs/make_reference.py docs/algorithms
 
 #
 # Benchmark (a measurement, never a test)

@@ -93,9 +93,9 @@ class BichromaticPartitionAlgorithm(PointAlgorithm):
                     "point goes to \"positive\" when a x + b y + c > 0 (not written by the Delaunay merge)."),
         )
         self.add_output(QgsProcessingOutputNumber(self.TRIANGLE_COUNT, self.tr("Number of triangles")),
-                        self.tr("the partition's triangles, at most two a piece."))
+                        self.tr("the number of the partition's triangles, at most two a piece."))
         self.add_output(QgsProcessingOutputNumber(self.PIECE_COUNT, self.tr("Number of pieces")),
-                        self.tr("the partition's pieces."))
+                        self.tr("the number of the partition's pieces."))
         self.add_output(QgsProcessingOutputString(self.METHOD_USED, self.tr("Method used")),
                         self.tr("the method that ran (exact, greedy_cover, rectangles or delaunay_merge), the one "
                                 "Automatic chose."))

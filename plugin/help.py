@@ -14,6 +14,8 @@ import json
 import re
 from pathlib import Path
 
+from qgis.core import QgsProcessingModelAlgorithm
+
 from .compat import NUMBER_INTEGER, PARAMETER_ADVANCED, PARAMETER_OPTIONAL, SOURCE_LINE, SOURCE_POINT, SOURCE_POLYGON
 
 METADATA = Path(__file__).resolve().parent.parent / "metadata.txt"
@@ -71,10 +73,20 @@ def outputs(algorithm):
     (numbers, strings) declared with :meth:`.algorithm.DemAlgorithm.add_output`."""
     destinations = algorithm.destinationParameterDefinitions()
     names = {definition.name() for definition in destinations}
-    return [(definition, definition.help()) for definition in destinations] + [
-        (output, algorithm.output_help.get(output.name(), ""))
-        for output in algorithm.outputDefinitions() if output.name() not in names
+    return [(definition, help_of(algorithm, definition)) for definition in destinations] + [
+        (output, help_of(algorithm, output)) for output in algorithm.outputDefinitions() if output.name() not in names
     ]
+
+
+def help_of(algorithm, definition):
+    """The help of a parameter or output of ``algorithm``: the parameter's own, the result's
+    (:meth:`.algorithm.DemAlgorithm.add_output`), or what a model's help says of it (a model names
+    a child's output by the child's output name)."""
+    if _is_result(definition):
+        return algorithm.output_help.get(definition.name(), "")
+    if definition.help() or not isinstance(algorithm, QgsProcessingModelAlgorithm):
+        return definition.help()
+    return algorithm.helpContent().get(definition.name().rpartition(":")[2], "")
 
 
 def reference_tables(algorithm):
@@ -82,7 +94,7 @@ def reference_tables(algorithm):
     parameters (name, label, type, default, help), the advanced ones apart, and one of the outputs."""
     parts = [GENERATED_START]
     for heading, definitions in zip((PARAMETERS, ADVANCED_PARAMETERS), _parameters(algorithm)):
-        rows = [[f"`{d.name()}`", d.description(), _type_cell(d), _default_cell(d), _sentence(d.help())]
+        rows = [[f"`{d.name()}`", d.description(), _type_cell(d), _default_cell(d), _sentence(help_of(algorithm, d))]
                 for d in definitions]
         if rows:
             parts += [f"## {heading}", _table(["Name", "Label", "Type", "Default", "Help"], rows)]
@@ -99,11 +111,16 @@ def rewrite_reference(page, algorithm):
     return GENERATED_BLOCK.sub(lambda match: reference_tables(algorithm), page, count=1)
 
 
+def page_name(name):
+    """The reference page of the algorithm or model ``name``: ``simplifydem.md``, ``steep_triangles.md``."""
+    return name.lower().replace(" ", "_") + ".md"
+
+
 def reference_url(name):
     """The address of the algorithm ``name``'s reference page in the plugin's repository, or ""
     when metadata.txt names no ``repository``."""
     repository = plugin_repository()
-    return f"{repository}/blob/main/docs/algorithms/{name}.md" if repository else ""
+    return f"{repository}/blob/main/docs/algorithms/{page_name(name)}" if repository else ""
 
 
 @functools.lru_cache(maxsize=None)
@@ -175,16 +192,18 @@ def _type_cell(definition):
             name += f" ≥ {low:g}" if high >= 1e300 else f", {low:g} to {high:g}"
     elif kind in ("source", "sink"):
         types = definition.dataTypes() if kind == "source" else [definition.dataType()]
-        name += f" ({', '.join(_GEOMETRIES.get(int(getattr(t, 'value', t)), str(t)) for t in types)})"
+        geometries = [_GEOMETRIES.get(int(getattr(t, "value", t))) for t in types]
+        name += f" ({', '.join(geometries)})" if all(geometries) else ""
     elif kind == "fileDestination":
-        name += f" ({definition.fileFilter()})"
+        name += f" (`{definition.fileFilter()}`)"
     elif kind == "enum":
         name += ": " + "; ".join(f"`{i}` {option}" for i, option in enumerate(definition.options()))
     return name + (", optional" if definition.flags() & PARAMETER_OPTIONAL else "")
 
 
 def _sentence(text):
-    return text[:1].upper() + text[1:]
+    """``text`` with a capital first letter, but for a symbol such as ε, which stays as written."""
+    return text[:1].upper() + text[1:] if text[:1].isascii() else text
 
 
 def _table(header, rows):

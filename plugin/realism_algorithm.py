@@ -17,11 +17,12 @@ from .raster import dem_grid
 
 # Every objective's measure, as (output name, TerrainMeasures attribute, label, what it counts or measures).
 MEASURES = (
-    ("EXTREMA", "n_extrema", "Local extrema", "the local extrema (pits and peaks)"),
-    ("MINIMA", "n_minima", "Local minima", "the local minima (pits)"),
-    ("MAXIMA", "n_maxima", "Local maxima", "the local maxima (peaks)"),
-    ("PATCHES", "patches", "Coplanar patches", "the coplanar patches (maximal sets of coplanar triangles joined by edges)"),
-    ("BENDS", "bends", "Bends", "the bends (interior edges whose two triangles are not coplanar)"),
+    ("EXTREMA", "n_extrema", "Local extrema", "the number of local extrema (pits and peaks)"),
+    ("MINIMA", "n_minima", "Local minima", "the number of local minima (pits)"),
+    ("MAXIMA", "n_maxima", "Local maxima", "the number of local maxima (peaks)"),
+    ("PATCHES", "patches", "Coplanar patches",
+     "the number of coplanar patches (maximal sets of coplanar triangles joined by edges)"),
+    ("BENDS", "bends", "Bends", "the number of bends (interior edges whose two triangles are not coplanar)"),
     ("AREA", "area", "Surface area", "the 3D surface area (squared map units, square metres on a geographic CRS)"),
     ("MAX_SLOPE", "max_slope_deg", "Maximum slope (degrees)", "the steepest triangle's slope, in degrees"),
 )

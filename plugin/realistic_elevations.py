@@ -87,7 +87,9 @@ class RealisticElevationsAlgorithm(RealismAlgorithm):
             raster=False,
         )
         self.add(
-            QgsProcessingParameterFeatureSource(self.VERTICES, self.tr("Vertices with bounds"), [SOURCE_POINT], optional=True),
+            QgsProcessingParameterFeatureSource(
+                self.VERTICES, self.tr("Vertices with bounds"), [SOURCE_POINT], optional=True
+            ),
             self.tr("a point layer whose points sit on the TIN's vertices (same x, y), with numeric fields giving each "
                     "vertex's interval."),
         )
@@ -137,7 +139,7 @@ class RealisticElevationsAlgorithm(RealismAlgorithm):
                     "reported as NaN."),
         )
         self.add_output(QgsProcessingOutputNumber("DROPPED_TRIANGLES", self.tr("Triangles without area left out")),
-                        self.tr("the triangles without area, left out of the objectives."))
+                        self.tr("the number of triangles without area, left out of the objectives."))
 
     def processAlgorithm(self, parameters, context, feedback):
         source = self.parameterAsSource(parameters, self.TIN, context)

@@ -74,7 +74,7 @@ class RealisticProfileAlgorithm(RealismAlgorithm):
                     "before meaning the DEM's own values."),
         )
         self.add_output(QgsProcessingOutputNumber(self.PROFILE_COUNT, self.tr("Number of profiles")),
-                        self.tr("the profiles written, one per line part over at least two valid cells."))
+                        self.tr("the number of profiles written, one per line part over at least two valid cells."))
 
     def processAlgorithm(self, parameters, context, feedback):
         source = self.parameterAsSource(parameters, self.LINES, context)

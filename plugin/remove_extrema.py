@@ -27,13 +27,13 @@ class RemoveExtremaAlgorithm(RealismAlgorithm):
     OUTPUT = "OUTPUT"
     # The results, as name: help; each labelled by its name ("Pits before").
     RESULTS = {
-        "PITS_BEFORE": "the pits of the input DEM.",
-        "PITS_AFTER": "the pits left.",
-        "PEAKS_BEFORE": "the peaks of the input DEM.",
-        "PEAKS_AFTER": "the peaks left.",
+        "PITS_BEFORE": "the number of pits in the input DEM.",
+        "PITS_AFTER": "the number of pits left.",
+        "PEAKS_BEFORE": "the number of peaks in the input DEM.",
+        "PEAKS_AFTER": "the number of peaks left.",
         "MAX_CHANGE": "the largest change of a cell, in z units.",
         "MEAN_CHANGE": "the mean change over the valid cells, in z units.",
-        "CELLS_CHANGED": "the cells whose elevation changed.",
+        "CELLS_CHANGED": "the number of cells whose elevation changed.",
     }
 
     def name(self):

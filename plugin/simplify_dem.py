@@ -223,9 +223,9 @@ class SimplifyDemAlgorithm(CheckedAlgorithm):
             self.tr("the TIN as a 2DM mesh file, loaded as a mesh layer in the DEM's CRS when the run completes."),
         )
         self.add_output(QgsProcessingOutputNumber(self.VERTEX_COUNT, self.tr("Number of vertices")),
-                        self.tr("the TIN's vertices."))
+                        self.tr("the number of the TIN's vertices."))
         self.add_output(QgsProcessingOutputNumber(self.TRIANGLE_COUNT, self.tr("Number of triangles")),
-                        self.tr("the TIN's triangles."))
+                        self.tr("the number of the TIN's triangles."))
         self.add_output(QgsProcessingOutputNumber(self.MAX_ERROR, self.tr("Maximum vertical error")),
                         self.tr("the largest |TIN − DEM| at a valid cell centre, as the independent check measured it: "
                                 "at most ε unless a vertex budget stopped the refinement."))
@@ -241,7 +241,7 @@ class SimplifyDemAlgorithm(CheckedAlgorithm):
                     "was skipped."),
         )
         self.add_output(QgsProcessingOutputNumber(self.TILE_COUNT, self.tr("Number of tiles")),
-                        self.tr("the tiles the raster was simplified in, 1 when whole."))
+                        self.tr("the number of tiles the raster was simplified in, 1 when whole."))
 
     def checkParameterValues(self, parameters, context):
         tolerance = self.parameterAsDouble(parameters, self.TOLERANCE, context)

@@ -101,7 +101,7 @@ class SimplifyPointsAlgorithm(PointAlgorithm):
             optional=True,
         )
         self.add_output(QgsProcessingOutputNumber(self.VERTEX_COUNT, self.tr("Number of vertices")),
-                        self.tr("the TIN's vertices."))
+                        self.tr("the number of the TIN's vertices."))
         self.add_output(
             QgsProcessingOutputNumber(
                 self.PIECE_COUNT, self.tr("Number of partition pieces holding a point (planar patches; 0 for refinement)")
@@ -110,7 +110,7 @@ class SimplifyPointsAlgorithm(PointAlgorithm):
                     "0 for refinement."),
         )
         self.add_output(QgsProcessingOutputNumber(self.TRIANGLE_COUNT, self.tr("Number of triangles")),
-                        self.tr("the TIN's triangles."))
+                        self.tr("the number of the TIN's triangles."))
         self.add_output(QgsProcessingOutputNumber(self.MAX_ERROR, self.tr("Maximum vertical error")),
                         self.tr("the largest |TIN − z| at an input point, as the independent check measured it."))
         self.add_output(QgsProcessingOutputString(self.METHOD_USED, self.tr("Method used")),

@@ -36,14 +36,16 @@ class TinErrorAlgorithm(CheckedAlgorithm):
         "MAX_ERROR": ("Maximum |TIN − DEM|", "the largest |TIN − DEM| over the covered valid cells."),
         "RMSE": ("Root mean square error", "the root mean square of TIN − DEM over the covered valid cells."),
         "MEAN_ERROR": ("Mean error (TIN − DEM)", "the mean of TIN − DEM, signed, over the covered valid cells."),
-        "P95_ERROR": ("95th percentile of |TIN − DEM|", "the 95th percentile of |TIN − DEM| over the covered valid cells."),
-        "UNCOVERED_CELLS": ("Valid cells outside every triangle", "the valid cells that no triangle covers."),
+        "P95_ERROR": ("95th percentile of |TIN − DEM|",
+                      "the 95th percentile of |TIN − DEM| over the covered valid cells."),
+        "UNCOVERED_CELLS": ("Valid cells outside every triangle", "the number of valid cells that no triangle covers."),
         "OVERLAP_CELLS": ("Cells where overlapping triangles disagree",
-                          "the cells claimed by two triangles that disagree there (triangles sharing an edge agree on it)."),
+                          "the number of cells claimed by two triangles that disagree there (triangles sharing an "
+                          "edge agree on it)."),
         "NON_TRIANGLES": ("Features or parts that are not triangles",
-                          "the features or parts left out because they are not triangles."),
-        "VERTEX_COUNT": ("Number of vertices", "the TIN's distinct vertices."),
-        "TRIANGLE_COUNT": ("Number of triangles", "the triangles measured."),
+                          "the number of features or parts left out because they are not triangles."),
+        "VERTEX_COUNT": ("Number of vertices", "the number of the TIN's distinct vertices."),
+        "TRIANGLE_COUNT": ("Number of triangles", "the number of triangles measured."),
         "COMPRESSION": ("Valid cells per vertex", "the DEM's valid cells per TIN vertex."),
     }
 

@@ -157,11 +157,13 @@ def missing_note(name):
 def qgis_python():
     """The Python interpreter that QGIS runs on, as a path.
 
-    ``sys.executable`` when it is a Python interpreter; otherwise (inside QGIS, where it is the
-    QGIS program) the interpreter beside QGIS's Python library: on Windows (OSGeo4W and the
-    standalone installer) ``python.exe`` in ``sys.exec_prefix``; in the macOS app bundle
+    ``sys.executable`` when it is a Python interpreter inside ``sys.prefix`` (a plain Python,
+    a venv); otherwise the interpreter beside QGIS's Python library: on Windows (OSGeo4W and
+    the standalone installer) ``python.exe`` in ``sys.exec_prefix``; in the macOS app bundle
     ``bin/python3`` in ``sys.prefix`` or in ``Contents/MacOS``; on Linux and elsewhere
-    ``bin/python3.X`` or ``bin/python3`` in ``sys.prefix``, then in ``/usr``.
+    ``bin/python3.X`` or ``bin/python3`` in ``sys.prefix``, then in ``/usr``.  Inside QGIS,
+    ``sys.executable`` is the QGIS program, or whichever ``python3`` comes first on the PATH
+    (a pyenv shim, an activated venv), which is not QGIS's Python.
 
     Raises
     ------
@@ -169,7 +171,7 @@ def qgis_python():
         If none of these exists.
     """
     executable = sys.executable or ""
-    if _PYTHON_NAME.fullmatch(os.path.basename(executable)):
+    if _PYTHON_NAME.fullmatch(os.path.basename(executable)) and _inside_prefix(executable):
         return executable
     versioned = "python{}.{}".format(*sys.version_info[:2])
     if sys.platform == "win32":
@@ -188,6 +190,16 @@ def qgis_python():
         f"its Python is in {sys.exec_prefix}; none of {', '.join(candidates)} exists): install the optional "
         "packages with pip in that Python by hand"
     )
+
+
+def _inside_prefix(path):
+    """Whether the file ``path``, as given or with symlinks resolved, is in this Python's
+    ``sys.prefix`` or ``sys.exec_prefix`` (as given or resolved)."""
+    forms = (os.path.abspath, os.path.realpath)
+    prefixes = (sys.prefix, sys.exec_prefix)
+    folders = {os.path.normcase(form(folder)).rstrip(os.sep) + os.sep for folder in prefixes for form in forms}
+    files = {os.path.normcase(form(path)) for form in forms}
+    return any(file.startswith(folder) for file in files for folder in folders)
 
 
 def inspect_interpreter(python):

@@ -21,6 +21,8 @@ from ..core.install import DIALOG_ACTION, OPTIONAL_PACKAGES, PLUGIN_MENU, instal
 
 # Milliseconds to wait for pip to stop when the plugin unloads during an install.
 STOP_WAIT_MS = 10000
+# The dialog's width, and its height once pip's output shows, in pixels.
+WIDTH, HEIGHT_WITH_OUTPUT = 680, 460
 
 
 def tr(string):
@@ -88,6 +90,7 @@ class PackageDialog(QDialog):
             purpose.setWordWrap(True)
             state = QLabel()
             button = QPushButton(tr("Install"))
+            button.setAutoDefault(False)  # Enter installs nothing
             button.clicked.connect(functools.partial(self.install, package))
             grid.addWidget(name, row, 0, Qt.AlignmentFlag.AlignLeft | Qt.AlignmentFlag.AlignTop)
             grid.addWidget(purpose, row, 1, Qt.AlignmentFlag.AlignTop)
@@ -114,7 +117,7 @@ class PackageDialog(QDialog):
         layout.addWidget(self.status)
         layout.addStretch(1)  # takes the output's room while it is hidden
         layout.addWidget(self.buttons)
-        self.resize(680, 460)
+        self.resize(WIDTH, self.sizeHint().height())
         self.refresh()
 
     def installing(self):
@@ -143,6 +146,7 @@ class PackageDialog(QDialog):
         """Install ``package`` with pip in a QGIS task."""
         self.output.clear()
         self.output.show()
+        self.resize(self.width(), max(self.height(), HEIGHT_WITH_OUTPUT))
         self.status.setText(tr("Installing {}…").format(package.name))
         self.task = InstallTask(package, self.python)
         self.task.lineReceived.connect(self.output.appendPlainText)

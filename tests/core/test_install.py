@@ -73,7 +73,24 @@ def test_on_linux_the_interpreter_of_qgis_python_version_comes_first(tmp_path, m
 @pytest.mark.parametrize("platform, name", [("linux", "python3"), ("win32", "python.exe"), ("darwin", VERSIONED)])
 def test_an_interpreter_running_the_core_is_its_own_answer(tmp_path, monkeypatch, platform, name):
     python = touch(tmp_path / "env" / "bin" / name)
-    as_qgis(monkeypatch, platform, python, tmp_path / "elsewhere")
+    as_qgis(monkeypatch, platform, python, tmp_path / "env")
+    assert qgis_python() == str(python)
+
+
+def test_a_python_found_on_the_path_outside_qgis_prefix_is_not_taken(tmp_path, monkeypatch):
+    # Embedded in QGIS on Linux, sys.executable is the first python3 on the PATH, e.g. a pyenv shim.
+    prefix = tmp_path / "usr"
+    versioned = touch(prefix / "bin" / VERSIONED)
+    as_qgis(monkeypatch, "linux", touch(tmp_path / ".pyenv" / "shims" / "python3"), prefix)
+    assert qgis_python() == str(versioned)
+
+
+def test_a_venv_interpreter_links_outside_its_prefix_and_is_taken(tmp_path, monkeypatch):
+    base = touch(tmp_path / "usr" / "bin" / VERSIONED)
+    python = tmp_path / "venv" / "bin" / "python"
+    python.parent.mkdir(parents=True)
+    python.symlink_to(base)
+    as_qgis(monkeypatch, "linux", python, tmp_path / "venv")
     assert qgis_python() == str(python)
 
 

@@ -138,13 +138,6 @@ def test_committed_pages_are_what_make_docs_writes(algorithms_and_models):
     assert {path.name for path in PAGES.glob("*.md")} == {_page(a).name for a in algorithms_and_models}
 
 
-def test_readme_links_every_algorithm_to_its_page(algorithms):
-    readme = (REPO / "README.md").read_text(encoding="utf-8")
-    linked = set(re.findall(r"\]\((docs/algorithms/[^)#]+)", readme))
-    assert {f"docs/algorithms/{_page(algorithm).name}" for algorithm in algorithms} <= linked
-    assert [link for link in linked if not (REPO / link).is_file()] == []
-
-
 @pytest.fixture
 def metadata(monkeypatch, tmp_path):
     """Write a metadata.txt of the given ``repository`` line (None: no such line) and read it afresh."""

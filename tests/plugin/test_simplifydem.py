@@ -136,8 +136,10 @@ def test_front_range_within_tolerance(run, tmp_path, recording_feedback, front_r
 @pytest.mark.parametrize("installed", [True, False], ids=["with numba", "without numba"])
 def test_the_log_says_how_to_install_numba_when_it_is_missing(run, tmp_path, recording_feedback, monkeypatch, installed):
     from dem_simplifier.plugin import simplify_dem
+    from dem_simplifier.plugin.algorithm import DemAlgorithm
 
     monkeypatch.setattr(simplify_dem, "NUMBA_AVAILABLE", installed)
+    monkeypatch.setattr(DemAlgorithm, "packages_said_missing", set())  # a fresh QGIS session
     simplify(run, FRONT_RANGE, FRONT_RANGE_TOLERANCE, tmp_path / "tin.gpkg", feedback=recording_feedback)
     hints = [info for info in recording_feedback.infos if "numba" in info]
     assert len(hints) == (0 if installed else 1)

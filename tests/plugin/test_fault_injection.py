@@ -9,7 +9,7 @@ R-tree as many; a GeoTIFF gives the new checksum; a 2DM mesh parses whole; a sha
 all.  No process of the run is left (it runs in a session of its own, which its workers inherit).
 A killed run leaves only its hidden staging folders and lock files (and, in a GeoPackage it was
 adding a layer to, SQLite's journal of the transaction, which the next reader rolls back), and the
-next run writing the same files removes them (README, "Nothing is lost"), or finishes moving the
+next run writing the same files removes them (docs/design.md, "Nothing is lost"), or finishes moving the
 files of an output the killed run had begun to move into place; SIGTERM is a cancel (exit 1,
 "Cancelled") and leaves nothing, nor does a full disk.  A GeoPackage a layer is added to holds,
 after any fault, exactly its old layers or the old ones and the complete new one: no staged layer.

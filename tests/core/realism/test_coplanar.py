@@ -109,7 +109,7 @@ def test_strip_order_refuses_what_is_not_a_strip():
 def test_heuristic_gap_to_the_fewest_patches_on_small_tins():
     """Fewest patches is NP-hard (Theorem 6): region growing is measured against brute force on
     small Delaunay TINs.  It never has more patches than the input, and misses the optimum by
-    at most a few patches (the numbers are in the README)."""
+    at most a few patches (the numbers are in docs/benchmarks.md)."""
     rng = np.random.default_rng(3)
     gaps = []
     for _ in range(8):

@@ -18,6 +18,10 @@ SQLite transaction that also drops the old layers of their names, committed with
 outputs: a failure, a cancel or a kill leaves the file as it was (SQLite rolls back what a killed
 transaction left when the file is next opened).  Every SQL identifier is quoted, so a
 layer may be called anything GDAL accepts.
+
+A layer may be written with its default style (:class:`LayerStyle`), stored as QGIS stores one
+(``QgsVectorLayer.saveStyleToDatabase``): a row of the ``layer_styles`` table, made as QGIS makes
+it, in the layer's transaction.  QGIS applies it whenever it opens the layer.
 """
 
 import os
@@ -25,6 +29,7 @@ import re
 import secrets
 import sqlite3
 from contextlib import closing, contextmanager
+from dataclasses import dataclass
 from functools import partial
 from itertools import chain
 from pathlib import Path
@@ -52,6 +57,30 @@ _STALE_LAYER = re.compile(r"__staged_[0-9a-f]{8}$")
 # The layers' geometry column, and the metadata tables that describe a layer.
 _GEOMETRY = "geom"
 _LAYER_METADATA = ("gpkg_contents", "gpkg_geometry_columns", "gpkg_extensions", "gpkg_ogr_contents")
+# The table in which QGIS keeps the styles of a GeoPackage's layers.
+_STYLES = "layer_styles"
+
+
+@dataclass(frozen=True)
+class LayerStyle:
+    """A layer's default style, as QGIS stores it in a GeoPackage.
+
+    Attributes
+    ----------
+    name : str
+        The style's name, which QGIS's style manager lists; a style of that name stored for the
+        layer before is replaced.
+    qml : str
+        The style as the text of a QGIS ``.qml`` file.
+    sld : str
+        The same as OGC SLD, which QGIS stores beside it for other software; may be empty.
+    description : str
+    """
+
+    name: str
+    qml: str
+    sld: str = ""
+    description: str = ""
 
 
 def _blobs(srs_id, wkb_prefix, coordinates, xs, ys):
@@ -88,7 +117,7 @@ def point_z_blobs(srs_id, xyz):
 
 
 def write_layer(path, layer, srs_wkt, geometry, columns, geometries, replace_file, progress=None, is_cancelled=None,
-                outputs=None):
+                outputs=None, style=None):
     """Write a layer of a GeoPackage in one transaction.
 
     Parameters
@@ -115,6 +144,8 @@ def write_layer(path, layer, srs_wkt, geometry, columns, geometries, replace_fil
     outputs : OutputSet, optional
         The run's outputs (:class:`..outputs.OutputSet`): the layer replaces what ``path`` held when
         they commit; by default, when it is written.
+    style : LayerStyle, optional
+        Stored as the layer's default style, in the same transaction.
 
     Returns
     -------
@@ -128,7 +159,7 @@ def write_layer(path, layer, srs_wkt, geometry, columns, geometries, replace_fil
     """
     count = len(columns[0][1]) if columns else 0
     fields = [(name, values.dtype) for name, values in columns]
-    with LayerWriter(path, layer, srs_wkt, geometry, fields, replace_file, outputs) as writer:
+    with LayerWriter(path, layer, srs_wkt, geometry, fields, replace_file, outputs, style) as writer:
         for start in range(0, count, ROWS_PER_BATCH):
             if is_cancelled is not None and is_cancelled():
                 raise Cancelled()
@@ -161,6 +192,27 @@ def check_layer_name(name):
         )
 
 
+def write_style(path, layer, style):
+    """Store ``style`` (a :class:`LayerStyle`) as the default style of the layer ``layer`` of the
+    GeoPackage ``path``, written by another writer (QGIS's feature sink), in one transaction.
+
+    Raises
+    ------
+    OutputError
+        When ``path`` has no such layer, or cannot be written; it is then left as it was.
+    """
+    path = os.fspath(path)
+    with _database_errors(path), closing(sqlite3.connect(path, isolation_level=None)) as connection:
+        connection.execute("BEGIN IMMEDIATE")
+        found = connection.execute(
+            "SELECT table_name, column_name FROM gpkg_geometry_columns WHERE lower(table_name) = lower(?)", (layer,)
+        ).fetchone()
+        if found is None:
+            raise OutputError(f"cannot store the style of {layer} in {path}: the GeoPackage has no such layer")
+        _store_style(connection, *found, style, path)
+        connection.execute("COMMIT")
+
+
 class LayerWriter:
     """A GeoPackage layer written batch by batch, in one transaction: rows are appended as they
     come (a tiled run streams them tile by tile) and the spatial index, feature count and extent
@@ -176,7 +228,7 @@ class LayerWriter:
 
     Parameters
     ----------
-    path, layer, srs_wkt, geometry, replace_file, outputs
+    path, layer, srs_wkt, geometry, replace_file, outputs, style
         As for :func:`write_layer`.
     fields : list of (name, dtype)
         Attribute fields in order: integer dtypes become INTEGER fields, floating-point ones REAL.
@@ -194,10 +246,11 @@ class LayerWriter:
     R-tree's bulk load needs at the end.
     """
 
-    def __init__(self, path, layer, srs_wkt, geometry, fields, replace_file, outputs=None):
+    def __init__(self, path, layer, srs_wkt, geometry, fields, replace_file, outputs=None, style=None):
         check_layer_name(layer)
         path = os.fspath(path)
         self.layer = layer
+        self._style = style
         self.layer_id = f"{path}|layername={layer}"
         self.count = 0
         self._own_outputs = OutputSet() if outputs is None else None
@@ -238,7 +291,8 @@ class LayerWriter:
         if self._transaction is None:
             self._transaction = _FileTransaction(destination)
             self._outputs.add(self._transaction)
-        template = _layer_template(path, self.layer, srs_wkt, geometry, fields)
+        template = _template(path, partial(_create_layer, table=self.layer, srs_wkt=srs_wkt, geometry=geometry,
+                                           fields=fields))
         with closing(template), _database_errors(path):
             self.srs_id, self._triggers = self._transaction.create_layer(self.layer, template, self._check_rows)
         self._connection = self._transaction.connection
@@ -328,6 +382,8 @@ class LayerWriter:
                 "UPDATE gpkg_contents SET min_x = ?, min_y = ?, max_x = ?, max_y = ? WHERE table_name = ?",
                 (*map(float, self._extent), table),
             )
+        if self._style is not None:
+            _store_style(connection, table, _GEOMETRY, self._style, self.layer_id)
         if self._transaction is None:
             connection.execute("COMMIT")
 
@@ -407,21 +463,69 @@ class _FileTransaction:
             self.connection = None
 
 
+def _store_style(connection, table, geometry_column, style, path):
+    """Make ``style`` the default style of the layer ``table`` in ``connection``'s GeoPackage, as
+    ``QgsVectorLayer.saveStyleToDatabase`` does: the ``layer_styles`` table created if the file has
+    none, the layer's other styles no longer its default, and its style of the same name replaced."""
+    if not _has_table(connection, _STYLES):
+        with closing(_template(path, _create_style_table)) as template:
+            _, triggers = _copy_layer(template, connection, _STYLES)
+        for sql in triggers:
+            connection.execute(sql)
+    layer_rows = "f_table_schema = '' AND lower(f_table_name) = lower(?) AND f_geometry_column = ?"
+    connection.execute(f"UPDATE {_STYLES} SET useAsDefault = 0 WHERE useAsDefault = 1 AND {layer_rows}",
+                       (table, geometry_column))
+    connection.execute(f"DELETE FROM {_STYLES} WHERE {layer_rows} AND styleName = ?", (table, geometry_column, style.name))
+    connection.execute(
+        f"INSERT INTO {_STYLES} (f_table_catalog, f_table_schema, f_table_name, f_geometry_column, styleName, styleQML, "
+        "styleSLD, useAsDefault, description, owner) VALUES ('', '', ?, ?, ?, ?, ?, 1, ?, '')",
+        (table, geometry_column, style.name, style.qml, style.sld, style.description),
+    )
+    if _has_table(connection, "gpkg_ogr_contents"):
+        connection.execute(
+            f"UPDATE gpkg_ogr_contents SET feature_count = (SELECT count(*) FROM {_STYLES}) WHERE table_name = ?",
+            (_STYLES,),
+        )
+
+
+def _create_style_table(dataset):
+    """Create the empty ``layer_styles`` table of ``dataset`` with GDAL, with the fields QGIS gives it
+    (its OGR provider's ``saveStyle``), so that QGIS and GDAL read it as they read their own."""
+    from osgeo import ogr
+
+    created = gdal_call(dataset.CreateLayer, _STYLES, None, ogr.wkbNone, ["FID=id"],
+                        what=f"cannot create the table {_STYLES}")
+    fields = [("f_table_catalog", ogr.OFTString, 256), ("f_table_schema", ogr.OFTString, 256),
+              ("f_table_name", ogr.OFTString, 256), ("f_geometry_column", ogr.OFTString, 256),
+              ("styleName", ogr.OFTString, 30), ("styleQML", ogr.OFTString, 0), ("styleSLD", ogr.OFTString, 0),
+              ("useAsDefault", ogr.OFTInteger, 0), ("description", ogr.OFTString, 0), ("owner", ogr.OFTString, 30),
+              ("ui", ogr.OFTString, 30), ("update_time", ogr.OFTDateTime, 0)]
+    for name, kind, width in fields:
+        field = ogr.FieldDefn(name, kind)
+        field.SetWidth(width)
+        if name == "useAsDefault":
+            field.SetSubType(ogr.OFSTBoolean)
+        if name == "update_time":
+            field.SetDefault("CURRENT_TIMESTAMP")
+        created.CreateField(field)
+
+
 def _has_table(connection, table):
     return connection.execute("SELECT 1 FROM sqlite_master WHERE type = 'table' AND name = ?", (table,)).fetchone() \
         is not None
 
 
-def _layer_template(path, layer, srs_wkt, geometry, fields):
-    """A GeoPackage in memory (a sqlite3 connection) in which GDAL created the empty layer, for
-    :func:`_copy_layer` to create it in ``path`` as GDAL's GeoPackage driver would."""
+def _template(path, create):
+    """A GeoPackage in memory (a sqlite3 connection) in which ``create(dataset)`` made an empty
+    layer with GDAL, for :func:`_copy_layer` to create it in ``path`` as GDAL's GeoPackage driver
+    would."""
     from osgeo import gdal, ogr
 
     name = f"/vsimem/dem_simplifier_{secrets.token_hex(8)}.gpkg"
     try:
         with gdal_failures(path):
             dataset = _gdal_dataset(ogr.GetDriverByName("GPKG").CreateDataSource, name, path)
-            _create_layer(dataset, layer, srs_wkt, geometry, fields)
+            create(dataset)
             dataset = close_dataset(dataset)
         handle = gdal.VSIFOpenL(name, "rb")
         try:
@@ -469,11 +573,11 @@ def _drop_layer(connection, layer):
 def _copy_layer(template, connection, layer):
     """Create in ``connection``'s GeoPackage the empty layer ``layer`` of the GeoPackage
     ``template``: its table, its R-tree, its rows in the metadata tables (``gpkg_extensions``
-    made if the file has none) and its SRS, found in the file or added to it.  A file without
+    made if the file has none) and its SRS (if it has one), found in the file or added to it.  A file without
     ``gpkg_ogr_contents`` (not made by GDAL) gets no feature count, as GDAL does.  Returns the
     layer's SRS id and the SQL of its triggers (not yet run)."""
     objects = template.execute("SELECT type, name, tbl_name, sql FROM sqlite_master WHERE sql IS NOT NULL").fetchall()
-    if not _has_table(connection, "gpkg_extensions"):
+    if _has_table(template, "gpkg_extensions") and not _has_table(connection, "gpkg_extensions"):
         connection.execute(next(sql for kind, name, _, sql in objects if kind == "table" and name == "gpkg_extensions"))
     counted = _has_table(connection, "gpkg_ogr_contents")
     rtree = f"rtree_{layer}_{_GEOMETRY}"
@@ -483,12 +587,12 @@ def _copy_layer(template, connection, layer):
             triggers.append(sql)
         elif kind in ("table", "index") and (table == layer or name == rtree):
             connection.execute(sql)
-    (template_srs,) = template.execute(
-        "SELECT srs_id FROM gpkg_geometry_columns WHERE table_name = ?", (layer,)
-    ).fetchone()
-    srs_id = _srs_id(template, connection, template_srs)
+    (template_srs,) = template.execute("SELECT srs_id FROM gpkg_contents WHERE table_name = ?", (layer,)).fetchone()
+    srs_id = None if template_srs is None else _srs_id(template, connection, template_srs)
     for metadata in filter(partial(_has_table, connection), _LAYER_METADATA):
         names = _shared_columns(template, connection, metadata)
+        if not names:  # a table the template has not (no extension in an attributes-only GeoPackage)
+            continue
         rows = template.execute(
             f"SELECT {', '.join(map(quoted, names))} FROM {quoted(metadata)} WHERE table_name = ?", (layer,)
         ).fetchall()

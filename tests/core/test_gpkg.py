@@ -8,7 +8,9 @@ import pytest
 from osgeo import ogr, osr
 
 from dem_simplifier.core.errors import Cancelled, OutputError
-from dem_simplifier.core.gpkg import LayerWriter, layer_name, point_z_blobs, polygon_z_blobs, write_layer
+from dem_simplifier.core.gpkg import (
+    LayerStyle, LayerWriter, layer_name, point_z_blobs, polygon_z_blobs, write_layer, write_style,
+)
 from dem_simplifier.core.outputs import OutputSet
 
 
@@ -366,3 +368,90 @@ def test_a_layer_is_added_to_a_geopackage_without_gdal_s_optional_tables(tmp_pat
     with closing(sqlite3.connect(path)) as connection:
         assert connection.execute("SELECT rtreecheck('rtree_tin_geom')").fetchone() == ("ok",)
         assert connection.execute("PRAGMA integrity_check").fetchall() == [("ok",)]
+
+
+# The table QGIS makes to store styles (its OGR provider's saveStyle, QGIS 3.22 with GDAL), as SQLite
+# declares it.
+QGIS_STYLE_COLUMNS = [
+    ("id", "INTEGER"), ("f_table_catalog", "TEXT(256)"), ("f_table_schema", "TEXT(256)"),
+    ("f_table_name", "TEXT(256)"), ("f_geometry_column", "TEXT(256)"), ("styleName", "TEXT(30)"),
+    ("styleQML", "TEXT"), ("styleSLD", "TEXT"), ("useAsDefault", "BOOLEAN"), ("description", "TEXT"),
+    ("owner", "TEXT(30)"), ("ui", "TEXT(30)"), ("update_time", "DATETIME"),
+]
+SLOPE = LayerStyle("slope", "<qgis>slope</qgis>", "<sld>slope</sld>", "graduated by slope")
+POINTS = LayerStyle("points", "<qgis>points</qgis>")
+
+
+def style_rows(path):
+    """``(layer, geometry column, name, qml, sld, default, description, owner)`` of every stored style."""
+    with closing(sqlite3.connect(path)) as db:
+        return sorted(db.execute(
+            "SELECT f_table_name, f_geometry_column, styleName, styleQML, styleSLD, useAsDefault, description, owner "
+            "FROM layer_styles WHERE f_table_catalog = '' AND f_table_schema = ''"
+        ))
+
+
+def test_a_layer_s_default_style_is_stored_as_qgis_stores_it(tmp_path):
+    path = tmp_path / "t.gpkg"
+    write(path, "tin", triangles(5), style=SLOPE)
+    assert style_rows(path) == [("tin", "geom", "slope", SLOPE.qml, SLOPE.sld, 1, SLOPE.description, "")]
+    with closing(sqlite3.connect(path)) as db:
+        assert [(name, kind) for _, name, kind, *_ in db.execute("PRAGMA table_info(layer_styles)")] == QGIS_STYLE_COLUMNS
+        assert db.execute("SELECT data_type, identifier FROM gpkg_contents WHERE table_name = 'layer_styles'").fetchall() \
+            == [("attributes", "layer_styles")]
+        assert db.execute("SELECT feature_count FROM gpkg_ogr_contents WHERE table_name = 'layer_styles'").fetchall() \
+            == [(1,)]
+        (updated,) = db.execute("SELECT update_time FROM layer_styles").fetchone()
+        assert db.execute("PRAGMA integrity_check").fetchall() == [("ok",)]
+    assert len(updated) == 24 and updated.endswith("Z")  # as GDAL writes a time: 2024-01-31T12:00:00.000Z
+    dataset = ogr.Open(str(path))
+    assert dataset.GetLayer(0).GetName() == "tin"  # the file's first layer, which QGIS opens by default
+    styles = dataset.GetLayerByName("layer_styles")
+    assert [(f["f_table_name"], f["styleName"], f["useAsDefault"]) for f in styles] == [("tin", "slope", 1)]
+
+
+def test_a_style_added_to_an_existing_file_leaves_the_other_layers_styles_alone(tmp_path):
+    path = tmp_path / "t.gpkg"
+    write(path, "tin", triangles(5), style=SLOPE)
+    xyz = np.array([[1.0, 2.0, 3.0], [4.0, 5.0, 6.5]])
+    write_layer(path, "vertices", "", "PointZ", [("z", xyz[:, 2])], lambda s, part: point_z_blobs(s, xyz[part]), False,
+                style=POINTS)
+    replaced = LayerStyle("slope", "<qgis>slope, again</qgis>")
+    write(path, "tin", triangles(3), replace_file=False, style=replaced)
+    assert style_rows(path) == [
+        ("tin", "geom", "slope", replaced.qml, "", 1, "", ""), ("vertices", "geom", "points", POINTS.qml, "", 1, "", ""),
+    ]
+    with closing(sqlite3.connect(path)) as db:
+        assert db.execute("SELECT feature_count FROM gpkg_ogr_contents WHERE table_name = 'layer_styles'").fetchall() \
+            == [(2,)]
+
+
+def test_a_layer_s_other_styles_stay_but_are_no_longer_its_default(tmp_path):
+    path = tmp_path / "t.gpkg"
+    write(path, "tin", triangles(5), style=LayerStyle("mine", "<qgis>mine</qgis>"))
+    write(path, "tin", triangles(5), replace_file=False, style=SLOPE)
+    assert [(name, default) for _, _, name, _, _, default, *_ in style_rows(path)] == [("mine", 0), ("slope", 1)]
+
+
+def test_a_failed_layer_stores_no_style(tmp_path):
+    path = tmp_path / "t.gpkg"
+    write(path, "tin", triangles(10))
+    old = path.read_bytes()
+    with pytest.raises(Cancelled):
+        write(path, "other", triangles(40_000), replace_file=False, style=SLOPE, is_cancelled=iter([False, True]).__next__)
+    assert path.read_bytes() == old
+    with closing(sqlite3.connect(path)) as db:
+        assert db.execute("SELECT 1 FROM sqlite_master WHERE name = 'layer_styles'").fetchall() == []
+
+
+def test_a_style_stored_for_a_layer_another_writer_made(tmp_path):
+    path = tmp_path / "t.gpkg"
+    dataset = ogr.GetDriverByName("GPKG").CreateDataSource(str(path))
+    dataset.CreateLayer("Lines", None, ogr.wkbLineString25D, ["GEOMETRY_NAME=geometry"])
+    dataset = None
+    write_style(path, "lines", SLOPE)  # names compare as GDAL compares them, in any case
+    assert style_rows(path) == [("Lines", "geometry", "slope", SLOPE.qml, SLOPE.sld, 1, SLOPE.description, "")]
+    old = path.read_bytes()
+    with pytest.raises(OutputError, match="no such layer"):
+        write_style(path, "missing", SLOPE)
+    assert path.read_bytes() == old

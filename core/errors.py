@@ -1,8 +1,14 @@
-"""Exceptions raised by the library."""
+"""Exceptions raised by the library, and the poll of a cancel callback that raises one."""
 
 
 class Cancelled(Exception):
     """The caller's ``is_cancelled`` callback asked the computation to stop."""
+
+
+def check_cancelled(is_cancelled):
+    """Raise :class:`Cancelled` if the callback ``is_cancelled`` (None: never) says to stop."""
+    if is_cancelled is not None and is_cancelled():
+        raise Cancelled()
 
 
 class OutputError(ValueError):

@@ -51,7 +51,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..errors import Cancelled
+from ..errors import check_cancelled
 from .canonical import TrapezoidTable
 from .geometry import horizontal
 from .separable import split, tree_back
@@ -138,8 +138,7 @@ def compliant_partition(points, constraint, progress=None, is_cancelled=None):
     sloped = np.arange(1, lines.n_lines - 1)
     todo_all = table.valid & (base >= INFEASIBLE)
     for step, (b, t) in enumerate(table.pairs):
-        if is_cancelled is not None and is_cancelled():
-            raise Cancelled()
+        check_cancelled(is_cancelled)
         if progress is not None:
             progress(100.0 * step / len(table.pairs))
         pair = table.pair_index[b, t]

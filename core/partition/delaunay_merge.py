@@ -30,7 +30,7 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.spatial import Delaunay, QhullError
 
-from ..errors import Cancelled
+from ..errors import check_cancelled
 from .geometry import Line, orientation
 from .outlines import MARGIN
 from .predicates import orientation_signs
@@ -181,8 +181,7 @@ class _Merger:
         while merged:
             merged = False
             for t, u in self.pairs:
-                if is_cancelled is not None and is_cancelled():
-                    raise Cancelled()
+                check_cancelled(is_cancelled)
                 p, q = self.find(t), self.find(u)
                 if p != q and self._merge(p, q):
                     merged = True

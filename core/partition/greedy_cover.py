@@ -19,7 +19,7 @@ from fractions import Fraction
 
 import numpy as np
 
-from ..errors import Cancelled
+from ..errors import check_cancelled
 from . import masks as bitmasks
 from .canonical import TrapezoidTable, extreme_point
 from .geometry import Line, Trapezoid, common_shear, vertical
@@ -86,8 +86,7 @@ def greedy_cover(points, constraint, must_cover=None, progress=None, is_cancelle
     uncovered = bitmasks.pack(must)
     chosen = []
     while uncovered.any():
-        if is_cancelled is not None and is_cancelled():
-            raise Cancelled()
+        check_cancelled(is_cancelled)
         gain = bitmasks.popcount(sets & uncovered)
         best = np.flatnonzero(gain == gain.max())
         pick = best[np.argmax(positive_height[best])]

@@ -21,7 +21,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..errors import Cancelled
+from ..errors import check_cancelled
 from .decision_tree import DecisionTree, Test
 from .geometry import Line, horizontal
 from .outlines import MARGIN
@@ -80,8 +80,7 @@ def rectangle_tree(red, blue, frame, tolerance, is_cancelled=None):
     boxes = []
     while len(labels) + len(children) < len(cells):
         k = len(labels) + len(children)
-        if is_cancelled is not None and is_cancelled():
-            raise Cancelled()
+        check_cancelled(is_cancelled)
         rows, bounds, depth = cells[k]
         colours = is_blue[rows]
         mixed = colours.any() and not colours.all()

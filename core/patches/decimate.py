@@ -20,7 +20,7 @@ vertex's star changes.
 
 import numpy as np
 
-from ..errors import Cancelled
+from ..errors import check_cancelled
 from ..batching import batch_bounds
 from ..tin.scan import doubled_areas, planes, row_spans
 
@@ -70,8 +70,7 @@ def collapse_edges(cols, rows, vertex_z, triangles, z, valid, coverable, toleran
     dirty = np.ones(n, dtype=bool)  # vertices whose best collapse must be found again
     rng = np.random.default_rng(1)
     for _ in range(MAX_ROUNDS):
-        if is_cancelled is not None and is_cancelled():
-            raise Cancelled()
+        check_cancelled(is_cancelled)
         mesh = _Stars(triangles, n)
         movable = ~stay & ~removed & ~mesh.boundary & (mesh.degree > 0)
         look = dirty & movable

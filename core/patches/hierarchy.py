@@ -32,7 +32,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..errors import Cancelled
+from ..errors import check_cancelled
 from . import planes as fit
 from .lines import MAX_CUT_CELLS, break_cells, cut_blocks
 
@@ -128,8 +128,7 @@ def partition_grid(z, valid, tolerance, tile=DEFAULT_TILE, directions=None, brea
     all_planes, all_sizes = [], []
     n_pieces = 0
     for top in range(0, rows, tile):
-        if is_cancelled is not None and is_cancelled():
-            raise Cancelled()
+        check_cancelled(is_cancelled)
         height = min(tile, rows - top)
         # The band's tiles that hold valid cells, side by side.
         band = np.zeros((height, n_tiles * tile), dtype=bool)

@@ -17,7 +17,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..errors import Cancelled
+from ..errors import check_cancelled
 from . import planes as fit
 
 # A border cell moves to a neighbouring patch at least this many times larger that fits it, in
@@ -112,8 +112,7 @@ def merge_pieces(pieces, z, tolerance, is_cancelled=None):
     failed = np.zeros(len(edges), dtype=bool)
     counts = pieces.counts
     while True:
-        if is_cancelled is not None and is_cancelled():
-            raise Cancelled()
+        check_cancelled(is_cancelled)
         a, b = edges[:, 0], edges[:, 1]
         _, rms = fit.least_squares(patch_moments[a] + patch_moments[b])
         failed |= rms > tolerance

@@ -31,7 +31,7 @@ from dataclasses import dataclass
 import numpy as np
 from scipy import ndimage
 
-from ..errors import Cancelled
+from ..errors import check_cancelled
 from ..sampling import check_memory
 from ..tin.domain import coverable_cells, filled_elevations
 from ..tin.refine import InitialTin, Refinement, hull_cells, greedy_refinement
@@ -257,8 +257,7 @@ def _refined_vertices_on(label, n, refine, is_cancelled):
             tile = label[top : top + MEASURE_TILE, left : left + MEASURE_TILE]
             if not (tile >= 0).any():
                 continue
-            if is_cancelled is not None and is_cancelled():
-                raise Cancelled()
+            check_cancelled(is_cancelled)
             r0, c0 = max(top - MEASURE_MARGIN, 0), max(left - MEASURE_MARGIN, 0)
             window = (slice(r0, top + MEASURE_TILE + MEASURE_MARGIN), slice(c0, left + MEASURE_TILE + MEASURE_MARGIN))
             try:

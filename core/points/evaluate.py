@@ -23,7 +23,7 @@ from fractions import Fraction
 import numpy as np
 
 from ..batching import batch_bounds
-from ..errors import Cancelled
+from ..errors import check_cancelled
 from ..partition.predicates import orientation_signs, resolve_orientation, turn_with_bound
 
 # Point-triangle pairs tested per vectorized batch.
@@ -89,8 +89,7 @@ def evaluate_point_tin(x, y, z, vertices, triangles, is_cancelled=None):
         y_high = corners[:, :, 1].max(axis=1) + slack
         bounds = batch_bounds(counts, MAX_PAIRS_PER_BATCH)
         for start, stop in zip(bounds[:-1], bounds[1:]):
-            if is_cancelled is not None and is_cancelled():
-                raise Cancelled()
+            check_cancelled(is_cancelled)
             tri = np.repeat(np.arange(start, stop), counts[start:stop])
             run = np.cumsum(counts[start:stop]) - counts[start:stop]
             offset = np.arange(tri.size) - np.repeat(run, counts[start:stop])

@@ -22,7 +22,7 @@ import math
 import numpy as np
 from scipy.spatial import ConvexHull, Delaunay, QhullError
 
-from ..errors import Cancelled
+from ..errors import check_cancelled
 from ..partition.predicates import orientation_signs
 
 DEGENERATE_MESSAGE = (
@@ -86,8 +86,7 @@ def greedy_insertion(xy, lower, upper, progress=None, is_cancelled=None):
     requested = np.zeros(len(xy), dtype=bool)
     requested[_qhull(ConvexHull, local).vertices] = True
     for _ in range(len(xy)):
-        if is_cancelled is not None and is_cancelled():
-            raise Cancelled()
+        check_cancelled(is_cancelled)
         triangulation, vertex_ids, triangles, merged = _delaunay(local, np.flatnonzero(requested))
         is_vertex = np.zeros(len(xy), dtype=bool)
         is_vertex[vertex_ids] = True

@@ -23,7 +23,7 @@ from scipy.optimize import linprog
 from scipy.sparse import coo_matrix
 from scipy.sparse.csgraph import connected_components
 
-from ..errors import Cancelled
+from ..errors import check_cancelled
 from .profile import min_link_profile
 from .triangles import DEGENERATE_RELATIVE_AREA, across_form, interior_edges
 
@@ -205,8 +205,8 @@ def grow_patches(xy, triangles, adjacency, lo, hi, start, tolerance, is_cancelle
     for count, seed in enumerate(seeds):
         if patch[seed] >= 0:
             continue
-        if is_cancelled is not None and count % 256 == 0 and is_cancelled():
-            raise Cancelled()
+        if count % 256 == 0:
+            check_cancelled(is_cancelled)
         patch[seed] = seed
         grown = [seed]
         members = set(corner_lists[seed])
@@ -413,8 +413,7 @@ def fewest_bends_strip(xy, triangles, lo, hi, is_cancelled=None):
     count = len(triangles)
     i = 0
     while i < count:
-        if is_cancelled is not None and is_cancelled():
-            raise Cancelled()
+        check_cancelled(is_cancelled)
         j, plane = _longest_run(xy, triangles, lo, hi, i)
         run = np.unique(triangles[i : j + 1])
         z[run] = np.clip(plane_at(plane, xy[run]), lo[run], hi[run])

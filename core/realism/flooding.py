@@ -47,7 +47,7 @@ import numpy as np
 from scipy.sparse import coo_matrix
 from scipy.sparse.csgraph import breadth_first_order, minimum_spanning_tree
 
-from ..errors import Cancelled
+from ..errors import check_cancelled
 from .checks import node_bounds, node_values
 from .graph import check_graph
 
@@ -110,18 +110,18 @@ def minima_sweep(graph, lo, hi, start=None, boundary_drains=False, is_cancelled=
     # order), and then both share one set of basins.
     surface = _Basins(graph, s)
     lower = _Basins(graph, lo, like=surface)
-    _poll(is_cancelled)
+    check_cancelled(is_cancelled)
     outlets = _necessary_outlets(lower, hi, drains)
     outlet_mask = drains.copy()
     outlet_mask[outlets] = True
-    _poll(is_cancelled)
+    check_cancelled(is_cancelled)
 
     filled = surface.fill(outlet_mask)
     too_high = filled > hi
     if not graph.all_valid:
         too_high &= graph.valid
     if too_high.any():
-        _poll(is_cancelled)
+        check_cancelled(is_cancelled)
         cells, cap = lower.drain_path_caps(outlet_mask, too_high, hi)
         g = s.copy()
         g[cells] = np.maximum(lo[cells], np.minimum(s[cells], cap))
@@ -144,11 +144,6 @@ def fill(graph, h, outlets):
     of the largest ``h`` on the path (a priority-flood fill computed without a priority queue).
     """
     return _Basins(graph, np.asarray(h, dtype=np.float64).ravel()).fill(np.asarray(outlets, dtype=bool))
-
-
-def _poll(is_cancelled):
-    if is_cancelled is not None and is_cancelled():
-        raise Cancelled()
 
 
 class _Basins:

@@ -15,7 +15,7 @@ from fractions import Fraction
 
 import numpy as np
 
-from ..errors import Cancelled
+from ..errors import check_cancelled
 from ..slope import degree_lengths
 
 
@@ -190,8 +190,7 @@ def min_link_profile(x, lo, hi, is_cancelled=None):
     bends = []
     i = 1
     while True:
-        if is_cancelled is not None and is_cancelled():
-            raise Cancelled()
+        check_cancelled(is_cancelled)
         polygons = _lines_through_window(window, corridor, i)
         reached, polygons = _stab(polygons, corridor, i)
         if reached < i:  # impossible in exact arithmetic: the window's end sees segment i

@@ -12,7 +12,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..errors import Cancelled
+from ..errors import check_cancelled
 from ..sampling import check_memory
 from .checks import node_values
 from .choose import alternate_extrema
@@ -117,7 +117,7 @@ def remove_extrema(grid, intervals, mode="pits", connectivity=8, boundary_drains
     with ThreadPoolExecutor(max_workers=1) as pool:
         before = pool.submit(count_extrema, graph, reference, boundary_drains)
         report(10)
-        _poll(is_cancelled)
+        check_cancelled(is_cancelled)
         if mode == "pits":
             z, _ = minima_sweep(graph, lo, hi, reference, boundary_drains, is_cancelled)
         elif mode == "peaks":
@@ -125,7 +125,7 @@ def remove_extrema(grid, intervals, mode="pits", connectivity=8, boundary_drains
         else:
             z = alternate_extrema(graph, lo, hi, reference, boundary_drains, RASTER_ROUNDS, is_cancelled)
         report(80)
-        _poll(is_cancelled)
+        check_cancelled(is_cancelled)
         z = _stored(z, dtype)
         if not graph.all_valid:
             z = np.where(valid, z, reference)
@@ -169,8 +169,3 @@ def _stored(z, dtype):
     if np.dtype(dtype) == np.float64:
         return z
     return z.astype(dtype, copy=False).astype(np.float64)
-
-
-def _poll(is_cancelled):
-    if is_cancelled is not None and is_cancelled():
-        raise Cancelled()

@@ -15,7 +15,7 @@ from dataclasses import dataclass
 import numpy as np
 import scipy.sparse as sp
 
-from ..errors import Cancelled
+from ..errors import check_cancelled
 from .checks import check_count, node_bounds, node_values
 from .triangles import Gradients
 
@@ -133,8 +133,7 @@ def solve_in_tiles(gradients, lo, hi, start, solve_tile, max_elements=MAX_TILE_E
     uses = np.bincount(gradients.corners.ravel(), minlength=gradients.n_vertices)
     parts = tiles(gradients, max_elements)
     for elements in parts:
-        if is_cancelled is not None and is_cancelled():
-            raise Cancelled()
+        check_cancelled(is_cancelled)
         inside = np.bincount(gradients.corners[elements].ravel(), minlength=gradients.n_vertices)
         free = np.flatnonzero(movable & (inside == uses) & (inside > 0))
         if len(free) == 0:

@@ -31,7 +31,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..errors import Cancelled
+from ..errors import check_cancelled
 from ..outputs import OutputSet
 from .. import sampling
 from ..sampling import BYTES_PER_CELL, cell_centres
@@ -298,8 +298,7 @@ class _Run:
             stats.add_tile(mesh, tiles[index])
             partial[index] = share[index]
             self._report(SEAM_PROGRESS + partial.sum())
-        if self.is_cancelled is not None and self.is_cancelled():
-            raise Cancelled()
+        check_cancelled(self.is_cancelled)
         rest = registry.unused_valid_vertices(stats)
         if rest is not None:
             for sink in sinks:
@@ -489,8 +488,7 @@ def node_elevations(source, nodes, is_cancelled=None):
     agrees on it."""
     out = {}
     for row, col in nodes:
-        if is_cancelled is not None and is_cancelled():
-            raise Cancelled()
+        check_cancelled(is_cancelled)
         radius = NODE_RADIUS
         while True:
             window = ((row - radius, row + radius), (col - radius, col + radius))

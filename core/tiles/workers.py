@@ -29,7 +29,7 @@ import uuid
 from contextlib import contextmanager
 from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
 
-from ..errors import Cancelled
+from ..errors import Cancelled, check_cancelled
 from .source import GDAL_CACHE_BYTES
 
 # Seconds between polls of the caller's cancel and of the workers' progress.
@@ -59,8 +59,7 @@ class SerialWorkers:
         """Yield ``(index, function(task))`` for every task; ``progress(index, percent)`` gets the
         tasks' own progress."""
         for index, task in enumerate(tasks):
-            if is_cancelled is not None and is_cancelled():
-                raise Cancelled()
+            check_cancelled(is_cancelled)
             report = None if progress is None else (lambda percent, index=index: progress(index, percent))
             try:
                 result = function(task, is_cancelled=is_cancelled, progress=report)
@@ -95,8 +94,7 @@ class ProcessWorkers:
             while pending:
                 done, pending = wait(pending, timeout=POLL_SECONDS, return_when=FIRST_COMPLETED)
                 self._drain(progress)
-                if is_cancelled is not None and is_cancelled():
-                    raise Cancelled()
+                check_cancelled(is_cancelled)
                 for future in done:
                     index = futures[future]
                     try:
@@ -290,8 +288,7 @@ class DaskWorkers:
                 except TimeoutError:
                     done = set()
                 pending = set(pending)
-                if is_cancelled is not None and is_cancelled():
-                    raise Cancelled()
+                check_cancelled(is_cancelled)
                 for future in done:
                     index = index_of[future.key]
                     try:

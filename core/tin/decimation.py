@@ -9,7 +9,7 @@ from functools import partial
 
 import numpy as np
 
-from ..errors import Cancelled
+from ..errors import check_cancelled
 from .fit import independent_stars, stars
 from .scan import planes
 from .triangulation import orientation
@@ -39,8 +39,7 @@ def decimate(refiner):
     tried = np.zeros(len(tri.cols), dtype=bool)  # failed since their star last changed
     spoils = partial(_removal_spoils, threshold=refiner.threshold)
     for _ in range(MAX_DECIMATION_ROUNDS):
-        if refiner.is_cancelled is not None and refiner.is_cancelled():
-            raise Cancelled()
+        check_cancelled(refiner.is_cancelled)
         m, n = len(tri.vertices), len(tri.cols)
         start = np.full(n, -1, dtype=np.int64)
         start[tri.vertices.ravel()] = np.repeat(np.arange(m), 3)

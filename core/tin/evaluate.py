@@ -15,7 +15,7 @@ import numpy as np
 
 from ..batching import batch_bounds
 from ..compiled import flags, use_compiled
-from ..errors import Cancelled
+from ..errors import check_cancelled
 
 # Cells tested per vectorized batch, and triangles whose row crossings are found at once.
 MAX_CELLS_PER_BATCH = 1 << 18
@@ -115,8 +115,7 @@ def evaluate_tin(z, valid, vertex_cols, vertex_rows, vertex_z, triangles, is_can
         part = order[group : group + MAX_TRIANGLES_PER_BATCH]
         corners = triangles[part]
         if compiled:
-            if is_cancelled is not None and is_cancelled():
-                raise Cancelled()
+            check_cancelled(is_cancelled)
             # Each triangle with corners of its own: the loop then reads them in order.
             measured = (np.zeros(len(part)),) + tuple(np.zeros(len(part), dtype=np.int64) for _ in range(2))
             measure_triangles(
@@ -208,8 +207,7 @@ def _cells_in_rows(crossings, ncols, is_cancelled):
     width = last - first + 1
     bounds = batch_bounds(width, MAX_CELLS_PER_BATCH)
     for start, stop in zip(bounds[:-1], bounds[1:]):
-        if is_cancelled is not None and is_cancelled():
-            raise Cancelled()
+        check_cancelled(is_cancelled)
         part = slice(start, stop)
         n = width[part]
         # Each cell's run, then gathers by it: cheaper than repeating every per-run array.

@@ -15,7 +15,7 @@ import numpy as np
 
 from ..batching import batch_bounds
 from ..compiled import flags, use_compiled
-from ..errors import Cancelled
+from ..errors import check_cancelled
 from .scan import doubled_areas, planes, row_spans, segment_max, tiny_cells
 
 # Cells scanned per vectorized batch (scan buffers of about 60 bytes per cell), and triangles
@@ -186,8 +186,7 @@ def _scan(lattice, cols, rows, vertex_z, triangles, preference=None, is_cancelle
         return TriangleScan.empty(0)
     compiled = _compiled()
     if compiled is not None and preference is None:
-        if is_cancelled is not None and is_cancelled():
-            raise Cancelled()
+        check_cancelled(is_cancelled)
         return TriangleScan(*compiled.scan_distances(
             lattice.z, flags(lattice.valid), flags(lattice.coverable), lattice.ncols, lattice.stride,
             lattice.grid_ncols, cols, rows, vertex_z, np.ascontiguousarray(triangles, dtype=np.int64),
@@ -220,8 +219,7 @@ def _scan(lattice, cols, rows, vertex_z, triangles, preference=None, is_cancelle
     run_coverable = runs.length.copy()
     bounds = batch_bounds(runs.length, MAX_CELLS_PER_CHUNK)
     for start, stop in zip(bounds[:-1], bounds[1:]):
-        if is_cancelled is not None and is_cancelled():
-            raise Cancelled()
+        check_cancelled(is_cancelled)
         key, _, starts, inside = runs.keys(slice(start, stop), lattice, preference)
         run_key[start:stop] = np.maximum.reduceat(key, starts)
         if inside is not None:

@@ -34,7 +34,7 @@ from scipy.ndimage import binary_dilation
 from scipy.spatial import ConvexHull
 
 from ..compiled import use_compiled
-from ..errors import Cancelled
+from ..errors import check_cancelled
 from . import decimation, flips
 from .fit import StarFit, fit_margin
 from .lattice_scan import Lattice, TriangleScan, coarse_strides, scan_triangles
@@ -232,8 +232,7 @@ def greedy_refinement(
     n_valid_total = max(int(np.count_nonzero(valid)), 1)
     changed = np.arange(len(state.triangulation.vertices))
     while True:
-        if is_cancelled is not None and is_cancelled():
-            raise Cancelled()
+        check_cancelled(is_cancelled)
         state.refit(changed)
         if fitter is not None:
             state.fit_elevations(fitter)

@@ -4,6 +4,7 @@ parameter value for NAME", refused before the run with what is wrong and what to
 import math
 import os
 import re
+import tempfile
 
 from osgeo import gdal
 from qgis.core import (
@@ -15,8 +16,9 @@ from qgis.core import (
     QgsWkbTypes,
 )
 
+from ..core.outputs import check_geotiff_path, output_error
 from ..core.sampling import gdal_call
-from .algorithm import PROVIDER_URI, DemAlgorithm
+from .algorithm import PROVIDER_URI, DemAlgorithm, _destination_value, _output_file
 from .compat import (
     FIELD_PARAMETER_NUMERIC,
     GEOMETRY_LINE,
@@ -46,7 +48,8 @@ class CheckedAlgorithm(DemAlgorithm):
     asked for; a layer's file that does not exist (QGIS: "not found"), a file that is no vector
     layer; a layer of other geometries than the parameter's; a layer output whose extension no
     vector format has, or given as ``file|layername=…``; a file output under another format's
-    extension.
+    extension, a raster output under another than GeoTIFF's; an output file whose folder does not
+    exist, is a file, or takes no new file (read-only, protected).
 
     Subclasses that check their own parameters call ``super().checkParameterValues`` last.
     """
@@ -168,7 +171,7 @@ def _raster_problem(definition, value, parameters, context):
 
 
 def _sink_problem(definition, value, parameters, context):
-    value = _plain(value)
+    value = _destination_value(value, context)
     if not isinstance(value, str) or PROVIDER_URI.match(value) or value == QgsProcessing.TEMPORARY_OUTPUT:
         return None  # a provider's URI (ogr:, postgres:, memory:…)
     path, _, options = value.partition("|")
@@ -185,7 +188,7 @@ def _sink_problem(definition, value, parameters, context):
 
 def _file_problem(definition, value, parameters, context):
     """A file output whose extension is not its format's: a 2DM mesh in mesh.gpkg, say."""
-    value = _plain(value)
+    value = _destination_value(value, context)
     extensions = re.findall(r"\*\.(\w+)", definition.fileFilter())
     if not isinstance(value, str) or value == QgsProcessing.TEMPORARY_OUTPUT or not extensions:
         return None
@@ -194,6 +197,48 @@ def _file_problem(definition, value, parameters, context):
         return None
     return (f"the file is written as {definition.fileFilter()}, not as .{extension} ({value}): give it the "
             f"extension .{extensions[0]}")
+
+
+def _raster_destination_problem(definition, value, parameters, context):
+    """A raster output under another extension than GeoTIFF's, the one format the algorithms write,
+    be it of another format GDAL writes (.asc, .img) or of none; without one, QGIS adds .tif."""
+    value = _destination_value(value, context)
+    if value in (None, QgsProcessing.TEMPORARY_OUTPUT) or PROVIDER_URI.match(value) or not os.path.splitext(value)[1]:
+        return None
+    try:
+        check_geotiff_path(value)
+    except ValueError as error:
+        return str(error)
+    return None
+
+
+def _folder_problem(definition, value, parameters, context):
+    """An output file whose folder does not exist, is a file, or takes no new file (a read-only
+    file system, an immutable folder, another user's): the outputs are staged and renamed there.
+    Probed by creating and removing a file of a new name in it, which leaves an existing
+    destination alone and tells root too, whom permissions do not stop."""
+    value = _destination_value(value, context)
+    if value in (None, QgsProcessing.TEMPORARY_OUTPUT) or PROVIDER_URI.match(value) and not value.startswith("ogr:"):
+        return None  # a temporary file, or a provider's data source (postgres:, memory:…)
+    path = _output_file(value)
+    try:
+        descriptor, probe = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".probe",
+                                             dir=os.path.dirname(os.path.realpath(path)))
+    except OSError as error:
+        return str(output_error(path, error))
+    os.close(descriptor)
+    os.remove(probe)
+    return None
+
+
+def _first_problem(*checks):
+    """A check that gives the first problem ``checks`` find."""
+
+    def check(definition, value, parameters, context):
+        problems = (problem(definition, value, parameters, context) for problem in checks)
+        return next(filter(None, problems), None)
+
+    return check
 
 
 def _is_missing_file(path, value, context):
@@ -223,4 +268,8 @@ _INPUT_CHECKS = {
     "number": _number_problem, "enum": _choice_problem, "band": _band_problem, "field": _field_problem,
     "source": _source_problem, "vector": _source_problem, "raster": _raster_problem,
 }
-_OUTPUT_CHECKS = {"sink": _sink_problem, "fileDestination": _file_problem}
+_OUTPUT_CHECKS = {
+    "sink": _first_problem(_sink_problem, _folder_problem),
+    "fileDestination": _first_problem(_file_problem, _folder_problem),
+    "rasterDestination": _first_problem(_raster_destination_problem, _folder_problem),
+}

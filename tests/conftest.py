@@ -79,6 +79,23 @@ def unregistered_provider(qgis_app, qgis_processing):
 
 
 @pytest.fixture
+def layer_tree_view(qgis_iface, monkeypatch):
+    """A real layer tree view of the project as ``iface.layerTreeView()``, as in the desktop.
+
+    From QGIS 3.44 Processing's result loading (``handleAlgorithmResults``, ``runAndLoadResults``,
+    the algorithm dialog) passes that view to C++, which refuses pytest-qgis's MagicMock stand-in.
+    """
+    from qgis.core import QgsLayerTreeModel, QgsProject
+    from qgis.gui import QgsLayerTreeView
+
+    view = QgsLayerTreeView()
+    view.setModel(QgsLayerTreeModel(QgsProject.instance().layerTreeRoot(), view))
+    monkeypatch.setattr(qgis_iface, "layerTreeView", lambda: view, raising=False)
+    yield view
+    view.deleteLater()
+
+
+@pytest.fixture
 def front_range_layer(qgis_app):
     return _raster_layer(FRONT_RANGE)
 

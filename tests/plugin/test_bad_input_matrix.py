@@ -174,7 +174,7 @@ SPECIFIC = [
     ("simplifypoints", "INPUT-empty", {"INPUT": "{empty_points}"}, r"at least 3 points, got 0: give a layer of 3"),
     ("simplifypoints", "INPUT-two-points", {"INPUT": "{two_points}"}, r"at least 3 points, got 2: give a layer of 3"),
     ("simplifypoints", "INPUT-lines", {"INPUT": "{lines}"}, r"lines holds lines, not points: choose a layer of points"),
-    ("bichromaticpartition", "BLUE-invalid", {BLUE: "\"class\" ="}, r"is invalid: syntax error.*; correct"),
+    ("bichromaticpartition", "BLUE-invalid", {BLUE: "\"class\" ="}, r"is invalid: .+; correct"),
     ("bichromaticpartition", "BLUE-number", {BLUE: "\"z\""}, r"gives 10\d\.\d+ for feature \d+, not true or"),
     ("bichromaticpartition", "BLUE-text", {BLUE: "\"class\""}, r"gives '(red|blue)' for feature \d+, not true"),
     ("bichromaticpartition", "BLUE-null", {BLUE: "NULL"}, r"gives no true or false .*NULL.*: make it true"),

@@ -179,7 +179,7 @@ def test_vertices_output(run, tmp_path):
         assert point.z() == feature["z"] and feature["sample_z"] == grid.z[feature["row"], feature["col"]]
 
 
-def test_mesh_output_is_loaded_in_dem_crs(provider, tmp_path, qgis_new_project, front_range_layer):
+def test_mesh_output_is_loaded_in_dem_crs(provider, tmp_path, qgis_new_project, layer_tree_view, front_range_layer):
     import processing
 
     mesh_path = tmp_path / "tin.2dm"

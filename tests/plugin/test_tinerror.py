@@ -216,7 +216,7 @@ def test_a_tin_with_voids_leaves_nodata_uncovered_and_unmeasured(run, tmp_path):
     assert np.isnan(error[~read_dem(TIDAL_MARSH).valid]).all(), "nodata cells stay nodata"
 
 
-def test_default_styles(provider, tmp_path, qgis_new_project, front_range_tin):
+def test_default_styles(provider, tmp_path, qgis_new_project, layer_tree_view, front_range_tin):
     import processing
     from qgis.core import QgsGraduatedSymbolRenderer, QgsSingleBandPseudoColorRenderer
 

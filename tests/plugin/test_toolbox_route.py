@@ -101,7 +101,7 @@ def _write_ogr(path, geometry_type, rows, field_types):
 
 
 @pytest.fixture
-def example_project(qgis_new_project, example_files):
+def example_project(qgis_new_project, layer_tree_view, example_files):
     """The project, emptied, holding the example layers (the dialog picks its inputs from it)."""
     from qgis.core import QgsRasterLayer, QgsVectorLayer
 

@@ -237,8 +237,9 @@ def simplify_points(x, y, z, tolerance, method="auto", geographic=False, progres
         method = "exact" if n <= EXACT_LIMIT else ("partition" if gridded is not None else "refinement")
     if method == "partition" and gridded is None:
         raise ValueError(
-            "the partition method needs points on a regular grid (DEM samples, e.g. from sampledem), and "
-            "these are not: use the refinement method (greedy insertion, ε only) for scattered points"
+            "the partition method needs points on a regular grid (DEM samples from sampledem with STRIDE 1; "
+            "a larger stride keeps the DEM's last row and column, off the stride's lattice), and these are "
+            "not: use the refinement method (greedy insertion, ε only) for scattered or strided points"
         )
     limit = {"exact": EXACT_LIMIT, "greedy_cover": GREEDY_COVER_LIMIT}.get(method)
     if limit is not None and n > limit:

@@ -55,6 +55,22 @@ def test_points_sampled_from_a_dem_pass_the_raster_evaluator():
     assert len(tin.vertices) < len(samples.z) / 2
 
 
+@pytest.mark.parametrize("stride", [2, 4])
+def test_a_strided_sample_with_its_edges_is_no_sparse_lattice(stride):
+    """sampledem's strided sample keeps the DEM's last row and column, one cell off the stride: on
+    the full lattice they left all but 1 in stride² cells empty, and Automatic then gave five times
+    as many vertices as points (11 743 for 2 257 at stride 4)."""
+    samples = sample_points(read_dem(FRONT_RANGE), stride=stride, edges=True)
+
+    tin = simplify_points(samples.x, samples.y, samples.z, 25.0)
+
+    check = evaluate_point_tin(samples.x, samples.y, samples.z, tin.vertices, tin.triangles)
+    assert check.problem == "" and check.n_uncovered == 0 and check.max_error <= 25.0
+    assert len(tin.vertices) < 0.7 * len(samples.z)  # the refinement's 0.31 and 0.60 of the points
+    with pytest.raises(ValueError, match="a larger stride keeps the DEM's last row and column"):
+        simplify_points(samples.x, samples.y, samples.z, 25.0, method="partition")
+
+
 def dem_window(first_row, size, stride=3, first_col=10):
     """Cell centres of a size x size window of the bundled DEM (degrees: a lattice whose float
     coordinates are rounded), every ``stride``-th cell."""

@@ -29,11 +29,10 @@ GENERATED_BLOCK = re.compile(re.escape(GENERATED_START) + ".*?" + re.escape(GENE
 
 # The dialog's label ends with a note such as "(z units)"; the help sentence says it in words.
 _LABEL_NOTE = re.compile(r"\s*\([^()]*\)$")
+# The types whose QGIS name (definition.type()) does not read as it is.
 _TYPE_NAMES = {
-    "raster": "raster layer", "band": "band", "number": "number", "enum": "enum", "boolean": "boolean",
-    "string": "string", "field": "field", "expression": "expression", "source": "vector layer", "sink": "vector layer",
-    "rasterDestination": "raster (GeoTIFF)", "fileDestination": "file", "outputNumber": "number",
-    "outputString": "string",
+    "raster": "raster layer", "source": "vector layer", "sink": "vector layer", "rasterDestination": "raster (GeoTIFF)",
+    "fileDestination": "file", "outputNumber": "number", "outputString": "string",
 }
 # A layer parameter's geometries, by source type (the scoped enums of QGIS >= 3.36 are ints by their value).
 _GEOMETRIES = {
@@ -54,8 +53,8 @@ def short_help(algorithm, description):
     ]
     sections = [description.strip()]
     for heading, lines in (
-        (PARAMETERS, [_labelled(d, d.help()) + _default_sentence(d) for d in basic]),
-        (ADVANCED_PARAMETERS, [_labelled(d, d.help()) + _default_sentence(d) for d in advanced]),
+        (PARAMETERS, [_labelled(d, help_of(algorithm, d)) + _default_sentence(d) for d in basic]),
+        (ADVANCED_PARAMETERS, [_labelled(d, help_of(algorithm, d)) + _default_sentence(d) for d in advanced]),
         (OUTPUTS, results),
     ):
         if lines:

@@ -158,19 +158,47 @@ def recording_feedback(qgis_app):
     return RecordingFeedback()
 
 
+def _project_context():
+    from qgis.core import QgsProcessingContext, QgsProject
+
+    context = QgsProcessingContext()
+    context.setProject(QgsProject.instance())
+    return context
+
+
+def _release(context):
+    """Remove the context's temporary layers now: a context left to the garbage collector may
+    outlive QGIS, and deleting its layers then crashes Python at exit (seen with runs refused by
+    their checks)."""
+    context.temporaryLayerStore().removeAllMapLayers()
+
+
+@pytest.fixture
+def context(qgis_app):
+    """A Processing context on the project, released at the test's end."""
+    context = _project_context()
+    yield context
+    _release(context)
+
+
 @pytest.fixture
 def run(provider):
-    """Run a Processing algorithm by id with ``processing.run``; returns its results."""
+    """Run a Processing algorithm by id with ``processing.run`` (in a fresh context on the project
+    unless one is given, released at the test's end); returns its results."""
     import processing
-    from qgis.core import QgsProcessingContext, QgsProcessingFeedback, QgsProject
+    from qgis.core import QgsProcessingFeedback
+
+    made = []
 
     def run_algorithm(algorithm_id, parameters, feedback=None, context=None):
         if context is None:
-            context = QgsProcessingContext()
-            context.setProject(QgsProject.instance())
+            context = _project_context()
+            made.append(context)
         return processing.run(algorithm_id, parameters, feedback=feedback or QgsProcessingFeedback(), context=context)
 
-    return run_algorithm
+    yield run_algorithm
+    for context in made:
+        _release(context)
 
 
 @pytest.fixture(scope="session")

@@ -83,16 +83,6 @@ def algorithm_by_id(provider):
     return QgsApplication.processingRegistry().createAlgorithmById
 
 
-@pytest.fixture
-def context(qgis_app):
-    from qgis.core import QgsProcessingContext, QgsProject
-
-    context = QgsProcessingContext()
-    context.setProject(QgsProject.instance())
-    yield context
-    context.temporaryLayerStore().removeAllMapLayers()
-
-
 def assert_refused_before_any_work(algorithm_by_id, run, context, recording_feedback, algorithm, parameters, name,
                                    reason):
     """``parameters`` are refused for the output ``name`` by the check, by a model step's

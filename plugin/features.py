@@ -64,22 +64,12 @@ _TRIANGLE_FIELDS = (
 )
 
 
-def triangle_fields():
-    """Attributes of a TIN layer: one row per triangle."""
-    return _fields(*_TRIANGLE_FIELDS)
-
-
 def _triangle_columns(tin):
     triangles = tin.triangles
     return (
         np.arange(len(triangles)), triangles[:, 0], triangles[:, 1], triangles[:, 2],
         tin.triangle_max_error, tin.triangle_n_samples, tin.slope_deg, tin.aspect_deg,
     )
-
-
-def triangle_features(tin, fields):
-    """PolygonZ features of the triangles of a core TIN ``tin``, one per triangle."""
-    return _features(fields, lambda part: _triangles(tin.vertices[tin.triangles[part]]), _triangle_columns(tin))
 
 
 def triangle_rows(tin):

@@ -50,10 +50,6 @@ class Line:
     def direction(self):
         return (Fraction(self.head[0]) - Fraction(self.tail[0]), Fraction(self.head[1]) - Fraction(self.tail[1]))
 
-    @property
-    def is_horizontal(self):
-        return self.head[1] == self.tail[1]
-
     def exact_points(self):
         return all(_is_float(v) for point in (self.tail, self.head, self.anchor) for v in point)
 
@@ -94,13 +90,6 @@ class Line:
         dx, dy = self.direction
         ox, oy = self.anchor
         return Fraction(ox) + (Fraction(y) - Fraction(oy)) * dx / dy
-
-    def upward(self):
-        """The same line directed towards increasing y (a side of a trapezoid)."""
-        dx, dy = self.direction
-        if dy > 0:
-            return self
-        return Line(self.head, self.tail, self.anchor)
 
     def as_dict(self):
         """The line as JSON-ready ``{"through": [[x, y], [x, y]], "coefficients": [a, b, c]}``.

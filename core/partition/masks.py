@@ -38,11 +38,6 @@ def is_empty(masks):
     return ~np.asarray(masks, dtype=np.uint8).any(axis=-1)
 
 
-def is_subset(masks, of):
-    """For packed rows ``masks`` (k, w) and ``of`` (w,) or (k, w): is each row a subset?"""
-    return ~(np.asarray(masks) & ~np.asarray(of)).any(axis=-1)
-
-
 def bit(index, n):
     """The packed row of the single point ``index``."""
     members = np.zeros(n, dtype=bool)

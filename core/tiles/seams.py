@@ -72,8 +72,7 @@ def profile_vertices(x, lo, hi, fixed_start=None, fixed_end=None, sampled=None):
     ``LOOKAHEAD`` positions, else that many spread evenly, then as many around the best).
     Backwards, each vertex's elevation is the middle of the polygon's lines through the next
     vertex's chosen point.  A check at every position follows; a position that rounding left
-    outside its interval becomes a vertex (never needed in the tests).  Measured: the vertices
-    of the free-knot minimum-link path's count plus one, a lower bound, on fractal profiles.
+    outside its interval becomes a vertex (never needed in the tests).
     """
     x, lo, hi = (np.asarray(v, dtype=np.float64) for v in (x, lo, hi))
     n = len(x)

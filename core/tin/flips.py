@@ -69,9 +69,9 @@ def _flip_candidates(refiner, near):
     """The edges of the triangles ``near`` worth a full test of a flip, in order: inner, the
     triangle across scanned in full and free of uncoverable cells, the diagonal of a strictly
     convex quadrilateral, and within ε after the flip at the worst cells of both triangles
-    (a test at two cells that rejects most candidates, measured: 94 %, before their
-    quadrilaterals are scanned).  Returns ``triangles, slots, across`` and the corners
-    ``a, b, c, d`` of each: the edge ``a -> b`` of ``(a, b, c)`` becomes ``c - d``."""
+    (a test at two cells that rejects most candidates before their quadrilaterals are scanned).
+    Returns ``triangles, slots, across`` and the corners ``a, b, c, d`` of each: the edge
+    ``a -> b`` of ``(a, b, c)`` becomes ``c - d``."""
     tri = refiner.triangulation
     fit = refiner.fit
     compiled = _compiled()

@@ -166,11 +166,11 @@ def scan_triangles(lattice, cols, rows, vertex_z, corners, preference=None, is_c
     The key of a cell is its vertical distance to the triangle's plane, -1 for nodata cells.  With
     ``preference = (eligible, taken, bonus)`` the key is ``depth + bonus`` on eligible cells that
     are not taken and -1 elsewhere, where the depth is the cell's smallest barycentric weight:
-    the deepest cell splits the triangle most evenly (measured: 5 % fewer vertices along voids
-    than choosing by vertical distance).  ``eligible`` and ``bonus`` (True adds 1) are flat over the lattice
-    (None: every cell, no bonus), ``taken`` flat over the DEM.  On a lattice of stride > 1 the key is a lower
-    bound of the full scan's, and the counts are of lattice cells.  Cells are returned as flat
-    ids of the DEM.  ``is_cancelled`` is polled between batches.
+    the deepest cell splits the triangle most evenly (fewer vertices along voids than choosing
+    by vertical distance).  ``eligible`` and ``bonus`` (True adds 1) are flat over the lattice
+    (None: every cell, no bonus), ``taken`` flat over the DEM.  On a lattice of stride > 1 the
+    key is a lower bound of the full scan's, and the counts are of lattice cells.  Cells are
+    returned as flat ids of the DEM.  ``is_cancelled`` is polled between batches.
     """
     fit = TriangleScan.empty(len(corners))
     # Batches of triangles bound the run arrays of a scan.

@@ -172,8 +172,8 @@ def greedy_refinement(
     fit_large_triangles : bool
         With ``fit_elevations``: a large triangle whose sparse samples are beyond ε but within
         the fit's reach is scanned in full and offered to the fit instead of being split on the
-        sparse evidence.  On large triangles (big DEMs, large ε) this saves a quarter to a third
-        of the vertices in 1.5-3 times the time (measured in bench_tin).
+        sparse evidence.  On large triangles (big DEMs, large ε) this saves vertices for time
+        (the benchmarks give both).
     progress : callable(float), optional
         Receives the percentage of valid cells already in accepted triangles.
     is_cancelled : callable() -> bool, optional
@@ -190,13 +190,12 @@ def greedy_refinement(
     The first triangulation is the convex hull of the coverable cells.  Each round inserts its
     batch with local Delaunay flips and rescans only the triangles that changed, so late rounds
     scan few cells.  Large triangles are first scanned on a sparse lattice (about
-    ``COARSE_SAMPLES`` cells): a sparse sample beyond ε proves the split is needed, and only
-    triangles that pass the sparse test are scanned in full, so every accepted triangle has been
-    checked at every cell.  Measured on a 4097 x 4097 fractal terrain at ε = 1 % of its relief:
-    2.9 full cell scans and 1.1 sparse samples per DEM cell; at ε = 0.2 % of a 1025 x 1025 one,
-    where 40 % of the cells become vertices, 21 cell scans per DEM cell.  Memory is the grid,
+    :data:`.lattice_scan.COARSE_SAMPLES` cells): a sparse sample beyond ε proves the split is
+    needed, and only triangles that pass the sparse test are scanned in full, so every accepted
+    triangle has been checked at every cell; a DEM cell is scanned a few times over at moderate ε,
+    more where most cells become vertices (the benchmarks count the scans).  Memory is the grid,
     one byte per cell of flags, the sparse lattices (a third of the grid at most), and
-    ``MAX_CELLS_PER_CHUNK`` cells of scan buffers.
+    :data:`.lattice_scan.MAX_CELLS_PER_CHUNK` cells of scan buffers.
     """
     z = np.asarray(z, dtype=np.float64)
     valid = np.asarray(valid, dtype=bool)

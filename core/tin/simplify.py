@@ -31,8 +31,8 @@ class Techniques(NamedTuple):
 # By method: "greedy" is Garland & Heckbert's greedy insertion, as in hmm/pydelatin; "fit" adds
 # the Chebyshev star fit of :mod:`.fit`, "flip" the data-dependent flips, "decimate" the removal of
 # vertices after the refinement; "optimized" is fit and flips, "smallest" all of them, large
-# triangles fitted too (together 3-44 % fewer vertices than "optimized" in about twice the time,
-# up to 4 times, measured in bench_tin).
+# triangles fitted too (together fewer vertices than "optimized", in more time: the benchmarks
+# give both).
 METHODS = {
     "greedy": Techniques(False, False, False, False), "fit": Techniques(True, False, False, False),
     "flip": Techniques(False, True, False, False), "decimate": Techniques(False, False, True, False),

@@ -1,6 +1,12 @@
-"""Splitting long runs of work into batches of bounded size, to bound working memory."""
+"""Splitting long runs of work into batches of bounded size, to bound working memory, and the
+threads to run independent parts on."""
+
+import os
 
 import numpy as np
+
+# Threads for independent parts of numpy work that releases the GIL: one per core.
+THREADS = os.cpu_count() or 1
 
 
 def batch_bounds(lengths, max_total):

@@ -47,9 +47,14 @@ import numpy as np
 from scipy.sparse import coo_matrix
 from scipy.sparse.csgraph import breadth_first_order, minimum_spanning_tree
 
+from ..batching import THREADS
 from ..errors import check_cancelled
 from .checks import node_bounds, node_values
 from .graph import check_graph
+
+# The sort of node keys runs on threads in parts of at least this many keys (see _sort): smaller
+# parts cost the threads more than they save.
+MIN_SORT_PART = 1 << 19
 
 
 def fewest_minima(graph, lo, hi, start=None, boundary_drains=False, is_cancelled=None):
@@ -161,7 +166,8 @@ class _Basins:
         sorted_h = None if like is None else h[like.node_of_rank]
         if like is not None and _non_decreasing(sorted_h):
             # Same order, same forest and same reduced graph: only the values differ.
-            self.__dict__.update({key: value for key, value in like.__dict__.items() if key != "h"})
+            self._share_basins(like)
+            self.node_of_rank, self.rank, self.pass_cell = like.node_of_rank, like.rank, like.pass_cell
             self.forest = None
             u, v, _ = like.edges
             self.edges = (u, v, h[self.pass_cell])  # the same passes, at this surface's heights
@@ -197,6 +203,10 @@ class _Basins:
         self.edges = self._reduce()
         self.forest = None  # see _spanning_edges
 
+    def _share_basins(self, other):
+        """Take the descent forest and the basins of ``other``, a surface with the same ones."""
+        self.parent, self.bottom, self.k, self.label = other.parent, other.bottom, other.k, other.label
+
     def lowered(self, g, cells):
         """These basins for a surface ``g`` that equals ``h`` except at the valid nodes
         ``cells``.  When g <= h there and g still descends along the forest (each parent no
@@ -205,8 +215,10 @@ class _Basins:
         at a lowered node.  Otherwise the basins of ``g`` are built afresh."""
         if np.any(g[cells] > self.h[cells]) or np.any(g[self.parent[cells]] > g[cells]):
             return _Basins(self.graph, g, like=self)
+        # A copy built here, not by __init__: nothing is computed again.
         lowered = _Basins.__new__(_Basins)
-        lowered.__dict__.update(self.__dict__)
+        lowered.graph = self.graph
+        lowered._share_basins(self)
         lowered.h, lowered.rank, lowered.node_of_rank = g, None, None
         changed = cells[g[cells] < self.h[cells]]
         which, neighbour = self.graph.neighbours(changed)
@@ -223,6 +235,7 @@ class _Basins:
         cell = self.pass_cell.copy()
         cell[position[improved]] = np.where(g[a] >= g[b], a, b)[improved]
         lowered.edges, lowered.pass_cell = (u, v, w), cell
+        lowered.forest = self.forest
         if self.forest is not None:
             pairs, to_root = self.forest
             lowered.forest = np.union1d(pairs, position[height < self.edges[2][position]]), to_root
@@ -258,7 +271,7 @@ class _Basins:
             return key
 
         parts = self.graph.cross_edges(label, rank)
-        with ThreadPoolExecutor(max_workers=2) as pool:
+        with ThreadPoolExecutor(max_workers=THREADS) as pool:
             parts = list(pool.map(pass_keys, parts))
         if not parts:
             self.pass_cell = np.empty(0, np.int64)
@@ -496,14 +509,15 @@ def _necessary_outlets(basins, hi, drains):
 
 
 def _sort(keys):
-    """Sort ``keys`` in place: each half on its own thread (numpy's sort releases the GIL), then
-    one merge sort of the whole, which does a single linear merge of the two sorted runs."""
-    if len(keys) < 1 << 20:
+    """Sort ``keys`` in place: one part per thread (numpy's sort releases the GIL), then one merge
+    sort of the whole, which only merges the sorted runs."""
+    parts = min(THREADS, len(keys) // MIN_SORT_PART)
+    if parts < 2:
         keys.sort()
         return
-    middle = len(keys) // 2
-    with ThreadPoolExecutor(max_workers=2) as pool:
-        list(pool.map(np.ndarray.sort, (keys[:middle], keys[middle:])))
+    bounds = np.linspace(0, len(keys), parts + 1).astype(np.int64)
+    with ThreadPoolExecutor(max_workers=parts) as pool:
+        list(pool.map(np.ndarray.sort, (keys[start:stop] for start, stop in zip(bounds[:-1], bounds[1:]))))
     keys.sort(kind="stable")
 
 
@@ -512,7 +526,7 @@ def _order(h, nodes=None, dtype=np.intp):
 
     When float32 holds the values exactly (a float32 DEM, bounds narrowed to float32) each node
     becomes one uint64, its value's sortable bits above its id, and a plain sort of those keys
-    (on two threads, see :func:`_sort`) replaces an argsort and its gathers; otherwise a stable
+    (on threads, see :func:`_sort`) replaces an argsort and its gathers; otherwise a stable
     argsort of the values."""
     values = h if nodes is None else h[nodes]
     bits = _sortable_bits(values) if len(values) < 2**32 else None

@@ -14,6 +14,7 @@ import numpy as np
 from scipy.sparse import coo_matrix
 from scipy.sparse.csgraph import connected_components
 
+from ..batching import THREADS
 from .checks import check_count, check_triangles, real_array
 
 # Neighbour offsets (row, col) listed once per undirected edge.
@@ -121,11 +122,11 @@ class GridGraph:
             same = both & (za == zb)
             return both & (za < zb), both & (za > zb), same, ids[first][same], ids[second][same]
 
-        # The offsets are compared on two threads (numpy releases the GIL in its loops), the
-        # results gathered on this one.
+        # The offsets are compared on threads (numpy releases the GIL in its loops), the results
+        # gathered on this one.
         lower, higher, equal = (np.zeros(self.shape, dtype=bool) for _ in range(3))
         equal_a, equal_b = [], []
-        with ThreadPoolExecutor(max_workers=2) as pool:
+        with ThreadPoolExecutor(max_workers=THREADS) as pool:
             for (first, second, _), (below, above, same, a, b) in zip(self._pairs(), pool.map(compare, self._pairs())):
                 higher[first] |= below
                 lower[second] |= below

@@ -40,3 +40,14 @@ def jit(function):
     import numba
 
     return numba.njit(cache=True, nogil=True)(function)
+
+
+def twin(package, module):
+    """A function returning the compiled twin ``module`` of ``package`` (a name such as
+    ``"compiled_fit"``) when the compiled loops are to run (:func:`use_compiled`, read at every
+    call), else None; the twin is imported, and numba with it, only then."""
+
+    def compiled():
+        return importlib.import_module(f".{module}", package) if use_compiled() else None
+
+    return compiled

@@ -27,7 +27,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..batching import batch_bounds
-from ..compiled import flags, use_compiled
+from ..compiled import flags, twin
 from .scan import doubled_areas, planes, segment_max, triangle_cells
 from .triangulation import first_claims
 
@@ -37,14 +37,7 @@ MAX_CELLS_PER_BATCH = 1 << 17
 MIN_WEIGHT = 1e-9
 
 
-def _compiled():
-    """:mod:`.compiled_fit` when the compiled loops are to run (:func:`..compiled.use_compiled`,
-    read at every call), else None."""
-    if not use_compiled():
-        return None
-    from . import compiled_fit
-
-    return compiled_fit
+_compiled = twin(__package__, "compiled_fit")
 
 
 def fit_margin(tolerance, largest):

@@ -8,19 +8,12 @@ the scans of the triangles it makes.  Its candidate search has a compiled twin,
 
 import numpy as np
 
-from ..compiled import use_compiled
+from ..compiled import twin
 from .scan import planes
 from .triangulation import orientation
 
 
-def _compiled():
-    """:mod:`.compiled_flips` when the compiled loops are to run (:func:`..compiled.use_compiled`,
-    read at every call), else None."""
-    if not use_compiled():
-        return None
-    from . import compiled_flips
-
-    return compiled_flips
+_compiled = twin(__package__, "compiled_flips")
 
 
 def flip_edges(refiner):

@@ -14,7 +14,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..batching import batch_bounds
-from ..compiled import flags, use_compiled
+from ..compiled import flags, twin
 from ..errors import check_cancelled
 from .scan import doubled_areas, planes, row_spans, segment_max, tiny_cells
 
@@ -27,14 +27,7 @@ COARSE_SAMPLES = 64
 MAX_COARSE_STRIDE = 64
 
 
-def _compiled():
-    """:mod:`.compiled_scan` when the compiled loops are to run (:func:`..compiled.use_compiled`,
-    read at every call), else None."""
-    if not use_compiled():
-        return None
-    from . import compiled_scan
-
-    return compiled_scan
+_compiled = twin(__package__, "compiled_scan")
 
 
 @dataclass

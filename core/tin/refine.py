@@ -33,7 +33,7 @@ import numpy as np
 from scipy.ndimage import binary_dilation
 from scipy.spatial import ConvexHull
 
-from ..compiled import use_compiled
+from ..compiled import twin
 from ..errors import check_cancelled
 from . import decimation, flips
 from .fit import StarFit, fit_margin
@@ -48,14 +48,7 @@ QUANTUM_SAMPLE = 65_536  # cells sampled to find the step of a quantized DEM
 FIT_SWEEPS = 2
 
 
-def _compiled():
-    """:mod:`.compiled_refine` when the compiled loops are to run (:func:`..compiled.use_compiled`,
-    read at every call), else None."""
-    if not use_compiled():
-        return None
-    from . import compiled_refine
-
-    return compiled_refine
+_compiled = twin(__package__, "compiled_refine")
 
 
 @dataclass(frozen=True)

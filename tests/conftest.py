@@ -91,8 +91,7 @@ def layer_tree_view(qgis_iface, monkeypatch):
     view = QgsLayerTreeView()
     view.setModel(QgsLayerTreeModel(QgsProject.instance().layerTreeRoot(), view))
     monkeypatch.setattr(qgis_iface, "layerTreeView", lambda: view, raising=False)
-    yield view
-    view.deleteLater()
+    return view  # Python owns the view: it goes, with its model, when the test's references do
 
 
 @pytest.fixture

@@ -15,7 +15,7 @@ from dataclasses import dataclass
 import numpy as np
 import scipy.sparse as sp
 
-from ..errors import Cancelled
+from ..errors import Cancelled, InputError
 from ..install import install_advice
 
 # Interior-point iterations before a solve counts as stalled (Clarabel's default).
@@ -26,15 +26,15 @@ TOLERANCE = 1e-8
 INSTALL_HINT = install_advice("clarabel") + ". The other objectives work without it"
 
 
-class ConeSolverMissing(ValueError):
+class ConeSolverMissing(InputError):
     """The objective needs the cone solver Clarabel, which cannot be imported.
 
-    A ``ValueError`` so that callers which report bad input report this the same way: its
-    message says what to install, and where.
+    An :class:`~..errors.InputError` so that callers which report bad input report this the
+    same way: its message says what to install, and where.
     """
 
 
-class ConeSolverError(ValueError):
+class ConeSolverError(InputError):
     """The cone solver ended without an optimum (infeasible, stalled or numerically stuck)."""
 
 

@@ -22,6 +22,8 @@ import sys
 import threading
 from dataclasses import dataclass
 
+from .errors import InputError
+
 # Where the plugin's dialog for these packages sits in QGIS's menus; the plugin builds its menu from these.
 PLUGIN_MENU = "DEM Simplifier"
 DIALOG_ACTION = "Optional packages…"
@@ -121,7 +123,7 @@ def optional_package(name):
         if package.name == name:
             return package
     names = ", ".join(package.name for package in OPTIONAL_PACKAGES)
-    raise ValueError(f"no optional package is called {name!r}: choose one of {names}")
+    raise InputError(f"no optional package is called {name!r}: choose one of {names}")
 
 
 def is_installed(package):
@@ -167,7 +169,7 @@ def qgis_python():
 
     Raises
     ------
-    ValueError
+    InputError
         If none of these exists.
     """
     executable = sys.executable or ""
@@ -185,7 +187,7 @@ def qgis_python():
     for candidate in candidates:
         if os.path.isfile(candidate):
             return candidate
-    raise ValueError(
+    raise InputError(
         f"cannot find the Python interpreter QGIS runs on (QGIS is {executable or 'an unnamed program'}, "
         f"its Python is in {sys.exec_prefix}; none of {', '.join(candidates)} exists): install the optional "
         "packages with pip in that Python by hand"
@@ -207,7 +209,7 @@ def inspect_interpreter(python):
 
     Raises
     ------
-    ValueError
+    InputError
         If it cannot be run.
     """
     try:
@@ -217,7 +219,7 @@ def inspect_interpreter(python):
         )
         facts = json.loads(completed.stdout)
     except (OSError, subprocess.SubprocessError, ValueError) as error:
-        raise ValueError(
+        raise InputError(
             f"cannot run the Python interpreter {python} ({error}): check that it exists and runs"
         ) from None
     return Interpreter(
@@ -235,11 +237,11 @@ def pip_command(requirements, interpreter):
 
     Raises
     ------
-    ValueError
+    InputError
         If the interpreter has no pip, saying how to get it.
     """
     if not interpreter.has_pip:
-        raise ValueError(
+        raise InputError(
             f"the Python interpreter {interpreter.path} has no pip: install pip for it (Debian/Ubuntu: "
             "sudo apt install python3-pip; OSGeo4W: the python3-pip package in the OSGeo4W installer; elsewhere: "
             f"{interpreter.path} -m ensurepip --upgrade), then install again"
@@ -258,7 +260,7 @@ def install_command(requirements, python=None):
 
     Raises
     ------
-    ValueError
+    InputError
         If installing there is not possible: no interpreter found, it does not run, has no pip,
         or is another Python version than this one, so that this Python would not find what it
         installs.
@@ -266,7 +268,7 @@ def install_command(requirements, python=None):
     interpreter = inspect_interpreter(qgis_python() if python is None else python)
     running = sys.version_info[:2]
     if interpreter.version != running:
-        raise ValueError(
+        raise InputError(
             "the Python interpreter {} is Python {}.{}, but QGIS runs Python {}.{}, which would not find the packages "
             "installed there: install with QGIS's own Python".format(interpreter.path, *interpreter.version, *running)
         )
@@ -292,7 +294,7 @@ def install_packages(requirements, python=None, on_line=None, is_cancelled=None)
 
     Raises
     ------
-    ValueError
+    InputError
         If installing into ``python`` is not possible (:func:`install_command`).
     """
     command = install_command(requirements, python)
@@ -315,7 +317,7 @@ def install_packages(requirements, python=None, on_line=None, is_cancelled=None)
             encoding="utf-8", errors="replace", env=environment, creationflags=_NO_WINDOW,
         )
     except OSError as error:
-        raise ValueError(f"cannot run {command[0]} ({error}): check that it exists and runs") from None
+        raise InputError(f"cannot run {command[0]} ({error}): check that it exists and runs") from None
     # A thread reads the pipe, so that a silent pip (a slow download) does not hold up the cancel check.
     lines = queue.Queue()
     threading.Thread(target=_forward_lines, args=(process.stdout, lines), daemon=True).start()

@@ -102,7 +102,7 @@ class OutputSet:
             The destination.
         check : callable(str), optional
             Called with the temporary path at :meth:`commit`, before anything is moved: raises
-            (``ValueError``, ``OSError``) when the written file is not complete.
+            (:class:`~.errors.OutputError`, ``OSError``) when the written file is not complete.
         companions : sequence of str, optional
             Names of the files that belong to the old file at ``path`` and would be wrong beside
             the new one (a database's journals, a shapefile's index, a raster's statistics):
@@ -373,12 +373,12 @@ def check_geotiff_path(path):
 
     Raises
     ------
-    ValueError
+    OutputError
         For an extension other than ``.tif`` or ``.tiff``.
     """
     extension = os.path.splitext(os.fspath(path))[1].lower()
     if extension not in GEOTIFF_EXTENSIONS:
-        raise ValueError(
+        raise OutputError(
             f"the raster output {path} is written as a GeoTIFF, not as {extension or 'a file without extension'}: "
             "give it the extension .tif (convert it afterwards with Raster > Conversion > Translate)"
         )
@@ -407,9 +407,9 @@ def write_geotiff(path, band, geotransform, crs_wkt="", nodata=None, dtype=np.fl
 
     Raises
     ------
-    ValueError
-        For an extension other than ``.tif``; :class:`~.errors.OutputError` when GDAL cannot
-        create or write the file (a full disk, a read-only folder...): ``path`` is then untouched.
+    OutputError
+        For an extension other than ``.tif``, or when GDAL cannot create or write the file (a
+        full disk, a read-only folder...): ``path`` is then untouched.
     """
     from osgeo import gdal
 

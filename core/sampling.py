@@ -12,6 +12,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from .errors import InputError
+
 # How GDAL names a block it could not read (the block's x and y among the band's blocks).
 _FAILED_BLOCK = re.compile(r"IReadBlock failed at X offset (\d+), Y offset (\d+)")
 
@@ -57,21 +59,21 @@ class Samples:
 
 
 def check_geotransform(geotransform):
-    """Return ``geotransform`` as a tuple of 6 floats, or raise ValueError if it is not north-up.
+    """Return ``geotransform`` as a tuple of 6 floats, or raise InputError if it is not north-up.
 
     Rotated or sheared rasters (non-zero terms 2 and 4) are refused: warp them first, for example
     with ``gdalwarp`` or QGIS's "Warp (reproject)".
     """
     gt = tuple(float(v) for v in geotransform)
     if len(gt) != 6 or not np.all(np.isfinite(gt)):
-        raise ValueError(f"a geotransform has 6 finite numbers, got {geotransform!r}")
+        raise InputError(f"a geotransform has 6 finite numbers, got {geotransform!r}")
     if gt[2] != 0.0 or gt[4] != 0.0:
-        raise ValueError(
+        raise InputError(
             "the raster is rotated or sheared (geotransform terms 2 and 4 are "
             f"{gt[2]:g} and {gt[4]:g}); warp it to a north-up grid first, e.g. with gdalwarp"
         )
     if gt[1] == 0.0 or gt[5] == 0.0:
-        raise ValueError(f"the raster's pixel size is zero ({gt[1]:g} x {gt[5]:g})")
+        raise InputError(f"the raster's pixel size is zero ({gt[1]:g} x {gt[5]:g})")
     return gt
 
 
@@ -89,19 +91,19 @@ def grid_from_array(array, geotransform, nodata=None):
 
     Raises
     ------
-    ValueError
+    InputError
         If the array is not 2-D or is empty, the geotransform is rotated, sheared or has a zero
         pixel size, or no cell holds valid data.
     """
     z = np.array(array, dtype=np.float64)
     if z.ndim != 2 or z.size == 0:
-        raise ValueError(f"a DEM band is a non-empty 2-D array, got shape {z.shape}")
+        raise InputError(f"a DEM band is a non-empty 2-D array, got shape {z.shape}")
     gt = check_geotransform(geotransform)
     valid = np.isfinite(z)
     if nodata is not None and np.isfinite(nodata):
         valid &= z != np.float64(np.asarray(nodata, dtype=np.asarray(array).dtype))
     if not valid.any():
-        raise ValueError(
+        raise InputError(
             "the raster has no valid cell: every cell is nodata or NaN; check the band and its nodata value"
         )
     z[~valid] = 0.0
@@ -115,13 +117,13 @@ def read_dem(path, band=1):
 
     Raises
     ------
-    ValueError
+    InputError
         If the file is not a raster GDAL can read, the band does not exist, a block of it is
         damaged (:func:`read_band`), or :func:`grid_from_array` refuses it.
     """
     dataset = open_raster(path)
     if not 1 <= band <= dataset.RasterCount:
-        raise ValueError(f"band {band} does not exist: {path} has {dataset.RasterCount} band(s)")
+        raise InputError(f"band {band} does not exist: {path} has {dataset.RasterCount} band(s)")
     check_memory(dataset.RasterYSize, dataset.RasterXSize)
     raster_band = dataset.GetRasterBand(band)
     values = read_band(raster_band, what=f"cannot read band {band} of {path}")
@@ -133,7 +135,7 @@ def open_raster(path):
 
     Raises
     ------
-    ValueError
+    InputError
         "not a raster GDAL can read", with GDAL's reason (no such file, a format it does not
         recognise, a damaged header).
     """
@@ -144,12 +146,12 @@ def open_raster(path):
 
 
 def read_band(band, *window, what, **options):
-    """``band.ReadAsArray(*window, **options)``, a GDAL failure raised as ``ValueError(what:
+    """``band.ReadAsArray(*window, **options)``, a GDAL failure raised as ``InputError(what:
     reason)``; when GDAL names the block it could not read, the reason says that the file is
     damaged there, with the block's rows and columns and libtiff's or the driver's own words."""
     values, errors = _collecting_gdal_errors(band.ReadAsArray, *window, **options)
     if values is None:
-        raise ValueError(f"{what}: {_read_failure(band, errors)}")
+        raise InputError(f"{what}: {_read_failure(band, errors)}")
     return values
 
 
@@ -177,7 +179,7 @@ def _causes(errors):
 
 
 def gdal_call(function, *arguments, what):
-    """``function(*arguments)``, with a GDAL failure raised as ``ValueError(what: reason)``.
+    """``function(*arguments)``, with a GDAL failure raised as ``InputError(what: reason)``.
 
     GDAL's global exception mode is left as the caller set it (QGIS relies on its default), so
     both a ``None`` result with GDAL's last error and a raised ``RuntimeError`` are handled, and
@@ -185,7 +187,7 @@ def gdal_call(function, *arguments, what):
     """
     result, errors = _collecting_gdal_errors(function, *arguments)
     if result is None:
-        raise ValueError(f"{what}: {errors[-1] if errors else 'GDAL gave no reason'}")
+        raise InputError(f"{what}: {errors[-1] if errors else 'GDAL gave no reason'}")
     return result
 
 
@@ -235,12 +237,12 @@ def available_memory_bytes():
 
 
 def check_memory(rows, cols, bytes_per_cell=BYTES_PER_CELL):
-    """Raise ValueError with advice when a ``rows`` x ``cols`` DEM will not fit in memory, at
+    """Raise InputError with advice when a ``rows`` x ``cols`` DEM will not fit in memory, at
     ``bytes_per_cell`` of working memory a cell."""
     needed = estimate_memory_bytes(rows, cols, bytes_per_cell)
     available = available_memory_bytes()
     if needed > available:
-        raise ValueError(
+        raise InputError(
             f"a {rows} x {cols} raster needs about {needed / 2**30:.1f} GiB of memory but only "
             f"{available / 2**30:.1f} GiB is available; clip it to a smaller extent or resample it "
             "to a coarser cell size first"
@@ -263,7 +265,7 @@ def grid_positions(geotransform, x, y):
 def centre_cells(grid, x, y, tolerance=1e-6):
     """The cells ``(cols, rows)``, as integers, whose centres are the world points ``(x, y)``.
 
-    Raises ValueError, with their count, when points are farther than ``tolerance`` cells from a
+    Raises InputError, with their count, when points are farther than ``tolerance`` cells from a
     cell centre of ``grid`` or outside it.
     """
     cols, rows = grid_positions(grid.geotransform, x, y)
@@ -271,7 +273,7 @@ def centre_cells(grid, x, y, tolerance=1e-6):
     off = np.maximum(np.abs(cols - col), np.abs(rows - row)) > tolerance
     off |= (col < 0) | (col >= grid.shape[1]) | (row < 0) | (row >= grid.shape[0])
     if off.any():
-        raise ValueError(f"{int(np.count_nonzero(off))} points are not cell centres of the DEM")
+        raise InputError(f"{int(np.count_nonzero(off))} points are not cell centres of the DEM")
     return col.astype(np.int64), row.astype(np.int64)
 
 
@@ -289,7 +291,7 @@ def sample_points(grid, stride=1, edges=False):
     """
     stride = int(stride)
     if stride < 1:
-        raise ValueError(f"the stride is a whole number of cells >= 1, got {stride}")
+        raise InputError(f"the stride is a whole number of cells >= 1, got {stride}")
     valid = np.asarray(grid.valid)
     if stride == 1:
         keep = valid

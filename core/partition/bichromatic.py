@@ -35,6 +35,7 @@ from fractions import Fraction
 import numpy as np
 from scipy.spatial import cKDTree
 
+from ..errors import InputError, InternalError
 from .checks import check_red_blue, coordinate_tolerance
 from .compliant import compliant_partition
 from .constraints import Bichromatic
@@ -117,42 +118,42 @@ def bichromatic_partition(red_xy, blue_xy, method="auto", progress=None, is_canc
 
     Raises
     ------
-    ValueError
+    InputError
         No blue point, non-finite coordinates, a red and a blue point at the same place or closer
         than float coordinates of their size separate (both named), or more blue points than the
         exact limit with ``method="exact"`` or than the greedy cover's.
-    RuntimeError
+    InternalError
         If the independent check finds a red point in a triangle, an uncovered blue point,
         overlapping triangles or a misclassified point (a bug).
     """
     red = np.asarray(red_xy, dtype=np.float64).reshape(-1, 2)
     blue = np.asarray(blue_xy, dtype=np.float64).reshape(-1, 2)
     if not len(blue):
-        raise ValueError("there is no blue point to cover: mark at least one point blue")
+        raise InputError("there is no blue point to cover: mark at least one point blue")
     for name, points in (("red", red), ("blue", blue)):
         if not np.isfinite(points).all():
-            raise ValueError(f"a {name} point has a coordinate that is not a finite number; remove it")
+            raise InputError(f"a {name} point has a coordinate that is not a finite number; remove it")
     blue_unique = np.unique(blue, axis=0)
     red_unique = np.unique(red, axis=0) if len(red) else red
     if len(red_unique):
         both = {tuple(p) for p in blue_unique} & {tuple(p) for p in red_unique}
         if both:
             shown = ", ".join(f"({x:g}, {y:g})" for x, y in sorted(both)[:5])
-            raise ValueError(
+            raise InputError(
                 f"{len(both)} places hold both a red and a blue point, e.g. {shown}: no partition can cover the "
                 "blue one without containing the red one; fix or remove those points"
             )
     if method not in METHODS:
-        raise ValueError(f"the method is auto, exact or greedy_cover, or rectangles or delaunay_merge for large sets, got {method!r}")
+        raise InputError(f"the method is auto, exact or greedy_cover, or rectangles or delaunay_merge for large sets, got {method!r}")
     if method == "auto":
         method = "exact" if len(blue_unique) <= EXACT_LIMIT else "rectangles"
     if method == "exact" and len(blue_unique) > EXACT_LIMIT:
-        raise ValueError(
+        raise InputError(
             f"the exact partition supports at most {EXACT_LIMIT} distinct blue points, these are "
             f"{len(blue_unique)}; use the rectangles or the Delaunay merge (or the greedy cover up to {GREEDY_COVER_LIMIT}) for larger sets"
         )
     if method == "greedy_cover" and len(blue_unique) > GREEDY_COVER_LIMIT:
-        raise ValueError(
+        raise InputError(
             f"the greedy cover handles at most {GREEDY_COVER_LIMIT} distinct blue points (its tables grow "
             f"as n^6), these are {len(blue_unique)}; use the rectangles or the Delaunay merge, or partition smaller areas separately"
         )
@@ -221,7 +222,7 @@ def _partition(red, blue, method, frame, tolerance, progress, is_cancelled):
 
 
 def _refuse_inseparable(red, blue, frame, tolerance):
-    """ValueError naming the closest red and blue points when they are closer than ``SEPARATION``
+    """InputError naming the closest red and blue points when they are closer than ``SEPARATION``
     tolerances: float triangles of this size cannot reliably keep one in and the other out."""
     if not len(red):
         return
@@ -229,7 +230,7 @@ def _refuse_inseparable(red, blue, frame, tolerance):
     i = int(np.argmin(distance))
     if distance[i] * frame.unit < SEPARATION * tolerance:
         (bx, by), (rx, ry) = blue[i], red[nearest[i]]
-        raise ValueError(
+        raise InputError(
             f"the blue point ({bx:.17g}, {by:.17g}) and the red point ({rx:.17g}, {ry:.17g}) are "
             f"{distance[i] * frame.unit:.3g} apart, closer than {SEPARATION * tolerance:.3g}, what float triangles at "
             "coordinates of this size can separate: merge, move or remove one of them"
@@ -266,4 +267,4 @@ def _check(result, red, blue):
         if np.any(labels_blue != 1) or np.any(labels_red != -1):
             problem = "the decision tree misclassifies an input point"
     if problem:
-        raise RuntimeError(f"internal error: the independent check of the red/blue partition failed: {problem}")
+        raise InternalError(f"internal error: the independent check of the red/blue partition failed: {problem}")

@@ -51,7 +51,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..errors import check_cancelled
+from ..errors import InputError, InternalError, check_cancelled
 from .canonical import TrapezoidTable
 from .geometry import horizontal
 from .separable import split, tree_back
@@ -117,7 +117,7 @@ def compliant_partition(points, constraint, progress=None, is_cancelled=None):
 
     Raises
     ------
-    ValueError
+    InputError
         If no compliant partition respects the constraint (only possible when no canonical
         trapezoid separates a point from the witnesses that forbid it, e.g. red points on the
         horizontal line through all the blue ones).
@@ -167,7 +167,7 @@ def compliant_partition(points, constraint, progress=None, is_cancelled=None):
     root = (table.pair_index[0, len(lines.levels) - 1], 0, lines.n_lines - 1)
     total = int(cost[root])
     if total >= INFEASIBLE:
-        raise ValueError(
+        raise InputError(
             "no partition into canonical trapezoids respects the constraint: it fails even on a "
             "trapezoid that holds a single point"
         )
@@ -250,4 +250,4 @@ def _rebuild(table, cost, holds, base, state, sloped, tiles):
                 _rebuild(table, cost, holds, base, west, sloped, tiles),
                 _rebuild(table, cost, holds, base, east, sloped, tiles),
             )
-    raise RuntimeError("internal error: the compliant-partition table has no split for a state")
+    raise InternalError("internal error: the compliant-partition table has no split for a state")

@@ -19,6 +19,7 @@ from fractions import Fraction
 import numpy as np
 from scipy.optimize import linprog
 
+from ..errors import InputError
 from . import masks as bitmasks
 from .canonical import canonical_lines
 from .geometry import Line, orientation
@@ -137,7 +138,7 @@ class PlaneFit(Constraint):
         self.lower = np.asarray(lower, dtype=np.float64)
         self.upper = np.asarray(upper, dtype=np.float64)
         if np.any(self.lower > self.upper):
-            raise ValueError("a plane-fit witness has an empty elevation interval")
+            raise InputError("a plane-fit witness has an empty elevation interval")
         self._centre = self.xy.mean(axis=0) if len(self.xy) else np.zeros(2)
         self._scale = max(float(np.abs(self.xy - self._centre).max(initial=0.0)), 1e-300)
         self._mid = (self.lower + self.upper) / 2
@@ -362,7 +363,7 @@ class HorizontalTriangles(PlaneFit):
         heights = np.asarray(heights, dtype=np.float64)
         for index, triangle in enumerate(triangles):
             if orientation(*(tuple(corner) for corner in triangle)) == 0:
-                raise ValueError(
+                raise InputError(
                     f"horizontal triangle {index} has no area (its corners are on one line): "
                     "leave it out or give the triangles of a polygon's triangulation"
                 )
@@ -433,7 +434,7 @@ class HorizontalTriangles(PlaneFit):
 
     def canonical_lines(self, points):
         if not np.array_equal(np.asarray(points, dtype=np.float64).reshape(-1, 2), self.lines.original):
-            raise ValueError("this HorizontalTriangles constraint was built for the canonical lines of other points")
+            raise InputError("this HorizontalTriangles constraint was built for the canonical lines of other points")
         return self.lines
 
 

@@ -15,6 +15,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ..errors import InputError
 from .geometry import Line, Trapezoid
 from .separable import Split
 
@@ -74,7 +75,7 @@ class DecisionTree:
     @classmethod
     def from_json(cls, data):
         if data.get("format") != JSON_FORMAT:
-            raise ValueError(f"not a decision tree written by DEM Simplifier (format {data.get('format')!r})")
+            raise InputError(f"not a decision tree written by DEM Simplifier (format {data.get('format')!r})")
         return cls(_from_json(data["root"]))
 
 
@@ -123,6 +124,6 @@ def _to_json(node):
 def _from_json(data):
     if "label" in data:
         if data["label"] not in (1, -1):
-            raise ValueError(f"a decision tree leaf is +1 or -1, got {data['label']!r}")
+            raise InputError(f"a decision tree leaf is +1 or -1, got {data['label']!r}")
         return int(data["label"])
     return Test(Line.from_dict(data["line"]), _from_json(data["positive"]), _from_json(data["non_positive"]))

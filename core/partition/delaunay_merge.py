@@ -30,7 +30,7 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.spatial import Delaunay, QhullError
 
-from ..errors import check_cancelled
+from ..errors import InputError, check_cancelled
 from .geometry import Line, orientation
 from .outlines import MARGIN
 from .predicates import orientation_signs
@@ -86,7 +86,7 @@ def delaunay_merge(red, blue, frame, tolerance, is_cancelled=None):
 
     Raises
     ------
-    ValueError
+    InputError
         When Qhull leaves a point out of the triangulation (points closer than it resolves) or
         cannot triangulate nearly collinear points.
     """
@@ -97,13 +97,13 @@ def delaunay_merge(red, blue, frame, tolerance, is_cancelled=None):
     try:
         qhull = Delaunay(frame.local(points))
     except QhullError as error:
-        raise ValueError(
+        raise InputError(
             "the points are too close to one line for a triangulation; use the exact method on a subset, or check "
             f"the coordinates ({str(error).splitlines()[0]})"
         ) from None
     if len(qhull.coplanar):
         x, y = points[qhull.coplanar[0, 0]]
-        raise ValueError(
+        raise InputError(
             f"the point ({x:.17g}, {y:.17g}) is closer to another one than the triangulation resolves; merge or "
             "remove near-duplicate points"
         )
@@ -248,7 +248,7 @@ def _fillers(points, simplices, usable, left_over, frame):
         hosts = incident.get(v, [])
         if not hosts:
             x, y = points[v]
-            raise ValueError(f"the blue point ({x:.17g}, {y:.17g}) is on no triangle of the triangulation; check for "
+            raise InputError(f"the blue point ({x:.17g}, {y:.17g}) is on no triangle of the triangulation; check for "
                              "near-duplicate or nearly collinear points around it")
         partner = next(((t, int(w)) for t in hosts for w in simplices[t] if int(w) in pending), None)
         if partner is not None:

@@ -14,6 +14,8 @@ from fractions import Fraction
 
 import numpy as np
 
+from ..errors import InputError
+
 # Relative bound on the rounding error of a float orientation determinant whose two factors each
 # come from one subtraction (Shewchuk's ccwerrboundA is 3.3e-16; this leaves room for inputs that
 # were themselves rounded once).  For coordinates that had to be rounded to floats first (Fractions)
@@ -226,7 +228,7 @@ class Trapezoid:
     def corners(self):
         """The corners ``[bottom-left, bottom-right, top-right, top-left]`` as Fraction pairs."""
         if self.left is None or self.right is None:
-            raise ValueError("an unbounded trapezoid has no corners")
+            raise InputError("an unbounded trapezoid has no corners")
         corners = [
             (self.left.x_at(self.bottom), Fraction(self.bottom)),
             (self.right.x_at(self.bottom), Fraction(self.bottom)),
@@ -287,7 +289,7 @@ def common_shear(trapezoids):
     """The one :class:`Shear` whose frame all ``trapezoids`` are in (the identity for none)."""
     shears = {Fraction(t.shear) for t in trapezoids}
     if len(shears) > 1:
-        raise ValueError("the trapezoids are in different sheared frames; give them in one frame")
+        raise InputError("the trapezoids are in different sheared frames; give them in one frame")
     return Shear(shears.pop() if shears else Fraction(0))
 
 

@@ -29,6 +29,7 @@ from fractions import Fraction
 
 import numpy as np
 
+from ..errors import InputError
 from .canonical import extreme_point
 from .geometry import Line, Trapezoid, vertical
 from .separable import point_trapezoid
@@ -134,7 +135,7 @@ def piece_outlines(pieces, owner, blue, red, to_world, frame, tolerance, obstacl
 
     Raises
     ------
-    ValueError
+    InputError
         When a red point is within a few τ of a piece: closer than world floats can separate it.
     """
     owner = _moved_into_positive(pieces, owner, blue, [k for k, _ in obstacles])
@@ -293,7 +294,7 @@ def _margins(quads, outline_piece, positive, red, to_world, frame, tolerance, ba
         nearest_red = np.where(closer, start + per_outline.argmin(axis=0), nearest_red)
     if k and np.any(to_red <= 4 * tau):
         i = int(np.argmin(to_red))
-        raise ValueError(
+        raise InputError(
             f"the red point {_shown(to_world(red[nearest_red[i]]))} is {to_red[i] * frame.unit:.3g} from a piece that "
             f"must cover blue points (closer than {4 * tolerance:.3g}, what float coordinates of this size can "
             "separate): move or remove that red point"

@@ -44,6 +44,7 @@ from fractions import Fraction
 
 import numpy as np
 
+from ..errors import InputError
 from .geometry import Line, Shear
 
 # Largest δ used: the levels stay close to horizontal even where the points' slope ratios are large.
@@ -74,7 +75,7 @@ def general_position(points, separate=None):
 
     Raises
     ------
-    ValueError
+    InputError
         If a point of ``separate`` is at the place of a point of P (no shear separates them).
     """
     points = np.asarray(points, dtype=np.float64).reshape(-1, 2)
@@ -90,7 +91,7 @@ def general_position(points, separate=None):
             same = (dx == 0) & (dy == 0) & witness[None, :]
             if same.any():
                 i, j = np.argwhere(same)[0]
-                raise ValueError(
+                raise InputError(
                     f"a witness point and a point of the set are both at ({points[i, 0]:g}, {points[i, 1]:g}): "
                     "no partition can separate them"
                 )
@@ -99,7 +100,7 @@ def general_position(points, separate=None):
             smallest = min(smallest, float((dy[sloped] / dx[sloped]).min()))
     quarter = min(smallest / 4, float(MAX_SHEAR))
     if quarter < _SMALLEST_SHEAR:
-        raise ValueError(
+        raise InputError(
             "the points' coordinates differ by more than 300 orders of magnitude between x and y; rescale them"
         )
     _, exponent = math.frexp(quarter)

@@ -21,7 +21,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..errors import check_cancelled
+from ..errors import InternalError, check_cancelled
 from .decision_tree import DecisionTree, Test
 from .geometry import Line, horizontal
 from .outlines import MARGIN
@@ -87,7 +87,7 @@ def rectangle_tree(red, blue, frame, tolerance, is_cancelled=None):
         cut = _best_cut(xy[rows], colours, MIN_GAP * tolerance, depth >= FREE_DEPTH) if mixed else None
         if cut is None:
             if mixed:
-                raise RuntimeError("internal error: a cell of both colours has no cut between distinct coordinates")
+                raise InternalError("internal error: a cell of both colours has no cut between distinct coordinates")
             labels[k] = 1 if colours.all() else -1
             if colours.all():
                 boxes.append(_grown_box(xy[rows], bounds, MARGIN * frame.unit))

@@ -16,6 +16,7 @@ from fractions import Fraction
 
 import numpy as np
 
+from ..errors import InternalError
 from .geometry import Line, Trapezoid, common_shear, horizontal
 
 
@@ -286,5 +287,5 @@ def _median_interior_vertex(region, pieces):
         if region.bottom < h < region.top
     )
     if not heights:
-        raise RuntimeError("internal error: Lemma 5.1 found neither a crossing trapezoid nor an interior vertex")
+        raise InternalError("internal error: Lemma 5.1 found neither a crossing trapezoid nor an interior vertex")
     return heights[(len(heights) - 1) // 2]

@@ -39,6 +39,7 @@ from itertools import combinations
 
 import numpy as np
 
+from ..errors import InputError, InternalError
 from .canonical import extreme_point
 from .geometry import (
     Line, Trapezoid, clip_convex, common_shear, convex_hull, on_segment, orientation, polygon_area, segments_meet,
@@ -100,9 +101,9 @@ def stitch(points, pieces, planes, owner):
 
     Raises
     ------
-    ValueError
+    InputError
         If a point's ``owner`` does not contain it.
-    RuntimeError
+    InternalError
         If the pieces overlap, so that their shapes cannot be separated: a bug in the partition
         that produced them.
     """
@@ -115,7 +116,7 @@ def stitch(points, pieces, planes, owner):
     bad = np.flatnonzero((owner < 0) | (owner >= len(plain)))
     bad = bad if len(bad) else np.flatnonzero(~holds[owner, np.arange(len(points))])
     if len(bad):
-        raise ValueError(
+        raise InputError(
             f"{len(bad)} points are not in the piece given as their owner (the first is point {bad[0]}); "
             "give each point a piece that contains it"
         )
@@ -244,7 +245,7 @@ def _separated_shapes(work, pieces, holds, owner):
         if pair is None:
             return shapes
         if not _hand_over(work, pieces, holds, owner, shapes, *pair):
-            raise RuntimeError(
+            raise InternalError(
                 "internal error: two pieces of the partition overlap in a way no reassignment of their "
                 "shared points separates"
             )
@@ -420,7 +421,7 @@ def constrained_triangulation(xy, constraints):
 
     Raises
     ------
-    RuntimeError
+    InternalError
         If two constraints cross or one passes through a vertex.
     """
     points = _Vertices(xy)
@@ -433,11 +434,11 @@ def constrained_triangulation(xy, constraints):
     for a, b in constraints:
         a, b = min(a, b), max(a, b)
         if a == b or kept[a, b] or through_vertex[pair_index[a, b]]:
-            raise RuntimeError("internal error: a shape edge of the stitched terrain passes through a vertex")
+            raise InternalError("internal error: a shape edge of the stitched terrain passes through a vertex")
         kept[a, b] = True
     accepted = [tuple(e) for e in np.argwhere(kept)]
     if accepted and any(_crossing(points, np.array(accepted), accepted)):
-        raise RuntimeError("internal error: two shape edges of the stitched terrain cross")
+        raise InternalError("internal error: two shape edges of the stitched terrain cross")
     length = np.hypot(*(points.approx[first] - points.approx[second]).T)
     for i in np.lexsort((second, first, length)):
         a, b = int(first[i]), int(second[i])

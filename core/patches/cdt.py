@@ -14,6 +14,7 @@ from scipy.sparse import coo_matrix
 from scipy.sparse.csgraph import connected_components
 from scipy.spatial import Delaunay
 
+from ..errors import InputError, InternalError
 from ..tin.scan import doubled_areas
 from ..tin.triangulation import LatticeTriangulation
 
@@ -26,19 +27,19 @@ def delaunay(cols, rows):
 
     Raises
     ------
-    ValueError
+    InputError
         When the points are fewer than three or all collinear.
     """
     points = np.column_stack([cols, rows]).astype(np.float64)
     if len(points) < 3 or np.linalg.matrix_rank(points[1:] - points[0]) < 2:
-        raise ValueError("a triangulation needs at least three points that are not in one line")
+        raise InputError("a triangulation needs at least three points that are not in one line")
     qhull = Delaunay(points)
     triangles = qhull.simplices.astype(np.int64)
     # scipy's neighbours[j] is opposite vertex j: the edge v[j+1] -> v[j+2] in our numbering.
     neighbours = qhull.neighbors.astype(np.int64)[:, [2, 0, 1]]
     area = doubled_areas(cols, rows, triangles)
     if np.any(area == 0):
-        raise RuntimeError("internal error: Qhull returned a triangle of zero area")
+        raise InternalError("internal error: Qhull returned a triangle of zero area")
     flip = area < 0
     triangles[flip] = triangles[flip][:, [0, 2, 1]]
     # Reversed vertices (a, c, b): edges a->c, c->b, b->a are old slots 2, 1, 0.
@@ -98,9 +99,9 @@ class _Mesh:
                 break
             for v in (p, q):
                 if self.orient(a, v, b) == 0 and self._between(a, v, b):
-                    raise RuntimeError(f"internal error: vertex {v} lies on constraint {a}-{b}")
+                    raise InternalError(f"internal error: vertex {v} lies on constraint {a}-{b}")
         else:
-            raise RuntimeError(f"internal error: no triangle at vertex {a} faces {b}")
+            raise InternalError(f"internal error: no triangle at vertex {a} faces {b}")
         crossing = []
         while True:
             crossing.append((p, q))
@@ -112,7 +113,7 @@ class _Mesh:
                 return crossing
             side = self.orient(a, b, r)
             if side == 0:
-                raise RuntimeError(f"internal error: vertex {r} lies on constraint {a}-{b}")
+                raise InternalError(f"internal error: vertex {r} lies on constraint {a}-{b}")
             t = u
             if side > 0:
                 q = r
@@ -129,7 +130,7 @@ class _Mesh:
             i = self.tri[t].index(p)
             if self.tri[t][(i + 1) % 3] == q:
                 return t, i
-        raise RuntimeError(f"internal error: no edge {p}-{q}")
+        raise InternalError(f"internal error: no edge {p}-{q}")
 
     def flip(self, p, q):
         """Flip edge ``p q`` if its quadrilateral is strictly convex; returns the new edge or None."""
@@ -170,7 +171,7 @@ class _Mesh:
                 queue.append((p, q))
                 stalled += 1
                 if stalled > 4 * len(queue) + 16:
-                    raise RuntimeError(f"internal error: constraint {a}-{b} cannot be recovered")
+                    raise InternalError(f"internal error: constraint {a}-{b} cannot be recovered")
                 continue
             stalled = 0
             if set(new) != {a, b} and self.segments_cross(a, b, *new):
@@ -265,7 +266,7 @@ def regions(triangles, neighbours, constraints, constraint_region, n):
 
     Raises
     ------
-    RuntimeError
+    InternalError
         If constraint edges of two regions enclose the same triangles (the outlines leak).
     """
     m = len(triangles)
@@ -282,10 +283,10 @@ def regions(triangles, neighbours, constraints, constraint_region, n):
     wanted = constraints[:, 0] * n + constraints[:, 1]
     where = order[np.searchsorted(directed[order], wanted)]
     if not np.array_equal(directed[where], wanted):
-        raise RuntimeError("internal error: a constraint edge is missing from the triangulation")
+        raise InternalError("internal error: a constraint edge is missing from the triangulation")
     seed_component = component[owner[where]]
     region_of = np.full(component.max() + 1, -1, dtype=np.int64)
     region_of[seed_component] = constraint_region
     if np.any(region_of[seed_component] != constraint_region):
-        raise RuntimeError("internal error: two patch outlines enclose the same triangles")
+        raise InternalError("internal error: two patch outlines enclose the same triangles")
     return region_of[component]

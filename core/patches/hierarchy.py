@@ -32,7 +32,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..errors import check_cancelled
+from ..errors import InputError, check_cancelled
 from . import planes as fit
 from .lines import MAX_CUT_CELLS, break_cells, cut_blocks
 
@@ -116,7 +116,7 @@ def partition_grid(z, valid, tolerance, tile=DEFAULT_TILE, directions=None, brea
     rows, cols = z.shape
     tile = int(tile)
     if tile < 1 or tile & (tile - 1):
-        raise ValueError(f"the tile size is a power of two, got {tile}")
+        raise InputError(f"the tile size is a power of two, got {tile}")
     tile = min(tile, 1 << int(np.ceil(np.log2(max(rows, cols, 1)))))
     cuts = directions is not None and len(directions) > 0
     if cuts and breaks is None:

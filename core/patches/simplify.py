@@ -19,7 +19,7 @@ The pipeline of :func:`simplify_patches`, after Agarwal & Suri's partition frame
    T-junctions;
 5. corners merge where the planes agree within ε (:mod:`.decimate`);
 6. the independent evaluator of :mod:`..tin.evaluate` checks every valid cell; a violation raises
-   RuntimeError and nothing is returned.
+   InternalError and nothing is returned.
 
 The guarantee is ε at every valid cell centre.  The ``O(K_o log K_o)`` size bound of Theorem 6.3
 belongs to the exact DP over all canonical lines (:mod:`..partition.compliant`), not to this
@@ -115,9 +115,9 @@ def simplify_patches(
 
     Raises
     ------
-    ValueError
+    InputError
         For the inputs :func:`..tin.simplify.simplify_grid` refuses.
-    RuntimeError
+    InternalError
         If the independent evaluator finds a sample farther than ε, a valid sample uncovered or a
         nodata centre covered against the mode (a bug: nothing is returned).
     """

@@ -22,7 +22,7 @@ import math
 import numpy as np
 from scipy.spatial import ConvexHull, Delaunay, QhullError
 
-from ..errors import check_cancelled
+from ..errors import InputError, InternalError, check_cancelled
 from ..partition.predicates import orientation_signs
 
 DEGENERATE_MESSAGE = (
@@ -75,7 +75,7 @@ def greedy_insertion(xy, lower, upper, progress=None, is_cancelled=None):
 
     Raises
     ------
-    ValueError
+    InputError
         If the points are collinear or cocircular to within rounding (Qhull cannot triangulate
         them, or gives flat or overlapping triangles), or if a point needs to be a vertex but lies closer to
         another than Qhull separates (about 1e-13 of the extent, more in tight clusters).
@@ -97,7 +97,7 @@ def greedy_insertion(xy, lower, upper, progress=None, is_cancelled=None):
         bad = excess > 0
         stuck = np.flatnonzero(bad[merged[:, 0]])
         if len(stuck):
-            raise ValueError(_merged_message(xy, merged[stuck[0]], len(stuck)))
+            raise InputError(_merged_message(xy, merged[stuck[0]], len(stuck)))
         if progress is not None:
             progress(100.0 * (1.0 - np.count_nonzero(bad) / len(xy)))
         if not bad.any():
@@ -107,7 +107,7 @@ def greedy_insertion(xy, lower, upper, progress=None, is_cancelled=None):
         order = candidates[np.argsort(excess[candidates], kind="stable")]
         worst[np.where(triangle[order] < 0, len(triangles), triangle[order])] = order
         requested[worst[worst >= 0]] = True
-    raise RuntimeError("internal error: greedy insertion did not converge")
+    raise InternalError("internal error: greedy insertion did not converge")
 
 
 def _delaunay(local, requested):
@@ -129,7 +129,7 @@ def _qhull(kernel, points):
     try:
         return kernel(points)
     except QhullError as error:
-        raise ValueError(f"{DEGENERATE_MESSAGE} (Qhull: {str(error).splitlines()[0].strip()})") from None
+        raise InputError(f"{DEGENERATE_MESSAGE} (Qhull: {str(error).splitlines()[0].strip()})") from None
 
 
 def _interpolate(triangulation, local, vertex_z):
@@ -170,7 +170,7 @@ def _counter_clockwise(xy, simplices):
     simplices[turn < 0] = simplices[turn < 0][:, ::-1]
     directed = np.concatenate([simplices[:, [0, 1]], simplices[:, [1, 2]], simplices[:, [2, 0]]])
     if np.any(turn == 0) or len(np.unique(directed, axis=0)) < len(directed):
-        raise ValueError(DEGENERATE_MESSAGE)
+        raise InputError(DEGENERATE_MESSAGE)
     return simplices
 
 

@@ -21,6 +21,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ..errors import InputError, InternalError
 from ..partition.compliant import compliant_partition
 from ..partition.constraints import PlaneFit
 from ..partition.geometry import orientation
@@ -126,7 +127,7 @@ def merge_points(x, y, z, tolerance):
 
     Raises
     ------
-    ValueError
+    InputError
         Fewer than 3 points, a coordinate or elevation that is not finite, a tolerance that is
         not a positive number, points at one xy whose elevations differ by more than 2ε, fewer than
         3 distinct positions, or all positions on one line (decided exactly, on the integer
@@ -135,20 +136,20 @@ def merge_points(x, y, z, tolerance):
     """
     tolerance = float(tolerance)
     if not math.isfinite(tolerance) or tolerance <= 0:
-        raise ValueError(
+        raise InputError(
             f"the tolerance ε must be a positive number of z units, got {tolerance!r}: set it to the largest "
             "vertical error you accept"
         )
     x, y, z = (np.asarray(a, dtype=np.float64).ravel() for a in (x, y, z))
     if not len(x) == len(y) == len(z):
-        raise ValueError("x, y and z must have one value per point")
+        raise InputError("x, y and z must have one value per point")
     if len(x) < 3:
-        raise ValueError(
+        raise InputError(
             f"a TIN needs at least 3 points, got {len(x)}: give a layer of 3 or more points, not all on one line"
         )
     bad = np.flatnonzero(~(np.isfinite(x) & np.isfinite(y) & np.isfinite(z)))
     if len(bad):
-        raise ValueError(
+        raise InputError(
             f"{len(bad)} points have a missing or non-finite coordinate or elevation (the first is point "
             f"{bad[0]}); remove them or fill in their elevation"
         )
@@ -162,16 +163,16 @@ def merge_points(x, y, z, tolerance):
     clash = np.flatnonzero(highest - lowest > 2 * planning)
     if len(clash):
         k = clash[0]
-        raise ValueError(
+        raise InputError(
             f"{len(clash)} positions hold points whose elevations differ by more than 2ε, so no terrain "
             f"passes within ε of both: e.g. at ({keys[k, 0]:g}, {keys[k, 1]:g}) elevations {lowest[k]:g} and "
             f"{highest[k]:g} (ε = {tolerance:g}); raise the tolerance above {(highest[k] - lowest[k]) / 2:g} "
             "or remove one of them"
         )
     if len(keys) < 3:
-        raise ValueError(f"a TIN needs at least 3 distinct positions, the points have {len(keys)}")
+        raise InputError(f"a TIN needs at least 3 distinct positions, the points have {len(keys)}")
     if _on_one_line(keys):
-        raise ValueError("all points lie on one line: no triangle can be formed; add points off that line")
+        raise InputError("all points lie on one line: no triangle can be formed; add points off that line")
     return MergedPoints(xy=keys, lower=highest - planning, upper=lowest + planning, first=first.astype(np.int64))
 
 
@@ -220,15 +221,15 @@ def simplify_points(x, y, z, tolerance, method="auto", geographic=False, progres
 
     Raises
     ------
-    ValueError
+    InputError
         For the inputs :func:`merge_points` refuses, an unknown method, or more points than the
         chosen method's limit.
-    RuntimeError
+    InternalError
         If the independent evaluator finds a point farther than ε from the TIN, a point outside it,
         or triangles that overlap (a bug: nothing is returned).
     """
     if method not in METHODS:
-        raise ValueError(f"the method is one of {', '.join(METHODS)}, got {method!r}")
+        raise InputError(f"the method is one of {', '.join(METHODS)}, got {method!r}")
     merged = merge_points(x, y, z, tolerance)
     n = len(merged.xy)
     measured = method == "auto"
@@ -236,14 +237,14 @@ def simplify_points(x, y, z, tolerance, method="auto", geographic=False, progres
     if method == "auto":
         method = "exact" if n <= EXACT_LIMIT else ("partition" if gridded is not None else "refinement")
     if method == "partition" and gridded is None:
-        raise ValueError(
+        raise InputError(
             "the partition method needs points on a regular grid (DEM samples from sampledem with STRIDE 1; "
             "a larger stride keeps the DEM's last row and column, off the stride's lattice), and these are "
             "not: use the refinement method (greedy insertion, ε only) for scattered or strided points"
         )
     limit = {"exact": EXACT_LIMIT, "greedy_cover": GREEDY_COVER_LIMIT}.get(method)
     if limit is not None and n > limit:
-        raise ValueError(
+        raise InputError(
             f"the {method.replace('_', ' ')} method supports at most {limit} distinct points, these are {n}; "
             "use the refinement method (greedy insertion, ε only) for larger point sets"
         )
@@ -261,7 +262,7 @@ def simplify_points(x, y, z, tolerance, method="auto", geographic=False, progres
     x, y, z = (np.asarray(a, dtype=np.float64).ravel() for a in (x, y, z))
     evaluation = evaluate_point_tin(x, y, z, vertices, triangles, is_cancelled)
     if evaluation.problem or evaluation.n_uncovered or evaluation.max_error > tolerance:
-        raise RuntimeError(
+        raise InternalError(
             f"internal error: the independent check of the {method} TIN measured {evaluation.max_error:g} "
             f"against ε = {tolerance:g}, {evaluation.n_uncovered} points outside it"
             f"{'; ' + evaluation.problem if evaluation.problem else ''}; please report this with the points"
@@ -331,7 +332,7 @@ def _partition_terrain(merged, method, progress, is_cancelled):
         members = piece.contains(xy[:, 0], xy[:, 1])
         plane = constraint.fit(members)
         if plane is None:
-            raise RuntimeError("internal error: a piece of the partition has no plane within ε")
+            raise InternalError("internal error: a piece of the partition has no plane within ε")
         planes.append(plane)
         n_pieces += bool(members.any())
     terrain = stitch(xy, pieces, planes, owner)

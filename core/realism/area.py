@@ -63,7 +63,7 @@ def smallest_area(gradients, lo, hi, start, is_cancelled=None, max_tile_elements
 
     Raises
     ------
-    ValueError
+    InputError
         If ``lo``, ``hi`` or ``start`` is not one finite value per vertex of ``gradients``, some
         lo > hi, or ``max_tile_elements`` is not a whole number >= 1 (see
         :func:`~.tiles.check_program_inputs`); :class:`~.socp.ConeSolverError` if the solver fails.

@@ -3,7 +3,7 @@
 Every public function checks its inputs once, at its entry, with these helpers: arrays of real
 numbers of the right shape (one value per node of a graph, one row per vertex or triangle),
 finite where they are read (at the valid nodes), bounds with lo <= hi (the interval model of
-Lubiw & Stroud, Section 1), triangles naming existing vertices.  Each raises ValueError naming
+Lubiw & Stroud, Section 1), triangles naming existing vertices.  Each raises InputError naming
 the argument, what is wrong with it (the first offending node) and how to fix it.
 """
 
@@ -12,15 +12,17 @@ import numbers
 
 import numpy as np
 
+from ..errors import InputError
+
 
 def real_array(value, name):
     """``value`` as an ndarray of real numbers (bool, integer or float, its dtype kept)."""
     try:
         array = np.asarray(value)
     except (TypeError, ValueError) as error:
-        raise ValueError(f"{name} is not an array of numbers ({error}); give a rectangular array of numbers") from None
+        raise InputError(f"{name} is not an array of numbers ({error}); give a rectangular array of numbers") from None
     if array.dtype.kind not in "biuf":
-        raise ValueError(
+        raise InputError(
             f"{name} must hold real numbers, got an array of dtype {array.dtype}; give numbers (no None, text or "
             "complex values)"
         )
@@ -28,17 +30,17 @@ def real_array(value, name):
 
 
 def check_count(value, name, minimum=0):
-    """``value`` as an int, or ValueError unless it is a whole number >= ``minimum``."""
+    """``value`` as an int, or InputError unless it is a whole number >= ``minimum``."""
     if isinstance(value, (bool, np.bool_)) or not isinstance(value, numbers.Integral) or value < minimum:
-        raise ValueError(f"{name} must be a whole number >= {minimum}, got {value!r}")
+        raise InputError(f"{name} must be a whole number >= {minimum}, got {value!r}")
     return int(value)
 
 
 def check_tolerance(tolerance):
-    """ε as a float, or ValueError unless it is a finite number > 0."""
+    """ε as a float, or InputError unless it is a finite number > 0."""
     tolerance = float(tolerance)
     if not math.isfinite(tolerance) or tolerance <= 0:
-        raise ValueError(
+        raise InputError(
             f"the tolerance ε must be a positive number of z units, got {tolerance!r}: set it to the largest "
             "vertical error you accept"
         )
@@ -60,7 +62,7 @@ def check_node_shape(array, name, shape, owner="the graph"):
     size = int(np.prod(shape))
     if array.shape != tuple(shape) and array.shape != (size,):
         expected = f"{tuple(shape)}" if len(shape) == 1 else f"{tuple(shape)} or ({size},)"
-        raise ValueError(
+        raise InputError(
             f"{name} has shape {array.shape}, not one value per node of {owner} ({size} nodes): give an array "
             f"of shape {expected}"
         )
@@ -78,7 +80,7 @@ def check_finite(array, name, valid=None, fix=None):
     nodes = "valid node(s)" if valid is not None else "node(s)"
     fix = fix or ("give every valid node a finite value, or mark it invalid" if valid is not None
                   else "give every node a finite value")
-    raise ValueError(
+    raise InputError(
         f"{name} is NaN or infinite at {len(bad)} {nodes} (the first: {node_name(bad[0], array.shape)}); {fix}"
     )
 
@@ -88,7 +90,7 @@ def _check_finite_rows(array, name, fix):
     finite = np.isfinite(array).all(axis=1)
     if not finite.all():
         bad = np.flatnonzero(~finite)
-        raise ValueError(f"{name} is NaN or infinite at {len(bad)} vertex(es) (the first: vertex {bad[0]}); {fix}")
+        raise InputError(f"{name} is NaN or infinite at {len(bad)} vertex(es) (the first: vertex {bad[0]}); {fix}")
 
 
 def check_order(lo, hi, names=("lo", "hi"), valid=None):
@@ -100,7 +102,7 @@ def check_order(lo, hi, names=("lo", "hi"), valid=None):
         return
     where = np.flatnonzero(above.ravel())
     i = where[0]
-    raise ValueError(
+    raise InputError(
         f"{len(where)} interval(s) have {names[0]} above {names[1]} (the first, {node_name(i, lo.shape)}: "
         f"{names[0]} = {lo.ravel()[i]:g} > {names[1]} = {hi.ravel()[i]:g}); swap or fix the bounds"
     )
@@ -132,7 +134,7 @@ def check_points(points, name, n=None, columns=2):
     array = real_array(points, name)
     if array.ndim != 2 or array.shape[1] != columns or (n is not None and len(array) != n):
         rows = "n" if n is None else str(n)
-        raise ValueError(
+        raise InputError(
             f"{name} has shape {array.shape}: give an array of shape ({rows}, {columns}), one row of "
             f"{'x, y' if columns == 2 else 'x, y, z'} per vertex"
         )
@@ -148,13 +150,13 @@ def check_triangles(triangles, n_vertices, name="triangles"):
     if array.size == 0:
         return np.empty((0, 3), dtype=np.int64)
     if array.ndim != 2 or array.shape[1] != 3:
-        raise ValueError(f"{name} has shape {array.shape}: give an (m, 3) array, one row of three vertex ids per triangle")
+        raise InputError(f"{name} has shape {array.shape}: give an (m, 3) array, one row of three vertex ids per triangle")
     if array.dtype.kind == "b" or (array.dtype.kind == "f" and not np.all(np.isfinite(array) & (array == np.round(array)))):
-        raise ValueError(f"{name} must hold whole vertex ids, got dtype {array.dtype}; give integer indices of the vertices")
+        raise InputError(f"{name} must hold whole vertex ids, got dtype {array.dtype}; give integer indices of the vertices")
     ids = array.astype(np.int64)
     if ids.min() < 0 or ids.max() >= n_vertices:
         bad = int(np.flatnonzero(np.any((ids < 0) | (ids >= n_vertices), axis=1))[0])
-        raise ValueError(
+        raise InputError(
             f"triangle {bad} of {name} names a vertex outside 0 .. {n_vertices - 1} ({ids[bad].tolist()}): give "
             f"ids of the {n_vertices} vertices"
         )

@@ -31,6 +31,7 @@ from enum import Enum
 
 import numpy as np
 
+from ..errors import InputError
 from .area import smallest_area
 from .checks import check_node_shape, check_points, check_triangles, node_values
 from .coplanar import count_patches, fewest_bends_strip, flat_tolerance, grow_patches, strip_order
@@ -84,7 +85,7 @@ class Objective(str, Enum):
 
     @classmethod
     def _missing_(cls, value):
-        raise ValueError(
+        raise InputError(
             f"the objective {value!r} is unknown: choose one of {', '.join(repr(o.value) for o in cls)} "
             "(or an Objective)"
         )
@@ -206,7 +207,7 @@ def choose_elevations(graph, intervals, objective, reference=None, triangles=Non
 
     Raises
     ------
-    ValueError
+    InputError
         If the objective is unknown, the intervals, ``reference``, ``xy`` or ``triangles`` do
         not have one entry per node (or vertex), ``reference`` or ``xy`` is NaN or infinite at a
         valid node, a triangle names a vertex outside the graph, a geometric objective lacks
@@ -218,7 +219,7 @@ def choose_elevations(graph, intervals, objective, reference=None, triangles=Non
     objective = Objective(objective)
     valid = None if check_graph(graph).all_valid else graph.valid
     if not isinstance(intervals, Intervals):
-        raise ValueError(
+        raise InputError(
             f"intervals must be an Intervals (see constant_intervals and uncertainty_intervals), got "
             f"{type(intervals).__name__}"
         )
@@ -232,7 +233,7 @@ def choose_elevations(graph, intervals, objective, reference=None, triangles=Non
     if objective.needs_cone_solver:
         cone_solver(objective.label)
     if objective.geometric and (xy is None or triangles is None):
-        raise ValueError(f"{objective.label} needs the TIN's triangles and the x, y of its vertices")
+        raise InputError(f"{objective.label} needs the TIN's triangles and the x, y of its vertices")
     lo, hi = intervals.lo.ravel(), intervals.hi.ravel()
     start = np.clip((lo + hi) / 2 if reference is None else reference.astype(np.float64, copy=False), lo, hi)
     geometry = tin_geometry(xy, triangles, geographic) if xy is not None and triangles is not None else None

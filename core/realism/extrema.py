@@ -55,7 +55,7 @@ def count_extrema(graph, z, boundary_drains=False):
 
     Raises
     ------
-    ValueError
+    InputError
         If ``z`` is not one value per node or is NaN or infinite at a valid node.
     """
     z = node_values(z, "z", check_graph(graph).shape, None if graph.all_valid else graph.valid).astype(np.float64, copy=False)

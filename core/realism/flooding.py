@@ -48,7 +48,7 @@ from scipy.sparse import coo_matrix
 from scipy.sparse.csgraph import breadth_first_order, minimum_spanning_tree
 
 from ..batching import THREADS
-from ..errors import check_cancelled
+from ..errors import InputError, check_cancelled
 from .checks import node_bounds, node_values
 from .graph import check_graph
 
@@ -84,7 +84,7 @@ def fewest_minima(graph, lo, hi, start=None, boundary_drains=False, is_cancelled
 
     Raises
     ------
-    ValueError
+    InputError
         If ``lo``, ``hi`` or ``start`` is not one value per node, is NaN or infinite at a valid
         node, or some valid node has lo > hi.
     """
@@ -386,7 +386,7 @@ class _Basins:
         """The fill of ``h`` draining to ``outlet_mask``: max(h, the drain level of the basin)."""
         _, level, _, _ = self._drain_tree(outlet_mask)
         if np.isinf(level).any():
-            raise ValueError(
+            raise InputError(
                 "a connected part of the terrain has no outlet to drain to; give it a boundary or an outlet"
             )
         # Invalid nodes have label -1, which picks the appended -inf: they keep their h.

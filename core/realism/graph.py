@@ -15,6 +15,7 @@ from scipy.sparse import coo_matrix
 from scipy.sparse.csgraph import connected_components
 
 from ..batching import THREADS
+from ..errors import InputError
 from .checks import check_count, check_triangles, real_array
 
 # Neighbour offsets (row, col) listed once per undirected edge.
@@ -43,19 +44,19 @@ class GridGraph:
 
     Raises
     ------
-    ValueError
+    InputError
         If ``valid`` is not a 2-D mask of True/False (or 0/1) with at least one valid cell, or
         the connectivity is not 4 or 8.
     """
 
     def __init__(self, valid, connectivity=8):
         if connectivity not in _OFFSETS:
-            raise ValueError(f"a raster is 4- or 8-connected, got connectivity {connectivity!r}")
+            raise InputError(f"a raster is 4- or 8-connected, got connectivity {connectivity!r}")
         valid = _mask(valid, "valid")
         if valid.ndim != 2:
-            raise ValueError(f"valid has shape {valid.shape}: a raster's mask is a 2-D array (rows, cols)")
+            raise InputError(f"valid has shape {valid.shape}: a raster's mask is a 2-D array (rows, cols)")
         if not valid.any():
-            raise ValueError(
+            raise InputError(
                 "valid has no True cell: a grid without valid cells has no node to choose; give a mask with at "
                 "least one valid cell (False marks nodata)"
             )
@@ -173,7 +174,7 @@ class EdgeGraph:
 
     Raises
     ------
-    ValueError
+    InputError
         If there is no node, the edge ends differ in length, are not whole numbers or name a
         node outside ``0 .. n - 1``, or ``boundary`` is not one flag per node.
     """
@@ -187,7 +188,7 @@ class EdgeGraph:
         self.valid = np.ones(self.n, dtype=bool)
         self.boundary = _mask(boundary, "boundary")
         if self.boundary.shape != self.shape:
-            raise ValueError(f"boundary has shape {self.boundary.shape}: give one flag per node, shape {self.shape}")
+            raise InputError(f"boundary has shape {self.boundary.shape}: give one flag per node, shape {self.shape}")
 
     def n_components(self):
         """The number of connected parts (a TIN's separate pieces)."""
@@ -246,7 +247,7 @@ def check_graph(graph):
     """Refuse anything but a :class:`GridGraph` or an :class:`EdgeGraph` (whose constructors check
     them: at least one valid node, edges between existing nodes)."""
     if not isinstance(graph, (GridGraph, EdgeGraph)):
-        raise ValueError(
+        raise InputError(
             f"graph must be a GridGraph (a raster) or an EdgeGraph (see tin_graph for a TIN), got "
             f"{type(graph).__name__}"
         )
@@ -254,10 +255,10 @@ def check_graph(graph):
 
 
 def _mask(flags, name):
-    """``flags`` as a bool array, or ValueError unless they are True/False (or 0/1)."""
+    """``flags`` as a bool array, or InputError unless they are True/False (or 0/1)."""
     flags = real_array(flags, name)
     if flags.dtype.kind != "b" and not np.all((flags == 0) | (flags == 1)):
-        raise ValueError(f"{name} must be a mask of True/False (or 0/1), got other values; give a boolean array")
+        raise InputError(f"{name} must be a mask of True/False (or 0/1), got other values; give a boolean array")
     return flags.astype(bool, copy=False)
 
 
@@ -267,13 +268,13 @@ def _edge_ends(a, b, n):
     for end, name in ((a, "a"), (b, "b")):
         end = real_array(end, f"the edge ends {name}")
         if end.ndim != 1 or (end.size and end.dtype.kind not in "iu"):
-            raise ValueError(f"the edge ends {name} must be a 1-D array of node ids (integers), got shape "
+            raise InputError(f"the edge ends {name} must be a 1-D array of node ids (integers), got shape "
                              f"{end.shape} and dtype {end.dtype}")
         if len(end) and (end.min() < 0 or end.max() >= n):
-            raise ValueError(f"the edge ends {name} name a node outside 0 .. {n - 1}; give ids of the {n} nodes")
+            raise InputError(f"the edge ends {name} name a node outside 0 .. {n - 1}; give ids of the {n} nodes")
         ends.append(end.astype(np.int64, copy=False))
     if len(ends[0]) != len(ends[1]):
-        raise ValueError(f"the edge ends a and b differ in length ({len(ends[0])} and {len(ends[1])}): give both "
+        raise InputError(f"the edge ends a and b differ in length ({len(ends[0])} and {len(ends[1])}): give both "
                          "ends of every edge")
     return ends
 
@@ -293,7 +294,7 @@ def tin_graph(n_vertices, triangles):
 
     Raises
     ------
-    ValueError
+    InputError
         If there is no vertex, ``triangles`` is not an (m, 3) array of whole vertex ids, a
         triangle names a vertex that does not exist or repeats a vertex, or an edge belongs to
         more than two triangles (the triangles overlap or are duplicated).
@@ -302,11 +303,11 @@ def tin_graph(n_vertices, triangles):
     triangles = check_triangles(triangles, n_vertices)
     t = np.sort(triangles, axis=1)
     if np.any((t[:, 0] == t[:, 1]) | (t[:, 1] == t[:, 2])):
-        raise ValueError("a triangle repeats a vertex: it has no area; remove degenerate triangles")
+        raise InputError("a triangle repeats a vertex: it has no area; remove degenerate triangles")
     edges = np.concatenate([t[:, [0, 1]], t[:, [1, 2]], t[:, [0, 2]]])
     unique, counts = np.unique(edges, axis=0, return_counts=True)
     if np.any(counts > 2):
-        raise ValueError(
+        raise InputError(
             "an edge is shared by more than two triangles: the triangles overlap or are duplicated; "
             "give each triangle once, as a planar triangulation"
         )

@@ -11,6 +11,7 @@ from dataclasses import InitVar, dataclass
 
 import numpy as np
 
+from ..errors import InputError
 from .checks import check_count, check_finite, check_order, check_tolerance, check_triangles, real_array
 
 
@@ -23,7 +24,7 @@ class Intervals:
 
     Raises
     ------
-    ValueError
+    InputError
         If the arrays differ in shape, hold NaN or infinite bounds, or some lo exceeds its hi.
     """
 
@@ -35,7 +36,7 @@ class Intervals:
         adopt = np.array if copy else np.asarray
         lo, hi = (adopt(real_array(bound, name), dtype=np.float64) for bound, name in ((self.lo, "lo"), (self.hi, "hi")))
         if lo.shape != hi.shape:
-            raise ValueError(f"lower and upper bounds differ in shape: {lo.shape} and {hi.shape}")
+            raise InputError(f"lower and upper bounds differ in shape: {lo.shape} and {hi.shape}")
         for bound, name in ((lo, "lo"), (hi, "hi")):
             check_finite(bound, name, fix="give every node finite bounds")
         check_order(lo, hi)
@@ -61,7 +62,7 @@ def constant_intervals(z, delta):
     """``[z - δ, z + δ]`` for every node; δ >= 0 in z units."""
     delta = float(delta)
     if not math.isfinite(delta) or delta < 0:
-        raise ValueError(f"the uncertainty ±δ must be a finite number >= 0 of z units, got {delta!r}")
+        raise InputError(f"the uncertainty ±δ must be a finite number >= 0 of z units, got {delta!r}")
     z = _elevations(z)
     return Intervals(z - delta, z + delta, copy=False)
 
@@ -77,7 +78,7 @@ def uncertainty_intervals(z, uncertainty, valid=None):
 
     Raises
     ------
-    ValueError
+    InputError
         If the shapes differ (an uncertainty raster on another grid: resample it onto the DEM's
         grid), or a valid node's elevation or uncertainty is NaN or infinite, or its uncertainty
         is negative.
@@ -85,7 +86,7 @@ def uncertainty_intervals(z, uncertainty, valid=None):
     u = real_array(uncertainty, "the uncertainty").astype(np.float64, copy=False)
     z = real_array(z, "z").astype(np.float64, copy=False)
     if u.shape != z.shape:
-        raise ValueError(
+        raise InputError(
             f"the uncertainty has shape {u.shape} but the elevations {z.shape}: an uncertainty raster "
             "must be on the DEM's grid; resample it to the DEM first (e.g. with gdalwarp or QGIS's "
             "\"Align rasters\")"
@@ -95,12 +96,12 @@ def uncertainty_intervals(z, uncertainty, valid=None):
     else:
         valid = real_array(valid, "valid").astype(bool)
         if valid.shape != z.shape:
-            raise ValueError(f"valid has shape {valid.shape} but the elevations {z.shape}: give one flag per node")
+            raise InputError(f"valid has shape {valid.shape} but the elevations {z.shape}: give one flag per node")
     check_finite(z, "z", valid)
     check_finite(u, "the uncertainty", valid, fix="fill them or mark them nodata")
     negative = valid & (u < 0)
     if negative.any():
-        raise ValueError(f"{int(negative.sum())} cell(s) have a negative uncertainty (smallest {u[negative].min():g}); an uncertainty is a ± half-width >= 0")
+        raise InputError(f"{int(negative.sum())} cell(s) have a negative uncertainty (smallest {u[negative].min():g}); an uncertainty is a ± half-width >= 0")
     u = np.where(valid, u, 0.0)
     return Intervals(z - u, z + u, copy=False)
 
@@ -137,7 +138,7 @@ def tin_slack(n_vertices, triangles, triangle_max_error, tolerance):
 
     Raises
     ------
-    ValueError
+    InputError
         If a triangle is already farther than ε from a sample (the TIN was not built within ε),
         the triangles name vertices that do not exist, or the errors are not one finite value
         >= 0 per triangle.
@@ -147,16 +148,16 @@ def tin_slack(n_vertices, triangles, triangle_max_error, tolerance):
     triangles = check_triangles(triangles, n_vertices)
     error = real_array(triangle_max_error, "triangle_max_error").astype(np.float64, copy=False)
     if error.shape != (len(triangles),):
-        raise ValueError(
+        raise InputError(
             f"triangle_max_error has shape {error.shape} but there are {len(triangles)} triangles: give one "
             "error per triangle (the evaluator's triangle_max_error)"
         )
     check_finite(error, "triangle_max_error", fix="measure every triangle with the evaluator")
     if np.any(error < 0):
-        raise ValueError("triangle_max_error holds a negative error: it is a largest |TIN - DEM|, >= 0; measure it "
+        raise InputError("triangle_max_error holds a negative error: it is a largest |TIN - DEM|, >= 0; measure it "
                          "with the evaluator")
     if error.size and error.max() > tolerance:
-        raise ValueError(
+        raise InputError(
             f"the TIN is {error.max():g} from the DEM somewhere, more than ε = {tolerance:g}: it has no "
             "slack; give the tolerance it was built with, or a larger one"
         )
@@ -170,7 +171,7 @@ def slack_intervals(z, triangles, triangle_max_error, tolerance):
     """``[z_v - s_v, z_v + s_v]`` with the slack of :func:`tin_slack`."""
     z = _elevations(z)
     if z.ndim != 1:
-        raise ValueError(f"z has shape {z.shape}: give the TIN's vertex elevations, one per vertex, as a 1-D array")
+        raise InputError(f"z has shape {z.shape}: give the TIN's vertex elevations, one per vertex, as a 1-D array")
     slack = tin_slack(len(z), triangles, triangle_max_error, tolerance)
     return Intervals(z - slack, z + slack, copy=False)
 

@@ -12,6 +12,7 @@ import numbers
 
 import numpy as np
 
+from ..errors import InputError
 from .checks import node_values
 from .coplanar import count_patches
 from .extrema import count_extrema
@@ -61,7 +62,7 @@ def measure_terrain(graph, z, boundary_drains=False, geometry=None, flat_toleran
 
     Raises
     ------
-    ValueError
+    InputError
         If ``z`` is not one value per node or is NaN or infinite at a valid node, ``geometry``
         has another number of vertices than the graph has nodes, or ``flat_tolerance`` is
         missing, negative or not finite with ``geometry``.
@@ -70,11 +71,11 @@ def measure_terrain(graph, z, boundary_drains=False, geometry=None, flat_toleran
     z = node_values(z, "z", graph.shape, valid).astype(np.float64, copy=False)
     if geometry is not None:
         if len(geometry.xy) != graph.n:
-            raise ValueError(
+            raise InputError(
                 f"the geometry has {len(geometry.xy)} vertices but the graph {graph.n} nodes: build both from the same TIN"
             )
         if not isinstance(flat_tolerance, numbers.Real) or not math.isfinite(flat_tolerance) or flat_tolerance < 0:
-            raise ValueError(
+            raise InputError(
                 f"with a geometry, flat_tolerance must be a finite number >= 0 of z units, got {flat_tolerance!r}; "
                 "see coplanar.flat_tolerance"
             )

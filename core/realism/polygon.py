@@ -16,6 +16,7 @@ the brute force over E confirms.  O(n) edges, O(|E|^2) states each, O(|E|) choic
 
 import numpy as np
 
+from ..errors import InputError
 from .checks import node_bounds, real_array
 from .graph import tin_graph
 
@@ -23,7 +24,7 @@ _INFINITE = np.iinfo(np.int64).max // 4
 
 
 def polygon_order(n_vertices, triangles):
-    """The boundary order of a triangulated polygon, or ValueError when it is not one.
+    """The boundary order of a triangulated polygon, or InputError when it is not one.
 
     Returns
     -------
@@ -32,7 +33,7 @@ def polygon_order(n_vertices, triangles):
     """
     triangles = np.asarray(triangles, dtype=np.int64).reshape(-1, 3)
     if n_vertices < 3 or len(triangles) == 0:
-        raise ValueError("a triangulated polygon needs at least one triangle")
+        raise InputError("a triangulated polygon needs at least one triangle")
     graph = tin_graph(n_vertices, triangles)
     t = np.sort(triangles, axis=1)
     edges = np.concatenate([t[:, [0, 1]], t[:, [1, 2]], t[:, [0, 2]]])
@@ -40,7 +41,7 @@ def polygon_order(n_vertices, triangles):
     boundary = unique[counts == 1]
     degree = np.bincount(boundary.ravel(), minlength=n_vertices)
     if not graph.boundary.all() or len(triangles) != n_vertices - 2 or np.any(degree != 2):
-        raise ValueError(
+        raise InputError(
             "the polygon dynamic program needs a triangulation of a simple polygon (every vertex on "
             f"the one boundary, n - 2 triangles): this one has {int((~graph.boundary).sum())} interior "
             f"vertices and {len(triangles)} triangles for {n_vertices} vertices; use the general "
@@ -58,7 +59,7 @@ def polygon_order(n_vertices, triangles):
             break
         order.append(following)
     if len(order) != n_vertices:
-        raise ValueError("the triangulation's boundary is not one cycle: the polygon has holes or parts")
+        raise InputError("the triangulation's boundary is not one cycle: the polygon has holes or parts")
     return np.array(order, dtype=np.int64)
 
 
@@ -81,7 +82,7 @@ def fewest_extrema_polygon(triangles, lo, hi):
 
     Raises
     ------
-    ValueError
+    InputError
         If ``lo`` and ``hi`` are not two finite 1-D arrays of one length with lo <= hi, or the
         triangles are not a triangulation of a polygon on those vertices (see
         :func:`polygon_order`).

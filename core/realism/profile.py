@@ -15,26 +15,26 @@ from fractions import Fraction
 
 import numpy as np
 
-from ..errors import check_cancelled
+from ..errors import InputError, InternalError, check_cancelled
 from ..slope import degree_lengths
 
 
 def check_profile(x, lo, hi):
-    """``x, lo, hi`` as float64 arrays, or ValueError naming what is wrong with them."""
+    """``x, lo, hi`` as float64 arrays, or InputError naming what is wrong with them."""
     x, lo, hi = (np.asarray(v, dtype=np.float64).ravel() for v in (x, lo, hi))
     if not (len(x) == len(lo) == len(hi)) or len(x) == 0:
-        raise ValueError(f"a profile needs as many distances as bounds, at least one: got {len(x)}, {len(lo)}, {len(hi)}")
+        raise InputError(f"a profile needs as many distances as bounds, at least one: got {len(x)}, {len(lo)}, {len(hi)}")
     if not (np.all(np.isfinite(x)) and np.all(np.isfinite(lo)) and np.all(np.isfinite(hi))):
-        raise ValueError("a profile's distances and elevation bounds must be finite numbers (no NaN or infinity)")
+        raise InputError("a profile's distances and elevation bounds must be finite numbers (no NaN or infinity)")
     if np.any(np.diff(x) <= 0):
         i = int(np.flatnonzero(np.diff(x) <= 0)[0])
-        raise ValueError(
+        raise InputError(
             f"profile distances must increase strictly, but x[{i + 1}] = {x[i + 1]:g} follows x[{i}] = {x[i]:g}; "
             "remove repeated points and order them along the line"
         )
     if np.any(lo > hi):
         i = int(np.flatnonzero(lo > hi)[0])
-        raise ValueError(f"interval {i} has lo = {lo[i]:g} above hi = {hi[i]:g}; swap or fix the bounds")
+        raise InputError(f"interval {i} has lo = {lo[i]:g} above hi = {hi[i]:g}; swap or fix the bounds")
     return x, lo, hi
 
 
@@ -194,7 +194,7 @@ def min_link_profile(x, lo, hi, is_cancelled=None):
         polygons = _lines_through_window(window, corridor, i)
         reached, polygons = _stab(polygons, corridor, i)
         if reached < i:  # impossible in exact arithmetic: the window's end sees segment i
-            raise RuntimeError(f"internal error: a window of the minimum-link path reaches no further than x = {x[i - 1]:g}")
+            raise InternalError(f"internal error: a window of the minimum-link path reaches no further than x = {x[i - 1]:g}")
         if reached == n - 1:
             line = _central_line(polygons[0])
             bends.append(_crossing(line, window))
@@ -408,7 +408,7 @@ def profile_points(line, geotransform, shape, spacing=0.0, geographic=False):
     x0, dx, _, y0, _, dy = geotransform
     if spacing > 0:
         if at[-1] / spacing > MAX_PROFILE_VERTICES:
-            raise ValueError(
+            raise InputError(
                 f"a spacing of {spacing:g} puts {at[-1] / spacing:,.0f} vertices on a line {at[-1]:g} long, more than "
                 f"the {MAX_PROFILE_VERTICES:,} a profile takes: use a spacing of at least "
                 f"{at[-1] / MAX_PROFILE_VERTICES:.3g}, or 0 for a vertex in every cell the line crosses"

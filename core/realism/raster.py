@@ -12,7 +12,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..errors import check_cancelled
+from ..errors import InputError, check_cancelled
 from ..sampling import check_memory
 from .checks import node_values
 from .choose import alternate_extrema
@@ -85,26 +85,26 @@ def remove_extrema(grid, intervals, mode="pits", connectivity=8, boundary_drains
 
     Raises
     ------
-    ValueError
+    InputError
         For an unknown mode or dtype, a grid whose mask is not of its shape or has no valid cell,
         elevations NaN or infinite at a valid cell, intervals of another shape, or a raster that
         will not fit in the memory available (about ``BYTES_PER_CELL`` bytes a cell).
     """
     if mode not in MODES:
-        raise ValueError(f"the mode is one of {', '.join(MODES)}, got {mode!r}")
+        raise InputError(f"the mode is one of {', '.join(MODES)}, got {mode!r}")
     if np.dtype(dtype) not in (np.float32, np.float64):
-        raise ValueError(f"the result is stored as float32 or float64, got dtype {np.dtype(dtype)}")
+        raise InputError(f"the result is stored as float32 or float64, got dtype {np.dtype(dtype)}")
     if np.shape(grid.valid) != np.shape(grid.z):
-        raise ValueError(
+        raise InputError(
             f"the grid's valid mask has shape {np.shape(grid.valid)} but its elevations {np.shape(grid.z)}: give one "
             "flag per cell (grid_from_array builds both)"
         )
     graph = GridGraph(grid.valid, connectivity)
     reference = node_values(grid.z, "grid.z", grid.shape, graph.valid).astype(np.float64, copy=False)
     if not isinstance(intervals, Intervals):
-        raise ValueError(f"intervals must be an Intervals (see constant_intervals), got {type(intervals).__name__}")
+        raise InputError(f"intervals must be an Intervals (see constant_intervals), got {type(intervals).__name__}")
     if intervals.lo.shape != grid.shape:
-        raise ValueError(
+        raise InputError(
             f"the intervals have shape {intervals.lo.shape} but the DEM {grid.shape}: resample the "
             "uncertainty onto the DEM's grid"
         )

@@ -99,7 +99,7 @@ def least_steep(gradients, lo, hi, start, lexicographic=True, is_cancelled=None,
 
     Raises
     ------
-    ValueError
+    InputError
         As :func:`~.area.smallest_area`.
     """
     lo, hi, start = check_program_inputs(gradients, lo, hi, start, max_tile_elements)

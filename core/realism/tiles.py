@@ -15,7 +15,7 @@ from dataclasses import dataclass
 import numpy as np
 import scipy.sparse as sp
 
-from ..errors import check_cancelled
+from ..errors import InputError, check_cancelled
 from .checks import check_count, node_bounds, node_values
 from .triangles import Gradients
 
@@ -96,9 +96,9 @@ def tiles(gradients, max_elements=MAX_TILE_ELEMENTS, overlap=TILE_OVERLAP):
 def check_program_inputs(gradients, lo, hi, start, max_elements):
     """The inputs of a cone program over ``gradients`` (:func:`~.area.smallest_area`,
     :func:`~.steepness.least_steep`) checked: ``lo``, ``hi``, ``start`` as flat float64 arrays of
-    one finite value per vertex with lo <= hi, or ValueError naming the problem."""
+    one finite value per vertex with lo <= hi, or InputError naming the problem."""
     if not isinstance(gradients, Gradients):
-        raise ValueError(
+        raise InputError(
             f"gradients must be a Gradients (see triangle_gradients and profile_gradients), got {type(gradients).__name__}"
         )
     check_count(max_elements, "max_tile_elements", minimum=1)

@@ -12,6 +12,7 @@ import dataclasses
 
 import numpy as np
 
+from ..errors import InputError, InternalError
 from ..slope import slope_aspect
 from ..tin.evaluate import evaluate_tin
 from .checks import check_points, check_tolerance
@@ -30,12 +31,12 @@ def refinement_tolerance(tolerance, reserve):
 
     Raises
     ------
-    ValueError
+    InputError
         If r is not in [0, 1) or ε is not a positive number.
     """
     reserve = float(reserve)
     if not 0 <= reserve < 1:
-        raise ValueError(f"the reserve is a fraction of ε from 0 (none) up to but not including 1, got {reserve!r}")
+        raise InputError(f"the reserve is a fraction of ε from 0 (none) up to but not including 1, got {reserve!r}")
     return (1 - reserve) * check_tolerance(tolerance)
 
 
@@ -69,12 +70,12 @@ def realistic_tin(grid, tin, tolerance, objective, geographic=False, boundary_dr
 
     Raises
     ------
-    ValueError
+    InputError
         If the objective is unknown, the TIN's vertices are not finite x, y, z rows, the TIN is
         farther than ε from the DEM (it has no slack) or ε is not a positive number (see
         :func:`~.intervals.tin_slack`), or the objective's solver refuses (see
         :func:`~.choose.choose_elevations`).
-    RuntimeError
+    InternalError
         If the evaluator measures the result farther than ε (a bug: nothing is returned).
     """
     objective = Objective(objective)
@@ -90,7 +91,7 @@ def realistic_tin(grid, tin, tolerance, objective, geographic=False, boundary_dr
     )
     evaluation = evaluate_tin(grid.z, grid.valid, tin.vertex_col, tin.vertex_row, choice.z, tin.triangles, is_cancelled)
     if evaluation.max_error > tolerance:
-        raise RuntimeError(
+        raise InternalError(
             f"internal error: the realistic elevations put the TIN {evaluation.max_error:g} from the DEM, above "
             f"ε = {tolerance:g}; please report this with the DEM"
         )

@@ -14,6 +14,7 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.spatial import cKDTree
 
+from ..errors import InputError
 from ..slope import degree_lengths
 from .checks import check_points, check_triangles
 
@@ -100,7 +101,7 @@ def triangle_gradients(xy, triangles, geographic=False):
 
     Raises
     ------
-    ValueError
+    InputError
         If ``xy`` is not an (n, 2) array of finite coordinates or ``triangles`` not an (m, 3)
         array of ids of those vertices.
 
@@ -140,7 +141,7 @@ def profile_gradients(x):
     x = np.asarray(x, dtype=np.float64)
     dx = np.diff(x)
     if np.any(dx <= 0):
-        raise ValueError("profile distances must increase strictly; remove repeated points and order them")
+        raise InputError("profile distances must increase strictly; remove repeated points and order them")
     operator = np.stack([-1.0 / dx, 1.0 / dx], axis=1)[:, None, :]
     corners = np.column_stack([np.arange(len(dx)), np.arange(1, len(dx) + 1)])
     centre = np.column_stack([(x[:-1] + x[1:]) / 2, np.zeros(len(dx))])
@@ -239,7 +240,7 @@ def tin_geometry(xy, triangles, geographic=False):
 
     Raises
     ------
-    ValueError
+    InputError
         If ``xy`` is not an (n, 2) array of finite coordinates, ``triangles`` not an (m, 3) array
         of ids of those vertices, or the triangles overlap (see :func:`check_triangulation`).
     """
@@ -255,7 +256,7 @@ def check_triangulation(xy, triangles):
 
     Raises
     ------
-    ValueError
+    InputError
         If an edge belongs to more than two triangles, two triangles sharing an edge lie on the
         same side of it (a fold: they overlap), or a vertex lies strictly inside a triangle it
         is not a corner of (an overlap: stacked or crossing pieces).
@@ -273,7 +274,7 @@ def check_triangulation(xy, triangles):
     sorted_edges = np.sort(np.concatenate([triangles[:, [0, 1]], triangles[:, [1, 2]], triangles[:, [0, 2]]]), axis=1)
     _, counts = np.unique(sorted_edges, axis=0, return_counts=True)
     if np.any(counts > 2):
-        raise ValueError(
+        raise InputError(
             f"{int(np.sum(counts > 2))} edges are shared by more than two triangles: the triangles overlap or are "
             "duplicated; give each triangle once, as a planar triangulation"
         )
@@ -283,14 +284,14 @@ def check_triangulation(xy, triangles):
     folded = _cross(a, b, xy[opposite_first]) * _cross(a, b, xy[opposite_second]) > 0
     if folded.any():
         x, y = xy[edge[np.argmax(folded), 0]]
-        raise ValueError(
+        raise InputError(
             f"{int(folded.sum())} pairs of neighbouring triangles lie on the same side of their shared edge "
             f"(the first at x = {x:g}, y = {y:g}): the TIN folds over itself; give a planar triangulation"
         )
     inside = _vertices_inside(xy, triangles)
     if len(inside):
         x, y = xy[inside[0]]
-        raise ValueError(
+        raise InputError(
             f"{len(inside)} vertices lie inside triangles they do not belong to (the first at x = {x:g}, y = {y:g}): "
             "the triangles overlap; give one planar triangulation (no stacked or overlapping TINs)"
         )

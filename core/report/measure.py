@@ -12,6 +12,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ..errors import InputError
 from ..sampling import grid_positions
 from ..tin.evaluate import tin_at_cells
 
@@ -83,12 +84,12 @@ def tin_from_corners(corners):
 
     Raises
     ------
-    ValueError
+    InputError
         If a coordinate is not finite.
     """
     corners = np.asarray(corners, dtype=np.float64).reshape(-1, 3, 3)
     if not np.isfinite(corners).all():
-        raise ValueError("a triangle has a coordinate that is not a finite number (NaN or infinite); fix or drop it")
+        raise InputError("a triangle has a coordinate that is not a finite number (NaN or infinite); fix or drop it")
     vertices, inverse = np.unique(corners.reshape(-1, 3), axis=0, return_inverse=True)
     triangles = inverse.reshape(-1, 3).astype(np.int64)
     u = corners[:, 1, :2] - corners[:, 0, :2]
@@ -102,7 +103,7 @@ def check_single_valued(vertices):
     :func:`tin_from_corners` gives them for triangles that disagree at a shared corner."""
     _, counts = np.unique(vertices[:, :2], axis=0, return_counts=True)
     if np.any(counts > 1):
-        raise ValueError(
+        raise InputError(
             f"{int(np.sum(counts > 1))} points of the TIN carry two or more elevations (duplicate x, y with "
             "different z): its triangles disagree there; give a TIN whose neighbouring triangles share corners"
         )
@@ -128,21 +129,21 @@ def measure_tin(grid, vertices, triangles, is_cancelled=None):
 
     Raises
     ------
-    ValueError
+    InputError
         If the TIN has no triangle, a triangle names a missing vertex, or the TIN and the DEM do
         not overlap.
     """
     vertices = np.asarray(vertices, dtype=np.float64).reshape(-1, 3)
     triangles = np.asarray(triangles, dtype=np.int64).reshape(-1, 3)
     if len(triangles) == 0:
-        raise ValueError("the TIN has no triangle: give a layer of triangle polygons")
+        raise InputError("the TIN has no triangle: give a layer of triangle polygons")
     if triangles.min() < 0 or triangles.max() >= len(vertices):
-        raise ValueError(f"a triangle names a vertex that does not exist (ids must be in 0..{len(vertices) - 1})")
+        raise InputError(f"a triangle names a vertex that does not exist (ids must be in 0..{len(vertices) - 1})")
     cols, rows = grid_positions(grid.geotransform, vertices[:, 0], vertices[:, 1])
     shape = grid.shape
     used = np.unique(triangles)
     if cols[used].max() < -0.5 or cols[used].min() > shape[1] - 0.5 or rows[used].max() < -0.5 or rows[used].min() > shape[0] - 0.5:
-        raise ValueError(
+        raise InputError(
             "the TIN and the DEM do not overlap: check that both are in the same CRS (or that the TIN's "
             "CRS is set right) and that the TIN was made for this DEM"
         )

@@ -10,6 +10,8 @@ would take longer than a limit is refused until the caller clips the raster or r
 import math
 from dataclasses import dataclass
 
+from ..errors import InputError
+
 # Cells one worker simplifies per second: see :func:`estimate_work`'s notes for how it was measured.
 CELLS_PER_SECOND = 350_000
 # Runs expected to last longer than this many hours are refused unless the limit is raised.
@@ -60,7 +62,7 @@ def estimate_work(layout, workers, max_hours=DEFAULT_MAX_HOURS, cells_per_second
 
     Raises
     ------
-    ValueError
+    InputError
         For a negative or non-finite limit; or, with the estimate and what to do (clip or
         resample the raster, use more workers, or raise the limit), when the run would take
         longer than ``max_hours``.
@@ -77,7 +79,7 @@ def estimate_work(layout, workers, max_hours=DEFAULT_MAX_HOURS, cells_per_second
     """
     max_hours = float(max_hours)
     if not math.isfinite(max_hours) or max_hours < 0:
-        raise ValueError(f"the time limit is 0 (none) or a number of hours, got {max_hours:g}")
+        raise InputError(f"the time limit is 0 (none) or a number of hours, got {max_hours:g}")
     rows, cols = layout.tile_shape
     rounds = math.ceil(layout.n_tiles / workers)
     estimate = WorkEstimate(
@@ -85,7 +87,7 @@ def estimate_work(layout, workers, max_hours=DEFAULT_MAX_HOURS, cells_per_second
         seconds=rounds * rows * cols / cells_per_second,
     )
     if max_hours and estimate.seconds > max_hours * 3600:
-        raise ValueError(
+        raise InputError(
             f"the tiled run would take {estimate.describe()} (at {cells_per_second:,.0f} cells a second a worker), "
             f"longer than the time limit of {max_hours:g} h: clip the raster to the extent you need or resample it "
             f"to a coarser cell size, use more workers, or raise the time limit to at least "

@@ -10,6 +10,8 @@ cross), and every segment is simplified once (:mod:`.seams`).
 import math
 from dataclasses import dataclass, field
 
+from ..errors import InputError
+
 # Tiles have at least this many cells a side, so that a tile has inner rows and columns.
 MIN_TILE_SIZE = 3
 # Tiles sized from a memory limit are at least this many cells a side: smaller tiles would put
@@ -145,11 +147,11 @@ def _spans(cuts):
 
 
 def check_tile_size(tile_size):
-    """``tile_size`` as an int, or ValueError when it is neither 0 (automatic) nor at least
+    """``tile_size`` as an int, or InputError when it is neither 0 (automatic) nor at least
     ``MIN_TILE_SIZE``."""
     tile_size = int(tile_size)
     if tile_size != 0 and tile_size < MIN_TILE_SIZE:
-        raise ValueError(
+        raise InputError(
             f"a tile is at least {MIN_TILE_SIZE} cells a side (it needs inner cells besides its seams), "
             f"got a tile size of {tile_size}; use 0 to size tiles from the memory limit"
         )
@@ -163,7 +165,7 @@ def tile_size_for_memory(memory_bytes, workers, bytes_per_cell, process_bytes):
 
     Raises
     ------
-    ValueError
+    InputError
         When that side is below ``MIN_MEMORY_TILE_SIZE``; the message gives the least memory
         limit that works.
     """
@@ -171,7 +173,7 @@ def tile_size_for_memory(memory_bytes, workers, bytes_per_cell, process_bytes):
     side = math.isqrt(max(room, 0) // (workers * bytes_per_cell))
     if side < MIN_MEMORY_TILE_SIZE:
         needed = workers * (process_bytes + MIN_MEMORY_TILE_SIZE ** 2 * bytes_per_cell)
-        raise ValueError(
+        raise InputError(
             f"a memory limit of {memory_bytes / 2**20:.0f} MiB is below what {workers} worker(s) need for tiles of "
             f"{MIN_MEMORY_TILE_SIZE} x {MIN_MEMORY_TILE_SIZE} cells, the smallest: raise it to at least "
             f"{math.ceil(needed / 2**20)} MiB, or use fewer workers"

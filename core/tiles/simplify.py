@@ -31,7 +31,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..errors import check_cancelled
+from ..errors import InputError, InternalError, OutputError, check_cancelled
 from ..outputs import OutputSet
 from .. import sampling
 from ..sampling import BYTES_PER_CELL, cell_centres
@@ -106,18 +106,18 @@ def plan_tiles(shape, memory_limit=0, tile_size=0, workers=0, on_dask=False):
 
     Raises
     ------
-    ValueError
+    InputError
         For a negative memory limit or worker count, a tile size below the minimum, or a memory
         limit below what one tile of the smallest size needs.
     """
     memory_limit, workers = float(memory_limit), int(workers)
     if not math.isfinite(memory_limit) or memory_limit < 0:
-        raise ValueError(f"the memory limit is 0 (from the available memory) or a number of MiB, got {memory_limit:g}")
+        raise InputError(f"the memory limit is 0 (from the available memory) or a number of MiB, got {memory_limit:g}")
     if workers < 0:
-        raise ValueError(f"the number of workers is 0 (every core) or more, got {workers}")
+        raise InputError(f"the number of workers is 0 (every core) or more, got {workers}")
     tile_size = check_tile_size(tile_size)
     if min(shape) < 3:
-        raise ValueError(f"a raster of {shape[0]} x {shape[1]} cells is too thin to tile: it needs at least 3 rows and columns")
+        raise InputError(f"a raster of {shape[0]} x {shape[1]} cells is too thin to tile: it needs at least 3 rows and columns")
     workers = workers or os.cpu_count() or 1
     if not tile_size:
         memory = int(memory_limit * 2**20) if memory_limit else int(DEFAULT_MEMORY_SHARE * sampling.available_memory_bytes())
@@ -183,11 +183,14 @@ def simplify_raster(
 
     Raises
     ------
-    ValueError
+    InputError
         For bad input (as :func:`..tin.simplify.simplify_grid`, and :func:`plan_tiles`), an
         unreachable scheduler, a run expected to take longer than ``max_hours``, an unreadable
         raster or block (the tile is named), or a raster without a valid cell; no output is left.
-    RuntimeError
+    OutputError
+        For vertices asked into the triangles' GeoPackage, or an output that cannot be written
+        (:class:`..outputs.OutputSet`); what the destinations held before is left as it was.
+    InternalError
         If an independent check fails (a bug; the tile is named); no output is left.
 
     Notes
@@ -200,9 +203,9 @@ def simplify_raster(
     """
     tolerance, _, outline_tolerance = check_options(tolerance, 0, method, nodata_mode, outline_tolerance)
     if METHODS[method].decimate:
-        raise ValueError(f"tiles are not decimated (their seams are fixed): choose the method optimized, not {method!r}")
+        raise InputError(f"tiles are not decimated (their seams are fixed): choose the method optimized, not {method!r}")
     if output is not None and vertices_output is not None and os.path.abspath(output) == os.path.abspath(vertices_output):
-        raise ValueError("write the vertices to another GeoPackage than the triangles")
+        raise OutputError("write the vertices to another GeoPackage than the triangles")
     source = source if source is not None else RasterSource.open(path, band)
     layout, n_workers = plan_tiles(source.shape, memory_limit, tile_size, workers, on_dask=client is not None)
     source.check_readable()
@@ -308,13 +311,13 @@ class _Run:
         )
         n_samples = stats.n_inner_valid + n_seam_valid
         if n_samples == 0:
-            raise ValueError(
+            raise InputError(
                 "the raster has no valid cell: every cell is nodata or NaN; check the band and its nodata value"
             )
         n_uncovered += stats.n_inner_uncovered
         within = stats.converged and stats.max_error <= self.tolerance and n_uncovered == 0
         if stats.converged and not within:
-            raise RuntimeError(
+            raise InternalError(
                 f"internal error: {n_uncovered} valid cells are outside the TIN ({worst or 'inside tiles'}); "
                 "please report this with the DEM"
             )
@@ -499,7 +502,7 @@ def node_elevations(source, nodes, is_cancelled=None):
                 else:
                     z, valid, step = source.read_decimated(*window, NODE_SAMPLES)
             except ValueError as error:
-                raise ValueError(f"the tiles' corner at row {row}, column {col}: {error}") from None
+                raise InputError(f"the tiles' corner at row {row}, column {col}: {error}") from None
             if valid.any():
                 r, c = np.nonzero(valid)
                 top, left = max(row - radius, 0), max(col - radius, 0)

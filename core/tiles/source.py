@@ -17,6 +17,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ..errors import InputError
 from ..sampling import check_geotransform, open_raster, read_band
 
 # GDAL's block cache while tiles are read, in bytes.
@@ -65,14 +66,14 @@ class RasterSource:
 
         Raises
         ------
-        ValueError
+        InputError
             If it is not a raster GDAL can read, the band does not exist, or the raster is rotated.
         """
         path = os.fspath(path)
         with bounded_gdal_cache():
             dataset = open_raster(path)
             if not 1 <= band <= dataset.RasterCount:
-                raise ValueError(f"band {band} does not exist: {path} has {dataset.RasterCount} band(s)")
+                raise InputError(f"band {band} does not exist: {path} has {dataset.RasterCount} band(s)")
             raster_band = dataset.GetRasterBand(band)
             nodata = raster_band.GetNoDataValue()
             return cls(
@@ -89,7 +90,7 @@ class RasterSource:
 
         Raises
         ------
-        ValueError
+        InputError
             Naming the window, when GDAL cannot read it (a corrupt or unreachable block).
         """
         r0, r1 = max(rows[0], 0), min(rows[1], self.shape[0] - 1)

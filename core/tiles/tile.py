@@ -22,6 +22,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ..errors import InternalError
 from ..patches.cdt import ConstrainedTriangulation, delaunay, has_edges
 from ..sampling import cell_centres
 from ..slope import slope_aspect
@@ -95,9 +96,9 @@ def simplify_tile(task, is_cancelled=None, progress=None):
 
     Raises
     ------
-    ValueError
+    InputError
         If the tile's window cannot be read.
-    RuntimeError
+    InternalError
         If the refinement put a vertex on a seam, or the independent check finds a sample farther
         than ε, a valid inner cell uncovered or a nodata centre covered against the nodata mode
         (a bug: the message names the tile).
@@ -166,7 +167,7 @@ def _check_border(task, refinement, n_initial):
     rows, cols = refinement.rows[n_initial:], refinement.cols[n_initial:]
     height, width = task.tile.shape
     if np.any((rows <= 0) | (rows >= height - 1) | (cols <= 0) | (cols >= width - 1)):
-        raise RuntimeError(f"internal error: {task.tile.name}: the refinement put a vertex on a seam; please report this")
+        raise InternalError(f"internal error: {task.tile.name}: the refinement put a vertex on a seam; please report this")
 
 
 def _missing_edges(triangles, edges, n):
@@ -205,7 +206,7 @@ def _mesh(task, z, valid, coverable, rows, cols, vertex_z, triangles, converged,
     uncovered = evaluation.n_uncovered if holes else evaluation.n_outside_triangles
     n_inner_uncovered = int(uncovered - border_uncovered)
     if converged and (evaluation.max_error > task.tolerance or n_inner_uncovered or evaluation.n_not_coverable):
-        raise RuntimeError(
+        raise InternalError(
             f"internal error: {tile.name}: the independent check measured {evaluation.max_error:g} > "
             f"ε = {task.tolerance:g} ({n_inner_uncovered} inner samples uncovered, {evaluation.n_not_coverable} "
             f"nodata cells inside against nodata mode {task.nodata_mode}); please report this with the DEM"

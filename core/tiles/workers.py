@@ -29,7 +29,7 @@ import uuid
 from contextlib import contextmanager
 from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
 
-from ..errors import Cancelled, check_cancelled
+from ..errors import Cancelled, InputError, InternalError, OutputError, check_cancelled
 from .source import GDAL_CACHE_BYTES
 
 # Seconds between polls of the caller's cancel and of the workers' progress.
@@ -43,10 +43,17 @@ PR_SET_PDEATHSIG = 1
 
 
 def named(error, name):
-    """``error`` as a ValueError or RuntimeError whose message starts with ``name``."""
+    """``error`` of a task as the library's error of its kind, its message starting with ``name``:
+    an :class:`~..errors.OutputError` stays one, any other ``ValueError`` is an
+    :class:`~..errors.InputError` and any other failure an :class:`~..errors.InternalError`."""
     if isinstance(error, Cancelled):
         return error
-    kind = ValueError if isinstance(error, ValueError) else RuntimeError
+    if isinstance(error, OutputError):
+        kind = OutputError
+    elif isinstance(error, ValueError):
+        kind = InputError
+    else:
+        kind = InternalError
     return kind(f"{name}: {error}")
 
 
@@ -140,7 +147,7 @@ def python_executable():
                       os.path.join(sys.exec_prefix, "bin", "python3"), os.path.join(sys.exec_prefix, "python.exe")):
         if os.path.exists(candidate):
             return candidate
-    raise ValueError(
+    raise InputError(
         f"no Python interpreter found to start worker processes (this process is {sys.executable}); "
         "set WORKERS to 1"
     )
@@ -249,20 +256,20 @@ class DaskWorkers:
 
         Raises
         ------
-        ValueError
+        InputError
             If dask.distributed is not installed or the scheduler cannot be reached.
         """
         try:
             from distributed import Client
         except ImportError:
-            raise ValueError(
+            raise InputError(
                 "a Dask scheduler needs dask.distributed: install it with `python3 -m pip install "
                 "\"dask[distributed]\"` in QGIS's Python, or leave the Dask scheduler empty to use local processes"
             ) from None
         try:
             client = Client(address, timeout=CONNECT_SECONDS, set_as_default=False)
         except (OSError, TimeoutError, ValueError) as error:
-            raise ValueError(
+            raise InputError(
                 f"cannot reach the Dask scheduler at {address!r} ({error}); start it (e.g. `dask scheduler`) "
                 "and check the address, or leave the Dask scheduler empty to use local processes"
             ) from None

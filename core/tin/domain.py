@@ -20,6 +20,8 @@ the domain; its elevation there is taken from the nearest valid cell (:func:`fil
 import numpy as np
 from scipy import ndimage
 
+from ..errors import InputError
+
 NODATA_MODES = ("holes", "outline", "fill")
 
 
@@ -50,14 +52,14 @@ def coverable_cells(valid, mode="outline", outline_tolerance=1):
 
     Raises
     ------
-    ValueError
+    InputError
         For an unknown mode or a negative tolerance.
     """
     if mode not in NODATA_MODES:
-        raise ValueError(f"the nodata mode is one of {', '.join(NODATA_MODES)}, got {mode!r}")
+        raise InputError(f"the nodata mode is one of {', '.join(NODATA_MODES)}, got {mode!r}")
     outline_tolerance = int(outline_tolerance)
     if outline_tolerance < 0:
-        raise ValueError(f"the outline tolerance is a number of cells >= 0, got {outline_tolerance}")
+        raise InputError(f"the outline tolerance is a number of cells >= 0, got {outline_tolerance}")
     if mode == "holes" or valid.all() or (mode == "outline" and outline_tolerance == 0):
         return valid
     if mode == "fill":

@@ -34,7 +34,7 @@ from scipy.ndimage import binary_dilation
 from scipy.spatial import ConvexHull
 
 from ..compiled import twin
-from ..errors import check_cancelled
+from ..errors import InputError, check_cancelled
 from . import decimation, flips
 from .fit import StarFit, fit_margin
 from .lattice_scan import Lattice, TriangleScan, coarse_strides, scan_triangles
@@ -106,7 +106,7 @@ def hull_cells(valid):
     """Cells ``(cols, rows)`` of the mask ``valid`` at the corners of the convex hull of its cell
     centres, counter-clockwise.
 
-    Raises ValueError when the cells are collinear, so no triangle can be formed.
+    Raises InputError when the cells are collinear, so no triangle can be formed.
     """
     rows = np.flatnonzero(valid.any(axis=1))
     left = np.argmax(valid[rows], axis=1)
@@ -120,7 +120,7 @@ def hull_cells(valid):
     far = np.argmax(np.abs(d_row) + np.abs(d_col))
     cross = d_col[far] * d_row - d_row[far] * d_col
     if not np.any(cross):
-        raise ValueError(
+        raise InputError(
             "the valid cells are collinear (a single row, column or cell): a TIN needs at least "
             "three valid cells that are not in one line"
         )
@@ -200,7 +200,7 @@ def greedy_refinement(
     margin = 1e-9 * tolerance + 64 * np.finfo(np.float64).eps * largest
     threshold = tolerance - margin
     if threshold <= 0:
-        raise ValueError(
+        raise InputError(
             f"the tolerance {tolerance:g} is below the floating-point resolution of elevations "
             f"near {largest:g}; use a larger tolerance"
         )
@@ -208,7 +208,7 @@ def greedy_refinement(
     if initial is None:
         hull_cols, hull_rows = hull_cells(coverable)
         if 0 < max_vertices < len(hull_cols):
-            raise ValueError(
+            raise InputError(
                 f"the vertex budget {max_vertices} is below the {len(hull_cols)} corners of the valid "
                 "area's convex hull, which every TIN of it needs; raise the budget or set it to 0"
             )

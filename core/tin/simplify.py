@@ -12,6 +12,7 @@ from typing import NamedTuple
 
 import numpy as np
 
+from ..errors import InputError, InternalError
 from .domain import NODATA_MODES, coverable_cells, filled_elevations
 from .evaluate import evaluate_tin
 from .refine import greedy_refinement
@@ -101,25 +102,25 @@ class Tin:
 
 
 def check_options(tolerance, max_vertices, method, nodata_mode, outline_tolerance):
-    """``(tolerance, max_vertices, outline_tolerance)`` as float, int and int, or ValueError naming
+    """``(tolerance, max_vertices, outline_tolerance)`` as float, int and int, or InputError naming
     the option that is out of range: ε, the vertex budget, the method, the nodata mode or the
     outline tolerance."""
     tolerance = float(tolerance)
     if not math.isfinite(tolerance) or tolerance <= 0:
-        raise ValueError(
+        raise InputError(
             f"the tolerance ε must be a positive number of z units, got {tolerance!r}: set it to the largest "
             "vertical error you accept"
         )
     max_vertices = int(max_vertices)
     if max_vertices < 0:
-        raise ValueError(f"the vertex budget is 0 (none) or a positive number of vertices, got {max_vertices}")
+        raise InputError(f"the vertex budget is 0 (none) or a positive number of vertices, got {max_vertices}")
     if method not in METHODS:
-        raise ValueError(f"the method is one of {', '.join(METHODS)}, got {method!r}")
+        raise InputError(f"the method is one of {', '.join(METHODS)}, got {method!r}")
     if nodata_mode not in NODATA_MODES:
-        raise ValueError(f"the nodata mode is one of {', '.join(NODATA_MODES)}, got {nodata_mode!r}")
+        raise InputError(f"the nodata mode is one of {', '.join(NODATA_MODES)}, got {nodata_mode!r}")
     outline_tolerance = int(outline_tolerance)
     if outline_tolerance < 0:
-        raise ValueError(f"the outline tolerance is a number of cells >= 0, got {outline_tolerance}")
+        raise InputError(f"the outline tolerance is a number of cells >= 0, got {outline_tolerance}")
     return tolerance, max_vertices, outline_tolerance
 
 
@@ -164,11 +165,11 @@ def simplify_grid(
 
     Raises
     ------
-    ValueError
+    InputError
         For a tolerance that is not a positive finite number, a negative budget or one below the
         corners of the valid area's convex hull, an unknown method or nodata mode, or valid cells
         that are collinear.
-    RuntimeError
+    InternalError
         If the independent evaluator finds a sample farther than ε from a TIN that the
         refinement reported as converged, a valid sample uncovered or a nodata centre covered
         against the mode (a bug: nothing is returned).
@@ -197,7 +198,7 @@ def checked_tin(grid, refinement, tolerance, coverable, method, nodata_mode, geo
 
     Raises
     ------
-    RuntimeError
+    InternalError
         If the TIN, reported converged, is farther than ε from a sample, leaves a valid sample
         uncovered or covers a nodata centre against the nodata mode.
     """
@@ -212,7 +213,7 @@ def checked_tin(grid, refinement, tolerance, coverable, method, nodata_mode, geo
     exact_outline = np.array_equal(coverable, grid.valid)
     n_uncovered = evaluation.n_uncovered if exact_outline else evaluation.n_outside_triangles
     if refinement.converged and (evaluation.max_error > tolerance or n_uncovered or evaluation.n_not_coverable):
-        raise RuntimeError(
+        raise InternalError(
             f"internal error: the independent check measured {evaluation.max_error:g} > ε = {tolerance:g} "
             f"({n_uncovered} samples uncovered, {evaluation.n_not_coverable} nodata cells inside "
             f"against nodata mode {nodata_mode}); please report this with the DEM"

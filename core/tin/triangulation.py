@@ -20,6 +20,7 @@ replaced, so callers can cache per-slot data and refresh only the slots listed a
 import numpy as np
 
 from ..compiled import use_compiled
+from ..errors import InputError
 
 # In-circle determinants are exact in int64 while coordinate differences stay below this.
 _EXACT_INT64_SPAN = 25_000
@@ -157,7 +158,7 @@ class LatticeTriangulation:
         rows = np.asarray(rows, dtype=np.int64)
         n = len(cols)
         if n < 3:
-            raise ValueError("a triangulation needs at least three vertices")
+            raise InputError("a triangulation needs at least three vertices")
         self._cols, self._rows = cols.copy(), rows.copy()
         self._n_vertices = n
         fan = np.arange(1, n - 1)
@@ -173,7 +174,7 @@ class LatticeTriangulation:
         self._position = np.full(m, -1, dtype=np.int64)
         self._small = _small(cols, rows)
         if np.any(self._areas(np.arange(m)) <= 0):
-            raise ValueError("the initial polygon must be strictly convex and counter-clockwise")
+            raise InputError("the initial polygon must be strictly convex and counter-clockwise")
         self.legalize(np.column_stack([np.arange(1, m), np.zeros(m - 1, np.int64)]))
 
     @classmethod
@@ -537,7 +538,7 @@ class LatticeTriangulation:
         """
         owner, triangle, corner, interior = self.star_cycles(vertices, starts)
         if not interior.all():
-            raise ValueError("only interior vertices can be removed: a vertex on the hull has no closed hole")
+            raise InputError("only interior vertices can be removed: a vertex on the hull has no closed hole")
         # The link vertex after v in each star triangle, in counter-clockwise order.
         link = self._vertices[triangle, (corner + 1) % 3]
         degree = np.bincount(owner, minlength=len(vertices))
@@ -575,16 +576,16 @@ class LatticeTriangulation:
 
         Raises
         ------
-        ValueError
+        InputError
             For a vertex on the hull, or two neighbours.
         """
         vertices = np.asarray(vertices, dtype=np.int64)
         starts = np.asarray(starts, dtype=np.int64)
         owner, triangle, corner, interior = self.star_cycles(vertices, starts)
         if not interior.all():
-            raise ValueError("only interior vertices can be removed: a vertex on the hull has no closed hole")
+            raise InputError("only interior vertices can be removed: a vertex on the hull has no closed hole")
         if np.unique(triangle).size < triangle.size:
-            raise ValueError("vertices removed together must not be neighbours: their stars overlap")
+            raise InputError("vertices removed together must not be neighbours: their stars overlap")
         new_owner, corners = self.hole_triangulations(vertices, starts)
         degree = np.bincount(owner, minlength=len(vertices))
         first = np.cumsum(degree) - degree

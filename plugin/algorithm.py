@@ -23,7 +23,7 @@ from qgis.core import (
 from qgis.PyQt.QtCore import QCoreApplication
 from qgis.PyQt.QtGui import QIcon
 
-from ..core.errors import Cancelled, OutputError
+from ..core.errors import Cancelled, InternalError, OutputError
 from ..core.gpkg import check_layer_name, layer_name, write_layer
 from ..core.install import missing_note
 from ..core.outputs import OutputSet, companions, output_error
@@ -147,17 +147,25 @@ class DemAlgorithm(QgsProcessingAlgorithm):
 
     @contextmanager
     def core_errors(self):
-        """Turn the core's exceptions into ``QgsProcessingException`` for the user.
+        """Turn the core's exceptions (:mod:`..core.errors`) into ``QgsProcessingException`` for
+        the user: the one place where they are translated.
 
-        The core's ``ValueError`` messages name the problem and what to do about it.
+        A cancel says that nothing was written.  An ``InputError`` or ``OutputError`` message
+        names the problem and what to do about it, as do the ``ValueError`` of the plugin's own
+        checks of layers and fields; an ``InternalError`` adds that it is a bug to report.
         """
         try:
             yield
         except Cancelled:
             raise QgsProcessingException(self.tr("Cancelled: no output was written.")) from None
-        except ValueError as error:
+        except (InternalError, ValueError) as error:
             message = str(error).rstrip(".")
-            raise QgsProcessingException(f"{message[:1].upper()}{message[1:]}.") from None
+            message = f"{message[:1].upper()}{message[1:]}."
+            if not isinstance(error, InternalError):
+                raise QgsProcessingException(message) from None
+            bug = self.tr("This is a bug in DEM Simplifier, not a problem with the input: report it with the data "
+                          "that shows it.")
+            raise QgsProcessingException(f"{message} {bug}") from error
 
     def log_patches(self, stats, n_patches, feedback):
         """Say what the partition method at DEM scale found and kept (``stats`` of its

@@ -117,6 +117,13 @@ class OutputSet:
         self._entries.append(entry)
         return entry.path
 
+    def staged(self, path):
+        """The temporary path of the output ``path`` staged with :meth:`stage`, or None: a file
+        written beside it (a sidecar, such as a style) moves into place with it."""
+        destination = os.path.realpath(os.fspath(path))
+        return next((entry.path for entry in self._entries
+                     if isinstance(entry, _StagedFile) and entry.destination == destination), None)
+
     def add(self, entry):
         """Add an output that is published its own way, e.g. the transaction that adds layers to an
         existing GeoPackage: an object with ``destination``, ``check()``, ``publish()`` and

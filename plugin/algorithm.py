@@ -29,7 +29,8 @@ from ..core.install import missing_note
 from ..core.outputs import OutputSet, companions, output_error
 from ..core.tiles.workers import terminate_as_cancel
 from .compat import FAST_INSERT, PARAMETER_ADVANCED, PARAMETER_OPTIONAL, WKB_POINT_Z, WKB_POLYGON_Z, WKT_PREFERRED
-from .gpkg_writer import geopackage_destination
+from .gpkg_writer import geopackage_destination, store_style
+from .postprocessing import stored_style
 from .help import reference_url
 from .raster import dem_grid, unreadable_raster_file
 
@@ -284,10 +285,12 @@ class DemAlgorithm(QgsProcessingAlgorithm):
         with self.core_errors():
             return self.outputs.stage(path, check, companions)
 
-    def open_sink(self, parameters, name, context, fields, wkb_type, crs):
+    def open_sink(self, parameters, name, context, fields, wkb_type, crs, style=None):
         """The feature sink ``name`` and its destination id, or ``(None, None)`` for an optional
         sink the user did not ask for.  A file destination (and its sidecars) is staged in the
-        run's outputs; call it inside :meth:`outputs_removed_on_failure`."""
+        run's outputs; call it inside :meth:`outputs_removed_on_failure`.  The sink's
+        ``store_style()``, called once it is closed, stores ``style`` (a file in resources/styles)
+        as the layer's default style (:func:`.gpkg_writer.store_style`)."""
         definition = self.parameterDefinition(name)
         value = parameters.get(name)
         destination = _destination_value(value, context)
@@ -299,26 +302,30 @@ class DemAlgorithm(QgsProcessingAlgorithm):
             sink, dest_id = self.parameterAsSink(parameters, name, context, fields, wkb_type, crs)
             if sink is not None:
                 self._written.append((dest_id, existed))
+            written = dest_id
         else:
             staged = self.staged_path(destination, lambda path: _check_vector(path, counted), companions(destination))
             sink, dest_id = self.parameterAsSink(
                 {**parameters, name: _with_sink(value, staged)}, name, context, fields, wkb_type, crs
             )
+            written = dest_id  # the staged file, until the run's outputs are moved into place
             if sink is not None:
                 dest_id = _moved_to_destination(dest_id, staged, destination, context)
         if sink is None:
             if definition.flags() & PARAMETER_OPTIONAL:
                 return None, None
             raise QgsProcessingException(self.invalidSinkError(parameters, name))
-        return _CountingSink(sink, counted), dest_id
+        stored = None if style is None else functools.partial(store_style, written, style, wkb_type)
+        return _CountingSink(sink, counted, stored), dest_id
 
-    def write_sink(self, parameters, name, context, fields, wkb_type, crs, features, count, feedback):
-        """Create the feature sink ``name`` and write ``features`` (``count`` of them) to it.
+    def write_sink(self, parameters, name, context, fields, wkb_type, crs, features, count, feedback, style=None):
+        """Create the feature sink ``name`` and write ``features`` (``count`` of them) to it, with
+        the default style ``style`` (a file in resources/styles).
 
         Returns the sink's destination id, or None for an optional sink the user did not ask for.
         Call it inside :meth:`outputs_removed_on_failure`.
         """
-        sink, dest_id = self.open_sink(parameters, name, context, fields, wkb_type, crs)
+        sink, dest_id = self.open_sink(parameters, name, context, fields, wkb_type, crs, style)
         if sink is None:
             return None
         description = self.parameterDefinition(name).description()
@@ -332,6 +339,8 @@ class DemAlgorithm(QgsProcessingAlgorithm):
                 feedback.setProgress(current * step)
         finally:
             sink.close()  # closes the file, so that it can be checked and moved, or removed
+        with self.core_errors():
+            sink.store_style()
         return dest_id
 
     def geopackage_target(self, parameters, name, context):
@@ -349,27 +358,28 @@ class DemAlgorithm(QgsProcessingAlgorithm):
             )
         return target
 
-    def write_layer(self, parameters, name, context, rows, crs, feedback):
+    def write_layer(self, parameters, name, context, rows, crs, feedback, style=None):
         """Write the :class:`.features.LayerRows` ``rows`` to the layer output ``name``: straight
         into the GeoPackage when the destination is one (:mod:`.gpkg_writer`), else through
-        :meth:`write_sink`, with the same content either way.
+        :meth:`write_sink`, with the same content and the default style ``style`` (a file in
+        resources/styles) either way.
 
         Returns the destination id, or None for an optional output the user did not ask for;
         the written layer is registered to load on completion as the sink would register it.
         Call it inside :meth:`outputs_removed_on_failure`.
         """
         target = self.geopackage_target(parameters, name, context)
+        wkb_type = WKB_POLYGON_Z if rows.geometry == "PolygonZ" else WKB_POINT_Z
         if target is None:
-            wkb_type = WKB_POLYGON_Z if rows.geometry == "PolygonZ" else WKB_POINT_Z
             return self.write_sink(
-                parameters, name, context, rows.fields, wkb_type, crs, rows.features(), len(rows), feedback
+                parameters, name, context, rows.fields, wkb_type, crs, rows.features(), len(rows), feedback, style
             )
         feedback.setProgressText(self.tr("Writing {}…").format(self.parameterDefinition(name).description()))
         with self.core_errors():
             write_layer(
                 target.path, target.layer, crs.toWkt(WKT_PREFERRED), rows.geometry, rows.named_columns(), rows.blobs,
                 replace_file=target.replace_file, progress=feedback.setProgress, is_cancelled=feedback.isCanceled,
-                outputs=self.outputs,
+                outputs=self.outputs, style=None if style is None else stored_style(style, wkb_type),
             )
         return target.destination_id
 
@@ -441,10 +451,11 @@ def refuse_overlapping_outputs(inputs, outputs):
 
 class _CountingSink:
     """A feature sink that counts what it is given, raises when the writer refuses a feature (a
-    full disk), and closes its file on :meth:`close`."""
+    full disk), closes its file on :meth:`close` and then stores the layer's style, if it has one,
+    on :meth:`store_style`."""
 
-    def __init__(self, sink, counted):
-        self._sink, self._counted = sink, counted
+    def __init__(self, sink, counted, stored=None):
+        self._sink, self._counted, self._stored = sink, counted, stored
 
     def addFeature(self, feature, flags=FAST_INSERT):
         if not self._sink.addFeature(feature, flags):
@@ -457,6 +468,10 @@ class _CountingSink:
 
     def close(self):
         self._sink = None
+
+    def store_style(self):
+        if self._stored is not None:
+            self._stored()
 
 
 def _check_vector(path, counted):

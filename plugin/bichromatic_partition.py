@@ -21,6 +21,7 @@ from .compat import SOURCE_POINT, SOURCE_POLYGON, WKB_POLYGON
 from .features import partition_features, partition_fields
 from .help import short_help
 from .point_layers import PointAlgorithm
+from .postprocessing import PARTITION_STYLE, set_up_on_completion
 
 ALL_ATTRIBUTES = QgsFeatureRequest.ALL_ATTRIBUTES  # what referencedColumns() holds for an expression using every field
 
@@ -170,8 +171,9 @@ class BichromaticPartitionAlgorithm(PointAlgorithm):
             fields = partition_fields()
             results[self.OUTPUT] = self.write_sink(
                 parameters, self.OUTPUT, context, fields, WKB_POLYGON, source.sourceCrs(),
-                partition_features(result, fields), len(result.triangles), feedback,
+                partition_features(result, fields), len(result.triangles), feedback, PARTITION_STYLE,
             )
+            set_up_on_completion(context, results[self.OUTPUT], style=PARTITION_STYLE, name=self.tr("Partition"))
             if tree_path and result.tree is not None:
                 with open(self.staged_path(tree_path), "w", encoding="utf-8") as stream:
                     json.dump(result.tree.to_json(), stream, indent=1)

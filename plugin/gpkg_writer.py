@@ -5,15 +5,19 @@ one transaction, several times faster.  :func:`geopackage_destination` recognise
 destinations that it can write exactly as the sink would — a ``.gpkg`` file (the default, and
 the temporary output), or an ``ogr:dbname='….gpkg' table="…" (geom)`` layer of a GeoPackage —
 and returns None for every other one (memory layers, PostGIS, Shapefile, …), which go through
-the sink.
+the sink.  :func:`store_style` gives what a sink wrote its default style.
 """
 
+import os
 import re
 from dataclasses import dataclass
 
-from qgis.core import QgsProcessing, QgsProcessingOutputLayerDefinition, QgsProperty
+from qgis.core import (
+    QgsProcessing, QgsProcessingOutputLayerDefinition, QgsProperty, QgsProviderRegistry, QgsVectorLayer,
+)
 
-from ..core.gpkg import layer_name
+from ..core.gpkg import layer_name, write_style
+from .postprocessing import sidecar_style_path, stored_style, style_qml, write_style_file
 
 _OGR_TABLE = re.compile(r"""ogr:dbname='((?:[^']|'')*\.gpkg)' table="([^"]+)" \(geom\)""", re.IGNORECASE)
 
@@ -71,3 +75,28 @@ def geopackage_destination(parameter, value, context):
         layer = layer_name(re.sub(r"\.gpkg$", "", value.replace("\\", "/").rsplit("/", 1)[-1], flags=re.IGNORECASE))
         return GeoPackageDestination(value, layer, True, value, project)
     return None
+
+
+def store_style(destination, style, wkb_type=None):
+    """Store the style ``style`` (a file in resources/styles) as the default style of the layer
+    that a feature sink wrote at ``destination`` (its destination id): in the ``layer_styles``
+    table of a GeoPackage, as a ``.qml`` beside any other file; a layer that is no file (a memory
+    or PostGIS layer) gets none.  ``wkb_type`` is the layer's geometry, read from it when not given.
+
+    Raises
+    ------
+    OutputError
+        When the file cannot be written.
+    """
+    parts = QgsProviderRegistry.instance().decodeUri("ogr", destination)
+    path = parts.get("path") or ""
+    if not os.path.isfile(path):
+        return
+    if not path.lower().endswith(".gpkg"):
+        write_style_file(sidecar_style_path(path), style_qml(style))
+        return
+    # A bare path names the file's first layer, as QGIS opens it.
+    layer = parts.get("layerName") or QgsProviderRegistry.instance().querySublayers(path)[0].name()
+    if wkb_type is None:
+        wkb_type = QgsVectorLayer(f"{path}|layername={layer}", "layer", "ogr").wkbType()
+    write_style(path, layer, stored_style(style, wkb_type))

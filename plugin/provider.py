@@ -7,6 +7,7 @@ from qgis.core import QgsApplication, QgsMessageLog, QgsProcessingModelAlgorithm
 from qgis.PyQt.QtGui import QIcon
 
 from .algorithm import ICONS
+from .postprocessing import set_up_model_outputs
 from .bichromatic_partition import BichromaticPartitionAlgorithm
 from .realistic_elevations import RealisticElevationsAlgorithm
 from .realistic_profile import RealisticProfileAlgorithm
@@ -35,7 +36,8 @@ class ShippedModel(QgsProcessingModelAlgorithm):
     ``group_id`` is the id of the algorithms' group of that name.  A model parameter left out of
     the parameters of a run (``qgis_process``, ``processing.run``) takes its default, as in the
     dialog, rather than the child algorithm's own default; an output left out takes its default, a
-    temporary layer, as the plugin's algorithms do.
+    temporary layer, as the plugin's algorithms do.  Its outputs get the default styles of the
+    plugin's layers (:func:`.postprocessing.set_up_model_outputs`).
     """
 
     def __init__(self, group_id=""):
@@ -57,7 +59,9 @@ class ShippedModel(QgsProcessingModelAlgorithm):
             name = definition.name()
             if parameters.get(name) is None and definition.defaultValue() is not None:
                 parameters[name] = definition.defaultValue()
-        return super().processAlgorithm(parameters, context, feedback)
+        results = super().processAlgorithm(parameters, context, feedback)
+        set_up_model_outputs(self, results, context)
+        return results
 
 
 class DemSimplifierProvider(QgsProcessingProvider):

@@ -25,6 +25,7 @@ from ..core.sampling import centre_cells
 from ..core.tin.evaluate import evaluate_tin
 from .compat import FIELD_PARAMETER_NUMERIC, NUMBER_DOUBLE, SOURCE_POINT, SOURCE_POLYGON
 from .features import realistic_triangle_rows
+from .postprocessing import TIN_STYLE, set_up_on_completion
 from .help import short_help
 from .raster import dem_grid
 from .realism_algorithm import RealismAlgorithm, add_measure_outputs, measure_results, report_choice, require_cone_solver
@@ -178,8 +179,11 @@ class RealisticElevationsAlgorithm(RealismAlgorithm):
             self._check_tolerance(parameters, context, dem, chosen, triangles)
         with self.outputs_removed_on_failure():
             dest_id = self.write_layer(
-                parameters, self.OUTPUT, context, realistic_triangle_rows(chosen, triangles, vertices[:, 2], crs.isGeographic()), crs, feedback
+                parameters, self.OUTPUT, context, realistic_triangle_rows(chosen, triangles, vertices[:, 2], crs.isGeographic()), crs, feedback,
+                TIN_STYLE,
             )
+            set_up_on_completion(context, dest_id, style=TIN_STYLE,
+                                 name=self.tr("Realistic TIN: {}").format(objective.label))
         report_choice(self, feedback, choice)
         results = {
             self.OUTPUT: dest_id, "OBJECTIVE_BEFORE": choice.before, "OBJECTIVE_AFTER": choice.after,

@@ -15,6 +15,7 @@ from qgis.core import (
 from ..core.realism.profile import profile_points, profile_summary, shortest_path_profile
 from .compat import FIELD_DOUBLE, FIELD_INT, NUMBER_DOUBLE, SOURCE_LINE, WKB_LINESTRING_Z
 from .features import line_z_geometry
+from .postprocessing import PROFILE_STYLE, set_up_on_completion
 from .help import short_help
 from .realism_algorithm import RealismAlgorithm
 
@@ -134,8 +135,10 @@ class RealisticProfileAlgorithm(RealismAlgorithm):
 
         with self.outputs_removed_on_failure():
             dest_id = self.write_sink(
-                parameters, self.OUTPUT, context, fields, WKB_LINESTRING_Z, crs, features(), len(profiles), feedback
+                parameters, self.OUTPUT, context, fields, WKB_LINESTRING_Z, crs, features(), len(profiles), feedback,
+                PROFILE_STYLE,
             )
+            set_up_on_completion(context, dest_id, style=PROFILE_STYLE, name=self.tr("Realistic profiles"))
         feedback.pushInfo(self.tr("{} profiles.").format(len(profiles)))
         return {self.OUTPUT: dest_id, self.PROFILE_COUNT: len(profiles)}
 

@@ -15,6 +15,7 @@ from qgis.core import (
 from ..core.outputs import check_geotiff_path, write_geotiff
 from ..core.realism.raster import MODES, remove_extrema
 from .help import short_help
+from .postprocessing import ELEVATION_STYLE, set_up_on_completion, write_style_beside
 from .realism_algorithm import RealismAlgorithm
 
 CONNECTIVITIES = (8, 4)
@@ -111,10 +112,14 @@ class RemoveExtremaAlgorithm(RealismAlgorithm):
                 progress=feedback.setProgress, is_cancelled=feedback.isCanceled,
             )
         nodata = self._nodata(layer, band)
+        chosen = result.z[grid.valid]
+        z_range = (float(chosen.min()), float(chosen.max())) if chosen.size else None
         with self.outputs_removed_on_failure():
             values = np.where(grid.valid, result.z, np.nan)
             write_geotiff(output, values, grid.geotransform, layer.crs().toWkt(), nodata=nodata, dtype=dtype,
                           outputs=self.outputs)
+            write_style_beside(self.outputs, output, ELEVATION_STYLE, z_range)
+        set_up_on_completion(context, output, style=ELEVATION_STYLE, value_range=z_range, name=self.tr("Realistic DEM"))
         results = {
             self.OUTPUT: output,
             "PITS_BEFORE": result.pits_before, "PITS_AFTER": result.pits_after,

@@ -6,6 +6,7 @@ from ..core.sampling import sample_points
 from .checked_algorithm import CheckedAlgorithm
 from .compat import NUMBER_INTEGER, SOURCE_POINT, WKB_POINT_Z
 from .features import sample_features, sample_fields
+from .postprocessing import SAMPLE_STYLE, set_up_on_completion
 from .help import short_help
 
 
@@ -53,7 +54,8 @@ class SampleDemAlgorithm(CheckedAlgorithm):
         with self.outputs_removed_on_failure():
             dest_id = self.write_sink(
                 parameters, self.OUTPUT, context, fields, WKB_POINT_Z, layer.crs(),
-                sample_features(samples, fields), len(samples.z), feedback,
+                sample_features(samples, fields), len(samples.z), feedback, SAMPLE_STYLE,
             )
+            set_up_on_completion(context, dest_id, style=SAMPLE_STYLE, name=self.tr("Sample points"))
         feedback.pushInfo(self.tr("{} sample points.").format(len(samples.z)))
         return {self.OUTPUT: dest_id}

@@ -29,7 +29,9 @@ from .features import (
     block_triangle_rows, block_vertex_rows, triangle_fields_with_void, triangle_rows, vertex_fields, vertex_rows,
 )
 from .help import short_help
-from .postprocessing import set_up_on_completion
+from .postprocessing import (
+    MESH_STYLE, TIN_STYLE, VERTEX_STYLE, elevation_range, set_up_on_completion, tolerance_label, write_style_beside,
+)
 from .realism_algorithm import report_choice, require_cone_solver
 from .tiled_run import LayerStream, raster_source, tiling_reason
 
@@ -38,10 +40,6 @@ METHODS = ("optimized", "greedy", "partition", "auto", "smallest")
 NODATA_MODES = ("outline", "holes", "fill")
 # REALISM's options: the objective chosen inside the reserve's slack (None keeps the fitted elevations).
 REALISMS = (None, Objective.EXTREMA, Objective.PATCHES, Objective.AREA, Objective.STEEPNESS)
-
-# The TIN opens graduated by slope, half transparent over the DEM; resources/styles also has
-# tin_max_error.qml, graduated by each triangle's share of the largest error.
-TIN_STYLE = "tin_slope.qml"
 
 
 class SimplifyDemAlgorithm(CheckedAlgorithm):
@@ -317,21 +315,32 @@ class SimplifyDemAlgorithm(CheckedAlgorithm):
             self.TILE_COUNT: 1,
             **realism_results,
         }
+        band = self.parameterAsInt(parameters, self.BAND, context)
+        label = tolerance_label(tolerance, layer, band)
+        mesh_range = elevation_range(layer, band) if mesh_path else None
         with self.outputs_removed_on_failure():
-            results[self.OUTPUT] = self.write_layer(parameters, self.OUTPUT, context, triangle_rows(tin), crs, feedback)
-            set_up_on_completion(context, results[self.OUTPUT], style=TIN_STYLE)
-            vertices_id = self.write_layer(
-                parameters, self.OUTPUT_VERTICES, context, vertex_rows(tin), crs, feedback
+            results[self.OUTPUT] = self.write_layer(
+                parameters, self.OUTPUT, context, triangle_rows(tin), crs, feedback, TIN_STYLE
             )
+            set_up_on_completion(context, results[self.OUTPUT], style=TIN_STYLE, name=self.tr("TIN ({})").format(label))
+            vertices_id = self.write_layer(
+                parameters, self.OUTPUT_VERTICES, context, vertex_rows(tin), crs, feedback, VERTEX_STYLE
+            )
+            set_up_on_completion(context, vertices_id, style=VERTEX_STYLE, name=self.tr("TIN vertices"))
             if mesh_path:
                 with self.core_errors():
                     write_2dm(mesh_path, tin.vertices, tin.triangles, outputs=self.outputs)
+                    write_style_beside(self.outputs, mesh_path, MESH_STYLE, mesh_range)
         if vertices_id is not None:
             results[self.OUTPUT_VERTICES] = vertices_id
         if mesh_path:
             project = self.destination_project(parameters, self.OUTPUT_MESH, context)
             if project is not None:
-                self.load_mesh_on_completion(mesh_path, crs, project, context)
+                self.load_mesh_on_completion(
+                    mesh_path, crs, project, context, style=MESH_STYLE, value_range=mesh_range,
+                    name=self.tr("TIN mesh ({})").format(label),
+                    hidden=context.willLoadLayerOnCompletion(results[self.OUTPUT]),
+                )
             results[self.OUTPUT_MESH] = mesh_path
 
         seconds = time.perf_counter() - started
@@ -357,16 +366,18 @@ class SimplifyDemAlgorithm(CheckedAlgorithm):
         tolerance = self.parameterAsDouble(parameters, self.TOLERANCE, context)
         mesh_path = self.parameterAsFileOutput(parameters, self.OUTPUT_MESH, context)
         crs = layer.crs()
+        band = self.parameterAsInt(parameters, self.BAND, context)
         with self.core_errors():
-            source = raster_source(layer, self.parameterAsInt(parameters, self.BAND, context))
+            source = raster_source(layer, band)
+        mesh_range = elevation_range(layer, band) if mesh_path else None
         feedback.pushInfo(self.tr("Tiled run: {}.").format(reason))
         feedback.setProgressText(self.tr("Simplifying the DEM tile by tile…"))
         with self.outputs_removed_on_failure():
             streams = [
                 LayerStream(self, parameters, self.OUTPUT, context, crs, block_triangle_rows, triangle_fields_with_void(),
-                            "PolygonZ"),
+                            "PolygonZ", TIN_STYLE),
                 LayerStream(self, parameters, self.OUTPUT_VERTICES, context, crs, block_vertex_rows, vertex_fields(),
-                            "PointZ"),
+                            "PointZ", VERTEX_STYLE),
             ]
             if mesh_path:
                 streams.append(Mesh2dmSink(mesh_path, self.outputs))
@@ -383,17 +394,25 @@ class SimplifyDemAlgorithm(CheckedAlgorithm):
                     geographic=crs.isGeographic(), progress=feedback.setProgress, is_cancelled=feedback.isCanceled,
                     log=lambda line: feedback.pushInfo(self.tr("Tiled run: {}.").format(line)),
                 )
+                if mesh_path:
+                    write_style_beside(self.outputs, mesh_path, MESH_STYLE, mesh_range)
         results = {
             self.VERTEX_COUNT: run.n_vertices, self.TRIANGLE_COUNT: run.n_triangles, self.MAX_ERROR: run.max_error,
             self.TILE_COUNT: run.tile_count, self.OUTPUT: streams[0].destination_id,
         }
-        set_up_on_completion(context, results[self.OUTPUT], style=TIN_STYLE)
+        label = tolerance_label(tolerance, layer, band)
+        set_up_on_completion(context, results[self.OUTPUT], style=TIN_STYLE, name=self.tr("TIN ({})").format(label))
+        set_up_on_completion(context, streams[1].destination_id, style=VERTEX_STYLE, name=self.tr("TIN vertices"))
         if streams[1].destination_id is not None:
             results[self.OUTPUT_VERTICES] = streams[1].destination_id
         if mesh_path:
             project = self.destination_project(parameters, self.OUTPUT_MESH, context)
             if project is not None:
-                self.load_mesh_on_completion(mesh_path, crs, project, context)
+                self.load_mesh_on_completion(
+                    mesh_path, crs, project, context, style=MESH_STYLE, value_range=mesh_range,
+                    name=self.tr("TIN mesh ({})").format(label),
+                    hidden=context.willLoadLayerOnCompletion(results[self.OUTPUT]),
+                )
             results[self.OUTPUT_MESH] = mesh_path
         feedback.pushInfo(
             self.tr("TIN of {} vertices and {} triangles from {} samples in {} tiles ({} seam vertices); maximum "
@@ -423,9 +442,9 @@ class SimplifyDemAlgorithm(CheckedAlgorithm):
         report_choice(self, feedback, choice)
         return tin, {self.REALISM_BEFORE: choice.before, self.REALISM_AFTER: choice.after}
 
-    def load_mesh_on_completion(self, path, crs, project, context):
+    def load_mesh_on_completion(self, path, crs, project, context, **setup):
         """Have QGIS load the 2DM file at ``path`` into ``project`` as a mesh layer in ``crs`` when
-        the run ends.
+        the run ends, set up as :func:`.postprocessing.set_up_on_completion` says with ``setup``.
 
         A 2DM file stores no CRS, so the layer is given the DEM's once loaded.
         """
@@ -433,4 +452,4 @@ class SimplifyDemAlgorithm(CheckedAlgorithm):
             self.tr("TIN mesh"), project, self.OUTPUT_MESH, QgsProcessingUtils.LayerHint.Mesh
         )
         context.addLayerToLoadOnCompletion(path, details)
-        set_up_on_completion(context, path, crs=crs)
+        set_up_on_completion(context, path, crs=crs, **setup)

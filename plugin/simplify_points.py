@@ -17,6 +17,7 @@ from .compat import FIELD_PARAMETER_NUMERIC, NUMBER_DOUBLE, SOURCE_POINT, SOURCE
 from .features import point_vertex_rows, triangle_rows
 from .help import short_help
 from .point_layers import PointAlgorithm, elevations
+from .postprocessing import TIN_STYLE, VERTEX_STYLE, set_up_on_completion, tolerance_label
 
 METHODS = ("auto", "exact", "greedy_cover", "refinement", "partition")
 
@@ -150,10 +151,15 @@ class SimplifyPointsAlgorithm(PointAlgorithm):
             self.METHOD_USED: tin.method,
         }
         with self.outputs_removed_on_failure():
-            results[self.OUTPUT] = self.write_layer(parameters, self.OUTPUT, context, triangle_rows(tin), crs, feedback)
-            vertices_id = self.write_layer(
-                parameters, self.OUTPUT_VERTICES, context, point_vertex_rows(tin, fids), crs, feedback
+            results[self.OUTPUT] = self.write_layer(
+                parameters, self.OUTPUT, context, triangle_rows(tin), crs, feedback, TIN_STYLE
             )
+            set_up_on_completion(context, results[self.OUTPUT], style=TIN_STYLE,
+                                 name=self.tr("TIN ({})").format(tolerance_label(tolerance)))
+            vertices_id = self.write_layer(
+                parameters, self.OUTPUT_VERTICES, context, point_vertex_rows(tin, fids), crs, feedback, VERTEX_STYLE
+            )
+            set_up_on_completion(context, vertices_id, style=VERTEX_STYLE, name=self.tr("TIN vertices"))
         if vertices_id is not None:
             results[self.OUTPUT_VERTICES] = vertices_id
         if tin.stats is not None:

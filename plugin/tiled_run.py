@@ -13,6 +13,7 @@ from ..core.gpkg import LayerWriter
 from ..core import sampling
 from ..core.tiles import RasterSource
 from .compat import FIELD_DOUBLE, WKB_POINT_Z, WKB_POLYGON_Z, WKT_PREFERRED
+from .postprocessing import stored_style
 
 
 def tiling_reason(layer, memory_limit, tile_size, scheduler):
@@ -65,26 +66,27 @@ class LayerStream:
     gives each block's :class:`.features.LayerRows`.  Entered once the input is checked, inside the
     algorithm's :meth:`.algorithm.DemAlgorithm.outputs_removed_on_failure`, it stages the output
     with the run's others (registered to load on completion, as
-    :meth:`.algorithm.DemAlgorithm.write_layer` does); an optional output the user did not ask for
-    takes nothing."""
+    :meth:`.algorithm.DemAlgorithm.write_layer` does) with the default style ``style`` (a file in
+    resources/styles); an optional output the user did not ask for takes nothing."""
 
-    def __init__(self, algorithm, parameters, name, context, crs, rows_of, fields, geometry):
+    def __init__(self, algorithm, parameters, name, context, crs, rows_of, fields, geometry, style=None):
         self.algorithm, self.parameters, self.name, self.context = algorithm, parameters, name, context
-        self.crs, self.rows_of, self.fields, self.geometry = crs, rows_of, fields, geometry
+        self.crs, self.rows_of, self.fields, self.geometry, self.style = crs, rows_of, fields, geometry, style
         self.destination_id = None
         self._writer = self._sink = None
 
     def __enter__(self):
         algorithm, name, context = self.algorithm, self.name, self.context
         target = algorithm.geopackage_target(self.parameters, name, context)
+        wkb = WKB_POLYGON_Z if self.geometry == "PolygonZ" else WKB_POINT_Z
         if target is None:
-            wkb = WKB_POLYGON_Z if self.geometry == "PolygonZ" else WKB_POINT_Z
             self._sink, self.destination_id = algorithm.open_sink(self.parameters, name, context, self.fields, wkb,
-                                                                  self.crs)
+                                                                  self.crs, self.style)
             return self
         dtypes = [(f.name(), np.float64 if f.type() == FIELD_DOUBLE else np.int64) for f in self.fields]
         self._writer = LayerWriter(target.path, target.layer, self.crs.toWkt(WKT_PREFERRED), self.geometry, dtypes,
-                                   target.replace_file, algorithm.outputs)
+                                   target.replace_file, algorithm.outputs,
+                                   None if self.style is None else stored_style(self.style, wkb))
         self.destination_id = target.destination_id
         return self
 
@@ -103,4 +105,7 @@ class LayerStream:
             self._writer.__exit__(kind, value, traceback)
         if self._sink is not None:
             self._sink.close()  # closes the file, so that it can be checked and moved, or removed
+            if kind is None:
+                with self.algorithm.core_errors():
+                    self._sink.store_style()
         return False

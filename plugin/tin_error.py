@@ -18,10 +18,8 @@ from ..core.report.html import MISSING_MATPLOTLIB
 from .checked_algorithm import CheckedAlgorithm
 from .compat import NUMBER_DOUBLE, SOURCE_POLYGON
 from .help import short_help
-from .postprocessing import set_up_on_completion
+from .postprocessing import ERROR_STYLE, set_up_on_completion, write_style_beside
 from .tin_source import triangle_corners
-
-ERROR_STYLE = "error_diverging.qml"
 
 
 class TinErrorAlgorithm(CheckedAlgorithm):
@@ -145,9 +143,13 @@ class TinErrorAlgorithm(CheckedAlgorithm):
 
         steps.setCurrentStep(2)
         steps.setProgressText(self.tr("Writing the results…"))
+        # The diverging ramp spans ±ε, or ± the largest error without one.
+        limit = tolerance or measured.max_error
+        error_range = (-limit, limit) if limit else None
         with self.outputs_removed_on_failure():
             write_geotiff(error_path, measured.error, grid.geotransform, layer.crs().toWkt(), nodata=math.nan,
                           outputs=self.outputs)
+            write_style_beside(self.outputs, error_path, ERROR_STYLE, error_range)
             if html_path:
                 if not write_report(
                     html_path, grid, measured, vertices, triangles, tolerance, n_non_triangles,
@@ -157,7 +159,8 @@ class TinErrorAlgorithm(CheckedAlgorithm):
                     feedback.pushWarning(MISSING_MATPLOTLIB)
             if steps.isCanceled():
                 raise QgsProcessingException(self.tr("Cancelled: no output was written."))
-        set_up_on_completion(context, error_path, style=ERROR_STYLE, symmetric_limit=tolerance or measured.max_error)
+        set_up_on_completion(context, error_path, style=ERROR_STYLE, value_range=error_range,
+                             name=self.tr("Error (TIN − DEM)"))
 
         results = {
             self.OUTPUT_ERROR: error_path,

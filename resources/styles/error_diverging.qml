@@ -41,7 +41,7 @@
           <item color="#f7f7f7" label="0" value="0" alpha="255"/>
           <item color="#f4a582" label="0.5" value="0.5" alpha="255"/>
           <item color="#ca0020" label="1" value="1" alpha="255"/>
-          <rampLegendSettings direction="0" maximumLabel="" suffix="" orientation="2" useContinuousLegend="1" minimumLabel="" prefix="">
+          <rampLegendSettings direction="0" maximumLabel="" suffix="" orientation="2" useContinuousLegend="0" minimumLabel="" prefix="">
             <numericFormat id="basic">
               <Option type="Map">
                 <Option name="decimal_separator" type="QChar" value=""/>
@@ -62,5 +62,5 @@
     <rasterresampler maxOversampling="2"/>
     <resamplingStage>resamplingFilter</resamplingStage>
   </pipe>
-  <blendMode>0</blendMode>
+  <blendMode>6</blendMode>
 </qgis>

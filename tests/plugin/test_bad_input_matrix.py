@@ -24,6 +24,7 @@ from osgeo import ogr, osr
 
 from dem_simplifier.core.outputs import write_geotiff
 
+from gpkg_checks import data_layers
 from immutable_files import made_immutable, made_mutable
 from test_raster import truncated_geotiff
 
@@ -363,8 +364,15 @@ def test_the_good_parameters_write_every_output(run, inputs, tmp_path, algorithm
     """Each case of the matrix changes one of these parameters, which run."""
     parameters = parameters_of(algorithm, {}, {**inputs, "out": str(tmp_path)})
     run(f"demsimplifier:{algorithm}", parameters)
-    written = sorted(p.name for p in tmp_path.iterdir())
-    assert written == sorted(Path(value).name for value in parameters.values() if str(value).startswith(str(tmp_path)))
+    assert sorted(p.name for p in tmp_path.iterdir()) == written_files(parameters, tmp_path)
+
+
+def written_files(parameters, folder):
+    """The files a run writes for its outputs in ``folder``: each output, and beside a raster or a
+    mesh the default style QGIS reads with it."""
+    outputs = [Path(value) for value in parameters.values() if str(value).startswith(str(folder))]
+    return sorted([path.name for path in outputs] + [path.with_suffix(".qml").name for path in outputs
+                                                     if path.suffix in (".tif", ".2dm")])
 
 
 @pytest.mark.parametrize("algorithm, changed, pattern", CASES)
@@ -416,7 +424,7 @@ def test_any_file_name_gives_a_readable_layer(run, inputs, tmp_path, algorithm, 
     parameters = {name: value for name, value in parameters_of(algorithm, changed, inputs).items() if value is not None}
     run(f"demsimplifier:{algorithm}", parameters)
     dataset = ogr.Open(str(path))
-    assert dataset.GetLayerCount() == 1 and dataset.GetLayer(0).GetFeatureCount() > 0
+    assert len(data_layers(path)) == 1 and dataset.GetLayer(0).GetFeatureCount() > 0
     dataset = None
     assert [p.name for p in tmp_path.iterdir()] == [path.name]
 
@@ -428,7 +436,7 @@ def test_a_layer_named_in_an_ogr_uri_keeps_its_name(run, inputs, tmp_path, table
         "OUTPUT": f"ogr:dbname='{path}' table=\"{table}\" (geom)", "OUTPUT_VERTICES": None, "OUTPUT_MESH": None,
     }, {**inputs, "out": str(tmp_path)}))
     dataset = ogr.Open(str(path))
-    assert [layer.GetName() for layer in dataset] == [table]
+    assert data_layers(path) == [table]
     assert dataset.GetLayer(0).GetFeatureCount() == results["TRIANGLE_COUNT"]
     dataset = None
     assert [p.name for p in tmp_path.iterdir()] == ["o.gpkg"]
@@ -458,5 +466,4 @@ def test_a_huge_finite_number_runs(run, inputs, tmp_path, algorithm, name):
     """1e300 is a tolerance, an uncertainty or a spacing like another: the run writes its outputs."""
     parameters = parameters_of(algorithm, {name: 1e300}, {**inputs, "out": str(tmp_path)})
     run(f"demsimplifier:{algorithm}", parameters)
-    written = sorted(p.name for p in tmp_path.iterdir())
-    assert written == sorted(Path(value).name for value in parameters.values() if str(value).startswith(str(tmp_path)))
+    assert sorted(p.name for p in tmp_path.iterdir()) == written_files(parameters, tmp_path)

@@ -17,6 +17,7 @@ from osgeo import gdal, ogr
 from dem_simplifier.core.gpkg import LayerWriter, polygon_z_blobs
 from dem_simplifier.core.outputs import OutputSet, write_geotiff
 
+from gpkg_checks import data_layers
 from immutable_files import immutable
 from process_checks import launched
 from sample_dems import FRONT_RANGE, FRONT_RANGE_TOLERANCE
@@ -144,7 +145,7 @@ def test_a_layer_added_to_an_existing_geopackage_replaces_only_its_own_layer(run
     with pytest.raises(QgsProcessingException, match="does not exist"):
         simplify(run, dem, layer, TOLERANCE=5.0, OUTPUT_MESH=str(tmp_path / "missing" / "t.2dm"))
     dataset = ogr.Open(str(path))
-    assert sorted(l.GetName() for l in dataset) == ["second", "tin"]
+    assert sorted(data_layers(path)) == ["second", "tin"]
     assert dataset.GetLayerByName("second").GetFeatureCount() == first["TRIANGLE_COUNT"]
     dataset = None
     assert leftovers(tmp_path) == []
@@ -161,8 +162,8 @@ def test_any_file_name_gives_a_readable_layer(run, dem, tmp_path, stem, algorith
     else:
         parameters["STRIDE"] = 8
     results = run(algorithm, parameters)
+    assert len(data_layers(path)) == 1
     dataset = ogr.Open(str(path))
-    assert dataset.GetLayerCount() == 1
     count = results["TRIANGLE_COUNT"] if algorithm == SIMPLIFY else 19 * 31
     assert dataset.GetLayer(0).GetFeatureCount() == count
     assert sorted(p.name for p in tmp_path.iterdir()) == sorted(["dem.tif", path.name])

@@ -12,6 +12,7 @@ from osgeo import ogr
 from dem_simplifier.core.tin.evaluate import evaluate_tin
 from dem_simplifier.core.sampling import read_dem
 
+from gpkg_checks import data_layers
 from sample_dems import FRONT_RANGE, FRONT_RANGE_TOLERANCE, TIDAL_MARSH, TIDAL_MARSH_TOLERANCE
 
 ALGORITHM = "demsimplifier:simplifydem"
@@ -342,7 +343,7 @@ def test_cancel_while_writing_keeps_the_other_layers_of_a_geopackage(run, tmp_pa
             run, FRONT_RANGE, FRONT_RANGE_TOLERANCE / 4, f"ogr:dbname='{existing}' table=\"second\" (geom)",
             feedback=cancel_while_writing("TIN"),
         )
-    assert [layer.GetName() for layer in ogr.Open(str(existing))] == ["first"]
+    assert data_layers(existing) == ["first"]
 
 
 def test_temporary_output_is_a_geopackage(run):
@@ -466,7 +467,7 @@ def test_layer_added_to_an_existing_geopackage_directly_is_the_one_loaded(run, t
     parameters = {"INPUT": str(FRONT_RANGE), "BAND": 1, "TOLERANCE": FRONT_RANGE_TOLERANCE * 2, "OUTPUT": value}
     results = run(ALGORITHM, parameters, context=context)
     assert results["OUTPUT"] == f"{existing}|layername=second"
-    assert [layer.GetName() for layer in ogr.Open(str(existing))] == ["first", "second"]
+    assert data_layers(existing) == ["first", "second"]
     assert list(context.layersToLoadOnCompletion()) == ([results["OUTPUT"]] if dialog else [])
     dataset = ogr.Open(str(existing))
     assert dataset.GetLayerByName("second").GetFeatureCount() == results["TRIANGLE_COUNT"]

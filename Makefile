@@ -151,7 +151,9 @@ package:
 		$(PACKAGE_ZIP) $(BUILD_DIR)/package $(PLUGIN_NAME)
 
 #
-# Documentation pictures: QGIS renders them offscreen, at fixed sizes, extents and fonts
+# Documentation pictures: every algorithm's result (resources/doc/result_<algorithm>.png) opened
+# with its stored default style, the README's two maps and the dialog; QGIS renders them
+# offscreen, at fixed sizes, extents and fonts
 #
 
 screenshots: deps

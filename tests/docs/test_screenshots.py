@@ -8,6 +8,16 @@ from pathlib import Path
 from qgis.PyQt.QtGui import QImage
 
 SCRIPT = Path(__file__).with_name("make_screenshots.py")
+MAP, RESULT, DIALOG = (960, 576), (600, 360), (900, 640)
+PICTURES = {
+    "map_tin_over_hillshade.png": MAP, "map_error.png": MAP, "dialog_simplifydem.png": DIALOG,
+    **{f"result_{name}.png": RESULT for name in (
+        "simplifydem", "simplifydem_mesh", "simplifypoints", "sampledem", "realisticelevations", "removeextrema",
+        "realisticprofile", "tinerror", "bichromaticpartition", "dem_to_partition_tin",
+    )},
+}
+# Results are small enough for a README: a palette of 256 colours.
+MAX_RESULT_BYTES = 200_000
 
 
 def test_screenshots_render_headless(tmp_path):
@@ -18,9 +28,12 @@ def test_screenshots_render_headless(tmp_path):
     )
 
     assert completed.returncode == 0, completed.stderr
-    sizes = {path.name: QImage(str(path)).size() for path in tmp_path.glob("*.png")}
-    assert {name: (size.width(), size.height()) for name, size in sizes.items()} == {
-        "map_tin_over_hillshade.png": (960, 576), "map_error.png": (960, 576), "dialog_simplifydem.png": (900, 640),
-    }
+    images = {path.name: QImage(str(path)) for path in tmp_path.glob("*.png")}
+    assert {name: (image.width(), image.height()) for name, image in images.items()} == PICTURES
+    for name, image in images.items():
+        colours = {image.pixel(x, y) for x in range(0, image.width(), 7) for y in range(0, image.height(), 7)}
+        assert len(colours) > 8, f"{name} is blank"
+        if name.startswith("result_"):
+            assert (tmp_path / name).stat().st_size <= MAX_RESULT_BYTES, name
     committed = SCRIPT.parents[2] / "resources" / "doc"
-    assert {path.name for path in committed.glob("*.png")} == set(sizes), "the README's pictures are committed"
+    assert {path.name for path in committed.glob("*.png")} == set(images), "the README's pictures are committed"

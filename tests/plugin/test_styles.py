@@ -208,9 +208,12 @@ def run_and_load(algorithm_id, parameters, project):
     algorithm = QgsApplication.processingRegistry().createAlgorithmById(algorithm_id)
     for definition in algorithm.destinationParameterDefinitions():
         parameters[definition.name()] = QgsProcessingOutputLayerDefinition(QgsProcessing.TEMPORARY_OUTPUT, project)
-    results, ok = algorithm.run(parameters, context, feedback)
-    assert ok
-    assert handleAlgorithmResults(algorithm, context, feedback, parameters=parameters)
+    try:
+        results, ok = algorithm.run(parameters, context, feedback)
+        assert ok
+        assert handleAlgorithmResults(algorithm, context, feedback, parameters=parameters)
+    finally:
+        context.temporaryLayerStore().removeAllMapLayers()  # now, not when QGIS has gone (see tests/conftest.py)
     return results
 
 

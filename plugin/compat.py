@@ -13,6 +13,7 @@ from qgis.core import (
     QgsProcessing,
     QgsProcessingParameterDefinition,
     QgsProcessingParameterNumber,
+    QgsRasterBandStats,
     QgsWkbTypes,
 )
 from qgis.PyQt.QtCore import QMetaType, QVariant
@@ -73,6 +74,11 @@ if hasattr(Qgis, "CrsWktVariant"):  # QGIS >= 3.36
     WKT_PREFERRED = Qgis.CrsWktVariant.Preferred
 else:
     WKT_PREFERRED = QgsCoordinateReferenceSystem.WktVariant.WKT_PREFERRED
+
+if hasattr(Qgis, "RasterBandStatistic"):  # QGIS >= 3.36
+    STATISTICS_MIN_MAX = Qgis.RasterBandStatistic.Min | Qgis.RasterBandStatistic.Max
+else:
+    STATISTICS_MIN_MAX = QgsRasterBandStats.Stats.Min | QgsRasterBandStats.Stats.Max
 
 # The scoped spelling works from QGIS 3.22 on; QGIS 4 removed the unscoped QgsFeatureSink.FastInsert.
 FAST_INSERT = QgsFeatureSink.Flag.FastInsert

@@ -20,10 +20,8 @@ from osgeo import gdal
 from qgis.core import (
     QgsLayerTree,
     QgsMapLayer,
-    QgsMapLayerType,
     QgsMeshLayer,
     QgsProcessingLayerPostProcessorInterface,
-    QgsRasterBandStats,
     QgsRasterLayer,
     QgsRectangle,
     QgsVectorLayer,
@@ -32,6 +30,7 @@ from qgis.core import (
 from qgis.PyQt.QtXml import QDomDocument
 
 from ..core.gpkg import LayerStyle
+from .compat import GEOMETRY_LINE, GEOMETRY_POINT, STATISTICS_MIN_MAX
 
 STYLES = Path(__file__).resolve().parent.parent / "resources" / "styles"
 
@@ -72,7 +71,7 @@ def style_qml(style, value_range=None):
     layer = RAMPED_STYLES[style]()  # an empty layer of the style's type carries it
     apply_style(layer, style, value_range)
     document = QDomDocument()
-    layer.exportNamedStyle(document, categories=QgsMapLayer.Symbology)
+    layer.exportNamedStyle(document, categories=QgsMapLayer.StyleCategory.Symbology)
     return document.toString()
 
 
@@ -120,7 +119,7 @@ def apply_style(layer, style, value_range=None):
         raise ValueError(f"cannot apply the style {style}: {message}")
     if value_range is not None:
         low, high = map(float, value_range)
-        if layer.type() == QgsMapLayerType.MeshLayer:
+        if isinstance(layer, QgsMeshLayer):
             settings = layer.rendererSettings()
             group = settings.activeScalarDatasetGroup()
             scalar = settings.scalarSettings(group)
@@ -171,9 +170,7 @@ def tolerance_label(tolerance, dem=None, band=1):
 def elevation_range(dem, band):
     """The lowest and highest value of band ``band`` of the raster layer ``dem``, from a sample
     of its cells: the range of a mesh's elevation ramp."""
-    statistics = dem.dataProvider().bandStatistics(
-        band, QgsRasterBandStats.Min | QgsRasterBandStats.Max, QgsRectangle(), _STATISTICS_SAMPLE
-    )
+    statistics = dem.dataProvider().bandStatistics(band, STATISTICS_MIN_MAX, QgsRectangle(), _STATISTICS_SAMPLE)
     return statistics.minimumValue, statistics.maximumValue
 
 
@@ -267,11 +264,10 @@ class _LayerSetup(QgsProcessingLayerPostProcessorInterface):
 
 def _stacking(layer):
     """Where ``layer`` goes among a run's layers: lower is higher in the layer tree."""
-    if layer.type() == QgsMapLayerType.VectorLayer:
-        kind = {QgsWkbTypes.PointGeometry: "point", QgsWkbTypes.LineGeometry: "line"}.get(layer.geometryType(),
-                                                                                         "polygon")
+    if isinstance(layer, QgsVectorLayer):
+        kind = {GEOMETRY_POINT: "point", GEOMETRY_LINE: "line"}.get(layer.geometryType(), "polygon")
     else:
-        kind = {QgsMapLayerType.MeshLayer: "mesh", QgsMapLayerType.RasterLayer: "raster"}.get(layer.type(), "raster")
+        kind = "mesh" if isinstance(layer, QgsMeshLayer) else "raster"
     return _STACKING.index(kind)
 
 

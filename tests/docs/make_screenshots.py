@@ -178,7 +178,9 @@ def _render(layers, extent_layer, size, path):
     job = QgsMapRendererSequentialJob(settings)
     job.start()
     job.waitForFinished()
-    image = job.renderedImage().convertToFormat(QImage.Format_Indexed8, Qt.DiffuseDither | Qt.PreferDither)
+    image = job.renderedImage().convertToFormat(
+        QImage.Format.Format_Indexed8, Qt.ImageConversionFlag.DiffuseDither | Qt.ImageConversionFlag.PreferDither
+    )
     if not image.save(str(path), "PNG"):
         raise RuntimeError(f"cannot write {path}")
     print(path)

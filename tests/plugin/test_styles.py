@@ -285,3 +285,18 @@ def test_the_error_legend_shows_the_stretched_ramp(provider, inputs, qgis_new_pr
     fresh = QgsRasterLayer(results["OUTPUT_ERROR"], "fresh", "gdal")  # the style beside the file
     assert [(item.value, item.label) for item in fresh.renderer().shader().rasterShaderFunction().colorRampItemList()] \
         == ramp
+
+
+def test_the_realistic_dem_opens_coloured_by_elevation_over_what_lies_below(provider, inputs, qgis_new_project):
+    from qgis.core import QgsRasterLayer
+    from qgis.PyQt.QtGui import QPainter
+
+    results = run_and_load("demsimplifier:removeextrema", {"INPUT": inputs["dem"], "BAND": 1}, qgis_new_project)
+    [(name, checked, loaded)] = tree(qgis_new_project)
+    assert name == "Realistic DEM" and checked
+    fresh = QgsRasterLayer(results["OUTPUT"], "fresh", "gdal")  # the style beside the file
+    for layer in (loaded, fresh):
+        items = layer.renderer().shader().rasterShaderFunction().colorRampItemList()
+        assert FRONT_RANGE_Z[0] - 2 <= items[0].value < FRONT_RANGE_Z[0] + 50  # within the uncertainty of 1 m
+        assert FRONT_RANGE_Z[1] - 50 < items[-1].value <= FRONT_RANGE_Z[1] + 2
+        assert layer.blendMode() == QPainter.CompositionMode.CompositionMode_Multiply  # a hillshade shows through

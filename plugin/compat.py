@@ -67,8 +67,8 @@ if Qgis.versionInt() >= 33800:
     FIELD_INT = QMetaType.Type.Int
     FIELD_DOUBLE = QMetaType.Type.Double
 else:
-    FIELD_INT = QVariant.Int
-    FIELD_DOUBLE = QVariant.Double
+    FIELD_INT = QVariant.Type.Int
+    FIELD_DOUBLE = QVariant.Type.Double
 
 if hasattr(Qgis, "CrsWktVariant"):  # QGIS >= 3.36
     WKT_PREFERRED = Qgis.CrsWktVariant.Preferred

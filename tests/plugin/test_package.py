@@ -89,7 +89,7 @@ def test_zip_holds_one_plugin_folder(archive, files):
     for required in (
         "metadata.txt", "__init__.py", "LICENSE", "README.md", "CHANGELOG.md",
         "plugin/provider.py", "plugin/simplify_dem.py", "plugin/sample_dem.py", "plugin/compat.py",
-        "core/tin/simplify.py", "core/sampling.py",
+        "core/tin/grid_tin.py", "core/sampling.py",
         "resources/icons/dem_simplifier.svg", "resources/models/steep_triangles.model3",
         "resources/sample_dem/landlab_srtm_frontrange_CO.tif", "resources/sample_dem/README.md",
     ):
@@ -129,6 +129,7 @@ def test_zip_metadata(package, archive, files):
     assert general["name"] == "DEM Simplifier"
     assert general["qgisMinimumVersion"] == "3.22"
     assert general["qgisMaximumVersion"] == "4.99"
+    assert general["supportsQt6"] == "True"  # kept by tests/plugin/test_scoped_enums.py
     assert general["hasProcessingProvider"] == "yes"
     assert re.fullmatch(r"\d+\.\d+\.\d+", general["version"])
     assert package[0].name == f"{PLUGIN}-{general['version']}.zip"

@@ -193,3 +193,26 @@ def test_model_through_qgis_process(qgis_process, run, tmp_path):
     assert json.loads(completed.stdout)["results"]["extractsteep:STEEP_TRIANGLES"] == str(output)
     steep = slopes(output)
     assert len(steep) == sum(slope > MIN_SLOPE for slope in all_triangle_slopes(run, tmp_path))
+
+
+@pytest.mark.parametrize("model_id", MODEL_IDS)
+def test_model_choices_are_their_steps_choices(provider, model_id):
+    """A model's choice parameter hands its index to a step: its options must be the step's,
+    or an added option of the algorithm is missing from the model (as Partition at DEM scale was
+    from "DEM to partition TIN")."""
+    from qgis.core import QgsApplication, QgsProcessingModelChildParameterSource
+
+    model = QgsApplication.processingRegistry().createAlgorithmById(model_id)
+    compared = 0
+    for child in model.childAlgorithms().values():
+        for name, sources in child.parameterSources().items():
+            for source in sources:
+                if source.source() != QgsProcessingModelChildParameterSource.Source.ModelParameter:
+                    continue
+                outer = model.parameterDefinition(source.parameterName())
+                inner = child.algorithm().parameterDefinition(name)
+                if inner.type() == "enum":
+                    assert outer.type() == "enum" and outer.options() == inner.options(), (child.childId(), name)
+                    assert outer.defaultValue() in range(len(inner.options()))
+                    compared += 1
+    assert compared or model_id == MODEL

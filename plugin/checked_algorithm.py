@@ -75,15 +75,23 @@ class CheckedAlgorithm(DemAlgorithm):
     def parameter_problem(self, parameters, context, checks):
         """The message for the first parameter value that ``checks`` (parameter type -> check)
         refuses, or None."""
-        for definition in self.parameterDefinitions():
-            value = parameters.get(definition.name())
-            check = checks.get(definition.type())
-            if value is None or value == "" or check is None:
-                continue
-            problem = check(definition, value, parameters, context)
-            if problem is not None:
-                return f"{definition.description()} ({definition.name()}): {problem}."
-        return None
+        return parameter_problem(self, parameters, context, checks)
+
+
+def parameter_problem(algorithm, parameters, context, checks=None):
+    """The message for the first parameter value of ``algorithm`` that ``checks`` (parameter
+    type -> check; by default the output checks, which also suit a model's outputs) refuses, or
+    None."""
+    checks = _OUTPUT_CHECKS if checks is None else checks
+    for definition in algorithm.parameterDefinitions():
+        value = parameters.get(definition.name())
+        check = checks.get(definition.type())
+        if value is None or value == "" or check is None:
+            continue
+        problem = check(definition, value, parameters, context)
+        if problem is not None:
+            return f"{definition.description()} ({definition.name()}): {problem}."
+    return None
 
 
 def _plain(value):

@@ -7,6 +7,7 @@ from qgis.core import QgsApplication, QgsMessageLog, QgsProcessingModelAlgorithm
 from qgis.PyQt.QtGui import QIcon
 
 from .algorithm import ICONS
+from .checked_algorithm import parameter_problem
 from .postprocessing import set_up_model_outputs
 from .bichromatic_partition import BichromaticPartitionAlgorithm
 from .realistic_elevations import RealisticElevationsAlgorithm
@@ -52,6 +53,13 @@ class ShippedModel(QgsProcessingModelAlgorithm):
         model.loadVariant(self.toVariant())
         model.setSourceFilePath(self.sourceFilePath())
         return model
+
+    def checkParameterValues(self, parameters, context):
+        """Also refuse an output that cannot be written, before the first step runs, as the
+        plugin's algorithms do (:func:`.checked_algorithm.parameter_problem`)."""
+        checked, message = super().checkParameterValues(parameters, context)
+        problem = parameter_problem(self, parameters, context) if checked else None
+        return (False, problem) if problem is not None else (checked, message)
 
     def processAlgorithm(self, parameters, context, feedback):
         parameters = dict(parameters)

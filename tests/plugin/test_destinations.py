@@ -165,3 +165,26 @@ def test_the_dialogs_output_definition_is_checked_as_a_path(algorithm_by_id, con
     checked, message = algorithm_by_id("demsimplifier:sampledem").checkParameterValues(parameters, context)
     escaped = {"path": re.escape(str(path)), "folder": re.escape(str(path.parent))}
     assert not checked and re.search(reason.format(**escaped), message), message
+
+
+@pytest.mark.parametrize("model", sorted(MODELS))
+def test_a_models_output_that_cannot_be_written_is_refused_before_its_first_step(
+        algorithm_by_id, run, context, recording_feedback, inputs, tmp_path, model):
+    """Without the model's own check, the first steps ran (49 progress reports for "DEM to
+    partition TIN") before its TIN step found the missing folder."""
+    from qgis.core import QgsProcessingException
+
+    instance = algorithm_by_id(f"demsimplifier:{model}")
+    missing = tmp_path / "missing"
+    for definition in instance.destinationParameterDefinitions():
+        name = definition.name()
+        path = missing / f"o{Path(ALGORITHMS[model][name]).suffix}"
+        parameters = parameters_of(model, {name: str(path)}, {**inputs, "out": str(tmp_path)})
+        expected = rf"\({re.escape(name)}\): cannot write {re.escape(str(path))}: the folder {re.escape(str(missing))} " \
+                   "does not exist"
+        checked, message = instance.checkParameterValues(parameters, context)
+        assert not checked and re.search(expected, message), message
+        with pytest.raises(QgsProcessingException, match=expected):
+            run(f"demsimplifier:{model}", parameters, feedback=recording_feedback, context=context)
+        assert recording_feedback.progress == [] and recording_feedback.infos == []
+        assert not missing.exists()

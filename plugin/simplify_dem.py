@@ -15,14 +15,14 @@ from qgis.core import (
 )
 
 from ..core.compiled import NUMBA_AVAILABLE
-from ..core.patches.simplify import simplify_patches
+from ..core.patches.patch_tin import simplify_patches
 from ..core.realism.choose import Objective
 from ..core.realism.tin_choice import RESERVE, realistic_tin, refinement_tolerance
 from ..core.tiles import Mesh2dmSink, simplify_raster
 from ..core.tiles.estimate import DEFAULT_MAX_HOURS
 from ..core.tiles.layout import check_tile_size
 from ..core.tin.mesh2dm import write_2dm
-from ..core.tin.simplify import simplify_grid
+from ..core.tin.grid_tin import simplify_grid
 from .checked_algorithm import CheckedAlgorithm
 from .compat import NUMBER_DOUBLE, NUMBER_INTEGER, SOURCE_POINT, SOURCE_POLYGON
 from .features import (

@@ -12,7 +12,7 @@ from qgis.core import (
 )
 
 from ..core.partition.greedy_cover import GREEDY_COVER_LIMIT
-from ..core.points.simplify import EXACT_LIMIT, simplify_points
+from ..core.points.point_tin import EXACT_LIMIT, simplify_points
 from .compat import FIELD_PARAMETER_NUMERIC, NUMBER_DOUBLE, SOURCE_POINT, SOURCE_POLYGON
 from .features import point_vertex_rows, triangle_rows
 from .help import short_help

@@ -31,7 +31,7 @@ Lattices whose float coordinates are rounded (:func:`snap_to_lattice`): cell cen
 degrees (steps of 1/1200°, not binary fractions) are only *nearly* collinear in floating point, so
 exact predicates see three points of a grid row as a very thin triangle, and a piece whose edge
 passes 1e-16 beside a point yields sliver triangles and red points "on" blue triangles in any
-floating-point check.  The pipelines (:func:`~..points.simplify.simplify_points`,
+floating-point check.  The pipelines (:func:`~..points.point_tin.simplify_points`,
 :func:`.bichromatic.bichromatic_partition`) therefore run the engine on the integer lattice
 coordinates of such points, where collinearity is exact, and map the results back: TIN vertices
 at the input positions, triangle corners by the lattice's affine map, decision-tree lines moved by

@@ -6,9 +6,9 @@ Modules: :mod:`.planes` (the plane-fit constraint of Theorem 6.3, vectorized, wi
 DP over a k-d hierarchy), :mod:`.merge` (pieces joined into patches), :mod:`.outline` (patches
 shrunk to polygons through their own cells), :mod:`.cdt` (the constrained lattice
 triangulation), :mod:`.decimate` (corner merging), :mod:`.points` (gridded points as a DEM) and
-:mod:`.simplify` (the pipeline, :func:`simplify_patches`).
+:mod:`.patch_tin` (the pipeline, :func:`simplify_patches`).
 """
 
-from .simplify import PatchTin, simplify_patches
+from .patch_tin import PatchTin, simplify_patches
 
 __all__ = ["PatchTin", "simplify_patches"]

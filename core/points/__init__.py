@@ -1,8 +1,8 @@
 """Scattered points to an ε-TIN: the partition engine's methods (:mod:`..partition`) and greedy
 insertion (:mod:`.refine`), all checked by the independent evaluator of :mod:`.evaluate`;
-:mod:`.simplify` is the pipeline.
+:mod:`.point_tin` is the pipeline.
 """
 
-from .simplify import PointTin, simplify_points
+from .point_tin import PointTin, simplify_points
 
 __all__ = ["PointTin", "simplify_points"]

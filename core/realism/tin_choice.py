@@ -48,7 +48,7 @@ def realistic_tin(grid, tin, tolerance, objective, geographic=False, boundary_dr
     grid : DemGrid
         The DEM the TIN approximates.
     tin : Tin
-        From :func:`~..tin.simplify.simplify_grid` (or the partition method), refined to at most
+        From :func:`~..tin.grid_tin.simplify_grid` (or the partition method), refined to at most
         ``tolerance``.
     tolerance : float
         ε, in z units: the bound the result keeps.
@@ -64,7 +64,7 @@ def realistic_tin(grid, tin, tolerance, objective, geographic=False, boundary_dr
     tin : Tin
         The same triangles and vertex positions with the chosen elevations, their per-triangle
         errors and slopes, and ``max_error`` measured by the independent evaluator.  A
-        :class:`~..patches.simplify.PatchTin` keeps the patch of the triangles whose corners kept
+        :class:`~..patches.patch_tin.PatchTin` keeps the patch of the triangles whose corners kept
         their elevations (-1 for the others), so a patch's triangles stay coplanar.
     choice : Choice
 

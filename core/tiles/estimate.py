@@ -70,7 +70,7 @@ def estimate_work(layout, workers, max_hours=DEFAULT_MAX_HOURS, cells_per_second
     Notes
     -----
     :data:`CELLS_PER_SECOND` was measured on a 2049 x 2049 fractal terrain (relief 1000) cut in
-    3 x 3 tiles of up to 684 x 684 cells, simplified by :func:`.simplify.simplify_raster` in one
+    3 x 3 tiles of up to 684 x 684 cells, simplified by :func:`.raster_tin.simplify_raster` in one
     process (one worker, no outputs), its cells divided by the CPU seconds of the run, on this
     project's 2-core test machine: at ε = 0.2 % of the relief (a vertex every 11 cells) 355 000
     cells a second with numpy alone and 690 000 with numba; at ε = 1 % (a vertex every 361 cells)

@@ -45,7 +45,7 @@ class TinBlock:
     corners : ndarray of float64, shape (m, 3, 3)
         The triangles' corners, world x, y, z.
     max_error, n_samples, slope_deg, aspect_deg, over_void : ndarray, shape (m,)
-        As :class:`..tin.simplify.Tin` has them, measured on the tile.
+        As :class:`..tin.grid_tin.Tin` has them, measured on the tile.
     """
 
     vertex_id: np.ndarray
@@ -138,9 +138,9 @@ class MemorySink:
         return False
 
     def tin(self, result):
-        """The whole TIN as a :class:`..tin.simplify.Tin`, with the run's ``result``
-        (:class:`.simplify.RasterTin`) for its summary fields."""
-        from ..tin.simplify import Tin
+        """The whole TIN as a :class:`..tin.grid_tin.Tin`, with the run's ``result``
+        (:class:`.raster_tin.RasterTin`) for its summary fields."""
+        from ..tin.grid_tin import Tin
 
         def stacked(name, width=None):
             parts = [getattr(b, name) for b in self.blocks]

@@ -29,7 +29,7 @@ from ..slope import slope_aspect
 from ..tin.domain import coverable_cells, covers_valid_cells_only, filled_elevations
 from ..tin.evaluate import evaluate_tin, tin_at_cells
 from ..tin.refine import InitialTin, greedy_refinement
-from ..tin.simplify import METHODS
+from ..tin.grid_tin import METHODS
 
 # Refinements of a tile before its edges all have their triangle: none pinned, the missing ones
 # pinned (twice), every one pinned.

@@ -67,7 +67,7 @@ def main():
     from dem_simplifier.core.partition.bichromatic import EXACT_LIMIT as RED_BLUE_LIMIT
     from dem_simplifier.core.partition.separable import leaves
     from dem_simplifier.core.points import simplify_points
-    from dem_simplifier.core.points.simplify import EXACT_LIMIT as PLANE_LIMIT
+    from dem_simplifier.core.points.point_tin import EXACT_LIMIT as PLANE_LIMIT
 
     lines = ["| n | plane-fit DP s | plane-fit peak MiB | red/blue DP s | red/blue peak MiB |", "|---:|---:|---:|---:|---:|"]
     measured = {}

@@ -71,7 +71,7 @@ bench = _bench_tin()
 
 def run_patches(grid, eps, measured=False, cuts=True, merge_corners=True):
     """simplify_patches, timed, as bench_tin's runners return their meshes."""
-    from dem_simplifier.core.patches.simplify import simplify_patches
+    from dem_simplifier.core.patches.patch_tin import simplify_patches
 
     t0 = time.perf_counter()
     tin = simplify_patches(grid, eps, measured=measured, cuts=cuts, merge_corners=merge_corners)

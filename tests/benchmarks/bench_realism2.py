@@ -71,7 +71,7 @@ def target_tin():
     from terrain import fractal_terrain
 
     from dem_simplifier.core.sampling import grid_from_array
-    from dem_simplifier.core.tin.simplify import simplify_grid
+    from dem_simplifier.core.tin.grid_tin import simplify_grid
 
     grid = grid_from_array(fractal_terrain(513, seed=0), (0.0, 10.0, 0.0, 5130.0, 0.0, -10.0))
     low, high = 0.5, 20.0  # ε bracket, in the terrain's z units (relief 1000)
@@ -127,7 +127,7 @@ def tile_study(tin, epsilon):
 def dem_rows(paths):
     from dem_simplifier.core.realism.tin_choice import realistic_tin, refinement_tolerance
     from dem_simplifier.core.sampling import read_dem
-    from dem_simplifier.core.tin.simplify import simplify_grid
+    from dem_simplifier.core.tin.grid_tin import simplify_grid
 
     rows = []
     for path in paths:

@@ -273,7 +273,7 @@ def vertex_row(bench_tin):
     from dem_simplifier.core.outputs import write_geotiff
     from dem_simplifier.core.sampling import read_dem
     from dem_simplifier.core.tiles import MemorySink, simplify_raster
-    from dem_simplifier.core.tin.simplify import simplify_grid
+    from dem_simplifier.core.tin.grid_tin import simplify_grid
 
     path = WORK / "fractal4097.tif"
     if not path.exists():

@@ -296,7 +296,7 @@ def warm_up(grid, eps, method, nodata_mode):
     code cached on disk) are loaded before the timer, as pydelatin's extension is imported before
     its own; returns the seconds that took (reported apart)."""
     from dem_simplifier.core.sampling import DemGrid
-    from dem_simplifier.core.tin.simplify import simplify_grid
+    from dem_simplifier.core.tin.grid_tin import simplify_grid
 
     corner = (slice(0, 65), slice(0, 65))
     small = DemGrid(z=np.array(grid.z[corner]), valid=np.array(grid.valid[corner]), geotransform=grid.geotransform)
@@ -310,7 +310,7 @@ def warm_up(grid, eps, method, nodata_mode):
 
 
 def run_ours(grid, eps, method=DEFAULT, nodata_mode="outline"):
-    from dem_simplifier.core.tin.simplify import simplify_grid
+    from dem_simplifier.core.tin.grid_tin import simplify_grid
 
     warmup_seconds = warm_up(grid, eps, method, nodata_mode)
     t0 = time.perf_counter()
@@ -354,7 +354,7 @@ def run_gpkg(grid, eps, workdir):
     from osgeo import osr
 
     from dem_simplifier.core.gpkg import write_layer
-    from dem_simplifier.core.tin.simplify import simplify_grid
+    from dem_simplifier.core.tin.grid_tin import simplify_grid
 
     os.environ.setdefault("QT_QPA_PLATFORM", "offscreen")
     from qgis.core import QgsApplication, QgsCoordinateReferenceSystem, QgsCoordinateTransformContext, QgsVectorFileWriter

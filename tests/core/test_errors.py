@@ -15,7 +15,7 @@ from dem_simplifier.core.realism.intervals import constant_intervals
 from dem_simplifier.core.realism.socp import ConeSolverError, ConeSolverMissing
 from dem_simplifier.core.report.measure import measure_tin
 from dem_simplifier.core.sampling import grid_from_array
-from dem_simplifier.core.tiles.simplify import plan_tiles
+from dem_simplifier.core.tiles.raster_tin import plan_tiles
 from dem_simplifier.core.tiles.workers import named
 from dem_simplifier.core.tin import simplify_grid
 
@@ -86,7 +86,7 @@ def test_a_cancel_raises_cancelled():
 
 
 def test_a_failed_independent_check_raises_internal_error(monkeypatch):
-    import dem_simplifier.core.tin.simplify as tin_simplify
+    import dem_simplifier.core.tin.grid_tin as tin_simplify
 
     real = tin_simplify.evaluate_tin
 

@@ -1,4 +1,4 @@
-"""The partition method at DEM scale end to end (core.patches.simplify): the bound and coverage,
+"""The partition method at DEM scale end to end (core.patches.patch_tin): the bound and coverage,
 the patches it finds, and how they join the refined regions."""
 
 import numpy as np
@@ -7,7 +7,7 @@ from terrain import GEOTRANSFORM, TERRAINS, fractal_terrain, synthetic_city, ter
 from tin_checks import assert_within, relief
 
 from dem_simplifier.core.errors import Cancelled
-from dem_simplifier.core.patches.simplify import simplify_patches
+from dem_simplifier.core.patches.patch_tin import simplify_patches
 from dem_simplifier.core.sampling import grid_from_array
 
 UNIT_CELLS = (0.0, 1.0, 0.0, 0.0, 0.0, -1.0)
@@ -117,7 +117,7 @@ def test_cancelled_runs_return_nothing():
 
 
 def test_a_failed_independent_check_raises(monkeypatch):
-    import dem_simplifier.core.tin.simplify as tin_simplify
+    import dem_simplifier.core.tin.grid_tin as tin_simplify
 
     grid = grid_from_array(synthetic_city(48), UNIT_CELLS)
     real = tin_simplify.evaluate_tin

@@ -8,7 +8,7 @@ from scipy.optimize import linprog
 
 from dem_simplifier.core.points import simplify_points
 from dem_simplifier.core.points.evaluate import evaluate_point_tin
-from dem_simplifier.core.points.simplify import EXACT_LIMIT
+from dem_simplifier.core.points.point_tin import EXACT_LIMIT
 from dem_simplifier.core.sampling import cell_centres, read_dem, sample_points
 from dem_simplifier.core.tin.evaluate import evaluate_tin
 

@@ -7,7 +7,7 @@ from scipy.ndimage import gaussian_filter
 from dem_simplifier.core.realism.extrema import count_extrema
 from dem_simplifier.core.realism.graph import EdgeGraph, GridGraph, tin_graph
 from dem_simplifier.core.sampling import grid_from_array
-from dem_simplifier.core.tin.simplify import simplify_grid
+from dem_simplifier.core.tin.grid_tin import simplify_grid
 
 
 def path(n):

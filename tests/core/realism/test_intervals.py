@@ -9,7 +9,7 @@ from dem_simplifier.core.realism.intervals import (
 )
 from dem_simplifier.core.sampling import grid_from_array
 from dem_simplifier.core.tin.evaluate import evaluate_tin
-from dem_simplifier.core.tin.simplify import simplify_grid
+from dem_simplifier.core.tin.grid_tin import simplify_grid
 
 
 def test_bad_bounds_are_refused_with_the_fix():

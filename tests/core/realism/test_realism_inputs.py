@@ -24,7 +24,7 @@ from dem_simplifier.core.realism.steepness import least_steep
 from dem_simplifier.core.realism.tin_choice import realistic_tin, refinement_tolerance
 from dem_simplifier.core.realism.triangles import tin_geometry, triangle_gradients
 from dem_simplifier.core.sampling import DemGrid, grid_from_array
-from dem_simplifier.core.tin.simplify import simplify_grid
+from dem_simplifier.core.tin.grid_tin import simplify_grid
 
 NAN, INF = float("nan"), float("inf")
 GEOTRANSFORM = (0.0, 1.0, 0.0, 0.0, 0.0, -1.0)

@@ -9,7 +9,7 @@ from terrain import GEOTRANSFORM, fractal_terrain
 from dem_simplifier.core.report import measure_tin, write_report
 from dem_simplifier.core.report.html import MISSING_MATPLOTLIB
 from dem_simplifier.core.sampling import grid_from_array
-from dem_simplifier.core.tin.simplify import simplify_grid
+from dem_simplifier.core.tin.grid_tin import simplify_grid
 
 TOLERANCE = 4.0
 

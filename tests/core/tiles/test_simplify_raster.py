@@ -57,7 +57,7 @@ def test_seams_are_within_tolerance_covered_and_conforming(tmp_path, shape, tile
 
 
 def test_tiling_costs_few_vertices(tmp_path):
-    from dem_simplifier.core.tin.simplify import simplify_grid
+    from dem_simplifier.core.tin.grid_tin import simplify_grid
 
     z = fractal_terrain(257, seed=2)
     path = geotiff(tmp_path, z)

@@ -20,7 +20,7 @@ from tin_checks import relief
 from dem_simplifier.core import compiled
 from dem_simplifier.core.sampling import grid_from_array
 from dem_simplifier.core.tin.evaluate import evaluate_tin
-from dem_simplifier.core.tin.simplify import METHODS, NODATA_MODES, simplify_grid
+from dem_simplifier.core.tin.grid_tin import METHODS, NODATA_MODES, simplify_grid
 
 pytest.importorskip("numba")
 
@@ -86,7 +86,7 @@ def test_the_numpy_code_runs_without_numba(tmp_path):
     script = (
         "import sys, numpy as np\n"
         "from dem_simplifier.core.sampling import grid_from_array\n"
-        "from dem_simplifier.core.tin.simplify import simplify_grid\n"
+        "from dem_simplifier.core.tin.grid_tin import simplify_grid\n"
         "z = np.add.outer(np.arange(40.0), np.arange(30.0) ** 1.5)\n"
         "tin = simplify_grid(grid_from_array(z, (0, 1, 0, 0, 0, -1)), 0.5)\n"
         "assert tin.within_tolerance and 'numba' not in sys.modules\n"

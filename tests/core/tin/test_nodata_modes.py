@@ -7,7 +7,7 @@ from tin_checks import assert_within, relief
 
 from dem_simplifier.core.sampling import grid_from_array
 from dem_simplifier.core.tin.domain import coverable_cells, filled_elevations
-from dem_simplifier.core.tin.simplify import simplify_grid
+from dem_simplifier.core.tin.grid_tin import simplify_grid
 
 
 @pytest.fixture(scope="module")

@@ -26,7 +26,7 @@ from tin_checks import assert_within, coverable_by_brute_force  # noqa: E402
 from dem_simplifier.core.patches import simplify_patches  # noqa: E402
 from dem_simplifier.core.sampling import grid_from_array  # noqa: E402
 from dem_simplifier.core.tin.domain import NODATA_MODES  # noqa: E402
-from dem_simplifier.core.tin.simplify import METHODS, simplify_grid  # noqa: E402
+from dem_simplifier.core.tin.grid_tin import METHODS, simplify_grid  # noqa: E402
 
 MAX_SIDE = 40
 

@@ -30,7 +30,7 @@ from ..partition.position import snap_to_lattice
 from ..partition.separable import leaves, route
 from ..partition.stitch import stitch
 from ..patches.points import lattice_grid
-from ..patches.simplify import simplify_patches
+from ..patches.patch_tin import simplify_patches
 from ..slope import slope_aspect
 from .evaluate import evaluate_point_tin
 from .refine import greedy_insertion
@@ -74,7 +74,7 @@ class PointTin:
     triangle_patch : ndarray of int64, shape (m,) or None
         The partition method's patch of each triangle (-1 outside patches); None for the others.
     stats : dict or None
-        The partition method's counts (:attr:`..patches.simplify.PatchTin.stats`); None for the
+        The partition method's counts (:attr:`..patches.patch_tin.PatchTin.stats`); None for the
         others.
     """
 

@@ -36,7 +36,7 @@ from ..outputs import OutputSet
 from .. import sampling
 from ..sampling import BYTES_PER_CELL, cell_centres
 from ..tin.domain import covers_valid_cells_only
-from ..tin.simplify import METHODS, check_options
+from ..tin.grid_tin import METHODS, check_options
 from .estimate import DEFAULT_MAX_HOURS, duration, estimate_work
 from .layout import TileLayout, check_tile_size, tile_size_for_memory
 from .seams import SeamTask, simplify_seam
@@ -71,7 +71,7 @@ class RasterTin:
     n_samples : int
         Valid cells of the raster.
     n_uncovered : int
-        Valid cells left outside the TIN (as :attr:`..tin.simplify.Tin.n_uncovered`): 0.
+        Valid cells left outside the TIN (as :attr:`..tin.grid_tin.Tin.n_uncovered`): 0.
     layout : TileLayout
     workers : int
         Processes (or Dask workers) the tiles ran on.
@@ -161,7 +161,7 @@ def simplify_raster(
     method : {"optimized", "greedy", "fit", "flip"}
     nodata_mode : {"outline", "holes", "fill"}
     outline_tolerance : int
-        As for :func:`..tin.simplify.simplify_grid`.
+        As for :func:`..tin.grid_tin.simplify_grid`.
     geographic : bool
         The CRS is geographic: slopes in metres.
     progress : callable(float), optional
@@ -184,7 +184,7 @@ def simplify_raster(
     Raises
     ------
     InputError
-        For bad input (as :func:`..tin.simplify.simplify_grid`, and :func:`plan_tiles`), an
+        For bad input (as :func:`..tin.grid_tin.simplify_grid`, and :func:`plan_tiles`), an
         unreachable scheduler, a run expected to take longer than ``max_hours``, an unreadable
         raster or block (the tile is named), or a raster without a valid cell; no output is left.
     OutputError

@@ -35,7 +35,7 @@ from ..errors import check_cancelled
 from ..sampling import check_memory
 from ..tin.domain import coverable_cells, filled_elevations
 from ..tin.refine import InitialTin, Refinement, hull_cells, greedy_refinement
-from ..tin.simplify import METHODS, Tin, check_options, checked_tin
+from ..tin.grid_tin import METHODS, Tin, check_options, checked_tin
 from .cdt import ConstrainedTriangulation, regions
 from .decimate import collapse_edges
 from .hierarchy import partition_grid
@@ -54,7 +54,7 @@ MEASURE_MARGIN = 32
 
 @dataclass(frozen=True)
 class PatchTin(Tin):
-    """A :class:`..tin.simplify.Tin` made by the partition method, with its planar patches.
+    """A :class:`..tin.grid_tin.Tin` made by the partition method, with its planar patches.
 
     Attributes
     ----------
@@ -97,9 +97,9 @@ def simplify_patches(
     is_cancelled : callable() -> bool, optional
         Polled between stages and batches; True raises :class:`~..errors.Cancelled`.
     method : str
-        The refinement's method outside the patches (see :func:`..tin.simplify.simplify_grid`).
+        The refinement's method outside the patches (see :func:`..tin.grid_tin.simplify_grid`).
     nodata_mode, outline_tolerance
-        As for :func:`..tin.simplify.simplify_grid`.
+        As for :func:`..tin.grid_tin.simplify_grid`.
     cuts : bool
         Let the DP cut blocks along breaklines (:mod:`.lines`); False keeps to the k-d splits.
     merge_corners : bool
@@ -116,7 +116,7 @@ def simplify_patches(
     Raises
     ------
     InputError
-        For the inputs :func:`..tin.simplify.simplify_grid` refuses.
+        For the inputs :func:`..tin.grid_tin.simplify_grid` refuses.
     InternalError
         If the independent evaluator finds a sample farther than ε, a valid sample uncovered or a
         nodata centre covered against the mode (a bug: nothing is returned).

@@ -8,7 +8,7 @@ Modules: :mod:`.intervals` (the interval model and its sources, including an ε-
 :mod:`.polygon` (the dynamic program of Theorem 3), :mod:`.flooding` (Gray et al.'s optimum for
 minima or maxima alone), :mod:`.triangles` (the TIN's gradients, areas and neighbours),
 :mod:`.coplanar` (patches and bends: Theorem 5's strip approximation and a heuristic),
-:mod:`.socp` (cone programs with Clarabel), :mod:`.tiles` (programs in overlapping tiles),
+:mod:`.socp` (cone programs with Clarabel), :mod:`.tiled_programs` (programs in overlapping tiles),
 :mod:`.area` (#3, Section 5), :mod:`.steepness` (#4, Section 6), :mod:`.measures` (every
 objective of a terrain), :mod:`.choose` (the objective-driven interface), :mod:`.raster` (pits
 and peaks of DEM rasters) and :mod:`.tin_choice` (realistic elevations inside an ε-TIN's slack).

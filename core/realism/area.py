@@ -16,7 +16,7 @@ import numpy as np
 import scipy.sparse as sp
 
 from .socp import solve_cone_program
-from .tiles import MAX_TILE_ELEMENTS, box_rows, check_program_inputs, gradient_cone_rows, solve_in_tiles
+from .tiled_programs import MAX_TILE_ELEMENTS, box_rows, check_program_inputs, gradient_cone_rows, solve_in_tiles
 
 PURPOSE = "the smallest surface area"
 
@@ -32,7 +32,7 @@ class AreaResult:
     area : float
         The surface area of the kept elements for ``z``, in squared length units.
     n_tiles : int
-        1: the optimum of the whole program; more: tiles with fixed seams (see :mod:`.tiles`).
+        1: the optimum of the whole program; more: tiles with fixed seams (see :mod:`.tiled_programs`).
     """
 
     z: np.ndarray
@@ -66,7 +66,7 @@ def smallest_area(gradients, lo, hi, start, is_cancelled=None, max_tile_elements
     InputError
         If ``lo``, ``hi`` or ``start`` is not one finite value per vertex of ``gradients``, some
         lo > hi, or ``max_tile_elements`` is not a whole number >= 1 (see
-        :func:`~.tiles.check_program_inputs`); :class:`~.socp.ConeSolverError` if the solver fails.
+        :func:`~.tiled_programs.check_program_inputs`); :class:`~.socp.ConeSolverError` if the solver fails.
     """
     lo, hi, start = check_program_inputs(gradients, lo, hi, start, max_tile_elements)
     z, n_tiles = solve_in_tiles(gradients, lo, hi, start, lambda problem: _solve_tile(gradients, problem, is_cancelled),

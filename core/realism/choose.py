@@ -21,7 +21,7 @@ the terrain with the fewest patches among theirs and the input is kept.
 
 Smallest surface area (#3, :mod:`.area`) and least maximum steepness (#4, :mod:`.steepness`):
 second-order cone programs solved by Clarabel, exact up to the solver's tolerance when they fit
-one program, block-coordinate steps over overlapping tiles above (:mod:`.tiles`); steepness is
+one program, block-coordinate steps over overlapping tiles above (:mod:`.tiled_programs`); steepness is
 minimised lexicographically to its second level.  Triangles without area are left out of these
 objectives and counted.
 """

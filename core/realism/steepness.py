@@ -27,7 +27,7 @@ import numpy as np
 import scipy.sparse as sp
 
 from .socp import ConeSolverError, solve_cone_program
-from .tiles import MAX_TILE_ELEMENTS, box_rows, check_program_inputs, gradient_cone_rows, solve_in_tiles
+from .tiled_programs import MAX_TILE_ELEMENTS, box_rows, check_program_inputs, gradient_cone_rows, solve_in_tiles
 
 PURPOSE = "the least maximum steepness"
 # A bottleneck's multiplier (they sum to 1) must exceed this, and its steepness be within this
@@ -64,7 +64,7 @@ class SteepnessResult:
     n_bottleneck : int
         Elements held at the maximum.
     n_tiles : int
-        1: the optimum of the whole program; more: tiles with fixed seams (see :mod:`.tiles`).
+        1: the optimum of the whole program; more: tiles with fixed seams (see :mod:`.tiled_programs`).
     second_minimised : bool
         ``second_level`` is the second program's optimum; False when it is only measured (tiles,
         or a second program the solver could not solve with any room of ``LEVEL_ROOMS``).

@@ -20,7 +20,7 @@ from qgis.core import (
 from ..core.realism.choose import Objective, choose_elevations
 from ..core.realism.graph import tin_graph
 from ..core.realism.intervals import Intervals, constant_intervals, slack_intervals
-from ..core.report.measure import check_single_valued, tin_from_corners
+from ..core.report.tin_error import check_single_valued, tin_from_corners
 from ..core.sampling import centre_cells
 from ..core.tin.evaluate import evaluate_tin
 from .compat import FIELD_PARAMETER_NUMERIC, NUMBER_DOUBLE, SOURCE_POINT, SOURCE_POLYGON

@@ -9,7 +9,7 @@ Modules: :mod:`.intervals` (the interval model and its sources, including an ε-
 minima or maxima alone), :mod:`.triangles` (the TIN's gradients, areas and neighbours),
 :mod:`.coplanar` (patches and bends: Theorem 5's strip approximation and a heuristic),
 :mod:`.socp` (cone programs with Clarabel), :mod:`.tiled_programs` (programs in overlapping tiles),
-:mod:`.area` (#3, Section 5), :mod:`.steepness` (#4, Section 6), :mod:`.measures` (every
+:mod:`.area` (#3, Section 5), :mod:`.steepness` (#4, Section 6), :mod:`.terrain_measures` (every
 objective of a terrain), :mod:`.choose` (the objective-driven interface), :mod:`.raster` (pits
 and peaks of DEM rasters) and :mod:`.tin_choice` (realistic elevations inside an ε-TIN's slack).
 """
@@ -21,7 +21,7 @@ from .extrema import Extrema, count_extrema
 from .flooding import fewest_maxima, fewest_minima
 from .graph import EdgeGraph, GridGraph, tin_graph
 from .intervals import Intervals, constant_intervals, slack_intervals, tin_slack, uncertainty_intervals
-from .measures import TerrainMeasures, measure_terrain
+from .terrain_measures import TerrainMeasures, measure_terrain
 from .polygon import fewest_extrema_polygon
 from .profile import min_link_profile, shortest_path_profile
 from .raster import RasterRealism, remove_extrema

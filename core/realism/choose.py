@@ -39,7 +39,7 @@ from .extrema import count_extrema
 from .flooding import maxima_sweep, minima_sweep
 from .graph import check_graph
 from .intervals import Intervals
-from .measures import TerrainMeasures, measure_terrain, slope_degrees
+from .terrain_measures import TerrainMeasures, measure_terrain, slope_degrees
 from .polygon import fewest_extrema_polygon, polygon_order
 from .socp import cone_solver
 from .steepness import least_steep
@@ -80,7 +80,7 @@ class Objective(str, Enum):
         return self in (Objective.AREA, Objective.STEEPNESS)
 
     def of(self, measures):
-        """This objective's value in a :class:`~.measures.TerrainMeasures`."""
+        """This objective's value in a :class:`~.terrain_measures.TerrainMeasures`."""
         return getattr(measures, _MEASURE[self])
 
     @classmethod

@@ -54,7 +54,7 @@ def write_report(path, grid, measured, vertices, triangles, tolerance=None, n_no
     grid : DemGrid
         The DEM the TIN was measured against.
     measured : TinError
-        From :func:`~.measure.measure_tin`.
+        From :func:`~.tin_error.measure_tin`.
     vertices, triangles : ndarray
         The TIN in world coordinates (as given to ``measure_tin``), for the wireframe.
     tolerance : float, optional

@@ -13,7 +13,7 @@ from dem_simplifier.core.patches import simplify_patches
 from dem_simplifier.core.points import simplify_points
 from dem_simplifier.core.realism.intervals import constant_intervals
 from dem_simplifier.core.realism.socp import ConeSolverError, ConeSolverMissing
-from dem_simplifier.core.report.measure import measure_tin
+from dem_simplifier.core.report.tin_error import measure_tin
 from dem_simplifier.core.sampling import grid_from_array
 from dem_simplifier.core.tiles.raster_tin import plan_tiles
 from dem_simplifier.core.tiles.workers import named

@@ -10,7 +10,7 @@ from osgeo import ogr
 from dem_simplifier.core.realism.choose import Objective
 from dem_simplifier.core.realism.coplanar import flat_tolerance
 from dem_simplifier.core.realism.graph import tin_graph
-from dem_simplifier.core.realism.measures import measure_terrain
+from dem_simplifier.core.realism.terrain_measures import measure_terrain
 from dem_simplifier.core.realism.triangles import tin_geometry
 from dem_simplifier.core.report import tin_from_corners
 from dem_simplifier.core.sampling import read_dem

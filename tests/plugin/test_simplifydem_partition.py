@@ -8,7 +8,7 @@ from sample_dems import TIDAL_MARSH, TIDAL_MARSH_TOLERANCE
 from terrain import synthetic_city
 
 from dem_simplifier.core.points.evaluate import evaluate_point_tin
-from dem_simplifier.core.report.measure import measure_tin, tin_from_corners
+from dem_simplifier.core.report.tin_error import measure_tin, tin_from_corners
 from dem_simplifier.core.sampling import read_dem
 
 PARTITION, AUTO = 2, 3

@@ -11,7 +11,7 @@ from dem_simplifier.core.realism.extrema import count_extrema
 from dem_simplifier.core.realism.flooding import fewest_maxima, fewest_minima
 from dem_simplifier.core.realism.graph import tin_graph
 from dem_simplifier.core.realism.intervals import Intervals
-from dem_simplifier.core.realism.measures import measure_terrain
+from dem_simplifier.core.realism.terrain_measures import measure_terrain
 from dem_simplifier.core.realism.triangles import tin_geometry
 
 

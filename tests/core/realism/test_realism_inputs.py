@@ -17,7 +17,7 @@ from dem_simplifier.core.realism.graph import EdgeGraph, GridGraph, tin_graph
 from dem_simplifier.core.realism.intervals import (
     Intervals, constant_intervals, slack_intervals, tin_slack, uncertainty_intervals,
 )
-from dem_simplifier.core.realism.measures import measure_terrain
+from dem_simplifier.core.realism.terrain_measures import measure_terrain
 from dem_simplifier.core.realism.polygon import fewest_extrema_polygon
 from dem_simplifier.core.realism.raster import remove_extrema
 from dem_simplifier.core.realism.steepness import least_steep

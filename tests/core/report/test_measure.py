@@ -3,7 +3,7 @@ import pytest
 from terrain import GEOTRANSFORM, fractal_terrain
 
 from dem_simplifier.core.report import measure_tin, tin_from_corners
-from dem_simplifier.core.report.measure import check_single_valued
+from dem_simplifier.core.report.tin_error import check_single_valued
 from dem_simplifier.core.sampling import cell_centres, grid_from_array
 from dem_simplifier.core.tin.grid_tin import simplify_grid
 

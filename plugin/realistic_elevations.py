@@ -17,7 +17,7 @@ from qgis.core import (
     QgsProcessingParameterRasterLayer,
 )
 
-from ..core.realism.choose import Objective, choose_elevations
+from ..core.realism.elevation_choice import Objective, choose_elevations
 from ..core.realism.graph import tin_graph
 from ..core.realism.intervals import Intervals, constant_intervals, slack_intervals
 from ..core.report.tin_error import check_single_valued, tin_from_corners

@@ -16,8 +16,8 @@ from qgis.core import (
 
 from ..core.compiled import NUMBA_AVAILABLE
 from ..core.patches.patch_tin import simplify_patches
-from ..core.realism.choose import Objective
-from ..core.realism.tin_choice import RESERVE, realistic_tin, refinement_tolerance
+from ..core.realism.elevation_choice import Objective
+from ..core.realism.refine_and_choose import RESERVE, realistic_tin, refinement_tolerance
 from ..core.tiles import Mesh2dmSink, simplify_raster
 from ..core.tiles.estimate import DEFAULT_MAX_HOURS
 from ..core.tiles.layout import check_tile_size

@@ -10,12 +10,12 @@ minima or maxima alone), :mod:`.triangles` (the TIN's gradients, areas and neigh
 :mod:`.coplanar` (patches and bends: Theorem 5's strip approximation and a heuristic),
 :mod:`.socp` (cone programs with Clarabel), :mod:`.tiled_programs` (programs in overlapping tiles),
 :mod:`.area` (#3, Section 5), :mod:`.steepness` (#4, Section 6), :mod:`.terrain_measures` (every
-objective of a terrain), :mod:`.choose` (the objective-driven interface), :mod:`.raster` (pits
-and peaks of DEM rasters) and :mod:`.tin_choice` (realistic elevations inside an ε-TIN's slack).
+objective of a terrain), :mod:`.elevation_choice` (the objective-driven interface), :mod:`.raster` (pits
+and peaks of DEM rasters) and :mod:`.refine_and_choose` (realistic elevations inside an ε-TIN's slack).
 """
 
 from .area import smallest_area
-from .choose import Choice, Objective, choose_elevations
+from .elevation_choice import Choice, Objective, choose_elevations
 from .coplanar import count_patches, fewest_bends_strip, grow_patches
 from .extrema import Extrema, count_extrema
 from .flooding import fewest_maxima, fewest_minima
@@ -27,7 +27,7 @@ from .profile import min_link_profile, shortest_path_profile
 from .raster import RasterRealism, remove_extrema
 from .socp import ConeSolverError, ConeSolverMissing
 from .steepness import least_steep
-from .tin_choice import RESERVE, realistic_tin
+from .refine_and_choose import RESERVE, realistic_tin
 from .triangles import tin_geometry, triangle_gradients
 
 __all__ = [

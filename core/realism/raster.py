@@ -15,7 +15,7 @@ import numpy as np
 from ..errors import InputError, check_cancelled
 from ..sampling import check_memory
 from .checks import node_values
-from .choose import alternate_extrema
+from .elevation_choice import alternate_extrema
 from .extrema import count_extrema
 from .flooding import maxima_sweep, minima_sweep
 from .graph import GridGraph

@@ -212,7 +212,7 @@ def gap_study(quick):
     """Gaps of the heuristic: (against brute force on TINs, against the polygon DP)."""
     from scipy.spatial import Delaunay
 
-    from dem_simplifier.core.realism.choose import alternate_extrema
+    from dem_simplifier.core.realism.elevation_choice import alternate_extrema
     from dem_simplifier.core.realism.extrema import count_extrema
     from dem_simplifier.core.realism.graph import tin_graph
     from dem_simplifier.core.realism.polygon import fewest_extrema_polygon

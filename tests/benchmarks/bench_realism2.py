@@ -85,7 +85,7 @@ def target_tin():
 
 
 def choose(tin, epsilon, objective, geographic=False, **options):
-    from dem_simplifier.core.realism.choose import choose_elevations
+    from dem_simplifier.core.realism.elevation_choice import choose_elevations
     from dem_simplifier.core.realism.graph import tin_graph
     from dem_simplifier.core.realism.intervals import slack_intervals
 
@@ -125,7 +125,7 @@ def tile_study(tin, epsilon):
 
 
 def dem_rows(paths):
-    from dem_simplifier.core.realism.tin_choice import realistic_tin, refinement_tolerance
+    from dem_simplifier.core.realism.refine_and_choose import realistic_tin, refinement_tolerance
     from dem_simplifier.core.sampling import read_dem
     from dem_simplifier.core.tin.grid_tin import simplify_grid
 

@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 from osgeo import ogr
 
-from dem_simplifier.core.realism.choose import Objective
+from dem_simplifier.core.realism.elevation_choice import Objective
 from dem_simplifier.core.realism.coplanar import flat_tolerance
 from dem_simplifier.core.realism.graph import tin_graph
 from dem_simplifier.core.realism.terrain_measures import measure_terrain

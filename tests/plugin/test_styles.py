@@ -250,7 +250,7 @@ def test_a_run_s_layers_are_named_styled_ordered_and_the_mesh_hidden(provider, i
     ("demsimplifier:DEM to partition TIN", "TIN", "TIN_STYLE"),
 ])
 def test_every_loaded_layer_is_named_and_styled(provider, inputs, qgis_new_project, algorithm_id, name, style_name):
-    from dem_simplifier.core.realism.choose import Objective
+    from dem_simplifier.core.realism.elevation_choice import Objective
 
     run_and_load(algorithm_id, _parameters(algorithm_id, inputs), qgis_new_project)
     layers = tree(qgis_new_project)

@@ -12,7 +12,7 @@ from scipy.spatial import Delaunay
 from dem_simplifier.core.errors import Cancelled
 from dem_simplifier.core.realism import socp
 from dem_simplifier.core.realism.area import smallest_area
-from dem_simplifier.core.realism.choose import Objective, choose_elevations
+from dem_simplifier.core.realism.elevation_choice import Objective, choose_elevations
 from dem_simplifier.core.realism.graph import tin_graph
 from dem_simplifier.core.realism.intervals import Intervals
 from dem_simplifier.core.realism.profile import shortest_path_profile

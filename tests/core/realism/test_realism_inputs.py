@@ -10,7 +10,7 @@ from realism_brute import random_polygon_triangulation, random_tin
 from scipy.spatial import Delaunay
 
 from dem_simplifier.core.realism.area import smallest_area
-from dem_simplifier.core.realism.choose import Objective, choose_elevations
+from dem_simplifier.core.realism.elevation_choice import Objective, choose_elevations
 from dem_simplifier.core.realism.extrema import count_extrema
 from dem_simplifier.core.realism.flooding import fewest_maxima, fewest_minima
 from dem_simplifier.core.realism.graph import EdgeGraph, GridGraph, tin_graph
@@ -21,7 +21,7 @@ from dem_simplifier.core.realism.terrain_measures import measure_terrain
 from dem_simplifier.core.realism.polygon import fewest_extrema_polygon
 from dem_simplifier.core.realism.raster import remove_extrema
 from dem_simplifier.core.realism.steepness import least_steep
-from dem_simplifier.core.realism.tin_choice import realistic_tin, refinement_tolerance
+from dem_simplifier.core.realism.refine_and_choose import realistic_tin, refinement_tolerance
 from dem_simplifier.core.realism.triangles import tin_geometry, triangle_gradients
 from dem_simplifier.core.sampling import DemGrid, grid_from_array
 from dem_simplifier.core.tin.grid_tin import simplify_grid

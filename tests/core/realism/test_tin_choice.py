@@ -7,9 +7,9 @@ from sample_dems import FRONT_RANGE, FRONT_RANGE_TOLERANCE, TIDAL_MARSH, TIDAL_M
 from terrain import synthetic_city
 
 from dem_simplifier.core.patches.patch_tin import simplify_patches
-from dem_simplifier.core.realism.choose import Objective
+from dem_simplifier.core.realism.elevation_choice import Objective
 from dem_simplifier.core.realism.intervals import tin_slack
-from dem_simplifier.core.realism.tin_choice import RESERVE, realistic_tin, refinement_tolerance
+from dem_simplifier.core.realism.refine_and_choose import RESERVE, realistic_tin, refinement_tolerance
 from dem_simplifier.core.sampling import grid_from_array, read_dem
 from dem_simplifier.core.tin.evaluate import evaluate_tin
 from dem_simplifier.core.tin.grid_tin import simplify_grid

@@ -3,7 +3,7 @@
 A TIN refined to ``(1 - r)·ε`` has at every vertex at least ``r·ε`` of slack for ε
 (:func:`~.intervals.tin_slack`): any elevations inside ``[z_v - s_v, z_v + s_v]`` keep the TIN
 within ε of every valid sample.  :func:`realistic_tin` chooses them for an objective
-(:func:`~.choose.choose_elevations`), then measures the result with the independent evaluator
+(:func:`~.elevation_choice.choose_elevations`), then measures the result with the independent evaluator
 (:func:`~..tin.evaluate.evaluate_tin`) and returns the TIN with its new elevations, errors and
 slopes.  The reserve r trades vertices (a tighter refinement) for room to choose.
 """
@@ -16,7 +16,7 @@ from ..errors import InputError, InternalError
 from ..slope import slope_aspect
 from ..tin.evaluate import evaluate_tin
 from .checks import check_points, check_tolerance
-from .choose import Objective, choose_elevations
+from .elevation_choice import Objective, choose_elevations
 from .graph import tin_graph
 from .intervals import Intervals, tin_slack
 
@@ -74,7 +74,7 @@ def realistic_tin(grid, tin, tolerance, objective, geographic=False, boundary_dr
         If the objective is unknown, the TIN's vertices are not finite x, y, z rows, the TIN is
         farther than ε from the DEM (it has no slack) or ε is not a positive number (see
         :func:`~.intervals.tin_slack`), or the objective's solver refuses (see
-        :func:`~.choose.choose_elevations`).
+        :func:`~.elevation_choice.choose_elevations`).
     InternalError
         If the evaluator measures the result farther than ε (a bug: nothing is returned).
     """

@@ -28,7 +28,7 @@ from .features import realistic_triangle_rows
 from .postprocessing import TIN_STYLE, set_up_on_completion
 from .help import short_help
 from .raster import dem_grid
-from .realism_algorithm import RealismAlgorithm, add_measure_outputs, measure_results, report_choice, require_cone_solver
+from .realism_shared import RealismAlgorithm, add_measure_outputs, measure_results, report_choice, require_cone_solver
 from .tin_source import triangle_corners
 
 OBJECTIVES = list(Objective)

@@ -17,7 +17,7 @@ from .compat import FIELD_DOUBLE, FIELD_INT, NUMBER_DOUBLE, SOURCE_LINE, WKB_LIN
 from .features import line_z_geometry
 from .postprocessing import PROFILE_STYLE, set_up_on_completion
 from .help import short_help
-from .realism_algorithm import RealismAlgorithm
+from .realism_shared import RealismAlgorithm
 
 _STATISTICS = (
     ("n_vertices", FIELD_INT), ("extrema_before", FIELD_INT), ("extrema_after", FIELD_INT),

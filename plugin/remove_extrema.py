@@ -16,7 +16,7 @@ from ..core.outputs import check_geotiff_path, write_geotiff
 from ..core.realism.raster import MODES, remove_extrema
 from .help import short_help
 from .postprocessing import ELEVATION_STYLE, set_up_on_completion, write_style_beside
-from .realism_algorithm import RealismAlgorithm
+from .realism_shared import RealismAlgorithm
 
 CONNECTIVITIES = (8, 4)
 

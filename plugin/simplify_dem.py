@@ -32,7 +32,7 @@ from .help import short_help
 from .postprocessing import (
     MESH_STYLE, TIN_STYLE, VERTEX_STYLE, elevation_range, set_up_on_completion, tolerance_label, write_style_beside,
 )
-from .realism_algorithm import report_choice, require_cone_solver
+from .realism_shared import report_choice, require_cone_solver
 from .tiled_run import LayerStream, raster_source, tiling_reason
 
 # The enum options of METHOD and NODATA_MODE, in their order.

@@ -157,7 +157,7 @@ package:
 #
 
 screenshots: deps
-	$(PYTHON) tests/docs/make_screenshots.py resources/doc
+	$(PYTHON) docs/tools/make_screenshots.py resources/doc
 
 #
 # Documentation: the tables of docs/algorithms/<name>.md, generated from the declarations in plugin/
@@ -167,21 +167,21 @@ screenshots: deps
 
 # Rewrites only each page's block between its "generated" markers; the prose around it is kept.
 docs: deps
-	$(PYTHON) tests/docs/make_reference.py docs/algorithms
+	$(PYTHON) docs/tools/make_reference.py docs/algorithms
 
 #
 # Benchmark (a measurement, never a test)
 #
 
-# Each tests/benchmarks/bench_<name>.py measures one subsystem and writes build/bench_<name>.md;
+# Each bench/bench_<name>.py measures one subsystem and writes build/bench_<name>.md;
 # `make bench BENCHES=tin` runs a subset, `BENCH_ARGS=--quick` passes options to each script.
-BENCHES ?= $(patsubst tests/benchmarks/bench_%.py,%,$(wildcard tests/benchmarks/bench_*.py))
+BENCHES ?= $(patsubst bench/bench_%.py,%,$(wildcard bench/bench_*.py))
 BENCH_ARGS ?=
 
 bench: bench-deps
 	@for name in $(BENCHES); do \
 		echo "== make bench: $$name"; \
-		$(PYTHON) tests/benchmarks/bench_$$name.py $(BENCH_ARGS) || exit $$?; \
+		$(PYTHON) bench/bench_$$name.py $(BENCH_ARGS) || exit $$?; \
 	done
 
 clean:

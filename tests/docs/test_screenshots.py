@@ -7,7 +7,8 @@ from pathlib import Path
 
 from qgis.PyQt.QtGui import QImage
 
-SCRIPT = Path(__file__).with_name("make_screenshots.py")
+REPO = Path(__file__).resolve().parents[2]
+SCRIPT = REPO / "docs" / "tools" / "make_screenshots.py"
 MAP, RESULT, DIALOG = (960, 576), (600, 360), (900, 640)
 PICTURES = {
     "map_tin_over_hillshade.png": MAP, "map_error.png": MAP, "dialog_simplifydem.png": DIALOG,
@@ -35,5 +36,5 @@ def test_screenshots_render_headless(tmp_path):
         assert len(colours) > 8, f"{name} is blank"
         if name.startswith("result_"):
             assert (tmp_path / name).stat().st_size <= MAX_RESULT_BYTES, name
-    committed = SCRIPT.parents[2] / "resources" / "doc"
+    committed = REPO / "resources" / "doc"
     assert {path.name for path in committed.glob("*.png")} == set(images), "the README's pictures are committed"

@@ -27,7 +27,7 @@ WELL_FORMED_EMAIL = re.compile(r"[\w.+-]+@[A-Za-z0-9-]+(\.[A-Za-z0-9-]+)+")
 
 # Markdown in the zip: the README, the changelog and the sample DEMs' sources and licences.
 SHIPPED_MARKDOWN = {"README.md", "CHANGELOG.md", "resources/sample_dem/README.md"}
-LEFT_OUT_FOLDERS = ("tests/", "docs/", "benchmarks/", "resources/doc/")
+LEFT_OUT_FOLDERS = ("tests/", "docs/", "bench/", "resources/doc/")
 LEFT_OUT_SUFFIXES = (".pyc", ".nbi", ".nbc", ".aux.xml")
 FORBIDDEN_FOLDERS = {"__pycache__", ".git", "__MACOSX"}  # the plugin repository refuses these
 

@@ -3,8 +3,8 @@ MEMORY_LIMIT=1024, the vertices tiling costs on the 4097² terrain, and 2 worker
 
 Run from the repository root (``make bench BENCHES=tiles``)::
 
-    .venv/bin/python tests/benchmarks/bench_tiles.py            # the targets (about 15 minutes)
-    .venv/bin/python tests/benchmarks/bench_tiles.py --size 4000 --skip-speed   # smaller, quicker
+    .venv/bin/python bench/bench_tiles.py            # the targets (about 15 minutes)
+    .venv/bin/python bench/bench_tiles.py --size 4000 --skip-speed   # smaller, quicker
 
 The 12 000 × 12 000 float32 DEM (144 M cells) is generated block by block into
 ``build/bench_tiles/`` (a 4097² fractal of 1000 m relief, bilinearly upsampled, plus a 1025²
@@ -40,7 +40,7 @@ from pathlib import Path
 
 import numpy as np
 
-REPO = Path(__file__).resolve().parents[2]
+REPO = Path(__file__).resolve().parents[1]
 WORK = REPO / "build" / "bench_tiles"
 REPORT = REPO / "build" / "bench_tiles.md"
 CELL = 2.0  # metres
@@ -63,7 +63,7 @@ terrain = load("bench_terrain", REPO / "tests" / "terrain.py")
 
 
 def import_project():
-    bench_tin = load("bench_tin_module", REPO / "tests" / "benchmarks" / "bench_tin.py")
+    bench_tin = load("bench_tin_module", REPO / "bench" / "bench_tin.py")
     bench_tin.import_project()
     sys.path.insert(0, str(REPO / "tests"))
     import tile_checks  # noqa: E402  (imports dem_simplifier through the symlink made above)

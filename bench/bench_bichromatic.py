@@ -14,7 +14,7 @@ from pathlib import Path
 
 import numpy as np
 
-REPO = Path(__file__).resolve().parents[2]
+REPO = Path(__file__).resolve().parents[1]
 # The target: seconds for 10⁴ points with the scalable method.
 TARGET = (10_000, 10.0)
 

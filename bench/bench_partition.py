@@ -16,7 +16,7 @@ from pathlib import Path
 
 import numpy as np
 
-REPO = Path(__file__).resolve().parents[2]
+REPO = Path(__file__).resolve().parents[1]
 # The targets: seconds for n = 10 under plane fit and n = 12 under red/blue.
 TARGETS = {"plane": (10, 60.0), "rb": (12, 60.0)}
 

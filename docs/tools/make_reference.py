@@ -1,6 +1,6 @@
 """Rewrite the generated block of every reference page from the declarations: ``make docs``.
 
-Usage: ``python tests/docs/make_reference.py [FOLDER]`` (default docs/algorithms).
+Usage: ``python docs/tools/make_reference.py [FOLDER]`` (default docs/algorithms).
 
 Each algorithm of the provider, and each shipped model, has a page FOLDER/<name>.md (a model's
 name in lower case, "_" for spaces): hand-written prose around one block between the markers of

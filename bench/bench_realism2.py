@@ -3,8 +3,8 @@ Stroud #2-#4), and the REALISM option of simplifydem on real DEMs.
 
 Run from the repository root (``make bench BENCHES=realism2``)::
 
-    .venv/bin/python tests/benchmarks/bench_realism2.py           # every DEM
-    .venv/bin/python tests/benchmarks/bench_realism2.py --quick   # the bundled DEMs, fewer small cases
+    .venv/bin/python bench/bench_realism2.py           # every DEM
+    .venv/bin/python bench/bench_realism2.py --quick   # the bundled DEMs, fewer small cases
 
 Targets.  A 20 000-vertex ε-TIN (simplifydem's optimized method on a 513² fractal terrain,
 refined to 0.75 ε, its slack for ε as the intervals): every objective of
@@ -42,7 +42,7 @@ from pathlib import Path
 
 import numpy as np
 
-REPO = Path(__file__).resolve().parents[2]
+REPO = Path(__file__).resolve().parents[1]
 SHARED_DEMS = REPO.parent / "shared" / "data" / "dems"
 BUNDLED_DEMS = REPO / "resources" / "sample_dem"
 REPORT = REPO / "build" / "bench_realism2.md"

@@ -3,8 +3,8 @@ the 1.5D profile's speed, and the extrema heuristic's gap to the optimum.
 
 Run from the repository root (``make bench BENCHES=realism``)::
 
-    .venv/bin/python tests/benchmarks/bench_realism.py           # full run, with the 4097 x 4097 terrain
-    .venv/bin/python tests/benchmarks/bench_realism.py --quick   # no 4097 x 4097 terrain, smaller gap study
+    .venv/bin/python bench/bench_realism.py           # full run, with the 4097 x 4097 terrain
+    .venv/bin/python bench/bench_realism.py --quick   # no 4097 x 4097 terrain, smaller gap study
 
 Pits.  Every DEM (the bundled ones, ../shared/data/dems/*.tif, and synthetic fractal terrains of
 1025² and 4097² cells) gets a constant uncertainty of ±0.5 % of its relief.  Each method runs in a
@@ -45,7 +45,7 @@ from pathlib import Path
 
 import numpy as np
 
-REPO = Path(__file__).resolve().parents[2]
+REPO = Path(__file__).resolve().parents[1]
 SHARED_DEMS = REPO.parent / "shared" / "data" / "dems"
 BUNDLED_DEMS = REPO / "resources" / "sample_dem"
 REPORT = REPO / "build" / "bench_realism.md"

@@ -3,10 +3,10 @@ pymartini, for reference), and its direct GeoPackage writer against QGIS's featu
 
 Run from the repository root (``make bench BENCHES=tin`` runs the full table)::
 
-    .venv/bin/python tests/benchmarks/bench_tin.py            # full run (about half an hour)
-    .venv/bin/python tests/benchmarks/bench_tin.py --quick    # no 4097 x 4097 terrain, no repeats
-    .venv/bin/python tests/benchmarks/bench_tin.py --only jacksboro --only fractal1025
-    .venv/bin/python tests/benchmarks/bench_tin.py --only fractal4097 --pct 1 --no-martini
+    .venv/bin/python bench/bench_tin.py            # full run (about half an hour)
+    .venv/bin/python bench/bench_tin.py --quick    # no 4097 x 4097 terrain, no repeats
+    .venv/bin/python bench/bench_tin.py --only jacksboro --only fractal1025
+    .venv/bin/python bench/bench_tin.py --only fractal4097 --pct 1 --no-martini
 
 Options: ``--only NAME`` (substring of a DEM name, repeatable), ``--pct P`` (only ε = P % of relief,
 P in 0.2, 1, 3; repeatable), ``--no-martini``, ``--timeout S`` (per method run, default 1800 s).
@@ -61,7 +61,7 @@ from pathlib import Path
 
 import numpy as np
 
-REPO = Path(__file__).resolve().parents[2]
+REPO = Path(__file__).resolve().parents[1]
 SHARED_DEMS = REPO.parent / "shared" / "data" / "dems"
 BUNDLED_DEMS = REPO / "resources" / "sample_dem"
 REPORT = REPO / "build" / "bench_tin.md"

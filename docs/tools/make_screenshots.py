@@ -1,6 +1,6 @@
 """Render the README's pictures with QGIS itself, headless: ``make screenshots``.
 
-Usage: ``python tests/docs/make_screenshots.py [OUTPUT_FOLDER]`` (default resources/doc).
+Usage: ``python docs/tools/make_screenshots.py [OUTPUT_FOLDER]`` (default resources/doc).
 
 Runs every algorithm of the plugin, and the partition model, on the bundled Front Range DEM (ε =
 20 m), opens each result from its file as QGIS opens it in a later session (with the default style

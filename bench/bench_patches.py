@@ -3,9 +3,9 @@
 
 Run from the repository root::
 
-    .venv/bin/python tests/benchmarks/bench_patches.py            # everything (about 20 minutes)
-    .venv/bin/python tests/benchmarks/bench_patches.py --quick    # no 4097 x 4097 terrain, no ablation
-    .venv/bin/python tests/benchmarks/bench_patches.py --only goteborg --only city
+    .venv/bin/python bench/bench_patches.py            # everything (about 20 minutes)
+    .venv/bin/python bench/bench_patches.py --quick    # no 4097 x 4097 terrain, no ablation
+    .venv/bin/python bench/bench_patches.py --only goteborg --only city
 
 For every DEM (the bundled ones, ``../shared/data/dems/*.tif``, and synthetic ones made by
 ``tests/terrain.py``: a town of gabled roofs on a slope and a terraced hillside) and every
@@ -42,7 +42,7 @@ from pathlib import Path
 import numpy as np
 
 HERE = Path(__file__).resolve().parent
-REPO = HERE.parents[1]
+REPO = HERE.parent
 REPORT = REPO / "build" / "bench_patches.md"
 
 FRACTIONS = (0.002, 0.01, 0.03)

@@ -19,6 +19,7 @@ import errno
 import os
 import re
 import shutil
+import sys
 import tempfile
 from contextlib import contextmanager
 
@@ -36,11 +37,10 @@ _SHAPEFILE_SIDECARS = (".shx", ".dbf", ".prj", ".cpg", ".qix", ".sbn", ".sbx", "
 # The file extensions write_geotiff writes; another one would name a format it does not write.
 GEOTIFF_EXTENSIONS = (".tif", ".tiff")
 
-try:
-    import fcntl
-except ImportError:  # Windows
-    fcntl = None
+if sys.platform == "win32":
     import msvcrt
+else:
+    import fcntl
 
 
 class OutputSet:
@@ -293,10 +293,10 @@ def _acquire_lock(destination):
         except OSError as error:
             raise output_error(destination, error) from None
         try:
-            if fcntl is not None:
-                fcntl.flock(descriptor, fcntl.LOCK_EX | fcntl.LOCK_NB)
-            else:
+            if sys.platform == "win32":
                 msvcrt.locking(descriptor, msvcrt.LK_NBLCK, 1)
+            else:
+                fcntl.flock(descriptor, fcntl.LOCK_EX | fcntl.LOCK_NB)
         except OSError:
             os.close(descriptor)
             raise OutputError(

@@ -8,11 +8,15 @@ the point set ``S`` of Agarwal & Suri, Section 1, that an ε-approximation must 
 import os
 import re
 import warnings
+from collections.abc import Sequence
 from dataclasses import dataclass
+from typing import Optional
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from .errors import InputError
+from .hints import PathArg
 
 # How GDAL names a block it could not read (the block's x and y among the band's blocks).
 _FAILED_BLOCK = re.compile(r"IReadBlock failed at X offset (\d+), Y offset (\d+)")
@@ -77,7 +81,7 @@ def check_geotransform(geotransform):
     return gt
 
 
-def grid_from_array(array, geotransform, nodata=None):
+def grid_from_array(array: ArrayLike, geotransform: Sequence[float], nodata: Optional[float] = None) -> DemGrid:
     """Build a :class:`DemGrid` from a 2-D band array.
 
     Parameters
@@ -112,7 +116,7 @@ def grid_from_array(array, geotransform, nodata=None):
     return DemGrid(z=z, valid=valid, geotransform=gt)
 
 
-def read_dem(path, band=1):
+def read_dem(path: PathArg, band: int = 1) -> DemGrid:
     """Read band ``band`` (1-based) of the raster at ``path`` into a :class:`DemGrid` with GDAL.
 
     Raises
@@ -277,7 +281,7 @@ def centre_cells(grid, x, y, tolerance=1e-6):
     return col.astype(np.int64), row.astype(np.int64)
 
 
-def sample_points(grid, stride=1, edges=False):
+def sample_points(grid: DemGrid, stride: int = 1, edges: bool = False) -> Samples:
     """The valid cell centres of ``grid`` as :class:`Samples`, in row-major order.
 
     With ``stride`` > 1 only cells whose row and column are multiples of ``stride`` are kept: a

@@ -18,10 +18,13 @@ height.  ``canonical_lines(points, Shear())`` gives the paper's unsheared family
 """
 
 import bisect
+from collections.abc import Sequence
 from dataclasses import dataclass, replace
 from fractions import Fraction
+from typing import Optional
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from . import masks as bitmasks
 from .geometry import Line, Shear, Trapezoid, common_shear, convex_hull
@@ -113,7 +116,7 @@ class CanonicalLines:
         return lowest.astype(np.int64), highest.astype(np.int64)
 
 
-def canonical_lines(points, shear=None):
+def canonical_lines(points: ArrayLike, shear: Optional[Shear] = None) -> CanonicalLines:
     """The canonical lines L(P') of distinct points ``points`` (n x 2) in the working frame.
 
     Parameters
@@ -131,7 +134,8 @@ def canonical_lines(points, shear=None):
     levels = np.array(sorted(set(work[:, 1])), dtype=object)
     position = {v: j for j, v in enumerate(levels)}
     point_level = np.array([position[v] for v in work[:, 1]], dtype=np.int64)
-    sloped, seen = [], set()
+    sloped: list[Line] = []
+    seen: set[tuple[int, int]] = set()
     for i in range(n):
         for j in range(i + 1, n):
             if point_level[i] == point_level[j] or (i, j) in seen:
@@ -295,7 +299,7 @@ class TrapezoidTable:
         return occupied
 
 
-def canonicalize(points, trapezoids):
+def canonicalize(points: ArrayLike, trapezoids: Sequence[Trapezoid]) -> list[list[Trapezoid]]:
     """Lemma 3.1: each trapezoid of a partition of ``points`` as at most four canonical ones.
 
     Parameters

@@ -16,8 +16,10 @@ means inside the triangle grown by ``τ`` along each edge's normal, and
 Candidate pairs come from a uniform grid of bounding boxes, so a check of 10⁵ triangles and points
 is a few vectorized passes.
 """
+from typing import Optional
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from ..batching import batch_bounds
 
@@ -34,7 +36,7 @@ def coordinate_tolerance(*point_sets):
     return TOLERANCE_ULPS * float(np.spacing(max(largest, np.finfo(np.float64).tiny)))
 
 
-def check_red_blue(triangles, red, blue, tolerance=None):
+def check_red_blue(triangles: ArrayLike, red: ArrayLike, blue: ArrayLike, tolerance: Optional[float] = None) -> str:
     """Check triangles (m, 3, 2) against red and blue points (r, 2), (b, 2), in world units.
 
     Parameters

@@ -48,11 +48,15 @@ candidate lines per width.  Constraints are evaluated once per distinct covered 
 """
 
 from dataclasses import dataclass
+from typing import Optional
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from ..errors import InputError, InternalError, check_cancelled
+from ..hints import IsCancelled, Progress
 from .canonical import TrapezoidTable
+from .constraints import Constraint
 from .geometry import horizontal
 from .separable import split, tree_back
 
@@ -91,7 +95,9 @@ class CompliantPartition:
     shear: object
 
 
-def compliant_partition(points, constraint, progress=None, is_cancelled=None):
+def compliant_partition(
+    points: ArrayLike, constraint: Constraint, progress: Optional[Progress] = None, is_cancelled: Optional[IsCancelled] = None
+) -> CompliantPartition:
     """Theorem 6.2: an optimal compliant partition of ``points`` respecting ``constraint``.
 
     Parameters

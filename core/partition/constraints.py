@@ -17,11 +17,12 @@ import itertools
 from fractions import Fraction
 
 import numpy as np
+from numpy.typing import ArrayLike
 from scipy.optimize import linprog
 
 from ..errors import InputError
 from . import masks as bitmasks
-from .canonical import canonical_lines
+from .canonical import CanonicalLines, canonical_lines
 from .geometry import Line, orientation
 from .position import general_position
 
@@ -60,7 +61,7 @@ class Constraint:
         self._memo = {}
         self.decided = {"memo": 0}
 
-    def canonical_lines(self, points):
+    def canonical_lines(self, points: ArrayLike) -> CanonicalLines:
         """The canonical lines, in their general-position frame, that the engine uses to partition
         ``points`` under this constraint."""
         return canonical_lines(points, general_position(points, self.separate))

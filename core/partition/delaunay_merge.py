@@ -26,13 +26,16 @@ the ratio to the exact partition).
 """
 
 from dataclasses import dataclass
+from typing import Optional
 
 import numpy as np
+from numpy.typing import NDArray
 from scipy.spatial import Delaunay, QhullError
 
 from ..errors import InputError, check_cancelled
+from ..hints import IsCancelled
 from .geometry import Line, orientation
-from .outlines import MARGIN
+from .outlines import MARGIN, LocalFrame
 from .predicates import orientation_signs
 
 # Corners a merged piece may have: a quadrilateral is two triangles.
@@ -67,7 +70,9 @@ class DelaunayMerge:
     n_blue_triangles: int
 
 
-def delaunay_merge(red, blue, frame, tolerance, is_cancelled=None):
+def delaunay_merge(
+    red: NDArray[np.float64], blue: NDArray[np.float64], frame: LocalFrame, tolerance: float, is_cancelled: Optional[IsCancelled] = None
+) -> DelaunayMerge:
     """Disjoint triangles covering ``blue`` and no point of ``red`` by merged Delaunay triangles.
 
     Parameters

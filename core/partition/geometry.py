@@ -9,10 +9,13 @@ Coordinates are floats (input points) or Fractions (corners, levels and sheared 
 from them).
 """
 
+from collections.abc import Iterable
 from dataclasses import dataclass, replace
 from fractions import Fraction
+from typing import Optional, Union
 
 import numpy as np
+from numpy.typing import ArrayLike, NDArray
 
 from ..errors import InputError
 
@@ -42,7 +45,7 @@ class Line:
 
     tail: tuple
     head: tuple
-    origin: tuple = None
+    origin: Optional[tuple] = None
 
     @property
     def anchor(self):
@@ -143,7 +146,7 @@ class Shear:
 
     delta: Fraction = Fraction(0)
 
-    def apply(self, points):
+    def apply(self, points: ArrayLike) -> NDArray[np.object_]:
         """The images of ``points`` (n x 2, floats or Fractions) as an (n, 2) object array of Fractions."""
         points = np.asarray(points).reshape(-1, 2)
         out = np.empty(points.shape, dtype=object)
@@ -199,9 +202,9 @@ class Trapezoid:
 
     bottom: object
     top: object
-    left: Line = None
-    right: Line = None
-    shear: object = 0
+    left: Optional[Line] = None
+    right: Optional[Line] = None
+    shear: Union[int, Fraction] = 0
 
     @property
     def frame(self):
@@ -285,7 +288,7 @@ class Trapezoid:
         return sides
 
 
-def common_shear(trapezoids):
+def common_shear(trapezoids: Iterable[Trapezoid]) -> Shear:
     """The one :class:`Shear` whose frame all ``trapezoids`` are in (the identity for none)."""
     shears = {Fraction(t.shear) for t in trapezoids}
     if len(shears) > 1:

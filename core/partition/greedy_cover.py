@@ -16,12 +16,16 @@ on a level of its own) and returns its trapezoids in the original frame.
 
 from dataclasses import dataclass, replace
 from fractions import Fraction
+from typing import Optional
 
 import numpy as np
+from numpy.typing import ArrayLike, NDArray
 
 from ..errors import check_cancelled
+from ..hints import IsCancelled, Progress
 from . import masks as bitmasks
 from .canonical import TrapezoidTable, extreme_point
+from .constraints import Constraint
 from .geometry import Line, Trapezoid, common_shear, vertical
 from .separable import point_trapezoid
 
@@ -56,7 +60,10 @@ class GreedyCover:
     n_cells: int = 0
 
 
-def greedy_cover(points, constraint, must_cover=None, progress=None, is_cancelled=None):
+def greedy_cover(
+    points: ArrayLike, constraint: Constraint, must_cover: Optional[NDArray[np.bool_]] = None, progress: Optional[Progress] = None,
+    is_cancelled: Optional[IsCancelled] = None,
+) -> GreedyCover:
     """Theorem 4.1: a greedy set cover by valid canonical trapezoids, made disjoint.
 
     Parameters
@@ -98,7 +105,7 @@ def greedy_cover(points, constraint, must_cover=None, progress=None, is_cancelle
             progress(100.0 * (1.0 - bitmasks.popcount(uncovered) / max(1, must.sum())))
     cells = disjoint_refinement(chosen)
     owner = np.full(n, -1, dtype=np.int64)
-    pieces = []
+    pieces: list[Trapezoid] = []
     for cell in cells:
         free = np.flatnonzero((owner < 0) & must)
         inside = free[cell.contains(points[free, 0], points[free, 1])]

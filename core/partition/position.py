@@ -41,8 +41,10 @@ a margin above the rounding so that every input point is routed as its lattice n
 import math
 from dataclasses import dataclass
 from fractions import Fraction
+from typing import Optional
 
 import numpy as np
+from numpy.typing import ArrayLike, NDArray
 
 from ..errors import InputError
 from .geometry import Line, Shear
@@ -55,7 +57,7 @@ _SMALLEST_SHEAR = 2.0**-1000
 _PAIRS_PER_BATCH = 1 << 20
 
 
-def general_position(points, separate=None):
+def general_position(points: ArrayLike, separate: Optional[ArrayLike] = None) -> Shear:
     """The shear that puts ``points`` in general position for the partition engine.
 
     Parameters
@@ -151,7 +153,9 @@ class Lattice:
         return Line((x0 + margin * normal[0], y0 + margin * normal[1]), (x1 + margin * normal[0], y1 + margin * normal[1]))
 
 
-def snap_to_lattice(points, tolerance=LATTICE_TOLERANCE):
+def snap_to_lattice(
+    points: ArrayLike, tolerance: float = LATTICE_TOLERANCE
+) -> Optional[tuple[Lattice, NDArray[np.float64]]]:
     """The lattice that ``points`` round to, and their integer lattice coordinates.
 
     Parameters

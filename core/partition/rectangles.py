@@ -18,13 +18,16 @@ the ratio to the exact partition on small sets.  Time O(n log² n) for balanced 
 """
 
 from dataclasses import dataclass
+from typing import Optional
 
 import numpy as np
+from numpy.typing import NDArray
 
 from ..errors import InternalError, check_cancelled
+from ..hints import IsCancelled
 from .decision_tree import DecisionTree, Test
 from .geometry import Line, horizontal
-from .outlines import MARGIN
+from .outlines import MARGIN, LocalFrame
 
 # Below this depth the cut of least impurity is taken; deeper, a cut whose smaller side holds at
 # least 1 / BALANCE of the cell's points is preferred, so that peeling a point at a time (alternating
@@ -55,7 +58,9 @@ class RectangleTree:
     n_leaves: int
 
 
-def rectangle_tree(red, blue, frame, tolerance, is_cancelled=None):
+def rectangle_tree(
+    red: NDArray[np.float64], blue: NDArray[np.float64], frame: LocalFrame, tolerance: float, is_cancelled: Optional[IsCancelled] = None
+) -> RectangleTree:
     """Grow the tree and its boxes for distinct points ``red`` (r, 2) and ``blue`` (b, 2).
 
     Parameters
@@ -74,9 +79,9 @@ def rectangle_tree(red, blue, frame, tolerance, is_cancelled=None):
     xy = np.concatenate([blue, red])
     is_blue = np.arange(len(xy)) < len(blue)
     # Cells: point rows and the cut values bounding them (x_low, x_high, y_low, y_high).
-    cells = [(np.arange(len(xy)), (-np.inf, np.inf, -np.inf, np.inf), 0)]
-    children = {}  # cell -> (line, positive child, non-positive child)
-    labels = {}
+    cells: list[tuple[NDArray[np.intp], tuple[float, ...], int]] = [(np.arange(len(xy)), (-np.inf, np.inf, -np.inf, np.inf), 0)]
+    children: dict[int, tuple] = {}  # cell -> (line, positive child, non-positive child)
+    labels: dict[int, int] = {}
     boxes = []
     while len(labels) + len(children) < len(cells):
         k = len(labels) + len(children)

@@ -11,10 +11,13 @@ that every point of P routed to a node is covered by a trapezoid of that node's 
 a recursively separable one with O(k log k), each inside a trapezoid of the input.
 """
 
+from collections.abc import Sequence
 from dataclasses import dataclass, replace
 from fractions import Fraction
+from typing import Optional, Union
 
 import numpy as np
+from numpy.typing import ArrayLike, NDArray
 
 from ..errors import InternalError
 from .geometry import Line, Trapezoid, common_shear, horizontal
@@ -115,7 +118,9 @@ def _separable(node):
     return _separable(node.positive) and _separable(node.non_positive)
 
 
-def separable_from_partition(trapezoids, points, must_cover=None):
+def separable_from_partition(
+    trapezoids: Sequence[Trapezoid], points: ArrayLike, must_cover: Optional[NDArray[np.bool_]] = None
+) -> Union[Split, Trapezoid, None]:
     """Lemma 5.1: a recursively separable partition refining a trapezoidal partition of P.
 
     Parameters

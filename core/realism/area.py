@@ -11,12 +11,16 @@ Theorem 1.
 """
 
 from dataclasses import dataclass
+from typing import Optional
 
 import numpy as np
 import scipy.sparse as sp
+from numpy.typing import ArrayLike
 
+from ..hints import IsCancelled
 from .socp import solve_cone_program
 from .tiled_programs import MAX_TILE_ELEMENTS, box_rows, check_program_inputs, gradient_cone_rows, solve_in_tiles
+from .triangles import Gradients
 
 PURPOSE = "the smallest surface area"
 
@@ -40,7 +44,10 @@ class AreaResult:
     n_tiles: int
 
 
-def smallest_area(gradients, lo, hi, start, is_cancelled=None, max_tile_elements=MAX_TILE_ELEMENTS):
+def smallest_area(
+    gradients: Gradients, lo: ArrayLike, hi: ArrayLike, start: ArrayLike, is_cancelled: Optional[IsCancelled] = None,
+    max_tile_elements: int = MAX_TILE_ELEMENTS,
+) -> AreaResult:
     """Minimise the surface area over ``lo <= z <= hi`` (Section 5).
 
     Parameters

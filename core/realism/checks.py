@@ -9,13 +9,15 @@ the argument, what is wrong with it (the first offending node) and how to fix it
 
 import math
 import numbers
+from typing import Any, Optional
 
 import numpy as np
+from numpy.typing import ArrayLike, NDArray
 
 from ..errors import InputError
 
 
-def real_array(value, name):
+def real_array(value: ArrayLike, name: str) -> NDArray[Any]:
     """``value`` as an ndarray of real numbers (bool, integer or float, its dtype kept)."""
     try:
         array = np.asarray(value)
@@ -29,14 +31,14 @@ def real_array(value, name):
     return array
 
 
-def check_count(value, name, minimum=0):
+def check_count(value: Any, name: str, minimum: int = 0) -> int:
     """``value`` as an int, or InputError unless it is a whole number >= ``minimum``."""
     if isinstance(value, (bool, np.bool_)) or not isinstance(value, numbers.Integral) or value < minimum:
         raise InputError(f"{name} must be a whole number >= {minimum}, got {value!r}")
     return int(value)
 
 
-def check_tolerance(tolerance):
+def check_tolerance(tolerance: Any) -> float:
     """ε as a float, or InputError unless it is a finite number > 0."""
     tolerance = float(tolerance)
     if not math.isfinite(tolerance) or tolerance <= 0:
@@ -108,7 +110,9 @@ def check_order(lo, hi, names=("lo", "hi"), valid=None):
     )
 
 
-def node_values(value, name, shape, valid=None, owner="the graph"):
+def node_values(
+    value: ArrayLike, name: str, shape: tuple[int, ...], valid: Optional[NDArray[np.bool_]] = None, owner: str = "the graph"
+) -> NDArray[np.floating[Any]]:
     """``value`` as a flat array with one real value per node, finite at the ``valid`` nodes (a
     flat mask; all nodes when None), its float type kept (other types become float64)."""
     array = real_array(value, name)
@@ -119,7 +123,10 @@ def node_values(value, name, shape, valid=None, owner="the graph"):
     return array.ravel()
 
 
-def node_bounds(lo, hi, shape, valid=None, names=("lo", "hi"), owner="the graph"):
+def node_bounds(
+    lo: ArrayLike, hi: ArrayLike, shape: tuple[int, ...], valid: Optional[NDArray[np.bool_]] = None,
+    names: tuple[str, str] = ("lo", "hi"), owner: str = "the graph",
+) -> tuple[NDArray[np.floating[Any]], NDArray[np.floating[Any]]]:
     """Interval bounds as flat arrays of one float type (float32 when both are, else float64),
     each with one value per node, finite with ``lo <= hi`` at the ``valid`` nodes."""
     lo, hi = (node_values(bound, name, shape, valid, owner) for bound, name in zip((lo, hi), names))
@@ -129,7 +136,7 @@ def node_bounds(lo, hi, shape, valid=None, names=("lo", "hi"), owner="the graph"
     return lo, hi
 
 
-def check_points(points, name, n=None, columns=2):
+def check_points(points: ArrayLike, name: str, n: Optional[int] = None, columns: int = 2) -> NDArray[np.float64]:
     """``points`` as a float64 array of shape (n, columns), finite (n: any number when None)."""
     array = real_array(points, name)
     if array.ndim != 2 or array.shape[1] != columns or (n is not None and len(array) != n):
@@ -143,7 +150,7 @@ def check_points(points, name, n=None, columns=2):
     return array
 
 
-def check_triangles(triangles, n_vertices, name="triangles"):
+def check_triangles(triangles: ArrayLike, n_vertices: int, name: str = "triangles") -> NDArray[np.int64]:
     """``triangles`` as an int64 array of shape (m, 3) of vertex ids in ``0 .. n_vertices - 1``
     (an empty array of any shape is no triangle)."""
     array = real_array(triangles, name)

@@ -17,15 +17,18 @@ general triangulation (Theorem 6, by reduction from monotone rectilinear planar 
 import functools
 import itertools
 from collections import deque
+from typing import Optional
 
 import numpy as np
+from numpy.typing import ArrayLike, NDArray
 from scipy.optimize import linprog
 from scipy.sparse import coo_matrix
 from scipy.sparse.csgraph import connected_components
 
 from ..errors import check_cancelled
+from ..hints import IsCancelled
 from .profile import min_link_profile
-from .triangles import DEGENERATE_RELATIVE_AREA, across_form, interior_edges
+from .triangles import DEGENERATE_RELATIVE_AREA, Adjacency, across_form, interior_edges
 
 # Two triangles are coplanar when neither's far corner is more than this fraction of the
 # elevations' span (max hi - min lo) off the other's plane: far above the linear programs'
@@ -50,7 +53,7 @@ def flat_edges(adjacency, z, tolerance):
     return np.maximum(first, second) <= tolerance
 
 
-def count_patches(n_triangles, adjacency, z, tolerance):
+def count_patches(n_triangles: int, adjacency: Adjacency, z: ArrayLike, tolerance: float) -> tuple[int, int]:
     """``(patches, bends)`` of the terrain ``z``.
 
     Parameters
@@ -150,7 +153,11 @@ def central_four(form, low, high):
     return np.clip(middle - np.sign(value) * np.sign(form) * fraction * half, low, high)
 
 
-def grow_patches(xy, triangles, adjacency, lo, hi, start, tolerance, is_cancelled=None):
+def grow_patches(
+    xy: NDArray[np.float64], triangles: NDArray[np.int64], adjacency: Adjacency, lo: ArrayLike, hi: ArrayLike,
+    start: ArrayLike,
+    tolerance: float, is_cancelled: Optional[IsCancelled] = None,
+) -> NDArray[np.float64]:
     """A heuristic for fewest patches on any TIN: region growing with a feasibility LP per patch.
 
     Parameters
@@ -372,7 +379,9 @@ def strip_order(xy, triangles):
     return np.array(path) if len(set(path)) == m else None
 
 
-def fewest_bends_strip(xy, triangles, lo, hi, is_cancelled=None):
+def fewest_bends_strip(
+    xy: ArrayLike, triangles: ArrayLike, lo: ArrayLike, hi: ArrayLike, is_cancelled: Optional[IsCancelled] = None
+) -> NDArray[np.float64]:
     """Theorem 5's 5-approximation of fewest bends (and patches) on a strip triangulation.
 
     Parameters

@@ -11,11 +11,12 @@ it is not a pit, and the terrain may rise beyond it, so it is not a peak either.
 from dataclasses import dataclass
 
 import numpy as np
+from numpy.typing import ArrayLike
 from scipy.sparse import coo_matrix
 from scipy.sparse.csgraph import connected_components
 
 from .checks import node_values
-from .graph import check_graph
+from .graph import TerrainGraph, check_graph
 
 
 @dataclass(frozen=True)
@@ -35,7 +36,7 @@ class Extrema:
     n_extrema: int
 
 
-def count_extrema(graph, z, boundary_drains=False):
+def count_extrema(graph: TerrainGraph, z: ArrayLike, boundary_drains: bool = False) -> Extrema:
     """Count the local minimum and maximum plateaus of elevations ``z`` on ``graph``.
 
     A node with no equal neighbour is a plateau of its own, judged by its neighbours alone; the

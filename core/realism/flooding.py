@@ -42,22 +42,28 @@ outlet, so z_v ≤ u_v.
 
 import sys
 from concurrent.futures import ThreadPoolExecutor
+from typing import Any, Optional
 
 import numpy as np
+from numpy.typing import ArrayLike, NDArray
 from scipy.sparse import coo_matrix
 from scipy.sparse.csgraph import breadth_first_order, minimum_spanning_tree
 
 from ..batching import THREADS
 from ..errors import InputError, check_cancelled
+from ..hints import IsCancelled
 from .checks import node_bounds, node_values
-from .graph import check_graph
+from .graph import TerrainGraph, check_graph
 
 # The sort of node keys runs on threads in parts of at least this many keys (see _sort): smaller
 # parts cost the threads more than they save.
 MIN_SORT_PART = 1 << 19
 
 
-def fewest_minima(graph, lo, hi, start=None, boundary_drains=False, is_cancelled=None):
+def fewest_minima(
+    graph: TerrainGraph, lo: ArrayLike, hi: ArrayLike, start: Optional[ArrayLike] = None, boundary_drains: bool = False,
+    is_cancelled: Optional[IsCancelled] = None,
+) -> tuple[NDArray[np.floating[Any]], NDArray[np.int64]]:
     """Elevations inside ``[lo, hi]`` with the fewest local minimum plateaus (Gray et al.).
 
     Parameters
@@ -91,12 +97,17 @@ def fewest_minima(graph, lo, hi, start=None, boundary_drains=False, is_cancelled
     return minima_sweep(graph, *_checked(graph, lo, hi, start), boundary_drains, is_cancelled)
 
 
-def fewest_maxima(graph, lo, hi, start=None, boundary_drains=False, is_cancelled=None):
+def fewest_maxima(
+    graph: TerrainGraph, lo: ArrayLike, hi: ArrayLike, start: Optional[ArrayLike] = None, boundary_drains: bool = False,
+    is_cancelled: Optional[IsCancelled] = None,
+) -> tuple[NDArray[np.floating[Any]], NDArray[np.int64]]:
     """The mirror image of :func:`fewest_minima`: the fewest local maximum plateaus (Gray et al.)."""
     return maxima_sweep(graph, *_checked(graph, lo, hi, start), boundary_drains, is_cancelled)
 
 
-def _checked(graph, lo, hi, start):
+def _checked(
+    graph: TerrainGraph, lo: ArrayLike, hi: ArrayLike, start: Optional[ArrayLike]
+) -> tuple[NDArray[np.floating[Any]], NDArray[np.floating[Any]], Optional[NDArray[np.floating[Any]]]]:
     """The inputs of :func:`fewest_minima` checked: flat bounds of one float type, and ``start``."""
     valid = None if check_graph(graph).all_valid else graph.valid
     lo, hi = node_bounds(lo, hi, graph.shape, valid)

@@ -9,8 +9,10 @@ next to nodata.
 """
 
 from concurrent.futures import ThreadPoolExecutor
+from typing import Union
 
 import numpy as np
+from numpy.typing import ArrayLike
 from scipy.sparse import coo_matrix
 from scipy.sparse.csgraph import connected_components
 
@@ -279,7 +281,11 @@ def _edge_ends(a, b, n):
     return ends
 
 
-def tin_graph(n_vertices, triangles):
+#: The two kinds of terrain graph every realism function takes.
+TerrainGraph = Union[GridGraph, EdgeGraph]
+
+
+def tin_graph(n_vertices: int, triangles: ArrayLike) -> EdgeGraph:
     """The vertex graph of a triangulation: its edges, and its boundary vertices.
 
     Parameters

@@ -15,6 +15,7 @@ the brute force over E confirms.  O(n) edges, O(|E|^2) states each, O(|E|) choic
 """
 
 import numpy as np
+from numpy.typing import ArrayLike, NDArray
 
 from ..errors import InputError
 from .checks import node_bounds, real_array
@@ -63,7 +64,7 @@ def polygon_order(n_vertices, triangles):
     return np.array(order, dtype=np.int64)
 
 
-def fewest_extrema_polygon(triangles, lo, hi):
+def fewest_extrema_polygon(triangles: ArrayLike, lo: ArrayLike, hi: ArrayLike) -> tuple[NDArray[np.float64], int]:
     """Exact fewest local extrema on a triangulated polygon (Theorem 3, values of Claim 4).
 
     Parameters
@@ -99,7 +100,8 @@ def fewest_extrema_polygon(triangles, lo, hi):
     for triangle in np.sort(position[np.asarray(triangles, dtype=np.int64)], axis=1).tolist():
         i, k, j = triangle
         by_edge[(i, j)] = k
-    tables, choices = {}, {}
+    tables: dict[tuple[int, int], tuple] = {}
+    choices: dict[tuple[int, int], tuple] = {}
 
     def solve(i, j):
         if (i, j) in tables:

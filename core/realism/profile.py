@@ -12,14 +12,17 @@ import math
 from bisect import bisect_left, bisect_right
 from collections import deque
 from fractions import Fraction
+from typing import Any, Optional
 
 import numpy as np
+from numpy.typing import ArrayLike, NDArray
 
 from ..errors import InputError, InternalError, check_cancelled
+from ..hints import IsCancelled
 from ..slope import degree_lengths
 
 
-def check_profile(x, lo, hi):
+def check_profile(x: ArrayLike, lo: ArrayLike, hi: ArrayLike) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]:
     """``x, lo, hi`` as float64 arrays, or InputError naming what is wrong with them."""
     x, lo, hi = (np.asarray(v, dtype=np.float64).ravel() for v in (x, lo, hi))
     if not (len(x) == len(lo) == len(hi)) or len(x) == 0:
@@ -38,7 +41,9 @@ def check_profile(x, lo, hi):
     return x, lo, hi
 
 
-def shortest_path_profile(x, lo, hi, reference=None):
+def shortest_path_profile(
+    x: ArrayLike, lo: ArrayLike, hi: ArrayLike, reference: Optional[NDArray[np.floating[Any]]] = None
+) -> NDArray[np.float64]:
     """The shortest path from ℓ_1 to ℓ_n in the corridor, as elevations at ``x`` (Theorem 1).
 
     Parameters
@@ -137,7 +142,9 @@ def _funnel(x, lo, hi, start, start_z, end, end_z):
     return np.array(path_x), np.array(path_z)
 
 
-def min_link_profile(x, lo, hi, is_cancelled=None):
+def min_link_profile(
+    x: ArrayLike, lo: ArrayLike, hi: ArrayLike, is_cancelled: Optional[IsCancelled] = None
+) -> tuple[NDArray[np.float64], int]:
     """A 1.5D terrain from a minimum-link path from ℓ_1 to ℓ_n in the corridor (Theorem 2).
 
     Parameters

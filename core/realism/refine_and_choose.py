@@ -9,16 +9,22 @@ slopes.  The reserve r trades vertices (a tighter refinement) for room to choose
 """
 
 import dataclasses
+from typing import TYPE_CHECKING, Any, Optional, Union
 
 import numpy as np
 
 from ..errors import InputError, InternalError
+from ..hints import IsCancelled
 from ..slope import slope_aspect
 from ..tin.evaluate import evaluate_tin
 from .checks import check_points, check_tolerance
-from .elevation_choice import Objective, choose_elevations
+from .elevation_choice import Choice, Objective, choose_elevations
 from .graph import tin_graph
 from .intervals import Intervals, tin_slack
+
+if TYPE_CHECKING:  # for the annotations only: the pipelines import realism, not the other way round
+    from ..sampling import DemGrid
+    from ..tin.grid_tin import Tin
 
 # The default share r of ε kept back from the refinement for the choice.
 RESERVE = 0.25
@@ -40,7 +46,10 @@ def refinement_tolerance(tolerance, reserve):
     return (1 - reserve) * check_tolerance(tolerance)
 
 
-def realistic_tin(grid, tin, tolerance, objective, geographic=False, boundary_drains=False, is_cancelled=None):
+def realistic_tin(
+    grid: "DemGrid", tin: "Tin", tolerance: float, objective: Union[Objective, str], geographic: bool = False,
+    boundary_drains: bool = False, is_cancelled: Optional[IsCancelled] = None,
+) -> "tuple[Tin, Choice]":
     """Choose the vertex elevations of ``tin`` inside its slack for ``tolerance``.
 
     Parameters
@@ -97,12 +106,13 @@ def realistic_tin(grid, tin, tolerance, objective, geographic=False, boundary_dr
         )
     vertices = np.column_stack([tin.vertices[:, :2], choice.z])
     slope, aspect = slope_aspect(vertices, tin.triangles, geographic=geographic)
-    changes = {}
-    if getattr(tin, "triangle_patch", None) is not None:
+    changes: dict[str, Any] = {}
+    triangle_patch = getattr(tin, "triangle_patch", None)
+    if triangle_patch is not None:
         # The partition method's patch ids: a triangle is still on its patch's plane when none of
         # its corners moved.
         moved = (choice.z != z)[tin.triangles].any(axis=1)
-        changes["triangle_patch"] = np.where(moved, -1, tin.triangle_patch)
+        changes["triangle_patch"] = np.where(moved, -1, triangle_patch)
     result = dataclasses.replace(
         tin, vertices=vertices, triangle_max_error=evaluation.triangle_max_error, slope_deg=slope, aspect_deg=aspect,
         max_error=evaluation.max_error, tolerance=float(tolerance),

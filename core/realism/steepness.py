@@ -22,12 +22,16 @@ tested).  Further levels would repeat the step; only the second is computed.
 """
 
 from dataclasses import dataclass
+from typing import Optional
 
 import numpy as np
 import scipy.sparse as sp
+from numpy.typing import ArrayLike
 
+from ..hints import IsCancelled
 from .socp import ConeSolverError, solve_cone_program
 from .tiled_programs import MAX_TILE_ELEMENTS, box_rows, check_program_inputs, gradient_cone_rows, solve_in_tiles
+from .triangles import Gradients
 
 PURPOSE = "the least maximum steepness"
 # A bottleneck's multiplier (they sum to 1) must exceed this, and its steepness be within this
@@ -78,7 +82,10 @@ class SteepnessResult:
     second_minimised: bool = False
 
 
-def least_steep(gradients, lo, hi, start, lexicographic=True, is_cancelled=None, max_tile_elements=MAX_TILE_ELEMENTS):
+def least_steep(
+    gradients: Gradients, lo: ArrayLike, hi: ArrayLike, start: ArrayLike, lexicographic: bool = True,
+    is_cancelled: Optional[IsCancelled] = None, max_tile_elements: int = MAX_TILE_ELEMENTS,
+) -> SteepnessResult:
     """Minimise the maximum steepness over ``lo <= z <= hi`` (Section 6), then the second level.
 
     Parameters

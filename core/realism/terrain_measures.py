@@ -9,14 +9,17 @@ from dataclasses import dataclass
 
 import math
 import numbers
+from typing import Optional
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from ..errors import InputError
 from .checks import node_values
 from .coplanar import count_patches
 from .extrema import count_extrema
-from .graph import check_graph
+from .graph import TerrainGraph, check_graph
+from .triangles import TinGeometry
 
 
 @dataclass(frozen=True)
@@ -45,7 +48,10 @@ class TerrainMeasures:
     max_slope_deg: object = None
 
 
-def measure_terrain(graph, z, boundary_drains=False, geometry=None, flat_tolerance=None):
+def measure_terrain(
+    graph: TerrainGraph, z: ArrayLike, boundary_drains: bool = False, geometry: Optional[TinGeometry] = None,
+    flat_tolerance: Optional[float] = None,
+) -> TerrainMeasures:
     """The :class:`TerrainMeasures` of elevations ``z``.
 
     Parameters

@@ -12,6 +12,7 @@ edge; :func:`check_triangulation` refuses triangles that overlap.
 from dataclasses import dataclass
 
 import numpy as np
+from numpy.typing import ArrayLike
 from scipy.spatial import cKDTree
 
 from ..errors import InputError
@@ -83,7 +84,7 @@ def metric_edges(xy, triangles, geographic=False):
     return first, second
 
 
-def triangle_gradients(xy, triangles, geographic=False):
+def triangle_gradients(xy: ArrayLike, triangles: ArrayLike, geographic: bool = False) -> Gradients:
     """The gradient operator of every triangle with an area (Section 6's ``(A_T, B_T)``).
 
     Parameters
@@ -235,7 +236,7 @@ class TinGeometry:
         return self.gradients.n_dropped
 
 
-def tin_geometry(xy, triangles, geographic=False):
+def tin_geometry(xy: ArrayLike, triangles: ArrayLike, geographic: bool = False) -> TinGeometry:
     """The :class:`TinGeometry` of a triangulation, after :func:`check_triangulation`.
 
     Raises

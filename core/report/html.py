@@ -8,11 +8,16 @@ matplotlib is not installed the report holds the table of numbers and says what 
 import base64
 import html
 import io
+from typing import Optional
 
 import numpy as np
+from numpy.typing import ArrayLike
 
-from ..outputs import atomic_path, output_error
+from ..hints import PathArg
+from ..outputs import OutputSet, atomic_path, output_error
+from ..sampling import DemGrid
 from .hillshade import hillshade
+from .tin_error import TinError
 
 FIGURE_DPI = 100
 MISSING_MATPLOTLIB = (
@@ -43,8 +48,11 @@ def report_rows(measured, tolerance=None, n_non_triangles=0):
     return rows
 
 
-def write_report(path, grid, measured, vertices, triangles, tolerance=None, n_non_triangles=0,
-                 geographic=False, title="TIN error report", outputs=None):
+def write_report(
+    path: PathArg, grid: DemGrid, measured: TinError, vertices: ArrayLike, triangles: ArrayLike,
+    tolerance: Optional[float] = None, n_non_triangles: int = 0, geographic: bool = False, title: str = "TIN error report",
+    outputs: Optional[OutputSet] = None,
+) -> bool:
     """Write the HTML report of a measured TIN to ``path``, atomically.
 
     Parameters

@@ -9,11 +9,14 @@ condition (Section 1), signed: positive where the TIN lies above the DEM.
 """
 
 from dataclasses import dataclass
+from typing import Optional
 
 import numpy as np
+from numpy.typing import ArrayLike, NDArray
 
 from ..errors import InputError
-from ..sampling import grid_positions
+from ..hints import IsCancelled
+from ..sampling import DemGrid, grid_positions
 from ..tin.evaluate import tin_at_cells
 
 # Two triangles claiming one cell centre disagree when their elevations there differ by more than
@@ -64,7 +67,7 @@ class TinError:
     compression: float
 
 
-def tin_from_corners(corners):
+def tin_from_corners(corners: ArrayLike) -> tuple[NDArray[np.float64], NDArray[np.int64], int]:
     """Vertices and triangles of a TIN given as the corners of each triangle.
 
     Parameters
@@ -109,7 +112,7 @@ def check_single_valued(vertices):
         )
 
 
-def measure_tin(grid, vertices, triangles, is_cancelled=None):
+def measure_tin(grid: DemGrid, vertices: ArrayLike, triangles: ArrayLike, is_cancelled: Optional[IsCancelled] = None) -> TinError:
     """Measure a TIN against every valid cell centre of a DEM.
 
     Parameters

@@ -14,6 +14,7 @@ import os
 import threading
 from contextlib import contextmanager
 from dataclasses import dataclass
+from typing import Optional
 
 import numpy as np
 
@@ -55,7 +56,7 @@ class RasterSource:
     shape: tuple
     geotransform: tuple
     crs_wkt: str = ""
-    nodata: float = None
+    nodata: Optional[float] = None
     scale: float = 1.0
     offset: float = 0.0
     excluded: tuple = ()

@@ -153,7 +153,7 @@ def python_executable():
     )
 
 
-_worker = {}
+_worker: dict = {}
 
 
 def _start_worker(cancel, progress):

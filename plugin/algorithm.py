@@ -14,6 +14,7 @@ from qgis.core import (
     QgsProcessingException,
     QgsProcessingOutputLayerDefinition,
     QgsProcessingParameterBand,
+    QgsProcessingParameterEnum,
     QgsProcessingParameterFeatureSink,
     QgsProcessingParameterRasterLayer,
     QgsProcessingUtils,
@@ -103,6 +104,16 @@ class DemAlgorithm(QgsProcessingAlgorithm):
         """Declare the result ``output`` (a ``QgsProcessingOutputNumber``, say) with its one-sentence help."""
         self.output_help[output.name()] = help
         self.addOutput(output)
+
+    def add_choice(self, name, description, choices, help, advanced=False):
+        """Declare the enum ``name`` of ``choices``, core's ``(key, label)`` pairs: the dialog lists
+        the labels, translated, and the first is the default."""
+        options = [self.tr(label) for _, label in choices]
+        self.add(QgsProcessingParameterEnum(name, description, options=options, defaultValue=0), help, advanced)
+
+    def parameter_choice(self, parameters, name, choices, context):
+        """The key of ``choices`` (as :meth:`add_choice` declared them) that the enum ``name`` chose."""
+        return choices[self.parameterAsEnum(parameters, name, context)][0]
 
     def add_dem_parameters(self, help=None):
         """Declare the DEM (``help`` says what it is for, when not the DEM to work on) and its band."""

@@ -9,7 +9,6 @@ from qgis.core import (
     QgsProcessingException,
     QgsProcessingOutputNumber,
     QgsProcessingOutputString,
-    QgsProcessingParameterEnum,
     QgsProcessingParameterExpression,
     QgsProcessingParameterFeatureSource,
     QgsProcessingParameterFileDestination,
@@ -67,13 +66,8 @@ class BichromaticPartitionAlgorithm(PointAlgorithm):
             self.tr("an expression, true for blue points and false for red ones (for example \"class\" = 'forest'); "
                     "NULL is refused."),
         )
-        self.add(
-            QgsProcessingParameterEnum(
-                self.METHOD, self.tr("Method"),
-                [self.tr("Automatic"), self.tr("Exact partition (Theorem 6.4)"), self.tr("Greedy cover (Theorem 4.1)"),
-                 self.tr("Rectangles (any size)"), self.tr("Delaunay merge (any size)")],
-                defaultValue=0,
-            ),
+        self.add_choice(
+            self.METHOD, self.tr("Method"), METHODS,
             self.tr("Automatic is exact up to {exact} distinct blue points, else the rectangles; Exact partition is "
                     "the optimal compliant partition (at most {exact} blue points); Greedy cover has no size "
                     "guarantee beyond O((K_o log K_o)²) (at most {greedy} blue points); Rectangles covers each "
@@ -139,7 +133,7 @@ class BichromaticPartitionAlgorithm(PointAlgorithm):
         x, y, _, blue = self.read_points(source, feedback, colour)
         blue = np.array(blue, dtype=bool)
         xy = np.column_stack([x, y])
-        method = METHODS[self.parameterAsEnum(parameters, self.METHOD, context)]
+        method = self.parameter_choice(parameters, self.METHOD, METHODS, context)
         tree_path = self.parameterAsFileOutput(parameters, self.OUTPUT_TREE, context)
 
         with self.core_errors():

@@ -1,15 +1,13 @@
 """What the "Realistic elevations" algorithms share: their group, the uncertainty inputs, and how
 a choice of elevations is reported (also by Simplify DEM to TIN's realism)."""
 
-import numpy as np
 from qgis.core import (
-    QgsProcessingException,
     QgsProcessingOutputNumber,
     QgsProcessingParameterNumber,
     QgsProcessingParameterRasterLayer,
 )
 
-from ..core.realism.intervals import constant_intervals, uncertainty_intervals
+from ..core.realism.intervals import constant_intervals, grid_uncertainty_intervals
 from ..core.realism.socp import cone_solver
 from .checked_algorithm import CheckedAlgorithm
 from .compat import NUMBER_DOUBLE
@@ -61,24 +59,19 @@ class RealismAlgorithm(CheckedAlgorithm):
                         "another one."),
             )
 
+    def constant_intervals(self, parameters, context, z):
+        """The intervals ``[z − ±, z + ±]`` of the elevations ``z`` with the constant ± (core
+        refuses a ± that is not a finite number ≥ 0)."""
+        return constant_intervals(z, self.parameterAsDouble(parameters, self.UNCERTAINTY, context))
+
     def grid_intervals(self, parameters, context, grid):
         """The intervals of every cell of ``grid``: the uncertainty raster's ± if one is given
         (it must be on the same grid), else the constant ±."""
         layer = self.parameterAsRasterLayer(parameters, self.UNCERTAINTY_RASTER, context)
         with self.core_errors():
             if layer is None:
-                return constant_intervals(grid.z, self.parameterAsDouble(parameters, self.UNCERTAINTY, context))
-            uncertainty = dem_grid(layer, 1)
-            if uncertainty.shape != grid.shape or not np.allclose(uncertainty.geotransform, grid.geotransform):
-                raise QgsProcessingException(
-                    self.tr(
-                        "The uncertainty raster is on another grid ({} x {} cells, geotransform {}) than the DEM "
-                        "({} x {}, {}): resample it onto the DEM's grid first, e.g. with Warp (reproject) using "
-                        "the DEM's extent and cell size."
-                    ).format(*uncertainty.shape[::-1], uncertainty.geotransform, *grid.shape[::-1], grid.geotransform)
-                )
-            values = np.where(uncertainty.valid, uncertainty.z, np.nan)
-            return uncertainty_intervals(grid.z, values, grid.valid)
+                return self.constant_intervals(parameters, context, grid.z)
+            return grid_uncertainty_intervals(grid, dem_grid(layer, 1))
 
 
 def require_cone_solver(algorithm, objective):

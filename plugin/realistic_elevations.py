@@ -10,16 +10,15 @@ from qgis.core import (
     QgsProcessingOutputNumber,
     QgsProcessingParameterBand,
     QgsProcessingParameterBoolean,
-    QgsProcessingParameterEnum,
     QgsProcessingParameterFeatureSource,
     QgsProcessingParameterField,
     QgsProcessingParameterNumber,
     QgsProcessingParameterRasterLayer,
 )
 
-from ..core.realism.elevation_choice import Objective, choose_elevations
+from ..core.realism.elevation_choice import OBJECTIVES, choose_elevations
 from ..core.realism.graph import tin_graph
-from ..core.realism.intervals import Intervals, constant_intervals, slack_intervals
+from ..core.realism.intervals import Intervals, slack_intervals
 from ..core.report.tin_error import check_single_valued, tin_from_corners
 from ..core.sampling import centre_cells
 from ..core.tin.evaluate import evaluate_tin
@@ -30,8 +29,6 @@ from .help import short_help
 from .raster import dem_grid
 from .realism_shared import RealismAlgorithm, add_measure_outputs, measure_results, report_choice, require_cone_solver
 from .tin_source import triangle_corners
-
-OBJECTIVES = list(Objective)
 
 
 class RealisticElevationsAlgorithm(RealismAlgorithm):
@@ -76,9 +73,8 @@ class RealisticElevationsAlgorithm(RealismAlgorithm):
             QgsProcessingParameterFeatureSource(self.TIN, self.tr("TIN"), [SOURCE_POLYGON]),
             self.tr("a layer of triangles with Z, e.g. the output of \"Simplify DEM to TIN\"."),
         )
-        self.add(
-            QgsProcessingParameterEnum(self.OBJECTIVE, self.tr("Objective"),
-                                       options=[self.tr(objective_label(o)) for o in OBJECTIVES], defaultValue=0),
+        self.add_choice(
+            self.OBJECTIVE, self.tr("Objective"), OBJECTIVES,
             self.tr("what the chosen elevations minimise; least maximum steepness then also minimises the second "
                     "steepness level."),
         )
@@ -148,7 +144,7 @@ class RealisticElevationsAlgorithm(RealismAlgorithm):
             raise QgsProcessingException(self.invalidSourceError(parameters, self.TIN))
         dem = self.parameterAsRasterLayer(parameters, self.DEM, context)
         crs = dem.crs() if dem is not None else source.sourceCrs()
-        objective = OBJECTIVES[self.parameterAsEnum(parameters, self.OBJECTIVE, context)]
+        objective = self.parameter_choice(parameters, self.OBJECTIVE, OBJECTIVES, context)
         require_cone_solver(self, objective)
         if dem is None and self._tolerance(parameters, context):
             feedback.pushInfo(self.tr("Tolerance ε is used only with a DEM; without one it is ignored."))
@@ -205,7 +201,7 @@ class RealisticElevationsAlgorithm(RealismAlgorithm):
         points = self.parameterAsSource(parameters, self.VERTICES, context)
         if points is not None:
             return self._field_intervals(parameters, context, points, vertices, crs)
-        return constant_intervals(vertices[:, 2], self.parameterAsDouble(parameters, self.UNCERTAINTY, context))
+        return self.constant_intervals(parameters, context, vertices[:, 2])
 
     def _tolerance(self, parameters, context):
         """TOLERANCE, 0 when it is left empty (it is optional: only a DEM needs it), whatever
@@ -263,11 +259,6 @@ class RealisticElevationsAlgorithm(RealismAlgorithm):
                 self.tr("Internal error: the chosen TIN is {:g} from the DEM, above ε = {:g}; nothing was written. "
                         "Please report this with the data.").format(fit.max_error, tolerance)
             )
-
-
-def objective_label(objective):
-    """The objective's label as the Objective list shows it: capitalised, like the other algorithms' options."""
-    return objective.label[:1].upper() + objective.label[1:]
 
 
 def _missing(value):

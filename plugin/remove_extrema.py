@@ -8,17 +8,14 @@ from qgis.core import (
     Qgis,
     QgsProcessingOutputNumber,
     QgsProcessingParameterBoolean,
-    QgsProcessingParameterEnum,
     QgsProcessingParameterRasterDestination,
 )
 
 from ..core.outputs import check_geotiff_path, write_geotiff
-from ..core.realism.raster import MODES, remove_extrema
+from ..core.realism.raster import CONNECTIVITIES, MODES, remove_extrema
 from .help import short_help
 from .postprocessing import ELEVATION_STYLE, set_up_on_completion, write_style_beside
 from .realism_shared import RealismAlgorithm
-
-CONNECTIVITIES = (8, 4)
 
 
 class RemoveExtremaAlgorithm(RealismAlgorithm):
@@ -62,18 +59,11 @@ class RemoveExtremaAlgorithm(RealismAlgorithm):
     def initAlgorithm(self, config=None):
         self.add_dem_parameters()
         self.add_uncertainty_parameters()
-        self.add(
-            QgsProcessingParameterEnum(
-                self.MODE, self.tr("Remove"), options=[self.tr("Pits"), self.tr("Peaks"), self.tr("Pits and peaks")],
-                defaultValue=0,
-            ),
-            self.tr("the local minima (pits), the local maxima (peaks), or both."),
+        self.add_choice(
+            self.MODE, self.tr("Remove"), MODES, self.tr("the local minima (pits), the local maxima (peaks), or both.")
         )
-        self.add(
-            QgsProcessingParameterEnum(
-                self.CONNECTIVITY, self.tr("Connectivity"),
-                options=[self.tr("8 neighbours"), self.tr("4 neighbours")], defaultValue=0,
-            ),
+        self.add_choice(
+            self.CONNECTIVITY, self.tr("Connectivity"), CONNECTIVITIES,
             self.tr("8: cells sharing a side or a corner are neighbours, as in SAGA's and GRASS's fill tools; 4: "
                     "sides only."),
         )
@@ -95,8 +85,8 @@ class RemoveExtremaAlgorithm(RealismAlgorithm):
         layer, grid = self.dem_layer_and_grid(parameters, context)
         band = self.parameterAsInt(parameters, self.BAND, context)
         intervals = self.grid_intervals(parameters, context, grid)
-        mode = MODES[self.parameterAsEnum(parameters, self.MODE, context)]
-        connectivity = CONNECTIVITIES[self.parameterAsEnum(parameters, self.CONNECTIVITY, context)]
+        mode = self.parameter_choice(parameters, self.MODE, MODES, context)
+        connectivity = self.parameter_choice(parameters, self.CONNECTIVITY, CONNECTIVITIES, context)
         drains = self.parameterAsBoolean(parameters, self.BOUNDARY_DRAINS, context)
         wide = layer.dataProvider().dataType(band) == Qgis.DataType.Float64
         dtype = np.float64 if wide else np.float32

@@ -5,21 +5,18 @@ import math
 from qgis.core import (
     QgsProcessingOutputNumber,
     QgsProcessingOutputString,
-    QgsProcessingParameterEnum,
     QgsProcessingParameterField,
     QgsProcessingParameterFeatureSource,
     QgsProcessingParameterNumber,
 )
 
 from ..core.partition.greedy_cover import GREEDY_COVER_LIMIT
-from ..core.points.point_tin import EXACT_LIMIT, simplify_points
+from ..core.points.point_tin import EXACT_LIMIT, METHODS, simplify_points
 from .compat import FIELD_PARAMETER_NUMERIC, NUMBER_DOUBLE, SOURCE_POINT, SOURCE_POLYGON
 from .features import point_vertex_rows, triangle_rows
 from .help import short_help
 from .point_layers import PointAlgorithm, elevations
 from .postprocessing import TIN_STYLE, VERTEX_STYLE, set_up_on_completion, tolerance_label
-
-METHODS = ("auto", "exact", "greedy_cover", "refinement", "partition")
 
 
 class SimplifyPointsAlgorithm(PointAlgorithm):
@@ -72,14 +69,8 @@ class SimplifyPointsAlgorithm(PointAlgorithm):
             ),
             self.tr("the largest vertical error you accept, in z units; greater than 0."),
         )
-        self.add(
-            QgsProcessingParameterEnum(
-                self.METHOD, self.tr("Method"),
-                [self.tr("Automatic"), self.tr("Exact partition (Theorem 6.3)"),
-                 self.tr("Greedy cover (Theorem 4.1)"), self.tr("Refinement (greedy insertion)"),
-                 self.tr("Partition at DEM scale (points on a grid)")],
-                defaultValue=0,
-            ),
+        self.add_choice(
+            self.METHOD, self.tr("Method"), METHODS,
             self.tr("Automatic takes the exact partition up to its limit, above it the partition at DEM scale for "
                     "points on a grid and refinement for others; Exact partition is the optimal compliant partition "
                     "into trapezoids that each fit a plane within ε (at most {exact} points); Greedy cover covers the "
@@ -131,7 +122,7 @@ class SimplifyPointsAlgorithm(PointAlgorithm):
         source = self.point_source(parameters, self.INPUT, context)
         z_field = self.parameterAsString(parameters, self.Z_FIELD, context)
         tolerance = self.parameterAsDouble(parameters, self.TOLERANCE, context)
-        method = METHODS[self.parameterAsEnum(parameters, self.METHOD, context)]
+        method = self.parameter_choice(parameters, self.METHOD, METHODS, context)
         value_of = (lambda feature: feature[z_field]) if z_field else None
         x, y, fids, values = self.read_points(source, feedback, value_of)
         z = elevations(self, source, z_field, values, fids)

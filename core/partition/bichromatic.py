@@ -35,6 +35,7 @@ from fractions import Fraction
 import numpy as np
 from scipy.spatial import cKDTree
 
+from ..choices import choice_keys
 from ..errors import InputError, InternalError
 from .checks import check_red_blue, coordinate_tolerance
 from .compliant import compliant_partition
@@ -49,7 +50,14 @@ from .rectangles import rectangle_tree
 from .separable import leaves, route, separable_from_partition
 
 EXACT_LIMIT = 16
-METHODS = ("auto", "exact", "greedy_cover", "rectangles", "delaunay_merge")
+# The methods as (key, label) pairs, in the order of the Processing algorithm's METHOD enum.
+METHODS = (
+    ("auto", "Automatic"),
+    ("exact", "Exact partition (Theorem 6.4)"),
+    ("greedy_cover", "Greedy cover (Theorem 4.1)"),
+    ("rectangles", "Rectangles (any size)"),
+    ("delaunay_merge", "Delaunay merge (any size)"),
+)
 # Closest red and blue points accepted, in tolerances of the independent check.
 SEPARATION = 16
 
@@ -143,8 +151,10 @@ def bichromatic_partition(red_xy, blue_xy, method="auto", progress=None, is_canc
                 f"{len(both)} places hold both a red and a blue point, e.g. {shown}: no partition can cover the "
                 "blue one without containing the red one; fix or remove those points"
             )
-    if method not in METHODS:
-        raise InputError(f"the method is auto, exact or greedy_cover, or rectangles or delaunay_merge for large sets, got {method!r}")
+    if method not in choice_keys(METHODS):
+        raise InputError(
+            f"the method is auto, exact or greedy_cover, or rectangles or delaunay_merge for large sets, got {method!r}"
+        )
     if method == "auto":
         method = "exact" if len(blue_unique) <= EXACT_LIMIT else "rectangles"
     if method == "exact" and len(blue_unique) > EXACT_LIMIT:

@@ -21,6 +21,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ..choices import check_choice
 from ..errors import InputError, InternalError
 from ..partition.compliant import compliant_partition
 from ..partition.constraints import PlaneFit
@@ -36,9 +37,16 @@ from .evaluate import evaluate_point_tin
 from .refine import greedy_insertion
 
 # The largest point count the exact DP accepts (distinct xy positions): under 10 s and 200 MiB at
-# the limit on a 2-core machine (tests/benchmarks/bench_partition.py).
+# the limit on a 2-core machine (bench/bench_partition.py).
 EXACT_LIMIT = 18
-METHODS = ("auto", "exact", "greedy_cover", "refinement", "partition")
+# The methods as (key, label) pairs, in the order of the Processing algorithm's METHOD enum.
+METHODS = (
+    ("auto", "Automatic"),
+    ("exact", "Exact partition (Theorem 6.3)"),
+    ("greedy_cover", "Greedy cover (Theorem 4.1)"),
+    ("refinement", "Refinement (greedy insertion)"),
+    ("partition", "Partition at DEM scale (points on a grid)"),
+)
 
 
 @dataclass(frozen=True)
@@ -228,8 +236,7 @@ def simplify_points(x, y, z, tolerance, method="auto", geographic=False, progres
         If the independent evaluator finds a point farther than ε from the TIN, a point outside it,
         or triangles that overlap (a bug: nothing is returned).
     """
-    if method not in METHODS:
-        raise InputError(f"the method is one of {', '.join(METHODS)}, got {method!r}")
+    check_choice(method, METHODS, "method")
     merged = merge_points(x, y, z, tolerance)
     n = len(merged.xy)
     measured = method == "auto"

@@ -99,6 +99,9 @@ _LABELS = {
     Objective.AREA: "smallest surface area",
     Objective.STEEPNESS: "least maximum steepness",
 }
+# The objectives as (key, label) pairs, in the order of the Processing algorithm's OBJECTIVE enum:
+# the label capitalised, like the other algorithms' options.
+OBJECTIVES = tuple((objective, objective.label[:1].upper() + objective.label[1:]) for objective in Objective)
 _MEASURE = {
     Objective.EXTREMA: "n_extrema", Objective.MINIMA: "n_minima", Objective.MAXIMA: "n_maxima",
     Objective.PATCHES: "patches", Objective.AREA: "area", Objective.STEEPNESS: "max_slope_deg",

@@ -106,6 +106,27 @@ def uncertainty_intervals(z, uncertainty, valid=None):
     return Intervals(z - u, z + u, copy=False)
 
 
+def grid_uncertainty_intervals(grid, uncertainty):
+    """:func:`uncertainty_intervals` of the DEM ``grid`` with the ± of each cell in the grid
+    ``uncertainty`` (both :class:`~..sampling.DemGrid`), a raster on the same grid whose nodata
+    cells hold no ±.
+
+    Raises
+    ------
+    InputError
+        If ``uncertainty`` has another size or geotransform than ``grid`` (resample it onto the
+        DEM's grid), or for what :func:`uncertainty_intervals` refuses.
+    """
+    if uncertainty.shape != grid.shape or not np.allclose(uncertainty.geotransform, grid.geotransform):
+        raise InputError(
+            f"the uncertainty raster is on another grid ({uncertainty.shape[1]} x {uncertainty.shape[0]} cells, "
+            f"geotransform {uncertainty.geotransform}) than the DEM ({grid.shape[1]} x {grid.shape[0]}, "
+            f"{grid.geotransform}): resample it onto the DEM's grid first, e.g. with Warp (reproject) using the "
+            "DEM's extent and cell size"
+        )
+    return uncertainty_intervals(grid.z, np.where(uncertainty.valid, uncertainty.z, np.nan), grid.valid)
+
+
 def tin_slack(n_vertices, triangles, triangle_max_error, tolerance):
     """The slack s_v of each vertex of an ε-TIN: how far its elevation may move, either way,
     while the TIN stays within ε of every sample.

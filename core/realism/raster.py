@@ -12,6 +12,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ..choices import check_choice
 from ..errors import InputError, check_cancelled
 from ..sampling import check_memory
 from .checks import node_values
@@ -21,7 +22,10 @@ from .flooding import maxima_sweep, minima_sweep
 from .graph import GridGraph
 from .intervals import Intervals
 
-MODES = ("pits", "peaks", "both")
+# The modes and connectivities as (key, label) pairs, in the order of the Processing algorithm's
+# MODE and CONNECTIVITY enums.
+MODES = (("pits", "Pits"), ("peaks", "Peaks"), ("both", "Pits and peaks"))
+CONNECTIVITIES = ((8, "8 neighbours"), (4, "4 neighbours"))
 # Rounds of the pit and peak passes (two each) for mode "both" on a raster.
 RASTER_ROUNDS = 1
 # Peak resident memory a cell, the DEM included: measured on a 4097² terrain, 106 bytes for pits
@@ -90,8 +94,7 @@ def remove_extrema(grid, intervals, mode="pits", connectivity=8, boundary_drains
         elevations NaN or infinite at a valid cell, intervals of another shape, or a raster that
         will not fit in the memory available (about ``BYTES_PER_CELL`` bytes a cell).
     """
-    if mode not in MODES:
-        raise InputError(f"the mode is one of {', '.join(MODES)}, got {mode!r}")
+    check_choice(mode, MODES, "mode")
     if np.dtype(dtype) not in (np.float32, np.float64):
         raise InputError(f"the result is stored as float32 or float64, got dtype {np.dtype(dtype)}")
     if np.shape(grid.valid) != np.shape(grid.z):

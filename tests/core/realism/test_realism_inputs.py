@@ -15,7 +15,7 @@ from dem_simplifier.core.realism.extrema import count_extrema
 from dem_simplifier.core.realism.flooding import fewest_maxima, fewest_minima
 from dem_simplifier.core.realism.graph import EdgeGraph, GridGraph, tin_graph
 from dem_simplifier.core.realism.intervals import (
-    Intervals, constant_intervals, slack_intervals, tin_slack, uncertainty_intervals,
+    Intervals, constant_intervals, grid_uncertainty_intervals, slack_intervals, tin_slack, uncertainty_intervals,
 )
 from dem_simplifier.core.realism.terrain_measures import measure_terrain
 from dem_simplifier.core.realism.polygon import fewest_extrema_polygon
@@ -179,6 +179,9 @@ CASES = [
     ("raster integer result", lambda: remove_extrema(DEM, constant_intervals(DEM.z, 1.0), dtype=np.int16),
      "stored as float32 or float64"),
     ("raster unknown mode", lambda: remove_extrema(DEM, constant_intervals(DEM.z, 1.0), "sinks"), "the mode is one of"),
+    ("raster uncertainty on another grid",
+     lambda: grid_uncertainty_intervals(DEM, DemGrid(DEM.z, DEM.valid, (0.5, 1.0, 0.0, 0.0, 0.0, -1.0))),
+     r"on another grid \(3 x 3 cells, geotransform \(0\.5, .*: resample it onto the DEM's grid"),
     # realistic_tin
     ("tin unknown objective", lambda: realistic_tin(TIN_DEM, TIN, 0.1, "flatness"), "the objective 'flatness' is unknown"),
     ("tin NaN vertex", lambda: realistic_tin(TIN_DEM, dataclasses.replace(TIN, vertices=with_value(TIN.vertices, 2, NAN)), 0.1, "minima"),

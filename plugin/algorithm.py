@@ -115,6 +115,14 @@ class DemAlgorithm(QgsProcessingAlgorithm):
         """The key of ``choices`` (as :meth:`add_choice` declared them) that the enum ``name`` chose."""
         return choices[self.parameterAsEnum(parameters, name, context)][0]
 
+    def optional_number(self, parameters, name, context):
+        """The optional number ``name``, None when it is left empty, whatever ``parameterAsDouble``
+        makes of a missing optional number on this QGIS version."""
+        value = parameters.get(name)
+        if value is None or (isinstance(value, str) and not value.strip()):
+            return None
+        return self.parameterAsDouble(parameters, name, context)
+
     def add_dem_parameters(self, help=None):
         """Declare the DEM (``help`` says what it is for, when not the DEM to work on) and its band."""
         self.add(

@@ -204,12 +204,8 @@ class RealisticElevationsAlgorithm(RealismAlgorithm):
         return self.constant_intervals(parameters, context, vertices[:, 2])
 
     def _tolerance(self, parameters, context):
-        """TOLERANCE, 0 when it is left empty (it is optional: only a DEM needs it), whatever
-        parameterAsDouble makes of a missing optional number on this QGIS version."""
-        value = parameters.get(self.TOLERANCE)
-        if value is None or (isinstance(value, str) and not value.strip()):
-            return 0.0
-        return self.parameterAsDouble(parameters, self.TOLERANCE, context)
+        """TOLERANCE, 0 when it is left empty (it is optional: only a DEM needs it)."""
+        return self.optional_number(parameters, self.TOLERANCE, context) or 0.0
 
     def _on_grid(self, parameters, context, dem, vertices):
         """The DEM grid and the vertices' columns and rows on it; they must be cell centres."""

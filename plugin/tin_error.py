@@ -99,7 +99,7 @@ class TinErrorAlgorithm(CheckedAlgorithm):
             self.add_output(QgsProcessingOutputNumber(name, self.tr(label)), self.tr(help_text))
 
     def checkParameterValues(self, parameters, context):
-        tolerance = self._tolerance(parameters, context)
+        tolerance = self.optional_number(parameters, self.TOLERANCE, context)
         if tolerance is not None and not (math.isfinite(tolerance) and tolerance > 0):
             return False, self.tr(
                 "The tolerance ε must be a finite number greater than 0, got {}: set TOLERANCE to the "
@@ -107,17 +107,12 @@ class TinErrorAlgorithm(CheckedAlgorithm):
             ).format(parameters.get(self.TOLERANCE))  # as given: "ten" reads as 0
         return super().checkParameterValues(parameters, context)
 
-    def _tolerance(self, parameters, context):
-        if parameters.get(self.TOLERANCE) in (None, ""):
-            return None
-        return self.parameterAsDouble(parameters, self.TOLERANCE, context)
-
     def processAlgorithm(self, parameters, context, feedback):
         layer, grid = self.dem_layer_and_grid(parameters, context)
         source = self.parameterAsSource(parameters, self.TIN, context)
         if source is None:
             raise QgsProcessingException(self.invalidSourceError(parameters, self.TIN))
-        tolerance = self._tolerance(parameters, context)
+        tolerance = self.optional_number(parameters, self.TOLERANCE, context)
         crs = self._tin_crs(layer.crs(), source.sourceCrs(), feedback)
         steps = QgsProcessingMultiStepFeedback(3, feedback)
         error_path = self.parameterAsOutputLayer(parameters, self.OUTPUT_ERROR, context)

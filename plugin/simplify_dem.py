@@ -1,12 +1,10 @@
 """Processing algorithm demsimplifier:simplifydem, "Simplify DEM to TIN"."""
 
-import math
 import time
 
 from qgis.core import (
     QgsProcessingContext,
     QgsProcessingOutputNumber,
-    QgsProcessingParameterEnum,
     QgsProcessingParameterFileDestination,
     QgsProcessingException,
     QgsProcessingParameterNumber,
@@ -15,14 +13,14 @@ from qgis.core import (
 )
 
 from ..core.compiled import NUMBA_AVAILABLE
-from ..core.patches.patch_tin import simplify_patches
+from ..core.dem_options import METHOD, NODATA_MODE, REALISM, SimplifyOptions, check_tile_size, check_tolerance
+from ..core.dem_tin import simplify_dem
+from ..core.errors import InputError
 from ..core.realism.elevation_choice import Objective
-from ..core.realism.refine_and_choose import RESERVE, realistic_tin, refinement_tolerance
-from ..core.tiles import Mesh2dmSink, simplify_raster
+from ..core.realism.refine_and_choose import RESERVE, realistic_tin
+from ..core.tiles import Mesh2dmSink
 from ..core.tiles.estimate import DEFAULT_MAX_HOURS
-from ..core.tiles.layout import check_tile_size
 from ..core.tin.mesh2dm import write_2dm
-from ..core.tin.grid_tin import simplify_grid
 from .checked_algorithm import CheckedAlgorithm
 from .compat import NUMBER_DOUBLE, NUMBER_INTEGER, SOURCE_POINT, SOURCE_POLYGON
 from .features import (
@@ -33,13 +31,7 @@ from .postprocessing import (
     MESH_STYLE, TIN_STYLE, VERTEX_STYLE, elevation_range, set_up_on_completion, tolerance_label, write_style_beside,
 )
 from .realism_shared import report_choice, require_cone_solver
-from .tiled_run import LayerStream, raster_source, tiling_reason
-
-# The enum options of METHOD and NODATA_MODE, in their order.
-METHODS = ("optimized", "greedy", "partition", "auto", "smallest")
-NODATA_MODES = ("outline", "holes", "fill")
-# REALISM's options: the objective chosen inside the reserve's slack (None keeps the fitted elevations).
-REALISMS = (None, Objective.EXTREMA, Objective.PATCHES, Objective.AREA, Objective.STEEPNESS)
+from .tiled_run import LayerDem, LayerStream
 
 
 class SimplifyDemAlgorithm(CheckedAlgorithm):
@@ -104,13 +96,8 @@ class SimplifyDemAlgorithm(CheckedAlgorithm):
             self.tr("a cap on the TIN's size, 0 for none; when it is reached before ε the run succeeds with a "
                     "warning, MAX_ERROR reports the error achieved and ε is not guaranteed."),
         )
-        self.add(
-            QgsProcessingParameterEnum(
-                self.METHOD, self.tr("Method"),
-                [self.tr("Optimized (fewer vertices)"), self.tr("Greedy"), self.tr("Partition (planar patches)"),
-                 self.tr("Automatic (patches where they pay)"), self.tr("Smallest (Optimized, then decimation; slower)")],
-                defaultValue=0,
-            ),
+        self.add_choice(
+            self.METHOD, self.tr("Method"), METHOD,
             self.tr("Optimized fits each vertex's elevation to the cells around it and flips edges where that fits "
                     "better, for fewer vertices; Greedy keeps every vertex at its cell's value in a Delaunay "
                     "triangulation, as pydelatin does; Partition outlines the DEM's planar patches (roofs, terraces) "
@@ -118,13 +105,8 @@ class SimplifyDemAlgorithm(CheckedAlgorithm):
                     "corners than Optimized's vertices on its cells; Smallest runs Optimized, then removes every "
                     "vertex it can (3-44 % fewer vertices, in 2-4 times the time)."),
         )
-        self.add(
-            QgsProcessingParameterEnum(
-                self.NODATA_MODE, self.tr("Nodata"),
-                [self.tr("Outline (follow within the outline tolerance)"), self.tr("Holes (exact)"),
-                 self.tr("Fill (bridge voids)")],
-                defaultValue=0,
-            ),
+        self.add_choice(
+            self.NODATA_MODE, self.tr("Nodata"), NODATA_MODE,
             self.tr("what triangles may do over nodata cells: Outline lets them cover nodata cells within the "
                     "outline tolerance of a valid cell, so that every valid cell is inside a triangle; Holes keeps "
                     "voids exact holes (a lone valid cell is then only a vertex); Fill bridges the voids, for one TIN "
@@ -137,13 +119,8 @@ class SimplifyDemAlgorithm(CheckedAlgorithm):
             self.tr("for Outline, how many cells (diagonal neighbours count as 1) a covered nodata cell may be from a "
                     "valid cell; 0 is the same as Holes."),
         )
-        self.add(
-            QgsProcessingParameterEnum(
-                self.REALISM, self.tr("Realism"),
-                [self.tr("None"), self.tr("Fewest local extrema"), self.tr("Fewest coplanar patches"),
-                 self.tr("Smallest surface area"), self.tr("Least maximum steepness")],
-                defaultValue=0,
-            ),
+        self.add_choice(
+            self.REALISM, self.tr("Realism"), REALISM,
             self.tr("None keeps the fitted elevations; the others choose every vertex's elevation inside its slack "
                     "for ε (the room it has before the TIN leaves ε somewhere) for fewest local extrema, fewest "
                     "coplanar patches, smallest surface area or least maximum steepness (the last two need the Python "
@@ -242,17 +219,37 @@ class SimplifyDemAlgorithm(CheckedAlgorithm):
                         self.tr("the number of tiles the raster was simplified in, 1 when whole."))
 
     def checkParameterValues(self, parameters, context):
-        tolerance = self.parameterAsDouble(parameters, self.TOLERANCE, context)
-        if not (math.isfinite(tolerance) and tolerance > 0):
+        # Core's checks, worded for the dialog: the value as given ("ten" reads as 0).
+        try:
+            check_tolerance(self.parameterAsDouble(parameters, self.TOLERANCE, context))
+        except InputError:
             return False, self.tr(
                 "The tolerance ε must be a finite number greater than 0, got {}: set TOLERANCE to the "
                 "largest vertical error you accept, in the DEM's z units."
-            ).format(parameters.get(self.TOLERANCE))  # as given: "ten" reads as 0
+            ).format(parameters.get(self.TOLERANCE))
         try:
             check_tile_size(self.parameterAsInt(parameters, self.TILE_SIZE, context))
-        except ValueError as error:
+        except InputError as error:
             return False, self.tr("{}: set TILE_SIZE to 0 or at least 3.").format(str(error).capitalize())
         return super().checkParameterValues(parameters, context)
+
+    def simplify_options(self, parameters, context):
+        """The run's core options, from its parameters."""
+        with self.core_errors():
+            return SimplifyOptions(
+                tolerance=self.parameterAsDouble(parameters, self.TOLERANCE, context),
+                max_vertices=self.parameterAsInt(parameters, self.MAX_VERTICES, context),
+                method=self.parameter_choice(parameters, self.METHOD, METHOD, context),
+                nodata_mode=self.parameter_choice(parameters, self.NODATA_MODE, NODATA_MODE, context),
+                outline_tolerance=self.parameterAsInt(parameters, self.OUTLINE_TOLERANCE, context),
+                realism=self.parameter_choice(parameters, self.REALISM, REALISM, context),
+                reserve=self.parameterAsDouble(parameters, self.RESERVE, context),
+                memory_limit=self.parameterAsInt(parameters, self.MEMORY_LIMIT, context),
+                tile_size=self.parameterAsInt(parameters, self.TILE_SIZE, context),
+                workers=self.parameterAsInt(parameters, self.WORKERS, context),
+                max_hours=self.parameterAsDouble(parameters, self.MAX_HOURS, context),
+                scheduler=self.parameterAsString(parameters, self.DASK_SCHEDULER, context),
+            )
 
     def processAlgorithm(self, parameters, context, feedback):
         started = time.perf_counter()
@@ -261,53 +258,55 @@ class SimplifyDemAlgorithm(CheckedAlgorithm):
         layer = self.parameterAsRasterLayer(parameters, self.INPUT, context)
         if layer is None:
             raise QgsProcessingException(self.invalidRasterError(parameters, self.INPUT))
-        reason = tiling_reason(
-            layer, self.parameterAsInt(parameters, self.MEMORY_LIMIT, context),
-            self.parameterAsInt(parameters, self.TILE_SIZE, context),
-            self.parameterAsString(parameters, self.DASK_SCHEDULER, context).strip(),
-        )
-        if reason is not None:
-            return self.process_tiled(parameters, context, feedback, layer, reason, started)
-        layer, grid = self.dem_layer_and_grid(parameters, context)
-        tolerance = self.parameterAsDouble(parameters, self.TOLERANCE, context)
-        max_vertices = self.parameterAsInt(parameters, self.MAX_VERTICES, context)
-        method = METHODS[self.parameterAsEnum(parameters, self.METHOD, context)]
-        nodata_mode = NODATA_MODES[self.parameterAsEnum(parameters, self.NODATA_MODE, context)]
-        outline_tolerance = self.parameterAsInt(parameters, self.OUTLINE_TOLERANCE, context)
+        options = self.simplify_options(parameters, context)
+        if options.realism is not None:
+            require_cone_solver(self, Objective(options.realism))
+        band = self.parameterAsInt(parameters, self.BAND, context)
         mesh_path = self.parameterAsFileOutput(parameters, self.OUTPUT_MESH, context)
-        realism = REALISMS[self.parameterAsEnum(parameters, self.REALISM, context)]
-        if realism is not None:
-            require_cone_solver(self, realism)
-        with self.core_errors():
-            refined = tolerance if realism is None else refinement_tolerance(
-                tolerance, self.parameterAsDouble(parameters, self.RESERVE, context))
+        mesh_range = elevation_range(layer, band) if mesh_path else None
+        crs = layer.crs()
 
         feedback.setProgressText(self.tr("Simplifying the DEM…"))
-        with self.core_errors():
-            if method in ("partition", "auto"):
-                tin = simplify_patches(
-                    grid, refined, max_vertices, geographic=layer.crs().isGeographic(),
+        with self.outputs_removed_on_failure():
+            # A tiled run streams its TIN into these, tile by tile; a whole run writes it below.
+            streams = [
+                LayerStream(self, parameters, self.OUTPUT, context, crs, block_triangle_rows,
+                            triangle_fields_with_void(), "PolygonZ", TIN_STYLE),
+                LayerStream(self, parameters, self.OUTPUT_VERTICES, context, crs, block_vertex_rows, vertex_fields(),
+                            "PointZ", VERTEX_STYLE),
+            ]
+            if mesh_path:
+                streams.append(Mesh2dmSink(mesh_path, self.outputs))
+            with self.core_errors():
+                run = simplify_dem(
+                    LayerDem(layer, band), options, geographic=crs.isGeographic(), sinks=streams,
                     progress=feedback.setProgress, is_cancelled=feedback.isCanceled,
-                    nodata_mode=nodata_mode, outline_tolerance=outline_tolerance, measured=method == "auto",
+                    log=lambda line: feedback.pushInfo(self.tr("Tiled run: {}.").format(line)),
                 )
-                self.log_patches(tin.stats, tin.n_patches, feedback)
-            else:
-                tin = simplify_grid(
-                    grid, refined, max_vertices, geographic=layer.crs().isGeographic(),
-                    progress=feedback.setProgress, is_cancelled=feedback.isCanceled,
-                    method=method, nodata_mode=nodata_mode, outline_tolerance=outline_tolerance,
-                )
-        tin, realism_results = self.choose_realism(grid, tin, tolerance, realism, layer.crs().isGeographic(), feedback)
+                if run.tiling_reason is not None and mesh_path:
+                    write_style_beside(self.outputs, mesh_path, MESH_STYLE, mesh_range)
+        written = (layer, band, crs, mesh_path, mesh_range, started)
+        if run.tiling_reason is not None:
+            return self.tiled_results(parameters, context, feedback, run.tin, streams, options, *written)
+        return self.write_whole(parameters, context, feedback, run, options, *written)
+
+    def write_whole(self, parameters, context, feedback, run, options, layer, band, crs, mesh_path, mesh_range,
+                    started):
+        """Choose the whole run's realistic elevations, write its outputs and return its results."""
+        tin, tolerance = run.tin, options.tolerance
+        if options.method in ("partition", "auto"):
+            self.log_patches(tin.stats, tin.n_patches, feedback)
+        objective = None if options.realism is None else Objective(options.realism)
+        tin, realism_results = self.choose_realism(run.grid, tin, tolerance, objective, crs.isGeographic(), feedback)
         if not tin.within_tolerance:
             feedback.pushWarning(
                 self.tr(
                     "The vertex budget of {} was reached before the tolerance: ε = {:g} was NOT "
                     "reached, the achieved maximum error is {:g}. Raise MAX_VERTICES, or set it to 0, "
                     "to guarantee ε."
-                ).format(max_vertices, tolerance, tin.max_error)
+                ).format(options.max_vertices, tolerance, tin.max_error)
             )
 
-        crs = layer.crs()
         results = {
             self.VERTEX_COUNT: len(tin.vertices),
             self.TRIANGLE_COUNT: len(tin.triangles),
@@ -315,9 +314,7 @@ class SimplifyDemAlgorithm(CheckedAlgorithm):
             self.TILE_COUNT: 1,
             **realism_results,
         }
-        band = self.parameterAsInt(parameters, self.BAND, context)
         label = tolerance_label(tolerance, layer, band)
-        mesh_range = elevation_range(layer, band) if mesh_path else None
         with self.outputs_removed_on_failure():
             results[self.OUTPUT] = self.write_layer(
                 parameters, self.OUTPUT, context, triangle_rows(tin), crs, feedback, TIN_STYLE
@@ -333,15 +330,7 @@ class SimplifyDemAlgorithm(CheckedAlgorithm):
                     write_style_beside(self.outputs, mesh_path, MESH_STYLE, mesh_range)
         if vertices_id is not None:
             results[self.OUTPUT_VERTICES] = vertices_id
-        if mesh_path:
-            project = self.destination_project(parameters, self.OUTPUT_MESH, context)
-            if project is not None:
-                self.load_mesh_on_completion(
-                    mesh_path, crs, project, context, style=MESH_STYLE, value_range=mesh_range,
-                    name=self.tr("TIN mesh ({})").format(label),
-                    hidden=context.willLoadLayerOnCompletion(results[self.OUTPUT]),
-                )
-            results[self.OUTPUT_MESH] = mesh_path
+        self.load_mesh_result(parameters, context, results, mesh_path, crs, mesh_range, label)
 
         seconds = time.perf_counter() - started
         feedback.pushInfo(
@@ -350,77 +339,40 @@ class SimplifyDemAlgorithm(CheckedAlgorithm):
         )
         return results
 
-    def process_tiled(self, parameters, context, feedback, layer, reason, started):
-        """The run of a raster that is tiled (see :mod:`.tiled_run`): checked, then streamed."""
-        method = METHODS[self.parameterAsEnum(parameters, self.METHOD, context)]
-        if method not in ("optimized", "greedy"):
-            raise QgsProcessingException(self.tr(
-                "The raster is tiled ({}), and the {} method needs it whole: choose Optimized or Greedy, or give "
-                "a memory limit it fits in.").format(reason, method))
-        if self.parameterAsInt(parameters, self.MAX_VERTICES, context):
-            raise QgsProcessingException(self.tr(
-                "The raster is tiled ({}), and a vertex budget needs it whole: set Maximum vertices to 0.").format(reason))
-        if REALISMS[self.parameterAsEnum(parameters, self.REALISM, context)] is not None:
-            raise QgsProcessingException(self.tr(
-                "The raster is tiled ({}), and Realism needs the whole TIN: set Realism to None.").format(reason))
-        tolerance = self.parameterAsDouble(parameters, self.TOLERANCE, context)
-        mesh_path = self.parameterAsFileOutput(parameters, self.OUTPUT_MESH, context)
-        crs = layer.crs()
-        band = self.parameterAsInt(parameters, self.BAND, context)
-        with self.core_errors():
-            source = raster_source(layer, band)
-        mesh_range = elevation_range(layer, band) if mesh_path else None
-        feedback.pushInfo(self.tr("Tiled run: {}.").format(reason))
-        feedback.setProgressText(self.tr("Simplifying the DEM tile by tile…"))
-        with self.outputs_removed_on_failure():
-            streams = [
-                LayerStream(self, parameters, self.OUTPUT, context, crs, block_triangle_rows, triangle_fields_with_void(),
-                            "PolygonZ", TIN_STYLE),
-                LayerStream(self, parameters, self.OUTPUT_VERTICES, context, crs, block_vertex_rows, vertex_fields(),
-                            "PointZ", VERTEX_STYLE),
-            ]
-            if mesh_path:
-                streams.append(Mesh2dmSink(mesh_path, self.outputs))
-            with self.core_errors():
-                run = simplify_raster(
-                    None, tolerance, source=source, sinks=streams,
-                    memory_limit=self.parameterAsInt(parameters, self.MEMORY_LIMIT, context),
-                    tile_size=self.parameterAsInt(parameters, self.TILE_SIZE, context),
-                    workers=self.parameterAsInt(parameters, self.WORKERS, context),
-                    max_hours=self.parameterAsDouble(parameters, self.MAX_HOURS, context),
-                    client=self.parameterAsString(parameters, self.DASK_SCHEDULER, context).strip() or None,
-                    method=method, nodata_mode=NODATA_MODES[self.parameterAsEnum(parameters, self.NODATA_MODE, context)],
-                    outline_tolerance=self.parameterAsInt(parameters, self.OUTLINE_TOLERANCE, context),
-                    geographic=crs.isGeographic(), progress=feedback.setProgress, is_cancelled=feedback.isCanceled,
-                    log=lambda line: feedback.pushInfo(self.tr("Tiled run: {}.").format(line)),
-                )
-                if mesh_path:
-                    write_style_beside(self.outputs, mesh_path, MESH_STYLE, mesh_range)
+    def tiled_results(self, parameters, context, feedback, run, streams, options, layer, band, crs, mesh_path,
+                      mesh_range, started):
+        """The results of a tiled run, whose TIN ``streams`` wrote, its layers set up to load."""
         results = {
             self.VERTEX_COUNT: run.n_vertices, self.TRIANGLE_COUNT: run.n_triangles, self.MAX_ERROR: run.max_error,
             self.TILE_COUNT: run.tile_count, self.OUTPUT: streams[0].destination_id,
         }
-        label = tolerance_label(tolerance, layer, band)
+        label = tolerance_label(options.tolerance, layer, band)
         set_up_on_completion(context, results[self.OUTPUT], style=TIN_STYLE, name=self.tr("TIN ({})").format(label))
         set_up_on_completion(context, streams[1].destination_id, style=VERTEX_STYLE, name=self.tr("TIN vertices"))
         if streams[1].destination_id is not None:
             results[self.OUTPUT_VERTICES] = streams[1].destination_id
-        if mesh_path:
-            project = self.destination_project(parameters, self.OUTPUT_MESH, context)
-            if project is not None:
-                self.load_mesh_on_completion(
-                    mesh_path, crs, project, context, style=MESH_STYLE, value_range=mesh_range,
-                    name=self.tr("TIN mesh ({})").format(label),
-                    hidden=context.willLoadLayerOnCompletion(results[self.OUTPUT]),
-                )
-            results[self.OUTPUT_MESH] = mesh_path
+        self.load_mesh_result(parameters, context, results, mesh_path, crs, mesh_range, label)
         feedback.pushInfo(
             self.tr("TIN of {} vertices and {} triangles from {} samples in {} tiles ({} seam vertices); maximum "
                     "error {:g} (ε = {:g}); {:.2f} s.")
             .format(run.n_vertices, run.n_triangles, run.n_samples, run.tile_count, run.n_seam_vertices,
-                    run.max_error, tolerance, time.perf_counter() - started)
+                    run.max_error, options.tolerance, time.perf_counter() - started)
         )
         return results
+
+    def load_mesh_result(self, parameters, context, results, mesh_path, crs, mesh_range, label):
+        """Add the 2DM file at ``mesh_path`` (if asked for) to ``results`` and have it loaded as
+        the TIN mesh when the run completes."""
+        if not mesh_path:
+            return
+        project = self.destination_project(parameters, self.OUTPUT_MESH, context)
+        if project is not None:
+            self.load_mesh_on_completion(
+                mesh_path, crs, project, context, style=MESH_STYLE, value_range=mesh_range,
+                name=self.tr("TIN mesh ({})").format(label),
+                hidden=context.willLoadLayerOnCompletion(results[self.OUTPUT]),
+            )
+        results[self.OUTPUT_MESH] = mesh_path
 
     def choose_realism(self, grid, tin, tolerance, objective, geographic, feedback):
         """The TIN with its elevations chosen for ``objective`` inside its slack for ε, and the

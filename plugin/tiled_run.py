@@ -1,33 +1,39 @@
-"""simplifydem's tiled run: a raster that does not fit in memory, or a run asked to be tiled,
-handed to :func:`..core.tiles.simplify_raster`, its layers streamed tile by tile.
+"""simplifydem's layer for core, and its layers streamed tile by tile when core tiles the run.
 
-Only translation lives here: the layer's file and nodata settings as a core ``RasterSource``,
-and each layer output as a sink of the core's blocks (:class:`LayerStream`), written straight
-into a GeoPackage as :meth:`.algorithm.DemAlgorithm.write_layer` does, or through the feature sink.
+Only translation lives here: the layer as the DEM of :func:`..core.dem_tin.simplify_dem`
+(:class:`LayerDem`: read whole through QGIS, or its file and nodata settings as a core
+``RasterSource``), and each layer output as a sink of the core's blocks (:class:`LayerStream`),
+written straight into a GeoPackage as :meth:`.algorithm.DemAlgorithm.write_layer` does, or
+through the feature sink.
 """
 
 import numpy as np
 from qgis.core import QgsRasterRange
 
 from ..core.gpkg import LayerWriter
-from ..core import sampling
 from ..core.tiles import RasterSource
 from .compat import FIELD_DOUBLE, WKB_POINT_Z, WKB_POLYGON_Z, WKT_PREFERRED
 from .postprocessing import stored_style
+from .raster import dem_grid
 
 
-def tiling_reason(layer, memory_limit, tile_size, scheduler):
-    """Why the run must be tiled, or None when the raster is simplified whole."""
-    if scheduler:
-        return "a Dask scheduler was given"
-    if tile_size:
-        return f"a tile size of {tile_size} cells was given"
-    needed = sampling.estimate_memory_bytes(layer.height(), layer.width())
-    limit = memory_limit * 2**20 if memory_limit else sampling.available_memory_bytes()
-    if needed > limit:
-        return (f"the raster needs about {needed / 2**30:.1f} GiB whole, above the "
-                f"{'memory limit' if memory_limit else 'available memory'} of {limit / 2**30:.1f} GiB")
-    return None
+class LayerDem:
+    """Band ``band`` of the raster layer ``layer`` as the DEM of :func:`..core.dem_tin.simplify_dem`:
+    read whole through QGIS, as every algorithm reads a DEM, or as a core ``RasterSource`` for a
+    tiled run (:func:`raster_source`)."""
+
+    def __init__(self, layer, band):
+        self.layer, self.band = layer, band
+
+    @property
+    def shape(self):
+        return self.layer.height(), self.layer.width()
+
+    def grid(self):
+        return dem_grid(self.layer, self.band)
+
+    def raster_source(self):
+        return raster_source(self.layer, self.band)
 
 
 def raster_source(layer, band):

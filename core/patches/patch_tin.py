@@ -31,11 +31,13 @@ from dataclasses import dataclass
 import numpy as np
 from scipy import ndimage
 
+from ..choices import check_choice
+from ..dem_options import TECHNIQUES, SimplifyOptions
 from ..errors import check_cancelled
 from ..sampling import check_memory
 from ..tin.domain import coverable_cells, filled_elevations
 from ..tin.refine import InitialTin, Refinement, hull_cells, greedy_refinement
-from ..tin.grid_tin import METHODS, Tin, check_options, checked_tin
+from ..tin.grid_tin import Tin, checked_tin
 from .cdt import ConstrainedTriangulation, regions
 from .decimate import collapse_edges
 from .hierarchy import partition_grid
@@ -121,9 +123,19 @@ def simplify_patches(
         If the independent evaluator finds a sample farther than ε, a valid sample uncovered or a
         nodata centre covered against the mode (a bug: nothing is returned).
     """
-    tolerance, max_vertices, outline_tolerance = check_options(
-        tolerance, max_vertices, method, nodata_mode, outline_tolerance
-    )
+    check_choice(method, TECHNIQUES.items(), "method")
+    options = SimplifyOptions(tolerance, max_vertices, method, nodata_mode, outline_tolerance)
+    return patches_to_tin(grid, options, geographic, progress, is_cancelled, cuts, merge_corners, measured)
+
+
+def patches_to_tin(
+    grid, options, geographic=False, progress=None, is_cancelled=None, cuts=True, merge_corners=True, measured=False,
+):
+    """:func:`simplify_patches` with its options as one validated
+    :class:`..dem_options.SimplifyOptions`; the methods "partition" and "auto" refine outside the
+    patches as "optimized" does."""
+    tolerance, max_vertices = options.tolerance, options.max_vertices
+    nodata_mode, outline_tolerance = options.nodata_mode, options.outline_tolerance
     check_memory(*grid.shape)
     report = _Progress(progress)
     z, valid = grid.z, grid.valid
@@ -131,7 +143,7 @@ def simplify_patches(
     z_filled = z if valid.all() else filled_elevations(z, valid)
     planning = planning_tolerance(z, valid, tolerance)
     # Corner merging (:mod:`.decimate`) removes the vertices a decimation would.
-    techniques = METHODS[method]._replace(decimate=False)._asdict()
+    techniques = options.techniques._replace(decimate=False)._asdict()
 
     def refine(window=(slice(None), slice(None)), initial=None, progress=None, budget=0):
         cover = coverable[window]

@@ -12,8 +12,6 @@ from dataclasses import dataclass, field
 
 from ..errors import InputError
 
-# Tiles have at least this many cells a side, so that a tile has inner rows and columns.
-MIN_TILE_SIZE = 3
 # Tiles sized from a memory limit are at least this many cells a side: smaller tiles would put
 # most of the vertices on seams.
 MIN_MEMORY_TILE_SIZE = 64
@@ -144,18 +142,6 @@ def _cuts(size, tile_size):
 
 def _spans(cuts):
     return [b - a + 1 for a, b in zip(cuts[:-1], cuts[1:])]
-
-
-def check_tile_size(tile_size):
-    """``tile_size`` as an int, or InputError when it is neither 0 (automatic) nor at least
-    ``MIN_TILE_SIZE``."""
-    tile_size = int(tile_size)
-    if tile_size != 0 and tile_size < MIN_TILE_SIZE:
-        raise InputError(
-            f"a tile is at least {MIN_TILE_SIZE} cells a side (it needs inner cells besides its seams), "
-            f"got a tile size of {tile_size}; use 0 to size tiles from the memory limit"
-        )
-    return tile_size
 
 
 def tile_size_for_memory(memory_bytes, workers, bytes_per_cell, process_bytes):

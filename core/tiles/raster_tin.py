@@ -24,21 +24,20 @@ each tile's refinement, seam cells by the seam's profile, whichever tile's trian
 both are measured again by the independent evaluator of each tile.
 """
 
-import math
 import os
 from contextlib import ExitStack
 from dataclasses import dataclass
 
 import numpy as np
 
+from ..dem_options import TECHNIQUES, SimplifyOptions, check_memory_limit, check_tile_size, check_tiled, check_workers
 from ..errors import InputError, InternalError, OutputError, check_cancelled
 from ..outputs import OutputSet
 from .. import sampling
 from ..sampling import BYTES_PER_CELL, cell_centres
 from ..tin.domain import covers_valid_cells_only
-from ..tin.grid_tin import METHODS, check_options
 from .estimate import DEFAULT_MAX_HOURS, duration, estimate_work
-from .layout import TileLayout, check_tile_size, tile_size_for_memory
+from .layout import TileLayout, tile_size_for_memory
 from .seams import SeamTask, simplify_seam
 from .sinks import GeoPackageSink, Mesh2dmSink, TinBlock
 from .source import RasterSource
@@ -110,12 +109,11 @@ def plan_tiles(shape, memory_limit=0, tile_size=0, workers=0, on_dask=False):
         For a negative memory limit or worker count, a tile size below the minimum, or a memory
         limit below what one tile of the smallest size needs.
     """
-    memory_limit, workers = float(memory_limit), int(workers)
-    if not math.isfinite(memory_limit) or memory_limit < 0:
-        raise InputError(f"the memory limit is 0 (from the available memory) or a number of MiB, got {memory_limit:g}")
-    if workers < 0:
-        raise InputError(f"the number of workers is 0 (every core) or more, got {workers}")
-    tile_size = check_tile_size(tile_size)
+    return _layout(shape, check_memory_limit(memory_limit), check_tile_size(tile_size), check_workers(workers), on_dask)
+
+
+def _layout(shape, memory_limit, tile_size, workers, on_dask):
+    """:func:`plan_tiles` of settings already checked."""
     if min(shape) < 3:
         raise InputError(f"a raster of {shape[0]} x {shape[1]} cells is too thin to tile: it needs at least 3 rows and columns")
     workers = workers or os.cpu_count() or 1
@@ -128,21 +126,23 @@ def plan_tiles(shape, memory_limit=0, tile_size=0, workers=0, on_dask=False):
 
 
 def simplify_raster(
-    path, tolerance, *, band=1, output=None, vertices_output=None, mesh_output=None, memory_limit=0, tile_size=0,
+    source, tolerance, *, band=1, output=None, vertices_output=None, mesh_output=None, memory_limit=0, tile_size=0,
     workers=0, client=None, method="optimized", nodata_mode="outline", outline_tolerance=1, geographic=False,
-    progress=None, is_cancelled=None, sinks=(), source=None, log=None, max_hours=DEFAULT_MAX_HOURS,
+    progress=None, is_cancelled=None, sinks=(), log=None, max_hours=DEFAULT_MAX_HOURS,
 ):
     """Approximate a raster of any size by a TIN within ε of every valid cell, tile by tile,
     never holding the whole band, and stream the TIN to its outputs.
 
     Parameters
     ----------
-    path : str or os.PathLike
-        What GDAL opens (a file, ``/vsicurl/…``, a VRT); with Dask, every worker must reach it.
+    source : str, os.PathLike or RasterSource
+        What GDAL opens (a file, ``/vsicurl/…``, a VRT), or a :class:`.source.RasterSource` with
+        its own band and nodata settings (QGIS's user nodata); with Dask, every worker must
+        reach it.
     tolerance : float
         ε, in z units, > 0.
     band : int
-        1-based band.
+        1-based band of a path.
     output : str, optional
         GeoPackage of the triangles (layer ``tin``), made anew.
     vertices_output : str, optional
@@ -170,8 +170,6 @@ def simplify_raster(
         Polled while the tasks run; True stops the workers and raises :class:`~..errors.Cancelled`.
     sinks : sequence of sinks
         Further destinations (:mod:`.sinks`), entered once the input is checked.
-    source : RasterSource, optional
-        Instead of ``path`` and ``band``: a source with its nodata settings (QGIS's user nodata).
     log : callable(str), optional
         Receives a line on how the raster was tiled and how long the run should take.
     max_hours : float
@@ -201,14 +199,15 @@ def simplify_raster(
     main thread) is a cancel: :class:`~..errors.Cancelled` is raised once the workers stopped and
     the outputs are removed (:func:`.workers.terminate_as_cancel`).
     """
-    tolerance, _, outline_tolerance = check_options(tolerance, 0, method, nodata_mode, outline_tolerance)
-    if METHODS[method].decimate:
-        raise InputError(f"tiles are not decimated (their seams are fixed): choose the method optimized, not {method!r}")
+    options = SimplifyOptions(
+        tolerance, method=method, nodata_mode=nodata_mode, outline_tolerance=outline_tolerance,
+        memory_limit=memory_limit, tile_size=tile_size, workers=workers, max_hours=max_hours,
+        scheduler=client if isinstance(client, str) else "",
+    )
+    check_tiled(options, "simplify_raster tiles every raster")
     if output is not None and vertices_output is not None and os.path.abspath(output) == os.path.abspath(vertices_output):
         raise OutputError("write the vertices to another GeoPackage than the triangles")
-    source = source if source is not None else RasterSource.open(path, band)
-    layout, n_workers = plan_tiles(source.shape, memory_limit, tile_size, workers, on_dask=client is not None)
-    source.check_readable()
+    source = source if isinstance(source, RasterSource) else RasterSource.open(source, band)
     # The files asked for here are published together, once the whole run succeeded.
     staged = OutputSet()
     outputs = list(sinks)
@@ -218,19 +217,36 @@ def simplify_raster(
         outputs.append(GeoPackageSink(vertices_output, "tin_vertices", source.crs_wkt, "vertices", outputs=staged))
     if mesh_output is not None:
         outputs.append(Mesh2dmSink(mesh_output, outputs=staged))
+    with staged:
+        return raster_to_tin(
+            source, options, sinks=outputs, client=None if isinstance(client, str) else client, geographic=geographic,
+            progress=progress, is_cancelled=is_cancelled, log=log,
+        )
+
+
+def raster_to_tin(
+    source, options, *, sinks=(), client=None, geographic=False, progress=None, is_cancelled=None, log=None,
+):
+    """:func:`simplify_raster` of a ``RasterSource``, with its options as one validated
+    :class:`..dem_options.SimplifyOptions` that a tiled run can make (see
+    :func:`..dem_options.check_tiled`), streamed to ``sinks``; ``client``, a Dask client, runs the
+    tiles instead of ``options.scheduler``."""
+    client = client if client is not None else options.scheduler or None
+    layout, n_workers = _layout(
+        source.shape, options.memory_limit, options.tile_size, options.workers, on_dask=client is not None
+    )
+    source.check_readable()
     with terminate_as_cancel() as terminated:
         pool = _pool(client, n_workers)
         try:
-            work = estimate_work(layout, pool.count, max_hours)
+            work = estimate_work(layout, pool.count, options.max_hours)
             if log is not None:
                 where = f"{pool.count} Dask worker(s)" if isinstance(pool, DaskWorkers) else f"{pool.count} process(es)"
                 log(f"{source.shape[0]} x {source.shape[1]} cells in {layout.describe()}, on {where}; "
                     f"expected to take about {duration(work.seconds)}")
-            run = _Run(source, layout, tolerance, method, nodata_mode, outline_tolerance, geographic, progress,
-                       _either(is_cancelled, terminated))
+            run = _Run(source, layout, options, geographic, progress, _either(is_cancelled, terminated))
             with ExitStack() as stack:
-                stack.enter_context(staged)
-                entered = [stack.enter_context(sink) for sink in outputs]
+                entered = [stack.enter_context(sink) for sink in sinks]
                 return run.run(pool, entered)
         finally:
             pool.close()
@@ -254,9 +270,9 @@ def _pool(client, count):
 class _Run:
     """The state of one tiled run (see the module docstring)."""
 
-    def __init__(self, source, layout, tolerance, method, nodata_mode, outline_tolerance, geographic, progress, is_cancelled):
-        self.source, self.layout, self.tolerance = source, layout, tolerance
-        self.method, self.nodata_mode, self.outline_tolerance = method, nodata_mode, outline_tolerance
+    def __init__(self, source, layout, options, geographic, progress, is_cancelled):
+        self.source, self.layout, self.tolerance = source, layout, options.tolerance
+        self.method, self.nodata_mode, self.outline_tolerance = options.method, options.nodata_mode, options.outline_tolerance
         self.geographic, self.progress, self.is_cancelled = geographic, progress, is_cancelled
 
     def _report(self, percent):
@@ -273,7 +289,7 @@ class _Run:
                 source, segment, (node_z[_cell(segment, 0)], node_z[_cell(segment, segment.length - 1)]), self.tolerance,
                 self.nodata_mode, self.outline_tolerance,
                 tuple(index is not None and tile_shape[index][segment.axis] >= 3 for index in (segment.before, segment.after)),
-                sampled=not METHODS[self.method].fit_elevations,
+                sampled=not TECHNIQUES[self.method].fit_elevations,
             )
             for segment in segments
         ]

@@ -22,6 +22,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ..dem_options import TECHNIQUES
 from ..errors import InternalError
 from ..patches.cdt import ConstrainedTriangulation, delaunay, has_edges
 from ..sampling import cell_centres
@@ -29,7 +30,6 @@ from ..slope import slope_aspect
 from ..tin.domain import coverable_cells, covers_valid_cells_only, filled_elevations
 from ..tin.evaluate import evaluate_tin, tin_at_cells
 from ..tin.refine import InitialTin, greedy_refinement
-from ..tin.grid_tin import METHODS
 
 # Refinements of a tile before its edges all have their triangle: none pinned, the missing ones
 # pinned (twice), every one pinned.
@@ -157,7 +157,7 @@ def _refine(task, z, valid, coverable, rows, cols, supported, is_cancelled, prog
     )
     # A tile is never decimated: its seams are fixed.
     refinement = greedy_refinement(
-        z, valid, task.tolerance, coverable=coverable, **METHODS[task.method]._replace(decimate=False)._asdict(),
+        z, valid, task.tolerance, coverable=coverable, **TECHNIQUES[task.method]._replace(decimate=False)._asdict(),
         progress=progress, is_cancelled=is_cancelled, initial=initial,
     )
     return refinement, len(all_cols)

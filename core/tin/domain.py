@@ -20,9 +20,10 @@ the domain; its elevation there is taken from the nearest valid cell (:func:`fil
 import numpy as np
 from scipy import ndimage
 
-from ..errors import InputError
+from ..choices import check_choice, choice_keys
+from ..dem_options import NODATA_MODE, check_outline_tolerance
 
-NODATA_MODES = ("holes", "outline", "fill")
+NODATA_MODES = choice_keys(NODATA_MODE)
 
 
 def covers_valid_cells_only(mode, outline_tolerance=1):
@@ -39,7 +40,7 @@ def coverable_cells(valid, mode="outline", outline_tolerance=1):
     ----------
     valid : ndarray of bool, shape (rows, cols)
         Cells that hold data.
-    mode : {"holes", "outline", "fill"}
+    mode : {"outline", "holes", "fill"}
         The nodata mode (see the module docstring).
     outline_tolerance : int
         With ``mode="outline"``: how many cells, at most, a covered nodata centre may be from a
@@ -55,11 +56,8 @@ def coverable_cells(valid, mode="outline", outline_tolerance=1):
     InputError
         For an unknown mode or a negative tolerance.
     """
-    if mode not in NODATA_MODES:
-        raise InputError(f"the nodata mode is one of {', '.join(NODATA_MODES)}, got {mode!r}")
-    outline_tolerance = int(outline_tolerance)
-    if outline_tolerance < 0:
-        raise InputError(f"the outline tolerance is a number of cells >= 0, got {outline_tolerance}")
+    check_choice(mode, NODATA_MODE, "nodata mode")
+    outline_tolerance = check_outline_tolerance(outline_tolerance)
     if mode == "holes" or valid.all() or (mode == "outline" and outline_tolerance == 0):
         return valid
     if mode == "fill":

@@ -6,39 +6,19 @@ the refinement of :mod:`.refine` (plain greedy insertion, or with the free verte
 :class:`Tin` in world coordinates with per-triangle attributes.
 """
 
-import math
 from dataclasses import dataclass
-from typing import NamedTuple
 
 import numpy as np
 
-from ..errors import InputError, InternalError
-from .domain import NODATA_MODES, coverable_cells, filled_elevations
+from ..choices import check_choice
+from ..dem_options import TECHNIQUES, SimplifyOptions
+from ..errors import InternalError
+from .domain import coverable_cells, filled_elevations
 from .evaluate import evaluate_tin
 from .refine import greedy_refinement
 from ..sampling import cell_centres, check_memory
 from ..slope import slope_aspect
 
-
-class Techniques(NamedTuple):
-    """The refinement's techniques (the options of :func:`.refine.greedy_refinement`)."""
-
-    fit_elevations: bool
-    flip_edges: bool
-    decimate: bool
-    fit_large_triangles: bool
-
-
-# By method: "greedy" is Garland & Heckbert's greedy insertion, as in hmm/pydelatin; "fit" adds
-# the Chebyshev star fit of :mod:`.fit`, "flip" the data-dependent flips, "decimate" the removal of
-# vertices after the refinement; "optimized" is fit and flips, "smallest" all of them, large
-# triangles fitted too (together fewer vertices than "optimized", in more time: the benchmarks
-# give both).
-METHODS = {
-    "greedy": Techniques(False, False, False, False), "fit": Techniques(True, False, False, False),
-    "flip": Techniques(False, True, False, False), "decimate": Techniques(False, False, True, False),
-    "optimized": Techniques(True, True, False, False), "smallest": Techniques(True, True, True, True),
-}
 
 @dataclass(frozen=True)
 class Tin:
@@ -101,29 +81,6 @@ class Tin:
     nodata_mode: str
 
 
-def check_options(tolerance, max_vertices, method, nodata_mode, outline_tolerance):
-    """``(tolerance, max_vertices, outline_tolerance)`` as float, int and int, or InputError naming
-    the option that is out of range: ε, the vertex budget, the method, the nodata mode or the
-    outline tolerance."""
-    tolerance = float(tolerance)
-    if not math.isfinite(tolerance) or tolerance <= 0:
-        raise InputError(
-            f"the tolerance ε must be a positive number of z units, got {tolerance!r}: set it to the largest "
-            "vertical error you accept"
-        )
-    max_vertices = int(max_vertices)
-    if max_vertices < 0:
-        raise InputError(f"the vertex budget is 0 (none) or a positive number of vertices, got {max_vertices}")
-    if method not in METHODS:
-        raise InputError(f"the method is one of {', '.join(METHODS)}, got {method!r}")
-    if nodata_mode not in NODATA_MODES:
-        raise InputError(f"the nodata mode is one of {', '.join(NODATA_MODES)}, got {nodata_mode!r}")
-    outline_tolerance = int(outline_tolerance)
-    if outline_tolerance < 0:
-        raise InputError(f"the outline tolerance is a number of cells >= 0, got {outline_tolerance}")
-    return tolerance, max_vertices, outline_tolerance
-
-
 def simplify_grid(
     grid, tolerance, max_vertices=0, geographic=False, progress=None, is_cancelled=None,
     method="optimized", nodata_mode="outline", outline_tolerance=1,
@@ -174,19 +131,26 @@ def simplify_grid(
         refinement reported as converged, a valid sample uncovered or a nodata centre covered
         against the mode (a bug: nothing is returned).
     """
-    tolerance, max_vertices, outline_tolerance = check_options(
-        tolerance, max_vertices, method, nodata_mode, outline_tolerance
-    )
+    options = SimplifyOptions(tolerance, max_vertices, method, nodata_mode, outline_tolerance)
+    return grid_to_tin(grid, options, geographic, progress, is_cancelled)
+
+
+def grid_to_tin(grid, options, geographic=False, progress=None, is_cancelled=None):
+    """:func:`simplify_grid` with its options as one validated :class:`..dem_options.SimplifyOptions`,
+    whose method must refine the whole grid (a key of ``TECHNIQUES``)."""
+    check_choice(options.method, TECHNIQUES.items(), "method")
     check_memory(*grid.shape)
 
-    coverable = coverable_cells(grid.valid, nodata_mode, outline_tolerance)
+    coverable = coverable_cells(grid.valid, options.nodata_mode, options.outline_tolerance)
     exact_outline = coverable is grid.valid
     refinement = greedy_refinement(
-        grid.z if exact_outline else filled_elevations(grid.z, grid.valid), grid.valid, tolerance,
-        max_vertices=max_vertices, coverable=None if exact_outline else coverable,
-        **METHODS[method]._asdict(), progress=progress, is_cancelled=is_cancelled,
+        grid.z if exact_outline else filled_elevations(grid.z, grid.valid), grid.valid, options.tolerance,
+        max_vertices=options.max_vertices, coverable=None if exact_outline else coverable,
+        **options.techniques._asdict(), progress=progress, is_cancelled=is_cancelled,
     )
-    return checked_tin(grid, refinement, tolerance, coverable, method, nodata_mode, geographic, is_cancelled)
+    return checked_tin(
+        grid, refinement, options.tolerance, coverable, options.method, options.nodata_mode, geographic, is_cancelled
+    )
 
 
 def checked_tin(grid, refinement, tolerance, coverable, method, nodata_mode, geographic=False, is_cancelled=None):

@@ -20,7 +20,9 @@ from tin_checks import relief
 from dem_simplifier.core import compiled
 from dem_simplifier.core.sampling import grid_from_array
 from dem_simplifier.core.tin.evaluate import evaluate_tin
-from dem_simplifier.core.tin.grid_tin import METHODS, NODATA_MODES, simplify_grid
+from dem_simplifier.core.dem_options import TECHNIQUES
+from dem_simplifier.core.tin.domain import NODATA_MODES
+from dem_simplifier.core.tin.grid_tin import simplify_grid
 
 pytest.importorskip("numba")
 
@@ -40,7 +42,7 @@ def assert_same_fields(numpy_result, compiled_result):
         assert np.array_equal(expected, actual, equal_nan=np.asarray(expected).dtype.kind == "f"), field.name
 
 
-@pytest.mark.parametrize("method", sorted(METHODS))
+@pytest.mark.parametrize("method", sorted(TECHNIQUES))
 @pytest.mark.parametrize("name", sorted(TERRAINS))
 def test_every_method_makes_the_same_tin(monkeypatch, name, method):
     grid = grid_from_array(TERRAINS[name](), GEOTRANSFORM, nodata=-9999)

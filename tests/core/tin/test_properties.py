@@ -26,7 +26,8 @@ from tin_checks import assert_within, coverable_by_brute_force  # noqa: E402
 from dem_simplifier.core.patches import simplify_patches  # noqa: E402
 from dem_simplifier.core.sampling import grid_from_array  # noqa: E402
 from dem_simplifier.core.tin.domain import NODATA_MODES  # noqa: E402
-from dem_simplifier.core.tin.grid_tin import METHODS, simplify_grid  # noqa: E402
+from dem_simplifier.core.dem_options import TECHNIQUES  # noqa: E402
+from dem_simplifier.core.tin.grid_tin import simplify_grid  # noqa: E402
 
 MAX_SIDE = 40
 
@@ -209,7 +210,7 @@ def check_simplification(dem, simplify, nodata_mode, outline_tolerance):
 
 
 @pytest.mark.parametrize("nodata_mode", NODATA_MODES)
-@pytest.mark.parametrize("method", sorted(METHODS))
+@pytest.mark.parametrize("method", sorted(TECHNIQUES))
 @given(dem=dems(), outline_tolerance=st.integers(0, 2))
 def test_every_method_keeps_the_bound_and_the_coverage(method, nodata_mode, dem, outline_tolerance):
     geographic = dem.geotransform == GEOTRANSFORMS["geographic"]
@@ -222,7 +223,7 @@ def test_every_method_keeps_the_bound_and_the_coverage(method, nodata_mode, dem,
 
 @pytest.mark.parametrize("nodata_mode", NODATA_MODES)
 @pytest.mark.parametrize("measured", [False, True], ids=["partition", "auto"])
-@given(dem=dems(PATCH_SURFACES), outline_tolerance=st.integers(0, 2), method=st.sampled_from(sorted(METHODS)))
+@given(dem=dems(PATCH_SURFACES), outline_tolerance=st.integers(0, 2), method=st.sampled_from(sorted(TECHNIQUES)))
 def test_the_patch_methods_keep_the_bound_and_the_coverage(measured, nodata_mode, dem, outline_tolerance, method):
     def simplify(grid, tolerance, **options):
         tin = simplify_patches(grid, tolerance, method=method, measured=measured, **options)
@@ -247,7 +248,7 @@ def test_a_tolerance_below_the_resolution_of_the_elevations_is_refused(simplify,
         simplify(grid, largest * 10**exponent, nodata_mode=nodata_mode)
 
 
-@given(dem=dems(), nodata_mode=st.sampled_from(NODATA_MODES), method=st.sampled_from(sorted(METHODS)))
+@given(dem=dems(), nodata_mode=st.sampled_from(NODATA_MODES), method=st.sampled_from(sorted(TECHNIQUES)))
 def test_the_compiled_loops_make_the_same_tin_as_numpy(dem, nodata_mode, method):
     pytest.importorskip("numba")
     from test_compiled_loops import assert_same_fields, both

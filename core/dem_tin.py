@@ -1,0 +1,135 @@
+"""A DEM to an ε-TIN in one call, :func:`simplify_dem`: whole, by planar patches, or in tiles.
+
+The run is chosen from the raster's shape, the options and the memory available: tiled when a
+Dask scheduler or a tile size is given or when the raster does not fit whole
+(:func:`tiling_reason`), else whole, by the partition pipeline for the methods "partition" and
+"auto" (:mod:`.patches`) and by the refinement of :mod:`.tin` for the others.
+"""
+
+from dataclasses import dataclass, replace
+
+from . import sampling
+from .dem_options import check_tiled
+from .patches.patch_tin import patches_to_tin
+from .realism.refine_and_choose import refinement_tolerance
+from .tiles.raster_tin import raster_to_tin
+from .tiles.source import RasterSource
+from .tin.grid_tin import grid_to_tin
+
+
+@dataclass(frozen=True)
+class DemRun:
+    """What :func:`simplify_dem` made.
+
+    Attributes
+    ----------
+    tin : Tin, PatchTin or RasterTin
+        The TIN of a whole run, refined to :attr:`refined_tolerance`; the counts of a tiled run
+        (its TIN went to the sinks).
+    grid : DemGrid or None
+        The DEM of a whole run, for the realism step; None for a tiled run.
+    tiling_reason : str or None
+        Why the run was tiled, None when it was whole.
+    refined_tolerance : float
+        The tolerance the TIN was refined to: ε less the reserve kept for realism.
+    """
+
+    tin: object
+    grid: object
+    tiling_reason: str
+    refined_tolerance: float
+
+
+@dataclass(frozen=True)
+class RasterDem:
+    """A DEM for :func:`simplify_dem` read from a :class:`.tiles.source.RasterSource`: whole as
+    GDAL reads it, or by tiles."""
+
+    source: RasterSource
+
+    @property
+    def shape(self):
+        return self.source.shape
+
+    def grid(self):
+        """The whole band as a ``DemGrid``."""
+        z, valid = self.source.read((0, self.shape[0] - 1), (0, self.shape[1] - 1))
+        return sampling.DemGrid(z, valid, self.source.geotransform)
+
+    def raster_source(self):
+        return self.source
+
+
+def tiling_reason(shape, options, available_bytes=None):
+    """Why a ``shape = (rows, cols)`` raster is tiled under ``options``, or None when it is
+    simplified whole; ``available_bytes`` is the memory available (now, by default)."""
+    if options.scheduler:
+        return "a Dask scheduler was given"
+    if options.tile_size:
+        return f"a tile size of {options.tile_size} cells was given"
+    needed = sampling.estimate_memory_bytes(*shape)
+    if options.memory_limit:
+        limit = options.memory_limit * 2**20
+    else:
+        limit = sampling.available_memory_bytes() if available_bytes is None else available_bytes
+    if needed > limit:
+        return (f"the raster needs about {needed / 2**30:.1f} GiB whole, above the "
+                f"{'memory limit' if options.memory_limit else 'available memory'} of {limit / 2**30:.1f} GiB")
+    return None
+
+
+def simplify_dem(
+    dem, options, *, geographic=False, sinks=(), progress=None, is_cancelled=None, log=None, available_bytes=None,
+):
+    """Approximate a DEM by a TIN within ε of every valid cell centre, whole or in tiles.
+
+    Parameters
+    ----------
+    dem : RasterDem or like it
+        The DEM: its ``shape``, ``grid()`` (the whole band as a ``DemGrid``, read only for a
+        whole run) and ``raster_source()`` (a ``RasterSource``, asked only for a tiled run).
+    options : SimplifyOptions
+        Every option of the run (:mod:`.dem_options`).
+    geographic : bool
+        The CRS is geographic: slopes in metres.
+    sinks : sequence of sinks
+        Where a tiled run streams its TIN (:mod:`.tiles.sinks`); a whole run leaves them unused.
+    progress, is_cancelled
+        As for :func:`.tin.grid_tin.simplify_grid`.
+    log : callable(str), optional
+        Receives why the run is tiled, then the tiled run's lines (:func:`.tiles.simplify_raster`).
+    available_bytes : int, optional
+        The memory available, for :func:`tiling_reason`.
+
+    Returns
+    -------
+    DemRun
+
+    Raises
+    ------
+    InputError
+        For a reserve out of range, what a tiled run cannot make (:func:`.dem_options.check_tiled`),
+        and as the pipelines do.
+    InternalError
+        If an independent check fails (a bug).
+    """
+    reason = tiling_reason(dem.shape, options, available_bytes)
+    if reason is not None:
+        check_tiled(options, reason)
+        source = dem.raster_source()
+        if log is not None:
+            log(reason)
+        tin = raster_to_tin(source, options, sinks=sinks, geographic=geographic, progress=progress,
+                            is_cancelled=is_cancelled, log=log)
+        return DemRun(tin, None, reason, options.tolerance)
+    refined = options
+    if options.realism is not None:
+        # Refined to (1 - r)·ε, so that the realism step has r·ε of slack at every vertex.
+        refined = replace(options, tolerance=refinement_tolerance(options.tolerance, options.reserve))
+    grid = dem.grid()
+    run = dict(geographic=geographic, progress=progress, is_cancelled=is_cancelled)
+    if options.method in ("partition", "auto"):
+        tin = patches_to_tin(grid, refined, measured=options.method == "auto", **run)
+    else:
+        tin = grid_to_tin(grid, refined, **run)
+    return DemRun(tin, grid, None, refined.tolerance)

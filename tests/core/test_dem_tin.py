@@ -1,0 +1,80 @@
+"""simplify_dem: the one entry that runs a DEM whole, by patches or in tiles, as the options say."""
+
+import numpy as np
+import pytest
+from terrain import fractal_terrain
+
+from dem_simplifier.core.dem_options import SimplifyOptions
+from dem_simplifier.core.dem_tin import RasterDem, simplify_dem, tiling_reason
+from dem_simplifier.core.errors import InputError
+from dem_simplifier.core.outputs import write_geotiff
+from dem_simplifier.core.patches import PatchTin
+from dem_simplifier.core.sampling import estimate_memory_bytes, read_dem
+from dem_simplifier.core.tiles import MemorySink, RasterSource, RasterTin
+from dem_simplifier.core.tin import simplify_grid
+
+GEOTRANSFORM = (500000.0, 10.0, 0.0, 4200000.0, 0.0, -10.0)
+SIZE = 65
+
+
+@pytest.fixture
+def dem(tmp_path):
+    path = tmp_path / "dem.tif"
+    write_geotiff(path, fractal_terrain(SIZE, seed=3), GEOTRANSFORM)
+    return path
+
+
+class Untileable(RasterDem):
+    """A DEM whose layer cannot be tiled (a non-GDAL layer): a tiled run must not ask for it."""
+
+    def raster_source(self):
+        raise AssertionError("the run was checked after the source was asked for")
+
+
+def test_tiling_reason_follows_the_options_and_the_memory():
+    shape, needed = (1000, 2000), estimate_memory_bytes(1000, 2000)
+    assert tiling_reason(shape, SimplifyOptions(1.0), available_bytes=needed) is None
+    assert "above the available memory" in tiling_reason(shape, SimplifyOptions(1.0), available_bytes=needed - 1)
+    assert "above the memory limit of" in tiling_reason(shape, SimplifyOptions(1.0, memory_limit=1))
+    assert tiling_reason(shape, SimplifyOptions(1.0, tile_size=64)) == "a tile size of 64 cells was given"
+    assert tiling_reason(shape, SimplifyOptions(1.0, scheduler="tcp://x:1")) == "a Dask scheduler was given"
+
+
+def test_a_raster_that_fits_is_simplified_whole_as_simplify_grid_does(dem):
+    run = simplify_dem(RasterDem(RasterSource.open(dem)), SimplifyOptions(20.0, method="greedy"))
+    expected = simplify_grid(read_dem(dem), 20.0, method="greedy")
+    assert run.tiling_reason is None and run.grid.shape == (SIZE, SIZE) and run.refined_tolerance == 20.0
+    assert type(run.tin) is type(expected)
+    np.testing.assert_array_equal(run.tin.vertices, expected.vertices)
+    np.testing.assert_array_equal(run.tin.triangles, expected.triangles)
+
+
+@pytest.mark.parametrize("method", ["partition", "auto"])
+def test_the_patch_methods_take_the_partition_pipeline(dem, method):
+    run = simplify_dem(RasterDem(RasterSource.open(dem)), SimplifyOptions(20.0, method=method))
+    assert isinstance(run.tin, PatchTin) and run.tin.method == method and run.tin.max_error <= 20.0
+
+
+def test_realism_refines_within_what_the_reserve_leaves(dem):
+    run = simplify_dem(RasterDem(RasterSource.open(dem)), SimplifyOptions(20.0, realism="extrema", reserve=0.5))
+    assert run.refined_tolerance == 10.0 and run.tin.tolerance == 10.0 and run.tin.max_error <= 10.0
+
+
+def test_a_tile_size_tiles_the_run_and_streams_it(dem):
+    sink, lines = MemorySink(), []
+    run = simplify_dem(RasterDem(RasterSource.open(dem)), SimplifyOptions(20.0, tile_size=33, workers=1),
+                       sinks=[sink], log=lines.append)
+    assert isinstance(run.tin, RasterTin) and run.grid is None and run.tin.tile_count > 1
+    assert lines[0] == run.tiling_reason == "a tile size of 33 cells was given"
+    assert run.tin.max_error <= 20.0 and sum(len(block.triangles) for block in sink.blocks) == run.tin.n_triangles
+
+
+@pytest.mark.parametrize("options, message", [
+    ({"method": "partition"}, "the partition method needs it whole"),
+    ({"method": "smallest"}, "tiles are not decimated"),
+    ({"max_vertices": 10}, "set Maximum vertices to 0"),
+    ({"realism": "extrema"}, "set Realism to None"),
+])
+def test_what_a_tiled_run_cannot_make_is_refused_before_the_source_is_read(dem, options, message):
+    with pytest.raises(InputError, match=message):
+        simplify_dem(Untileable(RasterSource.open(dem)), SimplifyOptions(20.0, tile_size=33, **options))

@@ -38,6 +38,49 @@ def pytest_unconfigure(config):
     shutil.rmtree(_PACKAGE_PARENT, ignore_errors=True)
 
 
+# Folders whose every test runs QGIS: the algorithms, dialogs and qgis_process, and the screenshots.
+QGIS_FOLDERS = (REPO / "tests" / "plugin", REPO / "tests" / "docs")
+# The longest tests (with their parameters), measured with --durations: 4-10 s a fault plan for
+# the fault injections, 16 s for the README's shell examples; `-m "not slow"` leaves them out.
+SLOW_TESTS = {
+    "tests/plugin/test_fault_injection.py::test_a_fault_leaves_the_old_file_or_a_complete_new_one",
+    "tests/test_readme.py::test_the_readme_shell_examples_run_in_order",
+}
+
+
+def pytest_collection_modifyitems(config, items):
+    """Mark ``qgis`` every test that needs QGIS and ``slow`` the longest ones (see pyproject.toml).
+
+    A test needs QGIS when it is in a QGIS folder, asks for a fixture of pytest-qgis or of this
+    file that starts QGIS or qgis_process (their names start with ``qgis_``, and the others here
+    ask for ``qgis_app``), or calls the qgis_process binary itself (it names ``QGIS_PROCESS``).
+    """
+    for item in items:
+        path = Path(item.fspath)
+        function = getattr(item, "function", None)
+        if (
+            any(folder in path.parents for folder in QGIS_FOLDERS)
+            or any(name.startswith("qgis_") for name in _requested_fixtures(item))
+            or (function is not None and "QGIS_PROCESS" in function.__code__.co_names)
+        ):
+            item.add_marker(pytest.mark.qgis)
+        if item.nodeid.split("[")[0] in SLOW_TESTS:
+            item.add_marker(pytest.mark.slow)
+
+
+def _requested_fixtures(item):
+    """The fixtures ``item`` asks for, directly or through the fixtures it asks for: not
+    pytest-qgis's autouse ones (``qgis_show_map`` and what it needs), which every test gets."""
+    info = getattr(item, "_fixtureinfo", None)
+    requested, pending = set(), list(info.argnames if info is not None else ())
+    while pending:
+        name = pending.pop()
+        if name not in requested:
+            requested.add(name)
+            pending.extend(argument for fixture in info.name2fixturedefs.get(name, ())[-1:] for argument in fixture.argnames)
+    return requested
+
+
 PROVIDER_ID = "demsimplifier"
 
 

@@ -28,6 +28,9 @@ SYSTEM_MODULES ?= qgis.core,osgeo.gdal,numpy,scipy,matplotlib,pytest,ensurepip
 # cone solver; numba, the ε-TIN's compiled loops; hypothesis, the property tests), as package:module pairs.
 TEST_PIP_PACKAGES ?= pytest-qgis:pytest_qgis dask[distributed]:distributed clarabel:clarabel numba:numba hypothesis:hypothesis
 BENCH_PIP_PACKAGES ?= pydelatin:pydelatin pymartini:pymartini
+# The linters, at exact versions: a new release brings new rules, and CI would fail on code that
+# did not change. pip keeps them at these versions (a no-op when they are).
+LINT_PIP_PACKAGES ?= ruff==0.17.8 mypy==2.5.0
 # Debian packages of the benchmarks' peers, as package:command pairs (installed when a command is missing).
 BENCH_APT_PACKAGES ?= saga:saga_cmd grass-core:grass
 
@@ -41,11 +44,12 @@ DEMO_OUTPUT ?= $(BUILD_DIR)/demo_tin.gpkg
 
 export QT_QPA_PLATFORM ?= offscreen
 
-.PHONY: help deps bench-deps demo test test-nightly package bench screenshots clean
+.PHONY: help deps bench-deps demo lint test test-nightly package bench screenshots clean
 
 help:
-	@echo "make deps         install what is missing: Debian packages, $(VENV) and its test tools"
+	@echo "make deps         install what is missing: Debian packages, $(VENV) and its test and lint tools"
 	@echo "make demo         simplify $(DEMO_DEM) with qgis_process, ε = $(DEMO_TOLERANCE)"
+	@echo "make lint         ruff (rules and format) over the tree, mypy over core/"
 	@echo "make test         run the whole test suite"
 	@echo "make test-nightly the property tests and the fault injections at nightly size"
 	@echo "make package      build $(PACKAGE_ZIP) for the QGIS plugin repository"
@@ -72,6 +76,7 @@ deps:
 	fi
 	@[ -x $(PYTHON) ] || $(SYSTEM_PYTHON) -m venv --system-site-packages $(VENV)
 	$(call pip_install,$(TEST_PIP_PACKAGES))
+	@$(PYTHON) -m pip install --quiet --disable-pip-version-check $(LINT_PIP_PACKAGES)
 
 bench-deps: deps
 	$(call pip_install,$(BENCH_PIP_PACKAGES))
@@ -109,6 +114,15 @@ demo: deps
 		print("seconds:   %.1f (whole qgis_process run)" % (float(sys.argv[4]) - float(sys.argv[3]))); \
 		print("written:   %s" % r["OUTPUT"])' \
 		$(BUILD_DIR)/demo.json $(DEMO_TOLERANCE) $$started $$finished
+
+#
+# Lint: ruff's rules and format over the tree, mypy over core/ (settings in pyproject.toml)
+#
+
+lint: deps
+	$(PYTHON) -m ruff check .
+	$(PYTHON) -m ruff format --check .
+	$(PYTHON) -m mypy
 
 #
 # Tests

@@ -47,8 +47,9 @@ class DemGrid:
     geotransform: tuple
 
     @property
-    def shape(self):
-        return self.z.shape
+    def shape(self) -> tuple[int, int]:
+        rows, cols = self.z.shape  # a band: always 2-D
+        return rows, cols
 
 
 @dataclass(frozen=True)

@@ -4,6 +4,8 @@ The package depends on numpy, scipy and GDAL (numba, clarabel and dask are optio
 imports qgis, so it can be used from plain Python as well as from the QGIS plugin.  Its
 subsystems are packages of their own:
 
+- :mod:`.dem_options` and :mod:`.dem_tin`: a DEM's options declared and checked once, and
+  :func:`simplify_dem`, which runs them whole, by planar patches or in tiles;
 - :mod:`.sampling`: DEM bands as grids of valid samples;
 - :mod:`.tin`: the ε-TIN of a DEM grid by greedy refinement, with its independent check;
 - :mod:`.partition` and :mod:`.points`: Agarwal & Suri's partition engine (compliant-partition DP,
@@ -18,6 +20,8 @@ subsystems are packages of their own:
 - :mod:`.compiled`: the ε-TIN's hot loops compiled by the optional numba, with the same results.
 """
 
+from .dem_options import SimplifyOptions
+from .dem_tin import DemRun, simplify_dem
 from .sampling import DemGrid, grid_from_array, read_dem, sample_points
 from .partition import bichromatic_partition
 from .patches import PatchTin, simplify_patches
@@ -31,3 +35,4 @@ __all__ += ["PointTin", "bichromatic_partition", "simplify_points"]
 __all__ += ["PatchTin", "simplify_patches"]
 __all__ += ["Intervals", "Objective", "choose_elevations", "remove_extrema", "shortest_path_profile"]
 __all__ += ["RasterTin", "simplify_raster"]
+__all__ += ["DemRun", "SimplifyOptions", "simplify_dem"]

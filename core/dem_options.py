@@ -15,6 +15,11 @@ from typing import NamedTuple
 from .choices import check_choice, choice_keys
 from .errors import InputError
 
+# The default share r of ε kept back from the refinement for realism.
+RESERVE = 0.25
+# Tiled runs expected to last longer than this many hours are refused unless the limit is raised.
+DEFAULT_MAX_HOURS = 8.0
+
 # The methods in the order of the Processing algorithm's METHOD enum.
 METHOD = (
     ("optimized", "Optimized (fewer vertices)"),
@@ -90,8 +95,7 @@ class SimplifyOptions:
     realism : str or None
         A key of :data:`REALISM`: the objective (a ``realism.Objective``) chosen inside the slack.
     reserve : float
-        The fraction of ε kept for ``realism`` (the Processing algorithm's default is
-        ``realism.refine_and_choose.RESERVE``); checked by the realism step, where it is used.
+        The fraction of ε kept for ``realism``; checked by the realism step, where it is used.
     memory_limit : float
         MiB a run may use, 0 for three quarters of the memory available; a raster that does not
         fit is tiled.
@@ -117,11 +121,11 @@ class SimplifyOptions:
     nodata_mode: str = "outline"
     outline_tolerance: int = 1
     realism: str = None
-    reserve: float = 0.0
+    reserve: float = RESERVE
     memory_limit: float = 0.0
     tile_size: int = 0
     workers: int = 0
-    max_hours: float = 0.0
+    max_hours: float = DEFAULT_MAX_HOURS
     scheduler: str = ""
 
     def __post_init__(self):

@@ -13,13 +13,14 @@ from qgis.core import (
 )
 
 from ..core.compiled import NUMBA_AVAILABLE
-from ..core.dem_options import METHOD, NODATA_MODE, REALISM, SimplifyOptions, check_tile_size, check_tolerance
+from ..core.dem_options import (
+    DEFAULT_MAX_HOURS, METHOD, NODATA_MODE, REALISM, RESERVE, SimplifyOptions, check_tile_size, check_tolerance,
+)
 from ..core.dem_tin import simplify_dem
 from ..core.errors import InputError
 from ..core.realism.elevation_choice import Objective
-from ..core.realism.refine_and_choose import RESERVE, realistic_tin
+from ..core.realism.refine_and_choose import realistic_tin
 from ..core.tiles import Mesh2dmSink
-from ..core.tiles.estimate import DEFAULT_MAX_HOURS
 from ..core.tin.mesh2dm import write_2dm
 from .checked_algorithm import CheckedAlgorithm
 from .compat import NUMBER_DOUBLE, NUMBER_INTEGER, SOURCE_POINT, SOURCE_POLYGON

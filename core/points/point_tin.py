@@ -16,12 +16,12 @@ Methods (``method``):
   they pay (measured) for points on a grid, else refinement.
 """
 
-import math
 from dataclasses import dataclass
 
 import numpy as np
 
 from ..choices import check_choice
+from ..dem_options import check_tolerance
 from ..errors import InputError, InternalError
 from ..partition.compliant import compliant_partition
 from ..partition.constraints import PlaneFit
@@ -142,12 +142,7 @@ def merge_points(x, y, z, tolerance):
         lattice coordinates for points that round to a lattice: a diagonal of DEM cell centres in
         degrees is a line there, though its float coordinates are not exactly collinear).
     """
-    tolerance = float(tolerance)
-    if not math.isfinite(tolerance) or tolerance <= 0:
-        raise InputError(
-            f"the tolerance ε must be a positive number of z units, got {tolerance!r}: set it to the largest "
-            "vertical error you accept"
-        )
+    tolerance = check_tolerance(tolerance)
     x, y, z = (np.asarray(a, dtype=np.float64).ravel() for a in (x, y, z))
     if not len(x) == len(y) == len(z):
         raise InputError("x, y and z must have one value per point")

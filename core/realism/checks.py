@@ -7,7 +7,6 @@ Lubiw & Stroud, Section 1), triangles naming existing vertices.  Each raises Inp
 the argument, what is wrong with it (the first offending node) and how to fix it.
 """
 
-import math
 import numbers
 from typing import Any, Optional
 
@@ -36,17 +35,6 @@ def check_count(value: Any, name: str, minimum: int = 0) -> int:
     if isinstance(value, (bool, np.bool_)) or not isinstance(value, numbers.Integral) or value < minimum:
         raise InputError(f"{name} must be a whole number >= {minimum}, got {value!r}")
     return int(value)
-
-
-def check_tolerance(tolerance: Any) -> float:
-    """ε as a float, or InputError unless it is a finite number > 0."""
-    tolerance = float(tolerance)
-    if not math.isfinite(tolerance) or tolerance <= 0:
-        raise InputError(
-            f"the tolerance ε must be a positive number of z units, got {tolerance!r}: set it to the largest "
-            "vertical error you accept"
-        )
-    return tolerance
 
 
 def node_name(index, shape):

@@ -12,7 +12,8 @@ from dataclasses import InitVar, dataclass
 import numpy as np
 
 from ..errors import InputError
-from .checks import check_count, check_finite, check_order, check_tolerance, check_triangles, real_array
+from ..dem_options import check_tolerance
+from .checks import check_count, check_finite, check_order, check_triangles, real_array
 
 
 @dataclass(frozen=True)

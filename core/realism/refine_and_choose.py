@@ -17,7 +17,8 @@ from ..errors import InputError, InternalError
 from ..hints import IsCancelled
 from ..slope import slope_aspect
 from ..tin.evaluate import evaluate_tin
-from .checks import check_points, check_tolerance
+from ..dem_options import RESERVE, check_tolerance
+from .checks import check_points
 from .elevation_choice import Choice, Objective, choose_elevations
 from .graph import tin_graph
 from .intervals import Intervals, tin_slack
@@ -26,8 +27,6 @@ if TYPE_CHECKING:  # for the annotations only: the pipelines import realism, not
     from ..sampling import DemGrid
     from ..tin.grid_tin import Tin
 
-# The default share r of ε kept back from the refinement for the choice.
-RESERVE = 0.25
 # The slack is used up to this fraction of ε less, so that rounding never crosses ε.
 ROUNDING_MARGIN = 1e-9
 

@@ -10,12 +10,11 @@ would take longer than a limit is refused until the caller clips the raster or r
 import math
 from dataclasses import dataclass
 
+from ..dem_options import DEFAULT_MAX_HOURS
 from ..errors import InputError
 
 # Cells one worker simplifies per second: see :func:`estimate_work`'s notes for how it was measured.
 CELLS_PER_SECOND = 350_000
-# Runs expected to last longer than this many hours are refused unless the limit is raised.
-DEFAULT_MAX_HOURS = 8.0
 
 
 @dataclass(frozen=True)

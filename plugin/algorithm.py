@@ -2,7 +2,6 @@
 
 import functools
 import os
-import re
 from contextlib import contextmanager
 from pathlib import Path
 
@@ -10,35 +9,28 @@ from osgeo import gdal
 from qgis.core import (
     QgsProcessing,
     QgsProcessingAlgorithm,
-    QgsProcessingContext,
     QgsProcessingException,
     QgsProcessingOutputLayerDefinition,
     QgsProcessingParameterBand,
     QgsProcessingParameterEnum,
     QgsProcessingParameterFeatureSink,
     QgsProcessingParameterRasterLayer,
-    QgsProcessingUtils,
-    QgsProperty,
     QgsProviderRegistry,
 )
 from qgis.PyQt.QtCore import QCoreApplication
 from qgis.PyQt.QtGui import QIcon
 
 from ..core.errors import Cancelled, InternalError, OutputError
-from ..core.gpkg import check_layer_name, layer_name, write_layer
+from ..core.gpkg import check_layer_name
 from ..core.install import missing_note
-from ..core.outputs import OutputSet, companions, output_error
+from ..core.outputs import OutputSet, output_error
 from ..core.tiles.workers import terminate_as_cancel
-from .compat import FAST_INSERT, PARAMETER_ADVANCED, PARAMETER_OPTIONAL, WKB_POINT_Z, WKB_POLYGON_Z, WKT_PREFERRED
-from .gpkg_writer import geopackage_destination, store_style
-from .postprocessing import stored_style
+from .compat import PARAMETER_ADVANCED
 from .help import reference_url
+from .layer_output import PROVIDER_URI, WKB_TYPES, LayerOutput, destination_value, geopackage_destination, output_file
 from .raster import dem_grid, unreadable_raster_file
 
 ICONS = Path(__file__).resolve().parent.parent / "resources" / "icons"
-# A destination that names a provider's data source (ogr:…, postgres:…, memory:), not a file;
-# a drive letter (C:/…, C:\\…) is a file's.
-PROVIDER_URI = re.compile(r"[A-Za-z][A-Za-z0-9_]+:(?![\\/])")
 
 
 class DemAlgorithm(QgsProcessingAlgorithm):
@@ -253,7 +245,7 @@ class DemAlgorithm(QgsProcessingAlgorithm):
         layer when it is added to a GeoPackage, None when the whole file is written."""
         files = []
         for definition in self.destinationParameterDefinitions():
-            value = _destination_value(parameters.get(definition.name()), context)
+            value = destination_value(parameters.get(definition.name()), context)
             if value in (None, QgsProcessing.TEMPORARY_OUTPUT):
                 continue  # a temporary output is a new file
             target = geopackage_destination(definition, value, context) if definition.type() == "sink" else None
@@ -304,103 +296,36 @@ class DemAlgorithm(QgsProcessingAlgorithm):
         with self.core_errors():
             return self.outputs.stage(path, check, companions)
 
-    def open_sink(self, parameters, name, context, fields, wkb_type, crs, style=None):
-        """The feature sink ``name`` and its destination id, or ``(None, None)`` for an optional
-        sink the user did not ask for.  A file destination (and its sidecars) is staged in the
-        run's outputs; call it inside :meth:`outputs_removed_on_failure`.  The sink's
-        ``store_style()``, called once it is closed, stores ``style`` (a file in resources/styles)
-        as the layer's default style (:func:`.gpkg_writer.store_style`)."""
-        definition = self.parameterDefinition(name)
-        value = parameters.get(name)
-        destination = _destination_value(value, context)
-        if destination == QgsProcessing.TEMPORARY_OUTPUT:
-            destination = definition.generateTemporaryDestination()  # as parameterAsSink would
-        counted = [0]  # features written, read by the check at commit
-        if destination is None or PROVIDER_URI.match(destination):
-            existed = _existing_destination(value, context)
-            sink, dest_id = self.parameterAsSink(parameters, name, context, fields, wkb_type, crs)
-            if sink is not None:
-                self._written.append((dest_id, existed))
-            written = dest_id
-        else:
-            staged = self.staged_path(destination, lambda path: _check_vector(path, counted), companions(destination))
-            sink, dest_id = self.parameterAsSink(
-                {**parameters, name: _with_sink(value, staged)}, name, context, fields, wkb_type, crs
-            )
-            written = dest_id  # the staged file, until the run's outputs are moved into place
-            if sink is not None:
-                dest_id = _moved_to_destination(dest_id, staged, destination, context)
-        if sink is None:
-            if definition.flags() & PARAMETER_OPTIONAL:
-                return None, None
-            raise QgsProcessingException(self.invalidSinkError(parameters, name))
-        stored = None if style is None else functools.partial(store_style, written, style, wkb_type)
-        return _CountingSink(sink, counted, stored), dest_id
+    def remove_on_failure(self, destination, existed):
+        """Have :meth:`outputs_removed_on_failure` remove the output ``destination`` (a sink's
+        destination id) if the run fails: an output it cannot stage, such as a PostGIS table; its
+        layer only when its file ``existed`` before the run."""
+        self._written.append((destination, existed))
 
     def write_sink(self, parameters, name, context, fields, wkb_type, crs, features, count, feedback, style=None):
-        """Create the feature sink ``name`` and write ``features`` (``count`` of them) to it, with
-        the default style ``style`` (a file in resources/styles).
+        """Write ``features`` (``count`` of them) to the feature sink ``name``, with the default
+        style ``style`` (a file in resources/styles) (:class:`.layer_output.LayerOutput`).
 
         Returns the sink's destination id, or None for an optional sink the user did not ask for.
         Call it inside :meth:`outputs_removed_on_failure`.
         """
-        sink, dest_id = self.open_sink(parameters, name, context, fields, wkb_type, crs, style)
-        if sink is None:
-            return None
-        description = self.parameterDefinition(name).description()
-        feedback.setProgressText(self.tr("Writing {}…").format(description))
-        step = 100.0 / count if count else 0.0
-        try:
-            for current, feature in enumerate(features, start=1):
-                if feedback.isCanceled():
-                    raise QgsProcessingException(self.tr("Cancelled: no output was written."))
-                sink.addFeature(feature)
-                feedback.setProgress(current * step)
-        finally:
-            sink.close()  # closes the file, so that it can be checked and moved, or removed
-        with self.core_errors():
-            sink.store_style()
-        return dest_id
-
-    def geopackage_target(self, parameters, name, context):
-        """The :class:`.gpkg_writer.GeoPackageDestination` of the layer output ``name``, registered
-        to load on completion as the sink would register it, or None when the feature sink
-        writes it."""
-        definition = self.parameterDefinition(name)
-        target = geopackage_destination(definition, parameters.get(name), context)
-        if target is not None and target.project is not None:  # registered on creation, as the sink registers it
-            context.addLayerToLoadOnCompletion(
-                target.destination_id,
-                QgsProcessingContext.LayerDetails(
-                    definition.description(), target.project, name, QgsProcessingUtils.LayerHint.Vector
-                ),
-            )
-        return target
+        with LayerOutput(self, parameters, name, context, fields, wkb_type, crs, style, features_only=True) as output:
+            output.add_features(features, count, feedback)
+        return output.destination_id
 
     def write_layer(self, parameters, name, context, rows, crs, feedback, style=None):
         """Write the :class:`.features.LayerRows` ``rows`` to the layer output ``name``: straight
-        into the GeoPackage when the destination is one (:mod:`.gpkg_writer`), else through
-        :meth:`write_sink`, with the same content and the default style ``style`` (a file in
-        resources/styles) either way.
+        into the GeoPackage when the destination is one, else through the feature sink, with the
+        same content and the default style ``style`` (a file in resources/styles) either way
+        (:class:`.layer_output.LayerOutput`).
 
         Returns the destination id, or None for an optional output the user did not ask for;
         the written layer is registered to load on completion as the sink would register it.
         Call it inside :meth:`outputs_removed_on_failure`.
         """
-        target = self.geopackage_target(parameters, name, context)
-        wkb_type = WKB_POLYGON_Z if rows.geometry == "PolygonZ" else WKB_POINT_Z
-        if target is None:
-            return self.write_sink(
-                parameters, name, context, rows.fields, wkb_type, crs, rows.features(), len(rows), feedback, style
-            )
-        feedback.setProgressText(self.tr("Writing {}…").format(self.parameterDefinition(name).description()))
-        with self.core_errors():
-            write_layer(
-                target.path, target.layer, crs.toWkt(WKT_PREFERRED), rows.geometry, rows.named_columns(), rows.blobs,
-                replace_file=target.replace_file, progress=feedback.setProgress, is_cancelled=feedback.isCanceled,
-                outputs=self.outputs, style=None if style is None else stored_style(style, wkb_type),
-            )
-        return target.destination_id
+        with LayerOutput(self, parameters, name, context, rows.fields, WKB_TYPES[rows.geometry], crs, style) as output:
+            output.add(rows, feedback)
+        return output.destination_id
 
     # The optional packages already said missing in this QGIS session, shared by every algorithm.
     packages_said_missing = set()
@@ -468,97 +393,6 @@ def refuse_overlapping_outputs(inputs, outputs):
         seen.append((resolved, layer, description, False))
 
 
-class _CountingSink:
-    """A feature sink that counts what it is given, raises when the writer refuses a feature (a
-    full disk), closes its file on :meth:`close` and then stores the layer's style, if it has one,
-    on :meth:`store_style`."""
-
-    def __init__(self, sink, counted, stored=None):
-        self._sink, self._counted, self._stored = sink, counted, stored
-
-    def addFeature(self, feature, flags=FAST_INSERT):
-        if not self._sink.addFeature(feature, flags):
-            raise QgsProcessingException(
-                f"Cannot write the feature {feature.id()}: {self._sink.lastError() or 'the writer refused it'}; "
-                "check there is space left. Whatever the output held before is left as it was."
-            )
-        self._counted[0] += 1
-        return True
-
-    def close(self):
-        self._sink = None
-
-    def store_style(self):
-        if self._stored is not None:
-            self._stored()
-
-
-def _check_vector(path, counted):
-    """Read the vector file just written back: as many features as were written."""
-    from qgis.core import QgsVectorLayer
-
-    layer = QgsVectorLayer(path, "check", "ogr")
-    if not layer.isValid() or layer.featureCount() != counted[0]:
-        raise OutputError(f"the layer {path} just written reads back damaged: check the disk")
-
-
-def _with_sink(value, path):
-    """The sink parameter ``value`` sent to ``path`` instead, its other settings kept; a
-    GeoPackage's layer is named as QGIS names it after the file, made a name GDAL accepts."""
-    stem, extension = os.path.splitext(os.path.basename(path))
-    layer = layer_name(stem) if extension.lower() == ".gpkg" else stem
-    if not isinstance(value, QgsProcessingOutputLayerDefinition) and layer == stem:
-        return path
-    staged = QgsProcessingOutputLayerDefinition(value if isinstance(value, QgsProcessingOutputLayerDefinition) else path)
-    staged.sink = QgsProperty.fromValue(path)
-    if layer != stem:
-        staged.createOptions = {**staged.createOptions, "layerName": layer}
-    return staged
-
-
-def _moved_to_destination(dest_id, staged, destination, context):
-    """The destination id that the sink written at ``staged`` will have at ``destination``; a
-    layer registered to load on completion from the staged file is registered from there instead."""
-    moved = destination + dest_id[len(staged):] if dest_id.startswith(staged) else dest_id
-    layers = context.layersToLoadOnCompletion()
-    if dest_id in layers:
-        layers[moved] = layers.pop(dest_id)
-        context.setLayersToLoadOnCompletion(layers)
-    return moved
-
-
-def _destination_value(value, context):
-    """The destination given for an output, as a string (``TEMPORARY_OUTPUT`` for a temporary
-    output), or None when the output is not asked for (no value, or an empty one).
-
-    The value is read as given, without resolving it through ``parameterAsOutputLayer``: for a
-    temporary output that call makes up a path of its own and, when the value carries a
-    destination project, registers that path to be loaded on completion, beside the one that
-    ``parameterAsSink`` writes.  A sink's destination must be resolved once, by the call that
-    creates it.
-    """
-    if isinstance(value, QgsProcessingOutputLayerDefinition):
-        value = value.sink
-    if isinstance(value, QgsProperty):
-        value = value.valueAsString(context.expressionContext(), "")[0]
-    return str(value) if value not in (None, "") else None
-
-
-def _existing_destination(value, context):
-    """Whether the destination ``value`` of a sink parameter names a file that exists already."""
-    value = _destination_value(value, context)
-    return value not in (None, QgsProcessing.TEMPORARY_OUTPUT) and _output_file(value).exists()
-
-
-def _output_file(destination):
-    """The file of an output layer given as ``path``, ``path|layername=…`` or an
-    ``ogr:dbname='path' table=…`` URI."""
-    if destination.startswith("ogr:"):
-        match = re.search(r"dbname='((?:[^']|'')*)'", destination)
-        return Path(match.group(1).replace("''", "'") if match else "")
-    return Path(destination.partition("|")[0])
-
-
 def _remove_output(destination, existed):
     """Remove an output: its layer from a file that existed before, else the whole file.
 
@@ -566,7 +400,7 @@ def _remove_output(destination, existed):
     path of a file the algorithm wrote itself; ids of memory layers match no file and are left
     alone (they are discarded with the context).
     """
-    path = _output_file(destination)
+    path = output_file(destination)
     if not path.is_file():
         return
     layer = destination.partition("|layername=")[2]

@@ -20,7 +20,8 @@ from .compat import SOURCE_POINT, SOURCE_POLYGON, WKB_POLYGON
 from .features import partition_features, partition_fields
 from .help import short_help
 from .point_layers import PointAlgorithm
-from .postprocessing import PARTITION_STYLE, set_up_on_completion
+from .postprocessing import set_up_on_completion
+from .styles import PARTITION_STYLE
 
 ALL_ATTRIBUTES = QgsFeatureRequest.ALL_ATTRIBUTES  # what referencedColumns() holds for an expression using every field
 

@@ -18,7 +18,7 @@ from qgis.core import (
 
 from ..core.outputs import check_geotiff_path, output_error
 from ..core.sampling import gdal_call
-from .algorithm import PROVIDER_URI, DemAlgorithm, _destination_value, _output_file
+from .algorithm import DemAlgorithm
 from .compat import (
     FIELD_PARAMETER_NUMERIC,
     GEOMETRY_LINE,
@@ -29,6 +29,7 @@ from .compat import (
     SOURCE_POINT,
     SOURCE_POLYGON,
 )
+from .layer_output import PROVIDER_URI, destination_value, output_file
 
 # Integer parameters reach the algorithm as C ints: a larger value would arrive as another one.
 _LARGEST_INTEGER = 2**31 - 1
@@ -179,7 +180,7 @@ def _raster_problem(definition, value, parameters, context):
 
 
 def _sink_problem(definition, value, parameters, context):
-    value = _destination_value(value, context)
+    value = destination_value(value, context)
     if not isinstance(value, str) or PROVIDER_URI.match(value) or value == QgsProcessing.TEMPORARY_OUTPUT:
         return None  # a provider's URI (ogr:, postgres:, memory:…)
     path, _, options = value.partition("|")
@@ -196,7 +197,7 @@ def _sink_problem(definition, value, parameters, context):
 
 def _file_problem(definition, value, parameters, context):
     """A file output whose extension is not its format's: a 2DM mesh in mesh.gpkg, say."""
-    value = _destination_value(value, context)
+    value = destination_value(value, context)
     extensions = re.findall(r"\*\.(\w+)", definition.fileFilter())
     if not isinstance(value, str) or value == QgsProcessing.TEMPORARY_OUTPUT or not extensions:
         return None
@@ -210,7 +211,7 @@ def _file_problem(definition, value, parameters, context):
 def _raster_destination_problem(definition, value, parameters, context):
     """A raster output under another extension than GeoTIFF's, the one format the algorithms write,
     be it of another format GDAL writes (.asc, .img) or of none; without one, QGIS adds .tif."""
-    value = _destination_value(value, context)
+    value = destination_value(value, context)
     if value in (None, QgsProcessing.TEMPORARY_OUTPUT) or PROVIDER_URI.match(value) or not os.path.splitext(value)[1]:
         return None
     try:
@@ -225,10 +226,10 @@ def _folder_problem(definition, value, parameters, context):
     file system, an immutable folder, another user's): the outputs are staged and renamed there.
     Probed by creating and removing a file of a new name in it, which leaves an existing
     destination alone and tells root too, whom permissions do not stop."""
-    value = _destination_value(value, context)
+    value = destination_value(value, context)
     if value in (None, QgsProcessing.TEMPORARY_OUTPUT) or PROVIDER_URI.match(value) and not value.startswith("ogr:"):
         return None  # a temporary file, or a provider's data source (postgres:, memory:…)
-    path = _output_file(value)
+    path = output_file(value)
     try:
         descriptor, probe = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".probe",
                                              dir=os.path.dirname(os.path.realpath(path)))

@@ -1,54 +1,19 @@
-"""The default styles of the result layers, and what a layer gets when QGIS loads it on completion.
+"""What a result layer gets when QGIS loads it on completion.
 
-Styles are the ``.qml`` files of resources/styles.  Every output carries its default style, so that
-it opens styled wherever it is opened (a model, drag and drop, a later session): a GeoPackage layer
-in the file's ``layer_styles`` table (:func:`stored_style`), another file as a ``.qml`` of the same
-base name beside it (:func:`sidecar_style_path`), which QGIS reads when it opens the file, written
-in the output's staging folder so that it moves into place with it (:func:`write_style_beside`).
-
-Processing loads the layers of a run without their stored styles, so an algorithm also calls
-:func:`set_up_on_completion` for each output that the context will load: the post-processor runs
-once QGIS has added the layer to the project, after Processing's own default styles, and gives the
-layer its style, a CRS its file lacks, and its place among the run's layers (points above lines
-above polygons above meshes above rasters); a mesh is hidden when the run's TIN is loaded too.
+Processing loads the layers of a run without their stored styles (:mod:`.styles`), so an algorithm
+calls :func:`set_up_on_completion` for each output that the context will load: the post-processor
+runs once QGIS has added the layer to the project, after Processing's own default styles, and gives
+the layer its style, a CRS its file lacks, its name, and its place among the run's layers (points
+above lines above polygons above meshes above rasters); a mesh is hidden when the run's TIN is
+loaded too.
 """
 
-import os
-from pathlib import Path
-
 from osgeo import gdal
-from qgis.core import (
-    QgsLayerTree,
-    QgsMapLayer,
-    QgsMeshLayer,
-    QgsProcessingLayerPostProcessorInterface,
-    QgsRasterLayer,
-    QgsRectangle,
-    QgsVectorLayer,
-    QgsWkbTypes,
-)
-from qgis.PyQt.QtXml import QDomDocument
+from qgis.core import QgsLayerTree, QgsMeshLayer, QgsProcessingLayerPostProcessorInterface, QgsVectorLayer
 
-from ..core.gpkg import LayerStyle
-from .compat import GEOMETRY_LINE, GEOMETRY_POINT, STATISTICS_MIN_MAX
+from .compat import GEOMETRY_LINE, GEOMETRY_POINT
+from .styles import TIN_STYLE, apply_style, store_style
 
-STYLES = Path(__file__).resolve().parent.parent / "resources" / "styles"
-
-# The styles of the outputs.  The TIN is graduated by slope, half transparent over the DEM
-# (resources/styles also has tin_max_error.qml, graduated by each triangle's share of the
-# largest error).
-TIN_STYLE = "tin_slope.qml"
-VERTEX_STYLE = "tin_vertices.qml"
-MESH_STYLE = "tin_mesh.qml"
-SAMPLE_STYLE = "sample_points.qml"
-PARTITION_STYLE = "partition.qml"
-PROFILE_STYLE = "profile_lines.qml"
-ERROR_STYLE = "error_diverging.qml"
-# Elevations in colour, multiplied with what lies below (a hillshade shows through).
-ELEVATION_STYLE = "dem_elevation.qml"
-# The styles whose colour ramp is written for the values -1…1 (the error) or 0…1 (elevations) and
-# stretched over each output's own values, and the layer type they style.
-RAMPED_STYLES = {ERROR_STYLE: QgsRasterLayer, MESH_STYLE: QgsMeshLayer, ELEVATION_STYLE: QgsRasterLayer}
 # The outputs of the shipped models (resources/models), by model name and output, and their styles.
 MODEL_OUTPUT_STYLES = {
     "Steep triangles": {"extractsteep:STEEP_TRIANGLES": TIN_STYLE},
@@ -56,99 +21,9 @@ MODEL_OUTPUT_STYLES = {
 }
 # Layers of a run from top to bottom, by kind.
 _STACKING = ["point", "line", "polygon", "mesh", "raster"]
-# Points in a band's statistics: the elevation ramp of a mesh needs no more.
-_STATISTICS_SAMPLE = 250_000
 # Long spellings of z units, as GDAL rasters give them, and their symbols.
 _UNIT_SYMBOLS = {"metre": "m", "meter": "m", "metres": "m", "meters": "m", "foot": "ft", "feet": "ft",
                  "us survey foot": "ft"}
-
-
-def style_qml(style, value_range=None):
-    """The ``.qml`` text of the style ``style`` (a file in resources/styles), its colour ramp
-    stretched over ``value_range`` as :func:`apply_style` stretches it."""
-    if value_range is None:
-        return (STYLES / style).read_text(encoding="utf-8")
-    layer = RAMPED_STYLES[style]()  # an empty layer of the style's type carries it
-    apply_style(layer, style, value_range)
-    document = QDomDocument()
-    layer.exportNamedStyle(document, categories=QgsMapLayer.StyleCategory.Symbology)
-    return document.toString()
-
-
-def stored_style(style, wkb_type):
-    """The :class:`..core.gpkg.LayerStyle` that stores the style ``style`` of a layer of geometry
-    ``wkb_type`` in a GeoPackage, with its SLD as QGIS stores it beside the ``.qml``."""
-    layer = QgsVectorLayer(f"{QgsWkbTypes.displayString(wkb_type)}?", "style", "memory")
-    apply_style(layer, style)
-    document = QDomDocument()
-    layer.exportSldStyle(document, "")
-    return LayerStyle(Path(style).stem, style_qml(style), document.toString(),
-                      "The default style of DEM Simplifier's output")
-
-
-def sidecar_style_path(path):
-    """The ``.qml`` file beside the file ``path`` that QGIS reads as its default style."""
-    return os.path.splitext(os.fspath(path))[0] + ".qml"
-
-
-def write_style_file(path, qml):
-    with open(path, "w", encoding="utf-8") as stream:
-        stream.write(qml)
-
-
-def write_style_beside(outputs, path, style, value_range=None):
-    """Write the style ``style`` (see :func:`style_qml`) beside the output ``path`` staged in the
-    run's ``outputs`` (:class:`..core.outputs.OutputSet`), to move into place with it."""
-    write_style_file(sidecar_style_path(outputs.staged(path)), style_qml(style, value_range))
-
-
-def apply_style(layer, style, value_range=None):
-    """Load the style ``style`` (a file in resources/styles) into ``layer``.
-
-    With ``value_range`` ``(low, high)``, the colour ramp of a raster or mesh style (one of
-    :data:`RAMPED_STYLES`) is stretched from the range it is written for to ``low…high``, and the
-    renderer set again, so that the legend shows the stretched ramp.
-
-    Raises
-    ------
-    ValueError
-        If QGIS cannot read the style.
-    """
-    message, ok = layer.loadNamedStyle(str(STYLES / style))
-    if not ok:
-        raise ValueError(f"cannot apply the style {style}: {message}")
-    if value_range is not None:
-        low, high = map(float, value_range)
-        if isinstance(layer, QgsMeshLayer):
-            settings = layer.rendererSettings()
-            group = settings.activeScalarDatasetGroup()
-            scalar = settings.scalarSettings(group)
-            scalar.setColorRampShader(_stretched(scalar.colorRampShader(), low, high))
-            scalar.setClassificationMinimumMaximum(low, high)
-            settings.setScalarSettings(group, scalar)
-            layer.setRendererSettings(settings)
-        else:
-            renderer = layer.renderer().clone()
-            renderer.shader().setRasterShaderFunction(_stretched(renderer.shader().rasterShaderFunction(), low, high))
-            renderer.setClassificationMin(low)
-            renderer.setClassificationMax(high)
-            layer.setRenderer(renderer)  # a new renderer: the layer tree rebuilds the legend
-    layer.triggerRepaint()
-
-
-def _stretched(shader, low, high):
-    """A copy of the colour ramp shader ``shader`` with its items moved linearly from its range
-    to ``low…high`` and labelled with their new values."""
-    shader = type(shader)(shader)
-    start, end = shader.minimumValue(), shader.maximumValue()
-    items = shader.colorRampItemList()
-    for item in items:
-        item.value = low + (item.value - start) * (high - low) / (end - start)
-        item.label = f"{item.value:.4g}"
-    shader.setColorRampItemList(items)
-    shader.setMinimumValue(low)
-    shader.setMaximumValue(high)
-    return shader
 
 
 def tolerance_label(tolerance, dem=None, band=1):
@@ -165,13 +40,6 @@ def tolerance_label(tolerance, dem=None, band=1):
         dataset = None
     unit = _UNIT_SYMBOLS.get(unit.lower(), unit)
     return f"ε = {tolerance:g} {unit}".rstrip()
-
-
-def elevation_range(dem, band):
-    """The lowest and highest value of band ``band`` of the raster layer ``dem``, from a sample
-    of its cells: the range of a mesh's elevation ramp."""
-    statistics = dem.dataProvider().bandStatistics(band, STATISTICS_MIN_MAX, QgsRectangle(), _STATISTICS_SAMPLE)
-    return statistics.minimumValue, statistics.maximumValue
 
 
 def set_up_on_completion(context, source, crs=None, style=None, value_range=None, name=None, hidden=False):
@@ -208,8 +76,6 @@ def set_up_model_outputs(model, results, context):
     """Style the outputs of the shipped model ``model`` (:data:`MODEL_OUTPUT_STYLES`) that its
     run gave ``results``: stored with the file (a GeoPackage's ``layer_styles``, or a ``.qml``
     beside it) and applied when the context loads them, named as the model names them."""
-    from .gpkg_writer import store_style
-
     for output, style in MODEL_OUTPUT_STYLES.get(model.name(), {}).items():
         destination = results.get(output)
         if not destination:

@@ -24,10 +24,11 @@ from ..core.sampling import centre_cells
 from ..core.tin.evaluate import evaluate_tin
 from .compat import FIELD_PARAMETER_NUMERIC, NUMBER_DOUBLE, SOURCE_POINT, SOURCE_POLYGON
 from .features import realistic_triangle_rows
-from .postprocessing import TIN_STYLE, set_up_on_completion
 from .help import short_help
+from .postprocessing import set_up_on_completion
 from .raster import dem_grid
 from .realism_shared import RealismAlgorithm, add_measure_outputs, measure_results, report_choice, require_cone_solver
+from .styles import TIN_STYLE
 from .tin_source import triangle_corners
 
 

@@ -15,9 +15,10 @@ from qgis.core import (
 from ..core.realism.profile import profile_points, profile_summary, shortest_path_profile
 from .compat import FIELD_DOUBLE, FIELD_INT, NUMBER_DOUBLE, SOURCE_LINE, WKB_LINESTRING_Z
 from .features import line_z_geometry
-from .postprocessing import PROFILE_STYLE, set_up_on_completion
 from .help import short_help
+from .postprocessing import set_up_on_completion
 from .realism_shared import RealismAlgorithm
+from .styles import PROFILE_STYLE
 
 _STATISTICS = (
     ("n_vertices", FIELD_INT), ("extrema_before", FIELD_INT), ("extrema_after", FIELD_INT),

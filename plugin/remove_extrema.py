@@ -14,8 +14,9 @@ from qgis.core import (
 from ..core.outputs import check_geotiff_path, write_geotiff
 from ..core.realism.raster import CONNECTIVITIES, MODES, remove_extrema
 from .help import short_help
-from .postprocessing import ELEVATION_STYLE, set_up_on_completion, write_style_beside
+from .postprocessing import set_up_on_completion
 from .realism_shared import RealismAlgorithm
+from .styles import ELEVATION_STYLE, write_style_beside
 
 
 class RemoveExtremaAlgorithm(RealismAlgorithm):

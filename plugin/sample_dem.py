@@ -6,8 +6,9 @@ from ..core.sampling import sample_points
 from .checked_algorithm import CheckedAlgorithm
 from .compat import NUMBER_INTEGER, SOURCE_POINT, WKB_POINT_Z
 from .features import sample_features, sample_fields
-from .postprocessing import SAMPLE_STYLE, set_up_on_completion
 from .help import short_help
+from .postprocessing import set_up_on_completion
+from .styles import SAMPLE_STYLE
 
 
 class SampleDemAlgorithm(CheckedAlgorithm):

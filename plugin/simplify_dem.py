@@ -4,9 +4,9 @@ import time
 
 from qgis.core import (
     QgsProcessingContext,
+    QgsProcessingException,
     QgsProcessingOutputNumber,
     QgsProcessingParameterFileDestination,
-    QgsProcessingException,
     QgsProcessingParameterNumber,
     QgsProcessingParameterString,
     QgsProcessingUtils,
@@ -28,10 +28,9 @@ from .features import (
     block_triangle_rows, block_vertex_rows, triangle_fields_with_void, triangle_rows, vertex_fields, vertex_rows,
 )
 from .help import short_help
-from .postprocessing import (
-    MESH_STYLE, TIN_STYLE, VERTEX_STYLE, elevation_range, set_up_on_completion, tolerance_label, write_style_beside,
-)
+from .postprocessing import set_up_on_completion, tolerance_label
 from .realism_shared import report_choice, require_cone_solver
+from .styles import MESH_STYLE, TIN_STYLE, VERTEX_STYLE, elevation_range, write_style_beside
 from .tiled_run import LayerDem, LayerStream
 
 

@@ -5,8 +5,8 @@ import math
 from qgis.core import (
     QgsProcessingOutputNumber,
     QgsProcessingOutputString,
-    QgsProcessingParameterField,
     QgsProcessingParameterFeatureSource,
+    QgsProcessingParameterField,
     QgsProcessingParameterNumber,
 )
 
@@ -16,7 +16,8 @@ from .compat import FIELD_PARAMETER_NUMERIC, NUMBER_DOUBLE, SOURCE_POINT, SOURCE
 from .features import point_vertex_rows, triangle_rows
 from .help import short_help
 from .point_layers import PointAlgorithm, elevations
-from .postprocessing import TIN_STYLE, VERTEX_STYLE, set_up_on_completion, tolerance_label
+from .postprocessing import set_up_on_completion, tolerance_label
+from .styles import TIN_STYLE, VERTEX_STYLE
 
 
 class SimplifyPointsAlgorithm(PointAlgorithm):

@@ -3,17 +3,13 @@
 Only translation lives here: the layer as the DEM of :func:`..core.dem_tin.simplify_dem`
 (:class:`LayerDem`: read whole through QGIS, or its file and nodata settings as a core
 ``RasterSource``), and each layer output as a sink of the core's blocks (:class:`LayerStream`),
-written straight into a GeoPackage as :meth:`.algorithm.DemAlgorithm.write_layer` does, or
-through the feature sink.
+written by the same :class:`.layer_output.LayerOutput` as a whole run's.
 """
 
-import numpy as np
 from qgis.core import QgsRasterRange
 
-from ..core.gpkg import LayerWriter
 from ..core.tiles import RasterSource
-from .compat import FIELD_DOUBLE, WKB_POINT_Z, WKB_POLYGON_Z, WKT_PREFERRED
-from .postprocessing import stored_style
+from .layer_output import WKB_TYPES, LayerOutput
 from .raster import dem_grid
 
 
@@ -68,50 +64,28 @@ def raster_source(layer, band):
 
 
 class LayerStream:
-    """The layer output ``name`` of ``algorithm`` as a sink of core ``TinBlock`` s: ``rows_of(block)``
-    gives each block's :class:`.features.LayerRows`.  Entered once the input is checked, inside the
-    algorithm's :meth:`.algorithm.DemAlgorithm.outputs_removed_on_failure`, it stages the output
-    with the run's others (registered to load on completion, as
-    :meth:`.algorithm.DemAlgorithm.write_layer` does) with the default style ``style`` (a file in
-    resources/styles); an optional output the user did not ask for takes nothing."""
+    """The layer output ``name`` of ``algorithm`` as a sink of core ``TinBlock`` s, written by a
+    :class:`.layer_output.LayerOutput` (of ``fields`` and ``geometry``, with the default style
+    ``style``) as :meth:`.algorithm.DemAlgorithm.write_layer` writes a whole run's: ``rows_of(block)``
+    gives each block's :class:`.features.LayerRows`.  The run enters it once the input is checked,
+    inside the algorithm's :meth:`.algorithm.DemAlgorithm.outputs_removed_on_failure`; an optional
+    output the user did not ask for takes nothing."""
 
     def __init__(self, algorithm, parameters, name, context, crs, rows_of, fields, geometry, style=None):
-        self.algorithm, self.parameters, self.name, self.context = algorithm, parameters, name, context
-        self.crs, self.rows_of, self.fields, self.geometry, self.style = crs, rows_of, fields, geometry, style
-        self.destination_id = None
-        self._writer = self._sink = None
+        self.output = LayerOutput(algorithm, parameters, name, context, fields, WKB_TYPES[geometry], crs, style)
+        self.rows_of = rows_of
+
+    @property
+    def destination_id(self):
+        return self.output.destination_id
 
     def __enter__(self):
-        algorithm, name, context = self.algorithm, self.name, self.context
-        target = algorithm.geopackage_target(self.parameters, name, context)
-        wkb = WKB_POLYGON_Z if self.geometry == "PolygonZ" else WKB_POINT_Z
-        if target is None:
-            self._sink, self.destination_id = algorithm.open_sink(self.parameters, name, context, self.fields, wkb,
-                                                                  self.crs, self.style)
-            return self
-        dtypes = [(f.name(), np.float64 if f.type() == FIELD_DOUBLE else np.int64) for f in self.fields]
-        self._writer = LayerWriter(target.path, target.layer, self.crs.toWkt(WKT_PREFERRED), self.geometry, dtypes,
-                                   target.replace_file, algorithm.outputs,
-                                   None if self.style is None else stored_style(self.style, wkb))
-        self.destination_id = target.destination_id
+        self.output.__enter__()
         return self
 
     def add(self, block):
-        if self._writer is None and self._sink is None:
-            return
-        rows = self.rows_of(block)
-        if self._writer is not None:
-            self._writer.append(rows.blobs(self._writer.srs_id, slice(None)), rows.columns)
-        else:
-            for feature in rows.features():
-                self._sink.addFeature(feature)
+        if self.output.destination_id is not None:
+            self.output.add(self.rows_of(block))
 
     def __exit__(self, kind, value, traceback):
-        if self._writer is not None:
-            self._writer.__exit__(kind, value, traceback)
-        if self._sink is not None:
-            self._sink.close()  # closes the file, so that it can be checked and moved, or removed
-            if kind is None:
-                with self.algorithm.core_errors():
-                    self._sink.store_style()
-        return False
+        return self.output.__exit__(kind, value, traceback)

@@ -18,7 +18,8 @@ from ..core.report.html import MISSING_MATPLOTLIB
 from .checked_algorithm import CheckedAlgorithm
 from .compat import NUMBER_DOUBLE, SOURCE_POLYGON
 from .help import short_help
-from .postprocessing import ERROR_STYLE, set_up_on_completion, write_style_beside
+from .postprocessing import set_up_on_completion
+from .styles import ERROR_STYLE, write_style_beside
 from .tin_source import triangle_corners
 
 

@@ -60,7 +60,7 @@ def _parameters(name, inputs):
 
 
 def _styles():
-    from dem_simplifier.plugin import postprocessing as p
+    from dem_simplifier.plugin import styles as p
 
     return p
 

@@ -10,7 +10,7 @@ library, so that every pipeline can import it.
 
 import math
 from dataclasses import dataclass
-from typing import NamedTuple
+from typing import NamedTuple, Optional
 
 from .choices import check_choice, choice_keys
 from .errors import InputError
@@ -120,7 +120,7 @@ class SimplifyOptions:
     method: str = "optimized"
     nodata_mode: str = "outline"
     outline_tolerance: int = 1
-    realism: str = None
+    realism: Optional[str] = None
     reserve: float = RESERVE
     memory_limit: float = 0.0
     tile_size: int = 0

@@ -31,12 +31,15 @@ float triangles can keep them apart reliably.  Every result passes :func:`.check
 
 from dataclasses import dataclass
 from fractions import Fraction
+from typing import Optional
 
 import numpy as np
+from numpy.typing import ArrayLike
 from scipy.spatial import cKDTree
 
 from ..choices import choice_keys
 from ..errors import InputError, InternalError
+from ..hints import IsCancelled, Progress
 from .checks import check_red_blue, coordinate_tolerance
 from .compliant import compliant_partition
 from .constraints import Bichromatic
@@ -109,7 +112,9 @@ class BichromaticPartition:
     tolerance: float
 
 
-def bichromatic_partition(red_xy, blue_xy, method="auto", progress=None, is_cancelled=None):
+def bichromatic_partition(
+    red_xy: ArrayLike, blue_xy: ArrayLike, method: str = "auto", progress: Optional[Progress] = None, is_cancelled: Optional[IsCancelled] = None
+) -> BichromaticPartition:
     """Theorem 6.4: disjoint triangles covering ``blue_xy`` and containing no point of ``red_xy``.
 
     Parameters

@@ -27,6 +27,7 @@ restricted family.
 """
 
 from dataclasses import dataclass
+from typing import Optional, Union
 
 import numpy as np
 from scipy import ndimage
@@ -34,7 +35,8 @@ from scipy import ndimage
 from ..choices import check_choice
 from ..dem_options import TECHNIQUES, SimplifyOptions
 from ..errors import check_cancelled
-from ..sampling import check_memory
+from ..hints import IsCancelled, Progress
+from ..sampling import DemGrid, check_memory
 from ..tin.domain import coverable_cells, filled_elevations
 from ..tin.refine import InitialTin, Refinement, hull_cells, greedy_refinement
 from ..tin.grid_tin import Tin, checked_tin
@@ -77,9 +79,10 @@ class PatchTin(Tin):
 
 
 def simplify_patches(
-    grid, tolerance, max_vertices=0, geographic=False, progress=None, is_cancelled=None, method="optimized",
-    nodata_mode="outline", outline_tolerance=1, cuts=True, merge_corners=True, measured=False,
-):
+    grid: DemGrid, tolerance: float, max_vertices: int = 0, geographic: bool = False, progress: Optional[Progress] = None,
+    is_cancelled: Optional[IsCancelled] = None, method: str = "optimized", nodata_mode: str = "outline", outline_tolerance: int = 1,
+    cuts: bool = True, merge_corners: bool = True, measured: bool = False,
+) -> Union[PatchTin, Tin]:
     """Approximate a DEM by a TIN within a vertical tolerance of every valid cell centre, by
     planar patches where the DEM has them and refinement elsewhere.
 

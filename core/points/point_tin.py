@@ -17,12 +17,15 @@ Methods (``method``):
 """
 
 from dataclasses import dataclass
+from typing import Optional
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from ..choices import check_choice
 from ..dem_options import check_tolerance
 from ..errors import InputError, InternalError
+from ..hints import IsCancelled, Progress
 from ..partition.compliant import compliant_partition
 from ..partition.constraints import PlaneFit
 from ..partition.geometry import orientation
@@ -99,8 +102,8 @@ class PointTin:
     method: str
     n_points: int
     n_pieces: int
-    triangle_patch: np.ndarray = None
-    stats: dict = None
+    triangle_patch: Optional[np.ndarray] = None
+    stats: Optional[dict] = None
 
 
 @dataclass(frozen=True)
@@ -202,7 +205,10 @@ def _collinear(xy):
     return all(orientation(a, b, tuple(p)) == 0 for p in xy)
 
 
-def simplify_points(x, y, z, tolerance, method="auto", geographic=False, progress=None, is_cancelled=None):
+def simplify_points(
+    x: ArrayLike, y: ArrayLike, z: ArrayLike, tolerance: float, method: str = "auto", geographic: bool = False,
+    progress: Optional[Progress] = None, is_cancelled: Optional[IsCancelled] = None,
+) -> PointTin:
     """Approximate scattered points by a TIN within a vertical tolerance of every point.
 
     Parameters

@@ -28,16 +28,19 @@ objectives and counted.
 
 from dataclasses import dataclass
 from enum import Enum
+from typing import Optional, Union
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from ..errors import InputError
+from ..hints import IsCancelled
 from .area import smallest_area
 from .checks import check_node_shape, check_points, check_triangles, node_values
 from .coplanar import count_patches, fewest_bends_strip, flat_tolerance, grow_patches, strip_order
 from .extrema import count_extrema
 from .flooding import maxima_sweep, minima_sweep
-from .graph import check_graph
+from .graph import TerrainGraph, check_graph
 from .intervals import Intervals
 from .terrain_measures import TerrainMeasures, measure_terrain, slope_degrees
 from .polygon import fewest_extrema_polygon, polygon_order
@@ -178,8 +181,11 @@ class Solved:
     second_level: object = None
 
 
-def choose_elevations(graph, intervals, objective, reference=None, triangles=None,
-                      boundary_drains=False, is_cancelled=None, xy=None, geographic=False):
+def choose_elevations(
+    graph: TerrainGraph, intervals: Intervals, objective: Union[Objective, str], reference: Optional[ArrayLike] = None,
+    triangles: Optional[ArrayLike] = None, boundary_drains: bool = False, is_cancelled: Optional[IsCancelled] = None,
+    xy: Optional[ArrayLike] = None, geographic: bool = False,
+) -> Choice:
     """Choose elevations inside ``intervals`` that minimise ``objective``.
 
     Parameters

@@ -8,8 +8,10 @@ constant ±δ, a per-node uncertainty (a raster band of ±, or separate lo/hi ba
 
 import math
 from dataclasses import InitVar, dataclass
+from typing import Any, Optional
 
 import numpy as np
+from numpy.typing import ArrayLike, NDArray
 
 from ..errors import InputError
 from ..dem_options import check_tolerance
@@ -59,7 +61,7 @@ class Intervals:
         return np.clip(np.asarray(z, dtype=np.float64), self.lo, self.hi)
 
 
-def constant_intervals(z, delta):
+def constant_intervals(z: NDArray[np.floating[Any]], delta: float) -> Intervals:
     """``[z - δ, z + δ]`` for every node; δ >= 0 in z units."""
     delta = float(delta)
     if not math.isfinite(delta) or delta < 0:
@@ -68,7 +70,7 @@ def constant_intervals(z, delta):
     return Intervals(z - delta, z + delta, copy=False)
 
 
-def uncertainty_intervals(z, uncertainty, valid=None):
+def uncertainty_intervals(z: ArrayLike, uncertainty: ArrayLike, valid: Optional[ArrayLike] = None) -> Intervals:
     """``[z - u, z + u]`` with a per-node uncertainty ``u`` (e.g. a raster band of ±).
 
     Parameters
@@ -128,7 +130,9 @@ def grid_uncertainty_intervals(grid, uncertainty):
     return uncertainty_intervals(grid.z, np.where(uncertainty.valid, uncertainty.z, np.nan), grid.valid)
 
 
-def tin_slack(n_vertices, triangles, triangle_max_error, tolerance):
+def tin_slack(
+    n_vertices: int, triangles: ArrayLike, triangle_max_error: ArrayLike, tolerance: float
+) -> NDArray[np.float64]:
     """The slack s_v of each vertex of an ε-TIN: how far its elevation may move, either way,
     while the TIN stays within ε of every sample.
 
@@ -189,7 +193,9 @@ def tin_slack(n_vertices, triangles, triangle_max_error, tolerance):
     return tolerance - worst
 
 
-def slack_intervals(z, triangles, triangle_max_error, tolerance):
+def slack_intervals(
+    z: NDArray[np.floating[Any]], triangles: ArrayLike, triangle_max_error: ArrayLike, tolerance: float
+) -> Intervals:
     """``[z_v - s_v, z_v + s_v]`` with the slack of :func:`tin_slack`."""
     z = _elevations(z)
     if z.ndim != 1:

@@ -9,12 +9,15 @@ drains by default.  Pits alone or peaks alone are removed optimally (Gray et al.
 
 from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass
+from typing import Optional
 
 import numpy as np
+from numpy.typing import DTypeLike
 
 from ..choices import check_choice
 from ..errors import InputError, check_cancelled
-from ..sampling import check_memory
+from ..hints import IsCancelled, Progress
+from ..sampling import DemGrid, check_memory
 from .checks import node_values
 from .elevation_choice import alternate_extrema
 from .extrema import count_extrema
@@ -59,8 +62,10 @@ class RasterRealism:
     cells_changed: int
 
 
-def remove_extrema(grid, intervals, mode="pits", connectivity=8, boundary_drains=True, dtype=np.float64,
-                   progress=None, is_cancelled=None):
+def remove_extrema(
+    grid: DemGrid, intervals: Intervals, mode: str = "pits", connectivity: int = 8, boundary_drains: bool = True,
+    dtype: DTypeLike = np.float64, progress: Optional[Progress] = None, is_cancelled: Optional[IsCancelled] = None,
+) -> RasterRealism:
     """Choose elevations inside their intervals with the fewest pits, peaks or both.
 
     Parameters
@@ -118,7 +123,7 @@ def remove_extrema(grid, intervals, mode="pits", connectivity=8, boundary_drains
     # The extrema of the input, and later of the result, are counted on the second core while
     # the first works on (numpy releases the GIL in its array loops).
     with ThreadPoolExecutor(max_workers=1) as pool:
-        before = pool.submit(count_extrema, graph, reference, boundary_drains)
+        counting_before = pool.submit(count_extrema, graph, reference, boundary_drains)
         report(10)
         check_cancelled(is_cancelled)
         if mode == "pits":
@@ -132,12 +137,12 @@ def remove_extrema(grid, intervals, mode="pits", connectivity=8, boundary_drains
         z = _stored(z, dtype)
         if not graph.all_valid:
             z = np.where(valid, z, reference)
-        after = pool.submit(count_extrema, graph, z, boundary_drains)
+        counting_after = pool.submit(count_extrema, graph, z, boundary_drains)
         change = z - reference
         np.abs(change, out=change)
         if not graph.all_valid:
             change = change[valid]
-        before, after = before.result(), after.result()
+        before, after = counting_before.result(), counting_after.result()
     report(100)
     return RasterRealism(
         z=z.reshape(grid.shape),

@@ -25,13 +25,16 @@ both are measured again by the independent evaluator of each tile.
 """
 
 import os
+from collections.abc import Callable, Sequence
 from contextlib import ExitStack
 from dataclasses import dataclass
+from typing import Any, Optional, Union
 
 import numpy as np
 
 from ..dem_options import TECHNIQUES, SimplifyOptions, check_memory_limit, check_tile_size, check_tiled, check_workers
 from ..errors import InputError, InternalError, OutputError, check_cancelled
+from ..hints import IsCancelled, PathArg, Progress
 from ..outputs import OutputSet
 from .. import sampling
 from ..sampling import BYTES_PER_CELL, cell_centres
@@ -100,7 +103,9 @@ class RasterTin:
         return self.layout.n_tiles
 
 
-def plan_tiles(shape, memory_limit=0, tile_size=0, workers=0, on_dask=False):
+def plan_tiles(
+    shape: tuple[int, int], memory_limit: float = 0, tile_size: int = 0, workers: int = 0, on_dask: bool = False
+) -> tuple[TileLayout, int]:
     """The tile layout and the worker count of a tiled run (see :func:`simplify_raster`).
 
     Raises
@@ -126,10 +131,12 @@ def _layout(shape, memory_limit, tile_size, workers, on_dask):
 
 
 def simplify_raster(
-    source, tolerance, *, band=1, output=None, vertices_output=None, mesh_output=None, memory_limit=0, tile_size=0,
-    workers=0, client=None, method="optimized", nodata_mode="outline", outline_tolerance=1, geographic=False,
-    progress=None, is_cancelled=None, sinks=(), log=None, max_hours=DEFAULT_MAX_HOURS,
-):
+    source: Union[PathArg, RasterSource], tolerance: float, *, band: int = 1, output: Optional[PathArg] = None,
+    vertices_output: Optional[PathArg] = None, mesh_output: Optional[PathArg] = None, memory_limit: float = 0,
+    tile_size: int = 0, workers: int = 0, client: Any = None, method: str = "optimized", nodata_mode: str = "outline",
+    outline_tolerance: int = 1, geographic: bool = False, progress: Optional[Progress] = None, is_cancelled: Optional[IsCancelled] = None,
+    sinks: Sequence[Any] = (), log: Optional[Callable[[str], None]] = None, max_hours: float = DEFAULT_MAX_HOURS,
+) -> RasterTin:
     """Approximate a raster of any size by a TIN within ε of every valid cell, tile by tile,
     never holding the whole band, and stream the TIN to its outputs.
 

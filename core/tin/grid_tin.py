@@ -7,16 +7,18 @@ the refinement of :mod:`.refine` (plain greedy insertion, or with the free verte
 """
 
 from dataclasses import dataclass
+from typing import Optional
 
 import numpy as np
 
 from ..choices import check_choice
 from ..dem_options import TECHNIQUES, SimplifyOptions
 from ..errors import InternalError
+from ..hints import IsCancelled, Progress
 from .domain import coverable_cells, filled_elevations
 from .evaluate import evaluate_tin
 from .refine import greedy_refinement
-from ..sampling import cell_centres, check_memory
+from ..sampling import DemGrid, cell_centres, check_memory
 from ..slope import slope_aspect
 
 
@@ -82,9 +84,9 @@ class Tin:
 
 
 def simplify_grid(
-    grid, tolerance, max_vertices=0, geographic=False, progress=None, is_cancelled=None,
-    method="optimized", nodata_mode="outline", outline_tolerance=1,
-):
+    grid: DemGrid, tolerance: float, max_vertices: int = 0, geographic: bool = False, progress: Optional[Progress] = None,
+    is_cancelled: Optional[IsCancelled] = None, method: str = "optimized", nodata_mode: str = "outline", outline_tolerance: int = 1,
+) -> Tin:
     """Approximate a DEM by a TIN within a vertical tolerance of every valid cell centre.
 
     Parameters

@@ -72,8 +72,11 @@ def main():
         cells = " | ".join(f"{np.median(r):.2f} | {r.max():.2f}" for r in ratios.T)
         lines.append(f"| {name} | {len(values)} | {values[:, 0].mean():.1f} | {cells} |")
 
-    lines += ["", "| large sets | method | blue | red | seconds | triangles | pieces | triangles per blue point |",
-              "|---|---|---:|---:|---:|---:|---:|---:|"]
+    lines += [
+        "",
+        "| large sets | method | blue | red | seconds | triangles | pieces | triangles per blue point |",
+        "|---|---|---:|---:|---:|---:|---:|---:|",
+    ]
     measured = {}
     for name, blue, red in large_sets(args.quick):
         for method in scalable:
@@ -82,15 +85,19 @@ def main():
             seconds = time.perf_counter() - start
             n = len(blue) + len(red)
             measured[(method, n)] = max(seconds, measured.get((method, n), 0.0))
-            lines.append(f"| {name} | {method} | {len(blue)} | {len(red)} | {seconds:.2f} | {len(result.triangles)} | "
-                         f"{result.n_pieces} | {len(result.triangles) / len(blue):.3f} |")
+            lines.append(
+                f"| {name} | {method} | {len(blue)} | {len(red)} | {seconds:.2f} | {len(result.triangles)} | "
+                f"{result.n_pieces} | {len(result.triangles) / len(blue):.3f} |"
+            )
     n, limit = TARGET
     lines.append("")
     for method in scalable:
         seconds = measured[(method, n)]
         verdict = "PASS" if seconds <= limit else "FAIL"
-        lines.append(f"Target {method}: {n} points within {limit:.0f} s: {verdict} (slowest {seconds:.2f} s, "
-                     "independent check included).")
+        lines.append(
+            f"Target {method}: {n} points within {limit:.0f} s: {verdict} (slowest {seconds:.2f} s, "
+            "independent check included)."
+        )
     table = "\n".join(lines)
     (REPO / "build").mkdir(exist_ok=True)
     (REPO / "build" / "bench_bichromatic.md").write_text(table + "\n")

@@ -69,12 +69,17 @@ def main():
     from dem_simplifier.core.points import simplify_points
     from dem_simplifier.core.points.point_tin import EXACT_LIMIT as PLANE_LIMIT
 
-    lines = ["| n | plane-fit DP s | plane-fit peak MiB | red/blue DP s | red/blue peak MiB |", "|---:|---:|---:|---:|---:|"]
+    lines = [
+        "| n | plane-fit DP s | plane-fit peak MiB | red/blue DP s | red/blue peak MiB |",
+        "|---:|---:|---:|---:|---:|",
+    ]
     measured = {}
     for n in range(6, 10) if args.quick else range(6, 13):
         plane, rb = run_child(parent, "plane", n), run_child(parent, "rb", n)
         measured[("plane", n)], measured[("rb", n)] = plane["seconds"], rb["seconds"]
-        lines.append(f"| {n} | {plane['seconds']:.3f} | {plane['peak_mib']:.0f} | {rb['seconds']:.3f} | {rb['peak_mib']:.0f} |")
+        lines.append(
+            f"| {n} | {plane['seconds']:.3f} | {plane['peak_mib']:.0f} | {rb['seconds']:.3f} | {rb['peak_mib']:.0f} |"
+        )
     lines.append("")
     for kind, name in (("plane", "plane fit"), ("rb", "red/blue")):
         n, limit = TARGETS[kind]
@@ -91,8 +96,11 @@ def main():
             row = run_child(parent, "rb", 12, n_red)
             lines.append(f"| random | {n_red} | {row['seconds']:.2f} | {row['peak_mib']:.0f} |")
 
-    lines += ["", "| points | n | ε | exact vertices (pieces) | greedy cover vertices (pieces) | refinement vertices |",
-              "|---|---:|---:|---:|---:|---:|"]
+    lines += [
+        "",
+        "| points | n | ε | exact vertices (pieces) | greedy cover vertices (pieces) | refinement vertices |",
+        "|---|---:|---:|---:|---:|---:|",
+    ]
     cases = []
     for n in (8, 12) if args.quick else (8, 12, 16):
         rng = np.random.default_rng(n)
@@ -102,8 +110,10 @@ def main():
         cases.append(("DEM grid (degrees)", size * size, *dem_window(size), 5.0))
     for name, n, x, y, z, tolerance in cases:
         row = [simplify_points(x, y, z, tolerance, method=m) for m in ("exact", "greedy_cover", "refinement")]
-        lines.append(f"| {name} | {n} | {tolerance:g} | {len(row[0].vertices)} ({row[0].n_pieces}) | "
-                     f"{len(row[1].vertices)} ({row[1].n_pieces}) | {len(row[2].vertices)} |")
+        lines.append(
+            f"| {name} | {n} | {tolerance:g} | {len(row[0].vertices)} ({row[0].n_pieces}) | "
+            f"{len(row[1].vertices)} ({row[1].n_pieces}) | {len(row[2].vertices)} |"
+        )
     lines += ["", "| points | n blue | DP pieces | greedy cover pieces |", "|---|---:|---:|---:|"]
     grid = np.array([[x, y] for y in range(4) for x in range(5)], dtype=float)
     black = grid.sum(axis=1) % 2 == 0
@@ -113,20 +123,32 @@ def main():
         rb_cases.append(("random, n red", rng.random((n, 2)), rng.random((n, 2))))
     rb_cases.append(("checkerboard 5 x 4", grid[black], grid[~black]))
     for name, blue, red in rb_cases:
-        lines.append(f"| {name} | {len(blue)} | {compliant_partition(blue, Bichromatic(red)).size} | "
-                     f"{len(greedy_cover(blue, Bichromatic(red)).pieces)} |")
+        lines.append(
+            f"| {name} | {len(blue)} | {compliant_partition(blue, Bichromatic(red)).size} | "
+            f"{len(greedy_cover(blue, Bichromatic(red)).pieces)} |"
+        )
 
     sys.path.insert(0, str(REPO / "tests" / "core" / "partition"))
     from test_canonical import GRID, GRID_SIZE, grid_partition, random_partition
 
-    lines += ["", "| Lemma 5.1 input | partitions | mean k | mean size / k | mean size / (k log₂ k) | max size / (k log₂ k) |",
-              "|---|---:|---:|---:|---:|---:|"]
+    lines += [
+        "",
+        "| Lemma 5.1 input | partitions | mean k | mean size / k | mean size / (k log₂ k) | max size / (k log₂ k) |",
+        "|---|---:|---:|---:|---:|---:|",
+    ]
     inputs = {
-        "random strips, 16 trapezoids, 200 random points": lambda rng: (rng.random((200, 2)), random_partition(rng, 16)),
-        "bricks on a 6 x 6 grid (no trapezoid crosses), the grid's points (on the cuts)":
-            lambda rng: (GRID, grid_partition(rng, GRID_SIZE, False)),
+        "random strips, 16 trapezoids, 200 random points": lambda rng: (
+            rng.random((200, 2)),
+            random_partition(rng, 16),
+        ),
+        "bricks on a 6 x 6 grid (no trapezoid crosses), the grid's points (on the cuts)": lambda rng: (
+            GRID,
+            grid_partition(rng, GRID_SIZE, False),
+        ),
         "the same bricks, 300 random points": lambda rng: (
-            rng.random((300, 2)) * (GRID_SIZE - 1), grid_partition(rng, GRID_SIZE, False)),
+            rng.random((300, 2)) * (GRID_SIZE - 1),
+            grid_partition(rng, GRID_SIZE, False),
+        ),
     }
     for name, make in inputs.items():
         ks, ratios, constants = [], [], []
@@ -137,8 +159,10 @@ def main():
             ks.append(k)
             ratios.append(size / k)
             constants.append(size / (k * np.log2(k)))
-        lines.append(f"| {name} | {len(ks)} | {np.mean(ks):.1f} | {np.mean(ratios):.2f} | {np.mean(constants):.3f} | "
-                     f"{np.max(constants):.3f} |")
+        lines.append(
+            f"| {name} | {len(ks)} | {np.mean(ks):.1f} | {np.mean(ratios):.2f} | {np.mean(constants):.3f} | "
+            f"{np.max(constants):.3f} |"
+        )
     table = "\n".join(lines)
     (REPO / "build").mkdir(exist_ok=True)
     (REPO / "build" / "bench_partition.md").write_text(table + "\n")

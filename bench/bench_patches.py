@@ -107,7 +107,9 @@ def discover(workdir, quick, only):
                 seen.add(path.name)
                 # A bundled DEM that is also a shared one counts among the shared DEMs' targets.
                 shared = source == "shared" or (bench.SHARED_DEMS / path.name).is_file()
-                dems.append({"name": path.stem, "kind": "tif", "path": str(path), "source": "shared" if shared else source})
+                dems.append(
+                    {"name": path.stem, "kind": "tif", "path": str(path), "source": "shared" if shared else source}
+                )
     terrain = bench.import_terrain()
     synthetic = [
         ("city512", lambda: terrain.synthetic_city(512, seed=0)),
@@ -164,21 +166,35 @@ def main(argv=None):
     for dem in dems:
         grid = bench.load_grid(dem)
         values = grid.z[grid.valid]
-        dem.update(rows=grid.shape[0], cols=grid.shape[1], voids=int(grid.valid.size - values.size),
-                   relief=float(values.max() - values.min()))
+        dem.update(
+            rows=grid.shape[0],
+            cols=grid.shape[1],
+            voids=int(grid.valid.size - values.size),
+            relief=float(values.max() - values.min()),
+        )
         del grid, values
         for fraction, methods, runs in _cases(dem, args.quick):
             eps = fraction * dem["relief"]
             entry = results.setdefault((dem["name"], fraction), {"eps": eps})
             for method in methods:
                 for run in range(runs.get(method, 1)):
-                    spec = {"method": method, "dem": dem, "eps": eps, "fraction": fraction, "run": run, "verify": run == 0}
+                    spec = {
+                        "method": method,
+                        "dem": dem,
+                        "eps": eps,
+                        "fraction": fraction,
+                        "run": run,
+                        "verify": run == 0,
+                    }
                     result = bench.run_child(spec, workdir, timeout=CHILD_TIMEOUT, script=__file__)
                     entry.setdefault(method + "_runs", []).append(result)
                     if run == 0:
                         entry[method] = result
-                    status = (f"V={result['vertices']} {result['seconds']:.2f}s {result['peak_mb']:.0f}MiB"
-                              if result.get("ok") else result.get("error"))
+                    status = (
+                        f"V={result['vertices']} {result['seconds']:.2f}s {result['peak_mb']:.0f}MiB"
+                        if result.get("ok")
+                        else result.get("error")
+                    )
                     print(f"{dem['name']} {fraction * 100:g}% {method}: {status}", file=sys.stderr, flush=True)
                     if not result.get("ok") or result["seconds"] > 2 * TARGET_SCALE_SECONDS:
                         break  # a median cannot bring it within the target: no repeats
@@ -189,7 +205,9 @@ def main(argv=None):
                     notes.append(f"{method} FAILED on {dem['name']} at {fraction * 100:g} %: {result.get('error')}")
                     exit_code = 3
                 elif _problem(result, eps):
-                    notes.append(f"{method} EXCEEDS the guarantee on {dem['name']} at {fraction * 100:g} %: {_problem(result, eps)}")
+                    notes.append(
+                        f"{method} EXCEEDS the guarantee on {dem['name']} at {fraction * 100:g} %: {_problem(result, eps)}"
+                    )
                     exit_code = max(exit_code, 1) if exit_code != 3 else 3
     report = build_report(dems, results, notes, time.perf_counter() - started, args.quick)
     REPORT.parent.mkdir(parents=True, exist_ok=True)
@@ -229,7 +247,8 @@ def _verified(entry, method):
 
 def build_report(dems, results, notes, total_seconds, quick):
     lines = [
-        "# Partition method at DEM scale: benchmark", "",
+        "# Partition method at DEM scale: benchmark",
+        "",
         f"- date {time.strftime('%Y-%m-%d %H:%M')}, {os.cpu_count()} CPUs, numpy {np.__version__}, "
         f"total {total_seconds:.0f} s{', --quick' if quick else ''}",
         "- V: vertices; s: wall seconds of the call (ours include core's independent check); "
@@ -249,16 +268,32 @@ def build_report(dems, results, notes, total_seconds, quick):
             v = {m: _vertices(entry, m) for m in METHODS}
             p, a = entry.get("partition") or {}, entry.get("auto") or {}
             name = f"{dem['name']} {dem['rows']}×{dem['cols']}" + (" †" if dem["voids"] else "")
-            lines.append("| " + " | ".join([
-                name, f"{_fmt(entry['eps'], 4)} ({fraction * 100:g} %)",
-                *(str(v[m]) if v[m] is not None else "FAILED" for m in METHODS),
-                *(_fmt(_ratio(x, y)) for x, y in (
-                    (v["partition"], v["delatin"]), (v["auto"], v["delatin"]),
-                    (v["auto"], v["optimized"]), (v["partition"], v["optimized"]), (v["auto"], v["smallest"]))),
-                *(_fmt(_seconds(entry, m)) for m in METHODS),
-                _fmt(p.get("peak_mb"), 4), _verified(entry, "partition"), _verified(entry, "auto"),
-                f"{p.get('patches', '–')} / {a.get('patches', '–')}",
-            ]) + " |")
+            lines.append(
+                "| "
+                + " | ".join(
+                    [
+                        name,
+                        f"{_fmt(entry['eps'], 4)} ({fraction * 100:g} %)",
+                        *(str(v[m]) if v[m] is not None else "FAILED" for m in METHODS),
+                        *(
+                            _fmt(_ratio(x, y))
+                            for x, y in (
+                                (v["partition"], v["delatin"]),
+                                (v["auto"], v["delatin"]),
+                                (v["auto"], v["optimized"]),
+                                (v["partition"], v["optimized"]),
+                                (v["auto"], v["smallest"]),
+                            )
+                        ),
+                        *(_fmt(_seconds(entry, m)) for m in METHODS),
+                        _fmt(p.get("peak_mb"), 4),
+                        _verified(entry, "partition"),
+                        _verified(entry, "auto"),
+                        f"{p.get('patches', '–')} / {a.get('patches', '–')}",
+                    ]
+                )
+                + " |"
+            )
     lines += ["", "## Targets", "", "| target | case | measured | result |", "|---|---|---|---|"]
     for dem in dems:
         for fraction in FRACTIONS:
@@ -268,32 +303,46 @@ def build_report(dems, results, notes, total_seconds, quick):
             case = f"{dem['name']} {fraction * 100:g} %"
             if dem["name"] in URBAN:
                 r = _ratio(_vertices(entry, "partition"), _vertices(entry, "delatin"))
-                lines.append(f"| partition ≤ {TARGET_URBAN_RATIO} × pydelatin | {case} | {_fmt(r)} | "
-                             f"{'–' if r is None else ('PASS' if r <= TARGET_URBAN_RATIO else 'FAIL')} |")
+                lines.append(
+                    f"| partition ≤ {TARGET_URBAN_RATIO} × pydelatin | {case} | {_fmt(r)} | "
+                    f"{'–' if r is None else ('PASS' if r <= TARGET_URBAN_RATIO else 'FAIL')} |"
+                )
             elif dem["source"] == "shared":
                 for label, method in (("refinement", "optimized"), ("refinement and decimation", "smallest")):
                     r = _ratio(_vertices(entry, "auto"), _vertices(entry, method))
-                    lines.append(f"| auto ≤ {TARGET_AUTO_RATIO} × {label} | {case} | {_fmt(r)} | "
-                                 f"{'–' if r is None else ('PASS' if r <= TARGET_AUTO_RATIO else 'FAIL')} |")
+                    lines.append(
+                        f"| auto ≤ {TARGET_AUTO_RATIO} × {label} | {case} | {_fmt(r)} | "
+                        f"{'–' if r is None else ('PASS' if r <= TARGET_AUTO_RATIO else 'FAIL')} |"
+                    )
     scale = results.get((SCALE_DEM, SCALE_FRACTION))
     if scale is not None:
         seconds, peak = _seconds(scale, "partition"), (scale.get("partition") or {}).get("peak_mb")
         times = ", ".join(f"{r['seconds']:.1f}" for r in scale.get("partition_runs", []) if r.get("ok"))
-        lines.append(f"| partition ≤ {TARGET_SCALE_SECONDS:g} s | {SCALE_DEM} 1 % | median {_fmt(seconds)} s ({times}) | "
-                     f"{'–' if seconds is None else ('PASS' if seconds <= TARGET_SCALE_SECONDS else 'FAIL')} |")
-        lines.append(f"| partition ≤ 2 GB | {SCALE_DEM} 1 % | {_fmt(peak, 4)} MiB | "
-                     f"{'–' if peak is None else ('PASS' if peak <= TARGET_SCALE_MB else 'FAIL')} |")
+        lines.append(
+            f"| partition ≤ {TARGET_SCALE_SECONDS:g} s | {SCALE_DEM} 1 % | median {_fmt(seconds)} s ({times}) | "
+            f"{'–' if seconds is None else ('PASS' if seconds <= TARGET_SCALE_SECONDS else 'FAIL')} |"
+        )
+        lines.append(
+            f"| partition ≤ 2 GB | {SCALE_DEM} 1 % | {_fmt(peak, 4)} MiB | "
+            f"{'–' if peak is None else ('PASS' if peak <= TARGET_SCALE_MB else 'FAIL')} |"
+        )
     ablation = [(dem, results.get((dem["name"], 0.01))) for dem in dems]
     ablation = [(dem, entry) for dem, entry in ablation if entry and "partition_no_cuts" in entry]
     if ablation:
-        lines += ["", "## What each technique contributes (ε = 1 %)", "",
-                  "| dem | refinement V | partition V | without breakline cuts | without corner merging | DP pieces with / without cuts |",
-                  "|---|---:|---:|---:|---:|---:|"]
+        lines += [
+            "",
+            "## What each technique contributes (ε = 1 %)",
+            "",
+            "| dem | refinement V | partition V | without breakline cuts | without corner merging | DP pieces with / without cuts |",
+            "|---|---:|---:|---:|---:|---:|",
+        ]
         for dem, entry in ablation:
             pieces = [(entry.get(m) or {}).get("stats", {}).get("pieces") for m in ("partition", "partition_no_cuts")]
-            lines.append(f"| {dem['name']} | {_vertices(entry, 'optimized')} | {_vertices(entry, 'partition')} | "
-                         f"{_vertices(entry, 'partition_no_cuts')} | {_vertices(entry, 'partition_no_merging')} | "
-                         f"{pieces[0]} / {pieces[1]} |")
+            lines.append(
+                f"| {dem['name']} | {_vertices(entry, 'optimized')} | {_vertices(entry, 'partition')} | "
+                f"{_vertices(entry, 'partition_no_cuts')} | {_vertices(entry, 'partition_no_merging')} | "
+                f"{pieces[0]} / {pieces[1]} |"
+            )
     if notes:
         lines += ["", "## Notes", ""] + [f"- {note}" for note in notes]
     return "\n".join(lines) + "\n"

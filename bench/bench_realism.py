@@ -69,8 +69,9 @@ def import_project():
 def write_tif(path, z, geotransform, nodata=None):
     from osgeo import gdal
 
-    dataset = gdal.GetDriverByName("GTiff").Create(str(path), z.shape[1], z.shape[0], 1, gdal.GDT_Float32,
-                                                   ["TILED=YES", "BIGTIFF=IF_SAFER"])
+    dataset = gdal.GetDriverByName("GTiff").Create(
+        str(path), z.shape[1], z.shape[0], 1, gdal.GDT_Float32, ["TILED=YES", "BIGTIFF=IF_SAFER"]
+    )
     dataset.SetGeoTransform(geotransform)
     band = dataset.GetRasterBand(1)
     if nodata is not None:
@@ -117,8 +118,13 @@ def timed(command, timeout=TIMEOUT):
     The command runs in a session of its own, so that a timeout ends it with all its children.
     """
     started = time.perf_counter()
-    proc = subprocess.Popen(["/usr/bin/time", "-v", *command], stdout=subprocess.PIPE, stderr=subprocess.PIPE,
-                            text=True, start_new_session=True)
+    proc = subprocess.Popen(
+        ["/usr/bin/time", "-v", *command],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+        start_new_session=True,
+    )
     try:
         stdout, stderr = proc.communicate(timeout=timeout)
     except subprocess.TimeoutExpired:
@@ -145,16 +151,21 @@ def run_methods(name, dem_path, delta, workdir):
     if shutil.which("saga_cmd"):
         for key, tool in (("saga", "4"), ("saga_xxl", "5")):
             path = out / f"{key}.sdat"
-            ok, wall, peak, _, tail = timed(["saga_cmd", "ta_preprocessor", tool, "-ELEV", str(dem_path),
-                                             "-FILLED", str(path), "-MINSLOPE", "0"])
+            ok, wall, peak, _, tail = timed(
+                ["saga_cmd", "ta_preprocessor", tool, "-ELEV", str(dem_path), "-FILLED", str(path), "-MINSLOPE", "0"]
+            )
             runs[key] = dict(ok=ok, wall=wall, peak=peak, path=path, tail=tail)
     if shutil.which("grass"):
         path = out / "grass.tif"
-        script = (f"r.in.gdal -o input={dem_path} output=dem --quiet && g.region raster=dem && "
-                  f"r.fill.dir input=dem output=filled direction=direction --quiet && "
-                  f"r.out.gdal input=filled output={path} type=Float32 --quiet")
+        script = (
+            f"r.in.gdal -o input={dem_path} output=dem --quiet && g.region raster=dem && "
+            f"r.fill.dir input=dem output=filled direction=direction --quiet && "
+            f"r.out.gdal input=filled output={path} type=Float32 --quiet"
+        )
         # An XY location: the fill needs no projection, and some DEMs have none.
-        ok, wall, peak, _, tail = timed(["grass", "--tmp-location", "XY", "--exec", "bash", "-c", script], GRASS_TIMEOUT)
+        ok, wall, peak, _, tail = timed(
+            ["grass", "--tmp-location", "XY", "--exec", "bash", "-c", script], GRASS_TIMEOUT
+        )
         runs["grass"] = dict(ok=ok, wall=wall, peak=peak, path=path, tail=tail)
     return runs
 
@@ -251,8 +262,10 @@ def gap_study(quick):
 def gap_line(gaps):
     counts = np.bincount(gaps, minlength=1)
     misses = "".join(f", +{k} in {c}" for k, c in enumerate(counts) if k and c)
-    return (f"{len(gaps)} cases: optimal in {counts[0]} ({100 * counts[0] / len(gaps):.0f} %){misses}; "
-            f"largest gap {gaps.max()}, mean {gaps.mean():.2f} extrema")
+    return (
+        f"{len(gaps)} cases: optimal in {counts[0]} ({100 * counts[0] / len(gaps):.0f} %){misses}; "
+        f"largest gap {gaps.max()}, mean {gaps.mean():.2f} extrema"
+    )
 
 
 def main(argv=None):
@@ -286,35 +299,51 @@ def main(argv=None):
         shutil.rmtree(workdir, ignore_errors=True)
 
     lines = ["# Realistic elevations: pits within uncertainty vs SAGA and GRASS fills", ""]
-    lines.append(f"Uncertainty ±{100 * UNCERTAINTY_FRACTION:g} % of each DEM's relief; pits are 8-connected local "
-                 "minimum plateaus not touching the edge or nodata. Seconds are whole runs (read, compute, write); "
-                 "ours' core call in brackets. Peak is the resident set's maximum.")
+    lines.append(
+        f"Uncertainty ±{100 * UNCERTAINTY_FRACTION:g} % of each DEM's relief; pits are 8-connected local "
+        "minimum plateaus not touching the edge or nodata. Seconds are whole runs (read, compute, write); "
+        "ours' core call in brackets. Peak is the resident set's maximum."
+    )
     lines.append("")
     lines.append("| dem | ± | pits before | method | pits left | cells changed | max change | seconds | peak MiB |")
     lines.append("|---|---:|---:|---|---:|---:|---:|---:|---:|")
     for name, delta, before, method, run, pits, changed, largest, lost in rows:
         seconds = f"{run['wall']:.2f}" + (f" ({run['core']:.2f})" if method == "ours" and run["ok"] else "")
         if not run["ok"]:
-            lines.append(f"| {name} | {delta:.3g} | {before} | {method} | failed: {' '.join(run['tail'])[:80]} | | | | |")
+            lines.append(
+                f"| {name} | {delta:.3g} | {before} | {method} | failed: {' '.join(run['tail'])[:80]} | | | | |"
+            )
             continue
-        lines.append(f"| {name} | {delta:.3g} | {before} | {method} | {pits} | {changed} | {largest:.4g} | {seconds} | {run['peak']:.0f} |")
+        lines.append(
+            f"| {name} | {delta:.3g} | {before} | {method} | {pits} | {changed} | {largest:.4g} | {seconds} | {run['peak']:.0f} |"
+        )
     lines.append("")
     if "ours" in target and "saga_xxl" in target and target["ours"]["ok"] and target["saga_xxl"]["ok"]:
         ratio = target["ours"]["wall"] / target["saga_xxl"]["wall"]
         lines.append("| target (fractal4097) | measured | result |")
         lines.append("|---|---|---|")
-        lines.append(f"| wall ≤ {TARGET_TIME_RATIO:g} × SAGA Fill Sinks XXL | {target['ours']['wall']:.2f} s vs "
-                     f"{target['saga_xxl']['wall']:.2f} s = {ratio:.2f}× | {'PASS' if ratio <= TARGET_TIME_RATIO else 'FAIL'} |")
-        lines.append(f"| peak ≤ 3 GB | {target['ours']['peak']:.0f} MiB | {'PASS' if target['ours']['peak'] <= TARGET_PEAK_MB else 'FAIL'} |")
+        lines.append(
+            f"| wall ≤ {TARGET_TIME_RATIO:g} × SAGA Fill Sinks XXL | {target['ours']['wall']:.2f} s vs "
+            f"{target['saga_xxl']['wall']:.2f} s = {ratio:.2f}× | {'PASS' if ratio <= TARGET_TIME_RATIO else 'FAIL'} |"
+        )
+        lines.append(
+            f"| peak ≤ 3 GB | {target['ours']['peak']:.0f} MiB | {'PASS' if target['ours']['peak'] <= TARGET_PEAK_MB else 'FAIL'} |"
+        )
         lines.append("")
-    lines.append(f"Profile: shortest path through {PROFILE_VERTICES} intervals in {profile_seconds:.3f} s of core time "
-                 f"(target ≤ {TARGET_PROFILE_SECONDS:g} s: {'PASS' if profile_seconds <= TARGET_PROFILE_SECONDS else 'FAIL'}).")
+    lines.append(
+        f"Profile: shortest path through {PROFILE_VERTICES} intervals in {profile_seconds:.3f} s of core time "
+        f"(target ≤ {TARGET_PROFILE_SECONDS:g} s: {'PASS' if profile_seconds <= TARGET_PROFILE_SECONDS else 'FAIL'})."
+    )
     lines.append("")
     lines.append("Heuristic for pits and peaks together (NP-hard), gap in extrema to the optimum:")
     lines.append("")
-    lines.append(f"- random Delaunay TINs, 5-10 vertices, vs brute force over Claim 4: {gap_line(tin_gaps)} "
-                 f"(median {1000 * heuristic_seconds:.1f} ms a TIN);")
-    lines.append(f"- random triangulated polygons, 6-16 vertices, vs the Theorem 3 dynamic program: {gap_line(polygon_gaps)}.")
+    lines.append(
+        f"- random Delaunay TINs, 5-10 vertices, vs brute force over Claim 4: {gap_line(tin_gaps)} "
+        f"(median {1000 * heuristic_seconds:.1f} ms a TIN);"
+    )
+    lines.append(
+        f"- random triangulated polygons, 6-16 vertices, vs the Theorem 3 dynamic program: {gap_line(polygon_gaps)}."
+    )
     report = "\n".join(lines) + "\n"
     REPORT.parent.mkdir(exist_ok=True)
     REPORT.write_text(report)

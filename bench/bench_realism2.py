@@ -92,8 +92,16 @@ def choose(tin, epsilon, objective, geographic=False, **options):
     z = tin.vertices[:, 2]
     intervals = slack_intervals(z, tin.triangles, tin.triangle_max_error, epsilon)
     started = time.perf_counter()
-    choice = choose_elevations(tin_graph(len(z), tin.triangles), intervals, objective, reference=z,
-                               triangles=tin.triangles, xy=tin.vertices[:, :2], geographic=geographic, **options)
+    choice = choose_elevations(
+        tin_graph(len(z), tin.triangles),
+        intervals,
+        objective,
+        reference=z,
+        triangles=tin.triangles,
+        xy=tin.vertices[:, :2],
+        geographic=geographic,
+        **options,
+    )
     return choice, time.perf_counter() - started
 
 
@@ -116,7 +124,7 @@ def tile_study(tin, epsilon):
     gradients = triangle_gradients(tin.vertices[:, :2], tin.triangles)
     before = gradients.surface(z).sum()
     runs = {}
-    for label, size in (("one program", 10 ** 9), ("tiles of 10 000", 10_000)):
+    for label, size in (("one program", 10**9), ("tiles of 10 000", 10_000)):
         started = time.perf_counter()
         result = smallest_area(gradients, intervals.lo, intervals.hi, z, max_tile_elements=size)
         runs[label] = (result, time.perf_counter() - started)
@@ -166,15 +174,30 @@ def agreement(count):
         half = rng.random(n) * 2
         lo, hi = z - half, z + half
         area = smallest_area(gradients, lo, hi, z).area
-        generic = min(minimize(lambda v: gradients.surface(v).sum(), np.clip(z + rng.normal(size=n), lo, hi),
-                               method="L-BFGS-B", bounds=list(zip(lo, hi)),
-                               options={"ftol": 1e-15, "gtol": 1e-12, "maxiter": 5000}).fun for _ in range(3))
+        generic = min(
+            minimize(
+                lambda v: gradients.surface(v).sum(),
+                np.clip(z + rng.normal(size=n), lo, hi),
+                method="L-BFGS-B",
+                bounds=list(zip(lo, hi)),
+                options={"ftol": 1e-15, "gtol": 1e-12, "maxiter": 5000},
+            ).fun
+            for _ in range(3)
+        )
         area_gaps.append((area - generic) / generic)
         steep = least_steep(gradients, lo, hi, z).max_steepness
-        constraint = {"type": "ineq", "fun": lambda v: v[-1] - np.sqrt(np.sum(gradients.of(v[:-1]) ** 2, axis=1) + 1e-18)}
-        result = minimize(lambda v: v[-1], np.r_[z, gradients.steepness(z).max() * 1.01], method="SLSQP",
-                          bounds=list(zip(lo, hi)) + [(0, None)], constraints=[constraint],
-                          options={"ftol": 1e-13, "maxiter": 2000})
+        constraint = {
+            "type": "ineq",
+            "fun": lambda v: v[-1] - np.sqrt(np.sum(gradients.of(v[:-1]) ** 2, axis=1) + 1e-18),
+        }
+        result = minimize(
+            lambda v: v[-1],
+            np.r_[z, gradients.steepness(z).max() * 1.01],
+            method="SLSQP",
+            bounds=list(zip(lo, hi)) + [(0, None)],
+            constraints=[constraint],
+            options={"ftol": 1e-13, "maxiter": 2000},
+        )
         reached = gradients.steepness(np.clip(result.x[:n], lo, hi)).max()
         steep_gaps.append((steep - reached) / reached)
     return np.array(area_gaps), np.array(steep_gaps)
@@ -209,39 +232,70 @@ def number(value):
 
 def report(target, target_epsilon, tin_vertices, tiles, dems, agree, strips, gaps):
     lines = ["# Realistic elevations, part 2: patches, area, steepness, and REALISM in simplifydem", ""]
-    lines += [f"## Targets: a {tin_vertices}-vertex TIN (fractal 513², refined to 0.75 ε, slack for ε = {target_epsilon:.3g})", ""]
-    lines += ["| objective | before | after | exact | method | seconds | target | result |", "|---|---:|---:|---|---|---:|---:|---|"]
+    lines += [
+        f"## Targets: a {tin_vertices}-vertex TIN (fractal 513², refined to 0.75 ε, slack for ε = {target_epsilon:.3g})",
+        "",
+    ]
+    lines += [
+        "| objective | before | after | exact | method | seconds | target | result |",
+        "|---|---:|---:|---|---|---:|---:|---|",
+    ]
     for objective, choice, seconds in target:
-        lines.append(f"| {objective} | {number(choice.before)} | {number(choice.after)} | {choice.exact} | {choice.method} | "
-                     f"{seconds:.2f} | ≤ {TARGET_SECONDS:g} s | {'PASS' if seconds <= TARGET_SECONDS else 'FAIL'} |")
+        lines.append(
+            f"| {objective} | {number(choice.before)} | {number(choice.after)} | {choice.exact} | {choice.method} | "
+            f"{seconds:.2f} | ≤ {TARGET_SECONDS:g} s | {'PASS' if seconds <= TARGET_SECONDS else 'FAIL'} |"
+        )
     before, whole, runs = tiles
-    lines += ["", "Tiles (area): " + "; ".join(
-        f"{label}: {result.n_tiles} program(s), {seconds:.2f} s, keeps {100 * (before - result.area) / (before - whole):.5f} % "
-        "of the one program's improvement" for label, (result, seconds) in runs.items()) + ".", ""]
+    lines += [
+        "",
+        "Tiles (area): "
+        + "; ".join(
+            f"{label}: {result.n_tiles} program(s), {seconds:.2f} s, keeps {100 * (before - result.area) / (before - whole):.5f} % "
+            "of the one program's improvement"
+            for label, (result, seconds) in runs.items()
+        )
+        + ".",
+        "",
+    ]
     lines += [f"## REALISM on the DEMs: ε = {100 * TOLERANCE_FRACTION:g} % of relief, reserve r = {RESERVE}", ""]
-    lines += ["Vertices: at ε without REALISM, and refined to (1 - r) ε with it (the reserve's cost). Max error: "
-              "the independent evaluator after the choice (≤ ε always). Area in squared map units (m² on "
-              "geographic DEMs), slope in degrees.", ""]
-    lines += ["| dem | ε | vertices at ε | at (1 - r) ε | cost | objective | before | after | seconds | max error |",
-              "|---|---:|---:|---:|---:|---|---:|---:|---:|---:|"]
+    lines += [
+        "Vertices: at ε without REALISM, and refined to (1 - r) ε with it (the reserve's cost). Max error: "
+        "the independent evaluator after the choice (≤ ε always). Area in squared map units (m² on "
+        "geographic DEMs), slope in degrees.",
+        "",
+    ]
+    lines += [
+        "| dem | ε | vertices at ε | at (1 - r) ε | cost | objective | before | after | seconds | max error |",
+        "|---|---:|---:|---:|---:|---|---:|---:|---:|---:|",
+    ]
     for name, epsilon, plain, reserved, objective, choice, seconds, error in dems:
-        lines.append(f"| {name} | {epsilon:.3g} | {plain} | {reserved} | +{100 * (reserved - plain) / plain:.0f} % | "
-                     f"{objective} | {number(choice.before)} | {number(choice.after)} | {seconds:.2f} | {error:.4g} |")
+        lines.append(
+            f"| {name} | {epsilon:.3g} | {plain} | {reserved} | +{100 * (reserved - plain) / plain:.0f} % | "
+            f"{objective} | {number(choice.before)} | {number(choice.after)} | {seconds:.2f} | {error:.4g} |"
+        )
     area_gaps, steep_gaps = agree
     lines += ["", "## Agreement with generic solvers", ""]
-    lines.append(f"- smallest area vs L-BFGS-B with bounds, {len(area_gaps)} TINs of 8-15 vertices: cone program minus "
-                 f"generic, relative: largest {area_gaps.max():.2e}, smallest {area_gaps.min():.2e};")
-    lines.append(f"- least steepness vs SLSQP, same TINs: largest {steep_gaps.max():.2e}, smallest {steep_gaps.min():.2e} "
-                 "(negative: the cone program is less steep).")
+    lines.append(
+        f"- smallest area vs L-BFGS-B with bounds, {len(area_gaps)} TINs of 8-15 vertices: cone program minus "
+        f"generic, relative: largest {area_gaps.max():.2e}, smallest {area_gaps.min():.2e};"
+    )
+    lines.append(
+        f"- least steepness vs SLSQP, same TINs: largest {steep_gaps.max():.2e}, smallest {steep_gaps.min():.2e} "
+        "(negative: the cone program is less steep)."
+    )
     with_bends = strips[strips[:, 1] > 0]
     ratios = with_bends[:, 0] / with_bends[:, 1]
     lines += ["", "## Coplanar patches against brute force", ""]
-    lines.append(f"- Theorem 5 on {len(strips)} random strips of 6-10 vertices: bends / fewest bends mean {ratios.mean():.2f}, "
-                 f"largest {ratios.max():.2f} (bound 5); optimal in {np.mean(strips[:, 0] == strips[:, 1]) * 100:.0f} %;")
+    lines.append(
+        f"- Theorem 5 on {len(strips)} random strips of 6-10 vertices: bends / fewest bends mean {ratios.mean():.2f}, "
+        f"largest {ratios.max():.2f} (bound 5); optimal in {np.mean(strips[:, 0] == strips[:, 1]) * 100:.0f} %;"
+    )
     counts = np.bincount(gaps)
     misses = "".join(f", +{k} in {c}" for k, c in enumerate(counts) if k and c)
-    lines.append(f"- region growing on {len(gaps)} Delaunay TINs of 6-8 vertices: optimal in {counts[0]} "
-                 f"({100 * counts[0] / len(gaps):.0f} %){misses}; mean gap {gaps.mean():.2f} patches.")
+    lines.append(
+        f"- region growing on {len(gaps)} Delaunay TINs of 6-8 vertices: optimal in {counts[0]} "
+        f"({100 * counts[0] / len(gaps):.0f} %){misses}; mean gap {gaps.mean():.2f} patches."
+    )
     lines += ["", "## Targets of the issue", ""] + target_table(target, dems, agree, strips)
     return "\n".join(lines) + "\n"
 
@@ -254,16 +308,28 @@ def target_table(target, dems, agree, strips):
         rows.append(f"| {name} | {measured} | {'PASS' if passed else 'FAIL'} |")
 
     for objective, _, seconds in target:
-        row(f"{objective} on the {TARGET_VERTICES}-vertex TIN ≤ {TARGET_SECONDS:g} s", f"{seconds:.2f} s",
-            seconds <= TARGET_SECONDS)
+        row(
+            f"{objective} on the {TARGET_VERTICES}-vertex TIN ≤ {TARGET_SECONDS:g} s",
+            f"{seconds:.2f} s",
+            seconds <= TARGET_SECONDS,
+        )
     area_gaps, steep_gaps = agree
-    row(f"smallest area = L-BFGS-B's within {AREA_AGREEMENT:g} (relative)", f"largest difference {np.abs(area_gaps).max():.2e}",
-        np.abs(area_gaps).max() <= AREA_AGREEMENT)
-    row(f"least steepness = SLSQP's within {STEEPNESS_AGREEMENT:g} (relative)",
-        f"largest difference {np.abs(steep_gaps).max():.2e}", np.abs(steep_gaps).max() <= STEEPNESS_AGREEMENT)
+    row(
+        f"smallest area = L-BFGS-B's within {AREA_AGREEMENT:g} (relative)",
+        f"largest difference {np.abs(area_gaps).max():.2e}",
+        np.abs(area_gaps).max() <= AREA_AGREEMENT,
+    )
+    row(
+        f"least steepness = SLSQP's within {STEEPNESS_AGREEMENT:g} (relative)",
+        f"largest difference {np.abs(steep_gaps).max():.2e}",
+        np.abs(steep_gaps).max() <= STEEPNESS_AGREEMENT,
+    )
     within = int(np.sum(strips[:, 0] <= 5 * strips[:, 1]))
-    row("strip algorithm within 5 × the fewest bends (brute force)", f"{within} of {len(strips)} strips",
-        within == len(strips))
+    row(
+        "strip algorithm within 5 × the fewest bends (brute force)",
+        f"{within} of {len(strips)} strips",
+        within == len(strips),
+    )
     bundled = {p.stem for p in BUNDLED_DEMS.glob("*.tif")}
     for scope, names in (("bundled DEMs", bundled), ("every DEM", {r[0] for r in dems})):
         chosen = [r for r in dems if r[0] in names]
@@ -273,9 +339,11 @@ def target_table(target, dems, agree, strips):
         row(f"REALISM improves its objective, {scope}", f"{improved} of {len(chosen)} runs", improved == len(chosen))
     costs = sorted({(r[0], (r[3] - r[2]) / r[2]) for r in dems}, key=lambda item: item[1])
     if costs:
-        rows.append(f"| the reserve's vertex cost reported (r = {RESERVE}) | +{100 * costs[0][1]:.0f} % ({costs[0][0]}) "
-                    f"to +{100 * costs[-1][1]:.0f} % ({costs[-1][0]}), median "
-                    f"+{100 * float(np.median([c for _, c in costs])):.0f} % | reported |")
+        rows.append(
+            f"| the reserve's vertex cost reported (r = {RESERVE}) | +{100 * costs[0][1]:.0f} % ({costs[0][0]}) "
+            f"to +{100 * costs[-1][1]:.0f} % ({costs[-1][0]}), median "
+            f"+{100 * float(np.median([c for _, c in costs])):.0f} % | reported |"
+        )
     return rows
 
 

@@ -81,8 +81,9 @@ def make_dem(path, size):
     fine = terrain.fractal_terrain(1025, seed=12, relief=40.0)
     driver = gdal.GetDriverByName("GTiff")
     temporary = path.with_suffix(".part.tif")
-    dataset = driver.Create(str(temporary), size, size, 1, gdal.GDT_Float32,
-                            ["TILED=YES", "COMPRESS=DEFLATE", "PREDICTOR=3", "BIGTIFF=YES"])
+    dataset = driver.Create(
+        str(temporary), size, size, 1, gdal.GDT_Float32, ["TILED=YES", "COMPRESS=DEFLATE", "PREDICTOR=3", "BIGTIFF=YES"]
+    )
     dataset.SetGeoTransform((400000.0, CELL, 0.0, 5000000.0 + size * CELL, 0.0, -CELL))
     band = dataset.GetRasterBand(1)
     band.SetNoDataValue(-9999.0)
@@ -92,8 +93,9 @@ def make_dem(path, size):
         r, c = np.meshgrid(rows * scale, np.arange(size) * scale, indexing="ij")
         r0, c0 = np.minimum(r.astype(int), 4095), np.minimum(c.astype(int), 4095)
         fr, fc = r - r0, c - c0
-        z = ((1 - fr) * ((1 - fc) * coarse[r0, c0] + fc * coarse[r0, c0 + 1])
-             + fr * ((1 - fc) * coarse[r0 + 1, c0] + fc * coarse[r0 + 1, c0 + 1]))
+        z = (1 - fr) * ((1 - fc) * coarse[r0, c0] + fc * coarse[r0, c0 + 1]) + fr * (
+            (1 - fc) * coarse[r0 + 1, c0] + fc * coarse[r0 + 1, c0 + 1]
+        )
         z += fine[rows[:, None] % 1025, np.arange(size)[None, :] % 1025]
         lake = np.hypot(rows[:, None] - 0.45 * size, np.arange(size)[None, :] - 0.55 * size) < 0.06 * size
         z[lake] = -9999.0
@@ -129,11 +131,20 @@ def tree_rss_kib(pid):
 
 def qgis_process(arguments, profile):
     """Run ``qgis_process run`` with the plugin from a snapshot; returns (results, seconds, peak MiB, log)."""
-    env = dict(os.environ, QT_QPA_PLATFORM="offscreen", QGIS_CUSTOM_CONFIG_PATH=str(profile / "profile"),
-               QGIS_PLUGINPATH=str(profile / "plugins"))
+    env = dict(
+        os.environ,
+        QT_QPA_PLATFORM="offscreen",
+        QGIS_CUSTOM_CONFIG_PATH=str(profile / "profile"),
+        QGIS_PLUGINPATH=str(profile / "plugins"),
+    )
     started = time.perf_counter()
-    process = subprocess.Popen(["qgis_process.bin", "run", "demsimplifier:simplifydem", "--json", "--", *arguments],
-                               env=env, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    process = subprocess.Popen(
+        ["qgis_process.bin", "run", "demsimplifier:simplifydem", "--json", "--", *arguments],
+        env=env,
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+    )
     peak = 0
     while process.poll() is None:
         peak = max(peak, tree_rss_kib(process.pid))
@@ -152,9 +163,15 @@ def plugin_profile():
     root = Path(tempfile.mkdtemp(prefix="bench_tiles_"))
     (root / "plugins").mkdir()
     (root / "plugins" / "dem_simplifier").symlink_to(REPO, target_is_directory=True)
-    env = dict(os.environ, QT_QPA_PLATFORM="offscreen", QGIS_CUSTOM_CONFIG_PATH=str(root / "profile"),
-               QGIS_PLUGINPATH=str(root / "plugins"))
-    subprocess.run(["qgis_process.bin", "plugins", "enable", "dem_simplifier"], env=env, check=True, capture_output=True)
+    env = dict(
+        os.environ,
+        QT_QPA_PLATFORM="offscreen",
+        QGIS_CUSTOM_CONFIG_PATH=str(root / "profile"),
+        QGIS_PLUGINPATH=str(root / "plugins"),
+    )
+    subprocess.run(
+        ["qgis_process.bin", "plugins", "enable", "dem_simplifier"], env=env, check=True, capture_output=True
+    )
     return root
 
 
@@ -216,20 +233,39 @@ def main():
         REPORT.write_text("\n".join(lines) + "\n")
         print("\n".join(new_lines), flush=True)
 
-    report(f"# Tiled runs (issue 11), {options.size}² float32 DEM with a lake, ε = {TOLERANCE:g} m", "",
-           "| target | measured | result |", "| --- | --- | --- |")
+    report(
+        f"# Tiled runs (issue 11), {options.size}² float32 DEM with a lake, ε = {TOLERANCE:g} m",
+        "",
+        "| target | measured | result |",
+        "| --- | --- | --- |",
+    )
     notes = []
     try:
         out = WORK / "tin.gpkg"
         out.unlink(missing_ok=True)
         load_before = os.getloadavg()
         results, seconds_2, peak, log = qgis_process(
-            [f"INPUT={dem}", "BAND=1", f"TOLERANCE={TOLERANCE}", f"MEMORY_LIMIT={MEMORY_LIMIT}", f"OUTPUT={out}"], profile)
+            [f"INPUT={dem}", "BAND=1", f"TOLERANCE={TOLERANCE}", f"MEMORY_LIMIT={MEMORY_LIMIT}", f"OUTPUT={out}"],
+            profile,
+        )
         tiled = [line.strip() for line in log.splitlines() if "Tiled run" in line]
         checked = verify(dem, out, bench_tin, tile_checks)
-        bad = (checked["max_error"] > TOLERANCE * (1 + 1e-9) or checked["outside_triangles"] or checked["overlap_cells"]
-               or any(checked[k] for k in ("t_junctions", "edges_over_two", "edges_twice_one_way", "zero_area",
-                                           "mixed_orientation", "repeated_vertices")))
+        bad = (
+            checked["max_error"] > TOLERANCE * (1 + 1e-9)
+            or checked["outside_triangles"]
+            or checked["overlap_cells"]
+            or any(
+                checked[k]
+                for k in (
+                    "t_junctions",
+                    "edges_over_two",
+                    "edges_twice_one_way",
+                    "zero_area",
+                    "mixed_orientation",
+                    "repeated_vertices",
+                )
+            )
+        )
         failed |= bad
         report(
             f"| peak RSS of the whole qgis_process run, MEMORY_LIMIT={MEMORY_LIMIT}, ≤ {TARGET_PEAK_MIB} MiB | "
@@ -239,8 +275,11 @@ def main():
             f"{checked['max_error']:.4f} m, {checked['outside_triangles']} uncovered, {checked['overlap_cells']} overlaps, "
             f"{checked['t_junctions']} T-junctions | {'FAIL' if bad else 'PASS'} |",
         )
-        notes += [f"TIN: {float(results['VERTEX_COUNT']):.0f} vertices, {float(results['TRIANGLE_COUNT']):.0f} triangles; "
-                  + "; ".join(t.strip() for t in tiled), f"Checks: {checked}"]
+        notes += [
+            f"TIN: {float(results['VERTEX_COUNT']):.0f} vertices, {float(results['TRIANGLE_COUNT']):.0f} triangles; "
+            + "; ".join(t.strip() for t in tiled),
+            f"Checks: {checked}",
+        ]
         if not options.skip_vertices:
             report(vertex_row(bench_tin))
         if not options.skip_speed:
@@ -254,14 +293,25 @@ def main():
                 out.unlink(missing_ok=True)
                 load_1 = os.getloadavg()
                 results_1, seconds_1, peak_1, _ = qgis_process(
-                    [f"INPUT={dem}", "BAND=1", f"TOLERANCE={TOLERANCE}", f"MEMORY_LIMIT={MEMORY_LIMIT}", "WORKERS=1",
-                     *extra, f"OUTPUT={out}"], profile)
+                    [
+                        f"INPUT={dem}",
+                        "BAND=1",
+                        f"TOLERANCE={TOLERANCE}",
+                        f"MEMORY_LIMIT={MEMORY_LIMIT}",
+                        "WORKERS=1",
+                        *extra,
+                        f"OUTPUT={out}",
+                    ],
+                    profile,
+                )
                 speedup = seconds_1 / seconds_2
                 verdict = ("PASS" if speedup >= TARGET_SPEEDUP else "FAIL") if extra else "reference"
-                report(f"| 2 workers ≥ {TARGET_SPEEDUP}× faster than 1, {name} | 1 worker "
-                       f"{float(results_1['TILE_COUNT']):.0f} tiles: {seconds_1:.0f} s / {seconds_2:.0f} s = "
-                       f"{speedup:.2f}× (load average {load_1[0]:.1f} / {load_before[0]:.1f} before each; 1 worker "
-                       f"peak {peak_1:.0f} MiB) | {verdict} |")
+                report(
+                    f"| 2 workers ≥ {TARGET_SPEEDUP}× faster than 1, {name} | 1 worker "
+                    f"{float(results_1['TILE_COUNT']):.0f} tiles: {seconds_1:.0f} s / {seconds_2:.0f} s = "
+                    f"{speedup:.2f}× (load average {load_1[0]:.1f} / {load_before[0]:.1f} before each; 1 worker "
+                    f"peak {peak_1:.0f} MiB) | {verdict} |"
+                )
     finally:
         shutil.rmtree(profile, ignore_errors=True)
         report("", *notes)
@@ -281,14 +331,20 @@ def vertex_row(bench_tin):
     tolerance = 10.0
     whole = len(simplify_grid(read_dem(path), tolerance).vertices)
     counts = {}
-    for name, options in (("2 x 2 tiles", {"tile_size": 2049, "workers": 2}),
-                          (f"MEMORY_LIMIT={MEMORY_LIMIT}", {"memory_limit": MEMORY_LIMIT, "workers": 2})):
+    for name, options in (
+        ("2 x 2 tiles", {"tile_size": 2049, "workers": 2}),
+        (f"MEMORY_LIMIT={MEMORY_LIMIT}", {"memory_limit": MEMORY_LIMIT, "workers": 2}),
+    ):
         result = simplify_raster(path, tolerance, sinks=[MemorySink()], **options)
         counts[name] = (result.n_vertices, result.tile_count, result.n_seam_vertices)
     worst = max(count for count, _, _ in counts.values()) / whole
-    detail = ", ".join(f"{name}: {count} ({tiles} tiles, {seam} on seams)" for name, (count, tiles, seam) in counts.items())
-    return (f"| tiled ≤ {TARGET_VERTEX_RATIO}× untiled vertices, 4097² at 1 % | untiled {whole}; {detail}; worst "
-            f"{worst:.3f}× | {'PASS' if worst <= TARGET_VERTEX_RATIO else 'FAIL'} |")
+    detail = ", ".join(
+        f"{name}: {count} ({tiles} tiles, {seam} on seams)" for name, (count, tiles, seam) in counts.items()
+    )
+    return (
+        f"| tiled ≤ {TARGET_VERTEX_RATIO}× untiled vertices, 4097² at 1 % | untiled {whole}; {detail}; worst "
+        f"{worst:.3f}× | {'PASS' if worst <= TARGET_VERTEX_RATIO else 'FAIL'} |"
+    )
 
 
 if __name__ == "__main__":

@@ -73,7 +73,11 @@ NODATA_MODES = ("holes", "outline", "fill")  # the default, outline, is the DEFA
 # Targets of issue 8.
 TARGET_MEDIAN_VERTEX_RATIO = 0.85  # optimized / pydelatin, median over DEMs without voids x ε
 TARGET_MAX_VERTEX_RATIO = 1.0  # and in every single case
-TIME_TARGETS = (("fractal4097", 0.01, 1.5), ("fractal4097", 0.002, 2.5), ("gmt_tut_relief_colorado_rockies", 0.002, 5.0))
+TIME_TARGETS = (
+    ("fractal4097", 0.01, 1.5),
+    ("fractal4097", 0.002, 2.5),
+    ("gmt_tut_relief_colorado_rockies", 0.002, 5.0),
+)
 TARGET_PEAK_MB = 1024.0  # fractal4097 at 1 %, MiB
 TARGET_GPKG_SECONDS = 2.0  # for about 446 k triangles
 TARGET_GROWTH_EXPONENT = 1.1  # wall time 1025² -> 4097² at 1 %, against the cell count
@@ -327,9 +331,12 @@ def run_ours(grid, eps, method=DEFAULT, nodata_mode="outline"):
     on_data = grid.valid[vr, vc] & inside
     checks = {
         "vertices_outside_grid": int(np.count_nonzero(~inside)),
-        "vertices_on_invalid_cells": int(np.count_nonzero(~grid.valid[vr, vc] & inside)) if nodata_mode == "holes" else 0,
+        "vertices_on_invalid_cells": int(np.count_nonzero(~grid.valid[vr, vc] & inside))
+        if nodata_mode == "holes"
+        else 0,
         "vertex_z_mismatch": float(np.max(np.abs(verts[on_data, 2] - grid.z[vr, vc][on_data]), initial=0.0))
-        if method in ("greedy", "flip") else 0.0,
+        if method in ("greedy", "flip")
+        else 0.0,
         "vertex_xy_mismatch": float(
             max(
                 np.max(np.abs(verts[:, 0] - (x0 + (vcol + 0.5) * dx)), initial=0.0),
@@ -357,7 +364,12 @@ def run_gpkg(grid, eps, workdir):
     from dem_simplifier.core.tin.grid_tin import simplify_grid
 
     os.environ.setdefault("QT_QPA_PLATFORM", "offscreen")
-    from qgis.core import QgsApplication, QgsCoordinateReferenceSystem, QgsCoordinateTransformContext, QgsVectorFileWriter
+    from qgis.core import (
+        QgsApplication,
+        QgsCoordinateReferenceSystem,
+        QgsCoordinateTransformContext,
+        QgsVectorFileWriter,
+    )
 
     app = QgsApplication([], False)
     app.initQgis()
@@ -372,15 +384,28 @@ def run_gpkg(grid, eps, workdir):
     direct = []
     for _ in range(TARGET_RUNS):
         t0 = time.perf_counter()
-        write_layer(os.path.join(workdir, "direct.gpkg"), "tin", srs.ExportToWkt(), rows.geometry, rows.named_columns(),
-                    rows.blobs, replace_file=True)
+        write_layer(
+            os.path.join(workdir, "direct.gpkg"),
+            "tin",
+            srs.ExportToWkt(),
+            rows.geometry,
+            rows.named_columns(),
+            rows.blobs,
+            replace_file=True,
+        )
         direct.append(time.perf_counter() - t0)
     times["direct"] = float(np.median(direct))
     options = QgsVectorFileWriter.SaveVectorOptions()
     options.driverName = "GPKG"
     t0 = time.perf_counter()
-    writer = QgsVectorFileWriter.create(os.path.join(workdir, "sink.gpkg"), rows.fields, WKB_POLYGON_Z,
-                                        QgsCoordinateReferenceSystem("EPSG:32613"), QgsCoordinateTransformContext(), options)
+    writer = QgsVectorFileWriter.create(
+        os.path.join(workdir, "sink.gpkg"),
+        rows.fields,
+        WKB_POLYGON_Z,
+        QgsCoordinateReferenceSystem("EPSG:32613"),
+        QgsCoordinateTransformContext(),
+        options,
+    )
     for feature in rows.features():
         writer.addFeature(feature, FAST_INSERT)
     del writer
@@ -466,7 +491,9 @@ def child_main(spec_json, out_path):
             result.update(ok=True, triangles=count, **{f"{k}_seconds": v for k, v in times.items()})
             raise _Done
         if spec["method"] in OURS:
-            mesh, seconds, peak, checks = run_ours(grid, spec["eps"], spec["method"], spec.get("nodata_mode", "outline"))
+            mesh, seconds, peak, checks = run_ours(
+                grid, spec["eps"], spec["method"], spec.get("nodata_mode", "outline")
+            )
         else:
             mesh, seconds, peak, checks = METHODS[spec["method"]](grid, spec["eps"])
         dem_z_vertices = checks.pop("_dem_z_vertices", None)
@@ -521,8 +548,10 @@ def discover_dems(quick, workdir, only=None):
                 if wanted(path.stem):
                     dems.append({"name": path.stem, "kind": "tif", "path": str(path), "source": source})
     terrain = import_terrain()
-    synthetic = [(f"fractal{size}", lambda size=size: terrain.fractal_terrain(size, seed=0))
-                 for size in ((1025,) if quick else (1025, 4097))]
+    synthetic = [
+        (f"fractal{size}", lambda size=size: terrain.fractal_terrain(size, seed=0))
+        for size in ((1025,) if quick else (1025, 4097))
+    ]
     synthetic.append(("coast513", lambda: terrain.coastal_terrain(513, seed=3)))
     for name, make in synthetic:
         if wanted(name):
@@ -536,8 +565,16 @@ def run_child(spec, workdir, log=None, timeout=CHILD_TIMEOUT, script=__file__):
     """One method on one DEM at one ε, in a fresh process running ``script --child`` (this file's
     by default; bench_patches.py passes its own): the child's JSON result, with the process's wall
     seconds, or ``{"ok": False, "error": …}``.  The child's last stderr line goes to ``log``."""
-    name = "_".join(str(part) for part in (
-        spec["method"], spec.get("nodata_mode", ""), spec["dem"]["name"], spec["fraction"], spec.get("run", 0)))
+    name = "_".join(
+        str(part)
+        for part in (
+            spec["method"],
+            spec.get("nodata_mode", ""),
+            spec["dem"]["name"],
+            spec["fraction"],
+            spec.get("run", 0),
+        )
+    )
     out = os.path.join(workdir, f"{name}.json")
     command = [sys.executable, os.path.abspath(script), "--child", json.dumps(spec), out]
     started = time.perf_counter()
@@ -552,15 +589,17 @@ def run_child(spec, workdir, log=None, timeout=CHILD_TIMEOUT, script=__file__):
         result = json.load(f)
     result["process_seconds"] = time.perf_counter() - started
     if log is not None and proc.stderr.strip():
-        log.append(f"{spec['method']} {spec['dem']['name']} {spec['fraction']}: stderr: "
-                   + proc.stderr.strip().splitlines()[-1][:300])
+        log.append(
+            f"{spec['method']} {spec['dem']['name']} {spec['fraction']}: stderr: "
+            + proc.stderr.strip().splitlines()[-1][:300]
+        )
     return result
 
 
 def fmt_num(value, digits=3):
     if value is None or (isinstance(value, float) and math.isnan(value)):
         return "–"
-    return f"{value:.{digits}g}" if abs(value) < 10 ** digits else f"{value:.0f}"
+    return f"{value:.{digits}g}" if abs(value) < 10**digits else f"{value:.0f}"
 
 
 def fmt_err(result, eps):
@@ -644,7 +683,8 @@ def build_report(dems, results, gpkg, meta, with_martini, notes):
         "## Vertices and seconds, technique by technique",
         "",
         "| dem | ε (% relief) | delatin V | " + " | ".join(f"{m} V" for m in OURS) + " | optimized / delatin | "
-        "greedy / delatin | smallest / delatin | delatin s | " + " | ".join(f"{m} s" for m in OURS)
+        "greedy / delatin | smallest / delatin | delatin s | "
+        + " | ".join(f"{m} s" for m in OURS)
         + " | t optimized / delatin | optimized peak MB | optimized verified max err |",
         "|---|---|" + "---:|" * (2 * len(OURS) + 8),
     ]
@@ -654,18 +694,31 @@ def build_report(dems, results, gpkg, meta, with_martini, notes):
         name = f"{dem['name']} {dem['rows']}×{dem['cols']}" + (" †" if dem["voids"] else "")
         cells = [name, f"{fmt_num(eps, 4)} ({fraction * 100:g} %)", str(get(d, "vertices") or "–")]
         cells += [str(get(entry.get(m), "vertices") or "FAILED") for m in OURS]
-        cells += [fmt_ratio(ratio(get(entry.get(m), "vertices"), get(d, "vertices"))) for m in (DEFAULT, "greedy", "smallest")]
+        cells += [
+            fmt_ratio(ratio(get(entry.get(m), "vertices"), get(d, "vertices"))) for m in (DEFAULT, "greedy", "smallest")
+        ]
         cells += [fmt_num(seconds_of(entry, "delatin"))] + [fmt_num(seconds_of(entry, m)) for m in OURS]
-        cells += [fmt_ratio(ratio(seconds_of(entry, DEFAULT), seconds_of(entry, "delatin"))),
-                  fmt_num(get(o, "peak_mb"), 4), fmt_err(o, eps)]
+        cells += [
+            fmt_ratio(ratio(seconds_of(entry, DEFAULT), seconds_of(entry, "delatin"))),
+            fmt_num(get(o, "peak_mb"), 4),
+            fmt_err(o, eps),
+        ]
         lines.append("| " + " | ".join(cells) + " |")
 
     # What each technique contributes, against plain greedy insertion.
-    lines += ["", "## What each technique contributes (vertices / greedy's, DEMs without voids)", "",
-              "| technique | median | min | max |", "|---|---:|---:|---:|"]
+    lines += [
+        "",
+        "## What each technique contributes (vertices / greedy's, DEMs without voids)",
+        "",
+        "| technique | median | min | max |",
+        "|---|---:|---:|---:|",
+    ]
     for method in OURS[1:]:
-        share = [ratio(get(e.get(method), "vertices"), get(e.get("greedy"), "vertices"))
-                 for dem, _, e in measured(dems, results) if not dem["voids"]]
+        share = [
+            ratio(get(e.get(method), "vertices"), get(e.get("greedy"), "vertices"))
+            for dem, _, e in measured(dems, results)
+            if not dem["voids"]
+        ]
         share = [r for r in share if r is not None]
         if share:
             lines.append(f"| {method} | {np.median(share):.3f} | {min(share):.3f} | {max(share):.3f} |")
@@ -673,29 +726,42 @@ def build_report(dems, results, gpkg, meta, with_martini, notes):
     # Nodata modes.
     void_rows = [(dem, fraction, entry) for dem, fraction, entry in measured(dems, results) if dem["voids"]]
     if void_rows:
-        lines += ["", "## Nodata modes (optimized; voids cost vertices only in holes mode)", "",
-                  "| dem | ε | holes V | outline V | fill V | holes: valid cells in no triangle | "
-                  "outline: in no triangle | fill: in no triangle | nodata centres covered against the mode |",
-                  "|---|---|---:|---:|---:|---:|---:|---:|---:|"]
+        lines += [
+            "",
+            "## Nodata modes (optimized; voids cost vertices only in holes mode)",
+            "",
+            "| dem | ε | holes V | outline V | fill V | holes: valid cells in no triangle | "
+            "outline: in no triangle | fill: in no triangle | nodata centres covered against the mode |",
+            "|---|---|---:|---:|---:|---:|---:|---:|---:|",
+        ]
         for dem, fraction, entry in void_rows:
             runs = [entry.get(key_of(DEFAULT, mode)) for mode in NODATA_MODES]
             outside = [str(r["verify"]["outside_triangles"]) if r and r.get("ok") else "–" for r in runs]
             against = sum(r["verify"]["not_coverable"] for r in runs if r and r.get("ok"))
-            lines.append(f"| {dem['name']} | {fraction * 100:g} % | "
-                         + " | ".join(str(get(r, "vertices") or "–") for r in runs) + " | "
-                         + " | ".join(outside) + f" | {against} |")
+            lines.append(
+                f"| {dem['name']} | {fraction * 100:g} % | "
+                + " | ".join(str(get(r, "vertices") or "–") for r in runs)
+                + " | "
+                + " | ".join(outside)
+                + f" | {against} |"
+            )
 
     # GeoPackage writing.
     if gpkg:
-        lines += ["", "## Writing the TIN to a GeoPackage", "",
-                  "| dem | ε | triangles | direct s | direct triangles/s | QGIS writer s | QGIS writer triangles/s | speed-up |",
-                  "|---|---|---:|---:|---:|---:|---:|---:|"]
+        lines += [
+            "",
+            "## Writing the TIN to a GeoPackage",
+            "",
+            "| dem | ε | triangles | direct s | direct triangles/s | QGIS writer s | QGIS writer triangles/s | speed-up |",
+            "|---|---|---:|---:|---:|---:|---:|---:|",
+        ]
         for (name, fraction), r in gpkg.items():
             if r.get("ok"):
                 lines.append(
                     f"| {name} | {fraction * 100:g} % | {r['triangles']} | {r['direct_seconds']:.2f} | "
                     f"{r['triangles'] / r['direct_seconds']:.0f} | {r['sink_seconds']:.2f} | "
-                    f"{r['triangles'] / r['sink_seconds']:.0f} | {r['sink_seconds'] / r['direct_seconds']:.1f}× |")
+                    f"{r['triangles'] / r['sink_seconds']:.0f} | {r['sink_seconds'] / r['direct_seconds']:.1f}× |"
+                )
             else:
                 lines.append(f"| {name} | {fraction * 100:g} % | FAILED: {r.get('error', '')[:150]} | | | | | |")
 
@@ -709,30 +775,53 @@ def build_report(dems, results, gpkg, meta, with_martini, notes):
     ratios = list(vertex_ratios(dems, results))
     values = [r for _, _, r in ratios]
     worst = max(ratios, key=lambda item: item[2]) if ratios else None
-    row(f"median vertex ratio optimized / pydelatin ≤ {TARGET_MEDIAN_VERTEX_RATIO} (DEMs without voids × ε)",
-        float(np.median(values)) if values else None, TARGET_MEDIAN_VERTEX_RATIO,
-        f"{np.median(values):.3f} over {len(values)} cases" if values else "")
-    row(f"no single case above {TARGET_MAX_VERTEX_RATIO}", max(values) if values else None, TARGET_MAX_VERTEX_RATIO,
-        f"max {worst[2]:.3f} ({worst[0]['name']}, {worst[1] * 100:g} %)" if worst else "")
+    row(
+        f"median vertex ratio optimized / pydelatin ≤ {TARGET_MEDIAN_VERTEX_RATIO} (DEMs without voids × ε)",
+        float(np.median(values)) if values else None,
+        TARGET_MEDIAN_VERTEX_RATIO,
+        f"{np.median(values):.3f} over {len(values)} cases" if values else "",
+    )
+    row(
+        f"no single case above {TARGET_MAX_VERTEX_RATIO}",
+        max(values) if values else None,
+        TARGET_MAX_VERTEX_RATIO,
+        f"max {worst[2]:.3f} ({worst[0]['name']}, {worst[1] * 100:g} %)" if worst else "",
+    )
     for name, fraction, limit in TIME_TARGETS:
         entry = results.get((name, fraction))
         t_o = seconds_of(entry, DEFAULT) if entry else None
         t_d = seconds_of(entry, "delatin") if entry else None
         runs = len([r for r in [entry.get(DEFAULT)] + entry.get("repeats", {}).get(DEFAULT, []) if r]) if entry else 0
-        row(f"{name} at {fraction * 100:g} %: wall time ≤ {limit} × pydelatin's (medians of {TARGET_RUNS})",
-            ratio(t_o, t_d), limit, f"{t_o:.2f} s vs {t_d:.2f} s = {t_o / t_d:.2f}× ({runs} runs)" if t_o and t_d else "")
+        row(
+            f"{name} at {fraction * 100:g} %: wall time ≤ {limit} × pydelatin's (medians of {TARGET_RUNS})",
+            ratio(t_o, t_d),
+            limit,
+            f"{t_o:.2f} s vs {t_d:.2f} s = {t_o / t_d:.2f}× ({runs} runs)" if t_o and t_d else "",
+        )
     for (name, fraction), r in gpkg.items():
         if r.get("ok") and name == GPKG_CASES[0][0]:
-            row(f"{r['triangles']} triangles to a GeoPackage ≤ {TARGET_GPKG_SECONDS:g} s", r["direct_seconds"],
-                TARGET_GPKG_SECONDS, f"{r['direct_seconds']:.2f} s (QGIS writer {r['sink_seconds']:.2f} s)")
+            row(
+                f"{r['triangles']} triangles to a GeoPackage ≤ {TARGET_GPKG_SECONDS:g} s",
+                r["direct_seconds"],
+                TARGET_GPKG_SECONDS,
+                f"{r['direct_seconds']:.2f} s (QGIS writer {r['sink_seconds']:.2f} s)",
+            )
     target = results.get(("fractal4097", 0.01), {}).get(DEFAULT)
-    row(f"peak memory on fractal4097 at 1 % ≤ {TARGET_PEAK_MB:.0f} MiB", get(target, "peak_mb"), TARGET_PEAK_MB,
-        f"{get(target, 'peak_mb'):.0f} MiB" if get(target, "peak_mb") else "")
+    row(
+        f"peak memory on fractal4097 at 1 % ≤ {TARGET_PEAK_MB:.0f} MiB",
+        get(target, "peak_mb"),
+        TARGET_PEAK_MB,
+        f"{get(target, 'peak_mb'):.0f} MiB" if get(target, "peak_mb") else "",
+    )
     for method in (DEFAULT, "greedy", "delatin"):
         exponent = growth_exponent(results, method)
-        row(f"growth exponent of {method}'s wall time, 1025² → 4097² at 1 % ≤ {TARGET_GROWTH_EXPONENT}"
-            + (" (reference)" if method != DEFAULT else ""), exponent, TARGET_GROWTH_EXPONENT,
-            f"{exponent:.2f}" if exponent is not None else "")
+        row(
+            f"growth exponent of {method}'s wall time, 1025² → 4097² at 1 % ≤ {TARGET_GROWTH_EXPONENT}"
+            + (" (reference)" if method != DEFAULT else ""),
+            exponent,
+            TARGET_GROWTH_EXPONENT,
+            f"{exponent:.2f}" if exponent is not None else "",
+        )
     timed = [(n, f) for n, f, _ in TIME_TARGETS if (n, f) in results]
     for name, fraction in timed:
         entry = results[(name, fraction)]
@@ -793,8 +882,9 @@ def build_report(dems, results, gpkg, meta, with_martini, notes):
             m = entry.get("martini")
             eps = entry["eps"]
             if not m or not m.get("ok"):
-                lines.append(f"| {dem['name']} | {fraction * 100:g} % | FAILED | | | | "
-                             f"{(m or {}).get('error', '')[:120]} |")
+                lines.append(
+                    f"| {dem['name']} | {fraction * 100:g} % | FAILED | | | | {(m or {}).get('error', '')[:120]} |"
+                )
                 continue
             lines.append(
                 f"| {dem['name']} | {fraction * 100:g} % | {m['vertices']} ({m['vertices_in_grid']}) | "
@@ -838,13 +928,20 @@ def our_problems(r, eps):
 def main(argv=None):
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--quick", action="store_true", help="skip the 4097 x 4097 terrain and the timing repeats")
-    parser.add_argument("--only", action="append", metavar="NAME",
-                        help="run only DEMs whose name contains NAME (repeatable)")
+    parser.add_argument(
+        "--only", action="append", metavar="NAME", help="run only DEMs whose name contains NAME (repeatable)"
+    )
     parser.add_argument("--no-martini", action="store_true", help="skip pymartini")
-    parser.add_argument("--pct", action="append", type=float, choices=[f * 100 for f in FRACTIONS],
-                        help="run only this ε, in %% of relief (repeatable; default all)")
-    parser.add_argument("--timeout", type=float, default=CHILD_TIMEOUT,
-                        help=f"seconds allowed per method run (default {CHILD_TIMEOUT})")
+    parser.add_argument(
+        "--pct",
+        action="append",
+        type=float,
+        choices=[f * 100 for f in FRACTIONS],
+        help="run only this ε, in %% of relief (repeatable; default all)",
+    )
+    parser.add_argument(
+        "--timeout", type=float, default=CHILD_TIMEOUT, help=f"seconds allowed per method run (default {CHILD_TIMEOUT})"
+    )
     parser.add_argument("--child", nargs=2, help=argparse.SUPPRESS)
     args = parser.parse_args(argv)
     if args.child:
@@ -868,12 +965,22 @@ def main(argv=None):
 
     def run(spec, label):
         r = run_child(spec, workdir, notes, args.timeout)
-        status = r["error"] if not r.get("ok") else (
-            f"V={r['vertices']} {r['seconds']:.2f}s {r['peak_mb']:.0f}MiB"
-            + (f" err={r['verify']['max_error']:.4g}/{spec['eps']:.4g}" if "verify" in r else "")
-            if "vertices" in r else f"direct {r['direct_seconds']:.2f}s, QGIS writer {r['sink_seconds']:.2f}s")
-        print(f"[{time.perf_counter() - started:7.1f}s] {spec['dem']['name']:<36} {spec['fraction'] * 100:>4g}% "
-              f"{label:<18} {status}", file=sys.stderr, flush=True)
+        status = (
+            r["error"]
+            if not r.get("ok")
+            else (
+                f"V={r['vertices']} {r['seconds']:.2f}s {r['peak_mb']:.0f}MiB"
+                + (f" err={r['verify']['max_error']:.4g}/{spec['eps']:.4g}" if "verify" in r else "")
+                if "vertices" in r
+                else f"direct {r['direct_seconds']:.2f}s, QGIS writer {r['sink_seconds']:.2f}s"
+            )
+        )
+        print(
+            f"[{time.perf_counter() - started:7.1f}s] {spec['dem']['name']:<36} {spec['fraction'] * 100:>4g}% "
+            f"{label:<18} {status}",
+            file=sys.stderr,
+            flush=True,
+        )
         return r
 
     for dem in dems:
@@ -896,8 +1003,9 @@ def main(argv=None):
             if dem["voids"]:
                 for mode in NODATA_MODES:
                     if mode != "outline":
-                        entry[key_of(DEFAULT, mode)] = run(dict(base, method=DEFAULT, nodata_mode=mode),
-                                                           key_of(DEFAULT, mode))
+                        entry[key_of(DEFAULT, mode)] = run(
+                            dict(base, method=DEFAULT, nodata_mode=mode), key_of(DEFAULT, mode)
+                        )
             timed = any(dem["name"].startswith(n) and fraction == f for n, f, _ in TIME_TARGETS)
             if timed and not args.quick:
                 # Extra timing runs, interleaved so both methods see the same machine load.
@@ -930,38 +1038,55 @@ def main(argv=None):
             own = r.get("self_max_error")
             notes.append(
                 f"delatin exceeds ε on {name} at {fraction * 100:g} %: verified {r['verify']['max_error']:.6g} "
-                f"vs ε {eps:.6g}" + (f" (self-reported {own:.6g})" if own is not None else "")
-                + (f"; with float64 DEM heights at its vertices {r['verify_dem_z']['max_error']:.6g}"
-                   if "verify_dem_z" in r else "")
+                f"vs ε {eps:.6g}"
+                + (f" (self-reported {own:.6g})" if own is not None else "")
+                + (
+                    f"; with float64 DEM heights at its vertices {r['verify_dem_z']['max_error']:.6g}"
+                    if "verify_dem_z" in r
+                    else ""
+                )
             )
         if r and r.get("ok") and r["verify"]["uncovered"]:
             notes.append(f"delatin leaves {r['verify']['uncovered']} valid cells uncovered on {name}")
     if martini_over:
-        notes.append(f"pymartini exceeds its own max_error = ε in {len(martini_over)} of {martini_cells} runs, "
-                     f"by up to {max(martini_over):.2f}ε (not a strict bound, as expected)")
+        notes.append(
+            f"pymartini exceeds its own max_error = ε in {len(martini_over)} of {martini_cells} runs, "
+            f"by up to {max(martini_over):.2f}ε (not a strict bound, as expected)"
+        )
     if any(e.get("delatin", {}).get("ok") for e in results.values()):
-        notes.append("pydelatin works in float32: its vertex heights are float32 and its own error "
-                     "measure can be a few float32 ulps optimistic, so it may exceed ε by ~1e-5 relative")
-    warmups = [r["warmup_seconds"] for e in results.values() for r in e.values()
-               if isinstance(r, dict) and "warmup_seconds" in r]
+        notes.append(
+            "pydelatin works in float32: its vertex heights are float32 and its own error "
+            "measure can be a few float32 ulps optimistic, so it may exceed ε by ~1e-5 relative"
+        )
+    warmups = [
+        r["warmup_seconds"]
+        for e in results.values()
+        for r in e.values()
+        if isinstance(r, dict) and "warmup_seconds" in r
+    ]
     if warmups:
-        notes.append(f"ours run once on a 65² corner before the timer, which loads the compiled loops (numba and "
-                     f"their cached machine code), as pydelatin's extension is imported before its timer: "
-                     f"median {np.median(warmups):.2f} s, at most {max(warmups):.2f} s a process")
+        notes.append(
+            f"ours run once on a 65² corner before the timer, which loads the compiled loops (numba and "
+            f"their cached machine code), as pydelatin's extension is imported before its timer: "
+            f"median {np.median(warmups):.2f} s, at most {max(warmups):.2f} s a process"
+        )
     core_after = core_fingerprint()
     if core_after != core_before:
-        notes.insert(0, f"**core/ changed during the run** (core hash {core_before} -> {core_after}, "
-                        f"git {git_before} -> {git_description()}): results mix library versions; run again")
+        notes.insert(
+            0,
+            f"**core/ changed during the run** (core hash {core_before} -> {core_after}, "
+            f"git {git_before} -> {git_description()}): results mix library versions; run again",
+        )
     meta = {
         "core": f"git {git_before}, core/**/*.py hash {core_before}",
         "date": time.strftime("%Y-%m-%d %H:%M:%S"),
         "machine": f"{platform.machine()}, {os.cpu_count()} CPUs, Python {platform.python_version()}, "
-                   f"numpy {np.__version__}",
+        f"numpy {np.__version__}",
         "versions": versions(),
         "mode": "quick" if args.quick else "full",
         "synthetic DEMs": "tests/terrain.py fractal_terrain(size, seed=0), roughness 0.55, relief 1000, "
-                          f"{SYNTHETIC_CELL:g} m cells (fractal1025 is fractal4097[::4, ::4]); coast513 is "
-                          "coastal_terrain(513, seed=3): the lowest 45 % is sea (nodata), with lone rocks and a pier",
+        f"{SYNTHETIC_CELL:g} m cells (fractal1025 is fractal4097[::4, ::4]); coast513 is "
+        "coastal_terrain(513, seed=3): the lowest 45 % is sea (nodata), with lone rocks and a pier",
         "total wall": f"{time.perf_counter() - started:.0f} s",
         "load average (1 min) before / after": f"{load_before[0]:.2f} / {os.getloadavg()[0]:.2f}",
     }
@@ -985,10 +1110,12 @@ def core_fingerprint():
 
 def git_description():
     try:
-        head = subprocess.run(["git", "-C", str(REPO), "rev-parse", "--short", "HEAD"],
-                              capture_output=True, text=True, timeout=10).stdout.strip()
-        dirty = subprocess.run(["git", "-C", str(REPO), "status", "--porcelain", "--", "core"],
-                               capture_output=True, text=True, timeout=10).stdout.strip()
+        head = subprocess.run(
+            ["git", "-C", str(REPO), "rev-parse", "--short", "HEAD"], capture_output=True, text=True, timeout=10
+        ).stdout.strip()
+        dirty = subprocess.run(
+            ["git", "-C", str(REPO), "status", "--porcelain", "--", "core"], capture_output=True, text=True, timeout=10
+        ).stdout.strip()
     except (OSError, subprocess.SubprocessError):
         return "unknown"
     return (head or "no commit") + (" + uncommitted changes in core/" if dirty else "")

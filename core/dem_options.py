@@ -62,9 +62,12 @@ class Techniques(NamedTuple):
 # "decimate" measure one technique alone; "partition" and "auto" refine outside planar patches
 # (:mod:`.patches`) as "optimized" does.
 TECHNIQUES = {
-    "greedy": Techniques(False, False, False, False), "fit": Techniques(True, False, False, False),
-    "flip": Techniques(False, True, False, False), "decimate": Techniques(False, False, True, False),
-    "optimized": Techniques(True, True, False, False), "smallest": Techniques(True, True, True, True),
+    "greedy": Techniques(False, False, False, False),
+    "fit": Techniques(True, False, False, False),
+    "flip": Techniques(False, True, False, False),
+    "decimate": Techniques(False, False, True, False),
+    "optimized": Techniques(True, True, False, False),
+    "smallest": Techniques(True, True, True, True),
 }
 # Every method an option may name: the enum's, then those that measure one technique alone.
 _METHOD_CHOICES = METHOD + tuple((method, method) for method in TECHNIQUES if method not in choice_keys(METHOD))
@@ -184,8 +187,11 @@ def check_tiled(options, reason):
     """InputError unless a tiled run can make what ``options`` ask: a tiled method, no vertex
     budget and no realism, which need the whole raster; ``reason`` says why the run is tiled."""
     if options.method not in TILED_METHODS:
-        why = ("tiles are not decimated (their seams are fixed)" if options.method in TECHNIQUES
-               else f"the method is one of {', '.join(TILED_METHODS)} there")
+        why = (
+            "tiles are not decimated (their seams are fixed)"
+            if options.method in TECHNIQUES
+            else f"the method is one of {', '.join(TILED_METHODS)} there"
+        )
         raise InputError(
             f"the raster is tiled ({reason}) and {why}: the {options.method} method needs it whole: choose "
             "Optimized or Greedy, or give a memory limit it fits in"

@@ -73,13 +73,23 @@ def tiling_reason(shape, options, available_bytes=None):
     else:
         limit = sampling.available_memory_bytes() if available_bytes is None else available_bytes
     if needed > limit:
-        return (f"the raster needs about {needed / 2**30:.1f} GiB whole, above the "
-                f"{'memory limit' if options.memory_limit else 'available memory'} of {limit / 2**30:.1f} GiB")
+        return (
+            f"the raster needs about {needed / 2**30:.1f} GiB whole, above the "
+            f"{'memory limit' if options.memory_limit else 'available memory'} of {limit / 2**30:.1f} GiB"
+        )
     return None
 
 
 def simplify_dem(
-    dem, options, *, geographic=False, sinks=(), progress=None, is_cancelled=None, log=None, available_bytes=None,
+    dem,
+    options,
+    *,
+    geographic=False,
+    sinks=(),
+    progress=None,
+    is_cancelled=None,
+    log=None,
+    available_bytes=None,
 ):
     """Approximate a DEM by a TIN within ε of every valid cell centre, whole or in tiles.
 
@@ -119,8 +129,9 @@ def simplify_dem(
         source = dem.raster_source()
         if log is not None:
             log(reason)
-        tin = raster_to_tin(source, options, sinks=sinks, geographic=geographic, progress=progress,
-                            is_cancelled=is_cancelled, log=log)
+        tin = raster_to_tin(
+            source, options, sinks=sinks, geographic=geographic, progress=progress, is_cancelled=is_cancelled, log=log
+        )
         return DemRun(tin, None, reason, options.tolerance)
     refined = options
     if options.realism is not None:

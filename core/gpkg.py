@@ -116,8 +116,19 @@ def point_z_blobs(srs_id, xyz):
     return _blobs(srs_id, b"\x01" + _POINT_Z.to_bytes(4, "little"), xyz, xyz[:, :1], xyz[:, 1:2])
 
 
-def write_layer(path, layer, srs_wkt, geometry, columns, geometries, replace_file, progress=None, is_cancelled=None,
-                outputs=None, style=None):
+def write_layer(
+    path,
+    layer,
+    srs_wkt,
+    geometry,
+    columns,
+    geometries,
+    replace_file,
+    progress=None,
+    is_cancelled=None,
+    outputs=None,
+    style=None,
+):
     """Write a layer of a GeoPackage in one transaction.
 
     Parameters
@@ -291,8 +302,9 @@ class LayerWriter:
         if self._transaction is None:
             self._transaction = _FileTransaction(destination)
             self._outputs.add(self._transaction)
-        template = _template(path, partial(_create_layer, table=self.layer, srs_wkt=srs_wkt, geometry=geometry,
-                                           fields=fields))
+        template = _template(
+            path, partial(_create_layer, table=self.layer, srs_wkt=srs_wkt, geometry=geometry, fields=fields)
+        )
         with closing(template), _database_errors(path):
             self.srs_id, self._triggers = self._transaction.create_layer(self.layer, template, self._check_rows)
         self._connection = self._transaction.connection
@@ -310,8 +322,10 @@ class LayerWriter:
                 "SELECT srs_id FROM gpkg_geometry_columns WHERE table_name = ?", (self.layer,)
             ).fetchone()
             if created is None:
-                raise OutputError(f"cannot write {path}: GDAL did not create the layer {self.layer}; check there is "
-                                  "space left in its folder; whatever it held before is left as it was")
+                raise OutputError(
+                    f"cannot write {path}: GDAL did not create the layer {self.layer}; check there is "
+                    "space left in its folder; whatever it held before is left as it was"
+                )
             (self.srs_id,) = created
             connection.execute("BEGIN")
             # GDAL's triggers keep the feature count and the R-tree row by row, with its own SQL
@@ -332,17 +346,24 @@ class LayerWriter:
         self._envelopes.append(envelope)
         extent = self._extent
         self._extent = [
-            min(extent[0], envelope[:, 0].min()), min(extent[1], envelope[:, 2].min()),
-            max(extent[2], envelope[:, 1].max()), max(extent[3], envelope[:, 3].max()),
+            min(extent[0], envelope[:, 0].min()),
+            min(extent[1], envelope[:, 2].min()),
+            max(extent[2], envelope[:, 1].max()),
+            max(extent[3], envelope[:, 3].max()),
         ]
         width = blobs.shape[1]
         data = blobs.tobytes()
         with _database_errors(self.layer_id):
-            _insert_rows(self._connection, self.layer, self._columns, [
-                range(self.count + 1, self.count + 1 + len(blobs)),
-                [data[k : k + width] for k in range(0, len(data), width)],
-                *(_sql_values(values) for values in columns),
-            ])
+            _insert_rows(
+                self._connection,
+                self.layer,
+                self._columns,
+                [
+                    range(self.count + 1, self.count + 1 + len(blobs)),
+                    [data[k : k + width] for k in range(0, len(data), width)],
+                    *(_sql_values(values) for values in columns),
+                ],
+            )
         self.count += len(blobs)
 
     def __enter__(self):
@@ -389,15 +410,20 @@ class LayerWriter:
 
     def _check(self, path):
         """Read the layer back from the new file ``path``."""
-        with _database_errors(self.layer_id), closing(sqlite3.connect(f"{Path(path).as_uri()}?mode=ro", uri=True)) as db:
+        with (
+            _database_errors(self.layer_id),
+            closing(sqlite3.connect(f"{Path(path).as_uri()}?mode=ro", uri=True)) as db,
+        ):
             self._check_rows(db)
 
     def _check_rows(self, db):
         """As many rows in the layer as written, read through the connection ``db``."""
         (rows,) = db.execute(f"SELECT count(*) FROM {quoted(self.layer)}").fetchone()
         if rows != self.count:
-            raise OutputError(f"the layer {self.layer_id} just written reads back {rows} of its {self.count} rows: "
-                              "check the disk; whatever it held before is left as it was")
+            raise OutputError(
+                f"the layer {self.layer_id} just written reads back {rows} of its {self.count} rows: "
+                "check the disk; whatever it held before is left as it was"
+            )
 
 
 class _FileTransaction:
@@ -437,16 +463,20 @@ class _FileTransaction:
         filled.  Returns its SRS id in this file and the SQL of its triggers, which the caller runs
         once the rows are in."""
         if self.connection is None:
-            raise OutputError(f"cannot write the layer {layer} of {self.destination}: another layer of this run "
-                              "in the same file failed; whatever it held before is left as it was")
+            raise OutputError(
+                f"cannot write the layer {layer} of {self.destination}: another layer of this run "
+                "in the same file failed; whatever it held before is left as it was"
+            )
         self._checks.append(check)
         _drop_layer(self.connection, layer)
         return _copy_layer(template, self.connection, layer)
 
     def check(self):
         if self.connection is None:
-            raise OutputError(f"{self.destination} was not written: a layer of this run in it failed; "
-                              "whatever it held before is left as it was")
+            raise OutputError(
+                f"{self.destination} was not written: a layer of this run in it failed; "
+                "whatever it held before is left as it was"
+            )
         with _database_errors(self.destination):
             for check in self._checks:
                 check(self.connection)
@@ -473,9 +503,12 @@ def _store_style(connection, table, geometry_column, style, path):
         for sql in triggers:
             connection.execute(sql)
     layer_rows = "f_table_schema = '' AND lower(f_table_name) = lower(?) AND f_geometry_column = ?"
-    connection.execute(f"UPDATE {_STYLES} SET useAsDefault = 0 WHERE useAsDefault = 1 AND {layer_rows}",
-                       (table, geometry_column))
-    connection.execute(f"DELETE FROM {_STYLES} WHERE {layer_rows} AND styleName = ?", (table, geometry_column, style.name))
+    connection.execute(
+        f"UPDATE {_STYLES} SET useAsDefault = 0 WHERE useAsDefault = 1 AND {layer_rows}", (table, geometry_column)
+    )
+    connection.execute(
+        f"DELETE FROM {_STYLES} WHERE {layer_rows} AND styleName = ?", (table, geometry_column, style.name)
+    )
     connection.execute(
         f"INSERT INTO {_STYLES} (f_table_catalog, f_table_schema, f_table_name, f_geometry_column, styleName, styleQML, "
         "styleSLD, useAsDefault, description, owner) VALUES ('', '', ?, ?, ?, ?, ?, 1, ?, '')",
@@ -493,13 +526,23 @@ def _create_style_table(dataset):
     (its OGR provider's ``saveStyle``), so that QGIS and GDAL read it as they read their own."""
     from osgeo import ogr
 
-    created = gdal_call(dataset.CreateLayer, _STYLES, None, ogr.wkbNone, ["FID=id"],
-                        what=f"cannot create the table {_STYLES}")
-    fields = [("f_table_catalog", ogr.OFTString, 256), ("f_table_schema", ogr.OFTString, 256),
-              ("f_table_name", ogr.OFTString, 256), ("f_geometry_column", ogr.OFTString, 256),
-              ("styleName", ogr.OFTString, 30), ("styleQML", ogr.OFTString, 0), ("styleSLD", ogr.OFTString, 0),
-              ("useAsDefault", ogr.OFTInteger, 0), ("description", ogr.OFTString, 0), ("owner", ogr.OFTString, 30),
-              ("ui", ogr.OFTString, 30), ("update_time", ogr.OFTDateTime, 0)]
+    created = gdal_call(
+        dataset.CreateLayer, _STYLES, None, ogr.wkbNone, ["FID=id"], what=f"cannot create the table {_STYLES}"
+    )
+    fields = [
+        ("f_table_catalog", ogr.OFTString, 256),
+        ("f_table_schema", ogr.OFTString, 256),
+        ("f_table_name", ogr.OFTString, 256),
+        ("f_geometry_column", ogr.OFTString, 256),
+        ("styleName", ogr.OFTString, 30),
+        ("styleQML", ogr.OFTString, 0),
+        ("styleSLD", ogr.OFTString, 0),
+        ("useAsDefault", ogr.OFTInteger, 0),
+        ("description", ogr.OFTString, 0),
+        ("owner", ogr.OFTString, 30),
+        ("ui", ogr.OFTString, 30),
+        ("update_time", ogr.OFTDateTime, 0),
+    ]
     for name, kind, width in fields:
         field = ogr.FieldDefn(name, kind)
         field.SetWidth(width)
@@ -511,8 +554,10 @@ def _create_style_table(dataset):
 
 
 def _has_table(connection, table):
-    return connection.execute("SELECT 1 FROM sqlite_master WHERE type = 'table' AND name = ?", (table,)).fetchone() \
+    return (
+        connection.execute("SELECT 1 FROM sqlite_master WHERE type = 'table' AND name = ?", (table,)).fetchone()
         is not None
+    )
 
 
 def _template(path, create):
@@ -608,13 +653,20 @@ def _srs_id(template, connection, srs_id):
     it (the same id and definition, else the same authority and code, else the same definition),
     or added under that id if it is free, else the next one."""
     names = _shared_columns(template, connection, "gpkg_spatial_ref_sys")
-    row = dict(zip(names, template.execute(
-        f"SELECT {', '.join(map(quoted, names))} FROM gpkg_spatial_ref_sys WHERE srs_id = ?", (srs_id,)
-    ).fetchone()))
+    row = dict(
+        zip(
+            names,
+            template.execute(
+                f"SELECT {', '.join(map(quoted, names))} FROM gpkg_spatial_ref_sys WHERE srs_id = ?", (srs_id,)
+            ).fetchone(),
+        )
+    )
     for condition, values in (
         ("srs_id = ? AND definition = ?", (srs_id, row["definition"])),
-        ("upper(organization) = upper(?) AND organization_coordsys_id = ? AND upper(organization) != 'NONE'",
-         (row["organization"], row["organization_coordsys_id"])),
+        (
+            "upper(organization) = upper(?) AND organization_coordsys_id = ? AND upper(organization) != 'NONE'",
+            (row["organization"], row["organization_coordsys_id"]),
+        ),
         ("definition = ?", (row["definition"],)),
     ):
         found = connection.execute(f"SELECT srs_id FROM gpkg_spatial_ref_sys WHERE {condition}", values).fetchone()
@@ -655,8 +707,14 @@ def _create_layer(dataset, table, srs_wkt, geometry, fields):
         srs.ImportFromWkt(srs_wkt)
         srs.SetAxisMappingStrategy(osr.OAMS_TRADITIONAL_GIS_ORDER)
     kind = {"PolygonZ": ogr.wkbPolygon25D, "PointZ": ogr.wkbPoint25D}[geometry]
-    created = gdal_call(dataset.CreateLayer, table, srs, kind, [f"GEOMETRY_NAME={_GEOMETRY}", "FID=fid"],
-                        what=f"cannot create the layer {table}")
+    created = gdal_call(
+        dataset.CreateLayer,
+        table,
+        srs,
+        kind,
+        [f"GEOMETRY_NAME={_GEOMETRY}", "FID=fid"],
+        what=f"cannot create the layer {table}",
+    )
     for name, dtype in fields:
         created.CreateField(ogr.FieldDefn(name, ogr.OFTReal if np.dtype(dtype).kind == "f" else ogr.OFTInteger))
 
@@ -707,10 +765,14 @@ def _bulk_load_rtree(connection, rtree, envelopes):
         starts = np.flatnonzero(np.diff(node, prepend=-1))
         if len(starts) == 1:
             break
-        boxes = np.column_stack([
-            np.minimum.reduceat(boxes[:, 0], starts), np.maximum.reduceat(boxes[:, 1], starts),
-            np.minimum.reduceat(boxes[:, 2], starts), np.maximum.reduceat(boxes[:, 3], starts),
-        ])
+        boxes = np.column_stack(
+            [
+                np.minimum.reduceat(boxes[:, 0], starts),
+                np.maximum.reduceat(boxes[:, 1], starts),
+                np.minimum.reduceat(boxes[:, 2], starts),
+                np.maximum.reduceat(boxes[:, 3], starts),
+            ]
+        )
         entries = np.arange(len(starts), dtype=np.int64)  # node indices of this level
     # Node numbers: 1 for the root, then the levels from the top down.
     sizes = [int(level[2][-1]) + 1 for level in levels]
@@ -776,7 +838,7 @@ def _insert_rows(connection, table, names, columns):
     values = list(chain.from_iterable(zip(*columns)))
     rows_per_insert = max(1, _PARAMETERS_PER_INSERT // width)
     head = f"INSERT INTO {quoted(table)} ({', '.join(map(quoted, names))}) VALUES "
-    row = f'({", ".join("?" * width)})'
+    row = f"({', '.join('?' * width)})"
     step = rows_per_insert * width
     whole = count // rows_per_insert * step
     if whole:

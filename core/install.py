@@ -78,17 +78,23 @@ class OptionalPackage:
 
 OPTIONAL_PACKAGES = (
     OptionalPackage(
-        "numba", "numba", "numba",
+        "numba",
+        "numba",
+        "numba",
         "compiles the ε-TIN's loops: Simplify DEM to TIN runs 2-3× faster",
         "the TIN is computed 2-3× slower",
     ),
     OptionalPackage(
-        "clarabel", "clarabel", "clarabel",
+        "clarabel",
+        "clarabel",
+        "clarabel",
         "the cone solver of the realism objectives smallest surface area and least maximum steepness",
         "the realism objectives smallest surface area and least maximum steepness cannot run",
     ),
     OptionalPackage(
-        "dask", "dask[distributed]", "distributed",
+        "dask",
+        "dask[distributed]",
+        "distributed",
         "tiled runs on a Dask cluster (the Dask scheduler parameter)",
         "tiled runs use local processes only",
     ),
@@ -214,17 +220,19 @@ def inspect_interpreter(python):
     """
     try:
         completed = subprocess.run(
-            [python, "-c", _FACTS_SCRIPT], capture_output=True, text=True, timeout=INSPECT_SECONDS,
-            stdin=subprocess.DEVNULL, creationflags=_NO_WINDOW,
+            [python, "-c", _FACTS_SCRIPT],
+            capture_output=True,
+            text=True,
+            timeout=INSPECT_SECONDS,
+            stdin=subprocess.DEVNULL,
+            creationflags=_NO_WINDOW,
         )
         facts = json.loads(completed.stdout)
     except (OSError, subprocess.SubprocessError, ValueError) as error:
         raise InputError(
             f"cannot run the Python interpreter {python} ({error}): check that it exists and runs"
         ) from None
-    return Interpreter(
-        python, tuple(facts["version"]), facts["in_venv"], facts["externally_managed"], facts["has_pip"]
-    )
+    return Interpreter(python, tuple(facts["version"]), facts["in_venv"], facts["externally_managed"], facts["has_pip"])
 
 
 def pip_command(requirements, interpreter):
@@ -308,13 +316,24 @@ def install_packages(requirements, python=None, on_line=None, is_cancelled=None)
     record(shlex.join(command))
     # No prompts and no progress bars, in a pipe; no nagging about pip's own version.
     environment = dict(
-        os.environ, PIP_NO_INPUT="1", PIP_PROGRESS_BAR="off", PIP_DISABLE_PIP_VERSION_CHECK="1",
-        PYTHONIOENCODING="utf-8", PYTHONUNBUFFERED="1",
+        os.environ,
+        PIP_NO_INPUT="1",
+        PIP_PROGRESS_BAR="off",
+        PIP_DISABLE_PIP_VERSION_CHECK="1",
+        PYTHONIOENCODING="utf-8",
+        PYTHONUNBUFFERED="1",
     )
     try:
         process = subprocess.Popen(
-            command, stdin=subprocess.DEVNULL, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True,
-            encoding="utf-8", errors="replace", env=environment, creationflags=_NO_WINDOW,
+            command,
+            stdin=subprocess.DEVNULL,
+            stdout=subprocess.PIPE,
+            stderr=subprocess.STDOUT,
+            text=True,
+            encoding="utf-8",
+            errors="replace",
+            env=environment,
+            creationflags=_NO_WINDOW,
         )
     except OSError as error:
         raise InputError(f"cannot run {command[0]} ({error}): check that it exists and runs") from None
@@ -340,7 +359,6 @@ def install_packages(requirements, python=None, on_line=None, is_cancelled=None)
     if cancelled:
         record("Cancelled: pip was stopped.")
     return InstallResult(returncode == 0 and not cancelled, cancelled, tuple(command), tuple(log))
-
 
 
 def _forward_lines(stream, lines):

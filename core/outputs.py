@@ -121,8 +121,14 @@ class OutputSet:
         """The temporary path of the output ``path`` staged with :meth:`stage`, or None: a file
         written beside it (a sidecar, such as a style) moves into place with it."""
         destination = os.path.realpath(os.fspath(path))
-        return next((entry.path for entry in self._entries
-                     if isinstance(entry, _StagedFile) and entry.destination == destination), None)
+        return next(
+            (
+                entry.path
+                for entry in self._entries
+                if isinstance(entry, _StagedFile) and entry.destination == destination
+            ),
+            None,
+        )
 
     def add(self, entry):
         """Add an output that is published its own way, e.g. the transaction that adds layers to an
@@ -133,8 +139,9 @@ class OutputSet:
     def added(self, path, kind):
         """The output of the class ``kind`` that :meth:`add` added for the destination ``path``, or None."""
         destination = os.path.realpath(os.fspath(path))
-        return next((entry for entry in self._entries if isinstance(entry, kind) and entry.destination == destination),
-                    None)
+        return next(
+            (entry for entry in self._entries if isinstance(entry, kind) and entry.destination == destination), None
+        )
 
     def commit(self):
         """Check and flush every output, then move each into place; on any failure, remove every
@@ -249,7 +256,9 @@ def output_error(path, error, detail=""):
     elif code == errno.EROFS:
         reason = f"the folder {folder} is on a read-only file system: choose another folder"
     elif code in (errno.EACCES, errno.EPERM):
-        reason = f"permission denied ({error.strerror}): choose a folder you may write in, or a file that may be replaced"
+        reason = (
+            f"permission denied ({error.strerror}): choose a folder you may write in, or a file that may be replaced"
+        )
     elif code in (errno.ENOENT, errno.ENOTDIR) and os.path.exists(folder) and not os.path.isdir(folder):
         reason = f"{folder} is a file, not a folder: choose an output inside a folder"
     elif code == errno.ENOENT and not os.path.isdir(folder):
@@ -428,7 +437,14 @@ def write_geotiff(path, band, geotransform, crs_wkt="", nodata=None, dtype=np.fl
     rows, cols = values.shape
     with atomic_path(path, outputs, check=_check_raster, companions=companions(path)) as temporary:
         # DEFLATE at its fastest level on every core: twice as fast as level 6 for 3 % more bytes.
-        options = ["TILED=YES", "COMPRESS=DEFLATE", "PREDICTOR=3", "ZLEVEL=1", "NUM_THREADS=ALL_CPUS", "BIGTIFF=IF_SAFER"]
+        options = [
+            "TILED=YES",
+            "COMPRESS=DEFLATE",
+            "PREDICTOR=3",
+            "ZLEVEL=1",
+            "NUM_THREADS=ALL_CPUS",
+            "BIGTIFF=IF_SAFER",
+        ]
         with gdal_failures(path):
             dataset = gdal_call(
                 lambda: gdal.GetDriverByName("GTiff").Create(temporary, cols, rows, 1, gdal_type, options),

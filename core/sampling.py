@@ -169,8 +169,10 @@ def _read_failure(band, errors):
             width, height = band.GetBlockSize()
             rows = f"{y * height}-{min((y + 1) * height, band.YSize) - 1}"
             cols = f"{x * width}-{min((x + 1) * width, band.XSize) - 1}"
-            return (f"the file is damaged at block {x}, {y} (rows {rows}, columns {cols}; GDAL: {_causes(errors)}); "
-                    "replace it by a good copy (gdalinfo -checksum reads every block)")
+            return (
+                f"the file is damaged at block {x}, {y} (rows {rows}, columns {cols}; GDAL: {_causes(errors)}); "
+                "replace it by a good copy (gdalinfo -checksum reads every block)"
+            )
     return errors[-1] if errors else "GDAL gave no reason"
 
 

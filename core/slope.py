@@ -11,9 +11,12 @@ METRES_PER_DEGREE_LONGITUDE = 111_320.0
 def degree_lengths(latitude):
     """Metres per degree of longitude and of latitude at each ``latitude`` (degrees, shape (n,)),
     as columns of shape (n, 2)."""
-    return np.column_stack([
-        METRES_PER_DEGREE_LONGITUDE * np.cos(np.radians(latitude)), np.full(len(latitude), METRES_PER_DEGREE_LATITUDE),
-    ])
+    return np.column_stack(
+        [
+            METRES_PER_DEGREE_LONGITUDE * np.cos(np.radians(latitude)),
+            np.full(len(latitude), METRES_PER_DEGREE_LATITUDE),
+        ]
+    )
 
 
 def slope_aspect(vertices, triangles, geographic=False):

@@ -119,8 +119,11 @@ class DemAlgorithm(QgsProcessingAlgorithm):
         """Declare the DEM (``help`` says what it is for, when not the DEM to work on) and its band."""
         self.add(
             QgsProcessingParameterRasterLayer(self.INPUT, self.tr("DEM")),
-            help or self.tr("the elevation raster; it must be north-up (warp a rotated or sheared raster first), and "
-                            "the layer's nodata settings (source and user nodata) are honoured."),
+            help
+            or self.tr(
+                "the elevation raster; it must be north-up (warp a rotated or sheared raster first), and "
+                "the layer's nodata settings (source and user nodata) are honoured."
+            ),
         )
         self.add(
             QgsProcessingParameterBand(self.BAND, self.tr("Elevation band"), 1, self.INPUT),
@@ -175,23 +178,33 @@ class DemAlgorithm(QgsProcessingAlgorithm):
             message = f"{message[:1].upper()}{message[1:]}."
             if not isinstance(error, InternalError):
                 raise QgsProcessingException(message) from None
-            bug = self.tr("This is a bug in DEM Simplifier, not a problem with the input: report it with the data "
-                          "that shows it.")
+            bug = self.tr(
+                "This is a bug in DEM Simplifier, not a problem with the input: report it with the data that shows it."
+            )
             raise QgsProcessingException(f"{message} {bug}") from error
 
     def log_patches(self, stats, n_patches, feedback):
         """Say what the partition method at DEM scale found and kept (``stats`` of its
         ``PatchTin``, ``n_patches`` kept as polygons)."""
         feedback.pushInfo(
-            self.tr("Partition: {} pieces, {} planar patches of which {} kept as polygons ({} corners, {} cells); "
-                    "the rest refined; {} vertices before merging corners.")
-            .format(stats["pieces"], stats["large_patches"], n_patches, stats["patch_corners"],
-                    stats["patch_cells"], stats["refined_vertices"])
+            self.tr(
+                "Partition: {} pieces, {} planar patches of which {} kept as polygons ({} corners, {} cells); "
+                "the rest refined; {} vertices before merging corners."
+            ).format(
+                stats["pieces"],
+                stats["large_patches"],
+                n_patches,
+                stats["patch_corners"],
+                stats["patch_cells"],
+                stats["refined_vertices"],
+            )
         )
         if "patches_refined_instead" in stats:
             feedback.pushInfo(
-                self.tr("Automatic: {} patches were left to the refinement, where it measured fewer vertices "
-                        "than their corners.").format(stats["patches_refined_instead"])
+                self.tr(
+                    "Automatic: {} patches were left to the refinement, where it measured fewer vertices "
+                    "than their corners."
+                ).format(stats["patches_refined_instead"])
             )
 
     def checkParameterValues(self, parameters, context):

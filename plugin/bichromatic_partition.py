@@ -45,17 +45,20 @@ class BichromaticPartitionAlgorithm(PointAlgorithm):
         return self.tr("bichromatic,red,blue,partition,triangles,decision tree,classification,agarwal,suri").split(",")
 
     def shortHelpString(self):
-        return short_help(self, self.tr(
-            "Finds pairwise disjoint triangles that cover every blue point and contain no red point (Agarwal & "
-            "Suri, Theorem 6.4), and a linear decision tree that labels every blue point +1 and every red point −1 "
-            "(Theorem 6.5).\n\n"
-            "Guarantee: an independent check runs at the end of every run: every blue point is covered, no red "
-            "point is inside a triangle, no two triangles overlap, and the decision tree, where there is one, "
-            "labels every point right. The exact "
-            "partition also has O(K_o log K_o) pieces, K_o the fewest triangles any solution needs, for up to "
-            "{exact} blue points; the rectangles and the Delaunay merge take any number of points, with no bound "
-            "against the optimum. Any point layout works, DEM samples on a grid included."
-        ).format(exact=EXACT_LIMIT))
+        return short_help(
+            self,
+            self.tr(
+                "Finds pairwise disjoint triangles that cover every blue point and contain no red point (Agarwal & "
+                "Suri, Theorem 6.4), and a linear decision tree that labels every blue point +1 and every red point −1 "
+                "(Theorem 6.5).\n\n"
+                "Guarantee: an independent check runs at the end of every run: every blue point is covered, no red "
+                "point is inside a triangle, no two triangles overlap, and the decision tree, where there is one, "
+                "labels every point right. The exact "
+                "partition also has O(K_o log K_o) pieces, K_o the fewest triangles any solution needs, for up to "
+                "{exact} blue points; the rectangles and the Delaunay merge take any number of points, with no bound "
+                "against the optimum. Any point layout works, DEM samples on a grid included."
+            ).format(exact=EXACT_LIMIT),
+        )
 
     def initAlgorithm(self, config=None):
         self.add(
@@ -64,52 +67,77 @@ class BichromaticPartitionAlgorithm(PointAlgorithm):
         )
         self.add(
             QgsProcessingParameterExpression(self.BLUE, self.tr("Blue points (expression)"), None, self.INPUT),
-            self.tr("an expression, true for blue points and false for red ones (for example \"class\" = 'forest'); "
-                    "NULL is refused."),
+            self.tr(
+                "an expression, true for blue points and false for red ones (for example \"class\" = 'forest'); "
+                "NULL is refused."
+            ),
         )
         self.add_choice(
-            self.METHOD, self.tr("Method"), METHODS,
-            self.tr("Automatic is exact up to {exact} distinct blue points, else the rectangles; Exact partition is "
-                    "the optimal compliant partition (at most {exact} blue points); Greedy cover has no size "
-                    "guarantee beyond O((K_o log K_o)²) (at most {greedy} blue points); Rectangles covers each "
-                    "all-blue leaf of an axis-parallel decision tree by its box (10⁵ points in seconds); Delaunay "
-                    "merge merges the all-blue Delaunay triangles into convex pieces (10⁴ points in seconds, no "
-                    "decision tree).").format(exact=EXACT_LIMIT, greedy=GREEDY_COVER_LIMIT),
+            self.METHOD,
+            self.tr("Method"),
+            METHODS,
+            self.tr(
+                "Automatic is exact up to {exact} distinct blue points, else the rectangles; Exact partition is "
+                "the optimal compliant partition (at most {exact} blue points); Greedy cover has no size "
+                "guarantee beyond O((K_o log K_o)²) (at most {greedy} blue points); Rectangles covers each "
+                "all-blue leaf of an axis-parallel decision tree by its box (10⁵ points in seconds); Delaunay "
+                "merge merges the all-blue Delaunay triangles into convex pieces (10⁴ points in seconds, no "
+                "decision tree)."
+            ).format(exact=EXACT_LIMIT, greedy=GREEDY_COVER_LIMIT),
         )
         self.add_layer_output(
-            self.OUTPUT, self.tr("Partition"), SOURCE_POLYGON,
+            self.OUTPUT,
+            self.tr("Partition"),
+            SOURCE_POLYGON,
             self.tr("one polygon per triangle with tri_id, piece_id (its piece, of one or two triangles) and area."),
         )
         self.add(
             QgsProcessingParameterFileDestination(
-                self.OUTPUT_TREE, self.tr("Decision tree"), self.tr("JSON (*.json)"), optional=True, createByDefault=False
+                self.OUTPUT_TREE,
+                self.tr("Decision tree"),
+                self.tr("JSON (*.json)"),
+                optional=True,
+                createByDefault=False,
             ),
-            self.tr("a JSON file of nested nodes {\"line\": {\"through\": [[x, y], [x, y]], \"coefficients\": [a, b, "
-                    "c]}, \"positive\": …, \"non_positive\": …} whose leaves are {\"label\": 1} or {\"label\": -1}: a "
-                    "point goes to \"positive\" when a x + b y + c > 0 (not written by the Delaunay merge)."),
+            self.tr(
+                'a JSON file of nested nodes {"line": {"through": [[x, y], [x, y]], "coefficients": [a, b, '
+                'c]}, "positive": …, "non_positive": …} whose leaves are {"label": 1} or {"label": -1}: a '
+                'point goes to "positive" when a x + b y + c > 0 (not written by the Delaunay merge).'
+            ),
         )
-        self.add_output(QgsProcessingOutputNumber(self.TRIANGLE_COUNT, self.tr("Number of triangles")),
-                        self.tr("the number of the partition's triangles, at most two a piece."))
-        self.add_output(QgsProcessingOutputNumber(self.PIECE_COUNT, self.tr("Number of pieces")),
-                        self.tr("the number of the partition's pieces."))
-        self.add_output(QgsProcessingOutputString(self.METHOD_USED, self.tr("Method used")),
-                        self.tr("the method that ran (exact, greedy_cover, rectangles or delaunay_merge), the one "
-                                "Automatic chose."))
+        self.add_output(
+            QgsProcessingOutputNumber(self.TRIANGLE_COUNT, self.tr("Number of triangles")),
+            self.tr("the number of the partition's triangles, at most two a piece."),
+        )
+        self.add_output(
+            QgsProcessingOutputNumber(self.PIECE_COUNT, self.tr("Number of pieces")),
+            self.tr("the number of the partition's pieces."),
+        )
+        self.add_output(
+            QgsProcessingOutputString(self.METHOD_USED, self.tr("Method used")),
+            self.tr(
+                "the method that ran (exact, greedy_cover, rectangles or delaunay_merge), the one Automatic chose."
+            ),
+        )
 
     def processAlgorithm(self, parameters, context, feedback):
         source = self.point_source(parameters, self.INPUT, context)
         expression = QgsExpression(self.parameterAsExpression(parameters, self.BLUE, context))
         if expression.hasParserError():
             raise QgsProcessingException(
-                self.tr("The blue-point expression is invalid: {}; correct it, e.g. \"class\" = 'forest'.")
-                .format(expression.parserErrorString().strip())
+                self.tr("The blue-point expression is invalid: {}; correct it, e.g. \"class\" = 'forest'.").format(
+                    expression.parserErrorString().strip()
+                )
             )
         unknown = sorted(set(expression.referencedColumns()) - set(source.fields().names()) - {"", ALL_ATTRIBUTES})
         if unknown:
             raise QgsProcessingException(
-                self.tr("The blue-point expression uses {}, which the input points do not have (their fields: {}): "
-                        "name one of their fields.").format(", ".join(f'"{name}"' for name in unknown),
-                                                             ", ".join(source.fields().names()) or self.tr("none"))
+                self.tr(
+                    "The blue-point expression uses {}, which the input points do not have (their fields: {}): "
+                    "name one of their fields."
+                ).format(
+                    ", ".join(f'"{name}"' for name in unknown), ", ".join(source.fields().names()) or self.tr("none")
+                )
             )
         expression_context = self.createExpressionContext(parameters, context, source)
         expression.prepare(expression_context)
@@ -119,16 +147,21 @@ class BichromaticPartitionAlgorithm(PointAlgorithm):
             value = expression.evaluate(expression_context)
             if expression.hasEvalError() or value is None:
                 raise QgsProcessingException(
-                    self.tr("The blue-point expression gives no true or false for feature {}{}: make it true for blue "
-                            "and false for red points.").format(
-                        feature.id(), ": " + expression.evalErrorString() if expression.hasEvalError() else " (NULL)")
+                    self.tr(
+                        "The blue-point expression gives no true or false for feature {}{}: make it true for blue "
+                        "and false for red points."
+                    ).format(
+                        feature.id(), ": " + expression.evalErrorString() if expression.hasEvalError() else " (NULL)"
+                    )
                 )
             # Comparisons give 1 and 0; any other value (a number, a text) is no colour.
             if isinstance(value, bool) or isinstance(value, (int, float)) and value in (0, 1):
                 return bool(value)
             raise QgsProcessingException(
-                self.tr("The blue-point expression gives {!r} for feature {}, not true or false: make it a condition, "
-                        "for example \"class\" = 'forest'.").format(value, feature.id())
+                self.tr(
+                    "The blue-point expression gives {!r} for feature {}, not true or false: make it a condition, "
+                    "for example \"class\" = 'forest'."
+                ).format(value, feature.id())
             )
 
         x, y, _, blue = self.read_points(source, feedback, colour)
@@ -143,19 +176,23 @@ class BichromaticPartitionAlgorithm(PointAlgorithm):
             )
         if result.method == "rectangles" and method == "auto":
             feedback.pushInfo(
-                self.tr("{} blue points are above the exact limit of {}: the rectangles were used.")
-                .format(int(blue.sum()), EXACT_LIMIT)
+                self.tr("{} blue points are above the exact limit of {}: the rectangles were used.").format(
+                    int(blue.sum()), EXACT_LIMIT
+                )
             )
         if result.n_zero_area:
             feedback.pushInfo(
-                self.tr("{} pieces have zero area (segments or points through blue points that no wider "
-                        "piece can take without a red point): they are written as thin quadrilaterals.")
-                .format(result.n_zero_area)
+                self.tr(
+                    "{} pieces have zero area (segments or points through blue points that no wider "
+                    "piece can take without a red point): they are written as thin quadrilaterals."
+                ).format(result.n_zero_area)
             )
         if tree_path and result.tree is None:
             feedback.pushWarning(
-                self.tr("The Delaunay merge builds no decision tree: no tree file was written. Use another "
-                        "method for a tree.")
+                self.tr(
+                    "The Delaunay merge builds no decision tree: no tree file was written. Use another "
+                    "method for a tree."
+                )
             )
         results = {
             self.TRIANGLE_COUNT: len(result.triangles),
@@ -165,8 +202,16 @@ class BichromaticPartitionAlgorithm(PointAlgorithm):
         with self.outputs_removed_on_failure():
             fields = partition_fields()
             results[self.OUTPUT] = self.write_sink(
-                parameters, self.OUTPUT, context, fields, WKB_POLYGON, source.sourceCrs(),
-                partition_features(result, fields), len(result.triangles), feedback, PARTITION_STYLE,
+                parameters,
+                self.OUTPUT,
+                context,
+                fields,
+                WKB_POLYGON,
+                source.sourceCrs(),
+                partition_features(result, fields),
+                len(result.triangles),
+                feedback,
+                PARTITION_STYLE,
             )
             set_up_on_completion(context, results[self.OUTPUT], style=PARTITION_STYLE, name=self.tr("Partition"))
             if tree_path and result.tree is not None:
@@ -175,7 +220,8 @@ class BichromaticPartitionAlgorithm(PointAlgorithm):
                 results[self.OUTPUT_TREE] = tree_path
         nodes = self.tr("; decision tree of {} nodes").format(result.tree.n_nodes) if result.tree is not None else ""
         feedback.pushInfo(
-            self.tr("Method {}: {} pieces as {} triangles cover {} blue points and avoid {} red points{}.")
-            .format(result.method, result.n_pieces, len(result.triangles), int(blue.sum()), int((~blue).sum()), nodes)
+            self.tr("Method {}: {} pieces as {} triangles cover {} blue points and avoid {} red points{}.").format(
+                result.method, result.n_pieces, len(result.triangles), int(blue.sum()), int((~blue).sum()), nodes
+            )
         )
         return results

@@ -36,8 +36,11 @@ _LARGEST_INTEGER = 2**31 - 1
 # What a feature source parameter asks for, as QgsWkbTypes.geometryType() names it.
 _GEOMETRIES = {
     int(getattr(kind, "value", kind)): geometry  # the scoped enums of QGIS >= 3.36 are ints by their value
-    for kind, geometry in ((SOURCE_POINT, (GEOMETRY_POINT, "points")), (SOURCE_LINE, (GEOMETRY_LINE, "lines")),
-                           (SOURCE_POLYGON, (GEOMETRY_POLYGON, "polygons")))
+    for kind, geometry in (
+        (SOURCE_POINT, (GEOMETRY_POINT, "points")),
+        (SOURCE_LINE, (GEOMETRY_LINE, "lines")),
+        (SOURCE_POLYGON, (GEOMETRY_POLYGON, "polygons")),
+    )
 }
 _GEOMETRY_NAMES = {geometry: name for geometry, name in _GEOMETRIES.values()}
 
@@ -186,13 +189,16 @@ def _sink_problem(definition, value, parameters, context):
     path, _, options = value.partition("|")
     if options:
         layer = options.partition("layername=")[2] or "name"
-        return (f"{value} names a layer as inputs do: give an output layer as "
-                f"ogr:dbname='{path}' table=\"{layer}\" (geom)")
+        return (
+            f"{value} names a layer as inputs do: give an output layer as ogr:dbname='{path}' table=\"{layer}\" (geom)"
+        )
     extension = os.path.splitext(value)[1].lstrip(".").lower()
     if not extension or extension in QgsVectorFileWriter.supportedFormatExtensions():
         return None
-    return (f"no vector format has the extension .{extension} ({value}): give the file the extension .gpkg, or "
-            ".shp, .geojson…")
+    return (
+        f"no vector format has the extension .{extension} ({value}): give the file the extension .gpkg, or "
+        ".shp, .geojson…"
+    )
 
 
 def _file_problem(definition, value, parameters, context):
@@ -204,8 +210,10 @@ def _file_problem(definition, value, parameters, context):
     extension = os.path.splitext(value)[1].lstrip(".").lower()
     if not extension or extension in extensions:
         return None
-    return (f"the file is written as {definition.fileFilter()}, not as .{extension} ({value}): give it the "
-            f"extension .{extensions[0]}")
+    return (
+        f"the file is written as {definition.fileFilter()}, not as .{extension} ({value}): give it the "
+        f"extension .{extensions[0]}"
+    )
 
 
 def _raster_destination_problem(definition, value, parameters, context):
@@ -231,8 +239,9 @@ def _folder_problem(definition, value, parameters, context):
         return None  # a temporary file, or a provider's data source (postgres:, memory:…)
     path = output_file(value)
     try:
-        descriptor, probe = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".probe",
-                                             dir=os.path.dirname(os.path.realpath(path)))
+        descriptor, probe = tempfile.mkstemp(
+            prefix=f".{path.name}.", suffix=".probe", dir=os.path.dirname(os.path.realpath(path))
+        )
     except OSError as error:
         return str(output_error(path, error))
     os.close(descriptor)
@@ -253,8 +262,11 @@ def _first_problem(*checks):
 def _is_missing_file(path, value, context):
     """Whether the layer ``value`` names the file ``path``, which does not exist (and is no layer
     of the project or URI that QGIS opens)."""
-    return ("/" in path or os.sep in path) and not os.path.exists(path) and \
-        QgsProcessingUtils.mapLayerFromString(value, context) is None
+    return (
+        ("/" in path or os.sep in path)
+        and not os.path.exists(path)
+        and QgsProcessingUtils.mapLayerFromString(value, context) is None
+    )
 
 
 def _is_vector_file(path):
@@ -274,8 +286,13 @@ def _vector_layer(value, context):
 
 
 _INPUT_CHECKS = {
-    "number": _number_problem, "enum": _choice_problem, "band": _band_problem, "field": _field_problem,
-    "source": _source_problem, "vector": _source_problem, "raster": _raster_problem,
+    "number": _number_problem,
+    "enum": _choice_problem,
+    "band": _band_problem,
+    "field": _field_problem,
+    "source": _source_problem,
+    "vector": _source_problem,
+    "raster": _raster_problem,
 }
 _OUTPUT_CHECKS = {
     "sink": _first_problem(_sink_problem, _folder_problem),

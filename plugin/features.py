@@ -58,17 +58,28 @@ class LayerRows:
 
 
 _TRIANGLE_FIELDS = (
-    ("tri_id", FIELD_INT), ("v1", FIELD_INT), ("v2", FIELD_INT), ("v3", FIELD_INT),
-    ("max_error", FIELD_DOUBLE), ("n_samples", FIELD_INT),
-    ("slope_deg", FIELD_DOUBLE), ("aspect_deg", FIELD_DOUBLE),
+    ("tri_id", FIELD_INT),
+    ("v1", FIELD_INT),
+    ("v2", FIELD_INT),
+    ("v3", FIELD_INT),
+    ("max_error", FIELD_DOUBLE),
+    ("n_samples", FIELD_INT),
+    ("slope_deg", FIELD_DOUBLE),
+    ("aspect_deg", FIELD_DOUBLE),
 )
 
 
 def _triangle_columns(tin):
     triangles = tin.triangles
     return (
-        np.arange(len(triangles)), triangles[:, 0], triangles[:, 1], triangles[:, 2],
-        tin.triangle_max_error, tin.triangle_n_samples, tin.slope_deg, tin.aspect_deg,
+        np.arange(len(triangles)),
+        triangles[:, 0],
+        triangles[:, 1],
+        triangles[:, 2],
+        tin.triangle_max_error,
+        tin.triangle_n_samples,
+        tin.slope_deg,
+        tin.aspect_deg,
     )
 
 
@@ -103,7 +114,11 @@ def block_vertex_rows(block):
 def vertex_fields():
     """The vertex layer's fields."""
     return _fields(
-        ("vertex_id", FIELD_INT), ("z", FIELD_DOUBLE), ("sample_z", FIELD_DOUBLE), ("row", FIELD_INT), ("col", FIELD_INT)
+        ("vertex_id", FIELD_INT),
+        ("z", FIELD_DOUBLE),
+        ("sample_z", FIELD_DOUBLE),
+        ("row", FIELD_INT),
+        ("col", FIELD_INT),
     )
 
 
@@ -143,8 +158,12 @@ def realistic_triangle_rows(vertices, triangles, reference_z, geographic=False):
     from ..core.slope import slope_aspect
 
     fields = _fields(
-        ("tri_id", FIELD_INT), ("v1", FIELD_INT), ("v2", FIELD_INT), ("v3", FIELD_INT),
-        ("max_change", FIELD_DOUBLE), ("slope_deg", FIELD_DOUBLE),
+        ("tri_id", FIELD_INT),
+        ("v1", FIELD_INT),
+        ("v2", FIELD_INT),
+        ("v3", FIELD_INT),
+        ("max_change", FIELD_DOUBLE),
+        ("slope_deg", FIELD_DOUBLE),
     )
     change = np.abs(vertices[:, 2] - reference_z)[triangles].max(axis=1)
     slope, _ = slope_aspect(vertices, triangles, geographic)
@@ -230,7 +249,10 @@ def _features(fields, geometries, columns):
 
 def _attribute_values(column):
     if np.ma.isMaskedArray(column):  # masked entries are NULL
-        return [None if masked else value for value, masked in zip(column.data.tolist(), np.ma.getmaskarray(column).tolist())]
+        return [
+            None if masked else value
+            for value, masked in zip(column.data.tolist(), np.ma.getmaskarray(column).tolist())
+        ]
     values = column.tolist()
     if column.dtype.kind == "f" and np.isnan(column).any():
         return [None if np.isnan(value) else value for value in values]

@@ -31,8 +31,13 @@ GENERATED_BLOCK = re.compile(re.escape(GENERATED_START) + ".*?" + re.escape(GENE
 _LABEL_NOTE = re.compile(r"\s*\([^()]*\)$")
 # The types whose QGIS name (definition.type()) does not read as it is.
 _TYPE_NAMES = {
-    "raster": "raster layer", "source": "vector layer", "sink": "vector layer", "rasterDestination": "raster (GeoTIFF)",
-    "fileDestination": "file", "outputNumber": "number", "outputString": "string",
+    "raster": "raster layer",
+    "source": "vector layer",
+    "sink": "vector layer",
+    "rasterDestination": "raster (GeoTIFF)",
+    "fileDestination": "file",
+    "outputNumber": "number",
+    "outputString": "string",
 }
 # A layer parameter's geometries, by source type (the scoped enums of QGIS >= 3.36 are ints by their value).
 _GEOMETRIES = {
@@ -47,7 +52,8 @@ def short_help(algorithm, description):
     and for every output."""
     basic, advanced = _parameters(algorithm)
     results = [
-        f"{short_label(output.description())} ({output.name()}): {help_text}" if _is_result(output)
+        f"{short_label(output.description())} ({output.name()}): {help_text}"
+        if _is_result(output)
         else _labelled(output, help_text)
         for output, help_text in outputs(algorithm)
     ]
@@ -93,12 +99,16 @@ def reference_tables(algorithm):
     parameters (name, label, type, default, help), the advanced ones apart, and one of the outputs."""
     parts = [GENERATED_START]
     for heading, definitions in zip((PARAMETERS, ADVANCED_PARAMETERS), _parameters(algorithm)):
-        rows = [[f"`{d.name()}`", d.description(), _type_cell(d), _default_cell(d), _sentence(help_of(algorithm, d))]
-                for d in definitions]
+        rows = [
+            [f"`{d.name()}`", d.description(), _type_cell(d), _default_cell(d), _sentence(help_of(algorithm, d))]
+            for d in definitions
+        ]
         if rows:
             parts += [f"## {heading}", _table(["Name", "Label", "Type", "Default", "Help"], rows)]
-    rows = [[f"`{output.name()}`", output.description(), _type_cell(output), _sentence(help_text)]
-            for output, help_text in outputs(algorithm)]
+    rows = [
+        [f"`{output.name()}`", output.description(), _type_cell(output), _sentence(help_text)]
+        for output, help_text in outputs(algorithm)
+    ]
     parts += [f"## {OUTPUTS}", _table(["Name", "Label", "Type", "Help"], rows), GENERATED_END]
     return "\n\n".join(parts)
 
@@ -128,7 +138,7 @@ def plugin_repository():
     metadata = configparser.ConfigParser(interpolation=None)
     metadata.read(METADATA, encoding="utf-8")
     repository = metadata.get("general", "repository", fallback="").strip().rstrip("/")
-    return repository[:-len(".git")] if repository.endswith(".git") else repository
+    return repository[: -len(".git")] if repository.endswith(".git") else repository
 
 
 def _parameters(algorithm):

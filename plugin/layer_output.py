@@ -154,8 +154,16 @@ class LayerOutput:
             )
         fields = [(field.name(), np.float64 if field.type() == FIELD_DOUBLE else np.int64) for field in self.fields]
         style = None if self.style is None else stored_style(self.style, self.wkb_type)
-        self._writer = LayerWriter(target.path, target.layer, self.crs.toWkt(WKT_PREFERRED), geometry, fields,
-                                   target.replace_file, self.algorithm.outputs, style)
+        self._writer = LayerWriter(
+            target.path,
+            target.layer,
+            self.crs.toWkt(WKT_PREFERRED),
+            geometry,
+            fields,
+            target.replace_file,
+            self.algorithm.outputs,
+            style,
+        )
         self.destination_id = target.destination_id
 
     def _open_sink(self, definition, value):
@@ -251,7 +259,9 @@ def _with_sink(value, path):
     layer = layer_name(stem) if extension.lower() == ".gpkg" else stem
     if not isinstance(value, QgsProcessingOutputLayerDefinition) and layer == stem:
         return path
-    staged = QgsProcessingOutputLayerDefinition(value if isinstance(value, QgsProcessingOutputLayerDefinition) else path)
+    staged = QgsProcessingOutputLayerDefinition(
+        value if isinstance(value, QgsProcessingOutputLayerDefinition) else path
+    )
     staged.sink = QgsProperty.fromValue(path)
     if layer != stem:
         staged.createOptions = {**staged.createOptions, "layerName": layer}
@@ -261,7 +271,7 @@ def _with_sink(value, path):
 def _moved_to_destination(dest_id, staged, destination, context):
     """The destination id that the sink written at ``staged`` will have at ``destination``; a
     layer registered to load on completion from the staged file is registered from there instead."""
-    moved = destination + dest_id[len(staged):] if dest_id.startswith(staged) else dest_id
+    moved = destination + dest_id[len(staged) :] if dest_id.startswith(staged) else dest_id
     layers = context.layersToLoadOnCompletion()
     if dest_id in layers:
         layers[moved] = layers.pop(dest_id)

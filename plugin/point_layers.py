@@ -63,7 +63,8 @@ def elevations(algorithm, source, z_field, values, fids):
         if not math.isfinite(z[i]):
             where = algorithm.tr("field {}").format(z_field) if z_field else algorithm.tr("its Z coordinate")
             raise QgsProcessingException(
-                algorithm.tr("Feature {} has no numeric elevation in {} (got {!r}): fill it in or remove the feature.")
-                .format(fids[i], where, value)
+                algorithm.tr(
+                    "Feature {} has no numeric elevation in {} (got {!r}): fill it in or remove the feature."
+                ).format(fids[i], where, value)
             )
     return z

@@ -22,8 +22,15 @@ MODEL_OUTPUT_STYLES = {
 # Layers of a run from top to bottom, by kind.
 _STACKING = ["point", "line", "polygon", "mesh", "raster"]
 # Long spellings of z units, as GDAL rasters give them, and their symbols.
-_UNIT_SYMBOLS = {"metre": "m", "meter": "m", "metres": "m", "meters": "m", "foot": "ft", "feet": "ft",
-                 "us survey foot": "ft"}
+_UNIT_SYMBOLS = {
+    "metre": "m",
+    "meter": "m",
+    "metres": "m",
+    "meters": "m",
+    "foot": "ft",
+    "feet": "ft",
+    "us survey foot": "ft",
+}
 
 
 def tolerance_label(tolerance, dem=None, band=1):
@@ -82,8 +89,9 @@ def set_up_model_outputs(model, results, context):
             continue
         store_style(destination, style)
         definition = model.parameterDefinition(output)
-        set_up_on_completion(context, destination, style=style,
-                             name=definition.description() if definition is not None else None)
+        set_up_on_completion(
+            context, destination, style=style, name=definition.description() if definition is not None else None
+        )
 
 
 class _LayerSetup(QgsProcessingLayerPostProcessorInterface):
@@ -123,8 +131,11 @@ class _LayerSetup(QgsProcessingLayerPostProcessorInterface):
             node.setItemVisibilityChecked(False)
         self.layer_id = layer.id()
         run = set(context.layersToLoadOnCompletion())
-        loaded = [project.mapLayer(setup.layer_id) for source, setup in self._by_source.items()
-                  if source in run and setup.layer_id not in (None, layer.id())]
+        loaded = [
+            project.mapLayer(setup.layer_id)
+            for source, setup in self._by_source.items()
+            if source in run and setup.layer_id not in (None, layer.id())
+        ]
         _place(node, _stacking(layer), {other.id(): _stacking(other) for other in loaded if other is not None})
 
 
@@ -151,8 +162,11 @@ def _place(node, stacking, others):
             target = index
             break
         target = index + 1
-    position = next(index for index, child in enumerate(children)
-                    if QgsLayerTree.isLayer(child) and child.layerId() == node.layerId())
+    position = next(
+        index
+        for index, child in enumerate(children)
+        if QgsLayerTree.isLayer(child) and child.layerId() == node.layerId()
+    )
     if target is None or target in (position, position + 1):
         return
     parent.insertChildNode(target, node.clone())  # before the original goes, so the layer stays in the project

@@ -93,8 +93,14 @@ class DemSimplifierProvider(QgsProcessingProvider):
 
     def loadAlgorithms(self):
         for algorithm in (
-            SimplifyDemAlgorithm(), SampleDemAlgorithm(), SimplifyPointsAlgorithm(), BichromaticPartitionAlgorithm(),
-            TinErrorAlgorithm(), RemoveExtremaAlgorithm(), RealisticProfileAlgorithm(), RealisticElevationsAlgorithm(),
+            SimplifyDemAlgorithm(),
+            SampleDemAlgorithm(),
+            SimplifyPointsAlgorithm(),
+            BichromaticPartitionAlgorithm(),
+            TinErrorAlgorithm(),
+            RemoveExtremaAlgorithm(),
+            RealisticProfileAlgorithm(),
+            RealisticElevationsAlgorithm(),
         ):
             self.addAlgorithm(algorithm)
         self._load_models()

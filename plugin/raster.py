@@ -90,8 +90,12 @@ def _read_with_provider(layer, band):
     values = np.frombuffer(block.data().data(), dtype=_NUMPY_TYPES[block.dataType()])
     extent = layer.extent()
     geotransform = (
-        extent.xMinimum(), extent.width() / layer.width(), 0.0,
-        extent.yMaximum(), 0.0, -extent.height() / layer.height(),
+        extent.xMinimum(),
+        extent.width() / layer.width(),
+        0.0,
+        extent.yMaximum(),
+        0.0,
+        -extent.height() / layer.height(),
     )
     return values.reshape(layer.height(), layer.width()), geotransform
 

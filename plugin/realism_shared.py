@@ -18,8 +18,12 @@ MEASURES = (
     ("EXTREMA", "n_extrema", "Local extrema", "the number of local extrema (pits and peaks)"),
     ("MINIMA", "n_minima", "Local minima", "the number of local minima (pits)"),
     ("MAXIMA", "n_maxima", "Local maxima", "the number of local maxima (peaks)"),
-    ("PATCHES", "patches", "Coplanar patches",
-     "the number of coplanar patches (maximal sets of coplanar triangles joined by edges)"),
+    (
+        "PATCHES",
+        "patches",
+        "Coplanar patches",
+        "the number of coplanar patches (maximal sets of coplanar triangles joined by edges)",
+    ),
     ("BENDS", "bends", "Bends", "the number of bends (interior edges whose two triangles are not coplanar)"),
     ("AREA", "area", "Surface area", "the 3D surface area (squared map units, square metres on a geographic CRS)"),
     ("MAX_SLOPE", "max_slope_deg", "Maximum slope (degrees)", "the steepest triangle's slope, in degrees"),
@@ -46,17 +50,22 @@ class RealismAlgorithm(CheckedAlgorithm):
             QgsProcessingParameterNumber(
                 self.UNCERTAINTY, self.tr("Uncertainty ± (z units)"), NUMBER_DOUBLE, 1.0, minValue=0.0
             ),
-            help or self.tr("every elevation is known only to lie within ± this value of the DEM's, and the result "
-                            "stays inside; 0 changes nothing."),
+            help
+            or self.tr(
+                "every elevation is known only to lie within ± this value of the DEM's, and the result "
+                "stays inside; 0 changes nothing."
+            ),
         )
         if raster:
             self.add(
                 QgsProcessingParameterRasterLayer(
                     self.UNCERTAINTY_RASTER, self.tr("Uncertainty raster (± per cell, band 1)"), optional=True
                 ),
-                self.tr("a raster on the DEM's grid (same size, cell size and origin) whose band 1 holds each cell's "
-                        "± (≥ 0), in place of the constant ±; resample it onto the DEM's grid first if it is on "
-                        "another one."),
+                self.tr(
+                    "a raster on the DEM's grid (same size, cell size and origin) whose band 1 holds each cell's "
+                    "± (≥ 0), in place of the constant ±; resample it onto the DEM's grid first if it is on "
+                    "another one."
+                ),
             )
 
     def constant_intervals(self, parameters, context, z):
@@ -105,20 +114,43 @@ def report_choice(algorithm, feedback, choice):
     """Say what the choice did: the objective before and after, how, and every measure."""
     tr = algorithm.tr
     if choice.nothing_to_choose:
-        feedback.pushWarning(tr("Every interval has zero width: there is nothing to choose; the elevations are the input's."))
+        feedback.pushWarning(
+            tr("Every interval has zero width: there is nothing to choose; the elevations are the input's.")
+        )
     if choice.n_dropped:
         feedback.pushWarning(tr("{} triangles without area were left out of the objective.").format(choice.n_dropped))
     if choice.n_tiles > 1:
-        feedback.pushInfo(tr("Solved in {} overlapping tiles, each with its seams fixed by the previous ones.").format(choice.n_tiles))
-    feedback.pushInfo(tr("{}: {:g} → {:g} ({}).").format(choice.objective.label, choice.before, choice.after, choice.method))
+        feedback.pushInfo(
+            tr("Solved in {} overlapping tiles, each with its seams fixed by the previous ones.").format(choice.n_tiles)
+        )
+    feedback.pushInfo(
+        tr("{}: {:g} → {:g} ({}).").format(choice.objective.label, choice.before, choice.after, choice.method)
+    )
     if choice.second_slope_deg is not None:
-        feedback.pushInfo(tr("Second steepness level (the steepest slope off the steepest triangles): {:.4g}°.").format(choice.second_slope_deg))
+        feedback.pushInfo(
+            tr("Second steepness level (the steepest slope off the steepest triangles): {:.4g}°.").format(
+                choice.second_slope_deg
+            )
+        )
     before, after = choice.terrain_before, choice.terrain_after
     feedback.pushInfo(
-        tr("Extrema {} → {} (minima {} → {}, maxima {} → {}); patches {} → {}, bends {} → {}; area {:.6g} → {:.6g}; "
-           "maximum slope {:.4g}° → {:.4g}°.").format(
-            before.n_extrema, after.n_extrema, before.n_minima, after.n_minima, before.n_maxima, after.n_maxima,
-            before.patches, after.patches, before.bends, after.bends, before.area or 0.0, after.area or 0.0,
-            before.max_slope_deg or 0.0, after.max_slope_deg or 0.0,
+        tr(
+            "Extrema {} → {} (minima {} → {}, maxima {} → {}); patches {} → {}, bends {} → {}; area {:.6g} → {:.6g}; "
+            "maximum slope {:.4g}° → {:.4g}°."
+        ).format(
+            before.n_extrema,
+            after.n_extrema,
+            before.n_minima,
+            after.n_minima,
+            before.n_maxima,
+            after.n_maxima,
+            before.patches,
+            after.patches,
+            before.bends,
+            after.bends,
+            before.area or 0.0,
+            after.area or 0.0,
+            before.max_slope_deg or 0.0,
+            after.max_slope_deg or 0.0,
         )
     )

@@ -57,87 +57,126 @@ class RealisticElevationsAlgorithm(RealismAlgorithm):
         ).split(",")
 
     def shortHelpString(self):
-        return short_help(self, self.tr(
-            "Chooses the elevation of every TIN vertex inside its uncertainty interval so that the TIN is as "
-            "realistic as possible for the chosen objective, and writes the same triangles with the chosen z. Fewest "
-            "local minima or maxima alone (Gray et al.), smallest surface area and least maximum steepness (cone "
-            "programs, which need the Python package clarabel) are optimal; fewest local extrema is exact on a "
-            "triangulated polygon (Lubiw & Stroud, Theorem 3) and fewest coplanar patches a 5-approximation on a "
-            "strip of triangles (Theorem 5), both NP-hard and heuristics elsewhere.\n\n"
-            "Guarantee: every vertex stays inside its interval. With a DEM and a tolerance ε the intervals are the "
-            "TIN's slack: any choice inside them keeps the TIN within ε of every valid DEM cell, and the result is "
-            "checked at every cell."
-        ))
+        return short_help(
+            self,
+            self.tr(
+                "Chooses the elevation of every TIN vertex inside its uncertainty interval so that the TIN is as "
+                "realistic as possible for the chosen objective, and writes the same triangles with the chosen z. Fewest "
+                "local minima or maxima alone (Gray et al.), smallest surface area and least maximum steepness (cone "
+                "programs, which need the Python package clarabel) are optimal; fewest local extrema is exact on a "
+                "triangulated polygon (Lubiw & Stroud, Theorem 3) and fewest coplanar patches a 5-approximation on a "
+                "strip of triangles (Theorem 5), both NP-hard and heuristics elsewhere.\n\n"
+                "Guarantee: every vertex stays inside its interval. With a DEM and a tolerance ε the intervals are the "
+                "TIN's slack: any choice inside them keeps the TIN within ε of every valid DEM cell, and the result is "
+                "checked at every cell."
+            ),
+        )
 
     def initAlgorithm(self, config=None):
         self.add(
             QgsProcessingParameterFeatureSource(self.TIN, self.tr("TIN"), [SOURCE_POLYGON]),
-            self.tr("a layer of triangles with Z, e.g. the output of \"Simplify DEM to TIN\"."),
+            self.tr('a layer of triangles with Z, e.g. the output of "Simplify DEM to TIN".'),
         )
         self.add_choice(
-            self.OBJECTIVE, self.tr("Objective"), OBJECTIVES,
-            self.tr("what the chosen elevations minimise; least maximum steepness then also minimises the second "
-                    "steepness level."),
+            self.OBJECTIVE,
+            self.tr("Objective"),
+            OBJECTIVES,
+            self.tr(
+                "what the chosen elevations minimise; least maximum steepness then also minimises the second "
+                "steepness level."
+            ),
         )
         self.add_uncertainty_parameters(
-            self.tr("the intervals [z − ±, z + ±] of the vertices' elevations z, when neither a vertex layer nor a "
-                    "DEM is given."),
+            self.tr(
+                "the intervals [z − ±, z + ±] of the vertices' elevations z, when neither a vertex layer nor a "
+                "DEM is given."
+            ),
             raster=False,
         )
         self.add(
             QgsProcessingParameterFeatureSource(
                 self.VERTICES, self.tr("Vertices with bounds"), [SOURCE_POINT], optional=True
             ),
-            self.tr("a point layer whose points sit on the TIN's vertices (same x, y), with numeric fields giving each "
-                    "vertex's interval."),
+            self.tr(
+                "a point layer whose points sit on the TIN's vertices (same x, y), with numeric fields giving each "
+                "vertex's interval."
+            ),
         )
-        for name, label, bound in ((self.LO_FIELD, "Lower bound field", "lower"),
-                                   (self.HI_FIELD, "Upper bound field", "upper")):
+        for name, label, bound in (
+            (self.LO_FIELD, "Lower bound field", "lower"),
+            (self.HI_FIELD, "Upper bound field", "upper"),
+        ):
             self.add(
-                QgsProcessingParameterField(name, self.tr(label), parentLayerParameterName=self.VERTICES,
-                                            type=FIELD_PARAMETER_NUMERIC, optional=True),
+                QgsProcessingParameterField(
+                    name,
+                    self.tr(label),
+                    parentLayerParameterName=self.VERTICES,
+                    type=FIELD_PARAMETER_NUMERIC,
+                    optional=True,
+                ),
                 self.tr(f"the vertex layer's field holding each vertex's {bound} bound."),
             )
         self.add(
             QgsProcessingParameterRasterLayer(self.DEM, self.tr("DEM (for the ε slack)"), optional=True),
-            self.tr("the DEM the TIN was made from, its vertices at the DEM's cell centres: the intervals are then the "
-                    "TIN's slack for ε, and the result is checked at every valid cell."),
+            self.tr(
+                "the DEM the TIN was made from, its vertices at the DEM's cell centres: the intervals are then the "
+                "TIN's slack for ε, and the result is checked at every valid cell."
+            ),
         )
         self.add(
             QgsProcessingParameterBand(self.DEM_BAND, self.tr("Elevation band"), 1, self.DEM, optional=True),
             self.tr("the DEM's band holding the elevations."),
         )
         self.add(
-            QgsProcessingParameterNumber(self.TOLERANCE, self.tr("Tolerance ε (z units, only with a DEM)"), NUMBER_DOUBLE,
-                                         None, optional=True, minValue=0.0),
+            QgsProcessingParameterNumber(
+                self.TOLERANCE,
+                self.tr("Tolerance ε (z units, only with a DEM)"),
+                NUMBER_DOUBLE,
+                None,
+                optional=True,
+                minValue=0.0,
+            ),
             self.tr("used only with a DEM, and then required: the ε the TIN keeps, in the DEM's z units."),
         )
         self.add(
             QgsProcessingParameterBoolean(self.BOUNDARY_DRAINS, self.tr("Edges drain"), False),
-            self.tr("plateaus on the TIN's outer edges count neither as pits nor as peaks; unchecked, they count, as "
-                    "the papers define them."),
+            self.tr(
+                "plateaus on the TIN's outer edges count neither as pits nor as peaks; unchecked, they count, as "
+                "the papers define them."
+            ),
         )
         self.add_layer_output(
-            self.OUTPUT, self.tr("Realistic TIN"), SOURCE_POLYGON,
-            self.tr("PolygonZ triangles with tri_id, v1, v2, v3, max_change (the largest change of a corner) and "
-                    "slope_deg."),
+            self.OUTPUT,
+            self.tr("Realistic TIN"),
+            SOURCE_POLYGON,
+            self.tr(
+                "PolygonZ triangles with tri_id, v1, v2, v3, max_change (the largest change of a corner) and slope_deg."
+            ),
         )
         self.add_output(
             QgsProcessingOutputNumber("OBJECTIVE_BEFORE", self.tr("Objective before")),
-            self.tr("the objective for the input elevations: a count, an area in squared map units (square metres "
-                    "on a geographic CRS) or a slope in degrees."),
+            self.tr(
+                "the objective for the input elevations: a count, an area in squared map units (square metres "
+                "on a geographic CRS) or a slope in degrees."
+            ),
         )
-        self.add_output(QgsProcessingOutputNumber("OBJECTIVE_AFTER", self.tr("Objective after")),
-                        self.tr("the objective for the chosen elevations."))
+        self.add_output(
+            QgsProcessingOutputNumber("OBJECTIVE_AFTER", self.tr("Objective after")),
+            self.tr("the objective for the chosen elevations."),
+        )
         add_measure_outputs(self)
         self.add_output(
             QgsProcessingOutputNumber("SECOND_SLOPE", self.tr("Second steepness level (degrees)")),
-            self.tr("the steepest slope off the steepest triangles, only when least maximum steepness was chosen: "
-                    "like every measure that does not apply, it is left out of the results otherwise, never "
-                    "reported as NaN."),
+            self.tr(
+                "the steepest slope off the steepest triangles, only when least maximum steepness was chosen: "
+                "like every measure that does not apply, it is left out of the results otherwise, never "
+                "reported as NaN."
+            ),
         )
-        self.add_output(QgsProcessingOutputNumber("DROPPED_TRIANGLES", self.tr("Triangles without area left out")),
-                        self.tr("the number of triangles without area, left out of the objectives."))
+        self.add_output(
+            QgsProcessingOutputNumber("DROPPED_TRIANGLES", self.tr("Triangles without area left out")),
+            self.tr("the number of triangles without area, left out of the objectives."),
+        )
 
     def processAlgorithm(self, parameters, context, feedback):
         source = self.parameterAsSource(parameters, self.TIN, context)
@@ -166,9 +205,15 @@ class RealisticElevationsAlgorithm(RealismAlgorithm):
         feedback.setProgressText(self.tr("Choosing elevations: {}…").format(objective.label))
         with self.core_errors():
             choice = choose_elevations(
-                graph, intervals, objective, vertices[:, 2], triangles,
+                graph,
+                intervals,
+                objective,
+                vertices[:, 2],
+                triangles,
                 boundary_drains=self.parameterAsBoolean(parameters, self.BOUNDARY_DRAINS, context),
-                is_cancelled=feedback.isCanceled, xy=vertices[:, :2], geographic=crs.isGeographic(),
+                is_cancelled=feedback.isCanceled,
+                xy=vertices[:, :2],
+                geographic=crs.isGeographic(),
             )
         chosen = vertices.copy()
         chosen[:, 2] = choice.z
@@ -176,15 +221,24 @@ class RealisticElevationsAlgorithm(RealismAlgorithm):
             self._check_tolerance(parameters, context, dem, chosen, triangles)
         with self.outputs_removed_on_failure():
             dest_id = self.write_layer(
-                parameters, self.OUTPUT, context, realistic_triangle_rows(chosen, triangles, vertices[:, 2], crs.isGeographic()), crs, feedback,
+                parameters,
+                self.OUTPUT,
+                context,
+                realistic_triangle_rows(chosen, triangles, vertices[:, 2], crs.isGeographic()),
+                crs,
+                feedback,
                 TIN_STYLE,
             )
-            set_up_on_completion(context, dest_id, style=TIN_STYLE,
-                                 name=self.tr("Realistic TIN: {}").format(objective.label))
+            set_up_on_completion(
+                context, dest_id, style=TIN_STYLE, name=self.tr("Realistic TIN: {}").format(objective.label)
+            )
         report_choice(self, feedback, choice)
         results = {
-            self.OUTPUT: dest_id, "OBJECTIVE_BEFORE": choice.before, "OBJECTIVE_AFTER": choice.after,
-            **measure_results(choice), "SECOND_SLOPE": choice.second_slope_deg,
+            self.OUTPUT: dest_id,
+            "OBJECTIVE_BEFORE": choice.before,
+            "OBJECTIVE_AFTER": choice.after,
+            **measure_results(choice),
+            "SECOND_SLOPE": choice.second_slope_deg,
             "DROPPED_TRIANGLES": n_degenerate + choice.n_dropped,
         }
         # A measure that does not apply (None, or NaN from measure_results) is left out, never reported as NaN.
@@ -253,8 +307,10 @@ class RealisticElevationsAlgorithm(RealismAlgorithm):
         fit = evaluate_tin(grid.z, grid.valid, cols, rows, chosen[:, 2], triangles)
         if fit.max_error > tolerance * (1 + 1e-9):
             raise QgsProcessingException(
-                self.tr("Internal error: the chosen TIN is {:g} from the DEM, above ε = {:g}; nothing was written. "
-                        "Please report this with the data.").format(fit.max_error, tolerance)
+                self.tr(
+                    "Internal error: the chosen TIN is {:g} from the DEM, above ε = {:g}; nothing was written. "
+                    "Please report this with the data."
+                ).format(fit.max_error, tolerance)
             )
 
 

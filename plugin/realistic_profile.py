@@ -21,9 +21,13 @@ from .realism_shared import RealismAlgorithm
 from .styles import PROFILE_STYLE
 
 _STATISTICS = (
-    ("n_vertices", FIELD_INT), ("extrema_before", FIELD_INT), ("extrema_after", FIELD_INT),
-    ("length_before", FIELD_DOUBLE), ("length_after", FIELD_DOUBLE),
-    ("max_slope_before", FIELD_DOUBLE), ("max_slope_after", FIELD_DOUBLE),
+    ("n_vertices", FIELD_INT),
+    ("extrema_before", FIELD_INT),
+    ("extrema_after", FIELD_INT),
+    ("length_before", FIELD_DOUBLE),
+    ("length_after", FIELD_DOUBLE),
+    ("max_slope_before", FIELD_DOUBLE),
+    ("max_slope_after", FIELD_DOUBLE),
 )
 
 
@@ -43,20 +47,24 @@ class RealisticProfileAlgorithm(RealismAlgorithm):
         return self.tr("profile,section,line,elevation,uncertainty,shortest path,extrema,realistic,dem").split(",")
 
     def shortHelpString(self):
-        return short_help(self, self.tr(
-            "Drapes lines over a DEM and chooses, inside each elevation's uncertainty, the most realistic profile: "
-            "the shortest path through the corridor of the intervals (Lubiw & Stroud, Computing Realistic Terrains "
-            "from Imprecise Elevations, Section 2). By their Theorem 1 and Proposition 1 this one profile is at once "
-            "optimal for the fewest local extrema (bumps and dips), the shortest length and the least steepness "
-            "(lexicographically: the steepest slope, then the next…).\n\n"
-            "Guarantee: every profile vertex lies within ± its uncertainty of the DEM cell under it."
-        ))
+        return short_help(
+            self,
+            self.tr(
+                "Drapes lines over a DEM and chooses, inside each elevation's uncertainty, the most realistic profile: "
+                "the shortest path through the corridor of the intervals (Lubiw & Stroud, Computing Realistic Terrains "
+                "from Imprecise Elevations, Section 2). By their Theorem 1 and Proposition 1 this one profile is at once "
+                "optimal for the fewest local extrema (bumps and dips), the shortest length and the least steepness "
+                "(lexicographically: the steepest slope, then the next…).\n\n"
+                "Guarantee: every profile vertex lies within ± its uncertainty of the DEM cell under it."
+            ),
+        )
 
     def initAlgorithm(self, config=None):
         self.add(
             QgsProcessingParameterFeatureSource(self.LINES, self.tr("Lines"), [SOURCE_LINE]),
-            self.tr("the lines to profile, reprojected to the DEM's CRS; each part of a multi-line gives its own "
-                    "profile."),
+            self.tr(
+                "the lines to profile, reprojected to the DEM's CRS; each part of a multi-line gives its own profile."
+            ),
         )
         self.add_dem_parameters()
         self.add_uncertainty_parameters()
@@ -64,19 +72,27 @@ class RealisticProfileAlgorithm(RealismAlgorithm):
             QgsProcessingParameterNumber(
                 self.SPACING, self.tr("Spacing (0 = every cell crossed)"), NUMBER_DOUBLE, 0.0, minValue=0.0
             ),
-            self.tr("0 puts a vertex in every cell the line crosses (at the middle of its piece in the cell) and at "
-                    "both ends; a positive value puts one every so many distance units along the line (metres on a "
-                    "geographic CRS); vertices over nodata or off the DEM are left out."),
+            self.tr(
+                "0 puts a vertex in every cell the line crosses (at the middle of its piece in the cell) and at "
+                "both ends; a positive value puts one every so many distance units along the line (metres on a "
+                "geographic CRS); vertices over nodata or off the DEM are left out."
+            ),
         )
         self.add_layer_output(
-            self.OUTPUT, self.tr("Realistic profiles"), SOURCE_LINE,
-            self.tr("LineStringZ features with the chosen elevations and the input's attributes (less a GeoPackage's "
-                    "fid), plus n_vertices, extrema_before and extrema_after (local extreme plateaus, ends included), "
-                    "length_before and length_after (3D length) and max_slope_before and max_slope_after (degrees), "
-                    "before meaning the DEM's own values."),
+            self.OUTPUT,
+            self.tr("Realistic profiles"),
+            SOURCE_LINE,
+            self.tr(
+                "LineStringZ features with the chosen elevations and the input's attributes (less a GeoPackage's "
+                "fid), plus n_vertices, extrema_before and extrema_after (local extreme plateaus, ends included), "
+                "length_before and length_after (3D length) and max_slope_before and max_slope_after (degrees), "
+                "before meaning the DEM's own values."
+            ),
         )
-        self.add_output(QgsProcessingOutputNumber(self.PROFILE_COUNT, self.tr("Number of profiles")),
-                        self.tr("the number of profiles written, one per line part over at least two valid cells."))
+        self.add_output(
+            QgsProcessingOutputNumber(self.PROFILE_COUNT, self.tr("Number of profiles")),
+            self.tr("the number of profiles written, one per line part over at least two valid cells."),
+        )
 
     def processAlgorithm(self, parameters, context, feedback):
         source = self.parameterAsSource(parameters, self.LINES, context)
@@ -115,16 +131,22 @@ class RealisticProfileAlgorithm(RealismAlgorithm):
                 profiles.append(([attributes[i] for i in kept], profile))
             feedback.setProgress(80.0 * (index + 1) / total)
         if not profiles:
-            found = (self.tr("None of the {} line part(s) has two vertices over valid cells of the DEM").format(skipped)
-                     if skipped else self.tr("The line layer holds no line"))
+            found = (
+                self.tr("None of the {} line part(s) has two vertices over valid cells of the DEM").format(skipped)
+                if skipped
+                else self.tr("The line layer holds no line")
+            )
             raise QgsProcessingException(
-                self.tr("{}, so there is no profile to write: give lines that cross the DEM's valid cells, or check "
-                        "the lines' CRS (the DEM's is {}).")
-                .format(found, crs.authid() or crs.description() or self.tr("none"))
+                self.tr(
+                    "{}, so there is no profile to write: give lines that cross the DEM's valid cells, or check "
+                    "the lines' CRS (the DEM's is {})."
+                ).format(found, crs.authid() or crs.description() or self.tr("none"))
             )
         if skipped:
             feedback.pushWarning(
-                self.tr("{} line part(s) have fewer than two vertices over valid DEM cells and give no profile.").format(skipped)
+                self.tr(
+                    "{} line part(s) have fewer than two vertices over valid DEM cells and give no profile."
+                ).format(skipped)
             )
 
         def features():
@@ -136,7 +158,15 @@ class RealisticProfileAlgorithm(RealismAlgorithm):
 
         with self.outputs_removed_on_failure():
             dest_id = self.write_sink(
-                parameters, self.OUTPUT, context, fields, WKB_LINESTRING_Z, crs, features(), len(profiles), feedback,
+                parameters,
+                self.OUTPUT,
+                context,
+                fields,
+                WKB_LINESTRING_Z,
+                crs,
+                features(),
+                len(profiles),
+                feedback,
                 PROFILE_STYLE,
             )
             set_up_on_completion(context, dest_id, style=PROFILE_STYLE, name=self.tr("Realistic profiles"))

@@ -45,17 +45,20 @@ class RemoveExtremaAlgorithm(RealismAlgorithm):
         return self.tr("pits,sinks,fill,depressions,peaks,extrema,hydrology,uncertainty,dem,realistic").split(",")
 
     def shortHelpString(self):
-        return short_help(self, self.tr(
-            "Removes spurious pits (sinks) and/or peaks from a DEM without moving any cell outside its uncertainty: "
-            "each elevation is only known to lie within ± the uncertainty, and the algorithm chooses inside those "
-            "intervals a surface with as few local minima and/or maxima as possible. Unlike a sink fill, no cell "
-            "changes by more than its uncertainty. A pit (peak) is a plateau, connected cells of equal elevation, "
-            "whose neighbours are all higher (lower).\n\n"
-            "Guarantee: every output cell lies within its interval; nodata stays nodata. For pits alone (or peaks "
-            "alone) the number left is the smallest possible (Gray, Kammer, Löffler & Silveira, Removing Local "
-            "Extrema from Imprecise Terrains): no choice inside the intervals removes the pits that remain. "
-            "Removing both is NP-hard; Pits and peaks alternates the two optimal passes, a heuristic."
-        ))
+        return short_help(
+            self,
+            self.tr(
+                "Removes spurious pits (sinks) and/or peaks from a DEM without moving any cell outside its uncertainty: "
+                "each elevation is only known to lie within ± the uncertainty, and the algorithm chooses inside those "
+                "intervals a surface with as few local minima and/or maxima as possible. Unlike a sink fill, no cell "
+                "changes by more than its uncertainty. A pit (peak) is a plateau, connected cells of equal elevation, "
+                "whose neighbours are all higher (lower).\n\n"
+                "Guarantee: every output cell lies within its interval; nodata stays nodata. For pits alone (or peaks "
+                "alone) the number left is the smallest possible (Gray, Kammer, Löffler & Silveira, Removing Local "
+                "Extrema from Imprecise Terrains): no choice inside the intervals removes the pits that remain. "
+                "Removing both is NP-hard; Pits and peaks alternates the two optimal passes, a heuristic."
+            ),
+        )
 
     def initAlgorithm(self, config=None):
         self.add_dem_parameters()
@@ -64,19 +67,27 @@ class RemoveExtremaAlgorithm(RealismAlgorithm):
             self.MODE, self.tr("Remove"), MODES, self.tr("the local minima (pits), the local maxima (peaks), or both.")
         )
         self.add_choice(
-            self.CONNECTIVITY, self.tr("Connectivity"), CONNECTIVITIES,
-            self.tr("8: cells sharing a side or a corner are neighbours, as in SAGA's and GRASS's fill tools; 4: "
-                    "sides only."),
+            self.CONNECTIVITY,
+            self.tr("Connectivity"),
+            CONNECTIVITIES,
+            self.tr(
+                "8: cells sharing a side or a corner are neighbours, as in SAGA's and GRASS's fill tools; 4: "
+                "sides only."
+            ),
         )
         self.add(
             QgsProcessingParameterBoolean(self.BOUNDARY_DRAINS, self.tr("Edges and nodata drain"), True),
-            self.tr("plateaus touching the raster's edge or nodata are open (water leaves the DEM there; the terrain "
-                    "may continue beyond) and count neither as pits nor as peaks."),
+            self.tr(
+                "plateaus touching the raster's edge or nodata are open (water leaves the DEM there; the terrain "
+                "may continue beyond) and count neither as pits nor as peaks."
+            ),
         )
         self.add(
             QgsProcessingParameterRasterDestination(self.OUTPUT, self.tr("Realistic DEM")),
-            self.tr("the chosen DEM, as a GeoTIFF (.tif) on the same grid, CRS and nodata, Float32 (Float64 if the "
-                    "input is); it may not be the input DEM."),
+            self.tr(
+                "the chosen DEM, as a GeoTIFF (.tif) on the same grid, CRS and nodata, Float32 (Float64 if the "
+                "input is); it may not be the input DEM."
+            ),
         )
         for name, help_text in self.RESULTS.items():
             self.add_output(QgsProcessingOutputNumber(name, name.replace("_", " ").capitalize()), self.tr(help_text))
@@ -99,31 +110,48 @@ class RemoveExtremaAlgorithm(RealismAlgorithm):
         feedback.setProgressText(self.tr("Choosing elevations…"))
         with self.core_errors():
             result = remove_extrema(
-                grid, intervals, mode, connectivity, drains, dtype,
-                progress=feedback.setProgress, is_cancelled=feedback.isCanceled,
+                grid,
+                intervals,
+                mode,
+                connectivity,
+                drains,
+                dtype,
+                progress=feedback.setProgress,
+                is_cancelled=feedback.isCanceled,
             )
         nodata = self._nodata(layer, band)
         chosen = result.z[grid.valid]
         z_range = (float(chosen.min()), float(chosen.max())) if chosen.size else None
         with self.outputs_removed_on_failure():
             values = np.where(grid.valid, result.z, np.nan)
-            write_geotiff(output, values, grid.geotransform, layer.crs().toWkt(), nodata=nodata, dtype=dtype,
-                          outputs=self.outputs)
+            write_geotiff(
+                output, values, grid.geotransform, layer.crs().toWkt(), nodata=nodata, dtype=dtype, outputs=self.outputs
+            )
             write_style_beside(self.outputs, output, ELEVATION_STYLE, z_range)
         set_up_on_completion(context, output, style=ELEVATION_STYLE, value_range=z_range, name=self.tr("Realistic DEM"))
         results = {
             self.OUTPUT: output,
-            "PITS_BEFORE": result.pits_before, "PITS_AFTER": result.pits_after,
-            "PEAKS_BEFORE": result.peaks_before, "PEAKS_AFTER": result.peaks_after,
-            "MAX_CHANGE": result.max_change, "MEAN_CHANGE": result.mean_change,
+            "PITS_BEFORE": result.pits_before,
+            "PITS_AFTER": result.pits_after,
+            "PEAKS_BEFORE": result.peaks_before,
+            "PEAKS_AFTER": result.peaks_after,
+            "MAX_CHANGE": result.max_change,
+            "MEAN_CHANGE": result.mean_change,
             "CELLS_CHANGED": result.cells_changed,
         }
         feedback.pushInfo(
             self.tr(
                 "Pits {} → {}, peaks {} → {} ({}-connected); {} cells changed, by at most {:g} (mean {:g}); {:.2f} s."
             ).format(
-                result.pits_before, result.pits_after, result.peaks_before, result.peaks_after, connectivity,
-                result.cells_changed, result.max_change, result.mean_change, time.perf_counter() - started,
+                result.pits_before,
+                result.pits_after,
+                result.peaks_before,
+                result.peaks_after,
+                connectivity,
+                result.cells_changed,
+                result.max_change,
+                result.mean_change,
+                time.perf_counter() - started,
             )
         )
         return results

@@ -14,7 +14,14 @@ from qgis.core import (
 
 from ..core.compiled import NUMBA_AVAILABLE
 from ..core.dem_options import (
-    DEFAULT_MAX_HOURS, METHOD, NODATA_MODE, REALISM, RESERVE, SimplifyOptions, check_tile_size, check_tolerance,
+    DEFAULT_MAX_HOURS,
+    METHOD,
+    NODATA_MODE,
+    REALISM,
+    RESERVE,
+    SimplifyOptions,
+    check_tile_size,
+    check_tolerance,
 )
 from ..core.dem_tin import simplify_dem
 from ..core.errors import InputError
@@ -25,7 +32,12 @@ from ..core.tin.mesh2dm import write_2dm
 from .checked_algorithm import CheckedAlgorithm
 from .compat import NUMBER_DOUBLE, NUMBER_INTEGER, SOURCE_POINT, SOURCE_POLYGON
 from .features import (
-    block_triangle_rows, block_vertex_rows, triangle_fields_with_void, triangle_rows, vertex_fields, vertex_rows,
+    block_triangle_rows,
+    block_vertex_rows,
+    triangle_fields_with_void,
+    triangle_rows,
+    vertex_fields,
+    vertex_rows,
 )
 from .help import short_help
 from .postprocessing import set_up_on_completion, tolerance_label
@@ -67,18 +79,21 @@ class SimplifyDemAlgorithm(CheckedAlgorithm):
         return self.tr("tin,triangulation,mesh,terrain,dem,elevation,simplify,error,tolerance").split(",")
 
     def shortHelpString(self):
-        return short_help(self, self.tr(
-            "Approximates a DEM band by a triangulated irregular network (TIN) whose surface is within a vertical "
-            "tolerance ε of every valid cell centre.\n\n"
-            "Guarantee: for every valid cell, |TIN(x, y) − z| ≤ ε, where (x, y) is the cell centre and z its value. "
-            "An independent check measures this at every valid cell once the TIN is built; if it fails, the run "
-            "stops with an error instead of writing a wrong result. A vertex budget reached first (Maximum "
-            "vertices) lifts the guarantee, with a warning. Every vertex stands at a cell centre; nodata cells are "
-            "never measured, and Nodata says what triangles may do over them.\n\n"
-            "A raster too large for memory is simplified in tiles with shared seams: one TIN without cracks, with "
-            "the same guarantee. With the Python package numba installed in QGIS's Python the run is 2-3 times "
-            "faster, with the same TIN."
-        ))
+        return short_help(
+            self,
+            self.tr(
+                "Approximates a DEM band by a triangulated irregular network (TIN) whose surface is within a vertical "
+                "tolerance ε of every valid cell centre.\n\n"
+                "Guarantee: for every valid cell, |TIN(x, y) − z| ≤ ε, where (x, y) is the cell centre and z its value. "
+                "An independent check measures this at every valid cell once the TIN is built; if it fails, the run "
+                "stops with an error instead of writing a wrong result. A vertex budget reached first (Maximum "
+                "vertices) lifts the guarantee, with a warning. Every vertex stands at a cell centre; nodata cells are "
+                "never measured, and Nodata says what triangles may do over them.\n\n"
+                "A raster too large for memory is simplified in tiles with shared seams: one TIN without cracks, with "
+                "the same guarantee. With the Python package numba installed in QGIS's Python the run is 2-3 times "
+                "faster, with the same TIN."
+            ),
+        )
 
     def initAlgorithm(self, config=None):
         self.add_dem_parameters()
@@ -86,137 +101,202 @@ class SimplifyDemAlgorithm(CheckedAlgorithm):
             QgsProcessingParameterNumber(
                 self.TOLERANCE, self.tr("Tolerance ε (z units)"), NUMBER_DOUBLE, 1.0, minValue=0.0
             ),
-            self.tr("the largest vertical error you accept, in the DEM's z units (metres, say); greater than 0, and a "
-                    "smaller ε gives more triangles."),
+            self.tr(
+                "the largest vertical error you accept, in the DEM's z units (metres, say); greater than 0, and a "
+                "smaller ε gives more triangles."
+            ),
         )
         self.add(
             QgsProcessingParameterNumber(
                 self.MAX_VERTICES, self.tr("Maximum vertices (0 = no limit)"), NUMBER_INTEGER, 0, minValue=0
             ),
-            self.tr("a cap on the TIN's size, 0 for none; when it is reached before ε the run succeeds with a "
-                    "warning, MAX_ERROR reports the error achieved and ε is not guaranteed."),
+            self.tr(
+                "a cap on the TIN's size, 0 for none; when it is reached before ε the run succeeds with a "
+                "warning, MAX_ERROR reports the error achieved and ε is not guaranteed."
+            ),
         )
         self.add_choice(
-            self.METHOD, self.tr("Method"), METHOD,
-            self.tr("Optimized fits each vertex's elevation to the cells around it and flips edges where that fits "
-                    "better, for fewer vertices; Greedy keeps every vertex at its cell's value in a Delaunay "
-                    "triangulation, as pydelatin does; Partition outlines the DEM's planar patches (roofs, terraces) "
-                    "by a few corners and refines the rest; Automatic keeps a patch only where it measured fewer "
-                    "corners than Optimized's vertices on its cells; Smallest runs Optimized, then removes every "
-                    "vertex it can (3-44 % fewer vertices, in 2-4 times the time)."),
+            self.METHOD,
+            self.tr("Method"),
+            METHOD,
+            self.tr(
+                "Optimized fits each vertex's elevation to the cells around it and flips edges where that fits "
+                "better, for fewer vertices; Greedy keeps every vertex at its cell's value in a Delaunay "
+                "triangulation, as pydelatin does; Partition outlines the DEM's planar patches (roofs, terraces) "
+                "by a few corners and refines the rest; Automatic keeps a patch only where it measured fewer "
+                "corners than Optimized's vertices on its cells; Smallest runs Optimized, then removes every "
+                "vertex it can (3-44 % fewer vertices, in 2-4 times the time)."
+            ),
         )
         self.add_choice(
-            self.NODATA_MODE, self.tr("Nodata"), NODATA_MODE,
-            self.tr("what triangles may do over nodata cells: Outline lets them cover nodata cells within the "
-                    "outline tolerance of a valid cell, so that every valid cell is inside a triangle; Holes keeps "
-                    "voids exact holes (a lone valid cell is then only a vertex); Fill bridges the voids, for one TIN "
-                    "over the whole extent whose triangles over nodata have over_void = 1."),
+            self.NODATA_MODE,
+            self.tr("Nodata"),
+            NODATA_MODE,
+            self.tr(
+                "what triangles may do over nodata cells: Outline lets them cover nodata cells within the "
+                "outline tolerance of a valid cell, so that every valid cell is inside a triangle; Holes keeps "
+                "voids exact holes (a lone valid cell is then only a vertex); Fill bridges the voids, for one TIN "
+                "over the whole extent whose triangles over nodata have over_void = 1."
+            ),
         )
         self.add(
             QgsProcessingParameterNumber(
                 self.OUTLINE_TOLERANCE, self.tr("Outline tolerance (cells)"), NUMBER_INTEGER, 1, minValue=0
             ),
-            self.tr("for Outline, how many cells (diagonal neighbours count as 1) a covered nodata cell may be from a "
-                    "valid cell; 0 is the same as Holes."),
+            self.tr(
+                "for Outline, how many cells (diagonal neighbours count as 1) a covered nodata cell may be from a "
+                "valid cell; 0 is the same as Holes."
+            ),
         )
         self.add_choice(
-            self.REALISM, self.tr("Realism"), REALISM,
-            self.tr("None keeps the fitted elevations; the others choose every vertex's elevation inside its slack "
-                    "for ε (the room it has before the TIN leaves ε somewhere) for fewest local extrema, fewest "
-                    "coplanar patches, smallest surface area or least maximum steepness (the last two need the Python "
-                    "package clarabel), and check the result at every valid cell again."),
+            self.REALISM,
+            self.tr("Realism"),
+            REALISM,
+            self.tr(
+                "None keeps the fitted elevations; the others choose every vertex's elevation inside its slack "
+                "for ε (the room it has before the TIN leaves ε somewhere) for fewest local extrema, fewest "
+                "coplanar patches, smallest surface area or least maximum steepness (the last two need the Python "
+                "package clarabel), and check the result at every valid cell again."
+            ),
         )
         self.add(
             QgsProcessingParameterNumber(
-                self.RESERVE, self.tr("Reserve (fraction of ε kept for Realism)"), NUMBER_DOUBLE, RESERVE,
-                minValue=0.0, maxValue=0.99,
+                self.RESERVE,
+                self.tr("Reserve (fraction of ε kept for Realism)"),
+                NUMBER_DOUBLE,
+                RESERVE,
+                minValue=0.0,
+                maxValue=0.99,
             ),
-            self.tr("the fraction r of ε kept for Realism: the TIN is refined to (1 − r)·ε, so that every vertex may "
-                    "move by at least r·ε, at the cost of the vertices the finer refinement needs."),
+            self.tr(
+                "the fraction r of ε kept for Realism: the TIN is refined to (1 − r)·ε, so that every vertex may "
+                "move by at least r·ε, at the cost of the vertices the finer refinement needs."
+            ),
         )
         # The tiled run's settings: advanced, as their defaults suit every raster.
         self.add(
             QgsProcessingParameterNumber(
-                self.MEMORY_LIMIT, self.tr("Memory limit (MiB, 0 = from the available memory)"), NUMBER_INTEGER, 0,
+                self.MEMORY_LIMIT,
+                self.tr("Memory limit (MiB, 0 = from the available memory)"),
+                NUMBER_INTEGER,
+                0,
                 minValue=0,
             ),
-            self.tr("MiB the run may use besides QGIS itself, 0 for three quarters of the memory available; a raster "
-                    "that does not fit is cut into tiles with shared seams, and the smallest tiles (64 cells a side) "
-                    "need about 130 MiB a worker."),
+            self.tr(
+                "MiB the run may use besides QGIS itself, 0 for three quarters of the memory available; a raster "
+                "that does not fit is cut into tiles with shared seams, and the smallest tiles (64 cells a side) "
+                "need about 130 MiB a worker."
+            ),
             advanced=True,
         )
         self.add(
             QgsProcessingParameterNumber(
                 self.TILE_SIZE, self.tr("Tile size (cells, 0 = from the memory limit)"), NUMBER_INTEGER, 0, minValue=0
             ),
-            self.tr("cells a tile side, seams included, at least 3; 0 sizes the tiles from the memory limit, and "
-                    "another value tiles the raster even when it would fit."),
+            self.tr(
+                "cells a tile side, seams included, at least 3; 0 sizes the tiles from the memory limit, and "
+                "another value tiles the raster even when it would fit."
+            ),
             advanced=True,
         )
         self.add(
-            QgsProcessingParameterNumber(self.WORKERS, self.tr("Workers (0 = every core)"), NUMBER_INTEGER, 0, minValue=0),
+            QgsProcessingParameterNumber(
+                self.WORKERS, self.tr("Workers (0 = every core)"), NUMBER_INTEGER, 0, minValue=0
+            ),
             self.tr("processes that simplify tiles at once, 0 for every core; 1 runs them inside QGIS itself."),
             advanced=True,
         )
         self.add(
             QgsProcessingParameterNumber(
-                self.MAX_HOURS, self.tr("Time limit (expected hours of a tiled run, 0 = none)"), NUMBER_DOUBLE,
-                DEFAULT_MAX_HOURS, minValue=0.0,
+                self.MAX_HOURS,
+                self.tr("Time limit (expected hours of a tiled run, 0 = none)"),
+                NUMBER_DOUBLE,
+                DEFAULT_MAX_HOURS,
+                minValue=0.0,
             ),
-            self.tr("a tiled run expected to take longer (from its cells and tiles, at a rate measured without numba "
-                    "at a small ε) is refused before it starts; 0 accepts any, and the log says how long the run "
-                    "should take."),
+            self.tr(
+                "a tiled run expected to take longer (from its cells and tiles, at a rate measured without numba "
+                "at a small ε) is refused before it starts; 0 accepts any, and the log says how long the run "
+                "should take."
+            ),
             advanced=True,
         )
         self.add(
             QgsProcessingParameterString(
                 self.DASK_SCHEDULER, self.tr("Dask scheduler (address; empty = local processes)"), "", optional=True
             ),
-            self.tr("the address of a Dask scheduler (e.g. tcp://10.0.0.5:8786) to run the tiles on instead of local "
-                    "processes; its workers must reach the raster's path and import this plugin's package, and it "
-                    "needs dask.distributed."),
+            self.tr(
+                "the address of a Dask scheduler (e.g. tcp://10.0.0.5:8786) to run the tiles on instead of local "
+                "processes; its workers must reach the raster's path and import this plugin's package, and it "
+                "needs dask.distributed."
+            ),
             advanced=True,
         )
         self.add_layer_output(
-            self.OUTPUT, self.tr("TIN"), SOURCE_POLYGON,
-            self.tr("one PolygonZ feature per triangle, in the DEM's CRS, with tri_id, its vertex ids v1, v2, v3 "
-                    "(counter-clockwise), max_error and n_samples over the valid cell centres in it, slope_deg, "
-                    "aspect_deg (degrees clockwise from north, downslope; NULL when flat), over_void (1 over nodata) "
-                    "and, with Partition and Automatic, patch_id (its planar patch, NULL outside patches)."),
+            self.OUTPUT,
+            self.tr("TIN"),
+            SOURCE_POLYGON,
+            self.tr(
+                "one PolygonZ feature per triangle, in the DEM's CRS, with tri_id, its vertex ids v1, v2, v3 "
+                "(counter-clockwise), max_error and n_samples over the valid cell centres in it, slope_deg, "
+                "aspect_deg (degrees clockwise from north, downslope; NULL when flat), over_void (1 over nodata) "
+                "and, with Partition and Automatic, patch_id (its planar patch, NULL outside patches)."
+            ),
         )
         self.add_layer_output(
-            self.OUTPUT_VERTICES, self.tr("TIN vertices"), SOURCE_POINT,
-            self.tr("a PointZ layer of the vertices with vertex_id, z (the chosen elevation), sample_z (the DEM's "
-                    "value at that cell, NULL on nodata) and the DEM row and col they stand on."),
+            self.OUTPUT_VERTICES,
+            self.tr("TIN vertices"),
+            SOURCE_POINT,
+            self.tr(
+                "a PointZ layer of the vertices with vertex_id, z (the chosen elevation), sample_z (the DEM's "
+                "value at that cell, NULL on nodata) and the DEM row and col they stand on."
+            ),
             optional=True,
         )
         self.add(
             QgsProcessingParameterFileDestination(
-                self.OUTPUT_MESH, self.tr("TIN mesh"), self.tr("2DM mesh (*.2dm)"),
-                optional=True, createByDefault=False,
+                self.OUTPUT_MESH,
+                self.tr("TIN mesh"),
+                self.tr("2DM mesh (*.2dm)"),
+                optional=True,
+                createByDefault=False,
             ),
             self.tr("the TIN as a 2DM mesh file, loaded as a mesh layer in the DEM's CRS when the run completes."),
         )
-        self.add_output(QgsProcessingOutputNumber(self.VERTEX_COUNT, self.tr("Number of vertices")),
-                        self.tr("the number of the TIN's vertices."))
-        self.add_output(QgsProcessingOutputNumber(self.TRIANGLE_COUNT, self.tr("Number of triangles")),
-                        self.tr("the number of the TIN's triangles."))
-        self.add_output(QgsProcessingOutputNumber(self.MAX_ERROR, self.tr("Maximum vertical error")),
-                        self.tr("the largest |TIN − DEM| at a valid cell centre, as the independent check measured it: "
-                                "at most ε unless a vertex budget stopped the refinement."))
+        self.add_output(
+            QgsProcessingOutputNumber(self.VERTEX_COUNT, self.tr("Number of vertices")),
+            self.tr("the number of the TIN's vertices."),
+        )
+        self.add_output(
+            QgsProcessingOutputNumber(self.TRIANGLE_COUNT, self.tr("Number of triangles")),
+            self.tr("the number of the TIN's triangles."),
+        )
+        self.add_output(
+            QgsProcessingOutputNumber(self.MAX_ERROR, self.tr("Maximum vertical error")),
+            self.tr(
+                "the largest |TIN − DEM| at a valid cell centre, as the independent check measured it: "
+                "at most ε unless a vertex budget stopped the refinement."
+            ),
+        )
         self.add_output(
             QgsProcessingOutputNumber(self.REALISM_BEFORE, self.tr("Realism objective before")),
-            self.tr("Realism's objective for the refined elevations (a count, an area in squared map units, square "
-                    "metres on a geographic CRS, or a slope in degrees); left out of the results when Realism is None "
-                    "or was skipped."),
+            self.tr(
+                "Realism's objective for the refined elevations (a count, an area in squared map units, square "
+                "metres on a geographic CRS, or a slope in degrees); left out of the results when Realism is None "
+                "or was skipped."
+            ),
         )
         self.add_output(
             QgsProcessingOutputNumber(self.REALISM_AFTER, self.tr("Realism objective after")),
-            self.tr("Realism's objective for the chosen elevations; left out of the results when Realism is None or "
-                    "was skipped."),
+            self.tr(
+                "Realism's objective for the chosen elevations; left out of the results when Realism is None or "
+                "was skipped."
+            ),
         )
-        self.add_output(QgsProcessingOutputNumber(self.TILE_COUNT, self.tr("Number of tiles")),
-                        self.tr("the number of tiles the raster was simplified in, 1 when whole."))
+        self.add_output(
+            QgsProcessingOutputNumber(self.TILE_COUNT, self.tr("Number of tiles")),
+            self.tr("the number of tiles the raster was simplified in, 1 when whole."),
+        )
 
     def checkParameterValues(self, parameters, context):
         # Core's checks, worded for the dialog: the value as given ("ten" reads as 0).
@@ -270,17 +350,39 @@ class SimplifyDemAlgorithm(CheckedAlgorithm):
         with self.outputs_removed_on_failure():
             # A tiled run streams its TIN into these, tile by tile; a whole run writes it below.
             streams = [
-                LayerStream(self, parameters, self.OUTPUT, context, crs, block_triangle_rows,
-                            triangle_fields_with_void(), "PolygonZ", TIN_STYLE),
-                LayerStream(self, parameters, self.OUTPUT_VERTICES, context, crs, block_vertex_rows, vertex_fields(),
-                            "PointZ", VERTEX_STYLE),
+                LayerStream(
+                    self,
+                    parameters,
+                    self.OUTPUT,
+                    context,
+                    crs,
+                    block_triangle_rows,
+                    triangle_fields_with_void(),
+                    "PolygonZ",
+                    TIN_STYLE,
+                ),
+                LayerStream(
+                    self,
+                    parameters,
+                    self.OUTPUT_VERTICES,
+                    context,
+                    crs,
+                    block_vertex_rows,
+                    vertex_fields(),
+                    "PointZ",
+                    VERTEX_STYLE,
+                ),
             ]
             if mesh_path:
                 streams.append(Mesh2dmSink(mesh_path, self.outputs))
             with self.core_errors():
                 run = simplify_dem(
-                    LayerDem(layer, band), options, geographic=crs.isGeographic(), sinks=streams,
-                    progress=feedback.setProgress, is_cancelled=feedback.isCanceled,
+                    LayerDem(layer, band),
+                    options,
+                    geographic=crs.isGeographic(),
+                    sinks=streams,
+                    progress=feedback.setProgress,
+                    is_cancelled=feedback.isCanceled,
                     log=lambda line: feedback.pushInfo(self.tr("Tiled run: {}.").format(line)),
                 )
                 if run.tiling_reason is not None and mesh_path:
@@ -290,8 +392,9 @@ class SimplifyDemAlgorithm(CheckedAlgorithm):
             return self.tiled_results(parameters, context, feedback, run.tin, streams, options, *written)
         return self.write_whole(parameters, context, feedback, run, options, *written)
 
-    def write_whole(self, parameters, context, feedback, run, options, layer, band, crs, mesh_path, mesh_range,
-                    started):
+    def write_whole(
+        self, parameters, context, feedback, run, options, layer, band, crs, mesh_path, mesh_range, started
+    ):
         """Choose the whole run's realistic elevations, write its outputs and return its results."""
         tin, tolerance = run.tin, options.tolerance
         if options.method in ("partition", "auto"):
@@ -334,17 +437,22 @@ class SimplifyDemAlgorithm(CheckedAlgorithm):
 
         seconds = time.perf_counter() - started
         feedback.pushInfo(
-            self.tr("TIN of {} vertices and {} triangles from {} samples; maximum error {:g} (ε = {:g}); {:.2f} s.")
-            .format(len(tin.vertices), len(tin.triangles), tin.n_samples, tin.max_error, tolerance, seconds)
+            self.tr(
+                "TIN of {} vertices and {} triangles from {} samples; maximum error {:g} (ε = {:g}); {:.2f} s."
+            ).format(len(tin.vertices), len(tin.triangles), tin.n_samples, tin.max_error, tolerance, seconds)
         )
         return results
 
-    def tiled_results(self, parameters, context, feedback, run, streams, options, layer, band, crs, mesh_path,
-                      mesh_range, started):
+    def tiled_results(
+        self, parameters, context, feedback, run, streams, options, layer, band, crs, mesh_path, mesh_range, started
+    ):
         """The results of a tiled run, whose TIN ``streams`` wrote, its layers set up to load."""
         results = {
-            self.VERTEX_COUNT: run.n_vertices, self.TRIANGLE_COUNT: run.n_triangles, self.MAX_ERROR: run.max_error,
-            self.TILE_COUNT: run.tile_count, self.OUTPUT: streams[0].destination_id,
+            self.VERTEX_COUNT: run.n_vertices,
+            self.TRIANGLE_COUNT: run.n_triangles,
+            self.MAX_ERROR: run.max_error,
+            self.TILE_COUNT: run.tile_count,
+            self.OUTPUT: streams[0].destination_id,
         }
         label = tolerance_label(options.tolerance, layer, band)
         set_up_on_completion(context, results[self.OUTPUT], style=TIN_STYLE, name=self.tr("TIN ({})").format(label))
@@ -353,10 +461,19 @@ class SimplifyDemAlgorithm(CheckedAlgorithm):
             results[self.OUTPUT_VERTICES] = streams[1].destination_id
         self.load_mesh_result(parameters, context, results, mesh_path, crs, mesh_range, label)
         feedback.pushInfo(
-            self.tr("TIN of {} vertices and {} triangles from {} samples in {} tiles ({} seam vertices); maximum "
-                    "error {:g} (ε = {:g}); {:.2f} s.")
-            .format(run.n_vertices, run.n_triangles, run.n_samples, run.tile_count, run.n_seam_vertices,
-                    run.max_error, options.tolerance, time.perf_counter() - started)
+            self.tr(
+                "TIN of {} vertices and {} triangles from {} samples in {} tiles ({} seam vertices); maximum "
+                "error {:g} (ε = {:g}); {:.2f} s."
+            ).format(
+                run.n_vertices,
+                run.n_triangles,
+                run.n_samples,
+                run.tile_count,
+                run.n_seam_vertices,
+                run.max_error,
+                options.tolerance,
+                time.perf_counter() - started,
+            )
         )
         return results
 
@@ -368,7 +485,12 @@ class SimplifyDemAlgorithm(CheckedAlgorithm):
         project = self.destination_project(parameters, self.OUTPUT_MESH, context)
         if project is not None:
             self.load_mesh_on_completion(
-                mesh_path, crs, project, context, style=MESH_STYLE, value_range=mesh_range,
+                mesh_path,
+                crs,
+                project,
+                context,
+                style=MESH_STYLE,
+                value_range=mesh_range,
                 name=self.tr("TIN mesh ({})").format(label),
                 hidden=context.willLoadLayerOnCompletion(results[self.OUTPUT]),
             )
@@ -383,14 +505,17 @@ class SimplifyDemAlgorithm(CheckedAlgorithm):
             return tin, unchosen
         if tin.max_error > tolerance:
             feedback.pushWarning(
-                self.tr("Realism skipped: the vertex budget left the TIN {:g} from the DEM, beyond ε = {:g}, so it "
-                        "has no slack to choose in.").format(tin.max_error, tolerance)
+                self.tr(
+                    "Realism skipped: the vertex budget left the TIN {:g} from the DEM, beyond ε = {:g}, so it "
+                    "has no slack to choose in."
+                ).format(tin.max_error, tolerance)
             )
             return tin, unchosen
         feedback.setProgressText(self.tr("Choosing realistic elevations: {}…").format(objective.label))
         with self.core_errors():
-            tin, choice = realistic_tin(grid, tin, tolerance, objective, geographic=geographic,
-                                        is_cancelled=feedback.isCanceled)
+            tin, choice = realistic_tin(
+                grid, tin, tolerance, objective, geographic=geographic, is_cancelled=feedback.isCanceled
+            )
         report_choice(self, feedback, choice)
         return tin, {self.REALISM_BEFORE: choice.before, self.REALISM_AFTER: choice.after}
 

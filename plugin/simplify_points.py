@@ -42,15 +42,18 @@ class SimplifyPointsAlgorithm(PointAlgorithm):
         return self.tr("tin,points,scattered,lidar,partition,agarwal,suri,simplify,tolerance").split(",")
 
     def shortHelpString(self):
-        return short_help(self, self.tr(
-            "Approximates scattered elevation points by a TIN whose surface is within a vertical tolerance ε of "
-            "every point: |TIN(x, y) − z| ≤ ε. An independent check measures this at every input point at the end "
-            "of every run and stops with an error instead of writing a wrong result.\n\n"
-            "Guarantee: ε, for every method; the exact partition (Agarwal & Suri, Theorem 6.3) also has "
-            "O(K_o log K_o) pieces, K_o the size of an optimal terrain, for up to {exact} distinct points. The other "
-            "methods guarantee ε only, and take larger point sets. Any point layout works, DEM samples on a grid "
-            "included; points at the same x, y are merged, and their elevations must be within 2ε of each other."
-        ).format(exact=EXACT_LIMIT))
+        return short_help(
+            self,
+            self.tr(
+                "Approximates scattered elevation points by a TIN whose surface is within a vertical tolerance ε of "
+                "every point: |TIN(x, y) − z| ≤ ε. An independent check measures this at every input point at the end "
+                "of every run and stops with an error instead of writing a wrong result.\n\n"
+                "Guarantee: ε, for every method; the exact partition (Agarwal & Suri, Theorem 6.3) also has "
+                "O(K_o log K_o) pieces, K_o the size of an optimal terrain, for up to {exact} distinct points. The other "
+                "methods guarantee ε only, and take larger point sets. Any point layout works, DEM samples on a grid "
+                "included; points at the same x, y are merged, and their elevations must be within 2ε of each other."
+            ).format(exact=EXACT_LIMIT),
+        )
 
     def initAlgorithm(self, config=None):
         self.add(
@@ -59,8 +62,12 @@ class SimplifyPointsAlgorithm(PointAlgorithm):
         )
         self.add(
             QgsProcessingParameterField(
-                self.Z_FIELD, self.tr("Elevation field (empty: the geometries' Z)"), None, self.INPUT,
-                FIELD_PARAMETER_NUMERIC, optional=True,
+                self.Z_FIELD,
+                self.tr("Elevation field (empty: the geometries' Z)"),
+                None,
+                self.INPUT,
+                FIELD_PARAMETER_NUMERIC,
+                optional=True,
             ),
             self.tr("the numeric field holding the elevations; left empty, the geometries' Z."),
         )
@@ -71,44 +78,65 @@ class SimplifyPointsAlgorithm(PointAlgorithm):
             self.tr("the largest vertical error you accept, in z units; greater than 0."),
         )
         self.add_choice(
-            self.METHOD, self.tr("Method"), METHODS,
-            self.tr("Automatic takes the exact partition up to its limit, above it the partition at DEM scale for "
-                    "points on a grid and refinement for others; Exact partition is the optimal compliant partition "
-                    "into trapezoids that each fit a plane within ε (at most {exact} points); Greedy cover covers the "
-                    "points greedily by such trapezoids (at most {greedy}); Refinement is greedy insertion on a "
-                    "Delaunay triangulation (any number); Partition at DEM scale outlines the planar patches of points "
-                    "on a regular grid as \"Simplify DEM to TIN\" does (any number).")
-            .format(exact=EXACT_LIMIT, greedy=GREEDY_COVER_LIMIT),
+            self.METHOD,
+            self.tr("Method"),
+            METHODS,
+            self.tr(
+                "Automatic takes the exact partition up to its limit, above it the partition at DEM scale for "
+                "points on a grid and refinement for others; Exact partition is the optimal compliant partition "
+                "into trapezoids that each fit a plane within ε (at most {exact} points); Greedy cover covers the "
+                "points greedily by such trapezoids (at most {greedy}); Refinement is greedy insertion on a "
+                "Delaunay triangulation (any number); Partition at DEM scale outlines the planar patches of points "
+                'on a regular grid as "Simplify DEM to TIN" does (any number).'
+            ).format(exact=EXACT_LIMIT, greedy=GREEDY_COVER_LIMIT),
         )
         self.add_layer_output(
-            self.OUTPUT, self.tr("TIN"), SOURCE_POLYGON,
-            self.tr("one PolygonZ feature per triangle with the fields of \"Simplify DEM to TIN\": tri_id, v1, v2, v3, "
-                    "max_error and n_samples over the input points in it, slope_deg, aspect_deg, over_void (always 0: "
-                    "point sets have no nodata) and, for the partition at DEM scale, patch_id."),
+            self.OUTPUT,
+            self.tr("TIN"),
+            SOURCE_POLYGON,
+            self.tr(
+                'one PolygonZ feature per triangle with the fields of "Simplify DEM to TIN": tri_id, v1, v2, v3, '
+                "max_error and n_samples over the input points in it, slope_deg, aspect_deg, over_void (always 0: "
+                "point sets have no nodata) and, for the partition at DEM scale, patch_id."
+            ),
         )
         self.add_layer_output(
-            self.OUTPUT_VERTICES, self.tr("TIN vertices"), SOURCE_POINT,
-            self.tr("a PointZ layer of the vertices with vertex_id, z and point_fid, the input feature at the vertex "
-                    "(NULL for a vertex at no input point: a partition piece's corner, or a node of the grid without "
-                    "a point)."),
+            self.OUTPUT_VERTICES,
+            self.tr("TIN vertices"),
+            SOURCE_POINT,
+            self.tr(
+                "a PointZ layer of the vertices with vertex_id, z and point_fid, the input feature at the vertex "
+                "(NULL for a vertex at no input point: a partition piece's corner, or a node of the grid without "
+                "a point)."
+            ),
             optional=True,
         )
-        self.add_output(QgsProcessingOutputNumber(self.VERTEX_COUNT, self.tr("Number of vertices")),
-                        self.tr("the number of the TIN's vertices."))
+        self.add_output(
+            QgsProcessingOutputNumber(self.VERTEX_COUNT, self.tr("Number of vertices")),
+            self.tr("the number of the TIN's vertices."),
+        )
         self.add_output(
             QgsProcessingOutputNumber(
-                self.PIECE_COUNT, self.tr("Number of partition pieces holding a point (planar patches; 0 for refinement)")
+                self.PIECE_COUNT,
+                self.tr("Number of partition pieces holding a point (planar patches; 0 for refinement)"),
             ),
-            self.tr("the partition's pieces that hold a point, the planar patches for the partition at DEM scale, "
-                    "0 for refinement."),
+            self.tr(
+                "the partition's pieces that hold a point, the planar patches for the partition at DEM scale, "
+                "0 for refinement."
+            ),
         )
-        self.add_output(QgsProcessingOutputNumber(self.TRIANGLE_COUNT, self.tr("Number of triangles")),
-                        self.tr("the number of the TIN's triangles."))
-        self.add_output(QgsProcessingOutputNumber(self.MAX_ERROR, self.tr("Maximum vertical error")),
-                        self.tr("the largest |TIN − z| at an input point, as the independent check measured it."))
-        self.add_output(QgsProcessingOutputString(self.METHOD_USED, self.tr("Method used")),
-                        self.tr("the method that ran (exact, greedy_cover, refinement or partition), the one "
-                                "Automatic chose."))
+        self.add_output(
+            QgsProcessingOutputNumber(self.TRIANGLE_COUNT, self.tr("Number of triangles")),
+            self.tr("the number of the TIN's triangles."),
+        )
+        self.add_output(
+            QgsProcessingOutputNumber(self.MAX_ERROR, self.tr("Maximum vertical error")),
+            self.tr("the largest |TIN − z| at an input point, as the independent check measured it."),
+        )
+        self.add_output(
+            QgsProcessingOutputString(self.METHOD_USED, self.tr("Method used")),
+            self.tr("the method that ran (exact, greedy_cover, refinement or partition), the one Automatic chose."),
+        )
 
     def checkParameterValues(self, parameters, context):
         tolerance = self.parameterAsDouble(parameters, self.TOLERANCE, context)
@@ -131,8 +159,14 @@ class SimplifyPointsAlgorithm(PointAlgorithm):
         feedback.setProgressText(self.tr("Simplifying the points…"))
         with self.core_errors():
             tin = simplify_points(
-                x, y, z, tolerance, method, geographic=source.sourceCrs().isGeographic(),
-                progress=feedback.setProgress, is_cancelled=feedback.isCanceled,
+                x,
+                y,
+                z,
+                tolerance,
+                method,
+                geographic=source.sourceCrs().isGeographic(),
+                progress=feedback.setProgress,
+                is_cancelled=feedback.isCanceled,
             )
         crs = source.sourceCrs()
         results = {
@@ -146,8 +180,12 @@ class SimplifyPointsAlgorithm(PointAlgorithm):
             results[self.OUTPUT] = self.write_layer(
                 parameters, self.OUTPUT, context, triangle_rows(tin), crs, feedback, TIN_STYLE
             )
-            set_up_on_completion(context, results[self.OUTPUT], style=TIN_STYLE,
-                                 name=self.tr("TIN ({})").format(tolerance_label(tolerance)))
+            set_up_on_completion(
+                context,
+                results[self.OUTPUT],
+                style=TIN_STYLE,
+                name=self.tr("TIN ({})").format(tolerance_label(tolerance)),
+            )
             vertices_id = self.write_layer(
                 parameters, self.OUTPUT_VERTICES, context, point_vertex_rows(tin, fids), crs, feedback, VERTEX_STYLE
             )
@@ -160,7 +198,8 @@ class SimplifyPointsAlgorithm(PointAlgorithm):
         else:
             pieces = self.tr(" from {} partition pieces").format(tin.n_pieces) if tin.n_pieces else ""
         feedback.pushInfo(
-            self.tr("Method {}: TIN of {} vertices and {} triangles{} for {} points; maximum error {:g} (ε = {:g}).")
-            .format(tin.method, len(tin.vertices), len(tin.triangles), pieces, tin.n_points, tin.max_error, tolerance)
+            self.tr(
+                "Method {}: TIN of {} vertices and {} triangles{} for {} points; maximum error {:g} (ε = {:g})."
+            ).format(tin.method, len(tin.vertices), len(tin.triangles), pieces, tin.n_points, tin.max_error, tolerance)
         )
         return results

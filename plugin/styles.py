@@ -66,8 +66,9 @@ def stored_style(style, wkb_type):
     apply_style(layer, style)
     document = QDomDocument()
     layer.exportSldStyle(document, "")
-    return LayerStyle(Path(style).stem, style_qml(style), document.toString(),
-                      "The default style of DEM Simplifier's output")
+    return LayerStyle(
+        Path(style).stem, style_qml(style), document.toString(), "The default style of DEM Simplifier's output"
+    )
 
 
 def sidecar_style_path(path):

@@ -52,14 +52,24 @@ def raster_source(layer, band):
     source = RasterSource.open(layer.source(), band)
     use_nodata = provider.sourceHasNoDataValue(band) and provider.useSourceNoDataValue(band)
     excluded = tuple(
-        (r.min(), r.max(), r.bounds() in (QgsRasterRange.BoundsType.IncludeMinAndMax, QgsRasterRange.BoundsType.IncludeMin),
-         r.bounds() in (QgsRasterRange.BoundsType.IncludeMinAndMax, QgsRasterRange.BoundsType.IncludeMax))
+        (
+            r.min(),
+            r.max(),
+            r.bounds() in (QgsRasterRange.BoundsType.IncludeMinAndMax, QgsRasterRange.BoundsType.IncludeMin),
+            r.bounds() in (QgsRasterRange.BoundsType.IncludeMinAndMax, QgsRasterRange.BoundsType.IncludeMax),
+        )
         for r in provider.userNoDataValues(band)
     )
     return RasterSource(
-        path=source.path, band=band, shape=source.shape, geotransform=source.geotransform, crs_wkt=source.crs_wkt,
+        path=source.path,
+        band=band,
+        shape=source.shape,
+        geotransform=source.geotransform,
+        crs_wkt=source.crs_wkt,
         nodata=provider.sourceNoDataValue(band) if use_nodata else None,
-        scale=provider.bandScale(band), offset=provider.bandOffset(band), excluded=excluded,
+        scale=provider.bandScale(band),
+        offset=provider.bandOffset(band),
+        excluded=excluded,
     )
 
 

@@ -35,14 +35,19 @@ class TinErrorAlgorithm(CheckedAlgorithm):
         "MAX_ERROR": ("Maximum |TIN − DEM|", "the largest |TIN − DEM| over the covered valid cells."),
         "RMSE": ("Root mean square error", "the root mean square of TIN − DEM over the covered valid cells."),
         "MEAN_ERROR": ("Mean error (TIN − DEM)", "the mean of TIN − DEM, signed, over the covered valid cells."),
-        "P95_ERROR": ("95th percentile of |TIN − DEM|",
-                      "the 95th percentile of |TIN − DEM| over the covered valid cells."),
+        "P95_ERROR": (
+            "95th percentile of |TIN − DEM|",
+            "the 95th percentile of |TIN − DEM| over the covered valid cells.",
+        ),
         "UNCOVERED_CELLS": ("Valid cells outside every triangle", "the number of valid cells that no triangle covers."),
-        "OVERLAP_CELLS": ("Cells where overlapping triangles disagree",
-                          "the number of cells claimed by two triangles that disagree there (triangles sharing an "
-                          "edge agree on it)."),
-        "NON_TRIANGLES": ("Features or parts that are not triangles",
-                          "the number of features or parts left out because they are not triangles."),
+        "OVERLAP_CELLS": (
+            "Cells where overlapping triangles disagree",
+            "the number of cells claimed by two triangles that disagree there (triangles sharing an edge agree on it).",
+        ),
+        "NON_TRIANGLES": (
+            "Features or parts that are not triangles",
+            "the number of features or parts left out because they are not triangles.",
+        ),
         "VERTEX_COUNT": ("Number of vertices", "the number of the TIN's distinct vertices."),
         "TRIANGLE_COUNT": ("Number of triangles", "the number of triangles measured."),
         "COMPRESSION": ("Valid cells per vertex", "the DEM's valid cells per TIN vertex."),
@@ -58,43 +63,57 @@ class TinErrorAlgorithm(CheckedAlgorithm):
         return self.tr("tin,error,accuracy,rmse,validation,quality,report,dem,compare").split(",")
 
     def shortHelpString(self):
-        return short_help(self, self.tr(
-            "Measures how far a TIN is from a DEM at every valid cell centre, whichever tool made the TIN (this "
-            "plugin, pydelatin, tin-terrain, a LandXML import…), and writes the error raster and an optional HTML "
-            "report.\n\n"
-            "The TIN's triangles are rasterized afresh onto the DEM's cell centres and interpolated linearly inside "
-            "each triangle, by the same independent evaluator that checks \"Simplify DEM to TIN\"; nothing the TIN's "
-            "maker recorded is trusted. A TIN in another CRS than the DEM is reprojected to the DEM's."
-        ))
+        return short_help(
+            self,
+            self.tr(
+                "Measures how far a TIN is from a DEM at every valid cell centre, whichever tool made the TIN (this "
+                "plugin, pydelatin, tin-terrain, a LandXML import…), and writes the error raster and an optional HTML "
+                "report.\n\n"
+                "The TIN's triangles are rasterized afresh onto the DEM's cell centres and interpolated linearly inside "
+                'each triangle, by the same independent evaluator that checks "Simplify DEM to TIN"; nothing the TIN\'s '
+                "maker recorded is trusted. A TIN in another CRS than the DEM is reprojected to the DEM's."
+            ),
+        )
 
     def initAlgorithm(self, config=None):
         self.add_dem_parameters(self.tr("the reference elevation raster; its nodata cells are not measured."))
         self.add(
             QgsProcessingParameterFeatureSource(self.TIN, self.tr("TIN (triangles with Z)"), [SOURCE_POLYGON]),
-            self.tr("PolygonZ or MultiPolygonZ features of triangles, or TIN geometries; features or parts that are "
-                    "not triangles (other polygons, holes, collinear corners) are left out and counted in "
-                    "NON_TRIANGLES, and a TIN without a CRS is refused when the DEM has one."),
+            self.tr(
+                "PolygonZ or MultiPolygonZ features of triangles, or TIN geometries; features or parts that are "
+                "not triangles (other polygons, holes, collinear corners) are left out and counted in "
+                "NON_TRIANGLES, and a TIN without a CRS is refused when the DEM has one."
+            ),
         )
         self.add(
             QgsProcessingParameterNumber(
                 self.TOLERANCE, self.tr("Tolerance ε to mark (z units)"), NUMBER_DOUBLE, optional=True, minValue=0.0
             ),
-            self.tr("when set, ε is marked on the histogram, scales the error raster's colour ramp, and the report "
-                    "says whether every valid cell is within it."),
+            self.tr(
+                "when set, ε is marked on the histogram, scales the error raster's colour ramp, and the report "
+                "says whether every valid cell is within it."
+            ),
         )
         self.add(
             QgsProcessingParameterRasterDestination(self.OUTPUT_ERROR, self.tr("Error raster (TIN − DEM)")),
-            self.tr("TIN − DEM at every valid cell centre (positive where the TIN is above the DEM), on the DEM's "
-                    "grid, Float32, nodata where the cell is nodata or outside every triangle; it opens with a "
-                    "diverging colour ramp centred on 0."),
+            self.tr(
+                "TIN − DEM at every valid cell centre (positive where the TIN is above the DEM), on the DEM's "
+                "grid, Float32, nodata where the cell is nodata or outside every triangle; it opens with a "
+                "diverging colour ramp centred on 0."
+            ),
         )
         self.add(
             QgsProcessingParameterFileDestination(
-                self.OUTPUT_HTML, self.tr("HTML report"), self.tr("HTML files (*.html)"), optional=True,
+                self.OUTPUT_HTML,
+                self.tr("HTML report"),
+                self.tr("HTML files (*.html)"),
+                optional=True,
                 createByDefault=False,
             ),
-            self.tr("a single HTML file with its pictures embedded: hillshades of the DEM and of the TIN, the error "
-                    "map, the error histogram, the wireframe and the numbers (the pictures need matplotlib)."),
+            self.tr(
+                "a single HTML file with its pictures embedded: hillshades of the DEM and of the TIN, the error "
+                "map, the error histogram, the wireframe and the numbers (the pictures need matplotlib)."
+            ),
         )
         for name, (label, help_text) in self.NUMBERS.items():
             self.add_output(QgsProcessingOutputNumber(name, self.tr(label)), self.tr(help_text))
@@ -143,20 +162,34 @@ class TinErrorAlgorithm(CheckedAlgorithm):
         limit = tolerance or measured.max_error
         error_range = (-limit, limit) if limit else None
         with self.outputs_removed_on_failure():
-            write_geotiff(error_path, measured.error, grid.geotransform, layer.crs().toWkt(), nodata=math.nan,
-                          outputs=self.outputs)
+            write_geotiff(
+                error_path,
+                measured.error,
+                grid.geotransform,
+                layer.crs().toWkt(),
+                nodata=math.nan,
+                outputs=self.outputs,
+            )
             write_style_beside(self.outputs, error_path, ERROR_STYLE, error_range)
             if html_path:
                 if not write_report(
-                    html_path, grid, measured, vertices, triangles, tolerance, n_non_triangles,
-                    geographic=layer.crs().isGeographic(), title=self.tr("TIN error report: {}").format(source.sourceName()),
+                    html_path,
+                    grid,
+                    measured,
+                    vertices,
+                    triangles,
+                    tolerance,
+                    n_non_triangles,
+                    geographic=layer.crs().isGeographic(),
+                    title=self.tr("TIN error report: {}").format(source.sourceName()),
                     outputs=self.outputs,
                 ):
                     feedback.pushWarning(MISSING_MATPLOTLIB)
             if steps.isCanceled():
                 raise QgsProcessingException(self.tr("Cancelled: no output was written."))
-        set_up_on_completion(context, error_path, style=ERROR_STYLE, value_range=error_range,
-                             name=self.tr("Error (TIN − DEM)"))
+        set_up_on_completion(
+            context, error_path, style=ERROR_STYLE, value_range=error_range, name=self.tr("Error (TIN − DEM)")
+        )
 
         results = {
             self.OUTPUT_ERROR: error_path,
@@ -178,14 +211,22 @@ class TinErrorAlgorithm(CheckedAlgorithm):
                 "{} triangles, {} vertices over {} valid cells: maximum |error| {:g}, RMSE {:g}, 95th percentile "
                 "{:g}; {} valid cells uncovered, {} cells where triangles disagree, {} non-triangles."
             ).format(
-                measured.triangle_count, measured.vertex_count, measured.n_valid, measured.max_error, measured.rmse,
-                measured.p95_error, measured.n_uncovered, measured.n_overlap, n_non_triangles,
+                measured.triangle_count,
+                measured.vertex_count,
+                measured.n_valid,
+                measured.max_error,
+                measured.rmse,
+                measured.p95_error,
+                measured.n_uncovered,
+                measured.n_overlap,
+                n_non_triangles,
             )
         )
         if tolerance is not None:
             within = measured.max_error <= tolerance and measured.n_uncovered == 0
             feedback.pushInfo(
-                self.tr("Every valid cell is within ε = {:g}.").format(tolerance) if within
+                self.tr("Every valid cell is within ε = {:g}.").format(tolerance)
+                if within
                 else self.tr("The TIN is NOT within ε = {:g} at every valid cell.").format(tolerance)
             )
         return results
@@ -202,7 +243,9 @@ class TinErrorAlgorithm(CheckedAlgorithm):
         if not _is_known(dem_crs):
             if _is_known(tin_crs):
                 feedback.pushWarning(
-                    self.tr("The DEM has no CRS: the TIN's coordinates ({}) are taken to be the DEM's.").format(tin_crs.authid())
+                    self.tr("The DEM has no CRS: the TIN's coordinates ({}) are taken to be the DEM's.").format(
+                        tin_crs.authid()
+                    )
                 )
             return tin_crs
         if tin_crs != dem_crs:

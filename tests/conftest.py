@@ -77,7 +77,9 @@ def _requested_fixtures(item):
         name = pending.pop()
         if name not in requested:
             requested.add(name)
-            pending.extend(argument for fixture in info.name2fixturedefs.get(name, ())[-1:] for argument in fixture.argnames)
+            pending.extend(
+                argument for fixture in info.name2fixturedefs.get(name, ())[-1:] for argument in fixture.argnames
+            )
     return requested
 
 
@@ -258,7 +260,10 @@ def qgis_process(tmp_path_factory):
     def run_qgis_process(algorithm_id, *arguments):
         return subprocess.run(
             [QGIS_PROCESS, "run", algorithm_id, "--json", "--", *arguments],
-            env=env, capture_output=True, text=True, timeout=600,
+            env=env,
+            capture_output=True,
+            text=True,
+            timeout=600,
         )
 
     return run_qgis_process

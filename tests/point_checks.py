@@ -69,7 +69,9 @@ def exact_errors(x, y, z, vertices, triangles):
                 continue
             # A weight (a doubled area) over the opposite edge's length is the signed distance from
             # that edge: outside by at most the resolution counts as on the triangle.
-            edges = [float(np.hypot(float(e[1][0] - e[0][0]), float(e[1][1] - e[0][1]))) for e in ((b, c), (c, a), (a, b))]
+            edges = [
+                float(np.hypot(float(e[1][0] - e[0][0]), float(e[1][1] - e[0][1]))) for e in ((b, c), (c, a), (a, b))
+            ]
             distance = max(-float(w) / edge for w, edge in zip(weights, edges))
             if distance <= resolution:
                 near.append((distance, t, [max(w, 0) for w in weights]))
@@ -104,5 +106,7 @@ def check_point_tin(x, y, z, vertices, triangles, tolerance):
     if uncovered:
         problems.append(f"{uncovered} points are in no triangle")
     tolerance = Fraction(float(tolerance))
-    problems += [f"point {p} is {float(e):.6g} from the TIN" for p, e in enumerate(errors) if e is not None and e > tolerance]
+    problems += [
+        f"point {p} is {float(e):.6g} from the TIN" for p, e in enumerate(errors) if e is not None and e > tolerance
+    ]
     return problems

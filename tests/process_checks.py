@@ -79,8 +79,9 @@ def launched(preexec_fn=None):
     run = subprocess.run
 
     def start(command, env, capture_output, text, timeout):
-        return subprocess.Popen(command, env=env, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=text,
-                                preexec_fn=preexec_fn)
+        return subprocess.Popen(
+            command, env=env, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=text, preexec_fn=preexec_fn
+        )
 
     subprocess.run = start
     try:
@@ -102,7 +103,8 @@ def plugin_environment(plugins, profile, **variables):
         QGIS_PLUGINPATH=str(plugins),
         **variables,
     )
-    enabled = subprocess.run([QGIS_PROCESS, "plugins", "enable", "dem_simplifier"], env=env,
-                             capture_output=True, text=True)
+    enabled = subprocess.run(
+        [QGIS_PROCESS, "plugins", "enable", "dem_simplifier"], env=env, capture_output=True, text=True
+    )
     assert enabled.returncode == 0, enabled.stdout + enabled.stderr
     return env

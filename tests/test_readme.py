@@ -65,7 +65,7 @@ def qgis_process_runs(script):
     for line in script.replace("\\\n", " ").splitlines():
         words = shlex.split(line, comments=True)
         if words[:2] == ["qgis_process", "run"]:
-            yield words[2], [word.split("=", 1)[0] for word in words[words.index("--") + 1:]]
+            yield words[2], [word.split("=", 1)[0] for word in words[words.index("--") + 1 :]]
 
 
 def processing_runs(code):
@@ -109,7 +109,9 @@ def test_every_relative_link_and_picture_reaches_what_exists(document):
 def test_the_heading_anchors_are_githubs():
     """The anchors the link test expects, on headings of the kinds these documents use."""
     document = DOCS / "design.md"
-    assert {"the-ε-tin-refinement-coretin", "the-partition-engine-corepartition-corepoints"} <= heading_anchors(document)
+    assert {"the-ε-tin-refinement-coretin", "the-partition-engine-corepartition-corepoints"} <= heading_anchors(
+        document
+    )
 
 
 def test_every_algorithm_the_readme_names_is_registered(provider):
@@ -165,13 +167,19 @@ def test_the_readme_shell_examples_run_in_order(checkout_copy, tmp_path_factory)
     env = plugin_environment(root / "plugins", root / "profile", QGIS_PROCESS=QGIS_PROCESS)
     completed = subprocess.run(
         ["bash", "-euo", "pipefail", "-c", 'qgis_process() { "$QGIS_PROCESS" "$@"; }\n' + script],
-        cwd=checkout_copy, env=env, capture_output=True, text=True, timeout=600,
+        cwd=checkout_copy,
+        env=env,
+        capture_output=True,
+        text=True,
+        timeout=600,
     )
 
     assert completed.returncode == 0, completed.stdout[-3000:] + completed.stderr[-3000:]
     written = re.findall(r"=(build/[\w.]+)", script)
     assert len(written) >= 8
-    empty = [path for path in written if not (checkout_copy / path).is_file() or not (checkout_copy / path).stat().st_size]
+    empty = [
+        path for path in written if not (checkout_copy / path).is_file() or not (checkout_copy / path).stat().st_size
+    ]
     assert not empty, f"the README's examples did not write {empty}"
 
 

@@ -26,8 +26,20 @@ from .rectangles import rectangle_tree
 from .separable import separable_from_partition
 
 __all__ = [
-    "Bichromatic", "BichromaticPartition", "DecisionTree", "HorizontalTriangles", "PlaneFit",
-    "bichromatic_partition", "canonical_lines", "canonicalize", "check_red_blue", "compliant_partition",
-    "delaunay_merge", "general_position",
-    "greedy_cover", "rectangle_tree", "separable_from_partition", "snap_to_lattice",
+    "Bichromatic",
+    "BichromaticPartition",
+    "DecisionTree",
+    "HorizontalTriangles",
+    "PlaneFit",
+    "bichromatic_partition",
+    "canonical_lines",
+    "canonicalize",
+    "check_red_blue",
+    "compliant_partition",
+    "delaunay_merge",
+    "general_position",
+    "greedy_cover",
+    "rectangle_tree",
+    "separable_from_partition",
+    "snap_to_lattice",
 ]

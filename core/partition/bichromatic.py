@@ -113,7 +113,11 @@ class BichromaticPartition:
 
 
 def bichromatic_partition(
-    red_xy: ArrayLike, blue_xy: ArrayLike, method: str = "auto", progress: Optional[Progress] = None, is_cancelled: Optional[IsCancelled] = None
+    red_xy: ArrayLike,
+    blue_xy: ArrayLike,
+    method: str = "auto",
+    progress: Optional[Progress] = None,
+    is_cancelled: Optional[IsCancelled] = None,
 ) -> BichromaticPartition:
     """Theorem 6.4: disjoint triangles covering ``blue_xy`` and containing no point of ``red_xy``.
 
@@ -178,18 +182,34 @@ def bichromatic_partition(
     if method == "delaunay_merge":
         merged = delaunay_merge(red_unique, blue_unique, frame, tolerance, is_cancelled)
         result = BichromaticPartition(
-            pieces=merged.pieces, triangles=merged.triangles, triangle_piece=merged.triangle_piece,
-            area=_areas(merged.triangles), tree=None, method=method, n_zero_area=merged.n_fillers, shear=None,
-            lattice=None, n_pieces=len(merged.pieces), tolerance=tolerance,
+            pieces=merged.pieces,
+            triangles=merged.triangles,
+            triangle_piece=merged.triangle_piece,
+            area=_areas(merged.triangles),
+            tree=None,
+            method=method,
+            n_zero_area=merged.n_fillers,
+            shear=None,
+            lattice=None,
+            n_pieces=len(merged.pieces),
+            tolerance=tolerance,
         )
     elif method == "rectangles":
         boxes = rectangle_tree(red_unique, blue_unique, frame, tolerance, is_cancelled)
         pieces = [np.column_stack([box[[0, 1, 1, 0], 0], box[[0, 0, 1, 1], 1]]) for box in boxes.boxes]
         triangles = np.array([corners[[0, 1, 2, 0, 2, 3]] for corners in pieces]).reshape(-1, 3, 2)
         result = BichromaticPartition(
-            pieces=pieces, triangles=triangles, triangle_piece=np.repeat(np.arange(len(pieces)), 2),
-            area=_areas(triangles), tree=boxes.tree, method=method, n_zero_area=0, shear=None, lattice=None,
-            n_pieces=len(pieces), tolerance=tolerance,
+            pieces=pieces,
+            triangles=triangles,
+            triangle_piece=np.repeat(np.arange(len(pieces)), 2),
+            area=_areas(triangles),
+            tree=boxes.tree,
+            method=method,
+            n_zero_area=0,
+            shear=None,
+            lattice=None,
+            n_pieces=len(pieces),
+            tolerance=tolerance,
         )
     else:
         result = _partition(red_unique, blue_unique, method, frame, tolerance, progress, is_cancelled)

@@ -107,7 +107,8 @@ class CanonicalLines:
         margin = 4 * _EPS * (np.abs(fy) + delta * np.abs(fx) + 2 * np.abs(height)) + 1e-300
         last = len(level) - 1
         unsure = (np.abs(height - level[np.clip(lowest, 0, last)]) <= margin) | (
-            np.abs(height - level[np.clip(highest, 0, last)]) <= margin)
+            np.abs(height - level[np.clip(highest, 0, last)]) <= margin
+        )
         if unsure.any():
             levels = list(self.levels)
             exact = self.shear.heights(x[unsure], y[unsure])
@@ -413,8 +414,12 @@ def _hull_as_trapezoid(points, inside):
     hull = inside[convex_hull([tuple(p) for p in inside])]
     if not np.all((hull[:, 1] == low) | (hull[:, 1] == high)):
         return None
-    corners = [tuple(bottom[np.argmin(bottom[:, 0])]), tuple(bottom[np.argmax(bottom[:, 0])]),
-               tuple(top[np.argmin(top[:, 0])]), tuple(top[np.argmax(top[:, 0])])]
+    corners = [
+        tuple(bottom[np.argmin(bottom[:, 0])]),
+        tuple(bottom[np.argmax(bottom[:, 0])]),
+        tuple(top[np.argmin(top[:, 0])]),
+        tuple(top[np.argmax(top[:, 0])]),
+    ]
     if low == high:
         other = next(tuple(p) for p in points if p[1] != low)
         left, right = _upward(corners[0], other), _upward(corners[1], other)

@@ -16,6 +16,7 @@ means inside the triangle grown by ``τ`` along each edge's normal, and
 Candidate pairs come from a uniform grid of bounding boxes, so a check of 10⁵ triangles and points
 is a few vectorized passes.
 """
+
 from typing import Optional
 
 import numpy as np

@@ -96,7 +96,10 @@ class CompliantPartition:
 
 
 def compliant_partition(
-    points: ArrayLike, constraint: Constraint, progress: Optional[Progress] = None, is_cancelled: Optional[IsCancelled] = None
+    points: ArrayLike,
+    constraint: Constraint,
+    progress: Optional[Progress] = None,
+    is_cancelled: Optional[IsCancelled] = None,
 ) -> CompliantPartition:
     """Theorem 6.2: an optimal compliant partition of ``points`` respecting ``constraint``.
 

@@ -256,9 +256,7 @@ class PlaneFit(Constraint):
 
     def _triple_dependency(self, combos, x, y):
         xs, ys = x[combos], y[combos]
-        collinear = np.array(
-            [_exactly_collinear(self.witnesses, combo) for combo in combos], dtype=bool
-        )
+        collinear = np.array([_exactly_collinear(self.witnesses, combo) for combo in combos], dtype=bool)
         along = np.where(np.ptp(xs, axis=1, keepdims=True) >= np.ptp(ys, axis=1, keepdims=True), xs, ys)
         lam = np.column_stack([along[:, 2] - along[:, 1], along[:, 0] - along[:, 2], along[:, 1] - along[:, 0]])
         return lam, collinear & (np.abs(lam).sum(axis=1) > 0)

@@ -117,7 +117,11 @@ def _classify(node, rows, x, y, labels):
 
 def _to_json(node):
     if isinstance(node, Test):
-        return {"line": node.line.as_dict(), "positive": _to_json(node.positive), "non_positive": _to_json(node.non_positive)}
+        return {
+            "line": node.line.as_dict(),
+            "positive": _to_json(node.positive),
+            "non_positive": _to_json(node.non_positive),
+        }
     return {"label": int(node)}
 
 

@@ -71,7 +71,11 @@ class DelaunayMerge:
 
 
 def delaunay_merge(
-    red: NDArray[np.float64], blue: NDArray[np.float64], frame: LocalFrame, tolerance: float, is_cancelled: Optional[IsCancelled] = None
+    red: NDArray[np.float64],
+    blue: NDArray[np.float64],
+    frame: LocalFrame,
+    tolerance: float,
+    is_cancelled: Optional[IsCancelled] = None,
 ) -> DelaunayMerge:
     """Disjoint triangles covering ``blue`` and no point of ``red`` by merged Delaunay triangles.
 
@@ -214,8 +218,9 @@ class _Merger:
         cycle = [P[i] for i in p_part] + [Q[i] for i in q_part]
         corner = [self.corner[p][i] for i in p_part] + [self.corner[q][i] for i in q_part]
         for position in (0, len(p_part) - 1):
-            turn = orientation(self.xy[cycle[position - 1]], self.xy[cycle[position]],
-                               self.xy[cycle[(position + 1) % len(cycle)]])
+            turn = orientation(
+                self.xy[cycle[position - 1]], self.xy[cycle[position]], self.xy[cycle[(position + 1) % len(cycle)]]
+            )
             if turn < 0:
                 return False
             corner[position] = turn > 0
@@ -253,8 +258,10 @@ def _fillers(points, simplices, usable, left_over, frame):
         hosts = incident.get(v, [])
         if not hosts:
             x, y = points[v]
-            raise InputError(f"the blue point ({x:.17g}, {y:.17g}) is on no triangle of the triangulation; check for "
-                             "near-duplicate or nearly collinear points around it")
+            raise InputError(
+                f"the blue point ({x:.17g}, {y:.17g}) is on no triangle of the triangulation; check for "
+                "near-duplicate or nearly collinear points around it"
+            )
         partner = next(((t, int(w)) for t in hosts for w in simplices[t] if int(w) in pending), None)
         if partner is not None:
             host, w = partner

@@ -169,8 +169,9 @@ class Shear:
 
     def heights(self, x, y):
         """The exact sheared heights ``y + δ x`` (an object array of Fractions)."""
-        return np.array([Fraction(b) + self.delta * Fraction(a) for a, b in zip(np.ravel(x), np.ravel(y))],
-                        dtype=object).reshape(np.shape(x))
+        return np.array(
+            [Fraction(b) + self.delta * Fraction(a) for a, b in zip(np.ravel(x), np.ravel(y))], dtype=object
+        ).reshape(np.shape(x))
 
 
 def _simplest(value):
@@ -301,15 +302,22 @@ def orientation(a, b, c):
     ax, ay = a
     bx, by = b
     cx, cy = c
-    if isinstance(ax, float) and isinstance(ay, float) and isinstance(bx, float) and isinstance(
-        by, float) and isinstance(cx, float) and isinstance(cy, float):
+    if (
+        isinstance(ax, float)
+        and isinstance(ay, float)
+        and isinstance(bx, float)
+        and isinstance(by, float)
+        and isinstance(cx, float)
+        and isinstance(cy, float)
+    ):
         first = (bx - ax) * (cy - ay)
         second = (by - ay) * (cx - ax)
         det = first - second
         if abs(det) > _ORIENTATION_ERROR * (abs(first) + abs(second)):
             return 1 if det > 0 else -1
     det = (Fraction(bx) - Fraction(ax)) * (Fraction(cy) - Fraction(ay)) - (Fraction(by) - Fraction(ay)) * (
-        Fraction(cx) - Fraction(ax))
+        Fraction(cx) - Fraction(ax)
+    )
     return (det > 0) - (det < 0)
 
 

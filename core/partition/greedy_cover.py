@@ -61,7 +61,10 @@ class GreedyCover:
 
 
 def greedy_cover(
-    points: ArrayLike, constraint: Constraint, must_cover: Optional[NDArray[np.bool_]] = None, progress: Optional[Progress] = None,
+    points: ArrayLike,
+    constraint: Constraint,
+    must_cover: Optional[NDArray[np.bool_]] = None,
+    progress: Optional[Progress] = None,
     is_cancelled: Optional[IsCancelled] = None,
 ) -> GreedyCover:
     """Theorem 4.1: a greedy set cover by valid canonical trapezoids, made disjoint.
@@ -117,7 +120,10 @@ def greedy_cover(
         pieces.append(point_trapezoid(points[i, 0], points[i, 1]))
     back = lambda trapezoid: replace(trapezoid, shear=lines.shear.delta)
     return GreedyCover(
-        chosen=[back(t) for t in chosen], pieces=[back(t) for t in pieces], owner=owner, shear=lines.shear.delta,
+        chosen=[back(t) for t in chosen],
+        pieces=[back(t) for t in pieces],
+        owner=owner,
+        shear=lines.shear.delta,
         n_cells=len(cells),
     )
 

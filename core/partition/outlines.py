@@ -148,8 +148,9 @@ def piece_outlines(pieces, owner, blue, red, to_world, frame, tolerance, obstacl
     flat = [outline.area == 0 for outline in outlines]
     positive = {k for k, _ in obstacles}
     quads = _LocalQuads.of(outlines, to_world, frame)
-    barriers = _Edges.of([[frame.exact_local(to_world(p)) for p in polygon] for _, polygon in obstacles],
-                         [k for k, _ in obstacles])
+    barriers = _Edges.of(
+        [[frame.exact_local(to_world(p)) for p in polygon] for _, polygon in obstacles], [k for k, _ in obstacles]
+    )
     margin = _margins(quads, outline_piece, positive, red, to_world, frame, tolerance, barriers)
     # Zero-area outlines touching another piece: one grown point per blue point not covered.
     tau = tolerance / frame.unit
@@ -222,10 +223,14 @@ class _LocalQuads:
                 pairs, keep = [(3, 0), (0, 1), (1, 2), (2, 3)], [0, 1, 2, 3]
             system = np.array([[normals[a], normals[b]] for a, b in pairs])
             corners.append(local[keep])
-            growth.append(np.linalg.solve(system, np.ones((4, 2, 1)))[..., 0])  # b as a stack of columns in numpy 1 and 2
+            growth.append(
+                np.linalg.solve(system, np.ones((4, 2, 1)))[..., 0]
+            )  # b as a stack of columns in numpy 1 and 2
         empty = np.zeros((0, 4, 2))
-        return cls(np.array(corners).reshape(-1, 4, 2) if corners else empty,
-                   np.array(growth).reshape(-1, 4, 2) if growth else empty)
+        return cls(
+            np.array(corners).reshape(-1, 4, 2) if corners else empty,
+            np.array(growth).reshape(-1, 4, 2) if growth else empty,
+        )
 
 
 # Corners of the equilateral triangle of inradius 1 around the origin, counter-clockwise.
@@ -238,8 +243,12 @@ def _edge_normals(trapezoid, scale):
     delta = Fraction(trapezoid.shear)
     level = (Fraction(1), -delta)
     left, right = ((d[0], d[1] - delta * d[0]) for d in (trapezoid.left.direction, trapezoid.right.direction))
-    edges = np.array([[float(e[0]) * scale[0], float(e[1]) * scale[1]]
-                      for e in (level, right, (-level[0], -level[1]), (-left[0], -left[1]))])
+    edges = np.array(
+        [
+            [float(e[0]) * scale[0], float(e[1]) * scale[1]]
+            for e in (level, right, (-level[0], -level[1]), (-left[0], -left[1]))
+        ]
+    )
     normals = np.column_stack([edges[:, 1], -edges[:, 0]])
     return normals / np.hypot(normals[:, 0], normals[:, 1])[:, None]
 
@@ -248,8 +257,10 @@ def _axis_scale(to_world):
     """The world length of a unit step along each axis of the partition's frame (its lattice
     steps, or 1): ``to_world`` is affine with axis-aligned scaling."""
     origin = to_world((Fraction(0), Fraction(0)))
-    return (Fraction(to_world((Fraction(1), Fraction(0)))[0]) - Fraction(origin[0]),
-            Fraction(to_world((Fraction(0), Fraction(1)))[1]) - Fraction(origin[1]))
+    return (
+        Fraction(to_world((Fraction(1), Fraction(0)))[0]) - Fraction(origin[0]),
+        Fraction(to_world((Fraction(0), Fraction(1)))[1]) - Fraction(origin[1]),
+    )
 
 
 @dataclass(frozen=True)
@@ -271,8 +282,12 @@ class _Edges:
             polygon += [i] * len(vertices)
             piece += [k] * len(vertices)
         empty = np.zeros((0, 2))
-        return cls(np.concatenate(start) if start else empty, np.concatenate(stop) if stop else empty,
-                   np.array(polygon, dtype=np.int64), np.array(piece, dtype=np.int64))
+        return cls(
+            np.concatenate(start) if start else empty,
+            np.concatenate(stop) if stop else empty,
+            np.array(polygon, dtype=np.int64),
+            np.array(piece, dtype=np.int64),
+        )
 
 
 def _margins(quads, outline_piece, positive, red, to_world, frame, tolerance, barriers):
@@ -340,10 +355,16 @@ def _turn(a, b, c):
 
 def _segment_distances(a, b, c, d):
     """Distances (k, m) between segments ``ab`` (k) and ``cd`` (m); 0 where they cross."""
-    distance = np.minimum.reduce([
-        _point_segment_distances(a, c, d), _point_segment_distances(b, c, d),
-        _point_segment_distances(c, a, b).T, _point_segment_distances(d, a, b).T,
-    ])
+    distance = np.minimum.reduce(
+        [
+            _point_segment_distances(a, c, d),
+            _point_segment_distances(b, c, d),
+            _point_segment_distances(c, a, b).T,
+            _point_segment_distances(d, a, b).T,
+        ]
+    )
     A, B, C, D = a[:, None], b[:, None], c[None], d[None]
-    cross = (np.sign(_turn(A, B, C)) * np.sign(_turn(A, B, D)) < 0) & (np.sign(_turn(C, D, A)) * np.sign(_turn(C, D, B)) < 0)
+    cross = (np.sign(_turn(A, B, C)) * np.sign(_turn(A, B, D)) < 0) & (
+        np.sign(_turn(C, D, A)) * np.sign(_turn(C, D, B)) < 0
+    )
     return np.where(cross, 0.0, distance)

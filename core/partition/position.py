@@ -81,7 +81,9 @@ def general_position(points: ArrayLike, separate: Optional[ArrayLike] = None) ->
         If a point of ``separate`` is at the place of a point of P (no shear separates them).
     """
     points = np.asarray(points, dtype=np.float64).reshape(-1, 2)
-    others = points if separate is None else np.concatenate([points, np.asarray(separate, dtype=np.float64).reshape(-1, 2)])
+    others = (
+        points if separate is None else np.concatenate([points, np.asarray(separate, dtype=np.float64).reshape(-1, 2)])
+    )
     smallest = math.inf
     step = max(1, _PAIRS_PER_BATCH // max(1, len(points)))
     for start in range(0, len(others), step):
@@ -135,7 +137,9 @@ class Lattice:
 
     def points_to_world(self, points):
         """World positions (floats) of lattice points (n x 2, floats or Fractions)."""
-        return np.array([[float(v) for v in self.to_world(p)] for p in np.asarray(points).reshape(-1, 2)]).reshape(-1, 2)
+        return np.array([[float(v) for v in self.to_world(p)] for p in np.asarray(points).reshape(-1, 2)]).reshape(
+            -1, 2
+        )
 
     def line_to_world(self, line):
         """The world line of a lattice line, through float points, moved towards its positive side
@@ -150,7 +154,9 @@ class Lattice:
         normal /= np.hypot(*normal)
         scale = max(map(abs, (x0, y0, x1, y1)))
         margin = 4 * self.residual + 64 * np.finfo(np.float64).eps * scale
-        return Line((x0 + margin * normal[0], y0 + margin * normal[1]), (x1 + margin * normal[0], y1 + margin * normal[1]))
+        return Line(
+            (x0 + margin * normal[0], y0 + margin * normal[1]), (x1 + margin * normal[0], y1 + margin * normal[1])
+        )
 
 
 def snap_to_lattice(

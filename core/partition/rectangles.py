@@ -59,7 +59,11 @@ class RectangleTree:
 
 
 def rectangle_tree(
-    red: NDArray[np.float64], blue: NDArray[np.float64], frame: LocalFrame, tolerance: float, is_cancelled: Optional[IsCancelled] = None
+    red: NDArray[np.float64],
+    blue: NDArray[np.float64],
+    frame: LocalFrame,
+    tolerance: float,
+    is_cancelled: Optional[IsCancelled] = None,
 ) -> RectangleTree:
     """Grow the tree and its boxes for distinct points ``red`` (r, 2) and ``blue`` (b, 2).
 
@@ -79,7 +83,9 @@ def rectangle_tree(
     xy = np.concatenate([blue, red])
     is_blue = np.arange(len(xy)) < len(blue)
     # Cells: point rows and the cut values bounding them (x_low, x_high, y_low, y_high).
-    cells: list[tuple[NDArray[np.intp], tuple[float, ...], int]] = [(np.arange(len(xy)), (-np.inf, np.inf, -np.inf, np.inf), 0)]
+    cells: list[tuple[NDArray[np.intp], tuple[float, ...], int]] = [
+        (np.arange(len(xy)), (-np.inf, np.inf, -np.inf, np.inf), 0)
+    ]
     children: dict[int, tuple] = {}  # cell -> (line, positive child, non-positive child)
     labels: dict[int, int] = {}
     boxes = []
@@ -122,7 +128,9 @@ def _best_cut(points, colours, min_gap, balanced_first):
             order = np.argsort(points[:, axis], kind="stable")
             values = points[order, axis]
             middle = values[:-1] / 2 + values[1:] / 2
-            after = np.flatnonzero((values[1:] - values[:-1] > gap_needed) & (values[:-1] < middle) & (middle < values[1:]))
+            after = np.flatnonzero(
+                (values[1:] - values[:-1] > gap_needed) & (values[:-1] < middle) & (middle < values[1:])
+            )
             if not len(after):
                 continue
             left = after + 1.0

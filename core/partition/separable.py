@@ -229,7 +229,9 @@ def _flat(region, pieces, points, rows):
         line = horizontal(region.bottom)
         side = line.side(x[rows], y[rows])
         rest = [p for p in pieces if p.bottom != region.top]
-        return split(line, _lemma51(region, on_top, points, rows[side > 0]), _lemma51(region, rest, points, rows[side <= 0]))
+        return split(
+            line, _lemma51(region, on_top, points, rows[side > 0]), _lemma51(region, rest, points, rows[side <= 0])
+        )
     level = pieces[0].bottom
     ends = [(p.left.x_at(level), p.right.x_at(level)) for p in pieces]
     first = min(range(len(pieces)), key=lambda k: ends[k])
@@ -243,7 +245,9 @@ def _flat(region, pieces, points, rows):
         if start < cut:
             piece = Trapezoid(piece.bottom, piece.top, Line((cut, Fraction(0)), (cut, Fraction(1))), piece.right)
         east.append(piece)
-    return split(line, _lemma51(region, east, points, rows[side > 0]), _lemma51(region, [pieces[first]], points, rows[side <= 0]))
+    return split(
+        line, _lemma51(region, east, points, rows[side > 0]), _lemma51(region, [pieces[first]], points, rows[side <= 0])
+    )
 
 
 def _split(line, positive, non_positive, region, points, rows):
@@ -288,7 +292,10 @@ def _extent(piece):
 def _median_interior_vertex(region, pieces):
     """The height of the corner of median height among those strictly inside the region."""
     heights = sorted(
-        Fraction(h) for piece in pieces for h in (piece.bottom, piece.top) for _ in range(2)
+        Fraction(h)
+        for piece in pieces
+        for h in (piece.bottom, piece.top)
+        for _ in range(2)
         if region.bottom < h < region.top
     )
     if not heights:

@@ -42,7 +42,15 @@ import numpy as np
 from ..errors import InputError, InternalError
 from .canonical import extreme_point
 from .geometry import (
-    Line, Trapezoid, clip_convex, common_shear, convex_hull, on_segment, orientation, polygon_area, segments_meet,
+    Line,
+    Trapezoid,
+    clip_convex,
+    common_shear,
+    convex_hull,
+    on_segment,
+    orientation,
+    polygon_area,
+    segments_meet,
     vertical,
 )
 
@@ -271,7 +279,9 @@ def _hand_over(work, pieces, holds, owner, shapes, a, b):
     ends."""
     options = []
     for donor, receiver in ((a, b), (b, a)):
-        moved = [p for p in shapes[donor].members if holds[receiver, p] and _in_polygon(shapes[receiver].corners, work[p])]
+        moved = [
+            p for p in shapes[donor].members if holds[receiver, p] and _in_polygon(shapes[receiver].corners, work[p])
+        ]
         if not moved:
             continue
         remaining = [p for p in shapes[donor].members if p not in moved]
@@ -468,7 +478,8 @@ class _Vertices:
         pa, pb, pc = self.approx[a], self.approx[b], self.approx[c]
         det = (pb[:, 0] - pa[:, 0]) * (pc[:, 1] - pa[:, 1]) - (pb[:, 1] - pa[:, 1]) * (pc[:, 0] - pa[:, 0])
         magnitude = (np.abs(pb[:, 0]) + np.abs(pa[:, 0])) * (np.abs(pc[:, 1]) + np.abs(pa[:, 1])) + (
-            np.abs(pb[:, 1]) + np.abs(pa[:, 1])) * (np.abs(pc[:, 0]) + np.abs(pa[:, 0]))
+            np.abs(pb[:, 1]) + np.abs(pa[:, 1])
+        ) * (np.abs(pc[:, 0]) + np.abs(pa[:, 0]))
         sign = np.sign(det).astype(np.int8)
         for k in np.flatnonzero(np.abs(det) <= 8 * _EPS * magnitude + _TINY):
             sign[k] = orientation(self.exact[a[k]], self.exact[b[k]], self.exact[c[k]])
@@ -483,7 +494,9 @@ def _through_vertex(points, first, second):
     ends = (c == a) | (c == b)
     xy = points.approx
     low, high = np.minimum(xy[a], xy[b]), np.maximum(xy[a], xy[b])
-    near = ~ends & np.all((xy[c] >= low - 1e-9 * (1 + np.abs(low))) & (xy[c] <= high + 1e-9 * (1 + np.abs(high))), axis=1)
+    near = ~ends & np.all(
+        (xy[c] >= low - 1e-9 * (1 + np.abs(low))) & (xy[c] <= high + 1e-9 * (1 + np.abs(high))), axis=1
+    )
     on = np.zeros(len(a), dtype=bool)
     candidates = np.flatnonzero(near)
     turn = points.orientations(a[candidates], b[candidates], c[candidates])
@@ -511,7 +524,9 @@ def _faces(points, adjacent):
     """The faces of a triangulation given by its adjacency: its 3-cycles with no vertex inside,
     counter-clockwise."""
     n = len(points.approx)
-    cycles = [(a, b, c) for a, b in np.argwhere(np.triu(adjacent)) for c in np.flatnonzero(adjacent[a] & adjacent[b]) if c > b]
+    cycles = [
+        (a, b, c) for a, b in np.argwhere(np.triu(adjacent)) for c in np.flatnonzero(adjacent[a] & adjacent[b]) if c > b
+    ]
     if not cycles:
         return np.zeros((0, 3), dtype=np.int64)
     cycles = np.array(cycles, dtype=np.int64)

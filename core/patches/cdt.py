@@ -122,7 +122,8 @@ class _Mesh:
 
     def _between(self, a, v, b):
         return min(self.x[a], self.x[b]) <= self.x[v] <= max(self.x[a], self.x[b]) and min(
-            self.y[a], self.y[b]) <= self.y[v] <= max(self.y[a], self.y[b])
+            self.y[a], self.y[b]
+        ) <= self.y[v] <= max(self.y[a], self.y[b])
 
     def triangle_with(self, p, q):
         """The triangle holding the directed edge ``p -> q`` and the slot of that edge."""

@@ -140,7 +140,9 @@ class _Stars:
         self.triangles, self.n = triangles, n
         self.edges = np.concatenate([triangles[:, [i, (i + 1) % 3]] for i in range(3)])
         # Undirected edges, sorted: an edge of one triangle only is on the boundary.
-        keys = np.sort(np.minimum(self.edges[:, 0], self.edges[:, 1]) * n + np.maximum(self.edges[:, 0], self.edges[:, 1]))
+        keys = np.sort(
+            np.minimum(self.edges[:, 0], self.edges[:, 1]) * n + np.maximum(self.edges[:, 0], self.edges[:, 1])
+        )
         start = np.flatnonzero(np.diff(keys, prepend=-1))
         once = np.diff(np.append(start, len(keys))) == 1
         self._keys = keys[start]
@@ -217,7 +219,9 @@ def _cheap_best(cols, rows, vertex_z, mesh, candidates, grid, tolerance):
     ok = (np.bincount(new_owner, weights=area <= 0, minlength=k) == 0) & grid.coverable[cell]
     # v's own cell, now inside (or on) one of the new triangles: its error there.
     rows_ok = np.flatnonzero(ok[new_owner])
-    surface, inside = _interpolate(cols, rows, vertex_z, new[rows_ok], cols[v][new_owner[rows_ok]], rows[v][new_owner[rows_ok]])
+    surface, inside = _interpolate(
+        cols, rows, vertex_z, new[rows_ok], cols[v][new_owner[rows_ok]], rows[v][new_owner[rows_ok]]
+    )
     hit = rows_ok[inside]
     error = np.full(k, np.inf)
     np.minimum.at(error, new_owner[hit], np.abs(surface[inside] - grid.z[cell][new_owner[hit]]))

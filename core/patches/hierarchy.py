@@ -179,8 +179,14 @@ def _evaluate(z, valid, breaks, tolerance, tile, directions, counts):
     # component of a level is one contiguous array.
     cells = np.ascontiguousarray(np.moveaxis(fit.cell_moments(z, valid, 0.0, 0.0), -1, 0))
     levels[(1, 1)] = _Level(
-        1, 1, cells, None if breaks is None else breaks.astype(np.int32), valid.astype(np.int64),
-        np.where(valid, LEAF, EMPTY).astype(np.int8), None, {},
+        1,
+        1,
+        cells,
+        None if breaks is None else breaks.astype(np.int32),
+        valid.astype(np.int64),
+        np.where(valid, LEAF, EMPTY).astype(np.int8),
+        None,
+        {},
     )
     for height, width in _shapes(tile)[1:]:
         if width > height:  # wide: left and right squares
@@ -238,7 +244,10 @@ def _fit(moments, z, valid, height, width, bi, bj, tolerance, counts):
     for start in range(0, len(bi), step):
         part = slice(start, start + step)
         sets = fit.CellSets.of_blocks(
-            _block_cells(z, height, width, bi[part], bj[part]), _block_cells(valid, height, width, bi[part], bj[part]), x, y
+            _block_cells(z, height, width, bi[part], bj[part]),
+            _block_cells(valid, height, width, bi[part], bj[part]),
+            x,
+            y,
         )
         fits[part], planes[part] = fit.fit_sets(sets, tolerance, counts, moments[part])
     return fits, planes
@@ -267,8 +276,11 @@ def _cut(z, valid, breaks, height, width, cost, choice, block_breaks, directions
     index = np.full(cost.shape, -1, dtype=np.int64)
     index[bi, bj] = np.arange(len(bi))
     return {
-        "index": index, "direction": direction[ok], "offset": offset[ok],
-        "low_plane": low_plane[ok], "high_plane": high_plane[ok],
+        "index": index,
+        "direction": direction[ok],
+        "offset": offset[ok],
+        "low_plane": low_plane[ok],
+        "high_plane": high_plane[ok],
     }
 
 
@@ -340,7 +352,9 @@ def _paint_cut(label, valid, level, bi, bj, top, left, planes, n):
     rows, cols = np.broadcast_arrays(rows, cols)
     p, q = cut["direction"][index, 0], cut["direction"][index, 1]
     offset = cut["offset"][index]
-    local_side = (p[:, None, None] * (cols - left[:, None, None]) + q[:, None, None] * (rows - top[:, None, None])) > offset[:, None, None]
+    local_side = (
+        p[:, None, None] * (cols - left[:, None, None]) + q[:, None, None] * (rows - top[:, None, None])
+    ) > offset[:, None, None]
     k = len(bi)
     ids = np.where(local_side, n + k + np.arange(k)[:, None, None], n + np.arange(k)[:, None, None])
     inside = valid[rows, cols]

@@ -123,7 +123,9 @@ def rational_direction(angle, max_coefficient=MAX_COEFFICIENT, within=np.radians
     """The simplest integer vector ``(p, q)`` (smallest ``|p| + |q|``, each at most
     ``max_coefficient``) within ``within`` radians of ``(cos angle, sin angle)``, or the closest
     one when none is; reduced and with a canonical sign."""
-    p, q = np.meshgrid(np.arange(-max_coefficient, max_coefficient + 1), np.arange(-max_coefficient, max_coefficient + 1))
+    p, q = np.meshgrid(
+        np.arange(-max_coefficient, max_coefficient + 1), np.arange(-max_coefficient, max_coefficient + 1)
+    )
     p, q = p.ravel(), q.ravel()
     nonzero = (p != 0) | (q != 0)
     p, q = p[nonzero], q[nonzero]
@@ -205,10 +207,14 @@ def cut_blocks(cells_z, cells_valid, cells_break, directions, tolerance, counts)
             continue
         key = (np.arange(len(blocks))[:, None] * span + (s - low)[None, :]).ravel()
         chosen = moments[blocks]
-        prefix = np.stack(
-            [np.bincount(key, weights=chosen[:, :, m].ravel(), minlength=len(blocks) * span) for m in range(10)],
-            axis=-1,
-        ).reshape(len(blocks), span, 10).cumsum(axis=1)
+        prefix = (
+            np.stack(
+                [np.bincount(key, weights=chosen[:, :, m].ravel(), minlength=len(blocks) * span) for m in range(10)],
+                axis=-1,
+            )
+            .reshape(len(blocks), span, 10)
+            .cumsum(axis=1)
+        )
         total = prefix[:, -1:, :]
         _, rms_low = fit.least_squares(prefix)
         _, rms_high = fit.least_squares(total - prefix)

@@ -245,7 +245,10 @@ def grow(patches, z, tolerance, ratio=GROW_RATIO, donors=GROW_DONOR_CELLS, round
         for dr, dc in ((0, 1), (0, -1), (1, 0), (-1, 0)):
             neighbour = np.full(window.shape, -1, dtype=np.int64)
             source = (slice(max(dr, 0), window.shape[0] + min(dr, 0)), slice(max(dc, 0), window.shape[1] + min(dc, 0)))
-            target = (slice(max(-dr, 0), window.shape[0] + min(-dr, 0)), slice(max(-dc, 0), window.shape[1] + min(-dc, 0)))
+            target = (
+                slice(max(-dr, 0), window.shape[0] + min(-dr, 0)),
+                slice(max(-dc, 0), window.shape[1] + min(-dc, 0)),
+            )
             neighbour[target] = window[source]
             r, c = np.nonzero((neighbour >= 0) & (window >= 0) & (neighbour != window))
             if r.size == 0:

@@ -121,7 +121,10 @@ def trace_loops(squares):
     loop_sorted = loop[sequence]
     loop_starts = np.flatnonzero(np.diff(loop_sorted, prepend=-1))
     return Outlines(
-        cols=start[sequence, 0], rows=start[sequence, 1], loop_starts=loop_starts, loop_patch=patch[sequence][loop_starts]
+        cols=start[sequence, 0],
+        rows=start[sequence, 1],
+        loop_starts=loop_starts,
+        loop_patch=patch[sequence][loop_starts],
     )
 
 
@@ -229,8 +232,12 @@ def simplify_loops(outlines, label, pinned=None):
         chosen = (priority[v] > priority[u]) & (priority[v] > priority[w])
         v, u, w, straight = v[chosen], u[chosen], w[chosen], straight[chosen]
         ok = np.zeros(v.size, dtype=bool)
-        ok[~straight] = _empty_triangles(cols, rows, u[~straight], v[~straight], w[~straight], patch[v[~straight]], flat, count, ncols)
-        ok[straight] = _empty_segments(cols, rows, u[straight], v[straight], w[straight], patch[v[straight]], flat, count, ncols)
+        ok[~straight] = _empty_triangles(
+            cols, rows, u[~straight], v[~straight], w[~straight], patch[v[~straight]], flat, count, ncols
+        )
+        ok[straight] = _empty_segments(
+            cols, rows, u[straight], v[straight], w[straight], patch[v[straight]], flat, count, ncols
+        )
         v, u, w = v[ok], u[ok], w[ok]
         if v.size == 0:
             break

@@ -79,9 +79,18 @@ class PatchTin(Tin):
 
 
 def simplify_patches(
-    grid: DemGrid, tolerance: float, max_vertices: int = 0, geographic: bool = False, progress: Optional[Progress] = None,
-    is_cancelled: Optional[IsCancelled] = None, method: str = "optimized", nodata_mode: str = "outline", outline_tolerance: int = 1,
-    cuts: bool = True, merge_corners: bool = True, measured: bool = False,
+    grid: DemGrid,
+    tolerance: float,
+    max_vertices: int = 0,
+    geographic: bool = False,
+    progress: Optional[Progress] = None,
+    is_cancelled: Optional[IsCancelled] = None,
+    method: str = "optimized",
+    nodata_mode: str = "outline",
+    outline_tolerance: int = 1,
+    cuts: bool = True,
+    merge_corners: bool = True,
+    measured: bool = False,
 ) -> Union[PatchTin, Tin]:
     """Approximate a DEM by a TIN within a vertical tolerance of every valid cell centre, by
     planar patches where the DEM has them and refinement elsewhere.
@@ -132,7 +141,14 @@ def simplify_patches(
 
 
 def patches_to_tin(
-    grid, options, geographic=False, progress=None, is_cancelled=None, cuts=True, merge_corners=True, measured=False,
+    grid,
+    options,
+    geographic=False,
+    progress=None,
+    is_cancelled=None,
+    cuts=True,
+    merge_corners=True,
+    measured=False,
 ):
     """:func:`simplify_patches` with its options as one validated
     :class:`..dem_options.SimplifyOptions`; the methods "partition" and "auto" refine outside the
@@ -151,9 +167,15 @@ def patches_to_tin(
     def refine(window=(slice(None), slice(None)), initial=None, progress=None, budget=0):
         cover = coverable[window]
         return greedy_refinement(
-            z_filled[window], valid[window], tolerance, max_vertices=budget,
-            coverable=None if coverable is valid else cover, **techniques,
-            progress=progress, is_cancelled=is_cancelled, initial=initial,
+            z_filled[window],
+            valid[window],
+            tolerance,
+            max_vertices=budget,
+            coverable=None if coverable is valid else cover,
+            **techniques,
+            progress=progress,
+            is_cancelled=is_cancelled,
+            initial=initial,
         )
 
     label, planes, stats = find_patches(z, valid, planning, cuts=cuts, is_cancelled=is_cancelled)
@@ -241,7 +263,9 @@ def find_patches(z, valid, tolerance, cuts=True, min_cells=MIN_PATCH_CELLS, is_c
             solid[dr : label.shape[0] - 1 + dr, dc : label.shape[1] - 1 + dc] |= squares >= 0
     label[~solid] = -1
     stats = {
-        "pieces": len(pieces.planes), "patches": len(patches.planes), "large_patches": int(large.sum()),
+        "pieces": len(pieces.planes),
+        "patches": len(patches.planes),
+        "large_patches": int(large.sum()),
         "cut_directions": 0 if directions is None else len(directions),
         "plane_fits": pieces.counts.as_dict(),
     }
@@ -300,9 +324,14 @@ def _kept(label, planes, outlines, keep):
     label = np.where(label >= 0, renumber[np.maximum(label, 0)], -1)
     loops = np.flatnonzero(keep[outlines.loop_patch])
     lengths = outlines.loop_lengths[loops]
-    corners = np.repeat(outlines.loop_starts[loops] - (np.cumsum(lengths) - lengths), lengths) + np.arange(lengths.sum())
+    corners = np.repeat(outlines.loop_starts[loops] - (np.cumsum(lengths) - lengths), lengths) + np.arange(
+        lengths.sum()
+    )
     kept = Outlines(
-        outlines.cols[corners], outlines.rows[corners], np.cumsum(lengths) - lengths, renumber[outlines.loop_patch[loops]]
+        outlines.cols[corners],
+        outlines.rows[corners],
+        np.cumsum(lengths) - lengths,
+        renumber[outlines.loop_patch[loops]],
     )
     return label, planes[keep], kept
 

@@ -156,7 +156,9 @@ def _weighted_fit(sets, weight):
     ``Σ w r (z - p) = Σ w r z = Σ w r²``; with ``p`` the Chebyshev plane the left side is at most
     ``t* Σ w |r|``: the bound is LP duality with the dual weights ``w r``.
     """
-    planes, _ = least_squares(np.add.reduceat(cell_moments(sets.z, True, sets.x, sets.y) * weight[:, None], sets.starts, axis=0))
+    planes, _ = least_squares(
+        np.add.reduceat(cell_moments(sets.z, True, sets.x, sets.y) * weight[:, None], sets.starts, axis=0)
+    )
     r = sets.errors(planes)
     spread = np.add.reduceat(weight * r, sets.starts)
     bound = np.where(spread > 0, np.add.reduceat(weight * r * r, sets.starts) / np.where(spread > 0, spread, 1.0), 0.0)
@@ -217,7 +219,16 @@ class FitCounts:
     def as_dict(self):
         return {
             name: getattr(self, name)
-            for name in ("rms_no", "least_squares_yes", "lawson_yes", "lawson_no", "lp_yes", "lp_no", "over_budget", "lp_cells")
+            for name in (
+                "rms_no",
+                "least_squares_yes",
+                "lawson_yes",
+                "lawson_no",
+                "lp_yes",
+                "lp_no",
+                "over_budget",
+                "lp_cells",
+            )
         }
 
 

@@ -98,7 +98,14 @@ def evaluate_point_tin(x, y, z, vertices, triangles, is_cancelled=None):
             keep = (y[point] >= y_low[tri]) & (y[point] <= y_high[tri])
             tri, point = tri[keep], point[keep]
             inside, close, value = _measure(corners[tri], x[point], y[point])
-            _record(errors, triangle_max, triangle_count, tri[inside], point[inside], np.abs(value[inside] - z[point[inside]]))
+            _record(
+                errors,
+                triangle_max,
+                triangle_count,
+                tri[inside],
+                point[inside],
+                np.abs(value[inside] - z[point[inside]]),
+            )
             near.append((tri[close], point[close], np.abs(value[close] - z[point[close]])))
     # Points in no triangle may lie just outside one (within the slack): they count as covered.
     for tri, point, error in near:
@@ -132,7 +139,9 @@ def _measure(corners, px, py):
     """
     p = np.column_stack([px, py])
     a, b, c = corners[:, 0, :2], corners[:, 1, :2], corners[:, 2, :2]
-    turns, bounds, doubtful = (np.array(v) for v in zip(*(turn_with_bound(s, e, p) for s, e in ((b, c), (c, a), (a, b)))))
+    turns, bounds, doubtful = (
+        np.array(v) for v in zip(*(turn_with_bound(s, e, p) for s, e in ((b, c), (c, a), (a, b))))
+    )
     signs = np.sign(turns).astype(np.int8)
     outside = ((signs < 0) & ~doubtful).any(axis=0)
     for (s, e), sign, doubt in zip(((b, c), (c, a), (a, b)), signs, doubtful):

@@ -206,8 +206,14 @@ def _collinear(xy):
 
 
 def simplify_points(
-    x: ArrayLike, y: ArrayLike, z: ArrayLike, tolerance: float, method: str = "auto", geographic: bool = False,
-    progress: Optional[Progress] = None, is_cancelled: Optional[IsCancelled] = None,
+    x: ArrayLike,
+    y: ArrayLike,
+    z: ArrayLike,
+    tolerance: float,
+    method: str = "auto",
+    geographic: bool = False,
+    progress: Optional[Progress] = None,
+    is_cancelled: Optional[IsCancelled] = None,
 ) -> PointTin:
     """Approximate scattered points by a TIN within a vertical tolerance of every point.
 
@@ -301,7 +307,9 @@ def _patch_terrain(merged, gridded, measured, progress, is_cancelled):
     the outline nodata mode that keeps every point inside a triangle) have no point (-1)."""
     grid, row, col = gridded
     tolerance = float(((merged.upper - merged.lower) / 2).min())
-    tin = simplify_patches(grid, tolerance, nodata_mode="outline", measured=measured, progress=progress, is_cancelled=is_cancelled)
+    tin = simplify_patches(
+        grid, tolerance, nodata_mode="outline", measured=measured, progress=progress, is_cancelled=is_cancelled
+    )
     point_at = np.full(grid.shape, -1, dtype=np.int64)
     point_at[row, col] = np.arange(len(row))
     vertex_ids = point_at[tin.vertex_row, tin.vertex_col]

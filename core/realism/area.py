@@ -45,7 +45,11 @@ class AreaResult:
 
 
 def smallest_area(
-    gradients: Gradients, lo: ArrayLike, hi: ArrayLike, start: ArrayLike, is_cancelled: Optional[IsCancelled] = None,
+    gradients: Gradients,
+    lo: ArrayLike,
+    hi: ArrayLike,
+    start: ArrayLike,
+    is_cancelled: Optional[IsCancelled] = None,
     max_tile_elements: int = MAX_TILE_ELEMENTS,
 ) -> AreaResult:
     """Minimise the surface area over ``lo <= z <= hi`` (Section 5).
@@ -76,8 +80,15 @@ def smallest_area(
         :func:`~.tiled_programs.check_program_inputs`); :class:`~.socp.ConeSolverError` if the solver fails.
     """
     lo, hi, start = check_program_inputs(gradients, lo, hi, start, max_tile_elements)
-    z, n_tiles = solve_in_tiles(gradients, lo, hi, start, lambda problem: _solve_tile(gradients, problem, is_cancelled),
-                                max_tile_elements, is_cancelled)
+    z, n_tiles = solve_in_tiles(
+        gradients,
+        lo,
+        hi,
+        start,
+        lambda problem: _solve_tile(gradients, problem, is_cancelled),
+        max_tile_elements,
+        is_cancelled,
+    )
     return AreaResult(z=z, area=float(gradients.surface(z).sum()), n_tiles=n_tiles)
 
 
@@ -88,10 +99,16 @@ def _solve_tile(gradients, problem, is_cancelled):
     weight = weight / weight.sum()  # the objective near 1 keeps the solver's tolerances relative
     box_A, box_b = box_rows(problem)
     cone_A, cone_b, dimension = gradient_cone_rows(
-        problem, head_column=n + np.arange(m), head_constant=np.zeros(m), n_columns=n + m, weight=weight, tail=weight,
+        problem,
+        head_column=n + np.arange(m),
+        head_constant=np.zeros(m),
+        n_columns=n + m,
+        weight=weight,
+        tail=weight,
     )
     A = sp.vstack([sp.hstack([box_A, sp.csr_matrix((2 * n, m))]), cone_A]).tocsc()
     q = np.concatenate([np.zeros(n), np.ones(m)])
-    solution = solve_cone_program(q, A, np.concatenate([box_b, cone_b]),
-                                  [("nonnegative", 2 * n, 1), ("soc", dimension, m)], is_cancelled, PURPOSE)
+    solution = solve_cone_program(
+        q, A, np.concatenate([box_b, cone_b]), [("nonnegative", 2 * n, 1), ("soc", dimension, m)], is_cancelled, PURPOSE
+    )
     return solution.x[:n]

@@ -68,8 +68,11 @@ def check_finite(array, name, valid=None, fix=None):
         return
     bad = np.flatnonzero(~finite.ravel())
     nodes = "valid node(s)" if valid is not None else "node(s)"
-    fix = fix or ("give every valid node a finite value, or mark it invalid" if valid is not None
-                  else "give every node a finite value")
+    fix = fix or (
+        "give every valid node a finite value, or mark it invalid"
+        if valid is not None
+        else "give every node a finite value"
+    )
     raise InputError(
         f"{name} is NaN or infinite at {len(bad)} {nodes} (the first: {node_name(bad[0], array.shape)}); {fix}"
     )
@@ -99,7 +102,11 @@ def check_order(lo, hi, names=("lo", "hi"), valid=None):
 
 
 def node_values(
-    value: ArrayLike, name: str, shape: tuple[int, ...], valid: Optional[NDArray[np.bool_]] = None, owner: str = "the graph"
+    value: ArrayLike,
+    name: str,
+    shape: tuple[int, ...],
+    valid: Optional[NDArray[np.bool_]] = None,
+    owner: str = "the graph",
 ) -> NDArray[np.floating[Any]]:
     """``value`` as a flat array with one real value per node, finite at the ``valid`` nodes (a
     flat mask; all nodes when None), its float type kept (other types become float64)."""
@@ -112,8 +119,12 @@ def node_values(
 
 
 def node_bounds(
-    lo: ArrayLike, hi: ArrayLike, shape: tuple[int, ...], valid: Optional[NDArray[np.bool_]] = None,
-    names: tuple[str, str] = ("lo", "hi"), owner: str = "the graph",
+    lo: ArrayLike,
+    hi: ArrayLike,
+    shape: tuple[int, ...],
+    valid: Optional[NDArray[np.bool_]] = None,
+    names: tuple[str, str] = ("lo", "hi"),
+    owner: str = "the graph",
 ) -> tuple[NDArray[np.floating[Any]], NDArray[np.floating[Any]]]:
     """Interval bounds as flat arrays of one float type (float32 when both are, else float64),
     each with one value per node, finite with ``lo <= hi`` at the ``valid`` nodes."""
@@ -145,9 +156,15 @@ def check_triangles(triangles: ArrayLike, n_vertices: int, name: str = "triangle
     if array.size == 0:
         return np.empty((0, 3), dtype=np.int64)
     if array.ndim != 2 or array.shape[1] != 3:
-        raise InputError(f"{name} has shape {array.shape}: give an (m, 3) array, one row of three vertex ids per triangle")
-    if array.dtype.kind == "b" or (array.dtype.kind == "f" and not np.all(np.isfinite(array) & (array == np.round(array)))):
-        raise InputError(f"{name} must hold whole vertex ids, got dtype {array.dtype}; give integer indices of the vertices")
+        raise InputError(
+            f"{name} has shape {array.shape}: give an (m, 3) array, one row of three vertex ids per triangle"
+        )
+    if array.dtype.kind == "b" or (
+        array.dtype.kind == "f" and not np.all(np.isfinite(array) & (array == np.round(array)))
+    ):
+        raise InputError(
+            f"{name} must hold whole vertex ids, got dtype {array.dtype}; give integer indices of the vertices"
+        )
     ids = array.astype(np.int64)
     if ids.min() < 0 or ids.max() >= n_vertices:
         bad = int(np.flatnonzero(np.any((ids < 0) | (ids >= n_vertices), axis=1))[0])

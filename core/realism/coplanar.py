@@ -73,8 +73,9 @@ def count_patches(n_triangles: int, adjacency: Adjacency, z: ArrayLike, toleranc
         Interior edges that are not flat.
     """
     flat = flat_edges(adjacency, z, tolerance)
-    graph = coo_matrix((np.ones(int(flat.sum())), (adjacency.first[flat], adjacency.second[flat])),
-                       shape=(n_triangles, n_triangles))
+    graph = coo_matrix(
+        (np.ones(int(flat.sum())), (adjacency.first[flat], adjacency.second[flat])), shape=(n_triangles, n_triangles)
+    )
     patches = connected_components(graph, directed=False)[0] if n_triangles else 0
     return int(patches), int(np.count_nonzero(~flat))
 
@@ -154,9 +155,14 @@ def central_four(form, low, high):
 
 
 def grow_patches(
-    xy: NDArray[np.float64], triangles: NDArray[np.int64], adjacency: Adjacency, lo: ArrayLike, hi: ArrayLike,
+    xy: NDArray[np.float64],
+    triangles: NDArray[np.int64],
+    adjacency: Adjacency,
+    lo: ArrayLike,
+    hi: ArrayLike,
     start: ArrayLike,
-    tolerance: float, is_cancelled: Optional[IsCancelled] = None,
+    tolerance: float,
+    is_cancelled: Optional[IsCancelled] = None,
 ) -> NDArray[np.float64]:
     """A heuristic for fewest patches on any TIN: region growing with a feasibility LP per patch.
 
@@ -279,8 +285,10 @@ def _four_point_plane(points, triangle, v, low, high, tolerance):
     spread = sum(abs(f) * h for f, h in zip(form, half))
     fraction = min(abs(value) / spread, 1.0) if spread > 0 else 0.0
     sign = 1.0 if value > 0 else -1.0 if value < 0 else 0.0
-    z = [min(max(m - sign * (1.0 if f > 0 else -1.0 if f < 0 else 0.0) * fraction * h, lo_), hi_)
-         for f, m, h, (lo_, hi_) in zip(form, middle, half, bounds)]
+    z = [
+        min(max(m - sign * (1.0 if f > 0 else -1.0 if f < 0 else 0.0) * fraction * h, lo_), hi_)
+        for f, m, h, (lo_, hi_) in zip(form, middle, half, bounds)
+    ]
     return plane_through(*[(*points[u], z[k + 1]) for k, u in enumerate(triangle)])
 
 
@@ -335,10 +343,10 @@ def _collinear_triples_feasible(xy, ids, v, low, high, tolerance):
     a, b = ids[_combinations(len(ids), 2)].T
     pa, pb, pv = xy[a], xy[b], xy[v]
     direction = pb - pa
-    length2 = np.sum(direction ** 2, axis=1)
+    length2 = np.sum(direction**2, axis=1)
     offset = pv - pa
     cross = direction[:, 0] * offset[:, 1] - direction[:, 1] * offset[:, 0]
-    on_line = np.abs(cross) <= DEGENERATE_RELATIVE_AREA * np.maximum(length2, np.sum(offset ** 2, axis=1))
+    on_line = np.abs(cross) <= DEGENERATE_RELATIVE_AREA * np.maximum(length2, np.sum(offset**2, axis=1))
     if not on_line.any():
         return True
     a, b = a[on_line], b[on_line]

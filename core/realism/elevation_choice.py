@@ -106,8 +106,12 @@ _LABELS = {
 # the label capitalised, like the other algorithms' options.
 OBJECTIVES = tuple((objective, objective.label[:1].upper() + objective.label[1:]) for objective in Objective)
 _MEASURE = {
-    Objective.EXTREMA: "n_extrema", Objective.MINIMA: "n_minima", Objective.MAXIMA: "n_maxima",
-    Objective.PATCHES: "patches", Objective.AREA: "area", Objective.STEEPNESS: "max_slope_deg",
+    Objective.EXTREMA: "n_extrema",
+    Objective.MINIMA: "n_minima",
+    Objective.MAXIMA: "n_maxima",
+    Objective.PATCHES: "patches",
+    Objective.AREA: "area",
+    Objective.STEEPNESS: "max_slope_deg",
 }
 
 
@@ -182,9 +186,15 @@ class Solved:
 
 
 def choose_elevations(
-    graph: TerrainGraph, intervals: Intervals, objective: Union[Objective, str], reference: Optional[ArrayLike] = None,
-    triangles: Optional[ArrayLike] = None, boundary_drains: bool = False, is_cancelled: Optional[IsCancelled] = None,
-    xy: Optional[ArrayLike] = None, geographic: bool = False,
+    graph: TerrainGraph,
+    intervals: Intervals,
+    objective: Union[Objective, str],
+    reference: Optional[ArrayLike] = None,
+    triangles: Optional[ArrayLike] = None,
+    boundary_drains: bool = False,
+    is_cancelled: Optional[IsCancelled] = None,
+    xy: Optional[ArrayLike] = None,
+    geographic: bool = False,
 ) -> Choice:
     """Choose elevations inside ``intervals`` that minimise ``objective``.
 
@@ -251,9 +261,16 @@ def choose_elevations(
     n_dropped = geometry.n_dropped if geometry is not None and objective.geometric else 0
     if not np.any(hi > lo):
         return Choice(
-            z=start.reshape(intervals.lo.shape), objective=objective, before=_number(objective.of(before)),
-            after=_number(objective.of(before)), exact=True, method="nothing to choose: every interval has zero width",
-            terrain_before=before, terrain_after=before, n_dropped=n_dropped, nothing_to_choose=True,
+            z=start.reshape(intervals.lo.shape),
+            objective=objective,
+            before=_number(objective.of(before)),
+            after=_number(objective.of(before)),
+            exact=True,
+            method="nothing to choose: every interval has zero width",
+            terrain_before=before,
+            terrain_after=before,
+            n_dropped=n_dropped,
+            nothing_to_choose=True,
         )
     problem = Problem(graph, lo, hi, start, triangles, geometry, boundary_drains, is_cancelled)
     solved = SOLVERS[objective](problem)
@@ -280,12 +297,16 @@ def _number(value):
 
 
 def _minima(problem):
-    z, _ = minima_sweep(problem.graph, problem.lo, problem.hi, problem.start, problem.boundary_drains, problem.is_cancelled)
+    z, _ = minima_sweep(
+        problem.graph, problem.lo, problem.hi, problem.start, problem.boundary_drains, problem.is_cancelled
+    )
     return Solved(z, True, "Gray et al.'s minima sweep (optimal)")
 
 
 def _maxima(problem):
-    z, _ = maxima_sweep(problem.graph, problem.lo, problem.hi, problem.start, problem.boundary_drains, problem.is_cancelled)
+    z, _ = maxima_sweep(
+        problem.graph, problem.lo, problem.hi, problem.start, problem.boundary_drains, problem.is_cancelled
+    )
     return Solved(z, True, "Gray et al.'s maxima sweep (optimal)")
 
 
@@ -299,8 +320,9 @@ def _extrema(problem):
         else:
             z, _ = fewest_extrema_polygon(triangles, problem.lo, problem.hi)
             return Solved(z, True, "polygon dynamic program (Lubiw & Stroud, Theorem 3; optimal)")
-    z = alternate_extrema(graph, problem.lo, problem.hi, problem.start, problem.boundary_drains,
-                          is_cancelled=problem.is_cancelled)
+    z = alternate_extrema(
+        graph, problem.lo, problem.hi, problem.start, problem.boundary_drains, is_cancelled=problem.is_cancelled
+    )
     return Solved(z, False, "alternating minima and maxima sweeps (heuristic: both together are NP-hard)")
 
 
@@ -351,8 +373,9 @@ def _area(problem):
 
 
 def _steepness(problem):
-    result = least_steep(problem.geometry.gradients, problem.lo, problem.hi, problem.start,
-                         is_cancelled=problem.is_cancelled)
+    result = least_steep(
+        problem.geometry.gradients, problem.lo, problem.hi, problem.start, is_cancelled=problem.is_cancelled
+    )
     method = _cone_method("Section 6, then the second level", result.n_tiles)
     return Solved(result.z, result.n_tiles == 1, method, result.n_tiles, result.second_level)
 
@@ -360,11 +383,17 @@ def _steepness(problem):
 def _cone_method(section, n_tiles):
     if n_tiles == 1:
         return f"second-order cone program (Lubiw & Stroud, {section}; Clarabel; optimal)"
-    return (f"second-order cone programs (Lubiw & Stroud, {section}; Clarabel) over {n_tiles} overlapping tiles "
-            "with fixed seams: never worse than the input, not a proven optimum")
+    return (
+        f"second-order cone programs (Lubiw & Stroud, {section}; Clarabel) over {n_tiles} overlapping tiles "
+        "with fixed seams: never worse than the input, not a proven optimum"
+    )
 
 
 SOLVERS = {
-    Objective.EXTREMA: _extrema, Objective.MINIMA: _minima, Objective.MAXIMA: _maxima,
-    Objective.PATCHES: _patches, Objective.AREA: _area, Objective.STEEPNESS: _steepness,
+    Objective.EXTREMA: _extrema,
+    Objective.MINIMA: _minima,
+    Objective.MAXIMA: _maxima,
+    Objective.PATCHES: _patches,
+    Objective.AREA: _area,
+    Objective.STEEPNESS: _steepness,
 }

@@ -59,7 +59,9 @@ def count_extrema(graph: TerrainGraph, z: ArrayLike, boundary_drains: bool = Fal
     InputError
         If ``z`` is not one value per node or is NaN or infinite at a valid node.
     """
-    z = node_values(z, "z", check_graph(graph).shape, None if graph.all_valid else graph.valid).astype(np.float64, copy=False)
+    z = node_values(z, "z", check_graph(graph).shape, None if graph.all_valid else graph.valid).astype(
+        np.float64, copy=False
+    )
     lower, higher, equal, a, b = graph.neighbour_comparison(z)
     single = graph.valid & ~equal
     if boundary_drains:

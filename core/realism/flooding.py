@@ -61,7 +61,11 @@ MIN_SORT_PART = 1 << 19
 
 
 def fewest_minima(
-    graph: TerrainGraph, lo: ArrayLike, hi: ArrayLike, start: Optional[ArrayLike] = None, boundary_drains: bool = False,
+    graph: TerrainGraph,
+    lo: ArrayLike,
+    hi: ArrayLike,
+    start: Optional[ArrayLike] = None,
+    boundary_drains: bool = False,
     is_cancelled: Optional[IsCancelled] = None,
 ) -> tuple[NDArray[np.floating[Any]], NDArray[np.int64]]:
     """Elevations inside ``[lo, hi]`` with the fewest local minimum plateaus (Gray et al.).
@@ -98,7 +102,11 @@ def fewest_minima(
 
 
 def fewest_maxima(
-    graph: TerrainGraph, lo: ArrayLike, hi: ArrayLike, start: Optional[ArrayLike] = None, boundary_drains: bool = False,
+    graph: TerrainGraph,
+    lo: ArrayLike,
+    hi: ArrayLike,
+    start: Optional[ArrayLike] = None,
+    boundary_drains: bool = False,
     is_cancelled: Optional[IsCancelled] = None,
 ) -> tuple[NDArray[np.floating[Any]], NDArray[np.int64]]:
     """The mirror image of :func:`fewest_minima`: the fewest local maximum plateaus (Gray et al.)."""
@@ -315,8 +323,12 @@ class _Basins:
         first = outlets[_run_starts(self.label[outlets])]
         basins = self.label[first].astype(np.int64)
         u, v, w = self.edges
-        return (np.concatenate([u, basins]), np.concatenate([v, np.full(len(basins), k)]),
-                np.concatenate([w, self.h[first]]), np.concatenate([self.pass_cell, first]))
+        return (
+            np.concatenate([u, basins]),
+            np.concatenate([v, np.full(len(basins), k)]),
+            np.concatenate([w, self.h[first]]),
+            np.concatenate([self.pass_cell, first]),
+        )
 
     def _spanning_edges(self, outlet_mask):
         """The edges (with the root's) and the indices of those in a minimum spanning forest.
@@ -487,7 +499,9 @@ def _necessary_outlets(basins, hi, drains):
     touched = np.unique(np.concatenate([u[tree], v[tree], asked]))
     touched = touched[np.isfinite(drain_level[touched])]
     levels = np.concatenate([w[tree], drain_level[touched], query[asked]])
-    kinds = np.concatenate([np.zeros(len(tree), np.int8), np.ones(len(touched), np.int8), np.full(len(asked), 2, np.int8)])
+    kinds = np.concatenate(
+        [np.zeros(len(tree), np.int8), np.ones(len(touched), np.int8), np.full(len(asked), 2, np.int8)]
+    )
     items = np.concatenate([tree, touched, asked])
     events = np.lexsort((kinds, levels))
     uf = list(range(k + 1))

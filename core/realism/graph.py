@@ -270,14 +270,17 @@ def _edge_ends(a, b, n):
     for end, name in ((a, "a"), (b, "b")):
         end = real_array(end, f"the edge ends {name}")
         if end.ndim != 1 or (end.size and end.dtype.kind not in "iu"):
-            raise InputError(f"the edge ends {name} must be a 1-D array of node ids (integers), got shape "
-                             f"{end.shape} and dtype {end.dtype}")
+            raise InputError(
+                f"the edge ends {name} must be a 1-D array of node ids (integers), got shape "
+                f"{end.shape} and dtype {end.dtype}"
+            )
         if len(end) and (end.min() < 0 or end.max() >= n):
             raise InputError(f"the edge ends {name} name a node outside 0 .. {n - 1}; give ids of the {n} nodes")
         ends.append(end.astype(np.int64, copy=False))
     if len(ends[0]) != len(ends[1]):
-        raise InputError(f"the edge ends a and b differ in length ({len(ends[0])} and {len(ends[1])}): give both "
-                         "ends of every edge")
+        raise InputError(
+            f"the edge ends a and b differ in length ({len(ends[0])} and {len(ends[1])}): give both ends of every edge"
+        )
     return ends
 
 

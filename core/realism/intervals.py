@@ -37,7 +37,9 @@ class Intervals:
 
     def __post_init__(self, copy):
         adopt = np.array if copy else np.asarray
-        lo, hi = (adopt(real_array(bound, name), dtype=np.float64) for bound, name in ((self.lo, "lo"), (self.hi, "hi")))
+        lo, hi = (
+            adopt(real_array(bound, name), dtype=np.float64) for bound, name in ((self.lo, "lo"), (self.hi, "hi"))
+        )
         if lo.shape != hi.shape:
             raise InputError(f"lower and upper bounds differ in shape: {lo.shape} and {hi.shape}")
         for bound, name in ((lo, "lo"), (hi, "hi")):
@@ -92,7 +94,7 @@ def uncertainty_intervals(z: ArrayLike, uncertainty: ArrayLike, valid: Optional[
         raise InputError(
             f"the uncertainty has shape {u.shape} but the elevations {z.shape}: an uncertainty raster "
             "must be on the DEM's grid; resample it to the DEM first (e.g. with gdalwarp or QGIS's "
-            "\"Align rasters\")"
+            '"Align rasters")'
         )
     if valid is None:
         valid = np.ones(z.shape, dtype=bool)
@@ -104,7 +106,9 @@ def uncertainty_intervals(z: ArrayLike, uncertainty: ArrayLike, valid: Optional[
     check_finite(u, "the uncertainty", valid, fix="fill them or mark them nodata")
     negative = valid & (u < 0)
     if negative.any():
-        raise InputError(f"{int(negative.sum())} cell(s) have a negative uncertainty (smallest {u[negative].min():g}); an uncertainty is a ± half-width >= 0")
+        raise InputError(
+            f"{int(negative.sum())} cell(s) have a negative uncertainty (smallest {u[negative].min():g}); an uncertainty is a ± half-width >= 0"
+        )
     u = np.where(valid, u, 0.0)
     return Intervals(z - u, z + u, copy=False)
 
@@ -180,8 +184,10 @@ def tin_slack(
         )
     check_finite(error, "triangle_max_error", fix="measure every triangle with the evaluator")
     if np.any(error < 0):
-        raise InputError("triangle_max_error holds a negative error: it is a largest |TIN - DEM|, >= 0; measure it "
-                         "with the evaluator")
+        raise InputError(
+            "triangle_max_error holds a negative error: it is a largest |TIN - DEM|, >= 0; measure it "
+            "with the evaluator"
+        )
     if error.size and error.max() > tolerance:
         raise InputError(
             f"the TIN is {error.max():g} from the DEM somewhere, more than ε = {tolerance:g}: it has no "

@@ -22,11 +22,15 @@ from ..hints import IsCancelled
 from ..slope import degree_lengths
 
 
-def check_profile(x: ArrayLike, lo: ArrayLike, hi: ArrayLike) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]:
+def check_profile(
+    x: ArrayLike, lo: ArrayLike, hi: ArrayLike
+) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]:
     """``x, lo, hi`` as float64 arrays, or InputError naming what is wrong with them."""
     x, lo, hi = (np.asarray(v, dtype=np.float64).ravel() for v in (x, lo, hi))
     if not (len(x) == len(lo) == len(hi)) or len(x) == 0:
-        raise InputError(f"a profile needs as many distances as bounds, at least one: got {len(x)}, {len(lo)}, {len(hi)}")
+        raise InputError(
+            f"a profile needs as many distances as bounds, at least one: got {len(x)}, {len(lo)}, {len(hi)}"
+        )
     if not (np.all(np.isfinite(x)) and np.all(np.isfinite(lo)) and np.all(np.isfinite(hi))):
         raise InputError("a profile's distances and elevation bounds must be finite numbers (no NaN or infinity)")
     if np.any(np.diff(x) <= 0):
@@ -201,7 +205,9 @@ def min_link_profile(
         polygons = _lines_through_window(window, corridor, i)
         reached, polygons = _stab(polygons, corridor, i)
         if reached < i:  # impossible in exact arithmetic: the window's end sees segment i
-            raise InternalError(f"internal error: a window of the minimum-link path reaches no further than x = {x[i - 1]:g}")
+            raise InternalError(
+                f"internal error: a window of the minimum-link path reaches no further than x = {x[i - 1]:g}"
+            )
         if reached == n - 1:
             line = _central_line(polygons[0])
             bends.append(_crossing(line, window))
@@ -219,7 +225,11 @@ def _integer_corridor(x, lo, hi):
     in units of ``1 / scale`` (floats are dyadic rationals, so one power of two serves), with
     the distances from the first point."""
     origin = Fraction(float(x[0]))
-    values = [[Fraction(v) - origin for v in x.tolist()], [Fraction(v) for v in lo.tolist()], [Fraction(v) for v in hi.tolist()]]
+    values = [
+        [Fraction(v) - origin for v in x.tolist()],
+        [Fraction(v) for v in lo.tolist()],
+        [Fraction(v) for v in hi.tolist()],
+    ]
     scale = max(v.denominator for row in values for v in row)
     xs, los, his = ([int(v * scale) for v in row] for row in values)
     return (xs, los, his, min(los), max(his)), scale

@@ -63,8 +63,14 @@ class RasterRealism:
 
 
 def remove_extrema(
-    grid: DemGrid, intervals: Intervals, mode: str = "pits", connectivity: int = 8, boundary_drains: bool = True,
-    dtype: DTypeLike = np.float64, progress: Optional[Progress] = None, is_cancelled: Optional[IsCancelled] = None,
+    grid: DemGrid,
+    intervals: Intervals,
+    mode: str = "pits",
+    connectivity: int = 8,
+    boundary_drains: bool = True,
+    dtype: DTypeLike = np.float64,
+    progress: Optional[Progress] = None,
+    is_cancelled: Optional[IsCancelled] = None,
 ) -> RasterRealism:
     """Choose elevations inside their intervals with the fewest pits, peaks or both.
 

@@ -46,8 +46,13 @@ def refinement_tolerance(tolerance, reserve):
 
 
 def realistic_tin(
-    grid: "DemGrid", tin: "Tin", tolerance: float, objective: Union[Objective, str], geographic: bool = False,
-    boundary_drains: bool = False, is_cancelled: Optional[IsCancelled] = None,
+    grid: "DemGrid",
+    tin: "Tin",
+    tolerance: float,
+    objective: Union[Objective, str],
+    geographic: bool = False,
+    boundary_drains: bool = False,
+    is_cancelled: Optional[IsCancelled] = None,
 ) -> "tuple[Tin, Choice]":
     """Choose the vertex elevations of ``tin`` inside its slack for ``tolerance``.
 
@@ -93,9 +98,15 @@ def realistic_tin(
     # A vertex of no triangle is a sample of its own: it keeps its elevation.
     slack[np.bincount(tin.triangles.ravel(), minlength=len(z)) == 0] = 0.0
     choice = choose_elevations(
-        tin_graph(len(z), tin.triangles), Intervals(z - slack, z + slack, copy=False), objective, reference=z,
-        triangles=tin.triangles, boundary_drains=boundary_drains, is_cancelled=is_cancelled,
-        xy=tin.vertices[:, :2], geographic=geographic,
+        tin_graph(len(z), tin.triangles),
+        Intervals(z - slack, z + slack, copy=False),
+        objective,
+        reference=z,
+        triangles=tin.triangles,
+        boundary_drains=boundary_drains,
+        is_cancelled=is_cancelled,
+        xy=tin.vertices[:, :2],
+        geographic=geographic,
     )
     evaluation = evaluate_tin(grid.z, grid.valid, tin.vertex_col, tin.vertex_row, choice.z, tin.triangles, is_cancelled)
     if evaluation.max_error > tolerance:
@@ -113,8 +124,14 @@ def realistic_tin(
         moved = (choice.z != z)[tin.triangles].any(axis=1)
         changes["triangle_patch"] = np.where(moved, -1, triangle_patch)
     result = dataclasses.replace(
-        tin, vertices=vertices, triangle_max_error=evaluation.triangle_max_error, slope_deg=slope, aspect_deg=aspect,
-        max_error=evaluation.max_error, tolerance=float(tolerance),
-        within_tolerance=not tin.n_uncovered, **changes,
+        tin,
+        vertices=vertices,
+        triangle_max_error=evaluation.triangle_max_error,
+        slope_deg=slope,
+        aspect_deg=aspect,
+        max_error=evaluation.max_error,
+        tolerance=float(tolerance),
+        within_tolerance=not tin.n_uncovered,
+        **changes,
     )
     return result, choice

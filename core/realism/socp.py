@@ -67,7 +67,9 @@ def cone_solver(purpose="this objective"):
     try:
         import clarabel
     except ImportError:
-        raise ConeSolverMissing(f"{purpose} needs the cone solver Clarabel, which is not installed: {INSTALL_HINT}") from None
+        raise ConeSolverMissing(
+            f"{purpose} needs the cone solver Clarabel, which is not installed: {INSTALL_HINT}"
+        ) from None
     return clarabel
 
 
@@ -116,8 +118,14 @@ def solve_cone_program(q, A, b, cones, is_cancelled=None, purpose="this objectiv
     if time_limit is not None:
         settings.time_limit = float(time_limit)
     n = len(q)
-    solver = clarabel.DefaultSolver(sp.csc_matrix((n, n)), np.asarray(q, dtype=np.float64), sp.csc_matrix(A),
-                                    np.asarray(b, dtype=np.float64), cone_list, settings)
+    solver = clarabel.DefaultSolver(
+        sp.csc_matrix((n, n)),
+        np.asarray(q, dtype=np.float64),
+        sp.csc_matrix(A),
+        np.asarray(b, dtype=np.float64),
+        cone_list,
+        settings,
+    )
     if is_cancelled is not None and hasattr(solver, "set_termination_callback"):
         solver.set_termination_callback(lambda info: bool(is_cancelled()))
     result = solver.solve()
@@ -136,5 +144,10 @@ def solve_cone_program(q, A, b, cones, is_cancelled=None, purpose="this objectiv
             "iterations): the TIN is numerically too extreme or too large for one solve; drop slivers, "
             "or solve smaller parts"
         )
-    return ConeSolution(np.array(result.x), np.array(result.z), int(result.iterations), float(result.solve_time),
-                        status == "AlmostSolved")
+    return ConeSolution(
+        np.array(result.x),
+        np.array(result.z),
+        int(result.iterations),
+        float(result.solve_time),
+        status == "AlmostSolved",
+    )

@@ -83,8 +83,13 @@ class SteepnessResult:
 
 
 def least_steep(
-    gradients: Gradients, lo: ArrayLike, hi: ArrayLike, start: ArrayLike, lexicographic: bool = True,
-    is_cancelled: Optional[IsCancelled] = None, max_tile_elements: int = MAX_TILE_ELEMENTS,
+    gradients: Gradients,
+    lo: ArrayLike,
+    hi: ArrayLike,
+    start: ArrayLike,
+    lexicographic: bool = True,
+    is_cancelled: Optional[IsCancelled] = None,
+    max_tile_elements: int = MAX_TILE_ELEMENTS,
 ) -> SteepnessResult:
     """Minimise the maximum steepness over ``lo <= z <= hi`` (Section 6), then the second level.
 
@@ -122,9 +127,14 @@ def least_steep(
     steepness = gradients.steepness(z)
     maximum = float(steepness.max(initial=0.0))
     second = levels.get("second") if n_tiles == 1 else _level_below(steepness, maximum)
-    return SteepnessResult(z=z, max_steepness=maximum, second_level=second,
-                           n_bottleneck=int(levels.get("bottleneck", 0)), n_tiles=n_tiles,
-                           second_minimised=n_tiles == 1 and levels.get("minimised", False) and second is not None)
+    return SteepnessResult(
+        z=z,
+        max_steepness=maximum,
+        second_level=second,
+        n_bottleneck=int(levels.get("bottleneck", 0)),
+        n_tiles=n_tiles,
+        second_minimised=n_tiles == 1 and levels.get("minimised", False) and second is not None,
+    )
 
 
 def _level_below(steepness, maximum):
@@ -153,8 +163,14 @@ def _solve_tile(problem, lexicographic, is_cancelled):
         return delta, None, int(bottleneck.sum())
     for room in LEVEL_ROOMS:
         try:
-            second, level, _, _ = _least_max(problem, bottleneck, maximum * (1 + room) + FLAT_STEEPNESS, active,
-                                             is_cancelled, PURPOSE + " (second level)")
+            second, level, _, _ = _least_max(
+                problem,
+                bottleneck,
+                maximum * (1 + room) + FLAT_STEEPNESS,
+                active,
+                is_cancelled,
+                PURPOSE + " (second level)",
+            )
         except ConeSolverError:
             continue  # too thin an interior for the solver: more room
         return second, float(level), int(bottleneck.sum())
@@ -181,10 +197,16 @@ def _least_max(problem, held, held_level, active, is_cancelled, purpose):
         box_A, box_b = box_rows(sub)
         box_A = sp.hstack([box_A, sp.csr_matrix((2 * n, 1))])
         kept = held[active]
-        cone_A, cone_b, dimension = gradient_cone_rows(sub, np.where(kept, -1, n), np.where(kept, held_level, 0.0), n + 1)
+        cone_A, cone_b, dimension = gradient_cone_rows(
+            sub, np.where(kept, -1, n), np.where(kept, held_level, 0.0), n + 1
+        )
         solution = solve_cone_program(
-            np.concatenate([np.zeros(n), [1.0]]), sp.vstack([box_A, cone_A]).tocsc(), np.concatenate([box_b, cone_b]),
-            [("nonnegative", 2 * n, 1), ("soc", dimension, m)], is_cancelled, purpose,
+            np.concatenate([np.zeros(n), [1.0]]),
+            sp.vstack([box_A, cone_A]).tocsc(),
+            np.concatenate([box_b, cone_b]),
+            [("nonnegative", 2 * n, 1), ("soc", dimension, m)],
+            is_cancelled,
+            purpose,
         )
         delta = np.zeros(problem.n_variables)
         delta[columns] = solution.x[:n]
@@ -201,4 +223,4 @@ def _least_max(problem, held, held_level, active, is_cancelled, purpose):
 def _steepness(problem, delta):
     m, d = problem.constant.shape
     gradient = problem.constant + (problem.linear @ delta).reshape(m, d)
-    return np.sqrt(np.sum(gradient ** 2, axis=1))
+    return np.sqrt(np.sum(gradient**2, axis=1))

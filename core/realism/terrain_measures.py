@@ -49,7 +49,10 @@ class TerrainMeasures:
 
 
 def measure_terrain(
-    graph: TerrainGraph, z: ArrayLike, boundary_drains: bool = False, geometry: Optional[TinGeometry] = None,
+    graph: TerrainGraph,
+    z: ArrayLike,
+    boundary_drains: bool = False,
+    geometry: Optional[TinGeometry] = None,
     flat_tolerance: Optional[float] = None,
 ) -> TerrainMeasures:
     """The :class:`TerrainMeasures` of elevations ``z``.
@@ -92,8 +95,13 @@ def measure_terrain(
     patches, bends = count_patches(len(gradients.corners), geometry.adjacency, z, flat_tolerance)
     steepest = float(gradients.steepness(z).max(initial=0.0))
     return TerrainMeasures(
-        extrema.n_minima, extrema.n_maxima, extrema.n_extrema, patches=patches, bends=bends,
-        area=float(gradients.surface(z).sum()), max_slope_deg=slope_degrees(steepest),
+        extrema.n_minima,
+        extrema.n_maxima,
+        extrema.n_extrema,
+        patches=patches,
+        bends=bends,
+        area=float(gradients.surface(z).sum()),
+        max_slope_deg=slope_degrees(steepest),
     )
 
 

@@ -54,8 +54,13 @@ class TileProblem:
         linear = self.linear[np.flatnonzero(np.repeat(elements, d))]
         used = np.unique(linear.indices)
         return TileProblem(
-            elements=self.elements[elements], free=self.free[used], unit=self.unit, linear=linear[:, used].tocsr(),
-            constant=self.constant[elements], delta_lo=self.delta_lo[used], delta_hi=self.delta_hi[used],
+            elements=self.elements[elements],
+            free=self.free[used],
+            unit=self.unit,
+            linear=linear[:, used].tocsr(),
+            constant=self.constant[elements],
+            delta_lo=self.delta_lo[used],
+            delta_hi=self.delta_hi[used],
         ), used
 
 
@@ -76,8 +81,13 @@ def tile_problem(gradients, elements, free, z, lo, hi):
     values = (operator[element, :, corner] * unit).ravel()
     linear = sp.csr_matrix((values, (rows, cols)), shape=(m * d, len(free)))
     return TileProblem(
-        elements=np.asarray(elements), free=free, unit=unit, linear=linear, constant=constant,
-        delta_lo=(lo[free] - z[free]) / unit, delta_hi=(hi[free] - z[free]) / unit,
+        elements=np.asarray(elements),
+        free=free,
+        unit=unit,
+        linear=linear,
+        constant=constant,
+        delta_lo=(lo[free] - z[free]) / unit,
+        delta_hi=(hi[free] - z[free]) / unit,
     )
 
 

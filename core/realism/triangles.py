@@ -117,13 +117,19 @@ def triangle_gradients(xy: ArrayLike, triangles: ArrayLike, geographic: bool = F
     first, second = metric_edges(xy, triangles, geographic)
     det = first[:, 0] * second[:, 1] - first[:, 1] * second[:, 0]
     third = second - first
-    longest = np.max([np.sum(e ** 2, axis=1) for e in (first, second, third)], axis=0)
+    longest = np.max([np.sum(e**2, axis=1) for e in (first, second, third)], axis=0)
     kept = np.flatnonzero(np.abs(det) > DEGENERATE_RELATIVE_AREA * longest)
     first, second, det = first[kept], second[kept], det[kept]
-    inverse_columns = np.stack([
-        np.column_stack([second[:, 1], -second[:, 0]]),  # M⁻¹[:, 0] · det
-        np.column_stack([-first[:, 1], first[:, 0]]),  # M⁻¹[:, 1] · det
-    ], axis=2) / det[:, None, None]
+    inverse_columns = (
+        np.stack(
+            [
+                np.column_stack([second[:, 1], -second[:, 0]]),  # M⁻¹[:, 0] · det
+                np.column_stack([-first[:, 1], first[:, 0]]),  # M⁻¹[:, 1] · det
+            ],
+            axis=2,
+        )
+        / det[:, None, None]
+    )
     operator = np.concatenate([-inverse_columns.sum(axis=2, keepdims=True), inverse_columns], axis=2)
     return Gradients(
         n_vertices=len(xy),
@@ -181,7 +187,11 @@ def triangle_adjacency(xy, triangles):
     xy = np.asarray(xy, dtype=np.float64)
     first, second, edge, o1, o2 = interior_edges(triangles)
     return Adjacency(
-        first=first, second=second, edge=edge, opposite_first=o1, opposite_second=o2,
+        first=first,
+        second=second,
+        edge=edge,
+        opposite_first=o1,
+        opposite_second=o2,
         across_first=across_form(xy, o2, edge[:, 0], edge[:, 1], o1),
         across_second=across_form(xy, o1, edge[:, 0], edge[:, 1], o2)[:, [3, 1, 2, 0]],
     )

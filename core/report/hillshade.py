@@ -45,7 +45,9 @@ def hillshade(surface, geotransform, geographic=False, azimuth=315.0, altitude=4
     sun_azimuth = np.radians(azimuth)
     sun_altitude = np.radians(altitude)
     # The light's direction (east, north, up) and the surface normal (-east, -north, 1).
-    light = np.array([np.sin(sun_azimuth) * np.cos(sun_altitude), np.cos(sun_azimuth) * np.cos(sun_altitude), np.sin(sun_altitude)])
+    light = np.array(
+        [np.sin(sun_azimuth) * np.cos(sun_altitude), np.cos(sun_azimuth) * np.cos(sun_altitude), np.sin(sun_altitude)]
+    )
     shade = (-east * light[0] - north * light[1] + light[2]) / np.sqrt(1.0 + east**2 + north**2)
     shade[np.isnan(z)] = np.nan  # central differences skip the cell itself
     return np.clip(shade, 0.0, 1.0)

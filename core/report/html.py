@@ -49,8 +49,15 @@ def report_rows(measured, tolerance=None, n_non_triangles=0):
 
 
 def write_report(
-    path: PathArg, grid: DemGrid, measured: TinError, vertices: ArrayLike, triangles: ArrayLike,
-    tolerance: Optional[float] = None, n_non_triangles: int = 0, geographic: bool = False, title: str = "TIN error report",
+    path: PathArg,
+    grid: DemGrid,
+    measured: TinError,
+    vertices: ArrayLike,
+    triangles: ArrayLike,
+    tolerance: Optional[float] = None,
+    n_non_triangles: int = 0,
+    geographic: bool = False,
+    title: str = "TIN error report",
     outputs: Optional[OutputSet] = None,
 ) -> bool:
     """Write the HTML report of a measured TIN to ``path``, atomically.
@@ -161,8 +168,9 @@ def _pictures(grid, measured, vertices, triangles, tolerance, geographic):
 
     figure, (axes,) = _figure(aspect=map_aspect)
     limit = max(measured.max_error, tolerance or 0.0) or 1.0
-    image = axes.imshow(measured.error, cmap="RdBu_r", norm=TwoSlopeNorm(0.0, -limit, limit), extent=extent,
-                        interpolation="nearest")
+    image = axes.imshow(
+        measured.error, cmap="RdBu_r", norm=TwoSlopeNorm(0.0, -limit, limit), extent=extent, interpolation="nearest"
+    )
     figure.colorbar(image, ax=axes, label="TIN − DEM (z units)")
     axes.set_title("Error at every valid cell (blue: TIN below the DEM, red: above)")
     pictures.append(("Error map, TIN − DEM, with a diverging ramp centred on 0", _png(figure)))
@@ -182,7 +190,9 @@ def _pictures(grid, measured, vertices, triangles, tolerance, geographic):
 
     figure, (axes,) = _figure(aspect=map_aspect)
     axes.imshow(dem_shade, cmap="gray", vmin=0, vmax=1, extent=extent, interpolation="nearest")
-    edges = np.unique(np.sort(np.concatenate([triangles[:, [0, 1]], triangles[:, [1, 2]], triangles[:, [2, 0]]]), axis=1), axis=0)
+    edges = np.unique(
+        np.sort(np.concatenate([triangles[:, [0, 1]], triangles[:, [1, 2]], triangles[:, [2, 0]]]), axis=1), axis=0
+    )
     axes.add_collection(LineCollection(vertices[edges][:, :, :2], colors="#ee7733", linewidths=0.3))
     axes.set_xlim(extent[0], extent[1])
     axes.set_ylim(extent[2], extent[3])

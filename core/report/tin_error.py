@@ -112,7 +112,9 @@ def check_single_valued(vertices):
         )
 
 
-def measure_tin(grid: DemGrid, vertices: ArrayLike, triangles: ArrayLike, is_cancelled: Optional[IsCancelled] = None) -> TinError:
+def measure_tin(
+    grid: DemGrid, vertices: ArrayLike, triangles: ArrayLike, is_cancelled: Optional[IsCancelled] = None
+) -> TinError:
     """Measure a TIN against every valid cell centre of a DEM.
 
     Parameters
@@ -145,7 +147,12 @@ def measure_tin(grid: DemGrid, vertices: ArrayLike, triangles: ArrayLike, is_can
     cols, rows = grid_positions(grid.geotransform, vertices[:, 0], vertices[:, 1])
     shape = grid.shape
     used = np.unique(triangles)
-    if cols[used].max() < -0.5 or cols[used].min() > shape[1] - 0.5 or rows[used].max() < -0.5 or rows[used].min() > shape[0] - 0.5:
+    if (
+        cols[used].max() < -0.5
+        or cols[used].min() > shape[1] - 0.5
+        or rows[used].max() < -0.5
+        or rows[used].min() > shape[0] - 0.5
+    ):
         raise InputError(
             "the TIN and the DEM do not overlap: check that both are in the same CRS (or that the TIN's "
             "CRS is set right) and that the TIN was made for this DEM"

@@ -38,7 +38,9 @@ class WorkEstimate:
     seconds: float
 
     def describe(self):
-        return f"{self.cells:,} cells in {self.tiles} tile(s) on {self.workers} worker(s), about {duration(self.seconds)}"
+        return (
+            f"{self.cells:,} cells in {self.tiles} tile(s) on {self.workers} worker(s), about {duration(self.seconds)}"
+        )
 
 
 def estimate_work(layout, workers, max_hours=DEFAULT_MAX_HOURS, cells_per_second=CELLS_PER_SECOND):
@@ -82,7 +84,9 @@ def estimate_work(layout, workers, max_hours=DEFAULT_MAX_HOURS, cells_per_second
     rows, cols = layout.tile_shape
     rounds = math.ceil(layout.n_tiles / workers)
     estimate = WorkEstimate(
-        cells=layout.shape[0] * layout.shape[1], tiles=layout.n_tiles, workers=workers,
+        cells=layout.shape[0] * layout.shape[1],
+        tiles=layout.n_tiles,
+        workers=workers,
         seconds=rounds * rows * cols / cells_per_second,
     )
     if max_hours and estimate.seconds > max_hours * 3600:

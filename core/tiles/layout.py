@@ -33,8 +33,10 @@ class Tile:
     @property
     def name(self):
         """How messages name the tile: its index and its cells."""
-        return (f"tile {self.index[0]},{self.index[1]} (rows {self.rows[0]}-{self.rows[1]}, "
-                f"columns {self.cols[0]}-{self.cols[1]})")
+        return (
+            f"tile {self.index[0]},{self.index[1]} (rows {self.rows[0]}-{self.rows[1]}, "
+            f"columns {self.cols[0]}-{self.cols[1]})"
+        )
 
 
 @dataclass(frozen=True)
@@ -96,7 +98,8 @@ class TileLayout:
         """Every tile, row by row."""
         return [
             Tile((i, j), (self.row_cuts[i], self.row_cuts[i + 1]), (self.col_cuts[j], self.col_cuts[j + 1]))
-            for i in range(self.grid[0]) for j in range(self.grid[1])
+            for i in range(self.grid[0])
+            for j in range(self.grid[1])
         ]
 
     def segments(self):
@@ -127,8 +130,10 @@ class TileLayout:
             if self.n_tiles == 1:
                 text += f" (the raster is smaller than the tile size of {self.tile_size})"
             else:
-                text += (f" (not {self.tile_size}: the raster is cut into the fewest tiles of at most "
-                         f"{self.tile_size} cells a side, made equal, neighbours sharing their seam row or column)")
+                text += (
+                    f" (not {self.tile_size}: the raster is cut into the fewest tiles of at most "
+                    f"{self.tile_size} cells a side, made equal, neighbours sharing their seam row or column)"
+                )
         return text
 
 
@@ -158,7 +163,7 @@ def tile_size_for_memory(memory_bytes, workers, bytes_per_cell, process_bytes):
     room = memory_bytes - workers * process_bytes
     side = math.isqrt(max(room, 0) // (workers * bytes_per_cell))
     if side < MIN_MEMORY_TILE_SIZE:
-        needed = workers * (process_bytes + MIN_MEMORY_TILE_SIZE ** 2 * bytes_per_cell)
+        needed = workers * (process_bytes + MIN_MEMORY_TILE_SIZE**2 * bytes_per_cell)
         raise InputError(
             f"a memory limit of {memory_bytes / 2**20:.0f} MiB is below what {workers} worker(s) need for tiles of "
             f"{MIN_MEMORY_TILE_SIZE} x {MIN_MEMORY_TILE_SIZE} cells, the smallest: raise it to at least "

@@ -120,10 +120,14 @@ def plan_tiles(
 def _layout(shape, memory_limit, tile_size, workers, on_dask):
     """:func:`plan_tiles` of settings already checked."""
     if min(shape) < 3:
-        raise InputError(f"a raster of {shape[0]} x {shape[1]} cells is too thin to tile: it needs at least 3 rows and columns")
+        raise InputError(
+            f"a raster of {shape[0]} x {shape[1]} cells is too thin to tile: it needs at least 3 rows and columns"
+        )
     workers = workers or os.cpu_count() or 1
     if not tile_size:
-        memory = int(memory_limit * 2**20) if memory_limit else int(DEFAULT_MEMORY_SHARE * sampling.available_memory_bytes())
+        memory = (
+            int(memory_limit * 2**20) if memory_limit else int(DEFAULT_MEMORY_SHARE * sampling.available_memory_bytes())
+        )
         # A Dask worker has its own memory: the limit is per worker there.
         tile_size = tile_size_for_memory(memory, 1 if on_dask else workers, BYTES_PER_CELL, PROCESS_BYTES)
     layout = TileLayout.regular(shape, tile_size)
@@ -131,11 +135,26 @@ def _layout(shape, memory_limit, tile_size, workers, on_dask):
 
 
 def simplify_raster(
-    source: Union[PathArg, RasterSource], tolerance: float, *, band: int = 1, output: Optional[PathArg] = None,
-    vertices_output: Optional[PathArg] = None, mesh_output: Optional[PathArg] = None, memory_limit: float = 0,
-    tile_size: int = 0, workers: int = 0, client: Any = None, method: str = "optimized", nodata_mode: str = "outline",
-    outline_tolerance: int = 1, geographic: bool = False, progress: Optional[Progress] = None, is_cancelled: Optional[IsCancelled] = None,
-    sinks: Sequence[Any] = (), log: Optional[Callable[[str], None]] = None, max_hours: float = DEFAULT_MAX_HOURS,
+    source: Union[PathArg, RasterSource],
+    tolerance: float,
+    *,
+    band: int = 1,
+    output: Optional[PathArg] = None,
+    vertices_output: Optional[PathArg] = None,
+    mesh_output: Optional[PathArg] = None,
+    memory_limit: float = 0,
+    tile_size: int = 0,
+    workers: int = 0,
+    client: Any = None,
+    method: str = "optimized",
+    nodata_mode: str = "outline",
+    outline_tolerance: int = 1,
+    geographic: bool = False,
+    progress: Optional[Progress] = None,
+    is_cancelled: Optional[IsCancelled] = None,
+    sinks: Sequence[Any] = (),
+    log: Optional[Callable[[str], None]] = None,
+    max_hours: float = DEFAULT_MAX_HOURS,
 ) -> RasterTin:
     """Approximate a raster of any size by a TIN within ε of every valid cell, tile by tile,
     never holding the whole band, and stream the TIN to its outputs.
@@ -207,12 +226,22 @@ def simplify_raster(
     the outputs are removed (:func:`.workers.terminate_as_cancel`).
     """
     options = SimplifyOptions(
-        tolerance, method=method, nodata_mode=nodata_mode, outline_tolerance=outline_tolerance,
-        memory_limit=memory_limit, tile_size=tile_size, workers=workers, max_hours=max_hours,
+        tolerance,
+        method=method,
+        nodata_mode=nodata_mode,
+        outline_tolerance=outline_tolerance,
+        memory_limit=memory_limit,
+        tile_size=tile_size,
+        workers=workers,
+        max_hours=max_hours,
         scheduler=client if isinstance(client, str) else "",
     )
     check_tiled(options, "simplify_raster tiles every raster")
-    if output is not None and vertices_output is not None and os.path.abspath(output) == os.path.abspath(vertices_output):
+    if (
+        output is not None
+        and vertices_output is not None
+        and os.path.abspath(output) == os.path.abspath(vertices_output)
+    ):
         raise OutputError("write the vertices to another GeoPackage than the triangles")
     source = source if isinstance(source, RasterSource) else RasterSource.open(source, band)
     # The files asked for here are published together, once the whole run succeeded.
@@ -226,13 +255,27 @@ def simplify_raster(
         outputs.append(Mesh2dmSink(mesh_output, outputs=staged))
     with staged:
         return raster_to_tin(
-            source, options, sinks=outputs, client=None if isinstance(client, str) else client, geographic=geographic,
-            progress=progress, is_cancelled=is_cancelled, log=log,
+            source,
+            options,
+            sinks=outputs,
+            client=None if isinstance(client, str) else client,
+            geographic=geographic,
+            progress=progress,
+            is_cancelled=is_cancelled,
+            log=log,
         )
 
 
 def raster_to_tin(
-    source, options, *, sinks=(), client=None, geographic=False, progress=None, is_cancelled=None, log=None,
+    source,
+    options,
+    *,
+    sinks=(),
+    client=None,
+    geographic=False,
+    progress=None,
+    is_cancelled=None,
+    log=None,
 ):
     """:func:`simplify_raster` of a ``RasterSource``, with its options as one validated
     :class:`..dem_options.SimplifyOptions` that a tiled run can make (see
@@ -249,8 +292,10 @@ def raster_to_tin(
             work = estimate_work(layout, pool.count, options.max_hours)
             if log is not None:
                 where = f"{pool.count} Dask worker(s)" if isinstance(pool, DaskWorkers) else f"{pool.count} process(es)"
-                log(f"{source.shape[0]} x {source.shape[1]} cells in {layout.describe()}, on {where}; "
-                    f"expected to take about {duration(work.seconds)}")
+                log(
+                    f"{source.shape[0]} x {source.shape[1]} cells in {layout.describe()}, on {where}; "
+                    f"expected to take about {duration(work.seconds)}"
+                )
             run = _Run(source, layout, options, geographic, progress, _either(is_cancelled, terminated))
             with ExitStack() as stack:
                 entered = [stack.enter_context(sink) for sink in sinks]
@@ -279,7 +324,11 @@ class _Run:
 
     def __init__(self, source, layout, options, geographic, progress, is_cancelled):
         self.source, self.layout, self.tolerance = source, layout, options.tolerance
-        self.method, self.nodata_mode, self.outline_tolerance = options.method, options.nodata_mode, options.outline_tolerance
+        self.method, self.nodata_mode, self.outline_tolerance = (
+            options.method,
+            options.nodata_mode,
+            options.outline_tolerance,
+        )
         self.geographic, self.progress, self.is_cancelled = geographic, progress, is_cancelled
 
     def _report(self, percent):
@@ -293,9 +342,16 @@ class _Run:
         tile_shape = {tile.index: tile.shape for tile in layout.tiles()}
         seam_tasks = [
             SeamTask(
-                source, segment, (node_z[_cell(segment, 0)], node_z[_cell(segment, segment.length - 1)]), self.tolerance,
-                self.nodata_mode, self.outline_tolerance,
-                tuple(index is not None and tile_shape[index][segment.axis] >= 3 for index in (segment.before, segment.after)),
+                source,
+                segment,
+                (node_z[_cell(segment, 0)], node_z[_cell(segment, segment.length - 1)]),
+                self.tolerance,
+                self.nodata_mode,
+                self.outline_tolerance,
+                tuple(
+                    index is not None and tile_shape[index][segment.axis] >= 3
+                    for index in (segment.before, segment.after)
+                ),
                 sampled=not TECHNIQUES[self.method].fit_elevations,
             )
             for segment in segments
@@ -317,7 +373,9 @@ class _Run:
             self._report(SEAM_PROGRESS + partial.sum())
 
         stats = _Totals()
-        for index, mesh in pool.map(simplify_tile, tasks, [tile.name for tile in tiles], self.is_cancelled, tile_progress):
+        for index, mesh in pool.map(
+            simplify_tile, tasks, [tile.name for tile in tiles], self.is_cancelled, tile_progress
+        ):
             block = registry.block(mesh, tasks[index], stats)
             for sink in sinks:
                 sink.add(block)
@@ -345,10 +403,19 @@ class _Run:
                 "please report this with the DEM"
             )
         return RasterTin(
-            n_vertices=int(stats.n_vertices), n_triangles=int(stats.n_triangles), max_error=float(stats.max_error),
-            tolerance=self.tolerance, within_tolerance=bool(within), n_samples=int(n_samples),
-            n_uncovered=int(n_uncovered), layout=layout, workers=pool.count, n_seam_vertices=int(registry.n_vertices),
-            n_supports=int(stats.n_supports), method=self.method, nodata_mode=self.nodata_mode,
+            n_vertices=int(stats.n_vertices),
+            n_triangles=int(stats.n_triangles),
+            max_error=float(stats.max_error),
+            tolerance=self.tolerance,
+            within_tolerance=bool(within),
+            n_samples=int(n_samples),
+            n_uncovered=int(n_uncovered),
+            layout=layout,
+            workers=pool.count,
+            n_seam_vertices=int(registry.n_vertices),
+            n_supports=int(stats.n_supports),
+            method=self.method,
+            nodata_mode=self.nodata_mode,
         )
 
 
@@ -412,10 +479,18 @@ class _SeamRegistry:
             edges.append(np.column_stack([np.searchsorted(keys, ends[mine]), np.searchsorted(keys, ends[mine + 1])]))
             supports.append(np.column_stack([seam.support_rows[mine], seam.support_cols[mine]]))
         return TileTask(
-            source=self.source, tile=tile, tolerance=run.tolerance, method=run.method, nodata_mode=run.nodata_mode,
-            outline_tolerance=run.outline_tolerance, geographic=run.geographic, boundary_rows=keys // self.ncols,
-            boundary_cols=keys % self.ncols, boundary_z=self.z[where],
-            edges=np.concatenate(edges).astype(np.int64), edge_support=np.concatenate(supports).astype(np.int64),
+            source=self.source,
+            tile=tile,
+            tolerance=run.tolerance,
+            method=run.method,
+            nodata_mode=run.nodata_mode,
+            outline_tolerance=run.outline_tolerance,
+            geographic=run.geographic,
+            boundary_rows=keys // self.ncols,
+            boundary_cols=keys % self.ncols,
+            boundary_z=self.z[where],
+            edges=np.concatenate(edges).astype(np.int64),
+            edge_support=np.concatenate(supports).astype(np.int64),
         )
 
     def block(self, mesh, task, totals):
@@ -435,16 +510,27 @@ class _SeamRegistry:
         xyz = np.column_stack([x, y, np.concatenate([self.z[new_seam], mesh.z])])
         triangles = global_id[mesh.triangles]
         # Corners from the tile's own numbering: boundary vertices' coordinates by registry.
-        tx, ty = cell_centres(self.source.geotransform, np.concatenate([task.boundary_rows, mesh.rows]),
-                              np.concatenate([task.boundary_cols, mesh.cols]))
+        tx, ty = cell_centres(
+            self.source.geotransform,
+            np.concatenate([task.boundary_rows, mesh.rows]),
+            np.concatenate([task.boundary_cols, mesh.cols]),
+        )
         local = np.column_stack([tx, ty, np.concatenate([task.boundary_z, mesh.z])])
         self._note_coverage(mesh)
         return TinBlock(
-            vertex_id=np.arange(first, totals.n_vertices, dtype=np.int64), xyz=xyz,
-            sample_z=np.concatenate([self.sample_z[new_seam], mesh.sample_z]), row=rows, col=cols,
-            triangle_id=totals.n_triangles + np.arange(len(triangles), dtype=np.int64), triangles=triangles,
-            corners=local[mesh.triangles], max_error=mesh.triangle_max_error, n_samples=mesh.triangle_n_samples,
-            slope_deg=mesh.slope_deg, aspect_deg=mesh.aspect_deg, over_void=mesh.triangle_over_void,
+            vertex_id=np.arange(first, totals.n_vertices, dtype=np.int64),
+            xyz=xyz,
+            sample_z=np.concatenate([self.sample_z[new_seam], mesh.sample_z]),
+            row=rows,
+            col=cols,
+            triangle_id=totals.n_triangles + np.arange(len(triangles), dtype=np.int64),
+            triangles=triangles,
+            corners=local[mesh.triangles],
+            max_error=mesh.triangle_max_error,
+            n_samples=mesh.triangle_n_samples,
+            slope_deg=mesh.slope_deg,
+            aspect_deg=mesh.aspect_deg,
+            over_void=mesh.triangle_over_void,
         )
 
     def _note_coverage(self, mesh):
@@ -470,10 +556,19 @@ class _SeamRegistry:
         x, y = cell_centres(self.source.geotransform, rows, cols)
         empty = np.zeros(0)
         return TinBlock(
-            vertex_id=self.ids[rest].copy(), xyz=np.column_stack([x, y, self.z[rest]]), sample_z=self.sample_z[rest],
-            row=rows, col=cols, triangle_id=np.zeros(0, np.int64), triangles=np.zeros((0, 3), np.int64),
-            corners=np.zeros((0, 3, 3)), max_error=empty, n_samples=np.zeros(0, np.int64), slope_deg=empty,
-            aspect_deg=empty, over_void=np.zeros(0, bool),
+            vertex_id=self.ids[rest].copy(),
+            xyz=np.column_stack([x, y, self.z[rest]]),
+            sample_z=self.sample_z[rest],
+            row=rows,
+            col=cols,
+            triangle_id=np.zeros(0, np.int64),
+            triangles=np.zeros((0, 3), np.int64),
+            corners=np.zeros((0, 3, 3)),
+            max_error=empty,
+            n_samples=np.zeros(0, np.int64),
+            slope_deg=empty,
+            aspect_deg=empty,
+            over_void=np.zeros(0, bool),
         )
 
     def seam_coverage(self, vertices_covered):
@@ -529,7 +624,9 @@ def node_elevations(source, nodes, is_cancelled=None):
             if valid.any():
                 r, c = np.nonzero(valid)
                 top, left = max(row - radius, 0), max(col - radius, 0)
-                distance = ((top + (r + 0.5) * step[0] - 0.5) - row) ** 2 + ((left + (c + 0.5) * step[1] - 0.5) - col) ** 2
+                distance = ((top + (r + 0.5) * step[0] - 0.5) - row) ** 2 + (
+                    (left + (c + 0.5) * step[1] - 0.5) - col
+                ) ** 2
                 nearest = int(np.argmin(distance))
                 out[(row, col)] = float(z[r[nearest], c[nearest]])
                 break

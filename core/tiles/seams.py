@@ -289,8 +289,15 @@ def simplify_seam(task, is_cancelled=None, progress=None):
             lines[side] = coverable[line + offset, along]
     largest = float(np.abs(z[valid]).max(initial=0.0))
     positions, vertex_z, edge_side, support, n_split = seam_profile(
-        z[line, along], valid[line, along], coverable[line, along], filled, lines, task.node_z,
-        profile_tolerance(task.tolerance, largest), task.nodata_mode, task.sampled,
+        z[line, along],
+        valid[line, along],
+        coverable[line, along],
+        filled,
+        lines,
+        task.node_z,
+        profile_tolerance(task.tolerance, largest),
+        task.nodata_mode,
+        task.sampled,
     )
     rows, cols = segment.cells(positions)
     line_valid = valid[line, along]
@@ -303,9 +310,15 @@ def simplify_seam(task, is_cancelled=None, progress=None):
     else:
         support_cols = support_cols + across
     return SeamVertices(
-        rows=rows.astype(np.int64), cols=cols.astype(np.int64), z=vertex_z, sample_z=sample_z,
-        edge_side=edge_side, support_rows=np.where(has_support, support_rows, -1).astype(np.int64),
-        support_cols=np.where(has_support, support_cols, -1).astype(np.int64), valid=line_valid.copy(), n_split=n_split,
+        rows=rows.astype(np.int64),
+        cols=cols.astype(np.int64),
+        z=vertex_z,
+        sample_z=sample_z,
+        edge_side=edge_side,
+        support_rows=np.where(has_support, support_rows, -1).astype(np.int64),
+        support_cols=np.where(has_support, support_cols, -1).astype(np.int64),
+        valid=line_valid.copy(),
+        n_split=n_split,
     )
 
 
@@ -354,8 +367,11 @@ def seam_profile(z, valid, coverable, filled, sides, node_z, tolerance, nodata_m
         x = np.unique(np.concatenate([[start, stop], np.flatnonzero(valid[start : stop + 1]) + start]))
         centre = np.where(valid[x], z[x], filled[x])
         index, vertex_z = profile_vertices(
-            x, centre - tolerance, centre + tolerance,
-            fixed_start=node_z[0] if start == 0 else None, fixed_end=node_z[1] if stop == n - 1 else None,
+            x,
+            centre - tolerance,
+            centre + tolerance,
+            fixed_start=node_z[0] if start == 0 else None,
+            fixed_end=node_z[1] if stop == n - 1 else None,
             sampled=centre if sampled else None,
         )
         positions.append(x[index])

@@ -18,10 +18,23 @@ from ..gpkg import LayerWriter, point_z_blobs, polygon_z_blobs
 from ..tin.mesh2dm import Mesh2dmWriter
 
 TRIANGLE_FIELDS = (
-    ("tri_id", np.int64), ("v1", np.int64), ("v2", np.int64), ("v3", np.int64), ("max_error", np.float64),
-    ("n_samples", np.int64), ("slope_deg", np.float64), ("aspect_deg", np.float64), ("over_void", np.int64),
+    ("tri_id", np.int64),
+    ("v1", np.int64),
+    ("v2", np.int64),
+    ("v3", np.int64),
+    ("max_error", np.float64),
+    ("n_samples", np.int64),
+    ("slope_deg", np.float64),
+    ("aspect_deg", np.float64),
+    ("over_void", np.int64),
 )
-VERTEX_FIELDS = (("vertex_id", np.int64), ("z", np.float64), ("sample_z", np.float64), ("row", np.int64), ("col", np.int64))
+VERTEX_FIELDS = (
+    ("vertex_id", np.int64),
+    ("z", np.float64),
+    ("sample_z", np.float64),
+    ("row", np.int64),
+    ("col", np.int64),
+)
 
 
 @dataclass(frozen=True)
@@ -65,8 +78,17 @@ class TinBlock:
     def triangle_columns(self):
         """The triangle layer's attributes, in :data:`TRIANGLE_FIELDS` order."""
         t = self.triangles
-        return (self.triangle_id, t[:, 0], t[:, 1], t[:, 2], self.max_error, self.n_samples, self.slope_deg,
-                self.aspect_deg, self.over_void.astype(np.int64))
+        return (
+            self.triangle_id,
+            t[:, 0],
+            t[:, 1],
+            t[:, 2],
+            self.max_error,
+            self.n_samples,
+            self.slope_deg,
+            self.aspect_deg,
+            self.over_void.astype(np.int64),
+        )
 
     def vertex_columns(self):
         """The vertex layer's attributes, in :data:`VERTEX_FIELDS` order."""
@@ -83,7 +105,13 @@ class GeoPackageSink:
     the sink closes."""
 
     def __init__(self, path, layer, srs_wkt="", part="triangles", replace_file=True, outputs=None):
-        self.path, self.layer, self.srs_wkt, self.part, self.replace_file = os.fspath(path), layer, srs_wkt, part, replace_file
+        self.path, self.layer, self.srs_wkt, self.part, self.replace_file = (
+            os.fspath(path),
+            layer,
+            srs_wkt,
+            part,
+            replace_file,
+        )
         self.outputs = outputs
 
     def __enter__(self):
@@ -149,14 +177,21 @@ class MemorySink:
         order = np.argsort(stacked("vertex_id"))
         triangle_order = np.argsort(stacked("triangle_id"))
         return Tin(
-            vertices=stacked("xyz", 3)[order], vertex_row=stacked("row")[order].astype(np.int64),
-            vertex_col=stacked("col")[order].astype(np.int64), sample_z=stacked("sample_z")[order],
+            vertices=stacked("xyz", 3)[order],
+            vertex_row=stacked("row")[order].astype(np.int64),
+            vertex_col=stacked("col")[order].astype(np.int64),
+            sample_z=stacked("sample_z")[order],
             triangles=stacked("triangles", 3)[triangle_order].astype(np.int64),
             triangle_max_error=stacked("max_error")[triangle_order],
             triangle_n_samples=stacked("n_samples")[triangle_order].astype(np.int64),
             triangle_over_void=stacked("over_void")[triangle_order].astype(bool),
-            slope_deg=stacked("slope_deg")[triangle_order], aspect_deg=stacked("aspect_deg")[triangle_order],
-            max_error=result.max_error, tolerance=result.tolerance, within_tolerance=result.within_tolerance,
-            n_samples=result.n_samples, n_uncovered=result.n_uncovered, method=result.method,
+            slope_deg=stacked("slope_deg")[triangle_order],
+            aspect_deg=stacked("aspect_deg")[triangle_order],
+            max_error=result.max_error,
+            tolerance=result.tolerance,
+            within_tolerance=result.within_tolerance,
+            n_samples=result.n_samples,
+            n_uncovered=result.n_uncovered,
+            method=result.method,
             nodata_mode=result.nodata_mode,
         )

@@ -25,7 +25,6 @@ from ..sampling import check_geotransform, open_raster, read_band
 GDAL_CACHE_BYTES = 64 << 20
 
 
-
 @dataclass(frozen=True)
 class RasterSource:
     """Band ``band`` of the raster at ``path``, read as GDAL reads it, with QGIS's layer settings.
@@ -78,10 +77,14 @@ class RasterSource:
             raster_band = dataset.GetRasterBand(band)
             nodata = raster_band.GetNoDataValue()
             return cls(
-                path=path, band=int(band), shape=(dataset.RasterYSize, dataset.RasterXSize),
-                geotransform=check_geotransform(dataset.GetGeoTransform()), crs_wkt=dataset.GetProjection() or "",
+                path=path,
+                band=int(band),
+                shape=(dataset.RasterYSize, dataset.RasterXSize),
+                geotransform=check_geotransform(dataset.GetGeoTransform()),
+                crs_wkt=dataset.GetProjection() or "",
                 nodata=None if nodata is None else float(nodata),
-                scale=raster_band.GetScale() or 1.0, offset=raster_band.GetOffset() or 0.0,
+                scale=raster_band.GetScale() or 1.0,
+                offset=raster_band.GetOffset() or 0.0,
             )
 
     def read(self, rows, cols):
@@ -99,7 +102,11 @@ class RasterSource:
         with bounded_gdal_cache():
             dataset = open_raster(self.path)
             raw = read_band(
-                dataset.GetRasterBand(self.band), c0, r0, c1 - c0 + 1, r1 - r0 + 1,
+                dataset.GetRasterBand(self.band),
+                c0,
+                r0,
+                c1 - c0 + 1,
+                r1 - r0 + 1,
                 what=f"cannot read rows {r0}-{r1}, columns {c0}-{c1} of band {self.band} of {self.path}",
             )
         return self._values(raw)
@@ -114,7 +121,13 @@ class RasterSource:
         with bounded_gdal_cache():
             dataset = open_raster(self.path)
             raw = read_band(
-                dataset.GetRasterBand(self.band), c0, r0, width, height, buf_xsize=out_w, buf_ysize=out_h,
+                dataset.GetRasterBand(self.band),
+                c0,
+                r0,
+                width,
+                height,
+                buf_xsize=out_w,
+                buf_ysize=out_h,
                 what=f"cannot read rows {r0}-{r1}, columns {c0}-{c1} of band {self.band} of {self.path}",
             )
         z, valid = self._values(raw)

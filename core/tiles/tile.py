@@ -130,8 +130,18 @@ def simplify_tile(task, is_cancelled=None, progress=None):
             break
         supported |= missing if attempt < ATTEMPTS - 1 else True
     return _mesh(
-        task, z, valid, coverable, refinement.rows, refinement.cols, refinement.vertex_z, refinement.triangles,
-        refinement.converged, int(np.count_nonzero(supported)), attempt, is_cancelled,
+        task,
+        z,
+        valid,
+        coverable,
+        refinement.rows,
+        refinement.cols,
+        refinement.vertex_z,
+        refinement.triangles,
+        refinement.converged,
+        int(np.count_nonzero(supported)),
+        attempt,
+        is_cancelled,
     )
 
 
@@ -152,13 +162,21 @@ def _refine(task, z, valid, coverable, rows, cols, supported, is_cancelled, prog
     taken[[0, -1], :] = True
     taken[:, [0, -1]] = True
     initial = InitialTin(
-        triangulation, np.concatenate([task.boundary_z, z[support_rows, support_cols]]),
-        fixed=np.arange(len(all_cols)) < n_boundary, taken=taken.ravel(),
+        triangulation,
+        np.concatenate([task.boundary_z, z[support_rows, support_cols]]),
+        fixed=np.arange(len(all_cols)) < n_boundary,
+        taken=taken.ravel(),
     )
     # A tile is never decimated: its seams are fixed.
     refinement = greedy_refinement(
-        z, valid, task.tolerance, coverable=coverable, **TECHNIQUES[task.method]._replace(decimate=False)._asdict(),
-        progress=progress, is_cancelled=is_cancelled, initial=initial,
+        z,
+        valid,
+        task.tolerance,
+        coverable=coverable,
+        **TECHNIQUES[task.method]._replace(decimate=False)._asdict(),
+        progress=progress,
+        is_cancelled=is_cancelled,
+        initial=initial,
     )
     return refinement, len(all_cols)
 
@@ -167,7 +185,9 @@ def _check_border(task, refinement, n_initial):
     rows, cols = refinement.rows[n_initial:], refinement.cols[n_initial:]
     height, width = task.tile.shape
     if np.any((rows <= 0) | (rows >= height - 1) | (cols <= 0) | (cols >= width - 1)):
-        raise InternalError(f"internal error: {task.tile.name}: the refinement put a vertex on a seam; please report this")
+        raise InternalError(
+            f"internal error: {task.tile.name}: the refinement put a vertex on a seam; please report this"
+        )
 
 
 def _missing_edges(triangles, edges, n):
@@ -219,14 +239,26 @@ def _mesh(task, z, valid, coverable, rows, cols, vertex_z, triangles, converged,
     slope, aspect = slope_aspect(np.column_stack([x, y, vertex_z]), triangles, geographic=task.geographic)
     own = slice(n_boundary, None)
     return TileMesh(
-        tile=tile, n_boundary=n_boundary, boundary_used=used[:n_boundary].copy(),
-        rows=rows[own] + r0, cols=cols[own] + c0, z=vertex_z[own],
+        tile=tile,
+        n_boundary=n_boundary,
+        boundary_used=used[:n_boundary].copy(),
+        rows=rows[own] + r0,
+        cols=cols[own] + c0,
+        z=vertex_z[own],
         sample_z=np.where(valid[rows[own], cols[own]], z[rows[own], cols[own]], np.nan),
-        triangles=triangles, triangle_max_error=evaluation.triangle_max_error,
-        triangle_n_samples=evaluation.triangle_n_samples, triangle_over_void=evaluation.triangle_n_nodata > 0,
-        slope_deg=slope, aspect_deg=aspect, max_error=evaluation.max_error, converged=bool(converged),
-        n_inner_valid=int(np.count_nonzero(valid & ~border)), n_inner_uncovered=n_inner_uncovered,
-        side_covered=sides, n_supports=n_supports, attempts=attempts,
+        triangles=triangles,
+        triangle_max_error=evaluation.triangle_max_error,
+        triangle_n_samples=evaluation.triangle_n_samples,
+        triangle_over_void=evaluation.triangle_n_nodata > 0,
+        slope_deg=slope,
+        aspect_deg=aspect,
+        max_error=evaluation.max_error,
+        converged=bool(converged),
+        n_inner_valid=int(np.count_nonzero(valid & ~border)),
+        n_inner_uncovered=n_inner_uncovered,
+        side_covered=sides,
+        n_supports=n_supports,
+        attempts=attempts,
     )
 
 
@@ -235,8 +267,12 @@ def _side_coverage(shape, rows, cols, vertex_z, triangles):
     covers, by the evaluator's own rasterization of the triangles that touch each."""
     height, width = shape
     out = []
-    for along, across, line, length in ((cols, rows, 0, width), (cols, rows, height - 1, width),
-                                        (rows, cols, 0, height), (rows, cols, width - 1, height)):
+    for along, across, line, length in (
+        (cols, rows, 0, width),
+        (cols, rows, height - 1, width),
+        (rows, cols, 0, height),
+        (rows, cols, width - 1, height),
+    ):
         covered = np.zeros(length, dtype=bool)
         touching = triangles[(across[triangles] == line).any(axis=1)]
         for _, cell, _ in tin_at_cells(along, across - line, vertex_z, touching, (1, length)):

@@ -143,13 +143,15 @@ def python_executable():
     executable = os.path.realpath(sys.executable) if sys.executable else ""
     if os.path.basename(executable).lower().startswith("python") and executable.startswith(prefix + os.sep):
         return sys.executable
-    for candidate in (os.path.join(sys.exec_prefix, "bin", f"python{version}"),
-                      os.path.join(sys.exec_prefix, "bin", "python3"), os.path.join(sys.exec_prefix, "python.exe")):
+    for candidate in (
+        os.path.join(sys.exec_prefix, "bin", f"python{version}"),
+        os.path.join(sys.exec_prefix, "bin", "python3"),
+        os.path.join(sys.exec_prefix, "python.exe"),
+    ):
         if os.path.exists(candidate):
             return candidate
     raise InputError(
-        f"no Python interpreter found to start worker processes (this process is {sys.executable}); "
-        "set WORKERS to 1"
+        f"no Python interpreter found to start worker processes (this process is {sys.executable}); set WORKERS to 1"
     )
 
 
@@ -264,7 +266,7 @@ class DaskWorkers:
         except ImportError:
             raise InputError(
                 "a Dask scheduler needs dask.distributed: install it with `python3 -m pip install "
-                "\"dask[distributed]\"` in QGIS's Python, or leave the Dask scheduler empty to use local processes"
+                '"dask[distributed]"` in QGIS\'s Python, or leave the Dask scheduler empty to use local processes'
             ) from None
         try:
             client = Client(address, timeout=CONNECT_SECONDS, set_as_default=False)

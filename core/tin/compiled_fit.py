@@ -131,8 +131,14 @@ def _hat(cols, rows, i0, i1, i2, col, row):
     """The plane of the barycentric weight of the corner at ``col, row`` over triangle
     ``i0, i1, i2`` (a vertex is the only one at its cell)."""
     return plane(
-        cols, rows, i0, i1, i2, 1.0 if cols[i0] == col and rows[i0] == row else 0.0,
-        1.0 if cols[i1] == col and rows[i1] == row else 0.0, 1.0 if cols[i2] == col and rows[i2] == row else 0.0,
+        cols,
+        rows,
+        i0,
+        i1,
+        i2,
+        1.0 if cols[i0] == col and rows[i0] == row else 0.0,
+        1.0 if cols[i1] == col and rows[i1] == row else 0.0,
+        1.0 if cols[i2] == col and rows[i2] == row else 0.0,
     )
 
 

@@ -63,7 +63,9 @@ def flip_candidates(
         )
         if (
             convex
-            and _within_after_flip(corner_cols, corner_rows, corner_z, a, b, c, d, own_cell[k], own_z[k], ncols, threshold)
+            and _within_after_flip(
+                corner_cols, corner_rows, corner_z, a, b, c, d, own_cell[k], own_z[k], ncols, threshold
+            )
             and (
                 other_key[k] < 0
                 or _within_after_flip(

@@ -148,8 +148,14 @@ def triangle_spans(cols, rows, i0, i1, i2, row_step, spans):
     if spans.shape[0] < height:
         spans = np.empty((height, 3), np.int64)
     n = row_spans(
-        float(cols[i0]), float(rows[i0]), float(cols[i1]), float(rows[i1]), float(cols[i2]), float(rows[i2]),
-        float(row_step), spans,
+        float(cols[i0]),
+        float(rows[i0]),
+        float(cols[i1]),
+        float(rows[i1]),
+        float(cols[i2]),
+        float(rows[i2]),
+        float(row_step),
+        spans,
     )
     return n, spans
 

@@ -61,7 +61,9 @@ def decimate(refiner):
         candidates, owner, triangle = candidates[~hopeless], np.cumsum(~hopeless)[owner[keep]] - 1, triangle[keep]
         if candidates.size == 0:
             return
-        load = np.maximum.reduceat(np.maximum(refiner.fit.key[triangle], 0.0), np.flatnonzero(np.diff(owner, prepend=-1)))
+        load = np.maximum.reduceat(
+            np.maximum(refiner.fit.key[triangle], 0.0), np.flatnonzero(np.diff(owner, prepend=-1))
+        )
         rank = np.empty(len(candidates), dtype=np.int64)
         rank[np.argsort(load, kind="stable")] = np.arange(len(candidates))
         chosen = candidates[independent_stars(rank[owner], triangle, len(candidates))[rank]]
@@ -142,7 +144,9 @@ def _within_after_removal(refiner, vertices, new_owner, corners, owner, triangle
     first = np.searchsorted(new_owner, np.arange(len(vertices)))
     count = np.diff(np.append(first, len(new_owner)))[point_hole]
     point = np.repeat(np.arange(len(cells)), count)
-    candidate = np.repeat(first[point_hole], count) + np.arange(count.sum()) - np.repeat(np.cumsum(count) - count, count)
+    candidate = (
+        np.repeat(first[point_hole], count) + np.arange(count.sum()) - np.repeat(np.cumsum(count) - count, count)
+    )
     x, y = cells[point] % refiner.ncols, cells[point] // refiner.ncols
     c = corners[candidate]
     cols, rows = tri.cols, tri.rows

@@ -119,16 +119,21 @@ def evaluate_tin(z, valid, vertex_cols, vertex_rows, vertex_z, triangles, is_can
             # Each triangle with corners of its own: the loop then reads them in order.
             measured = (np.zeros(len(part)),) + tuple(np.zeros(len(part), dtype=np.int64) for _ in range(2))
             measure_triangles(
-                z, valid_flags, x[corners].ravel(), y[corners].ravel(), h[corners].ravel(),
-                np.arange(corners.size).reshape(-1, 3), EDGE_SLACK, *measured, in_triangle.reshape(z.shape),
+                z,
+                valid_flags,
+                x[corners].ravel(),
+                y[corners].ravel(),
+                h[corners].ravel(),
+                np.arange(corners.size).reshape(-1, 3),
+                EDGE_SLACK,
+                *measured,
+                in_triangle.reshape(z.shape),
                 nodata_hit.reshape(z.shape),
             )
             triangle_max[part], triangle_count[part], triangle_nodata[part] = measured
             continue
         crossings = _row_crossings(x[corners], y[corners], h[corners], z.shape)
-        for hit, error, count, n_cells, cell, ok in _measured_rows(
-            z_flat, nodata, z.shape[1], crossings, is_cancelled
-        ):
+        for hit, error, count, n_cells, cell, ok in _measured_rows(z_flat, nodata, z.shape[1], crossings, is_cancelled):
             hit = part[hit]
             triangle_max[hit] = np.maximum(triangle_max[hit], error)
             triangle_count[hit] += count

@@ -161,7 +161,9 @@ class StarFit:
         """
         owner, triangle = stars(triangulation, vertices, starts)
         use = constrained(triangle)
-        lower, upper = self._intervals_at_worst_cells(triangulation, vertex_z, vertices, owner[use], triangle[use], worst_cells)
+        lower, upper = self._intervals_at_worst_cells(
+            triangulation, vertex_z, vertices, owner[use], triangle[use], worst_cells
+        )
         hopeless = lower > upper
         keep = ~hopeless[owner]
         owner, triangle, use = owner[keep], triangle[keep], use[keep]
@@ -195,8 +197,19 @@ class StarFit:
         compiled = _compiled()
         if compiled is not None:
             return compiled.worst_cell_intervals(
-                self.z, flags(self.valid), self.ncols, cols, rows, vertex_z, vertices, triangulation.vertices, owner,
-                triangle, cells, self.bound, MIN_WEIGHT,
+                self.z,
+                flags(self.valid),
+                self.ncols,
+                cols,
+                rows,
+                vertex_z,
+                vertices,
+                triangulation.vertices,
+                owner,
+                triangle,
+                cells,
+                self.bound,
+                MIN_WEIGHT,
             )
         lower = np.full(len(vertices), -np.inf)
         upper = np.full(len(vertices), np.inf)
@@ -246,8 +259,18 @@ class StarFit:
         compiled = _compiled()
         if compiled is not None:
             lower, upper, middle, key, best = compiled.star_intervals(
-                self.z, flags(self.valid), self.ncols, cols, rows, vertex_z, vertices, triangulation.vertices, owner,
-                triangle, self.bound, MIN_WEIGHT,
+                self.z,
+                flags(self.valid),
+                self.ncols,
+                cols,
+                rows,
+                vertex_z,
+                vertices,
+                triangulation.vertices,
+                owner,
+                triangle,
+                self.bound,
+                MIN_WEIGHT,
             )
             return (lower, upper, middle), key, best
         corners = triangulation.vertices[triangle]
@@ -312,4 +335,3 @@ def independent_stars(owner, triangle, n_owners):
         blocked = np.zeros(n_owners, dtype=bool)
         blocked[owner[np.isin(triangle, triangle[won[owner]])]] = True
         undecided &= ~blocked
-

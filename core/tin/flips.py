@@ -70,8 +70,20 @@ def _flip_candidates(refiner, near):
     compiled = _compiled()
     if compiled is not None and not tri.pins_edges:
         return compiled.flip_candidates(
-            tri.vertices, tri.neighbours, tri.cols, tri.rows, refiner.vertex_z, refiner.z.ravel(), refiner.ncols,
-            refiner.exact, fit.key, fit.cell, fit.n_coverable, fit.n_cells, near, refiner.threshold,
+            tri.vertices,
+            tri.neighbours,
+            tri.cols,
+            tri.rows,
+            refiner.vertex_z,
+            refiner.z.ravel(),
+            refiner.ncols,
+            refiner.exact,
+            fit.key,
+            fit.cell,
+            fit.n_coverable,
+            fit.n_cells,
+            near,
+            refiner.threshold,
         )
     triangles, slots = np.repeat(near, 3), np.tile(np.arange(3), near.size)
     across = tri.neighbours[triangles, slots]

@@ -84,8 +84,15 @@ class Tin:
 
 
 def simplify_grid(
-    grid: DemGrid, tolerance: float, max_vertices: int = 0, geographic: bool = False, progress: Optional[Progress] = None,
-    is_cancelled: Optional[IsCancelled] = None, method: str = "optimized", nodata_mode: str = "outline", outline_tolerance: int = 1,
+    grid: DemGrid,
+    tolerance: float,
+    max_vertices: int = 0,
+    geographic: bool = False,
+    progress: Optional[Progress] = None,
+    is_cancelled: Optional[IsCancelled] = None,
+    method: str = "optimized",
+    nodata_mode: str = "outline",
+    outline_tolerance: int = 1,
 ) -> Tin:
     """Approximate a DEM by a TIN within a vertical tolerance of every valid cell centre.
 
@@ -146,9 +153,14 @@ def grid_to_tin(grid, options, geographic=False, progress=None, is_cancelled=Non
     coverable = coverable_cells(grid.valid, options.nodata_mode, options.outline_tolerance)
     exact_outline = coverable is grid.valid
     refinement = greedy_refinement(
-        grid.z if exact_outline else filled_elevations(grid.z, grid.valid), grid.valid, options.tolerance,
-        max_vertices=options.max_vertices, coverable=None if exact_outline else coverable,
-        **options.techniques._asdict(), progress=progress, is_cancelled=is_cancelled,
+        grid.z if exact_outline else filled_elevations(grid.z, grid.valid),
+        grid.valid,
+        options.tolerance,
+        max_vertices=options.max_vertices,
+        coverable=None if exact_outline else coverable,
+        **options.techniques._asdict(),
+        progress=progress,
+        is_cancelled=is_cancelled,
     )
     return checked_tin(
         grid, refinement, options.tolerance, coverable, options.method, options.nodata_mode, geographic, is_cancelled
@@ -170,7 +182,13 @@ def checked_tin(grid, refinement, tolerance, coverable, method, nodata_mode, geo
     """
     vertex_z = refinement.vertex_z
     evaluation = evaluate_tin(
-        grid.z, grid.valid, refinement.cols, refinement.rows, vertex_z, refinement.triangles, is_cancelled,
+        grid.z,
+        grid.valid,
+        refinement.cols,
+        refinement.rows,
+        vertex_z,
+        refinement.triangles,
+        is_cancelled,
         coverable=coverable,
     )
     # Where triangles may cover no nodata centre (holes mode, and outline mode with an outline

@@ -180,10 +180,20 @@ def _scan(lattice, cols, rows, vertex_z, triangles, preference=None, is_cancelle
     compiled = _compiled()
     if compiled is not None and preference is None:
         check_cancelled(is_cancelled)
-        return TriangleScan(*compiled.scan_distances(
-            lattice.z, flags(lattice.valid), flags(lattice.coverable), lattice.ncols, lattice.stride,
-            lattice.grid_ncols, cols, rows, vertex_z, np.ascontiguousarray(triangles, dtype=np.int64),
-        ))
+        return TriangleScan(
+            *compiled.scan_distances(
+                lattice.z,
+                flags(lattice.valid),
+                flags(lattice.coverable),
+                lattice.ncols,
+                lattice.stride,
+                lattice.grid_ncols,
+                cols,
+                rows,
+                vertex_z,
+                np.ascontiguousarray(triangles, dtype=np.int64),
+            )
+        )
     if lattice.stride == 1:
         tiny = np.abs(doubled_areas(cols, rows, triangles)) <= 2
         if tiny.any():
@@ -207,7 +217,9 @@ def _scan(lattice, cols, rows, vertex_z, triangles, preference=None, is_cancelle
         slope = np.column_stack([ha[triangle] * stride for ha, _, _ in hats])
     else:
         base, slope = b[triangle] * row + c[triangle] + a[triangle] * lo, a[triangle] * stride
-    runs = _Runs(first=(row // stride) * lattice.ncols + lo // stride, length=(hi - lo) // stride + 1, base=base, slope=slope)
+    runs = _Runs(
+        first=(row // stride) * lattice.ncols + lo // stride, length=(hi - lo) // stride + 1, base=base, slope=slope
+    )
     run_key = np.empty(len(row))
     run_coverable = runs.length.copy()
     bounds = batch_bounds(runs.length, MAX_CELLS_PER_CHUNK)
@@ -254,7 +266,9 @@ def _scan_tiny(lattice, cols, rows, vertex_z, triangles, preference):
     # The fourth point repeats the first corner where there is no midpoint: maxima are unchanged.
     best = np.argmax(key, axis=1)
     at = np.arange(len(triangles))
-    n_coverable = count if inside is None else (inside.reshape(cell.shape) & (np.arange(4) < count[:, None])).sum(axis=1)
+    n_coverable = (
+        count if inside is None else (inside.reshape(cell.shape) & (np.arange(4) < count[:, None])).sum(axis=1)
+    )
     return TriangleScan(key=key[at, best], cell=cell[at, best], n_coverable=n_coverable, n_cells=count)
 
 

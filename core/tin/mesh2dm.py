@@ -65,8 +65,11 @@ class Mesh2dmWriter:
         ids = np.arange(self.n_elements + 1, self.n_elements + len(triangles) + 1)
         nodes = np.column_stack([np.arange(self.n_nodes + 1, self.n_nodes + len(vertices) + 1), vertices])
         try:
-            np.savetxt(self._elements, np.column_stack([ids, triangles + 1, np.ones(len(triangles), np.int64)]),
-                       fmt="E3T %d %d %d %d %d")
+            np.savetxt(
+                self._elements,
+                np.column_stack([ids, triangles + 1, np.ones(len(triangles), np.int64)]),
+                fmt="E3T %d %d %d %d %d",
+            )
             np.savetxt(self._nodes, nodes, fmt=["ND %d", "%.17g", "%.17g", "%.17g"])
         except OSError as error:
             raise output_error(self.path, error) from None

@@ -130,8 +130,18 @@ def hull_cells(valid):
 
 
 def greedy_refinement(
-    z, valid, tolerance, max_vertices=0, coverable=None, fit_elevations=False, flip_edges=False, decimate=False,
-    fit_large_triangles=False, progress=None, is_cancelled=None, initial=None,
+    z,
+    valid,
+    tolerance,
+    max_vertices=0,
+    coverable=None,
+    fit_elevations=False,
+    flip_edges=False,
+    decimate=False,
+    fit_large_triangles=False,
+    progress=None,
+    is_cancelled=None,
+    initial=None,
 ):
     """Greedy ε-approximation of a grid of samples by a TIN whose vertices are cell centres.
 
@@ -256,7 +266,10 @@ def greedy_refinement(
     keep = ~state.removed[: len(tri.cols)]
     index = np.cumsum(keep) - 1
     return Refinement(
-        cols=tri.cols[keep], rows=tri.rows[keep], triangles=index[triangles], vertex_z=state.vertex_z[keep].copy(),
+        cols=tri.cols[keep],
+        rows=tri.rows[keep],
+        triangles=index[triangles],
+        vertex_z=state.vertex_z[keep].copy(),
         converged=converged,
     )
 
@@ -417,7 +430,12 @@ class Refiner:
             compiled.mark_touched(changed, tri.vertices, tri.neighbours, self.unfit, self.unflippable)
             self.unfit[: len(self.fixed)] |= self.fixed
             self.open = compiled.still_open(
-                self.open, changed, self.fit.key, self.fit.n_coverable, self.fit.n_cells, self.void_fit.key,
+                self.open,
+                changed,
+                self.fit.key,
+                self.fit.n_coverable,
+                self.fit.n_cells,
+                self.void_fit.key,
                 self.threshold,
             )
             return
@@ -435,9 +453,7 @@ class Refiner:
         self._grow()
         # A sparse sample farther than ``split_proof``, or outside the coverable cells, already
         # proves that a triangle must be split, at a fraction of the cost of a full scan.
-        fit, exact = self.scan_sparse_first(
-            changed, lambda f: (f.n_coverable < f.n_cells) | (f.key > self.split_proof)
-        )
+        fit, exact = self.scan_sparse_first(changed, lambda f: (f.n_coverable < f.n_cells) | (f.key > self.split_proof))
         self.fit.put(changed, fit)
         self.exact[changed] = exact
         # Over a void the preferred insertion is a coverable non-vertex cell next to the outside.
@@ -465,7 +481,8 @@ class Refiner:
         if compiled is not None:
             return compiled.settled(triangles, self.exact, fit.key, fit.n_coverable, fit.n_cells, self.reach)
         return (
-            self.exact[triangles] & (fit.n_coverable[triangles] == fit.n_cells[triangles])
+            self.exact[triangles]
+            & (fit.n_coverable[triangles] == fit.n_cells[triangles])
             & (fit.key[triangles] <= self.reach)
         )
 

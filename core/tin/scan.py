@@ -76,7 +76,9 @@ def row_spans(cols, rows, triangles, row_step=1):
     below = ~upper & (row > yb_t)
     dx = np.where(upper, (xb - xa)[triangle], (xc - xb)[triangle])
     dy = np.where(upper, (yb - ya)[triangle], (yc - yb)[triangle])
-    short_edge = np.where(upper | below, dx * (row - np.where(upper, ya_t, yb_t)) / np.where(upper | below, dy, 1.0), 0.0)
+    short_edge = np.where(
+        upper | below, dx * (row - np.where(upper, ya_t, yb_t)) / np.where(upper | below, dy, 1.0), 0.0
+    )
     short_edge += np.where(upper, xa_t, xb_t)
     long_edge += xa_t
     lo = np.ceil(np.where(short_left, short_edge, long_edge))

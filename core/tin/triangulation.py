@@ -320,8 +320,15 @@ class LatticeTriangulation:
 
             self._reserve(self._n_vertices + len(triangles), self._n_triangles + 3 * len(triangles))
             inserted, changed, self._n_vertices, self._n_triangles = insert_points(
-                self._cols, self._rows, self._vertices, self._neighbours, self._n_vertices, self._n_triangles,
-                triangles, cols, rows,
+                self._cols,
+                self._rows,
+                self._vertices,
+                self._neighbours,
+                self._n_vertices,
+                self._n_triangles,
+                triangles,
+                cols,
+                rows,
             )
             return inserted, changed
         edge = self.locate_on_edge(triangles, cols, rows)
@@ -629,7 +636,8 @@ class LatticeTriangulation:
         self._neighbours[slots[edge_q[one]], edge_e[one]] = slots[edge_q[other]]
         self._neighbours[slots[edge_q[other]], edge_e[other]] = slots[edge_q[one]]
         self._rewire(
-            triangle, old_owner,
+            triangle,
+            old_owner,
             (slots[edge_q[inheriting]], edge_e[inheriting]),
             (triangle[inherited_link], link_slot[inherited_link]),
         )
@@ -685,9 +693,11 @@ class LatticeTriangulation:
         x, y = self._cols, self._rows
         convex = np.zeros(len(triangles), dtype=bool)
         # The flipped triangles (a, d, c) and (d, b, c) must both be counter-clockwise.
-        convex[inner] = (orientation(x[a], y[a], x[d], y[d], x[c], y[c]) > 0) & (
-            orientation(x[d], y[d], x[b], y[b], x[c], y[c]) > 0
-        ) & self._flippable(a, b)
+        convex[inner] = (
+            (orientation(x[a], y[a], x[d], y[d], x[c], y[c]) > 0)
+            & (orientation(x[d], y[d], x[b], y[b], x[c], y[c]) > 0)
+            & self._flippable(a, b)
+        )
         return convex
 
     def _flip(self, t, i, u, j):

@@ -64,39 +64,95 @@ def run_algorithms(work):
     """Run every algorithm and the partition model into ``work``; returns the output files by name."""
     import processing
 
-    files = {name: str(work / name) for name in (
-        "tin.gpkg", "vertices.gpkg", "tin.2dm", "error.tif", "samples.gpkg", "points.gpkg", "points_tin.gpkg",
-        "points_vertices.gpkg", "realistic_tin.gpkg", "realistic_dem.tif", "lines.gpkg", "profiles.gpkg",
-        "partition.gpkg", "model_tin.gpkg",
-    )}
+    files = {
+        name: str(work / name)
+        for name in (
+            "tin.gpkg",
+            "vertices.gpkg",
+            "tin.2dm",
+            "error.tif",
+            "samples.gpkg",
+            "points.gpkg",
+            "points_tin.gpkg",
+            "points_vertices.gpkg",
+            "realistic_tin.gpkg",
+            "realistic_dem.tif",
+            "lines.gpkg",
+            "profiles.gpkg",
+            "partition.gpkg",
+            "model_tin.gpkg",
+        )
+    }
     dem = {"INPUT": str(DEM), "BAND": 1}
-    processing.run("demsimplifier:simplifydem", {
-        **dem, "TOLERANCE": TOLERANCE, "OUTPUT": files["tin.gpkg"], "OUTPUT_VERTICES": files["vertices.gpkg"],
-        "OUTPUT_MESH": files["tin.2dm"],
-    })
-    processing.run("demsimplifier:tinerror", {
-        "DEM": str(DEM), "BAND": 1, "TIN": files["tin.gpkg"], "TOLERANCE": TOLERANCE, "OUTPUT_ERROR": files["error.tif"],
-    })
+    processing.run(
+        "demsimplifier:simplifydem",
+        {
+            **dem,
+            "TOLERANCE": TOLERANCE,
+            "OUTPUT": files["tin.gpkg"],
+            "OUTPUT_VERTICES": files["vertices.gpkg"],
+            "OUTPUT_MESH": files["tin.2dm"],
+        },
+    )
+    processing.run(
+        "demsimplifier:tinerror",
+        {
+            "DEM": str(DEM),
+            "BAND": 1,
+            "TIN": files["tin.gpkg"],
+            "TOLERANCE": TOLERANCE,
+            "OUTPUT_ERROR": files["error.tif"],
+        },
+    )
     processing.run("demsimplifier:sampledem", {**dem, "STRIDE": 4, "OUTPUT": files["samples.gpkg"]})
     processing.run("demsimplifier:sampledem", {**dem, "STRIDE": 12, "OUTPUT": files["points.gpkg"]})
-    processing.run("demsimplifier:simplifypoints", {
-        "INPUT": files["samples.gpkg"], "Z_FIELD": "z", "TOLERANCE": TOLERANCE, "OUTPUT": files["points_tin.gpkg"],
-        "OUTPUT_VERTICES": files["points_vertices.gpkg"],
-    })
-    processing.run("demsimplifier:realisticelevations", {
-        "INPUT": files["tin.gpkg"], "DEM": str(DEM), "BAND": 1, "TOLERANCE": TOLERANCE, "OUTPUT": files["realistic_tin.gpkg"],
-    })
+    processing.run(
+        "demsimplifier:simplifypoints",
+        {
+            "INPUT": files["samples.gpkg"],
+            "Z_FIELD": "z",
+            "TOLERANCE": TOLERANCE,
+            "OUTPUT": files["points_tin.gpkg"],
+            "OUTPUT_VERTICES": files["points_vertices.gpkg"],
+        },
+    )
+    processing.run(
+        "demsimplifier:realisticelevations",
+        {
+            "INPUT": files["tin.gpkg"],
+            "DEM": str(DEM),
+            "BAND": 1,
+            "TOLERANCE": TOLERANCE,
+            "OUTPUT": files["realistic_tin.gpkg"],
+        },
+    )
     processing.run("demsimplifier:removeextrema", {**dem, "UNCERTAINTY": 5.0, "OUTPUT": files["realistic_dem.tif"]})
     _write_lines(files["lines.gpkg"])
-    processing.run("demsimplifier:realisticprofile", {
-        "LINES": files["lines.gpkg"], **dem, "UNCERTAINTY": 5.0, "OUTPUT": files["profiles.gpkg"],
-    })
-    processing.run("demsimplifier:bichromaticpartition", {
-        "INPUT": files["points.gpkg"], "BLUE_EXPRESSION": BLUE_EXPRESSION, "OUTPUT": files["partition.gpkg"],
-    })
-    processing.run("demsimplifier:DEM to partition TIN", {
-        "DEM": str(DEM), "TOLERANCE": TOLERANCE, "simplify:TIN": files["model_tin.gpkg"],
-    })
+    processing.run(
+        "demsimplifier:realisticprofile",
+        {
+            "LINES": files["lines.gpkg"],
+            **dem,
+            "UNCERTAINTY": 5.0,
+            "OUTPUT": files["profiles.gpkg"],
+        },
+    )
+    processing.run(
+        "demsimplifier:bichromaticpartition",
+        {
+            "INPUT": files["points.gpkg"],
+            "BLUE_EXPRESSION": BLUE_EXPRESSION,
+            "OUTPUT": files["partition.gpkg"],
+        },
+    )
+    processing.run(
+        "demsimplifier:DEM to partition TIN",
+        {
+            "DEM": str(DEM),
+            "TOLERANCE": TOLERANCE,
+            "simplify:TIN": files["model_tin.gpkg"],
+        },
+    )
     return files
 
 

@@ -6,25 +6,35 @@ import pytest
 
 from dem_simplifier.core.choices import choice_keys
 from dem_simplifier.core.dem_options import (
-    METHOD, METHODS, NODATA_MODE, REALISM, TECHNIQUES, TILED_METHODS, SimplifyOptions, check_tiled,
+    METHOD,
+    METHODS,
+    NODATA_MODE,
+    REALISM,
+    TECHNIQUES,
+    TILED_METHODS,
+    SimplifyOptions,
+    check_tiled,
 )
 from dem_simplifier.core.errors import InputError
 from dem_simplifier.core.realism.elevation_choice import Objective
 from dem_simplifier.core.tin.domain import NODATA_MODES
 
 
-@pytest.mark.parametrize("option, value, message", [
-    ("tolerance", 0.0, "tolerance ε must be a positive number"),
-    ("tolerance", math.nan, "tolerance ε must be a positive number"),
-    ("max_vertices", -1, "vertex budget is 0"),
-    ("method", "fastest", "the method is one of optimized, greedy, partition, auto, smallest, fit, flip, decimate"),
-    ("nodata_mode", "bridges", "the nodata mode is one of outline, holes, fill, got 'bridges'"),
-    ("outline_tolerance", -1, "outline tolerance is a number of cells >= 0, got -1"),
-    ("realism", "prettiest", "the realism is one of None, extrema"),
-    ("memory_limit", -1, "memory limit is 0"),
-    ("tile_size", 2, "a tile is at least 3 cells a side"),
-    ("workers", -1, "number of workers is 0"),
-])
+@pytest.mark.parametrize(
+    "option, value, message",
+    [
+        ("tolerance", 0.0, "tolerance ε must be a positive number"),
+        ("tolerance", math.nan, "tolerance ε must be a positive number"),
+        ("max_vertices", -1, "vertex budget is 0"),
+        ("method", "fastest", "the method is one of optimized, greedy, partition, auto, smallest, fit, flip, decimate"),
+        ("nodata_mode", "bridges", "the nodata mode is one of outline, holes, fill, got 'bridges'"),
+        ("outline_tolerance", -1, "outline tolerance is a number of cells >= 0, got -1"),
+        ("realism", "prettiest", "the realism is one of None, extrema"),
+        ("memory_limit", -1, "memory limit is 0"),
+        ("tile_size", 2, "a tile is at least 3 cells a side"),
+        ("workers", -1, "number of workers is 0"),
+    ],
+)
 def test_a_bad_option_is_refused_by_its_name(option, value, message):
     with pytest.raises(InputError, match=message):
         SimplifyOptions(**{"tolerance": 1.0, option: value})
@@ -40,7 +50,7 @@ def test_options_are_normalised_once():
 
 def test_the_declarations_agree():
     # The dialog's methods come first, in its order; the others measure one technique alone.
-    assert METHODS[:len(METHOD)] == choice_keys(METHOD) and set(METHODS) == set(TECHNIQUES) | {"partition", "auto"}
+    assert METHODS[: len(METHOD)] == choice_keys(METHOD) and set(METHODS) == set(TECHNIQUES) | {"partition", "auto"}
     assert NODATA_MODES == choice_keys(NODATA_MODE) == ("outline", "holes", "fill")
     assert REALISM[0][0] is None
     assert all(Objective(key).value == key for key, _ in REALISM[1:])

@@ -62,19 +62,26 @@ def test_realism_refines_within_what_the_reserve_leaves(dem):
 
 def test_a_tile_size_tiles_the_run_and_streams_it(dem):
     sink, lines = MemorySink(), []
-    run = simplify_dem(RasterDem(RasterSource.open(dem)), SimplifyOptions(20.0, tile_size=33, workers=1),
-                       sinks=[sink], log=lines.append)
+    run = simplify_dem(
+        RasterDem(RasterSource.open(dem)),
+        SimplifyOptions(20.0, tile_size=33, workers=1),
+        sinks=[sink],
+        log=lines.append,
+    )
     assert isinstance(run.tin, RasterTin) and run.grid is None and run.tin.tile_count > 1
     assert lines[0] == run.tiling_reason == "a tile size of 33 cells was given"
     assert run.tin.max_error <= 20.0 and sum(len(block.triangles) for block in sink.blocks) == run.tin.n_triangles
 
 
-@pytest.mark.parametrize("options, message", [
-    ({"method": "partition"}, "the partition method needs it whole"),
-    ({"method": "smallest"}, "tiles are not decimated"),
-    ({"max_vertices": 10}, "set Maximum vertices to 0"),
-    ({"realism": "extrema"}, "set Realism to None"),
-])
+@pytest.mark.parametrize(
+    "options, message",
+    [
+        ({"method": "partition"}, "the partition method needs it whole"),
+        ({"method": "smallest"}, "tiles are not decimated"),
+        ({"max_vertices": 10}, "set Maximum vertices to 0"),
+        ({"realism": "extrema"}, "set Realism to None"),
+    ],
+)
 def test_what_a_tiled_run_cannot_make_is_refused_before_the_source_is_read(dem, options, message):
     with pytest.raises(InputError, match=message):
         simplify_dem(Untileable(RasterSource.open(dem)), SimplifyOptions(20.0, tile_size=33, **options))

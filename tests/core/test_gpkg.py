@@ -9,7 +9,13 @@ from osgeo import ogr, osr
 
 from dem_simplifier.core.errors import Cancelled, OutputError
 from dem_simplifier.core.gpkg import (
-    LayerStyle, LayerWriter, layer_name, point_z_blobs, polygon_z_blobs, write_layer, write_style,
+    LayerStyle,
+    LayerWriter,
+    layer_name,
+    point_z_blobs,
+    polygon_z_blobs,
+    write_layer,
+    write_style,
 )
 from dem_simplifier.core.outputs import OutputSet
 
@@ -35,8 +41,14 @@ def columns(n):
 
 def write(path, name, corners, replace_file=True, **options):
     return write_layer(
-        path, name, utm13(), "PolygonZ", columns(len(corners)), lambda srs_id, part: polygon_z_blobs(srs_id, corners[part]),
-        replace_file, **options,
+        path,
+        name,
+        utm13(),
+        "PolygonZ",
+        columns(len(corners)),
+        lambda srs_id, part: polygon_z_blobs(srs_id, corners[part]),
+        replace_file,
+        **options,
     )
 
 
@@ -55,7 +67,11 @@ def test_rows_read_back_as_written(tmp_path):
         ring = feature.GetGeometryRef().GetGeometryRef(0)
         np.testing.assert_array_equal(ring.GetPoints(), np.concatenate([corners[fid - 1], corners[fid - 1, :1]]))
         assert feature["tri_id"] == fid - 1
-        assert feature["aspect_deg"] is None if (fid - 1) % 7 == 0 else feature["aspect_deg"] == columns(70_000)[2][1][fid - 1]
+        assert (
+            feature["aspect_deg"] is None
+            if (fid - 1) % 7 == 0
+            else feature["aspect_deg"] == columns(70_000)[2][1][fid - 1]
+        )
         assert feature["patch_id"] is None if (fid - 1) % 5 == 0 else feature["patch_id"] == (fid - 1) % 5 - 1
 
 
@@ -85,7 +101,10 @@ def test_points_and_a_layer_added_beside_another(tmp_path):
     # Writing a layer again replaces it, and only it.
     write(path, "tin", triangles(3), replace_file=False)
     dataset = ogr.Open(str(path))
-    assert dataset.GetLayerByName("tin").GetFeatureCount() == 3 and dataset.GetLayerByName("vertices").GetFeatureCount() == 2
+    assert (
+        dataset.GetLayerByName("tin").GetFeatureCount() == 3
+        and dataset.GetLayerByName("vertices").GetFeatureCount() == 2
+    )
 
 
 def test_cancel_rolls_back_every_row(tmp_path):
@@ -109,13 +128,26 @@ def test_layer_names_with_any_character_round_trip(tmp_path, name):
     assert [layer.GetName() for layer in dataset] == [name]
     assert dataset.GetLayerByName(name).GetFeatureCount() == 4
     with sqlite3.connect(path) as connection:
-        assert connection.execute(f"SELECT rtreecheck('rtree_{name.replace(chr(39), 2 * chr(39))}_geom')").fetchone() == ("ok",)
+        assert connection.execute(
+            f"SELECT rtreecheck('rtree_{name.replace(chr(39), 2 * chr(39))}_geom')"
+        ).fetchone() == ("ok",)
 
 
-@pytest.mark.parametrize("stem, expected", [
-    ("gpkg_tin", "layer_gpkg_tin"), ("-tin", "tin"), ("(copy) tin", "copy) tin"), ("$(rm -rf x)", "rm -rf x)"),
-    (";tin", "tin"), ("`tin`", "tin`"), ('a"b', 'a"b'), ("été", "été"), ("1tin", "1tin"), ("---", "layer"),
-])
+@pytest.mark.parametrize(
+    "stem, expected",
+    [
+        ("gpkg_tin", "layer_gpkg_tin"),
+        ("-tin", "tin"),
+        ("(copy) tin", "copy) tin"),
+        ("$(rm -rf x)", "rm -rf x)"),
+        (";tin", "tin"),
+        ("`tin`", "tin`"),
+        ('a"b', 'a"b'),
+        ("été", "été"),
+        ("1tin", "1tin"),
+        ("---", "layer"),
+    ],
+)
 def test_a_layer_name_from_any_file_name_is_one_gdal_accepts(tmp_path, stem, expected):
     assert layer_name(stem) == expected
     write(tmp_path / "t.gpkg", expected, triangles(2))
@@ -204,7 +236,10 @@ def test_a_geopackage_on_a_full_disk_is_a_clear_error_and_the_old_file_stays(tmp
         "    print(error); sys.exit(3)\n"
     )
     completed = subprocess.run(
-        [sys.executable, "-c", script, str(path)], preexec_fn=full_disk, capture_output=True, text=True,
+        [sys.executable, "-c", script, str(path)],
+        preexec_fn=full_disk,
+        capture_output=True,
+        text=True,
         env=dict(os.environ, PYTHONPATH=str(Path(dem_simplifier.__path__[0]).parent)),
     )
     assert completed.returncode == 3, completed.stderr
@@ -240,8 +275,11 @@ def layers_read_by_gdal(path):
     content = {}
     for layer in dataset:
         content[layer.GetName()] = [
-            (feature.GetFID(), bytes(feature.GetGeometryRef().ExportToIsoWkb()),
-             tuple(feature.GetField(index) for index in range(feature.GetFieldCount())))
+            (
+                feature.GetFID(),
+                bytes(feature.GetGeometryRef().ExportToIsoWkb()),
+                tuple(feature.GetField(index) for index in range(feature.GetFieldCount())),
+            )
             for feature in layer
         ]
     return content
@@ -315,8 +353,10 @@ def schema_and_metadata(path, layer):
     rows in the metadata tables (with its SRS), the time it was made apart."""
     with closing(sqlite3.connect(path)) as db:
         schema = sorted(db.execute("SELECT type, name, tbl_name, sql FROM sqlite_master WHERE sql IS NOT NULL"))
-        metadata = {table: db.execute(f"SELECT * FROM {table} WHERE table_name = ?", (layer,)).fetchall()
-                    for table in ("gpkg_geometry_columns", "gpkg_extensions", "gpkg_ogr_contents")}
+        metadata = {
+            table: db.execute(f"SELECT * FROM {table} WHERE table_name = ?", (layer,)).fetchall()
+            for table in ("gpkg_geometry_columns", "gpkg_extensions", "gpkg_ogr_contents")
+        }
         metadata["gpkg_contents"] = db.execute(
             "SELECT table_name, data_type, identifier, description, srs_id FROM gpkg_contents WHERE table_name = ?",
             (layer,),
@@ -335,8 +375,15 @@ def test_a_layer_added_to_an_existing_file_is_made_as_gdal_makes_it(tmp_path):
     srs = osr.SpatialReference()
     srs.ImportFromEPSG(2056)  # a CRS the file does not hold yet
     xyz = np.array([[1.0, 2.0, 3.0], [4.0, 5.0, 6.5]])
-    write_layer(ours, "points", srs.ExportToWkt(), "PointZ", [("z", xyz[:, 2]), ("n", np.arange(2))],
-                lambda s, part: point_z_blobs(s, xyz[part]), False)
+    write_layer(
+        ours,
+        "points",
+        srs.ExportToWkt(),
+        "PointZ",
+        [("z", xyz[:, 2]), ("n", np.arange(2))],
+        lambda s, part: point_z_blobs(s, xyz[part]),
+        False,
+    )
     dataset = ogr.Open(str(gdal_s), 1)
     layer = dataset.CreateLayer("points", srs, ogr.wkbPoint25D, ["GEOMETRY_NAME=geom", "FID=fid"])
     layer.CreateField(ogr.FieldDefn("z", ogr.OFTReal))
@@ -355,8 +402,9 @@ def test_a_layer_is_added_to_a_geopackage_without_gdal_s_optional_tables(tmp_pat
     path = tmp_path / "t.gpkg"
     write(path, "base", triangles(3))
     with closing(sqlite3.connect(path)) as connection:  # as a program other than GDAL may make it
-        for (trigger,) in connection.execute("SELECT name FROM sqlite_master WHERE sql LIKE '%gpkg_ogr_contents%' "
-                                             "AND type = 'trigger'").fetchall():
+        for (trigger,) in connection.execute(
+            "SELECT name FROM sqlite_master WHERE sql LIKE '%gpkg_ogr_contents%' AND type = 'trigger'"
+        ).fetchall():
             connection.execute(f'DROP TRIGGER "{trigger}"')
         connection.execute("DROP TABLE gpkg_ogr_contents")
         connection.execute("DROP TABLE gpkg_extensions")
@@ -373,10 +421,19 @@ def test_a_layer_is_added_to_a_geopackage_without_gdal_s_optional_tables(tmp_pat
 # The table QGIS makes to store styles (its OGR provider's saveStyle, QGIS 3.22 with GDAL), as SQLite
 # declares it.
 QGIS_STYLE_COLUMNS = [
-    ("id", "INTEGER"), ("f_table_catalog", "TEXT(256)"), ("f_table_schema", "TEXT(256)"),
-    ("f_table_name", "TEXT(256)"), ("f_geometry_column", "TEXT(256)"), ("styleName", "TEXT(30)"),
-    ("styleQML", "TEXT"), ("styleSLD", "TEXT"), ("useAsDefault", "BOOLEAN"), ("description", "TEXT"),
-    ("owner", "TEXT(30)"), ("ui", "TEXT(30)"), ("update_time", "DATETIME"),
+    ("id", "INTEGER"),
+    ("f_table_catalog", "TEXT(256)"),
+    ("f_table_schema", "TEXT(256)"),
+    ("f_table_name", "TEXT(256)"),
+    ("f_geometry_column", "TEXT(256)"),
+    ("styleName", "TEXT(30)"),
+    ("styleQML", "TEXT"),
+    ("styleSLD", "TEXT"),
+    ("useAsDefault", "BOOLEAN"),
+    ("description", "TEXT"),
+    ("owner", "TEXT(30)"),
+    ("ui", "TEXT(30)"),
+    ("update_time", "DATETIME"),
 ]
 SLOPE = LayerStyle("slope", "<qgis>slope</qgis>", "<sld>slope</sld>", "graduated by slope")
 POINTS = LayerStyle("points", "<qgis>points</qgis>")
@@ -385,10 +442,12 @@ POINTS = LayerStyle("points", "<qgis>points</qgis>")
 def style_rows(path):
     """``(layer, geometry column, name, qml, sld, default, description, owner)`` of every stored style."""
     with closing(sqlite3.connect(path)) as db:
-        return sorted(db.execute(
-            "SELECT f_table_name, f_geometry_column, styleName, styleQML, styleSLD, useAsDefault, description, owner "
-            "FROM layer_styles WHERE f_table_catalog = '' AND f_table_schema = ''"
-        ))
+        return sorted(
+            db.execute(
+                "SELECT f_table_name, f_geometry_column, styleName, styleQML, styleSLD, useAsDefault, description, owner "
+                "FROM layer_styles WHERE f_table_catalog = '' AND f_table_schema = ''"
+            )
+        )
 
 
 def test_a_layer_s_default_style_is_stored_as_qgis_stores_it(tmp_path):
@@ -396,11 +455,15 @@ def test_a_layer_s_default_style_is_stored_as_qgis_stores_it(tmp_path):
     write(path, "tin", triangles(5), style=SLOPE)
     assert style_rows(path) == [("tin", "geom", "slope", SLOPE.qml, SLOPE.sld, 1, SLOPE.description, "")]
     with closing(sqlite3.connect(path)) as db:
-        assert [(name, kind) for _, name, kind, *_ in db.execute("PRAGMA table_info(layer_styles)")] == QGIS_STYLE_COLUMNS
-        assert db.execute("SELECT data_type, identifier FROM gpkg_contents WHERE table_name = 'layer_styles'").fetchall() \
-            == [("attributes", "layer_styles")]
-        assert db.execute("SELECT feature_count FROM gpkg_ogr_contents WHERE table_name = 'layer_styles'").fetchall() \
-            == [(1,)]
+        assert [
+            (name, kind) for _, name, kind, *_ in db.execute("PRAGMA table_info(layer_styles)")
+        ] == QGIS_STYLE_COLUMNS
+        assert db.execute(
+            "SELECT data_type, identifier FROM gpkg_contents WHERE table_name = 'layer_styles'"
+        ).fetchall() == [("attributes", "layer_styles")]
+        assert db.execute(
+            "SELECT feature_count FROM gpkg_ogr_contents WHERE table_name = 'layer_styles'"
+        ).fetchall() == [(1,)]
         (updated,) = db.execute("SELECT update_time FROM layer_styles").fetchone()
         assert db.execute("PRAGMA integrity_check").fetchall() == [("ok",)]
     assert len(updated) == 24 and updated.endswith("Z")  # as GDAL writes a time: 2024-01-31T12:00:00.000Z
@@ -414,16 +477,26 @@ def test_a_style_added_to_an_existing_file_leaves_the_other_layers_styles_alone(
     path = tmp_path / "t.gpkg"
     write(path, "tin", triangles(5), style=SLOPE)
     xyz = np.array([[1.0, 2.0, 3.0], [4.0, 5.0, 6.5]])
-    write_layer(path, "vertices", "", "PointZ", [("z", xyz[:, 2])], lambda s, part: point_z_blobs(s, xyz[part]), False,
-                style=POINTS)
+    write_layer(
+        path,
+        "vertices",
+        "",
+        "PointZ",
+        [("z", xyz[:, 2])],
+        lambda s, part: point_z_blobs(s, xyz[part]),
+        False,
+        style=POINTS,
+    )
     replaced = LayerStyle("slope", "<qgis>slope, again</qgis>")
     write(path, "tin", triangles(3), replace_file=False, style=replaced)
     assert style_rows(path) == [
-        ("tin", "geom", "slope", replaced.qml, "", 1, "", ""), ("vertices", "geom", "points", POINTS.qml, "", 1, "", ""),
+        ("tin", "geom", "slope", replaced.qml, "", 1, "", ""),
+        ("vertices", "geom", "points", POINTS.qml, "", 1, "", ""),
     ]
     with closing(sqlite3.connect(path)) as db:
-        assert db.execute("SELECT feature_count FROM gpkg_ogr_contents WHERE table_name = 'layer_styles'").fetchall() \
-            == [(2,)]
+        assert db.execute(
+            "SELECT feature_count FROM gpkg_ogr_contents WHERE table_name = 'layer_styles'"
+        ).fetchall() == [(2,)]
 
 
 def test_a_layer_s_other_styles_stay_but_are_no_longer_its_default(tmp_path):
@@ -438,7 +511,9 @@ def test_a_failed_layer_stores_no_style(tmp_path):
     write(path, "tin", triangles(10))
     old = path.read_bytes()
     with pytest.raises(Cancelled):
-        write(path, "other", triangles(40_000), replace_file=False, style=SLOPE, is_cancelled=iter([False, True]).__next__)
+        write(
+            path, "other", triangles(40_000), replace_file=False, style=SLOPE, is_cancelled=iter([False, True]).__next__
+        )
     assert path.read_bytes() == old
     with closing(sqlite3.connect(path)) as db:
         assert db.execute("SELECT 1 FROM sqlite_master WHERE name = 'layer_styles'").fetchall() == []

@@ -10,8 +10,17 @@ from throwaway_python import TINY_ANSWER, imports_in, make_venv, make_wheel
 
 from dem_simplifier.core import install
 from dem_simplifier.core.install import (
-    DIALOG_PATH, OPTIONAL_PACKAGES, Interpreter, install_command, install_packages, inspect_interpreter, is_installed,
-    missing_note, optional_package, pip_command, qgis_python,
+    DIALOG_PATH,
+    OPTIONAL_PACKAGES,
+    Interpreter,
+    install_command,
+    install_packages,
+    inspect_interpreter,
+    is_installed,
+    missing_note,
+    optional_package,
+    pip_command,
+    qgis_python,
 )
 
 VERSIONED = "python{}.{}".format(*sys.version_info[:2])
@@ -115,7 +124,13 @@ def test_no_interpreter_found_says_where_it_looked(tmp_path, monkeypatch):
 def test_the_pip_command_suits_the_interpreter(in_venv, externally_managed, options):
     interpreter = Interpreter("/opt/python", sys.version_info[:2], in_venv, externally_managed, True)
     assert pip_command(["numba", "clarabel"], interpreter) == [
-        "/opt/python", "-m", "pip", "install", *options, "numba", "clarabel"
+        "/opt/python",
+        "-m",
+        "pip",
+        "install",
+        *options,
+        "numba",
+        "clarabel",
     ]
 
 

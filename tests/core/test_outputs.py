@@ -136,8 +136,11 @@ def write_in_a_full_disk(writer, path, limit=64 << 10):
         resource.setrlimit(resource.RLIMIT_FSIZE, (limit, limit))
 
     return subprocess.run(
-        [sys.executable, "-c", writer, str(path)], env=dict(os.environ, PYTHONPATH=PACKAGE_PARENT),
-        preexec_fn=full_disk, capture_output=True, text=True,
+        [sys.executable, "-c", writer, str(path)],
+        env=dict(os.environ, PYTHONPATH=PACKAGE_PARENT),
+        preexec_fn=full_disk,
+        capture_output=True,
+        text=True,
     )
 
 

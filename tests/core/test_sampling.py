@@ -86,7 +86,15 @@ def test_sample_points_lists_valid_cells_row_major_with_stride():
     strided = sample_points(grid, stride=2, edges=True)
     # Rows 0, 2 and the last, 3; columns 0, 2, 4; (1, 2) is column 2's first valid cell, below the nodata one.
     assert list(zip(strided.row.tolist(), strided.col.tolist())) == [
-        (0, 0), (0, 4), (1, 2), (2, 0), (2, 2), (2, 4), (3, 0), (3, 2), (3, 4)
+        (0, 0),
+        (0, 4),
+        (1, 2),
+        (2, 0),
+        (2, 2),
+        (2, 4),
+        (3, 0),
+        (3, 2),
+        (3, 4),
     ]
     with pytest.raises(ValueError, match="stride"):
         sample_points(grid, stride=0)
@@ -175,10 +183,13 @@ def damage(path, how):
 
 
 # The driver's words come first on GDAL 3.6, after the generic ones on GDAL >= 3.9.
-@pytest.mark.parametrize("how, block", [
-    ("corrupt", r"block 1, 0 \(rows 0-255, columns 256-511; GDAL: [^\n]*ZIPDecode"),
-    ("truncated", r"block 0, 1 \(rows 256-511, columns 0-255; GDAL: [^\n]*TIFFFillTile:Read error"),
-])
+@pytest.mark.parametrize(
+    "how, block",
+    [
+        ("corrupt", r"block 1, 0 \(rows 0-255, columns 256-511; GDAL: [^\n]*ZIPDecode"),
+        ("truncated", r"block 0, 1 \(rows 256-511, columns 0-255; GDAL: [^\n]*TIFFFillTile:Read error"),
+    ],
+)
 def test_read_dem_names_the_damaged_block(tmp_path, how, block):
     path = tmp_path / "dem.tif"
     write_geotiff(path, fractal_terrain(513, seed=1), GEOTRANSFORM)  # blocks of 256 x 256

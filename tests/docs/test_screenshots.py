@@ -11,11 +11,24 @@ REPO = Path(__file__).resolve().parents[2]
 SCRIPT = REPO / "docs" / "tools" / "make_screenshots.py"
 MAP, RESULT, DIALOG = (960, 576), (600, 360), (900, 640)
 PICTURES = {
-    "map_tin_over_hillshade.png": MAP, "map_error.png": MAP, "dialog_simplifydem.png": DIALOG,
-    **{f"result_{name}.png": RESULT for name in (
-        "simplifydem", "simplifydem_mesh", "simplifypoints", "sampledem", "realisticelevations", "removeextrema",
-        "realisticprofile", "tinerror", "bichromaticpartition", "dem_to_partition_tin",
-    )},
+    "map_tin_over_hillshade.png": MAP,
+    "map_error.png": MAP,
+    "dialog_simplifydem.png": DIALOG,
+    **{
+        f"result_{name}.png": RESULT
+        for name in (
+            "simplifydem",
+            "simplifydem_mesh",
+            "simplifypoints",
+            "sampledem",
+            "realisticelevations",
+            "removeextrema",
+            "realisticprofile",
+            "tinerror",
+            "bichromaticpartition",
+            "dem_to_partition_tin",
+        )
+    },
 }
 # Results are small enough for a README: a palette of 256 colours.
 MAX_RESULT_BYTES = 200_000

@@ -34,53 +34,138 @@ GEOTRANSFORM = (500000.0, CELL, 0.0, 4000000.0 + SIZE * CELL, 0.0, -CELL)
 EPSG = 32613
 
 ALGORITHMS = {
-    "simplifydem": {"INPUT": "{dem}", "BAND": 1, "TOLERANCE": 1.0, "OUTPUT": "{out}/tin.gpkg",
-                    "OUTPUT_VERTICES": "{out}/vertices.gpkg", "OUTPUT_MESH": "{out}/tin.2dm"},
+    "simplifydem": {
+        "INPUT": "{dem}",
+        "BAND": 1,
+        "TOLERANCE": 1.0,
+        "OUTPUT": "{out}/tin.gpkg",
+        "OUTPUT_VERTICES": "{out}/vertices.gpkg",
+        "OUTPUT_MESH": "{out}/tin.2dm",
+    },
     "sampledem": {"INPUT": "{dem}", "BAND": 1, "STRIDE": 2, "OUTPUT": "{out}/samples.gpkg"},
-    "simplifypoints": {"INPUT": "{points}", "TOLERANCE": 1.0, "OUTPUT": "{out}/tin.gpkg",
-                       "OUTPUT_VERTICES": "{out}/vertices.gpkg"},
-    "bichromaticpartition": {"INPUT": "{points}", "BLUE_EXPRESSION": "\"class\" = 'blue'", "METHOD": 3,
-                             "OUTPUT": "{out}/partition.gpkg", "OUTPUT_TREE": "{out}/tree.json"},
-    "tinerror": {"DEM": "{dem}", "BAND": 1, "TIN": "{tin}", "TOLERANCE": 1.0, "OUTPUT_ERROR": "{out}/error.tif",
-                 "OUTPUT_HTML": "{out}/report.html"},
+    "simplifypoints": {
+        "INPUT": "{points}",
+        "TOLERANCE": 1.0,
+        "OUTPUT": "{out}/tin.gpkg",
+        "OUTPUT_VERTICES": "{out}/vertices.gpkg",
+    },
+    "bichromaticpartition": {
+        "INPUT": "{points}",
+        "BLUE_EXPRESSION": "\"class\" = 'blue'",
+        "METHOD": 3,
+        "OUTPUT": "{out}/partition.gpkg",
+        "OUTPUT_TREE": "{out}/tree.json",
+    },
+    "tinerror": {
+        "DEM": "{dem}",
+        "BAND": 1,
+        "TIN": "{tin}",
+        "TOLERANCE": 1.0,
+        "OUTPUT_ERROR": "{out}/error.tif",
+        "OUTPUT_HTML": "{out}/report.html",
+    },
     "removeextrema": {"INPUT": "{dem}", "BAND": 1, "UNCERTAINTY": 1.0, "OUTPUT": "{out}/realistic.tif"},
-    "realisticprofile": {"LINES": "{lines}", "INPUT": "{dem}", "BAND": 1, "UNCERTAINTY": 1.0,
-                         "OUTPUT": "{out}/profiles.gpkg"},
+    "realisticprofile": {
+        "LINES": "{lines}",
+        "INPUT": "{dem}",
+        "BAND": 1,
+        "UNCERTAINTY": 1.0,
+        "OUTPUT": "{out}/profiles.gpkg",
+    },
     "realisticelevations": {"INPUT": "{tin}", "UNCERTAINTY": 1.0, "OUTPUT": "{out}/realistic.gpkg"},
-    "Steep triangles": {"DEM": "{dem}", "TOLERANCE": 1.0, "MIN_SLOPE": 20.0,
-                        "extractsteep:STEEP_TRIANGLES": "{out}/steep.gpkg"},
-    "DEM to partition TIN": {"DEM": "{dem}", "METHOD": 0, "STRIDE": 2, "TOLERANCE": 1.0,
-                             "simplify:TIN": "{out}/tin.gpkg"},
+    "Steep triangles": {
+        "DEM": "{dem}",
+        "TOLERANCE": 1.0,
+        "MIN_SLOPE": 20.0,
+        "extractsteep:STEEP_TRIANGLES": "{out}/steep.gpkg",
+    },
+    "DEM to partition TIN": {
+        "DEM": "{dem}",
+        "METHOD": 0,
+        "STRIDE": 2,
+        "TOLERANCE": 1.0,
+        "simplify:TIN": "{out}/tin.gpkg",
+    },
 }
 # The parameters of each algorithm by what they take.
-RASTERS = {"simplifydem": ["INPUT"], "sampledem": ["INPUT"], "tinerror": ["DEM"], "removeextrema": ["INPUT"],
-           "realisticprofile": ["INPUT"], "Steep triangles": ["DEM"], "DEM to partition TIN": ["DEM"]}
-OPTIONAL_RASTERS = {"removeextrema": ["UNCERTAINTY_RASTER"], "realisticprofile": ["UNCERTAINTY_RASTER"],
-                    "realisticelevations": ["DEM"]}
+RASTERS = {
+    "simplifydem": ["INPUT"],
+    "sampledem": ["INPUT"],
+    "tinerror": ["DEM"],
+    "removeextrema": ["INPUT"],
+    "realisticprofile": ["INPUT"],
+    "Steep triangles": ["DEM"],
+    "DEM to partition TIN": ["DEM"],
+}
+OPTIONAL_RASTERS = {
+    "removeextrema": ["UNCERTAINTY_RASTER"],
+    "realisticprofile": ["UNCERTAINTY_RASTER"],
+    "realisticelevations": ["DEM"],
+}
 BANDS = ["simplifydem", "sampledem", "tinerror", "removeextrema", "realisticprofile"]
-VECTORS = {"simplifypoints": ["INPUT"], "bichromaticpartition": ["INPUT"], "tinerror": ["TIN"],
-           "realisticprofile": ["LINES"], "realisticelevations": ["INPUT"]}
+VECTORS = {
+    "simplifypoints": ["INPUT"],
+    "bichromaticpartition": ["INPUT"],
+    "tinerror": ["TIN"],
+    "realisticprofile": ["LINES"],
+    "realisticelevations": ["INPUT"],
+}
 # Numbers that must be finite and positive (or at least 1 for a stride).
-POSITIVE = {"simplifydem": ["TOLERANCE"], "sampledem": ["STRIDE"], "simplifypoints": ["TOLERANCE"],
-            "tinerror": ["TOLERANCE"], "Steep triangles": ["TOLERANCE"], "DEM to partition TIN": ["TOLERANCE"]}
+POSITIVE = {
+    "simplifydem": ["TOLERANCE"],
+    "sampledem": ["STRIDE"],
+    "simplifypoints": ["TOLERANCE"],
+    "tinerror": ["TOLERANCE"],
+    "Steep triangles": ["TOLERANCE"],
+    "DEM to partition TIN": ["TOLERANCE"],
+}
 # Numbers that must be finite and at least 0.
-NON_NEGATIVE = {"removeextrema": ["UNCERTAINTY"], "realisticprofile": ["UNCERTAINTY", "SPACING"],
-                "realisticelevations": ["UNCERTAINTY"], "simplifydem": ["MAX_VERTICES", "OUTLINE_TOLERANCE"]}
-ENUMS = {"simplifydem": ["METHOD", "NODATA_MODE", "REALISM"], "simplifypoints": ["METHOD"],
-         "bichromaticpartition": ["METHOD"], "removeextrema": ["MODE", "CONNECTIVITY"],
-         "realisticelevations": ["OBJECTIVE"], "DEM to partition TIN": ["METHOD"]}
-LAYER_OUTPUTS = {"simplifydem": ["OUTPUT", "OUTPUT_VERTICES"], "sampledem": ["OUTPUT"],
-                 "simplifypoints": ["OUTPUT", "OUTPUT_VERTICES"], "bichromaticpartition": ["OUTPUT"],
-                 "realisticprofile": ["OUTPUT"], "realisticelevations": ["OUTPUT"],
-                 "Steep triangles": ["extractsteep:STEEP_TRIANGLES"], "DEM to partition TIN": ["simplify:TIN"]}
+NON_NEGATIVE = {
+    "removeextrema": ["UNCERTAINTY"],
+    "realisticprofile": ["UNCERTAINTY", "SPACING"],
+    "realisticelevations": ["UNCERTAINTY"],
+    "simplifydem": ["MAX_VERTICES", "OUTLINE_TOLERANCE"],
+}
+ENUMS = {
+    "simplifydem": ["METHOD", "NODATA_MODE", "REALISM"],
+    "simplifypoints": ["METHOD"],
+    "bichromaticpartition": ["METHOD"],
+    "removeextrema": ["MODE", "CONNECTIVITY"],
+    "realisticelevations": ["OBJECTIVE"],
+    "DEM to partition TIN": ["METHOD"],
+}
+LAYER_OUTPUTS = {
+    "simplifydem": ["OUTPUT", "OUTPUT_VERTICES"],
+    "sampledem": ["OUTPUT"],
+    "simplifypoints": ["OUTPUT", "OUTPUT_VERTICES"],
+    "bichromaticpartition": ["OUTPUT"],
+    "realisticprofile": ["OUTPUT"],
+    "realisticelevations": ["OUTPUT"],
+    "Steep triangles": ["extractsteep:STEEP_TRIANGLES"],
+    "DEM to partition TIN": ["simplify:TIN"],
+}
 RASTER_OUTPUTS = {"tinerror": ["OUTPUT_ERROR"], "removeextrema": ["OUTPUT"]}
 FILE_OUTPUTS = {"simplifydem": ["OUTPUT_MESH"], "bichromaticpartition": ["OUTPUT_TREE"], "tinerror": ["OUTPUT_HTML"]}
 
-INPUTS = {"dem": "dem.tif", "small_dem": "small.tif", "text_tif": "text.tif", "text_gpkg": "text.gpkg",
-          "truncated": "truncated.tif", "points": "points.gpkg", "flat_points": "flat_points.gpkg",
-          "lines": "lines.gpkg", "far_lines": "far_lines.gpkg", "tin": "tin.gpkg", "flat_tin": "flat_tin.gpkg",
-          "squares": "squares.gpkg", "empty_points": "empty_points.gpkg", "two_points": "two_points.gpkg",
-          "empty_lines": "empty_lines.gpkg", "empty_tin": "empty_tin.gpkg", "tin_without_crs": "tin_without_crs.gpkg"}
+INPUTS = {
+    "dem": "dem.tif",
+    "small_dem": "small.tif",
+    "text_tif": "text.tif",
+    "text_gpkg": "text.gpkg",
+    "truncated": "truncated.tif",
+    "points": "points.gpkg",
+    "flat_points": "flat_points.gpkg",
+    "lines": "lines.gpkg",
+    "far_lines": "far_lines.gpkg",
+    "tin": "tin.gpkg",
+    "flat_tin": "flat_tin.gpkg",
+    "squares": "squares.gpkg",
+    "empty_points": "empty_points.gpkg",
+    "two_points": "two_points.gpkg",
+    "empty_lines": "empty_lines.gpkg",
+    "empty_tin": "empty_tin.gpkg",
+    "tin_without_crs": "tin_without_crs.gpkg",
+}
 MODELS = {"Steep triangles", "DEM to partition TIN"}
 # Models whose layer output a QGIS algorithm writes (it adds .gpkg to an extension it cannot
 # write, an input's path included): only their inputs are the plugin's to check.
@@ -102,8 +187,10 @@ BOTH_WRITE = r"both write .*: give each its own file"
 NO_FOLDER = r"missing does not exist: create it or choose another output"
 NOT_A_FOLDER = r"text\.tif is a file, not a folder"
 PROTECTED = r"permission denied .*: choose a folder you may write in"
-UNKNOWN_EXTENSION = {".gpkg": r"no vector format has the extension \.xyz .*: give the file the extension \.gpkg",
-                     ".tif": r"written as a GeoTIFF, not as \.xyz: give it the extension \.tif"}
+UNKNOWN_EXTENSION = {
+    ".gpkg": r"no vector format has the extension \.xyz .*: give the file the extension \.gpkg",
+    ".tif": r"written as a GeoTIFF, not as \.xyz: give it the extension \.tif",
+}
 OTHER_FORMAT = r"written as .* \(\*\.(2dm|json|html)\), not as \.xyz .*: give it the extension \.(2dm|json|html)"
 
 
@@ -126,21 +213,28 @@ def cases():
             missing = NOT_FOUND.format(name=name, file="missing.gpkg")
             yield algorithm, f"{name}-missing", {name: "{inputs}/missing.gpkg"}, missing
             for case, file in (("not-a-vector", "text_gpkg"), ("a-raster", "dem")):
-                yield (algorithm, f"{name}-{case}", {name: f"{{{file}}}"},
-                       NOT_A_VECTOR.format(name=name, file=f"{{{file}}}"))
+                yield (
+                    algorithm,
+                    f"{name}-{case}",
+                    {name: f"{{{file}}}"},
+                    NOT_A_VECTOR.format(name=name, file=f"{{{file}}}"),
+                )
         number = MODEL_NUMBER if algorithm in MODELS else NUMBER
         for name in POSITIVE.get(algorithm, []) + NON_NEGATIVE.get(algorithm, []):
             positive = name in POSITIVE.get(algorithm, [])
             for value in (-1, "nan", "inf", "1e999", "ten") + ((0,) if positive else ()):
                 yield algorithm, f"{name}-{value}", {name: value}, number.format(name=name)
         for name in ENUMS.get(algorithm, []):
-            yield (algorithm, f"{name}-99", {name: 99},
-                   f"Incorrect parameter value for {name}$" if algorithm in MODELS else NO_CHOICE.format(name=name))
+            yield (
+                algorithm,
+                f"{name}-99",
+                {name: 99},
+                f"Incorrect parameter value for {name}$" if algorithm in MODELS else NO_CHOICE.format(name=name),
+            )
         if algorithm in NATIVE_OUTPUTS:
             continue
         inputs = [base[name].strip("{}") for kinds in (RASTERS, VECTORS) for name in kinds.get(algorithm, [])]
-        outputs = [name for kinds in (LAYER_OUTPUTS, RASTER_OUTPUTS, FILE_OUTPUTS)
-                   for name in kinds.get(algorithm, [])]
+        outputs = [name for kinds in (LAYER_OUTPUTS, RASTER_OUTPUTS, FILE_OUTPUTS) for name in kinds.get(algorithm, [])]
         for name in outputs:
             extension = Path(base[name]).suffix
             yield algorithm, f"{name}-missing-folder", {name: f"{{out}}/missing/o{extension}"}, NO_FOLDER
@@ -158,8 +252,12 @@ def cases():
             refusal = UNKNOWN_EXTENSION.get(Path(base[name]).suffix, OTHER_FORMAT)
             yield algorithm, f"{name}-unknown-extension", {name: "{out}/o.xyz"}, refusal
         for name in LAYER_OUTPUTS.get(algorithm, []):
-            yield (algorithm, f"{name}-layername", {name: "{out}/o.gpkg|layername=tin"},
-                   r"names a layer as inputs do: give an output layer as ogr:dbname='.*o\.gpkg' table=\"tin\"")
+            yield (
+                algorithm,
+                f"{name}-layername",
+                {name: "{out}/o.gpkg|layername=tin"},
+                r"names a layer as inputs do: give an output layer as ogr:dbname='.*o\.gpkg' table=\"tin\"",
+            )
             for layer in ("gpkg_tin", "$(touch x)", ";tin", "`tin`"):
                 uri = f"ogr:dbname='{{out}}/o.gpkg' table=\"{layer}\" (geom)"
                 yield algorithm, f"{name}-layer-{layer}", {name: uri}, "cannot name a GeoPackage layer: .* choose"
@@ -169,18 +267,26 @@ def cases():
 BLUE = "BLUE_EXPRESSION"
 SPECIFIC = [
     ("simplifypoints", "INPUT-without-Z", {"INPUT": "{flat_points}"}, r"no Z coordinates: choose the field"),
-    ("simplifypoints", "Z_FIELD-missing", {"Z_FIELD": "height"},
-     r"\(Z_FIELD\): points has no field 'height' \(its fields: fid, z, class\): choose one of its fields"),
+    (
+        "simplifypoints",
+        "Z_FIELD-missing",
+        {"Z_FIELD": "height"},
+        r"\(Z_FIELD\): points has no field 'height' \(its fields: fid, z, class\): choose one of its fields",
+    ),
     ("simplifypoints", "Z_FIELD-text", {"Z_FIELD": "class"}, r"the field 'class' holds .*, not numbers: choose a"),
     ("simplifypoints", "INPUT-empty", {"INPUT": "{empty_points}"}, r"at least 3 points, got 0: give a layer of 3"),
     ("simplifypoints", "INPUT-two-points", {"INPUT": "{two_points}"}, r"at least 3 points, got 2: give a layer of 3"),
     ("simplifypoints", "INPUT-lines", {"INPUT": "{lines}"}, r"lines holds lines, not points: choose a layer of points"),
-    ("bichromaticpartition", "BLUE-invalid", {BLUE: "\"class\" ="}, r"is invalid: .+; correct"),
-    ("bichromaticpartition", "BLUE-number", {BLUE: "\"z\""}, r"gives 10\d\.\d+ for feature \d+, not true or"),
-    ("bichromaticpartition", "BLUE-text", {BLUE: "\"class\""}, r"gives '(red|blue)' for feature \d+, not true"),
+    ("bichromaticpartition", "BLUE-invalid", {BLUE: '"class" ='}, r"is invalid: .+; correct"),
+    ("bichromaticpartition", "BLUE-number", {BLUE: '"z"'}, r"gives 10\d\.\d+ for feature \d+, not true or"),
+    ("bichromaticpartition", "BLUE-text", {BLUE: '"class"'}, r"gives '(red|blue)' for feature \d+, not true"),
     ("bichromaticpartition", "BLUE-null", {BLUE: "NULL"}, r"gives no true or false .*NULL.*: make it true"),
-    ("bichromaticpartition", "BLUE-no-field", {BLUE: "\"colour\" = 'blue'"},
-     r'uses "colour", which the input points do not have \(their fields: .*z, class\): name one of their fields'),
+    (
+        "bichromaticpartition",
+        "BLUE-no-field",
+        {BLUE: "\"colour\" = 'blue'"},
+        r'uses "colour", which the input points do not have \(their fields: .*z, class\): name one of their fields',
+    ),
     ("bichromaticpartition", "BLUE-none", {BLUE: "false"}, r"no blue point to cover: mark at least one"),
     ("bichromaticpartition", "INPUT-polygons", {"INPUT": "{tin}"}, r"tin holds polygons, not points"),
     ("tinerror", "TIN-without-Z", {"TIN": "{flat_tin}"}, r"TIN layer has no Z: .*give a PolygonZ"),
@@ -193,17 +299,29 @@ SPECIFIC = [
     ("realisticelevations", "INPUT-empty", {"INPUT": "{empty_tin}"}, r"TIN layer has no feature: give a layer of"),
     ("realisticelevations", "VERTICES-without-fields", {"VERTICES": "{points}"}, r"choose its lower and upper bound "),
     ("realisticelevations", "VERTICES-lines", {"VERTICES": "{lines}"}, r"lines holds lines, not points"),
-    ("realisticelevations", "LO_FIELD-missing", {"VERTICES": "{points}", "LO_FIELD": "lo", "HI_FIELD": "z"},
-     r"\(LO_FIELD\): points has no field 'lo'"),
+    (
+        "realisticelevations",
+        "LO_FIELD-missing",
+        {"VERTICES": "{points}", "LO_FIELD": "lo", "HI_FIELD": "z"},
+        r"\(LO_FIELD\): points has no field 'lo'",
+    ),
     ("realisticelevations", "DEM-without-TOLERANCE", {"DEM": "{dem}"}, r"With a DEM, set TOLERANCE to the ε"),
     ("realisticelevations", "TOLERANCE-nan", {"DEM": "{dem}", "TOLERANCE": "nan"}, NUMBER.format(name="TOLERANCE")),
-    ("realisticprofile", "LINES-off-the-DEM", {"LINES": "{far_lines}"},
-     r"None of the 1 line part\(s\) has two vertices over valid cells of the DEM.*check the lines' CRS"),
+    (
+        "realisticprofile",
+        "LINES-off-the-DEM",
+        {"LINES": "{far_lines}"},
+        r"None of the 1 line part\(s\) has two vertices over valid cells of the DEM.*check the lines' CRS",
+    ),
     ("realisticprofile", "LINES-empty", {"LINES": "{empty_lines}"}, r"The line layer holds no line, so there is no"),
     ("realisticprofile", "LINES-points", {"LINES": "{points}"}, r"points holds points, not lines"),
     ("realisticprofile", "SPACING-tiny", {"SPACING": 1e-6}, r"use a spacing of at least"),
-    ("removeextrema", "UNCERTAINTY_RASTER-other-grid", {"UNCERTAINTY_RASTER": "{small_dem}"},
-     r"on another grid .*: resample it onto the DEM's grid"),
+    (
+        "removeextrema",
+        "UNCERTAINTY_RASTER-other-grid",
+        {"UNCERTAINTY_RASTER": "{small_dem}"},
+        r"on another grid .*: resample it onto the DEM's grid",
+    ),
     ("sampledem", "STRIDE-1e300", {"STRIDE": 1e300}, r"\(STRIDE\): 1e\+300 is beyond the largest whole number"),
     ("simplifydem", "MAX_VERTICES-1e300", {"MAX_VERTICES": 1e300}, r"\(MAX_VERTICES\): 1e\+300 is beyond the"),
     ("simplifydem", "TILE_SIZE-2", {"TILE_SIZE": 2}, r"set TILE_SIZE to 0 or at least 3"),
@@ -211,8 +329,9 @@ SPECIFIC = [
     ("simplifydem", "WORKERS--1", {"WORKERS": -1}, NUMBER.format(name="WORKERS")),
     ("simplifydem", "MAX_HOURS--1", {"MAX_HOURS": -1}, NUMBER.format(name="MAX_HOURS")),
 ]
-CASES = [pytest.param(algorithm, changed, pattern, id=f"{algorithm}-{case}")
-         for algorithm, case, changed, pattern in cases()]
+CASES = [
+    pytest.param(algorithm, changed, pattern, id=f"{algorithm}-{case}") for algorithm, case, changed, pattern in cases()
+]
 
 
 def write_vector(path, geometry_type, rows, fields=(), epsg=EPSG):
@@ -276,24 +395,38 @@ def inputs(tmp_path_factory):
     truncated_geotiff(folder)
     x, y = cell_centres(z)
     samples = list(zip(*(values[::2, ::2].ravel() for values in (x, y, z))))  # 36 points
-    write_vector(folder / "points.gpkg", ogr.wkbPoint25D,
-                 [(f"POINT Z ({px} {py} {pz})", {"z": pz, "class": "blue" if pz > 101 else "red"})
-                  for px, py, pz in samples], [("z", ogr.OFTReal), ("class", ogr.OFTString)])
-    write_vector(folder / "flat_points.gpkg", ogr.wkbPoint,
-                 [(f"POINT ({px} {py})", {"name": "a point"}) for px, py, _ in samples], [("name", ogr.OFTString)])
-    write_vector(folder / "lines.gpkg", ogr.wkbLineString,
-                 [(f"LINESTRING ({x[1, 1]} {y[1, 1]}, {x[-2, -2]} {y[-2, -2]})", {})])
+    write_vector(
+        folder / "points.gpkg",
+        ogr.wkbPoint25D,
+        [(f"POINT Z ({px} {py} {pz})", {"z": pz, "class": "blue" if pz > 101 else "red"}) for px, py, pz in samples],
+        [("z", ogr.OFTReal), ("class", ogr.OFTString)],
+    )
+    write_vector(
+        folder / "flat_points.gpkg",
+        ogr.wkbPoint,
+        [(f"POINT ({px} {py})", {"name": "a point"}) for px, py, _ in samples],
+        [("name", ogr.OFTString)],
+    )
+    write_vector(
+        folder / "lines.gpkg", ogr.wkbLineString, [(f"LINESTRING ({x[1, 1]} {y[1, 1]}, {x[-2, -2]} {y[-2, -2]})", {})]
+    )
     write_vector(folder / "far_lines.gpkg", ogr.wkbLineString, [("LINESTRING (100000 100000, 100100 100050)", {})])
-    for name, kind, polygons in (("tin", ogr.wkbPolygon25D, triangles_wkt(z)),
-                                 ("flat_tin", ogr.wkbPolygon, triangles_wkt(z, with_z=False)),
-                                 ("squares", ogr.wkbPolygon25D, triangles_wkt(z, squares=True))):
+    for name, kind, polygons in (
+        ("tin", ogr.wkbPolygon25D, triangles_wkt(z)),
+        ("flat_tin", ogr.wkbPolygon, triangles_wkt(z, with_z=False)),
+        ("squares", ogr.wkbPolygon25D, triangles_wkt(z, squares=True)),
+    ):
         write_vector(folder / f"{name}.gpkg", kind, [(wkt, {}) for wkt in polygons])
     write_vector(folder / "tin_without_crs.gpkg", ogr.wkbPolygon25D, [(wkt, {}) for wkt in triangles_wkt(z)], epsg=None)
-    for name, kind in (("empty_points", ogr.wkbPoint25D), ("empty_lines", ogr.wkbLineString),
-                       ("empty_tin", ogr.wkbPolygon25D)):
+    for name, kind in (
+        ("empty_points", ogr.wkbPoint25D),
+        ("empty_lines", ogr.wkbLineString),
+        ("empty_tin", ogr.wkbPolygon25D),
+    ):
         write_vector(folder / f"{name}.gpkg", kind, [])
-    write_vector(folder / "two_points.gpkg", ogr.wkbPoint25D,
-                 [(f"POINT Z ({px} {py} {pz})", {}) for px, py, pz in samples[:2]])
+    write_vector(
+        folder / "two_points.gpkg", ogr.wkbPoint25D, [(f"POINT Z ({px} {py} {pz})", {}) for px, py, pz in samples[:2]]
+    )
     paths = {name: str(folder / file) for name, file in INPUTS.items()}
     for name, path in list(paths.items()):
         link = folder / f"link_to_{Path(path).name}"
@@ -371,13 +504,16 @@ def written_files(parameters, folder):
     """The files a run writes for its outputs in ``folder``: each output, and beside a raster or a
     mesh the default style QGIS reads with it."""
     outputs = [Path(value) for value in parameters.values() if str(value).startswith(str(folder))]
-    return sorted([path.name for path in outputs] + [path.with_suffix(".qml").name for path in outputs
-                                                     if path.suffix in (".tif", ".2dm")])
+    return sorted(
+        [path.name for path in outputs]
+        + [path.with_suffix(".qml").name for path in outputs if path.suffix in (".tif", ".2dm")]
+    )
 
 
 @pytest.mark.parametrize("algorithm, changed, pattern", CASES)
-def test_a_bad_input_is_refused_by_name_and_nothing_changes(run, inputs, tmp_path, algorithm, changed, pattern,
-                                                            error_feedback):
+def test_a_bad_input_is_refused_by_name_and_nothing_changes(
+    run, inputs, tmp_path, algorithm, changed, pattern, error_feedback
+):
     from qgis.core import QgsProcessingException
 
     paths = {**inputs, "out": str(tmp_path)}
@@ -392,18 +528,27 @@ def test_a_bad_input_is_refused_by_name_and_nothing_changes(run, inputs, tmp_pat
 # One case of each kind of failure, a few from each algorithm: QGIS's own check, the algorithms'
 # checks, a failure in the run, and values qgis_process reads from text.
 COMMAND_LINE = {
-    "simplifydem-TOLERANCE-ten", "simplifydem-OUTPUT-over-dem-symlink", "simplifydem-INPUT-truncated",
-    "sampledem-STRIDE-nan", "sampledem-INPUT-missing", "simplifypoints-Z_FIELD-missing",
-    "bichromaticpartition-BLUE-number", "tinerror-TIN-points", "tinerror-OUTPUT_HTML-into-OUTPUT_ERROR",
-    "removeextrema-OUTPUT-unknown-extension", "realisticprofile-LINES-off-the-DEM",
-    "realisticelevations-VERTICES-without-fields", "DEM to partition TIN-TOLERANCE-0",
+    "simplifydem-TOLERANCE-ten",
+    "simplifydem-OUTPUT-over-dem-symlink",
+    "simplifydem-INPUT-truncated",
+    "sampledem-STRIDE-nan",
+    "sampledem-INPUT-missing",
+    "simplifypoints-Z_FIELD-missing",
+    "bichromaticpartition-BLUE-number",
+    "tinerror-TIN-points",
+    "tinerror-OUTPUT_HTML-into-OUTPUT_ERROR",
+    "removeextrema-OUTPUT-unknown-extension",
+    "realisticprofile-LINES-off-the-DEM",
+    "realisticelevations-VERTICES-without-fields",
+    "DEM to partition TIN-TOLERANCE-0",
     "simplifydem-OUTPUT-layer-$(touch x)",
 }
 
 
 @pytest.mark.parametrize("algorithm, changed, pattern", [case for case in CASES if case.id in COMMAND_LINE])
-def test_qgis_process_exits_1_with_the_message_and_changes_nothing(qgis_process, inputs, tmp_path, algorithm, changed,
-                                                                   pattern):
+def test_qgis_process_exits_1_with_the_message_and_changes_nothing(
+    qgis_process, inputs, tmp_path, algorithm, changed, pattern
+):
     paths = {**inputs, "out": str(tmp_path)}
     parameters = parameters_of(algorithm, changed, paths)
     before = snapshot(inputs["inputs"], tmp_path)
@@ -413,10 +558,12 @@ def test_qgis_process_exits_1_with_the_message_and_changes_nothing(qgis_process,
     assert snapshot(inputs["inputs"], tmp_path) == before
 
 
-@pytest.mark.parametrize("stem", ["gpkg_tin", "-tin", "(copy) tin", "$(touch x)", ";tin", "`tin`", 'a"b', "été",
-                                  "1tin"])
-@pytest.mark.parametrize("algorithm", ["simplifypoints", "bichromaticpartition", "realisticprofile",
-                                       "realisticelevations"])
+@pytest.mark.parametrize(
+    "stem", ["gpkg_tin", "-tin", "(copy) tin", "$(touch x)", ";tin", "`tin`", 'a"b', "été", "1tin"]
+)
+@pytest.mark.parametrize(
+    "algorithm", ["simplifypoints", "bichromaticpartition", "realisticprofile", "realisticelevations"]
+)
 def test_any_file_name_gives_a_readable_layer(run, inputs, tmp_path, algorithm, stem):
     """(simplifydem and sampledem: tests/plugin/test_output_safety.py.)"""
     path = tmp_path / f"{stem}.gpkg"
@@ -432,9 +579,18 @@ def test_any_file_name_gives_a_readable_layer(run, inputs, tmp_path, algorithm, 
 @pytest.mark.parametrize("table", ["a b", "été", "1tin", "tin's", "select"])
 def test_a_layer_named_in_an_ogr_uri_keeps_its_name(run, inputs, tmp_path, table):
     path = tmp_path / "o.gpkg"
-    results = run("demsimplifier:simplifydem", parameters_of("simplifydem", {
-        "OUTPUT": f"ogr:dbname='{path}' table=\"{table}\" (geom)", "OUTPUT_VERTICES": None, "OUTPUT_MESH": None,
-    }, {**inputs, "out": str(tmp_path)}))
+    results = run(
+        "demsimplifier:simplifydem",
+        parameters_of(
+            "simplifydem",
+            {
+                "OUTPUT": f"ogr:dbname='{path}' table=\"{table}\" (geom)",
+                "OUTPUT_VERTICES": None,
+                "OUTPUT_MESH": None,
+            },
+            {**inputs, "out": str(tmp_path)},
+        ),
+    )
     dataset = ogr.Open(str(path))
     assert data_layers(path) == [table]
     assert dataset.GetLayer(0).GetFeatureCount() == results["TRIANGLE_COUNT"]
@@ -447,8 +603,9 @@ def test_qgis_process_takes_an_output_name_literally(qgis_process, inputs, tmp_p
     folder = tmp_path / "a b été"
     folder.mkdir()
     path = folder / '$(touch pwned);`touch pwned` a"b.gpkg'
-    completed = qgis_process("demsimplifier:simplifydem", f"INPUT={inputs['dem']}", "BAND=1", "TOLERANCE=1",
-                             f"OUTPUT={path}")
+    completed = qgis_process(
+        "demsimplifier:simplifydem", f"INPUT={inputs['dem']}", "BAND=1", "TOLERANCE=1", f"OUTPUT={path}"
+    )
     assert completed.returncode == 0, completed.stdout + completed.stderr
     dataset = ogr.Open(str(path))
     assert dataset.GetLayer(0).GetFeatureCount() == json.loads(completed.stdout)["results"]["TRIANGLE_COUNT"]
@@ -457,11 +614,18 @@ def test_qgis_process_takes_an_output_name_literally(qgis_process, inputs, tmp_p
     assert not Path("pwned").exists()
 
 
-@pytest.mark.parametrize("algorithm, name", [
-    ("simplifydem", "TOLERANCE"), ("simplifypoints", "TOLERANCE"), ("tinerror", "TOLERANCE"),
-    ("removeextrema", "UNCERTAINTY"), ("realisticprofile", "UNCERTAINTY"), ("realisticprofile", "SPACING"),
-    ("realisticelevations", "UNCERTAINTY"),
-])
+@pytest.mark.parametrize(
+    "algorithm, name",
+    [
+        ("simplifydem", "TOLERANCE"),
+        ("simplifypoints", "TOLERANCE"),
+        ("tinerror", "TOLERANCE"),
+        ("removeextrema", "UNCERTAINTY"),
+        ("realisticprofile", "UNCERTAINTY"),
+        ("realisticprofile", "SPACING"),
+        ("realisticelevations", "UNCERTAINTY"),
+    ],
+)
 def test_a_huge_finite_number_runs(run, inputs, tmp_path, algorithm, name):
     """1e300 is a tolerance, an uncertainty or a spacing like another: the run writes its outputs."""
     parameters = parameters_of(algorithm, {name: 1e300}, {**inputs, "out": str(tmp_path)})

@@ -42,7 +42,11 @@ def test_parameters(provider):
 
     algorithm = QgsApplication.processingRegistry().createAlgorithmById(ALGORITHM)
     assert {p.name(): p.type() for p in algorithm.parameterDefinitions()} == {
-        "INPUT": "source", "BLUE_EXPRESSION": "expression", "METHOD": "enum", "OUTPUT": "sink", "OUTPUT_TREE": "fileDestination",
+        "INPUT": "source",
+        "BLUE_EXPRESSION": "expression",
+        "METHOD": "enum",
+        "OUTPUT": "sink",
+        "OUTPUT_TREE": "fileDestination",
     }
     assert algorithm.group() == "Partition"
     assert "Theorem 6.4" in algorithm.shortHelpString()
@@ -52,10 +56,16 @@ def test_parameters(provider):
 def test_triangles_cover_blue_avoid_red_and_the_tree_agrees(run, tmp_path, method):
     xy, blue = coloured_points()
     source = write_coloured(tmp_path / "points.gpkg", xy, blue)
-    results = run(ALGORITHM, {
-        "INPUT": str(source), "BLUE_EXPRESSION": "\"colour\" = 'blue'", "METHOD": method,
-        "OUTPUT": str(tmp_path / "partition.gpkg"), "OUTPUT_TREE": str(tmp_path / "tree.json"),
-    })
+    results = run(
+        ALGORITHM,
+        {
+            "INPUT": str(source),
+            "BLUE_EXPRESSION": "\"colour\" = 'blue'",
+            "METHOD": method,
+            "OUTPUT": str(tmp_path / "partition.gpkg"),
+            "OUTPUT_TREE": str(tmp_path / "tree.json"),
+        },
+    )
 
     shapes = polygons(results["OUTPUT"])
     assert len(shapes) == results["TRIANGLE_COUNT"] <= 2 * results["PIECE_COUNT"]
@@ -75,8 +85,10 @@ def test_automatic_scales_past_the_exact_limit(run, tmp_path):
     xy, blue = coloured_points(4, 300)
     xy = xy * 10 + [5e5, 4.4e6]
     source = write_coloured(tmp_path / "points.gpkg", xy, blue)
-    results = run(ALGORITHM, {"INPUT": str(source), "BLUE_EXPRESSION": "\"colour\" = 'blue'",
-                              "OUTPUT": str(tmp_path / "partition.gpkg")})
+    results = run(
+        ALGORITHM,
+        {"INPUT": str(source), "BLUE_EXPRESSION": "\"colour\" = 'blue'", "OUTPUT": str(tmp_path / "partition.gpkg")},
+    )
 
     assert results["METHOD_USED"] == "rectangles"
     shapes = polygons(results["OUTPUT"])
@@ -93,7 +105,10 @@ def test_red_and_blue_at_one_place_is_refused(run, tmp_path):
     source = write_coloured(tmp_path / "points.gpkg", xy, [True, True, False])
 
     with pytest.raises(QgsProcessingException, match="both a red and a blue point"):
-        run(ALGORITHM, {"INPUT": str(source), "BLUE_EXPRESSION": "\"colour\" = 'blue'", "OUTPUT": str(tmp_path / "p.gpkg")})
+        run(
+            ALGORITHM,
+            {"INPUT": str(source), "BLUE_EXPRESSION": "\"colour\" = 'blue'", "OUTPUT": str(tmp_path / "p.gpkg")},
+        )
     assert not (tmp_path / "p.gpkg").exists()
 
 
@@ -114,8 +129,16 @@ def test_bad_input_names_problem_and_fix(run, tmp_path, case, message):
     source = write_coloured(tmp_path / "points.gpkg", xy, blue)
 
     with pytest.raises(QgsProcessingException, match=message):
-        run(ALGORITHM, {"INPUT": str(source), "BLUE_EXPRESSION": expression, "METHOD": method,
-                        "OUTPUT": str(tmp_path / "p.gpkg"), "OUTPUT_TREE": str(tmp_path / "tree.json")})
+        run(
+            ALGORITHM,
+            {
+                "INPUT": str(source),
+                "BLUE_EXPRESSION": expression,
+                "METHOD": method,
+                "OUTPUT": str(tmp_path / "p.gpkg"),
+                "OUTPUT_TREE": str(tmp_path / "tree.json"),
+            },
+        )
     assert not (tmp_path / "p.gpkg").exists() and not (tmp_path / "tree.json").exists()
 
 

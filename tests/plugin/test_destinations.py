@@ -19,19 +19,30 @@ import pytest
 import test_bad_input_matrix
 from immutable_files import immutable
 from test_bad_input_matrix import (
-    ALGORITHMS, FILE_OUTPUTS, LAYER_OUTPUTS, MODELS, RASTER_OUTPUTS, parameters_of, snapshot,
+    ALGORITHMS,
+    FILE_OUTPUTS,
+    LAYER_OUTPUTS,
+    MODELS,
+    RASTER_OUTPUTS,
+    parameters_of,
+    snapshot,
 )
 
 inputs = test_bad_input_matrix.inputs  # the fixture of the matrix's inputs
 
-OUTPUTS = [(algorithm, name) for kinds in (LAYER_OUTPUTS, RASTER_OUTPUTS, FILE_OUTPUTS)
-           for algorithm, names in kinds.items() if algorithm not in MODELS for name in names]
+OUTPUTS = [
+    (algorithm, name)
+    for kinds in (LAYER_OUTPUTS, RASTER_OUTPUTS, FILE_OUTPUTS)
+    for algorithm, names in kinds.items()
+    if algorithm not in MODELS
+    for name in names
+]
 GEOTIFF_ONLY = r"the raster output {path} is written as a GeoTIFF, not as \{extension}: give it the extension \.tif"
 UNKNOWN_EXTENSION = {
     "sink": r"no vector format has the extension \.xyz \({path}\): give the file the extension \.gpkg",
     "rasterDestination": GEOTIFF_ONLY.replace("{extension}", ".xyz"),
     "fileDestination": r"the file is written as .* \(\*\.(2dm|json|html)\), not as \.xyz \({path}\): "
-                       r"give it the extension \.(2dm|json|html)",
+    r"give it the extension \.(2dm|json|html)",
 }
 # Each case: the destination's folder (made by the block, which yields the folder and the file
 # name) and the reason the message gives after "cannot write <file>: ".
@@ -49,8 +60,13 @@ def read_only_file_system(folder):
     ignores permissions); skipped where mounting is not allowed."""
     folder.mkdir()
     mount = shutil.which("mount")
-    if mount is None or subprocess.run([mount, "-t", "tmpfs", "-o", "ro,size=64k", "tmpfs", str(folder)],
-                                       capture_output=True).returncode != 0:
+    if (
+        mount is None
+        or subprocess.run(
+            [mount, "-t", "tmpfs", "-o", "ro,size=64k", "tmpfs", str(folder)], capture_output=True
+        ).returncode
+        != 0
+    ):
         pytest.skip("mounting a read-only tmpfs is not allowed here")
     try:
         yield folder
@@ -83,8 +99,9 @@ def algorithm_by_id(provider):
     return QgsApplication.processingRegistry().createAlgorithmById
 
 
-def assert_refused_before_any_work(algorithm_by_id, run, context, recording_feedback, algorithm, parameters, name,
-                                   reason):
+def assert_refused_before_any_work(
+    algorithm_by_id, run, context, recording_feedback, algorithm, parameters, name, reason
+):
     """``parameters`` are refused for the output ``name`` by the check, by a model step's
     preparation and by ``processing.run``, before the algorithm reports anything."""
     from qgis.core import QgsProcessingException
@@ -103,8 +120,11 @@ def assert_refused_before_any_work(algorithm_by_id, run, context, recording_feed
 def test_the_matrix_has_every_destination_of_every_algorithm(provider):
     from qgis.core import QgsApplication, QgsProcessingModelAlgorithm
 
-    algorithms = [a for a in QgsApplication.processingRegistry().providerById(provider).algorithms()
-                  if not isinstance(a, QgsProcessingModelAlgorithm)]
+    algorithms = [
+        a
+        for a in QgsApplication.processingRegistry().providerById(provider).algorithms()
+        if not isinstance(a, QgsProcessingModelAlgorithm)
+    ]
     destinations = [(a.name(), d.name()) for a in algorithms for d in a.destinationParameterDefinitions()]
     assert sorted(OUTPUTS) == sorted(destinations)
 
@@ -112,7 +132,8 @@ def test_the_matrix_has_every_destination_of_every_algorithm(provider):
 @pytest.mark.parametrize("case", REASONS)
 @pytest.mark.parametrize("algorithm, name", OUTPUTS)
 def test_an_output_that_cannot_be_written_is_refused_before_any_work(
-        algorithm_by_id, run, context, recording_feedback, inputs, tmp_path, algorithm, name, case):
+    algorithm_by_id, run, context, recording_feedback, inputs, tmp_path, algorithm, name, case
+):
     out = tmp_path / "out"
     out.mkdir()
     with unwritable_folder(case, tmp_path) as folder:
@@ -121,40 +142,53 @@ def test_an_output_that_cannot_be_written_is_refused_before_any_work(
         before = snapshot(inputs["inputs"], tmp_path)
         reason = "cannot write {path}: " + REASONS[case]
         escaped = {"path": re.escape(str(path)), "folder": re.escape(str(folder))}
-        assert_refused_before_any_work(algorithm_by_id, run, context, recording_feedback, algorithm, parameters, name,
-                                       reason.format(**escaped))
+        assert_refused_before_any_work(
+            algorithm_by_id, run, context, recording_feedback, algorithm, parameters, name, reason.format(**escaped)
+        )
         assert snapshot(inputs["inputs"], tmp_path) == before
 
 
 @pytest.mark.parametrize("algorithm, name", OUTPUTS)
 def test_an_output_of_an_unknown_extension_is_refused_before_any_work(
-        algorithm_by_id, run, context, recording_feedback, inputs, tmp_path, algorithm, name):
+    algorithm_by_id, run, context, recording_feedback, inputs, tmp_path, algorithm, name
+):
     path = tmp_path / "o.xyz"
     parameters = parameters_of(algorithm, {name: str(path)}, {**inputs, "out": str(tmp_path)})
     instance = algorithm_by_id(f"demsimplifier:{algorithm}")  # owns the definition
     kind = instance.parameterDefinition(name).type()
     before = snapshot(inputs["inputs"], tmp_path)
-    assert_refused_before_any_work(algorithm_by_id, run, context, recording_feedback, algorithm, parameters, name,
-                                   UNKNOWN_EXTENSION[kind].format(path=re.escape(str(path))))
+    assert_refused_before_any_work(
+        algorithm_by_id,
+        run,
+        context,
+        recording_feedback,
+        algorithm,
+        parameters,
+        name,
+        UNKNOWN_EXTENSION[kind].format(path=re.escape(str(path))),
+    )
     assert snapshot(inputs["inputs"], tmp_path) == before
 
 
 @pytest.mark.parametrize("extension", [".asc", ".img", ".vrt"])
 @pytest.mark.parametrize("algorithm, name", [(a, name) for a, names in RASTER_OUTPUTS.items() for name in names])
 def test_a_raster_output_in_another_gdal_format_is_refused_before_any_work(
-        algorithm_by_id, run, context, recording_feedback, inputs, tmp_path, algorithm, name, extension):
+    algorithm_by_id, run, context, recording_feedback, inputs, tmp_path, algorithm, name, extension
+):
     """GDAL writes these formats, the algorithms only GeoTIFF: converting is the user's step."""
     path = tmp_path / f"o{extension}"
     parameters = parameters_of(algorithm, {name: str(path)}, {**inputs, "out": str(tmp_path)})
     before = snapshot(inputs["inputs"], tmp_path)
     reason = GEOTIFF_ONLY.format(path=re.escape(str(path)), extension=extension)
-    assert_refused_before_any_work(algorithm_by_id, run, context, recording_feedback, algorithm, parameters, name,
-                                   reason)
+    assert_refused_before_any_work(
+        algorithm_by_id, run, context, recording_feedback, algorithm, parameters, name, reason
+    )
     assert snapshot(inputs["inputs"], tmp_path) == before
 
 
-@pytest.mark.parametrize("file, reason", [("missing-folder/o.gpkg", REASONS["missing-folder"]),
-                                          ("o.xyz", UNKNOWN_EXTENSION["sink"])])
+@pytest.mark.parametrize(
+    "file, reason", [("missing-folder/o.gpkg", REASONS["missing-folder"]), ("o.xyz", UNKNOWN_EXTENSION["sink"])]
+)
 def test_the_dialogs_output_definition_is_checked_as_a_path(algorithm_by_id, context, inputs, tmp_path, file, reason):
     """The dialog gives a layer output as a ``QgsProcessingOutputLayerDefinition``."""
     from qgis.core import QgsProcessingOutputLayerDefinition
@@ -169,7 +203,8 @@ def test_the_dialogs_output_definition_is_checked_as_a_path(algorithm_by_id, con
 
 @pytest.mark.parametrize("model", sorted(MODELS))
 def test_a_models_output_that_cannot_be_written_is_refused_before_its_first_step(
-        algorithm_by_id, run, context, recording_feedback, inputs, tmp_path, model):
+    algorithm_by_id, run, context, recording_feedback, inputs, tmp_path, model
+):
     """Without the model's own check, the first steps ran (49 progress reports for "DEM to
     partition TIN") before its TIN step found the missing folder."""
     from qgis.core import QgsProcessingException
@@ -180,8 +215,10 @@ def test_a_models_output_that_cannot_be_written_is_refused_before_its_first_step
         name = definition.name()
         path = missing / f"o{Path(ALGORITHMS[model][name]).suffix}"
         parameters = parameters_of(model, {name: str(path)}, {**inputs, "out": str(tmp_path)})
-        expected = rf"\({re.escape(name)}\): cannot write {re.escape(str(path))}: the folder {re.escape(str(missing))} " \
-                   "does not exist"
+        expected = (
+            rf"\({re.escape(name)}\): cannot write {re.escape(str(path))}: the folder {re.escape(str(missing))} "
+            "does not exist"
+        )
         checked, message = instance.checkParameterValues(parameters, context)
         assert not checked and re.search(expected, message), message
         with pytest.raises(QgsProcessingException, match=expected):

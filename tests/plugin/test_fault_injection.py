@@ -71,6 +71,7 @@ STAGED_LAYER = re.compile(r"__staged_[0-9a-f]{8}$")
 
 # Independent checks: each reads a complete file back and returns what identifies its content, or fails.
 
+
 def digest(blobs):
     return hashlib.sha256(b"".join(blobs)).hexdigest()
 
@@ -89,8 +90,9 @@ def geopackage_content(path, writable=False):
             name, column = (identifier.replace('"', '""') for identifier in (table, column))
             geometries = sorted(blob for (blob,) in db.execute(f'SELECT "{column}" FROM "{name}"'))
             (indexed,) = db.execute(f'SELECT count(*) FROM "rtree_{name}_{column}"').fetchone()
-            assert indexed == len(geometries), \
+            assert indexed == len(geometries), (
                 f"the R-tree of {table} in {path} indexes {indexed} of {len(geometries)} rows"
+            )
             content[table] = (len(geometries), digest(geometries))
     return content
 
@@ -132,8 +134,9 @@ def shapefile_content(path):
         offset, length = struct.unpack(">ii", shx[-8:])
         assert (offset + 4 + length) * 2 == len(shp), f"{path}'s .shx does not index its .shp"
     records, header, width = struct.unpack("<IHH", dbf[4:12])
-    assert records == count and len(dbf) in (header + records * width, header + records * width + 1), \
+    assert records == count and len(dbf) in (header + records * width, header + records * width + 1), (
         f"{path}'s .dbf holds {records} records, its .shx {count}"
+    )
     dataset = ogr.Open(str(path))
     geometries = sorted(bytes(feature.GetGeometryRef().ExportToIsoWkb()) for feature in dataset.GetLayer(0))
     assert len(geometries) == count
@@ -146,8 +149,9 @@ def json_content(path):
 
 def html_content(path):
     text = path.read_text()
-    assert text.lstrip().lower().startswith("<!doctype html") and text.rstrip().endswith("</html>"), \
+    assert text.lstrip().lower().startswith("<!doctype html") and text.rstrip().endswith("</html>"), (
         f"{path} is cut short"
+    )
     return hashlib.sha256(text.encode()).hexdigest()
 
 
@@ -186,9 +190,11 @@ class AddedLayer(Output):
 
 def count_is(key, layer=None):
     """``agrees`` for a GeoPackage whose layer (the only one, or ``layer``) holds results[key] rows."""
+
     def agrees(content, results):
         counts = [content[layer][0]] if layer else [count for count, _ in content.values()]
         return counts == [results[key]]
+
     return agrees
 
 
@@ -210,52 +216,122 @@ def ogr_layer(path, table):
 
 SCENARIOS = [
     Scenario(
-        "simplifydem", "demsimplifier:simplifydem",
-        lambda out, inputs: [dict(INPUT=inputs["dem"], BAND=1, TOLERANCE=20, OUTPUT=out / "tin.gpkg",
-                                  OUTPUT_VERTICES=out / "vertices.gpkg", OUTPUT_MESH=out / "tin.2dm")],
-        lambda out, inputs: dict(INPUT=inputs["dem"], BAND=1, TOLERANCE=0.5, OUTPUT=out / "tin.gpkg",
-                                 OUTPUT_VERTICES=out / "vertices.gpkg", OUTPUT_MESH=out / "tin.2dm"),
-        [Output("tin.gpkg", geopackage_content, count_is("TRIANGLE_COUNT")),
-         Output("vertices.gpkg", geopackage_content, count_is("VERTEX_COUNT")),
-         Output("tin.2dm", mesh_content,
-                lambda content, results: content == (results["VERTEX_COUNT"], results["TRIANGLE_COUNT"]))],
+        "simplifydem",
+        "demsimplifier:simplifydem",
+        lambda out, inputs: [
+            dict(
+                INPUT=inputs["dem"],
+                BAND=1,
+                TOLERANCE=20,
+                OUTPUT=out / "tin.gpkg",
+                OUTPUT_VERTICES=out / "vertices.gpkg",
+                OUTPUT_MESH=out / "tin.2dm",
+            )
+        ],
+        lambda out, inputs: dict(
+            INPUT=inputs["dem"],
+            BAND=1,
+            TOLERANCE=0.5,
+            OUTPUT=out / "tin.gpkg",
+            OUTPUT_VERTICES=out / "vertices.gpkg",
+            OUTPUT_MESH=out / "tin.2dm",
+        ),
+        [
+            Output("tin.gpkg", geopackage_content, count_is("TRIANGLE_COUNT")),
+            Output("vertices.gpkg", geopackage_content, count_is("VERTEX_COUNT")),
+            Output(
+                "tin.2dm",
+                mesh_content,
+                lambda content, results: content == (results["VERTEX_COUNT"], results["TRIANGLE_COUNT"]),
+            ),
+        ],
     ),
     Scenario(
-        "simplifydem tiled, a layer added and a shapefile", "demsimplifier:simplifydem",
-        lambda out, inputs: [dict(INPUT=inputs["dem"], BAND=1, TOLERANCE=20, OUTPUT=out / "multi.gpkg"),
-                             dict(INPUT=inputs["dem"], BAND=1, TOLERANCE=10,
-                                  OUTPUT=ogr_layer(out / "multi.gpkg", "second"), OUTPUT_VERTICES=out / "vertices.shp",
-                                  OUTPUT_MESH=out / "tiled.2dm")],
-        lambda out, inputs: dict(INPUT=inputs["dem"], BAND=1, TOLERANCE=1, TILE_SIZE=64, WORKERS=2,
-                                 OUTPUT=ogr_layer(out / "multi.gpkg", "second"), OUTPUT_VERTICES=out / "vertices.shp",
-                                 OUTPUT_MESH=out / "tiled.2dm"),
-        [AddedLayer("multi.gpkg", None, count_is("TRIANGLE_COUNT", "second")),
-         Output("vertices.shp", shapefile_content, lambda content, results: content[0] == results["VERTEX_COUNT"]),
-         Output("tiled.2dm", mesh_content,
-                lambda content, results: content == (results["VERTEX_COUNT"], results["TRIANGLE_COUNT"]))],
+        "simplifydem tiled, a layer added and a shapefile",
+        "demsimplifier:simplifydem",
+        lambda out, inputs: [
+            dict(INPUT=inputs["dem"], BAND=1, TOLERANCE=20, OUTPUT=out / "multi.gpkg"),
+            dict(
+                INPUT=inputs["dem"],
+                BAND=1,
+                TOLERANCE=10,
+                OUTPUT=ogr_layer(out / "multi.gpkg", "second"),
+                OUTPUT_VERTICES=out / "vertices.shp",
+                OUTPUT_MESH=out / "tiled.2dm",
+            ),
+        ],
+        lambda out, inputs: dict(
+            INPUT=inputs["dem"],
+            BAND=1,
+            TOLERANCE=1,
+            TILE_SIZE=64,
+            WORKERS=2,
+            OUTPUT=ogr_layer(out / "multi.gpkg", "second"),
+            OUTPUT_VERTICES=out / "vertices.shp",
+            OUTPUT_MESH=out / "tiled.2dm",
+        ),
+        [
+            AddedLayer("multi.gpkg", None, count_is("TRIANGLE_COUNT", "second")),
+            Output("vertices.shp", shapefile_content, lambda content, results: content[0] == results["VERTEX_COUNT"]),
+            Output(
+                "tiled.2dm",
+                mesh_content,
+                lambda content, results: content == (results["VERTEX_COUNT"], results["TRIANGLE_COUNT"]),
+            ),
+        ],
     ),
     Scenario(
-        "tinerror", "demsimplifier:tinerror",
-        lambda out, inputs: [dict(DEM=inputs["dem"], BAND=1, TIN=inputs["coarse tin"], OUTPUT_ERROR=out / "error.tif",
-                                  OUTPUT_HTML=out / "report.html")],
-        lambda out, inputs: dict(DEM=inputs["dem"], BAND=1, TIN=inputs["fine tin"], TOLERANCE=1,
-                                 OUTPUT_ERROR=out / "error.tif", OUTPUT_HTML=out / "report.html"),
+        "tinerror",
+        "demsimplifier:tinerror",
+        lambda out, inputs: [
+            dict(
+                DEM=inputs["dem"],
+                BAND=1,
+                TIN=inputs["coarse tin"],
+                OUTPUT_ERROR=out / "error.tif",
+                OUTPUT_HTML=out / "report.html",
+            )
+        ],
+        lambda out, inputs: dict(
+            DEM=inputs["dem"],
+            BAND=1,
+            TIN=inputs["fine tin"],
+            TOLERANCE=1,
+            OUTPUT_ERROR=out / "error.tif",
+            OUTPUT_HTML=out / "report.html",
+        ),
         [Output("error.tif", geotiff_content), Output("report.html", html_content)],
     ),
     Scenario(
-        "removeextrema", "demsimplifier:removeextrema",
+        "removeextrema",
+        "demsimplifier:removeextrema",
         lambda out, inputs: [dict(INPUT=inputs["dem"], BAND=1, UNCERTAINTY=5, OUTPUT=out / "realistic.tif")],
         lambda out, inputs: dict(INPUT=inputs["dem"], BAND=1, UNCERTAINTY=0.5, MODE=2, OUTPUT=out / "realistic.tif"),
         [Output("realistic.tif", geotiff_content)],
     ),
     Scenario(
-        "bichromaticpartition", "demsimplifier:bichromaticpartition",
-        lambda out, inputs: [dict(INPUT=inputs["old points"], BLUE_EXPRESSION="\"colour\" = 'blue'",
-                                  OUTPUT=out / "partition.shp", OUTPUT_TREE=out / "tree.json")],
-        lambda out, inputs: dict(INPUT=inputs["new points"], BLUE_EXPRESSION="\"colour\" = 'blue'",
-                                 OUTPUT=out / "partition.shp", OUTPUT_TREE=out / "tree.json"),
-        [Output("partition.shp", shapefile_content, lambda content, results: content[0] == results["TRIANGLE_COUNT"]),
-         Output("tree.json", json_content)],
+        "bichromaticpartition",
+        "demsimplifier:bichromaticpartition",
+        lambda out, inputs: [
+            dict(
+                INPUT=inputs["old points"],
+                BLUE_EXPRESSION="\"colour\" = 'blue'",
+                OUTPUT=out / "partition.shp",
+                OUTPUT_TREE=out / "tree.json",
+            )
+        ],
+        lambda out, inputs: dict(
+            INPUT=inputs["new points"],
+            BLUE_EXPRESSION="\"colour\" = 'blue'",
+            OUTPUT=out / "partition.shp",
+            OUTPUT_TREE=out / "tree.json",
+        ),
+        [
+            Output(
+                "partition.shp", shapefile_content, lambda content, results: content[0] == results["TRIANGLE_COUNT"]
+            ),
+            Output("tree.json", json_content),
+        ],
     ),
 ]
 
@@ -271,9 +347,14 @@ def outputs_folder(tmp_path):
     """The scenario's output folder, and whether it is a tmpfs of its own (see FULL_TMPFS)."""
     folder = tmp_path / "out"
     folder.mkdir()
-    mounted = os.geteuid() == 0 and shutil.which("mount") is not None and subprocess.run(
-        ["mount", "-t", "tmpfs", "-o", f"size={TMPFS_SIZE}", "tmpfs", str(folder)], capture_output=True
-    ).returncode == 0
+    mounted = (
+        os.geteuid() == 0
+        and shutil.which("mount") is not None
+        and subprocess.run(
+            ["mount", "-t", "tmpfs", "-o", f"size={TMPFS_SIZE}", "tmpfs", str(folder)], capture_output=True
+        ).returncode
+        == 0
+    )
     yield folder, mounted
     if mounted:
         subprocess.run(["umount", str(folder)], check=True)
@@ -300,8 +381,10 @@ def inputs(tmp_path_factory, provider):
     found = {"dem": dem}
     for name, tolerance in (("coarse tin", 20), ("fine tin", 2)):
         found[name] = folder / f"{name.replace(' ', '_')}.gpkg"
-        processing.run("demsimplifier:simplifydem", {"INPUT": str(dem), "BAND": 1, "TOLERANCE": tolerance,
-                                                     "OUTPUT": str(found[name])})
+        processing.run(
+            "demsimplifier:simplifydem",
+            {"INPUT": str(dem), "BAND": 1, "TOLERANCE": tolerance, "OUTPUT": str(found[name])},
+        )
     for name, seed in (("old points", 2), ("new points", 1)):
         found[name] = write_coloured(folder / f"{name.replace(' ', '_')}.gpkg", *coloured_points(seed, 3000))
     return found
@@ -414,8 +497,9 @@ def check_outcome(scenario, fault, run, folder, old, new, reported, before, adde
     if fault.kind == "kill -9":
         assert run.returncode in (0, -signal.SIGKILL), run.stderr[-3000:]
     elif fault.kind == "SIGTERM":
-        assert run.returncode in (0, -signal.SIGTERM) or (run.returncode == 1 and run.says("Cancelled")), \
-            run.stderr[-3000:]
+        assert run.returncode in (0, -signal.SIGTERM) or (run.returncode == 1 and run.says("Cancelled")), run.stderr[
+            -3000:
+        ]
     else:
         assert run.returncode == 0 or (run.returncode == 1 and run.says("full|space left")), run.stderr[-3000:]
     outcome = {}
@@ -423,8 +507,9 @@ def check_outcome(scenario, fault, run, folder, old, new, reported, before, adde
         if output.state(folder) == old[output.name]:
             outcome[output.name] = "kept"
         else:
-            assert output.read(folder) == new[output.name], \
+            assert output.read(folder) == new[output.name], (
                 f"{fault}: {output.name} is neither the old file nor a complete new one"
+            )
             outcome[output.name] = "replaced"
     if run.returncode == 0:
         assert set(outcome.values()) == {"replaced"}, f"{fault}: the run succeeded, yet {outcome}"
@@ -436,8 +521,13 @@ def check_outcome(scenario, fault, run, folder, old, new, reported, before, adde
         # Its staging folders and locks, and the journal of a transaction it left in a GeoPackage it was adding to.
         destinations = {output.name for output in scenario.outputs}
         journals = {f"{output.name}-journal" for output in scenario.outputs if isinstance(output, AddedLayer)}
-        stray = [name for name in left if name not in before and name not in journals and not (
-            (match := KILLED_RUN_LEFTOVER.fullmatch(name)) and match["destination"] in destinations)]
+        stray = [
+            name
+            for name in left
+            if name not in before
+            and name not in journals
+            and not ((match := KILLED_RUN_LEFTOVER.fullmatch(name)) and match["destination"] in destinations)
+        ]
         assert stray == [], f"{fault}: the killed run left {stray} outside its staging folders"
     else:
         assert set(left) <= set(before), f"{fault}: the run left {sorted(set(left) - set(before))}"
@@ -447,8 +537,9 @@ def check_outcome(scenario, fault, run, folder, old, new, reported, before, adde
 
 
 @pytest.mark.parametrize("index", range(len(SCENARIOS)), ids=[scenario.name for scenario in SCENARIOS])
-def test_a_fault_leaves_the_old_file_or_a_complete_new_one(run, qgis_process, inputs, tmp_path, outputs_folder, index,
-                                                           capsys):
+def test_a_fault_leaves_the_old_file_or_a_complete_new_one(
+    run, qgis_process, inputs, tmp_path, outputs_folder, index, capsys
+):
     scenario = SCENARIOS[index]
     rng = np.random.default_rng([SEED, index])
     (folder, on_tmpfs), pristine = outputs_folder, tmp_path / "old"
@@ -516,9 +607,17 @@ def test_sigterm_cancels_a_run_that_is_not_tiled_and_the_handler_is_restored(run
     previous = signal.signal(signal.SIGTERM, noting)
     try:
         with pytest.raises(QgsProcessingException, match="Cancelled: no output was written"):
-            run("demsimplifier:simplifydem", {"INPUT": str(inputs["dem"]), "BAND": 1, "TOLERANCE": 2.0,
-                                              "OUTPUT": str(path), "OUTPUT_MESH": str(tmp_path / "tin.2dm")},
-                feedback=TerminatedAt())
+            run(
+                "demsimplifier:simplifydem",
+                {
+                    "INPUT": str(inputs["dem"]),
+                    "BAND": 1,
+                    "TOLERANCE": 2.0,
+                    "OUTPUT": str(path),
+                    "OUTPUT_MESH": str(tmp_path / "tin.2dm"),
+                },
+                feedback=TerminatedAt(),
+            )
         handler = signal.getsignal(signal.SIGTERM)
     finally:
         signal.signal(signal.SIGTERM, previous)

@@ -78,36 +78,48 @@ def test_short_help_is_a_short_description_then_every_parameter_and_output(algor
     for algorithm in algorithms:
         description, _, listed = algorithm.shortHelpString().partition(f"\n\n{PARAMETERS}\n")
         assert listed, f"{algorithm.name()}: no parameter list"
-        assert 0 < len(description.split()) <= MAX_DESCRIPTION_WORDS, f"{algorithm.name()}: {len(description.split())} words"
+        assert 0 < len(description.split()) <= MAX_DESCRIPTION_WORDS, (
+            f"{algorithm.name()}: {len(description.split())} words"
+        )
         sections = {PARAMETERS: listed.split("\n\n")[0].splitlines()}
         sections.update((part.splitlines()[0], part.splitlines()[1:]) for part in listed.split("\n\n")[1:])
         for definition in algorithm.parameterDefinitions():
             if definition.isDestination():
                 continue
             section = ADVANCED_PARAMETERS if definition.flags() & PARAMETER_ADVANCED else PARAMETERS
-            line = next(line for line in sections[section] if line.startswith(f"{short_label(definition.description())}: "))
+            line = next(
+                line for line in sections[section] if line.startswith(f"{short_label(definition.description())}: ")
+            )
             assert definition.help() in line
             if definition.type() == "number" and definition.defaultValue() is not None:
                 assert line.endswith(f" Default: {definition.defaultValue():g}."), line
             if definition.type() == "enum":
                 assert line.endswith(f" Default: {definition.options()[definition.defaultValue()]}."), line
         for definition, help_text in outputs(algorithm):
-            assert any(help_text in line and short_label(definition.description()) in line
-                       for line in sections[OUTPUTS]), f"{algorithm.name()}: output {definition.name()} not listed"
+            assert any(
+                help_text in line and short_label(definition.description()) in line for line in sections[OUTPUTS]
+            ), f"{algorithm.name()}: output {definition.name()} not listed"
 
 
 def test_layer_outputs_name_every_field_they_write(algorithms):
     """A field added to a layer and not to its help fails here (the help had drifted before)."""
     from dem_simplifier.plugin.features import (
-        partition_fields, realistic_triangle_rows, sample_fields, triangle_fields_with_void, vertex_fields,
+        partition_fields,
+        realistic_triangle_rows,
+        sample_fields,
+        triangle_fields_with_void,
+        vertex_fields,
     )
 
     tin_fields = triangle_fields_with_void().names() + ["patch_id"]
     realistic_fields = realistic_triangle_rows(np.eye(3), np.array([[0, 1, 2]]), np.zeros(3)).fields.names()
     written = {
-        ("simplifydem", "OUTPUT"): tin_fields, ("simplifydem", "OUTPUT_VERTICES"): vertex_fields().names(),
-        ("simplifypoints", "OUTPUT"): tin_fields, ("simplifypoints", "OUTPUT_VERTICES"): ["vertex_id", "z", "point_fid"],
-        ("sampledem", "OUTPUT"): sample_fields().names(), ("bichromaticpartition", "OUTPUT"): partition_fields().names(),
+        ("simplifydem", "OUTPUT"): tin_fields,
+        ("simplifydem", "OUTPUT_VERTICES"): vertex_fields().names(),
+        ("simplifypoints", "OUTPUT"): tin_fields,
+        ("simplifypoints", "OUTPUT_VERTICES"): ["vertex_id", "z", "point_fid"],
+        ("sampledem", "OUTPUT"): sample_fields().names(),
+        ("bichromaticpartition", "OUTPUT"): partition_fields().names(),
         ("realisticelevations", "OUTPUT"): realistic_fields,
     }
     by_name = {algorithm.name(): algorithm for algorithm in algorithms}

@@ -22,7 +22,9 @@ def all_triangle_slopes(run, tmp_path):
     results = run(
         "demsimplifier:simplifydem",
         {
-            "INPUT": str(FRONT_RANGE), "BAND": 1, "TOLERANCE": FRONT_RANGE_TOLERANCE,
+            "INPUT": str(FRONT_RANGE),
+            "BAND": 1,
+            "TOLERANCE": FRONT_RANGE_TOLERANCE,
             "OUTPUT": str(tmp_path / "all.gpkg"),
         },
     )
@@ -34,7 +36,10 @@ def test_model_parameters(provider):
 
     model = QgsApplication.processingRegistry().createAlgorithmById(MODEL)
     assert {p.name(): p.type() for p in model.parameterDefinitions()} == {
-        "DEM": "raster", "TOLERANCE": "number", "MIN_SLOPE": "number", "extractsteep:STEEP_TRIANGLES": "sink",
+        "DEM": "raster",
+        "TOLERANCE": "number",
+        "MIN_SLOPE": "number",
+        "extractsteep:STEEP_TRIANGLES": "sink",
     }
     assert model.group() == "Terrain"
     assert model.groupId() == "terrain"
@@ -141,7 +146,11 @@ def _feature_count(result):
             return dataset.GetLayer(0).GetFeatureCount()
     from qgis.core import QgsProcessingContext, QgsProcessingUtils
 
-    layer = QgsProcessingUtils.mapLayerFromString(str(result), QgsProcessingContext()) if isinstance(result, str) else result
+    layer = (
+        QgsProcessingUtils.mapLayerFromString(str(result), QgsProcessingContext())
+        if isinstance(result, str)
+        else result
+    )
     assert layer is not None, f"{result} is no layer"
     return layer.featureCount()
 
@@ -170,7 +179,9 @@ def test_model_through_processing_run(run, tmp_path):
     results = run(
         MODEL,
         {
-            "DEM": str(FRONT_RANGE), "TOLERANCE": FRONT_RANGE_TOLERANCE, "MIN_SLOPE": MIN_SLOPE,
+            "DEM": str(FRONT_RANGE),
+            "TOLERANCE": FRONT_RANGE_TOLERANCE,
+            "MIN_SLOPE": MIN_SLOPE,
             "extractsteep:STEEP_TRIANGLES": str(output),
         },
     )
@@ -185,7 +196,9 @@ def test_model_through_qgis_process(qgis_process, run, tmp_path):
     output = tmp_path / "steep.gpkg"
     completed = qgis_process(
         MODEL,
-        f"DEM={FRONT_RANGE}", f"TOLERANCE={FRONT_RANGE_TOLERANCE}", f"MIN_SLOPE={MIN_SLOPE}",
+        f"DEM={FRONT_RANGE}",
+        f"TOLERANCE={FRONT_RANGE_TOLERANCE}",
+        f"MIN_SLOPE={MIN_SLOPE}",
         f"extractsteep:STEEP_TRIANGLES={output}",
     )
 

@@ -35,8 +35,10 @@ def dem(tmp_path):
 
 
 def simplify(run, dem, output, **parameters):
-    return run(SIMPLIFY, {"INPUT": str(dem), "BAND": 1, "TOLERANCE": FRONT_RANGE_TOLERANCE, "OUTPUT": str(output),
-                          **parameters})
+    return run(
+        SIMPLIFY,
+        {"INPUT": str(dem), "BAND": 1, "TOLERANCE": FRONT_RANGE_TOLERANCE, "OUTPUT": str(output), **parameters},
+    )
 
 
 def leftovers(folder):
@@ -78,21 +80,29 @@ def test_a_failing_later_output_leaves_the_old_tin_byte_identical(run, dem, tmp_
 
 def test_a_new_tin_replaces_the_old_one_whole_with_its_vertices_and_mesh(run, dem, tmp_path, old_tin):
     path, old = old_tin
-    results = simplify(run, dem, path, TOLERANCE=5.0, OUTPUT_VERTICES=str(tmp_path / "v.gpkg"),
-                       OUTPUT_MESH=str(tmp_path / "tin.2dm"))
+    results = simplify(
+        run, dem, path, TOLERANCE=5.0, OUTPUT_VERTICES=str(tmp_path / "v.gpkg"), OUTPUT_MESH=str(tmp_path / "tin.2dm")
+    )
     assert path.read_bytes() != old and feature_count(path) == results["TRIANGLE_COUNT"]
     assert feature_count(tmp_path / "v.gpkg") == results["VERTEX_COUNT"]
     assert (tmp_path / "tin.2dm").read_text().count("\nE3T ") == results["TRIANGLE_COUNT"]
     assert leftovers(tmp_path) == []
 
 
-@pytest.mark.parametrize("algorithm, parameter", [
-    (SIMPLIFY, "OUTPUT"), (SIMPLIFY, "OUTPUT_MESH"), ("demsimplifier:removeextrema", "OUTPUT"),
-    ("demsimplifier:tinerror", "OUTPUT_ERROR"), ("demsimplifier:tinerror", "OUTPUT_HTML"),
-])
+@pytest.mark.parametrize(
+    "algorithm, parameter",
+    [
+        (SIMPLIFY, "OUTPUT"),
+        (SIMPLIFY, "OUTPUT_MESH"),
+        ("demsimplifier:removeextrema", "OUTPUT"),
+        ("demsimplifier:tinerror", "OUTPUT_ERROR"),
+        ("demsimplifier:tinerror", "OUTPUT_HTML"),
+    ],
+)
 @pytest.mark.parametrize("through_link", [False, True], ids=["path", "symlink"])
-def test_an_output_over_the_input_dem_is_refused_before_any_work(run, dem, tmp_path, old_tin, algorithm, parameter,
-                                                                  through_link, recording_feedback):
+def test_an_output_over_the_input_dem_is_refused_before_any_work(
+    run, dem, tmp_path, old_tin, algorithm, parameter, through_link, recording_feedback
+):
     from qgis.core import QgsProcessingException
 
     original = dem.read_bytes()
@@ -151,8 +161,9 @@ def test_a_layer_added_to_an_existing_geopackage_replaces_only_its_own_layer(run
     assert leftovers(tmp_path) == []
 
 
-@pytest.mark.parametrize("stem", ["gpkg_tin", "-tin", "(copy) tin", "$(touch x)", ";tin", "`tin`", 'a"b', "a b",
-                                  "été", "1tin"])
+@pytest.mark.parametrize(
+    "stem", ["gpkg_tin", "-tin", "(copy) tin", "$(touch x)", ";tin", "`tin`", 'a"b', "a b", "été", "1tin"]
+)
 @pytest.mark.parametrize("algorithm", [SIMPLIFY, "demsimplifier:sampledem"])
 def test_any_file_name_gives_a_readable_layer(run, dem, tmp_path, stem, algorithm):
     path = tmp_path / f"{stem}.gpkg"
@@ -198,8 +209,11 @@ def test_a_cancelled_shapefile_leaves_every_old_sidecar_and_a_new_one_replaces_t
                 self.cancel()
 
     with pytest.raises(QgsProcessingException, match="Cancelled"):
-        run("demsimplifier:sampledem", {"INPUT": str(dem), "BAND": 1, "STRIDE": 1, "OUTPUT": str(path)},
-            feedback=CancelMidway())
+        run(
+            "demsimplifier:sampledem",
+            {"INPUT": str(dem), "BAND": 1, "STRIDE": 1, "OUTPUT": str(path)},
+            feedback=CancelMidway(),
+        )
     assert {p.name: p.read_bytes() for p in tmp_path.iterdir() if p.stem == "samples"} == old
     (tmp_path / "samples.qix").write_bytes(b"the old shapefile's spatial index")
     run("demsimplifier:sampledem", {"INPUT": str(dem), "BAND": 1, "STRIDE": 2, "OUTPUT": str(path)})
@@ -208,15 +222,21 @@ def test_a_cancelled_shapefile_leaves_every_old_sidecar_and_a_new_one_replaces_t
     assert leftovers(tmp_path) == []
 
 
-@pytest.mark.parametrize("output, message", [
-    ("missing/o.tif", "missing does not exist: create it"), ("o.asc", r"give it the extension \.tif"),
-])
+@pytest.mark.parametrize(
+    "output, message",
+    [
+        ("missing/o.tif", "missing does not exist: create it"),
+        ("o.asc", r"give it the extension \.tif"),
+    ],
+)
 def test_a_raster_output_that_cannot_be_written_is_a_message(run, dem, tmp_path, output, message):
     from qgis.core import QgsProcessingException
 
     with pytest.raises(QgsProcessingException, match=message):
-        run("demsimplifier:removeextrema", {"INPUT": str(dem), "BAND": 1, "UNCERTAINTY": 1.0,
-                                            "OUTPUT": str(tmp_path / output)})
+        run(
+            "demsimplifier:removeextrema",
+            {"INPUT": str(dem), "BAND": 1, "UNCERTAINTY": 1.0, "OUTPUT": str(tmp_path / output)},
+        )
     assert sorted(p.name for p in tmp_path.iterdir()) == ["dem.tif"]
 
 
@@ -246,12 +266,14 @@ def large_dem(tmp_path_factory):
     return path
 
 
-def test_a_killed_qgis_process_leaves_the_old_tin_and_the_next_run_cleans_up(qgis_process, dem, large_dem, tmp_path,
-                                                                               old_tin):
+def test_a_killed_qgis_process_leaves_the_old_tin_and_the_next_run_cleans_up(
+    qgis_process, dem, large_dem, tmp_path, old_tin
+):
     path, old = old_tin
     with launched():
-        process = qgis_process(SIMPLIFY, f"INPUT={large_dem}", "BAND=1", "TOLERANCE=0.5", f"OUTPUT={path}",
-                               "TILE_SIZE=128", "WORKERS=1")
+        process = qgis_process(
+            SIMPLIFY, f"INPUT={large_dem}", "BAND=1", "TOLERANCE=0.5", f"OUTPUT={path}", "TILE_SIZE=128", "WORKERS=1"
+        )
     try:
         wait_for(lambda: any(name.endswith(".tmp") for name in leftovers(tmp_path)), process)
         time.sleep(1.0)  # well into the writing of tiles
@@ -267,8 +289,9 @@ def test_a_killed_qgis_process_leaves_the_old_tin_and_the_next_run_cleans_up(qgi
     assert leftovers(tmp_path) == []
 
 
-def test_a_qgis_process_run_writing_a_file_another_process_writes_fails_and_the_first_completes(qgis_process, dem,
-                                                                                                   tmp_path):
+def test_a_qgis_process_run_writing_a_file_another_process_writes_fails_and_the_first_completes(
+    qgis_process, dem, tmp_path
+):
     path = tmp_path / "tin.gpkg"
     corners = np.random.default_rng(2).uniform(0, 100, (5000, 3, 3))
     with LayerWriter(path, "tin", "", "PolygonZ", [], True) as first:  # another process, writing tin.gpkg
@@ -288,8 +311,13 @@ def test_a_full_disk_is_a_message_and_the_old_file_stays(qgis_process, dem, tmp_
     if kind == "raster":
         output = tmp_path / "realistic.tif"
         write_geotiff(output, noise[:10, :10], (0.0, 1.0, 0.0, 10.0, 0.0, -1.0))
-        arguments = ("demsimplifier:removeextrema", f"INPUT={tmp_path / 'noise.tif'}", "BAND=1", "UNCERTAINTY=0.01",
-                     f"OUTPUT={output}")
+        arguments = (
+            "demsimplifier:removeextrema",
+            f"INPUT={tmp_path / 'noise.tif'}",
+            "BAND=1",
+            "UNCERTAINTY=0.01",
+            f"OUTPUT={output}",
+        )
     else:
         output = tmp_path / "tin.gpkg"  # (a 2DM mesh on a full disk: tests/core/test_outputs.py)
         output.write_bytes(b"the good old result")
@@ -325,8 +353,15 @@ def test_two_layers_into_a_geopackage_that_does_not_exist_are_refused_before_the
     from qgis.core import QgsProcessingException
 
     package = tmp_path / "new.gpkg"
-    with pytest.raises(QgsProcessingException, match=r"TIN and TIN vertices both write into .*new\.gpkg, which does "
-                                                     r"not exist yet: give each its own file"):
-        simplify(run, dem, f"ogr:dbname='{package}' table=\"tin\" (geom)",
-                 OUTPUT_VERTICES=f"ogr:dbname='{package}' table=\"vertices\" (geom)")
+    with pytest.raises(
+        QgsProcessingException,
+        match=r"TIN and TIN vertices both write into .*new\.gpkg, which does "
+        r"not exist yet: give each its own file",
+    ):
+        simplify(
+            run,
+            dem,
+            f"ogr:dbname='{package}' table=\"tin\" (geom)",
+            OUTPUT_VERTICES=f"ogr:dbname='{package}' table=\"vertices\" (geom)",
+        )
     assert not package.exists() and leftovers(tmp_path) == []

@@ -37,9 +37,17 @@ def package(tmp_path_factory):
     """Build the package into a temporary folder; returns the zip's path and what make printed."""
     folder = tmp_path_factory.mktemp("package")
     built = subprocess.run(
-        ["make", "--no-print-directory", "-C", str(REPO), "package",
-         f"BUILD_DIR={folder / 'build'}", f"DIST_DIR={folder}"],
-        capture_output=True, text=True,
+        [
+            "make",
+            "--no-print-directory",
+            "-C",
+            str(REPO),
+            "package",
+            f"BUILD_DIR={folder / 'build'}",
+            f"DIST_DIR={folder}",
+        ],
+        capture_output=True,
+        text=True,
     )
     assert built.returncode == 0, built.stdout + built.stderr
     return folder / f"{PLUGIN}-{checkout_metadata()['version']}.zip", built.stdout
@@ -54,7 +62,7 @@ def archive(package):
 @pytest.fixture(scope="module")
 def files(archive):
     """The zip's files (folders left out), relative to its plugin folder."""
-    return {name[len(PLUGIN) + 1:] for name in archive.namelist() if not name.endswith("/")}
+    return {name[len(PLUGIN) + 1 :] for name in archive.namelist() if not name.endswith("/")}
 
 
 def checkout_metadata():
@@ -87,18 +95,31 @@ def test_zip_holds_one_plugin_folder(archive, files):
     assert {name.split("/")[0] for name in archive.namelist()} == {PLUGIN}
     assert PLUGIN.isidentifier()  # the plugin repository asks this of a new plugin's folder
     for required in (
-        "metadata.txt", "__init__.py", "LICENSE", "README.md", "CHANGELOG.md",
-        "plugin/provider.py", "plugin/simplify_dem.py", "plugin/sample_dem.py", "plugin/compat.py",
-        "core/tin/grid_tin.py", "core/sampling.py",
-        "resources/icons/dem_simplifier.svg", "resources/models/steep_triangles.model3",
-        "resources/sample_dem/landlab_srtm_frontrange_CO.tif", "resources/sample_dem/README.md",
+        "metadata.txt",
+        "__init__.py",
+        "LICENSE",
+        "README.md",
+        "CHANGELOG.md",
+        "plugin/provider.py",
+        "plugin/simplify_dem.py",
+        "plugin/sample_dem.py",
+        "plugin/compat.py",
+        "core/tin/grid_tin.py",
+        "core/sampling.py",
+        "resources/icons/dem_simplifier.svg",
+        "resources/models/steep_triangles.model3",
+        "resources/sample_dem/landlab_srtm_frontrange_CO.tif",
+        "resources/sample_dem/README.md",
     ):
         assert required in files
 
 
 def test_zip_holds_tracked_files_only_and_all_the_code(files):
-    tracked = set(subprocess.run(["git", "ls-files", "-z"], cwd=REPO, capture_output=True, text=True,
-                                 check=True).stdout.split("\0")) - {""}
+    tracked = set(
+        subprocess.run(["git", "ls-files", "-z"], cwd=REPO, capture_output=True, text=True, check=True).stdout.split(
+            "\0"
+        )
+    ) - {""}
     code = {name for name in tracked if name.startswith(("plugin/", "core/")) and name.endswith(".py")}
 
     assert files <= tracked, sorted(files - tracked)
@@ -200,12 +221,14 @@ def test_plugin_runs_from_the_zip_alone(package, provider, tmp_path):
         opened.extractall(plugins)
     # Bytecode mirrored under one prefix records the path of every module imported from source.
     bytecode = tmp_path / "bytecode"
-    env = plugin_environment(plugins, tmp_path / "profile",
-                             PYTHONPYCACHEPREFIX=str(bytecode), PYTHONDONTWRITEBYTECODE="")
+    env = plugin_environment(
+        plugins, tmp_path / "profile", PYTHONPYCACHEPREFIX=str(bytecode), PYTHONDONTWRITEBYTECODE=""
+    )
 
     def qgis_process(*arguments):
-        completed = subprocess.run([QGIS_PROCESS, *arguments], env=env, cwd=tmp_path, capture_output=True,
-                                   text=True, timeout=600)
+        completed = subprocess.run(
+            [QGIS_PROCESS, *arguments], env=env, cwd=tmp_path, capture_output=True, text=True, timeout=600
+        )
         assert completed.returncode == 0, completed.stdout + completed.stderr
         return completed
 
@@ -222,9 +245,14 @@ def test_plugin_runs_from_the_zip_alone(package, provider, tmp_path):
     assert ogr.Open(str(output)).GetLayer(0).GetFeatureCount() == 10 * 16
 
     copy = (plugins / PLUGIN).resolve()
-    sources = {Path("/", path.parent.relative_to(bytecode), path.name.split(".")[0] + ".py")
-               for path in bytecode.rglob("*.pyc")}
+    sources = {
+        Path("/", path.parent.relative_to(bytecode), path.name.split(".")[0] + ".py")
+        for path in bytecode.rglob("*.pyc")
+    }
     assert copy / "plugin" / "sample_dem.py" in sources and copy / "core" / "sampling.py" in sources
-    reaching_back = [source for source in sources
-                     if (PLUGIN in source.parts or REPO in source.parents) and copy not in source.parents]
+    reaching_back = [
+        source
+        for source in sources
+        if (PLUGIN in source.parts or REPO in source.parents) and copy not in source.parents
+    ]
     assert not reaching_back, reaching_back

@@ -8,7 +8,13 @@ from throwaway_python import TINY_ANSWER, imports_in, make_venv, make_wheel
 
 import dem_simplifier
 from dem_simplifier.core.install import (
-    DIALOG_ACTION, DIALOG_PATH, OPTIONAL_PACKAGES, OptionalPackage, is_installed, missing_note, qgis_python,
+    DIALOG_ACTION,
+    DIALOG_PATH,
+    OPTIONAL_PACKAGES,
+    OptionalPackage,
+    is_installed,
+    missing_note,
+    qgis_python,
 )
 
 TINY = "dem_simplifier_tiny_dialog"

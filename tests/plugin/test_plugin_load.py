@@ -50,7 +50,11 @@ def test_provider_loads_algorithms_and_models(provider):
     algorithms = registered(provider).algorithms()
     ids = [algorithm.id() for algorithm in algorithms]
     assert len(ids) == len(set(ids)), "algorithm ids are unique"
-    assert {"demsimplifier:simplifydem", "demsimplifier:sampledem", "demsimplifier:tinerror",
-            "demsimplifier:Steep triangles"} <= set(ids)
+    assert {
+        "demsimplifier:simplifydem",
+        "demsimplifier:sampledem",
+        "demsimplifier:tinerror",
+        "demsimplifier:Steep triangles",
+    } <= set(ids)
     models = [algorithm for algorithm in algorithms if isinstance(algorithm, QgsProcessingModelAlgorithm)]
     assert len(models) == len(list((METADATA.parent / "resources" / "models").glob("*.model3"))), "every model loads"

@@ -11,7 +11,10 @@ def test_simplifydem_json(qgis_process, tmp_path):
     output = tmp_path / "tin.gpkg"
     completed = qgis_process(
         "demsimplifier:simplifydem",
-        f"INPUT={FRONT_RANGE}", "BAND=1", f"TOLERANCE={FRONT_RANGE_TOLERANCE}", f"OUTPUT={output}",
+        f"INPUT={FRONT_RANGE}",
+        "BAND=1",
+        f"TOLERANCE={FRONT_RANGE_TOLERANCE}",
+        f"OUTPUT={output}",
     )
 
     assert completed.returncode == 0, completed.stderr
@@ -37,7 +40,10 @@ def test_sampledem_json(qgis_process, tmp_path):
 def test_error_message_reaches_the_command_line(qgis_process, tmp_path):
     completed = qgis_process(
         "demsimplifier:simplifydem",
-        f"INPUT={FRONT_RANGE}", "BAND=1", "TOLERANCE=0", f"OUTPUT={tmp_path / 'tin.gpkg'}",
+        f"INPUT={FRONT_RANGE}",
+        "BAND=1",
+        "TOLERANCE=0",
+        f"OUTPUT={tmp_path / 'tin.gpkg'}",
     )
 
     assert completed.returncode != 0

@@ -77,9 +77,12 @@ def truncated_geotiff(tmp_path):
 
 def test_a_truncated_geotiff_is_named_damaged_at_its_block(qgis_app, tmp_path):
     path = truncated_geotiff(tmp_path)
-    with pytest.raises(ValueError, match=rf"cannot read band 1 of {path}: the file is damaged at block 0, 1 "
-                                         r"\(rows 256-511, columns 0-255; GDAL: [^\n]*TIFFFillTile:Read error[^\n]*\); "
-                                         r"replace it by a good copy"):
+    with pytest.raises(
+        ValueError,
+        match=rf"cannot read band 1 of {path}: the file is damaged at block 0, 1 "
+        r"\(rows 256-511, columns 0-255; GDAL: [^\n]*TIFFFillTile:Read error[^\n]*\); "
+        r"replace it by a good copy",
+    ):
         raster.dem_grid(layer_of(path), 1)
 
 
@@ -88,8 +91,10 @@ def test_simplifydem_says_a_truncated_geotiff_is_damaged(run, tmp_path):
 
     path = truncated_geotiff(tmp_path)
     with pytest.raises(QgsProcessingException, match="the file is damaged at block 0, 1"):
-        run("demsimplifier:simplifydem", {"INPUT": str(path), "BAND": 1, "TOLERANCE": 1.0,
-                                          "OUTPUT": str(tmp_path / "tin.gpkg")})
+        run(
+            "demsimplifier:simplifydem",
+            {"INPUT": str(path), "BAND": 1, "TOLERANCE": 1.0, "OUTPUT": str(tmp_path / "tin.gpkg")},
+        )
     assert not (tmp_path / "tin.gpkg").exists()
 
 
@@ -106,14 +111,17 @@ def test_a_file_gdal_cannot_read_is_named_as_such(qgis_app, tmp_path, make_geoti
     assert raster.unreadable_raster_file(str(make_geotiff("dem.tif", np.ones((3, 3))))) is None
 
 
-@pytest.mark.parametrize("algorithm, output", [("simplifydem", "OUTPUT=tin.gpkg"), ("sampledem", "OUTPUT=points.gpkg"),
-                                               ("removeextrema", "OUTPUT=filled.tif")])
+@pytest.mark.parametrize(
+    "algorithm, output",
+    [("simplifydem", "OUTPUT=tin.gpkg"), ("sampledem", "OUTPUT=points.gpkg"), ("removeextrema", "OUTPUT=filled.tif")],
+)
 def test_qgis_process_names_a_file_that_is_no_raster(qgis_process, tmp_path, algorithm, output):
     text = tmp_path / "notes.tif"
     text.write_text("not a raster")
     name, _, file_name = output.partition("=")
-    completed = qgis_process(f"demsimplifier:{algorithm}", f"INPUT={text}", "BAND=1", "TOLERANCE=1",
-                             f"{name}={tmp_path / file_name}")
+    completed = qgis_process(
+        f"demsimplifier:{algorithm}", f"INPUT={text}", "BAND=1", "TOLERANCE=1", f"{name}={tmp_path / file_name}"
+    )
     assert completed.returncode != 0
     assert f"Not a raster GDAL can read: {text}" in completed.stdout + completed.stderr
     assert "Traceback" not in completed.stdout + completed.stderr

@@ -26,9 +26,15 @@ def front_range_tin(tmp_path_factory, provider):
     import processing
 
     path = tmp_path_factory.mktemp("tin") / "tin.gpkg"
-    processing.run("demsimplifier:simplifydem", {
-        "INPUT": str(FRONT_RANGE), "BAND": 1, "TOLERANCE": FRONT_RANGE_TOLERANCE, "OUTPUT": str(path),
-    })
+    processing.run(
+        "demsimplifier:simplifydem",
+        {
+            "INPUT": str(FRONT_RANGE),
+            "BAND": 1,
+            "TOLERANCE": FRONT_RANGE_TOLERANCE,
+            "OUTPUT": str(path),
+        },
+    )
     return path
 
 
@@ -67,15 +73,32 @@ def test_tolerance_is_optional_and_objectives_are_capitalised(provider):
 
 
 def test_a_dem_without_tolerance_is_refused_and_a_tolerance_without_dem_ignored(
-        run, tmp_path, front_range_tin, recording_feedback):
+    run, tmp_path, front_range_tin, recording_feedback
+):
     from qgis.core import QgsProcessingException
 
     with pytest.raises(QgsProcessingException, match="With a DEM, set TOLERANCE"):
-        run(ALGORITHM, {"INPUT": str(front_range_tin), "OBJECTIVE": 0, "DEM": str(FRONT_RANGE),
-                        "OUTPUT": str(tmp_path / "refused.gpkg")})
+        run(
+            ALGORITHM,
+            {
+                "INPUT": str(front_range_tin),
+                "OBJECTIVE": 0,
+                "DEM": str(FRONT_RANGE),
+                "OUTPUT": str(tmp_path / "refused.gpkg"),
+            },
+        )
     assert not (tmp_path / "refused.gpkg").exists()
-    results = run(ALGORITHM, {"INPUT": str(front_range_tin), "OBJECTIVE": 0, "UNCERTAINTY": 5.0, "TOLERANCE": 3.0,
-                              "OUTPUT": str(tmp_path / "out.gpkg")}, feedback=recording_feedback)
+    results = run(
+        ALGORITHM,
+        {
+            "INPUT": str(front_range_tin),
+            "OBJECTIVE": 0,
+            "UNCERTAINTY": 5.0,
+            "TOLERANCE": 3.0,
+            "OUTPUT": str(tmp_path / "out.gpkg"),
+        },
+        feedback=recording_feedback,
+    )
     assert results["OBJECTIVE_AFTER"] <= results["OBJECTIVE_BEFORE"]
     assert any("used only with a DEM" in info for info in recording_feedback.infos)
 
@@ -83,7 +106,9 @@ def test_a_dem_without_tolerance_is_refused_and_a_tolerance_without_dem_ignored(
 @pytest.mark.parametrize("objective", range(len(Objective)))
 def test_constant_uncertainty(run, tmp_path, front_range_tin, objective):
     output = tmp_path / "out.gpkg"
-    results = run(ALGORITHM, {"INPUT": str(front_range_tin), "OBJECTIVE": objective, "UNCERTAINTY": 20.0, "OUTPUT": str(output)})
+    results = run(
+        ALGORITHM, {"INPUT": str(front_range_tin), "OBJECTIVE": objective, "UNCERTAINTY": 20.0, "OUTPUT": str(output)}
+    )
     before, after = corners_of(front_range_tin), corners_of(output)
     assert np.array_equal(before[:, :, :2], after[:, :, :2])  # the same triangles
     assert np.all(np.abs(after[:, :, 2] - before[:, :, 2]) <= 20.0 + 1e-9)
@@ -100,8 +125,17 @@ def test_constant_uncertainty(run, tmp_path, front_range_tin, objective):
 @pytest.mark.parametrize("objective", [1, 5])
 def test_slack_of_the_dem_keeps_epsilon(run, tmp_path, front_range_tin, objective):
     output = tmp_path / "out.gpkg"
-    results = run(ALGORITHM, {"INPUT": str(front_range_tin), "OBJECTIVE": objective, "DEM": str(FRONT_RANGE), "BAND": 1,
-                              "TOLERANCE": FRONT_RANGE_TOLERANCE, "OUTPUT": str(output)})
+    results = run(
+        ALGORITHM,
+        {
+            "INPUT": str(front_range_tin),
+            "OBJECTIVE": objective,
+            "DEM": str(FRONT_RANGE),
+            "BAND": 1,
+            "TOLERANCE": FRONT_RANGE_TOLERANCE,
+            "OUTPUT": str(output),
+        },
+    )
     grid = read_dem(FRONT_RANGE)
     vertices, triangles, _ = tin_from_corners(corners_of(output))
     x0, dx, _, y0, _, dy = grid.geotransform
@@ -120,7 +154,10 @@ def test_without_clarabel_the_message_says_what_to_install(run, tmp_path, front_
     output = tmp_path / "out.gpkg"
     for objective in (4, 5):
         with pytest.raises(QgsProcessingException, match="pip install clarabel"):
-            run(ALGORITHM, {"INPUT": str(front_range_tin), "OBJECTIVE": objective, "UNCERTAINTY": 5.0, "OUTPUT": str(output)})
+            run(
+                ALGORITHM,
+                {"INPUT": str(front_range_tin), "OBJECTIVE": objective, "UNCERTAINTY": 5.0, "OUTPUT": str(output)},
+            )
         assert not output.exists()
     results = run(ALGORITHM, {"INPUT": str(front_range_tin), "OBJECTIVE": 3, "UNCERTAINTY": 5.0, "OUTPUT": str(output)})
     assert results["PATCHES_AFTER"] < results["PATCHES_BEFORE"]
@@ -144,8 +181,14 @@ def test_bounds_from_a_vertex_layer_and_bad_bounds(run, tmp_path, front_range_ti
         layer.CreateFeature(feature)
     dataset = None
     output = tmp_path / "out.gpkg"
-    parameters = {"INPUT": str(front_range_tin), "OBJECTIVE": 1, "VERTICES": str(points), "LO_FIELD": "lo",
-                  "HI_FIELD": "hi", "OUTPUT": str(output)}
+    parameters = {
+        "INPUT": str(front_range_tin),
+        "OBJECTIVE": 1,
+        "VERTICES": str(points),
+        "LO_FIELD": "lo",
+        "HI_FIELD": "hi",
+        "OUTPUT": str(output),
+    }
     with pytest.raises(QgsProcessingException, match="lo above hi"):
         run(ALGORITHM, parameters)
     assert not output.exists()
@@ -163,8 +206,12 @@ def test_in_a_model_after_simplifydem(provider, tmp_path):
     """A model built at test time: simplifydem, then realisticelevations on its TIN."""
     import processing
     from qgis.core import (
-        QgsProcessingModelAlgorithm, QgsProcessingModelChildAlgorithm, QgsProcessingModelChildParameterSource,
-        QgsProcessingModelOutput, QgsProcessingModelParameter, QgsProcessingParameterRasterLayer,
+        QgsProcessingModelAlgorithm,
+        QgsProcessingModelChildAlgorithm,
+        QgsProcessingModelChildParameterSource,
+        QgsProcessingModelOutput,
+        QgsProcessingModelParameter,
+        QgsProcessingParameterRasterLayer,
     )
 
     model = QgsProcessingModelAlgorithm("Realistic TIN of a DEM", "tests")
@@ -173,14 +220,18 @@ def test_in_a_model_after_simplifydem(provider, tmp_path):
     simplify.setChildId("simplify")
     simplify.addParameterSources("INPUT", [QgsProcessingModelChildParameterSource.fromModelParameter("DEM")])
     simplify.addParameterSources("BAND", [QgsProcessingModelChildParameterSource.fromStaticValue(1)])
-    simplify.addParameterSources("TOLERANCE", [QgsProcessingModelChildParameterSource.fromStaticValue(FRONT_RANGE_TOLERANCE)])
+    simplify.addParameterSources(
+        "TOLERANCE", [QgsProcessingModelChildParameterSource.fromStaticValue(FRONT_RANGE_TOLERANCE)]
+    )
     model.addChildAlgorithm(simplify)
     realism = QgsProcessingModelChildAlgorithm("demsimplifier:realisticelevations")
     realism.setChildId("realism")
     realism.addParameterSources("INPUT", [QgsProcessingModelChildParameterSource.fromChildOutput("simplify", "OUTPUT")])
     realism.addParameterSources("OBJECTIVE", [QgsProcessingModelChildParameterSource.fromStaticValue(1)])
     realism.addParameterSources("DEM", [QgsProcessingModelChildParameterSource.fromModelParameter("DEM")])
-    realism.addParameterSources("TOLERANCE", [QgsProcessingModelChildParameterSource.fromStaticValue(FRONT_RANGE_TOLERANCE)])
+    realism.addParameterSources(
+        "TOLERANCE", [QgsProcessingModelChildParameterSource.fromStaticValue(FRONT_RANGE_TOLERANCE)]
+    )
     realism.setModelOutputs({"TIN": QgsProcessingModelOutput("TIN", "realism")})
     realism.modelOutput("TIN").setChildOutputName("OUTPUT")
     model.addChildAlgorithm(realism)
@@ -205,7 +256,9 @@ def test_overlapping_triangles_are_refused_and_nothing_is_written(run, tmp_path,
     step = corners[0, 1, :2] - corners[0, 0, :2]
     for shift in (np.zeros(2), 2.5 * step):
         for triangle in corners:
-            ring = ", ".join(f"{x + shift[0]:.17g} {y + shift[1]:.17g} {z:.17g}" for x, y, z in [*triangle, triangle[0]])
+            ring = ", ".join(
+                f"{x + shift[0]:.17g} {y + shift[1]:.17g} {z:.17g}" for x, y, z in [*triangle, triangle[0]]
+            )
             feature = ogr.Feature(layer.GetLayerDefn())
             feature.SetGeometry(ogr.CreateGeometryFromWkt(f"POLYGON Z (({ring}))"))
             layer.CreateFeature(feature)
@@ -219,8 +272,11 @@ def test_overlapping_triangles_are_refused_and_nothing_is_written(run, tmp_path,
 def test_zero_width_intervals_leave_nothing_to_choose(run, tmp_path, front_range_tin, recording_feedback):
     """UNCERTAINTY 0: every interval is a point, so the input is written as it is, and said so."""
     output = tmp_path / "out.gpkg"
-    results = run(ALGORITHM, {"INPUT": str(front_range_tin), "OBJECTIVE": 4, "UNCERTAINTY": 0.0, "OUTPUT": str(output)},
-                  feedback=recording_feedback)
+    results = run(
+        ALGORITHM,
+        {"INPUT": str(front_range_tin), "OBJECTIVE": 4, "UNCERTAINTY": 0.0, "OUTPUT": str(output)},
+        feedback=recording_feedback,
+    )
     assert np.array_equal(corners_of(output), corners_of(front_range_tin))
     assert results["OBJECTIVE_AFTER"] == results["OBJECTIVE_BEFORE"] == results["AREA_BEFORE"]
     assert any("nothing to choose" in warning for warning in recording_feedback.warnings)
@@ -238,8 +294,11 @@ def test_cancel_while_choosing_writes_nothing(run, tmp_path, front_range_tin, ob
 
     output = tmp_path / "out.gpkg"
     with pytest.raises(QgsProcessingException, match="Cancelled"):
-        run(ALGORITHM, {"INPUT": str(front_range_tin), "OBJECTIVE": objective, "UNCERTAINTY": 20.0, "OUTPUT": str(output)},
-            feedback=CancelWhileChoosing())
+        run(
+            ALGORITHM,
+            {"INPUT": str(front_range_tin), "OBJECTIVE": objective, "UNCERTAINTY": 20.0, "OUTPUT": str(output)},
+            feedback=CancelWhileChoosing(),
+        )
     assert not output.exists()
 
 
@@ -282,8 +341,15 @@ def test_a_strip_whose_fan_degenerates_finishes(qgis_process, tmp_path):
         layer.CreateFeature(feature)
     dataset = layer = None
     output = tmp_path / "out.gpkg"
-    completed = qgis_process(ALGORITHM, f"INPUT={tin}", f"OBJECTIVE={list(Objective).index(Objective.PATCHES)}",
-                             f"VERTICES={points}", "LO_FIELD=lo", "HI_FIELD=hi", f"OUTPUT={output}")
+    completed = qgis_process(
+        ALGORITHM,
+        f"INPUT={tin}",
+        f"OBJECTIVE={list(Objective).index(Objective.PATCHES)}",
+        f"VERTICES={points}",
+        "LO_FIELD=lo",
+        "HI_FIELD=hi",
+        f"OUTPUT={output}",
+    )
     assert completed.returncode == 0, completed.stderr
     results = json.loads(completed.stdout)["results"]
     corners = corners_of(output)

@@ -17,7 +17,9 @@ ALGORITHM = "demsimplifier:realisticprofile"
 def lines(tmp_path):
     """Two lines across the Front Range DEM (EPSG:4326), one of two parts."""
     grid = read_dem(FRONT_RANGE)
-    (x0, x1), (y0, y1) = cell_centres(grid.geotransform, np.array([3, grid.shape[0] - 4]), np.array([3, grid.shape[1] - 4]))
+    (x0, x1), (y0, y1) = cell_centres(
+        grid.geotransform, np.array([3, grid.shape[0] - 4]), np.array([3, grid.shape[1] - 4])
+    )
     path = tmp_path / "lines.gpkg"
     srs = osr.SpatialReference()
     srs.ImportFromEPSG(4326)
@@ -49,8 +51,17 @@ def profiles(path):
 @pytest.mark.parametrize("spacing", [0.0, 500.0])
 def test_profiles_stay_within_uncertainty_and_are_no_worse(run, tmp_path, lines, spacing):
     output = tmp_path / "profiles.gpkg"
-    results = run(ALGORITHM, {"LINES": str(lines), "INPUT": str(FRONT_RANGE), "BAND": 1, "UNCERTAINTY": 10.0,
-                              "SPACING": spacing, "OUTPUT": str(output)})
+    results = run(
+        ALGORITHM,
+        {
+            "LINES": str(lines),
+            "INPUT": str(FRONT_RANGE),
+            "BAND": 1,
+            "UNCERTAINTY": 10.0,
+            "SPACING": spacing,
+            "OUTPUT": str(output),
+        },
+    )
     grid = read_dem(FRONT_RANGE)
     x0, dx, _, y0, _, dy = grid.geotransform
     rows = profiles(output)
@@ -70,7 +81,9 @@ def test_profiles_stay_within_uncertainty_and_are_no_worse(run, tmp_path, lines,
 
 def test_qgis_process_json(qgis_process, tmp_path, lines):
     output = tmp_path / "profiles.gpkg"
-    completed = qgis_process(ALGORITHM, f"LINES={lines}", f"INPUT={FRONT_RANGE}", "BAND=1", "UNCERTAINTY=5", f"OUTPUT={output}")
+    completed = qgis_process(
+        ALGORITHM, f"LINES={lines}", f"INPUT={FRONT_RANGE}", "BAND=1", "UNCERTAINTY=5", f"OUTPUT={output}"
+    )
     assert completed.returncode == 0, completed.stderr
     assert json.loads(completed.stdout)["results"]["PROFILE_COUNT"] == 3
 
@@ -79,8 +92,20 @@ def test_a_spacing_too_small_for_memory_is_refused_with_the_smallest_that_works(
     from qgis.core import QgsProcessingException
 
     output = tmp_path / "profiles.gpkg"
-    with pytest.raises(QgsProcessingException, match=r"A spacing of 1e-06 puts [\d,]+ vertices on a line .* use a "
-                                                     r"spacing of at least [\d.e+-]+, or 0 for a vertex in every cell"):
-        run(ALGORITHM, {"LINES": str(lines), "INPUT": str(FRONT_RANGE), "BAND": 1, "UNCERTAINTY": 10.0,
-                        "SPACING": 1e-6, "OUTPUT": str(output)})
+    with pytest.raises(
+        QgsProcessingException,
+        match=r"A spacing of 1e-06 puts [\d,]+ vertices on a line .* use a "
+        r"spacing of at least [\d.e+-]+, or 0 for a vertex in every cell",
+    ):
+        run(
+            ALGORITHM,
+            {
+                "LINES": str(lines),
+                "INPUT": str(FRONT_RANGE),
+                "BAND": 1,
+                "UNCERTAINTY": 10.0,
+                "SPACING": 1e-6,
+                "OUTPUT": str(output),
+            },
+        )
     assert not output.exists()

@@ -24,8 +24,16 @@ def band_of(path):
 @pytest.mark.parametrize("mode, dem", [(0, TIDAL_MARSH), (1, FRONT_RANGE), (2, FRONT_RANGE)])
 def test_every_cell_stays_within_its_uncertainty(run, tmp_path, mode, dem):
     output = tmp_path / "out.tif"
-    results = run(ALGORITHM, {"INPUT": str(dem), "BAND": 1, "UNCERTAINTY": 0.05 if dem == TIDAL_MARSH else 5.0,
-                              "MODE": mode, "OUTPUT": str(output)})
+    results = run(
+        ALGORITHM,
+        {
+            "INPUT": str(dem),
+            "BAND": 1,
+            "UNCERTAINTY": 0.05 if dem == TIDAL_MARSH else 5.0,
+            "MODE": mode,
+            "OUTPUT": str(output),
+        },
+    )
     grid = read_dem(dem)
     values, nodata, geotransform, data_type = band_of(output)
     source = gdal.Open(str(dem))
@@ -61,7 +69,9 @@ def test_a_per_cell_uncertainty_raster_bounds_each_cell(run, tmp_path, make_geot
     uncertainty = np.where(np.arange(grid.shape[1])[None, :] < grid.shape[1] // 2, 0.0, 8.0) * np.ones(grid.shape)
     path = make_geotiff("u.tif", uncertainty, geotransform=dataset.GetGeoTransform())
     output = tmp_path / "out.tif"
-    results = run(ALGORITHM, {"INPUT": str(FRONT_RANGE), "BAND": 1, "UNCERTAINTY_RASTER": str(path), "OUTPUT": str(output)})
+    results = run(
+        ALGORITHM, {"INPUT": str(FRONT_RANGE), "BAND": 1, "UNCERTAINTY_RASTER": str(path), "OUTPUT": str(output)}
+    )
     values = band_of(output)[0]
     assert np.array_equal(values[:, : grid.shape[1] // 2], grid.z[:, : grid.shape[1] // 2].astype(np.float32))
     assert np.all(np.abs(values - grid.z) <= uncertainty + 1e-3) and results["CELLS_CHANGED"] > 0

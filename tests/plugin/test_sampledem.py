@@ -25,7 +25,10 @@ def test_parameters(provider):
 
     algorithm = QgsApplication.processingRegistry().createAlgorithmById(ALGORITHM)
     assert {p.name(): p.type() for p in algorithm.parameterDefinitions()} == {
-        "INPUT": "raster", "BAND": "band", "STRIDE": "number", "OUTPUT": "sink",
+        "INPUT": "raster",
+        "BAND": "band",
+        "STRIDE": "number",
+        "OUTPUT": "sink",
     }
     assert algorithm.parameterDefinition("STRIDE").defaultValue() == 1
     assert algorithm.parameterDefinition("STRIDE").minimum() == 1
@@ -84,7 +87,10 @@ def test_stride_keeps_its_lattice_and_spans_the_valid_extent(run, tmp_path):
     rows, cols = np.nonzero(valid)
     kept_rows, kept_cols = (np.array(a) for a in zip(*kept))
     assert (kept_rows.min(), kept_rows.max(), kept_cols.min(), kept_cols.max()) == (
-        rows.min(), rows.max(), cols.min(), cols.max()
+        rows.min(),
+        rows.max(),
+        cols.min(),
+        cols.max(),
     )
     assert rows.max() % stride or cols.max() % stride  # where the lattice alone fell short
     extent = points.extent()
@@ -105,7 +111,9 @@ def test_a_tin_of_strided_samples_spans_the_dem(run, tmp_path):
     from qgis.core import QgsVectorLayer
 
     samples = sample(run, FRONT_RANGE, tmp_path / "samples.gpkg", stride=7)["OUTPUT"]
-    tin = run("demsimplifier:simplifypoints", {"INPUT": samples, "TOLERANCE": 20.0, "OUTPUT": str(tmp_path / "tin.gpkg")})
+    tin = run(
+        "demsimplifier:simplifypoints", {"INPUT": samples, "TOLERANCE": 20.0, "OUTPUT": str(tmp_path / "tin.gpkg")}
+    )
 
     values, _, (x0, dx, _, y0, _, dy) = read_band(FRONT_RANGE)
     rows, cols = values.shape

@@ -58,8 +58,9 @@ def unscoped_enums(path, root=REPO):
             if value is None:
                 break  # a name of a newer QGIS, chosen by plugin/compat.py's version checks
             if is_enum_type(type(value)) and not is_enum_type(owner) and isinstance(owner, type):
-                found.append(f"{path.relative_to(root)}:{node.lineno} {'.'.join(chain)}: "
-                             f"say {type(value).__name__}.{attribute}")
+                found.append(
+                    f"{path.relative_to(root)}:{node.lineno} {'.'.join(chain)}: say {type(value).__name__}.{attribute}"
+                )
                 break
             owner = value
     return sorted(set(found))

@@ -62,12 +62,23 @@ def test_parameters(algorithm):
     from dem_simplifier.plugin.compat import PARAMETER_OPTIONAL
 
     expected = {
-        "INPUT": "raster", "BAND": "band", "TOLERANCE": "number", "MAX_VERTICES": "number",
-        "METHOD": "enum", "NODATA_MODE": "enum", "OUTLINE_TOLERANCE": "number",
-        "REALISM": "enum", "RESERVE": "number",
-        "MEMORY_LIMIT": "number", "TILE_SIZE": "number", "WORKERS": "number", "MAX_HOURS": "number",
+        "INPUT": "raster",
+        "BAND": "band",
+        "TOLERANCE": "number",
+        "MAX_VERTICES": "number",
+        "METHOD": "enum",
+        "NODATA_MODE": "enum",
+        "OUTLINE_TOLERANCE": "number",
+        "REALISM": "enum",
+        "RESERVE": "number",
+        "MEMORY_LIMIT": "number",
+        "TILE_SIZE": "number",
+        "WORKERS": "number",
+        "MAX_HOURS": "number",
         "DASK_SCHEDULER": "string",
-        "OUTPUT": "sink", "OUTPUT_VERTICES": "sink", "OUTPUT_MESH": "fileDestination",
+        "OUTPUT": "sink",
+        "OUTPUT_VERTICES": "sink",
+        "OUTPUT_MESH": "fileDestination",
     }
     assert {p.name(): p.type() for p in algorithm.parameterDefinitions()} == expected
     optional = {p.name() for p in algorithm.parameterDefinitions() if p.flags() & PARAMETER_OPTIONAL}
@@ -98,8 +109,17 @@ def test_metadata(algorithm):
     assert algorithm.group() == "Terrain" and algorithm.groupId() == "terrain"
     assert not algorithm.icon().isNull()
     help_text = algorithm.shortHelpString()
-    for topic in ("Tolerance ε", "Elevation band", "Maximum vertices", "TIN vertices", "TIN mesh", "Guarantee",
-                  "Realism", "Reserve", "patch_id"):
+    for topic in (
+        "Tolerance ε",
+        "Elevation band",
+        "Maximum vertices",
+        "TIN vertices",
+        "TIN mesh",
+        "Guarantee",
+        "Realism",
+        "Reserve",
+        "patch_id",
+    ):
         assert topic in help_text
     for option in algorithm.parameterDefinition("METHOD").options():  # every method is explained
         assert option.split()[0] in help_text
@@ -121,7 +141,17 @@ def test_front_range_within_tolerance(run, tmp_path, recording_feedback, front_r
     assert results["MAX_ERROR"] <= FRONT_RANGE_TOLERANCE
     assert not any(name.startswith("REALISM") for name in results)  # Realism None: left out, never NaN
     assert not any(isinstance(value, float) and math.isnan(value) for value in results.values())
-    assert list(rows[0]) == ["tri_id", "v1", "v2", "v3", "max_error", "n_samples", "slope_deg", "aspect_deg", "over_void"]
+    assert list(rows[0]) == [
+        "tri_id",
+        "v1",
+        "v2",
+        "v3",
+        "max_error",
+        "n_samples",
+        "slope_deg",
+        "aspect_deg",
+        "over_void",
+    ]
     assert [row["tri_id"] for row in rows] == list(range(len(rows)))
     assert max(row["max_error"] for row in rows) == pytest.approx(results["MAX_ERROR"])
 
@@ -135,7 +165,9 @@ def test_front_range_within_tolerance(run, tmp_path, recording_feedback, front_r
 
 
 @pytest.mark.parametrize("installed", [True, False], ids=["with numba", "without numba"])
-def test_the_log_says_how_to_install_numba_when_it_is_missing(run, tmp_path, recording_feedback, monkeypatch, installed):
+def test_the_log_says_how_to_install_numba_when_it_is_missing(
+    run, tmp_path, recording_feedback, monkeypatch, installed
+):
     from dem_simplifier.plugin import simplify_dem
     from dem_simplifier.plugin.algorithm import DemAlgorithm
 
@@ -187,8 +219,11 @@ def test_mesh_output_is_loaded_in_dem_crs(provider, tmp_path, qgis_new_project, 
     results = processing.runAndLoadResults(
         ALGORITHM,
         {
-            "INPUT": str(FRONT_RANGE), "BAND": 1, "TOLERANCE": FRONT_RANGE_TOLERANCE,
-            "OUTPUT": "TEMPORARY_OUTPUT", "OUTPUT_MESH": str(mesh_path),
+            "INPUT": str(FRONT_RANGE),
+            "BAND": 1,
+            "TOLERANCE": FRONT_RANGE_TOLERANCE,
+            "OUTPUT": "TEMPORARY_OUTPUT",
+            "OUTPUT_MESH": str(mesh_path),
         },
     )
 
@@ -210,9 +245,7 @@ def test_optional_outputs_not_written_by_default(run, tmp_path):
 
 
 def test_vertex_budget_warns_that_tolerance_is_not_reached(run, tmp_path, recording_feedback):
-    results = simplify(
-        run, FRONT_RANGE, 1.0, tmp_path / "tin.gpkg", MAX_VERTICES=50, feedback=recording_feedback
-    )
+    results = simplify(run, FRONT_RANGE, 1.0, tmp_path / "tin.gpkg", MAX_VERTICES=50, feedback=recording_feedback)
 
     assert results["VERTEX_COUNT"] <= 50
     assert results["MAX_ERROR"] > 1.0
@@ -276,8 +309,13 @@ def test_cancel_leaves_no_output(run, tmp_path):
     feedback.progressChanged.connect(lambda progress: feedback.cancel())
     with pytest.raises(QgsProcessingException, match="Cancelled"):
         simplify(
-            run, FRONT_RANGE, 1.0, tmp_path / "tin.gpkg", feedback=feedback,
-            OUTPUT_VERTICES=str(tmp_path / "vertices.gpkg"), OUTPUT_MESH=str(tmp_path / "tin.2dm"),
+            run,
+            FRONT_RANGE,
+            1.0,
+            tmp_path / "tin.gpkg",
+            feedback=feedback,
+            OUTPUT_VERTICES=str(tmp_path / "vertices.gpkg"),
+            OUTPUT_MESH=str(tmp_path / "tin.2dm"),
         )
     assert list(tmp_path.iterdir()) == []
 
@@ -326,9 +364,13 @@ def test_cancel_while_writing_removes_every_output(run, tmp_path, output, extens
 
     with pytest.raises(QgsProcessingException, match="Cancelled"):
         simplify(
-            run, FRONT_RANGE, FRONT_RANGE_TOLERANCE / 4, tmp_path / f"tin.{extension}",
+            run,
+            FRONT_RANGE,
+            FRONT_RANGE_TOLERANCE / 4,
+            tmp_path / f"tin.{extension}",
             feedback=cancel_while_writing(output),
-            OUTPUT_VERTICES=str(tmp_path / f"vertices.{extension}"), OUTPUT_MESH=str(tmp_path / "tin.2dm"),
+            OUTPUT_VERTICES=str(tmp_path / f"vertices.{extension}"),
+            OUTPUT_MESH=str(tmp_path / "tin.2dm"),
         )
     assert list(tmp_path.iterdir()) == []
 
@@ -340,7 +382,10 @@ def test_cancel_while_writing_keeps_the_other_layers_of_a_geopackage(run, tmp_pa
     simplify(run, FRONT_RANGE, FRONT_RANGE_TOLERANCE, f"ogr:dbname='{existing}' table=\"first\" (geom)")
     with pytest.raises(QgsProcessingException, match="Cancelled"):
         simplify(
-            run, FRONT_RANGE, FRONT_RANGE_TOLERANCE / 4, f"ogr:dbname='{existing}' table=\"second\" (geom)",
+            run,
+            FRONT_RANGE,
+            FRONT_RANGE_TOLERANCE / 4,
+            f"ogr:dbname='{existing}' table=\"second\" (geom)",
             feedback=cancel_while_writing("TIN"),
         )
     assert data_layers(existing) == ["first"]
@@ -377,9 +422,13 @@ def test_mesh_is_loaded_only_when_the_dialog_asks_for_it(run, tmp_path, open_aft
     context = QgsProcessingContext()
     context.setProject(QgsProject.instance())
     mesh_path = tmp_path / "tin.2dm"
-    destination = QgsProcessingOutputLayerDefinition(str(mesh_path), QgsProject.instance() if open_after_running else None)
+    destination = QgsProcessingOutputLayerDefinition(
+        str(mesh_path), QgsProject.instance() if open_after_running else None
+    )
 
-    results = simplify(run, FRONT_RANGE, FRONT_RANGE_TOLERANCE, tmp_path / "tin.gpkg", context=context, OUTPUT_MESH=destination)
+    results = simplify(
+        run, FRONT_RANGE, FRONT_RANGE_TOLERANCE, tmp_path / "tin.gpkg", context=context, OUTPUT_MESH=destination
+    )
 
     assert results["OUTPUT_MESH"] == str(mesh_path) and mesh_path.is_file()
     assert (str(mesh_path) in context.layersToLoadOnCompletion()) == open_after_running
@@ -391,7 +440,10 @@ def read_layer(source):
     dataset = ogr.Open(path)
     layer = dataset.GetLayerByName(name) if name else dataset.GetLayer(0)
     definition = layer.GetLayerDefn()
-    fields = [(definition.GetFieldDefn(i).GetName(), definition.GetFieldDefn(i).GetTypeName()) for i in range(definition.GetFieldCount())]
+    fields = [
+        (definition.GetFieldDefn(i).GetName(), definition.GetFieldDefn(i).GetTypeName())
+        for i in range(definition.GetFieldCount())
+    ]
     rows = [(feature.items(), feature.GetGeometryRef().ExportToIsoWkt()) for feature in layer]
     srs = layer.GetSpatialRef()  # None without a CRS in recent GDAL (3.6 gives an empty one)
     return layer.GetName(), srs.ExportToWkt() if srs else "", layer.GetGeomType(), fields, rows
@@ -403,12 +455,19 @@ def test_every_method_and_nodata_mode_keeps_the_bound_after_the_round_trip(run, 
     from scipy import ndimage
 
     results = simplify(
-        run, TIDAL_MARSH, TIDAL_MARSH_TOLERANCE, tmp_path / "tin.gpkg", METHOD=method, NODATA_MODE=nodata_mode,
+        run,
+        TIDAL_MARSH,
+        TIDAL_MARSH_TOLERANCE,
+        tmp_path / "tin.gpkg",
+        METHOD=method,
+        NODATA_MODE=nodata_mode,
         OUTPUT_VERTICES=str(tmp_path / "vertices.gpkg"),
     )
     corners, rows = read_tin(results["OUTPUT"])
     grid = read_dem(TIDAL_MARSH)
-    coverable = [ndimage.maximum_filter(grid.valid, size=3, mode="constant"), grid.valid, np.ones_like(grid.valid)][nodata_mode]
+    coverable = [ndimage.maximum_filter(grid.valid, size=3, mode="constant"), grid.valid, np.ones_like(grid.valid)][
+        nodata_mode
+    ]
     measured = measure_tin(TIDAL_MARSH, corners, rows, coverable=coverable)
     assert measured.max_error <= TIDAL_MARSH_TOLERANCE and measured.n_not_coverable == 0
     assert (measured.n_uncovered if nodata_mode == 1 else measured.n_outside_triangles) == 0
@@ -427,7 +486,11 @@ def test_direct_geopackage_matches_the_feature_sink(run, tmp_path, monkeypatch, 
     def outputs(folder):
         folder.mkdir()
         results = simplify(
-            run, TIDAL_MARSH, TIDAL_MARSH_TOLERANCE, folder / "tin.gpkg", NODATA_MODE=2,
+            run,
+            TIDAL_MARSH,
+            TIDAL_MARSH_TOLERANCE,
+            folder / "tin.gpkg",
+            NODATA_MODE=2,
             OUTPUT_VERTICES=str(folder / "vertices.gpkg"),
         )
         return results[output], read_layer(results[output])
@@ -443,7 +506,10 @@ def test_direct_geopackage_matches_the_feature_sink(run, tmp_path, monkeypatch, 
     x0, x1, y0, y1 = envelopes[:, 0].min(), envelopes[:, 1].max(), envelopes[:, 2].min(), envelopes[:, 3].max()
     box = (x0 + 0.4 * (x1 - x0), x0 + 0.6 * (x1 - x0), y0 + 0.4 * (y1 - y0), y0 + 0.6 * (y1 - y0))
     expected = np.count_nonzero(
-        (envelopes[:, 0] <= box[1]) & (envelopes[:, 1] >= box[0]) & (envelopes[:, 2] <= box[3]) & (envelopes[:, 3] >= box[2])
+        (envelopes[:, 0] <= box[1])
+        & (envelopes[:, 1] >= box[0])
+        & (envelopes[:, 2] <= box[3])
+        & (envelopes[:, 3] >= box[2])
     )
     with sqlite3.connect(direct_id.partition("|")[0]) as connection:
         assert connection.execute(f"SELECT rtreecheck('rtree_{name}_geom')").fetchone() == ("ok",)
@@ -473,7 +539,10 @@ def test_layer_added_to_an_existing_geopackage_directly_is_the_one_loaded(run, t
     assert dataset.GetLayerByName("second").GetFeatureCount() == results["TRIANGLE_COUNT"]
 
 
-REALISM_DEMS = {"front_range": (FRONT_RANGE, FRONT_RANGE_TOLERANCE), "tidal_marsh": (TIDAL_MARSH, TIDAL_MARSH_TOLERANCE)}
+REALISM_DEMS = {
+    "front_range": (FRONT_RANGE, FRONT_RANGE_TOLERANCE),
+    "tidal_marsh": (TIDAL_MARSH, TIDAL_MARSH_TOLERANCE),
+}
 
 
 @pytest.fixture(scope="module")
@@ -483,8 +552,9 @@ def plain_vertex_counts(tmp_path_factory, provider):
 
     folder = tmp_path_factory.mktemp("plain")
     return {
-        name: processing.run(ALGORITHM, {"INPUT": str(dem), "BAND": 1, "TOLERANCE": tolerance,
-                                         "OUTPUT": str(folder / f"{name}.gpkg")})["VERTEX_COUNT"]
+        name: processing.run(
+            ALGORITHM, {"INPUT": str(dem), "BAND": 1, "TOLERANCE": tolerance, "OUTPUT": str(folder / f"{name}.gpkg")}
+        )["VERTEX_COUNT"]
         for name, (dem, tolerance) in REALISM_DEMS.items()
     }
 
@@ -528,8 +598,9 @@ def test_reserve_zero_chooses_in_what_slack_is_left_and_a_reserve_of_one_is_refu
 
 
 def test_realism_is_skipped_with_a_warning_when_the_budget_leaves_no_slack(run, tmp_path, recording_feedback):
-    results = simplify(run, FRONT_RANGE, 1.0, tmp_path / "tin.gpkg", MAX_VERTICES=50, REALISM=3,
-                       feedback=recording_feedback)
+    results = simplify(
+        run, FRONT_RANGE, 1.0, tmp_path / "tin.gpkg", MAX_VERTICES=50, REALISM=3, feedback=recording_feedback
+    )
     assert results["MAX_ERROR"] > 1.0
     assert "REALISM_BEFORE" not in results and "REALISM_AFTER" not in results  # left out, never NaN
     assert any("Realism skipped" in warning for warning in recording_feedback.warnings)

@@ -27,15 +27,25 @@ def _triangles(path):
 
 
 def _city_geotiff(make_geotiff):
-    return make_geotiff("city.tif", synthetic_city(96, seed=3), geotransform=(300_000.0, 1.0, 0.0, 6_400_000.0, 0.0, -1.0))
+    return make_geotiff(
+        "city.tif", synthetic_city(96, seed=3), geotransform=(300_000.0, 1.0, 0.0, 6_400_000.0, 0.0, -1.0)
+    )
 
 
 @pytest.mark.parametrize("method", [PARTITION, AUTO])
 def test_city_within_tolerance_with_planar_patches(run, tmp_path, make_geotiff, recording_feedback, method):
     dem = _city_geotiff(make_geotiff)
-    results = run("demsimplifier:simplifydem", {
-        "INPUT": str(dem), "BAND": 1, "TOLERANCE": 0.2, "METHOD": method, "OUTPUT": str(tmp_path / "tin.gpkg"),
-    }, feedback=recording_feedback)
+    results = run(
+        "demsimplifier:simplifydem",
+        {
+            "INPUT": str(dem),
+            "BAND": 1,
+            "TOLERANCE": 0.2,
+            "METHOD": method,
+            "OUTPUT": str(tmp_path / "tin.gpkg"),
+        },
+        feedback=recording_feedback,
+    )
     corners, patch = _triangles(results["OUTPUT"])
     vertices, triangles, flat = tin_from_corners(corners)
     measured = measure_tin(read_dem(dem), vertices, triangles)
@@ -62,18 +72,34 @@ def test_cancel_leaves_no_output(run, tmp_path, make_geotiff, stage):
     feedback = QgsProcessingFeedback()
     feedback.progressChanged.connect(lambda progress: progress >= stage and feedback.cancel())
     with pytest.raises(QgsProcessingException, match="Cancelled"):
-        run("demsimplifier:simplifydem", {
-            "INPUT": str(dem), "BAND": 1, "TOLERANCE": 0.2, "METHOD": AUTO, "OUTPUT": str(tmp_path / "tin.gpkg"),
-            "OUTPUT_VERTICES": str(tmp_path / "vertices.gpkg"), "OUTPUT_MESH": str(tmp_path / "tin.2dm"),
-        }, feedback=feedback)
+        run(
+            "demsimplifier:simplifydem",
+            {
+                "INPUT": str(dem),
+                "BAND": 1,
+                "TOLERANCE": 0.2,
+                "METHOD": AUTO,
+                "OUTPUT": str(tmp_path / "tin.gpkg"),
+                "OUTPUT_VERTICES": str(tmp_path / "vertices.gpkg"),
+                "OUTPUT_MESH": str(tmp_path / "tin.2dm"),
+            },
+            feedback=feedback,
+        )
     assert sorted(p.name for p in tmp_path.iterdir()) == ["city.tif"]
 
 
 def test_nodata_is_kept_out_as_simplifydem_does(run, tmp_path):
-    results = run("demsimplifier:simplifydem", {
-        "INPUT": str(TIDAL_MARSH), "BAND": 1, "TOLERANCE": TIDAL_MARSH_TOLERANCE, "METHOD": PARTITION,
-        "NODATA_MODE": 1, "OUTPUT": str(tmp_path / "tin.gpkg"),
-    })
+    results = run(
+        "demsimplifier:simplifydem",
+        {
+            "INPUT": str(TIDAL_MARSH),
+            "BAND": 1,
+            "TOLERANCE": TIDAL_MARSH_TOLERANCE,
+            "METHOD": PARTITION,
+            "NODATA_MODE": 1,
+            "OUTPUT": str(tmp_path / "tin.gpkg"),
+        },
+    )
     corners, _ = _triangles(results["OUTPUT"])
     vertices, triangles, _ = tin_from_corners(corners)
     measured = measure_tin(read_dem(TIDAL_MARSH), vertices, triangles)
@@ -100,9 +126,16 @@ def test_points_on_a_grid_take_the_partition_method(run, tmp_path, recording_fee
     keep = (rows + 2 * cols) % 17 != 0  # a few grid nodes without a point
     x, y, values = 500_000 + 2.0 * cols[keep], 7_000_000 - 2.0 * rows[keep], z[keep]
     source = _write_points(tmp_path / "points.gpkg", x, y, values)
-    results = run("demsimplifier:simplifypoints", {
-        "INPUT": str(source), "TOLERANCE": 0.2, "METHOD": method, "OUTPUT": str(tmp_path / "tin.gpkg"),
-    }, feedback=recording_feedback)
+    results = run(
+        "demsimplifier:simplifypoints",
+        {
+            "INPUT": str(source),
+            "TOLERANCE": 0.2,
+            "METHOD": method,
+            "OUTPUT": str(tmp_path / "tin.gpkg"),
+        },
+        feedback=recording_feedback,
+    )
     assert results["METHOD_USED"] == "partition"
     assert any(info.startswith("Partition:") for info in recording_feedback.infos)
     assert any(info.startswith("Automatic:") for info in recording_feedback.infos) == (method == 0)
@@ -120,6 +153,12 @@ def test_scattered_points_are_refused_with_the_alternative(run, tmp_path):
     x, y = rng.random(60) * 100, rng.random(60) * 100
     source = _write_points(tmp_path / "points.gpkg", x, y, np.sin(x / 9))
     with pytest.raises(QgsProcessingException, match="regular grid.*refinement"):
-        run("demsimplifier:simplifypoints", {
-            "INPUT": str(source), "TOLERANCE": 0.1, "METHOD": 4, "OUTPUT": str(tmp_path / "tin.gpkg"),
-        })
+        run(
+            "demsimplifier:simplifypoints",
+            {
+                "INPUT": str(source),
+                "TOLERANCE": 0.1,
+                "METHOD": 4,
+                "OUTPUT": str(tmp_path / "tin.gpkg"),
+            },
+        )

@@ -24,9 +24,13 @@ def test_tiled_parameters_are_advanced_with_automatic_defaults_and_help(algorith
     from dem_simplifier.plugin.compat import PARAMETER_ADVANCED
 
     help_text = algorithm.shortHelpString()
-    for name, default, topic in (("MEMORY_LIMIT", 0, "Memory limit:"), ("TILE_SIZE", 0, "Tile size:"),
-                                 ("WORKERS", 0, "Workers:"), ("DASK_SCHEDULER", "", "Dask scheduler:"),
-                                 ("MAX_HOURS", 8.0, "Time limit:")):
+    for name, default, topic in (
+        ("MEMORY_LIMIT", 0, "Memory limit:"),
+        ("TILE_SIZE", 0, "Tile size:"),
+        ("WORKERS", 0, "Workers:"),
+        ("DASK_SCHEDULER", "", "Dask scheduler:"),
+        ("MAX_HOURS", 8.0, "Time limit:"),
+    ):
         definition = algorithm.parameterDefinition(name)
         assert definition.flags() & PARAMETER_ADVANCED
         assert definition.defaultValue() == default
@@ -35,14 +39,24 @@ def test_tiled_parameters_are_advanced_with_automatic_defaults_and_help(algorith
 
 def test_tiled_run_is_within_tolerance_and_conforming(run, tmp_path, dem, recording_feedback):
     results = simplify(
-        run, dem, 15.0, tmp_path / "tin.gpkg", feedback=recording_feedback, TILE_SIZE=100, WORKERS=1,
-        OUTPUT_VERTICES=str(tmp_path / "vertices.gpkg"), OUTPUT_MESH=str(tmp_path / "tin.2dm"),
+        run,
+        dem,
+        15.0,
+        tmp_path / "tin.gpkg",
+        feedback=recording_feedback,
+        TILE_SIZE=100,
+        WORKERS=1,
+        OUTPUT_VERTICES=str(tmp_path / "vertices.gpkg"),
+        OUTPUT_MESH=str(tmp_path / "tin.2dm"),
     )
     assert results["TILE_COUNT"] == 9
     assert any("Tiled run: a tile size of 100 cells was given" in info for info in recording_feedback.infos)
     # 257 cells at most 100 a side: tiles of up to 87 sharing their seams, and the log says why not 100.
-    assert any("3 x 3 tiles of up to 87 x 87 cells (not 100: the raster is cut into the fewest tiles of at most 100 "
-               "cells a side, made equal" in info for info in recording_feedback.infos)
+    assert any(
+        "3 x 3 tiles of up to 87 x 87 cells (not 100: the raster is cut into the fewest tiles of at most 100 "
+        "cells a side, made equal" in info
+        for info in recording_feedback.infos
+    )
     assert not any(name.startswith("REALISM") for name in results)  # no NaN for a realism that was not run
     corners, rows = read_tin(tmp_path / "tin.gpkg")
     assert len(rows) == results["TRIANGLE_COUNT"]
@@ -74,17 +88,29 @@ def test_cancel_during_a_tiled_run_leaves_no_output(run, tmp_path, dem):
     outputs = tmp_path / "out"
     outputs.mkdir()
     with pytest.raises(QgsProcessingException, match="Cancelled"):
-        simplify(run, dem, 5.0, outputs / "tin.gpkg", feedback=feedback, TILE_SIZE=64, WORKERS=2,
-                 OUTPUT_VERTICES=str(outputs / "vertices.gpkg"), OUTPUT_MESH=str(outputs / "tin.2dm"))
+        simplify(
+            run,
+            dem,
+            5.0,
+            outputs / "tin.gpkg",
+            feedback=feedback,
+            TILE_SIZE=64,
+            WORKERS=2,
+            OUTPUT_VERTICES=str(outputs / "vertices.gpkg"),
+            OUTPUT_MESH=str(outputs / "tin.2dm"),
+        )
     assert list(outputs.iterdir()) == []
 
 
-@pytest.mark.parametrize("parameters, message", [
-    ({"TILE_SIZE": 2}, "at least 3 cells a side.*TILE_SIZE"),
-    ({"MEMORY_LIMIT": 1}, r"memory limit of 1 MiB .* raise it to at least \d+ MiB"),
-    ({"TILE_SIZE": 64, "METHOD": 2}, "needs it whole: choose Optimized or Greedy"),
-    ({"TILE_SIZE": 64, "MAX_VERTICES": 100}, "set Maximum vertices to 0"),
-])
+@pytest.mark.parametrize(
+    "parameters, message",
+    [
+        ({"TILE_SIZE": 2}, "at least 3 cells a side.*TILE_SIZE"),
+        ({"MEMORY_LIMIT": 1}, r"memory limit of 1 MiB .* raise it to at least \d+ MiB"),
+        ({"TILE_SIZE": 64, "METHOD": 2}, "needs it whole: choose Optimized or Greedy"),
+        ({"TILE_SIZE": 64, "MAX_VERTICES": 100}, "set Maximum vertices to 0"),
+    ],
+)
 def test_bad_tiled_input_is_refused_before_any_output(run, tmp_path, dem, parameters, message):
     from qgis.core import QgsProcessingException
 
@@ -128,9 +154,19 @@ def test_a_corrupt_block_fails_the_tiled_run_naming_the_tile_and_leaves_no_outpu
     corrupt_block(dem)  # rows and columns 256-511: inside tile 0,0 only
     outputs = tmp_path / "out"
     outputs.mkdir()
-    with pytest.raises(QgsProcessingException, match=r"^Tile 0,0 \(rows 0-550, columns 0-550\): cannot read rows 0-551"):
-        simplify(run, dem, 50.0, outputs / "tin.gpkg", TILE_SIZE=601, WORKERS=2,
-                 OUTPUT_VERTICES=str(outputs / "vertices.gpkg"), OUTPUT_MESH=str(outputs / "tin.2dm"))
+    with pytest.raises(
+        QgsProcessingException, match=r"^Tile 0,0 \(rows 0-550, columns 0-550\): cannot read rows 0-551"
+    ):
+        simplify(
+            run,
+            dem,
+            50.0,
+            outputs / "tin.gpkg",
+            TILE_SIZE=601,
+            WORKERS=2,
+            OUTPUT_VERTICES=str(outputs / "vertices.gpkg"),
+            OUTPUT_MESH=str(outputs / "tin.2dm"),
+        )
     assert list(outputs.iterdir()) == []
 
 
@@ -138,7 +174,13 @@ def test_tiled_run_through_qgis_process_on_two_workers(qgis_process, tmp_path, d
     import json
 
     completed = qgis_process(
-        ALGORITHM, f"INPUT={dem}", "BAND=1", "TOLERANCE=15", "TILE_SIZE=100", "WORKERS=2", f"OUTPUT={tmp_path / 'tin.gpkg'}"
+        ALGORITHM,
+        f"INPUT={dem}",
+        "BAND=1",
+        "TOLERANCE=15",
+        "TILE_SIZE=100",
+        "WORKERS=2",
+        f"OUTPUT={tmp_path / 'tin.gpkg'}",
     )
     assert completed.returncode == 0, completed.stderr[-2000:]
     results = json.loads(completed.stdout)["results"]
@@ -156,8 +198,11 @@ def test_a_raster_that_would_take_days_is_refused_before_any_output(run, tmp_pat
     feedback.cancel()  # were the run to start, it would stop at once instead of taking days
     outputs = tmp_path / "out"
     outputs.mkdir()
-    with pytest.raises(QgsProcessingException, match=r"^The tiled run would take 40,000,000,000 cells .* about \d+ h "
-                                                     r".*clip the raster .* raise the time limit"):
+    with pytest.raises(
+        QgsProcessingException,
+        match=r"^The tiled run would take 40,000,000,000 cells .* about \d+ h "
+        r".*clip the raster .* raise the time limit",
+    ):
         simplify(run, dem, 5.0, outputs / "tin.gpkg", feedback=feedback, WORKERS=2)
     assert list(outputs.iterdir()) == []
 

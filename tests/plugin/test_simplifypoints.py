@@ -49,12 +49,21 @@ def test_parameters(provider):
 
     algorithm = QgsApplication.processingRegistry().createAlgorithmById(ALGORITHM)
     assert {p.name(): p.type() for p in algorithm.parameterDefinitions()} == {
-        "INPUT": "source", "Z_FIELD": "field", "TOLERANCE": "number", "METHOD": "enum",
-        "OUTPUT": "sink", "OUTPUT_VERTICES": "sink",
+        "INPUT": "source",
+        "Z_FIELD": "field",
+        "TOLERANCE": "number",
+        "METHOD": "enum",
+        "OUTPUT": "sink",
+        "OUTPUT_VERTICES": "sink",
     }
     assert algorithm.groupId() == "partition" and algorithm.group() == "Partition"
     assert {o.name() for o in algorithm.outputDefinitions()} >= {
-        "VERTEX_COUNT", "PIECE_COUNT", "TRIANGLE_COUNT", "MAX_ERROR", "METHOD_USED"}
+        "VERTEX_COUNT",
+        "PIECE_COUNT",
+        "TRIANGLE_COUNT",
+        "MAX_ERROR",
+        "METHOD_USED",
+    }
     assert "PIECE_COUNT" in algorithm.shortHelpString()
     assert "Theorem 6.3" in algorithm.shortHelpString() and "ε only" in algorithm.shortHelpString()
 
@@ -63,10 +72,16 @@ def test_parameters(provider):
 def test_every_method_writes_a_tin_within_tolerance(run, tmp_path, method, name):
     x, y, z = hills(14)
     source = write_points(tmp_path / "points.gpkg", x, y, z)
-    results = run(ALGORITHM, {
-        "INPUT": str(source), "TOLERANCE": 2.0, "METHOD": method,
-        "OUTPUT": str(tmp_path / "tin.gpkg"), "OUTPUT_VERTICES": str(tmp_path / "vertices.gpkg"),
-    })
+    results = run(
+        ALGORITHM,
+        {
+            "INPUT": str(source),
+            "TOLERANCE": 2.0,
+            "METHOD": method,
+            "OUTPUT": str(tmp_path / "tin.gpkg"),
+            "OUTPUT_VERTICES": str(tmp_path / "vertices.gpkg"),
+        },
+    )
 
     assert results["METHOD_USED"] == name
     corners = triangles_and_vertices(results["OUTPUT"])
@@ -84,7 +99,9 @@ def test_every_method_writes_a_tin_within_tolerance(run, tmp_path, method, name)
 def test_elevation_field_instead_of_z(run, tmp_path):
     x, y, z = hills(40, 1)
     source = write_points(tmp_path / "points.gpkg", x, y, z, with_z=False)
-    results = run(ALGORITHM, {"INPUT": str(source), "Z_FIELD": "elev", "TOLERANCE": 1.0, "OUTPUT": str(tmp_path / "tin.gpkg")})
+    results = run(
+        ALGORITHM, {"INPUT": str(source), "Z_FIELD": "elev", "TOLERANCE": 1.0, "OUTPUT": str(tmp_path / "tin.gpkg")}
+    )
 
     assert results["METHOD_USED"] == "refinement"
     assert results["MAX_ERROR"] <= 1.0
@@ -92,9 +109,15 @@ def test_elevation_field_instead_of_z(run, tmp_path):
 
 @pytest.mark.parametrize(
     "case, message",
-    [("no_z", "no Z coordinates"), ("null", "no numeric elevation"), ("collinear", "one line"),
-     ("clash", "differ by more than 2ε"), ("few", "at least 3 points"), ("exact_too_many", "refinement method"),
-     ("zero_tolerance", "greater than 0")],
+    [
+        ("no_z", "no Z coordinates"),
+        ("null", "no numeric elevation"),
+        ("collinear", "one line"),
+        ("clash", "differ by more than 2ε"),
+        ("few", "at least 3 points"),
+        ("exact_too_many", "refinement method"),
+        ("zero_tolerance", "greater than 0"),
+    ],
 )
 def test_bad_input_names_problem_and_fix(run, tmp_path, case, message):
     from qgis.core import QgsProcessingException
@@ -139,9 +162,16 @@ def test_qgis_process_json(qgis_process, tmp_path):
 def test_model_samples_a_dem_and_partitions_the_samples(run, tmp_path):
     from sample_dems import FRONT_RANGE
 
-    results = run("demsimplifier:DEM to partition TIN", {
-        "DEM": str(FRONT_RANGE), "STRIDE": 48, "TOLERANCE": 100.0, "METHOD": 0, "simplify:TIN": str(tmp_path / "tin.gpkg"),
-    })
+    results = run(
+        "demsimplifier:DEM to partition TIN",
+        {
+            "DEM": str(FRONT_RANGE),
+            "STRIDE": 48,
+            "TOLERANCE": 100.0,
+            "METHOD": 0,
+            "simplify:TIN": str(tmp_path / "tin.gpkg"),
+        },
+    )
 
     dataset = ogr.Open(results["simplify:TIN"])
     assert dataset.GetLayer(0).GetFeatureCount() > 0

@@ -25,10 +25,18 @@ def inputs(tmp_path_factory, provider):
 
     folder = tmp_path_factory.mktemp("inputs")
     points, tin = folder / "points.gpkg", folder / "tin.gpkg"
-    processing.run("demsimplifier:sampledem", {"INPUT": str(FRONT_RANGE), "BAND": 1, "STRIDE": 12, "OUTPUT": str(points)})
-    processing.run("demsimplifier:simplifydem", {
-        "INPUT": str(FRONT_RANGE), "BAND": 1, "TOLERANCE": FRONT_RANGE_TOLERANCE, "OUTPUT": str(tin),
-    })
+    processing.run(
+        "demsimplifier:sampledem", {"INPUT": str(FRONT_RANGE), "BAND": 1, "STRIDE": 12, "OUTPUT": str(points)}
+    )
+    processing.run(
+        "demsimplifier:simplifydem",
+        {
+            "INPUT": str(FRONT_RANGE),
+            "BAND": 1,
+            "TOLERANCE": FRONT_RANGE_TOLERANCE,
+            "OUTPUT": str(tin),
+        },
+    )
     lines = folder / "lines.gpkg"
     srs = osr.SpatialReference()
     srs.ImportFromEPSG(4326)
@@ -52,8 +60,12 @@ def _parameters(name, inputs):
         "demsimplifier:sampledem": {"INPUT": inputs["dem"], "BAND": 1, "STRIDE": 8},
         "demsimplifier:realisticprofile": {"LINES": inputs["lines"], "INPUT": inputs["dem"], "BAND": 1},
         "demsimplifier:bichromaticpartition": {"INPUT": inputs["points"], "BLUE_EXPRESSION": '"z" > 2990'},
-        "demsimplifier:tinerror": {"DEM": inputs["dem"], "BAND": 1, "TIN": inputs["tin"],
-                                   "TOLERANCE": FRONT_RANGE_TOLERANCE},
+        "demsimplifier:tinerror": {
+            "DEM": inputs["dem"],
+            "BAND": 1,
+            "TIN": inputs["tin"],
+            "TOLERANCE": FRONT_RANGE_TOLERANCE,
+        },
         "demsimplifier:Steep triangles": {"DEM": inputs["dem"], "TOLERANCE": FRONT_RANGE_TOLERANCE, "MIN_SLOPE": 20},
         "demsimplifier:DEM to partition TIN": {"DEM": inputs["dem"], "TOLERANCE": FRONT_RANGE_TOLERANCE},
     }[name]
@@ -131,7 +143,9 @@ def test_a_geopackage_layer_opens_with_its_stored_style(run, inputs, tmp_path, a
 def test_another_vector_format_gets_its_style_beside_it(run, inputs, tmp_path):
     from qgis.core import QgsVectorLayer
 
-    run("demsimplifier:sampledem", {**_parameters("demsimplifier:sampledem", inputs), "OUTPUT": str(tmp_path / "s.shp")})
+    run(
+        "demsimplifier:sampledem", {**_parameters("demsimplifier:sampledem", inputs), "OUTPUT": str(tmp_path / "s.shp")}
+    )
     assert (tmp_path / "s.qml").read_text(encoding="utf-8") == _styles().style_qml(_styles().SAMPLE_STYLE)
     layer = QgsVectorLayer(str(tmp_path / "s.shp"), "fresh", "ogr")
     assert renderer_xml(layer) == styled_like(_styles().SAMPLE_STYLE, layer)
@@ -139,8 +153,12 @@ def test_another_vector_format_gets_its_style_beside_it(run, inputs, tmp_path):
 
 def style_rows(path):
     with closing(sqlite3.connect(path)) as db:
-        return {row[0]: row for row in db.execute(
-            "SELECT f_table_name, id, styleName, styleQML, useAsDefault, update_time FROM layer_styles")}
+        return {
+            row[0]: row
+            for row in db.execute(
+                "SELECT f_table_name, id, styleName, styleQML, useAsDefault, update_time FROM layer_styles"
+            )
+        }
 
 
 def test_replacing_a_layer_replaces_its_style_and_leaves_the_others(run, inputs, tmp_path):
@@ -150,11 +168,15 @@ def test_replacing_a_layer_replaces_its_style_and_leaves_the_others(run, inputs,
     run("demsimplifier:simplifydem", {**_parameters("demsimplifier:simplifydem", inputs), "OUTPUT": str(path)})
     layer_of = {"tin": "demsimplifier:simplifydem", "samples": "demsimplifier:sampledem"}
     for table in ("samples", "tin"):  # a sink's layer, then the direct writer's, added to the file
-        run(layer_of[table], {**_parameters(layer_of[table], inputs),
-                              "OUTPUT": f"ogr:dbname='{path}' table=\"{table}\" (geom)"})
+        run(
+            layer_of[table],
+            {**_parameters(layer_of[table], inputs), "OUTPUT": f"ogr:dbname='{path}' table=\"{table}\" (geom)"},
+        )
     before = style_rows(path)
-    run("demsimplifier:simplifydem", {**_parameters("demsimplifier:simplifydem", inputs),
-                                      "OUTPUT": f"ogr:dbname='{path}' table=\"tin\" (geom)"})
+    run(
+        "demsimplifier:simplifydem",
+        {**_parameters("demsimplifier:simplifydem", inputs), "OUTPUT": f"ogr:dbname='{path}' table=\"tin\" (geom)"},
+    )
     after = style_rows(path)
     assert set(after) == {"both", "samples", "tin"}
     assert after["samples"] == before["samples"] and after["both"] == before["both"]
@@ -170,8 +192,15 @@ def test_replacing_a_layer_replaces_its_style_and_leaves_the_others(run, inputs,
 def test_the_mesh_opens_with_an_elevation_ramp_and_a_thin_wireframe(run, inputs, tmp_path, tile_size):
     from qgis.core import QgsMeshLayer, QgsVectorLayer
 
-    run("demsimplifier:simplifydem", {**_parameters("demsimplifier:simplifydem", inputs), "TILE_SIZE": tile_size,
-                                      "OUTPUT": str(tmp_path / "tin.gpkg"), "OUTPUT_MESH": str(tmp_path / "mesh.2dm")})
+    run(
+        "demsimplifier:simplifydem",
+        {
+            **_parameters("demsimplifier:simplifydem", inputs),
+            "TILE_SIZE": tile_size,
+            "OUTPUT": str(tmp_path / "tin.gpkg"),
+            "OUTPUT_MESH": str(tmp_path / "mesh.2dm"),
+        },
+    )
     assert sorted(path.name for path in tmp_path.iterdir()) == ["mesh.2dm", "mesh.qml", "tin.gpkg"]
     check_mesh_style(QgsMeshLayer(str(tmp_path / "mesh.2dm"), "fresh", "mdal"))
     tin = QgsVectorLayer(str(tmp_path / "tin.gpkg"), "fresh", "ogr")
@@ -231,7 +260,10 @@ def test_a_run_s_layers_are_named_styled_ordered_and_the_mesh_hidden(provider, i
     run_and_load("demsimplifier:simplifydem", _parameters("demsimplifier:simplifydem", inputs), project)
     layers = tree(project)
     assert [(name, checked) for name, checked, _ in layers] == [
-        ("TIN vertices", True), ("TIN (ε = 20 m)", True), ("TIN mesh (ε = 20 m)", False), ("DEM", True),
+        ("TIN vertices", True),
+        ("TIN (ε = 20 m)", True),
+        ("TIN mesh (ε = 20 m)", False),
+        ("DEM", True),
     ]
     vertices, tin, mesh = (layer for _, _, layer in layers[:3])
     assert renderer_xml(tin) == styled_like(_styles().TIN_STYLE, tin)
@@ -240,15 +272,18 @@ def test_a_run_s_layers_are_named_styled_ordered_and_the_mesh_hidden(provider, i
     check_mesh_style(mesh)
 
 
-@pytest.mark.parametrize("algorithm_id, name, style_name", [
-    ("demsimplifier:simplifypoints", "TIN (ε = 20)", "TIN_STYLE"),
-    ("demsimplifier:realisticelevations", "Realistic TIN: {}", "TIN_STYLE"),
-    ("demsimplifier:sampledem", "Sample points", "SAMPLE_STYLE"),
-    ("demsimplifier:realisticprofile", "Realistic profiles", "PROFILE_STYLE"),
-    ("demsimplifier:bichromaticpartition", "Partition", "PARTITION_STYLE"),
-    ("demsimplifier:Steep triangles", "Steep triangles", "TIN_STYLE"),
-    ("demsimplifier:DEM to partition TIN", "TIN", "TIN_STYLE"),
-])
+@pytest.mark.parametrize(
+    "algorithm_id, name, style_name",
+    [
+        ("demsimplifier:simplifypoints", "TIN (ε = 20)", "TIN_STYLE"),
+        ("demsimplifier:realisticelevations", "Realistic TIN: {}", "TIN_STYLE"),
+        ("demsimplifier:sampledem", "Sample points", "SAMPLE_STYLE"),
+        ("demsimplifier:realisticprofile", "Realistic profiles", "PROFILE_STYLE"),
+        ("demsimplifier:bichromaticpartition", "Partition", "PARTITION_STYLE"),
+        ("demsimplifier:Steep triangles", "Steep triangles", "TIN_STYLE"),
+        ("demsimplifier:DEM to partition TIN", "TIN", "TIN_STYLE"),
+    ],
+)
 def test_every_loaded_layer_is_named_and_styled(provider, inputs, qgis_new_project, algorithm_id, name, style_name):
     from dem_simplifier.core.realism.elevation_choice import Objective
 
@@ -283,8 +318,9 @@ def test_the_error_legend_shows_the_stretched_ramp(provider, inputs, qgis_new_pr
     nodes = legend.layerLegendNodes(qgis_new_project.layerTreeRoot().findLayer(layer.id()))
     assert [node.data(0) for node in nodes][1:] == [label for _, label in ramp]  # after the band's title
     fresh = QgsRasterLayer(results["OUTPUT_ERROR"], "fresh", "gdal")  # the style beside the file
-    assert [(item.value, item.label) for item in fresh.renderer().shader().rasterShaderFunction().colorRampItemList()] \
-        == ramp
+    assert [
+        (item.value, item.label) for item in fresh.renderer().shader().rasterShaderFunction().colorRampItemList()
+    ] == ramp
 
 
 def test_the_realistic_dem_opens_coloured_by_elevation_over_what_lies_below(provider, inputs, qgis_new_project):

@@ -22,9 +22,15 @@ def front_range_tin(tmp_path_factory, provider):
     import processing
 
     path = tmp_path_factory.mktemp("tin") / "tin.gpkg"
-    results = processing.run("demsimplifier:simplifydem", {
-        "INPUT": str(FRONT_RANGE), "BAND": 1, "TOLERANCE": FRONT_RANGE_TOLERANCE, "OUTPUT": str(path),
-    })
+    results = processing.run(
+        "demsimplifier:simplifydem",
+        {
+            "INPUT": str(FRONT_RANGE),
+            "BAND": 1,
+            "TOLERANCE": FRONT_RANGE_TOLERANCE,
+            "OUTPUT": str(path),
+        },
+    )
     return path, results
 
 
@@ -41,15 +47,21 @@ def write_triangles(path, corners, geometry="PolygonZ", epsg=4326, extra_wkt=())
         srs = osr.SpatialReference()
         srs.ImportFromEPSG(epsg)
         srs.SetAxisMappingStrategy(osr.OAMS_TRADITIONAL_GIS_ORDER)
-    types = {"PolygonZ": ogr.wkbPolygon25D, "MultiPolygonZ": ogr.wkbMultiPolygon25D, "TIN": ogr.wkbTINZ,
-             "Polygon": ogr.wkbPolygon}
+    types = {
+        "PolygonZ": ogr.wkbPolygon25D,
+        "MultiPolygonZ": ogr.wkbMultiPolygon25D,
+        "TIN": ogr.wkbTINZ,
+        "Polygon": ogr.wkbPolygon,
+    }
     dataset = ogr.GetDriverByName("GPKG").CreateDataSource(str(path))
     layer = dataset.CreateLayer("tin", srs, types[geometry])
     rings = [_ring(triangle) for triangle in corners]
     if geometry == "PolygonZ":
         wkts = [f"POLYGON Z (({ring}))" for ring in rings]
     elif geometry == "MultiPolygonZ":  # two triangles per feature
-        wkts = [f"MULTIPOLYGON Z ({', '.join(f'(({ring}))' for ring in rings[i : i + 2])})" for i in range(0, len(rings), 2)]
+        wkts = [
+            f"MULTIPOLYGON Z ({', '.join(f'(({ring}))' for ring in rings[i : i + 2])})" for i in range(0, len(rings), 2)
+        ]
     elif geometry == "TIN":  # the whole TIN in one feature
         wkts = [f"TIN Z ({', '.join(f'(({ring}))' for ring in rings)})"]
     else:
@@ -68,7 +80,13 @@ def _ring(corners):
 
 
 def report(run, tin, tmp_path, dem=FRONT_RANGE, feedback=None, **parameters):
-    parameters = {"DEM": str(dem), "BAND": 1, "TIN": str(tin), "OUTPUT_ERROR": str(tmp_path / "error.tif"), **parameters}
+    parameters = {
+        "DEM": str(dem),
+        "BAND": 1,
+        "TIN": str(tin),
+        "OUTPUT_ERROR": str(tmp_path / "error.tif"),
+        **parameters,
+    }
     return run(ALGORITHM, parameters, feedback=feedback)
 
 
@@ -85,14 +103,28 @@ def test_parameters_and_outputs(provider):
 
     algorithm = QgsApplication.processingRegistry().createAlgorithmById(ALGORITHM)
     assert {p.name(): p.type() for p in algorithm.parameterDefinitions()} == {
-        "DEM": "raster", "BAND": "band", "TIN": "source", "TOLERANCE": "number",
-        "OUTPUT_ERROR": "rasterDestination", "OUTPUT_HTML": "fileDestination",
+        "DEM": "raster",
+        "BAND": "band",
+        "TIN": "source",
+        "TOLERANCE": "number",
+        "OUTPUT_ERROR": "rasterDestination",
+        "OUTPUT_HTML": "fileDestination",
     }
     optional = {p.name() for p in algorithm.parameterDefinitions() if p.flags() & PARAMETER_OPTIONAL}
     assert optional == {"TOLERANCE", "OUTPUT_HTML"}
     outputs = {o.name(): o.type() for o in algorithm.outputDefinitions()}
-    for name in ("MAX_ERROR", "RMSE", "MEAN_ERROR", "P95_ERROR", "UNCOVERED_CELLS", "OVERLAP_CELLS",
-                 "NON_TRIANGLES", "VERTEX_COUNT", "TRIANGLE_COUNT", "COMPRESSION"):
+    for name in (
+        "MAX_ERROR",
+        "RMSE",
+        "MEAN_ERROR",
+        "P95_ERROR",
+        "UNCOVERED_CELLS",
+        "OVERLAP_CELLS",
+        "NON_TRIANGLES",
+        "VERTEX_COUNT",
+        "TRIANGLE_COUNT",
+        "COMPRESSION",
+    ):
         assert outputs[name] == "outputNumber"
     assert outputs["OUTPUT_HTML"] == "outputHtml"
     assert algorithm.displayName() == "TIN error report"
@@ -104,8 +136,14 @@ def test_agrees_with_the_simplifier_and_writes_the_report(run, tmp_path, front_r
     tin, simplified = front_range_tin
     checksums = {path: hashlib.sha256(path.read_bytes()).hexdigest() for path in (FRONT_RANGE, tin)}
 
-    results = report(run, tin, tmp_path, TOLERANCE=FRONT_RANGE_TOLERANCE, OUTPUT_HTML=str(tmp_path / "report.html"),
-                     feedback=recording_feedback)
+    results = report(
+        run,
+        tin,
+        tmp_path,
+        TOLERANCE=FRONT_RANGE_TOLERANCE,
+        OUTPUT_HTML=str(tmp_path / "report.html"),
+        feedback=recording_feedback,
+    )
 
     assert {path: hashlib.sha256(path.read_bytes()).hexdigest() for path in checksums} == checksums
     assert results["MAX_ERROR"] == pytest.approx(simplified["MAX_ERROR"], rel=1e-9)
@@ -167,7 +205,7 @@ def test_flags_gaps_overlaps_and_non_triangles(run, tmp_path, front_range_tin):
     corners = triangles_of(tin)
     u, v = corners[:, 1, :2] - corners[:, 0, :2], corners[:, 2, :2] - corners[:, 0, :2]
     largest = int(np.argmax(np.abs(u[:, 0] * v[:, 1] - u[:, 1] * v[:, 0])))
-    lifted = corners[largest:largest + 1].copy()
+    lifted = corners[largest : largest + 1].copy()
     lifted[..., 2] += 100.0
     crafted = np.concatenate([np.delete(corners, largest, axis=0), lifted, lifted], axis=0)
     x, y = corners[0, 0, :2]
@@ -205,9 +243,15 @@ def test_reprojects_a_tin_in_another_crs(run, tmp_path, front_range_tin, recordi
 
 def test_a_tin_with_voids_leaves_nodata_uncovered_and_unmeasured(run, tmp_path):
     tin = tmp_path / "marsh.gpkg"
-    simplified = run("demsimplifier:simplifydem", {
-        "INPUT": str(TIDAL_MARSH), "BAND": 1, "TOLERANCE": TIDAL_MARSH_TOLERANCE, "OUTPUT": str(tin),
-    })
+    simplified = run(
+        "demsimplifier:simplifydem",
+        {
+            "INPUT": str(TIDAL_MARSH),
+            "BAND": 1,
+            "TOLERANCE": TIDAL_MARSH_TOLERANCE,
+            "OUTPUT": str(tin),
+        },
+    )
 
     results = report(run, tin, tmp_path, dem=TIDAL_MARSH)
 
@@ -221,12 +265,25 @@ def test_default_styles(provider, tmp_path, qgis_new_project, layer_tree_view, f
     from qgis.core import QgsGraduatedSymbolRenderer, QgsSingleBandPseudoColorRenderer
 
     tin, _ = front_range_tin
-    processing.runAndLoadResults("demsimplifier:simplifydem", {
-        "INPUT": str(FRONT_RANGE), "BAND": 1, "TOLERANCE": FRONT_RANGE_TOLERANCE, "OUTPUT": "TEMPORARY_OUTPUT",
-    })
-    processing.runAndLoadResults(ALGORITHM, {
-        "DEM": str(FRONT_RANGE), "BAND": 1, "TIN": str(tin), "TOLERANCE": 5.0, "OUTPUT_ERROR": "TEMPORARY_OUTPUT",
-    })
+    processing.runAndLoadResults(
+        "demsimplifier:simplifydem",
+        {
+            "INPUT": str(FRONT_RANGE),
+            "BAND": 1,
+            "TOLERANCE": FRONT_RANGE_TOLERANCE,
+            "OUTPUT": "TEMPORARY_OUTPUT",
+        },
+    )
+    processing.runAndLoadResults(
+        ALGORITHM,
+        {
+            "DEM": str(FRONT_RANGE),
+            "BAND": 1,
+            "TIN": str(tin),
+            "TOLERANCE": 5.0,
+            "OUTPUT_ERROR": "TEMPORARY_OUTPUT",
+        },
+    )
 
     layers = {layer.type(): layer for layer in qgis_new_project.mapLayers().values()}
     renderers = [layer.renderer() for layer in layers.values()]
@@ -241,13 +298,16 @@ def test_default_styles(provider, tmp_path, qgis_new_project, layer_tree_view, f
     assert values[0] == -5.0 and values[-1] == 5.0 and 0.0 in values
 
 
-@pytest.mark.parametrize("problem, message", [
-    ("no z", "has no Z.*PolygonZ"),
-    ("non-triangles", "holds no triangle.*give a layer of triangles"),
-    ("empty", "has no feature"),
-    ("elsewhere", "do not overlap.*same CRS"),
-    ("unknown crs", "has no CRS.*Assigned coordinate reference system"),
-])
+@pytest.mark.parametrize(
+    "problem, message",
+    [
+        ("no z", "has no Z.*PolygonZ"),
+        ("non-triangles", "holds no triangle.*give a layer of triangles"),
+        ("empty", "has no feature"),
+        ("elsewhere", "do not overlap.*same CRS"),
+        ("unknown crs", "has no CRS.*Assigned coordinate reference system"),
+    ],
+)
 def test_bad_input(run, tmp_path, front_range_tin, problem, message):
     from qgis.core import QgsProcessingException
 
@@ -258,7 +318,9 @@ def test_bad_input(run, tmp_path, front_range_tin, problem, message):
     if problem == "no z":
         write_triangles(path, corners, geometry="Polygon")
     elif problem == "non-triangles":
-        write_triangles(path, [], extra_wkt=[f"POLYGON Z (({x} {y} 1, {x + 1} {y} 1, {x + 1} {y + 1} 1, {x} {y + 1} 1, {x} {y} 1))"])
+        write_triangles(
+            path, [], extra_wkt=[f"POLYGON Z (({x} {y} 1, {x + 1} {y} 1, {x + 1} {y + 1} 1, {x} {y + 1} 1, {x} {y} 1))"]
+        )
     elif problem == "empty":
         write_triangles(path, [])
     elif problem == "elsewhere":
@@ -293,8 +355,13 @@ def test_cancel_leaves_no_output(run, tmp_path, front_range_tin, step):
 def test_through_qgis_process(qgis_process, tmp_path, front_range_tin):
     tin, simplified = front_range_tin
     completed = qgis_process(
-        ALGORITHM, f"DEM={FRONT_RANGE}", "BAND=1", f"TIN={tin}", f"TOLERANCE={FRONT_RANGE_TOLERANCE}",
-        f"OUTPUT_ERROR={tmp_path / 'error.tif'}", f"OUTPUT_HTML={tmp_path / 'report.html'}",
+        ALGORITHM,
+        f"DEM={FRONT_RANGE}",
+        "BAND=1",
+        f"TIN={tin}",
+        f"TOLERANCE={FRONT_RANGE_TOLERANCE}",
+        f"OUTPUT_ERROR={tmp_path / 'error.tif'}",
+        f"OUTPUT_HTML={tmp_path / 'report.html'}",
     )
 
     assert completed.returncode == 0, completed.stderr

@@ -30,7 +30,7 @@ from sample_dems import FRONT_RANGE, FRONT_RANGE_TOLERANCE
 # "<lines>" or "<tin>".
 EXAMPLE_INPUTS = {
     # The 11 highest of the 240 samples: blue points on grid rows they share with red ones.
-    "demsimplifier:bichromaticpartition": {"BLUE_EXPRESSION": "\"z\" > 2990"},
+    "demsimplifier:bichromaticpartition": {"BLUE_EXPRESSION": '"z" > 2990'},
     "demsimplifier:realisticelevations": {"TOLERANCE": FRONT_RANGE_TOLERANCE},
 }
 
@@ -64,20 +64,41 @@ def example_files(tmp_path_factory, provider):
     keep = (rows % 12 == 0) & (cols % 12 == 0)
     x, y = cell_centres(grid.geotransform, rows[keep], cols[keep])
     points = folder / "points.gpkg"
-    _write_ogr(points, ogr.wkbPoint25D, [
-        (f"POINT Z ({xi:.17g} {yi:.17g} {zi:.17g})", {"z": zi})
-        for xi, yi, zi in zip(x, y, grid.z[rows[keep], cols[keep]].tolist())
-    ], {"z": ogr.OFTReal})
-    (x0, x1), (y0, y1) = cell_centres(grid.geotransform, np.array([5, grid.shape[0] - 6]), np.array([5, grid.shape[1] - 6]))
+    _write_ogr(
+        points,
+        ogr.wkbPoint25D,
+        [
+            (f"POINT Z ({xi:.17g} {yi:.17g} {zi:.17g})", {"z": zi})
+            for xi, yi, zi in zip(x, y, grid.z[rows[keep], cols[keep]].tolist())
+        ],
+        {"z": ogr.OFTReal},
+    )
+    (x0, x1), (y0, y1) = cell_centres(
+        grid.geotransform, np.array([5, grid.shape[0] - 6]), np.array([5, grid.shape[1] - 6])
+    )
     lines = folder / "lines.gpkg"
-    _write_ogr(lines, ogr.wkbLineString, [
-        (f"LINESTRING ({x0:.17g} {y0:.17g}, {x1:.17g} {y1:.17g})", {"name": "diagonal"}),
-        (f"LINESTRING ({x0:.17g} {y1:.17g}, {(x0 + x1) / 2:.17g} {(y0 + y1) / 2:.17g}, {x1:.17g} {y1:.17g})", {"name": "bent"}),
-    ], {"name": ogr.OFTString})
+    _write_ogr(
+        lines,
+        ogr.wkbLineString,
+        [
+            (f"LINESTRING ({x0:.17g} {y0:.17g}, {x1:.17g} {y1:.17g})", {"name": "diagonal"}),
+            (
+                f"LINESTRING ({x0:.17g} {y1:.17g}, {(x0 + x1) / 2:.17g} {(y0 + y1) / 2:.17g}, {x1:.17g} {y1:.17g})",
+                {"name": "bent"},
+            ),
+        ],
+        {"name": ogr.OFTString},
+    )
     tin = folder / "tin.gpkg"
-    processing.run("demsimplifier:simplifydem", {
-        "INPUT": str(FRONT_RANGE), "BAND": 1, "TOLERANCE": FRONT_RANGE_TOLERANCE, "OUTPUT": str(tin),
-    })
+    processing.run(
+        "demsimplifier:simplifydem",
+        {
+            "INPUT": str(FRONT_RANGE),
+            "BAND": 1,
+            "TOLERANCE": FRONT_RANGE_TOLERANCE,
+            "OUTPUT": str(tin),
+        },
+    )
     return {"dem": FRONT_RANGE, "points": points, "lines": lines, "tin": tin}
 
 
@@ -270,7 +291,9 @@ def test_every_registered_layer_is_written_and_loads(algorithm_id, mode, example
         if expected:
             assert results.get(name), f"{name} was asked for and has no result"
             layer = registered.get(results[name])
-            assert layer is not None, f"{name}: its result {results[name]} is not among the layers loaded, {list(registered)}"
+            assert layer is not None, (
+                f"{name}: its result {results[name]} is not among the layers loaded, {list(registered)}"
+            )
             assert layer.type() == layer_types[expected], f"{name} loads as {layer.type()}, not as a {expected} layer"
     added = {project.mapLayer(layer_id) for layer_id in set(project.mapLayers()) - before}
     assert len(added) == len(registered) and all(layer.isValid() for layer in added)

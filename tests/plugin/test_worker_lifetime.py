@@ -69,8 +69,14 @@ def run_signalled(qgis_process, dem, output, number):
     watcher = threading.Thread(target=signal_once_workers_run, args=(number, seen), daemon=True)
     watcher.start()
     completed = qgis_process(
-        ALGORITHM, f"INPUT={dem}", "BAND=1", "TOLERANCE=0.5", "TILE_SIZE=200", f"WORKERS={WORKERS}",
-        f"OUTPUT={output / 'tin.gpkg'}", f"OUTPUT_MESH={output / 'tin.2dm'}",
+        ALGORITHM,
+        f"INPUT={dem}",
+        "BAND=1",
+        "TOLERANCE=0.5",
+        "TILE_SIZE=200",
+        f"WORKERS={WORKERS}",
+        f"OUTPUT={output / 'tin.gpkg'}",
+        f"OUTPUT_MESH={output / 'tin.2dm'}",
     )
     watcher.join()
     if "error" in seen:

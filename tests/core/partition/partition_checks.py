@@ -45,7 +45,11 @@ def inside(vertices, point):
         return p == vertices[0]
     if len(vertices) == 2:
         a, b = vertices
-        return _cross(a, b, p) == 0 and min(a[0], b[0]) <= p[0] <= max(a[0], b[0]) and min(a[1], b[1]) <= p[1] <= max(a[1], b[1])
+        return (
+            _cross(a, b, p) == 0
+            and min(a[0], b[0]) <= p[0] <= max(a[0], b[0])
+            and min(a[1], b[1]) <= p[1] <= max(a[1], b[1])
+        )
     return all(_cross(a, b, p) >= 0 for a, b in zip(vertices, vertices[1:] + vertices[:1]))
 
 
@@ -64,7 +68,9 @@ def assert_valid_partition(pieces, points, forbidden=(), fits=None):
     """Every point of ``points`` in a piece, pieces pairwise interior-disjoint, no ``forbidden``
     point in a piece, and ``fits(member_indices)`` true for the points of every piece."""
     polygons = [polygon(piece) for piece in pieces]
-    members = np.array([[inside(vertices, p) for p in points] for vertices in polygons], dtype=bool).reshape(-1, len(points))
+    members = np.array([[inside(vertices, p) for p in points] for vertices in polygons], dtype=bool).reshape(
+        -1, len(points)
+    )
     assert members.any(axis=0).all(), "a point is in no piece"
     for (i, a), (j, b) in combinations(enumerate(polygons), 2):
         assert interiors_disjoint(a, b), f"pieces {i} and {j} overlap"
@@ -85,7 +91,8 @@ def assert_valid_red_blue(result, blue, red):
     positive = [k for k, shape in enumerate(shapes) if len(shape) >= 3 and area(shape) > 0]
     thin = [
         [(Fraction(x), Fraction(y)) for x, y in triangle]
-        for triangle, k in zip(result.triangles, result.triangle_piece) if k not in positive
+        for triangle, k in zip(result.triangles, result.triangle_piece)
+        if k not in positive
     ]
     assert all(area(shape) > 0 for shape in thin), "a thin triangle is flat or clockwise"
     for i, shape in enumerate(thin):
@@ -94,7 +101,8 @@ def assert_valid_red_blue(result, blue, red):
         assert all(interiors_disjoint(shape, other) for other in thin[i + 1 :]), "thin triangles overlap"
     for p in blue:
         assert any(inside(shapes[k], p) for k in positive) or any(inside(shape, p) for shape in thin), (
-            "a blue point of a zero-area piece is in no triangle")
+            "a blue point of a zero-area piece is in no triangle"
+        )
 
 
 def clip(subject, convex):
@@ -110,7 +118,9 @@ def clip(subject, convex):
             now, then = _cross(a, b, current), _cross(a, b, previous)
             if (now >= 0) != (then >= 0):
                 t = then / (then - now)
-                result.append((previous[0] + t * (current[0] - previous[0]), previous[1] + t * (current[1] - previous[1])))
+                result.append(
+                    (previous[0] + t * (current[0] - previous[0]), previous[1] + t * (current[1] - previous[1]))
+                )
             if now >= 0:
                 result.append(current)
         if not result:
@@ -125,7 +135,10 @@ def assert_recursively_separable(node):
     that the line meets the interior of no piece."""
     if not hasattr(node, "line"):
         return [node] if node is not None else []
-    positive, non_positive = assert_recursively_separable(node.positive), assert_recursively_separable(node.non_positive)
+    positive, non_positive = (
+        assert_recursively_separable(node.positive),
+        assert_recursively_separable(node.non_positive),
+    )
     assert positive and non_positive, "a separating line with no piece on one side"
     (ax, ay), (dx, dy) = map(Fraction, node.line.anchor), node.line.direction
     for pieces, sign in ((positive, 1), (non_positive, -1)):
@@ -137,7 +150,11 @@ def assert_recursively_separable(node):
 
 def separating_lines(node):
     """The lines of the inner nodes of a tree of ``Split`` nodes, depth first."""
-    return [node.line] + separating_lines(node.positive) + separating_lines(node.non_positive) if hasattr(node, "line") else []
+    return (
+        [node.line] + separating_lines(node.positive) + separating_lines(node.non_positive)
+        if hasattr(node, "line")
+        else []
+    )
 
 
 def on_line(line, point):

@@ -12,7 +12,13 @@ import numpy as np
 import pytest
 from osgeo import ogr
 
-from dem_simplifier.core.partition import Bichromatic, bichromatic_partition, check_red_blue, compliant_partition, greedy_cover
+from dem_simplifier.core.partition import (
+    Bichromatic,
+    bichromatic_partition,
+    check_red_blue,
+    compliant_partition,
+    greedy_cover,
+)
 from dem_simplifier.core.partition.bichromatic import EXACT_LIMIT
 
 NO_RED = np.zeros((0, 2))
@@ -42,7 +48,9 @@ def assert_valid(result, red, blue):
         assert min(shape.Distance(point(p)) for shape in shapes) > tau, f"red point {p} is in a triangle"
     low, high = result.triangles.min(axis=1), result.triangles.max(axis=1)
     for i in range(len(shapes)):
-        meets = np.flatnonzero(np.all(low[i + 1 :] <= high[i], axis=1) & np.all(high[i + 1 :] >= low[i], axis=1)) + i + 1
+        meets = (
+            np.flatnonzero(np.all(low[i + 1 :] <= high[i], axis=1) & np.all(high[i + 1 :] >= low[i], axis=1)) + i + 1
+        )
         for j in meets:
             overlap = shapes[i].Intersection(shapes[j])
             width = tau * (shapes[i].Boundary().Length() + shapes[j].Boundary().Length())
@@ -295,9 +303,15 @@ def test_zero_area_pieces_that_touch_are_written_point_by_point():
     pieces = [segment, point_trapezoid(1.0, 0.0)]
     tolerance = coordinate_tolerance(blue, red)
 
-    outlines = piece_outlines(pieces, np.array([0, 0, 1]), blue, red, lambda p: p, LocalFrame.around(blue, red), tolerance)
+    outlines = piece_outlines(
+        pieces, np.array([0, 0, 1]), blue, red, lambda p: p, LocalFrame.around(blue, red), tolerance
+    )
 
     assert outlines.n_outlines == 3 and len(outlines.triangles) == 3
-    result = SimpleNamespace(triangles=outlines.triangles, triangle_piece=outlines.triangle_piece,
-                             n_pieces=outlines.n_outlines, tolerance=tolerance)
+    result = SimpleNamespace(
+        triangles=outlines.triangles,
+        triangle_piece=outlines.triangle_piece,
+        n_pieces=outlines.n_outlines,
+        tolerance=tolerance,
+    )
     assert_valid(result, red, blue)

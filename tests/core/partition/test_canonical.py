@@ -36,9 +36,13 @@ def grid_partition(rng, size, sloped):
             middle = Line((a, low), (b, high))
             pieces += [Trapezoid(low, high, left, middle), Trapezoid(low, high, middle, right)]
         return pieces
-    columns = [left] + [Line((float(c), 0.0), (float(c), 1.0)) for c in np.sort(rng.choice(size, 2, replace=False))] + [right]
+    columns = (
+        [left] + [Line((float(c), 0.0), (float(c), 1.0)) for c in np.sort(rng.choice(size, 2, replace=False))] + [right]
+    )
     for west, east in zip(columns[:-1], columns[1:]):
-        rows = np.concatenate([[0], np.sort(rng.choice(np.arange(1, size - 1), int(rng.integers(1, 3)), replace=False)), [size - 1]])
+        rows = np.concatenate(
+            [[0], np.sort(rng.choice(np.arange(1, size - 1), int(rng.integers(1, 3)), replace=False)), [size - 1]]
+        )
         for low, high in zip(rows[:-1].astype(float), rows[1:].astype(float)):
             pieces.append(Trapezoid(low, high, west, east))
     return pieces

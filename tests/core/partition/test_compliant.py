@@ -7,11 +7,21 @@ from partition_brute_force import brute_force_size, general_position_shear, shea
 from dataclasses import replace
 
 from partition_checks import (
-    assert_compliant, assert_recursively_separable, assert_valid_partition, lemma_5_1_bound, on_horizontal_edge_lines,
+    assert_compliant,
+    assert_recursively_separable,
+    assert_valid_partition,
+    lemma_5_1_bound,
+    on_horizontal_edge_lines,
 )
 from scipy.optimize import linprog
 
-from dem_simplifier.core.partition import Bichromatic, PlaneFit, canonicalize, compliant_partition, separable_from_partition
+from dem_simplifier.core.partition import (
+    Bichromatic,
+    PlaneFit,
+    canonicalize,
+    compliant_partition,
+    separable_from_partition,
+)
 from dem_simplifier.core.partition.separable import is_recursively_separable, leaves, route
 
 EPSILON = 0.3
@@ -21,8 +31,11 @@ def lp_fits(xy, z, epsilon):
     """A second plane-fit decision: one LP on the vertical distances, no pre-filter."""
     design = np.column_stack([xy, np.ones(len(xy))])
     result = linprog(
-        [0, 0, 0], A_ub=np.vstack([design, -design]), b_ub=np.concatenate([z + epsilon, epsilon - z]),
-        bounds=[(None, None)] * 3, method="highs",
+        [0, 0, 0],
+        A_ub=np.vstack([design, -design]),
+        b_ub=np.concatenate([z + epsilon, epsilon - z]),
+        bounds=[(None, None)] * 3,
+        method="highs",
     )
     return result.status == 0
 
@@ -46,7 +59,9 @@ def red_blue_brute_force(blue, red):
     delta = general_position_shear(blue, red)
     exact_red = sheared(red, delta)
     _, inside = brute_force_size(sheared(blue, delta), lambda covered, region: True)
-    return brute_force_size(sheared(blue, delta), lambda covered, region: not any(inside(region, r) for r in exact_red))[0]
+    return brute_force_size(
+        sheared(blue, delta), lambda covered, region: not any(inside(region, r) for r in exact_red)
+    )[0]
 
 
 def plane_fit_brute_force(xy, z, epsilon):

@@ -9,7 +9,12 @@ import numpy as np
 import pytest
 from partition_brute_force import brute_force_size, general_position_shear, sheared
 from partition_checks import (
-    area, assert_compliant, assert_recursively_separable, assert_valid_partition, clip, polygon,
+    area,
+    assert_compliant,
+    assert_recursively_separable,
+    assert_valid_partition,
+    clip,
+    polygon,
 )
 from test_compliant import lp_fits
 
@@ -58,7 +63,9 @@ def assert_covers_and_fits(triangles, heights, pieces):
         covered = sum(area(part) for shape in shapes for part in [clip(outline, shape)] if len(part) >= 3)
         assert covered == area(outline), f"triangle {k}: {float(1 - covered / area(outline)):.1%} of it is in no piece"
     for shape in shapes:
-        corners = [(part, height) for outline, height in zip(outlines, heights) for part in [clip(outline, shape)] if part]
+        corners = [
+            (part, height) for outline, height in zip(outlines, heights) for part in [clip(outline, shape)] if part
+        ]
         xy = np.array([[float(x), float(y)] for part, _ in corners for x, y in part])
         z = np.concatenate([np.full(len(part), height) for part, height in corners])
         assert lp_fits(xy, z, EPSILON), "no plane is within ε of the triangles in a piece"
@@ -79,8 +86,12 @@ def horizontal_triangles_brute_force(triangles, heights):
 
     def parts(region):
         bottom, top, left, right = region
-        ring = [(x_at(left, bottom, -FAR), bottom), (x_at(right, bottom, FAR), bottom),
-                (x_at(right, top, FAR), top), (x_at(left, top, -FAR), top)]
+        ring = [
+            (x_at(left, bottom, -FAR), bottom),
+            (x_at(right, bottom, FAR), bottom),
+            (x_at(right, top, FAR), top),
+            (x_at(left, top, -FAR), top),
+        ]
         return [(clip(outline, ring), height) for outline, height in zip(outlines, heights)]
 
     def needed(region):

@@ -8,8 +8,14 @@ import numpy as np
 import pytest
 
 from dem_simplifier.core.partition import (
-    Bichromatic, DecisionTree, PlaneFit, bichromatic_partition, canonicalize, compliant_partition,
-    greedy_cover, separable_from_partition,
+    Bichromatic,
+    DecisionTree,
+    PlaneFit,
+    bichromatic_partition,
+    canonicalize,
+    compliant_partition,
+    greedy_cover,
+    separable_from_partition,
 )
 from dem_simplifier.core.partition import masks as bitmasks
 from dem_simplifier.core.partition.bichromatic import EXACT_LIMIT
@@ -19,8 +25,15 @@ from dem_simplifier.core.points.evaluate import EDGE_SLACK, MAX_PAIRS_PER_BATCH
 from dem_simplifier.core.sampling import read_dem, sample_points
 from sample_dems import FRONT_RANGE
 from partition_checks import (
-    assert_recursively_separable, assert_valid_partition, assert_valid_red_blue, inside, lemma_5_1_bound,
-    on_horizontal_edge_lines, on_line, polygon, separating_lines,
+    assert_recursively_separable,
+    assert_valid_partition,
+    assert_valid_red_blue,
+    inside,
+    lemma_5_1_bound,
+    on_horizontal_edge_lines,
+    on_line,
+    polygon,
+    separating_lines,
 )
 from test_canonical import GRID, GRID_SIZE, grid_partition, pinwheel_partition, random_partition
 from test_compliant import EPSILON, grid_instance, lp_fits
@@ -76,8 +89,14 @@ def _on_flat_triangle(corners, px, py):
     lo = corners[:, :, :2].min(axis=1)
     hi = corners[:, :, :2].max(axis=1)
     scale = EDGE_SLACK * np.maximum(np.abs(hi - lo).max(axis=1), 1.0)
-    a, b = corners[:, 0, :2], np.where(
-        (np.abs(corners[:, 1, :2] - corners[:, 0, :2]).sum(axis=1) > 0)[:, None], corners[:, 1, :2], corners[:, 2, :2])
+    a, b = (
+        corners[:, 0, :2],
+        np.where(
+            (np.abs(corners[:, 1, :2] - corners[:, 0, :2]).sum(axis=1) > 0)[:, None],
+            corners[:, 1, :2],
+            corners[:, 2, :2],
+        ),
+    )
     cross = (b[:, 0] - a[:, 0]) * (py - a[:, 1]) - (b[:, 1] - a[:, 1]) * (px - a[:, 0])
     within = (px >= lo[:, 0] - scale) & (px <= hi[:, 0] + scale) & (py >= lo[:, 1] - scale) & (py <= hi[:, 1] + scale)
     return within & (np.abs(cross) <= scale * np.maximum(np.abs(b - a).max(axis=1), 1.0))
@@ -144,7 +163,9 @@ def test_lemma_5_1_cuts_pinwheels_that_no_line_separates(seed):
     rng = np.random.default_rng(seed)
     count = 1 + seed % 3
     partition = pinwheel_partition(rng, count, slant=rng.uniform(-0.5, 0.5) if seed % 2 else 0.0)
-    points = np.column_stack([rng.uniform(-1.5, 3 * count + 1.5, 30 * count**2), rng.uniform(0, 3 * count, 30 * count**2)])
+    points = np.column_stack(
+        [rng.uniform(-1.5, 3 * count + 1.5, 30 * count**2), rng.uniform(0, 3 * count, 30 * count**2)]
+    )
     points = points[[any(inside(polygon(original), p) for original in partition) for p in points]]
 
     check_lemma_5_1(points, partition)
@@ -228,7 +249,10 @@ def test_greedy_cover_is_a_valid_partition(seed):
     for k, piece in enumerate(cover.pieces):
         assert not piece.contains(red[:, 0], red[:, 1]).any()
         assert piece.contains(blue[cover.owner == k, 0], blue[cover.owner == k, 1]).all()
-        assert any(not (piece.contains(blue[:, 0], blue[:, 1]) & ~c.contains(blue[:, 0], blue[:, 1])).any() for c in cover.chosen)
+        assert any(
+            not (piece.contains(blue[:, 0], blue[:, 1]) & ~c.contains(blue[:, 0], blue[:, 1])).any()
+            for c in cover.chosen
+        )
 
 
 def test_greedy_cover_is_worse_than_the_dp_on_a_constructed_instance():

@@ -100,8 +100,21 @@ def test_shapes_shrink_to_hulls_when_no_hand_over_separates():
     hull position: its tight trapezoid keeps the shared line whatever is handed over, so both
     shrink to their points' hulls (whose vertices are input points), which do not meet."""
     pieces = [box(0, 4, 0, 1), box(2, 6, 1, 2)]
-    points = np.array([[1, 1], [0.2, 0.1], [3.8, 0.7], [2, 0.05], [0.5, 0.6],
-                       [3, 1], [5, 1], [5.9, 1.3], [5.5, 1.9], [2.5, 1.8], [2.7, 1.2]])
+    points = np.array(
+        [
+            [1, 1],
+            [0.2, 0.1],
+            [3.8, 0.7],
+            [2, 0.05],
+            [0.5, 0.6],
+            [3, 1],
+            [5, 1],
+            [5.9, 1.3],
+            [5.5, 1.9],
+            [2.5, 1.8],
+            [2.7, 1.2],
+        ]
+    )
     planes = [(0.0, 1.0, -1.0), (0.0, 0.5, -0.5)]
 
     terrain = stitch(points, pieces, planes, [0] * 5 + [1] * 6)
@@ -119,13 +132,18 @@ def brick_tiling(rng, rows=3, cuts=2):
     for row in range(rows):
         bottom_x = np.sort(rng.choice(np.arange(1, 16) / 4, cuts, replace=False))
         top_x = np.sort(rng.choice(np.arange(1, 16) / 4, cuts, replace=False))
-        sides = [vertical(0.0)] + [Line((float(b), float(row)), (float(t), float(row + 1))) for b, t in zip(bottom_x, top_x)]
+        sides = [vertical(0.0)] + [
+            Line((float(b), float(row)), (float(t), float(row + 1))) for b, t in zip(bottom_x, top_x)
+        ]
         sides.append(vertical(4.0))
         pieces += [Trapezoid(float(row), float(row + 1), left, right) for left, right in zip(sides, sides[1:])]
     lattice = np.array([[x, y] for x in np.arange(17) / 4 for y in np.arange(4 * rows + 1) / 4])
     chosen = lattice[rng.choice(len(lattice), 30, replace=False)]
-    midpoints = [[float(side.x_at(Fraction(2 * row + 1, 2))), row + 0.5] for row in range(rows)
-                 for side in (pieces[row * (cuts + 1) + k].right for k in range(cuts))]
+    midpoints = [
+        [float(side.x_at(Fraction(2 * row + 1, 2))), row + 0.5]
+        for row in range(rows)
+        for side in (pieces[row * (cuts + 1) + k].right for k in range(cuts))
+    ]
     return pieces, np.unique(np.concatenate([chosen, midpoints]), axis=0)
 
 

@@ -50,7 +50,11 @@ def brute_force_pieces(z, valid, tolerance, directions=None, min_cut_side=4):
         mask = vp[top : top + h, left : left + w].copy()
         if keep is not None:
             mask &= keep
-        return (cols - left)[mask].astype(float), (rows - top)[mask].astype(float), zp[top : top + h, left : left + w][mask]
+        return (
+            (cols - left)[mask].astype(float),
+            (rows - top)[mask].astype(float),
+            zp[top : top + h, left : left + w][mask],
+        )
 
     def fits(*args):
         x, y, values = cells(*args)

@@ -21,9 +21,13 @@ def _fan_of_chords(seed, n_points=300, n_chords=25):
     while len(chords) < n_chords:
         a, b = rng.choice(n_points, 2, replace=False)
         others = np.setdiff1d(np.arange(n_points), [a, b])
-        on = (orient(a, b, others) == 0) & (np.minimum(cols[a], cols[b]) <= cols[others]) & (
-            cols[others] <= np.maximum(cols[a], cols[b])) & (np.minimum(rows[a], rows[b]) <= rows[others]) & (
-            rows[others] <= np.maximum(rows[a], rows[b]))
+        on = (
+            (orient(a, b, others) == 0)
+            & (np.minimum(cols[a], cols[b]) <= cols[others])
+            & (cols[others] <= np.maximum(cols[a], cols[b]))
+            & (np.minimum(rows[a], rows[b]) <= rows[others])
+            & (rows[others] <= np.maximum(rows[a], rows[b]))
+        )
         if on.any():
             continue
         crossing = any(

@@ -42,7 +42,12 @@ def _winding(outlines, loop, px, py):
     on = np.zeros(px.shape, dtype=bool)
     for x0, y0, x1, y1 in zip(x[:-1], y[:-1], x[1:], y[1:]):
         cross = (x1 - x0) * (py - y0) - (y1 - y0) * (px - x0)
-        between = (np.minimum(x0, x1) <= px) & (px <= np.maximum(x0, x1)) & (np.minimum(y0, y1) <= py) & (py <= np.maximum(y0, y1))
+        between = (
+            (np.minimum(x0, x1) <= px)
+            & (px <= np.maximum(x0, x1))
+            & (np.minimum(y0, y1) <= py)
+            & (py <= np.maximum(y0, y1))
+        )
         on |= (cross == 0) & between
         up = (y0 <= py) & (y1 > py) & (cross > 0)
         down = (y1 <= py) & (y0 > py) & (cross < 0)
@@ -78,7 +83,9 @@ def _segments_cross(outlines):
 
     i, j = np.triu_indices(len(edges), 1)
     shared = (a[i] == a[j]).all(1) | (a[i] == b[j]).all(1) | (b[i] == a[j]).all(1) | (b[i] == b[j]).all(1)
-    proper = (orient(a[i], b[i], a[j]) * orient(a[i], b[i], b[j]) < 0) & (orient(a[j], b[j], a[i]) * orient(a[j], b[j], b[i]) < 0)
+    proper = (orient(a[i], b[i], a[j]) * orient(a[i], b[i], b[j]) < 0) & (
+        orient(a[j], b[j], a[i]) * orient(a[j], b[j], b[i]) < 0
+    )
     return int(np.count_nonzero(proper & ~shared))
 
 

@@ -41,7 +41,11 @@ def test_decisions_agree_with_the_lp(seed):
             a, b, c = planes[i]
             assert np.abs(a * sets.x[part] + b * sets.y[part] + c - sets.z[part]).max() <= tolerance
     # Every stage is used on such sets.
-    assert counts.rms_no and counts.least_squares_yes and (counts.lawson_yes + counts.lawson_no + counts.lp_yes + counts.lp_no)
+    assert (
+        counts.rms_no
+        and counts.least_squares_yes
+        and (counts.lawson_yes + counts.lawson_no + counts.lp_yes + counts.lp_no)
+    )
 
 
 def test_duality_bound_never_exceeds_the_chebyshev_optimum():

@@ -51,8 +51,12 @@ def _conforming(tin):
     a, b = undirected[:, 0], undirected[:, 1]
     for v in range(len(cols)):
         cross = (cols[b] - cols[a]) * (rows[v] - rows[a]) - (rows[b] - rows[a]) * (cols[v] - cols[a])
-        within = (np.minimum(cols[a], cols[b]) <= cols[v]) & (cols[v] <= np.maximum(cols[a], cols[b])) & (
-            np.minimum(rows[a], rows[b]) <= rows[v]) & (rows[v] <= np.maximum(rows[a], rows[b]))
+        within = (
+            (np.minimum(cols[a], cols[b]) <= cols[v])
+            & (cols[v] <= np.maximum(cols[a], cols[b]))
+            & (np.minimum(rows[a], rows[b]) <= rows[v])
+            & (rows[v] <= np.maximum(rows[a], rows[b]))
+        )
         assert not np.any((cross == 0) & within & (a != v) & (b != v)), f"T-junction at vertex {v}"
     patch = np.tile(tin.triangle_patch, 3)
     key = np.sort(directed, axis=1)

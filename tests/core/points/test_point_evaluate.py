@@ -100,7 +100,11 @@ def test_errors_agree_with_exact_arithmetic(offset, layout):
 def test_overlaps_the_old_area_identity_missed_are_found():
     # Two triangles crossing, no edge shared: the triangles' areas always equal the area their
     # boundary encloses (an identity), so the old check passed this.
-    vertices = np.array([[0, 0, 0], [2, 0, 0], [0, 2, 0], [0.5, 0.5, 0], [3, 0.5, 0], [0.5, 3, 0]], dtype=float) + [5e5, 4.4e6, 0]
+    vertices = np.array([[0, 0, 0], [2, 0, 0], [0, 2, 0], [0.5, 0.5, 0], [3, 0.5, 0], [0.5, 3, 0]], dtype=float) + [
+        5e5,
+        4.4e6,
+        0,
+    ]
     crossing = np.array([[0, 1, 2], [3, 4, 5]])
     assert "cross" in evaluate_point_tin([5e5 + 0.1], [4.4e6 + 0.1], [0.0], vertices, crossing).problem
 
@@ -108,7 +112,9 @@ def test_overlaps_the_old_area_identity_missed_are_found():
     angles = np.deg2rad(np.arange(0, 720, 120) + [0, 0, 0, 60, 60, 60])
     ring = np.column_stack([np.cos(angles), np.sin(angles), np.zeros(6)])
     fan = np.vstack([[0, 0, 0], ring])
-    triangles = np.array([[0, 1 + k, 1 + (k + 1) % 3] for k in range(3)] + [[0, 4 + k, 4 + (k + 1) % 3] for k in range(3)])
+    triangles = np.array(
+        [[0, 1 + k, 1 + (k + 1) % 3] for k in range(3)] + [[0, 4 + k, 4 + (k + 1) % 3] for k in range(3)]
+    )
     assert "wind" in evaluate_point_tin([0.1], [0.1], [0.0], fan, triangles).problem
 
 

@@ -114,7 +114,8 @@ def test_local_coordinates_keep_the_layout_exactly_far_from_the_origin(frame):
     assert 0.5 <= np.ptp(local, axis=0).max() < 1.0 and np.abs(local).max() <= 0.5
     # Every difference between points is the input's times one power of two, to the last bit.
     ratios = {
-        (Fraction(float(local[i, k])) - Fraction(float(local[0, k]))) / (Fraction(float(xy[i, k])) - Fraction(float(xy[0, k])))
+        (Fraction(float(local[i, k])) - Fraction(float(local[0, k])))
+        / (Fraction(float(xy[i, k])) - Fraction(float(xy[0, k])))
         for i in range(1, len(xy))
         for k in (0, 1)
     }
@@ -150,7 +151,9 @@ def test_merged_points_that_need_their_own_vertex_are_refused_by_name(seed):
     # cannot separate them; the old code returned a TIN 0.05 outside ε at the copy.
     xy, z, copied = _duplicated_pair(seed, 1.5 * TOLERANCE)
 
-    with pytest.raises(ValueError, match=r"closer to another point than the triangulation separates.*merge such points"):
+    with pytest.raises(
+        ValueError, match=r"closer to another point than the triangulation separates.*merge such points"
+    ):
         simplify_points(xy[:, 0], xy[:, 1], z, TOLERANCE, method="refinement")
     with pytest.raises(ValueError, match=repr(float(xy[copied, 0])).replace(".", r"\.")):
         greedy_insertion(xy, z - TOLERANCE, z + TOLERANCE)

@@ -119,8 +119,11 @@ def fits_a_plane(xy, z, tolerance):
     design = np.column_stack([xy, np.ones(len(xy)), -np.ones(len(xy))])
     flipped = design * [-1, -1, -1, 1]
     result = linprog(
-        [0, 0, 0, 1], A_ub=np.vstack([design, flipped]), b_ub=np.concatenate([z, -z]),
-        bounds=[(None, None)] * 3 + [(0, None)], method="highs",
+        [0, 0, 0, 1],
+        A_ub=np.vstack([design, flipped]),
+        b_ub=np.concatenate([z, -z]),
+        bounds=[(None, None)] * 3 + [(0, None)],
+        method="highs",
     )
     return result.status == 0 and result.fun <= tolerance
 
@@ -175,8 +178,10 @@ def integer_grid(rows, cols, seed):
 @pytest.mark.parametrize("method", ["exact", "greedy_cover"])
 @pytest.mark.parametrize(
     "points, tolerance",
-    [(hills(12, seed), 0.5) for seed in range(3)] + [(hills(16, 1), 2.0)]
-    + [(integer_grid(3, 4, seed), 0.6) for seed in range(2)] + [(integer_grid(4, 4, 0), 0.6), (circle(), 0.5)],
+    [(hills(12, seed), 0.5) for seed in range(3)]
+    + [(hills(16, 1), 2.0)]
+    + [(integer_grid(3, 4, seed), 0.6) for seed in range(2)]
+    + [(integer_grid(4, 4, 0), 0.6), (circle(), 0.5)],
     ids=["hills12-0", "hills12-1", "hills12-2", "hills16", "grid3x4-0", "grid3x4-1", "grid4x4", "circle"],
 )
 def test_stitched_partitions_have_at_most_four_vertices_per_piece(method, points, tolerance):

@@ -16,9 +16,7 @@ def claim4_optimum(graph, lo, hi, key="n_extrema", boundary_drains=False):
     """The least ``key`` count over all terrains with values in E."""
     values = np.unique(np.concatenate([lo, hi]))
     choices = [values[(values >= a) & (values <= b)] for a, b in zip(lo, hi)]
-    return min(
-        getattr(count_extrema(graph, np.array(z), boundary_drains), key) for z in itertools.product(*choices)
-    )
+    return min(getattr(count_extrema(graph, np.array(z), boundary_drains), key) for z in itertools.product(*choices))
 
 
 def random_polygon_triangulation(rng, n):
@@ -87,8 +85,13 @@ def coplanar_optimum(xy, triangles, lo, hi, key="bends"):
             rows = np.zeros((size, n))
             for r, e in enumerate(flat):
                 np.add.at(rows[r], adjacency.quads[e], adjacency.across_first[e])
-            result = linprog(np.zeros(n), A_eq=rows if size else None, b_eq=np.zeros(size) if size else None,
-                             bounds=list(zip(lo, hi)), method="highs")
+            result = linprog(
+                np.zeros(n),
+                A_eq=rows if size else None,
+                b_eq=np.zeros(size) if size else None,
+                bounds=list(zip(lo, hi)),
+                method="highs",
+            )
             if result.status == 0:
                 best = value
                 if key == "bends":

@@ -41,8 +41,13 @@ def test_smallest_area_matches_a_bounded_quasi_newton_optimum():
             return gradients.surface(v).sum()
 
         generic = min(
-            minimize(area, np.clip(z + rng.normal(size=len(z)), lo, hi), method="L-BFGS-B", bounds=list(zip(lo, hi)),
-                     options={"ftol": 1e-15, "gtol": 1e-12, "maxiter": 5000}).fun
+            minimize(
+                area,
+                np.clip(z + rng.normal(size=len(z)), lo, hi),
+                method="L-BFGS-B",
+                bounds=list(zip(lo, hi)),
+                options={"ftol": 1e-15, "gtol": 1e-12, "maxiter": 5000},
+            ).fun
             for _ in range(3)
         )
         assert result.area == pytest.approx(generic, rel=1e-7)
@@ -56,10 +61,18 @@ def test_least_steepness_matches_a_generic_constrained_optimum():
         result = least_steep(gradients, lo, hi, z)
         assert np.all((result.z >= lo) & (result.z <= hi))
         n = len(z)
-        constraint = {"type": "ineq", "fun": lambda v: v[-1] - np.sqrt(np.sum(gradients.of(v[:-1]) ** 2, axis=1) + 1e-18)}
-        generic = minimize(lambda v: v[-1], np.r_[z, gradients.steepness(z).max() * 1.01], method="SLSQP",
-                           bounds=list(zip(lo, hi)) + [(0, None)], constraints=[constraint],
-                           options={"ftol": 1e-13, "maxiter": 2000})
+        constraint = {
+            "type": "ineq",
+            "fun": lambda v: v[-1] - np.sqrt(np.sum(gradients.of(v[:-1]) ** 2, axis=1) + 1e-18),
+        }
+        generic = minimize(
+            lambda v: v[-1],
+            np.r_[z, gradients.steepness(z).max() * 1.01],
+            method="SLSQP",
+            bounds=list(zip(lo, hi)) + [(0, None)],
+            constraints=[constraint],
+            options={"ftol": 1e-13, "maxiter": 2000},
+        )
         reached = gradients.steepness(np.clip(generic.x[:n], lo, hi)).max()  # SLSQP may stop near the optimum
         assert result.max_steepness <= reached * (1 + 1e-6)  # the second program's room (LEVEL_ROOMS)
         assert result.max_steepness == pytest.approx(reached, rel=1e-5)
@@ -74,7 +87,9 @@ def test_active_sets_find_the_optimum_of_the_whole_program(monkeypatch):
     gradients, z, lo, hi, _ = next(small_tins(7, 1, n=300))
     programs = []
     solve = steepness.solve_cone_program
-    monkeypatch.setattr(steepness, "solve_cone_program", lambda *args, **kw: programs.append(args[3][1][2]) or solve(*args, **kw))
+    monkeypatch.setattr(
+        steepness, "solve_cone_program", lambda *args, **kw: programs.append(args[3][1][2]) or solve(*args, **kw)
+    )
     monkeypatch.setattr(steepness, "ACTIVE_START", 1.0)
     by_active_sets = least_steep(gradients, lo, hi, z)
     assert programs[0] == 1 < programs[1] and max(programs) < len(gradients.corners) / 4  # rounds, small programs

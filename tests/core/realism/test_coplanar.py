@@ -8,7 +8,13 @@ from scipy.spatial import Delaunay
 
 from dem_simplifier.core.errors import Cancelled
 from dem_simplifier.core.realism.coplanar import (
-    _helly_plane, central_plane, count_patches, fewest_bends_strip, flat_tolerance, grow_patches, plane_at,
+    _helly_plane,
+    central_plane,
+    count_patches,
+    fewest_bends_strip,
+    flat_tolerance,
+    grow_patches,
+    plane_at,
     strip_order,
 )
 from dem_simplifier.core.realism.profile import min_link_profile
@@ -41,7 +47,9 @@ def test_strip_five_approximation_against_brute_force():
         assert order is not None
         chosen = fewest_bends_strip(xy, triangles, lo, hi)
         assert np.all((chosen >= lo) & (chosen <= hi))
-        patches, bends = count_patches(len(triangles), triangle_adjacency(xy, triangles), chosen, flat_tolerance(lo, hi))
+        patches, bends = count_patches(
+            len(triangles), triangle_adjacency(xy, triangles), chosen, flat_tolerance(lo, hi)
+        )
         optimum = coplanar_optimum(xy, triangles, lo, hi)
         assert patches == bends + 1
         assert bends <= 5 * optimum

@@ -28,7 +28,9 @@ def test_every_objective_chooses_inside_the_intervals_and_reports_before_and_aft
         assert choice.after <= choice.before * (1 + 1e-9)
         assert choice.objective is objective and choice.method
         assert choice.after == pytest.approx(objective.of(choice.terrain_after))
-        measured = measure_terrain(graph, choice.z, geometry=tin_geometry(xy, triangles), flat_tolerance=flat_tolerance(box.lo, box.hi))
+        measured = measure_terrain(
+            graph, choice.z, geometry=tin_geometry(xy, triangles), flat_tolerance=flat_tolerance(box.lo, box.hi)
+        )
         assert measured == choice.terrain_after  # every objective, measured independently of the solver
     assert choose_elevations(graph, box, "minima", reference).exact
     assert choose_elevations(graph, box, "area", reference, triangles, xy=xy).exact
@@ -44,7 +46,9 @@ def test_geometric_objectives_need_the_triangles_and_refuse_overlaps():
     stacked = np.vstack([xy, xy + 0.3])
     both = np.vstack([triangles, triangles + 12])
     with pytest.raises(ValueError, match="overlap"):
-        choose_elevations(tin_graph(24, both), Intervals(np.zeros(24), np.ones(24)), Objective.AREA, triangles=both, xy=stacked)
+        choose_elevations(
+            tin_graph(24, both), Intervals(np.zeros(24), np.ones(24)), Objective.AREA, triangles=both, xy=stacked
+        )
 
 
 def test_nothing_to_choose_and_zero_area_triangles():

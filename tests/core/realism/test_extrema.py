@@ -91,10 +91,16 @@ def test_a_tin_graph_counts_its_separate_parts():
 def _flood_fill_counts(z, valid, connectivity, drains):
     """Plateaus by a breadth-first flood over equal neighbours, each judged by its rim."""
     rows, cols = z.shape
-    steps = [(dr, dc) for dr in (-1, 0, 1) for dc in (-1, 0, 1) if (dr or dc) and (connectivity == 8 or not (dr and dc))]
+    steps = [
+        (dr, dc) for dr in (-1, 0, 1) for dc in (-1, 0, 1) if (dr or dc) and (connectivity == 8 or not (dr and dc))
+    ]
     neighbours = {
-        (r, c): [(r + dr, c + dc) for dr, dc in steps if 0 <= r + dr < rows and 0 <= c + dc < cols and valid[r + dr, c + dc]]
-        for r in range(rows) for c in range(cols) if valid[r, c]
+        (r, c): [
+            (r + dr, c + dc) for dr, dc in steps if 0 <= r + dr < rows and 0 <= c + dc < cols and valid[r + dr, c + dc]
+        ]
+        for r in range(rows)
+        for c in range(cols)
+        if valid[r, c]
     }
     seen, minima, maxima, extrema = set(), 0, 0, 0
     for start in neighbours:

@@ -5,7 +5,11 @@ import pytest
 from terrain import fractal_terrain
 
 from dem_simplifier.core.realism.intervals import (
-    Intervals, constant_intervals, slack_intervals, tin_slack, uncertainty_intervals,
+    Intervals,
+    constant_intervals,
+    slack_intervals,
+    tin_slack,
+    uncertainty_intervals,
 )
 from dem_simplifier.core.sampling import grid_from_array
 from dem_simplifier.core.tin.evaluate import evaluate_tin

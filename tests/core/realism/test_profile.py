@@ -36,8 +36,9 @@ def max_steepness_lp(x, lo, hi):
             row = np.zeros(n + 1)
             row[i], row[i + 1], row[n] = -sign, sign, -(x[i + 1] - x[i])
             rows.append(row)
-    result = linprog(np.r_[np.zeros(n), 1.0], A_ub=np.array(rows), b_ub=np.zeros(len(rows)),
-                     bounds=list(zip(lo, hi)) + [(0, None)])
+    result = linprog(
+        np.r_[np.zeros(n), 1.0], A_ub=np.array(rows), b_ub=np.zeros(len(rows)), bounds=list(zip(lo, hi)) + [(0, None)]
+    )
     return result.fun
 
 
@@ -138,7 +139,7 @@ def test_exact_on_float_inputs_far_from_the_origin():
     must climb to it and come back: 3 bends (the brute force), 4 links."""
     x = 5e5 + np.arange(7) * 0.125
     line = 1234.5 + (x - x[0]) * 0.25  # exact in binary
-    widths = np.array([0, 2.0 ** -30, 0, 0, 2.0 ** -30, 0, 0])
+    widths = np.array([0, 2.0**-30, 0, 0, 2.0**-30, 0, 0])
     z, links = min_link_profile(x, line, line + widths)
     assert links == 1 and np.array_equal(z, line)
     off = line.copy()

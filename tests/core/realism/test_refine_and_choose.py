@@ -14,7 +14,10 @@ from dem_simplifier.core.sampling import grid_from_array, read_dem
 from dem_simplifier.core.tin.evaluate import evaluate_tin
 from dem_simplifier.core.tin.grid_tin import simplify_grid
 
-DEMS = {"front_range": (FRONT_RANGE, FRONT_RANGE_TOLERANCE, True), "tidal_marsh": (TIDAL_MARSH, TIDAL_MARSH_TOLERANCE, False)}
+DEMS = {
+    "front_range": (FRONT_RANGE, FRONT_RANGE_TOLERANCE, True),
+    "tidal_marsh": (TIDAL_MARSH, TIDAL_MARSH_TOLERANCE, False),
+}
 
 
 @pytest.fixture(scope="module", params=sorted(DEMS))
@@ -28,7 +31,9 @@ def reserved_tin(request):
 def test_the_choice_keeps_epsilon_and_improves_its_objective(reserved_tin, objective):
     grid, tin, tolerance, geographic = reserved_tin
     result, choice = realistic_tin(grid, tin, tolerance, objective, geographic=geographic)
-    evaluation = evaluate_tin(grid.z, grid.valid, result.vertex_col, result.vertex_row, result.vertices[:, 2], result.triangles)
+    evaluation = evaluate_tin(
+        grid.z, grid.valid, result.vertex_col, result.vertex_row, result.vertices[:, 2], result.triangles
+    )
     assert evaluation.max_error <= tolerance and result.max_error == evaluation.max_error
     assert result.within_tolerance and np.array_equal(result.triangles, tin.triangles)
     assert np.array_equal(result.vertices[:, :2], tin.vertices[:, :2])

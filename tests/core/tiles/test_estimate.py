@@ -34,10 +34,14 @@ def test_a_run_longer_than_the_limit_is_refused_with_the_estimate_and_the_way_ou
     rounds = math.ceil(441 / 2)
     hours = rounds * 9525**2 / CELLS_PER_SECOND / 3600
     assert hours > DEFAULT_MAX_HOURS
-    with pytest.raises(ValueError, match=(
-        rf"would take 40,000,000,000 cells in 441 tile\(s\) on 2 worker\(s\), about {hours:.0f} h .*"
-        rf"longer than the time limit of {DEFAULT_MAX_HOURS:g} h: clip the raster .* resample it .* "
-        rf"raise the time limit to at least {math.ceil(hours)} h")):
+    with pytest.raises(
+        ValueError,
+        match=(
+            rf"would take 40,000,000,000 cells in 441 tile\(s\) on 2 worker\(s\), about {hours:.0f} h .*"
+            rf"longer than the time limit of {DEFAULT_MAX_HOURS:g} h: clip the raster .* resample it .* "
+            rf"raise the time limit to at least {math.ceil(hours)} h"
+        ),
+    ):
         estimate_work(layout, 2)
     assert estimate_work(layout, 2, max_hours=math.ceil(hours)).seconds == pytest.approx(hours * 3600)
     assert estimate_work(layout, 2, max_hours=0).tiles == 441
@@ -67,7 +71,9 @@ def test_the_log_says_how_long_the_run_should_take(tmp_path):
     write_geotiff(path, fractal_terrain(129, seed=1), GEOTRANSFORM)
     lines = []
     simplify_raster(path, 5.0, tile_size=65, workers=1, sinks=[MemorySink()], log=lines.append)
-    assert lines == ["129 x 129 cells in 2 x 2 tiles of up to 65 x 65 cells, on 1 process(es); expected to take about 1 s"]
+    assert lines == [
+        "129 x 129 cells in 2 x 2 tiles of up to 65 x 65 cells, on 1 process(es); expected to take about 1 s"
+    ]
 
 
 def test_the_log_says_why_tiles_are_smaller_than_the_size_asked_for():

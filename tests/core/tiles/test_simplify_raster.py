@@ -27,7 +27,9 @@ def geotiff(tmp_path, z, name="dem.tif", nodata=NODATA):
 
 def tiled(path, tolerance, tile_size, **options):
     sink = MemorySink()
-    result = simplify_raster(path, tolerance, tile_size=tile_size, workers=options.pop("workers", 1), sinks=[sink], **options)
+    result = simplify_raster(
+        path, tolerance, tile_size=tile_size, workers=options.pop("workers", 1), sinks=[sink], **options
+    )
     return result, sink.tin(result)
 
 
@@ -113,7 +115,12 @@ def test_outputs_stream_to_geopackage_and_2dm(tmp_path):
     z = voids()
     path = geotiff(tmp_path, z)
     result = simplify_raster(
-        path, 5.0, tile_size=33, workers=1, output=tmp_path / "tin.gpkg", vertices_output=tmp_path / "vertices.gpkg",
+        path,
+        5.0,
+        tile_size=33,
+        workers=1,
+        output=tmp_path / "tin.gpkg",
+        vertices_output=tmp_path / "vertices.gpkg",
         mesh_output=tmp_path / "tin.2dm",
     )
     triangle_file, vertex_file = gdal.OpenEx(str(tmp_path / "tin.gpkg")), gdal.OpenEx(str(tmp_path / "vertices.gpkg"))
@@ -141,7 +148,12 @@ def test_cancel_stops_the_workers_and_leaves_no_output(tmp_path):
     outputs.mkdir()
     with pytest.raises(Cancelled):
         simplify_raster(
-            path, 1.0, tile_size=33, workers=2, output=outputs / "tin.gpkg", mesh_output=outputs / "tin.2dm",
+            path,
+            1.0,
+            tile_size=33,
+            workers=2,
+            output=outputs / "tin.gpkg",
+            mesh_output=outputs / "tin.2dm",
             is_cancelled=is_cancelled,
         )
     assert list(outputs.iterdir()) == []
@@ -167,13 +179,16 @@ def test_unreadable_raster_is_refused_before_any_output(tmp_path):
     assert not (tmp_path / "tin.gpkg").exists()
 
 
-@pytest.mark.parametrize("options, message", [
-    ({"tile_size": 2}, "at least 3 cells a side"),
-    ({"memory_limit": 100, "workers": 2}, r"raise it to at least \d+ MiB"),
-    ({"tile_size": 33, "method": "partition"}, "the method is one of"),
-    ({"tile_size": 33, "method": "smallest"}, "tiles are not decimated"),
-    ({"tile_size": 33, "workers": -1}, "number of workers"),
-])
+@pytest.mark.parametrize(
+    "options, message",
+    [
+        ({"tile_size": 2}, "at least 3 cells a side"),
+        ({"memory_limit": 100, "workers": 2}, r"raise it to at least \d+ MiB"),
+        ({"tile_size": 33, "method": "partition"}, "the method is one of"),
+        ({"tile_size": 33, "method": "smallest"}, "tiles are not decimated"),
+        ({"tile_size": 33, "workers": -1}, "number of workers"),
+    ],
+)
 def test_bad_input_is_refused_before_any_output(tmp_path, options, message):
     path = geotiff(tmp_path, fractal_terrain(65, seed=1))
     with pytest.raises(ValueError, match=message):
@@ -222,7 +237,9 @@ def test_dask_local_cluster_gives_the_same_tin_as_the_local_pool(tmp_path):
     z = voids()
     path = geotiff(tmp_path, z)
     _, local = tiled(path, 5.0, 33, workers=2)
-    with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=False, dashboard_address=None) as cluster:
+    with distributed.LocalCluster(
+        n_workers=2, threads_per_worker=1, processes=False, dashboard_address=None
+    ) as cluster:
         with distributed.Client(cluster) as client:
             result, on_dask = tiled(path, 5.0, 33, client=client)
     assert result.workers == 2
@@ -233,21 +250,36 @@ def test_dask_local_cluster_gives_the_same_tin_as_the_local_pool(tmp_path):
 def test_a_failed_run_leaves_the_previous_outputs_as_they_were(tmp_path):
     path = geotiff(tmp_path, fractal_terrain(129, seed=1))
     outputs = {name: tmp_path / name for name in ("tin.gpkg", "vertices.gpkg", "tin.2dm")}
-    simplify_raster(path, 20.0, tile_size=65, workers=1, output=outputs["tin.gpkg"],
-                    vertices_output=outputs["vertices.gpkg"], mesh_output=outputs["tin.2dm"])
+    simplify_raster(
+        path,
+        20.0,
+        tile_size=65,
+        workers=1,
+        output=outputs["tin.gpkg"],
+        vertices_output=outputs["vertices.gpkg"],
+        mesh_output=outputs["tin.2dm"],
+    )
     before = {name: target.read_bytes() for name, target in outputs.items()}
     calls = []
     with pytest.raises(Cancelled):
-        simplify_raster(path, 1.0, tile_size=33, workers=1, output=outputs["tin.gpkg"],
-                        vertices_output=outputs["vertices.gpkg"], mesh_output=outputs["tin.2dm"],
-                        is_cancelled=lambda: calls.append(1) or len(calls) > 5)
+        simplify_raster(
+            path,
+            1.0,
+            tile_size=33,
+            workers=1,
+            output=outputs["tin.gpkg"],
+            vertices_output=outputs["vertices.gpkg"],
+            mesh_output=outputs["tin.2dm"],
+            is_cancelled=lambda: calls.append(1) or len(calls) > 5,
+        )
     assert {name: target.read_bytes() for name, target in outputs.items()} == before
     assert sorted(entry.name for entry in tmp_path.iterdir()) == sorted([path.name, *outputs])
 
 
 @pytest.mark.parametrize("nodata_mode, outline_tolerance", [("holes", 1), ("outline", 0)])
 def test_one_cell_rows_between_voids_are_vertices_where_triangles_cover_valid_cells_only(
-        tmp_path, nodata_mode, outline_tolerance):
+    tmp_path, nodata_mode, outline_tolerance
+):
     # Rows of data one cell high between rows of nodata: no triangle can hold them without
     # covering nodata, so they are vertices of no triangle (an outline tolerance of 0 is holes).
     z = fractal_terrain(129, seed=3)[:20, :20]

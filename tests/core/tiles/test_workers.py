@@ -43,8 +43,15 @@ def test_sigterm_during_a_tiled_run_cancels_it_and_restores_the_handler(tmp_path
         return False
 
     with pytest.raises(Cancelled):
-        simplify_raster(path, 1.0, tile_size=33, workers=2, output=outputs / "tin.gpkg",
-                        mesh_output=outputs / "tin.2dm", is_cancelled=terminate_once)
+        simplify_raster(
+            path,
+            1.0,
+            tile_size=33,
+            workers=2,
+            output=outputs / "tin.gpkg",
+            mesh_output=outputs / "tin.2dm",
+            is_cancelled=terminate_once,
+        )
     assert sent and sigterm_noted == []  # the run took the signal, not the handler it replaced
     assert signal.getsignal(signal.SIGTERM) is handler
     assert list(outputs.iterdir()) == []

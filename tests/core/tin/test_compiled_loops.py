@@ -60,9 +60,9 @@ def test_every_nodata_mode_makes_the_same_tin(monkeypatch, nodata_mode, fraction
     grid = grid_from_array(band, GEOTRANSFORM, nodata=-9999)
     tolerance = fraction * relief(grid)
     for method in ("optimized", "smallest"):
-        assert_same_fields(*both(
-            monkeypatch, lambda: simplify_grid(grid, tolerance, method=method, nodata_mode=nodata_mode)
-        ))
+        assert_same_fields(
+            *both(monkeypatch, lambda: simplify_grid(grid, tolerance, method=method, nodata_mode=nodata_mode))
+        )
 
 
 @pytest.mark.parametrize("seed", range(6))

@@ -54,7 +54,10 @@ def test_tin_at_cells_matches_brute_force_for_vertices_anywhere():
     for key in set(found) - set(expected):
         t, k = key
         tri = triangles[t]
-        assert _brute_force_barycentric(np.column_stack([vc[tri], vr[tri]]), vz[tri], *divmod(k, shape[1]), tolerance=1e-7) is not None
+        assert (
+            _brute_force_barycentric(np.column_stack([vc[tri], vr[tri]]), vz[tri], *divmod(k, shape[1]), tolerance=1e-7)
+            is not None
+        )
 
 
 def test_errors_match_a_brute_force_evaluation():

@@ -24,7 +24,10 @@ def _triangulation(seed, size=33, points=40):
 
 def _containing(tri, col, row):
     x, y = tri.cols[tri.vertices], tri.rows[tri.vertices]
-    w = [(x[:, (i + 1) % 3] - x[:, i]) * (row - y[:, i]) - (y[:, (i + 1) % 3] - y[:, i]) * (col - x[:, i]) for i in range(3)]
+    w = [
+        (x[:, (i + 1) % 3] - x[:, i]) * (row - y[:, i]) - (y[:, (i + 1) % 3] - y[:, i]) * (col - x[:, i])
+        for i in range(3)
+    ]
     return int(np.flatnonzero((w[0] >= 0) & (w[1] >= 0) & (w[2] >= 0))[0])
 
 

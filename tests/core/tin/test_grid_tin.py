@@ -99,7 +99,12 @@ def test_vertex_budget_stops_early_and_says_so(name):
     # What the budget yields is still measured honestly.
     coverable = coverable_by_brute_force(grid.valid, capped.nodata_mode)
     result = evaluate_tin(
-        grid.z, grid.valid, capped.vertex_col, capped.vertex_row, capped.vertices[:, 2], capped.triangles,
+        grid.z,
+        grid.valid,
+        capped.vertex_col,
+        capped.vertex_row,
+        capped.vertices[:, 2],
+        capped.triangles,
         coverable=coverable,
     )
     assert result.max_error == pytest.approx(capped.max_error) and result.n_not_coverable == 0
@@ -135,7 +140,9 @@ def test_triangles_are_counter_clockwise_in_world_coordinates():
     grid = grid_from_array(np.random.default_rng(1).normal(size=(30, 40)), GEOTRANSFORM)
     tin = simplify_grid(grid, 0.5)
     p = tin.vertices[tin.triangles]
-    area2 = (p[:, 1, 0] - p[:, 0, 0]) * (p[:, 2, 1] - p[:, 0, 1]) - (p[:, 2, 0] - p[:, 0, 0]) * (p[:, 1, 1] - p[:, 0, 1])
+    area2 = (p[:, 1, 0] - p[:, 0, 0]) * (p[:, 2, 1] - p[:, 0, 1]) - (p[:, 2, 0] - p[:, 0, 0]) * (
+        p[:, 1, 1] - p[:, 0, 1]
+    )
     assert (area2 > 0).all()
 
 
@@ -176,7 +183,9 @@ def test_fitting_large_triangles_keeps_the_tolerance_with_fewer_vertices():
     tolerance = 0.03 * float(np.ptp(z))
     counts = []
     for fit_large_triangles in (False, True):
-        refinement = greedy_refinement(z, valid, tolerance, fit_elevations=True, fit_large_triangles=fit_large_triangles)
+        refinement = greedy_refinement(
+            z, valid, tolerance, fit_elevations=True, fit_large_triangles=fit_large_triangles
+        )
         evaluation = evaluate_tin(z, valid, refinement.cols, refinement.rows, refinement.vertex_z, refinement.triangles)
         assert refinement.converged and evaluation.max_error <= tolerance and evaluation.n_uncovered == 0
         counts.append(len(refinement.cols))

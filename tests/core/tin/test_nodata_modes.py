@@ -72,7 +72,9 @@ def test_coverable_cells_by_mode():
     valid[3, 3] = True
     assert coverable_cells(valid, "holes") is valid
     assert coverable_cells(valid, "fill").all()
-    np.testing.assert_array_equal(np.argwhere(coverable_cells(valid, "outline", 1)), np.argwhere(np.pad(np.ones((3, 3), bool), 2)))
+    np.testing.assert_array_equal(
+        np.argwhere(coverable_cells(valid, "outline", 1)), np.argwhere(np.pad(np.ones((3, 3), bool), 2))
+    )
     assert coverable_cells(valid, "outline", 3).all()
     assert coverable_cells(valid, "outline", 0) is valid
     with pytest.raises(ValueError, match="nodata mode"):

@@ -257,9 +257,9 @@ def test_the_compiled_loops_make_the_same_tin_as_numpy(dem, nodata_mode, method)
     grid = dem.grid()
     hypothesis.assume(not collinear(coverable_by_brute_force(grid.valid, nodata_mode)))
     with pytest.MonkeyPatch.context() as monkeypatch:
-        assert_same_fields(*both(
-            monkeypatch, lambda: simplify_grid(grid, dem.tolerance, method=method, nodata_mode=nodata_mode)
-        ))
+        assert_same_fields(
+            *both(monkeypatch, lambda: simplify_grid(grid, dem.tolerance, method=method, nodata_mode=nodata_mode))
+        )
 
 
 # Minimal counterexamples the property tests found, kept as explicit regression tests.

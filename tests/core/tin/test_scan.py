@@ -31,7 +31,11 @@ def test_row_spans_cover_exactly_the_lattice_points_of_each_triangle(seed):
     triangle, row, lo, hi = row_spans(cols, rows, triangles)
     assert (np.diff(triangle) >= 0).all() and (hi >= lo).all()
     for t, (a, b, c) in enumerate(triangles):
-        mine = {(r, col) for r, l, h in zip(row[triangle == t], lo[triangle == t], hi[triangle == t]) for col in range(l, h + 1)}
+        mine = {
+            (r, col)
+            for r, l, h in zip(row[triangle == t], lo[triangle == t], hi[triangle == t])
+            for col in range(l, h + 1)
+        }
         assert mine == brute_force_cells(cols[[a, b, c]], rows[[a, b, c]])
 
 

@@ -122,12 +122,16 @@ def test_in_circle_is_exact_for_wide_coordinates():
     got = in_circle(*pts.T)
     for row, sign in zip(pts.tolist(), got):
         ax, ay, bx, by, cx, cy, dx, dy = map(Fraction, row)
-        m = [[ax - dx, ay - dy, (ax - dx) ** 2 + (ay - dy) ** 2],
-             [bx - dx, by - dy, (bx - dx) ** 2 + (by - dy) ** 2],
-             [cx - dx, cy - dy, (cx - dx) ** 2 + (cy - dy) ** 2]]
-        det = (m[0][0] * (m[1][1] * m[2][2] - m[1][2] * m[2][1])
-               - m[0][1] * (m[1][0] * m[2][2] - m[1][2] * m[2][0])
-               + m[0][2] * (m[1][0] * m[2][1] - m[1][1] * m[2][0]))
+        m = [
+            [ax - dx, ay - dy, (ax - dx) ** 2 + (ay - dy) ** 2],
+            [bx - dx, by - dy, (bx - dx) ** 2 + (by - dy) ** 2],
+            [cx - dx, cy - dy, (cx - dx) ** 2 + (cy - dy) ** 2],
+        ]
+        det = (
+            m[0][0] * (m[1][1] * m[2][2] - m[1][2] * m[2][1])
+            - m[0][1] * (m[1][0] * m[2][2] - m[1][2] * m[2][0])
+            + m[0][2] * (m[1][0] * m[2][1] - m[1][1] * m[2][0])
+        )
         assert sign == (det > 0) - (det < 0)
 
 
@@ -245,8 +249,10 @@ def test_holes_of_a_data_dependent_triangulation_are_filled_exactly(seed):
     assert_valid_delaunay(tri, hull_area2, delaunay=False)
     chosen, starts = _independent_interior(tri, rng)
     x, y = tri.cols, tri.rows
-    star_area = [orientation(*(a for v in tri.vertices[(tri.vertices == c).any(axis=1)].T for a in (x[v], y[v]))).sum()
-                 for c in chosen]
+    star_area = [
+        orientation(*(a for v in tri.vertices[(tri.vertices == c).any(axis=1)].T for a in (x[v], y[v]))).sum()
+        for c in chosen
+    ]
     owner, corners = tri.hole_triangulations(chosen, starts)
     hole_area = np.bincount(owner, weights=orientation(*(a for v in corners.T for a in (x[v], y[v]))))
     np.testing.assert_array_equal(hole_area, star_area)

@@ -66,7 +66,7 @@ def import_project():
     bench_tin = load("bench_tin_module", REPO / "bench" / "bench_tin.py")
     bench_tin.import_project()
     sys.path.insert(0, str(REPO / "tests"))
-    import tile_checks  # noqa: E402  (imports dem_simplifier through the symlink made above)
+    import tile_checks
 
     return bench_tin, tile_checks
 

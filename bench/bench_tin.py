@@ -103,7 +103,7 @@ def import_project():
         atexit.register(shutil.rmtree, _IMPORT_DIR, True)
         os.symlink(REPO, os.path.join(_IMPORT_DIR, "dem_simplifier"))
         sys.path.insert(0, _IMPORT_DIR)
-    import dem_simplifier.core.sampling as sampling  # noqa: E402
+    import dem_simplifier.core.sampling as sampling
 
     return sampling
 
@@ -500,7 +500,7 @@ def child_main(spec_json, out_path):
         core_evaluate = checks.pop("_core_evaluate", False)
         coverable = checks.pop("_coverable", None)
         vrow, vcol, vz, tris = mesh
-        result.update(seconds=seconds, peak_mb=peak, vertices=int(len(vrow)), triangles=int(len(tris)))
+        result.update(seconds=seconds, peak_mb=peak, vertices=len(vrow), triangles=len(tris))
         result.update(checks)
         if not spec.get("verify", True):  # a timing repeat
             result["ok"] = True

@@ -22,11 +22,11 @@ subsystems are packages of their own:
 
 from .dem_options import SimplifyOptions
 from .dem_tin import DemRun, simplify_dem
-from .sampling import DemGrid, grid_from_array, read_dem, sample_points
 from .partition import bichromatic_partition
 from .patches import PatchTin, simplify_patches
 from .points import PointTin, simplify_points
 from .realism import Intervals, Objective, choose_elevations, remove_extrema, shortest_path_profile
+from .sampling import DemGrid, grid_from_array, read_dem, sample_points
 from .tiles import RasterTin, simplify_raster
 from .tin import Tin, simplify_grid
 

@@ -397,7 +397,7 @@ def refuse_overlapping_outputs(inputs, outputs):
                     f"{other_description} and {description} both write into {file}, which does not exist yet: "
                     "give each its own file, or write one of them first and add the other's layer in a second run"
                 )
-            if other == resolved and (layer is None or layer == other_layer or other_layer is None and not is_input):
+            if other == resolved and (layer is None or layer == other_layer or (other_layer is None and not is_input)):
                 if is_input:
                     raise OutputError(
                         f"{description} ({file}) would overwrite the input {other_description}: choose another file"

@@ -155,7 +155,7 @@ class BichromaticPartitionAlgorithm(PointAlgorithm):
                     )
                 )
             # Comparisons give 1 and 0; any other value (a number, a text) is no colour.
-            if isinstance(value, bool) or isinstance(value, (int, float)) and value in (0, 1):
+            if isinstance(value, bool) or (isinstance(value, (int, float)) and value in (0, 1)):
                 return bool(value)
             raise QgsProcessingException(
                 self.tr(

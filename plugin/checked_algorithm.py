@@ -123,7 +123,7 @@ def _number_problem(definition, value, parameters, context):
 
 def _choice_problem(definition, value, parameters, context):
     value = _plain(value)
-    if value is None or isinstance(value, str) and not value.strip().lstrip("-").isdigit():
+    if value is None or (isinstance(value, str) and not value.strip().lstrip("-").isdigit()):
         return None  # an option given by its name, which QGIS checks
     options = definition.options()
     if 0 <= int(value) < len(options):
@@ -235,7 +235,7 @@ def _folder_problem(definition, value, parameters, context):
     Probed by creating and removing a file of a new name in it, which leaves an existing
     destination alone and tells root too, whom permissions do not stop."""
     value = destination_value(value, context)
-    if value in (None, QgsProcessing.TEMPORARY_OUTPUT) or PROVIDER_URI.match(value) and not value.startswith("ogr:"):
+    if value in (None, QgsProcessing.TEMPORARY_OUTPUT) or (PROVIDER_URI.match(value) and not value.startswith("ogr:")):
         return None  # a temporary file, or a provider's data source (postgres:, memory:…)
     path = output_file(value)
     try:

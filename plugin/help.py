@@ -132,7 +132,7 @@ def reference_url(name):
     return f"{repository}/blob/main/docs/algorithms/{page_name(name)}" if repository else ""
 
 
-@functools.lru_cache(maxsize=None)
+@functools.cache
 def plugin_repository():
     """metadata.txt's ``repository`` (read once), without a trailing / or .git; "" when absent."""
     metadata = configparser.ConfigParser(interpolation=None)

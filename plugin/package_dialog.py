@@ -42,7 +42,7 @@ class InstallTask(QgsTask):
     why installing was not possible.
     """
 
-    lineReceived = pyqtSignal(str)  # noqa: N815 -- Qt's signal naming
+    lineReceived = pyqtSignal(str)
 
     def __init__(self, package, python):
         super().__init__(tr("Installing {}").format(package.name))

@@ -7,15 +7,15 @@ from qgis.core import QgsApplication, QgsMessageLog, QgsProcessingModelAlgorithm
 from qgis.PyQt.QtGui import QIcon
 
 from .algorithm import ICONS
+from .bichromatic_partition import BichromaticPartitionAlgorithm
 from .checked_algorithm import parameter_problem
 from .postprocessing import set_up_model_outputs
-from .bichromatic_partition import BichromaticPartitionAlgorithm
 from .realistic_elevations import RealisticElevationsAlgorithm
 from .realistic_profile import RealisticProfileAlgorithm
 from .remove_extrema import RemoveExtremaAlgorithm
 from .sample_dem import SampleDemAlgorithm
-from .simplify_points import SimplifyPointsAlgorithm
 from .simplify_dem import SimplifyDemAlgorithm
+from .simplify_points import SimplifyPointsAlgorithm
 from .tin_error import TinErrorAlgorithm
 
 PLUGIN_DIR = Path(__file__).resolve().parent.parent

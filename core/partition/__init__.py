@@ -14,12 +14,12 @@ independent check).
 """
 
 from .bichromatic import BichromaticPartition, bichromatic_partition
-from .checks import check_red_blue
-from .delaunay_merge import delaunay_merge
 from .canonical import canonical_lines, canonicalize
+from .checks import check_red_blue
 from .compliant import compliant_partition
 from .constraints import Bichromatic, HorizontalTriangles, PlaneFit
 from .decision_tree import DecisionTree
+from .delaunay_merge import delaunay_merge
 from .greedy_cover import greedy_cover
 from .position import general_position, snap_to_lattice
 from .rectangles import rectangle_tree

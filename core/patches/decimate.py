@@ -20,8 +20,8 @@ vertex's star changes.
 
 import numpy as np
 
-from ..errors import check_cancelled
 from ..batching import batch_bounds
+from ..errors import check_cancelled
 from ..tin.scan import doubled_areas, planes, row_spans
 
 MAX_ROUNDS = 500

@@ -38,8 +38,8 @@ from ..errors import check_cancelled
 from ..hints import IsCancelled, Progress
 from ..sampling import DemGrid, check_memory
 from ..tin.domain import coverable_cells, filled_elevations
-from ..tin.refine import InitialTin, Refinement, hull_cells, greedy_refinement
 from ..tin.grid_tin import Tin, checked_tin
+from ..tin.refine import InitialTin, Refinement, greedy_refinement, hull_cells
 from .cdt import ConstrainedTriangulation, regions
 from .decimate import collapse_edges
 from .hierarchy import partition_grid
@@ -197,7 +197,7 @@ def patches_to_tin(
     refinement = refine(initial=initial, progress=report.stage(35, 80), budget=max_vertices)
     triangles = refinement.triangles
     origin_patch = _patch_of_triangles(triangles, initial.triangulation, initial_patch)
-    stats["refined_vertices"] = int(len(np.unique(triangles)))
+    stats["refined_vertices"] = len(np.unique(triangles))
     cols, rows, vertex_z = refinement.cols, refinement.rows, refinement.vertex_z
     removed = np.zeros(len(cols), dtype=bool)
     if merge_corners:
@@ -215,13 +215,13 @@ def patches_to_tin(
     triangles = index[triangles]
     cols, rows, vertex_z = cols[keep], rows[keep], vertex_z[keep]
     triangle_patch = _coplanar(origin_patch, triangles, cols, rows, vertex_z, planes, planning)
-    stats["vertices"] = int(len(cols))
+    stats["vertices"] = len(cols)
     mesh = Refinement(cols, rows, triangles, vertex_z, refinement.converged)
     chosen = "auto" if measured else "partition"
     tin = checked_tin(grid, mesh, tolerance, coverable, chosen, nodata_mode, geographic, is_cancelled)
     report(100)
     fields = {name: getattr(tin, name) for name in Tin.__dataclass_fields__}
-    return PatchTin(**fields, triangle_patch=triangle_patch, n_patches=int(len(planes)), stats=stats)
+    return PatchTin(**fields, triangle_patch=triangle_patch, n_patches=len(planes), stats=stats)
 
 
 def planning_tolerance(z, valid, tolerance):

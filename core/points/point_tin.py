@@ -33,8 +33,8 @@ from ..partition.greedy_cover import GREEDY_COVER_LIMIT, greedy_cover
 from ..partition.position import snap_to_lattice
 from ..partition.separable import leaves, route
 from ..partition.stitch import stitch
-from ..patches.points import lattice_grid
 from ..patches.patch_tin import simplify_patches
+from ..patches.points import lattice_grid
 from ..slope import slope_aspect
 from .evaluate import evaluate_point_tin
 from .refine import greedy_insertion

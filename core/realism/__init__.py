@@ -15,22 +15,23 @@ and peaks of DEM rasters) and :mod:`.refine_and_choose` (realistic elevations in
 """
 
 from .area import smallest_area
-from .elevation_choice import Choice, Objective, choose_elevations
 from .coplanar import count_patches, fewest_bends_strip, grow_patches
+from .elevation_choice import Choice, Objective, choose_elevations
 from .extrema import Extrema, count_extrema
 from .flooding import fewest_maxima, fewest_minima
 from .graph import EdgeGraph, GridGraph, tin_graph
 from .intervals import Intervals, constant_intervals, slack_intervals, tin_slack, uncertainty_intervals
-from .terrain_measures import TerrainMeasures, measure_terrain
 from .polygon import fewest_extrema_polygon
 from .profile import min_link_profile, shortest_path_profile
 from .raster import RasterRealism, remove_extrema
+from .refine_and_choose import RESERVE, realistic_tin
 from .socp import ConeSolverError, ConeSolverMissing
 from .steepness import least_steep
-from .refine_and_choose import RESERVE, realistic_tin
+from .terrain_measures import TerrainMeasures, measure_terrain
 from .triangles import tin_geometry, triangle_gradients
 
 __all__ = [
+    "RESERVE",
     "Choice",
     "ConeSolverError",
     "ConeSolverMissing",
@@ -39,7 +40,6 @@ __all__ = [
     "GridGraph",
     "Intervals",
     "Objective",
-    "RESERVE",
     "RasterRealism",
     "TerrainMeasures",
     "choose_elevations",

@@ -330,7 +330,7 @@ def _helly_plane(xy, ids, v, low, high, tolerance):
     return central_plane(xy[every], low[every], high[every])
 
 
-@functools.lru_cache(maxsize=None)
+@functools.cache
 def _combinations(n, k):
     """The k-subsets of range(n), as rows of an array (read-only, shared)."""
     rows = np.array(list(itertools.combinations(range(n), k)), dtype=np.int64).reshape(-1, k)

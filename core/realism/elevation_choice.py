@@ -42,10 +42,10 @@ from .extrema import count_extrema
 from .flooding import maxima_sweep, minima_sweep
 from .graph import TerrainGraph, check_graph
 from .intervals import Intervals
-from .terrain_measures import TerrainMeasures, measure_terrain, slope_degrees
 from .polygon import fewest_extrema_polygon, polygon_order
 from .socp import cone_solver
 from .steepness import least_steep
+from .terrain_measures import TerrainMeasures, measure_terrain, slope_degrees
 from .triangles import tin_geometry
 
 # Theorem 3's O(n^4) table stays small enough up to here.

@@ -13,8 +13,8 @@ from typing import Any, Optional
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from ..errors import InputError
 from ..dem_options import check_tolerance
+from ..errors import InputError
 from .checks import check_count, check_finite, check_order, check_triangles, real_array
 
 

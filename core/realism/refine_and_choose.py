@@ -13,11 +13,11 @@ from typing import TYPE_CHECKING, Any, Optional, Union
 
 import numpy as np
 
+from ..dem_options import check_tolerance
 from ..errors import InputError, InternalError
 from ..hints import IsCancelled
 from ..slope import slope_aspect
 from ..tin.evaluate import evaluate_tin
-from ..dem_options import RESERVE, check_tolerance
 from .checks import check_points
 from .elevation_choice import Choice, Objective, choose_elevations
 from .graph import tin_graph

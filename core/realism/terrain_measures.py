@@ -5,10 +5,9 @@ chose them: local extrema (#1), coplanar patches and bends (#2), surface area (#
 steepness (#4), so that results can say what the choice cost in the other measures.
 """
 
-from dataclasses import dataclass
-
 import math
 import numbers
+from dataclasses import dataclass
 from typing import Optional
 
 import numpy as np

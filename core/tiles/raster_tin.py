@@ -32,11 +32,11 @@ from typing import Any, Optional, Union
 
 import numpy as np
 
+from .. import sampling
 from ..dem_options import TECHNIQUES, SimplifyOptions, check_memory_limit, check_tile_size, check_tiled, check_workers
 from ..errors import InputError, InternalError, OutputError, check_cancelled
 from ..hints import IsCancelled, PathArg, Progress
 from ..outputs import OutputSet
-from .. import sampling
 from ..sampling import BYTES_PER_CELL, cell_centres
 from ..tin.domain import covers_valid_cells_only
 from .estimate import DEFAULT_MAX_HOURS, duration, estimate_work

@@ -26,8 +26,8 @@ import sys
 import threading
 import time
 import uuid
-from contextlib import contextmanager
 from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
+from contextlib import contextmanager
 
 from ..errors import Cancelled, InputError, InternalError, OutputError, check_cancelled
 from .source import GDAL_CACHE_BYTES
@@ -280,7 +280,8 @@ class DaskWorkers:
         return workers
 
     def map(self, function, tasks, names, is_cancelled=None, progress=None):
-        from distributed import Event, wait as dask_wait
+        from distributed import Event
+        from distributed import wait as dask_wait
 
         run = uuid.uuid4().hex
         event = f"dem-simplifier-cancel-{run}"

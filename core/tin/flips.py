@@ -12,7 +12,6 @@ from ..compiled import twin
 from .scan import planes
 from .triangulation import orientation
 
-
 _compiled = twin(__package__, "compiled_flips")
 
 

@@ -15,11 +15,11 @@ from ..choices import check_choice
 from ..dem_options import TECHNIQUES, SimplifyOptions
 from ..errors import InternalError
 from ..hints import IsCancelled, Progress
+from ..sampling import DemGrid, cell_centres, check_memory
+from ..slope import slope_aspect
 from .domain import coverable_cells, filled_elevations
 from .evaluate import evaluate_tin
 from .refine import greedy_refinement
-from ..sampling import DemGrid, cell_centres, check_memory
-from ..slope import slope_aspect
 
 
 @dataclass(frozen=True)

@@ -10,14 +10,13 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from immutable_files import immutable
 from osgeo import gdal
 
 import dem_simplifier
 from dem_simplifier.core.errors import OutputError
 from dem_simplifier.core.outputs import OutputSet, atomic_path, write_geotiff
 from dem_simplifier.core.tin.mesh2dm import write_2dm
-
-from immutable_files import immutable
 
 GEOTRANSFORM = (0.0, 1.0, 0.0, 0.0, 0.0, -1.0)
 PACKAGE_PARENT = str(Path(dem_simplifier.__path__[0]).parent)

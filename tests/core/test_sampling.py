@@ -8,7 +8,6 @@ from terrain import GEOTRANSFORM, fractal_terrain
 from tile_checks import corrupt_block
 
 from dem_simplifier.core.outputs import write_geotiff
-
 from dem_simplifier.core.sampling import (
     cell_centres,
     centre_cells,

@@ -20,13 +20,12 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from osgeo import ogr, osr
-
-from dem_simplifier.core.outputs import write_geotiff
-
 from gpkg_checks import data_layers
 from immutable_files import made_immutable, made_mutable
+from osgeo import ogr, osr
 from test_raster import truncated_geotiff
+
+from dem_simplifier.core.outputs import write_geotiff
 
 CELL = 10.0
 SIZE = 12  # cells a side

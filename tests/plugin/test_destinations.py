@@ -15,7 +15,6 @@ from contextlib import contextmanager
 from pathlib import Path
 
 import pytest
-
 import test_bad_input_matrix
 from immutable_files import immutable
 from test_bad_input_matrix import (

@@ -6,7 +6,6 @@ from pathlib import Path
 
 import pytest
 from osgeo import ogr
-
 from sample_dems import FRONT_RANGE, FRONT_RANGE_TOLERANCE
 
 MODEL = "demsimplifier:Steep triangles"

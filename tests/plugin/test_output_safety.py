@@ -12,16 +12,15 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from osgeo import gdal, ogr
-
-from dem_simplifier.core.gpkg import LayerWriter, polygon_z_blobs
-from dem_simplifier.core.outputs import OutputSet, write_geotiff
-
 from gpkg_checks import data_layers
 from immutable_files import immutable
+from osgeo import gdal, ogr
 from process_checks import launched
 from sample_dems import FRONT_RANGE, FRONT_RANGE_TOLERANCE
 from terrain import fractal_terrain
+
+from dem_simplifier.core.gpkg import LayerWriter, polygon_z_blobs
+from dem_simplifier.core.outputs import OutputSet, write_geotiff
 
 SIMPLIFY = "demsimplifier:simplifydem"
 

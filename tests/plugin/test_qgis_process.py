@@ -3,7 +3,6 @@
 import json
 
 from osgeo import ogr
-
 from sample_dems import FRONT_RANGE, FRONT_RANGE_TOLERANCE
 
 

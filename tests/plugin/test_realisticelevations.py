@@ -6,17 +6,16 @@ import json
 import numpy as np
 import pytest
 from osgeo import ogr
+from sample_dems import FRONT_RANGE, FRONT_RANGE_TOLERANCE
 
-from dem_simplifier.core.realism.elevation_choice import Objective
 from dem_simplifier.core.realism.coplanar import flat_tolerance
+from dem_simplifier.core.realism.elevation_choice import Objective
 from dem_simplifier.core.realism.graph import tin_graph
 from dem_simplifier.core.realism.terrain_measures import measure_terrain
 from dem_simplifier.core.realism.triangles import tin_geometry
 from dem_simplifier.core.report import tin_from_corners
 from dem_simplifier.core.sampling import read_dem
 from dem_simplifier.core.tin.evaluate import evaluate_tin
-
-from sample_dems import FRONT_RANGE, FRONT_RANGE_TOLERANCE
 
 ALGORITHM = "demsimplifier:realisticelevations"
 

@@ -5,10 +5,9 @@ import json
 import numpy as np
 import pytest
 from osgeo import ogr, osr
+from sample_dems import FRONT_RANGE
 
 from dem_simplifier.core.sampling import cell_centres, read_dem
-
-from sample_dems import FRONT_RANGE
 
 ALGORITHM = "demsimplifier:realisticprofile"
 

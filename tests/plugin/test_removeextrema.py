@@ -5,12 +5,11 @@ import json
 import numpy as np
 import pytest
 from osgeo import gdal
+from sample_dems import FRONT_RANGE, TIDAL_MARSH
 
 from dem_simplifier.core.realism.extrema import count_extrema
 from dem_simplifier.core.realism.graph import GridGraph
 from dem_simplifier.core.sampling import read_dem
-
-from sample_dems import FRONT_RANGE, TIDAL_MARSH
 
 ALGORITHM = "demsimplifier:removeextrema"
 

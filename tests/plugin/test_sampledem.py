@@ -3,7 +3,6 @@
 import numpy as np
 import pytest
 from osgeo import gdal
-
 from sample_dems import FRONT_RANGE, TIDAL_MARSH
 
 ALGORITHM = "demsimplifier:sampledem"

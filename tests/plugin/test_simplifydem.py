@@ -7,13 +7,12 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from osgeo import ogr
-
-from dem_simplifier.core.tin.evaluate import evaluate_tin
-from dem_simplifier.core.sampling import read_dem
-
 from gpkg_checks import data_layers
+from osgeo import ogr
 from sample_dems import FRONT_RANGE, FRONT_RANGE_TOLERANCE, TIDAL_MARSH, TIDAL_MARSH_TOLERANCE
+
+from dem_simplifier.core.sampling import read_dem
+from dem_simplifier.core.tin.evaluate import evaluate_tin
 
 ALGORITHM = "demsimplifier:simplifydem"
 

@@ -11,7 +11,6 @@ from contextlib import closing
 
 import pytest
 from osgeo import ogr, osr
-
 from sample_dems import FRONT_RANGE, FRONT_RANGE_TOLERANCE
 
 # Front Range elevations (sample_dems): a mesh's elevation ramp spans them.

@@ -8,10 +8,9 @@ import re
 import numpy as np
 import pytest
 from osgeo import gdal, ogr, osr
+from sample_dems import FRONT_RANGE, FRONT_RANGE_TOLERANCE, TIDAL_MARSH, TIDAL_MARSH_TOLERANCE
 
 from dem_simplifier.core.sampling import read_dem
-
-from sample_dems import FRONT_RANGE, FRONT_RANGE_TOLERANCE, TIDAL_MARSH, TIDAL_MARSH_TOLERANCE
 
 ALGORITHM = "demsimplifier:tinerror"
 

@@ -20,10 +20,9 @@ import time
 import numpy as np
 import pytest
 from osgeo import ogr, osr
+from sample_dems import FRONT_RANGE, FRONT_RANGE_TOLERANCE
 
 from dem_simplifier.core.sampling import cell_centres, read_dem
-
-from sample_dems import FRONT_RANGE, FRONT_RANGE_TOLERANCE
 
 # Inputs that the parameter type does not determine, by algorithm id, then parameter name.
 # Values are plain values, or an example layer's name in angle brackets: "<dem>", "<points>",

@@ -7,7 +7,7 @@ region only).  The general-position shear is computed here too (:func:`general_p
 """
 
 from fractions import Fraction
-from functools import lru_cache
+from functools import cache
 from itertools import combinations, product
 
 # The largest shear the engine's rule allows (the levels stay near horizontal).
@@ -76,7 +76,7 @@ def brute_force_size(points, allowed, needed=None):
     def edge_x(line, y, default):
         return default if line is None else x_at(line, y)
 
-    @lru_cache(maxsize=None)
+    @cache
     def sigma(region):
         covered = frozenset(i for i, p in enumerate(exact) if inside(region, p))
         if not (covered if needed is None else needed(region)):

@@ -4,7 +4,6 @@ from fractions import Fraction
 
 import numpy as np
 import pytest
-
 from partition_checks import inside, interiors_disjoint, polygon
 
 from dem_simplifier.core.partition import canonical_lines, canonicalize

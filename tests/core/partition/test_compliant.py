@@ -1,11 +1,11 @@
 """Theorem 6.2's dynamic program against a plain recursion, and the validity of its partitions,
 on random points and on points of a grid (rows sharing a y, collinear triples)."""
 
+from dataclasses import replace
+
 import numpy as np
 import pytest
 from partition_brute_force import brute_force_size, general_position_shear, sheared
-from dataclasses import replace
-
 from partition_checks import (
     assert_compliant,
     assert_recursively_separable,

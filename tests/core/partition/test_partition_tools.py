@@ -6,6 +6,20 @@ from fractions import Fraction
 
 import numpy as np
 import pytest
+from partition_checks import (
+    assert_recursively_separable,
+    assert_valid_partition,
+    assert_valid_red_blue,
+    inside,
+    lemma_5_1_bound,
+    on_horizontal_edge_lines,
+    on_line,
+    polygon,
+    separating_lines,
+)
+from sample_dems import FRONT_RANGE
+from test_canonical import GRID, GRID_SIZE, grid_partition, pinwheel_partition, random_partition
+from test_compliant import EPSILON, grid_instance, lp_fits
 
 from dem_simplifier.core.partition import (
     Bichromatic,
@@ -23,20 +37,6 @@ from dem_simplifier.core.partition.greedy_cover import GREEDY_COVER_LIMIT
 from dem_simplifier.core.partition.separable import is_recursively_separable
 from dem_simplifier.core.points.evaluate import EDGE_SLACK, MAX_PAIRS_PER_BATCH
 from dem_simplifier.core.sampling import read_dem, sample_points
-from sample_dems import FRONT_RANGE
-from partition_checks import (
-    assert_recursively_separable,
-    assert_valid_partition,
-    assert_valid_red_blue,
-    inside,
-    lemma_5_1_bound,
-    on_horizontal_edge_lines,
-    on_line,
-    polygon,
-    separating_lines,
-)
-from test_canonical import GRID, GRID_SIZE, grid_partition, pinwheel_partition, random_partition
-from test_compliant import EPSILON, grid_instance, lp_fits
 
 # Found by a seeded search: the greedy cover needs 8 pieces where the optimal compliant one has 4.
 GREEDY_WORSE_BLUE = [[0.0, 6.0], [1.0, 7.0], [2.0, 2.0], [2.0, 5.0], [3.0, 1.0], [6.0, 1.0]]

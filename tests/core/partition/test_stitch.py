@@ -6,7 +6,8 @@ from fractions import Fraction
 import numpy as np
 import pytest
 
-from dem_simplifier.core.partition import PlaneFit, compliant_partition, stitch as stitching
+from dem_simplifier.core.partition import PlaneFit, compliant_partition
+from dem_simplifier.core.partition import stitch as stitching
 from dem_simplifier.core.partition.geometry import Line, Trapezoid, vertical
 from dem_simplifier.core.partition.separable import leaves, route
 from dem_simplifier.core.partition.stitch import constrained_triangulation, stitch

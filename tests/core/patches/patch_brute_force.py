@@ -3,7 +3,7 @@ tiny grids, sharing nothing with the dynamic program: rectangles are tuples, the
 fresh Chebyshev LP (scipy's HiGHS), least squares is ``numpy.linalg.lstsq``, and breaks are
 recomputed from second differences."""
 
-from functools import lru_cache
+from functools import cache
 
 import numpy as np
 from scipy.optimize import linprog
@@ -79,7 +79,7 @@ def brute_force_pieces(z, valid, tolerance, directions=None, min_cut_side=4):
                     best = (score, sides)
         return best[1] is not None and all(chebyshev_residual(*side) <= tolerance for side in best[1])
 
-    @lru_cache(maxsize=None)
+    @cache
     def sigma(top, left, h, w):
         if not vp[top : top + h, left : left + w].any():
             return 0

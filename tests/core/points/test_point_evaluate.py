@@ -9,8 +9,8 @@ import pytest
 from point_checks import check_point_tin, exact_errors
 from scipy.spatial import Delaunay
 
-from dem_simplifier.core.points.evaluate import evaluate_point_tin
 from dem_simplifier.core.partition.predicates import orientation_signs
+from dem_simplifier.core.points.evaluate import evaluate_point_tin
 
 OFFSETS = [(0.0, 0.0), (1e5, 1e5), (5e5, 4.4e6), (1e7, 1e7)]
 

@@ -10,8 +10,8 @@ from point_checks import check_point_tin
 
 from dem_simplifier.core.partition.greedy_cover import GREEDY_COVER_LIMIT
 from dem_simplifier.core.points import simplify_points
-from dem_simplifier.core.points.refine import greedy_insertion, local_coordinates
 from dem_simplifier.core.points.point_tin import EXACT_LIMIT
+from dem_simplifier.core.points.refine import greedy_insertion, local_coordinates
 
 UTM = (5e5, 4.4e6)
 # name: (offset, extent); geographic degrees with an extent of about 100 m.

@@ -5,8 +5,8 @@ import pytest
 from realism_brute import claim4_optimum, random_polygon_triangulation, random_tin
 from scipy.spatial import Delaunay
 
-from dem_simplifier.core.realism.elevation_choice import Objective, alternate_extrema, choose_elevations
 from dem_simplifier.core.realism.coplanar import flat_tolerance
+from dem_simplifier.core.realism.elevation_choice import Objective, alternate_extrema, choose_elevations
 from dem_simplifier.core.realism.extrema import count_extrema
 from dem_simplifier.core.realism.flooding import fewest_maxima, fewest_minima
 from dem_simplifier.core.realism.graph import tin_graph

@@ -22,11 +22,11 @@ from dem_simplifier.core.realism.intervals import (
     tin_slack,
     uncertainty_intervals,
 )
-from dem_simplifier.core.realism.terrain_measures import measure_terrain
 from dem_simplifier.core.realism.polygon import fewest_extrema_polygon
 from dem_simplifier.core.realism.raster import remove_extrema
-from dem_simplifier.core.realism.steepness import least_steep
 from dem_simplifier.core.realism.refine_and_choose import realistic_tin, refinement_tolerance
+from dem_simplifier.core.realism.steepness import least_steep
+from dem_simplifier.core.realism.terrain_measures import measure_terrain
 from dem_simplifier.core.realism.triangles import tin_geometry, triangle_gradients
 from dem_simplifier.core.sampling import DemGrid, grid_from_array
 from dem_simplifier.core.tin.grid_tin import simplify_grid

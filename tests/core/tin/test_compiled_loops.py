@@ -18,10 +18,10 @@ from terrain import GEOTRANSFORM, TERRAINS, fractal_terrain
 from tin_checks import relief
 
 from dem_simplifier.core import compiled
-from dem_simplifier.core.sampling import grid_from_array
-from dem_simplifier.core.tin.evaluate import evaluate_tin
 from dem_simplifier.core.dem_options import TECHNIQUES
+from dem_simplifier.core.sampling import grid_from_array
 from dem_simplifier.core.tin.domain import NODATA_MODES
+from dem_simplifier.core.tin.evaluate import evaluate_tin
 from dem_simplifier.core.tin.grid_tin import simplify_grid
 
 pytest.importorskip("numba")

@@ -7,11 +7,11 @@ from terrain import GEOTRANSFORM, TERRAINS, fractal_terrain
 from tin_checks import assert_within, coverable_by_brute_force, relief
 
 from dem_simplifier.core.errors import Cancelled
-from dem_simplifier.core.tin.evaluate import evaluate_tin
-from dem_simplifier.core.tin.refine import greedy_refinement
 from dem_simplifier.core.sampling import grid_from_array, read_dem
 from dem_simplifier.core.slope import slope_aspect
+from dem_simplifier.core.tin.evaluate import evaluate_tin
 from dem_simplifier.core.tin.grid_tin import simplify_grid
+from dem_simplifier.core.tin.refine import greedy_refinement
 
 
 @pytest.mark.parametrize("method", ["greedy", "fit", "flip", "decimate", "optimized", "smallest"])

@@ -19,14 +19,15 @@ import numpy as np
 import pytest
 
 hypothesis = pytest.importorskip("hypothesis")
-from hypothesis import event, given, note, strategies as st  # noqa: E402  (hypothesis may be missing)
+from hypothesis import event, given, note  # noqa: E402  (hypothesis may be missing)
+from hypothesis import strategies as st
 from terrain import GEOTRANSFORM, fractal_window, smooth_surface, stepped_surface  # noqa: E402
 from tin_checks import assert_within, coverable_by_brute_force  # noqa: E402
 
+from dem_simplifier.core.dem_options import TECHNIQUES  # noqa: E402
 from dem_simplifier.core.patches import simplify_patches  # noqa: E402
 from dem_simplifier.core.sampling import grid_from_array  # noqa: E402
 from dem_simplifier.core.tin.domain import NODATA_MODES  # noqa: E402
-from dem_simplifier.core.dem_options import TECHNIQUES  # noqa: E402
 from dem_simplifier.core.tin.grid_tin import simplify_grid  # noqa: E402
 
 MAX_SIDE = 40

@@ -14,6 +14,7 @@ objective of a terrain), :mod:`.elevation_choice` (the objective-driven interfac
 and peaks of DEM rasters) and :mod:`.refine_and_choose` (realistic elevations inside an ε-TIN's slack).
 """
 
+from ..dem_options import RESERVE
 from .area import smallest_area
 from .coplanar import count_patches, fewest_bends_strip, grow_patches
 from .elevation_choice import Choice, Objective, choose_elevations
@@ -24,7 +25,7 @@ from .intervals import Intervals, constant_intervals, slack_intervals, tin_slack
 from .polygon import fewest_extrema_polygon
 from .profile import min_link_profile, shortest_path_profile
 from .raster import RasterRealism, remove_extrema
-from .refine_and_choose import RESERVE, realistic_tin
+from .refine_and_choose import realistic_tin
 from .socp import ConeSolverError, ConeSolverMissing
 from .steepness import least_steep
 from .terrain_measures import TerrainMeasures, measure_terrain

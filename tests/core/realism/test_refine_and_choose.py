@@ -6,10 +6,11 @@ import pytest
 from sample_dems import FRONT_RANGE, FRONT_RANGE_TOLERANCE, TIDAL_MARSH, TIDAL_MARSH_TOLERANCE
 from terrain import synthetic_city
 
+from dem_simplifier.core.dem_options import RESERVE
 from dem_simplifier.core.patches.patch_tin import simplify_patches
 from dem_simplifier.core.realism.elevation_choice import Objective
 from dem_simplifier.core.realism.intervals import tin_slack
-from dem_simplifier.core.realism.refine_and_choose import RESERVE, realistic_tin, refinement_tolerance
+from dem_simplifier.core.realism.refine_and_choose import realistic_tin, refinement_tolerance
 from dem_simplifier.core.sampling import grid_from_array, read_dem
 from dem_simplifier.core.tin.evaluate import evaluate_tin
 from dem_simplifier.core.tin.grid_tin import simplify_grid

@@ -21,7 +21,7 @@ def fractal_terrain(size, seed=0, roughness=0.55, relief=1000.0):
     -------
     ndarray of float64, shape (size, size)
     """
-    steps = int(round(np.log2(size - 1)))
+    steps = round(np.log2(size - 1))
     if size < 2 or 2**steps + 1 != size:
         raise ValueError(f"size must be 2**k + 1, got {size}")
     rng = np.random.default_rng(seed)

@@ -444,8 +444,8 @@ def style_rows(path):
     with closing(sqlite3.connect(path)) as db:
         return sorted(
             db.execute(
-                "SELECT f_table_name, f_geometry_column, styleName, styleQML, styleSLD, useAsDefault, description, owner "
-                "FROM layer_styles WHERE f_table_catalog = '' AND f_table_schema = ''"
+                "SELECT f_table_name, f_geometry_column, styleName, styleQML, styleSLD, useAsDefault, description, "
+                "owner FROM layer_styles WHERE f_table_catalog = '' AND f_table_schema = ''"
             )
         )
 

@@ -7,7 +7,7 @@ import pytest
 from huge_rasters import huge_vrt
 from osgeo import ogr
 from terrain import fractal_terrain
-from test_simplifydem import ALGORITHM, algorithm, measure_tin, read_tin, simplify  # noqa: F401 (a fixture)
+from test_simplifydem import ALGORITHM, measure_tin, read_tin, simplify
 from tile_checks import conformity_defects, corrupt_block
 
 GEOTRANSFORM = (300000.0, 5.0, 0.0, 5000000.0, 0.0, -5.0)
@@ -20,9 +20,12 @@ def dem(make_geotiff):
     return make_geotiff("dem.tif", z, GEOTRANSFORM, nodata=-9999.0)
 
 
-def test_tiled_parameters_are_advanced_with_automatic_defaults_and_help(algorithm):
+def test_tiled_parameters_are_advanced_with_automatic_defaults_and_help(provider):
+    from qgis.core import QgsApplication
+
     from dem_simplifier.plugin.compat import PARAMETER_ADVANCED
 
+    algorithm = QgsApplication.processingRegistry().createAlgorithmById(ALGORITHM)
     help_text = algorithm.shortHelpString()
     for name, default, topic in (
         ("MEMORY_LIMIT", 0, "Memory limit:"),

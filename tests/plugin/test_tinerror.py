@@ -179,7 +179,7 @@ def test_locates_a_vertex_moved_up_by_twice_the_tolerance(run, tmp_path, front_r
     error, *_ = read_band(results["OUTPUT_ERROR"])
     before, *_ = read_band(report(run, tin, tmp_path, OUTPUT_ERROR=str(tmp_path / "before.tif"))["OUTPUT_ERROR"])
 
-    row, col = int(round((target[1] - y0) / dy - 0.5)), int(round((target[0] - x0) / dx - 0.5))
+    row, col = round((target[1] - y0) / dy - 0.5), round((target[0] - x0) / dx - 0.5)
     change = error - before
     assert change[row, col] == pytest.approx(2 * FRONT_RANGE_TOLERANCE, rel=1e-5)
     assert np.unravel_index(np.nanargmax(change), change.shape) == (row, col), "the error grows most at the vertex"

@@ -308,14 +308,15 @@ def test_every_registered_layer_is_written_and_loads(algorithm_id, mode, example
 
 
 @pytest.fixture
-def dialog_iface(qgis_iface, monkeypatch):
-    """pytest-qgis's interface stub, with the real browser model the parameter panel asks for."""
+def dialog_iface(qgis_iface):
+    """pytest-qgis's interface stub, with the real browser model the parameter panel asks for
+    (released with this fixture's frame once the patch is undone)."""
     from qgis.gui import QgsBrowserGuiModel
 
     model = QgsBrowserGuiModel()
-    monkeypatch.setattr(qgis_iface, "browserModel", lambda: model, raising=False)
-    yield qgis_iface
-    del model
+    with pytest.MonkeyPatch.context() as patch:
+        patch.setattr(qgis_iface, "browserModel", lambda: model, raising=False)
+        yield qgis_iface
 
 
 @pytest.mark.parametrize("algorithm_id", ALGORITHM_IDS)

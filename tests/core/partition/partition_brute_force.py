@@ -98,9 +98,11 @@ def brute_force_size(points, allowed, needed=None):
                 ends.append((lo is None or lo <= x) and (hi is None or x <= hi))
             if not all(ends):
                 continue
-            same_as = lambda side: side is not None and all(x_at(side, y) == x_at(line, y) for y in (bottom, top))
-            if same_as(left) or same_as(right):
-                continue
+            if any(
+                side is not None and all(x_at(side, y) == x_at(line, y) for y in (bottom, top))
+                for side in (left, right)
+            ):
+                continue  # the line is one of the region's sides
             best = min(best, sigma((bottom, top, left, line)) + sigma((bottom, top, line, right)))
         return best
 

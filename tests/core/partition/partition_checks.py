@@ -172,7 +172,10 @@ def assert_compliant(tree, points, delta):
     work = [(Fraction(x), Fraction(y) + delta * Fraction(x)) for x, y in points]
     original = [(Fraction(x), Fraction(y)) for x, y in points]
     levels = {y for _, y in work}
-    through_two = lambda line, where: sum(on_line(line, p) for p in where) >= 2
+
+    def through_two(line, where):
+        return sum(on_line(line, p) for p in where) >= 2
+
     for piece in assert_recursively_separable(tree):
         assert Fraction(piece.shear) == delta, "a piece in another frame"
         assert Fraction(piece.bottom) in levels and Fraction(piece.top) in levels, "a piece edge off the levels"

@@ -52,6 +52,10 @@ def pinwheel_partition(rng, count, slant):
     centre) that no line separates: every cut of Lemma 5.1 must go through a trapezoid.  Inner
     corners are jittered; ``slant`` maps (x, y) to (x + slant y, y), which keeps the top and
     bottom edges horizontal and makes the sides sloped."""
+
+    def side(x):
+        return Line((x, 0.0), (x + slant, 1.0))  # one exact line for each x
+
     pieces = []
     for i in range(count):
         for j in range(count):
@@ -59,7 +63,6 @@ def pinwheel_partition(rng, count, slant):
             a, b = x0 + 1 + rng.uniform(-0.3, 0.3), x0 + 2 + rng.uniform(-0.3, 0.3)
             c, d = y0 + 1 + rng.uniform(-0.3, 0.3), y0 + 2 + rng.uniform(-0.3, 0.3)
             boxes = [(x0, b, y0, c), (b, x0 + 3, y0, d), (a, x0 + 3, d, y0 + 3), (x0, a, c, y0 + 3), (a, b, c, d)]
-            side = lambda x: Line((x, 0.0), (x + slant, 1.0))  # one exact line for each x
             pieces += [Trapezoid(low, high, side(west), side(east)) for west, east, low, high in boxes]
     return pieces
 
@@ -72,7 +75,9 @@ def is_canonical(piece, points):
     """Edges on L(P) of the paper's frame: top and bottom at a point's y, sides through two points
     (counted by exact cross products)."""
     exact = [(Fraction(x), Fraction(y)) for x, y in points]
-    on_level = lambda y: any(p[1] == y for p in exact)
+
+    def on_level(y):
+        return any(p[1] == y for p in exact)
 
     def through_two(line):
         (ax, ay), (dx, dy) = map(Fraction, line.anchor), line.direction

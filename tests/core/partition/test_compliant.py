@@ -66,7 +66,10 @@ def red_blue_brute_force(blue, red):
 
 def plane_fit_brute_force(xy, z, epsilon):
     delta = general_position_shear(xy)
-    fits = lambda covered, region: lp_fits(xy[sorted(covered)], z[sorted(covered)], epsilon)
+
+    def fits(covered, region):
+        return lp_fits(xy[sorted(covered)], z[sorted(covered)], epsilon)
+
     return brute_force_size(sheared(xy, delta), fits)[0]
 
 
@@ -179,7 +182,10 @@ def test_theorem_6_1_the_optimum_is_at_most_the_compliant_refinement_of_any_part
     owner = np.argmax([piece.contains(xy[:, 0], xy[:, 1]) for piece in partition], axis=0)
     planes = rng.normal(size=(len(partition), 3))
     z = planes[owner, 0] * xy[:, 0] + planes[owner, 1] * xy[:, 1] + planes[owner, 2]
-    fits = lambda inner: lp_fits(xy[inner], z[inner], 0.01)
+
+    def fits(inner):
+        return lp_fits(xy[inner], z[inner], 0.01)
+
     assert_valid_partition(partition, xy, fits=fits)
 
     canonical = [piece for pieces in canonicalize(xy, partition) for piece in pieces]

@@ -53,7 +53,7 @@ def check_partition(triangles, red, blue):
     triangles = np.asarray(triangles, dtype=np.float64).reshape(-1, 3, 2)
     corners = np.concatenate([triangles, np.zeros(triangles.shape[:2] + (1,))], axis=2)
     area = np.abs(_triangle_areas(corners))
-    for name, points, want in (("blue", blue, True), ("red", red, False)):
+    for points, want in ((blue, True), (red, False)):
         points = np.asarray(points, dtype=np.float64).reshape(-1, 2)
         if not len(points):
             continue

@@ -38,7 +38,7 @@ def test_smallest_area_matches_a_bounded_quasi_newton_optimum():
         assert np.all((result.z >= lo) & (result.z <= hi)) and result.n_tiles == 1
 
         def area(v):
-            return gradients.surface(v).sum()
+            return gradients.surface(v).sum()  # noqa: B023 (used within this iteration)
 
         generic = min(
             minimize(
@@ -63,7 +63,7 @@ def test_least_steepness_matches_a_generic_constrained_optimum():
         n = len(z)
         constraint = {
             "type": "ineq",
-            "fun": lambda v: v[-1] - np.sqrt(np.sum(gradients.of(v[:-1]) ** 2, axis=1) + 1e-18),
+            "fun": lambda v: v[-1] - np.sqrt(np.sum(gradients.of(v[:-1]) ** 2, axis=1) + 1e-18),  # noqa: B023 (used within this iteration)
         }
         generic = minimize(
             lambda v: v[-1],

@@ -91,7 +91,7 @@ def test_deep_pits_are_breached_not_filled_beyond_their_bounds():
 
 def test_every_part_of_a_disconnected_terrain_keeps_its_lowest_pit():
     graph = EdgeGraph(4, [0, 2], [1, 3], np.zeros(4, dtype=bool))
-    z, outlets = fewest_minima(graph, np.array([0.0, 1, 5, 6]), np.array([0.0, 1, 5, 6]))
+    _, outlets = fewest_minima(graph, np.array([0.0, 1, 5, 6]), np.array([0.0, 1, 5, 6]))
     assert sorted(outlets.tolist()) == [0, 2]
 
 
@@ -141,7 +141,7 @@ def test_float32_bounds_are_worked_in_float32_with_the_same_optimum():
     for _ in range(10):
         z, graph = _rough_grid(rng, (20, 17))
         lo, hi = (z - 1).ravel(), (z + 1).ravel()
-        wide, wide_outlets = fewest_minima(graph, lo, hi, z.ravel(), boundary_drains=True)
+        _, wide_outlets = fewest_minima(graph, lo, hi, z.ravel(), boundary_drains=True)
         narrow, outlets = fewest_minima(graph, lo.astype(np.float32), hi.astype(np.float32), z.ravel(), True)
         assert narrow.dtype == np.float32 and len(outlets) == len(wide_outlets)
         valid = graph.valid

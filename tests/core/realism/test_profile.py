@@ -1,6 +1,8 @@
 """1.5D (Lubiw & Stroud, Section 2): the corridor's shortest path (Theorem 1, Proposition 1) and
 the minimum-link 2-approximation of fewest bends (Theorem 2)."""
 
+from functools import partial
+
 import numpy as np
 import pytest
 from profile_brute import bends_of, fewest_bends, fewest_runs
@@ -65,7 +67,7 @@ def test_shortest_path_is_shortest_and_lexicographically_least_steep():
         rng = np.random.default_rng(len(x))
         for _ in range(3):
             start = lo + rng.random(len(x)) * (hi - lo)
-            other = minimize(lambda v: length(x, v), start, bounds=list(zip(lo, hi)), method="L-BFGS-B").x
+            other = minimize(partial(length, x), start, bounds=list(zip(lo, hi)), method="L-BFGS-B").x
             assert length(x, z) <= length(x, other) + 1e-9
             ours = np.sort(np.abs(np.diff(z)) / np.diff(x))[::-1]
             theirs = np.sort(np.abs(np.diff(other)) / np.diff(x))[::-1]

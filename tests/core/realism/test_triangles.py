@@ -46,7 +46,7 @@ def test_zero_area_triangles_are_dropped_and_counted():
 
 
 def test_neighbour_forms_vanish_exactly_on_coplanar_pairs():
-    xy, triangles, rng = random_tin(2)
+    xy, triangles, _ = random_tin(2)
     geometry = tin_geometry(xy, triangles)
     adjacency = geometry.adjacency
     plane = 2 * xy[:, 0] + 3 * xy[:, 1] - 1

@@ -13,7 +13,7 @@ def test_flat_ground_is_lit_by_the_sine_of_the_sun_altitude():
 
 @pytest.mark.parametrize("dy_sign", [-1, 1], ids=["rows run south", "rows run north"])
 def test_slopes_facing_the_sun_are_brighter(dy_sign):
-    rows, cols = np.mgrid[0:8, 0:8].astype(float)
+    rows, _ = np.mgrid[0:8, 0:8].astype(float)
     geotransform = (0.0, 10.0, 0.0, 0.0, 0.0, 10.0 * dy_sign)
     north = rows * dy_sign  # rises to the north whichever way the rows run
     facing_south = hillshade(north * 5.0, geotransform, azimuth=180.0)

@@ -24,7 +24,7 @@ def measured_tin():
 class _Page(HTMLParser):
     """The images and table cells of a page, which must be well nested."""
 
-    VOID = {"meta", "img", "br", "hr", "link"}
+    VOID = frozenset({"meta", "img", "br", "hr", "link"})
 
     def __init__(self):
         super().__init__()

@@ -66,7 +66,7 @@ def test_void_splits_a_seam_into_runs_with_their_ends_as_vertices():
     z = np.linspace(0, 10, 30)
     valid = np.ones(30, bool)
     valid[10:15] = False
-    positions, vz, side, support, _ = seam_profile(
+    positions, _, side, support, _ = seam_profile(
         z, valid, valid, None, [valid.copy(), valid.copy()], (z[0], z[-1]), 0.1, "holes"
     )
     assert {0, 9, 15, 29} <= set(positions.tolist())
@@ -80,7 +80,7 @@ def test_void_splits_a_seam_into_runs_with_their_ends_as_vertices():
 def test_strip_without_support_becomes_vertices_in_holes_mode():
     z = np.linspace(0, 1, 12)
     valid = np.ones(12, bool)
-    positions, vz, side, _, n_split = seam_profile(
+    positions, _, side, _, n_split = seam_profile(
         z, valid, valid, None, [np.zeros(12, bool), np.zeros(12, bool)], (z[0], z[-1]), 1.0, "holes"
     )
     np.testing.assert_array_equal(positions, np.arange(12))

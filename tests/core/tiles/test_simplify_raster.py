@@ -64,7 +64,7 @@ def test_tiling_costs_few_vertices(tmp_path):
     z = fractal_terrain(257, seed=2)
     path = geotiff(tmp_path, z)
     tolerance = 0.01 * np.ptp(z)
-    result, tin = tiled(path, tolerance, 129)
+    _, tin = tiled(path, tolerance, 129)
     untiled = simplify_grid(read_dem(path), tolerance)
     assert len(tin.vertices) <= 1.1 * len(untiled.vertices)
 

@@ -10,6 +10,7 @@ import dataclasses
 import os
 import subprocess
 import sys
+from functools import partial
 
 import numpy as np
 import pytest
@@ -61,7 +62,7 @@ def test_every_nodata_mode_makes_the_same_tin(monkeypatch, nodata_mode, fraction
     tolerance = fraction * relief(grid)
     for method in ("optimized", "smallest"):
         assert_same_fields(
-            *both(monkeypatch, lambda: simplify_grid(grid, tolerance, method=method, nodata_mode=nodata_mode))
+            *both(monkeypatch, partial(simplify_grid, grid, tolerance, method=method, nodata_mode=nodata_mode))
         )
 
 

@@ -17,7 +17,7 @@ from dem_simplifier.core.tin.refine import greedy_refinement
 @pytest.mark.parametrize("method", ["greedy", "fit", "flip", "decimate", "optimized", "smallest"])
 @pytest.mark.parametrize("fraction", [0.002, 0.01, 0.05])
 def test_tolerance_holds_on_synthetic_terrains(terrain, fraction, method):
-    name, band = terrain
+    _, band = terrain
     grid = grid_from_array(band, GEOTRANSFORM, nodata=-9999)
     tolerance = max(fraction * relief(grid), 1e-3)
     tin = simplify_grid(grid, tolerance, method=method)

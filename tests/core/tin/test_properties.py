@@ -20,7 +20,7 @@ import pytest
 
 hypothesis = pytest.importorskip("hypothesis")
 from hypothesis import event, given, note  # noqa: E402  (hypothesis may be missing)
-from hypothesis import strategies as st
+from hypothesis import strategies as st  # noqa: E402  (hypothesis may be missing)
 from terrain import GEOTRANSFORM, fractal_window, smooth_surface, stepped_surface  # noqa: E402
 from tin_checks import assert_within, coverable_by_brute_force  # noqa: E402
 
@@ -41,7 +41,8 @@ SURFACES = {
     "constant": lambda rows, cols, seed: np.zeros((rows, cols)),
 }
 # Terraces give the patch methods planes to outline; the other surfaces rarely do.
-PATCH_SURFACES = ("stepped",) * 4 + tuple(sorted(SURFACES))
+SURFACE_NAMES = tuple(sorted(SURFACES))
+PATCH_SURFACES = ("stepped",) * 4 + SURFACE_NAMES
 RELIEFS = (1e-3, 1.0, 100.0, 5000.0)
 OFFSETS = (0.0, -420.5, 8848.0, 1e5)
 # How nodata is written in the band.
@@ -159,7 +160,7 @@ def tolerances(draw, z, valid):
 
 
 @st.composite
-def dems(draw, surfaces=tuple(sorted(SURFACES))):
+def dems(draw, surfaces=SURFACE_NAMES):
     """A :class:`Dem`: a surface of one of ``surfaces`` (names of ``SURFACES``, repeated to draw
     it more often) scaled to a relief and offset, a mask of valid cells, nodata written in one of
     the ``ENCODINGS``, cells and ε.  One in ten is a single row or column."""

@@ -33,8 +33,8 @@ def test_row_spans_cover_exactly_the_lattice_points_of_each_triangle(seed):
     for t, (a, b, c) in enumerate(triangles):
         mine = {
             (r, col)
-            for r, l, h in zip(row[triangle == t], lo[triangle == t], hi[triangle == t])
-            for col in range(l, h + 1)
+            for r, first, last in zip(row[triangle == t], lo[triangle == t], hi[triangle == t])
+            for col in range(first, last + 1)
         }
         assert mine == brute_force_cells(cols[[a, b, c]], rows[[a, b, c]])
 

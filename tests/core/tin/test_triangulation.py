@@ -75,7 +75,7 @@ def test_batches_of_insertions_keep_a_delaunay_triangulation(monkeypatch, seed, 
     backends = (False, True) if compiled.NUMBA_AVAILABLE else (False,)
     twins = {flag: LatticeTriangulation(corners[:, 0], corners[:, 1]) for flag in backends}
     tri = twins[False]
-    hull_area2 = int(round(2 * hull.volume))
+    hull_area2 = round(2 * hull.volume)
     assert_valid_delaunay(tri, hull_area2)
     free = {tuple(p) for p in points} - {tuple(p) for p in corners}
     while free:
@@ -179,7 +179,7 @@ def _grown_triangulation(rng, side=24, shape="square", points=None):
             done = np.zeros(len(batch), bool)
             done[first[inserted]] = True
             batch = batch[~done]
-    return tri, int(round(2 * hull.volume))
+    return tri, round(2 * hull.volume)
 
 
 def _independent_interior(tri, rng, share=1.0):

@@ -206,7 +206,8 @@ def main(argv=None):
                     exit_code = 3
                 elif _problem(result, eps):
                     notes.append(
-                        f"{method} EXCEEDS the guarantee on {dem['name']} at {fraction * 100:g} %: {_problem(result, eps)}"
+                        f"{method} EXCEEDS the guarantee on {dem['name']} at {fraction * 100:g} %: "
+                        f"{_problem(result, eps)}"
                     )
                     exit_code = max(exit_code, 1) if exit_code != 3 else 3
     report = build_report(dems, results, notes, time.perf_counter() - started, args.quick)
@@ -253,10 +254,12 @@ def build_report(dems, results, notes, total_seconds, quick):
         f"total {total_seconds:.0f} s{', --quick' if quick else ''}",
         "- V: vertices; s: wall seconds of the call (ours include core's independent check); "
         "MiB: peak resident memory of the fresh process; R = refinement (simplify_grid, optimized), "
-        "S = refinement and decimation (smallest), P = partition, A = auto, D = pydelatin; err: the benchmark's own evaluator over every valid "
+        "S = refinement and decimation (smallest), P = partition, A = auto, D = pydelatin; "
+        "err: the benchmark's own evaluator over every valid "
         "cell, as a fraction of ε (P, A). † DEM with nodata (pydelatin gets nearest-value filled voids).",
         "",
-        "| dem | ε (% relief) | D V | R V | S V | P V | A V | P/D | A/D | A/R | P/R | A/S | D s | R s | S s | P s | A s "
+        "| dem | ε (% relief) | D V | R V | S V | P V | A V | P/D | A/D | A/R | P/R | A/S "
+        "| D s | R s | S s | P s | A s "
         "| P MiB | P err | A err | patches P / A |",
         "|---|---|" + "---:|" * 19,
     ]
@@ -333,7 +336,8 @@ def build_report(dems, results, notes, total_seconds, quick):
             "",
             "## What each technique contributes (ε = 1 %)",
             "",
-            "| dem | refinement V | partition V | without breakline cuts | without corner merging | DP pieces with / without cuts |",
+            "| dem | refinement V | partition V | without breakline cuts | without corner merging "
+            "| DP pieces with / without cuts |",
             "|---|---:|---:|---:|---:|---:|",
         ]
         for dem, entry in ablation:

@@ -307,7 +307,7 @@ def main(argv=None):
     lines.append("")
     lines.append("| dem | ± | pits before | method | pits left | cells changed | max change | seconds | peak MiB |")
     lines.append("|---|---:|---:|---|---:|---:|---:|---:|---:|")
-    for name, delta, before, method, run, pits, changed, largest, lost in rows:
+    for name, delta, before, method, run, pits, changed, largest, _lost in rows:
         seconds = f"{run['wall']:.2f}" + (f" ({run['core']:.2f})" if method == "ours" and run["ok"] else "")
         if not run["ok"]:
             lines.append(
@@ -315,7 +315,8 @@ def main(argv=None):
             )
             continue
         lines.append(
-            f"| {name} | {delta:.3g} | {before} | {method} | {pits} | {changed} | {largest:.4g} | {seconds} | {run['peak']:.0f} |"
+            f"| {name} | {delta:.3g} | {before} | {method} | {pits} | {changed} | {largest:.4g} | {seconds} | "
+            f"{run['peak']:.0f} |"
         )
     lines.append("")
     if "ours" in target and "saga_xxl" in target and target["ours"]["ok"] and target["saga_xxl"]["ok"]:
@@ -327,7 +328,8 @@ def main(argv=None):
             f"{target['saga_xxl']['wall']:.2f} s = {ratio:.2f}× | {'PASS' if ratio <= TARGET_TIME_RATIO else 'FAIL'} |"
         )
         lines.append(
-            f"| peak ≤ 3 GB | {target['ours']['peak']:.0f} MiB | {'PASS' if target['ours']['peak'] <= TARGET_PEAK_MB else 'FAIL'} |"
+            f"| peak ≤ 3 GB | {target['ours']['peak']:.0f} MiB | "
+            f"{'PASS' if target['ours']['peak'] <= TARGET_PEAK_MB else 'FAIL'} |"
         )
         lines.append("")
     lines.append(

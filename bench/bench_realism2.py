@@ -176,7 +176,7 @@ def agreement(count):
         area = smallest_area(gradients, lo, hi, z).area
         generic = min(
             minimize(
-                lambda v: gradients.surface(v).sum(),
+                lambda v, gradients=gradients: gradients.surface(v).sum(),
                 np.clip(z + rng.normal(size=n), lo, hi),
                 method="L-BFGS-B",
                 bounds=list(zip(lo, hi)),
@@ -188,7 +188,7 @@ def agreement(count):
         steep = least_steep(gradients, lo, hi, z).max_steepness
         constraint = {
             "type": "ineq",
-            "fun": lambda v: v[-1] - np.sqrt(np.sum(gradients.of(v[:-1]) ** 2, axis=1) + 1e-18),
+            "fun": lambda v, gradients=gradients: v[-1] - np.sqrt(np.sum(gradients.of(v[:-1]) ** 2, axis=1) + 1e-18),
         }
         result = minimize(
             lambda v: v[-1],
@@ -233,7 +233,8 @@ def number(value):
 def report(target, target_epsilon, tin_vertices, tiles, dems, agree, strips, gaps):
     lines = ["# Realistic elevations, part 2: patches, area, steepness, and REALISM in simplifydem", ""]
     lines += [
-        f"## Targets: a {tin_vertices}-vertex TIN (fractal 513², refined to 0.75 ε, slack for ε = {target_epsilon:.3g})",
+        f"## Targets: a {tin_vertices}-vertex TIN (fractal 513², refined to 0.75 ε, slack for ε = "
+        f"{target_epsilon:.3g})",
         "",
     ]
     lines += [
@@ -250,7 +251,8 @@ def report(target, target_epsilon, tin_vertices, tiles, dems, agree, strips, gap
         "",
         "Tiles (area): "
         + "; ".join(
-            f"{label}: {result.n_tiles} program(s), {seconds:.2f} s, keeps {100 * (before - result.area) / (before - whole):.5f} % "
+            f"{label}: {result.n_tiles} program(s), {seconds:.2f} s, keeps "
+            f"{100 * (before - result.area) / (before - whole):.5f} % "
             "of the one program's improvement"
             for label, (result, seconds) in runs.items()
         )
@@ -352,7 +354,7 @@ def main(argv=None):
     parser.add_argument("--quick", action="store_true")
     args = parser.parse_args(argv)
     import_project()
-    grid, tin, epsilon = target_tin()
+    _, tin, epsilon = target_tin()
     target = target_rows(tin, epsilon)
     tiles = tile_study(tin, epsilon)
     paths = sorted(BUNDLED_DEMS.glob("*.tif"))

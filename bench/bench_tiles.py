@@ -272,7 +272,8 @@ def main():
             f"{peak:.0f} MiB ({float(results['TILE_COUNT']):.0f} tiles, 2 workers, {seconds_2:.0f} s, load average "
             f"{load_before[0]:.1f} before) | {'PASS' if peak <= TARGET_PEAK_MIB else 'FAIL'} |",
             f"| independent check: max error ≤ ε, no uncovered valid cell, no overlap, no T-junction | "
-            f"{checked['max_error']:.4f} m, {checked['outside_triangles']} uncovered, {checked['overlap_cells']} overlaps, "
+            f"{checked['max_error']:.4f} m, {checked['outside_triangles']} uncovered, "
+            f"{checked['overlap_cells']} overlaps, "
             f"{checked['t_junctions']} T-junctions | {'FAIL' if bad else 'PASS'} |",
         )
         notes += [

@@ -20,12 +20,12 @@ fit), ``flip`` (data-dependent edge flips), ``decimate`` (vertices removed after
 ``optimized`` (fit and flips: the default) and ``smallest`` (all three).  Wall time covers
 the simplification call only; for ours it includes core's own independent check inside
 ``simplify_grid``, and it follows a warm-up run on a 65 x 65 corner that loads the compiled loops
-(numba; its seconds are reported apart, as pydelatin's import is left out of its time).  The target cells (4097 x 4097 at 1 % and 0.2 %, the 600 x 600 DEM at 0.2 %) are
-timed 3 times for ``optimized`` and pydelatin, interleaved, and their targets use the medians.
-Every mesh is then checked by the evaluator in this file, which is independent of ``core``: it
-rasterizes each triangle over the cell centres of its bounding box with exact integer edge
-functions and interpolates barycentrically, so it reports the largest vertical error over *all*
-valid cells (and counts valid cells no triangle covers).
+(numba; its seconds are reported apart, as pydelatin's import is left out of its time).  The target
+cells (4097 x 4097 at 1 % and 0.2 %, the 600 x 600 DEM at 0.2 %) are timed 3 times for ``optimized``
+and pydelatin, interleaved, and their targets use the medians.  Every mesh is then checked by the
+evaluator in this file, which is independent of ``core``: it rasterizes each triangle over the cell
+centres of its bounding box with exact integer edge functions and interpolates barycentrically, so it
+reports the largest vertical error over *all* valid cells (and counts valid cells no triangle covers).
 
 DEMs with voids also run ``optimized`` in every nodata mode (holes, outline, fill), with the
 coverage each promises; a synthetic coast (tests/terrain.py ``coastal_terrain``) is one of them.
@@ -160,9 +160,10 @@ def mesh_errors(z, valid, vrow, vcol, vz, triangles, coverable=None, max_cells=4
 
     Returns a dict: max_error, where (row, col) of the worst cell, uncovered (valid cells that are
     neither a vertex nor in a triangle), outside_triangles (valid cells in no triangle),
-    not_coverable (nodata centres in a triangle outside ``coverable``), isolated_vertices (vertices of no triangle), nodata_inside
-    (invalid cells inside or on a triangle), overlap_cells (excess hits of cells strictly inside
-    more than one triangle), degenerate (zero-area triangles), checked (cell-triangle pairs tested).
+    not_coverable (nodata centres in a triangle outside ``coverable``), isolated_vertices (vertices
+    of no triangle), nodata_inside (invalid cells inside or on a triangle), overlap_cells (excess
+    hits of cells strictly inside more than one triangle), degenerate (zero-area triangles), checked
+    (cell-triangle pairs tested).
     """
     rows, cols = z.shape
     z = np.ascontiguousarray(z, dtype=np.float64).ravel()
@@ -752,7 +753,8 @@ def build_report(dems, results, gpkg, meta, with_martini, notes):
             "",
             "## Writing the TIN to a GeoPackage",
             "",
-            "| dem | ε | triangles | direct s | direct triangles/s | QGIS writer s | QGIS writer triangles/s | speed-up |",
+            "| dem | ε | triangles | direct s | direct triangles/s "
+            "| QGIS writer s | QGIS writer triangles/s | speed-up |",
             "|---|---|---:|---:|---:|---:|---:|---:|",
         ]
         for (name, fraction), r in gpkg.items():
@@ -798,7 +800,7 @@ def build_report(dems, results, gpkg, meta, with_martini, notes):
             limit,
             f"{t_o:.2f} s vs {t_d:.2f} s = {t_o / t_d:.2f}× ({runs} runs)" if t_o and t_d else "",
         )
-    for (name, fraction), r in gpkg.items():
+    for (name, _fraction), r in gpkg.items():
         if r.get("ok") and name == GPKG_CASES[0][0]:
             row(
                 f"{r['triangles']} triangles to a GeoPackage ≤ {TARGET_GPKG_SECONDS:g} s",

@@ -510,7 +510,8 @@ def _store_style(connection, table, geometry_column, style, path):
         f"DELETE FROM {_STYLES} WHERE {layer_rows} AND styleName = ?", (table, geometry_column, style.name)
     )
     connection.execute(
-        f"INSERT INTO {_STYLES} (f_table_catalog, f_table_schema, f_table_name, f_geometry_column, styleName, styleQML, "
+        f"INSERT INTO {_STYLES} (f_table_catalog, f_table_schema, f_table_name, "
+        "f_geometry_column, styleName, styleQML, "
         "styleSLD, useAsDefault, description, owner) VALUES ('', '', ?, ?, ?, ?, ?, 1, ?, '')",
         (table, geometry_column, style.name, style.qml, style.sld, style.description),
     )
@@ -726,7 +727,10 @@ def _database_errors(path):
         yield
     except sqlite3.Error as error:
         if isinstance(error, sqlite3.OperationalError) and ("full" in str(error) or "I/O" in str(error)):
-            reason = f"{error}: the disk (or the quota, or the file size limit) is full, or failing; free space or write elsewhere"
+            reason = (
+                f"{error}: the disk (or the quota, or the file size limit) is full, or failing; "
+                "free space or write elsewhere"
+            )
         else:
             reason = f"SQLite reports {error}: check the file and its folder"
         raise OutputError(f"cannot write {path}: {reason}; whatever it held before is left as it was") from None

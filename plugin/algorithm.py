@@ -4,6 +4,7 @@ import functools
 import os
 from contextlib import contextmanager
 from pathlib import Path
+from typing import ClassVar
 
 from osgeo import gdal
 from qgis.core import (
@@ -341,7 +342,7 @@ class DemAlgorithm(QgsProcessingAlgorithm):
         return output.destination_id
 
     # The optional packages already said missing in this QGIS session, shared by every algorithm.
-    packages_said_missing = set()
+    packages_said_missing: ClassVar[set[str]] = set()
 
     def say_missing_package(self, name, feedback):
         """Log, once per QGIS session, the one line saying that the optional package ``name`` is

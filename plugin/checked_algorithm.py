@@ -42,7 +42,7 @@ _GEOMETRIES = {
         (SOURCE_POLYGON, (GEOMETRY_POLYGON, "polygons")),
     )
 }
-_GEOMETRY_NAMES = {geometry: name for geometry, name in _GEOMETRIES.values()}
+_GEOMETRY_NAMES = dict(_GEOMETRIES.values())
 
 
 class CheckedAlgorithm(DemAlgorithm):

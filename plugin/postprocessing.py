@@ -8,6 +8,8 @@ above lines above polygons above meshes above rasters); a mesh is hidden when th
 loaded too.
 """
 
+from typing import ClassVar
+
 from osgeo import gdal
 from qgis.core import QgsLayerTree, QgsMeshLayer, QgsProcessingLayerPostProcessorInterface, QgsVectorLayer
 
@@ -103,7 +105,7 @@ class _LayerSetup(QgsProcessingLayerPostProcessorInterface):
     its context loads; each is placed among those loaded before it.
     """
 
-    _by_source = {}
+    _by_source: ClassVar[dict[str, "_LayerSetup"]] = {}
 
     def __init__(self, crs, style, value_range, hidden):
         super().__init__()

@@ -61,10 +61,10 @@ class RealisticElevationsAlgorithm(RealismAlgorithm):
             self,
             self.tr(
                 "Chooses the elevation of every TIN vertex inside its uncertainty interval so that the TIN is as "
-                "realistic as possible for the chosen objective, and writes the same triangles with the chosen z. Fewest "
-                "local minima or maxima alone (Gray et al.), smallest surface area and least maximum steepness (cone "
-                "programs, which need the Python package clarabel) are optimal; fewest local extrema is exact on a "
-                "triangulated polygon (Lubiw & Stroud, Theorem 3) and fewest coplanar patches a 5-approximation on a "
+                "realistic as possible for the chosen objective, and writes the same triangles with the chosen z. "
+                "Fewest local minima or maxima alone (Gray et al.), smallest surface area and least maximum steepness "
+                "(cone programs, which need the Python package clarabel) are optimal; fewest local extrema is exact on "
+                "a triangulated polygon (Lubiw & Stroud, Theorem 3) and fewest coplanar patches a 5-approximation on a "
                 "strip of triangles (Theorem 5), both NP-hard and heuristics elsewhere.\n\n"
                 "Guarantee: every vertex stays inside its interval. With a DEM and a tolerance ε the intervals are the "
                 "TIN's slack: any choice inside them keeps the TIN within ε of every valid DEM cell, and the result is "

@@ -52,9 +52,9 @@ class RealisticProfileAlgorithm(RealismAlgorithm):
             self.tr(
                 "Drapes lines over a DEM and chooses, inside each elevation's uncertainty, the most realistic profile: "
                 "the shortest path through the corridor of the intervals (Lubiw & Stroud, Computing Realistic Terrains "
-                "from Imprecise Elevations, Section 2). By their Theorem 1 and Proposition 1 this one profile is at once "
-                "optimal for the fewest local extrema (bumps and dips), the shortest length and the least steepness "
-                "(lexicographically: the steepest slope, then the next…).\n\n"
+                "from Imprecise Elevations, Section 2). By their Theorem 1 and Proposition 1 this one profile is at "
+                "once optimal for the fewest local extrema (bumps and dips), the shortest length and the least "
+                "steepness (lexicographically: the steepest slope, then the next…).\n\n"
                 "Guarantee: every profile vertex lies within ± its uncertainty of the DEM cell under it."
             ),
         )

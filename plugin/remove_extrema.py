@@ -24,16 +24,16 @@ class RemoveExtremaAlgorithm(RealismAlgorithm):
     CONNECTIVITY = "CONNECTIVITY"
     BOUNDARY_DRAINS = "BOUNDARY_DRAINS"
     OUTPUT = "OUTPUT"
-    # The results, as name: help; each labelled by its name ("Pits before").
-    RESULTS = {
-        "PITS_BEFORE": "the number of pits in the input DEM.",
-        "PITS_AFTER": "the number of pits left.",
-        "PEAKS_BEFORE": "the number of peaks in the input DEM.",
-        "PEAKS_AFTER": "the number of peaks left.",
-        "MAX_CHANGE": "the largest change of a cell, in z units.",
-        "MEAN_CHANGE": "the mean change over the valid cells, in z units.",
-        "CELLS_CHANGED": "the number of cells whose elevation changed.",
-    }
+    # The results, as (name, help); each labelled by its name ("Pits before").
+    RESULTS = (
+        ("PITS_BEFORE", "the number of pits in the input DEM."),
+        ("PITS_AFTER", "the number of pits left."),
+        ("PEAKS_BEFORE", "the number of peaks in the input DEM."),
+        ("PEAKS_AFTER", "the number of peaks left."),
+        ("MAX_CHANGE", "the largest change of a cell, in z units."),
+        ("MEAN_CHANGE", "the mean change over the valid cells, in z units."),
+        ("CELLS_CHANGED", "the number of cells whose elevation changed."),
+    )
 
     def name(self):
         return "removeextrema"
@@ -48,11 +48,11 @@ class RemoveExtremaAlgorithm(RealismAlgorithm):
         return short_help(
             self,
             self.tr(
-                "Removes spurious pits (sinks) and/or peaks from a DEM without moving any cell outside its uncertainty: "
-                "each elevation is only known to lie within ± the uncertainty, and the algorithm chooses inside those "
-                "intervals a surface with as few local minima and/or maxima as possible. Unlike a sink fill, no cell "
-                "changes by more than its uncertainty. A pit (peak) is a plateau, connected cells of equal elevation, "
-                "whose neighbours are all higher (lower).\n\n"
+                "Removes spurious pits (sinks) and/or peaks from a DEM without moving any cell outside its "
+                "uncertainty: each elevation is only known to lie within ± the uncertainty, and the algorithm chooses "
+                "inside those intervals a surface with as few local minima and/or maxima as possible. Unlike a sink "
+                "fill, no cell changes by more than its uncertainty. A pit (peak) is a plateau, connected cells of "
+                "equal elevation, whose neighbours are all higher (lower).\n\n"
                 "Guarantee: every output cell lies within its interval; nodata stays nodata. For pits alone (or peaks "
                 "alone) the number left is the smallest possible (Gray, Kammer, Löffler & Silveira, Removing Local "
                 "Extrema from Imprecise Terrains): no choice inside the intervals removes the pits that remain. "
@@ -89,7 +89,7 @@ class RemoveExtremaAlgorithm(RealismAlgorithm):
                 "input is); it may not be the input DEM."
             ),
         )
-        for name, help_text in self.RESULTS.items():
+        for name, help_text in self.RESULTS:
             self.add_output(QgsProcessingOutputNumber(name, name.replace("_", " ").capitalize()), self.tr(help_text))
 
     def processAlgorithm(self, parameters, context, feedback):

@@ -84,9 +84,9 @@ class SimplifyDemAlgorithm(CheckedAlgorithm):
             self.tr(
                 "Approximates a DEM band by a triangulated irregular network (TIN) whose surface is within a vertical "
                 "tolerance ε of every valid cell centre.\n\n"
-                "Guarantee: for every valid cell, |TIN(x, y) − z| ≤ ε, where (x, y) is the cell centre and z its value. "
-                "An independent check measures this at every valid cell once the TIN is built; if it fails, the run "
-                "stops with an error instead of writing a wrong result. A vertex budget reached first (Maximum "
+                "Guarantee: for every valid cell, |TIN(x, y) − z| ≤ ε, where (x, y) is the cell centre and z its "
+                "value. An independent check measures this at every valid cell once the TIN is built; if it fails, the "
+                "run stops with an error instead of writing a wrong result. A vertex budget reached first (Maximum "
                 "vertices) lifts the guarantee, with a warning. Every vertex stands at a cell centre; nodata cells are "
                 "never measured, and Nodata says what triangles may do over them.\n\n"
                 "A raster too large for memory is simplified in tiles with shared seams: one TIN without cracks, with "

@@ -49,9 +49,10 @@ class SimplifyPointsAlgorithm(PointAlgorithm):
                 "every point: |TIN(x, y) − z| ≤ ε. An independent check measures this at every input point at the end "
                 "of every run and stops with an error instead of writing a wrong result.\n\n"
                 "Guarantee: ε, for every method; the exact partition (Agarwal & Suri, Theorem 6.3) also has "
-                "O(K_o log K_o) pieces, K_o the size of an optimal terrain, for up to {exact} distinct points. The other "
-                "methods guarantee ε only, and take larger point sets. Any point layout works, DEM samples on a grid "
-                "included; points at the same x, y are merged, and their elevations must be within 2ε of each other."
+                "O(K_o log K_o) pieces, K_o the size of an optimal terrain, for up to {exact} distinct points. The "
+                "other methods guarantee ε only, and take larger point sets. Any point layout works, DEM samples on a "
+                "grid included; points at the same x, y are merged, and their elevations must be within 2ε of each "
+                "other."
             ).format(exact=EXACT_LIMIT),
         )
 

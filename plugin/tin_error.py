@@ -30,28 +30,31 @@ class TinErrorAlgorithm(CheckedAlgorithm):
     TOLERANCE = "TOLERANCE"
     OUTPUT_ERROR = "OUTPUT_ERROR"
     OUTPUT_HTML = "OUTPUT_HTML"
-    # The results, as name: (label, help).
-    NUMBERS = {
-        "MAX_ERROR": ("Maximum |TIN − DEM|", "the largest |TIN − DEM| over the covered valid cells."),
-        "RMSE": ("Root mean square error", "the root mean square of TIN − DEM over the covered valid cells."),
-        "MEAN_ERROR": ("Mean error (TIN − DEM)", "the mean of TIN − DEM, signed, over the covered valid cells."),
-        "P95_ERROR": (
+    # The results, as (name, label, help).
+    NUMBERS = (
+        ("MAX_ERROR", "Maximum |TIN − DEM|", "the largest |TIN − DEM| over the covered valid cells."),
+        ("RMSE", "Root mean square error", "the root mean square of TIN − DEM over the covered valid cells."),
+        ("MEAN_ERROR", "Mean error (TIN − DEM)", "the mean of TIN − DEM, signed, over the covered valid cells."),
+        (
+            "P95_ERROR",
             "95th percentile of |TIN − DEM|",
             "the 95th percentile of |TIN − DEM| over the covered valid cells.",
         ),
-        "UNCOVERED_CELLS": ("Valid cells outside every triangle", "the number of valid cells that no triangle covers."),
-        "OVERLAP_CELLS": (
+        ("UNCOVERED_CELLS", "Valid cells outside every triangle", "the number of valid cells that no triangle covers."),
+        (
+            "OVERLAP_CELLS",
             "Cells where overlapping triangles disagree",
             "the number of cells claimed by two triangles that disagree there (triangles sharing an edge agree on it).",
         ),
-        "NON_TRIANGLES": (
+        (
+            "NON_TRIANGLES",
             "Features or parts that are not triangles",
             "the number of features or parts left out because they are not triangles.",
         ),
-        "VERTEX_COUNT": ("Number of vertices", "the number of the TIN's distinct vertices."),
-        "TRIANGLE_COUNT": ("Number of triangles", "the number of triangles measured."),
-        "COMPRESSION": ("Valid cells per vertex", "the DEM's valid cells per TIN vertex."),
-    }
+        ("VERTEX_COUNT", "Number of vertices", "the number of the TIN's distinct vertices."),
+        ("TRIANGLE_COUNT", "Number of triangles", "the number of triangles measured."),
+        ("COMPRESSION", "Valid cells per vertex", "the DEM's valid cells per TIN vertex."),
+    )
 
     def name(self):
         return "tinerror"
@@ -69,9 +72,9 @@ class TinErrorAlgorithm(CheckedAlgorithm):
                 "Measures how far a TIN is from a DEM at every valid cell centre, whichever tool made the TIN (this "
                 "plugin, pydelatin, tin-terrain, a LandXML import…), and writes the error raster and an optional HTML "
                 "report.\n\n"
-                "The TIN's triangles are rasterized afresh onto the DEM's cell centres and interpolated linearly inside "
-                'each triangle, by the same independent evaluator that checks "Simplify DEM to TIN"; nothing the TIN\'s '
-                "maker recorded is trusted. A TIN in another CRS than the DEM is reprojected to the DEM's."
+                "The TIN's triangles are rasterized afresh onto the DEM's cell centres and interpolated linearly "
+                'inside each triangle, by the same independent evaluator that checks "Simplify DEM to TIN"; nothing '
+                "the TIN's maker recorded is trusted. A TIN in another CRS than the DEM is reprojected to the DEM's."
             ),
         )
 
@@ -115,7 +118,7 @@ class TinErrorAlgorithm(CheckedAlgorithm):
                 "map, the error histogram, the wireframe and the numbers (the pictures need matplotlib)."
             ),
         )
-        for name, (label, help_text) in self.NUMBERS.items():
+        for name, label, help_text in self.NUMBERS:
             self.add_output(QgsProcessingOutputNumber(name, self.tr(label)), self.tr(help_text))
 
     def checkParameterValues(self, parameters, context):

@@ -169,12 +169,14 @@ def bichromatic_partition(
     if method == "exact" and len(blue_unique) > EXACT_LIMIT:
         raise InputError(
             f"the exact partition supports at most {EXACT_LIMIT} distinct blue points, these are "
-            f"{len(blue_unique)}; use the rectangles or the Delaunay merge (or the greedy cover up to {GREEDY_COVER_LIMIT}) for larger sets"
+            f"{len(blue_unique)}; use the rectangles or the Delaunay merge (or the greedy cover up to "
+            f"{GREEDY_COVER_LIMIT}) for larger sets"
         )
     if method == "greedy_cover" and len(blue_unique) > GREEDY_COVER_LIMIT:
         raise InputError(
             f"the greedy cover handles at most {GREEDY_COVER_LIMIT} distinct blue points (its tables grow "
-            f"as n^6), these are {len(blue_unique)}; use the rectangles or the Delaunay merge, or partition smaller areas separately"
+            f"as n^6), these are {len(blue_unique)}; use the rectangles or the Delaunay merge, "
+            "or partition smaller areas separately"
         )
     tolerance = coordinate_tolerance(blue_unique, red_unique)
     frame = LocalFrame.around(blue_unique, red_unique)

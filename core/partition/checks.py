@@ -72,7 +72,10 @@ def check_red_blue(triangles: ArrayLike, red: ArrayLike, blue: ArrayLike, tolera
     near = _points_near(corners, normals, offsets, red, tolerance)
     if near.any():
         x, y = red[int(np.flatnonzero(near)[0])] + centre
-        return f"{np.count_nonzero(near)} red points are in or within {tolerance:.3g} of a triangle, e.g. ({x:.17g}, {y:.17g})"
+        return (
+            f"{np.count_nonzero(near)} red points are in or within {tolerance:.3g} of a triangle, "
+            f"e.g. ({x:.17g}, {y:.17g})"
+        )
     pair = _overlapping_pair(corners, normals, tolerance)
     if pair is not None:
         return f"triangles {pair[0]} and {pair[1]} overlap by more than {tolerance:.3g}"

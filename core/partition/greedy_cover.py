@@ -118,7 +118,10 @@ def greedy_cover(
     for i in np.flatnonzero((owner < 0) & must):
         owner[i] = len(pieces)
         pieces.append(point_trapezoid(points[i, 0], points[i, 1]))
-    back = lambda trapezoid: replace(trapezoid, shear=lines.shear.delta)
+
+    def back(trapezoid):
+        return replace(trapezoid, shear=lines.shear.delta)
+
     return GreedyCover(
         chosen=[back(t) for t in chosen],
         pieces=[back(t) for t in pieces],
@@ -180,7 +183,7 @@ def disjoint_refinement(trapezoids):
                 cells[(_key(lines[x0]), _key(lines[x1]))] = (lines[x0], lines[x1])
         columns.append((low, high, cells))
     pieces, open_cells = [], {}
-    for low, high, cells in columns:
+    for low, _, cells in columns:
         blocked = _blocked_boundary(low, positive, vertices)
         still_open = {}
         for key, (left, right) in cells.items():

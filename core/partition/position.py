@@ -94,7 +94,7 @@ def general_position(points: ArrayLike, separate: Optional[ArrayLike] = None) ->
             witness = np.arange(start, start + len(chunk)) >= len(points)
             same = (dx == 0) & (dy == 0) & witness[None, :]
             if same.any():
-                i, j = np.argwhere(same)[0]
+                i, _ = np.argwhere(same)[0]
                 raise InputError(
                     f"a witness point and a point of the set are both at ({points[i, 0]:g}, {points[i, 1]:g}): "
                     "no partition can separate them"

@@ -7,10 +7,11 @@ axis-parallel.  This module builds such a tree greedily, as classification trees
 consecutive coordinates of its points, that leaves the smallest Gini impurity (the number of
 points weighted by ``1 - p_blue² - p_red²`` on each side); beyond depth ``FREE_DEPTH`` cuts whose
 smaller side holds at least ``1 / BALANCE`` of the points come first, so that the tree stays
-shallow; a cell of one colour is a leaf.  Each blue leaf's piece is the bounding box of its points, grown by a margin that keeps
-it inside the leaf's cell: the cells are disjoint and a blue cell holds no red point, so the boxes
-are disjoint and red-free by construction, and comparisons of input coordinates decide everything
-(no arithmetic on them but the midpoints of the cuts and the margins).
+shallow; a cell of one colour is a leaf.  Each blue leaf's piece is the bounding box of its points,
+grown by a margin that keeps it inside the leaf's cell: the cells are disjoint and a blue cell
+holds no red point, so the boxes are disjoint and red-free by construction, and comparisons of
+input coordinates decide everything (no arithmetic on them but the midpoints of the cuts and the
+margins).
 
 There is no bound against the optimum K_o: the greedy cuts are not the program of Theorem 6.2, and
 a blue region whose boundary is not axis-parallel takes a staircase of boxes.  The bench measures

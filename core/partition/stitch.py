@@ -156,9 +156,9 @@ class _Shape:
 
 def _shape_of(work, piece, members, tight):
     """The convex polygon with the fewest corners (then the least area) that holds ``members``
-    and lies in their tight trapezoid in ``piece`` (:func:`tight_trapezoid`), among their hull and the intersections of three, four or all six of
-    the closed half-planes bounding that trapezoid and the points' tight vertical box; the hull
-    alone when ``tight`` is False.
+    and lies in their tight trapezoid in ``piece`` (:func:`tight_trapezoid`), among their hull
+    and the intersections of three, four or all six of the closed half-planes bounding that
+    trapezoid and the points' tight vertical box; the hull alone when ``tight`` is False.
 
     Each intersection holds the points; those reaching farther than twice the box's size from its
     centre are left out.  That is what leaves six corners at most, four in the usual case: a

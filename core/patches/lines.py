@@ -28,6 +28,8 @@ SMOOTHING = 5
 MAX_ORIENTATION_SAMPLES = 200_000
 # A histogram peak counts when it holds at least this share of the highest one.
 PEAK_SHARE = 0.25
+# Angle (radians) within which the simplest integer direction is taken over the closest one.
+DIRECTION_TOLERANCE = np.radians(0.5)
 # Half-width of a peak, in degrees (one-degree bins).
 PEAK_WIDTH = 8
 AXES_AND_DIAGONALS = ((1, 0), (0, 1), (1, 1), (1, -1))
@@ -119,7 +121,7 @@ def _box(table, rows, cols):
     return table[r1, c1] - table[r0, c1] - table[r1, c0] + table[r0, c0]
 
 
-def rational_direction(angle, max_coefficient=MAX_COEFFICIENT, within=np.radians(0.5)):
+def rational_direction(angle, max_coefficient=MAX_COEFFICIENT, within=DIRECTION_TOLERANCE):
     """The simplest integer vector ``(p, q)`` (smallest ``|p| + |q|``, each at most
     ``max_coefficient``) within ``within`` radians of ``(cos angle, sin angle)``, or the closest
     one when none is; reduced and with a canonical sign."""

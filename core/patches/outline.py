@@ -268,7 +268,7 @@ def _loop_order(keep, nxt, alive, kept_loop):
     position = np.full(len(alive), -1, dtype=np.int64)
     position[keep] = np.arange(len(keep))
     successor = position[nxt[keep]]
-    head, rank = _cycles(successor)
+    _, rank = _cycles(successor)
     return np.lexsort((rank, kept_loop))
 
 

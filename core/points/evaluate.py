@@ -210,7 +210,10 @@ def _triangulation_problem(vertices, triangles):
     boundary = np.array([e for e in map(tuple, unique) if (e[1], e[0]) not in keys], dtype=np.int64).reshape(-1, 2)
     wound = _wound_vertices(xy, triangles, np.unique(boundary))
     if len(wound):
-        return f"the triangles wind more than once around {len(wound)} vertices (e.g. vertex {wound[0]}): triangles overlap"
+        return (
+            f"the triangles wind more than once around {len(wound)} vertices (e.g. vertex {wound[0]}): "
+            "triangles overlap"
+        )
     crossing = _crossing_edges(xy, boundary)
     if crossing is not None:
         return f"boundary edges {tuple(crossing[0])} and {tuple(crossing[1])} cross: triangles overlap"

@@ -218,7 +218,7 @@ class EdgeGraph:
         """Per node, whether some neighbour is lower, higher or equal, and the equal edges."""
         za, zb = z[self.a], z[self.b]
         lower, higher, equal = (np.zeros(self.n, dtype=bool) for _ in range(3))
-        for near, far, zn, zf in ((self.a, self.b, za, zb), (self.b, self.a, zb, za)):
+        for near, zn, zf in ((self.a, za, zb), (self.b, zb, za)):
             lower[near[zf < zn]] = True
             higher[near[zf > zn]] = True
             equal[near[zf == zn]] = True

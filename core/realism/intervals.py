@@ -107,7 +107,8 @@ def uncertainty_intervals(z: ArrayLike, uncertainty: ArrayLike, valid: Optional[
     negative = valid & (u < 0)
     if negative.any():
         raise InputError(
-            f"{int(negative.sum())} cell(s) have a negative uncertainty (smallest {u[negative].min():g}); an uncertainty is a ± half-width >= 0"
+            f"{int(negative.sum())} cell(s) have a negative uncertainty (smallest {u[negative].min():g}); "
+            "an uncertainty is a ± half-width >= 0"
         )
     u = np.where(valid, u, 0.0)
     return Intervals(z - u, z + u, copy=False)

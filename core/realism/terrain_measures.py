@@ -80,7 +80,8 @@ def measure_terrain(
     if geometry is not None:
         if len(geometry.xy) != graph.n:
             raise InputError(
-                f"the geometry has {len(geometry.xy)} vertices but the graph {graph.n} nodes: build both from the same TIN"
+                f"the geometry has {len(geometry.xy)} vertices but the graph {graph.n} nodes: "
+                "build both from the same TIN"
             )
         if not isinstance(flat_tolerance, numbers.Real) or not math.isfinite(flat_tolerance) or flat_tolerance < 0:
             raise InputError(

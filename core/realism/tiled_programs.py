@@ -72,7 +72,7 @@ def tile_problem(gradients, elements, free, z, lo, hi):
     column = np.full(gradients.n_vertices, -1, dtype=np.int64)
     column[free] = np.arange(len(free))
     corners, operator = gradients.corners[elements], gradients.operator[elements]
-    m, d, k = operator.shape
+    m, d, _ = operator.shape
     constant = np.einsum("edk,ek->ed", operator, z[corners])
     moving = column[corners] >= 0  # (m, k)
     element, corner = np.nonzero(moving)
@@ -109,7 +109,8 @@ def check_program_inputs(gradients, lo, hi, start, max_elements):
     one finite value per vertex with lo <= hi, or InputError naming the problem."""
     if not isinstance(gradients, Gradients):
         raise InputError(
-            f"gradients must be a Gradients (see triangle_gradients and profile_gradients), got {type(gradients).__name__}"
+            "gradients must be a Gradients (see triangle_gradients and profile_gradients), got "
+            f"{type(gradients).__name__}"
         )
     check_count(max_elements, "max_tile_elements", minimum=1)
     shape = (gradients.n_vertices,)

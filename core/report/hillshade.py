@@ -31,7 +31,7 @@ def hillshade(surface, geotransform, geographic=False, azimuth=315.0, altitude=4
     z = np.asarray(surface, dtype=np.float64) * z_factor
     if min(z.shape) < 2:
         return np.full(z.shape, np.nan)
-    x0, dx, _, y0, _, dy = geotransform
+    _, dx, _, y0, _, dy = geotransform
     dx_metres = np.full(z.shape[0], abs(dx))
     dy_metres = abs(dy)
     if geographic:

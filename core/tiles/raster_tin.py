@@ -535,7 +535,7 @@ class _SeamRegistry:
 
     def _note_coverage(self, mesh):
         tile = mesh.tile
-        for k, side in self.by_tile[tile.index]:
+        for k, _ in self.by_tile[tile.index]:
             segment = self.segments[k]
             if segment.axis == 0:
                 covered = mesh.side_covered[0 if segment.line == tile.rows[0] else 1]

@@ -96,7 +96,7 @@ def profile_vertices(x, lo, hi, fixed_start=None, fixed_end=None, sampled=None):
         start = vertices[-1]
         last = start + len(polygons)
 
-        def attempt(p, best):
+        def attempt(p, best, polygons=polygons, start=start):
             low, high = reach.interval(polygons[p - start - 1], start, p)
             if sampled is not None:
                 if not low <= sampled[p] <= high:
@@ -264,9 +264,9 @@ def simplify_seam(task, is_cancelled=None, progress=None):
     """The :class:`SeamVertices` of ``task.segment``, read from ``task.source``.
 
     ``task.node_z`` holds the elevations of the segment's two nodes (shared with the segments
-    that meet there), ``task.tolerance`` ε (the profile keeps to :func:`profile_tolerance`), and ``task.inner`` whether the tile before and the tile after
-    have an inner line next to the seam (they have none beyond the raster, or when only two
-    cells thick).
+    that meet there), ``task.tolerance`` ε (the profile keeps to :func:`profile_tolerance`),
+    and ``task.inner`` whether the tile before and the tile after have an inner line next to
+    the seam (they have none beyond the raster, or when only two cells thick).
     """
     segment, k = task.segment, max(int(task.outline_tolerance), 0) if task.nodata_mode == "outline" else 0
     halo = k + 1

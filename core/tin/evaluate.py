@@ -85,10 +85,11 @@ def evaluate_tin(z, valid, vertex_cols, vertex_rows, vertex_z, triangles, is_can
     Notes
     -----
     A vertex on a valid cell is a sample of the TIN even when no triangle uses it: its error
-    ``|vertex_z - z|`` counts in ``max_error``.  Each triangle is cut by the grid rows it spans; where a row meets the triangle, the cell
-    centres between the two crossings of its boundary (found in floating point, with a slack of
-    ``EDGE_SLACK`` cells) are inside, and the TIN there is the barycentric interpolation of the
-    vertex elevations.  Batches of triangles and of cells keep memory bounded.
+    ``|vertex_z - z|`` counts in ``max_error``.  Each triangle is cut by the grid rows it spans;
+    where a row meets the triangle, the cell centres between the two crossings of its boundary
+    (found in floating point, with a slack of ``EDGE_SLACK`` cells) are inside, and the TIN
+    there is the barycentric interpolation of the vertex elevations.  Batches of triangles and
+    of cells keep memory bounded.
     """
     x, y, h, triangles = _vertex_arrays(vertex_cols, vertex_rows, vertex_z, triangles)
     z_flat, valid_flat = z.ravel(), valid.ravel()

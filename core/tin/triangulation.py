@@ -89,7 +89,7 @@ def _clip_ears(cols, rows, polygons, small=False):
     ndarray of int64, shape (h, k - 2, 3)
         Counter-clockwise triangles of each polygon.
     """
-    h, k = polygons.shape
+    h, _ = polygons.shape
     at = np.arange(h)
     px, py = cols[polygons], rows[polygons]  # every link vertex, for the circle test
     remaining = polygons

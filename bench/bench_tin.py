@@ -304,11 +304,20 @@ def warm_up(grid, eps, method, nodata_mode):
     from dem_simplifier.core.tin.grid_tin import simplify_grid
 
     corner = (slice(0, 65), slice(0, 65))
-    small = DemGrid(z=np.array(grid.z[corner]), valid=np.array(grid.valid[corner]), geotransform=grid.geotransform)
+    # numba compiles a kernel per array type: the corner's arrays are contiguous and as writable
+    # as the grid's, and its ε small against its own relief, so the run reaches the fit and the
+    # flips too (a corner smoother than ε at the whole DEM's scale only scanned).
+    arrays = []
+    for whole in (grid.z, grid.valid):
+        part = np.ascontiguousarray(whole[corner])
+        part.setflags(write=whole.flags.writeable)
+        arrays.append(part)
+    small = DemGrid(z=arrays[0], valid=arrays[1], geotransform=grid.geotransform)
     t0 = time.perf_counter()
     if np.count_nonzero(small.valid) >= 3:
+        relief = float(np.ptp(small.z[small.valid]))
         try:
-            simplify_grid(small, eps, method=method, nodata_mode=nodata_mode)
+            simplify_grid(small, min(eps, 0.002 * relief) or eps, method=method, nodata_mode=nodata_mode)
         except ValueError:  # a corner of collinear valid cells: nothing to warm
             pass
     return time.perf_counter() - t0

@@ -82,3 +82,10 @@ else:
 
 # The scoped spelling works from QGIS 3.22 on; QGIS 4 removed the unscoped QgsFeatureSink.FastInsert.
 FAST_INSERT = QgsFeatureSink.Flag.FastInsert
+
+if hasattr(Qgis, "ProcessingModelChildParameterSource"):  # QGIS >= 3.36
+    MODEL_PARAMETER_SOURCE = Qgis.ProcessingModelChildParameterSource.ModelParameter
+else:
+    from qgis.core import QgsProcessingModelChildParameterSource
+
+    MODEL_PARAMETER_SOURCE = QgsProcessingModelChildParameterSource.Source.ModelParameter

@@ -11,12 +11,10 @@ loaded layer its style, a raster's or mesh's colour ramp stretched over its valu
 
 import os
 from pathlib import Path
+from xml.etree import ElementTree
 
 from qgis.core import (
-    QgsMapLayer,
-    QgsMeshLayer,
     QgsProviderRegistry,
-    QgsRasterLayer,
     QgsRectangle,
     QgsVectorLayer,
     QgsWkbTypes,
@@ -40,23 +38,47 @@ PROFILE_STYLE = "profile_lines.qml"
 ERROR_STYLE = "error_diverging.qml"
 # Elevations in colour, multiplied with what lies below (a hillshade shows through).
 ELEVATION_STYLE = "dem_elevation.qml"
-# The styles whose colour ramp is written for the values -1…1 (the error) or 0…1 (elevations) and
-# stretched over each output's own values, and the layer type they style.
-RAMPED_STYLES = {ERROR_STYLE: QgsRasterLayer, MESH_STYLE: QgsMeshLayer, ELEVATION_STYLE: QgsRasterLayer}
 # Points in a band's statistics: the elevation ramp of a mesh needs no more.
 _STATISTICS_SAMPLE = 250_000
 
 
 def style_qml(style, value_range=None):
-    """The ``.qml`` text of the style ``style`` (a file in resources/styles), its colour ramp
-    stretched over ``value_range`` as :func:`apply_style` stretches it."""
+    """The ``.qml`` text of the style ``style`` (a file in resources/styles); with
+    ``value_range`` ``(low, high)``, the colour ramp of a raster or mesh style, written for -1…1
+    or 0…1, is stretched linearly to ``low…high`` and its items labelled with their new values.
+
+    The text is rewritten, not a layer: a layer without data has no renderer to carry the ramp
+    from QGIS 3.40 on.
+    """
+    text = (STYLES / style).read_text(encoding="utf-8")
     if value_range is None:
-        return (STYLES / style).read_text(encoding="utf-8")
-    layer = RAMPED_STYLES[style]()  # an empty layer of the style's type carries it
-    apply_style(layer, style, value_range)
-    document = QDomDocument()
-    layer.exportNamedStyle(document, categories=QgsMapLayer.StyleCategory.Symbology)
-    return document.toString()
+        return text
+    low, high = map(float, value_range)
+    doctype, body = _split_doctype(text)
+    root = ElementTree.fromstring(body)
+    for shader in root.iter("colorrampshader"):
+        start, end = float(shader.get("minimumValue")), float(shader.get("maximumValue"))
+        for item in shader.iter("item"):
+            value = low + (float(item.get("value")) - start) * (high - low) / (end - start)
+            item.set("value", repr(value))
+            item.set("label", f"{value:.4g}")
+        shader.set("minimumValue", repr(low))
+        shader.set("maximumValue", repr(high))
+    # The renderer's classification range (a raster) or the scalar settings' (a mesh).
+    for element in root.iter():
+        for low_name, high_name in (("classificationMin", "classificationMax"), ("min-val", "max-val")):
+            if low_name in element.attrib:
+                element.set(low_name, repr(low))
+                element.set(high_name, repr(high))
+    return doctype + ElementTree.tostring(root, encoding="unicode")
+
+
+def _split_doctype(text):
+    """``(doctype line, the rest)`` of a ``.qml`` text; QGIS reads a style by its ``qgis`` doctype."""
+    if text.startswith("<!DOCTYPE"):
+        line, _, rest = text.partition("\n")
+        return line + "\n", rest
+    return "", text
 
 
 def stored_style(style, wkb_type):
@@ -113,52 +135,21 @@ def store_style(destination, style, wkb_type=None):
 
 
 def apply_style(layer, style, value_range=None):
-    """Load the style ``style`` (a file in resources/styles) into ``layer``.
-
-    With ``value_range`` ``(low, high)``, the colour ramp of a raster or mesh style (one of
-    :data:`RAMPED_STYLES`) is stretched from the range it is written for to ``low…high``, and the
-    renderer set again, so that the legend shows the stretched ramp.
+    """Load the style ``style`` (a file in resources/styles) into ``layer``, its colour ramp
+    stretched over ``value_range`` as :func:`style_qml` stretches it; the renderer is set anew, so
+    that the legend shows the stretched ramp.
 
     Raises
     ------
     ValueError
         If QGIS cannot read the style.
     """
-    message, ok = layer.loadNamedStyle(str(STYLES / style))
+    document = QDomDocument()
+    document.setContent(style_qml(style, value_range))
+    ok, message = layer.importNamedStyle(document)
     if not ok:
         raise ValueError(f"cannot apply the style {style}: {message}")
-    if value_range is not None:
-        low, high = map(float, value_range)
-        if isinstance(layer, QgsMeshLayer):
-            settings = layer.rendererSettings()
-            group = settings.activeScalarDatasetGroup()
-            scalar = settings.scalarSettings(group)
-            scalar.setColorRampShader(_stretched(scalar.colorRampShader(), low, high))
-            scalar.setClassificationMinimumMaximum(low, high)
-            settings.setScalarSettings(group, scalar)
-            layer.setRendererSettings(settings)
-        else:
-            renderer = layer.renderer().clone()
-            renderer.shader().setRasterShaderFunction(_stretched(renderer.shader().rasterShaderFunction(), low, high))
-            renderer.setClassificationMin(low)
-            renderer.setClassificationMax(high)
-            layer.setRenderer(renderer)  # a new renderer: the layer tree rebuilds the legend
     layer.triggerRepaint()
-
-
-def _stretched(shader, low, high):
-    """A copy of the colour ramp shader ``shader`` with its items moved linearly from its range
-    to ``low…high`` and labelled with their new values."""
-    shader = type(shader)(shader)
-    start, end = shader.minimumValue(), shader.maximumValue()
-    items = shader.colorRampItemList()
-    for item in items:
-        item.value = low + (item.value - start) * (high - low) / (end - start)
-        item.label = f"{item.value:.4g}"
-    shader.setColorRampItemList(items)
-    shader.setMinimumValue(low)
-    shader.setMaximumValue(high)
-    return shader
 
 
 def elevation_range(dem, band):

@@ -212,14 +212,16 @@ def test_model_choices_are_their_steps_choices(provider, model_id):
     """A model's choice parameter hands its index to a step: its options must be the step's,
     or an added option of the algorithm is missing from the model (as Partition at DEM scale was
     from "DEM to partition TIN")."""
-    from qgis.core import QgsApplication, QgsProcessingModelChildParameterSource
+    from qgis.core import QgsApplication
+
+    from dem_simplifier.plugin.compat import MODEL_PARAMETER_SOURCE
 
     model = QgsApplication.processingRegistry().createAlgorithmById(model_id)
     compared = 0
     for child in model.childAlgorithms().values():
         for name, sources in child.parameterSources().items():
             for source in sources:
-                if source.source() != QgsProcessingModelChildParameterSource.Source.ModelParameter:
+                if source.source() != MODEL_PARAMETER_SOURCE:
                     continue
                 outer = model.parameterDefinition(source.parameterName())
                 inner = child.algorithm().parameterDefinition(name)

@@ -6,6 +6,7 @@ post-processor, gets it; the layers a run loads on completion are styled, named,
 the mesh, hidden by the post-processor, and the error raster's legend shows the stretched ramp.
 """
 
+import re
 import sqlite3
 from contextlib import closing
 
@@ -92,13 +93,14 @@ VECTOR_OUTPUTS = [
 
 
 def renderer_xml(layer):
-    """The layer's renderer as QGIS writes it to a style."""
+    """The layer's renderer as QGIS writes it to a style, without the ids QGIS 3.30 and later give
+    each symbol layer afresh whenever it is made."""
     from qgis.core import QgsReadWriteContext
     from qgis.PyQt.QtXml import QDomDocument
 
     document = QDomDocument()
     document.appendChild(layer.renderer().save(document, QgsReadWriteContext()))
-    return document.toString()
+    return re.sub(r' id="\{[0-9a-f-]+\}"', "", document.toString())
 
 
 def styled_like(style, layer):

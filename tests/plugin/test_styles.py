@@ -217,7 +217,10 @@ def check_mesh_style(layer):
     scalar = settings.scalarSettings(settings.activeScalarDatasetGroup())
     items = scalar.colorRampShader().colorRampItemList()
     low, high = scalar.classificationMinimum(), scalar.classificationMaximum()
-    assert FRONT_RANGE_Z[0] <= low < FRONT_RANGE_Z[0] + 50 and FRONT_RANGE_Z[1] - 50 < high <= FRONT_RANGE_Z[1]
+    # The style stretches the ramp over the DEM's range; QGIS 3.40 and later open the mesh with it
+    # over the mesh's own elevations instead, which are within ε of the DEM's.
+    bottom, top = FRONT_RANGE_Z[0] - FRONT_RANGE_TOLERANCE, FRONT_RANGE_Z[1] + FRONT_RANGE_TOLERANCE
+    assert bottom <= low < FRONT_RANGE_Z[0] + 50 and FRONT_RANGE_Z[1] - 50 < high <= top
     assert (items[0].value, items[-1].value) == pytest.approx((low, high))
     model = QgsMeshLayer()
     _styles().apply_style(model, _styles().MESH_STYLE)
@@ -252,7 +255,9 @@ def tree(project):
     return [(node.name(), node.itemVisibilityChecked(), node.layer()) for node in project.layerTreeRoot().findLayers()]
 
 
-def test_a_run_s_layers_are_named_styled_ordered_and_the_mesh_hidden(provider, inputs, qgis_new_project):
+def test_a_run_s_layers_are_named_styled_ordered_and_the_mesh_hidden(
+    provider, inputs, qgis_new_project, layer_tree_view
+):
     from qgis.core import QgsRasterLayer
 
     project = qgis_new_project
@@ -285,7 +290,9 @@ def test_a_run_s_layers_are_named_styled_ordered_and_the_mesh_hidden(provider, i
         ("demsimplifier:DEM to partition TIN", "TIN", "TIN_STYLE"),
     ],
 )
-def test_every_loaded_layer_is_named_and_styled(provider, inputs, qgis_new_project, algorithm_id, name, style_name):
+def test_every_loaded_layer_is_named_and_styled(
+    provider, inputs, qgis_new_project, layer_tree_view, algorithm_id, name, style_name
+):
     from dem_simplifier.core.realism.elevation_choice import Objective
 
     run_and_load(algorithm_id, _parameters(algorithm_id, inputs), qgis_new_project)
@@ -301,7 +308,7 @@ def test_every_loaded_layer_is_named_and_styled(provider, inputs, qgis_new_proje
 
 
 @pytest.mark.parametrize("tolerance", [FRONT_RANGE_TOLERANCE, None])
-def test_the_error_legend_shows_the_stretched_ramp(provider, inputs, qgis_new_project, tolerance):
+def test_the_error_legend_shows_the_stretched_ramp(provider, inputs, qgis_new_project, layer_tree_view, tolerance):
     from qgis.core import QgsLayerTreeModel, QgsRasterLayer
 
     # The layer tree's model, as QGIS's layers panel shows it: it builds each legend when the
@@ -324,7 +331,9 @@ def test_the_error_legend_shows_the_stretched_ramp(provider, inputs, qgis_new_pr
     ] == ramp
 
 
-def test_the_realistic_dem_opens_coloured_by_elevation_over_what_lies_below(provider, inputs, qgis_new_project):
+def test_the_realistic_dem_opens_coloured_by_elevation_over_what_lies_below(
+    provider, inputs, qgis_new_project, layer_tree_view
+):
     from qgis.core import QgsRasterLayer
     from qgis.PyQt.QtGui import QPainter
 

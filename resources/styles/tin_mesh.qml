@@ -48,6 +48,7 @@
       <multi-vertical-layers-settings end-layer-index="1" start-layer-index="1"/>
     </averaging-3d>
   </mesh-renderer-settings>
+  <name-to-global-index global-index="0" name="Bed Elevation"/>
   <mesh-simplify-settings enabled="0" mesh-resolution="5" reduction-factor="10"/>
   <blendMode>0</blendMode>
 </qgis>

@@ -9,6 +9,7 @@ the mesh, hidden by the post-processor, and the error raster's legend shows the 
 import re
 import sqlite3
 from contextlib import closing
+from xml.etree import ElementTree
 
 import pytest
 from osgeo import ogr, osr
@@ -209,7 +210,6 @@ def test_the_mesh_opens_with_an_elevation_ramp_and_a_thin_wireframe(run, inputs,
 
 
 def check_mesh_style(layer):
-    from qgis.core import QgsMeshLayer
 
     settings = layer.rendererSettings()
     wireframe = settings.nativeMeshSettings()
@@ -222,10 +222,8 @@ def check_mesh_style(layer):
     bottom, top = FRONT_RANGE_Z[0] - FRONT_RANGE_TOLERANCE, FRONT_RANGE_Z[1] + FRONT_RANGE_TOLERANCE
     assert bottom <= low < FRONT_RANGE_Z[0] + 50 and FRONT_RANGE_Z[1] - 50 < high <= top
     assert (items[0].value, items[-1].value) == pytest.approx((low, high))
-    model = QgsMeshLayer()
-    _styles().apply_style(model, _styles().MESH_STYLE)
-    written = model.rendererSettings().scalarSettings(0).colorRampShader().colorRampItemList()
-    assert [item.color.name() for item in items] == [item.color.name() for item in written]
+    written = ElementTree.fromstring(_styles().style_qml(_styles().MESH_STYLE).partition("\n")[2]).iter("item")
+    assert [item.color.name() for item in items] == [item.get("color") for item in written]
 
 
 def run_and_load(algorithm_id, parameters, project):

@@ -7,12 +7,11 @@ sets and skips 10⁵ points.
 """
 
 import argparse
-import sys
-import tempfile
 import time
 from pathlib import Path
 
 import numpy as np
+from checkout import import_checkout
 
 REPO = Path(__file__).resolve().parents[1]
 # The issue's target: seconds for 10⁴ points with the scalable method.
@@ -49,9 +48,7 @@ def main():
     parser.add_argument("--quick", action="store_true")
     args = parser.parse_args()
 
-    parent = Path(tempfile.mkdtemp())
-    (parent / "dem_simplifier").symlink_to(REPO, target_is_directory=True)
-    sys.path.insert(0, str(parent))
+    import_checkout()
     from dem_simplifier.core.partition import bichromatic_partition
 
     scalable = ("rectangles", "delaunay_merge")

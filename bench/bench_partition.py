@@ -11,10 +11,10 @@ import argparse
 import json
 import subprocess
 import sys
-import tempfile
 from pathlib import Path
 
 import numpy as np
+from checkout import import_checkout
 
 REPO = Path(__file__).resolve().parents[1]
 # The targets: seconds for n = 10 under plane fit and n = 12 under red/blue.
@@ -60,9 +60,7 @@ def main():
     parser.add_argument("--quick", action="store_true")
     args = parser.parse_args()
 
-    parent = Path(tempfile.mkdtemp())
-    (parent / "dem_simplifier").symlink_to(REPO, target_is_directory=True)
-    sys.path.insert(0, str(parent))
+    parent = import_checkout()
     from dem_simplifier.core.partition import Bichromatic, compliant_partition, greedy_cover, separable_from_partition
     from dem_simplifier.core.partition.bichromatic import EXACT_LIMIT as RED_BLUE_LIMIT
     from dem_simplifier.core.partition.separable import leaves

@@ -44,6 +44,7 @@ import time
 from pathlib import Path
 
 import numpy as np
+from checkout import import_checkout
 
 REPO = Path(__file__).resolve().parents[1]
 SHARED_DEMS = REPO.parent / "shared" / "data" / "dems"
@@ -59,11 +60,8 @@ GRASS_TIMEOUT = 600  # r.fill.dir takes far longer than the others on the 4097²
 
 
 def import_project():
-    """``dem_simplifier`` importable from a temporary folder holding a link to the checkout."""
-    folder = tempfile.mkdtemp(prefix="bench_realism_pkg_")
-    os.symlink(REPO, os.path.join(folder, "dem_simplifier"))
-    sys.path.insert(0, folder)
-    sys.path.insert(0, str(REPO / "tests"))
+    """``dem_simplifier`` and the test helpers importable (:func:`checkout.import_checkout`)."""
+    import_checkout("")
 
 
 def write_tif(path, z, geotransform, nodata=None):

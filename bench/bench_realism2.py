@@ -34,13 +34,12 @@ The Markdown report is printed and written to ``build/bench_realism2.md``.
 """
 
 import argparse
-import os
 import sys
-import tempfile
 import time
 from pathlib import Path
 
 import numpy as np
+from checkout import import_checkout
 
 REPO = Path(__file__).resolve().parents[1]
 SHARED_DEMS = REPO.parent / "shared" / "data" / "dems"
@@ -58,12 +57,9 @@ STEEPNESS_AGREEMENT = 1e-5
 
 
 def import_project():
-    """``dem_simplifier`` importable from a temporary folder holding a link to the checkout."""
-    folder = tempfile.mkdtemp(prefix="bench_realism2_pkg_")
-    os.symlink(REPO, os.path.join(folder, "dem_simplifier"))
-    sys.path.insert(0, folder)
-    sys.path.insert(0, str(REPO / "tests"))
-    sys.path.insert(0, str(REPO / "tests" / "core" / "realism"))  # realism_brute
+    """``dem_simplifier`` and the test helpers importable (:func:`checkout.import_checkout`),
+    realism_brute among them."""
+    import_checkout("", "core/realism")
 
 
 def target_tin():

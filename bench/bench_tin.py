@@ -60,6 +60,7 @@ import time
 from pathlib import Path
 
 import numpy as np
+from checkout import import_checkout
 
 REPO = Path(__file__).resolve().parents[1]
 SHARED_DEMS = REPO.parent / "shared" / "data" / "dems"
@@ -88,21 +89,14 @@ CHILD_TIMEOUT = 1800  # default seconds per (method, DEM, ε) process; --timeout
 # A verified error above ε by more than this relative slack (float rounding) counts as a failure.
 REL_SLACK = 1e-9
 
-_IMPORT_DIR = None
-
 
 # --------------------------------------------------------------------------------------------------
 # Imports of the project
 
 
 def import_project():
-    """Import ``dem_simplifier.core`` through a temp dir holding a ``dem_simplifier`` symlink."""
-    global _IMPORT_DIR
-    if _IMPORT_DIR is None:
-        _IMPORT_DIR = tempfile.mkdtemp(prefix="dem_bench_pkg_")
-        atexit.register(shutil.rmtree, _IMPORT_DIR, True)
-        os.symlink(REPO, os.path.join(_IMPORT_DIR, "dem_simplifier"))
-        sys.path.insert(0, _IMPORT_DIR)
+    """Import ``dem_simplifier.core`` from the checkout (:func:`checkout.import_checkout`)."""
+    import_checkout()
     import dem_simplifier.core.sampling as sampling
 
     return sampling

@@ -124,19 +124,24 @@ def unregistered_provider(qgis_app, qgis_processing):
 
 
 @pytest.fixture
-def layer_tree_view(qgis_iface, monkeypatch):
+def layer_tree_view(qgis_iface):
     """A real layer tree view of the project as ``iface.layerTreeView()``, as in the desktop.
 
     From QGIS 3.44 Processing's result loading (``handleAlgorithmResults``, ``runAndLoadResults``,
     the algorithm dialog) passes that view to C++, which refuses pytest-qgis's MagicMock stand-in.
+    The view is destroyed at the test's end, in the main thread: left to Python's garbage
+    collector it could go from whatever thread collects it, a Processing task's among them.
     """
     from qgis.core import QgsLayerTreeModel, QgsProject
     from qgis.gui import QgsLayerTreeView
+    from qgis.PyQt import sip
 
     view = QgsLayerTreeView()
     view.setModel(QgsLayerTreeModel(QgsProject.instance().layerTreeRoot(), view))
-    monkeypatch.setattr(qgis_iface, "layerTreeView", lambda: view, raising=False)
-    return view  # Python owns the view: it goes, with its model, when the test's references do
+    with pytest.MonkeyPatch.context() as patch:
+        patch.setattr(qgis_iface, "layerTreeView", lambda: view, raising=False)
+        yield view
+    sip.delete(view)  # with its model, a child of the view
 
 
 @pytest.fixture

@@ -309,14 +309,16 @@ def test_every_registered_layer_is_written_and_loads(algorithm_id, mode, example
 
 @pytest.fixture
 def dialog_iface(qgis_iface):
-    """pytest-qgis's interface stub, with the real browser model the parameter panel asks for
-    (released with this fixture's frame once the patch is undone)."""
+    """pytest-qgis's interface stub, with the real browser model the parameter panel asks for,
+    destroyed in the main thread once the patch is undone (see ``layer_tree_view``)."""
     from qgis.gui import QgsBrowserGuiModel
+    from qgis.PyQt import sip
 
     model = QgsBrowserGuiModel()
     with pytest.MonkeyPatch.context() as patch:
         patch.setattr(qgis_iface, "browserModel", lambda: model, raising=False)
         yield qgis_iface
+    sip.delete(model)
 
 
 @pytest.mark.parametrize("algorithm_id", ALGORITHM_IDS)

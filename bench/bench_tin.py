@@ -9,7 +9,8 @@ Run from the repository root (``make bench BENCHES=tin`` runs the full table)::
     .venv/bin/python bench/bench_tin.py --only fractal4097 --pct 1 --no-martini
 
 Options: ``--only NAME`` (substring of a DEM name, repeatable), ``--pct P`` (only ε = P % of relief,
-P in 0.2, 1, 3; repeatable), ``--no-martini``, ``--timeout S`` (per method run, default 1800 s).
+P in 0.2, 1, 3; repeatable), ``--no-martini``, ``--no-numpy``, ``--timeout S`` (per method run, default
+1800 s).
 
 For every DEM and every tolerance ε = 0.2 %, 1 % and 3 % of the DEM's relief (max - min of its valid
 cells) each method runs in a fresh Python process, so that the peak resident memory (VmHWM) that
@@ -26,6 +27,14 @@ and pydelatin, interleaved, and their targets use the medians.  Every mesh is th
 evaluator in this file, which is independent of ``core``: it rasterizes each triangle over the cell
 centres of its bounding box with exact integer edge functions and interpolates barycentrically, so it
 reports the largest vertical error over *all* valid cells (and counts valid cells no triangle covers).
+
+The numba-off column: ``optimized`` runs once more in a child whose environment has
+``DEM_SIMPLIFIER_COMPILED=0`` (core/compiled.py then never imports numba), on every DEM and ε (the
+target cells 3 times, interleaved with the other two), and its TIN is verified like every other.
+The child reports whether the compiled loops were on and whether numba got imported, and a digest
+of its mesh, which the report compares with the numba run's (core promises the same TIN bit for
+bit).  Issue 24's target is numpy / numba ≤ 2.5× in wall time at the target cells.  ``--no-numpy``
+skips the column; without numba installed it is skipped too, ``optimized`` being numpy already.
 
 DEMs with voids also run ``optimized`` in every nodata mode (holes, outline, fill), with the
 coverage each promises; a synthetic coast (tests/terrain.py ``coastal_terrain``) is one of them.
@@ -83,6 +92,9 @@ TARGET_PEAK_MB = 1024.0  # fractal4097 at 1 %, MiB
 TARGET_GPKG_SECONDS = 2.0  # for about 446 k triangles
 TARGET_GROWTH_EXPONENT = 1.1  # wall time 1025² -> 4097² at 1 %, against the cell count
 TARGET_RUNS = 3  # the timing targets use the median of this many runs (fresh processes each)
+# The numba-off column: DEFAULT in a child with the compiled loops switched off (core/compiled.py).
+NUMPY = f"{DEFAULT} numpy"
+TARGET_NUMPY_RATIO = 2.5  # issue 24: numba off / numba on, wall time at the TIME_TARGETS cells
 GPKG_CASES = (("gmt_tut_relief_colorado_rockies", 0.002), ("fractal4097", 0.01))
 SYNTHETIC_CELL = 10.0  # metres; synthetic grids get a north-up geotransform with this cell size
 CHILD_TIMEOUT = 1800  # default seconds per (method, DEM, ε) process; --timeout changes it
@@ -317,7 +329,18 @@ def warm_up(grid, eps, method, nodata_mode):
     return time.perf_counter() - t0
 
 
+def mesh_digest(*arrays):
+    """A short hash of a mesh's arrays, to tell whether two runs made the same TIN bit for bit."""
+    import hashlib
+
+    digest = hashlib.sha256()
+    for array in arrays:
+        digest.update(np.ascontiguousarray(array).tobytes())
+    return digest.hexdigest()[:16]
+
+
 def run_ours(grid, eps, method=DEFAULT, nodata_mode="outline"):
+    from dem_simplifier.core.compiled import use_compiled
     from dem_simplifier.core.tin.grid_tin import simplify_grid
 
     warmup_seconds = warm_up(grid, eps, method, nodata_mode)
@@ -352,8 +375,11 @@ def run_ours(grid, eps, method=DEFAULT, nodata_mode="outline"):
         "n_samples": int(tin.n_samples),
         "nodata_mode": nodata_mode,
         "warmup_seconds": warmup_seconds,
+        "compiled": use_compiled(),
+        "numba_loaded": "numba" in sys.modules,
     }
     mesh = (vrow, vcol, verts[:, 2], np.asarray(tin.triangles))
+    checks["mesh_digest"] = mesh_digest(*mesh)
     checks["_coverable"] = coverable_cells(grid.valid, nodata_mode)
     return mesh, seconds, peak, checks
 
@@ -568,12 +594,14 @@ def discover_dems(quick, workdir, only=None):
 def run_child(spec, workdir, log=None, timeout=CHILD_TIMEOUT, script=__file__):
     """One method on one DEM at one ε, in a fresh process running ``script --child`` (this file's
     by default; bench_patches.py passes its own): the child's JSON result, with the process's wall
-    seconds, or ``{"ok": False, "error": …}``.  The child's last stderr line goes to ``log``."""
+    seconds, or ``{"ok": False, "error": …}``.  The child's last stderr line goes to ``log``.  A spec
+    with ``"compiled": False`` runs with the compiled loops off (``DEM_SIMPLIFIER_COMPILED=0``)."""
     name = "_".join(
         str(part)
         for part in (
             spec["method"],
             spec.get("nodata_mode", ""),
+            "numpy" if spec.get("compiled") is False else "",
             spec["dem"]["name"],
             spec["fraction"],
             spec.get("run", 0),
@@ -581,9 +609,12 @@ def run_child(spec, workdir, log=None, timeout=CHILD_TIMEOUT, script=__file__):
     )
     out = os.path.join(workdir, f"{name}.json")
     command = [sys.executable, os.path.abspath(script), "--child", json.dumps(spec), out]
+    env = dict(os.environ)
+    if spec.get("compiled") is False:
+        env["DEM_SIMPLIFIER_COMPILED"] = "0"
     started = time.perf_counter()
     try:
-        proc = subprocess.run(command, capture_output=True, text=True, timeout=timeout)
+        proc = subprocess.run(command, capture_output=True, text=True, timeout=timeout, env=env)
     except subprocess.TimeoutExpired:
         return {"ok": False, "error": f"timeout after {timeout:g} s"}
     if proc.returncode != 0 or not os.path.exists(out):
@@ -727,6 +758,33 @@ def build_report(dems, results, gpkg, meta, with_martini, notes):
         if share:
             lines.append(f"| {method} | {np.median(share):.3f} | {min(share):.3f} | {max(share):.3f} |")
 
+    # The numba-off column.
+    numpy_rows = [(dem, fraction, entry) for dem, fraction, entry in measured(dems, results) if NUMPY in entry]
+    if numpy_rows:
+        lines += [
+            "",
+            "## Without numba (optimized with DEM_SIMPLIFIER_COMPILED=0)",
+            "",
+            "Each in a fresh process, after the same warm-up; cells timed several times (the target cells, "
+            "without --quick) show the medians of their interleaved runs. Same TIN: the numpy run's mesh (vertex "
+            "cells, heights, triangles) is bit for bit the numba run's.",
+            "",
+            "| dem | ε (% relief) | optimized V | numba s | numpy s | numpy / numba | numba peak MB | numpy peak MB "
+            "| numpy verified max err | same TIN |",
+            "|---|---|---:|---:|---:|---:|---:|---:|---:|---|",
+        ]
+        for dem, fraction, entry in numpy_rows:
+            on, off = entry.get(DEFAULT), entry[NUMPY]
+            eps = entry["eps"]
+            t_on, t_off = seconds_of(entry, DEFAULT), seconds_of(entry, NUMPY)
+            digests = get(on, "mesh_digest"), get(off, "mesh_digest")
+            same = "–" if None in digests else ("yes" if digests[0] == digests[1] else "**no**")
+            lines.append(
+                f"| {dem['name']} | {fmt_num(eps, 4)} ({fraction * 100:g} %) | {get(off, 'vertices') or 'FAILED'} | "
+                f"{fmt_num(t_on)} | {fmt_num(t_off)} | {fmt_ratio(ratio(t_off, t_on))} | "
+                f"{fmt_num(get(on, 'peak_mb'), 4)} | {fmt_num(get(off, 'peak_mb'), 4)} | {fmt_err(off, eps)} | {same} |"
+            )
+
     # Nodata modes.
     void_rows = [(dem, fraction, entry) for dem, fraction, entry in measured(dems, results) if dem["voids"]]
     if void_rows:
@@ -827,10 +885,25 @@ def build_report(dems, results, gpkg, meta, with_martini, notes):
             TARGET_GROWTH_EXPONENT,
             f"{exponent:.2f}" if exponent is not None else "",
         )
+    if numpy_rows:
+        lines += ["", "## Targets (issue 24)", "", "| target | measured | result |", "|---|---|---|"]
+        for name, fraction, _ in TIME_TARGETS:
+            entry = results.get((name, fraction), {})
+            t_on, t_off = seconds_of(entry, DEFAULT), seconds_of(entry, NUMPY)
+            runs = len([r for r in [entry.get(NUMPY)] + entry.get("repeats", {}).get(NUMPY, []) if r])
+            row(
+                f"{name} at {fraction * 100:g} %: optimized without numba ≤ {TARGET_NUMPY_RATIO} × with numba "
+                f"(medians of {TARGET_RUNS})",
+                ratio(t_off, t_on),
+                TARGET_NUMPY_RATIO,
+                f"{t_off:.2f} s vs {t_on:.2f} s = {t_off / t_on:.2f}× ({runs} runs)" if t_on and t_off else "",
+            )
     timed = [(n, f) for n, f, _ in TIME_TARGETS if (n, f) in results]
     for name, fraction in timed:
         entry = results[(name, fraction)]
-        for method in (DEFAULT, "delatin"):
+        for method in (DEFAULT, "delatin", NUMPY):
+            if method not in entry:
+                continue
             runs = [entry.get(method)] + entry.get("repeats", {}).get(method, [])
             times = [f"{r['seconds']:.2f}" for r in runs if r and r.get("ok")]
             notes.append(f"{name} at {fraction * 100:g} %: {method} runs {', '.join(times)} s (interleaved)")
@@ -938,6 +1011,9 @@ def main(argv=None):
     )
     parser.add_argument("--no-martini", action="store_true", help="skip pymartini")
     parser.add_argument(
+        "--no-numpy", action="store_true", help="skip the numba-off column (optimized with DEM_SIMPLIFIER_COMPILED=0)"
+    )
+    parser.add_argument(
         "--pct",
         action="append",
         type=float,
@@ -955,6 +1031,10 @@ def main(argv=None):
 
     started = time.perf_counter()
     import_project()
+    from dem_simplifier.core.compiled import use_compiled
+
+    # Without numba (or with it switched off here), optimized is the numpy code already.
+    numpy_column = not args.no_numpy and use_compiled()
     workdir = tempfile.mkdtemp(prefix="dem_bench_")
     atexit.register(shutil.rmtree, workdir, True)
     load_before = os.getloadavg()
@@ -1005,6 +1085,8 @@ def main(argv=None):
             base = {"dem": dem, "eps": eps, "fraction": fraction}
             for method in list(OURS) + peers:
                 entry[method] = run(dict(base, method=method), method)
+            if numpy_column:
+                entry[NUMPY] = run(dict(base, method=DEFAULT, compiled=False), NUMPY)
             if dem["voids"]:
                 for mode in NODATA_MODES:
                     if mode != "outline":
@@ -1013,11 +1095,14 @@ def main(argv=None):
                         )
             timed = any(dem["name"].startswith(n) and fraction == f for n, f, _ in TIME_TARGETS)
             if timed and not args.quick:
-                # Extra timing runs, interleaved so both methods see the same machine load.
+                # Extra timing runs, interleaved so that every method sees the same machine load.
                 for _ in range(TARGET_RUNS - 1):
-                    for method in (DEFAULT, "delatin"):
-                        r = run(dict(base, method=method, verify=False), f"{method} (timing)")
-                        entry.setdefault("repeats", {}).setdefault(method, []).append(r)
+                    for key in (DEFAULT, "delatin") + ((NUMPY,) if numpy_column else ()):
+                        spec = dict(base, method=DEFAULT if key == NUMPY else key, verify=False)
+                        if key == NUMPY:
+                            spec["compiled"] = False
+                        r = run(spec, f"{key} (timing)")
+                        entry.setdefault("repeats", {}).setdefault(key, []).append(r)
             if any(dem["name"].startswith(n) and fraction == f for n, f in GPKG_CASES):
                 gpkg[(dem["name"], fraction)] = run(dict(base, method="gpkg"), "GeoPackage write")
 
@@ -1033,6 +1118,11 @@ def main(argv=None):
             if problems:
                 notes.append(f"OURS ({key}) on {name} at {fraction * 100:g} %: " + "; ".join(problems))
                 exit_code = max(exit_code, 3 if not r.get("ok") else 1)
+        off, on = entry.get(NUMPY), entry.get(DEFAULT)
+        if get(off, "compiled") or get(off, "numba_loaded"):
+            notes.insert(0, f"**the numba-off run on {name} at {fraction * 100:g} % loaded numba**: its column is void")
+        if get(off, "mesh_digest") and get(on, "mesh_digest") and off["mesh_digest"] != on["mesh_digest"]:
+            notes.insert(0, f"**numba and numpy made different TINs on {name} at {fraction * 100:g} %**")
         m = entry.get("martini")
         if m and m.get("ok"):
             martini_cells += 1
@@ -1067,7 +1157,7 @@ def main(argv=None):
         r["warmup_seconds"]
         for e in results.values()
         for r in e.values()
-        if isinstance(r, dict) and "warmup_seconds" in r
+        if isinstance(r, dict) and "warmup_seconds" in r and r.get("compiled")
     ]
     if warmups:
         notes.append(

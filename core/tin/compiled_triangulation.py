@@ -244,3 +244,105 @@ def insert_points(cols, rows, vertices, neighbours, n_vertices, n_triangles, tri
     n_triangles += 2 * k_inside + k_edge + k_paired
     _legalize(cols, rows, vertices, neighbours, flagged_t, flagged_s, n_flagged, changed, claim)
     return inserted, np.flatnonzero(changed[:n_triangles]), point, n_triangles
+
+
+@jit
+def _link(vertices, neighbours, vertex, start, polygon):
+    """The link of ``vertex`` counter-clockwise from triangle ``start``, as
+    :meth:`.triangulation.LatticeTriangulation.star_cycles` walks it, into ``polygon``; returns
+    its length, -1 when the walk reaches the hull, or -2 when ``polygon`` is too short."""
+    current, count = start, 0
+    while True:
+        if count == polygon.size:
+            return -2
+        at = 0 if vertices[current, 0] == vertex else (1 if vertices[current, 1] == vertex else 2)
+        polygon[count] = vertices[current, (at + 1) % 3]
+        count += 1
+        following = neighbours[current, (at + 2) % 3]
+        if following < 0:
+            return -1
+        if following == start:
+            return count
+        current = following
+
+
+@jit
+def _is_ear(cols, rows, remaining, size, corner):
+    """Whether ``corner`` of the polygon ``remaining[:size]`` is strictly convex and its
+    triangle holds no other polygon vertex, inside or on it."""
+    a, b, c = remaining[(corner - 1) % size], remaining[corner], remaining[(corner + 1) % size]
+    if orientation(cols, rows, a, b, cols[c], rows[c]) <= 0:
+        return False
+    for offset in range(2, size - 1):
+        q = remaining[(corner + offset) % size]
+        if (
+            orientation(cols, rows, a, b, cols[q], rows[q]) >= 0
+            and orientation(cols, rows, b, c, cols[q], rows[q]) >= 0
+            and orientation(cols, rows, c, a, cols[q], rows[q]) >= 0
+        ):
+            return False
+    return True
+
+
+@jit
+def _clip_ears(cols, rows, polygon, n_link, remaining, corners, at):
+    """:func:`.triangulation._clip_ears` of one polygon ``polygon[:n_link]`` (int64 in-circle
+    tests): its ``n_link - 2`` triangles into ``corners[at:]``, in the same order; returns the
+    row after them."""
+    remaining[:n_link] = polygon[:n_link]
+    size = n_link
+    while size > 3:
+        # The first ear whose circumcircle holds no link vertex strictly inside, else the first ear.
+        choice, first_ear = -1, -1
+        for corner in range(size):
+            if not _is_ear(cols, rows, remaining, size, corner):
+                continue
+            if first_ear < 0:
+                first_ear = corner
+            a, b, c = remaining[(corner - 1) % size], remaining[corner], remaining[(corner + 1) % size]
+            delaunay = True
+            for k in range(n_link):
+                if _in_circle(cols, rows, a, b, c, polygon[k]) > 0:
+                    delaunay = False
+                    break
+            if delaunay:
+                choice = corner
+                break
+        if choice < 0:
+            choice = max(first_ear, 0)
+        corners[at, 0] = remaining[(choice - 1) % size]
+        corners[at, 1] = remaining[choice]
+        corners[at, 2] = remaining[(choice + 1) % size]
+        at += 1
+        for k in range(choice, size - 1):
+            remaining[k] = remaining[k + 1]
+        size -= 1
+    corners[at, 0], corners[at, 1], corners[at, 2] = remaining[0], remaining[1], remaining[2]
+    return at + 1
+
+
+@jit
+def hole_triangulations(cols, rows, vertices, neighbours, removed, starts):
+    """:meth:`.triangulation.LatticeTriangulation.hole_triangulations` of the vertices
+    ``removed`` (int64 in-circle tests): ``owner, corners`` in the same order, and whether every
+    vertex was interior (when not, the arrays are empty)."""
+    degree = np.zeros(removed.size, np.int64)
+    polygon = np.empty(16, np.int64)
+    for j in range(removed.size):
+        while True:
+            count = _link(vertices, neighbours, removed[j], starts[j], polygon)
+            if count != -2:
+                break
+            polygon = np.empty(2 * polygon.size, np.int64)
+        if count < 0:
+            return np.zeros(0, np.int64), np.zeros((0, 3), np.int64), False
+        degree[j] = count
+    owner = np.empty(int(np.sum(degree)) - 2 * removed.size, np.int64)
+    corners = np.empty((owner.size, 3), np.int64)
+    remaining = np.empty(polygon.size, np.int64)
+    at = 0
+    for j in range(removed.size):
+        _link(vertices, neighbours, removed[j], starts[j], polygon)
+        owner[at : at + degree[j] - 2] = j
+        at = _clip_ears(cols, rows, polygon, degree[j], remaining, corners, at)
+    return owner, corners, True

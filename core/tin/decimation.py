@@ -9,6 +9,7 @@ from functools import partial
 
 import numpy as np
 
+from .. import compiled as loops
 from ..errors import check_cancelled
 from .fit import independent_stars, stars
 from .scan import planes
@@ -17,6 +18,14 @@ from .triangulation import orientation
 # Decimation stops after this many rounds, or once a round removes under this share of the vertices.
 MAX_DECIMATION_ROUNDS = 20
 MIN_DECIMATION_SHARE = 0.002
+
+
+_compiled = loops.twin(__package__, "compiled_decimation")
+
+
+def _cells(refiner):
+    """The refiner's elevations and valid flags, flat, as the compiled loops take them."""
+    return refiner.z.ravel(), loops.flags(None if refiner.valid is None else refiner.valid.ravel())
 
 
 def decimate(refiner):
@@ -99,6 +108,23 @@ def _outside_link_range(refiner, vertices, owner, triangle):
     valid test cell (their own, or the worst of a star triangle) farther than ε above the
     highest or below the lowest elevation of their link vertices."""
     tri = refiner.triangulation
+    compiled = _compiled()
+    if compiled is not None:
+        fit = refiner.fit
+        return compiled.outside_link_range(
+            *_cells(refiner),
+            refiner.ncols,
+            tri.cols,
+            tri.rows,
+            tri.vertices,
+            refiner.vertex_z,
+            fit.key,
+            fit.cell,
+            vertices,
+            owner,
+            triangle,
+            refiner.threshold,
+        )
     corners = tri.vertices[triangle]
     link_z = np.where(corners == vertices[owner][:, None], np.nan, refiner.vertex_z[corners])
     starts = np.flatnonzero(np.diff(owner, prepend=-1))
@@ -129,9 +155,28 @@ def _within_after_removal(refiner, vertices, new_owner, corners, owner, triangle
     removed vertex's cell and at the worst cells of its old triangles (``owner, triangle``
     pairs over ``candidates``), where those are valid."""
     tri = refiner.triangulation
+    index = np.searchsorted(candidates, vertices)
+    compiled = _compiled()
+    if compiled is not None:
+        fit = refiner.fit
+        return compiled.within_after_removal(
+            *_cells(refiner),
+            refiner.ncols,
+            tri.cols,
+            tri.rows,
+            refiner.vertex_z,
+            fit.key,
+            fit.cell,
+            vertices,
+            index,
+            np.searchsorted(new_owner, np.arange(len(vertices) + 1)),
+            corners,
+            np.searchsorted(owner, np.arange(len(candidates) + 1)),
+            triangle,
+            refiner.threshold,
+        )
     ok = np.ones(len(vertices), dtype=bool)
     # Test points per hole: the worst cells of the old star, the vertex's own cell.
-    index = np.searchsorted(candidates, vertices)
     pair = np.flatnonzero(np.isin(owner, index))
     hole = np.searchsorted(index, owner[pair])
     cells = np.concatenate([refiner.fit.cell[triangle[pair]], tri.rows[vertices] * refiner.ncols + tri.cols[vertices]])

@@ -543,6 +543,16 @@ class LatticeTriangulation:
         corners : ndarray of int64, shape (len(owner), 3)
             The new triangles, counter-clockwise.
         """
+        if use_compiled() and self._small:
+            from .compiled_triangulation import hole_triangulations
+
+            vertices, starts = np.asarray(vertices, np.int64), np.asarray(starts, np.int64)
+            new_owner, new_corners, interior = hole_triangulations(
+                self._cols, self._rows, self._vertices, self._neighbours, vertices, starts
+            )
+            if not interior:
+                raise InputError("only interior vertices can be removed: a vertex on the hull has no closed hole")
+            return new_owner, new_corners
         owner, triangle, corner, interior = self.star_cycles(vertices, starts)
         if not interior.all():
             raise InputError("only interior vertices can be removed: a vertex on the hull has no closed hole")

@@ -271,3 +271,21 @@ def test_only_interior_vertices_that_are_not_neighbours_can_be_removed():
         tri.remove(np.array([0]), start(0))
     with pytest.raises(ValueError, match="neighbours"):
         tri.remove(np.array([4, 5]), np.concatenate([start(4), start(5)]))
+
+
+@pytest.mark.skipif(not compiled.NUMBA_AVAILABLE, reason="needs numba")
+@pytest.mark.parametrize("seed", range(4))
+def test_the_compiled_holes_are_the_numpy_holes(monkeypatch, seed):
+    rng = np.random.default_rng(seed)
+    tri, _ = _grown_triangulation(rng, side=20)
+    # Non-Delaunay stars too, where an ear's circle may hold a link vertex.
+    for _ in range(seed):
+        t, i, _ = _disjoint_convex_flips(tri, rng.permutation(len(tri.vertices)), rng)
+        tri.flip(t, i)
+    chosen, starts = _independent_interior(tri, rng)
+    holes = []
+    for flag in (False, True):
+        monkeypatch.setattr(compiled, "enabled", flag)
+        holes.append(tri.hole_triangulations(chosen, starts))
+    for numpy_result, compiled_result in zip(*holes):
+        np.testing.assert_array_equal(numpy_result, compiled_result)

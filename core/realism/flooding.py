@@ -50,14 +50,17 @@ from scipy.sparse import coo_matrix
 from scipy.sparse.csgraph import breadth_first_order, minimum_spanning_tree
 
 from ..batching import THREADS
+from ..compiled import twin
 from ..errors import InputError, check_cancelled
 from ..hints import IsCancelled
 from .checks import node_bounds, node_values
-from .graph import TerrainGraph, check_graph
+from .graph import GridGraph, TerrainGraph, check_graph
 
 # The sort of node keys runs on threads in parts of at least this many keys (see _sort): smaller
 # parts cost the threads more than they save.
 MIN_SORT_PART = 1 << 19
+
+_compiled = twin(__package__, "compiled_flooding")
 
 
 def fewest_minima(
@@ -128,6 +131,9 @@ def minima_sweep(graph, lo, hi, start=None, boundary_drains=False, is_cancelled=
     s = (lo + hi) / 2 if start is None else np.asarray(start).ravel().astype(lo.dtype, copy=False)
     s = np.maximum(s, lo)  # np.clip, twice as fast on numpy 1.24
     np.minimum(s, hi, out=s)
+    compiled = _compiled()
+    if compiled is not None and isinstance(graph, GridGraph):
+        return compiled.grid_minima_sweep(graph, lo, hi, s, boundary_drains, is_cancelled)
     drains = graph.boundary if boundary_drains else np.zeros(graph.n, dtype=bool)
 
     # The surface's order usually orders lo too (it does for a constant ±: rounding keeps the

@@ -545,8 +545,13 @@ def main(argv=None):
                 + ", ".join(f"{run['seconds']:.2f}" for run in case[key])
                 + " s"
             )
-    if core_fingerprint() != core_before:
-        notes.insert(0, f"**core/ changed during the run** (git {git_before} -> {git_description()}): run again")
+    core_after = core_fingerprint()
+    if core_after != core_before:
+        notes.insert(
+            0,
+            f"**core/ changed during the run** (core hash {core_before} -> {core_after}, git {git_before} -> "
+            f"{git_description()}): results mix library versions; run again",
+        )
     meta = {
         "core": f"git {git_before}, core/**/*.py hash {core_before}",
         "date": time.strftime("%Y-%m-%d %H:%M:%S"),

@@ -44,7 +44,8 @@ cell (outline mode), have its corners at cell centres and as many triangles as i
 pydelatin's error is reported (its heights are float32).  Later rounds must report the same counts.
 
 The Markdown report is printed and written to ``build/bench_job.md``.  The exit status is 0 even
-when the target is missed; 1 when one of our outputs fails its check, 3 when our run fails.
+when the target is missed; 1 when one of our outputs fails its check, 3 when a case could not be
+measured (a process failed, or an output could not be read back).
 """
 
 import argparse
@@ -379,7 +380,7 @@ def build_report(cases, meta, notes):
             f"| {case['name']} {case['rows']}×{case['cols']} | {fmt(case['eps'], 4)} ({case['fraction'] * 100:g} %) |"
         )
         if case.get("error"):
-            lines.append(f"{label} FAILED: {case['error'][:200]} |" + " |" * 10)
+            lines.append(f"{label} FAILED: {case['error'][:200]} |" + " |" * 9)
             continue
         ours, startup, plugin, peer = (median(case[key]) for key in ("ours", "startup", "startup_plugin", "peer"))
         ratio = (ours - startup) / peer

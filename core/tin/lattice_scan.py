@@ -120,33 +120,47 @@ class _Runs:
         the run starts, and which cells are coverable (None when the whole grid is)."""
         length = self.length[select]
         starts = np.cumsum(length) - length
-        # Each cell's run, then gathers by it: cheaper than repeating every per-run array.
+        # Each cell's run, then gathers by it (``take``: faster than indexing): cheaper than
+        # repeating every per-run array.
         run = np.repeat(np.arange(len(length)), length)
-        k = np.arange(len(run)) - starts[run]
+        position = np.arange(len(run))
+        k = position - starts.take(run)
         first, base, slope = self.first[select], self.base[select], self.slope[select]
-        cell = first[run] + k
+        cell = (first - starts).take(run)
+        cell += position
         if base.ndim == 2:
-            key = np.min([base[run, j] + slope[run, j] * k for j in range(3)], axis=0)
+            key = np.min([base[:, j].take(run) + slope[:, j].take(run) * k for j in range(3)], axis=0)
         else:
-            key = np.abs(base[run] + slope[run] * k - lattice.z[cell])
+            # In place: a temporary of a chunk's size costs about as much as the arithmetic.
+            key = slope.take(run)
+            key *= k
+            key += base.take(run)
+            key -= _at(lattice.z, cell)
+            np.abs(key, out=key)
         key, inside = _usable_keys(key, cell, lattice, preference)
         return key, cell, starts, inside
+
+
+def _at(values, cell):
+    """``values[cell]`` for flat ids ``cell`` known to be in range: ``take`` without its bounds
+    errors is several times faster than indexing on large arrays."""
+    return values.take(cell, mode="clip")
 
 
 def _usable_keys(key, cell, lattice, preference):
     """Raw keys of ``cell`` (flat lattice ids) made the keys of :func:`scan_triangles`: the bonus
     with a preference, -1 where the cell may not be chosen; and which cells are coverable
     (None when the whole grid is)."""
-    inside = None if lattice.coverable is None else lattice.coverable[cell]
+    inside = None if lattice.coverable is None else _at(lattice.coverable, cell)
     if preference is None:
-        usable = None if lattice.valid is None else lattice.valid[cell]
+        usable = None if lattice.valid is None else _at(lattice.valid, cell)
     else:
         eligible, taken, bonus = preference
         if bonus is not None:
-            key += bonus[cell]
-        usable = ~taken[lattice.grid_cells(cell)]
+            key += _at(bonus, cell)
+        usable = ~_at(taken, lattice.grid_cells(cell))
         if eligible is not None:
-            usable &= eligible[cell]
+            usable &= _at(eligible, cell)
     if usable is not None:
         key[~usable] = -1.0
     return key, inside

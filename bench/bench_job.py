@@ -125,9 +125,11 @@ def peer_job(dem_path, eps, output):
         feature.SetGeometryDirectly(ogr.CreateGeometryFromWkb(blob.tobytes()))
         layer.CreateFeature(feature)
     out.CommitTransaction()
+    written = time.perf_counter()
     out = None  # closing writes the spatial index
     counts = {"vertices": len(vertices), "triangles": len(triangles), "self_max_error": float(tin.error)}
-    steps = {"read_s": read - started, "delatin_s": simplified - read, "write_s": time.perf_counter() - simplified}
+    steps = {"read_s": read - started, "delatin_s": simplified - read, "write_s": written - simplified}
+    steps["close_s"] = time.perf_counter() - written
     print(json.dumps(dict(counts, **steps)))
 
 
@@ -538,7 +540,7 @@ def main(argv=None):
         notes.append(
             f"{name} at {fraction * 100:g} %: the plugin's log (round 1): {case['ours'][0]['summary']!r}; "
             f"the peer's steps (round 1): read {peer['read_s']:.2f} s, pydelatin {peer['delatin_s']:.2f} s, "
-            f"write {peer['write_s']:.2f} s"
+            f"features {peer['write_s']:.2f} s, closing (GDAL fills the spatial index) {peer['close_s']:.2f} s"
         )
         for key in ("startup", "startup_plugin", "ours", "peer"):
             notes.append(

@@ -52,6 +52,29 @@ def _in_circle_sign(adx, ady, bdx, bdy, cdx, cdy):
     return np.sign(det).astype(np.int64)
 
 
+# The slot after and before each slot of a triangle (lookups: cheaper than ``% 3``).
+_NEXT_SLOT = np.array([1, 2, 0])
+_PREV_SLOT = np.array([2, 0, 1])
+
+
+def _entries(table, rows, slots):
+    """``table[rows, slots]`` of a k x 3 table: a flat ``take`` is about twice as fast as 2-d
+    indexing."""
+    return table.take(3 * rows + slots)
+
+
+def _put_entries(table, rows, slots, values):
+    """``table[rows, slots] = values`` on a k x 3 table, by flat ids."""
+    table.put(3 * rows + slots, values)
+
+
+def _put_rows(table, rows, *columns):
+    """``table[rows] = np.column_stack(columns)`` on a k x 3 table, column by column (row
+    assignment is several times slower)."""
+    for slot, column in enumerate(columns):
+        table.put(3 * rows + slot, column)
+
+
 def _slot_of(rows, values):
     """The column of each row of ``rows`` (k x 3) that holds the matching entry of ``values``
     (the last column when none does)."""
@@ -59,16 +82,33 @@ def _slot_of(rows, values):
 
 
 def first_claims(claims, claimants):
-    """Whether each claim ``claimants[i]`` on ``claims[i]`` is the lowest one on it (a sort: numpy's
-    ``minimum.at`` is several times slower)."""
-    order = np.lexsort((claimants, claims))
-    claims, claimants = claims[order], claimants[order]
-    first = np.ones(len(claims), dtype=bool)
-    first[1:] = claims[1:] != claims[:-1]
-    lowest = claimants[first][np.cumsum(first) - 1]
-    won = np.empty(len(claims), dtype=bool)
-    won[order] = claimants == lowest
-    return won
+    """Whether each claim ``claimants[i]`` on ``claims[i]`` (non-negative ids) is the lowest one
+    on it.
+
+    One sort of ``claim * span + claimant`` puts each claim's lowest claimant first: cheaper
+    than a two-key ``lexsort``, and numpy's ``minimum.at`` is several times slower still.
+    """
+    claims, claimants = np.asarray(claims, dtype=np.int64), np.asarray(claimants, dtype=np.int64)
+    if len(claims) == 0:
+        return np.ones(0, dtype=bool)
+    span = int(claimants.max()) + 1
+    ordered = np.sort(claims * span + claimants)
+    claim = ordered // span
+    first = np.ones(len(ordered), dtype=bool)
+    np.not_equal(claim[1:], claim[:-1], out=first[1:])
+    lowest = np.empty(int(claim[-1]) + 1, dtype=np.int64)
+    lowest[claim[first]] = ordered[first] - claim[first] * span
+    return lowest[claims] == claimants
+
+
+def _distinct(slots, n_slots):
+    """The distinct entries of ``slots`` (ids below ``n_slots``) in increasing order, as
+    ``np.unique`` gives them; by marking slots when there are many (no sort)."""
+    if len(slots) * 16 < n_slots:
+        return np.unique(slots)
+    marked = np.zeros(n_slots, dtype=bool)
+    marked[slots] = True
+    return np.flatnonzero(marked)
 
 
 def _clip_ears(cols, rows, polygons, small=False):
@@ -240,20 +280,20 @@ class LatticeTriangulation:
 
     def _save(self, old):
         """Keep the neighbours of triangles ``old`` as they are before replacing them."""
-        self._saved = self._neighbours[old].copy()
+        self._saved = self._neighbours.take(old, axis=0)
         self._position[old] = np.arange(len(old))
 
     def _saved_neighbours(self, triangles):
         """Neighbour rows of ``triangles`` as they were at the last :meth:`_save`."""
-        position = self._position[triangles]
-        rows = self._neighbours[triangles]
+        position = self._position.take(triangles)
+        rows = self._neighbours.take(triangles, axis=0)
         replaced = position >= 0
-        rows[replaced] = self._saved[position[replaced]]
+        rows[replaced] = self._saved.take(position[replaced], axis=0)
         return rows
 
     def _slot_towards(self, triangles, others):
         """Edge slot of each of ``triangles`` whose neighbour is the matching one of ``others``."""
-        return _slot_of(self._neighbours[triangles], others)
+        return _slot_of(self._neighbours.take(triangles, axis=0), others)
 
     def _rewire(self, old, owner, new_slots, new_edges):
         """Point triangles outside a replaced group at the triangles that now own their edges.
@@ -266,24 +306,24 @@ class LatticeTriangulation:
         owner_of = self._position
         new_t, new_s = new_slots
         old_t, old_s = new_edges
-        outside = self._saved[owner_of[old_t], old_s]
+        outside = _entries(self._saved, owner_of.take(old_t), old_s)
         resolved = np.full(len(new_t), -1, dtype=np.int64)
         has = outside >= 0
         back = np.zeros(len(new_t), dtype=np.int64)
         back[has] = self._slot_towards_old(outside[has], old_t[has])
-        replaced = has & (owner_of[np.maximum(outside, 0)] >= 0)
-        resolved[replaced] = owner[owner_of[outside[replaced]], back[replaced]]
+        replaced = has & (owner_of.take(np.maximum(outside, 0)) >= 0)
+        resolved[replaced] = _entries(owner, owner_of.take(outside[replaced]), back[replaced])
         kept = has & ~replaced
         resolved[kept] = outside[kept]
-        self._neighbours[new_t, new_s] = resolved
-        self._neighbours[outside[kept], back[kept]] = new_t[kept]
+        _put_entries(self._neighbours, new_t, new_s, resolved)
+        _put_entries(self._neighbours, outside[kept], back[kept], new_t[kept])
         owner_of[old] = -1
         del self._saved
 
     def locate_on_edge(self, triangles, cols, rows):
         """For points inside or on ``triangles``: the slot of the edge each lies on, or -1."""
-        v = self._vertices[triangles]
-        x, y = self._cols[v], self._rows[v]
+        v = self._vertices.take(triangles, axis=0)
+        x, y = self._cols.take(v), self._rows.take(v)
         slot = np.full(len(triangles), -1, dtype=np.int64)
         for i in range(3):
             j = (i + 1) % 3
@@ -332,7 +372,7 @@ class LatticeTriangulation:
             )
             return inserted, changed
         edge = self.locate_on_edge(triangles, cols, rows)
-        across = np.where(edge >= 0, self._neighbours[triangles, np.maximum(edge, 0)], -1)
+        across = np.where(edge >= 0, _entries(self._neighbours, triangles, np.maximum(edge, 0)), -1)
         # Each point claims its triangle, and the one across its edge; the first claim wins.
         claims = np.concatenate([triangles, across[across >= 0]])
         claimants = np.concatenate([np.arange(len(triangles)), np.flatnonzero(across >= 0)])
@@ -357,7 +397,8 @@ class LatticeTriangulation:
         changed, old, owner, slot_t, slot_s, edge_t, edge_s = (np.concatenate(p) for p in zip(*parts))
         self._rewire(old, owner, (slot_t, slot_s), (edge_t, edge_s))
         # Edges at a new point are Delaunay; only the outer edges of the splits need checking.
-        return inserted, np.union1d(changed, self.legalize(np.column_stack([slot_t, slot_s])))
+        flipped = self.legalize(np.column_stack([slot_t, slot_s]))
+        return inserted, _distinct(np.concatenate([changed, flipped]), self._n_triangles)
 
     def _append(self, count):
         start = self._n_triangles
@@ -367,14 +408,14 @@ class LatticeTriangulation:
     def _split_inside(self, triangles, point):
         """1 -> 3 splits: triangle ``(a, b, c)`` becomes ``(a, b, p)``, ``(b, c, p)``, ``(c, a, p)``."""
         k = len(triangles)
-        a, b, c = self._vertices[triangles].T
+        a, b, c = self._vertices.take(triangles, axis=0).T
         t0, t1, t2 = triangles, self._append(k), self._append(k)
         for t, (u, v) in ((t0, (a, b)), (t1, (b, c)), (t2, (c, a))):
-            self._vertices[t] = np.column_stack([u, v, point])
+            _put_rows(self._vertices, t, u, v, point)
         # Edge 1 (v -> p) faces the next sub-triangle, edge 2 (p -> u) the previous one.
         for t, after, before in ((t0, t1, t2), (t1, t2, t0), (t2, t0, t1)):
-            self._neighbours[t, 1] = after
-            self._neighbours[t, 2] = before
+            _put_entries(self._neighbours, t, 1, after)
+            _put_entries(self._neighbours, t, 2, before)
         new = np.concatenate([t0, t1, t2])
         owner = np.column_stack([t0, t1, t2])
         return new, triangles, owner, new, np.zeros(3 * k, np.int64), np.tile(triangles, 3), np.repeat(np.arange(3), k)
@@ -386,15 +427,14 @@ class LatticeTriangulation:
         ``(p, b, c)``; the triangle ``(b, a, d)`` across becomes ``(b, p, d)`` and ``(p, a, d)``.
         """
         k = len(triangles)
-        rotate = (np.arange(3)[None, :] + edge[:, None]) % 3
-        a, b, c = np.take_along_axis(self._vertices[triangles], rotate, axis=1).T
-        t_ap, t_pb = triangles, self._append(k)
-        self._vertices[t_ap] = np.column_stack([a, point, c])
-        self._vertices[t_pb] = np.column_stack([point, b, c])
         # Old slots of t's edges b -> c and c -> a.
-        slot_bc, slot_ca = (edge + 1) % 3, (edge + 2) % 3
-        self._neighbours[t_ap, 1] = t_pb
-        self._neighbours[t_pb, 2] = t_ap
+        slot_bc, slot_ca = _NEXT_SLOT.take(edge), _PREV_SLOT.take(edge)
+        a, b, c = (_entries(self._vertices, triangles, slot) for slot in (edge, slot_bc, slot_ca))
+        t_ap, t_pb = triangles, self._append(k)
+        _put_rows(self._vertices, t_ap, a, point, c)
+        _put_rows(self._vertices, t_pb, point, b, c)
+        _put_entries(self._neighbours, t_ap, 1, t_pb)
+        _put_entries(self._neighbours, t_pb, 2, t_ap)
         owner_t = np.full((k, 3), -1, dtype=np.int64)
         owner_t[np.arange(k), slot_bc] = t_pb
         owner_t[np.arange(k), slot_ca] = t_ap
@@ -404,19 +444,19 @@ class LatticeTriangulation:
         q = paired.sum()
         u_bp, u_pa = u, self._append(q)
         slot_ab_in_u = self._slot_towards_old(u, triangles[paired])
-        d = self._vertices[u, (slot_ab_in_u + 2) % 3]
-        slot_ad, slot_db = (slot_ab_in_u + 1) % 3, (slot_ab_in_u + 2) % 3
-        self._vertices[u_bp] = np.column_stack([b[paired], point[paired], d])
-        self._vertices[u_pa] = np.column_stack([point[paired], a[paired], d])
-        self._neighbours[u_bp, 1] = u_pa
-        self._neighbours[u_pa, 2] = u_bp
+        slot_ad, slot_db = _NEXT_SLOT.take(slot_ab_in_u), _PREV_SLOT.take(slot_ab_in_u)
+        d = _entries(self._vertices, u, slot_db)
+        _put_rows(self._vertices, u_bp, b[paired], point[paired], d)
+        _put_rows(self._vertices, u_pa, point[paired], a[paired], d)
+        _put_entries(self._neighbours, u_bp, 1, u_pa)
+        _put_entries(self._neighbours, u_pa, 2, u_bp)
         # The split edge: a -> p faces p -> a, p -> b faces b -> p, or the hull.
-        self._neighbours[t_ap, 0] = -1
-        self._neighbours[t_pb, 0] = -1
-        self._neighbours[t_ap[paired], 0] = u_pa
-        self._neighbours[t_pb[paired], 0] = u_bp
-        self._neighbours[u_bp, 0] = t_pb[paired]
-        self._neighbours[u_pa, 0] = t_ap[paired]
+        _put_entries(self._neighbours, t_ap, 0, -1)
+        _put_entries(self._neighbours, t_pb, 0, -1)
+        _put_entries(self._neighbours, t_ap[paired], 0, u_pa)
+        _put_entries(self._neighbours, t_pb[paired], 0, u_bp)
+        _put_entries(self._neighbours, u_bp, 0, t_pb[paired])
+        _put_entries(self._neighbours, u_pa, 0, t_ap[paired])
         owner_u = np.full((q, 3), -1, dtype=np.int64)
         owner_u[np.arange(q), slot_ad] = u_pa
         owner_u[np.arange(q), slot_db] = u_bp
@@ -444,8 +484,10 @@ class LatticeTriangulation:
         x, y = self._cols, self._rows
         if not self._small:
             return in_circle(x[a], y[a], x[b], y[b], x[c], y[c], x[d], y[d])
-        xd, yd = x[d], y[d]
-        return _in_circle_sign(x[a] - xd, y[a] - yd, x[b] - xd, y[b] - yd, x[c] - xd, y[c] - yd)
+        xd, yd = x.take(d), y.take(d)
+        return _in_circle_sign(
+            x.take(a) - xd, y.take(a) - yd, x.take(b) - xd, y.take(b) - yd, x.take(c) - xd, y.take(c) - yd
+        )
 
     def legalize(self, flagged):
         """Flip edges until none of ``flagged`` (rows of ``(triangle, slot)``) or the edges that the
@@ -454,16 +496,13 @@ class LatticeTriangulation:
         flagged = np.asarray(flagged, dtype=np.int64).reshape(-1, 2)
         while len(flagged):
             t, i = flagged[:, 0], flagged[:, 1]
-            u = self._neighbours[t, i]
+            u = _entries(self._neighbours, t, i)
             inner = u >= 0
             # An edge flagged twice is flipped once: the second claim on its triangles loses, and
             # by the next pass the slot holds a new edge, which is checked afresh.
             t, i, u = t[inner], i[inner], u[inner]
             j = self._slot_towards(u, t)
-            a = self._vertices[t, i]
-            b = self._vertices[t, (i + 1) % 3]
-            c = self._vertices[t, (i + 2) % 3]
-            d = self._vertices[u, (j + 2) % 3]
+            a, b, c, d = self._quadrilaterals(t, i, u, j)
             illegal = (self._in_circle(a, b, c, d) > 0) & self._flippable(a, b)
             t, i, u, j = t[illegal], i[illegal], u[illegal], j[illegal]
             if len(t) == 0:
@@ -479,7 +518,7 @@ class LatticeTriangulation:
             changed.append(t[chosen])
             changed.append(u[chosen])
             flagged = np.concatenate([waiting, exposed])
-        return np.unique(np.concatenate(changed)) if changed else np.empty(0, np.int64)
+        return _distinct(np.concatenate(changed), self._n_triangles) if changed else np.empty(0, np.int64)
 
     def star_cycles(self, vertices, starts):
         """The triangles around each vertex in counter-clockwise order, walked from ``starts``.
@@ -570,7 +609,7 @@ class LatticeTriangulation:
         order = np.argsort(new_owner, kind="stable")
         return new_owner[order], np.concatenate(new_corners)[order]
 
-    def remove(self, vertices, starts):
+    def remove(self, vertices, starts, holes=None):
         """Remove interior vertices, no two of them neighbours, re-triangulating each hole as
         :meth:`hole_triangulations` does.
 
@@ -583,6 +622,8 @@ class LatticeTriangulation:
         ----------
         vertices, starts : ndarray of int64, shape (k,)
             The vertices, and a triangle of each one's star.
+        holes : tuple of ndarray, optional
+            Their :meth:`hole_triangulations`, when the caller has them already.
 
         Returns
         -------
@@ -603,7 +644,7 @@ class LatticeTriangulation:
             raise InputError("only interior vertices can be removed: a vertex on the hull has no closed hole")
         if np.unique(triangle).size < triangle.size:
             raise InputError("vertices removed together must not be neighbours: their stars overlap")
-        new_owner, corners = self.hole_triangulations(vertices, starts)
+        new_owner, corners = self.hole_triangulations(vertices, starts) if holes is None else holes
         degree = np.bincount(owner, minlength=len(vertices))
         first = np.cumsum(degree) - degree
         # The d - 2 new triangles of a hole take its first d - 2 slots; the last two are freed.
@@ -686,20 +727,17 @@ class LatticeTriangulation:
         with ``triangles``, are the slots that changed."""
         triangles = np.asarray(triangles, dtype=np.int64)
         slots = np.asarray(slots, dtype=np.int64)
-        across = self._neighbours[triangles, slots]
+        across = _entries(self._neighbours, triangles, slots)
         self._flip(triangles, slots, across, self._slot_towards(across, triangles))
         return across
 
     def convex_flips(self, triangles, slots):
         """Whether each edge ``slots`` of ``triangles`` is inner and the diagonal of a strictly
         convex quadrilateral, so that :meth:`flip` may flip it."""
-        across = self._neighbours[triangles, slots]
+        across = _entries(self._neighbours, triangles, slots)
         inner = across >= 0
         t, i, u = triangles[inner], slots[inner], across[inner]
-        a = self._vertices[t, i]
-        b = self._vertices[t, (i + 1) % 3]
-        c = self._vertices[t, (i + 2) % 3]
-        d = self._vertices[u, (self._slot_towards(u, t) + 2) % 3]
+        a, b, c, d = self._quadrilaterals(t, i, u, self._slot_towards(u, t))
         x, y = self._cols, self._rows
         convex = np.zeros(len(triangles), dtype=bool)
         # The flipped triangles (a, d, c) and (d, b, c) must both be counter-clockwise.
@@ -715,24 +753,34 @@ class LatticeTriangulation:
 
         Returns the four outer edges of each flipped quadrilateral as ``(triangle, slot)`` rows.
         """
-        a = self._vertices[t, i]
-        b = self._vertices[t, (i + 1) % 3]
-        c = self._vertices[t, (i + 2) % 3]
-        d = self._vertices[u, (j + 2) % 3]
-        self._save(np.concatenate([t, u]))
-        self._vertices[t] = np.column_stack([a, d, c])
-        self._vertices[u] = np.column_stack([d, b, c])
-        self._neighbours[t, 1] = u
-        self._neighbours[u, 2] = t
+        a, b, c, d = self._quadrilaterals(t, i, u, j)
+        old = np.concatenate([t, u])
+        self._save(old)
+        _put_rows(self._vertices, t, a, d, c)
+        _put_rows(self._vertices, u, d, b, c)
+        _put_entries(self._neighbours, t, 1, u)
+        _put_entries(self._neighbours, u, 2, t)
         k = len(t)
         rows = np.arange(k)
-        owner_t = np.full((k, 3), -1, dtype=np.int64)
-        owner_u = np.full((k, 3), -1, dtype=np.int64)
-        owner_t[rows, (i + 1) % 3] = u  # b -> c
-        owner_t[rows, (i + 2) % 3] = t  # c -> a
-        owner_u[rows, (j + 1) % 3] = t  # a -> d
-        owner_u[rows, (j + 2) % 3] = u  # d -> b
+        next_i, prev_i, next_j, prev_j = _NEXT_SLOT.take(i), _PREV_SLOT.take(i), _NEXT_SLOT.take(j), _PREV_SLOT.take(j)
+        # Rows of t first, then of u, as in ``old``.
+        owner = np.full((2 * k, 3), -1, dtype=np.int64)
+        _put_entries(owner, rows, next_i, u)  # b -> c
+        _put_entries(owner, rows, prev_i, t)  # c -> a
+        _put_entries(owner, rows + k, next_j, t)  # a -> d
+        _put_entries(owner, rows + k, prev_j, u)  # d -> b
         new_slots = (np.concatenate([t, t, u, u]), np.repeat([0, 2, 0, 1], k))
-        new_edges = (np.concatenate([u, t, u, t]), np.concatenate([(j + 1) % 3, (i + 2) % 3, (j + 2) % 3, (i + 1) % 3]))
-        self._rewire(np.concatenate([t, u]), np.concatenate([owner_t, owner_u]), new_slots, new_edges)
+        new_edges = (np.concatenate([u, t, u, t]), np.concatenate([next_j, prev_i, prev_j, next_i]))
+        self._rewire(old, owner, new_slots, new_edges)
         return np.column_stack(new_slots)
+
+    def _quadrilaterals(self, t, i, u, j):
+        """Vertices ``a, b, c, d`` of the quadrilaterals of edges ``i`` of ``t``, which is
+        ``(a, b, c)`` from slot ``i``, and ``j`` of ``u`` across, whose third vertex is ``d``."""
+        vertices = self._vertices
+        return (
+            _entries(vertices, t, i),
+            _entries(vertices, t, _NEXT_SLOT.take(i)),
+            _entries(vertices, t, _PREV_SLOT.take(i)),
+            _entries(vertices, u, _PREV_SLOT.take(j)),
+        )

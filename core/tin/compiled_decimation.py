@@ -23,26 +23,33 @@ def _far(z, valid, cell, low, high, threshold):
 
 
 @jit
-def outside_link_range(
-    z, valid, ncols, cols, rows, corners, vertex_z, fit_key, fit_cell, vertices, owner, triangle, threshold
-):
-    """:func:`.decimation._outside_link_range`: ``z`` and ``valid`` flat (``valid`` empty when
-    every cell is), ``corners`` the triangles' vertex ids, ``fit_key, fit_cell`` the cached worst
-    distance and cell of each triangle; ``owner, triangle`` by owner."""
+def outside_link_range(z, valid, ncols, cols, rows, corners, vertex_z, fit_key, fit_cell, vertices, threshold):
+    """:func:`.decimation._outside_link_range` of ``vertices`` with their whole stars: ``z``
+    and ``valid`` flat (``valid`` empty when every cell is), ``corners`` every triangle's vertex
+    ids, ``fit_key, fit_cell`` the cached worst distance and cell of each triangle.
+
+    Two passes over the triangles in storage order find each star's link range, then test its
+    cells; following the stars instead would wait for memory at every triangle.
+    """
+    index = np.full(cols.size, -1, np.int64)
+    index[vertices] = np.arange(vertices.size)
     high = np.full(vertices.size, -np.inf)
     low = np.full(vertices.size, np.inf)
-    for pair in range(owner.size):
-        k, t = owner[pair], triangle[pair]
+    for t in range(corners.shape[0]):
         for c in range(3):
-            u = corners[t, c]
-            if u != vertices[k]:
-                high[k] = max(high[k], vertex_z[u])
-                low[k] = min(low[k], vertex_z[u])
+            k = index[corners[t, c]]
+            if k >= 0:
+                for other in (corners[t, (c + 1) % 3], corners[t, (c + 2) % 3]):
+                    high[k] = max(high[k], vertex_z[other])
+                    low[k] = min(low[k], vertex_z[other])
     hopeless = np.zeros(vertices.size, np.bool_)
-    for pair in range(owner.size):
-        k, t = owner[pair], triangle[pair]
-        if fit_key[t] >= 0 and _far(z, valid, fit_cell[t], low[k], high[k], threshold):
-            hopeless[k] = True
+    for t in range(corners.shape[0]):
+        if fit_key[t] < 0:
+            continue
+        for c in range(3):
+            k = index[corners[t, c]]
+            if k >= 0 and _far(z, valid, fit_cell[t], low[k], high[k], threshold):
+                hopeless[k] = True
     for k in range(vertices.size):
         own = rows[vertices[k]] * ncols + cols[vertices[k]]
         if _far(z, valid, own, low[k], high[k], threshold):

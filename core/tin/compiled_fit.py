@@ -101,6 +101,21 @@ def _stars_by_pass(corners, n_vertices, vertices):
 
 
 @jit
+def by_owner(owner, n_owners):
+    """The stable order of ``owner`` (values below ``n_owners``), as ``np.argsort(owner,
+    kind="stable")`` gives it, by counting."""
+    start = np.zeros(n_owners + 1, np.int64)
+    for k in owner:
+        start[k + 1] += 1
+    start = np.cumsum(start)
+    order = np.empty(owner.size, np.int64)
+    for pair in range(owner.size):
+        order[start[owner[pair]]] = pair
+        start[owner[pair]] += 1
+    return order
+
+
+@jit
 def greedy_independent_stars(owner, triangle, n_owners, n_slots):
     """:func:`.fit.independent_stars` as the sequential greedy it equals: owners by index
     (``owner`` sorted), each chosen when none of its triangles belongs to an owner chosen before.

@@ -247,32 +247,58 @@ def insert_points(cols, rows, vertices, neighbours, n_vertices, n_triangles, tri
 
 
 @jit
-def _link(vertices, neighbours, vertex, start, polygon):
-    """The link of ``vertex`` counter-clockwise from triangle ``start``, as
-    :meth:`.triangulation.LatticeTriangulation.star_cycles` walks it, into ``polygon``; returns
-    its length, -1 when the walk reaches the hull, or -2 when ``polygon`` is too short."""
-    current, count = start, 0
-    while True:
-        if count == polygon.size:
-            return -2
-        at = 0 if vertices[current, 0] == vertex else (1 if vertices[current, 1] == vertex else 2)
-        polygon[count] = vertices[current, (at + 1) % 3]
-        count += 1
-        following = neighbours[current, (at + 2) % 3]
-        if following < 0:
-            return -1
-        if following == start:
-            return count
-        current = following
+def _links(vertices, n_vertices, removed, starts):
+    """The link of each of ``removed`` (vertex ids below ``n_vertices``) counter-clockwise from
+    its triangle in ``starts``, as :meth:`.triangulation.LatticeTriangulation.star_cycles`
+    walks it: the link vertices one after another, and where each link starts
+    (``removed.size + 1`` offsets); None when a star is not closed (the vertex is on the hull).
+
+    A walk from triangle to triangle waits for memory at every step; one pass over the
+    triangles reads them in order and gathers each star, which is then ordered locally.
+    """
+    index = np.full(n_vertices, -1, np.int64)
+    index[removed] = np.arange(removed.size)
+    offset = np.zeros(removed.size + 1, np.int64)
+    for t in range(vertices.shape[0]):
+        for c in range(3):
+            j = index[vertices[t, c]]
+            if j >= 0:
+                offset[j + 1] += 1
+    offset = np.cumsum(offset)
+    fill = offset[:-1].copy()
+    triangle = np.empty(offset[-1], np.int64)
+    after = np.empty(offset[-1], np.int64)  # the corner after the vertex, counter-clockwise
+    before = np.empty(offset[-1], np.int64)  # the corner before it
+    for t in range(vertices.shape[0]):
+        for c in range(3):
+            j = index[vertices[t, c]]
+            if j >= 0:
+                at = fill[j]
+                triangle[at], after[at], before[at] = t, vertices[t, (c + 1) % 3], vertices[t, (c + 2) % 3]
+                fill[j] += 1
+    link = np.empty(offset[-1], np.int64)
+    for j in range(removed.size):
+        first, stop = offset[j], offset[j + 1]
+        current = first
+        while triangle[current] != starts[j]:
+            current += 1
+        for step in range(stop - first):
+            link[first + step] = after[current]
+            # Counter-clockwise, the next triangle has the edge into this one's corner before v.
+            following = first
+            while following < stop and after[following] != before[current]:
+                following += 1
+            if following == stop:
+                return None
+            current = following
+    return link, offset
 
 
 @jit
-def _is_ear(cols, rows, remaining, size, corner):
-    """Whether ``corner`` of the polygon ``remaining[:size]`` is strictly convex and its
-    triangle holds no other polygon vertex, inside or on it."""
+def _holds_no_vertex(cols, rows, remaining, size, corner):
+    """Whether the triangle of ``corner`` of the polygon ``remaining[:size]`` holds no other
+    polygon vertex, inside or on it."""
     a, b, c = remaining[(corner - 1) % size], remaining[corner], remaining[(corner + 1) % size]
-    if orientation(cols, rows, a, b, cols[c], rows[c]) <= 0:
-        return False
     for offset in range(2, size - 1):
         q = remaining[(corner + offset) % size]
         if (
@@ -292,14 +318,14 @@ def _clip_ears(cols, rows, polygon, n_link, remaining, corners, at):
     remaining[:n_link] = polygon[:n_link]
     size = n_link
     while size > 3:
-        # The first ear whose circumcircle holds no link vertex strictly inside, else the first ear.
+        # The first ear whose circumcircle holds no link vertex strictly inside, else the first
+        # ear.  A strictly convex corner with such a circle is an ear: every point inside or on
+        # its triangle but its corners lies strictly inside the circle.
         choice, first_ear = -1, -1
         for corner in range(size):
-            if not _is_ear(cols, rows, remaining, size, corner):
-                continue
-            if first_ear < 0:
-                first_ear = corner
             a, b, c = remaining[(corner - 1) % size], remaining[corner], remaining[(corner + 1) % size]
+            if orientation(cols, rows, a, b, cols[c], rows[c]) <= 0:
+                continue
             delaunay = True
             for k in range(n_link):
                 if _in_circle(cols, rows, a, b, c, polygon[k]) > 0:
@@ -308,6 +334,8 @@ def _clip_ears(cols, rows, polygon, n_link, remaining, corners, at):
             if delaunay:
                 choice = corner
                 break
+            if first_ear < 0 and _holds_no_vertex(cols, rows, remaining, size, corner):
+                first_ear = corner
         if choice < 0:
             choice = max(first_ear, 0)
         corners[at, 0] = remaining[(choice - 1) % size]
@@ -322,27 +350,20 @@ def _clip_ears(cols, rows, polygon, n_link, remaining, corners, at):
 
 
 @jit
-def hole_triangulations(cols, rows, vertices, neighbours, removed, starts):
+def hole_triangulations(cols, rows, vertices, removed, starts):
     """:meth:`.triangulation.LatticeTriangulation.hole_triangulations` of the vertices
     ``removed`` (int64 in-circle tests): ``owner, corners`` in the same order, and whether every
     vertex was interior (when not, the arrays are empty)."""
-    degree = np.zeros(removed.size, np.int64)
-    polygon = np.empty(16, np.int64)
-    for j in range(removed.size):
-        while True:
-            count = _link(vertices, neighbours, removed[j], starts[j], polygon)
-            if count != -2:
-                break
-            polygon = np.empty(2 * polygon.size, np.int64)
-        if count < 0:
-            return np.zeros(0, np.int64), np.zeros((0, 3), np.int64), False
-        degree[j] = count
-    owner = np.empty(int(np.sum(degree)) - 2 * removed.size, np.int64)
+    walked = _links(vertices, cols.size, removed, starts)
+    if walked is None:
+        return np.zeros(0, np.int64), np.zeros((0, 3), np.int64), False
+    link, offset = walked
+    owner = np.empty(offset[-1] - 2 * removed.size, np.int64)
     corners = np.empty((owner.size, 3), np.int64)
-    remaining = np.empty(polygon.size, np.int64)
+    remaining = np.empty(int(np.max(np.diff(offset))) if removed.size else 0, np.int64)
     at = 0
     for j in range(removed.size):
-        _link(vertices, neighbours, removed[j], starts[j], polygon)
-        owner[at : at + degree[j] - 2] = j
-        at = _clip_ears(cols, rows, polygon, degree[j], remaining, corners, at)
+        degree = offset[j + 1] - offset[j]
+        owner[at : at + degree - 2] = j
+        at = _clip_ears(cols, rows, link[offset[j] : offset[j + 1]], degree, remaining, corners, at)
     return owner, corners, True

@@ -88,7 +88,9 @@ def decimate(refiner):
         if removed.size == 0:
             continue
         done = np.flatnonzero(np.isin(new_owner[scanned], removed))
-        changed, moved_from, moved_to = tri.remove(chosen[removed], start[chosen[removed]])
+        kept = np.isin(new_owner, removed)
+        holes = np.searchsorted(removed, new_owner[kept]), corners[kept]
+        changed, moved_from, moved_to = tri.remove(chosen[removed], start[chosen[removed]], holes)
         for cache in (refiner.fit, refiner.void_fit):
             cache.put(moved_to, cache.take(moved_from))
         for flags in (refiner.exact, refiner.unflippable):
@@ -121,8 +123,6 @@ def _outside_link_range(refiner, vertices, owner, triangle):
             fit.key,
             fit.cell,
             vertices,
-            owner,
-            triangle,
             refiner.threshold,
         )
     corners = tri.vertices[triangle]

@@ -315,7 +315,7 @@ def independent_stars(owner, triangle, n_owners):
     compiled = _compiled()
     if compiled is not None:
         if np.any(owner[1:] < owner[:-1]):
-            order = np.argsort(owner, kind="stable")
+            order = compiled.by_owner(owner, n_owners)
             owner, triangle = owner[order], triangle[order]
         return compiled.greedy_independent_stars(owner, triangle, n_owners, int(triangle.max(initial=-1)) + 1)
     chosen = np.zeros(n_owners, dtype=bool)

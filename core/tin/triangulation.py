@@ -587,7 +587,7 @@ class LatticeTriangulation:
 
             vertices, starts = np.asarray(vertices, np.int64), np.asarray(starts, np.int64)
             new_owner, new_corners, interior = hole_triangulations(
-                self._cols, self._rows, self._vertices, self._neighbours, vertices, starts
+                self.cols, self.rows, self.vertices, vertices, starts
             )
             if not interior:
                 raise InputError("only interior vertices can be removed: a vertex on the hull has no closed hole")

@@ -9,18 +9,25 @@ with integer arithmetic only, so a centre on an edge is never lost to rounding.
 import numpy as np
 
 
+def _corner_values(values, triangles):
+    """``values`` at the corners of ``triangles`` (m x 3 vertex ids), corner by corner: a 3 x m
+    array, whose rows are contiguous (``take`` is faster than indexing)."""
+    return np.take(values, np.asarray(triangles).T)
+
+
 def doubled_areas(cols, rows, triangles):
     """Twice the signed area of each lattice triangle, as int64 (positive when counter-clockwise
     in ``(col, row)`` axes)."""
-    x = cols[triangles]
-    y = rows[triangles]
-    return (x[:, 1] - x[:, 0]) * (y[:, 2] - y[:, 0]) - (x[:, 2] - x[:, 0]) * (y[:, 1] - y[:, 0])
+    x = _corner_values(cols, triangles)
+    y = _corner_values(rows, triangles)
+    return (x[1] - x[0]) * (y[2] - y[0]) - (x[2] - x[0]) * (y[1] - y[0])
 
 
 def _by_row(x, y):
-    """The corners of each triangle ordered by row: ``(xa, xb, xc), (ya, yb, yc)`` with
-    ``ya <= yb <= yc`` (three compare-and-swap steps, cheaper than a sort of each row)."""
-    (xa, xb, xc), (ya, yb, yc) = x.T, y.T
+    """The corners of each triangle (``x, y``: 3 x m, corner by corner) ordered by row:
+    ``(xa, xb, xc), (ya, yb, yc)`` with ``ya <= yb <= yc`` (three compare-and-swap steps,
+    cheaper than a sort of each row)."""
+    (xa, xb, xc), (ya, yb, yc) = x, y
     for first, second in ((0, 1), (1, 2), (0, 1)):
         xs, ys = [xa, xb, xc], [ya, yb, yc]
         swap = ys[first] > ys[second]
@@ -58,33 +65,57 @@ def row_spans(cols, rows, triangles, row_step=1):
     ceiling are exact (a quotient ``k - d`` with ``d >= 1 / dy`` stays below ``k`` when its
     rounding error, at most ``|dx (row - y_s)| / dy * 2**-53``, is below ``1 / dy``).
     """
-    x = cols[triangles].astype(np.float64)
-    y = rows[triangles].astype(np.float64)
+    x = _corner_values(cols, triangles).astype(np.float64)
+    y = _corner_values(rows, triangles).astype(np.float64)
     (xa, xb, xc), (ya, yb, yc) = _by_row(x, y)
     top = np.ceil(ya / row_step) * row_step
     heights = np.maximum(np.floor((yc - top) / row_step) + 1, 0).astype(np.int64)
-    triangle = np.repeat(np.arange(len(x)), heights)
-    starts = np.cumsum(heights) - heights
-    row = top[triangle] + row_step * (np.arange(triangle.size) - starts[triangle])
+    # Each triangle's rows in two segments, above b and from b's row down, each bounded by two
+    # edges: the long one and a short one.  On b's row the short edge b -> c gives
+    # ``dx * 0 / dy + xb = xb`` (``dy`` 1 when it is horizontal), b itself.
+    above = np.minimum(np.maximum(np.ceil((yb - top) / row_step), 0).astype(np.int64), heights)
+    segment_heights = np.column_stack([above, heights - above]).ravel()
+    segment_top = np.column_stack([top, top + row_step * above]).ravel().astype(np.int64)
+    # Edges ``(x0, y0, dx, dy)`` bounding the runs of each segment, segments by triangle: the
+    # short one a -> b or b -> c, and the long one a -> c.
+    upper = (xa, ya, xb - xa, yb - ya)
+    lower = (xb, yb, xc - xb, np.where(yc == yb, 1.0, yc - yb))
+    long = (xa, ya, xc - xa, yc - ya)
     # b lies left of the long edge when the short edges bound the runs on the left.
-    short_left = ((xb - xa) * (yc - ya) - (xc - xa) * (yb - ya) < 0)[triangle]
-    ya_t, yb_t, xa_t, xb_t = ya[triangle], yb[triangle], xa[triangle], xb[triangle]
-    long_edge = (xc - xa)[triangle] * (row - ya_t) / (yc - ya)[triangle]
-    upper = row < yb_t
-    # The short edge: a -> b above b, b -> c below it, b itself on its row (a horizontal
-    # short edge has no quotient).
-    below = ~upper & (row > yb_t)
-    dx = np.where(upper, (xb - xa)[triangle], (xc - xb)[triangle])
-    dy = np.where(upper, (yb - ya)[triangle], (yc - yb)[triangle])
-    short_edge = np.where(
-        upper | below, dx * (row - np.where(upper, ya_t, yb_t)) / np.where(upper | below, dy, 1.0), 0.0
+    short_left = (xb - xa) * (yc - ya) - (xc - xa) * (yb - ya) < 0
+    left, right = np.empty((4, len(xa), 2)), np.empty((4, len(xa), 2))
+    for k in range(4):
+        for side, short in enumerate((upper[k], lower[k])):
+            left[k, :, side] = np.where(short_left, short, long[k])
+            right[k, :, side] = np.where(short_left, long[k], short)
+    left, right = left.reshape(4, -1), right.reshape(4, -1)
+
+    segment = np.repeat(np.arange(len(segment_heights)), segment_heights)
+    starts = np.cumsum(segment_heights) - segment_heights
+    row = (segment_top - row_step * starts).take(segment)
+    row += row_step * np.arange(len(segment))
+    row_float = row.astype(np.float64)
+    # A crossing ``x0 + dx (row - y0) / dy``, in this order of operations (see Notes).
+    lo, hi = (
+        np.ceil(_crossings(row_float, segment, *left)),
+        np.floor(_crossings(row_float, segment, *right)),
     )
-    short_edge += np.where(upper, xa_t, xb_t)
-    long_edge += xa_t
-    lo = np.ceil(np.where(short_left, short_edge, long_edge))
-    hi = np.floor(np.where(short_left, long_edge, short_edge))
-    keep = hi >= lo
-    return triangle[keep], row[keep].astype(np.int64), lo[keep].astype(np.int64), hi[keep].astype(np.int64)
+    keep = np.flatnonzero(hi >= lo)
+    return (
+        segment.take(keep) >> 1,
+        row.take(keep),
+        lo.take(keep).astype(np.int64),
+        hi.take(keep).astype(np.int64),
+    )
+
+
+def _crossings(row, segment, x0, y0, dx, dy):
+    """Columns where rows ``row`` cross the edge ``(x0, y0, dx, dy)`` of their ``segment``."""
+    crossing = row - y0.take(segment)
+    crossing *= dx.take(segment)
+    crossing /= dy.take(segment)
+    crossing += x0.take(segment)
+    return crossing
 
 
 def tiny_cells(cols, rows, triangles):

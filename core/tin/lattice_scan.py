@@ -63,11 +63,14 @@ class TriangleScan:
 
 @dataclass(frozen=True)
 class Lattice:
-    """The DEM cells whose row and column are multiples of ``stride``, stored contiguously.
+    """The DEM cells whose row and column are multiples of ``stride``, as views of the DEM.
 
     ``z``, ``valid`` (None when every cell is valid), ``coverable`` (None when every cell is) and
     ``coast`` (valid cells with a nodata neighbour in the DEM; None when every cell is valid)
-    are flat, ``ncols`` wide; the DEM is ``grid_ncols`` wide.
+    are flat: lattice cell ``(i, j)``, DEM cell ``(stride i, stride j)``, has the flat id
+    ``i ncols + j``, and the DEM's flat id is ``stride`` times it.  So the lattice of stride
+    ``s`` is every ``s``-th element of the flat DEM, a view that copies nothing (with gaps in
+    the ids past the lattice's last column), and ``ncols`` is the DEM's width ``grid_ncols``.
     """
 
     z: np.ndarray
@@ -80,28 +83,29 @@ class Lattice:
 
     @classmethod
     def of(cls, z, valid, coverable, coast=None, stride=1):
-        sub = (slice(None, None, stride),) * 2
+        """The lattice of ``stride`` over the DEM arrays (shape (rows, cols)); they are copied
+        only when not C-contiguous."""
+
+        def every_stride_th(grid):
+            return None if grid is None else np.ascontiguousarray(grid).ravel()[::stride]
+
         return cls(
-            z=np.ascontiguousarray(z[sub]).ravel(),
-            valid=None if valid is None else np.ascontiguousarray(valid[sub]).ravel(),
-            coverable=None if coverable is None else np.ascontiguousarray(coverable[sub]).ravel(),
-            coast=None if coast is None else np.ascontiguousarray(coast[sub]).ravel(),
-            ncols=len(range(0, z.shape[1], stride)),
+            z=every_stride_th(z),
+            valid=every_stride_th(valid),
+            coverable=every_stride_th(coverable),
+            coast=every_stride_th(coast),
+            ncols=z.shape[1],
             stride=stride,
             grid_ncols=z.shape[1],
         )
 
     def grid_cells(self, cells):
         """Flat DEM ids of flat lattice ids ``cells``."""
-        if self.stride == 1:
-            return cells
-        return (cells // self.ncols) * self.stride * self.grid_ncols + (cells % self.ncols) * self.stride
+        return cells if self.stride == 1 else cells * self.stride
 
     def subsample(self, flags):
-        """The lattice's share of flat per-cell DEM ``flags``."""
-        if self.stride == 1:
-            return flags
-        return np.ascontiguousarray(flags.reshape(-1, self.grid_ncols)[:: self.stride, :: self.stride]).ravel()
+        """The lattice's share of flat per-cell DEM ``flags`` (a view)."""
+        return flags[:: self.stride]
 
 
 class _Runs:

@@ -3,6 +3,8 @@ in metres for them, for every package that measures a surface (TINs, realism, re
 
 import numpy as np
 
+# Triangles per vectorized batch: about 200 bytes of temporaries each.
+TRIANGLES_PER_BATCH = 1 << 16
 # Metres per degree of latitude, and of longitude at the equator (WGS 84 mean values).
 METRES_PER_DEGREE_LATITUDE = 110_574.0
 METRES_PER_DEGREE_LONGITUDE = 111_320.0
@@ -37,6 +39,18 @@ def slope_aspect(vertices, triangles, geographic=False):
         Slope from horizontal; aspect is the downslope azimuth clockwise from north in
         ``[0, 360)``, NaN on flat triangles.
     """
+    slope = aspect = None
+    for start in range(0, max(len(triangles), 1), TRIANGLES_PER_BATCH):
+        part = slice(start, start + TRIANGLES_PER_BATCH)
+        batch_slope, batch_aspect = _slope_aspect(vertices, triangles[part], geographic)
+        if slope is None:
+            slope, aspect = np.empty(len(triangles), batch_slope.dtype), np.empty(len(triangles), batch_aspect.dtype)
+        slope[part], aspect[part] = batch_slope, batch_aspect
+    return slope, aspect
+
+
+def _slope_aspect(vertices, triangles, geographic):
+    """:func:`slope_aspect` of one batch of triangles."""
     p = vertices[triangles]
     u = p[:, 1] - p[:, 0]
     v = p[:, 2] - p[:, 0]

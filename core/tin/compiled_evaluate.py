@@ -31,7 +31,8 @@ def measure_triangles(
         Filled with each triangle's largest error at a valid cell (0 without one), its valid
         cells and its nodata cells.
     in_triangle, nodata_hit : ndarray of bool, shape (rows, cols)
-        Set at the valid and the nodata cells inside a triangle.
+        Set at the valid and the nodata cells inside a triangle; ``nodata_hit`` of shape (0, 0)
+        when every cell is valid.
     """
     nrows, ncols = z.shape
     all_valid = valid.size == 0

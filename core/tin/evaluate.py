@@ -96,12 +96,16 @@ def evaluate_tin(z, valid, vertex_cols, vertex_rows, vertex_z, triangles, is_can
     vertex_cell = np.rint(y).astype(np.int64) * z.shape[1] + np.rint(x).astype(np.int64)
     vertex_valid = valid_flat[vertex_cell]
     vertex_error = np.abs(h[vertex_valid] - z_flat[vertex_cell[vertex_valid]]).max(initial=0.0)
-    in_triangle = np.zeros(z.size, dtype=bool)
-    nodata_hit = np.zeros(z.size, dtype=bool)
+    nodata = None if valid_flat.all() else valid_flat  # None skips the validity lookups
+    # Triangles by tiles of the grid share its cached rows (twice as fast on large DEMs); the
+    # results do not depend on the order.
+    order = _by_tile(x, y, triangles, z.shape[1])
+    in_triangle = np.zeros(z.size, dtype=bool)  # set at valid cells only
+    # Set at nodata cells only: none to set when every cell is valid.
+    nodata_hit = np.zeros(0 if nodata is None else z.size, dtype=bool)
     triangle_max = np.zeros(len(triangles))
     triangle_count = np.zeros(len(triangles), dtype=np.int64)
     triangle_nodata = np.zeros(len(triangles), dtype=np.int64)
-    nodata = None if valid_flat.all() else valid_flat  # None skips the validity lookups
 
     compiled = use_compiled()
     if compiled:
@@ -109,9 +113,6 @@ def evaluate_tin(z, valid, vertex_cols, vertex_rows, vertex_z, triangles, is_can
 
         valid_flags = flags(None if nodata is None else valid, ndim=2)
 
-    # Triangles by tiles of the grid share its cached rows (twice as fast on large DEMs); the
-    # results do not depend on the order.
-    order = _by_tile(x, y, triangles, z.shape[1])
     for group in range(0, len(triangles), MAX_TRIANGLES_PER_BATCH):
         part = order[group : group + MAX_TRIANGLES_PER_BATCH]
         corners = triangles[part]
@@ -129,7 +130,7 @@ def evaluate_tin(z, valid, vertex_cols, vertex_rows, vertex_z, triangles, is_can
                 EDGE_SLACK,
                 *measured,
                 in_triangle.reshape(z.shape),
-                nodata_hit.reshape(z.shape),
+                nodata_hit.reshape(z.shape if nodata_hit.size else (0, 0)),
             )
             triangle_max[part], triangle_count[part], triangle_nodata[part] = measured
             continue
@@ -144,19 +145,22 @@ def evaluate_tin(z, valid, vertex_cols, vertex_rows, vertex_z, triangles, is_can
             else:
                 in_triangle[cell[ok]] = True
                 nodata_hit[cell[~ok]] = True
+    # Counted without masks of the whole grid: in_triangle holds valid cells only, nodata_hit
+    # nodata cells only.
+    n_outside_triangles = int(np.count_nonzero(valid_flat)) - int(np.count_nonzero(in_triangle))
+    valid_vertex_cells = np.unique(vertex_cell[vertex_valid])
+    n_uncovered = n_outside_triangles - int(np.count_nonzero(~in_triangle[valid_vertex_cells]))
     coverable_flat = valid_flat if coverable is None else np.asarray(coverable, dtype=bool).ravel()
-    in_no_triangle = valid_flat & ~in_triangle
-    in_no_triangle_nor_vertex = in_no_triangle.copy()
-    in_no_triangle_nor_vertex[vertex_cell] = False
+    n_not_coverable = int(np.count_nonzero(nodata_hit > coverable_flat)) if nodata_hit.size else 0
     return Evaluation(
         max_error=float(max(triangle_max.max(initial=0.0), vertex_error)),
         triangle_max_error=triangle_max,
         triangle_n_samples=triangle_count,
-        n_uncovered=int(np.count_nonzero(in_no_triangle_nor_vertex)),
+        n_uncovered=n_uncovered,
         n_nodata_inside=int(triangle_nodata.sum()),
         triangle_n_nodata=triangle_nodata,
-        n_outside_triangles=int(np.count_nonzero(in_no_triangle)),
-        n_not_coverable=int(np.count_nonzero(nodata_hit & ~coverable_flat)),
+        n_outside_triangles=n_outside_triangles,
+        n_not_coverable=n_not_coverable,
     )
 
 

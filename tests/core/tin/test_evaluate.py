@@ -86,3 +86,34 @@ def test_uncovered_samples_and_nodata_inside_are_counted():
     result = evaluate_tin(z, valid, np.array([0, 4, 0]), np.array([0, 4, 4]), np.zeros(3), np.array([[0, 1, 2]]))
     assert result.n_nodata_inside == 1
     assert result.n_uncovered == 10
+
+
+@pytest.mark.parametrize("compiled", [False, True])
+@pytest.mark.parametrize("with_coverable", [False, True])
+def test_coverage_counts_are_those_of_masks_of_the_grid(monkeypatch, compiled, with_coverable):
+    from dem_simplifier.core import compiled as loops
+
+    if compiled and not loops.NUMBA_AVAILABLE:
+        pytest.skip("numba is not installed")
+    monkeypatch.setattr(loops, "enabled", compiled)
+    rng = np.random.default_rng(3)
+    z = rng.normal(size=(8, 11))
+    valid = rng.random(z.shape) < 0.8
+    coverable = valid | (rng.random(z.shape) < 0.5) if with_coverable else None
+    # Two triangles over part of the grid; a vertex repeated, and two vertices of no triangle.
+    vc, vr = np.array([0, 7, 1, 7, 7, 10, 9]), np.array([0, 1, 6, 7, 7, 0, 6])
+    triangles = np.array([[0, 1, 2], [1, 3, 2]])
+    result = evaluate_tin(z, valid, vc, vr, rng.normal(size=7), triangles, coverable=coverable)
+    inside = np.zeros(z.shape, bool)
+    for tri in triangles:
+        for r in range(z.shape[0]):
+            for c in range(z.shape[1]):
+                if _brute_force_barycentric(np.column_stack([vc[tri], vr[tri]]), np.zeros(3), r, c) is not None:
+                    inside[r, c] = True
+    vertex = np.zeros(z.shape, bool)
+    vertex[vr, vc] = True
+    assert result.n_outside_triangles == np.count_nonzero(valid & ~inside)
+    assert result.n_uncovered == np.count_nonzero(valid & ~inside & ~vertex) < result.n_outside_triangles
+    not_coverable = np.count_nonzero(inside & ~valid & ~(valid if coverable is None else coverable))
+    assert result.n_not_coverable == not_coverable > 0
+    assert 0 < result.n_nodata_inside

@@ -215,11 +215,18 @@ def _scan(lattice, cols, rows, vertex_z, triangles, preference=None, is_cancelle
     if lattice.stride == 1:
         tiny = np.abs(doubled_areas(cols, rows, triangles)) <= 2
         if tiny.any():
+            small, large = np.flatnonzero(tiny), np.flatnonzero(~tiny)
             fit = TriangleScan.empty(len(triangles))
-            fit.put(tiny, _scan_tiny(lattice, cols, rows, vertex_z, triangles[tiny], preference))
-            fit.put(~tiny, _scan(lattice, cols, rows, vertex_z, triangles[~tiny], preference, is_cancelled))
+            fit.put(small, _scan_tiny(lattice, cols, rows, vertex_z, triangles[small], preference))
+            if len(large):
+                fit.put(large, _scan_runs(lattice, cols, rows, vertex_z, triangles[large], preference, is_cancelled))
             return fit
-    a, b, c = planes(cols, rows, vertex_z[triangles], triangles)
+    return _scan_runs(lattice, cols, rows, vertex_z, triangles, preference, is_cancelled)
+
+
+def _scan_runs(lattice, cols, rows, vertex_z, triangles, preference, is_cancelled):
+    """:func:`_scan` of triangles row run by row run (:func:`.scan.row_spans`)."""
+    a, b, c = planes(cols, rows, vertex_z.take(triangles), triangles)
     stride = lattice.stride
     triangle, row, lo, hi = row_spans(cols, rows, triangles, row_step=stride)
     if stride != 1:
@@ -271,23 +278,29 @@ def _scan(lattice, cols, rows, vertex_z, triangles, preference=None, is_cancelle
 def _scan_tiny(lattice, cols, rows, vertex_z, triangles, preference):
     """:func:`_scan` of triangles of doubled area 1 or 2 (full resolution), whose cells are their
     corners and perhaps an edge midpoint (:func:`.scan.tiny_cells`)."""
-    col, row, count = tiny_cells(cols, rows, triangles)
+    col, row, count = tiny_cells(cols, rows, triangles)  # 4 x m, point by point
     cell = row * lattice.ncols + col
     if preference is None:
-        a, b, c = planes(cols, rows, vertex_z[triangles], triangles)
-        key = np.abs(a[:, None] * col + b[:, None] * row + c[:, None] - lattice.z[cell])
+        a, b, c = planes(cols, rows, vertex_z.take(triangles), triangles)
+        key = a * col
+        key += b * row
+        key += c
+        key -= _at(lattice.z, cell)
+        np.abs(key, out=key)
     else:
         hats = [planes(cols, rows, np.tile(np.eye(3)[j], (len(triangles), 1)), triangles) for j in range(3)]
-        key = np.min([ha[:, None] * col + hb[:, None] * row + hc[:, None] for ha, hb, hc in hats], axis=0)
-    key, inside = _usable_keys(key.ravel(), cell.ravel(), lattice, preference)
-    key = key.reshape(cell.shape)
-    # The fourth point repeats the first corner where there is no midpoint: maxima are unchanged.
-    best = np.argmax(key, axis=1)
-    at = np.arange(len(triangles))
-    n_coverable = (
-        count if inside is None else (inside.reshape(cell.shape) & (np.arange(4) < count[:, None])).sum(axis=1)
-    )
-    return TriangleScan(key=key[at, best], cell=cell[at, best], n_coverable=n_coverable, n_cells=count)
+        key = np.min([ha * col + hb * row + hc for ha, hb, hc in hats], axis=0)
+    key, inside = _usable_keys(key, cell, lattice, preference)
+    # The first point with the largest key (``argmax``; keys are never NaN).  The fourth point
+    # repeats the first corner where there is no midpoint: maxima are unchanged.
+    top, best = key[0], np.zeros(len(triangles), dtype=np.int64)
+    for point in range(1, 4):
+        better = key[point] > top
+        top = np.where(better, key[point], top)
+        best[better] = point
+    n_coverable = count if inside is None else (inside & (np.arange(4)[:, None] < count)).sum(axis=0)
+    cell = cell.take(best * len(triangles) + np.arange(len(triangles)))
+    return TriangleScan(key=top, cell=cell, n_coverable=n_coverable, n_cells=count)
 
 
 def coarse_strides(doubled_area):

@@ -128,21 +128,27 @@ def tiny_cells(cols, rows, triangles):
 
     Returns
     -------
-    col, row : ndarray of int64, shape (m, 4)
-        The corners, then the midpoint; where there is none, the first corner again.
+    col, row : ndarray of int64, shape (4, m)
+        The corners, then the midpoint; where there is none, the first corner again (point by
+        point: each row is contiguous).
     count : ndarray of int64, shape (m,)
         3 or 4 distinct points.
     """
-    x = cols[triangles].astype(np.int64)
-    y = rows[triangles].astype(np.int64)
-    dx, dy = np.roll(x, -1, axis=1) - x, np.roll(y, -1, axis=1) - y
-    even = (dx % 2 == 0) & (dy % 2 == 0)
-    has = even.any(axis=1)
-    edge = np.argmax(even, axis=1)
-    at = np.arange(len(x))
-    mid_x = np.where(has, x[at, edge] + dx[at, edge] // 2, x[:, 0])
-    mid_y = np.where(has, y[at, edge] + dy[at, edge] // 2, y[:, 0])
-    return np.column_stack([x, mid_x]), np.column_stack([y, mid_y]), 3 + has.astype(np.int64)
+    x = _corner_values(cols, triangles).astype(np.int64)
+    y = _corner_values(rows, triangles).astype(np.int64)
+    following = [1, 2, 0]
+    dx, dy = x[following] - x, y[following] - y
+    even = ((dx | dy) & 1) == 0
+    has = even[0] | even[1] | even[2]
+    # The first edge with even differences (only read where there is one).
+    at = np.where(even[0], 0, np.where(even[1], 1, 2)) * len(has) + np.arange(len(has))
+    points = []
+    for corners, differences in ((x, dx), (y, dy)):
+        point = np.empty((4, len(has)), dtype=np.int64)
+        point[:3] = corners
+        point[3] = np.where(has, corners.take(at) + (differences.take(at) >> 1), corners[0])
+        points.append(point)
+    return points[0], points[1], 3 + has.astype(np.int64)
 
 
 def triangle_cells(cols, rows, triangles):
@@ -167,8 +173,8 @@ def triangle_cells(cols, rows, triangles):
     triangle = np.repeat(np.arange(len(triangles)), count)
     col = np.empty(total, dtype=np.int64)
     row = np.empty(total, dtype=np.int64)
-    real = np.arange(4) < small_count[:, None]
-    at = (offset[small][:, None] + np.arange(4))[real]
+    real = np.arange(4)[:, None] < small_count
+    at = (offset[small] + np.arange(4)[:, None])[real]
     col[at], row[at] = small_col[real], small_row[real]
     if len(length):
         # Runs of one triangle are consecutive: each starts where the ones before it end.
@@ -186,14 +192,14 @@ def triangle_cells(cols, rows, triangles):
 def planes(cols, rows, heights, corners):
     """Coefficients ``(a, b, c)`` of ``h = a col + b row + c`` through ``heights`` (m x 3) at the
     lattice triangles ``corners`` (m x 3 vertex ids), in float64."""
-    x = cols[corners].astype(np.float64)
-    y = rows[corners].astype(np.float64)
-    ux, uy, uh = x[:, 1] - x[:, 0], y[:, 1] - y[:, 0], heights[:, 1] - heights[:, 0]
-    vx, vy, vh = x[:, 2] - x[:, 0], y[:, 2] - y[:, 0], heights[:, 2] - heights[:, 0]
+    x = _corner_values(cols, corners).astype(np.float64)
+    y = _corner_values(rows, corners).astype(np.float64)
+    ux, uy, uh = x[1] - x[0], y[1] - y[0], heights[:, 1] - heights[:, 0]
+    vx, vy, vh = x[2] - x[0], y[2] - y[0], heights[:, 2] - heights[:, 0]
     normal_z = ux * vy - uy * vx
     a = -(uy * vh - uh * vy) / normal_z
     b = -(uh * vx - ux * vh) / normal_z
-    return a, b, heights[:, 0] - a * x[:, 0] - b * y[:, 0]
+    return a, b, heights[:, 0] - a * x[0] - b * y[0]
 
 
 def segment_max(values, starts, segment=None):

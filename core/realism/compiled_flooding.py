@@ -21,9 +21,8 @@ from ..compiled import jit
 from ..errors import InputError, check_cancelled
 from .graph import _OFFSETS
 
-# The hash table of basin pairs starts with this many slots a basin (a basin has about three
-# neighbouring basins on a raster) and doubles when it is three quarters full.
-SLOTS_PER_BASIN = 4
+# The pairs of adjacent basins are gathered in bands of rows of about this many cells.
+BAND_CELLS = 1 << 17
 EMPTY = -1
 
 
@@ -43,9 +42,7 @@ def grid_minima_sweep(graph, lo, hi, s, boundary_drains, is_cancelled):
     check_cancelled(is_cancelled)
     query = _basin_minima(hi, lower.label, lower.k)
     roots, root_cells = _lowest_outlets(lo, lower.label, drains, np.zeros(0, np.int64), lower.k)
-    outlets = _necessary_outlets(
-        lower.k, lower.u, lower.v, lo[lower.pass_cell], roots, lo[root_cells], query, lower.bottom
-    )
+    outlets = _necessary_outlets(lower.k, lower.keys, lo[lower.pass_cell], roots, lo[root_cells], query, lower.bottom)
     del query
     check_cancelled(is_cancelled)
 
@@ -53,9 +50,7 @@ def grid_minima_sweep(graph, lo, hi, s, boundary_drains, is_cancelled):
     # when the numpy path shares them between lo and s), else on basins of its own.
     surface = lower if lower.monotone else _GridBasins(grid, s, s, s)
     surface_weights = s[surface.weight_cell]
-    filled = np.empty_like(s)
-    _fill(surface, s, surface_weights, drains, outlets, filled)
-    sources = _too_high(filled, hi, valid)
+    sources = _too_high(s, surface.label, _drain_levels_of(surface, s, surface_weights, drains, outlets), hi)
     if len(sources):
         check_cancelled(is_cancelled)
         roots, root_cells = _lowest_outlets(lo, lower.label, drains, outlets, lower.k)
@@ -63,10 +58,9 @@ def grid_minima_sweep(graph, lo, hi, s, boundary_drains, is_cancelled):
         weights = lo[edge_cells]
         # scipy's spanning tree takes the edges by their ranks: height, then index.
         order = np.argsort(weights, kind="stable")
-        # The fill is free until the second fill: it holds the caps meanwhile.
         changed, changed_parent = _capped(
-            lower.k, lower.u, lower.v, roots, edge_cells, weights, order, sources, hi, lo, s, lower.label,
-            surface.k1, surface.k2, grid.valid, rows, cols, grid.full_dr, grid.full_dc, filled,
+            lower.k, lower.keys, roots, edge_cells, weights, order, sources, hi, lo, s, lower.label,
+            surface.k1, surface.k2, grid.valid, rows, cols, grid.full_dr, grid.full_dc,
         )  # fmt: skip
         del edge_cells, weights, order, sources
         if np.all(s[changed_parent] <= s[changed]):
@@ -75,11 +69,12 @@ def grid_minima_sweep(graph, lo, hi, s, boundary_drains, is_cancelled):
                 grid.full_dc,
             )  # fmt: skip
         else:
+            surface = lower = None
             surface = _GridBasins(grid, s, s, s)
             surface_weights = s[surface.weight_cell]
-        _fill(surface, s, surface_weights, drains, outlets, filled)
-    z = filled if graph.all_valid else np.where(valid, filled, s)
-    return z, outlets
+    # The fill in place: s becomes z (nodata cells keep s).
+    _filled_surface(s, surface.label, _drain_levels_of(surface, s, surface_weights, drains, outlets), s)
+    return s, outlets
 
 
 class _Grid(NamedTuple):
@@ -112,21 +107,17 @@ class _GridBasins:
         self.bottom, self.monotone = _descent_basins(k1, k2, weight, valid, rows, cols, full_dr, full_dc, self.label)
         self.k = len(self.bottom)
         self.keys, self.pass_cell, self.weight_cell = _basin_passes(k1, k2, weight, self.label, self.k, grid)
-        self.u, self.v = np.divmod(self.keys, self.k + 1)
 
 
-def _fill(basins, h, weights, drains, outlets, out):
-    """``out`` = the fill of ``h`` draining to ``drains`` and ``outlets``, on ``basins`` (which
-    descend in h) with pass heights ``weights``."""
+def _drain_levels_of(basins, h, weights, drains, outlets):
+    """Each basin's height in the fill of ``h`` draining to ``drains`` and ``outlets``: its
+    bottleneck height to them over ``basins`` (which descend in h), with pass heights ``weights``."""
     roots, root_cells = _lowest_outlets(h, basins.label, drains, outlets, basins.k)
-    root_weights = h[root_cells]
-    order = np.argsort(np.concatenate([weights, root_weights]), kind="stable")
-    level = _drain_levels(basins.k, basins.u, basins.v, roots, order)
-    edge_weights = np.concatenate([weights, root_weights]).astype(np.float64)
-    level = np.where(level >= 0, edge_weights[np.maximum(level, 0)], np.inf)
-    if np.isinf(level).any():
+    edge_weights = np.concatenate([weights, h[root_cells]])
+    level = _drain_levels(basins.k, basins.keys, roots, np.argsort(edge_weights, kind="stable"))
+    if np.any(level < 0):
         raise InputError("a connected part of the terrain has no outlet to drain to; give it a boundary or an outlet")
-    _filled_surface(h, basins.label, level, out)
+    return edge_weights[level].astype(np.float64)
 
 
 @jit
@@ -140,9 +131,23 @@ def _before(k1, k2, a, b):
 
 
 @jit
+def _row_col(cell, cols):
+    """The row and column of a cell (ids are never negative: no floor correction, unlike divmod)."""
+    row = np.uint64(cell) // np.uint64(cols)
+    return np.int64(row), np.int64(cell - np.int64(row) * cols)
+
+
+@jit
 def _lowest(k1, k2, valid, rows, cols, dr, dc, cell):
     """The earliest of ``cell`` and its valid neighbours: its parent in the descent forest."""
-    r, c = divmod(cell, cols)
+    r, c = _row_col(cell, cols)
+    return _lowest_at(k1, k2, valid, rows, cols, dr, dc, r, c)
+
+
+@jit
+def _lowest_at(k1, k2, valid, rows, cols, dr, dc, r, c):
+    """:func:`_lowest` of the cell at row ``r``, column ``c``."""
+    cell = r * cols + c
     best = cell
     for i in range(len(dr)):
         nr, nc = r + dr[i], c + dc[i]
@@ -163,18 +168,20 @@ def _descent_basins(k1, k2, weight, valid, rows, cols, dr, dc, label):
     n = rows * cols
     k = 0
     monotone = True
-    for cell in range(n):
-        if not valid[cell]:
-            label[cell] = -1
-            continue
-        parent = _lowest(k1, k2, valid, rows, cols, dr, dc, cell)
-        if parent == cell:
-            label[cell] = k
-            k += 1
-        else:
-            label[cell] = -2 - parent
-            if weight[parent] > weight[cell]:
-                monotone = False
+    for r in range(rows):
+        for c in range(cols):
+            cell = r * cols + c
+            if not valid[cell]:
+                label[cell] = -1
+                continue
+            parent = _lowest_at(k1, k2, valid, rows, cols, dr, dc, r, c)
+            if parent == cell:
+                label[cell] = k
+                k += 1
+            else:
+                label[cell] = -2 - parent
+                if weight[parent] > weight[cell]:
+                    monotone = False
     bottom = np.empty(k, np.int64)
     for cell in range(n):
         if label[cell] >= 0:
@@ -204,69 +211,90 @@ def _slot(keys, key):
 
 
 @jit
-def _grown_table(keys, cells, weight_cells):
-    """The table with twice the slots, the same entries."""
-    new_keys = np.full(2 * len(keys), EMPTY, np.int64)
-    new_cells = np.empty(2 * len(keys), np.int64)
-    new_weight_cells = np.empty(2 * len(keys), np.int64)
-    for old in range(len(keys)):
-        if keys[old] != EMPTY:
-            slot = _slot(new_keys, keys[old])
-            new_keys[slot] = keys[old]
-            new_cells[slot] = cells[old]
-            new_weight_cells[slot] = weight_cells[old]
-    return new_keys, new_cells, new_weight_cells
+def _grown(array, size):
+    """``array`` in a new array of ``size`` entries (the rest unset)."""
+    grown = np.empty(size, array.dtype)
+    grown[: len(array)] = array
+    return grown
 
 
 @jit
-def _pass_table(k1, k2, weight, label, k, valid, rows, cols, dr, dc):
-    """Every pair of adjacent basins with its pass cell in the order ``(k1, k2, id)`` and in the
-    order ``(weight, id)``: a table of keys ``u * (k + 1) + v`` (u < v)."""
-    size = 1 << 10
-    while size < SLOTS_PER_BASIN * k:
+def _pass_candidates(k1, k2, weight, label, k, valid, rows, cols, dr, dc):
+    """Every pair of adjacent basins (key ``u * (k + 1) + v``, u < v) with its pass cells in the
+    orders ``(k1, k2, id)`` and ``(weight, id)``, once for each band of rows that it crosses:
+    a small hash table of one band's pairs stays in the cache, where one of all pairs would not."""
+    band = max(1, BAND_CELLS // cols)
+    size = 1 << 12
+    while size < 2 * band * cols:
         size <<= 1
-    keys = np.full(size, EMPTY, np.int64)
-    cells = np.empty(size, np.int64)
-    weight_cells = np.empty(size, np.int64)
-    used = 0
-    for r in range(rows):
-        for c in range(cols):
-            a = r * cols + c
-            if not valid[a]:
-                continue
-            for i in range(len(dr)):
-                nr, nc = r + dr[i], c + dc[i]
-                if nr >= rows or nc < 0 or nc >= cols:
+    table = np.full(size, EMPTY, np.int64)
+    slot_of = np.empty(size, np.int64)  # each table slot's entry in the output
+    n_out = 0
+    out_keys = np.empty(max(16, 2 * k), np.int64)
+    out_cells = np.empty(len(out_keys), label.dtype)
+    out_weight_cells = np.empty(len(out_keys), label.dtype)
+    for first_row in range(0, rows, band):
+        table[:] = EMPTY
+        for r in range(first_row, min(rows, first_row + band)):
+            for c in range(cols):
+                a = r * cols + c
+                if not valid[a]:
                     continue
-                b = nr * cols + nc
-                if not valid[b] or label[a] == label[b]:
-                    continue
-                key = min(label[a], label[b]) * np.int64(k + 1) + max(label[a], label[b])
-                high = b if _before(k1, k2, a, b) else a
-                weight_high = b if _before(weight, weight, a, b) else a
-                slot = _slot(keys, key)
-                if keys[slot] == EMPTY:
-                    keys[slot], cells[slot], weight_cells[slot] = key, high, weight_high
-                    used += 1
-                    if 4 * used > 3 * len(keys):
-                        keys, cells, weight_cells = _grown_table(keys, cells, weight_cells)
-                else:
-                    if _before(k1, k2, high, cells[slot]):
-                        cells[slot] = high
-                    if _before(weight, weight, weight_high, weight_cells[slot]):
-                        weight_cells[slot] = weight_high
-    return keys, cells, weight_cells
+                for i in range(len(dr)):
+                    nr, nc = r + dr[i], c + dc[i]
+                    if nr >= rows or nc < 0 or nc >= cols:
+                        continue
+                    b = nr * cols + nc
+                    if not valid[b] or label[a] == label[b]:
+                        continue
+                    key = min(label[a], label[b]) * np.int64(k + 1) + max(label[a], label[b])
+                    high = b if _before(k1, k2, a, b) else a
+                    weight_high = b if _before(weight, weight, a, b) else a
+                    slot = _slot(table, key)
+                    if table[slot] == EMPTY:
+                        if n_out == len(out_keys):
+                            out_keys = _grown(out_keys, 2 * n_out)
+                            out_cells = _grown(out_cells, 2 * n_out)
+                            out_weight_cells = _grown(out_weight_cells, 2 * n_out)
+                        table[slot], slot_of[slot] = key, n_out
+                        out_keys[n_out], out_cells[n_out], out_weight_cells[n_out] = key, high, weight_high
+                        n_out += 1
+                    else:
+                        j = slot_of[slot]
+                        if _before(k1, k2, high, out_cells[j]):
+                            out_cells[j] = high
+                        if _before(weight, weight, weight_high, out_weight_cells[j]):
+                            out_weight_cells[j] = weight_high
+    return out_keys[:n_out], out_cells[:n_out], out_weight_cells[:n_out]
+
+
+@jit
+def _merged_passes(k1, k2, weight, keys, cells, weight_cells, order):
+    """The candidates of :func:`_pass_candidates` taken in ``order`` (sorted keys), one per pair,
+    with its earliest pass cells."""
+    merged_keys = np.empty(len(keys), np.int64)
+    merged_cells = np.empty(len(keys), cells.dtype)
+    merged_weight_cells = np.empty(len(keys), cells.dtype)
+    n = 0
+    for j in order:
+        if n and keys[j] == merged_keys[n - 1]:
+            if _before(k1, k2, cells[j], merged_cells[n - 1]):
+                merged_cells[n - 1] = cells[j]
+            if _before(weight, weight, weight_cells[j], merged_weight_cells[n - 1]):
+                merged_weight_cells[n - 1] = weight_cells[j]
+        else:
+            merged_keys[n], merged_cells[n], merged_weight_cells[n] = keys[j], cells[j], weight_cells[j]
+            n += 1
+    return merged_keys[:n].copy(), merged_cells[:n].copy(), merged_weight_cells[:n].copy()
 
 
 def _basin_passes(k1, k2, weight, label, k, grid):
     """The pairs of adjacent basins sorted (keys), their pass cells in the order ``(k1, k2, id)``
     and in the order ``(weight, id)``."""
-    valid, rows, cols, half_dr, half_dc, _, _ = grid
-    keys, cells, weight_cells = _pass_table(k1, k2, weight, label, k, valid, rows, cols, half_dr, half_dc)
-    used = np.flatnonzero(keys != EMPTY)
-    keys, cells, weight_cells = keys[used], cells[used], weight_cells[used]
-    order = np.argsort(keys)
-    return keys[order], cells[order], weight_cells[order]
+    keys, cells, weight_cells = _pass_candidates(
+        k1, k2, weight, label, k, grid.valid, grid.rows, grid.cols, grid.half_dr, grid.half_dc
+    )
+    return _merged_passes(k1, k2, weight, keys, cells, weight_cells, np.argsort(keys))
 
 
 @jit
@@ -299,6 +327,16 @@ def _lowest_outlets(h, label, mask, extra, k):
 
 
 @jit
+def _ends(keys, k, roots, i):
+    """The two ends of edge ``i``: a pair of basins (``keys[i]``), or after the pairs a basin
+    holding an outlet and the root ``k``."""
+    if i < len(keys):
+        u = keys[i] // (k + 1)
+        return u, keys[i] - u * (k + 1)
+    return roots[i - len(keys)], k
+
+
+@jit
 def _find(root, a):
     while root[a] != a:
         root[a] = root[root[a]]
@@ -307,12 +345,11 @@ def _find(root, a):
 
 
 @jit
-def _necessary_outlets(k, u, v, w, roots, root_weights, query, bottom):
+def _necessary_outlets(k, keys, w, roots, root_weights, query, bottom):
     """Gray et al.'s sweep (:func:`.flooding._necessary_outlets`): the passes and the edges to the
     outlet root ``k`` join components in increasing height, before the queries at the same level;
     the queries come in increasing level, ties in basin order, and one whose component holds no
     outlet opens one at its basin's bottom."""
-    m = len(u)
     weights = np.concatenate((w, root_weights))
     edges = np.argsort(weights)
     asked = np.argsort(query, kind="mergesort")
@@ -326,8 +363,8 @@ def _necessary_outlets(k, u, v, w, roots, root_weights, query, bottom):
         level = query[basin]
         while e < len(edges) and weights[edges[e]] <= level:
             i = edges[e]
-            a = _find(root, u[i] if i < m else roots[i - m])
-            b = _find(root, v[i] if i < m else k)
+            a, b = _ends(keys, k, roots, i)
+            a, b = _find(root, a), _find(root, b)
             if a != b:
                 root[a] = b
                 hit[b] = hit[b] or hit[a]
@@ -341,11 +378,10 @@ def _necessary_outlets(k, u, v, w, roots, root_weights, query, bottom):
 
 
 @jit
-def _drain_levels(k, u, v, roots, order):
+def _drain_levels(k, keys, roots, order):
     """For each basin, the edge (index into the passes followed by the root edges) at which it
     joins the root ``k`` when the edges join components in ``order`` (Kruskal): its bottleneck
     height to the outlets; -1 when it never does."""
-    m = len(u)
     root = np.arange(k + 1)
     drained = np.zeros(k + 1, np.bool_)
     drained[k] = True
@@ -356,8 +392,8 @@ def _drain_levels(k, u, v, roots, order):
     following = np.full(k + 1, -1, np.int64)
     level = np.full(k, -1, np.int64)
     for i in order:
-        a = _find(root, u[i] if i < m else roots[i - m])
-        b = _find(root, v[i] if i < m else k)
+        a, b = _ends(keys, k, roots, i)
+        a, b = _find(root, a), _find(root, b)
         if a == b:
             continue
         if drained[a] != drained[b]:
@@ -389,32 +425,31 @@ def _filled_surface(h, label, level, out):
 
 
 @jit
-def _too_high(filled, hi, valid):
-    """The valid cells whose fill rises above their upper bound."""
+def _too_high(h, label, level, hi):
+    """The valid cells whose fill, ``max(level of the basin, h)``, rises above their upper bound."""
     count = 0
-    for cell in range(len(filled)):
-        if valid[cell] and filled[cell] > hi[cell]:
+    for cell in range(len(h)):
+        if label[cell] >= 0 and max(level[label[cell]], h[cell]) > hi[cell]:
             count += 1
     cells = np.empty(count, np.int64)
     count = 0
-    for cell in range(len(filled)):
-        if valid[cell] and filled[cell] > hi[cell]:
+    for cell in range(len(h)):
+        if label[cell] >= 0 and max(level[label[cell]], h[cell]) > hi[cell]:
             cells[count] = cell
             count += 1
     return cells
 
 
 @jit
-def _spanning_tree(k, u, v, roots, order):
+def _spanning_tree(k, keys, roots, order):
     """The edges of the minimum spanning forest of the passes and root edges taken in ``order``
     (distinct ranks: the one scipy finds), hung from the root ``k``: each basin's parent basin
     and edge (``k`` and -1 when no outlet is reached), and the basins in breadth-first order."""
-    m = len(u)
     root = np.arange(k + 1)
     tree = np.empty(k, np.int64)
     n_tree = 0
     for i in order:
-        a, b = (u[i], v[i]) if i < m else (roots[i - m], k)
+        a, b = _ends(keys, k, roots, i)
         ra, rb = _find(root, a), _find(root, b)
         if ra != rb:
             root[ra] = rb
@@ -423,7 +458,7 @@ def _spanning_tree(k, u, v, roots, order):
     degree = np.zeros(k + 2, np.int64)
     for t in range(n_tree):
         i = tree[t]
-        a, b = (u[i], v[i]) if i < m else (roots[i - m], k)
+        a, b = _ends(keys, k, roots, i)
         degree[a + 1] += 1
         degree[b + 1] += 1
     start = np.cumsum(degree)
@@ -432,7 +467,7 @@ def _spanning_tree(k, u, v, roots, order):
     via = np.empty(2 * n_tree, np.int64)
     for t in range(n_tree):
         i = tree[t]
-        a, b = (u[i], v[i]) if i < m else (roots[i - m], k)
+        a, b = _ends(keys, k, roots, i)
         neighbour[fill[a]], via[fill[a]] = b, i
         fill[a] += 1
         neighbour[fill[b]], via[fill[b]] = a, i
@@ -459,44 +494,50 @@ def _spanning_tree(k, u, v, roots, order):
 
 
 @jit
-def _walk(cap, cell, value, k1, k2, valid, rows, cols, dr, dc):
-    """Lower the caps down the descent forest from ``cell`` while ``value`` is below them."""
-    while value < cap[cell]:
-        cap[cell] = value
+def _walk(caps, cell, value, k1, k2, valid, rows, cols, dr, dc):
+    """Lower the caps down the descent forest from ``cell`` while ``value`` is below them;
+    ``caps`` is a hash table of (cells, caps, entries), returned as it may have grown."""
+    cells, values, used = caps
+    while True:
+        slot = _slot(cells, cell)
+        if cells[slot] == EMPTY:
+            cells[slot] = cell
+            used += 1
+        elif value >= values[slot]:
+            break
+        values[slot] = value
+        if 2 * used > len(cells):
+            cells, values = _grown_caps(cells, values)
         parent = _lowest(k1, k2, valid, rows, cols, dr, dc, cell)
         if parent == cell:
-            return
+            break
         cell = parent
+    return cells, values, used
+
+
+@jit
+def _grown_caps(cells, values):
+    """The table of caps with twice the slots, the same entries."""
+    new_cells = np.full(2 * len(cells), EMPTY, np.int64)
+    new_values = np.empty(2 * len(cells), values.dtype)
+    for old in range(len(cells)):
+        if cells[old] != EMPTY:
+            slot = _slot(new_cells, cells[old])
+            new_cells[slot], new_values[slot] = cells[old], values[old]
+    return new_cells, new_values
 
 
 @jit
 def _capped(
-    k,
-    u,
-    v,
-    roots,
-    edge_cells,
-    weights,
-    order,
-    sources,
-    hi,
-    lo,
-    s,
-    label,
-    fill_k1,
-    fill_k2,
-    valid,
-    rows,
-    cols,
-    dr,
-    dc,
-    cap,
+    k, keys, roots, edge_cells, weights, order, sources, hi, lo, s, label, fill_k1, fill_k2, valid, rows, cols, dr, dc
 ):
     """:meth:`.flooding._Basins.drain_path_caps` on the bounds' basins (``label``, forest of ``(lo,
     s, id)``), then ``g = max(lo, min(s, cap))`` in ``s`` on the capped cells; returns the cells
-    that it lowered and their parents in the forest of ``(fill_k1, fill_k2, id)``."""
-    m = len(u)
-    parent, edge, breadth_first = _spanning_tree(k, u, v, roots, order)
+    that it lowered and their parents in the forest of ``(fill_k1, fill_k2, id)``.
+
+    The caps are kept in a hash table: the drain paths hold few of the cells."""
+    m = len(keys)
+    parent, edge, breadth_first = _spanning_tree(k, keys, roots, order)
     need = np.full(k + 1, np.inf)
     for cell in sources:
         need[label[cell]] = min(need[label[cell]], hi[cell])
@@ -504,22 +545,24 @@ def _capped(
         basin = breadth_first[j]
         if parent[basin] < k:
             need[parent[basin]] = min(need[parent[basin]], need[basin])
-    cap[:] = np.inf
+    size = 1 << 10
+    while size < 8 * len(sources):
+        size <<= 1
+    caps = (np.full(size, EMPTY, np.int64), np.empty(size, np.float64), 0)
     for cell in sources:
-        _walk(cap, cell, hi[cell], lo, s, valid, rows, cols, dr, dc)
+        caps = _walk(caps, cell, np.float64(hi[cell]), lo, s, valid, rows, cols, dr, dc)
     for basin in range(k):
         if need[basin] == np.inf:
             continue
-        value = need[basin]
         e = edge[basin]
         high = edge_cells[e]
-        _walk(cap, high, value, lo, s, valid, rows, cols, dr, dc)
+        caps = _walk(caps, high, need[basin], lo, s, valid, rows, cols, dr, dc)
         if e >= m:
             continue
         # The pass's lower end: a neighbour in the other basin no higher than the pass (the
         # last such in the order of :meth:`.graph.GridGraph.neighbours`, as numpy's assignment).
         other = parent[basin] if label[high] == basin else basin
-        r, c = divmod(high, cols)
+        r, c = _row_col(high, cols)
         low = -1
         for i in range(len(dr)):
             nr, nc = r + dr[i], c + dc[i]
@@ -528,26 +571,23 @@ def _capped(
                 if valid[b] and label[b] == other and lo[b] <= weights[e]:
                     low = b
         if low >= 0:
-            _walk(cap, low, value, lo, s, valid, rows, cols, dr, dc)
+            caps = _walk(caps, low, need[basin], lo, s, valid, rows, cols, dr, dc)
+    cells, values, used = caps
     # The cells that g lowers, with their parents in the forest of the fill (read before s changes).
+    changed = np.empty(used, np.int64)
+    changed_parent = np.empty(used, np.int64)
     count = 0
-    for cell in range(len(cap)):
-        if cap[cell] < np.inf and _capped_value(s[cell], lo[cell], cap[cell]) < s[cell]:
+    for slot in range(len(cells)):
+        cell = cells[slot]
+        if cell != EMPTY and _capped_value(s[cell], lo[cell], values[slot]) < s[cell]:
+            changed[count] = cell
+            changed_parent[count] = _lowest(fill_k1, fill_k2, valid, rows, cols, dr, dc, cell)
             count += 1
-    changed = np.empty(count, np.int64)
-    changed_parent = np.empty(count, np.int64)
-    count = 0
-    for cell in range(len(cap)):
-        if cap[cell] < np.inf:
-            lowered = _capped_value(s[cell], lo[cell], cap[cell])
-            if lowered < s[cell]:
-                changed[count] = cell
-                changed_parent[count] = _lowest(fill_k1, fill_k2, valid, rows, cols, dr, dc, cell)
-                count += 1
-    for cell in range(len(cap)):
-        if cap[cell] < np.inf:
-            s[cell] = _capped_value(s[cell], lo[cell], cap[cell])
-    return changed, changed_parent
+    for slot in range(len(cells)):
+        cell = cells[slot]
+        if cell != EMPTY:
+            s[cell] = _capped_value(s[cell], lo[cell], values[slot])
+    return changed[:count].copy(), changed_parent[:count].copy()
 
 
 @jit
@@ -562,7 +602,7 @@ def _lowered_passes(weights, keys, k, label, g, changed, valid, rows, cols, dr, 
     """The pass heights of a surface lowered to ``g`` at the ``changed`` cells: each pair's least
     of its old height and of its edges at a changed cell (:meth:`.flooding._Basins.lowered`)."""
     for a in changed:
-        r, c = divmod(a, cols)
+        r, c = _row_col(a, cols)
         for i in range(len(dr)):
             nr, nc = r + dr[i], c + dc[i]
             if 0 <= nr < rows and 0 <= nc < cols:

@@ -15,8 +15,11 @@ from numpy.typing import ArrayLike
 from scipy.sparse import coo_matrix
 from scipy.sparse.csgraph import connected_components
 
+from ..compiled import twin
 from .checks import node_values
-from .graph import TerrainGraph, check_graph
+from .graph import GridGraph, TerrainGraph, check_graph
+
+_compiled = twin(__package__, "compiled_extrema")
 
 
 @dataclass(frozen=True)
@@ -62,6 +65,10 @@ def count_extrema(graph: TerrainGraph, z: ArrayLike, boundary_drains: bool = Fal
     z = node_values(z, "z", check_graph(graph).shape, None if graph.all_valid else graph.valid).astype(
         np.float64, copy=False
     )
+    compiled = _compiled()
+    if compiled is not None and isinstance(graph, GridGraph):
+        n_minima, n_maxima, n_both = compiled.grid_extrema(graph, z, boundary_drains)
+        return Extrema(n_minima=int(n_minima), n_maxima=int(n_maxima), n_extrema=int(n_minima + n_maxima - n_both))
     lower, higher, equal, a, b = graph.neighbour_comparison(z)
     single = graph.valid & ~equal
     if boundary_drains:

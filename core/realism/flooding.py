@@ -128,8 +128,8 @@ def _checked(
 def minima_sweep(graph, lo, hi, start=None, boundary_drains=False, is_cancelled=None):
     """:func:`fewest_minima` on checked inputs (flat bounds of one float type, lo <= hi): the
     work, for callers that checked them once."""
-    s = (lo + hi) / 2 if start is None else np.asarray(start).ravel().astype(lo.dtype, copy=False)
-    s = np.maximum(s, lo)  # np.clip, twice as fast on numpy 1.24
+    s = (lo + hi) / 2 if start is None else np.array(start, dtype=lo.dtype).ravel()
+    np.maximum(s, lo, out=s)  # np.clip, twice as fast on numpy 1.24
     np.minimum(s, hi, out=s)
     compiled = _compiled()
     if compiled is not None and isinstance(graph, GridGraph):

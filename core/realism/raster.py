@@ -138,6 +138,7 @@ def remove_extrema(
             z, _ = maxima_sweep(graph, lo, hi, reference, boundary_drains, is_cancelled)
         else:
             z = alternate_extrema(graph, lo, hi, reference, boundary_drains, RASTER_ROUNDS, is_cancelled)
+        del lo, hi
         report(80)
         check_cancelled(is_cancelled)
         z = _stored(z, dtype)

@@ -44,6 +44,11 @@ from .triangulation import LatticeTriangulation
 # The elevation fit tries triangles up to this many times ε off (or ε plus one step of a
 # quantized DEM's elevations, if more), in this many sweeps a round.
 FIT_REACH = 1.5
+# With ``fit_large_triangles``, a large triangle whose sparse samples are within this many times
+# ε (or ε plus one step) is scanned in full and offered to the fit.  Measured on the 4097²
+# fractal at 1 % of relief: 1.25 gives fewer vertices than FIT_REACH in less time (14 812 against
+# 15 102; 23 110 without), and no more anywhere else in the benchmarks.
+LARGE_FIT_REACH = 1.25
 QUANTUM_SAMPLE = 65_536  # cells sampled to find the step of a quantized DEM
 FIT_SWEEPS = 2
 
@@ -95,14 +100,11 @@ def _elevation_step(z):
     return float(steps.min()) if steps.size else 0.0
 
 
-def _grown(values, size, fill=0):
-    """``values`` with room for at least ``size`` entries, the new ones ``fill``.  Arrays grow by a
-    quarter, not by doubling, which at the peak could leave half of every per-slot array unused."""
+def _grown(values, size):
+    """``values`` with room for at least ``size`` entries (doubling), the new ones zero (False)."""
     if size <= len(values):
         return values
-    grown = np.full(max(size, len(values) + len(values) // 4), fill, dtype=values.dtype)
-    grown[: len(values)] = values
-    return grown
+    return np.concatenate([values, np.zeros(max(size, 2 * len(values)) - len(values), values.dtype)])
 
 
 def hull_cells(valid):
@@ -230,7 +232,7 @@ def greedy_refinement(
         triangulation = initial.triangulation
     state = Refiner(z, valid, coverable, threshold, triangulation, is_cancelled)
     if fit_elevations and fit_large_triangles:
-        state.split_proof = state.reach
+        state.split_proof = state.within(LARGE_FIT_REACH)
     if initial is not None:
         state.seed(initial)
     fitter = StarFit(state.lattice(1), threshold, fit_margin(tolerance, largest)) if fit_elevations else None
@@ -306,11 +308,9 @@ class Refiner:
     on the whole triangulation; per-slot arrays grow by doubling."""
 
     def __init__(self, z, valid, coverable, threshold, triangulation, is_cancelled):
-        # C order, so that the lattices are views of these arrays (a copy only of other layouts).
-        z, valid, coverable = (np.ascontiguousarray(grid) for grid in (z, valid, coverable))
         self.z, self.ncols, self.threshold = z, z.shape[1], threshold
-        # On integer DEMs at ε below a unit every open triangle is a unit off: within reach.
-        self.reach = max(FIT_REACH * threshold, threshold + _elevation_step(z))
+        self._step = _elevation_step(z)
+        self.reach = self.within(FIT_REACH)
         # A sparse sample farther than this proves that a triangle must be split.
         self.split_proof = threshold
         self.triangulation = triangulation
@@ -335,6 +335,12 @@ class Refiner:
         self.unflippable = np.zeros(0, dtype=bool)  # triangles none of whose edges flipped within ε
         self.open = np.zeros(0, dtype=np.int64)  # sorted slots of the open triangles
         self.removed = np.zeros(0, dtype=bool)  # vertices removed by decimation
+
+    def within(self, factor):
+        """The distance ``factor`` times the threshold, or the threshold plus one step of a
+        quantized DEM's elevations if more: on integer DEMs at ε below a unit every open
+        triangle is a unit off."""
+        return max(factor * self.threshold, self.threshold + self._step)
 
     @property
     def vertex_z(self):
@@ -421,13 +427,8 @@ class Refiner:
             self.removed = _grown(self.removed, n)
         m = len(tri.vertices)
         self.unflippable = _grown(self.unflippable, m)
-        if m > len(self.fit.key):
-            self.fit, self.void_fit = (
-                TriangleScan(
-                    _grown(fit.key, m, -1.0), _grown(fit.cell, m), _grown(fit.n_coverable, m), _grown(fit.n_cells, m)
-                )
-                for fit in (self.fit, self.void_fit)
-            )
+        self.fit = self.fit.grown(m)
+        self.void_fit = self.void_fit.grown(m)
         self.exact = _grown(self.exact, m)
 
     def touched(self, changed):

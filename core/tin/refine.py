@@ -100,11 +100,14 @@ def _elevation_step(z):
     return float(steps.min()) if steps.size else 0.0
 
 
-def _grown(values, size):
-    """``values`` with room for at least ``size`` entries (doubling), the new ones zero (False)."""
+def _grown(values, size, fill=0):
+    """``values`` with room for at least ``size`` entries, the new ones ``fill``.  Arrays grow by a
+    quarter, not by doubling, which at the peak could leave half of every per-slot array unused."""
     if size <= len(values):
         return values
-    return np.concatenate([values, np.zeros(max(size, 2 * len(values)) - len(values), values.dtype)])
+    grown = np.full(max(size, len(values) + len(values) // 4), fill, dtype=values.dtype)
+    grown[: len(values)] = values
+    return grown
 
 
 def hull_cells(valid):
@@ -308,6 +311,8 @@ class Refiner:
     on the whole triangulation; per-slot arrays grow by doubling."""
 
     def __init__(self, z, valid, coverable, threshold, triangulation, is_cancelled):
+        # C order, so that the lattices are views of these arrays (a copy only of other layouts).
+        z, valid, coverable = (np.ascontiguousarray(grid) for grid in (z, valid, coverable))
         self.z, self.ncols, self.threshold = z, z.shape[1], threshold
         self._step = _elevation_step(z)
         self.reach = self.within(FIT_REACH)
@@ -427,8 +432,13 @@ class Refiner:
             self.removed = _grown(self.removed, n)
         m = len(tri.vertices)
         self.unflippable = _grown(self.unflippable, m)
-        self.fit = self.fit.grown(m)
-        self.void_fit = self.void_fit.grown(m)
+        if m > len(self.fit.key):
+            self.fit, self.void_fit = (
+                TriangleScan(
+                    _grown(fit.key, m, -1.0), _grown(fit.cell, m), _grown(fit.n_coverable, m), _grown(fit.n_cells, m)
+                )
+                for fit in (self.fit, self.void_fit)
+            )
         self.exact = _grown(self.exact, m)
 
     def touched(self, changed):

@@ -12,10 +12,15 @@ fresh process from a GeoTIFF to a raster file, timed as a whole (wall seconds, a
 memory from ``/usr/bin/time``):
 
 - ours: ``remove_extrema(mode="pits")``, 8-connected, edges and nodata draining, Float32 output
-  (read, choose, write; the core call alone is also reported);
+  (read, choose, write; the core call alone is also reported; numba's cache of compiled loops is
+  filled by the smaller DEMs that run first);
 - SAGA "Fill Sinks (Wang & Liu)" (ta_preprocessor 4) and "Fill Sinks XXL (Wang & Liu)"
   (ta_preprocessor 5), minimum slope 0;
 - GRASS ``r.fill.dir`` (import, fill, export, in a temporary location).
+
+On the 4097² terrain ours and SAGA's XXL fill run 3 times, interleaved (the machine's load hits
+both alike), and the targets compare medians: wall time ≤ 1.0 × SAGA XXL's, peak ≤ 1 GiB; both are
+printed as ratios to every peer of the same run.
 
 The fills remove every pit but change cells without bound; ours moves no cell by more than its
 uncertainty and leaves only the pits no choice inside the intervals can remove (Gray et al.'s
@@ -51,8 +56,10 @@ SHARED_DEMS = REPO.parent / "shared" / "data" / "dems"
 BUNDLED_DEMS = REPO / "resources" / "sample_dem"
 REPORT = REPO / "build" / "bench_realism.md"
 UNCERTAINTY_FRACTION = 0.005
-TARGET_TIME_RATIO = 2.0  # ours / SAGA Fill Sinks XXL on fractal4097
-TARGET_PEAK_MB = 3 * 1024.0
+TARGET_DEM = "fractal4097"
+TARGET_TIME_RATIO = 1.0  # ours / SAGA Fill Sinks XXL on TARGET_DEM, medians of interleaved runs
+TARGET_PEAK_MB = 1024.0  # ours' peak resident memory on TARGET_DEM
+TARGET_REPEATS = 3  # interleaved runs of ours and SAGA Fill Sinks XXL on TARGET_DEM
 TARGET_PROFILE_SECONDS = 1.0
 PROFILE_VERTICES = 100_000
 TIMEOUT = 3600
@@ -137,22 +144,48 @@ def timed(command, timeout=TIMEOUT):
     return proc.returncode == 0, wall, peak, stdout, stderr.strip().splitlines()[-3:]
 
 
-def run_methods(name, dem_path, delta, workdir):
-    """Every method's output file and measurements for one DEM."""
+def run_methods(name, dem_path, delta, workdir, repeats=1):
+    """Every method's output file and measurements for one DEM; ours and SAGA's XXL fill run
+    ``repeats`` times, interleaved, and keep the median wall time and the largest peak."""
     out = Path(workdir) / name
     out.mkdir(exist_ok=True)
-    runs = {}
+    saga = shutil.which("saga_cmd")
     ours = out / "ours.tif"
-    ok, wall, peak, stdout, tail = timed([sys.executable, __file__, "--child", str(dem_path), str(ours), repr(delta)])
-    core = json.loads(stdout.strip().splitlines()[-1])["core_seconds"] if ok else float("nan")
-    runs["ours"] = dict(ok=ok, wall=wall, peak=peak, path=ours, core=core, tail=tail)
-    if shutil.which("saga_cmd"):
-        for key, tool in (("saga", "4"), ("saga_xxl", "5")):
-            path = out / f"{key}.sdat"
-            ok, wall, peak, _, tail = timed(
-                ["saga_cmd", "ta_preprocessor", tool, "-ELEV", str(dem_path), "-FILLED", str(path), "-MINSLOPE", "0"]
-            )
-            runs[key] = dict(ok=ok, wall=wall, peak=peak, path=path, tail=tail)
+    ours_command = [sys.executable, __file__, "--child", str(dem_path), str(ours), repr(delta)]
+
+    def saga_command(tool, path):
+        return ["saga_cmd", "ta_preprocessor", tool, "-ELEV", str(dem_path), "-FILLED", str(path), "-MINSLOPE", "0"]
+
+    repeated = {"ours": []}
+    if saga:
+        repeated["saga_xxl"] = []
+    for _ in range(repeats):
+        repeated["ours"].append(timed(ours_command))
+        if saga:
+            repeated["saga_xxl"].append(timed(saga_command("5", out / "saga_xxl.sdat")))
+    runs = {}
+    for key, results in repeated.items():
+        ok = all(result[0] for result in results)
+        walls = [result[1] for result in results]
+        runs[key] = dict(
+            ok=ok,
+            wall=float(np.median(walls)),
+            walls=walls,
+            peak=max(result[2] for result in results),
+            path=ours if key == "ours" else out / "saga_xxl.sdat",
+            tail=next((result[4] for result in results if not result[0]), results[-1][4]),
+        )
+    runs["ours"]["core"] = (
+        float(
+            np.median([json.loads(result[3].strip().splitlines()[-1])["core_seconds"] for result in repeated["ours"]])
+        )
+        if runs["ours"]["ok"]
+        else float("nan")
+    )
+    if saga:
+        path = out / "saga.sdat"
+        ok, wall, peak, _, tail = timed(saga_command("4", path))
+        runs["saga"] = dict(ok=ok, wall=wall, walls=[wall], peak=peak, path=path, tail=tail)
     if shutil.which("grass"):
         path = out / "grass.tif"
         script = (
@@ -164,7 +197,7 @@ def run_methods(name, dem_path, delta, workdir):
         ok, wall, peak, _, tail = timed(
             ["grass", "--tmp-location", "XY", "--exec", "bash", "-c", script], GRASS_TIMEOUT
         )
-        runs["grass"] = dict(ok=ok, wall=wall, peak=peak, path=path, tail=tail)
+        runs["grass"] = dict(ok=ok, wall=wall, walls=[wall], peak=peak, path=path, tail=tail)
     return runs
 
 
@@ -266,6 +299,38 @@ def gap_line(gaps):
     )
 
 
+def target_lines(target):
+    """The targets on TARGET_DEM (wall time against SAGA's XXL fill, peak memory) and ours as
+    ratios to every peer of the same run, as Markdown lines."""
+    ours = target.get("ours")
+    if not ours or not ours["ok"]:
+        return []
+    lines = [f"| target ({TARGET_DEM}) | measured | result |", "|---|---|---|"]
+    xxl = target.get("saga_xxl")
+    if xxl and xxl["ok"]:
+        ratio = ours["wall"] / xxl["wall"]
+        lines.append(
+            f"| wall ≤ {TARGET_TIME_RATIO:g} × SAGA Fill Sinks XXL (medians of {len(ours['walls'])}) | "
+            f"{ours['wall']:.2f} s vs {xxl['wall']:.2f} s = {ratio:.2f}× | "
+            f"{'PASS' if ratio <= TARGET_TIME_RATIO else 'FAIL'} |"
+        )
+    else:
+        lines.append(f"| wall ≤ {TARGET_TIME_RATIO:g} × SAGA Fill Sinks XXL | SAGA not run (saga_cmd missing) | n/a |")
+    lines.append(
+        f"| peak ≤ {TARGET_PEAK_MB / 1024:g} GiB | {ours['peak']:.0f} MiB | "
+        f"{'PASS' if ours['peak'] <= TARGET_PEAK_MB else 'FAIL'} |"
+    )
+    lines.append("")
+    peers = [(method, run) for method, run in target.items() if method != "ours" and run["ok"]]
+    if peers:
+        lines.append(f"| ours / peer on {TARGET_DEM} | wall | peak memory |")
+        lines.append("|---|---:|---:|")
+        for method, run in peers:
+            lines.append(f"| {method} | {ours['wall'] / run['wall']:.2f}× | {ours['peak'] / run['peak']:.2f}× |")
+        lines.append("")
+    return lines
+
+
 def main(argv=None):
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--quick", action="store_true")
@@ -281,14 +346,14 @@ def main(argv=None):
         for name, path in discover_dems(args.quick, workdir):
             before, relief = pits_before(path)
             delta = UNCERTAINTY_FRACTION * relief
-            runs = run_methods(name, path, delta, workdir)
+            runs = run_methods(name, path, delta, workdir, TARGET_REPEATS if name == TARGET_DEM else 1)
             for method, run in runs.items():
                 if run["ok"]:
                     pits, changed, largest, lost = measure(path, run["path"])
                 else:
                     pits = changed = largest = lost = None
                 rows.append((name, delta, before, method, run, pits, changed, largest, lost))
-                if name == "fractal4097":
+                if name == TARGET_DEM:
                     target[method] = run
             print(f"{name}: done", flush=True)
         profile_seconds = profile_timing()
@@ -300,7 +365,8 @@ def main(argv=None):
     lines.append(
         f"Uncertainty ±{100 * UNCERTAINTY_FRACTION:g} % of each DEM's relief; pits are 8-connected local "
         "minimum plateaus not touching the edge or nodata. Seconds are whole runs (read, compute, write); "
-        "ours' core call in brackets. Peak is the resident set's maximum."
+        f"ours' core call in brackets; on {TARGET_DEM}, ours and SAGA XXL give medians of {TARGET_REPEATS} "
+        "interleaved runs. Peak is the resident set's maximum."
     )
     lines.append("")
     lines.append("| dem | ± | pits before | method | pits left | cells changed | max change | seconds | peak MiB |")
@@ -317,19 +383,7 @@ def main(argv=None):
             f"{run['peak']:.0f} |"
         )
     lines.append("")
-    if "ours" in target and "saga_xxl" in target and target["ours"]["ok"] and target["saga_xxl"]["ok"]:
-        ratio = target["ours"]["wall"] / target["saga_xxl"]["wall"]
-        lines.append("| target (fractal4097) | measured | result |")
-        lines.append("|---|---|---|")
-        lines.append(
-            f"| wall ≤ {TARGET_TIME_RATIO:g} × SAGA Fill Sinks XXL | {target['ours']['wall']:.2f} s vs "
-            f"{target['saga_xxl']['wall']:.2f} s = {ratio:.2f}× | {'PASS' if ratio <= TARGET_TIME_RATIO else 'FAIL'} |"
-        )
-        lines.append(
-            f"| peak ≤ 3 GB | {target['ours']['peak']:.0f} MiB | "
-            f"{'PASS' if target['ours']['peak'] <= TARGET_PEAK_MB else 'FAIL'} |"
-        )
-        lines.append("")
+    lines.extend(target_lines(target))
     lines.append(
         f"Profile: shortest path through {PROFILE_VERTICES} intervals in {profile_seconds:.3f} s of core time "
         f"(target ≤ {TARGET_PROFILE_SECONDS:g} s: {'PASS' if profile_seconds <= TARGET_PROFILE_SECONDS else 'FAIL'})."

@@ -19,10 +19,13 @@ import numpy as np
 
 from ..compiled import jit
 from ..errors import InputError, check_cancelled
+from .flooding import _stable_argsort
 from .graph import _OFFSETS
 
-# The pairs of adjacent basins are gathered in bands of rows of about this many cells.
-BAND_CELLS = 1 << 17
+# The pairs of adjacent basins are gathered in bands of rows of about this many cells, and
+# room is made first for this many (a pair that crosses bands comes once a band) a basin.
+BAND_CELLS = 1 << 18
+CANDIDATES_PER_BASIN = 5
 EMPTY = -1
 
 
@@ -57,7 +60,7 @@ def grid_minima_sweep(graph, lo, hi, s, boundary_drains, is_cancelled):
         edge_cells = np.concatenate([lower.pass_cell, root_cells])
         weights = lo[edge_cells]
         # scipy's spanning tree takes the edges by their ranks: height, then index.
-        order = np.argsort(weights, kind="stable")
+        order = _stable_argsort(weights)
         changed, changed_parent = _capped(
             lower.k, lower.keys, roots, edge_cells, weights, order, sources, hi, lo, s, lower.label,
             surface.k1, surface.k2, grid.valid, rows, cols, grid.full_dr, grid.full_dc,
@@ -114,7 +117,7 @@ def _drain_levels_of(basins, h, weights, drains, outlets):
     bottleneck height to them over ``basins`` (which descend in h), with pass heights ``weights``."""
     roots, root_cells = _lowest_outlets(h, basins.label, drains, outlets, basins.k)
     edge_weights = np.concatenate([weights, h[root_cells]])
-    level = _drain_levels(basins.k, basins.keys, roots, np.argsort(edge_weights, kind="stable"))
+    level = _drain_levels(basins.k, basins.keys, roots, _stable_argsort(edge_weights))
     if np.any(level < 0):
         raise InputError("a connected part of the terrain has no outlet to drain to; give it a boundary or an outlet")
     return edge_weights[level].astype(np.float64)
@@ -224,17 +227,15 @@ def _pass_candidates(k1, k2, weight, label, k, valid, rows, cols, dr, dc):
     orders ``(k1, k2, id)`` and ``(weight, id)``, once for each band of rows that it crosses:
     a small hash table of one band's pairs stays in the cache, where one of all pairs would not."""
     band = max(1, BAND_CELLS // cols)
-    size = 1 << 12
-    while size < 2 * band * cols:
-        size <<= 1
-    table = np.full(size, EMPTY, np.int64)
-    slot_of = np.empty(size, np.int64)  # each table slot's entry in the output
+    table = np.full(1 << 12, EMPTY, np.int64)
+    slot_of = np.empty(len(table), np.int64)  # each table slot's entry in the output
     n_out = 0
-    out_keys = np.empty(max(16, 2 * k), np.int64)
+    out_keys = np.empty(CANDIDATES_PER_BASIN * k + 1024, np.int64)
     out_cells = np.empty(len(out_keys), label.dtype)
     out_weight_cells = np.empty(len(out_keys), label.dtype)
     for first_row in range(0, rows, band):
         table[:] = EMPTY
+        band_start = n_out
         for r in range(first_row, min(rows, first_row + band)):
             for c in range(cols):
                 a = r * cols + c
@@ -251,30 +252,42 @@ def _pass_candidates(k1, k2, weight, label, k, valid, rows, cols, dr, dc):
                     high = b if _before(k1, k2, a, b) else a
                     weight_high = b if _before(weight, weight, a, b) else a
                     slot = _slot(table, key)
-                    if table[slot] == EMPTY:
-                        if n_out == len(out_keys):
-                            out_keys = _grown(out_keys, 2 * n_out)
-                            out_cells = _grown(out_cells, 2 * n_out)
-                            out_weight_cells = _grown(out_weight_cells, 2 * n_out)
-                        table[slot], slot_of[slot] = key, n_out
-                        out_keys[n_out], out_cells[n_out], out_weight_cells[n_out] = key, high, weight_high
-                        n_out += 1
-                    else:
+                    if table[slot] != EMPTY:
                         j = slot_of[slot]
                         if _before(k1, k2, high, out_cells[j]):
                             out_cells[j] = high
                         if _before(weight, weight, weight_high, out_weight_cells[j]):
                             out_weight_cells[j] = weight_high
+                        continue
+                    if n_out == len(out_keys):
+                        size = n_out + n_out // 2
+                        out_keys = _grown(out_keys, size)
+                        out_cells = _grown(out_cells, size)
+                        out_weight_cells = _grown(out_weight_cells, size)
+                    table[slot], slot_of[slot] = key, n_out
+                    out_keys[n_out], out_cells[n_out], out_weight_cells[n_out] = key, high, weight_high
+                    n_out += 1
+                    if 2 * (n_out - band_start) > len(table):
+                        # Twice the slots, this band's pairs entered again.
+                        table = np.full(2 * len(table), EMPTY, np.int64)
+                        slot_of = np.empty(len(table), np.int64)
+                        for j in range(band_start, n_out):
+                            slot = _slot(table, out_keys[j])
+                            table[slot], slot_of[slot] = out_keys[j], j
     return out_keys[:n_out], out_cells[:n_out], out_weight_cells[:n_out]
 
 
 @jit
-def _merged_passes(k1, k2, weight, keys, cells, weight_cells, order):
-    """The candidates of :func:`_pass_candidates` taken in ``order`` (sorted keys), one per pair,
-    with its earliest pass cells."""
-    merged_keys = np.empty(len(keys), np.int64)
-    merged_cells = np.empty(len(keys), cells.dtype)
-    merged_weight_cells = np.empty(len(keys), cells.dtype)
+def _merged_passes(k1, k2, weight, keys, cells, weight_cells):
+    """The candidates of :func:`_pass_candidates` sorted by key, one per pair, with its
+    earliest pass cells."""
+    order = np.argsort(keys)
+    n = 0
+    for i in range(len(order)):
+        n += i == 0 or keys[order[i]] != keys[order[i - 1]]
+    merged_keys = np.empty(n, np.int64)
+    merged_cells = np.empty(n, cells.dtype)
+    merged_weight_cells = np.empty(n, cells.dtype)
     n = 0
     for j in order:
         if n and keys[j] == merged_keys[n - 1]:
@@ -285,16 +298,16 @@ def _merged_passes(k1, k2, weight, keys, cells, weight_cells, order):
         else:
             merged_keys[n], merged_cells[n], merged_weight_cells[n] = keys[j], cells[j], weight_cells[j]
             n += 1
-    return merged_keys[:n].copy(), merged_cells[:n].copy(), merged_weight_cells[:n].copy()
+    return merged_keys, merged_cells, merged_weight_cells
 
 
 def _basin_passes(k1, k2, weight, label, k, grid):
     """The pairs of adjacent basins sorted (keys), their pass cells in the order ``(k1, k2, id)``
     and in the order ``(weight, id)``."""
-    keys, cells, weight_cells = _pass_candidates(
+    candidates = _pass_candidates(
         k1, k2, weight, label, k, grid.valid, grid.rows, grid.cols, grid.half_dr, grid.half_dc
     )
-    return _merged_passes(k1, k2, weight, keys, cells, weight_cells, np.argsort(keys))
+    return _merged_passes(k1, k2, weight, *candidates)
 
 
 @jit

@@ -147,8 +147,11 @@ class _Runs:
 
 def _at(values, cell):
     """``values[cell]`` for flat ids ``cell`` known to be in range: ``take`` without its bounds
-    errors is several times faster than indexing on large arrays."""
-    return values.take(cell, mode="clip")
+    errors is faster than indexing on a contiguous array, but copies a strided one (a sparse
+    lattice) whole."""
+    if values.flags.c_contiguous:
+        return values.take(cell, mode="clip")
+    return values[cell]
 
 
 def _usable_keys(key, cell, lattice, preference):
@@ -226,7 +229,7 @@ def _scan(lattice, cols, rows, vertex_z, triangles, preference=None, is_cancelle
 
 def _scan_runs(lattice, cols, rows, vertex_z, triangles, preference, is_cancelled):
     """:func:`_scan` of triangles row run by row run (:func:`.scan.row_spans`)."""
-    a, b, c = planes(cols, rows, vertex_z.take(triangles), triangles)
+    a, b, c = planes(cols, rows, _at(vertex_z, triangles), triangles)
     stride = lattice.stride
     triangle, row, lo, hi = row_spans(cols, rows, triangles, row_step=stride)
     if stride != 1:
@@ -281,7 +284,7 @@ def _scan_tiny(lattice, cols, rows, vertex_z, triangles, preference):
     col, row, count = tiny_cells(cols, rows, triangles)  # 4 x m, point by point
     cell = row * lattice.ncols + col
     if preference is None:
-        a, b, c = planes(cols, rows, vertex_z.take(triangles), triangles)
+        a, b, c = planes(cols, rows, _at(vertex_z, triangles), triangles)
         key = a * col
         key += b * row
         key += c

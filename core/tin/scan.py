@@ -12,7 +12,9 @@ import numpy as np
 def _corner_values(values, triangles):
     """``values`` at the corners of ``triangles`` (m x 3 vertex ids), corner by corner: a 3 x m
     array, whose rows are contiguous (``take`` is faster than indexing)."""
-    return np.take(values, np.asarray(triangles).T)
+    values, corners = np.asarray(values), np.asarray(triangles).T
+    # ``take`` would copy a strided array whole.
+    return values.take(corners) if values.flags.c_contiguous else values[corners]
 
 
 def doubled_areas(cols, rows, triangles):

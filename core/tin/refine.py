@@ -105,7 +105,9 @@ def _grown(values, size, fill=0):
     quarter, not by doubling, which at the peak could leave half of every per-slot array unused."""
     if size <= len(values):
         return values
-    grown = np.full(max(size, len(values) + len(values) // 4), fill, dtype=values.dtype)
+    capacity = max(size, len(values) + len(values) // 4)
+    # Zeros come from the system untouched: the room costs no memory until it is used.
+    grown = np.zeros(capacity, values.dtype) if fill == 0 else np.full(capacity, fill, values.dtype)
     grown[: len(values)] = values
     return grown
 

@@ -82,17 +82,22 @@ def check_geotransform(geotransform):
     return gt
 
 
-def grid_from_array(array: ArrayLike, geotransform: Sequence[float], nodata: Optional[float] = None) -> DemGrid:
+def grid_from_array(
+    array: ArrayLike, geotransform: Sequence[float], nodata: Optional[float] = None, *, copy: bool = True
+) -> DemGrid:
     """Build a :class:`DemGrid` from a 2-D band array.
 
     Parameters
     ----------
     array : array_like, shape (rows, cols)
-        Band values of any real dtype; it is copied, never modified.
+        Band values of any real dtype; it is copied, never modified, unless ``copy`` is False.
     geotransform : sequence of 6 floats
         GDAL geotransform; must be north-up (no rotation or shear).
     nodata : float, optional
         Value marking cells without data.  NaN cells are always invalid.
+    copy : bool
+        False for a band just read that the caller drops: a writable float64 array then becomes
+        the grid's ``z`` itself (its nodata cells zeroed, made read-only) instead of being copied.
 
     Raises
     ------
@@ -100,7 +105,9 @@ def grid_from_array(array: ArrayLike, geotransform: Sequence[float], nodata: Opt
         If the array is not 2-D or is empty, the geotransform is rotated, sheared or has a zero
         pixel size, or no cell holds valid data.
     """
-    z = np.array(array, dtype=np.float64)
+    z = np.array(array, dtype=np.float64, copy=copy)
+    if not z.flags.writeable:  # a read-only buffer is the caller's: copied after all
+        z = z.copy()
     if z.ndim != 2 or z.size == 0:
         raise InputError(f"a DEM band is a non-empty 2-D array, got shape {z.shape}")
     gt = check_geotransform(geotransform)
@@ -132,7 +139,7 @@ def read_dem(path: PathArg, band: int = 1) -> DemGrid:
     check_memory(dataset.RasterYSize, dataset.RasterXSize)
     raster_band = dataset.GetRasterBand(band)
     values = read_band(raster_band, what=f"cannot read band {band} of {path}")
-    return grid_from_array(values, dataset.GetGeoTransform(), raster_band.GetNoDataValue())
+    return grid_from_array(values, dataset.GetGeoTransform(), raster_band.GetNoDataValue(), copy=False)
 
 
 def open_raster(path):

@@ -49,14 +49,15 @@ def dem_grid(layer, band):
         values, geotransform = _read_with_provider(layer, band)
         scale, offset = 1.0, 0.0  # the provider's block is already scaled
     use_source_nodata = provider.sourceHasNoDataValue(band) and provider.useSourceNoDataValue(band)
-    grid = grid_from_array(values, geotransform, provider.sourceNoDataValue(band) if use_source_nodata else None)
+    nodata = provider.sourceNoDataValue(band) if use_source_nodata else None
+    grid = grid_from_array(values, geotransform, nodata, copy=False)  # values: just read, and dropped
 
     user_nodata = provider.userNoDataValues(band)
     if (scale, offset) == (1.0, 0.0) and not user_nodata:
         return grid
     z = grid.z * scale + offset
     valid = grid.valid & ~_in_ranges(z, user_nodata)
-    return grid_from_array(np.where(valid, z, np.nan), geotransform)
+    return grid_from_array(np.where(valid, z, np.nan), geotransform, copy=False)
 
 
 def unreadable_raster_file(value):

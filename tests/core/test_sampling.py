@@ -35,6 +35,23 @@ def test_input_array_is_not_modified_and_grid_is_read_only():
         grid.z[0, 0] = 0.0
 
 
+def test_a_band_handed_over_becomes_the_grid_with_the_same_cells():
+    band = np.array([[1.0, -9999.0], [np.nan, 4.0]])
+    copied = grid_from_array(band.copy(), GEOTRANSFORM, nodata=-9999.0)
+    taken = grid_from_array(band, GEOTRANSFORM, nodata=-9999.0, copy=False)
+    assert np.shares_memory(taken.z, band)
+    np.testing.assert_array_equal(taken.z, copied.z)
+    np.testing.assert_array_equal(taken.valid, copied.valid)
+    # A read-only buffer, or another dtype, cannot be taken over: it is converted, and left as it was.
+    frozen = np.array([[1.0, -9999.0]])
+    frozen.setflags(write=False)
+    for other in (frozen, np.array([[1, -9999]], dtype=np.int32)):
+        before = other.copy()
+        grid = grid_from_array(other, GEOTRANSFORM, nodata=-9999.0, copy=False)
+        assert grid.z.tolist() == [[1.0, 0.0]] and grid.valid.tolist() == [[True, False]]
+        np.testing.assert_array_equal(other, before)
+
+
 def test_integer_band_nodata_is_compared_in_the_band_type():
     band = np.array([[-32768, 10], [20, 30]], dtype=np.int16)
     grid = grid_from_array(band, GEOTRANSFORM, nodata=-32768.0)

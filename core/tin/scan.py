@@ -85,12 +85,11 @@ def row_spans(cols, rows, triangles, row_step=1):
     long = (xa, ya, xc - xa, yc - ya)
     # b lies left of the long edge when the short edges bound the runs on the left.
     short_left = (xb - xa) * (yc - ya) - (xc - xa) * (yb - ya) < 0
-    left, right = np.empty((4, len(xa), 2)), np.empty((4, len(xa), 2))
-    for k in range(4):
-        for side, short in enumerate((upper[k], lower[k])):
-            left[k, :, side] = np.where(short_left, short, long[k])
-            right[k, :, side] = np.where(short_left, long[k], short)
-    left, right = left.reshape(4, -1), right.reshape(4, -1)
+    # Parameter by side by triangle, then by triangle by side: the order of the segments.
+    short = np.array([upper, lower]).transpose(1, 0, 2)
+    long = np.array(long)[:, None]
+    left = np.where(short_left, short, long).transpose(0, 2, 1).reshape(4, -1)
+    right = np.where(short_left, long, short).transpose(0, 2, 1).reshape(4, -1)
 
     segment = np.repeat(np.arange(len(segment_heights)), segment_heights)
     starts = np.cumsum(segment_heights) - segment_heights
@@ -179,15 +178,20 @@ def triangle_cells(cols, rows, triangles):
     at = (offset[small] + np.arange(4)[:, None])[real]
     col[at], row[at] = small_col[real], small_row[real]
     if len(length):
-        # Runs of one triangle are consecutive: each starts where the ones before it end.
-        run_start = np.cumsum(length) - length
-        run_start += offset[run_triangle] - run_start[np.searchsorted(run_triangle, run_triangle)]
         # Each point's run, then gathers by it: cheaper than repeating every per-run array.
         run = np.repeat(np.arange(len(length)), length)
-        k = np.arange(len(run)) - (np.cumsum(length) - length)[run]
-        at = run_start[run] + k
-        col[at] = lo[run] + k
-        row[at] = run_row[run]
+        position = np.arange(len(run))
+        run_start = np.cumsum(length) - length  # among the runs' points
+        run_col = (lo - run_start).take(run)
+        run_col += position
+        if len(small):
+            # Runs of one triangle are consecutive: its points go from its offset on.
+            shift = offset.take(run_triangle) - run_start.take(np.searchsorted(run_triangle, run_triangle))
+            at = shift.take(run)
+            at += position
+            col[at], row[at] = run_col, run_row.take(run)
+        else:
+            col, row = run_col, run_row.take(run)
     return triangle, col, row
 
 

@@ -218,6 +218,7 @@ def star_intervals(z, valid, ncols, cols, rows, vertex_z, vertices, corners, own
     ``owner, triangle`` (p,, sorted by owner) are the constrained star triangles, as indices into
     ``vertices`` and slots of ``corners`` (the triangles' vertex ids); ``valid`` of size 0 when
     every cell is valid.  Returns ``lower, upper, middle`` per vertex and ``key, best`` per pair.
+    A star's scan stops as soon as its interval is empty.
     """
     lower = np.full(vertices.size, -np.inf)
     upper = np.full(vertices.size, np.inf)
@@ -244,6 +245,8 @@ def star_intervals(z, valid, ncols, cols, rows, vertex_z, vertices, corners, own
         n, low, high = 0, -np.inf, np.inf
         first = grown(first, stop - start + 1)
         for pair in range(start, stop):
+            if low > high:
+                break
             i0, i1, i2 = 3 * pair, 3 * pair + 1, 3 * pair + 2
             s0, s1, s2 = plane(corner_cols, corner_rows, i0, i1, i2, corner_z[i0], corner_z[i1], corner_z[i2])
             w0, w1, w2 = _hat(corner_cols, corner_rows, i0, i1, i2, own_col[pair], own_row[pair])
@@ -259,10 +262,17 @@ def star_intervals(z, valid, ncols, cols, rows, vertex_z, vertices, corners, own
                 if usable[n] and weight[n] > min_weight:
                     low = max(low, (-bound - error[n]) / weight[n])
                     high = min(high, (bound - error[n]) / weight[n])
+                    if low > high:
+                        break
                 n += 1
+        if low > high:
+            # No move fits: the rest of the star need not be scanned, nor its triangles scored.
+            lower[star], upper[star] = np.inf, -np.inf
+            start = stop
+            continue
         first[stop - start] = n
         lower[star], upper[star] = low, high
-        if math.isfinite(low) and low <= high:
+        if math.isfinite(low):
             middle[star] = 0.5 * (low + high)
         for pair in range(start, stop):
             top, where = -np.inf, 0

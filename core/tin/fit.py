@@ -241,9 +241,10 @@ class StarFit:
     def _moves(self, triangulation, vertex_z, vertices, owner, triangle):
         """The interval ``[lower, upper]`` of moves of each of ``vertices`` that keeps the valid
         cells of its constrained star triangles (``owner, triangle`` pairs, by owner) within the
-        bound (``-inf, inf`` for no constraint), the move to its middle (0 when empty or
-        unbounded), and each pair's largest distance to a valid sample after that move, with
-        the cell holding it.
+        bound (``-inf, inf`` for no constraint; ``inf, -inf`` when no move fits), the move to
+        its middle (0 when empty or unbounded), and each pair's largest distance to a valid
+        sample after that move, with the cell holding it (-1 and 0 in a star where no move
+        fits: the compiled loop stops scanning such a star).
 
         Stars are scanned in batches of whole stars, so that each star's move is known before
         its cells are scored again.
@@ -305,6 +306,10 @@ class StarFit:
             top, where = segment_max(after, pair_start)
             key[pair[pair_start]] = top
             best[pair[pair_start]] = cell[where]
+        empty = lower > upper
+        lower[empty], upper[empty] = np.inf, -np.inf
+        stuck = empty[owner]
+        key[stuck], best[stuck] = -1.0, 0
         return (lower, upper, middle), key, best
 
 

@@ -72,16 +72,15 @@ def _plateau_counts(z, valid, boundary, boundary_drains, rows, cols, dr, dc):
 def _neighbours_compared(z, valid, rows, cols, dr, dc, r, c):
     """Whether the cell at row ``r``, column ``c`` has a lower, a higher and an equal neighbour."""
     cell = r * cols + c
+    height = z[cell]
     lower = higher = equal = False
     for i in range(len(dr)):
         nr, nc = r + dr[i], c + dc[i]
         if 0 <= nr < rows and 0 <= nc < cols:
             other = nr * cols + nc
             if valid[other]:
-                if z[other] < z[cell]:
-                    lower = True
-                elif z[other] > z[cell]:
-                    higher = True
-                else:
-                    equal = True
+                # Without branches on the heights, which no predictor guesses.
+                lower |= z[other] < height
+                higher |= z[other] > height
+                equal |= z[other] == height
     return lower, higher, equal

@@ -45,8 +45,11 @@ def grid_minima_sweep(graph, lo, hi, s, boundary_drains, is_cancelled):
     check_cancelled(is_cancelled)
     query = _basin_minima(hi, lower.label, lower.k)
     roots, root_cells = _lowest_outlets(lo, lower.label, drains, np.zeros(0, np.int64), lower.k)
-    outlets = _necessary_outlets(lower.k, lower.keys, lo[lower.pass_cell], roots, lo[root_cells], query, lower.bottom)
-    del query
+    heights = np.concatenate([lo[lower.pass_cell], lo[root_cells]])
+    outlets = _necessary_outlets(
+        lower.k, lower.keys, roots, heights, _stable_argsort(heights), query, _stable_argsort(query), lower.bottom
+    )
+    del query, heights
     check_cancelled(is_cancelled)
 
     # The fill of s runs on the same basins when s never rises along their forest (it does not
@@ -358,14 +361,12 @@ def _find(root, a):
 
 
 @jit
-def _necessary_outlets(k, keys, w, roots, root_weights, query, bottom):
+def _necessary_outlets(k, keys, roots, heights, edges, query, asked, bottom):
     """Gray et al.'s sweep (:func:`.flooding._necessary_outlets`): the passes and the edges to the
-    outlet root ``k`` join components in increasing height, before the queries at the same level;
-    the queries come in increasing level, ties in basin order, and one whose component holds no
-    outlet opens one at its basin's bottom."""
-    weights = np.concatenate((w, root_weights))
-    edges = np.argsort(weights)
-    asked = np.argsort(query, kind="mergesort")
+    outlet root ``k`` (at ``heights``) join components in increasing height (order ``edges``),
+    before the queries at the same level; the queries come in increasing level, ties in basin
+    order (order ``asked``), and one whose component holds no outlet opens one at its basin's
+    bottom."""
     root = np.arange(k + 1)
     hit = np.zeros(k + 1, np.bool_)
     hit[k] = True
@@ -374,9 +375,8 @@ def _necessary_outlets(k, keys, w, roots, root_weights, query, bottom):
     e = 0
     for basin in asked:
         level = query[basin]
-        while e < len(edges) and weights[edges[e]] <= level:
-            i = edges[e]
-            a, b = _ends(keys, k, roots, i)
+        while e < len(edges) and heights[edges[e]] <= level:
+            a, b = _ends(keys, k, roots, edges[e])
             a, b = _find(root, a), _find(root, b)
             if a != b:
                 root[a] = b

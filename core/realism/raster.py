@@ -125,6 +125,9 @@ def remove_extrema(
     check_memory(*grid.shape, bytes_per_cell=BYTES_PER_CELL)
     report = progress or (lambda percent: None)
     lo, hi = _representable(intervals.lo.ravel(), intervals.hi.ravel(), dtype)
+    # Narrowed to float32, the bounds are copies: a caller that keeps no reference to the float64
+    # intervals has them freed during the work.
+    del intervals
     valid = grid.valid.ravel()
     # The extrema of the input, and later of the result, are counted on the second core while
     # the first works on (numpy releases the GIL in its array loops).

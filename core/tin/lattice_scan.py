@@ -244,10 +244,14 @@ def _scan_runs(lattice, cols, rows, vertex_z, triangles, preference, is_cancelle
         base = np.column_stack([hb[triangle] * row + hc[triangle] + ha[triangle] * lo for ha, hb, hc in hats])
         slope = np.column_stack([ha[triangle] * stride for ha, _, _ in hats])
     else:
-        base, slope = b[triangle] * row + c[triangle] + a[triangle] * lo, a[triangle] * stride
-    runs = _Runs(
-        first=(row // stride) * lattice.ncols + lo // stride, length=(hi - lo) // stride + 1, base=base, slope=slope
-    )
+        a = a.take(triangle)
+        base, slope = b.take(triangle) * row + c.take(triangle) + a * lo, a * stride
+    if stride == 1:  # no divisions: they cost as much as the rest of the run arithmetic
+        runs = _Runs(first=row * lattice.ncols + lo, length=hi - lo + 1, base=base, slope=slope)
+    else:
+        runs = _Runs(
+            first=(row // stride) * lattice.ncols + lo // stride, length=(hi - lo) // stride + 1, base=base, slope=slope
+        )
     run_key = np.empty(len(row))
     run_coverable = runs.length.copy()
     bounds = batch_bounds(runs.length, MAX_CELLS_PER_CHUNK)

@@ -5,7 +5,7 @@ import pytest
 from scipy.spatial import ConvexHull
 
 from dem_simplifier.core import compiled
-from dem_simplifier.core.tin.triangulation import LatticeTriangulation, in_circle, orientation
+from dem_simplifier.core.tin.triangulation import LatticeTriangulation, first_claims, in_circle, orientation
 
 
 def assert_valid_delaunay(tri, hull_area2, delaunay=True):
@@ -25,6 +25,19 @@ def assert_valid_delaunay(tri, hull_area2, delaunay=True):
         d = v[u, (slot + 2) % 3]
         if delaunay:
             assert (in_circle(x[a], y[a], x[b], y[b], x[c], y[c], x[d], y[d]) <= 0).all()
+
+
+@pytest.mark.parametrize("seed", range(4))
+def test_first_claims_marks_the_lowest_claimant_of_each_claim(seed):
+    rng = np.random.default_rng(seed)
+    claims = rng.integers(0, [3, 50, 1000, 10**6][seed], 300)
+    claimants = rng.permutation(np.repeat(np.arange(150), 2))
+    lowest = {}
+    for claim, claimant in zip(claims, claimants):
+        lowest[claim] = min(claimant, lowest.get(claim, claimant))
+    expected = [claimant == lowest[claim] for claim, claimant in zip(claims, claimants)]
+    assert first_claims(claims, claimants).tolist() == expected
+    assert first_claims(claims[:0], claimants[:0]).size == 0
 
 
 def locate(tri, px, py):

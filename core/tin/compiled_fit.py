@@ -10,10 +10,14 @@ import math
 import numpy as np
 
 from ..compiled import jit
-from .compiled_scan import gathered_corners, grown, lattice_points, plane, tile_order
+from .compiled_scan import doubled_area, gathered_corners, grown, lattice_points, plane, tile_order, triangle_spans
 
 # A star walk takes about this many times as long per vertex as one pass takes per triangle.
 WALK_STEPS_PER_PASS = 150
+# A star with a triangle of more cells than this is first tried on every SPARSE_STRIDE-th row and
+# column: an empty interval there proves that no move fits before the star is scanned in full.
+SPARSE_TRY_CELLS = 4096
+SPARSE_STRIDE = 8
 
 
 @jit
@@ -212,6 +216,39 @@ def worst_cell_intervals(
 
 
 @jit
+def _fits_sparsely(
+    z, valid, ncols, corner_cols, corner_rows, corner_z, own_col, own_row, start, stop, bound, min_weight, spans
+):
+    """Whether the interval of moves of the star of pairs ``start .. stop - 1`` (as
+    :func:`star_intervals` orders them) is non-empty at the cells of its large triangles on
+    every :data:`SPARSE_STRIDE`-th row and column, a subset of its constraints; returns that
+    and ``spans``."""
+    low, high = -np.inf, np.inf
+    for pair in range(start, stop):
+        i0, i1, i2 = 3 * pair, 3 * pair + 1, 3 * pair + 2
+        if abs(doubled_area(corner_cols, corner_rows, i0, i1, i2)) <= 2 * SPARSE_TRY_CELLS:
+            continue
+        s0, s1, s2 = plane(corner_cols, corner_rows, i0, i1, i2, corner_z[i0], corner_z[i1], corner_z[i2])
+        w0, w1, w2 = _hat(corner_cols, corner_rows, i0, i1, i2, own_col[pair], own_row[pair])
+        n, spans = triangle_spans(corner_cols, corner_rows, i0, i1, i2, SPARSE_STRIDE, spans)
+        for run in range(n):
+            r = spans[run, 0]
+            first = -(-spans[run, 1] // SPARSE_STRIDE) * SPARSE_STRIDE
+            for c in range(first, spans[run, 2] + 1, SPARSE_STRIDE):
+                cell = r * ncols + c
+                if valid.size and not valid[cell]:
+                    continue
+                error = s0 * c + s1 * r + s2 - z[cell]
+                weight = w0 * c + w1 * r + w2
+                if weight > min_weight:
+                    low = max(low, (-bound - error) / weight)
+                    high = min(high, (bound - error) / weight)
+                    if low > high:
+                        return False, spans
+    return True, spans
+
+
+@jit
 def star_intervals(z, valid, ncols, cols, rows, vertex_z, vertices, corners, owner, triangle, bound, min_weight):
     """:meth:`.fit.StarFit._moves` over every star at once.
 
@@ -243,6 +280,11 @@ def star_intervals(z, valid, ncols, cols, rows, vertex_z, vertices, corners, own
         star = owner[order[start]]
         # First the star's interval of moves, then each triangle's largest distance after the move.
         n, low, high = 0, -np.inf, np.inf
+        fits, spans = _fits_sparsely(
+            z, valid, ncols, corner_cols, corner_rows, corner_z, own_col, own_row, start, stop, bound, min_weight, spans
+        )
+        if not fits:
+            low, high = np.inf, -np.inf
         first = grown(first, stop - start + 1)
         for pair in range(start, stop):
             if low > high:

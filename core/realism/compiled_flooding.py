@@ -154,13 +154,22 @@ def _lowest(k1, k2, valid, rows, cols, dr, dc, cell):
 def _lowest_at(k1, k2, valid, rows, cols, dr, dc, r, c):
     """:func:`_lowest` of the cell at row ``r``, column ``c``."""
     cell = r * cols + c
-    best = cell
+    best, best1, best2 = cell, k1[cell], k2[cell]
+    inside = 0 < r < rows - 1 and 0 < c < cols - 1
     for i in range(len(dr)):
-        nr, nc = r + dr[i], c + dc[i]
-        if 0 <= nr < rows and 0 <= nc < cols:
+        if inside:
+            other = cell + dr[i] * cols + dc[i]
+        else:
+            nr, nc = r + dr[i], c + dc[i]
+            if not (0 <= nr < rows and 0 <= nc < cols):
+                continue
             other = nr * cols + nc
-            if valid[other] and _before(k1, k2, other, best):
-                best = other
+        if not valid[other]:
+            continue
+        # _before(k1, k2, other, best), with the best keys held.
+        key1 = k1[other]
+        if key1 < best1 or (key1 == best1 and (k2[other] < best2 or (k2[other] == best2 and other < best))):
+            best, best1, best2 = other, key1, k2[other]
     return best
 
 

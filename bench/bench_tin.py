@@ -80,15 +80,15 @@ FRACTIONS = (0.002, 0.01, 0.03)  # ε as a fraction of the DEM's relief
 OURS = ("greedy", "fit", "flip", "decimate", "optimized", "smallest")  # techniques one by one, then combined
 DEFAULT = "optimized"
 NODATA_MODES = ("holes", "outline", "fill")  # the default, outline, is the DEFAULT row itself
-# Targets of issue 8.
-TARGET_MEDIAN_VERTEX_RATIO = 0.85  # optimized / pydelatin, median over DEMs without voids x ε
-TARGET_MAX_VERTEX_RATIO = 1.0  # and in every single case
+# Targets of issue 24 (the vertex ratios and times of the default) and issue 8 (the rest).
+TARGET_MEDIAN_VERTEX_RATIO = 0.62  # optimized / pydelatin, median over DEMs without voids x ε
+TARGET_MAX_VERTEX_RATIO = 0.95  # and in every single case
 TIME_TARGETS = (
-    ("fractal4097", 0.01, 1.5),
-    ("fractal4097", 0.002, 2.5),
-    ("gmt_tut_relief_colorado_rockies", 0.002, 5.0),
+    ("fractal4097", 0.01, 0.35),
+    ("fractal4097", 0.002, 1.0),
+    ("gmt_tut_relief_colorado_rockies", 0.002, 1.5),
 )
-TARGET_PEAK_MB = 1024.0  # fractal4097 at 1 %, MiB
+PEAK_TARGETS = (("fractal4097", 0.002, DEFAULT, 614.0), ("fractal4097", 0.002, "smallest", 1024.0))  # MiB
 TARGET_GPKG_SECONDS = 2.0  # for about 446 k triangles
 TARGET_GROWTH_EXPONENT = 1.1  # wall time 1025² -> 4097² at 1 %, against the cell count
 TARGET_RUNS = 3  # the timing targets use the median of this many runs (fresh processes each)
@@ -829,7 +829,7 @@ def build_report(dems, results, gpkg, meta, with_martini, notes):
                 lines.append(f"| {name} | {fraction * 100:g} % | FAILED: {r.get('error', '')[:150]} | | | | | |")
 
     # Targets.
-    lines += ["", "## Targets (issue 8)", "", "| target | measured | result |", "|---|---|---|"]
+    lines += ["", "## Targets (issues 8 and 24)", "", "| target | measured | result |", "|---|---|---|"]
 
     def row(label, value, limit, text):
         verdict = "– (not run)" if value is None else ("PASS" if value <= limit else "FAIL")
@@ -869,13 +869,14 @@ def build_report(dems, results, gpkg, meta, with_martini, notes):
                 TARGET_GPKG_SECONDS,
                 f"{r['direct_seconds']:.2f} s (QGIS writer {r['sink_seconds']:.2f} s)",
             )
-    target = results.get(("fractal4097", 0.01), {}).get(DEFAULT)
-    row(
-        f"peak memory on fractal4097 at 1 % ≤ {TARGET_PEAK_MB:.0f} MiB",
-        get(target, "peak_mb"),
-        TARGET_PEAK_MB,
-        f"{get(target, 'peak_mb'):.0f} MiB" if get(target, "peak_mb") else "",
-    )
+    for name, fraction, method, limit in PEAK_TARGETS:
+        target = results.get((name, fraction), {}).get(method)
+        row(
+            f"peak memory of {method} on {name} at {fraction * 100:g} % ≤ {limit:.0f} MiB",
+            get(target, "peak_mb"),
+            limit,
+            f"{get(target, 'peak_mb'):.0f} MiB" if get(target, "peak_mb") else "",
+        )
     for method in (DEFAULT, "greedy", "delatin"):
         exponent = growth_exponent(results, method)
         row(
@@ -886,7 +887,6 @@ def build_report(dems, results, gpkg, meta, with_martini, notes):
             f"{exponent:.2f}" if exponent is not None else "",
         )
     if numpy_rows:
-        lines += ["", "## Targets (issue 24)", "", "| target | measured | result |", "|---|---|---|"]
         for name, fraction, _ in TIME_TARGETS:
             entry = results.get((name, fraction), {})
             t_on, t_off = seconds_of(entry, DEFAULT), seconds_of(entry, NUMPY)

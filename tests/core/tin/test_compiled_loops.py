@@ -15,7 +15,7 @@ from functools import partial
 import numpy as np
 import pytest
 from scipy.spatial import Delaunay
-from terrain import GEOTRANSFORM, TERRAINS, fractal_terrain
+from terrain import GEOTRANSFORM, TERRAINS, fractal_terrain, smooth_surface
 from tin_checks import relief
 
 from dem_simplifier.core import compiled
@@ -64,6 +64,13 @@ def test_every_nodata_mode_makes_the_same_tin(monkeypatch, nodata_mode, fraction
         assert_same_fields(
             *both(monkeypatch, partial(simplify_grid, grid, tolerance, method=method, nodata_mode=nodata_mode))
         )
+
+
+@pytest.mark.parametrize("method", ["optimized", "smallest"])
+def test_large_stars_make_the_same_tin(monkeypatch, method):
+    # Triangles of over 10 000 cells, whose stars the fit first tries on a sparse lattice.
+    grid = grid_from_array(smooth_surface(1025, 1025, seed=1), GEOTRANSFORM)
+    assert_same_fields(*both(monkeypatch, lambda: simplify_grid(grid, 1.0, method=method)))
 
 
 @pytest.mark.parametrize("seed", range(6))

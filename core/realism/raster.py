@@ -15,6 +15,7 @@ import numpy as np
 from numpy.typing import DTypeLike
 
 from ..choices import check_choice
+from ..compiled import twin
 from ..errors import InputError, check_cancelled
 from ..hints import IsCancelled, Progress
 from ..sampling import DemGrid, check_memory
@@ -34,6 +35,8 @@ RASTER_ROUNDS = 1
 # Peak resident memory a cell, the DEM included: measured on a 4097² terrain, 106 bytes for pits
 # in float32, 118 in float64, 155 for pits and peaks together (bench_realism).
 BYTES_PER_CELL = 160
+
+_compiled = twin(__package__, "compiled_raster")
 
 
 @dataclass(frozen=True)
@@ -172,6 +175,9 @@ def _representable(lo, hi, dtype):
     nearest it can store)."""
     if np.dtype(dtype) == np.float64:
         return lo, hi
+    compiled = _compiled()
+    if compiled is not None:
+        return compiled.narrowed_to_float32(lo, hi)
     with np.errstate(over="ignore"):  # a bound beyond dtype's range casts to ±inf, stepped back in below
         low, high = lo.astype(dtype), hi.astype(dtype)
     np.nextafter(low, np.asarray(np.inf, dtype=dtype), out=low, where=low < lo)

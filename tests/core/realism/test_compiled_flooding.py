@@ -1,10 +1,11 @@
-"""The compiled raster sweep and extrema count (numba) give the numpy code's results bit for bit.
+"""The compiled raster sweep, extrema count and float32 narrowing (numba) give the numpy code's
+results bit for bit.
 
 Each test runs the same computation with :data:`core.compiled.enabled` off and on and compares
-the results exactly: the chosen surfaces (as bytes, so that even the sign of a zero counts), the
-outlets in their order, the counts.  Small grids with few distinct values make ties everywhere
-(the order of equal cells decides basins, passes and outlets); a terrain of more than one band of
-rows exercises the band-wise gathering of passes.
+the results exactly: the narrowed bounds, the chosen surfaces (as bytes, so that even the sign of
+a zero counts), the outlets in their order, the counts.  Small grids with few distinct values
+make ties everywhere (the order of equal cells decides basins, passes and outlets); a terrain of
+more than one band of rows exercises the band-wise gathering of passes.
 """
 
 import numpy as np
@@ -17,6 +18,7 @@ from dem_simplifier.core.realism import constant_intervals, remove_extrema
 from dem_simplifier.core.realism.extrema import count_extrema
 from dem_simplifier.core.realism.flooding import maxima_sweep, minima_sweep
 from dem_simplifier.core.realism.graph import GridGraph
+from dem_simplifier.core.realism.raster import _representable
 from dem_simplifier.core.sampling import grid_from_array
 
 pytest.importorskip("numba")
@@ -117,3 +119,17 @@ def test_remove_extrema_matches_numpy_with_nodata(monkeypatch, mode, dtype):
         "mean_change",
     ):
         assert getattr(numpy_result, field) == getattr(compiled_result, field), field
+
+
+def test_narrowing_to_float32_matches_numpy(monkeypatch):
+    rng = np.random.default_rng(4)
+    lo = rng.normal(size=20_000) * 10.0 ** rng.integers(-40, 40, 20_000)
+    hi = lo + np.abs(rng.normal(size=lo.size)) * 10.0 ** rng.integers(-45, 5, lo.size)
+    # Beyond float32's range, signed zeros, subnormals, and intervals that hold no float32.
+    edge_lo = np.array([1e39, -1e39, 3.4e38, -0.0, 0.0, 1e-46, -1e-46, 1.0 + 2.0**-30])
+    edge_hi = np.array([1e39, 1e39, 3.5e38, 0.0, -0.0, 1e-46, 1e-46, 1.0 + 2.0**-29])
+    lo, hi = np.concatenate([lo, edge_lo]), np.concatenate([hi, edge_hi])
+    numpy_bounds, compiled_bounds = both(monkeypatch, _representable, lo, hi, np.float32)
+    for numpy_bound, compiled_bound in zip(numpy_bounds, compiled_bounds):
+        assert numpy_bound.dtype == compiled_bound.dtype == np.float32
+        assert numpy_bound.tobytes() == compiled_bound.tobytes()

@@ -30,6 +30,10 @@ Only the sweep is a Python loop, over the passes between basins still cut off fr
 A surface lowered along drain paths keeps the basins (its forest still descends), and only the
 passes next to lowered nodes are updated.
 
+Compiled.  On a raster, when numba is installed (:mod:`..compiled`), :mod:`.compiled_flooding`
+computes the same surface and outlets, bit for bit, in loops that compare cells by their keys
+instead of sorting them: about a third of the time and memory of this numpy path.
+
 The chosen surface.  Any surface z in the intervals with no minimum outside the outlets is
 optimal; among them the result stays close to the reference ``start`` s (clipped into its
 interval): z = fill(g), the lowest surface above g that drains to the outlets, where g = s except

@@ -33,7 +33,8 @@ CONNECTIVITIES = ((8, "8 neighbours"), (4, "4 neighbours"))
 # Rounds of the pit and peak passes (two each) for mode "both" on a raster.
 RASTER_ROUNDS = 1
 # Peak resident memory a cell, the DEM included: measured on a 4097² terrain, 106 bytes for pits
-# in float32, 118 in float64, 155 for pits and peaks together (bench_realism).
+# in float32, 118 in float64, 155 for pits and peaks together (bench_realism), with numpy only;
+# the compiled loops need about 53 for pits in float32.
 BYTES_PER_CELL = 160
 
 _compiled = twin(__package__, "compiled_raster")

@@ -32,7 +32,7 @@ passes next to lowered nodes are updated.
 
 Compiled.  On a raster, when numba is installed (:mod:`..compiled`), :mod:`.compiled_flooding`
 computes the same surface and outlets, bit for bit, in loops that compare cells by their keys
-instead of sorting them: about a third of the time and memory of this numpy path.
+instead of sorting them, in less than half the time and working memory of this numpy path.
 
 The chosen surface.  Any surface z in the intervals with no minimum outside the outlets is
 optimal; among them the result stays close to the reference ``start`` s (clipped into its

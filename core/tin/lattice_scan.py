@@ -16,7 +16,7 @@ import numpy as np
 from ..batching import batch_bounds
 from ..compiled import flags, twin
 from ..errors import check_cancelled
-from .scan import doubled_areas, planes, row_spans, segment_max, tiny_cells
+from .scan import doubled_areas, planes, repeated_ids, row_spans, segment_max, tiny_cells
 
 # Cells scanned per vectorized batch (scan buffers of about 60 bytes per cell), and triangles
 # per scan (run buffers of about 500 bytes per triangle).
@@ -126,7 +126,7 @@ class _Runs:
         starts = np.cumsum(length) - length
         # Each cell's run, then gathers by it (``take``: faster than indexing): cheaper than
         # repeating every per-run array.
-        run = np.repeat(np.arange(len(length)), length)
+        run = repeated_ids(length)
         position = np.arange(len(run))
         k = position - starts.take(run)
         first, base, slope = self.first[select], self.base[select], self.slope[select]
@@ -265,7 +265,7 @@ def _scan_runs(lattice, cols, rows, vertex_z, triangles, preference, is_cancelle
     key, best_run = segment_max(run_key, triangle_starts)
     # The worst cell of each triangle lies in its best run: score those runs again for the argmax.
     best_key, best_cell, starts, _ = runs.keys(best_run, lattice, preference)
-    segment = np.repeat(np.arange(len(best_run)), runs.length[best_run])
+    segment = repeated_ids(runs.length[best_run])
     _, where = segment_max(best_key, starts, segment)
     best_cell = lattice.grid_cells(best_cell[where])
     # Subsampling may miss thin triangles altogether: they keep the empty fit.

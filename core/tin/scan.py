@@ -17,6 +17,20 @@ def _corner_values(values, triangles):
     return values.take(corners) if values.flags.c_contiguous else values[corners]
 
 
+def repeated_ids(counts):
+    """``np.repeat(np.arange(len(counts)), counts)`` for non-negative integer ``counts``, several
+    times faster: a one at each id's first position, summed."""
+    counts = np.asarray(counts)
+    present = None
+    if not counts.all():  # ids repeated no times start where the next one does
+        present = np.flatnonzero(counts)
+        counts = counts[present]
+    ids = np.zeros(int(counts.sum()), dtype=np.intp)
+    ids[np.cumsum(counts[:-1])] = 1
+    np.cumsum(ids, out=ids)
+    return ids if present is None else present.take(ids)
+
+
 def doubled_areas(cols, rows, triangles):
     """Twice the signed area of each lattice triangle, as int64 (positive when counter-clockwise
     in ``(col, row)`` axes)."""
@@ -91,7 +105,7 @@ def row_spans(cols, rows, triangles, row_step=1):
     left = np.where(short_left, short, long).transpose(0, 2, 1).reshape(4, -1)
     right = np.where(short_left, long, short).transpose(0, 2, 1).reshape(4, -1)
 
-    segment = np.repeat(np.arange(len(segment_heights)), segment_heights)
+    segment = repeated_ids(segment_heights)
     starts = np.cumsum(segment_heights) - segment_heights
     row = (segment_top - row_step * starts).take(segment)
     row += row_step * np.arange(len(segment))
@@ -171,7 +185,7 @@ def triangle_cells(cols, rows, triangles):
     count[small] = small_count
     offset = np.cumsum(count) - count
     total = int(count.sum())
-    triangle = np.repeat(np.arange(len(triangles)), count)
+    triangle = repeated_ids(count)
     col = np.empty(total, dtype=np.int64)
     row = np.empty(total, dtype=np.int64)
     real = np.arange(4)[:, None] < small_count
@@ -179,7 +193,7 @@ def triangle_cells(cols, rows, triangles):
     col[at], row[at] = small_col[real], small_row[real]
     if len(length):
         # Each point's run, then gathers by it: cheaper than repeating every per-run array.
-        run = np.repeat(np.arange(len(length)), length)
+        run = repeated_ids(length)
         position = np.arange(len(run))
         run_start = np.cumsum(length) - length  # among the runs' points
         run_col = (lo - run_start).take(run)
@@ -215,7 +229,7 @@ def segment_max(values, starts, segment=None):
     """
     maxima = np.maximum.reduceat(values, starts)
     if segment is None:
-        segment = np.repeat(np.arange(len(starts)), np.diff(np.append(starts, len(values))))
+        segment = repeated_ids(np.diff(np.append(starts, len(values))))
     hits = np.flatnonzero(values == maxima[segment])
     first = np.ones(hits.size, dtype=bool)
     first[1:] = segment[hits[1:]] != segment[hits[:-1]]

@@ -290,10 +290,33 @@ def _pass_candidates(k1, k2, weight, label, k, valid, rows, cols, dr, dc):
 
 
 @jit
-def _merged_passes(k1, k2, weight, keys, cells, weight_cells):
+def _merged_passes(k1, k2, weight, keys, cells, weight_cells, k):
     """The candidates of :func:`_pass_candidates` sorted by key, one per pair, with its
-    earliest pass cells."""
-    order = np.argsort(keys)
+    earliest pass cells.  Sorted by a counting sort on the lower basin, then within each basin's
+    pairs (by insertion, as they are few)."""
+    start = np.zeros(k + 1, np.int64)
+    for key in keys:
+        start[key // (k + 1) + 1] += 1
+    for basin in range(k):
+        start[basin + 1] += start[basin]
+    order = np.empty(len(keys), np.int64)
+    fill = start[:-1].copy()
+    for j in range(len(keys)):
+        basin = keys[j] // (k + 1)
+        order[fill[basin]] = j
+        fill[basin] += 1
+    for basin in range(k):
+        first, stop = start[basin], start[basin + 1]
+        if stop - first > 32:  # a basin with many neighbours (a lake among small pits)
+            run = order[first:stop].copy()
+            order[first:stop] = run[np.argsort(keys[run])]
+            continue
+        for i in range(first + 1, stop):
+            j = order[i]
+            while i > first and keys[order[i - 1]] > keys[j]:
+                order[i] = order[i - 1]
+                i -= 1
+            order[i] = j
     n = 0
     for i in range(len(order)):
         n += i == 0 or keys[order[i]] != keys[order[i - 1]]
@@ -319,7 +342,7 @@ def _basin_passes(k1, k2, weight, label, k, grid):
     candidates = _pass_candidates(
         k1, k2, weight, label, k, grid.valid, grid.rows, grid.cols, grid.half_dr, grid.half_dc
     )
-    return _merged_passes(k1, k2, weight, *candidates)
+    return _merged_passes(k1, k2, weight, *candidates, k)
 
 
 @jit

@@ -133,3 +133,14 @@ def test_narrowing_to_float32_matches_numpy(monkeypatch):
     for numpy_bound, compiled_bound in zip(numpy_bounds, compiled_bounds):
         assert numpy_bound.dtype == compiled_bound.dtype == np.float32
         assert numpy_bound.tobytes() == compiled_bound.tobytes()
+
+
+def test_basin_with_many_neighbours_matches_numpy(monkeypatch):
+    # A slope down to row 0, where ties make one basin of it (bottom: cell 0), pitted with
+    # thousands of one-cell basins: basin 0 has thousands of neighbouring basins.
+    z = np.repeat(np.arange(150.0)[:, None], 150, axis=1)
+    z[2::3, 2::3] -= 3.0
+    graph = GridGraph(np.ones(z.shape, dtype=bool), 8)
+    lo, hi = z.ravel() - 0.5, z.ravel() + 0.5
+    numpy_result, compiled_result = both(monkeypatch, minima_sweep, graph, lo, hi, z.ravel(), True)
+    assert as_bytes(numpy_result) == as_bytes(compiled_result)

@@ -18,6 +18,8 @@ WALK_STEPS_PER_PASS = 150
 # column: an empty interval there proves that no move fits before the star is scanned in full.
 SPARSE_TRY_CELLS = 4096
 SPARSE_STRIDE = 8
+# The worst-cell test gathers the corners of this many (vertex, triangle) pairs at a time.
+GATHERED_PAIRS = 1 << 16
 
 
 @jit
@@ -185,27 +187,31 @@ def worst_cell_intervals(
     lower = np.full(vertices.size, -np.inf)
     upper = np.full(vertices.size, np.inf)
     constrained = np.zeros(vertices.size, np.bool_)
-    corner_cols, corner_rows, corner_z, own_col, own_row = _pairs(
-        cols, rows, vertex_z, corners, vertices, owner, triangle, np.arange(owner.size)
-    )
-    cell_z = np.zeros(owner.size)
-    for pair in range(owner.size):
-        if cells[pair] >= 0:
-            cell_z[pair] = z[cells[pair]]
-    for pair in range(owner.size):
-        if cells[pair] < 0:
-            continue
-        i0, i1, i2 = 3 * pair, 3 * pair + 1, 3 * pair + 2
-        star = owner[pair]
-        s0, s1, s2 = plane(corner_cols, corner_rows, i0, i1, i2, corner_z[i0], corner_z[i1], corner_z[i2])
-        w0, w1, w2 = _hat(corner_cols, corner_rows, i0, i1, i2, own_col[pair], own_row[pair])
-        x, y = float(cells[pair] % ncols), float(cells[pair] // ncols)
-        error = s0 * x + s1 * y + s2 - cell_z[pair]
-        weight = w0 * x + w1 * y + w2
-        constrained[star] = True
-        if weight > min_weight:
-            lower[star] = max(lower[star], (-bound - error) / weight)
-            upper[star] = min(upper[star], (bound - error) / weight)
+    cell_z = np.zeros(GATHERED_PAIRS)
+    # In chunks, so that the gathered corners stay small; no result depends on the order.
+    for first in range(0, owner.size, GATHERED_PAIRS):
+        chunk = np.arange(first, min(first + GATHERED_PAIRS, owner.size))
+        corner_cols, corner_rows, corner_z, own_col, own_row = _pairs(
+            cols, rows, vertex_z, corners, vertices, owner, triangle, chunk
+        )
+        for j in range(chunk.size):
+            if cells[chunk[j]] >= 0:
+                cell_z[j] = z[cells[chunk[j]]]
+        for j in range(chunk.size):
+            pair = chunk[j]
+            if cells[pair] < 0:
+                continue
+            i0, i1, i2 = 3 * j, 3 * j + 1, 3 * j + 2
+            star = owner[pair]
+            s0, s1, s2 = plane(corner_cols, corner_rows, i0, i1, i2, corner_z[i0], corner_z[i1], corner_z[i2])
+            w0, w1, w2 = _hat(corner_cols, corner_rows, i0, i1, i2, own_col[j], own_row[j])
+            x, y = float(cells[pair] % ncols), float(cells[pair] // ncols)
+            error = s0 * x + s1 * y + s2 - cell_z[j]
+            weight = w0 * x + w1 * y + w2
+            constrained[star] = True
+            if weight > min_weight:
+                lower[star] = max(lower[star], (-bound - error) / weight)
+                upper[star] = min(upper[star], (bound - error) / weight)
     for star in range(vertices.size):
         own = rows[vertices[star]] * ncols + cols[vertices[star]]
         if constrained[star] and (valid.size == 0 or valid[own]):

@@ -206,9 +206,10 @@ def greedy_refinement(
     :data:`.lattice_scan.COARSE_SAMPLES` cells): a sparse sample beyond ε proves the split is
     needed, and only triangles that pass the sparse test are scanned in full, so every accepted
     triangle has been checked at every cell; a DEM cell is scanned a few times over at moderate ε,
-    more where most cells become vertices (the benchmarks count the scans).  Memory is the grid,
-    one byte per cell of flags, the sparse lattices (a third of the grid at most), and
-    :data:`.lattice_scan.MAX_CELLS_PER_CHUNK` cells of scan buffers.
+    more where most cells become vertices (the benchmarks count the scans).  Memory is the grid
+    (the sparse lattices are views of it), one byte per cell of flags, the per-slot arrays of the
+    triangulation and the scans, and :data:`.lattice_scan.MAX_CELLS_PER_CHUNK` cells of scan
+    buffers.
     """
     z = np.asarray(z, dtype=np.float64)
     valid = np.asarray(valid, dtype=bool)
@@ -274,11 +275,12 @@ def greedy_refinement(
     triangles = state.accepted()
     # Removed vertices go; the others keep their order (isolated valid vertices included).
     keep = ~state.removed[: len(tri.cols)]
-    index = np.cumsum(keep) - 1
+    if not keep.all():
+        triangles = (np.cumsum(keep) - 1)[triangles]
     return Refinement(
         cols=tri.cols[keep],
         rows=tri.rows[keep],
-        triangles=index[triangles],
+        triangles=triangles,
         vertex_z=state.vertex_z[keep].copy(),
         converged=converged,
     )
@@ -310,7 +312,7 @@ class Refiner:
     """The state of a greedy refinement: the triangulation, the vertex elevations, the cached
     scan of each triangle, and the triangles still open (farther than ε, or over a void with a
     cell left to insert).  Every step works on the open triangles and on what it changes, never
-    on the whole triangulation; per-slot arrays grow by doubling."""
+    on the whole triangulation; per-slot arrays grow by a quarter."""
 
     def __init__(self, z, valid, coverable, threshold, triangulation, is_cancelled):
         # C order, so that the lattices are views of these arrays (a copy only of other layouts).

@@ -96,7 +96,6 @@ class RemoveExtremaAlgorithm(RealismAlgorithm):
         started = time.perf_counter()
         layer, grid = self.dem_layer_and_grid(parameters, context)
         band = self.parameterAsInt(parameters, self.BAND, context)
-        intervals = self.grid_intervals(parameters, context, grid)
         mode = self.parameter_choice(parameters, self.MODE, MODES, context)
         connectivity = self.parameter_choice(parameters, self.CONNECTIVITY, CONNECTIVITIES, context)
         drains = self.parameterAsBoolean(parameters, self.BOUNDARY_DRAINS, context)
@@ -109,9 +108,10 @@ class RemoveExtremaAlgorithm(RealismAlgorithm):
 
         feedback.setProgressText(self.tr("Choosing elevations…"))
         with self.core_errors():
+            # The intervals are passed on, not kept: core lets go of them once narrowed.
             result = remove_extrema(
                 grid,
-                intervals,
+                self.grid_intervals(parameters, context, grid),
                 mode,
                 connectivity,
                 drains,

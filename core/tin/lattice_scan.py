@@ -43,14 +43,6 @@ class TriangleScan:
     def take(self, index):
         return TriangleScan(self.key[index], self.cell[index], self.n_coverable[index], self.n_cells[index])
 
-    def grown(self, size):
-        """This fit with room for at least ``size`` triangles (doubling); new entries are empty."""
-        if size <= len(self.key):
-            return self
-        grown = TriangleScan.empty(max(size, 2 * len(self.key)))
-        grown.put(slice(0, len(self.key)), self)
-        return grown
-
     def put(self, index, other):
         for name in ("key", "cell", "n_coverable", "n_cells"):
             getattr(self, name)[index] = getattr(other, name)

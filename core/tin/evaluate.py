@@ -1,12 +1,12 @@
 """Independent check of a TIN against the DEM samples it approximates.
 
-This module shares no geometry or bookkeeping with the refinement: it rasterizes every output
-triangle onto the cell centres itself, in floating point with barycentric interpolation (the
-refinement scans in exact integer arithmetic with plane equations), and measures
-the vertical distance ``|Σ(x_p, y_p) - z_p|`` of Agarwal & Suri's ε-approximation condition
-(Section 1) at every valid sample.  It also reports coverage: valid samples outside every
-triangle, and nodata centres inside triangles, split by whether the nodata mode allowed them
-(:mod:`.domain`).
+This module shares no geometry or bookkeeping with the refinement, only the generic index
+helper :func:`.scan.repeated_ids`: it rasterizes every output triangle onto the cell centres
+itself, in floating point with barycentric interpolation (the refinement scans in exact
+integer arithmetic with plane equations), and measures the vertical distance
+``|Σ(x_p, y_p) - z_p|`` of Agarwal & Suri's ε-approximation condition (Section 1) at every
+valid sample.  It also reports coverage: valid samples outside every triangle, and nodata
+centres inside triangles, split by whether the nodata mode allowed them (:mod:`.domain`).
 """
 
 from dataclasses import dataclass
@@ -16,6 +16,7 @@ import numpy as np
 from ..batching import batch_bounds
 from ..compiled import flags, use_compiled
 from ..errors import check_cancelled
+from .scan import repeated_ids
 
 # Cells tested per vectorized batch, and triangles whose row crossings are found at once.
 MAX_CELLS_PER_BATCH = 1 << 18
@@ -143,8 +144,8 @@ def evaluate_tin(z, valid, vertex_cols, vertex_rows, vertex_z, triangles, is_can
             if ok is None:
                 in_triangle[cell] = True
             else:
-                in_triangle[cell[ok]] = True
-                nodata_hit[cell[~ok]] = True
+                in_triangle[cell.compress(ok)] = True
+                nodata_hit[cell.compress(~ok)] = True
     # Counted without masks of the whole grid: in_triangle holds valid cells only, nodata_hit
     # nodata cells only.
     n_outside_triangles = int(np.count_nonzero(valid_flat)) - int(np.count_nonzero(in_triangle))
@@ -186,8 +187,8 @@ def tin_at_cells(vertex_cols, vertex_rows, vertex_z, triangles, shape, is_cancel
     for group in range(0, len(triangles), MAX_TRIANGLES_PER_BATCH):
         corners = triangles[group : group + MAX_TRIANGLES_PER_BATCH]
         crossings = _row_crossings(x[corners], y[corners], h[corners], shape)
-        for run_triangle, n, cell, surface in _cells_in_rows(crossings, shape[1], is_cancelled):
-            yield np.repeat(run_triangle + group, n), cell, surface
+        for run_triangle, _, _, run, cell, surface in _cells_in_rows(crossings, shape[1], is_cancelled):
+            yield (run_triangle + group).take(run), cell, surface
 
 
 def _by_tile(x, y, triangles, ncols, tile=64):
@@ -210,8 +211,8 @@ def _cells_in_rows(crossings, ncols, is_cancelled):
     """The cell centres of the rows of :func:`_row_crossings`, in batches of about
     MAX_CELLS_PER_BATCH cells.
 
-    Yields, per batch, the triangle and the number of cells of each row run, then the flat id of
-    each cell and the TIN's elevation there.
+    Yields, per batch, the triangle, the number of cells and the batch position of the first
+    cell of each row run, then the run, the flat id and the TIN's elevation of each cell.
     """
     triangle, row, first, last, base, slope = crossings
     width = last - first + 1
@@ -221,11 +222,16 @@ def _cells_in_rows(crossings, ncols, is_cancelled):
         part = slice(start, stop)
         n = width[part]
         # Each cell's run, then gathers by it: cheaper than repeating every per-run array.
-        run = np.repeat(np.arange(len(n)), n)
-        offset = np.arange(len(run)) - (np.cumsum(n) - n)[run]
-        cell = (row[part] * ncols + first[part])[run] + offset
-        surface = (base[part] + slope[part] * first[part])[run] + slope[part][run] * offset
-        yield triangle[part], n, cell, surface
+        run = repeated_ids(n)
+        run_start = np.cumsum(n) - n
+        offset = np.arange(len(run))
+        offset -= run_start.take(run)
+        cell = (row[part] * ncols + first[part]).take(run)
+        cell += offset
+        surface = slope[part].take(run)
+        surface *= offset
+        surface += (base[part] + slope[part] * first[part]).take(run)
+        yield triangle[part], n, run_start, run, cell, surface
 
 
 def _measured_rows(z_flat, valid_flat, ncols, crossings, is_cancelled):
@@ -235,17 +241,19 @@ def _measured_rows(z_flat, valid_flat, ncols, crossings, is_cancelled):
     largest error, valid-cell count and cell count in the batch, the flat ids of the cells
     inside, and which of those are valid (None when every cell is).
     """
-    for triangle, n, cell, surface in _cells_in_rows(crossings, ncols, is_cancelled):
-        error = np.abs(surface - z_flat[cell])
+    for triangle, n, run_start, _, cell, surface in _cells_in_rows(crossings, ncols, is_cancelled):
+        error = surface
+        error -= z_flat.take(cell)
+        np.abs(error, out=error)
         # Rows of one triangle are consecutive: reduce per triangle from where its first row starts.
         new_triangle = np.flatnonzero(np.diff(triangle, prepend=-1))
-        starts = (np.cumsum(n) - n)[new_triangle]
+        starts = run_start.take(new_triangle)
         n_cells = np.add.reduceat(n, new_triangle)
         if valid_flat is None:
             ok, count = None, n_cells
         else:
-            ok = valid_flat[cell]
-            error[~ok] = 0.0
+            ok = valid_flat.take(cell)
+            np.copyto(error, 0.0, where=~ok)
             count = np.add.reduceat(ok, starts, dtype=np.int64)
         yield triangle[new_triangle], np.maximum.reduceat(error, starts), count, n_cells, cell, ok
 

@@ -286,31 +286,56 @@ class StarFit:
             if pairs.size == 0:
                 continue
             pair, col, r = triangle_cells(cols, rows, corners[pairs])
-            pair = pairs[pair]
-            cell = r * self.ncols + col
-            error = surface[0][pair] * col + surface[1][pair] * r + surface[2][pair] - self.z[cell]
-            weight = hat[0][pair] * col + hat[1][pair] * r + hat[2][pair]
-            usable = np.ones(cell.size, dtype=bool) if self.valid is None else self.valid[cell]
-            counts = usable & (weight > MIN_WEIGHT)
-            who = owner[pair[counts]]
+            pair = pairs.take(pair)
+            pair_owner = owner.take(pair)
+            cell = r * self.ncols
+            cell += col
+            error = _plane_at(surface, pair, col, r)
+            error -= self.z.take(cell)
+            weight = _plane_at(hat, pair, col, r)
+            usable = None if self.valid is None else self.valid.take(cell)
+            counts = weight > MIN_WEIGHT
+            if usable is not None:
+                counts &= usable
+            who = pair_owner.compress(counts)
             if who.size:
                 # Cells come by owner: reduce each owner's run of cells at once.
                 run = np.flatnonzero(np.diff(who, prepend=-1))
-                lower[who[run]] = np.maximum.reduceat((-self.bound - error[counts]) / weight[counts], run)
-                upper[who[run]] = np.minimum.reduceat((self.bound - error[counts]) / weight[counts], run)
+                counted_error, counted_weight = error.compress(counts), weight.compress(counts)
+                lower[who.take(run)] = np.maximum.reduceat((-self.bound - counted_error) / counted_weight, run)
+                np.subtract(self.bound, counted_error, out=counted_error)
+                counted_error /= counted_weight
+                upper[who.take(run)] = np.minimum.reduceat(counted_error, run)
             span = slice(start, stop)
             bounded = np.isfinite(lower[span]) & (lower[span] <= upper[span])
             middle[span][bounded] = 0.5 * (lower[span][bounded] + upper[span][bounded])
-            after = np.where(usable, np.abs(error + weight * middle[owner[pair]]), -1.0)
+            after = middle.take(pair_owner)
+            after *= weight
+            after += error
+            np.abs(after, out=after)
+            if usable is not None:
+                np.copyto(after, -1.0, where=~usable)
             pair_start = np.flatnonzero(np.diff(pair, prepend=-1))
             top, where = segment_max(after, pair_start)
-            key[pair[pair_start]] = top
-            best[pair[pair_start]] = cell[where]
+            key[pair.take(pair_start)] = top
+            best[pair.take(pair_start)] = cell.take(where)
         empty = lower > upper
         lower[empty], upper[empty] = np.inf, -np.inf
         stuck = empty[owner]
         key[stuck], best[stuck] = -1.0, 0
         return (lower, upper, middle), key, best
+
+
+def _plane_at(plane, pair, col, row):
+    """``plane[0] * col + plane[1] * row + plane[2]`` at each cell of ``pair``, summed in that
+    order (the same bits as the expression), with one temporary."""
+    value = plane[0].take(pair)
+    value *= col
+    term = plane[1].take(pair)
+    term *= row
+    value += term
+    value += plane[2].take(pair)
+    return value
 
 
 def independent_stars(owner, triangle, n_owners):
@@ -323,6 +348,7 @@ def independent_stars(owner, triangle, n_owners):
             order = compiled.by_owner(owner, n_owners)
             owner, triangle = owner[order], triangle[order]
         return compiled.greedy_independent_stars(owner, triangle, n_owners, int(triangle.max(initial=-1)) + 1)
+    n_triangles = int(triangle.max(initial=-1)) + 1
     chosen = np.zeros(n_owners, dtype=bool)
     undecided = np.ones(n_owners, dtype=bool)
     while True:
@@ -337,6 +363,8 @@ def independent_stars(owner, triangle, n_owners):
         won_somewhere[owner] = True
         won &= won_somewhere
         chosen |= won
+        claimed = np.zeros(n_triangles, dtype=bool)
+        claimed[triangle[won[owner]]] = True
         blocked = np.zeros(n_owners, dtype=bool)
-        blocked[owner[np.isin(triangle, triangle[won[owner]])]] = True
+        blocked[owner[claimed[triangle]]] = True
         undecided &= ~blocked

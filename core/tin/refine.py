@@ -39,7 +39,7 @@ from . import decimation, flips
 from .fit import StarFit, fit_margin
 from .lattice_scan import Lattice, TriangleScan, coarse_strides, scan_triangles
 from .scan import doubled_areas
-from .triangulation import LatticeTriangulation
+from .triangulation import LatticeTriangulation, _distinct
 
 # The elevation fit tries triangles up to this many times ε off (or ε plus one step of a
 # quantized DEM's elevations, if more), in this many sweeps a round.
@@ -376,7 +376,9 @@ class Refiner:
     def too_far(self, triangles):
         """Which ``triangles`` are free of uncoverable cells and farther than ε."""
         fit = self.fit
-        return (fit.n_coverable[triangles] == fit.n_cells[triangles]) & (fit.key[triangles] > self.threshold)
+        too_far = fit.n_coverable.take(triangles) == fit.n_cells.take(triangles)
+        too_far &= fit.key.take(triangles) > self.threshold
+        return too_far
 
     def over_void(self, triangles):
         """Which ``triangles`` hold an uncoverable cell and a coverable one that is not a vertex."""
@@ -470,7 +472,7 @@ class Refiner:
         self.unflippable[changed] = False
         across = tri.neighbours[changed].ravel()
         self.unflippable[across[across >= 0]] = False
-        candidates = np.union1d(self.open, changed)
+        candidates = _distinct(np.concatenate([self.open, changed]), len(self.fit.key))
         self.open = candidates[self.too_far(candidates) | self.over_void(candidates)]
 
     def refit(self, changed):

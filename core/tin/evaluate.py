@@ -274,22 +274,24 @@ def _row_crossings(tx, ty, th, shape):
     top = np.maximum(np.ceil(ya - EDGE_SLACK), 0).astype(np.int64)
     bottom = np.minimum(np.floor(yc + EDGE_SLACK), shape[0] - 1).astype(np.int64)
     heights = np.maximum(bottom - top + 1, 0)  # 0 for a triangle above or below the grid
-    triangle = np.repeat(np.arange(len(tx)), heights)
-    row = np.repeat(top - (np.cumsum(heights) - heights), heights) + np.arange(triangle.size)
-    long_edge = xa[triangle] + step_ac[triangle] * (row - ya[triangle])
+    triangle = repeated_ids(heights)
+    row = (top - (np.cumsum(heights) - heights)).take(triangle)
+    row += np.arange(triangle.size)
+    below_a, row_yb, row_xb = row - ya.take(triangle), yb.take(triangle), xb.take(triangle)
+    long_edge = xa.take(triangle) + step_ac.take(triangle) * below_a
     # A row within the slack of b passes through b: this keeps nearly flat edges from rounding
     # noise in the vertex positions.
-    above = row < yb[triangle] - EDGE_SLACK
-    below = row > yb[triangle] + EDGE_SLACK
+    above = row < row_yb - EDGE_SLACK
+    below = row > row_yb + EDGE_SLACK
     short_edge = np.where(
         above,
-        xa[triangle] + step_ab[triangle] * (row - ya[triangle]),
-        np.where(below, xb[triangle] + step_bc[triangle] * (row - yb[triangle]), xb[triangle]),
+        xa.take(triangle) + step_ab.take(triangle) * below_a,
+        np.where(below, row_xb + step_bc.take(triangle) * (row - row_yb), row_xb),
     )
     first = np.maximum(np.ceil(np.minimum(long_edge, short_edge) - EDGE_SLACK), 0).astype(np.int64)
     last = np.minimum(np.floor(np.maximum(long_edge, short_edge) + EDGE_SLACK), shape[1] - 1).astype(np.int64)
     keep = last >= first
-    triangle, row, first, last = triangle[keep], row[keep], first[keep], last[keep]
+    triangle, row, first, last = triangle.compress(keep), row.compress(keep), first.compress(keep), last.compress(keep)
     # The barycentric interpolation sum_i w_i(x, y) h_i is linear: h = p + q x + r y.
     x0, y0, h0 = tx[:, 0], ty[:, 0], th[:, 0]
     e1x, e1y, e1h = tx[:, 1] - x0, ty[:, 1] - y0, th[:, 1] - h0
@@ -299,4 +301,4 @@ def _row_crossings(tx, ty, th, shape):
     q = (e2y * e1h - e1y * e2h) / det
     r = (e1x * e2h - e2x * e1h) / det
     p = h0 - q * x0 - r * y0
-    return triangle, row, first, last, p[triangle] + r[triangle] * row, q[triangle]
+    return triangle, row, first, last, p.take(triangle) + r.take(triangle) * row, q.take(triangle)

@@ -285,8 +285,9 @@ class StarFit:
             pairs = np.arange(first_pair[start], first_pair[stop])
             if pairs.size == 0:
                 continue
-            pair, col, r = triangle_cells(cols, rows, corners[pairs])
-            pair = pairs.take(pair)
+            # Every triangle holds its corners: each pair of the batch has a run of cells.
+            in_batch, col, r = triangle_cells(cols, rows, corners[pairs])
+            pair = in_batch + pairs[0]
             pair_owner = owner.take(pair)
             cell = r * self.ncols
             cell += col
@@ -315,10 +316,9 @@ class StarFit:
             np.abs(after, out=after)
             if usable is not None:
                 np.copyto(after, -1.0, where=~usable)
-            pair_start = np.flatnonzero(np.diff(pair, prepend=-1))
-            top, where = segment_max(after, pair_start)
-            key[pair.take(pair_start)] = top
-            best[pair.take(pair_start)] = cell.take(where)
+            top, where = segment_max(after, np.searchsorted(in_batch, np.arange(len(pairs))), in_batch)
+            key[pairs] = top
+            best[pairs] = cell.take(where)
         empty = lower > upper
         lower[empty], upper[empty] = np.inf, -np.inf
         stuck = empty[owner]

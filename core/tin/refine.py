@@ -45,9 +45,8 @@ from .triangulation import LatticeTriangulation, _distinct
 # quantized DEM's elevations, if more), in this many sweeps a round.
 FIT_REACH = 1.5
 # With ``fit_large_triangles``, a large triangle whose sparse samples are within this many times
-# ε (or ε plus one step) is scanned in full and offered to the fit.  Measured on the 4097²
-# fractal at 1 % of relief: 1.25 gives fewer vertices than FIT_REACH in less time (14 812 against
-# 15 102; 23 110 without), and no more anywhere else in the benchmarks.
+# ε (or ε plus one step) is scanned in full and offered to the fit; less than FIT_REACH, because
+# the fit rarely saves the farther ones and their full scans cost the most (docs/benchmarks.md).
 LARGE_FIT_REACH = 1.25
 QUANTUM_SAMPLE = 65_536  # cells sampled to find the step of a quantized DEM
 FIT_SWEEPS = 2

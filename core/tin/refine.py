@@ -39,7 +39,7 @@ from . import decimation, flips
 from .fit import StarFit, fit_margin
 from .lattice_scan import Lattice, TriangleScan, coarse_strides, scan_triangles
 from .scan import doubled_areas
-from .triangulation import LatticeTriangulation, _distinct
+from .triangulation import LatticeTriangulation, distinct_slots
 
 # The elevation fit tries triangles up to this many times ε off (or ε plus one step of a
 # quantized DEM's elevations, if more), in this many sweeps a round.
@@ -471,7 +471,7 @@ class Refiner:
         self.unflippable[changed] = False
         across = tri.neighbours[changed].ravel()
         self.unflippable[across[across >= 0]] = False
-        candidates = _distinct(np.concatenate([self.open, changed]), len(self.fit.key))
+        candidates = distinct_slots(np.concatenate([self.open, changed]), len(self.fit.key))
         self.open = candidates[self.too_far(candidates) | self.over_void(candidates)]
 
     def refit(self, changed):

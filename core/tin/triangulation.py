@@ -101,7 +101,7 @@ def first_claims(claims, claimants):
     return lowest[claims] == claimants
 
 
-def _distinct(slots, n_slots):
+def distinct_slots(slots, n_slots):
     """The distinct entries of ``slots`` (ids below ``n_slots``) in increasing order, as
     ``np.unique`` gives them; by marking slots when there are many (no sort)."""
     if len(slots) * 16 < n_slots:
@@ -398,7 +398,7 @@ class LatticeTriangulation:
         self._rewire(old, owner, (slot_t, slot_s), (edge_t, edge_s))
         # Edges at a new point are Delaunay; only the outer edges of the splits need checking.
         flipped = self.legalize(np.column_stack([slot_t, slot_s]))
-        return inserted, _distinct(np.concatenate([changed, flipped]), self._n_triangles)
+        return inserted, distinct_slots(np.concatenate([changed, flipped]), self._n_triangles)
 
     def _append(self, count):
         start = self._n_triangles
@@ -518,7 +518,7 @@ class LatticeTriangulation:
             changed.append(t[chosen])
             changed.append(u[chosen])
             flagged = np.concatenate([waiting, exposed])
-        return _distinct(np.concatenate(changed), self._n_triangles) if changed else np.empty(0, np.int64)
+        return distinct_slots(np.concatenate(changed), self._n_triangles) if changed else np.empty(0, np.int64)
 
     def star_cycles(self, vertices, starts):
         """The triangles around each vertex in counter-clockwise order, walked from ``starts``.

@@ -111,6 +111,14 @@ def distinct_slots(slots, n_slots):
     return np.flatnonzero(marked)
 
 
+def _grown_rows(values, size):
+    """``values`` with room for ``size`` rows, the new ones zero: zeros come from the system
+    untouched, so room not yet used is not resident."""
+    grown = np.zeros((size,) + values.shape[1:], dtype=values.dtype)
+    grown[: len(values)] = values
+    return grown
+
+
 def _clip_ears(cols, rows, polygons, small=False):
     """Triangulations of simple polygons by clipping ears (see
     :meth:`LatticeTriangulation.hole_triangulations`).
@@ -269,12 +277,11 @@ class LatticeTriangulation:
         """Grow the storage so that it holds ``n_vertices`` and ``n_triangles``."""
         if n_vertices > len(self._cols):
             size = max(n_vertices, 2 * len(self._cols))
-            self._cols = np.resize(self._cols, size)
-            self._rows = np.resize(self._rows, size)
+            self._cols, self._rows = _grown_rows(self._cols, size), _grown_rows(self._rows, size)
         if n_triangles > len(self._vertices):
             size = max(n_triangles, 2 * len(self._vertices))
-            self._vertices = np.resize(self._vertices, (size, 3))
-            self._neighbours = np.resize(self._neighbours, (size, 3))
+            self._vertices = _grown_rows(self._vertices, size)
+            self._neighbours = _grown_rows(self._neighbours, size)
             grow = size - len(self._position)
             self._position = np.concatenate([self._position, np.full(grow, -1, dtype=np.int64)])
 

@@ -105,7 +105,8 @@ def grid_from_array(
         If the array is not 2-D or is empty, the geotransform is rotated, sheared or has a zero
         pixel size, or no cell holds valid data.
     """
-    z = np.array(array, dtype=np.float64, copy=copy)
+    # np.asarray, not copy=False: numpy 2 refuses copy=False where a copy is needed.
+    z = np.array(array, dtype=np.float64) if copy else np.asarray(array, dtype=np.float64)
     if not z.flags.writeable:  # a read-only buffer is the caller's: copied after all
         z = z.copy()
     if z.ndim != 2 or z.size == 0:

@@ -39,7 +39,7 @@ from . import decimation, flips
 from .fit import StarFit, fit_margin
 from .lattice_scan import Lattice, TriangleScan, coarse_strides, scan_triangles
 from .scan import doubled_areas
-from .triangulation import LatticeTriangulation, distinct_slots
+from .triangulation import LatticeTriangulation, distinct_slots, with_room
 
 # The elevation fit tries triangles up to this many times ε off (or ε plus one step of a
 # quantized DEM's elevations, if more), in this many sweeps a round.
@@ -104,11 +104,7 @@ def _grown(values, size, fill=0):
     quarter, not by doubling, which at the peak could leave half of every per-slot array unused."""
     if size <= len(values):
         return values
-    capacity = max(size, len(values) + len(values) // 4)
-    # Zeros come from the system untouched: the room costs no memory until it is used.
-    grown = np.zeros(capacity, values.dtype) if fill == 0 else np.full(capacity, fill, values.dtype)
-    grown[: len(values)] = values
-    return grown
+    return with_room(values, max(size, len(values) + len(values) // 4), fill)
 
 
 def hull_cells(valid):

@@ -111,10 +111,11 @@ def distinct_slots(slots, n_slots):
     return np.flatnonzero(marked)
 
 
-def _grown_rows(values, size):
-    """``values`` with room for ``size`` rows, the new ones zero: zeros come from the system
-    untouched, so room not yet used is not resident."""
-    grown = np.zeros((size,) + values.shape[1:], dtype=values.dtype)
+def with_room(values, size, fill=0):
+    """``values`` with room for ``size`` rows, the new ones ``fill``.  Zeros come from the system
+    untouched, so with ``fill`` 0 the room costs no memory until it is used."""
+    shape = (size,) + values.shape[1:]
+    grown = np.zeros(shape, values.dtype) if fill == 0 else np.full(shape, fill, values.dtype)
     grown[: len(values)] = values
     return grown
 
@@ -277,13 +278,12 @@ class LatticeTriangulation:
         """Grow the storage so that it holds ``n_vertices`` and ``n_triangles``."""
         if n_vertices > len(self._cols):
             size = max(n_vertices, 2 * len(self._cols))
-            self._cols, self._rows = _grown_rows(self._cols, size), _grown_rows(self._rows, size)
+            self._cols, self._rows = with_room(self._cols, size), with_room(self._rows, size)
         if n_triangles > len(self._vertices):
             size = max(n_triangles, 2 * len(self._vertices))
-            self._vertices = _grown_rows(self._vertices, size)
-            self._neighbours = _grown_rows(self._neighbours, size)
-            grow = size - len(self._position)
-            self._position = np.concatenate([self._position, np.full(grow, -1, dtype=np.int64)])
+            self._vertices = with_room(self._vertices, size)
+            self._neighbours = with_room(self._neighbours, size)
+            self._position = with_room(self._position, size, -1)
 
     def _save(self, old):
         """Keep the neighbours of triangles ``old`` as they are before replacing them."""

@@ -44,7 +44,7 @@ DEMO_OUTPUT ?= $(BUILD_DIR)/demo_tin.gpkg
 
 export QT_QPA_PLATFORM ?= offscreen
 
-.PHONY: help deps bench-deps demo lint test test-nightly package bench screenshots clean
+.PHONY: help deps bench-deps demo lint test test-nightly package wheel bench screenshots clean
 
 help:
 	@echo "make deps         install what is missing: Debian packages, $(VENV) and its test and lint tools"
@@ -53,6 +53,7 @@ help:
 	@echo "make test         run the whole test suite"
 	@echo "make test-nightly the property tests and the fault injections at nightly size"
 	@echo "make package      build $(PACKAGE_ZIP) for the QGIS plugin repository"
+	@echo "make wheel        build $(WHEEL), the library and the dem-simplifier command for pip"
 	@echo "make screenshots  render the README's pictures into resources/doc with QGIS, headless"
 	@echo "make docs         rewrite the parameter tables of docs/algorithms from the algorithms' declarations"
 	@echo "make bench        measure every subsystem side by side with its peers (BENCHES=$(BENCHES))"
@@ -163,6 +164,24 @@ package:
 			sum(not name.endswith("/") for name in zipfile.ZipFile(sys.argv[1]).namelist()), \
 			os.path.getsize(sys.argv[1]) // 1024))' \
 		$(PACKAGE_ZIP) $(BUILD_DIR)/package $(PLUGIN_NAME)
+
+#
+# Packaging: the wheel of the library (package dem_simplifier: the root's __init__.py and core/)
+#
+
+# Built by the system's setuptools, offline, from a copy of the tracked files that pyproject.toml
+# takes, as the plugin's zip is: in the checkout, setuptools would leave an egg-info beside the
+# code and pack whatever earlier builds left in build/lib, deleted modules included.
+WHEEL_FILES = pyproject.toml __init__.py README.md LICENSE core
+WHEEL = $(DIST_DIR)/$(PLUGIN_NAME)-$(VERSION)-py3-none-any.whl
+
+wheel:
+	@rm -rf $(BUILD_DIR)/wheel && mkdir -p $(BUILD_DIR)/wheel $(DIST_DIR)
+	@git ls-files -z -- $(WHEEL_FILES) | xargs -0 cp --parents -t $(BUILD_DIR)/wheel
+	@rm -f $(WHEEL) && $(SYSTEM_PYTHON) -m pip wheel --quiet --disable-pip-version-check --no-index --no-deps \
+		--no-build-isolation --wheel-dir $(DIST_DIR) $(BUILD_DIR)/wheel
+	@[ -f $(WHEEL) ] || { echo "no $(WHEEL): pyproject.toml's version is not metadata.txt's, $(VERSION)" >&2; exit 1; }
+	@echo $(WHEEL)
 
 #
 # Documentation pictures: every algorithm's result (resources/doc/result_<algorithm>.png) opened

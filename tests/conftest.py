@@ -19,6 +19,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from installed_wheel import build_wheel
 from osgeo import gdal
 from process_checks import QGIS_PROCESS, plugin_environment
 from sample_dems import FRONT_RANGE, TIDAL_MARSH
@@ -272,3 +273,10 @@ def qgis_process(tmp_path_factory):
         )
 
     return run_qgis_process
+
+
+@pytest.fixture(scope="session")
+def wheel(tmp_path_factory):
+    """The library's wheel, built once a session by `make wheel`; install it with
+    ``installed_wheel.install_wheel``."""
+    return build_wheel(tmp_path_factory.mktemp("wheel"))

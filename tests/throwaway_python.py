@@ -14,11 +14,14 @@ from pathlib import Path
 TINY_ANSWER = "42"
 
 
-def make_venv(directory, with_pip=True):
+def make_venv(directory, with_pip=True, system_site_packages=False):
     """A virtual environment in ``directory``, made by this Python (``python -m venv``, pip from
-    its bundled wheel); returns the path of its interpreter."""
+    its bundled wheel), seeing the base Python's packages if ``system_site_packages``; returns the
+    path of its interpreter."""
     command = [sys.executable, "-m", "venv", str(directory)]
-    subprocess.run(command if with_pip else [*command, "--without-pip"], check=True, capture_output=True, timeout=300)
+    command += [] if with_pip else ["--without-pip"]
+    command += ["--system-site-packages"] if system_site_packages else []
+    subprocess.run(command, check=True, capture_output=True, timeout=300)
     python = Path(directory) / ("Scripts/python.exe" if sys.platform == "win32" else "bin/python")
     assert python.is_file(), f"python -m venv made no interpreter at {python}"
     return python

@@ -1,5 +1,6 @@
 """GeoPackages as QGIS users see them, for the tests that list what a file holds."""
 
+import numpy as np
 from osgeo import ogr
 
 # The table in which QGIS keeps a GeoPackage's layer styles (and the plugin its default styles):
@@ -11,3 +12,15 @@ def data_layers(path):
     """The names of the layers of the GeoPackage ``path``, in GDAL's order, its styles table left out."""
     dataset = ogr.Open(str(path))
     return [layer.GetName() for layer in dataset if layer.GetName() != STYLES_TABLE]
+
+
+def read_tin(path):
+    """Triangles of a written TIN layer, read with OGR: corners (m, 3, xyz) and attribute rows."""
+    dataset = ogr.Open(str(path))
+    corners, rows = [], []
+    for feature in dataset.GetLayer(0):
+        ring = feature.GetGeometryRef().GetGeometryRef(0)
+        assert ring.GetPointCount() == 4, "a triangle ring has 3 corners and the closing point"
+        corners.append(ring.GetPoints()[:3])
+        rows.append(feature.items())
+    return np.array(corners), rows

@@ -1,9 +1,10 @@
-"""Checks of a core ``Tin`` against its DEM, shared by the ε-TIN tests."""
+"""Checks of a TIN against its DEM (a core ``Tin``, or one read back from a file), shared by the ε-TIN tests."""
 
 import numpy as np
 import pytest
 from scipy import ndimage
 
+from dem_simplifier.core.sampling import read_dem
 from dem_simplifier.core.tin.evaluate import evaluate_tin
 
 
@@ -50,3 +51,19 @@ def assert_within(grid, tin, tolerance, outline_tolerance=1):
     assert np.isnan(tin.sample_z[~on_data]).all()
     if tin.method == "greedy":
         np.testing.assert_array_equal(tin.vertices[on_data, 2], tin.sample_z[on_data])
+
+
+def measure_tin(dem, corners, rows, coverable=None):
+    """Error of a read-back TIN at every valid cell of ``dem``, with core's independent evaluator."""
+    grid = read_dem(dem)
+    x0, dx, _, y0, _, dy = grid.geotransform
+    triangles = np.array([[row["v1"], row["v2"], row["v3"]] for row in rows])
+    vertices = np.zeros((triangles.max() + 1, 3))
+    vertices[triangles.ravel()] = corners.reshape(-1, 3)
+    cols = (vertices[:, 0] - x0) / dx - 0.5
+    grid_rows = (vertices[:, 1] - y0) / dy - 0.5
+    # Every vertex is a cell centre: snap away the rounding of the world coordinates.
+    assert np.abs(cols - np.rint(cols)).max() < 1e-6 and np.abs(grid_rows - np.rint(grid_rows)).max() < 1e-6
+    return evaluate_tin(
+        grid.z, grid.valid, np.rint(cols), np.rint(grid_rows), vertices[:, 2], triangles, coverable=coverable
+    )

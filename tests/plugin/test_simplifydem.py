@@ -7,12 +7,12 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from gpkg_checks import data_layers
+from gpkg_checks import data_layers, read_tin
 from osgeo import ogr
 from sample_dems import FRONT_RANGE, FRONT_RANGE_TOLERANCE, TIDAL_MARSH, TIDAL_MARSH_TOLERANCE
+from tin_checks import measure_tin
 
 from dem_simplifier.core.sampling import read_dem
-from dem_simplifier.core.tin.evaluate import evaluate_tin
 
 ALGORITHM = "demsimplifier:simplifydem"
 
@@ -27,34 +27,6 @@ def algorithm(provider):
 def simplify(run, dem, tolerance, output, feedback=None, context=None, **parameters):
     parameters = {"INPUT": str(dem), "BAND": 1, "TOLERANCE": tolerance, "OUTPUT": str(output), **parameters}
     return run(ALGORITHM, parameters, feedback=feedback, context=context)
-
-
-def read_tin(path):
-    """Triangles of a written TIN layer, read with OGR: corners (m, 3, xyz) and attribute rows."""
-    dataset = ogr.Open(str(path))
-    corners, rows = [], []
-    for feature in dataset.GetLayer(0):
-        ring = feature.GetGeometryRef().GetGeometryRef(0)
-        assert ring.GetPointCount() == 4, "a triangle ring has 3 corners and the closing point"
-        corners.append(ring.GetPoints()[:3])
-        rows.append(feature.items())
-    return np.array(corners), rows
-
-
-def measure_tin(dem, corners, rows, coverable=None):
-    """Error of a read-back TIN at every valid cell of ``dem``, with core's independent evaluator."""
-    grid = read_dem(dem)
-    x0, dx, _, y0, _, dy = grid.geotransform
-    triangles = np.array([[row["v1"], row["v2"], row["v3"]] for row in rows])
-    vertices = np.zeros((triangles.max() + 1, 3))
-    vertices[triangles.ravel()] = corners.reshape(-1, 3)
-    cols = (vertices[:, 0] - x0) / dx - 0.5
-    grid_rows = (vertices[:, 1] - y0) / dy - 0.5
-    # Every vertex is a cell centre: snap away the rounding of the world coordinates.
-    assert np.abs(cols - np.rint(cols)).max() < 1e-6 and np.abs(grid_rows - np.rint(grid_rows)).max() < 1e-6
-    return evaluate_tin(
-        grid.z, grid.valid, np.rint(cols), np.rint(grid_rows), vertices[:, 2], triangles, coverable=coverable
-    )
 
 
 def test_parameters(algorithm):

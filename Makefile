@@ -208,7 +208,9 @@ docs: deps
 
 # Each bench/bench_<name>.py measures one subsystem and writes build/bench_<name>.md;
 # `make bench BENCHES=tin` runs a subset, `BENCH_ARGS=--quick` passes options to each script.
-BENCHES ?= $(patsubst bench/bench_%.py,%,$(wildcard bench/bench_*.py))
+# The long ones run only when named (huge: a 50 000² raster, about an hour and 11 GB of disk).
+LONG_BENCHES = huge
+BENCHES ?= $(filter-out $(LONG_BENCHES),$(patsubst bench/bench_%.py,%,$(wildcard bench/bench_*.py)))
 BENCH_ARGS ?=
 
 bench: bench-deps

@@ -35,7 +35,9 @@ import shutil
 import subprocess
 import sys
 import tempfile
+import threading
 import time
+from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
@@ -71,42 +73,93 @@ def import_project():
     return bench_tin, tile_checks
 
 
-def make_dem(path, size):
-    """The bench DEM, written block by block as a tiled, compressed float32 GeoTIFF."""
+COMPRESSED = ("TILED=YES", "COMPRESS=DEFLATE", "PREDICTOR=3", "BIGTIFF=YES")
+NODATA = -9999.0
+BAND_ROWS = 512  # rows the generator computes and writes at once
+
+
+def terrain_scale(size):
+    """Coarse-fractal cells a DEM cell, so that a ``size``² DEM spans the 4097² fractal once."""
+    return 4096.0 / (size - 1)
+
+
+def default_lakes(size):
+    """The one round lake of the bench DEM, across tile seams: (row, col, radius) in cells."""
+    return [(0.45 * size, 0.55 * size, 0.06 * size)]
+
+
+def make_dem(path, size, scale=None, lakes=None, creation_options=COMPRESSED):
+    """The bench DEM, written block by block as a tiled float32 GeoTIFF, unless a complete one is
+    there.
+
+    A 4097² fractal of 1000 m relief, bilinearly resampled at ``scale`` fractal cells a cell
+    (:func:`terrain_scale` by default; a DEM larger than the fractal at a finer scale continues it
+    mirrored, so the terrain stays continuous and alike), plus a 1025² fractal of 40 m tiled over
+    it, with round ``lakes`` of nodata ((row, col, radius) cells, :func:`default_lakes` by default).
+    The DEM is written under a temporary name and renamed; a stamp beside it (the parameters, the
+    file's size, the elevation range) marks it complete, so an interrupted or different one is
+    made again.  Returns the relief and whether the DEM was made (not reused).
+    """
     from osgeo import gdal
 
-    if path.exists():
-        return
+    scale = terrain_scale(size) if scale is None else scale
+    lakes = default_lakes(size) if lakes is None else lakes
+    stamp = path.with_suffix(".json")
+    wanted = {"size": size, "scale": scale, "lakes": [list(lake) for lake in lakes], "options": list(creation_options)}
+    if path.exists() and stamp.exists():
+        made = json.loads(stamp.read_text())
+        if made.get("bytes") == path.stat().st_size and all(made.get(k) == v for k, v in wanted.items()):
+            return made["relief"], False
+    stamp.unlink(missing_ok=True)
     coarse = terrain.fractal_terrain(4097, seed=11)
     fine = terrain.fractal_terrain(1025, seed=12, relief=40.0)
-    driver = gdal.GetDriverByName("GTiff")
     temporary = path.with_suffix(".part.tif")
-    dataset = driver.Create(
-        str(temporary), size, size, 1, gdal.GDT_Float32, ["TILED=YES", "COMPRESS=DEFLATE", "PREDICTOR=3", "BIGTIFF=YES"]
+    dataset = gdal.GetDriverByName("GTiff").Create(
+        str(temporary), size, size, 1, gdal.GDT_Float32, list(creation_options)
     )
     dataset.SetGeoTransform((400000.0, CELL, 0.0, 5000000.0 + size * CELL, 0.0, -CELL))
     band = dataset.GetRasterBand(1)
-    band.SetNoDataValue(-9999.0)
-    scale = 4096.0 / (size - 1)
-    for top in range(0, size, 512):
-        rows = np.arange(top, min(top + 512, size))
-        r, c = np.meshgrid(rows * scale, np.arange(size) * scale, indexing="ij")
-        r0, c0 = np.minimum(r.astype(int), 4095), np.minimum(c.astype(int), 4095)
-        fr, fc = r - r0, c - c0
-        z = (1 - fr) * ((1 - fc) * coarse[r0, c0] + fc * coarse[r0, c0 + 1]) + fr * (
-            (1 - fc) * coarse[r0 + 1, c0] + fc * coarse[r0 + 1, c0 + 1]
-        )
-        z += fine[rows[:, None] % 1025, np.arange(size)[None, :] % 1025]
-        lake = np.hypot(rows[:, None] - 0.45 * size, np.arange(size)[None, :] - 0.55 * size) < 0.06 * size
-        z[lake] = -9999.0
+    band.SetNoDataValue(NODATA)
+    columns = np.arange(size)
+    c0, fc = _mirrored(columns * scale)
+    low, high = np.inf, -np.inf
+    for top in range(0, size, BAND_ROWS):
+        rows = np.arange(top, min(top + BAND_ROWS, size))
+        r0, fr = _mirrored(rows * scale)
+        # Bilinear in two passes: the coarse rows needed, along the columns, then between rows.
+        needed, at = np.unique(np.concatenate([r0, r0 + 1]), return_inverse=True)
+        along = coarse[needed][:, c0] * (1 - fc) + coarse[needed][:, c0 + 1] * fc
+        z = along[at[: rows.size]] * (1 - fr)[:, None]
+        z += along[at[rows.size :]] * fr[:, None]
+        z += fine[rows % 1025][:, columns % 1025]
+        for row, col, radius in lakes:
+            inside = np.abs(rows - row) < radius
+            if inside.any():
+                z[inside] = np.where(
+                    np.hypot(rows[inside, None] - row, columns[None, :] - col) < radius, NODATA, z[inside]
+                )
+        valid = z[z != NODATA]
+        if valid.size:
+            low, high = min(low, valid.min()), max(high, valid.max())
         band.WriteArray(z.astype(np.float32), 0, int(top))
     dataset = None
     os.replace(temporary, path)
+    relief = float(high) - float(low)
+    stamp.write_text(json.dumps({**wanted, "bytes": path.stat().st_size, "relief": relief}))
+    return relief, True
+
+
+def _mirrored(position):
+    """Index and fraction into the 4097-point fractal of coarse ``position``s, mirrored at its ends."""
+    folded = np.mod(position, 8192.0)
+    folded = np.where(folded > 4096.0, 8192.0 - folded, folded)
+    index = np.minimum(folded.astype(np.int64), 4095)
+    return index, folded - index
 
 
 def tree_rss_kib(pid):
-    """RSS of ``pid`` and all its descendants, KiB."""
-    total, children = 0, {}
+    """RSS of ``pid`` and of ``pid`` with all its descendants, KiB."""
+    total, own, children = 0, 0, {}
     for entry in os.listdir("/proc"):
         if entry.isdigit():
             try:
@@ -123,20 +176,36 @@ def tree_rss_kib(pid):
                 for line in status:
                     if line.startswith("VmRSS:"):
                         total += int(line.split()[1])
+                        own = own or int(line.split()[1])
         except OSError:
             pass
         stack += children.get(current, [])
-    return total
+    return own, total
+
+
+@dataclass
+class ProcessRun:
+    """One ``qgis_process run``: its results, wall time, peak RSS of the whole process tree and
+    of qgis_process alone (MiB), log, and the load averages (1, 5, 15 min) before and after."""
+
+    results: dict
+    seconds: float
+    peak_mib: float
+    own_peak_mib: float
+    log: str
+    load_before: tuple
+    load_after: tuple
 
 
 def qgis_process(arguments, profile):
-    """Run ``qgis_process run`` with the plugin from a snapshot; returns (results, seconds, peak MiB, log)."""
+    """Run ``qgis_process run demsimplifier:simplifydem`` with the plugin from a snapshot: a :class:`ProcessRun`."""
     env = dict(
         os.environ,
         QT_QPA_PLATFORM="offscreen",
         QGIS_CUSTOM_CONFIG_PATH=str(profile / "profile"),
         QGIS_PLUGINPATH=str(profile / "plugins"),
     )
+    load_before = os.getloadavg()
     started = time.perf_counter()
     process = subprocess.Popen(
         ["qgis_process.bin", "run", "demsimplifier:simplifydem", "--json", "--", *arguments],
@@ -145,18 +214,38 @@ def qgis_process(arguments, profile):
         stderr=subprocess.PIPE,
         text=True,
     )
-    peak = 0
+    # The pipes are drained by threads, so that a long run's log never fills them and blocks it.
+    drained = {}
+    readers = [
+        threading.Thread(target=lambda name, pipe: drained.__setitem__(name, pipe.read()), args=(name, pipe))
+        for name, pipe in (("out", process.stdout), ("err", process.stderr))
+    ]
+    for reader in readers:
+        reader.start()
+    peak = own_peak = 0
     while process.poll() is None:
-        peak = max(peak, tree_rss_kib(process.pid))
+        own, total = tree_rss_kib(process.pid)
+        peak, own_peak = max(peak, total), max(own_peak, own)
         time.sleep(0.1)
-    out, err = process.communicate()
+    for reader in readers:
+        reader.join()
+    process.wait()
     seconds = time.perf_counter() - started
+    out, err = drained["out"], drained["err"]
     if process.returncode:
         raise RuntimeError(f"qgis_process failed:\n{err[-3000:]}")
     answer = json.loads(out)
     log = answer.get("log", {})
     lines = log.get("info", []) if isinstance(log, dict) else str(log).splitlines()
-    return answer["results"], seconds, peak / 1024.0, "\n".join([err, *lines])
+    return ProcessRun(
+        answer["results"],
+        seconds,
+        peak / 1024.0,
+        own_peak / 1024.0,
+        "\n".join([err, *lines]),
+        load_before,
+        os.getloadavg(),
+    )
 
 
 def plugin_profile():
@@ -175,43 +264,76 @@ def plugin_profile():
     return root
 
 
-def verify(dem, gpkg, bench_tin, tile_checks):
-    """Independent check of the written TIN, window by window (see the module docstring)."""
-    from osgeo import gdal, ogr
+# A PolygonZ triangle as OGR returns it in ISO WKB: byte order, type, 1 ring, 4 points of x, y, z.
+TRIANGLE_WKB = b"\x01" + (1003).to_bytes(4, "little") + (1).to_bytes(4, "little") + (4).to_bytes(4, "little")
+TRIANGLE_WKB_BYTES = len(TRIANGLE_WKB) + 4 * 3 * 8
 
-    dataset = gdal.Open(str(dem))
-    band = dataset.GetRasterBand(1)
-    x0, dx, _, y0, _, dy = dataset.GetGeoTransform()
-    rows, cols = dataset.RasterYSize, dataset.RasterXSize
+
+def read_tin(gpkg, geotransform):
+    """The triangles of the GeoPackage's first layer, read by OGR in batches: vertex cells
+    (row, col), heights, and the (m, 3) vertex ids of the triangles."""
+    from osgeo import ogr
+
+    x0, dx, _, y0, _, dy = geotransform
     source = ogr.Open(str(gpkg))
     layer = source.GetLayer(0)
-    triangles, corners = [], []
-    for feature in layer:
-        ring = feature.GetGeometryRef().GetGeometryRef(0)
-        corners.append(ring.GetPoints()[:3])
-        triangles.append((feature.GetField("v1"), feature.GetField("v2"), feature.GetField("v3")))
-    triangles = np.array(triangles, dtype=np.int64)
-    corners = np.array(corners)
+    geometry = layer.GetGeometryColumn() or "geometry"
+    ids, corners = [], []
+    for batch in layer.GetArrowStreamAsNumPy(["INCLUDE_FID=NO"]):
+        ids.append(np.stack([batch["v1"], batch["v2"], batch["v3"]], axis=1).astype(np.int64))
+        wkb = np.frombuffer(b"".join(batch[geometry]), dtype=np.uint8).reshape(-1, TRIANGLE_WKB_BYTES)
+        if len(wkb) != len(ids[-1]) or (wkb[:, : len(TRIANGLE_WKB)] != np.frombuffer(TRIANGLE_WKB, np.uint8)).any():
+            raise ValueError(f"{gpkg}: a geometry is not a triangle (PolygonZ of 4 points)")
+        corners.append(wkb[:, len(TRIANGLE_WKB) :].copy().view("<f8").reshape(-1, 4, 3)[:, :3])
+    triangles = np.concatenate(ids)
+    corners = np.concatenate(corners)
     n = triangles.max() + 1
     vcol, vrow, vz = np.zeros(n, np.int64), np.zeros(n, np.int64), np.zeros(n)
     vcol[triangles.ravel()] = np.rint((corners[:, :, 0].ravel() - x0) / dx - 0.5)
     vrow[triangles.ravel()] = np.rint((corners[:, :, 1].ravel() - y0) / dy - 0.5)
     vz[triangles.ravel()] = corners[:, :, 2].ravel()
+    return vrow, vcol, vz, triangles
+
+
+DEFECTS = (
+    "t_junctions",
+    "edges_over_two",
+    "edges_twice_one_way",
+    "zero_area",
+    "mixed_orientation",
+    "repeated_vertices",
+)
+
+
+def verify(dem, gpkg, bench_tin, tile_checks, tolerance):
+    """Independent check of the written TIN, window by window (see the module docstring):
+    the checks' counts, and whether the TIN breaks ε, coverage or conformity ("bad")."""
+    from osgeo import gdal
+
+    dataset = gdal.Open(str(dem))
+    band = dataset.GetRasterBand(1)
+    rows, cols = dataset.RasterYSize, dataset.RasterXSize
+    vrow, vcol, vz, triangles = read_tin(gpkg, dataset.GetGeoTransform())
     defects = tile_checks.conformity_defects(vcol, vrow, triangles)
+    # Each window tests the triangles whose bounding boxes meet it, found in its row of windows.
     rmin, rmax = vrow[triangles].min(axis=1), vrow[triangles].max(axis=1)
     cmin, cmax = vcol[triangles].min(axis=1), vcol[triangles].max(axis=1)
     worst, outside, overlap = 0.0, 0, 0
     for top in range(0, rows, WINDOW):
+        band_rows = (rmax >= top) & (rmin < top + WINDOW)
+        in_rows = np.flatnonzero(band_rows)
         for left in range(0, cols, WINDOW):
             h, w = min(WINDOW, rows - top), min(WINDOW, cols - left)
             z = band.ReadAsArray(left, top, w, h).astype(np.float64)
-            valid = z != -9999.0
-            near = (rmax >= top) & (rmin < top + h) & (cmax >= left) & (cmin < left + w)
+            valid = z != NODATA
+            near = in_rows[(cmax[in_rows] >= left) & (cmin[in_rows] < left + w)]
             result = bench_tin.mesh_errors(z, valid, vrow - top, vcol - left, vz, triangles[near])
             worst = max(worst, result["max_error"])
             outside += result["outside_triangles"]
             overlap += result["overlap_cells"]
-    return {"max_error": worst, "outside_triangles": outside, "overlap_cells": overlap, **defects}
+    checked = {"max_error": worst, "outside_triangles": outside, "overlap_cells": overlap, **defects}
+    checked["bad"] = bool(worst > tolerance * (1 + 1e-9) or outside or overlap or any(checked[k] for k in DEFECTS))
+    return checked
 
 
 def main():
@@ -243,29 +365,14 @@ def main():
     try:
         out = WORK / "tin.gpkg"
         out.unlink(missing_ok=True)
-        load_before = os.getloadavg()
-        results, seconds_2, peak, log = qgis_process(
+        run = qgis_process(
             [f"INPUT={dem}", "BAND=1", f"TOLERANCE={TOLERANCE}", f"MEMORY_LIMIT={MEMORY_LIMIT}", f"OUTPUT={out}"],
             profile,
         )
-        tiled = [line.strip() for line in log.splitlines() if "Tiled run" in line]
-        checked = verify(dem, out, bench_tin, tile_checks)
-        bad = (
-            checked["max_error"] > TOLERANCE * (1 + 1e-9)
-            or checked["outside_triangles"]
-            or checked["overlap_cells"]
-            or any(
-                checked[k]
-                for k in (
-                    "t_junctions",
-                    "edges_over_two",
-                    "edges_twice_one_way",
-                    "zero_area",
-                    "mixed_orientation",
-                    "repeated_vertices",
-                )
-            )
-        )
+        results, seconds_2, peak, load_before = run.results, run.seconds, run.peak_mib, run.load_before
+        tiled = [line.strip() for line in run.log.splitlines() if "Tiled run" in line]
+        checked = verify(dem, out, bench_tin, tile_checks, TOLERANCE)
+        bad = checked["bad"]
         failed |= bad
         report(
             f"| peak RSS of the whole qgis_process run, MEMORY_LIMIT={MEMORY_LIMIT}, ≤ {TARGET_PEAK_MIB} MiB | "
@@ -292,8 +399,7 @@ def main():
             same_tiles = [f"TILE_SIZE={max(layout.tile_shape)}"]
             for name, extra in (("the same tiles", same_tiles), ("its own tiles from MEMORY_LIMIT", [])):
                 out.unlink(missing_ok=True)
-                load_1 = os.getloadavg()
-                results_1, seconds_1, peak_1, _ = qgis_process(
+                run_1 = qgis_process(
                     [
                         f"INPUT={dem}",
                         "BAND=1",
@@ -305,6 +411,7 @@ def main():
                     ],
                     profile,
                 )
+                results_1, seconds_1, peak_1, load_1 = run_1.results, run_1.seconds, run_1.peak_mib, run_1.load_before
                 speedup = seconds_1 / seconds_2
                 verdict = ("PASS" if speedup >= TARGET_SPEEDUP else "FAIL") if extra else "reference"
                 report(

@@ -21,7 +21,8 @@ Each DEM is simplified by a fresh ``qgis_process run demsimplifier:simplifydem``
 ``bench_tiles`` samples it (qgis_process and all its worker processes), with the load averages
 before and after (the machine is shared); its TIN is then checked window by window by
 ``bench_tiles.verify``, independently of ``core``.  Throughput is cells per second of the whole
-run, wall time.
+run, of CPU time (all its processes, user and system: the target, as the wall time of a shared
+machine is also the others' load) and of wall time.
 
 The report is printed and written to ``build/bench_huge.md``; exit status 1 when a verified TIN
 breaks ε, coverage or conformity.
@@ -160,22 +161,26 @@ def main():
             origin = "reused" if made is None else f"made in {made:.0f} s"
             notes += [
                 f"{size:,}²: DEM {origin} ({dem}, relief {relief:.1f} m); "
-                f"{run.seconds:.0f} s, {size * size / run.seconds / 1e6:.2f} M cells/s, peak {run.peak_mib:.0f} MiB "
+                f"{run.seconds:.0f} s wall, {run.cpu_seconds:.0f} s CPU, {size * size / run.seconds / 1e6:.2f} M "
+                f"cells/s, peak {run.peak_mib:.0f} MiB "
                 f"(qgis_process alone {run.own_peak_mib:.0f} MiB), load average {loads(run.load_before)} before, "
                 f"{loads(run.load_after)} after (1/5/15 min); {vertices:.0f} vertices "
                 f"(one per {size * size / vertices:.0f} cells), {float(results['TRIANGLE_COUNT']):.0f} triangles, "
                 f"GeoPackage {out.stat().st_size / 2**20:.0f} MiB; checked in {checking:.0f} s. {tiled}",
                 f"{size:,}² checks: {checked}",
             ]
-        rate = {size: size * size / runs[size].seconds for size in runs}
-        ratio = rate[large] / rate[small]
-        report(
-            f"| cost linear in cells: {large:,}²'s cells/s ≥ {TARGET_THROUGHPUT_RATIO:g} × {small:,}²'s | "
-            f"{rate[large] / 1e6:.2f} M / {rate[small] / 1e6:.2f} M cells/s = {ratio:.2f} × "
-            f"({runs[large].seconds:.0f} s / {runs[small].seconds:.0f} s; load average "
-            f"{loads(runs[large].load_before)} / {loads(runs[small].load_before)} before) | "
-            f"{'PASS' if ratio >= TARGET_THROUGHPUT_RATIO else 'FAIL'} |"
-        )
+        # The cost is the CPU time: wall time on a shared machine is also the others' load.
+        for name, seconds, verdict in (("CPU", "cpu_seconds", True), ("wall", "seconds", False)):
+            rate = {size: size * size / getattr(runs[size], seconds) for size in runs}
+            ratio = rate[large] / rate[small]
+            passed = "PASS" if ratio >= TARGET_THROUGHPUT_RATIO else "FAIL"
+            report(
+                f"| cost linear in cells: {large:,}²'s cells per {name} second ≥ {TARGET_THROUGHPUT_RATIO:g} × "
+                f"{small:,}²'s | {rate[large] / 1e6:.2f} M / {rate[small] / 1e6:.2f} M = {ratio:.2f} × "
+                f"({getattr(runs[large], seconds):.0f} s / {getattr(runs[small], seconds):.0f} s; load average "
+                f"{loads(runs[large].load_before)} / {loads(runs[small].load_before)} before) | "
+                f"{passed if verdict else f'reference ({passed.lower()})'} |"
+            )
     finally:
         shutil.rmtree(profile, ignore_errors=True)
         report("", *notes)

@@ -31,6 +31,7 @@ import argparse
 import importlib.util
 import json
 import os
+import resource
 import shutil
 import subprocess
 import sys
@@ -185,11 +186,13 @@ def tree_rss_kib(pid):
 
 @dataclass
 class ProcessRun:
-    """One ``qgis_process run``: its results, wall time, peak RSS of the whole process tree and
-    of qgis_process alone (MiB), log, and the load averages (1, 5, 15 min) before and after."""
+    """One ``qgis_process run``: its results, wall time, CPU time of the whole process tree (user
+    and system, the workers' included), peak RSS of the whole tree and of qgis_process alone (MiB),
+    log, and the load averages (1, 5, 15 min) before and after."""
 
     results: dict
     seconds: float
+    cpu_seconds: float
     peak_mib: float
     own_peak_mib: float
     log: str
@@ -206,6 +209,7 @@ def qgis_process(arguments, profile):
         QGIS_PLUGINPATH=str(profile / "plugins"),
     )
     load_before = os.getloadavg()
+    cpu_before = resource.getrusage(resource.RUSAGE_CHILDREN)
     started = time.perf_counter()
     process = subprocess.Popen(
         ["qgis_process.bin", "run", "demsimplifier:simplifydem", "--json", "--", *arguments],
@@ -231,6 +235,9 @@ def qgis_process(arguments, profile):
         reader.join()
     process.wait()
     seconds = time.perf_counter() - started
+    # Every process of the run was waited for (the workers by qgis_process), so its CPU is here.
+    cpu = resource.getrusage(resource.RUSAGE_CHILDREN)
+    cpu_seconds = cpu.ru_utime + cpu.ru_stime - cpu_before.ru_utime - cpu_before.ru_stime
     out, err = drained["out"], drained["err"]
     if process.returncode:
         raise RuntimeError(f"qgis_process failed:\n{err[-3000:]}")
@@ -240,6 +247,7 @@ def qgis_process(arguments, profile):
     return ProcessRun(
         answer["results"],
         seconds,
+        cpu_seconds,
         peak / 1024.0,
         own_peak / 1024.0,
         "\n".join([err, *lines]),

@@ -1,5 +1,6 @@
 """Checks of a tiled TIN's mesh that share nothing with the tiling: conformity from the triangles
-alone, shared by the tiling tests; and a GeoTIFF block made unreadable, for their failure cases."""
+alone and the TIN as a set of triangles, shared by the tiling tests; and a GeoTIFF block made
+unreadable, for their failure cases."""
 
 import numpy as np
 from osgeo import gdal
@@ -53,6 +54,14 @@ def assert_conforming(grid, tin):
     cols, rows = grid_vertices(grid, tin)
     defects = conformity_defects(cols, rows, tin.triangles)
     assert not any(defects.values()), defects
+
+
+def triangle_set(corners):
+    """Triangles given by their corner coordinates (m, 3, xyz) as a sorted list, each triangle its
+    sorted corners rounded to 1e-6: the same for two TINs of the same triangles, whatever their ids,
+    order and orientation."""
+    rounded = np.round(np.asarray(corners, dtype=np.float64), 6).tolist()
+    return sorted(tuple(sorted(map(tuple, triangle))) for triangle in rounded)
 
 
 def edges_on_line(cols, rows, triangles, axis, line):

@@ -244,8 +244,12 @@ def _call(function, task, index):
 class DaskWorkers:
     """Tasks run on a Dask cluster through ``client`` (a ``distributed.Client``).
 
-    The workers open the raster themselves, so its path must be one they can reach, and they
-    must be able to import this package.
+    The workers open the raster themselves, so its path must be one they can reach (a shared
+    folder, ``/vsicurl/…``), and the scheduler and the workers must import this package under its
+    name, ``dem_simplifier``: the tasks travel pickled, by reference to its functions and classes
+    (the wheel, ``pip install "dem-simplifier[dask]"``, of the same version).  A worker lost
+    mid-run has its tasks retried on the others as often as the scheduler allows
+    (``distributed.scheduler.allowed-failures``); past that the run fails naming the tile.
     """
 
     def __init__(self, client):
@@ -294,7 +298,9 @@ class DaskWorkers:
         try:
             while pending:
                 try:
-                    done, pending = dask_wait(list(pending), timeout=POLL_SECONDS, return_when="FIRST_COMPLETED")
+                    # wait() takes the current client: this one, not whichever this process made last.
+                    with self.client.as_current():
+                        done, pending = dask_wait(list(pending), timeout=POLL_SECONDS, return_when="FIRST_COMPLETED")
                 except TimeoutError:
                     done = set()
                 pending = set(pending)
@@ -304,7 +310,7 @@ class DaskWorkers:
                     try:
                         result = future.result()
                     except Exception as error:
-                        raise named(error, names[index]) from error
+                        raise named(_cluster_failure(error), names[index]) from error
                     future.release()
                     yield index, result
         except BaseException:
@@ -315,6 +321,22 @@ class DaskWorkers:
     def close(self):
         if getattr(self, "_owned", False):
             self.client.close()
+
+
+def _cluster_failure(error):
+    """``error`` of a Dask task as an :class:`~..errors.InputError` when the cluster failed, not
+    the task: the workers that ran it died more often than the scheduler retries
+    (``distributed.KilledWorker``); any other error as it is."""
+    from distributed import KilledWorker
+
+    if not isinstance(error, KilledWorker):
+        return error
+    last = getattr(error.last_worker, "address", error.last_worker)
+    return InputError(
+        f"the Dask worker running it died ({error.allowed_failures + 1} of {error.allowed_failures + 1} tries, the "
+        f"last on {last}): see that worker's log (killed? out of memory?), give the workers more memory or set a "
+        "lower memory limit for smaller tiles, and run again"
+    )
 
 
 def _dask_call(function, task, event):

@@ -1,0 +1,133 @@
+"""Tiled runs on a real Dask cluster (tests/dask_cluster.py): a scheduler and two worker processes
+that import the installed wheel, not the checkout; the TIN they make is the one this process
+makes alone, and a worker killed mid-run leaves either that TIN or a clean failure."""
+
+from pathlib import Path
+
+import numpy as np
+import pytest
+from dask_cluster import wheel_cluster
+from terrain import fractal_terrain
+from tile_checks import assert_conforming, triangle_set
+from tin_checks import assert_within
+
+from dem_simplifier.core.errors import DemSimplifierError
+from dem_simplifier.core.outputs import write_geotiff
+from dem_simplifier.core.sampling import read_dem
+from dem_simplifier.core.tiles import MemorySink, simplify_raster
+from dem_simplifier.core.tiles.raster_tin import SEAM_PROGRESS
+
+pytest.importorskip("distributed", reason="dask.distributed is not installed")
+# A cluster takes 3-7 s to start (a venv with the wheel, a scheduler, two workers), a run 4-7 s.
+pytestmark = pytest.mark.slow
+
+REPO = Path(__file__).resolve().parents[3]
+GEOTRANSFORM = (500000.0, 10.0, 0.0, 4200000.0, 0.0, -10.0)
+TOLERANCE = 10.0
+# 600² cells in 3 x 3 tiles.
+TILE_SIZE = 210
+
+
+@pytest.fixture(scope="module")
+def cluster(wheel, tmp_path_factory):
+    with wheel_cluster(wheel, tmp_path_factory.mktemp("dask")) as cluster:
+        yield cluster
+
+
+@pytest.fixture(scope="module")
+def dem(tmp_path_factory):
+    path = tmp_path_factory.mktemp("dem") / "dem.tif"
+    write_geotiff(path, fractal_terrain(1025, seed=5)[:600, :600], GEOTRANSFORM)
+    return path
+
+
+@pytest.fixture(scope="module")
+def alone(dem):
+    """The TIN this process makes alone, tile after tile."""
+    sink = MemorySink()
+    result = simplify_raster(dem, TOLERANCE, tile_size=TILE_SIZE, workers=1, sinks=[sink])
+    assert result.tile_count == 9
+    return sink.tin(result)
+
+
+def tiled_on(cluster, dem, progress=None, output=None):
+    sink = MemorySink()
+    result = simplify_raster(
+        dem, TOLERANCE, tile_size=TILE_SIZE, client=cluster.address, sinks=[sink], progress=progress, output=output
+    )
+    return result, sink.tin(result)
+
+
+def assert_same_tin(dem, tin, alone):
+    """The cluster's TIN is this process's: the same triangles (tiles are seamed the same whatever
+    order they arrive in), and within ε and conforming by the independent checks."""
+    assert triangle_set(tin.vertices[tin.triangles]) == triangle_set(alone.vertices[alone.triangles])
+    np.testing.assert_array_equal(np.unique(tin.vertices, axis=0), np.unique(alone.vertices, axis=0))
+    grid = read_dem(dem)
+    assert_within(grid, tin, TOLERANCE)
+    assert_conforming(grid, tin)
+
+
+def test_the_scheduler_and_workers_import_the_installed_wheel(cluster):
+    def imported():
+        return __import__("dem_simplifier").__file__
+
+    venv = cluster.installed.python.parent.parent
+    files = [*cluster.client.run(imported).values(), cluster.client.run_on_scheduler(imported)]
+    assert len(files) == 3
+    for file in map(Path, files):
+        assert file.is_relative_to(venv) and not file.resolve().is_relative_to(REPO), file
+
+
+def test_a_tiled_run_on_the_cluster_makes_the_tin_made_alone(cluster, dem, alone):
+    result, tin = tiled_on(cluster, dem)
+    assert result.workers == 2 and result.tile_count == 9
+    assert result.within_tolerance and result.max_error <= TOLERANCE
+    assert_same_tin(dem, tin, alone)
+
+
+def test_a_worker_killed_mid_run_leaves_the_tin_made_alone_or_a_clean_failure(cluster, dem, alone, tmp_path):
+    killed = []
+
+    def kill_after_the_first_tile(percent):
+        # On Dask the progress moves past the seams' share only as tiles come back.
+        if percent > SEAM_PROGRESS and not killed:
+            killed.append(cluster.kill_a_busy_worker())
+
+    output = tmp_path / "tin.gpkg"
+    output.write_bytes(b"the previous run's file")
+    try:
+        try:
+            _, tin = tiled_on(cluster, dem, progress=kill_after_the_first_tile, output=output)
+        except DemSimplifierError as error:
+            assert_clean_failure(error, output)
+        else:
+            assert_same_tin(dem, tin, alone)
+            assert output.read_bytes()[:16] == b"SQLite format 3\0"
+        assert len(killed) == 1
+    finally:
+        cluster.replace_killed_workers()
+
+
+def test_a_worker_killed_mid_run_without_retries_fails_cleanly(wheel, tmp_path_factory, dem, tmp_path):
+    killed = []
+
+    def kill_after_the_first_tile(percent):
+        if percent > SEAM_PROGRESS and not killed:
+            killed.append(cluster.kill_a_busy_worker())
+
+    output = tmp_path / "tin.gpkg"
+    output.write_bytes(b"the previous run's file")
+    with wheel_cluster(wheel, tmp_path_factory.mktemp("dask_without_retries"), allowed_failures=0) as cluster:
+        with pytest.raises(DemSimplifierError) as raised:
+            tiled_on(cluster, dem, progress=kill_after_the_first_tile, output=output)
+    assert_clean_failure(raised.value, output)
+
+
+def assert_clean_failure(error, output):
+    """One message naming the tile and what happened, and the destination as it was."""
+    message = str(error)
+    assert "\n" not in message
+    assert message.startswith("tile ") and "Dask worker" in message, message
+    assert output.read_bytes() == b"the previous run's file"
+    assert [path.name for path in output.parent.iterdir()] == [output.name]

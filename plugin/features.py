@@ -1,42 +1,42 @@
 """Core results as QGIS fields and features, ready for a feature sink.
 
-Each output layer of a TIN is a :class:`LayerRows` (``triangle_rows``, ``vertex_rows``): its
-fields and columns, from which both the feature sink's ``QgsFeature`` rows and the direct
-GeoPackage writer's blobs are made.  The sample layer has a ``sample_fields`` function declaring
-its attribute table and a ``sample_features`` function yielding one ``QgsFeature`` per row.
+Each output layer of a TIN is a :class:`LayerRows`: the core's layer (:mod:`..core.layers`: its
+fields, columns and geometry blobs) with its ``QgsFields``, from which both the feature sink's
+``QgsFeature`` rows and the direct GeoPackage writer's blobs are made.  The sample layer has a
+``sample_fields`` function declaring its attribute table and a ``sample_features`` function
+yielding one ``QgsFeature`` per row.
 """
-
-from dataclasses import dataclass
 
 import numpy as np
 from qgis.core import QgsFeature, QgsField, QgsFields, QgsGeometry
 
-from ..core.gpkg import point_z_blobs, polygon_z_blobs
+from ..core import layers
 from .compat import FIELD_DOUBLE, FIELD_INT
 
 _CHUNK_ROWS = 1 << 16
 
 
 def _fields(*definitions):
+    """QgsFields of core ``(name, dtype)`` field definitions: REAL for floating-point dtypes, else INTEGER."""
     fields = QgsFields()
-    for name, field_type in definitions:
-        fields.append(QgsField(name, field_type))
+    for name, dtype in definitions:
+        fields.append(QgsField(name, FIELD_DOUBLE if np.dtype(dtype).kind == "f" else FIELD_INT))
     return fields
 
 
-@dataclass(frozen=True)
 class LayerRows:
-    """The content of an output layer, written the same way by a feature sink and by the direct
-    GeoPackage writer: ``coordinates`` are triangle corners (m, 3, xyz) for ``PolygonZ`` or
-    points (n, xyz) for ``PointZ``; ``columns`` hold one array per field, in field order."""
+    """A core layer (:class:`..core.layers.LayerRows`) as QGIS writes it, the same way by a
+    feature sink and by the direct GeoPackage writer: its ``fields`` as ``QgsFields``, and its
+    ``geometry``, ``coordinates`` and ``columns`` (one array per field, in field order) as the
+    core has them."""
 
-    fields: QgsFields
-    geometry: str
-    coordinates: np.ndarray
-    columns: tuple
+    def __init__(self, rows):
+        self.rows = rows
+        self.fields = _fields(*rows.fields)
+        self.geometry, self.coordinates, self.columns = rows.geometry, rows.coordinates, rows.columns
 
     def __len__(self):
-        return len(self.coordinates)
+        return len(self.rows)
 
     def features(self):
         """One ``QgsFeature`` per row."""
@@ -48,127 +48,63 @@ class LayerRows:
 
     def named_columns(self):
         """``(name, array)`` of every field, for :func:`..core.gpkg.write_layer`."""
-        return [(field.name(), column) for field, column in zip(self.fields, self.columns)]
+        return self.rows.named_columns()
 
     def blobs(self, srs_id, part):
         """GeoPackage geometry blobs of the rows in the slice ``part``."""
-        if self.geometry == "PolygonZ":
-            return polygon_z_blobs(srs_id, self.coordinates[part])
-        return point_z_blobs(srs_id, self.coordinates[part])
-
-
-_TRIANGLE_FIELDS = (
-    ("tri_id", FIELD_INT),
-    ("v1", FIELD_INT),
-    ("v2", FIELD_INT),
-    ("v3", FIELD_INT),
-    ("max_error", FIELD_DOUBLE),
-    ("n_samples", FIELD_INT),
-    ("slope_deg", FIELD_DOUBLE),
-    ("aspect_deg", FIELD_DOUBLE),
-)
-
-
-def _triangle_columns(tin):
-    triangles = tin.triangles
-    return (
-        np.arange(len(triangles)),
-        triangles[:, 0],
-        triangles[:, 1],
-        triangles[:, 2],
-        tin.triangle_max_error,
-        tin.triangle_n_samples,
-        tin.slope_deg,
-        tin.aspect_deg,
-    )
+        return self.rows.blobs(srs_id, part)
 
 
 def triangle_rows(tin):
-    """The TIN layer of the core ``Tin`` ``tin``: one PolygonZ row per triangle, with the
-    triangle fields and ``over_void``, and ``patch_id`` for a TIN of the partition method."""
-    definitions = _TRIANGLE_FIELDS + (("over_void", FIELD_INT),)
-    columns = _triangle_columns(tin) + (tin.triangle_over_void.astype(np.int64),)
-    patch = getattr(tin, "triangle_patch", None)
-    if patch is not None:  # the partition method's planar patches, NULL outside them
-        definitions += (("patch_id", FIELD_INT),)
-        columns += (np.ma.masked_less(patch, 0),)
-    return LayerRows(_fields(*definitions), "PolygonZ", tin.vertices[tin.triangles], columns)
+    """The TIN layer of the core ``Tin`` ``tin`` (:func:`..core.layers.triangle_rows`)."""
+    return LayerRows(layers.triangle_rows(tin))
 
 
 def triangle_fields_with_void():
     """The TIN layer's fields with ``over_void``, as :func:`triangle_rows` writes them."""
-    return _fields(*_TRIANGLE_FIELDS, ("over_void", FIELD_INT))
+    return _fields(*layers.TRIANGLE_FIELDS)
 
 
 def block_triangle_rows(block):
-    """The TIN layer's rows of one tile of a tiled run (a core ``TinBlock``): the fields of
-    :func:`triangle_rows`, with global vertex ids."""
-    return LayerRows(triangle_fields_with_void(), "PolygonZ", block.corners, block.triangle_columns())
+    """The TIN layer's rows of one tile of a tiled run (:func:`..core.layers.block_triangle_rows`)."""
+    return LayerRows(layers.block_triangle_rows(block))
 
 
 def block_vertex_rows(block):
-    """The vertex layer's rows a tile of a tiled run adds (a core ``TinBlock``), as :func:`vertex_rows`."""
-    return LayerRows(vertex_fields(), "PointZ", block.xyz, block.vertex_columns())
+    """The vertex layer's rows a tile of a tiled run adds (:func:`..core.layers.block_vertex_rows`)."""
+    return LayerRows(layers.block_vertex_rows(block))
 
 
 def vertex_fields():
     """The vertex layer's fields."""
-    return _fields(
-        ("vertex_id", FIELD_INT),
-        ("z", FIELD_DOUBLE),
-        ("sample_z", FIELD_DOUBLE),
-        ("row", FIELD_INT),
-        ("col", FIELD_INT),
-    )
+    return _fields(*layers.VERTEX_FIELDS)
 
 
 def vertex_rows(tin):
-    """The vertex layer of the core ``Tin`` ``tin``: the chosen ``z`` and the DEM's ``sample_z``
-    (NULL on nodata cells)."""
-    columns = (np.arange(len(tin.vertices)), tin.vertices[:, 2], tin.sample_z, tin.vertex_row, tin.vertex_col)
-    return LayerRows(vertex_fields(), "PointZ", tin.vertices, columns)
+    """The vertex layer of the core ``Tin`` ``tin`` (:func:`..core.layers.vertex_rows`)."""
+    return LayerRows(layers.vertex_rows(tin))
 
 
 def sample_fields():
     """Attributes of the DEM sample layer."""
-    return _fields(("z", FIELD_DOUBLE), ("row", FIELD_INT), ("col", FIELD_INT))
+    return _fields(*layers.SAMPLE_FIELDS)
 
 
 def sample_features(samples, fields):
-    """PointZ features of the core ``Samples`` ``samples``."""
-    x, y, z = samples.x, samples.y, samples.z
-    columns = (z, samples.row, samples.col)
-    return _features(fields, lambda part: _points(x[part], y[part], z[part]), columns)
+    """PointZ features of the core ``Samples`` ``samples`` (:func:`..core.layers.sample_rows`)."""
+    rows = layers.sample_rows(samples)
+    return _features(fields, lambda part: _points(*rows.coordinates[part].T), rows.columns)
 
 
 def point_vertex_rows(tin, point_fids):
-    """The vertex layer of the core ``PointTin`` ``tin``: ``point_fid`` is the input feature at
-    each vertex, from ``point_fids`` (the input feature ids in input order)."""
-    fields = _fields(("vertex_id", FIELD_INT), ("z", FIELD_DOUBLE), ("point_fid", FIELD_INT))
-    # A vertex of the partition method may stand where the points' grid has no point: NULL.
-    point_fid = np.asarray(point_fids, dtype=np.int64)[np.maximum(tin.vertex_point, 0)]
-    columns = (np.arange(len(tin.vertices)), tin.vertices[:, 2], np.ma.masked_where(tin.vertex_point < 0, point_fid))
-    return LayerRows(fields, "PointZ", tin.vertices, columns)
+    """The vertex layer of the core ``PointTin`` ``tin`` (:func:`..core.layers.point_vertex_rows`)."""
+    return LayerRows(layers.point_vertex_rows(tin, point_fids))
 
 
 def realistic_triangle_rows(vertices, triangles, reference_z, geographic=False):
-    """The triangles of a TIN whose vertex elevations were chosen (``vertices[:, 2]``), with
-    their vertex ids, the largest change of a corner from ``reference_z``, and slope (in metres
-    on a ``geographic`` CRS)."""
-    from ..core.slope import slope_aspect
-
-    fields = _fields(
-        ("tri_id", FIELD_INT),
-        ("v1", FIELD_INT),
-        ("v2", FIELD_INT),
-        ("v3", FIELD_INT),
-        ("max_change", FIELD_DOUBLE),
-        ("slope_deg", FIELD_DOUBLE),
-    )
-    change = np.abs(vertices[:, 2] - reference_z)[triangles].max(axis=1)
-    slope, _ = slope_aspect(vertices, triangles, geographic)
-    columns = (np.arange(len(triangles)), triangles[:, 0], triangles[:, 1], triangles[:, 2], change, slope)
-    return LayerRows(fields, "PolygonZ", vertices[triangles], columns)
+    """The triangles of a TIN whose vertex elevations were chosen
+    (:func:`..core.layers.realistic_triangle_rows`)."""
+    return LayerRows(layers.realistic_triangle_rows(vertices, triangles, reference_z, geographic))
 
 
 def line_z_geometry(x, y, z):
@@ -182,7 +118,7 @@ def line_z_geometry(x, y, z):
 
 def partition_fields():
     """Attributes of the red/blue partition layer: one row per triangle."""
-    return _fields(("tri_id", FIELD_INT), ("piece_id", FIELD_INT), ("area", FIELD_DOUBLE))
+    return _fields(("tri_id", np.int64), ("piece_id", np.int64), ("area", np.float64))
 
 
 def partition_features(partition, fields):

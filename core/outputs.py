@@ -384,6 +384,41 @@ def _sync_folder(folder):
         os.close(descriptor)
 
 
+def refuse_overlapping_outputs(inputs, outputs):
+    """Refuse outputs that would overwrite an input, or each other.
+
+    Parameters
+    ----------
+    inputs, outputs : list of (file, layer or None, description)
+        Files as given (they are compared with symlinks resolved); a layer of None stands for
+        the whole file (for an input, the file's layer QGIS opens).  Adding a layer of another
+        name to a GeoPackage that holds an input, or another output's layer, is allowed; writing
+        the whole file, or the same layer, is not.
+
+    Raises
+    ------
+    OutputError
+        Naming the two parameters and the file.
+    """
+    seen = [(os.path.realpath(file), layer, description, True) for file, layer, description in inputs]
+    for file, layer, description in outputs:
+        resolved = os.path.realpath(file)
+        for other, other_layer, other_description, is_input in seen:
+            # A layer added beside an input's leaves it alone; a layer beside an output's file does not.
+            if other == resolved and not is_input and not os.path.exists(resolved):
+                raise OutputError(
+                    f"{other_description} and {description} both write into {file}, which does not exist yet: "
+                    "give each its own file, or write one of them first and add the other's layer in a second run"
+                )
+            if other == resolved and (layer is None or layer == other_layer or (other_layer is None and not is_input)):
+                if is_input:
+                    raise OutputError(
+                        f"{description} ({file}) would overwrite the input {other_description}: choose another file"
+                    )
+                raise OutputError(f"{other_description} and {description} both write {file}: give each its own file")
+        seen.append((resolved, layer, description, False))
+
+
 def check_geotiff_path(path):
     """Refuse, before any work, a raster output whose extension names another format than GeoTIFF.
 

@@ -3,16 +3,13 @@
 A TIN layer may hold PolygonZ triangles (this plugin, QGIS's writer), MultiPolygonZ features of
 one or more triangles, or TIN / Triangle / PolyhedralSurface geometries (GDAL, tin-terrain,
 LandXML imports).  Each geometry is read through OGR from its WKB, which names every one of those
-types the same way in every QGIS version.
+types the same way in every QGIS version (:mod:`..core.report.triangles`).
 """
 
 import numpy as np
-from osgeo import ogr
 from qgis.core import QgsFeatureRequest, QgsWkbTypes
 
-# OGR geometry types whose parts are the triangles (or polygons) of a feature.
-_COLLECTIONS = {ogr.wkbMultiPolygon, ogr.wkbGeometryCollection, ogr.wkbTIN, ogr.wkbPolyhedralSurface}
-_SURFACES = {ogr.wkbPolygon, ogr.wkbTriangle}
+from ..core.report.triangles import wkb_triangles
 
 
 def triangle_corners(source, destination_crs, transform_context, feedback):
@@ -64,26 +61,7 @@ def triangle_corners(source, destination_crs, transform_context, feedback):
 
 def _triangles(geometry):
     """The triangles of a QGIS geometry as lists of three (x, y, z), and whether it has no other
-    part."""
+    part (:func:`..core.report.triangles.wkb_triangles`)."""
     if geometry.isNull():
         return [], False
-    # The root owns its parts: it must outlive every reference to them.
-    root = ogr.CreateGeometryFromWkb(bytes(geometry.asWkb()))
-    stack = [root]
-    triangles, complete = [], True
-    while stack:
-        part = stack.pop()
-        kind = ogr.GT_Flatten(part.GetGeometryType())
-        if kind in _COLLECTIONS:
-            stack.extend(part.GetGeometryRef(i) for i in range(part.GetGeometryCount()))
-        elif kind in _SURFACES and part.GetGeometryCount() == 1:
-            ring = part.GetGeometryRef(0).GetPoints()
-            if ring and ring[0] == ring[-1]:
-                ring = ring[:-1]
-            if len(ring) == 3:
-                triangles.append(ring)
-            else:
-                complete = False
-        else:
-            complete = False
-    return triangles, complete
+    return wkb_triangles(bytes(geometry.asWkb()))

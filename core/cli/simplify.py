@@ -1,0 +1,270 @@
+"""``dem-simplifier simplify``: a DEM to a TIN within ε of every valid cell, as the Processing
+algorithm "Simplify DEM to TIN" (``demsimplifier:simplifydem``) makes it.
+
+The options are :class:`..dem_options.SimplifyOptions`, with its defaults and its checks; the run
+is :func:`..dem_tin.simplify_dem`, whole or in tiles.  A tiled run streams its blocks to the
+GeoPackage layers and the mesh (:mod:`..tiles.sinks`) as tiles finish; a whole run chooses its
+realistic elevations (``--realism``) and writes its layers at the end.  Every output is staged and
+moved into place only when the whole run succeeded (:class:`..outputs.OutputSet`).
+"""
+
+from ..choices import choice_keys
+from ..dem_options import METHOD, NODATA_MODE, REALISM, SimplifyOptions
+from ..dem_tin import RasterDem, simplify_dem
+from ..layers import triangle_rows, vertex_rows, write_rows
+from ..outputs import OutputSet, refuse_overlapping_outputs
+from ..realism.elevation_choice import Objective
+from ..realism.refine_and_choose import realistic_tin
+from ..realism.socp import cone_solver
+from ..tiles.sinks import GeoPackageSink, Mesh2dmSink
+from ..tin.mesh2dm import write_2dm
+from .arguments import (
+    add_dem_arguments,
+    add_layer_output,
+    is_geographic,
+    layer_destination,
+    open_dem,
+    option_default,
+)
+
+# How --realism names REALISM's None (keep the fitted elevations).
+NO_REALISM = "none"
+
+
+def add_parser(subparsers, parents):
+    parser = subparsers.add_parser(
+        "simplify",
+        parents=parents,
+        help="a DEM to a TIN within ε of every valid cell",
+        description="Approximate a DEM band by a TIN whose surface is within the tolerance ε of every valid cell "
+        "centre, checked by an independent evaluator at the end of the run (the run fails rather than write a "
+        "TIN beyond ε); a raster too large for memory is simplified in tiles with shared seams, with the same "
+        "guarantee. As the QGIS algorithm demsimplifier:simplifydem.",
+    )
+    add_dem_arguments(parser)
+    parser.add_argument(
+        "-e",
+        "--tolerance",
+        type=float,
+        required=True,
+        metavar="EPS",
+        help="ε: the largest vertical error you accept, in the DEM's z units; greater than 0",
+    )
+    add_layer_output(
+        parser,
+        "-o",
+        "--output",
+        help="the TIN: one PolygonZ feature per triangle with tri_id, v1, v2, v3, max_error, n_samples, slope_deg, "
+        "aspect_deg, over_void (and patch_id for the partition methods)",
+    )
+    add_layer_output(
+        parser,
+        "--vertices",
+        required=False,
+        help="the TIN's vertices: PointZ features with vertex_id, z, sample_z, row, col",
+    )
+    parser.add_argument("--mesh", metavar="MESH.2dm", help="the TIN as a 2DM mesh file")
+    choices = parser.add_argument_group("method")
+    choices.add_argument(
+        "--method",
+        choices=choice_keys(METHOD),
+        default=option_default("method"),
+        help="optimized: fitted elevations and flips, fewer vertices; greedy: every vertex at its cell's value; "
+        "partition: planar patches outlined by their corners; auto: patches where they pay; smallest: "
+        "optimized, then decimation (default: %(default)s)",
+    )
+    choices.add_argument(
+        "--nodata-mode",
+        choices=choice_keys(NODATA_MODE),
+        default=option_default("nodata_mode"),
+        help="what triangles may do over nodata cells: outline (cover those within the outline tolerance of a "
+        "valid cell), holes (exact holes) or fill (bridge the voids) (default: %(default)s)",
+    )
+    choices.add_argument(
+        "--outline-tolerance",
+        type=int,
+        metavar="CELLS",
+        default=option_default("outline_tolerance"),
+        help="for outline, how many cells a covered nodata cell may be from a valid one (default: %(default)s)",
+    )
+    choices.add_argument(
+        "--max-vertices",
+        type=int,
+        metavar="N",
+        default=option_default("max_vertices"),
+        help="a cap on the TIN's size, 0 for none; reached before ε, the run succeeds with a warning and ε is not "
+        "guaranteed (default: %(default)s)",
+    )
+    choices.add_argument(
+        "--realism",
+        choices=[NO_REALISM if key is None else key for key in choice_keys(REALISM)],
+        default=option_default("realism") or NO_REALISM,
+        help="choose every vertex's elevation inside its slack for ε for fewest extrema, fewest coplanar patches, "
+        "smallest area or least steepness (the last two need clarabel) (default: %(default)s)",
+    )
+    choices.add_argument(
+        "--reserve",
+        type=float,
+        metavar="FRACTION",
+        default=option_default("reserve"),
+        help="the fraction r of ε kept for --realism: the TIN is refined to (1 − r)·ε (default: %(default)s)",
+    )
+    tiles = parser.add_argument_group("tiled runs")
+    tiles.add_argument(
+        "--memory-limit",
+        type=float,
+        metavar="MIB",
+        default=option_default("memory_limit"),
+        help="MiB the run may use, 0 for three quarters of the memory available; a raster that does not fit is "
+        "tiled (default: %(default)s)",
+    )
+    tiles.add_argument(
+        "--tile-size",
+        type=int,
+        metavar="CELLS",
+        default=option_default("tile_size"),
+        help="cells a tile side, at least 3, 0 to size tiles from the memory limit; another value tiles the raster "
+        "(default: %(default)s)",
+    )
+    tiles.add_argument(
+        "--workers",
+        type=int,
+        metavar="N",
+        default=option_default("workers"),
+        help="processes that simplify tiles at once, 0 for every core, 1 for this process (default: %(default)s)",
+    )
+    tiles.add_argument(
+        "--dask-scheduler",
+        metavar="ADDRESS",
+        default=option_default("scheduler"),
+        help="a Dask scheduler (tcp://host:8786) to run the tiles on; its workers must reach the DEM's path and "
+        "import dem_simplifier, and it needs dask.distributed",
+    )
+    tiles.add_argument(
+        "--max-hours",
+        type=float,
+        metavar="HOURS",
+        default=option_default("max_hours"),
+        help="refuse a tiled run expected to take longer, 0 for no limit (default: %(default)s)",
+    )
+    parser.set_defaults(run=run)
+
+
+def run(args, console, is_cancelled):
+    """Simplify the DEM as ``args`` say; returns the results of ``demsimplifier:simplifydem``."""
+    options = SimplifyOptions(
+        tolerance=args.tolerance,
+        max_vertices=args.max_vertices,
+        method=args.method,
+        nodata_mode=args.nodata_mode,
+        outline_tolerance=args.outline_tolerance,
+        realism=None if args.realism == NO_REALISM else args.realism,
+        reserve=args.reserve,
+        memory_limit=args.memory_limit,
+        tile_size=args.tile_size,
+        workers=args.workers,
+        max_hours=args.max_hours,
+        scheduler=args.dask_scheduler,
+    )
+    objective = None if options.realism is None else Objective(options.realism)
+    if objective is not None and objective.needs_cone_solver:
+        cone_solver(objective.label)  # before any work
+    source = open_dem(args)
+    triangles = layer_destination(args.output, "--output")
+    vertices = None if args.vertices is None else layer_destination(args.vertices, "--vertices")
+    claims = [triangles.claim("--output")]
+    if vertices is not None:
+        claims.append(vertices.claim("--vertices"))
+    if args.mesh:
+        claims.append((args.mesh, None, "--mesh"))
+    refuse_overlapping_outputs([(args.dem, None, "the DEM")], claims)
+    geographic = is_geographic(source.crs_wkt)
+
+    console.step("simplifying")
+    with OutputSet() as outputs:
+        # A tiled run streams its TIN into these, tile by tile; a whole run writes it below.
+        sinks = [_layer_sink(triangles, "triangles", source.crs_wkt, outputs)]
+        if vertices is not None:
+            sinks.append(_layer_sink(vertices, "vertices", source.crs_wkt, outputs))
+        if args.mesh:
+            sinks.append(Mesh2dmSink(args.mesh, outputs))
+        dem_run = simplify_dem(
+            RasterDem(source),
+            options,
+            geographic=geographic,
+            sinks=sinks,
+            progress=console.progress,
+            is_cancelled=is_cancelled,
+            log=lambda line: console.note(f"tiled run: {line}"),
+        )
+        if dem_run.tiling_reason is None:
+            tin, results = _whole_results(dem_run, options, objective, geographic, console, is_cancelled)
+            console.step("writing")
+            rows = [(triangles, triangle_rows(tin))] + ([] if vertices is None else [(vertices, vertex_rows(tin))])
+            for destination, layer_rows in rows:
+                write_rows(
+                    destination.path,
+                    destination.layer,
+                    source.crs_wkt,
+                    layer_rows,
+                    destination.replace_file,
+                    outputs,
+                    console.progress,
+                    is_cancelled,
+                )
+            if args.mesh:
+                write_2dm(args.mesh, tin.vertices, tin.triangles, outputs=outputs)
+        else:
+            tin = dem_run.tin
+            results = {
+                "VERTEX_COUNT": tin.n_vertices,
+                "TRIANGLE_COUNT": tin.n_triangles,
+                "MAX_ERROR": tin.max_error,
+                "TILE_COUNT": tin.tile_count,
+            }
+    results["OUTPUT"] = triangles.destination_id
+    if vertices is not None:
+        results["OUTPUT_VERTICES"] = vertices.destination_id
+    if args.mesh:
+        results["OUTPUT_MESH"] = args.mesh
+    console.note(
+        f"TIN of {results['VERTEX_COUNT']} vertices and {results['TRIANGLE_COUNT']} triangles in "
+        f"{results['TILE_COUNT']} tile(s); maximum error {results['MAX_ERROR']:g} (ε = {options.tolerance:g})."
+    )
+    return results
+
+
+def _layer_sink(destination, part, crs_wkt, outputs):
+    """The sink of a tiled run's ``part`` ("triangles" or "vertices") to the layer ``destination``."""
+    return GeoPackageSink(destination.path, destination.layer, crs_wkt, part, destination.replace_file, outputs)
+
+
+def _whole_results(dem_run, options, objective, geographic, console, is_cancelled):
+    """The whole run's TIN, its elevations chosen for ``objective`` (if any), and its results."""
+    tin, realism = dem_run.tin, {}
+    if objective is not None and tin.max_error > options.tolerance:
+        console.note(
+            f"warning: realism skipped: the vertex budget left the TIN {tin.max_error:g} from the DEM, beyond "
+            f"ε = {options.tolerance:g}, so it has no slack to choose in"
+        )
+    elif objective is not None:
+        console.step(f"choosing realistic elevations: {objective.label}")
+        tin, choice = realistic_tin(
+            dem_run.grid, tin, options.tolerance, objective, geographic=geographic, is_cancelled=is_cancelled
+        )
+        console.note(f"{choice.objective.label}: {choice.before:g} → {choice.after:g} ({choice.method}).")
+        realism = {"REALISM_BEFORE": choice.before, "REALISM_AFTER": choice.after}
+    if not tin.within_tolerance:
+        console.note(
+            f"warning: the vertex budget of {options.max_vertices} was reached before the tolerance: ε = "
+            f"{options.tolerance:g} was NOT reached, the achieved maximum error is {tin.max_error:g}; raise "
+            "--max-vertices, or set it to 0, to guarantee ε"
+        )
+    results = {
+        "VERTEX_COUNT": len(tin.vertices),
+        "TRIANGLE_COUNT": len(tin.triangles),
+        "MAX_ERROR": tin.max_error,
+        "TILE_COUNT": 1,
+        **realism,
+    }
+    return tin, results

@@ -10,8 +10,11 @@ from email.parser import Parser
 from pathlib import Path
 
 import pytest
+from gpkg_checks import read_tin
 from installed_wheel import install_wheel
 from packaging.requirements import Requirement
+from sample_dems import FRONT_RANGE, FRONT_RANGE_TOLERANCE
+from tin_checks import measure_tin
 
 REPO = Path(__file__).resolve().parents[1]
 PACKAGE = "dem_simplifier"
@@ -114,7 +117,12 @@ print(json.dumps({
 def imported(venv, what, cwd):
     """What the IMPORT script reports in ``venv``, run in ``cwd`` (outside the checkout)."""
     completed = subprocess.run(
-        [str(venv.python), "-c", IMPORT, what], cwd=cwd, env=venv.environment(), capture_output=True, text=True
+        [str(venv.python), "-c", IMPORT, what],
+        cwd=cwd,
+        env=venv.environment(),
+        capture_output=True,
+        text=True,
+        timeout=300,
     )
     assert completed.returncode == 0, completed.stderr
     report = json.loads(completed.stdout)
@@ -137,3 +145,34 @@ def test_every_installed_module_of_core_imports(wheel, tmp_path):
     venv = install_wheel(wheel, tmp_path / "venv", site_folders=[sysconfig.get_path("purelib")])
 
     assert imported(venv, "all", tmp_path) == {PACKAGE} | core_modules()
+
+
+def test_the_installed_command_simplifies_a_dem_within_the_tolerance(venv, tmp_path):
+    """The wheel's dem-simplifier script, with only the system's packages beside it: --help, then
+    simplify with --json, whose GeoPackage is measured here with the tests' evaluator."""
+    command = venv.bin / "dem-simplifier"
+    output = tmp_path / "tin.gpkg"
+
+    def run(*arguments):
+        return subprocess.run(
+            [str(command), *arguments],
+            cwd=tmp_path,
+            env=venv.environment(),
+            capture_output=True,
+            text=True,
+            timeout=600,
+        )
+
+    helped = run("--help")
+    assert helped.returncode == 0, helped.stderr
+    assert "simplify" in helped.stdout
+    simplified = run("simplify", str(FRONT_RANGE), "-e", str(FRONT_RANGE_TOLERANCE), "-o", str(output), "--json")
+    assert simplified.returncode == 0, simplified.stderr
+    results = json.loads(simplified.stdout)  # progress and notes went to stderr
+    corners, rows = read_tin(output)
+    measured = measure_tin(FRONT_RANGE, corners, rows)
+
+    assert measured.max_error <= FRONT_RANGE_TOLERANCE
+    assert measured.n_outside_triangles == 0, "a valid cell is inside no triangle"
+    assert results["TRIANGLE_COUNT"] == len(rows)
+    assert results["MAX_ERROR"] == pytest.approx(measured.max_error, abs=1e-9)

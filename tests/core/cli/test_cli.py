@@ -260,6 +260,23 @@ def test_a_missing_dem_or_an_unwritable_destination_fails_with_one_line(capsys, 
     assert list(tmp_path.iterdir()) == []
 
 
+@pytest.mark.parametrize(
+    "module, options, says",
+    [
+        ("clarabel", ["--realism", "area"], "needs the cone solver Clarabel, which is not installed"),
+        ("distributed", ["--dask-scheduler", "tcp://127.0.0.1:1"], "a Dask scheduler needs dask.distributed"),
+    ],
+)
+def test_a_missing_optional_package_fails_before_any_work(capsys, tmp_path, monkeypatch, module, options, says):
+    monkeypatch.setitem(sys.modules, module, None)  # import raises ImportError
+    status, out, err = run_cli(capsys, "simplify", FRONT_RANGE, "-e", 20, "-o", tmp_path / "tin.gpkg", *options, "-q")
+
+    assert status == FAILED and not out
+    assert err.startswith("dem-simplifier: error: ") and says in err and err.count("\n") == 1, err
+    assert "pip install" in err, "the message says how to install it"
+    assert list(tmp_path.iterdir()) == []
+
+
 def test_a_failed_run_leaves_the_existing_destination_as_it_was(capsys, tmp_path, front_range_tin):
     output = tmp_path / "tin.gpkg"
     output.write_bytes((front_range_tin / "tin.gpkg").read_bytes())

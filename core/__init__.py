@@ -17,7 +17,9 @@ subsystems are packages of their own:
   programs with the optional Clarabel), and the choice inside an ε-TIN's slack;
 - :mod:`.tiles`: rasters beyond memory: tiles with shared seams simplified once, refined in
   parallel (local processes or Dask) and streamed to the outputs, conforming and within ε;
-- :mod:`.compiled`: the ε-TIN's hot loops compiled by the optional numba, with the same results.
+- :mod:`.compiled`: the ε-TIN's hot loops compiled by the optional numba, with the same results;
+- :mod:`.layers` and :mod:`.gpkg`: the TIN's layers as plain data, written to GeoPackages;
+- :mod:`.cli`: the command line, ``dem-simplifier``, the algorithms that need no QGIS as subcommands.
 """
 
 from .dem_options import SimplifyOptions

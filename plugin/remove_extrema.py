@@ -129,16 +129,7 @@ class RemoveExtremaAlgorithm(RealismAlgorithm):
             )
             write_style_beside(self.outputs, output, ELEVATION_STYLE, z_range)
         set_up_on_completion(context, output, style=ELEVATION_STYLE, value_range=z_range, name=self.tr("Realistic DEM"))
-        results = {
-            self.OUTPUT: output,
-            "PITS_BEFORE": result.pits_before,
-            "PITS_AFTER": result.pits_after,
-            "PEAKS_BEFORE": result.peaks_before,
-            "PEAKS_AFTER": result.peaks_after,
-            "MAX_CHANGE": result.max_change,
-            "MEAN_CHANGE": result.mean_change,
-            "CELLS_CHANGED": result.cells_changed,
-        }
+        results = {self.OUTPUT: output, **result.named_results()}
         feedback.pushInfo(
             self.tr(
                 "Pits {} → {}, peaks {} → {} ({}-connected); {} cells changed, by at most {:g} (mean {:g}); {:.2f} s."

@@ -194,19 +194,7 @@ class TinErrorAlgorithm(CheckedAlgorithm):
             context, error_path, style=ERROR_STYLE, value_range=error_range, name=self.tr("Error (TIN − DEM)")
         )
 
-        results = {
-            self.OUTPUT_ERROR: error_path,
-            "MAX_ERROR": measured.max_error,
-            "RMSE": measured.rmse,
-            "MEAN_ERROR": measured.mean_error,
-            "P95_ERROR": measured.p95_error,
-            "UNCOVERED_CELLS": measured.n_uncovered,
-            "OVERLAP_CELLS": measured.n_overlap,
-            "NON_TRIANGLES": n_non_triangles,
-            "VERTEX_COUNT": measured.vertex_count,
-            "TRIANGLE_COUNT": measured.triangle_count,
-            "COMPRESSION": measured.compression,
-        }
+        results = {self.OUTPUT_ERROR: error_path, **measured.named_results(n_non_triangles)}
         if html_path:
             results[self.OUTPUT_HTML] = html_path
         feedback.pushInfo(

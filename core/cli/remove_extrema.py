@@ -112,13 +112,4 @@ def run(args, console, is_cancelled):
         f"Pits {result.pits_before} → {result.pits_after}, peaks {result.peaks_before} → {result.peaks_after} "
         f"({args.connectivity}-connected); {result.cells_changed} cells changed, by at most {result.max_change:g}."
     )
-    return {
-        "OUTPUT": args.output,
-        "PITS_BEFORE": result.pits_before,
-        "PITS_AFTER": result.pits_after,
-        "PEAKS_BEFORE": result.peaks_before,
-        "PEAKS_AFTER": result.peaks_after,
-        "MAX_CHANGE": result.max_change,
-        "MEAN_CHANGE": result.mean_change,
-        "CELLS_CHANGED": result.cells_changed,
-    }
+    return {"OUTPUT": args.output, **result.named_results()}

@@ -96,19 +96,7 @@ def run(args, console, is_cancelled):
             outputs=staged,
         ):
             console.note(f"warning: {MISSING_MATPLOTLIB}")
-    results = {
-        "OUTPUT_ERROR": args.output,
-        "MAX_ERROR": measured.max_error,
-        "RMSE": measured.rmse,
-        "MEAN_ERROR": measured.mean_error,
-        "P95_ERROR": measured.p95_error,
-        "UNCOVERED_CELLS": measured.n_uncovered,
-        "OVERLAP_CELLS": measured.n_overlap,
-        "NON_TRIANGLES": n_non_triangles,
-        "VERTEX_COUNT": measured.vertex_count,
-        "TRIANGLE_COUNT": measured.triangle_count,
-        "COMPRESSION": measured.compression,
-    }
+    results = {"OUTPUT_ERROR": args.output, **measured.named_results(n_non_triangles)}
     if args.html:
         results["OUTPUT_HTML"] = args.html
     console.note(

@@ -65,6 +65,19 @@ class RasterRealism:
     mean_change: float
     cells_changed: int
 
+    def named_results(self):
+        """The numbers by their result names, as the Processing algorithm and the command line
+        return them."""
+        return {
+            "PITS_BEFORE": self.pits_before,
+            "PITS_AFTER": self.pits_after,
+            "PEAKS_BEFORE": self.peaks_before,
+            "PEAKS_AFTER": self.peaks_after,
+            "MAX_CHANGE": self.max_change,
+            "MEAN_CHANGE": self.mean_change,
+            "CELLS_CHANGED": self.cells_changed,
+        }
+
 
 def remove_extrema(
     grid: DemGrid,

@@ -66,6 +66,23 @@ class TinError:
     triangle_count: int
     compression: float
 
+    def named_results(self, n_non_triangles):
+        """The numbers of the TIN error report by their result names, as the Processing algorithm
+        and the command line return them; ``n_non_triangles`` is the features or parts of the
+        TIN left out (the reader counts them, not the measure)."""
+        return {
+            "MAX_ERROR": self.max_error,
+            "RMSE": self.rmse,
+            "MEAN_ERROR": self.mean_error,
+            "P95_ERROR": self.p95_error,
+            "UNCOVERED_CELLS": self.n_uncovered,
+            "OVERLAP_CELLS": self.n_overlap,
+            "NON_TRIANGLES": n_non_triangles,
+            "VERTEX_COUNT": self.vertex_count,
+            "TRIANGLE_COUNT": self.triangle_count,
+            "COMPRESSION": self.compression,
+        }
+
 
 def tin_from_corners(corners: ArrayLike) -> tuple[NDArray[np.float64], NDArray[np.int64], int]:
     """Vertices and triangles of a TIN given as the corners of each triangle.

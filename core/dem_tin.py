@@ -3,7 +3,9 @@
 The run is chosen from the raster's shape, the options and the memory available: tiled when a
 Dask scheduler or a tile size is given or when the raster does not fit whole
 (:func:`tiling_reason`), else whole, by the partition pipeline for the methods "partition" and
-"auto" (:mod:`.patches`) and by the refinement of :mod:`.tin` for the others.
+"auto" (:mod:`.patches`) and by the refinement of :mod:`.tin` for the others.  :func:`finish_run`
+then chooses a whole run's realistic elevations and names the run's results, for the Processing
+algorithm and the command line alike.
 """
 
 from dataclasses import dataclass, replace
@@ -11,8 +13,9 @@ from dataclasses import dataclass, replace
 from . import sampling
 from .dem_options import check_tiled
 from .patches.patch_tin import patches_to_tin
-from .realism.refine_and_choose import refinement_tolerance
-from .tiles.raster_tin import raster_to_tin
+from .realism.elevation_choice import Objective
+from .realism.refine_and_choose import realistic_tin, refinement_tolerance
+from .tiles.raster_tin import RasterTin, raster_to_tin
 from .tiles.source import RasterSource
 from .tin.grid_tin import grid_to_tin
 
@@ -144,3 +147,80 @@ def simplify_dem(
     else:
         tin = grid_to_tin(grid, refined, **run)
     return DemRun(tin, grid, None, refined.tolerance)
+
+
+@dataclass(frozen=True)
+class FinishedRun:
+    """A run's TIN once :func:`finish_run` chose its realistic elevations.
+
+    Attributes
+    ----------
+    tin : Tin, PatchTin or RasterTin
+        A whole run's TIN, with its chosen elevations when :attr:`choice` is set; the counts of a
+        tiled run.
+    choice : Choice or None
+        The realism step's choice; None without an objective, for a tiled run, or when skipped.
+    realism_skipped : bool
+        An objective was asked for, but the vertex budget left the TIN beyond ε: no slack to
+        choose in.
+    """
+
+    tin: object
+    choice: object = None
+    realism_skipped: bool = False
+
+    @property
+    def budget_reached(self):
+        """The vertex budget stopped the refinement before ε: the guarantee does not hold."""
+        return not self.tin.within_tolerance
+
+    def named_results(self):
+        """The results of ``demsimplifier:simplifydem`` but its outputs, by name; REALISM_BEFORE
+        and REALISM_AFTER only when a choice was made (left out rather than NaN)."""
+        tin = self.tin
+        if isinstance(tin, RasterTin):
+            n_vertices, n_triangles, tile_count = tin.n_vertices, tin.n_triangles, tin.tile_count
+        else:
+            n_vertices, n_triangles, tile_count = len(tin.vertices), len(tin.triangles), 1
+        results = {
+            "VERTEX_COUNT": n_vertices,
+            "TRIANGLE_COUNT": n_triangles,
+            "MAX_ERROR": tin.max_error,
+            "TILE_COUNT": tile_count,
+        }
+        if self.choice is not None:
+            results.update(REALISM_BEFORE=self.choice.before, REALISM_AFTER=self.choice.after)
+        return results
+
+
+def finish_run(run, options, *, geographic=False, choosing=None, is_cancelled=None):
+    """The :class:`FinishedRun` of the :func:`simplify_dem` run ``run``: a whole run's elevations
+    chosen for ``options.realism`` inside the slack for ε, unless the vertex budget left none.
+
+    Parameters
+    ----------
+    run : DemRun
+    options : SimplifyOptions
+        The options ``run`` was made with.
+    geographic : bool
+        The CRS is geographic: areas and slopes in metres.
+    choosing : callable(Objective), optional
+        Called when the choice starts (it may take long).
+    is_cancelled : callable() -> bool, optional
+
+    Raises
+    ------
+    InputError, InternalError
+        As :func:`.realism.refine_and_choose.realistic_tin`.
+    """
+    if run.tiling_reason is not None or options.realism is None:
+        return FinishedRun(run.tin)
+    if run.tin.max_error > options.tolerance:
+        return FinishedRun(run.tin, realism_skipped=True)
+    objective = Objective(options.realism)
+    if choosing is not None:
+        choosing(objective)
+    tin, choice = realistic_tin(
+        run.grid, run.tin, options.tolerance, objective, geographic=geographic, is_cancelled=is_cancelled
+    )
+    return FinishedRun(tin, choice)

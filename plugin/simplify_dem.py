@@ -23,10 +23,9 @@ from ..core.dem_options import (
     check_tile_size,
     check_tolerance,
 )
-from ..core.dem_tin import simplify_dem
+from ..core.dem_tin import finish_run, simplify_dem
 from ..core.errors import InputError
 from ..core.realism.elevation_choice import Objective
-from ..core.realism.refine_and_choose import realistic_tin
 from ..core.tiles import Mesh2dmSink
 from ..core.tin.mesh2dm import write_2dm
 from .checked_algorithm import CheckedAlgorithm
@@ -227,8 +226,9 @@ class SimplifyDemAlgorithm(CheckedAlgorithm):
             ),
             self.tr(
                 "the address of a Dask scheduler (e.g. tcp://10.0.0.5:8786) to run the tiles on instead of local "
-                "processes; its workers must reach the raster's path and import this plugin's package, and it "
-                "needs dask.distributed."
+                "processes; it needs dask.distributed here, and the scheduler and every worker need the library "
+                "installed, of this plugin's version (pip install dem-simplifier[dask], from the wheel make wheel "
+                "builds), and must reach the raster's path (a shared folder or /vsicurl/)."
             ),
             advanced=True,
         )
@@ -389,19 +389,19 @@ class SimplifyDemAlgorithm(CheckedAlgorithm):
                     write_style_beside(self.outputs, mesh_path, MESH_STYLE, mesh_range)
         written = (layer, band, crs, mesh_path, mesh_range, started)
         if run.tiling_reason is not None:
-            return self.tiled_results(parameters, context, feedback, run.tin, streams, options, *written)
+            return self.tiled_results(parameters, context, feedback, run, streams, options, *written)
         return self.write_whole(parameters, context, feedback, run, options, *written)
 
     def write_whole(
         self, parameters, context, feedback, run, options, layer, band, crs, mesh_path, mesh_range, started
     ):
         """Choose the whole run's realistic elevations, write its outputs and return its results."""
-        tin, tolerance = run.tin, options.tolerance
+        tolerance = options.tolerance
         if options.method in ("partition", "auto"):
-            self.log_patches(tin.stats, tin.n_patches, feedback)
-        objective = None if options.realism is None else Objective(options.realism)
-        tin, realism_results = self.choose_realism(run.grid, tin, tolerance, objective, crs.isGeographic(), feedback)
-        if not tin.within_tolerance:
+            self.log_patches(run.tin.stats, run.tin.n_patches, feedback)
+        finished = self.choose_realism(run, options, crs.isGeographic(), feedback)
+        tin = finished.tin
+        if finished.budget_reached:
             feedback.pushWarning(
                 self.tr(
                     "The vertex budget of {} was reached before the tolerance: ε = {:g} was NOT "
@@ -410,13 +410,7 @@ class SimplifyDemAlgorithm(CheckedAlgorithm):
                 ).format(options.max_vertices, tolerance, tin.max_error)
             )
 
-        results = {
-            self.VERTEX_COUNT: len(tin.vertices),
-            self.TRIANGLE_COUNT: len(tin.triangles),
-            self.MAX_ERROR: tin.max_error,
-            self.TILE_COUNT: 1,
-            **realism_results,
-        }
+        results = finished.named_results()
         label = tolerance_label(tolerance, layer, band)
         with self.outputs_removed_on_failure():
             results[self.OUTPUT] = self.write_layer(
@@ -446,14 +440,8 @@ class SimplifyDemAlgorithm(CheckedAlgorithm):
     def tiled_results(
         self, parameters, context, feedback, run, streams, options, layer, band, crs, mesh_path, mesh_range, started
     ):
-        """The results of a tiled run, whose TIN ``streams`` wrote, its layers set up to load."""
-        results = {
-            self.VERTEX_COUNT: run.n_vertices,
-            self.TRIANGLE_COUNT: run.n_triangles,
-            self.MAX_ERROR: run.max_error,
-            self.TILE_COUNT: run.tile_count,
-            self.OUTPUT: streams[0].destination_id,
-        }
+        """The results of the tiled run ``run``, whose TIN ``streams`` wrote, its layers set up to load."""
+        results = {**finish_run(run, options).named_results(), self.OUTPUT: streams[0].destination_id}
         label = tolerance_label(options.tolerance, layer, band)
         set_up_on_completion(context, results[self.OUTPUT], style=TIN_STYLE, name=self.tr("TIN ({})").format(label))
         set_up_on_completion(context, streams[1].destination_id, style=VERTEX_STYLE, name=self.tr("TIN vertices"))
@@ -465,12 +453,12 @@ class SimplifyDemAlgorithm(CheckedAlgorithm):
                 "TIN of {} vertices and {} triangles from {} samples in {} tiles ({} seam vertices); maximum "
                 "error {:g} (ε = {:g}); {:.2f} s."
             ).format(
-                run.n_vertices,
-                run.n_triangles,
-                run.n_samples,
-                run.tile_count,
-                run.n_seam_vertices,
-                run.max_error,
+                run.tin.n_vertices,
+                run.tin.n_triangles,
+                run.tin.n_samples,
+                run.tin.tile_count,
+                run.tin.n_seam_vertices,
+                run.tin.max_error,
                 options.tolerance,
                 time.perf_counter() - started,
             )
@@ -496,28 +484,28 @@ class SimplifyDemAlgorithm(CheckedAlgorithm):
             )
         results[self.OUTPUT_MESH] = mesh_path
 
-    def choose_realism(self, grid, tin, tolerance, objective, geographic, feedback):
-        """The TIN with its elevations chosen for ``objective`` inside its slack for ε, and the
-        REALISM_* results (none, and the TIN as it is, without an objective or when the vertex budget
-        left the TIN without slack: the results leave them out rather than report NaN)."""
-        unchosen = {}
-        if objective is None:
-            return tin, unchosen
-        if tin.max_error > tolerance:
+    def choose_realism(self, run, options, geographic, feedback):
+        """The whole run ``run`` finished (:func:`..core.dem_tin.finish_run`): its elevations chosen
+        for REALISM inside their slack for ε, said in the log, or a warning that the vertex budget
+        left the TIN without slack (the results then leave REALISM_* out rather than report NaN)."""
+
+        def choosing(objective):
+            feedback.setProgressText(self.tr("Choosing realistic elevations: {}…").format(objective.label))
+
+        with self.core_errors():
+            finished = finish_run(
+                run, options, geographic=geographic, choosing=choosing, is_cancelled=feedback.isCanceled
+            )
+        if finished.realism_skipped:
             feedback.pushWarning(
                 self.tr(
                     "Realism skipped: the vertex budget left the TIN {:g} from the DEM, beyond ε = {:g}, so it "
                     "has no slack to choose in."
-                ).format(tin.max_error, tolerance)
+                ).format(finished.tin.max_error, options.tolerance)
             )
-            return tin, unchosen
-        feedback.setProgressText(self.tr("Choosing realistic elevations: {}…").format(objective.label))
-        with self.core_errors():
-            tin, choice = realistic_tin(
-                grid, tin, tolerance, objective, geographic=geographic, is_cancelled=feedback.isCanceled
-            )
-        report_choice(self, feedback, choice)
-        return tin, {self.REALISM_BEFORE: choice.before, self.REALISM_AFTER: choice.after}
+        if finished.choice is not None:
+            report_choice(self, feedback, finished.choice)
+        return finished
 
     def load_mesh_on_completion(self, path, crs, project, context, **setup):
         """Have QGIS load the 2DM file at ``path`` into ``project`` as a mesh layer in ``crs`` when

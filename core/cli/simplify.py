@@ -10,11 +10,10 @@ moved into place only when the whole run succeeded (:class:`..outputs.OutputSet`
 
 from ..choices import choice_keys
 from ..dem_options import METHOD, NODATA_MODE, REALISM, SimplifyOptions
-from ..dem_tin import RasterDem, simplify_dem
+from ..dem_tin import RasterDem, finish_run, simplify_dem
 from ..layers import triangle_rows, vertex_rows, write_rows
 from ..outputs import OutputSet, refuse_overlapping_outputs
 from ..realism.elevation_choice import Objective
-from ..realism.refine_and_choose import realistic_tin
 from ..realism.socp import cone_solver
 from ..tiles.sinks import GeoPackageSink, Mesh2dmSink
 from ..tin.mesh2dm import write_2dm
@@ -197,8 +196,16 @@ def run(args, console, is_cancelled):
             is_cancelled=is_cancelled,
             log=lambda line: console.note(f"tiled run: {line}"),
         )
+        finished = finish_run(
+            dem_run,
+            options,
+            geographic=geographic,
+            choosing=lambda objective: console.step(f"choosing realistic elevations: {objective.label}"),
+            is_cancelled=is_cancelled,
+        )
         if dem_run.tiling_reason is None:
-            tin, results = _whole_results(dem_run, options, objective, geographic, console, is_cancelled)
+            _note_whole_run(finished, options, console)
+            tin = finished.tin
             console.step("writing")
             rows = [(triangles, triangle_rows(tin))] + ([] if vertices is None else [(vertices, vertex_rows(tin))])
             for destination, layer_rows in rows:
@@ -214,14 +221,7 @@ def run(args, console, is_cancelled):
                 )
             if args.mesh:
                 write_2dm(args.mesh, tin.vertices, tin.triangles, outputs=outputs)
-        else:
-            tin = dem_run.tin
-            results = {
-                "VERTEX_COUNT": tin.n_vertices,
-                "TRIANGLE_COUNT": tin.n_triangles,
-                "MAX_ERROR": tin.max_error,
-                "TILE_COUNT": tin.tile_count,
-            }
+    results = finished.named_results()
     results["OUTPUT"] = triangles.destination_id
     if vertices is not None:
         results["OUTPUT_VERTICES"] = vertices.destination_id
@@ -239,32 +239,20 @@ def _layer_sink(destination, part, crs_wkt, outputs):
     return GeoPackageSink(destination.path, destination.layer, crs_wkt, part, destination.replace_file, outputs)
 
 
-def _whole_results(dem_run, options, objective, geographic, console, is_cancelled):
-    """The whole run's TIN, its elevations chosen for ``objective`` (if any), and its results."""
-    tin, realism = dem_run.tin, {}
-    if objective is not None and tin.max_error > options.tolerance:
+def _note_whole_run(finished, options, console):
+    """Say what the realism step chose, or why it was skipped, and when the vertex budget left ε unmet."""
+    tin = finished.tin
+    if finished.realism_skipped:
         console.note(
             f"warning: realism skipped: the vertex budget left the TIN {tin.max_error:g} from the DEM, beyond "
             f"ε = {options.tolerance:g}, so it has no slack to choose in"
         )
-    elif objective is not None:
-        console.step(f"choosing realistic elevations: {objective.label}")
-        tin, choice = realistic_tin(
-            dem_run.grid, tin, options.tolerance, objective, geographic=geographic, is_cancelled=is_cancelled
-        )
+    if finished.choice is not None:
+        choice = finished.choice
         console.note(f"{choice.objective.label}: {choice.before:g} → {choice.after:g} ({choice.method}).")
-        realism = {"REALISM_BEFORE": choice.before, "REALISM_AFTER": choice.after}
-    if not tin.within_tolerance:
+    if finished.budget_reached:
         console.note(
             f"warning: the vertex budget of {options.max_vertices} was reached before the tolerance: ε = "
             f"{options.tolerance:g} was NOT reached, the achieved maximum error is {tin.max_error:g}; raise "
             "--max-vertices, or set it to 0, to guarantee ε"
         )
-    results = {
-        "VERTEX_COUNT": len(tin.vertices),
-        "TRIANGLE_COUNT": len(tin.triangles),
-        "MAX_ERROR": tin.max_error,
-        "TILE_COUNT": 1,
-        **realism,
-    }
-    return tin, results

@@ -5,7 +5,7 @@ import pytest
 from terrain import fractal_terrain
 
 from dem_simplifier.core.dem_options import SimplifyOptions
-from dem_simplifier.core.dem_tin import RasterDem, simplify_dem, tiling_reason
+from dem_simplifier.core.dem_tin import RasterDem, finish_run, simplify_dem, tiling_reason
 from dem_simplifier.core.errors import InputError
 from dem_simplifier.core.outputs import write_geotiff
 from dem_simplifier.core.patches import PatchTin
@@ -85,3 +85,49 @@ def test_a_tile_size_tiles_the_run_and_streams_it(dem):
 def test_what_a_tiled_run_cannot_make_is_refused_before_the_source_is_read(dem, options, message):
     with pytest.raises(InputError, match=message):
         simplify_dem(Untileable(RasterSource.open(dem)), SimplifyOptions(20.0, tile_size=33, **options))
+
+
+RUN_RESULTS = {"VERTEX_COUNT", "TRIANGLE_COUNT", "MAX_ERROR", "TILE_COUNT"}
+
+
+def test_finishing_a_whole_run_chooses_within_tolerance_and_names_the_results(dem):
+    options = SimplifyOptions(20.0, realism="extrema")
+    run, started = simplify_dem(RasterDem(RasterSource.open(dem)), options), []
+    finished = finish_run(run, options, choosing=started.append)
+
+    assert [objective.label for objective in started] == [finished.choice.objective.label]
+    assert not finished.realism_skipped and not finished.budget_reached
+    np.testing.assert_array_equal(finished.tin.triangles, run.tin.triangles)
+    results = finished.named_results()
+    assert set(results) == RUN_RESULTS | {"REALISM_BEFORE", "REALISM_AFTER"}
+    assert results["REALISM_AFTER"] <= results["REALISM_BEFORE"] and results["TILE_COUNT"] == 1
+    assert results["VERTEX_COUNT"] == len(run.tin.vertices) and results["MAX_ERROR"] <= 20.0
+
+
+def test_realism_is_skipped_when_the_vertex_budget_leaves_no_slack(dem):
+    options = SimplifyOptions(1.0, max_vertices=20, realism="extrema")
+    run = simplify_dem(RasterDem(RasterSource.open(dem)), options)
+    finished = finish_run(run, options, choosing=lambda objective: pytest.fail("no choice without slack"))
+
+    assert finished.realism_skipped and finished.budget_reached and finished.choice is None
+    assert finished.tin is run.tin
+    assert finished.named_results() == {
+        "VERTEX_COUNT": len(run.tin.vertices),
+        "TRIANGLE_COUNT": len(run.tin.triangles),
+        "MAX_ERROR": run.tin.max_error,
+        "TILE_COUNT": 1,
+    }, "REALISM_* left out, never NaN"
+
+
+def test_a_tiled_run_is_finished_as_it_is_with_its_tile_count(dem):
+    options = SimplifyOptions(20.0, tile_size=33, workers=1)
+    run = simplify_dem(RasterDem(RasterSource.open(dem)), options, sinks=[MemorySink()])
+    results = finish_run(run, options).named_results()
+
+    assert results == {
+        "VERTEX_COUNT": run.tin.n_vertices,
+        "TRIANGLE_COUNT": run.tin.n_triangles,
+        "MAX_ERROR": run.tin.max_error,
+        "TILE_COUNT": run.tin.tile_count,
+    }
+    assert results["TILE_COUNT"] > 1

@@ -165,6 +165,11 @@ class DaskCluster:
         self.killed.append(address)
         return address
 
+    def kill_scheduler(self):
+        """SIGKILL the scheduler; the workers stay, without it."""
+        os.killpg(self.processes[0].pid, signal.SIGKILL)
+        self.processes[0].wait(timeout=END_SECONDS)
+
     def replace_killed_workers(self):
         """Start a worker for each one killed, once the scheduler has seen them go."""
         deadline = time.monotonic() + START_SECONDS

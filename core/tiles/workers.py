@@ -26,8 +26,8 @@ import sys
 import threading
 import time
 import uuid
-from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
-from contextlib import contextmanager
+from concurrent.futures import FIRST_COMPLETED, CancelledError, ProcessPoolExecutor, wait
+from contextlib import contextmanager, suppress
 
 from ..errors import Cancelled, InputError, InternalError, OutputError, check_cancelled
 from .source import GDAL_CACHE_BYTES
@@ -253,8 +253,32 @@ class DaskWorkers:
     """
 
     def __init__(self, client):
+        """
+        Raises
+        ------
+        InputError
+            If the scheduler or a worker cannot import this package.
+        """
         self.client = client
         self.count = max(len(client.scheduler_info().get("workers", {})), 1)
+        self._check_imports()
+
+    def _check_imports(self):
+        """Refuse a cluster where this package cannot be imported, before any task is sent: the
+        tasks would fail one by one, each with Dask's own account of the missing module."""
+        lacking = []
+        try:
+            self.client.run_on_scheduler(_imported)
+        except ImportError as error:  # the scheduler could not unpickle the call
+            lacking.append(f"the scheduler ({error})")
+        answers = self.client.run(_imported, on_error="return")
+        lacking += [f"worker {address} ({answer})" for address, answer in answers.items() if answer is not True]
+        if lacking:
+            raise InputError(
+                f"the Dask cluster cannot import dem_simplifier on {', '.join(lacking)}: install the library on "
+                'the scheduler and every worker (`pip install "dem-simplifier[dask]"` from the wheel that `make '
+                "wheel` builds, of this version), restart them, and run again"
+            )
 
     @classmethod
     def connect(cls, address):
@@ -263,7 +287,8 @@ class DaskWorkers:
         Raises
         ------
         InputError
-            If dask.distributed is not installed or the scheduler cannot be reached.
+            If dask.distributed is not installed, the scheduler cannot be reached, or it or a
+            worker cannot import this package.
         """
         try:
             from distributed import Client
@@ -279,7 +304,11 @@ class DaskWorkers:
                 f"cannot reach the Dask scheduler at {address!r} ({error}); start it (e.g. `dask scheduler`) "
                 "and check the address, or leave the Dask scheduler empty to use local processes"
             ) from None
-        workers = cls(client)
+        try:
+            workers = cls(client)
+        except BaseException:
+            client.close()
+            raise
         workers._owned = True
         return workers
 
@@ -303,6 +332,8 @@ class DaskWorkers:
                         done, pending = dask_wait(list(pending), timeout=POLL_SECONDS, return_when="FIRST_COMPLETED")
                 except TimeoutError:
                     done = set()
+                except CancelledError as error:
+                    raise self._failure(error) from error
                 pending = set(pending)
                 check_cancelled(is_cancelled)
                 for future in done:
@@ -310,33 +341,50 @@ class DaskWorkers:
                     try:
                         result = future.result()
                     except Exception as error:
-                        raise named(_cluster_failure(error), names[index]) from error
+                        raise named(self._failure(error), names[index]) from error
                     future.release()
                     yield index, result
         except BaseException:
-            Event(event, client=self.client).set()
-            self.client.cancel(list(pending))
+            # Tell the running tasks to stop and drop the queued ones, unless the scheduler is gone
+            # (the client would wait for it to come back, only to fail).
+            if self.client.status == "running":
+                with suppress(OSError):
+                    Event(event, client=self.client).set()
+                    self.client.cancel(list(pending))
             raise
+
+    def _failure(self, error):
+        """``error`` of the cluster as an :class:`~..errors.InputError` when the cluster failed,
+        not the task: the workers that ran it died more often than the scheduler retries
+        (``distributed.KilledWorker``), or the scheduler dropped the run's tasks (it was lost or
+        restarted); any other error as it is."""
+        from distributed import KilledWorker
+
+        if isinstance(error, KilledWorker):
+            last = getattr(error.last_worker, "address", error.last_worker)
+            tries = error.allowed_failures + 1
+            return InputError(
+                f"the Dask worker running it died ({tries} of {tries} tries, the last on {last}): see that "
+                "worker's log (killed? out of memory?), give the workers more memory or set a lower memory limit "
+                "for smaller tiles, and run again"
+            )
+        if isinstance(error, CancelledError):
+            groups = getattr(error, "error_groups", None)
+            reason = groups[0].reason if groups else getattr(error, "reason", "unknown")
+            return InputError(
+                f"the Dask scheduler at {self.client.scheduler.address} dropped the run's tasks ({reason}): "
+                "check that it is running and reachable and was not restarted, then run again"
+            )
+        return error
 
     def close(self):
         if getattr(self, "_owned", False):
             self.client.close()
 
 
-def _cluster_failure(error):
-    """``error`` of a Dask task as an :class:`~..errors.InputError` when the cluster failed, not
-    the task: the workers that ran it died more often than the scheduler retries
-    (``distributed.KilledWorker``); any other error as it is."""
-    from distributed import KilledWorker
-
-    if not isinstance(error, KilledWorker):
-        return error
-    last = getattr(error.last_worker, "address", error.last_worker)
-    return InputError(
-        f"the Dask worker running it died ({error.allowed_failures + 1} of {error.allowed_failures + 1} tries, the "
-        f"last on {last}): see that worker's log (killed? out of memory?), give the workers more memory or set a "
-        "lower memory limit for smaller tiles, and run again"
-    )
+def _imported():
+    """True, where this module could be imported to run it (a Dask scheduler's or worker's Python)."""
+    return True
 
 
 def _dask_call(function, task, event):

@@ -2,16 +2,18 @@
 that import the installed wheel, not the checkout; the TIN they make is the one this process
 makes alone, and a worker killed mid-run leaves either that TIN or a clean failure."""
 
+import sys
 from pathlib import Path
 
 import numpy as np
 import pytest
-from dask_cluster import wheel_cluster
+from dask_cluster import DaskCluster, wheel_cluster
+from installed_wheel import InstalledWheel
 from terrain import fractal_terrain
 from tile_checks import assert_conforming, triangle_set
 from tin_checks import assert_within
 
-from dem_simplifier.core.errors import DemSimplifierError
+from dem_simplifier.core.errors import DemSimplifierError, InputError
 from dem_simplifier.core.outputs import write_geotiff
 from dem_simplifier.core.sampling import read_dem
 from dem_simplifier.core.tiles import MemorySink, simplify_raster
@@ -79,6 +81,23 @@ def test_the_scheduler_and_workers_import_the_installed_wheel(cluster):
         assert file.is_relative_to(venv) and not file.resolve().is_relative_to(REPO), file
 
 
+def test_a_cluster_without_the_library_is_refused_before_any_output(tmp_path, dem):
+    # This venv has dask but not dem_simplifier (the tests reach the checkout through a link).
+    without = InstalledWheel(python=Path(sys.executable), bin=Path(sys.executable).parent)
+    output = tmp_path / "out" / "tin.gpkg"
+    output.parent.mkdir()
+    with DaskCluster(without, tmp_path / "cluster") as cluster:
+        with pytest.raises(InputError) as raised:
+            tiled_on(cluster, dem, output=output)
+        workers = sorted(cluster.workers())
+    assert str(raised.value).startswith(
+        "the Dask cluster cannot import dem_simplifier on the scheduler (No module named 'dem_simplifier'), "
+        f"worker {workers[0]} ("
+    )
+    assert 'pip install "dem-simplifier[dask]"' in str(raised.value)
+    assert not any(output.parent.iterdir())
+
+
 def test_a_tiled_run_on_the_cluster_makes_the_tin_made_alone(cluster, dem, alone):
     result, tin = tiled_on(cluster, dem)
     assert result.workers == 2 and result.tile_count == 9
@@ -124,10 +143,27 @@ def test_a_worker_killed_mid_run_without_retries_fails_cleanly(wheel, tmp_path_f
     assert_clean_failure(raised.value, output)
 
 
-def assert_clean_failure(error, output):
-    """One message naming the tile and what happened, and the destination as it was."""
+def test_the_scheduler_killed_mid_run_fails_the_run_cleanly(wheel, tmp_path_factory, dem, tmp_path):
+    killed = []
+
+    def kill_after_the_first_tile(percent):
+        if percent > SEAM_PROGRESS and not killed:
+            killed.append(cluster.kill_scheduler())
+
+    output = tmp_path / "tin.gpkg"
+    output.write_bytes(b"the previous run's file")
+    with wheel_cluster(wheel, tmp_path_factory.mktemp("dask_losing_its_scheduler")) as cluster:
+        with pytest.raises(
+            InputError, match=f"^the Dask scheduler at {cluster.address} dropped the run's tasks"
+        ) as raised:
+            tiled_on(cluster, dem, progress=kill_after_the_first_tile, output=output)
+    assert_clean_failure(raised.value, output, "")
+
+
+def assert_clean_failure(error, output, starts="tile "):
+    """One message (naming the tile) that says what happened, and the destination as it was."""
     message = str(error)
     assert "\n" not in message
-    assert message.startswith("tile ") and "Dask worker" in message, message
+    assert message.startswith(starts) and "Dask " in message, message
     assert output.read_bytes() == b"the previous run's file"
     assert [path.name for path in output.parent.iterdir()] == [output.name]

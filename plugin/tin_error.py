@@ -13,7 +13,7 @@ from qgis.core import (
 )
 
 from ..core.outputs import check_geotiff_path, write_geotiff
-from ..core.report import measure_tin, tin_from_corners, write_report
+from ..core.report import measurable_tin, measure_tin, write_report
 from ..core.report.html import MISSING_MATPLOTLIB
 from .checked_algorithm import CheckedAlgorithm
 from .compat import NUMBER_DOUBLE, SOURCE_POLYGON
@@ -148,13 +148,7 @@ class TinErrorAlgorithm(CheckedAlgorithm):
             corners, n_non_triangles = triangle_corners(source, crs, context.transformContext(), steps)
             if steps.isCanceled():
                 raise QgsProcessingException(self.tr("Cancelled: no output was written."))
-            vertices, triangles, n_degenerate = tin_from_corners(corners)
-            n_non_triangles += n_degenerate
-            if len(triangles) == 0:
-                raise ValueError(
-                    f"the TIN layer holds no triangle: none of its {n_non_triangles} features or parts "
-                    "is a triangle with three distinct, non-collinear corners; give a layer of triangles"
-                )
+            vertices, triangles, n_non_triangles = measurable_tin(corners, n_non_triangles, "the TIN layer")
             steps.setCurrentStep(1)
             steps.setProgressText(self.tr("Measuring the TIN at every valid cell…"))
             measured = measure_tin(grid, vertices, triangles, is_cancelled=steps.isCanceled)

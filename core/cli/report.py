@@ -10,9 +10,8 @@ import math
 import os
 
 from ..dem_options import check_tolerance
-from ..errors import InputError
 from ..outputs import OutputSet, check_geotiff_path, refuse_overlapping_outputs, write_geotiff
-from ..report import measure_tin, tin_from_corners, write_report
+from ..report import measurable_tin, measure_tin, write_report
 from ..report.html import MISSING_MATPLOTLIB
 from ..report.triangles import read_triangle_corners
 from .arguments import add_dem_arguments, is_geographic, open_dem, read_grid
@@ -70,13 +69,7 @@ def run(args, console, is_cancelled):
 
     console.step("reading the triangles")
     corners, n_non_triangles = read_triangle_corners(tin_path, tin_layer or None, source.crs_wkt)
-    vertices, triangles, n_degenerate = tin_from_corners(corners)
-    n_non_triangles += n_degenerate
-    if len(triangles) == 0:
-        raise InputError(
-            f"{args.tin} holds no triangle: none of its {n_non_triangles} features or parts is a triangle with "
-            "three distinct, non-collinear corners; give a layer of triangles"
-        )
+    vertices, triangles, n_non_triangles = measurable_tin(corners, n_non_triangles, args.tin)
     console.step("measuring the TIN at every valid cell")
     measured = measure_tin(grid, vertices, triangles, is_cancelled=is_cancelled)
 

@@ -6,6 +6,6 @@ evaluator), :mod:`.hillshade` and :mod:`.html` (the self-contained report).
 """
 
 from .html import write_report
-from .tin_error import TinError, measure_tin, tin_from_corners
+from .tin_error import TinError, measurable_tin, measure_tin, tin_from_corners
 
-__all__ = ["TinError", "measure_tin", "tin_from_corners", "write_report"]
+__all__ = ["TinError", "measurable_tin", "measure_tin", "tin_from_corners", "write_report"]

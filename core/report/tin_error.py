@@ -118,6 +118,40 @@ def tin_from_corners(corners: ArrayLike) -> tuple[NDArray[np.float64], NDArray[n
     return vertices, triangles[~flat], int(np.count_nonzero(flat))
 
 
+def measurable_tin(corners, n_non_triangles, layer_name):
+    """The TIN of the triangles read from a layer as their ``corners`` (see :func:`tin_from_corners`),
+    refused when none of them is one.
+
+    Parameters
+    ----------
+    corners : array_like, shape (m, 3, 3)
+    n_non_triangles : int
+        The features or parts the reader left out (polygons that are not triangles, holes).
+    layer_name : str
+        The layer as the refusal names it ("the TIN layer", a path).
+
+    Returns
+    -------
+    vertices, triangles
+        As :func:`tin_from_corners`.
+    n_non_triangles : int
+        Every feature or part left out: ``n_non_triangles`` and the collinear triangles.
+
+    Raises
+    ------
+    InputError
+        If no triangle is left.
+    """
+    vertices, triangles, n_degenerate = tin_from_corners(corners)
+    n_non_triangles += n_degenerate
+    if len(triangles) == 0:
+        raise InputError(
+            f"{layer_name} holds no triangle: none of its {n_non_triangles} features or parts is a triangle with "
+            "three distinct, non-collinear corners; give a layer of triangles"
+        )
+    return vertices, triangles, n_non_triangles
+
+
 def check_single_valued(vertices):
     """Refuse vertices (n x 3) that share ``x, y`` with different ``z``, as
     :func:`tin_from_corners` gives them for triangles that disagree at a shared corner."""

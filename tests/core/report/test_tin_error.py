@@ -1,8 +1,9 @@
 import numpy as np
 import pytest
 from terrain import GEOTRANSFORM, fractal_terrain
+from tin_checks import REPORT_NUMBERS
 
-from dem_simplifier.core.report import measure_tin, tin_from_corners
+from dem_simplifier.core.report import measurable_tin, measure_tin, tin_from_corners
 from dem_simplifier.core.report.tin_error import check_single_valued
 from dem_simplifier.core.sampling import cell_centres, grid_from_array
 from dem_simplifier.core.tin.grid_tin import simplify_grid
@@ -106,6 +107,23 @@ def test_tin_from_corners_merges_shared_corners_and_drops_flat_triangles():
     np.testing.assert_array_equal(vertices[triangles], np.asarray(corners[:2], dtype=float))
     with pytest.raises(ValueError, match="not a finite number"):
         tin_from_corners([[[0, 0, np.nan], [1, 0, 2], [0, 1, 3]]])
+
+
+def test_a_measurable_tin_counts_its_collinear_triangles_and_needs_one_triangle():
+    corners = [[[0, 0, 1], [1, 0, 2], [0, 1, 3]], [[0, 0, 1], [1, 1, 4], [2, 2, 5]]]  # the second collinear
+    vertices, triangles, n_non_triangles = measurable_tin(corners, 2, "tin.gpkg")
+    assert len(triangles) == 1 and n_non_triangles == 3
+    np.testing.assert_array_equal(vertices[triangles[0]], np.asarray(corners[0], dtype=float))
+    with pytest.raises(ValueError, match="^tin.gpkg holds no triangle: none of its 4 features or parts"):
+        measurable_tin(corners[1:], 3, "tin.gpkg")
+
+
+def test_the_results_are_named_in_the_reports_order(grid, tin):
+    measured = measure_tin(grid, tin.vertices, tin.triangles)
+    results = measured.named_results(n_non_triangles=4)
+    assert tuple(results) == REPORT_NUMBERS
+    assert results["NON_TRIANGLES"] == 4 and results["P95_ERROR"] == measured.p95_error
+    assert (results["VERTEX_COUNT"], results["COMPRESSION"]) == (measured.vertex_count, measured.compression)
 
 
 def test_refuses_a_tin_beside_the_dem(grid, tin):

@@ -6,6 +6,9 @@ from osgeo import ogr
 # The table in which QGIS keeps a GeoPackage's layer styles (and the plugin its default styles):
 # GDAL lists it as a layer, QGIS hides it.
 STYLES_TABLE = "layer_styles"
+# The fields of a TIN layer of simplifydem and of dem-simplifier simplify, in order (the partition
+# methods add patch_id).
+TIN_FIELDS = ["tri_id", "v1", "v2", "v3", "max_error", "n_samples", "slope_deg", "aspect_deg", "over_void"]
 
 
 def data_layers(path):

@@ -7,6 +7,20 @@ from scipy import ndimage
 from dem_simplifier.core.sampling import read_dem
 from dem_simplifier.core.tin.evaluate import evaluate_tin
 
+# The numbers the TIN error report returns (demsimplifier:tinerror, dem-simplifier report), in order.
+REPORT_NUMBERS = (
+    "MAX_ERROR",
+    "RMSE",
+    "MEAN_ERROR",
+    "P95_ERROR",
+    "UNCOVERED_CELLS",
+    "OVERLAP_CELLS",
+    "NON_TRIANGLES",
+    "VERTEX_COUNT",
+    "TRIANGLE_COUNT",
+    "COMPRESSION",
+)
+
 
 def relief(grid):
     return float(np.ptp(grid.z[grid.valid]))

@@ -7,7 +7,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from gpkg_checks import data_layers, read_tin
+from gpkg_checks import TIN_FIELDS, data_layers, read_tin
 from osgeo import ogr
 from sample_dems import FRONT_RANGE, FRONT_RANGE_TOLERANCE, TIDAL_MARSH, TIDAL_MARSH_TOLERANCE
 from tin_checks import measure_tin
@@ -112,17 +112,7 @@ def test_front_range_within_tolerance(run, tmp_path, recording_feedback, front_r
     assert results["MAX_ERROR"] <= FRONT_RANGE_TOLERANCE
     assert not any(name.startswith("REALISM") for name in results)  # Realism None: left out, never NaN
     assert not any(isinstance(value, float) and math.isnan(value) for value in results.values())
-    assert list(rows[0]) == [
-        "tri_id",
-        "v1",
-        "v2",
-        "v3",
-        "max_error",
-        "n_samples",
-        "slope_deg",
-        "aspect_deg",
-        "over_void",
-    ]
+    assert list(rows[0]) == TIN_FIELDS
     assert [row["tri_id"] for row in rows] == list(range(len(rows)))
     assert max(row["max_error"] for row in rows) == pytest.approx(results["MAX_ERROR"])
 

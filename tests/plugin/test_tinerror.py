@@ -9,6 +9,7 @@ import numpy as np
 import pytest
 from osgeo import gdal, ogr, osr
 from sample_dems import FRONT_RANGE, FRONT_RANGE_TOLERANCE, TIDAL_MARSH, TIDAL_MARSH_TOLERANCE
+from tin_checks import REPORT_NUMBERS
 
 from dem_simplifier.core.sampling import read_dem
 
@@ -112,19 +113,7 @@ def test_parameters_and_outputs(provider):
     optional = {p.name() for p in algorithm.parameterDefinitions() if p.flags() & PARAMETER_OPTIONAL}
     assert optional == {"TOLERANCE", "OUTPUT_HTML"}
     outputs = {o.name(): o.type() for o in algorithm.outputDefinitions()}
-    for name in (
-        "MAX_ERROR",
-        "RMSE",
-        "MEAN_ERROR",
-        "P95_ERROR",
-        "UNCOVERED_CELLS",
-        "OVERLAP_CELLS",
-        "NON_TRIANGLES",
-        "VERTEX_COUNT",
-        "TRIANGLE_COUNT",
-        "COMPRESSION",
-    ):
-        assert outputs[name] == "outputNumber"
+    assert {name for name, kind in outputs.items() if kind == "outputNumber"} == set(REPORT_NUMBERS)
     assert outputs["OUTPUT_HTML"] == "outputHtml"
     assert algorithm.displayName() == "TIN error report"
     for topic in ("DEM:", "TIN:", "Tolerance ε", "Error raster", "HTML report", "NON_TRIANGLES"):

@@ -11,11 +11,11 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from gpkg_checks import data_layers, read_tin
+from gpkg_checks import TIN_FIELDS, data_layers, read_tin
 from osgeo import gdal, ogr
 from sample_dems import FRONT_RANGE, FRONT_RANGE_TOLERANCE, TIDAL_MARSH, TIDAL_MARSH_TOLERANCE
 from tile_checks import conformity_defects
-from tin_checks import measure_tin
+from tin_checks import REPORT_NUMBERS, measure_tin
 
 import dem_simplifier
 from dem_simplifier.core.cli import BAD_USAGE, FAILED, OK, main
@@ -37,6 +37,12 @@ def run_cli(capsys, *argv):
     status = main([str(word) for word in argv])
     captured = capsys.readouterr()
     return status, captured.out, captured.err
+
+
+def simplify_front_range(output, vertices, *options):
+    """The arguments of ``simplify`` of the Front Range DEM at its test tolerance to the TIN layer
+    ``output`` and the vertex layer ``vertices``, with ``options``."""
+    return ["simplify", FRONT_RANGE, "-e", FRONT_RANGE_TOLERANCE, "-o", output, "--vertices", vertices, *options]
 
 
 def json_results(capsys, *argv):
@@ -78,44 +84,18 @@ def digest(path):
 
 @pytest.fixture(scope="module")
 def front_range_tin(tmp_path_factory):
-    """The Front Range TIN at its test tolerance, written by ``simplify``: (results, folder)."""
+    """The folder of the Front Range TIN at its test tolerance as ``simplify`` writes it: tin.gpkg,
+    vertices.gpkg and tin.2dm."""
     folder = tmp_path_factory.mktemp("front_range_tin")
     output = folder / "tin.gpkg"
-    status = main(
-        [
-            "simplify",
-            str(FRONT_RANGE),
-            "-e",
-            str(FRONT_RANGE_TOLERANCE),
-            "-o",
-            str(output),
-            "--vertices",
-            str(folder / "vertices.gpkg"),
-            "--mesh",
-            str(folder / "tin.2dm"),
-            "--json",
-            "--quiet",
-        ]
-    )
-    assert status == OK
+    argv = simplify_front_range(output, folder / "vertices.gpkg", "--mesh", folder / "tin.2dm", "--json", "--quiet")
+    assert main([str(word) for word in argv]) == OK
     return folder
 
 
 def test_simplify_writes_a_tin_within_tolerance_with_the_cores_vertices(capsys, tmp_path):
     output, vertices, mesh = tmp_path / "tin.gpkg", tmp_path / "vertices.gpkg", tmp_path / "tin.2dm"
-    results = json_results(
-        capsys,
-        "simplify",
-        FRONT_RANGE,
-        "-e",
-        FRONT_RANGE_TOLERANCE,
-        "-o",
-        output,
-        "--vertices",
-        vertices,
-        "--mesh",
-        mesh,
-    )
+    results = json_results(capsys, *simplify_front_range(output, vertices, "--mesh", mesh))
 
     assert set(results) == SIMPLIFY_RESULTS | {"OUTPUT_VERTICES", "OUTPUT_MESH"}
     assert (results["OUTPUT"], results["OUTPUT_VERTICES"], results["OUTPUT_MESH"]) == tuple(
@@ -128,17 +108,7 @@ def test_simplify_writes_a_tin_within_tolerance_with_the_cores_vertices(capsys, 
     assert data_layers(output) == ["tin"] and data_layers(vertices) == ["vertices"]
     corners, rows = assert_within(FRONT_RANGE, output, FRONT_RANGE_TOLERANCE)
     assert len(corners) == results["TRIANGLE_COUNT"]
-    assert list(rows[0]) == [
-        "tri_id",
-        "v1",
-        "v2",
-        "v3",
-        "max_error",
-        "n_samples",
-        "slope_deg",
-        "aspect_deg",
-        "over_void",
-    ]
+    assert list(rows[0]) == TIN_FIELDS
     assert feature_count(vertices) == results["VERTEX_COUNT"]
     lines = mesh.read_text().splitlines()
     assert sum(line.startswith("ND ") for line in lines) == results["VERTEX_COUNT"]
@@ -172,19 +142,8 @@ def test_simplify_takes_the_cores_choices_as_the_algorithm_does(capsys, tmp_path
 
 def test_a_tiled_run_streams_a_conforming_tin_within_tolerance(capsys, tmp_path):
     output, vertices = tmp_path / "tiled.gpkg", tmp_path / "tiled_vertices.gpkg"
-    tiled = ("--tile-size", 64, "--workers", 1)
     status, out, err = run_cli(
-        capsys,
-        "simplify",
-        FRONT_RANGE,
-        "-e",
-        FRONT_RANGE_TOLERANCE,
-        "-o",
-        output,
-        "--vertices",
-        vertices,
-        *tiled,
-        "--json",
+        capsys, *simplify_front_range(output, vertices, "--tile-size", 64, "--workers", 1, "--json")
     )
 
     assert status == OK, err
@@ -326,20 +285,7 @@ def test_report_measures_a_tin_as_the_core_does(capsys, tmp_path, front_range_ti
         capsys, "report", FRONT_RANGE, tin, "-e", FRONT_RANGE_TOLERANCE, "-o", error, "--html", tmp_path / "r.html"
     )
 
-    assert set(results) == {
-        "OUTPUT_ERROR",
-        "OUTPUT_HTML",
-        "MAX_ERROR",
-        "RMSE",
-        "MEAN_ERROR",
-        "P95_ERROR",
-        "UNCOVERED_CELLS",
-        "OVERLAP_CELLS",
-        "NON_TRIANGLES",
-        "VERTEX_COUNT",
-        "TRIANGLE_COUNT",
-        "COMPRESSION",
-    }
+    assert set(results) == {"OUTPUT_ERROR", "OUTPUT_HTML", *REPORT_NUMBERS}
     corners, _ = read_tin(tin)
     vertices, triangles, _ = tin_from_corners(corners)
     core = core_measure_tin(read_dem(FRONT_RANGE), vertices, triangles)

@@ -21,15 +21,9 @@ from .tiles.sinks import TRIANGLE_FIELDS, VERTEX_FIELDS
 # The partition method's planar patch of each triangle (NULL outside patches).
 PATCH_FIELD = ("patch_id", np.int64)
 SAMPLE_FIELDS = (("z", np.float64), ("row", np.int64), ("col", np.int64))
-POINT_VERTEX_FIELDS = (("vertex_id", np.int64), ("z", np.float64), ("point_fid", np.int64))
-REALISTIC_TRIANGLE_FIELDS = (
-    ("tri_id", np.int64),
-    ("v1", np.int64),
-    ("v2", np.int64),
-    ("v3", np.int64),
-    ("max_change", np.float64),
-    ("slope_deg", np.float64),
-)
+# Layers of other TINs: the TIN layer's ids (vertex_id and z; tri_id, v1, v2, v3) and their own fields.
+POINT_VERTEX_FIELDS = VERTEX_FIELDS[:2] + (("point_fid", np.int64),)
+REALISTIC_TRIANGLE_FIELDS = TRIANGLE_FIELDS[:4] + (("max_change", np.float64), ("slope_deg", np.float64))
 
 
 @dataclass(frozen=True)

@@ -27,6 +27,15 @@ def option_default(name):
     return next(field.default for field in fields(SimplifyOptions) if field.name == name)
 
 
+def add_option(group, name, help, **declared):
+    """Declare the :class:`..dem_options.SimplifyOptions` field ``name`` as ``--name`` (dashes for
+    its underscores) with the field's default, which ends ``help``; ``declared`` are
+    ``add_argument``'s ``type``, ``metavar`` or ``choices``."""
+    group.add_argument(
+        f"--{name.replace('_', '-')}", default=option_default(name), help=f"{help} (default: %(default)s)", **declared
+    )
+
+
 def parameter_default(function, name):
     """The default of the parameter ``name`` of the core function ``function``."""
     return inspect.signature(function).parameters[name].default

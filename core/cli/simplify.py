@@ -20,6 +20,7 @@ from ..tin.mesh2dm import write_2dm
 from .arguments import (
     add_dem_arguments,
     add_layer_output,
+    add_option,
     is_geographic,
     layer_destination,
     open_dem,
@@ -64,35 +65,35 @@ def add_parser(subparsers, parents):
     )
     parser.add_argument("--mesh", metavar="MESH.2dm", help="the TIN as a 2DM mesh file")
     choices = parser.add_argument_group("method")
-    choices.add_argument(
-        "--method",
-        choices=choice_keys(METHOD),
-        default=option_default("method"),
-        help="optimized: fitted elevations and flips, fewer vertices; greedy: every vertex at its cell's value; "
+    add_option(
+        choices,
+        "method",
+        "optimized: fitted elevations and flips, fewer vertices; greedy: every vertex at its cell's value; "
         "partition: planar patches outlined by their corners; auto: patches where they pay; smallest: "
-        "optimized, then decimation (default: %(default)s)",
+        "optimized, then decimation",
+        choices=choice_keys(METHOD),
     )
-    choices.add_argument(
-        "--nodata-mode",
+    add_option(
+        choices,
+        "nodata_mode",
+        "what triangles may do over nodata cells: outline (cover those within the outline tolerance of a "
+        "valid cell), holes (exact holes) or fill (bridge the voids)",
         choices=choice_keys(NODATA_MODE),
-        default=option_default("nodata_mode"),
-        help="what triangles may do over nodata cells: outline (cover those within the outline tolerance of a "
-        "valid cell), holes (exact holes) or fill (bridge the voids) (default: %(default)s)",
     )
-    choices.add_argument(
-        "--outline-tolerance",
+    add_option(
+        choices,
+        "outline_tolerance",
+        "for outline, how many cells a covered nodata cell may be from a valid one",
         type=int,
         metavar="CELLS",
-        default=option_default("outline_tolerance"),
-        help="for outline, how many cells a covered nodata cell may be from a valid one (default: %(default)s)",
     )
-    choices.add_argument(
-        "--max-vertices",
+    add_option(
+        choices,
+        "max_vertices",
+        "a cap on the TIN's size, 0 for none; reached before ε, the run succeeds with a warning and ε is not "
+        "guaranteed",
         type=int,
         metavar="N",
-        default=option_default("max_vertices"),
-        help="a cap on the TIN's size, 0 for none; reached before ε, the run succeeds with a warning and ε is not "
-        "guaranteed (default: %(default)s)",
     )
     choices.add_argument(
         "--realism",
@@ -101,50 +102,49 @@ def add_parser(subparsers, parents):
         help="choose every vertex's elevation inside its slack for ε for fewest extrema, fewest coplanar patches, "
         "smallest area or least steepness (the last two need clarabel) (default: %(default)s)",
     )
-    choices.add_argument(
-        "--reserve",
+    add_option(
+        choices,
+        "reserve",
+        "the fraction r of ε kept for --realism: the TIN is refined to (1 − r)·ε",
         type=float,
         metavar="FRACTION",
-        default=option_default("reserve"),
-        help="the fraction r of ε kept for --realism: the TIN is refined to (1 − r)·ε (default: %(default)s)",
     )
     tiles = parser.add_argument_group("tiled runs")
-    tiles.add_argument(
-        "--memory-limit",
+    add_option(
+        tiles,
+        "memory_limit",
+        "MiB the run may use, 0 for three quarters of the memory available; a raster that does not fit is tiled",
         type=float,
         metavar="MIB",
-        default=option_default("memory_limit"),
-        help="MiB the run may use, 0 for three quarters of the memory available; a raster that does not fit is "
-        "tiled (default: %(default)s)",
     )
-    tiles.add_argument(
-        "--tile-size",
+    add_option(
+        tiles,
+        "tile_size",
+        "cells a tile side, at least 3, 0 to size tiles from the memory limit; another value tiles the raster",
         type=int,
         metavar="CELLS",
-        default=option_default("tile_size"),
-        help="cells a tile side, at least 3, 0 to size tiles from the memory limit; another value tiles the raster "
-        "(default: %(default)s)",
     )
-    tiles.add_argument(
-        "--workers",
+    add_option(
+        tiles,
+        "workers",
+        "processes that simplify tiles at once, 0 for every core, 1 for this process",
         type=int,
         metavar="N",
-        default=option_default("workers"),
-        help="processes that simplify tiles at once, 0 for every core, 1 for this process (default: %(default)s)",
     )
     tiles.add_argument(
         "--dask-scheduler",
         metavar="ADDRESS",
         default=option_default("scheduler"),
-        help="a Dask scheduler (tcp://host:8786) to run the tiles on; its workers must reach the DEM's path and "
-        "import dem_simplifier, and it needs dask.distributed",
+        help="a Dask scheduler (tcp://host:8786) to run the tiles on; it needs dask.distributed here, and the "
+        "scheduler and every worker need dem_simplifier installed, of this version (pip install "
+        "dem-simplifier[dask]), and must reach the DEM's path (a shared folder or /vsicurl/)",
     )
-    tiles.add_argument(
-        "--max-hours",
+    add_option(
+        tiles,
+        "max_hours",
+        "refuse a tiled run expected to take longer, 0 for no limit",
         type=float,
         metavar="HOURS",
-        default=option_default("max_hours"),
-        help="refuse a tiled run expected to take longer, 0 for no limit (default: %(default)s)",
     )
     parser.set_defaults(run=run)
 

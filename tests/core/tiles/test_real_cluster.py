@@ -1,13 +1,17 @@
 """Tiled runs on a real Dask cluster (tests/dask_cluster.py): a scheduler and two worker processes
-that import the installed wheel, not the checkout; the TIN they make is the one this process
-makes alone, and a worker killed mid-run leaves either that TIN or a clean failure."""
+that import the installed wheel, not the checkout; the TIN they make, for simplify_raster here and
+for the installed dem-simplifier command, is the one this process makes alone; a worker killed
+mid-run leaves either that TIN or a clean failure, and so does a lost scheduler."""
 
+import json
+import subprocess
 import sys
 from pathlib import Path
 
 import numpy as np
 import pytest
 from dask_cluster import DaskCluster, wheel_cluster
+from gpkg_checks import read_tin
 from installed_wheel import InstalledWheel
 from terrain import fractal_terrain
 from tile_checks import assert_conforming, triangle_set
@@ -103,6 +107,23 @@ def test_a_tiled_run_on_the_cluster_makes_the_tin_made_alone(cluster, dem, alone
     assert result.workers == 2 and result.tile_count == 9
     assert result.within_tolerance and result.max_error <= TOLERANCE
     assert_same_tin(dem, tin, alone)
+
+
+def test_the_installed_command_line_on_the_cluster_writes_the_tin_made_alone(cluster, dem, alone, tmp_path):
+    output = tmp_path / "tin.gpkg"
+    completed = subprocess.run(
+        [cluster.installed.bin / "dem-simplifier", "simplify", dem, "-e", str(TOLERANCE), "-o", output]
+        + ["--tile-size", str(TILE_SIZE), "--dask-scheduler", cluster.address, "--json"],
+        env=cluster.environment,
+        cwd=tmp_path,
+        capture_output=True,
+        text=True,
+        timeout=300,
+    )
+    assert completed.returncode == 0, completed.stderr[-2000:]
+    assert json.loads(completed.stdout)["TILE_COUNT"] == 9 and "on 2 Dask worker(s)" in completed.stderr
+    corners, _ = read_tin(output)
+    assert triangle_set(corners) == triangle_set(alone.vertices[alone.triangles])
 
 
 def test_a_worker_killed_mid_run_leaves_the_tin_made_alone_or_a_clean_failure(cluster, dem, alone, tmp_path):

@@ -148,6 +148,20 @@ class DaskCluster:
             )
             time.sleep(0.1)
 
+    def wait_until_idle(self):
+        """Wait until the scheduler holds no task and no worker runs one (a run's tasks, once it
+        ended, are either done, dropped or told to stop)."""
+        deadline = time.monotonic() + START_SECONDS
+
+        def running(dask_worker):
+            return dask_worker.state.executing_count
+
+        while self.client.run_on_scheduler(lambda dask_scheduler: len(dask_scheduler.tasks)) or any(
+            self.client.run(running).values()
+        ):
+            assert time.monotonic() < deadline, "the cluster still runs tasks of an ended run"
+            time.sleep(0.1)
+
     def workers(self):
         """The workers' information by address, as the scheduler has it."""
         return self.client.scheduler_info(n_workers=-1)["workers"]

@@ -17,7 +17,7 @@ from terrain import fractal_terrain
 from tile_checks import assert_conforming, triangle_set
 from tin_checks import assert_within
 
-from dem_simplifier.core.errors import DemSimplifierError, InputError
+from dem_simplifier.core.errors import Cancelled, DemSimplifierError, InputError
 from dem_simplifier.core.outputs import write_geotiff
 from dem_simplifier.core.sampling import read_dem
 from dem_simplifier.core.tiles import MemorySink, simplify_raster
@@ -56,11 +56,9 @@ def alone(dem):
     return sink.tin(result)
 
 
-def tiled_on(cluster, dem, progress=None, output=None):
+def tiled_on(cluster, dem, **options):
     sink = MemorySink()
-    result = simplify_raster(
-        dem, TOLERANCE, tile_size=TILE_SIZE, client=cluster.address, sinks=[sink], progress=progress, output=output
-    )
+    result = simplify_raster(dem, TOLERANCE, tile_size=TILE_SIZE, client=cluster.address, sinks=[sink], **options)
     return result, sink.tin(result)
 
 
@@ -147,6 +145,20 @@ def test_a_worker_killed_mid_run_leaves_the_tin_made_alone_or_a_clean_failure(cl
         assert len(killed) == 1
     finally:
         cluster.replace_killed_workers()
+
+
+def test_a_cancel_mid_run_stops_the_tasks_and_writes_nothing(cluster, dem, tmp_path):
+    tiles_back = []
+    with pytest.raises(Cancelled):
+        tiled_on(
+            cluster,
+            dem,
+            output=tmp_path / "tin.gpkg",
+            progress=lambda percent: percent > SEAM_PROGRESS and tiles_back.append(percent),
+            is_cancelled=lambda: bool(tiles_back),
+        )
+    assert tiles_back and list(tmp_path.iterdir()) == []
+    cluster.wait_until_idle()
 
 
 def test_a_worker_killed_mid_run_without_retries_fails_cleanly(wheel, tmp_path_factory, dem, tmp_path):

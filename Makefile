@@ -172,7 +172,7 @@ package:
 # Built by the system's setuptools, offline, from a copy of the tracked files that pyproject.toml
 # takes, as the plugin's zip is: in the checkout, setuptools would leave an egg-info beside the
 # code and pack whatever earlier builds left in build/lib, deleted modules included.
-WHEEL_FILES = pyproject.toml __init__.py README.md LICENSE core
+WHEEL_FILES = pyproject.toml __init__.py README.md LICENSE core resources/styles
 WHEEL = $(DIST_DIR)/$(PLUGIN_NAME)-$(VERSION)-py3-none-any.whl
 
 wheel:

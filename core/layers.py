@@ -125,7 +125,7 @@ def realistic_triangle_rows(vertices, triangles, reference_z, geographic=False):
     return LayerRows(REALISTIC_TRIANGLE_FIELDS, "PolygonZ", vertices[triangles], columns)
 
 
-def write_rows(path, layer, srs_wkt, rows, replace_file, outputs=None, progress=None, is_cancelled=None):
+def write_rows(path, layer, srs_wkt, rows, replace_file, outputs=None, progress=None, is_cancelled=None, style=None):
     """Write the :class:`LayerRows` ``rows`` as the layer ``layer`` of the GeoPackage ``path``
     (:func:`.gpkg.write_layer`, whose parameters these are); returns the layer's id."""
     return write_layer(
@@ -139,4 +139,5 @@ def write_rows(path, layer, srs_wkt, rows, replace_file, outputs=None, progress=
         progress=progress,
         is_cancelled=is_cancelled,
         outputs=outputs,
+        style=style,
     )

@@ -120,8 +120,7 @@ class RemoveExtremaAlgorithm(RealismAlgorithm):
                 is_cancelled=feedback.isCanceled,
             )
         nodata = self._nodata(layer, band)
-        chosen = result.z[grid.valid]
-        z_range = (float(chosen.min()), float(chosen.max())) if chosen.size else None
+        z_range = result.value_range(grid.valid)
         with self.outputs_removed_on_failure():
             values = np.where(grid.valid, result.z, np.nan)
             write_geotiff(

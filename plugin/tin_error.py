@@ -155,9 +155,7 @@ class TinErrorAlgorithm(CheckedAlgorithm):
 
         steps.setCurrentStep(2)
         steps.setProgressText(self.tr("Writing the results…"))
-        # The diverging ramp spans ±ε, or ± the largest error without one.
-        limit = tolerance or measured.max_error
-        error_range = (-limit, limit) if limit else None
+        error_range = measured.ramp_range(tolerance)
         with self.outputs_removed_on_failure():
             write_geotiff(
                 error_path,

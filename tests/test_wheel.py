@@ -10,7 +10,7 @@ from email.parser import Parser
 from pathlib import Path
 
 import pytest
-from gpkg_checks import read_tin
+from gpkg_checks import default_styles, read_tin, shipped_style
 from installed_wheel import install_wheel
 from packaging.requirements import Requirement
 from sample_dems import FRONT_RANGE, FRONT_RANGE_TOLERANCE
@@ -65,12 +65,16 @@ def test_the_version_is_the_plugins(wheel, dist_info):
     assert Parser().parsestr(dist_info["METADATA"])["Version"] == version
 
 
-def test_the_wheel_holds_the_root_package_and_all_of_core(archive):
-    """The checkout's __init__.py and every tracked module of core/, under dem_simplifier; no
-    plugin, tests, resources or documentation, and nothing the build found lying around."""
-    code = {name for name in archive.namelist() if not name.startswith(f"{PACKAGE}-")}
+def test_the_wheel_holds_the_root_package_all_of_core_and_the_default_styles(archive):
+    """The checkout's __init__.py, every tracked module of core/ and the styles of
+    resources/styles (which core.styles stores with the outputs), under dem_simplifier; no plugin,
+    tests, other resources or documentation, and nothing the build found lying around."""
+    held = {name for name in archive.namelist() if not name.startswith(f"{PACKAGE}-")}
+    code = {path for path in tracked("__init__.py", "core") if path.endswith(".py")}
+    styles = tracked("resources/styles")
 
-    assert code == {f"{PACKAGE}/{path}" for path in tracked("__init__.py", "core") if path.endswith(".py")}
+    assert styles and all(path.endswith(".qml") for path in styles)
+    assert held == {f"{PACKAGE}/{path}" for path in code | styles}
 
 
 def test_the_wheel_requires_numpy_scipy_and_gdal_and_offers_the_optional_packages(dist_info):
@@ -149,7 +153,8 @@ def test_every_installed_module_of_core_imports(wheel, tmp_path):
 
 def test_the_installed_command_simplifies_a_dem_within_the_tolerance(venv, tmp_path):
     """The wheel's dem-simplifier script, with only the system's packages beside it: --help, then
-    simplify with --json, whose GeoPackage is measured here with the tests' evaluator."""
+    simplify with --json, whose GeoPackage is measured here with the tests' evaluator and holds
+    the TIN's default style."""
     command = venv.bin / "dem-simplifier"
     output = tmp_path / "tin.gpkg"
 
@@ -176,3 +181,5 @@ def test_the_installed_command_simplifies_a_dem_within_the_tolerance(venv, tmp_p
     assert measured.n_outside_triangles == 0, "a valid cell is inside no triangle"
     assert results["TRIANGLE_COUNT"] == len(rows)
     assert results["MAX_ERROR"] == pytest.approx(measured.max_error, abs=1e-9)
+    # The default style, read from the installed package's resources/styles.
+    assert default_styles(output) == {"tin": shipped_style("tin_slope.qml")}

@@ -4,7 +4,9 @@
 report"), ``remove-extrema`` (:mod:`.remove_extrema`, "Remove pits and peaks within uncertainty")
 and ``sample`` (:mod:`.sample`, "Sample DEM to points") take the algorithms' parameters as options,
 with the core's choice keys, defaults and checks, and print the algorithms' results: one JSON
-object on stdout with ``--json``.  Progress goes to stderr (:mod:`.console`).
+object on stdout with ``--json``.  Progress goes to stderr (:mod:`.console`).  The outputs open in
+QGIS as the algorithms' do, with their default styles (:mod:`..styles`): stored in the GeoPackage
+with a layer a whole run writes, in a ``.qml`` beside a GeoTIFF.
 
 The exit status is 0 when the run succeeded, 1 when it failed (bad input, an output that cannot be
 written, a missing optional package, a cancel by Ctrl-C or SIGTERM), with one line

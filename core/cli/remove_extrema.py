@@ -11,6 +11,7 @@ from ..outputs import OutputSet, check_geotiff_path, refuse_overlapping_outputs,
 from ..realism.intervals import constant_intervals, grid_uncertainty_intervals
 from ..realism.raster import CONNECTIVITIES, MODES, remove_extrema
 from ..sampling import open_raster
+from ..styles import ELEVATION_STYLE, write_style_beside
 from ..tiles.source import RasterSource
 from .arguments import add_dem_arguments, open_dem, parameter_default, read_grid
 
@@ -108,6 +109,7 @@ def run(args, console, is_cancelled):
         write_geotiff(
             args.output, values, grid.geotransform, source.crs_wkt, nodata=nodata, dtype=dtype, outputs=staged
         )
+        write_style_beside(staged, args.output, ELEVATION_STYLE, result.value_range(grid.valid))
     console.note(
         f"Pits {result.pits_before} → {result.pits_after}, peaks {result.peaks_before} → {result.peaks_after} "
         f"({args.connectivity}-connected); {result.cells_changed} cells changed, by at most {result.max_change:g}."

@@ -14,6 +14,7 @@ from ..outputs import OutputSet, check_geotiff_path, refuse_overlapping_outputs,
 from ..report import measurable_tin, measure_tin, write_report
 from ..report.html import MISSING_MATPLOTLIB
 from ..report.triangles import read_triangle_corners
+from ..styles import ERROR_STYLE, write_style_beside
 from .arguments import add_dem_arguments, is_geographic, open_dem, read_grid
 
 
@@ -76,6 +77,7 @@ def run(args, console, is_cancelled):
     console.step("writing")
     with OutputSet() as staged:
         write_geotiff(args.output, measured.error, grid.geotransform, source.crs_wkt, nodata=math.nan, outputs=staged)
+        write_style_beside(staged, args.output, ERROR_STYLE, measured.ramp_range(tolerance))
         if args.html and not write_report(
             args.html,
             grid,

@@ -4,6 +4,7 @@ the Processing algorithm "Sample DEM to points" (``demsimplifier:sampledem``) wr
 from ..layers import sample_rows, write_rows
 from ..outputs import OutputSet, refuse_overlapping_outputs
 from ..sampling import sample_points
+from ..styles import SAMPLE_STYLE, layer_style
 from .arguments import add_dem_arguments, add_layer_output, layer_destination, open_dem, parameter_default, read_grid
 
 
@@ -47,6 +48,7 @@ def run(args, console, is_cancelled):
             staged,
             console.progress,
             is_cancelled,
+            layer_style(SAMPLE_STYLE),
         )
     console.note(f"{len(samples.z)} sample points.")
     return {"OUTPUT": destination.destination_id}

@@ -15,6 +15,7 @@ from ..layers import triangle_rows, vertex_rows, write_rows
 from ..outputs import OutputSet, refuse_overlapping_outputs
 from ..realism.elevation_choice import Objective
 from ..realism.socp import cone_solver
+from ..styles import TIN_STYLE, VERTEX_STYLE, layer_style
 from ..tiles.sinks import GeoPackageSink, Mesh2dmSink
 from ..tin.mesh2dm import write_2dm
 from .arguments import (
@@ -207,8 +208,10 @@ def run(args, console, is_cancelled):
             _note_whole_run(finished, options, console)
             tin = finished.tin
             console.step("writing")
-            rows = [(triangles, triangle_rows(tin))] + ([] if vertices is None else [(vertices, vertex_rows(tin))])
-            for destination, layer_rows in rows:
+            rows = [(triangles, triangle_rows(tin), TIN_STYLE)]
+            if vertices is not None:
+                rows.append((vertices, vertex_rows(tin), VERTEX_STYLE))
+            for destination, layer_rows, style in rows:
                 write_rows(
                     destination.path,
                     destination.layer,
@@ -218,6 +221,7 @@ def run(args, console, is_cancelled):
                     outputs,
                     console.progress,
                     is_cancelled,
+                    layer_style(style),
                 )
             if args.mesh:
                 write_2dm(args.mesh, tin.vertices, tin.triangles, outputs=outputs)

@@ -65,6 +65,12 @@ class RasterRealism:
     mean_change: float
     cells_changed: int
 
+    def value_range(self, valid):
+        """The lowest and highest chosen elevation of the ``valid`` cells (the span of the output's
+        elevation ramp), None when there is none."""
+        chosen = self.z[valid]
+        return (float(chosen.min()), float(chosen.max())) if chosen.size else None
+
     def named_results(self):
         """The numbers by their result names, as the Processing algorithm and the command line
         return them."""

@@ -66,6 +66,12 @@ class TinError:
     triangle_count: int
     compression: float
 
+    def ramp_range(self, tolerance=None):
+        """The span of the error raster's diverging colour ramp: ±ε (``tolerance``), or ± the
+        largest error without one; None when that is 0 (the ramp is then left as written)."""
+        limit = tolerance or self.max_error
+        return (-limit, limit) if limit else None
+
     def named_results(self, n_non_triangles):
         """The numbers of the TIN error report by their result names, as the Processing algorithm
         and the command line return them; ``n_non_triangles`` is the features or parts of the

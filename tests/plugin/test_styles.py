@@ -6,7 +6,6 @@ post-processor, gets it; the layers a run loads on completion are styled, named,
 the mesh, hidden by the post-processor, and the error raster's legend shows the stretched ramp.
 """
 
-import re
 import sqlite3
 from contextlib import closing
 from xml.etree import ElementTree
@@ -14,6 +13,7 @@ from xml.etree import ElementTree
 import pytest
 from osgeo import ogr, osr
 from sample_dems import FRONT_RANGE, FRONT_RANGE_TOLERANCE
+from style_checks import renderer_xml, styled_like
 
 # Front Range elevations (sample_dems): a mesh's elevation ramp spans them.
 FRONT_RANGE_Z = (1943.0, 3286.0)
@@ -91,26 +91,6 @@ VECTOR_OUTPUTS = [
     ("demsimplifier:Steep triangles", "extractsteep:STEEP_TRIANGLES", "TIN_STYLE"),
     ("demsimplifier:DEM to partition TIN", "simplify:TIN", "TIN_STYLE"),
 ]
-
-
-def renderer_xml(layer):
-    """The layer's renderer as QGIS writes it to a style, without the ids QGIS 3.30 and later give
-    each symbol layer afresh whenever it is made."""
-    from qgis.core import QgsReadWriteContext
-    from qgis.PyQt.QtXml import QDomDocument
-
-    document = QDomDocument()
-    document.appendChild(layer.renderer().save(document, QgsReadWriteContext()))
-    return re.sub(r' id="\{[0-9a-f-]+\}"', "", document.toString())
-
-
-def styled_like(style, layer):
-    """The renderer of ``style`` given to a layer of ``layer``'s geometry."""
-    from qgis.core import QgsVectorLayer, QgsWkbTypes
-
-    model = QgsVectorLayer(f"{QgsWkbTypes.displayString(layer.wkbType())}?", "model", "memory")
-    _styles().apply_style(model, style)
-    return renderer_xml(model)
 
 
 def check_looks(style, layer):

@@ -8,10 +8,11 @@ import os
 import subprocess
 import sys
 from pathlib import Path
+from xml.etree import ElementTree
 
 import numpy as np
 import pytest
-from gpkg_checks import TIN_FIELDS, data_layers, read_tin
+from gpkg_checks import TIN_FIELDS, data_layers, default_styles, read_tin, shipped_style
 from osgeo import gdal, ogr
 from sample_dems import FRONT_RANGE, FRONT_RANGE_TOLERANCE, TIDAL_MARSH, TIDAL_MARSH_TOLERANCE
 from tile_checks import conformity_defects
@@ -78,6 +79,13 @@ def read_band(path):
     return band.ReadAsArray(), band.GetNoDataValue()
 
 
+def ramp_span(path):
+    """``(minimumValue, maximumValue)`` of the colour ramp of the style file ``path``."""
+    body = Path(path).read_text(encoding="utf-8").partition("\n")[2]  # after the doctype
+    shader = next(ElementTree.fromstring(body).iter("colorrampshader"))
+    return float(shader.get("minimumValue")), float(shader.get("maximumValue"))
+
+
 def digest(path):
     return hashlib.sha256(Path(path).read_bytes()).hexdigest()
 
@@ -106,6 +114,9 @@ def test_simplify_writes_a_tin_within_tolerance_with_the_cores_vertices(capsys, 
     assert results["TILE_COUNT"] == 1 and results["MAX_ERROR"] == pytest.approx(core.max_error)
     # The layers are named after their files, as the algorithm names them.
     assert data_layers(output) == ["tin"] and data_layers(vertices) == ["vertices"]
+    # Each with the algorithm's default style, stored as QGIS stores it.
+    assert default_styles(output) == {"tin": shipped_style("tin_slope.qml")}
+    assert default_styles(vertices) == {"vertices": shipped_style("tin_vertices.qml")}
     corners, rows = assert_within(FRONT_RANGE, output, FRONT_RANGE_TOLERANCE)
     assert len(corners) == results["TRIANGLE_COUNT"]
     assert list(rows[0]) == TIN_FIELDS
@@ -301,6 +312,8 @@ def test_report_measures_a_tin_as_the_core_does(capsys, tmp_path, front_range_ti
     written, _ = read_band(error)
     np.testing.assert_array_equal(written, core.error.astype(np.float32))
     assert (tmp_path / "r.html").read_text(encoding="utf-8").startswith("<!DOCTYPE html>")
+    # The error raster's style beside it, its diverging ramp spanning ±ε as the algorithm's does.
+    assert ramp_span(tmp_path / "error.qml") == (-FRONT_RANGE_TOLERANCE, FRONT_RANGE_TOLERANCE)
 
 
 def test_remove_extrema_writes_the_cores_choice(capsys, tmp_path):
@@ -324,6 +337,8 @@ def test_remove_extrema_writes_the_cores_choice(capsys, tmp_path):
     np.testing.assert_array_equal(written, core.z.astype(np.float32))
     assert nodata == -9999, "the input's nodata value"
     assert np.abs(written - grid.z).max() <= 2.0
+    chosen = written[grid.valid]
+    assert ramp_span(tmp_path / "realistic.qml") == (chosen.min(), chosen.max()), "the elevation ramp's span"
 
 
 def test_sample_writes_the_cores_samples(capsys, tmp_path):
@@ -338,6 +353,7 @@ def test_sample_writes_the_cores_samples(capsys, tmp_path):
     rows = [feature.items() for feature in layer]
     np.testing.assert_array_equal(points, np.column_stack([core.x, core.y, core.z]))
     assert [(row["row"], row["col"]) for row in rows] == list(zip(core.row.tolist(), core.col.tolist()))
+    assert default_styles(output) == {"samples": shipped_style("sample_points.qml")}
 
 
 def test_the_module_runs_as_a_command(tmp_path):

@@ -145,6 +145,12 @@ class ExportMesh:
         low, high = self.vertices.min(axis=0), self.vertices.max(axis=0)
         return np.array([(low[0] + high[0]) / 2, (low[1] + high[1]) / 2, low[2]])
 
+    @property
+    def geographic(self):
+        """Whether x and y are longitude and latitude (``crs_wkt`` names a geographic CRS)."""
+        srs = _spatial_reference(self.crs_wkt)
+        return bool(srs is not None and srs.IsGeographic())
+
     def local_frame(self):
         """The vertices in metres about :attr:`origin`: x east, y north, z up, float64, shape (n, 3).
 
@@ -168,6 +174,34 @@ class ExportMesh:
         srs.AutoIdentifyEPSG()
         code = srs.GetAuthorityCode(None) if (srs.GetAuthorityName(None) or "").upper() == "EPSG" else None
         return int(code) if code else None
+
+
+def georeference(mesh, z_factor=1.0):
+    """What a file records to place its local frame back on the map: the origin in the CRS's
+    coordinates, the CRS (WKT, and its EPSG code when it has one), the frame, the metres per z
+    unit and the vertical exaggeration ``z_factor`` applied about the origin's z."""
+    frame = (
+        "east-north-up tangent plane at the origin, on the CRS's ellipsoid, in metres"
+        if mesh.geographic
+        else "the CRS's x and y and the z, shifted to the origin and scaled to metres"
+    )
+    record = {
+        "origin": [float(value) for value in mesh.origin],
+        "frame": frame,
+        "z_metres": float(mesh.z_metres),
+        "vertical_exaggeration": float(z_factor),
+        "crs_wkt": mesh.crs_wkt,
+    }
+    epsg = mesh.epsg()
+    if epsg is not None:
+        record["epsg"] = epsg
+    return record
+
+
+def y_up(local):
+    """Local-frame vectors (x east, y north, z up) in the axes of Y-up formats (glTF, OBJ):
+    x east, y up, z south, a rotation, so that triangles keep their winding."""
+    return np.stack([local[:, 0], local[:, 2], -local[:, 1]], axis=1)
 
 
 def face_normals(positions, triangles):

@@ -25,14 +25,23 @@ APT_PACKAGES ?= qgis python3-qgis qgis-providers gdal-bin python3-gdal python3-s
 # The Debian packages are installed when the system Python cannot import one of these modules.
 SYSTEM_MODULES ?= qgis.core,osgeo.gdal,numpy,scipy,matplotlib,pytest,ensurepip
 # pip-only packages of the venv (test tools; dask.distributed, for tiled runs on Dask; clarabel, the realism
-# cone solver; numba, the ε-TIN's compiled loops; hypothesis, the property tests), as package:module pairs.
-TEST_PIP_PACKAGES ?= pytest-qgis:pytest_qgis dask[distributed]:distributed clarabel:clarabel numba:numba hypothesis:hypothesis
+# cone solver; numba, the ε-TIN's compiled loops; hypothesis, the property tests; trimesh, the independent
+# reader of the 3D exports), as package:module pairs.
+TEST_PIP_PACKAGES ?= pytest-qgis:pytest_qgis dask[distributed]:distributed clarabel:clarabel numba:numba hypothesis:hypothesis \
+	trimesh:trimesh
 BENCH_PIP_PACKAGES ?= pydelatin:pydelatin pymartini:pymartini
 # The linters, at exact versions: a new release brings new rules, and CI would fail on code that
 # did not change. pip keeps them at these versions (a no-op when they are).
 LINT_PIP_PACKAGES ?= ruff==0.17.8 mypy==2.5.0
 # Debian packages of the benchmarks' peers, as package:command pairs (installed when a command is missing).
 BENCH_APT_PACKAGES ?= saga:saga_cmd grass-core:grass
+# Debian packages of the tests beside QGIS's, as package:command pairs: chromium, the browser the CesiumJS
+# client runs in headless, and npm, which installs the npm packages below.
+TEST_APT_PACKAGES ?= chromium:chromium npm:npm
+# npm packages of the tests, each at an exact version in its own folder under $(BUILD_DIR), as
+# folder:package@version: CesiumJS, the terrain client that loads the terrain tiles' pyramid; the Khronos
+# glTF Validator, which checks the .glb exports.
+TEST_NPM_PACKAGES ?= cesium:cesium@1.148.0 gltf-validator:gltf-validator@2.0.0-dev.3.10
 
 BUILD_DIR ?= build
 DIST_DIR ?= dist
@@ -69,6 +78,29 @@ define pip_install
 	done
 endef
 
+# apt_install(package:command ...): apt-get install the Debian packages whose command is missing.
+define apt_install
+@missing=""; for spec in $(1); do \
+		command -v "$${spec#*:}" >/dev/null || missing="$$missing $${spec%%:*}"; \
+	done; \
+	if [ -n "$$missing" ]; then \
+		echo "Installing Debian packages:$$missing"; \
+		$(SUDO) apt-get update; \
+		$(SUDO) env DEBIAN_FRONTEND=noninteractive apt-get install -y --no-install-recommends $$missing; \
+	fi
+endef
+
+# npm_install(folder:package@version ...): npm-install each package into $(BUILD_DIR)/<folder> unless
+# that version is there.
+define npm_install
+@for spec in $(1); do \
+		folder="$(BUILD_DIR)/$${spec%%:*}"; package="$${spec#*:}"; \
+		installed=$$(node -p "require('./$$folder/node_modules/$${package%@*}/package.json').version" 2>/dev/null || true); \
+		[ "$$installed" = "$${package##*@}" ] || { echo "Installing npm's $$package into $$folder"; \
+			mkdir -p "$$folder" && npm install --silent --no-audit --no-fund --no-save --prefix "$$folder" "$$package"; }; \
+	done
+endef
+
 deps:
 	@if ! $(SYSTEM_PYTHON) -c 'import $(SYSTEM_MODULES)' 2>/dev/null || ! command -v $(QGIS_PROCESS) >/dev/null; then \
 		echo "Installing Debian packages: $(APT_PACKAGES)"; \
@@ -78,17 +110,12 @@ deps:
 	@[ -x $(PYTHON) ] || $(SYSTEM_PYTHON) -m venv --system-site-packages $(VENV)
 	$(call pip_install,$(TEST_PIP_PACKAGES))
 	@$(PYTHON) -m pip install --quiet --disable-pip-version-check $(LINT_PIP_PACKAGES)
+	$(call apt_install,$(TEST_APT_PACKAGES))
+	$(call npm_install,$(TEST_NPM_PACKAGES))
 
 bench-deps: deps
 	$(call pip_install,$(BENCH_PIP_PACKAGES))
-	@missing=""; for spec in $(BENCH_APT_PACKAGES); do \
-		command -v "$${spec#*:}" >/dev/null || missing="$$missing $${spec%%:*}"; \
-	done; \
-	if [ -n "$$missing" ]; then \
-		echo "Installing Debian packages:$$missing"; \
-		$(SUDO) apt-get update; \
-		$(SUDO) env DEBIAN_FRONTEND=noninteractive apt-get install -y --no-install-recommends $$missing; \
-	fi
+	$(call apt_install,$(BENCH_APT_PACKAGES))
 
 #
 # Demo: the checkout as plugin $(PLUGIN_NAME) in a throwaway QGIS profile, run headless

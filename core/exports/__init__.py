@@ -11,11 +11,12 @@ import os
 
 from ..errors import InputError, OutputError
 from .gltf import write_glb
+from .landxml import write_landxml
 from .obj import write_obj
 from .ply import write_ply
 from .stl import write_stl
 
-WRITERS = {".glb": write_glb, ".obj": write_obj, ".ply": write_ply, ".stl": write_stl}
+WRITERS = {".glb": write_glb, ".obj": write_obj, ".ply": write_ply, ".stl": write_stl, ".xml": write_landxml}
 
 
 def write_mesh(path, mesh, **options):

@@ -47,7 +47,7 @@ def write_mesh(path, mesh, **options):
             takers = [name for name, other in WRITERS.items() if option in inspect.signature(other).parameters]
             raise InputError(
                 f"the {extension} format has no option {option!r}"
-                + (f": only {', '.join(takers)} do" if takers else "")
+                + (f" (it is one of {', '.join(takers)} only)" if takers else "")
                 + "; leave it out or choose another format"
             )
     return writer(path, mesh, **options)

@@ -181,7 +181,7 @@ def georeference(mesh, z_factor=1.0):
     coordinates, the CRS (WKT, and its EPSG code when it has one), the frame, the metres per z
     unit and the vertical exaggeration ``z_factor`` applied about the origin's z."""
     frame = (
-        "east-north-up tangent plane at the origin, on the CRS's ellipsoid, in metres"
+        "east-north-up tangent plane at the origin, on the CRS's ellipsoid"
         if mesh.geographic
         else "the CRS's x and y and the z, shifted to the origin and scaled to metres"
     )

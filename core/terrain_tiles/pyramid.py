@@ -1,0 +1,681 @@
+"""A DEM to a Cesium quantized-mesh-1.0 terrain pyramid within a stated error per level:
+:func:`write_pyramid`.
+
+Each level is made in four steps:
+
+1. the DEM is reprojected by GDAL to EPSG:4326 (heights in metres, nodata kept) on the level's
+   grid (:mod:`.scheme`): ``TILE_CELLS`` cells a tile, cell centres on every tile boundary, over
+   the tiles that meet the DEM (both root tiles at level 0), into a temporary GeoTIFF; bilinear
+   where the level's samples are denser than the DEM's, averaged where sparser;
+2. that raster is simplified by the tiled engine (:func:`..tiles.raster_tin.raster_to_tin`) with
+   one engine tile per terrain tile, so that the engine's seams are the tile boundaries: two
+   neighbouring tiles have exactly the same border vertices, at the same heights, and the engine's
+   memory limit, workers and independent checks apply as for ``simplifydem``;
+3. the tolerance given to the engine is the level's error less half the height quantum: heights
+   are quantized on one range for the whole level (the DEM's lowest and highest values widened by
+   twice the level's error, stored as float32 as the header stores them), so a shared border
+   vertex quantizes to the same integer in both tiles and decodes bit for bit alike; a range per
+   tile would decode it differently on each side.  Rounding moves a vertex at most half a quantum,
+   and a point inside a triangle at most as much, so the decoded tile keeps within the level's
+   error (measured: engine error plus the largest vertex rounding, checked against it);
+4. every tile with a triangle and a valid cell is encoded (:mod:`.quantized_mesh`), gzipped and
+   written to ``{level}/{x}/{y}.terrain`` as it arrives; ``u, v`` are exact multiples of
+   ``UV_STEP``, border vertices at 0 or 32767 on their edge.
+
+Tiles without a valid cell are not written and are not ``available``, except the two root tiles:
+Cesium requests them whatever ``available`` says, so a root tile the DEM does not reach is the
+ellipsoid's surface (height 0) on a regular grid.  ``layer.json`` (tilejson 2.1.0) lists the
+levels' ``available`` tiles and, under ``metadata``, each level's error with the two values it is
+chosen from (:func:`.scheme.level_error`).  The folder is written beside its destination and
+moved into place only when the whole pyramid is done; a failure or a cancel leaves what was there.
+
+The error is stated on the level's EPSG:4326 grid, between the TIN interpolated linearly in
+longitude and latitude and the reprojected DEM's cell values; nodata as ``nodata_mode`` says
+(*fill* by default: Cesium draws no globe where a tile has no triangle, so a tile only partly on
+the DEM is filled with the nearest valid heights rather than left with a hole).
+"""
+
+import gzip
+import json
+import math
+import os
+import shutil
+import tempfile
+from collections.abc import Callable
+from dataclasses import dataclass
+from typing import Optional, Union
+
+import numpy as np
+
+from ..dem_options import SimplifyOptions, check_tiled, check_tolerance
+from ..errors import InputError, InternalError, OutputError
+from ..hints import IsCancelled, PathArg, Progress
+from ..sampling import BYTES_PER_CELL, available_memory_bytes, gdal_call, grid_positions, open_raster
+from ..tiles.layout import tile_size_for_memory
+from ..tiles.raster_tin import DEFAULT_MEMORY_SHARE, PROCESS_BYTES, raster_to_tin
+from ..tiles.source import RasterSource, bounded_gdal_cache
+from .quantized_mesh import QuantizedTile, encode_tile
+from .scheme import (
+    QUANTIZED_MAX,
+    TILE_CELLS,
+    UV_STEP,
+    LevelError,
+    TileRange,
+    available_ranges,
+    level_error,
+    sample_spacing,
+    tiles_covering,
+    zoom_for_spacing,
+)
+
+DEFAULT_NODATA_MODE = "fill"
+# Deeper levels have samples a few centimetres apart: a DEM that fine is not a terrain pyramid's.
+MAX_ZOOM_LIMIT = 24
+# A root tile the DEM does not reach: the ellipsoid on this many cells a side.
+EMPTY_ROOT_CELLS = 32
+# The band units that are metres; any other unit the DEM states is refused.
+METRE_UNITS = ("", "m", "metre", "metres", "meter", "meters")
+# Cells read at a time for the DEM's value range.
+VALUE_RANGE_CELLS = 1 << 22
+# Slack below the level's error for the rounding of a client's interpolation of heights.
+HEIGHT_ROUNDING = 1e-9
+
+
+@dataclass(frozen=True)
+class LevelResult:
+    """One level of a pyramid.
+
+    Attributes
+    ----------
+    level : int
+    error : float
+        The level's ε, metres: every written tile is within it at every valid cell of the level's grid.
+    doubled_error, cesium_error : float
+        The two values ``error`` is chosen from (:func:`.scheme.level_error`).
+    refine_tolerance : float
+        What the TINs were refined to: ``error`` less half ``height_step``.
+    height_step : float
+        The height quantum of the level, metres.
+    max_error : float
+        Bound on the decoded tiles' error: the engine's largest error plus the largest rounding
+        of a vertex height.
+    n_tiles, n_bytes, n_vertices, n_triangles : int
+        Tiles written (gzipped bytes) and their vertices and triangles.
+    """
+
+    level: int
+    error: float
+    doubled_error: float
+    cesium_error: float
+    refine_tolerance: float
+    height_step: float
+    max_error: float
+    n_tiles: int
+    n_bytes: int
+    n_vertices: int
+    n_triangles: int
+
+
+@dataclass(frozen=True)
+class PyramidResult:
+    """A written pyramid: its folder, ε, the DEM's bounds in degrees ``(west, south, east,
+    north)``, and its levels from ``min_zoom`` to ``max_zoom``."""
+
+    folder: str
+    tolerance: float
+    bounds: tuple
+    min_zoom: int
+    max_zoom: int
+    levels: tuple
+
+    @property
+    def n_tiles(self):
+        return sum(level.n_tiles for level in self.levels)
+
+    @property
+    def n_bytes(self):
+        return sum(level.n_bytes for level in self.levels)
+
+
+def default_max_zoom(source: Union[PathArg, RasterSource], band: int = 1) -> int:
+    """The level whose sample spacing is nearest the DEM's cell size once in EPSG:4326 (GDAL's
+    suggested warp resolution, the finer axis).
+
+    Raises
+    ------
+    InputError
+        As :func:`write_pyramid` for a DEM it refuses.
+    """
+    return _Dem.open(source, band).default_max_zoom
+
+
+def write_pyramid(
+    source: Union[PathArg, RasterSource],
+    folder: PathArg,
+    tolerance: float,
+    *,
+    min_zoom: int = 0,
+    max_zoom: Optional[int] = None,
+    nodata_mode: str = DEFAULT_NODATA_MODE,
+    normals: bool = False,
+    metadata: bool = True,
+    memory_limit: float = 0,
+    workers: int = 0,
+    band: int = 1,
+    method: str = "optimized",
+    outline_tolerance: int = 1,
+    progress: Optional[Progress] = None,
+    is_cancelled: Optional[IsCancelled] = None,
+    log: Optional[Callable[[str], None]] = None,
+) -> PyramidResult:
+    """Write the quantized-mesh-1.0 pyramid of a DEM into ``folder`` (see the module docstring).
+
+    Parameters
+    ----------
+    source : str, os.PathLike or RasterSource
+        A DEM GDAL opens, with a CRS; heights in metres.
+    folder : str or os.PathLike
+        The pyramid's folder: new, empty, or a pyramid written before (replaced whole).
+    tolerance : float
+        ε at ``max_zoom``, metres, > 0.
+    min_zoom, max_zoom : int
+        The levels written (level 0's root tiles are what Cesium starts from); ``max_zoom`` None
+        for :func:`default_max_zoom`.
+    nodata_mode : {"fill", "outline", "holes"}
+        How tiles partly on nodata are meshed (as ``simplifydem``'s NODATA_MODE).
+    normals, metadata : bool
+        Add the oct-encoded vertex normals extension; the metadata extension (each tile's level,
+        level error and error bound as JSON).
+    memory_limit : float
+        MiB the engine may use, 0 for three quarters of the memory available (as ``simplifydem``).
+    workers : int
+        Processes, 0 for every core, 1 for this process.
+    band : int
+        1-based band of a path.
+    method : {"optimized", "greedy"}
+    outline_tolerance : int
+    progress, is_cancelled, log : callable, optional
+        Percentages; polled, True cancels (:class:`~..errors.Cancelled`); a line per level.
+
+    Returns
+    -------
+    PyramidResult
+
+    Raises
+    ------
+    InputError
+        For bad settings, a DEM without CRS, heights in another unit than metres, a DEM without
+        valid cell, a tolerance below the level's height quantum, or a memory limit too small for
+        one tile; nothing is written.
+    OutputError
+        For a folder that cannot be written or is not a pyramid's; it is left as it was.
+    InternalError
+        If a decoded tile's error bound exceeds its level's error (a bug).
+    """
+    tolerance = check_tolerance(tolerance)
+    dem = _Dem.open(source, band)
+    max_zoom = dem.default_max_zoom if max_zoom is None else int(max_zoom)
+    min_zoom = int(min_zoom)
+    if not 0 <= min_zoom <= max_zoom <= MAX_ZOOM_LIMIT:
+        raise InputError(
+            f"the zoom levels run from 0 to {MAX_ZOOM_LIMIT} with the minimum at most the maximum, got "
+            f"{min_zoom} to {max_zoom}"
+        )
+    options = SimplifyOptions(
+        tolerance,
+        method=method,
+        nodata_mode=nodata_mode,
+        outline_tolerance=outline_tolerance,
+        memory_limit=memory_limit,
+        tile_size=TILE_CELLS + 1,
+        workers=workers,
+    )
+    check_tiled(options, "a terrain pyramid is tiled")
+    _check_memory(options)
+    errors = [level_error(level, max_zoom, tolerance) for level in range(min_zoom, max_zoom + 1)]
+    heights = {error.level: _HeightQuantizer.for_level(dem, error, tolerance) for error in errors}
+    ranges = {error.level: _level_tiles(error.level, dem.bounds) for error in errors}
+    weights = np.array([ranges[e.level].count for e in errors], dtype=np.float64)
+    shares = np.concatenate([[0.0], np.cumsum(100.0 * weights / weights.sum())])
+    levels, available = [], {}
+    with _StagedFolder(folder) as staging, tempfile.TemporaryDirectory(prefix="dem_simplifier_terrain_") as work:
+        source_vrt = dem.band_vrt(os.path.join(work, "source.vrt"))
+        for k, error in enumerate(errors):
+            level_progress = None
+            if progress is not None:
+                level_progress = _scaled(progress, shares[k], shares[k + 1])
+            result, tiles = _write_level(
+                source_vrt,
+                dem,
+                ranges[error.level],
+                error,
+                heights[error.level],
+                options,
+                staging.path,
+                work,
+                normals,
+                metadata,
+                level_progress,
+                is_cancelled,
+            )
+            levels.append(result)
+            available[error.level] = tiles
+            if log is not None:
+                log(
+                    f"level {error.level}: {result.n_tiles} tile(s), {result.n_bytes} bytes, error at most "
+                    f"{result.max_error:.3g} m of {error.error:.3g} m"
+                )
+        _write_layer_json(staging.path, dem, tolerance, min_zoom, max_zoom, levels, available, normals, metadata)
+    if progress is not None:
+        progress(100.0)
+    return PyramidResult(
+        folder=os.path.realpath(os.fspath(folder)),
+        tolerance=tolerance,
+        bounds=dem.bounds,
+        min_zoom=min_zoom,
+        max_zoom=max_zoom,
+        levels=tuple(levels),
+    )
+
+
+def _scaled(progress, start, stop):
+    return lambda percent: progress(start + (stop - start) * percent / 100.0)
+
+
+def _check_memory(options):
+    """InputError unless the memory limit holds one tile per worker, as the engine sizes tiles."""
+    workers = options.workers or os.cpu_count() or 1
+    memory = (
+        int(options.memory_limit * 2**20)
+        if options.memory_limit
+        else int(DEFAULT_MEMORY_SHARE * available_memory_bytes())
+    )
+    side = tile_size_for_memory(memory, workers, BYTES_PER_CELL, PROCESS_BYTES)
+    if side < TILE_CELLS + 1:
+        needed = workers * (PROCESS_BYTES + (TILE_CELLS + 1) ** 2 * BYTES_PER_CELL)
+        raise InputError(
+            f"a memory limit of {memory / 2**20:.0f} MiB is below what {workers} worker(s) need for terrain tiles "
+            f"of {TILE_CELLS + 1} x {TILE_CELLS + 1} samples: raise it to at least {math.ceil(needed / 2**20)} MiB, "
+            "or use fewer workers"
+        )
+
+
+def _level_tiles(level, bounds):
+    """The tiles a level's grid covers: those meeting the DEM, both roots at level 0."""
+    return TileRange(0, 0, 0, 1, 0) if level == 0 else tiles_covering(level, bounds)
+
+
+@dataclass(frozen=True)
+class _Dem:
+    """What the pyramid needs of the DEM: its source, bounds in degrees, spacing, value range."""
+
+    source: RasterSource
+    bounds: tuple
+    spacing: float
+    low: float
+    high: float
+
+    @classmethod
+    def open(cls, source, band=1):
+        from osgeo import gdal, osr
+
+        source = source if isinstance(source, RasterSource) else RasterSource.open(source, band)
+        if source.excluded:
+            raise InputError(
+                "the layer's user nodata ranges cannot be reprojected: set them as the band's nodata value instead"
+            )
+        if not source.crs_wkt:
+            raise InputError(
+                f"{source.path} has no CRS, so it cannot be placed on the globe: assign its CRS "
+                "(e.g. gdal_edit.py -a_srs EPSG:32613) and run again"
+            )
+        with bounded_gdal_cache():
+            dataset = open_raster(source.path)
+            unit = (dataset.GetRasterBand(source.band).GetUnitType() or "").strip().lower()
+            if unit not in METRE_UNITS:
+                raise InputError(
+                    f"the heights of {source.path} are in {unit!r}, and terrain tiles hold metres: convert the DEM "
+                    "to metres first (e.g. gdal_calc.py with a factor)"
+                )
+            geographic = osr.SpatialReference()
+            geographic.ImportFromEPSG(4326)
+            warped = gdal_call(
+                gdal.AutoCreateWarpedVRT,
+                dataset,
+                source.crs_wkt,
+                geographic.ExportToWkt(),
+                what=f"cannot reproject {source.path} to EPSG:4326",
+            )
+            x0, dx, _, y0, _, dy = warped.GetGeoTransform()
+            west, north = x0, y0
+            east, south = x0 + dx * warped.RasterXSize, y0 + dy * warped.RasterYSize
+            bounds = (max(west, -180.0), max(south, -90.0), min(east, 180.0), min(north, 90.0))
+            low, high = _value_range(source)
+        return cls(source, bounds, min(abs(dx), abs(dy)), low, high)
+
+    @property
+    def default_max_zoom(self):
+        return min(zoom_for_spacing(self.spacing), MAX_ZOOM_LIMIT)
+
+    def band_vrt(self, path):
+        """A VRT of the DEM's band alone, its scale and offset applied and its nodata set as the
+        source says, for GDAL's warp to read."""
+        from osgeo import gdal
+
+        source = self.source
+        scaled = (source.scale, source.offset) != (1.0, 0.0)
+        nodata = source.nodata
+        if nodata is not None and scaled:
+            nodata = nodata * source.scale + source.offset
+        options = gdal.TranslateOptions(
+            format="VRT",
+            bandList=[source.band],
+            outputType=gdal.GDT_Float64,
+            unscale=scaled,
+            noData="none" if nodata is None else nodata,
+        )
+        dataset = gdal_call(lambda: gdal.Translate(path, source.path, options=options), what=f"cannot read {source.path}")
+        dataset.FlushCache()
+        return path
+
+
+def _has_valid_cell(source):
+    """Whether the raster has a valid cell, read a band of rows at a time up to the first."""
+    rows, cols = source.shape
+    step_rows = max(1, VALUE_RANGE_CELLS // cols)
+    return any(
+        source.read((top, min(top + step_rows, rows) - 1), (0, cols - 1))[1].any() for top in range(0, rows, step_rows)
+    )
+
+
+def _value_range(source):
+    """The DEM's lowest and highest valid values, read a band of rows at a time."""
+    rows, cols = source.shape
+    step_rows = max(1, VALUE_RANGE_CELLS // cols)
+    low, high = math.inf, -math.inf
+    for top in range(0, rows, step_rows):
+        z, valid = source.read((top, min(top + step_rows, rows) - 1), (0, cols - 1))
+        if valid.any():
+            low, high = min(low, float(z[valid].min())), max(high, float(z[valid].max()))
+    if not math.isfinite(low):
+        raise InputError(
+            f"{source.path} has no valid cell: every cell is nodata or NaN; check the band and its nodata value"
+        )
+    return low, high
+
+
+@dataclass(frozen=True)
+class _HeightQuantizer:
+    """A level's heights as 0..32767 between ``low`` and ``high`` (float32 values)."""
+
+    low: float
+    high: float
+    refine_tolerance: float
+
+    @classmethod
+    def for_level(cls, dem, error: LevelError, tolerance):
+        low = float(np.nextafter(np.float32(dem.low - 2 * error.error), np.float32(-np.inf)))
+        high = float(np.nextafter(np.float32(dem.high + 2 * error.error), np.float32(np.inf)))
+        step = (high - low) / QUANTIZED_MAX
+        refine = error.error - 0.5 * step - HEIGHT_ROUNDING * max(abs(low), abs(high), 1.0)
+        if refine <= 0:
+            least = (dem.high - dem.low) / (QUANTIZED_MAX - 4)
+            raise InputError(
+                f"a tolerance of {tolerance:g} m is below what 16-bit heights can hold over the DEM's "
+                f"{dem.high - dem.low:g} m of relief (heights {step:.3g} m apart at level {error.level}): "
+                f"use a tolerance above {least:.3g} m"
+            )
+        return cls(low, high, refine)
+
+    @property
+    def step(self):
+        return (self.high - self.low) / QUANTIZED_MAX
+
+    def quantize(self, z):
+        """``(heights, largest rounding)`` of elevations ``z``."""
+        k = np.rint((z - self.low) / (self.high - self.low) * QUANTIZED_MAX)
+        if k.min(initial=0) < 0 or k.max(initial=0) > QUANTIZED_MAX:
+            raise InternalError(
+                "internal error: a vertex height left the level's height range; please report this with the DEM"
+            )
+        t = k / QUANTIZED_MAX
+        decoded = (1.0 - t) * self.low + t * self.high
+        return k.astype(np.uint16), float(np.abs(decoded - z).max(initial=0.0))
+
+
+def _write_level(
+    source_vrt, dem, tiles, error, heights, options, folder, work, normals, metadata, progress, is_cancelled
+):
+    """Reproject, simplify and write one level; its :class:`LevelResult` and written tiles."""
+    raster = _reproject(source_vrt, dem, tiles, os.path.join(work, f"level_{tiles.level}.tif"))
+    level_source = RasterSource.open(raster)
+    level_options = SimplifyOptions(
+        heights.refine_tolerance,
+        method=options.method,
+        nodata_mode=options.nodata_mode,
+        outline_tolerance=options.outline_tolerance,
+        memory_limit=options.memory_limit,
+        tile_size=options.tile_size,
+        workers=options.workers,
+        max_hours=0,
+    )
+    writer = _TileWriter(folder, tiles, level_source, error, heights, normals, metadata)
+    max_error = 0.0
+    try:
+        # A DEM smaller than a cell of a coarse level has no sample there: no tile to write.
+        if _has_valid_cell(level_source):
+            run = raster_to_tin(
+                level_source,
+                level_options,
+                sinks=[writer],
+                geographic=True,
+                progress=progress,
+                is_cancelled=is_cancelled,
+            )
+            max_error = run.max_error + writer.rounding
+    finally:
+        os.unlink(raster)
+    if tiles.level == 0:
+        for x in (0, 1):
+            if (x, 0) not in writer.written:
+                writer.write(_empty_root(x))
+    if max_error > error.error:
+        raise InternalError(
+            f"internal error: level {tiles.level}'s tiles are within {max_error:g} m, above its error of "
+            f"{error.error:g} m; please report this with the DEM"
+        )
+    result = LevelResult(
+        level=tiles.level,
+        error=error.error,
+        doubled_error=error.doubled,
+        cesium_error=error.cesium,
+        refine_tolerance=heights.refine_tolerance,
+        height_step=heights.step,
+        max_error=max_error,
+        n_tiles=len(writer.written),
+        n_bytes=writer.n_bytes,
+        n_vertices=writer.n_vertices,
+        n_triangles=writer.n_triangles,
+    )
+    return result, sorted(writer.written)
+
+
+def _reproject(source_vrt, dem, tiles, path):
+    """The level's grid (see the module docstring) as a GeoTIFF at ``path``."""
+    from osgeo import gdal
+
+    spacing = sample_spacing(tiles.level)
+    west, south, east, north = tiles.degrees
+    rows, cols = tiles.shape[0] * TILE_CELLS + 1, tiles.shape[1] * TILE_CELLS + 1
+    half = 0.5 * spacing
+    options = gdal.WarpOptions(
+        format="GTiff",
+        dstSRS="EPSG:4326",
+        outputBounds=(west - half, south - half, east + half, north + half),
+        width=cols,
+        height=rows,
+        resampleAlg="bilinear" if spacing <= dem.spacing else "average",
+        dstNodata=float("nan"),
+        outputType=gdal.GDT_Float32,
+        creationOptions=["TILED=YES", "BIGTIFF=IF_SAFER"],
+        multithread=False,
+    )
+    with bounded_gdal_cache():
+        dataset = gdal_call(
+            lambda: gdal.Warp(path, source_vrt, options=options),
+            what=f"cannot reproject the DEM to level {tiles.level}",
+        )
+        dataset.FlushCache()
+        dataset = None
+    return path
+
+
+def _empty_root(x):
+    """Root tile ``x`` on the ellipsoid (height 0): a regular grid, two triangles a cell."""
+    count = EMPTY_ROOT_CELLS + 1
+    steps = np.rint(np.arange(count) * QUANTIZED_MAX / EMPTY_ROOT_CELLS).astype(np.uint16)
+    v, u = np.meshgrid(steps, steps, indexing="ij")
+    index = np.arange(count * count).reshape(count, count)
+    a, b, c, d = index[:-1, :-1], index[:-1, 1:], index[1:, :-1], index[1:, 1:]
+    triangles = np.concatenate([np.stack([a, b, d], -1).reshape(-1, 3), np.stack([a, d, c], -1).reshape(-1, 3)])
+    return QuantizedTile(0, x, 0, u.ravel(), v.ravel(), np.zeros(count * count, np.uint16), triangles, 0.0, 0.0)
+
+
+class _TileWriter:
+    """A sink of the engine (:mod:`..tiles.sinks`): each tile's block, as it arrives, written as a
+    terrain tile in the staging folder."""
+
+    def __init__(self, folder, tiles, source, error, heights, normals, metadata):
+        self.folder, self.tiles, self.source, self.error, self.heights = folder, tiles, source, error, heights
+        self.normals, self.metadata = normals, metadata
+        self.written, self.rounding = set(), 0.0
+        self.n_bytes = self.n_vertices = self.n_triangles = 0
+
+    def __enter__(self):
+        return self
+
+    def __exit__(self, kind, value, traceback):
+        return False
+
+    def add(self, block):
+        if len(block.triangles) == 0:
+            return
+        cols, rows = grid_positions(self.source.geotransform, block.corners[..., 0], block.corners[..., 1])
+        cols, rows = np.rint(cols).astype(np.int64), np.rint(rows).astype(np.int64)
+        # All the block's triangles are in one tile: the first one's centre says which.
+        i, j = int(rows[0].mean() // TILE_CELLS), int(cols[0].mean() // TILE_CELLS)
+        top, left = i * TILE_CELLS, j * TILE_CELLS
+        _, valid = self.source.read((top, top + TILE_CELLS), (left, left + TILE_CELLS))
+        if not valid.any():
+            return
+        keys = (rows * self.source.shape[1] + cols).ravel()
+        _, first, inverse = np.unique(keys, return_index=True, return_inverse=True)
+        vertex_rows, vertex_cols = rows.ravel()[first], cols.ravel()[first]
+        height, rounding = self.heights.quantize(block.corners[..., 2].ravel()[first])
+        self.rounding = max(self.rounding, rounding)
+        tile = QuantizedTile(
+            level=self.tiles.level,
+            x=self.tiles.x0 + j,
+            y=self.tiles.y1 - i,
+            u=((vertex_cols - left) * UV_STEP).astype(np.uint16),
+            v=((top + TILE_CELLS - vertex_rows) * UV_STEP).astype(np.uint16),
+            height=height,
+            triangles=inverse.reshape(-1, 3).astype(np.int64),
+            min_height=self.heights.low,
+            max_height=self.heights.high,
+        )
+        self.write(tile, float(block.max_error.max(initial=0.0)) + rounding)
+
+    def write(self, tile, error_bound=0.0):
+        meta = None
+        if self.metadata:
+            meta = {"level": tile.level, "levelError": self.error.error, "maxError": error_bound}
+        data = gzip.compress(encode_tile(tile, self.normals, meta), mtime=0)
+        path = os.path.join(self.folder, str(tile.level), str(tile.x), f"{tile.y}.terrain")
+        os.makedirs(os.path.dirname(path), exist_ok=True)
+        with open(path, "wb") as out:
+            out.write(data)
+        self.written.add((tile.x, tile.y))
+        self.n_bytes += len(data)
+        self.n_vertices += len(tile.u)
+        self.n_triangles += len(tile.triangles)
+
+
+def _write_layer_json(folder, dem, tolerance, min_zoom, max_zoom, levels, available, normals, metadata):
+    extensions = (["octvertexnormals"] if normals else []) + (["metadata"] if metadata else [])
+    layer = {
+        "tilejson": "2.1.0",
+        "name": os.path.splitext(os.path.basename(dem.source.path))[0],
+        "description": f"DEM Simplifier terrain within {tolerance:g} m at level {max_zoom}",
+        "version": "1.0.0",
+        "format": "quantized-mesh-1.0",
+        "attribution": "",
+        "scheme": "tms",
+        "projection": "EPSG:4326",
+        "tiles": ["{z}/{x}/{y}.terrain?v={version}"],
+        "bounds": list(dem.bounds),
+        "minzoom": min_zoom,
+        "maxzoom": max_zoom,
+        "available": [available_ranges(available.get(level, ())) for level in range(max_zoom + 1)],
+        "extensions": extensions,
+        "metadata": {
+            "tolerance": tolerance,
+            "levels": [
+                {
+                    "level": level.level,
+                    "error": level.error,
+                    "doubledError": level.doubled_error,
+                    "cesiumGeometricError": level.cesium_error,
+                    "maxError": level.max_error,
+                    "heightStep": level.height_step,
+                    "tiles": level.n_tiles,
+                }
+                for level in levels
+            ],
+        },
+    }
+    with open(os.path.join(folder, "layer.json"), "w", encoding="utf-8") as out:
+        json.dump(layer, out, indent=1)
+
+
+class _StagedFolder:
+    """A folder written beside ``destination`` and moved into its place when the block succeeds;
+    removed when it raises.  The destination must be missing, empty, or a pyramid (it holds
+    ``layer.json``), which is replaced whole."""
+
+    def __init__(self, destination):
+        self.destination = os.path.realpath(os.fspath(destination))
+        parent, name = os.path.split(self.destination)
+        if not os.path.isdir(parent):
+            raise OutputError(f"cannot write {self.destination}: the folder {parent} does not exist")
+        if os.path.exists(self.destination):
+            if not os.path.isdir(self.destination):
+                raise OutputError(f"cannot write the pyramid to {self.destination}: it is a file; give a folder")
+            if os.listdir(self.destination) and not os.path.isfile(os.path.join(self.destination, "layer.json")):
+                raise OutputError(
+                    f"{self.destination} holds other files than a terrain pyramid: give a new or empty folder"
+                )
+        self.parent, self.name = parent, name
+
+    def __enter__(self):
+        try:
+            self.path = tempfile.mkdtemp(prefix=f".{self.name}.", suffix=".tmp", dir=self.parent)
+        except OSError as error:
+            raise OutputError(f"cannot write {self.destination}: {error.strerror}") from None
+        return self
+
+    def __exit__(self, kind, value, traceback):
+        if kind is not None:
+            shutil.rmtree(self.path, ignore_errors=True)
+            return False
+        old = None
+        if os.path.exists(self.destination):
+            old = tempfile.mkdtemp(prefix=f".{self.name}.", suffix=".old", dir=self.parent)
+            os.replace(self.destination, os.path.join(old, self.name))
+        os.replace(self.path, self.destination)
+        if old is not None:
+            shutil.rmtree(old, ignore_errors=True)
+        return False
+
+
+

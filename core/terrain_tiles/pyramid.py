@@ -374,7 +374,9 @@ class _Dem:
             unscale=scaled,
             noData="none" if nodata is None else nodata,
         )
-        dataset = gdal_call(lambda: gdal.Translate(path, source.path, options=options), what=f"cannot read {source.path}")
+        dataset = gdal_call(
+            lambda: gdal.Translate(path, source.path, options=options), what=f"cannot read {source.path}"
+        )
         dataset.FlushCache()
         return path
 
@@ -676,6 +678,3 @@ class _StagedFolder:
         if old is not None:
             shutil.rmtree(old, ignore_errors=True)
         return False
-
-
-

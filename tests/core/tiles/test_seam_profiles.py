@@ -62,6 +62,19 @@ def test_fixed_ends_are_kept():
     assert within(x, z - 2, z + 2, index, vz)
 
 
+def test_two_fixed_ends_alone_are_the_profile():
+    # A seam across a void in fill mode: its two nodes, far apart, and nothing between.
+    index, vz = profile_vertices(
+        np.array([0.0, 217.0]),
+        np.array([-62.0, -62.8]),
+        np.array([66.0, 65.2]),
+        fixed_start=2.075758695602417,
+        fixed_end=1.1943848133087158,
+    )
+    np.testing.assert_array_equal(index, [0, 1])
+    np.testing.assert_array_equal(vz, [2.075758695602417, 1.1943848133087158])
+
+
 def test_void_splits_a_seam_into_runs_with_their_ends_as_vertices():
     z = np.linspace(0, 10, 30)
     valid = np.ones(30, bool)

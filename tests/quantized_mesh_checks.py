@@ -1,0 +1,200 @@
+"""A quantized-mesh-1.0 reader and checks of terrain pyramids, written from Cesium's specification
+(CesiumGS/quantized-mesh) and CesiumJS's horizon culling, sharing no code with the writer in
+core/terrain_tiles: the tests decode what a client decodes and judge it themselves."""
+
+import gzip
+import json
+import math
+import struct
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+MAX_SHORT = 32767
+A, B = 6378137.0, 6356752.3142451793
+
+
+@dataclass
+class DecodedTile:
+    """One tile as a client reads it."""
+
+    level: int
+    x: int
+    y: int
+    center: np.ndarray
+    min_height: float
+    max_height: float
+    sphere_center: np.ndarray
+    sphere_radius: float
+    occlusion_point: np.ndarray
+    u: np.ndarray
+    v: np.ndarray
+    height: np.ndarray
+    triangles: np.ndarray
+    west: np.ndarray
+    south: np.ndarray
+    east: np.ndarray
+    north: np.ndarray
+    extensions: dict
+    gzipped: bool
+
+    @property
+    def bounds(self):
+        size = 180.0 / 2**self.level
+        return -180.0 + self.x * size, -90.0 + self.y * size, -180.0 + (self.x + 1) * size, -90.0 + (self.y + 1) * size
+
+    def positions(self):
+        """Longitude, latitude (degrees) and height (metres) of each vertex, as CesiumJS
+        interpolates them: ``(1 − t)·a + t·b``."""
+        west, south, east, north = self.bounds
+
+        def lerp(a, b, t):
+            return (1.0 - t) * a + t * b
+
+        return (
+            lerp(west, east, self.u / MAX_SHORT),
+            lerp(south, north, self.v / MAX_SHORT),
+            lerp(self.min_height, self.max_height, self.height / MAX_SHORT),
+        )
+
+    def ecef(self):
+        lon, lat, h = self.positions()
+        return to_ecef(lon, lat, h)
+
+    def normals(self):
+        """The oct-decoded vertex normals, or None without the extension."""
+        data = self.extensions.get(1)
+        if data is None:
+            return None
+        xy = np.frombuffer(data, np.uint8).reshape(-1, 2).astype(np.float64) / 255.0 * 2.0 - 1.0
+        x, y = xy[:, 0], xy[:, 1]
+        z = 1.0 - np.abs(x) - np.abs(y)
+        folded = z < 0
+        fx = (1.0 - np.abs(y[folded])) * np.where(x[folded] >= 0, 1.0, -1.0)
+        fy = (1.0 - np.abs(x[folded])) * np.where(y[folded] >= 0, 1.0, -1.0)
+        x, y = x.copy(), y.copy()
+        x[folded], y[folded] = fx, fy
+        out = np.column_stack([x, y, z])
+        return out / np.linalg.norm(out, axis=1)[:, None]
+
+    def metadata(self):
+        data = self.extensions.get(4)
+        if data is None:
+            return None
+        (length,) = struct.unpack_from("<I", data)
+        return json.loads(data[4 : 4 + length].decode("utf-8"))
+
+
+def to_ecef(lon, lat, h):
+    lon, lat = np.radians(lon), np.radians(lat)
+    e2 = (A * A - B * B) / (A * A)
+    n = A / np.sqrt(1.0 - e2 * np.sin(lat) ** 2)
+    return np.column_stack(
+        [
+            (n + h) * np.cos(lat) * np.cos(lon),
+            (n + h) * np.cos(lat) * np.sin(lon),
+            (n * (B * B) / (A * A) + h) * np.sin(lat),
+        ]
+    )
+
+
+def read_tile(path, level, x, y):
+    """Decode the tile file at ``path`` (gzipped or not) of tile ``level/x/y``."""
+    raw = Path(path).read_bytes()
+    gzipped = raw[:2] == b"\x1f\x8b"
+    data = gzip.decompress(raw) if gzipped else raw
+    header = struct.unpack_from("<ddd ff dddd ddd", data, 0)
+    offset = 88
+    (n,) = struct.unpack_from("<I", data, offset)
+    offset += 4
+    arrays = []
+    for _ in range(3):
+        zigzag = np.frombuffer(data, "<u2", n, offset).astype(np.int64)
+        offset += 2 * n
+        arrays.append(np.cumsum((zigzag >> 1) ^ -(zigzag & 1)))
+    wide = n > 65536
+    size = 4 if wide else 2
+    offset += -offset % size
+    (count,) = struct.unpack_from("<I", data, offset)
+    offset += 4
+    codes = np.frombuffer(data, "<u4" if wide else "<u2", 3 * count, offset).astype(np.int64)
+    offset += size * 3 * count
+    indices, highest = np.empty_like(codes), 0
+    for k, code in enumerate(codes.tolist()):
+        indices[k] = highest - code
+        if code == 0:
+            highest += 1
+    edges = []
+    for _ in range(4):
+        (m,) = struct.unpack_from("<I", data, offset)
+        offset += 4
+        edges.append(np.frombuffer(data, "<u4" if wide else "<u2", m, offset).astype(np.int64))
+        offset += size * m
+    extensions = {}
+    while offset < len(data):
+        ident, length = struct.unpack_from("<BI", data, offset)
+        offset += 5
+        extensions[ident] = data[offset : offset + length]
+        offset += length
+    assert offset == len(data), "the tile has trailing bytes"
+    return DecodedTile(
+        level,
+        x,
+        y,
+        np.array(header[0:3]),
+        header[3],
+        header[4],
+        np.array(header[5:8]),
+        header[8],
+        np.array(header[9:12]),
+        *arrays,
+        indices.reshape(-1, 3),
+        *edges,
+        extensions,
+        gzipped,
+    )
+
+
+def read_pyramid(folder):
+    """``(layer, {(level, x, y): DecodedTile})`` of every tile file under ``folder``."""
+    folder = Path(folder)
+    layer = json.loads((folder / "layer.json").read_text(encoding="utf-8"))
+    tiles = {}
+    for path in folder.glob("*/*/*.terrain"):
+        level, x, y = int(path.parent.parent.name), int(path.parent.name), int(path.stem)
+        tiles[(level, x, y)] = read_tile(path, level, x, y)
+    return layer, tiles
+
+
+def available_tiles(layer):
+    """Every ``(level, x, y)`` layer.json's ``available`` ranges list."""
+    out = set()
+    for level, ranges in enumerate(layer["available"]):
+        for r in ranges:
+            for x in range(r["startX"], r["endX"] + 1):
+                for y in range(r["startY"], r["endY"] + 1):
+                    out.add((level, x, y))
+    return out
+
+
+def horizon_margins(tile):
+    """Per vertex, ``acos(1/|P|) − (angle(v, P) + acos(1/|v|))`` in the ellipsoid-scaled frame:
+    the horizon occlusion point ``P`` hides vertex ``v`` from every viewpoint it is hidden from
+    when this is ≥ 0 (vertices under the ellipsoid counted on it)."""
+    radii = np.array([A, A, B])
+    p = tile.occlusion_point
+    v = tile.ecef() / radii
+    v_norm = np.maximum(np.linalg.norm(v, axis=1), 1.0)
+    # Angles as arctangents, which keep their precision near 0 (arccos loses half the digits).
+    angle = np.arctan2(np.linalg.norm(np.cross(v, p), axis=1), v @ p)
+    return math.atan(math.sqrt(p @ p - 1.0)) - (angle + np.arctan(np.sqrt(v_norm**2 - 1.0)))
+
+
+def occluded(camera, point):
+    """CesiumJS's ``EllipsoidalOccluder.isScaledSpacePointVisible``, negated: is the scaled-space
+    ``point`` below the horizon seen from the scaled-space ``camera``?"""
+    vh_squared = camera @ camera - 1.0
+    vt = point - camera
+    vt_dot_vc = -(vt @ camera)
+    return bool(vt_dot_vc > vh_squared and vt_dot_vc * vt_dot_vc / (vt @ vt) > vh_squared)

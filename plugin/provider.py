@@ -9,6 +9,7 @@ from qgis.PyQt.QtGui import QIcon
 from .algorithm import ICONS
 from .bichromatic_partition import BichromaticPartitionAlgorithm
 from .checked_algorithm import parameter_problem
+from .export_tin import ExportTinAlgorithm
 from .postprocessing import set_up_model_outputs
 from .realistic_elevations import RealisticElevationsAlgorithm
 from .realistic_profile import RealisticProfileAlgorithm
@@ -101,6 +102,7 @@ class DemSimplifierProvider(QgsProcessingProvider):
             RemoveExtremaAlgorithm(),
             RealisticProfileAlgorithm(),
             RealisticElevationsAlgorithm(),
+            ExportTinAlgorithm(),
         ):
             self.addAlgorithm(algorithm)
         self._load_models()

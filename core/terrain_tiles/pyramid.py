@@ -24,10 +24,12 @@ Each level is made in four steps:
 
 Tiles without a valid cell are not written and are not ``available``, except the two root tiles:
 Cesium requests them whatever ``available`` says, so a root tile the DEM does not reach is the
-ellipsoid's surface (height 0) on a regular grid.  ``layer.json`` (tilejson 2.1.0) lists the
-levels' ``available`` tiles and, under ``metadata``, each level's error with the two values it is
-chosen from (:func:`.scheme.level_error`).  The folder is written beside its destination and
-moved into place only when the whole pyramid is done; a failure or a cancel leaves what was there.
+ellipsoid's surface (height 0) on a regular grid.  Tiles are stored gzipped under their
+``.terrain`` names, to be served with ``Content-Encoding: gzip`` as Cesium's terrain servers do.
+``layer.json`` (tilejson 2.1.0) lists the levels' ``available`` tiles and, under ``metadata``,
+each level's error with the two values it is chosen from (:func:`.scheme.level_error`).  The
+folder is written beside its destination, with the levels' rasters, and moved into place only
+when the whole pyramid is done; a failure or a cancel leaves what was there.
 
 The error is stated on the level's EPSG:4326 grid, between the TIN interpolated linearly in
 longitude and latitude and the reprojected DEM's cell values; nodata as ``nodata_mode`` says
@@ -48,7 +50,7 @@ from typing import Optional, Union
 import numpy as np
 
 from ..dem_options import SimplifyOptions, check_tiled, check_tolerance
-from ..errors import InputError, InternalError, OutputError
+from ..errors import InputError, InternalError, OutputError, check_cancelled
 from ..hints import IsCancelled, PathArg, Progress
 from ..sampling import BYTES_PER_CELL, available_memory_bytes, gdal_call, grid_positions, open_raster
 from ..tiles.layout import tile_size_for_memory
@@ -238,7 +240,8 @@ def write_pyramid(
     weights = np.array([ranges[e.level].count for e in errors], dtype=np.float64)
     shares = np.concatenate([[0.0], np.cumsum(100.0 * weights / weights.sum())])
     levels, available = [], {}
-    with _StagedFolder(folder) as staging, tempfile.TemporaryDirectory(prefix="dem_simplifier_terrain_") as work:
+    # The levels' rasters go beside the pyramid, on the disk chosen for it, not to a small /tmp.
+    with _StagedFolder(folder) as staging, tempfile.TemporaryDirectory(prefix=".levels.", dir=staging.parent) as work:
         source_vrt = dem.band_vrt(os.path.join(work, "source.vrt"))
         for k, error in enumerate(errors):
             level_progress = None
@@ -449,7 +452,7 @@ def _write_level(
     source_vrt, dem, tiles, error, heights, options, folder, work, normals, metadata, progress, is_cancelled
 ):
     """Reproject, simplify and write one level; its :class:`LevelResult` and written tiles."""
-    raster = _reproject(source_vrt, dem, tiles, os.path.join(work, f"level_{tiles.level}.tif"))
+    raster = _reproject(source_vrt, dem, tiles, os.path.join(work, f"level_{tiles.level}.tif"), is_cancelled)
     level_source = RasterSource.open(raster)
     level_options = SimplifyOptions(
         heights.refine_tolerance,
@@ -502,8 +505,9 @@ def _write_level(
     return result, sorted(writer.written)
 
 
-def _reproject(source_vrt, dem, tiles, path):
-    """The level's grid (see the module docstring) as a GeoTIFF at ``path``."""
+def _reproject(source_vrt, dem, tiles, path, is_cancelled=None):
+    """The level's grid (see the module docstring) as a GeoTIFF at ``path``; ``is_cancelled``
+    polled while GDAL warps."""
     from osgeo import gdal
 
     spacing = sample_spacing(tiles.level)
@@ -521,12 +525,17 @@ def _reproject(source_vrt, dem, tiles, path):
         outputType=gdal.GDT_Float32,
         creationOptions=["TILED=YES", "BIGTIFF=IF_SAFER"],
         multithread=False,
+        callback=lambda *_: 0 if is_cancelled is not None and is_cancelled() else 1,
     )
     with bounded_gdal_cache():
-        dataset = gdal_call(
-            lambda: gdal.Warp(path, source_vrt, options=options),
-            what=f"cannot reproject the DEM to level {tiles.level}",
-        )
+        try:
+            dataset = gdal_call(
+                lambda: gdal.Warp(path, source_vrt, options=options),
+                what=f"cannot reproject the DEM to level {tiles.level}",
+            )
+        except InputError:
+            check_cancelled(is_cancelled)
+            raise
         dataset.FlushCache()
         dataset = None
     return path

@@ -1,8 +1,9 @@
 """The command line, ``dem-simplifier``: the Processing algorithms that need no QGIS, as subcommands.
 
 ``simplify`` (:mod:`.simplify`, "Simplify DEM to TIN"), ``report`` (:mod:`.report`, "TIN error
-report"), ``remove-extrema`` (:mod:`.remove_extrema`, "Remove pits and peaks within uncertainty")
-and ``sample`` (:mod:`.sample`, "Sample DEM to points") take the algorithms' parameters as options,
+report"), ``remove-extrema`` (:mod:`.remove_extrema`, "Remove pits and peaks within uncertainty"),
+``sample`` (:mod:`.sample`, "Sample DEM to points") and ``export`` (:mod:`.export`, "Export TIN
+to 3D or LandXML") take the algorithms' parameters as options,
 with the core's choice keys, defaults and checks, and print the algorithms' results: one JSON
 object on stdout with ``--json``.  Progress goes to stderr (:mod:`.console`).  The outputs open in
 QGIS as the algorithms' do, with their default styles (:mod:`..styles`): stored in the GeoPackage
@@ -19,13 +20,13 @@ import argparse
 from ..errors import Cancelled, InternalError
 from ..outputs import output_error
 from ..tiles.workers import terminate_as_cancel
-from . import remove_extrema, report, sample, simplify
+from . import export, remove_extrema, report, sample, simplify
 from .console import Console
 
 PROG = "dem-simplifier"
 # The exit statuses.
 OK, FAILED, BAD_USAGE = 0, 1, 2
-SUBCOMMANDS = (simplify, report, remove_extrema, sample)
+SUBCOMMANDS = (simplify, report, remove_extrema, sample, export)
 
 
 def build_parser():

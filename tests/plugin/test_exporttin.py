@@ -9,60 +9,20 @@ import numpy as np
 import pytest
 import trimesh
 from landxml_checks import check_structure, read_surface
-from osgeo import ogr, osr
+from osgeo import osr
 from sample_dems import FRONT_RANGE, FRONT_RANGE_TOLERANCE
-from terrain import GEOTRANSFORM, fractal_terrain
+from tin_layers import UTM, foreign_tin_layer, utm_wkt, write_tin_layer
 
 from dem_simplifier.core.exports.mesh import TERRAIN_RAMP, ExportMesh
-from dem_simplifier.core.sampling import grid_from_array
-from dem_simplifier.core.tin.grid_tin import simplify_grid
 
 ALGORITHM = "demsimplifier:exporttin"
-UTM = 32613
 SIXTEEN_BIT_VERTICES = 65535
-
-
-def utm_wkt():
-    srs = osr.SpatialReference()
-    srs.ImportFromEPSG(UTM)
-    return srs.ExportToWkt()
-
-
-def write_tin_layer(path, corners, values=None, geometry="PolygonZ", epsg=UTM):
-    """A GeoPackage of triangles (one feature each, or one TIN feature) with a numeric field, by plain OGR."""
-    srs = osr.SpatialReference()
-    srs.ImportFromEPSG(epsg)
-    dataset = ogr.GetDriverByName("GPKG").CreateDataSource(str(path))
-    kind = {"PolygonZ": ogr.wkbPolygon25D, "TIN": ogr.wkbTINZ, "squares": ogr.wkbPolygon25D}[geometry]
-    layer = dataset.CreateLayer("tin", srs, kind)
-    layer.CreateField(ogr.FieldDefn("value", ogr.OFTReal))
-    rings = [", ".join(" ".join(f"{c:.17g}" for c in point) for point in (*t, t[0])) for t in corners]
-    if geometry == "TIN":
-        wkts = [f"TIN Z ({', '.join(f'(({ring}))' for ring in rings)})"]
-    elif geometry == "squares":  # polygons with Z that are no triangles
-        wkts = ["POLYGON Z ((0 0 1, 1 0 1, 1 1 1, 0 1 1, 0 0 1))", "POLYGON Z ((2 0 1, 3 0 1, 3 1 1, 2 1 1, 2 0 1))"]
-    else:
-        wkts = [f"POLYGON Z (({ring}))" for ring in rings]
-    layer.StartTransaction()
-    for index, wkt in enumerate(wkts):
-        feature = ogr.Feature(layer.GetLayerDefn())
-        feature.SetGeometry(ogr.CreateGeometryFromWkt(wkt))
-        if values is not None:
-            feature["value"] = float(values[index])
-        layer.CreateFeature(feature)
-    layer.CommitTransaction()
-    dataset = None
-    return path
 
 
 @pytest.fixture(scope="module")
 def foreign_tin(tmp_path_factory):
-    """A UTM ε-TIN of a fractal terrain as another tool writes one, its triangles as corners, a value each."""
-    tin = simplify_grid(grid_from_array(fractal_terrain(65, seed=7, relief=400.0), GEOTRANSFORM), 5.0)
-    corners = tin.vertices[tin.triangles]
-    values = corners[:, :, 2].mean(axis=1)  # each triangle's mean elevation
-    path = write_tin_layer(tmp_path_factory.mktemp("foreign") / "tin.gpkg", corners, values)
-    return path, corners, values
+    """A UTM ε-TIN as another tool writes one: (GeoPackage, corners, each triangle's value)."""
+    return foreign_tin_layer(tmp_path_factory.mktemp("foreign") / "tin.gpkg")
 
 
 def expected_mesh(corners):

@@ -67,16 +67,7 @@ class DecodedTile:
         data = self.extensions.get(1)
         if data is None:
             return None
-        xy = np.frombuffer(data, np.uint8).reshape(-1, 2).astype(np.float64) / 255.0 * 2.0 - 1.0
-        x, y = xy[:, 0], xy[:, 1]
-        z = 1.0 - np.abs(x) - np.abs(y)
-        folded = z < 0
-        fx = (1.0 - np.abs(y[folded])) * np.where(x[folded] >= 0, 1.0, -1.0)
-        fy = (1.0 - np.abs(x[folded])) * np.where(y[folded] >= 0, 1.0, -1.0)
-        x, y = x.copy(), y.copy()
-        x[folded], y[folded] = fx, fy
-        out = np.column_stack([x, y, z])
-        return out / np.linalg.norm(out, axis=1)[:, None]
+        return oct_decode(np.frombuffer(data, np.uint8).reshape(-1, 2))
 
     def metadata(self):
         data = self.extensions.get(4)
@@ -84,6 +75,19 @@ class DecodedTile:
             return None
         (length,) = struct.unpack_from("<I", data)
         return json.loads(data[4 : 4 + length].decode("utf-8"))
+
+
+def oct_decode(encoded):
+    """Unit vectors of oct-encoded ``(n, 2)`` bytes: the octahedron's point, its lower half
+    unfolded (Cigolle et al. 2014, as CesiumJS's AttributeCompression.octDecode)."""
+    xy = encoded.astype(np.float64) / 255.0 * 2.0 - 1.0
+    x, y = xy[:, 0].copy(), xy[:, 1].copy()
+    z = 1.0 - np.abs(xy[:, 0]) - np.abs(xy[:, 1])
+    folded = z < 0
+    x[folded] = (1.0 - np.abs(xy[folded, 1])) * np.where(xy[folded, 0] >= 0, 1.0, -1.0)
+    y[folded] = (1.0 - np.abs(xy[folded, 0])) * np.where(xy[folded, 1] >= 0, 1.0, -1.0)
+    out = np.column_stack([x, y, z])
+    return out / np.linalg.norm(out, axis=1)[:, None]
 
 
 def to_ecef(lon, lat, h):

@@ -22,7 +22,9 @@ Each level is made in four steps:
    written to ``{level}/{x}/{y}.terrain`` as it arrives; ``u, v`` are exact multiples of
    ``UV_STEP``, border vertices at 0 or 32767 on their edge.
 
-Tiles without a valid cell are not written and are not ``available``, except the two root tiles:
+Tiles without a valid cell are not written and are not ``available`` (nor, in *holes* mode, tiles
+whose valid cells are lone cells or lines one cell wide, which no triangle holds), except the two
+root tiles:
 Cesium requests them whatever ``available`` says, so a root tile the DEM does not reach is the
 ellipsoid's surface (height 0) on a regular grid.  Tiles are stored gzipped under their
 ``.terrain`` names, to be served with ``Content-Encoding: gzip`` as Cesium's terrain servers do.
@@ -282,7 +284,15 @@ def write_pyramid(
 
 
 def _scaled(progress, start, stop):
-    return lambda percent: progress(start + (stop - start) * percent / 100.0)
+    """``progress`` of a level's share of the run, never going back (the engine's reports from
+    several workers may arrive out of order)."""
+    reached = [start]
+
+    def report(percent):
+        reached[0] = max(reached[0], start + (stop - start) * min(percent, 100.0) / 100.0)
+        progress(reached[0])
+
+    return report
 
 
 def _check_memory(options):

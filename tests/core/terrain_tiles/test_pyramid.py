@@ -16,7 +16,7 @@ from tin_checks import coverable_by_brute_force
 
 from dem_simplifier.core.errors import Cancelled, InputError, OutputError
 from dem_simplifier.core.terrain_tiles import default_max_zoom, write_pyramid
-from dem_simplifier.core.tin.evaluate import evaluate_tin
+from dem_simplifier.core.tin.evaluate import evaluate_tin, tin_at_cells
 
 # The samples of a tile a side, less one, and the u, v step between them (217 × 151 = 32767).
 TILE_CELLS, UV_STEP = 217, 151
@@ -33,6 +33,7 @@ PYRAMIDS = {
     "front_range_fill": lambda folder: (str(FRONT_RANGE), FRONT_RANGE_TOLERANCE, "fill"),
     "marsh_outline": lambda folder: (marsh_in_utm(folder), TIDAL_MARSH_TOLERANCE, "outline"),
     "marsh_fill": lambda folder: (marsh_in_utm(folder), TIDAL_MARSH_TOLERANCE, "fill"),
+    "marsh_holes": lambda folder: (marsh_in_utm(folder), TIDAL_MARSH_TOLERANCE, "holes"),
 }
 
 
@@ -201,6 +202,20 @@ def level_raster(dem, bounds, level):
     return np.where(valid, z, 0.0), valid, x0, y1
 
 
+def triangulable(valid, mode):
+    """The valid cells a tile must hold in a triangle: all of them, but in holes mode (no nodata
+    centre in a triangle) only those of a 2 x 2 block of valid cells: a lone cell or a line one
+    cell wide has no triangle, and a terrain tile is made of triangles."""
+    if mode != "holes":
+        return valid
+    block = valid[:-1, :-1] & valid[:-1, 1:] & valid[1:, :-1] & valid[1:, 1:]
+    out = np.zeros_like(valid)
+    for dr in (0, 1):
+        for dc in (0, 1):
+            out[dr : dr + block.shape[0], dc : dc + block.shape[1]] |= block
+    return out
+
+
 def test_every_valid_cell_is_within_its_levels_error(pyramid):
     dem, _, mode, result, layer, tiles = pyramid
     errors = {entry["level"]: entry["error"] for entry in layer["metadata"]["levels"]}
@@ -209,7 +224,7 @@ def test_every_valid_cell_is_within_its_levels_error(pyramid):
         mine = {key: tile for key, tile in made.items() if key[0] == level}
         z, valid, x0, y1 = level_raster(dem, layer["bounds"], level)
         if not mine:
-            assert not valid.any(), f"level {level} has valid cells but no tile"
+            assert not triangulable(valid, mode).any(), f"level {level} has valid cells but no tile"
             continue
         cols, rows, heights, triangles, first = [], [], [], [], 0
         for (_, x, y), tile in mine.items():
@@ -219,17 +234,19 @@ def test_every_valid_cell_is_within_its_levels_error(pyramid):
             heights.append(tile.positions()[2])
             triangles.append(tile.triangles + first)
             first += len(tile.u)
-        measured = evaluate_tin(
-            z,
-            valid,
+        mesh = (
             np.concatenate(cols).astype(float),
             np.concatenate(rows).astype(float),
             np.concatenate(heights),
             np.concatenate(triangles),
-            coverable=coverable_by_brute_force(valid, mode),
         )
+        measured = evaluate_tin(z, valid, *mesh, coverable=coverable_by_brute_force(valid, mode))
         assert measured.max_error <= errors[level], f"level {level}"
-        assert measured.n_outside_triangles == 0, f"level {level}: a valid cell is in no tile's triangle"
+        inside = np.zeros(z.size, bool)
+        for _, cell, _ in tin_at_cells(*mesh, z.shape):
+            inside[cell] = True
+        left_out = valid & ~inside.reshape(z.shape) & triangulable(valid, mode)
+        assert not left_out.any(), f"level {level}: a valid cell is in no tile's triangle"
         assert measured.n_not_coverable == 0
         assert measured.max_error <= result.levels[level].max_error + 1e-9
 
@@ -277,3 +294,17 @@ def test_a_cancelled_run_leaves_the_old_pyramid(tmp_path):
     write_pyramid(FRONT_RANGE, folder, 20, max_zoom=7, workers=1)
     assert json.loads((folder / "layer.json").read_text())["maxzoom"] == 7
     assert not (folder / "8").exists()
+
+
+def test_worker_processes_write_the_same_pyramid_with_progress(tmp_path):
+    alone, pooled, percents = tmp_path / "alone", tmp_path / "pooled", []
+    write_pyramid(FRONT_RANGE, alone, 20, min_zoom=8, max_zoom=10, workers=1)
+    write_pyramid(FRONT_RANGE, pooled, 20, min_zoom=8, max_zoom=10, workers=2, progress=percents.append)
+    files = sorted(p.relative_to(alone) for p in alone.rglob("*") if p.is_file())
+    assert files == sorted(p.relative_to(pooled) for p in pooled.rglob("*") if p.is_file())
+    for name in files:
+        assert (alone / name).read_bytes() == (pooled / name).read_bytes(), name
+    assert percents == sorted(percents) and percents[-1] == 100.0
+    # Levels below the minimum are listed empty: Cesium counts available from level 0.
+    layer = json.loads((alone / "layer.json").read_text())
+    assert layer["available"][:8] == [[]] * 8 and all(layer["available"][8:])

@@ -174,6 +174,7 @@ def level_raster(dem, bounds, level):
         x1 = max(min(math.ceil((east + 180) / size) - 1, 2 ** (level + 1) - 1), x0)
         y0 = max(math.floor((south + 90) / size), 0)
         y1 = max(min(math.ceil((north + 90) / size) - 1, 2**level - 1), y0)
+    gdal.PushErrorHandler("CPLQuietErrorHandler")  # cells off a UTM zone's domain are nodata, not news
     source = gdal.Open(dem)
     wgs84 = osr.SpatialReference()
     wgs84.ImportFromEPSG(4326)
@@ -197,6 +198,7 @@ def level_raster(dem, bounds, level):
         dstNodata=float("nan"),
         outputType=gdal.GDT_Float32,
     )
+    gdal.PopErrorHandler()
     z = warped.GetRasterBand(1).ReadAsArray().astype(np.float64)
     valid = np.isfinite(z)
     return np.where(valid, z, 0.0), valid, x0, y1
@@ -308,3 +310,33 @@ def test_worker_processes_write_the_same_pyramid_with_progress(tmp_path):
     # Levels below the minimum are listed empty: Cesium counts available from level 0.
     layer = json.loads((alone / "layer.json").read_text())
     assert layer["available"][:8] == [[]] * 8 and all(layer["available"][8:])
+
+
+def test_a_scaled_band_with_nodata_makes_the_pyramid_of_its_values(tmp_path):
+    """Raw integers with a scale, an offset and a nodata value are the heights they stand for."""
+    source = gdal.Open(str(FRONT_RANGE))
+    z = source.GetRasterBand(1).ReadAsArray().astype(np.float64)
+    raw = np.rint((z - 1000.0) / 0.5).astype(np.int16)
+    raw[10:20, 10:30] = -32768
+    heights = np.where(raw == -32768, -9999.0, raw * 0.5 + 1000.0).astype(np.float32)
+    for name, values, kind, scale, nodata in (
+        ("scaled.tif", raw, gdal.GDT_Int16, (0.5, 1000.0), -32768),
+        ("heights.tif", heights, gdal.GDT_Float32, None, -9999.0),
+    ):
+        dataset = gdal.GetDriverByName("GTiff").Create(str(tmp_path / name), 240, 144, 1, kind)
+        dataset.SetGeoTransform(source.GetGeoTransform())
+        dataset.SetProjection(source.GetProjection())
+        band = dataset.GetRasterBand(1)
+        band.WriteArray(values)
+        if scale:
+            band.SetScale(scale[0])
+            band.SetOffset(scale[1])
+        if nodata is not None:
+            band.SetNoDataValue(nodata)
+        dataset = band = None
+    write_pyramid(tmp_path / "scaled.tif", tmp_path / "a", 20, min_zoom=9, max_zoom=10, workers=1)
+    write_pyramid(tmp_path / "heights.tif", tmp_path / "b", 20, min_zoom=9, max_zoom=10, workers=1)
+    files = sorted(p.relative_to(tmp_path / "a") for p in (tmp_path / "a").rglob("*.terrain"))
+    assert files == sorted(p.relative_to(tmp_path / "b") for p in (tmp_path / "b").rglob("*.terrain"))
+    for name in files:
+        assert (tmp_path / "a" / name).read_bytes() == (tmp_path / "b" / name).read_bytes(), name

@@ -148,18 +148,24 @@ class ExportTinAlgorithm(CheckedAlgorithm):
             self.add_output(QgsProcessingOutputNumber(name, self.tr(label)), self.tr(help_text))
 
     def checkParameterValues(self, parameters, context):
-        problem = self._option_problem(parameters, context)
-        if problem is not None:
-            return False, problem
-        return super().checkParameterValues(parameters, context)
+        checked, message = super().checkParameterValues(parameters, context)  # numbers and choices first
+        problem = self._option_problem(parameters, context) if checked else None
+        return (False, problem) if problem is not None else (checked, message)
 
     def _option_problem(self, parameters, context):
         """What is wrong with the exaggeration, the base or the colours for the chosen format, or None."""
         z_factor = self.optional_number(parameters, self.Z_FACTOR, context)
         if z_factor is not None and not (math.isfinite(z_factor) and z_factor > 0):
             return self.tr(
-                "The vertical exaggeration must be a number greater than 0, got {}: give 1 for the true elevations."
+                "Vertical exaggeration (Z_FACTOR): {} is not greater than 0: set Z_FACTOR to a positive factor, 1 "
+                "for the true elevations."
             ).format(parameters.get(self.Z_FACTOR))
+        depth = self.optional_number(parameters, self.BASE_DEPTH, context)
+        if depth is not None and not (math.isfinite(depth) and depth > 0):
+            return self.tr(
+                "Base depth (BASE_DEPTH): {} is not greater than 0: set BASE_DEPTH to the metres between the lowest "
+                "vertex and the solid's bottom."
+            ).format(parameters.get(self.BASE_DEPTH))
         output = parameters.get(self.OUTPUT)
         extension = os.path.splitext(output)[1].lower() if isinstance(output, str) else ""
         if not extension:
@@ -168,9 +174,6 @@ class ExportTinAlgorithm(CheckedAlgorithm):
             return self.tr(
                 "A closed base (BASE) is for 3D printing, in .stl; {} has none: untick it or write an .stl."
             ).format(extension)
-        depth = self.optional_number(parameters, self.BASE_DEPTH, context)
-        if depth is not None and not (math.isfinite(depth) and depth > 0):
-            return self.tr("The base depth (BASE_DEPTH) must be greater than 0 metres, got {}.").format(depth)
         colouring = self.parameter_choice(parameters, self.COLORS, COLOURINGS, context)
         if colouring != "none" and not takes(extension, "colours"):
             return self.tr(

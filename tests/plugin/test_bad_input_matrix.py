@@ -72,6 +72,7 @@ ALGORITHMS = {
         "OUTPUT": "{out}/profiles.gpkg",
     },
     "realisticelevations": {"INPUT": "{tin}", "UNCERTAINTY": 1.0, "OUTPUT": "{out}/realistic.gpkg"},
+    "exporttin": {"INPUT": "{tin}", "OUTPUT": "{out}/tin.glb"},
     "Steep triangles": {
         "DEM": "{dem}",
         "TOLERANCE": 1.0,
@@ -108,6 +109,7 @@ VECTORS = {
     "tinerror": ["TIN"],
     "realisticprofile": ["LINES"],
     "realisticelevations": ["INPUT"],
+    "exporttin": ["INPUT"],
 }
 # Numbers that must be finite and positive (or at least 1 for a stride).
 POSITIVE = {
@@ -115,6 +117,7 @@ POSITIVE = {
     "sampledem": ["STRIDE"],
     "simplifypoints": ["TOLERANCE"],
     "tinerror": ["TOLERANCE"],
+    "exporttin": ["Z_FACTOR", "BASE_DEPTH"],
     "Steep triangles": ["TOLERANCE"],
     "DEM to partition TIN": ["TOLERANCE"],
 }
@@ -131,6 +134,7 @@ ENUMS = {
     "bichromaticpartition": ["METHOD"],
     "removeextrema": ["MODE", "CONNECTIVITY"],
     "realisticelevations": ["OBJECTIVE"],
+    "exporttin": ["COLORS"],
     "DEM to partition TIN": ["METHOD"],
 }
 LAYER_OUTPUTS = {
@@ -144,7 +148,12 @@ LAYER_OUTPUTS = {
     "DEM to partition TIN": ["simplify:TIN"],
 }
 RASTER_OUTPUTS = {"tinerror": ["OUTPUT_ERROR"], "removeextrema": ["OUTPUT"]}
-FILE_OUTPUTS = {"simplifydem": ["OUTPUT_MESH"], "bichromaticpartition": ["OUTPUT_TREE"], "tinerror": ["OUTPUT_HTML"]}
+FILE_OUTPUTS = {
+    "simplifydem": ["OUTPUT_MESH"],
+    "bichromaticpartition": ["OUTPUT_TREE"],
+    "tinerror": ["OUTPUT_HTML"],
+    "exporttin": ["OUTPUT"],
+}
 
 INPUTS = {
     "dem": "dem.tif",
@@ -190,7 +199,9 @@ UNKNOWN_EXTENSION = {
     ".gpkg": r"no vector format has the extension \.xyz .*: give the file the extension \.gpkg",
     ".tif": r"written as a GeoTIFF, not as \.xyz: give it the extension \.tif",
 }
-OTHER_FORMAT = r"written as .* \(\*\.(2dm|json|html)\), not as \.xyz .*: give it the extension \.(2dm|json|html)"
+OTHER_FORMAT = (
+    r"written as .* \(\*\.(2dm|json|html|xml)\), not as \.xyz .*: give it the extension \.(2dm|json|html|glb)"
+)
 
 
 def cases():
@@ -293,6 +304,16 @@ SPECIFIC = [
     ("tinerror", "TIN-empty", {"TIN": "{empty_tin}"}, r"TIN layer has no feature: give a layer of triangles"),
     ("tinerror", "TIN-without-CRS", {"TIN": "{tin_without_crs}"}, r"TIN layer has no CRS .* set the TIN layer's CRS"),
     ("tinerror", "TIN-points", {"TIN": "{points}"}, r"points holds points, not polygons: choose a layer of"),
+    ("exporttin", "INPUT-without-Z", {"INPUT": "{flat_tin}"}, r"TIN layer has no Z: .*give a PolygonZ"),
+    (
+        "exporttin",
+        "INPUT-without-triangles",
+        {"INPUT": "{squares}"},
+        r"holds no triangle: .* give a layer of triangles",
+    ),
+    ("exporttin", "INPUT-empty", {"INPUT": "{empty_tin}"}, r"TIN layer has no feature: give a layer of triangles"),
+    ("exporttin", "INPUT-points", {"INPUT": "{points}"}, r"points holds points, not polygons: choose a layer of"),
+    ("exporttin", "BASE-not-stl", {"BASE": True}, r"closed base \(BASE\) is for 3D printing, in \.stl; \.glb has none"),
     ("realisticelevations", "INPUT-without-Z", {"INPUT": "{flat_tin}"}, r"TIN layer has no Z: .*give a PolygonZ"),
     ("realisticelevations", "INPUT-without-triangles", {"INPUT": "{squares}"}, r"no triangle with an area; give a"),
     ("realisticelevations", "INPUT-empty", {"INPUT": "{empty_tin}"}, r"TIN layer has no feature: give a layer of"),

@@ -40,8 +40,8 @@ GEOTIFF_ONLY = r"the raster output {path} is written as a GeoTIFF, not as \{exte
 UNKNOWN_EXTENSION = {
     "sink": r"no vector format has the extension \.xyz \({path}\): give the file the extension \.gpkg",
     "rasterDestination": GEOTIFF_ONLY.replace("{extension}", ".xyz"),
-    "fileDestination": r"the file is written as .* \(\*\.(2dm|json|html)\), not as \.xyz \({path}\): "
-    r"give it the extension \.(2dm|json|html)",
+    "fileDestination": r"the file is written as .* \(\*\.(2dm|json|html|xml)\), not as \.xyz \({path}\): "
+    r"give it the extension \.(2dm|json|html|glb)",
 }
 # Each case: the destination's folder (made by the block, which yields the folder and the file
 # name) and the reason the message gives after "cannot write <file>: ".

@@ -187,7 +187,7 @@ def test_bad_inputs_are_refused_naming_the_fix(run, tmp_path, foreign_tin, provi
         (tin, "out.glb", {"BASE": True}, r"closed base \(BASE\) is for 3D printing, in \.stl; \.glb has none"),
         (tin, "out.obj", {"COLORS": 1}, r"\.obj has no vertex colours: set the vertex colours \(COLORS\) to none"),
         (tin, "out.ply", {"COLORS": 2}, r"no colour field \(COLOR_FIELD\) is chosen"),
-        (tin, "out.glb", {"Z_FACTOR": 0}, "vertical exaggeration must be a number greater than 0"),
+        (tin, "out.glb", {"Z_FACTOR": 0}, r"Vertical exaggeration \(Z_FACTOR\): 0 is not greater than 0: set Z_FACTOR"),
     ]
     for layer, name, parameters, message in refusals:
         with pytest.raises(QgsProcessingException, match=message):

@@ -344,7 +344,9 @@ def test_algorithm_dialog_runs_with_its_defaults(algorithm_id, example_project, 
         for red in ("color:#ff0000", "color:red"):
             assert red not in log.replace(" ", ""), f"{algorithm_id} logged an error in red:\n{text}"
         added = set(project.mapLayers()) - before
-        assert added, f"{algorithm_id} loaded no result layer into the project"
+        # An algorithm that writes layers loads them; one that writes files QGIS opens as no layer does not.
+        if any(d.type() in EXPECTED_LAYER for d in dialog.algorithm().destinationParameterDefinitions()):
+            assert added, f"{algorithm_id} loaded no result layer into the project"
         assert all(project.mapLayer(layer_id).isValid() for layer_id in added)
     finally:
         dialog.close()

@@ -77,14 +77,14 @@ def level_error(level, max_zoom, tolerance):
     """The :class:`LevelError` of ``level`` in a pyramid to ``max_zoom`` with ε = ``tolerance``.
 
     At ``max_zoom`` the error is the tolerance.  A coarser level's error doubles with each level
-    (its samples are twice as far apart) but is held at Cesium's estimated geometric error of the
-    level when that is smaller, so that a tile is never worse than Cesium assumes when it decides
-    whether to refine it; and it is never below the tolerance itself (no level finer than the
-    finest).
+    (its samples are twice as far apart) but is never above Cesium's estimated geometric error of
+    the level: Cesium decides whether to refine a tile from that estimate, so a tile worse than it
+    would be kept where Cesium should refine.  (A tolerance above the estimate of a level just
+    coarser than ``max_zoom`` makes that level finer than the finest: the estimate wins.)
     """
     doubled = 2.0 ** (max_zoom - level) * tolerance
     cesium = cesium_geometric_error(level)
-    error = tolerance if level >= max_zoom else max(tolerance, min(doubled, cesium))
+    error = tolerance if level >= max_zoom else min(doubled, cesium)
     return LevelError(level, error, doubled, cesium)
 
 

@@ -31,6 +31,8 @@ def marsh_in_utm(folder):
 
 PYRAMIDS = {
     "front_range_fill": lambda folder: (str(FRONT_RANGE), FRONT_RANGE_TOLERANCE, "fill"),
+    # ε above Cesium's estimate at level 10 (75 m): every coarser level takes the estimate.
+    "front_range_above_cesium": lambda folder: (str(FRONT_RANGE), 100.0, "fill"),
     "marsh_outline": lambda folder: (marsh_in_utm(folder), TIDAL_MARSH_TOLERANCE, "outline"),
     "marsh_fill": lambda folder: (marsh_in_utm(folder), TIDAL_MARSH_TOLERANCE, "fill"),
     "marsh_holes": lambda folder: (marsh_in_utm(folder), TIDAL_MARSH_TOLERANCE, "holes"),
@@ -63,7 +65,7 @@ def test_layer_json_describes_the_pyramid(pyramid):
     west, south, east, north = layer["bounds"]
     assert -180 <= west < east <= 180 and -90 <= south < north <= 90
     assert all(tile.gzipped for tile in tiles.values())
-    # Each level's error: ε at the finest, doubling coarser, held at Cesium's estimate, never below ε.
+    # Each level's error: ε at the finest, doubling coarser, never above Cesium's estimate.
     levels = layer["metadata"]["levels"]
     assert [entry["level"] for entry in levels] == list(range(result.max_zoom + 1))
     for entry in levels:
@@ -72,10 +74,12 @@ def test_layer_json_describes_the_pyramid(pyramid):
         doubled = 2.0 ** (result.max_zoom - level) * tolerance
         assert entry["cesiumGeometricError"] == pytest.approx(cesium)
         assert entry["doubledError"] == pytest.approx(doubled)
-        expected = tolerance if level == result.max_zoom else max(tolerance, min(doubled, cesium))
+        expected = tolerance if level == result.max_zoom else min(doubled, cesium)
         assert entry["error"] == pytest.approx(expected)
         assert entry["maxError"] <= entry["error"]
         assert entry["tiles"] == sum(1 for key in tiles if key[0] == level)
+    if tolerance > levels[-1]["cesiumGeometricError"]:
+        assert all(entry["error"] == entry["cesiumGeometricError"] for entry in levels[:-1])
     assert result.n_tiles == len(tiles)
 
 

@@ -54,9 +54,8 @@ import numpy as np
 from ..dem_options import SimplifyOptions, check_tiled, check_tolerance
 from ..errors import InputError, InternalError, OutputError, check_cancelled
 from ..hints import IsCancelled, PathArg, Progress
-from ..sampling import BYTES_PER_CELL, available_memory_bytes, gdal_call, grid_positions, open_raster
-from ..tiles.layout import tile_size_for_memory
-from ..tiles.raster_tin import DEFAULT_MEMORY_SHARE, PROCESS_BYTES, raster_to_tin
+from ..sampling import BYTES_PER_CELL, gdal_call, grid_positions, open_raster
+from ..tiles.raster_tin import PROCESS_BYTES, plan_tiles, raster_to_tin
 from ..tiles.source import RasterSource, bounded_gdal_cache
 from .quantized_mesh import QuantizedTile, encode_tile
 from .scheme import (
@@ -183,8 +182,8 @@ def write_pyramid(
     tolerance : float
         ε at ``max_zoom``, metres, > 0.
     min_zoom, max_zoom : int
-        The levels written (level 0's root tiles are what Cesium starts from); ``max_zoom`` None
-        for :func:`default_max_zoom`.
+        The levels written; ``max_zoom`` None for :func:`default_max_zoom`.  Cesium starts from
+        level 0's two root tiles: a pyramid from a higher ``min_zoom`` needs them from elsewhere.
     nodata_mode : {"fill", "outline", "holes"}
         How tiles partly on nodata are meshed (as ``simplifydem``'s NODATA_MODE).
     normals, metadata : bool
@@ -296,20 +295,20 @@ def _scaled(progress, start, stop):
 
 
 def _check_memory(options):
-    """InputError unless the memory limit holds one tile per worker, as the engine sizes tiles."""
-    workers = options.workers or os.cpu_count() or 1
-    memory = (
-        int(options.memory_limit * 2**20)
-        if options.memory_limit
-        else int(DEFAULT_MEMORY_SHARE * available_memory_bytes())
-    )
-    side = tile_size_for_memory(memory, workers, BYTES_PER_CELL, PROCESS_BYTES)
-    if side < TILE_CELLS + 1:
-        needed = workers * (PROCESS_BYTES + (TILE_CELLS + 1) ** 2 * BYTES_PER_CELL)
+    """InputError unless the memory limit holds a terrain tile per worker, as the engine sizes
+    tiles from it (:func:`..tiles.raster_tin.plan_tiles`)."""
+    side = TILE_CELLS + 1
+    try:
+        fits = plan_tiles((side, side), options.memory_limit, 0, options.workers)[0].n_tiles == 1
+    except InputError:  # not even the engine's smallest tiles fit
+        fits = False
+    if not fits:
+        workers = options.workers or os.cpu_count() or 1
+        needed = workers * (PROCESS_BYTES + side * side * BYTES_PER_CELL)
         raise InputError(
-            f"a memory limit of {memory / 2**20:.0f} MiB is below what {workers} worker(s) need for terrain tiles "
-            f"of {TILE_CELLS + 1} x {TILE_CELLS + 1} samples: raise it to at least {math.ceil(needed / 2**20)} MiB, "
-            "or use fewer workers"
+            f"a memory limit of {options.memory_limit:g} MiB is below what {workers} worker(s) need for terrain "
+            f"tiles of {side} x {side} samples: raise it to at least {math.ceil(needed / 2**20)} MiB, or use "
+            "fewer workers"
         )
 
 

@@ -276,8 +276,9 @@ def test_bad_input_is_refused_before_writing(tmp_path):
         write_pyramid(FRONT_RANGE, tmp_path / "c", 0.01, workers=1)
     with pytest.raises(InputError, match="zoom levels"):
         write_pyramid(FRONT_RANGE, tmp_path / "d", 20, min_zoom=5, max_zoom=3, workers=1)
-    with pytest.raises(InputError, match="memory limit"):
-        write_pyramid(FRONT_RANGE, tmp_path / "e", 20, memory_limit=100, workers=1)
+    for memory_limit in (100, 130):  # below the engine's smallest tiles; below a terrain tile
+        with pytest.raises(InputError, match="terrain tiles of 218 x 218 samples: raise it to at least 133 MiB"):
+            write_pyramid(FRONT_RANGE, tmp_path / "e", 20, memory_limit=memory_limit, workers=1)
     other = tmp_path / "other"
     other.mkdir()
     (other / "notes.txt").write_text("mine")

@@ -97,11 +97,13 @@ class DemAlgorithm(QgsProcessingAlgorithm):
         self.output_help[output.name()] = help
         self.addOutput(output)
 
-    def add_choice(self, name, description, choices, help, advanced=False):
+    def add_choice(self, name, description, choices, help, advanced=False, default=None):
         """Declare the enum ``name`` of ``choices``, core's ``(key, label)`` pairs: the dialog lists
-        the labels, translated, and the first is the default."""
+        the labels, translated, and the default is the choice whose key is ``default`` (the first
+        when None)."""
         options = [self.tr(label) for _, label in choices]
-        self.add(QgsProcessingParameterEnum(name, description, options=options, defaultValue=0), help, advanced)
+        index = 0 if default is None else [key for key, _ in choices].index(default)
+        self.add(QgsProcessingParameterEnum(name, description, options=options, defaultValue=index), help, advanced)
 
     def parameter_choice(self, parameters, name, choices, context):
         """The key of ``choices`` (as :meth:`add_choice` declared them) that the enum ``name`` chose."""

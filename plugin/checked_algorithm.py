@@ -52,7 +52,7 @@ class CheckedAlgorithm(DemAlgorithm):
     asked for; a layer's file that does not exist (QGIS: "not found"), a file that is no vector
     layer; a layer of other geometries than the parameter's; a layer output whose extension no
     vector format has, or given as ``file|layername=…``; a file output under another format's
-    extension, a raster output under another than GeoTIFF's; an output file whose folder does not
+    extension, a raster output under another than GeoTIFF's; an output file or folder whose folder does not
     exist, is a file, or takes no new file (read-only, protected).
 
     Subclasses that check their own parameters call ``super().checkParameterValues`` last.
@@ -298,4 +298,5 @@ _OUTPUT_CHECKS = {
     "sink": _first_problem(_sink_problem, _folder_problem),
     "fileDestination": _first_problem(_file_problem, _folder_problem),
     "rasterDestination": _first_problem(_raster_destination_problem, _folder_problem),
+    "folderDestination": _folder_problem,
 }

@@ -36,6 +36,7 @@ _TYPE_NAMES = {
     "sink": "vector layer",
     "rasterDestination": "raster (GeoTIFF)",
     "fileDestination": "file",
+    "folderDestination": "folder",
     "outputNumber": "number",
     "outputString": "string",
 }

@@ -17,6 +17,7 @@ from .remove_extrema import RemoveExtremaAlgorithm
 from .sample_dem import SampleDemAlgorithm
 from .simplify_dem import SimplifyDemAlgorithm
 from .simplify_points import SimplifyPointsAlgorithm
+from .terrain_tiles import TerrainTilesAlgorithm
 from .tin_error import TinErrorAlgorithm
 
 PLUGIN_DIR = Path(__file__).resolve().parent.parent
@@ -103,6 +104,7 @@ class DemSimplifierProvider(QgsProcessingProvider):
             RealisticProfileAlgorithm(),
             RealisticElevationsAlgorithm(),
             ExportTinAlgorithm(),
+            TerrainTilesAlgorithm(),
         ):
             self.addAlgorithm(algorithm)
         self._load_models()

@@ -26,6 +26,15 @@ _NUMPY_TYPES = {
 }
 
 
+def check_band(layer, band):
+    """Refuse (ValueError) band ``band`` (1-based) when the raster layer ``layer`` has no such band."""
+    if not 1 <= band <= layer.bandCount():
+        raise ValueError(
+            f"band {band} does not exist: {layer.name()} has {layer.bandCount()} band(s); "
+            f"choose a band between 1 and {layer.bandCount()}"
+        )
+
+
 def dem_grid(layer, band):
     """Read band ``band`` (1-based) of the raster layer ``layer`` into a core ``DemGrid``.
 
@@ -35,11 +44,7 @@ def dem_grid(layer, band):
         If the band does not exist, the raster will not fit in memory, cannot be read, is
         rotated or sheared, or has no valid cell.
     """
-    if not 1 <= band <= layer.bandCount():
-        raise ValueError(
-            f"band {band} does not exist: {layer.name()} has {layer.bandCount()} band(s); "
-            f"choose a band between 1 and {layer.bandCount()}"
-        )
+    check_band(layer, band)
     check_memory(layer.height(), layer.width())
     provider = layer.dataProvider()
     if layer.providerType() == "gdal":

@@ -10,7 +10,7 @@ from qgis.core import QgsRasterRange
 
 from ..core.tiles import RasterSource
 from .layer_output import WKB_TYPES, LayerOutput
-from .raster import dem_grid
+from .raster import check_band, dem_grid
 
 
 class LayerDem:
@@ -46,8 +46,7 @@ def raster_source(layer, band):
             f"{layer.name()} comes from the {layer.providerType()} provider: a tiled run reads a file GDAL opens; "
             "save the layer as a GeoTIFF first (Export > Save As)"
         )
-    if not 1 <= band <= layer.bandCount():
-        raise ValueError(f"band {band} does not exist: {layer.name()} has {layer.bandCount()} band(s)")
+    check_band(layer, band)
     provider = layer.dataProvider()
     source = RasterSource.open(layer.source(), band)
     use_nodata = provider.sourceHasNoDataValue(band) and provider.useSourceNoDataValue(band)

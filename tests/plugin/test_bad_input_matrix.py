@@ -73,6 +73,7 @@ ALGORITHMS = {
     },
     "realisticelevations": {"INPUT": "{tin}", "UNCERTAINTY": 1.0, "OUTPUT": "{out}/realistic.gpkg"},
     "exporttin": {"INPUT": "{tin}", "OUTPUT": "{out}/tin.glb"},
+    "terraintiles": {"INPUT": "{dem}", "BAND": 1, "TOLERANCE": 1.0, "OUTPUT": "{out}/tiles"},
     "Steep triangles": {
         "DEM": "{dem}",
         "TOLERANCE": 1.0,
@@ -94,6 +95,7 @@ RASTERS = {
     "tinerror": ["DEM"],
     "removeextrema": ["INPUT"],
     "realisticprofile": ["INPUT"],
+    "terraintiles": ["INPUT"],
     "Steep triangles": ["DEM"],
     "DEM to partition TIN": ["DEM"],
 }
@@ -102,7 +104,7 @@ OPTIONAL_RASTERS = {
     "realisticprofile": ["UNCERTAINTY_RASTER"],
     "realisticelevations": ["DEM"],
 }
-BANDS = ["simplifydem", "sampledem", "tinerror", "removeextrema", "realisticprofile"]
+BANDS = ["simplifydem", "sampledem", "tinerror", "removeextrema", "realisticprofile", "terraintiles"]
 VECTORS = {
     "simplifypoints": ["INPUT"],
     "bichromaticpartition": ["INPUT"],
@@ -118,6 +120,7 @@ POSITIVE = {
     "simplifypoints": ["TOLERANCE"],
     "tinerror": ["TOLERANCE"],
     "exporttin": ["Z_FACTOR", "BASE_DEPTH"],
+    "terraintiles": ["TOLERANCE"],
     "Steep triangles": ["TOLERANCE"],
     "DEM to partition TIN": ["TOLERANCE"],
 }
@@ -127,6 +130,7 @@ NON_NEGATIVE = {
     "realisticprofile": ["UNCERTAINTY", "SPACING"],
     "realisticelevations": ["UNCERTAINTY"],
     "simplifydem": ["MAX_VERTICES", "OUTLINE_TOLERANCE"],
+    "terraintiles": ["MIN_ZOOM"],
 }
 ENUMS = {
     "simplifydem": ["METHOD", "NODATA_MODE", "REALISM"],
@@ -135,6 +139,7 @@ ENUMS = {
     "removeextrema": ["MODE", "CONNECTIVITY"],
     "realisticelevations": ["OBJECTIVE"],
     "exporttin": ["COLORS"],
+    "terraintiles": ["NODATA_MODE"],
     "DEM to partition TIN": ["METHOD"],
 }
 LAYER_OUTPUTS = {
@@ -154,6 +159,8 @@ FILE_OUTPUTS = {
     "tinerror": ["OUTPUT_HTML"],
     "exporttin": ["OUTPUT"],
 }
+# Folders, which take any name: no extension to refuse.
+FOLDER_OUTPUTS = {"terraintiles": ["OUTPUT"]}
 
 INPUTS = {
     "dem": "dem.tif",
@@ -244,7 +251,11 @@ def cases():
         if algorithm in NATIVE_OUTPUTS:
             continue
         inputs = [base[name].strip("{}") for kinds in (RASTERS, VECTORS) for name in kinds.get(algorithm, [])]
-        outputs = [name for kinds in (LAYER_OUTPUTS, RASTER_OUTPUTS, FILE_OUTPUTS) for name in kinds.get(algorithm, [])]
+        outputs = [
+            name
+            for kinds in (LAYER_OUTPUTS, RASTER_OUTPUTS, FILE_OUTPUTS, FOLDER_OUTPUTS)
+            for name in kinds.get(algorithm, [])
+        ]
         for name in outputs:
             extension = Path(base[name]).suffix
             yield algorithm, f"{name}-missing-folder", {name: f"{{out}}/missing/o{extension}"}, NO_FOLDER
@@ -258,7 +269,7 @@ def cases():
             for other in outputs:
                 if other != name:
                     yield algorithm, f"{name}-into-{other}", {name: base[other]}, BOTH_WRITE
-        for name in outputs:
+        for name in set(outputs) - set(FOLDER_OUTPUTS.get(algorithm, [])):
             refusal = UNKNOWN_EXTENSION.get(Path(base[name]).suffix, OTHER_FORMAT)
             yield algorithm, f"{name}-unknown-extension", {name: "{out}/o.xyz"}, refusal
         for name in LAYER_OUTPUTS.get(algorithm, []):
@@ -412,7 +423,7 @@ def inputs(tmp_path_factory):
     write_geotiff(folder / "small.tif", z[:6, :6], GEOTRANSFORM, srs.ExportToWkt())
     (folder / "text.tif").write_text("not a raster")
     (folder / "text.gpkg").write_text("not a vector")
-    truncated_geotiff(folder)
+    truncated_geotiff(folder, srs.ExportToWkt())  # with a CRS, which terraintiles needs first
     x, y = cell_centres(z)
     samples = list(zip(*(values[::2, ::2].ravel() for values in (x, y, z))))  # 36 points
     write_vector(

@@ -20,6 +20,7 @@ from immutable_files import immutable
 from test_bad_input_matrix import (
     ALGORITHMS,
     FILE_OUTPUTS,
+    FOLDER_OUTPUTS,
     LAYER_OUTPUTS,
     MODELS,
     RASTER_OUTPUTS,
@@ -31,11 +32,13 @@ inputs = test_bad_input_matrix.inputs  # the fixture of the matrix's inputs
 
 OUTPUTS = [
     (algorithm, name)
-    for kinds in (LAYER_OUTPUTS, RASTER_OUTPUTS, FILE_OUTPUTS)
+    for kinds in (LAYER_OUTPUTS, RASTER_OUTPUTS, FILE_OUTPUTS, FOLDER_OUTPUTS)
     for algorithm, names in kinds.items()
     if algorithm not in MODELS
     for name in names
 ]
+# Outputs named by a file's extension (a folder takes any name).
+FILE_NAMED_OUTPUTS = [(algorithm, name) for algorithm, name in OUTPUTS if name not in FOLDER_OUTPUTS.get(algorithm, [])]
 GEOTIFF_ONLY = r"the raster output {path} is written as a GeoTIFF, not as \{extension}: give it the extension \.tif"
 UNKNOWN_EXTENSION = {
     "sink": r"no vector format has the extension \.xyz \({path}\): give the file the extension \.gpkg",
@@ -147,7 +150,7 @@ def test_an_output_that_cannot_be_written_is_refused_before_any_work(
         assert snapshot(inputs["inputs"], tmp_path) == before
 
 
-@pytest.mark.parametrize("algorithm, name", OUTPUTS)
+@pytest.mark.parametrize("algorithm, name", FILE_NAMED_OUTPUTS)
 def test_an_output_of_an_unknown_extension_is_refused_before_any_work(
     algorithm_by_id, run, context, recording_feedback, inputs, tmp_path, algorithm, name
 ):

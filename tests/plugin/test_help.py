@@ -25,7 +25,7 @@ def algorithms(provider):
     from dem_simplifier.plugin.algorithm import DemAlgorithm
 
     found = [algorithm for algorithm in _algorithms(provider) if isinstance(algorithm, DemAlgorithm)]
-    assert len(found) == 9
+    assert len(found) == 10
     return found
 
 

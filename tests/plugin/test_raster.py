@@ -4,10 +4,10 @@ import os
 
 import numpy as np
 import pytest
+from osgeo import gdal
 from sample_dems import TIDAL_MARSH
 from terrain import GEOTRANSFORM, fractal_terrain
 
-from dem_simplifier.core.outputs import write_geotiff
 from dem_simplifier.core.sampling import read_dem
 from dem_simplifier.plugin import raster
 
@@ -67,10 +67,17 @@ def test_band_scale_and_offset_are_applied(qgis_app, make_geotiff):
     np.testing.assert_array_equal(grid.z[grid.valid], values[values != 0] * 0.5 + 100.0)
 
 
-def truncated_geotiff(tmp_path):
-    """A tiled GeoTIFF cut in half: QGIS opens it, its second row of blocks is gone."""
+def truncated_geotiff(tmp_path, crs_wkt=""):
+    """A tiled GeoTIFF in the CRS ``crs_wkt`` cut in half: QGIS opens it, its second row of blocks is
+    gone.  Laid out as a cloud-optimized GeoTIFF, its header and tags (the CRS among them) come
+    before the blocks and survive the cut."""
     path = tmp_path / "truncated.tif"
-    write_geotiff(path, fractal_terrain(513, seed=1), GEOTRANSFORM)  # blocks of 256 x 256
+    whole = gdal.GetDriverByName("MEM").Create("", 513, 513, 1, gdal.GDT_Float32)
+    whole.SetGeoTransform(GEOTRANSFORM)
+    whole.SetProjection(crs_wkt)
+    whole.GetRasterBand(1).WriteArray(fractal_terrain(513, seed=1))
+    options = ["BLOCKSIZE=256", "OVERVIEWS=NONE", "COMPRESS=DEFLATE"]
+    gdal.GetDriverByName("COG").CreateCopy(str(path), whole, options=options)
     os.truncate(path, os.path.getsize(path) // 2)
     return path
 

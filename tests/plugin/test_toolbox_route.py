@@ -31,6 +31,8 @@ EXAMPLE_INPUTS = {
     # The 11 highest of the 240 samples: blue points on grid rows they share with red ones.
     "demsimplifier:bichromaticpartition": {"BLUE_EXPRESSION": '"z" > 2990'},
     "demsimplifier:realisticelevations": {"TOLERANCE": FRONT_RANGE_TOLERANCE},
+    # The default ε of 1 m makes the Front Range's pyramid take a minute.
+    "demsimplifier:terraintiles": {"TOLERANCE": FRONT_RANGE_TOLERANCE},
 }
 
 DIALOG_TIMEOUT_S = 120

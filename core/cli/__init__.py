@@ -2,8 +2,9 @@
 
 ``simplify`` (:mod:`.simplify`, "Simplify DEM to TIN"), ``report`` (:mod:`.report`, "TIN error
 report"), ``remove-extrema`` (:mod:`.remove_extrema`, "Remove pits and peaks within uncertainty"),
-``sample`` (:mod:`.sample`, "Sample DEM to points") and ``export`` (:mod:`.export`, "Export TIN
-to 3D or LandXML") take the algorithms' parameters as options,
+``sample`` (:mod:`.sample`, "Sample DEM to points"), ``export`` (:mod:`.export`, "Export TIN
+to 3D or LandXML") and ``tiles`` (:mod:`.tiles`, "DEM to Cesium terrain tiles") take the
+algorithms' parameters as options,
 with the core's choice keys, defaults and checks, and print the algorithms' results: one JSON
 object on stdout with ``--json``.  Progress goes to stderr (:mod:`.console`).  The outputs open in
 QGIS as the algorithms' do, with their default styles (:mod:`..styles`): stored in the GeoPackage
@@ -20,13 +21,13 @@ import argparse
 from ..errors import Cancelled, InternalError
 from ..outputs import output_error
 from ..tiles.workers import terminate_as_cancel
-from . import export, remove_extrema, report, sample, simplify
+from . import export, remove_extrema, report, sample, simplify, tiles
 from .console import Console
 
 PROG = "dem-simplifier"
 # The exit statuses.
 OK, FAILED, BAD_USAGE = 0, 1, 2
-SUBCOMMANDS = (simplify, report, remove_extrema, sample, export)
+SUBCOMMANDS = (simplify, report, remove_extrema, sample, export, tiles)
 
 
 def build_parser():

@@ -194,7 +194,7 @@ def test_bad_usage_exits_with_2_and_argparses_message(capsys, tmp_path):
 def test_help_for_the_tool_and_every_subcommand(capsys):
     status, out, _ = run_cli(capsys, "--help")
     assert status == OK
-    for command in ("simplify", "report", "remove-extrema", "sample"):
+    for command in ("simplify", "report", "remove-extrema", "sample", "tiles"):
         assert command in out
         status, out_command, _ = run_cli(capsys, command, "--help")
         assert status == OK and "--json" in out_command and "DEM" in out_command, command

@@ -78,6 +78,8 @@ MAX_ZOOM_LIMIT = 24
 EMPTY_ROOT_CELLS = 32
 # The band units that are metres; any other unit the DEM states is refused.
 METRE_UNITS = ("", "m", "metre", "metres", "meter", "meters")
+# A DEM wider than twice this many cells gets overviews down to this size for the coarse levels.
+OVERVIEW_SMALLEST = 1024
 # Cells read at a time for the DEM's value range.
 VALUE_RANGE_CELLS = 1 << 22
 # Slack below the level's error for the rounding of a client's interpolation of heights.
@@ -371,7 +373,9 @@ class _Dem:
 
     def band_vrt(self, path):
         """A VRT of the DEM's band alone, its scale and offset applied and its nodata set as the
-        source says, for GDAL's warp to read."""
+        source says, for GDAL's warp to read; with averaged overviews when the DEM is large, which
+        the warp of a coarse level reads instead (without them, one cell of a coarse level would
+        read the whole DEM at once, past any memory limit)."""
         from osgeo import gdal
 
         source = self.source
@@ -390,6 +394,16 @@ class _Dem:
             lambda: gdal.Translate(path, source.path, options=options), what=f"cannot read {source.path}"
         )
         dataset.FlushCache()
+        factors = [2**k for k in range(1, 32) if max(source.shape) / 2**k >= OVERVIEW_SMALLEST]
+        if factors:
+            dataset = None
+            with bounded_gdal_cache():
+                dataset = open_raster(path)
+                gdal_call(
+                    lambda: dataset.BuildOverviews("AVERAGE", factors) == 0 or None,
+                    what=f"cannot write the overviews of {source.path} beside the pyramid",
+                )
+        dataset = None
         return path
 
 

@@ -33,7 +33,7 @@ import numpy as np
 
 from ..errors import InputError
 from ..outputs import atomic_path, output_error
-from .obj import _write_rows
+from .text_rows import write_rows
 
 NAMESPACE = "http://www.landxml.org/schema/LandXML-1.2"
 _SCHEMA_LOCATION = f"{NAMESPACE} http://www.landxml.org/schema/LandXML-1.2/LandXML-1.2.xsd"
@@ -141,9 +141,9 @@ def write_landxml(path, mesh, z_factor=1.0, outputs=None, surface_name="TIN"):
             # Northing, easting, elevation: y, x, z.
             # The ids ride along as float64, exact to 2**53, and %d writes them whole.
             points = np.column_stack([np.arange(1, len(vertices) + 1), vertices[:, [1, 0, 2]]])
-            _write_rows(stream, '     <P id="%d">%r %r %r</P>\n', points)
+            write_rows(stream, '     <P id="%d">%r %r %r</P>\n', points)
             stream.write("    </Pnts>\n    <Faces>\n")
-            _write_rows(stream, "     <F>%d %d %d</F>\n", mesh.triangles + 1)
+            write_rows(stream, "     <F>%d %d %d</F>\n", mesh.triangles + 1)
             stream.write("    </Faces>\n   </Definition>\n  </Surface>\n </Surfaces>\n</LandXML>\n")
     except OSError as error:
         raise output_error(path, error) from None

@@ -12,9 +12,7 @@ import numpy as np
 
 from ..outputs import atomic_path
 from .mesh import georeference, vertex_normals, y_up
-
-# Rows formatted per block: one %-formatting over a block, not a Python call per vertex.
-_BLOCK_ROWS = 65536
+from .text_rows import write_rows
 
 
 def write_obj(path, mesh, z_factor=1.0, outputs=None):
@@ -59,14 +57,7 @@ def write_obj(path, mesh, z_factor=1.0, outputs=None):
             materials.write("# DEM Simplifier TIN\nnewmtl terrain\nKa 0 0 0\nKd 0.8 0.8 0.8\nKs 0 0 0\nd 1\nillum 1\n")
         with open(temporary, "w", encoding="utf-8") as file:
             file.write("\n".join(header))
-            _write_rows(file, "v %.4f %.4f %.4f\n", positions)
-            _write_rows(file, "vn %.6f %.6f %.6f\n", normals)
-            _write_rows(file, "f %d//%d %d//%d %d//%d\n", np.repeat(mesh.triangles + 1, 2, axis=1))
+            write_rows(file, "v %.4f %.4f %.4f\n", positions)
+            write_rows(file, "vn %.6f %.6f %.6f\n", normals)
+            write_rows(file, "f %d//%d %d//%d %d//%d\n", np.repeat(mesh.triangles + 1, 2, axis=1))
     return []
-
-
-def _write_rows(file, row_format, rows):
-    """Write each row of the 2-D array ``rows`` with ``row_format``, a block at a time."""
-    for start in range(0, len(rows), _BLOCK_ROWS):
-        block = rows[start : start + _BLOCK_ROWS]
-        file.write((row_format * len(block)) % tuple(block.reshape(-1).tolist()))

@@ -115,9 +115,9 @@ def test_awkward_numbers_and_names_survive_exactly(tmp_path):
 
 
 def test_points_and_faces_written_block_by_block_number_on(tmp_path, mesh, monkeypatch):
-    from dem_simplifier.core.exports import obj
+    from dem_simplifier.core.exports import text_rows
 
-    monkeypatch.setattr(obj, "_BLOCK_ROWS", 7)  # many blocks, the last one short
+    monkeypatch.setattr(text_rows, "BLOCK_ROWS", 7)  # many blocks, the last one short
     path = tmp_path / "blocks.xml"
     write_landxml(path, mesh)
 

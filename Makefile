@@ -63,7 +63,7 @@ help:
 	@echo "make test-nightly the property tests and the fault injections at nightly size"
 	@echo "make package      build $(PACKAGE_ZIP) for the QGIS plugin repository"
 	@echo "make wheel        build $(WHEEL), the library and the dem-simplifier command for pip"
-	@echo "make screenshots  render the README's pictures into resources/doc with QGIS, headless"
+	@echo "make screenshots  render the README's pictures into resources/doc with QGIS (and CesiumJS), headless"
 	@echo "make docs         rewrite the parameter tables of docs/algorithms from the algorithms' declarations"
 	@echo "make bench        measure every subsystem side by side with its peers (BENCHES=$(BENCHES))"
 
@@ -213,11 +213,14 @@ wheel:
 #
 # Documentation pictures: every algorithm's result (resources/doc/result_<algorithm>.png) opened
 # with its stored default style, the README's two maps and the dialog; QGIS renders them
-# offscreen, at fixed sizes, extents and fonts
+# offscreen, at fixed sizes, extents and fonts. The terrain tiles in CesiumJS (terrain_tiles.png)
+# are the browser test's screenshot, written there when DEM_SIMPLIFIER_CESIUM_SCREENSHOT says so
 #
 
 screenshots: deps
 	$(PYTHON) docs/tools/make_screenshots.py resources/doc
+	DEM_SIMPLIFIER_CESIUM_SCREENSHOT=resources/doc/terrain_tiles.png \
+		$(PYTHON) -m pytest $(PYTEST_ARGS) -p no:cacheprovider tests/plugin/test_cesium_client.py
 
 #
 # Documentation: the tables of docs/algorithms/<name>.md, generated from the declarations in plugin/

@@ -68,7 +68,12 @@ class ClientReport:
 
     @property
     def tile_requests(self):
-        return [path for path, _ in self.requests if path.endswith(".terrain")]
+        """``{(level, x, y)}`` of the tiles requested from ``/tiles/``."""
+        return {
+            tuple(int(part) for part in path[len("/tiles/") : -len(".terrain")].split("/"))
+            for path, _ in self.requests
+            if path.startswith("/tiles/") and path.endswith(".terrain")
+        }
 
 
 def chromium_problem():

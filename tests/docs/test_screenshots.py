@@ -32,6 +32,8 @@ PICTURES = {
 }
 # Results are small enough for a README: a palette of 256 colours.
 MAX_RESULT_BYTES = 200_000
+# Drawn by CesiumJS in Chromium, not by QGIS: tests/plugin/test_cesium_client.py (make screenshots runs it).
+BROWSER_PICTURES = {"terrain_tiles.png"}
 
 
 def test_screenshots_render_headless(tmp_path):
@@ -50,4 +52,5 @@ def test_screenshots_render_headless(tmp_path):
         if name.startswith("result_"):
             assert (tmp_path / name).stat().st_size <= MAX_RESULT_BYTES, name
     committed = REPO / "resources" / "doc"
-    assert {path.name for path in committed.glob("*.png")} == set(images), "the README's pictures are committed"
+    committed_names = {path.name for path in committed.glob("*.png")}
+    assert committed_names == set(images) | BROWSER_PICTURES, "the README's pictures are committed"

@@ -9,7 +9,8 @@ Run from the repository root (``make bench BENCHES=tiles``)::
 The 12 000 × 12 000 float32 DEM (144 M cells) is generated block by block into
 ``build/bench_tiles/`` (a 4097² fractal of 1000 m relief, bilinearly upsampled, plus a 1025²
 fractal of 40 m tiled over it, and a round lake of nodata across tile seams), so the generator
-never holds it either.  ``qgis_process run demsimplifier:simplifydem`` runs on it in a fresh
+never holds it either; it is kept and reused while the stamp beside it matches (``make_dem``,
+which ``bench_huge.py`` shares).  ``qgis_process run demsimplifier:simplifydem`` runs on it in a fresh
 process; the peak resident memory of the whole run is the largest sum, sampled every 0.1 s, of
 the RSS of qgis_process and all its descendants (the worker processes).  The TIN it wrote is
 then checked here, independently of ``core``: window by window, every triangle touching the
@@ -176,8 +177,9 @@ def tree_rss_kib(pid):
             with open(f"/proc/{current}/status") as status:
                 for line in status:
                     if line.startswith("VmRSS:"):
-                        total += int(line.split()[1])
-                        own = own or int(line.split()[1])
+                        rss = int(line.split()[1])
+                        total += rss
+                        own = rss if current == pid else own
         except OSError:
             pass
         stack += children.get(current, [])

@@ -102,8 +102,10 @@ class ProcessWorkers:
                 done, pending = wait(pending, timeout=POLL_SECONDS, return_when=FIRST_COMPLETED)
                 self._drain(progress)
                 check_cancelled(is_cancelled)
-                for future in done:
-                    index = futures[future]
+                # Popped, so that a result yielded is not kept alive here until the map ends.
+                while done:
+                    future = done.pop()
+                    index = futures.pop(future)
                     try:
                         result = future.result()
                     except Exception as error:

@@ -6,7 +6,9 @@ import signal
 import subprocess
 import sys
 import threading
+import weakref
 
+import numpy as np
 import pytest
 from process_checks import kill, still_running
 from terrain import fractal_terrain
@@ -14,7 +16,7 @@ from terrain import fractal_terrain
 from dem_simplifier.core.errors import Cancelled
 from dem_simplifier.core.outputs import write_geotiff
 from dem_simplifier.core.tiles import simplify_raster
-from dem_simplifier.core.tiles.workers import terminate_as_cancel
+from dem_simplifier.core.tiles.workers import ProcessWorkers, terminate_as_cancel
 
 GEOTRANSFORM = (500000.0, 10.0, 0.0, 4200000.0, 0.0, -10.0)
 
@@ -106,3 +108,20 @@ def test_a_worker_without_the_parent_death_signal_ends_with_its_parent(tmp_path)
     survivors = still_running([int(ready.read_text())], 20)
     kill(survivors)
     assert survivors == []
+
+
+def ones(count, is_cancelled=None, progress=None):
+    return np.ones(count)
+
+
+def test_the_local_pool_keeps_no_result_it_has_yielded():
+    # The parent of a run of many tiles would otherwise hold every tile's TIN until the last one.
+    pool = ProcessWorkers(2)
+    try:
+        yielded = []
+        for _, result in pool.map(ones, [1000] * 12, [str(k) for k in range(12)]):
+            yielded.append(weakref.ref(result))
+            del result
+            assert [ref() for ref in yielded[:-1]] == [None] * (len(yielded) - 1)
+    finally:
+        pool.close()

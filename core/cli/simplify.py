@@ -183,9 +183,9 @@ def run(args, console, is_cancelled):
     console.step("simplifying")
     with OutputSet() as outputs:
         # A tiled run streams its TIN into these, tile by tile; a whole run writes it below.
-        sinks = [_layer_sink(triangles, "triangles", source.crs_wkt, outputs)]
+        sinks = [_layer_sink(triangles, "triangles", source.crs_wkt, outputs, TIN_STYLE)]
         if vertices is not None:
-            sinks.append(_layer_sink(vertices, "vertices", source.crs_wkt, outputs))
+            sinks.append(_layer_sink(vertices, "vertices", source.crs_wkt, outputs, VERTEX_STYLE))
         if args.mesh:
             sinks.append(Mesh2dmSink(args.mesh, outputs))
         dem_run = simplify_dem(
@@ -238,9 +238,12 @@ def run(args, console, is_cancelled):
     return results
 
 
-def _layer_sink(destination, part, crs_wkt, outputs):
-    """The sink of a tiled run's ``part`` ("triangles" or "vertices") to the layer ``destination``."""
-    return GeoPackageSink(destination.path, destination.layer, crs_wkt, part, destination.replace_file, outputs)
+def _layer_sink(destination, part, crs_wkt, outputs, style):
+    """The sink of a tiled run's ``part`` ("triangles" or "vertices") to the layer ``destination``,
+    with the default style ``style``."""
+    return GeoPackageSink(
+        destination.path, destination.layer, crs_wkt, part, destination.replace_file, outputs, layer_style(style)
+    )
 
 
 def _note_whole_run(finished, options, console):

@@ -102,9 +102,9 @@ class GeoPackageSink:
     added to the file (replacing one of that name); either way it is staged and published only when
     the run succeeds, so a failure leaves the file as it was.  ``outputs`` is the run's
     :class:`..outputs.OutputSet`, to publish it with the run's other outputs; None publishes it when
-    the sink closes."""
+    the sink closes.  ``style``, a :class:`..gpkg.LayerStyle`, is stored as the layer's default."""
 
-    def __init__(self, path, layer, srs_wkt="", part="triangles", replace_file=True, outputs=None):
+    def __init__(self, path, layer, srs_wkt="", part="triangles", replace_file=True, outputs=None, style=None):
         self.path, self.layer, self.srs_wkt, self.part, self.replace_file = (
             os.fspath(path),
             layer,
@@ -112,13 +112,20 @@ class GeoPackageSink:
             part,
             replace_file,
         )
-        self.outputs = outputs
+        self.outputs, self.style = outputs, style
 
     def __enter__(self):
         fields = TRIANGLE_FIELDS if self.part == "triangles" else VERTEX_FIELDS
         geometry = "PolygonZ" if self.part == "triangles" else "PointZ"
         self._writer = LayerWriter(
-            self.path, self.layer, self.srs_wkt, geometry, list(fields), self.replace_file, outputs=self.outputs
+            self.path,
+            self.layer,
+            self.srs_wkt,
+            geometry,
+            list(fields),
+            self.replace_file,
+            outputs=self.outputs,
+            style=self.style,
         )
         return self
 

@@ -174,6 +174,9 @@ def test_a_tiled_run_streams_a_conforming_tin_within_tolerance(capsys, tmp_path)
     defects = conformity_defects(cols.astype(np.int64), grid_rows.astype(np.int64), triangles)
     assert not any(defects.values()), defects
     assert feature_count(vertices) == results["VERTEX_COUNT"]
+    # Streamed tile by tile, styled as a whole run's layers are.
+    assert default_styles(output) == {"tiled": shipped_style("tin_slope.qml")}
+    assert default_styles(vertices) == {"tiled_vertices": shipped_style("tin_vertices.qml")}
 
 
 def test_bad_usage_exits_with_2_and_argparses_message(capsys, tmp_path):

@@ -55,7 +55,9 @@ class TerrainTilesAlgorithm(CheckedAlgorithm):
                 "(the DEM in EPSG:4326 at the level's sample spacing): ε at the maximum zoom, doubled at each level "
                 "up but never above Cesium's own geometric error for the level, so that Cesium refines where it "
                 "should; layer.json states each level's error. Neighbouring tiles share exactly the "
-                "same border vertices, so the terrain has no cracks. Tiles entirely in nodata are not written. "
+                "same border vertices, so the terrain has no cracks. Tiles entirely in nodata are not written, but for "
+                "the parents of written tiles, which Cesium needs: the ellipsoid where the DEM gives their level no "
+                "triangle. "
                 "A DEM in another CRS is reprojected to EPSG:4326, its heights in metres."
             ),
         )
@@ -80,8 +82,8 @@ class TerrainTilesAlgorithm(CheckedAlgorithm):
                 minValue=0,
             ),
             self.tr(
-                "the coarsest level written; 0 has the two root tiles of the globe, which Cesium needs unless "
-                "another server provides them."
+                "the coarsest level made from the DEM; below it only its tiles' ancestors are written, on the "
+                "ellipsoid, down to the two root tiles Cesium starts from."
             ),
         )
         self.add(
@@ -126,8 +128,9 @@ class TerrainTilesAlgorithm(CheckedAlgorithm):
                 True,
             ),
             self.tr(
-                "write the metadata extension into every tile: JSON with its level and the level's error "
-                "(read with requestMetadata: true)."
+                "write the metadata extension into every tile: JSON with its level and the level's error, and on "
+                "every 10th level its descendants' availability (layer.json's metadataAvailability, as Cesium "
+                "reads it)."
             ),
         )
         self.add(

@@ -55,8 +55,9 @@ def assert_pyramid_layout(folder, bounds, min_zoom, max_zoom):
 
     Its tiles are exactly those layer.json lists, each meeting ``bounds``; at level 0 both root
     tiles (Cesium requests them whatever layer.json says); the most detailed level covers
-    ``bounds`` whole (a DEM without nodata); and every tile above ``min_zoom`` has its parent,
-    as Cesium takes a tile to be available when a tile under its centre is.
+    ``bounds`` whole (a DEM without nodata); every tile has its parent, as Cesium takes a tile
+    to be available when a tile under its centre is; and below ``min_zoom`` there are only those
+    parents.
     """
     layer = layer_json(folder)
     assert layer["tilejson"] == "2.1.0" and layer["format"] == "quantized-mesh-1.0", layer
@@ -64,14 +65,17 @@ def assert_pyramid_layout(folder, bounds, min_zoom, max_zoom):
     assert layer["tiles"] and all(template.startswith("{z}/{x}/{y}.terrain") for template in layer["tiles"])
     tiles = tiles_on_disk(folder)
     assert tiles == available_tiles(layer), "the tiles written are those layer.json says are available"
-    assert {level for level, _, _ in tiles} <= set(range(min_zoom, max_zoom + 1))
-    for level in range(min_zoom, max_zoom + 1):
+    assert {level for level, _, _ in tiles} <= set(range(max_zoom + 1))
+    for level in range(max_zoom + 1):
         written = {(x, y) for z, x, y in tiles if z == level}
         if level == 0:
             assert written == {(0, 0), (1, 0)}, "both root tiles"
         else:
             assert written <= covering_tiles(level, bounds), f"level {level} has a tile off the DEM"
     assert {(x, y) for z, x, y in tiles if z == max_zoom} == covering_tiles(max_zoom, bounds)
-    orphans = sorted((z, x, y) for z, x, y in tiles if z > min_zoom and (z - 1, x // 2, y // 2) not in tiles)
+    orphans = sorted((z, x, y) for z, x, y in tiles if z > 0 and (z - 1, x // 2, y // 2) not in tiles)
     assert not orphans, f"tiles without their parent: {orphans[:5]}"
+    parents = {(z - 1, x // 2, y // 2) for z, x, y in tiles if z > 0}
+    extra = sorted((z, x, y) for z, x, y in tiles if 0 < z < min_zoom and (z, x, y) not in parents)
+    assert not extra, f"tiles below the minimum zoom that are no tile's parent: {extra[:5]}"
     return layer, tiles

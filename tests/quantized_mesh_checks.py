@@ -202,3 +202,34 @@ def occluded(camera, point):
     vt = point - camera
     vt_dot_vc = -(vt @ camera)
     return bool(vt_dot_vc > vh_squared and vt_dot_vc * vt_dot_vc / (vt @ vt) > vh_squared)
+
+
+def cesium_metadata_availability(layer, tiles):
+    """The tiles CesiumJS's CesiumTerrainProvider (1.148) finds available in a pyramid whose
+    layer.json lists the metadata extension, read as it reads them: both root tiles, then the
+    ranges under ``available`` in the metadata of each tile it finds (``available[k]`` is level
+    ``level + k + 1``, TMS rows), tiles taken from the root down.  Asserts what Cesium relies on:
+    ``metadataAvailability`` in layer.json (without it CesiumJS fails on every tile with
+    metadata), and ranges listed only by a tile on a level that is a multiple of it, each range
+    its descendants at most that many levels below (getAvailabilityTile's availability tile)."""
+    step = layer.get("metadataAvailability")
+    assert isinstance(step, int) and step > 0, "metadata extension without metadataAvailability: Cesium fails"
+    found = {(0, 0, 0), (0, 1, 0)}
+    for key in sorted(tiles):
+        level, x, y = key
+        if key not in found:
+            continue  # never requested: no tile Cesium read says it is there
+        listed = (tiles[key].metadata() or {}).get("available", [])
+        assert not listed or level % step == 0, f"tile {key} lists availability off a multiple of {step}"
+        assert len(listed) <= step, f"tile {key} lists more levels than metadataAvailability"
+        for offset, ranges in enumerate(listed):
+            below = offset + 1
+            for r in ranges:
+                span = {
+                    (level + below, i, j)
+                    for i in range(r["startX"], r["endX"] + 1)
+                    for j in range(r["startY"], r["endY"] + 1)
+                }
+                assert all((i >> below, j >> below) == (x, y) for _, i, j in span), f"tile {key} lists others' tiles"
+                found |= span
+    return found

@@ -45,7 +45,8 @@ def add_parser(subparsers, parents):
         type=int,
         metavar="LEVEL",
         default=parameter_default(write_pyramid, "min_zoom"),
-        help="the coarsest level written; 0 has the globe's two root tiles (default: %(default)s)",
+        help="the coarsest level made from the DEM; below it only its tiles' ancestors, on the ellipsoid "
+        "(default: %(default)s)",
     )
     levels.add_argument(
         "--max-zoom",

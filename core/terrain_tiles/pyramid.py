@@ -1,7 +1,7 @@
 """A DEM to a Cesium quantized-mesh-1.0 terrain pyramid within a stated error per level:
 :func:`write_pyramid`.
 
-Each level is made in four steps:
+Levels are made from ``max_zoom`` down to 0, each in four steps:
 
 1. the DEM is reprojected by GDAL to EPSG:4326 (heights in metres, nodata kept) on the level's
    grid (:mod:`.scheme`): ``TILE_CELLS`` cells a tile, cell centres on every tile boundary, over
@@ -23,15 +23,31 @@ Each level is made in four steps:
    ``UV_STEP``, border vertices at 0 or 32767 on their edge.
 
 Tiles without a valid cell are not written and are not ``available`` (nor, in *holes* mode, tiles
-whose valid cells are lone cells or lines one cell wide, which no triangle holds), except the two
-root tiles:
-Cesium requests them whatever ``available`` says, so a root tile the DEM does not reach is the
-ellipsoid's surface (height 0) on a regular grid.  Tiles are stored gzipped under their
-``.terrain`` names, to be served with ``Content-Encoding: gzip`` as Cesium's terrain servers do.
-``layer.json`` (tilejson 2.1.0) lists the levels' ``available`` tiles and, under ``metadata``,
-each level's error with the two values it is chosen from (:func:`.scheme.level_error`).  The
-folder is written beside its destination, with the levels' rasters, and moved into place only
-when the whole pyramid is done; a failure or a cancel leaves what was there.
+whose valid cells are lone cells or lines one cell wide, which no triangle holds), except the
+ancestors of written tiles: Cesium takes every ancestor of an available tile to be available
+(``TileAvailability.isTileAvailable`` is "a tile at least that deep is under the tile's centre")
+and requests the two root tiles whatever ``available`` says.  So every parent of a written tile
+is written and ``available``, down to both roots; one the DEM gives no triangle at its level
+(the DEM is smaller than the level's sample spacing there, or, in *holes* mode, holds only lone
+cells there) is the ellipsoid's surface (height 0, no error stated) on a regular grid, a stand-in
+Cesium draws until its children load.  Levels below ``min_zoom`` are made of such ancestors
+only: the DEM's terrain appears from ``min_zoom`` on, and the pyramid still loads on its own.
+Tiles are stored gzipped under their ``.terrain`` names, to be served with
+``Content-Encoding: gzip`` as Cesium's terrain servers do.  ``layer.json`` (tilejson 2.1.0) lists
+the levels' ``available`` tiles and, under ``metadata``, each level's error with the two values it
+is chosen from (:func:`.scheme.level_error`) and the ellipsoid tiles of each level.  The folder is
+written beside its destination, with the levels' rasters, and moved into place only when the
+whole pyramid is done; a failure or a cancel leaves what was there.
+
+With the metadata extension, each tile's JSON holds its level and, for a tile of the DEM, the
+level's error and the tile's error bound (``"ellipsoid": true`` for a stand-in).  Cesium reads
+that extension only from a layer whose ``layer.json`` has ``metadataAvailability`` (without it,
+CesiumJS fails on every tile), and then takes its availability from the tiles rather than from
+``layer.json``: ``metadataAvailability`` is :data:`METADATA_AVAILABILITY_LEVELS`, and each tile on
+a level ``L`` that is a multiple of it lists under ``available`` the ranges of its descendants on
+levels ``L + 1`` … ``L + N`` (one list a level, TMS rows as in ``layer.json``; levels are made from
+the deepest up, so they are known when the tile is written).  ``layer.json`` keeps its full
+``available`` for clients without the extension.
 
 The error is stated on the level's EPSG:4326 grid, between the TIN interpolated linearly in
 longitude and latitude and the reprojected DEM's cell values; nodata as ``nodata_mode`` says
@@ -74,8 +90,11 @@ from .scheme import (
 DEFAULT_NODATA_MODE = "fill"
 # Deeper levels have samples a few centimetres apart: a DEM that fine is not a terrain pyramid's.
 MAX_ZOOM_LIMIT = 24
-# A root tile the DEM does not reach: the ellipsoid on this many cells a side.
-EMPTY_ROOT_CELLS = 32
+# A tile of the ellipsoid (an ancestor the DEM gives no triangle): a grid of this many cells a side.
+ELLIPSOID_CELLS = 32
+# layer.json's metadataAvailability: tiles on levels that are multiples of it list their
+# descendants' availability on the next this many levels (as Cesium World Terrain does).
+METADATA_AVAILABILITY_LEVELS = 10
 # The band units that are metres; any other unit the DEM states is refused.
 METRE_UNITS = ("", "m", "metre", "metres", "meter", "meters")
 # A DEM wider than twice this many cells gets overviews down to this size for the coarse levels.
@@ -106,6 +125,8 @@ class LevelResult:
         of a vertex height.
     n_tiles, n_bytes, n_vertices, n_triangles : int
         Tiles written (gzipped bytes) and their vertices and triangles.
+    n_ellipsoid_tiles : int
+        Of ``n_tiles``, the ancestors the DEM gives no triangle at this level: the ellipsoid.
     """
 
     level: int
@@ -119,12 +140,14 @@ class LevelResult:
     n_bytes: int
     n_vertices: int
     n_triangles: int
+    n_ellipsoid_tiles: int
 
 
 @dataclass(frozen=True)
 class PyramidResult:
     """A written pyramid: its folder, ε, the DEM's bounds in degrees ``(west, south, east,
-    north)``, and its levels from ``min_zoom`` to ``max_zoom``."""
+    north)``, its levels from ``min_zoom`` to ``max_zoom``, and the tiles and bytes of the levels
+    below ``min_zoom`` (ancestors on the ellipsoid, a count a level from 0)."""
 
     folder: str
     tolerance: float
@@ -132,14 +155,16 @@ class PyramidResult:
     min_zoom: int
     max_zoom: int
     levels: tuple
+    ancestor_tiles: tuple = ()
+    ancestor_bytes: int = 0
 
     @property
     def n_tiles(self):
-        return sum(level.n_tiles for level in self.levels)
+        return sum(level.n_tiles for level in self.levels) + sum(self.ancestor_tiles)
 
     @property
     def n_bytes(self):
-        return sum(level.n_bytes for level in self.levels)
+        return sum(level.n_bytes for level in self.levels) + self.ancestor_bytes
 
 
 def default_max_zoom(source: Union[PathArg, RasterSource], band: int = 1) -> int:
@@ -184,13 +209,15 @@ def write_pyramid(
     tolerance : float
         ε at ``max_zoom``, metres, > 0.
     min_zoom, max_zoom : int
-        The levels written; ``max_zoom`` None for :func:`default_max_zoom`.  Cesium starts from
-        level 0's two root tiles: a pyramid from a higher ``min_zoom`` needs them from elsewhere.
+        The levels made from the DEM; ``max_zoom`` None for :func:`default_max_zoom`.  Below
+        ``min_zoom`` only the ancestors of its tiles are written, on the ellipsoid, down to the
+        two root tiles Cesium starts from.
     nodata_mode : {"fill", "outline", "holes"}
         How tiles partly on nodata are meshed (as ``simplifydem``'s NODATA_MODE).
     normals, metadata : bool
         Add the oct-encoded vertex normals extension; the metadata extension (each tile's level,
-        level error and error bound as JSON).
+        level error and error bound as JSON, and the availability of its descendants on levels
+        that are multiples of ``METADATA_AVAILABILITY_LEVELS``).
     memory_limit : float
         MiB the engine may use, 0 for three quarters of the memory available (as ``simplifydem``).
     workers : int
@@ -237,41 +264,47 @@ def write_pyramid(
     )
     check_tiled(options, "a terrain pyramid is tiled")
     _check_memory(options)
-    errors = [level_error(level, max_zoom, tolerance) for level in range(min_zoom, max_zoom + 1)]
+    # The deepest level first: a tile's descendants are known when it is written (its ancestors
+    # are written for them, and its metadata lists their availability).
+    errors = [level_error(level, max_zoom, tolerance) for level in range(max_zoom, min_zoom - 1, -1)]
     heights = {error.level: _HeightQuantizer.for_level(dem, error, tolerance) for error in errors}
     ranges = {error.level: _level_tiles(error.level, dem.bounds) for error in errors}
     weights = np.array([ranges[e.level].count for e in errors], dtype=np.float64)
     shares = np.concatenate([[0.0], np.cumsum(100.0 * weights / weights.sum())])
-    levels, available = [], {}
+    levels = []
     # The levels' rasters go beside the pyramid, on the disk chosen for it, not to a small /tmp.
     with _StagedFolder(folder) as staging, tempfile.TemporaryDirectory(prefix=".levels.", dir=staging.parent) as work:
+        files = _TileFiles(staging.path, normals, metadata, max_zoom)
         source_vrt = dem.band_vrt(os.path.join(work, "source.vrt"))
         for k, error in enumerate(errors):
             level_progress = None
             if progress is not None:
                 level_progress = _scaled(progress, shares[k], shares[k + 1])
-            result, tiles = _write_level(
+            result = _write_level(
                 source_vrt,
                 dem,
                 ranges[error.level],
                 error,
                 heights[error.level],
                 options,
-                staging.path,
+                files,
                 work,
-                normals,
-                metadata,
                 level_progress,
                 is_cancelled,
             )
             levels.append(result)
-            available[error.level] = tiles
             if log is not None:
+                stand_ins = f" ({result.n_ellipsoid_tiles} on the ellipsoid)" if result.n_ellipsoid_tiles else ""
                 log(
-                    f"level {error.level}: {result.n_tiles} tile(s), {result.n_bytes} bytes, error at most "
-                    f"{result.max_error:.3g} m of {error.error:.3g} m"
+                    f"level {error.level}: {result.n_tiles} tile(s){stand_ins}, {result.n_bytes} bytes, error at "
+                    f"most {result.max_error:.3g} m of {error.error:.3g} m"
                 )
-        _write_layer_json(staging.path, dem, tolerance, min_zoom, max_zoom, levels, available, normals, metadata)
+        for level in range(min_zoom - 1, -1, -1):
+            count = files.write_ancestors(level)
+            if log is not None:
+                log(f"level {level}: {count} tile(s) on the ellipsoid, ancestors of level {min_zoom}'s")
+        levels.reverse()
+        _write_layer_json(staging.path, dem, tolerance, min_zoom, max_zoom, levels, files)
     if progress is not None:
         progress(100.0)
     return PyramidResult(
@@ -281,6 +314,8 @@ def write_pyramid(
         min_zoom=min_zoom,
         max_zoom=max_zoom,
         levels=tuple(levels),
+        ancestor_tiles=tuple(len(files.ellipsoid[level]) for level in range(min_zoom)),
+        ancestor_bytes=sum(files.n_bytes[level] for level in range(min_zoom)),
     )
 
 
@@ -471,10 +506,9 @@ class _HeightQuantizer:
         return k.astype(np.uint16), float(np.abs(decoded - z).max(initial=0.0))
 
 
-def _write_level(
-    source_vrt, dem, tiles, error, heights, options, folder, work, normals, metadata, progress, is_cancelled
-):
-    """Reproject, simplify and write one level; its :class:`LevelResult` and written tiles."""
+def _write_level(source_vrt, dem, tiles, error, heights, options, files, work, progress, is_cancelled):
+    """Reproject, simplify and write one level, then, on the ellipsoid, its tiles that are parents
+    of the deeper level's but that the DEM gave no triangle; its :class:`LevelResult`."""
     raster = _reproject(source_vrt, dem, tiles, os.path.join(work, f"level_{tiles.level}.tif"), is_cancelled)
     level_source = RasterSource.open(raster)
     level_options = SimplifyOptions(
@@ -487,10 +521,10 @@ def _write_level(
         workers=options.workers,
         max_hours=0,
     )
-    writer = _TileWriter(folder, tiles, level_source, error, heights, normals, metadata)
+    writer = _TileWriter(files, tiles, level_source, error, heights)
     max_error = 0.0
     try:
-        # A DEM smaller than a cell of a coarse level has no sample there: no tile to write.
+        # A DEM smaller than a cell of a coarse level has no sample there: no tile of the DEM.
         if _has_valid_cell(level_source):
             run = raster_to_tin(
                 level_source,
@@ -503,16 +537,13 @@ def _write_level(
             max_error = run.max_error + writer.rounding
     finally:
         os.unlink(raster)
-    if tiles.level == 0:
-        for x in (0, 1):
-            if (x, 0) not in writer.written:
-                writer.write(_empty_root(x))
+    files.write_ancestors(tiles.level)
     if max_error > error.error:
         raise InternalError(
             f"internal error: level {tiles.level}'s tiles are within {max_error:g} m, above its error of "
             f"{error.error:g} m; please report this with the DEM"
         )
-    result = LevelResult(
+    return LevelResult(
         level=tiles.level,
         error=error.error,
         doubled_error=error.doubled,
@@ -520,12 +551,12 @@ def _write_level(
         refine_tolerance=heights.refine_tolerance,
         height_step=heights.step,
         max_error=max_error,
-        n_tiles=len(writer.written),
-        n_bytes=writer.n_bytes,
+        n_tiles=len(files.available[tiles.level]),
+        n_bytes=files.n_bytes[tiles.level],
         n_vertices=writer.n_vertices,
         n_triangles=writer.n_triangles,
+        n_ellipsoid_tiles=len(files.ellipsoid[tiles.level]),
     )
-    return result, sorted(writer.written)
 
 
 def _reproject(source_vrt, dem, tiles, path, is_cancelled=None):
@@ -564,26 +595,72 @@ def _reproject(source_vrt, dem, tiles, path, is_cancelled=None):
     return path
 
 
-def _empty_root(x):
-    """Root tile ``x`` on the ellipsoid (height 0): a regular grid, two triangles a cell."""
-    count = EMPTY_ROOT_CELLS + 1
-    steps = np.rint(np.arange(count) * QUANTIZED_MAX / EMPTY_ROOT_CELLS).astype(np.uint16)
+def _ellipsoid_tile(level, x, y):
+    """Tile ``x, y`` of ``level`` on the ellipsoid (height 0): a regular grid, two triangles a cell."""
+    count = ELLIPSOID_CELLS + 1
+    steps = np.rint(np.arange(count) * QUANTIZED_MAX / ELLIPSOID_CELLS).astype(np.uint16)
     v, u = np.meshgrid(steps, steps, indexing="ij")
     index = np.arange(count * count).reshape(count, count)
     a, b, c, d = index[:-1, :-1], index[:-1, 1:], index[1:, :-1], index[1:, 1:]
     triangles = np.concatenate([np.stack([a, b, d], -1).reshape(-1, 3), np.stack([a, d, c], -1).reshape(-1, 3)])
-    return QuantizedTile(0, x, 0, u.ravel(), v.ravel(), np.zeros(count * count, np.uint16), triangles, 0.0, 0.0)
+    return QuantizedTile(level, x, y, u.ravel(), v.ravel(), np.zeros(count * count, np.uint16), triangles, 0.0, 0.0)
+
+
+class _TileFiles:
+    """The pyramid's tiles, each encoded, gzipped and written to ``{level}/{x}/{y}.terrain`` in the
+    staging folder; per level, the tiles written (``available``), those on the ellipsoid and
+    their bytes."""
+
+    def __init__(self, folder, normals, metadata, max_zoom):
+        self.folder, self.normals, self.metadata, self.max_zoom = folder, normals, metadata, max_zoom
+        self.available = {level: set() for level in range(max_zoom + 1)}
+        self.ellipsoid = {level: set() for level in range(max_zoom + 1)}
+        self.n_bytes = dict.fromkeys(range(max_zoom + 1), 0)
+
+    def write(self, tile, meta):
+        """Write ``tile``; ``meta`` is its metadata JSON object (written when the extension is on)."""
+        if self.metadata:
+            meta = {"level": tile.level, **meta}
+            if tile.level % METADATA_AVAILABILITY_LEVELS == 0:
+                meta["available"] = self.descendant_ranges(tile.level, tile.x, tile.y)
+        data = gzip.compress(encode_tile(tile, self.normals, meta if self.metadata else None), mtime=0)
+        path = os.path.join(self.folder, str(tile.level), str(tile.x), f"{tile.y}.terrain")
+        os.makedirs(os.path.dirname(path), exist_ok=True)
+        with open(path, "wb") as out:
+            out.write(data)
+        self.available[tile.level].add((tile.x, tile.y))
+        self.n_bytes[tile.level] += len(data)
+
+    def descendant_ranges(self, level, x, y):
+        """The ``available`` ranges of tile ``level/x/y``'s descendants, one list for each of the
+        next ``METADATA_AVAILABILITY_LEVELS`` levels of the pyramid."""
+        out = []
+        for below in range(1, min(METADATA_AVAILABILITY_LEVELS, self.max_zoom - level) + 1):
+            under = {(i, j) for i, j in self.available[level + below] if (i >> below, j >> below) == (x, y)}
+            out.append(available_ranges(under))
+        return out
+
+    def write_ancestors(self, level):
+        """Write, on the ellipsoid, the tiles of ``level`` that are parents of written tiles (both
+        roots at level 0) but are not written; how many."""
+        needed = {(x // 2, y // 2) for x, y in self.available.get(level + 1, ())}
+        if level == 0:
+            needed |= {(0, 0), (1, 0)}
+        missing = sorted(needed - self.available[level])
+        for x, y in missing:
+            self.write(_ellipsoid_tile(level, x, y), {"ellipsoid": True})
+        self.ellipsoid[level].update(missing)
+        return len(missing)
 
 
 class _TileWriter:
     """A sink of the engine (:mod:`..tiles.sinks`): each tile's block, as it arrives, written as a
-    terrain tile in the staging folder."""
+    terrain tile of the level."""
 
-    def __init__(self, folder, tiles, source, error, heights, normals, metadata):
-        self.folder, self.tiles, self.source, self.error, self.heights = folder, tiles, source, error, heights
-        self.normals, self.metadata = normals, metadata
-        self.written, self.rounding = set(), 0.0
-        self.n_bytes = self.n_vertices = self.n_triangles = 0
+    def __init__(self, files, tiles, source, error, heights):
+        self.files, self.tiles, self.source, self.error, self.heights = files, tiles, source, error, heights
+        self.rounding = 0.0
+        self.n_vertices = self.n_triangles = 0
 
     def __enter__(self):
         return self
@@ -618,25 +695,14 @@ class _TileWriter:
             min_height=self.heights.low,
             max_height=self.heights.high,
         )
-        self.write(tile, float(block.max_error.max(initial=0.0)) + rounding)
-
-    def write(self, tile, error_bound=0.0):
-        meta = None
-        if self.metadata:
-            meta = {"level": tile.level, "levelError": self.error.error, "maxError": error_bound}
-        data = gzip.compress(encode_tile(tile, self.normals, meta), mtime=0)
-        path = os.path.join(self.folder, str(tile.level), str(tile.x), f"{tile.y}.terrain")
-        os.makedirs(os.path.dirname(path), exist_ok=True)
-        with open(path, "wb") as out:
-            out.write(data)
-        self.written.add((tile.x, tile.y))
-        self.n_bytes += len(data)
+        bound = float(block.max_error.max(initial=0.0)) + rounding
+        self.files.write(tile, {"levelError": self.error.error, "maxError": bound})
         self.n_vertices += len(tile.u)
         self.n_triangles += len(tile.triangles)
 
 
-def _write_layer_json(folder, dem, tolerance, min_zoom, max_zoom, levels, available, normals, metadata):
-    extensions = (["octvertexnormals"] if normals else []) + (["metadata"] if metadata else [])
+def _write_layer_json(folder, dem, tolerance, min_zoom, max_zoom, levels, files):
+    extensions = (["octvertexnormals"] if files.normals else []) + (["metadata"] if files.metadata else [])
     layer = {
         "tilejson": "2.1.0",
         "name": os.path.splitext(os.path.basename(dem.source.path))[0],
@@ -650,7 +716,7 @@ def _write_layer_json(folder, dem, tolerance, min_zoom, max_zoom, levels, availa
         "bounds": list(dem.bounds),
         "minzoom": min_zoom,
         "maxzoom": max_zoom,
-        "available": [available_ranges(available.get(level, ())) for level in range(max_zoom + 1)],
+        "available": [available_ranges(files.available[level]) for level in range(max_zoom + 1)],
         "extensions": extensions,
         "metadata": {
             "tolerance": tolerance,
@@ -666,8 +732,12 @@ def _write_layer_json(folder, dem, tolerance, min_zoom, max_zoom, levels, availa
                 }
                 for level in levels
             ],
+            "ellipsoidTiles": [len(files.ellipsoid[level]) for level in range(max_zoom + 1)],
         },
     }
+    if files.metadata:
+        # Cesium reads the tiles' metadata only with this, and then their availability (see above).
+        layer["metadataAvailability"] = METADATA_AVAILABILITY_LEVELS
     with open(os.path.join(folder, "layer.json"), "w", encoding="utf-8") as out:
         json.dump(layer, out, indent=1)
 

@@ -64,7 +64,7 @@ def test_the_front_range_becomes_a_pyramid_to_the_level_of_its_cells(run, record
     # Every level's error is said in the log, ε at the most detailed.
     levels = [line for line in recording_feedback.infos if line.startswith("Terrain tiles: level ")]
     assert len(levels) == FRONT_RANGE_MAX_ZOOM + 1
-    assert levels[-1].startswith(f"Terrain tiles: level {FRONT_RANGE_MAX_ZOOM}:") and " of 10 m" in levels[-1]
+    assert levels[0].startswith(f"Terrain tiles: level {FRONT_RANGE_MAX_ZOOM}:") and " of 10 m" in levels[0]
     assert recording_feedback.progress[-1] == 100
 
 
@@ -85,7 +85,7 @@ def test_qgis_process_writes_the_levels_asked_for(qgis_process, tmp_path):
     assert completed.returncode == 0, completed.stderr
     results = json.loads(completed.stdout)["results"]
     layer, tiles = assert_pyramid_layout(folder, dem_bounds(FRONT_RANGE), 7, 9)
-    assert {level for level, _, _ in tiles} == {7, 8, 9}
+    assert {level for level, _, _ in tiles} == set(range(10)), "levels 7 to 9 and, below, their ancestors"
     assert results["TILE_COUNT"] == len(tiles) and results["LEVELS"] == 3
     assert layer["extensions"] == ["octvertexnormals"]
 
@@ -114,5 +114,5 @@ def test_a_cancel_leaves_the_pyramid_there_before(run, tmp_path, qgis_app):
     with pytest.raises(QgsProcessingException, match="Cancelled: no output was written"):
         run(ALGORITHM, parameters, feedback=feedback)
     assert {path: path.read_bytes() for path in folder.rglob("*") if path.is_file()} == before
-    assert {level for level, _, _ in tiles_on_disk(folder)} == {8}
+    assert {level for level, _, _ in tiles_on_disk(folder)} == set(range(9))
     assert [path.name for path in tmp_path.iterdir()] == ["tiles"], "no staged folder left behind"

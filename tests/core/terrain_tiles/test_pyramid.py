@@ -1,8 +1,9 @@
 """The terrain pyramid read back by the tests' own quantized-mesh reader (tests/quantized_mesh_checks.py):
 every tile decodes, is within its level's error at every valid cell of the level's reprojected DEM
 (core's independent evaluator), shares its borders bit for bit with its neighbours, lists its
-edges completely, and has a header that holds and hides its vertices; layer.json says what is on
-disk."""
+edges completely, and has a header that holds and hides its vertices; every tile's parent is
+written (the ellipsoid where the DEM gives its level no triangle there); layer.json and, as
+Cesium reads them, the tiles' metadata say what is on disk."""
 
 import json
 import math
@@ -10,7 +11,15 @@ import math
 import numpy as np
 import pytest
 from osgeo import gdal, osr
-from quantized_mesh_checks import MAX_SHORT, available_tiles, horizon_margins, occluded, read_pyramid, to_ecef
+from quantized_mesh_checks import (
+    MAX_SHORT,
+    available_tiles,
+    cesium_metadata_availability,
+    horizon_margins,
+    occluded,
+    read_pyramid,
+    to_ecef,
+)
 from sample_dems import FRONT_RANGE, FRONT_RANGE_TOLERANCE, TIDAL_MARSH, TIDAL_MARSH_TOLERANCE
 from tin_checks import coverable_by_brute_force
 
@@ -257,6 +266,59 @@ def test_every_valid_cell_is_within_its_levels_error(pyramid):
         assert measured.max_error <= result.levels[level].max_error + 1e-9
 
 
+def assert_ancestors_written(layer, tiles, min_zoom):
+    """Every tile's parent is written, down to both roots; the tiles not made from the DEM (all
+    of those below ``min_zoom``) are the ellipsoid, parents of written tiles, said so in their
+    metadata and counted in layer.json; Cesium finds every tile from the tiles' metadata.
+    Returns the ellipsoid tiles."""
+    orphans = sorted(key for key in tiles if key[0] > 0 and (key[0] - 1, key[1] // 2, key[2] // 2) not in tiles)
+    assert not orphans, f"Cesium takes these tiles' parents to be available: {orphans[:5]}"
+    assert {(0, 0, 0), (0, 1, 0)} <= set(tiles)
+    stand_ins = set(tiles) - set(data_tiles(tiles))
+    assert {key for key in tiles if key[0] < min_zoom} <= stand_ins
+    for level, x, y in stand_ins:
+        tile = tiles[(level, x, y)]
+        assert (tile.positions()[2] == 0).all(), "a stand-in is the ellipsoid's surface"
+        children = {(level + 1, 2 * x + dx, 2 * y + dy) for dx in (0, 1) for dy in (0, 1)}
+        assert level == 0 or children & set(tiles), f"tile {level}/{x}/{y} is neither of the DEM nor a parent"
+        meta = tile.metadata()
+        assert meta is None or (meta["ellipsoid"] is True and meta["level"] == level)
+    counts = layer["metadata"]["ellipsoidTiles"]
+    assert counts == [sum(1 for key in stand_ins if key[0] == level) for level in range(len(layer["available"]))]
+    if "metadata" in layer["extensions"]:
+        assert cesium_metadata_availability(layer, tiles) == set(tiles)
+    else:
+        assert "metadataAvailability" not in layer and not any(tile.metadata() for tile in tiles.values())
+    return stand_ins
+
+
+def test_every_tiles_parent_is_written_and_cesium_finds_every_tile(pyramid):
+    dem, _, mode, _, layer, tiles = pyramid
+    assert layer["metadataAvailability"] == 10
+    stand_ins = assert_ancestors_written(layer, tiles, 0)
+    # The ellipsoid only where the level's grid has no valid cell a triangle can hold in the tile.
+    for level in sorted({key[0] for key in stand_ins}):
+        _, valid, x0, y1 = level_raster(dem, layer["bounds"], level)
+        held = triangulable(valid, mode)
+        for _, x, y in (key for key in stand_ins if key[0] == level):
+            top, left = (y1 - y) * TILE_CELLS, (x - x0) * TILE_CELLS
+            if 0 <= top < held.shape[0] and 0 <= left < held.shape[1]:
+                window = held[top : top + TILE_CELLS + 1, left : left + TILE_CELLS + 1]
+                assert not window.any(), f"tile {level}/{x}/{y} is the ellipsoid over valid cells"
+    # The Front Range DEM is smaller than a sample of levels 1 to 3: their tiles are stand-ins.
+    if dem == str(FRONT_RANGE):
+        assert {key[0] for key in stand_ins} == {0, 1, 2, 3}
+
+
+def test_levels_below_the_minimum_hold_the_ancestors_on_the_ellipsoid(tmp_path):
+    write_pyramid(FRONT_RANGE, tmp_path / "tiles", 20, min_zoom=6, max_zoom=7, metadata=False, workers=1)
+    layer, tiles = read_pyramid(tmp_path / "tiles")
+    stand_ins = assert_ancestors_written(layer, tiles, 6)
+    assert {key for key in tiles if key[0] < 6} == stand_ins
+    assert [len([key for key in tiles if key[0] == level]) for level in range(6)] == [2, 1, 1, 1, 1, 1]
+    assert available_tiles(layer) == set(tiles)
+
+
 def test_default_max_zoom_matches_the_dem_cell_size():
     # 3 arc-seconds: level 10 has 180° / 2^10 / 217 = 2.9 arc-seconds between samples.
     assert default_max_zoom(FRONT_RANGE) == 10
@@ -312,9 +374,10 @@ def test_worker_processes_write_the_same_pyramid_with_progress(tmp_path):
     for name in files:
         assert (alone / name).read_bytes() == (pooled / name).read_bytes(), name
     assert percents == sorted(percents) and percents[-1] == 100.0
-    # Levels below the minimum are listed empty: Cesium counts available from level 0.
-    layer = json.loads((alone / "layer.json").read_text())
-    assert layer["available"][:8] == [[]] * 8 and all(layer["available"][8:])
+    # Below the minimum, only the ancestors, on the ellipsoid: Cesium finds every tile.
+    layer, tiles = read_pyramid(alone)
+    assert {key[0] for key in assert_ancestors_written(layer, tiles, 8)} == set(range(8))
+    assert all(layer["available"])
 
 
 def test_a_scaled_band_with_nodata_makes_the_pyramid_of_its_values(tmp_path):

@@ -1,7 +1,7 @@
 """A DEM to a Cesium quantized-mesh-1.0 terrain pyramid within a stated error per level:
 :func:`write_pyramid`.
 
-Levels are made from ``max_zoom`` down to 0, each in four steps:
+Levels are made from ``max_zoom`` down to ``min_zoom`` (the deepest first), each in four steps:
 
 1. the DEM is reprojected by GDAL to EPSG:4326 (heights in metres, nodata kept) on the level's
    grid (:mod:`.scheme`): ``TILE_CELLS`` cells a tile, cell centres on every tile boundary, over
@@ -20,7 +20,8 @@ Levels are made from ``max_zoom`` down to 0, each in four steps:
    error (measured: engine error plus the largest vertex rounding, checked against it);
 4. every tile with a triangle and a valid cell is encoded (:mod:`.quantized_mesh`), gzipped and
    written to ``{level}/{x}/{y}.terrain`` as it arrives; ``u, v`` are exact multiples of
-   ``UV_STEP``, border vertices at 0 or 32767 on their edge.
+   ``UV_STEP``, border vertices at 0 or 32767 on their edge; then the level's missing parents
+   of the deeper level's tiles (below).
 
 Tiles without a valid cell are not written and are not ``available`` (nor, in *holes* mode, tiles
 whose valid cells are lone cells or lines one cell wide, which no triangle holds), except the
@@ -52,7 +53,9 @@ the deepest up, so they are known when the tile is written).  ``layer.json`` kee
 The error is stated on the level's EPSG:4326 grid, between the TIN interpolated linearly in
 longitude and latitude and the reprojected DEM's cell values; nodata as ``nodata_mode`` says
 (*fill* by default: Cesium draws no globe where a tile has no triangle, so a tile only partly on
-the DEM is filled with the nearest valid heights rather than left with a hole).
+the DEM is filled with the nearest valid heights rather than left with a hole; the cells beyond
+the DEM's extent are filled so too, its edge heights stretched in fans across the rest of an edge
+tile, as the engine's fill does not tell them from voids inside the DEM).
 """
 
 import gzip

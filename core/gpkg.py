@@ -253,8 +253,9 @@ class LayerWriter:
 
     Notes
     -----
-    Memory is one batch of rows and the envelope of every row written (32 bytes a row), which the
-    R-tree's bulk load needs at the end.
+    Memory is one batch of rows and the R-tree box of every row written (16 bytes a row), which the
+    R-tree's bulk load needs at the end; the bulk load adds about as much again (its sort orders)
+    and one block of rows and nodes.
     """
 
     def __init__(self, path, layer, srs_wkt, geometry, fields, replace_file, outputs=None, style=None):
@@ -283,7 +284,7 @@ class LayerWriter:
 
         self._columns = ["fid", _GEOMETRY] + [name for name, _ in fields]
         self._extent = [np.inf, np.inf, -np.inf, -np.inf]
-        self._envelopes = []
+        self._boxes = []  # the R-tree box of every row, a block at a time
         if replace_file or not Path(path).exists():
             self._file = self._outputs.stage(path, check=self._check, companions=companions(path))
             dataset = _gdal_dataset(ogr.GetDriverByName("GPKG").CreateDataSource, self._file, path)
@@ -343,7 +344,7 @@ class LayerWriter:
         if len(blobs) == 0:
             return
         envelope = blobs[:, 8:40].copy().view("<f8")
-        self._envelopes.append(envelope)
+        self._boxes.append(_index_boxes(envelope))
         extent = self._extent
         self._extent = [
             min(extent[0], envelope[:, 0].min()),
@@ -351,18 +352,12 @@ class LayerWriter:
             max(extent[2], envelope[:, 1].max()),
             max(extent[3], envelope[:, 3].max()),
         ]
-        width = blobs.shape[1]
-        data = blobs.tobytes()
         with _database_errors(self.layer_id):
             _insert_rows(
                 self._connection,
                 self.layer,
                 self._columns,
-                [
-                    range(self.count + 1, self.count + 1 + len(blobs)),
-                    [data[k : k + width] for k in range(0, len(data), width)],
-                    *(_sql_values(values) for values in columns),
-                ],
+                [range(self.count + 1, self.count + 1 + len(blobs)), blobs, *columns],
             )
         self.count += len(blobs)
 
@@ -390,8 +385,10 @@ class LayerWriter:
 
     def _commit(self):
         connection, table = self._connection, self.layer
-        if self._envelopes:
-            _bulk_load_rtree(connection, f"rtree_{table}_{_GEOMETRY}", np.concatenate(self._envelopes))
+        if self._boxes:
+            boxes = np.concatenate(self._boxes)
+            self._boxes.clear()
+            _bulk_load_rtree(connection, f"rtree_{table}_{_GEOMETRY}", boxes)
         if _has_table(connection, "gpkg_ogr_contents"):
             connection.execute(
                 "UPDATE gpkg_ogr_contents SET feature_count = ? WHERE lower(table_name) = lower(?)", (self.count, table)
@@ -741,119 +738,151 @@ def quoted(identifier):
     return '"' + identifier.replace('"', '""') + '"'
 
 
-def _bulk_load_rtree(connection, rtree, envelopes):
-    """Fill the empty SQLite R-tree ``rtree`` (2-D, float32) with the boxes ``envelopes`` (rows
-    ``min_x, max_x, min_y, max_y``; entry ``i`` gets id ``i + 1``) by STR packing.
+def _bulk_load_rtree(connection, rtree, boxes):
+    """Fill the empty SQLite R-tree ``rtree`` (2-D, float32) with ``boxes`` (:func:`_index_boxes`;
+    entry ``i`` gets id ``i + 1``) by STR packing.
 
     SQLite's format (ext/rtree/rtree.c): ``<rtree>_node`` holds one blob per node, node 1 the
     root, all as long as the root; a node starts with the tree depth (root only) and its number
     of cells as big-endian 16-bit integers, then cells of a big-endian 64-bit id (a rowid in
-    leaves, a child node number above) and four big-endian float32 bounds, rounded outwards.
-    ``<rtree>_rowid`` maps each rowid to its leaf, ``<rtree>_parent`` each non-root node to its
-    parent.
+    leaves, a child node number above) and four big-endian float32 bounds.  ``<rtree>_rowid`` maps
+    each rowid to its leaf, ``<rtree>_parent`` each non-root node to its parent.  The levels are
+    numpy arrays of a few bytes an entry; nodes and rows are made and written a block at a time.
     """
     (node_size,) = connection.execute(f"SELECT length(data) FROM {quoted(rtree + '_node')} WHERE nodeno = 1").fetchone()
     capacity = (node_size - 4) // 24
+    levels = []  # bottom up: each level's boxes, their order by node, and the entries of each node
+    while True:
+        order, counts = _str_packing(boxes, capacity)
+        levels.append((boxes, order, counts))
+        if len(counts) == 1:
+            break
+        boxes = _node_boxes(boxes, order, counts, capacity)
+    # Node numbers: 1 for the root, then the levels from the top down.
+    first = [1] * len(levels)
+    for depth in range(len(levels) - 2, -1, -1):
+        first[depth] = first[depth + 1] + len(levels[depth + 1][2])
+    # Rowids in ascending order, so that their table grows at its end; then the nodes, bottom up.
+    _, order, counts = levels[0]
+    leaf = np.empty(len(order), np.min_scalar_type(first[0] + len(counts)))
+    for nodes, positions in _node_blocks(counts, capacity):
+        leaf[order[positions]] = np.repeat(np.arange(first[0] + nodes.start, first[0] + nodes.stop), counts[nodes])
+    _insert_rows(connection, f"{rtree}_rowid", ["rowid", "nodeno"], [range(1, len(leaf) + 1), leaf])
+    del leaf
+    connection.execute(f"DELETE FROM {quoted(rtree + '_node')}")
+    cell = np.dtype([("id", ">i8"), ("box", ">f4", (4,))])
+    for depth, (boxes, order, counts) in enumerate(levels):
+        first_id = 1 if depth == 0 else first[depth - 1]  # rowids, or the children's node numbers
+        for nodes, positions in _node_blocks(counts, capacity):
+            block_counts = counts[nodes]
+            node = np.repeat(np.arange(len(block_counts)), block_counts)
+            slot = np.arange(len(node)) - np.repeat(np.cumsum(block_counts) - block_counts, block_counts)
+            cells = np.zeros((len(block_counts), capacity), cell)
+            cells["id"][node, slot] = order[positions] + first_id
+            cells["box"][node, slot] = boxes[order[positions]]
+            blobs = np.zeros((len(block_counts), node_size), dtype=np.uint8)
+            blobs[:, 2:4] = block_counts.astype(">u2").view(np.uint8).reshape(-1, 2)
+            if depth == len(levels) - 1:
+                blobs[0, 0:2] = np.array([depth], ">u2").view(np.uint8)
+            blobs[:, 4 : 4 + 24 * capacity] = cells.view(np.uint8).reshape(len(block_counts), -1)
+            numbers = range(first[depth] + nodes.start, first[depth] + nodes.stop)
+            _insert_rows(connection, f"{rtree}_node", ["nodeno", "data"], [numbers, blobs])
+    for depth in range(1, len(levels)):
+        _, order, counts = levels[depth]
+        parents = np.repeat(np.arange(first[depth], first[depth] + len(counts)), counts)
+        _insert_rows(connection, f"{rtree}_parent", ["nodeno", "parentnode"], [order + first[depth - 1], parents])
+
+
+def _index_boxes(envelopes):
+    """The R-tree boxes of ``envelopes`` (rows ``min_x, max_x, min_y, max_y``): float32, rounded
+    outwards, as SQLite stores them."""
     lower = envelopes[:, [0, 2]].astype(np.float32)
     upper = envelopes[:, [1, 3]].astype(np.float32)
     lower = np.where(lower > envelopes[:, [0, 2]], np.nextafter(lower, np.float32(-np.inf)), lower)
     upper = np.where(upper < envelopes[:, [1, 3]], np.nextafter(upper, np.float32(np.inf)), upper)
-    boxes = np.column_stack([lower[:, 0], upper[:, 0], lower[:, 1], upper[:, 1]])
-    entries = np.arange(1, len(boxes) + 1, dtype=np.int64)
-    levels = []  # bottom up: the entries of each level's nodes, their boxes, their node
-    while True:
-        node = _str_nodes(boxes, capacity)
-        order = np.argsort(node, kind="stable")
-        entries, boxes, node = entries[order], boxes[order], node[order]
-        levels.append((entries, boxes, node))
-        starts = np.flatnonzero(np.diff(node, prepend=-1))
-        if len(starts) == 1:
-            break
-        boxes = np.column_stack(
-            [
-                np.minimum.reduceat(boxes[:, 0], starts),
-                np.maximum.reduceat(boxes[:, 1], starts),
-                np.minimum.reduceat(boxes[:, 2], starts),
-                np.maximum.reduceat(boxes[:, 3], starts),
-            ]
-        )
-        entries = np.arange(len(starts), dtype=np.int64)  # node indices of this level
-    # Node numbers: 1 for the root, then the levels from the top down.
-    sizes = [int(level[2][-1]) + 1 for level in levels]
-    first = [0] * len(levels)
-    first[-1] = 1
-    for depth in range(len(levels) - 2, -1, -1):
-        first[depth] = first[depth + 1] + sizes[depth + 1]
-    cell = np.dtype([("id", ">i8"), ("box", ">f4", (4,))])
-    node_rows, parent_rows = [], []
-    for depth, (entries, boxes, node) in enumerate(levels):
-        if depth > 0:
-            entries = entries + first[depth - 1]  # the children's node numbers
-        counts = np.bincount(node, minlength=sizes[depth])
-        slot = np.arange(len(node)) - np.repeat(np.cumsum(counts) - counts, counts)
-        cells = np.zeros((sizes[depth], capacity), cell)
-        cells["id"][node, slot] = entries
-        cells["box"][node, slot] = boxes
-        blobs = np.zeros((sizes[depth], node_size), dtype=np.uint8)
-        blobs[:, 2:4] = counts.astype(">u2").view(np.uint8).reshape(-1, 2)
-        if depth == len(levels) - 1:
-            blobs[0, 0:2] = np.array([depth], ">u2").view(np.uint8)
-        blobs[:, 4 : 4 + 24 * capacity] = cells.view(np.uint8).reshape(sizes[depth], -1)
-        numbers = first[depth] + np.arange(sizes[depth])
-        data = blobs.tobytes()
-        node_rows += zip(numbers.tolist(), (data[k : k + node_size] for k in range(0, len(data), node_size)))
-        if depth == 0:
-            # Rowids in ascending order, so that their table grows at its end.
-            leaf = np.empty(len(entries), dtype=np.int64)
-            leaf[entries - 1] = numbers[node]
-            _insert_rows(connection, f"{rtree}_rowid", ["rowid", "nodeno"], [range(1, len(leaf) + 1), leaf.tolist()])
-        else:
-            parent_rows += zip(entries.tolist(), numbers[node].tolist())
-    connection.execute(f"DELETE FROM {quoted(rtree + '_node')}")
-    connection.executemany(f"INSERT INTO {quoted(rtree + '_node')} (nodeno, data) VALUES (?, ?)", node_rows)
-    connection.executemany(f"INSERT INTO {quoted(rtree + '_parent')} (nodeno, parentnode) VALUES (?, ?)", parent_rows)
+    return np.column_stack([lower[:, 0], upper[:, 0], lower[:, 1], upper[:, 1]])
 
 
-def _str_nodes(boxes, capacity):
-    """The node of each box under Sort-Tile-Recursive packing: vertical slices by box centre x,
-    then runs of ``capacity`` boxes by centre y within each slice."""
+def _str_packing(boxes, capacity):
+    """Sort-Tile-Recursive packing of ``boxes`` into nodes of ``capacity``: vertical slices by box
+    centre x, then runs of ``capacity`` boxes by centre y within each slice, nodes numbered slice
+    by slice.  Returns the boxes' indices in node order (ascending within a node) and the number
+    of boxes of each node."""
     n = len(boxes)
     n_nodes = -(-n // capacity)
-    n_slices = int(np.ceil(np.sqrt(n_nodes)))
-    per_slice = n_slices * capacity
-    by_x = np.argsort(boxes[:, 0] + boxes[:, 1], kind="stable")
-    slice_of = np.empty(n, dtype=np.int64)
-    slice_of[by_x] = np.arange(n) // per_slice
-    order = np.lexsort((boxes[:, 2] + boxes[:, 3], slice_of))
-    node = np.empty(n, dtype=np.int64)
-    # Each slice starts a new node: nodes are numbered slice by slice.
-    slice_sorted = slice_of[order]
-    rank_in_slice = np.arange(n) - np.searchsorted(slice_sorted, slice_sorted)
-    nodes_before = np.concatenate([[0], np.cumsum(-(-np.bincount(slice_sorted) // capacity))])
-    node[order] = nodes_before[slice_sorted] + rank_in_slice // capacity
-    return node
+    per_slice = int(np.ceil(np.sqrt(n_nodes))) * capacity
+    order = np.argsort(boxes[:, 0] + boxes[:, 1], kind="stable")
+    counts = []
+    # A slice at a time: its boxes by centre y (ties by index), then each node's by index.
+    for start in range(0, n, per_slice):
+        members = np.sort(order[start : start + per_slice])
+        members = members[np.argsort(boxes[members, 2] + boxes[members, 3], kind="stable")]
+        full = len(members) // capacity * capacity
+        members[:full].reshape(-1, capacity).sort(axis=1)
+        members[full:].sort()
+        order[start : start + len(members)] = members
+        counts += [capacity] * (full // capacity) + ([len(members) - full] if len(members) > full else [])
+    return order, np.array(counts, dtype=np.int64)
+
+
+def _node_blocks(counts, capacity):
+    """The nodes of a level a block at a time: slices of nodes and of their entries in node order,
+    about :data:`ROWS_PER_BATCH` entries each."""
+    ends = np.cumsum(counts)
+    nodes_per_block = max(1, ROWS_PER_BATCH // capacity)
+    for start in range(0, len(counts), nodes_per_block):
+        stop = min(start + nodes_per_block, len(counts))
+        yield slice(start, stop), slice(int(ends[start - 1]) if start else 0, int(ends[stop - 1]))
+
+
+def _node_boxes(boxes, order, counts, capacity):
+    """The box of each node of a level: the union of its entries' ``boxes``."""
+    union = np.empty((len(counts), 4), dtype=boxes.dtype)
+    for nodes, positions in _node_blocks(counts, capacity):
+        entries = boxes[order[positions]]
+        starts = np.cumsum(counts[nodes]) - counts[nodes]
+        for column, reduce in enumerate((np.minimum, np.maximum, np.minimum, np.maximum)):
+            union[nodes, column] = reduce.reduceat(entries[:, column], starts)
+    return union
 
 
 def _insert_rows(connection, table, names, columns):
-    """Insert rows given as ``columns`` (sequences of Python values, one per name in ``names``)
-    into ``table``, as many rows per statement as :data:`_PARAMETERS_PER_INSERT` allows: sqlite3
-    then pays its cost per statement (a Python call, a reset and a step) once per many rows."""
+    """Insert rows given as ``columns`` (one per name in ``names``: sequences of Python values or
+    arrays, as for :func:`_sql_values`) into ``table``, as many rows per statement as
+    :data:`_PARAMETERS_PER_INSERT` allows: sqlite3 then pays its cost per statement (a Python
+    call, a reset and a step) once per many rows.  Python values are made a block of rows at a
+    time, so memory is bounded by the block, not by the table."""
     count, width = len(columns[0]), len(names)
-    values = list(chain.from_iterable(zip(*columns)))
     rows_per_insert = max(1, _PARAMETERS_PER_INSERT // width)
+    rows_per_block = max(1, ROWS_PER_BATCH // rows_per_insert) * rows_per_insert
     head = f"INSERT INTO {quoted(table)} ({', '.join(map(quoted, names))}) VALUES "
     row = f"({', '.join('?' * width)})"
-    step = rows_per_insert * width
-    whole = count // rows_per_insert * step
+    whole = count // rows_per_insert * rows_per_insert
+
+    def values(start, stop):
+        return list(chain.from_iterable(zip(*(_sql_values(column[start:stop]) for column in columns))))
+
+    def statements():
+        step = rows_per_insert * width
+        for start in range(0, whole, rows_per_block):
+            block = values(start, min(start + rows_per_block, whole))
+            for k in range(0, len(block), step):
+                yield block[k : k + step]
+
     if whole:
-        statement = head + ", ".join([row] * rows_per_insert)
-        connection.executemany(statement, (values[k : k + step] for k in range(0, whole, step)))
-    if whole < len(values):
-        connection.execute(head + ", ".join([row] * (count - whole // width)), values[whole:])
+        connection.executemany(head + ", ".join([row] * rows_per_insert), statements())
+    if whole < count:
+        connection.execute(head + ", ".join([row] * (count - whole)), values(whole, count))
 
 
 def _sql_values(values):
-    """A column as Python values for sqlite3: NaN and masked entries become None."""
+    """A block of a column as Python values for sqlite3: a Python sequence as it is; of an array,
+    the rows of a 2-D uint8 one as blobs, NaN and masked entries as None."""
+    if not isinstance(values, np.ndarray):
+        return values
+    if values.ndim == 2:
+        data, width = values.tobytes(), values.shape[1]
+        return [data[k : k + width] for k in range(0, len(data), width)]
     missing = np.ma.getmaskarray(values) if np.ma.isMaskedArray(values) else None
     values = np.ma.getdata(values)
     if values.dtype.kind == "f":

@@ -1,6 +1,7 @@
 """The direct GeoPackage writer: blobs, rows, extent, spatial index, replace/add, cancel."""
 
 import sqlite3
+import tracemalloc
 from contextlib import closing
 
 import numpy as np
@@ -9,6 +10,7 @@ from osgeo import ogr, osr
 
 from dem_simplifier.core.errors import Cancelled, OutputError
 from dem_simplifier.core.gpkg import (
+    ROWS_PER_BATCH,
     LayerStyle,
     LayerWriter,
     layer_name,
@@ -87,6 +89,111 @@ def test_spatial_index_is_valid_and_finds_what_a_scan_finds(tmp_path):
     xs, ys = corners[:, :, 0], corners[:, :, 1]
     hit = (xs.min(axis=1) <= 1400) & (xs.max(axis=1) >= 1000) & (ys.min(axis=1) <= 1300) & (ys.max(axis=1) >= 1000)
     assert found == (np.flatnonzero(hit) + 1).tolist() and found
+
+
+def str_packing(boxes, capacity):
+    """Reference Sort-Tile-Recursive packing (Leutenegger et al. 1997) of ``boxes`` into nodes:
+    slices of ``ceil(sqrt(nodes)) * capacity`` boxes by centre x, each cut into nodes of
+    ``capacity`` boxes by centre y (ties by index); each node's boxes (indices) in ascending order."""
+    n = len(boxes)
+    per_slice = int(np.ceil(np.sqrt(-(-n // capacity)))) * capacity
+    slice_of = np.empty(n, dtype=np.int64)
+    slice_of[np.argsort(boxes[:, 0] + boxes[:, 1], kind="stable")] = np.arange(n) // per_slice
+    order = np.lexsort((boxes[:, 2] + boxes[:, 3], slice_of))
+    groups = []
+    for number in range(slice_of.max() + 1):
+        in_slice = order[slice_of[order] == number]
+        groups += [np.sort(in_slice[k : k + capacity]) for k in range(0, len(in_slice), capacity)]
+    return groups
+
+
+def read_rtree(connection, rtree):
+    """The nodes of an R-tree decoded from SQLite's node format, ``{nodeno: (depth, ids, boxes)}``
+    (the depth is the root's only), and the cells a node holds."""
+    cell = np.dtype([("id", ">i8"), ("box", ">f4", (4,))])
+    nodes = {}
+    for number, data in connection.execute(f"SELECT nodeno, data FROM {rtree}_node"):
+        cells = np.frombuffer(data[4 : 4 + cell.itemsize * int.from_bytes(data[2:4], "big")], cell)
+        nodes[number] = (
+            int.from_bytes(data[0:2], "big"),
+            cells["id"].astype(np.int64),
+            cells["box"].astype(np.float32),
+        )
+    return nodes, (len(data) - 4) // cell.itemsize
+
+
+@pytest.mark.parametrize("grid", [0.0, 50.0])  # 50: corners on a grid, so the sorts meet many ties
+def test_spatial_index_is_str_packed_and_finds_every_triangle_by_its_envelope(tmp_path, grid):
+    corners = triangles(6_000, seed=2)  # 118 leaves under 3 nodes under the root
+    if grid:
+        corners[:, :, :2] = np.round(corners[:, :, :2] / grid) * grid
+    write(tmp_path / "t.gpkg", "tin", corners)
+    xs, ys = corners[:, :, 0], corners[:, :, 1]
+    with closing(sqlite3.connect(tmp_path / "t.gpkg")) as connection:
+        assert connection.execute("SELECT rtreecheck('rtree_tin_geom')").fetchone() == ("ok",)
+        # SQLite's own search finds each triangle by its envelope, in the tightest float32 box that holds it.
+        for fid, envelope in enumerate(zip(xs.min(1), xs.max(1), ys.min(1), ys.max(1)), start=1):
+            min_x, max_x, min_y, max_y = map(float, envelope)
+            (box,) = connection.execute(
+                "SELECT minx, miny, maxx, maxy FROM rtree_tin_geom "
+                "WHERE minx <= ? AND maxx >= ? AND miny <= ? AND maxy >= ? AND id = ?",
+                (max_x, min_x, max_y, min_y, fid),
+            ).fetchall()
+            lower, upper = np.float32(box[:2]), np.float32(box[2:])
+            assert np.all(lower <= (min_x, min_y)) and np.all(np.nextafter(lower, np.float32(np.inf)) > (min_x, min_y))
+            assert np.all(upper >= (max_x, max_y)) and np.all(np.nextafter(upper, np.float32(-np.inf)) < (max_x, max_y))
+        nodes, capacity = read_rtree(connection, "rtree_tin_geom")
+    # Node 1 is the root, then the levels top down, each level's nodes numbered in STR order.
+    levels = [[1]]
+    for _ in range(nodes[1][0]):
+        levels.append(sorted(int(child) for number in levels[-1] for child in nodes[number][1]))
+    assert [len(level) for level in levels] == [1, 3, 118]
+    assert [number for level in levels for number in level] == list(range(1, len(nodes) + 1))
+    # Bottom up, each level is the packing of the boxes below it: rowids in the leaves, then the
+    # node numbers of the level below with the union of each node's boxes.
+    ids = np.concatenate([nodes[number][1] for number in levels[-1]])
+    assert sorted(ids) == list(range(1, len(corners) + 1))
+    boxes = np.concatenate([nodes[number][2] for number in levels[-1]])[np.argsort(ids)]
+    first_id = 1
+    for level in reversed(levels):
+        groups = str_packing(boxes, capacity)
+        assert len(groups) == len(level)
+        for number, group in zip(level, groups):
+            np.testing.assert_array_equal(nodes[number][1], group + first_id)
+            np.testing.assert_array_equal(nodes[number][2], boxes[group])
+        boxes = np.array(
+            [
+                [box[:, 0].min(), box[:, 1].max(), box[:, 2].min(), box[:, 3].max()]
+                for box in (boxes[g] for g in groups)
+            ],
+            dtype=np.float32,
+        )
+        first_id = level[0]
+
+
+def commit_peak(path, n):
+    """The Python-allocated peak (tracemalloc: numpy's arrays too) of a writer's commit after n rows."""
+    corners, attributes = triangles(n), columns(n)
+    with LayerWriter(path, "tin", utm13(), "PolygonZ", [(name, v.dtype) for name, v in attributes], True) as writer:
+        for start in range(0, n, ROWS_PER_BATCH):
+            part = slice(start, start + ROWS_PER_BATCH)
+            writer.append(polygon_z_blobs(writer.srs_id, corners[part]), [v[part] for _, v in attributes])
+        tracemalloc.start()
+    try:
+        return tracemalloc.get_traced_memory()[1]
+    finally:
+        tracemalloc.stop()
+
+
+def test_the_commit_holds_python_values_of_a_block_of_rows_not_of_the_layer(tmp_path):
+    small, large = 20_000, 200_000
+    growth = (commit_peak(tmp_path / "large.gpkg", large) - commit_peak(tmp_path / "small.gpkg", small)) / (
+        large - small
+    )
+    # The bulk load's numpy arrays cost 16 bytes a row (the boxes) and its sort orders a few more;
+    # a Python int costs 28 bytes and its list slot 8, so Python values for every row's R-tree
+    # entry (its rowid and leaf) would cost more than 70.
+    assert growth < 64
 
 
 def test_points_and_a_layer_added_beside_another(tmp_path):

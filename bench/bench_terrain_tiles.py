@@ -307,7 +307,7 @@ def total(levels):
 
 LEVEL_HEADER = (
     "| level | ε (m) | tiles (without valid cell) | vertices ε-TIN / grid | triangles ε-TIN / grid | "
-    "bytes ε-TIN / grid (gzipped) | ε-TIN / grid: vertices, bytes | grid samples a side (median, max) | "
+    "bytes ε-TIN / grid (gzipped) | ε-TIN / grid: vertices, bytes | grid samples a side: median; tiles at 218 | "
     "max error / ε: ε-TIN, grid |",
     "|---|---|---|---|---|---|---|---|---|",
 )
@@ -315,7 +315,8 @@ LEVEL_HEADER = (
 
 def level_row(found, name=None):
     samples = np.array(found.grid_samples)
-    sizes = f"{np.median(samples):.0f}, {samples.max()}" if samples.size else "–"
+    full = int((samples == GRID_SAMPLES[-1]).sum())
+    sizes = f"{np.median(samples):.0f}; {full} at {GRID_SAMPLES[-1]}" if samples.size else "–"
     return (
         f"| {name or found.level} | {f'{found.error:.3g}' if name is None else ''} | {found.tiles} "
         f"({found.empty}) | {found.tin_vertices} / {found.grid_vertices} | {found.tin_triangles} / "

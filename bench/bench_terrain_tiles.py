@@ -403,7 +403,8 @@ def main():
             "",
             f"{dem}: relief {dem_relief:.1f} m, ε {tolerance:.4g} m; load average "
             f"{bench_huge.loads(run.load_before)} before, {bench_huge.loads(run.load_after)} after (1/5/15 min); "
-            f"{'; '.join(notes)}",
+            + ("" if all_levels is None else f"valid cells in no ε-TIN triangle: {all_levels.tin_uncovered}; ")
+            + "; ".join(notes),
             "",
         ]
         if levels:

@@ -5,7 +5,7 @@ in the tiled-runs bench).
 
 Run from the repository root (``make bench BENCHES=terrain_tiles``)::
 
-    .venv/bin/python bench/bench_terrain_tiles.py              # the DEMs below and the 12 000² DEM
+    .venv/bin/python bench/bench_terrain_tiles.py              # the DEMs below and the 12 000² DEM (7 min)
     .venv/bin/python bench/bench_terrain_tiles.py --skip-large  # the small DEMs only (a minute)
     .venv/bin/python bench/bench_terrain_tiles.py --large-max-zoom 13   # the 12 000² DEM to a lower level
 
@@ -29,8 +29,10 @@ The grid's vertices at nodata cells take the nearest valid height (as the engine
 its tiles are encoded by the engine's own encoder (``quantized_mesh.encode_tile``: the same
 header, edge lists, high-water-mark indices and zig-zag deltas), on the same height range (the
 ε-TIN tile's header) with the same metadata extension object, and gzipped as the engine gzips its
-tiles, so bytes compare like for like.  The grid is not watertight between tiles of different
-``n`` (a client would need skirts); the ε-TIN's borders are, which costs it vertices.
+tiles, so bytes compare like for like.  A tile without a valid cell (the ellipsoid, where the DEM
+has no sample of a parent's level) counts the engine's tile for both.  The grid is not watertight
+between tiles of different ``n`` (a client would need skirts); the ε-TIN's borders are, which costs
+it vertices.
 
 The report is printed and written to ``build/bench_terrain_tiles.md``; exit status 1 when a tile of
 either mesh breaks its level's error or the ε-TIN leaves a valid cell uncovered.

@@ -6,6 +6,7 @@ from qgis.core import (
     QgsProcessingParameterBoolean,
     QgsProcessingParameterFolderDestination,
     QgsProcessingParameterNumber,
+    QgsProcessingParameterString,
 )
 
 from ..core.dem_options import NODATA_MODE, check_tolerance
@@ -30,6 +31,7 @@ class TerrainTilesAlgorithm(CheckedAlgorithm):
     METADATA = "METADATA"
     MEMORY_LIMIT = "MEMORY_LIMIT"
     WORKERS = "WORKERS"
+    DASK_SCHEDULER = "DASK_SCHEDULER"
     OUTPUT = "OUTPUT"
     TILE_COUNT = "TILE_COUNT"
     LEVELS = "LEVELS"
@@ -159,6 +161,19 @@ class TerrainTilesAlgorithm(CheckedAlgorithm):
             advanced=True,
         )
         self.add(
+            QgsProcessingParameterString(
+                self.DASK_SCHEDULER, self.tr("Dask scheduler (address; empty = local processes)"), "", optional=True
+            ),
+            self.tr(
+                "the address of a Dask scheduler (e.g. tcp://10.0.0.5:8786) to make every level's tiles on instead "
+                "of local processes; it needs dask.distributed here, and the scheduler and every worker need the "
+                "library installed, of this plugin's version (pip install dem-simplifier[dask], from the wheel make "
+                "wheel builds). The workers read the levels' rasters, written beside the terrain tiles folder: put "
+                "that folder on a path they all reach (a shared folder)."
+            ),
+            advanced=True,
+        )
+        self.add(
             QgsProcessingParameterFolderDestination(self.OUTPUT, self.tr("Terrain tiles folder")),
             self.tr(
                 "the folder of the pyramid: layer.json and <zoom>/<x>/<y>.terrain, each tile gzipped (serve them "
@@ -207,6 +222,7 @@ class TerrainTilesAlgorithm(CheckedAlgorithm):
                 metadata=self.parameterAsBool(parameters, self.METADATA, context),
                 memory_limit=self.parameterAsInt(parameters, self.MEMORY_LIMIT, context),
                 workers=self.parameterAsInt(parameters, self.WORKERS, context),
+                scheduler=self.parameterAsString(parameters, self.DASK_SCHEDULER, context),
                 progress=feedback.setProgress,
                 is_cancelled=feedback.isCanceled,
                 log=lambda line: feedback.pushInfo(self.tr("Terrain tiles: {}.").format(line)),

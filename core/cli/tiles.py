@@ -90,6 +90,14 @@ def add_parser(subparsers, parents):
         default=parameter_default(write_pyramid, "workers"),
         help="processes that make tiles at once, 0 for every core, 1 for this process (default: %(default)s)",
     )
+    run.add_argument(
+        "--dask-scheduler",
+        metavar="ADDRESS",
+        default=parameter_default(write_pyramid, "scheduler"),
+        help="a Dask scheduler (tcp://host:8786) to make every level's tiles on; it needs dask.distributed here, and "
+        "the scheduler and every worker need dem_simplifier installed, of this version (pip install "
+        "dem-simplifier[dask]), and must reach the levels' rasters, written beside --output (a shared folder)",
+    )
     parser.set_defaults(run=run_tiles)
 
 
@@ -109,6 +117,7 @@ def run_tiles(args, console, is_cancelled):
         metadata=args.metadata,
         memory_limit=args.memory_limit,
         workers=args.workers,
+        scheduler=args.dask_scheduler,
         progress=console.progress,
         is_cancelled=is_cancelled,
         log=lambda line: console.note(f"terrain tiles: {line}"),

@@ -82,6 +82,8 @@ from .scheme import (
     TILE_CELLS,
     UV_STEP,
     LevelError,
+    WGS84_A,
+    WGS84_B,
     TileRange,
     available_ranges,
     level_error,
@@ -106,6 +108,13 @@ OVERVIEW_SMALLEST = 1024
 VALUE_RANGE_CELLS = 1 << 22
 # Slack below the level's error for the rounding of a client's interpolation of heights.
 HEIGHT_ROUNDING = 1e-9
+# Engine tiles a terrain tile may be cut into, cells a side, coarsest first: the divisors of
+# TILE_CELLS = 7 · 31, so that the terrain tiles' borders stay seams of the engine.
+ENGINE_TILE_CELLS = (TILE_CELLS, 31, 7)
+# The share of a level's error the coarsest engine tile's sag allowance may take.
+SAG_SHARE = 0.25
+# The ellipsoid's largest radius of curvature (meridian at the poles, a² / b).
+LARGEST_CURVATURE_RADIUS = WGS84_A * WGS84_A / WGS84_B
 
 
 @dataclass(frozen=True)
@@ -194,6 +203,7 @@ def write_pyramid(
     metadata: bool = True,
     memory_limit: float = 0,
     workers: int = 0,
+    scheduler: str = "",
     band: int = 1,
     method: str = "optimized",
     outline_tolerance: int = 1,
@@ -225,6 +235,10 @@ def write_pyramid(
         MiB the engine may use, 0 for three quarters of the memory available (as ``simplifydem``).
     workers : int
         Processes, 0 for every core, 1 for this process.
+    scheduler : str
+        A Dask scheduler's address to make every level's tiles on, "" for local processes (as
+        ``simplifydem``'s).  Its workers read the levels' rasters, which are written beside
+        ``folder``: put ``folder`` on a path they all reach (a shared folder).
     band : int
         1-based band of a path.
     method : {"optimized", "greedy"}
@@ -240,8 +254,8 @@ def write_pyramid(
     ------
     InputError
         For bad settings, a DEM without CRS, heights in another unit than metres, a DEM without
-        valid cell, a tolerance below the level's height quantum, or a memory limit too small for
-        one tile; nothing is written.
+        valid cell, a tolerance below the level's height quantum, a memory limit too small for
+        one tile, or a Dask scheduler that cannot be reached; nothing is written.
     OutputError
         For a folder that cannot be written or is not a pyramid's; it is left as it was.
     InternalError
@@ -264,6 +278,7 @@ def write_pyramid(
         memory_limit=memory_limit,
         tile_size=TILE_CELLS + 1,
         workers=workers,
+        scheduler=scheduler,
     )
     check_tiled(options, "a terrain pyramid is tiled")
     _check_memory(options)
@@ -523,6 +538,7 @@ def _write_level(source_vrt, dem, tiles, error, heights, options, files, work, p
         tile_size=options.tile_size,
         workers=options.workers,
         max_hours=0,
+        scheduler=options.scheduler,
     )
     writer = _TileWriter(files, tiles, level_source, error, heights)
     max_error = 0.0

@@ -22,6 +22,7 @@ CORE_KEYWORDS = {
     "METADATA": "metadata",
     "MEMORY_LIMIT": "memory_limit",
     "WORKERS": "workers",
+    "DASK_SCHEDULER": "scheduler",
 }
 
 
@@ -116,3 +117,23 @@ def test_a_cancel_leaves_the_pyramid_there_before(run, tmp_path, qgis_app):
     assert {path: path.read_bytes() for path in folder.rglob("*") if path.is_file()} == before
     assert {level for level, _, _ in tiles_on_disk(folder)} == set(range(9))
     assert [path.name for path in tmp_path.iterdir()] == ["tiles"], "no staged folder left behind"
+
+
+def test_an_unreachable_dask_scheduler_is_refused_and_nothing_is_written(algorithm, run, tmp_path, monkeypatch):
+    from qgis.core import QgsProcessingException
+
+    from dem_simplifier.plugin.compat import PARAMETER_ADVANCED
+
+    definition = algorithm.parameterDefinition("DASK_SCHEDULER")
+    assert definition.type() == "string" and definition.flags() & PARAMETER_ADVANCED
+    assert "Dask scheduler:" in algorithm.shortHelpString()
+    assert "beside the terrain tiles folder" in algorithm.shortHelpString()
+
+    pytest.importorskip("distributed", reason="dask.distributed is not installed")
+    from dem_simplifier.core.tiles import workers
+
+    monkeypatch.setattr(workers, "CONNECT_SECONDS", 1)
+    parameters = {"INPUT": str(FRONT_RANGE), "BAND": 1, "TOLERANCE": TOLERANCE, "OUTPUT": str(tmp_path / "tiles")}
+    with pytest.raises(QgsProcessingException, match="^Cannot reach the Dask scheduler at 'tcp://127.0.0.1:9'"):
+        run(ALGORITHM, {**parameters, "MIN_ZOOM": 9, "DASK_SCHEDULER": "tcp://127.0.0.1:9"})
+    assert list(tmp_path.iterdir()) == []

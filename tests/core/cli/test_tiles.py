@@ -4,6 +4,7 @@ command line, with the core's defaults and refusals."""
 import hashlib
 import json
 
+import pytest
 from pyramid_layout import assert_pyramid_layout, dem_bounds, tiles_on_disk
 from sample_dems import FRONT_RANGE
 
@@ -91,3 +92,22 @@ def test_a_folder_of_other_files_is_refused_and_left_alone(capsys, tmp_path):
 
     assert status == FAILED and "holds other files than a terrain pyramid" in err, err
     assert [path.name for path in folder.iterdir()] == ["holiday.jpg"] and tiles_on_disk(folder) == set()
+
+
+def test_an_unreachable_dask_scheduler_fails_with_one_line_and_writes_nothing(capsys, monkeypatch, tmp_path):
+    pytest.importorskip("distributed", reason="dask.distributed is not installed")
+    from dem_simplifier.core.tiles import workers
+
+    monkeypatch.setattr(workers, "CONNECT_SECONDS", 1)
+    monkeypatch.setenv("COLUMNS", "400")
+    _, out, _ = run_cli(capsys, "tiles", "--help")
+    assert "--dask-scheduler ADDRESS" in out and "written beside --output (a shared folder)" in out
+
+    status, out, err = run_cli(
+        capsys, "tiles", FRONT_RANGE, "-e", TOLERANCE, "-o", tmp_path / "tiles", "--dask-scheduler", "tcp://127.0.0.1:9"
+    )
+
+    assert status == FAILED and not out
+    assert err.startswith("dem-simplifier: error: cannot reach the Dask scheduler at 'tcp://127.0.0.1:9'"), err
+    assert err.count("\n") == 1, err
+    assert list(tmp_path.iterdir()) == []

@@ -21,9 +21,9 @@ PYTHON ?= $(VENV)/bin/python
 SUDO ?= $(if $(filter 0,$(shell id -u)),,sudo)
 
 APT_PACKAGES ?= qgis python3-qgis qgis-providers gdal-bin python3-gdal python3-scipy python3-numpy \
-	python3-matplotlib fonts-dejavu-core python3-pytest python3-venv python3-pip
+	python3-matplotlib fonts-dejavu-core python3-pytest python3-venv python3-pip python3-setuptools
 # The Debian packages are installed when the system Python cannot import one of these modules.
-SYSTEM_MODULES ?= qgis.core,osgeo.gdal,numpy,scipy,matplotlib,pytest,ensurepip
+SYSTEM_MODULES ?= qgis.core,osgeo.gdal,numpy,scipy,matplotlib,pytest,ensurepip,setuptools
 # pip-only packages of the venv (test tools; dask.distributed, for tiled runs on Dask; clarabel, the realism
 # cone solver; numba, the ε-TIN's compiled loops; hypothesis, the property tests; trimesh, the independent
 # reader of the 3D exports), as package:module pairs.

@@ -88,7 +88,9 @@ def run(args, console, is_cancelled):
         intervals = grid_uncertainty_intervals(grid, read_grid(RasterSource.open(args.uncertainty_raster, 1)))
     else:
         intervals = constant_intervals(grid.z, args.uncertainty)
-    wide = open_raster(args.dem).GetRasterBand(args.band).DataType == gdal.GDT_Float64
+    dataset = open_raster(args.dem)  # kept while its band is read: GDAL 3.10 refuses a band of a freed dataset
+    wide = dataset.GetRasterBand(args.band).DataType == gdal.GDT_Float64
+    dataset = None
     dtype = np.float64 if wide else np.float32
 
     console.step("choosing elevations")

@@ -119,7 +119,8 @@ class ExportMesh:
         whole &= triangles[:, 2] != triangles[:, 0]
         if not whole.any():
             raise InputError("every triangle has two equal corners: give a layer of real triangles")
-        used, triangles = np.unique(triangles[whole], return_inverse=True)
+        # Flattened: numpy 2's inverse of a 2-D array keeps its shape, numpy 1's is flat.
+        used, triangles = np.unique(triangles[whole].reshape(-1), return_inverse=True)
         values = None
         if corner_values is not None:
             per_corner = np.broadcast_to(

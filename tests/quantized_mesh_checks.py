@@ -103,6 +103,22 @@ def to_ecef(lon, lat, h):
     )
 
 
+def geodetic_normal(lon, lat):
+    """Unit normals of the WGS84 ellipsoid at geodetic longitudes and latitudes (degrees)."""
+    lon, lat = np.radians(lon), np.radians(lat)
+    return np.column_stack([np.cos(lat) * np.cos(lon), np.cos(lat) * np.sin(lon), np.sin(lat)])
+
+
+def heights_above_triangles(corners, lon, lat, h):
+    """Signed distance, metres, along the geodetic normal from the point ``lon, lat, h`` (degrees,
+    metres) to the plane of the ECEF triangle ``corners`` (shape ``(k, 3, 3)``), as Cesium draws
+    it: positive where the plane is above the point.  The normal line ``P + t·n`` meets the plane
+    ``m·X = m·C`` at ``t = m·(C − P) / m·n``."""
+    point, normal = to_ecef(lon, lat, h), geodetic_normal(lon, lat)
+    plane = np.cross(corners[:, 1] - corners[:, 0], corners[:, 2] - corners[:, 0])
+    return ((corners[:, 0] - point) * plane).sum(axis=1) / (normal * plane).sum(axis=1)
+
+
 def read_tile(path, level, x, y):
     """Decode the tile file at ``path`` (gzipped or not) of tile ``level/x/y``."""
     raw = Path(path).read_bytes()

@@ -8,10 +8,20 @@ Levels are made from ``max_zoom`` down to ``min_zoom`` (the deepest first), each
    the tiles that meet the DEM (both root tiles at level 0), into a temporary GeoTIFF; bilinear
    where the level's samples are denser than the DEM's, averaged where sparser;
 2. that raster is simplified by the tiled engine (:func:`..tiles.raster_tin.raster_to_tin`) with
-   one engine tile per terrain tile, so that the engine's seams are the tile boundaries: two
-   neighbouring tiles have exactly the same border vertices, at the same heights, and the engine's
-   memory limit, workers and independent checks apply as for ``simplifydem``;
-3. the tolerance given to the engine is the level's error less half the height quantum: heights
+   one engine tile per terrain tile, or, on the coarse levels, 31 × 31 or 7 × 7 of them (217 =
+   7 · 31), so that the tile boundaries are engine seams: two neighbouring tiles have exactly the
+   same border vertices, at the same heights, and the engine's memory limit, workers and
+   independent checks apply as for ``simplifydem``;
+3. the tolerance given to the engine is the level's error less its *sag allowance* and half the
+   height quantum.  Cesium draws each triangle flat between its vertices in 3-D (ECEF), so a
+   triangle spanning θ of arc sits up to about R·θ²/8 under the heights the engine interpolated
+   in longitude and latitude: kilometres on a coarse level's tile.  Bounding each triangle by the
+   engine tile that holds it bounds that sag (:func:`sag_allowance`); each level takes the
+   coarsest engine tile whose allowance is at most a quarter of its error (more engine tiles
+   put more vertices on their seams).  Why so: the sag depends on a triangle's size, which the
+   engine does not know while refining, so it cannot be folded into the heights it is given,
+   but its extent can be bounded before.  The allowance bounds the surface's sag, not the
+   further shift of a steep facet (see :func:`sag_allowance`).  Heights
    are quantized on one range for the whole level (the DEM's lowest and highest values widened by
    twice the level's error, stored as float32 as the header stores them), so a shared border
    vertex quantizes to the same integer in both tiles and decodes bit for bit alike; a range per
@@ -50,8 +60,9 @@ levels ``L + 1`` … ``L + N`` (one list a level, TMS rows as in ``layer.json``;
 the deepest up, so they are known when the tile is written).  ``layer.json`` keeps its full
 ``available`` for clients without the extension.
 
-The error is stated on the level's EPSG:4326 grid, between the TIN interpolated linearly in
-longitude and latitude and the reprojected DEM's cell values; nodata as ``nodata_mode`` says
+The error is stated on the level's EPSG:4326 grid, between the reprojected DEM's cell values and
+the TIN as Cesium draws it, flat triangles in 3-D, along the ellipsoid's normal (``layer.json``
+states each level's ``sagAllowance`` and ``engineTileCells``); nodata as ``nodata_mode`` says
 (*fill* by default: Cesium draws no globe where a tile has no triangle, so a tile only partly on
 the DEM is filled with the nearest valid heights rather than left with a hole; the cells beyond
 the DEM's extent are filled so too, its edge heights stretched in fans across the rest of an edge
@@ -81,9 +92,9 @@ from .scheme import (
     QUANTIZED_MAX,
     TILE_CELLS,
     UV_STEP,
-    LevelError,
     WGS84_A,
     WGS84_B,
+    LevelError,
     TileRange,
     available_ranges,
     level_error,
@@ -129,12 +140,17 @@ class LevelResult:
     doubled_error, cesium_error : float
         The two values ``error`` is chosen from (:func:`.scheme.level_error`).
     refine_tolerance : float
-        What the TINs were refined to: ``error`` less half ``height_step``.
+        What the TINs were refined to: ``error`` less ``sag_allowance`` and half ``height_step``.
+    engine_cells : int
+        Cells a side of the engine tiles the level's terrain tiles are cut into.
+    sag_allowance : float
+        The most a triangle of such an engine tile drawn flat in 3-D can lie from its heights
+        interpolated in longitude and latitude, metres (:func:`sag_allowance`).
     height_step : float
         The height quantum of the level, metres.
     max_error : float
         Bound on the decoded tiles' error: the engine's largest error plus the largest rounding
-        of a vertex height.
+        of a vertex height plus ``sag_allowance``.
     n_tiles, n_bytes, n_vertices, n_triangles : int
         Tiles written (gzipped bytes) and their vertices and triangles.
     n_ellipsoid_tiles : int
@@ -146,6 +162,8 @@ class LevelResult:
     doubled_error: float
     cesium_error: float
     refine_tolerance: float
+    engine_cells: int
+    sag_allowance: float
     height_step: float
     max_error: float
     n_tiles: int
@@ -285,8 +303,8 @@ def write_pyramid(
     # The deepest level first: a tile's descendants are known when it is written (its ancestors
     # are written for them, and its metadata lists their availability).
     errors = [level_error(level, max_zoom, tolerance) for level in range(max_zoom, min_zoom - 1, -1)]
-    heights = {error.level: _HeightQuantizer.for_level(dem, error, tolerance) for error in errors}
     ranges = {error.level: _level_tiles(error.level, dem.bounds) for error in errors}
+    heights = {error.level: _HeightQuantizer.for_level(dem, error, tolerance, ranges[error.level]) for error in errors}
     weights = np.array([ranges[e.level].count for e in errors], dtype=np.float64)
     shares = np.concatenate([[0.0], np.cumsum(100.0 * weights / weights.sum())])
     levels = []
@@ -485,16 +503,59 @@ def _value_range(source):
     return low, high
 
 
+def sag_allowance(level, engine_cells, highest, latitude):
+    """Metres: how far below its heights interpolated in longitude and latitude a triangle drawn
+    flat in 3-D, as Cesium draws it, can lie, for a triangle within an engine tile of
+    ``engine_cells`` cells a side of ``level``, heights at most ``highest`` in magnitude and no
+    point nearer the equator than ``latitude`` (degrees, ≥ 0).
+
+    The triangle's corners lie within a disc of angular radius ``r``, half the engine tile's
+    diagonal (its longitude span shrunk by ``cos(latitude)``); three points of a sphere of radius
+    ``ρ`` within such a disc span a plane no deeper than ``ρ·(1 − cos r)`` under the sphere, and
+    ``ρ`` is the ellipsoid's largest radius of curvature (``a²/b``) plus ``highest``, where its
+    normal sections curve least.  A bound on the sag of the surface itself; a steep facet's
+    crossing of the normal line moves further (by ``√(1 + slope²)`` and, for heights ``Δh``
+    apart, up to ``Δh²/(4R)``), which this does not cover."""
+    side = engine_cells * math.radians(sample_spacing(level))
+    half_diagonal = 0.5 * math.hypot(side, side * math.cos(math.radians(latitude)))
+    return (LARGEST_CURVATURE_RADIUS + highest) * (1.0 - math.cos(half_diagonal))
+
+
+def _engine_cells(level, error, highest, tiles, dem_bounds):
+    """The engine tile (cells a side, a divisor of ``TILE_CELLS``) for ``level`` and its sag
+    allowance: the coarsest whose allowance is at most ``SAG_SHARE`` of ``error``, else the
+    finest.  The latitude is the nearest the equator of the engine tile rows that hold the DEM's
+    cells (one cell beyond its bounds, which the level's averaging reaches): only their
+    triangles hold valid cells."""
+    spacing = sample_spacing(level)
+    north = tiles.degrees[3]
+    _, south_dem, _, north_dem = dem_bounds
+    for cells in ENGINE_TILE_CELLS:
+        side = cells * spacing
+        top = north - math.floor((north - north_dem - spacing) / side) * side
+        bottom = north - (math.floor((north - south_dem + spacing) / side) + 1) * side
+        latitude = 0.0 if bottom < 0 < top else min(abs(top), abs(bottom), 90.0)
+        allowance = sag_allowance(level, cells, highest, latitude)
+        if allowance <= SAG_SHARE * error:
+            break
+    return cells, allowance
+
+
 @dataclass(frozen=True)
 class _HeightQuantizer:
-    """A level's heights as 0..32767 between ``low`` and ``high`` (float32 values)."""
+    """A level's heights as 0..32767 between ``low`` and ``high`` (float32 values); the engine
+    tiles the level is cut into (``engine_cells`` a side), their ``sag_allowance``, and whether
+    the level's error holds it above the height rounding (``sag_fits``)."""
 
     low: float
     high: float
     refine_tolerance: float
+    engine_cells: int
+    sag_allowance: float
+    sag_fits: bool
 
     @classmethod
-    def for_level(cls, dem, error: LevelError, tolerance):
+    def for_level(cls, dem, error: LevelError, tolerance, tiles):
         low = float(np.nextafter(np.float32(dem.low - 2 * error.error), np.float32(-np.inf)))
         high = float(np.nextafter(np.float32(dem.high + 2 * error.error), np.float32(np.inf)))
         step = (high - low) / QUANTIZED_MAX
@@ -506,7 +567,21 @@ class _HeightQuantizer:
                 f"{dem.high - dem.low:g} m of relief (heights {step:.3g} m apart at level {error.level}): "
                 f"use a tolerance above {least:.3g} m"
             )
-        return cls(low, high, refine)
+        cells, sag = _engine_cells(error.level, error.error, max(abs(low), abs(high)), tiles, dem.bounds)
+        # A level the sag leaves nothing is refused by check_sag, if it has a valid cell at all.
+        return cls(low, high, refine - sag if sag < refine else refine, cells, sag, sag < refine)
+
+    def check_sag(self, error: LevelError):
+        """InputError if the level's error leaves the engine nothing above its sag allowance
+        (called for a level with a valid cell: one without is the ellipsoid, and states no error)."""
+        if not self.sag_fits:
+            raise InputError(
+                f"level {error.level}'s error of {error.error:.3g} m is not above the {self.sag_allowance:.3g} m a "
+                f"triangle of {self.engine_cells} of its cells can sink under the ellipsoid's curve: raise the "
+                f"tolerance (so that level {error.level}'s error is above "
+                f"{error.error - self.refine_tolerance + self.sag_allowance:.3g} m) or the minimum zoom above "
+                f"{error.level}"
+            )
 
     @property
     def step(self):
@@ -535,7 +610,7 @@ def _write_level(source_vrt, dem, tiles, error, heights, options, files, work, p
         nodata_mode=options.nodata_mode,
         outline_tolerance=options.outline_tolerance,
         memory_limit=options.memory_limit,
-        tile_size=options.tile_size,
+        tile_size=heights.engine_cells + 1,
         workers=options.workers,
         max_hours=0,
         scheduler=options.scheduler,
@@ -545,6 +620,7 @@ def _write_level(source_vrt, dem, tiles, error, heights, options, files, work, p
     try:
         # A DEM smaller than a cell of a coarse level has no sample there: no tile of the DEM.
         if _has_valid_cell(level_source):
+            heights.check_sag(error)
             run = raster_to_tin(
                 level_source,
                 level_options,
@@ -553,7 +629,7 @@ def _write_level(source_vrt, dem, tiles, error, heights, options, files, work, p
                 progress=progress,
                 is_cancelled=is_cancelled,
             )
-            max_error = run.max_error + writer.rounding
+            max_error = run.max_error + writer.rounding + heights.sag_allowance
     finally:
         os.unlink(raster)
     files.write_ancestors(tiles.level)
@@ -568,6 +644,8 @@ def _write_level(source_vrt, dem, tiles, error, heights, options, files, work, p
         doubled_error=error.doubled,
         cesium_error=error.cesium,
         refine_tolerance=heights.refine_tolerance,
+        engine_cells=heights.engine_cells,
+        sag_allowance=heights.sag_allowance,
         height_step=heights.step,
         max_error=max_error,
         n_tiles=len(files.available[tiles.level]),
@@ -673,18 +751,25 @@ class _TileFiles:
 
 
 class _TileWriter:
-    """A sink of the engine (:mod:`..tiles.sinks`): each tile's block, as it arrives, written as a
-    terrain tile of the level."""
+    """A sink of the engine (:mod:`..tiles.sinks`): the blocks of a terrain tile's engine tiles
+    (one, or ``(TILE_CELLS / engine_cells)²`` on a level cut finer), gathered and written as the
+    terrain tile when the last arrives; a tile some of whose engine tiles have no triangle, when
+    the level is done."""
 
     def __init__(self, files, tiles, source, error, heights):
         self.files, self.tiles, self.source, self.error, self.heights = files, tiles, source, error, heights
         self.rounding = 0.0
         self.n_vertices = self.n_triangles = 0
+        self.per_tile = (TILE_CELLS // heights.engine_cells) ** 2
+        self.pending = {}
 
     def __enter__(self):
         return self
 
     def __exit__(self, kind, value, traceback):
+        if kind is None:
+            for key in sorted(self.pending):
+                self._write(key)
         return False
 
     def add(self, block):
@@ -692,8 +777,20 @@ class _TileWriter:
             return
         cols, rows = grid_positions(self.source.geotransform, block.corners[..., 0], block.corners[..., 1])
         cols, rows = np.rint(cols).astype(np.int64), np.rint(rows).astype(np.int64)
-        # All the block's triangles are in one tile: the first one's centre says which.
-        i, j = int(rows[0].mean() // TILE_CELLS), int(cols[0].mean() // TILE_CELLS)
+        # All the block's triangles are in one engine tile, so in one terrain tile: the first
+        # one's centre says which.
+        key = int(rows[0].mean() // TILE_CELLS), int(cols[0].mean() // TILE_CELLS)
+        parts = self.pending.setdefault(key, [])
+        parts.append((rows, cols, block.corners[..., 2], float(block.max_error.max(initial=0.0))))
+        if len(parts) == self.per_tile:
+            self._write(key)
+
+    def _write(self, key):
+        # The engine tiles in the order of their first triangles' centres, whatever the order the
+        # workers finished them in: the same pyramid, byte for byte.
+        parts = sorted(self.pending.pop(key), key=lambda part: (part[0][0].mean(), part[1][0].mean()))
+        rows, cols, z = (np.concatenate([part[k] for part in parts]) for k in range(3))
+        i, j = key
         top, left = i * TILE_CELLS, j * TILE_CELLS
         _, valid = self.source.read((top, top + TILE_CELLS), (left, left + TILE_CELLS))
         if not valid.any():
@@ -701,7 +798,7 @@ class _TileWriter:
         keys = (rows * self.source.shape[1] + cols).ravel()
         _, first, inverse = np.unique(keys, return_index=True, return_inverse=True)
         vertex_rows, vertex_cols = rows.ravel()[first], cols.ravel()[first]
-        height, rounding = self.heights.quantize(block.corners[..., 2].ravel()[first])
+        height, rounding = self.heights.quantize(z.ravel()[first])
         self.rounding = max(self.rounding, rounding)
         tile = QuantizedTile(
             level=self.tiles.level,
@@ -714,7 +811,7 @@ class _TileWriter:
             min_height=self.heights.low,
             max_height=self.heights.high,
         )
-        bound = float(block.max_error.max(initial=0.0)) + rounding
+        bound = max(part[3] for part in parts) + rounding + self.heights.sag_allowance
         self.files.write(tile, {"levelError": self.error.error, "maxError": bound})
         self.n_vertices += len(tile.u)
         self.n_triangles += len(tile.triangles)
@@ -746,6 +843,8 @@ def _write_layer_json(folder, dem, tolerance, min_zoom, max_zoom, levels, files)
                     "doubledError": level.doubled_error,
                     "cesiumGeometricError": level.cesium_error,
                     "maxError": level.max_error,
+                    "sagAllowance": level.sag_allowance,
+                    "engineTileCells": level.engine_cells,
                     "heightStep": level.height_step,
                     "tiles": level.n_tiles,
                 }

@@ -119,18 +119,32 @@ def horizon_occlusion_point(points, direction):
     return ray * float((1.0 / denominator).max())
 
 
-def vertex_normals(points, triangles):
-    """Unit normals ``(n, 3)`` of the vertices: the area-weighted sum of their triangles' normals
-    (the ellipsoid's outward normal direction for a vertex without triangle)."""
+def geodetic_up(longitude, latitude):
+    """The ellipsoid's outward unit normals ``(n, 3)`` (ECEF) at longitudes and latitudes in degrees."""
+    lon, lat = np.radians(longitude), np.radians(latitude)
+    return np.column_stack([np.cos(lat) * np.cos(lon), np.cos(lat) * np.sin(lon), np.sin(lat)])
+
+
+# A face whose doubled area is below this fraction of its longest edge squared is degenerate: at
+# a pole a tile's corner vertices share one ECEF point, and their sliver faces point anywhere.
+DEGENERATE_FACE = 1e-12
+
+
+def vertex_normals(points, triangles, up):
+    """Unit normals ``(n, 3)`` of the vertices (ECEF ``points``): the area-weighted sum of their
+    non-degenerate triangles' normals; ``up`` (the geodetic up of each vertex) for a vertex with
+    no such triangle or on a pole, where one point stands for a whole tile edge."""
     a, b, c = (points[triangles[:, k]] for k in range(3))
     faces = np.cross(b - a, c - a)
+    longest = np.max([((b - a) ** 2).sum(1), ((c - b) ** 2).sum(1), ((a - c) ** 2).sum(1)], axis=0)
+    faces[np.linalg.norm(faces, axis=1) <= DEGENERATE_FACE * longest] = 0.0
     sums = np.zeros_like(points)
     for k in range(3):
         np.add.at(sums, triangles[:, k], faces)
     lengths = np.linalg.norm(sums, axis=1)
-    lonely = lengths == 0
-    sums[lonely] = points[lonely]
-    return sums / np.linalg.norm(sums, axis=1)[:, None]
+    use_up = (lengths == 0) | (np.abs(up[:, 2]) == 1.0)
+    sums[use_up], lengths[use_up] = up[use_up], 1.0
+    return sums / lengths[:, None]
 
 
 def oct_encode(normals):
@@ -203,7 +217,7 @@ def encode_tile(tile, normals=False, metadata=None):
         parts.append(struct.pack("<I", len(edge)))
         parts.append(edge.astype(index_type).tobytes())
     if normals:
-        encoded = oct_encode(vertex_normals(points, tile.triangles)).tobytes()
+        encoded = oct_encode(vertex_normals(points, tile.triangles, geodetic_up(longitude, latitude))).tobytes()
         parts.append(struct.pack("<BI", OCT_VERTEX_NORMALS, len(encoded)) + encoded)
     if metadata is not None:
         text = json.dumps(metadata, separators=(",", ":")).encode("utf-8")

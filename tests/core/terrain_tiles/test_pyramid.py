@@ -296,18 +296,18 @@ def test_every_tiles_parent_is_written_and_cesium_finds_every_tile(pyramid):
     dem, _, mode, _, layer, tiles = pyramid
     assert layer["metadataAvailability"] == 10
     stand_ins = assert_ancestors_written(layer, tiles, 0)
-    # The ellipsoid only where the level's grid has no valid cell a triangle can hold in the tile.
-    for level in sorted({key[0] for key in stand_ins}):
+    # The ellipsoid exactly where the level's grid has no valid cell a triangle can hold in the
+    # tile (which levels those are depends on how GDAL's warp samples a small DEM coarsely).
+    for level in sorted({key[0] for key in tiles}):
         _, valid, x0, y1 = level_raster(dem, layer["bounds"], level)
         held = triangulable(valid, mode)
-        for _, x, y in (key for key in stand_ins if key[0] == level):
+        for _, x, y in (key for key in tiles if key[0] == level):
             top, left = (y1 - y) * TILE_CELLS, (x - x0) * TILE_CELLS
-            if 0 <= top < held.shape[0] and 0 <= left < held.shape[1]:
-                window = held[top : top + TILE_CELLS + 1, left : left + TILE_CELLS + 1]
-                assert not window.any(), f"tile {level}/{x}/{y} is the ellipsoid over valid cells"
-    # The Front Range DEM is smaller than a sample of levels 1 to 3: their tiles are stand-ins.
-    if dem == str(FRONT_RANGE):
-        assert {key[0] for key in stand_ins} == {0, 1, 2, 3}
+            inside = 0 <= top < held.shape[0] and 0 <= left < held.shape[1]
+            needed = inside and held[top : top + TILE_CELLS + 1, left : left + TILE_CELLS + 1].any()
+            assert ((level, x, y) in stand_ins) != needed, (
+                f"tile {level}/{x}/{y} is {'the ellipsoid over valid cells' if needed else 'made of no valid cell'}"
+            )
 
 
 def test_levels_below_the_minimum_hold_the_ancestors_on_the_ellipsoid(tmp_path):

@@ -1,10 +1,12 @@
 """One tile's bytes read back by the tests' own reader, past the 16-bit index limit too; the oct
 normals within their quantization; layer.json's ranges hold exactly the tiles given."""
 
+import dataclasses
+
 import numpy as np
 from hypothesis import given, settings
 from hypothesis import strategies as st
-from quantized_mesh_checks import MAX_SHORT, oct_decode, read_tile
+from quantized_mesh_checks import MAX_SHORT, oct_decode, read_tile, to_ecef
 
 from dem_simplifier.core.terrain_tiles.quantized_mesh import QuantizedTile, encode_tile, oct_encode
 from dem_simplifier.core.terrain_tiles.scheme import available_ranges
@@ -54,6 +56,21 @@ def test_tiles_past_65536_vertices_use_32_bit_indices_and_read_back(tmp_path):
         assert sorted(back.north.tolist()) == np.flatnonzero(back.v == MAX_SHORT).tolist()
         assert back.metadata() == {"note": "é"}
         assert back.normals().shape == (len(back.u), 3)
+
+
+def test_normals_point_to_the_sky_on_a_tile_touching_a_pole(tmp_path):
+    # Level-1 tiles reach a pole: the vertices of that edge share one ECEF point, their faces
+    # along it are degenerate; every normal still points up (a cell of 90°/8 tilts it < 12°).
+    for y in (0, 1):
+        tile = dataclasses.replace(grid_tile(9, y), level=1, x=2, y=y)
+        path = tmp_path / f"{y}.terrain"
+        path.write_bytes(encode_tile(tile, normals=True))
+        back = read_tile(path, 1, 2, y)
+        lon, lat, _ = back.positions()
+        assert np.abs(lat).max() == 90
+        up = to_ecef(lon, lat, np.zeros_like(lon))
+        up /= np.linalg.norm(up, axis=1)[:, None]
+        assert ((back.normals() * up).sum(axis=1) > np.cos(np.radians(12))).all(), f"tile 1/2/{y}"
 
 
 def test_oct_encoding_keeps_directions_within_its_quantum():

@@ -296,18 +296,21 @@ def test_every_tiles_parent_is_written_and_cesium_finds_every_tile(pyramid):
     dem, _, mode, _, layer, tiles = pyramid
     assert layer["metadataAvailability"] == 10
     stand_ins = assert_ancestors_written(layer, tiles, 0)
-    # The ellipsoid exactly where the level's grid has no valid cell a triangle can hold in the
-    # tile (which levels those are depends on how GDAL's warp samples a small DEM coarsely).
+    # The ellipsoid where the level's grid has no valid cell a triangle must hold in the tile, a
+    # tile of the DEM only over valid cells: exactly where needed but in holes mode, where three
+    # valid cells of a 2 x 2 block also make a triangle.  Which levels those are depends on how
+    # GDAL's warp samples a small DEM coarsely.
     for level in sorted({key[0] for key in tiles}):
         _, valid, x0, y1 = level_raster(dem, layer["bounds"], level)
         held = triangulable(valid, mode)
         for _, x, y in (key for key in tiles if key[0] == level):
             top, left = (y1 - y) * TILE_CELLS, (x - x0) * TILE_CELLS
-            inside = 0 <= top < held.shape[0] and 0 <= left < held.shape[1]
-            needed = inside and held[top : top + TILE_CELLS + 1, left : left + TILE_CELLS + 1].any()
-            assert ((level, x, y) in stand_ins) != needed, (
-                f"tile {level}/{x}/{y} is {'the ellipsoid over valid cells' if needed else 'made of no valid cell'}"
-            )
+            inside = 0 <= top < valid.shape[0] and 0 <= left < valid.shape[1]
+            window = np.s_[top : top + TILE_CELLS + 1, left : left + TILE_CELLS + 1]
+            if (level, x, y) in stand_ins:
+                assert not (inside and held[window].any()), f"tile {level}/{x}/{y} is the ellipsoid over valid cells"
+            else:
+                assert inside and valid[window].any(), f"tile {level}/{x}/{y} is made of no valid cell"
 
 
 def test_levels_below_the_minimum_hold_the_ancestors_on_the_ellipsoid(tmp_path):
@@ -351,7 +354,8 @@ def test_bad_input_is_refused_before_writing(tmp_path):
 
 def test_a_cancelled_run_leaves_the_old_pyramid(tmp_path):
     folder = tmp_path / "tiles"
-    write_pyramid(FRONT_RANGE, folder, 40, max_zoom=6, workers=1)
+    # From level 3: where GDAL samples the DEM at level 2, its error cannot hold the sag there.
+    write_pyramid(FRONT_RANGE, folder, 40, min_zoom=3, max_zoom=6, workers=1)
     before = {p.relative_to(folder): p.read_bytes() for p in folder.rglob("*") if p.is_file()}
     calls = []
     with pytest.raises(Cancelled):
@@ -360,7 +364,7 @@ def test_a_cancelled_run_leaves_the_old_pyramid(tmp_path):
     assert after == before
     assert sorted(p.name for p in tmp_path.iterdir()) == ["tiles"]
     # A second run replaces the pyramid whole.
-    write_pyramid(FRONT_RANGE, folder, 20, max_zoom=7, workers=1)
+    write_pyramid(FRONT_RANGE, folder, 20, min_zoom=3, max_zoom=7, workers=1)
     assert json.loads((folder / "layer.json").read_text())["maxzoom"] == 7
     assert not (folder / "8").exists()
 

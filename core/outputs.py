@@ -224,12 +224,21 @@ def atomic_path(path, outputs=None, check=None, companions=()):
     The block writes the temporary file, which does not exist on entry; if the block raises, the
     temporary is removed and ``path`` is left untouched.  ``check`` and ``companions`` are as
     for :meth:`OutputSet.stage`.
+
+    Raises
+    ------
+    OutputError
+        When writing the temporary fails with an ``OSError`` (a full disk, say), naming ``path``
+        (the error of a write says no file name).
     """
-    if outputs is not None:
-        yield outputs.stage(path, check, companions)
-        return
-    with OutputSet() as own:
-        yield own.stage(path, check, companions)
+    try:
+        if outputs is not None:
+            yield outputs.stage(path, check, companions)
+            return
+        with OutputSet() as own:
+            yield own.stage(path, check, companions)
+    except OSError as error:
+        raise output_error(path, error) from error
 
 
 def companions(path):

@@ -1,6 +1,7 @@
 """Outputs that are never lost: staged beside the destination, moved into place together, locked,
 checked (a full disk is an error, not a truncated file), and given the user's umask."""
 
+import errno
 import os
 import resource
 import signal
@@ -229,3 +230,16 @@ def test_companions_by_format():
     assert companions("/x/tin.gpkg") == ["tin.gpkg-journal", "tin.gpkg-wal", "tin.gpkg-shm"]
     assert {"tin.dbf", "tin.shx", "tin.qix"} <= set(companions("tin.shp"))
     assert companions("dem.tif")[0] == "dem.tif.aux.xml"
+
+
+@pytest.mark.parametrize("staged", [False, True])
+def test_a_failed_write_names_its_output_and_leaves_the_old_file(tmp_path, staged):
+    # A write's OSError (a full disk) carries no file name: atomic_path names the output it was for.
+    path = tmp_path / "mesh.obj"
+    path.write_text("old")
+    with pytest.raises(OutputError, match=r"cannot write .*mesh\.obj: the disk .* is full: free space in "):
+        with OutputSet() as outputs, atomic_path(path, outputs if staged else None) as temporary:
+            with open(temporary, "w") as file:
+                file.write("new")
+            raise OSError(errno.ENOSPC, os.strerror(errno.ENOSPC))
+    assert path.read_text() == "old"

@@ -4,11 +4,12 @@ together, or not at all.
 An :class:`OutputSet` holds the outputs of one run.  Each is written into a private folder made
 beside its destination, under the destination's own file name (so that what a format names after
 the file, a GeoPackage's layer or a shapefile's sidecars, is named as it will be), and moved into
-place only once every output of the run is complete, checked and flushed to disk.  If anything
-fails, is cancelled or interrupted, the private folders are removed and every destination holds
-what it held before; after a kill, the next run writing the same destination removes what is
-left, or, when the run was killed while moving its files into place (a shapefile's several
-cannot move in one step), finishes the move.  Meanwhile each destination is locked (an advisory
+place only once every output of the run is complete, checked and flushed to disk.  An output may
+be a folder (:func:`atomic_folder`), replaced whole.  If anything fails, is cancelled or
+interrupted, the private folders are removed and every destination holds what it held before;
+after a kill, the next run writing the same destination removes what is left, or, when the run
+was killed while moving its files into place (a shapefile's several cannot move in one step, nor
+a folder over another), finishes the move.  Meanwhile each destination is locked (an advisory
 lock on a hidden ``.<name>.lock`` file beside it), so that a second run writing the same file
 fails at once with a clear message instead of replacing the first's file under it.  This is
 ``rsync``'s and ``git``'s discipline: write a temporary, then rename it, which POSIX makes atomic
@@ -32,6 +33,8 @@ from .sampling import gdal_call
 _STAGING_SUFFIX = ".tmp"
 # The file a private folder holds while its files are moved into place: the old file's companions to remove.
 _PUBLISHING = ".publishing"
+# Where a folder output's old folder goes, inside the private folder, while the new one moves in.
+_REPLACED = ".replaced"
 # The files beside a shapefile that describe it (OGR's and ESRI's).
 _SHAPEFILE_SIDECARS = (".shx", ".dbf", ".prj", ".cpg", ".qix", ".sbn", ".sbx", ".qpj", ".shp.xml", ".fix", ".atx")
 # The file extensions write_geotiff writes; another one would name a format it does not write.
@@ -78,12 +81,15 @@ class OutputSet:
             When another run holds the lock, when an output of this run claimed the same file
             (or layer) already, or when the file cannot be written (see the class).
         """
+        return self._lock(path, layer, _check_destination)
+
+    def _lock(self, path, layer, check_destination):
         destination = os.path.realpath(os.fspath(path))
         claim = self._claims.get(destination, set())
         if claim is None or (layer is None and claim) or layer in claim:
             what = f"the layer {layer!r} of {destination}" if layer is not None and claim else destination
             raise OutputError(f"two outputs of this run write {what}: give each output its own file or layer")
-        _check_destination(destination)
+        check_destination(destination)
         if destination not in self._locks:
             self._locks[destination] = _acquire_lock(destination)
             _remove_stale_staging(destination)
@@ -116,6 +122,32 @@ class OutputSet:
             raise output_error(destination, error) from None
         self._entries.append(entry)
         return entry.path
+
+    def stage_folder(self, path, replaces=None):
+        """A new, empty folder in which to write the folder output ``path``, moved to ``path`` at
+        :meth:`commit`, replacing whatever folder is there whole.
+
+        Returns the staged output: its ``path`` is the folder to fill, named as ``path``, in a
+        new private folder beside it, its ``folder`` that private folder, where the writer may
+        keep scratch files beside ``path`` (removed at :meth:`commit` before anything moves, and
+        with the private folder on a failure or, after a kill, by the next run).
+
+        Parameters
+        ----------
+        path : str or os.PathLike
+            The destination folder: missing, empty, or one ``replaces`` accepts.
+        replaces : callable(str), optional
+            Called with the destination when it is a folder that holds files, before anything is
+            written: raises :class:`~.errors.OutputError` when they are not an output of this kind
+            (a user's files), which would be lost.  Without it, any folder is replaced.
+        """
+        destination = self._lock(path, None, lambda destination: _check_folder_destination(destination, replaces))
+        try:
+            entry = _StagedFolder(destination)
+        except OSError as error:
+            raise output_error(destination, error) from None
+        self._entries.append(entry)
+        return entry
 
     def staged(self, path):
         """The temporary path of the output ``path`` staged with :meth:`stage`, or None: a file
@@ -216,6 +248,50 @@ class _StagedFile:
         shutil.rmtree(self.folder, ignore_errors=True)
 
 
+class _StagedFolder(_StagedFile):
+    """A folder output written in a private folder beside its destination (see
+    :meth:`OutputSet.stage_folder`); published as a file is, with no companions."""
+
+    def __init__(self, destination):
+        super().__init__(destination, check=None, companions=())
+        os.mkdir(self.path)
+
+    def check(self):
+        if not os.path.isdir(self.path):
+            raise OutputError(f"{self.destination} was not written: the run ended before its writer finished")
+        for entry in os.scandir(self.folder):  # the writer's scratch files, which are not published
+            if entry.path == self.path:
+                continue
+            if entry.is_dir(follow_symlinks=False):
+                shutil.rmtree(entry.path)
+            else:
+                os.unlink(entry.path)
+        for folder, _, files in os.walk(self.path):
+            for name in files:
+                _sync_file(os.path.join(folder, name))
+            _sync_folder(folder)
+
+
+@contextmanager
+def atomic_folder(path, replaces=None):
+    """A new, empty folder in which to write the folder output ``path``, moved into place, over
+    whatever folder is there, when the block succeeds (see :meth:`OutputSet.stage_folder` for the
+    object yielded, and ``replaces``).
+
+    If the block raises, the folder is removed and ``path`` is left untouched; if the run is
+    killed at any moment, ``path`` holds either the old folder or the new one once the next run
+    writing it has locked it.
+
+    Raises
+    ------
+    OutputError
+        When ``path`` cannot be written (its parent folder is missing or read-only, it is a file,
+        ``replaces`` refuses it), another run is writing it, or the new folder cannot be moved in.
+    """
+    with OutputSet() as own:
+        yield own.stage_folder(path, replaces)
+
+
 @contextmanager
 def atomic_path(path, outputs=None, check=None, companions=()):
     """A temporary path for the output ``path``: staged in ``outputs`` (moved into place when that
@@ -297,6 +373,17 @@ def _check_destination(destination):
                 ) from None
 
 
+def _check_folder_destination(destination, replaces):
+    """Refuse a folder output that cannot be written, or whose files ``replaces`` would not have replaced."""
+    parent = os.path.dirname(destination)
+    if not os.path.isdir(parent):
+        raise output_error(destination, OSError(errno.ENOENT, os.strerror(errno.ENOENT)))
+    if os.path.exists(destination) and not os.path.isdir(destination):
+        raise OutputError(f"cannot write {destination}: it is a file, not a folder; give a folder")
+    if replaces is not None and os.path.isdir(destination) and os.listdir(destination):
+        replaces(destination)
+
+
 def _acquire_lock(destination):
     """An exclusive, non-blocking lock on the hidden lock file of ``destination``.
 
@@ -338,19 +425,34 @@ def _release_lock(descriptor, lock_path):
 
 def _finish_publishing(staging, destination):
     """Move the files of the private folder ``staging`` to ``destination``'s folder: first remove
-    the old file's companions that its marker lists, then move the sidecars, the file itself
-    last; then remove the folder.  Run again on what a killed run left, it finishes the move."""
+    the old file's companions that its marker lists, then move the sidecars, the output itself
+    last (a folder output moves the old folder into ``staging`` first: no rename replaces a folder
+    that holds files); then remove ``staging``, with that old folder.  Run again on what a killed
+    run left, it finishes the move."""
     folder, name = os.path.split(destination)
     marker = os.path.join(staging, _PUBLISHING)
     with open(marker, encoding="utf-8") as listed:
         for companion in filter(None, listed.read().split("\n")):
             if os.path.isfile(os.path.join(folder, companion)):
                 os.unlink(os.path.join(folder, companion))
-    names = sorted((entry for entry in os.listdir(staging) if entry != _PUBLISHING), key=lambda entry: entry == name)
+    names = sorted(
+        (entry for entry in os.listdir(staging) if entry not in (_PUBLISHING, _REPLACED)),
+        key=lambda entry: entry == name,
+    )
+    replaced = os.path.join(staging, _REPLACED)
     for entry in names:
-        os.replace(os.path.join(staging, entry), os.path.join(folder, entry))
-    os.unlink(marker)
-    os.rmdir(staging)
+        source, target = os.path.join(staging, entry), os.path.join(folder, entry)
+        moved_aside = os.path.isdir(source) and os.path.isdir(target)
+        if moved_aside:
+            os.replace(target, replaced)
+        try:
+            os.replace(source, target)
+        except OSError:
+            if moved_aside:
+                os.replace(replaced, target)
+            raise
+    # The output is in place: what cannot be removed of the rest (the old folder) the next run removes.
+    shutil.rmtree(staging, ignore_errors=True)
 
 
 def _remove_stale_staging(destination):

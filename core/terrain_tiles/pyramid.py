@@ -73,7 +73,6 @@ import gzip
 import json
 import math
 import os
-import shutil
 import tempfile
 from collections.abc import Callable
 from dataclasses import dataclass
@@ -84,6 +83,7 @@ import numpy as np
 from ..dem_options import SimplifyOptions, check_tiled, check_tolerance
 from ..errors import InputError, InternalError, OutputError, check_cancelled
 from ..hints import IsCancelled, PathArg, Progress
+from ..outputs import atomic_folder
 from ..sampling import BYTES_PER_CELL, gdal_call, grid_positions, open_raster
 from ..tiles.raster_tin import PROCESS_BYTES, plan_tiles, raster_to_tin
 from ..tiles.source import RasterSource, bounded_gdal_cache
@@ -309,7 +309,10 @@ def write_pyramid(
     shares = np.concatenate([[0.0], np.cumsum(100.0 * weights / weights.sum())])
     levels = []
     # The levels' rasters go beside the pyramid, on the disk chosen for it, not to a small /tmp.
-    with _StagedFolder(folder) as staging, tempfile.TemporaryDirectory(prefix=".levels.", dir=staging.parent) as work:
+    with (
+        atomic_folder(folder, _replaces_a_pyramid) as staging,
+        tempfile.TemporaryDirectory(prefix=".levels.", dir=staging.folder) as work,
+    ):
         files = _TileFiles(staging.path, normals, metadata, max_zoom)
         source_vrt = dem.band_vrt(os.path.join(work, "source.vrt"))
         for k, error in enumerate(errors):
@@ -860,41 +863,7 @@ def _write_layer_json(folder, dem, tolerance, min_zoom, max_zoom, levels, files)
         json.dump(layer, out, indent=1)
 
 
-class _StagedFolder:
-    """A folder written beside ``destination`` and moved into its place when the block succeeds;
-    removed when it raises.  The destination must be missing, empty, or a pyramid (it holds
-    ``layer.json``), which is replaced whole."""
-
-    def __init__(self, destination):
-        self.destination = os.path.realpath(os.fspath(destination))
-        parent, name = os.path.split(self.destination)
-        if not os.path.isdir(parent):
-            raise OutputError(f"cannot write {self.destination}: the folder {parent} does not exist")
-        if os.path.exists(self.destination):
-            if not os.path.isdir(self.destination):
-                raise OutputError(f"cannot write the pyramid to {self.destination}: it is a file; give a folder")
-            if os.listdir(self.destination) and not os.path.isfile(os.path.join(self.destination, "layer.json")):
-                raise OutputError(
-                    f"{self.destination} holds other files than a terrain pyramid: give a new or empty folder"
-                )
-        self.parent, self.name = parent, name
-
-    def __enter__(self):
-        try:
-            self.path = tempfile.mkdtemp(prefix=f".{self.name}.", suffix=".tmp", dir=self.parent)
-        except OSError as error:
-            raise OutputError(f"cannot write {self.destination}: {error.strerror}") from None
-        return self
-
-    def __exit__(self, kind, value, traceback):
-        if kind is not None:
-            shutil.rmtree(self.path, ignore_errors=True)
-            return False
-        old = None
-        if os.path.exists(self.destination):
-            old = tempfile.mkdtemp(prefix=f".{self.name}.", suffix=".old", dir=self.parent)
-            os.replace(self.destination, os.path.join(old, self.name))
-        os.replace(self.path, self.destination)
-        if old is not None:
-            shutil.rmtree(old, ignore_errors=True)
-        return False
+def _replaces_a_pyramid(folder):
+    """Refuse to replace a folder that holds other files than a pyramid (``layer.json``)."""
+    if not os.path.isfile(os.path.join(folder, "layer.json")):
+        raise OutputError(f"{folder} holds other files than a terrain pyramid: give a new or empty folder")

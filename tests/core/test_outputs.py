@@ -4,6 +4,7 @@ checked (a full disk is an error, not a truncated file), and given the user's um
 import errno
 import os
 import resource
+import shutil
 import signal
 import subprocess
 import sys
@@ -243,3 +244,148 @@ def test_a_failed_write_names_its_output_and_leaves_the_old_file(tmp_path, stage
                 file.write("new")
             raise OSError(errno.ENOSPC, os.strerror(errno.ENOSPC))
     assert path.read_text() == "old"
+
+
+def folder_content(folder):
+    """Every file under ``folder`` by relative path, with its text."""
+    return {str(p.relative_to(folder)): p.read_text() for p in sorted(Path(folder).rglob("*")) if p.is_file()}
+
+
+def write_folder(folder, version):
+    """A folder output of two files, one in a subfolder; the old one has a file the new lacks."""
+    (Path(folder) / "sub").mkdir(parents=True, exist_ok=True)
+    (Path(folder) / "sub" / "data.txt").write_text(f"{version} data")
+    (Path(folder) / f"only_{version}.txt").write_text(version)
+
+
+def test_a_folder_output_replaces_the_old_folder_whole(tmp_path):
+    from dem_simplifier.core.outputs import atomic_folder
+
+    destination = tmp_path / "out"
+    write_folder(destination, "old")
+    with atomic_folder(destination) as staged:
+        write_folder(staged.path, "new")
+        (Path(staged.folder) / "scratch").mkdir()  # the writer's work files, beside the output
+        (Path(staged.folder) / "scratch" / "level.tif").write_text("work")
+        assert folder_content(destination) == {"only_old.txt": "old", "sub/data.txt": "old data"}
+    assert folder_content(destination) == {"only_new.txt": "new", "sub/data.txt": "new data"}
+    assert [p.name for p in tmp_path.iterdir()] == ["out"]  # no private folder, old folder, scratch or lock
+
+
+def test_a_failed_folder_output_leaves_the_old_folder(tmp_path):
+    from dem_simplifier.core.outputs import atomic_folder
+
+    destination = tmp_path / "out"
+    write_folder(destination, "old")
+    with pytest.raises(RuntimeError), atomic_folder(destination) as staged:
+        write_folder(staged.path, "new")
+        raise RuntimeError("the writer failed")
+    assert folder_content(destination) == {"only_old.txt": "old", "sub/data.txt": "old data"}
+    assert [p.name for p in tmp_path.iterdir()] == ["out"]
+
+
+def test_a_folder_output_is_refused_on_a_file_or_a_folder_it_would_not_replace(tmp_path):
+    from dem_simplifier.core.outputs import atomic_folder
+
+    (tmp_path / "file").write_text("mine")
+    with pytest.raises(OutputError, match="file: it is a file, not a folder"), atomic_folder(tmp_path / "file"):
+        pass
+
+    def only_outputs(folder):
+        if not (Path(folder) / "only_old.txt").exists():
+            raise OutputError(f"{folder} holds other files")
+
+    write_folder(tmp_path / "out", "old")
+    (tmp_path / "notes").mkdir()
+    (tmp_path / "notes" / "n.txt").write_text("mine")
+    with pytest.raises(OutputError, match="notes holds other files"), atomic_folder(tmp_path / "notes", only_outputs):
+        pass
+    with atomic_folder(tmp_path / "out", only_outputs) as staged:
+        write_folder(staged.path, "new")
+    assert (tmp_path / "notes" / "n.txt").read_text() == "mine"
+    assert folder_content(tmp_path / "out") == {"only_new.txt": "new", "sub/data.txt": "new data"}
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["file", "notes", "out"]
+
+
+def test_a_second_writer_of_the_same_folder_is_refused(tmp_path):
+    from dem_simplifier.core.outputs import atomic_folder
+
+    with atomic_folder(tmp_path / "out") as first:
+        write_folder(first.path, "first")
+        with pytest.raises(OutputError, match="another run is writing .*out: wait"), atomic_folder(tmp_path / "out"):
+            pass
+    assert folder_content(tmp_path / "out") == {"only_first.txt": "first", "sub/data.txt": "first data"}
+
+
+class Killed(BaseException):
+    """A kill -9, which no cleanup sees."""
+
+
+# The moments a run writing a folder output can be killed at, and the folder the destination holds then.
+WRITING = "while writing"
+MARKED = "after the publishing marker, before the old folder moves aside"
+ASIDE = "after the old folder moved aside, before the new one moves in"
+MOVED_IN = "after the new folder moved in, before the private folder is removed"
+KILL_MOMENTS = {WRITING: "old", MARKED: "old", ASIDE: None, MOVED_IN: "new"}
+
+
+def killed_folder_output(monkeypatch, destination, moment):
+    """Leave what a run writing the folder ``destination`` killed at ``moment`` leaves: its private
+    folder as it was then (with a scratch folder) and its lock file, which the kernel unlocks."""
+    from dem_simplifier.core import outputs
+
+    replace, rmtree = os.replace, shutil.rmtree
+
+    def dying_replace(source, target):
+        if str(destination) == os.fspath({MARKED: source, ASIDE: target}.get(moment, "")):
+            raise Killed()
+        replace(source, target)
+
+    def dying_rmtree(path, *args, **kwargs):
+        if moment == MOVED_IN and os.fspath(path).endswith(".tmp"):
+            raise Killed()
+        rmtree(path, *args, **kwargs)
+
+    def kernel_unlocks(self):
+        for descriptor, _ in self._locks.values():
+            os.close(descriptor)
+        self._locks = {}
+
+    with monkeypatch.context() as patch, pytest.raises(Killed):
+        patch.setattr(outputs.OutputSet, "abort", kernel_unlocks)
+        patch.setattr(os, "replace", dying_replace)
+        patch.setattr(shutil, "rmtree", dying_rmtree)
+        with outputs.atomic_folder(destination) as staged:
+            write_folder(staged.path, "new")
+            (Path(staged.folder) / "scratch").mkdir()
+            if moment == WRITING:
+                raise Killed()
+
+
+@pytest.mark.parametrize("moment", list(KILL_MOMENTS))
+@pytest.mark.parametrize("next_run", ["cancelled", "successful"])
+def test_a_run_killed_at_any_moment_leaves_the_old_or_the_new_folder_to_the_next_run(
+    tmp_path, monkeypatch, moment, next_run
+):
+    from dem_simplifier.core.outputs import OutputSet
+
+    destination = tmp_path / "out"
+    write_folder(destination, "old")
+    killed_folder_output(monkeypatch, destination, moment)
+    left = KILL_MOMENTS[moment]
+    if left is None:
+        assert not destination.exists()
+    else:
+        assert folder_content(destination) == {f"only_{left}.txt": left, "sub/data.txt": f"{left} data"}
+    assert len(list(tmp_path.iterdir())) > 1  # what the kill left: the private folder, the lock file
+    outputs = OutputSet()
+    staged = outputs.stage_folder(destination)  # the next run locks the destination
+    if next_run == "cancelled":
+        outputs.abort()
+        expected = "old" if moment == WRITING else "new"
+    else:
+        write_folder(staged.path, "third")
+        outputs.commit()
+        expected = "third"
+    assert folder_content(destination) == {f"only_{expected}.txt": expected, "sub/data.txt": f"{expected} data"}
+    assert [p.name for p in tmp_path.iterdir()] == ["out"]

@@ -1,8 +1,9 @@
 """LandXML 1.2 files checked against the schema's structure and read back, sharing nothing with the writer.
 
-The rules are those of ``LandXML-1.2.xsd`` (landxml.org) for the elements a TIN surface uses, as
-its element documentation states them: each element's children in order with their counts, its
-required attributes, the enumerations of the unit attributes and the lexical types of the values.
+The rules are those of ``LandXML-1.2.xsd`` (landxml.org) for the elements a TIN surface and its
+breaklines use, as its element documentation states them: each element's children in order with
+their counts, its required attributes, the enumerations of the unit and breakline type attributes
+and the lexical types of the values (a point list's doubles, whole points).
 Where the schema allows its root's children in any order (a repeated choice), the order every
 writer uses and readers expect is checked: Units first, then CoordinateSystem, Application,
 Surfaces.  ``Feature`` is the schema's extension element, allowed where the schema allows it.
@@ -32,6 +33,14 @@ SEQUENCES = {
     "Application": [("Author", 0, UNBOUNDED)],
     "Surfaces": [("Surface", 1, UNBOUNDED), ("SurfVolumes", 0, UNBOUNDED), ("Feature", 0, UNBOUNDED)],
     "Surface": [("SourceData", 0, 1), ("Definition", 0, 1), ("Watersheds", 0, 1), ("Feature", 0, UNBOUNDED)],
+    # A repeated sequence of one choice and Features; the choice's members are each 0 to unbounded.
+    "SourceData": [
+        (("Chain", "PointFiles", "Boundaries", "Breaklines", "Contours", "DataPoints"), 1, UNBOUNDED),
+        ("Feature", 0, UNBOUNDED),
+    ],
+    "Breaklines": [("Breakline", 0, UNBOUNDED), ("RetWall", 0, UNBOUNDED), ("Feature", 0, UNBOUNDED)],
+    "Breakline": [(("PntList2D", "PntList3D"), 1, 1), ("Feature", 0, UNBOUNDED)],
+    "PntList3D": [],
     "Definition": [("Pnts", 1, 1), ("Faces", 1, UNBOUNDED), ("Feature", 0, UNBOUNDED)],
     "Pnts": [("P", 3, UNBOUNDED)],
     "P": [],
@@ -64,6 +73,7 @@ ENUMERATIONS = {
     ("Imperial", "angularUnit"): ANGULAR,
     ("Imperial", "directionUnit"): ANGULAR,
     ("Definition", "surfType"): {"TIN", "grid"},
+    ("Breakline", "brkType"): {"standard", "wall", "proximity", "nondestructive"},
 }
 # The lexical forms of the XML Schema types of the values (xs:date, xs:time, xs:dateTime, xs:double).
 DATE = re.compile(r"-?\d{4,}-\d{2}-\d{2}(Z|[+-]\d{2}:\d{2})?$")
@@ -81,6 +91,10 @@ TYPES = {
 }
 
 
+# Elements whose text is a list of doubles (the schema's Pnt3dListType), by how many make a point.
+POINT_LISTS = {"PntList3D": 3, "PntList2D": 2}
+
+
 def local_name(element):
     """The tag of ``element`` without its namespace, after checking it is LandXML 1.2's."""
     namespace, _, name = element.tag[1:].partition("}")
@@ -90,7 +104,7 @@ def local_name(element):
 
 def check_structure(path):
     """Assert that the LandXML file ``path`` follows the schema's rules above for every element
-    they name (the others, such as Project or SourceData, are only counted where they stand)."""
+    they name (the others, such as Project or Watersheds, are only counted where they stand)."""
     root = ET.parse(path).getroot()
     assert local_name(root) == "LandXML"
     _check_element(root)
@@ -105,6 +119,10 @@ def _check_element(element):
         assert allowed is None or value in allowed, f"<{name} {attribute}={value!r}>: not one of {sorted(allowed)}"
         pattern = TYPES.get((name, attribute))
         assert pattern is None or pattern.match(value), f"<{name} {attribute}={value!r}>: not of its XML type"
+    if name in POINT_LISTS:
+        values = (element.text or "").split()
+        assert values and all(DOUBLE.match(value) for value in values), f"<{name}> holds other than doubles"
+        assert len(values) % POINT_LISTS[name] == 0, f"<{name}> holds {len(values)} numbers, not whole points"
     if name not in SEQUENCES:
         return
     children = [local_name(child) for child in element]
@@ -136,7 +154,9 @@ def read_surface(path):
         ``vertices`` (n, 3) float64 as x (easting), y (northing), z, in the order of the ``P``
         ids; ``triangles`` (m, 3) int64 of 0-based vertex indices; ``units`` (the unit
         element's name and attributes); ``crs`` (the CoordinateSystem's attributes, or None);
-        ``surface`` (the Surface's attributes) and ``definition`` (the Definition's).
+        ``surface`` (the Surface's attributes), ``definition`` (the Definition's) and
+        ``breaklines``, a list of (the Breakline's attributes, its points as an (k, 3) array of
+        x, y, z) in file order.
     """
     root = ET.parse(path).getroot()
     ns = {"l": NAMESPACE}
@@ -158,8 +178,16 @@ def read_surface(path):
     ]
     triangles = np.array(faces, dtype=np.int64)
     assert triangles.shape[1] == 3, "a TIN's faces have 3 points"
+    breaklines = [
+        (
+            dict(breakline.attrib),
+            np.array(breakline.find("l:PntList3D", ns).text.split(), dtype=np.float64).reshape(-1, 3)[:, [1, 0, 2]],
+        )
+        for breakline in surface.iterfind("l:SourceData/l:Breaklines/l:Breakline", ns)
+    ]
     return {
         "vertices": vertices,
+        "breaklines": breaklines,
         "triangles": triangles,
         "units": (local_name(units), dict(units.attrib)),
         "crs": None if crs is None else dict(crs.attrib),

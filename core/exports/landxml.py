@@ -9,7 +9,10 @@ schema (``LandXML-1.2.xsd``)::
       <Units><Metric|Imperial areaUnit linearUnit volumeUnit temperatureUnit pressureUnit …/></Units>
       <CoordinateSystem name epsgCode ogcWktCode/>          (when the CRS is known)
       <Application name manufacturer version timeStamp/>
-      <Surfaces><Surface name><Definition surfType="TIN" area2DSurf area3DSurf elevMax elevMin>
+      <Surfaces><Surface name>
+        <SourceData><Breaklines><Breakline brkType="standard"><PntList3D>N E Z N E Z …</PntList3D>
+        </Breakline>…</Breaklines></SourceData>             (when the TIN has constrained edges)
+        <Definition surfType="TIN" area2DSurf area3DSurf elevMax elevMin>
         <Pnts><P id="1">N E Z</P>…</Pnts><Faces><F>1 2 3</F>…</Faces>
       </Definition></Surface></Surfaces>
     </LandXML>
@@ -21,8 +24,12 @@ them counter-clockwise seen from above (x east, y north), as :class:`~.mesh.Expo
 them, so they are written as they are.  The numbers are Python's ``repr`` of each float64, the
 shortest decimal that reads back to the same value: the file holds the mesh exactly.  It is
 written in blocks of points and faces (formatted in C a block at a time), never as one string.
-``<Breaklines>`` (which LandXML puts in the surface's ``<SourceData>``) are left out: the TINs
-have no constraint lines yet.
+
+A TIN made with breaklines, flat areas or a boundary records its constrained edges (the triangle
+layer's ``constrained`` field, :data:`..layers.CONSTRAINED_FIELD`); :func:`breakline_chains` joins
+them into polylines, each written as a ``<Breakline>`` of the surface's ``<SourceData>``, the
+"standard" type (an ordinary breakline: civil software keeps it as a TIN edge), with its points'
+northing, easting and elevation as the surface's points have them.
 """
 
 import datetime
@@ -67,7 +74,7 @@ _AREA_UNIT_SQUARE_METRES = {"squareMeter": 1.0, "squareFoot": 0.3048**2}
 _APPLICATION = "DEM Simplifier"
 
 
-def write_landxml(path, mesh, z_factor=1.0, outputs=None, surface_name="TIN"):
+def write_landxml(path, mesh, z_factor=1.0, outputs=None, surface_name="TIN", breaklines=()):
     """Write ``mesh`` as the TIN surface of a LandXML 1.2 file.
 
     Parameters
@@ -83,6 +90,9 @@ def write_landxml(path, mesh, z_factor=1.0, outputs=None, surface_name="TIN"):
         place when written.
     surface_name : str
         The ``<Surface>``'s name, as civil software lists it.
+    breaklines : sequence of ndarray of int
+        Polylines of the mesh's vertex indices (at least two each), as :func:`breakline_chains`
+        gives them, written as the surface's breaklines.
 
     Returns
     -------
@@ -132,12 +142,14 @@ def write_landxml(path, mesh, z_factor=1.0, outputs=None, surface_name="TIN"):
         f" {_tag('Application', application, empty=True)}",
         " <Surfaces>",
         f"  {_tag('Surface', {'name': surface_name})}",
-        f"   {_tag('Definition', definition)}",
-        "    <Pnts>\n",
     ]
+    definition_head = [f"   {_tag('Definition', definition)}", "    <Pnts>\n"]
     try:
         with atomic_path(path, outputs) as temporary, open(temporary, "w", encoding="utf-8", newline="\n") as stream:
-            stream.write("\n".join(head))
+            stream.write("\n".join(head) + "\n")
+            if len(breaklines):
+                _write_breaklines(stream, vertices, breaklines)
+            stream.write("\n".join(definition_head))
             # Northing, easting, elevation: y, x, z.
             # The ids ride along as float64, exact to 2**53, and %d writes them whole.
             points = np.column_stack([np.arange(1, len(vertices) + 1), vertices[:, [1, 0, 2]]])
@@ -153,6 +165,96 @@ def write_landxml(path, mesh, z_factor=1.0, outputs=None, surface_name="TIN"):
             "takes them as true elevations; export with a vertical exaggeration of 1 for those."
         ]
     return []
+
+
+def breakline_chains(mesh, edges):
+    """The polylines that the edges ``edges`` of ``mesh`` make, for :func:`write_landxml`.
+
+    Parameters
+    ----------
+    mesh : ExportMesh
+    edges : ndarray of float64, shape (k, 2, 3)
+        The ``x, y, z`` of both ends of every constrained edge, as the triangle corners have them
+        (:func:`constrained_edges`); an edge given twice (by both its triangles) counts once.
+
+    Returns
+    -------
+    list of ndarray of int64
+        Vertex indices of ``mesh`` along each chain of edges: a chain runs between vertices where
+        other than two edges meet (its ends, and junctions, where chains meet), and a closed loop
+        (a lake's shore) comes back to its first vertex.
+    """
+    edges = np.asarray(edges, dtype=np.float64).reshape(-1, 2, 3)
+    if len(edges) == 0:
+        return []
+    ids = _vertex_ids(mesh.vertices, edges.reshape(-1, 3)).reshape(-1, 2)
+    pairs = np.unique(np.sort(ids[ids[:, 0] != ids[:, 1]], axis=1), axis=0).tolist()
+    neighbours = {}
+    for a, b in pairs:
+        neighbours.setdefault(a, []).append(b)
+        neighbours.setdefault(b, []).append(a)
+    unused = {(a, b) for a, b in pairs}
+
+    def walk(start, towards):
+        """The chain from ``start`` over ``towards``, on through vertices of two edges."""
+        chain = [start]
+        while True:
+            unused.discard((min(chain[-1], towards), max(chain[-1], towards)))
+            chain.append(towards)
+            onward = [v for v in neighbours[towards] if (min(towards, v), max(towards, v)) in unused]
+            if len(neighbours[towards]) != 2 or not onward:
+                return np.array(chain, dtype=np.int64)
+            towards = onward[0]
+
+    # Chains from their ends and junctions first, then the loops, which have neither.
+    chains = []
+    for vertex in sorted(v for v, around in neighbours.items() if len(around) != 2):
+        for towards in neighbours[vertex]:
+            if (min(vertex, towards), max(vertex, towards)) in unused:
+                chains.append(walk(vertex, towards))
+    for a, b in pairs:
+        if (a, b) in unused:
+            chains.append(walk(a, b))
+    return chains
+
+
+def constrained_edges(corners, constrained):
+    """The ends of the constrained edges of triangles given by their ``corners`` (m, 3, 3) and
+    ``constrained`` (m,) bit masks: bit i set when the edge from corner i to corner (i + 1) % 3
+    is constrained (:data:`..layers.CONSTRAINED_FIELD`); NaN (a NULL field) sets none.
+
+    Returns an ndarray of shape (k, 2, 3), for :func:`breakline_chains`.
+    """
+    corners = np.asarray(corners, dtype=np.float64).reshape(-1, 3, 3)
+    masks = np.nan_to_num(np.asarray(constrained, dtype=np.float64), nan=0.0).astype(np.int64)
+    ends = [np.stack([corners[:, i], corners[:, (i + 1) % 3]], axis=1)[masks & (1 << i) != 0] for i in range(3)]
+    return np.concatenate(ends).reshape(-1, 2, 3)
+
+
+def _vertex_ids(vertices, points):
+    """The index of each of ``points`` (k, 3) among the distinct rows ``vertices`` (n, 3)."""
+    _, inverse = np.unique(np.concatenate([vertices, points]), axis=0, return_inverse=True)
+    inverse = inverse.reshape(-1)  # numpy 2 keeps the input's dimensions
+    vertex_of = np.full(inverse.max() + 1, -1, dtype=np.int64)
+    vertex_of[inverse[: len(vertices)]] = np.arange(len(vertices))
+    ids = vertex_of[inverse[len(vertices) :]]
+    if (ids < 0).any():
+        point = points[np.flatnonzero(ids < 0)[0]]
+        raise InputError(
+            f"the breakline point {tuple(point.tolist())} is no vertex of the TIN: give the TIN's own edges"
+        )
+    return ids
+
+
+def _write_breaklines(stream, vertices, breaklines):
+    """The surface's ``<SourceData>``: a standard ``<Breakline>`` along each chain of vertex indices."""
+    stream.write("   <SourceData>\n    <Breaklines>\n")
+    for chain in breaklines:
+        stream.write('     <Breakline brkType="standard"><PntList3D>')
+        # Northing, easting, elevation, as the surface's points.
+        stream.write(" ".join(map(repr, vertices[chain][:, [1, 0, 2]].reshape(-1).tolist())))
+        stream.write("</PntList3D></Breakline>\n")
+    stream.write("    </Breaklines>\n   </SourceData>\n")
 
 
 def _units(mesh):

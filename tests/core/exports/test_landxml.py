@@ -8,7 +8,7 @@ from terrain import GEOTRANSFORM, fractal_terrain
 
 from dem_simplifier.core.errors import InputError
 from dem_simplifier.core.exports import WRITERS, write_mesh
-from dem_simplifier.core.exports.landxml import write_landxml
+from dem_simplifier.core.exports.landxml import breakline_chains, constrained_edges, write_landxml
 from dem_simplifier.core.exports.mesh import ExportMesh
 from dem_simplifier.core.outputs import OutputSet
 from dem_simplifier.core.sampling import grid_from_array
@@ -230,3 +230,130 @@ def test_the_structure_check_fails_on_what_the_schema_forbids(tmp_path, mesh):
     unitless.write_text(text.replace(text[text.index(" <Units>") : text.index("</Units>\n") + 9], ""), encoding="utf-8")
     with pytest.raises(AssertionError, match="Units"):
         check_structure(unitless)
+
+
+def lattice_mesh(size=6):
+    """A size × size lattice of unit squares' corners (vertex i * size + j at x = j, y = i),
+    each square cut into two triangles, in UTM metres."""
+    j, i = np.meshgrid(np.arange(size), np.arange(size))
+    vertices = np.column_stack([500_000.0 + j.ravel(), 4_400_000.0 + i.ravel(), 0.5 * (i + j).ravel()])
+    corner = (np.arange(size - 1)[:, None] * size + np.arange(size - 1)[None, :]).ravel()
+    triangles = np.concatenate(
+        [
+            np.column_stack([corner, corner + 1, corner + size + 1]),
+            np.column_stack([corner, corner + size + 1, corner + size]),
+        ]
+    )
+    return ExportMesh(vertices, triangles, wkt(32613))
+
+
+def at(i, j, size=6):
+    return i * size + j
+
+
+# A path through a junction, a branch from it, and a closed loop around one square: the constrained
+# edges of a TIN with two crossing breaklines and a lake.
+PATH = [at(1, 0), at(1, 1), at(1, 2), at(1, 3)]
+BRANCH = [at(1, 2), at(2, 2), at(3, 2)]
+LOOP = [at(3, 4), at(3, 5), at(4, 5), at(4, 4), at(3, 4)]
+
+
+def test_breakline_chains_join_edges_into_polylines_between_ends_and_junctions():
+    mesh = lattice_mesh()
+    pairs = [pair for line in (PATH, BRANCH, LOOP) for pair in zip(line[:-1], line[1:])]
+    ends = mesh.vertices[np.array(pairs)]
+    # Each edge given twice, in both directions, as both of its triangles record it.
+    edges = np.concatenate([ends, ends[:, ::-1]])
+
+    chains = [chain.tolist() for chain in breakline_chains(mesh, edges)]
+
+    # From the junction at (1, 2): two chains along the path and one up the branch; then the loop.
+    assert len(chains) == 4
+    opened = sorted(chain if chain[0] == at(1, 2) else chain[::-1] for chain in chains[:3])
+    assert opened == sorted([[at(1, 2), at(1, 1), at(1, 0)], [at(1, 2), at(1, 3)], BRANCH])
+    loop = chains[3]
+    assert loop[0] == loop[-1] and len(loop) == 5
+    assert {tuple(sorted(pair)) for pair in zip(loop[:-1], loop[1:])} == {
+        tuple(sorted(pair)) for pair in zip(LOOP[:-1], LOOP[1:])
+    }
+
+
+def test_constrained_edges_read_each_triangles_bits_from_corner_to_corner():
+    corners = np.array(
+        [
+            [[0.0, 0.0, 1.0], [1.0, 0.0, 2.0], [0.0, 1.0, 3.0]],
+            [[1.0, 0.0, 2.0], [1.0, 1.0, 4.0], [0.0, 1.0, 3.0]],
+            [[5.0, 5.0, 5.0], [6.0, 5.0, 5.0], [5.0, 6.0, 5.0]],
+        ]
+    )
+    edges = constrained_edges(corners, np.array([1 | 4, 2, np.nan]))
+
+    ends = {tuple(map(tuple, edge)) for edge in edges.tolist()}
+    assert ends == {
+        ((0.0, 0.0, 1.0), (1.0, 0.0, 2.0)),  # bit 0: corner 1 -> 2
+        ((0.0, 1.0, 3.0), (0.0, 0.0, 1.0)),  # bit 2: corner 3 -> 1
+        ((1.0, 1.0, 4.0), (0.0, 1.0, 3.0)),  # bit 1: corner 2 -> 3; a NULL field has none
+    }
+
+
+def test_breaklines_follow_the_schema_and_read_back_along_the_surfaces_points(tmp_path):
+    mesh = lattice_mesh()
+    pairs = [pair for line in (PATH, BRANCH, LOOP) for pair in zip(line[:-1], line[1:])]
+    chains = breakline_chains(mesh, mesh.vertices[np.array(pairs)])
+    path = tmp_path / "breaklines.xml"
+
+    write_landxml(path, mesh, breaklines=chains)
+
+    check_structure(path)
+    surface = read_surface(path)
+    np.testing.assert_array_equal(surface["vertices"], mesh.vertices)
+    assert [attributes for attributes, _ in surface["breaklines"]] == [{"brkType": "standard"}] * len(chains)
+    for chain, (_, points) in zip(chains, surface["breaklines"]):
+        np.testing.assert_array_equal(points, mesh.vertices[chain])
+    root = ET.parse(path).getroot()
+    namespace = {"l": "http://www.landxml.org/schema/LandXML-1.2"}
+    assert [child.tag.rpartition("}")[2] for child in root.find("l:Surfaces/l:Surface", namespace)] == [
+        "SourceData",
+        "Definition",
+    ]
+
+
+def test_breaklines_take_the_surfaces_units_and_exaggeration(tmp_path):
+    srs = osr.SpatialReference(wkt(2231))  # US survey feet; the elevations given in metres
+    vertices = [
+        [3_000_000.0, 1_500_000.0, 1600.0],
+        [3_000_100.0, 1_500_000.0, 1610.0],
+        [3_000_000.0, 1_500_100.0, 1625.5],
+    ]
+    mesh = ExportMesh(vertices, [[0, 1, 2]], srs.ExportToWkt(), z_metres=1.0)
+    path = tmp_path / "feet.xml"
+
+    write_landxml(path, mesh, z_factor=2.0, breaklines=[np.array([0, 1, 2, 0])])
+
+    check_structure(path)
+    surface = read_surface(path)
+    ((_, points),) = surface["breaklines"]
+    np.testing.assert_array_equal(points, surface["vertices"][[0, 1, 2, 0]])
+    assert points[1, 2] != 1610.0  # in feet, and exaggerated, as the points are
+
+
+def test_a_breakline_point_that_is_no_vertex_is_refused(mesh):
+    stray = np.array([[mesh.vertices[0], mesh.vertices[0] + [0.5, 0.0, 0.0]]])
+
+    with pytest.raises(InputError, match=r"breakline point .* is no vertex of the TIN"):
+        breakline_chains(mesh, stray)
+
+
+def test_the_structure_check_fails_on_a_breakline_the_schema_forbids(tmp_path, mesh):
+    path = tmp_path / "tin.xml"
+    write_landxml(path, mesh, breaklines=[np.array([0, 1])])
+    text = path.read_text(encoding="utf-8")
+    for broken, problem in (
+        (text.replace('brkType="standard"', 'brkType="hard"'), "brkType"),
+        (text.replace("<PntList3D>", "<PntList3D>1.0 "), "not whole points"),
+        (text.replace("   <SourceData>", "   <Definition/><SourceData>", 1), "Surface"),
+    ):
+        broken_path = tmp_path / "broken.xml"
+        broken_path.write_text(broken, encoding="utf-8")
+        with pytest.raises(AssertionError, match=problem):
+            check_structure(broken_path)

@@ -351,13 +351,18 @@ class HorizontalTriangles(PlaneFit):
     tolerance : float
         ε.
     lines : CanonicalLines, optional
-        The canonical lines of the triangle vertices (default :func:`.canonical.canonical_lines`
-        of ``triangles.reshape(-1, 2)``); the partition must be of those same points.
+        The canonical lines of the triangle vertices and the samples (default
+        :func:`.canonical.canonical_lines` of ``triangles.reshape(-1, 2)`` followed by the samples'
+        ``x, y``); the partition must be of those same points.
+    samples : array_like, shape (n, 3), optional
+        Sample points ``(x, y, z)`` the plane must also be within ε of (Theorem 7.4 with samples,
+        as in Theorem 6.3): each is a witness of its own, and a trapezoid that covers one needs a
+        piece.
     """
 
     covers_area = True
 
-    def __init__(self, triangles, heights, tolerance, lines=None):
+    def __init__(self, triangles, heights, tolerance, lines=None, samples=None):
         triangles = np.asarray(triangles, dtype=np.float64).reshape(-1, 3, 2)
         heights = np.asarray(heights, dtype=np.float64)
         for index, triangle in enumerate(triangles):
@@ -366,7 +371,10 @@ class HorizontalTriangles(PlaneFit):
                     f"horizontal triangle {index} has no area (its corners are on one line): "
                     "leave it out or give the triangles of a polygon's triangulation"
                 )
-        self.lines = canonical_lines(triangles.reshape(-1, 2)) if lines is None else lines
+        samples = np.zeros((0, 3)) if samples is None else np.asarray(samples, dtype=np.float64).reshape(-1, 3)
+        if lines is None:
+            lines = canonical_lines(np.concatenate([triangles.reshape(-1, 2), samples[:, :2]]))
+        self.lines = lines
         shear = self.lines.shear
         found = {}
 
@@ -394,15 +402,22 @@ class HorizontalTriangles(PlaneFit):
                     corner = (line.x_at(level), level)
                     if inside(corner):
                         add(corner)
-        xy = np.empty((len(found), 2), dtype=object)
+        count = len(found) + len(samples)
+        xy = np.empty((count, 2), dtype=object)
         for i, (x, y, _) in enumerate(found):
             xy[i] = shear.point_back((x, y))
-        z = np.array([height for _, _, height in found], dtype=np.float64)
+        for i, (x, y, _) in enumerate(samples, start=len(found)):
+            xy[i] = (Fraction(x), Fraction(y))
+        z = np.concatenate([[height for _, _, height in found], samples[:, 2]])
         super().__init__(xy, z - tolerance, z + tolerance)
         self.triangles = triangles
         self.heights = heights
-        self.witness_triangle = np.fromiter(found.values(), dtype=np.int64, count=len(found))
-        self._on_lines = self._witnesses_on_lines([(x, y) for x, y, _ in found])
+        # The triangle of each witness, -1 for a sample.
+        self.witness_triangle = np.concatenate(
+            [np.fromiter(found.values(), dtype=np.int64, count=len(found)), np.full(len(samples), -1, dtype=np.int64)]
+        )
+        work = [(x, y) for x, y, _ in found] + [shear.point((x, y)) for x, y, _ in samples]
+        self._on_lines = self._witnesses_on_lines(work)
         self._area_memo = {}
 
     def _witnesses_on_lines(self, work):
@@ -415,12 +430,13 @@ class HorizontalTriangles(PlaneFit):
 
     def needs_piece(self, masks):
         """Whether a trapezoid covering each packed mask of witnesses meets some triangle in
-        positive area: the witnesses of one triangle it covers span more than a line; exact."""
+        positive area (the witnesses of one triangle it covers span more than a line) or covers
+        a sample; exact."""
         return self._memoized(masks, self._area_memo, self._meets_area)
 
     def _meets_area(self, masks):
         members = bitmasks.unpack(masks, len(self.witnesses))
-        answer = np.zeros(len(masks), dtype=bool)
+        answer = members[:, self.witness_triangle < 0].any(axis=1)
         for owner in range(len(self.triangles)):
             part = members & (self.witness_triangle == owner)
             rows = np.flatnonzero(~answer & (part.sum(axis=1) >= 3))

@@ -115,22 +115,48 @@ def stitch(points, pieces, planes, owner):
         If the pieces overlap, so that their shapes cannot be separated: a bug in the partition
         that produced them.
     """
+    work, frame, shapes, owner = disjoint_shapes(points, pieces, owner)
+    return terrain_of_shapes(work, frame, shapes, planes, owner)
+
+
+def disjoint_shapes(points, pieces, owner):
+    """Steps 1 and 2 of :func:`stitch` alone: the pieces' pairwise disjoint shapes.
+
+    Parameters and errors as :func:`stitch`.
+
+    Returns
+    -------
+    work : ndarray of object, shape (n, 2)
+        The points in the pieces' working frame.
+    frame : Shear
+        That frame.
+    shapes : dict of int to list
+        For each piece that owns a point, its shape's corners in the working frame
+        (counter-clockwise; one or two for a point or a segment); it lies in the piece.
+    owner : ndarray of int64, shape (n,)
+        The piece each point was finally given; its shape holds it.
+    """
     points = np.asarray(points, dtype=np.float64).reshape(-1, 2)
     frame = common_shear(pieces)
     work = frame.apply(points)
     plain = [piece.unsheared() for piece in pieces]
     holds = np.array([piece.contains(work[:, 0], work[:, 1]) for piece in plain], dtype=bool).reshape(-1, len(points))
+    owner = _checked_owner(points, plain, holds, owner)
+    owner = _owners_beyond(work, plain, holds, owner)
+    shapes = _separated_shapes(work, plain, holds, owner)
+    return work, frame, {k: shape.corners for k, shape in shapes.items()}, owner
+
+
+def _checked_owner(points, pieces, holds, owner):
     owner = np.asarray(owner, dtype=np.int64).ravel().copy()
-    bad = np.flatnonzero((owner < 0) | (owner >= len(plain)))
+    bad = np.flatnonzero((owner < 0) | (owner >= len(pieces)))
     bad = bad if len(bad) else np.flatnonzero(~holds[owner, np.arange(len(points))])
     if len(bad):
         raise InputError(
             f"{len(bad)} points are not in the piece given as their owner (the first is point {bad[0]}); "
             "give each point a piece that contains it"
         )
-    owner = _owners_beyond(work, plain, holds, owner)
-    shapes = _separated_shapes(work, plain, holds, owner)
-    return _terrain(work, frame, shapes, planes, owner)
+    return owner
 
 
 def _owners_beyond(work, pieces, holds, owner):
@@ -342,20 +368,46 @@ def _boxes_meet(first, second):
     )
 
 
-def _terrain(work, frame, shapes, planes, owner):
-    """Step 3: the shapes' corners triangulated exactly with the shapes' edges as constraints,
-    rounded to floats (outwards, :func:`_rounded_outwards`) and lifted onto their planes."""
+def terrain_of_shapes(work, frame, shapes, planes, owner, on_edges=None, gap_edges=()):
+    """Step 3 of :func:`stitch`: the shapes' corners triangulated exactly with the shapes' edges as
+    constraints, rounded to floats (outwards, :func:`_rounded_outwards`) and lifted onto their
+    planes.
+
+    Parameters
+    ----------
+    work, frame, shapes, owner
+        As :func:`disjoint_shapes` returns them.
+    planes : sequence of (a, b, c)
+        Each piece's plane.
+    on_edges : dict of int to list, optional
+        Further vertices of a shape: points on its boundary (working frame), lifted onto its plane;
+        its edges are split at them.
+    gap_edges : sequence of (p, q), optional
+        Segments between shapes (working frame) that must be edges: each end is a corner of a
+        shape or a point of ``on_edges``; they cross no shape and no other segment.
+
+    Returns
+    -------
+    Terrain
+    """
+    on_edges = on_edges or {}
     point_at = {tuple(p): i for i, p in enumerate(work)}
     vertex_ids, exact, vertex_piece, constraints, rings = [], [], [], [], []
+    vertex_at = {}
     for k in sorted(shapes):
+        corners = shapes[k]
+        ring = _ring_with(corners, on_edges.get(k, ()))
         first = len(exact)
-        for corner in shapes[k].corners:
+        for corner in ring:
+            vertex_at[corner] = len(exact)
             vertex_ids.append(point_at.get(corner, -1))
             exact.append(tuple(Fraction(v) for v in frame.point_back(corner)))
             vertex_piece.append(k)
-        count = len(exact) - first
-        constraints += [(first + i, first + (i + 1) % count) for i in range(count if count > 2 else count - 1)]
-        rings.append(list(range(first, len(exact))))
+        count = len(ring)
+        closed = len(corners) > 2
+        constraints += [(first + i, first + (i + 1) % count) for i in range(count if closed else count - 1)]
+        rings.append(list(range(first, len(exact))) if closed else list(range(first, first + len(corners))))
+    constraints += [(vertex_at[tuple(p)], vertex_at[tuple(q)]) for p, q in gap_edges]
     exact_xy = np.empty((len(exact), 2), dtype=object)
     exact_xy[:] = exact
     triangles = constrained_triangulation(exact_xy, np.array(constraints, dtype=np.int64).reshape(-1, 2))
@@ -370,6 +422,29 @@ def _terrain(work, frame, shapes, planes, owner):
         triangles=triangles,
         owner=owner,
     )
+
+
+def _ring_with(corners, extra):
+    """The shape's corners with the points of ``extra`` on its edges inserted in order along them
+    (points equal to a corner left out); a segment's are inserted between its two ends."""
+    corners = list(corners)
+    extra = [tuple(p) for p in extra if tuple(p) not in corners]
+    if not extra or len(corners) < 2:
+        return corners
+    edges = list(zip(corners, corners[1:] + corners[:1])) if len(corners) > 2 else [tuple(corners)]
+    ring, placed = [], set()
+    for a, b in edges:
+        ring.append(a)
+        along = [p for p in extra if p not in placed and on_segment(a, b, p)]
+        placed.update(along)
+        ring += sorted(
+            along, key=lambda p: (Fraction(p[0]) - Fraction(a[0])) ** 2 + (Fraction(p[1]) - Fraction(a[1])) ** 2
+        )
+    if len(corners) == 2:
+        ring.append(corners[1])
+    if len(placed) != len(set(extra)):
+        raise InternalError("internal error: a point given on a shape's edge is on none of them")
+    return ring
 
 
 def _rounded_outwards(exact_xy, rings, fixed, triangles):

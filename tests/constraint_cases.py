@@ -207,14 +207,15 @@ def outline(mask):
 def basin_lake(z, valid, avoid, cells=LAKE_CELLS):
     """A lake in a basin: the cells below a level around a pit (3 x 3 minimum) of the DEM, for
     the highest level whose basin has at most ``cells[1]`` cells, touches no border and keeps
-    ``LAKE_RIVER_GAP`` cells from the cells of ``avoid`` (bool); the largest such lake of at least
-    ``cells[0]`` cells over the pits, as its outline's grid ``(cols, rows)``.  None if there is none."""
-    rows, cols = z.shape
+    ``LAKE_RIVER_GAP`` cells from the cells of ``avoid`` (bool); the lowest pit whose lake has at
+    least ``cells[0]`` cells, as its outline's grid ``(cols, rows)``.  None if there is none."""
     keep_out = ndimage.binary_dilation(avoid, iterations=LAKE_RIVER_GAP)
-    pits = np.argwhere(valid & (z == ndimage.minimum_filter(np.where(valid, z, np.inf), size=3)))
-    best, best_size = None, 0
-    for row, col in pits:
-        if keep_out[row, col] or not (0 < row < rows - 1 and 0 < col < cols - 1):
+    minima = valid & (z == ndimage.minimum_filter(np.where(valid, z, np.inf), size=3))
+    labels, count = ndimage.label(minima, structure=np.ones((3, 3)))
+    pits = ndimage.minimum_position(np.where(minima, z, np.inf), labels, range(1, count + 1))  # one a flat pit
+    explored = np.zeros(z.shape, dtype=bool)  # a pit in another's basin has that basin, or a part
+    for row, col in sorted(pits, key=lambda pit: z[pit]):
+        if keep_out[row, col] or explored[row, col]:
             continue
         # Basins are sought in a window around the pit: one that reaches the window's edge (or the
         # DEM's) is too large.
@@ -226,7 +227,10 @@ def basin_lake(z, valid, avoid, cells=LAKE_CELLS):
         for depth in 2.0 ** np.arange(0, 12):
             level = z[row, col] + depth + 0.5  # between whole metres: never a cell's value
             labels, _ = ndimage.label(valid[window] & (z[window] < level))
-            basin = _without_pinches(labels == labels[at])
+            basin = labels == labels[at]
+            if basin.sum() > cells[1]:
+                break
+            basin = _without_pinches(basin)
             if (
                 basin.sum() > cells[1]
                 or basin[[0, -1]].any()
@@ -236,9 +240,10 @@ def basin_lake(z, valid, avoid, cells=LAKE_CELLS):
                 break
             found = np.zeros(z.shape, dtype=bool)
             found[window] = basin
-        if found is not None and cells[0] <= found.sum() > best_size:
-            best, best_size = found, int(found.sum())
-    return None if best is None else outline(best)
+            explored |= found
+        if found is not None and found.sum() >= cells[0]:
+            return outline(found)
+    return None
 
 
 def terrain_case(name, grid, tolerance, geographic=False):

@@ -20,6 +20,10 @@ from .tiles.sinks import TRIANGLE_FIELDS, VERTEX_FIELDS
 
 # The partition method's planar patch of each triangle (NULL outside patches).
 PATCH_FIELD = ("patch_id", np.int64)
+# Which of a triangle's edges lie on the run's breaklines, flat area outlines or boundary, only in
+# the TIN layer of a run with any: bit 0 (1) for the edge v1-v2, bit 1 (2) for v2-v3, bit 2 (4) for
+# v3-v1, added up (0 for none); LandXML exports write them as breaklines (.exports.landxml).
+CONSTRAINED_FIELD = ("constrained", np.int64)
 SAMPLE_FIELDS = (("z", np.float64), ("row", np.int64), ("col", np.int64))
 # Layers of other TINs: the TIN layer's ids (vertex_id and z; tri_id, v1, v2, v3) and their own fields.
 POINT_VERTEX_FIELDS = VERTEX_FIELDS[:2] + (("point_fid", np.int64),)
@@ -62,7 +66,8 @@ class LayerRows:
 
 def triangle_rows(tin):
     """The TIN layer of the core ``Tin`` ``tin``: one PolygonZ row per triangle, with the
-    triangle fields and, for a TIN of the partition method, ``patch_id``."""
+    triangle fields, for a TIN of the partition method ``patch_id`` and, for a TIN made with
+    constraints (a ``ConstrainedTin``), ``constrained``."""
     triangles = tin.triangles
     fields = TRIANGLE_FIELDS
     columns = (
@@ -80,6 +85,10 @@ def triangle_rows(tin):
     if patch is not None:
         fields += (PATCH_FIELD,)
         columns += (np.ma.masked_less(patch, 0),)
+    constrained = getattr(tin, "triangle_constrained", None)
+    if constrained is not None:
+        fields += (CONSTRAINED_FIELD,)
+        columns += (np.asarray(constrained, dtype=np.int64),)
     return LayerRows(fields, "PolygonZ", tin.vertices[triangles], columns)
 
 

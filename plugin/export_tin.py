@@ -14,7 +14,9 @@ from qgis.core import (
 )
 
 from ..core.exports import WRITERS
+from ..core.exports.landxml import breakline_chains, constrained_edges
 from ..core.exports.tin_layer import COLOURINGS, export_tin, layer_mesh, takes
+from ..core.layers import CONSTRAINED_FIELD
 from .checked_algorithm import CheckedAlgorithm
 from .compat import FIELD_PARAMETER_NUMERIC, NUMBER_DOUBLE, SOURCE_POLYGON
 from .help import short_help
@@ -141,7 +143,8 @@ class ExportTinAlgorithm(CheckedAlgorithm):
             ),
             self.tr(
                 "the file to write, its format chosen by its extension: .glb, .obj (a .mtl of the same name is "
-                "written beside it), .ply, .stl or .xml (LandXML 1.2)."
+                "written beside it), .ply, .stl or .xml (LandXML 1.2, with the edges of a TIN made with "
+                "breaklines, flat areas or a boundary, its constrained field, as breaklines)."
             ),
         )
         for name, label, help_text in self.NUMBERS:
@@ -203,12 +206,18 @@ class ExportTinAlgorithm(CheckedAlgorithm):
             raise QgsProcessingException(problem)
         colouring = self.parameter_choice(parameters, self.COLORS, COLOURINGS, context)
         field = self.parameterAsString(parameters, self.COLOR_FIELD, context) if colouring == "field" else None
+        # A TIN made with constraints records its constrained edges, which LandXML keeps as breaklines
+        # (a format of breaklines has no vertex colours, so the one field read is either).
+        constrained = CONSTRAINED_FIELD[0]
+        breakline_field = (
+            constrained if takes(extension, "breaklines") and source.fields().lookupField(constrained) >= 0 else None
+        )
         crs = source.sourceCrs()
 
         feedback.setProgressText(self.tr("Reading the triangles…"))
         with self.core_errors():
             corners, n_non_triangles, values = triangles_and_values(
-                source, crs, context.transformContext(), feedback, field
+                source, crs, context.transformContext(), feedback, field or breakline_field
             )
             if feedback.isCanceled():
                 raise QgsProcessingException(self.tr("Cancelled: no output was written."))
@@ -218,8 +227,9 @@ class ExportTinAlgorithm(CheckedAlgorithm):
                 crs.toWkt() if crs.isValid() else "",
                 self.tr("The TIN layer"),
                 colouring,
-                values,
+                values if field else None,
             )
+            breaklines = breakline_chains(mesh, constrained_edges(corners, values)) if breakline_field else ()
         if n_non_triangles:
             feedback.pushWarning(
                 self.tr("{} features or parts are not triangles and were left out.").format(n_non_triangles)
@@ -237,9 +247,16 @@ class ExportTinAlgorithm(CheckedAlgorithm):
                 base_depth=self.parameterAsDouble(parameters, self.BASE_DEPTH, context) if base else None,
                 surface_name=source.sourceName(),
                 outputs=self.outputs,
+                breaklines=breaklines,
             )
         for note in notes:
             feedback.pushWarning(note)
+        if breakline_field:
+            feedback.pushInfo(
+                self.tr("{} breaklines written, joined from the edges the {} field marks.").format(
+                    len(breaklines), constrained
+                )
+            )
         feedback.pushInfo(
             self.tr("{} vertices and {} triangles written as {} in {}.").format(
                 len(mesh.vertices),

@@ -80,11 +80,13 @@ def z_metres(crs_wkt):
     return 1.0 if srs.IsGeographic() else srs.GetLinearUnits()
 
 
-def export_tin(path, mesh, z_factor=1.0, base_depth=None, surface_name=None, outputs=None):
+def export_tin(path, mesh, z_factor=1.0, base_depth=None, surface_name=None, outputs=None, breaklines=()):
     """Write ``mesh`` to ``path`` in the format its extension names; returns the writer's notes.
 
     ``base_depth`` (metres) closes an ``.stl`` into a solid; ``surface_name`` names a LandXML
-    surface (by default the file's name).  ``outputs`` stages the file with the run's others.
+    surface (by default the file's name); ``breaklines``, chains of the mesh's vertex indices
+    (:func:`.landxml.breakline_chains`), are written where the format has breaklines (LandXML)
+    and left out elsewhere.  ``outputs`` stages the file with the run's others.
 
     Raises
     ------
@@ -109,4 +111,6 @@ def export_tin(path, mesh, z_factor=1.0, base_depth=None, surface_name=None, out
         options["base_depth"] = base_depth
     if takes(extension, "surface_name"):
         options["surface_name"] = surface_name or os.path.splitext(os.path.basename(os.fspath(path)))[0]
+    if len(breaklines) and takes(extension, "breaklines"):
+        options["breaklines"] = breaklines
     return write_mesh(path, mesh, **options)

@@ -508,7 +508,8 @@ class FlatAreaReport:
     Attributes
     ----------
     z : float
-        The lake's z: the one given, or the lowest valid DEM value at a cell centre inside.
+        The lake's z: the one given, or the lowest valid DEM value at a cell centre inside (any of
+        :func:`lake_z_choices`).
     not_flat : ndarray of int64
         Triangles whose centroid is inside (by more than the snap distance) with a vertex z other
         than the lake's.
@@ -540,14 +541,34 @@ class FlatAreaReport:
 
 def lake_z(geotransform, dem_z, valid, polygon):
     """The lowest valid DEM value at a cell centre inside ``polygon`` (hydro-flattening's z)."""
-    rings = [ring for ring, _ in polygon_rings(geotransform, [polygon])]
-    rows, cols = np.shape(dem_z)
-    row, col = np.mgrid[0:rows, 0:cols]
-    centres = np.column_stack((col.ravel(), row.ravel())).astype(np.float64)
-    inside = _inside(centres, rings) & np.asarray(valid).ravel()
+    inside, _ = _cells_inside(geotransform, np.shape(dem_z), polygon, 0.0)
+    inside &= np.asarray(valid).ravel()
     if not inside.any():
         raise ValueError("the flat area holds no valid cell centre: give its z")
     return float(np.asarray(dem_z, dtype=np.float64).ravel()[inside].min())
+
+
+def lake_z_choices(geotransform, dem_z, valid, polygon, snap=SNAP):
+    """The z values hydro-flattening may give a lake whose shore moves by up to ``snap``: the
+    lowest valid DEM value at the centres inside, each centre within ``snap`` of the shore in or
+    out (sorted; empty when no choice holds a centre)."""
+    inside, near = _cells_inside(geotransform, np.shape(dem_z), polygon, snap)
+    valid = np.asarray(valid).ravel()
+    z = np.asarray(dem_z, dtype=np.float64).ravel()
+    sure, maybe = z[inside & ~near & valid], z[near & valid]
+    floor = sure.min(initial=np.inf)
+    return (
+        np.unique(np.append(maybe[maybe < floor], floor if sure.size else [])) if (sure.size or maybe.size) else maybe
+    )
+
+
+def _cells_inside(geotransform, shape, polygon, snap):
+    """Flat masks of the cell centres inside ``polygon``, and of those within ``snap`` of its outline."""
+    rings = [ring for ring, _ in polygon_rings(geotransform, [polygon])]
+    rows, cols = shape
+    row, col = np.mgrid[0:rows, 0:cols]
+    centres = np.column_stack((col.ravel(), row.ravel())).astype(np.float64)
+    return _inside(centres, rings), _near_rings(centres, rings, snap) if snap else np.zeros(rows * cols, dtype=bool)
 
 
 def check_flat_area(geotransform, dem_z, valid, vertices, triangles, polygon, z=None, snap=SNAP):
@@ -558,12 +579,19 @@ def check_flat_area(geotransform, dem_z, valid, vertices, triangles, polygon, z=
     """
     vertices = np.asarray(vertices, dtype=np.float64)
     rings = polygon_rings(geotransform, [polygon])
-    z = lake_z(geotransform, dem_z, valid, polygon) if z is None else float(z)
     points = grid_points(geotransform, vertices)
     centroids, areas, _ = _triangle_geometry(points, triangles)
     inside = _inside(centroids, [ring for ring, _ in rings])
     clearly = inside & ~_near_rings(centroids, [ring for ring, _ in rings], snap)
     corner_z = vertices[np.asarray(triangles, dtype=np.int64).reshape(-1, 3), 2]
+    if z is None:
+        # Which centres are inside depends on the snap near the shore: the TIN's lake z, when it
+        # is one of the choices that leaves, else the lowest value inside.
+        choices = lake_z_choices(geotransform, dem_z, valid, polygon, snap)
+        values, counts = np.unique(corner_z[clearly], return_counts=True)
+        held = values[np.argmax(counts)] if values.size else np.nan
+        z = float(held) if held in choices else lake_z(geotransform, dem_z, valid, polygon)
+    z = float(z)
     return FlatAreaReport(
         z=z,
         not_flat=np.flatnonzero(clearly & (corner_z != z).any(axis=1)),
@@ -720,10 +748,9 @@ def counted_cells(geotransform, valid, flat_areas=(), boundary=(), snap=SNAP):
 def counted_error(geotransform, dem_z, valid, vertices, triangles, flat_areas=(), boundary=(), snap=SNAP):
     """The ε measurement at counted cells only (:func:`counted_cells`), as a :class:`CountedError`.
 
-    The TIN's surface at the cell centres comes from core's independent rasterizer
-    (:func:`core.tin.evaluate.tin_at_cells`).  Not from ``evaluate_tin``, as tests/tin_checks.py
-    uses: that also compares each vertex with the DEM at its nearest cell, which is no measure of
-    a vertex between cells (a breakline's).
+    The TIN's surface at the cell centres comes from the rasterizer of core's independent
+    evaluator (:func:`core.tin.evaluate.tin_at_cells`, as ``evaluate_tin`` measures it), taken at
+    the counted cells only.
     """
     vertices = np.asarray(vertices, dtype=np.float64)
     z = np.asarray(dem_z, dtype=np.float64)

@@ -13,9 +13,8 @@ from constraint_checks import (
     counted_cells,
     counted_error,
     lake_z,
+    lake_z_choices,
 )
-
-from dem_simplifier.core.tin.evaluate import evaluate_tin
 
 # Oblong 2 x 4 cells: the checks work in cells, whatever the world's units.
 GT = (1000.0, 2.0, 0.0, 500.0, 0.0, -4.0)
@@ -194,6 +193,18 @@ def test_the_lake_z_is_the_lowest_valid_value_inside():
         lake_z(GT, z, valid, [square(2.2, 2.2, 2.8, 2.8)])
 
 
+def test_a_shore_within_the_snap_of_a_centre_lets_it_count_either_way():
+    z, valid = dem()
+    # Centres (2, 3) and (3, 3) inside; those of columns 1 and 4 and rows 2 and 4 within the snap
+    # distance of the shore (0.02 cells from the west side, on the others).
+    lake = [square(1.02, 2, 4, 4)]
+    np.testing.assert_array_equal(lake_z_choices(GT, z, valid, lake), [3.0, 4.0, 5.0])
+    for held, flat in ((3.0, True), (5.0, True), (3.5, False)):
+        vertices, triangles = flat_lake_tin(lake=(1, 2, 4, 4), z_lake=held)
+        report = check_flat_area(GT, z, valid, vertices, triangles, lake)
+        assert (len(report.not_flat) == 0) == flat and (report.z == held) == flat
+
+
 # --------------------------------------------------------------------------------------------------
 # Boundary
 
@@ -277,11 +288,11 @@ def test_uncovered_counted_cells_are_counted():
 
 
 def test_vertices_between_cells_are_measured_by_the_surface():
-    """A vertex half a cell from a centre on the plane z = col + row: the TIN is the plane, error
-    0, where comparing each vertex with its nearest cell (evaluate_tin) finds 0.5."""
+    """A vertex half a cell from a centre on the plane z = col + row: the TIN is the plane."""
     z, valid = np.mgrid[0:3, 0:4].sum(axis=0).astype(np.float64), np.ones((3, 4), dtype=bool)
     grid = np.array([[0, 0], [3, 0], [3, 2], [0, 2], [1.5, 1]])
     vertices = world(np.column_stack((grid, grid.sum(axis=1))))
     triangles = np.array([[0, 1, 4], [1, 2, 4], [2, 3, 4], [3, 0, 4]])
     assert counted_error(GT, z, valid, vertices, triangles).max_error == pytest.approx(0.0, abs=1e-12)
-    assert evaluate_tin(z, valid, grid[:, 0], grid[:, 1], vertices[:, 2], triangles).max_error == pytest.approx(0.5)
+    vertices[4, 2] += 1.0  # the centre vertex raised: the cells around it, between vertices, see it
+    assert counted_error(GT, z, valid, vertices, triangles).max_error == pytest.approx(2 / 3)

@@ -428,7 +428,7 @@ def _ring_with(corners, extra):
     """The shape's corners with the points of ``extra`` on its edges inserted in order along them
     (points equal to a corner left out); a segment's are inserted between its two ends."""
     corners = list(corners)
-    extra = [tuple(p) for p in extra if tuple(p) not in corners]
+    extra = list(dict.fromkeys(tuple(p) for p in extra if tuple(p) not in corners))
     if not extra or len(corners) < 2:
         return corners
     edges = list(zip(corners, corners[1:] + corners[:1])) if len(corners) > 2 else [tuple(corners)]
@@ -442,7 +442,7 @@ def _ring_with(corners, extra):
         )
     if len(corners) == 2:
         ring.append(corners[1])
-    if len(placed) != len(set(extra)):
+    if len(placed) != len(extra):
         raise InternalError("internal error: a point given on a shape's edge is on none of them")
     return ring
 

@@ -51,8 +51,9 @@ def _orient(x, y, a, b, c):
     return (x[b] - x[a]) * (y[c] - y[a]) - (y[b] - y[a]) * (x[c] - x[a])
 
 
-class _Mesh:
-    """A triangulation as Python lists, for the few local edits of constraint recovery."""
+class FlipMesh:
+    """A triangulation as Python lists, for the few local edits of constraint recovery (here and
+    in :mod:`..constraints.triangulation`)."""
 
     def __init__(self, cols, rows, triangles, neighbours):
         self.x, self.y = cols.tolist(), rows.tolist()
@@ -92,6 +93,21 @@ class _Mesh:
 
     def crossing_edges(self, a, b):
         """The edges crossed by the open segment ``a b``, as vertex pairs (right, left of a->b)."""
+        crossing, stop, at = self.walk(a, b)
+        if stop == "vertex":
+            raise InternalError(f"internal error: vertex {at} lies on constraint {a}-{b}")
+        if stop == "hull":
+            raise InternalError(f"internal error: constraint {a}-{b} leaves the triangulation")
+        return crossing
+
+    def walk(self, a, b):
+        """Walk from vertex ``a`` towards vertex ``b`` (not an edge ``a b``) across triangles.
+
+        Returns ``(crossing, stop, at)``: the edges crossed, as vertex pairs (right, left of
+        a->b), up to where the walk stops, and why: ``"end"`` at ``b``; ``"vertex"`` at a vertex
+        ``at`` on the open segment; ``"hull"`` where the segment leaves the triangulation, across
+        the hull edge ``at`` (a pair, not in ``crossing``) or at ``a`` itself (``at`` None).
+        """
         for t in self.around(a):
             i = self.tri[t].index(a)
             p, q = self.tri[t][(i + 1) % 3], self.tri[t][(i + 2) % 3]
@@ -99,21 +115,23 @@ class _Mesh:
                 break
             for v in (p, q):
                 if self.orient(a, v, b) == 0 and self._between(a, v, b):
-                    raise InternalError(f"internal error: vertex {v} lies on constraint {a}-{b}")
+                    return [], "vertex", v
         else:
-            raise InternalError(f"internal error: no triangle at vertex {a} faces {b}")
+            return [], "hull", None
         crossing = []
         while True:
-            crossing.append((p, q))
             i = self.tri[t].index(p)
             u = self.nb[t][i]  # across p -> q
+            if u < 0:
+                return crossing, "hull", (p, q)
+            crossing.append((p, q))
             j = self.tri[u].index(q)
             r = self.tri[u][(j + 2) % 3]
             if r == b:
-                return crossing
+                return crossing, "end", b
             side = self.orient(a, b, r)
             if side == 0:
-                raise InternalError(f"internal error: vertex {r} lies on constraint {a}-{b}")
+                return crossing, "vertex", r
             t = u
             if side > 0:
                 q = r
@@ -161,9 +179,10 @@ class _Mesh:
         """Do the open segments ``a b`` and ``p q`` cross?"""
         return self.orient(a, b, p) * self.orient(a, b, q) < 0 and self.orient(p, q, a) * self.orient(p, q, b) < 0
 
-    def recover(self, a, b):
-        """Make ``a b`` an edge by flipping the edges that cross it (Sloan)."""
-        queue = self.crossing_edges(a, b)
+    def recover(self, a, b, crossing=None):
+        """Make ``a b`` an edge by flipping the edges that cross it (Sloan), given as
+        :meth:`crossing_edges` finds them (``crossing``, when the caller walked already)."""
+        queue = self.crossing_edges(a, b) if crossing is None else list(crossing)
         stalled = 0
         while queue:
             p, q = queue.pop(0)
@@ -200,7 +219,7 @@ def constrained_triangulation(cols, rows, constraints):
         return triangles, neighbours
     missing = constraints[~has_edges(triangles, constraints, len(cols))]
     if len(missing):
-        mesh = _Mesh(cols, rows, triangles, neighbours)
+        mesh = FlipMesh(cols, rows, triangles, neighbours)
         for a, b in missing.tolist():
             if not mesh.has_edge(a, b):
                 mesh.recover(a, b)

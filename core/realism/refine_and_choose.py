@@ -53,6 +53,7 @@ def realistic_tin(
     geographic: bool = False,
     boundary_drains: bool = False,
     is_cancelled: Optional[IsCancelled] = None,
+    fixed: Optional[np.ndarray] = None,
 ) -> "tuple[Tin, Choice]":
     """Choose the vertex elevations of ``tin`` inside its slack for ``tolerance``.
 
@@ -71,6 +72,8 @@ def realistic_tin(
     boundary_drains : bool
         For the extrema objectives.
     is_cancelled : callable() -> bool, optional
+    fixed : ndarray of bool, shape (n,), optional
+        Vertices that keep their elevation (a constrained TIN's hard lines and lakes).
 
     Returns
     -------
@@ -97,6 +100,8 @@ def realistic_tin(
     slack = np.maximum(slack - ROUNDING_MARGIN * tolerance, 0.0)
     # A vertex of no triangle is a sample of its own: it keeps its elevation.
     slack[np.bincount(tin.triangles.ravel(), minlength=len(z)) == 0] = 0.0
+    if fixed is not None:
+        slack[fixed] = 0.0
     choice = choose_elevations(
         tin_graph(len(z), tin.triangles),
         Intervals(z - slack, z + slack, copy=False),
@@ -108,7 +113,10 @@ def realistic_tin(
         xy=tin.vertices[:, :2],
         geographic=geographic,
     )
-    evaluation = evaluate_tin(grid.z, grid.valid, tin.vertex_col, tin.vertex_row, choice.z, tin.triangles, is_cancelled)
+    # A constrained TIN's vertices may lie between cell centres: measured where they are.
+    cols = getattr(tin, "vertex_cols_exact", tin.vertex_col)
+    rows = getattr(tin, "vertex_rows_exact", tin.vertex_row)
+    evaluation = evaluate_tin(grid.z, grid.valid, cols, rows, choice.z, tin.triangles, is_cancelled)
     if evaluation.max_error > tolerance:
         raise InternalError(
             f"internal error: the realistic elevations put the TIN {evaluation.max_error:g} from the DEM, above "

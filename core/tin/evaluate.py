@@ -85,9 +85,10 @@ def evaluate_tin(z, valid, vertex_cols, vertex_rows, vertex_z, triangles, is_can
 
     Notes
     -----
-    A vertex on a valid cell is a sample of the TIN even when no triangle uses it: its error
-    ``|vertex_z - z|`` counts in ``max_error``.  Each triangle is cut by the grid rows it spans;
-    where a row meets the triangle, the cell centres between the two crossings of its boundary
+    A vertex at a valid cell's centre is a sample of the TIN even when no triangle uses it: its
+    error ``|vertex_z - z|`` counts in ``max_error`` (a vertex between cell centres is no sample).
+    Each triangle is cut by the grid rows it spans; where a row meets the triangle, the cell
+    centres between the two crossings of its boundary
     (found in floating point, with a slack of ``EDGE_SLACK`` cells) are inside, and the TIN
     there is the barycentric interpolation of the vertex elevations.  Batches of triangles and
     of cells keep memory bounded.
@@ -95,7 +96,8 @@ def evaluate_tin(z, valid, vertex_cols, vertex_rows, vertex_z, triangles, is_can
     x, y, h, triangles = _vertex_arrays(vertex_cols, vertex_rows, vertex_z, triangles)
     z_flat, valid_flat = z.ravel(), valid.ravel()
     vertex_cell = np.rint(y).astype(np.int64) * z.shape[1] + np.rint(x).astype(np.int64)
-    vertex_valid = valid_flat[vertex_cell]
+    # Only a vertex at a cell centre is that cell's sample (constraint vertices lie between them).
+    vertex_valid = valid_flat[vertex_cell] & (x == np.rint(x)) & (y == np.rint(y))
     vertex_error = np.abs(h[vertex_valid] - z_flat[vertex_cell[vertex_valid]]).max(initial=0.0)
     nodata = None if valid_flat.all() else valid_flat  # None skips the validity lookups
     # Triangles by tiles of the grid share its cached rows (twice as fast on large DEMs); the

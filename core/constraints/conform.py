@@ -1,0 +1,524 @@
+"""The conforming stage: a whole run's ε-TIN made to honour the user's constraints.
+
+:func:`conform_tin` takes the TIN of a whole run (:func:`..tin.grid_tin.grid_to_tin` or
+:func:`..patches.patch_tin.patches_to_tin`) and a :class:`.lines.ConstraintGraph`, and changes the
+TIN only near the constraints:
+
+1. the TIN becomes a :class:`.triangulation.ConformingTriangulation` on the lattice of
+   ``LATTICE`` points a cell; the graph's segments are cut where they leave it (over voids, see
+   :func:`.triangulation.cut_at_outline`), their points inserted and the segments recovered by
+   Sloan's flips, split at the TIN vertices they pass through;
+2. elevations: graph points take the graph's z (soft points keep the surface's), vertices on hard
+   lines and shores their segment's z, vertices strictly inside a flat area its z, so every
+   triangle inside is exactly flat; the unconstrained vertices strictly inside are then removed;
+3. refinement: every counted valid cell farther than ε from the surface makes the worst cell of
+   its triangle a vertex, at the DEM's value (on a hard line with Z, at the line's z: farther than
+   ε from the DEM there, the line is refused), until none is; cells are measured in exact lattice
+   arithmetic over the changed triangles only;
+4. boundary: the triangles outside it are removed;
+5. the independent evaluator (:func:`..tin.evaluate.evaluate_tin`) measures every counted cell:
+   above ε, InternalError.
+
+Inside and outside of flat areas and of the boundary are decided by exact even-odd parity
+against the graph's closed rings of FLAT and BOUNDARY segments.
+"""
+
+from dataclasses import dataclass
+
+import numpy as np
+from scipy.sparse import coo_matrix
+from scipy.sparse.csgraph import connected_components
+
+from ..errors import InputError, InternalError, check_cancelled
+from ..patches.patch_tin import planning_tolerance
+from ..sampling import cell_centres
+from ..slope import slope_aspect
+from ..tin.evaluate import evaluate_tin
+from ..tin.grid_tin import Tin
+from ..tin.triangulation import orientation
+from .lines import BOUNDARY, FLAT, HARD, LATTICE, dem_z_at
+from .triangulation import ConformingTriangulation, cut_at_outline
+
+# Cells enumerated per batch when triangles are measured.
+MAX_CELLS_PER_BATCH = 1 << 20
+# Rounds of cutting segments at the outline: a cut piece that still leaves the TIN (where a
+# moved cut point makes it clip a corner of a void) is cut again.
+MAX_CUT_ROUNDS = 8
+
+
+@dataclass(frozen=True)
+class ConstrainedTin(Tin):
+    """A :class:`..tin.grid_tin.Tin` that honours constraints (see :func:`conform_tin`).
+
+    ``vertex_row, vertex_col`` of a vertex between cell centres are its nearest cell, and
+    ``sample_z`` the DEM there (NaN on nodata); ``n_samples`` counts the valid cells whose error
+    counts (outside flat areas, inside the boundary).
+
+    Attributes
+    ----------
+    vertex_cols_exact, vertex_rows_exact : ndarray of float64, shape (n,)
+        Grid coordinates of the vertices: multiples of 1/``LATTICE`` of a cell.
+    triangle_constrained : ndarray of uint8, shape (m,)
+        Bit ``i`` set when edge ``i`` (``triangles[t, i] -> triangles[t, (i + 1) % 3]``) is
+        constrained.
+    triangle_flat : ndarray of int64, shape (m,)
+        The flat area each triangle lies in, -1 outside.
+    breakline_segments : ndarray of int64, shape (k, 2)
+        Vertex ids of every constrained edge.
+    breakline_kind : ndarray of uint8, shape (k,)
+        Their kinds (:mod:`.lines` bit flags).
+    stats : dict
+        What changed: input triangles kept and changed, vertices inserted and removed,
+        refinement rounds, segment pieces.
+    """
+
+    vertex_cols_exact: np.ndarray
+    vertex_rows_exact: np.ndarray
+    triangle_constrained: np.ndarray
+    triangle_flat: np.ndarray
+    breakline_segments: np.ndarray
+    breakline_kind: np.ndarray
+    stats: dict
+
+
+def conform_tin(grid, tin, graph, tolerance, coverable, *, geographic=False, is_cancelled=None):
+    """The TIN ``tin`` of ``grid`` made to honour the constraint graph ``graph``, within
+    ``tolerance`` of every counted valid cell.
+
+    Parameters
+    ----------
+    grid : DemGrid
+    tin : Tin
+        A whole run's TIN of ``grid`` (vertices at cell centres), within ``tolerance``.
+    graph : ConstraintGraph
+        From :func:`.lines.constraint_graph` on the same grid.
+    tolerance : float
+        ε.
+    coverable : ndarray of bool, shape (rows, cols)
+        The cells the run's triangles may cover (:func:`..tin.domain.coverable_cells`).
+    geographic : bool
+        Slopes in metres.
+    is_cancelled : callable() -> bool, optional
+
+    Returns
+    -------
+    ConstrainedTin
+
+    Raises
+    ------
+    InputError
+        When a hard line's Z is farther than ε from the DEM at a cell it passes through (named
+        by feature id).
+    InternalError
+        If the independent evaluator measures a counted cell farther than ε (a bug).
+    """
+    if not tin.within_tolerance:
+        raise InputError(
+            "the vertex budget stopped the run before ε, and constraints need a TIN within ε to start from: "
+            "raise MAX_VERTICES, or leave it 0"
+        )
+    stage = _Stage(grid, tin, graph, tolerance, is_cancelled)
+    stage.insert_graph()
+    stage.flatten()
+    stage.count_cells()
+    stage.check_forced_vertices()
+    stage.refine()
+    stage.clip()
+    return stage.result(coverable, geographic)
+
+
+class _Stage:
+    """The conforming stage's state: the triangulation, and what it knows of the graph."""
+
+    def __init__(self, grid, tin, graph, tolerance, is_cancelled):
+        self.grid, self.tin, self.graph, self.tolerance = grid, tin, graph, float(tolerance)
+        self.is_cancelled = is_cancelled
+        self.threshold = planning_tolerance(grid.z, grid.valid, tolerance)
+        self.mesh = ConformingTriangulation.of_triangles(
+            tin.vertex_col * LATTICE, tin.vertex_row * LATTICE, tin.vertices[:, 2], tin.triangles
+        )
+        self.n_input = len(tin.vertices)
+        self.input_keys = _triangle_keys(self.mesh.vertices, self.n_input)
+        self.z_changed = np.zeros(self.n_input, dtype=bool)
+        self.stats = {"input_triangles": len(tin.triangles), "input_vertices": self.n_input}
+
+    # ------------------------------------------------------------------ 1. points and segments
+
+    def segment_z(self, segment, px, py):
+        """The elevation segments force at lattice points on them, NaN on soft segments."""
+        graph = self.graph
+        kind = graph.kind[segment]
+        a, b = graph.segments[segment, 0], graph.segments[segment, 1]
+        ax, ay, bx, by = graph.u[a], graph.v[a], graph.u[b], graph.v[b]
+        dx, dy = (bx - ax).astype(np.float64), (by - ay).astype(np.float64)
+        t = ((px - ax) * dx + (py - ay) * dy) / (dx * dx + dy * dy)
+        z = graph.z[a] + t * (graph.z[b] - graph.z[a])
+        from_dem = graph.z_from_dem[segment] & (kind & FLAT == 0)
+        if from_dem.any():
+            z[from_dem] = dem_z_at(self.grid.z, self.grid.valid, px[from_dem] / LATTICE, py[from_dem] / LATTICE)
+        z[(kind & (HARD | FLAT)) == 0] = np.nan
+        return z
+
+    def insert_graph(self):
+        """Insert the graph's points and segments, cut at the TIN's outline."""
+        graph, mesh = self.graph, self.mesh
+        start = np.column_stack([graph.u, graph.v])[graph.segments[:, 0]]
+        end = np.column_stack([graph.u, graph.v])[graph.segments[:, 1]]
+        segment = np.arange(len(graph.segments))
+        self.stats["graph_segments"] = len(segment)
+        pieces = 0
+        for _ in range(MAX_CUT_ROUNDS):
+            check_cancelled(self.is_cancelled)
+            outline = [np.column_stack([mesh.cols[v], mesh.rows[v]]) for v in mesh.outline_edges()]
+            p0, p1, piece_segment = cut_at_outline(start, end, *outline, mesh.contains)
+            ends = np.concatenate([p0, p1])
+            ends_segment = np.tile(piece_segment, 2)
+            z = self.point_z(ends, ends_segment)
+            vertex = mesh.insert_points(ends[:, 0], ends[:, 1], z)
+            if np.any(vertex < 0):
+                raise InternalError("internal error: a segment piece ends outside the TIN")
+            forced = ~np.isnan(z)
+            self.set_z(vertex[forced], z[forced])
+            a, b = vertex[: len(p0)], vertex[len(p0) :]
+            chains, leaving = mesh.recover_segments(a, b, piece_segment)
+            pieces += len(p0) - len(leaving)
+            for chain, s in zip(chains, piece_segment):
+                inner = chain[2:]
+                if len(inner):
+                    z_inner = self.segment_z(np.full(len(inner), s), mesh.cols[inner], mesh.rows[inner])
+                    hard = ~np.isnan(z_inner)
+                    self.set_z(inner[hard], z_inner[hard])
+            if len(leaving) == 0:
+                break
+            # Cut the pieces that still leave the TIN again, against the outline as it is now.
+            start, end, segment = p0[leaving], p1[leaving], piece_segment[leaving]
+        else:
+            raise InternalError("internal error: constraint segments keep leaving the TIN after cutting")
+        self.stats["segment_pieces"] = pieces
+
+    def point_z(self, points, segment):
+        """The elevation of piece ends: a graph point's z, else its segment's (NaN: free)."""
+        graph = self.graph
+        keys = graph.u * (1 << 31) + graph.v
+        order = np.argsort(keys)
+        wanted = points[:, 0] * (1 << 31) + points[:, 1]
+        where = np.minimum(np.searchsorted(keys[order], wanted), len(keys) - 1)
+        is_graph = keys[order][where] == wanted
+        z = self.segment_z(segment, points[:, 0], points[:, 1])
+        z[is_graph] = graph.z[order[where[is_graph]]]
+        return z
+
+    def set_z(self, vertices, z):
+        self.mesh.set_z(vertices, z)
+        old = vertices[vertices < self.n_input]
+        self.z_changed[old] = True
+
+    # ------------------------------------------------------------------ 2. flat areas
+
+    def flatten(self):
+        """Vertices strictly inside a flat area take its z; the free ones are then removed."""
+        mesh, graph = self.mesh, self.graph
+        if len(graph.flat_z) == 0:
+            self.stats["lake_vertices_removed"] = 0
+            return
+        constrained = np.zeros(len(mesh.cols), dtype=bool)
+        constrained[mesh.constrained_edges()[0].ravel()] = True
+        at_cell = (mesh.cols % LATTICE == 0) & (mesh.rows % LATTICE == 0)
+        inside = np.flatnonzero(at_cell & ~constrained)
+        lake = graph.flat_cells[mesh.rows[inside] // LATTICE, mesh.cols[inside] // LATTICE]
+        inside, lake = inside[lake >= 0], lake[lake >= 0]
+        self.set_z(inside, graph.flat_z[lake])
+        removed = mesh.remove_vertices(inside)
+        self.stats["lake_vertices_removed"] = len(removed)
+
+    # ------------------------------------------------------------------ 3. refinement
+
+    def count_cells(self):
+        """The cells whose error counts (``graph.counted``: valid, outside flat areas and their
+        outlines, inside the boundary)."""
+        self.counted_cells = self.graph.counted & self.grid.valid
+
+    def refine(self):
+        """Insert the worst counted cell of every triangle farther than ε, until none is."""
+        mesh, grid = self.mesh, self.grid
+        counted = self.counted_cells
+        now = _triangle_keys(mesh.vertices, self.n_input)
+        changed_z = np.zeros(len(mesh.cols), dtype=bool)
+        changed_z[: self.n_input] = self.z_changed
+        open_triangles = np.flatnonzero(~np.isin(now, self.input_keys) | changed_z[mesh.vertices].any(axis=1))
+        self.stats["measured_triangles"] = len(open_triangles)
+        rounds = inserted = 0
+        while len(open_triangles):
+            check_cancelled(self.is_cancelled)
+            triangle, cell, error = _worst_cells(mesh, open_triangles, grid.z, counted)
+            bad = error > self.threshold
+            triangle, cell = triangle[bad], cell[bad]
+            if len(triangle) == 0:
+                break
+            rounds += 1
+            ncols = grid.z.shape[1]
+            px, py = (cell % ncols) * LATTICE, (cell // ncols) * LATTICE
+            z = grid.z.ravel()[cell].astype(np.float64)
+            slot = mesh.locate_on_edge(triangle, px, py)
+            on = np.flatnonzero(slot >= 0)
+            corners = mesh.vertices[triangle[on]]
+            segment = mesh.edge_segments(corners[np.arange(len(on)), slot[on]], corners[np.arange(len(on)), (slot[on] + 1) % 3])
+            hard = segment >= 0
+            if hard.any():
+                forced = self.segment_z(segment[hard], px[on][hard], py[on][hard])
+                free = np.isnan(forced)
+                off = np.abs(forced - z[on][hard]) > self.threshold
+                if np.any(off & ~free):
+                    k = np.flatnonzero(off & ~free)[0]
+                    self.refuse_line(segment[hard][k], px[on][hard][k], py[on][hard][k], forced[k], z[on][hard][k])
+                z[on[hard]] = np.where(free, z[on[hard]], forced)
+            done, _, changed = mesh.insert_at(triangle, px, py, z)
+            inserted += int(done.sum())
+            open_triangles = changed
+        self.stats["refinement_rounds"] = rounds
+        self.stats["refinement_vertices"] = inserted
+
+    def check_forced_vertices(self):
+        """Refuse a hard line whose z, forced at a vertex on a counted cell, is farther than ε
+        from the DEM there."""
+        mesh = self.mesh
+        n = len(mesh.cols)
+        forced = np.ones(n, dtype=bool)
+        forced[: self.n_input] = self.z_changed
+        forced &= (mesh.cols % LATTICE == 0) & (mesh.rows % LATTICE == 0)
+        vertex = np.flatnonzero(forced)
+        row, col = mesh.rows[vertex] // LATTICE, mesh.cols[vertex] // LATTICE
+        counted = self.counted_cells[row, col]
+        vertex, row, col = vertex[counted], row[counted], col[counted]
+        off = np.abs(mesh.z[vertex] - self.grid.z[row, col]) > self.threshold
+        if not off.any():
+            return
+        k = np.flatnonzero(off)[0]
+        edges, segment = mesh.constrained_edges()
+        at = segment[np.any(edges == vertex[k], axis=1)]
+        if len(at) == 0:
+            raise InternalError(f"internal error: a free vertex at cell ({row[k]}, {col[k]}) took a z beyond ε")
+        self.refuse_line(at[0], mesh.cols[vertex[k]], mesh.rows[vertex[k]], mesh.z[vertex[k]], self.grid.z[row[k], col[k]])
+
+    def refuse_line(self, segment, px, py, line_z, dem_z):
+        feature = int(self.graph.feature[segment])
+        raise InputError(
+            f"the breakline of feature {feature} has z {line_z:g} at the centre of cell (row {py // LATTICE}, "
+            f"col {px // LATTICE}), {abs(line_z - dem_z):g} from the DEM's {dem_z:g}: more than ε = "
+            f"{self.tolerance:g}; fix the line's Z values, or make it a soft line, or one without Z (its z "
+            "then comes from the DEM)"
+        )
+
+    # ------------------------------------------------------------------ 4. boundary
+
+    def regions(self, kind):
+        """The component of each triangle across edges not constrained as ``kind``, and a point
+        strictly inside one triangle of each component (tripled lattice coordinates)."""
+        mesh = self.mesh
+        v, nb = mesh.vertices, mesh.neighbours
+        slot_segment = mesh.slot_segments()
+        blocked = (slot_segment >= 0) & ((self.graph.kind[np.maximum(slot_segment, 0)] & kind) != 0)
+        t, i = np.nonzero((nb >= 0) & ~blocked)
+        m = len(v)
+        graph = coo_matrix((np.ones(len(t)), (t, nb[t, i])), shape=(m, m))
+        n, component = connected_components(graph, directed=False)
+        first = np.full(n, -1, dtype=np.int64)
+        first[component[::-1]] = np.arange(m)[::-1]
+        corners = v[first]
+        return component, mesh.cols[corners].sum(axis=1), mesh.rows[corners].sum(axis=1)
+
+    def parity(self, x, y, kind, group=None, n_groups=1):
+        """Crossings, mod 2, of rays from tripled lattice points ``(x, y)`` towards +col with the
+        graph's segments of ``kind``, per group of segments: bool (points, groups)."""
+        graph = self.graph
+        chosen = np.flatnonzero((graph.kind & kind) != 0)
+        a, b = graph.segments[chosen, 0], graph.segments[chosen, 1]
+        lower = np.where(graph.v[a] <= graph.v[b], a, b)
+        upper = np.where(graph.v[a] <= graph.v[b], b, a)
+        lx, ly, ux, uy = (3 * c for c in (graph.u[lower], graph.v[lower], graph.u[upper], graph.v[upper]))
+        segment_group = np.zeros(len(chosen), dtype=np.int64) if group is None else group[chosen]
+        odd = np.zeros((len(x), n_groups), dtype=bool)
+        for k in range(0, len(x), 256):
+            px, py = x[k : k + 256, None], y[k : k + 256, None]
+            crosses = (ly <= py) & (py < uy) & (orientation(lx, ly, ux, uy, px, py) > 0)
+            rows, cols = np.nonzero(crosses)
+            counts = np.zeros((len(px), n_groups), dtype=np.int64)
+            np.add.at(counts, (rows, segment_group[cols]), 1)
+            odd[k : k + 256] = counts % 2 == 1
+        return odd
+
+    def clip(self):
+        """Remove the triangles outside the boundary; find each triangle's flat area."""
+        graph = self.graph
+        if np.any((graph.kind & BOUNDARY) != 0):
+            component, x, y = self.regions(BOUNDARY)
+            inside = self.parity(x, y, BOUNDARY)[:, 0]
+            drop = ~inside[component]
+            self.stats["triangles_outside_boundary"] = int(drop.sum())
+            self.mesh.remove_triangles(drop)
+        m = len(self.mesh.vertices)
+        self.triangle_flat = np.full(m, -1, dtype=np.int64)
+        if len(graph.flat_z) and m:
+            component, x, y = self.regions(FLAT)
+            odd = self.parity(x, y, FLAT, graph.segment_flat, len(graph.flat_z))
+            lake = np.where(odd.any(axis=1), np.argmax(odd, axis=1), -1)
+            self.triangle_flat = lake[component]
+
+    # ------------------------------------------------------------------ 5. the result
+
+    def result(self, coverable, geographic):
+        mesh, grid, tin = self.mesh, self.grid, self.tin
+        triangles = mesh.vertices.copy()
+        keys = _triangle_keys(triangles, self.n_input)
+        unchanged = int(np.count_nonzero(np.isin(keys, self.input_keys)))
+        slot_segment = mesh.slot_segments()
+        # Vertices: those of triangles, and the input's vertices of no triangle at counted cells.
+        n = len(mesh.cols)
+        used = np.zeros(n, dtype=bool)
+        used[triangles.ravel()] = True
+        lone = np.zeros(n, dtype=bool)
+        lone[: self.n_input] = np.bincount(tin.triangles.ravel(), minlength=self.n_input) == 0
+        lone &= self.counted_cells[mesh.rows // LATTICE, mesh.cols // LATTICE] & (mesh.cols % LATTICE == 0)
+        lone &= mesh.rows % LATTICE == 0
+        keep = used | lone
+        index = np.cumsum(keep) - 1
+        triangles = index[triangles]
+        cols = mesh.cols[keep] / LATTICE
+        rows = mesh.rows[keep] / LATTICE
+        z = mesh.z[keep]
+        # The constrained edges of the triangles kept (the boundary removed some), once each.
+        t, i = np.nonzero(slot_segment >= 0)
+        a, b = mesh.vertices[t, i], mesh.vertices[t, (i + 1) % 3]
+        _, once = np.unique(np.minimum(a, b) * n + np.maximum(a, b), return_index=True)
+        edges = index[np.column_stack([a[once], b[once]])].reshape(-1, 2)
+        segment = slot_segment[t[once], i[once]]
+        evaluation = evaluate_tin(grid.z, self.counted_cells, cols, rows, z, triangles, self.is_cancelled, coverable)
+        exact_outline = np.array_equal(coverable, grid.valid)
+        n_uncovered = evaluation.n_uncovered if exact_outline else evaluation.n_outside_triangles
+        if evaluation.max_error > self.tolerance or n_uncovered or evaluation.n_not_coverable:
+            raise InternalError(
+                f"internal error: the independent check of the constrained TIN measured {evaluation.max_error:g} > "
+                f"ε = {self.tolerance:g} ({n_uncovered} counted samples uncovered, {evaluation.n_not_coverable} "
+                "nodata cells inside against the nodata mode); please report this with the DEM and constraints"
+            )
+        over_void = _covers_nodata(mesh, mesh.vertices, grid.valid)
+        vertex_row = np.clip(np.rint(rows), 0, grid.shape[0] - 1).astype(np.int64)
+        vertex_col = np.clip(np.rint(cols), 0, grid.shape[1] - 1).astype(np.int64)
+        x, y = cell_centres(grid.geotransform, rows, cols)
+        vertices = np.column_stack([x, y, z])
+        sample_z = np.where(grid.valid[vertex_row, vertex_col], grid.z[vertex_row, vertex_col], np.nan)
+        constrained_bits = ((slot_segment >= 0) * np.array([1, 2, 4])).sum(axis=1).astype(np.uint8)
+        flat = self.triangle_flat
+        if grid.geotransform[1] * grid.geotransform[5] < 0:
+            # Reversed corners (c, b, a): edges c->b, b->a, a->c are old edges 1, 0 and 2.
+            triangles = triangles[:, ::-1]
+            bits = constrained_bits
+            constrained_bits = (((bits >> 1) & 1) | ((bits & 1) << 1) | (bits & 4)).astype(np.uint8)
+        slope, aspect = slope_aspect(vertices, triangles, geographic=geographic)
+        self.stats.update(
+            input_triangles_unchanged=unchanged,
+            input_triangles_changed=self.stats["input_triangles"] - unchanged,
+            new_triangles=len(triangles) - unchanged,
+            vertices=len(vertices),
+        )
+        return ConstrainedTin(
+            vertices=vertices,
+            vertex_row=vertex_row,
+            vertex_col=vertex_col,
+            sample_z=sample_z,
+            triangles=triangles,
+            triangle_max_error=evaluation.triangle_max_error,
+            triangle_n_samples=evaluation.triangle_n_samples,
+            triangle_over_void=over_void,
+            slope_deg=slope,
+            aspect_deg=aspect,
+            max_error=evaluation.max_error,
+            tolerance=self.tolerance,
+            within_tolerance=True,
+            n_samples=int(np.count_nonzero(self.counted_cells & grid.valid)),
+            n_uncovered=n_uncovered,
+            method=tin.method,
+            nodata_mode=tin.nodata_mode,
+            vertex_cols_exact=cols,
+            vertex_rows_exact=rows,
+            triangle_constrained=constrained_bits,
+            triangle_flat=flat,
+            breakline_segments=edges,
+            breakline_kind=self.graph.kind[segment].astype(np.uint8),
+            stats=dict(self.stats),
+        )
+
+
+def _triangle_keys(triangles, n_input):
+    """A key of each triangle's vertex set among the input's ``n_input`` vertices; triangles with
+    a new vertex get keys no input triangle has (-1)."""
+    t = np.sort(np.asarray(triangles, dtype=np.int64), axis=1)
+    keys = (t[:, 0] * n_input + t[:, 1]) * n_input + t[:, 2]
+    return np.where(t[:, 2] < n_input, keys, -1)
+
+
+def _cells_in_triangles(mesh, triangles, shape, corners=True):
+    """``(triangle, cell)`` pairs of every cell centre inside or on each triangle (at its corners
+    too, unless ``corners`` is False), exactly, in batches: cell ``row * cols + col`` (flat id)."""
+    v = mesh.vertices[triangles]
+    x, y = mesh.cols[v], mesh.rows[v]
+    col0 = np.maximum(-(-x.min(axis=1) // LATTICE), 0)
+    col1 = np.minimum(x.max(axis=1) // LATTICE, shape[1] - 1)
+    row0 = np.maximum(-(-y.min(axis=1) // LATTICE), 0)
+    row1 = np.minimum(y.max(axis=1) // LATTICE, shape[0] - 1)
+    width = np.maximum(col1 - col0 + 1, 0)
+    count = width * np.maximum(row1 - row0 + 1, 0)
+    ends = np.cumsum(count)
+    start = 0
+    while start < len(triangles):
+        stop = max(int(np.searchsorted(ends, ends[start] - count[start] + MAX_CELLS_PER_BATCH, side="right")), start + 1)
+        part = np.arange(start, stop)
+        n = count[part]
+        owner = np.repeat(part, n)
+        offset = np.arange(n.sum()) - np.repeat(np.cumsum(n) - n, n)
+        col = col0[owner] + offset % np.maximum(width[owner], 1)
+        row = row0[owner] + offset // np.maximum(width[owner], 1)
+        cx, cy = col * LATTICE, row * LATTICE
+        tx, ty = x[owner], y[owner]
+        inside = np.ones(len(owner), dtype=bool)
+        for i in range(3):
+            j = (i + 1) % 3
+            inside &= orientation(tx[:, i], ty[:, i], tx[:, j], ty[:, j], cx, cy) >= 0
+            if not corners:
+                inside &= (tx[:, i] != cx) | (ty[:, i] != cy)
+        yield owner[inside], (row * shape[1] + col)[inside]
+        start = stop
+
+
+def _worst_cells(mesh, triangles, z, counted):
+    """For each of ``triangles``: the counted cell farthest from its plane and that distance
+    (-1 and -1 where it holds none); corners are left out (a vertex's error is its own z's,
+    checked where z is forced)."""
+    z_flat, counted_flat = z.ravel(), counted.ravel()
+    worst = np.full(len(triangles), -1.0)
+    worst_cell = np.full(len(triangles), -1, dtype=np.int64)
+    for owner, cell in _cells_in_triangles(mesh, triangles, z.shape, corners=False):
+        keep = counted_flat[cell]
+        owner, cell = owner[keep], cell[keep]
+        ncols = z.shape[1]
+        surface = mesh.surface_at(triangles[owner], (cell % ncols) * LATTICE, (cell // ncols) * LATTICE)
+        error = np.abs(surface - z_flat[cell])
+        order = np.lexsort((-error, owner))
+        first = np.ones(len(order), dtype=bool)
+        first[1:] = owner[order][1:] != owner[order][:-1]
+        best = order[first]
+        better = error[best] > worst[owner[best]]
+        worst[owner[best][better]] = error[best][better]
+        worst_cell[owner[best][better]] = cell[best][better]
+    return triangles, worst_cell, worst
+
+
+def _covers_nodata(mesh, triangles, valid):
+    """Which triangles have a nodata cell centre inside or on them."""
+    over = np.zeros(len(triangles), dtype=bool)
+    if valid.all():
+        return over
+    every = np.arange(len(triangles))
+    for owner, cell in _cells_in_triangles(mesh, every, valid.shape):
+        over[owner[~valid.ravel()[cell]]] = True
+    return over

@@ -1,0 +1,516 @@
+"""A mutable constrained triangulation of integer lattice points, grown from an existing TIN.
+
+:class:`ConformingTriangulation` starts from any triangulation (a TIN's triangles, not necessarily
+convex, with holes) and takes constraints into it: points are inserted in batches (a triangle
+split in three, an edge in two or four) with Lawson's flips restoring the Delaunay property
+around them, never across a constrained edge; segments are recovered by Sloan's edge flipping
+(:class:`..patches.cdt.FlipMesh`), split where they pass through a vertex; a point inserted on a
+constrained edge splits the constraint.  Every predicate is exact in int64 on the lattice
+(:mod:`..tin.triangulation`), in-circle tests included.  Storage is that of
+:class:`..tin.triangulation.LatticeTriangulation`: counter-clockwise triangles in ``(col, row)``
+axes, ``neighbours[t, i]`` across edge ``vertices[t, i] -> vertices[t, (i + 1) % 3]``, -1 on the
+outline; each constrained edge remembers the constraint segment it is part of.
+
+Segments that leave the triangulation (over voids, outside a non-convex outline) are cut where
+they leave it by :func:`cut_at_outline`; the cut point is the lattice point inside the
+triangulation nearest the crossing (see there for how far that is).
+"""
+
+import numpy as np
+
+from ..errors import InternalError
+from ..patches.cdt import KEY, ConstrainedTriangulation, FlipMesh, edge_keys
+from ..tin.triangulation import first_claims, orientation, with_room
+
+# Point location buckets hold about this many triangles each.
+TRIANGLES_PER_BUCKET = 4
+
+
+def edge_neighbours(triangles):
+    """``neighbours`` of counter-clockwise ``triangles`` (m, 3): the triangle across each edge
+    ``i -> i + 1``, -1 where no triangle shares it."""
+    triangles = np.asarray(triangles, dtype=np.int64).reshape(-1, 3)
+    m = len(triangles)
+    start, end = triangles.ravel(), triangles[:, [1, 2, 0]].ravel()
+    forward = start * KEY + end
+    order = np.argsort(forward)
+    backward = end * KEY + start
+    where = np.minimum(np.searchsorted(forward[order], backward), max(len(order) - 1, 0))
+    neighbours = np.full(3 * m, -1, dtype=np.int64)
+    if m:
+        found = forward[order][where] == backward
+        neighbours[found] = order[where[found]] // 3
+    return neighbours.reshape(m, 3)
+
+
+def locate_points(tx, ty, px, py):
+    """The triangle each point lies inside or on, -1 for none (exact in integers).
+
+    Parameters
+    ----------
+    tx, ty : ndarray of int64, shape (m, 3)
+        Corners of counter-clockwise triangles.
+    px, py : ndarray of int64, shape (k,)
+
+    Returns
+    -------
+    ndarray of int64, shape (k,)
+        The first containing triangle, by bucket then triangle order, for points on a shared
+        edge or vertex.
+    """
+    px, py = np.asarray(px, dtype=np.int64), np.asarray(py, dtype=np.int64)
+    found = np.full(len(px), -1, dtype=np.int64)
+    if len(px) == 0 or len(tx) == 0:
+        return found
+    low_x, low_y = tx.min(axis=1), ty.min(axis=1)
+    high_x, high_y = tx.max(axis=1), ty.max(axis=1)
+    origin_x, origin_y = int(low_x.min()), int(low_y.min())
+    extent = max(int(high_x.max()) - origin_x, int(high_y.max()) - origin_y, 1)
+    # Square buckets, about TRIANGLES_PER_BUCKET triangles each over the triangles' box.
+    n_side = max(1, int(np.sqrt(len(tx) / TRIANGLES_PER_BUCKET)))
+    size = extent // n_side + 1
+    bx0, by0 = (low_x - origin_x) // size, (low_y - origin_y) // size
+    bx1, by1 = (high_x - origin_x) // size, (high_y - origin_y) // size
+    width = bx1 - bx0 + 1
+    count = width * (by1 - by0 + 1)
+    owner = np.repeat(np.arange(len(tx)), count)
+    offset = np.arange(len(owner)) - np.repeat(np.cumsum(count) - count, count)
+    bucket = (by0[owner] + offset // width[owner]) * (n_side + 2) + bx0[owner] + offset % width[owner]
+    order = np.argsort(bucket, kind="stable")
+    bucket, owner = bucket[order], owner[order]
+    inside = (px >= origin_x) & (py >= origin_y) & (px <= origin_x + extent) & (py <= origin_y + extent)
+    point = np.flatnonzero(inside)
+    key = ((py[point] - origin_y) // size) * (n_side + 2) + (px[point] - origin_x) // size
+    first, last = np.searchsorted(bucket, key), np.searchsorted(bucket, key, side="right")
+    n = last - first
+    pair_point = np.repeat(point, n)
+    pair_triangle = owner[np.repeat(first, n) + np.arange(n.sum()) - np.repeat(np.cumsum(n) - n, n)]
+    x, y = tx[pair_triangle], ty[pair_triangle]
+    qx, qy = px[pair_point], py[pair_point]
+    hit = np.ones(len(pair_point), dtype=bool)
+    for i in range(3):
+        j = (i + 1) % 3
+        hit &= orientation(x[:, i], y[:, i], x[:, j], y[:, j], qx, qy) >= 0
+    pair_point, pair_triangle = pair_point[hit], pair_triangle[hit]
+    # The first hit of each point (pairs are by point, then bucket order).
+    first_hit = np.ones(len(pair_point), dtype=bool)
+    first_hit[1:] = pair_point[1:] != pair_point[:-1]
+    found[pair_point[first_hit]] = pair_triangle[first_hit]
+    return found
+
+
+def lattice_points_on(p, q, s):
+    """The lattice point on segment ``p q`` (int64 pairs, arrays of them) nearest to
+    ``p + s (q - p)``, ``s`` in [0, 1]: segment ``p q`` holds ``gcd(dx, dy) + 1`` lattice points,
+    evenly spaced."""
+    d = q - p
+    steps = np.gcd(np.abs(d[:, 0]), np.abs(d[:, 1]))
+    k = np.clip(np.rint(s * steps), 0, steps).astype(np.int64)
+    return p + (d // np.maximum(steps, 1)[:, None]) * k[:, None]
+
+
+def cut_at_outline(start, end, outline_start, outline_end, locate):
+    """The pieces of segments inside a triangulation, cut where they cross its outline.
+
+    Parameters
+    ----------
+    start, end : ndarray of int64, shape (s, 2)
+        Lattice points of the segments.
+    outline_start, outline_end : ndarray of int64, shape (e, 2)
+        The outline edges (edges of one triangle only).
+    locate : callable(px, py, scale) -> bool ndarray
+        Whether points ``(px, py) / scale`` lie inside or on the triangulation.
+
+    Returns
+    -------
+    piece_start, piece_end : ndarray of int64, shape (k, 2)
+    piece_segment : ndarray of int64, shape (k,)
+        The segment each piece is part of.
+
+    Notes
+    -----
+    A segment is cut at the outline's vertices on it and where it crosses an outline edge;
+    the pieces whose midpoint lies inside or on the triangulation are kept.  A crossing
+    between lattice points is moved to the nearest lattice point of the outline edge when that is
+    within ``sqrt(2) / 2`` lattice units = ``sqrt(2) / 32`` cell (the graph's own snap distance:
+    always on edges along a row, a column or a diagonal of cells); else to the nearest lattice
+    point inside the triangulation on the inner side of the edge (one of the four around the
+    crossing, so within that distance too); where none of those is inside (a sliver's tip), to
+    the nearest lattice point of the edge however far, up to half the spacing of its lattice
+    points, ``|q - p| / (2 gcd(q - p))``.  A piece cut inside ends at its cut point: between
+    that and the outline no TIN edge follows the segment, and edges there may cross it.
+    """
+    start, end = np.asarray(start, dtype=np.int64), np.asarray(end, dtype=np.int64)
+    breaks_segment = [np.arange(len(start)), np.arange(len(start))]
+    breaks_point = [start, end]
+    breaks_t = [np.zeros(len(start)), np.ones(len(start))]
+    if len(outline_start):
+        seg, edge = _candidate_pairs(start, end, outline_start, outline_end)
+        a, b = start[seg], end[seg]
+        p, q = outline_start[edge], outline_end[edge]
+        o_a = orientation(p[:, 0], p[:, 1], q[:, 0], q[:, 1], a[:, 0], a[:, 1])
+        o_b = orientation(p[:, 0], p[:, 1], q[:, 0], q[:, 1], b[:, 0], b[:, 1])
+        o_p = orientation(a[:, 0], a[:, 1], b[:, 0], b[:, 1], p[:, 0], p[:, 1])
+        o_q = orientation(a[:, 0], a[:, 1], b[:, 0], b[:, 1], q[:, 0], q[:, 1])
+        proper = (np.sign(o_a) * np.sign(o_b) < 0) & (np.sign(o_p) * np.sign(o_q) < 0)
+        s = o_p[proper] / (o_p[proper] - o_q[proper]).astype(np.float64)
+        cut = _cut_points(p[proper], q[proper], s, locate)
+        breaks_segment.append(seg[proper])
+        breaks_point.append(cut)
+        # Outline vertices on a segment (between its ends) are cut points too.
+        for corner, o in ((p, o_p), (q, o_q)):
+            on = (o == 0) & _between(a, corner, b)
+            breaks_segment.append(seg[on])
+            breaks_point.append(corner[on])
+        for k in range(2, len(breaks_point)):
+            breaks_t.append(_along(start[breaks_segment[k]], end[breaks_segment[k]], breaks_point[k]))
+    segment = np.concatenate(breaks_segment)
+    point = np.concatenate(breaks_point)
+    t = np.concatenate(breaks_t)
+    order = np.lexsort((t, segment))
+    segment, point = segment[order], point[order]
+    same = (segment[1:] == segment[:-1]) & np.any(point[1:] != point[:-1], axis=1)
+    first, second = point[:-1][same], point[1:][same]
+    middle = first + second  # doubled coordinates of the midpoint
+    keep = locate(middle[:, 0], middle[:, 1], 2)
+    return first[keep], second[keep], segment[:-1][same][keep]
+
+
+def _cut_points(p, q, s, locate):
+    """Where segments leave or enter a triangulation across its outline edges ``p -> q`` (inside
+    on their left), at ``p + s (q - p)``: the nearest lattice point of the edge when it is
+    within ``sqrt(2) / 2`` lattice units; else the nearest of the four lattice points around the
+    crossing that lies inside or on the triangulation and not right of ``p -> q``; else (at a
+    sliver's tip) the nearest lattice point of the edge however far."""
+    crossing = p + s[:, None] * (q - p)
+    best = lattice_points_on(p, q, s)
+    # -1: the edge's own lattice point is near enough and stays.
+    best_distance = np.where(np.hypot(*(best - crossing).T) <= np.sqrt(0.5), -1.0, np.inf)
+    low = np.floor(crossing).astype(np.int64)
+    for dx in (0, 1):
+        for dy in (0, 1):
+            c = low + [dx, dy]
+            usable = (best_distance >= 0) & (orientation(p[:, 0], p[:, 1], q[:, 0], q[:, 1], c[:, 0], c[:, 1]) >= 0)
+            usable[usable] = locate(c[usable, 0], c[usable, 1], 1)
+            distance = np.hypot(*(c - crossing).T)
+            better = usable & (distance < best_distance)
+            best[better], best_distance[better] = c[better], distance[better]
+    return best
+
+
+def _between(a, v, b):
+    """Whether ``v`` is strictly between ``a`` and ``b`` on their segment, given collinear."""
+    inside = np.ones(len(a), dtype=bool)
+    for k in range(2):
+        low, high = np.minimum(a[:, k], b[:, k]), np.maximum(a[:, k], b[:, k])
+        inside &= (low <= v[:, k]) & (v[:, k] <= high)
+    return inside & np.any(v != a, axis=1) & np.any(v != b, axis=1)
+
+
+def _along(a, b, v):
+    """The position of points ``v`` projected on segments ``a b``, 0 at ``a``, 1 at ``b``."""
+    d = (b - a).astype(np.float64)
+    return np.einsum("ij,ij->i", (v - a).astype(np.float64), d) / np.einsum("ij,ij->i", d, d)
+
+
+def _candidate_pairs(start, end, other_start, other_end):
+    """Pairs (segment, other segment) whose bounding boxes overlap, found by sweeping in x."""
+    low = np.minimum(start[:, 0], end[:, 0])
+    high = np.maximum(start[:, 0], end[:, 0])
+    other_low = np.minimum(other_start[:, 0], other_end[:, 0])
+    other_high = np.maximum(other_start[:, 0], other_end[:, 0])
+    order = np.argsort(other_low)
+    sorted_low = other_low[order]
+    # Others starting before this segment ends; those that also end after it starts overlap.
+    stop = np.searchsorted(sorted_low, high, side="right")
+    seg = np.repeat(np.arange(len(start)), stop)
+    other = order[np.arange(stop.sum()) - np.repeat(np.cumsum(stop) - stop, stop)]
+    keep = other_high[other] >= low[seg]
+    seg, other = seg[keep], other[keep]
+    y_low = np.minimum(start[seg, 1], end[seg, 1])
+    y_high = np.maximum(start[seg, 1], end[seg, 1])
+    keep = (np.maximum(other_start[other, 1], other_end[other, 1]) >= y_low) & (
+        np.minimum(other_start[other, 1], other_end[other, 1]) <= y_high
+    )
+    return seg[keep], other[keep]
+
+
+class ConformingTriangulation(ConstrainedTriangulation):
+    """A lattice triangulation with vertex elevations whose constrained edges, each part of a
+    numbered constraint segment, are never flipped.
+
+    Made by :meth:`of_triangles`.  Attributes beyond :class:`..tin.triangulation.LatticeTriangulation`'s:
+
+    z : ndarray of float64, shape (n,)
+        Vertex elevations.
+    """
+
+    @classmethod
+    def of_triangles(cls, cols, rows, z, triangles):
+        """The triangulation of lattice points ``cols, rows`` (int64) with elevations ``z`` made
+        of ``triangles`` (either orientation, all the same), no constraint yet."""
+        cols, rows = np.asarray(cols, dtype=np.int64), np.asarray(rows, dtype=np.int64)
+        triangles = np.array(triangles, dtype=np.int64).reshape(-1, 3)
+        area = orientation(*(c for k in range(3) for c in (cols[triangles[:, k]], rows[triangles[:, k]])))
+        if np.any(area == 0):
+            raise InternalError("internal error: a TIN triangle has no area")
+        clockwise = area < 0
+        triangles[clockwise] = triangles[clockwise][:, ::-1]
+        self = cls.from_triangles(cols, rows, triangles, edge_neighbours(triangles))
+        self._z = np.array(z, dtype=np.float64)
+        # Constrained edges: key -> segment, and the keys sorted for ``_flippable``.
+        self._segment_of = {}
+        self._pinned = np.zeros(0, dtype=np.int64)
+        return self
+
+    @property
+    def z(self):
+        return self._z[: self._n_vertices]
+
+    def set_z(self, vertices, z):
+        self._z[np.asarray(vertices, dtype=np.int64)] = z
+
+    # ------------------------------------------------------------------ constraints
+
+    def _pin(self, a, b, segment):
+        for x, y, s in zip(np.atleast_1d(a).tolist(), np.atleast_1d(b).tolist(), np.atleast_1d(segment).tolist()):
+            self._segment_of[min(x, y) * KEY + max(x, y)] = s
+        self._pinned = np.array(sorted(self._segment_of), dtype=np.int64)
+
+    def _unpin(self, a, b):
+        for x, y in zip(np.atleast_1d(a).tolist(), np.atleast_1d(b).tolist()):
+            self._segment_of.pop(min(x, y) * KEY + max(x, y), None)
+
+    def edge_segments(self, a, b):
+        """The constraint segment each edge ``a - b`` is part of, -1 for unconstrained edges."""
+        keys = edge_keys(np.asarray(a, dtype=np.int64), np.asarray(b, dtype=np.int64), KEY)
+        out = np.full(keys.shape, -1, dtype=np.int64)
+        if len(self._pinned) == 0:
+            return out
+        where = np.minimum(np.searchsorted(self._pinned, keys), len(self._pinned) - 1)
+        hit = self._pinned[where] == keys
+        out[hit] = [self._segment_of[k] for k in keys[hit].tolist()]
+        return out
+
+    def slot_segments(self):
+        """(m, 3): the constraint segment of edge ``i`` of each triangle, -1 where unconstrained."""
+        v = self.vertices
+        return np.column_stack([self.edge_segments(v[:, i], v[:, (i + 1) % 3]) for i in range(3)])
+
+    def constrained_edges(self):
+        """``(edges (k, 2), segment (k,))`` of every constrained edge."""
+        keys = np.array(sorted(self._segment_of), dtype=np.int64)
+        segment = np.array([self._segment_of[k] for k in keys.tolist()], dtype=np.int64)
+        return np.column_stack([keys // KEY, keys % KEY]), segment
+
+    # ------------------------------------------------------------------ points
+
+    def outline_edges(self):
+        """``(start, end)`` vertex ids of the edges of one triangle only, counter-clockwise
+        around the triangulation (its inside on their left)."""
+        t, i = np.nonzero(self.neighbours < 0)
+        v = self.vertices
+        return v[t, i], v[t, (i + 1) % 3]
+
+    def contains(self, px, py, scale=1):
+        """Whether points ``(px, py) / scale`` lie inside or on a triangle (exact)."""
+        v = self.vertices
+        return locate_points(self.cols[v] * scale, self.rows[v] * scale, px, py) >= 0
+
+    def locate(self, px, py):
+        """The triangle each lattice point lies inside or on, -1 outside."""
+        v = self.vertices
+        return locate_points(self.cols[v], self.rows[v], px, py)
+
+    def vertex_at(self, px, py):
+        """The vertex at each lattice point, -1 where there is none."""
+        keys = self.cols * KEY + self.rows
+        order = np.argsort(keys)
+        wanted = np.asarray(px, dtype=np.int64) * KEY + np.asarray(py, dtype=np.int64)
+        where = np.minimum(np.searchsorted(keys[order], wanted), max(len(order) - 1, 0))
+        hit = keys[order][where] == wanted
+        return np.where(hit, order[where], -1)
+
+    def surface_at(self, triangles, px, py):
+        """The elevation of the triangles' planes at lattice points (float)."""
+        v = self.vertices[triangles]
+        x, y, h = self.cols[v].astype(np.float64), self.rows[v].astype(np.float64), self.z[v]
+        e1x, e1y, e2x, e2y = x[:, 1] - x[:, 0], y[:, 1] - y[:, 0], x[:, 2] - x[:, 0], y[:, 2] - y[:, 0]
+        det = e1x * e2y - e2x * e1y
+        dx, dy = px - x[:, 0], py - y[:, 0]
+        w1 = (dx * e2y - e2x * dy) / det
+        w2 = (e1x * dy - dx * e1y) / det
+        return h[:, 0] + w1 * (h[:, 1] - h[:, 0]) + w2 * (h[:, 2] - h[:, 0])
+
+    def insert_at(self, triangles, px, py, z):
+        """Insert lattice points, each inside or on its triangle (none at a vertex), with
+        elevations ``z`` (NaN: the surface there, which then does not change).
+
+        Points that would split a triangle an earlier point of the batch splits are left out;
+        a point on a constrained edge splits the constraint in two.
+
+        Returns
+        -------
+        inserted : ndarray of bool, shape (k,)
+        vertex : ndarray of int64, shape (k,)
+            The new vertex of each inserted point, -1 for the others.
+        changed : ndarray of int64
+            Slots whose triangle is new or replaced.
+        """
+        triangles = np.asarray(triangles, dtype=np.int64)
+        px, py = np.asarray(px, dtype=np.int64), np.asarray(py, dtype=np.int64)
+        z = np.asarray(z, dtype=np.float64)
+        slot = self.locate_on_edge(triangles, px, py)
+        on_edge = slot >= 0
+        across = np.full(len(triangles), -1, dtype=np.int64)
+        across[on_edge] = self._neighbours[triangles[on_edge], slot[on_edge]]
+        # The claims of LatticeTriangulation.insert, made here so that every point passed on
+        # is inserted and its vertex id known before the flips run.
+        claims = np.concatenate([triangles, across[across >= 0]])
+        claimants = np.concatenate([np.arange(len(triangles)), np.flatnonzero(across >= 0)])
+        inserted = np.ones(len(triangles), dtype=bool)
+        inserted[claimants[~first_claims(claims, claimants)]] = False
+        index = np.flatnonzero(inserted)
+        t, s = triangles[index], slot[index]
+        height = z[index]
+        free = np.isnan(height)
+        height[free] = self.surface_at(t[free], px[index][free], py[index][free])
+        n = self._n_vertices
+        vertex = np.full(len(triangles), -1, dtype=np.int64)
+        vertex[index] = np.arange(n, n + len(index))
+        # Constrained edges split by a point become two constrained edges.
+        edge = s >= 0
+        a = self._vertices[t[edge], s[edge]]
+        b = self._vertices[t[edge], (s[edge] + 1) % 3]
+        segment = self.edge_segments(a, b)
+        split = segment >= 0
+        p = vertex[index][edge][split]
+        self._unpin(a[split], b[split])
+        self._pin(np.concatenate([a[split], p]), np.concatenate([p, b[split]]), np.tile(segment[split], 2))
+        if len(self._z) < n + len(index):
+            self._z = with_room(self._z, max(n + len(index), 2 * len(self._z)))
+        self._z[n : n + len(index)] = height
+        done, changed = self.insert(t, px[index], py[index])
+        if not done.all():
+            raise InternalError("internal error: a point left out of a batch without a conflict")
+        return inserted, vertex, changed
+
+    def insert_points(self, px, py, z):
+        """Insert lattice points anywhere, in as many batches as needed (see :meth:`insert_at`).
+
+        Returns the vertex of each point: a new one, the vertex already there, or -1 for points
+        outside every triangle.
+        """
+        px, py = np.asarray(px, dtype=np.int64), np.asarray(py, dtype=np.int64)
+        z = np.asarray(z, dtype=np.float64)
+        vertex = self.vertex_at(px, py)
+        pending = np.flatnonzero(vertex < 0)
+        # Repeated points: the first one is inserted, the others take its vertex.
+        _, first, inverse = np.unique(px[pending] * KEY + py[pending], return_index=True, return_inverse=True)
+        unique = pending[first]
+        todo = unique
+        while len(todo):
+            triangle = self.locate(px[todo], py[todo])
+            inside = triangle >= 0
+            todo, triangle = todo[inside], triangle[inside]
+            inserted, new, _ = self.insert_at(triangle, px[todo], py[todo], z[todo])
+            vertex[todo[inserted]] = new[inserted]
+            todo = todo[~inserted]
+        vertex[pending] = vertex[unique][inverse.ravel()]
+        return vertex
+
+    # ------------------------------------------------------------------ segments
+
+    def recover_segments(self, start, end, segment):
+        """Make every segment ``start[k] - end[k]`` (vertex ids) a chain of constrained edges.
+
+        Returns
+        -------
+        chain_vertices : list of ndarray
+            The vertices each segment passes through, ends first, for each segment.
+        leaving : ndarray of int64
+            The segments that leave the triangulation between their ends (for
+            :func:`cut_at_outline` to cut again); they are recovered as far as the walk went.
+
+        Raises
+        ------
+        InternalError
+            If a segment crosses a constrained edge (constraint segments must not cross).
+        """
+        mesh = FlipMesh(self.cols, self.rows, self.vertices, self.neighbours)
+        chains, leaving, pinned = [], [], ([], [], [])
+        for k, (a, b, s) in enumerate(zip(np.asarray(start).tolist(), np.asarray(end).tolist(), np.asarray(segment).tolist())):
+            chain = [a, b]
+            while a != b:
+                if mesh.has_edge(a, b):
+                    crossing, stop, at = [], "end", b
+                else:
+                    crossing, stop, at = mesh.walk(a, b)
+                if stop == "hull":
+                    leaving.append(k)
+                    break
+                if crossing and (self.edge_segments(*np.array(crossing).T) >= 0).any():
+                    raise InternalError(f"internal error: constraint segment {s} crosses another one")
+                if crossing:
+                    mesh.recover(a, at, crossing)
+                pinned[0].append(a)
+                pinned[1].append(at)
+                pinned[2].append(s)
+                if at != b:
+                    chain.append(at)
+                a = at
+            chains.append(np.array(chain, dtype=np.int64))
+            if pinned[0]:
+                self._pin(*pinned)
+                pinned = ([], [], [])
+        m = len(mesh.tri)
+        self._vertices[:m] = np.array(mesh.tri, dtype=np.int64).reshape(-1, 3)
+        self._neighbours[:m] = np.array(mesh.nb, dtype=np.int64).reshape(-1, 3)
+        return chains, np.array(leaving, dtype=np.int64)
+
+    # ------------------------------------------------------------------ removal
+
+    def remove_triangles(self, drop):
+        """Remove the triangles ``drop`` (bool per triangle); the others may move to new slots."""
+        drop = np.asarray(drop, dtype=bool)
+        freed = np.flatnonzero(drop)
+        if len(freed) == 0:
+            return
+        nb = self._neighbours[: self._n_triangles]
+        facing = (nb >= 0) & drop[np.maximum(nb, 0)]
+        nb[facing] = -1
+        self._compact(freed, np.zeros(0, dtype=np.int64))
+
+    def remove_vertices(self, candidates):
+        """Remove as many of the interior, unconstrained vertices ``candidates`` as possible,
+        re-triangulating each hole (:meth:`..tin.triangulation.LatticeTriangulation.remove`).
+        Returns the removed vertices."""
+        removed = []
+        candidates = np.unique(np.asarray(candidates, dtype=np.int64))
+        while len(candidates):
+            v = self.vertices
+            kept = np.zeros(self._n_vertices, dtype=bool)
+            kept[self.constrained_edges()[0].ravel()] = True
+            kept[np.concatenate(self.outline_edges())] = True
+            start = np.full(self._n_vertices, -1, dtype=np.int64)
+            start[v.ravel()] = np.repeat(np.arange(len(v)), 3)
+            candidates = candidates[~kept[candidates] & (start[candidates] >= 0)]
+            # Removed together, no two may be neighbours: the lowest id of neighbours goes first.
+            take = candidates[~_has_lower_neighbour(v, candidates, self._n_vertices)]
+            if len(take) == 0:
+                break
+            self.remove(take, start[take])
+            removed.append(take)
+            candidates = np.setdiff1d(candidates, take)
+        return np.concatenate(removed) if removed else np.zeros(0, dtype=np.int64)
+
+
+def _has_lower_neighbour(triangles, vertices, n):
+    """Which of ``vertices`` share an edge with one of ``vertices`` of a lower id."""
+    chosen = np.zeros(n, dtype=bool)
+    chosen[vertices] = True
+    a, b = triangles, triangles[:, [1, 2, 0]]
+    both = chosen[a] & chosen[b]
+    blocked = np.zeros(n, dtype=bool)
+    blocked[np.maximum(a[both], b[both])] = True
+    return blocked[vertices]

@@ -339,6 +339,9 @@ if st is not None:
             outside = st.tuples(_coordinate(-3, cols + 2), st.sampled_from([-3.0, -0.5, rows - 0.5, rows + 2.0]))
             lines = [[draw(point), draw(outside)]] if draw(st.booleans()) else [[(0.0, 0.0), (cols - 1.0, 0.0)]]
         lines = [np.array(line, dtype=np.float64) for line in lines]
+        if kind != "border":  # the others lie on the DEM, offset copies too
+            every = np.concatenate(lines)
+            assume(every.min() >= 0 and (every[:, 0] <= cols - 1).all() and (every[:, 1] <= rows - 1).all())
         # Lines of a cell or more, with no segment turning back along the previous one.
         for line in lines:
             steps = np.diff(line, axis=0)

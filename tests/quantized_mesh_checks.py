@@ -119,6 +119,55 @@ def heights_above_triangles(corners, lon, lat, h):
     return ((corners[:, 0] - point) * plane).sum(axis=1) / (normal * plane).sum(axis=1)
 
 
+def samples_in_triangle(cols, rows):
+    """``(rows, cols)`` of the grid samples inside or on the triangle with vertices at samples
+    ``cols, rows`` (three whole numbers each): each edge's cross product, exact in integers, is
+    zero or of the triangle's turn."""
+    cols, rows = np.asarray(cols, np.int64), np.asarray(rows, np.int64)
+    grid_rows, grid_cols = np.mgrid[rows.min() : rows.max() + 1, cols.min() : cols.max() + 1]
+    turn = (cols[1] - cols[0]) * (rows[2] - rows[0]) - (rows[1] - rows[0]) * (cols[2] - cols[0])
+    inside = np.ones(grid_rows.shape, bool)
+    for a, b in ((0, 1), (1, 2), (2, 0)):
+        cross = (cols[b] - cols[a]) * (grid_rows - rows[a]) - (rows[b] - rows[a]) * (grid_cols - cols[a])
+        inside &= cross * np.sign(turn) >= 0
+    return grid_rows[inside], grid_cols[inside]
+
+
+def errors_as_drawn(tile, z, valid):
+    """Per (triangle, valid sample inside or on it) of ``tile``, whose 218 x 218 samples of the
+    level's grid (from its north-west one) are ``z`` and ``valid``: the signed distance from
+    the sample's elevation to the triangle as Cesium draws it, flat in ECEF, along the ellipsoid's
+    normal (:func:`heights_above_triangles`), and to its heights interpolated in ``u, v`` as
+    Cesium's ``interpolateHeight`` does (barycentric).  Returns ``(drawn, interpolated)``."""
+    cells = z.shape[1] - 1
+    step = MAX_SHORT // cells
+    cols, rows = tile.u // step, cells - tile.v // step
+    west, south, east, north = tile.bounds
+    corners_all = tile.ecef()
+    heights = tile.positions()[2]
+    drawn, interpolated = [], []
+    for triangle in tile.triangles:
+        r, c = samples_in_triangle(cols[triangle], rows[triangle])
+        keep = valid[r, c]
+        r, c = r[keep], c[keep]
+        if not len(r):
+            continue
+        u, v = c * step / MAX_SHORT, (cells - r) * step / MAX_SHORT
+        lon, lat = (1.0 - u) * west + u * east, (1.0 - v) * south + v * north
+        corners = np.repeat(corners_all[triangle][None], len(r), axis=0)
+        drawn.append(heights_above_triangles(corners, lon, lat, z[r, c]))
+        # Barycentric weights of each sample in the triangle, in u, v.
+        (c0, c1, c2), (r0, r1, r2) = cols[triangle].astype(float), rows[triangle].astype(float)
+        area = (c1 - c0) * (r2 - r0) - (c2 - c0) * (r1 - r0)
+        w1 = ((c - c0) * (r2 - r0) - (c2 - c0) * (r - r0)) / area
+        w2 = ((c1 - c0) * (r - r0) - (c - c0) * (r1 - r0)) / area
+        h = heights[triangle]
+        interpolated.append((1.0 - w1 - w2) * h[0] + w1 * h[1] + w2 * h[2] - z[r, c])
+    if not drawn:
+        return np.zeros(0), np.zeros(0)
+    return np.concatenate(drawn), np.concatenate(interpolated)
+
+
 def read_tile(path, level, x, y):
     """Decode the tile file at ``path`` (gzipped or not) of tile ``level/x/y``."""
     raw = Path(path).read_bytes()

@@ -1,7 +1,7 @@
 """A DEM to a Cesium quantized-mesh-1.0 terrain pyramid within a stated error per level:
 :func:`write_pyramid`.
 
-Levels are made from ``max_zoom`` down to ``min_zoom`` (the deepest first), each in four steps:
+Levels are made from ``max_zoom`` down to ``min_zoom`` (the deepest first), each in five steps:
 
 1. the DEM is reprojected by GDAL to EPSG:4326 (heights in metres, nodata kept) on the level's
    grid (:mod:`.scheme`): ``TILE_CELLS`` cells a tile, cell centres on every tile boundary, over
@@ -15,23 +15,32 @@ Levels are made from ``max_zoom`` down to ``min_zoom`` (the deepest first), each
 3. the tolerance given to the engine is the level's error less its *sag allowance* and half the
    height quantum.  Cesium draws each triangle flat between its vertices in 3-D (ECEF), so a
    triangle spanning θ of arc sits up to about R·θ²/8 under the heights the engine interpolated
-   in longitude and latitude: kilometres on a coarse level's tile.  Bounding each triangle by the
-   engine tile that holds it bounds that sag (:func:`sag_allowance`); each level takes the
-   coarsest engine tile whose allowance is at most a quarter of its error (more engine tiles
-   put more vertices on their seams).  Why so: the sag depends on a triangle's size, which the
-   engine does not know while refining, so it cannot be folded into the heights it is given,
-   but its extent can be bounded before.  The allowance bounds the surface's sag, not the
-   further shift of a steep facet (see :func:`sag_allowance`).  Heights
-   are quantized on one range for the whole level (the DEM's lowest and highest values widened by
-   twice the level's error, stored as float32 as the header stores them), so a shared border
-   vertex quantizes to the same integer in both tiles and decodes bit for bit alike; a range per
-   tile would decode it differently on each side.  Rounding moves a vertex at most half a quantum,
-   and a point inside a triangle at most as much, so the decoded tile keeps within the level's
-   error (measured: engine error plus the largest vertex rounding, checked against it);
-4. every tile with a triangle and a valid cell is encoded (:mod:`.quantized_mesh`), gzipped and
-   written to ``{level}/{x}/{y}.terrain`` as it arrives; ``u, v`` are exact multiples of
-   ``UV_STEP``, border vertices at 0 or 32767 on their edge; then the level's missing parents
-   of the deeper level's tiles (below).
+   in longitude and latitude (kilometres on a coarse level's tile), and a steep triangle's
+   crossing of the ellipsoid's normal further still (about 1 + 2·slope² times as far).  The
+   engine does not know a triangle's size while refining, but the engine tile that holds it
+   bounds its extent: each level takes the coarsest engine tile whose sag
+   (:func:`sag_allowance`) is at most a quarter of its error (more engine tiles put more
+   vertices on their seams), and leaves that sag out of the engine's tolerance, but never more
+   than a quarter of the error.  Heights are quantized on one range for the whole level (the
+   DEM's lowest and highest values widened by twice the level's error, stored as float32 as the
+   header stores them), so a shared border vertex quantizes to the same integer in both tiles and
+   decodes bit for bit alike; a range per tile would decode it differently on each side;
+4. each terrain tile is then measured as Cesium uses it, with its heights as decoded, at every
+   valid cell inside or on each triangle: the heights interpolated in ``u, v`` (its height
+   queries) and the triangle drawn flat in ECEF, along the ellipsoid's normal at the cell (what
+   it draws).  A triangle beyond the level's error is split at its worst cell, a new vertex at the
+   cell's height, until none is (:meth:`_TileMesh.refine`); a worst cell on the tile's border
+   splits that border edge at the same cell in both tiles that share it, once the engine has
+   made the level, so the borders stay shared.  It ends: each split makes a valid cell a vertex,
+   and a triangle of half a cell holds no other cell, so no level is refused for the sag, whatever
+   its engine tiles.  Measured rather than bounded: how far a steep facet's crossing of the
+   normal moves depends on its slope and on where the normal meets it, which a bound would take
+   at its worst for every triangle; the measurement is exact (to ~1e-9 m in doubles) and splits
+   only the triangles it finds beyond;
+5. every tile with a triangle and a valid cell is encoded (:mod:`.quantized_mesh`), gzipped and
+   written to ``{level}/{x}/{y}.terrain`` once its level is measured (the meshes wait in the
+   level's folder meanwhile); ``u, v`` are exact multiples of ``UV_STEP``, border vertices at 0
+   or 32767 on their edge; then the level's missing parents of the deeper level's tiles (below).
 
 Tiles without a valid cell are not written and are not ``available`` (nor, in *holes* mode, tiles
 whose valid cells are lone cells or lines one cell wide, which no triangle holds), except the
@@ -61,8 +70,9 @@ the deepest up, so they are known when the tile is written).  ``layer.json`` kee
 ``available`` for clients without the extension.
 
 The error is stated on the level's EPSG:4326 grid, between the reprojected DEM's cell values and
-the TIN as Cesium draws it, flat triangles in 3-D, along the ellipsoid's normal (``layer.json``
-states each level's ``sagAllowance`` and ``engineTileCells``); nodata as ``nodata_mode`` says
+the TIN as Cesium draws it, flat triangles in 3-D, along the ellipsoid's normal, and as it
+interpolates heights in ``u, v`` (``layer.json`` states each level's ``sagAllowance``,
+``engineTileCells`` and ``addedVertices``, those split in for the error in 3-D); nodata as ``nodata_mode`` says
 (*fill* by default: Cesium draws no globe where a tile has no triangle, so a tile only partly on
 the DEM is filled with the nearest valid heights rather than left with a hole; the cells beyond
 the DEM's extent are filled so too, its edge heights stretched in fans across the rest of an edge
@@ -73,6 +83,7 @@ import gzip
 import json
 import math
 import os
+import shutil
 import tempfile
 from collections.abc import Callable
 from dataclasses import dataclass
@@ -87,7 +98,8 @@ from ..outputs import atomic_folder
 from ..sampling import BYTES_PER_CELL, gdal_call, grid_positions, open_raster
 from ..tiles.raster_tin import PROCESS_BYTES, plan_tiles, raster_to_tin
 from ..tiles.source import RasterSource, bounded_gdal_cache
-from .quantized_mesh import QuantizedTile, encode_tile
+from ..tin.evaluate import tin_at_cells
+from .quantized_mesh import QuantizedTile, encode_tile, geodetic_to_ecef, geodetic_up
 from .scheme import (
     QUANTIZED_MAX,
     TILE_CELLS,
@@ -99,6 +111,7 @@ from .scheme import (
     available_ranges,
     level_error,
     sample_spacing,
+    tile_bounds,
     tiles_covering,
     zoom_for_spacing,
 )
@@ -122,8 +135,12 @@ HEIGHT_ROUNDING = 1e-9
 # Engine tiles a terrain tile may be cut into, cells a side, coarsest first: the divisors of
 # TILE_CELLS = 7 · 31, so that the terrain tiles' borders stay seams of the engine.
 ENGINE_TILE_CELLS = (TILE_CELLS, 31, 7)
-# The share of a level's error the coarsest engine tile's sag allowance may take.
+# The share of a level's error the coarsest engine tile's sag allowance may take, and the most
+# of it the engine is refined without.
 SAG_SHARE = 0.25
+# A double holds ECEF coordinates (~6.4e6 m) to ~1e-9 m: tiles are refined to this much below
+# the level's error, which covers the writer's and a client's arithmetic.
+DRAWN_SLACK = 1e-6
 # The ellipsoid's largest radius of curvature (meridian at the poles, a² / b).
 LARGEST_CURVATURE_RADIUS = WGS84_A * WGS84_A / WGS84_B
 
@@ -140,19 +157,22 @@ class LevelResult:
     doubled_error, cesium_error : float
         The two values ``error`` is chosen from (:func:`.scheme.level_error`).
     refine_tolerance : float
-        What the TINs were refined to: ``error`` less ``sag_allowance`` and half ``height_step``.
+        What the engine refined the TINs to: ``error`` less ``sag_allowance`` and half ``height_step``.
     engine_cells : int
         Cells a side of the engine tiles the level's terrain tiles are cut into.
     sag_allowance : float
-        The most a triangle of such an engine tile drawn flat in 3-D can lie from its heights
-        interpolated in longitude and latitude, metres (:func:`sag_allowance`).
+        The part of ``error`` the engine left for the sag of flat triangles in 3-D, metres: the
+        sag of a triangle of such an engine tile (:func:`sag_allowance`), at most ``SAG_SHARE``
+        of the error.
     height_step : float
         The height quantum of the level, metres.
     max_error : float
-        Bound on the decoded tiles' error: the engine's largest error plus the largest rounding
-        of a vertex height plus ``sag_allowance``.
+        The decoded tiles' largest error at a valid cell, measured as Cesium uses them (heights
+        interpolated in ``u, v`` and flat triangles in 3-D, along the ellipsoid's normal).
     n_tiles, n_bytes, n_vertices, n_triangles : int
         Tiles written (gzipped bytes) and their vertices and triangles.
+    n_added_vertices : int
+        Of ``n_vertices``, those added after the engine where a cell was beyond ``error`` in 3-D.
     n_ellipsoid_tiles : int
         Of ``n_tiles``, the ancestors the DEM gives no triangle at this level: the ellipsoid.
     """
@@ -171,6 +191,7 @@ class LevelResult:
     n_vertices: int
     n_triangles: int
     n_ellipsoid_tiles: int
+    n_added_vertices: int = 0
 
 
 @dataclass(frozen=True)
@@ -508,7 +529,7 @@ def _value_range(source):
 
 def sag_allowance(level, engine_cells, highest, latitude):
     """Metres: how far below its heights interpolated in longitude and latitude a triangle drawn
-    flat in 3-D, as Cesium draws it, can lie, for a triangle within an engine tile of
+    flat in 3-D, as Cesium draws it, can sag, for a triangle within an engine tile of
     ``engine_cells`` cells a side of ``level``, heights at most ``highest`` in magnitude and no
     point nearer the equator than ``latitude`` (degrees, ≥ 0).
 
@@ -516,9 +537,10 @@ def sag_allowance(level, engine_cells, highest, latitude):
     diagonal (its longitude span shrunk by ``cos(latitude)``); three points of a sphere of radius
     ``ρ`` within such a disc span a plane no deeper than ``ρ·(1 − cos r)`` under the sphere, and
     ``ρ`` is the ellipsoid's largest radius of curvature (``a²/b``) plus ``highest``, where its
-    normal sections curve least.  A bound on the sag of the surface itself; a steep facet's
-    crossing of the normal line moves further (by ``√(1 + slope²)`` and, for heights ``Δh``
-    apart, up to ``Δh²/(4R)``), which this does not cover."""
+    normal sections curve least.  The sag of the surface itself: a steep facet's crossing of the
+    normal line moves further (about ``1 + 2·slope²`` times as far), which this leaves out.  So it
+    only sizes the engine tiles and the part of the error the engine leaves for the sag; the
+    error itself is measured in 3-D afterwards (:meth:`_TileMesh.refine`)."""
     side = engine_cells * math.radians(sample_spacing(level))
     half_diagonal = 0.5 * math.hypot(side, side * math.cos(math.radians(latitude)))
     return (LARGEST_CURVATURE_RADIUS + highest) * (1.0 - math.cos(half_diagonal))
@@ -547,15 +569,16 @@ def _engine_cells(level, error, highest, tiles, dem_bounds):
 @dataclass(frozen=True)
 class _HeightQuantizer:
     """A level's heights as 0..32767 between ``low`` and ``high`` (float32 values); the engine
-    tiles the level is cut into (``engine_cells`` a side), their ``sag_allowance``, and whether
-    the level's error holds it above the height rounding (``sag_fits``)."""
+    tiles the level is cut into (``engine_cells`` a side), and ``sag_allowance``, the part of the
+    level's error the engine is refined without: the sag of such an engine tile's triangle, but at
+    most ``SAG_SHARE`` of the error (a coarse level's 7-cell triangles can sag more than its
+    whole error; :meth:`_TileMesh.refine` splits the triangles still beyond it)."""
 
     low: float
     high: float
     refine_tolerance: float
     engine_cells: int
     sag_allowance: float
-    sag_fits: bool
 
     @classmethod
     def for_level(cls, dem, error: LevelError, tolerance, tiles):
@@ -571,35 +594,26 @@ class _HeightQuantizer:
                 f"use a tolerance above {least:.3g} m"
             )
         cells, sag = _engine_cells(error.level, error.error, max(abs(low), abs(high)), tiles, dem.bounds)
-        # A level the sag leaves nothing is refused by check_sag, if it has a valid cell at all.
-        return cls(low, high, refine - sag if sag < refine else refine, cells, sag, sag < refine)
-
-    def check_sag(self, error: LevelError):
-        """InputError if the level's error leaves the engine nothing above its sag allowance
-        (called for a level with a valid cell: one without is the ellipsoid, and states no error)."""
-        if not self.sag_fits:
-            raise InputError(
-                f"level {error.level}'s error of {error.error:.3g} m is not above the {self.sag_allowance:.3g} m a "
-                f"triangle of {self.engine_cells} of its cells can sink under the ellipsoid's curve: raise the "
-                f"tolerance (so that level {error.level}'s error is above "
-                f"{error.error - self.refine_tolerance + self.sag_allowance:.3g} m) or the minimum zoom above "
-                f"{error.level}"
-            )
+        sag = min(sag, SAG_SHARE * refine)
+        return cls(low, high, refine - sag, cells, sag)
 
     @property
     def step(self):
         return (self.high - self.low) / QUANTIZED_MAX
 
     def quantize(self, z):
-        """``(heights, largest rounding)`` of elevations ``z``."""
+        """The 0..32767 heights of elevations ``z``."""
         k = np.rint((z - self.low) / (self.high - self.low) * QUANTIZED_MAX)
         if k.min(initial=0) < 0 or k.max(initial=0) > QUANTIZED_MAX:
             raise InternalError(
                 "internal error: a vertex height left the level's height range; please report this with the DEM"
             )
+        return k.astype(np.int64)
+
+    def decode(self, k):
+        """The elevations of heights ``k`` as a client decodes them."""
         t = k / QUANTIZED_MAX
-        decoded = (1.0 - t) * self.low + t * self.high
-        return k.astype(np.uint16), float(np.abs(decoded - z).max(initial=0.0))
+        return (1.0 - t) * self.low + t * self.high
 
 
 def _write_level(source_vrt, dem, tiles, error, heights, options, files, work, progress, is_cancelled):
@@ -618,13 +632,11 @@ def _write_level(source_vrt, dem, tiles, error, heights, options, files, work, p
         max_hours=0,
         scheduler=options.scheduler,
     )
-    writer = _TileWriter(files, tiles, level_source, error, heights)
-    max_error = 0.0
+    writer = _TileWriter(files, tiles, level_source, error, heights, os.path.join(work, "meshes"), is_cancelled)
     try:
         # A DEM smaller than a cell of a coarse level has no sample there: no tile of the DEM.
         if _has_valid_cell(level_source):
-            heights.check_sag(error)
-            run = raster_to_tin(
+            raster_to_tin(
                 level_source,
                 level_options,
                 sinks=[writer],
@@ -632,13 +644,12 @@ def _write_level(source_vrt, dem, tiles, error, heights, options, files, work, p
                 progress=progress,
                 is_cancelled=is_cancelled,
             )
-            max_error = run.max_error + writer.rounding + heights.sag_allowance
     finally:
         os.unlink(raster)
     files.write_ancestors(tiles.level)
-    if max_error > error.error:
+    if writer.max_error > error.error:
         raise InternalError(
-            f"internal error: level {tiles.level}'s tiles are within {max_error:g} m, above its error of "
+            f"internal error: level {tiles.level}'s tiles are within {writer.max_error:g} m, above its error of "
             f"{error.error:g} m; please report this with the DEM"
         )
     return LevelResult(
@@ -650,12 +661,13 @@ def _write_level(source_vrt, dem, tiles, error, heights, options, files, work, p
         engine_cells=heights.engine_cells,
         sag_allowance=heights.sag_allowance,
         height_step=heights.step,
-        max_error=max_error,
+        max_error=writer.max_error,
         n_tiles=len(files.available[tiles.level]),
         n_bytes=files.n_bytes[tiles.level],
         n_vertices=writer.n_vertices,
         n_triangles=writer.n_triangles,
         n_ellipsoid_tiles=len(files.ellipsoid[tiles.level]),
+        n_added_vertices=writer.n_added,
     )
 
 
@@ -755,24 +767,41 @@ class _TileFiles:
 
 class _TileWriter:
     """A sink of the engine (:mod:`..tiles.sinks`): the blocks of a terrain tile's engine tiles
-    (one, or ``(TILE_CELLS / engine_cells)²`` on a level cut finer), gathered and written as the
-    terrain tile when the last arrives; a tile some of whose engine tiles have no triangle, when
-    the level is done."""
+    (one, or ``(TILE_CELLS / engine_cells)²`` on a level cut finer), gathered into the terrain
+    tile's mesh when the last arrives (a tile some of whose engine tiles have no triangle, when
+    the engine is done), refined as Cesium uses it (:meth:`_TileMesh.refine`) and kept in
+    ``spill``, a folder; when the engine is done, the border edges a tile's refinement asked to
+    split are split in both tiles that share them, at the same cell, and those tiles refined
+    again, until none asks; then every tile is written, in the order of its position."""
 
-    def __init__(self, files, tiles, source, error, heights):
+    def __init__(self, files, tiles, source, error, heights, spill, is_cancelled=None):
         self.files, self.tiles, self.source, self.error, self.heights = files, tiles, source, error, heights
-        self.rounding = 0.0
-        self.n_vertices = self.n_triangles = 0
+        self.spill, self.is_cancelled = spill, is_cancelled
+        self.target = error.error - DRAWN_SLACK
+        self.max_error = 0.0
+        self.n_vertices = self.n_triangles = self.n_added = 0
         self.per_tile = (TILE_CELLS // heights.engine_cells) ** 2
         self.pending = {}
+        self.meshes = set()
+        # Border edges to split, in the level's cells ``((row, col), (row, col))``: the cells on
+        # them that some tile found beyond the error.
+        self.requests = {}
 
     def __enter__(self):
+        os.makedirs(self.spill, exist_ok=True)
         return self
 
     def __exit__(self, kind, value, traceback):
-        if kind is None:
-            for key in sorted(self.pending):
-                self._write(key)
+        try:
+            if kind is None:
+                for key in sorted(self.pending):
+                    self._gather(key)
+                self._split_borders()
+                for key in sorted(self.meshes):
+                    check_cancelled(self.is_cancelled)
+                    self._write(key, _TileMesh.load(self._path(key)))
+        finally:
+            shutil.rmtree(self.spill, ignore_errors=True)
         return False
 
     def add(self, block):
@@ -784,40 +813,313 @@ class _TileWriter:
         # one's centre says which.
         key = int(rows[0].mean() // TILE_CELLS), int(cols[0].mean() // TILE_CELLS)
         parts = self.pending.setdefault(key, [])
-        parts.append((rows, cols, block.corners[..., 2], float(block.max_error.max(initial=0.0))))
+        parts.append((rows, cols, block.corners[..., 2]))
         if len(parts) == self.per_tile:
-            self._write(key)
+            self._gather(key)
 
-    def _write(self, key):
+    def _path(self, key):
+        return os.path.join(self.spill, f"{key[0]}_{key[1]}.npz")
+
+    def _grid(self, key):
+        """The tile's :class:`_TileGrid`; None when it has no valid cell."""
+        top, left = key[0] * TILE_CELLS, key[1] * TILE_CELLS
+        z, valid = self.source.read((top, top + TILE_CELLS), (left, left + TILE_CELLS))
+        if not valid.any():
+            return None
+        return _TileGrid.of(z, valid, tile_bounds(self.tiles.level, self.tiles.x0 + key[1], self.tiles.y1 - key[0]))
+
+    def _gather(self, key):
         # The engine tiles in the order of their first triangles' centres, whatever the order the
         # workers finished them in: the same pyramid, byte for byte.
         parts = sorted(self.pending.pop(key), key=lambda part: (part[0][0].mean(), part[1][0].mean()))
-        rows, cols, z = (np.concatenate([part[k] for part in parts]) for k in range(3))
-        i, j = key
-        top, left = i * TILE_CELLS, j * TILE_CELLS
-        _, valid = self.source.read((top, top + TILE_CELLS), (left, left + TILE_CELLS))
-        if not valid.any():
+        grid = self._grid(key)
+        if grid is None:
             return
+        rows, cols, z = (np.concatenate([part[k] for part in parts]) for k in range(3))
         keys = (rows * self.source.shape[1] + cols).ravel()
         _, first, inverse = np.unique(keys, return_index=True, return_inverse=True)
-        vertex_rows, vertex_cols = rows.ravel()[first], cols.ravel()[first]
-        height, rounding = self.heights.quantize(z.ravel()[first])
-        self.rounding = max(self.rounding, rounding)
+        top, left = key[0] * TILE_CELLS, key[1] * TILE_CELLS
+        mesh = _TileMesh(
+            rows.ravel()[first] - top,
+            cols.ravel()[first] - left,
+            self.heights.quantize(z.ravel()[first]),
+            inverse.reshape(-1, 3),
+        )
+        self._refine(key, mesh, grid)
+
+    def _refine(self, key, mesh, grid):
+        top, left = key[0] * TILE_CELLS, key[1] * TILE_CELLS
+        for (a, b), cell in mesh.refine(grid, self.heights, self.target).items():
+            edge = tuple(sorted(((a[0] + top, a[1] + left), (b[0] + top, b[1] + left))))
+            self.requests.setdefault(edge, set()).add((cell[0] + top, cell[1] + left))
+        mesh.save(self._path(key))
+        self.meshes.add(key)
+
+    def _split_borders(self):
+        """Split every border edge asked for, in each tile that has it, at the cell asked for
+        nearest the edge's middle, and refine those tiles again; until no tile asks."""
+        while self.requests:
+            chosen, by_tile = {}, {}
+            for (a, b), cells in self.requests.items():
+                chosen[(a, b)] = min(
+                    cells, key=lambda cell: (abs(2 * cell[0] - a[0] - b[0]) + abs(2 * cell[1] - a[1] - b[1]), cell)
+                )
+                for key in _tiles_beside(a, b):
+                    by_tile.setdefault(key, []).append((a, b))
+            self.requests = {}
+            for key in sorted(by_tile):
+                if key not in self.meshes:
+                    continue
+                check_cancelled(self.is_cancelled)
+                mesh, grid = _TileMesh.load(self._path(key)), self._grid(key)
+                top, left = key[0] * TILE_CELLS, key[1] * TILE_CELLS
+                for a, b in sorted(by_tile[key]):
+                    cell = chosen[(a, b)]
+                    mesh.split_border(
+                        (a[0] - top, a[1] - left),
+                        (b[0] - top, b[1] - left),
+                        (cell[0] - top, cell[1] - left),
+                        grid,
+                        self.heights,
+                    )
+                self._refine(key, mesh, grid)
+
+    def _write(self, key, mesh):
+        i, j = key
         tile = QuantizedTile(
             level=self.tiles.level,
             x=self.tiles.x0 + j,
             y=self.tiles.y1 - i,
-            u=((vertex_cols - left) * UV_STEP).astype(np.uint16),
-            v=((top + TILE_CELLS - vertex_rows) * UV_STEP).astype(np.uint16),
-            height=height,
-            triangles=inverse.reshape(-1, 3).astype(np.int64),
+            u=(mesh.cols * UV_STEP).astype(np.uint16),
+            v=((TILE_CELLS - mesh.rows) * UV_STEP).astype(np.uint16),
+            height=mesh.k.astype(np.uint16),
+            triangles=mesh.triangles,
             min_height=self.heights.low,
             max_height=self.heights.high,
         )
-        bound = max(part[3] for part in parts) + rounding + self.heights.sag_allowance
+        bound = float(mesh.error.max(initial=0.0))
+        self.max_error = max(self.max_error, bound)
         self.files.write(tile, {"levelError": self.error.error, "maxError": bound})
         self.n_vertices += len(tile.u)
         self.n_triangles += len(tile.triangles)
+        self.n_added += mesh.n_added
+
+
+def _tiles_beside(a, b):
+    """The tiles ``(row, column)`` of the level whose border holds the edge from cell ``a`` to
+    cell ``b`` (both on one tile boundary): the two on either side of it (outside the level's
+    tiles, one is not there)."""
+    if a[0] == b[0]:
+        column = min(a[1], b[1]) // TILE_CELLS
+        return [(a[0] // TILE_CELLS - 1, column), (a[0] // TILE_CELLS, column)]
+    row = min(a[0], b[0]) // TILE_CELLS
+    return [(row, a[1] // TILE_CELLS - 1), (row, a[1] // TILE_CELLS)]
+
+
+@dataclass(frozen=True)
+class _TileGrid:
+    """A terrain tile's window of the level's grid, ``TILE_CELLS + 1`` samples a side from its
+    north-west one: elevations and validity (flat), and each sample's ECEF point at its elevation
+    and the ellipsoid's normal there; ``bounds`` in degrees."""
+
+    z: np.ndarray
+    valid: np.ndarray
+    points: np.ndarray
+    up: np.ndarray
+    bounds: tuple
+
+    @classmethod
+    def of(cls, z, valid, bounds):
+        lon, lat = _grid_degrees(bounds, *np.divmod(np.arange(z.size), z.shape[1]))
+        z, valid = z.ravel(), valid.ravel()
+        return cls(z, valid, geodetic_to_ecef(lon, lat, np.where(valid, z, 0.0)), geodetic_up(lon, lat), bounds)
+
+
+def _grid_degrees(bounds, rows, cols):
+    """Longitudes and latitudes of a tile's samples ``rows, cols`` (from its north-west one), as
+    a client decodes a vertex there: ``u, v`` over 32767 interpolated between the tile's edges."""
+    west, south, east, north = bounds
+    u, v = cols * UV_STEP / QUANTIZED_MAX, (TILE_CELLS - rows) * UV_STEP / QUANTIZED_MAX
+    return (1.0 - u) * west + u * east, (1.0 - v) * south + v * north
+
+
+class _TileMesh:
+    """A terrain tile's TIN on its :class:`_TileGrid`: vertex ``rows, cols`` (samples from the
+    north-west one), quantized heights ``k``, triangles (counter-clockwise in ``u, v``); per
+    triangle, its largest ``error`` at a valid sample inside or on it (NaN until measured), that
+    sample (``worst``, a flat index of the grid) and whether it waits for a split of the tile's
+    border (``waiting``); ``n_added`` vertices added since the engine."""
+
+    FIELDS = ("rows", "cols", "k", "triangles", "error", "worst", "waiting", "n_added")
+
+    def __init__(self, rows, cols, k, triangles, error=None, worst=None, waiting=None, n_added=0):
+        self.rows, self.cols, self.k = (np.asarray(values, np.int64) for values in (rows, cols, k))
+        self.triangles = np.asarray(triangles, np.int64).reshape(-1, 3)
+        m = len(self.triangles)
+        self.error = np.full(m, np.nan) if error is None else error
+        self.worst = np.zeros(m, np.int64) if worst is None else worst
+        self.waiting = np.zeros(m, bool) if waiting is None else waiting
+        self.n_added = int(n_added)
+
+    def save(self, path):
+        np.savez(path, **{name: getattr(self, name) for name in self.FIELDS})
+
+    @classmethod
+    def load(cls, path):
+        with np.load(path) as data:
+            return cls(*(data[name] for name in cls.FIELDS))
+
+    def measure(self, ids, grid, heights):
+        """Measure triangles ``ids``: at every valid sample inside or on one, the larger of the
+        distance from its elevation to the heights interpolated in ``u, v`` (Cesium's
+        ``interpolateHeight``, which its height queries use) and to the triangle drawn flat in ECEF
+        along the ellipsoid's normal there (where the normal line ``P + t·n`` meets the plane
+        ``m·X = m·C₀``, ``t = m·(C₀ − P) / m·n``): what Cesium draws."""
+        self.error[ids], self.worst[ids] = 0.0, -1
+        if not len(ids):
+            return
+        height = heights.decode(self.k)
+        lon, lat = _grid_degrees(grid.bounds, self.rows, self.cols)
+        points = geodetic_to_ecef(lon, lat, height)
+        corners = self.triangles[ids]
+        origin = points[corners[:, 0]]
+        plane = np.cross(points[corners[:, 1]] - origin, points[corners[:, 2]] - origin)
+        side = TILE_CELLS + 1
+        for triangle, cell, surface in tin_at_cells(self.cols, self.rows, height, corners, (side, side)):
+            keep = grid.valid[cell]
+            triangle, cell, surface = triangle[keep], cell[keep], surface[keep]
+            m = plane[triangle]
+            with np.errstate(divide="ignore", invalid="ignore"):
+                drawn = ((origin[triangle] - grid.points[cell]) * m).sum(axis=1) / (grid.up[cell] * m).sum(axis=1)
+            error = np.fmax(np.abs(surface - grid.z[cell]), np.where(np.isfinite(drawn), np.abs(drawn), np.inf))
+            order = np.lexsort((-error, triangle))
+            first = order[np.flatnonzero(np.diff(triangle[order], prepend=-1))]
+            where = ids[triangle[first]]
+            better = error[first] > self.error[where]
+            self.error[where[better]], self.worst[where[better]] = error[first][better], cell[first][better]
+
+    def refine(self, grid, heights, target):
+        """Split the triangles beyond ``target`` at their worst sample (a new vertex at its
+        elevation: the triangle in three, or, on an edge, it and the triangle beyond in two each)
+        until none is, but those whose worst sample is on an edge on the tile's border: those
+        wait, and are returned as ``{(a, b): sample}`` (the edge's ends, ``(row, col)``), to be
+        split with the neighbour that shares the edge (:meth:`split_border`).
+
+        It ends: each split makes a valid sample a vertex, where the error is the height's
+        rounding; a triangle holding no sample but its corners (half a cell) holds no error."""
+        requests = {}
+        while True:
+            self.measure(np.flatnonzero(np.isnan(self.error)), grid, heights)
+            failing = np.flatnonzero((self.error > target) & ~self.waiting)
+            if not len(failing):
+                return requests
+            edges = _EdgeIndex(self.triangles)
+            split, new = np.zeros(len(self.triangles), bool), []
+            for t in failing[np.argsort(-self.error[failing], kind="stable")].tolist():
+                if split[t]:
+                    continue
+                cell = divmod(int(self.worst[t]), TILE_CELLS + 1)
+                edge = self._edge_at(t, cell)
+                if edge is None:
+                    p = self._add_vertex(cell, grid, heights)
+                    a, b, c = self.triangles[t].tolist()
+                    new += [(a, b, p), (b, c, p), (c, a, p)]
+                    split[t] = True
+                    continue
+                a, b = edge
+                if self._on_border(a, b):
+                    requests[self._cells(a, b)] = cell
+                    self.waiting[t] = True
+                    continue
+                other = edges.other(t, a, b)
+                if other >= 0 and split[other]:
+                    continue
+                p = self._add_vertex(cell, grid, heights)
+                for u in (t, other) if other >= 0 else (t,):
+                    new += self._halves(u, p, a, b)
+                    split[u] = True
+            self._replace(split, new)
+
+    def split_border(self, a, b, cell, grid, heights):
+        """Split the tile's edge from sample ``a`` to ``b`` (``(row, col)``) at ``cell`` between
+        them, if a triangle of the tile has it."""
+        ids = [np.flatnonzero((self.rows == r) & (self.cols == c)) for r, c in (a, b)]
+        if not (len(ids[0]) and len(ids[1])):
+            return
+        a, b = int(ids[0][0]), int(ids[1][0])
+        t = _EdgeIndex(self.triangles).other(-1, a, b)
+        if t < 0:
+            return
+        split = np.zeros(len(self.triangles), bool)
+        split[t] = True
+        self._replace(split, self._halves(t, self._add_vertex(cell, grid, heights), a, b))
+
+    def _edge_at(self, t, cell):
+        """The edge ``(a, b)`` of triangle ``t`` the sample ``cell`` is on, None if it is inside
+        (exact, in whole samples)."""
+        corners = self.triangles[t].tolist()
+        if any((self.rows[v], self.cols[v]) == cell for v in corners):
+            raise InternalError(
+                "internal error: a terrain tile's vertex is beyond the level's error; please report this with the DEM"
+            )
+        for a, b in zip(corners, corners[1:] + corners[:1]):
+            if (self.cols[b] - self.cols[a]) * (cell[0] - self.rows[a]) == (self.rows[b] - self.rows[a]) * (
+                cell[1] - self.cols[a]
+            ):
+                return a, b
+        return None
+
+    def _on_border(self, a, b):
+        rows, cols = self.rows, self.cols
+        return (rows[a] == rows[b] and rows[a] in (0, TILE_CELLS)) or (
+            cols[a] == cols[b] and cols[a] in (0, TILE_CELLS)
+        )
+
+    def _cells(self, a, b):
+        return (int(self.rows[a]), int(self.cols[a])), (int(self.rows[b]), int(self.cols[b]))
+
+    def _add_vertex(self, cell, grid, heights):
+        row, col = cell
+        self.rows, self.cols = np.append(self.rows, row), np.append(self.cols, col)
+        self.k = np.append(
+            self.k, heights.quantize(grid.z[row * (TILE_CELLS + 1) + col : row * (TILE_CELLS + 1) + col + 1])
+        )
+        self.n_added += 1
+        return len(self.rows) - 1
+
+    def _halves(self, t, p, a, b):
+        """Triangle ``t`` split at ``p`` on its edge between ``a`` and ``b``, turning as ``t``."""
+        corners = self.triangles[t].tolist()
+        i = next(i for i in range(3) if {corners[i], corners[(i + 1) % 3]} == {a, b})
+        first, second, third = corners[i], corners[(i + 1) % 3], corners[(i + 2) % 3]
+        return [(first, p, third), (p, second, third)]
+
+    def _replace(self, split, new):
+        keep = ~split
+        self.triangles = np.concatenate([self.triangles[keep], np.array(new, np.int64).reshape(-1, 3)])
+        self.error = np.concatenate([self.error[keep], np.full(len(new), np.nan)])
+        self.worst = np.concatenate([self.worst[keep], np.zeros(len(new), np.int64)])
+        self.waiting = np.concatenate([self.waiting[keep], np.zeros(len(new), bool)])
+
+
+class _EdgeIndex:
+    """The triangles on each edge of a mesh, looked up by the edge's two vertices."""
+
+    def __init__(self, triangles):
+        a, b = triangles, np.roll(triangles, -1, axis=1)
+        self.n = int(triangles.max(initial=0)) + 1
+        keys = (np.minimum(a, b) * self.n + np.maximum(a, b)).ravel()
+        self.order = np.argsort(keys, kind="stable")
+        self.keys = keys[self.order]
+
+    def other(self, t, a, b):
+        """A triangle other than ``t`` with the edge between vertices ``a`` and ``b``, -1 if none."""
+        key = min(a, b) * self.n + max(a, b)
+        start, stop = np.searchsorted(self.keys, [key, key + 1])
+        for triangle in (self.order[start:stop] // 3).tolist():
+            if triangle != t:
+                return triangle
+        return -1
 
 
 def _write_layer_json(folder, dem, tolerance, min_zoom, max_zoom, levels, files):
@@ -848,6 +1150,7 @@ def _write_layer_json(folder, dem, tolerance, min_zoom, max_zoom, levels, files)
                     "maxError": level.max_error,
                     "sagAllowance": level.sag_allowance,
                     "engineTileCells": level.engine_cells,
+                    "addedVertices": level.n_added_vertices,
                     "heightStep": level.height_step,
                     "tiles": level.n_tiles,
                 }

@@ -150,10 +150,11 @@ def test_normals_and_metadata_extensions(pyramid):
         assert meta["maxError"] <= errors[level]
 
 
-def test_neighbours_share_their_borders_bit_for_bit(pyramid):
-    *_, tiles = pyramid
+def assert_borders_shared(tiles):
+    """Every two neighbouring tiles of the DEM share their border vertices bit for bit (positions
+    and heights as decoded); the number of vertices on each shared border."""
     made = data_tiles(tiles)
-    shared = 0
+    shared = []
     for (level, x, y), tile in made.items():
         for (dx, dy), mine, theirs in (((1, 0), "east", "west"), ((0, 1), "north", "south")):
             other = made.get((level, x + dx, y + dy))
@@ -167,9 +168,14 @@ def test_neighbours_share_their_borders_bit_for_bit(pyramid):
             np.testing.assert_array_equal(lon_a[a], lon_b[b])
             np.testing.assert_array_equal(lat_a[a], lat_b[b])
             np.testing.assert_array_equal(h_a[a], h_b[b])
-            shared += 1
             assert len(a) >= 2
-    assert shared, "the pyramid has no two neighbouring tiles to compare"
+            shared.append(len(a))
+    return shared
+
+
+def test_neighbours_share_their_borders_bit_for_bit(pyramid):
+    *_, tiles = pyramid
+    assert assert_borders_shared(tiles), "the pyramid has no two neighbouring tiles to compare"
 
 
 def level_raster(dem, bounds, level):
@@ -354,7 +360,8 @@ def test_bad_input_is_refused_before_writing(tmp_path):
 
 def test_a_cancelled_run_leaves_the_old_pyramid(tmp_path):
     folder = tmp_path / "tiles"
-    # From level 3: where GDAL samples the DEM at level 2, its error cannot hold the sag there.
+    # From level 3: where GDAL >= 3.13 samples the small DEM at levels 0-2, its 7-cell engine
+    # tiles over both root tiles take the engine long.
     write_pyramid(FRONT_RANGE, folder, 40, min_zoom=3, max_zoom=6, workers=1)
     before = {p.relative_to(folder): p.read_bytes() for p in folder.rglob("*") if p.is_file()}
     calls = []

@@ -354,33 +354,41 @@ if st is not None:
     def _star(draw, centre, radius):
         """A star-shaped ring of 4 to 9 vertices around ``centre``, within ``radius``, as grid (k, 2)."""
         n = draw(st.integers(4, 9))
-        turns = np.sort(
-            np.array(draw(st.lists(st.floats(0, 1, exclude_max=True), min_size=n, max_size=n, unique=True)))
-        )
-        assume(np.diff(np.append(turns, turns[0] + 1)).min() > 0.04)
+        jitter = np.array(draw(st.lists(st.floats(0.0, 0.6), min_size=n, max_size=n)))
         reach = np.array(draw(st.lists(st.floats(0.5, 1.0), min_size=n, max_size=n))) * radius
-        angle = 2 * np.pi * turns
+        angle = 2 * np.pi * (np.arange(n) + jitter) / n
         ring = np.column_stack((centre[0] + reach * np.cos(angle), centre[1] + reach * np.sin(angle)))
         return np.round(ring / STEP) * STEP
+
+    def _inradius(ring, centre):
+        """The distance from ``centre`` to the nearest edge of ``ring``."""
+        a, b = ring, np.roll(ring, -1, axis=0)
+        u, w = b - a, np.asarray(centre) - a
+        t = np.clip((w * u).sum(axis=1) / (u * u).sum(axis=1), 0.0, 1.0)
+        return float(np.hypot(*(w - t[:, None] * u).T).min())
 
     @st.composite
     def lake_and_boundary_grid_coordinates(draw, shape):
         """``(lake, boundary)``: a star-shaped lake ring and a boundary (an exterior with perhaps a
-        square hole), either may be None, as grid (k, 2) arrays; a lake lies inside the boundary."""
+        square hole), either or both None, as grid (k, 2) arrays; a lake lies inside the boundary."""
         rows, cols = shape
-        kind = draw(st.sampled_from(["lake", "boundary", "lake in a boundary"]))
+        kind = draw(st.sampled_from(["none", "lake", "boundary", "lake in a boundary"]))
         event(f"areas: {kind}")
         centre = (draw(_coordinate(cols / 3, 2 * cols / 3)), draw(_coordinate(rows / 3, 2 * rows / 3)))
         room = min(centre[0], centre[1], cols - 1 - centre[0], rows - 1 - centre[1])
+        assume(kind == "none" or room >= 3.0)
         lake = boundary = None
+        reach = 0.8 * room  # of a lake
         if "boundary" in kind:
             boundary = [_star(draw, centre, draw(st.floats(0.7, 1.6)) * room)]
+            # A lake or a hole keeps inside the exterior's nearest edge to the centre.
+            reach = 0.8 * _inradius(boundary[0], centre)
             if kind == "boundary" and draw(st.booleans()):
-                half = room / 8
+                half = reach / 2
                 boundary.append(np.array(centre) + half * np.array([[-1, -1], [-1, 1], [1, 1], [1, -1]]))
         if "lake" in kind:
-            lake = _star(draw, centre, (0.3 if boundary else 0.8) * room)
-            assume(abs(_signed_area(lake)) >= 2.0)  # at least a couple of cells
+            assume(reach >= 1.0)
+            lake = _star(draw, centre, reach)
         return lake, boundary
 
     @st.composite
@@ -392,7 +400,7 @@ if st is not None:
         """
         z, geotransform, tolerance = draw(terrains())
         shape = z.shape
-        lake, boundary = draw(st.one_of(st.just((None, None)), lake_and_boundary_grid_coordinates(shape)))
+        lake, boundary = draw(lake_and_boundary_grid_coordinates(shape))
         hard = lake is None and draw(st.booleans())
         lines = tuple(Line(to_world(geotransform, *line.T), hard) for line in draw(breakline_grid_coordinates(shape)))
         lakes = () if lake is None else (Lake((to_world(geotransform, *lake.T),), draw(st.sampled_from([None, 50.0]))),)
@@ -400,8 +408,3 @@ if st is not None:
         return ConstraintCase(
             "generated", z, np.ones(shape, dtype=bool), geotransform, tolerance, lines, lakes, polygons
         )
-
-
-def _signed_area(ring):
-    x, y = ring[:, 0], ring[:, 1]
-    return 0.5 * float(np.dot(x, np.roll(y, -1)) - np.dot(np.roll(x, -1), y))

@@ -24,8 +24,10 @@ reported apart), after a warm-up run that loads the compiled loops.  Every TIN i
 by the independent checks of tests/constraint_checks.py, which share nothing with
 ``core.constraints``: the error at the counted cells (valid, outside the lake) against the
 original DEM, the TIN edges crossing a breakline or the lake's shore (why users need
-constraints), the input segments no chain of TIN edges covers within 1/16 cell, and whether the
-lake is exactly flat over its area.  The report is printed and written to
+constraints), the input segments no chain of TIN edges covers within 1/16 cell, the vertices on
+the hard river whose z is not the DEM's there, and whether the lake is exactly flat over its
+area.  The burned pydelatin TIN is within ε of the burned DEM; against the original its error
+grows by what the burn changed.  The report is printed and written to
 ``build/bench_constraints.md``; the exit status is 1 when the constrained TIN of ours fails a
 check, 3 when one of ours fails to run, else 0.
 """
@@ -181,6 +183,11 @@ def verify(case, lake_zs, vertices, triangles):
         checks.check_flat_area(case.geotransform, case.z, case.valid, vertices, triangles, lake.rings, z=z)
         for lake, z in zip(case.lakes, lake_zs)
     ]
+    off_dem = sum(
+        checks.off_dem_line_vertices(case.geotransform, case.z, case.valid, vertices, line.coordinates)[0].size
+        for line in case.lines
+        if line.hard and line.coordinates.shape[1] == 2
+    )
     crossing = lines.crossing_edges.union(*(flat.shore.crossing_edges for flat in flats))
     uncovered = len(lines.uncovered) + sum(len(flat.shore.uncovered) for flat in flats)
     checked = lines.checked_segments + sum(flat.shore.checked_segments for flat in flats)
@@ -191,6 +198,7 @@ def verify(case, lake_zs, vertices, triangles):
         "crossing_edges": len(crossing),
         "uncovered_segments": uncovered,
         "checked_segments": checked,
+        "off_dem_line_vertices": off_dem,
         "lake_problems": [p for flat in flats for p in flat.problems() if "chain" not in p and "crosses" not in p],
     }
 
@@ -206,9 +214,10 @@ def report(results, meta, notes):
     out += [f"- {key}: {value}" for key, value in meta.items()] + [""]
     out.append(
         "| DEM | ε | TIN | vertices | × ours | × pydelatin, burned | seconds | max error at counted cells "
-        "| uncovered counted cells | TIN edges crossing a constraint | constraint segments not TIN edges | lake flat |"
+        "| uncovered counted cells | TIN edges crossing a constraint | constraint segments not TIN edges "
+        "| river vertices off the DEM's z | lake flat |"
     )
-    out.append("|---|---|---|---|---|---|---|---|---|---|---|---|")
+    out.append("|---|---|---|---|---|---|---|---|---|---|---|---|---|")
     for (name, eps), entry in results.items():
         base, peer = entry.get("ours"), entry.get("pydelatin, burned")
         for key in ROWS:
@@ -216,7 +225,7 @@ def report(results, meta, notes):
             if r is None:
                 continue
             if "error" in r:
-                out.append(f"| {name} | {eps:.4g} | {key} | FAILED: {r['error']} |" + " |" * 8)
+                out.append(f"| {name} | {eps:.4g} | {key} | FAILED: {r['error']} |" + " |" * 9)
                 continue
             v = r["verify"]
             ratio = f"{v['vertices'] / base['verify']['vertices']:.3f}" if base and "verify" in base else "–"
@@ -227,7 +236,7 @@ def report(results, meta, notes):
                 f"| {name} | {eps:.4g} | {key} | {v['vertices']} | {ratio} | {to_peer} | {seconds} | "
                 f"{v['max_error']:.4g} ({v['max_error'] / eps:.3f}ε) | {v['uncovered_cells']} | "
                 f"{v['crossing_edges']} | "
-                f"{v['uncovered_segments']} of {v['checked_segments']} | {flat} |"
+                f"{v['uncovered_segments']} of {v['checked_segments']} | {v['off_dem_line_vertices']} | {flat} |"
             )
     out += [""] + [f"- {note}" for note in notes]
     return "\n".join(out) + "\n"
@@ -279,7 +288,12 @@ def main(argv=None):
                 problems.append(
                     f"error {ours['max_error']:.6g} > ε or {ours['uncovered_cells']} counted cells uncovered"
                 )
-            if ours["crossing_edges"] or ours["uncovered_segments"] or ours["lake_problems"]:
+            if (
+                ours["crossing_edges"]
+                or ours["uncovered_segments"]
+                or ours["lake_problems"]
+                or ours["off_dem_line_vertices"]
+            ):
                 problems.append("a constraint is not honoured")
             if problems:
                 notes.insert(0, f"**ours + constraints on {case.name}: " + "; ".join(problems) + "**")

@@ -19,6 +19,7 @@ What is checked (the design's last section, notes/constraints_api.md):
   :data:`SNAP` from the segment's line on opposite sides and the segment's ends farther than
   :data:`SNAP` from the edge's line on opposite sides (such an edge separates the two ends of any
   chain that stays within the snap distance, so a TIN that honours the line has none);
+- :func:`off_dem_line_vertices`: a hard line without Z holds the DEM's bilinear z at its vertices;
 - :func:`check_flat_area`: triangles inside a lake have exactly its z at their three vertices,
   the triangles inside add up to its area, and its shore is a breakline;
 - :func:`check_boundary`: every triangle inside the boundary, their area that of the boundary
@@ -414,6 +415,41 @@ def assert_breaklines_honoured(*args, **kwargs):
     report = check_breaklines(*args, **kwargs)
     assert not report.uncovered and not report.crossings, "\n".join(report.problems())
     return report
+
+
+def off_dem_line_vertices(geotransform, dem_z, valid, vertices, line, snap=SNAP):
+    """Vertices of a hard breakline without Z whose z is not the DEM's along it.
+
+    The vertices within ``snap`` of the line (``(k, 2)`` world) must have the DEM's bilinear
+    value at their own position, up to what moving them by ``snap`` changes it: the relief of the
+    3 x 3 cells around them times ``snap``, and float rounding.  Vertices whose cells hold nodata
+    are left out.  Returns ``(ids, z, expected)`` arrays.
+    """
+    z = np.asarray(dem_z, dtype=np.float64)
+    rows, cols = z.shape
+    vertices = np.asarray(vertices, dtype=np.float64)
+    points = grid_points(geotransform, vertices)
+    line = grid_points(geotransform, line)
+    near = np.zeros(len(points), dtype=bool)
+    for a, b in zip(line[:-1], line[1:]):
+        near |= _dist_to_segment(points, a, b) <= snap + AMBIGUOUS
+    ids = np.flatnonzero(near & (points[:, 0] >= 0) & (points[:, 0] <= cols - 1))
+    ids = ids[(points[ids, 1] >= 0) & (points[ids, 1] <= rows - 1)]
+    c, r = points[ids, 0], points[ids, 1]
+    c0, r0 = (
+        np.clip(np.floor(c).astype(np.int64), 0, max(cols - 2, 0)),
+        np.clip(np.floor(r).astype(np.int64), 0, max(rows - 2, 0)),
+    )
+    fc, fr = c - c0, r - r0
+    c1, r1 = np.minimum(c0 + 1, cols - 1), np.minimum(r0 + 1, rows - 1)
+    expected = (z[r0, c0] * (1 - fc) + z[r0, c1] * fc) * (1 - fr) + (z[r1, c0] * (1 - fc) + z[r1, c1] * fc) * fr
+    around = np.stack([np.clip(np.rint(r) + dr, 0, rows - 1).astype(np.int64) for dr in (-1, 0, 1)])
+    across = np.stack([np.clip(np.rint(c) + dc, 0, cols - 1).astype(np.int64) for dc in (-1, 0, 1)])
+    block = z[around[:, None, :], across[None, :, :]].reshape(9, -1)
+    held = np.asarray(valid, dtype=bool)[around[:, None, :], across[None, :, :]].reshape(9, -1).all(axis=0)
+    slack = np.ptp(block, axis=0) * snap + 1e-9 * (1 + np.abs(expected))
+    bad = held & (np.abs(vertices[ids, 2] - expected) > slack)
+    return ids[bad], vertices[ids[bad], 2], expected[bad]
 
 
 # --------------------------------------------------------------------------------------------------

@@ -14,6 +14,7 @@ from constraint_checks import (
     counted_error,
     lake_z,
     lake_z_choices,
+    off_dem_line_vertices,
 )
 
 # Oblong 2 x 4 cells: the checks work in cells, whatever the world's units.
@@ -129,6 +130,30 @@ def test_a_ring_closes_on_its_first_vertex():
     closed = check_breaklines(GT, SHAPE, vertices, triangles, [ring], closed=True)
     assert {s for _, s, _, _ in closed.uncovered} == {2}
     assert closed.crossings and {s for _, s, _, _ in closed.crossings} == {2}
+
+
+def test_a_hard_line_without_z_takes_the_dem_along_it():
+    z = 0.1 * np.mgrid[0:3, 0:4][1] ** 2.0  # bilinear between centres: not the plane through them
+    valid = np.ones(z.shape, dtype=bool)
+    grid = np.array([[0, 0], [3, 0], [3, 2], [0, 2], [1.5, 1]])
+    heights = np.append(z[grid[:4, 1].astype(int), grid[:4, 0].astype(int)], (0.1 + 0.4) / 2)  # bilinear at (1.5, 1)
+    vertices = world(np.column_stack((grid, heights)))
+    line = world([[0, 1], [3, 1]])
+    assert off_dem_line_vertices(GT, z, valid, vertices, line)[0].size == 0
+    raised = vertices.copy()
+    raised[4, 2] += 0.5  # within ε, maybe, but not the DEM's z along the line
+    ids, held, expected = off_dem_line_vertices(GT, z, valid, raised, line)
+    assert ids.tolist() == [4] and held[0] == pytest.approx(0.75) and expected[0] == pytest.approx(0.25)
+    # Vertices off the line are not its.
+    assert off_dem_line_vertices(GT, z, valid, raised, world([[0, 1.2], [3, 1.2]]))[0].size == 0
+    # Moved by the snap, a vertex may hold the DEM's z up to the snap distance away: the relief
+    # around it (0.8) times 1/16.
+    for off, found in ((0.04, False), (0.06, True)):
+        nearly = vertices.copy()
+        nearly[4, 2] += off
+        assert (off_dem_line_vertices(GT, z, valid, nearly, line)[0].size > 0) == found
+    valid[1, 1] = False
+    assert off_dem_line_vertices(GT, z, valid, raised, line)[0].size == 0
 
 
 # --------------------------------------------------------------------------------------------------

@@ -8,12 +8,15 @@ from qgis.core import (
     QgsProcessingParameterFeatureSource,
     QgsProcessingParameterField,
     QgsProcessingParameterNumber,
+    QgsRectangle,
 )
 
+from ..core.partition.flat_terrain import FLAT_TERRAIN_LIMIT
 from ..core.partition.greedy_cover import GREEDY_COVER_LIMIT
 from ..core.points.point_tin import EXACT_LIMIT, METHODS, simplify_points
 from .compat import FIELD_PARAMETER_NUMERIC, NUMBER_DOUBLE, SOURCE_POINT, SOURCE_POLYGON
 from .features import point_vertex_rows, triangle_rows
+from .flat_area_layers import read_flat_areas
 from .help import short_help
 from .point_layers import PointAlgorithm, elevations
 from .postprocessing import set_up_on_completion, tolerance_label
@@ -24,6 +27,8 @@ class SimplifyPointsAlgorithm(PointAlgorithm):
     Z_FIELD = "Z_FIELD"
     TOLERANCE = "TOLERANCE"
     METHOD = "METHOD"
+    FLAT_AREAS = "FLAT_AREAS"
+    FLAT_Z_FIELD = "FLAT_Z_FIELD"
     OUTPUT = "OUTPUT"
     OUTPUT_VERTICES = "OUTPUT_VERTICES"
     VERTEX_COUNT = "VERTEX_COUNT"
@@ -52,8 +57,10 @@ class SimplifyPointsAlgorithm(PointAlgorithm):
                 "O(K_o log K_o) pieces, K_o the size of an optimal terrain, for up to {exact} distinct points. The "
                 "other methods guarantee ε only, and take larger point sets. Any point layout works, DEM samples on a "
                 "grid included; points at the same x, y are merged, and their elevations must be within 2ε of each "
-                "other."
-            ).format(exact=EXACT_LIMIT),
+                "other.\n\n"
+                "With flat areas the TIN is also within ε everywhere over them (Theorem 7.4, up to {flat} "
+                "corners and points)."
+            ).format(exact=EXACT_LIMIT, flat=FLAT_TERRAIN_LIMIT),
         )
 
     def initAlgorithm(self, config=None):
@@ -90,6 +97,31 @@ class SimplifyPointsAlgorithm(PointAlgorithm):
                 "Delaunay triangulation (any number); Partition at DEM scale outlines the planar patches of points "
                 'on a regular grid as "Simplify DEM to TIN" does (any number).'
             ).format(exact=EXACT_LIMIT, greedy=GREEDY_COVER_LIMIT),
+        )
+        self.add(
+            QgsProcessingParameterFeatureSource(
+                self.FLAT_AREAS, self.tr("Flat areas"), [SOURCE_POLYGON], optional=True
+            ),
+            self.tr(
+                "optional polygons (holes allowed) over which the TIN must stay within ε of each polygon's "
+                "elevation everywhere, not only at points: lakes, reservoirs, building pads. They must not overlap, "
+                "and each must reach into the points' extent; reprojected to the points' CRS. Taken by the exact "
+                "partition only (Automatic chooses it), for up to {} polygon corners and points together."
+            ).format(FLAT_TERRAIN_LIMIT),
+        )
+        self.add(
+            QgsProcessingParameterField(
+                self.FLAT_Z_FIELD,
+                self.tr("Flat area elevation field (empty: the polygons' Z)"),
+                None,
+                self.FLAT_AREAS,
+                FIELD_PARAMETER_NUMERIC,
+                optional=True,
+            ),
+            self.tr(
+                "the numeric field of the flat areas holding each polygon's elevation; left empty, each polygon's "
+                "Z, which must be the same at all its vertices."
+            ),
         )
         self.add_layer_output(
             self.OUTPUT,
@@ -132,7 +164,10 @@ class SimplifyPointsAlgorithm(PointAlgorithm):
         )
         self.add_output(
             QgsProcessingOutputNumber(self.MAX_ERROR, self.tr("Maximum vertical error")),
-            self.tr("the largest |TIN − z| at an input point, as the independent check measured it."),
+            self.tr(
+                "the largest |TIN − z| at an input point and over the flat areas, as the independent checks "
+                "measured it."
+            ),
         )
         self.add_output(
             QgsProcessingOutputString(self.METHOD_USED, self.tr("Method used")),
@@ -156,6 +191,7 @@ class SimplifyPointsAlgorithm(PointAlgorithm):
         value_of = (lambda feature: feature[z_field]) if z_field else None
         x, y, fids, values = self.read_points(source, feedback, value_of)
         z = elevations(self, source, z_field, values, fids)
+        flat_triangles, flat_heights = self.flat_areas(parameters, context, feedback, source.sourceCrs(), x, y)
 
         feedback.setProgressText(self.tr("Simplifying the points…"))
         with self.core_errors():
@@ -168,6 +204,8 @@ class SimplifyPointsAlgorithm(PointAlgorithm):
                 geographic=source.sourceCrs().isGeographic(),
                 progress=feedback.setProgress,
                 is_cancelled=feedback.isCanceled,
+                flat_triangles=flat_triangles,
+                flat_heights=flat_heights,
             )
         crs = source.sourceCrs()
         results = {
@@ -204,3 +242,28 @@ class SimplifyPointsAlgorithm(PointAlgorithm):
             ).format(tin.method, len(tin.vertices), len(tin.triangles), pieces, tin.n_points, tin.max_error, tolerance)
         )
         return results
+
+    def flat_areas(self, parameters, context, feedback, crs, x, y):
+        """FLAT_AREAS as horizontal triangles and heights in ``crs`` (:func:`.flat_area_layers.
+        read_flat_areas`), refused where they leave the points' extent; None, None without them."""
+        flat_source = self.parameterAsSource(parameters, self.FLAT_AREAS, context)
+        if flat_source is None or not len(x):
+            return None, None
+        triangles, heights = read_flat_areas(
+            self,
+            self.FLAT_AREAS,
+            self.FLAT_Z_FIELD,
+            flat_source,
+            self.parameterAsString(parameters, self.FLAT_Z_FIELD, context),
+            crs,
+            QgsRectangle(float(x.min()), float(y.min()), float(x.max()), float(y.max())),
+            context,
+            feedback,
+        )
+        if triangles is not None:
+            feedback.pushInfo(
+                self.tr("Flat areas: {} triangles from {} polygon features (Theorem 7.4).").format(
+                    len(triangles), flat_source.featureCount()
+                )
+            )
+        return triangles, heights

@@ -14,6 +14,12 @@ Methods (``method``):
   (DEM samples): planar patches stitched, the rest refined: ε only, any size;
 - ``"auto"``: the exact partition when it fits, else the partition method keeping patches where
   they pay (measured) for points on a grid, else refinement.
+
+Flat areas (horizontal triangles, e.g. lakes: ``flat_triangles``, ``flat_heights``) are honoured by
+the exact method only, as Theorem 7.4 (Section 7) builds them: the TIN is then within ε of every
+point of every flat triangle as well (:func:`..partition.flat_terrain.flat_terrain`, for up to
+``FLAT_TERRAIN_LIMIT`` corners and points together), measured by :func:`..partition.flat_terrain.
+flat_error`.
 """
 
 from dataclasses import dataclass
@@ -28,6 +34,7 @@ from ..errors import InputError, InternalError
 from ..hints import IsCancelled, Progress
 from ..partition.compliant import compliant_partition
 from ..partition.constraints import PlaneFit
+from ..partition.flat_terrain import flat_error, flat_terrain
 from ..partition.geometry import orientation
 from ..partition.greedy_cover import GREEDY_COVER_LIMIT, greedy_cover
 from ..partition.position import snap_to_lattice
@@ -72,7 +79,8 @@ class PointTin:
     triangle_over_void : ndarray of bool, shape (m,)
         All False (point sets have no nodata); kept so the TIN layer has the fields of a DEM's.
     max_error : float
-        Largest vertical distance to any input point, from the independent evaluator.
+        Largest vertical distance to any input point and, with flat areas, to any point of them,
+        from the independent evaluators.
     tolerance : float
     method : str
         The method that ran.
@@ -104,6 +112,7 @@ class PointTin:
     n_pieces: int
     triangle_patch: Optional[np.ndarray] = None
     stats: Optional[dict] = None
+    flat_max_error: Optional[float] = None
 
 
 @dataclass(frozen=True)
@@ -214,6 +223,8 @@ def simplify_points(
     geographic: bool = False,
     progress: Optional[Progress] = None,
     is_cancelled: Optional[IsCancelled] = None,
+    flat_triangles: Optional[ArrayLike] = None,
+    flat_heights: Optional[ArrayLike] = None,
 ) -> PointTin:
     """Approximate scattered points by a TIN within a vertical tolerance of every point.
 
@@ -229,6 +240,12 @@ def simplify_points(
         x, y are degrees: slope is computed in metres.
     progress : callable(float), optional
     is_cancelled : callable() -> bool, optional
+    flat_triangles : array_like, shape (t, 3, 2), optional
+        Horizontal triangles (flat areas, e.g. :func:`..partition.flat_terrain.polygon_triangles`
+        of each lake) the TIN must also be within ε of everywhere; only with the exact method
+        (``"auto"`` then takes it).
+    flat_heights : array_like, shape (t,), optional
+        Their z; required with ``flat_triangles``.
 
     Returns
     -------
@@ -237,14 +254,26 @@ def simplify_points(
     Raises
     ------
     InputError
-        For the inputs :func:`merge_points` refuses, an unknown method, or more points than the
-        chosen method's limit.
+        For the inputs :func:`merge_points` or :func:`..partition.flat_terrain.flat_terrain`
+        refuse, an unknown method, flat areas with another method than the exact one, or more
+        points than the chosen method's limit.
     InternalError
         If the independent evaluator finds a point farther than ε from the TIN, a point outside it,
-        or triangles that overlap (a bug: nothing is returned).
+        or triangles that overlap, or a part of a flat triangle farther than ε or not covered (a
+        bug: nothing is returned).
     """
     check_choice(method, METHODS, "method")
     merged = merge_points(x, y, z, tolerance)
+    flat = flat_triangles is not None
+    if flat:
+        if method not in ("auto", "exact"):
+            raise InputError(
+                "flat areas are honoured by the exact partition only (Agarwal & Suri, Theorem 7.4): choose the "
+                "automatic or the exact method, or leave the flat areas out"
+            )
+        if flat_heights is None:
+            raise InputError("give the flat triangles' heights (flat_heights) with the flat triangles")
+        method = "exact"
     n = len(merged.xy)
     measured = method == "auto"
     gridded = lattice_grid(merged.xy, (merged.lower + merged.upper) / 2) if method in ("auto", "partition") else None
@@ -257,13 +286,17 @@ def simplify_points(
             "not: use the refinement method (greedy insertion, ε only) for scattered or strided points"
         )
     limit = {"exact": EXACT_LIMIT, "greedy_cover": GREEDY_COVER_LIMIT}.get(method)
-    if limit is not None and n > limit:
+    if limit is not None and n > limit and not flat:
         raise InputError(
             f"the {method.replace('_', ' ')} method supports at most {limit} distinct points, these are {n}; "
             "use the refinement method (greedy insertion, ε only) for larger point sets"
         )
     triangle_patch = stats = None
-    if method == "refinement":
+    if flat:
+        vertex_ids, vertices, triangles, n_pieces = _flat_terrain(
+            merged, flat_triangles, flat_heights, tolerance, progress, is_cancelled
+        )
+    elif method == "refinement":
         vertex_ids, triangles = greedy_insertion(merged.xy, merged.lower, merged.upper, progress, is_cancelled)
         vertices = np.column_stack([merged.xy[vertex_ids], (merged.lower + merged.upper)[vertex_ids] / 2])
         n_pieces = 0
@@ -281,6 +314,18 @@ def simplify_points(
             f"against ε = {tolerance:g}, {evaluation.n_uncovered} points outside it"
             f"{'; ' + evaluation.problem if evaluation.problem else ''}; please report this with the points"
         )
+    max_error = evaluation.max_error
+    flat_max_error = None
+    if flat:
+        flat_check = flat_error(vertices, triangles, flat_triangles, flat_heights)
+        if flat_check.max_error > tolerance or flat_check.uncovered.any():
+            raise InternalError(
+                f"internal error: the independent check of the flat areas measured {flat_check.max_error:g} against "
+                f"ε = {tolerance:g}, {int(np.count_nonzero(flat_check.uncovered))} flat triangles not wholly covered; "
+                "please report this with the points and flat areas"
+            )
+        flat_max_error = flat_check.max_error
+        max_error = max(max_error, flat_max_error)
     slope, aspect = slope_aspect(vertices, triangles, geographic=geographic)
     return PointTin(
         vertices=vertices,
@@ -291,14 +336,27 @@ def simplify_points(
         slope_deg=slope,
         aspect_deg=aspect,
         triangle_over_void=np.zeros(len(triangles), dtype=bool),
-        max_error=evaluation.max_error,
+        max_error=max_error,
         tolerance=float(tolerance),
         method=method,
         n_points=len(x),
         n_pieces=n_pieces,
         triangle_patch=triangle_patch,
         stats=stats,
+        flat_max_error=flat_max_error,
     )
+
+
+def _flat_terrain(merged, flat_triangles, flat_heights, tolerance, progress, is_cancelled):
+    """Theorem 7.4's terrain of the flat triangles with the merged points as samples, planned within
+    the points' narrowest interval (ε less the rounding allowance of :func:`planning_tolerance`, less
+    where merged points' elevations differ)."""
+    heights = np.asarray(flat_heights, dtype=np.float64).ravel()
+    planning = planning_tolerance(np.concatenate([merged.lower, merged.upper, heights]), tolerance)
+    half_width = float(((merged.upper - merged.lower) / 2).min())
+    samples = np.column_stack([merged.xy, (merged.lower + merged.upper) / 2])
+    terrain = flat_terrain(flat_triangles, heights, min(planning, half_width), samples, progress, is_cancelled)
+    return terrain.vertex_sample, terrain.vertices, terrain.triangles, terrain.n_pieces
 
 
 def _patch_terrain(merged, gridded, measured, progress, is_cancelled):

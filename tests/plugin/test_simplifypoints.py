@@ -53,6 +53,8 @@ def test_parameters(provider):
         "Z_FIELD": "field",
         "TOLERANCE": "number",
         "METHOD": "enum",
+        "FLAT_AREAS": "source",
+        "FLAT_Z_FIELD": "field",
         "OUTPUT": "sink",
         "OUTPUT_VERTICES": "sink",
     }

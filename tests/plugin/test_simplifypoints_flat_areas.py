@@ -49,15 +49,17 @@ def assert_within(output, rings, level, points=(X, Y, Z)):
 
 
 def test_flat_area_parameters(provider):
-    from qgis.core import QgsApplication, QgsProcessingParameterDefinition
+    from qgis.core import QgsApplication
+
+    from dem_simplifier.plugin.compat import PARAMETER_OPTIONAL
 
     algorithm = QgsApplication.processingRegistry().createAlgorithmById(ALGORITHM)
     flat = algorithm.parameterDefinition("FLAT_AREAS")
     field = algorithm.parameterDefinition("FLAT_Z_FIELD")
 
-    assert flat.type() == "source" and flat.flags() & QgsProcessingParameterDefinition.FlagOptional
+    assert flat.type() == "source" and flat.flags() & PARAMETER_OPTIONAL
     assert field.type() == "field" and field.parentLayerParameterName() == "FLAT_AREAS"
-    assert field.flags() & QgsProcessingParameterDefinition.FlagOptional
+    assert field.flags() & PARAMETER_OPTIONAL
     assert "Theorem 7.4" in algorithm.shortHelpString()
     assert "overlap" in flat.help() and "Z" in field.help()
 

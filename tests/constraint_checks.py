@@ -410,6 +410,19 @@ def check_breaklines(
     return report
 
 
+def length_inside(geotransform, shape, line):
+    """The length, in cells, of a world polyline within the grid's extent of cell centres (exact
+    clipping, then rounded to float)."""
+    rows, cols = shape
+    points = _exact_vertices(geotransform, np.asarray(line, dtype=np.float64))
+    total = 0.0
+    for a, b in zip(points[:-1], points[1:]):
+        clipped = _clip_to_box(a, b, cols - 1, rows - 1) if a != b else None
+        if clipped is not None:
+            total += float(clipped[1] - clipped[0]) * float(np.hypot(float(b[0] - a[0]), float(b[1] - a[1])))
+    return total
+
+
 def assert_breaklines_honoured(*args, **kwargs):
     """:func:`check_breaklines`, failing with what it found."""
     report = check_breaklines(*args, **kwargs)
@@ -577,7 +590,7 @@ class FlatAreaReport:
 
 def lake_z(geotransform, dem_z, valid, polygon):
     """The lowest valid DEM value at a cell centre inside ``polygon`` (hydro-flattening's z)."""
-    inside, _ = _cells_inside(geotransform, np.shape(dem_z), polygon, 0.0)
+    inside, _ = cells_inside(geotransform, np.shape(dem_z), polygon, 0.0)
     inside &= np.asarray(valid).ravel()
     if not inside.any():
         raise ValueError("the flat area holds no valid cell centre: give its z")
@@ -588,7 +601,7 @@ def lake_z_choices(geotransform, dem_z, valid, polygon, snap=SNAP):
     """The z values hydro-flattening may give a lake whose shore moves by up to ``snap``: the
     lowest valid DEM value at the centres inside, each centre within ``snap`` of the shore in or
     out (sorted; empty when no choice holds a centre)."""
-    inside, near = _cells_inside(geotransform, np.shape(dem_z), polygon, snap)
+    inside, near = cells_inside(geotransform, np.shape(dem_z), polygon, snap)
     valid = np.asarray(valid).ravel()
     z = np.asarray(dem_z, dtype=np.float64).ravel()
     sure, maybe = z[inside & ~near & valid], z[near & valid]
@@ -598,7 +611,7 @@ def lake_z_choices(geotransform, dem_z, valid, polygon, snap=SNAP):
     )
 
 
-def _cells_inside(geotransform, shape, polygon, snap):
+def cells_inside(geotransform, shape, polygon, snap=SNAP):
     """Flat masks of the cell centres inside ``polygon``, and of those within ``snap`` of its outline."""
     rings = [ring for ring, _ in polygon_rings(geotransform, [polygon])]
     rows, cols = shape

@@ -14,6 +14,7 @@ from constraint_checks import (
     counted_error,
     lake_z,
     lake_z_choices,
+    length_inside,
     off_dem_line_vertices,
 )
 
@@ -154,6 +155,12 @@ def test_a_hard_line_without_z_takes_the_dem_along_it():
         assert (off_dem_line_vertices(GT, z, valid, nearly, line)[0].size > 0) == found
     valid[1, 1] = False
     assert off_dem_line_vertices(GT, z, valid, raised, line)[0].size == 0
+
+
+def test_the_length_inside_is_clipped_to_the_extent_of_cell_centres():
+    assert length_inside(GT, SHAPE, world([[-3, 3], [9, 3]])) == 6.0
+    assert length_inside(GT, SHAPE, world([[3, 3], [3, -1], [9, -1]])) == 3.0
+    assert length_inside(GT, SHAPE, world([[0, 0], [-2, -2]])) == 0.0  # touches a corner only
 
 
 # --------------------------------------------------------------------------------------------------

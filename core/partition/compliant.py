@@ -22,9 +22,10 @@ it need not be kept out of a piece.  A constraint whose pieces must cover a regi
 so there the parts are ``(b, u)`` and ``(u, t)`` with ``b < u < t``, a trapezoid needs a piece
 exactly where it holds part of that region, and the pieces together cover all of it.  Such a
 cover always exists (cut at every level, then each strip along the triangles' edges in their
-left-to-right order).  Its σ is the size of the optimal compliant *cover of the triangles*, at
-least the paper's σ of their vertices; Theorem 7.4's O(K_o log K_o) is proven for that partition
-plus Lemma 7.3's supplement, not for this cover, and the terrain of Theorem 7.4 is not built here.
+left-to-right order).  Its σ is the size of the optimal compliant *cover of the triangles*, which
+is not ordered with the paper's σ of their vertices in general (smaller on the tests' strip
+instance, 2 against 3); Theorem 7.4's O(K_o log K_o) is proven for that partition plus Lemma 7.3's
+supplement, not for this cover; the terrain of Theorem 7.4 is :mod:`.flat_terrain`'s.
 
 Departures from the text, all of which keep σ the paper's quantity or smaller (for point constraints):
 

@@ -13,10 +13,14 @@ The steps, and where they depart from the text:
    (:attr:`.constraints.Constraint.covers_area`: both parts of a horizontal split keep the
    separating level, and a trapezoid needs a piece where it meets a triangle in positive area or
    covers a sample), so its pieces leave R empty: Lemma 7.3's supplement has nothing to add to the
-   partition.  Its size σ is that of the optimal compliant *cover* of the triangles, at least the
-   paper's σ of their vertices; the O(K_o log K_o) of Theorem 7.4 is proven for the paper's
-   partition plus supplement and is not proven for this cover (the tests measure both against
-   brute-force optima on tiny inputs).
+   partition.  Its size σ is that of the optimal compliant *cover* of the triangles.  The
+   O(K_o log K_o) of Theorem 7.4 is proven for the paper's partition of the vertices plus its
+   supplement, not for this cover, and the two are not ordered in general: a region that holds a
+   vertex only on its boundary needs no piece in the cover but one in the paper's partition, while
+   the strips the paper leaves between levels need pieces in the cover.  Measured against
+   brute-force optima (tests/core/partition/test_flat_terrain.py): σ equals the optimal cover and
+   is at most the paper's σ of the vertices on the seven tiny instances measured, smaller on one
+   (2 pieces against 3): the cover is no larger than the paper's Δ before Lemma 7.3's supplement.
 2. *Stitching* (Section 1, :func:`.stitch.disjoint_shapes`): every piece shrinks to a shape that
    holds the points of P it owns, the shapes pairwise disjoint, so that the lifted shapes can be
    joined continuously.  Shrinking opens R again, now between the shapes: R is the part of the

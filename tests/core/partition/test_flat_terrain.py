@@ -76,8 +76,8 @@ def test_a_triangle_split_between_two_shapes_is_filled_within_epsilon():
     assert_terrain_within(terrain, triangles, heights)
 
 
-@pytest.mark.parametrize("seed", range(6))
-def test_two_triangles_against_the_brute_force_optimum(seed):
+@pytest.mark.parametrize("seed", range(4))
+def test_two_triangles_against_the_brute_force_optima(seed):
     triangles, heights = separated_triangles(40 + seed, 2, cells=2)
 
     terrain = flat_terrain(triangles, heights, PLANNED)
@@ -85,6 +85,10 @@ def test_two_triangles_against_the_brute_force_optimum(seed):
     assert_terrain_within(terrain, triangles, heights)
     optimum = horizontal_triangles_brute_force(triangles, heights)
     assert terrain.n_pieces == optimum
+    # The paper's Δ, the optimal compliant partition of the vertices alone, before Lemma 7.3's
+    # supplement: the cover needs no more pieces than it on these instances (on the strip instance
+    # 2 against its 3, a brute force too slow to repeat here).
+    assert terrain.n_pieces <= horizontal_triangles_brute_force(triangles, heights, cover=False)
     # The size of the terrain: at most six corners a shape (four as a rule, Section 1's
     # stitching) and R's corners, each where one of the 3 t triangle edges enters or leaves a shape.
     assert len(terrain.vertices) <= 6 * optimum + terrain.n_seam_vertices

@@ -71,10 +71,12 @@ def assert_covers_and_fits(triangles, heights, pieces):
         assert lp_fits(xy, z, EPSILON), "no plane is within ε of the triangles in a piece"
 
 
-def horizontal_triangles_brute_force(triangles, heights):
+def horizontal_triangles_brute_force(triangles, heights, cover=True):
     """The brute-force optimum: regions of the sheared frame (the test's own δ) as exact polygons,
     a region needs a piece when it meets a triangle in positive area, and a piece is allowed when
-    a plane is within ε of the clipped parts (flat when their heights are within 2ε, else an LP)."""
+    a plane is within ε of the clipped parts (flat when their heights are within 2ε, else an LP).
+    With ``cover=False``, the optimum of Section 7's partition of the triangles' vertices only
+    (the paper's Δ: a region needs a piece when it covers a vertex, split levels not shared)."""
     delta = general_position_shear(triangles.reshape(-1, 2))
     outlines = [counter_clockwise(sheared(triangle, delta)) for triangle in triangles]
 
@@ -105,7 +107,7 @@ def horizontal_triangles_brute_force(triangles, heights):
         z = np.concatenate([np.full(len(part), height) for part, height in touched])
         return lp_fits(xy, z, EPSILON)
 
-    return brute_force_size(sheared(triangles.reshape(-1, 2), delta), allowed, needed)[0]
+    return brute_force_size(sheared(triangles.reshape(-1, 2), delta), allowed, needed if cover else None)[0]
 
 
 def partition_of(triangles, heights):

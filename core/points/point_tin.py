@@ -88,8 +88,9 @@ class PointTin:
         Input points (duplicates included).
     n_pieces : int
         Pieces of the partition that hold a point (0 for refinement), planar patches for the
-        partition method.  The exact and greedy-cover TINs' vertices are their pieces' corners: at
-        most 4 a piece (6 for a piece whose sides are nearly level).
+        partition method; with flat areas, all pieces of the cover (some hold only flat area).
+        The exact and greedy-cover TINs' vertices are their pieces' corners: at most 4 a piece (6
+        for a piece whose sides are nearly level), with flat areas also R's corners.
     triangle_patch : ndarray of int64, shape (m,) or None
         The partition method's patch of each triangle (-1 outside patches); None for the others.
     stats : dict or None

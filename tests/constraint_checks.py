@@ -444,8 +444,13 @@ def off_dem_line_vertices(geotransform, dem_z, valid, vertices, line, snap=SNAP)
     points = grid_points(geotransform, vertices)
     line = grid_points(geotransform, line)
     near = np.zeros(len(points), dtype=bool)
+    order = np.argsort(points[:, 0], kind="stable")
+    sorted_x = points[order, 0]
     for a, b in zip(line[:-1], line[1:]):
-        near |= _dist_to_segment(points, a, b) <= snap + AMBIGUOUS
+        lo, hi = np.minimum(a, b) - snap - AMBIGUOUS, np.maximum(a, b) + snap + AMBIGUOUS
+        box = order[np.searchsorted(sorted_x, lo[0]) : np.searchsorted(sorted_x, hi[0], side="right")]
+        box = box[(points[box, 1] >= lo[1]) & (points[box, 1] <= hi[1])]
+        near[box[_dist_to_segment(points[box], a, b) <= snap + AMBIGUOUS]] = True
     ids = np.flatnonzero(near & (points[:, 0] >= 0) & (points[:, 0] <= cols - 1))
     ids = ids[(points[ids, 1] >= 0) & (points[ids, 1] <= rows - 1)]
     c, r = points[ids, 0], points[ids, 1]

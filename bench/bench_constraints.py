@@ -33,12 +33,14 @@ check, 3 when one of ours fails to run, else 0.
 """
 
 import argparse
+import os
 import sys
 import time
 from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
+from bench_tin import git_description
 from checkout import import_checkout
 
 REPO = Path(__file__).resolve().parents[1]
@@ -199,7 +201,12 @@ def verify(case, lake_zs, vertices, triangles):
         "uncovered_segments": uncovered,
         "checked_segments": checked,
         "off_dem_line_vertices": off_dem,
-        "lake_problems": [p for flat in flats for p in flat.problems() if "chain" not in p and "crosses" not in p],
+        # Flatness and area only: the shore's crossings and coverage are counted with the lines'.
+        "lake_problems": [
+            f"{len(flat.not_flat)} triangles off its z, {flat.area_covered:.1f} of {flat.area_expected:.1f} cells²"
+            for flat in flats
+            if len(flat.not_flat) or abs(flat.area_covered - flat.area_expected) > flat.area_tolerance
+        ],
     }
 
 
@@ -249,6 +256,7 @@ def main(argv=None):
     _, checks, _ = import_project()
     repeats = 1 if args.quick else REPEATS
     started = time.perf_counter()
+    load_before, core_before = os.getloadavg()[0], git_description()
     made = cases(args.quick)
     # Warm-up, not timed: the compiled loops load on the first run of each kind.
     warm = replace(made[0], z=made[0].z[:65, :65], valid=made[0].valid[:65, :65], lines=(), lakes=())
@@ -306,7 +314,9 @@ def main(argv=None):
     meta = {
         "date": time.strftime("%Y-%m-%d %H:%M:%S"),
         "mode": "quick" if args.quick else f"full (seconds: median of {repeats})",
+        "core": core_before if core_before == git_description() else f"{core_before}, then {git_description()}",
         "total wall": f"{time.perf_counter() - started:.0f} s",
+        "load average (1 min) before / after": f"{load_before:.2f} / {os.getloadavg()[0]:.2f} (2 cores, shared)",
     }
     text = report(results, meta, notes)
     REPORT.parent.mkdir(parents=True, exist_ok=True)

@@ -37,10 +37,12 @@ from ..tin.evaluate import evaluate_tin
 from ..tin.grid_tin import Tin
 from ..tin.triangulation import orientation
 from .lines import BOUNDARY, FLAT, HARD, LATTICE, dem_z_at
-from .triangulation import ConformingTriangulation, cut_at_outline
+from .triangulation import ConformingTriangulation, cut_at_outline, lattice_points_on, outline_crossings
 
 # Cells enumerated per batch when triangles are measured.
 MAX_CELLS_PER_BATCH = 1 << 20
+# Triangles of a region whose centroids vote on whether it is inside a ring.
+VOTING_TRIANGLES = 16
 # Rounds of cutting segments at the outline: a cut piece that still leaves the TIN (where a
 # moved cut point makes it clip a corner of a void) is cut again.
 MAX_CUT_ROUNDS = 8
@@ -117,21 +119,22 @@ def conform_tin(grid, tin, graph, tolerance, coverable, *, geographic=False, is_
             "the vertex budget stopped the run before ε, and constraints need a TIN within ε to start from: "
             "raise MAX_VERTICES, or leave it 0"
         )
-    stage = _Stage(grid, tin, graph, tolerance, is_cancelled)
+    stage = _Stage(grid, tin, graph, tolerance, coverable, is_cancelled)
     stage.insert_graph()
+    stage.clip()
     stage.flatten()
     stage.count_cells()
     stage.check_forced_vertices()
     stage.refine()
-    stage.clip()
-    return stage.result(coverable, geographic)
+    return stage.result(geographic)
 
 
 class _Stage:
     """The conforming stage's state: the triangulation, and what it knows of the graph."""
 
-    def __init__(self, grid, tin, graph, tolerance, is_cancelled):
+    def __init__(self, grid, tin, graph, tolerance, coverable, is_cancelled):
         self.grid, self.tin, self.graph, self.tolerance = grid, tin, graph, float(tolerance)
+        self.coverable = coverable
         self.is_cancelled = is_cancelled
         self.threshold = planning_tolerance(grid.z, grid.valid, tolerance)
         self.mesh = ConformingTriangulation.of_triangles(
@@ -169,8 +172,11 @@ class _Stage:
         pieces = 0
         for _ in range(MAX_CUT_ROUNDS):
             check_cancelled(self.is_cancelled)
-            outline = [np.column_stack([mesh.cols[v], mesh.rows[v]]) for v in mesh.outline_edges()]
-            p0, p1, piece_segment = cut_at_outline(start, end, *outline, mesh.contains)
+            rings = (graph.kind[segment] & (FLAT | BOUNDARY)) != 0
+            self.bulge_outline(start[rings], end[rings])
+            corners = [np.column_stack([mesh.cols[v], mesh.rows[v]]) for v in mesh.outline_edges()]
+            p0, p1, piece_segment = cut_at_outline(start, end, *corners, mesh.contains, rings)
+            piece_segment = segment[piece_segment]
             ends = np.concatenate([p0, p1])
             ends_segment = np.tile(piece_segment, 2)
             z = self.point_z(ends, ends_segment)
@@ -196,6 +202,93 @@ class _Stage:
             raise InternalError("internal error: constraint segments keep leaving the TIN after cutting")
         self.stats["segment_pieces"] = pieces
 
+    def bulge_outline(self, start, end):
+        """Put an outline vertex near every crossing of the ring segments (lake shores, the
+        boundary) ``start -> end`` with an outline edge whose own lattice points are farther than
+        ``sqrt(2) / 2`` lattice units (``sqrt(2) / 32`` cell) from it (edges along rows, columns
+        and diagonals of cells never are): the lattice point nearest the crossing, made an outline
+        vertex by the sliver between it and the edge (:meth:`bulge`), so that
+        :func:`.triangulation.cut_at_outline` cuts the ring there and its regions close near the
+        ring.  Breaklines need no closing: they are cut inside the TIN instead.  Where no sliver
+        can be made, a ring is cut at the edge's nearest lattice point however far, and the cells
+        between are set aside (:meth:`clip`)."""
+        mesh = self.mesh
+        for _ in range(MAX_CUT_ROUNDS):
+            p_id, q_id = mesh.outline_edges()
+            p = np.column_stack([mesh.cols[p_id], mesh.rows[p_id]])
+            q = np.column_stack([mesh.cols[q_id], mesh.rows[q_id]])
+            _, edge, s = outline_crossings(start, end, p, q)
+            crossing = p[edge] + s[:, None] * (q[edge] - p[edge])
+            far = np.hypot(*(lattice_points_on(p[edge], q[edge], s) - crossing).T) > np.sqrt(0.5)
+            bulged = set()  # one sliver per outline edge: the edge is gone after it
+            for k in np.flatnonzero(far):
+                key = (int(p_id[edge[k]]), int(q_id[edge[k]]))
+                if key not in bulged and self.bulge(*key, np.rint(crossing[k]).astype(np.int64)):
+                    bulged.add(key)
+            self.stats["outline_slivers"] = self.stats.get("outline_slivers", 0) + len(bulged)
+            if not bulged:
+                return
+
+    def bulge(self, p, q, c):
+        """Make lattice point ``c``, within a lattice unit of outline edge ``p -> q`` (vertex
+        ids), an outline vertex: cut off the sliver ``(p, q, c)`` when ``c`` is inside, add the
+        sliver ``(q, p, c)`` when outside.  Refused (False) when the sliver holds a valid cell
+        centre (cut off) or one the nodata mode does not let triangles cover (added), or, added,
+        would meet the TIN elsewhere, or ``c`` is next to a vertex."""
+        mesh = self.mesh
+        slot = mesh.slot_of_edge(p, q)
+        if slot is None:
+            return False
+        t, i = slot
+        x, y = mesh.cols, mesh.rows
+        side = orientation(x[p], y[p], x[q], y[q], c[0], c[1])
+        # Next to a vertex already (a cut before, p or q), a sliver would make a tooth.
+        if side == 0 or np.any(np.maximum(np.abs(x - c[0]), np.abs(y - c[1])) <= 1):
+            return False
+        # The sliver, counter-clockwise, and the cell centres in it but p and q.
+        sx = np.array([x[p], x[q], c[0]] if side > 0 else [x[q], x[p], c[0]])
+        sy = np.array([y[p], y[q], c[1]] if side > 0 else [y[q], y[p], c[1]])
+        cells = _cells_in_corners(sx, sy, self.grid.shape)
+        z = mesh.surface_at(np.array([t]), np.array([float(c[0])]), np.array([float(c[1])]))[0]
+        corners = mesh.vertices[t]
+        if side > 0:
+            inside = all(
+                orientation(x[corners[k]], y[corners[k]], x[corners[(k + 1) % 3]], y[corners[(k + 1) % 3]], c[0], c[1]) > 0
+                for k in range(3)
+            )
+            if not inside or self.grid.valid.ravel()[cells].any() or self.graph_points_in(sx, sy, c):
+                return False
+            mesh.cut_off_corner(t, c[0], c[1], z)
+            return True
+        if (~self.coverable.ravel()[cells]).any() or mesh.locate(np.array([c[0]]), np.array([c[1]]))[0] >= 0:
+            return False
+        # No vertex in the sliver but p and q, and no outline edge across its two new edges.
+        near = np.flatnonzero((x >= sx.min()) & (x <= sx.max()) & (y >= sy.min()) & (y <= sy.max()))
+        near = near[(near != p) & (near != q)]
+        in_sliver = np.ones(len(near), dtype=bool)
+        for k in range(3):
+            in_sliver &= orientation(sx[k], sy[k], sx[(k + 1) % 3], sy[(k + 1) % 3], x[near], y[near]) >= 0
+        if in_sliver.any():
+            return False
+        start, end = mesh.outline_edges()
+        for a, b in ((q, c), (c, p)):
+            if _crosses(x, y, a, b, start, end):
+                return False
+        mesh.add_outline_triangle(t, i, c[0], c[1], z)
+        return True
+
+    def graph_points_in(self, sx, sy, c):
+        """Whether a graph point other than ``c`` lies inside or on the triangle ``(sx, sy)``
+        (counter-clockwise) but at its first two corners."""
+        u, v = self.graph.u, self.graph.v
+        near = np.flatnonzero((u >= sx.min()) & (u <= sx.max()) & (v >= sy.min()) & (v <= sy.max()))
+        inside = np.ones(len(near), dtype=bool)
+        for k in range(3):
+            inside &= orientation(sx[k], sy[k], sx[(k + 1) % 3], sy[(k + 1) % 3], u[near], v[near]) >= 0
+        for x, y in ((sx[0], sy[0]), (sx[1], sy[1]), (c[0], c[1])):
+            inside &= (u[near] != x) | (v[near] != y)
+        return bool(inside.any())
+
     def point_z(self, points, segment):
         """The elevation of piece ends: a graph point's z, else its segment's (NaN: free)."""
         graph = self.graph
@@ -216,27 +309,52 @@ class _Stage:
     # ------------------------------------------------------------------ 2. flat areas
 
     def flatten(self):
-        """Vertices strictly inside a flat area take its z; the free ones are then removed."""
+        """Every vertex of a triangle inside a flat area takes its z, so those triangles are
+        exactly flat; then the vertices inside on no constrained edge are removed."""
         mesh, graph = self.mesh, self.graph
+        self.stats["lake_vertices_removed"] = 0
+        self.lake_cells = np.zeros(self.grid.shape, dtype=bool)
         if len(graph.flat_z) == 0:
-            self.stats["lake_vertices_removed"] = 0
             return
-        constrained = np.zeros(len(mesh.cols), dtype=bool)
-        constrained[mesh.constrained_edges()[0].ravel()] = True
-        at_cell = (mesh.cols % LATTICE == 0) & (mesh.rows % LATTICE == 0)
-        inside = np.flatnonzero(at_cell & ~constrained)
-        lake = graph.flat_cells[mesh.rows[inside] // LATTICE, mesh.cols[inside] // LATTICE]
-        inside, lake = inside[lake >= 0], lake[lake >= 0]
-        self.set_z(inside, graph.flat_z[lake])
-        removed = mesh.remove_vertices(inside)
+        lake = self.lakes()
+        inside = lake >= 0
+        # Cells in or on a lake's triangles are the lake's, whatever the graph says (they differ
+        # only where a shore was cut at the TIN's outline).
+        self.lake_cells = _covered_cells(mesh, np.flatnonzero(inside), self.grid.shape)
+        corners = mesh.vertices[inside]
+        self.set_z(corners.ravel(), np.repeat(graph.flat_z[lake[inside]], 3))
+        # A vertex all of whose triangles are inside (remove_vertices keeps those on constrained
+        # edges and on the outline).
+        outside = np.zeros(len(mesh.cols), dtype=bool)
+        outside[mesh.vertices[~inside].ravel()] = True
+        candidates = np.unique(corners.ravel())
+        removed = mesh.remove_vertices(candidates[~outside[candidates]])
         self.stats["lake_vertices_removed"] = len(removed)
+
+    def lakes(self):
+        """The flat area of each triangle, -1 outside: regions of triangles bounded by shore
+        edges, inside by even-odd parity against the shores, named by the ``flat_cells`` of the
+        cell centres in or on their triangles (-1 for a lake holding none)."""
+        graph = self.graph
+        component, inside = self.regions(FLAT)
+        triangles = np.flatnonzero(inside[component])
+        votes = np.zeros((len(inside), len(graph.flat_z)), dtype=np.int64)
+        for owner, cell in _cells_in_triangles(self.mesh, triangles, graph.flat_cells.shape):
+            lake = graph.flat_cells.ravel()[cell]
+            np.add.at(votes, (component[triangles[owner[lake >= 0]]], lake[lake >= 0]), 1)
+        lake = np.where(inside & votes.any(axis=1), np.argmax(votes, axis=1), -1)
+        return lake[component]
 
     # ------------------------------------------------------------------ 3. refinement
 
     def count_cells(self):
-        """The cells whose error counts (``graph.counted``: valid, outside flat areas and their
-        outlines, inside the boundary)."""
-        self.counted_cells = self.graph.counted & self.grid.valid
+        """The cells whose error counts: ``graph.counted`` (valid, outside flat areas and their
+        outlines, inside the boundary) less the cells :meth:`clip` and :meth:`flatten` set aside
+        where a ring was cut at the TIN's outline (so the TIN's rings and the graph's differ)."""
+        counted = self.graph.counted & self.grid.valid
+        aside = counted & (self.cut_cells | self.lake_cells)
+        self.stats["cells_set_aside_at_cuts"] = int(np.count_nonzero(aside))
+        self.counted_cells = counted & ~aside
 
     def refine(self):
         """Insert the worst counted cell of every triangle farther than ε, until none is."""
@@ -312,8 +430,13 @@ class _Stage:
     # ------------------------------------------------------------------ 4. boundary
 
     def regions(self, kind):
-        """The component of each triangle across edges not constrained as ``kind``, and a point
-        strictly inside one triangle of each component (tripled lattice coordinates)."""
+        """The component of each triangle across edges not constrained as ``kind``, and whether
+        each component is inside the graph's rings of ``kind``.
+
+        A component is inside by even-odd parity at the centroids of its largest triangles
+        (``VOTING_TRIANGLES``), their areas voting: where a ring was cut at the TIN's outline its
+        cut point moved along the outline, and a sliver there may have its centroid across the
+        ring itself."""
         mesh = self.mesh
         v, nb = mesh.vertices, mesh.neighbours
         slot_segment = mesh.slot_segments()
@@ -322,52 +445,51 @@ class _Stage:
         m = len(v)
         graph = coo_matrix((np.ones(len(t)), (t, nb[t, i])), shape=(m, m))
         n, component = connected_components(graph, directed=False)
-        first = np.full(n, -1, dtype=np.int64)
-        first[component[::-1]] = np.arange(m)[::-1]
-        corners = v[first]
-        return component, mesh.cols[corners].sum(axis=1), mesh.rows[corners].sum(axis=1)
+        x, y = mesh.cols[v], mesh.rows[v]
+        area = orientation(x[:, 0], y[:, 0], x[:, 1], y[:, 1], x[:, 2], y[:, 2]).astype(np.float64)
+        order = np.lexsort((-area, component))
+        rank = np.arange(m) - np.searchsorted(component[order], component[order])
+        voters = order[rank < VOTING_TRIANGLES]
+        odd = self.parity(x[voters].sum(axis=1), y[voters].sum(axis=1), kind)
+        score = np.bincount(component[voters], np.where(odd, area[voters], -area[voters]), minlength=n)
+        return component, score > 0
 
-    def parity(self, x, y, kind, group=None, n_groups=1):
-        """Crossings, mod 2, of rays from tripled lattice points ``(x, y)`` towards +col with the
-        graph's segments of ``kind``, per group of segments: bool (points, groups)."""
+    def parity(self, x, y, kind):
+        """Whether rays from tripled lattice points ``(x, y)`` towards +col cross the graph's
+        segments of ``kind`` an odd number of times (exactly: ``(x, y)`` is on none)."""
         graph = self.graph
         chosen = np.flatnonzero((graph.kind & kind) != 0)
         a, b = graph.segments[chosen, 0], graph.segments[chosen, 1]
         lower = np.where(graph.v[a] <= graph.v[b], a, b)
         upper = np.where(graph.v[a] <= graph.v[b], b, a)
         lx, ly, ux, uy = (3 * c for c in (graph.u[lower], graph.v[lower], graph.u[upper], graph.v[upper]))
-        segment_group = np.zeros(len(chosen), dtype=np.int64) if group is None else group[chosen]
-        odd = np.zeros((len(x), n_groups), dtype=bool)
+        odd = np.zeros(len(x), dtype=bool)
         for k in range(0, len(x), 256):
             px, py = x[k : k + 256, None], y[k : k + 256, None]
             crosses = (ly <= py) & (py < uy) & (orientation(lx, ly, ux, uy, px, py) > 0)
-            rows, cols = np.nonzero(crosses)
-            counts = np.zeros((len(px), n_groups), dtype=np.int64)
-            np.add.at(counts, (rows, segment_group[cols]), 1)
-            odd[k : k + 256] = counts % 2 == 1
+            odd[k : k + 256] = crosses.sum(axis=1) % 2 == 1
         return odd
 
     def clip(self):
-        """Remove the triangles outside the boundary; find each triangle's flat area."""
-        graph = self.graph
-        if np.any((graph.kind & BOUNDARY) != 0):
-            component, x, y = self.regions(BOUNDARY)
-            inside = self.parity(x, y, BOUNDARY)[:, 0]
-            drop = ~inside[component]
-            self.stats["triangles_outside_boundary"] = int(drop.sum())
-            self.mesh.remove_triangles(drop)
-        m = len(self.mesh.vertices)
-        self.triangle_flat = np.full(m, -1, dtype=np.int64)
-        if len(graph.flat_z) and m:
-            component, x, y = self.regions(FLAT)
-            odd = self.parity(x, y, FLAT, graph.segment_flat, len(graph.flat_z))
-            lake = np.where(odd.any(axis=1), np.argmax(odd, axis=1), -1)
-            self.triangle_flat = lake[component]
+        """Remove the triangles outside the boundary.  Cells left outside every triangle that the
+        graph counts lie where a boundary ring was cut at the TIN's outline (its cut point moved
+        along the outline): they are set aside, not counted."""
+        self.cut_cells = np.zeros(self.grid.shape, dtype=bool)
+        if not np.any((self.graph.kind & BOUNDARY) != 0):
+            return
+        component, inside = self.regions(BOUNDARY)
+        drop = ~inside[component]
+        self.stats["triangles_outside_boundary"] = int(drop.sum())
+        covered = _covered_cells(self.mesh, np.flatnonzero(~drop), self.grid.shape)
+        self.cut_cells = _covered_cells(self.mesh, np.flatnonzero(drop), self.grid.shape) & ~covered
+        self.mesh.remove_triangles(drop)
 
     # ------------------------------------------------------------------ 5. the result
 
-    def result(self, coverable, geographic):
-        mesh, grid, tin = self.mesh, self.grid, self.tin
+    def result(self, geographic):
+        mesh, grid, tin, coverable = self.mesh, self.grid, self.tin, self.coverable
+        m = len(mesh.vertices)
+        self.triangle_flat = self.lakes() if len(self.graph.flat_z) and m else np.full(m, -1, dtype=np.int64)
         triangles = mesh.vertices.copy()
         keys = _triangle_keys(triangles, self.n_input)
         unchanged = int(np.count_nonzero(np.isin(keys, self.input_keys)))
@@ -511,6 +633,40 @@ def _worst_cells(mesh, triangles, z, counted):
         worst[owner[best][better]] = error[best][better]
         worst_cell[owner[best][better]] = cell[best][better]
     return triangles, worst_cell, worst
+
+
+def _cells_in_corners(x, y, shape):
+    """Flat ids of the cell centres inside or on the counter-clockwise lattice triangle
+    ``(x, y)`` but at its first two corners."""
+    c0, c1 = max(-(-x.min() // LATTICE), 0), min(x.max() // LATTICE, shape[1] - 1)
+    r0, r1 = max(-(-y.min() // LATTICE), 0), min(y.max() // LATTICE, shape[0] - 1)
+    rows, cols = np.mgrid[r0 : r1 + 1, c0 : c1 + 1]
+    cx, cy = cols.ravel() * LATTICE, rows.ravel() * LATTICE
+    inside = np.ones(len(cx), dtype=bool)
+    for k in range(3):
+        inside &= orientation(x[k], y[k], x[(k + 1) % 3], y[(k + 1) % 3], cx, cy) >= 0
+    for k in range(2):
+        inside &= (cx != x[k]) | (cy != y[k])
+    return (rows.ravel() * shape[1] + cols.ravel())[inside]
+
+
+def _crosses(x, y, a, b, start, end):
+    """Whether the segment from vertex ``a`` (or lattice point) to ``b`` properly crosses any of
+    the edges ``start -> end`` (vertex ids)."""
+    ax, ay = (x[a], y[a]) if np.ndim(a) == 0 else a
+    bx, by = (x[b], y[b]) if np.ndim(b) == 0 else b
+    px, py, qx, qy = x[start], y[start], x[end], y[end]
+    s1 = np.sign(orientation(ax, ay, bx, by, px, py)) * np.sign(orientation(ax, ay, bx, by, qx, qy))
+    s2 = np.sign(orientation(px, py, qx, qy, ax, ay)) * np.sign(orientation(px, py, qx, qy, bx, by))
+    return bool(np.any((s1 < 0) & (s2 < 0)))
+
+
+def _covered_cells(mesh, triangles, shape):
+    """The cells whose centres lie inside or on ``triangles``."""
+    covered = np.zeros(shape, dtype=bool)
+    for owner, cell in _cells_in_triangles(mesh, triangles, shape):
+        covered.ravel()[cell] = True
+    return covered
 
 
 def _covers_nodata(mesh, triangles, valid):

@@ -109,7 +109,22 @@ def lattice_points_on(p, q, s):
     return p + (d // np.maximum(steps, 1)[:, None]) * k[:, None]
 
 
-def cut_at_outline(start, end, outline_start, outline_end, locate):
+def outline_crossings(start, end, outline_start, outline_end):
+    """Where segments properly cross outline edges (exact): ``(segment, edge, s)``, the crossing
+    at ``outline_start + s (outline_end - outline_start)`` of the edge (s in (0, 1), float)."""
+    seg, edge = _candidate_pairs(start, end, outline_start, outline_end)
+    a, b = start[seg], end[seg]
+    p, q = outline_start[edge], outline_end[edge]
+    o_a = orientation(p[:, 0], p[:, 1], q[:, 0], q[:, 1], a[:, 0], a[:, 1])
+    o_b = orientation(p[:, 0], p[:, 1], q[:, 0], q[:, 1], b[:, 0], b[:, 1])
+    o_p = orientation(a[:, 0], a[:, 1], b[:, 0], b[:, 1], p[:, 0], p[:, 1])
+    o_q = orientation(a[:, 0], a[:, 1], b[:, 0], b[:, 1], q[:, 0], q[:, 1])
+    proper = (np.sign(o_a) * np.sign(o_b) < 0) & (np.sign(o_p) * np.sign(o_q) < 0)
+    s = o_p[proper] / (o_p[proper] - o_q[proper]).astype(np.float64)
+    return seg[proper], edge[proper], s
+
+
+def cut_at_outline(start, end, outline_start, outline_end, locate, on_outline=None):
     """The pieces of segments inside a triangulation, cut where they cross its outline.
 
     Parameters
@@ -120,6 +135,9 @@ def cut_at_outline(start, end, outline_start, outline_end, locate):
         The outline edges (edges of one triangle only).
     locate : callable(px, py, scale) -> bool ndarray
         Whether points ``(px, py) / scale`` lie inside or on the triangulation.
+    on_outline : ndarray of bool, shape (s,), optional
+        Segments always cut on the outline edge itself (polygon outlines: their pieces must
+        meet the outline to close the regions they bound).
 
     Returns
     -------
@@ -129,39 +147,34 @@ def cut_at_outline(start, end, outline_start, outline_end, locate):
 
     Notes
     -----
-    A segment is cut at the outline's vertices on it and where it crosses an outline edge;
-    the pieces whose midpoint lies inside or on the triangulation are kept.  A crossing
-    between lattice points is moved to the nearest lattice point of the outline edge when that is
-    within ``sqrt(2) / 2`` lattice units = ``sqrt(2) / 32`` cell (the graph's own snap distance:
-    always on edges along a row, a column or a diagonal of cells); else to the nearest lattice
-    point inside the triangulation on the inner side of the edge (one of the four around the
-    crossing, so within that distance too); where none of those is inside (a sliver's tip), to
-    the nearest lattice point of the edge however far, up to half the spacing of its lattice
-    points, ``|q - p| / (2 gcd(q - p))``.  A piece cut inside ends at its cut point: between
-    that and the outline no TIN edge follows the segment, and edges there may cross it.
+    A segment is cut at the outline's vertices on it and where it crosses an outline edge; the
+    pieces whose ends and midpoint lie inside or on the triangulation are kept.  An outline edge ``p q``
+    holds ``gcd(q - p) + 1`` evenly spaced lattice points, so its nearest one may be up to
+    ``|q - p| / (2 gcd(q - p))`` from the crossing: within ``sqrt(2) / 2`` lattice units
+    (``sqrt(2) / 32`` cell) on edges along rows, columns and diagonals of cells, farther on long
+    edges at other angles (callers may first put outline vertices near such crossings).  The
+    cut point is that lattice point when it is within ``sqrt(2) / 2`` lattice units, or the
+    segment is ``on_outline``; else the nearest of the four lattice points around the crossing
+    that lies inside the triangulation on the inner side of the edge (within ``sqrt(2)`` lattice
+    units = ``sqrt(2) / 16`` cell), and the piece ends there: between it and the outline no TIN
+    edge follows the segment, and edges there may cross it; where none of the four is inside
+    (a sliver's tip), the edge's lattice point however far.
     """
     start, end = np.asarray(start, dtype=np.int64), np.asarray(end, dtype=np.int64)
     breaks_segment = [np.arange(len(start)), np.arange(len(start))]
     breaks_point = [start, end]
     breaks_t = [np.zeros(len(start)), np.ones(len(start))]
     if len(outline_start):
-        seg, edge = _candidate_pairs(start, end, outline_start, outline_end)
-        a, b = start[seg], end[seg]
-        p, q = outline_start[edge], outline_end[edge]
-        o_a = orientation(p[:, 0], p[:, 1], q[:, 0], q[:, 1], a[:, 0], a[:, 1])
-        o_b = orientation(p[:, 0], p[:, 1], q[:, 0], q[:, 1], b[:, 0], b[:, 1])
-        o_p = orientation(a[:, 0], a[:, 1], b[:, 0], b[:, 1], p[:, 0], p[:, 1])
-        o_q = orientation(a[:, 0], a[:, 1], b[:, 0], b[:, 1], q[:, 0], q[:, 1])
-        proper = (np.sign(o_a) * np.sign(o_b) < 0) & (np.sign(o_p) * np.sign(o_q) < 0)
-        s = o_p[proper] / (o_p[proper] - o_q[proper]).astype(np.float64)
-        cut = _cut_points(p[proper], q[proper], s, locate)
-        breaks_segment.append(seg[proper])
-        breaks_point.append(cut)
+        seg, edge, s = outline_crossings(start, end, outline_start, outline_end)
+        inside = np.ones(len(seg), dtype=bool) if on_outline is None else ~on_outline[seg]
+        breaks_segment.append(seg)
+        breaks_point.append(_cut_points(outline_start[edge], outline_end[edge], s, locate, inside))
         # Outline vertices on a segment (between its ends) are cut points too.
-        for corner, o in ((p, o_p), (q, o_q)):
-            on = (o == 0) & _between(a, corner, b)
-            breaks_segment.append(seg[on])
-            breaks_point.append(corner[on])
+        seg, corner = _candidate_pairs(start, end, outline_start, outline_start + 0)
+        a, b, v = start[seg], end[seg], outline_start[corner]
+        on = (orientation(a[:, 0], a[:, 1], b[:, 0], b[:, 1], v[:, 0], v[:, 1]) == 0) & _between(a, v, b)
+        breaks_segment.append(seg[on])
+        breaks_point.append(v[on])
         for k in range(2, len(breaks_point)):
             breaks_t.append(_along(start[breaks_segment[k]], end[breaks_segment[k]], breaks_point[k]))
     segment = np.concatenate(breaks_segment)
@@ -172,20 +185,18 @@ def cut_at_outline(start, end, outline_start, outline_end, locate):
     same = (segment[1:] == segment[:-1]) & np.any(point[1:] != point[:-1], axis=1)
     first, second = point[:-1][same], point[1:][same]
     middle = first + second  # doubled coordinates of the midpoint
-    keep = locate(middle[:, 0], middle[:, 1], 2)
+    # Both ends inside too: a cut point moved inside must not pull in a piece from outside.
+    keep = locate(middle[:, 0], middle[:, 1], 2) & locate(first[:, 0], first[:, 1], 1) & locate(second[:, 0], second[:, 1], 1)
     return first[keep], second[keep], segment[:-1][same][keep]
 
 
-def _cut_points(p, q, s, locate):
-    """Where segments leave or enter a triangulation across its outline edges ``p -> q`` (inside
-    on their left), at ``p + s (q - p)``: the nearest lattice point of the edge when it is
-    within ``sqrt(2) / 2`` lattice units; else the nearest of the four lattice points around the
-    crossing that lies inside or on the triangulation and not right of ``p -> q``; else (at a
-    sliver's tip) the nearest lattice point of the edge however far."""
+def _cut_points(p, q, s, locate, inside):
+    """The cut points of :func:`cut_at_outline` at crossings ``p + s (q - p)`` of outline edges
+    ``p -> q``; ``inside``: one inside the triangulation may be taken."""
     crossing = p + s[:, None] * (q - p)
     best = lattice_points_on(p, q, s)
-    # -1: the edge's own lattice point is near enough and stays.
-    best_distance = np.where(np.hypot(*(best - crossing).T) <= np.sqrt(0.5), -1.0, np.inf)
+    # -1: the edge's own lattice point stays.
+    best_distance = np.where(~inside | (np.hypot(*(best - crossing).T) <= np.sqrt(0.5)), -1.0, np.inf)
     low = np.floor(crossing).astype(np.int64)
     for dx in (0, 1):
         for dy in (0, 1):
@@ -280,6 +291,7 @@ class ConformingTriangulation(ConstrainedTriangulation):
     def _unpin(self, a, b):
         for x, y in zip(np.atleast_1d(a).tolist(), np.atleast_1d(b).tolist()):
             self._segment_of.pop(min(x, y) * KEY + max(x, y), None)
+        self._pinned = np.array(sorted(self._segment_of), dtype=np.int64)
 
     def edge_segments(self, a, b):
         """The constraint segment each edge ``a - b`` is part of, -1 for unconstrained edges."""
@@ -305,12 +317,58 @@ class ConformingTriangulation(ConstrainedTriangulation):
 
     # ------------------------------------------------------------------ points
 
+    def outline_slots(self):
+        """``(triangle, slot)`` of every edge of one triangle only."""
+        return np.nonzero(self.neighbours < 0)
+
     def outline_edges(self):
         """``(start, end)`` vertex ids of the edges of one triangle only, counter-clockwise
         around the triangulation (its inside on their left)."""
-        t, i = np.nonzero(self.neighbours < 0)
+        t, i = self.outline_slots()
         v = self.vertices
         return v[t, i], v[t, (i + 1) % 3]
+
+    def add_outline_triangle(self, t, i, px, py, z):
+        """Add a vertex at lattice point ``(px, py)``, right of outline edge ``i`` of triangle
+        ``t`` (outside the triangulation), and the triangle joining it to that edge.  The caller
+        makes sure the new triangle overlaps none.  Returns the new vertex."""
+        p, q = int(self._vertices[t, i]), int(self._vertices[t, (i + 1) % 3])
+        c = self._n_vertices
+        self._reserve(c + 1, self._n_triangles + 1)
+        if len(self._z) < c + 1:
+            self._z = with_room(self._z, 2 * len(self._z))
+        self._cols[c], self._rows[c], self._z[c] = px, py, z
+        self._n_vertices += 1
+        u = self._append(1)[0]
+        # (q, p, c) is counter-clockwise: c lies right of p -> q; edge q -> p faces t.
+        self._vertices[u] = (q, p, c)
+        self._neighbours[u] = (t, -1, -1)
+        self._neighbours[t, i] = u
+        return c
+
+    def cut_off_corner(self, t, px, py, z):
+        """Insert a vertex at lattice point ``(px, py)`` strictly inside triangle ``t`` and
+        remove the triangle it makes with ``t``'s outline edge, so that the vertex lies on the
+        outline.  Returns the new vertex."""
+        i = int(np.flatnonzero(self._neighbours[t] < 0)[0])
+        p, q = int(self._vertices[t, i]), int(self._vertices[t, (i + 1) % 3])
+        c = self._n_vertices
+        # Pinned while the flips run, so that the corner stays the triangle (p, q, c).
+        self._pin([p, c], [c, q], [-2, -2])
+        self.insert_at(np.array([t]), np.array([px]), np.array([py]), np.array([z]))
+        self._unpin([p, c], [c, q])
+        v = self.vertices
+        corner = np.flatnonzero(np.all(np.sort(v, axis=1) == sorted((p, q, c)), axis=1))
+        drop = np.zeros(len(v), dtype=bool)
+        drop[corner] = True
+        self.remove_triangles(drop)
+        return c
+
+    def slot_of_edge(self, p, q):
+        """``(triangle, slot)`` of the directed edge ``p -> q``, or None."""
+        v = self.vertices
+        t, i = np.nonzero((v == p) & (v[:, [1, 2, 0]] == q))
+        return (int(t[0]), int(i[0])) if len(t) else None
 
     def contains(self, px, py, scale=1):
         """Whether points ``(px, py) / scale`` lie inside or on a triangle (exact)."""

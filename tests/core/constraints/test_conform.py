@@ -119,8 +119,8 @@ def assert_segments_honoured(out, graph, whole=True):
             assert len(crossing) == 0, "a TIN edge crosses a constraint segment"
             continue
         # The segment leaves the TIN across outline edges; between a cut point and the outline,
-        # inner edges may cross it within the snap distance of the outline, and near the chain
-        # to a cut point, with an end within the snap distance of the segment.
+        # inner edges may cross it near the outline, and near the chain to a cut point, with an
+        # end near the segment: within twice the snap distance.
         inner = crossing[edge_count[crossing] == 2]
         if len(inner):
             ea, eb = np.column_stack([ax[inner], ay[inner]]), np.column_stack([bx[inner], by[inner]])
@@ -129,8 +129,8 @@ def assert_segments_honoured(out, graph, whole=True):
             outline = ends[edge_count == 1]
             distance = _distances_to_segments(at, np.column_stack([u, v])[outline[:, 0]], np.column_stack([u, v])[outline[:, 1]])
             length = np.hypot(qx - px, qy - py)
-            end_near = np.minimum(np.abs(o_a), np.abs(o_b)) / length / LATTICE <= SNAP_DISTANCE
-            # Twice the snap distance: cut points of several lines leaving together share the gap.
+            # A cut point inside the TIN is one of the four lattice points around the crossing.
+            end_near = np.minimum(np.abs(o_a), np.abs(o_b)) / length / LATTICE <= 2 * SNAP_DISTANCE
             assert np.all(end_near | (distance / LATTICE <= 2 * SNAP_DISTANCE)), "a TIN edge crosses a segment"
 
 
@@ -281,7 +281,7 @@ def test_random_breaklines_on_a_terrain_with_voids(method, mode):
         assert measured.n_uncovered == 0
     # Only triangles near the lines changed.
     assert out.stats["input_triangles_unchanged"] > 0.3 * len(tin.triangles)
-    world = [_world(np.column_stack([line.cols, line.rows])) for line in lines]
+    world = [_world(np.column_stack([graph.u[pair], graph.v[pair]]) / LATTICE) for pair in graph.segments]
     if mode == "fill":  # elsewhere lines leave the TIN across its outline edges, which cross them
         assert_breaklines_honoured(grid.geotransform, grid.shape, out.vertices, out.triangles, world)
 
@@ -294,10 +294,86 @@ def test_random_breaklines_on_a_fractal_terrain(seed):
     grid, tin, graph, out = _run(z, 2.0, "optimized", "outline", Constraints(breaklines=lines))
     assert_segments_honoured(out, graph)
     assert_within_counted(grid, out, 2.0)
-    world = [_world(np.column_stack([line.cols, line.rows])) for line in lines]
+    # The graph's segments, in world coordinates (the user's lines are the end-to-end tests').
+    world = [_world(np.column_stack([graph.u[pair], graph.v[pair]]) / LATTICE) for pair in graph.segments]
     assert_breaklines_honoured(grid.geotransform, grid.shape, out.vertices, out.triangles, world)
     # Hard lines without Z: every vertex on one, at a cell centre, has the DEM's z there.
     u, v = _lattice(out)
     hard = out.breakline_segments[(out.breakline_kind & HARD) != 0].ravel()
     at_cell = hard[(u[hard] % 16 == 0) & (v[hard] % 16 == 0)]
     np.testing.assert_allclose(out.vertices[at_cell, 2], grid.z[v[at_cell] // 16, u[at_cell] // 16], atol=1e-9)
+
+
+def random_polygon(rng, centre, radius, n=9):
+    """A star-shaped ring around ``centre`` (grid coordinates), open."""
+    angle = np.sort(rng.uniform(0, 2 * np.pi, n))
+    r = radius * rng.uniform(0.5, 1.0, n)
+    return np.column_stack([centre[0] + r * np.cos(angle), centre[1] + r * np.sin(angle)])
+
+
+def _inside_ring(points, ring):
+    """Even-odd test of points against an open ring (float, the test's own)."""
+    x, y = points[:, 0][:, None], points[:, 1][:, None]
+    ax, ay = ring[:, 0][None, :], ring[:, 1][None, :]
+    bx, by = np.roll(ring[:, 0], -1)[None, :], np.roll(ring[:, 1], -1)[None, :]
+    crosses = ((ay > y) != (by > y)) & (x < ax + (y - ay) * (bx - ax) / np.where(by == ay, 1, by - ay))
+    return crosses.sum(axis=1) % 2 == 1
+
+
+@pytest.mark.parametrize("method", METHODS)
+def test_lakes_are_exactly_flat_their_cells_do_not_count_and_their_vertices_go(method):
+    z = fractal_terrain(65, seed=5, relief=100.0)
+    rng = np.random.default_rng(5)
+    rings = [random_polygon(rng, (20, 20), 12), random_polygon(rng, (46, 44), 10)]
+    lakes = (FlatArea(11, (tuple(rings[0].T),), None), FlatArea(12, (tuple(rings[1].T),), 30.0))
+    line = Breakline(13, np.array([2.0, 60.0]), np.array([30.0, 34.5]), None, True)  # through both lakes' sides
+    grid, tin, graph, out = _run(z, 1.0, method, constraints=Constraints(breaklines=(line,), flat_areas=lakes))
+    assert_segments_honoured(out, graph)
+    world = [[_world(ring)] for ring in rings]
+    assert_within_counted(grid, out, 1.0, lakes=world)
+    for k, ring in enumerate(world):
+        assert_flat(grid.geotransform, grid.z, grid.valid, out.vertices, out.triangles, ring, z=graph.flat_z[k])
+        inside = out.triangle_flat == k
+        assert inside.any()
+        assert (out.vertices[out.triangles[inside], 2] == graph.flat_z[k]).all()
+    assert graph.flat_z[1] == 30.0
+    # No free vertex is left strictly inside a lake: only those on constrained edges.
+    points = np.column_stack([out.vertex_cols_exact, out.vertex_rows_exact])
+    in_lake = np.zeros(len(points), dtype=bool)
+    for ring in rings:
+        off_shore = _distances_to_segments(points, ring, np.roll(ring, -1, axis=0)) > SNAP_DISTANCE
+        in_lake |= _inside_ring(points, ring) & off_shore
+    assert set(np.flatnonzero(in_lake)) <= set(out.breakline_segments.ravel().tolist())
+    assert out.stats["lake_vertices_removed"] > 0
+
+
+@pytest.mark.parametrize("mode", MODES)
+@pytest.mark.parametrize("method", METHODS)
+def test_random_lines_lakes_and_a_boundary_under_every_nodata_mode(method, mode):
+    z = TERRAINS["holes and islands"]()
+    seed = METHODS.index(method) * 3 + MODES.index(mode)
+    rng = np.random.default_rng(100 + seed)
+    lines = random_breaklines(rng, *z.shape, 8)
+    lake_ring = random_polygon(rng, (95, 30), 14)
+    outer = random_polygon(rng, (64, 64), 60, n=12)
+    hole = random_polygon(rng, (64, 64), 6)
+    constraints = Constraints(
+        breaklines=lines,
+        flat_areas=(FlatArea(1, (tuple(lake_ring.T),), None),),
+        boundary=(Boundary(2, (tuple(outer.T), tuple(hole[::-1].T))),),
+    )
+    grid, tin, graph, out = _run(z, 6.0, method, mode, constraints)
+    assert_segments_honoured(out, graph, whole=False)
+    lake, boundary = [_world(lake_ring)], [[_world(outer), _world(hole)]]
+    measured = assert_within_counted(grid, out, 6.0, lakes=[lake], boundary=boundary)
+    lone = np.setdiff1d(np.arange(len(out.vertices)), out.triangles.ravel())
+    assert measured.n_uncovered == (len(lone) if mode == "holes" else 0)
+    # Inside the boundary only: every triangle's centroid in the outer ring and out of its hole.
+    centroids = np.column_stack([out.vertex_cols_exact[out.triangles].mean(axis=1), out.vertex_rows_exact[out.triangles].mean(axis=1)])
+    near = np.zeros(len(centroids), dtype=bool)
+    for ring in (outer, hole):
+        near |= _distances_to_segments(centroids, ring, np.roll(ring, -1, axis=0)) <= SNAP_DISTANCE
+    assert (near | (_inside_ring(centroids, outer) & ~_inside_ring(centroids, hole))).all()
+    assert_boundary_followed(grid.geotransform, grid.shape, out.vertices, out.triangles, boundary, tin.vertices, tin.triangles)
+    flat = out.triangle_flat == 0
+    assert (out.vertices[out.triangles[flat], 2] == graph.flat_z[0]).all()

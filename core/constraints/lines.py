@@ -1,0 +1,863 @@
+"""The user's vector constraints as one planar straight-line graph on the constraint lattice.
+
+Breaklines, flat areas (lakes) and a boundary arrive in *grid coordinates*: floats ``(col, row)``
+with the centre of cell ``(row, col)`` at ``(col, row)``.  :func:`constraint_graph` clips them to
+the grid's extent of cell centres ``[0, cols - 1] x [0, rows - 1]``, snaps them to the lattice of
+:data:`LATTICE` points per cell (*lattice units*: ``u = 16 col``, ``v = 16 row``, int64, cell
+centres at ``(16 c, 16 r)``), splits every crossing and overlap so that no two segments meet except
+at shared end points, gives every point its elevation (z units: the DEM's), and rasterizes the
+polygons onto the cell centres (which cells count for the error, which are in a lake).
+
+Snapping is snap rounding (Hobby; Guibas & Marimont, *Rounding arrangements dynamically*, 1998):
+every end point and every crossing makes its lattice point's pixel (the half-open unit square
+around it) *hot*, and every segment is rerouted through the centres of the hot pixels it passes
+through, in order.  The rounded chain of a segment stays within half a lattice unit of it along
+each axis, so within ``sqrt(2) / 2`` lattice units = ``sqrt(2) / 32`` cell (< 1/16 cell) in
+distance: the documented snap distance, :data:`SNAP_DISTANCE`.  The rounded segments are then
+cleaned with exact int64 predicates: a point lying on another segment splits it there (no move),
+and a crossing left over (rounding ties) is rounded again; the loop ends when no two segments meet
+but at shared end points.
+
+Polygons: each flat area or boundary part is its rings' segments inside the extent plus the pieces
+of the extent's border inside it, so that its segments in the graph enclose exactly the polygon's
+part of the extent, as closed cycles.  Cells are inside a polygon by the even-odd rule at their
+centres, exactly in integers on the snapped outline, which counts as inside.
+"""
+
+from dataclasses import dataclass
+from typing import Optional
+
+import numpy as np
+
+from ..errors import InputError, InternalError
+
+#: Constraint lattice points per cell along each axis.
+LATTICE = 16
+#: The farthest a graph segment lies from the input segment it comes from, in cells.
+SNAP_DISTANCE = np.sqrt(2.0) / (2 * LATTICE)
+
+# Segment kinds, bit flags: a segment can be a hard line and a lake shore at once.
+SOFT, HARD, FLAT, BOUNDARY = 1, 2, 4, 8
+
+# A line less than this outside the extent (cells) still rounds onto its border.
+NEAR_BORDER = 0.4995 / LATTICE
+# Rounds of exact cleaning after snap rounding; two are the most seen, the rest is a safety margin.
+MAX_CLEANING_ROUNDS = 32
+
+# How an input segment gives z to the graph points on it.
+_FREE, _DEM, _LINEAR, _LAKE = 0, 1, 2, 3
+
+
+@dataclass(frozen=True)
+class Breakline:
+    """A line the TIN's edges must follow.
+
+    ``cols``, ``rows``: float64 (k,), k >= 2, the grid coordinates of its vertices; ``z``: float64
+    (k,) its Z values (z units), or None to take z from the DEM along it; ``hard``: z forced (the
+    line's Z or the DEM's), else (*soft*) only the edges are forced.  ``feature_id`` is the layer's
+    feature id, named in every error about the line.
+    """
+
+    feature_id: int
+    cols: np.ndarray
+    rows: np.ndarray
+    z: Optional[np.ndarray]
+    hard: bool
+
+
+@dataclass(frozen=True)
+class FlatArea:
+    """A lake: the TIN is exactly flat at ``z`` inside it, its outline a hard line at ``z``.
+
+    ``rings``: ``((cols, rows), ...)`` float64 grid coordinates, the exterior first, then holes,
+    each open (no repeated end point); ``z`` in z units, or None for the lowest valid DEM value
+    among the cells whose centres are inside (hydro-flattening).
+    """
+
+    feature_id: int
+    rings: tuple
+    z: Optional[float]
+
+
+@dataclass(frozen=True)
+class Boundary:
+    """A part of the boundary the TIN is clipped to; ``rings`` as :class:`FlatArea`'s (a
+    multipolygon is several parts)."""
+
+    feature_id: int
+    rings: tuple
+
+
+@dataclass(frozen=True)
+class Constraints:
+    """Everything the TIN must honour: breaklines, flat areas and the boundary's parts (empty: no
+    boundary).  False when there is no constraint at all."""
+
+    breaklines: tuple = ()
+    flat_areas: tuple = ()
+    boundary: tuple = ()
+
+    def __bool__(self):
+        return bool(self.breaklines or self.flat_areas or self.boundary)
+
+
+@dataclass(frozen=True)
+class ConstraintGraph:
+    """The constraints as a planar straight-line graph on the lattice, with the cells they rule.
+
+    Attributes
+    ----------
+    u, v : int64 (p,)
+        Lattice coordinates of the points (``16 col``, ``16 row``), all distinct.
+    z : float64 (p,)
+        Elevation forced at the point (z units); NaN where it is free: only on soft lines and the
+        boundary, or on a hard line without Z where the DEM has no valid cell around the point.
+    segments : int64 (s, 2)
+        Point ids.  No two segments cross or overlap, and no point lies strictly inside a segment.
+    kind : uint8 (s,)
+        Bit flags :data:`SOFT`, :data:`HARD`, :data:`FLAT`, :data:`BOUNDARY`.
+    feature : int64 (s,)
+        The feature id the segment came from (the first given, when several lie on it).
+    z_from_dem : bool (s,)
+        Hard segments whose z comes from the DEM along them (a line without Z, outside lakes): a
+        point later inserted on one takes the DEM's bilinear value there.  On other hard segments
+        the linear interpolation of the end z; on a lake shore, the lake's z.
+    counted : bool (rows, cols)
+        Valid cells whose error counts: not in a flat area (inside it or on its outline, where the
+        TIN is the lake's z) and, when there is a boundary, inside it or on its outline.
+    flat_cells : int64 (rows, cols)
+        Index into :attr:`flat_z` of the flat area holding the cell centre (inside or on its
+        outline), -1 elsewhere.
+    flat_z : float64 (f,)
+        Each flat area's z, in the order given.
+    """
+
+    u: np.ndarray
+    v: np.ndarray
+    z: np.ndarray
+    segments: np.ndarray
+    kind: np.ndarray
+    feature: np.ndarray
+    z_from_dem: np.ndarray
+    counted: np.ndarray
+    flat_cells: np.ndarray
+    flat_z: np.ndarray
+
+
+def constraint_graph(constraints: Constraints, z: np.ndarray, valid: np.ndarray, tolerance: float) -> ConstraintGraph:
+    """The planar graph of ``constraints`` over the DEM ``z`` (float, (rows, cols)) with ``valid``
+    (bool, same shape), and the cells it rules; ``tolerance`` is ε in z units.
+
+    Lines are clipped to the extent of cell centres and snapped (module docstring).  Each graph
+    point's z: a lake's z on its shore and strictly inside it; else the linear interpolation of a
+    hard line's Z along the input segment it lies on (crossings included); else the DEM's bilinear
+    value (:func:`dem_z_at`) on a hard line without Z; else NaN.  Where several forced z meet at a
+    point (hard lines with Z, lake shores) they must agree within ``tolerance``; the first lake's,
+    else the first line's, is taken.
+
+    Raises
+    ------
+    InputError
+        Naming the feature id and the fix: a line with fewer than two distinct points after
+        snapping, a line or flat area entirely outside the DEM, a ring with fewer than three
+        distinct points or crossing itself (or another ring of its polygon), overlapping flat
+        areas, a flat area with no z and no valid cell inside, a boundary part covering no valid
+        cell, or two forced z at one point differing by more than ``tolerance`` (both ids and the
+        point).
+    """
+    z = np.asarray(z, dtype=np.float64)
+    valid = np.asarray(valid, dtype=bool)
+    if z.ndim != 2 or valid.shape != z.shape:
+        raise InputError(f"the DEM and its valid mask must be two arrays of one shape, not {z.shape} and {valid.shape}")
+    origins = _Origins(z.shape)
+    for line in constraints.breaklines:
+        origins.add_breakline(line)
+    polygons = []
+    for index, area in enumerate(constraints.flat_areas):
+        polygons.append(origins.add_polygon(area, FLAT, index, "flat area"))
+    for part in constraints.boundary:
+        polygons.append(origins.add_polygon(part, BOUNDARY, -1, "boundary part"))
+    table = origins.table()
+    u, v, ends, origin = _planarize(table["x0"], table["y0"], table["x1"], table["y1"])
+
+    flat_count = len(constraints.flat_areas)
+    flat_cells = np.full(z.shape, -1, dtype=np.int64)
+    in_boundary = np.zeros(z.shape, dtype=bool) if constraints.boundary else None
+    polygon_segments = []
+    for polygon in polygons:
+        mine = np.isin(origin, polygon.origins)
+        pairs = np.unique(np.sort(ends[mine], axis=1), axis=0)
+        polygon_segments.append(pairs)
+        cells = polygon_cells(u[pairs[:, 0]], v[pairs[:, 0]], u[pairs[:, 1]], v[pairs[:, 1]], z.shape)
+        if polygon.kind == FLAT:
+            flat_cells[cells] = polygon.index
+        else:
+            if not (cells & valid).any():
+                raise InputError(
+                    f"boundary feature {polygon.feature_id} covers no valid DEM cell: draw it over the DEM's data "
+                    "or remove that part"
+                )
+            in_boundary |= cells
+    flat_z = _lake_elevations(constraints.flat_areas, flat_cells, z, valid)
+    inside_flat = _check_flats_apart(constraints.flat_areas, polygons, polygon_segments, u, v, ends)
+
+    flat_features = [area.feature_id for area in constraints.flat_areas]
+    point_z = _point_elevations(table, u, v, ends, origin, inside_flat, flat_z, flat_features, z, valid, tolerance)
+    segments, kind, feature, z_from_dem = _merged_segments(table, ends, origin)
+    if flat_count:
+        midpoint_u = u[segments[:, 0]] + u[segments[:, 1]]
+        midpoint_v = v[segments[:, 0]] + v[segments[:, 1]]
+        for pairs in (polygon_segments[i] for i in range(flat_count)):
+            z_from_dem &= ~_strictly_inside(2 * u[pairs], 2 * v[pairs], midpoint_u, midpoint_v)
+    counted = valid & (flat_cells < 0)
+    if in_boundary is not None:
+        counted &= in_boundary
+    return ConstraintGraph(
+        u=u,
+        v=v,
+        z=point_z,
+        segments=segments,
+        kind=kind,
+        feature=feature,
+        z_from_dem=z_from_dem,
+        counted=counted,
+        flat_cells=flat_cells,
+        flat_z=flat_z,
+    )
+
+
+def dem_z_at(z, valid, cols, rows) -> np.ndarray:
+    """The DEM's bilinear value at grid points ``(cols, rows)`` (float arrays, one shape), over
+    the valid ones of the four cell centres around each point, their weights renormalized; NaN
+    where none of them with a positive weight is valid.  Points outside the extent of cell centres
+    take the value at the nearest point of it."""
+    z = np.asarray(z, dtype=np.float64)
+    n_rows, n_cols = z.shape
+    cols = np.clip(np.asarray(cols, dtype=np.float64), 0, n_cols - 1)
+    rows = np.clip(np.asarray(rows, dtype=np.float64), 0, n_rows - 1)
+    c0 = np.minimum(np.floor(cols).astype(np.int64), max(n_cols - 2, 0))
+    r0 = np.minimum(np.floor(rows).astype(np.int64), max(n_rows - 2, 0))
+    fc, fr = cols - c0, rows - r0
+    total = np.zeros(cols.shape)
+    weight = np.zeros(cols.shape)
+    for dr, wr in ((0, 1 - fr), (1, fr)):
+        for dc, wc in ((0, 1 - fc), (1, fc)):
+            r, c = np.minimum(r0 + dr, n_rows - 1), np.minimum(c0 + dc, n_cols - 1)
+            w = np.where(valid[r, c], wr * wc, 0.0)
+            total += w * np.where(valid[r, c], z[r, c], 0.0)
+            weight += w
+    with np.errstate(invalid="ignore", divide="ignore"):
+        return np.where(weight > 0, total / weight, np.nan)
+
+
+def polygon_cells(u0, v0, u1, v1, shape) -> np.ndarray:
+    """Cells (bool, ``shape``) whose centres ``(16 c, 16 r)`` are inside the closed polygon whose
+    outline is the lattice segments ``(u0, v0) -> (u1, v1)`` (int64, lattice units; closed
+    cycles, in any order and direction), by the even-odd rule, exactly.
+
+    Row by row: the crossings of the non-horizontal segments with the row's line (half-open in v,
+    so a vertex on the line is counted once per passing), paired in order along the row; the cells
+    strictly between a pair are inside.  Cells on the outline are added: vertices, crossings on a
+    cell centre, and horizontal segments along a row of centres.
+    """
+    rows, cols = shape
+    u0, v0, u1, v1 = (np.asarray(a, dtype=np.int64) for a in (u0, v0, u1, v1))
+    swap = v0 > v1
+    u0, v0, u1, v1 = np.where(swap, u1, u0), np.where(swap, v1, v0), np.where(swap, u0, u1), np.where(swap, v0, v1)
+    inside = np.zeros((rows, cols + 1), dtype=np.int64)
+    slanted = v0 < v1
+    su0, sv0, su1, sv1 = u0[slanted], v0[slanted], u1[slanted], v1[slanted]
+    # Rows r with v0 <= 16 r < v1.
+    first = np.maximum(_ceil_div(sv0, LATTICE), 0)
+    last = np.minimum(_ceil_div(sv1, LATTICE) - 1, rows - 1)
+    count = np.maximum(last - first + 1, 0)
+    segment = np.repeat(np.arange(len(su0)), count)
+    row = np.repeat(first, count) + _ranks(count)
+    dv = (sv1 - sv0)[segment]
+    # The crossing's u is numerator / dv, dv > 0.
+    numerator = su0[segment] * dv + (LATTICE * row - sv0[segment]) * (su1 - su0)[segment]
+    order = np.lexsort((numerator / dv, row))
+    row, numerator, dv = row[order], numerator[order], dv[order]
+    rank = _ranks(np.bincount(row, minlength=rows))
+    starts, ends = rank % 2 == 0, rank % 2 == 1
+    if starts.sum() != ends.sum():
+        raise InternalError("a polygon's outline is not made of closed cycles")
+    # Cells strictly after an opening crossing and strictly before a closing one.
+    opening = np.clip(numerator[starts] // (LATTICE * dv[starts]) + 1, 0, cols)
+    closing = np.maximum(np.clip(_ceil_div(numerator[ends], LATTICE * dv[ends]), 0, cols), opening)
+    np.add.at(inside, (row[starts], opening), 1)
+    np.add.at(inside, (row[ends], closing), -1)
+    cells = np.cumsum(inside, axis=1)[:, :cols] > 0
+    on_centre = numerator % (LATTICE * dv) == 0
+    centre_col = numerator[on_centre] // (LATTICE * dv[on_centre])
+    keep = (centre_col >= 0) & (centre_col < cols)
+    cells[row[on_centre][keep], centre_col[keep]] = True
+    _mark_centres(cells, np.concatenate([u0, u1]), np.concatenate([v0, v1]))
+    level = (v0 == v1) & (v0 % LATTICE == 0) & (v0 >= 0) & (v0 < LATTICE * rows)
+    lo = np.clip(_ceil_div(np.minimum(u0, u1)[level], LATTICE), 0, cols)
+    hi = np.clip(np.maximum(u0, u1)[level] // LATTICE + 1, 0, cols)
+    along = np.zeros((rows, cols + 1), dtype=np.int64)
+    np.add.at(along, (v0[level] // LATTICE, lo), 1)
+    np.add.at(along, (v0[level] // LATTICE, hi), -1)
+    return cells | (np.cumsum(along, axis=1)[:, :cols] > 0)
+
+
+# ----------------------------------------------------------------------------------------------
+# Input segments
+
+
+class _Polygon:
+    """A flat area or boundary part's bookkeeping: its kind, index, feature id and origin ids."""
+
+    def __init__(self, kind, index, feature_id, origins):
+        self.kind, self.index, self.feature_id, self.origins = kind, index, feature_id, origins
+
+
+class _Origins:
+    """The input segments (*origins*) clipped to the extent, with how each gives z."""
+
+    COLUMNS = ("x0", "y0", "x1", "y1", "ax", "ay", "bx", "by", "za", "zb")
+
+    def __init__(self, shape):
+        self.width, self.height = shape[1] - 1, shape[0] - 1
+        self.columns = {name: [] for name in self.COLUMNS}
+        self.kind, self.feature, self.rule, self.flat = [], [], [], []
+
+    def count(self):
+        return sum(len(block) for block in self.columns["x0"])
+
+    def add(self, kind, feature_id, rule, flat, a, b, za, zb, clipped):
+        """Origins of the segments ``a[i] -> b[i]`` (grid coordinates, (k, 2)) whose parts inside
+        the extent are ``clipped`` ((k, 4) grid coordinates); returns their ids."""
+        start = self.count()
+        for name, values in zip(
+            self.COLUMNS,
+            (*(LATTICE * clipped.T), a[:, 0], a[:, 1], b[:, 0], b[:, 1], za, zb),
+        ):
+            self.columns[name].append(np.asarray(values, dtype=np.float64))
+        k = len(a)
+        self.kind.append(np.full(k, kind, dtype=np.uint8))
+        self.feature.append(np.full(k, feature_id, dtype=np.int64))
+        self.rule.append(np.full(k, rule, dtype=np.int8))
+        self.flat.append(np.full(k, flat, dtype=np.int64))
+        return np.arange(start, start + k)
+
+    def add_breakline(self, line):
+        cols, rows = (np.asarray(a, dtype=np.float64).ravel() for a in (line.cols, line.rows))
+        name = f"breakline {line.feature_id}"
+        if len(cols) != len(rows) or len(cols) < 2:
+            raise InputError(f"{name} needs at least two vertices with a column and a row each: remove it or fix it")
+        if not (np.isfinite(cols).all() and np.isfinite(rows).all()):
+            raise InputError(f"{name} has a vertex without finite coordinates: fix its geometry")
+        points = np.column_stack([cols, rows])
+        a, b = points[:-1], points[1:]
+        if line.z is None:
+            za = zb = np.full(len(a), np.nan)
+            rule = _DEM if line.hard else _FREE
+        else:
+            z = np.asarray(line.z, dtype=np.float64).ravel()
+            if len(z) != len(cols) or not np.isfinite(z).all():
+                raise InputError(f"{name} needs a finite Z at every vertex: fix its Z values or drop them")
+            za, zb = z[:-1], z[1:]
+            rule = _LINEAR if line.hard else _FREE
+        # Less than half a lattice step outside the extent still rounds onto its border.
+        clipped, inside = _clip(a, b, self.width, self.height, margin=NEAR_BORDER)
+        if not inside.any():
+            raise InputError(f"{name} lies entirely outside the DEM (the extent of its cell centres): remove it or use a DEM that covers it")
+        snapped = np.unique(_snap(clipped[inside].reshape(-1, 2)), axis=0)
+        if len(snapped) < 2:
+            raise InputError(
+                f"{name} has fewer than two distinct points inside the DEM after snapping to 1/{LATTICE} of a "
+                "cell: lengthen it or remove it"
+            )
+        kind = HARD if line.hard else SOFT
+        self.add(kind, line.feature_id, rule, -1, a[inside], b[inside], za[inside], zb[inside], clipped[inside])
+
+    def add_polygon(self, polygon, kind, flat, what):
+        name = f"{what} {polygon.feature_id}"
+        rings = []
+        for cols, rows in polygon.rings:
+            ring = np.column_stack([np.asarray(cols, dtype=np.float64).ravel(), np.asarray(rows, dtype=np.float64).ravel()])
+            if not np.isfinite(ring).all():
+                raise InputError(f"{name} has a vertex without finite coordinates: fix its geometry")
+            if len(ring) > 1 and (ring[0] == ring[-1]).all():
+                ring = ring[:-1]
+            if len(np.unique(_snap(ring), axis=0)) < 3:
+                raise InputError(
+                    f"{name} has a ring with fewer than three distinct points after snapping to 1/{LATTICE} of a "
+                    "cell: remove the ring or draw it larger"
+                )
+            rings.append(ring)
+        if not rings:
+            raise InputError(f"{name} has no ring: fix its geometry or remove it")
+        _check_rings_simple(rings, name)
+        a = np.concatenate(rings)
+        b = np.concatenate([np.roll(ring, -1, axis=0) for ring in rings])
+        clipped, inside = _clip(a, b, self.width, self.height)
+        border = _border_inside(a, b, clipped[inside], self.width, self.height)
+        if not inside.any() and not len(border):
+            raise InputError(f"{name} lies entirely outside the DEM (the extent of its cell centres): remove it or use a DEM that covers it")
+        rule = _LAKE if kind == FLAT else _FREE
+        nan = np.full(len(a), np.nan)
+        ids = [self.add(kind, polygon.feature_id, rule, flat, a[inside], b[inside], nan[inside], nan[inside], clipped[inside])]
+        if len(border):
+            ids.append(self.add(kind, polygon.feature_id, rule, flat, border[:, :2], border[:, 2:], nan[: len(border)], nan[: len(border)], border))
+        return _Polygon(kind, flat, polygon.feature_id, np.concatenate(ids))
+
+    def table(self):
+        def joined(blocks, dtype):
+            return np.concatenate(blocks) if blocks else np.zeros(0, dtype=dtype)
+
+        table = {name: joined(blocks, np.float64) for name, blocks in self.columns.items()}
+        table["kind"] = joined(self.kind, np.uint8)
+        table["feature"] = joined(self.feature, np.int64)
+        table["rule"] = joined(self.rule, np.int8)
+        table["flat"] = joined(self.flat, np.int64)
+        return table
+
+
+def _clip(a, b, width, height, margin=0.0):
+    """The parts of segments ``a -> b`` ((k, 2) grid coordinates) inside ``[-margin, width +
+    margin] x [-margin, height + margin]`` (Liang-Barsky): (k, 4) clipped end points, those on the
+    border exactly on it, and where a part of positive length is left."""
+    d = b - a
+    t0, t1 = np.zeros(len(a)), np.ones(len(a))
+    ok = np.ones(len(a), dtype=bool)
+    for axis, top in ((0, width), (1, height)):
+        p, delta = a[:, axis], d[:, axis]
+        flat = delta == 0
+        ok &= ~flat | ((p >= -margin) & (p <= top + margin))
+        with np.errstate(divide="ignore", invalid="ignore"):
+            lo, hi = (-margin - p) / delta, (top + margin - p) / delta
+        t0 = np.where(flat, t0, np.maximum(t0, np.minimum(lo, hi)))
+        t1 = np.where(flat, t1, np.minimum(t1, np.maximum(lo, hi)))
+    ok &= t0 < t1
+    start = np.where((t0 == 0)[:, None], a, a + t0[:, None] * d)
+    end = np.where((t1 == 1)[:, None], b, a + t1[:, None] * d)
+    for points in (start, end):
+        points[:, 0] = np.clip(points[:, 0], -margin, width + margin)
+        points[:, 1] = np.clip(points[:, 1], -margin, height + margin)
+    return np.column_stack([start, end]), ok
+
+
+def _border_inside(a, b, clipped, width, height):
+    """The pieces of the extent's border ``[0, width] x [0, height]`` inside the polygon whose
+    ring segments are ``a -> b`` (grid coordinates), as (k, 4) segments: each side cut where the
+    rings' clipped parts (``clipped``, (k, 4)) end on it, a piece kept when its midpoint is inside
+    (even-odd)."""
+    corners = np.array([[0, 0], [width, 0], [width, height], [0, height]], dtype=np.float64)
+    ends = clipped.reshape(-1, 2)
+    pieces = []
+    for start, end in zip(corners, np.roll(corners, -1, axis=0)):
+        side = end - start
+        if not side.any():
+            continue
+        axis = 1 if side[0] else 0  # the coordinate constant along the side
+        along = 1 - axis
+        on_side = ends[ends[:, axis] == start[axis]]
+        t = (on_side[:, along] - start[along]) / side[along]
+        cuts = np.unique(np.concatenate([[0.0, 1.0], t[(t > 0) & (t < 1)]]))
+        middle = (cuts[:-1] + cuts[1:]) / 2
+        inside = _strictly_inside(
+            np.column_stack([a[:, 0], b[:, 0]]),
+            np.column_stack([a[:, 1], b[:, 1]]),
+            start[0] + middle * side[0],
+            start[1] + middle * side[1],
+        )
+        for lo, hi in zip(cuts[:-1][inside], cuts[1:][inside]):
+            pieces.append([*(start + lo * side), *(start + hi * side)])
+    return np.array(pieces, dtype=np.float64).reshape(-1, 4)
+
+
+def _check_rings_simple(rings, name):
+    """InputError when the snapped rings of one polygon cross themselves or each other, or
+    overlap along a stretch; touching at a point is allowed."""
+    snapped = [_snap(ring) for ring in rings]
+    a = np.concatenate(snapped)
+    b = np.concatenate([np.roll(ring, -1, axis=0) for ring in snapped])
+    keep = (a != b).any(axis=1)
+    a, b = a[keep], b[keep]
+    first, second = _candidate_pairs(a[:, 0], a[:, 1], b[:, 0], b[:, 1])
+    crossing, _, _ = _meetings(a, b, first, second)
+    # A stretch shared by two segments: collinear with an end point of one strictly inside the other.
+    overlap = np.zeros(len(first), dtype=bool)
+    for p, q, r in ((a[first], b[first], a[second]), (a[first], b[first], b[second]), (a[second], b[second], a[first]), (a[second], b[second], b[first])):
+        overlap |= _strictly_on(p, q, r) & _collinear(a[first], b[first], a[second], b[second])
+    bad = crossing | overlap
+    if bad.any():
+        i = int(np.flatnonzero(bad)[0])
+        where = (a[first[i]] if overlap[i] else _crossing_points(a[first[i : i + 1]], b[first[i : i + 1]], a[second[i : i + 1]], b[second[i : i + 1]])[0]) / LATTICE
+        raise InputError(
+            f"{name} crosses itself near column {where[0]:.4g}, row {where[1]:.4g} (after snapping to 1/{LATTICE} of a "
+            "cell): fix its geometry (QGIS: Fix geometries) or widen the narrow part"
+        )
+
+
+# ----------------------------------------------------------------------------------------------
+# Snap rounding and exact cleaning
+
+
+def _planarize(x0, y0, x1, y1):
+    """Snap-rounded planar graph of the segments ``(x0, y0) -> (x1, y1)`` (float64, lattice
+    units): points ``u, v`` (int64, distinct), ``ends`` (int64 (m, 2) point ids, one row per piece
+    of an input segment; pieces of different inputs may coincide) and ``origin`` (m,), the input
+    segment of each piece."""
+    x0, y0, x1, y1 = (np.asarray(a, dtype=np.float64) for a in (x0, y0, x1, y1))
+    first, second = _candidate_pairs(x0, y0, x1, y1)
+    a, b = np.column_stack([x0, y0]), np.column_stack([x1, y1])
+    o1 = np.sign(_cross(b[first] - a[first], a[second] - a[first]))
+    o2 = np.sign(_cross(b[first] - a[first], b[second] - a[first]))
+    o3 = np.sign(_cross(b[second] - a[second], a[first] - a[second]))
+    o4 = np.sign(_cross(b[second] - a[second], b[first] - a[second]))
+    proper = (o1 * o2 < 0) & (o3 * o4 < 0)
+    crossings = _crossing_points(a[first[proper]], b[first[proper]], a[second[proper]], b[second[proper]])
+    hot = np.unique(_nearest(np.concatenate([a, b, crossings])), axis=0)
+    pieces, origin = _route(np.column_stack([a, b]), hot, np.arange(len(x0)))
+    for _ in range(MAX_CLEANING_ROUNDS):
+        long = (pieces[:, :2] != pieces[:, 2:]).any(axis=1)
+        pieces, origin = pieces[long], origin[long]
+        a, b = pieces[:, :2], pieces[:, 2:]
+        first, second = _candidate_pairs(a[:, 0], a[:, 1], b[:, 0], b[:, 1])
+        proper, split_segment, split_point = _meetings(a, b, first, second)
+        if not proper.any() and not len(split_segment):
+            points, inverse = np.unique(np.concatenate([a, b]), axis=0, return_inverse=True)
+            ends = inverse.reshape(2, -1).T.astype(np.int64)
+            return points[:, 0], points[:, 1], ends, origin
+        crossing = np.zeros(len(pieces), dtype=bool)
+        crossing[first[proper]] = crossing[second[proper]] = True
+        rounded = _nearest(_crossing_points(a[first[proper]], b[first[proper]], a[second[proper]], b[second[proper]]))
+        hot = np.unique(np.concatenate([a, b, rounded]), axis=0)
+        rerouted, rerouted_origin = _route(pieces[crossing].astype(np.float64), hot, origin[crossing])
+        keep = ~crossing[split_segment]
+        split, split_origin = _split(pieces[~crossing], origin[~crossing], np.cumsum(~crossing)[split_segment[keep]] - 1, split_point[keep])
+        pieces, origin = np.concatenate([split, rerouted]), np.concatenate([split_origin, rerouted_origin])
+    raise InternalError(f"snapping the constraints to the lattice did not make them planar in {MAX_CLEANING_ROUNDS} rounds")
+
+
+def _route(segments, hot, origin):
+    """Snap rounding: each segment ((n, 4) float64 lattice units) as the chain through the
+    centres of the hot pixels ((h, 2) int64) whose half-open squares ``[i - 1/2, i + 1/2) x
+    [j - 1/2, j + 1/2)`` it passes through, in order.  Returns the chains' pieces ((m, 4) int64)
+    and their origins."""
+    px, py, qx, qy = segments.T
+    # Buckets holding a few hot pixels each, where the pixels spread over the segments' extent.
+    extent = max(np.ptp(segments[:, [0, 2]]), np.ptp(segments[:, [1, 3]]), 1.0) if len(segments) else 1.0
+    side = 2 * extent / np.sqrt(max(len(hot), 1))
+    segment, pixel = _candidate_pairs(px, py, qx, qy, hot[:, 0], hot[:, 1], side=side)
+    p = segments[segment, :2]
+    d = segments[segment, 2:] - p
+    centre = hot[pixel].astype(np.float64)
+    t0, t1 = np.zeros(len(segment)), np.ones(len(segment))
+    meets = np.ones(len(segment), dtype=bool)
+    shut = []  # the t where each segment reaches the square's open sides (right, top)
+    for axis in (0, 1):
+        lo_side, hi_side = centre[:, axis] - 0.5, centre[:, axis] + 0.5
+        level = d[:, axis] == 0
+        meets &= ~level | ((p[:, axis] >= lo_side) & (p[:, axis] < hi_side))
+        with np.errstate(divide="ignore", invalid="ignore"):
+            t_lo, t_hi = (lo_side - p[:, axis]) / d[:, axis], (hi_side - p[:, axis]) / d[:, axis]
+        t0 = np.where(level, t0, np.maximum(t0, np.minimum(t_lo, t_hi)))
+        t1 = np.where(level, t1, np.minimum(t1, np.maximum(t_lo, t_hi)))
+        shut.append(np.where(level, np.nan, t_hi))
+    # A single point on the open sides belongs to the neighbouring pixel.
+    meets &= (t0 < t1) | ((t0 == t1) & (t0 != shut[0]) & (t0 != shut[1]))
+    segment, pixel, t0 = segment[meets], pixel[meets], t0[meets]
+    order = np.lexsort((t0, segment))
+    segment, pixel = segment[order], pixel[order]
+    same = segment[1:] == segment[:-1]
+    start, end = hot[pixel[:-1][same]], hot[pixel[1:][same]]
+    return np.column_stack([start, end]).astype(np.int64), origin[segment[:-1][same]]
+
+
+def _meetings(a, b, first, second):
+    """Exact int64 meetings of lattice segment pairs ``(first[i], second[i])`` of ``a -> b``:
+    where they cross properly (bool per pair), and the splits that end points lying strictly
+    inside the other segment call for (segment ids and (k, 2) points)."""
+    pa, pb, qa, qb = a[first], b[first], a[second], b[second]
+    o1, o2 = _orient(pa, pb, qa), _orient(pa, pb, qb)
+    o3, o4 = _orient(qa, qb, pa), _orient(qa, qb, pb)
+    proper = (o1 * o2 < 0) & (o3 * o4 < 0)
+    segments, points = [], []
+    for owner, p, q, point in ((first, pa, pb, qa), (first, pa, pb, qb), (second, qa, qb, pa), (second, qa, qb, pb)):
+        on = _strictly_on(p, q, point)
+        segments.append(owner[on])
+        points.append(point[on])
+    return proper, np.concatenate(segments), np.concatenate(points)
+
+
+def _split(pieces, origin, segment, point):
+    """``pieces`` ((n, 4) int64) with each ``segment[i]`` cut at ``point[i]`` (on it, strictly
+    inside); the cut pieces keep their origins."""
+    if not len(segment):
+        return pieces, origin
+    p, q = pieces[:, :2], pieces[:, 2:]
+    ids = np.concatenate([np.arange(len(pieces)), np.arange(len(pieces)), segment])
+    stops = np.concatenate([p, q, point])
+    along = ((stops - p[ids]) * (q - p)[ids]).sum(axis=1)
+    table = np.unique(np.column_stack([ids, along, stops]), axis=0)  # sorted by segment, then along
+    same = table[1:, 0] == table[:-1, 0]
+    return np.column_stack([table[:-1, 2:][same], table[1:, 2:][same]]), origin[table[:-1, 0][same]]
+
+
+def _snap(points):
+    """The lattice points (int64) nearest to grid points."""
+    return _nearest(LATTICE * np.asarray(points, dtype=np.float64))
+
+
+def _nearest(points):
+    """The lattice point whose half-open pixel ``[i - 1/2, i + 1/2)`` holds each point (lattice
+    units), as the routing counts pixels."""
+    return np.floor(np.asarray(points, dtype=np.float64) + 0.5).astype(np.int64)
+
+
+def _crossing_points(pa, pb, qa, qb):
+    """The crossing points of the lines ``pa -> pb`` and ``qa -> qb`` (float64 (k, 2))."""
+    pa, pb, qa, qb = (np.asarray(x, dtype=np.float64).reshape(-1, 2) for x in (pa, pb, qa, qb))
+    d, e = pb - pa, qb - qa
+    t = _cross(qa - pa, e) / _cross(d, e)
+    return pa + t[:, None] * d
+
+
+def _cross(a, b):
+    return a[..., 0] * b[..., 1] - a[..., 1] * b[..., 0]
+
+
+def _orient(a, b, c):
+    """Signs of the turns ``a -> b -> c``, exact on int64 lattice points."""
+    return np.sign(_cross(b - a, c - a))
+
+
+def _collinear(pa, pb, qa, qb):
+    return (_orient(pa, pb, qa) == 0) & (_orient(pa, pb, qb) == 0)
+
+
+def _strictly_on(p, q, point):
+    """``point`` on the segment ``p -> q`` and not at an end (exact on int64)."""
+    return (_orient(p, q, point) == 0) & (((point - p) * (q - p)).sum(axis=1) > 0) & (((point - q) * (p - q)).sum(axis=1) > 0)
+
+
+def _candidate_pairs(x0, y0, x1, y1, px=None, py=None, side=None):
+    """Pairs of segments that may meet: ``(first, second)`` index arrays, first < second, among the
+    segments ``(x0, y0) -> (x1, y1)``; or, given points ``(px, py)``, (segment, point) pairs with
+    the point within half a unit (per axis) of the segment.  A superset, from buckets of ``side``
+    units (default: the median segment's extent).
+
+    Each segment is sampled at steps of at most one bucket side and put in the buckets of its
+    samples; a query also looks into the eight buckets around each of its samples, so two objects
+    within one bucket side of each other always share a bucket (sides of at least one unit).
+    """
+    x0, y0, x1, y1 = (np.asarray(a, dtype=np.float64) for a in (x0, y0, x1, y1))
+    if side is None:
+        length = np.maximum(np.abs(x1 - x0), np.abs(y1 - y0))
+        side = float(np.median(length)) if len(length) else 1.0
+    side = max(1.0, side)
+    item, bx, by = _bucket_samples(x0, y0, x1, y1, side)
+    if px is None:
+        stored_item, sbx, sby = item, bx, by
+    else:
+        px, py = np.asarray(px, dtype=np.float64), np.asarray(py, dtype=np.float64)
+        stored_item, sbx, sby = _bucket_samples(px, py, px, py, side)
+    offsets = np.array([-1, 0, 1])
+    qx = (bx[:, None, None] + offsets[None, :, None]).repeat(3, axis=2).ravel()
+    qy = (by[:, None, None] + offsets[None, None, :]).repeat(3, axis=1).ravel()
+    query_item = np.repeat(item, 9)
+    lo_x, lo_y = min(qx.min(initial=0), sbx.min(initial=0)), min(qy.min(initial=0), sby.min(initial=0))
+    span = max(qy.max(initial=0), sby.max(initial=0)) - lo_y + 1
+    stored_key = (sbx - lo_x) * span + (sby - lo_y)
+    order = np.argsort(stored_key, kind="stable")
+    stored_key, stored_item = stored_key[order], stored_item[order]
+    query_key = (qx - lo_x) * span + (qy - lo_y)
+    start = np.searchsorted(stored_key, query_key, "left")
+    count = np.searchsorted(stored_key, query_key, "right") - start
+    query = np.repeat(query_item, count)
+    stored = stored_item[np.repeat(start, count) + _ranks(count)]
+    if px is None:
+        keep = query < stored
+        query, stored = query[keep], stored[keep]
+    width = max(len(x0), 0 if px is None else len(px))
+    pairs = np.unique(query * width + stored)
+    return pairs // width, pairs % width
+
+
+def _bucket_samples(x0, y0, x1, y1, side):
+    """(item, bucket x, bucket y) of samples at most ``side`` apart along each segment."""
+    steps = np.ceil(np.maximum(np.abs(x1 - x0), np.abs(y1 - y0)) / side).astype(np.int64) + 1
+    item = np.repeat(np.arange(len(x0)), steps)
+    t = _ranks(steps) / np.maximum(steps - 1, 1)[item]
+    x = x0[item] + t * (x1 - x0)[item]
+    y = y0[item] + t * (y1 - y0)[item]
+    bx, by = np.floor(x / side).astype(np.int64), np.floor(y / side).astype(np.int64)
+    # One entry per item and bucket: consecutive samples of an item mostly share buckets.
+    fresh = np.r_[True, (item[1:] != item[:-1]) | (bx[1:] != bx[:-1]) | (by[1:] != by[:-1])]
+    return item[fresh], bx[fresh], by[fresh]
+
+
+def _ranks(count):
+    """0, 1, ..., count[i] - 1 for each i, concatenated."""
+    count = np.asarray(count, dtype=np.int64)
+    return np.arange(count.sum()) - np.repeat(np.cumsum(count) - count, count)
+
+
+def _ceil_div(a, b):
+    return -((-a) // b)
+
+
+def _mark_centres(cells, u, v):
+    """Set the cells whose centres are the lattice points ``(u, v)``, where there are any."""
+    rows, cols = cells.shape
+    at = (u % LATTICE == 0) & (v % LATTICE == 0) & (u >= 0) & (v >= 0) & (u < LATTICE * cols) & (v < LATTICE * rows)
+    cells[v[at] // LATTICE, u[at] // LATTICE] = True
+
+
+# ----------------------------------------------------------------------------------------------
+# Points inside polygons, lakes, z
+
+
+def _strictly_inside(us, vs, qu, qv):
+    """Even-odd: whether each query point ``(qu, qv)`` is inside the polygon with segments
+    ``(us[:, 0], vs[:, 0]) -> (us[:, 1], vs[:, 1])``; exact on integers when no query point lies on
+    the outline (the callers' points are off it or told apart before), float otherwise."""
+    us, vs = np.asarray(us), np.asarray(vs)
+    qu, qv = np.asarray(qu), np.asarray(qv)
+    swap = vs[:, 0] > vs[:, 1]
+    u0, u1 = np.where(swap, us[:, 1], us[:, 0]), np.where(swap, us[:, 0], us[:, 1])
+    v0, v1 = np.where(swap, vs[:, 1], vs[:, 0]), np.where(swap, vs[:, 0], vs[:, 1])
+    order = np.argsort(qv, kind="stable")
+    sorted_v = qv[order]
+    start = np.searchsorted(sorted_v, v0, "left")
+    count = np.maximum(np.searchsorted(sorted_v, v1, "left") - start, 0)
+    segment = np.repeat(np.arange(len(u0)), count)
+    query = order[np.repeat(start, count) + _ranks(count)]
+    du, dv = (u1 - u0)[segment], (v1 - v0)[segment]
+    left = (u0[segment] - qu[query]) * dv + (qv[query] - v0[segment]) * du < 0
+    return np.bincount(query[left], minlength=len(qu)) % 2 == 1
+
+
+def _check_flats_apart(flat_areas, polygons, polygon_segments, u, v, ends):
+    """InputError when two flat areas overlap: a graph segment of one strictly inside the other
+    (its midpoint, exactly: segments of the planar graph do not cross), or the same outline twice.  Returns, per flat area,
+    the graph points strictly inside it (bool (f, p))."""
+    flats = [(polygon, pairs) for polygon, pairs in zip(polygons, polygon_segments) if polygon.kind == FLAT]
+    inside = np.zeros((len(flats), len(u)), dtype=bool)
+    for i, (polygon, pairs) in enumerate(flats):
+        on_outline = np.zeros(len(u), dtype=bool)
+        on_outline[pairs.ravel()] = True
+        inside[i] = _strictly_inside(u[pairs], v[pairs], u, v) & ~on_outline
+        for j, (other, other_pairs) in enumerate(flats):
+            if j == i:
+                continue
+            shared = _rows_in(other_pairs, pairs)
+            if shared.all() and _rows_in(pairs, other_pairs).all():
+                raise _overlapping_flats(polygon.feature_id, other.feature_id)
+            mid_u = u[other_pairs[~shared]].sum(axis=1)
+            mid_v = v[other_pairs[~shared]].sum(axis=1)
+            if _strictly_inside(2 * u[pairs], 2 * v[pairs], mid_u, mid_v).any():
+                raise _overlapping_flats(polygon.feature_id, other.feature_id)
+    return inside
+
+
+def _rows_in(rows, table):
+    """Which of the sorted point-id pairs ``rows`` are also in ``table``."""
+    width = max(int(rows.max(initial=0)), int(table.max(initial=0))) + 1
+    return np.isin(rows[:, 0] * width + rows[:, 1], table[:, 0] * width + table[:, 1])
+
+
+def _overlapping_flats(first, second):
+    return InputError(
+        f"flat areas {first} and {second} overlap: a lake surface needs one z, so merge them or cut one out of the other"
+    )
+
+
+def _lake_elevations(flat_areas, flat_cells, z, valid):
+    """Each flat area's z: its own, or the lowest valid DEM value at the cell centres in it."""
+    elevations = np.full(len(flat_areas), np.nan)
+    if not len(flat_areas):
+        return elevations
+    held = valid & (flat_cells >= 0)
+    lowest = np.full(len(flat_areas), np.inf)
+    np.minimum.at(lowest, flat_cells[held], z[held])
+    for i, area in enumerate(flat_areas):
+        if area.z is not None and np.isfinite(area.z):
+            elevations[i] = float(area.z)
+        elif np.isfinite(lowest[i]):
+            elevations[i] = lowest[i]
+        else:
+            raise InputError(
+                f"flat area {area.feature_id} has no z and holds no valid DEM cell centre to take its lowest value "
+                "from: give it a z in the Z field or remove it"
+            )
+    return elevations
+
+
+def _point_elevations(table, u, v, ends, origin, inside_flat, flat_z, flat_features, z, valid, tolerance):
+    """Each graph point's z (see :func:`constraint_graph`); InputError where forced z disagree."""
+    incidences = np.unique(np.column_stack([ends.ravel(), np.repeat(origin, 2)]), axis=0)
+    point, source = incidences[:, 0], incidences[:, 1]
+    rule = table["rule"][source].astype(np.int64)
+    value = np.full(len(point), np.nan)
+    lake = rule == _LAKE
+    value[lake] = flat_z[table["flat"][source[lake]]]
+    linear = rule == _LINEAR
+    ax, ay, bx, by, za, zb = (table[name][source[linear]] for name in ("ax", "ay", "bx", "by", "za", "zb"))
+    dx, dy = bx - ax, by - ay
+    col, row = u[point[linear]] / LATTICE, v[point[linear]] / LATTICE
+    t = np.clip(((col - ax) * dx + (row - ay) * dy) / (dx * dx + dy * dy), 0, 1)
+    value[linear] = za + t * (zb - za)
+    # Points strictly inside a lake take its z, as its shore does.
+    flat_index, inner = np.nonzero(inside_flat)
+    point = np.concatenate([point, inner])
+    rule = np.concatenate([rule, np.full(len(inner), _LAKE)])
+    value = np.concatenate([value, flat_z[flat_index]])
+    feature = np.concatenate([table["feature"][source], np.asarray(flat_features, dtype=np.int64)[flat_index]])
+    input_order = np.concatenate([source, np.full(len(inner), -1)])
+    forced = (rule == _LAKE) | (rule == _LINEAR)
+    _check_agreement(point[forced], value[forced], feature[forced], u, v, tolerance)
+    # Per point, the first lake's z, else the first line's, else the DEM's.
+    preference = np.select([rule == _LAKE, rule == _LINEAR, rule == _DEM], [0, 1, 2], 3)
+    order = np.lexsort((input_order, preference, point))
+    point, value, preference = point[order], value[order], preference[order]
+    first = np.r_[True, point[1:] != point[:-1]]
+    point, value, preference = point[first], value[first], preference[first]
+    point_z = np.full(len(u), np.nan)
+    point_z[point[preference < 2]] = value[preference < 2]
+    dem = point[preference == 2]
+    point_z[dem] = dem_z_at(z, valid, u[dem] / LATTICE, v[dem] / LATTICE)
+    return point_z
+
+
+def _check_agreement(point, value, feature, u, v, tolerance):
+    """InputError at the first point where two forced z differ by more than ``tolerance``."""
+    if not len(point):
+        return
+    order = np.lexsort((value, point))
+    point, value, feature = point[order], value[order], feature[order]
+    starts = np.flatnonzero(np.r_[True, point[1:] != point[:-1]])
+    ends = np.r_[starts[1:], len(point)] - 1
+    spread = value[ends] - value[starts]
+    bad = np.flatnonzero(spread > tolerance)
+    if len(bad):
+        lo, hi = starts[bad[0]], ends[bad[0]]
+        p = point[lo]
+        raise InputError(
+            f"features {feature[lo]} and {feature[hi]} force z {value[lo]:.6g} and {value[hi]:.6g} at column "
+            f"{u[p] / LATTICE:.4g}, row {v[p] / LATTICE:.4g}, more than ε = {tolerance:g} apart: fix their Z values, "
+            "make one breakline soft, or move them apart"
+        )
+
+
+def _merged_segments(table, ends, origin):
+    """The graph's segments: pieces on the same two points merged, their kinds or-ed, the first
+    origin's feature kept; z from the DEM where a piece is a hard line without Z and none forces z."""
+    key = np.sort(ends, axis=1)
+    segments, inverse = np.unique(key, axis=0, return_inverse=True)
+    inverse = inverse.ravel()
+    kind = np.zeros(len(segments), dtype=np.uint8)
+    np.bitwise_or.at(kind, inverse, table["kind"][origin])
+    first = np.full(len(segments), np.iinfo(np.int64).max)
+    np.minimum.at(first, inverse, origin)
+    rule = table["rule"][origin]
+    dem = np.zeros(len(segments), dtype=bool)
+    dem[inverse[rule == _DEM]] = True
+    forced = np.zeros(len(segments), dtype=bool)
+    forced[inverse[(rule == _LINEAR) | (rule == _LAKE)]] = True
+    return segments.astype(np.int64), kind, table["feature"][first], dem & ~forced

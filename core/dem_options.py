@@ -43,6 +43,13 @@ REALISM = (
     ("area", "Smallest surface area"),
     ("steepness", "Least maximum steepness"),
 )
+# Where a breakline's elevations come from, in the BREAKLINE_TYPE enum's order: hard lines force
+# them (the line's Z, or the DEM's along it), soft lines only the TIN's edges
+# (``constraints.lines.Breakline.hard``).
+BREAKLINE_TYPE = (
+    ("hard", "Hard (elevations from the line's Z, or the DEM along it)"),
+    ("soft", "Soft (edges only)"),
+)
 
 
 class Techniques(NamedTuple):

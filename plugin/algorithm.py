@@ -97,13 +97,15 @@ class DemAlgorithm(QgsProcessingAlgorithm):
         self.output_help[output.name()] = help
         self.addOutput(output)
 
-    def add_choice(self, name, description, choices, help, advanced=False, default=None):
+    def add_choice(self, name, description, choices, help, advanced=False, default=None, optional=False):
         """Declare the enum ``name`` of ``choices``, core's ``(key, label)`` pairs: the dialog lists
         the labels, translated, and the default is the choice whose key is ``default`` (the first
-        when None)."""
+        when None).  An ``optional`` enum takes its default where a model or a call leaves it out
+        (a choice added after models were saved)."""
         options = [self.tr(label) for _, label in choices]
         index = 0 if default is None else [key for key, _ in choices].index(default)
-        self.add(QgsProcessingParameterEnum(name, description, options=options, defaultValue=index), help, advanced)
+        enum = QgsProcessingParameterEnum(name, description, options=options, defaultValue=index, optional=optional)
+        self.add(enum, help, advanced)
 
     def parameter_choice(self, parameters, name, choices, context):
         """The key of ``choices`` (as :meth:`add_choice` declared them) that the enum ``name`` chose."""

@@ -94,8 +94,21 @@ def _read_with_provider(layer, band):
     if not block.isValid() or block.dataType() not in _NUMPY_TYPES:
         raise ValueError(f"cannot read band {band} of {layer.name()} as real numbers")
     values = np.frombuffer(block.data().data(), dtype=_NUMPY_TYPES[block.dataType()])
+    return values.reshape(layer.height(), layer.width()), _extent_geotransform(layer)
+
+
+def layer_geotransform(layer):
+    """The geotransform :func:`dem_grid` reads the raster layer ``layer`` with, without reading
+    its band: the file's own for the GDAL provider, the layer's extent and size for the others."""
+    if layer.providerType() == "gdal":
+        return open_raster(layer.source()).GetGeoTransform()
+    return _extent_geotransform(layer)
+
+
+def _extent_geotransform(layer):
+    """The north-up geotransform of the layer's extent and size, as its provider reads it."""
     extent = layer.extent()
-    geotransform = (
+    return (
         extent.xMinimum(),
         extent.width() / layer.width(),
         0.0,
@@ -103,7 +116,6 @@ def _read_with_provider(layer, band):
         0.0,
         -extent.height() / layer.height(),
     )
-    return values.reshape(layer.height(), layer.width()), geotransform
 
 
 def _in_ranges(z, ranges):

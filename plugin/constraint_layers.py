@@ -1,0 +1,197 @@
+"""simplifydem's constraint layers as the core's :class:`..core.constraints.lines.Constraints`.
+
+Only translation lives here: each layer's features are reprojected to the DEM's CRS (with the
+project's transform context, said in the log), their world coordinates turned into the grid
+coordinates the core works in (:func:`..core.sampling.grid_positions`: the centre of cell (row,
+col) at (col, row)), and every part of a multi-part feature becomes one constraint with the
+feature's id, which every refusal names.  A line keeps its Z (None where the layer has none: the
+core then takes the DEM's along it).  Features without geometry are left out with a warning;
+polygons that are not valid are refused.  Curved geometries are segmentized first.  What the
+core checks (lines outside the DEM, overlapping flat areas, crossings) it refuses itself.
+"""
+
+import math
+
+import numpy as np
+from qgis.core import (
+    NULL,
+    Qgis,
+    QgsCoordinateTransform,
+    QgsCsException,
+    QgsFeatureRequest,
+    QgsGeometryCollection,
+    QgsWkbTypes,
+)
+
+from ..core.constraints.lines import Boundary, Breakline, Constraints, FlatArea
+from ..core.errors import Cancelled
+from ..core.sampling import grid_positions
+
+
+class ConstraintReader:
+    """Reads constraint layers into grid coordinates of the DEM of CRS ``crs`` and geotransform
+    ``geotransform``, reprojecting with ``transform_context``, logging to ``feedback``.
+
+    Every method takes the layer's parameter ``name`` (BREAKLINES…), which its messages name,
+    and a ``QgsFeatureSource``; they raise ValueError naming the feature at fault, or Cancelled
+    (the algorithm's ``core_errors`` makes either a ``QgsProcessingException``).
+    """
+
+    def __init__(self, crs, geotransform, transform_context, feedback):
+        self.crs, self.geotransform = crs, geotransform
+        self.transform_context, self.feedback = transform_context, feedback
+
+    def constraints(self, breaklines=None, hard=True, flat_areas=None, flat_z_field=None, boundary=None):
+        """The :class:`Constraints` of the ``(name, source)`` pairs given (None: no such layer);
+        ``hard`` for the breaklines' type, ``flat_z_field`` the flat areas' z field (None or "":
+        the core's default, the lowest valid DEM value inside)."""
+        return Constraints(
+            breaklines=self.breaklines(*breaklines, hard) if breaklines else (),
+            flat_areas=self.flat_areas(*flat_areas, flat_z_field) if flat_areas else (),
+            boundary=self.boundary(*boundary) if boundary else (),
+        )
+
+    def breaklines(self, name, source, hard):
+        """One :class:`Breakline` per line part, with its vertices' Z when the layer has Z."""
+        lines = []
+        for fid, geometry, _ in self._geometries(name, source):
+            for part in _parts(geometry):
+                x, y, z = _vertices(part)
+                cols, rows = grid_positions(self.geotransform, x, y)
+                lines.append(Breakline(fid, cols, rows, _line_z(name, fid, z), hard))
+        return tuple(lines)
+
+    def flat_areas(self, name, source, z_field=None):
+        """One :class:`FlatArea` per polygon part, its z from ``z_field`` (NULL: the core's default)."""
+        areas = []
+        for fid, geometry, value in self._geometries(name, source, z_field):
+            z = _flat_z(name, fid, z_field, value)
+            areas += [FlatArea(fid, rings, z) for rings in self._polygons(name, fid, geometry)]
+        return tuple(areas)
+
+    def boundary(self, name, source):
+        """One :class:`Boundary` per polygon part."""
+        return tuple(
+            Boundary(fid, rings)
+            for fid, geometry, _ in self._geometries(name, source)
+            for rings in self._polygons(name, fid, geometry)
+        )
+
+    def _geometries(self, name, source, field=None):
+        """``(feature id, geometry in the DEM's CRS, value of ``field`` or None)`` of every
+        feature with a geometry; the others are said in a warning."""
+        request = QgsFeatureRequest()
+        if field:
+            request.setSubsetOfAttributes([field], source.fields())
+        else:
+            request.setNoAttributes()
+        transform = self._transform(name, source)
+        skipped = []
+        for feature in source.getFeatures(request):
+            if self.feedback.isCanceled():
+                raise Cancelled()
+            geometry = feature.geometry()
+            if geometry.isNull() or geometry.isEmpty():
+                skipped.append(feature.id())
+                continue
+            if transform is not None:
+                try:
+                    geometry.transform(transform)
+                except QgsCsException as error:
+                    raise ValueError(
+                        f"feature {feature.id()} of {name} cannot be reprojected from {_crs_name(source.sourceCrs())} "
+                        f"to the DEM's {_crs_name(self.crs)} ({error}): check the layer's CRS"
+                    ) from None
+            yield feature.id(), geometry, feature[field] if field else None
+        if skipped:
+            listed = ", ".join(map(str, skipped[:10])) + (", …" if len(skipped) > 10 else "")
+            self.feedback.pushWarning(
+                f"{name}: {len(skipped)} feature(s) without geometry left out (feature ids {listed})."
+            )
+
+    def _transform(self, name, source):
+        """The transform of ``source`` to the DEM's CRS, said in the log; None when it is in it
+        already, or has no CRS (taken as the DEM's, with a warning)."""
+        crs = source.sourceCrs()
+        if not crs.isValid():
+            self.feedback.pushWarning(
+                f"{name} has no CRS: its coordinates are taken in the DEM's, {_crs_name(self.crs)}."
+            )
+            return None
+        if crs == self.crs:
+            return None
+        self.feedback.pushInfo(f"Reprojected {name} from {_crs_name(crs)} to {_crs_name(self.crs)}.")
+        return QgsCoordinateTransform(crs, self.crs, self.transform_context)
+
+    def _polygons(self, name, fid, geometry):
+        """The rings, in grid coordinates, of each polygon part of the valid polygon ``geometry``."""
+        errors = geometry.validateGeometry(Qgis.GeometryValidationEngine.Geos)
+        if errors:
+            error = errors[0]
+            where = f" at {error.where().x():.10g}, {error.where().y():.10g}" if error.hasWhere() else ""
+            raise ValueError(
+                f"feature {fid} of {name} is not a valid polygon ({error.what()}{where}): repair it (Processing: Fix "
+                "geometries) or remove it"
+            )
+        polygons = []
+        for part in _parts(geometry):
+            rings = [part.exteriorRing()] + [part.interiorRing(i) for i in range(part.numInteriorRings())]
+            polygons.append(tuple(self._open_ring(ring) for ring in rings))
+        return polygons
+
+    def _open_ring(self, ring):
+        """``(cols, rows)`` of a closed ring's vertices, its repeated last one left out."""
+        x, y, _ = _vertices(ring)
+        return grid_positions(self.geotransform, x[:-1], y[:-1])
+
+
+def _parts(geometry):
+    """The single parts (QgsLineString, QgsPolygon) of ``geometry``, segmentized when curved."""
+    abstract = geometry.constGet()
+    if QgsWkbTypes.isCurvedType(abstract.wkbType()):
+        abstract = abstract.segmentize()
+    if isinstance(abstract, QgsGeometryCollection):
+        return [abstract.geometryN(i) for i in range(abstract.numGeometries())]
+    return [abstract]
+
+
+def _vertices(line):
+    """``x, y`` and ``z`` (None without Z) of a QgsLineString's vertices, as float64 arrays."""
+    points = [(point.x(), point.y(), point.z()) for point in line.vertices()]
+    xyz = np.array(points, dtype=np.float64).reshape(-1, 3)
+    return xyz[:, 0], xyz[:, 1], xyz[:, 2] if line.is3D() else None
+
+
+def _line_z(name, fid, z):
+    """The Z of a breakline's vertices: None without Z, or where every one is NaN (the DEM's then);
+    a line with some vertices without Z is refused."""
+    if z is None or np.isnan(z).all():
+        return None
+    missing = np.flatnonzero(np.isnan(z))
+    if len(missing):
+        raise ValueError(
+            f"feature {fid} of {name} has no Z at its vertex {missing[0] + 1} of {len(z)}: give every vertex a Z, or "
+            "drop the line's Z (Processing: Drop M/Z values) to take the DEM's elevations along it"
+        )
+    return z
+
+
+def _flat_z(name, fid, field, value):
+    """A flat area's z from its ``field`` ``value``: None without a field or for NULL (the
+    core's default), else a finite number."""
+    if not field or value is None or value == NULL:
+        return None
+    try:
+        z = float(value)
+    except (TypeError, ValueError):
+        z = math.nan
+    if not math.isfinite(z):
+        raise ValueError(
+            f"feature {fid} of {name} has no finite elevation in the field {field} (got {value!r}): fill it in, or "
+            "leave it NULL for the lowest valid DEM value inside"
+        )
+    return z
+
+
+def _crs_name(crs):
+    return crs.authid() or crs.description() or "an unnamed CRS"

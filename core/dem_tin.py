@@ -3,20 +3,27 @@
 The run is chosen from the raster's shape, the options and the memory available: tiled when a
 Dask scheduler or a tile size is given or when the raster does not fit whole
 (:func:`tiling_reason`), else whole, by the partition pipeline for the methods "partition" and
-"auto" (:mod:`.patches`) and by the refinement of :mod:`.tin` for the others.  :func:`finish_run`
-then chooses a whole run's realistic elevations and names the run's results, for the Processing
-algorithm and the command line alike.
+"auto" (:mod:`.patches`) and by the refinement of :mod:`.tin` for the others; a whole run with
+constraints (breaklines, flat areas, a boundary) then goes through the conforming stage of
+:mod:`.constraints.conform`.  :func:`finish_run` then chooses a whole run's realistic elevations
+and names the run's results, for the Processing algorithm and the command line alike.
 """
 
 from dataclasses import dataclass, replace
 
+import numpy as np
+
 from . import sampling
+from .constraints.conform import conform_tin
+from .constraints.lines import FLAT, HARD, constraint_graph
 from .dem_options import check_tiled
+from .errors import InputError
 from .patches.patch_tin import patches_to_tin
 from .realism.elevation_choice import Objective
 from .realism.refine_and_choose import realistic_tin, refinement_tolerance
 from .tiles.raster_tin import RasterTin, raster_to_tin
 from .tiles.source import RasterSource
+from .tin.domain import coverable_cells
 from .tin.grid_tin import grid_to_tin
 
 
@@ -35,12 +42,15 @@ class DemRun:
         Why the run was tiled, None when it was whole.
     refined_tolerance : float
         The tolerance the TIN was refined to: ε less the reserve kept for realism.
+    graph : ConstraintGraph or None
+        The constraints the TIN honours (:mod:`.constraints.lines`), None without constraints.
     """
 
     tin: object
     grid: object
     tiling_reason: str
     refined_tolerance: float
+    graph: object = None
 
 
 @dataclass(frozen=True)
@@ -93,6 +103,7 @@ def simplify_dem(
     is_cancelled=None,
     log=None,
     available_bytes=None,
+    constraints=None,
 ):
     """Approximate a DEM by a TIN within ε of every valid cell centre, whole or in tiles.
 
@@ -113,6 +124,10 @@ def simplify_dem(
         Receives why the run is tiled, then the tiled run's lines (:func:`.tiles.simplify_raster`).
     available_bytes : int, optional
         The memory available, for :func:`tiling_reason`.
+    constraints : Constraints, optional
+        Breaklines, flat areas and a boundary (:mod:`.constraints.lines`, in the grid's
+        coordinates): the whole run's TIN is made to honour them (:func:`.constraints.conform.conform_tin`)
+        within the refined tolerance.
 
     Returns
     -------
@@ -122,12 +137,18 @@ def simplify_dem(
     ------
     InputError
         For a reserve out of range, what a tiled run cannot make (:func:`.dem_options.check_tiled`),
-        and as the pipelines do.
+        constraints on a tiled run, bad constraints (:func:`.constraints.lines.constraint_graph`), and
+        as the pipelines do.
     InternalError
         If an independent check fails (a bug).
     """
     reason = tiling_reason(dem.shape, options, available_bytes)
     if reason is not None:
+        if constraints:
+            raise InputError(
+                f"breaklines, flat areas and a boundary need a whole run, and this one is tiled ({reason}): "
+                "raise MEMORY_LIMIT, leave TILE_SIZE empty and give no DASK_SCHEDULER"
+            )
         check_tiled(options, reason)
         source = dem.raster_source()
         if log is not None:
@@ -146,7 +167,14 @@ def simplify_dem(
         tin = patches_to_tin(grid, refined, measured=options.method == "auto", **run)
     else:
         tin = grid_to_tin(grid, refined, **run)
-    return DemRun(tin, grid, None, refined.tolerance)
+    if not constraints:
+        return DemRun(tin, grid, None, refined.tolerance)
+    graph = constraint_graph(constraints, grid.z, grid.valid, refined.tolerance)
+    coverable = coverable_cells(grid.valid, options.nodata_mode, options.outline_tolerance)
+    tin = conform_tin(
+        grid, tin, graph, refined.tolerance, coverable, geographic=geographic, is_cancelled=is_cancelled
+    )
+    return DemRun(tin, grid, None, refined.tolerance, graph)
 
 
 @dataclass(frozen=True)
@@ -220,7 +248,22 @@ def finish_run(run, options, *, geographic=False, choosing=None, is_cancelled=No
     objective = Objective(options.realism)
     if choosing is not None:
         choosing(objective)
+    grid, fixed = run.grid, None
+    if run.graph is not None:
+        # Only the counted cells bound the choice; hard lines' and lakes' vertices keep their z.
+        grid = sampling.DemGrid(run.grid.z, run.graph.counted & run.grid.valid, run.grid.geotransform)
+        fixed = constraint_vertices(run.tin)
     tin, choice = realistic_tin(
-        run.grid, run.tin, options.tolerance, objective, geographic=geographic, is_cancelled=is_cancelled
+        grid, run.tin, options.tolerance, objective, geographic=geographic, is_cancelled=is_cancelled, fixed=fixed
     )
     return FinishedRun(tin, choice)
+
+
+def constraint_vertices(tin):
+    """The vertices of a :class:`.constraints.conform.ConstrainedTin` whose z the constraints
+    force: those on hard lines and lake shores, and those of triangles inside flat areas."""
+    fixed = np.zeros(len(tin.vertices), dtype=bool)
+    forced = (tin.breakline_kind & (HARD | FLAT)) != 0
+    fixed[tin.breakline_segments[forced].ravel()] = True
+    fixed[tin.triangles[tin.triangle_flat >= 0].ravel()] = True
+    return fixed

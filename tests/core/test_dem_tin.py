@@ -4,6 +4,8 @@ import numpy as np
 import pytest
 from terrain import fractal_terrain
 
+from dem_simplifier.core.constraints.conform import ConstrainedTin
+from dem_simplifier.core.constraints.lines import FLAT, HARD, Breakline, Constraints, FlatArea
 from dem_simplifier.core.dem_options import SimplifyOptions
 from dem_simplifier.core.dem_tin import RasterDem, finish_run, simplify_dem, tiling_reason
 from dem_simplifier.core.errors import InputError
@@ -12,6 +14,7 @@ from dem_simplifier.core.patches import PatchTin
 from dem_simplifier.core.sampling import estimate_memory_bytes, read_dem
 from dem_simplifier.core.tiles import MemorySink, RasterSource, RasterTin
 from dem_simplifier.core.tin import simplify_grid
+from dem_simplifier.core.tin.evaluate import evaluate_tin
 
 GEOTRANSFORM = (500000.0, 10.0, 0.0, 4200000.0, 0.0, -10.0)
 SIZE = 65
@@ -131,3 +134,36 @@ def test_a_tiled_run_is_finished_as_it_is_with_its_tile_count(dem):
         "TILE_COUNT": run.tin.tile_count,
     }
     assert results["TILE_COUNT"] > 1
+
+
+def _constraints():
+    line = Breakline(5, np.array([2.0, 60.0]), np.array([3.5, 58.25]), None, True)
+    lake = FlatArea(6, ((np.array([30.0, 44.0, 40.0]), np.array([10.0, 12.0, 25.0])),), None)
+    return Constraints(breaklines=(line,), flat_areas=(lake,))
+
+
+def test_constraints_are_refused_on_a_tiled_run_before_the_source_is_read(dem):
+    with pytest.raises(InputError, match="need a whole run.*TILE_SIZE"):
+        simplify_dem(Untileable(RasterSource.open(dem)), SimplifyOptions(20.0, tile_size=33), constraints=_constraints())
+
+
+def test_a_whole_run_honours_constraints_and_realism_keeps_their_elevations(dem):
+    options = SimplifyOptions(10.0, realism="extrema")
+    run = simplify_dem(RasterDem(RasterSource.open(dem)), options, constraints=_constraints())
+    assert isinstance(run.tin, ConstrainedTin) and run.graph is not None
+    assert len(run.tin.breakline_segments) and (run.tin.triangle_flat >= 0).any()
+    finished = finish_run(run, options)
+    assert finished.choice is not None
+    np.testing.assert_array_equal(finished.tin.triangles, run.tin.triangles)
+    # Hard line and lake vertices keep their z; the others may move within the slack.
+    hard = run.tin.breakline_segments[(run.tin.breakline_kind & (HARD | FLAT)) != 0].ravel()
+    lake = run.tin.triangles[run.tin.triangle_flat >= 0].ravel()
+    fixed = np.union1d(hard, lake)
+    np.testing.assert_array_equal(finished.tin.vertices[fixed, 2], run.tin.vertices[fixed, 2])
+    assert np.any(finished.tin.vertices[:, 2] != run.tin.vertices[:, 2])
+    grid = read_dem(dem)
+    counted = run.graph.counted & grid.valid
+    fit = evaluate_tin(
+        grid.z, counted, run.tin.vertex_cols_exact, run.tin.vertex_rows_exact, finished.tin.vertices[:, 2], run.tin.triangles
+    )
+    assert fit.max_error <= 10.0 and finished.tin.max_error == pytest.approx(fit.max_error)

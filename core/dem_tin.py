@@ -171,9 +171,7 @@ def simplify_dem(
         return DemRun(tin, grid, None, refined.tolerance)
     graph = constraint_graph(constraints, grid.z, grid.valid, refined.tolerance)
     coverable = coverable_cells(grid.valid, options.nodata_mode, options.outline_tolerance)
-    tin = conform_tin(
-        grid, tin, graph, refined.tolerance, coverable, geographic=geographic, is_cancelled=is_cancelled
-    )
+    tin = conform_tin(grid, tin, graph, refined.tolerance, coverable, geographic=geographic, is_cancelled=is_cancelled)
     return DemRun(tin, grid, None, refined.tolerance, graph)
 
 

@@ -253,7 +253,8 @@ class _Stage:
         corners = mesh.vertices[t]
         if side > 0:
             inside = all(
-                orientation(x[corners[k]], y[corners[k]], x[corners[(k + 1) % 3]], y[corners[(k + 1) % 3]], c[0], c[1]) > 0
+                orientation(x[corners[k]], y[corners[k]], x[corners[(k + 1) % 3]], y[corners[(k + 1) % 3]], c[0], c[1])
+                > 0
                 for k in range(3)
             )
             if not inside or self.grid.valid.ravel()[cells].any() or self.graph_points_in(sx, sy, c):
@@ -380,7 +381,9 @@ class _Stage:
             slot = mesh.locate_on_edge(triangle, px, py)
             on = np.flatnonzero(slot >= 0)
             corners = mesh.vertices[triangle[on]]
-            segment = mesh.edge_segments(corners[np.arange(len(on)), slot[on]], corners[np.arange(len(on)), (slot[on] + 1) % 3])
+            segment = mesh.edge_segments(
+                corners[np.arange(len(on)), slot[on]], corners[np.arange(len(on)), (slot[on] + 1) % 3]
+            )
             hard = segment >= 0
             if hard.any():
                 forced = self.segment_z(segment[hard], px[on][hard], py[on][hard])
@@ -416,7 +419,9 @@ class _Stage:
         at = segment[np.any(edges == vertex[k], axis=1)]
         if len(at) == 0:
             raise InternalError(f"internal error: a free vertex at cell ({row[k]}, {col[k]}) took a z beyond ε")
-        self.refuse_line(at[0], mesh.cols[vertex[k]], mesh.rows[vertex[k]], mesh.z[vertex[k]], self.grid.z[row[k], col[k]])
+        self.refuse_line(
+            at[0], mesh.cols[vertex[k]], mesh.rows[vertex[k]], mesh.z[vertex[k]], self.grid.z[row[k], col[k]]
+        )
 
     def refuse_line(self, segment, px, py, line_z, dem_z):
         feature = int(self.graph.feature[segment])
@@ -593,7 +598,9 @@ def _cells_in_triangles(mesh, triangles, shape, corners=True):
     ends = np.cumsum(count)
     start = 0
     while start < len(triangles):
-        stop = max(int(np.searchsorted(ends, ends[start] - count[start] + MAX_CELLS_PER_BATCH, side="right")), start + 1)
+        stop = max(
+            int(np.searchsorted(ends, ends[start] - count[start] + MAX_CELLS_PER_BATCH, side="right")), start + 1
+        )
         part = np.arange(start, stop)
         n = count[part]
         owner = np.repeat(part, n)
@@ -664,7 +671,7 @@ def _crosses(x, y, a, b, start, end):
 def _covered_cells(mesh, triangles, shape):
     """The cells whose centres lie inside or on ``triangles``."""
     covered = np.zeros(shape, dtype=bool)
-    for owner, cell in _cells_in_triangles(mesh, triangles, shape):
+    for _, cell in _cells_in_triangles(mesh, triangles, shape):
         covered.ravel()[cell] = True
     return covered
 

@@ -186,7 +186,11 @@ def cut_at_outline(start, end, outline_start, outline_end, locate, on_outline=No
     first, second = point[:-1][same], point[1:][same]
     middle = first + second  # doubled coordinates of the midpoint
     # Both ends inside too: a cut point moved inside must not pull in a piece from outside.
-    keep = locate(middle[:, 0], middle[:, 1], 2) & locate(first[:, 0], first[:, 1], 1) & locate(second[:, 0], second[:, 1], 1)
+    keep = (
+        locate(middle[:, 0], middle[:, 1], 2)
+        & locate(first[:, 0], first[:, 1], 1)
+        & locate(second[:, 0], second[:, 1], 1)
+    )
     return first[keep], second[keep], segment[:-1][same][keep]
 
 
@@ -497,7 +501,9 @@ class ConformingTriangulation(ConstrainedTriangulation):
         """
         mesh = FlipMesh(self.cols, self.rows, self.vertices, self.neighbours)
         chains, leaving, pinned = [], [], ([], [], [])
-        for k, (a, b, s) in enumerate(zip(np.asarray(start).tolist(), np.asarray(end).tolist(), np.asarray(segment).tolist())):
+        for k, (a, b, s) in enumerate(
+            zip(np.asarray(start).tolist(), np.asarray(end).tolist(), np.asarray(segment).tolist())
+        ):
             chain = [a, b]
             while a != b:
                 if mesh.has_edge(a, b):

@@ -144,7 +144,9 @@ def _constraints():
 
 def test_constraints_are_refused_on_a_tiled_run_before_the_source_is_read(dem):
     with pytest.raises(InputError, match="need a whole run.*TILE_SIZE"):
-        simplify_dem(Untileable(RasterSource.open(dem)), SimplifyOptions(20.0, tile_size=33), constraints=_constraints())
+        simplify_dem(
+            Untileable(RasterSource.open(dem)), SimplifyOptions(20.0, tile_size=33), constraints=_constraints()
+        )
 
 
 def test_a_whole_run_honours_constraints_and_realism_keeps_their_elevations(dem):
@@ -164,6 +166,11 @@ def test_a_whole_run_honours_constraints_and_realism_keeps_their_elevations(dem)
     grid = read_dem(dem)
     counted = run.graph.counted & grid.valid
     fit = evaluate_tin(
-        grid.z, counted, run.tin.vertex_cols_exact, run.tin.vertex_rows_exact, finished.tin.vertices[:, 2], run.tin.triangles
+        grid.z,
+        counted,
+        run.tin.vertex_cols_exact,
+        run.tin.vertex_rows_exact,
+        finished.tin.vertices[:, 2],
+        run.tin.triangles,
     )
     assert fit.max_error <= 10.0 and finished.tin.max_error == pytest.approx(fit.max_error)

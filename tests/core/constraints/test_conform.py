@@ -14,7 +14,6 @@ from terrain import GEOTRANSFORM, TERRAINS, fractal_terrain, smooth_surface
 
 from dem_simplifier.core.constraints.conform import ConstrainedTin, conform_tin
 from dem_simplifier.core.constraints.lines import (
-    FLAT,
     HARD,
     LATTICE,
     SNAP_DISTANCE,
@@ -36,12 +35,12 @@ def _orient(ax, ay, bx, by, cx, cy):
     return (bx - ax) * (cy - ay) - (by - ay) * (cx - ax)
 
 
-def _run(z, tolerance, method="optimized", nodata_mode="outline", constraints=Constraints(), nodata=-9999.0):
+def _run(z, tolerance, method="optimized", nodata_mode="outline", constraints=None, nodata=-9999.0):
     grid = grid_from_array(z, GEOTRANSFORM, nodata=nodata)
     options = SimplifyOptions(tolerance, 0, method, nodata_mode, 1)
     make = patches_to_tin if method in ("partition", "auto") else grid_to_tin
     tin = make(grid, options)
-    graph = constraint_graph(constraints, grid.z, grid.valid, tolerance)
+    graph = constraint_graph(constraints or Constraints(), grid.z, grid.valid, tolerance)
     coverable = coverable_cells(grid.valid, nodata_mode, 1)
     return grid, tin, graph, conform_tin(grid, tin, graph, tolerance, coverable)
 
@@ -94,7 +93,12 @@ def assert_segments_honoured(out, graph, whole=True):
     for p, q in zip(graph.segments[:, 0], graph.segments[:, 1]):
         px, py, qx, qy = graph.u[p], graph.v[p], graph.u[q], graph.v[q]
         on = _orient(px, py, qx, qy, u, v) == 0
-        on &= (np.minimum(px, qx) <= u) & (u <= np.maximum(px, qx)) & (np.minimum(py, qy) <= v) & (v <= np.maximum(py, qy))
+        on &= (
+            (np.minimum(px, qx) <= u)
+            & (u <= np.maximum(px, qx))
+            & (np.minimum(py, qy) <= v)
+            & (v <= np.maximum(py, qy))
+        )
         chain = np.flatnonzero(on)
         chain = chain[np.argsort((u[chain] - px) * (qx - px) + (v[chain] - py) * (qy - py))]
         if whole:
@@ -127,7 +131,9 @@ def assert_segments_honoured(out, graph, whole=True):
             o_a, o_b = _orient(px, py, qx, qy, ea[:, 0], ea[:, 1]), _orient(px, py, qx, qy, eb[:, 0], eb[:, 1])
             at = ea + (o_a / (o_a - o_b))[:, None] * (eb - ea)
             outline = ends[edge_count == 1]
-            distance = _distances_to_segments(at, np.column_stack([u, v])[outline[:, 0]], np.column_stack([u, v])[outline[:, 1]])
+            distance = _distances_to_segments(
+                at, np.column_stack([u, v])[outline[:, 0]], np.column_stack([u, v])[outline[:, 1]]
+            )
             length = np.hypot(qx - px, qy - py)
             # A cut point inside the TIN is one of the four lattice points around the crossing.
             end_near = np.minimum(np.abs(o_a), np.abs(o_b)) / length / LATTICE <= 2 * SNAP_DISTANCE
@@ -136,7 +142,9 @@ def assert_segments_honoured(out, graph, whole=True):
 
 def _crosses_any(x, y, ex, ey):
     """Whether segment ``(x, y)`` (two points) properly crosses any of the edges ``(ex, ey)``."""
-    s1 = np.sign(_orient(x[0], y[0], x[1], y[1], ex[:, 0], ey[:, 0])) * np.sign(_orient(x[0], y[0], x[1], y[1], ex[:, 1], ey[:, 1]))
+    s1 = np.sign(_orient(x[0], y[0], x[1], y[1], ex[:, 0], ey[:, 0])) * np.sign(
+        _orient(x[0], y[0], x[1], y[1], ex[:, 1], ey[:, 1])
+    )
     s2 = np.sign(_orient(ex[:, 0], ey[:, 0], ex[:, 1], ey[:, 1], x[0], y[0])) * np.sign(
         _orient(ex[:, 0], ey[:, 0], ex[:, 1], ey[:, 1], x[1], y[1])
     )
@@ -165,7 +173,7 @@ def test_a_breakline_across_a_plane_is_a_chain_of_edges_and_changes_nothing_else
     rows, cols = np.mgrid[0:9, 0:9]
     z = 2.0 * cols + 0.5 * rows
     line = Breakline(7, np.array([0.3, 7.7]), np.array([1.2, 6.1]), None, True)
-    grid, tin, graph, out = _run(z, 0.1, "greedy", constraints=Constraints(breaklines=(line,)))
+    grid, _, graph, out = _run(z, 0.1, "greedy", constraints=Constraints(breaklines=(line,)))
     assert isinstance(out, ConstrainedTin)
     assert_segments_honoured(out, graph)
     assert_within_counted(grid, out, 0.1)
@@ -179,7 +187,7 @@ def test_a_breakline_across_a_plane_is_a_chain_of_edges_and_changes_nothing_else
 def test_a_line_through_cell_centres_passes_through_the_tin_vertices_on_it():
     z = smooth_surface(17, 17, seed=3)
     line = Breakline(1, np.array([0.0, 16.0]), np.array([8.0, 8.0]), None, False)  # along row 8
-    grid, tin, graph, out = _run(z, 0.5, "greedy", constraints=Constraints(breaklines=(line,)))
+    grid, _, graph, out = _run(z, 0.5, "greedy", constraints=Constraints(breaklines=(line,)))
     assert_segments_honoured(out, graph)
     assert_within_counted(grid, out, 0.5)
     on_row = out.vertex_rows_exact == 8
@@ -190,7 +198,9 @@ def test_a_line_through_cell_centres_passes_through_the_tin_vertices_on_it():
 def test_hard_line_z_is_forced_and_soft_points_keep_the_surface():
     rows, cols = np.mgrid[0:17, 0:17]
     z = 0.1 * cols + 0.2 * rows
-    hard = Breakline(3, np.array([2.25, 14.5]), np.array([3.0, 12.75]), np.array([0.1 * 2.25 + 0.6, 0.1 * 14.5 + 0.2 * 12.75]), True)
+    hard = Breakline(
+        3, np.array([2.25, 14.5]), np.array([3.0, 12.75]), np.array([0.1 * 2.25 + 0.6, 0.1 * 14.5 + 0.2 * 12.75]), True
+    )
     soft = Breakline(4, np.array([1.4, 15.1]), np.array([14.3, 2.2]), None, False)
     grid, tin, graph, out = _run(z + 0.0, 0.5, "optimized", constraints=Constraints(breaklines=(hard, soft)))
     assert_segments_honoured(out, graph)
@@ -229,7 +239,12 @@ def test_a_hard_line_whose_z_is_far_from_the_dem_is_refused_by_feature_id():
 def test_a_tin_beyond_the_vertex_budget_is_refused():
     grid = grid_from_array(fractal_terrain(33, seed=1), GEOTRANSFORM)
     tin = grid_to_tin(grid, SimplifyOptions(1.0, 10, "greedy", "outline", 1))
-    graph = constraint_graph(Constraints(breaklines=(Breakline(1, np.array([0.0, 9]), np.array([0.0, 9]), None, True),)), grid.z, grid.valid, 1.0)
+    graph = constraint_graph(
+        Constraints(breaklines=(Breakline(1, np.array([0.0, 9]), np.array([0.0, 9]), None, True),)),
+        grid.z,
+        grid.valid,
+        1.0,
+    )
     with pytest.raises(InputError, match="MAX_VERTICES"):
         conform_tin(grid, tin, graph, 1.0, grid.valid)
 
@@ -291,7 +306,7 @@ def test_random_breaklines_on_a_fractal_terrain(seed):
     z = fractal_terrain(65, seed=seed, relief=200.0)
     rng = np.random.default_rng(seed)
     lines = random_breaklines(rng, *z.shape, 15)
-    grid, tin, graph, out = _run(z, 2.0, "optimized", "outline", Constraints(breaklines=lines))
+    grid, _, graph, out = _run(z, 2.0, "optimized", "outline", Constraints(breaklines=lines))
     assert_segments_honoured(out, graph)
     assert_within_counted(grid, out, 2.0)
     # The graph's segments, in world coordinates (the user's lines are the end-to-end tests').
@@ -327,7 +342,7 @@ def test_lakes_are_exactly_flat_their_cells_do_not_count_and_their_vertices_go(m
     rings = [random_polygon(rng, (20, 20), 12), random_polygon(rng, (46, 44), 10)]
     lakes = (FlatArea(11, (tuple(rings[0].T),), None), FlatArea(12, (tuple(rings[1].T),), 30.0))
     line = Breakline(13, np.array([2.0, 60.0]), np.array([30.0, 34.5]), None, True)  # through both lakes' sides
-    grid, tin, graph, out = _run(z, 1.0, method, constraints=Constraints(breaklines=(line,), flat_areas=lakes))
+    grid, _, graph, out = _run(z, 1.0, method, constraints=Constraints(breaklines=(line,), flat_areas=lakes))
     assert_segments_honoured(out, graph)
     world = [[_world(ring)] for ring in rings]
     assert_within_counted(grid, out, 1.0, lakes=world)
@@ -369,11 +384,15 @@ def test_random_lines_lakes_and_a_boundary_under_every_nodata_mode(method, mode)
     lone = np.setdiff1d(np.arange(len(out.vertices)), out.triangles.ravel())
     assert measured.n_uncovered == (len(lone) if mode == "holes" else 0)
     # Inside the boundary only: every triangle's centroid in the outer ring and out of its hole.
-    centroids = np.column_stack([out.vertex_cols_exact[out.triangles].mean(axis=1), out.vertex_rows_exact[out.triangles].mean(axis=1)])
+    centroids = np.column_stack(
+        [out.vertex_cols_exact[out.triangles].mean(axis=1), out.vertex_rows_exact[out.triangles].mean(axis=1)]
+    )
     near = np.zeros(len(centroids), dtype=bool)
     for ring in (outer, hole):
         near |= _distances_to_segments(centroids, ring, np.roll(ring, -1, axis=0)) <= SNAP_DISTANCE
     assert (near | (_inside_ring(centroids, outer) & ~_inside_ring(centroids, hole))).all()
-    assert_boundary_followed(grid.geotransform, grid.shape, out.vertices, out.triangles, boundary, tin.vertices, tin.triangles)
+    assert_boundary_followed(
+        grid.geotransform, grid.shape, out.vertices, out.triangles, boundary, tin.vertices, tin.triangles
+    )
     flat = out.triangle_flat == 0
     assert (out.vertices[out.triangles[flat], 2] == graph.flat_z[0]).all()

@@ -211,9 +211,11 @@ def test_segments_are_cut_where_they_leave_a_triangulation_with_holes():
     assert np.bincount(segment, minlength=3).tolist() == [2, 1, 2]
     for a, b in zip(p0, p1):
         assert mesh.contains(np.array([a[0] + b[0]]), np.array([a[1] + b[1]]), 2)[0]
-    vertex = mesh.insert_points(np.concatenate([p0, p1])[:, 0], np.concatenate([p0, p1])[:, 1], np.full(2 * len(p0), np.nan))
+    vertex = mesh.insert_points(
+        np.concatenate([p0, p1])[:, 0], np.concatenate([p0, p1])[:, 1], np.full(2 * len(p0), np.nan)
+    )
     assert (vertex >= 0).all()
-    chains, leaving = mesh.recover_segments(vertex[: len(p0)], vertex[len(p0) :], segment)
+    _, leaving = mesh.recover_segments(vertex[: len(p0)], vertex[len(p0) :], segment)
     assert len(leaving) == 0
     assert_valid(mesh, area)
     for a, b in zip(p0, p1):

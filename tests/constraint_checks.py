@@ -15,7 +15,8 @@ What is checked (the design's last section, notes/constraints_api.md):
 - :func:`check_breaklines`: every breakline segment, clipped to the grid's extent of cell centres
   (and to given polygons, e.g. a boundary), is covered by a chain of TIN edges whose vertices are
   all within :data:`SNAP` of it, from a vertex within :data:`SNAP` of its start to one near its
-  end; and no TIN edge crosses it: an edge crosses a segment when its ends are farther than
+  end (where it was clipped, the chain may run on past the cut along it); and no TIN edge crosses
+  it: an edge crosses a segment when its ends are farther than
   :data:`SNAP` from the segment's line on opposite sides and the segment's ends farther than
   :data:`SNAP` from the edge's line on opposite sides (such an edge separates the two ends of any
   chain that stays within the snap distance, so a TIN that honours the line has none);
@@ -299,20 +300,41 @@ class _Tin:
         return ids[verdict.astype(bool)]
 
 
-def _covered(tin, a, b, snap):
-    """Whether a chain of TIN edges within ``snap`` of segment ``ab`` (exact points) joins a vertex
-    within ``snap`` of ``a`` to one within ``snap`` of ``b``."""
+def _covered(tin, a, b, t0, t1, snap):
+    """Whether a chain of TIN edges within ``snap`` of segment ``ab`` (exact points) spans its
+    piece from parameter ``t0`` to ``t1``: it joins a vertex within ``snap`` of the piece's start
+    to one within ``snap`` of its end.  Where the piece was cut off the segment (by the grid's
+    extent or a polygon) the chain may reach beyond the cut, still along the segment: a vertex at
+    or past the cut counts."""
+    p, q = _at(a, b, t0), _at(a, b, t1)
     fa, fb = np.array([float(a[0]), float(a[1])]), np.array([float(b[0]), float(b[1])])
     ids = tin.vertices_near(np.minimum(fa, fb), np.maximum(fa, fb), snap + AMBIGUOUS)
-    near = tin.within(ids, _dist_to_segment(tin.points[ids], fa, fb), lambda p: _dist2_to_segment(p, a, b), snap)
+    near = tin.within(ids, _dist_to_segment(tin.points[ids], fa, fb), lambda v: _dist2_to_segment(v, a, b), snap)
     if near.size == 0:
         return False
-    starts = tin.within(
-        near, np.hypot(*(tin.points[near] - fa).T), lambda p: (p[0] - a[0]) ** 2 + (p[1] - a[1]) ** 2, snap
-    )
-    ends = tin.within(
-        near, np.hypot(*(tin.points[near] - fb).T), lambda p: (p[0] - b[0]) ** 2 + (p[1] - b[1]) ** 2, snap
-    )
+
+    def reaching(end, t, past):
+        """The near vertices within ``snap`` of ``end``, or, ``past`` (-1 before, +1 after), at or past
+        parameter ``t`` along the segment."""
+        fe = np.array([float(end[0]), float(end[1])])
+        found = tin.within(
+            near, np.hypot(*(tin.points[near] - fe).T), lambda v: (v[0] - end[0]) ** 2 + (v[1] - end[1]) ** 2, snap
+        )
+        if not past:
+            return found
+        u = fb - fa
+        length = float(np.hypot(*u))
+        # Signed distance past the cut, along the segment: within snap of "0 or more" is exact below.
+        beyond = past * (((tin.points[near] - fa) @ u) / length - float(t) * length)
+        verdict = np.where(beyond >= 0, 1, 0)
+        for k in np.flatnonzero(np.abs(beyond) <= AMBIGUOUS):
+            v = tin.exact[int(near[k])]
+            along = (v[0] - a[0]) * (b[0] - a[0]) + (v[1] - a[1]) * (b[1] - a[1])
+            verdict[k] = past * (along - t * ((b[0] - a[0]) ** 2 + (b[1] - a[1]) ** 2)) >= 0
+        return np.union1d(found, near[verdict.astype(bool)])
+
+    starts = reaching(p, t0, -1 if t0 > 0 else 0)
+    ends = reaching(q, t1, 1 if t1 < 1 else 0)
     if starts.size == 0 or ends.size == 0:
         return False
     local = np.full(len(tin.points), -1, dtype=np.int64)
@@ -394,18 +416,20 @@ def check_breaklines(
             clipped = _clip_to_box(a, b, cols - 1, rows - 1)
             if clipped is None:
                 continue
-            a, b = _at(a, b, clipped[0]), _at(a, b, clipped[1])
-            for i, j in _crossing_edges(tin, a, b, snap):
+            c0, c1 = clipped
+            inside_a, inside_b = _at(a, b, c0), _at(a, b, c1)
+            for i, j in _crossing_edges(tin, inside_a, inside_b, snap):
                 report.crossings.append((k, s, i, j))
             if not coverage:
                 continue
-            pieces = _pieces_inside(a, b, clip_rings) if clip_rings else [(Fraction(0), Fraction(1))]
+            pieces = _pieces_inside(inside_a, inside_b, clip_rings) if clip_rings else [(Fraction(0), Fraction(1))]
             for t0, t1 in pieces:
+                t0, t1 = c0 + t0 * (c1 - c0), c0 + t1 * (c1 - c0)  # along the whole segment
                 p, q = _at(a, b, t0), _at(a, b, t1)
                 if (q[0] - p[0]) ** 2 + (q[1] - p[1]) ** 2 <= (2 * Fraction(snap)) ** 2:
                     continue  # snapping may join its ends
                 report.checked_segments += 1
-                if not _covered(tin, p, q, snap):
+                if not _covered(tin, a, b, t0, t1, snap):
                     report.uncovered.append((k, s, p, q))
     return report
 

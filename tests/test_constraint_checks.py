@@ -101,6 +101,16 @@ def test_lines_are_clipped_to_the_extent_of_cell_centres():
     assert outside.checked_segments == 0
 
 
+def test_where_a_line_leaves_the_extent_its_chain_may_run_on_past_the_cut():
+    """A line 0.01 cells either side of column 0 leaves the extent at row 2.5, between vertices:
+    the chain up column 0 to row 3 (past the cut, within the snap distance of the line) covers
+    it; one that stops at row 2 does not."""
+    line = [world([[0.01, 0], [-0.01, 5]])]
+    assert check_breaklines(GT, SHAPE, *lattice_tin(), line).uncovered == []
+    short = check_breaklines(GT, SHAPE, *lattice_tin(keep=lambda c, r: r < 2), line)
+    assert len(short.uncovered) == 1
+
+
 def test_coverage_is_asked_only_within_the_given_polygons():
     vertices, triangles = lattice_tin(keep=lambda c, r: c < 3)
     line = [world([[0, 3], [6, 3]])]

@@ -1,26 +1,33 @@
 """The conforming stage: a whole run's ε-TIN made to honour the user's constraints.
 
 :func:`conform_tin` takes the TIN of a whole run (:func:`..tin.grid_tin.grid_to_tin` or
-:func:`..patches.patch_tin.patches_to_tin`) and a :class:`.lines.ConstraintGraph`, and changes the
-TIN only near the constraints:
+:func:`..patches.patch_tin.patches_to_tin`, any method and nodata mode) and a
+:class:`.lines.ConstraintGraph`, and changes the TIN only near the constraints (``stats`` counts
+how many input triangles changed):
 
 1. the TIN becomes a :class:`.triangulation.ConformingTriangulation` on the lattice of
-   ``LATTICE`` points a cell; the graph's segments are cut where they leave it (over voids, see
-   :func:`.triangulation.cut_at_outline`), their points inserted and the segments recovered by
-   Sloan's flips, split at the TIN vertices they pass through;
-2. elevations: graph points take the graph's z (soft points keep the surface's), vertices on hard
-   lines and shores their segment's z, vertices strictly inside a flat area its z, so every
-   triangle inside is exactly flat; the unconstrained vertices strictly inside are then removed;
-3. refinement: every counted valid cell farther than ε from the surface makes the worst cell of
+   ``LATTICE`` points a cell; the graph's segments are cut where they leave it, over voids
+   (:func:`.triangulation.cut_at_outline`: a breakline within ``sqrt(2) / 16`` cell of where it
+   leaves, inside the TIN; a lake shore or the boundary on the TIN's outline, within
+   ``sqrt(2) / 32`` cell where a sliver triangle between the outline and a nearer lattice point
+   can be cut off or added, :meth:`_Stage.bulge_outline`), their points inserted and the
+   segments recovered by Sloan's flips, split at the TIN vertices they pass through; graph
+   points take the graph's z (soft points keep the surface's), vertices on hard lines and shores
+   their segment's z;
+2. boundary: the triangles outside it are removed;
+3. flat areas: every vertex of a triangle inside one takes its z, so those triangles are exactly
+   flat, and the unconstrained vertices inside are removed;
+4. refinement: every counted valid cell farther than ε from the surface makes the worst cell of
    its triangle a vertex, at the DEM's value (on a hard line with Z, at the line's z: farther than
-   ε from the DEM there, the line is refused), until none is; cells are measured in exact lattice
-   arithmetic over the changed triangles only;
-4. boundary: the triangles outside it are removed;
+   ε from the DEM there, the line is refused by feature id), until none is; cells are measured
+   exactly on the lattice, over the changed triangles only;
 5. the independent evaluator (:func:`..tin.evaluate.evaluate_tin`) measures every counted cell:
    above ε, InternalError.
 
 Inside and outside of flat areas and of the boundary are decided by exact even-odd parity
-against the graph's closed rings of FLAT and BOUNDARY segments.
+against the graph's closed rings of FLAT and BOUNDARY segments.  Where a ring was cut at the TIN's
+outline on a far lattice point, the cells between the ring and the TIN's edges are set aside
+(``stats["cells_set_aside_at_cuts"]``): they count neither way.
 """
 
 from dataclasses import dataclass

@@ -61,7 +61,7 @@ from ..hints import IsCancelled, Progress
 from .canonical import canonical_lines
 from .compliant import compliant_partition
 from .constraints import HorizontalTriangles
-from .geometry import Line, clip_convex, on_segment, orientation, polygon_area, segments_meet
+from .geometry import Line, clip_convex, in_simple_polygon, on_segment, orientation, polygon_area, segments_meet
 from .separable import leaves
 from .stitch import constrained_triangulation, disjoint_shapes, terrain_of_shapes
 
@@ -171,8 +171,8 @@ def flat_terrain(
     vertex_sample = np.array(
         [sample_at.get(tuple(points[i]), -1) if i >= 0 else -1 for i in terrain.vertex_ids], dtype=np.int64
     )
-    corners = {tuple(c) for corners in shapes.values() for c in corners}
-    added = {tuple(p) for points_on in on_edges.values() for p in points_on} - corners
+    shape_corners = {tuple(corner) for ring in shapes.values() for corner in ring}
+    added = {tuple(p) for points_on in on_edges.values() for p in points_on} - shape_corners
     return FlatTerrain(
         vertices=terrain.vertices,
         triangles=terrain.triangles,
@@ -395,21 +395,10 @@ def polygon_triangles(rings: list) -> np.ndarray:
             "(Processing: Fix geometries)"
         ) from None
     exact_rings = [[tuple(map(Fraction, p)) for p in ring] for ring in open_rings]
-    inside = [
-        _inside_rings(tuple(sum(Fraction(vertices[v][k]) for v in face) / 3 for k in (0, 1)), exact_rings)
-        for face in faces
-    ]
+    # A centroid is on no ring's edge, so it is in the polygon when it is in an odd number of rings.
+    centroids = [tuple(sum(Fraction(vertices[v][k]) for v in face) / 3 for k in (0, 1)) for face in faces]
+    inside = [sum(in_simple_polygon(ring, centroid) for ring in exact_rings) % 2 == 1 for centroid in centroids]
     return vertices[faces[np.array(inside, dtype=bool)]].reshape(-1, 3, 2)
-
-
-def _inside_rings(p, rings):
-    """Even-odd rule for a point on no ring's edge; exact."""
-    inside = False
-    for ring in rings:
-        for (ax, ay), (bx, by) in zip(ring, ring[1:] + ring[:1]):
-            if (ay > p[1]) != (by > p[1]) and p[0] < ax + (p[1] - ay) * (bx - ax) / (by - ay):
-                inside = not inside
-    return inside
 
 
 @dataclass(frozen=True)

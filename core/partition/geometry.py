@@ -402,3 +402,17 @@ def on_segment(a, b, p, turn=None):
     if (orientation(a, b, p) if turn is None else turn) != 0:
         return False
     return min(a[0], b[0]) <= p[0] <= max(a[0], b[0]) and min(a[1], b[1]) <= p[1] <= max(a[1], b[1])
+
+
+def in_simple_polygon(ring, p):
+    """Is ``p`` in the closed simple polygon ``ring`` (either orientation, convex or not)?  Exact:
+    on an edge, or inside by the even-odd rule."""
+    p = tuple(Fraction(v) for v in p)
+    edges = [(tuple(map(Fraction, a)), tuple(map(Fraction, b))) for a, b in zip(ring, ring[1:] + ring[:1])]
+    if any(on_segment(a, b, p) for a, b in edges):
+        return True
+    inside = False
+    for (ax, ay), (bx, by) in edges:
+        if (ay > p[1]) != (by > p[1]) and p[0] < ax + (p[1] - ay) * (bx - ax) / (by - ay):
+            inside = not inside
+    return inside

@@ -47,6 +47,7 @@ from .geometry import (
     clip_convex,
     common_shear,
     convex_hull,
+    in_simple_polygon,
     on_segment,
     orientation,
     polygon_area,
@@ -451,8 +452,10 @@ def _rounded_outwards(exact_xy, rings, fixed, triangles):
     """Float vertices for exact ones such that each shape (a ring of vertex ids) still holds its
     exact self, so that a point on a shape's edge stays on or in the shape's triangles: corners
     that are no input point are pushed away from the shape's centre by a little more than their
-    rounding before they are rounded (corners at input points are floats already).  Plain
-    rounding where that would turn a triangle (never for shapes apart by more than the push)."""
+    rounding before they are rounded (corners at input points are floats already; one of them on
+    an edge between pushed corners leaves the float ring slightly reflex there, still holding the
+    exact shape).  Plain rounding for the corners of a triangle the push would turn (never for
+    shapes apart by more than the push)."""
     rounded = exact_xy.astype(np.float64)
     pushed = rounded.copy()
     for ring in rings:
@@ -467,14 +470,18 @@ def _rounded_outwards(exact_xy, rings, fixed, triangles):
             for v in movable:
                 pushed[v] = [float(c + (1 + Fraction(push)) * (p - c)) for p, c in zip(exact_xy[v], centre)]
             ring_floats = [tuple(map(float, pushed[v])) for v in ring]
-            if all(_in_polygon(ring_floats, corner) for corner in corners):
+            if all(in_simple_polygon(ring_floats, corner) for corner in corners):
                 break
             push *= 2
         else:
             pushed[ring] = rounded[ring]
-    if len(triangles) and (_Vertices(pushed).orientations(*triangles.T) <= 0).any():
-        return rounded
-    return pushed
+    # Where a pushed corner turns a triangle, its corners are rounded plainly instead (a few at most).
+    for _ in range(len(pushed)):
+        turned = triangles[_Vertices(pushed).orientations(*triangles.T) <= 0] if len(triangles) else triangles
+        if not len(turned):
+            return pushed
+        pushed[np.unique(turned)] = rounded[np.unique(turned)]
+    return rounded
 
 
 def _distance_to_line(p, a, b):

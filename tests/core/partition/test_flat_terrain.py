@@ -111,7 +111,20 @@ def _touches(triangle, point):
     return inside(counter_clockwise(triangle), point)
 
 
-def test_a_square_lake_with_an_island_is_one_flat_piece():
+def test_a_corner_on_a_shape_edge_does_not_leave_a_sliver_uncovered():
+    # Found by hypothesis: the input point (1, 1) lies on an edge of a shape between two corners
+    # that are no input point, so pushing them outwards before rounding leaves the float ring
+    # reflex at (1, 1); the old convex test refused every push, and plain rounding moved a hull
+    # corner inwards, leaving 2.7e-17 of the second triangle outside the TIN.
+    triangles = np.array([[[0.0, 1], [0, 2], [1, 1]], [[3, 0], [3, 2], [4, 0]]])
+    heights, samples = np.array([2.5, 2.5]), np.array([[0.5, 2.0, 2.0]])
+
+    terrain = flat_terrain(triangles, heights, PLANNED, samples)
+
+    assert_terrain_within(terrain, triangles, heights, samples)
+
+
+def test_a_square_lake_around_an_island_far_above_it():
     rings = [[[0, 0], [4, 0], [4, 4], [0, 4]], [[1, 1], [1, 2], [2, 2], [2, 1]]]
     triangles = polygon_triangles(rings)
     heights = np.full(len(triangles), 5.0)

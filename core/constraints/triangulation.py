@@ -500,7 +500,8 @@ class ConformingTriangulation(ConstrainedTriangulation):
             If a segment crosses a constrained edge (constraint segments must not cross).
         """
         mesh = FlipMesh(self.cols, self.rows, self.vertices, self.neighbours)
-        chains, leaving, pinned = [], [], ([], [], [])
+        chains, leaving = [], []
+        segment_of = self._segment_of
         for k, (a, b, s) in enumerate(
             zip(np.asarray(start).tolist(), np.asarray(end).tolist(), np.asarray(segment).tolist())
         ):
@@ -513,20 +514,16 @@ class ConformingTriangulation(ConstrainedTriangulation):
                 if stop == "hull":
                     leaving.append(k)
                     break
-                if crossing and (self.edge_segments(*np.array(crossing).T) >= 0).any():
+                if any(min(p, q) * KEY + max(p, q) in segment_of for p, q in crossing):
                     raise InternalError(f"internal error: constraint segment {s} crosses another one")
                 if crossing:
                     mesh.recover(a, at, crossing)
-                pinned[0].append(a)
-                pinned[1].append(at)
-                pinned[2].append(s)
+                segment_of[min(a, at) * KEY + max(a, at)] = s
                 if at != b:
                     chain.append(at)
                 a = at
             chains.append(np.array(chain, dtype=np.int64))
-            if pinned[0]:
-                self._pin(*pinned)
-                pinned = ([], [], [])
+        self._pinned = np.array(sorted(segment_of), dtype=np.int64)
         m = len(mesh.tri)
         self._vertices[:m] = np.array(mesh.tri, dtype=np.int64).reshape(-1, 3)
         self._neighbours[:m] = np.array(mesh.nb, dtype=np.int64).reshape(-1, 3)

@@ -427,7 +427,7 @@ def _clip(a, b, width, height, margin=0.0):
         p, delta = a[:, axis], d[:, axis]
         flat = delta == 0
         ok &= ~flat | ((p >= -margin) & (p <= top + margin))
-        with np.errstate(divide="ignore", invalid="ignore"):
+        with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
             lo, hi = (-margin - p) / delta, (top + margin - p) / delta
         t0 = np.where(flat, t0, np.maximum(t0, np.minimum(lo, hi)))
         t1 = np.where(flat, t1, np.minimum(t1, np.maximum(lo, hi)))
@@ -554,15 +554,17 @@ def _route(segments, hot, origin):
         lo_side, hi_side = centre[:, axis] - 0.5, centre[:, axis] + 0.5
         level = d[:, axis] == 0
         meets &= ~level | ((p[:, axis] >= lo_side) & (p[:, axis] < hi_side))
-        with np.errstate(divide="ignore", invalid="ignore"):
+        with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
             t_lo, t_hi = (lo_side - p[:, axis]) / d[:, axis], (hi_side - p[:, axis]) / d[:, axis]
         t0 = np.where(level, t0, np.maximum(t0, np.minimum(t_lo, t_hi)))
         t1 = np.where(level, t1, np.minimum(t1, np.maximum(t_lo, t_hi)))
         shut.append(np.where(level, np.nan, t_hi))
     # A single point on the open sides belongs to the neighbouring pixel.
     meets &= (t0 < t1) | ((t0 == t1) & (t0 != shut[0]) & (t0 != shut[1]))
-    segment, pixel, t0 = segment[meets], pixel[meets], t0[meets]
-    order = np.lexsort((t0, segment))
+    # The pieces of a segment in its pixels are disjoint intervals of t: their middles order them,
+    # even where one is a single point (a corner) that its neighbour's interval starts at.
+    segment, pixel, middle = segment[meets], pixel[meets], (t0 + t1)[meets]
+    order = np.lexsort((middle, segment))
     segment, pixel = segment[order], pixel[order]
     same = segment[1:] == segment[:-1]
     start, end = hot[pixel[:-1][same]], hot[pixel[1:][same]]
@@ -688,7 +690,8 @@ def _bucket_samples(x0, y0, x1, y1, side):
     y = y0[item] + t * (y1 - y0)[item]
     bx, by = np.floor(x / side).astype(np.int64), np.floor(y / side).astype(np.int64)
     # One entry per item and bucket: consecutive samples of an item mostly share buckets.
-    fresh = np.r_[True, (item[1:] != item[:-1]) | (bx[1:] != bx[:-1]) | (by[1:] != by[:-1])]
+    fresh = np.ones(len(item), dtype=bool)
+    fresh[1:] = (item[1:] != item[:-1]) | (bx[1:] != bx[:-1]) | (by[1:] != by[:-1])
     return item[fresh], bx[fresh], by[fresh]
 
 

@@ -6,6 +6,8 @@ from qgis.core import (
     QgsProcessingContext,
     QgsProcessingException,
     QgsProcessingOutputNumber,
+    QgsProcessingParameterFeatureSource,
+    QgsProcessingParameterField,
     QgsProcessingParameterFileDestination,
     QgsProcessingParameterNumber,
     QgsProcessingParameterString,
@@ -14,6 +16,7 @@ from qgis.core import (
 
 from ..core.compiled import NUMBA_AVAILABLE
 from ..core.dem_options import (
+    BREAKLINE_TYPE,
     DEFAULT_MAX_HOURS,
     METHOD,
     NODATA_MODE,
@@ -29,7 +32,8 @@ from ..core.realism.elevation_choice import Objective
 from ..core.tiles import Mesh2dmSink
 from ..core.tin.mesh2dm import write_2dm
 from .checked_algorithm import CheckedAlgorithm
-from .compat import NUMBER_DOUBLE, NUMBER_INTEGER, SOURCE_POINT, SOURCE_POLYGON
+from .compat import FIELD_PARAMETER_NUMERIC, NUMBER_DOUBLE, NUMBER_INTEGER, SOURCE_LINE, SOURCE_POINT, SOURCE_POLYGON
+from .constraint_layers import ConstraintReader
 from .features import (
     block_triangle_rows,
     block_vertex_rows,
@@ -40,6 +44,7 @@ from .features import (
 )
 from .help import short_help
 from .postprocessing import set_up_on_completion, tolerance_label
+from .raster import layer_geotransform
 from .realism_shared import report_choice, require_cone_solver
 from .styles import MESH_STYLE, TIN_STYLE, VERTEX_STYLE, elevation_range, write_style_beside
 from .tiled_run import LayerDem, LayerStream
@@ -53,6 +58,11 @@ class SimplifyDemAlgorithm(CheckedAlgorithm):
     OUTLINE_TOLERANCE = "OUTLINE_TOLERANCE"
     REALISM = "REALISM"
     RESERVE = "RESERVE"
+    BREAKLINES = "BREAKLINES"
+    BREAKLINE_TYPE = "BREAKLINE_TYPE"
+    FLAT_AREAS = "FLAT_AREAS"
+    FLAT_Z_FIELD = "FLAT_Z_FIELD"
+    BOUNDARY = "BOUNDARY"
     OUTPUT = "OUTPUT"
     OUTPUT_VERTICES = "OUTPUT_VERTICES"
     OUTPUT_MESH = "OUTPUT_MESH"
@@ -172,6 +182,7 @@ class SimplifyDemAlgorithm(CheckedAlgorithm):
                 "move by at least r·ε, at the cost of the vertices the finer refinement needs."
             ),
         )
+        self.add_constraint_parameters()
         # The tiled run's settings: advanced, as their defaults suit every raster.
         self.add(
             QgsProcessingParameterNumber(
@@ -239,8 +250,10 @@ class SimplifyDemAlgorithm(CheckedAlgorithm):
             self.tr(
                 "one PolygonZ feature per triangle, in the DEM's CRS, with tri_id, its vertex ids v1, v2, v3 "
                 "(counter-clockwise), max_error and n_samples over the valid cell centres in it, slope_deg, "
-                "aspect_deg (degrees clockwise from north, downslope; NULL when flat), over_void (1 over nodata) "
-                "and, with Partition and Automatic, patch_id (its planar patch, NULL outside patches)."
+                "aspect_deg (degrees clockwise from north, downslope; NULL when flat), over_void (1 over nodata), "
+                "with Partition and Automatic, patch_id (its planar patch, NULL outside patches) and, with "
+                "breaklines, flat areas or a boundary, constrained (which of its edges lie on them: 1 for v1-v2, "
+                "2 for v2-v3, 4 for v3-v1, added up)."
             ),
         )
         self.add_layer_output(
@@ -298,6 +311,84 @@ class SimplifyDemAlgorithm(CheckedAlgorithm):
             self.tr("the number of tiles the raster was simplified in, 1 when whole."),
         )
 
+    def add_constraint_parameters(self):
+        """Declare the vector constraints: breaklines and their type, flat areas and their z
+        field, and a boundary."""
+        self.add(
+            QgsProcessingParameterFeatureSource(self.BREAKLINES, self.tr("Breaklines"), [SOURCE_LINE], optional=True),
+            self.tr(
+                "lines the TIN must follow (road edges, ridges, river banks): each segment becomes TIN edges "
+                "that no other edge crosses, its vertices and the lines' crossings become TIN vertices (snapped "
+                "to at most 1/16 of a cell), and the layer is reprojected to the DEM's CRS; breaklines, flat "
+                "areas and a boundary need a whole run, not a tiled one."
+            ),
+        )
+        self.add_choice(
+            self.BREAKLINE_TYPE,
+            self.tr("Breakline type"),
+            BREAKLINE_TYPE,
+            self.tr(
+                "Hard lines give the TIN their elevations, the lines' Z where the layer has Z, else the DEM's "
+                "along them, and the TIN stays within ε of every valid cell; Soft lines only force the TIN's "
+                "edges, the elevations along them left to the refinement."
+            ),
+            advanced=True,
+            optional=True,
+        )
+        self.add(
+            QgsProcessingParameterFeatureSource(
+                self.FLAT_AREAS, self.tr("Flat areas"), [SOURCE_POLYGON], optional=True
+            ),
+            self.tr(
+                "polygons the TIN makes exactly flat (lakes, reservoirs: hydro-flattening), at the elevation "
+                "Flat area elevation field gives: horizontal triangles over the whole polygon, its outline a "
+                "breakline; the DEM cells inside are not measured for ε."
+            ),
+        )
+        self.add(
+            QgsProcessingParameterField(
+                self.FLAT_Z_FIELD,
+                self.tr("Flat area elevation field (empty: lowest DEM value inside)"),
+                None,
+                self.FLAT_AREAS,
+                FIELD_PARAMETER_NUMERIC,
+                optional=True,
+            ),
+            self.tr(
+                "the numeric field of Flat areas holding each area's elevation, in the DEM's z units; left "
+                "empty, or NULL for a feature, the lowest valid DEM value inside the polygon, as hydro-flattening "
+                "takes it."
+            ),
+        )
+        self.add(
+            QgsProcessingParameterFeatureSource(self.BOUNDARY, self.tr("Boundary"), [SOURCE_POLYGON], optional=True),
+            self.tr(
+                "polygons the TIN is clipped to, as an outer boundary (their holes kept): the TIN covers exactly "
+                "their area within the DEM's valid data, its outline on the boundary."
+            ),
+        )
+
+    def constraints(self, parameters, context, feedback, layer):
+        """The run's breaklines, flat areas and boundary as the core's ``Constraints``, in the
+        grid of the DEM ``layer`` (empty when none is given)."""
+        layers = {}
+        for name in (self.BREAKLINES, self.FLAT_AREAS, self.BOUNDARY):
+            if parameters.get(name) in (None, ""):
+                continue
+            source = self.parameterAsSource(parameters, name, context)
+            if source is None:
+                raise QgsProcessingException(self.invalidSourceError(parameters, name))
+            layers[name] = (name, source)
+        reader = ConstraintReader(layer.crs(), layer_geotransform(layer), context.transformContext(), feedback)
+        with self.core_errors():
+            return reader.constraints(
+                breaklines=layers.get(self.BREAKLINES),
+                hard=self.parameter_choice(parameters, self.BREAKLINE_TYPE, BREAKLINE_TYPE, context) == "hard",
+                flat_areas=layers.get(self.FLAT_AREAS),
+                flat_z_field=self.parameterAsString(parameters, self.FLAT_Z_FIELD, context),
+                boundary=layers.get(self.BOUNDARY),
+            )
+
     def checkParameterValues(self, parameters, context):
         # Core's checks, worded for the dialog: the value as given ("ten" reads as 0).
         try:
@@ -341,6 +432,7 @@ class SimplifyDemAlgorithm(CheckedAlgorithm):
         options = self.simplify_options(parameters, context)
         if options.realism is not None:
             require_cone_solver(self, Objective(options.realism))
+        constraints = self.constraints(parameters, context, feedback, layer)
         band = self.parameterAsInt(parameters, self.BAND, context)
         mesh_path = self.parameterAsFileOutput(parameters, self.OUTPUT_MESH, context)
         mesh_range = elevation_range(layer, band) if mesh_path else None
@@ -379,6 +471,7 @@ class SimplifyDemAlgorithm(CheckedAlgorithm):
                 run = simplify_dem(
                     LayerDem(layer, band),
                     options,
+                    constraints=constraints,
                     geographic=crs.isGeographic(),
                     sinks=streams,
                     progress=feedback.setProgress,
@@ -397,7 +490,13 @@ class SimplifyDemAlgorithm(CheckedAlgorithm):
     ):
         """Choose the whole run's realistic elevations, write its outputs and return its results."""
         tolerance = options.tolerance
-        if options.method in ("partition", "auto"):
+        if run.graph is not None:  # the conforming stage keeps no planar patches
+            feedback.pushInfo(
+                self.tr("Constraints: {} TIN edges lie on the breaklines, flat area outlines and boundary.").format(
+                    len(run.tin.breakline_segments)
+                )
+            )
+        elif options.method in ("partition", "auto"):
             self.log_patches(run.tin.stats, run.tin.n_patches, feedback)
         finished = self.choose_realism(run, options, crs.isGeographic(), feedback)
         tin = finished.tin

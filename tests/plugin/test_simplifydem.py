@@ -42,6 +42,11 @@ def test_parameters(algorithm):
         "OUTLINE_TOLERANCE": "number",
         "REALISM": "enum",
         "RESERVE": "number",
+        "BREAKLINES": "source",
+        "BREAKLINE_TYPE": "enum",
+        "FLAT_AREAS": "source",
+        "FLAT_Z_FIELD": "field",
+        "BOUNDARY": "source",
         "MEMORY_LIMIT": "number",
         "TILE_SIZE": "number",
         "WORKERS": "number",
@@ -53,7 +58,16 @@ def test_parameters(algorithm):
     }
     assert {p.name(): p.type() for p in algorithm.parameterDefinitions()} == expected
     optional = {p.name() for p in algorithm.parameterDefinitions() if p.flags() & PARAMETER_OPTIONAL}
-    assert optional == {"OUTPUT_VERTICES", "OUTPUT_MESH", "DASK_SCHEDULER"}
+    assert optional == {
+        "OUTPUT_VERTICES",
+        "OUTPUT_MESH",
+        "DASK_SCHEDULER",
+        "BREAKLINES",
+        "BREAKLINE_TYPE",
+        "FLAT_AREAS",
+        "FLAT_Z_FIELD",
+        "BOUNDARY",
+    }
     assert algorithm.parameterDefinition("BAND").defaultValue() == 1
     assert algorithm.parameterDefinition("TOLERANCE").defaultValue() == 1.0
     assert algorithm.parameterDefinition("MAX_VERTICES").defaultValue() == 0

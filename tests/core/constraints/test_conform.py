@@ -19,6 +19,7 @@ from dem_simplifier.core.constraints.lines import (
     SNAP_DISTANCE,
     Boundary,
     Breakline,
+    ConstraintGraph,
     Constraints,
     FlatArea,
     constraint_graph,
@@ -229,6 +230,28 @@ def _surface(tin, col, row):
     return h[t, 0] + w1[t] * (h[t, 1] - h[t, 0]) + w2[t] * (h[t, 2] - h[t, 0])
 
 
+def test_no_constraint_changes_nothing():
+    grid = grid_from_array(fractal_terrain(33, seed=2), GEOTRANSFORM)
+    tin = grid_to_tin(grid, SimplifyOptions(3.0))
+    empty = np.zeros(0, dtype=np.int64)
+    graph = ConstraintGraph(
+        u=empty,
+        v=empty,
+        z=np.zeros(0),
+        segments=np.zeros((0, 2), dtype=np.int64),
+        kind=np.zeros(0, dtype=np.uint8),
+        feature=empty,
+        z_from_dem=np.zeros(0, dtype=bool),
+        counted=grid.valid,
+        flat_cells=np.full(grid.shape, -1, dtype=np.int64),
+        flat_z=np.zeros(0),
+    )
+    out = conform_tin(grid, tin, graph, 3.0, grid.valid)
+    assert out.stats["input_triangles_unchanged"] == len(tin.triangles) == len(out.triangles)
+    np.testing.assert_array_equal(out.vertices, tin.vertices)
+    assert out.max_error == tin.max_error and not out.triangle_constrained.any()
+
+
 def test_a_hard_line_whose_z_is_far_from_the_dem_is_refused_by_feature_id():
     z = np.zeros((9, 9))
     line = Breakline(42, np.array([0.0, 8.0]), np.array([4.0, 4.0]), np.array([5.0, 5.0]), True)
@@ -352,6 +375,8 @@ def test_lakes_are_exactly_flat_their_cells_do_not_count_and_their_vertices_go(m
         assert inside.any()
         assert (out.vertices[out.triangles[inside], 2] == graph.flat_z[k]).all()
     assert graph.flat_z[1] == 30.0
+    # No void: the TIN's rings are the graph's exactly, no cell is set aside.
+    assert out.stats["cells_set_aside_at_cuts"] == 0
     # No free vertex is left strictly inside a lake: only those on constrained edges.
     points = np.column_stack([out.vertex_cols_exact, out.vertex_rows_exact])
     in_lake = np.zeros(len(points), dtype=bool)

@@ -289,8 +289,8 @@ if st is not None:
 
     SURFACES = {"smooth": smooth_surface, "fractal": fractal_window, "stepped": stepped_surface}
     GEOTRANSFORMS = {"oblong cells": GEOTRANSFORM, "unit cells": (0.0, 1.0, 0.0, 0.0, 0.0, -1.0)}
-    # A constraint's coordinates, in cells: rounded to 1/64 so that some fall on the lattice, some
-    # between its points; the lines' lengths at least this.
+    # A constraint's coordinates, in cells, are multiples of STEP: some fall on core's lattice of
+    # 1/16, some between its points.  Every segment of a line is MIN_LENGTH cells or longer.
     STEP = 1 / 64
     MIN_LENGTH = 1.0
 
@@ -299,8 +299,8 @@ if st is not None:
 
     @st.composite
     def terrains(draw, min_side=8, max_side=24):
-        """``(z, geotransform, tolerance)``: a generated surface of every valid cell, ε a fraction of
-        its relief."""
+        """``(z, geotransform, tolerance)``: a generated surface of every valid cell, of relief 100,
+        and ε from 2 % to 20 % of it."""
         rows, cols = draw(st.integers(min_side, max_side)), draw(st.integers(min_side, max_side))
         kind = draw(st.sampled_from(sorted(SURFACES)))
         cells = draw(st.sampled_from(sorted(GEOTRANSFORMS)))

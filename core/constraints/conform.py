@@ -148,7 +148,7 @@ class _Stage:
             tin.vertex_col * LATTICE, tin.vertex_row * LATTICE, tin.vertices[:, 2], tin.triangles
         )
         self.n_input = len(tin.vertices)
-        self.input_keys = _triangle_keys(self.mesh.vertices, self.n_input)
+        self.input_triangles = np.sort(self.mesh.vertices, axis=1)
         self.z_changed = np.zeros(self.n_input, dtype=bool)
         self.stats = {"input_triangles": len(tin.triangles), "input_vertices": self.n_input}
 
@@ -309,6 +309,13 @@ class _Stage:
         z[is_graph] = graph.z[order[where[is_graph]]]
         return z
 
+    def input_triangles_kept(self, triangles):
+        """Which of ``triangles`` are triangles of the input TIN (the same three vertices)."""
+        rows = np.sort(triangles, axis=1)
+        _, ids = np.unique(np.concatenate([self.input_triangles, rows]), axis=0, return_inverse=True)
+        ids = ids.ravel()
+        return np.isin(ids[len(self.input_triangles) :], ids[: len(self.input_triangles)])
+
     def set_z(self, vertices, z):
         self.mesh.set_z(vertices, z)
         old = vertices[vertices < self.n_input]
@@ -368,10 +375,10 @@ class _Stage:
         """Insert the worst counted cell of every triangle farther than ε, until none is."""
         mesh, grid = self.mesh, self.grid
         counted = self.counted_cells
-        now = _triangle_keys(mesh.vertices, self.n_input)
         changed_z = np.zeros(len(mesh.cols), dtype=bool)
         changed_z[: self.n_input] = self.z_changed
-        open_triangles = np.flatnonzero(~np.isin(now, self.input_keys) | changed_z[mesh.vertices].any(axis=1))
+        kept = self.input_triangles_kept(mesh.vertices)
+        open_triangles = np.flatnonzero(~kept | changed_z[mesh.vertices].any(axis=1))
         self.stats["measured_triangles"] = len(open_triangles)
         rounds = inserted = 0
         while len(open_triangles):
@@ -503,8 +510,7 @@ class _Stage:
         m = len(mesh.vertices)
         self.triangle_flat = self.lakes() if len(self.graph.flat_z) and m else np.full(m, -1, dtype=np.int64)
         triangles = mesh.vertices.copy()
-        keys = _triangle_keys(triangles, self.n_input)
-        unchanged = int(np.count_nonzero(np.isin(keys, self.input_keys)))
+        unchanged = int(np.count_nonzero(self.input_triangles_kept(triangles)))
         slot_segment = mesh.slot_segments()
         # Vertices: those of triangles, and the input's vertices of no triangle at counted cells.
         n = len(mesh.cols)
@@ -581,14 +587,6 @@ class _Stage:
             breakline_kind=self.graph.kind[segment].astype(np.uint8),
             stats=dict(self.stats),
         )
-
-
-def _triangle_keys(triangles, n_input):
-    """A key of each triangle's vertex set among the input's ``n_input`` vertices; triangles with
-    a new vertex get keys no input triangle has (-1)."""
-    t = np.sort(np.asarray(triangles, dtype=np.int64), axis=1)
-    keys = (t[:, 0] * n_input + t[:, 1]) * n_input + t[:, 2]
-    return np.where(t[:, 2] < n_input, keys, -1)
 
 
 def _cells_in_triangles(mesh, triangles, shape, corners=True):

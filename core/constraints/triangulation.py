@@ -5,15 +5,17 @@ convex, with holes) and takes constraints into it: points are inserted in batche
 split in three, an edge in two or four) with Lawson's flips restoring the Delaunay property
 around them, never across a constrained edge; segments are recovered by Sloan's edge flipping
 (:class:`..patches.cdt.FlipMesh`), split where they pass through a vertex; a point inserted on a
-constrained edge splits the constraint.  Every predicate is exact in int64 on the lattice
-(:mod:`..tin.triangulation`), in-circle tests included.  Storage is that of
+constrained edge splits the constraint.  Every predicate is exact on the lattice
+(:mod:`..tin.triangulation`).  Storage is that of
 :class:`..tin.triangulation.LatticeTriangulation`: counter-clockwise triangles in ``(col, row)``
 axes, ``neighbours[t, i]`` across edge ``vertices[t, i] -> vertices[t, (i + 1) % 3]``, -1 on the
 outline; each constrained edge remembers the constraint segment it is part of.
 
 Segments that leave the triangulation (over voids, outside a non-convex outline) are cut where
-they leave it by :func:`cut_at_outline`; the cut point is the lattice point inside the
-triangulation nearest the crossing (see there for how far that is).
+they leave it by :func:`cut_at_outline`, on the outline edge or just inside (see there for how
+far the cut point may be from the crossing); :meth:`ConformingTriangulation.add_outline_triangle`
+and :meth:`ConformingTriangulation.cut_off_corner` let a caller first put an outline vertex
+nearer a crossing.  In-circle tests are exact too (int64, or Python integers on large spans).
 """
 
 import numpy as np

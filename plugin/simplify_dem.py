@@ -46,7 +46,7 @@ from .help import short_help
 from .postprocessing import set_up_on_completion, tolerance_label
 from .raster import layer_geotransform
 from .realism_shared import report_choice, require_cone_solver
-from .styles import MESH_STYLE, TIN_STYLE, VERTEX_STYLE, elevation_range, write_style_beside
+from .styles import CONSTRAINED_TIN_STYLE, MESH_STYLE, TIN_STYLE, VERTEX_STYLE, elevation_range, write_style_beside
 from .tiled_run import LayerDem, LayerStream
 
 
@@ -511,11 +511,12 @@ class SimplifyDemAlgorithm(CheckedAlgorithm):
 
         results = finished.named_results()
         label = tolerance_label(tolerance, layer, band)
+        style = TIN_STYLE if run.graph is None else CONSTRAINED_TIN_STYLE
         with self.outputs_removed_on_failure():
             results[self.OUTPUT] = self.write_layer(
-                parameters, self.OUTPUT, context, triangle_rows(tin), crs, feedback, TIN_STYLE
+                parameters, self.OUTPUT, context, triangle_rows(tin), crs, feedback, style
             )
-            set_up_on_completion(context, results[self.OUTPUT], style=TIN_STYLE, name=self.tr("TIN ({})").format(label))
+            set_up_on_completion(context, results[self.OUTPUT], style=style, name=self.tr("TIN ({})").format(label))
             vertices_id = self.write_layer(
                 parameters, self.OUTPUT_VERTICES, context, vertex_rows(tin), crs, feedback, VERTEX_STYLE
             )

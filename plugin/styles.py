@@ -19,6 +19,7 @@ from qgis.PyQt.QtXml import QDomDocument
 
 from ..core.gpkg import write_style
 from ..core.styles import (
+    CONSTRAINED_TIN_STYLE,
     ELEVATION_STYLE,
     ERROR_STYLE,
     MESH_STYLE,
@@ -37,6 +38,7 @@ from .compat import STATISTICS_MIN_MAX
 
 # What the algorithms take from here: the core's styles and what needs QGIS.
 __all__ = [
+    "CONSTRAINED_TIN_STYLE",
     "ELEVATION_STYLE",
     "ERROR_STYLE",
     "MESH_STYLE",

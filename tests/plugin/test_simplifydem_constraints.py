@@ -13,7 +13,7 @@ from osgeo import gdal, ogr, osr
 from terrain import fractal_terrain
 
 from dem_simplifier.core.sampling import grid_positions
-from dem_simplifier.core.styles import TIN_STYLE
+from dem_simplifier.core.styles import CONSTRAINED_TIN_STYLE, TIN_STYLE
 
 ALGORITHM = "demsimplifier:simplifydem"
 UTM = 32613
@@ -496,11 +496,12 @@ def test_the_tin_layer_marks_exactly_the_edges_on_the_constraints(constrained_ru
     _, _, plain_rows, _ = constrained_run["plain"]
     fields = ogr_fields(constrained_run, "constrained")
 
-    # The field comes after the TIN's own, only in a run with constraints (as patch_id with Partition),
-    # and the layer opens with the TIN's default style all the same.
+    # The field comes after the TIN's own, only in a run with constraints (as patch_id with Partition);
+    # the layer opens with the style that draws them.
     assert fields == [*TIN_FIELDS, "constrained"]
     path = constrained_run["constrained"][0]["OUTPUT"].split("|")[0]
-    assert default_styles(path) == {"constrained": shipped_style(TIN_STYLE)}
+    assert default_styles(path) == {"constrained": shipped_style(CONSTRAINED_TIN_STYLE)}
+    assert default_styles(constrained_run["plain"][0]["OUTPUT"].split("|")[0]) == {"plain": shipped_style(TIN_STYLE)}
     assert ogr_fields(constrained_run, "plain") == TIN_FIELDS and len(plain_rows[0]) == len(TIN_FIELDS)
     edges = flagged_edges(corners, rows, "constrained")
     assert edges
@@ -647,3 +648,42 @@ def test_the_methods_realism_and_nodata_modes_keep_the_constraints(run, dem, tmp
     assert_flat(GEOTRANSFORM, grid.z, grid.valid, vertices, triangles, lake)  # the lowest DEM value inside
     error = counted_error(GEOTRANSFORM, grid.z, grid.valid, vertices, triangles, (lake,))
     assert error.max_error <= TOLERANCE and results["MAX_ERROR"] <= TOLERANCE
+
+
+def test_the_constrained_style_is_the_slope_style_drawing_the_marked_edges(constrained_run):
+    from qgis.core import QgsExpression, QgsExpressionContext, QgsExpressionContextUtils, QgsVectorLayer
+
+    from dem_simplifier.plugin.styles import apply_style
+
+    results, corners, rows, _ = constrained_run["constrained"]
+    tin = QgsVectorLayer(results["OUTPUT"], "tin", "ogr")
+    slope = QgsVectorLayer("Polygon?field=slope_deg:double", "slope", "memory")
+    apply_style(slope, TIN_STYLE)
+    # Loaded from the GeoPackage: the same classes and fills as the slope style's, a line layer on each.
+    constrained_ranges, slope_ranges = tin.renderer().ranges(), slope.renderer().ranges()
+    assert tin.renderer().classAttribute() == slope.renderer().classAttribute() == "slope_deg"
+    assert [(r.lowerValue(), r.upperValue(), r.label()) for r in constrained_ranges] == [
+        (r.lowerValue(), r.upperValue(), r.label()) for r in slope_ranges
+    ]
+    expressions = set()
+    for drawn, plain in zip(constrained_ranges, slope_ranges):
+        symbol, reference = drawn.symbol(), plain.symbol()
+        assert symbol.symbolLayerCount() == 2 and reference.symbolLayerCount() == 1
+        assert symbol.symbolLayer(0).properties() == reference.symbolLayer(0).properties()
+        assert symbol.symbolLayer(1).layerType() == "GeometryGenerator"
+        expressions.add(symbol.symbolLayer(1).geometryExpression())
+    (expression,) = expressions
+    # The generator draws exactly the edges the field marks, triangle by triangle.
+    drawn_edges = set()
+    context = QgsExpressionContext(QgsExpressionContextUtils.globalProjectLayerScopes(tin))
+    generator = QgsExpression(expression)
+    generator.prepare(context)
+    for feature in tin.getFeatures():
+        context.setFeature(feature)
+        geometry = generator.evaluate(context)
+        assert not generator.hasEvalError(), generator.evalErrorString()
+        for line in [] if geometry is None or geometry.isNull() else geometry.constGet():
+            points = [(point.x(), point.y(), point.z()) for point in line.vertices()]
+            assert len(points) == 2
+            drawn_edges.add(tuple(sorted(points)))
+    assert drawn_edges == flagged_edges(corners, rows, "constrained")

@@ -687,3 +687,43 @@ def test_the_constrained_style_is_the_slope_style_drawing_the_marked_edges(const
             assert len(points) == 2
             drawn_edges.add(tuple(sorted(points)))
     assert drawn_edges == flagged_edges(corners, rows, "constrained")
+
+
+def test_the_bundled_front_range_with_its_river_and_lake(run, tmp_path, recording_feedback):
+    """A real case: the bundled DEM (geographic WGS 84) with a river down its longest valley and a
+    lake in a basin (tests/constraint_cases.py), drawn as GeoPackage layers."""
+    from constraint_cases import front_range_case
+    from constraint_checks import assert_breaklines_honoured, assert_flat, counted_error
+    from sample_dems import FRONT_RANGE
+
+    case = front_range_case()
+    (river,) = case.lines
+    (lake,) = case.lakes
+    lines = geopackage_layer(
+        tmp_path / "river.gpkg", "LineString", [f"LINESTRING ({wkt_points(river.coordinates)})"], epsg=4326
+    )
+    lakes = geopackage_layer(
+        tmp_path / "lake.gpkg", "Polygon", [f"POLYGON ({', '.join(ring(r.tolist()) for r in lake.rings)})"], epsg=4326
+    )
+    output = tmp_path / "tin.gpkg"
+
+    results = run(
+        ALGORITHM,
+        {
+            "INPUT": str(FRONT_RANGE),
+            "BAND": 1,
+            "TOLERANCE": case.tolerance,
+            "BREAKLINES": str(lines),
+            "FLAT_AREAS": str(lakes),
+            "OUTPUT": str(output),
+        },
+        feedback=recording_feedback,
+    )
+
+    vertices, triangles = mesh_of(read_tin(output)[0])
+    assert_breaklines_honoured(case.geotransform, case.shape, vertices, triangles, [river.coordinates])
+    assert_flat(case.geotransform, case.z, case.valid, vertices, triangles, lake.rings)
+    error = counted_error(case.geotransform, case.z, case.valid, vertices, triangles, (lake.rings,))
+    assert error.n_uncovered == 0 and error.max_error <= case.tolerance
+    assert results["MAX_ERROR"] <= case.tolerance
+    assert not any("Reprojected" in info for info in recording_feedback.infos)  # already in the DEM's CRS

@@ -22,8 +22,9 @@ from .tiles.sinks import TRIANGLE_FIELDS, VERTEX_FIELDS
 PATCH_FIELD = ("patch_id", np.int64)
 # Which of a triangle's edges lie on the run's breaklines, flat area outlines or boundary, only in
 # the TIN layer of a run with any: bit 0 (1) for the edge v1-v2, bit 1 (2) for v2-v3, bit 2 (4) for
-# v3-v1, added up (0 for none); LandXML exports write them as breaklines (.exports.landxml).
-CONSTRAINED_FIELD = ("constrained", np.int64)
+# v3-v1, added up (0 for none); LandXML exports write them as breaklines (.exports.landxml).  Ten
+# characters at most, as every field here: a Shapefile cuts longer names.
+CONSTRAINED_FIELD = ("constraint", np.int64)
 SAMPLE_FIELDS = (("z", np.float64), ("row", np.int64), ("col", np.int64))
 # Layers of other TINs: the TIN layer's ids (vertex_id and z; tri_id, v1, v2, v3) and their own fields.
 POINT_VERTEX_FIELDS = VERTEX_FIELDS[:2] + (("point_fid", np.int64),)
@@ -67,7 +68,7 @@ class LayerRows:
 def triangle_rows(tin):
     """The TIN layer of the core ``Tin`` ``tin``: one PolygonZ row per triangle, with the
     triangle fields, for a TIN of the partition method ``patch_id`` and, for a TIN made with
-    constraints (a ``ConstrainedTin``), ``constrained``."""
+    constraints (a ``ConstrainedTin``), ``constraint``."""
     triangles = tin.triangles
     fields = TRIANGLE_FIELDS
     columns = (

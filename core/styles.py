@@ -22,7 +22,7 @@ STYLES = Path(__file__).resolve().parent.parent / "resources" / "styles"
 # (resources/styles also has tin_max_error.qml, graduated by each triangle's share of the
 # largest error).
 TIN_STYLE = "tin_slope.qml"
-# The same, with the edges a run's constraints mark (the constrained field) drawn over it as blue
+# The same, with the edges a run's constraints mark (the constraint field) drawn over it as blue
 # lines by a geometry generator: for the TINs of runs with breaklines, flat areas or a boundary.
 CONSTRAINED_TIN_STYLE = "tin_constrained.qml"
 VERTEX_STYLE = "tin_vertices.qml"

@@ -144,7 +144,7 @@ class ExportTinAlgorithm(CheckedAlgorithm):
             self.tr(
                 "the file to write, its format chosen by its extension: .glb, .obj (a .mtl of the same name is "
                 "written beside it), .ply, .stl or .xml (LandXML 1.2, with the edges of a TIN made with "
-                "breaklines, flat areas or a boundary, its constrained field, as breaklines)."
+                "breaklines, flat areas or a boundary, its constraint field, as breaklines)."
             ),
         )
         for name, label, help_text in self.NUMBERS:

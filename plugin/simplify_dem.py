@@ -252,7 +252,7 @@ class SimplifyDemAlgorithm(CheckedAlgorithm):
                 "(counter-clockwise), max_error and n_samples over the valid cell centres in it, slope_deg, "
                 "aspect_deg (degrees clockwise from north, downslope; NULL when flat), over_void (1 over nodata), "
                 "with Partition and Automatic, patch_id (its planar patch, NULL outside patches) and, with "
-                "breaklines, flat areas or a boundary, constrained (which of its edges lie on them: 1 for v1-v2, "
+                "breaklines, flat areas or a boundary, constraint (which of its edges lie on them: 1 for v1-v2, "
                 "2 for v2-v3, 4 for v3-v1, added up)."
             ),
         )

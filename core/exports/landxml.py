@@ -26,7 +26,7 @@ shortest decimal that reads back to the same value: the file holds the mesh exac
 written in blocks of points and faces (formatted in C a block at a time), never as one string.
 
 A TIN made with breaklines, flat areas or a boundary records its constrained edges (the triangle
-layer's ``constrained`` field, :data:`..layers.CONSTRAINED_FIELD`); :func:`breakline_chains` joins
+layer's ``constraint`` field, :data:`..layers.CONSTRAINED_FIELD`); :func:`breakline_chains` joins
 them into polylines, each written as a ``<Breakline>`` of the surface's ``<SourceData>``, the
 "standard" type (an ordinary breakline: civil software keeps it as a TIN edge), with its points'
 northing, easting and elevation as the surface's points have them.
@@ -221,11 +221,17 @@ def breakline_chains(mesh, edges):
 def constrained_edges(corners, constrained):
     """The ends of the constrained edges of triangles given by their ``corners`` (m, 3, 3) and
     ``constrained`` (m,) bit masks: bit i set when the edge from corner i to corner (i + 1) % 3
-    is constrained (:data:`..layers.CONSTRAINED_FIELD`); NaN (a NULL field) sets none.
+    is constrained, the corners counter-clockwise from the first, v1
+    (:data:`..layers.CONSTRAINED_FIELD`); NaN (a NULL field) sets none.  A triangle read
+    clockwise was turned round by its format (a Shapefile's rings are clockwise), from the same
+    first corner: it is turned back.
 
     Returns an ndarray of shape (k, 2, 3), for :func:`breakline_chains`.
     """
     corners = np.asarray(corners, dtype=np.float64).reshape(-1, 3, 3)
+    b, c = (corners[:, i, :2] - corners[:, 0, :2] for i in (1, 2))
+    clockwise = b[:, 0] * c[:, 1] - b[:, 1] * c[:, 0] < 0
+    corners = np.where(clockwise[:, None, None], corners[:, [0, 2, 1]], corners)
     masks = np.nan_to_num(np.asarray(constrained, dtype=np.float64), nan=0.0).astype(np.int64)
     ends = [np.stack([corners[:, i], corners[:, (i + 1) % 3]], axis=1)[masks & (1 << i) != 0] for i in range(3)]
     return np.concatenate(ends).reshape(-1, 2, 3)

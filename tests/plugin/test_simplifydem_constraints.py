@@ -1,7 +1,7 @@
 """demsimplifier:simplifydem with breaklines, flat areas and a boundary: the layers read into the
 core's constraints (memory and GeoPackage layers, another CRS, with and without Z, multi-part,
 features without geometry, refusals naming the feature), the runs through processing.run and
-qgis_process, the TIN layer's constrained field, and the LandXML export of its breaklines."""
+qgis_process, the TIN layer's constraint field, and the LandXML export of its breaklines."""
 
 import json
 import re
@@ -331,14 +331,14 @@ def test_a_bad_feature_is_refused_naming_its_id(run, dem, tmp_path, parameter, g
 
 
 def lattice_tin_layer(path, size=6):
-    """A GeoPackage TIN of a size × size lattice (two triangles a square, UTM) whose constrained
+    """A GeoPackage TIN of a size × size lattice (two triangles a square, UTM) whose constraint
     field marks its hull's edges, as a run with a boundary marks them; returns the hull's corners
     in order around it."""
     srs = osr.SpatialReference()
     srs.ImportFromEPSG(UTM)
     dataset = ogr.GetDriverByName("GPKG").CreateDataSource(str(path))
     layer = dataset.CreateLayer("tin", srs, ogr.wkbPolygon25D)
-    layer.CreateField(ogr.FieldDefn("constrained", ogr.OFTInteger))
+    layer.CreateField(ogr.FieldDefn("constraint", ogr.OFTInteger))
 
     def corner(i, j):
         return (*world(j, i), 1500.0 + i + 2 * j)
@@ -348,11 +348,12 @@ def lattice_tin_layer(path, size=6):
 
     for i in range(size - 1):
         for j in range(size - 1):
-            for triangle in (((i, j), (i, j + 1), (i + 1, j + 1)), ((i, j), (i + 1, j + 1), (i + 1, j))):
+            # Counter-clockwise on the map (rows go south), as a TIN layer's triangles are.
+            for triangle in (((i, j), (i + 1, j + 1), (i, j + 1)), ((i, j), (i + 1, j), (i + 1, j + 1))):
                 feature = ogr.Feature(layer.GetLayerDefn())
                 points = [corner(*cell) for cell in triangle]
                 feature.SetGeometry(ogr.CreateGeometryFromWkt(f"POLYGON Z ({ring(points)})"))
-                feature["constrained"] = sum(1 << k for k in range(3) if on_hull(triangle[k], triangle[(k + 1) % 3]))
+                feature["constraint"] = sum(1 << k for k in range(3) if on_hull(triangle[k], triangle[(k + 1) % 3]))
                 layer.CreateFeature(feature)
     dataset = None
     around = [(0, j) for j in range(size)] + [(i, size - 1) for i in range(1, size)]
@@ -377,7 +378,7 @@ def test_exporttin_writes_the_constrained_edges_as_landxml_breaklines(run, tmp_p
     forward = np.roll(hull, -start, axis=0)
     backward = np.roll(hull[::-1], -(len(hull) - 1 - start), axis=0)
     assert any(np.array_equal(points[:-1], way) for way in (forward, backward))
-    assert "1 breaklines written, joined from the edges the constrained field marks." in recording_feedback.infos
+    assert "1 breaklines written, joined from the edges the constraint field marks." in recording_feedback.infos
 
 
 # The constraints of the runs, in grid coordinates: a river across the DEM, a lake with an island
@@ -472,7 +473,7 @@ def test_a_constrained_run_honours_the_river_the_lake_and_the_boundary(constrain
 
 
 def flagged_edges(corners, rows, field):
-    """The edges the constrained field marks, as sorted pairs of corner tuples, each once."""
+    """The edges the constraint field marks, as sorted pairs of corner tuples, each once."""
     edges = set()
     for triangle, row in zip(corners.tolist(), rows):
         mask = row[field]
@@ -498,12 +499,12 @@ def test_the_tin_layer_marks_exactly_the_edges_on_the_constraints(constrained_ru
 
     # The field comes after the TIN's own, only in a run with constraints (as patch_id with Partition);
     # the layer opens with the style that draws them.
-    assert fields == [*TIN_FIELDS, "constrained"]
+    assert fields == [*TIN_FIELDS, "constraint"]
     path = constrained_run["constrained"][0]["OUTPUT"].split("|")[0]
     assert default_styles(path) == {"constrained": shipped_style(CONSTRAINED_TIN_STYLE)}
     assert default_styles(constrained_run["plain"][0]["OUTPUT"].split("|")[0]) == {"plain": shipped_style(TIN_STYLE)}
     assert ogr_fields(constrained_run, "plain") == TIN_FIELDS and len(plain_rows[0]) == len(TIN_FIELDS)
-    edges = flagged_edges(corners, rows, "constrained")
+    edges = flagged_edges(corners, rows, "constraint")
     assert edges
     # Every marked edge lies along the river, the lake's shore or the boundary, both its ends and
     # its middle within the snap distance of one of their segments…
@@ -524,7 +525,7 @@ def test_the_tin_layer_marks_exactly_the_edges_on_the_constraints(constrained_ru
     for triangle, row in zip(corners.tolist(), rows):
         for k in range(3):
             edge = tuple(sorted((tuple(triangle[k]), tuple(triangle[(k + 1) % 3]))))
-            marks.setdefault(edge, []).append(bool(row["constrained"] & (1 << k)))
+            marks.setdefault(edge, []).append(bool(row["constraint"] & (1 << k)))
     assert all(len(set(flags)) == 1 for flags in marks.values())
 
 
@@ -558,7 +559,7 @@ def test_the_landxml_export_of_a_constrained_tin_has_its_breaklines(run, constra
             edge = tuple(sorted((tuple(a), tuple(b))))
             assert edge not in written, "each constrained edge is in one breakline, once"
             written.add(edge)
-    assert written == flagged_edges(corners, rows, "constrained")
+    assert written == flagged_edges(corners, rows, "constraint")
 
 
 def test_constraints_on_a_tiled_run_are_refused_before_any_output(run, dem, tmp_path):
@@ -620,7 +621,7 @@ def test_qgis_process_runs_with_constraint_files_and_says_the_reprojection(qgis_
     assert "Reprojected BREAKLINES from EPSG:4326 to EPSG:32613." in report["log"]["info"]
     corners, rows = read_tin(output)
     assert len(corners) == report["results"]["TRIANGLE_COUNT"]
-    assert layer_fields(output) == [*TIN_FIELDS, "constrained"] and any(row["constrained"] for row in rows)
+    assert layer_fields(output) == [*TIN_FIELDS, "constraint"] and any(row["constraint"] for row in rows)
 
 
 @pytest.mark.parametrize(
@@ -651,7 +652,7 @@ def test_the_methods_realism_and_nodata_modes_keep_the_constraints(run, dem, tmp
 
 
 def test_the_constrained_style_is_the_slope_style_drawing_the_marked_edges(constrained_run):
-    from qgis.core import QgsExpression, QgsExpressionContext, QgsExpressionContextUtils, QgsVectorLayer
+    from qgis.core import QgsVectorLayer
 
     from dem_simplifier.plugin.styles import apply_style
 
@@ -674,19 +675,27 @@ def test_the_constrained_style_is_the_slope_style_drawing_the_marked_edges(const
         expressions.add(symbol.symbolLayer(1).geometryExpression())
     (expression,) = expressions
     # The generator draws exactly the edges the field marks, triangle by triangle.
-    drawn_edges = set()
-    context = QgsExpressionContext(QgsExpressionContextUtils.globalProjectLayerScopes(tin))
+    assert drawn_edges(tin, expression) == flagged_edges(corners, rows, "constraint")
+
+
+def drawn_edges(layer, expression):
+    """The edges the geometry generator ``expression`` draws over the layer's triangles, as
+    sorted pairs of corner tuples, each once."""
+    from qgis.core import QgsExpression, QgsExpressionContext, QgsExpressionContextUtils
+
+    edges = set()
+    context = QgsExpressionContext(QgsExpressionContextUtils.globalProjectLayerScopes(layer))
     generator = QgsExpression(expression)
     generator.prepare(context)
-    for feature in tin.getFeatures():
+    for feature in layer.getFeatures():
         context.setFeature(feature)
         geometry = generator.evaluate(context)
         assert not generator.hasEvalError(), generator.evalErrorString()
         for line in [] if geometry is None or geometry.isNull() else geometry.constGet():
             points = [(point.x(), point.y(), point.z()) for point in line.vertices()]
             assert len(points) == 2
-            drawn_edges.add(tuple(sorted(points)))
-    assert drawn_edges == flagged_edges(corners, rows, "constrained")
+            edges.add(tuple(sorted(points)))
+    return edges
 
 
 def test_the_bundled_front_range_with_its_river_and_lake(run, tmp_path, recording_feedback):
@@ -727,3 +736,27 @@ def test_the_bundled_front_range_with_its_river_and_lake(run, tmp_path, recordin
     assert error.n_uncovered == 0 and error.max_error <= case.tolerance
     assert results["MAX_ERROR"] <= case.tolerance
     assert not any("Reprojected" in info for info in recording_feedback.infos)  # already in the DEM's CRS
+
+
+def test_a_shapefile_keeps_the_field_and_exports_its_breaklines(run, dem, tmp_path):
+    from landxml_checks import read_surface
+    from qgis.core import QgsVectorLayer
+
+    layers = constraint_layers(tmp_path)
+    output = tmp_path / "tin.shp"
+
+    simplify(run, dem, output, BREAKLINES=str(layers["BREAKLINES"]))
+    # Every field name fits the Shapefile's ten characters: none is cut.
+    assert layer_fields(output) == [*TIN_FIELDS, "constraint"]
+    run("demsimplifier:exporttin", {"INPUT": str(output), "OUTPUT": str(tmp_path / "tin.xml")})
+    (_, points), *others = read_surface(tmp_path / "tin.xml")["breaklines"]
+    # One river, from end to end (within the snap distance of where it was drawn).
+    assert not others
+    ends = np.column_stack(grid_positions(GEOTRANSFORM, points[[0, -1], 0], points[[0, -1], 1]))
+    drawn = RIVER[[0, -1]]
+    assert any(np.linalg.norm(ends - way, axis=1).max() <= 1 / 16 for way in (drawn, drawn[::-1]))
+    # The Shapefile turned the triangles clockwise; its style (the .qml beside it) draws the same edges.
+    layer = QgsVectorLayer(str(output), "tin", "ogr")
+    ranges = layer.renderer().ranges()
+    river = {tuple(sorted((tuple(a), tuple(b)))) for a, b in zip(points[:-1].tolist(), points[1:].tolist())}
+    assert drawn_edges(layer, ranges[0].symbol().symbolLayer(1).geometryExpression()) == river

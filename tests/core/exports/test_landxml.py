@@ -357,3 +357,14 @@ def test_the_structure_check_fails_on_a_breakline_the_schema_forbids(tmp_path, m
         broken_path.write_text(broken, encoding="utf-8")
         with pytest.raises(AssertionError, match=problem):
             check_structure(broken_path)
+
+
+def test_constrained_edges_turn_a_clockwise_triangle_back_from_its_first_corner():
+    # As a Shapefile writes the counter-clockwise v1 v2 v3: v1 v3 v2, the same first corner.
+    v1, v2, v3 = [0.0, 0.0, 1.0], [1.0, 0.0, 2.0], [0.0, 1.0, 3.0]
+    ccw, cw = np.array([[v1, v2, v3]]), np.array([[v1, v3, v2]])
+
+    for mask in (1, 2, 4, 7):
+        np.testing.assert_array_equal(constrained_edges(cw, [mask]), constrained_edges(ccw, [mask]))
+    ((start, end),) = constrained_edges(cw, [2])  # v2 -> v3
+    assert (start.tolist(), end.tolist()) == (v2, v3)

@@ -379,13 +379,21 @@ class SimplifyDemAlgorithm(CheckedAlgorithm):
             if source is None:
                 raise QgsProcessingException(self.invalidSourceError(parameters, name))
             layers[name] = (name, source)
+        flat_z_field = self.parameterAsString(parameters, self.FLAT_Z_FIELD, context)
+        if flat_z_field and self.FLAT_AREAS not in layers:
+            raise QgsProcessingException(
+                self.tr(
+                    "Flat area elevation field (FLAT_Z_FIELD) is {!r}, but no Flat areas (FLAT_AREAS) layer is given: "
+                    "choose the layer of flat areas, or leave the field empty."
+                ).format(flat_z_field)
+            )
         reader = ConstraintReader(layer.crs(), layer_geotransform(layer), context.transformContext(), feedback)
         with self.core_errors():
             return reader.constraints(
                 breaklines=layers.get(self.BREAKLINES),
                 hard=self.parameter_choice(parameters, self.BREAKLINE_TYPE, BREAKLINE_TYPE, context) == "hard",
                 flat_areas=layers.get(self.FLAT_AREAS),
-                flat_z_field=self.parameterAsString(parameters, self.FLAT_Z_FIELD, context),
+                flat_z_field=flat_z_field,
                 boundary=layers.get(self.BOUNDARY),
             )
 

@@ -573,6 +573,14 @@ def test_constraints_on_a_tiled_run_are_refused_before_any_output(run, dem, tmp_
     assert not output.exists()
 
 
+def test_a_flat_area_field_without_flat_areas_is_refused(run, dem, tmp_path):
+    from qgis.core import QgsProcessingException
+
+    with pytest.raises(QgsProcessingException, match=r"FLAT_Z_FIELD\) is 'level', but no Flat areas"):
+        simplify(run, dem, tmp_path / "tin.gpkg", FLAT_Z_FIELD="level")
+    assert not (tmp_path / "tin.gpkg").exists()
+
+
 @pytest.mark.parametrize(
     ("parameter", "geometry", "wkts", "problem"),
     [

@@ -191,7 +191,7 @@ class LevelResult:
     n_vertices: int
     n_triangles: int
     n_ellipsoid_tiles: int
-    n_added_vertices: int = 0
+    n_added_vertices: int
 
 
 @dataclass(frozen=True)

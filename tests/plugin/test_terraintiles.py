@@ -62,6 +62,9 @@ def test_the_front_range_becomes_a_pyramid_to_the_level_of_its_cells(run, record
     assert results["LEVELS"] == FRONT_RANGE_MAX_ZOOM + 1 == len(layer["available"])
     assert results["BYTES"] == sum(path.stat().st_size for path in folder.rglob("*.terrain"))
     assert layer["extensions"] == ["metadata"], "metadata by default, no normals"
+    # Every level is made within its error as measured (on GDAL >= 3.13 the DEM has cells at
+    # levels 0-3 too, where a 7-cell triangle can sag more than the error).
+    assert all(entry["maxError"] <= entry["error"] for entry in layer["metadata"]["levels"])
     # Every level's error is said in the log, ε at the most detailed.
     levels = [line for line in recording_feedback.infos if line.startswith("Terrain tiles: level ")]
     assert len(levels) == FRONT_RANGE_MAX_ZOOM + 1

@@ -592,6 +592,12 @@ def test_a_flat_area_field_without_flat_areas_is_refused(run, dem, tmp_path):
             [f"POLYGON ({ring(square(5, 5, 20, 20))})", f"POLYGON ({ring(square(15, 15, 30, 30))})"],
             "overlap",
         ),
+        (
+            "BOUNDARY",
+            "Polygon",
+            [f"POLYGON ({ring(square(5, 5, 20, 20))})", f"POLYGON ({ring(square(100, 5, 120, 20))})"],
+            "lies entirely outside the DEM",
+        ),
     ],
 )
 def test_what_the_core_refuses_names_the_feature(run, dem, tmp_path, parameter, geometry, wkts, problem):

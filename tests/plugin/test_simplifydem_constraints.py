@@ -774,3 +774,28 @@ def test_a_shapefile_keeps_the_field_and_exports_its_breaklines(run, dem, tmp_pa
     ranges = layer.renderer().ranges()
     river = {tuple(sorted((tuple(a), tuple(b)))) for a, b in zip(points[:-1].tolist(), points[1:].tolist())}
     assert drawn_edges(layer, ranges[0].symbol().symbolLayer(1).geometryExpression()) == river
+
+
+def test_a_hard_line_with_z_gives_the_tin_its_z_at_its_vertices(run, dem, tmp_path):
+    from dem_simplifier.core.sampling import read_dem
+
+    grid = read_dem(dem)
+    # The line's Z: the DEM's bilinear value at each vertex, a little raised (within ε of the DEM).
+    cols, rows = LINE[:, 0], LINE[:, 1]
+    c0, r0 = np.floor(cols).astype(int), np.floor(rows).astype(int)
+    fc, fr = cols - c0, rows - r0
+    z = grid.z
+    bilinear = (z[r0, c0] * (1 - fc) * (1 - fr) + z[r0, c0 + 1] * fc * (1 - fr) + z[r0 + 1, c0] * (1 - fc) * fr) + z[
+        r0 + 1, c0 + 1
+    ] * fc * fr
+    line_z = bilinear + 0.5
+    output = tmp_path / "tin.gpkg"
+
+    simplify(run, dem, output, BREAKLINES=memory_layer("LineStringZ", [line_wkt(z=line_z)]))
+
+    vertices, _ = mesh_of(read_tin(output)[0])
+    at = np.column_stack(grid_positions(GEOTRANSFORM, vertices[:, 0], vertices[:, 1]))
+    for point, height in zip(LINE, line_z):
+        nearest = np.argmin(np.linalg.norm(at - point, axis=1))
+        assert np.linalg.norm(at[nearest] - point) <= 1 / 16
+        assert vertices[nearest, 2] == height

@@ -960,6 +960,7 @@ class _TileMesh:
         self.worst = np.zeros(m, np.int64) if worst is None else worst
         self.waiting = np.zeros(m, bool) if waiting is None else waiting
         self.n_added = int(n_added)
+        self.added = []
 
     def save(self, path):
         np.savez(path, **{name: getattr(self, name) for name in self.FIELDS})
@@ -1079,13 +1080,12 @@ class _TileMesh:
         return (int(self.rows[a]), int(self.cols[a])), (int(self.rows[b]), int(self.cols[b]))
 
     def _add_vertex(self, cell, grid, heights):
+        """A vertex at sample ``cell``, at its elevation; kept aside until :meth:`_replace`."""
         row, col = cell
-        self.rows, self.cols = np.append(self.rows, row), np.append(self.cols, col)
-        self.k = np.append(
-            self.k, heights.quantize(grid.z[row * (TILE_CELLS + 1) + col : row * (TILE_CELLS + 1) + col + 1])
-        )
+        k = heights.quantize(grid.z[row * (TILE_CELLS + 1) + col : row * (TILE_CELLS + 1) + col + 1])[0]
+        self.added.append((row, col, k))
         self.n_added += 1
-        return len(self.rows) - 1
+        return len(self.rows) + len(self.added) - 1
 
     def _halves(self, t, p, a, b):
         """Triangle ``t`` split at ``p`` on its edge between ``a`` and ``b``, turning as ``t``."""
@@ -1095,6 +1095,13 @@ class _TileMesh:
         return [(first, p, third), (p, second, third)]
 
     def _replace(self, split, new):
+        """The triangles ``split`` replaced by ``new``, with the vertices added meanwhile."""
+        if self.added:
+            rows, cols, k = np.array(self.added, np.int64).T
+            self.rows, self.cols, self.k = (
+                np.concatenate(pair) for pair in ((self.rows, rows), (self.cols, cols), (self.k, k))
+            )
+            self.added = []
         keep = ~split
         self.triangles = np.concatenate([self.triangles[keep], np.array(new, np.int64).reshape(-1, 3)])
         self.error = np.concatenate([self.error[keep], np.full(len(new), np.nan)])

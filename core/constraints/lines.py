@@ -149,8 +149,9 @@ def constraint_graph(constraints: Constraints, z: np.ndarray, valid: np.ndarray,
     (bool, same shape), and the cells it rules; ``tolerance`` is ε in z units.
 
     Lines are clipped to the extent of cell centres and snapped (module docstring).  Each graph
-    point's z: a lake's z on its shore and strictly inside it; else the linear interpolation of a
-    hard line's Z along the input segment it lies on (crossings included); else the DEM's bilinear
+    point's z: a lake's z on its shore and strictly inside it; else a hard line's Z: its vertex's
+    where the vertex snaps to, elsewhere (crossings) the linear interpolation along the input
+    segment at the point's projection; else the DEM's bilinear
     value (:func:`dem_z_at`) on a hard line without Z; else NaN.  Where several forced z meet at a
     point (hard lines with Z, lake shores) they must agree within ``tolerance``; the first lake's,
     else the first line's, is taken.
@@ -176,7 +177,7 @@ def constraint_graph(constraints: Constraints, z: np.ndarray, valid: np.ndarray,
     for index, area in enumerate(constraints.flat_areas):
         polygons.append(origins.add_polygon(area, FLAT, index, "flat area"))
     for part in constraints.boundary:
-        polygons.append(origins.add_polygon(part, BOUNDARY, -1, "boundary part"))
+        polygons.append(origins.add_polygon(part, BOUNDARY, -1, "boundary feature"))
     table = origins.table()
     u, v, ends, origin = _planarize(table["x0"], table["y0"], table["x1"], table["y1"])
 
@@ -363,7 +364,10 @@ class _Origins:
         # Less than half a lattice step outside the extent still rounds onto its border.
         clipped, inside = _clip(a, b, self.width, self.height, margin=NEAR_BORDER)
         if not inside.any():
-            raise InputError(f"{name} lies entirely outside the DEM (the extent of its cell centres): remove it or use a DEM that covers it")
+            raise InputError(
+                f"{name} lies entirely outside the DEM (the extent of its cell centres): remove it or use a DEM "
+                "that covers it"
+            )
         snapped = np.unique(_snap(clipped[inside].reshape(-1, 2)), axis=0)
         if len(snapped) < 2:
             raise InputError(
@@ -377,7 +381,9 @@ class _Origins:
         name = f"{what} {polygon.feature_id}"
         rings = []
         for cols, rows in polygon.rings:
-            ring = np.column_stack([np.asarray(cols, dtype=np.float64).ravel(), np.asarray(rows, dtype=np.float64).ravel()])
+            ring = np.column_stack(
+                [np.asarray(cols, dtype=np.float64).ravel(), np.asarray(rows, dtype=np.float64).ravel()]
+            )
             if not np.isfinite(ring).all():
                 raise InputError(f"{name} has a vertex without finite coordinates: fix its geometry")
             if len(ring) > 1 and (ring[0] == ring[-1]).all():
@@ -396,12 +402,31 @@ class _Origins:
         clipped, inside = _clip(a, b, self.width, self.height)
         border = _border_inside(a, b, clipped[inside], self.width, self.height)
         if not inside.any() and not len(border):
-            raise InputError(f"{name} lies entirely outside the DEM (the extent of its cell centres): remove it or use a DEM that covers it")
+            raise InputError(
+                f"{name} lies entirely outside the DEM (the extent of its cell centres): remove it or use a DEM "
+                "that covers it"
+            )
         rule = _LAKE if kind == FLAT else _FREE
         nan = np.full(len(a), np.nan)
-        ids = [self.add(kind, polygon.feature_id, rule, flat, a[inside], b[inside], nan[inside], nan[inside], clipped[inside])]
+        ids = [
+            self.add(
+                kind, polygon.feature_id, rule, flat, a[inside], b[inside], nan[inside], nan[inside], clipped[inside]
+            )
+        ]
         if len(border):
-            ids.append(self.add(kind, polygon.feature_id, rule, flat, border[:, :2], border[:, 2:], nan[: len(border)], nan[: len(border)], border))
+            ids.append(
+                self.add(
+                    kind,
+                    polygon.feature_id,
+                    rule,
+                    flat,
+                    border[:, :2],
+                    border[:, 2:],
+                    nan[: len(border)],
+                    nan[: len(border)],
+                    border,
+                )
+            )
         return _Polygon(kind, flat, polygon.feature_id, np.concatenate(ids))
 
     def table(self):
@@ -418,25 +443,32 @@ class _Origins:
 
 def _clip(a, b, width, height, margin=0.0):
     """The parts of segments ``a -> b`` ((k, 2) grid coordinates) inside ``[-margin, width +
-    margin] x [-margin, height + margin]`` (Liang-Barsky): (k, 4) clipped end points, those on the
-    border exactly on it, and where a part of positive length is left."""
+    margin] x [-margin, height + margin]`` (Liang-Barsky): (k, 4) clipped end points, those cut by
+    a side exactly on it, and where a part of positive length is left."""
     d = b - a
     t0, t1 = np.zeros(len(a)), np.ones(len(a))
     ok = np.ones(len(a), dtype=bool)
+    cuts = []
     for axis, top in ((0, width), (1, height)):
         p, delta = a[:, axis], d[:, axis]
-        flat = delta == 0
-        ok &= ~flat | ((p >= -margin) & (p <= top + margin))
+        level = delta == 0
+        ok &= ~level | ((p >= -margin) & (p <= top + margin))
         with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
             lo, hi = (-margin - p) / delta, (top + margin - p) / delta
-        t0 = np.where(flat, t0, np.maximum(t0, np.minimum(lo, hi)))
-        t1 = np.where(flat, t1, np.minimum(t1, np.maximum(lo, hi)))
+        rising = delta > 0
+        entering = np.where(level, -np.inf, np.where(rising, lo, hi))
+        leaving = np.where(level, np.inf, np.where(rising, hi, lo))
+        cuts.append(
+            (axis, entering, leaving, np.where(rising, -margin, top + margin), np.where(rising, top + margin, -margin))
+        )
+        t0, t1 = np.maximum(t0, entering), np.minimum(t1, leaving)
     ok &= t0 < t1
-    start = np.where((t0 == 0)[:, None], a, a + t0[:, None] * d)
-    end = np.where((t1 == 1)[:, None], b, a + t1[:, None] * d)
-    for points in (start, end):
-        points[:, 0] = np.clip(points[:, 0], -margin, width + margin)
-        points[:, 1] = np.clip(points[:, 1], -margin, height + margin)
+    start = np.where((t0 > 0)[:, None], a + t0[:, None] * d, a)
+    end = np.where((t1 < 1)[:, None], a + t1[:, None] * d, b)
+    for axis, entering, leaving, entry_side, exit_side in cuts:
+        # Where a side cut the segment, the cut is on that side exactly.
+        start[:, axis] = np.where((t0 > 0) & (t0 == entering), entry_side, start[:, axis])
+        end[:, axis] = np.where((t1 < 1) & (t1 == leaving), exit_side, end[:, axis])
     return np.column_stack([start, end]), ok
 
 
@@ -481,12 +513,23 @@ def _check_rings_simple(rings, name):
     crossing, _, _ = _meetings(a, b, first, second)
     # A stretch shared by two segments: collinear with an end point of one strictly inside the other.
     overlap = np.zeros(len(first), dtype=bool)
-    for p, q, r in ((a[first], b[first], a[second]), (a[first], b[first], b[second]), (a[second], b[second], a[first]), (a[second], b[second], b[first])):
+    for p, q, r in (
+        (a[first], b[first], a[second]),
+        (a[first], b[first], b[second]),
+        (a[second], b[second], a[first]),
+        (a[second], b[second], b[first]),
+    ):
         overlap |= _strictly_on(p, q, r) & _collinear(a[first], b[first], a[second], b[second])
     bad = crossing | overlap
     if bad.any():
         i = int(np.flatnonzero(bad)[0])
-        where = (a[first[i]] if overlap[i] else _crossing_points(a[first[i : i + 1]], b[first[i : i + 1]], a[second[i : i + 1]], b[second[i : i + 1]])[0]) / LATTICE
+        where = (
+            a[first[i]]
+            if overlap[i]
+            else _crossing_points(a[first[i : i + 1]], b[first[i : i + 1]], a[second[i : i + 1]], b[second[i : i + 1]])[
+                0
+            ]
+        ) / LATTICE
         raise InputError(
             f"{name} crosses itself near column {where[0]:.4g}, row {where[1]:.4g} (after snapping to 1/{LATTICE} of a "
             "cell): fix its geometry (QGIS: Fix geometries) or widen the narrow part"
@@ -529,9 +572,13 @@ def _planarize(x0, y0, x1, y1):
         hot = np.unique(np.concatenate([a, b, rounded]), axis=0)
         rerouted, rerouted_origin = _route(pieces[crossing].astype(np.float64), hot, origin[crossing])
         keep = ~crossing[split_segment]
-        split, split_origin = _split(pieces[~crossing], origin[~crossing], np.cumsum(~crossing)[split_segment[keep]] - 1, split_point[keep])
+        split, split_origin = _split(
+            pieces[~crossing], origin[~crossing], np.cumsum(~crossing)[split_segment[keep]] - 1, split_point[keep]
+        )
         pieces, origin = np.concatenate([split, rerouted]), np.concatenate([split_origin, rerouted_origin])
-    raise InternalError(f"snapping the constraints to the lattice did not make them planar in {MAX_CLEANING_ROUNDS} rounds")
+    raise InternalError(
+        f"snapping the constraints to the lattice did not make them planar in {MAX_CLEANING_ROUNDS} rounds"
+    )
 
 
 def _route(segments, hot, origin):
@@ -635,7 +682,11 @@ def _collinear(pa, pb, qa, qb):
 
 def _strictly_on(p, q, point):
     """``point`` on the segment ``p -> q`` and not at an end (exact on int64)."""
-    return (_orient(p, q, point) == 0) & (((point - p) * (q - p)).sum(axis=1) > 0) & (((point - q) * (p - q)).sum(axis=1) > 0)
+    return (
+        (_orient(p, q, point) == 0)
+        & (((point - p) * (q - p)).sum(axis=1) > 0)
+        & (((point - q) * (p - q)).sum(axis=1) > 0)
+    )
 
 
 def _candidate_pairs(x0, y0, x1, y1, px=None, py=None, side=None):
@@ -738,8 +789,8 @@ def _strictly_inside(us, vs, qu, qv):
 
 def _check_flats_apart(flat_areas, polygons, polygon_segments, u, v, ends):
     """InputError when two flat areas overlap: a graph segment of one strictly inside the other
-    (its midpoint, exactly: segments of the planar graph do not cross), or the same outline twice.  Returns, per flat area,
-    the graph points strictly inside it (bool (f, p))."""
+    (its midpoint, exactly: segments of the planar graph do not cross), or the same outline
+    twice.  Returns, per flat area, the graph points strictly inside it (bool (f, p))."""
     flats = [(polygon, pairs) for polygon, pairs in zip(polygons, polygon_segments) if polygon.kind == FLAT]
     inside = np.zeros((len(flats), len(u)), dtype=bool)
     for i, (polygon, pairs) in enumerate(flats):
@@ -767,7 +818,8 @@ def _rows_in(rows, table):
 
 def _overlapping_flats(first, second):
     return InputError(
-        f"flat areas {first} and {second} overlap: a lake surface needs one z, so merge them or cut one out of the other"
+        f"flat areas {first} and {second} overlap: a lake surface needs one z, so merge them or cut one out of "
+        "the other"
     )
 
 
@@ -805,6 +857,10 @@ def _point_elevations(table, u, v, ends, origin, inside_flat, flat_z, flat_featu
     dx, dy = bx - ax, by - ay
     col, row = u[point[linear]] / LATTICE, v[point[linear]] / LATTICE
     t = np.clip(((col - ax) * dx + (row - ay) * dy) / (dx * dx + dy * dy), 0, 1)
+    # A line's own vertex keeps its Z where it snaps to; points between take the interpolation.
+    at = np.column_stack([u[point[linear]], v[point[linear]]])
+    t[(at == _snap(np.column_stack([ax, ay]))).all(axis=1)] = 0
+    t[(at == _snap(np.column_stack([bx, by]))).all(axis=1)] = 1
     value[linear] = za + t * (zb - za)
     # Points strictly inside a lake take its z, as its shore does.
     flat_index, inner = np.nonzero(inside_flat)

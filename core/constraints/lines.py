@@ -189,7 +189,7 @@ def constraint_graph(constraints: Constraints, z: np.ndarray, valid: np.ndarray,
         mine = np.isin(origin, polygon.origins)
         pairs = np.unique(np.sort(ends[mine], axis=1), axis=0)
         polygon_segments.append(pairs)
-        cells = polygon_cells(u[pairs[:, 0]], v[pairs[:, 0]], u[pairs[:, 1]], v[pairs[:, 1]], z.shape)
+        cells = _polygon_cells_in_window(u[pairs], v[pairs], z.shape)
         if polygon.kind == FLAT:
             flat_cells[cells] = polygon.index
         else:
@@ -301,6 +301,23 @@ def polygon_cells(u0, v0, u1, v1, shape) -> np.ndarray:
     np.add.at(along, (v0[level] // LATTICE, lo), 1)
     np.add.at(along, (v0[level] // LATTICE, hi), -1)
     return cells | (np.cumsum(along, axis=1)[:, :cols] > 0)
+
+
+def _polygon_cells_in_window(us, vs, shape):
+    """:func:`polygon_cells` of the outline ``(us[:, 0], vs[:, 0]) -> (us[:, 1], vs[:, 1])``,
+    rasterized in its bounding window only (a lake on a large DEM costs its own cells)."""
+    rows, cols = shape
+    r0, c0 = max(int(vs.min()) // LATTICE, 0), max(int(us.min()) // LATTICE, 0)
+    r1, c1 = min(-(-int(vs.max()) // LATTICE) + 1, rows), min(-(-int(us.max()) // LATTICE) + 1, cols)
+    cells = np.zeros(shape, dtype=bool)
+    cells[r0:r1, c0:c1] = polygon_cells(
+        us[:, 0] - LATTICE * c0,
+        vs[:, 0] - LATTICE * r0,
+        us[:, 1] - LATTICE * c0,
+        vs[:, 1] - LATTICE * r0,
+        (r1 - r0, c1 - c0),
+    )
+    return cells
 
 
 # ----------------------------------------------------------------------------------------------

@@ -182,7 +182,7 @@ def flat_terrain(
     )
 
 
-def _checked(triangles, heights, samples, tolerance):
+def _checked(triangles, heights, samples, tolerance) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """The inputs as float arrays, validated as :func:`flat_terrain` says."""
     triangles = np.asarray(triangles, dtype=np.float64)
     heights = np.asarray(heights, dtype=np.float64).ravel()
@@ -194,7 +194,7 @@ def _checked(triangles, heights, samples, tolerance):
     if samples.ndim != 2 or samples.shape[1] != 3:
         raise InputError(f"give the samples as an array of shape (n, 3), not {samples.shape}")
     for name, values in (("flat triangle corner", triangles), ("height", heights), ("sample", samples)):
-        bad = np.flatnonzero(~np.isfinite(values.reshape(len(values), -1)).all(axis=1)) if len(values) else []
+        bad = np.flatnonzero([not np.isfinite(value).all() for value in values])
         if len(bad):
             raise InputError(f"{name} {bad[0]} is not finite: remove it or give its value")
     if len(np.unique(samples[:, :2], axis=0)) != len(samples):

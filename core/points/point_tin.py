@@ -317,7 +317,7 @@ def simplify_points(
         )
     max_error = evaluation.max_error
     flat_max_error = None
-    if flat:
+    if flat_triangles is not None and flat_heights is not None:
         flat_check = flat_error(vertices, triangles, flat_triangles, flat_heights)
         if flat_check.max_error > tolerance or flat_check.uncovered.any():
             raise InternalError(

@@ -1,13 +1,16 @@
-"""simplifydem's constraint layers as the core's :class:`..core.constraints.lines.Constraints`.
+"""Vector layers read for the algorithms' constraints: simplifydem's breaklines, flat areas and
+boundary (:class:`ConstraintReader`, the core's :class:`..core.constraints.lines.Constraints`)
+and simplifypoints' flat areas (:class:`LayerReader` and :func:`field_z` / :func:`common_z`).
 
-Only translation lives here: each layer's features are reprojected to the DEM's CRS (with the
-project's transform context, said in the log), their world coordinates turned into the grid
-coordinates the core works in (:func:`..core.sampling.grid_positions`: the centre of cell (row,
-col) at (col, row)), and every part of a multi-part feature becomes one constraint with the
-feature's id, which every refusal names.  A line keeps its Z (None where the layer has none: the
-core then takes the DEM's along it).  Features without geometry are left out with a warning;
-polygons that are not valid are refused.  Curved geometries are segmentized first.  What the
-core checks (lines outside the DEM, overlapping flat areas, crossings) it refuses itself.
+Only translation lives here, the same for both: each layer's features are reprojected to the
+target CRS (with the project's transform context, said in the log), features without geometry
+are left out with a warning, polygons that are not valid (GEOS) are refused, curved geometries
+are segmentized, and every part of a multi-part feature is read on its own under the feature's
+id, which every refusal names.  For the DEM, world coordinates become the grid coordinates the
+core works in (:func:`..core.sampling.grid_positions`: the centre of cell (row, col) at (col,
+row)) and a line keeps its Z (None where the layer has none: the core then takes the DEM's along
+it).  What the core checks (lines outside the DEM, overlapping flat areas, crossings) it refuses
+itself.
 """
 
 import math
@@ -28,57 +31,22 @@ from ..core.errors import Cancelled
 from ..core.sampling import grid_positions
 
 
-class ConstraintReader:
-    """Reads constraint layers into grid coordinates of the DEM of CRS ``crs`` and geotransform
-    ``geotransform``, reprojecting with ``transform_context``, logging to ``feedback``.
+class LayerReader:
+    """Reads the features of vector layers in the CRS ``crs`` (of ``whose``: "the DEM's", "the
+    points'", as messages say it), reprojecting with ``transform_context``, logging to
+    ``feedback``.
 
-    Every method takes the layer's parameter ``name`` (BREAKLINES…), which its messages name,
-    and a ``QgsFeatureSource``; they raise ValueError naming the feature at fault, or Cancelled
-    (the algorithm's ``core_errors`` makes either a ``QgsProcessingException``).
+    Methods take the layer's parameter ``name`` (FLAT_AREAS…), which their messages name, and a
+    ``QgsFeatureSource``; they raise ValueError naming the feature at fault, or Cancelled (the
+    algorithm's ``core_errors`` makes either a ``QgsProcessingException``).
     """
 
-    def __init__(self, crs, geotransform, transform_context, feedback):
-        self.crs, self.geotransform = crs, geotransform
+    def __init__(self, crs, transform_context, feedback, whose="the DEM's"):
+        self.crs, self.whose = crs, whose
         self.transform_context, self.feedback = transform_context, feedback
 
-    def constraints(self, breaklines=None, hard=True, flat_areas=None, flat_z_field=None, boundary=None):
-        """The :class:`Constraints` of the ``(name, source)`` pairs given (None: no such layer);
-        ``hard`` for the breaklines' type, ``flat_z_field`` the flat areas' z field (None or "":
-        the core's default, the lowest valid DEM value inside)."""
-        return Constraints(
-            breaklines=self.breaklines(*breaklines, hard) if breaklines else (),
-            flat_areas=self.flat_areas(*flat_areas, flat_z_field) if flat_areas else (),
-            boundary=self.boundary(*boundary) if boundary else (),
-        )
-
-    def breaklines(self, name, source, hard):
-        """One :class:`Breakline` per line part, with its vertices' Z when the layer has Z."""
-        lines = []
-        for fid, geometry, _ in self._geometries(name, source):
-            for part in _parts(geometry):
-                x, y, z = _vertices(part)
-                cols, rows = grid_positions(self.geotransform, x, y)
-                lines.append(Breakline(fid, cols, rows, _line_z(name, fid, z), hard))
-        return tuple(lines)
-
-    def flat_areas(self, name, source, z_field=None):
-        """One :class:`FlatArea` per polygon part, its z from ``z_field`` (NULL: the core's default)."""
-        areas = []
-        for fid, geometry, value in self._geometries(name, source, z_field):
-            z = _flat_z(name, fid, z_field, value)
-            areas += [FlatArea(fid, rings, z) for rings in self._polygons(name, fid, geometry)]
-        return tuple(areas)
-
-    def boundary(self, name, source):
-        """One :class:`Boundary` per polygon part."""
-        return tuple(
-            Boundary(fid, rings)
-            for fid, geometry, _ in self._geometries(name, source)
-            for rings in self._polygons(name, fid, geometry)
-        )
-
-    def _geometries(self, name, source, field=None):
-        """``(feature id, geometry in the DEM's CRS, value of ``field`` or None)`` of every
+    def geometries(self, name, source, field=None):
+        """``(feature id, geometry in the target CRS, value of ``field`` or None)`` of every
         feature with a geometry; the others are said in a warning."""
         request = QgsFeatureRequest()
         if field:
@@ -100,7 +68,7 @@ class ConstraintReader:
                 except QgsCsException as error:
                     raise ValueError(
                         f"feature {feature.id()} of {name} cannot be reprojected from {_crs_name(source.sourceCrs())} "
-                        f"to the DEM's {_crs_name(self.crs)} ({error}): check the layer's CRS"
+                        f"to {self.whose} {_crs_name(self.crs)} ({error}): check the layer's CRS"
                     ) from None
             yield feature.id(), geometry, feature[field] if field else None
         if skipped:
@@ -110,12 +78,12 @@ class ConstraintReader:
             )
 
     def _transform(self, name, source):
-        """The transform of ``source`` to the DEM's CRS, said in the log; None when it is in it
-        already, or has no CRS (taken as the DEM's, with a warning)."""
+        """The transform of ``source`` to the target CRS, said in the log; None when it is in it
+        already, or has no CRS (taken as the target's, with a warning)."""
         crs = source.sourceCrs()
         if not crs.isValid():
             self.feedback.pushWarning(
-                f"{name} has no CRS: its coordinates are taken in the DEM's, {_crs_name(self.crs)}."
+                f"{name} has no CRS: its coordinates are taken in {self.whose}, {_crs_name(self.crs)}."
             )
             return None
         if crs == self.crs:
@@ -123,8 +91,9 @@ class ConstraintReader:
         self.feedback.pushInfo(f"Reprojected {name} from {_crs_name(crs)} to {_crs_name(self.crs)}.")
         return QgsCoordinateTransform(crs, self.crs, self.transform_context)
 
-    def _polygons(self, name, fid, geometry):
-        """The rings, in grid coordinates, of each polygon part of the valid polygon ``geometry``."""
+    def polygons(self, name, fid, geometry):
+        """The rings of each polygon part of the valid polygon ``geometry``: the exterior, then
+        the holes, each ``(x, y)`` of its vertices without the repeated last one."""
         errors = geometry.validateGeometry(Qgis.GeometryValidationEngine.Geos)
         if errors:
             error = errors[0]
@@ -136,13 +105,87 @@ class ConstraintReader:
         polygons = []
         for part in _parts(geometry):
             rings = [part.exteriorRing()] + [part.interiorRing(i) for i in range(part.numInteriorRings())]
-            polygons.append(tuple(self._open_ring(ring) for ring in rings))
+            polygons.append(tuple(_open_ring(ring) for ring in rings))
         return polygons
 
-    def _open_ring(self, ring):
-        """``(cols, rows)`` of a closed ring's vertices, its repeated last one left out."""
-        x, y, _ = _vertices(ring)
-        return grid_positions(self.geotransform, x[:-1], y[:-1])
+
+class ConstraintReader(LayerReader):
+    """Reads simplifydem's constraint layers into grid coordinates of the DEM of CRS ``crs`` and
+    geotransform ``geotransform`` (see :class:`LayerReader`; ``name`` BREAKLINES…)."""
+
+    def __init__(self, crs, geotransform, transform_context, feedback):
+        super().__init__(crs, transform_context, feedback)
+        self.geotransform = geotransform
+
+    def constraints(self, breaklines=None, hard=True, flat_areas=None, flat_z_field=None, boundary=None):
+        """The :class:`Constraints` of the ``(name, source)`` pairs given (None: no such layer);
+        ``hard`` for the breaklines' type, ``flat_z_field`` the flat areas' z field (None or "":
+        the core's default, the lowest valid DEM value inside)."""
+        return Constraints(
+            breaklines=self.breaklines(*breaklines, hard) if breaklines else (),
+            flat_areas=self.flat_areas(*flat_areas, flat_z_field) if flat_areas else (),
+            boundary=self.boundary(*boundary) if boundary else (),
+        )
+
+    def breaklines(self, name, source, hard):
+        """One :class:`Breakline` per line part, with its vertices' Z when the layer has Z."""
+        lines = []
+        for fid, geometry, _ in self.geometries(name, source):
+            for part in _parts(geometry):
+                x, y, z = _vertices(part)
+                cols, rows = grid_positions(self.geotransform, x, y)
+                lines.append(Breakline(fid, cols, rows, _line_z(name, fid, z), hard))
+        return tuple(lines)
+
+    def flat_areas(self, name, source, z_field=None):
+        """One :class:`FlatArea` per polygon part, its z from ``z_field`` (NULL: the core's default)."""
+        areas = []
+        for fid, geometry, value in self.geometries(name, source, z_field):
+            z = field_z(name, fid, z_field, value, "the lowest valid DEM value inside") if z_field else None
+            areas += [FlatArea(fid, rings, z) for rings in self._grid_polygons(name, fid, geometry)]
+        return tuple(areas)
+
+    def boundary(self, name, source):
+        """One :class:`Boundary` per polygon part."""
+        return tuple(
+            Boundary(fid, rings)
+            for fid, geometry, _ in self.geometries(name, source)
+            for rings in self._grid_polygons(name, fid, geometry)
+        )
+
+    def _grid_polygons(self, name, fid, geometry):
+        """:meth:`polygons`, each ring's ``(cols, rows)`` in the DEM's grid."""
+        return [
+            tuple(grid_positions(self.geotransform, x, y) for x, y in rings)
+            for rings in self.polygons(name, fid, geometry)
+        ]
+
+
+def field_z(name, fid, field, value, null_stands_for=None):
+    """The elevation in feature ``fid``'s ``field``, ``value``: a finite number, or None for NULL
+    where ``null_stands_for`` says what the algorithm takes instead (else NULL is refused)."""
+    if null_stands_for and (value is None or value == NULL):
+        return None
+    try:
+        z = float(value)
+    except (TypeError, ValueError):
+        z = math.nan
+    if not math.isfinite(z):
+        fix = f"fill it in, or leave it NULL for {null_stands_for}" if null_stands_for else "fill it in"
+        raise ValueError(f"feature {fid} of {name} has no finite elevation in the field {field} (got {value!r}): {fix}")
+    return z
+
+
+def common_z(name, fid, geometry, field_parameter):
+    """The one Z of all the vertices of flat area ``fid``; refused, pointing to the elevation
+    field parameter ``field_parameter``, where they differ or are not finite."""
+    zs = {vertex.z() for vertex in geometry.vertices()}
+    if len(zs) != 1 or not math.isfinite(next(iter(zs))):
+        raise ValueError(
+            f"feature {fid} of {name} is not flat: its vertices' Z range from {min(zs):g} to {max(zs):g}; choose a "
+            f"field with each flat area's elevation ({field_parameter})"
+        )
+    return zs.pop()
 
 
 def _parts(geometry):
@@ -153,6 +196,12 @@ def _parts(geometry):
     if isinstance(abstract, QgsGeometryCollection):
         return [abstract.geometryN(i) for i in range(abstract.numGeometries())]
     return [abstract]
+
+
+def _open_ring(ring):
+    """``(x, y)`` of a closed ring's vertices, its repeated last one left out."""
+    x, y, _ = _vertices(ring)
+    return x[:-1], y[:-1]
 
 
 def _vertices(line):
@@ -172,23 +221,6 @@ def _line_z(name, fid, z):
         raise ValueError(
             f"feature {fid} of {name} has no Z at its vertex {missing[0] + 1} of {len(z)}: give every vertex a Z, or "
             "drop the line's Z (Processing: Drop M/Z values) to take the DEM's elevations along it"
-        )
-    return z
-
-
-def _flat_z(name, fid, field, value):
-    """A flat area's z from its ``field`` ``value``: None without a field or for NULL (the
-    core's default), else a finite number."""
-    if not field or value is None or value == NULL:
-        return None
-    try:
-        z = float(value)
-    except (TypeError, ValueError):
-        z = math.nan
-    if not math.isfinite(z):
-        raise ValueError(
-            f"feature {fid} of {name} has no finite elevation in the field {field} (got {value!r}): fill it in, or "
-            "leave it NULL for the lowest valid DEM value inside"
         )
     return z
 

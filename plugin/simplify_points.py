@@ -2,21 +2,25 @@
 
 import math
 
+import numpy as np
 from qgis.core import (
+    QgsProcessingException,
     QgsProcessingOutputNumber,
     QgsProcessingOutputString,
     QgsProcessingParameterFeatureSource,
     QgsProcessingParameterField,
     QgsProcessingParameterNumber,
     QgsRectangle,
+    QgsWkbTypes,
 )
 
-from ..core.partition.flat_terrain import FLAT_TERRAIN_LIMIT
+from ..core.errors import InputError
+from ..core.partition.flat_terrain import FLAT_TERRAIN_LIMIT, polygon_triangles
 from ..core.partition.greedy_cover import GREEDY_COVER_LIMIT
 from ..core.points.point_tin import EXACT_LIMIT, METHODS, simplify_points
 from .compat import FIELD_PARAMETER_NUMERIC, NUMBER_DOUBLE, SOURCE_POINT, SOURCE_POLYGON
+from .constraint_layers import LayerReader, common_z, field_z
 from .features import point_vertex_rows, triangle_rows
-from .flat_area_layers import read_flat_areas
 from .help import short_help
 from .point_layers import PointAlgorithm, elevations
 from .postprocessing import set_up_on_completion, tolerance_label
@@ -244,26 +248,58 @@ class SimplifyPointsAlgorithm(PointAlgorithm):
         return results
 
     def flat_areas(self, parameters, context, feedback, crs, x, y):
-        """FLAT_AREAS as horizontal triangles and heights in ``crs`` (:func:`.flat_area_layers.
-        read_flat_areas`), refused where they leave the points' extent; None, None without them."""
-        flat_source = self.parameterAsSource(parameters, self.FLAT_AREAS, context)
-        if flat_source is None or not len(x):
+        """FLAT_AREAS as horizontal triangles ``(t, 3, 2)`` and heights ``(t,)`` in ``crs``; None,
+        None without them.
+
+        The layer is read as simplifydem reads its own (:class:`.constraint_layers.LayerReader`);
+        each polygon's z is FLAT_Z_FIELD's value, or without a field its vertices' common Z.
+        Refused, naming the feature, besides the reader's refusals: no z, a polygon wholly outside
+        the points' extent, and two polygons that overlap in more than their boundaries.
+        """
+        source = self.parameterAsSource(parameters, self.FLAT_AREAS, context)
+        if source is None or not len(x):
             return None, None
-        triangles, heights = read_flat_areas(
-            self,
-            self.FLAT_AREAS,
-            self.FLAT_Z_FIELD,
-            flat_source,
-            self.parameterAsString(parameters, self.FLAT_Z_FIELD, context),
-            crs,
-            QgsRectangle(float(x.min()), float(y.min()), float(x.max()), float(y.max())),
-            context,
-            feedback,
-        )
-        if triangles is not None:
-            feedback.pushInfo(
-                self.tr("Flat areas: {} triangles from {} polygon features (Theorem 7.4).").format(
-                    len(triangles), flat_source.featureCount()
+        z_field = self.parameterAsString(parameters, self.FLAT_Z_FIELD, context)
+        if not z_field and not QgsWkbTypes.hasZ(source.wkbType()):
+            raise QgsProcessingException(
+                self.tr("{} has no Z coordinates: choose the field that holds each flat area's elevation ({}).").format(
+                    self.FLAT_AREAS, self.FLAT_Z_FIELD
                 )
             )
-        return triangles, heights
+        extent = QgsRectangle(float(x.min()), float(y.min()), float(x.max()), float(y.max()))
+        reader = LayerReader(crs, context.transformContext(), feedback, whose="the points'")
+        triangles, heights, kept = [], [], []
+        with self.core_errors():
+            for fid, geometry, value in reader.geometries(self.FLAT_AREAS, source, z_field):
+                polygons = reader.polygons(self.FLAT_AREAS, fid, geometry)
+                if not geometry.boundingBox().intersects(extent):
+                    raise ValueError(
+                        f"feature {fid} of {self.FLAT_AREAS} lies outside the points' extent: move it over the points "
+                        "or remove it"
+                    )
+                for other_fid, other in kept:
+                    if geometry.intersects(other) and geometry.intersection(other).area() > 0:
+                        raise ValueError(
+                            f"features {other_fid} and {fid} of {self.FLAT_AREAS} overlap: flat areas must not overlap "
+                            "(merge or cut them)"
+                        )
+                if z_field:
+                    z = field_z(self.FLAT_AREAS, fid, z_field, value)
+                else:
+                    z = common_z(self.FLAT_AREAS, fid, geometry, self.FLAT_Z_FIELD)
+                for rings in polygons:
+                    try:
+                        parts = polygon_triangles([np.column_stack(ring) for ring in rings])
+                    except InputError as error:
+                        raise ValueError(f"feature {fid} of {self.FLAT_AREAS}: {error}") from None
+                    triangles.append(parts)
+                    heights.append(np.full(len(parts), z))
+                kept.append((fid, geometry))
+        if not triangles:
+            return None, None
+        feedback.pushInfo(
+            self.tr("Flat areas: {} triangles from {} polygon features (Theorem 7.4).").format(
+                sum(map(len, triangles)), len(kept)
+            )
+        )
+        return np.concatenate(triangles), np.concatenate(heights)

@@ -21,7 +21,7 @@ LAKE_RINGS = [[[2, 1], [4, 1], [4, 3], [2, 3]]]
 
 
 def write_polygons(path, wkts, elevations=None, epsg=32613, with_z=False):
-    """A GeoPackage polygon layer of ``wkts`` with a field ``level`` (``elevations``)."""
+    """A GeoPackage polygon layer of ``wkts`` (None: no geometry) with a field ``level`` (``elevations``)."""
     srs = osr.SpatialReference()
     srs.ImportFromEPSG(epsg)
     dataset = ogr.GetDriverByName("GPKG").CreateDataSource(str(path))
@@ -29,12 +29,30 @@ def write_polygons(path, wkts, elevations=None, epsg=32613, with_z=False):
     layer.CreateField(ogr.FieldDefn("level", ogr.OFTReal))
     for i, wkt in enumerate(wkts):
         feature = ogr.Feature(layer.GetLayerDefn())
-        feature.SetGeometry(ogr.CreateGeometryFromWkt(wkt))
+        if wkt is not None:
+            feature.SetGeometry(ogr.CreateGeometryFromWkt(wkt))
         if elevations is not None:
             feature.SetField("level", float(elevations[i]))
         layer.CreateFeature(feature)
     dataset = None
     return path
+
+
+def simplify(run, points, lake, output, feedback=None, **parameters):
+    """Run simplifypoints on ``points`` within ``TOLERANCE`` with the flat areas ``lake``, their
+    elevations in the field ``level`` unless ``parameters`` say otherwise."""
+    return run(
+        ALGORITHM,
+        {
+            "INPUT": str(points),
+            "TOLERANCE": TOLERANCE,
+            "FLAT_AREAS": str(lake),
+            "FLAT_Z_FIELD": "level",
+            "OUTPUT": str(output),
+            **parameters,
+        },
+        feedback=feedback,
+    )
 
 
 def assert_within(output, rings, level, points=(X, Y, Z)):
@@ -69,16 +87,7 @@ def test_a_lake_is_within_tolerance_everywhere(run, tmp_path):
     lake = write_polygons(tmp_path / "lake.gpkg", [LAKE], [11.5])
     output = tmp_path / "tin.gpkg"
 
-    results = run(
-        ALGORITHM,
-        {
-            "INPUT": str(points),
-            "TOLERANCE": TOLERANCE,
-            "FLAT_AREAS": str(lake),
-            "FLAT_Z_FIELD": "level",
-            "OUTPUT": str(output),
-        },
-    )
+    results = simplify(run, points, lake, output)
 
     assert results["METHOD_USED"] == "exact"
     error = assert_within(output, LAKE_RINGS, 11.5)
@@ -111,17 +120,7 @@ def test_a_lake_in_another_crs_is_reprojected_and_said(run, tmp_path, recording_
     lake = write_polygons(tmp_path / "lake.gpkg", [wkt], [11.5], epsg=4326)
     output = tmp_path / "tin.gpkg"
 
-    run(
-        ALGORITHM,
-        {
-            "INPUT": str(points),
-            "TOLERANCE": TOLERANCE,
-            "FLAT_AREAS": str(lake),
-            "FLAT_Z_FIELD": "level",
-            "OUTPUT": str(output),
-        },
-        feedback=recording_feedback,
-    )
+    simplify(run, points, lake, output, feedback=recording_feedback)
 
     assert any("Reprojected FLAT_AREAS from EPSG:4326" in info for info in recording_feedback.infos)
     corners = triangles_and_vertices(output)
@@ -131,6 +130,18 @@ def test_a_lake_in_another_crs_is_reprojected_and_said(run, tmp_path, recording_
     # The reprojected lake is the metric square to within a millimetre (12 decimals of a degree),
     # over which the TIN's slope is below 1 m per metre: the error stays within ε + 1 mm.
     assert measured.max_error <= TOLERANCE + 1e-3
+
+
+def test_a_feature_without_geometry_is_left_out_with_a_warning(run, tmp_path, recording_feedback):
+    points = write_points(tmp_path / "points.gpkg", X, Y, Z)
+    lake = write_polygons(tmp_path / "lake.gpkg", [None, LAKE], [20.0, 11.5])
+    output = tmp_path / "tin.gpkg"
+
+    simplify(run, points, lake, output, feedback=recording_feedback)
+
+    assert "FLAT_AREAS: 1 feature(s) without geometry left out (feature ids 1)." in recording_feedback.warnings
+    assert "Flat areas: 2 triangles from 1 polygon features (Theorem 7.4)." in recording_feedback.infos
+    assert_within(output, LAKE_RINGS, 11.5)
 
 
 @pytest.mark.parametrize(
@@ -146,7 +157,15 @@ def test_a_lake_in_another_crs_is_reprojected_and_said(run, tmp_path, recording_
         (["POLYGON ((20 20, 22 20, 22 22, 20 20))"], [11], False, "level", "Feature 1 of FLAT_AREAS lies outside"),
         ([LAKE], None, False, "", "choose the field that holds each flat area's elevation \\(FLAT_Z_FIELD\\)"),
         (["POLYGON Z ((2 1 11, 4 1 11, 4 3 12, 2 1 11))"], None, True, "", "Feature 1 of FLAT_AREAS is not flat"),
-        ([LAKE], [float("nan")], False, "level", "Feature 1 of FLAT_AREAS has no numeric elevation"),
+        ([LAKE], [float("nan")], False, "level", "Feature 1 of FLAT_AREAS has no finite elevation in the field level"),
+        # A bow tie, refused by GEOS as simplifydem refuses it.
+        (
+            ["POLYGON ((2 1, 4 3, 4 1, 2 3, 2 1))"],
+            [11],
+            False,
+            "level",
+            "Feature 1 of FLAT_AREAS is not a valid polygon \\(Self-intersection at 3, 2\\)",
+        ),
     ],
 )
 def test_bad_flat_areas_are_refused_naming_the_feature(run, tmp_path, wkts, elevations, with_z, field, message):
@@ -157,16 +176,7 @@ def test_bad_flat_areas_are_refused_naming_the_feature(run, tmp_path, wkts, elev
     output = tmp_path / "tin.gpkg"
 
     with pytest.raises(QgsProcessingException, match=message):
-        run(
-            ALGORITHM,
-            {
-                "INPUT": str(points),
-                "TOLERANCE": TOLERANCE,
-                "FLAT_AREAS": str(lake),
-                "FLAT_Z_FIELD": field,
-                "OUTPUT": str(output),
-            },
-        )
+        simplify(run, points, lake, output, FLAT_Z_FIELD=field)
     assert not output.exists()
 
 
@@ -184,17 +194,7 @@ def test_flat_areas_the_exact_method_cannot_take_are_refused(run, tmp_path, meth
     lake = write_polygons(tmp_path / "lake.gpkg", [wkt], [11.5])
 
     with pytest.raises(QgsProcessingException, match=message):
-        run(
-            ALGORITHM,
-            {
-                "INPUT": str(points),
-                "TOLERANCE": TOLERANCE,
-                "METHOD": method,
-                "FLAT_AREAS": str(lake),
-                "FLAT_Z_FIELD": "level",
-                "OUTPUT": str(tmp_path / "tin.gpkg"),
-            },
-        )
+        simplify(run, points, lake, tmp_path / "tin.gpkg", METHOD=method)
 
 
 def test_qgis_process_writes_a_tin_within_tolerance_of_a_lake(qgis_process, tmp_path):

@@ -5,13 +5,18 @@ The triangles are read through OGR (:mod:`..report.triangles`) in the layer's ow
 by :func:`..exports.tin_layer.export_tin` in the format the output's extension names.
 """
 
+import math
 import os
+
+import numpy as np
 
 from ..choices import choice_keys
 from ..exports import WRITERS
-from ..exports.tin_layer import COLOURINGS, export_tin, layer_mesh
+from ..exports.landxml import breakline_chains, constrained_edges
+from ..exports.tin_layer import COLOURINGS, export_tin, layer_mesh, takes
+from ..layers import CONSTRAINED_FIELD
 from ..outputs import OutputSet, refuse_overlapping_outputs
-from ..report.triangles import read_triangle_corners
+from ..report.triangles import read_triangle_corners, wkb_triangles
 from ..sampling import gdal_call
 
 # The colourings the command line offers: a field's values need QGIS's reading of the attributes.
@@ -72,6 +77,11 @@ def run(args, console, is_cancelled):
     corners, n_non_triangles = read_triangle_corners(args.tin, args.layer)
     crs_wkt = _layer_crs_wkt(args.tin, args.layer)
     mesh = layer_mesh(corners, n_non_triangles, crs_wkt, args.tin, args.colors)
+    # A TIN made with constraints records its constrained edges, which LandXML keeps as breaklines.
+    masks = None
+    if takes(os.path.splitext(args.output)[1], "breaklines"):
+        masks = _triangle_field(args.tin, args.layer, CONSTRAINED_FIELD[0])
+    breaklines = () if masks is None else breakline_chains(mesh, constrained_edges(corners, masks))
     if n_non_triangles:
         console.note(f"warning: {n_non_triangles} features or parts are not triangles and were left out.")
     if not crs_wkt:
@@ -85,11 +95,35 @@ def run(args, console, is_cancelled):
             base_depth=args.base,
             surface_name=args.layer or os.path.splitext(os.path.basename(args.tin))[0],
             outputs=staged,
+            breaklines=breaklines,
         )
     for note in notes:
         console.note(f"warning: {note}")
+    if masks is not None:
+        marked = CONSTRAINED_FIELD[0]
+        console.note(f"{len(breaklines)} breaklines written, joined from the edges the {marked} field marks.")
     console.note(f"{len(mesh.vertices)} vertices and {len(mesh.triangles)} triangles written to {args.output}.")
     return {"OUTPUT": args.output, "VERTEX_COUNT": len(mesh.vertices), "TRIANGLE_COUNT": len(mesh.triangles)}
+
+
+def _triangle_field(path, layer, field):
+    """The value of the numeric ``field`` of each triangle's feature, in the order
+    ``read_triangle_corners`` reads the triangles (NaN where it is NULL); None when the layer has
+    no such field."""
+    from osgeo import gdal
+
+    dataset = gdal_call(gdal.OpenEx, os.fspath(path), gdal.OF_VECTOR | gdal.OF_READONLY, what=f"cannot open {path}")
+    source = dataset.GetLayerByName(layer) if layer else dataset.GetLayer(0)
+    if source.GetLayerDefn().GetFieldIndex(field) < 0:
+        return None
+    values = []
+    for feature in source:
+        geometry = feature.GetGeometryRef()
+        if geometry is not None:
+            triangles, _ = wkb_triangles(bytes(geometry.ExportToIsoWkb()))
+            value = math.nan if feature.IsFieldNull(field) else float(feature.GetField(field))
+            values.extend([value] * len(triangles))
+    return np.array(values, dtype=np.float64)
 
 
 def _layer_crs_wkt(path, layer):

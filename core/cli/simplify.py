@@ -9,13 +9,14 @@ moved into place only when the whole run succeeded (:class:`..outputs.OutputSet`
 """
 
 from ..choices import choice_keys
-from ..dem_options import METHOD, NODATA_MODE, REALISM, SimplifyOptions
+from ..constraints.vector_files import VectorLayer, read_constraints
+from ..dem_options import BREAKLINE_TYPE, METHOD, NODATA_MODE, REALISM, SimplifyOptions
 from ..dem_tin import RasterDem, finish_run, simplify_dem
 from ..layers import triangle_rows, vertex_rows, write_rows
 from ..outputs import OutputSet, refuse_overlapping_outputs
 from ..realism.elevation_choice import Objective
 from ..realism.socp import cone_solver
-from ..styles import TIN_STYLE, VERTEX_STYLE, layer_style
+from ..styles import CONSTRAINED_TIN_STYLE, TIN_STYLE, VERTEX_STYLE, layer_style
 from ..tiles.sinks import GeoPackageSink, Mesh2dmSink
 from ..tin.mesh2dm import write_2dm
 from .arguments import (
@@ -110,6 +111,7 @@ def add_parser(subparsers, parents):
         type=float,
         metavar="FRACTION",
     )
+    add_constraint_arguments(parser.add_argument_group("constraints (a whole run, not a tiled one)"))
     tiles = parser.add_argument_group("tiled runs")
     add_option(
         tiles,
@@ -150,6 +152,49 @@ def add_parser(subparsers, parents):
     parser.set_defaults(run=run)
 
 
+def add_constraint_arguments(group):
+    """Declare the vector constraints, as simplifydem's BREAKLINES, BREAKLINE_TYPE, FLAT_AREAS,
+    FLAT_Z_FIELD and BOUNDARY."""
+    layer = "a vector file OGR reads, FILE or FILE:LAYER (default: its first layer), reprojected to the DEM's CRS"
+    group.add_argument(
+        "--breaklines",
+        type=VectorLayer.parse,
+        metavar="FILE[:LAYER]",
+        help="lines the TIN must follow (road edges, ridges, river banks): each segment becomes TIN edges that no "
+        "other edge crosses, its vertices and the lines' crossings become TIN vertices (snapped to at most 1/16 of "
+        f"a cell); {layer}",
+    )
+    types = choice_keys(BREAKLINE_TYPE)
+    group.add_argument(
+        "--breakline-type",
+        choices=types,
+        default=types[0],
+        help="hard lines give the TIN their elevations, the lines' Z where the layer has Z, else the DEM's along "
+        "them, and the TIN stays within ε of every valid cell; soft lines only force the TIN's edges "
+        "(default: %(default)s)",
+    )
+    group.add_argument(
+        "--flat-areas",
+        type=VectorLayer.parse,
+        metavar="FILE[:LAYER]",
+        help="polygons the TIN makes exactly flat (lakes, reservoirs: hydro-flattening), at the elevation "
+        f"--flat-z-field gives; their outlines are breaklines and the DEM cells inside are not measured for ε; {layer}",
+    )
+    group.add_argument(
+        "--flat-z-field",
+        metavar="NAME",
+        help="the numeric field of --flat-areas holding each area's elevation, in the DEM's z units; without it, "
+        "or where it is NULL, the lowest valid DEM value inside the polygon",
+    )
+    group.add_argument(
+        "--boundary",
+        type=VectorLayer.parse,
+        metavar="FILE[:LAYER]",
+        help="polygons the TIN is clipped to, as an outer boundary (their holes kept): the TIN covers exactly their "
+        f"area within the DEM's valid data; {layer}",
+    )
+
+
 def run(args, console, is_cancelled):
     """Simplify the DEM as ``args`` say; returns the results of ``demsimplifier:simplifydem``."""
     options = SimplifyOptions(
@@ -177,8 +222,20 @@ def run(args, console, is_cancelled):
         claims.append(vertices.claim("--vertices"))
     if args.mesh:
         claims.append((args.mesh, None, "--mesh"))
-    refuse_overlapping_outputs([(args.dem, None, "the DEM")], claims)
+    layers = {"--breaklines": args.breaklines, "--flat-areas": args.flat_areas, "--boundary": args.boundary}
+    inputs = [(layer.path, layer.layer, option) for option, layer in layers.items() if layer is not None]
+    refuse_overlapping_outputs([(args.dem, None, "the DEM"), *inputs], claims)
     geographic = is_geographic(source.crs_wkt)
+    constraints = read_constraints(
+        source.crs_wkt,
+        source.geotransform,
+        breaklines=args.breaklines,
+        hard=args.breakline_type == "hard",
+        flat_areas=args.flat_areas,
+        flat_z_field=args.flat_z_field,
+        boundary=args.boundary,
+        log=console.note,
+    )
 
     console.step("simplifying")
     with OutputSet() as outputs:
@@ -191,6 +248,7 @@ def run(args, console, is_cancelled):
         dem_run = simplify_dem(
             RasterDem(source),
             options,
+            constraints=constraints,
             geographic=geographic,
             sinks=sinks,
             progress=console.progress,
@@ -205,10 +263,15 @@ def run(args, console, is_cancelled):
             is_cancelled=is_cancelled,
         )
         if dem_run.tiling_reason is None:
+            if dem_run.graph is not None:
+                console.note(
+                    f"constraints: {len(dem_run.tin.breakline_segments)} TIN edges lie on the breaklines, flat area "
+                    "outlines and boundary."
+                )
             _note_whole_run(finished, options, console)
             tin = finished.tin
             console.step("writing")
-            rows = [(triangles, triangle_rows(tin), TIN_STYLE)]
+            rows = [(triangles, triangle_rows(tin), TIN_STYLE if dem_run.graph is None else CONSTRAINED_TIN_STYLE)]
             if vertices is not None:
                 rows.append((vertices, vertex_rows(tin), VERTEX_STYLE))
             for destination, layer_rows, style in rows:

@@ -23,6 +23,8 @@ MAX_CELLS_PER_BATCH = 1 << 18
 MAX_TRIANGLES_PER_BATCH = 1 << 16
 # Slack, in cells, that keeps centres on an edge inside both triangles sharing it.
 EDGE_SLACK = 1e-9
+# Cells: a vertex this near a cell centre stands on it, as a sample of that cell.
+CENTRE_SLACK = 1e-6
 
 
 @dataclass(frozen=True)
@@ -85,19 +87,21 @@ def evaluate_tin(z, valid, vertex_cols, vertex_rows, vertex_z, triangles, is_can
 
     Notes
     -----
-    A vertex at a valid cell's centre is a sample of the TIN even when no triangle uses it: its
-    error ``|vertex_z - z|`` counts in ``max_error`` (a vertex between cell centres is no sample).
-    Each triangle is cut by the grid rows it spans; where a row meets the triangle, the cell
-    centres between the two crossings of its boundary
-    (found in floating point, with a slack of ``EDGE_SLACK`` cells) are inside, and the TIN
-    there is the barycentric interpolation of the vertex elevations.  Batches of triangles and
+    A vertex at a valid cell's centre (within ``CENTRE_SLACK`` cells) is a sample of the TIN even
+    when no triangle uses it: its error ``|vertex_z - z|`` counts in ``max_error``; a vertex
+    between cell centres is no sample.  Each triangle is cut by the grid rows it spans; where a
+    row meets the triangle, the cell centres between the two crossings of its boundary (found in
+    floating point, with a slack of ``EDGE_SLACK`` cells) are inside, and the TIN there is the
+    barycentric interpolation of the vertex elevations.  Batches of triangles and
     of cells keep memory bounded.
     """
     x, y, h, triangles = _vertex_arrays(vertex_cols, vertex_rows, vertex_z, triangles)
     z_flat, valid_flat = z.ravel(), valid.ravel()
     vertex_cell = np.rint(y).astype(np.int64) * z.shape[1] + np.rint(x).astype(np.int64)
-    # Only a vertex at a cell centre is that cell's sample (constraint vertices lie between them).
-    vertex_valid = valid_flat[vertex_cell] & (x == np.rint(x)) & (y == np.rint(y))
+    # Only a vertex at a cell centre is that cell's sample (constraint vertices lie between them,
+    # at least 1/16 cell away); the slack keeps centres read back from world coordinates.
+    at_centre = np.maximum(np.abs(x - np.rint(x)), np.abs(y - np.rint(y))) <= CENTRE_SLACK
+    vertex_valid = valid_flat[vertex_cell] & at_centre
     vertex_error = np.abs(h[vertex_valid] - z_flat[vertex_cell[vertex_valid]]).max(initial=0.0)
     nodata = None if valid_flat.all() else valid_flat  # None skips the validity lookups
     # Triangles by tiles of the grid share its cached rows (twice as fast on large DEMs); the

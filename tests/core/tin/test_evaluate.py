@@ -88,6 +88,18 @@ def test_uncovered_samples_and_nodata_inside_are_counted():
     assert result.n_uncovered == 10
 
 
+@pytest.mark.parametrize("offset, is_sample", [(0.0, True), (1e-9, True), (1 / 16, False)])
+def test_a_lone_vertex_is_its_cells_sample_only_at_its_centre(offset, is_sample):
+    # A centre read back from world coordinates is off by rounding; a constraint vertex by 1/16 cell or more.
+    z = np.zeros((4, 4))
+    valid = np.ones(z.shape, bool)
+    cols = np.array([0.0, 2.0, 0.0, 3.0 + offset])
+    rows = np.array([0.0, 0.0, 2.0, 3.0 - offset])
+    result = evaluate_tin(z, valid, cols, rows, np.array([0.0, 0.0, 0.0, 5.0]), np.array([[0, 1, 2]]))
+    assert result.max_error == (5.0 if is_sample else 0.0)
+    assert result.n_uncovered == 16 - 6 - is_sample
+
+
 @pytest.mark.parametrize("compiled", [False, True])
 @pytest.mark.parametrize("with_coverable", [False, True])
 def test_coverage_counts_are_those_of_masks_of_the_grid(monkeypatch, compiled, with_coverable):

@@ -186,8 +186,9 @@ def constraint_graph(constraints: Constraints, z: np.ndarray, valid: np.ndarray,
     in_boundary = np.zeros(z.shape, dtype=bool) if constraints.boundary else None
     polygon_segments = []
     for polygon in polygons:
-        mine = np.isin(origin, polygon.origins)
-        pairs = np.unique(np.sort(ends[mine], axis=1), axis=0)
+        # Even-odd: pieces snapped onto each other (a ring and the border a sliver apart) cancel.
+        pairs, count = np.unique(np.sort(ends[np.isin(origin, polygon.origins)], axis=1), axis=0, return_counts=True)
+        pairs = pairs[count % 2 == 1]
         polygon_segments.append(pairs)
         cells = _polygon_cells_in_window(u[pairs], v[pairs], z.shape)
         if polygon.kind == FLAT:
@@ -200,7 +201,7 @@ def constraint_graph(constraints: Constraints, z: np.ndarray, valid: np.ndarray,
                 )
             in_boundary |= cells
     flat_z = _lake_elevations(constraints.flat_areas, flat_cells, z, valid)
-    inside_flat = _check_flats_apart(constraints.flat_areas, polygons, polygon_segments, u, v, ends)
+    inside_flat = _check_flats_apart(polygons, polygon_segments, u, v)
 
     flat_features = [area.feature_id for area in constraints.flat_areas]
     point_z = _point_elevations(table, u, v, ends, origin, inside_flat, flat_z, flat_features, z, valid, tolerance)
@@ -208,8 +209,9 @@ def constraint_graph(constraints: Constraints, z: np.ndarray, valid: np.ndarray,
     if flat_count:
         midpoint_u = u[segments[:, 0]] + u[segments[:, 1]]
         midpoint_v = v[segments[:, 0]] + v[segments[:, 1]]
-        for pairs in (polygon_segments[i] for i in range(flat_count)):
-            z_from_dem &= ~_strictly_inside(2 * u[pairs], 2 * v[pairs], midpoint_u, midpoint_v)
+        for pairs in polygon_segments[:flat_count]:
+            near = np.flatnonzero(_in_box(midpoint_u, midpoint_v, _box(2 * u[pairs], 2 * v[pairs])))
+            z_from_dem[near] &= ~_strictly_inside(2 * u[pairs], 2 * v[pairs], midpoint_u[near], midpoint_v[near])
     counted = valid & (flat_cells < 0)
     if in_boundary is not None:
         counted &= in_boundary
@@ -493,7 +495,7 @@ def _border_inside(a, b, clipped, width, height):
     """The pieces of the extent's border ``[0, width] x [0, height]`` inside the polygon whose
     ring segments are ``a -> b`` (grid coordinates), as (k, 4) segments: each side cut where the
     rings' clipped parts (``clipped``, (k, 4)) end on it, a piece kept when its midpoint is inside
-    (even-odd)."""
+    (even-odd) and no ring runs along it."""
     corners = np.array([[0, 0], [width, 0], [width, height], [0, height]], dtype=np.float64)
     ends = clipped.reshape(-1, 2)
     pieces = []
@@ -507,7 +509,13 @@ def _border_inside(a, b, clipped, width, height):
         t = (on_side[:, along] - start[along]) / side[along]
         cuts = np.unique(np.concatenate([[0.0, 1.0], t[(t > 0) & (t < 1)]]))
         middle = (cuts[:-1] + cuts[1:]) / 2
-        inside = _strictly_inside(
+        # Stretches a ring runs along are its own; elsewhere the midpoints are off the rings.
+        along_side = (clipped[:, axis] == start[axis]) & (clipped[:, 2 + axis] == start[axis])
+        lo, hi = ((clipped[along_side][:, [along, 2 + along]] - start[along]) / side[along]).T
+        covered = ((np.minimum(lo, hi)[None] < middle[:, None]) & (middle[:, None] < np.maximum(lo, hi)[None])).any(
+            axis=1
+        )
+        inside = ~covered & _strictly_inside(
             np.column_stack([a[:, 0], b[:, 0]]),
             np.column_stack([a[:, 1], b[:, 1]]),
             start[0] + middle * side[0],
@@ -758,8 +766,7 @@ def _bucket_samples(x0, y0, x1, y1, side):
     y = y0[item] + t * (y1 - y0)[item]
     bx, by = np.floor(x / side).astype(np.int64), np.floor(y / side).astype(np.int64)
     # One entry per item and bucket: consecutive samples of an item mostly share buckets.
-    fresh = np.ones(len(item), dtype=bool)
-    fresh[1:] = (item[1:] != item[:-1]) | (bx[1:] != bx[:-1]) | (by[1:] != by[:-1])
+    fresh = _group_starts(item) | _group_starts(bx) | _group_starts(by)
     return item[fresh], bx[fresh], by[fresh]
 
 
@@ -767,6 +774,13 @@ def _ranks(count):
     """0, 1, ..., count[i] - 1 for each i, concatenated."""
     count = np.asarray(count, dtype=np.int64)
     return np.arange(count.sum()) - np.repeat(np.cumsum(count) - count, count)
+
+
+def _group_starts(sorted_values):
+    """Where each run of equal values in ``sorted_values`` starts (bool, also for none)."""
+    starts = np.ones(len(sorted_values), dtype=bool)
+    starts[1:] = sorted_values[1:] != sorted_values[:-1]
+    return starts
 
 
 def _ceil_div(a, b):
@@ -804,18 +818,24 @@ def _strictly_inside(us, vs, qu, qv):
     return np.bincount(query[left], minlength=len(qu)) % 2 == 1
 
 
-def _check_flats_apart(flat_areas, polygons, polygon_segments, u, v, ends):
+def _check_flats_apart(polygons, polygon_segments, u, v):
     """InputError when two flat areas overlap: a graph segment of one strictly inside the other
     (its midpoint, exactly: segments of the planar graph do not cross), or the same outline
-    twice.  Returns, per flat area, the graph points strictly inside it (bool (f, p))."""
-    flats = [(polygon, pairs) for polygon, pairs in zip(polygons, polygon_segments) if polygon.kind == FLAT]
-    inside = np.zeros((len(flats), len(u)), dtype=bool)
-    for i, (polygon, pairs) in enumerate(flats):
-        on_outline = np.zeros(len(u), dtype=bool)
-        on_outline[pairs.ravel()] = True
-        inside[i] = _strictly_inside(u[pairs], v[pairs], u, v) & ~on_outline
-        for j, (other, other_pairs) in enumerate(flats):
-            if j == i:
+    twice.  Returns the graph points strictly inside each flat area: (flat index, point id) arrays.
+    Only flat areas whose boxes meet are compared."""
+    flats = [
+        (polygon, pairs, _box(u[pairs], v[pairs]))
+        for polygon, pairs in zip(polygons, polygon_segments)
+        if polygon.kind == FLAT
+    ]
+    flat_index, inner = [], []
+    for i, (polygon, pairs, box) in enumerate(flats):
+        near = np.flatnonzero(_in_box(u, v, box))
+        inside = near[_strictly_inside(u[pairs], v[pairs], u[near], v[near]) & ~np.isin(near, pairs)]
+        flat_index.append(np.full(len(inside), polygon.index))
+        inner.append(inside)
+        for j, (other, other_pairs, other_box) in enumerate(flats):
+            if j == i or not _boxes_meet(box, other_box):
                 continue
             shared = _rows_in(other_pairs, pairs)
             if shared.all() and _rows_in(pairs, other_pairs).all():
@@ -824,7 +844,21 @@ def _check_flats_apart(flat_areas, polygons, polygon_segments, u, v, ends):
             mid_v = v[other_pairs[~shared]].sum(axis=1)
             if _strictly_inside(2 * u[pairs], 2 * v[pairs], mid_u, mid_v).any():
                 raise _overlapping_flats(polygon.feature_id, other.feature_id)
-    return inside
+    if not flats:
+        return np.zeros(0, dtype=np.int64), np.zeros(0, dtype=np.int64)
+    return np.concatenate(flat_index).astype(np.int64), np.concatenate(inner).astype(np.int64)
+
+
+def _box(us, vs):
+    return us.min(), vs.min(), us.max(), vs.max()
+
+
+def _in_box(us, vs, box):
+    return (us >= box[0]) & (vs >= box[1]) & (us <= box[2]) & (vs <= box[3])
+
+
+def _boxes_meet(first, second):
+    return first[0] <= second[2] and second[0] <= first[2] and first[1] <= second[3] and second[1] <= first[3]
 
 
 def _rows_in(rows, table):
@@ -880,7 +914,7 @@ def _point_elevations(table, u, v, ends, origin, inside_flat, flat_z, flat_featu
     t[(at == _snap(np.column_stack([bx, by]))).all(axis=1)] = 1
     value[linear] = za + t * (zb - za)
     # Points strictly inside a lake take its z, as its shore does.
-    flat_index, inner = np.nonzero(inside_flat)
+    flat_index, inner = inside_flat
     point = np.concatenate([point, inner])
     rule = np.concatenate([rule, np.full(len(inner), _LAKE)])
     value = np.concatenate([value, flat_z[flat_index]])
@@ -892,7 +926,7 @@ def _point_elevations(table, u, v, ends, origin, inside_flat, flat_z, flat_featu
     preference = np.select([rule == _LAKE, rule == _LINEAR, rule == _DEM], [0, 1, 2], 3)
     order = np.lexsort((input_order, preference, point))
     point, value, preference = point[order], value[order], preference[order]
-    first = np.r_[True, point[1:] != point[:-1]]
+    first = _group_starts(point)
     point, value, preference = point[first], value[first], preference[first]
     point_z = np.full(len(u), np.nan)
     point_z[point[preference < 2]] = value[preference < 2]
@@ -907,7 +941,7 @@ def _check_agreement(point, value, feature, u, v, tolerance):
         return
     order = np.lexsort((value, point))
     point, value, feature = point[order], value[order], feature[order]
-    starts = np.flatnonzero(np.r_[True, point[1:] != point[:-1]])
+    starts = np.flatnonzero(_group_starts(point))
     ends = np.r_[starts[1:], len(point)] - 1
     spread = value[ends] - value[starts]
     bad = np.flatnonzero(spread > tolerance)

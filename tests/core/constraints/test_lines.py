@@ -281,6 +281,8 @@ def test_z_comes_from_the_lines_at_the_point(lines):
         if not b.hard or b.z is None:
             continue
         for i, (c, r, value) in enumerate(zip(b.cols, b.rows, b.z)):
+            if not (0 < c < COLS - 1 and 0 < r < ROWS - 1):
+                continue  # a vertex on or off the border may be another line's point only
             at = np.flatnonzero((graph.u == np.floor(LATTICE * c + 0.5)) & (graph.v == np.floor(LATTICE * r + 0.5)))
             col, row = graph.u[at] / LATTICE, graph.v[at] / LATTICE
             if not len(at) or [o for o in near(col[0], row[0], 2 * slack) if o is not b and o.z is not None]:
@@ -603,7 +605,9 @@ def test_random_lakes_are_rasterized_at_cell_centres_and_flat(rings, seed):
         linear_parts(outline).Difference(geometry_of_segments(graph, shore).Buffer(slack, QUADRANT_SEGMENTS)).IsEmpty()
     )
     # (A ring may also run along the border with the lake outside the extent: a shore there too.)
-    shores = outline.Union(polygon_geometry(rings).Boundary())
+    shores = linear_parts(outline)
+    for cols, rows in rings:
+        shores.AddGeometry(line_geometry(line(0, np.column_stack([np.r_[cols, cols[:1]], np.r_[rows, rows[:1]]]))))
     assert geometry_of_segments(graph, shore).Difference(shores.Buffer(slack, QUADRANT_SEGMENTS)).IsEmpty()
     # Points strictly inside the lake (on the soft line) are at the lake's z too.
     polygon = polygon_geometry(rings)
@@ -696,3 +700,11 @@ def test_polygon_refusals_name_the_feature():
     refused("features (3 and 4|4 and 3) force z", Constraints(breaklines=(road,), flat_areas=(lake,)))
     inside_road = line(5, [(3, 2), (4, 3)], z=[10.0, 10.0])
     refused("features (5 and 4|4 and 5) force z", Constraints(breaklines=(inside_road,), flat_areas=(lake,)))
+
+
+def test_no_constraints_make_an_empty_graph_that_counts_every_valid_cell():
+    z, valid = terrain()
+    valid[2, 3] = False
+    graph = constraint_graph(Constraints(), z, valid, tolerance=1.0)
+    assert not Constraints() and len(graph.u) == 0 and graph.segments.shape == (0, 2)
+    assert np.array_equal(graph.counted, valid) and (graph.flat_cells == -1).all()

@@ -12,6 +12,7 @@ from pathlib import Path
 import pytest
 from gpkg_checks import default_styles, read_tin, shipped_style
 from installed_wheel import install_wheel
+from osgeo import ogr, osr
 from packaging.requirements import Requirement
 from sample_dems import FRONT_RANGE, FRONT_RANGE_TOLERANCE
 from tin_checks import measure_tin
@@ -154,7 +155,7 @@ def test_every_installed_module_of_core_imports(wheel, tmp_path):
 def test_the_installed_command_simplifies_a_dem_within_the_tolerance(venv, tmp_path):
     """The wheel's dem-simplifier script, with only the system's packages beside it: --help, then
     simplify with --json, whose GeoPackage is measured here with the tests' evaluator and holds
-    the TIN's default style."""
+    the TIN's default style; and with a breakline."""
     command = venv.bin / "dem-simplifier"
     output = tmp_path / "tin.gpkg"
 
@@ -183,3 +184,18 @@ def test_the_installed_command_simplifies_a_dem_within_the_tolerance(venv, tmp_p
     assert results["MAX_ERROR"] == pytest.approx(measured.max_error, abs=1e-9)
     # The default style, read from the installed package's resources/styles.
     assert default_styles(output) == {"tin": shipped_style("tin_slope.qml")}
+
+    # A breakline, read with the installed core's OGR reader: the run records its constrained edges.
+    lines = tmp_path / "lines.gpkg"
+    dataset = ogr.GetDriverByName("GPKG").CreateDataSource(str(lines))
+    layer = dataset.CreateLayer("lines", osr.SpatialReference(osr.SRS_WKT_WGS84_LAT_LONG), ogr.wkbLineString)
+    feature = ogr.Feature(layer.GetLayerDefn())
+    feature.SetGeometry(ogr.CreateGeometryFromWkt("LINESTRING (-105.53 40.2, -105.4 40.12)"))
+    layer.CreateFeature(feature)
+    dataset = None
+    constrained = run(
+        "simplify", str(FRONT_RANGE), "-e", str(FRONT_RANGE_TOLERANCE), "-o", "c.gpkg", "--breaklines", f"{lines}:lines"
+    )
+    assert constrained.returncode == 0, constrained.stderr
+    assert "TIN edges lie on the breaklines" in constrained.stderr
+    assert any(row["constraint"] for row in read_tin(tmp_path / "c.gpkg")[1])

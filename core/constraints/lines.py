@@ -209,7 +209,7 @@ def constraint_graph(constraints: Constraints, z: np.ndarray, valid: np.ndarray,
     if flat_count:
         midpoint_u = u[segments[:, 0]] + u[segments[:, 1]]
         midpoint_v = v[segments[:, 0]] + v[segments[:, 1]]
-        for pairs in polygon_segments[:flat_count]:
+        for pairs in (pairs for pairs in polygon_segments[:flat_count] if len(pairs)):
             near = np.flatnonzero(_in_box(midpoint_u, midpoint_v, _box(2 * u[pairs], 2 * v[pairs])))
             z_from_dem[near] &= ~_strictly_inside(2 * u[pairs], 2 * v[pairs], midpoint_u[near], midpoint_v[near])
     counted = valid & (flat_cells < 0)
@@ -309,9 +309,11 @@ def _polygon_cells_in_window(us, vs, shape):
     """:func:`polygon_cells` of the outline ``(us[:, 0], vs[:, 0]) -> (us[:, 1], vs[:, 1])``,
     rasterized in its bounding window only (a lake on a large DEM costs its own cells)."""
     rows, cols = shape
+    cells = np.zeros(shape, dtype=bool)
+    if not len(us):
+        return cells
     r0, c0 = max(int(vs.min()) // LATTICE, 0), max(int(us.min()) // LATTICE, 0)
     r1, c1 = min(-(-int(vs.max()) // LATTICE) + 1, rows), min(-(-int(us.max()) // LATTICE) + 1, cols)
-    cells = np.zeros(shape, dtype=bool)
     cells[r0:r1, c0:c1] = polygon_cells(
         us[:, 0] - LATTICE * c0,
         vs[:, 0] - LATTICE * r0,
@@ -826,7 +828,7 @@ def _check_flats_apart(polygons, polygon_segments, u, v):
     flats = [
         (polygon, pairs, _box(u[pairs], v[pairs]))
         for polygon, pairs in zip(polygons, polygon_segments)
-        if polygon.kind == FLAT
+        if polygon.kind == FLAT and len(pairs)
     ]
     flat_index, inner = [], []
     for i, (polygon, pairs, box) in enumerate(flats):

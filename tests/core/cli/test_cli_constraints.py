@@ -13,6 +13,7 @@ from constraint_checks import (
     assert_breaklines_honoured,
     assert_flat,
     counted_error,
+    lake_z,
     off_dem_line_vertices,
 )
 from gpkg_checks import default_styles, read_tin, shipped_style
@@ -28,10 +29,11 @@ from dem_simplifier.core.styles import CONSTRAINED_TIN_STYLE
 UTM = 32613
 
 # Grid coordinates (col, row) on the Front Range (240 × 144 cells): a river across it, a second
-# line part crossing it, a lake and a boundary with a hole.
+# line part crossing it, a lake, a pond and a boundary with a hole.
 RIVER = [(10.3, 20.6), (80.25, 60.5), (150.0, 70.1), (230.7, 120.4)]
 TRIBUTARY = [(60.0, 120.3), (120.6, 30.2)]
 LAKE = [(160.2, 20.4), (200.7, 22.1), (195.3, 50.6), (165.5, 45.2)]
+POND = [(20.3, 70.2), (45.1, 72.4), (40.6, 95.2)]
 BOUNDARY = [(5.5, 5.2), (235.4, 8.1), (232.2, 138.6), (8.7, 136.3)]
 BOUNDARY_HOLE = [(100.2, 100.3), (120.5, 100.1), (118.4, 118.7)]
 
@@ -68,7 +70,7 @@ def wkt_ring(points):
 
 def write_layer(path, name, kind, wkts, epsg, fields=None):
     """A GeoPackage layer ``name`` of OGR type ``kind`` (in EPSG ``epsg``) with one feature a WKT
-    (None: no geometry), FIDs from 1, and real ``fields`` {name: values}."""
+    or OGR geometry (None: no geometry), FIDs from 1, and real ``fields`` {name: values}."""
     dataset = ogr.Open(str(path), 1) if path.exists() else ogr.GetDriverByName("GPKG").CreateDataSource(str(path))
     layer = dataset.CreateLayer(name, srs_of(epsg), kind)
     for field in fields or {}:
@@ -76,7 +78,7 @@ def write_layer(path, name, kind, wkts, epsg, fields=None):
     for index, wkt in enumerate(wkts):
         feature = ogr.Feature(layer.GetLayerDefn())
         if wkt is not None:
-            feature.SetGeometry(ogr.CreateGeometryFromWkt(wkt))
+            feature.SetGeometry(wkt if isinstance(wkt, ogr.Geometry) else ogr.CreateGeometryFromWkt(wkt))
         for field, values in (fields or {}).items():
             if values[index] is not None:
                 feature[field] = values[index]
@@ -96,32 +98,22 @@ def front_range():
     gt = grid.geotransform
     river, tributary = world(gt, RIVER), world(gt, TRIBUTARY)
     lake = world(gt, LAKE)
-    inside = _cells_in(grid, lake)
-    lake_level = float(np.floor(np.nanmin(grid.z[inside])))
+    lake_level = float(np.floor(lake_z(gt, grid.z, grid.valid, (lake,)))) - 1
     return {
         "grid": grid,
         "river": river,
         "tributary": tributary,
         "lake": (lake,),
         "lake_level": lake_level,
+        "pond": (world(gt, POND),),
         "boundary": ((world(gt, BOUNDARY), world(gt, BOUNDARY_HOLE)),),
     }
-
-
-def _cells_in(grid, ring):
-    from matplotlib.path import Path
-
-    rows, cols = grid.shape
-    x0, dx, _, y0, _, dy = grid.geotransform
-    col, row = np.meshgrid(np.arange(cols), np.arange(rows))
-    centres = np.column_stack((x0 + (col.ravel() + 0.5) * dx, y0 + (row.ravel() + 0.5) * dy))
-    return Path(ring).contains_points(centres).reshape(grid.shape)
 
 
 @pytest.fixture(scope="module")
 def constrained_runs(tmp_path_factory, front_range):
     """The Front Range simplified plain, and with hard breaklines (a two-part feature), a lake
-    with its z field and a boundary, all in EPSG:4326 as the DEM; and with soft breaklines and a
+    with its z field, a pond without (NULL) and a boundary, all in EPSG:4326 as the DEM; and with soft breaklines and a
     lake without z, in UTM (reprojected)."""
     folder = tmp_path_factory.mktemp("cli_constraints")
     files = folder / "constraints.gpkg"
@@ -130,7 +122,12 @@ def constrained_runs(tmp_path_factory, front_range):
     lines = write_layer(files, "lines", ogr.wkbMultiLineString, [None, f"MULTILINESTRING ({parts})"], 4326)
     (lake,) = front_range["lake"]
     lakes = write_layer(
-        files, "lakes", ogr.wkbPolygon, [f"POLYGON ({wkt_ring(lake)})"], 4326, {"level": [front_range["lake_level"]]}
+        files,
+        "lakes",
+        ogr.wkbPolygon,
+        [f"POLYGON ({wkt_ring(lake)})", f"POLYGON ({wkt_ring(front_range['pond'][0])})"],
+        4326,
+        {"level": [front_range["lake_level"], None]},
     )
     boundary = write_layer(
         files,
@@ -195,10 +192,12 @@ def test_hard_breaklines_a_lake_at_its_field_and_a_boundary_are_honoured(constra
     for line in (front_range["river"], front_range["tributary"]):  # hard, without Z: the DEM's z along them
         assert len(off_dem_line_vertices(gt, grid.z, grid.valid, vertices, line)[0]) == 0
     assert_flat(gt, grid.z, grid.valid, vertices, triangles, lake, z=front_range["lake_level"])
+    pond = front_range["pond"]
+    assert_flat(gt, grid.z, grid.valid, vertices, triangles, pond)  # NULL level: the lowest DEM value inside
     plain_status, plain = constrained_runs["plain"]
     assert plain_status == OK
     assert_boundary_followed(gt, grid.shape, vertices, triangles, boundary, *mesh_of(read_tin(plain)[0]))
-    error = counted_error(gt, grid.z, grid.valid, vertices, triangles, (lake,), boundary)
+    error = counted_error(gt, grid.z, grid.valid, vertices, triangles, (lake, pond), boundary)
     assert error.n_uncovered == 0 and error.max_error <= FRONT_RANGE_TOLERANCE
     assert all("constraint" in row for row in rows) and any(row["constraint"] for row in rows)
     assert default_styles(output) == {output.stem: shipped_style(CONSTRAINED_TIN_STYLE)}
@@ -278,13 +277,34 @@ def bad_files(tmp_path_factory, front_range):
     outside = "LINESTRING (" + ", ".join(f"{x:.17g} {y:.17g}" for x, y in world(gt, [(-50, -50), (-10, -40)])) + ")"
     bowtie = f"POLYGON ({wkt_ring(world(gt, [(10, 10), (40, 40), (40, 10), (10, 40)]))})"
     square = f"POLYGON ({wkt_ring(world(gt, [(160, 20), (200, 20), (200, 50), (160, 50)]))})"
+    (x0, y0), (x1, y1), (x2, y2) = world(gt, [(10.3, 20.6), (80.25, 60.5), (150.0, 70.1)])
+    good_z = f"LINESTRING Z ({x0!r} {y0!r} 2000, {x1!r} {y1!r} 2100)"
+    partial = ogr.Geometry(ogr.wkbLineString25D)  # WKT has no NaN
+    for x, y, z in ((x0, y0, 2000.0), (x1, y1, np.nan), (x2, y2, 2100.0)):
+        partial.AddPoint(x, y, z)
+    partial_z = partial
     return {
         "outside": write_layer(path, "outside", ogr.wkbLineString, [good, outside], 4326),
         "bowtie": write_layer(path, "bowtie", ogr.wkbPolygon, [square, bowtie], 4326),
         "points": write_layer(path, "points", ogr.wkbPoint, ["POINT (-105.5 40.2)", "POINT (-105.4 40.1)"], 4326),
         "lakes": write_layer(path, "lakes", ogr.wkbPolygon, [square], 4326, {"level": [2000.0]}),
+        "partial_z": write_layer(path, "partial_z", ogr.wkbLineString25D, [good_z, partial_z], 4326),
+        "named": _text_field_layer(path, square),
         "path": path,
     }
+
+
+def _text_field_layer(path, polygon):
+    """A layer "named" of one polygon whose field "level" holds text."""
+    dataset = ogr.Open(str(path), 1)
+    layer = dataset.CreateLayer("named", srs_of(4326), ogr.wkbPolygon)
+    layer.CreateField(ogr.FieldDefn("level", ogr.OFTString))
+    feature = ogr.Feature(layer.GetLayerDefn())
+    feature.SetGeometry(ogr.CreateGeometryFromWkt(polygon))
+    feature["level"] = "high"
+    layer.CreateFeature(feature)
+    dataset = None
+    return f"{path}:named"
 
 
 @pytest.mark.parametrize(
@@ -296,6 +316,8 @@ def bad_files(tmp_path_factory, front_range):
         (("--breaklines", "points"), r"feature 1 of .*bad\.gpkg \(layer points\) is a point, not a line"),
         (("--flat-areas", "lakes", "--flat-z-field", "depth"), r"has no field 'depth': choose one of .*\(level\)"),
         (("--flat-z-field", "level"), r"given without flat areas"),
+        (("--breaklines", "partial_z"), r"feature 2 of .*bad\.gpkg \(layer partial_z\) has no Z at its vertex 2 of 3"),
+        (("--flat-areas", "named", "--flat-z-field", "level"), r"\(layer named\) has no numeric field 'level'"),
         (("--breaklines", "nolayer"), r"has no layer 'nolayer': choose one of"),
         (("--boundary", "lakes", "--tile-size", "32", "--workers", "1"), r"need a whole run"),
     ],

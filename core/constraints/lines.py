@@ -822,9 +822,10 @@ def _strictly_inside(us, vs, qu, qv):
 
 def _check_flats_apart(polygons, polygon_segments, u, v):
     """InputError when two flat areas overlap: a graph segment of one strictly inside the other
-    (its midpoint, exactly: segments of the planar graph do not cross), or the same outline
-    twice.  Returns the graph points strictly inside each flat area: (flat index, point id) arrays.
-    Only flat areas whose boxes meet are compared."""
+    (its midpoint, exactly: segments of the planar graph do not cross), the same outline twice,
+    or a stretch of outline they share (touching at points is allowed).  Returns the graph
+    points strictly inside each flat area: (flat index, point id) arrays.  Only flat areas whose
+    boxes meet are compared."""
     flats = [
         (polygon, pairs, _box(u[pairs], v[pairs]))
         for polygon, pairs in zip(polygons, polygon_segments)
@@ -842,6 +843,12 @@ def _check_flats_apart(polygons, polygon_segments, u, v):
             shared = _rows_in(other_pairs, pairs)
             if shared.all() and _rows_in(pairs, other_pairs).all():
                 raise _overlapping_flats(polygon.feature_id, other.feature_id)
+            if shared.any():
+                # Each lake's triangles are flat at its own z: an edge on both shores cannot be.
+                raise InputError(
+                    f"flat areas {polygon.feature_id} and {other.feature_id} share a stretch of outline: merge them "
+                    "(Processing: Dissolve) if they are one water surface, or move them apart"
+                )
             mid_u = u[other_pairs[~shared]].sum(axis=1)
             mid_v = v[other_pairs[~shared]].sum(axis=1)
             if _strictly_inside(2 * u[pairs], 2 * v[pairs], mid_u, mid_v).any():

@@ -643,15 +643,15 @@ def test_random_boundaries_count_the_cells_inside_them(rings):
     assert (graph.kind == BOUNDARY).all()
 
 
-def test_lakes_sharing_a_shore_are_accepted_when_their_z_agree():
+def test_lakes_sharing_a_shore_are_refused_and_lakes_touching_at_a_corner_kept():
     z, valid = terrain()
     west = FlatArea(1, (ring([(1, 1), (5, 1), (5, 6), (1, 6)]),), 2.0)
-    east = FlatArea(2, (ring([(5, 1), (9, 1), (9, 6), (5, 6)]),), 2.5)
-    graph = constraint_graph(Constraints(flat_areas=(west, east)), z, valid, tolerance=1.0)
+    east = FlatArea(2, (ring([(5, 1), (9, 1), (9, 6), (5, 6)]),), 2.0)
+    refused("flat areas (1 and 2|2 and 1) share a stretch of outline", Constraints(flat_areas=(west, east)))
+    corner = FlatArea(3, (ring([(5, 6), (9, 6), (9, 9), (5, 9)]),), 2.5)
+    graph = constraint_graph(Constraints(flat_areas=(west, corner)), z, valid, tolerance=1.0)
     assert_planar(graph)
-    shared = (graph.u[graph.segments] == 80).all(axis=1)
-    assert shared.sum() == 1 and graph.feature[shared][0] == 1
-    refused("features 1 and 2 force z 2 and 2.5", Constraints(flat_areas=(west, east)), tolerance=0.1)
+    refused("features 1 and 3 force z 2 and 2.5", Constraints(flat_areas=(west, corner)), tolerance=0.1)
 
 
 def test_overlapping_flat_areas_are_refused():

@@ -15,6 +15,7 @@ overlapping flat areas, crossings) it refuses itself.
 import math
 import os
 from dataclasses import dataclass
+from typing import Optional
 
 import numpy as np
 
@@ -30,7 +31,7 @@ class VectorLayer:
     """A layer of a vector file: ``path``, and the ``layer``'s name (None: the file's first)."""
 
     path: str
-    layer: str = None
+    layer: Optional[str] = None
 
     @classmethod
     def parse(cls, value):

@@ -37,6 +37,7 @@ from scipy.sparse import coo_matrix
 from scipy.sparse.csgraph import connected_components
 
 from ..errors import InputError, InternalError, check_cancelled
+from ..patches.cdt import KEY
 from ..patches.patch_tin import planning_tolerance
 from ..sampling import cell_centres
 from ..slope import slope_aspect
@@ -182,7 +183,7 @@ class _Stage:
             rings = (graph.kind[segment] & (FLAT | BOUNDARY)) != 0
             self.bulge_outline(start[rings], end[rings])
             corners = [np.column_stack([mesh.cols[v], mesh.rows[v]]) for v in mesh.outline_edges()]
-            p0, p1, piece_segment = cut_at_outline(start, end, *corners, mesh.contains, rings)
+            p0, p1, piece_segment = cut_at_outline(start, end, *corners, mesh.contains_near(start, end), rings)
             piece_segment = segment[piece_segment]
             ends = np.concatenate([p0, p1])
             ends_segment = np.tile(piece_segment, 2)
@@ -312,9 +313,11 @@ class _Stage:
     def input_triangles_kept(self, triangles):
         """Which of ``triangles`` are triangles of the input TIN (the same three vertices)."""
         rows = np.sort(triangles, axis=1)
-        _, ids = np.unique(np.concatenate([self.input_triangles, rows]), axis=0, return_inverse=True)
-        ids = ids.ravel()
-        return np.isin(ids[len(self.input_triangles) :], ids[: len(self.input_triangles)])
+        both = np.concatenate([self.input_triangles, rows])
+        # Two int64 keys, not one: three vertex ids below KEY overflow int64 together.
+        _, pair = np.unique(both[:, 0] * KEY + both[:, 1], return_inverse=True)
+        keys = pair.ravel() * KEY + both[:, 2]
+        return np.isin(keys[len(self.input_triangles) :], keys[: len(self.input_triangles)])
 
     def set_z(self, vertices, z):
         self.mesh.set_z(vertices, z)

@@ -101,6 +101,37 @@ def locate_points(tx, ty, px, py):
     return found
 
 
+def triangles_near(tx, ty, start, end, margin=0):
+    """Which triangles (corners ``tx, ty``, shape (m, 3)) have bounding boxes meeting the box of
+    some segment ``start -> end`` (int64 pairs) grown by ``margin``: every triangle a segment
+    crosses or touches, and every one holding a point within ``margin`` of a segment's box."""
+    near = np.zeros(len(tx), dtype=bool)
+    if len(tx) == 0 or len(start) == 0:
+        return near
+    low_x, low_y, high_x, high_y = tx.min(axis=1), ty.min(axis=1), tx.max(axis=1), ty.max(axis=1)
+    origin_x, origin_y = int(low_x.min()), int(low_y.min())
+    extent = max(int(high_x.max()) - origin_x, int(high_y.max()) - origin_y, 1)
+    size = extent // max(1, int(np.sqrt(len(tx)))) + 1
+    n = extent // size + 1
+    # Buckets covered by the grown segment boxes: a 2-d difference array, summed.
+    box_low = np.minimum(start, end) - margin
+    box_high = np.maximum(start, end) + margin
+    bx0 = np.clip((box_low[:, 0] - origin_x) // size, 0, n)
+    by0 = np.clip((box_low[:, 1] - origin_y) // size, 0, n)
+    bx1 = np.clip((box_high[:, 0] - origin_x) // size + 1, 0, n)
+    by1 = np.clip((box_high[:, 1] - origin_y) // size + 1, 0, n)
+    cover = np.zeros((n + 1, n + 1), dtype=np.int64)
+    for row, col, sign in ((by0, bx0, 1), (by0, bx1, -1), (by1, bx0, -1), (by1, bx1, 1)):
+        np.add.at(cover, (row, col), sign)
+    marked = np.cumsum(np.cumsum(cover, axis=0), axis=1)[:n, :n] > 0
+    # Marked buckets in each triangle's range of buckets, by a summed-area table.
+    table = np.zeros((n + 1, n + 1), dtype=np.int64)
+    table[1:, 1:] = np.cumsum(np.cumsum(marked, axis=0), axis=1)
+    tx0, ty0 = (low_x - origin_x) // size, (low_y - origin_y) // size
+    tx1, ty1 = (high_x - origin_x) // size + 1, (high_y - origin_y) // size + 1
+    return table[ty1, tx1] - table[ty0, tx1] - table[ty1, tx0] + table[ty0, tx0] > 0
+
+
 def lattice_points_on(p, q, s):
     """The lattice point on segment ``p q`` (int64 pairs, arrays of them) nearest to
     ``p + s (q - p)``, ``s`` in [0, 1]: segment ``p q`` holds ``gcd(dx, dy) + 1`` lattice points,
@@ -381,6 +412,15 @@ class ConformingTriangulation(ConstrainedTriangulation):
         v = self.vertices
         return locate_points(self.cols[v] * scale, self.rows[v] * scale, px, py) >= 0
 
+    def contains_near(self, start, end):
+        """:meth:`contains` for points within a lattice unit of the boxes of segments
+        ``start -> end`` (int64 pairs): only the triangles near them are searched."""
+        v = self.vertices
+        x, y = self.cols[v], self.rows[v]
+        near = triangles_near(x, y, start, end, margin=1)
+        x, y = x[near], y[near]
+        return lambda px, py, scale=1: locate_points(x * scale, y * scale, px, py) >= 0
+
     def locate(self, px, py):
         """The triangle each lattice point lies inside or on, -1 outside."""
         v = self.vertices
@@ -473,13 +513,21 @@ class ConformingTriangulation(ConstrainedTriangulation):
         _, first, inverse = np.unique(px[pending] * KEY + py[pending], return_index=True, return_inverse=True)
         unique = pending[first]
         todo = unique
+        triangle = self.locate(px[todo], py[todo])
         while len(todo):
-            triangle = self.locate(px[todo], py[todo])
             inside = triangle >= 0
             todo, triangle = todo[inside], triangle[inside]
-            inserted, new, _ = self.insert_at(triangle, px[todo], py[todo], z[todo])
+            inserted, new, changed = self.insert_at(triangle, px[todo], py[todo], z[todo])
             vertex[todo[inserted]] = new[inserted]
-            todo = todo[~inserted]
+            todo, kept = todo[~inserted], triangle[~inserted]
+            # A point left out lies in its triangle still, or where triangles were split or
+            # flipped: in a changed one.
+            near = np.union1d(changed, kept)
+            v = self.vertices[near]
+            found = locate_points(self.cols[v], self.rows[v], px[todo], py[todo])
+            triangle = np.where(found >= 0, near[np.maximum(found, 0)], -1)
+            if np.any(found < 0):
+                raise InternalError("internal error: a point left out of a batch is in no changed triangle")
         vertex[pending] = vertex[unique][inverse.ravel()]
         return vertex
 
@@ -501,7 +549,21 @@ class ConformingTriangulation(ConstrainedTriangulation):
         InternalError
             If a segment crosses a constrained edge (constraint segments must not cross).
         """
-        mesh = FlipMesh(self.cols, self.rows, self.vertices, self.neighbours)
+        start, end = np.asarray(start, dtype=np.int64), np.asarray(end, dtype=np.int64)
+        v = self.vertices
+        # The walks and flips stay in the triangles the segments cross or end at, and look
+        # around those triangles' corners: a FlipMesh of the triangles at those corners only, a
+        # neighbour outside as -2 - its id (a hull edge to the walks).
+        ends = np.column_stack([self.cols, self.rows])
+        corner = np.zeros(len(self.cols), dtype=bool)
+        corner[v[triangles_near(self.cols[v], self.rows[v], ends[start], ends[end])].ravel()] = True
+        local = np.flatnonzero(corner[v].any(axis=1))
+        position = np.full(len(v), -1, dtype=np.int64)
+        position[local] = np.arange(len(local))
+        nb = self.neighbours[local]
+        outside = (nb >= 0) & (position[np.maximum(nb, 0)] < 0)
+        nb = np.where(outside, -2 - nb, np.where(nb >= 0, position[np.maximum(nb, 0)], -1))
+        mesh = FlipMesh(self.cols, self.rows, v[local], nb)
         chains, leaving = [], []
         segment_of = self._segment_of
         for k, (a, b, s) in enumerate(
@@ -526,9 +588,17 @@ class ConformingTriangulation(ConstrainedTriangulation):
                 a = at
             chains.append(np.array(chain, dtype=np.int64))
         self._pinned = np.array(sorted(segment_of), dtype=np.int64)
-        m = len(mesh.tri)
-        self._vertices[:m] = np.array(mesh.tri, dtype=np.int64).reshape(-1, 3)
-        self._neighbours[:m] = np.array(mesh.nb, dtype=np.int64).reshape(-1, 3)
+        triangles = np.array(mesh.tri, dtype=np.int64).reshape(-1, 3)
+        nb = np.array(mesh.nb, dtype=np.int64).reshape(-1, 3)
+        self._vertices[local] = triangles
+        self._neighbours[local] = np.where(nb >= 0, local[np.maximum(nb, 0)], np.where(nb == -1, -1, -2 - nb))
+        # Triangles outside facing one whose edge a flip moved: turned to it again.
+        t, i = np.nonzero(nb <= -2)
+        outer = -2 - nb[t, i]
+        a, b = triangles[t, i], triangles[t, (i + 1) % 3]
+        corners = self._vertices[outer]
+        slot = np.argmax((corners == b[:, None]) & (corners[:, [1, 2, 0]] == a[:, None]), axis=1)
+        self._neighbours[outer, slot] = local[t]
         return chains, np.array(leaving, dtype=np.int64)
 
     # ------------------------------------------------------------------ removal

@@ -59,10 +59,10 @@ class FlipMesh:
         self.x, self.y = cols.tolist(), rows.tolist()
         self.tri = triangles.tolist()
         self.nb = neighbours.tolist()
-        self.at = [0] * len(self.x)  # a triangle of each vertex
-        for t, corners in enumerate(self.tri):
-            for v in corners:
-                self.at[v] = t
+        # A triangle of each vertex (the last one holding it).
+        at = np.zeros(len(self.x), dtype=np.int64)
+        at[np.asarray(triangles).ravel()] = np.repeat(np.arange(len(self.tri)), 3)
+        self.at = at.tolist()
 
     def orient(self, a, b, c):
         return _orient(self.x, self.y, a, b, c)

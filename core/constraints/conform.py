@@ -45,7 +45,13 @@ from ..tin.evaluate import evaluate_tin
 from ..tin.grid_tin import Tin
 from ..tin.triangulation import orientation
 from .lines import BOUNDARY, FLAT, HARD, LATTICE, dem_z_at
-from .triangulation import ConformingTriangulation, cut_at_outline, lattice_points_on, outline_crossings
+from .triangulation import (
+    ConformingTriangulation,
+    cut_at_outline,
+    lattice_points_on,
+    outline_crossings,
+    triangles_near,
+)
 
 # Cells enumerated per batch when triangles are measured.
 MAX_CELLS_PER_BATCH = 1 << 20
@@ -149,7 +155,13 @@ class _Stage:
             tin.vertex_col * LATTICE, tin.vertex_row * LATTICE, tin.vertices[:, 2], tin.triangles
         )
         self.n_input = len(tin.vertices)
-        self.input_triangles = np.sort(self.mesh.vertices, axis=1)
+        # The input's triangles as sorted codes: the rank of the pair of their two lowest vertex
+        # ids, then the third (three ids below KEY overflow int64 together).
+        corners = np.sort(self.mesh.vertices, axis=1)
+        self.input_pairs = np.unique(corners[:, 0] * KEY + corners[:, 1])
+        self.input_codes = np.sort(
+            np.searchsorted(self.input_pairs, corners[:, 0] * KEY + corners[:, 1]) * KEY + corners[:, 2]
+        )
         self.z_changed = np.zeros(self.n_input, dtype=bool)
         self.stats = {"input_triangles": len(tin.triangles), "input_vertices": self.n_input}
 
@@ -312,12 +324,12 @@ class _Stage:
 
     def input_triangles_kept(self, triangles):
         """Which of ``triangles`` are triangles of the input TIN (the same three vertices)."""
-        rows = np.sort(triangles, axis=1)
-        both = np.concatenate([self.input_triangles, rows])
-        # Two int64 keys, not one: three vertex ids below KEY overflow int64 together.
-        _, pair = np.unique(both[:, 0] * KEY + both[:, 1], return_inverse=True)
-        keys = pair.ravel() * KEY + both[:, 2]
-        return np.isin(keys[len(self.input_triangles) :], keys[: len(self.input_triangles)])
+        corners = np.sort(triangles, axis=1)
+        pair = corners[:, 0] * KEY + corners[:, 1]
+        rank = np.minimum(np.searchsorted(self.input_pairs, pair), max(len(self.input_pairs) - 1, 0))
+        code = rank * KEY + corners[:, 2]
+        where = np.minimum(np.searchsorted(self.input_codes, code), max(len(self.input_codes) - 1, 0))
+        return (self.input_pairs[rank] == pair) & (self.input_codes[where] == code)
 
     def set_z(self, vertices, z):
         self.mesh.set_z(vertices, z)
@@ -353,8 +365,15 @@ class _Stage:
         """The flat area of each triangle, -1 outside: regions of triangles bounded by shore
         edges, inside by even-odd parity against the shores, named by the ``flat_cells`` of the
         cell centres in or on their triangles (-1 for a lake holding none)."""
-        graph = self.graph
-        component, inside = self.regions(FLAT)
+        graph, mesh = self.graph, self.mesh
+        # Every lake lies in the box of all shores: the triangles meeting it are searched.
+        shores = graph.segments[(graph.kind & FLAT) != 0].ravel()
+        if len(shores) == 0:
+            return np.full(len(mesh.vertices), -1, dtype=np.int64)
+        points = np.column_stack([graph.u[shores], graph.v[shores]])
+        box_low, box_high = points.min(axis=0, keepdims=True), points.max(axis=0, keepdims=True)
+        v = mesh.vertices
+        component, inside = self.regions(FLAT, triangles_near(mesh.cols[v], mesh.rows[v], box_low, box_high))
         triangles = np.flatnonzero(inside[component])
         votes = np.zeros((len(inside), len(graph.flat_z)), dtype=np.int64)
         for owner, cell in _cells_in_triangles(self.mesh, triangles, graph.flat_cells.shape):
@@ -451,30 +470,39 @@ class _Stage:
 
     # ------------------------------------------------------------------ 4. boundary
 
-    def regions(self, kind):
+    def regions(self, kind, among=None):
         """The component of each triangle across edges not constrained as ``kind``, and whether
         each component is inside the graph's rings of ``kind``.
 
         A component is inside by even-odd parity at the centroids of its largest triangles
         (``VOTING_TRIANGLES``), their areas voting: where a ring was cut at the TIN's outline its
         cut point moved along the outline, and a sliver there may have its centroid across the
-        ring itself."""
+        ring itself.  ``among`` (bool per triangle), when given, holds every triangle inside a
+        ring: the others are one node, outside, and so is every component reaching them."""
         mesh = self.mesh
-        v, nb = mesh.vertices, mesh.neighbours
-        slot_segment = mesh.slot_segments()
+        v_all = mesh.vertices
+        m = len(v_all)
+        local = np.arange(m) if among is None else np.flatnonzero(among)
+        k = len(local)
+        position = np.full(m, k, dtype=np.int64)
+        position[local] = np.arange(k)
+        v, nb = v_all[local], mesh.neighbours[local]
+        slot_segment = np.column_stack([mesh.edge_segments(v[:, i], v[:, (i + 1) % 3]) for i in range(3)])
         blocked = (slot_segment >= 0) & ((self.graph.kind[np.maximum(slot_segment, 0)] & kind) != 0)
         t, i = np.nonzero((nb >= 0) & ~blocked)
-        m = len(v)
-        graph = coo_matrix((np.ones(len(t)), (t, nb[t, i])), shape=(m, m))
+        graph = coo_matrix((np.ones(len(t)), (t, position[nb[t, i]])), shape=(k + 1, k + 1))
         n, component = connected_components(graph, directed=False)
         x, y = mesh.cols[v], mesh.rows[v]
         area = orientation(x[:, 0], y[:, 0], x[:, 1], y[:, 1], x[:, 2], y[:, 2]).astype(np.float64)
-        order = np.lexsort((-area, component))
-        rank = np.arange(m) - np.searchsorted(component[order], component[order])
+        order = np.lexsort((-area, component[:k]))
+        rank = np.arange(k) - np.searchsorted(component[order], component[order])
         voters = order[rank < VOTING_TRIANGLES]
         odd = self.parity(x[voters].sum(axis=1), y[voters].sum(axis=1), kind)
         score = np.bincount(component[voters], np.where(odd, area[voters], -area[voters]), minlength=n)
-        return component, score > 0
+        inside = score > 0
+        if among is not None:
+            inside[component[k]] = False
+        return component[position], inside
 
     def parity(self, x, y, kind):
         """Whether rays from tripled lattice points ``(x, y)`` towards +col cross the graph's

@@ -34,14 +34,15 @@ def edge_neighbours(triangles):
     triangles = np.asarray(triangles, dtype=np.int64).reshape(-1, 3)
     m = len(triangles)
     start, end = triangles.ravel(), triangles[:, [1, 2, 0]].ravel()
-    forward = start * KEY + end
-    order = np.argsort(forward)
-    backward = end * KEY + start
-    where = np.minimum(np.searchsorted(forward[order], backward), max(len(order) - 1, 0))
+    # The two slots of an edge share its undirected key: next to each other once sorted.
+    key = np.minimum(start, end) * KEY + np.maximum(start, end)
+    order = np.argsort(key)
+    first = np.flatnonzero(key[order][1:] == key[order][:-1])
+    a, b = order[first], order[first + 1]
+    opposite = start[a] == end[b]
+    a, b = a[opposite], b[opposite]
     neighbours = np.full(3 * m, -1, dtype=np.int64)
-    if m:
-        found = forward[order][where] == backward
-        neighbours[found] = order[where[found]] // 3
+    neighbours[a], neighbours[b] = b // 3, a // 3
     return neighbours.reshape(m, 3)
 
 
@@ -513,7 +514,12 @@ class ConformingTriangulation(ConstrainedTriangulation):
         _, first, inverse = np.unique(px[pending] * KEY + py[pending], return_index=True, return_inverse=True)
         unique = pending[first]
         todo = unique
-        triangle = self.locate(px[todo], py[todo])
+        # Only the triangles near the points are searched.
+        v = self.vertices
+        points = np.column_stack([px[todo], py[todo]])
+        near = np.flatnonzero(triangles_near(self.cols[v], self.rows[v], points, points))
+        found = locate_points(self.cols[v[near]], self.rows[v[near]], px[todo], py[todo])
+        triangle = np.where(found >= 0, near[np.maximum(found, 0)], -1)
         while len(todo):
             inside = triangle >= 0
             todo, triangle = todo[inside], triangle[inside]

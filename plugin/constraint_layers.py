@@ -27,6 +27,7 @@ from qgis.core import (
 )
 
 from ..core.constraints.lines import Boundary, Breakline, Constraints, FlatArea
+from ..core.constraints.vector_files import line_z
 from ..core.errors import Cancelled
 from ..core.sampling import grid_positions
 
@@ -134,7 +135,7 @@ class ConstraintReader(LayerReader):
             for part in _parts(geometry):
                 x, y, z = _vertices(part)
                 cols, rows = grid_positions(self.geotransform, x, y)
-                lines.append(Breakline(fid, cols, rows, _line_z(name, fid, z), hard))
+                lines.append(Breakline(fid, cols, rows, line_z(name, fid, z), hard))
         return tuple(lines)
 
     def flat_areas(self, name, source, z_field=None):
@@ -209,20 +210,6 @@ def _vertices(line):
     points = [(point.x(), point.y(), point.z()) for point in line.vertices()]
     xyz = np.array(points, dtype=np.float64).reshape(-1, 3)
     return xyz[:, 0], xyz[:, 1], xyz[:, 2] if line.is3D() else None
-
-
-def _line_z(name, fid, z):
-    """The Z of a breakline's vertices: None without Z, or where every one is NaN (the DEM's then);
-    a line with some vertices without Z is refused."""
-    if z is None or np.isnan(z).all():
-        return None
-    missing = np.flatnonzero(np.isnan(z))
-    if len(missing):
-        raise ValueError(
-            f"feature {fid} of {name} has no Z at its vertex {missing[0] + 1} of {len(z)}: give every vertex a Z, or "
-            "drop the line's Z (Processing: Drop M/Z values) to take the DEM's elevations along it"
-        )
-    return z
 
 
 def _crs_name(crs):

@@ -49,3 +49,14 @@ def read_tin(path):
         corners.append(ring.GetPoints()[:3])
         rows.append(feature.items())
     return np.array(corners), rows
+
+
+def flagged_edges(corners, rows, field):
+    """The edges the constraint field marks, as sorted pairs of corner tuples, each once."""
+    edges = set()
+    for triangle, row in zip(corners.tolist(), rows):
+        mask = row[field]
+        for k in range(3):
+            if mask & (1 << k):
+                edges.add(tuple(sorted((tuple(triangle[k]), tuple(triangle[(k + 1) % 3])))))
+    return edges

@@ -194,3 +194,19 @@ def read_surface(path):
         "surface": dict(surface.attrib),
         "definition": dict(definition.attrib),
     }
+
+
+def breakline_edges(surface):
+    """The TIN edges along the breaklines of a :func:`read_surface` result, as sorted pairs of
+    point tuples: asserts that each breakline is standard, of two points or more, through the
+    surface's vertices, and that no edge is in two breaklines or twice in one."""
+    vertices = {tuple(vertex) for vertex in surface["vertices"].tolist()}
+    written = set()
+    for attributes, points in surface["breaklines"]:
+        assert attributes == {"brkType": "standard"} and len(points) >= 2
+        assert all(tuple(point) in vertices for point in points.tolist())
+        for a, b in zip(points[:-1].tolist(), points[1:].tolist()):
+            edge = tuple(sorted((tuple(a), tuple(b))))
+            assert edge not in written, "each constrained edge is in one breakline, once"
+            written.add(edge)
+    return written

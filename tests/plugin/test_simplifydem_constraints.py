@@ -8,7 +8,7 @@ import re
 
 import numpy as np
 import pytest
-from gpkg_checks import TIN_FIELDS, default_styles, read_tin, shipped_style
+from gpkg_checks import TIN_FIELDS, default_styles, flagged_edges, read_tin, shipped_style
 from osgeo import gdal, ogr, osr
 from terrain import fractal_terrain
 
@@ -472,17 +472,6 @@ def test_a_constrained_run_honours_the_river_the_lake_and_the_boundary(constrain
     assert results["TRIANGLE_COUNT"] == len(corners) and results["MAX_ERROR"] <= TOLERANCE
 
 
-def flagged_edges(corners, rows, field):
-    """The edges the constraint field marks, as sorted pairs of corner tuples, each once."""
-    edges = set()
-    for triangle, row in zip(corners.tolist(), rows):
-        mask = row[field]
-        for k in range(3):
-            if mask & (1 << k):
-                edges.add(tuple(sorted((tuple(triangle[k]), tuple(triangle[(k + 1) % 3])))))
-    return edges
-
-
 def near_constraint(points, segments):
     """Whether each grid point (k, 2) is within 1/16 cell of one of the grid segments (s, 2, 2)."""
     a, b = segments[:, 0][None], segments[:, 1][None]
@@ -541,7 +530,7 @@ def layer_fields(path):
 
 
 def test_the_landxml_export_of_a_constrained_tin_has_its_breaklines(run, constrained_run, tmp_path):
-    from landxml_checks import check_structure, read_surface
+    from landxml_checks import breakline_edges, check_structure, read_surface
 
     results, corners, rows, _ = constrained_run["constrained"]
     path = tmp_path / "tin.xml"
@@ -549,17 +538,7 @@ def test_the_landxml_export_of_a_constrained_tin_has_its_breaklines(run, constra
     run("demsimplifier:exporttin", {"INPUT": results["OUTPUT"], "OUTPUT": str(path)})
 
     check_structure(path)
-    surface = read_surface(path)
-    vertices = {tuple(vertex) for vertex in surface["vertices"].tolist()}
-    written = set()
-    for attributes, points in surface["breaklines"]:
-        assert attributes == {"brkType": "standard"} and len(points) >= 2
-        assert all(tuple(point) in vertices for point in points.tolist())
-        for a, b in zip(points[:-1].tolist(), points[1:].tolist()):
-            edge = tuple(sorted((tuple(a), tuple(b))))
-            assert edge not in written, "each constrained edge is in one breakline, once"
-            written.add(edge)
-    assert written == flagged_edges(corners, rows, "constraint")
+    assert breakline_edges(read_surface(path)) == flagged_edges(corners, rows, "constraint")
 
 
 def test_constraints_on_a_tiled_run_are_refused_before_any_output(run, dem, tmp_path):

@@ -16,8 +16,8 @@ from constraint_checks import (
     lake_z,
     off_dem_line_vertices,
 )
-from gpkg_checks import default_styles, read_tin, shipped_style
-from landxml_checks import check_structure, read_surface
+from gpkg_checks import default_styles, flagged_edges, read_tin, shipped_style
+from landxml_checks import breakline_edges, check_structure, read_surface
 from osgeo import gdal, ogr, osr
 from sample_dems import FRONT_RANGE, FRONT_RANGE_TOLERANCE
 from terrain import fractal_terrain
@@ -348,22 +348,8 @@ def test_the_landxml_export_writes_the_constrained_edges_as_breaklines(utm_run, 
     assert status == OK, err
     check_structure(path)
     surface = read_surface(path)
-    corners, rows = read_tin(tin)
-    flagged = set()
-    for triangle, row in zip(corners.tolist(), rows):
-        for k in range(3):
-            if row["constraint"] & (1 << k):
-                flagged.add(tuple(sorted((tuple(triangle[k]), tuple(triangle[(k + 1) % 3])))))
-    vertices = {tuple(vertex) for vertex in surface["vertices"].tolist()}
-    written = set()
-    for attributes, points in surface["breaklines"]:
-        assert attributes == {"brkType": "standard"} and len(points) >= 2
-        assert all(tuple(point) in vertices for point in points.tolist())
-        for a, b in zip(points[:-1].tolist(), points[1:].tolist()):
-            edge = tuple(sorted((tuple(a), tuple(b))))
-            assert edge not in written, "each constrained edge is in one breakline, once"
-            written.add(edge)
-    assert flagged and written == flagged
+    flagged = flagged_edges(*read_tin(tin), "constraint")
+    assert flagged and breakline_edges(surface) == flagged
     assert f"{len(surface['breaklines'])} breaklines written" in err
 
     # A TIN without the field has none.

@@ -70,7 +70,9 @@ class Refinement:
         Vertex elevations: the (filled) elevation of the vertex's cell, or the fitted one.
     converged : bool
         True when every triangle is within the tolerance; False when ``max_vertices`` stopped
-        the refinement first.
+        the refinement first, or when a triangle is farther than ε only at cells that may not be
+        inserted (taken cells of an :class:`InitialTin`, or vertices whose fitted elevations
+        moved).
     """
 
     cols: np.ndarray
@@ -294,7 +296,9 @@ class InitialTin:
     fixed : ndarray of bool, shape (n,)
         Vertices whose elevation the fit never moves.
     taken : ndarray of bool, shape (rows * cols,)
-        Cells never inserted as vertices, as if they were vertices already.
+        Cells never inserted as vertices, as if they were vertices already.  Their errors are
+        measured: a triangle whose worst cell is taken inserts its worst other cell beyond ε, and
+        one farther than ε at taken cells only stays so (the refinement ends unconverged).
     """
 
     triangulation: LatticeTriangulation
@@ -546,23 +550,55 @@ class Refiner:
         open_ = self.open
         too_far = self.too_far(open_)
         far = open_[too_far]
+        key, cell, blocked = self._insertable_worst(far)
         around = tri.neighbours[far]
         inner = around >= 0
         score = np.full(around.shape, -1.0)
         score[inner] = np.where(self.too_far(around[inner]), self.fit.key[around[inner]], -1.0)
-        worst = far[self.fit.key[far] >= score.max(axis=1, initial=-1.0)]
+        if blocked.size:
+            # A neighbour whose worst cell is taken competes with its worst insertable one.
+            at = np.minimum(np.searchsorted(blocked, around), blocked.size - 1)
+            across = inner & (blocked[at] == around)
+            score[across] = key[np.searchsorted(far, around[across])]
+        # (Triangles farther than ε at taken cells only have key -1: nothing to insert.)
+        chosen = (key >= score.max(axis=1, initial=-1.0)) & (key > self.threshold)
+        worst = far[chosen]
         void = open_[~too_far]
         # Voids first (they decide the domain), then the worst fits.
         slots = np.concatenate([void, worst])
-        cells = np.concatenate([self.void_fit.cell[void], self.fit.cell[worst]])
+        cells = np.concatenate([self.void_fit.cell[void], cell[chosen]])
         first_void = self.fit.key[open_].max(initial=0.0) + 2.0
-        priority = np.concatenate([self.void_fit.key[void] + first_void, self.fit.key[worst]])
+        priority = np.concatenate([self.void_fit.key[void] + first_void, key[chosen]])
         order = np.argsort(-priority, kind="stable")
         slots, cells = slots[order], cells[order]
         # A cell on an edge can be the worst of both triangles: insert it once.
         _, first = np.unique(cells, return_index=True)
         first.sort()
         return slots[first], cells[first]
+
+    def _insertable_worst(self, triangles):
+        """The largest distance of each of ``triangles`` (too far, sorted slots) at a cell that
+        may be inserted, that cell, and the slots among them whose worst cell may not be.
+
+        The scans measure every valid cell, so a triangle's worst cell may be a vertex or a taken
+        cell (:attr:`InitialTin.taken`), which is never inserted: such a triangle is scanned
+        again over the valid cells that are neither, and its distance is -1 when none of them is
+        farther than ε (the refinement cannot bring it within ε and ends unconverged).
+        """
+        key, cell = self.fit.key[triangles], self.fit.cell[triangles]
+        blocked = self.is_vertex[cell]
+        if not blocked.any():
+            return key, cell, triangles[:0]
+        insertable = ~self.is_vertex.reshape(self.z.shape)
+        if self.valid is not None:
+            insertable &= self.valid
+        lattice = Lattice.of(self.z, insertable, self.coverable)
+        tri = self.triangulation
+        corners = tri.vertices[triangles[blocked]]
+        fit = scan_triangles(lattice, tri.cols, tri.rows, self.vertex_z, corners, None, self.is_cancelled)
+        key[blocked] = np.where(fit.key > self.threshold, fit.key, -1.0)
+        cell[blocked] = fit.cell
+        return key, cell, triangles[blocked]
 
     def cover_orphans(self):
         """Where every valid cell must lie inside a triangle (coverable cells beyond the valid

@@ -21,6 +21,7 @@ from .errors import InputError
 from .patches.patch_tin import patches_to_tin
 from .realism.elevation_choice import Objective
 from .realism.refine_and_choose import realistic_tin, refinement_tolerance
+from .tiles.constrained import constrained_raster_to_tin
 from .tiles.raster_tin import RasterTin, raster_to_tin
 from .tiles.source import RasterSource
 from .tin.domain import coverable_cells
@@ -127,7 +128,7 @@ def simplify_dem(
     constraints : Constraints, optional
         Breaklines, flat areas and a boundary (:mod:`.constraints.lines`, in the grid's
         coordinates): the whole run's TIN is made to honour them (:func:`.constraints.conform.conform_tin`)
-        within the refined tolerance.
+        within the refined tolerance, a tiled run's tile by tile (:mod:`.tiles.constrained`).
 
     Returns
     -------
@@ -137,19 +138,27 @@ def simplify_dem(
     ------
     InputError
         For a reserve out of range, what a tiled run cannot make (:func:`.dem_options.check_tiled`),
-        constraints on a tiled run, bad constraints (:func:`.constraints.lines.constraint_graph`), and
-        as the pipelines do.
+        constraints on a tiled run it cannot make (:func:`_constrained_tiled`), bad constraints
+        (:func:`.constraints.lines.constraint_graph`), and as the pipelines do.
     InternalError
         If an independent check fails (a bug).
     """
     reason = tiling_reason(dem.shape, options, available_bytes)
     if reason is not None:
-        if constraints:
-            raise InputError(
-                f"breaklines, flat areas and a boundary need a whole run, and this one is tiled ({reason}): "
-                "raise MEMORY_LIMIT, leave TILE_SIZE empty and give no DASK_SCHEDULER"
-            )
         check_tiled(options, reason)
+        if constraints:
+            return _constrained_tiled(
+                dem,
+                options,
+                constraints,
+                reason,
+                available_bytes,
+                geographic,
+                sinks,
+                run_log=log,
+                progress=progress,
+                is_cancelled=is_cancelled,
+            )
         source = dem.raster_source()
         if log is not None:
             log(reason)
@@ -173,6 +182,29 @@ def simplify_dem(
     coverable = coverable_cells(grid.valid, options.nodata_mode, options.outline_tolerance)
     tin = conform_tin(grid, tin, graph, refined.tolerance, coverable, geographic=geographic, is_cancelled=is_cancelled)
     return DemRun(tin, grid, None, refined.tolerance, graph)
+
+
+def _constrained_tiled(dem, options, constraints, reason, available_bytes, geographic, sinks, run_log, **run):
+    """A tiled run with constraints (:mod:`.tiles.constrained`): only of a raster that fits in
+    memory whole, tiled for its tile size, with no Dask scheduler and no nodata cell."""
+    whole = tiling_reason(dem.shape, replace(options, tile_size=0, scheduler=""), available_bytes)
+    if options.scheduler or whole is not None:
+        raise InputError(
+            f"breaklines, flat areas and a boundary need the whole raster in memory, on this machine, and this run "
+            f"is tiled ({whole or reason}): give no DASK_SCHEDULER and raise MEMORY_LIMIT; a TILE_SIZE is fine"
+        )
+    grid = dem.grid()
+    if not grid.valid.all():
+        raise InputError(
+            f"breaklines, flat areas and a boundary in a tiled run need a DEM without nodata, and this one has "
+            f"{np.count_nonzero(~grid.valid)} nodata cells: leave TILE_SIZE empty for a whole run"
+        )
+    if run_log is not None:
+        run_log(reason)
+    tin, graph = constrained_raster_to_tin(
+        grid, options, constraints, sinks=sinks, geographic=geographic, log=run_log, **run
+    )
+    return DemRun(tin, None, reason, options.tolerance, graph)
 
 
 @dataclass(frozen=True)

@@ -142,11 +142,27 @@ def _constraints():
     return Constraints(breaklines=(line,), flat_areas=(lake,))
 
 
-def test_constraints_are_refused_on_a_tiled_run_before_the_source_is_read(dem):
-    with pytest.raises(InputError, match="need a whole run.*TILE_SIZE"):
-        simplify_dem(
-            Untileable(RasterSource.open(dem)), SimplifyOptions(20.0, tile_size=33), constraints=_constraints()
-        )
+@pytest.mark.parametrize(
+    "options, available, reason",
+    [
+        (SimplifyOptions(20.0, scheduler="tcp://x:1"), None, "a Dask scheduler was given"),
+        (SimplifyOptions(20.0), 1, "above the available memory"),
+        (SimplifyOptions(20.0, tile_size=33), 1, "above the available memory"),
+    ],
+)
+def test_constraints_are_refused_on_a_run_tiled_for_memory_or_dask_before_the_source_is_read(
+    dem, options, available, reason
+):
+    with pytest.raises(InputError, match=f"need the whole raster in memory.*{reason}.*DASK_SCHEDULER.*MEMORY_LIMIT"):
+        simplify_dem(Untileable(RasterSource.open(dem)), options, constraints=_constraints(), available_bytes=available)
+
+
+def test_constraints_on_a_run_tiled_for_its_tile_size_are_honoured(dem):
+    run = simplify_dem(
+        RasterDem(RasterSource.open(dem)), SimplifyOptions(20.0, tile_size=33), constraints=_constraints()
+    )
+    assert isinstance(run.tin, RasterTin) and run.tin.tile_count == 4 and run.graph is not None
+    assert run.tin.within_tolerance and run.tin.max_error <= 20.0
 
 
 def test_a_whole_run_honours_constraints_and_realism_keeps_their_elevations(dem):

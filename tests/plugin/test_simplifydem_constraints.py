@@ -541,15 +541,55 @@ def test_the_landxml_export_of_a_constrained_tin_has_its_breaklines(run, constra
     assert breakline_edges(read_surface(path)) == flagged_edges(corners, rows, "constraint")
 
 
-def test_constraints_on_a_tiled_run_are_refused_before_any_output(run, dem, tmp_path):
+def test_constraints_on_a_tiled_run_are_refused_before_any_output_unless_it_is_tiled_for_its_tile_size(
+    run, dem, tmp_path
+):
     from qgis.core import QgsProcessingException
 
     layer = memory_layer("LineString", [line_wkt()])
     output = tmp_path / "tin.gpkg"
 
-    with pytest.raises(QgsProcessingException, match="need a whole run"):
-        simplify(run, dem, output, BREAKLINES=layer, TILE_SIZE=32, WORKERS=1)
+    with pytest.raises(QgsProcessingException, match="need the whole raster in memory.*give no DASK_SCHEDULER"):
+        simplify(run, dem, output, BREAKLINES=layer, TILE_SIZE=32, DASK_SCHEDULER="tcp://127.0.0.1:1")
     assert not output.exists()
+
+
+def test_a_constrained_run_in_tiles_honours_the_river_the_lake_and_the_boundary(run, dem, tmp_path):
+    from constraint_checks import assert_boundary_followed, assert_breaklines_honoured, assert_flat, counted_error
+    from tile_checks import conformity_defects
+
+    from dem_simplifier.core.sampling import read_dem
+
+    grid = read_dem(dem)
+    layers = constraint_layers(tmp_path)
+    output = tmp_path / "tin.gpkg"
+    results = simplify(
+        run,
+        dem,
+        output,
+        **{key: str(path) for key, path in layers.items()},
+        FLAT_Z_FIELD="level",
+        TILE_SIZE=24,
+        WORKERS=1,
+    )
+    plain = simplify(run, dem, tmp_path / "plain.gpkg")
+
+    vertices, triangles = mesh_of(read_tin(output)[0])
+    cols, rows = grid_positions(GEOTRANSFORM, vertices[:, 0], vertices[:, 1])
+    defects = conformity_defects(np.rint(16 * cols).astype(np.int64), np.rint(16 * rows).astype(np.int64), triangles)
+    assert not any(defects.values()), defects
+    river = np.array([world(col, row) for col, row in RIVER])
+    lake = tuple(np.array(r) for r in LAKE)
+    boundary = (tuple(np.array(r) for r in BOUNDARY_RINGS),)
+    assert_breaklines_honoured(GEOTRANSFORM, grid.shape, vertices, triangles, [river], within=boundary)
+    assert_flat(GEOTRANSFORM, grid.z, grid.valid, vertices, triangles, lake, z=LAKE_LEVEL)
+    assert_boundary_followed(
+        GEOTRANSFORM, grid.shape, vertices, triangles, boundary, *mesh_of(read_tin(tmp_path / "plain.gpkg")[0])
+    )
+    error = counted_error(GEOTRANSFORM, grid.z, grid.valid, vertices, triangles, (lake,), boundary)
+    assert error.n_uncovered == 0 and error.max_error <= TOLERANCE
+    assert results["TILE_COUNT"] == 9 and plain["TILE_COUNT"] == 1
+    assert results["TRIANGLE_COUNT"] == len(triangles) and results["MAX_ERROR"] <= TOLERANCE
 
 
 def test_a_flat_area_field_without_flat_areas_is_refused(run, dem, tmp_path):

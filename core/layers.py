@@ -16,15 +16,10 @@ import numpy as np
 
 from .gpkg import point_z_blobs, polygon_z_blobs, write_layer
 from .slope import slope_aspect
-from .tiles.sinks import TRIANGLE_FIELDS, VERTEX_FIELDS
+from .tiles.sinks import CONSTRAINED_FIELD, TRIANGLE_FIELDS, VERTEX_FIELDS
 
 # The partition method's planar patch of each triangle (NULL outside patches).
 PATCH_FIELD = ("patch_id", np.int64)
-# Which of a triangle's edges lie on the run's breaklines, flat area outlines or boundary, only in
-# the TIN layer of a run with any: bit 0 (1) for the edge v1-v2, bit 1 (2) for v2-v3, bit 2 (4) for
-# v3-v1, added up (0 for none); LandXML exports write them as breaklines (.exports.landxml).  Ten
-# characters at most, as every field here: a Shapefile cuts longer names.
-CONSTRAINED_FIELD = ("constraint", np.int64)
 SAMPLE_FIELDS = (("z", np.float64), ("row", np.int64), ("col", np.int64))
 # Layers of other TINs: the TIN layer's ids (vertex_id and z; tri_id, v1, v2, v3) and their own fields.
 POINT_VERTEX_FIELDS = VERTEX_FIELDS[:2] + (("point_fid", np.int64),)
@@ -101,8 +96,10 @@ def vertex_rows(tin):
 
 
 def block_triangle_rows(block):
-    """The TIN layer's rows of one tile of a tiled run (a ``TinBlock``), with global vertex ids."""
-    return LayerRows(TRIANGLE_FIELDS, "PolygonZ", block.corners, block.triangle_columns())
+    """The TIN layer's rows of one tile of a tiled run (a ``TinBlock``), with global vertex ids,
+    and ``constraint`` in a run with constraints."""
+    fields = TRIANGLE_FIELDS if block.constraint is None else TRIANGLE_FIELDS + (CONSTRAINED_FIELD,)
+    return LayerRows(fields, "PolygonZ", block.corners, block.triangle_columns())
 
 
 def block_vertex_rows(block):

@@ -65,6 +65,11 @@ def triangle_fields_with_void():
     return _fields(*layers.TRIANGLE_FIELDS)
 
 
+def constrained_triangle_fields():
+    """The TIN layer's fields in a run with constraints: :func:`triangle_fields_with_void`'s and ``constraint``."""
+    return _fields(*layers.TRIANGLE_FIELDS, layers.CONSTRAINED_FIELD)
+
+
 def block_triangle_rows(block):
     """The TIN layer's rows of one tile of a tiled run (:func:`..core.layers.block_triangle_rows`)."""
     return LayerRows(layers.block_triangle_rows(block))

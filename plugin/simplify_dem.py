@@ -37,6 +37,7 @@ from .constraint_layers import ConstraintReader
 from .features import (
     block_triangle_rows,
     block_vertex_rows,
+    constrained_triangle_fields,
     triangle_fields_with_void,
     triangle_rows,
     vertex_fields,
@@ -458,9 +459,9 @@ class SimplifyDemAlgorithm(CheckedAlgorithm):
                     context,
                     crs,
                     block_triangle_rows,
-                    triangle_fields_with_void(),
+                    constrained_triangle_fields() if constraints else triangle_fields_with_void(),
                     "PolygonZ",
-                    TIN_STYLE,
+                    CONSTRAINED_TIN_STYLE if constraints else TIN_STYLE,
                 ),
                 LayerStream(
                     self,
@@ -552,7 +553,8 @@ class SimplifyDemAlgorithm(CheckedAlgorithm):
         """The results of the tiled run ``run``, whose TIN ``streams`` wrote, its layers set up to load."""
         results = {**finish_run(run, options).named_results(), self.OUTPUT: streams[0].destination_id}
         label = tolerance_label(options.tolerance, layer, band)
-        set_up_on_completion(context, results[self.OUTPUT], style=TIN_STYLE, name=self.tr("TIN ({})").format(label))
+        style = TIN_STYLE if run.graph is None else CONSTRAINED_TIN_STYLE
+        set_up_on_completion(context, results[self.OUTPUT], style=style, name=self.tr("TIN ({})").format(label))
         set_up_on_completion(context, streams[1].destination_id, style=VERTEX_STYLE, name=self.tr("TIN vertices"))
         if streams[1].destination_id is not None:
             results[self.OUTPUT_VERTICES] = streams[1].destination_id

@@ -240,7 +240,8 @@ def run(args, console, is_cancelled):
     console.step("simplifying")
     with OutputSet() as outputs:
         # A tiled run streams its TIN into these, tile by tile; a whole run writes it below.
-        sinks = [_layer_sink(triangles, "triangles", source.crs_wkt, outputs, TIN_STYLE)]
+        tin_style = CONSTRAINED_TIN_STYLE if constraints else TIN_STYLE
+        sinks = [_layer_sink(triangles, "triangles", source.crs_wkt, outputs, tin_style, constrained=bool(constraints))]
         if vertices is not None:
             sinks.append(_layer_sink(vertices, "vertices", source.crs_wkt, outputs, VERTEX_STYLE))
         if args.mesh:
@@ -301,11 +302,18 @@ def run(args, console, is_cancelled):
     return results
 
 
-def _layer_sink(destination, part, crs_wkt, outputs, style):
+def _layer_sink(destination, part, crs_wkt, outputs, style, constrained=False):
     """The sink of a tiled run's ``part`` ("triangles" or "vertices") to the layer ``destination``,
-    with the default style ``style``."""
+    with the default style ``style`` (and the constraint field in a ``constrained`` run)."""
     return GeoPackageSink(
-        destination.path, destination.layer, crs_wkt, part, destination.replace_file, outputs, layer_style(style)
+        destination.path,
+        destination.layer,
+        crs_wkt,
+        part,
+        destination.replace_file,
+        outputs,
+        layer_style(style),
+        constrained,
     )
 
 

@@ -21,7 +21,8 @@ steps, and why the TIN conforms:
 4. The tiles' vertices are joined by lattice point; a tile edge on a seam holding another tile's
    vertex, a vertex given two elevations, or an edge of more than two triangles is an
    InternalError, and the whole TIN is measured by the independent evaluator at every counted
-   cell.  The TIN goes to the sinks in one block.
+   cell.  The TIN goes to the sinks in one block, its triangles with the edges on the constraints
+   marked as a whole run's (:data:`.sinks.CONSTRAINED_FIELD`), the seam helpers' not.
 """
 
 from contextlib import ExitStack
@@ -100,7 +101,7 @@ def constrained_raster_to_tin(
             tile_progress(index, 100.0)
     finally:
         pool.close()
-    u, v, vertex_z, triangles = join_tiles(parts)
+    u, v, vertex_z, triangles, constrained = join_tiles(parts)
     check_seams(u, v, triangles, layout)
     cols, rows = u / LATTICE, v / LATTICE
     evaluation = evaluate_tin(z, graph.counted, cols, rows, vertex_z, triangles, is_cancelled, valid)
@@ -110,7 +111,7 @@ def constrained_raster_to_tin(
             f"ε = {tolerance:g} ({evaluation.n_uncovered} counted samples uncovered); please report this with the "
             "DEM and constraints"
         )
-    block = _block(grid, cols, rows, vertex_z, triangles, evaluation, geographic)
+    block = _block(grid, cols, rows, vertex_z, triangles, constrained, evaluation, geographic)
     with ExitStack() as stack:
         for sink in [stack.enter_context(sink) for sink in sinks]:
             sink.add(block)
@@ -363,12 +364,14 @@ def _task(tile, grid, graph, seam_cells, seam_points, options, geographic):
 @dataclass(frozen=True)
 class ConformedTile:
     """One tile's part of the TIN: global lattice coordinates ``u, v`` of its vertices, their
-    ``z``, and its triangles (local vertex ids)."""
+    ``z``, its triangles (local vertex ids) and their edges on the constraints (``constrained``,
+    bits as :attr:`..constraints.conform.ConstrainedTin.triangle_constrained`)."""
 
     u: np.ndarray
     v: np.ndarray
     z: np.ndarray
     triangles: np.ndarray
+    constrained: np.ndarray
 
 
 def conform_tile(task, is_cancelled=None, progress=None):
@@ -401,17 +404,45 @@ def conform_tile(task, is_cancelled=None, progress=None):
         nodata_mode=tile_task.nodata_mode,
     )
     out = conform_tin(grid, tin, task.graph, tile_task.tolerance, grid.valid, is_cancelled=is_cancelled)
+    u = np.rint(out.vertex_cols_exact * LATTICE).astype(np.int64)
+    v = np.rint(out.vertex_rows_exact * LATTICE).astype(np.int64)
     return ConformedTile(
-        u=np.rint(out.vertex_cols_exact * LATTICE).astype(np.int64) + LATTICE * c0,
-        v=np.rint(out.vertex_rows_exact * LATTICE).astype(np.int64) + LATTICE * r0,
+        u=u + LATTICE * c0,
+        v=v + LATTICE * r0,
         z=out.vertices[:, 2].copy(),
         triangles=out.triangles.copy(),
+        constrained=_unmark_helpers(out.triangles, out.triangle_constrained, u, v, task.graph),
     )
 
 
+def _unmark_helpers(triangles, constrained, u, v, graph):
+    """The constrained-edge bits ``constrained`` of ``triangles`` (vertices at lattice ``u, v``)
+    with those cleared whose edge lies on no segment of ``graph`` but a seam helper's: the helpers
+    kept inside lakes and the boundary are no constraint of the user's."""
+    user = graph.segments[~_is_helper(graph.feature)]
+    ax, ay = graph.u[user[:, 0]][None], graph.v[user[:, 0]][None]
+    bx, by = graph.u[user[:, 1]][None], graph.v[user[:, 1]][None]
+    bits = constrained.astype(np.int64)
+    for k in range(3):
+        marked = np.flatnonzero(bits & (1 << k))
+        if not len(marked):
+            continue
+        p, q = triangles[marked, k], triangles[marked, (k + 1) % 3]
+        # Both ends on a user segment (exact integers): collinear with it and within its extent.
+        on_user = np.ones((len(marked), len(user)), dtype=bool)
+        for end in (p, q):
+            px, py = u[end][:, None], v[end][:, None]
+            collinear = (bx - ax) * (py - ay) - (by - ay) * (px - ax) == 0
+            within = (px - ax) * (px - bx) + (py - ay) * (py - by) <= 0
+            on_user &= collinear & within
+        bits[marked[~on_user.any(axis=1)]] &= ~(1 << k)
+    return bits
+
+
 def join_tiles(parts):
-    """The tiles' parts as one TIN: lattice ``u, v``, ``z`` and triangles, a vertex shared by
-    tiles once; InternalError if two tiles give a shared vertex different elevations."""
+    """The tiles' parts as one TIN: lattice ``u, v``, ``z``, triangles and their constrained-edge
+    bits, a vertex shared by tiles once; InternalError if two tiles give a shared vertex different
+    elevations."""
     u = np.concatenate([part.u for part in parts])
     v = np.concatenate([part.v for part in parts])
     z = np.concatenate([part.z for part in parts])
@@ -428,7 +459,8 @@ def join_tiles(parts):
     order = np.argsort(first)  # vertices in the order the tiles first give them
     rank = np.empty(len(order), dtype=np.int64)
     rank[order] = np.arange(len(order))
-    return u[first][order], v[first][order], z[first][order], rank[triangles].reshape(-1, 3)
+    constrained = np.concatenate([part.constrained for part in parts])
+    return u[first][order], v[first][order], z[first][order], rank[triangles].reshape(-1, 3), constrained
 
 
 def check_seams(u, v, triangles, layout):
@@ -453,15 +485,20 @@ def check_seams(u, v, triangles, layout):
                 )
 
 
-def _block(grid, cols, rows, vertex_z, triangles, evaluation, geographic):
-    """The joined TIN as one :class:`.sinks.TinBlock`, triangles counter-clockwise in world x, y."""
+def _block(grid, cols, rows, vertex_z, triangles, constrained, evaluation, geographic):
+    """The joined TIN as one :class:`.sinks.TinBlock`, triangles counter-clockwise in world x, y,
+    with their ``constrained`` edge bits."""
     x, y = cell_centres(grid.geotransform, rows, cols)
     xyz = np.column_stack([x, y, vertex_z])
     corner_x, corner_y = x[triangles], y[triangles]
     area = (corner_x[:, 1] - corner_x[:, 0]) * (corner_y[:, 2] - corner_y[:, 0]) - (corner_x[:, 2] - corner_x[:, 0]) * (
         corner_y[:, 1] - corner_y[:, 0]
     )
-    triangles = np.where((area < 0)[:, None], triangles[:, ::-1], triangles)
+    flipped = area < 0
+    triangles = np.where(flipped[:, None], triangles[:, ::-1], triangles)
+    # Reversed corners (c, b, a): edges c->b, b->a, a->c are old edges 1, 0 and 2.
+    swapped = ((constrained >> 1) & 1) | ((constrained & 1) << 1) | (constrained & 4)
+    constrained = np.where(flipped, swapped, constrained)
     slope, aspect = slope_aspect(xyz, triangles, geographic=geographic)
     vertex_row = np.clip(np.rint(rows), 0, grid.shape[0] - 1).astype(np.int64)
     vertex_col = np.clip(np.rint(cols), 0, grid.shape[1] - 1).astype(np.int64)
@@ -480,4 +517,5 @@ def _block(grid, cols, rows, vertex_z, triangles, evaluation, geographic):
         slope_deg=slope,
         aspect_deg=aspect,
         over_void=evaluation.triangle_n_nodata > 0,
+        constraint=constrained.astype(np.int64),
     )

@@ -28,6 +28,11 @@ TRIANGLE_FIELDS = (
     ("aspect_deg", np.float64),
     ("over_void", np.int64),
 )
+# Which of a triangle's edges lie on the run's breaklines, flat area outlines or boundary, only in
+# the TIN layer of a run with any: bit 0 (1) for the edge v1-v2, bit 1 (2) for v2-v3, bit 2 (4) for
+# v3-v1, added up (0 for none); LandXML exports write them as breaklines (..exports.landxml).  Ten
+# characters at most, as every field here: a Shapefile cuts longer names.
+CONSTRAINED_FIELD = ("constraint", np.int64)
 VERTEX_FIELDS = (
     ("vertex_id", np.int64),
     ("z", np.float64),
@@ -59,6 +64,8 @@ class TinBlock:
         The triangles' corners, world x, y, z.
     max_error, n_samples, slope_deg, aspect_deg, over_void : ndarray, shape (m,)
         As :class:`..tin.grid_tin.Tin` has them, measured on the tile.
+    constraint : ndarray of int64, shape (m,), or None
+        The :data:`CONSTRAINED_FIELD` bits of a run with constraints, None without.
     """
 
     vertex_id: np.ndarray
@@ -74,11 +81,13 @@ class TinBlock:
     slope_deg: np.ndarray
     aspect_deg: np.ndarray
     over_void: np.ndarray
+    constraint: np.ndarray = None
 
     def triangle_columns(self):
-        """The triangle layer's attributes, in :data:`TRIANGLE_FIELDS` order."""
+        """The triangle layer's attributes, in :data:`TRIANGLE_FIELDS` order, then ``constraint``
+        if the block has it."""
         t = self.triangles
-        return (
+        columns = (
             self.triangle_id,
             t[:, 0],
             t[:, 1],
@@ -89,6 +98,7 @@ class TinBlock:
             self.aspect_deg,
             self.over_void.astype(np.int64),
         )
+        return columns if self.constraint is None else columns + (self.constraint,)
 
     def vertex_columns(self):
         """The vertex layer's attributes, in :data:`VERTEX_FIELDS` order."""
@@ -102,9 +112,12 @@ class GeoPackageSink:
     added to the file (replacing one of that name); either way it is staged and published only when
     the run succeeds, so a failure leaves the file as it was.  ``outputs`` is the run's
     :class:`..outputs.OutputSet`, to publish it with the run's other outputs; None publishes it when
-    the sink closes.  ``style``, a :class:`..gpkg.LayerStyle`, is stored as the layer's default."""
+    the sink closes.  ``style``, a :class:`..gpkg.LayerStyle`, is stored as the layer's default.  The
+    triangles of a ``constrained`` run have :data:`CONSTRAINED_FIELD` too."""
 
-    def __init__(self, path, layer, srs_wkt="", part="triangles", replace_file=True, outputs=None, style=None):
+    def __init__(
+        self, path, layer, srs_wkt="", part="triangles", replace_file=True, outputs=None, style=None, constrained=False
+    ):
         self.path, self.layer, self.srs_wkt, self.part, self.replace_file = (
             os.fspath(path),
             layer,
@@ -112,10 +125,12 @@ class GeoPackageSink:
             part,
             replace_file,
         )
-        self.outputs, self.style = outputs, style
+        self.outputs, self.style, self.constrained = outputs, style, constrained
 
     def __enter__(self):
         fields = TRIANGLE_FIELDS if self.part == "triangles" else VERTEX_FIELDS
+        if self.constrained and self.part == "triangles":
+            fields += (CONSTRAINED_FIELD,)
         geometry = "PolygonZ" if self.part == "triangles" else "PointZ"
         self._writer = LayerWriter(
             self.path,

@@ -493,6 +493,12 @@ def test_the_tin_layer_marks_exactly_the_edges_on_the_constraints(constrained_ru
     assert default_styles(path) == {"constrained": shipped_style(CONSTRAINED_TIN_STYLE)}
     assert default_styles(constrained_run["plain"][0]["OUTPUT"].split("|")[0]) == {"plain": shipped_style(TIN_STYLE)}
     assert ogr_fields(constrained_run, "plain") == TIN_FIELDS and len(plain_rows[0]) == len(TIN_FIELDS)
+    assert_marks_exactly_the_constraints(corners, rows)
+
+
+def assert_marks_exactly_the_constraints(corners, rows):
+    """The constraint field of the TIN read back (``corners``, ``rows``) marks the river, the
+    lake's shore and the boundary, and nothing else."""
     edges = flagged_edges(corners, rows, "constraint")
     assert edges
     # Every marked edge lies along the river, the lake's shore or the boundary, both its ends and
@@ -554,25 +560,31 @@ def test_constraints_on_a_tiled_run_are_refused_before_any_output_unless_it_is_t
     assert not output.exists()
 
 
-def test_a_constrained_run_in_tiles_honours_the_river_the_lake_and_the_boundary(run, dem, tmp_path):
+@pytest.fixture(scope="module")
+def tiled_constrained_run(provider, dem, tmp_path_factory):
+    """The river, the lake and the boundary in a run tiled by TILE_SIZE=24, the same run without
+    them and without tiles: their results and the folder holding tin.gpkg and plain.gpkg."""
+    import processing
+
+    folder = tmp_path_factory.mktemp("tiled_constrained")
+    layers = constraint_layers(folder)
+    plain = {"INPUT": str(dem), "BAND": 1, "TOLERANCE": TOLERANCE}
+    constrained = {**plain, "FLAT_Z_FIELD": "level", "TILE_SIZE": 24, "WORKERS": 1}
+    constrained.update({key: str(path) for key, path in layers.items()})
+    results = processing.run(ALGORITHM, {**constrained, "OUTPUT": str(folder / "tin.gpkg")})
+    return results, processing.run(ALGORITHM, {**plain, "OUTPUT": str(folder / "plain.gpkg")}), folder
+    return results, plain, folder
+
+
+def test_a_constrained_run_in_tiles_honours_the_river_the_lake_and_the_boundary(tiled_constrained_run, dem):
     from constraint_checks import assert_boundary_followed, assert_breaklines_honoured, assert_flat, counted_error
     from tile_checks import conformity_defects
 
     from dem_simplifier.core.sampling import read_dem
 
     grid = read_dem(dem)
-    layers = constraint_layers(tmp_path)
+    results, plain, tmp_path = tiled_constrained_run
     output = tmp_path / "tin.gpkg"
-    results = simplify(
-        run,
-        dem,
-        output,
-        **{key: str(path) for key, path in layers.items()},
-        FLAT_Z_FIELD="level",
-        TILE_SIZE=24,
-        WORKERS=1,
-    )
-    plain = simplify(run, dem, tmp_path / "plain.gpkg")
 
     vertices, triangles = mesh_of(read_tin(output)[0])
     cols, rows = grid_positions(GEOTRANSFORM, vertices[:, 0], vertices[:, 1])
@@ -590,6 +602,29 @@ def test_a_constrained_run_in_tiles_honours_the_river_the_lake_and_the_boundary(
     assert error.n_uncovered == 0 and error.max_error <= TOLERANCE
     assert results["TILE_COUNT"] == 9 and plain["TILE_COUNT"] == 1
     assert results["TRIANGLE_COUNT"] == len(triangles) and results["MAX_ERROR"] <= TOLERANCE
+
+
+def test_a_constrained_run_in_tiles_marks_the_constraints_styles_them_and_exports_them(
+    run, dem, tiled_constrained_run, tmp_path
+):
+    from landxml_checks import breakline_edges, check_structure, read_surface
+
+    results, _, folder = tiled_constrained_run
+    corners, rows = read_tin(folder / "tin.gpkg")
+
+    # As a whole run's: the field after the TIN's own, marking the constraints, the layer opening
+    # with the style that draws them, and the LandXML export's breaklines those edges.
+    assert layer_fields(folder / "tin.gpkg") == [*TIN_FIELDS, "constraint"]
+    assert default_styles(folder / "tin.gpkg") == {"tin": shipped_style(CONSTRAINED_TIN_STYLE)}
+    assert_marks_exactly_the_constraints(corners, rows)
+    path = tmp_path / "tin.xml"
+    run("demsimplifier:exporttin", {"INPUT": results["OUTPUT"], "OUTPUT": str(path)})
+    check_structure(path)
+    assert breakline_edges(read_surface(path)) == flagged_edges(corners, rows, "constraint")
+    # A tiled run without constraints keeps its fields and style.
+    simplify(run, dem, tmp_path / "plain.gpkg", TILE_SIZE=24, WORKERS=1)
+    assert layer_fields(tmp_path / "plain.gpkg") == TIN_FIELDS
+    assert default_styles(tmp_path / "plain.gpkg") == {"plain": shipped_style(TIN_STYLE)}
 
 
 def test_a_flat_area_field_without_flat_areas_is_refused(run, dem, tmp_path):

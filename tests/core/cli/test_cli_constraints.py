@@ -338,6 +338,30 @@ def test_bad_constraints_fail_in_one_line_naming_the_feature(capsys, tmp_path, b
     assert not output.exists()
 
 
+def test_a_tiled_run_marks_styles_and_exports_the_constrained_edges(utm_run, tmp_path, capsys):
+    from dem_simplifier.core.styles import TIN_STYLE
+
+    dem = utm_run[2]
+    files = dem.parent / "lines.gpkg"
+    tiled, plain = tmp_path / "tiled.gpkg", tmp_path / "plain.gpkg"
+    argv = ["simplify", dem, "-e", 5, "--tile-size", 24, "--workers", 1, "-q"]
+    constraints = ["--breaklines", f"{files}:lines", "--flat-areas", f"{files}:lake"]
+    assert main([str(word) for word in [*argv, "-o", tiled, *constraints]]) == OK
+    assert main([str(word) for word in [*argv, "-o", plain]]) == OK
+
+    # As a whole run's: the field marks the constrained edges, the layer has the style drawing
+    # them, and the export writes them as breaklines.
+    corners, rows = read_tin(tiled)
+    flagged = flagged_edges(corners, rows, "constraint")
+    assert flagged and default_styles(tiled) == {tiled.stem: shipped_style(CONSTRAINED_TIN_STYLE)}
+    status, _, err = run_cli(capsys, "export", tiled, "-o", tmp_path / "tin.xml", "--json")
+    assert status == OK, err
+    assert breakline_edges(read_surface(tmp_path / "tin.xml")) == flagged
+    # Without constraints a tiled run's layer has no such field and the plain style.
+    assert "constraint" not in read_tin(plain)[1][0]
+    assert default_styles(plain) == {plain.stem: shipped_style(TIN_STYLE)}
+
+
 def test_the_landxml_export_writes_the_constrained_edges_as_breaklines(utm_run, tmp_path, capsys):
     status, _, dem, tin, _, _ = utm_run
     assert status == OK

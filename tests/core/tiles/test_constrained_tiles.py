@@ -142,3 +142,42 @@ def test_a_dem_with_nodata_is_refused_in_tiles():
     holed = ConstraintCase("holed", case.z, valid, case.geotransform, case.tolerance, case.lines[:1])
     with pytest.raises(InputError, match="without nodata.*1 nodata cells.*leave TILE_SIZE empty"):
         tiled(holed, TILE_SIZE)
+
+
+def marked_edges(vertices, triangles, bits):
+    """The grid-unit x, y ends (k, 2, 2) of the edges the constraint bits mark, each once, and
+    whether both triangles of every inner edge mark it alike."""
+    marks = {}
+    for triangle, mask in zip(triangles.tolist(), bits.tolist()):
+        for k in range(3):
+            edge = tuple(sorted((triangle[k], triangle[(k + 1) % 3])))
+            marks.setdefault(edge, set()).add(bool(mask & (1 << k)))
+    edges = np.array([edge for edge, flags in marks.items() if True in flags], dtype=np.int64).reshape(-1, 2)
+    return vertices[edges][..., :2], all(len(flags) == 1 for flags in marks.values())
+
+
+def test_the_tiled_tin_marks_the_edges_a_whole_run_marks_and_not_the_seam_helpers():
+    # The lake lies over a seam crossing and the boundary takes in every seam: the helper lines
+    # kept there to close the tiles' rings must not be marked.
+    case = fractal_case(2, (1, 3, 5, 7))
+    options = SimplifyOptions(case.tolerance, tile_size=TILE_SIZE)
+    sink = MemorySink()
+    run = simplify_dem(ArrayDem(case), options, sinks=[sink], constraints=case.core_constraints())
+    (block,) = sink.blocks
+    whole = simplify_dem(ArrayDem(case), SimplifyOptions(case.tolerance), constraints=case.core_constraints()).tin
+
+    tiled_ends, tiled_consistent = marked_edges(block.xyz, block.triangles, block.constraint)
+    whole_ends, whole_consistent = marked_edges(whole.vertices, whole.triangles, whole.triangle_constrained)
+    assert tiled_consistent and whole_consistent and len(tiled_ends)
+    scale = abs(case.geotransform[1])
+    tiled_ends, whole_ends = tiled_ends / scale, whole_ends / scale
+    # Every marked edge runs along the whole run's marked ones (its ends and middle within the two
+    # runs' snap distances of one), and together they are as long.
+    a, b = whole_ends[:, 0][None], whole_ends[:, 1][None]
+    for points in (tiled_ends[:, 0], tiled_ends[:, 1], tiled_ends.mean(axis=1)):
+        p = points[:, None]
+        t = np.clip(((p - a) * (b - a)).sum(-1) / ((b - a) ** 2).sum(-1), 0.0, 1.0)
+        assert (np.linalg.norm(p - (a + t[..., None] * (b - a)), axis=-1).min(axis=1) <= 2 / 16 + 1e-9).all()
+    length = lambda ends: np.linalg.norm(ends[:, 1] - ends[:, 0], axis=1).sum()  # noqa: E731
+    assert abs(length(tiled_ends) - length(whole_ends)) <= 2 / 16 * len(tiled_ends)
+    assert block.triangle_columns()[-1] is block.constraint and len(block.constraint) == run.tin.n_triangles

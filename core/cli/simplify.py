@@ -111,7 +111,7 @@ def add_parser(subparsers, parents):
         type=float,
         metavar="FRACTION",
     )
-    add_constraint_arguments(parser.add_argument_group("constraints (a whole run, or one tiled by --tile-size or --workers over a DEM without nodata)"))
+    add_constraint_arguments(parser.add_argument_group("constraints (a whole run, or tiled by size or workers)"))
     tiles = parser.add_argument_group("tiled runs")
     add_option(
         tiles,

@@ -278,7 +278,7 @@ def bad_files(tmp_path_factory, front_range):
     bowtie = f"POLYGON ({wkt_ring(world(gt, [(10, 10), (40, 40), (40, 10), (10, 40)]))})"
     square = f"POLYGON ({wkt_ring(world(gt, [(160, 20), (200, 20), (200, 50), (160, 50)]))})"
     (x0, y0), (x1, y1), (x2, y2) = world(gt, [(10.3, 20.6), (80.25, 60.5), (150.0, 70.1)])
-    good_z = f"LINESTRING Z ({x0!r} {y0!r} 2000, {x1!r} {y1!r} 2100)"
+    good_z = f"LINESTRING Z ({x0:.17g} {y0:.17g} 2000, {x1:.17g} {y1:.17g} 2100)"
     partial = ogr.Geometry(ogr.wkbLineString25D)  # WKT has no NaN
     for x, y, z in ((x0, y0, 2000.0), (x1, y1, np.nan), (x2, y2, 2100.0)):
         partial.AddPoint(x, y, z)

@@ -21,10 +21,15 @@ Levels are made from ``max_zoom`` down to ``min_zoom`` (the deepest first), each
    bounds its extent: each level takes the coarsest engine tile whose sag
    (:func:`sag_allowance`) is at most a quarter of its error (more engine tiles put more
    vertices on their seams), and leaves that sag out of the engine's tolerance, but never more
-   than a quarter of the error.  Heights are quantized on one range for the whole level (the
-   DEM's lowest and highest values widened by twice the level's error, stored as float32 as the
-   header stores them), so a shared border vertex quantizes to the same integer in both tiles and
-   decodes bit for bit alike; a range per tile would decode it differently on each side;
+   than a quarter of the error.  A level with no more valid cells than the cut has engine tiles
+   (a DEM a few cells wide on a coarse level, its tiles filled around it) takes instead the
+   coarsest engine tile whose sag is at most a quarter of a cell (a coarser one's facets could
+   stand near vertical in 3-D): step 4's splits, at most one a valid cell, then cost less than
+   the cut's engine tiles, nearly all of them beyond the DEM.  Heights are quantized on one range
+   for the whole level (the DEM's lowest and highest values widened by twice the level's error,
+   stored as float32 as the header stores them), so a shared border vertex quantizes to the same
+   integer in both tiles and decodes bit for bit alike; a range per tile would decode it
+   differently on each side;
 4. each terrain tile is then measured as Cesium uses it, with its heights as decoded, at every
    valid cell inside or on each triangle: the heights interpolated in ``u, v`` (its height
    queries) and the triangle drawn flat in ECEF, along the ellipsoid's normal at the cell (what
@@ -86,7 +91,7 @@ import os
 import shutil
 import tempfile
 from collections.abc import Callable
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from typing import Optional, Union
 
 import numpy as np
@@ -138,6 +143,10 @@ ENGINE_TILE_CELLS = (TILE_CELLS, 31, 7)
 # The share of a level's error the coarsest engine tile's sag allowance may take, and the most
 # of it the engine is refined without.
 SAG_SHARE = 0.25
+# On a level with fewer valid cells than engine tiles, the most an engine tile's sag may be, in
+# cells: the facets of coarser ones could be near vertical in 3-D, where their heights along the
+# normal are ill-conditioned.
+FEW_CELLS_SAG = 0.25
 # A double holds ECEF coordinates (~6.4e6 m) to ~1e-9 m: tiles are refined to this much below
 # the level's error, which covers the writer's and a client's arithmetic.
 DRAWN_SLACK = 1e-6
@@ -502,13 +511,16 @@ class _Dem:
         return path
 
 
-def _has_valid_cell(source):
-    """Whether the raster has a valid cell, read a band of rows at a time up to the first."""
+def _valid_cells(source, enough):
+    """How many valid cells the raster has, read a band of rows at a time until more than ``enough``."""
     rows, cols = source.shape
     step_rows = max(1, VALUE_RANGE_CELLS // cols)
-    return any(
-        source.read((top, min(top + step_rows, rows) - 1), (0, cols - 1))[1].any() for top in range(0, rows, step_rows)
-    )
+    count = 0
+    for top in range(0, rows, step_rows):
+        count += int(np.count_nonzero(source.read((top, min(top + step_rows, rows) - 1), (0, cols - 1))[1]))
+        if count > enough:
+            break
+    return count
 
 
 def _value_range(source):
@@ -546,12 +558,12 @@ def sag_allowance(level, engine_cells, highest, latitude):
     return (LARGEST_CURVATURE_RADIUS + highest) * (1.0 - math.cos(half_diagonal))
 
 
-def _engine_cells(level, error, highest, tiles, dem_bounds):
+def _engine_cells(level, most_sag, highest, tiles, dem_bounds):
     """The engine tile (cells a side, a divisor of ``TILE_CELLS``) for ``level`` and its sag
-    allowance: the coarsest whose allowance is at most ``SAG_SHARE`` of ``error``, else the
-    finest.  The latitude is the nearest the equator of the engine tile rows that hold the DEM's
-    cells (one cell beyond its bounds, which the level's averaging reaches): only their
-    triangles hold valid cells."""
+    allowance: the coarsest whose allowance is at most ``most_sag`` metres, else the finest.  The
+    latitude is the nearest the equator of the engine tile rows that hold the DEM's cells (one
+    cell beyond its bounds, which the level's averaging reaches): only their triangles hold valid
+    cells."""
     spacing = sample_spacing(level)
     north = tiles.degrees[3]
     _, south_dem, _, north_dem = dem_bounds
@@ -561,7 +573,7 @@ def _engine_cells(level, error, highest, tiles, dem_bounds):
         bottom = north - (math.floor((north - south_dem + spacing) / side) + 1) * side
         latitude = 0.0 if bottom < 0 < top else min(abs(top), abs(bottom), 90.0)
         allowance = sag_allowance(level, cells, highest, latitude)
-        if allowance <= SAG_SHARE * error:
+        if allowance <= most_sag:
             break
     return cells, allowance
 
@@ -593,9 +605,26 @@ class _HeightQuantizer:
                 f"{dem.high - dem.low:g} m of relief (heights {step:.3g} m apart at level {error.level}): "
                 f"use a tolerance above {least:.3g} m"
             )
-        cells, sag = _engine_cells(error.level, error.error, max(abs(low), abs(high)), tiles, dem.bounds)
+        cells, sag = _engine_cells(error.level, SAG_SHARE * error.error, max(abs(low), abs(high)), tiles, dem.bounds)
         sag = min(sag, SAG_SHARE * refine)
         return cls(low, high, refine - sag, cells, sag)
+
+    def engine_tiles(self, tiles):
+        """The engine tiles of a level of ``tiles`` cut as these heights say."""
+        return tiles.count * (TILE_CELLS // self.engine_cells) ** 2
+
+    def few_cells_cut(self, level, tiles, dem_bounds):
+        """These heights cut into the coarsest engine tiles whose sag is at most
+        ``FEW_CELLS_SAG`` of a cell (their facets stay far from vertical in 3-D), when coarser,
+        with at most ``SAG_SHARE`` of the tolerance left for the sag."""
+        cell = math.radians(sample_spacing(level)) * WGS84_B
+        highest = max(abs(self.low), abs(self.high))
+        cells, sag = _engine_cells(level, FEW_CELLS_SAG * cell, highest, tiles, dem_bounds)
+        if cells <= self.engine_cells:
+            return self
+        before = self.refine_tolerance + self.sag_allowance
+        sag = min(sag, SAG_SHARE * before)
+        return replace(self, refine_tolerance=before - sag, engine_cells=cells, sag_allowance=sag)
 
     @property
     def step(self):
@@ -621,6 +650,10 @@ def _write_level(source_vrt, dem, tiles, error, heights, options, files, work, p
     of the deeper level's but that the DEM gave no triangle; its :class:`LevelResult`."""
     raster = _reproject(source_vrt, dem, tiles, os.path.join(work, f"level_{tiles.level}.tif"), is_cancelled)
     level_source = RasterSource.open(raster)
+    # Few valid cells: splitting them (step 4 of the module docstring) costs less than the cut's tasks.
+    valid_cells = _valid_cells(level_source, heights.engine_tiles(tiles))
+    if valid_cells <= heights.engine_tiles(tiles):
+        heights = heights.few_cells_cut(tiles.level, tiles, dem.bounds)
     level_options = SimplifyOptions(
         heights.refine_tolerance,
         method=options.method,
@@ -635,7 +668,7 @@ def _write_level(source_vrt, dem, tiles, error, heights, options, files, work, p
     writer = _TileWriter(files, tiles, level_source, error, heights, os.path.join(work, "meshes"), is_cancelled)
     try:
         # A DEM smaller than a cell of a coarse level has no sample there: no tile of the DEM.
-        if _has_valid_cell(level_source):
+        if valid_cells:
             raster_to_tin(
                 level_source,
                 level_options,

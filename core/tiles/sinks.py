@@ -11,6 +11,7 @@ no partial output.
 
 import os
 from dataclasses import dataclass
+from typing import Optional
 
 import numpy as np
 
@@ -81,7 +82,7 @@ class TinBlock:
     slope_deg: np.ndarray
     aspect_deg: np.ndarray
     over_void: np.ndarray
-    constraint: np.ndarray = None
+    constraint: Optional[np.ndarray] = None
 
     def triangle_columns(self):
         """The triangle layer's attributes, in :data:`TRIANGLE_FIELDS` order, then ``constraint``

@@ -150,7 +150,8 @@ def example_inputs(algorithm, layers):
             values[name] = _example_value(examples[name], layers)
         elif parameter.type() == "raster":
             values[name] = layers["dem"]
-        elif parameter.type() in ("source", "vector"):
+        elif parameter.type() in ("source", "vector") and not parameter.flags() & PARAMETER_OPTIONAL:
+            # An untouched dialog leaves optional layers (simplifydem's constraints) empty.
             values[name] = _layer_for(parameter, layers, algorithm)
         elif parameter.type() == "band":
             values[name] = 1

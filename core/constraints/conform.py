@@ -12,8 +12,9 @@ how many input triangles changed):
    ``sqrt(2) / 32`` cell where a sliver triangle between the outline and a nearer lattice point
    can be cut off or added, :meth:`_Stage.bulge_outline`), their points inserted and the
    segments recovered by Sloan's flips, split at the TIN vertices they pass through; graph
-   points take the graph's z (soft points keep the surface's), vertices on hard lines and shores
-   their segment's z;
+   points take the graph's z (soft points keep the surface's, or, at a counted cell centre where
+   that is farther than ε from the DEM, the DEM's), vertices on hard lines and shores their
+   segment's z;
 2. boundary: the triangles outside it are removed;
 3. flat areas: every vertex of a triangle inside one takes its z, so those triangles are exactly
    flat, and the unconstrained vertices inside are removed;
@@ -123,8 +124,8 @@ def conform_tin(grid, tin, graph, tolerance, coverable, *, geographic=False, is_
     Raises
     ------
     InputError
-        When a hard line's Z is farther than ε from the DEM at a cell it passes through (named
-        by feature id).
+        When a hard line's Z is farther than ε from the DEM at a counted cell centre it passes
+        through (named by feature id).
     InternalError
         If the independent evaluator measures a counted cell farther than ε (a bug).
     """
@@ -162,7 +163,8 @@ class _Stage:
         self.input_codes = np.sort(
             np.searchsorted(self.input_pairs, corners[:, 0] * KEY + corners[:, 1]) * KEY + corners[:, 2]
         )
-        self.z_changed = np.zeros(self.n_input, dtype=bool)
+        # The vertices whose z a constraint forced (grown by set_z); the others keep the surface's.
+        self.z_forced = np.zeros(self.n_input, dtype=bool)
         self.stats = {"input_triangles": len(tin.triangles), "input_vertices": self.n_input}
 
     # ------------------------------------------------------------------ 1. points and segments
@@ -332,9 +334,12 @@ class _Stage:
         return (self.input_pairs[rank] == pair) & (self.input_codes[where] == code)
 
     def set_z(self, vertices, z):
+        """Force ``z`` at ``vertices``."""
         self.mesh.set_z(vertices, z)
-        old = vertices[vertices < self.n_input]
-        self.z_changed[old] = True
+        n = len(self.mesh.cols)
+        if len(self.z_forced) < n:
+            self.z_forced = np.concatenate([self.z_forced, np.zeros(n - len(self.z_forced), dtype=bool)])
+        self.z_forced[vertices] = True
 
     # ------------------------------------------------------------------ 2. flat areas
 
@@ -398,7 +403,7 @@ class _Stage:
         mesh, grid = self.mesh, self.grid
         counted = self.counted_cells
         changed_z = np.zeros(len(mesh.cols), dtype=bool)
-        changed_z[: self.n_input] = self.z_changed
+        changed_z[: len(self.z_forced)] = self.z_forced
         kept = self.input_triangles_kept(mesh.vertices)
         open_triangles = np.flatnonzero(~kept | changed_z[mesh.vertices].any(axis=1))
         self.stats["measured_triangles"] = len(open_triangles)
@@ -427,7 +432,7 @@ class _Stage:
                 off = np.abs(forced - z[on][hard]) > self.threshold
                 if np.any(off & ~free):
                     k = np.flatnonzero(off & ~free)[0]
-                    self.refuse_line(segment[hard][k], px[on][hard][k], py[on][hard][k], forced[k], z[on][hard][k])
+                    self.refuse_forced_z(segment[hard][k], px[on][hard][k], py[on][hard][k], forced[k], z[on][hard][k])
                 z[on[hard]] = np.where(free, z[on[hard]], forced)
             done, _, changed = mesh.insert_at(triangle, px, py, z)
             inserted += int(done.sum())
@@ -436,36 +441,52 @@ class _Stage:
         self.stats["refinement_vertices"] = inserted
 
     def check_forced_vertices(self):
-        """Refuse a hard line whose z, forced at a vertex on a counted cell, is farther than ε
-        from the DEM there."""
-        mesh = self.mesh
-        n = len(mesh.cols)
-        forced = np.ones(n, dtype=bool)
-        forced[: self.n_input] = self.z_changed
-        forced &= (mesh.cols % LATTICE == 0) & (mesh.rows % LATTICE == 0)
-        vertex = np.flatnonzero(forced)
+        """At the vertices on counted cell centres: refuse a z that a hard line forced farther than
+        ε from the DEM (:meth:`refuse_forced_z`); a free vertex inserted there (a soft line's
+        point, a cut point) whose surface z is farther than ε takes the DEM's z instead.  A free
+        point takes the surface as it is when inserted, which forced points inserted before it (a
+        lake's shore, a hard line's) may have moved far from the DEM, and the refinement never
+        moves a vertex."""
+        mesh, grid = self.mesh, self.grid
+        vertex = np.flatnonzero((mesh.cols % LATTICE == 0) & (mesh.rows % LATTICE == 0))
         row, col = mesh.rows[vertex] // LATTICE, mesh.cols[vertex] // LATTICE
         counted = self.counted_cells[row, col]
         vertex, row, col = vertex[counted], row[counted], col[counted]
-        off = np.abs(mesh.z[vertex] - self.grid.z[row, col]) > self.threshold
-        if not off.any():
+        dem_z = grid.z[row, col]
+        off = np.abs(mesh.z[vertex] - dem_z) > self.threshold
+        forced = np.zeros(len(vertex), dtype=bool)
+        known = vertex < len(self.z_forced)
+        forced[known] = self.z_forced[vertex[known]]
+        free = off & ~forced & (vertex >= self.n_input)
+        mesh.set_z(vertex[free], dem_z[free])
+        self.stats["free_vertices_set_to_the_dem"] = int(np.count_nonzero(free))
+        refused = np.flatnonzero(off & forced)
+        if len(refused) == 0:
             return
-        k = np.flatnonzero(off)[0]
+        v, k = vertex[refused[0]], refused[0]
+        px, py = mesh.cols[v], mesh.rows[v]
         edges, segment = mesh.constrained_edges()
-        at = segment[np.any(edges == vertex[k], axis=1)]
+        at = segment[np.any(edges == v, axis=1)]
+        at = at[(self.graph.kind[at] & HARD) != 0]
         if len(at) == 0:
-            raise InternalError(f"internal error: a free vertex at cell ({row[k]}, {col[k]}) took a z beyond ε")
-        self.refuse_line(
-            at[0], mesh.cols[vertex[k]], mesh.rows[vertex[k]], mesh.z[vertex[k]], self.grid.z[row[k], col[k]]
-        )
+            raise InternalError(
+                f"internal error: a vertex at cell ({row[k]}, {col[k]}) took a z beyond ε on no hard line"
+            )
+        # The line that forced it: of the hard lines through the vertex, the one whose own z there
+        # is nearest (one without Z crossing one with Z has the DEM's).
+        own = self.segment_z(at, np.full(len(at), px), np.full(len(at), py))
+        nearest = at[np.argmin(np.where(np.isnan(own), np.inf, np.abs(own - mesh.z[v])))]
+        self.refuse_forced_z(nearest, px, py, mesh.z[v], dem_z[k])
 
-    def refuse_line(self, segment, px, py, line_z, dem_z):
-        feature = int(self.graph.feature[segment])
+    def refuse_forced_z(self, segment, px, py, z, dem_z):
+        """Refuse the z ``z`` that the hard line of graph segment ``segment`` forces at lattice
+        point ``(px, py)``, a counted cell centre where the DEM is ``dem_z``.  (A flat area's z
+        never comes here: the cells in or on its triangles, its shore's too, are not counted.)"""
         raise InputError(
-            f"the breakline of feature {feature} has z {line_z:g} at the centre of cell (row {py // LATTICE}, "
-            f"col {px // LATTICE}), {abs(line_z - dem_z):g} from the DEM's {dem_z:g}: more than ε = "
-            f"{self.tolerance:g}; fix the line's Z values, or make it a soft line, or one without Z (its z "
-            "then comes from the DEM)"
+            f"hard breakline {int(self.graph.feature[segment])} has z {z:g} at the centre of cell (row "
+            f"{py // LATTICE}, col {px // LATTICE}), {abs(z - dem_z):g} from the DEM's {dem_z:g}: more than ε = "
+            f"{self.tolerance:g}; fix the line's Z values, or make it a soft line, or one without Z (its z then "
+            "comes from the DEM)"
         )
 
     # ------------------------------------------------------------------ 4. boundary

@@ -255,7 +255,7 @@ def test_no_constraint_changes_nothing():
 def test_a_hard_line_whose_z_is_far_from_the_dem_is_refused_by_feature_id():
     z = np.zeros((9, 9))
     line = Breakline(42, np.array([0.0, 8.0]), np.array([4.0, 4.0]), np.array([5.0, 5.0]), True)
-    with pytest.raises(InputError, match="feature 42.*more than ε"):
+    with pytest.raises(InputError, match="hard breakline 42 .*more than ε"):
         _run(z, 1.0, "greedy", constraints=Constraints(breaklines=(line,)))
 
 

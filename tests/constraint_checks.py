@@ -20,7 +20,8 @@ What is checked (the design's last section, notes/constraints_api.md):
   :data:`SNAP` from the segment's line on opposite sides and the segment's ends farther than
   :data:`SNAP` from the edge's line on opposite sides (such an edge separates the two ends of any
   chain that stays within the snap distance, so a TIN that honours the line has none);
-- :func:`off_dem_line_vertices`: a hard line without Z holds the DEM's bilinear z at its vertices;
+- :func:`off_dem_line_vertices`: a hard line without Z holds the DEM's bilinear z at the vertices
+  of the chains that cover it;
 - :func:`check_flat_area`: triangles inside a lake have exactly its z at their three vertices,
   the triangles inside add up to its area, and its shore is a breakline;
 - :func:`check_boundary`: every triangle inside the boundary, their area that of the boundary
@@ -35,7 +36,7 @@ from fractions import Fraction
 
 import numpy as np
 from scipy.sparse import coo_matrix
-from scipy.sparse.csgraph import connected_components
+from scipy.sparse.csgraph import dijkstra
 
 from dem_simplifier.core.tin.evaluate import tin_at_cells
 
@@ -237,11 +238,14 @@ class BreaklineReport:
         TIN edges that cross an input segment (see the module docstring).
     checked_segments : int
         Segment pieces whose coverage was checked (those longer than twice the snap distance).
+    chains : list of (line, segment, ndarray of int64)
+        The vertex ids of the chain covering each covered piece, in order along it.
     """
 
     uncovered: list = field(default_factory=list)
     crossings: list = field(default_factory=list)
     checked_segments: int = 0
+    chains: list = field(default_factory=list)
 
     @property
     def crossing_edges(self):
@@ -300,18 +304,20 @@ class _Tin:
         return ids[verdict.astype(bool)]
 
 
-def _covered(tin, a, b, t0, t1, snap):
-    """Whether a chain of TIN edges within ``snap`` of segment ``ab`` (exact points) spans its
-    piece from parameter ``t0`` to ``t1``: it joins a vertex within ``snap`` of the piece's start
-    to one within ``snap`` of its end.  Where the piece was cut off the segment (by the grid's
-    extent or a polygon) the chain may reach beyond the cut, still along the segment: a vertex at
-    or past the cut counts."""
+def _chain(tin, a, b, t0, t1, snap):
+    """The chain of TIN edges within ``snap`` of segment ``ab`` (exact points) that spans its
+    piece from parameter ``t0`` to ``t1``, as vertex ids in order, or None when there is none: it
+    joins a vertex within ``snap`` of the piece's start to one within ``snap`` of its end.  Where
+    the piece was cut off the segment (by the grid's extent or a polygon) the chain may reach
+    beyond the cut, still along the segment: a vertex at or past the cut counts.  Of the chains,
+    the shortest: the one along the constrained edges, not through a free vertex beside them
+    within ``snap`` (a detour)."""
     p, q = _at(a, b, t0), _at(a, b, t1)
     fa, fb = np.array([float(a[0]), float(a[1])]), np.array([float(b[0]), float(b[1])])
     ids = tin.vertices_near(np.minimum(fa, fb), np.maximum(fa, fb), snap + AMBIGUOUS)
     near = tin.within(ids, _dist_to_segment(tin.points[ids], fa, fb), lambda v: _dist2_to_segment(v, a, b), snap)
     if near.size == 0:
-        return False
+        return None
 
     def reaching(end, t, past):
         """The near vertices within ``snap`` of ``end``, or, ``past`` (-1 before, +1 after), at or past
@@ -336,15 +342,24 @@ def _covered(tin, a, b, t0, t1, snap):
     starts = reaching(p, t0, -1 if t0 > 0 else 0)
     ends = reaching(q, t1, 1 if t1 < 1 else 0)
     if starts.size == 0 or ends.size == 0:
-        return False
+        return None
     local = np.full(len(tin.points), -1, dtype=np.int64)
     local[near] = np.arange(near.size)
     edges = tin.edges[tin.edges_near(np.minimum(fa, fb), np.maximum(fa, fb), snap + AMBIGUOUS)]
     edges = local[edges]
     edges = edges[(edges >= 0).all(axis=1)]
-    graph = coo_matrix((np.ones(len(edges)), (edges[:, 0], edges[:, 1])), shape=(near.size, near.size))
-    _, label = connected_components(graph, directed=False)
-    return bool(np.intersect1d(label[local[starts]], label[local[ends]]).size)
+    length = np.hypot(*(tin.points[near[edges[:, 0]]] - tin.points[near[edges[:, 1]]]).T)
+    graph = coo_matrix((length, (edges[:, 0], edges[:, 1])), shape=(near.size, near.size))
+    distance, previous, _ = dijkstra(
+        graph, directed=False, indices=local[starts], min_only=True, return_predecessors=True
+    )
+    reached = local[ends][np.isfinite(distance[local[ends]])]
+    if reached.size == 0:
+        return None
+    chain = [int(reached[np.argmin(distance[reached])])]
+    while previous[chain[-1]] >= 0:
+        chain.append(int(previous[chain[-1]]))
+    return near[chain[::-1]]
 
 
 def _crossing_edges(tin, a, b, snap):
@@ -429,8 +444,11 @@ def check_breaklines(
                 if (q[0] - p[0]) ** 2 + (q[1] - p[1]) ** 2 <= (2 * Fraction(snap)) ** 2:
                     continue  # snapping may join its ends
                 report.checked_segments += 1
-                if not _covered(tin, a, b, t0, t1, snap):
+                chain = _chain(tin, a, b, t0, t1, snap)
+                if chain is None:
                     report.uncovered.append((k, s, p, q))
+                else:
+                    report.chains.append((k, s, chain))
     return report
 
 
@@ -454,28 +472,23 @@ def assert_breaklines_honoured(*args, **kwargs):
     return report
 
 
-def off_dem_line_vertices(geotransform, dem_z, valid, vertices, line, snap=SNAP):
+def off_dem_line_vertices(geotransform, dem_z, valid, vertices, triangles, line, snap=SNAP):
     """Vertices of a hard breakline without Z whose z is not the DEM's along it.
 
-    The vertices within ``snap`` of the line (``(k, 2)`` world) must have the DEM's bilinear
-    value at their own position, up to what moving them by ``snap`` changes it: the relief of the
-    3 x 3 cells around them times ``snap``, and float rounding.  Vertices whose cells hold nodata
-    are left out.  Returns ``(ids, z, expected)`` arrays.
+    The line's vertices are those of the chains of TIN edges that cover it (``(k, 2)`` world), as
+    :func:`check_breaklines` finds them (its uncovered pieces have none: that check reports them);
+    a free vertex beside the chain within ``snap`` is not the line's.  Each must have the DEM's
+    bilinear value at its own position, up to what moving it by ``snap`` changes it: the relief
+    of the 3 x 3 cells around it times ``snap``, and float rounding.  Vertices whose cells hold
+    nodata are left out.  Returns ``(ids, z, expected)`` arrays.
     """
     z = np.asarray(dem_z, dtype=np.float64)
     rows, cols = z.shape
     vertices = np.asarray(vertices, dtype=np.float64)
     points = grid_points(geotransform, vertices)
-    line = grid_points(geotransform, line)
-    near = np.zeros(len(points), dtype=bool)
-    order = np.argsort(points[:, 0], kind="stable")
-    sorted_x = points[order, 0]
-    for a, b in zip(line[:-1], line[1:]):
-        lo, hi = np.minimum(a, b) - snap - AMBIGUOUS, np.maximum(a, b) + snap + AMBIGUOUS
-        box = order[np.searchsorted(sorted_x, lo[0]) : np.searchsorted(sorted_x, hi[0], side="right")]
-        box = box[(points[box, 1] >= lo[1]) & (points[box, 1] <= hi[1])]
-        near[box[_dist_to_segment(points[box], a, b) <= snap + AMBIGUOUS]] = True
-    ids = np.flatnonzero(near & (points[:, 0] >= 0) & (points[:, 0] <= cols - 1))
+    report = check_breaklines(geotransform, z.shape, vertices, triangles, [line], snap=snap)
+    ids = np.unique(np.concatenate([chain for _, _, chain in report.chains] + [np.zeros(0, dtype=np.int64)]))
+    ids = ids[(points[ids, 0] >= 0) & (points[ids, 0] <= cols - 1)]
     ids = ids[(points[ids, 1] >= 0) & (points[ids, 1] <= rows - 1)]
     c, r = points[ids, 0], points[ids, 1]
     c0, r0 = (

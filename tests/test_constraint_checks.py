@@ -143,28 +143,53 @@ def test_a_ring_closes_on_its_first_vertex():
     assert closed.crossings and {s for _, s, _, _ in closed.crossings} == {2}
 
 
-def test_a_hard_line_without_z_takes_the_dem_along_it():
+def test_a_hard_line_without_z_takes_the_dem_along_its_chain():
     z = 0.1 * np.mgrid[0:3, 0:4][1] ** 2.0  # bilinear between centres: not the plane through them
     valid = np.ones(z.shape, dtype=bool)
-    grid = np.array([[0, 0], [3, 0], [3, 2], [0, 2], [1.5, 1]])
-    heights = np.append(z[grid[:4, 1].astype(int), grid[:4, 0].astype(int)], (0.1 + 0.4) / 2)  # bilinear at (1.5, 1)
-    vertices = world(np.column_stack((grid, heights)))
+    # The line along row 1 is the chain 5-4-6; vertex 7 is free, 1/32 cell beside it, in a sliver
+    # between the chain and the bottom half.
+    grid = np.array([[0, 0], [3, 0], [3, 2], [0, 2], [1.5, 1], [0, 1], [3, 1], [0.75, 1 + 1 / 32]])
+    triangles = np.array([[0, 1, 4], [0, 4, 5], [1, 6, 4], [5, 4, 7], [5, 7, 3], [7, 4, 3], [4, 2, 3], [4, 6, 2]])
+    bilinear = np.interp(grid[:, 0], np.arange(4), z[0])  # z varies along columns only
+    vertices = world(np.column_stack((grid, bilinear)))
     line = world([[0, 1], [3, 1]])
-    assert off_dem_line_vertices(GT, z, valid, vertices, line)[0].size == 0
+    assert check_breaklines(GT, z.shape, vertices, triangles, [line]).chains[0][2].tolist() == [5, 4, 6]
+    assert off_dem_line_vertices(GT, z, valid, vertices, triangles, line)[0].size == 0
     raised = vertices.copy()
     raised[4, 2] += 0.5  # within ε, maybe, but not the DEM's z along the line
-    ids, held, expected = off_dem_line_vertices(GT, z, valid, raised, line)
+    ids, held, expected = off_dem_line_vertices(GT, z, valid, raised, triangles, line)
     assert ids.tolist() == [4] and held[0] == pytest.approx(0.75) and expected[0] == pytest.approx(0.25)
-    # Vertices off the line are not its.
-    assert off_dem_line_vertices(GT, z, valid, raised, world([[0, 1.2], [3, 1.2]]))[0].size == 0
+    # A free vertex within the snap distance of the line is not on its chain: any z.
+    free = vertices.copy()
+    free[7, 2] += 0.5
+    assert off_dem_line_vertices(GT, z, valid, free, triangles, line)[0].size == 0
+    # Vertices off the line are not its: no chain covers that line (check_breaklines says so).
+    assert off_dem_line_vertices(GT, z, valid, raised, triangles, world([[0, 1.2], [3, 1.2]]))[0].size == 0
     # Moved by the snap, a vertex may hold the DEM's z up to the snap distance away: the relief
     # around it (0.8) times 1/16.
     for off, found in ((0.04, False), (0.06, True)):
         nearly = vertices.copy()
         nearly[4, 2] += off
-        assert (off_dem_line_vertices(GT, z, valid, nearly, line)[0].size > 0) == found
+        assert (off_dem_line_vertices(GT, z, valid, nearly, triangles, line)[0].size > 0) == found
     valid[1, 1] = False
-    assert off_dem_line_vertices(GT, z, valid, raised, line)[0].size == 0
+    assert off_dem_line_vertices(GT, z, valid, raised, triangles, line)[0].size == 0
+
+
+def test_the_chain_is_the_one_along_the_line_not_a_detour_beside_it():
+    """Of the chains within the snap distance, the check takes the shortest: a vertex off the
+    line by less than the snap, joined to its neighbours on the line, is a detour."""
+    vertices, triangles = lattice_tin()
+    moved = vertices.copy()
+    moved[3 * 7 + 3, 1] += (1 / 32) * GT[5]  # (3, 3) to (3, 3 + 1/32): still near the line
+    (chain,) = check_breaklines(GT, SHAPE, moved, triangles, [world([[0, 3], [6, 3]])]).chains
+    assert chain[2].tolist() == [3 * 7 + c for c in range(7)]
+    # Without (3, 3), its hexagon cut along row 3 by the edge (2, 3)-(4, 3): the chain skips it.
+    skipping = triangles[~np.isin(triangles, [3 * 7 + 3]).any(axis=1)]
+    left, up, up_left, right, down, down_right = 3 * 7 + 2, 2 * 7 + 3, 2 * 7 + 2, 3 * 7 + 4, 4 * 7 + 3, 4 * 7 + 4
+    hole = [[left, up_left, up], [left, up, right], [left, right, down], [right, down_right, down]]
+    skipping = np.concatenate([skipping, hole])
+    (chain,) = check_breaklines(GT, SHAPE, moved, skipping, [world([[0, 3], [6, 3]])]).chains
+    assert 3 * 7 + 3 not in chain[2].tolist() and chain[2][[0, -1]].tolist() == [3 * 7, 3 * 7 + 6]
 
 
 def test_the_length_inside_is_clipped_to_the_extent_of_cell_centres():

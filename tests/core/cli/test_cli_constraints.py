@@ -157,12 +157,8 @@ def constrained_runs(tmp_path_factory, front_range):
 
     runs = {}
     for name, options in {
-        # Greedy: every vertex at its cell's value (optimized fits the elevations of vertices within the
-        # snap distance of a hard line too, which off_dem_line_vertices counts as the line's).
-        "plain": ("--method", "greedy"),
+        "plain": (),
         "constrained": (
-            "--method",
-            "greedy",
             "--breaklines",
             lines,
             "--flat-areas",
@@ -190,7 +186,7 @@ def test_hard_breaklines_a_lake_at_its_field_and_a_boundary_are_honoured(constra
         gt, grid.shape, vertices, triangles, [front_range["river"], front_range["tributary"]], within=boundary
     )
     for line in (front_range["river"], front_range["tributary"]):  # hard, without Z: the DEM's z along them
-        assert len(off_dem_line_vertices(gt, grid.z, grid.valid, vertices, line)[0]) == 0
+        assert len(off_dem_line_vertices(gt, grid.z, grid.valid, vertices, triangles, line)[0]) == 0
     assert_flat(gt, grid.z, grid.valid, vertices, triangles, lake, z=front_range["lake_level"])
     pond = front_range["pond"]
     assert_flat(gt, grid.z, grid.valid, vertices, triangles, pond)  # NULL level: the lowest DEM value inside
@@ -213,7 +209,7 @@ def test_soft_breaklines_and_a_lake_from_utm_files_are_reprojected(constrained_r
     assert np.abs(river - front_range["river"]).max() < 1e-7
     assert_breaklines_honoured(gt, grid.shape, vertices, triangles, [river])
     # Soft: the line's points take the surface's z, which departs from the DEM's along it here.
-    assert len(off_dem_line_vertices(gt, grid.z, grid.valid, vertices, river)[0]) > 0
+    assert len(off_dem_line_vertices(gt, grid.z, grid.valid, vertices, triangles, river)[0]) > 0
     (lake,) = front_range["lake"]
     lake = (reprojected(reprojected(lake, 4326, UTM), UTM, 4326),)
     report = assert_flat(gt, grid.z, grid.valid, vertices, triangles, lake)  # the lowest DEM value inside

@@ -53,7 +53,7 @@ def assert_honoured(case, tin):
     assert_breaklines_honoured(gt, shape, vertices, triangles, lines, within=case.boundary)
     for line in case.lines:
         if line.hard and line.coordinates.shape[1] == 2:
-            ids, held, expected = off_dem_line_vertices(gt, case.z, case.valid, vertices, line.coordinates)
+            ids, held, expected = off_dem_line_vertices(gt, case.z, case.valid, vertices, triangles, line.coordinates)
             assert ids.size == 0, f"hard line vertices {ids} at z {held}, the DEM's {expected}"
     for lake in case.lakes:
         assert_flat(gt, case.z, case.valid, vertices, triangles, lake.rings, z=lake.z)

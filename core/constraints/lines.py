@@ -22,10 +22,19 @@ Polygons: each flat area or boundary part is its rings' segments inside the exte
 of the extent's border inside it, so that its segments in the graph enclose exactly the polygon's
 part of the extent, as closed cycles.  Cells are inside a polygon by the even-odd rule at their
 centres, exactly in integers on the snapped outline, which counts as inside.
+
+The DEM is read through windows only (:class:`DemWindows`: a :class:`..tiles.source.RasterSource`,
+or :class:`InMemoryDem` over arrays), so that a raster larger than memory takes constraints:
+:func:`constraint_lines` builds the graph's vector part (:class:`ConstraintLines`) reading the
+polygons' bounding windows in blocks of at most ``window_cells`` cells and the few cells around the
+points that take the DEM's z; :meth:`ConstraintLines.ruled_cells` gives the cells the graph rules
+in any window from that window's valid mask alone.  :func:`constraint_graph`, the whole raster's
+graph with its masks, is both over the whole window.
 """
 
+import math
 from dataclasses import dataclass
-from typing import Optional
+from typing import Optional, Protocol
 
 import numpy as np
 
@@ -43,6 +52,11 @@ SOFT, HARD, FLAT, BOUNDARY = 1, 2, 4, 8
 NEAR_BORDER = 0.4995 / LATTICE
 # Rounds of exact cleaning after snap rounding; two are the most seen, the rest is a safety margin.
 MAX_CLEANING_ROUNDS = 32
+#: The most DEM cells :func:`constraint_lines` reads at once by default (48 MiB as float64 and bool).
+WINDOW_CELLS = 1 << 22
+# Points taking the DEM's z are read in buckets of this many cells a side (GDAL's usual blocks):
+# one read per bucket holding points, of the few cells around them.
+DEM_Z_BUCKET = 256
 
 # How an input segment gives z to the graph points on it.
 _FREE, _DEM, _LINEAR, _LAKE = 0, 1, 2, 3
@@ -101,9 +115,121 @@ class Constraints:
         return bool(self.breaklines or self.flat_areas or self.boundary)
 
 
+class DemWindows(Protocol):
+    """What the graph reads the DEM through: its ``shape`` ``(rows, cols)`` and ``read(rows,
+    cols)``, the window's ``(z, valid)`` (float64 and bool) for ``rows = (first, last)``, ``cols =
+    (first, last)``, ends included, as :meth:`..tiles.source.RasterSource.read` gives them."""
+
+    @property
+    def shape(self) -> tuple: ...
+
+    def read(self, rows: tuple, cols: tuple) -> tuple: ...
+
+
+@dataclass(frozen=True)
+class InMemoryDem:
+    """:class:`DemWindows` over a DEM held in memory: ``z`` (float64) and ``valid`` (bool), one
+    shape; a window is a view of them."""
+
+    z: np.ndarray
+    valid: np.ndarray
+
+    @property
+    def shape(self):
+        return self.z.shape
+
+    def read(self, rows, cols):
+        window = np.s_[max(rows[0], 0) : rows[1] + 1, max(cols[0], 0) : cols[1] + 1]
+        return self.z[window], self.valid[window]
+
+
+@dataclass(frozen=True)
+class PolygonOutline:
+    """A flat area's or boundary part's outline in the graph, closed cycles by the even-odd rule:
+    ``segments`` int64 (k, 4), ``(u0, v0, u1, v1)`` in lattice units; ``kind`` :data:`FLAT` or
+    :data:`BOUNDARY`, ``index`` into :attr:`ConstraintLines.flat_z` (-1 for a boundary part),
+    ``feature_id`` the layer's."""
+
+    kind: int
+    index: int
+    feature_id: int
+    segments: np.ndarray
+
+
+@dataclass(frozen=True)
+class ConstraintLines:
+    """The vector part of a :class:`ConstraintGraph`, without any per-cell mask: O(graph) memory
+    whatever the raster's size, and picklable, for workers that rule their own windows.
+
+    Attributes ``u``, ``v``, ``z``, ``segments``, ``kind``, ``feature``, ``z_from_dem`` and
+    ``flat_z`` are :class:`ConstraintGraph`'s; ``outlines`` the flat areas' outlines in order, then
+    the boundary parts' (:class:`PolygonOutline`); ``shape`` the raster's ``(rows, cols)``.
+    """
+
+    u: np.ndarray
+    v: np.ndarray
+    z: np.ndarray
+    segments: np.ndarray
+    kind: np.ndarray
+    feature: np.ndarray
+    z_from_dem: np.ndarray
+    flat_z: np.ndarray
+    outlines: tuple
+    shape: tuple
+
+    def ruled_cells(self, valid, first_row=0, first_col=0):
+        """``(counted, flat_cells)`` of the window of ``valid`` (bool (h, w): the window's valid
+        cells) whose first cell is ``(first_row, first_col)``: exactly that window of
+        :attr:`ConstraintGraph.counted` and :attr:`ConstraintGraph.flat_cells` (bool and int64
+        (h, w)), from the outlines crossing it.
+
+        Raises
+        ------
+        ValueError
+            If the window is not inside the raster.
+        """
+        valid = np.asarray(valid, dtype=bool)
+        if valid.ndim != 2:
+            raise ValueError(f"a window's valid mask is two-dimensional, not of shape {valid.shape}")
+        rows, cols = (first_row, first_row + valid.shape[0]), (first_col, first_col + valid.shape[1])
+        if min(rows[0], cols[0]) < 0 or rows[1] > self.shape[0] or cols[1] > self.shape[1]:
+            raise ValueError(
+                f"the window of {valid.shape} cells from row {first_row}, column {first_col} is not inside the "
+                f"{self.shape} raster"
+            )
+        flat_cells = _flat_cells(self.outlines, rows, cols, self.shape)
+        counted = valid & (flat_cells < 0)
+        parts = [outline for outline in self.outlines if outline.kind == BOUNDARY]
+        if parts:
+            in_boundary = np.zeros(valid.shape, dtype=bool)
+            for part in parts:
+                in_boundary |= _outline_cells(part.segments, rows, cols, self.shape)
+            counted &= in_boundary
+        return counted, flat_cells
+
+    def graph(self, valid):
+        """The whole raster's :class:`ConstraintGraph`, ``valid`` its valid mask (bool ``shape``)."""
+        if np.shape(valid) != tuple(self.shape):
+            raise ValueError(f"the valid mask is {np.shape(valid)} cells, not the raster's {self.shape}")
+        counted, flat_cells = self.ruled_cells(valid)
+        return ConstraintGraph(
+            u=self.u,
+            v=self.v,
+            z=self.z,
+            segments=self.segments,
+            kind=self.kind,
+            feature=self.feature,
+            z_from_dem=self.z_from_dem,
+            counted=counted,
+            flat_cells=flat_cells,
+            flat_z=self.flat_z,
+        )
+
+
 @dataclass(frozen=True)
 class ConstraintGraph:
-    """The constraints as a planar straight-line graph on the lattice, with the cells they rule.
+    """The constraints as a planar straight-line graph on the lattice, with the cells they rule
+    (:meth:`ConstraintLines.graph`; :class:`ConstraintLines` rules any window instead).
 
     Attributes
     ----------
@@ -146,7 +272,28 @@ class ConstraintGraph:
 
 def constraint_graph(constraints: Constraints, z: np.ndarray, valid: np.ndarray, tolerance: float) -> ConstraintGraph:
     """The planar graph of ``constraints`` over the DEM ``z`` (float, (rows, cols)) with ``valid``
-    (bool, same shape), and the cells it rules; ``tolerance`` is ε in z units.
+    (bool, same shape), and the cells it rules; ``tolerance`` is ε in z units: the
+    :func:`constraint_lines` of the arrays with the masks of the whole raster
+    (:meth:`ConstraintLines.graph`).
+
+    Raises
+    ------
+    InputError
+        As :func:`constraint_lines`, and if ``z`` and ``valid`` are not two arrays of one shape.
+    """
+    z = np.asarray(z, dtype=np.float64)
+    valid = np.asarray(valid, dtype=bool)
+    if z.ndim != 2 or valid.shape != z.shape:
+        raise InputError(f"the DEM and its valid mask must be two arrays of one shape, not {z.shape} and {valid.shape}")
+    return constraint_lines(constraints, InMemoryDem(z, valid), tolerance).graph(valid)
+
+
+def constraint_lines(
+    constraints: Constraints, dem: DemWindows, tolerance: float, window_cells: int = WINDOW_CELLS
+) -> ConstraintLines:
+    """The vector part of the planar graph of ``constraints`` over ``dem`` (:class:`DemWindows`),
+    reading it in windows of at most ``window_cells`` cells (at least 4); ``tolerance`` is ε in z
+    units.  Memory: the graph's, and one window.
 
     Lines are clipped to the extent of cell centres and snapped (module docstring).  Each graph
     point's z: a lake's z on its shore and strictly inside it; else a hard line's Z: its vertex's
@@ -154,7 +301,9 @@ def constraint_graph(constraints: Constraints, z: np.ndarray, valid: np.ndarray,
     segment at the point's projection; else the DEM's bilinear
     value (:func:`dem_z_at`) on a hard line without Z; else NaN.  Where several forced z meet at a
     point (hard lines with Z, lake shores) they must agree within ``tolerance``; the first lake's,
-    else the first line's, is taken.
+    else the first line's, is taken.  The DEM is read over the bounding windows of the flat areas
+    without z (for their lowest valid value) and of the boundary parts (until a valid cell inside
+    is found), and around the points that take the DEM's z.
 
     Raises
     ------
@@ -165,12 +314,13 @@ def constraint_graph(constraints: Constraints, z: np.ndarray, valid: np.ndarray,
         areas, a flat area with no z and no valid cell inside, a boundary part covering no valid
         cell, or two forced z at one point differing by more than ``tolerance`` (both ids and the
         point).
+    ValueError
+        If ``window_cells`` is below 4 (the cells around one point).
     """
-    z = np.asarray(z, dtype=np.float64)
-    valid = np.asarray(valid, dtype=bool)
-    if z.ndim != 2 or valid.shape != z.shape:
-        raise InputError(f"the DEM and its valid mask must be two arrays of one shape, not {z.shape} and {valid.shape}")
-    origins = _Origins(z.shape)
+    if window_cells < 4:
+        raise ValueError(f"constraint_lines reads windows of at least 4 cells, not {window_cells}")
+    shape = tuple(int(n) for n in dem.shape)
+    origins = _Origins(shape)
     for line in constraints.breaklines:
         origins.add_breakline(line)
     polygons = []
@@ -182,29 +332,31 @@ def constraint_graph(constraints: Constraints, z: np.ndarray, valid: np.ndarray,
     u, v, ends, origin = _planarize(table["x0"], table["y0"], table["x1"], table["y1"])
 
     flat_count = len(constraints.flat_areas)
-    flat_cells = np.full(z.shape, -1, dtype=np.int64)
-    in_boundary = np.zeros(z.shape, dtype=bool) if constraints.boundary else None
-    polygon_segments = []
+    polygon_segments, outlines = [], []
     for polygon in polygons:
         # Even-odd: pieces snapped onto each other (a ring and the border a sliver apart) cancel.
         pairs, count = np.unique(np.sort(ends[np.isin(origin, polygon.origins)], axis=1), axis=0, return_counts=True)
         pairs = pairs[count % 2 == 1]
         polygon_segments.append(pairs)
-        cells = _polygon_cells_in_window(u[pairs], v[pairs], z.shape)
-        if polygon.kind == FLAT:
-            flat_cells[cells] = polygon.index
-        else:
-            if not (cells & valid).any():
-                raise InputError(
-                    f"boundary feature {polygon.feature_id} covers no valid DEM cell: draw it over the DEM's data "
-                    "or remove that part"
-                )
-            in_boundary |= cells
-    flat_z = _lake_elevations(constraints.flat_areas, flat_cells, z, valid)
+        outline = PolygonOutline(
+            polygon.kind,
+            polygon.index,
+            polygon.feature_id,
+            np.column_stack([u[pairs[:, 0]], v[pairs[:, 0]], u[pairs[:, 1]], v[pairs[:, 1]]]),
+        )
+        outlines.append(outline)
+        if polygon.kind == BOUNDARY and not _covers_valid(outline, dem, shape, window_cells):
+            raise InputError(
+                f"boundary feature {polygon.feature_id} covers no valid DEM cell: draw it over the DEM's data "
+                "or remove that part"
+            )
+    flat_z = _lake_elevations(constraints.flat_areas, outlines, dem, shape, window_cells)
     inside_flat = _check_flats_apart(polygons, polygon_segments, u, v)
 
     flat_features = [area.feature_id for area in constraints.flat_areas]
-    point_z = _point_elevations(table, u, v, ends, origin, inside_flat, flat_z, flat_features, z, valid, tolerance)
+    point_z = _point_elevations(
+        table, u, v, ends, origin, inside_flat, flat_z, flat_features, dem, window_cells, tolerance
+    )
     segments, kind, feature, z_from_dem = _merged_segments(table, ends, origin)
     if flat_count:
         midpoint_u = u[segments[:, 0]] + u[segments[:, 1]]
@@ -212,10 +364,7 @@ def constraint_graph(constraints: Constraints, z: np.ndarray, valid: np.ndarray,
         for pairs in (pairs for pairs in polygon_segments[:flat_count] if len(pairs)):
             near = np.flatnonzero(_in_box(midpoint_u, midpoint_v, _box(2 * u[pairs], 2 * v[pairs])))
             z_from_dem[near] &= ~_strictly_inside(2 * u[pairs], 2 * v[pairs], midpoint_u[near], midpoint_v[near])
-    counted = valid & (flat_cells < 0)
-    if in_boundary is not None:
-        counted &= in_boundary
-    return ConstraintGraph(
+    return ConstraintLines(
         u=u,
         v=v,
         z=point_z,
@@ -223,9 +372,9 @@ def constraint_graph(constraints: Constraints, z: np.ndarray, valid: np.ndarray,
         kind=kind,
         feature=feature,
         z_from_dem=z_from_dem,
-        counted=counted,
-        flat_cells=flat_cells,
         flat_z=flat_z,
+        outlines=tuple(outlines),
+        shape=shape,
     )
 
 
@@ -235,17 +384,31 @@ def dem_z_at(z, valid, cols, rows) -> np.ndarray:
     where none of them with a positive weight is valid.  Points outside the extent of cell centres
     take the value at the nearest point of it."""
     z = np.asarray(z, dtype=np.float64)
-    n_rows, n_cols = z.shape
+    r0, c0, fr, fc = _bilinear_corners(z.shape, cols, rows)
+    return _bilinear(z, valid, (0, 0), r0, c0, fr, fc, z.shape)
+
+
+def _bilinear_corners(shape, cols, rows):
+    """For :func:`dem_z_at`: the first row and column of the four cell centres around each point,
+    and the point's offsets from them."""
+    n_rows, n_cols = shape
     cols = np.clip(np.asarray(cols, dtype=np.float64), 0, n_cols - 1)
     rows = np.clip(np.asarray(rows, dtype=np.float64), 0, n_rows - 1)
     c0 = np.minimum(np.floor(cols).astype(np.int64), max(n_cols - 2, 0))
     r0 = np.minimum(np.floor(rows).astype(np.int64), max(n_rows - 2, 0))
-    fc, fr = cols - c0, rows - r0
-    total = np.zeros(cols.shape)
-    weight = np.zeros(cols.shape)
+    return r0, c0, rows - r0, cols - c0
+
+
+def _bilinear(z, valid, origin, r0, c0, fr, fc, shape):
+    """:func:`dem_z_at` from :func:`_bilinear_corners`, the DEM given by its window ``z``,
+    ``valid`` whose first cell is ``origin`` (row, column) of a raster of ``shape``."""
+    n_rows, n_cols = shape
+    total = np.zeros(fc.shape)
+    weight = np.zeros(fc.shape)
     for dr, wr in ((0, 1 - fr), (1, fr)):
         for dc, wc in ((0, 1 - fc), (1, fc)):
-            r, c = np.minimum(r0 + dr, n_rows - 1), np.minimum(c0 + dc, n_cols - 1)
+            r = np.minimum(r0 + dr, n_rows - 1) - origin[0]
+            c = np.minimum(c0 + dc, n_cols - 1) - origin[1]
             w = np.where(valid[r, c], wr * wc, 0.0)
             total += w * np.where(valid[r, c], z[r, c], 0.0)
             weight += w
@@ -253,26 +416,54 @@ def dem_z_at(z, valid, cols, rows) -> np.ndarray:
         return np.where(weight > 0, total / weight, np.nan)
 
 
+def _dem_z_in_windows(dem, cols, rows, window_cells):
+    """:func:`dem_z_at` of ``dem`` (:class:`DemWindows`) at the points ``(cols, rows)`` (1-D), one
+    read per bucket of :data:`DEM_Z_BUCKET` cells a side (smaller if ``window_cells`` asks) that
+    holds points, of the cells around them."""
+    shape = tuple(dem.shape)
+    r0, c0, fr, fc = _bilinear_corners(shape, cols, rows)
+    side = max(1, min(DEM_Z_BUCKET, math.isqrt(window_cells) - 1))
+    bucket = (r0 // side) * (shape[1] // side + 1) + c0 // side
+    order = np.argsort(bucket, kind="stable")
+    result = np.full(len(r0), np.nan)
+    if not len(r0):
+        return result
+    for group in np.split(order, np.flatnonzero(_group_starts(bucket[order]))[1:]):
+        rows = (int(r0[group].min()), min(int(r0[group].max()) + 1, shape[0] - 1))
+        cols = (int(c0[group].min()), min(int(c0[group].max()) + 1, shape[1] - 1))
+        z, valid = dem.read(rows, cols)
+        result[group] = _bilinear(z, valid, (rows[0], cols[0]), r0[group], c0[group], fr[group], fc[group], shape)
+    return result
+
+
 def polygon_cells(u0, v0, u1, v1, shape) -> np.ndarray:
     """Cells (bool, ``shape``) whose centres ``(16 c, 16 r)`` are inside the closed polygon whose
     outline is the lattice segments ``(u0, v0) -> (u1, v1)`` (int64, lattice units; closed
-    cycles, in any order and direction), by the even-odd rule, exactly.
+    cycles, in any order and direction), by the even-odd rule, exactly."""
+    return _polygon_cells(u0, v0, u1, v1, (0, shape[0]), (0, shape[1]))
+
+
+def _polygon_cells(u0, v0, u1, v1, rows, cols):
+    """:func:`polygon_cells` in the window of rows ``rows[0] <= r < rows[1]`` and columns
+    ``cols[0] <= c < cols[1]`` only: exactly that slice of the mask of any shape holding it.
 
     Row by row: the crossings of the non-horizontal segments with the row's line (half-open in v,
-    so a vertex on the line is counted once per passing), paired in order along the row; the cells
-    strictly between a pair are inside.  Cells on the outline are added: vertices, crossings on a
-    cell centre, and horizontal segments along a row of centres.
+    so a vertex on the line is counted once per passing), paired in order along the row (all of
+    them, wherever the window's columns are); the cells strictly between a pair are inside.
+    Cells on the outline are added: vertices, crossings on a cell centre, and horizontal segments
+    along a row of centres.
     """
-    rows, cols = shape
+    (r0, r1), (c0, c1) = rows, cols
+    height, width = r1 - r0, c1 - c0
     u0, v0, u1, v1 = (np.asarray(a, dtype=np.int64) for a in (u0, v0, u1, v1))
     swap = v0 > v1
     u0, v0, u1, v1 = np.where(swap, u1, u0), np.where(swap, v1, v0), np.where(swap, u0, u1), np.where(swap, v0, v1)
-    inside = np.zeros((rows, cols + 1), dtype=np.int64)
-    slanted = v0 < v1
+    inside = np.zeros((height, width + 1), dtype=np.int64)
+    # Segments crossing a row of the window: v0 <= 16 r < v1 for some r0 <= r < r1.
+    slanted = (v0 < v1) & (v0 <= LATTICE * (r1 - 1)) & (v1 > LATTICE * r0)
     su0, sv0, su1, sv1 = u0[slanted], v0[slanted], u1[slanted], v1[slanted]
-    # Rows r with v0 <= 16 r < v1.
-    first = np.maximum(_ceil_div(sv0, LATTICE), 0)
-    last = np.minimum(_ceil_div(sv1, LATTICE) - 1, rows - 1)
+    first = np.maximum(_ceil_div(sv0, LATTICE), r0)
+    last = np.minimum(_ceil_div(sv1, LATTICE) - 1, r1 - 1)
     count = np.maximum(last - first + 1, 0)
     segment = np.repeat(np.arange(len(su0)), count)
     row = np.repeat(first, count) + _ranks(count)
@@ -280,48 +471,101 @@ def polygon_cells(u0, v0, u1, v1, shape) -> np.ndarray:
     # The crossing's u is numerator / dv, dv > 0.
     numerator = su0[segment] * dv + (LATTICE * row - sv0[segment]) * (su1 - su0)[segment]
     order = np.lexsort((numerator / dv, row))
-    row, numerator, dv = row[order], numerator[order], dv[order]
-    rank = _ranks(np.bincount(row, minlength=rows))
+    row, numerator, dv = row[order] - r0, numerator[order], dv[order]
+    rank = _ranks(np.bincount(row, minlength=height))
     starts, ends = rank % 2 == 0, rank % 2 == 1
     if starts.sum() != ends.sum():
         raise InternalError("a polygon's outline is not made of closed cycles")
     # Cells strictly after an opening crossing and strictly before a closing one.
-    opening = np.clip(numerator[starts] // (LATTICE * dv[starts]) + 1, 0, cols)
-    closing = np.maximum(np.clip(_ceil_div(numerator[ends], LATTICE * dv[ends]), 0, cols), opening)
-    np.add.at(inside, (row[starts], opening), 1)
-    np.add.at(inside, (row[ends], closing), -1)
-    cells = np.cumsum(inside, axis=1)[:, :cols] > 0
+    opening = np.clip(numerator[starts] // (LATTICE * dv[starts]) + 1, c0, c1)
+    closing = np.maximum(np.clip(_ceil_div(numerator[ends], LATTICE * dv[ends]), c0, c1), opening)
+    np.add.at(inside, (row[starts], opening - c0), 1)
+    np.add.at(inside, (row[ends], closing - c0), -1)
+    cells = np.cumsum(inside, axis=1)[:, :width] > 0
     on_centre = numerator % (LATTICE * dv) == 0
     centre_col = numerator[on_centre] // (LATTICE * dv[on_centre])
-    keep = (centre_col >= 0) & (centre_col < cols)
-    cells[row[on_centre][keep], centre_col[keep]] = True
-    _mark_centres(cells, np.concatenate([u0, u1]), np.concatenate([v0, v1]))
-    level = (v0 == v1) & (v0 % LATTICE == 0) & (v0 >= 0) & (v0 < LATTICE * rows)
-    lo = np.clip(_ceil_div(np.minimum(u0, u1)[level], LATTICE), 0, cols)
-    hi = np.clip(np.maximum(u0, u1)[level] // LATTICE + 1, 0, cols)
-    along = np.zeros((rows, cols + 1), dtype=np.int64)
-    np.add.at(along, (v0[level] // LATTICE, lo), 1)
-    np.add.at(along, (v0[level] // LATTICE, hi), -1)
-    return cells | (np.cumsum(along, axis=1)[:, :cols] > 0)
+    keep = (centre_col >= c0) & (centre_col < c1)
+    cells[row[on_centre][keep], centre_col[keep] - c0] = True
+    _mark_centres(cells, np.concatenate([u0, u1]) - LATTICE * c0, np.concatenate([v0, v1]) - LATTICE * r0)
+    level = (v0 == v1) & (v0 % LATTICE == 0) & (v0 >= LATTICE * r0) & (v0 < LATTICE * r1)
+    lo = np.clip(_ceil_div(np.minimum(u0, u1)[level], LATTICE), c0, c1)
+    hi = np.clip(np.maximum(u0, u1)[level] // LATTICE + 1, c0, c1)
+    along = np.zeros((height, width + 1), dtype=np.int64)
+    np.add.at(along, (v0[level] // LATTICE - r0, lo - c0), 1)
+    np.add.at(along, (v0[level] // LATTICE - r0, hi - c0), -1)
+    return cells | (np.cumsum(along, axis=1)[:, :width] > 0)
 
 
-def _polygon_cells_in_window(us, vs, shape):
-    """:func:`polygon_cells` of the outline ``(us[:, 0], vs[:, 0]) -> (us[:, 1], vs[:, 1])``,
-    rasterized in its bounding window only (a lake on a large DEM costs its own cells)."""
-    rows, cols = shape
-    cells = np.zeros(shape, dtype=bool)
-    if not len(us):
-        return cells
+def _outline_frame(segments, shape):
+    """The window ``(r0, r1, c0, c1)`` (ends excluded) of the cells an outline ((k, 4) lattice
+    segments) can hold in a raster of ``shape``; None for no segment."""
+    if not len(segments):
+        return None
+    us, vs = segments[:, [0, 2]], segments[:, [1, 3]]
     r0, c0 = max(int(vs.min()) // LATTICE, 0), max(int(us.min()) // LATTICE, 0)
-    r1, c1 = min(-(-int(vs.max()) // LATTICE) + 1, rows), min(-(-int(us.max()) // LATTICE) + 1, cols)
-    cells[r0:r1, c0:c1] = polygon_cells(
-        us[:, 0] - LATTICE * c0,
-        vs[:, 0] - LATTICE * r0,
-        us[:, 1] - LATTICE * c0,
-        vs[:, 1] - LATTICE * r0,
-        (r1 - r0, c1 - c0),
+    r1, c1 = min(-(-int(vs.max()) // LATTICE) + 1, shape[0]), min(-(-int(us.max()) // LATTICE) + 1, shape[1])
+    return r0, r1, c0, c1
+
+
+def _outline_cells(segments, rows, cols, shape):
+    """The cells (bool) of the window ``rows``, ``cols`` (ends excluded) of a raster of ``shape``
+    inside the polygon of the outline ``segments`` ((k, 4) lattice), rasterized in the outline's
+    frame (:func:`_outline_frame`), so that every window gets the same crossings, exactly."""
+    cells = np.zeros((rows[1] - rows[0], cols[1] - cols[0]), dtype=bool)
+    frame = _outline_frame(segments, shape)
+    if frame is None:
+        return cells
+    r0, r1, c0, c1 = frame
+    lo_r, hi_r, lo_c, hi_c = max(rows[0], r0), min(rows[1], r1), max(cols[0], c0), min(cols[1], c1)
+    if lo_r >= hi_r or lo_c >= hi_c:
+        return cells
+    u0, v0, u1, v1 = segments.T
+    cells[lo_r - rows[0] : hi_r - rows[0], lo_c - cols[0] : hi_c - cols[0]] = _polygon_cells(
+        u0 - LATTICE * c0,
+        v0 - LATTICE * r0,
+        u1 - LATTICE * c0,
+        v1 - LATTICE * r0,
+        (lo_r - r0, hi_r - r0),
+        (lo_c - c0, hi_c - c0),
     )
     return cells
+
+
+def _flat_cells(outlines, rows, cols, shape):
+    """:attr:`ConstraintGraph.flat_cells` in the window ``rows``, ``cols`` (ends excluded): each
+    flat area's cells take its index, in order (a later one's where two hold a cell)."""
+    flat_cells = np.full((rows[1] - rows[0], cols[1] - cols[0]), -1, dtype=np.int64)
+    for outline in outlines:
+        if outline.kind == FLAT:
+            flat_cells[_outline_cells(outline.segments, rows, cols, shape)] = outline.index
+    return flat_cells
+
+
+def _windows(frame, window_cells):
+    """The windows ``(rows, cols)`` (ends excluded) of at most ``window_cells`` cells that tile
+    ``frame`` ``(r0, r1, c0, c1)``: blocks of whole rows when a row fits in one."""
+    if frame is None:
+        return
+    r0, r1, c0, c1 = frame
+    width = max(1, min(c1 - c0, window_cells))
+    height = max(1, window_cells // width)
+    for top in range(r0, r1, height):
+        for left in range(c0, c1, width):
+            yield (top, min(top + height, r1)), (left, min(left + width, c1))
+
+
+def _read(dem, rows, cols):
+    """The window ``rows``, ``cols`` (ends excluded) of ``dem``: ``(z, valid)``."""
+    return dem.read((rows[0], rows[1] - 1), (cols[0], cols[1] - 1))
+
+
+def _covers_valid(outline, dem, shape, window_cells):
+    """Whether a valid cell of ``dem`` is inside ``outline`` (read window by window until one is)."""
+    for rows, cols in _windows(_outline_frame(outline.segments, shape), window_cells):
+        _, valid = _read(dem, rows, cols)
+        if (valid & _outline_cells(outline.segments, rows, cols, shape)).any():
+            return True
+    return False
 
 
 # ----------------------------------------------------------------------------------------------
@@ -883,28 +1127,30 @@ def _overlapping_flats(first, second):
     )
 
 
-def _lake_elevations(flat_areas, flat_cells, z, valid):
-    """Each flat area's z: its own, or the lowest valid DEM value at the cell centres in it."""
+def _lake_elevations(flat_areas, outlines, dem, shape, window_cells):
+    """Each flat area's z: its own, or the lowest valid DEM value at the cell centres it holds in
+    :attr:`ConstraintGraph.flat_cells`, read over its frame window by window."""
     elevations = np.full(len(flat_areas), np.nan)
-    if not len(flat_areas):
-        return elevations
-    held = valid & (flat_cells >= 0)
-    lowest = np.full(len(flat_areas), np.inf)
-    np.minimum.at(lowest, flat_cells[held], z[held])
     for i, area in enumerate(flat_areas):
         if area.z is not None and np.isfinite(area.z):
             elevations[i] = float(area.z)
-        elif np.isfinite(lowest[i]):
-            elevations[i] = lowest[i]
-        else:
+            continue
+        lowest = np.inf
+        for rows, cols in _windows(_outline_frame(outlines[i].segments, shape), window_cells):
+            z, valid = _read(dem, rows, cols)
+            held = valid & (_flat_cells(outlines, rows, cols, shape) == i)
+            if held.any():
+                lowest = min(lowest, float(z[held].min()))
+        if not np.isfinite(lowest):
             raise InputError(
                 f"flat area {area.feature_id} has no z and holds no valid DEM cell centre to take its lowest value "
                 "from: give it a z in the Z field or remove it"
             )
+        elevations[i] = lowest
     return elevations
 
 
-def _point_elevations(table, u, v, ends, origin, inside_flat, flat_z, flat_features, z, valid, tolerance):
+def _point_elevations(table, u, v, ends, origin, inside_flat, flat_z, flat_features, dem, window_cells, tolerance):
     """Each graph point's z (see :func:`constraint_graph`); InputError where forced z disagree."""
     incidences = np.unique(np.column_stack([ends.ravel(), np.repeat(origin, 2)]), axis=0)
     point, source = incidences[:, 0], incidences[:, 1]
@@ -939,8 +1185,8 @@ def _point_elevations(table, u, v, ends, origin, inside_flat, flat_z, flat_featu
     point, value, preference = point[first], value[first], preference[first]
     point_z = np.full(len(u), np.nan)
     point_z[point[preference < 2]] = value[preference < 2]
-    dem = point[preference == 2]
-    point_z[dem] = dem_z_at(z, valid, u[dem] / LATTICE, v[dem] / LATTICE)
+    from_dem = point[preference == 2]
+    point_z[from_dem] = _dem_z_in_windows(dem, u[from_dem] / LATTICE, v[from_dem] / LATTICE, window_cells)
     return point_z
 
 

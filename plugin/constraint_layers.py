@@ -1,6 +1,7 @@
 """Vector layers read for the algorithms' constraints: simplifydem's breaklines, flat areas and
 boundary (:class:`ConstraintReader`, the core's :class:`..core.constraints.lines.Constraints`)
-and simplifypoints' flat areas (:class:`LayerReader` and :func:`field_z` / :func:`common_z`).
+and simplifypoints' flat areas (:class:`LayerReader` and :func:`common_z`; the elevation field is
+read by the core's :func:`..core.constraints.vector_files.field_z`).
 
 Only translation lives here, the same for both: each layer's features are reprojected to the
 target CRS (with the project's transform context, said in the log), features without geometry
@@ -27,7 +28,7 @@ from qgis.core import (
 )
 
 from ..core.constraints.lines import Boundary, Breakline, Constraints, FlatArea
-from ..core.constraints.vector_files import line_z
+from ..core.constraints.vector_files import field_z, line_z
 from ..core.errors import Cancelled
 from ..core.sampling import grid_positions
 
@@ -48,7 +49,7 @@ class LayerReader:
 
     def geometries(self, name, source, field=None):
         """``(feature id, geometry in the target CRS, value of ``field`` or None)`` of every
-        feature with a geometry; the others are said in a warning."""
+        feature with a geometry (NULL values as None); the others are said in a warning."""
         request = QgsFeatureRequest()
         if field:
             request.setSubsetOfAttributes([field], source.fields())
@@ -71,7 +72,8 @@ class LayerReader:
                         f"feature {feature.id()} of {name} cannot be reprojected from {_crs_name(source.sourceCrs())} "
                         f"to {self.whose} {_crs_name(self.crs)} ({error}): check the layer's CRS"
                     ) from None
-            yield feature.id(), geometry, feature[field] if field else None
+            value = feature[field] if field else None
+            yield feature.id(), geometry, None if value is None or value == NULL else value
         if skipped:
             listed = ", ".join(map(str, skipped[:10])) + (", …" if len(skipped) > 10 else "")
             self.feedback.pushWarning(
@@ -160,21 +162,6 @@ class ConstraintReader(LayerReader):
             tuple(grid_positions(self.geotransform, x, y) for x, y in rings)
             for rings in self.polygons(name, fid, geometry)
         ]
-
-
-def field_z(name, fid, field, value, null_stands_for=None):
-    """The elevation in feature ``fid``'s ``field``, ``value``: a finite number, or None for NULL
-    where ``null_stands_for`` says what the algorithm takes instead (else NULL is refused)."""
-    if null_stands_for and (value is None or value == NULL):
-        return None
-    try:
-        z = float(value)
-    except (TypeError, ValueError):
-        z = math.nan
-    if not math.isfinite(z):
-        fix = f"fill it in, or leave it NULL for {null_stands_for}" if null_stands_for else "fill it in"
-        raise ValueError(f"feature {fid} of {name} has no finite elevation in the field {field} (got {value!r}): {fix}")
-    return z
 
 
 def common_z(name, fid, geometry, field_parameter):

@@ -14,12 +14,13 @@ from qgis.core import (
     QgsWkbTypes,
 )
 
+from ..core.constraints.vector_files import field_z
 from ..core.errors import InputError
 from ..core.partition.flat_terrain import FLAT_TERRAIN_LIMIT, polygon_triangles
 from ..core.partition.greedy_cover import GREEDY_COVER_LIMIT
 from ..core.points.point_tin import EXACT_LIMIT, METHODS, simplify_points
 from .compat import FIELD_PARAMETER_NUMERIC, NUMBER_DOUBLE, SOURCE_POINT, SOURCE_POLYGON
-from .constraint_layers import LayerReader, common_z, field_z
+from .constraint_layers import LayerReader, common_z
 from .features import point_vertex_rows, triangle_rows
 from .help import short_help
 from .point_layers import PointAlgorithm, elevations

@@ -95,7 +95,7 @@ class _Reader:
         """One :class:`FlatArea` per polygon part, its z from ``z_field`` (NULL: the core's default)."""
         areas = []
         for name, fid, geometry, value in self._geometries(source, z_field or None):
-            z = flat_z(name, fid, z_field, value)
+            z = field_z(name, fid, z_field, value, "the lowest valid DEM value inside") if z_field else None
             areas += [FlatArea(fid, rings, z) for rings in self._polygons(name, fid, geometry)]
         return tuple(areas)
 
@@ -198,20 +198,27 @@ def line_z(name, fid, z):
     return z
 
 
-def flat_z(name, fid, field, value):
-    """A flat area's z from its ``field`` ``value``: None without a field or for NULL (None: the
-    core's default), else a finite number."""
-    if not field or value is None:
+def field_z(name, fid, field, value, null_stands_for=None):
+    """The elevation in feature ``fid``'s ``field``, ``value`` (None for NULL), of the layer
+    ``name``: a finite number, or None for NULL where ``null_stands_for`` says what the caller
+    takes instead (else NULL is refused).  The command line's and the plugin's (which maps its
+    NULL to None first) for flat areas.
+
+    Raises
+    ------
+    InputError
+        Naming the feature and the field, where the value is not a finite number.
+    """
+    if value is None and null_stands_for:
         return None
     try:
         z = float(value)
     except (TypeError, ValueError):
         z = math.nan
     if not math.isfinite(z):
-        raise InputError(
-            f"feature {fid} of {name} has no finite elevation in the field {field} (got {value!r}): fill it in, or "
-            "leave it NULL for the lowest valid DEM value inside"
-        )
+        got = "NULL" if value is None else repr(value)
+        fix = f"fill it in, or leave it NULL for {null_stands_for}" if null_stands_for else "fill it in"
+        raise InputError(f"feature {fid} of {name} has no finite elevation in the field {field} (got {got}): {fix}")
     return z
 
 

@@ -148,12 +148,14 @@ class PolygonOutline:
     """A flat area's or boundary part's outline in the graph, closed cycles by the even-odd rule:
     ``segments`` int64 (k, 4), ``(u0, v0, u1, v1)`` in lattice units; ``kind`` :data:`FLAT` or
     :data:`BOUNDARY`, ``index`` into :attr:`ConstraintLines.flat_z` (-1 for a boundary part),
-    ``feature_id`` the layer's."""
+    ``feature_id`` the layer's; ``frame`` the window ``(r0, r1, c0, c1)`` (ends excluded) of the
+    cells it can hold, None when it has no segment."""
 
     kind: int
     index: int
     feature_id: int
     segments: np.ndarray
+    frame: Optional[tuple]
 
 
 @dataclass(frozen=True)
@@ -197,13 +199,13 @@ class ConstraintLines:
                 f"the window of {valid.shape} cells from row {first_row}, column {first_col} is not inside the "
                 f"{self.shape} raster"
             )
-        flat_cells = _flat_cells(self.outlines, rows, cols, self.shape)
+        flat_cells = _flat_cells(self.outlines, rows, cols)
         counted = valid & (flat_cells < 0)
         parts = [outline for outline in self.outlines if outline.kind == BOUNDARY]
         if parts:
             in_boundary = np.zeros(valid.shape, dtype=bool)
             for part in parts:
-                in_boundary |= _outline_cells(part.segments, rows, cols, self.shape)
+                in_boundary |= _outline_cells(part, rows, cols)
             counted &= in_boundary
         return counted, flat_cells
 
@@ -338,19 +340,17 @@ def constraint_lines(
         pairs, count = np.unique(np.sort(ends[np.isin(origin, polygon.origins)], axis=1), axis=0, return_counts=True)
         pairs = pairs[count % 2 == 1]
         polygon_segments.append(pairs)
+        segments = np.column_stack([u[pairs[:, 0]], v[pairs[:, 0]], u[pairs[:, 1]], v[pairs[:, 1]]])
         outline = PolygonOutline(
-            polygon.kind,
-            polygon.index,
-            polygon.feature_id,
-            np.column_stack([u[pairs[:, 0]], v[pairs[:, 0]], u[pairs[:, 1]], v[pairs[:, 1]]]),
+            polygon.kind, polygon.index, polygon.feature_id, segments, _outline_frame(segments, shape)
         )
         outlines.append(outline)
-        if polygon.kind == BOUNDARY and not _covers_valid(outline, dem, shape, window_cells):
+        if polygon.kind == BOUNDARY and not _covers_valid(outline, dem, window_cells):
             raise InputError(
                 f"boundary feature {polygon.feature_id} covers no valid DEM cell: draw it over the DEM's data "
                 "or remove that part"
             )
-    flat_z = _lake_elevations(constraints.flat_areas, outlines, dem, shape, window_cells)
+    flat_z = _lake_elevations(constraints.flat_areas, outlines, dem, window_cells)
     inside_flat = _check_flats_apart(polygons, polygon_segments, u, v)
 
     flat_features = [area.feature_id for area in constraints.flat_areas]
@@ -507,19 +507,16 @@ def _outline_frame(segments, shape):
     return r0, r1, c0, c1
 
 
-def _outline_cells(segments, rows, cols, shape):
-    """The cells (bool) of the window ``rows``, ``cols`` (ends excluded) of a raster of ``shape``
-    inside the polygon of the outline ``segments`` ((k, 4) lattice), rasterized in the outline's
-    frame (:func:`_outline_frame`), so that every window gets the same crossings, exactly."""
+def _outline_cells(outline, rows, cols):
+    """The cells (bool) of the window ``rows``, ``cols`` (ends excluded) inside the polygon of
+    ``outline`` (:class:`PolygonOutline`), rasterized in the outline's frame, so that every
+    window gets the same crossings, exactly."""
     cells = np.zeros((rows[1] - rows[0], cols[1] - cols[0]), dtype=bool)
-    frame = _outline_frame(segments, shape)
-    if frame is None:
+    if not _frames_meet(outline.frame, rows, cols):
         return cells
-    r0, r1, c0, c1 = frame
+    r0, r1, c0, c1 = outline.frame
     lo_r, hi_r, lo_c, hi_c = max(rows[0], r0), min(rows[1], r1), max(cols[0], c0), min(cols[1], c1)
-    if lo_r >= hi_r or lo_c >= hi_c:
-        return cells
-    u0, v0, u1, v1 = segments.T
+    u0, v0, u1, v1 = outline.segments.T
     cells[lo_r - rows[0] : hi_r - rows[0], lo_c - cols[0] : hi_c - cols[0]] = _polygon_cells(
         u0 - LATTICE * c0,
         v0 - LATTICE * r0,
@@ -531,13 +528,18 @@ def _outline_cells(segments, rows, cols, shape):
     return cells
 
 
-def _flat_cells(outlines, rows, cols, shape):
+def _frames_meet(frame, rows, cols):
+    """Whether the window ``rows``, ``cols`` (ends excluded) meets ``frame`` (None: never)."""
+    return frame is not None and frame[0] < rows[1] and rows[0] < frame[1] and frame[2] < cols[1] and cols[0] < frame[3]
+
+
+def _flat_cells(outlines, rows, cols):
     """:attr:`ConstraintGraph.flat_cells` in the window ``rows``, ``cols`` (ends excluded): each
     flat area's cells take its index, in order (a later one's where two hold a cell)."""
     flat_cells = np.full((rows[1] - rows[0], cols[1] - cols[0]), -1, dtype=np.int64)
     for outline in outlines:
-        if outline.kind == FLAT:
-            flat_cells[_outline_cells(outline.segments, rows, cols, shape)] = outline.index
+        if outline.kind == FLAT and _frames_meet(outline.frame, rows, cols):
+            flat_cells[_outline_cells(outline, rows, cols)] = outline.index
     return flat_cells
 
 
@@ -559,11 +561,11 @@ def _read(dem, rows, cols):
     return dem.read((rows[0], rows[1] - 1), (cols[0], cols[1] - 1))
 
 
-def _covers_valid(outline, dem, shape, window_cells):
+def _covers_valid(outline, dem, window_cells):
     """Whether a valid cell of ``dem`` is inside ``outline`` (read window by window until one is)."""
-    for rows, cols in _windows(_outline_frame(outline.segments, shape), window_cells):
+    for rows, cols in _windows(outline.frame, window_cells):
         _, valid = _read(dem, rows, cols)
-        if (valid & _outline_cells(outline.segments, rows, cols, shape)).any():
+        if (valid & _outline_cells(outline, rows, cols)).any():
             return True
     return False
 
@@ -1127,18 +1129,24 @@ def _overlapping_flats(first, second):
     )
 
 
-def _lake_elevations(flat_areas, outlines, dem, shape, window_cells):
+def _lake_elevations(flat_areas, outlines, dem, window_cells):
     """Each flat area's z: its own, or the lowest valid DEM value at the cell centres it holds in
     :attr:`ConstraintGraph.flat_cells`, read over its frame window by window."""
     elevations = np.full(len(flat_areas), np.nan)
+    flats = outlines[: len(flat_areas)]
+    frames = np.array([outline.frame or (0, 0, 0, 0) for outline in flats], dtype=np.int64).reshape(-1, 4)
     for i, area in enumerate(flat_areas):
         if area.z is not None and np.isfinite(area.z):
             elevations[i] = float(area.z)
             continue
+        # Only the flat areas whose frames meet its own can take cells from it.
+        r0, r1, c0, c1 = flats[i].frame or (0, 0, 0, 0)
+        near = (frames[:, 0] < r1) & (r0 < frames[:, 1]) & (frames[:, 2] < c1) & (c0 < frames[:, 3])
+        neighbours = [flats[j] for j in np.flatnonzero(near)]
         lowest = np.inf
-        for rows, cols in _windows(_outline_frame(outlines[i].segments, shape), window_cells):
+        for rows, cols in _windows(flats[i].frame, window_cells):
             z, valid = _read(dem, rows, cols)
-            held = valid & (_flat_cells(outlines, rows, cols, shape) == i)
+            held = valid & (_flat_cells(neighbours, rows, cols) == i)
             if held.any():
                 lowest = min(lowest, float(z[held].min()))
         if not np.isfinite(lowest):

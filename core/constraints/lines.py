@@ -205,7 +205,9 @@ class ConstraintLines:
         if parts:
             in_boundary = np.zeros(valid.shape, dtype=bool)
             for part in parts:
-                in_boundary |= _outline_cells(part, rows, cols)
+                inside = _outline_cells(part, rows, cols)
+                if inside is not None:
+                    in_boundary[inside[0]] |= inside[1]
             counted &= in_boundary
         return counted, flat_cells
 
@@ -508,16 +510,16 @@ def _outline_frame(segments, shape):
 
 
 def _outline_cells(outline, rows, cols):
-    """The cells (bool) of the window ``rows``, ``cols`` (ends excluded) inside the polygon of
-    ``outline`` (:class:`PolygonOutline`), rasterized in the outline's frame, so that every
-    window gets the same crossings, exactly."""
-    cells = np.zeros((rows[1] - rows[0], cols[1] - cols[0]), dtype=bool)
+    """The cells inside the polygon of ``outline`` (:class:`PolygonOutline`) in the window
+    ``rows``, ``cols`` (ends excluded), where its frame meets the window: ``(part, cells)``, the
+    slices of that part of the window and its cells (bool), or None where they do not meet.
+    Rasterized in the outline's frame, so that every window gets the same crossings, exactly."""
     if not _frames_meet(outline.frame, rows, cols):
-        return cells
+        return None
     r0, r1, c0, c1 = outline.frame
     lo_r, hi_r, lo_c, hi_c = max(rows[0], r0), min(rows[1], r1), max(cols[0], c0), min(cols[1], c1)
     u0, v0, u1, v1 = outline.segments.T
-    cells[lo_r - rows[0] : hi_r - rows[0], lo_c - cols[0] : hi_c - cols[0]] = _polygon_cells(
+    cells = _polygon_cells(
         u0 - LATTICE * c0,
         v0 - LATTICE * r0,
         u1 - LATTICE * c0,
@@ -525,7 +527,7 @@ def _outline_cells(outline, rows, cols):
         (lo_r - r0, hi_r - r0),
         (lo_c - c0, hi_c - c0),
     )
-    return cells
+    return np.s_[lo_r - rows[0] : hi_r - rows[0], lo_c - cols[0] : hi_c - cols[0]], cells
 
 
 def _frames_meet(frame, rows, cols):
@@ -538,8 +540,9 @@ def _flat_cells(outlines, rows, cols):
     flat area's cells take its index, in order (a later one's where two hold a cell)."""
     flat_cells = np.full((rows[1] - rows[0], cols[1] - cols[0]), -1, dtype=np.int64)
     for outline in outlines:
-        if outline.kind == FLAT and _frames_meet(outline.frame, rows, cols):
-            flat_cells[_outline_cells(outline, rows, cols)] = outline.index
+        inside = _outline_cells(outline, rows, cols) if outline.kind == FLAT else None
+        if inside is not None:
+            flat_cells[inside[0]][inside[1]] = outline.index
     return flat_cells
 
 
@@ -565,7 +568,8 @@ def _covers_valid(outline, dem, window_cells):
     """Whether a valid cell of ``dem`` is inside ``outline`` (read window by window until one is)."""
     for rows, cols in _windows(outline.frame, window_cells):
         _, valid = _read(dem, rows, cols)
-        if (valid & _outline_cells(outline, rows, cols)).any():
+        part, cells = _outline_cells(outline, rows, cols)
+        if (valid[part] & cells).any():
             return True
     return False
 

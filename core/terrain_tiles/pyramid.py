@@ -8,28 +8,27 @@ Levels are made from ``max_zoom`` down to ``min_zoom`` (the deepest first), each
    the tiles that meet the DEM (both root tiles at level 0), into a temporary GeoTIFF; bilinear
    where the level's samples are denser than the DEM's, averaged where sparser;
 2. that raster is simplified by the tiled engine (:func:`..tiles.raster_tin.raster_to_tin`) with
-   one engine tile per terrain tile, or, on the coarse levels, 31 × 31 or 7 × 7 of them (217 =
+   one engine tile per terrain tile, or, on the coarser levels, 7 × 7 or 31 × 31 of them (217 =
    7 · 31), so that the tile boundaries are engine seams: two neighbouring tiles have exactly the
    same border vertices, at the same heights, and the engine's memory limit, workers and
    independent checks apply as for ``simplifydem``;
-3. the tolerance given to the engine is the level's error less its *sag allowance* and half the
-   height quantum.  Cesium draws each triangle flat between its vertices in 3-D (ECEF), so a
-   triangle spanning θ of arc sits up to about R·θ²/8 under the heights the engine interpolated
-   in longitude and latitude (kilometres on a coarse level's tile), and a steep triangle's
-   crossing of the ellipsoid's normal further still (about 1 + 2·slope² times as far).  The
-   engine does not know a triangle's size while refining, but the engine tile that holds it
-   bounds its extent: each level takes the coarsest engine tile whose sag
-   (:func:`sag_allowance`) is at most a quarter of its error (more engine tiles put more
-   vertices on their seams), and leaves that sag out of the engine's tolerance, but never more
-   than a quarter of the error.  A level with no more valid cells than the cut has engine tiles
-   (a DEM a few cells wide on a coarse level, its tiles filled around it) takes instead the
-   coarsest engine tile whose sag is at most a quarter of a cell (a coarser one's facets could
-   stand near vertical in 3-D): step 4's splits, at most one a valid cell, then cost less than
-   the cut's engine tiles, nearly all of them beyond the DEM.  Heights are quantized on one range
-   for the whole level (the DEM's lowest and highest values widened by twice the level's error,
-   stored as float32 as the header stores them), so a shared border vertex quantizes to the same
-   integer in both tiles and decodes bit for bit alike; a range per tile would decode it
-   differently on each side;
+3. the tolerance given to the engine is the level's error less half the height quantum; the
+   Earth's curvature is left to step 4.  Cesium draws each triangle flat between its vertices in
+   3-D (ECEF), so a triangle spanning θ of arc sits up to about R·θ²/8 under the heights the
+   engine interpolated in longitude and latitude (kilometres on a coarse level's tile), and a
+   steep triangle's crossing of the ellipsoid's normal further still (about 1 + 2·slope² times as
+   far).  The engine tile that holds a triangle bounds its extent: each level takes the coarsest
+   engine tile whose triangles sag at most a quarter of a cell (:func:`engine_tile_sag`,
+   ``SAG_CELLS``): once split at a cell in step 4, a coarser tile's triangles could stand near
+   vertical in 3-D, where the distance along the normal is ill-conditioned (one engine tile per
+   terrain tile of level 1 measured 797 km at a vertex).  Few triangles sag beyond the error
+   (the engine's are far smaller than its tiles except where the terrain is smooth), and
+   splitting them costs less than the tasks and vertices of finer engine tiles or of a tolerance
+   cut for the sag of the largest triangle.  Heights are quantized on one range for the
+   whole level (the DEM's lowest and highest values widened by twice the level's error, stored as
+   float32 as the header stores them), so a shared border vertex quantizes to the same integer in
+   both tiles and decodes bit for bit alike; a range per tile would decode it differently on each
+   side;
 4. each terrain tile is then measured as Cesium uses it, with its heights as decoded, at every
    valid cell inside or on each triangle: the heights interpolated in ``u, v`` (its height
    queries) and the triangle drawn flat in ECEF, along the ellipsoid's normal at the cell (what
@@ -76,9 +75,9 @@ the deepest up, so they are known when the tile is written).  ``layer.json`` kee
 
 The error is stated on the level's EPSG:4326 grid, between the reprojected DEM's cell values and
 the TIN as Cesium draws it, flat triangles in 3-D, along the ellipsoid's normal, and as it
-interpolates heights in ``u, v`` (``layer.json`` states each level's ``sagAllowance``,
-``engineTileCells`` and ``addedVertices``, those split in for the error in 3-D); nodata as ``nodata_mode`` says
-(*fill* by default: Cesium draws no globe where a tile has no triangle, so a tile only partly on
+interpolates heights in ``u, v`` (``layer.json`` states each level's ``engineTileCells`` and
+``addedVertices``, those split in for the error in 3-D); nodata as ``nodata_mode`` says (*fill*
+by default: Cesium draws no globe where a tile has no triangle, so a tile only partly on
 the DEM is filled with the nearest valid heights rather than left with a hole; the cells beyond
 the DEM's extent are filled so too, its edge heights stretched in fans across the rest of an edge
 tile, as the engine's fill does not tell them from voids inside the DEM).
@@ -91,7 +90,7 @@ import os
 import shutil
 import tempfile
 from collections.abc import Callable
-from dataclasses import dataclass, replace
+from dataclasses import dataclass
 from typing import Optional, Union
 
 import numpy as np
@@ -140,13 +139,9 @@ HEIGHT_ROUNDING = 1e-9
 # Engine tiles a terrain tile may be cut into, cells a side, coarsest first: the divisors of
 # TILE_CELLS = 7 · 31, so that the terrain tiles' borders stay seams of the engine.
 ENGINE_TILE_CELLS = (TILE_CELLS, 31, 7)
-# The share of a level's error the coarsest engine tile's sag allowance may take, and the most
-# of it the engine is refined without.
-SAG_SHARE = 0.25
-# On a level with fewer valid cells than engine tiles, the most an engine tile's sag may be, in
-# cells: the facets of coarser ones could be near vertical in 3-D, where their heights along the
-# normal are ill-conditioned.
-FEW_CELLS_SAG = 0.25
+# The most an engine tile's triangles may sag, in cells of its level: those of a coarser one, split
+# at a cell, could stand near vertical in 3-D, where heights along the normal are ill-conditioned.
+SAG_CELLS = 0.25
 # A double holds ECEF coordinates (~6.4e6 m) to ~1e-9 m: tiles are refined to this much below
 # the level's error, which covers the writer's and a client's arithmetic.
 DRAWN_SLACK = 1e-6
@@ -166,13 +161,10 @@ class LevelResult:
     doubled_error, cesium_error : float
         The two values ``error`` is chosen from (:func:`.scheme.level_error`).
     refine_tolerance : float
-        What the engine refined the TINs to: ``error`` less ``sag_allowance`` and half ``height_step``.
+        What the engine refined the TINs to: ``error`` less half ``height_step``.
     engine_cells : int
-        Cells a side of the engine tiles the level's terrain tiles are cut into.
-    sag_allowance : float
-        The part of ``error`` the engine left for the sag of flat triangles in 3-D, metres: the
-        sag of a triangle of such an engine tile (:func:`sag_allowance`), at most ``SAG_SHARE``
-        of the error.
+        Cells a side of the engine tiles the level's terrain tiles are cut into: the coarsest
+        whose triangles sag at most ``SAG_CELLS`` of a cell in 3-D.
     height_step : float
         The height quantum of the level, metres.
     max_error : float
@@ -181,7 +173,8 @@ class LevelResult:
     n_tiles, n_bytes, n_vertices, n_triangles : int
         Tiles written (gzipped bytes) and their vertices and triangles.
     n_added_vertices : int
-        Of ``n_vertices``, those added after the engine where a cell was beyond ``error`` in 3-D.
+        Of ``n_vertices``, those added after the engine where a cell was beyond ``error`` in 3-D
+        (mostly for the sag of flat triangles).
     n_ellipsoid_tiles : int
         Of ``n_tiles``, the ancestors the DEM gives no triangle at this level: the ellipsoid.
     """
@@ -192,7 +185,6 @@ class LevelResult:
     cesium_error: float
     refine_tolerance: float
     engine_cells: int
-    sag_allowance: float
     height_step: float
     max_error: float
     n_tiles: int
@@ -511,16 +503,13 @@ class _Dem:
         return path
 
 
-def _valid_cells(source, enough):
-    """How many valid cells the raster has, read a band of rows at a time until more than ``enough``."""
+def _has_valid_cell(source):
+    """Whether the raster has a valid cell, read a band of rows at a time up to the first."""
     rows, cols = source.shape
     step_rows = max(1, VALUE_RANGE_CELLS // cols)
-    count = 0
-    for top in range(0, rows, step_rows):
-        count += int(np.count_nonzero(source.read((top, min(top + step_rows, rows) - 1), (0, cols - 1))[1]))
-        if count > enough:
-            break
-    return count
+    return any(
+        source.read((top, min(top + step_rows, rows) - 1), (0, cols - 1))[1].any() for top in range(0, rows, step_rows)
+    )
 
 
 def _value_range(source):
@@ -539,7 +528,7 @@ def _value_range(source):
     return low, high
 
 
-def sag_allowance(level, engine_cells, highest, latitude):
+def engine_tile_sag(level, engine_cells, highest, latitude):
     """Metres: how far below its heights interpolated in longitude and latitude a triangle drawn
     flat in 3-D, as Cesium draws it, can sag, for a triangle within an engine tile of
     ``engine_cells`` cells a side of ``level``, heights at most ``highest`` in magnitude and no
@@ -551,20 +540,21 @@ def sag_allowance(level, engine_cells, highest, latitude):
     ``ρ`` is the ellipsoid's largest radius of curvature (``a²/b``) plus ``highest``, where its
     normal sections curve least.  The sag of the surface itself: a steep facet's crossing of the
     normal line moves further (about ``1 + 2·slope²`` times as far), which this leaves out.  So it
-    only sizes the engine tiles and the part of the error the engine leaves for the sag; the
-    error itself is measured in 3-D afterwards (:meth:`_TileMesh.refine`)."""
+    only sizes the engine tiles; the error itself is measured in 3-D afterwards
+    (:meth:`_TileMesh.refine`)."""
     side = engine_cells * math.radians(sample_spacing(level))
     half_diagonal = 0.5 * math.hypot(side, side * math.cos(math.radians(latitude)))
     return (LARGEST_CURVATURE_RADIUS + highest) * (1.0 - math.cos(half_diagonal))
 
 
-def _engine_cells(level, most_sag, highest, tiles, dem_bounds):
-    """The engine tile (cells a side, a divisor of ``TILE_CELLS``) for ``level`` and its sag
-    allowance: the coarsest whose allowance is at most ``most_sag`` metres, else the finest.  The
-    latitude is the nearest the equator of the engine tile rows that hold the DEM's cells (one
-    cell beyond its bounds, which the level's averaging reaches): only their triangles hold valid
-    cells."""
+def _engine_cells(level, highest, tiles, dem_bounds):
+    """The engine tile (cells a side, a divisor of ``TILE_CELLS``) for ``level``: the coarsest
+    whose triangles sag (:func:`engine_tile_sag`) at most ``SAG_CELLS`` of a cell, else the
+    finest.  The latitude is the nearest the equator of the engine tile rows that hold the DEM's
+    cells (one cell beyond its bounds, which the level's averaging reaches): only their
+    triangles hold valid cells."""
     spacing = sample_spacing(level)
+    most_sag = SAG_CELLS * math.radians(spacing) * WGS84_B
     north = tiles.degrees[3]
     _, south_dem, _, north_dem = dem_bounds
     for cells in ENGINE_TILE_CELLS:
@@ -572,25 +562,21 @@ def _engine_cells(level, most_sag, highest, tiles, dem_bounds):
         top = north - math.floor((north - north_dem - spacing) / side) * side
         bottom = north - (math.floor((north - south_dem + spacing) / side) + 1) * side
         latitude = 0.0 if bottom < 0 < top else min(abs(top), abs(bottom), 90.0)
-        allowance = sag_allowance(level, cells, highest, latitude)
-        if allowance <= most_sag:
+        if engine_tile_sag(level, cells, highest, latitude) <= most_sag:
             break
-    return cells, allowance
+    return cells
 
 
 @dataclass(frozen=True)
 class _HeightQuantizer:
-    """A level's heights as 0..32767 between ``low`` and ``high`` (float32 values); the engine
-    tiles the level is cut into (``engine_cells`` a side), and ``sag_allowance``, the part of the
-    level's error the engine is refined without: the sag of such an engine tile's triangle, but at
-    most ``SAG_SHARE`` of the error (a coarse level's 7-cell triangles can sag more than its
-    whole error; :meth:`_TileMesh.refine` splits the triangles still beyond it)."""
+    """A level's heights as 0..32767 between ``low`` and ``high`` (float32 values); the tolerance
+    the engine refines the level to (its error less half a height step), and the engine tiles the
+    level is cut into (``engine_cells`` a side, :func:`_engine_cells`)."""
 
     low: float
     high: float
     refine_tolerance: float
     engine_cells: int
-    sag_allowance: float
 
     @classmethod
     def for_level(cls, dem, error: LevelError, tolerance, tiles):
@@ -605,26 +591,7 @@ class _HeightQuantizer:
                 f"{dem.high - dem.low:g} m of relief (heights {step:.3g} m apart at level {error.level}): "
                 f"use a tolerance above {least:.3g} m"
             )
-        cells, sag = _engine_cells(error.level, SAG_SHARE * error.error, max(abs(low), abs(high)), tiles, dem.bounds)
-        sag = min(sag, SAG_SHARE * refine)
-        return cls(low, high, refine - sag, cells, sag)
-
-    def engine_tiles(self, tiles):
-        """The engine tiles of a level of ``tiles`` cut as these heights say."""
-        return tiles.count * (TILE_CELLS // self.engine_cells) ** 2
-
-    def few_cells_cut(self, level, tiles, dem_bounds):
-        """These heights cut into the coarsest engine tiles whose sag is at most
-        ``FEW_CELLS_SAG`` of a cell (their facets stay far from vertical in 3-D), when coarser,
-        with at most ``SAG_SHARE`` of the tolerance left for the sag."""
-        cell = math.radians(sample_spacing(level)) * WGS84_B
-        highest = max(abs(self.low), abs(self.high))
-        cells, sag = _engine_cells(level, FEW_CELLS_SAG * cell, highest, tiles, dem_bounds)
-        if cells <= self.engine_cells:
-            return self
-        before = self.refine_tolerance + self.sag_allowance
-        sag = min(sag, SAG_SHARE * before)
-        return replace(self, refine_tolerance=before - sag, engine_cells=cells, sag_allowance=sag)
+        return cls(low, high, refine, _engine_cells(error.level, max(abs(low), abs(high)), tiles, dem.bounds))
 
     @property
     def step(self):
@@ -650,10 +617,6 @@ def _write_level(source_vrt, dem, tiles, error, heights, options, files, work, p
     of the deeper level's but that the DEM gave no triangle; its :class:`LevelResult`."""
     raster = _reproject(source_vrt, dem, tiles, os.path.join(work, f"level_{tiles.level}.tif"), is_cancelled)
     level_source = RasterSource.open(raster)
-    # Few valid cells: splitting them (step 4 of the module docstring) costs less than the cut's tasks.
-    valid_cells = _valid_cells(level_source, heights.engine_tiles(tiles))
-    if valid_cells <= heights.engine_tiles(tiles):
-        heights = heights.few_cells_cut(tiles.level, tiles, dem.bounds)
     level_options = SimplifyOptions(
         heights.refine_tolerance,
         method=options.method,
@@ -668,7 +631,7 @@ def _write_level(source_vrt, dem, tiles, error, heights, options, files, work, p
     writer = _TileWriter(files, tiles, level_source, error, heights, os.path.join(work, "meshes"), is_cancelled)
     try:
         # A DEM smaller than a cell of a coarse level has no sample there: no tile of the DEM.
-        if valid_cells:
+        if _has_valid_cell(level_source):
             raster_to_tin(
                 level_source,
                 level_options,
@@ -692,7 +655,6 @@ def _write_level(source_vrt, dem, tiles, error, heights, options, files, work, p
         cesium_error=error.cesium,
         refine_tolerance=heights.refine_tolerance,
         engine_cells=heights.engine_cells,
-        sag_allowance=heights.sag_allowance,
         height_step=heights.step,
         max_error=writer.max_error,
         n_tiles=len(files.available[tiles.level]),
@@ -1188,7 +1150,6 @@ def _write_layer_json(folder, dem, tolerance, min_zoom, max_zoom, levels, files)
                     "doubledError": level.doubled_error,
                     "cesiumGeometricError": level.cesium_error,
                     "maxError": level.max_error,
-                    "sagAllowance": level.sag_allowance,
                     "engineTileCells": level.engine_cells,
                     "addedVertices": level.n_added_vertices,
                     "heightStep": level.height_step,

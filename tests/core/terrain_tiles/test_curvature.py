@@ -97,8 +97,6 @@ def assert_within_each_levels_error(dem, result, layer, tiles, levels):
         )
         assert worst <= entry["maxError"] + SLACK
         assert float(np.abs(interpolated).max()) <= entry["error"] + SLACK, f"level {level}: interpolated heights"
-        assert 0 <= entry["sagAllowance"] < entry["error"]
-        assert entry["sagAllowance"] == result.levels[level - result.min_zoom].sag_allowance
         assert entry["addedVertices"] == result.levels[level - result.min_zoom].n_added_vertices
         assert TILE_CELLS % entry["engineTileCells"] == 0
 
@@ -108,11 +106,19 @@ def test_every_valid_cell_is_within_the_levels_error_in_3d(wide_pyramid, level):
     assert_within_each_levels_error(*wide_pyramid, [level])
 
 
+def test_each_level_takes_the_coarsest_engine_tiles_that_sag_at_most_a_quarter_cell(wide_pyramid):
+    """At 36-40° N a triangle of 31 cells sags 1.0 km at level 4 (a quarter cell: 1.4 km) and 4.1
+    km at level 3 (2.9 km), one of 217 cells 0.78 km at level 7 (0.18 km): 31-cell engine tiles
+    from level 4, 49 engine tasks a terrain tile where a quarter of the error took 961."""
+    layer = wide_pyramid[2]
+    assert [entry["engineTileCells"] for entry in layer["metadata"]["levels"]] == [7] * 4 + [31] * 4
+
+
 def test_levels_whose_error_is_below_a_7_cell_triangles_sag_are_made(tmp_path):
     """ε = 500 m at level 3 leaves levels 0 and 1 (cells of 0.83° and 0.41°, valid over the 4° DEM
     whatever GDAL's version) 4 and 2 km, where a triangle of 7 cells can sag 12 and 3.4 km: the
-    engine is refined to the error less a quarter of it, and the triangles still beyond it in 3-D
-    are split (refused before)."""
+    engine is refined to the error, and the triangles beyond it in 3-D are split (refused
+    before)."""
     dem = wide_dem(tmp_path)
     result = write_pyramid(dem, tmp_path / "tiles", 500.0, max_zoom=3, workers=1)
     layer, tiles = read_pyramid(tmp_path / "tiles")

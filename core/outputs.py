@@ -16,6 +16,7 @@ fails at once with a clear message instead of replacing the first's file under i
 within a folder.
 """
 
+import ctypes
 import errno
 import os
 import re
@@ -266,10 +267,7 @@ class _StagedFolder(_StagedFile):
                 shutil.rmtree(entry.path)
             else:
                 os.unlink(entry.path)
-        for folder, _, files in os.walk(self.path):
-            for name in files:
-                _sync_file(os.path.join(folder, name))
-            _sync_folder(folder)
+        _sync_tree(self.path)
 
 
 @contextmanager
@@ -479,6 +477,39 @@ def _sync_file(path):
         os.fsync(descriptor)
     finally:
         os.close(descriptor)
+
+
+def _sync_tree(folder):
+    """Flush every file and folder under ``folder`` to disk: on Linux one ``syncfs(2)`` of its
+    file system (an fsync a file costs ~4 ms, minutes for a terrain pyramid's 50 000 tiles), else
+    an fsync of each."""
+    if _sync_file_system(folder):
+        return
+    for parent, _, files in os.walk(folder):
+        for name in files:
+            _sync_file(os.path.join(parent, name))
+        _sync_folder(parent)
+
+
+def _sync_file_system(folder):
+    """``syncfs(2)`` the file system holding ``folder``: True once done, False where there is no
+    syncfs (not Linux, or a C library without it)."""
+    if not sys.platform.startswith("linux"):
+        return False
+    try:
+        syncfs = ctypes.CDLL(None, use_errno=True).syncfs
+    except (OSError, AttributeError):
+        return False
+    descriptor = os.open(folder, os.O_RDONLY)
+    try:
+        if syncfs(descriptor) != 0:
+            code = ctypes.get_errno()
+            if code == errno.ENOSYS:
+                return False
+            raise OSError(code, os.strerror(code), folder)  # a write-back failed (EIO, ENOSPC)
+    finally:
+        os.close(descriptor)
+    return True
 
 
 def _sync_folder(folder):

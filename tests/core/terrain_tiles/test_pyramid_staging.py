@@ -13,6 +13,7 @@ import pytest
 from sample_dems import FRONT_RANGE
 
 import dem_simplifier
+from dem_simplifier.core import outputs
 from dem_simplifier.core.errors import Cancelled
 from dem_simplifier.core.terrain_tiles import write_pyramid
 
@@ -118,3 +119,21 @@ def test_the_run_after_a_run_killed_while_writing_removes_its_staging_and_levels
     write_pyramid(FRONT_RANGE, destination, NEW_TOLERANCE, **LEVELS)
     assert pyramid_files(destination) == written["new"]
     assert [p.name for p in tmp_path.iterdir()] == ["tiles"]
+
+
+@pytest.mark.skipif(not sys.platform.startswith("linux"), reason="syncfs(2) is Linux's")
+def test_a_pyramid_is_flushed_by_one_syncfs_not_an_fsync_a_tile(tmp_path, pyramids, monkeypatch):
+    """Flushing each tile took ~4 ms, minutes for a large pyramid: on Linux the whole folder is
+    flushed by one syncfs of its file system (only the renames' folder is fsynced after it);
+    without syncfs every file is fsynced, as before."""
+    written = pyramids[1]
+    fsynced = []
+    fsync = os.fsync
+    monkeypatch.setattr(os, "fsync", lambda descriptor: fsynced.append(descriptor) or fsync(descriptor))
+    write_pyramid(FRONT_RANGE, tmp_path / "tiles", NEW_TOLERANCE, **LEVELS)
+    assert pyramid_files(tmp_path / "tiles") == written["new"]
+    assert len(fsynced) == 1, "the tiles were fsynced one by one"
+    fsynced.clear()
+    monkeypatch.setattr(outputs, "_sync_file_system", lambda folder: False)
+    write_pyramid(FRONT_RANGE, tmp_path / "again", NEW_TOLERANCE, **LEVELS)
+    assert len(fsynced) > len(written["new"])

@@ -8,6 +8,7 @@ Run from the repository root (``make bench BENCHES=terrain_tiles``)::
     .venv/bin/python bench/bench_terrain_tiles.py              # the DEMs below and the 12 000² DEM (7 min)
     .venv/bin/python bench/bench_terrain_tiles.py --skip-large  # the small DEMs only (a minute)
     .venv/bin/python bench/bench_terrain_tiles.py --large-max-zoom 13   # the 12 000² DEM to a lower level
+    .venv/bin/python bench/bench_terrain_tiles.py --skip-large --only landlab_srtm_frontrange_CO  # one DEM
 
 Each DEM (a bundled one and a few shared ones, ε = 1 % of relief, levels 0 to the default
 MAX_ZOOM) is written by a fresh ``python -m dem_simplifier.core.cli tiles`` process; the peak
@@ -355,6 +356,9 @@ def summary_row(name, tolerance, run, all_levels, levels):
 def main():
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--skip-large", action="store_true", help="leave out the 12 000² DEM")
+    parser.add_argument(
+        "--only", action="append", metavar="NAME", help="of the small DEMs only this one (file stem; repeatable)"
+    )
     parser.add_argument("--large-size", type=int, default=LARGE_SIZE, help="side of the large DEM (default 12000)")
     parser.add_argument("--large-max-zoom", type=int, help="MAX_ZOOM of the large DEM (default: its default level)")
     parser.add_argument("--skip-large-grid", action="store_true", help="no naive-grid comparison on the large DEM")
@@ -378,7 +382,8 @@ def main():
         "",
         *SUMMARY_HEADER,
     )
-    runs = [(path, path.stem, relief(path), [], True) for path in small_dem_paths(bench_tin)]
+    small = [path for path in small_dem_paths(bench_tin) if options.only is None or path.stem in options.only]
+    runs = [(path, path.stem, relief(path), [], True) for path in small]
     if not options.skip_large:
         dem, dem_relief, made = large_dem(options.cache, options.large_size)
         extra = [f"--memory-limit={MEMORY_LIMIT}"]

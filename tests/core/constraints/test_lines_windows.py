@@ -46,7 +46,7 @@ from dem_simplifier.core.errors import InputError  # noqa: E402
 from dem_simplifier.core.tiles.source import RasterSource  # noqa: E402
 
 set_hypothesis_home_dir(Path(__file__).resolve().parents[3] / "build" / "hypothesis")
-EXAMPLES = settings(max_examples=60, deadline=None, derandomize=True, database=None, print_blob=True)
+EXAMPLES = settings(max_examples=100, deadline=None, derandomize=True, database=None, print_blob=True)
 VECTOR_FIELDS = ("u", "v", "z", "segments", "kind", "feature", "z_from_dem", "flat_z")
 
 
@@ -94,7 +94,7 @@ def assert_windows_ruled_alike(lines, graph, valid, windows):
 def windowed_cases(draw):
     """A :class:`ConstraintCase` of tests/constraint_cases.py's random lines, lake and boundary on
     a generated terrain, the boundary (with its hole, or the lake as an island) sometimes a lake
-    instead, and nodata at random."""
+    instead, and nodata at random (everywhere: lakes without z and boundaries are refused)."""
     z, geotransform, tolerance = draw(terrains(min_side=8, max_side=30))
     shape = z.shape
     lake, boundary = draw(lake_and_boundary_grid_coordinates(shape))
@@ -112,7 +112,7 @@ def windowed_cases(draw):
             lakes.append(Lake((to_world(geotransform, *lake.T),), lake_z))
         if boundary is not None:
             polygons.append(tuple(to_world(geotransform, *ring.T) for ring in boundary))
-    nodata = draw(st.sampled_from([0.0, 0.3, 0.8]))
+    nodata = draw(st.sampled_from([0.0, 0.3, 0.8, 1.0]))
     event(f"nodata: {nodata:.0%}")
     valid = np.random.default_rng(draw(st.integers(0, 2**16))).random(shape) >= nodata
     return ConstraintCase("windowed", z, valid, geotransform, tolerance, lines, tuple(lakes), tuple(polygons))
@@ -203,6 +203,19 @@ def test_a_geotiff_read_window_by_window_gives_the_graph_of_the_whole_band(make_
     assert set(np.unique(graph.flat_cells)) == {-1, 0, 1}
     assert not graph.counted[~whole_valid].any() and not graph.counted[-4:].any()
     assert graph.counted.any() and not graph.counted[35, 75]
+
+
+def test_a_cell_two_lakes_touch_at_is_the_later_ones_for_the_lowest_value_too():
+    rows, cols = np.mgrid[0:13, 0:13]
+    z = np.abs(rows - 6.0) + np.abs(cols - 6.0)  # lowest at the corner the lakes share
+    valid = np.ones(z.shape, dtype=bool)
+    first, later = FlatArea(1, (square(2, 2, 6, 6),), None), FlatArea(2, (square(6, 6, 10, 10),), None)
+    constraints = Constraints(flat_areas=(first, later))
+    graph = constraint_graph(constraints, z, valid, 1.0)
+    assert graph.flat_cells[6, 6] == 1 and list(graph.flat_z) == [1.0, 0.0]
+    lines = constraint_lines(constraints, BoundedReads(InMemoryDem(z, valid), 5), 1.0, window_cells=5)
+    assert_same_vector_part(lines, graph)
+    assert_windows_ruled_alike(lines, graph, valid, [(4, 9, 5, 7), (6, 7, 0, 13), (0, 13, 6, 7)])
 
 
 # ------------------------------------------------------------------------------------------------

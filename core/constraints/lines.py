@@ -52,8 +52,9 @@ SOFT, HARD, FLAT, BOUNDARY = 1, 2, 4, 8
 NEAR_BORDER = 0.4995 / LATTICE
 # Rounds of exact cleaning after snap rounding; two are the most seen, the rest is a safety margin.
 MAX_CLEANING_ROUNDS = 32
-#: The most DEM cells :func:`constraint_lines` reads at once by default (48 MiB as float64 and bool).
-WINDOW_CELLS = 1 << 22
+#: The most DEM cells :func:`constraint_lines` reads at once by default: about 40 MiB at the peak
+#: (the window's z and mask, its lakes' indices and the rasterization's counts).
+WINDOW_CELLS = 1 << 20
 # Points taking the DEM's z are read in buckets of this many cells a side (GDAL's usual blocks):
 # one read per bucket holding points, of the few cells around them.
 DEM_Z_BUCKET = 256
@@ -460,7 +461,8 @@ def _polygon_cells(u0, v0, u1, v1, rows, cols):
     u0, v0, u1, v1 = (np.asarray(a, dtype=np.int64) for a in (u0, v0, u1, v1))
     swap = v0 > v1
     u0, v0, u1, v1 = np.where(swap, u1, u0), np.where(swap, v1, v0), np.where(swap, u0, u1), np.where(swap, v0, v1)
-    inside = np.zeros((height, width + 1), dtype=np.int64)
+    # Counts of crossings along a row: int32 is ample, and halves a large window's memory.
+    inside = np.zeros((height, width + 1), dtype=np.int32)
     # Segments crossing a row of the window: v0 <= 16 r < v1 for some r0 <= r < r1.
     slanted = (v0 < v1) & (v0 <= LATTICE * (r1 - 1)) & (v1 > LATTICE * r0)
     su0, sv0, su1, sv1 = u0[slanted], v0[slanted], u1[slanted], v1[slanted]
@@ -483,7 +485,7 @@ def _polygon_cells(u0, v0, u1, v1, rows, cols):
     closing = np.maximum(np.clip(_ceil_div(numerator[ends], LATTICE * dv[ends]), c0, c1), opening)
     np.add.at(inside, (row[starts], opening - c0), 1)
     np.add.at(inside, (row[ends], closing - c0), -1)
-    cells = np.cumsum(inside, axis=1)[:, :width] > 0
+    cells = np.cumsum(inside, axis=1, dtype=np.int32)[:, :width] > 0
     on_centre = numerator % (LATTICE * dv) == 0
     centre_col = numerator[on_centre] // (LATTICE * dv[on_centre])
     keep = (centre_col >= c0) & (centre_col < c1)
@@ -492,10 +494,10 @@ def _polygon_cells(u0, v0, u1, v1, rows, cols):
     level = (v0 == v1) & (v0 % LATTICE == 0) & (v0 >= LATTICE * r0) & (v0 < LATTICE * r1)
     lo = np.clip(_ceil_div(np.minimum(u0, u1)[level], LATTICE), c0, c1)
     hi = np.clip(np.maximum(u0, u1)[level] // LATTICE + 1, c0, c1)
-    along = np.zeros((height, width + 1), dtype=np.int64)
+    along = np.zeros((height, width + 1), dtype=np.int32)
     np.add.at(along, (v0[level] // LATTICE - r0, lo - c0), 1)
     np.add.at(along, (v0[level] // LATTICE - r0, hi - c0), -1)
-    return cells | (np.cumsum(along, axis=1)[:, :width] > 0)
+    return cells | (np.cumsum(along, axis=1, dtype=np.int32)[:, :width] > 0)
 
 
 def _outline_frame(segments, shape):

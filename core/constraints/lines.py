@@ -439,16 +439,11 @@ def _dem_z_in_windows(dem, cols, rows, window_cells):
     return result
 
 
-def polygon_cells(u0, v0, u1, v1, shape) -> np.ndarray:
-    """Cells (bool, ``shape``) whose centres ``(16 c, 16 r)`` are inside the closed polygon whose
-    outline is the lattice segments ``(u0, v0) -> (u1, v1)`` (int64, lattice units; closed
-    cycles, in any order and direction), by the even-odd rule, exactly."""
-    return _polygon_cells(u0, v0, u1, v1, (0, shape[0]), (0, shape[1]))
-
-
 def _polygon_cells(u0, v0, u1, v1, rows, cols):
-    """:func:`polygon_cells` in the window of rows ``rows[0] <= r < rows[1]`` and columns
-    ``cols[0] <= c < cols[1]`` only: exactly that slice of the mask of any shape holding it.
+    """Cells (bool) of the window of rows ``rows[0] <= r < rows[1]`` and columns ``cols[0] <= c <
+    cols[1]`` whose centres ``(16 c, 16 r)`` are inside the closed polygon whose outline is the
+    lattice segments ``(u0, v0) -> (u1, v1)`` (int64, lattice units; closed cycles, in any order
+    and direction), by the even-odd rule, exactly: the same in any window holding a cell.
 
     Row by row: the crossings of the non-horizontal segments with the row's line (half-open in v,
     so a vertex on the line is counted once per passing), paired in order along the row (all of

@@ -3,8 +3,8 @@
 The layout, little-endian (CesiumGS/quantized-mesh): an 88-byte header (the tile's centre, its
 lowest and highest heights as float32, its bounding sphere, its horizon occlusion point: ECEF
 doubles on WGS 84, the point in ellipsoid-scaled coordinates); ``u``, ``v`` and ``height`` as
-uint16 in 0..32767, each delta then zig-zag encoded; the triangles, counter-clockwise, with
-high-water-mark encoded indices (16-bit, or 32-bit past 65536 vertices, aligned by padding); the
+uint16 in 0..32767, each delta then zig-zag encoded; the triangles, counter-clockwise and in
+Z-order, with high-water-mark encoded indices (16-bit, or 32-bit past 65536 vertices, aligned by padding); the
 vertices on the west, south, east and north edges; then the extensions: oct-encoded vertex
 normals (id 1) and a JSON metadata object (id 4).
 
@@ -20,7 +20,7 @@ counted on it), so that when ``P`` is below the horizon, so is the whole tile.
 
 import json
 import struct
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 
@@ -31,6 +31,8 @@ OCT_VERTEX_NORMALS = 1
 METADATA = 4
 # More vertices than this need 32-bit indices.
 MAX_16BIT_VERTICES = 65536
+# Bits of a triangle's u or v summed over its corners (3 · 32767 < 2¹⁷).
+CENTROID_BITS = 17
 
 
 @dataclass(frozen=True)
@@ -172,6 +174,19 @@ def high_water_mark(indices):
     return highest - flat
 
 
+def z_order(tile):
+    """``tile`` with its triangles sorted along the Z-order (Morton) curve of their centroids in
+    ``u, v``: neighbours come one after the other, and so do the vertices they first use (see
+    :func:`first_use_order`), which keeps the deltas small and repeated for gzip.  The engine's
+    triangles come in the order it refined them: the Front Range pyramid is a third smaller so."""
+    sums = tile.u[tile.triangles].astype(np.int64).sum(axis=1), tile.v[tile.triangles].astype(np.int64).sum(axis=1)
+    code = np.zeros(len(tile.triangles), np.int64)
+    for bit in range(CENTROID_BITS):
+        for axis, values in enumerate(sums):
+            code |= ((values >> bit) & 1) << (2 * bit + axis)
+    return replace(tile, triangles=tile.triangles[np.argsort(code, kind="stable")])
+
+
 def first_use_order(tile):
     """``tile`` with its vertices renumbered in the order the triangles first use them, as
     high-water-mark encoding needs; vertices no triangle uses are dropped."""
@@ -194,10 +209,11 @@ def first_use_order(tile):
 
 
 def encode_tile(tile, normals=False, metadata=None):
-    """The quantized-mesh-1.0 bytes (not yet gzipped) of ``tile``, its vertices renumbered by
-    :func:`first_use_order`; with the oct-encoded normals extension when ``normals``, and the
-    metadata extension holding the JSON object ``metadata`` when one is given."""
-    tile = first_use_order(tile)
+    """The quantized-mesh-1.0 bytes (not yet gzipped) of ``tile``, its triangles in
+    :func:`z_order` and its vertices renumbered by :func:`first_use_order`; with the oct-encoded
+    normals extension when ``normals``, and the metadata extension holding the JSON object
+    ``metadata`` when one is given."""
+    tile = first_use_order(z_order(tile))
     longitude, latitude, height = tile.decoded()
     points = geodetic_to_ecef(longitude, latitude, height)
     centre, radius = bounding_sphere(points)

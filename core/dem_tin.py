@@ -186,7 +186,7 @@ def simplify_dem(
 
 def _constrained_tiled(dem, options, constraints, reason, available_bytes, geographic, sinks, run_log, **run):
     """A tiled run with constraints (:mod:`.tiles.constrained`): only of a raster that fits in
-    memory whole, tiled for its tile size, with no Dask scheduler and no nodata cell."""
+    memory whole, tiled for its tile size, with no Dask scheduler."""
     whole = tiling_reason(dem.shape, replace(options, tile_size=0, scheduler=""), available_bytes)
     if options.scheduler or whole is not None:
         raise InputError(
@@ -194,11 +194,6 @@ def _constrained_tiled(dem, options, constraints, reason, available_bytes, geogr
             f"is tiled ({whole or reason}): give no DASK_SCHEDULER and raise MEMORY_LIMIT; a TILE_SIZE is fine"
         )
     grid = dem.grid()
-    if not grid.valid.all():
-        raise InputError(
-            f"breaklines, flat areas and a boundary in a tiled run need a DEM without nodata, and this one has "
-            f"{np.count_nonzero(~grid.valid)} nodata cells: leave TILE_SIZE empty for a whole run"
-        )
     if run_log is not None:
         run_log(reason)
     tin, graph = constrained_raster_to_tin(

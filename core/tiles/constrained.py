@@ -1,44 +1,62 @@
 """Tiled runs with constraints (breaklines, flat areas, a boundary): :func:`constrained_raster_to_tin`.
 
-For a raster held whole in memory, tiled because a tile size (or workers) asked for it.  The
-steps, and why the TIN conforms:
+For a raster held whole in memory, tiled because a tile size (or workers) asked for it, in every
+nodata mode.  The steps, and why the TIN conforms:
 
 1. One constraint graph for the whole raster (:func:`seam_split_graph`): built per tile window,
    snap rounding would put the points where a line crosses a seam at different places on the
    two sides.  A soft helper line along every inner seam makes the graph's splitting and snap
    rounding cut every segment where it crosses a seam, at a lattice point on the seam line, so no
-   segment crosses a seam.  The helpers' pieces are dropped after, but those inside a lake or the
-   boundary: they close each tile's rings along its sides, as the conforming stage needs.
-2. Every seam segment gets a profile within ε (:func:`seam_vertices`): its cells outside lakes
-   within ε, its nodes and the graph points on it with forced z fixed; the graph's free points on
-   it take the profile's z there.  Both tiles beside a seam get the same cells and points.
+   segment crosses a seam.  The helpers' pieces are dropped after (a user's segment lying on a
+   seam keeps its own kind).
+2. Every seam segment gets a profile within ε (:func:`seam_vertices`), as an unconstrained run's
+   seams (:mod:`.seams`): in each run of cells triangles may cover, within ε of its valid cells
+   outside lakes, through its nodes and the graph points on it with forced z, fixed; the graph's
+   free points on it take the profile's z there.  Each edge between its cell vertices that holds
+   valid cells next to a void is given to a tile, with a support cell.  Both tiles beside a seam
+   get the same cells and points.
 3. Every tile (:func:`conform_tile`) is refined from its seams' cell vertices as a tile of an
-   unconstrained run is (:mod:`.tile`), against the DEM with lakes at their z and the sides at
-   the seams' profiles, then made to honour its part of the graph (:func:`tile_graph`) by
-   :func:`..constraints.conform.conform_tin`, which inserts the seam points on the tile's hull
-   edges.  The side cells are not counted there (they are the seams'), so it inserts nothing
-   else on a side.
+   unconstrained run is (:mod:`.tile`), its support triangles pinned, against the DEM with lakes
+   at their z and the sides at the seams' cell profiles, then made to honour its part of the graph
+   (:func:`tile_graph`) by :func:`..constraints.conform.conform_tin`, which inserts the seam
+   points on the tile's hull edges and cuts segments where they leave its TIN over voids.  The
+   side cells are not counted there (they are the seams'), so it inserts nothing else on a side.
 4. The tiles' vertices are joined by lattice point; a tile edge on a seam holding another tile's
    vertex, a vertex given two elevations, or an edge of more than two triangles is an
    InternalError, and the whole TIN is measured by the independent evaluator at every counted
-   cell.  The TIN goes to the sinks in one block, its triangles with the edges on the constraints
-   marked as a whole run's (:data:`.sinks.CONSTRAINED_FIELD`), the seam helpers' not.
+   cell (but those a tile's conforming stage set aside, as a whole run's does).  The TIN goes to
+   the sinks in one block, its triangles with the edges on the constraints marked as a whole
+   run's (:data:`.sinks.CONSTRAINED_FIELD`).
 """
 
 from contextlib import ExitStack
 from dataclasses import dataclass, replace
 
 import numpy as np
+from scipy import ndimage
+from scipy.sparse import coo_matrix
+from scipy.sparse.csgraph import connected_components
 
 from ..constraints.conform import conform_tin
-from ..constraints.lines import BOUNDARY, FLAT, LATTICE, Breakline, ConstraintGraph, constraint_graph
+from ..constraints.lines import (
+    BOUNDARY,
+    FLAT,
+    HARD,
+    LATTICE,
+    SOFT,
+    Breakline,
+    ConstraintGraph,
+    constraint_graph,
+    dem_z_at,
+)
 from ..errors import InputError, InternalError, check_cancelled
 from ..sampling import DemGrid, cell_centres
 from ..slope import slope_aspect
-from ..tin.evaluate import evaluate_tin
+from ..tin.domain import coverable_cells, covers_valid_cells_only, filled_elevations
+from ..tin.evaluate import evaluate_tin, tin_at_cells
 from ..tin.grid_tin import Tin
 from .raster_tin import RasterTin, _layout, _pool
-from .seams import profile_tolerance, profile_vertices
+from .seams import profile_tolerance, run_profiles, seam_edges
 from .sinks import TinBlock
 from .tile import TileTask, _refine
 
@@ -50,14 +68,13 @@ HELPER_IDS = 1 << 30
 def constrained_raster_to_tin(
     grid, options, constraints, *, sinks=(), geographic=False, progress=None, is_cancelled=None, log=None
 ):
-    """A tiled run of the whole ``grid`` (a ``DemGrid`` without nodata) honouring ``constraints``
+    """A tiled run of the whole ``grid`` (a ``DemGrid``) honouring ``constraints``
     (see the module docstring), its TIN written to ``sinks`` (entered here) in one block.
 
     Returns
     -------
     (RasterTin, ConstraintGraph)
-        The run's counts, and the graph the TIN honours (seam helpers inside lakes and the
-        boundary included).
+        The run's counts, and the graph the TIN honours, split at the seams.
 
     Raises
     ------
@@ -72,15 +89,31 @@ def constrained_raster_to_tin(
     tolerance = options.tolerance
     layout, n_workers = _layout(grid.shape, options.memory_limit, options.tile_size, options.workers, False)
     graph = seam_split_graph(constraints, z, valid, tolerance, layout)
-    seam_cells, seam_points = {}, {}
+    domain = _Domain(
+        coverable_cells(valid, options.nodata_mode, options.outline_tolerance),
+        filled_elevations(z, valid),
+        profile_tolerance(tolerance, float(np.abs(z[valid]).max(initial=0.0))) - 1e-9 * tolerance,
+        options.nodata_mode,
+        covers_valid_cells_only(options.nodata_mode, options.outline_tolerance),
+    )
+    tiles = layout.tiles()
+    tile_shape = {tile.index: tile.shape for tile in tiles}
+    seam_cells, seam_points, held = {}, {}, {}
     for segment in layout.segments():
         check_cancelled(is_cancelled)
-        cells, points = seam_vertices(segment, z, graph, tolerance)
+        inner = tuple(
+            index is not None and tile_shape[index][segment.axis] >= 3 for index in (segment.before, segment.after)
+        )
+        cells, points, edges = seam_vertices(segment, grid, graph, domain, inner, tolerance)
         for cell, value in cells.items():
             seam_cells.setdefault(cell, value)
         seam_points.update(points)
-    tiles = layout.tiles()
-    tasks = [_task(tile, grid, graph, seam_cells, seam_points, options, geographic) for tile in tiles]
+        for a, b, side, support in edges:
+            held.setdefault(segment.before if side < 0 else segment.after, []).append((a, b, support))
+    tasks = [
+        _task(tile, grid, graph, domain, seam_cells, seam_points, held.get(tile.index, []), options, geographic)
+        for tile in tiles
+    ]
     pool = _pool(None, n_workers)
     if log is not None:
         log(
@@ -103,13 +136,20 @@ def constrained_raster_to_tin(
         pool.close()
     u, v, vertex_z, triangles, constrained = join_tiles(parts)
     check_seams(u, v, triangles, layout)
+    if domain.lone_vertices:
+        u, v, vertex_z = _with_lone_seam_vertices(u, v, vertex_z, seam_cells, graph.counted)
     cols, rows = u / LATTICE, v / LATTICE
-    evaluation = evaluate_tin(z, graph.counted, cols, rows, vertex_z, triangles, is_cancelled, valid)
-    if evaluation.max_error > tolerance or evaluation.n_uncovered or evaluation.n_not_coverable:
+    # The cells the tiles' conforming stages set aside, where a ring was cut at a void's outline.
+    counted = graph.counted.copy()
+    for part in parts:
+        counted[part.aside_rows, part.aside_cols] = False
+    evaluation = evaluate_tin(z, counted, cols, rows, vertex_z, triangles, is_cancelled, domain.coverable)
+    n_uncovered = evaluation.n_uncovered if np.array_equal(domain.coverable, valid) else evaluation.n_outside_triangles
+    if evaluation.max_error > tolerance or n_uncovered or evaluation.n_not_coverable:
         raise InternalError(
             f"internal error: the independent check of the tiled constrained TIN measured {evaluation.max_error:g} > "
-            f"ε = {tolerance:g} ({evaluation.n_uncovered} counted samples uncovered); please report this with the "
-            "DEM and constraints"
+            f"ε = {tolerance:g} ({n_uncovered} counted samples uncovered, {evaluation.n_not_coverable} nodata cells "
+            f"inside against nodata mode {options.nodata_mode}); please report this with the DEM and constraints"
         )
     block = _block(grid, cols, rows, vertex_z, triangles, constrained, evaluation, geographic)
     with ExitStack() as stack:
@@ -128,7 +168,7 @@ def constrained_raster_to_tin(
         max_error=float(evaluation.max_error),
         tolerance=tolerance,
         within_tolerance=True,
-        n_samples=int(np.count_nonzero(graph.counted & valid)),
+        n_samples=int(np.count_nonzero(counted & valid)),
         n_uncovered=0,
         layout=layout,
         workers=pool.count,
@@ -155,31 +195,43 @@ def seam_split_graph(constraints, z, valid, tolerance, layout):
     graph = constraint_graph(
         replace(constraints, breaklines=tuple(constraints.breaklines) + helpers), z, valid, tolerance
     )
-    helper = _is_helper(graph.feature)
-    a, b = graph.segments[:, 0], graph.segments[:, 1]
+    # Helpers come after the user's lines, before the lakes and the boundary: a piece of a lake
+    # shore or the boundary lying on a seam merges into the helper's piece there and carries its
+    # feature id, with its own kind or-ed into the helper's SOFT.
+    helper = _is_helper(graph.feature) & (graph.kind == SOFT)
+    merged = _is_helper(graph.feature) & ~helper
     kind = graph.kind.copy()
-    kind[helper] = 0
-    pieces = np.flatnonzero(helper)
-    for flag in (FLAT, BOUNDARY):
-        rings = graph.segments[~helper & ((graph.kind & flag) != 0)]
-        if len(rings) and len(pieces):
-            # Midpoints in doubled lattice coordinates: exact integers.
-            inside = _inside_rings(
-                graph.u[a[pieces]] + graph.u[b[pieces]],
-                graph.v[a[pieces]] + graph.v[b[pieces]],
-                2 * graph.u,
-                2 * graph.v,
-                rings,
-            )
-            kind[pieces[inside]] |= flag
-    keep = kind != 0
+    kind[merged] &= ~np.uint8(SOFT)
+    feature = _ring_features(graph, merged, kind, constraints)
+    keep = ~helper
     return replace(
         graph,
         segments=graph.segments[keep],
         kind=kind[keep].astype(np.uint8),
-        feature=graph.feature[keep],
+        feature=feature[keep],
         z_from_dem=graph.z_from_dem[keep],
     )
+
+
+def _ring_features(graph, merged, kind, constraints):
+    """``graph.feature`` with the ``merged`` pieces (a lake shore's or the boundary's, merged into
+    a seam helper's) given the feature id of their ring: that of a piece of the same kind joined
+    to them through the ring's points, else the first flat area's or boundary part's."""
+    feature = graph.feature.copy()
+    for flag, polygons in ((BOUNDARY, constraints.boundary), (FLAT, constraints.flat_areas)):
+        chosen = merged & ((kind & flag) != 0)
+        if not chosen.any():
+            continue
+        ring = np.flatnonzero((kind & flag) != 0)
+        a, b = graph.segments[ring, 0], graph.segments[ring, 1]
+        n = len(graph.u)
+        _, component = connected_components(coo_matrix((np.ones(len(ring)), (a, b)), shape=(n, n)), directed=False)
+        named = {}
+        for k in ring[~merged[ring]]:
+            named.setdefault(component[graph.segments[k, 0]], int(graph.feature[k]))
+        for k in np.flatnonzero(chosen):
+            feature[k] = named.get(component[graph.segments[k, 0]], polygons[0].feature_id)
+    return feature
 
 
 def _is_helper(feature):
@@ -187,22 +239,32 @@ def _is_helper(feature):
     return (feature >= SEAM_FEATURE) & (feature < SEAM_FEATURE + HELPER_IDS)
 
 
-def _inside_rings(px, py, u, v, rings):
-    """Even-odd parity of the points ``(px, py)`` against the ring segments ``rings`` (point ids
-    into ``u, v``), exact in int64; no point may lie on a ring."""
-    ax, ay, bx, by = u[rings[:, 0]], v[rings[:, 0]], u[rings[:, 1]], v[rings[:, 1]]
-    inside = np.zeros(len(px), dtype=bool)
-    for k in range(len(px)):
-        straddle = (ay > py[k]) != (by > py[k])
-        cross = (px[k] - ax) * (by - ay) - (py[k] - ay) * (bx - ax)
-        left = np.where(by > ay, cross < 0, cross > 0)
-        inside[k] = np.count_nonzero(straddle & left) % 2 == 1
-    return inside
+@dataclass(frozen=True)
+class _Domain:
+    """What the seams and tiles of a run share about its voids: the cells triangles may cover,
+    the DEM with every nodata cell at its nearest valid cell's z (:mod:`..tin.domain`), the bound
+    of the seams' profiles around each counted cell, the nodata mode, and whether a valid cell
+    may be a vertex of no triangle (:func:`..tin.domain.covers_valid_cells_only`)."""
+
+    coverable: np.ndarray
+    filled: np.ndarray
+    margin: float
+    nodata_mode: str
+    lone_vertices: bool
 
 
-def seam_vertices(segment, z, graph, tolerance):
+def seam_vertices(segment, grid, graph, domain, inner, tolerance):
     """The profile of the seam ``segment`` (step 2 of the module docstring): its cell vertices,
-    ``{(row, col): z}``, and the z of the graph points on it, ``{(u, v): z}``.
+    ``{(row, col): z}``, the z of the graph points on it, ``{(u, v): z}``, and the edges between
+    its cell vertices that a tile must hold a triangle on, ``[(cell, cell, side, support)]``
+    (as :func:`.seams.seam_edges`: -1 the tile before, +1 the tile after; ``inner`` says whether
+    each has an inner line next to the seam).
+
+    In each run of coverable cells the profile keeps within ``domain.margin`` of its valid cells
+    outside lakes and goes through its ends (lake cells at their lake's z, nodata cells near
+    their nearest valid cell's), its nodes and the graph points on it with forced z (hard lines,
+    lake shores), fixed.  Its cells next to a cell of an inner line that triangles may not cover
+    are vertices too (but in ``fill`` mode).
 
     Raises
     ------
@@ -210,12 +272,12 @@ def seam_vertices(segment, z, graph, tolerance):
         If a forced z (a hard line's or a lake's) at a counted cell centre of the seam is farther
         than ε from the DEM there, as the conforming stage refuses it in a whole run.
     """
+    z = grid.z
     cells_r, cells_c = segment.cells(np.arange(segment.length))
     line_z = z[cells_r, cells_c]
-    in_lake = graph.flat_cells[cells_r, cells_c] >= 0
-    # The corridor: every cell outside the lakes (those outside the boundary too: leaving them
-    # out gives long side edges, whose triangles the boundary then clips).
-    corridor = ~in_lake
+    line_valid = grid.valid[cells_r, cells_c]
+    lake = graph.flat_cells[cells_r, cells_c]
+    in_lake = lake >= 0
     along_u = segment.axis == 0
     on = (graph.v == LATTICE * segment.line) if along_u else (graph.u == LATTICE * segment.line)
     along = (graph.u if along_u else graph.v)[on] / LATTICE - segment.start
@@ -239,43 +301,117 @@ def seam_vertices(segment, z, graph, tolerance):
             f"({z[row, col]:g}) at row {row}, column {col}, on a tile seam: correct the line's Z, or leave it "
             "without Z to take the DEM's"
         )
-    ends = (0, segment.length - 1)
-    node_z = [
-        float(graph.flat_z[graph.flat_cells[cells_r[e], cells_c[e]]]) if in_lake[e] else float(line_z[e]) for e in ends
-    ]
-    margin = profile_tolerance(tolerance, float(np.abs(z).max())) - 1e-9 * tolerance
-    # Cells first, then the nodes and forced points, which win where they share a position.
-    x = np.concatenate([np.flatnonzero(corridor).astype(float), [0.0, segment.length - 1.0], along[forced]])
-    lo = np.concatenate([line_z[corridor] - margin, node_z, point_z[forced]])
-    hi = np.concatenate([line_z[corridor] + margin, node_z, point_z[forced]])
-    order = np.argsort(x, kind="stable")
-    x, lo, hi = x[order], lo[order], hi[order]
-    x, first = np.unique(x, return_index=True)
-    last = np.concatenate([first[1:] - 1, [len(order) - 1]])
-    lo, hi = lo[last], hi[last]
-    index, vertex_z = profile_vertices(x, lo, hi, fixed_start=lo[0], fixed_end=lo[-1])
-    px = x[index]
+    lake_z = graph.flat_z[np.maximum(lake, 0)] if len(graph.flat_z) else np.zeros(segment.length)
+    centre = np.where(in_lake, lake_z, np.where(line_valid, line_z, domain.filled[cells_r, cells_c]))
+    margin = np.where(in_lake, 0.0, domain.margin)
+    node_z = [float(centre[0]), float(centre[-1])]
+    for end, position in ((0, 0.0), (1, segment.length - 1.0)):
+        at_node = forced & (along == position)
+        if at_node.any():
+            node_z[end] = float(point_z[at_node][0])
+    coverable = domain.coverable[cells_r, cells_c]
+    px, vertex_z = run_profiles(
+        centre - margin,
+        centre + margin,
+        line_valid & ~in_lake,
+        coverable,
+        node_z,
+        along[forced],
+        point_z[forced],
+        sampled=_forced_along(segment, grid, graph),
+    )
     is_cell = px == np.rint(px)
-    rows, cols = segment.cells(px[is_cell].astype(np.int64))
-    cells = dict(zip(zip(rows.tolist(), cols.tolist()), vertex_z[is_cell].tolist()))
+    sides = []
+    for index, offset in ((0, -1), (1, 1)):
+        if inner[index]:
+            side_r, side_c = (cells_r + offset, cells_c) if along_u else (cells_r, cells_c + offset)
+            sides.append(domain.coverable[side_r, side_c])
+        else:
+            sides.append(None)
+    positions, cell_z = px[is_cell].astype(np.int64), vertex_z[is_cell]
+    if domain.nodata_mode != "fill":
+        # The coverable cells next to a cell of an inner line that triangles may not cover are
+        # vertices too: the tiles' triangles between the seam and a void then stay small, and
+        # where they leave a gap beside the seam it is a cell wide at most.
+        blocked = np.zeros(segment.length, dtype=bool)
+        for side in sides:
+            if side is not None:
+                blocked |= ~side
+        near = ndimage.binary_dilation(blocked, structure=np.ones(3, bool)) & coverable
+        extra = np.setdiff1d(np.flatnonzero(near), positions)
+        positions = np.concatenate([positions, extra])
+        cell_z = np.concatenate([cell_z, np.interp(extra, px, vertex_z)])
+        order = np.argsort(positions)
+        positions, cell_z = positions[order], cell_z[order]
+    positions, cell_z, edge_side, support, _ = seam_edges(
+        positions,
+        cell_z,
+        coverable,
+        line_valid,
+        sides,
+        domain.nodata_mode,
+        profile=(px, vertex_z),
+    )
+    rows, cols = segment.cells(positions)
+    cells = dict(zip(zip(rows.tolist(), cols.tolist()), cell_z.tolist()))
+    edges = []
+    for k in np.flatnonzero(edge_side):
+        s_rows, s_cols = segment.cells(support[k : k + 1])
+        s_row, s_col = int(s_rows[0]), int(s_cols[0])
+        if along_u:
+            s_row += int(edge_side[k])
+        else:
+            s_col += int(edge_side[k])
+        edges.append(
+            ((int(rows[k]), int(cols[k])), (int(rows[k + 1]), int(cols[k + 1])), int(edge_side[k]), (s_row, s_col))
+        )
     lattice = np.rint(LATTICE * (segment.start + along)).astype(np.int64)
     keys = (
         zip(lattice.tolist(), [LATTICE * segment.line] * len(lattice))
         if along_u
         else zip([LATTICE * segment.line] * len(lattice), lattice.tolist())
     )
-    return cells, dict(zip(keys, np.interp(along, px, vertex_z).tolist()))
+    return cells, dict(zip(keys, np.interp(along, px, vertex_z).tolist())), edges
+
+
+def _forced_along(segment, grid, graph):
+    """The z that the hard lines and lake shores lying along ``segment`` force at its cells (as
+    the conforming stage sets it at the vertices on them: the DEM's bilinear value on a hard line
+    without Z, else the linear one between the segment's ends), NaN elsewhere."""
+    forced = np.full(segment.length, np.nan)
+    line = LATTICE * segment.line
+    across, along = (graph.v, graph.u) if segment.axis == 0 else (graph.u, graph.v)
+    a, b = graph.segments[:, 0], graph.segments[:, 1]
+    lying = (across[a] == line) & (across[b] == line) & ((graph.kind & (HARD | FLAT)) != 0)
+    for k in np.flatnonzero(lying):
+        lo, hi = sorted((int(along[a[k]]), int(along[b[k]])))
+        cells = np.arange(-(-lo // LATTICE), hi // LATTICE + 1)
+        cells = cells[(cells >= segment.start) & (cells <= segment.stop)]
+        t = (LATTICE * cells - along[a[k]]) / (along[b[k]] - along[a[k]])
+        z = graph.z[a[k]] + t * (graph.z[b[k]] - graph.z[a[k]])
+        if graph.z_from_dem[k] and not graph.kind[k] & FLAT:
+            rows, cols = (
+                (np.full(len(cells), segment.line), cells)
+                if segment.axis == 0
+                else (cells, np.full(len(cells), segment.line))
+            )
+            z = dem_z_at(grid.z, grid.valid, cols.astype(float), rows.astype(float))
+        forced[cells - segment.start] = z
+    return forced
 
 
 def tile_graph(graph, tile, seam_points):
     """``graph`` restricted to ``tile``, in the tile's coordinates (step 3 of the module
     docstring): its segments with both ends in the tile's closed rectangle (no segment crosses a
-    seam, so that is exact), its side cells not counted, and its free points on the sides at the
-    seams' z ``seam_points``."""
+    seam, so that is exact) and every ring segment, its side cells not counted, and its free
+    points on the sides at the seams' z ``seam_points``."""
     (r0, r1), (c0, c1) = tile.rows, tile.cols
     u0, v0 = LATTICE * c0, LATTICE * r0
     inside = (graph.u >= u0) & (graph.u <= LATTICE * c1) & (graph.v >= v0) & (graph.v <= LATTICE * r1)
-    mine = inside[graph.segments].all(axis=1)
+    # Every lake shore and boundary segment, those of other tiles too (the conforming stage cuts
+    # them away, outside the tile's TIN): the parity that tells the inside of a ring from its
+    # outside needs the closed rings.
+    mine = inside[graph.segments].all(axis=1) | ((graph.kind & (FLAT | BOUNDARY)) != 0)
     segments = graph.segments[mine]
     points = np.unique(segments.ravel())
     index = np.full(len(graph.u), -1, dtype=np.int64)
@@ -306,28 +442,31 @@ def tile_graph(graph, tile, seam_points):
 class ConformTileTask:
     """What a worker needs for one tile of a constrained tiled run (:func:`conform_tile`):
     ``tile_task`` as an unconstrained tile has it (its ``source`` unused), the tile's window of
-    the DEM (``grid``, in the tile's own cells), the elevations its refinement is measured against
-    (``refined_z``) and its part of the graph (``graph``)."""
+    the DEM (``grid``, in the tile's own cells) and of the cells its triangles may cover
+    (``coverable``), the elevations its refinement is measured against (``refined_z``) and its
+    part of the graph (``graph``)."""
 
     tile_task: TileTask
     grid: DemGrid
+    coverable: np.ndarray
     refined_z: np.ndarray
     graph: ConstraintGraph
 
 
-def _task(tile, grid, graph, seam_cells, seam_points, options, geographic):
+def _task(tile, grid, graph, domain, seam_cells, seam_points, held, options, geographic):
+    """The :class:`ConformTileTask` of ``tile``; ``held`` lists the seam edges it must hold a
+    triangle on, ``(cell, cell, support)``."""
     (r0, r1), (c0, c1) = tile.rows, tile.cols
     on_side = sorted(
         (r, c) for (r, c) in seam_cells if r0 <= r <= r1 and c0 <= c <= c1 and (r in (r0, r1) or c in (c0, c1))
     )
     index_of = {cell: k for k, cell in enumerate(on_side)}
-    z = grid.z[r0 : r1 + 1, c0 : c1 + 1]
-    flat = graph.flat_cells[r0 : r1 + 1, c0 : c1 + 1]
-    refined_z = np.where(flat >= 0, graph.flat_z[np.maximum(flat, 0)], z) if len(graph.flat_z) else z.copy()
-    # Every side edge with a cell between its ends has a support triangle (the middle cell one
-    # step inside), and the refinement sees the sides at the seams' cell profiles.
-    edges, supports = [], []
-    for line, axis, inward in ((r0, 0, 1), (r1, 0, -1), (c0, 1, 1), (c1, 1, -1)):
+    window = (slice(r0, r1 + 1), slice(c0, c1 + 1))
+    flat = graph.flat_cells[window]
+    filled = domain.filled[window]
+    refined_z = np.where(flat >= 0, graph.flat_z[np.maximum(flat, 0)], filled) if len(graph.flat_z) else filled.copy()
+    # The refinement sees the sides at the seams' cell profiles.
+    for line, axis in ((r0, 0), (r1, 0), (c0, 1), (c1, 1)):
         side = [cell for cell in on_side if cell[axis] == line]
         positions = np.array([cell[1 - axis] for cell in side])
         values = np.array([seam_cells[cell] for cell in side])
@@ -335,11 +474,8 @@ def _task(tile, grid, graph, seam_cells, seam_points, options, geographic):
             refined_z[line - r0, :] = np.interp(np.arange(c0, c1 + 1), positions, values)
         else:
             refined_z[:, line - c0] = np.interp(np.arange(r0, r1 + 1), positions, values)
-        for a, b in zip(side, side[1:]):
-            if b[1 - axis] - a[1 - axis] >= 2:
-                middle = (a[1 - axis] + b[1 - axis]) // 2
-                edges.append((index_of[a], index_of[b]))
-                supports.append((line + inward, middle) if axis == 0 else (middle, line + inward))
+    edges = np.array([(index_of[a], index_of[b]) for a, b, _ in held], dtype=np.int64).reshape(-1, 2)
+    supports = np.array([support for _, _, support in held], dtype=np.int64).reshape(-1, 2)
     tile_task = TileTask(
         source=None,
         tile=tile,
@@ -351,45 +487,65 @@ def _task(tile, grid, graph, seam_cells, seam_points, options, geographic):
         boundary_rows=np.array([r for r, _ in on_side], dtype=np.int64),
         boundary_cols=np.array([c for _, c in on_side], dtype=np.int64),
         boundary_z=np.array([seam_cells[cell] for cell in on_side]),
-        edges=np.array(edges, dtype=np.int64).reshape(-1, 2),
-        edge_support=np.array(supports, dtype=np.int64).reshape(-1, 2),
+        edges=edges,
+        edge_support=supports,
     )
     x0, dx, _, y0, _, dy = grid.geotransform
-    window = DemGrid(
-        z.copy(), grid.valid[r0 : r1 + 1, c0 : c1 + 1].copy(), (x0 + c0 * dx, dx, 0.0, y0 + r0 * dy, 0.0, dy)
+    tile_grid = DemGrid(
+        grid.z[window].copy(), grid.valid[window].copy(), (x0 + c0 * dx, dx, 0.0, y0 + r0 * dy, 0.0, dy)
     )
-    return ConformTileTask(tile_task, window, refined_z, tile_graph(graph, tile, seam_points))
+    return ConformTileTask(
+        tile_task, tile_grid, domain.coverable[window].copy(), refined_z, tile_graph(graph, tile, seam_points)
+    )
 
 
 @dataclass(frozen=True)
 class ConformedTile:
     """One tile's part of the TIN: global lattice coordinates ``u, v`` of its vertices, their
-    ``z``, its triangles (local vertex ids) and their edges on the constraints (``constrained``,
-    bits as :attr:`..constraints.conform.ConstrainedTin.triangle_constrained`)."""
+    ``z``, its triangles (local vertex ids), their edges on the constraints (``constrained``,
+    bits as :attr:`..constraints.conform.ConstrainedTin.triangle_constrained`), and the global
+    cells ``aside_rows, aside_cols`` its conforming stage set aside (not counted, where a ring
+    was cut at a void's outline)."""
 
     u: np.ndarray
     v: np.ndarray
     z: np.ndarray
     triangles: np.ndarray
     constrained: np.ndarray
+    aside_rows: np.ndarray
+    aside_cols: np.ndarray
 
 
 def conform_tile(task, is_cancelled=None, progress=None):
-    """The :class:`ConformedTile` of ``task`` (step 3 of the module docstring), on a worker."""
+    """The :class:`ConformedTile` of ``task`` (step 3 of the module docstring), on a worker.
+
+    The tile's seam edges given to it are pinned to their support triangles from the start (as an
+    unconstrained tile's last attempt pins them), so that they hold a triangle next to voids."""
     tile_task, grid = task.tile_task, task.grid
     (r0, _), (c0, _) = tile_task.tile.rows, tile_task.tile.cols
     rows, cols = tile_task.boundary_rows - r0, tile_task.boundary_cols - c0
     supported = np.ones(len(tile_task.edges), dtype=bool)
     refinement, _ = _refine(
-        tile_task, task.refined_z, grid.valid, grid.valid, rows, cols, supported, is_cancelled, progress
+        tile_task, task.refined_z, grid.valid, task.coverable, rows, cols, supported, is_cancelled, progress
     )
     m = len(refinement.triangles)
+    # Side vertices of no triangle (a one-cell strip of valid cells along a seam, where triangles
+    # cover valid cells only) are left out: the seams keep them (_with_lone_seam_vertices), and
+    # the seam helpers along them then lie over a void, where the conforming stage cuts them.
+    height, width = grid.shape
+    used = np.zeros(len(refinement.rows), dtype=bool)
+    used[refinement.triangles.ravel()] = True
+    on_side = (refinement.rows == 0) | (refinement.rows == height - 1)
+    on_side |= (refinement.cols == 0) | (refinement.cols == width - 1)
+    keep = used | ~on_side
+    triangles = (np.cumsum(keep) - 1)[refinement.triangles]
+    vertex_rows, vertex_cols = refinement.rows[keep].astype(np.int64), refinement.cols[keep].astype(np.int64)
     tin = Tin(
-        vertices=np.column_stack([refinement.cols, refinement.rows, refinement.vertex_z]).astype(float),
-        vertex_row=refinement.rows.astype(np.int64),
-        vertex_col=refinement.cols.astype(np.int64),
-        sample_z=grid.z[refinement.rows, refinement.cols],
-        triangles=refinement.triangles,
+        vertices=np.column_stack([vertex_cols, vertex_rows, refinement.vertex_z[keep]]).astype(float),
+        vertex_row=vertex_rows,
+        vertex_col=vertex_cols,
+        sample_z=np.where(grid.valid[vertex_rows, vertex_cols], grid.z[vertex_rows, vertex_cols], np.nan),
+        triangles=triangles,
         triangle_max_error=np.zeros(m),
         triangle_n_samples=np.zeros(m, dtype=np.int64),
         triangle_over_void=np.zeros(m, dtype=bool),
@@ -403,40 +559,29 @@ def conform_tile(task, is_cancelled=None, progress=None):
         method=tile_task.method,
         nodata_mode=tile_task.nodata_mode,
     )
-    out = conform_tin(grid, tin, task.graph, tile_task.tolerance, grid.valid, is_cancelled=is_cancelled)
+    out = conform_tin(grid, tin, task.graph, tile_task.tolerance, task.coverable, is_cancelled=is_cancelled)
     u = np.rint(out.vertex_cols_exact * LATTICE).astype(np.int64)
     v = np.rint(out.vertex_rows_exact * LATTICE).astype(np.int64)
+    # The counted cells its conforming stage set aside, as a whole run's does: those its
+    # triangles leave uncovered (no vertex either), and those in or on a lake's triangles.
+    covered = np.zeros(grid.shape, dtype=bool)
+    in_lake = np.zeros(grid.shape, dtype=bool)
+    at_cell = (u % LATTICE == 0) & (v % LATTICE == 0)
+    covered[v[at_cell] // LATTICE, u[at_cell] // LATTICE] = True
+    surfaces = tin_at_cells(out.vertex_cols_exact, out.vertex_rows_exact, out.vertices[:, 2], out.triangles, grid.shape)
+    for triangle, cell, _ in surfaces:
+        covered.ravel()[cell] = True
+        in_lake.ravel()[cell[out.triangle_flat[triangle] >= 0]] = True
+    aside_rows, aside_cols = np.nonzero(task.graph.counted & grid.valid & (in_lake | ~covered))
     return ConformedTile(
         u=u + LATTICE * c0,
         v=v + LATTICE * r0,
         z=out.vertices[:, 2].copy(),
         triangles=out.triangles.copy(),
-        constrained=_unmark_helpers(out.triangles, out.triangle_constrained, u, v, task.graph),
+        constrained=out.triangle_constrained.astype(np.int64),
+        aside_rows=aside_rows + r0,
+        aside_cols=aside_cols + c0,
     )
-
-
-def _unmark_helpers(triangles, constrained, u, v, graph):
-    """The constrained-edge bits ``constrained`` of ``triangles`` (vertices at lattice ``u, v``)
-    with those cleared whose edge lies on no segment of ``graph`` but a seam helper's: the helpers
-    kept inside lakes and the boundary are no constraint of the user's."""
-    user = graph.segments[~_is_helper(graph.feature)]
-    ax, ay = graph.u[user[:, 0]][None], graph.v[user[:, 0]][None]
-    bx, by = graph.u[user[:, 1]][None], graph.v[user[:, 1]][None]
-    bits = constrained.astype(np.int64)
-    for k in range(3):
-        marked = np.flatnonzero(bits & (1 << k))
-        if not len(marked):
-            continue
-        p, q = triangles[marked, k], triangles[marked, (k + 1) % 3]
-        # Both ends on a user segment (exact integers): collinear with it and within its extent.
-        on_user = np.ones((len(marked), len(user)), dtype=bool)
-        for end in (p, q):
-            px, py = u[end][:, None], v[end][:, None]
-            collinear = (bx - ax) * (py - ay) - (by - ay) * (px - ax) == 0
-            within = (px - ax) * (px - bx) + (py - ay) * (py - by) <= 0
-            on_user &= collinear & within
-        bits[marked[~on_user.any(axis=1)]] &= ~(1 << k)
-    return bits
 
 
 def join_tiles(parts):
@@ -461,6 +606,18 @@ def join_tiles(parts):
     rank[order] = np.arange(len(order))
     constrained = np.concatenate([part.constrained for part in parts])
     return u[first][order], v[first][order], z[first][order], rank[triangles].reshape(-1, 3), constrained
+
+
+def _with_lone_seam_vertices(u, v, z, seam_cells, counted):
+    """The joined vertices ``u, v, z`` with the seams' cell vertices at counted cells that no tile
+    kept (valid cells no triangle may reach where triangles cover valid cells only: a one-cell strip
+    along a seam), as vertices of no triangle."""
+    cells = np.array(list(seam_cells), dtype=np.int64).reshape(-1, 2)
+    values = np.array(list(seam_cells.values()), dtype=np.float64)
+    su, sv = LATTICE * cells[:, 1], LATTICE * cells[:, 0]
+    width = max(int(u.max(initial=0)), int(su.max(initial=0))) + 1
+    lone = counted[cells[:, 0], cells[:, 1]] & ~np.isin(sv * width + su, v * width + u)
+    return np.concatenate([u, su[lone]]), np.concatenate([v, sv[lone]]), np.concatenate([z, values[lone]])
 
 
 def check_seams(u, v, triangles, layout):

@@ -53,7 +53,7 @@ def profile_vertices(x, lo, hi, fixed_start=None, fixed_end=None, sampled=None):
         Elevations the first and last vertex must have (inside their interval).
     sampled : ndarray of float64, shape (n,), optional
         Elevations every vertex must have if it is at that position (greedy insertion's vertices
-        at their samples); inside the intervals.
+        at their samples); inside the intervals; NaN where a vertex may take any.
 
     Returns
     -------
@@ -78,8 +78,8 @@ def profile_vertices(x, lo, hi, fixed_start=None, fixed_end=None, sampled=None):
     n = len(x)
     lo, hi = lo.copy(), hi.copy()
     if sampled is not None:
-        fixed_start = sampled[0] if fixed_start is None else fixed_start
-        fixed_end = sampled[-1] if fixed_end is None else fixed_end
+        fixed_start = sampled[0] if fixed_start is None and not np.isnan(sampled[0]) else fixed_start
+        fixed_end = sampled[-1] if fixed_end is None and not np.isnan(sampled[-1]) else fixed_end
     for k, value in ((0, fixed_start), (n - 1, fixed_end)):
         if value is not None:
             lo[k] = hi[k] = value
@@ -102,7 +102,7 @@ def profile_vertices(x, lo, hi, fixed_start=None, fixed_end=None, sampled=None):
 
         def attempt(p, best, polygons=polygons, start=start):
             low, high = reach.interval(polygons[p - start - 1], start, p)
-            if sampled is not None:
+            if sampled is not None and not np.isnan(sampled[p]):
                 if not low <= sampled[p] <= high:
                     return best
                 low = high = sampled[p]
@@ -133,7 +133,8 @@ def profile_vertices(x, lo, hi, fixed_start=None, fixed_end=None, sampled=None):
     if fixed_start is not None:
         z[0] = fixed_start
     if sampled is not None:
-        z = np.asarray(sampled, dtype=np.float64)[index]
+        at = np.asarray(sampled, dtype=np.float64)[index]
+        z = np.where(np.isnan(at), z, at)
     return _repaired(x, lo, hi, index, z)
 
 
@@ -366,25 +367,66 @@ def seam_profile(z, valid, coverable, filled, sides, node_z, tolerance, nodata_m
     n = len(z)
     if filled is None:
         filled = np.interp(np.arange(n), [0, n - 1], node_z)
+    centre = np.where(valid, z, filled)
+    positions, vertex_z = run_profiles(
+        centre - tolerance, centre + tolerance, valid, coverable, node_z, sampled=centre if sampled else None
+    )
+    return seam_edges(positions, vertex_z, coverable, valid, sides, nodata_mode)
+
+
+def run_profiles(lo, hi, bounded, coverable, node_z, fixed_x=(), fixed_z=(), sampled=None):
+    """The vertices of a segment's profile (see :func:`seam_profile`): its two nodes at
+    ``node_z``, and in every run of ``coverable`` cells a :func:`profile_vertices` through the
+    run's ends and its ``bounded`` cells, within their intervals ``[lo, hi]``, and through the
+    points at positions ``fixed_x`` inside the run (fractional ones too) at exactly ``fixed_z``;
+    a vertex at a cell takes its ``sampled`` elevation, where not NaN.
+
+    Returns positions along the segment (int64, float64 with fixed points) and elevations.
+    """
+    n = len(lo)
+    fixed_x, fixed_z = np.asarray(fixed_x, dtype=np.float64), np.asarray(fixed_z, dtype=np.float64)
     positions, values = [np.array([0]), np.array([n - 1])], [np.array([node_z[0]]), np.array([node_z[1]])]
     for start, stop in _runs(coverable):
-        x = np.unique(np.concatenate([[start, stop], np.flatnonzero(valid[start : stop + 1]) + start]))
-        centre = np.where(valid[x], z[x], filled[x])
+        x = np.unique(np.concatenate([[start, stop], np.flatnonzero(bounded[start : stop + 1]) + start]))
+        low, high = lo[x], hi[x]
+        at = None if sampled is None else sampled[x]
+        inside = (fixed_x >= start) & (fixed_x <= stop)
+        if inside.any():
+            # The fixed points win over the cells they stand on.
+            cells = ~np.isin(x, fixed_x[inside])
+            x = np.concatenate([x[cells], fixed_x[inside]])
+            low = np.concatenate([low[cells], fixed_z[inside]])
+            high = np.concatenate([high[cells], fixed_z[inside]])
+            order = np.argsort(x)
+            x, low, high = x[order], low[order], high[order]
+            if at is not None:
+                at = np.concatenate([at[cells], np.full(np.count_nonzero(inside), np.nan)])[order]
         index, vertex_z = profile_vertices(
             x,
-            centre - tolerance,
-            centre + tolerance,
+            low,
+            high,
             fixed_start=node_z[0] if start == 0 else None,
             fixed_end=node_z[1] if stop == n - 1 else None,
-            sampled=centre if sampled else None,
+            sampled=at,
         )
         positions.append(x[index])
         values.append(vertex_z)
     positions, first = np.unique(np.concatenate(positions), return_index=True)
-    vertex_z = np.concatenate(values)[first]
+    return positions, np.concatenate(values)[first]
+
+
+def seam_edges(positions, vertex_z, coverable, valid, sides, nodata_mode, profile=None):
+    """Which tile holds each edge of a segment's profile, vertices at the cells ``positions``
+    (see :func:`seam_profile`), with the edges that no side can cover split at every cell at the
+    elevation of ``profile`` there (``(x, z)``, the profile's own vertices when not given).
+
+    Returns positions, elevations, edge sides, supports and the number of edges split.
+    """
+    n = len(coverable)
     none = np.zeros(len(positions) - 1, np.int8), np.full(len(positions) - 1, -1, np.int64)
     if nodata_mode == "fill" or (sides[0] is None and sides[1] is None and nodata_mode != "holes"):
         return positions, vertex_z, *none, 0
+    profile_x, profile_z = (positions, vertex_z) if profile is None else profile
     # Edges that need a triangle but have no support on either side are split at every cell, at
     # the profile's own elevations, so the profile is unchanged.
     needs = _edges_needing_cover(positions, coverable, valid, nodata_mode)
@@ -393,7 +435,7 @@ def seam_profile(z, valid, coverable, filled, sides, node_z, tolerance, nodata_m
     n_split = int(np.count_nonzero(stranded))
     if n_split:
         extra = np.concatenate([np.arange(a + 1, b) for a, b in zip(positions[:-1][stranded], positions[1:][stranded])])
-        vertex_z = np.concatenate([vertex_z, np.interp(extra, positions, vertex_z)])
+        vertex_z = np.concatenate([vertex_z, np.interp(extra, profile_x, profile_z)])
         positions = np.concatenate([positions, extra])
         order = np.argsort(positions, kind="stable")
         positions, vertex_z = positions[order], vertex_z[order]

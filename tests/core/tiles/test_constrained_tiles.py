@@ -1,9 +1,14 @@
 """Tiled runs with constraints (core/tiles/constrained.py): random breaklines (hard and soft, one
 with Z), a lake over a seam crossing and a boundary on fractal terrains in 3 x 3 tiles, and the
-Front Range's river and lake in 3 x 5 and 4 x 7 tiles; every TIN judged by the independent checks
+Front Range's river and lake in 3 x 5 and 4 x 7 tiles, without and with voids (over a tile corner,
+on a seam, along one as a one-cell strip, across seams, in the lake) in every nodata mode; a line,
+a lake shore and the boundary lying along inner seams.  Every TIN judged by the independent checks
 of tests/tile_checks.py (conformity on its lattice points, T-junctions included) and
-tests/constraint_checks.py, from its world coordinates and the constraints as drawn.  Then what
-the tiled run refuses: a forced z far from the DEM at a seam cell, and nodata."""
+tests/constraint_checks.py, from its world coordinates and the constraints as drawn, and its
+nodata coverage against the mode by the evaluator's rasterizer.  Then what the tiled run refuses:
+a forced z far from the DEM at a seam cell."""
+
+from dataclasses import replace
 
 import numpy as np
 import pytest
@@ -12,8 +17,12 @@ from constraint_checks import (
     assert_boundary_followed,
     assert_breaklines_honoured,
     assert_flat,
+    check_breaklines,
+    check_flat_area,
     counted_error,
 )
+from scipy import ndimage
+from scipy.spatial import cKDTree
 from terrain import GEOTRANSFORM, fractal_terrain
 from tile_checks import conformity_defects
 
@@ -24,9 +33,13 @@ from dem_simplifier.core.errors import InputError
 from dem_simplifier.core.sampling import grid_positions
 from dem_simplifier.core.tiles import MemorySink
 from dem_simplifier.core.tiles.layout import TileLayout
+from dem_simplifier.core.tin.evaluate import tin_at_cells
 
 SIZE, TILE_SIZE, TOLERANCE = 65, 23, 3.0
 REL_SLACK = 1e-9  # float rounding of the barycentric surface
+# Cells from a nodata centre within which a breakline may leave the TIN (where triangles may not
+# cover the void: cut where it leaves, outline edges cross it there).
+NEAR_VOID = 2.0
 
 
 def fractal_case(seed, hard):
@@ -49,8 +62,8 @@ def fractal_case(seed, hard):
     return ConstraintCase(f"fractal {seed}", z, valid, GEOTRANSFORM, TOLERANCE, tuple(lines), (lake,), ((outline,),))
 
 
-def tiled(case, tile_size, constraints=True, workers=1):
-    options = SimplifyOptions(case.tolerance, tile_size=tile_size, workers=workers)
+def tiled(case, tile_size, constraints=True, workers=1, **modes):
+    options = SimplifyOptions(case.tolerance, tile_size=tile_size, workers=workers, **modes)
     extra = {"constraints": case.core_constraints()} if constraints else {}
     sink = MemorySink()
     run = simplify_dem(ArrayDem(case), options, geographic=case.geographic, sinks=[sink], **extra)
@@ -66,20 +79,80 @@ def lattice(case, tin):
     return u, v
 
 
-def assert_tiled_honoured(case, tile_size):
-    run, tin = tiled(case, tile_size)
+def assert_nodata_covered_as_the_mode_allows(case, tin, nodata_mode):
+    """No nodata cell centre inside a triangle in ``holes`` mode, none farther than one cell
+    (Chebyshev) from a valid cell in ``outline`` mode (its tolerance of 1), any in ``fill``."""
+    cols, rows = grid_positions(case.geotransform, tin.vertices[:, 0], tin.vertices[:, 1])
+    covered = np.zeros(case.shape, dtype=bool)
+    for _, cell, _ in tin_at_cells(cols, rows, tin.vertices[:, 2], tin.triangles, case.shape):
+        covered.ravel()[cell] = True
+    allowed = {
+        "holes": case.valid,
+        "outline": ndimage.binary_dilation(case.valid, structure=np.ones((3, 3), bool)),
+        "fill": np.ones(case.shape, dtype=bool),
+    }[nodata_mode]
+    assert not (covered & ~allowed).any(), np.argwhere(covered & ~allowed)[:5]
+
+
+def assert_problems_near_voids(case, tin, report, lines, closed=False):
+    """The breakline ``report`` (:func:`constraint_checks.check_breaklines` of the world
+    ``lines``) finds nothing farther than ``NEAR_VOID`` cells from nodata: there a segment need
+    not be a chain of TIN edges, and TIN edges may cross it, where it leaves the TIN."""
+    voids = cKDTree(np.argwhere(~case.valid)[:, ::-1].astype(float))
+    points = np.column_stack(grid_positions(case.geotransform, tin.vertices[:, 0], tin.vertices[:, 1]))
+
+    def ends(k, s):
+        line = np.column_stack(grid_positions(case.geotransform, lines[k][:, 0], lines[k][:, 1]))
+        if closed:
+            line = np.concatenate([line[:-1] if np.array_equal(line[0], line[-1]) else line, line[:1]])
+        return line[s], line[s + 1]
+
+    for k, s, _, _ in report.uncovered:
+        a, b = ends(k, s)
+        t = np.linspace(0.0, 1.0, int(16 * np.hypot(*(b - a))) + 2)[:, None]
+        assert (voids.query(a + t * (b - a))[0] <= NEAR_VOID).any(), f"line {k} segment {s} uncovered away from voids"
+    for k, s, i, j in report.crossings:
+        a, b = ends(k, s)
+        p, q = points[i], points[j]
+        t, _ = np.linalg.solve(np.column_stack([b - a, p - q]), p - a)  # a + t (b - a) = p + r (q - p)
+        assert voids.query(a + t * (b - a))[0] <= NEAR_VOID, f"line {k} segment {s} crossed by {i}-{j} away from voids"
+
+
+def assert_honoured_beside_voids(case, tin):
+    """The breaklines and lakes honoured where triangles may not cover the DEM's voids: as
+    :func:`constraint_checks.assert_breaklines_honoured` and :func:`constraint_checks.assert_flat`
+    check them, but for what :func:`assert_problems_near_voids` allows, and a lake's triangles
+    cover at most its area (less where it lies over a void)."""
+    gt, vertices, triangles = case.geotransform, tin.vertices, tin.triangles
+    lines = [line.coordinates for line in case.lines]
+    report = check_breaklines(gt, case.shape, vertices, triangles, lines, within=case.boundary)
+    assert report.checked_segments
+    assert_problems_near_voids(case, tin, report, lines)
+    for lake in case.lakes:
+        flat = check_flat_area(gt, case.z, case.valid, vertices, triangles, lake.rings, z=lake.z)
+        assert not len(flat.not_flat), flat.problems()
+        assert flat.area_covered <= flat.area_expected + flat.area_tolerance, flat.problems()
+        assert_problems_near_voids(case, tin, flat.shore, lake.rings, closed=True)
+
+
+def assert_tiled_honoured(case, tile_size, nodata_mode="outline", method="optimized"):
+    modes = {"nodata_mode": nodata_mode, "method": method}
+    run, tin = tiled(case, tile_size, **modes)
     assert run.tiling_reason == f"a tile size of {tile_size} cells was given" and run.tin.tile_count > 1
     assert run.tin.within_tolerance and run.tin.n_vertices == len(tin.vertices)
     defects = conformity_defects(*lattice(case, tin), tin.triangles)
     assert not any(defects.values()), defects
     gt, vertices, triangles = case.geotransform, tin.vertices, tin.triangles
-    assert_breaklines_honoured(
-        gt, case.shape, vertices, triangles, [line.coordinates for line in case.lines], within=case.boundary
-    )
-    for lake in case.lakes:
-        assert_flat(gt, case.z, case.valid, vertices, triangles, lake.rings, z=lake.z)
+    if nodata_mode == "fill" or case.valid.all():
+        assert_breaklines_honoured(
+            gt, case.shape, vertices, triangles, [line.coordinates for line in case.lines], within=case.boundary
+        )
+        for lake in case.lakes:
+            assert_flat(gt, case.z, case.valid, vertices, triangles, lake.rings, z=lake.z)
+    else:
+        assert_honoured_beside_voids(case, tin)
     if case.boundary:
-        reference = simplify_dem(ArrayDem(case), SimplifyOptions(case.tolerance)).tin
+        reference = simplify_dem(ArrayDem(case), SimplifyOptions(case.tolerance, **modes)).tin
         assert_boundary_followed(
             gt, case.shape, vertices, triangles, case.boundary, reference.vertices, reference.triangles
         )
@@ -87,7 +160,12 @@ def assert_tiled_honoured(case, tile_size):
         gt, case.z, case.valid, vertices, triangles, [lake.rings for lake in case.lakes], case.boundary
     )
     assert error.max_error <= case.tolerance * (1 + REL_SLACK), error
-    assert error.n_uncovered == 0, error
+    # Where triangles may cover valid cells only, a valid cell no triangle can reach (one-cell
+    # strips) is a vertex of no triangle; elsewhere every counted cell is inside a triangle.
+    lone = np.setdiff1d(np.arange(len(vertices)), triangles.ravel())
+    assert nodata_mode == "holes" or len(lone) == 0
+    assert error.n_uncovered == len(lone), error
+    assert_nodata_covered_as_the_mode_allows(case, tin, nodata_mode)
     return run, tin
 
 
@@ -135,13 +213,55 @@ def test_a_hard_line_far_from_the_dem_at_a_seam_cell_is_refused_by_feature_id():
         tiled(bad, TILE_SIZE)
 
 
-def test_a_dem_with_nodata_is_refused_in_tiles():
-    case = fractal_case(1, ())
-    valid = case.valid.copy()
-    valid[40, 40] = False
-    holed = ConstraintCase("holed", case.z, valid, case.geotransform, case.tolerance, case.lines[:1])
-    with pytest.raises(InputError, match="without nodata.*1 nodata cells.*leave TILE_SIZE empty"):
-        tiled(holed, TILE_SIZE)
+def holed(case, tile_size):
+    """``case`` with voids where tiles meet: over an inner tile corner, in its lake near a seam,
+    on a stretch of a seam, around a one-cell strip of valid cells along a seam, and across a
+    seam; and two more lines, a hard one across the void on the seam and a soft one over the
+    corner's."""
+    layout = TileLayout.regular(case.shape, tile_size)
+    (c1, c2), (r1, r2) = layout.col_cuts[1:3], layout.row_cuts[1:3]
+    rows, cols = np.mgrid[0 : case.shape[0], 0 : case.shape[1]]
+    valid = case.valid & ((rows - r2) ** 2 + (cols - c2) ** 2 > 4.5**2)
+    valid &= (rows - r1 + 4) ** 2 + (cols - c1 - 4) ** 2 > 3**2
+    valid[r1, 5:15] = False
+    valid[5:12, [c2 - 1, c2 + 1]] = False
+    valid[r2 + 6 : r2 + 9, 8 : c1 + 8] = False
+    gt = case.geotransform
+    lines = case.lines + (
+        Line(to_world(gt, [10.3, 11.7], [r1 - 6.2, r1 + 7.9]), hard=True),
+        Line(to_world(gt, [c2 - 7.4, c2 + 6.1, c2 + 3.3], [r2 - 5.6, r2 + 4.2, r2 + 9.7]), hard=False),
+    )
+    return replace(case, name=f"{case.name} with voids", valid=valid, lines=lines)
+
+
+# Each nodata mode, with both tiled methods, on terrains of their own.
+VOID_CASES = [("outline", "optimized", 1), ("holes", "optimized", 2), ("fill", "optimized", 3), ("holes", "greedy", 4)]
+
+
+@pytest.mark.parametrize("nodata_mode, method, seed", VOID_CASES)
+def test_voids_on_and_across_seams_under_every_nodata_mode(nodata_mode, method, seed):
+    case = holed(fractal_case(seed, dict(FRACTAL_CASES)[seed]), TILE_SIZE)
+    assert_tiled_honoured(case, TILE_SIZE, nodata_mode, method)
+
+
+def front_range_with_voids():
+    """The Front Range's river and lake with voids on the river's seam crossings (over a tile
+    corner of 50-cell tiles, on a stretch of a seam), in the lake (where the seams of 37-cell
+    tiles cross it) and across the boundary, which takes in nearly the whole DEM."""
+    case = front_range_case()
+    rows, cols = np.mgrid[0 : case.shape[0], 0 : case.shape[1]]
+    valid = case.valid & ((rows - 95) ** 2 + (cols - 48) ** 2 > 4**2)
+    valid[48, 125:141] = False
+    valid &= (rows - 112) ** 2 + (cols - 32) ** 2 > 2.5**2
+    valid[133:, 200:216] = False
+    outline = to_world(case.geotransform, [3.3, 236.2, 230.7, 5.1], [2.6, 5.4, 139.8, 138.1])
+    return replace(case, name="front range with voids", valid=valid, boundary=((outline,),))
+
+
+@pytest.mark.parametrize("nodata_mode, tile_size", [("outline", 50), ("holes", 37), ("fill", 37)])
+def test_the_front_range_with_voids_under_every_nodata_mode(nodata_mode, tile_size):
+    run, _ = assert_tiled_honoured(front_range_with_voids(), tile_size, nodata_mode)
+    assert run.tin.layout.grid == {50: (3, 5), 37: (4, 7)}[tile_size]
 
 
 def marked_edges(vertices, triangles, bits):
@@ -181,3 +301,53 @@ def test_the_tiled_tin_marks_the_edges_a_whole_run_marks_and_not_the_seam_helper
     length = lambda ends: np.linalg.norm(ends[:, 1] - ends[:, 0], axis=1).sum()  # noqa: E731
     assert abs(length(tiled_ends) - length(whole_ends)) <= 2 / 16 * len(tiled_ends)
     assert block.triangle_columns()[-1] is block.constraint and len(block.constraint) == run.tin.n_triangles
+
+
+def along_seams_case(voids):
+    """A hard line and a soft one lying along inner column seams, a lake whose north shore and a
+    boundary whose south side lie along inner row seams; with ``voids``, those of :func:`holed`.
+    Returns the case and the stretches along seams, ``(name, axis, line, start, stop)`` (axis 1:
+    a column)."""
+    case = fractal_case(3, ())
+    layout = TileLayout.regular(case.shape, TILE_SIZE)
+    (c1, c2), (r1, r2) = layout.col_cuts[1:3], layout.row_cuts[1:3]
+    gt = case.geotransform
+    lines = (
+        Line(to_world(gt, [c1, c1], [5.0, 40.0]), hard=True),
+        Line(to_world(gt, [c2, c2], [3.0, 30.0]), hard=False),
+    )
+    lake = Lake((to_world(gt, [28.0, 38.0, 38.0, 28.0], [r1, r1, r1 + 8.0, r1 + 8.0]),))
+    outline = to_world(gt, [1.5, 62.5, 62.5, 1.5], [1.5, 1.5, r2, r2])
+    case = replace(case, name="along seams", lines=lines, lakes=(lake,), boundary=((outline,),))
+    stretches = [
+        ("hard line", 1, c1, 5.0, 40.0),
+        ("soft line", 1, c2, 3.0, 30.0),
+        ("lake shore", 0, r1, 28.0, 38.0),
+        ("boundary", 0, r2, 1.5, 62.5),
+    ]
+    return (holed(case, TILE_SIZE) if voids else case), stretches
+
+
+@pytest.mark.parametrize("voids", [False, True])
+def test_a_line_a_lake_shore_and_the_boundary_along_inner_seams_keep_their_kind(voids):
+    # They lie on the seams' helper lines, whose pieces the tiled run drops: each must stay a
+    # constraint of its own kind, honoured and marked.
+    case, stretches = along_seams_case(voids)
+    assert_tiled_honoured(case, TILE_SIZE)
+    sink = MemorySink()
+    options = SimplifyOptions(case.tolerance, tile_size=TILE_SIZE)
+    simplify_dem(ArrayDem(case), options, sinks=[sink], constraints=case.core_constraints())
+    (block,) = sink.blocks
+    ends, consistent = marked_edges(block.xyz, block.triangles, block.constraint)
+    assert consistent
+    cols, rows = grid_positions(case.geotransform, ends[..., 0].ravel(), ends[..., 1].ravel())
+    cols, rows = cols.reshape(-1, 2), rows.reshape(-1, 2)
+    for name, axis, line, start, stop in stretches:
+        across, along = (cols, rows) if axis == 1 else (rows, cols)
+        on = np.isclose(across, line).all(axis=1)
+        on &= (along.min(axis=1) >= start - 1e-9) & (along.max(axis=1) <= stop + 1e-9)
+        marked = np.abs(along[on, 1] - along[on, 0]).sum()
+        # Every step between two valid cells along it is marked (voids cut it where it leaves the TIN).
+        cells = np.arange(int(np.ceil(start)), int(np.floor(stop)) + 1)
+        data = case.valid[cells, line] if axis == 1 else case.valid[line, cells]
+        assert marked >= np.count_nonzero(data[:-1] & data[1:]) - 1e-9, (name, marked)

@@ -10,7 +10,7 @@ import numpy as np
 
 from ..compiled import jit
 from .compiled_scan import plane
-from .compiled_triangulation import orientation
+from .compiled_triangulation import _clip_ears, _links, orientation
 
 
 @jit
@@ -76,40 +76,123 @@ def _spoils_hole(z, ncols, cols, rows, vertex_z, new_corners, first, stop, cell,
 
 
 @jit
-def within_after_removal(
+def _hole_spoiled(z, valid, ncols, cols, rows, vertex_z, fit_key, fit_cell, vertex, pairs, corners, size, threshold):
+    """Whether the hole triangles ``corners[:size]`` of ``vertex`` are farther than ``threshold``
+    at its own cell or at the worst cell of one of its old star triangles ``pairs``."""
+    own = rows[vertex] * ncols + cols[vertex]
+    if (valid.size == 0 or valid[own]) and _spoils_hole(
+        z, ncols, cols, rows, vertex_z, corners, 0, size, own, threshold
+    ):
+        return True
+    for t in pairs:
+        if fit_key[t] >= 0 and (valid.size == 0 or valid[fit_cell[t]]):
+            if _spoils_hole(z, ncols, cols, rows, vertex_z, corners, 0, size, fit_cell[t], threshold):
+                return True
+    return False
+
+
+@jit
+def _by_length(cols, rows, vertex, polygon, d, length, order):
+    """``order[:d]``: the positions of ``polygon[:d]`` by squared distance to ``vertex``, ties in
+    polygon order (an insertion sort: links are short)."""
+    for k in range(d):
+        w = polygon[k]
+        length[k] = (cols[vertex] - cols[w]) ** 2 + (rows[vertex] - rows[w]) ** 2
+        r = k
+        while r > 0 and length[order[r - 1]] > length[k]:
+            order[r] = order[r - 1]
+            r -= 1
+        order[r] = k
+
+
+@jit
+def _in_every(vertex, triangles, size):
+    """Whether ``vertex`` is a corner of each of ``triangles[:size]``."""
+    for q in range(size):
+        if triangles[q, 0] != vertex and triangles[q, 1] != vertex and triangles[q, 2] != vertex:
+            return False
+    return True
+
+
+@jit
+def _fan(cols, rows, polygon, d, apex, corners):
+    """The fan of ``polygon[:d]`` from its vertex ``apex`` into ``corners[:d - 2]``; False (and
+    ``corners`` partly written) when one of its triangles is not counter-clockwise."""
+    for i in range(1, d - 1):
+        a, b, c = polygon[apex], polygon[(apex + i) % d], polygon[(apex + i + 1) % d]
+        if orientation(cols, rows, a, b, cols[c], rows[c]) <= 0:
+            return False
+        corners[i - 1, 0], corners[i - 1, 1], corners[i - 1, 2] = a, b, c
+    return True
+
+
+@jit
+def chosen_holes(
     z,
     valid,
     ncols,
     cols,
     rows,
+    vertices,
     vertex_z,
     fit_key,
     fit_cell,
-    vertices,
+    removed,
+    starts,
+    attempt,
     candidate,
-    first_new,
-    new_corners,
     first_pair,
     triangle,
     threshold,
 ):
-    """:func:`.decimation._within_after_removal`: for each of ``vertices`` (index ``candidate``
-    among the candidates, whose old star triangles are ``triangle[first_pair[i]:first_pair[i+1]]``),
-    whether its new triangles ``new_corners[first_new[j]:first_new[j+1]]`` are within
-    ``threshold`` at its own cell and at the worst cells of its old triangles, where valid."""
-    ok = np.ones(vertices.size, np.bool_)
-    for j in range(vertices.size):
-        own = rows[vertices[j]] * ncols + cols[vertices[j]]
-        spoiled = (valid.size == 0 or valid[own]) and _spoils_hole(
-            z, ncols, cols, rows, vertex_z, new_corners, first_new[j], first_new[j + 1], own, threshold
-        )
-        for pair in range(first_pair[candidate[j]], first_pair[candidate[j] + 1]):
-            if spoiled:
-                break
-            t = triangle[pair]
-            if fit_key[t] >= 0 and (valid.size == 0 or valid[fit_cell[t]]):
-                spoiled = _spoils_hole(
-                    z, ncols, cols, rows, vertex_z, new_corners, first_new[j], first_new[j + 1], fit_cell[t], threshold
-                )
-        ok[j] = not spoiled
-    return ok
+    """:func:`.decimation._chosen_holes`: for each of ``removed`` (a triangle of each star in
+    ``starts``, index ``candidate`` among the candidates, whose old star triangles are
+    ``triangle[first_pair[i]:first_pair[i+1]]``), its ``attempt``-th option of
+    :func:`.decimation._hole_options` that passes the cheap tests, the options made and tested
+    one after another until it is found.  Returns ``owner, corners, hopeful`` and whether every
+    vertex was interior (when not, the arrays are empty)."""
+    walked = _links(vertices, cols.size, removed, starts)
+    if walked is None:
+        return np.zeros(0, np.int64), np.zeros((0, 3), np.int64), np.zeros(0, np.bool_), False
+    link, offset = walked
+    owner = np.empty(offset[-1] - 2 * removed.size, np.int64)
+    corners = np.empty((owner.size, 3), np.int64)
+    hopeful = np.zeros(removed.size, np.bool_)
+    widest = int(np.max(np.diff(offset))) if removed.size else 0
+    remaining = np.empty(widest, np.int64)
+    ears = np.empty((widest, 3), np.int64)
+    option = np.empty((widest, 3), np.int64)
+    order = np.empty(widest, np.int64)
+    length = np.empty(widest, np.int64)
+    at = 0
+    for j in range(removed.size):
+        v, d = removed[j], offset[j + 1] - offset[j]
+        polygon = link[offset[j] : offset[j + 1]]
+        pairs = triangle[first_pair[candidate[j]] : first_pair[candidate[j] + 1]]
+        _clip_ears(cols, rows, polygon, d, remaining, ears, 0)
+        passed, found, fan = 0, False, False
+        if not _hole_spoiled(
+            z, valid, ncols, cols, rows, vertex_z, fit_key, fit_cell, v, pairs, ears, d - 2, threshold
+        ):
+            passed, found = 1, attempt[j] == 0
+        if not found:
+            _by_length(cols, rows, v, polygon, d, length, order)
+            for r in range(d):
+                apex = order[r]
+                if _in_every(polygon[apex], ears, d - 2) or not _fan(cols, rows, polygon, d, apex, option):
+                    continue
+                if not _hole_spoiled(
+                    z, valid, ncols, cols, rows, vertex_z, fit_key, fit_cell, v, pairs, option, d - 2, threshold
+                ):
+                    if passed == attempt[j]:
+                        found = fan = True
+                        break
+                    passed += 1
+                if d == 4:  # a quadrilateral's fans from opposite corners are the same
+                    break
+        if found:
+            hopeful[j] = True
+            owner[at : at + d - 2] = j
+            corners[at : at + d - 2] = option[: d - 2] if fan else ears[: d - 2]
+            at += d - 2
+    return owner[:at], corners[:at], hopeful, True

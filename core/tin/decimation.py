@@ -1,8 +1,9 @@
 """Decimation after the refinement: vertices removed while every valid cell stays within ε.
 
-:func:`decimate` works on a :class:`.refine.Refiner` that has converged, re-triangulates the
-holes with :meth:`.triangulation.LatticeTriangulation.hole_triangulations` and keeps the
-refiner's scans of the triangles it makes.
+:func:`decimate` works on a :class:`.refine.Refiner` that has converged, re-triangulates each
+hole with the first of its candidate triangulations that keeps ε (the ear clipping of
+:meth:`.triangulation.LatticeTriangulation.hole_triangulations`, then the fans of half-edge
+collapses) and keeps the refiner's scans of the triangles it makes.
 """
 
 from functools import partial
@@ -10,9 +11,9 @@ from functools import partial
 import numpy as np
 
 from .. import compiled as loops
-from ..errors import check_cancelled
+from ..errors import InputError, check_cancelled
 from .fit import independent_stars, stars
-from .scan import planes
+from .scan import planes, repeated_ids
 from .triangulation import orientation
 
 # Decimation stops after this many rounds, or once a round removes under this share of the vertices.
@@ -33,19 +34,24 @@ def decimate(refiner):
     within ε and covered, in rounds of vertices no two of which are neighbours (their holes are
     disjoint).
 
-    The hole a vertex leaves is re-triangulated as
-    :meth:`.triangulation.LatticeTriangulation.hole_triangulations` does, on the current
-    vertex elevations.  The removal is kept when every new triangle is free of uncoverable
-    cells and within ε at its valid cells, or, outside the TIN, holds no valid cell at all;
-    the removed vertex's cell and the worst cells of its old triangles are tested first,
-    which rejects most candidates before their holes are scanned.  Vertices on the hull,
-    fixed ones and those whose last removal failed (until their star changes) are not
-    tried; the least loaded stars (smallest error relative to ε) go first.  Decimation in
+    The hole a vertex leaves has several triangulations on the current vertex elevations
+    (:func:`_hole_options`): the ear clipping of
+    :meth:`.triangulation.LatticeTriangulation.hole_triangulations`, then the fan from each link
+    vertex the hole is star-shaped from, the nearest first (the half-edge collapse of the vertex
+    onto it).  The removed vertex's cell and the worst cells of its old triangles are tested
+    on them first, which rejects most before a hole is scanned; a vertex's hole is scanned with
+    its first triangulation that passes, and after a failed scan with the next one, a round
+    later.  The removal is kept when every new triangle is free of uncoverable cells and within
+    ε at its valid cells, or, outside the TIN, holds no valid cell at all.  Vertices on the
+    hull, fixed ones and those with no triangulation left to try (until their star changes) are
+    not tried; the least loaded stars (smallest error relative to ε) go first.  Decimation in
     the sense of Garland & Heckbert's survey (CMU-CS-95-181, Section 2.4), run after greedy
-    insertion with the same guarantee.
+    insertion with the same guarantee; the fans make it the edge-collapse decimation of their
+    Section 2.4 too, which fits the data where the Delaunay hole does not.
     """
     tri = refiner.triangulation
-    tried = np.zeros(len(tri.cols), dtype=bool)  # failed since their star last changed
+    tried = np.zeros(len(tri.cols), dtype=bool)  # no triangulation left to try since their star changed
+    attempt = np.zeros(len(tri.cols), dtype=np.int64)  # triangulations passing the cheap tests tried since then
     spoils = partial(_removal_spoils, threshold=refiner.threshold)
     for _ in range(MAX_DECIMATION_ROUNDS):
         check_cancelled(refiner.is_cancelled)
@@ -76,10 +82,12 @@ def decimate(refiner):
         rank = np.empty(len(candidates), dtype=np.int64)
         rank[np.argsort(load, kind="stable")] = np.arange(len(candidates))
         chosen = candidates[independent_stars(rank[owner], triangle, len(candidates))[rank]]
-        new_owner, corners = tri.hole_triangulations(chosen, start[chosen])
-        tried[chosen] = True
         # Cheap tests first, then the new triangles of the holes that pass, sparse first.
-        hopeful = _within_after_removal(refiner, chosen, new_owner, corners, owner, triangle, candidates)
+        new_owner, corners, hopeful = _chosen_holes(
+            refiner, chosen, start[chosen], attempt, owner, triangle, candidates
+        )
+        tried[chosen[~hopeful]] = True
+        attempt[chosen] += 1
         scanned = hopeful[new_owner]
         fit, _ = refiner.scan_sparse_first(corners[scanned], spoils)
         spoiled = np.zeros(len(chosen), dtype=bool)
@@ -101,6 +109,7 @@ def decimate(refiner):
         refiner.removed[chosen[removed]] = True
         # Vertices whose star changed may go now.
         tried[tri.vertices[changed].ravel()] = False
+        attempt[tri.vertices[changed].ravel()] = 0
         if removed.size < MIN_DECIMATION_SHARE * n:
             return
 
@@ -150,35 +159,125 @@ def _removal_spoils(fit, threshold):
     return (fit.key > threshold) | ((fit.n_coverable < fit.n_cells) & (fit.key >= 0))
 
 
-def _within_after_removal(refiner, vertices, new_owner, corners, owner, triangle, candidates):
-    """Whether the new triangles of each removal (``new_owner, corners``) are within ε at the
-    removed vertex's cell and at the worst cells of its old triangles (``owner, triangle``
-    pairs over ``candidates``), where those are valid."""
+def _chosen_holes(refiner, vertices, starts, attempt, owner, triangle, candidates):
+    """The hole triangulation to scan for each of ``vertices`` (with a triangle of each star in
+    ``starts``; their old stars are the ``owner, triangle`` pairs over ``candidates``): its
+    ``attempt[v]``-th option of :func:`_hole_options` (counted from 0) that is within ε at the
+    vertex's own cell and at the worst cells of its old triangles, where those are valid.
+
+    Returns ``new_owner, corners`` (the chosen triangles, by index into ``vertices``,
+    counter-clockwise) and ``hopeful``: which vertices have such a triangulation.
+    """
     tri = refiner.triangulation
     index = np.searchsorted(candidates, vertices)
+    first_pair = np.searchsorted(owner, np.arange(len(candidates) + 1))
     compiled = _compiled()
     if compiled is not None:
         fit = refiner.fit
-        return compiled.within_after_removal(
+        new_owner, corners, hopeful, interior = compiled.chosen_holes(
             *_cells(refiner),
             refiner.ncols,
             tri.cols,
             tri.rows,
+            tri.vertices,
             refiner.vertex_z,
             fit.key,
             fit.cell,
             vertices,
+            starts,
+            attempt[vertices],
             index,
-            np.searchsorted(new_owner, np.arange(len(vertices) + 1)),
-            corners,
-            np.searchsorted(owner, np.arange(len(candidates) + 1)),
+            first_pair,
             triangle,
             refiner.threshold,
         )
+        if not interior:
+            raise InputError("only interior vertices can be removed: a vertex on the hull has no closed hole")
+        return new_owner, corners, hopeful
+    option_vertex, option_owner, option_corners = _hole_options(tri, vertices, starts)
+    passes = _within_after_removal(
+        refiner, vertices[option_vertex], index[option_vertex], option_owner, option_corners, first_pair, triangle
+    )
+    # Options are by vertex, in the order they are tried: the attempt-th that passes.
+    passing = np.flatnonzero(passes)
+    n_passing = np.bincount(option_vertex[passing], minlength=len(vertices))
+    rank = np.arange(len(passing)) - (np.cumsum(n_passing) - n_passing)[option_vertex[passing]]
+    picked = passing[rank == attempt[vertices][option_vertex[passing]]]
+    chosen = np.zeros(len(option_vertex), dtype=bool)
+    chosen[picked] = True
+    keep = chosen[option_owner]
+    hopeful = np.zeros(len(vertices), dtype=bool)
+    hopeful[option_vertex[picked]] = True
+    return option_vertex[option_owner[keep]], option_corners[keep], hopeful
+
+
+def _hole_options(tri, vertices, starts):
+    """The triangulations of the hole each of ``vertices`` leaves, in the order decimation tries
+    them: the ear clipping of :meth:`.triangulation.LatticeTriangulation.hole_triangulations`,
+    then the fan from each link vertex whose triangles are all counter-clockwise and which is
+    not in every ear (that fan is the ear clipping), the nearest link vertex first (ties in the
+    link's counter-clockwise order from ``starts``); a quadrilateral has one fan, its other
+    diagonal.
+
+    Returns ``option_vertex`` (the index into ``vertices`` of each option, by vertex, in that
+    order), ``option_owner`` (the option of each triangle, ascending) and ``corners``.
+    """
+    ear_owner, ear_corners = tri.hole_triangulations(vertices, starts)
+    owner, star_triangle, corner, _ = tri.star_cycles(vertices, starts)
+    link = tri.vertices[star_triangle, (corner + 1) % 3]
+    degree = np.bincount(owner, minlength=len(vertices))
+    first = np.cumsum(degree) - degree
+    cols, rows, n = tri.cols, tri.rows, len(tri.cols)
+    # How many ears of its vertex's hole each link vertex is in, by key vertex * n + link vertex.
+    in_ears = np.sort((ear_owner[:, None] * n + ear_corners).ravel())
+    # Fans as (vertex, link position) with their triangles; the ear clipping is position -1.
+    fan_vertex, fan_position, fan_corners = [np.arange(len(vertices))], [np.full(len(vertices), -1)], []
+    for d in np.unique(degree):
+        group = np.flatnonzero(degree == d)
+        polygon = link[first[group][:, None] + np.arange(d)]
+        apex = np.arange(d)[:, None]
+        step = np.arange(1, d - 1)[None, :]
+        a = np.broadcast_to(polygon[:, :, None], (len(group), d, d - 2))
+        b, c = polygon[:, (apex + step) % d], polygon[:, (apex + step + 1) % d]
+        area = (cols[b] - cols[a]) * (rows[c] - rows[a]) - (cols[c] - cols[a]) * (rows[b] - rows[a])
+        key = group[:, None] * n + polygon
+        ears_at = np.searchsorted(in_ears, key, side="right") - np.searchsorted(in_ears, key)
+        member, position = np.nonzero((area > 0).all(axis=2) & (ears_at < d - 2))
+        fan_vertex.append(group[member])
+        fan_position.append(position)
+        fan_corners.append(np.stack([a[member, position], b[member, position], c[member, position]], axis=-1))
+    option_vertex, position = np.concatenate(fan_vertex), np.concatenate(fan_position)
+    v, w = vertices[option_vertex], link[first[option_vertex] + np.maximum(position, 0)]
+    length = np.where(position < 0, -1, (cols[v] - cols[w]) ** 2 + (rows[v] - rows[w]) ** 2)
+    order = np.lexsort((position, length, option_vertex))
+    # A quadrilateral's fans from opposite corners are the same: the first is kept.
+    ordered_vertex = option_vertex[order]
+    rank = np.arange(len(order)) - np.searchsorted(ordered_vertex, ordered_vertex)
+    order = order[(degree[ordered_vertex] != 4) | (rank <= 1)]
+    triangles_of = np.concatenate([ear_corners.reshape(-1, 3)] + [fans.reshape(-1, 3) for fans in fan_corners])
+    size = degree[option_vertex] - 2
+    first_triangle = np.cumsum(size) - size
+    # Each option's triangles, the options in trying order.
+    option_owner = repeated_ids(size[order])
+    pick = (
+        first_triangle[order][option_owner]
+        + np.arange(len(option_owner))
+        - (np.cumsum(size[order]) - size[order])[option_owner]
+    )
+    return option_vertex[order], option_owner, triangles_of[pick]
+
+
+def _within_after_removal(refiner, vertices, index, new_owner, corners, first_pair, triangle):
+    """Whether the new triangles of each hole (``new_owner, corners``, one hole per entry of
+    ``vertices``) are within ε at the removed vertex's cell and at the worst cells of its old
+    triangles (``triangle[first_pair[i]:first_pair[i + 1]]`` for the hole's candidate ``i`` in
+    ``index``), where those are valid."""
+    tri = refiner.triangulation
     ok = np.ones(len(vertices), dtype=bool)
     # Test points per hole: the worst cells of the old star, the vertex's own cell.
-    pair = np.flatnonzero(np.isin(owner, index))
-    hole = np.searchsorted(index, owner[pair])
+    count = first_pair[index + 1] - first_pair[index]
+    hole = repeated_ids(count)
+    pair = first_pair[index][hole] + np.arange(len(hole)) - (np.cumsum(count) - count)[hole]
     cells = np.concatenate([refiner.fit.cell[triangle[pair]], tri.rows[vertices] * refiner.ncols + tri.cols[vertices]])
     point_hole = np.concatenate([hole, np.arange(len(vertices))])
     usable = np.concatenate([refiner.fit.key[triangle[pair]] >= 0, np.ones(len(vertices), dtype=bool)])

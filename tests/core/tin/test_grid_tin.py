@@ -3,7 +3,7 @@ from fractions import Fraction
 import numpy as np
 import pytest
 from sample_dems import real_dems
-from terrain import GEOTRANSFORM, TERRAINS, fractal_terrain
+from terrain import GEOTRANSFORM, TERRAINS, fractal_terrain, synthetic_city
 from tin_checks import assert_within, coverable_by_brute_force, relief
 
 from dem_simplifier.core.errors import Cancelled
@@ -190,3 +190,18 @@ def test_fitting_large_triangles_keeps_the_tolerance_with_fewer_vertices():
         assert refinement.converged and evaluation.max_error <= tolerance and evaluation.n_uncovered == 0
         counts.append(len(refinement.cols))
     assert counts[1] < counts[0]
+
+
+@pytest.mark.parametrize("tolerance", [0.1, 0.5])
+def test_decimation_collapses_vertices_along_roof_ridges(tolerance):
+    """On gabled roofs the Delaunay re-triangulation of a hole cuts across the ridge, and a fan
+    from a ridge neighbour (a collapse along the ridge) keeps it: *smallest* then needs under a
+    third of *optimized*'s vertices here (about half with the Delaunay holes alone), within ε by
+    the independent check."""
+    grid = grid_from_array(synthetic_city(96, seed=1), GEOTRANSFORM)
+    counts = {}
+    for method in ("optimized", "smallest"):
+        tin = simplify_grid(grid, tolerance, method=method)
+        assert_within(grid, tin, tolerance)
+        counts[method] = len(tin.vertices)
+    assert counts["smallest"] < counts["optimized"] / 3

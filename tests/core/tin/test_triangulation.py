@@ -274,6 +274,46 @@ def test_holes_of_a_data_dependent_triangulation_are_filled_exactly(seed):
     assert not np.isin(chosen, tri.vertices).any()
 
 
+@pytest.mark.parametrize("seed", range(3))
+def test_decimation_tries_the_ear_clipping_then_each_distinct_fan(seed):
+    """Every option of :func:`.decimation._hole_options` triangulates its hole: the ear clipping
+    first, then fans (half-edge collapses onto one link vertex), nearest apex first, no two
+    options alike."""
+    from dem_simplifier.core.tin.decimation import _hole_options
+
+    rng = np.random.default_rng(seed)
+    tri, _ = _grown_triangulation(rng, side=20)
+    for _ in range(seed):  # non-Delaunay stars too
+        t, i, _ = _disjoint_convex_flips(tri, rng.permutation(len(tri.vertices)), rng)
+        tri.flip(t, i)
+    chosen, starts = _independent_interior(tri, rng)
+    x, y = tri.cols, tri.rows
+    area = lambda corners: orientation(*(a for v in corners.T for a in (x[v], y[v])))  # noqa: E731
+    ear_owner, ears = tri.hole_triangulations(chosen, starts)
+    option_vertex, option_owner, corners = _hole_options(tri, chosen, starts)
+    assert np.all(np.diff(option_vertex) >= 0) and np.all(np.diff(option_owner) >= 0)
+    n_fans = 0
+    for k, vertex in enumerate(chosen):
+        star = tri.vertices[(tri.vertices == vertex).any(axis=1)]
+        link = set(star.ravel().tolist()) - {vertex}
+        options = [corners[option_owner == o] for o in np.flatnonzero(option_vertex == k)]
+        np.testing.assert_array_equal(options[0], ears[ear_owner == k])
+        seen, apex_distances = set(), []
+        for number, option in enumerate(options):
+            assert len(option) == len(star) - 2 and (area(option) > 0).all()
+            assert area(option).sum() == area(star).sum() and set(option.ravel().tolist()) == link
+            canonical = frozenset(frozenset(t) for t in option.tolist())
+            assert canonical not in seen
+            seen.add(canonical)
+            if number:
+                # The corners in every triangle: the apex (both ends of a quadrilateral's diagonal).
+                apices = set.intersection(*(set(t) for t in option.tolist()))
+                apex_distances.append(min((x[a] - x[vertex]) ** 2 + (y[a] - y[vertex]) ** 2 for a in apices))
+        assert apex_distances == sorted(apex_distances)
+        n_fans += len(options) - 1
+    assert n_fans > len(chosen)
+
+
 def test_only_interior_vertices_that_are_not_neighbours_can_be_removed():
     tri = LatticeTriangulation(np.array([0, 4, 4, 0]), np.array([0, 0, 4, 4]))
     for col, row in ((2, 2), (1, 1)):

@@ -263,8 +263,8 @@ def seam_vertices(segment, grid, graph, domain, inner, tolerance):
     In each run of coverable cells the profile keeps within ``domain.margin`` of its valid cells
     outside lakes and goes through its ends (lake cells at their lake's z, nodata cells near
     their nearest valid cell's), its nodes and the graph points on it with forced z (hard lines,
-    lake shores), fixed.  Its cells next to a cell of an inner line that triangles may not cover
-    are vertices too (but in ``fill`` mode).
+    lake shores), fixed.  Its coverable cells at graph points, and (but in ``fill`` mode) next to
+    a cell of an inner line that triangles may not cover, are vertices too.
 
     Raises
     ------
@@ -329,6 +329,10 @@ def seam_vertices(segment, grid, graph, domain, inner, tolerance):
         else:
             sides.append(None)
     positions, cell_z = px[is_cell].astype(np.int64), vertex_z[is_cell]
+    # Graph points at cell centres are cell vertices, so that both tiles have them (a line may
+    # end on the seam from one side only).
+    wanted = np.zeros(segment.length, dtype=bool)
+    wanted[np.rint(along[along == np.rint(along)]).astype(np.int64)] = True
     if domain.nodata_mode != "fill":
         # The coverable cells next to a cell of an inner line that triangles may not cover are
         # vertices too: the tiles' triangles between the seam and a void then stay small, and
@@ -337,8 +341,9 @@ def seam_vertices(segment, grid, graph, domain, inner, tolerance):
         for side in sides:
             if side is not None:
                 blocked |= ~side
-        near = ndimage.binary_dilation(blocked, structure=np.ones(3, bool)) & coverable
-        extra = np.setdiff1d(np.flatnonzero(near), positions)
+        wanted |= ndimage.binary_dilation(blocked, structure=np.ones(3, bool))
+    extra = np.setdiff1d(np.flatnonzero(wanted & coverable), positions)
+    if len(extra):
         positions = np.concatenate([positions, extra])
         cell_z = np.concatenate([cell_z, np.interp(extra, px, vertex_z)])
         order = np.argsort(positions)
@@ -523,6 +528,15 @@ def conform_tile(task, is_cancelled=None, progress=None):
     unconstrained tile's last attempt pins them), so that they hold a triangle next to voids."""
     tile_task, grid = task.tile_task, task.grid
     (r0, _), (c0, _) = tile_task.tile.rows, tile_task.tile.cols
+    samples = grid
+    if not grid.valid.any():
+        if tile_task.nodata_mode != "fill":
+            # Nothing to cover, no seam edge to hold: no triangle.
+            empty = np.zeros(0, dtype=np.int64)
+            return ConformedTile(empty, empty, np.zeros(0), np.zeros((0, 3), np.int64), empty, empty, empty)
+        # Filled, nothing to measure: the conforming stage takes the elevations the tile was
+        # refined against as its samples (it needs some for its rounding margin); none counts.
+        samples = DemGrid(task.refined_z, np.ones(grid.shape, dtype=bool), grid.geotransform)
     rows, cols = tile_task.boundary_rows - r0, tile_task.boundary_cols - c0
     supported = np.ones(len(tile_task.edges), dtype=bool)
     refinement, _ = _refine(
@@ -559,7 +573,7 @@ def conform_tile(task, is_cancelled=None, progress=None):
         method=tile_task.method,
         nodata_mode=tile_task.nodata_mode,
     )
-    out = conform_tin(grid, tin, task.graph, tile_task.tolerance, task.coverable, is_cancelled=is_cancelled)
+    out = conform_tin(samples, tin, task.graph, tile_task.tolerance, task.coverable, is_cancelled=is_cancelled)
     u = np.rint(out.vertex_cols_exact * LATTICE).astype(np.int64)
     v = np.rint(out.vertex_rows_exact * LATTICE).astype(np.int64)
     # The counted cells its conforming stage set aside, as a whole run's does: those its

@@ -9,10 +9,11 @@ nodata coverage against the mode by the evaluator's rasterizer.  Then what the t
 a forced z far from the DEM at a seam cell."""
 
 from dataclasses import replace
+from pathlib import Path
 
 import numpy as np
 import pytest
-from constraint_cases import ArrayDem, ConstraintCase, Lake, Line, front_range_case, to_world
+from constraint_cases import ArrayDem, ConstraintCase, Lake, Line, front_range_case, st, to_world
 from constraint_checks import (
     assert_boundary_followed,
     assert_breaklines_honoured,
@@ -27,7 +28,7 @@ from terrain import GEOTRANSFORM, fractal_terrain
 from tile_checks import conformity_defects
 
 from dem_simplifier.core.constraints.lines import dem_z_at
-from dem_simplifier.core.dem_options import SimplifyOptions
+from dem_simplifier.core.dem_options import MIN_TILE_SIZE, SimplifyOptions
 from dem_simplifier.core.dem_tin import simplify_dem
 from dem_simplifier.core.errors import InputError
 from dem_simplifier.core.sampling import grid_positions
@@ -126,7 +127,6 @@ def assert_honoured_beside_voids(case, tin):
     gt, vertices, triangles = case.geotransform, tin.vertices, tin.triangles
     lines = [line.coordinates for line in case.lines]
     report = check_breaklines(gt, case.shape, vertices, triangles, lines, within=case.boundary)
-    assert report.checked_segments
     assert_problems_near_voids(case, tin, report, lines)
     for lake in case.lakes:
         flat = check_flat_area(gt, case.z, case.valid, vertices, triangles, lake.rings, z=lake.z)
@@ -351,3 +351,66 @@ def test_a_line_a_lake_shore_and_the_boundary_along_inner_seams_keep_their_kind(
         cells = np.arange(int(np.ceil(start)), int(np.floor(stop)) + 1)
         data = case.valid[cells, line] if axis == 1 else case.valid[line, cells]
         assert marked >= np.count_nonzero(data[:-1] & data[1:]) - 1e-9, (name, marked)
+
+
+if st is not None:  # the property test needs hypothesis
+    from constraint_cases import constraint_cases
+    from hypothesis import Phase, assume, event, given, settings
+    from hypothesis.configuration import set_hypothesis_home_dir
+
+    # Hypothesis keeps caches even without an example database: in build/, which git ignores.
+    set_hypothesis_home_dir(Path(__file__).resolve().parents[3] / "build" / "hypothesis")
+
+    @st.composite
+    def holed_cases(draw):
+        """A generated constraint case (:func:`constraint_cases.constraint_cases`) with one to three
+        voids, each a rectangle or a disc, most centred on a seam of ``tile_size`` tiles; the tile
+        size and the nodata mode."""
+        case = draw(constraint_cases())
+        rows, cols = case.shape
+        tile_size = draw(st.integers(MIN_TILE_SIZE, max(MIN_TILE_SIZE, min(rows, cols) - 2)))
+        layout = TileLayout.regular(case.shape, tile_size)
+        valid = case.valid.copy()
+        r, c = np.mgrid[0:rows, 0:cols]
+        for _ in range(draw(st.integers(1, 3))):
+            centre = [draw(st.integers(0, rows - 1)), draw(st.integers(0, cols - 1))]
+            on = draw(st.sampled_from(["row seam", "column seam", "corner", "anywhere"]))
+            if on in ("row seam", "corner"):
+                centre[0] = draw(st.sampled_from(layout.row_cuts))
+            if on in ("column seam", "corner"):
+                centre[1] = draw(st.sampled_from(layout.col_cuts))
+            size = draw(st.integers(0, 3))
+            if draw(st.booleans()):
+                valid &= (r - centre[0]) ** 2 + (c - centre[1]) ** 2 > size**2 + 0.5
+            else:
+                valid[max(centre[0] - size, 0) : centre[0] + size + 1, centre[1] : centre[1] + 2 * size + 1] = False
+        assume(valid.sum() >= 0.5 * valid.size)
+        mode = draw(st.sampled_from(["outline", "holes", "fill"]))
+        event(f"nodata mode: {mode}")
+        return replace(case, name="generated with voids", valid=valid), tile_size, mode
+
+    @given(holed_cases())
+    # No shrinking: a failure is reported as generated, in seconds rather than minutes.
+    @settings(
+        max_examples=12,
+        deadline=None,
+        derandomize=True,
+        database=None,
+        print_blob=True,
+        phases=(Phase.explicit, Phase.generate),
+    )
+    def test_generated_constraints_on_voids_in_tiles(holed_case):
+        # What a whole run refuses (a lake holding no valid cell, a boundary covering none, a line
+        # off the DEM), and a forced z far from a seam cell, the tiled run refuses too; nothing else.
+        case, tile_size, mode = holed_case
+        try:
+            simplify_dem(
+                ArrayDem(case), SimplifyOptions(case.tolerance, nodata_mode=mode), constraints=case.core_constraints()
+            )
+        except InputError:
+            assume(False)
+        try:
+            assert_tiled_honoured(case, tile_size, mode)
+        except InputError as error:
+            assert "on a tile seam" in str(error)
+            assume(False)

@@ -5,8 +5,8 @@ in the tiled-runs bench).
 
 Run from the repository root (``make bench BENCHES=terrain_tiles``)::
 
-    .venv/bin/python bench/bench_terrain_tiles.py              # the DEMs below and the 12 000² DEM (7 min)
-    .venv/bin/python bench/bench_terrain_tiles.py --skip-large  # the small DEMs only (a minute)
+    .venv/bin/python bench/bench_terrain_tiles.py              # the DEMs below and the 12 000² DEM
+    .venv/bin/python bench/bench_terrain_tiles.py --skip-large  # the small DEMs only (minutes)
     .venv/bin/python bench/bench_terrain_tiles.py --large-max-zoom 13   # the 12 000² DEM to a lower level
     .venv/bin/python bench/bench_terrain_tiles.py --skip-large --only landlab_srtm_frontrange_CO  # one DEM
 

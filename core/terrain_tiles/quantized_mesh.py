@@ -178,7 +178,8 @@ def z_order(tile):
     """``tile`` with its triangles sorted along the Z-order (Morton) curve of their centroids in
     ``u, v``: neighbours come one after the other, and so do the vertices they first use (see
     :func:`first_use_order`), which keeps the deltas small and repeated for gzip.  The engine's
-    triangles come in the order it refined them: the Front Range pyramid is a third smaller so."""
+    triangles come in the order it refined them: so the Front Range's largest tiles are a third
+    smaller, its pyramid a fifth."""
     sums = tile.u[tile.triangles].astype(np.int64).sum(axis=1), tile.v[tile.triangles].astype(np.int64).sum(axis=1)
     code = np.zeros(len(tile.triangles), np.int64)
     for bit in range(CENTROID_BITS):

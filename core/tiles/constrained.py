@@ -310,15 +310,24 @@ def seam_vertices(segment, grid, graph, domain, inner, tolerance):
         if at_node.any():
             node_z[end] = float(point_z[at_node][0])
     coverable = domain.coverable[cells_r, cells_c]
+    lo, hi = centre - margin, centre + margin
+    sampled = _forced_along(segment, grid, graph)
+    held = ~np.isnan(sampled)
+    far = held & counted & (np.abs(sampled - line_z) > tolerance)
+    if far.any():
+        k = int(np.flatnonzero(far)[0])
+        row, col = int(cells_r[k]), int(cells_c[k])
+        raise InputError(
+            f"a hard line along a tile seam has z {sampled[k]:g} at row {row}, column {col}, farther than "
+            f"ε = {tolerance:g} from the DEM ({z[row, col]:g}): correct the line's Z, or leave it without Z to take "
+            "the DEM's"
+        )
+    # Where a line forces z at a cell the profile's interval takes it in: nothing is measured
+    # there but at counted cells, where it is within ε (rounding kept inside the interval).
+    sampled[held & counted] = np.clip(sampled[held & counted], lo[held & counted], hi[held & counted])
+    lo[held], hi[held] = np.minimum(lo[held], sampled[held]), np.maximum(hi[held], sampled[held])
     px, vertex_z = run_profiles(
-        centre - margin,
-        centre + margin,
-        line_valid & ~in_lake,
-        coverable,
-        node_z,
-        along[forced],
-        point_z[forced],
-        sampled=_forced_along(segment, grid, graph),
+        lo, hi, line_valid & ~in_lake, coverable, node_z, along[forced], point_z[forced], sampled=sampled
     )
     is_cell = px == np.rint(px)
     sides = []
@@ -376,7 +385,8 @@ def seam_vertices(segment, grid, graph, domain, inner, tolerance):
         if along_u
         else zip([LATTICE * segment.line] * len(lattice), lattice.tolist())
     )
-    return cells, dict(zip(keys, np.interp(along, px, vertex_z).tolist())), edges
+    on_profile = np.where(forced, point_z, np.interp(along, px, vertex_z))
+    return cells, dict(zip(keys, on_profile.tolist())), edges
 
 
 def _forced_along(segment, grid, graph):
@@ -405,11 +415,16 @@ def _forced_along(segment, grid, graph):
     return forced
 
 
-def tile_graph(graph, tile, seam_points):
+def tile_graph(graph, tile, seam_points, side_cells):
     """``graph`` restricted to ``tile``, in the tile's coordinates (step 3 of the module
     docstring): its segments with both ends in the tile's closed rectangle (no segment crosses a
     seam, so that is exact) and every ring segment, its side cells not counted, and its free
-    points on the sides at the seams' z ``seam_points``."""
+    points on the sides at the seams' z ``seam_points``.
+
+    A graph point on a side that no segment of the tile ends at (a line ending on the seam from
+    the other side) gets a soft helper segment along the side to the point or cell vertex
+    ``side_cells`` before it, so that the tile has it as a vertex wherever it holds the seam
+    there, as the other tile has."""
     (r0, r1), (c0, c1) = tile.rows, tile.cols
     u0, v0 = LATTICE * c0, LATTICE * r0
     inside = (graph.u >= u0) & (graph.u <= LATTICE * c1) & (graph.v >= v0) & (graph.v <= LATTICE * r1)
@@ -429,18 +444,60 @@ def tile_graph(graph, tile, seam_points):
     counted = graph.counted[r0 : r1 + 1, c0 : c1 + 1].copy()
     counted[[0, -1], :] = False
     counted[:, [0, -1]] = False
+    segments, kind, feature = index[segments], graph.kind[mine], graph.feature[mine]
+    z_from_dem = graph.z_from_dem[mine]
+    u, v, z, helpers = _side_helpers(tile, u, v, z, seam_points, side_cells)
+    if len(helpers):
+        segments = np.concatenate([segments, helpers])
+        kind = np.concatenate([kind, np.full(len(helpers), SOFT, dtype=np.uint8)])
+        feature = np.concatenate([feature, np.full(len(helpers), SEAM_FEATURE, dtype=np.int64)])
+        z_from_dem = np.concatenate([z_from_dem, np.zeros(len(helpers), dtype=bool)])
     return ConstraintGraph(
         u=u - u0,
         v=v - v0,
         z=z,
-        segments=index[segments],
-        kind=graph.kind[mine],
-        feature=graph.feature[mine],
-        z_from_dem=graph.z_from_dem[mine],
+        segments=segments,
+        kind=kind,
+        feature=feature,
+        z_from_dem=z_from_dem,
         counted=counted,
         flat_cells=graph.flat_cells[r0 : r1 + 1, c0 : c1 + 1].copy(),
         flat_z=graph.flat_z,
     )
+
+
+def _side_helpers(tile, u, v, z, seam_points, side_cells):
+    """The points ``u, v, z`` (global lattice) with the side points of ``tile`` they lack and the
+    cell vertices those need, and the helper segments of :func:`tile_graph` (point ids)."""
+    (r0, r1), (c0, c1) = tile.rows, tile.cols
+    known = {(int(a), int(b)): k for k, (a, b) in enumerate(zip(u.tolist(), v.tolist()))}
+    cells = {(LATTICE * c, LATTICE * r): seam_z for (r, c), seam_z in side_cells.items()}
+    u, v, z, helpers = list(u), list(v), list(z), []
+
+    def point(key, value):
+        if key not in known:
+            known[key] = len(u)
+            u.append(key[0])
+            v.append(key[1])
+            z.append(value)
+        return known[key]
+
+    lacking = [
+        key
+        for key in seam_points
+        if key not in known
+        and key not in cells
+        and LATTICE * c0 <= key[0] <= LATTICE * c1
+        and LATTICE * r0 <= key[1] <= LATTICE * r1
+        and (key[0] in (LATTICE * c0, LATTICE * c1) or key[1] in (LATTICE * r0, LATTICE * r1))
+    ]
+    for key in lacking:
+        axis = 0 if key[1] in (LATTICE * r0, LATTICE * r1) else 1  # 0: along a row
+        on_line = [p for p in list(known) + list(cells) if p[1 - axis] == key[1 - axis] and p[axis] < key[axis]]
+        before = max(on_line, key=lambda p: p[axis])
+        helpers.append((point(key, seam_points[key]), point(before, cells.get(before, np.nan))))
+    helpers = np.array(helpers, dtype=np.int64).reshape(-1, 2)
+    return np.array(u, dtype=np.int64), np.array(v, dtype=np.int64), np.array(z, dtype=np.float64), helpers
 
 
 @dataclass(frozen=True)
@@ -500,7 +557,11 @@ def _task(tile, grid, graph, domain, seam_cells, seam_points, held, options, geo
         grid.z[window].copy(), grid.valid[window].copy(), (x0 + c0 * dx, dx, 0.0, y0 + r0 * dy, 0.0, dy)
     )
     return ConformTileTask(
-        tile_task, tile_grid, domain.coverable[window].copy(), refined_z, tile_graph(graph, tile, seam_points)
+        tile_task,
+        tile_grid,
+        domain.coverable[window].copy(),
+        refined_z,
+        tile_graph(graph, tile, seam_points, {cell: seam_cells[cell] for cell in on_side}),
     )
 
 
@@ -592,7 +653,7 @@ def conform_tile(task, is_cancelled=None, progress=None):
         v=v + LATTICE * r0,
         z=out.vertices[:, 2].copy(),
         triangles=out.triangles.copy(),
-        constrained=out.triangle_constrained.astype(np.int64),
+        constrained=_unmark_helpers(out.triangles, out.triangle_constrained, u, v, task.graph),
         aside_rows=aside_rows + r0,
         aside_cols=aside_cols + c0,
     )
@@ -620,6 +681,27 @@ def join_tiles(parts):
     rank[order] = np.arange(len(order))
     constrained = np.concatenate([part.constrained for part in parts])
     return u[first][order], v[first][order], z[first][order], rank[triangles].reshape(-1, 3), constrained
+
+
+def _unmark_helpers(triangles, constrained, u, v, graph):
+    """The constrained-edge bits ``constrained`` of ``triangles`` (vertices at lattice ``u, v``)
+    with those cleared whose edge lies on a side helper segment of ``graph`` (:func:`tile_graph`):
+    no constraint of the user's."""
+    bits = constrained.astype(np.int64)
+    helpers = graph.segments[_is_helper(graph.feature)]
+    if not len(helpers):
+        return bits
+    ax, ay = graph.u[helpers[:, 0]][None], graph.v[helpers[:, 0]][None]
+    bx, by = graph.u[helpers[:, 1]][None], graph.v[helpers[:, 1]][None]
+    for k in range(3):
+        p, q = triangles[:, k], triangles[:, (k + 1) % 3]
+        on_helper = np.ones((len(triangles), len(helpers)), dtype=bool)
+        for end in (p, q):
+            px, py = u[end][:, None], v[end][:, None]
+            collinear = (bx - ax) * (py - ay) - (by - ay) * (px - ax) == 0
+            on_helper &= collinear & ((px - ax) * (px - bx) + (py - ay) * (py - by) <= 0)
+        bits[on_helper.any(axis=1)] &= ~(1 << k)
+    return bits
 
 
 def _with_lone_seam_vertices(u, v, z, seam_cells, counted):

@@ -89,6 +89,9 @@ def profile_vertices(x, lo, hi, fixed_start=None, fixed_end=None, sampled=None):
         # Both ends fixed and nothing between (a seam across a void in fill mode): the line
         # through them; the reach of a point to a point has no area and rounding may empty it.
         return np.array([0, 1], np.int64), np.array([lo[0], lo[1]])
+    if np.all(hi == lo):
+        # Every position fixed (constraint points and nodes only): all of them, for the same reason.
+        return np.arange(n, dtype=np.int64), lo.copy()
     slack = FIXED_SLACK * max(float(np.max(hi - lo)), 1e-300)
     xs, los, his = x.tolist(), (lo - slack).tolist(), (hi + slack).tolist()
     steepest = (max(his) - min(los)) / float(np.min(np.diff(x))) + 1.0

@@ -18,6 +18,7 @@ from constraint_checks import (
     assert_boundary_followed,
     assert_breaklines_honoured,
     assert_flat,
+    check_boundary,
     check_breaklines,
     check_flat_area,
     counted_error,
@@ -151,11 +152,24 @@ def assert_tiled_honoured(case, tile_size, nodata_mode="outline", method="optimi
             assert_flat(gt, case.z, case.valid, vertices, triangles, lake.rings, z=lake.z)
     else:
         assert_honoured_beside_voids(case, tin)
-    if case.boundary:
+    if case.boundary and (nodata_mode == "fill" or case.valid.all()):
         reference = simplify_dem(ArrayDem(case), SimplifyOptions(case.tolerance, **modes)).tin
         assert_boundary_followed(
             gt, case.shape, vertices, triangles, case.boundary, reference.vertices, reference.triangles
         )
+    elif case.boundary:
+        # Beside voids the tiles' outline differs from a whole run's: no triangle outside the
+        # boundary, at most its area within the DEM's extent (a filled run's TIN covers it all),
+        # and no edge crossing it away from voids; the counted cells' coverage is checked below.
+        reference = simplify_dem(ArrayDem(case), SimplifyOptions(case.tolerance, nodata_mode="fill")).tin
+        report = check_boundary(
+            gt, case.shape, vertices, triangles, case.boundary, reference.vertices, reference.triangles
+        )
+        assert not len(report.outside) and report.area_covered <= report.area_expected + report.area_tolerance, (
+            report.problems()
+        )
+        rings = [ring for polygon in case.boundary for ring in polygon]
+        assert_problems_near_voids(case, tin, report.outline, rings, closed=True)
     error = counted_error(
         gt, case.z, case.valid, vertices, triangles, [lake.rings for lake in case.lakes], case.boundary
     )

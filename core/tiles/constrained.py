@@ -31,6 +31,7 @@ nodata mode.  The steps, and why the TIN conforms:
 
 from contextlib import ExitStack
 from dataclasses import dataclass, replace
+from types import SimpleNamespace
 
 import numpy as np
 from scipy import ndimage
@@ -50,6 +51,7 @@ from ..constraints.lines import (
     dem_z_at,
 )
 from ..errors import InputError, InternalError, check_cancelled
+from ..patches.cdt import delaunay
 from ..sampling import DemGrid, cell_centres
 from ..slope import slope_aspect
 from ..tin.domain import coverable_cells, covers_valid_cells_only, filled_elevations
@@ -446,7 +448,9 @@ def tile_graph(graph, tile, seam_points, side_cells):
     counted[:, [0, -1]] = False
     segments, kind, feature = index[segments], graph.kind[mine], graph.feature[mine]
     z_from_dem = graph.z_from_dem[mine]
-    u, v, z, helpers = _side_helpers(tile, u, v, z, seam_points, side_cells)
+    own = graph.segments[inside[graph.segments].all(axis=1)].ravel()
+    own_points = set(zip(graph.u[own].tolist(), graph.v[own].tolist()))
+    u, v, z, helpers = _side_helpers(tile, u, v, z, seam_points, side_cells, own_points)
     if len(helpers):
         segments = np.concatenate([segments, helpers])
         kind = np.concatenate([kind, np.full(len(helpers), SOFT, dtype=np.uint8)])
@@ -466,9 +470,11 @@ def tile_graph(graph, tile, seam_points, side_cells):
     )
 
 
-def _side_helpers(tile, u, v, z, seam_points, side_cells):
+def _side_helpers(tile, u, v, z, seam_points, side_cells, own_points):
     """The points ``u, v, z`` (global lattice) with the side points of ``tile`` they lack and the
-    cell vertices those need, and the helper segments of :func:`tile_graph` (point ids)."""
+    cell vertices those need, and the helper segments of :func:`tile_graph` (point ids) of the
+    side points that no segment inside the tile ends at (``own_points``: those that do; the
+    rings' segments of other tiles reach no side point inside the tile's TIN)."""
     (r0, r1), (c0, c1) = tile.rows, tile.cols
     known = {(int(a), int(b)): k for k, (a, b) in enumerate(zip(u.tolist(), v.tolist()))}
     cells = {(LATTICE * c, LATTICE * r): seam_z for (r, c), seam_z in side_cells.items()}
@@ -485,7 +491,7 @@ def _side_helpers(tile, u, v, z, seam_points, side_cells):
     lacking = [
         key
         for key in seam_points
-        if key not in known
+        if key not in own_points
         and key not in cells
         and LATTICE * c0 <= key[0] <= LATTICE * c1
         and LATTICE * r0 <= key[1] <= LATTICE * r1
@@ -589,20 +595,25 @@ def conform_tile(task, is_cancelled=None, progress=None):
     unconstrained tile's last attempt pins them), so that they hold a triangle next to voids."""
     tile_task, grid = task.tile_task, task.grid
     (r0, _), (c0, _) = tile_task.tile.rows, tile_task.tile.cols
-    samples = grid
-    if not grid.valid.any():
-        if tile_task.nodata_mode != "fill":
-            # Nothing to cover, no seam edge to hold: no triangle.
-            empty = np.zeros(0, dtype=np.int64)
-            return ConformedTile(empty, empty, np.zeros(0), np.zeros((0, 3), np.int64), empty, empty, empty)
-        # Filled, nothing to measure: the conforming stage takes the elevations the tile was
-        # refined against as its samples (it needs some for its rounding margin); none counts.
-        samples = DemGrid(task.refined_z, np.ones(grid.shape, dtype=bool), grid.geotransform)
     rows, cols = tile_task.boundary_rows - r0, tile_task.boundary_cols - c0
-    supported = np.ones(len(tile_task.edges), dtype=bool)
-    refinement, _ = _refine(
-        tile_task, task.refined_z, grid.valid, task.coverable, rows, cols, supported, is_cancelled, progress
-    )
+    samples = grid
+    if grid.valid.any():
+        supported = np.ones(len(tile_task.edges), dtype=bool)
+        refinement, _ = _refine(
+            tile_task, task.refined_z, grid.valid, task.coverable, rows, cols, supported, is_cancelled, progress
+        )
+    elif tile_task.nodata_mode == "fill":
+        # Nothing to measure: the seams' triangulation as it is (as an unconstrained tile's), and
+        # the conforming stage takes the elevations the tile was refined against as its samples
+        # (it needs some for its rounding margin); none counts.
+        refinement = SimpleNamespace(
+            rows=rows, cols=cols, vertex_z=tile_task.boundary_z, triangles=delaunay(cols, rows)[0], converged=True
+        )
+        samples = DemGrid(task.refined_z, np.ones(grid.shape, dtype=bool), grid.geotransform)
+    else:
+        # Nothing to cover, no seam edge to hold: no triangle.
+        empty = np.zeros(0, dtype=np.int64)
+        return ConformedTile(empty, empty, np.zeros(0), np.zeros((0, 3), np.int64), empty, empty, empty)
     m = len(refinement.triangles)
     # Side vertices of no triangle (a one-cell strip of valid cells along a seam, where triangles
     # cover valid cells only) are left out: the seams keep them (_with_lone_seam_vertices), and

@@ -153,7 +153,9 @@ def _constraints():
 def test_constraints_are_refused_on_a_run_tiled_for_memory_or_dask_before_the_source_is_read(
     dem, options, available, reason
 ):
-    with pytest.raises(InputError, match=f"need the whole raster in memory.*{reason}.*DASK_SCHEDULER.*MEMORY_LIMIT"):
+    with pytest.raises(
+        InputError, match=f"need the whole raster in memory.*{reason}.*Dask scheduler empty.*memory limit"
+    ):
         simplify_dem(Untileable(RasterSource.open(dem)), options, constraints=_constraints(), available_bytes=available)
 
 

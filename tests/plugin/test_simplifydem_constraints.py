@@ -555,7 +555,7 @@ def test_constraints_on_a_tiled_run_are_refused_before_any_output_unless_it_is_t
     layer = memory_layer("LineString", [line_wkt()])
     output = tmp_path / "tin.gpkg"
 
-    with pytest.raises(QgsProcessingException, match="need the whole raster in memory.*give no DASK_SCHEDULER"):
+    with pytest.raises(QgsProcessingException, match="need the whole raster in memory.*leave the Dask scheduler empty"):
         simplify(run, dem, output, BREAKLINES=layer, TILE_SIZE=32, DASK_SCHEDULER="tcp://127.0.0.1:1")
     assert not output.exists()
 

@@ -9,6 +9,7 @@ Run from the repository root (``make bench BENCHES=terrain_tiles``)::
     .venv/bin/python bench/bench_terrain_tiles.py --skip-large  # the small DEMs only (minutes)
     .venv/bin/python bench/bench_terrain_tiles.py --large-max-zoom 13   # the 12 000² DEM to a lower level
     .venv/bin/python bench/bench_terrain_tiles.py --skip-large --only landlab_srtm_frontrange_CO  # one DEM
+    .venv/bin/python bench/bench_terrain_tiles.py --skip-large --workers 1  # in one process
 
 Each DEM (a bundled one and a few shared ones, ε = 1 % of relief, levels 0 to the default
 MAX_ZOOM) is written by a fresh ``python -m dem_simplifier.core.cli tiles`` process; the peak
@@ -363,6 +364,7 @@ def main():
     parser.add_argument("--large-max-zoom", type=int, help="MAX_ZOOM of the large DEM (default: its default level)")
     parser.add_argument("--skip-large-grid", action="store_true", help="no naive-grid comparison on the large DEM")
     parser.add_argument("--cache", type=Path, default=bench_huge.default_cache(), help="folder of the large DEM")
+    parser.add_argument("--workers", type=int, help="the command's worker processes (default: its own, every core)")
     options = parser.parse_args()
     import_checkout("")
     bench_tin, _ = bench_tiles.import_project()
@@ -393,10 +395,11 @@ def main():
         details.append(f"{options.large_size:,}² DEM {origin}: {dem}")
         name = f"{options.large_size:,}² (MEMORY_LIMIT={MEMORY_LIMIT})"
         runs.append((dem, name, dem_relief, extra, not options.skip_large_grid))
+    workers = [] if options.workers is None else [f"--workers={options.workers}"]
     for dem, name, dem_relief, extra, compare in runs:
         tolerance = TOLERANCE_SHARE * dem_relief
         out = WORK / f"{Path(dem).stem}_pyramid"
-        run = run_cli([dem, "-e", tolerance, "-o", out, *extra])
+        run = run_cli([dem, "-e", tolerance, "-o", out, *extra, *workers])
         levels = compare_with_grid(dem, out, bench_tin) if compare else None
         all_levels = total(levels) if levels else None
         layer = json.loads((out / "layer.json").read_text(encoding="utf-8"))

@@ -11,7 +11,7 @@ Levels are made from ``max_zoom`` down to ``min_zoom`` (the deepest first), each
    one engine tile per terrain tile, or, on the coarser levels, 7 × 7 or 31 × 31 of them (217 =
    7 · 31), so that the tile boundaries are engine seams: two neighbouring tiles have exactly the
    same border vertices, at the same heights, and the engine's memory limit, workers and
-   independent checks apply as for ``simplifydem``;
+   independent checks apply as for ``simplifydem``; the levels share one pool of workers;
 3. the tolerance given to the engine is the level's error less half the height quantum; the
    Earth's curvature is left to step 4.  Cesium draws each triangle flat between its vertices in
    3-D (ECEF), so a triangle spanning θ of arc sits up to about R·θ²/8 under the heights the
@@ -100,7 +100,7 @@ from ..errors import InputError, InternalError, OutputError, check_cancelled
 from ..hints import IsCancelled, PathArg, Progress
 from ..outputs import atomic_folder
 from ..sampling import BYTES_PER_CELL, gdal_call, grid_positions, open_raster
-from ..tiles.raster_tin import PROCESS_BYTES, plan_tiles, raster_to_tin
+from ..tiles.raster_tin import PROCESS_BYTES, _pool, plan_tiles, raster_to_tin
 from ..tiles.source import RasterSource, bounded_gdal_cache
 from ..tin.evaluate import tin_at_cells
 from .quantized_mesh import QuantizedTile, encode_tile, geodetic_to_ecef, geodetic_up
@@ -334,6 +334,7 @@ def write_pyramid(
     with (
         atomic_folder(folder, _replaces_a_pyramid) as staging,
         tempfile.TemporaryDirectory(prefix=".levels.", dir=staging.folder) as work,
+        _SharedWorkers(options) as level_workers,
     ):
         files = _TileFiles(staging.path, normals, metadata, max_zoom)
         source_vrt = dem.band_vrt(os.path.join(work, "source.vrt"))
@@ -350,6 +351,7 @@ def write_pyramid(
                 options,
                 files,
                 work,
+                level_workers,
                 level_progress,
                 is_cancelled,
             )
@@ -612,9 +614,39 @@ class _HeightQuantizer:
         return (1.0 - t) * self.low + t * self.high
 
 
-def _write_level(source_vrt, dem, tiles, error, heights, options, files, work, progress, is_cancelled):
-    """Reproject, simplify and write one level, then, on the ellipsoid, its tiles that are parents
-    of the deeper level's but that the DEM gave no triangle; its :class:`LevelResult`."""
+class _SharedWorkers:
+    """The worker pool every level's engine run uses, opened by the first level with tasks for
+    more than one worker and closed when the pyramid is written, fails or is cancelled: a local
+    worker takes seconds to start (a fresh interpreter importing NumPy, GDAL and numba), a pool a
+    level cost more than most levels' tasks."""
+
+    def __init__(self, options):
+        self.options, self.pool = options, None
+
+    def __enter__(self):
+        return self
+
+    def __exit__(self, *exc_info):
+        if self.pool is not None:
+            self.pool.close()
+            self.pool = None
+
+    def for_level(self, shape, tile_size):
+        """The pool for a level of ``shape`` samples in engine tiles of ``tile_size``; None where
+        one worker does (the engine runs its tasks in this process)."""
+        options = self.options
+        count = plan_tiles(shape, options.memory_limit, tile_size, options.workers, bool(options.scheduler))[1]
+        if count == 1 and not options.scheduler:
+            return None
+        if self.pool is None:
+            self.pool = _pool(options.scheduler or None, options.workers or os.cpu_count() or 1)
+        return self.pool
+
+
+def _write_level(source_vrt, dem, tiles, error, heights, options, files, work, workers, progress, is_cancelled):
+    """Reproject, simplify (on ``workers``, :class:`_SharedWorkers`) and write one level, then, on
+    the ellipsoid, its tiles that are parents of the deeper level's but that the DEM gave no
+    triangle; its :class:`LevelResult`."""
     raster = _reproject(source_vrt, dem, tiles, os.path.join(work, f"level_{tiles.level}.tif"), is_cancelled)
     level_source = RasterSource.open(raster)
     level_options = SimplifyOptions(
@@ -636,6 +668,7 @@ def _write_level(source_vrt, dem, tiles, error, heights, options, files, work, p
                 level_source,
                 level_options,
                 sinks=[writer],
+                pool=workers.for_level(level_source.shape, level_options.tile_size),
                 geographic=True,
                 progress=progress,
                 is_cancelled=is_cancelled,

@@ -272,6 +272,7 @@ def raster_to_tin(
     *,
     sinks=(),
     client=None,
+    pool=None,
     geographic=False,
     progress=None,
     is_cancelled=None,
@@ -280,14 +281,17 @@ def raster_to_tin(
     """:func:`simplify_raster` of a ``RasterSource``, with its options as one validated
     :class:`..dem_options.SimplifyOptions` that a tiled run can make (see
     :func:`..dem_options.check_tiled`), streamed to ``sinks``; ``client``, a Dask client, runs the
-    tiles instead of ``options.scheduler``."""
+    tiles instead of ``options.scheduler``.  ``pool``, workers of :mod:`.workers` the caller
+    opened (see :func:`_pool`), runs them instead, and is left open: a caller with several runs
+    starts its worker processes once."""
     client = client if client is not None else options.scheduler or None
-    layout, n_workers = _layout(
-        source.shape, options.memory_limit, options.tile_size, options.workers, on_dask=client is not None
-    )
+    on_dask = isinstance(pool, DaskWorkers) if pool is not None else client is not None
+    layout, n_workers = _layout(source.shape, options.memory_limit, options.tile_size, options.workers, on_dask)
     source.check_readable()
     with terminate_as_cancel() as terminated:
-        pool = _pool(client, n_workers)
+        owned = pool is None
+        if owned:
+            pool = _pool(client, n_workers)
         try:
             work = estimate_work(layout, pool.count, options.max_hours)
             if log is not None:
@@ -301,7 +305,8 @@ def raster_to_tin(
                 entered = [stack.enter_context(sink) for sink in sinks]
                 return run.run(pool, entered)
         finally:
-            pool.close()
+            if owned:
+                pool.close()
 
 
 def _either(is_cancelled, terminated):
@@ -312,6 +317,9 @@ def _either(is_cancelled, terminated):
 
 
 def _pool(client, count):
+    """Workers for ``count`` tasks at a time: this process for 1, else local processes; on the
+    Dask cluster of ``client`` (a ``distributed.Client`` or a scheduler's address) when given.
+    The caller closes them."""
     if client is None:
         return SerialWorkers() if count == 1 else ProcessWorkers(count)
     if isinstance(client, str):

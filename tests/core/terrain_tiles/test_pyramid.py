@@ -376,10 +376,34 @@ def test_a_cancelled_run_leaves_the_old_pyramid(tmp_path):
     assert not (folder / "8").exists()
 
 
-def test_worker_processes_write_the_same_pyramid_with_progress(tmp_path):
+@pytest.fixture
+def process_pools(monkeypatch):
+    """The local worker pools the engine opens, each with whether it was closed."""
+    from dem_simplifier.core.tiles import raster_tin
+
+    pools = []
+
+    class Recorded(raster_tin.ProcessWorkers):
+        def __init__(self, count):
+            super().__init__(count)
+            self.closed = False
+            pools.append(self)
+
+        def close(self):
+            super().close()
+            self.closed = True
+
+    monkeypatch.setattr(raster_tin, "ProcessWorkers", Recorded)
+    return pools
+
+
+def test_worker_processes_write_the_same_pyramid_with_progress(tmp_path, process_pools):
     alone, pooled, percents = tmp_path / "alone", tmp_path / "pooled", []
     write_pyramid(FRONT_RANGE, alone, 20, min_zoom=8, max_zoom=10, workers=1)
+    assert process_pools == []
     write_pyramid(FRONT_RANGE, pooled, 20, min_zoom=8, max_zoom=10, workers=2, progress=percents.append)
+    # Levels 8-10 each run several engine tasks, all on one pool, closed at the end.
+    assert [(pool.count, pool.closed) for pool in process_pools] == [(2, True)]
     files = sorted(p.relative_to(alone) for p in alone.rglob("*") if p.is_file())
     assert files == sorted(p.relative_to(pooled) for p in pooled.rglob("*") if p.is_file())
     for name in files:
@@ -389,6 +413,22 @@ def test_worker_processes_write_the_same_pyramid_with_progress(tmp_path):
     layer, tiles = read_pyramid(alone)
     assert {key[0] for key in assert_ancestors_written(layer, tiles, 8)} == set(range(8))
     assert all(layer["available"])
+
+
+def test_a_cancelled_run_closes_its_worker_processes(tmp_path, process_pools):
+    # Cancelled once the pool is open: while its first tasks run.
+    with pytest.raises(Cancelled):
+        write_pyramid(
+            FRONT_RANGE,
+            tmp_path / "tiles",
+            20,
+            min_zoom=8,
+            max_zoom=10,
+            workers=2,
+            is_cancelled=lambda: bool(process_pools),
+        )
+    assert [pool.closed for pool in process_pools] == [True]
+    assert list(tmp_path.iterdir()) == []
 
 
 def test_a_scaled_band_with_nodata_makes_the_pyramid_of_its_values(tmp_path):

@@ -63,13 +63,32 @@ class FlipMesh:
         at = np.zeros(len(self.x), dtype=np.int64)
         at[np.asarray(triangles).ravel()] = np.repeat(np.arange(len(self.tri)), 3)
         self.at = at.tolist()
+        # Hull edges at each vertex: two where its triangles form one fan, more at a pinch (fans
+        # meeting only at the vertex, as over voids).  Flips keep the hull, so this holds.
+        corners = np.asarray(triangles).reshape(-1, 3)
+        on_hull = np.asarray(neighbours).reshape(-1, 3) < 0
+        ends = np.concatenate([corners[on_hull], corners[:, [1, 2, 0]][on_hull]])
+        self.pinched = (np.bincount(ends, minlength=len(self.x)) > 2).tolist()
 
     def orient(self, a, b, c):
         return _orient(self.x, self.y, a, b, c)
 
     def around(self, a):
-        """The triangles at vertex ``a``, counter-clockwise, starting anywhere."""
-        start = t = self.at[a]
+        """The triangles at vertex ``a``: each fan counter-clockwise, starting anywhere."""
+        seen = self._fan(a, self.at[a])
+        if self.pinched[a]:
+            # The fan walk stops at the hull; the other fans only a scan finds.
+            found = set(seen)
+            for t, corners in enumerate(self.tri):
+                if a in corners and t not in found:
+                    fan = self._fan(a, t)
+                    found.update(fan)
+                    seen += fan
+        return seen
+
+    def _fan(self, a, start):
+        """The fan of triangles at vertex ``a`` that holds triangle ``start``, counter-clockwise."""
+        t = start
         seen = []
         # Rotate counter-clockwise: across the edge entering a; on the hull, go back the other way.
         while True:

@@ -23,72 +23,89 @@ def _far(z, valid, cell, low, high, threshold):
 
 
 @jit
-def outside_link_range(z, valid, ncols, cols, rows, corners, vertex_z, fit_key, fit_cell, vertices, threshold):
-    """:func:`.decimation._outside_link_range` of ``vertices`` with their whole stars: ``z``
-    and ``valid`` flat (``valid`` empty when every cell is), ``corners`` every triangle's vertex
-    ids, ``fit_key, fit_cell`` the cached worst distance and cell of each triangle.
-
-    Two passes over the triangles in storage order find each star's link range, then test its
-    cells; following the stars instead would wait for memory at every triangle.
-    """
-    index = np.full(cols.size, -1, np.int64)
-    index[vertices] = np.arange(vertices.size)
-    high = np.full(vertices.size, -np.inf)
-    low = np.full(vertices.size, np.inf)
-    for t in range(corners.shape[0]):
-        for c in range(3):
-            k = index[corners[t, c]]
-            if k >= 0:
-                for other in (corners[t, (c + 1) % 3], corners[t, (c + 2) % 3]):
-                    high[k] = max(high[k], vertex_z[other])
-                    low[k] = min(low[k], vertex_z[other])
+def outside_link_range(
+    z, valid, ncols, cols, rows, corners, vertex_z, fit_key, fit_cell, vertices, owner, triangle, threshold
+):
+    """:func:`.decimation._outside_link_range` of ``vertices`` with their stars as ``owner,
+    triangle`` pairs (by owner): ``z`` and ``valid`` flat (``valid`` empty when every cell is),
+    ``corners`` every triangle's vertex ids, ``fit_key, fit_cell`` the cached worst distance and
+    cell of each triangle."""
     hopeless = np.zeros(vertices.size, np.bool_)
-    for t in range(corners.shape[0]):
-        if fit_key[t] < 0:
-            continue
-        for c in range(3):
-            k = index[corners[t, c]]
-            if k >= 0 and _far(z, valid, fit_cell[t], low[k], high[k], threshold):
-                hopeless[k] = True
-    for k in range(vertices.size):
+    first = 0
+    while first < owner.size:
+        k, stop = owner[first], first
+        while stop < owner.size and owner[stop] == k:
+            stop += 1
+        high, low = -np.inf, np.inf
+        for q in range(first, stop):
+            for c in range(3):
+                other = corners[triangle[q], c]
+                if other != vertices[k]:
+                    high = max(high, vertex_z[other])
+                    low = min(low, vertex_z[other])
         own = rows[vertices[k]] * ncols + cols[vertices[k]]
-        if _far(z, valid, own, low[k], high[k], threshold):
-            hopeless[k] = True
+        far = _far(z, valid, own, low, high, threshold)
+        for q in range(first, stop):
+            if far:
+                break
+            t = triangle[q]
+            far = fit_key[t] >= 0 and _far(z, valid, fit_cell[t], low, high, threshold)
+        hopeless[k] = far
+        first = stop
     return hopeless
 
 
 @jit
-def _spoils_hole(z, ncols, cols, rows, vertex_z, new_corners, first, stop, cell, threshold):
-    """Whether a new triangle ``first .. stop - 1`` of a hole that holds ``cell`` (inside or on
-    it) is farther than ``threshold`` from it."""
+def _spoils_hole(z, ncols, cols, rows, vertex_z, new_corners, size, cell, threshold):
+    """Whether a triangle of ``new_corners[:size]`` (a triangulation of a hole) that holds
+    ``cell`` (inside or on it) is farther than ``threshold`` from it.  A cell strictly inside a
+    triangle is in no other one, so the search stops there."""
     x, y = cell % ncols, cell // ncols
-    for q in range(first, stop):
+    for q in range(size):
         a, b, c = new_corners[q, 0], new_corners[q, 1], new_corners[q, 2]
-        if (
-            orientation(cols, rows, a, b, x, y) >= 0
-            and orientation(cols, rows, b, c, x, y) >= 0
-            and orientation(cols, rows, c, a, x, y) >= 0
-        ):
-            pa, pb, pc = plane(cols, rows, a, b, c, vertex_z[a], vertex_z[b], vertex_z[c])
-            if abs(pa * x + pb * y + pc - z[cell]) > threshold:
-                return True
+        ab = orientation(cols, rows, a, b, x, y)
+        if ab < 0:
+            continue
+        bc = orientation(cols, rows, b, c, x, y)
+        if bc < 0:
+            continue
+        ca = orientation(cols, rows, c, a, x, y)
+        if ca < 0:
+            continue
+        pa, pb, pc = plane(cols, rows, a, b, c, vertex_z[a], vertex_z[b], vertex_z[c])
+        if abs(pa * x + pb * y + pc - z[cell]) > threshold:
+            return True
+        if ab > 0 and bc > 0 and ca > 0:
+            return False
     return False
 
 
 @jit
-def _hole_spoiled(z, valid, ncols, cols, rows, vertex_z, fit_key, fit_cell, vertex, pairs, corners, size, threshold):
-    """Whether the hole triangles ``corners[:size]`` of ``vertex`` are farther than ``threshold``
-    at its own cell or at the worst cell of one of its old star triangles ``pairs``."""
+def _test_cells(valid, ncols, cols, rows, fit_key, fit_cell, vertex, pairs, cells):
+    """Into ``cells``: the valid cells a hole of ``vertex`` is tested at, its own and the worst
+    cell of each of its old star triangles ``pairs``; returns how many."""
+    n = 0
     own = rows[vertex] * ncols + cols[vertex]
-    if (valid.size == 0 or valid[own]) and _spoils_hole(
-        z, ncols, cols, rows, vertex_z, corners, 0, size, own, threshold
-    ):
-        return True
+    if valid.size == 0 or valid[own]:
+        cells[n] = own
+        n += 1
     for t in pairs:
         if fit_key[t] >= 0 and (valid.size == 0 or valid[fit_cell[t]]):
-            if _spoils_hole(z, ncols, cols, rows, vertex_z, corners, 0, size, fit_cell[t], threshold):
-                return True
-    return False
+            cells[n] = fit_cell[t]
+            n += 1
+    return n
+
+
+@jit
+def _failing_cell(z, ncols, cols, rows, vertex_z, corners, size, cells, n_cells, first, threshold):
+    """The index in ``cells[:n_cells]`` of a cell at which the hole triangles ``corners[:size]``
+    are farther than ``threshold``, ``cells[first]`` tried first (the one that ruled out the
+    previous option usually rules out this one too), or -1 when there is none."""
+    for k in range(n_cells):
+        i = (first + k) % n_cells
+        if _spoils_hole(z, ncols, cols, rows, vertex_z, corners, size, cells[i], threshold):
+            return i
+    return -1
 
 
 @jit
@@ -164,26 +181,29 @@ def chosen_holes(
     option = np.empty((widest, 3), np.int64)
     order = np.empty(widest, np.int64)
     length = np.empty(widest, np.int64)
+    cells = np.empty(int(np.max(np.diff(first_pair))) + 1 if removed.size else 1, np.int64)
     at = 0
     for j in range(removed.size):
         v, d = removed[j], offset[j + 1] - offset[j]
         polygon = link[offset[j] : offset[j + 1]]
         pairs = triangle[first_pair[candidate[j]] : first_pair[candidate[j] + 1]]
+        n_cells = _test_cells(valid, ncols, cols, rows, fit_key, fit_cell, v, pairs, cells)
         _clip_ears(cols, rows, polygon, d, remaining, ears, 0)
         passed, found, fan = 0, False, False
-        if not _hole_spoiled(
-            z, valid, ncols, cols, rows, vertex_z, fit_key, fit_cell, v, pairs, ears, d - 2, threshold
-        ):
-            passed, found = 1, attempt[j] == 0
+        failing = _failing_cell(z, ncols, cols, rows, vertex_z, ears, d - 2, cells, n_cells, 0, threshold)
+        if failing < 0:
+            passed, found, failing = 1, attempt[j] == 0, 0
         if not found:
             _by_length(cols, rows, v, polygon, d, length, order)
             for r in range(d):
                 apex = order[r]
                 if _in_every(polygon[apex], ears, d - 2) or not _fan(cols, rows, polygon, d, apex, option):
                     continue
-                if not _hole_spoiled(
-                    z, valid, ncols, cols, rows, vertex_z, fit_key, fit_cell, v, pairs, option, d - 2, threshold
-                ):
+                failing = _failing_cell(
+                    z, ncols, cols, rows, vertex_z, option, d - 2, cells, n_cells, failing, threshold
+                )
+                if failing < 0:
+                    failing = 0
                     if passed == attempt[j]:
                         found = fan = True
                         break

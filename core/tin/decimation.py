@@ -52,6 +52,7 @@ def decimate(refiner):
     tri = refiner.triangulation
     tried = np.zeros(len(tri.cols), dtype=bool)  # no triangulation left to try since their star changed
     attempt = np.zeros(len(tri.cols), dtype=np.int64)  # triangulations passing the cheap tests tried since then
+    in_link_range = np.zeros(len(tri.cols), dtype=bool)  # not hopeless (below) since their star changed
     spoils = partial(_removal_spoils, threshold=refiner.threshold)
     for _ in range(MAX_DECIMATION_ROUNDS):
         check_cancelled(refiner.is_cancelled)
@@ -69,8 +70,16 @@ def decimate(refiner):
             return
         owner, triangle = stars(tri, candidates, start[candidates])
         # Whatever fills a hole interpolates its link vertices: a test cell of the star
-        # farther than ε outside their range of elevations rules the removal out.
-        hopeless = _outside_link_range(refiner, candidates, owner, triangle)
+        # farther than ε outside their range of elevations rules the removal out (tested once
+        # per star: it depends on the star alone).
+        unchecked = ~in_link_range[candidates]
+        hopeless = np.zeros(len(candidates), dtype=bool)
+        if unchecked.any():
+            in_star = unchecked[owner]
+            hopeless[unchecked] = _outside_link_range(
+                refiner, candidates[unchecked], (np.cumsum(unchecked) - 1)[owner[in_star]], triangle[in_star]
+            )
+        in_link_range[candidates[unchecked]] = True
         tried[candidates[hopeless]] = True
         keep = ~hopeless[owner]
         candidates, owner, triangle = candidates[~hopeless], np.cumsum(~hopeless)[owner[keep]] - 1, triangle[keep]
@@ -110,6 +119,7 @@ def decimate(refiner):
         # Vertices whose star changed may go now.
         tried[tri.vertices[changed].ravel()] = False
         attempt[tri.vertices[changed].ravel()] = 0
+        in_link_range[tri.vertices[changed].ravel()] = False
         if removed.size < MIN_DECIMATION_SHARE * n:
             return
 
@@ -132,6 +142,8 @@ def _outside_link_range(refiner, vertices, owner, triangle):
             fit.key,
             fit.cell,
             vertices,
+            owner,
+            triangle,
             refiner.threshold,
         )
     corners = tri.vertices[triangle]

@@ -109,6 +109,34 @@ def _failing_cell(z, ncols, cols, rows, vertex_z, corners, size, cells, n_cells,
 
 
 @jit
+def _beyond_every_hole(z, ncols, cols, rows, vertex_z, vertex, polygon, d, threshold):
+    """Whether every triangle of link vertices ``polygon[:d]`` that holds the cell of ``vertex``
+    is farther than twice ``threshold`` from it: then every triangulation of its hole fails the
+    cheap tests there, and ear clipping and fans need not be built.  Twice, so that the planes'
+    rounding in another corner order cannot decide."""
+    x, y = cols[vertex], rows[vertex]
+    cell = y * ncols + x
+    for i in range(d):
+        for k in range(i + 1, d):
+            for m in range(k + 1, d):
+                a, b, c = polygon[i], polygon[k], polygon[m]
+                turn = orientation(cols, rows, a, b, cols[c], rows[c])
+                if turn == 0:
+                    continue
+                if turn < 0:
+                    b, c = c, b
+                if (
+                    orientation(cols, rows, a, b, x, y) >= 0
+                    and orientation(cols, rows, b, c, x, y) >= 0
+                    and orientation(cols, rows, c, a, x, y) >= 0
+                ):
+                    pa, pb, pc = plane(cols, rows, a, b, c, vertex_z[a], vertex_z[b], vertex_z[c])
+                    if abs(pa * x + pb * y + pc - z[cell]) <= 2 * threshold:
+                        return False
+    return True
+
+
+@jit
 def _by_length(cols, rows, vertex, polygon, d, length, order):
     """``order[:d]``: the positions of ``polygon[:d]`` by squared distance to ``vertex``, ties in
     polygon order (an insertion sort: links are short)."""
@@ -187,6 +215,11 @@ def chosen_holes(
         v, d = removed[j], offset[j + 1] - offset[j]
         polygon = link[offset[j] : offset[j + 1]]
         pairs = triangle[first_pair[candidate[j]] : first_pair[candidate[j] + 1]]
+        own = rows[v] * ncols + cols[v]
+        if (valid.size == 0 or valid[own]) and _beyond_every_hole(
+            z, ncols, cols, rows, vertex_z, v, polygon, d, threshold
+        ):
+            continue
         n_cells = _test_cells(valid, ncols, cols, rows, fit_key, fit_cell, v, pairs, cells)
         _clip_ears(cols, rows, polygon, d, remaining, ears, 0)
         passed, found, fan = 0, False, False

@@ -111,9 +111,9 @@ def _failing_cell(z, ncols, cols, rows, vertex_z, corners, size, cells, n_cells,
 @jit
 def _beyond_every_hole(z, ncols, cols, rows, vertex_z, vertex, polygon, d, threshold):
     """Whether every triangle of link vertices ``polygon[:d]`` that holds the cell of ``vertex``
-    is farther than twice ``threshold`` from it: then every triangulation of its hole fails the
-    cheap tests there, and ear clipping and fans need not be built.  Twice, so that the planes'
-    rounding in another corner order cannot decide."""
+    is farther than ``threshold`` from it: then every triangulation of its hole fails the cheap
+    tests there, and ear clipping and fans need not be built.  Each plane is evaluated from each
+    of its three counter-clockwise corner orders, so that rounding decides as in the tests."""
     x, y = cols[vertex], rows[vertex]
     cell = y * ncols + x
     for i in range(d):
@@ -130,9 +130,11 @@ def _beyond_every_hole(z, ncols, cols, rows, vertex_z, vertex, polygon, d, thres
                     and orientation(cols, rows, b, c, x, y) >= 0
                     and orientation(cols, rows, c, a, x, y) >= 0
                 ):
-                    pa, pb, pc = plane(cols, rows, a, b, c, vertex_z[a], vertex_z[b], vertex_z[c])
-                    if abs(pa * x + pb * y + pc - z[cell]) <= 2 * threshold:
-                        return False
+                    for _ in range(3):
+                        pa, pb, pc = plane(cols, rows, a, b, c, vertex_z[a], vertex_z[b], vertex_z[c])
+                        if abs(pa * x + pb * y + pc - z[cell]) <= threshold:
+                            return False
+                        a, b, c = b, c, a
     return True
 
 

@@ -668,7 +668,7 @@ class _Origins:
         a = np.concatenate(rings)
         b = np.concatenate([np.roll(ring, -1, axis=0) for ring in rings])
         clipped, inside = _clip(a, b, self.width, self.height)
-        border = _border_inside(a, b, clipped[inside], self.width, self.height)
+        border = _border_inside(a, b, clipped[inside], _interior_on_left(rings)[inside], self.width, self.height)
         if not inside.any() and not len(border):
             raise InputError(
                 f"{name} lies entirely outside the DEM (the extent of its cell centres): remove it or use a DEM "
@@ -740,38 +740,70 @@ def _clip(a, b, width, height, margin=0.0):
     return np.column_stack([start, end]), ok
 
 
-def _border_inside(a, b, clipped, width, height):
+def _interior_on_left(rings):
+    """Per segment of ``rings`` ((n, 2) vertices each, closed back to the first): whether the
+    polygon (even-odd over the rings) lies on its left: its ring turns counter-clockwise, unless
+    an odd number of the other rings hold it (a hole)."""
+    flags = []
+    for i, ring in enumerate(rings):
+        after = np.roll(ring, -1, axis=0)
+        counter_clockwise = np.sum(ring[:, 0] * after[:, 1] - after[:, 0] * ring[:, 1]) > 0
+        held = np.zeros(len(ring), dtype=bool)
+        others = [other for j, other in enumerate(rings) if j != i]
+        if others:
+            a, b = np.concatenate(others), np.concatenate([np.roll(other, -1, axis=0) for other in others])
+            middle = (ring + after) / 2
+            held = _strictly_inside(
+                np.column_stack([a[:, 0], b[:, 0]]), np.column_stack([a[:, 1], b[:, 1]]), middle[:, 0], middle[:, 1]
+            )
+        flags.append(held != counter_clockwise)
+    return np.concatenate(flags)
+
+
+def _border_inside(a, b, clipped, interior_on_left, width, height):
     """The pieces of the extent's border ``[0, width] x [0, height]`` inside the polygon whose
     ring segments are ``a -> b`` (grid coordinates), as (k, 4) segments: each side cut where the
-    rings' clipped parts (``clipped``, (k, 4)) end on it, a piece kept when its midpoint is inside
-    (even-odd) and no ring runs along it."""
+    rings' clipped parts (``clipped``, (k, 4), ``interior_on_left`` of each as
+    :func:`_interior_on_left`) end on it, a piece kept when its midpoint is inside (even-odd) and
+    no ring runs along it, or when a ring runs along it with the polygon outside the extent (the
+    piece cancels that sliver, which closes nothing)."""
     corners = np.array([[0, 0], [width, 0], [width, height], [0, height]], dtype=np.float64)
     ends = clipped.reshape(-1, 2)
     pieces = []
     for start, end in zip(corners, np.roll(corners, -1, axis=0)):
-        side = end - start
-        if not side.any():
+        if not (end - start).any():
             continue
-        axis = 1 if side[0] else 0  # the coordinate constant along the side
+        axis = 1 if end[0] != start[0] else 0  # the coordinate constant along the side
         along = 1 - axis
-        on_side = ends[ends[:, axis] == start[axis]]
-        t = (on_side[:, along] - start[along]) / side[along]
-        cuts = np.unique(np.concatenate([[0.0, 1.0], t[(t > 0) & (t < 1)]]))
+        first, last = sorted((start[along], end[along]))
+        # Cut at the rings' end coordinates themselves (no parameter along the side and back,
+        # which rounds): a piece and the ring part it meets snap to one lattice point.
+        on_side = ends[ends[:, axis] == start[axis], along]
+        cuts = np.unique(np.concatenate([[first, last], on_side[(on_side > first) & (on_side < last)]]))
         middle = (cuts[:-1] + cuts[1:]) / 2
-        # Stretches a ring runs along are its own; elsewhere the midpoints are off the rings.
+        # A stretch a ring runs along is the ring's where the polygon is inside the extent beside
+        # it; elsewhere the midpoints are off the rings.
         along_side = (clipped[:, axis] == start[axis]) & (clipped[:, 2 + axis] == start[axis])
-        lo, hi = ((clipped[along_side][:, [along, 2 + along]] - start[along]) / side[along]).T
-        covered = ((np.minimum(lo, hi)[None] < middle[:, None]) & (middle[:, None] < np.maximum(lo, hi)[None])).any(
-            axis=1
-        )
-        inside = ~covered & _strictly_inside(
+        lo, hi = clipped[along_side][:, [along, 2 + along]].T
+        spans = (np.minimum(lo, hi)[None] < middle[:, None]) & (middle[:, None] < np.maximum(lo, hi)[None])
+        # The left of a ring piece along the side is toward the extent's inside when its left
+        # normal, (-dy, dx), points inward (the constant coordinate grows inward from 0).
+        left_normal = (lo - hi) if axis == 0 else (hi - lo)
+        inward = left_normal * (1 if start[axis] == 0 else -1) > 0
+        own = inward == interior_on_left[along_side]
+        middle_points = np.empty((len(middle), 2))
+        middle_points[:, axis], middle_points[:, along] = start[axis], middle
+        in_polygon = _strictly_inside(
             np.column_stack([a[:, 0], b[:, 0]]),
             np.column_stack([a[:, 1], b[:, 1]]),
-            start[0] + middle * side[0],
-            start[1] + middle * side[1],
+            middle_points[:, 0],
+            middle_points[:, 1],
         )
+        inside = spans[:, ~own].any(axis=1) | (~spans[:, own].any(axis=1) & in_polygon)
         for lo, hi in zip(cuts[:-1][inside], cuts[1:][inside]):
-            pieces.append([*(start + lo * side), *(start + hi * side)])
+            piece = np.empty(4)
+            piece[[axis, 2 + axis]], piece[[along, 2 + along]] = start[axis], (lo, hi)
+            pieces.append(piece)
     return np.array(pieces, dtype=np.float64).reshape(-1, 4)
 
 

@@ -9,7 +9,7 @@ import itertools
 
 import numpy as np
 import pytest
-from hypothesis import HealthCheck, given, settings
+from hypothesis import HealthCheck, example, given, settings
 from hypothesis import strategies as st
 from osgeo import ogr
 
@@ -162,14 +162,25 @@ def line_geometry(breakline):
     return geometry
 
 
+def in_one_lattice_pixel(piece):
+    """Whether all of a line's vertices (so all of it) round to one lattice point."""
+    return len({tuple(np.floor(np.asarray(point) * LATTICE + 0.5)) for point in piece.GetPoints()}) == 1
+
+
 def assert_covers(graph, breaklines, rows=ROWS, cols=COLS):
     """Each line inside the extent lies within the snap distance of the graph's segments of its
-    kind, and each graph segment within the snap distance of an input line."""
+    kind, and each graph segment within the snap distance of an input line.  A part inside the
+    extent within one lattice pixel (a line leaving the extent just after entering it) snaps to a
+    point, no segment: it is exempt, as a line that short in all is refused."""
     # GEOS buffers are polygons inside the true disc: grow them to hold it.
     slack = SNAP_DISTANCE / np.cos(np.pi / (4 * QUADRANT_SEGMENTS)) + 1e-9
     everything = ogr.Geometry(ogr.wkbMultiLineString)
     for breakline in breaklines:
-        inside = linear_parts(line_geometry(breakline).Intersection(extent(rows, cols)))
+        parts = linear_parts(line_geometry(breakline).Intersection(extent(rows, cols)))
+        inside = ogr.Geometry(ogr.wkbMultiLineString)
+        for piece in parts:
+            if not in_one_lattice_pixel(piece):
+                inside.AddGeometry(piece)
         kind = HARD if breakline.hard else SOFT
         near = geometry_of_segments(graph, (graph.kind & kind) > 0).Buffer(slack, QUADRANT_SEGMENTS)
         assert inside.Difference(near).IsEmpty(), f"breakline {breakline.feature_id} is not covered"
@@ -230,6 +241,8 @@ def inside_somewhere(lines, rows=ROWS, cols=COLS):
 
 @settings(max_examples=150, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 @given(breakline_sets())
+# In the extent for a thousandth of a cell, out and back: the first part snaps to the point (0, 0).
+@example([line(3, [(0.001, 0.001), (-0.499, 0.001), (0.001, 1.001)])])
 def test_random_breaklines_make_a_planar_graph_within_the_snap_distance(lines):
     z, valid = terrain()
     try:
@@ -620,6 +633,10 @@ def test_random_lakes_are_rasterized_at_cell_centres_and_flat(rings, seed):
 
 @settings(max_examples=60, deadline=None)
 @given(star_polygons())
+# Around the corner (16, 11): down the right side from row 9 to 8, the polygon outside the extent.
+@example((ring([(18, 11), (17.0625, 12.6875), (15.1875, 12.8125), (16, 9), (16, 8)]),))
+# Across the left side at row 3 + 1/32, half a lattice step: the cut there rounds one way only.
+@example((ring([(-1, 3), (1, 3.0625), (1, 8), (-1, 8)]),))
 def test_random_boundaries_count_the_cells_inside_them(rings):
     if not polygon_is_usable(rings):
         return

@@ -591,6 +591,8 @@ def polygon_is_usable(rings):
 
 @settings(max_examples=80, deadline=None)
 @given(star_polygons(), st.integers(0, 3))
+# A sliver at the corner (16, 11), under half a lattice step wide at row 11: it snaps to a segment.
+@example((ring([(18, 11), (15.9375, 13), (16, 9)]),), 0)
 def test_random_lakes_are_rasterized_at_cell_centres_and_flat(rings, seed):
     if not polygon_is_usable(rings):
         return
@@ -600,8 +602,9 @@ def test_random_lakes_are_rasterized_at_cell_centres_and_flat(rings, seed):
     try:
         graph = constraint_graph(Constraints(breaklines=(crossing,), flat_areas=(lake,)), z, valid, tolerance=1.0)
     except InputError as error:
+        # Snapping may take the outline off the last centres, within the snap distance.
         assert "holds no valid DEM cell centre" in str(error)
-        assert not cells_touching(rings).any()
+        assert not (cells_touching(rings) & ~cells_near_outline(rings)).any()
         return
     assert_planar(graph)
     cells, unsure = cells_touching(rings), cells_near_outline(rings)

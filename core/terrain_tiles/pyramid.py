@@ -102,6 +102,7 @@ from ..outputs import atomic_folder
 from ..sampling import BYTES_PER_CELL, gdal_call, grid_positions, open_raster
 from ..tiles.raster_tin import PROCESS_BYTES, _pool, plan_tiles, raster_to_tin
 from ..tiles.source import RasterSource, bounded_gdal_cache
+from ..tiles.workers import SerialWorkers
 from ..tin.evaluate import tin_at_cells
 from .quantized_mesh import QuantizedTile, encode_tile, geodetic_to_ecef, geodetic_up
 from .scheme import (
@@ -139,6 +140,11 @@ HEIGHT_ROUNDING = 1e-9
 # Engine tiles a terrain tile may be cut into, cells a side, coarsest first: the divisors of
 # TILE_CELLS = 7 · 31, so that the terrain tiles' borders stay seams of the engine.
 ENGINE_TILE_CELLS = (TILE_CELLS, 31, 7)
+# Engine tiles of fewer cells a side run in this process, not on local workers: sending such a
+# task to a worker and its mesh back costs more than the task (the Colorado Rockies' levels 0-3,
+# 4 805 tasks of 7 cells: 13.5 s in one process, 32.5 s with the pool's start and three times the
+# CPU on 2 workers).
+POOLED_ENGINE_CELLS = 31
 # The most an engine tile's triangles may sag, in cells of its level: those of a coarser one, split
 # at a cell, could stand near vertical in 3-D, where heights along the normal are ill-conditioned.
 SAG_CELLS = 0.25
@@ -632,12 +638,12 @@ class _SharedWorkers:
             self.pool = None
 
     def for_level(self, shape, tile_size):
-        """The pool for a level of ``shape`` samples in engine tiles of ``tile_size``; None where
-        one worker does (the engine runs its tasks in this process)."""
+        """The pool for a level of ``shape`` samples in engine tiles of ``tile_size``: this process
+        where one worker does or the tasks are too small for local workers."""
         options = self.options
         count = plan_tiles(shape, options.memory_limit, tile_size, options.workers, bool(options.scheduler))[1]
-        if count == 1 and not options.scheduler:
-            return None
+        if not options.scheduler and (count == 1 or tile_size - 1 < POOLED_ENGINE_CELLS):
+            return SerialWorkers()
         if self.pool is None:
             self.pool = _pool(options.scheduler or None, options.workers or os.cpu_count() or 1)
         return self.pool

@@ -191,7 +191,8 @@ def _constrained_tiled(dem, options, constraints, reason, available_bytes, geogr
     if options.scheduler or whole is not None:
         raise InputError(
             f"breaklines, flat areas and a boundary need the whole raster in memory, on this machine, and this run "
-            f"is tiled ({whole or reason}): leave the Dask scheduler empty and raise the memory limit; a tile size is fine"
+            f"is tiled ({whole or reason}): leave the Dask scheduler empty and raise the memory limit; a tile size "
+            "is fine"
         )
     grid = dem.grid()
     if run_log is not None:

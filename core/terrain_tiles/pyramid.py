@@ -100,7 +100,7 @@ from ..errors import InputError, InternalError, OutputError, check_cancelled
 from ..hints import IsCancelled, PathArg, Progress
 from ..outputs import atomic_folder
 from ..sampling import BYTES_PER_CELL, gdal_call, grid_positions, open_raster
-from ..tiles.raster_tin import PROCESS_BYTES, _pool, plan_tiles, raster_to_tin
+from ..tiles.raster_tin import PROCESS_BYTES, open_workers, plan_tiles, raster_to_tin
 from ..tiles.source import RasterSource, bounded_gdal_cache
 from ..tiles.workers import SerialWorkers
 from ..tin.evaluate import tin_at_cells
@@ -645,7 +645,7 @@ class _SharedWorkers:
         if not options.scheduler and (count == 1 or tile_size - 1 < POOLED_ENGINE_CELLS):
             return SerialWorkers()
         if self.pool is None:
-            self.pool = _pool(options.scheduler or None, options.workers or os.cpu_count() or 1)
+            self.pool = open_workers(options.scheduler or None, options.workers or os.cpu_count() or 1)
         return self.pool
 
 

@@ -57,7 +57,7 @@ from ..slope import slope_aspect
 from ..tin.domain import coverable_cells, covers_valid_cells_only, filled_elevations
 from ..tin.evaluate import evaluate_tin, tin_at_cells
 from ..tin.grid_tin import Tin
-from .raster_tin import RasterTin, _layout, _pool
+from .raster_tin import RasterTin, _layout, open_workers
 from .seams import profile_tolerance, run_profiles, seam_edges
 from .sinks import TinBlock
 from .tile import TileTask, _refine
@@ -116,7 +116,7 @@ def constrained_raster_to_tin(
         _task(tile, grid, graph, domain, seam_cells, seam_points, held.get(tile.index, []), options, geographic)
         for tile in tiles
     ]
-    pool = _pool(None, n_workers)
+    pool = open_workers(None, n_workers)
     if log is not None:
         log(
             f"{grid.shape[0]} x {grid.shape[1]} cells in {layout.describe()} with constraints, "
@@ -294,8 +294,10 @@ def seam_vertices(segment, grid, graph, domain, inner, tolerance):
     off = counted[cell] & (np.abs(point_z[at_cell] - line_z[cell]) > tolerance)
     if off.any():
         k = points[np.flatnonzero(at_cell)[np.flatnonzero(off)[0]]]
-        features = graph.feature[(graph.segments == k).any(axis=1)]
-        users = features[~_is_helper(features)]
+        # Only a hard line forces z at a counted cell (a lake's cells are not counted): the soft
+        # lines through the point are not named.
+        at = (graph.segments == k).any(axis=1) & ((graph.kind & HARD) != 0)
+        users = graph.feature[at][~_is_helper(graph.feature[at])]
         who = f"feature {int(users.min())}" if len(users) else "a flat area"
         row, col = int(graph.v[k]) // LATTICE, int(graph.u[k]) // LATTICE
         raise InputError(

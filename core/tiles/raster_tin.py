@@ -282,7 +282,7 @@ def raster_to_tin(
     :class:`..dem_options.SimplifyOptions` that a tiled run can make (see
     :func:`..dem_options.check_tiled`), streamed to ``sinks``; ``client``, a Dask client, runs the
     tiles instead of ``options.scheduler``.  ``pool``, workers of :mod:`.workers` the caller
-    opened (see :func:`_pool`), runs them instead, and is left open: a caller with several runs
+    opened (see :func:`open_workers`), runs them instead, and is left open: a caller with several runs
     starts its worker processes once."""
     client = client if client is not None else options.scheduler or None
     on_dask = isinstance(pool, DaskWorkers) if pool is not None else client is not None
@@ -291,7 +291,7 @@ def raster_to_tin(
     with terminate_as_cancel() as terminated:
         owned = pool is None
         if owned:
-            pool = _pool(client, n_workers)
+            pool = open_workers(client, n_workers)
         try:
             work = estimate_work(layout, pool.count, options.max_hours)
             if log is not None:
@@ -316,7 +316,7 @@ def _either(is_cancelled, terminated):
     return lambda: terminated() or is_cancelled()
 
 
-def _pool(client, count):
+def open_workers(client, count):
     """Workers for ``count`` tasks at a time: this process for 1, else local processes; on the
     Dask cluster of ``client`` (a ``distributed.Client`` or a scheduler's address) when given.
     The caller closes them."""

@@ -17,7 +17,6 @@ from . import sampling
 from .constraints.conform import conform_tin
 from .constraints.lines import FLAT, HARD, constraint_graph
 from .dem_options import check_tiled
-from .errors import InputError
 from .patches.patch_tin import patches_to_tin
 from .realism.elevation_choice import Objective
 from .realism.refine_and_choose import realistic_tin, refinement_tolerance
@@ -43,8 +42,10 @@ class DemRun:
         Why the run was tiled, None when it was whole.
     refined_tolerance : float
         The tolerance the TIN was refined to: ε less the reserve kept for realism.
-    graph : ConstraintGraph or None
-        The constraints the TIN honours (:mod:`.constraints.lines`), None without constraints.
+    graph : ConstraintGraph, ConstraintLines or None
+        The constraints the TIN honours (:mod:`.constraints.lines`): a whole run's graph, a tiled
+        run's vector part of it (:func:`.tiles.constrained.constrained_raster_to_tin`); None
+        without constraints.
     """
 
     tin: object
@@ -74,14 +75,15 @@ class RasterDem:
         return self.source
 
 
-def tiling_reason(shape, options, available_bytes=None):
+def tiling_reason(shape, options, available_bytes=None, bytes_per_cell=sampling.BYTES_PER_CELL):
     """Why a ``shape = (rows, cols)`` raster is tiled under ``options``, or None when it is
-    simplified whole; ``available_bytes`` is the memory available (now, by default)."""
+    simplified whole; ``available_bytes`` is the memory available (now, by default), and a whole
+    run needs ``bytes_per_cell``."""
     if options.scheduler:
         return "a Dask scheduler was given"
     if options.tile_size:
         return f"a tile size of {options.tile_size} cells was given"
-    needed = sampling.estimate_memory_bytes(*shape)
+    needed = sampling.estimate_memory_bytes(*shape, bytes_per_cell)
     if options.memory_limit:
         limit = options.memory_limit * 2**20
     else:
@@ -112,7 +114,8 @@ def simplify_dem(
     ----------
     dem : RasterDem or like it
         The DEM: its ``shape``, ``grid()`` (the whole band as a ``DemGrid``, read only for a
-        whole run) and ``raster_source()`` (a ``RasterSource``, asked only for a tiled run).
+        whole run) and ``raster_source()`` (a ``RasterSource``, or a ``DemGrid`` in memory, asked only
+        for a tiled run).
     options : SimplifyOptions
         Every option of the run (:mod:`.dem_options`).
     geographic : bool
@@ -138,34 +141,22 @@ def simplify_dem(
     ------
     InputError
         For a reserve out of range, what a tiled run cannot make (:func:`.dem_options.check_tiled`),
-        constraints on a tiled run it cannot make (:func:`_constrained_tiled`), bad constraints
-        (:func:`.constraints.lines.constraint_graph`), and as the pipelines do.
+        bad constraints (:func:`.constraints.lines.constraint_graph`), and as the pipelines do.
     InternalError
         If an independent check fails (a bug).
     """
-    reason = tiling_reason(dem.shape, options, available_bytes)
+    cell_bytes = sampling.CONSTRAINED_BYTES_PER_CELL if constraints else sampling.BYTES_PER_CELL
+    reason = tiling_reason(dem.shape, options, available_bytes, cell_bytes)
     if reason is not None:
         check_tiled(options, reason)
-        if constraints:
-            return _constrained_tiled(
-                dem,
-                options,
-                constraints,
-                reason,
-                available_bytes,
-                geographic,
-                sinks,
-                run_log=log,
-                progress=progress,
-                is_cancelled=is_cancelled,
-            )
         source = dem.raster_source()
         if log is not None:
             log(reason)
-        tin = raster_to_tin(
-            source, options, sinks=sinks, geographic=geographic, progress=progress, is_cancelled=is_cancelled, log=log
-        )
-        return DemRun(tin, None, reason, options.tolerance)
+        run = dict(sinks=sinks, geographic=geographic, progress=progress, is_cancelled=is_cancelled, log=log)
+        if constraints:
+            tin, lines = constrained_raster_to_tin(source, options, constraints, **run)
+            return DemRun(tin, None, reason, options.tolerance, lines)
+        return DemRun(raster_to_tin(source, options, **run), None, reason, options.tolerance)
     refined = options
     if options.realism is not None:
         # Refined to (1 - r)·ε, so that the realism step has r·ε of slack at every vertex.
@@ -182,25 +173,6 @@ def simplify_dem(
     coverable = coverable_cells(grid.valid, options.nodata_mode, options.outline_tolerance)
     tin = conform_tin(grid, tin, graph, refined.tolerance, coverable, geographic=geographic, is_cancelled=is_cancelled)
     return DemRun(tin, grid, None, refined.tolerance, graph)
-
-
-def _constrained_tiled(dem, options, constraints, reason, available_bytes, geographic, sinks, run_log, **run):
-    """A tiled run with constraints (:mod:`.tiles.constrained`): only of a raster that fits in
-    memory whole, tiled for its tile size, with no Dask scheduler."""
-    whole = tiling_reason(dem.shape, replace(options, tile_size=0, scheduler=""), available_bytes)
-    if options.scheduler or whole is not None:
-        raise InputError(
-            f"breaklines, flat areas and a boundary need the whole raster in memory, on this machine, and this run "
-            f"is tiled ({whole or reason}): leave the Dask scheduler empty and raise the memory limit; a tile size "
-            "is fine"
-        )
-    grid = dem.grid()
-    if run_log is not None:
-        run_log(reason)
-    tin, graph = constrained_raster_to_tin(
-        grid, options, constraints, sinks=sinks, geographic=geographic, log=run_log, **run
-    )
-    return DemRun(tin, None, reason, options.tolerance, graph)
 
 
 @dataclass(frozen=True)

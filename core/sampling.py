@@ -25,6 +25,10 @@ _FAILED_BLOCK = re.compile(r"IReadBlock failed at X offset (\d+), Y offset (\d+)
 # terrain at ε = 1 % of its relief, 93 at ε = 0.2 % (a vertex for every 17 cells).  A tolerance
 # so small that most cells become vertices needs up to about 550.
 BYTES_PER_CELL = 100
+# The same with constraints (the conforming stage and the cells they rule): 339 and 435 measured
+# on a 1025 x 1025 terrain with 40 lines and two lakes at ε = 0.5 and 0.2 % of its relief, against
+# 107 and 156 without.
+CONSTRAINED_BYTES_PER_CELL = 3 * BYTES_PER_CELL
 
 
 @dataclass(frozen=True)
@@ -50,6 +54,32 @@ class DemGrid:
     def shape(self) -> tuple[int, int]:
         rows, cols = self.z.shape  # a band: always 2-D
         return rows, cols
+
+    # Read by windows as a ``.tiles.source.RasterSource`` is, so that a tiled run takes a DEM
+    # held in memory too (its workers are given the whole grid).
+
+    def read(self, rows, cols):
+        """The window ``rows = (first, last)``, ``cols = (first, last)`` (ends included, clipped
+        to the grid): ``(z, valid)``, float64 copies with nodata cells at 0, and bool."""
+        window = np.s_[max(rows[0], 0) : rows[1] + 1, max(cols[0], 0) : cols[1] + 1]
+        valid = self.valid[window].copy()
+        return np.where(valid, self.z[window], 0.0).astype(np.float64), valid
+
+    def read_decimated(self, rows, cols, size):
+        """The window, nearest-sampled to at most ``size`` x ``size`` cells: ``(z, valid, step)``
+        with the sampling step in cells along rows and columns."""
+        r0, r1 = max(rows[0], 0), min(rows[1], self.shape[0] - 1)
+        c0, c1 = max(cols[0], 0), min(cols[1], self.shape[1] - 1)
+        height, width = r1 - r0 + 1, c1 - c0 + 1
+        out_h, out_w = min(height, size), min(width, size)
+        picked_rows = r0 + ((np.arange(out_h) + 0.5) * height / out_h).astype(np.int64)
+        picked_cols = c0 + ((np.arange(out_w) + 0.5) * width / out_w).astype(np.int64)
+        picked = np.ix_(picked_rows, picked_cols)
+        valid = self.valid[picked]
+        return np.where(valid, self.z[picked], 0.0).astype(np.float64), valid, (height / out_h, width / out_w)
+
+    def check_readable(self):
+        """Nothing to check: the grid is in memory (as :meth:`.tiles.source.RasterSource.check_readable`)."""
 
 
 @dataclass(frozen=True)

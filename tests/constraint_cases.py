@@ -87,7 +87,7 @@ class ConstraintCase:
 
 @dataclass(frozen=True)
 class ArrayDem:
-    """A DEM held in memory, for ``core.dem_tin.simplify_dem`` (whole runs only)."""
+    """A DEM held in memory, for ``core.dem_tin.simplify_dem``: whole, or read by tiles."""
 
     case: ConstraintCase
 
@@ -96,6 +96,9 @@ class ArrayDem:
         return self.case.shape
 
     def grid(self):
+        return self.case.grid()
+
+    def raster_source(self):
         return self.case.grid()
 
 

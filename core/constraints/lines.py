@@ -24,7 +24,7 @@ part of the extent, as closed cycles.  Cells are inside a polygon by the even-od
 centres, exactly in integers on the snapped outline, which counts as inside.
 
 The DEM is read through windows only (:class:`DemWindows`: a :class:`..tiles.source.RasterSource`,
-or :class:`InMemoryDem` over arrays), so that a raster larger than memory takes constraints:
+or a :class:`..sampling.DemGrid` in memory), so that a raster larger than memory takes constraints:
 :func:`constraint_lines` builds the graph's vector part (:class:`ConstraintLines`) reading the
 polygons' bounding windows in blocks of at most ``window_cells`` cells and the few cells around the
 points that take the DEM's z; :meth:`ConstraintLines.ruled_cells` gives the cells the graph rules
@@ -39,6 +39,7 @@ from typing import Optional, Protocol
 import numpy as np
 
 from ..errors import InputError, InternalError
+from ..sampling import DemGrid
 
 #: Constraint lattice points per cell along each axis.
 LATTICE = 16
@@ -125,23 +126,6 @@ class DemWindows(Protocol):
     def shape(self) -> tuple: ...
 
     def read(self, rows: tuple, cols: tuple) -> tuple: ...
-
-
-@dataclass(frozen=True)
-class InMemoryDem:
-    """:class:`DemWindows` over a DEM held in memory: ``z`` (float64) and ``valid`` (bool), one
-    shape; a window is a view of them."""
-
-    z: np.ndarray
-    valid: np.ndarray
-
-    @property
-    def shape(self):
-        return self.z.shape
-
-    def read(self, rows, cols):
-        window = np.s_[max(rows[0], 0) : rows[1] + 1, max(cols[0], 0) : cols[1] + 1]
-        return self.z[window], self.valid[window]
 
 
 @dataclass(frozen=True)
@@ -290,7 +274,9 @@ def constraint_graph(constraints: Constraints, z: np.ndarray, valid: np.ndarray,
     valid = np.asarray(valid, dtype=bool)
     if z.ndim != 2 or valid.shape != z.shape:
         raise InputError(f"the DEM and its valid mask must be two arrays of one shape, not {z.shape} and {valid.shape}")
-    return constraint_lines(constraints, InMemoryDem(z, valid), tolerance).graph(valid)
+    # Unit cells: the graph is in grid coordinates.
+    grid = DemGrid(z, valid, (0.0, 1.0, 0.0, 0.0, 0.0, 1.0))
+    return constraint_lines(constraints, grid, tolerance).graph(valid)
 
 
 def constraint_lines(

@@ -1,32 +1,41 @@
 """Tiled runs with constraints (breaklines, flat areas, a boundary): :func:`constrained_raster_to_tin`.
 
-For a raster held whole in memory, tiled because a tile size (or workers) asked for it, in every
-nodata mode.  The steps, and why the TIN conforms:
+For a raster of any size, read window by window as an unconstrained tiled run reads it
+(:mod:`.raster_tin`: tiles sized from the memory limit unless a tile size is given, on local
+worker processes or a Dask cluster), in every nodata mode.  The steps, and why the TIN conforms:
 
-1. One constraint graph for the whole raster (:func:`seam_split_graph`): built per tile window,
-   snap rounding would put the points where a line crosses a seam at different places on the
-   two sides.  A soft helper line along every inner seam makes the graph's splitting and snap
+1. One constraint graph for the whole raster, its vector part only (:func:`seam_split_lines`, a
+   :class:`..constraints.lines.ConstraintLines` built reading the DEM in windows): built per tile
+   window, snap rounding would put the points where a line crosses a seam at different places on
+   the two sides.  A soft helper line along every inner seam makes the graph's splitting and snap
    rounding cut every segment where it crosses a seam, at a lattice point on the seam line, so no
    segment crosses a seam.  The helpers' pieces are dropped after (a user's segment lying on a
    seam keeps its own kind).
-2. Every seam segment gets a profile within ε (:func:`seam_vertices`), as an unconstrained run's
-   seams (:mod:`.seams`): in each run of cells triangles may cover, within ε of its valid cells
-   outside lakes, through its nodes and the graph points on it with forced z, fixed; the graph's
-   free points on it take the profile's z there.  Each edge between its cell vertices that holds
-   valid cells next to a void is given to a tile, with a support cell.  Both tiles beside a seam
-   get the same cells and points.
-3. Every tile (:func:`conform_tile`) is refined from its seams' cell vertices as a tile of an
-   unconstrained run is (:mod:`.tile`), its support triangles pinned, against the DEM with lakes
-   at their z and the sides at the seams' cell profiles, then made to honour its part of the graph
-   (:func:`tile_graph`) by :func:`..constraints.conform.conform_tin`, which inserts the seam
-   points on the tile's hull edges and cuts segments where they leave its TIN over voids.  The
-   side cells are not counted there (they are the seams'), so it inserts nothing else on a side.
-4. The tiles' vertices are joined by lattice point; a tile edge on a seam holding another tile's
-   vertex, a vertex given two elevations, or an edge of more than two triangles is an
-   InternalError, and the whole TIN is measured by the independent evaluator at every counted
-   cell (but those a tile's conforming stage set aside, as a whole run's does).  The TIN goes to
-   the sinks in one block, its triangles with the edges on the constraints marked as a whole
-   run's (:data:`.sinks.CONSTRAINED_FIELD`).
+2. Every seam segment gets a profile within ε (:func:`seam_vertices`), read from a window around
+   it, as an unconstrained run's seams (:mod:`.seams`): in each run of cells triangles may cover,
+   within ε of its valid cells outside lakes, through its nodes (at the elevations every segment
+   meeting there shares, :func:`.raster_tin.node_elevations`, or their lake's) and the graph points
+   on it with forced z (hard lines, lake shores), fixed; the graph's free points on it take the
+   profile's z there.  Each edge between its cell vertices that holds valid cells next to a void is
+   given to a tile, with a support cell.  Both tiles beside a seam get the same cells and points.
+3. Every tile (:func:`conform_tile`, on a worker) reads its window, rules its cells from its part
+   of the graph (:meth:`..constraints.lines.ConstraintLines.ruled_cells`), is refined from its
+   seams' cell vertices as a tile of an unconstrained run is (:mod:`.tile`), its support triangles
+   pinned, against the DEM with lakes at their z and the sides at the seams' cell profiles, then
+   made to honour its part of the graph (:func:`tile_lines`) by
+   :func:`..constraints.conform.conform_tin`, which inserts the seam points on the tile's hull edges
+   and cuts segments where they leave its TIN over voids.  The side cells are not counted there
+   (they are the seams'), so it inserts nothing else on a side.  The independent evaluator then
+   measures the tile's TIN at its counted cells, its sides included (but the cells its conforming
+   stage set aside, as a whole run's does).
+4. The tiles' parts stream to the sinks as they come (:class:`_JoinedTin`), with global vertex ids,
+   a vertex on a seam once, by lattice point; a vertex given two elevations is an InternalError.
+   At the end a tile edge on a seam holding another tile's vertex, a seam edge of more than two
+   triangles, or a counted seam cell that neither tile covers is an InternalError too.  Triangles
+   carry the edges on the constraints as a whole run's do (:data:`.sinks.CONSTRAINED_FIELD`).
+
+Memory: the main process holds the graph's vector part and the seams' vertices; a worker one
+tile's window and its part of the graph.
 """
 
 from contextlib import ExitStack
@@ -47,20 +56,27 @@ from ..constraints.lines import (
     SOFT,
     Breakline,
     ConstraintGraph,
-    constraint_graph,
-    dem_z_at,
+    constraint_lines,
 )
 from ..errors import InputError, InternalError, check_cancelled
 from ..patches.cdt import delaunay
-from ..sampling import DemGrid, cell_centres
+from ..sampling import CONSTRAINED_BYTES_PER_CELL, DemGrid, cell_centres
 from ..slope import slope_aspect
 from ..tin.domain import coverable_cells, covers_valid_cells_only, filled_elevations
 from ..tin.evaluate import evaluate_tin, tin_at_cells
 from ..tin.grid_tin import Tin
-from .raster_tin import RasterTin, _layout, open_workers
+from .raster_tin import (
+    SEAM_PROGRESS,
+    RasterTin,
+    _layout,
+    node_elevations,
+    note_side_coverage,
+    seam_cell_coverage,
+    tile_workers,
+)
 from .seams import profile_tolerance, run_profiles, seam_edges
 from .sinks import TinBlock
-from .tile import TileTask, _refine
+from .tile import TileTask, _refine, read_window, side_coverage
 
 # Feature ids of the helper lines along the seams: below any layer's.
 SEAM_FEATURE = -(1 << 40)
@@ -68,124 +84,165 @@ HELPER_IDS = 1 << 30
 
 
 def constrained_raster_to_tin(
-    grid, options, constraints, *, sinks=(), geographic=False, progress=None, is_cancelled=None, log=None
+    source, options, constraints, *, sinks=(), geographic=False, progress=None, is_cancelled=None, log=None
 ):
-    """A tiled run of the whole ``grid`` (a ``DemGrid``) honouring ``constraints``
-    (see the module docstring), its TIN written to ``sinks`` (entered here) in one block.
+    """A tiled run of ``source`` honouring ``constraints`` (see the module docstring), on local
+    worker processes or on the Dask scheduler ``options.scheduler``, its TIN streamed to ``sinks``
+    (entered here) tile by tile.
+
+    Parameters
+    ----------
+    source : RasterSource or DemGrid
+        The DEM, read by windows (:class:`.source.RasterSource`; a :class:`..sampling.DemGrid` in
+        memory is given whole to every worker).
+    options : SimplifyOptions
+        Options a tiled run can make (:func:`..dem_options.check_tiled`).
+    constraints : Constraints
+        In the grid's coordinates (:mod:`..constraints.lines`).
+    sinks, geographic, progress, is_cancelled, log
+        As for :func:`.raster_tin.raster_to_tin`.
 
     Returns
     -------
-    (RasterTin, ConstraintGraph)
-        The run's counts, and the graph the TIN honours, split at the seams.
+    (RasterTin, ConstraintLines)
+        The run's counts, and the vector part of the graph the TIN honours, split at the seams.
 
     Raises
     ------
     InputError
-        For bad constraints (:func:`..constraints.lines.constraint_graph`, and as
-        :func:`..constraints.conform.conform_tin`), and a hard line or lake whose z is farther than
-        ε from the DEM at a seam cell.
+        For bad constraints (:func:`..constraints.lines.constraint_lines`, and as
+        :func:`..constraints.conform.conform_tin`), a hard line or lake whose z is farther than ε
+        from the DEM at a seam cell, and as :func:`.raster_tin.raster_to_tin`.
     InternalError
-        If a check of the joined TIN fails (a bug).
+        If a tile's independent check or a check of the seams fails (a bug).
     """
-    z, valid = grid.z, grid.valid
-    tolerance = options.tolerance
-    layout, n_workers = _layout(grid.shape, options.memory_limit, options.tile_size, options.workers, False)
-    graph = seam_split_graph(constraints, z, valid, tolerance, layout)
-    domain = _Domain(
-        coverable_cells(valid, options.nodata_mode, options.outline_tolerance),
-        filled_elevations(z, valid),
-        profile_tolerance(tolerance, float(np.abs(z[valid]).max(initial=0.0))) - 1e-9 * tolerance,
-        options.nodata_mode,
-        covers_valid_cells_only(options.nodata_mode, options.outline_tolerance),
+    layout, n_workers = _layout(
+        source.shape,
+        options.memory_limit,
+        options.tile_size,
+        options.workers,
+        bool(options.scheduler),
+        CONSTRAINED_BYTES_PER_CELL,
     )
-    tiles = layout.tiles()
-    tile_shape = {tile.index: tile.shape for tile in tiles}
-    seam_cells, seam_points, held = {}, {}, {}
-    for segment in layout.segments():
-        check_cancelled(is_cancelled)
-        inner = tuple(
-            index is not None and tile_shape[index][segment.axis] >= 3 for index in (segment.before, segment.after)
+    source.check_readable()
+    lines = seam_split_lines(constraints, source, options.tolerance, layout)
+    with tile_workers(
+        source.shape,
+        layout,
+        n_workers,
+        options,
+        options.scheduler or None,
+        None,
+        is_cancelled,
+        log,
+        " with constraints",
+    ) as (pool, cancelled):
+        run = _ConstrainedRun(source, layout, lines, options, geographic, progress, cancelled)
+        with ExitStack() as stack:
+            return run.run(pool, [stack.enter_context(sink) for sink in sinks]), lines
+
+
+class _ConstrainedRun:
+    """The state of one tiled run with constraints (see the module docstring)."""
+
+    def __init__(self, source, layout, lines, options, geographic, progress, is_cancelled):
+        self.source, self.layout, self.lines, self.options = source, layout, lines, options
+        self.geographic, self.progress, self.is_cancelled = geographic, progress, is_cancelled
+
+    def _report(self, percent):
+        if self.progress is not None:
+            self.progress(min(percent, 100.0))
+
+    def run(self, pool, sinks):
+        layout, options = self.layout, self.options
+        node_z = node_elevations(self.source, layout.nodes(), self.is_cancelled)
+        tiles = layout.tiles()
+        tile_shape = {tile.index: tile.shape for tile in tiles}
+        segments = layout.segments()
+        seams = []
+        for done, segment in enumerate(segments, start=1):
+            check_cancelled(self.is_cancelled)
+            inner = tuple(
+                index is not None and tile_shape[index][segment.axis] >= 3 for index in (segment.before, segment.after)
+            )
+            seams.append(seam_vertices(segment, self.source, self.lines, node_z, inner, options))
+            self._report(SEAM_PROGRESS * done / len(segments))
+        by_tile = {}
+        for k, segment in enumerate(segments):
+            for side, index in ((-1, segment.before), (1, segment.after)):
+                if index is not None:
+                    by_tile.setdefault(index, []).append((k, side))
+        tasks = [
+            _task(tile, self.source, self.lines, seams, by_tile[tile.index], options, self.geographic) for tile in tiles
+        ]
+        cells = np.array([tile.shape[0] * tile.shape[1] for tile in tiles], dtype=np.float64)
+        share = (100.0 - SEAM_PROGRESS) * cells / cells.sum()
+        partial = np.zeros(len(tiles))
+
+        def tile_progress(index, percent):
+            partial[index] = share[index] * percent / 100.0
+            self._report(SEAM_PROGRESS + partial.sum())
+
+        joined = _JoinedTin(layout, self.source.geotransform)
+        covered = [np.zeros(segment.length, dtype=bool) for segment in segments]
+        n_inner_counted = n_inner_valid = 0
+        max_error = 0.0
+        for index, part in pool.map(
+            conform_tile, tasks, [tile.name for tile in tiles], self.is_cancelled, tile_progress
+        ):
+            block = joined.block(part)
+            for sink in sinks:
+                sink.add(block)
+            tile = tiles[index]
+            note_side_coverage(covered, segments, by_tile[tile.index], tile, part.side_covered)
+            n_inner_counted += part.n_inner_counted
+            n_inner_valid += part.n_inner_valid
+            max_error = max(max_error, part.max_error)
+            partial[index] = share[index]
+            self._report(SEAM_PROGRESS + partial.sum())
+        check_cancelled(self.is_cancelled)
+        joined.check_seams()
+        if covers_valid_cells_only(options.nodata_mode, options.outline_tolerance):
+            lone = joined.lone_vertices(segments, seams)
+            if lone is not None:
+                for sink in sinks:
+                    sink.add(lone)
+            for k, seam in enumerate(seams):
+                covered[k][seam.positions] = True
+        n_uncovered, n_seam_counted, worst = seam_cell_coverage(segments, [seam.counted for seam in seams], covered)
+        if n_uncovered:
+            raise InternalError(
+                f"internal error: {n_uncovered} counted cells on the seams are outside the TIN ({worst}); please "
+                "report this with the DEM and constraints"
+            )
+        # The seams' valid cells, each once: those of the counting that covers every one.
+        valid = [seam.valid for seam in seams]
+        if n_inner_valid + seam_cell_coverage(segments, valid, valid)[1] == 0:
+            raise InputError(
+                "the raster has no valid cell: every cell is nodata or NaN; check the band and its nodata value"
+            )
+        return RasterTin(
+            n_vertices=joined.n_vertices,
+            n_triangles=joined.n_triangles,
+            max_error=float(max_error),
+            tolerance=options.tolerance,
+            within_tolerance=True,
+            n_samples=int(n_inner_counted + n_seam_counted),
+            n_uncovered=0,
+            layout=layout,
+            workers=pool.count,
+            n_seam_vertices=joined.n_seam_vertices,
+            n_supports=int(sum(len(task.tile_task.edges) for task in tasks)),
+            method=options.method,
+            nodata_mode=options.nodata_mode,
         )
-        cells, points, edges = seam_vertices(segment, grid, graph, domain, inner, tolerance)
-        for cell, value in cells.items():
-            seam_cells.setdefault(cell, value)
-        seam_points.update(points)
-        for a, b, side, support in edges:
-            held.setdefault(segment.before if side < 0 else segment.after, []).append((a, b, support))
-    tasks = [
-        _task(tile, grid, graph, domain, seam_cells, seam_points, held.get(tile.index, []), options, geographic)
-        for tile in tiles
-    ]
-    pool = open_workers(None, n_workers)
-    if log is not None:
-        log(
-            f"{grid.shape[0]} x {grid.shape[1]} cells in {layout.describe()} with constraints, "
-            f"on {pool.count} process(es)"
-        )
-    done = np.zeros(len(tiles))
-
-    def tile_progress(index, percent):
-        done[index] = percent
-        if progress is not None:
-            progress(min(0.9 * done.mean(), 90.0))
-
-    parts = [None] * len(tiles)
-    try:
-        for index, part in pool.map(conform_tile, tasks, [tile.name for tile in tiles], is_cancelled, tile_progress):
-            parts[index] = part
-            tile_progress(index, 100.0)
-    finally:
-        pool.close()
-    u, v, vertex_z, triangles, constrained = join_tiles(parts)
-    check_seams(u, v, triangles, layout)
-    if domain.lone_vertices:
-        u, v, vertex_z = _with_lone_seam_vertices(u, v, vertex_z, seam_cells, graph.counted)
-    cols, rows = u / LATTICE, v / LATTICE
-    # The cells the tiles' conforming stages set aside, where a ring was cut at a void's outline.
-    counted = graph.counted.copy()
-    for part in parts:
-        counted[part.aside_rows, part.aside_cols] = False
-    evaluation = evaluate_tin(z, counted, cols, rows, vertex_z, triangles, is_cancelled, domain.coverable)
-    n_uncovered = evaluation.n_uncovered if np.array_equal(domain.coverable, valid) else evaluation.n_outside_triangles
-    if evaluation.max_error > tolerance or n_uncovered or evaluation.n_not_coverable:
-        raise InternalError(
-            f"internal error: the independent check of the tiled constrained TIN measured {evaluation.max_error:g} > "
-            f"ε = {tolerance:g} ({n_uncovered} counted samples uncovered, {evaluation.n_not_coverable} nodata cells "
-            f"inside against nodata mode {options.nodata_mode}); please report this with the DEM and constraints"
-        )
-    block = _block(grid, cols, rows, vertex_z, triangles, constrained, evaluation, geographic)
-    with ExitStack() as stack:
-        for sink in [stack.enter_context(sink) for sink in sinks]:
-            sink.add(block)
-    if progress is not None:
-        progress(100.0)
-    on_seam = np.zeros(len(u), dtype=bool)
-    for line in layout.col_cuts:
-        on_seam |= u == LATTICE * line
-    for line in layout.row_cuts:
-        on_seam |= v == LATTICE * line
-    tin = RasterTin(
-        n_vertices=len(u),
-        n_triangles=len(triangles),
-        max_error=float(evaluation.max_error),
-        tolerance=tolerance,
-        within_tolerance=True,
-        n_samples=int(np.count_nonzero(counted & valid)),
-        n_uncovered=0,
-        layout=layout,
-        workers=pool.count,
-        n_seam_vertices=int(np.count_nonzero(on_seam)),
-        n_supports=int(sum(len(task.tile_task.edges) for task in tasks)),
-        method=options.method,
-        nodata_mode=options.nodata_mode,
-    )
-    return tin, graph
 
 
-def seam_split_graph(constraints, z, valid, tolerance, layout):
-    """The whole raster's :class:`..constraints.lines.ConstraintGraph` with every segment split
-    where it crosses an inner seam of ``layout`` (see the module docstring, step 1)."""
-    rows, cols = z.shape
+def seam_split_lines(constraints, dem, tolerance, layout):
+    """The whole raster's :class:`..constraints.lines.ConstraintLines` over ``dem`` (read in
+    windows) with every segment split where it crosses an inner seam of ``layout`` (see the module
+    docstring, step 1)."""
+    rows, cols = dem.shape
     inner_cols, inner_rows = layout.col_cuts[1:-1], layout.row_cuts[1:-1]
     helpers = tuple(
         Breakline(SEAM_FEATURE + k, np.array([c, c], float), np.array([0.0, rows - 1.0]), None, False)
@@ -194,136 +251,172 @@ def seam_split_graph(constraints, z, valid, tolerance, layout):
         Breakline(SEAM_FEATURE + len(inner_cols) + k, np.array([0.0, cols - 1.0]), np.array([r, r], float), None, False)
         for k, r in enumerate(inner_rows)
     )
-    graph = constraint_graph(
-        replace(constraints, breaklines=tuple(constraints.breaklines) + helpers), z, valid, tolerance
-    )
+    lines = constraint_lines(replace(constraints, breaklines=tuple(constraints.breaklines) + helpers), dem, tolerance)
     # Helpers come after the user's lines, before the lakes and the boundary: a piece of a lake
     # shore or the boundary lying on a seam merges into the helper's piece there and carries its
     # feature id, with its own kind or-ed into the helper's SOFT.
-    helper = _is_helper(graph.feature) & (graph.kind == SOFT)
-    merged = _is_helper(graph.feature) & ~helper
-    kind = graph.kind.copy()
+    helper = _is_helper(lines.feature) & (lines.kind == SOFT)
+    merged = _is_helper(lines.feature) & ~helper
+    kind = lines.kind.copy()
     kind[merged] &= ~np.uint8(SOFT)
-    feature = _ring_features(graph, merged, kind, constraints)
+    feature = _ring_features(lines, merged, kind, constraints)
     keep = ~helper
     return replace(
-        graph,
-        segments=graph.segments[keep],
+        lines,
+        segments=lines.segments[keep],
         kind=kind[keep].astype(np.uint8),
         feature=feature[keep],
-        z_from_dem=graph.z_from_dem[keep],
+        z_from_dem=lines.z_from_dem[keep],
     )
 
 
-def _ring_features(graph, merged, kind, constraints):
-    """``graph.feature`` with the ``merged`` pieces (a lake shore's or the boundary's, merged into
+def _ring_features(lines, merged, kind, constraints):
+    """``lines.feature`` with the ``merged`` pieces (a lake shore's or the boundary's, merged into
     a seam helper's) given the feature id of their ring: that of a piece of the same kind joined
     to them through the ring's points, else the first flat area's or boundary part's."""
-    feature = graph.feature.copy()
+    feature = lines.feature.copy()
     for flag, polygons in ((BOUNDARY, constraints.boundary), (FLAT, constraints.flat_areas)):
         chosen = merged & ((kind & flag) != 0)
         if not chosen.any():
             continue
         ring = np.flatnonzero((kind & flag) != 0)
-        a, b = graph.segments[ring, 0], graph.segments[ring, 1]
-        n = len(graph.u)
+        a, b = lines.segments[ring, 0], lines.segments[ring, 1]
+        n = len(lines.u)
         _, component = connected_components(coo_matrix((np.ones(len(ring)), (a, b)), shape=(n, n)), directed=False)
         named = {}
         for k in ring[~merged[ring]]:
-            named.setdefault(component[graph.segments[k, 0]], int(graph.feature[k]))
+            named.setdefault(component[lines.segments[k, 0]], int(lines.feature[k]))
         for k in np.flatnonzero(chosen):
-            feature[k] = named.get(component[graph.segments[k, 0]], polygons[0].feature_id)
+            feature[k] = named.get(component[lines.segments[k, 0]], polygons[0].feature_id)
     return feature
 
 
 def _is_helper(feature):
-    """Which feature ids are seam helpers' (:func:`seam_split_graph`)."""
+    """Which feature ids are seam helpers' (:func:`seam_split_lines`)."""
     return (feature >= SEAM_FEATURE) & (feature < SEAM_FEATURE + HELPER_IDS)
 
 
 @dataclass(frozen=True)
-class _Domain:
-    """What the seams and tiles of a run share about its voids: the cells triangles may cover,
-    the DEM with every nodata cell at its nearest valid cell's z (:mod:`..tin.domain`), the bound
-    of the seams' profiles around each counted cell, the nodata mode, and whether a valid cell
-    may be a vertex of no triangle (:func:`..tin.domain.covers_valid_cells_only`)."""
+class ConstrainedSeam:
+    """The profile of one seam segment (:func:`seam_vertices`).
 
-    coverable: np.ndarray
-    filled: np.ndarray
-    margin: float
-    nodata_mode: str
-    lone_vertices: bool
+    Attributes
+    ----------
+    cells : dict
+        Its cell vertices, ``{(row, col): z}``.
+    points : dict
+        The z of the graph points on it, ``{(u, v): z}`` (lattice).
+    edges : list
+        The edges between its cell vertices that a tile must hold a triangle on,
+        ``[(cell, cell, side, support)]`` (as :func:`.seams.seam_edges`: side -1 the tile before,
+        +1 the tile after).
+    positions : ndarray of int64
+        The cell vertices' positions along the segment.
+    valid, counted : ndarray of bool
+        Along the segment: its valid cells, and those whose error counts
+        (:attr:`..constraints.lines.ConstraintGraph.counted`).
+    sample_z : ndarray of float64
+        Along the segment: the DEM, NaN at nodata.
+    """
+
+    cells: dict
+    points: dict
+    edges: list
+    positions: np.ndarray
+    valid: np.ndarray
+    counted: np.ndarray
+    sample_z: np.ndarray
 
 
-def seam_vertices(segment, grid, graph, domain, inner, tolerance):
-    """The profile of the seam ``segment`` (step 2 of the module docstring): its cell vertices,
-    ``{(row, col): z}``, the z of the graph points on it, ``{(u, v): z}``, and the edges between
-    its cell vertices that a tile must hold a triangle on, ``[(cell, cell, side, support)]``
-    (as :func:`.seams.seam_edges`: -1 the tile before, +1 the tile after; ``inner`` says whether
-    each has an inner line next to the seam).
+def seam_vertices(segment, source, lines, node_z, inner, options):
+    """The :class:`ConstrainedSeam` of ``segment`` (step 2 of the module docstring), read from
+    ``source`` in a window around it; ``lines`` is the graph's vector part, ``node_z`` the nodes'
+    elevations (:func:`.raster_tin.node_elevations`), ``inner`` whether the tile before and the
+    tile after have an inner line next to the seam.
 
-    In each run of coverable cells the profile keeps within ``domain.margin`` of its valid cells
-    outside lakes and goes through its ends (lake cells at their lake's z, nodata cells near
-    their nearest valid cell's), its nodes and the graph points on it with forced z (hard lines,
-    lake shores), fixed.  Its coverable cells at graph points, and (but in ``fill`` mode) next to
-    a cell of an inner line that triangles may not cover, are vertices too.
+    In each run of coverable cells the profile keeps within :func:`.seams.profile_tolerance` of its
+    valid cells outside lakes and goes through its ends (lake cells at their lake's z, nodata
+    cells near their nearest valid cell's in the window), its nodes and the graph points on it with
+    forced z (hard lines, lake shores), fixed.  Its coverable cells at graph points, and (but in
+    ``fill`` mode) next to a cell of an inner line that triangles may not cover, are vertices too.
 
     Raises
     ------
     InputError
         If a forced z (a hard line's or a lake's) at a counted cell centre of the seam is farther
-        than ε from the DEM there, as the conforming stage refuses it in a whole run.
+        than ε from the DEM there, as the conforming stage refuses it in a whole run, or the
+        window cannot be read.
     """
-    z = grid.z
-    cells_r, cells_c = segment.cells(np.arange(segment.length))
-    line_z = z[cells_r, cells_c]
-    line_valid = grid.valid[cells_r, cells_c]
-    lake = graph.flat_cells[cells_r, cells_c]
-    in_lake = lake >= 0
+    tolerance, nodata_mode = options.tolerance, options.nodata_mode
+    k = max(int(options.outline_tolerance), 0) if nodata_mode == "outline" else 0
+    halo = k + 1
+    if segment.axis == 0:
+        window = ((segment.line - halo, segment.line + halo), (segment.start - k, segment.stop + k))
+    else:
+        window = ((segment.start - k, segment.stop + k), (segment.line - halo, segment.line + halo))
+    z, valid = source.read(*window)
+    top, left = max(window[0][0], 0), max(window[1][0], 0)
+    coverable = coverable_cells(valid, nodata_mode, options.outline_tolerance)
+    largest = float(np.abs(z[valid]).max(initial=0.0))
+    filled = filled_elevations(z, valid) if valid.any() else np.zeros(z.shape)
     along_u = segment.axis == 0
-    on = (graph.v == LATTICE * segment.line) if along_u else (graph.u == LATTICE * segment.line)
-    along = (graph.u if along_u else graph.v)[on] / LATTICE - segment.start
+    if not along_u:  # work along rows
+        z, valid, coverable, filled = z.T, valid.T, coverable.T, filled.T
+        top, left = left, top
+    line = segment.line - top
+    span = slice(segment.start - left, segment.stop - left + 1)
+    line_z, line_valid, line_filled = z[line, span], valid[line, span], filled[line, span]
+    cells_r, cells_c = segment.cells(np.arange(segment.length))
+    first = (segment.line, segment.start) if along_u else (segment.start, segment.line)
+    counted, lake = lines.ruled_cells(line_valid[None, :] if along_u else line_valid[:, None], *first)
+    counted, lake = counted.ravel(), lake.ravel()
+    in_lake = lake >= 0
+    on = (lines.v == LATTICE * segment.line) if along_u else (lines.u == LATTICE * segment.line)
+    along = (lines.u if along_u else lines.v)[on] / LATTICE - segment.start
     ok = (along >= 0) & (along <= segment.length - 1)
     points = np.flatnonzero(on)[ok]
     along = along[ok]
-    point_z = graph.z[points]
+    point_z = lines.z[points]
     forced = ~np.isnan(point_z)
     at_cell = forced & (along == np.rint(along))
     cell = np.rint(along[at_cell]).astype(np.int64)
-    counted = graph.counted[cells_r, cells_c]
     off = counted[cell] & (np.abs(point_z[at_cell] - line_z[cell]) > tolerance)
     if off.any():
-        k = points[np.flatnonzero(at_cell)[np.flatnonzero(off)[0]]]
+        point = points[np.flatnonzero(at_cell)[np.flatnonzero(off)[0]]]
         # Only a hard line forces z at a counted cell (a lake's cells are not counted): the soft
         # lines through the point are not named.
-        at = (graph.segments == k).any(axis=1) & ((graph.kind & HARD) != 0)
-        users = graph.feature[at][~_is_helper(graph.feature[at])]
+        at = (lines.segments == point).any(axis=1) & ((lines.kind & HARD) != 0)
+        users = lines.feature[at][~_is_helper(lines.feature[at])]
         who = f"feature {int(users.min())}" if len(users) else "a flat area"
-        row, col = int(graph.v[k]) // LATTICE, int(graph.u[k]) // LATTICE
+        row, col = int(lines.v[point]) // LATTICE, int(lines.u[point]) // LATTICE
         raise InputError(
-            f"{who}: its z {graph.z[k]:g} is farther than ε = {tolerance:g} from the DEM "
-            f"({z[row, col]:g}) at row {row}, column {col}, on a tile seam: correct the line's Z, or leave it "
-            "without Z to take the DEM's"
+            f"{who}: its z {lines.z[point]:g} is farther than ε = {tolerance:g} from the DEM "
+            f"({line_z[cell[np.flatnonzero(off)[0]]]:g}) at row {row}, column {col}, on a tile seam: correct the "
+            "line's Z, or leave it without Z to take the DEM's"
         )
-    lake_z = graph.flat_z[np.maximum(lake, 0)] if len(graph.flat_z) else np.zeros(segment.length)
-    centre = np.where(in_lake, lake_z, np.where(line_valid, line_z, domain.filled[cells_r, cells_c]))
-    margin = np.where(in_lake, 0.0, domain.margin)
-    node_z = [float(centre[0]), float(centre[-1])]
+    lake_z = lines.flat_z[np.maximum(lake, 0)] if len(lines.flat_z) else np.zeros(segment.length)
+    centre = np.where(in_lake, lake_z, np.where(line_valid, line_z, line_filled))
+    margin = np.where(in_lake, 0.0, profile_tolerance(tolerance, largest) - 1e-9 * tolerance)
+    ends = [_cell_of(segment, 0), _cell_of(segment, segment.length - 1)]
+    ends_z = [
+        float(lake_z[0]) if in_lake[0] else node_z[ends[0]],
+        float(lake_z[-1]) if in_lake[-1] else node_z[ends[1]],
+    ]
     for end, position in ((0, 0.0), (1, segment.length - 1.0)):
         at_node = forced & (along == position)
         if at_node.any():
-            node_z[end] = float(point_z[at_node][0])
-    coverable = domain.coverable[cells_r, cells_c]
+            ends_z[end] = float(point_z[at_node][0])
+    line_coverable = coverable[line, span]
     lo, hi = centre - margin, centre + margin
-    sampled = _forced_along(segment, grid, graph)
+    sampled = _forced_along(segment, lines, line_z, line_valid)
     held = ~np.isnan(sampled)
     far = held & counted & (np.abs(sampled - line_z) > tolerance)
     if far.any():
-        k = int(np.flatnonzero(far)[0])
-        row, col = int(cells_r[k]), int(cells_c[k])
+        at = int(np.flatnonzero(far)[0])
+        row, col = int(cells_r[at]), int(cells_c[at])
         raise InputError(
-            f"a hard line along a tile seam has z {sampled[k]:g} at row {row}, column {col}, farther than "
-            f"ε = {tolerance:g} from the DEM ({z[row, col]:g}): correct the line's Z, or leave it without Z to take "
+            f"a hard line along a tile seam has z {sampled[at]:g} at row {row}, column {col}, farther than "
+            f"ε = {tolerance:g} from the DEM ({line_z[at]:g}): correct the line's Z, or leave it without Z to take "
             "the DEM's"
         )
     # Where a line forces z at a cell the profile's interval takes it in: nothing is measured
@@ -331,22 +424,16 @@ def seam_vertices(segment, grid, graph, domain, inner, tolerance):
     sampled[held & counted] = np.clip(sampled[held & counted], lo[held & counted], hi[held & counted])
     lo[held], hi[held] = np.minimum(lo[held], sampled[held]), np.maximum(hi[held], sampled[held])
     px, vertex_z = run_profiles(
-        lo, hi, line_valid & ~in_lake, coverable, node_z, along[forced], point_z[forced], sampled=sampled
+        lo, hi, line_valid & ~in_lake, line_coverable, ends_z, along[forced], point_z[forced], sampled=sampled
     )
     is_cell = px == np.rint(px)
-    sides = []
-    for index, offset in ((0, -1), (1, 1)):
-        if inner[index]:
-            side_r, side_c = (cells_r + offset, cells_c) if along_u else (cells_r, cells_c + offset)
-            sides.append(domain.coverable[side_r, side_c])
-        else:
-            sides.append(None)
+    sides = [coverable[line + offset, span] if inner[index] else None for index, offset in ((0, -1), (1, 1))]
     positions, cell_z = px[is_cell].astype(np.int64), vertex_z[is_cell]
     # Graph points at cell centres are cell vertices, so that both tiles have them (a line may
     # end on the seam from one side only).
     wanted = np.zeros(segment.length, dtype=bool)
     wanted[np.rint(along[along == np.rint(along)]).astype(np.int64)] = True
-    if domain.nodata_mode != "fill":
+    if nodata_mode != "fill":
         # The coverable cells next to a cell of an inner line that triangles may not cover are
         # vertices too: the tiles' triangles between the seam and a void then stay small, and
         # where they leave a gap beside the seam it is a cell wide at most.
@@ -355,33 +442,26 @@ def seam_vertices(segment, grid, graph, domain, inner, tolerance):
             if side is not None:
                 blocked |= ~side
         wanted |= ndimage.binary_dilation(blocked, structure=np.ones(3, bool))
-    extra = np.setdiff1d(np.flatnonzero(wanted & coverable), positions)
+    extra = np.setdiff1d(np.flatnonzero(wanted & line_coverable), positions)
     if len(extra):
         positions = np.concatenate([positions, extra])
         cell_z = np.concatenate([cell_z, np.interp(extra, px, vertex_z)])
         order = np.argsort(positions)
         positions, cell_z = positions[order], cell_z[order]
     positions, cell_z, edge_side, support, _ = seam_edges(
-        positions,
-        cell_z,
-        coverable,
-        line_valid,
-        sides,
-        domain.nodata_mode,
-        profile=(px, vertex_z),
+        positions, cell_z, line_coverable, line_valid, sides, nodata_mode, profile=(px, vertex_z)
     )
     rows, cols = segment.cells(positions)
-    cells = dict(zip(zip(rows.tolist(), cols.tolist()), cell_z.tolist()))
     edges = []
-    for k in np.flatnonzero(edge_side):
-        s_rows, s_cols = segment.cells(support[k : k + 1])
+    for e in np.flatnonzero(edge_side):
+        s_rows, s_cols = segment.cells(support[e : e + 1])
         s_row, s_col = int(s_rows[0]), int(s_cols[0])
         if along_u:
-            s_row += int(edge_side[k])
+            s_row += int(edge_side[e])
         else:
-            s_col += int(edge_side[k])
+            s_col += int(edge_side[e])
         edges.append(
-            ((int(rows[k]), int(cols[k])), (int(rows[k + 1]), int(cols[k + 1])), int(edge_side[k]), (s_row, s_col))
+            ((int(rows[e]), int(cols[e])), (int(rows[e + 1]), int(cols[e + 1])), int(edge_side[e]), (s_row, s_col))
         )
     lattice = np.rint(LATTICE * (segment.start + along)).astype(np.int64)
     keys = (
@@ -390,91 +470,88 @@ def seam_vertices(segment, grid, graph, domain, inner, tolerance):
         else zip([LATTICE * segment.line] * len(lattice), lattice.tolist())
     )
     on_profile = np.where(forced, point_z, np.interp(along, px, vertex_z))
-    return cells, dict(zip(keys, on_profile.tolist())), edges
+    return ConstrainedSeam(
+        cells=dict(zip(zip(rows.tolist(), cols.tolist()), cell_z.tolist())),
+        points=dict(zip(keys, on_profile.tolist())),
+        edges=edges,
+        positions=positions,
+        valid=line_valid.copy(),
+        counted=counted,
+        sample_z=np.where(line_valid, line_z, np.nan),
+    )
 
 
-def _forced_along(segment, grid, graph):
+def _cell_of(segment, position):
+    rows, cols = segment.cells(np.array([position]))
+    return int(rows[0]), int(cols[0])
+
+
+def _forced_along(segment, lines, line_z, line_valid):
     """The z that the hard lines and lake shores lying along ``segment`` force at its cells (as
-    the conforming stage sets it at the vertices on them: the DEM's bilinear value on a hard line
-    without Z, else the linear one between the segment's ends), NaN elsewhere."""
+    the conforming stage sets it at the vertices on them: the DEM's value on a hard line without Z,
+    NaN at nodata, else the linear one between the segment's ends), NaN elsewhere; ``line_z`` and
+    ``line_valid`` are the DEM along it."""
     forced = np.full(segment.length, np.nan)
     line = LATTICE * segment.line
-    across, along = (graph.v, graph.u) if segment.axis == 0 else (graph.u, graph.v)
-    a, b = graph.segments[:, 0], graph.segments[:, 1]
-    lying = (across[a] == line) & (across[b] == line) & ((graph.kind & (HARD | FLAT)) != 0)
+    across, along = (lines.v, lines.u) if segment.axis == 0 else (lines.u, lines.v)
+    a, b = lines.segments[:, 0], lines.segments[:, 1]
+    lying = (across[a] == line) & (across[b] == line) & ((lines.kind & (HARD | FLAT)) != 0)
     for k in np.flatnonzero(lying):
         lo, hi = sorted((int(along[a[k]]), int(along[b[k]])))
         cells = np.arange(-(-lo // LATTICE), hi // LATTICE + 1)
         cells = cells[(cells >= segment.start) & (cells <= segment.stop)]
         t = (LATTICE * cells - along[a[k]]) / (along[b[k]] - along[a[k]])
-        z = graph.z[a[k]] + t * (graph.z[b[k]] - graph.z[a[k]])
-        if graph.z_from_dem[k] and not graph.kind[k] & FLAT:
-            rows, cols = (
-                (np.full(len(cells), segment.line), cells)
-                if segment.axis == 0
-                else (cells, np.full(len(cells), segment.line))
-            )
-            z = dem_z_at(grid.z, grid.valid, cols.astype(float), rows.astype(float))
+        z = lines.z[a[k]] + t * (lines.z[b[k]] - lines.z[a[k]])
+        if lines.z_from_dem[k] and not lines.kind[k] & FLAT:
+            # The DEM's bilinear value at a cell centre is the cell's (NaN at nodata).
+            position = cells - segment.start
+            z = np.where(line_valid[position], line_z[position], np.nan)
         forced[cells - segment.start] = z
     return forced
 
 
-def tile_graph(graph, tile, seam_points, side_cells):
-    """``graph`` restricted to ``tile``, in the tile's coordinates (step 3 of the module
-    docstring): its segments with both ends in the tile's closed rectangle (no segment crosses a
-    seam, so that is exact) and every ring segment, its side cells not counted, and its free
-    points on the sides at the seams' z ``seam_points``.
+def tile_lines(lines, tile, seam_points, side_cells):
+    """``lines`` restricted to ``tile`` (step 3 of the module docstring), in global lattice
+    coordinates: its segments with both ends in the tile's closed rectangle (no segment crosses a
+    seam, so that is exact) and every ring segment, and its free points on the sides at the seams'
+    z ``seam_points``.
 
     A graph point on a side that no segment of the tile ends at (a line ending on the seam from
     the other side) gets a soft helper segment along the side to the point or cell vertex
     ``side_cells`` before it, so that the tile has it as a vertex wherever it holds the seam
     there, as the other tile has."""
     (r0, r1), (c0, c1) = tile.rows, tile.cols
-    u0, v0 = LATTICE * c0, LATTICE * r0
-    inside = (graph.u >= u0) & (graph.u <= LATTICE * c1) & (graph.v >= v0) & (graph.v <= LATTICE * r1)
+    inside = (lines.u >= LATTICE * c0) & (lines.u <= LATTICE * c1) & (lines.v >= LATTICE * r0)
+    inside &= lines.v <= LATTICE * r1
     # Every lake shore and boundary segment, those of other tiles too (the conforming stage cuts
     # them away, outside the tile's TIN): the parity that tells the inside of a ring from its
     # outside needs the closed rings.
-    mine = inside[graph.segments].all(axis=1) | ((graph.kind & (FLAT | BOUNDARY)) != 0)
-    segments = graph.segments[mine]
+    mine = inside[lines.segments].all(axis=1) | ((lines.kind & (FLAT | BOUNDARY)) != 0)
+    segments = lines.segments[mine]
     points = np.unique(segments.ravel())
-    index = np.full(len(graph.u), -1, dtype=np.int64)
+    index = np.full(len(lines.u), -1, dtype=np.int64)
     index[points] = np.arange(len(points))
-    u, v, z = graph.u[points], graph.v[points], graph.z[points].copy()
+    u, v, z = lines.u[points], lines.v[points], lines.z[points].copy()
     for k in np.flatnonzero(np.isnan(z)):
         key = (int(u[k]), int(v[k]))
         if key in seam_points:
             z[k] = seam_points[key]
-    counted = graph.counted[r0 : r1 + 1, c0 : c1 + 1].copy()
-    counted[[0, -1], :] = False
-    counted[:, [0, -1]] = False
-    segments, kind, feature = index[segments], graph.kind[mine], graph.feature[mine]
-    z_from_dem = graph.z_from_dem[mine]
-    own = graph.segments[inside[graph.segments].all(axis=1)].ravel()
-    own_points = set(zip(graph.u[own].tolist(), graph.v[own].tolist()))
+    segments, kind, feature = index[segments], lines.kind[mine], lines.feature[mine]
+    z_from_dem = lines.z_from_dem[mine]
+    own = lines.segments[inside[lines.segments].all(axis=1)].ravel()
+    own_points = set(zip(lines.u[own].tolist(), lines.v[own].tolist()))
     u, v, z, helpers = _side_helpers(tile, u, v, z, seam_points, side_cells, own_points)
     if len(helpers):
         segments = np.concatenate([segments, helpers])
         kind = np.concatenate([kind, np.full(len(helpers), SOFT, dtype=np.uint8)])
         feature = np.concatenate([feature, np.full(len(helpers), SEAM_FEATURE, dtype=np.int64)])
         z_from_dem = np.concatenate([z_from_dem, np.zeros(len(helpers), dtype=bool)])
-    return ConstraintGraph(
-        u=u - u0,
-        v=v - v0,
-        z=z,
-        segments=segments,
-        kind=kind,
-        feature=feature,
-        z_from_dem=z_from_dem,
-        counted=counted,
-        flat_cells=graph.flat_cells[r0 : r1 + 1, c0 : c1 + 1].copy(),
-        flat_z=graph.flat_z,
-    )
+    return replace(lines, u=u, v=v, z=z, segments=segments, kind=kind, feature=feature, z_from_dem=z_from_dem)
 
 
 def _side_helpers(tile, u, v, z, seam_points, side_cells, own_points):
     """The points ``u, v, z`` (global lattice) with the side points of ``tile`` they lack and the
-    cell vertices those need, and the helper segments of :func:`tile_graph` (point ids) of the
+    cell vertices those need, and the helper segments of :func:`tile_lines` (point ids) of the
     side points that no segment inside the tile ends at (``own_points``: those that do; the
     rings' segments of other tiles reach no side point inside the tile's TIN)."""
     (r0, r1), (c0, c1) = tile.rows, tile.cols
@@ -511,43 +588,28 @@ def _side_helpers(tile, u, v, z, seam_points, side_cells, own_points):
 @dataclass(frozen=True)
 class ConformTileTask:
     """What a worker needs for one tile of a constrained tiled run (:func:`conform_tile`):
-    ``tile_task`` as an unconstrained tile has it (its ``source`` unused), the tile's window of
-    the DEM (``grid``, in the tile's own cells) and of the cells its triangles may cover
-    (``coverable``), the elevations its refinement is measured against (``refined_z``) and its
-    part of the graph (``graph``)."""
+    ``tile_task`` as an unconstrained tile has it, with the source it reads its window from, and
+    its part of the graph (``lines``, :func:`tile_lines`)."""
 
     tile_task: TileTask
-    grid: DemGrid
-    coverable: np.ndarray
-    refined_z: np.ndarray
-    graph: ConstraintGraph
+    lines: object
 
 
-def _task(tile, grid, graph, domain, seam_cells, seam_points, held, options, geographic):
-    """The :class:`ConformTileTask` of ``tile``; ``held`` lists the seam edges it must hold a
-    triangle on, ``(cell, cell, support)``."""
-    (r0, r1), (c0, c1) = tile.rows, tile.cols
-    on_side = sorted(
-        (r, c) for (r, c) in seam_cells if r0 <= r <= r1 and c0 <= c <= c1 and (r in (r0, r1) or c in (c0, c1))
-    )
+def _task(tile, source, lines, seams, parts, options, geographic):
+    """The :class:`ConformTileTask` of ``tile``; ``parts`` lists its seam segments, ``(index,
+    side)``, in ``seams``."""
+    cells, points, held = {}, {}, []
+    for k, side in parts:
+        seam = seams[k]
+        cells.update(seam.cells)
+        points.update(seam.points)
+        held.extend((a, b, support) for a, b, edge_side, support in seam.edges if edge_side == side)
+    on_side = sorted(cells)
     index_of = {cell: k for k, cell in enumerate(on_side)}
-    window = (slice(r0, r1 + 1), slice(c0, c1 + 1))
-    flat = graph.flat_cells[window]
-    filled = domain.filled[window]
-    refined_z = np.where(flat >= 0, graph.flat_z[np.maximum(flat, 0)], filled) if len(graph.flat_z) else filled.copy()
-    # The refinement sees the sides at the seams' cell profiles.
-    for line, axis in ((r0, 0), (r1, 0), (c0, 1), (c1, 1)):
-        side = [cell for cell in on_side if cell[axis] == line]
-        positions = np.array([cell[1 - axis] for cell in side])
-        values = np.array([seam_cells[cell] for cell in side])
-        if axis == 0:
-            refined_z[line - r0, :] = np.interp(np.arange(c0, c1 + 1), positions, values)
-        else:
-            refined_z[:, line - c0] = np.interp(np.arange(r0, r1 + 1), positions, values)
     edges = np.array([(index_of[a], index_of[b]) for a, b, _ in held], dtype=np.int64).reshape(-1, 2)
     supports = np.array([support for _, _, support in held], dtype=np.int64).reshape(-1, 2)
     tile_task = TileTask(
-        source=None,
+        source=source,
         tile=tile,
         tolerance=options.tolerance,
         method=options.method,
@@ -556,54 +618,120 @@ def _task(tile, grid, graph, domain, seam_cells, seam_points, held, options, geo
         geographic=geographic,
         boundary_rows=np.array([r for r, _ in on_side], dtype=np.int64),
         boundary_cols=np.array([c for _, c in on_side], dtype=np.int64),
-        boundary_z=np.array([seam_cells[cell] for cell in on_side]),
+        boundary_z=np.array([cells[cell] for cell in on_side]),
         edges=edges,
         edge_support=supports,
     )
-    x0, dx, _, y0, _, dy = grid.geotransform
-    tile_grid = DemGrid(
-        grid.z[window].copy(), grid.valid[window].copy(), (x0 + c0 * dx, dx, 0.0, y0 + r0 * dy, 0.0, dy)
-    )
-    return ConformTileTask(
-        tile_task,
-        tile_grid,
-        domain.coverable[window].copy(),
-        refined_z,
-        tile_graph(graph, tile, seam_points, {cell: seam_cells[cell] for cell in on_side}),
-    )
+    return ConformTileTask(tile_task, tile_lines(lines, tile, points, cells))
 
 
 @dataclass(frozen=True)
 class ConformedTile:
-    """One tile's part of the TIN: global lattice coordinates ``u, v`` of its vertices, their
-    ``z``, its triangles (local vertex ids), their edges on the constraints (``constrained``,
-    bits as :attr:`..constraints.conform.ConstrainedTin.triangle_constrained`), and the global
-    cells ``aside_rows, aside_cols`` its conforming stage set aside (not counted, where a ring
-    was cut at a void's outline)."""
+    """One tile's part of the TIN, checked (:func:`conform_tile`).
+
+    Attributes
+    ----------
+    u, v : int64 (n,)
+        Global lattice coordinates of its vertices.
+    z, sample_z : float64 (n,)
+        Their elevations, and the DEM at those on a valid cell centre (NaN elsewhere).
+    row, col : int64 (n,)
+        The cell nearest each vertex.
+    triangles : int64 (m, 3)
+        Local vertex ids, counter-clockwise in world ``x, y``.
+    constrained : int64 (m,)
+        Their edges on the constraints, bits as
+        :attr:`..constraints.conform.ConstrainedTin.triangle_constrained` (edge ``k`` from corner
+        ``k`` to corner ``k + 1``).
+    triangle_max_error, slope_deg, aspect_deg : float64 (m,)
+    triangle_n_samples : int64 (m,)
+    over_void : bool (m,)
+    max_error : float
+        Largest error at its counted cells, by the independent evaluator.
+    n_inner_counted, n_inner_valid : int
+        Its counted and valid cells off its sides.
+    side_covered : tuple of 4 bool arrays
+        Which cells of its top and bottom rows and left and right columns its triangles cover.
+    side_edges : int64 (k, 2)
+        Its triangles' edges on its sides (local vertex ids).
+    """
 
     u: np.ndarray
     v: np.ndarray
     z: np.ndarray
+    sample_z: np.ndarray
+    row: np.ndarray
+    col: np.ndarray
     triangles: np.ndarray
     constrained: np.ndarray
-    aside_rows: np.ndarray
-    aside_cols: np.ndarray
+    triangle_max_error: np.ndarray
+    triangle_n_samples: np.ndarray
+    over_void: np.ndarray
+    slope_deg: np.ndarray
+    aspect_deg: np.ndarray
+    max_error: float
+    n_inner_counted: int
+    n_inner_valid: int
+    side_covered: tuple
+    side_edges: np.ndarray
 
 
 def conform_tile(task, is_cancelled=None, progress=None):
     """The :class:`ConformedTile` of ``task`` (step 3 of the module docstring), on a worker.
 
     The tile's seam edges given to it are pinned to their support triangles from the start (as an
-    unconstrained tile's last attempt pins them), so that they hold a triangle next to voids."""
-    tile_task, grid = task.tile_task, task.grid
-    (r0, _), (c0, _) = tile_task.tile.rows, tile_task.tile.cols
+    unconstrained tile's last attempt pins them), so that they hold a triangle next to voids.
+
+    Raises
+    ------
+    InputError
+        If the window cannot be read, and as :func:`..constraints.conform.conform_tin`.
+    InternalError
+        If the independent check finds a counted cell farther than ε, an inner counted cell
+        uncovered or a nodata centre covered against the nodata mode (a bug: the tile is named).
+    """
+    tile_task, tile = task.tile_task, task.tile_task.tile
+    (r0, r1), (c0, c1) = tile.rows, tile.cols
+    z, valid, coverable, filled = read_window(
+        tile_task.source, tile, tile_task.nodata_mode, tile_task.outline_tolerance
+    )
+    if filled is None:
+        filled = np.full(tile.shape, float(np.mean(tile_task.boundary_z)) if len(tile_task.boundary_z) else 0.0)
+    counted, flat_cells = task.lines.ruled_cells(valid, r0, c0)
+    lines = task.lines
+    refined_z = (
+        np.where(flat_cells >= 0, lines.flat_z[np.maximum(flat_cells, 0)], filled) if len(lines.flat_z) else filled
+    )
     rows, cols = tile_task.boundary_rows - r0, tile_task.boundary_cols - c0
+    # The refinement sees the sides at the seams' cell profiles.
+    refined_z = refined_z.copy()
+    for line, axis in ((0, 0), (r1 - r0, 0), (0, 1), (c1 - c0, 1)):
+        on = (rows if axis == 0 else cols) == line
+        positions, values = (cols if axis == 0 else rows)[on], tile_task.boundary_z[on]
+        if axis == 0:
+            refined_z[line, :] = np.interp(np.arange(c1 - c0 + 1), positions, values)
+        else:
+            refined_z[:, line] = np.interp(np.arange(r1 - r0 + 1), positions, values)
+    side_free = counted.copy()
+    side_free[[0, -1], :] = False
+    side_free[:, [0, -1]] = False
+    graph = ConstraintGraph(
+        u=lines.u - LATTICE * c0,
+        v=lines.v - LATTICE * r0,
+        z=lines.z,
+        segments=lines.segments,
+        kind=lines.kind,
+        feature=lines.feature,
+        z_from_dem=lines.z_from_dem,
+        counted=side_free,
+        flat_cells=flat_cells,
+        flat_z=lines.flat_z,
+    )
+    grid = DemGrid(z, valid, _window_geotransform(tile_task.source.geotransform, r0, c0))
     samples = grid
-    if grid.valid.any():
+    if valid.any():
         supported = np.ones(len(tile_task.edges), dtype=bool)
-        refinement, _ = _refine(
-            tile_task, task.refined_z, grid.valid, task.coverable, rows, cols, supported, is_cancelled, progress
-        )
+        refinement, _ = _refine(tile_task, refined_z, valid, coverable, rows, cols, supported, is_cancelled, progress)
     elif tile_task.nodata_mode == "fill":
         # Nothing to measure: the seams' triangulation as it is (as an unconstrained tile's), and
         # the conforming stage takes the elevations the tile was refined against as its samples
@@ -611,15 +739,34 @@ def conform_tile(task, is_cancelled=None, progress=None):
         refinement = SimpleNamespace(
             rows=rows, cols=cols, vertex_z=tile_task.boundary_z, triangles=delaunay(cols, rows)[0], converged=True
         )
-        samples = DemGrid(task.refined_z, np.ones(grid.shape, dtype=bool), grid.geotransform)
+        samples = DemGrid(refined_z, np.ones(grid.shape, dtype=bool), grid.geotransform)
     else:
         # Nothing to cover, no seam edge to hold: no triangle.
-        empty = np.zeros(0, dtype=np.int64)
-        return ConformedTile(empty, empty, np.zeros(0), np.zeros((0, 3), np.int64), empty, empty, empty)
+        return _empty_part(tile.shape)
+    out = conform_tin(
+        samples,
+        _unrefined_tin(grid, refinement, tile_task),
+        graph,
+        tile_task.tolerance,
+        coverable,
+        is_cancelled=is_cancelled,
+    )
+    return _checked_part(task, grid, coverable, counted, out, is_cancelled)
+
+
+def _window_geotransform(geotransform, first_row, first_col):
+    x0, dx, _, y0, _, dy = geotransform
+    return (x0 + first_col * dx, dx, 0.0, y0 + first_row * dy, 0.0, dy)
+
+
+def _unrefined_tin(grid, refinement, tile_task):
+    """The tile's refinement as a :class:`..tin.grid_tin.Tin` for the conforming stage (only its
+    vertices, triangles and samples matter there).
+
+    Side vertices of no triangle (a one-cell strip of valid cells along a seam, where triangles
+    cover valid cells only) are left out: the seams keep them (:meth:`_JoinedTin.lone_vertices`),
+    and the seam helpers along them then lie over a void, where the conforming stage cuts them."""
     m = len(refinement.triangles)
-    # Side vertices of no triangle (a one-cell strip of valid cells along a seam, where triangles
-    # cover valid cells only) are left out: the seams keep them (_with_lone_seam_vertices), and
-    # the seam helpers along them then lie over a void, where the conforming stage cuts them.
     height, width = grid.shape
     used = np.zeros(len(refinement.rows), dtype=bool)
     used[refinement.triangles.ravel()] = True
@@ -628,7 +775,7 @@ def conform_tile(task, is_cancelled=None, progress=None):
     keep = used | ~on_side
     triangles = (np.cumsum(keep) - 1)[refinement.triangles]
     vertex_rows, vertex_cols = refinement.rows[keep].astype(np.int64), refinement.cols[keep].astype(np.int64)
-    tin = Tin(
+    return Tin(
         vertices=np.column_stack([vertex_cols, vertex_rows, refinement.vertex_z[keep]]).astype(float),
         vertex_row=vertex_rows,
         vertex_col=vertex_cols,
@@ -647,65 +794,264 @@ def conform_tile(task, is_cancelled=None, progress=None):
         method=tile_task.method,
         nodata_mode=tile_task.nodata_mode,
     )
-    out = conform_tin(samples, tin, task.graph, tile_task.tolerance, task.coverable, is_cancelled=is_cancelled)
-    u = np.rint(out.vertex_cols_exact * LATTICE).astype(np.int64)
-    v = np.rint(out.vertex_rows_exact * LATTICE).astype(np.int64)
-    # The counted cells its conforming stage set aside, as a whole run's does: those its
-    # triangles leave uncovered (no vertex either), and those in or on a lake's triangles.
+
+
+def _checked_part(task, grid, coverable, counted, out, is_cancelled):
+    """The :class:`ConformedTile` of the conformed TIN ``out`` of a tile, after its independent
+    check at its ``counted`` cells (its sides included) but those its conforming stage set aside,
+    as a whole run's does: the cells its triangles leave uncovered (no vertex either), and those
+    in or on a lake's triangles."""
+    tile_task, tile = task.tile_task, task.tile_task.tile
+    (r0, _), (c0, _) = tile.rows, tile.cols
+    cols, rows, vertex_z = out.vertex_cols_exact, out.vertex_rows_exact, out.vertices[:, 2]
+    u, v = np.rint(cols * LATTICE).astype(np.int64), np.rint(rows * LATTICE).astype(np.int64)
     covered = np.zeros(grid.shape, dtype=bool)
     in_lake = np.zeros(grid.shape, dtype=bool)
     at_cell = (u % LATTICE == 0) & (v % LATTICE == 0)
-    covered[v[at_cell] // LATTICE, u[at_cell] // LATTICE] = True
-    surfaces = tin_at_cells(out.vertex_cols_exact, out.vertex_rows_exact, out.vertices[:, 2], out.triangles, grid.shape)
-    for triangle, cell, _ in surfaces:
+    is_vertex = np.zeros(grid.shape, dtype=bool)
+    is_vertex[v[at_cell] // LATTICE, u[at_cell] // LATTICE] = True
+    covered |= is_vertex
+    for triangle, cell, _ in tin_at_cells(cols, rows, vertex_z, out.triangles, grid.shape):
         covered.ravel()[cell] = True
         in_lake.ravel()[cell[out.triangle_flat[triangle] >= 0]] = True
-    aside_rows, aside_cols = np.nonzero(task.graph.counted & grid.valid & (in_lake | ~covered))
+    border = np.zeros(grid.shape, dtype=bool)
+    border[[0, -1], :] = border[:, [0, -1]] = True
+    aside = counted & ~border & (in_lake | ~covered)
+    measured = counted & ~aside
+    evaluation = evaluate_tin(grid.z, measured, cols, rows, vertex_z, out.triangles, is_cancelled, coverable)
+    holes = covers_valid_cells_only(tile_task.nodata_mode, tile_task.outline_tolerance)
+    sides = side_coverage(grid.shape, rows, cols, vertex_z, out.triangles)
+    on_sides = np.zeros(grid.shape, dtype=bool)
+    on_sides[0, :] |= sides[0]
+    on_sides[-1, :] |= sides[1]
+    on_sides[:, 0] |= sides[2]
+    on_sides[:, -1] |= sides[3]
+    lone = border & measured & ~on_sides
+    uncovered = evaluation.n_uncovered if holes else evaluation.n_outside_triangles
+    n_inner_uncovered = int(uncovered - np.count_nonzero(lone & ~is_vertex if holes else lone))
+    if evaluation.max_error > tile_task.tolerance or n_inner_uncovered or evaluation.n_not_coverable:
+        raise InternalError(
+            f"internal error: {tile.name}: the independent check of the constrained tile measured "
+            f"{evaluation.max_error:g} > ε = {tile_task.tolerance:g} ({n_inner_uncovered} inner counted samples "
+            f"uncovered, {evaluation.n_not_coverable} nodata cells inside against nodata mode "
+            f"{tile_task.nodata_mode}); please report this with the DEM and constraints"
+        )
+    gt = tile_task.source.geotransform
+    x, y = cell_centres(gt, rows + r0, cols + c0)
+    xyz = np.column_stack([x, y, vertex_z])
+    triangles, constrained = _counter_clockwise(
+        xyz,
+        out.triangles,
+        _unmark_helpers(out.triangles, out.triangle_constrained, u + LATTICE * c0, v + LATTICE * r0, task.lines),
+    )
+    slope, aspect = slope_aspect(xyz, triangles, geographic=tile_task.geographic)
+    vertex_row = np.clip(np.rint(rows), 0, grid.shape[0] - 1).astype(np.int64)
+    vertex_col = np.clip(np.rint(cols), 0, grid.shape[1] - 1).astype(np.int64)
+    at_centre = (vertex_row == rows) & (vertex_col == cols) & grid.valid[vertex_row, vertex_col]
+    a, b = triangles.ravel(), np.roll(triangles, -1, axis=1).ravel()
+    height, width = grid.shape
+    same_side = (v[a] == v[b]) & np.isin(v[a], (0, LATTICE * (height - 1)))
+    same_side |= (u[a] == u[b]) & np.isin(u[a], (0, LATTICE * (width - 1)))
     return ConformedTile(
         u=u + LATTICE * c0,
         v=v + LATTICE * r0,
-        z=out.vertices[:, 2].copy(),
-        triangles=out.triangles.copy(),
-        constrained=_unmark_helpers(out.triangles, out.triangle_constrained, u, v, task.graph),
-        aside_rows=aside_rows + r0,
-        aside_cols=aside_cols + c0,
+        z=vertex_z.copy(),
+        sample_z=np.where(at_centre, grid.z[vertex_row, vertex_col], np.nan),
+        row=vertex_row + r0,
+        col=vertex_col + c0,
+        triangles=triangles,
+        constrained=constrained,
+        triangle_max_error=evaluation.triangle_max_error,
+        triangle_n_samples=evaluation.triangle_n_samples,
+        over_void=evaluation.triangle_n_nodata > 0,
+        slope_deg=slope,
+        aspect_deg=aspect,
+        max_error=float(evaluation.max_error),
+        n_inner_counted=int(np.count_nonzero(measured & ~border)),
+        n_inner_valid=int(np.count_nonzero(grid.valid & ~border)),
+        side_covered=sides,
+        side_edges=np.column_stack([a[same_side], b[same_side]]),
     )
 
 
-def join_tiles(parts):
-    """The tiles' parts as one TIN: lattice ``u, v``, ``z``, triangles and their constrained-edge
-    bits, a vertex shared by tiles once; InternalError if two tiles give a shared vertex different
-    elevations."""
-    u = np.concatenate([part.u for part in parts])
-    v = np.concatenate([part.v for part in parts])
-    z = np.concatenate([part.z for part in parts])
-    keys = v * (u.max(initial=0) + 1) + u
-    _, first, inverse = np.unique(keys, return_index=True, return_inverse=True)
-    if np.any(z != z[first][inverse]):
-        k = int(np.flatnonzero(z != z[first][inverse])[0])
-        raise InternalError(
-            f"internal error: two tiles gave the seam vertex at row {v[k] / LATTICE:g}, column {u[k] / LATTICE:g} "
-            "different elevations; please report this with the DEM and constraints"
+def _empty_part(shape):
+    """The part of a tile with no triangle and no vertex."""
+    empty, none = np.zeros(0, dtype=np.int64), np.zeros(0)
+    height, width = shape
+    sides = (np.zeros(width, bool), np.zeros(width, bool), np.zeros(height, bool), np.zeros(height, bool))
+    return ConformedTile(
+        empty,
+        empty,
+        none,
+        none,
+        empty,
+        empty,
+        np.zeros((0, 3), np.int64),
+        empty,
+        none,
+        empty,
+        np.zeros(0, bool),
+        none,
+        none,
+        0.0,
+        0,
+        0,
+        sides,
+        np.zeros((0, 2), np.int64),
+    )
+
+
+def _counter_clockwise(xyz, triangles, constrained):
+    """``triangles`` counter-clockwise in world x, y, and their ``constrained`` edge bits with them."""
+    x, y = xyz[:, 0][triangles], xyz[:, 1][triangles]
+    area = (x[:, 1] - x[:, 0]) * (y[:, 2] - y[:, 0]) - (x[:, 2] - x[:, 0]) * (y[:, 1] - y[:, 0])
+    flipped = area < 0
+    # Reversed corners (c, b, a): edges c->b, b->a, a->c are old edges 1, 0 and 2.
+    swapped = ((constrained >> 1) & 1) | ((constrained & 1) << 1) | (constrained & 4)
+    return np.where(flipped[:, None], triangles[:, ::-1], triangles), np.where(flipped, swapped, constrained)
+
+
+class _JoinedTin:
+    """The tiles' parts joined as they come (step 4 of the module docstring): global vertex ids,
+    a vertex on a seam line (the raster's border included) once, with the elevation the first
+    tile gave it; and the seams' vertices and edges for :meth:`check_seams`."""
+
+    def __init__(self, layout, geotransform):
+        self.layout, self.geotransform = layout, geotransform
+        self.col_lines = LATTICE * np.asarray(layout.col_cuts, dtype=np.int64)
+        self.row_lines = LATTICE * np.asarray(layout.row_cuts, dtype=np.int64)
+        self.shared = {}  # (u, v) -> (global id, z)
+        self.n_vertices = self.n_triangles = self.n_seam_vertices = 0
+        self.seam_edges = []
+
+    def block(self, part):
+        """The :class:`.sinks.TinBlock` of a tile's part: ids for the seam vertices it is the first
+        to give and for its own vertices; InternalError if it gives a seam vertex another
+        elevation than a tile before it."""
+        on_seam = np.isin(part.u, self.col_lines) | np.isin(part.v, self.row_lines)
+        ids = np.full(len(part.u), -1, dtype=np.int64)
+        keys = list(zip(part.u[on_seam].tolist(), part.v[on_seam].tolist()))
+        for k, key in zip(np.flatnonzero(on_seam), keys):
+            known = self.shared.get(key)
+            if known is None:
+                continue
+            if known[1] != part.z[k]:
+                raise InternalError(
+                    f"internal error: two tiles gave the seam vertex at row {key[1] / LATTICE:g}, column "
+                    f"{key[0] / LATTICE:g} different elevations; please report this with the DEM and constraints"
+                )
+            ids[k] = known[0]
+        new = ids < 0
+        first = self.n_vertices
+        ids[new] = first + np.arange(np.count_nonzero(new))
+        self.n_vertices = first + int(np.count_nonzero(new))
+        for k, key in zip(np.flatnonzero(on_seam), keys):
+            self.shared.setdefault(key, (int(ids[k]), float(part.z[k])))
+        self.n_seam_vertices += int(np.count_nonzero(on_seam & new))
+        edges = part.side_edges
+        self.seam_edges.append(
+            np.column_stack([part.u[edges[:, 0]], part.v[edges[:, 0]], part.u[edges[:, 1]], part.v[edges[:, 1]]])
         )
-    offsets = np.cumsum([0] + [len(part.u) for part in parts])
-    triangles = np.concatenate([inverse[part.triangles + offset] for part, offset in zip(parts, offsets)])
-    order = np.argsort(first)  # vertices in the order the tiles first give them
-    rank = np.empty(len(order), dtype=np.int64)
-    rank[order] = np.arange(len(order))
-    constrained = np.concatenate([part.constrained for part in parts])
-    return u[first][order], v[first][order], z[first][order], rank[triangles].reshape(-1, 3), constrained
+        x, y = cell_centres(self.geotransform, part.v / LATTICE, part.u / LATTICE)
+        xyz = np.column_stack([x, y, part.z])
+        triangle_id = self.n_triangles + np.arange(len(part.triangles), dtype=np.int64)
+        self.n_triangles += len(part.triangles)
+        return TinBlock(
+            vertex_id=ids[new],
+            xyz=xyz[new],
+            sample_z=part.sample_z[new],
+            row=part.row[new],
+            col=part.col[new],
+            triangle_id=triangle_id,
+            triangles=ids[part.triangles],
+            corners=xyz[part.triangles],
+            max_error=part.triangle_max_error,
+            n_samples=part.triangle_n_samples,
+            slope_deg=part.slope_deg,
+            aspect_deg=part.aspect_deg,
+            over_void=part.over_void,
+            constraint=part.constrained,
+        )
+
+    def lone_vertices(self, segments, seams):
+        """A block of the seams' cell vertices at counted cells that no tile gave (valid cells no
+        triangle may reach where triangles cover valid cells only: a one-cell strip along a seam),
+        as vertices of no triangle; None when there are none."""
+        cells = {}
+        for segment, seam in zip(segments, seams):
+            for (row, col), z in seam.cells.items():
+                position = (col if segment.axis == 0 else row) - segment.start
+                if seam.counted[position] and (LATTICE * col, LATTICE * row) not in self.shared:
+                    cells.setdefault((row, col), (z, seam.sample_z[position]))
+        if not cells:
+            return None
+        rows, cols = (np.array(values, dtype=np.int64) for values in zip(*cells))
+        z, sample_z = (np.array(values, dtype=np.float64) for values in zip(*cells.values()))
+        ids = self.n_vertices + np.arange(len(rows), dtype=np.int64)
+        self.n_vertices += len(rows)
+        self.n_seam_vertices += len(rows)
+        for row, col, k in zip(rows.tolist(), cols.tolist(), ids.tolist()):
+            self.shared[(LATTICE * col, LATTICE * row)] = (k, None)
+        x, y = cell_centres(self.geotransform, rows, cols)
+        empty = np.zeros(0)
+        return TinBlock(
+            vertex_id=ids,
+            xyz=np.column_stack([x, y, z]),
+            sample_z=sample_z,
+            row=rows,
+            col=cols,
+            triangle_id=np.zeros(0, np.int64),
+            triangles=np.zeros((0, 3), np.int64),
+            corners=np.zeros((0, 3, 3)),
+            max_error=empty,
+            n_samples=np.zeros(0, np.int64),
+            slope_deg=empty,
+            aspect_deg=empty,
+            over_void=np.zeros(0, bool),
+            constraint=np.zeros(0, np.int64),
+        )
+
+    def check_seams(self):
+        """InternalError unless the tiles meet edge to edge on the seams (:func:`check_seams`)."""
+        points = np.array(list(self.shared), dtype=np.int64).reshape(-1, 2)
+        edges = np.concatenate(self.seam_edges) if self.seam_edges else np.zeros((0, 4), np.int64)
+        check_seams(points, edges, self.layout)
 
 
-def _unmark_helpers(triangles, constrained, u, v, graph):
+def check_seams(points, edges, layout):
+    """InternalError unless the tiles' triangles meet edge to edge on the seams of ``layout``: no
+    edge lying on a seam line (``edges``, ``(u0, v0, u1, v1)`` in lattice units, one row per
+    triangle side) holds a vertex strictly inside it (``points``, ``(u, v)``: every vertex on a
+    seam line), and no such edge is had by more than two triangles."""
+    ends = np.sort(edges.reshape(-1, 2, 2) @ np.array([1, 1 << 32]), axis=1) if len(edges) else np.zeros((0, 2))
+    _, count = np.unique(ends, axis=0, return_counts=True)
+    if np.any(count > 2):
+        raise InternalError("internal error: the tiles' triangles overlap on a seam; please report this with the DEM")
+    for cuts, axis, name in ((layout.col_cuts, 0, "column"), (layout.row_cuts, 1, "row")):
+        for line in cuts:
+            at = LATTICE * line
+            positions = np.sort(points[points[:, axis] == at, 1 - axis])
+            on = (edges[:, axis] == at) & (edges[:, 2 + axis] == at)
+            start = np.minimum(edges[on, 1 - axis], edges[on, 3 - axis])
+            stop = np.maximum(edges[on, 1 - axis], edges[on, 3 - axis])
+            between = np.searchsorted(positions, stop, "left") - np.searchsorted(positions, start, "right")
+            if np.any(between > 0):
+                raise InternalError(
+                    f"internal error: a T-junction on the seam at {name} {line}; please report this with the DEM and "
+                    "constraints"
+                )
+
+
+def _unmark_helpers(triangles, constrained, u, v, lines):
     """The constrained-edge bits ``constrained`` of ``triangles`` (vertices at lattice ``u, v``)
-    with those cleared whose edge lies on a side helper segment of ``graph`` (:func:`tile_graph`):
+    with those cleared whose edge lies on a side helper segment of ``lines`` (:func:`tile_lines`):
     no constraint of the user's."""
     bits = constrained.astype(np.int64)
-    helpers = graph.segments[_is_helper(graph.feature)]
+    helpers = lines.segments[_is_helper(lines.feature)]
     if not len(helpers):
         return bits
-    ax, ay = graph.u[helpers[:, 0]][None], graph.v[helpers[:, 0]][None]
-    bx, by = graph.u[helpers[:, 1]][None], graph.v[helpers[:, 1]][None]
+    ax, ay = lines.u[helpers[:, 0]][None], lines.v[helpers[:, 0]][None]
+    bx, by = lines.u[helpers[:, 1]][None], lines.v[helpers[:, 1]][None]
     for k in range(3):
         p, q = triangles[:, k], triangles[:, (k + 1) % 3]
         on_helper = np.ones((len(triangles), len(helpers)), dtype=bool)
@@ -715,73 +1061,3 @@ def _unmark_helpers(triangles, constrained, u, v, graph):
             on_helper &= collinear & ((px - ax) * (px - bx) + (py - ay) * (py - by) <= 0)
         bits[on_helper.any(axis=1)] &= ~(1 << k)
     return bits
-
-
-def _with_lone_seam_vertices(u, v, z, seam_cells, counted):
-    """The joined vertices ``u, v, z`` with the seams' cell vertices at counted cells that no tile
-    kept (valid cells no triangle may reach where triangles cover valid cells only: a one-cell strip
-    along a seam), as vertices of no triangle."""
-    cells = np.array(list(seam_cells), dtype=np.int64).reshape(-1, 2)
-    values = np.array(list(seam_cells.values()), dtype=np.float64)
-    su, sv = LATTICE * cells[:, 1], LATTICE * cells[:, 0]
-    width = max(int(u.max(initial=0)), int(su.max(initial=0))) + 1
-    lone = counted[cells[:, 0], cells[:, 1]] & ~np.isin(sv * width + su, v * width + u)
-    return np.concatenate([u, su[lone]]), np.concatenate([v, sv[lone]]), np.concatenate([z, values[lone]])
-
-
-def check_seams(u, v, triangles, layout):
-    """InternalError unless the joined TIN conforms on the seams: no triangle edge lying on a
-    seam line holds a vertex strictly inside it, and no edge has more than two triangles."""
-    a, b = triangles.ravel(), np.roll(triangles, -1, axis=1).ravel()
-    lo, hi = np.minimum(a, b), np.maximum(a, b)
-    _, count = np.unique(lo * len(u) + hi, return_counts=True)
-    if np.any(count > 2):
-        raise InternalError("internal error: the tiles' triangles overlap on a seam; please report this with the DEM")
-    for lines, across, along in ((layout.col_cuts, u, v), (layout.row_cuts, v, u)):
-        for line in lines:
-            on = across == LATTICE * line
-            positions = np.sort(along[on])
-            edge = on[a] & on[b]
-            start, stop = np.minimum(along[a[edge]], along[b[edge]]), np.maximum(along[a[edge]], along[b[edge]])
-            between = np.searchsorted(positions, stop, "left") - np.searchsorted(positions, start, "right")
-            if np.any(between > 0):
-                raise InternalError(
-                    f"internal error: a T-junction on the seam at {'column' if lines is layout.col_cuts else 'row'} "
-                    f"{line}; please report this with the DEM and constraints"
-                )
-
-
-def _block(grid, cols, rows, vertex_z, triangles, constrained, evaluation, geographic):
-    """The joined TIN as one :class:`.sinks.TinBlock`, triangles counter-clockwise in world x, y,
-    with their ``constrained`` edge bits."""
-    x, y = cell_centres(grid.geotransform, rows, cols)
-    xyz = np.column_stack([x, y, vertex_z])
-    corner_x, corner_y = x[triangles], y[triangles]
-    area = (corner_x[:, 1] - corner_x[:, 0]) * (corner_y[:, 2] - corner_y[:, 0]) - (corner_x[:, 2] - corner_x[:, 0]) * (
-        corner_y[:, 1] - corner_y[:, 0]
-    )
-    flipped = area < 0
-    triangles = np.where(flipped[:, None], triangles[:, ::-1], triangles)
-    # Reversed corners (c, b, a): edges c->b, b->a, a->c are old edges 1, 0 and 2.
-    swapped = ((constrained >> 1) & 1) | ((constrained & 1) << 1) | (constrained & 4)
-    constrained = np.where(flipped, swapped, constrained)
-    slope, aspect = slope_aspect(xyz, triangles, geographic=geographic)
-    vertex_row = np.clip(np.rint(rows), 0, grid.shape[0] - 1).astype(np.int64)
-    vertex_col = np.clip(np.rint(cols), 0, grid.shape[1] - 1).astype(np.int64)
-    at_centre = (vertex_row == rows) & (vertex_col == cols) & grid.valid[vertex_row, vertex_col]
-    return TinBlock(
-        vertex_id=np.arange(len(xyz), dtype=np.int64),
-        xyz=xyz,
-        sample_z=np.where(at_centre, grid.z[vertex_row, vertex_col], np.nan),
-        row=vertex_row,
-        col=vertex_col,
-        triangle_id=np.arange(len(triangles), dtype=np.int64),
-        triangles=triangles,
-        corners=xyz[triangles],
-        max_error=evaluation.triangle_max_error,
-        n_samples=evaluation.triangle_n_samples,
-        slope_deg=slope,
-        aspect_deg=aspect,
-        over_void=evaluation.triangle_n_nodata > 0,
-        constraint=constrained.astype(np.int64),
-    )

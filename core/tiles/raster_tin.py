@@ -26,7 +26,7 @@ both are measured again by the independent evaluator of each tile.
 
 import os
 from collections.abc import Callable, Sequence
-from contextlib import ExitStack
+from contextlib import ExitStack, contextmanager
 from dataclasses import dataclass
 from typing import Any, Optional, Union
 
@@ -117,8 +117,8 @@ def plan_tiles(
     return _layout(shape, check_memory_limit(memory_limit), check_tile_size(tile_size), check_workers(workers), on_dask)
 
 
-def _layout(shape, memory_limit, tile_size, workers, on_dask):
-    """:func:`plan_tiles` of settings already checked."""
+def _layout(shape, memory_limit, tile_size, workers, on_dask, bytes_per_cell=BYTES_PER_CELL):
+    """:func:`plan_tiles` of settings already checked, for tiles of ``bytes_per_cell``."""
     if min(shape) < 3:
         raise InputError(
             f"a raster of {shape[0]} x {shape[1]} cells is too thin to tile: it needs at least 3 rows and columns"
@@ -129,7 +129,7 @@ def _layout(shape, memory_limit, tile_size, workers, on_dask):
             int(memory_limit * 2**20) if memory_limit else int(DEFAULT_MEMORY_SHARE * sampling.available_memory_bytes())
         )
         # A Dask worker has its own memory: the limit is per worker there.
-        tile_size = tile_size_for_memory(memory, 1 if on_dask else workers, BYTES_PER_CELL, PROCESS_BYTES)
+        tile_size = tile_size_for_memory(memory, 1 if on_dask else workers, bytes_per_cell, PROCESS_BYTES)
     layout = TileLayout.regular(shape, tile_size)
     return layout, min(workers, layout.n_tiles)
 
@@ -288,6 +288,20 @@ def raster_to_tin(
     on_dask = isinstance(pool, DaskWorkers) if pool is not None else client is not None
     layout, n_workers = _layout(source.shape, options.memory_limit, options.tile_size, options.workers, on_dask)
     source.check_readable()
+    with tile_workers(source.shape, layout, n_workers, options, client, pool, is_cancelled, log) as (pool, cancelled):
+        run = _Run(source, layout, options, geographic, progress, cancelled)
+        with ExitStack() as stack:
+            entered = [stack.enter_context(sink) for sink in sinks]
+            return run.run(pool, entered)
+
+
+@contextmanager
+def tile_workers(shape, layout, n_workers, options, client=None, pool=None, is_cancelled=None, log=None, what=""):
+    """The workers of a tiled run of a ``shape`` raster in ``layout`` and its cancel (the
+    caller's ``is_cancelled`` or a SIGTERM), as ``(pool, is_cancelled)``: ``pool`` when given (left
+    open), else :func:`open_workers` of ``client`` for ``n_workers`` (closed at the end).  The run
+    is refused before anything runs if expected to take longer than ``options.max_hours``;
+    ``log`` receives the layout, ``what`` the run is and how long it should take."""
     with terminate_as_cancel() as terminated:
         owned = pool is None
         if owned:
@@ -297,13 +311,10 @@ def raster_to_tin(
             if log is not None:
                 where = f"{pool.count} Dask worker(s)" if isinstance(pool, DaskWorkers) else f"{pool.count} process(es)"
                 log(
-                    f"{source.shape[0]} x {source.shape[1]} cells in {layout.describe()}, on {where}; "
+                    f"{shape[0]} x {shape[1]} cells in {layout.describe()}{what}, on {where}; "
                     f"expected to take about {duration(work.seconds)}"
                 )
-            run = _Run(source, layout, options, geographic, progress, _either(is_cancelled, terminated))
-            with ExitStack() as stack:
-                entered = [stack.enter_context(sink) for sink in sinks]
-                return run.run(pool, entered)
+            yield pool, _either(is_cancelled, terminated)
         finally:
             if owned:
                 pool.close()
@@ -542,14 +553,7 @@ class _SeamRegistry:
         )
 
     def _note_coverage(self, mesh):
-        tile = mesh.tile
-        for k, _ in self.by_tile[tile.index]:
-            segment = self.segments[k]
-            if segment.axis == 0:
-                covered = mesh.side_covered[0 if segment.line == tile.rows[0] else 1]
-            else:
-                covered = mesh.side_covered[2 if segment.line == tile.cols[0] else 3]
-            self.covered[k] |= covered
+        note_side_coverage(self.covered, self.segments, self.by_tile[mesh.tile.index], mesh.tile, mesh.side_covered)
 
     def unused_valid_vertices(self, totals):
         """A block of the seam vertices on valid cells that no triangle uses (lone cells in
@@ -583,26 +587,47 @@ class _SeamRegistry:
         """Valid seam cells outside every triangle (vertices excepted when ``vertices_covered``:
         where triangles cover valid cells only), the seams' valid cells, each once, and the first
         seam with an uncovered cell."""
-        node_covered, node_valid = {}, {}
-        uncovered = valid_count = 0
-        worst = None
-        for k, segment in enumerate(self.segments):
-            seam, covered = self.seams[k], self.covered[k].copy()
-            if vertices_covered:
-                covered[_positions(seam, segment)] = True
-            for end in (0, segment.length - 1):
-                cell = _cell(segment, end)
-                node_covered[cell] = node_covered.get(cell, False) | bool(covered[end])
-                node_valid[cell] = bool(seam.valid[end])
-            inner = slice(1, segment.length - 1)
-            missing = int(np.count_nonzero(seam.valid[inner] & ~covered[inner]))
-            valid_count += int(np.count_nonzero(seam.valid[inner]))
-            if missing and worst is None:
-                worst = _segment_name(segment)
-            uncovered += missing
-        uncovered += sum(node_valid[c] and not node_covered[c] for c in node_valid)
-        valid_count += sum(node_valid.values())
-        return uncovered, valid_count, worst
+        covered = [c.copy() for c in self.covered]
+        if vertices_covered:
+            for k, segment in enumerate(self.segments):
+                covered[k][_positions(self.seams[k], segment)] = True
+        return seam_cell_coverage(self.segments, [seam.valid for seam in self.seams], covered)
+
+
+def note_side_coverage(covered, segments, parts, tile, side_covered):
+    """Or into ``covered`` (per segment, bool along it) the cells of ``tile``'s sides that its
+    triangles cover, ``side_covered`` (top, bottom, left, right, as :attr:`.tile.TileMesh.side_covered`);
+    ``parts`` lists the tile's segments, ``(index, side)``."""
+    for k, _ in parts:
+        segment = segments[k]
+        if segment.axis == 0:
+            side = side_covered[0 if segment.line == tile.rows[0] else 1]
+        else:
+            side = side_covered[2 if segment.line == tile.cols[0] else 3]
+        covered[k] |= side
+
+
+def seam_cell_coverage(segments, counted, covered):
+    """The cells of the seam ``segments`` that count (``counted``, bool along each) and that no
+    triangle covers (``covered``), the counted cells, each once (the nodes shared by segments),
+    and the first segment with an uncovered cell, by name (None when all are covered)."""
+    node_covered, node_counted = {}, {}
+    uncovered = n_counted = 0
+    worst = None
+    for segment, counts, cover in zip(segments, counted, covered):
+        for end in (0, segment.length - 1):
+            cell = _cell(segment, end)
+            node_covered[cell] = node_covered.get(cell, False) | bool(cover[end])
+            node_counted[cell] = bool(counts[end])
+        inner = slice(1, segment.length - 1)
+        missing = int(np.count_nonzero(counts[inner] & ~cover[inner]))
+        n_counted += int(np.count_nonzero(counts[inner]))
+        if missing and worst is None:
+            worst = _segment_name(segment)
+        uncovered += missing
+    uncovered += sum(node_counted[c] and not node_covered[c] for c in node_counted)
+    n_counted += sum(node_counted.values())
+    return uncovered, n_counted, worst
 
 
 def _positions(seam, segment):

@@ -104,19 +104,10 @@ def simplify_tile(task, is_cancelled=None, progress=None):
         (a bug: the message names the tile).
     """
     tile = task.tile
-    (r0, r1), (c0, c1) = tile.rows, tile.cols
-    k = int(task.outline_tolerance) if task.nodata_mode == "outline" else 0
-    z_h, valid_h = task.source.read((r0 - k, r1 + k), (c0 - k, c1 + k))
-    top, left = max(r0 - k, 0), max(c0 - k, 0)
-    crop = (slice(r0 - top, r1 - top + 1), slice(c0 - left, c1 - left + 1))
-    coverable = coverable_cells(valid_h, task.nodata_mode, task.outline_tolerance)[crop]
-    if valid_h.any():
-        z_filled = filled_elevations(z_h, valid_h)[crop]
-    else:
+    z, valid, coverable, z_filled = read_window(task.source, tile, task.nodata_mode, task.outline_tolerance)
+    if z_filled is None:
         z_filled = np.full(tile.shape, float(np.mean(task.boundary_z)))
-    z, valid = z_h[crop], valid_h[crop]
-    del z_h, valid_h
-    rows, cols = task.boundary_rows - r0, task.boundary_cols - c0
+    rows, cols = task.boundary_rows - tile.rows[0], task.boundary_cols - tile.cols[0]
     if not valid.any():
         # Nothing to measure: no triangle, or in fill mode the seams' triangulation as it is.
         triangles = delaunay(cols, rows)[0] if task.nodata_mode == "fill" else np.zeros((0, 3), np.int64)
@@ -143,6 +134,28 @@ def simplify_tile(task, is_cancelled=None, progress=None):
         attempt,
         is_cancelled,
     )
+
+
+def read_window(source, tile, nodata_mode, outline_tolerance):
+    """``tile``'s window of ``source``: ``(z, valid, coverable, filled)``, the cells triangles may
+    cover and the elevations with nodata cells at their nearest valid cell's
+    (:mod:`..tin.domain`; None without a valid cell), both from a window wide enough for the
+    nodata mode (``outline_tolerance`` cells around in ``outline`` mode), so that two tiles agree on
+    the cells they share.
+
+    Raises
+    ------
+    InputError
+        If the window cannot be read.
+    """
+    (r0, r1), (c0, c1) = tile.rows, tile.cols
+    k = int(outline_tolerance) if nodata_mode == "outline" else 0
+    z, valid = source.read((r0 - k, r1 + k), (c0 - k, c1 + k))
+    top, left = max(r0 - k, 0), max(c0 - k, 0)
+    crop = (slice(r0 - top, r1 - top + 1), slice(c0 - left, c1 - left + 1))
+    coverable = coverable_cells(valid, nodata_mode, outline_tolerance)[crop]
+    filled = filled_elevations(z, valid)[crop] if valid.any() else None
+    return z[crop], valid[crop], coverable, filled
 
 
 def _refine(task, z, valid, coverable, rows, cols, supported, is_cancelled, progress):
@@ -210,7 +223,7 @@ def _mesh(task, z, valid, coverable, rows, cols, vertex_z, triangles, converged,
     triangles = index[triangles]
     rows, cols, vertex_z = rows[keep], cols[keep], vertex_z[keep]
     evaluation = evaluate_tin(z, valid, cols, rows, vertex_z, triangles, is_cancelled, coverable=coverable)
-    sides = _side_coverage(z.shape, rows, cols, vertex_z, triangles)
+    sides = side_coverage(z.shape, rows, cols, vertex_z, triangles)
     holes = covers_valid_cells_only(task.nodata_mode, task.outline_tolerance)
     is_vertex = np.zeros(z.shape, dtype=bool)
     is_vertex[rows, cols] = True
@@ -262,7 +275,7 @@ def _mesh(task, z, valid, coverable, rows, cols, vertex_z, triangles, converged,
     )
 
 
-def _side_coverage(shape, rows, cols, vertex_z, triangles):
+def side_coverage(shape, rows, cols, vertex_z, triangles):
     """Which cells of the tile's top and bottom rows and left and right columns a triangle
     covers, by the evaluator's own rasterization of the triangles that touch each."""
     height, width = shape

@@ -1,8 +1,11 @@
 """simplify_dem: the one entry that runs a DEM whole, by patches or in tiles, as the options say."""
 
+from typing import ClassVar
+
 import numpy as np
 import pytest
 from terrain import fractal_terrain
+from tile_checks import triangle_set
 
 from dem_simplifier.core.constraints.conform import ConstrainedTin
 from dem_simplifier.core.constraints.lines import FLAT, HARD, Breakline, Constraints, FlatArea
@@ -12,7 +15,7 @@ from dem_simplifier.core.errors import InputError
 from dem_simplifier.core.outputs import write_geotiff
 from dem_simplifier.core.patches import PatchTin
 from dem_simplifier.core.sampling import estimate_memory_bytes, read_dem
-from dem_simplifier.core.tiles import MemorySink, RasterSource, RasterTin
+from dem_simplifier.core.tiles import MemorySink, RasterSource, RasterTin, raster_tin
 from dem_simplifier.core.tin import simplify_grid
 from dem_simplifier.core.tin.evaluate import evaluate_tin
 
@@ -142,21 +145,67 @@ def _constraints():
     return Constraints(breaklines=(line,), flat_areas=(lake,))
 
 
-@pytest.mark.parametrize(
-    "options, available, reason",
-    [
-        (SimplifyOptions(20.0, scheduler="tcp://x:1"), None, "a Dask scheduler was given"),
-        (SimplifyOptions(20.0), 1, "above the available memory"),
-        (SimplifyOptions(20.0, tile_size=33), 1, "above the available memory"),
-    ],
-)
-def test_constraints_are_refused_on_a_run_tiled_for_memory_or_dask_before_the_source_is_read(
-    dem, options, available, reason
-):
-    with pytest.raises(
-        InputError, match=f"need the whole raster in memory.*{reason}.*Dask scheduler empty.*memory limit"
-    ):
-        simplify_dem(Untileable(RasterSource.open(dem)), options, constraints=_constraints(), available_bytes=available)
+class ReadByWindows(RasterSource):
+    """A source that records the cells of every window read, for a run in this process."""
+
+    reads: ClassVar[list] = []
+
+    def read(self, rows, cols):
+        z, valid = super().read(rows, cols)
+        self.reads.append(z.size)
+        return z, valid
+
+
+class WholeRefused(RasterDem):
+    """A DEM that a tiled run must read by windows, never whole."""
+
+    def grid(self):
+        raise AssertionError("the tiled run read the whole raster")
+
+
+def test_constraints_on_a_run_tiled_for_memory_read_only_windows_and_make_the_tile_size_run(tmp_path, monkeypatch):
+    path = tmp_path / "dem.tif"
+    write_geotiff(path, fractal_terrain(129, seed=3), GEOTRANSFORM)
+    # Workers that need no memory of their own, so that 3 MiB tiles this DEM: 102-cell tiles
+    # (3 MiB at the 300 bytes a cell of a constrained run), 2 x 2 of them.
+    monkeypatch.setattr(raster_tin, "PROCESS_BYTES", 0)
+    source = ReadByWindows(**vars(RasterSource.open(path)))
+    ReadByWindows.reads.clear()
+    sink = MemorySink()
+    options = SimplifyOptions(20.0, memory_limit=3.0, workers=1)
+    run = simplify_dem(WholeRefused(source), options, sinks=[sink], constraints=_constraints())
+    assert "above the memory limit" in run.tiling_reason and run.tin.tile_count == 4
+    assert run.tin.within_tolerance and run.tin.max_error <= 20.0
+    # After check_readable's first and last block (here one block holds the whole raster).
+    assert max(ReadByWindows.reads[2:]) < 129 * 129
+    by_size = MemorySink()
+    simplify_dem(
+        RasterDem(RasterSource.open(path)),
+        SimplifyOptions(20.0, tile_size=102, workers=1),
+        sinks=[by_size],
+        constraints=_constraints(),
+    )
+    tin, alone = sink.tin(run.tin), by_size.tin(run.tin)
+    assert triangle_set(tin.vertices[tin.triangles]) == triangle_set(alone.vertices[alone.triangles])
+
+
+def test_constraints_on_a_dask_cluster_make_the_local_run(dem):
+    distributed = pytest.importorskip("distributed", reason="dask.distributed is not installed")
+    local, on_dask = MemorySink(), MemorySink()
+    simplify_dem(
+        RasterDem(RasterSource.open(dem)),
+        SimplifyOptions(20.0, tile_size=33, workers=1),
+        sinks=[local],
+        constraints=_constraints(),
+    )
+    with distributed.LocalCluster(
+        n_workers=2, threads_per_worker=1, processes=False, dashboard_address=None
+    ) as cluster:
+        options = SimplifyOptions(20.0, tile_size=33, scheduler=cluster.scheduler_address)
+        run = simplify_dem(WholeRefused(RasterSource.open(dem)), options, sinks=[on_dask], constraints=_constraints())
+    assert run.tiling_reason == "a Dask scheduler was given" and run.tin.workers == 2
+    tin, alone = on_dask.tin(run.tin), local.tin(run.tin)
+    assert triangle_set(tin.vertices[tin.triangles]) == triangle_set(alone.vertices[alone.triangles])
 
 
 def test_constraints_on_a_run_tiled_for_its_tile_size_are_honoured(dem):

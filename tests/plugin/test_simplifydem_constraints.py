@@ -547,15 +547,13 @@ def test_the_landxml_export_of_a_constrained_tin_has_its_breaklines(run, constra
     assert breakline_edges(read_surface(path)) == flagged_edges(corners, rows, "constraint")
 
 
-def test_constraints_on_a_tiled_run_are_refused_before_any_output_unless_it_is_tiled_for_its_tile_size(
-    run, dem, tmp_path
-):
+def test_constraints_on_a_dask_run_whose_scheduler_is_unreachable_fail_before_any_output(run, dem, tmp_path):
     from qgis.core import QgsProcessingException
 
     layer = memory_layer("LineString", [line_wkt()])
     output = tmp_path / "tin.gpkg"
 
-    with pytest.raises(QgsProcessingException, match="need the whole raster in memory.*leave the Dask scheduler empty"):
+    with pytest.raises(QgsProcessingException, match="leave the Dask scheduler empty"):
         simplify(run, dem, output, BREAKLINES=layer, TILE_SIZE=32, DASK_SCHEDULER="tcp://127.0.0.1:1")
     assert not output.exists()
 

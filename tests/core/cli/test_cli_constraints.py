@@ -315,7 +315,6 @@ def _text_field_layer(path, polygon):
         (("--breaklines", "partial_z"), r"feature 2 of .*bad\.gpkg \(layer partial_z\) has no Z at its vertex 2 of 3"),
         (("--flat-areas", "named", "--flat-z-field", "level"), r"\(layer named\) has no numeric field 'level'"),
         (("--breaklines", "nolayer"), r"has no layer 'nolayer': choose one of"),
-        (("--boundary", "lakes", "--dask-scheduler", "tcp://127.0.0.1:1"), r"need the whole raster in memory"),
     ],
 )
 def test_bad_constraints_fail_in_one_line_naming_the_feature(capsys, tmp_path, bad_files, options, says):

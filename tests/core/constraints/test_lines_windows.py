@@ -38,16 +38,21 @@ from dem_simplifier.core.constraints.lines import (  # noqa: E402
     ConstraintLines,
     Constraints,
     FlatArea,
-    InMemoryDem,
     constraint_graph,
     constraint_lines,
 )
 from dem_simplifier.core.errors import InputError  # noqa: E402
+from dem_simplifier.core.sampling import DemGrid  # noqa: E402
 from dem_simplifier.core.tiles.source import RasterSource  # noqa: E402
 
 set_hypothesis_home_dir(Path(__file__).resolve().parents[3] / "build" / "hypothesis")
 EXAMPLES = settings(max_examples=100, deadline=None, derandomize=True, database=None, print_blob=True)
 VECTOR_FIELDS = ("u", "v", "z", "segments", "kind", "feature", "z_from_dem", "flat_z")
+
+
+def in_memory(z, valid):
+    """The DEM of arrays ``z`` and ``valid`` in unit cells."""
+    return DemGrid(z, valid, (0.0, 1.0, 0.0, 0.0, 0.0, 1.0))
 
 
 class BoundedReads:
@@ -138,7 +143,7 @@ def test_the_ruled_cells_of_any_window_are_that_window_of_the_whole_masks(case, 
         graph = constraint_graph(constraints, case.z, case.valid, case.tolerance)
     except InputError:
         assume(False)  # the refusals are compared in the next test
-    lines = constraint_lines(constraints, InMemoryDem(case.z, case.valid), case.tolerance)
+    lines = constraint_lines(constraints, in_memory(case.z, case.valid), case.tolerance)
     assert_windows_ruled_alike(lines, graph, case.valid, data.draw(windows(case.shape)))
 
 
@@ -146,7 +151,7 @@ def test_the_ruled_cells_of_any_window_are_that_window_of_the_whole_masks(case, 
 @given(windowed_cases(), st.sampled_from([4, 7, 30, 200]))
 def test_a_source_refusing_larger_reads_gives_the_vector_part_and_refusals_of_the_whole_arrays(case, limit):
     constraints = case.core_constraints()
-    source = BoundedReads(InMemoryDem(case.z, case.valid), limit)
+    source = BoundedReads(in_memory(case.z, case.valid), limit)
     try:
         graph = constraint_graph(constraints, case.z, case.valid, case.tolerance)
     except InputError as whole_error:
@@ -213,7 +218,7 @@ def test_a_cell_two_lakes_touch_at_is_the_later_ones_for_the_lowest_value_too():
     constraints = Constraints(flat_areas=(first, later))
     graph = constraint_graph(constraints, z, valid, 1.0)
     assert graph.flat_cells[6, 6] == 1 and list(graph.flat_z) == [1.0, 0.0]
-    lines = constraint_lines(constraints, BoundedReads(InMemoryDem(z, valid), 5), 1.0, window_cells=5)
+    lines = constraint_lines(constraints, BoundedReads(in_memory(z, valid), 5), 1.0, window_cells=5)
     assert_same_vector_part(lines, graph)
     assert_windows_ruled_alike(lines, graph, valid, [(4, 9, 5, 7), (6, 7, 0, 13), (0, 13, 6, 7)])
 
@@ -276,8 +281,8 @@ def test_windows_too_small_or_outside_the_raster_are_refused():
     z, valid = np.zeros((5, 6)), np.ones((5, 6), dtype=bool)
     line = Breakline(1, np.array([0.0, 5.0]), np.array([0.0, 4.0]), None, True)
     with pytest.raises(ValueError, match="at least 4 cells"):
-        constraint_lines(Constraints((line,)), InMemoryDem(z, valid), 1.0, window_cells=3)
-    lines = constraint_lines(Constraints((line,)), InMemoryDem(z, valid), 1.0)
+        constraint_lines(Constraints((line,)), in_memory(z, valid), 1.0, window_cells=3)
+    lines = constraint_lines(Constraints((line,)), in_memory(z, valid), 1.0)
     assert isinstance(lines, ConstraintLines)
     with pytest.raises(ValueError, match="not inside"):
         lines.ruled_cells(valid[:3, :3], 3, 4)

@@ -26,7 +26,7 @@ from constraint_checks import (
 from scipy import ndimage
 from scipy.spatial import cKDTree
 from terrain import GEOTRANSFORM, fractal_terrain
-from tile_checks import conformity_defects
+from tile_checks import conformity_defects, triangle_set
 
 from dem_simplifier.core.constraints.lines import dem_z_at
 from dem_simplifier.core.dem_options import MIN_TILE_SIZE, SimplifyOptions
@@ -212,8 +212,9 @@ def test_worker_processes_make_the_same_tin_as_one():
     _, alone = tiled(case, TILE_SIZE)
     run, pooled = tiled(case, TILE_SIZE, workers=2)
     assert run.tin.workers == 2
-    np.testing.assert_array_equal(pooled.vertices, alone.vertices)
-    np.testing.assert_array_equal(pooled.triangles, alone.triangles)
+    # The tiles stream in the order they finish: the same vertices and triangles, other ids.
+    np.testing.assert_array_equal(np.unique(pooled.vertices, axis=0), np.unique(alone.vertices, axis=0))
+    assert triangle_set(pooled.vertices[pooled.triangles]) == triangle_set(alone.vertices[alone.triangles])
 
 
 def test_a_hard_line_far_from_the_dem_at_a_seam_cell_is_refused_by_feature_id():
@@ -290,6 +291,15 @@ def marked_edges(vertices, triangles, bits):
     return vertices[edges][..., :2], all(len(flags) == 1 for flags in marks.values())
 
 
+def streamed(sink, run):
+    """The vertices, triangles and constrained-edge bits of a tiled run's TIN, streamed to ``sink``
+    in blocks."""
+    tin = sink.tin(run.tin)
+    bits = np.concatenate([block.constraint for block in sink.blocks])
+    order = np.argsort(np.concatenate([block.triangle_id for block in sink.blocks]))
+    return tin.vertices, tin.triangles, bits[order]
+
+
 def test_the_tiled_tin_marks_the_edges_a_whole_run_marks_and_not_the_seam_helpers():
     # The lake lies over a seam crossing and the boundary takes in every seam: the helper lines
     # kept there to close the tiles' rings must not be marked.
@@ -297,10 +307,10 @@ def test_the_tiled_tin_marks_the_edges_a_whole_run_marks_and_not_the_seam_helper
     options = SimplifyOptions(case.tolerance, tile_size=TILE_SIZE)
     sink = MemorySink()
     run = simplify_dem(ArrayDem(case), options, sinks=[sink], constraints=case.core_constraints())
-    (block,) = sink.blocks
+    vertices, triangles, bits = streamed(sink, run)
     whole = simplify_dem(ArrayDem(case), SimplifyOptions(case.tolerance), constraints=case.core_constraints()).tin
 
-    tiled_ends, tiled_consistent = marked_edges(block.xyz, block.triangles, block.constraint)
+    tiled_ends, tiled_consistent = marked_edges(vertices, triangles, bits)
     whole_ends, whole_consistent = marked_edges(whole.vertices, whole.triangles, whole.triangle_constrained)
     assert tiled_consistent and whole_consistent and len(tiled_ends)
     scale = abs(case.geotransform[1])
@@ -314,7 +324,8 @@ def test_the_tiled_tin_marks_the_edges_a_whole_run_marks_and_not_the_seam_helper
         assert (np.linalg.norm(p - (a + t[..., None] * (b - a)), axis=-1).min(axis=1) <= 2 / 16 + 1e-9).all()
     length = lambda ends: np.linalg.norm(ends[:, 1] - ends[:, 0], axis=1).sum()  # noqa: E731
     assert abs(length(tiled_ends) - length(whole_ends)) <= 2 / 16 * len(tiled_ends)
-    assert block.triangle_columns()[-1] is block.constraint and len(block.constraint) == run.tin.n_triangles
+    assert all(block.triangle_columns()[-1] is block.constraint for block in sink.blocks)
+    assert len(bits) == run.tin.n_triangles
 
 
 def along_seams_case(voids):
@@ -350,9 +361,8 @@ def test_a_line_a_lake_shore_and_the_boundary_along_inner_seams_keep_their_kind(
     assert_tiled_honoured(case, TILE_SIZE)
     sink = MemorySink()
     options = SimplifyOptions(case.tolerance, tile_size=TILE_SIZE)
-    simplify_dem(ArrayDem(case), options, sinks=[sink], constraints=case.core_constraints())
-    (block,) = sink.blocks
-    ends, consistent = marked_edges(block.xyz, block.triangles, block.constraint)
+    run = simplify_dem(ArrayDem(case), options, sinks=[sink], constraints=case.core_constraints())
+    ends, consistent = marked_edges(*streamed(sink, run))
     assert consistent
     cols, rows = grid_positions(case.geotransform, ends[..., 0].ravel(), ends[..., 1].ravel())
     cols, rows = cols.reshape(-1, 2), rows.reshape(-1, 2)

@@ -17,10 +17,13 @@ from terrain import fractal_terrain
 from tile_checks import assert_conforming, triangle_set
 from tin_checks import assert_within
 
+from dem_simplifier.core.constraints.lines import Breakline, Constraints, FlatArea
+from dem_simplifier.core.dem_options import SimplifyOptions
+from dem_simplifier.core.dem_tin import RasterDem, simplify_dem
 from dem_simplifier.core.errors import Cancelled, DemSimplifierError, InputError
 from dem_simplifier.core.outputs import write_geotiff
 from dem_simplifier.core.sampling import read_dem
-from dem_simplifier.core.tiles import MemorySink, simplify_raster
+from dem_simplifier.core.tiles import MemorySink, RasterSource, simplify_raster
 from dem_simplifier.core.tiles.raster_tin import SEAM_PROGRESS
 
 pytest.importorskip("distributed", reason="dask.distributed is not installed")
@@ -105,6 +108,28 @@ def test_a_tiled_run_on_the_cluster_makes_the_tin_made_alone(cluster, dem, alone
     assert result.workers == 2 and result.tile_count == 9
     assert result.within_tolerance and result.max_error <= TOLERANCE
     assert_same_tin(dem, tin, alone)
+
+
+def test_a_constrained_run_on_the_cluster_makes_the_tin_made_alone(cluster, dem):
+    # A hard line across two seams and a lake over a seam crossing (grid coordinates).
+    theta = np.linspace(0, 2 * np.pi, 13)[:-1]
+    lake = FlatArea(2, ((TILE_SIZE + 9 * np.cos(theta), TILE_SIZE + 0.5 + 7 * np.sin(theta)),), None)
+    line = Breakline(1, np.array([20.0, 300.5, 580.0]), np.array([30.0, 250.25, 560.0]), None, True)
+    constraints = Constraints(breaklines=(line,), flat_areas=(lake,))
+    tins = []
+    for options in (dict(workers=1), dict(scheduler=cluster.address)):
+        sink = MemorySink()
+        run = simplify_dem(
+            RasterDem(RasterSource.open(dem)),
+            SimplifyOptions(TOLERANCE, tile_size=TILE_SIZE, **options),
+            sinks=[sink],
+            constraints=constraints,
+        )
+        assert run.tin.tile_count == 9 and run.tin.max_error <= TOLERANCE
+        tins.append(sink.tin(run.tin))
+    assert run.tin.workers == 2
+    alone, on_dask = tins
+    assert triangle_set(on_dask.vertices[on_dask.triangles]) == triangle_set(alone.vertices[alone.triangles])
 
 
 def test_the_installed_command_line_on_the_cluster_writes_the_tin_made_alone(cluster, dem, alone, tmp_path):

@@ -321,8 +321,8 @@ class SimplifyDemAlgorithm(CheckedAlgorithm):
                 "lines the TIN must follow (road edges, ridges, river banks): each segment becomes TIN edges "
                 "that no other edge crosses, its vertices and the lines' crossings become TIN vertices (snapped "
                 "to at most 1/16 of a cell), and the layer is reprojected to the DEM's CRS; breaklines, flat "
-                "areas and a boundary work in whole runs and in runs tiled by TILE_SIZE or WORKERS, in every "
-                "nodata mode, not in runs tiled by the memory limit or on a Dask cluster."
+                "areas and a boundary work in whole and tiled runs (TILE_SIZE, WORKERS, MEMORY_LIMIT, a Dask "
+                "cluster), in every nodata mode; with them a tile needs about 3 times the memory."
             ),
         )
         self.add_choice(

@@ -14,6 +14,8 @@ Four TINs are made at the same ε:
 
 - ``ours``: ``core.dem_tin.simplify_dem``, no constraints;
 - ``ours + constraints``: the same with the river and the lake (``constraints=``);
+- ``ours + constraints, 3 x 3 tiles``: the same in 3 x 3 tiles on 2 worker processes
+  (``core.tiles.constrained``), its TIN streamed to a ``MemorySink``;
 - ``pydelatin, burned``: the ArcGIS-style peer: each breakline densified at a quarter of a cell,
   every cell it passes through set to the line's z there (its Z, or the DEM's bilinear value: that
   of the point nearest the cell's centre), the lake's cells set to its z, then pydelatin;
@@ -49,6 +51,8 @@ LARGER_DEM = REPO.parent / "shared" / "data" / "dems" / "gmt_tut_relief_colorado
 LARGER_FRACTION = 0.01  # its ε, of its relief
 BURN_STEP = 0.25  # cells between the points of a densified breakline
 REPEATS = 3  # timed runs, the median reported (1 with --quick)
+TILES, TILE_WORKERS = 3, 2  # the tiled constrained run: tiles a side, worker processes
+TILED = f"ours + constraints, {TILES} x {TILES} tiles"
 REL_SLACK = 1e-9  # a measured error above ε by more than this (relative) is a failure
 
 
@@ -138,18 +142,23 @@ def burn(case, lake_zs):
 # Runs
 
 
-def run_ours(case, constraints):
+def run_ours(case, constraints, tiles=1):
+    """Ours, whole or (``tiles`` > 1) in about ``tiles`` x ``tiles`` tiles on TILE_WORKERS processes."""
     from dem_simplifier.core.dem_options import SimplifyOptions
     from dem_simplifier.core.dem_tin import simplify_dem
+    from dem_simplifier.core.tiles import MemorySink
 
     constraint_cases, _, _ = import_project()
     dem = constraint_cases.ArrayDem(case)
-    options = SimplifyOptions(case.tolerance)
+    tiled = {"tile_size": -(-max(case.shape) // tiles) + 1, "workers": TILE_WORKERS} if tiles > 1 else {}
+    options = SimplifyOptions(case.tolerance, **tiled)
     extra = {"constraints": case.core_constraints()} if constraints else {}
+    sink = MemorySink()
     t0 = time.perf_counter()
-    run = simplify_dem(dem, options, geographic=case.geographic, **extra)
+    run = simplify_dem(dem, options, geographic=case.geographic, sinks=[sink], **extra)
     seconds = time.perf_counter() - t0
-    return np.asarray(run.tin.vertices, dtype=np.float64), np.asarray(run.tin.triangles), seconds
+    tin = sink.tin(run.tin) if tiles > 1 else run.tin
+    return np.asarray(tin.vertices, dtype=np.float64), np.asarray(tin.triangles), seconds
 
 
 def run_delatin(case, z):
@@ -186,7 +195,9 @@ def verify(case, lake_zs, vertices, triangles):
         for lake, z in zip(case.lakes, lake_zs)
     ]
     off_dem = sum(
-        checks.off_dem_line_vertices(case.geotransform, case.z, case.valid, vertices, line.coordinates)[0].size
+        checks.off_dem_line_vertices(case.geotransform, case.z, case.valid, vertices, triangles, line.coordinates)[
+            0
+        ].size
         for line in case.lines
         if line.hard and line.coordinates.shape[1] == 2
     )
@@ -213,7 +224,7 @@ def verify(case, lake_zs, vertices, triangles):
 # --------------------------------------------------------------------------------------------------
 # Report
 
-ROWS = ("ours", "ours + constraints", "pydelatin, burned", "pydelatin")
+ROWS = ("ours", "ours + constraints", TILED, "pydelatin, burned", "pydelatin")
 
 
 def report(results, meta, notes):
@@ -274,6 +285,7 @@ def main(argv=None):
         runs = {
             "ours": lambda case=case: run_ours(case, False),
             "ours + constraints": lambda case=case: run_ours(case, True),
+            TILED: lambda case=case: run_ours(case, True, TILES),
             "pydelatin, burned": lambda case=case, burned=burned: run_delatin(case, burned),
             "pydelatin": lambda case=case: run_delatin(case, case.z),
         }
@@ -289,8 +301,10 @@ def main(argv=None):
             if key == "pydelatin, burned":
                 entry[key]["burn_seconds"] = burn_seconds
             print(f"[{time.perf_counter() - started:6.1f}s] {case.name}: {key} done", file=sys.stderr, flush=True)
-        ours = entry["ours + constraints"].get("verify")
-        if ours is not None:
+        for key in ("ours + constraints", TILED):
+            ours = entry[key].get("verify")
+            if ours is None:
+                continue
             problems = []
             if ours["max_error"] > case.tolerance * (1 + REL_SLACK) or ours["uncovered_cells"]:
                 problems.append(
@@ -304,7 +318,7 @@ def main(argv=None):
             ):
                 problems.append("a constraint is not honoured")
             if problems:
-                notes.insert(0, f"**ours + constraints on {case.name}: " + "; ".join(problems) + "**")
+                notes.insert(0, f"**{key} on {case.name}: " + "; ".join(problems) + "**")
                 exit_code = max(exit_code, 1)
         line = case.lines[0].coordinates
         notes.append(

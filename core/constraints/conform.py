@@ -643,15 +643,20 @@ class _Stage:
 
 def _cells_in_triangles(mesh, triangles, shape, corners=True):
     """``(triangle, cell)`` pairs of every cell centre inside or on each triangle (at its corners
-    too, unless ``corners`` is False), exactly, in batches: cell ``row * cols + col`` (flat id)."""
+    too, unless ``corners`` is False), exactly, in batches of at most ``MAX_CELLS_PER_BATCH``
+    bounding-box cells: cell ``row * cols + col`` (flat id), row by row within a triangle.
+
+    Each cell row of a triangle is the run of columns that every edge's half-plane leaves, in
+    integers (counter-clockwise lattice triangles), so that slivers cost their cells, not their
+    bounding boxes."""
     v = mesh.vertices[triangles]
-    x, y = mesh.cols[v], mesh.rows[v]
+    x, y = mesh.cols[v].astype(np.int64), mesh.rows[v].astype(np.int64)
     col0 = np.maximum(-(-x.min(axis=1) // LATTICE), 0)
     col1 = np.minimum(x.max(axis=1) // LATTICE, shape[1] - 1)
     row0 = np.maximum(-(-y.min(axis=1) // LATTICE), 0)
     row1 = np.minimum(y.max(axis=1) // LATTICE, shape[0] - 1)
-    width = np.maximum(col1 - col0 + 1, 0)
-    count = width * np.maximum(row1 - row0 + 1, 0)
+    n_rows = np.maximum(row1 - row0 + 1, 0)
+    count = np.maximum(col1 - col0 + 1, 0) * n_rows
     ends = np.cumsum(count)
     start = 0
     while start < len(triangles):
@@ -659,20 +664,35 @@ def _cells_in_triangles(mesh, triangles, shape, corners=True):
             int(np.searchsorted(ends, ends[start] - count[start] + MAX_CELLS_PER_BATCH, side="right")), start + 1
         )
         part = np.arange(start, stop)
-        n = count[part]
-        owner = np.repeat(part, n)
-        offset = np.arange(n.sum()) - np.repeat(np.cumsum(n) - n, n)
-        col = col0[owner] + offset % np.maximum(width[owner], 1)
-        row = row0[owner] + offset // np.maximum(width[owner], 1)
-        cx, cy = col * LATTICE, row * LATTICE
-        tx, ty = x[owner], y[owner]
-        inside = np.ones(len(owner), dtype=bool)
+        # One entry per cell row of a triangle.
+        pair = np.repeat(part, n_rows[part])
+        row = row0[pair] + np.arange(len(pair)) - np.repeat(np.cumsum(n_rows[part]) - n_rows[part], n_rows[part])
+        lo, hi = col0[pair].copy(), col1[pair].copy()
+        tx, ty = x[pair], y[pair]
+        py = row * LATTICE
         for i in range(3):
             j = (i + 1) % 3
-            inside &= orientation(tx[:, i], ty[:, i], tx[:, j], ty[:, j], cx, cy) >= 0
-            if not corners:
-                inside &= (tx[:, i] != cx) | (ty[:, i] != cy)
-        yield owner[inside], (row * shape[1] + col)[inside]
+            dx, dy = tx[:, j] - tx[:, i], ty[:, j] - ty[:, i]
+            # The edge's half-plane at the row: dy (col L - ax) <= dx (py - ay).
+            bound = tx[:, i] * dy + dx * (py - ty[:, i])
+            rising, falling = dy > 0, dy < 0
+            step = dy * LATTICE
+            hi[rising] = np.minimum(hi[rising], bound[rising] // step[rising])
+            lo[falling] = np.maximum(lo[falling], -(-bound[falling] // step[falling]))
+            level = dy == 0
+            hi[level & (dx * (py - ty[:, i]) < 0)] = -1
+        width = np.maximum(hi - lo + 1, 0)
+        owner = np.repeat(pair, width)
+        col = np.repeat(lo, width) + np.arange(width.sum()) - np.repeat(np.cumsum(width) - width, width)
+        row = np.repeat(row, width)
+        if corners:
+            yield owner, row * shape[1] + col
+        else:
+            cx, cy = col * LATTICE, row * LATTICE
+            away = np.ones(len(owner), dtype=bool)
+            for i in range(3):
+                away &= (x[owner, i] != cx) | (y[owner, i] != cy)
+            yield owner[away], (row * shape[1] + col)[away]
         start = stop
 
 

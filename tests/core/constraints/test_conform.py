@@ -421,3 +421,39 @@ def test_random_lines_lakes_and_a_boundary_under_every_nodata_mode(method, mode)
     )
     flat = out.triangle_flat == 0
     assert (out.vertices[out.triangles[flat], 2] == graph.flat_z[0]).all()
+
+
+@pytest.mark.parametrize("corners", [True, False])
+def test_the_cells_in_triangles_are_those_every_edge_leaves_by_brute_force(corners, monkeypatch):
+    # Slivers, triangles on cell centres and triangles reaching past the raster, in small batches.
+    from types import SimpleNamespace
+
+    from dem_simplifier.core.constraints import conform
+
+    monkeypatch.setattr(conform, "MAX_CELLS_PER_BATCH", 64)
+    rng = np.random.default_rng(7)
+    shape = (23, 31)
+    points = rng.integers(-40, 16 * 31 + 40, size=(400, 3, 2))
+    points[::3] = points[::3] // 16 * 16
+    points[1::5, 2] = points[1::5, 0] + 3 * (points[1::5, 1] - points[1::5, 0]) // 4 + 1  # near-collinear
+    a, b, c = points[:, 0], points[:, 1], points[:, 2]
+    area = (b[:, 0] - a[:, 0]) * (c[:, 1] - a[:, 1]) - (b[:, 1] - a[:, 1]) * (c[:, 0] - a[:, 0])
+    points = np.where((area < 0)[:, None, None], points[:, ::-1], points)[area != 0]
+    mesh = SimpleNamespace(
+        vertices=np.arange(points.size // 2).reshape(-1, 3), cols=points[..., 0].ravel(), rows=points[..., 1].ravel()
+    )
+    pairs = set()
+    for owner, cell in conform._cells_in_triangles(mesh, np.arange(len(points)), shape, corners):
+        pairs.update(zip(owner.tolist(), cell.tolist()))
+    rows, cols = np.divmod(np.arange(shape[0] * shape[1]), shape[1])
+    x, y = 16 * cols, 16 * rows
+    expected = set()
+    for t, corner in enumerate(points):
+        inside = np.ones(len(x), dtype=bool)
+        for i in range(3):
+            (ax, ay), (bx, by) = corner[i], corner[(i + 1) % 3]
+            inside &= (bx - ax) * (y - ay) - (by - ay) * (x - ax) >= 0
+            if not corners:
+                inside &= (x != ax) | (y != ay)
+        expected.update((t, int(k)) for k in np.flatnonzero(inside))
+    assert pairs == expected and len(expected) > 1000

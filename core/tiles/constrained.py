@@ -46,12 +46,14 @@ from ..constraints.lines import LATTICE
 from ..errors import InputError, InternalError, check_cancelled
 from ..sampling import CONSTRAINED_BYTES_PER_CELL, cell_centres
 from ..tin.domain import covers_valid_cells_only
-from .constrained_seams import seam_split_lines, seam_vertices
+from .constrained_seams import ConstrainedSeamTask, constrained_seam, seam_lines, seam_split_lines
 from .constrained_tile import conform_task, conform_tile
 from .raster_tin import (
     SEAM_PROGRESS,
     RasterTin,
+    _cell,
     _layout,
+    _segment_name,
     node_elevations,
     note_side_coverage,
     seam_cell_coverage,
@@ -136,13 +138,24 @@ class _ConstrainedRun:
         tiles = layout.tiles()
         tile_shape = {tile.index: tile.shape for tile in tiles}
         segments = layout.segments()
-        seams = []
-        for done, segment in enumerate(segments, start=1):
-            check_cancelled(self.is_cancelled)
-            inner = tuple(
-                index is not None and tile_shape[index][segment.axis] >= 3 for index in (segment.before, segment.after)
+        seam_tasks = [
+            ConstrainedSeamTask(
+                segment,
+                self.source,
+                seam_lines(self.lines, segment),
+                {cell: node_z[cell] for cell in (_cell(segment, 0), _cell(segment, segment.length - 1))},
+                tuple(
+                    index is not None and tile_shape[index][segment.axis] >= 3
+                    for index in (segment.before, segment.after)
+                ),
+                options,
             )
-            seams.append(seam_vertices(segment, self.source, self.lines, node_z, inner, options))
+            for segment in segments
+        ]
+        seams = [None] * len(segments)
+        names = [_segment_name(segment) for segment in segments]
+        for done, (index, seam) in enumerate(pool.map(constrained_seam, seam_tasks, names, self.is_cancelled), start=1):
+            seams[index] = seam
             self._report(SEAM_PROGRESS * done / len(segments))
         by_tile = {}
         for k, segment in enumerate(segments):

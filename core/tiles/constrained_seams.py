@@ -12,6 +12,7 @@ from scipy.sparse.csgraph import connected_components
 from ..constraints.lines import BOUNDARY, FLAT, HARD, LATTICE, SOFT, Breakline, constraint_lines
 from ..errors import InputError
 from ..tin.domain import coverable_cells, filled_elevations
+from .raster_tin import _cell
 from .seams import profile_tolerance, run_profiles, seam_edges
 
 # Feature ids of the helper lines along the seams: below any layer's.
@@ -109,6 +110,48 @@ class ConstrainedSeam:
     sample_z: np.ndarray
 
 
+@dataclass(frozen=True)
+class ConstrainedSeamTask:
+    """What a worker needs for one seam segment of a constrained tiled run (:func:`constrained_seam`):
+    the arguments of :func:`seam_vertices`, ``lines`` cut down to the segment (:func:`seam_lines`)
+    and ``node_z`` to its two nodes."""
+
+    segment: object
+    source: object
+    lines: object
+    node_z: dict
+    inner: tuple
+    options: object
+
+
+def constrained_seam(task, is_cancelled=None, progress=None):
+    """The :class:`ConstrainedSeam` of ``task`` (:func:`seam_vertices`), on a worker."""
+    return seam_vertices(task.segment, task.source, task.lines, task.node_z, task.inner, task.options)
+
+
+def seam_lines(lines, segment):
+    """``lines`` cut down to what the profile of ``segment`` reads (:func:`seam_vertices`): the
+    points on its line between its ends, the segments at them and their other ends, and every
+    outline and flat area's z (the cells they rule)."""
+    across, along = (lines.v, lines.u) if segment.axis == 0 else (lines.u, lines.v)
+    on = across == LATTICE * segment.line
+    on &= (along >= LATTICE * segment.start) & (along <= LATTICE * segment.stop)
+    at = on[lines.segments].any(axis=1)
+    points = np.union1d(np.flatnonzero(on), lines.segments[at].ravel())
+    index = np.full(len(lines.u), -1, dtype=np.int64)
+    index[points] = np.arange(len(points))
+    return replace(
+        lines,
+        u=lines.u[points],
+        v=lines.v[points],
+        z=lines.z[points],
+        segments=index[lines.segments[at]].reshape(-1, 2),
+        kind=lines.kind[at],
+        feature=lines.feature[at],
+        z_from_dem=lines.z_from_dem[at],
+    )
+
+
 def seam_vertices(segment, source, lines, node_z, inner, options):
     """The :class:`ConstrainedSeam` of ``segment`` (step 2 of the module docstring), read from
     ``source`` in a window around it; ``lines`` is the graph's vector part, ``node_z`` the nodes'
@@ -178,7 +221,7 @@ def seam_vertices(segment, source, lines, node_z, inner, options):
     lake_z = lines.flat_z[np.maximum(lake, 0)] if len(lines.flat_z) else np.zeros(segment.length)
     centre = np.where(in_lake, lake_z, np.where(line_valid, line_z, line_filled))
     margin = np.where(in_lake, 0.0, profile_tolerance(tolerance, largest) - 1e-9 * tolerance)
-    ends = [_cell_of(segment, 0), _cell_of(segment, segment.length - 1)]
+    ends = [_cell(segment, 0), _cell(segment, segment.length - 1)]
     ends_z = [
         float(lake_z[0]) if in_lake[0] else node_z[ends[0]],
         float(lake_z[-1]) if in_lake[-1] else node_z[ends[1]],
@@ -260,11 +303,6 @@ def seam_vertices(segment, source, lines, node_z, inner, options):
         counted=counted,
         sample_z=np.where(line_valid, line_z, np.nan),
     )
-
-
-def _cell_of(segment, position):
-    rows, cols = segment.cells(np.array([position]))
-    return int(rows[0]), int(cols[0])
 
 
 def _forced_along(segment, lines, line_z, line_valid):

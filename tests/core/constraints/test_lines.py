@@ -239,7 +239,14 @@ def inside_somewhere(lines, rows=ROWS, cols=COLS):
     return all(inside_length(b, rows, cols) > np.sqrt(2) / LATTICE for b in lines)
 
 
-@settings(max_examples=150, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@settings(
+    max_examples=150,
+    deadline=None,
+    suppress_health_check=[HealthCheck.too_slow],
+    derandomize=True,
+    database=None,
+    print_blob=True,
+)
 @given(breakline_sets())
 # In the extent for a thousandth of a cell, out and back: the first part snaps to the point (0, 0).
 @example([line(3, [(0.001, 0.001), (-0.499, 0.001), (0.001, 1.001)])])
@@ -259,7 +266,7 @@ def test_random_breaklines_make_a_planar_graph_within_the_snap_distance(lines):
     assert graph.counted.all() and (graph.flat_cells == -1).all()
 
 
-@settings(max_examples=40, deadline=None)
+@settings(max_examples=40, deadline=None, derandomize=True, database=None, print_blob=True)
 @given(breakline_sets())
 def test_z_comes_from_the_lines_at_the_point(lines):
     """Every forced z is a value a line near the point gives there: a hard line with Z its
@@ -589,7 +596,7 @@ def polygon_is_usable(rings):
     return polygon.IsValid() and polygon.Intersection(extent()).Area() > 0
 
 
-@settings(max_examples=80, deadline=None)
+@settings(max_examples=80, deadline=None, derandomize=True, database=None, print_blob=True)
 @given(star_polygons(), st.integers(0, 3))
 # A sliver at the corner (16, 11), under half a lattice step wide at row 11: it snaps to a segment.
 @example((ring([(18, 11), (15.9375, 13), (16, 9)]),), 0)
@@ -634,7 +641,7 @@ def test_random_lakes_are_rasterized_at_cell_centres_and_flat(rings, seed):
             assert graph.z[point] == graph.flat_z[0]
 
 
-@settings(max_examples=60, deadline=None)
+@settings(max_examples=60, deadline=None, derandomize=True, database=None, print_blob=True)
 @given(star_polygons())
 # Around the corner (16, 11): down the right side from row 9 to 8, the polygon outside the extent.
 @example((ring([(18, 11), (17.0625, 12.6875), (15.1875, 12.8125), (16, 9), (16, 8)]),))

@@ -68,10 +68,7 @@ class DemGrid:
     def read_decimated(self, rows, cols, size):
         """The window, nearest-sampled to at most ``size`` x ``size`` cells: ``(z, valid, step)``
         with the sampling step in cells along rows and columns."""
-        r0, r1 = max(rows[0], 0), min(rows[1], self.shape[0] - 1)
-        c0, c1 = max(cols[0], 0), min(cols[1], self.shape[1] - 1)
-        height, width = r1 - r0 + 1, c1 - c0 + 1
-        out_h, out_w = min(height, size), min(width, size)
+        r0, c0, height, width, out_h, out_w = decimated_window(rows, cols, self.shape, size)
         picked_rows = r0 + ((np.arange(out_h) + 0.5) * height / out_h).astype(np.int64)
         picked_cols = c0 + ((np.arange(out_w) + 0.5) * width / out_w).astype(np.int64)
         picked = np.ix_(picked_rows, picked_cols)
@@ -80,6 +77,16 @@ class DemGrid:
 
     def check_readable(self):
         """Nothing to check: the grid is in memory (as :meth:`.tiles.source.RasterSource.check_readable`)."""
+
+
+def decimated_window(rows, cols, shape, size):
+    """The window ``rows = (first, last)``, ``cols = (first, last)`` of a ``shape`` raster,
+    clipped to it, read as at most ``size`` x ``size`` cells: ``(first_row, first_col, height,
+    width, out_height, out_width)``."""
+    r0, r1 = max(rows[0], 0), min(rows[1], shape[0] - 1)
+    c0, c1 = max(cols[0], 0), min(cols[1], shape[1] - 1)
+    height, width = r1 - r0 + 1, c1 - c0 + 1
+    return r0, c0, height, width, min(height, size), min(width, size)
 
 
 @dataclass(frozen=True)

@@ -311,23 +311,7 @@ class _JoinedTin:
         for row, col, k in zip(rows.tolist(), cols.tolist(), ids.tolist()):
             self.shared[(LATTICE * col, LATTICE * row)] = (k, None)
         x, y = cell_centres(self.geotransform, rows, cols)
-        empty = np.zeros(0)
-        return TinBlock(
-            vertex_id=ids,
-            xyz=np.column_stack([x, y, z]),
-            sample_z=sample_z,
-            row=rows,
-            col=cols,
-            triangle_id=np.zeros(0, np.int64),
-            triangles=np.zeros((0, 3), np.int64),
-            corners=np.zeros((0, 3, 3)),
-            max_error=empty,
-            n_samples=np.zeros(0, np.int64),
-            slope_deg=empty,
-            aspect_deg=empty,
-            over_void=np.zeros(0, bool),
-            constraint=np.zeros(0, np.int64),
-        )
+        return TinBlock.of_vertices(ids, np.column_stack([x, y, z]), sample_z, rows, cols, constrained=True)
 
     def check_seams(self):
         """InternalError unless the tiles meet edge to edge on the seams (:func:`check_seams`)."""

@@ -17,7 +17,7 @@ from ..tin.domain import covers_valid_cells_only
 from ..tin.evaluate import evaluate_tin, tin_at_cells
 from ..tin.grid_tin import Tin
 from .constrained_seams import SEAM_FEATURE, is_helper
-from .tile import TileTask, _refine, read_window, side_coverage
+from .tile import TileTask, _refine, inner_uncovered, read_window, side_coverage
 
 
 def tile_lines(lines, tile, seam_points, side_cells):
@@ -331,14 +331,7 @@ def _checked_part(task, grid, coverable, counted, out, is_cancelled):
     evaluation = evaluate_tin(grid.z, measured, cols, rows, vertex_z, out.triangles, is_cancelled, coverable)
     holes = covers_valid_cells_only(tile_task.nodata_mode, tile_task.outline_tolerance)
     sides = side_coverage(grid.shape, rows, cols, vertex_z, out.triangles)
-    on_sides = np.zeros(grid.shape, dtype=bool)
-    on_sides[0, :] |= sides[0]
-    on_sides[-1, :] |= sides[1]
-    on_sides[:, 0] |= sides[2]
-    on_sides[:, -1] |= sides[3]
-    lone = border & measured & ~on_sides
-    uncovered = evaluation.n_uncovered if holes else evaluation.n_outside_triangles
-    n_inner_uncovered = int(uncovered - np.count_nonzero(lone & ~is_vertex if holes else lone))
+    n_inner_uncovered = inner_uncovered(evaluation, measured, sides, is_vertex, holes)
     if evaluation.max_error > tile_task.tolerance or n_inner_uncovered or evaluation.n_not_coverable:
         raise InternalError(
             f"internal error: {tile.name}: the independent check of the constrained tile measured "

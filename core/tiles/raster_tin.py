@@ -566,21 +566,8 @@ class _SeamRegistry:
         totals.n_vertices = first + len(rest)
         rows, cols = self.keys[rest] // self.ncols, self.keys[rest] % self.ncols
         x, y = cell_centres(self.source.geotransform, rows, cols)
-        empty = np.zeros(0)
-        return TinBlock(
-            vertex_id=self.ids[rest].copy(),
-            xyz=np.column_stack([x, y, self.z[rest]]),
-            sample_z=self.sample_z[rest],
-            row=rows,
-            col=cols,
-            triangle_id=np.zeros(0, np.int64),
-            triangles=np.zeros((0, 3), np.int64),
-            corners=np.zeros((0, 3, 3)),
-            max_error=empty,
-            n_samples=np.zeros(0, np.int64),
-            slope_deg=empty,
-            aspect_deg=empty,
-            over_void=np.zeros(0, bool),
+        return TinBlock.of_vertices(
+            self.ids[rest].copy(), np.column_stack([x, y, self.z[rest]]), self.sample_z[rest], rows, cols
         )
 
     def seam_coverage(self, vertices_covered):

@@ -84,6 +84,28 @@ class TinBlock:
     over_void: np.ndarray
     constraint: Optional[np.ndarray] = None
 
+    @classmethod
+    def of_vertices(cls, vertex_id, xyz, sample_z, row, col, constrained=False):
+        """A block of vertices of no triangle (lone valid cells), with the ``constraint`` column of
+        a ``constrained`` run."""
+        none = np.zeros(0)
+        return cls(
+            vertex_id=vertex_id,
+            xyz=xyz,
+            sample_z=sample_z,
+            row=row,
+            col=col,
+            triangle_id=np.zeros(0, np.int64),
+            triangles=np.zeros((0, 3), np.int64),
+            corners=np.zeros((0, 3, 3)),
+            max_error=none,
+            n_samples=np.zeros(0, np.int64),
+            slope_deg=none,
+            aspect_deg=none,
+            over_void=np.zeros(0, bool),
+            constraint=np.zeros(0, np.int64) if constrained else None,
+        )
+
     def triangle_columns(self):
         """The triangle layer's attributes, in :data:`TRIANGLE_FIELDS` order, then ``constraint``
         if the block has it."""

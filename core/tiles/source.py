@@ -19,7 +19,7 @@ from typing import Optional
 import numpy as np
 
 from ..errors import InputError
-from ..sampling import check_geotransform, open_raster, read_band
+from ..sampling import check_geotransform, decimated_window, open_raster, read_band
 
 # GDAL's block cache while tiles are read, in bytes.
 GDAL_CACHE_BYTES = 64 << 20
@@ -114,10 +114,8 @@ class RasterSource:
     def read_decimated(self, rows, cols, size):
         """The window, nearest-sampled to at most ``size`` x ``size`` cells: ``(z, valid, step)``
         with the sampling step in cells along rows and columns."""
-        r0, r1 = max(rows[0], 0), min(rows[1], self.shape[0] - 1)
-        c0, c1 = max(cols[0], 0), min(cols[1], self.shape[1] - 1)
-        height, width = r1 - r0 + 1, c1 - c0 + 1
-        out_h, out_w = min(height, size), min(width, size)
+        r0, c0, height, width, out_h, out_w = decimated_window(rows, cols, self.shape, size)
+        r1, c1 = r0 + height - 1, c0 + width - 1
         with bounded_gdal_cache():
             dataset = open_raster(self.path)
             raw = read_band(

@@ -227,17 +227,9 @@ def _mesh(task, z, valid, coverable, rows, cols, vertex_z, triangles, converged,
     holes = covers_valid_cells_only(task.nodata_mode, task.outline_tolerance)
     is_vertex = np.zeros(z.shape, dtype=bool)
     is_vertex[rows, cols] = True
+    n_inner_uncovered = inner_uncovered(evaluation, valid, sides, is_vertex, holes)
     border = np.zeros(z.shape, dtype=bool)
     border[[0, -1], :] = border[:, [0, -1]] = True
-    covered = np.zeros(z.shape, dtype=bool)
-    covered[0, :] |= sides[0]
-    covered[-1, :] |= sides[1]
-    covered[:, 0] |= sides[2]
-    covered[:, -1] |= sides[3]
-    lone = border & valid & ~covered
-    border_uncovered = np.count_nonzero(lone & ~is_vertex if holes else lone)
-    uncovered = evaluation.n_uncovered if holes else evaluation.n_outside_triangles
-    n_inner_uncovered = int(uncovered - border_uncovered)
     if converged and (evaluation.max_error > task.tolerance or n_inner_uncovered or evaluation.n_not_coverable):
         raise InternalError(
             f"internal error: {tile.name}: the independent check measured {evaluation.max_error:g} > "
@@ -273,6 +265,23 @@ def _mesh(task, z, valid, coverable, rows, cols, vertex_z, triangles, converged,
         n_supports=n_supports,
         attempts=attempts,
     )
+
+
+def inner_uncovered(evaluation, counted, sides, is_vertex, holes):
+    """How many ``counted`` cells off a tile's sides its triangles leave uncovered: those its
+    independent ``evaluation`` (of the ``counted`` cells) finds, less those on its sides (``sides``
+    as :func:`side_coverage` gives them, which the seams account for).  With ``holes`` (triangles
+    cover valid cells only) a vertex covers its cell (``is_vertex``, bool like ``counted``)."""
+    border = np.zeros(counted.shape, dtype=bool)
+    border[[0, -1], :] = border[:, [0, -1]] = True
+    covered = np.zeros(counted.shape, dtype=bool)
+    covered[0, :] |= sides[0]
+    covered[-1, :] |= sides[1]
+    covered[:, 0] |= sides[2]
+    covered[:, -1] |= sides[3]
+    lone = border & counted & ~covered
+    uncovered = evaluation.n_uncovered if holes else evaluation.n_outside_triangles
+    return int(uncovered - np.count_nonzero(lone & ~is_vertex if holes else lone))
 
 
 def side_coverage(shape, rows, cols, vertex_z, triangles):

@@ -14,10 +14,12 @@ from types import SimpleNamespace
 import numpy as np
 import pytest
 from dask_cluster import wheel_cluster
-from gpkg_checks import read_tin
+from gpkg_checks import flagged_edges, read_tin
+from osgeo import osr
 from process_checks import QGIS_PROCESS, plugin_environment
 from terrain import fractal_terrain
 from test_simplifydem import ALGORITHM
+from test_simplifydem_constraints import UTM, geopackage_layer
 from tile_checks import conformity_defects, grid_vertices, triangle_set
 from tin_checks import measure_tin
 
@@ -72,11 +74,12 @@ def alone(dem):
 
 
 class Run:
-    """qgis_process run simplifydem on the cluster, started; as a context manager, killed at the
+    """qgis_process run simplifydem on the cluster (in one process without one), with further
+    ``parameters`` (``NAME=value``), started; as a context manager, killed at the
     block's end if it is still running.  ``stdout`` is what it printed there so far (its progress,
     then its results), ``stderr`` what it printed there once it ended."""
 
-    def __init__(self, environment, cluster, dem, output):
+    def __init__(self, environment, cluster, dem, output, *parameters):
         self.process = subprocess.Popen(
             [
                 QGIS_PROCESS,
@@ -87,8 +90,9 @@ class Run:
                 "BAND=1",
                 f"TOLERANCE={TOLERANCE}",
                 f"TILE_SIZE={TILE_SIZE}",
-                f"DASK_SCHEDULER={cluster.address}",
+                f"DASK_SCHEDULER={cluster.address}" if cluster is not None else "WORKERS=1",
                 f"OUTPUT={output}",
+                *parameters,
             ],
             env=environment,
             stdout=subprocess.PIPE,
@@ -149,6 +153,39 @@ def test_simplifydem_on_the_cluster_writes_the_tin_made_alone(dask_qgis_process,
         assert run.finish() == 0, run.stdout[-2000:] + run.stderr[-2000:]
     assert "on 2 Dask worker(s)" in run.stdout and "TILE_COUNT:\t9" in run.stdout
     assert_the_tin_made_alone(dem, output, alone)
+
+
+def test_simplifydem_with_constraints_on_the_cluster_writes_the_tin_made_in_one_process(
+    dask_qgis_process, cluster, tmp_path
+):
+    # A river across two seams and a lake over a seam crossing, in the DEM's CRS.
+    srs = osr.SpatialReference()
+    srs.ImportFromEPSG(UTM)
+    dem = tmp_path / "utm.tif"
+    write_geotiff(dem, fractal_terrain(1025, seed=5)[:600, :600], GEOTRANSFORM, crs_wkt=srs.ExportToWkt())
+    x0, dx, _, y0, _, dy = GEOTRANSFORM
+    theta = np.linspace(0, 2 * np.pi, 13)[:-1]
+    river = [(20, 30), (300.5, 250.25), (580, 560)]
+    shore = [(TILE_SIZE + 9 * np.cos(t), TILE_SIZE + 0.5 + 7 * np.sin(t)) for t in theta]
+    river_wkt, lake_wkt = (
+        ", ".join(f"{x0 + (c + 0.5) * dx} {y0 + (r + 0.5) * dy}" for c, r in cells)
+        for cells in (river, shore + shore[:1])
+    )
+    constraints = [
+        f"BREAKLINES={geopackage_layer(tmp_path / 'river.gpkg', 'LineString', [f'LINESTRING ({river_wkt})'])}",
+        f"FLAT_AREAS={geopackage_layer(tmp_path / 'lake.gpkg', 'Polygon', [f'POLYGON (({lake_wkt}))'])}",
+    ]
+    tins = []
+    for on in (cluster, None):
+        output = tmp_path / f"tin_{'dask' if on else 'alone'}.gpkg"
+        with Run(dask_qgis_process, on, dem, output, *constraints) as run:
+            assert run.finish() == 0, run.stdout[-2000:] + run.stderr[-2000:]
+        assert ("on 2 Dask worker(s)" if on else "on 1 process(es)") in run.stdout
+        tins.append(read_tin(output))
+    (dask_corners, dask_rows), (alone_corners, alone_rows) = tins
+    assert triangle_set(dask_corners) == triangle_set(alone_corners)
+    marked = flagged_edges(dask_corners, dask_rows, "constraint")
+    assert marked and marked == flagged_edges(alone_corners, alone_rows, "constraint")
 
 
 def test_a_worker_killed_mid_run_leaves_the_tin_made_alone_or_a_clean_failure(

@@ -43,20 +43,20 @@ from contextlib import ExitStack
 import numpy as np
 
 from ..constraints.lines import LATTICE
-from ..errors import InputError, InternalError, check_cancelled
+from ..errors import InputError, InternalError
 from ..sampling import CONSTRAINED_BYTES_PER_CELL, cell_centres
 from ..tin.domain import covers_valid_cells_only
 from .constrained_seams import ConstrainedSeamTask, constrained_seam, seam_lines, seam_split_lines
 from .constrained_tile import conform_task, conform_tile
 from .raster_tin import (
-    SEAM_PROGRESS,
     RasterTin,
+    TiledRun,
     _cell,
     _layout,
-    _segment_name,
     node_elevations,
     note_side_coverage,
     seam_cell_coverage,
+    seam_sides,
     tile_workers,
 )
 from .sinks import TinBlock
@@ -121,22 +121,16 @@ def constrained_raster_to_tin(
             return run.run(pool, [stack.enter_context(sink) for sink in sinks]), lines
 
 
-class _ConstrainedRun:
+class _ConstrainedRun(TiledRun):
     """The state of one tiled run with constraints (see the module docstring)."""
 
     def __init__(self, source, layout, lines, options, geographic, progress, is_cancelled):
-        self.source, self.layout, self.lines, self.options = source, layout, lines, options
-        self.geographic, self.progress, self.is_cancelled = geographic, progress, is_cancelled
-
-    def _report(self, percent):
-        if self.progress is not None:
-            self.progress(min(percent, 100.0))
+        super().__init__(layout, progress, is_cancelled)
+        self.source, self.lines, self.options, self.geographic = source, lines, options, geographic
 
     def run(self, pool, sinks):
         layout, options = self.layout, self.options
         node_z = node_elevations(self.source, layout.nodes(), self.is_cancelled)
-        tiles = layout.tiles()
-        tile_shape = {tile.index: tile.shape for tile in tiles}
         segments = layout.segments()
         seam_tasks = [
             ConstrainedSeamTask(
@@ -144,43 +138,23 @@ class _ConstrainedRun:
                 self.source,
                 seam_lines(self.lines, segment),
                 {cell: node_z[cell] for cell in (_cell(segment, 0), _cell(segment, segment.length - 1))},
-                tuple(
-                    index is not None and tile_shape[index][segment.axis] >= 3
-                    for index in (segment.before, segment.after)
-                ),
+                self.inner(segment),
                 options,
             )
             for segment in segments
         ]
-        seams = [None] * len(segments)
-        names = [_segment_name(segment) for segment in segments]
-        for done, (index, seam) in enumerate(pool.map(constrained_seam, seam_tasks, names, self.is_cancelled), start=1):
-            seams[index] = seam
-            self._report(SEAM_PROGRESS * done / len(segments))
-        by_tile = {}
-        for k, segment in enumerate(segments):
-            for side, index in ((-1, segment.before), (1, segment.after)):
-                if index is not None:
-                    by_tile.setdefault(index, []).append((k, side))
+        seams = self.seams(pool, constrained_seam, seam_tasks, segments)
+        by_tile = seam_sides(segments)
+        tiles = layout.tiles()
         tasks = [
             conform_task(tile, self.source, self.lines, seams, by_tile[tile.index], options, self.geographic)
             for tile in tiles
         ]
-        cells = np.array([tile.shape[0] * tile.shape[1] for tile in tiles], dtype=np.float64)
-        share = (100.0 - SEAM_PROGRESS) * cells / cells.sum()
-        partial = np.zeros(len(tiles))
-
-        def tile_progress(index, percent):
-            partial[index] = share[index] * percent / 100.0
-            self._report(SEAM_PROGRESS + partial.sum())
-
         joined = _JoinedTin(layout, self.source.geotransform)
         covered = [np.zeros(segment.length, dtype=bool) for segment in segments]
         n_inner_counted = n_inner_valid = 0
         max_error = 0.0
-        for index, part in pool.map(
-            conform_tile, tasks, [tile.name for tile in tiles], self.is_cancelled, tile_progress
-        ):
+        for index, part in self.tiles(pool, conform_tile, tasks, tiles):
             block = joined.block(part)
             for sink in sinks:
                 sink.add(block)
@@ -189,9 +163,6 @@ class _ConstrainedRun:
             n_inner_counted += part.n_inner_counted
             n_inner_valid += part.n_inner_valid
             max_error = max(max_error, part.max_error)
-            partial[index] = share[index]
-            self._report(SEAM_PROGRESS + partial.sum())
-        check_cancelled(self.is_cancelled)
         joined.check_seams()
         if covers_valid_cells_only(options.nodata_mode, options.outline_tolerance):
             lone = joined.lone_vertices(segments, seams)

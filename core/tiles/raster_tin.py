@@ -338,27 +338,81 @@ def open_workers(client, count):
     return DaskWorkers(client)
 
 
-class _Run:
+class TiledRun:
+    """What the tiled runs with and without constraints share: the layout's seams and tiles run on
+    the workers with the progress bar and the cancel (see the module docstring)."""
+
+    def __init__(self, layout, progress, is_cancelled):
+        self.layout, self.progress, self.is_cancelled = layout, progress, is_cancelled
+        self.tile_shape = {tile.index: tile.shape for tile in layout.tiles()}
+
+    def report(self, percent):
+        if self.progress is not None:
+            self.progress(min(percent, 100.0))
+
+    def inner(self, segment):
+        """Whether the tile before and the tile after ``segment`` have an inner line next to it
+        (none beyond the raster, or when only two cells thick)."""
+        return tuple(
+            index is not None and self.tile_shape[index][segment.axis] >= 3 for index in (segment.before, segment.after)
+        )
+
+    def seams(self, pool, function, tasks, segments):
+        """``function`` of every seam task on ``pool``, in the segments' order; the seams take the
+        first SEAM_PROGRESS percent."""
+        seams = [None] * len(segments)
+        names = [_segment_name(segment) for segment in segments]
+        for done, (index, result) in enumerate(pool.map(function, tasks, names, self.is_cancelled), start=1):
+            seams[index] = result
+            self.report(SEAM_PROGRESS * done / len(segments))
+        return seams
+
+    def tiles(self, pool, function, tasks, tiles):
+        """Yield ``(index, function(task))`` for every tile task as it ends on ``pool``, the
+        progress bar moving by the tiles' cells; then check for a cancel."""
+        cells = np.array([tile.shape[0] * tile.shape[1] for tile in tiles], dtype=np.float64)
+        share = (100.0 - SEAM_PROGRESS) * cells / cells.sum()
+        partial = np.zeros(len(tiles))
+
+        def tile_progress(index, percent):
+            partial[index] = share[index] * percent / 100.0
+            self.report(SEAM_PROGRESS + partial.sum())
+
+        for index, result in pool.map(function, tasks, [tile.name for tile in tiles], self.is_cancelled, tile_progress):
+            yield index, result
+            partial[index] = share[index]
+            self.report(SEAM_PROGRESS + partial.sum())
+        check_cancelled(self.is_cancelled)
+
+
+def seam_sides(segments):
+    """The seam segments beside each tile, ``{tile index: [(segment index, side)]}``: side -1 for
+    the tile before the segment, +1 for the tile after."""
+    by_tile = {}
+    for k, segment in enumerate(segments):
+        for side, index in ((-1, segment.before), (1, segment.after)):
+            if index is not None:
+                by_tile.setdefault(index, []).append((k, side))
+    return by_tile
+
+
+class _Run(TiledRun):
     """The state of one tiled run (see the module docstring)."""
 
     def __init__(self, source, layout, options, geographic, progress, is_cancelled):
-        self.source, self.layout, self.tolerance = source, layout, options.tolerance
+        super().__init__(layout, progress, is_cancelled)
+        self.source, self.tolerance = source, options.tolerance
         self.method, self.nodata_mode, self.outline_tolerance = (
             options.method,
             options.nodata_mode,
             options.outline_tolerance,
         )
-        self.geographic, self.progress, self.is_cancelled = geographic, progress, is_cancelled
-
-    def _report(self, percent):
-        if self.progress is not None:
-            self.progress(min(percent, 100.0))
+        self.geographic = geographic
 
     def run(self, pool, sinks):
         layout, source = self.layout, self.source
         segments = layout.segments()
         node_z = node_elevations(source, layout.nodes(), self.is_cancelled)
-        tile_shape = {tile.index: tile.shape for tile in layout.tiles()}
         seam_tasks = [
             SeamTask(
                 source,
@@ -367,41 +421,21 @@ class _Run:
                 self.tolerance,
                 self.nodata_mode,
                 self.outline_tolerance,
-                tuple(
-                    index is not None and tile_shape[index][segment.axis] >= 3
-                    for index in (segment.before, segment.after)
-                ),
+                self.inner(segment),
                 sampled=not TECHNIQUES[self.method].fit_elevations,
             )
             for segment in segments
         ]
-        seams = [None] * len(segments)
-        names = [_segment_name(segment) for segment in segments]
-        for done, (index, result) in enumerate(pool.map(simplify_seam, seam_tasks, names, self.is_cancelled), start=1):
-            seams[index] = result
-            self._report(SEAM_PROGRESS * done / len(segments))
+        seams = self.seams(pool, simplify_seam, seam_tasks, segments)
         registry = _SeamRegistry(seams, segments, source)
         tiles = layout.tiles()
         tasks = [registry.task(tile, self) for tile in tiles]
-        cells = np.array([tile.shape[0] * tile.shape[1] for tile in tiles], dtype=np.float64)
-        share = (100.0 - SEAM_PROGRESS) * cells / cells.sum()
-        partial = np.zeros(len(tiles))
-
-        def tile_progress(index, percent):
-            partial[index] = share[index] * percent / 100.0
-            self._report(SEAM_PROGRESS + partial.sum())
-
         stats = _Totals()
-        for index, mesh in pool.map(
-            simplify_tile, tasks, [tile.name for tile in tiles], self.is_cancelled, tile_progress
-        ):
+        for index, mesh in self.tiles(pool, simplify_tile, tasks, tiles):
             block = registry.block(mesh, tasks[index], stats)
             for sink in sinks:
                 sink.add(block)
             stats.add_tile(mesh, tiles[index])
-            partial[index] = share[index]
-            self._report(SEAM_PROGRESS + partial.sum())
-        check_cancelled(self.is_cancelled)
         rest = registry.unused_valid_vertices(stats)
         if rest is not None:
             for sink in sinks:
@@ -478,11 +512,7 @@ class _SeamRegistry:
         self.sample_z = np.concatenate([s.sample_z for s in seams])[first]
         self.ids = np.full(len(self.keys), -1, dtype=np.int64)
         self.n_vertices = len(self.keys)
-        self.by_tile = {}
-        for k, segment in enumerate(segments):
-            for side, index in ((-1, segment.before), (1, segment.after)):
-                if index is not None:
-                    self.by_tile.setdefault(index, []).append((k, side))
+        self.by_tile = seam_sides(segments)
         self.covered = [np.zeros(segment.length, dtype=bool) for segment in segments]
 
     def task(self, tile, run):

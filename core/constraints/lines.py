@@ -200,10 +200,15 @@ class ConstraintLines:
         """The whole raster's :class:`ConstraintGraph`, ``valid`` its valid mask (bool ``shape``)."""
         if np.shape(valid) != tuple(self.shape):
             raise ValueError(f"the valid mask is {np.shape(valid)} cells, not the raster's {self.shape}")
-        counted, flat_cells = self.ruled_cells(valid)
+        return self.window_graph(*self.ruled_cells(valid))
+
+    def window_graph(self, counted, flat_cells, first_row=0, first_col=0):
+        """The :class:`ConstraintGraph` of a window whose first cell is ``(first_row, first_col)``,
+        in the window's coordinates, with its masks ``counted`` and ``flat_cells``
+        (:meth:`ruled_cells`, or cells set aside from them)."""
         return ConstraintGraph(
-            u=self.u,
-            v=self.v,
+            u=self.u - LATTICE * first_col,
+            v=self.v - LATTICE * first_row,
             z=self.z,
             segments=self.segments,
             kind=self.kind,

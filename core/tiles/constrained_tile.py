@@ -8,7 +8,7 @@ from types import SimpleNamespace
 import numpy as np
 
 from ..constraints.conform import conform_tin
-from ..constraints.lines import BOUNDARY, FLAT, LATTICE, SOFT, ConstraintGraph
+from ..constraints.lines import BOUNDARY, FLAT, LATTICE, SOFT
 from ..errors import InternalError
 from ..patches.cdt import delaunay
 from ..sampling import DemGrid, cell_centres
@@ -225,18 +225,7 @@ def conform_tile(task, is_cancelled=None, progress=None):
     side_free = counted.copy()
     side_free[[0, -1], :] = False
     side_free[:, [0, -1]] = False
-    graph = ConstraintGraph(
-        u=lines.u - LATTICE * c0,
-        v=lines.v - LATTICE * r0,
-        z=lines.z,
-        segments=lines.segments,
-        kind=lines.kind,
-        feature=lines.feature,
-        z_from_dem=lines.z_from_dem,
-        counted=side_free,
-        flat_cells=flat_cells,
-        flat_z=lines.flat_z,
-    )
+    graph = lines.window_graph(side_free, flat_cells, r0, c0)
     grid = DemGrid(z, valid, _window_geotransform(tile_task.source.geotransform, r0, c0))
     samples = grid
     if valid.any():

@@ -367,3 +367,142 @@ def hole_triangulations(cols, rows, vertices, removed, starts):
         owner[at : at + degree - 2] = j
         at = _clip_ears(cols, rows, link[offset[j] : offset[j + 1]], degree, remaining, corners, at)
     return owner, corners, True
+
+
+@jit
+def _star_cycle(vertices, neighbours, v, start, triangles, corners):
+    """The triangles around ``v`` counter-clockwise from ``start`` into ``triangles`` and the
+    corner ``v`` holds in each into ``corners``, as
+    :meth:`.triangulation.LatticeTriangulation.star_cycles` walks them; returns how many, -1
+    when the walk reaches the hull, -2 when ``triangles`` has too little room."""
+    current, d = start, 0
+    while True:
+        if d == triangles.size:
+            return -2
+        at = slot_towards(vertices, current, v)
+        triangles[d], corners[d] = current, at
+        d += 1
+        current = neighbours[current, (at + 2) % 3]
+        if current < 0:
+            return -1
+        if current == start:
+            return d
+
+
+@jit
+def remove_vertices(vertices, neighbours, n_triangles, removed, starts, new_owner, new_corners):
+    """:meth:`.triangulation.LatticeTriangulation.remove` on the storage arrays, the holes
+    ``new_owner, new_corners`` given: the same triangles in the same slots, with the same moves.
+
+    Returns ``changed, moved_from, moved_to`` and a status: 0 done, 1 a vertex on the hull, 2
+    two neighbours (then nothing was changed).
+    """
+    n_removed = removed.size
+    empty = np.zeros(0, np.int64)
+    # Each star counter-clockwise from its start, with what lies across its link edges.
+    offset = np.zeros(n_removed + 1, np.int64)
+    star = np.empty(8 * n_removed + 8, np.int64)
+    corner = np.empty(star.size, np.int64)
+    for j in range(n_removed):
+        d = _star_cycle(vertices, neighbours, removed[j], starts[j], star[offset[j] :], corner[offset[j] :])
+        while d == -2 and star.size - offset[j] <= n_triangles:
+            star, corner = grown(star, 2 * star.size), grown(corner, 2 * corner.size)
+            d = _star_cycle(vertices, neighbours, removed[j], starts[j], star[offset[j] :], corner[offset[j] :])
+        if d < 0:
+            return empty, empty, empty, 1
+        offset[j + 1] = offset[j] + d
+    n_star = offset[-1]
+    position = np.full(n_triangles, -1, np.int64)
+    for k in range(n_star):
+        if position[star[k]] >= 0:
+            return empty, empty, empty, 2
+        position[star[k]] = k
+    # Each star triangle's link edge, after -> before, and what lies across it.
+    after, before = np.empty(n_star, np.int64), np.empty(n_star, np.int64)
+    outside = np.empty(n_star, np.int64)
+    back = np.empty(n_star, np.int64)  # the edge of ``outside`` that faces the star triangle
+    for k in range(n_star):
+        after[k], before[k] = vertices[star[k], (corner[k] + 1) % 3], vertices[star[k], (corner[k] + 2) % 3]
+        outside[k] = neighbours[star[k], (corner[k] + 1) % 3]
+        back[k] = slot_towards(neighbours, outside[k], star[k]) if outside[k] >= 0 else 0
+    # The new triangles of a hole take its first d - 2 star slots; the link edge of each star
+    # triangle passes to the new triangle edge (3 * slot + edge) that runs along it.
+    inherited = np.full(n_star, -1, np.int64)
+    changed = np.empty(new_owner.size, np.int64)
+    first_new = 0
+    for j in range(n_removed):
+        first, d = offset[j], offset[j + 1] - offset[j]
+        for q in range(d - 2):
+            slot = star[first + q]
+            changed[first_new + q] = slot
+            for c in range(3):
+                vertices[slot, c] = new_corners[first_new + q, c]
+        for q in range(d - 2):
+            for e in range(3):
+                x, y = new_corners[first_new + q, e], new_corners[first_new + q, (e + 1) % 3]
+                k = 0
+                while k < d and after[first + k] != x:
+                    k += 1
+                if k < d and before[first + k] == y:
+                    inherited[first + k] = 3 * star[first + q] + e
+                    continue
+                # A diagonal: the new triangle running it the other way lies across.
+                for other in range(d - 2):
+                    o = first_new + other
+                    if (
+                        (new_corners[o, 0] == y and new_corners[o, 1] == x)
+                        or (new_corners[o, 1] == y and new_corners[o, 2] == x)
+                        or (new_corners[o, 2] == y and new_corners[o, 0] == x)
+                    ):
+                        neighbours[star[first + q], e] = star[first + other]
+                        break
+        first_new += d - 2
+    for k in range(n_star):
+        slot, e = inherited[k] // 3, inherited[k] % 3
+        across = outside[k]
+        if across >= 0 and position[across] >= 0:
+            # Across lies another hole, whose new triangle along the same edge faces this one.
+            neighbours[slot, e] = inherited[position[across]] // 3
+        else:
+            neighbours[slot, e] = across
+            if across >= 0:
+                neighbours[across, back[k]] = slot
+    # The freed slots (each star's last two) below the new count take the last triangles.
+    n_left = n_triangles - 2 * n_removed
+    freed = np.zeros(n_triangles, np.bool_)
+    for j in range(n_removed):
+        freed[star[offset[j + 1] - 2]] = True
+        freed[star[offset[j + 1] - 1]] = True
+    n_moved = 0
+    for t in range(n_left):
+        n_moved += freed[t]
+    moved_from, moved_to = np.empty(n_moved, np.int64), np.empty(n_moved, np.int64)
+    remap = np.arange(n_triangles)
+    hole, mover = 0, n_left
+    for i in range(n_moved):
+        while not freed[hole]:
+            hole += 1
+        while freed[mover]:
+            mover += 1
+        moved_from[i], moved_to[i] = mover, hole
+        remap[mover] = hole
+        for c in range(3):
+            vertices[hole, c] = vertices[mover, c]
+            neighbours[hole, c] = neighbours[mover, c]
+        hole += 1
+        mover += 1
+    # Whoever points at a moved triangle: the moved ones themselves and their neighbours.
+    for hole in moved_to:
+        for c in range(3):
+            around = neighbours[hole, c]
+            if around >= 0:
+                around = remap[around]
+                for s in range(3):
+                    if neighbours[around, s] >= 0:
+                        neighbours[around, s] = remap[neighbours[around, s]]
+        for c in range(3):
+            if neighbours[hole, c] >= 0:
+                neighbours[hole, c] = remap[neighbours[hole, c]]
+    for q in range(changed.size):
+        changed[q] = remap[changed[q]]
+    return changed, moved_from, moved_to, 0

@@ -646,6 +646,8 @@ class LatticeTriangulation:
         """
         vertices = np.asarray(vertices, dtype=np.int64)
         starts = np.asarray(starts, dtype=np.int64)
+        if use_compiled():
+            return self._compiled_remove(vertices, starts, holes)
         owner, triangle, corner, interior = self.star_cycles(vertices, starts)
         if not interior.all():
             raise InputError("only interior vertices can be removed: a vertex on the hull has no closed hole")
@@ -700,6 +702,27 @@ class LatticeTriangulation:
             (triangle[inherited_link], link_slot[inherited_link]),
         )
         return self._compact(freed, slots)
+
+    def _compiled_remove(self, vertices, starts, holes):
+        """:meth:`remove` by the compiled loop: the same slots, moves and neighbours."""
+        from .compiled_triangulation import remove_vertices
+
+        new_owner, corners = self.hole_triangulations(vertices, starts) if holes is None else holes
+        changed, moved_from, moved_to, status = remove_vertices(
+            self._vertices,
+            self._neighbours,
+            self._n_triangles,
+            vertices,
+            starts,
+            np.asarray(new_owner, np.int64),
+            np.ascontiguousarray(corners, np.int64),
+        )
+        if status == 1:
+            raise InputError("only interior vertices can be removed: a vertex on the hull has no closed hole")
+        if status == 2:
+            raise InputError("vertices removed together must not be neighbours: their stars overlap")
+        self._n_triangles -= 2 * len(vertices)
+        return changed, moved_from, moved_to
 
     def _vertices_before(self, triangles, slots):
         """The endpoints of edges ``slots`` of ``triangles``."""

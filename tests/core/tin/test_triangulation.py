@@ -1,3 +1,4 @@
+import copy
 from fractions import Fraction
 
 import numpy as np
@@ -342,3 +343,25 @@ def test_the_compiled_holes_are_the_numpy_holes(monkeypatch, seed):
         holes.append(tri.hole_triangulations(chosen, starts))
     for numpy_result, compiled_result in zip(*holes):
         np.testing.assert_array_equal(numpy_result, compiled_result)
+
+
+@pytest.mark.skipif(not compiled.NUMBA_AVAILABLE, reason="needs numba")
+@pytest.mark.parametrize("seed", range(4))
+@pytest.mark.parametrize("shape", ["square", "blob"])
+def test_the_compiled_removal_is_the_numpy_removal(monkeypatch, seed, shape):
+    """Slot for slot: the same triangles and neighbours, the same changed slots and moves, round
+    after round, holes next to each other (sharing a link edge) and non-Delaunay stars included."""
+    rng = np.random.default_rng(seed)
+    tri, _ = _grown_triangulation(rng, shape=shape)
+    for _ in range(seed):
+        t, i, _ = _disjoint_convex_flips(tri, rng.permutation(len(tri.vertices)), rng)
+        tri.flip(t, i)
+    twins = {False: tri, True: copy.deepcopy(tri)}
+    for _ in range(4):
+        chosen, starts = _independent_interior(tri, rng, share=0.7)
+        results = []
+        for flag, twin in twins.items():
+            monkeypatch.setattr(compiled, "enabled", flag)
+            results.append(twin.remove(chosen, starts) + (twin.vertices.copy(), twin.neighbours.copy()))
+        for numpy_result, compiled_result in zip(*results):
+            np.testing.assert_array_equal(numpy_result, compiled_result)

@@ -10,7 +10,7 @@ import numpy as np
 
 from ..compiled import jit
 from .compiled_scan import plane
-from .compiled_triangulation import _clip_ears, _links, orientation
+from .compiled_triangulation import _clip_ears, orientation
 
 
 @jit
@@ -23,36 +23,21 @@ def _far(z, valid, cell, low, high, threshold):
 
 
 @jit
-def outside_link_range(
-    z, valid, ncols, cols, rows, corners, vertex_z, fit_key, fit_cell, vertices, owner, triangle, threshold
-):
-    """:func:`.decimation._outside_link_range` of ``vertices`` with their stars as ``owner,
-    triangle`` pairs (by owner): ``z`` and ``valid`` flat (``valid`` empty when every cell is),
-    ``corners`` every triangle's vertex ids, ``fit_key, fit_cell`` the cached worst distance and
-    cell of each triangle."""
-    hopeless = np.zeros(vertices.size, np.bool_)
-    first = 0
-    while first < owner.size:
-        k, stop = owner[first], first
-        while stop < owner.size and owner[stop] == k:
-            stop += 1
-        high, low = -np.inf, np.inf
-        for q in range(first, stop):
-            for c in range(3):
-                other = corners[triangle[q], c]
-                if other != vertices[k]:
-                    high = max(high, vertex_z[other])
-                    low = min(low, vertex_z[other])
-        own = rows[vertices[k]] * ncols + cols[vertices[k]]
-        far = _far(z, valid, own, low, high, threshold)
-        for q in range(first, stop):
-            if far:
-                break
-            t = triangle[q]
-            far = fit_key[t] >= 0 and _far(z, valid, fit_cell[t], low, high, threshold)
-        hopeless[k] = far
-        first = stop
-    return hopeless
+def _outside_link_range(z, valid, ncols, cols, rows, vertex_z, fit_key, fit_cell, vertex, star, after, before, eps):
+    """:func:`.decimation._outside_link_range` of one ``vertex`` whose star triangles are
+    ``star``, with the link vertices after and before it in each: whether its own valid cell or
+    the worst valid cell of a star triangle is farther than ``eps`` (ε) outside the link
+    vertices' range of elevations."""
+    high, low = -np.inf, np.inf
+    for q in range(star.size):
+        high = max(high, vertex_z[after[q]], vertex_z[before[q]])
+        low = min(low, vertex_z[after[q]], vertex_z[before[q]])
+    if _far(z, valid, rows[vertex] * ncols + cols[vertex], low, high, eps):
+        return True
+    for t in star:
+        if fit_key[t] >= 0 and _far(z, valid, fit_cell[t], low, high, eps):
+            return True
+    return False
 
 
 @jit
@@ -174,80 +159,219 @@ def _fan(cols, rows, polygon, d, apex, corners):
 
 
 @jit
-def chosen_holes(
+def _hole_choice(z, valid, ncols, cols, rows, vertex_z, fit_key, fit_cell, v, polygon, star, attempt, threshold, work):
+    """The ``attempt``-th option of :func:`.decimation._hole_options` for the hole of ``v``
+    (link ``polygon`` from its start, old star triangles ``star``) that passes the cheap tests,
+    the options made and tested one after another until it is found: 0 when there is none, 1
+    for the ear clipping (in ``ears``), 2 for a fan (in ``option``)."""
+    remaining, ears, option, order, length, cells = work
+    d = polygon.size
+    own = rows[v] * ncols + cols[v]
+    if (valid.size == 0 or valid[own]) and _beyond_every_hole(z, ncols, cols, rows, vertex_z, v, polygon, d, threshold):
+        return 0
+    n_cells = _test_cells(valid, ncols, cols, rows, fit_key, fit_cell, v, star, cells)
+    _clip_ears(cols, rows, polygon, d, remaining, ears, 0)
+    passed = 0
+    failing = _failing_cell(z, ncols, cols, rows, vertex_z, ears, d - 2, cells, n_cells, 0, threshold)
+    if failing < 0:
+        if attempt == 0:
+            return 1
+        passed, failing = 1, 0
+    _by_length(cols, rows, v, polygon, d, length, order)
+    for r in range(d):
+        apex = order[r]
+        if _in_every(polygon[apex], ears, d - 2) or not _fan(cols, rows, polygon, d, apex, option):
+            continue
+        failing = _failing_cell(z, ncols, cols, rows, vertex_z, option, d - 2, cells, n_cells, failing, threshold)
+        if failing < 0:
+            failing = 0
+            if passed == attempt:
+                return 2
+            passed += 1
+        if d == 4:  # a quadrilateral's fans from opposite corners are the same
+            break
+    return 0
+
+
+@jit
+def _link_cycle(star, after, before, start, link):
+    """Into ``link``: the link vertices of a star (``star`` triangles with the corners ``after``
+    and ``before`` the vertex in each) counter-clockwise from triangle ``start``, as
+    :func:`.compiled_triangulation._links` orders them; False when the star is not closed."""
+    d = star.size
+    current = 0
+    while star[current] != start:
+        current += 1
+    for step in range(d):
+        link[step] = after[current]
+        # Counter-clockwise, the next triangle has the edge into this one's corner before v.
+        following = 0
+        while following < d and after[following] != before[current]:
+            following += 1
+        if following == d:
+            return False
+        current = following
+    return True
+
+
+@jit
+def decimation_round(
     z,
     valid,
     ncols,
     cols,
     rows,
-    vertices,
+    corners,
+    neighbours,
     vertex_z,
     fit_key,
     fit_cell,
+    fixed,
     removed,
-    starts,
+    tried,
+    in_link_range,
     attempt,
-    candidate,
-    first_pair,
-    triangle,
     threshold,
 ):
-    """:func:`.decimation._chosen_holes`: for each of ``removed`` (a triangle of each star in
-    ``starts``, index ``candidate`` among the candidates, whose old star triangles are
-    ``triangle[first_pair[i]:first_pair[i+1]]``), its ``attempt``-th option of
-    :func:`.decimation._hole_options` that passes the cheap tests, the options made and tested
-    one after another until it is found.  Returns ``owner, corners, hopeful`` and whether every
-    vertex was interior (when not, the arrays are empty)."""
-    walked = _links(vertices, cols.size, removed, starts)
-    if walked is None:
-        return np.zeros(0, np.int64), np.zeros((0, 3), np.int64), np.zeros(0, np.bool_), False
-    link, offset = walked
-    owner = np.empty(offset[-1] - 2 * removed.size, np.int64)
-    corners = np.empty((owner.size, 3), np.int64)
-    hopeful = np.zeros(removed.size, np.bool_)
-    widest = int(np.max(np.diff(offset))) if removed.size else 0
-    remaining = np.empty(widest, np.int64)
-    ears = np.empty((widest, 3), np.int64)
-    option = np.empty((widest, 3), np.int64)
-    order = np.empty(widest, np.int64)
-    length = np.empty(widest, np.int64)
-    cells = np.empty(int(np.max(np.diff(first_pair))) + 1 if removed.size else 1, np.int64)
+    """:func:`.decimation._round_choice`: one pass over the triangles gathers every candidate's
+    star, then each candidate is tested, ranked and chosen, and each chosen one's hole option
+    found, star by star (``tried`` and ``in_link_range`` updated in place).
+
+    Returns ``chosen, starts, owner, corners, hopeful`` and a status: 0 done, 1 no candidate
+    left, 2 a star not closed (a bug; the arrays are then empty).
+    """
+    n, m = cols.size, corners.shape[0]
+    empty = np.zeros(0, np.int64)
+    none = empty, empty, empty, np.zeros((0, 3), np.int64), np.zeros(0, np.bool_)
+    start = np.full(n, -1, np.int64)
+    degree = np.zeros(n, np.int64)
+    on_hull = np.zeros(n, np.bool_)
+    for t in range(m):
+        for c in range(3):
+            v = corners[t, c]
+            start[v] = t
+            degree[v] += 1
+            if neighbours[t, c] < 0:
+                on_hull[v] = True
+                on_hull[corners[t, (c + 1) % 3]] = True
+    index = np.full(n, -1, np.int64)
+    n_candidates = 0
+    for v in range(n):
+        if start[v] >= 0 and not on_hull[v] and not (v < fixed.size and fixed[v]) and not tried[v] and not removed[v]:
+            index[v] = n_candidates
+            n_candidates += 1
+    candidates = np.empty(n_candidates, np.int64)
+    offset = np.zeros(n_candidates + 1, np.int64)
+    for v in range(n):
+        if index[v] >= 0:
+            candidates[index[v]] = v
+            offset[index[v] + 1] = offset[index[v]] + degree[v]
+    # Each candidate's star triangles in increasing order, with its link corners.
+    star = np.empty(offset[-1], np.int64)
+    after = np.empty(offset[-1], np.int64)
+    before = np.empty(offset[-1], np.int64)
+    fill = offset[:-1].copy()
+    for t in range(m):
+        for c in range(3):
+            k = index[corners[t, c]]
+            if k >= 0:
+                at = fill[k]
+                star[at], after[at], before[at] = t, corners[t, (c + 1) % 3], corners[t, (c + 2) % 3]
+                fill[k] += 1
+    survivor = np.empty(n_candidates, np.int64)
+    load = np.empty(n_candidates, np.float64)
+    n_survivors = 0
+    for k in range(n_candidates):
+        v, first, stop = candidates[k], offset[k], offset[k + 1]
+        if not in_link_range[v]:
+            in_link_range[v] = True
+            if _outside_link_range(
+                z,
+                valid,
+                ncols,
+                cols,
+                rows,
+                vertex_z,
+                fit_key,
+                fit_cell,
+                v,
+                star[first:stop],
+                after[first:stop],
+                before[first:stop],
+                threshold,
+            ):
+                tried[v] = True
+                continue
+        worst = 0.0
+        for q in range(first, stop):
+            worst = max(worst, fit_key[star[q]])
+        survivor[n_survivors], load[n_survivors] = k, worst
+        n_survivors += 1
+    if n_survivors == 0:
+        return none + (1,)
+    # The least loaded first, each chosen when none of its triangles is a chosen one's.
+    taken = np.zeros(m, np.bool_)
+    chosen = np.zeros(n_survivors, np.bool_)
+    for i in np.argsort(load[:n_survivors], kind="mergesort"):
+        first, stop = offset[survivor[i]], offset[survivor[i] + 1]
+        free = True
+        for q in range(first, stop):
+            free = free and not taken[star[q]]
+        if free:
+            chosen[i] = True
+            for q in range(first, stop):
+                taken[star[q]] = True
+    n_chosen = np.count_nonzero(chosen)
+    vertices, starts = np.empty(n_chosen, np.int64), np.empty(n_chosen, np.int64)
+    widest = 3
+    size = 0
+    j = 0
+    for i in range(n_survivors):
+        if chosen[i]:
+            k = survivor[i]
+            vertices[j], starts[j] = candidates[k], start[candidates[k]]
+            widest = max(widest, offset[k + 1] - offset[k])
+            size += offset[k + 1] - offset[k] - 2
+            j += 1
+    owner = np.empty(size, np.int64)
+    new_corners = np.empty((size, 3), np.int64)
+    hopeful = np.zeros(n_chosen, np.bool_)
+    link = np.empty(widest, np.int64)
+    work = (
+        np.empty(widest, np.int64),
+        np.empty((widest, 3), np.int64),
+        np.empty((widest, 3), np.int64),
+        np.empty(widest, np.int64),
+        np.empty(widest, np.int64),
+        np.empty(widest + 1, np.int64),
+    )
     at = 0
-    for j in range(removed.size):
-        v, d = removed[j], offset[j + 1] - offset[j]
-        polygon = link[offset[j] : offset[j + 1]]
-        pairs = triangle[first_pair[candidate[j]] : first_pair[candidate[j] + 1]]
-        own = rows[v] * ncols + cols[v]
-        if (valid.size == 0 or valid[own]) and _beyond_every_hole(
-            z, ncols, cols, rows, vertex_z, v, polygon, d, threshold
-        ):
-            continue
-        n_cells = _test_cells(valid, ncols, cols, rows, fit_key, fit_cell, v, pairs, cells)
-        _clip_ears(cols, rows, polygon, d, remaining, ears, 0)
-        passed, found, fan = 0, False, False
-        failing = _failing_cell(z, ncols, cols, rows, vertex_z, ears, d - 2, cells, n_cells, 0, threshold)
-        if failing < 0:
-            passed, found, failing = 1, attempt[j] == 0, 0
-        if not found:
-            _by_length(cols, rows, v, polygon, d, length, order)
-            for r in range(d):
-                apex = order[r]
-                if _in_every(polygon[apex], ears, d - 2) or not _fan(cols, rows, polygon, d, apex, option):
-                    continue
-                failing = _failing_cell(
-                    z, ncols, cols, rows, vertex_z, option, d - 2, cells, n_cells, failing, threshold
-                )
-                if failing < 0:
-                    failing = 0
-                    if passed == attempt[j]:
-                        found = fan = True
-                        break
-                    passed += 1
-                if d == 4:  # a quadrilateral's fans from opposite corners are the same
-                    break
-        if found:
+    for j in range(n_chosen):
+        v = vertices[j]
+        k = index[v]
+        first, stop = offset[k], offset[k + 1]
+        d = stop - first
+        if not _link_cycle(star[first:stop], after[first:stop], before[first:stop], starts[j], link):
+            return none + (2,)
+        choice = _hole_choice(
+            z,
+            valid,
+            ncols,
+            cols,
+            rows,
+            vertex_z,
+            fit_key,
+            fit_cell,
+            v,
+            link[:d],
+            star[first:stop],
+            attempt[v],
+            threshold,
+            work,
+        )
+        if choice:
             hopeful[j] = True
             owner[at : at + d - 2] = j
-            corners[at : at + d - 2] = option[: d - 2] if fan else ears[: d - 2]
+            new_corners[at : at + d - 2] = work[1][: d - 2] if choice == 1 else work[2][: d - 2]
             at += d - 2
-    return owner[:at], corners[:at], hopeful, True
+    return vertices, starts, owner[:at], new_corners[:at], hopeful, 0

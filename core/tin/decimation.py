@@ -54,49 +54,16 @@ def decimate(refiner):
     attempt = np.zeros(len(tri.cols), dtype=np.int64)  # triangulations passing the cheap tests tried since then
     in_link_range = np.zeros(len(tri.cols), dtype=bool)  # not hopeless (below) since their star changed
     spoils = partial(_removal_spoils, threshold=refiner.threshold)
+    n = len(tri.cols)
     for _ in range(MAX_DECIMATION_ROUNDS):
         check_cancelled(refiner.is_cancelled)
-        m, n = len(tri.vertices), len(tri.cols)
-        start = np.full(n, -1, dtype=np.int64)
-        start[tri.vertices.ravel()] = np.repeat(np.arange(m), 3)
-        on_hull = np.zeros(n, dtype=bool)
-        hull_t, hull_s = np.nonzero(tri.neighbours < 0)
-        on_hull[tri.vertices[hull_t, hull_s]] = True
-        on_hull[tri.vertices[hull_t, (hull_s + 1) % 3]] = True
-        fixed = np.zeros(n, dtype=bool)
-        fixed[: len(refiner.fixed)] = refiner.fixed
-        candidates = np.flatnonzero((start >= 0) & ~on_hull & ~fixed & ~tried & ~refiner.removed[:n])
-        if candidates.size == 0:
+        round_choice = _round_choice(refiner, tried, in_link_range, attempt)
+        if round_choice is None:
             return
-        owner, triangle = stars(tri, candidates, start[candidates])
-        # Whatever fills a hole interpolates its link vertices: a test cell of the star
-        # farther than ε outside their range of elevations rules the removal out (tested once
-        # per star: it depends on the star alone).
-        unchecked = ~in_link_range[candidates]
-        hopeless = np.zeros(len(candidates), dtype=bool)
-        if unchecked.any():
-            in_star = unchecked[owner]
-            hopeless[unchecked] = _outside_link_range(
-                refiner, candidates[unchecked], (np.cumsum(unchecked) - 1)[owner[in_star]], triangle[in_star]
-            )
-        in_link_range[candidates[unchecked]] = True
-        tried[candidates[hopeless]] = True
-        keep = ~hopeless[owner]
-        candidates, owner, triangle = candidates[~hopeless], np.cumsum(~hopeless)[owner[keep]] - 1, triangle[keep]
-        if candidates.size == 0:
-            return
-        load = np.maximum.reduceat(
-            np.maximum(refiner.fit.key[triangle], 0.0), np.flatnonzero(np.diff(owner, prepend=-1))
-        )
-        rank = np.empty(len(candidates), dtype=np.int64)
-        rank[np.argsort(load, kind="stable")] = np.arange(len(candidates))
-        chosen = candidates[independent_stars(rank[owner], triangle, len(candidates))[rank]]
-        # Cheap tests first, then the new triangles of the holes that pass, sparse first.
-        new_owner, corners, hopeful = _chosen_holes(
-            refiner, chosen, start[chosen], attempt, owner, triangle, candidates
-        )
+        chosen, start, new_owner, corners, hopeful = round_choice
         tried[chosen[~hopeful]] = True
         attempt[chosen] += 1
+        # The new triangles of the holes that passed the cheap tests, sparse first.
         scanned = hopeful[new_owner]
         fit, _ = refiner.scan_sparse_first(corners[scanned], spoils)
         spoiled = np.zeros(len(chosen), dtype=bool)
@@ -107,7 +74,7 @@ def decimate(refiner):
         done = np.flatnonzero(np.isin(new_owner[scanned], removed))
         kept = np.isin(new_owner, removed)
         holes = np.searchsorted(removed, new_owner[kept]), corners[kept]
-        changed, moved_from, moved_to = tri.remove(chosen[removed], start[chosen[removed]], holes)
+        changed, moved_from, moved_to = tri.remove(chosen[removed], start[removed], holes)
         for cache in (refiner.fit, refiner.void_fit):
             cache.put(moved_to, cache.take(moved_from))
         for flags in (refiner.exact, refiner.unflippable):
@@ -124,28 +91,82 @@ def decimate(refiner):
             return
 
 
-def _outside_link_range(refiner, vertices, owner, triangle):
-    """Which of ``vertices`` (with their stars as ``owner, triangle`` pairs, by owner) have a
-    valid test cell (their own, or the worst of a star triangle) farther than ε above the
-    highest or below the lowest elevation of their link vertices."""
+def _round_choice(refiner, tried, in_link_range, attempt):
+    """One round's choice of vertices to try: the candidates (interior, not fixed, with a
+    triangulation left to try), less the hopeless ones (marked ``tried``), the least loaded first
+    and no two neighbours, each with its hole triangulation to scan (:func:`_chosen_holes`).
+    ``in_link_range`` marks the stars whose link-range test passed.
+
+    Returns ``chosen, starts, new_owner, corners, hopeful`` (a triangle of each chosen star, the
+    holes that passed the cheap tests by index into ``chosen``, and which did), or None when no
+    vertex is left to try.
+    """
     tri = refiner.triangulation
     compiled = _compiled()
     if compiled is not None:
         fit = refiner.fit
-        return compiled.outside_link_range(
+        *choice, status = compiled.decimation_round(
             *_cells(refiner),
             refiner.ncols,
             tri.cols,
             tri.rows,
             tri.vertices,
+            tri.neighbours,
             refiner.vertex_z,
             fit.key,
             fit.cell,
-            vertices,
-            owner,
-            triangle,
+            refiner.fixed,
+            refiner.removed,
+            tried,
+            in_link_range,
+            attempt,
             refiner.threshold,
         )
+        if status == 2:
+            raise InputError("only interior vertices can be removed: a vertex on the hull has no closed hole")
+        return None if status == 1 else tuple(choice)
+    m, n = len(tri.vertices), len(tri.cols)
+    start = np.full(n, -1, dtype=np.int64)
+    start[tri.vertices.ravel()] = np.repeat(np.arange(m), 3)
+    on_hull = np.zeros(n, dtype=bool)
+    hull_t, hull_s = np.nonzero(tri.neighbours < 0)
+    on_hull[tri.vertices[hull_t, hull_s]] = True
+    on_hull[tri.vertices[hull_t, (hull_s + 1) % 3]] = True
+    fixed = np.zeros(n, dtype=bool)
+    fixed[: len(refiner.fixed)] = refiner.fixed
+    candidates = np.flatnonzero((start >= 0) & ~on_hull & ~fixed & ~tried & ~refiner.removed[:n])
+    if candidates.size == 0:
+        return None
+    owner, triangle = stars(tri, candidates, start[candidates])
+    # Whatever fills a hole interpolates its link vertices: a test cell of the star
+    # farther than ε outside their range of elevations rules the removal out (tested once
+    # per star: it depends on the star alone).
+    unchecked = ~in_link_range[candidates]
+    hopeless = np.zeros(len(candidates), dtype=bool)
+    if unchecked.any():
+        in_star = unchecked[owner]
+        hopeless[unchecked] = _outside_link_range(
+            refiner, candidates[unchecked], (np.cumsum(unchecked) - 1)[owner[in_star]], triangle[in_star]
+        )
+    in_link_range[candidates[unchecked]] = True
+    tried[candidates[hopeless]] = True
+    keep = ~hopeless[owner]
+    candidates, owner, triangle = candidates[~hopeless], np.cumsum(~hopeless)[owner[keep]] - 1, triangle[keep]
+    if candidates.size == 0:
+        return None
+    load = np.maximum.reduceat(np.maximum(refiner.fit.key[triangle], 0.0), np.flatnonzero(np.diff(owner, prepend=-1)))
+    rank = np.empty(len(candidates), dtype=np.int64)
+    rank[np.argsort(load, kind="stable")] = np.arange(len(candidates))
+    chosen = candidates[independent_stars(rank[owner], triangle, len(candidates))[rank]]
+    new_owner, corners, hopeful = _chosen_holes(refiner, chosen, start[chosen], attempt, owner, triangle, candidates)
+    return chosen, start[chosen], new_owner, corners, hopeful
+
+
+def _outside_link_range(refiner, vertices, owner, triangle):
+    """Which of ``vertices`` (with their stars as ``owner, triangle`` pairs, by owner) have a
+    valid test cell (their own, or the worst of a star triangle) farther than ε above the
+    highest or below the lowest elevation of their link vertices."""
+    tri = refiner.triangulation
     corners = tri.vertices[triangle]
     link_z = np.where(corners == vertices[owner][:, None], np.nan, refiner.vertex_z[corners])
     starts = np.flatnonzero(np.diff(owner, prepend=-1))
@@ -183,29 +204,6 @@ def _chosen_holes(refiner, vertices, starts, attempt, owner, triangle, candidate
     tri = refiner.triangulation
     index = np.searchsorted(candidates, vertices)
     first_pair = np.searchsorted(owner, np.arange(len(candidates) + 1))
-    compiled = _compiled()
-    if compiled is not None:
-        fit = refiner.fit
-        new_owner, corners, hopeful, interior = compiled.chosen_holes(
-            *_cells(refiner),
-            refiner.ncols,
-            tri.cols,
-            tri.rows,
-            tri.vertices,
-            refiner.vertex_z,
-            fit.key,
-            fit.cell,
-            vertices,
-            starts,
-            attempt[vertices],
-            index,
-            first_pair,
-            triangle,
-            refiner.threshold,
-        )
-        if not interior:
-            raise InputError("only interior vertices can be removed: a vertex on the hull has no closed hole")
-        return new_owner, corners, hopeful
     option_vertex, option_owner, option_corners = _hole_options(tri, vertices, starts)
     passes = _within_after_removal(
         refiner, vertices[option_vertex], index[option_vertex], option_owner, option_corners, first_pair, triangle

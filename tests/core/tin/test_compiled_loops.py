@@ -73,6 +73,40 @@ def test_large_stars_make_the_same_tin(monkeypatch, method):
     assert_same_fields(*both(monkeypatch, lambda: simplify_grid(grid, 1.0, method=method)))
 
 
+@pytest.mark.parametrize("nodata", [False, True])
+def test_every_decimation_round_chooses_the_same(monkeypatch, nodata):
+    """Round by round, the compiled choice (stars, link ranges, ranks, independent stars and hole
+    options in one loop) is the numpy one, and leaves the same flags."""
+    from dem_simplifier.core.tin import decimation
+
+    band = fractal_terrain(129, seed=5)
+    if nodata:
+        band[40:60, 20:70] = -9999
+    grid = grid_from_array(band, GEOTRANSFORM, nodata=-9999)
+    choose = decimation._round_choice
+
+    def recorded(rounds, refiner, tried, in_link_range, attempt):
+        choice = choose(refiner, tried, in_link_range, attempt)
+        rounds.append((choice, tried.copy(), in_link_range.copy()))
+        return choice
+
+    def rounds():
+        made = []
+        monkeypatch.setattr(decimation, "_round_choice", partial(recorded, made))
+        simplify_grid(grid, 0.005 * relief(grid), method="smallest")
+        return made
+
+    numpy_rounds, compiled_rounds = both(monkeypatch, rounds)
+    assert len(numpy_rounds) == len(compiled_rounds) > 3
+    for (numpy_choice, *numpy_flags), (compiled_choice, *compiled_flags) in zip(numpy_rounds, compiled_rounds):
+        for expected, actual in zip(numpy_flags, compiled_flags):
+            np.testing.assert_array_equal(expected, actual)
+        assert (numpy_choice is None) == (compiled_choice is None)
+        for expected, actual in zip(numpy_choice or (), compiled_choice or ()):
+            np.testing.assert_array_equal(expected, actual)
+    assert compiled_rounds[0][0][4].any() and not compiled_rounds[0][0][4].all()
+
+
 @pytest.mark.parametrize("seed", range(6))
 def test_the_check_measures_the_same_with_vertices_anywhere(monkeypatch, seed):
     rng = np.random.default_rng(seed)

@@ -230,12 +230,15 @@ def decimation_round(
     removed,
     tried,
     in_link_range,
+    load,
     attempt,
     threshold,
 ):
     """:func:`.decimation._round_choice`: one pass over the triangles gathers every candidate's
     star, then each candidate is tested, ranked and chosen, and each chosen one's hole option
-    found, star by star (``tried`` and ``in_link_range`` updated in place).
+    found, star by star (``tried`` and ``in_link_range`` updated in place).  ``load`` keeps each
+    star's load (its worst error) from its link-range test on while ``in_link_range`` holds: the
+    star has not changed since.
 
     Returns ``chosen, starts, owner, corners, hopeful`` and a status: 0 done, 1 no candidate
     left, 2 a star not closed (a bug; the arrays are then empty).
@@ -279,40 +282,43 @@ def decimation_round(
                 star[at], after[at], before[at] = t, corners[t, (c + 1) % 3], corners[t, (c + 2) % 3]
                 fill[k] += 1
     survivor = np.empty(n_candidates, np.int64)
-    load = np.empty(n_candidates, np.float64)
+    survivor_load = np.empty(n_candidates, np.float64)
     n_survivors = 0
     for k in range(n_candidates):
         v, first, stop = candidates[k], offset[k], offset[k + 1]
-        if not in_link_range[v]:
-            in_link_range[v] = True
-            if _outside_link_range(
-                z,
-                valid,
-                ncols,
-                cols,
-                rows,
-                vertex_z,
-                fit_key,
-                fit_cell,
-                v,
-                star[first:stop],
-                after[first:stop],
-                before[first:stop],
-                threshold,
-            ):
-                tried[v] = True
-                continue
-        worst = 0.0
+        if in_link_range[v]:
+            survivor[n_survivors], survivor_load[n_survivors] = k, load[v]
+            n_survivors += 1
+            continue
+        in_link_range[v] = True
+        if _outside_link_range(
+            z,
+            valid,
+            ncols,
+            cols,
+            rows,
+            vertex_z,
+            fit_key,
+            fit_cell,
+            v,
+            star[first:stop],
+            after[first:stop],
+            before[first:stop],
+            threshold,
+        ):
+            tried[v] = True
+            continue
+        load[v] = 0.0
         for q in range(first, stop):
-            worst = max(worst, fit_key[star[q]])
-        survivor[n_survivors], load[n_survivors] = k, worst
+            load[v] = max(load[v], fit_key[star[q]])
+        survivor[n_survivors], survivor_load[n_survivors] = k, load[v]
         n_survivors += 1
     if n_survivors == 0:
         return none + (1,)
     # The least loaded first, each chosen when none of its triangles is a chosen one's.
     taken = np.zeros(m, np.bool_)
     chosen = np.zeros(n_survivors, np.bool_)
-    for i in np.argsort(load[:n_survivors], kind="mergesort"):
+    for i in np.argsort(survivor_load[:n_survivors], kind="mergesort"):
         first, stop = offset[survivor[i]], offset[survivor[i] + 1]
         free = True
         for q in range(first, stop):

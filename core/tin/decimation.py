@@ -53,11 +53,12 @@ def decimate(refiner):
     tried = np.zeros(len(tri.cols), dtype=bool)  # no triangulation left to try since their star changed
     attempt = np.zeros(len(tri.cols), dtype=np.int64)  # triangulations passing the cheap tests tried since then
     in_link_range = np.zeros(len(tri.cols), dtype=bool)  # not hopeless (below) since their star changed
+    load = np.zeros(len(tri.cols))  # of the stars in link range: their worst error
     spoils = partial(_removal_spoils, threshold=refiner.threshold)
     n = len(tri.cols)
     for _ in range(MAX_DECIMATION_ROUNDS):
         check_cancelled(refiner.is_cancelled)
-        round_choice = _round_choice(refiner, tried, in_link_range, attempt)
+        round_choice = _round_choice(refiner, tried, in_link_range, load, attempt)
         if round_choice is None:
             return
         chosen, start, new_owner, corners, hopeful = round_choice
@@ -91,11 +92,12 @@ def decimate(refiner):
             return
 
 
-def _round_choice(refiner, tried, in_link_range, attempt):
+def _round_choice(refiner, tried, in_link_range, star_load, attempt):
     """One round's choice of vertices to try: the candidates (interior, not fixed, with a
     triangulation left to try), less the hopeless ones (marked ``tried``), the least loaded first
     and no two neighbours, each with its hole triangulation to scan (:func:`_chosen_holes`).
-    ``in_link_range`` marks the stars whose link-range test passed.
+    ``in_link_range`` marks the stars whose link-range test passed, ``star_load`` holds their
+    loads (the compiled loop reads them there while the star is unchanged).
 
     Returns ``chosen, starts, new_owner, corners, hopeful`` (a triangle of each chosen star, the
     holes that passed the cheap tests by index into ``chosen``, and which did), or None when no
@@ -119,6 +121,7 @@ def _round_choice(refiner, tried, in_link_range, attempt):
             refiner.removed,
             tried,
             in_link_range,
+            star_load,
             attempt,
             refiner.threshold,
         )
@@ -155,6 +158,7 @@ def _round_choice(refiner, tried, in_link_range, attempt):
     if candidates.size == 0:
         return None
     load = np.maximum.reduceat(np.maximum(refiner.fit.key[triangle], 0.0), np.flatnonzero(np.diff(owner, prepend=-1)))
+    star_load[candidates] = load
     rank = np.empty(len(candidates), dtype=np.int64)
     rank[np.argsort(load, kind="stable")] = np.arange(len(candidates))
     chosen = candidates[independent_stars(rank[owner], triangle, len(candidates))[rank]]

@@ -76,7 +76,7 @@ def test_large_stars_make_the_same_tin(monkeypatch, method):
 @pytest.mark.parametrize("nodata", [False, True])
 def test_every_decimation_round_chooses_the_same(monkeypatch, nodata):
     """Round by round, the compiled choice (stars, link ranges, ranks, independent stars and hole
-    options in one loop) is the numpy one, and leaves the same flags."""
+    options in one loop) is the numpy one, and leaves the same flags and loads."""
     from dem_simplifier.core.tin import decimation
 
     band = fractal_terrain(129, seed=5)
@@ -85,9 +85,9 @@ def test_every_decimation_round_chooses_the_same(monkeypatch, nodata):
     grid = grid_from_array(band, GEOTRANSFORM, nodata=-9999)
     choose = decimation._round_choice
 
-    def recorded(rounds, refiner, tried, in_link_range, attempt):
-        choice = choose(refiner, tried, in_link_range, attempt)
-        rounds.append((choice, tried.copy(), in_link_range.copy()))
+    def recorded(rounds, refiner, tried, in_link_range, load, attempt):
+        choice = choose(refiner, tried, in_link_range, load, attempt)
+        rounds.append((choice, tried.copy(), in_link_range.copy(), np.where(in_link_range & ~tried, load, 0.0)))
         return choice
 
     def rounds():

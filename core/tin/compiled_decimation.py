@@ -1,9 +1,11 @@
-"""The decimation's cheap tests as compiled loops (:mod:`..compiled`): the same results as
-:mod:`.decimation`, bit for bit.
+"""The decimation's choice of a round as a compiled loop (:mod:`..compiled`): the same results
+as :mod:`.decimation`, bit for bit.
 
-Each candidate's test cells are visited once, against its own link or hole, instead of building
-arrays of every (cell, triangle) pair.  Import this module only when
-:func:`..compiled.use_compiled` is true: importing it imports numba.
+One pass over the triangles gathers every candidate's star; each candidate is then tested,
+ranked and chosen, and each chosen hole's options made and tested, star by star, its test cells
+visited once against its own link or hole instead of building arrays of every (cell, triangle)
+pair.  Import this module only when :func:`..compiled.use_compiled` is true: importing it
+imports numba.
 """
 
 import numpy as np

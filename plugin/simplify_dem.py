@@ -135,7 +135,7 @@ class SimplifyDemAlgorithm(CheckedAlgorithm):
                 "triangulation, as pydelatin does; Partition outlines the DEM's planar patches (roofs, terraces) "
                 "by a few corners and refines the rest; Automatic keeps a patch only where it measured fewer "
                 "corners than Optimized's vertices on its cells; Smallest runs Optimized, then removes every "
-                "vertex it can (20-55 % fewer vertices, in 1.2-3.5 times the time)."
+                "vertex it can (20-55 % fewer vertices, in 1.0-2.0 times the time)."
             ),
         )
         self.add_choice(

@@ -275,6 +275,13 @@ def seam_vertices(segment, source, lines, node_z, inner, options):
     positions, cell_z, edge_side, support, _ = seam_edges(
         positions, cell_z, line_coverable, line_valid, sides, nodata_mode, profile=(px, vertex_z)
     )
+    # A forced point at a cell centre is that cell's vertex at exactly its own z, as the tiles
+    # take it (the profile's greedy widens fixed intervals by a slack).
+    fixed = np.rint(along[at_cell]).astype(np.int64)
+    where = np.minimum(np.searchsorted(positions, fixed), len(positions) - 1)
+    hit = positions[where] == fixed
+    cell_z = cell_z.copy()
+    cell_z[where[hit]] = point_z[at_cell][hit]
     rows, cols = segment.cells(positions)
     edges = []
     for e in np.flatnonzero(edge_side):

@@ -323,7 +323,7 @@ def _checked_part(task, grid, coverable, counted, out, is_cancelled):
     n_inner_uncovered = inner_uncovered(evaluation, measured, sides, is_vertex, holes)
     if evaluation.max_error > tile_task.tolerance or n_inner_uncovered or evaluation.n_not_coverable:
         raise InternalError(
-            f"internal error: {tile.name}: the independent check of the constrained tile measured "
+            "internal error: the independent check of the constrained tile measured "
             f"{evaluation.max_error:g} > ε = {tile_task.tolerance:g} ({n_inner_uncovered} inner counted samples "
             f"uncovered, {evaluation.n_not_coverable} nodata cells inside against nodata mode "
             f"{tile_task.nodata_mode}); please report this with the DEM and constraints"

@@ -198,9 +198,7 @@ def _check_border(task, refinement, n_initial):
     rows, cols = refinement.rows[n_initial:], refinement.cols[n_initial:]
     height, width = task.tile.shape
     if np.any((rows <= 0) | (rows >= height - 1) | (cols <= 0) | (cols >= width - 1)):
-        raise InternalError(
-            f"internal error: {task.tile.name}: the refinement put a vertex on a seam; please report this"
-        )
+        raise InternalError("internal error: the refinement put a vertex on a seam; please report this")
 
 
 def _missing_edges(triangles, edges, n):
@@ -232,7 +230,7 @@ def _mesh(task, z, valid, coverable, rows, cols, vertex_z, triangles, converged,
     border[[0, -1], :] = border[:, [0, -1]] = True
     if converged and (evaluation.max_error > task.tolerance or n_inner_uncovered or evaluation.n_not_coverable):
         raise InternalError(
-            f"internal error: {tile.name}: the independent check measured {evaluation.max_error:g} > "
+            f"internal error: the independent check measured {evaluation.max_error:g} > "
             f"ε = {task.tolerance:g} ({n_inner_uncovered} inner samples uncovered, {evaluation.n_not_coverable} "
             f"nodata cells inside against nodata mode {task.nodata_mode}); please report this with the DEM"
         )

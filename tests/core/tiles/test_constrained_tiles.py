@@ -438,3 +438,14 @@ if st is not None:  # the property test needs hypothesis
         except InputError as error:
             assert "on a tile seam" in str(error)
             assume(False)
+
+
+@pytest.mark.parametrize("nodata_mode", ["outline", "holes", "fill"])
+def test_a_hard_line_ending_on_a_seam_cell_gives_both_tiles_its_exact_z(nodata_mode):
+    # The seam's profile widens a fixed point's interval by a slack: its cell vertex once came
+    # out an ulp off the point's z, which the tile beyond takes as it is.
+    z = fractal_terrain(33, seed=24)[:26, :12] * 3
+    unit = (0.0, 1.0, 0.0, 0.0, 0.0, -1.0)
+    line = Line(to_world(unit, [9.0, 7.0, 10.0], [23.0, 11.0, 12.0]), hard=True)
+    case = ConstraintCase("line ending on a seam cell", z, np.ones(z.shape, bool), unit, 20.0, (line,), (), ())
+    assert_tiled_honoured(case, 9, nodata_mode)

@@ -98,7 +98,7 @@ class ConstrainedTin(Tin):
     stats: dict
 
 
-def conform_tin(grid, tin, graph, tolerance, coverable, *, geographic=False, is_cancelled=None):
+def conform_tin(grid, tin, graph, tolerance, coverable, *, geographic=False, is_cancelled=None, first_cell=(0, 0)):
     """The TIN ``tin`` of ``grid`` made to honour the constraint graph ``graph``, within
     ``tolerance`` of every counted valid cell.
 
@@ -116,6 +116,9 @@ def conform_tin(grid, tin, graph, tolerance, coverable, *, geographic=False, is_
     geographic : bool
         Slopes in metres.
     is_cancelled : callable() -> bool, optional
+    first_cell : (int, int)
+        The raster's ``(row, col)`` of the grid's first cell, for the cells messages name (a
+        tile's grid is a window of the raster).
 
     Returns
     -------
@@ -134,7 +137,7 @@ def conform_tin(grid, tin, graph, tolerance, coverable, *, geographic=False, is_
             "the vertex budget stopped the run before ε, and constraints need a TIN within ε to start from: "
             "raise MAX_VERTICES, or leave it 0"
         )
-    stage = _Stage(grid, tin, graph, tolerance, coverable, is_cancelled)
+    stage = _Stage(grid, tin, graph, tolerance, coverable, is_cancelled, first_cell)
     stage.insert_graph()
     stage.clip()
     stage.flatten()
@@ -147,8 +150,9 @@ def conform_tin(grid, tin, graph, tolerance, coverable, *, geographic=False, is_
 class _Stage:
     """The conforming stage's state: the triangulation, and what it knows of the graph."""
 
-    def __init__(self, grid, tin, graph, tolerance, coverable, is_cancelled):
+    def __init__(self, grid, tin, graph, tolerance, coverable, is_cancelled, first_cell=(0, 0)):
         self.grid, self.tin, self.graph, self.tolerance = grid, tin, graph, float(tolerance)
+        self.first_cell = first_cell
         self.coverable = coverable
         self.is_cancelled = is_cancelled
         self.threshold = planning_tolerance(grid.z, grid.valid, tolerance)
@@ -470,7 +474,8 @@ class _Stage:
         at = at[(self.graph.kind[at] & HARD) != 0]
         if len(at) == 0:
             raise InternalError(
-                f"internal error: a vertex at cell ({row[k]}, {col[k]}) took a z beyond ε on no hard line"
+                f"internal error: a vertex at cell ({row[k] + self.first_cell[0]}, {col[k] + self.first_cell[1]}) "
+                "took a z beyond ε on no hard line"
             )
         # The line that forced it: of the hard lines through the vertex, the one whose own z there
         # is nearest (one without Z crossing one with Z has the DEM's).
@@ -484,7 +489,8 @@ class _Stage:
         never comes here: the cells in or on its triangles, its shore's too, are not counted.)"""
         raise InputError(
             f"hard breakline {int(self.graph.feature[segment])} has z {z:g} at the centre of cell (row "
-            f"{py // LATTICE}, col {px // LATTICE}), {abs(z - dem_z):g} from the DEM's {dem_z:g}: more than ε = "
+            f"{py // LATTICE + self.first_cell[0]}, col {px // LATTICE + self.first_cell[1]}), {abs(z - dem_z):g} "
+            f"from the DEM's {dem_z:g}: more than ε = "
             f"{self.tolerance:g}; fix the line's Z values, or make it a soft line, or one without Z (its z then "
             "comes from the DEM)"
         )

@@ -249,6 +249,7 @@ def conform_tile(task, is_cancelled=None, progress=None):
         tile_task.tolerance,
         coverable,
         is_cancelled=is_cancelled,
+        first_cell=(r0, c0),
     )
     return _checked_part(task, grid, coverable, counted, out, is_cancelled)
 

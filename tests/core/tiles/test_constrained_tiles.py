@@ -8,6 +8,7 @@ tests/constraint_checks.py, from its world coordinates and the constraints as dr
 nodata coverage against the mode by the evaluator's rasterizer.  Then what the tiled run refuses:
 a forced z far from the DEM at a seam cell."""
 
+import re
 from dataclasses import replace
 from pathlib import Path
 
@@ -226,6 +227,20 @@ def test_a_hard_line_far_from_the_dem_at_a_seam_cell_is_refused_by_feature_id():
     bad = ConstraintCase("far line", case.z, case.valid, case.geotransform, case.tolerance, (line,))
     with pytest.raises(InputError, match=f"feature 1: .*row 30, column {seam}, on a tile seam"):
         tiled(bad, TILE_SIZE)
+
+
+def test_a_hard_line_far_from_the_dem_inside_a_tile_is_refused_naming_the_raster_cell():
+    case = fractal_case(1, ())
+    cut = TileLayout.regular(case.shape, TILE_SIZE).col_cuts[1]
+    # Along a diagonal of cell centres inside the second tile of the second row, 50 below the DEM.
+    cols = rows = np.array([cut + 3.0, cut + 9.0])
+    z = dem_z_at(case.z, case.valid, cols, rows) - 50.0
+    line = Line(np.column_stack([to_world(case.geotransform, cols, rows), z]), hard=True)
+    bad = ConstraintCase("far line", case.z, case.valid, case.geotransform, case.tolerance, (line,))
+    with pytest.raises(InputError, match=r"hard breakline 1 has z .* cell \(row (\d+), col (\d+)\)") as refused:
+        tiled(bad, TILE_SIZE)
+    row, col = map(int, re.search(r"row (\d+), col (\d+)", str(refused.value)).groups())
+    assert row == col and cut + 3 <= row <= cut + 9
 
 
 def holed(case, tile_size):

@@ -98,7 +98,9 @@ class ConstrainedTin(Tin):
     stats: dict
 
 
-def conform_tin(grid, tin, graph, tolerance, coverable, *, geographic=False, is_cancelled=None, first_cell=(0, 0)):
+def conform_tin(
+    grid, tin, graph, tolerance, coverable, *, geographic=False, is_cancelled=None, first_cell=(0, 0), kept_z=None
+):
     """The TIN ``tin`` of ``grid`` made to honour the constraint graph ``graph``, within
     ``tolerance`` of every counted valid cell.
 
@@ -119,6 +121,9 @@ def conform_tin(grid, tin, graph, tolerance, coverable, *, geographic=False, is_
     first_cell : (int, int)
         The raster's ``(row, col)`` of the grid's first cell, for the cells messages name (a
         tile's grid is a window of the raster).
+    kept_z : ndarray of bool, shape (n,), optional
+        The input vertices whose z no breakline changes (a tile's side vertices, whose z the
+        seam's profile chose for both tiles): a line's piece cut to end at one ends at its z.
 
     Returns
     -------
@@ -137,7 +142,7 @@ def conform_tin(grid, tin, graph, tolerance, coverable, *, geographic=False, is_
             "the vertex budget stopped the run before ε, and constraints need a TIN within ε to start from: "
             "raise MAX_VERTICES, or leave it 0"
         )
-    stage = _Stage(grid, tin, graph, tolerance, coverable, is_cancelled, first_cell)
+    stage = _Stage(grid, tin, graph, tolerance, coverable, is_cancelled, first_cell, kept_z)
     stage.insert_graph()
     stage.clip()
     stage.flatten()
@@ -150,9 +155,10 @@ def conform_tin(grid, tin, graph, tolerance, coverable, *, geographic=False, is_
 class _Stage:
     """The conforming stage's state: the triangulation, and what it knows of the graph."""
 
-    def __init__(self, grid, tin, graph, tolerance, coverable, is_cancelled, first_cell=(0, 0)):
+    def __init__(self, grid, tin, graph, tolerance, coverable, is_cancelled, first_cell=(0, 0), kept_z=None):
         self.grid, self.tin, self.graph, self.tolerance = grid, tin, graph, float(tolerance)
         self.first_cell = first_cell
+        self.kept_z = np.zeros(len(tin.vertices), dtype=bool) if kept_z is None else np.asarray(kept_z, dtype=bool)
         self.coverable = coverable
         self.is_cancelled = is_cancelled
         self.threshold = planning_tolerance(grid.z, grid.valid, tolerance)
@@ -209,7 +215,7 @@ class _Stage:
             vertex = mesh.insert_points(ends[:, 0], ends[:, 1], z)
             if np.any(vertex < 0):
                 raise InternalError("internal error: a segment piece ends outside the TIN")
-            forced = ~np.isnan(z)
+            forced = ~np.isnan(z) & ~self.keeps_z(vertex)
             self.set_z(vertex[forced], z[forced])
             a, b = vertex[: len(p0)], vertex[len(p0) :]
             chains, leaving = mesh.recover_segments(a, b, piece_segment)
@@ -218,7 +224,7 @@ class _Stage:
                 inner = chain[2:]
                 if len(inner):
                     z_inner = self.segment_z(np.full(len(inner), s), mesh.cols[inner], mesh.rows[inner])
-                    hard = ~np.isnan(z_inner)
+                    hard = ~np.isnan(z_inner) & ~self.keeps_z(inner)
                     self.set_z(inner[hard], z_inner[hard])
             if len(leaving) == 0:
                 break
@@ -336,6 +342,11 @@ class _Stage:
         code = rank * KEY + corners[:, 2]
         where = np.minimum(np.searchsorted(self.input_codes, code), max(len(self.input_codes) - 1, 0))
         return (self.input_pairs[rank] == pair) & (self.input_codes[where] == code)
+
+    def keeps_z(self, vertices):
+        """Which of ``vertices`` keep their z against breaklines (``kept_z`` of :func:`conform_tin`)."""
+        vertices = np.asarray(vertices, dtype=np.int64)
+        return (vertices < len(self.kept_z)) & self.kept_z[np.minimum(vertices, max(len(self.kept_z) - 1, 0))]
 
     def set_z(self, vertices, z):
         """Force ``z`` at ``vertices``."""

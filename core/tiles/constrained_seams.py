@@ -282,6 +282,8 @@ def seam_vertices(segment, source, lines, node_z, inner, options):
     hit = positions[where] == fixed
     cell_z = cell_z.copy()
     cell_z[where[hit]] = point_z[at_cell][hit]
+    # Likewise a lake's cells are at exactly its z, as its triangles are.
+    cell_z = np.where(in_lake[positions], lake_z[positions], cell_z)
     rows, cols = segment.cells(positions)
     edges = []
     for e in np.flatnonzero(edge_side):

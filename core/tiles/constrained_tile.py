@@ -242,14 +242,19 @@ def conform_tile(task, is_cancelled=None, progress=None):
     else:
         # Nothing to cover, no seam edge to hold: no triangle.
         return _empty_part(tile.shape)
+    unrefined = _unrefined_tin(grid, refinement, tile_task)
+    height, width = grid.shape
+    on_side = (unrefined.vertex_row == 0) | (unrefined.vertex_row == height - 1)
+    on_side |= (unrefined.vertex_col == 0) | (unrefined.vertex_col == width - 1)
     out = conform_tin(
         samples,
-        _unrefined_tin(grid, refinement, tile_task),
+        unrefined,
         graph,
         tile_task.tolerance,
         coverable,
         is_cancelled=is_cancelled,
         first_cell=(r0, c0),
+        kept_z=on_side,
     )
     return _checked_part(task, grid, coverable, counted, out, is_cancelled)
 

@@ -26,7 +26,7 @@ from constraint_checks import (
 )
 from scipy import ndimage
 from scipy.spatial import cKDTree
-from terrain import GEOTRANSFORM, fractal_terrain
+from terrain import GEOTRANSFORM, fractal_terrain, fractal_window, smooth_surface, stepped_surface
 from tile_checks import conformity_defects, triangle_set
 
 from dem_simplifier.core.constraints.lines import dem_z_at
@@ -464,3 +464,37 @@ def test_a_hard_line_ending_on_a_seam_cell_gives_both_tiles_its_exact_z(nodata_m
     line = Line(to_world(unit, [9.0, 7.0, 10.0], [23.0, 11.0, 12.0]), hard=True)
     case = ConstraintCase("line ending on a seam cell", z, np.ones(z.shape, bool), unit, 20.0, (line,), (), ())
     assert_tiled_honoured(case, 9, nodata_mode)
+
+
+@pytest.mark.parametrize(
+    "surface, shape, seed, void, tolerance, tile_size, method, line, unit",
+    [
+        (fractal_window, (23, 18), 29961, (4, 8), 20.0, 3, "greedy", [(11.6875, 2.0), (1.578125, 9.34375)], False),
+        (stepped_surface, (29, 20), 4334, (8, 6), 20.0, 8, "greedy", [(10.40625, 3.125), (2.5, 8.828125)], True),
+        (
+            fractal_window,
+            (13, 29),
+            1421,
+            (9, 17),
+            5.0,
+            3,
+            "optimized",
+            [(18.765625, 7.484375), (2.109375, 12.5)],
+            False,
+        ),
+        (smooth_surface, (29, 27), 43075, (15, 26), 2.0, 13, "greedy", [(25.90625, 4.3125), (26.125, 31.0)], False),
+    ],
+)
+def test_a_hard_line_cut_at_a_void_beside_a_seam_keeps_the_seam_vertices_z(
+    surface, shape, seed, void, tolerance, tile_size, method, line, unit
+):
+    # Cut where it leaves the TIN over the void, the line's piece ended at a seam's cell vertex
+    # and gave it the line's z, which the tile beyond did not know (found by helper 81's fuzzing).
+    z = surface(*shape, seed=seed, relief=100.0)
+    valid = np.ones(shape, dtype=bool)
+    valid[void] = False
+    geotransform = (0.0, 1.0, 0.0, 0.0, 0.0, -1.0) if unit else (500000.0, 30.0, 0.0, 4200000.0, 0.0, -20.0)
+    cols, rows = np.array(line).T
+    hard = Line(to_world(geotransform, cols, rows), hard=True)
+    case = ConstraintCase("line cut at a void by a seam", z, valid, geotransform, tolerance, (hard,), (), ())
+    assert_tiled_honoured(case, tile_size, "holes", method)

@@ -337,14 +337,11 @@ def _checked_part(task, grid, coverable, counted, out, is_cancelled):
     gt = tile_task.source.geotransform
     x, y = cell_centres(gt, rows + r0, cols + c0)
     xyz = np.column_stack([x, y, vertex_z])
-    triangles, constrained = _counter_clockwise(
-        xyz,
-        out.triangles,
-        _unmark_helpers(out.triangles, out.triangle_constrained, u + LATTICE * c0, v + LATTICE * r0, task.lines),
-    )
+    # The conforming stage's triangles are counter-clockwise in world x, y already, with their bits.
+    triangles = out.triangles
+    constrained = _unmark_helpers(triangles, out.triangle_constrained, u + LATTICE * c0, v + LATTICE * r0, task.lines)
     slope, aspect = slope_aspect(xyz, triangles, geographic=tile_task.geographic)
-    vertex_row = np.clip(np.rint(rows), 0, grid.shape[0] - 1).astype(np.int64)
-    vertex_col = np.clip(np.rint(cols), 0, grid.shape[1] - 1).astype(np.int64)
+    vertex_row, vertex_col = out.vertex_row, out.vertex_col
     at_centre = (vertex_row == rows) & (vertex_col == cols) & grid.valid[vertex_row, vertex_col]
     a, b = triangles.ravel(), np.roll(triangles, -1, axis=1).ravel()
     height, width = grid.shape
@@ -397,16 +394,6 @@ def _empty_part(shape):
         sides,
         np.zeros((0, 2), np.int64),
     )
-
-
-def _counter_clockwise(xyz, triangles, constrained):
-    """``triangles`` counter-clockwise in world x, y, and their ``constrained`` edge bits with them."""
-    x, y = xyz[:, 0][triangles], xyz[:, 1][triangles]
-    area = (x[:, 1] - x[:, 0]) * (y[:, 2] - y[:, 0]) - (x[:, 2] - x[:, 0]) * (y[:, 1] - y[:, 0])
-    flipped = area < 0
-    # Reversed corners (c, b, a): edges c->b, b->a, a->c are old edges 1, 0 and 2.
-    swapped = ((constrained >> 1) & 1) | ((constrained & 1) << 1) | (constrained & 4)
-    return np.where(flipped[:, None], triangles[:, ::-1], triangles), np.where(flipped, swapped, constrained)
 
 
 def _unmark_helpers(triangles, constrained, u, v, lines):

@@ -291,7 +291,7 @@ class _Stage:
             )
             if not inside or self.grid.valid.ravel()[cells].any() or self.graph_points_in(sx, sy, c):
                 return False
-            mesh.cut_off_corner(t, c[0], c[1], z)
+            mesh.cut_off_corner(t, i, c[0], c[1], z)
             return True
         if (~self.coverable.ravel()[cells]).any() or mesh.locate(np.array([c[0]]), np.array([c[1]]))[0] >= 0:
             return False

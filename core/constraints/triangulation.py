@@ -384,11 +384,10 @@ class ConformingTriangulation(ConstrainedTriangulation):
         self._neighbours[t, i] = u
         return c
 
-    def cut_off_corner(self, t, px, py, z):
+    def cut_off_corner(self, t, i, px, py, z):
         """Insert a vertex at lattice point ``(px, py)`` strictly inside triangle ``t`` and
-        remove the triangle it makes with ``t``'s outline edge, so that the vertex lies on the
-        outline.  Returns the new vertex."""
-        i = int(np.flatnonzero(self._neighbours[t] < 0)[0])
+        remove the triangle it makes with ``t``'s outline edge ``i`` (a triangle at a corner of
+        the outline has two), so that the vertex lies on the outline.  Returns the new vertex."""
         p, q = int(self._vertices[t, i]), int(self._vertices[t, (i + 1) % 3])
         c = self._n_vertices
         # Pinned while the flips run, so that the corner stays the triangle (p, q, c).

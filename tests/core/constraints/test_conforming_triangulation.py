@@ -234,3 +234,27 @@ def test_removing_triangles_and_vertices_keeps_a_valid_triangulation():
     assert len(removed) > 0 and set(removed.tolist()) <= set(interior.tolist())
     assert_valid(mesh, area)
     assert not np.isin(mesh.vertices, removed).any()
+
+
+@pytest.mark.parametrize("edge", [0, 1])
+def test_cutting_off_a_corner_removes_the_sliver_on_the_edge_asked_for(edge):
+    # A triangle at a corner of the outline has two outline edges: the sliver cut off lies on the
+    # one given (the first one was taken once, which removed a triangle holding valid cells).
+    mesh = _mesh(rows=3, cols=3)
+    t, i = mesh.outline_slots()
+    corner = np.flatnonzero(np.bincount(t, minlength=len(mesh.vertices)) == 2)[0]
+    slot = np.sort(i[t == corner])[edge]
+    p, q = mesh.vertices[corner, slot], mesh.vertices[corner, (slot + 1) % 3]
+    r = mesh.vertices[corner, (slot + 2) % 3]
+    # A lattice point a unit inside the edge, near its middle.
+    middle = np.array([mesh.cols[p] + mesh.cols[q], mesh.rows[p] + mesh.rows[q]]) // 2
+    inward = np.sign(np.array([mesh.cols[r], mesh.rows[r]]) - middle)
+    c = middle + inward * (np.array([mesh.cols[q] - mesh.cols[p], mesh.rows[q] - mesh.rows[p]]) == 0)
+    area = _area(mesh)
+    new = mesh.cut_off_corner(corner, slot, int(c[0]), int(c[1]), 0.0)
+    assert_valid(mesh)
+    sliver = abs(_orient(mesh.cols[p], mesh.rows[p], mesh.cols[q], mesh.rows[q], c[0], c[1]))
+    assert _area(mesh) == area - sliver
+    start, end = mesh.outline_edges()
+    outline = set(zip(start.tolist(), end.tolist()))
+    assert {(p, new), (new, q)} <= outline and (p, q) not in outline

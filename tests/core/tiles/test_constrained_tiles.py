@@ -498,3 +498,18 @@ def test_a_hard_line_cut_at_a_void_beside_a_seam_keeps_the_seam_vertices_z(
     hard = Line(to_world(geotransform, cols, rows), hard=True)
     case = ConstraintCase("line cut at a void by a seam", z, valid, geotransform, tolerance, (hard,), (), ())
     assert_tiled_honoured(case, tile_size, "holes", method)
+
+
+def test_a_lake_shore_beside_a_void_on_a_seam_leaves_the_lake_flat():
+    # The conforming stage bulged the outline towards the shore at a tile corner whose triangle
+    # has two outline edges, and cut off the corner on the wrong one: the shore lost a piece, and
+    # two triangles inside the lake stayed at the seam's z (found by helper 81's fuzzing).
+    z = stepped_surface(17, 22, seed=16823, relief=100.0)
+    valid = np.ones(z.shape, dtype=bool)
+    valid[8, 5] = False
+    ring = [(7.21875, 6.25), (5.59375, 8.375), (2.890625, 9.109375), (1.765625, 5.828125), (3.03125, 4.03125)]
+    ring += [(4.78125, 4.0625), (5.828125, 4.4375)]
+    cols, rows = np.array(ring).T
+    lake = Lake((to_world(GEOTRANSFORM, cols, rows),), None)
+    case = ConstraintCase("lake shore beside a void on a seam", z, valid, GEOTRANSFORM, 2.0, (), (lake,), ())
+    assert_tiled_honoured(case, 3, "holes", "greedy")

@@ -43,6 +43,9 @@ from dem_simplifier.core.tin.evaluate import tin_at_cells
 # Cells: constraint points may move this far (the issue's limit; the lattice of 16 points a cell
 # moves them at most √2/32).
 SNAP = 1 / 16
+# Cells: a flat area holds the cell centres this close to its drawn outline: those within a cut's
+# rounding (√2/32) of its snapped outline, itself within √2/32 of the drawn one.
+SHORE = 2**0.5 / 16
 # Cells: a floating-point distance this close to a threshold is decided exactly instead.
 AMBIGUOUS = 1e-6
 
@@ -817,7 +820,7 @@ class CountedError:
 
 def counted_cells(geotransform, valid, flat_areas=(), boundary=(), snap=SNAP):
     """``(counted, ambiguous)`` boolean grids: the valid cells whose error counts, and the valid
-    cells within ``snap`` of a flat area's or the boundary's outline (in neither)."""
+    cells within ``snap`` of the boundary's outline or :data:`SHORE` of a flat area's (in neither)."""
     valid = np.asarray(valid, dtype=bool)
     rows, cols = valid.shape
     row, col = np.mgrid[0:rows, 0:cols]
@@ -827,7 +830,7 @@ def counted_cells(geotransform, valid, flat_areas=(), boundary=(), snap=SNAP):
     for polygon in flat_areas:
         rings = [ring for ring, _ in polygon_rings(geotransform, [polygon])]
         counted &= ~_inside(centres, rings)
-        near |= _near_rings(centres, rings, snap)
+        near |= _near_rings(centres, rings, max(snap, SHORE))
     if len(boundary):
         rings = [ring for ring, _ in polygon_rings(geotransform, boundary)]
         counted &= _inside(centres, rings)

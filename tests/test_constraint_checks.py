@@ -346,6 +346,12 @@ def test_cells_near_an_outline_are_not_measured():
     counted, ambiguous = counted_cells(GT, valid, flat_areas=[[square(1.02, 1.5, 4.5, 4.5)]])
     assert ambiguous.sum() == 3 and not (counted & ambiguous).any()  # (1, 2), (1, 3), (1, 4)
     assert counted.sum() == 49 - 9 - 3
+    # A flat area holds the centres within a cut's rounding of its snapped shore: up to √2/16
+    # from the drawn one; a boundary only those within the snap distance.
+    _, ambiguous = counted_cells(GT, valid, flat_areas=[[square(1.08, 1.5, 4.5, 4.5)]])
+    assert ambiguous.sum() == 3
+    _, ambiguous = counted_cells(GT, valid, boundary=[[square(1.08, 1.5, 4.5, 4.5)]])
+    assert ambiguous.sum() == 0
 
 
 def test_uncovered_counted_cells_are_counted():

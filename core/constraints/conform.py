@@ -84,6 +84,9 @@ class ConstrainedTin(Tin):
         Vertex ids of every constrained edge.
     breakline_kind : ndarray of uint8, shape (k,)
         Their kinds (:mod:`.lines` bit flags).
+    counted_cells : ndarray of bool, shape (rows, cols)
+        The cells whose error counts: the graph's counted valid cells but those set aside where
+        a ring was cut at the TIN's outline and those in or on a lake's triangles.
     stats : dict
         What changed: input triangles kept and changed, vertices inserted and removed,
         refinement rounds, segment pieces.
@@ -95,6 +98,7 @@ class ConstrainedTin(Tin):
     triangle_flat: np.ndarray
     breakline_segments: np.ndarray
     breakline_kind: np.ndarray
+    counted_cells: np.ndarray
     stats: dict
 
 
@@ -654,6 +658,7 @@ class _Stage:
             triangle_flat=flat,
             breakline_segments=edges,
             breakline_kind=self.graph.kind[segment].astype(np.uint8),
+            counted_cells=self.counted_cells,
             stats=dict(self.stats),
         )
 

@@ -184,7 +184,7 @@ class ConstraintLines:
                 f"the window of {valid.shape} cells from row {first_row}, column {first_col} is not inside the "
                 f"{self.shape} raster"
             )
-        flat_cells = _flat_cells(self.outlines, rows, cols)
+        flat_cells = _flat_cells(self.outlines, rows, cols, shores=True)
         counted = valid & (flat_cells < 0)
         parts = [outline for outline in self.outlines if outline.kind == BOUNDARY]
         if parts:
@@ -247,7 +247,8 @@ class ConstraintGraph:
         TIN is the lake's z) and, when there is a boundary, inside it or on its outline.
     flat_cells : int64 (rows, cols)
         Index into :attr:`flat_z` of the flat area holding the cell centre (inside or on its
-        outline), -1 elsewhere.
+        outline, or within ``sqrt(2) / 32`` cell of it, where the conforming stage may end a
+        shore it cuts: :func:`_cells_near_outline`), -1 elsewhere.
     flat_z : float64 (f,)
         Each flat area's z, in the order given.
     """
@@ -523,15 +524,68 @@ def _frames_meet(frame, rows, cols):
     return frame is not None and frame[0] < rows[1] and rows[0] < frame[1] and frame[2] < cols[1] and cols[0] < frame[3]
 
 
-def _flat_cells(outlines, rows, cols):
+def _flat_cells(outlines, rows, cols, shores=False):
     """:attr:`ConstraintGraph.flat_cells` in the window ``rows``, ``cols`` (ends excluded): each
-    flat area's cells take its index, in order (a later one's where two hold a cell)."""
+    flat area's cells take its index, in order (a later one's where two hold a cell); with
+    ``shores``, then the cells no flat area holds within a cut's rounding of a shore
+    (:func:`_cells_near_outline`) take its index too."""
     flat_cells = np.full((rows[1] - rows[0], cols[1] - cols[0]), -1, dtype=np.int64)
-    for outline in outlines:
-        inside = _outline_cells(outline, rows, cols) if outline.kind == FLAT else None
+    flats = [outline for outline in outlines if outline.kind == FLAT]
+    for outline in flats:
+        inside = _outline_cells(outline, rows, cols)
         if inside is not None:
             flat_cells[inside[0]][inside[1]] = outline.index
+    for outline in flats if shores else ():
+        if _frames_meet(outline.frame, rows, cols):
+            near = _cells_near_outline(outline.segments, rows, cols) & (flat_cells < 0)
+            flat_cells[near] = outline.index
     return flat_cells
+
+
+def _cells_near_outline(segments, rows, cols):
+    """The cells (bool) of the window ``rows``, ``cols`` (ends excluded) whose centres lie within
+    ``sqrt(1/2)`` lattice units (``sqrt(2) / 32`` cell) of a lattice segment ``(u0, v0, u1, v1)``
+    (int64 (k, 4)), exactly.  Where the conforming stage cuts a shore at the TIN's outline it ends the shore at the
+    outline's lattice point nearest the crossing, that close to it (:func:`.triangulation.cut_at_outline`):
+    a cell vertex there becomes a corner of the lake's triangles."""
+    cells = np.zeros((rows[1] - rows[0], cols[1] - cols[0]), dtype=bool)
+    u0, v0, u1, v1 = np.asarray(segments, dtype=np.int64).reshape(-1, 4).T
+    # Segments mostly along columns step along them, the others along rows (roles swapped).
+    for a0, b0, a1, b1, major, minor, swapped in (
+        (u0, v0, u1, v1, cols, rows, False),
+        (v0, u0, v1, u1, rows, cols, True),
+    ):
+        da, db = a1 - a0, b1 - b0
+        chosen = np.abs(da) > np.abs(db) if swapped else (np.abs(da) >= np.abs(db)) & (da != 0)
+        a0, b0, da, db = a0[chosen], b0[chosen], da[chosen], db[chosen]
+        first = np.maximum(_ceil_div(np.minimum(a0, a0 + da), LATTICE), major[0])
+        last = np.minimum(np.maximum(a0, a0 + da) // LATTICE, major[1] - 1)
+        count = np.maximum(last - first + 1, 0)
+        segment = np.repeat(np.arange(len(a0)), count)
+        k = np.repeat(first, count) + _ranks(count)
+        a0, b0, da, db = a0[segment], b0[segment], da[segment], db[segment]
+        # Only the nearest centre across can be that close: the line moves less than a lattice
+        # unit across for its distance to change by sqrt(1/2) (|db| <= |da|).
+        m = np.rint((b0 + (LATTICE * k - a0) * db / da) / LATTICE).astype(np.int64)
+        cross = da * (LATTICE * m - b0) - db * (LATTICE * k - a0)
+        length2 = da * da + db * db
+        along = da * (LATTICE * k - a0) + db * (LATTICE * m - b0)
+        near = (np.abs(cross) <= _isqrt(length2 // 2)) & (along >= 0) & (along <= length2)
+        near &= (m >= minor[0]) & (m < minor[1])
+        k, m = k[near], m[near]
+        if swapped:
+            cells[k - rows[0], m - cols[0]] = True
+        else:
+            cells[m - rows[0], k - cols[0]] = True
+    return cells
+
+
+def _isqrt(x):
+    """The integer square root of non-negative int64 ``x`` (below 2**52), exactly."""
+    root = np.floor(np.sqrt(x.astype(np.float64))).astype(np.int64)
+    root -= root * root > x
+    root += (root + 1) * (root + 1) <= x
+    return root
 
 
 def _windows(frame, window_cells):

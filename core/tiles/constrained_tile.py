@@ -14,7 +14,7 @@ from ..patches.cdt import delaunay
 from ..sampling import DemGrid, cell_centres
 from ..slope import slope_aspect
 from ..tin.domain import covers_valid_cells_only
-from ..tin.evaluate import evaluate_tin, tin_at_cells
+from ..tin.evaluate import evaluate_tin
 from ..tin.grid_tin import Tin
 from .constrained_seams import SEAM_FEATURE, is_helper
 from .tile import TileTask, _refine, inner_uncovered, read_window, side_coverage
@@ -303,26 +303,19 @@ def _unrefined_tin(grid, refinement, tile_task):
 
 def _checked_part(task, grid, coverable, counted, out, is_cancelled):
     """The :class:`ConformedTile` of the conformed TIN ``out`` of a tile, after its independent
-    check at its ``counted`` cells (its sides included) but those its conforming stage set aside,
-    as a whole run's does: the cells its triangles leave uncovered (no vertex either), and those
-    in or on a lake's triangles."""
+    check at its ``counted`` cells: on its sides, and inside those its conforming stage counted
+    (:attr:`..constraints.conform.ConstrainedTin.counted_cells`: not those it set aside where a
+    ring was cut at the outline or in or on a lake's triangles), as a whole run's check does."""
     tile_task, tile = task.tile_task, task.tile_task.tile
     (r0, _), (c0, _) = tile.rows, tile.cols
     cols, rows, vertex_z = out.vertex_cols_exact, out.vertex_rows_exact, out.vertices[:, 2]
     u, v = np.rint(cols * LATTICE).astype(np.int64), np.rint(rows * LATTICE).astype(np.int64)
-    covered = np.zeros(grid.shape, dtype=bool)
-    in_lake = np.zeros(grid.shape, dtype=bool)
     at_cell = (u % LATTICE == 0) & (v % LATTICE == 0)
     is_vertex = np.zeros(grid.shape, dtype=bool)
     is_vertex[v[at_cell] // LATTICE, u[at_cell] // LATTICE] = True
-    covered |= is_vertex
-    for triangle, cell, _ in tin_at_cells(cols, rows, vertex_z, out.triangles, grid.shape):
-        covered.ravel()[cell] = True
-        in_lake.ravel()[cell[out.triangle_flat[triangle] >= 0]] = True
     border = np.zeros(grid.shape, dtype=bool)
     border[[0, -1], :] = border[:, [0, -1]] = True
-    aside = counted & ~border & (in_lake | ~covered)
-    measured = counted & ~aside
+    measured = counted & (border | out.counted_cells)
     evaluation = evaluate_tin(grid.z, measured, cols, rows, vertex_z, out.triangles, is_cancelled, coverable)
     holes = covers_valid_cells_only(tile_task.nodata_mode, tile_task.outline_tolerance)
     sides = side_coverage(grid.shape, rows, cols, vertex_z, out.triangles)

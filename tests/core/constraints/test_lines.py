@@ -477,16 +477,40 @@ def polygon_geometry(rings):
     return polygon
 
 
-def cells_near_outline(rings, rows=ROWS, cols=COLS):
-    """Cells whose centres are within the snap distance of the polygon's outline: snapping may
-    put them on either side."""
+def cells_near_outline(rings, rows=ROWS, cols=COLS, distance=SNAP_DISTANCE):
+    """Cells whose centres are within ``distance`` (the snap distance) of the polygon's outline:
+    snapping may put them on either side."""
     outline = polygon_geometry(rings).Boundary()
     cells = np.zeros((rows, cols), dtype=bool)
     for r, c in itertools.product(range(rows), range(cols)):
         centre = ogr.Geometry(ogr.wkbPoint)
         centre.AddPoint_2D(c, r)
-        cells[r, c] = outline.Distance(centre) <= SNAP_DISTANCE + 1e-9
+        cells[r, c] = outline.Distance(centre) <= distance + 1e-9
     return cells
+
+
+def shore_cells(graph):
+    """``(held, near)``: the cells whose centres are inside or on the graph's shores (even-odd,
+    exact), and those whose centres lie within sqrt(1/2) lattice units of a shore segment (exact,
+    squared distances in integers)."""
+    shore = graph.segments[(graph.kind & FLAT) != 0]
+    a = np.column_stack([graph.u[shore[:, 0]], graph.v[shore[:, 0]]]).tolist()
+    b = np.column_stack([graph.u[shore[:, 1]], graph.v[shore[:, 1]]]).tolist()
+    rows, cols = graph.flat_cells.shape
+    held, near = np.zeros((rows, cols), dtype=bool), np.zeros((rows, cols), dtype=bool)
+    for r, c in itertools.product(range(rows), range(cols)):
+        px, py = LATTICE * c, LATTICE * r
+        crossings = 0
+        for (ax, ay), (bx, by) in zip(a, b):
+            dx, dy = bx - ax, by - ay
+            cross, along, length2 = dx * (py - ay) - dy * (px - ax), dx * (px - ax) + dy * (py - ay), dx * dx + dy * dy
+            if 0 <= along <= length2:
+                near[r, c] |= 2 * cross * cross <= length2
+                held[r, c] |= cross == 0
+            if (ay <= py) != (by <= py) and (cross > 0) == (by > ay):
+                crossings += 1
+        held[r, c] |= crossings % 2 == 1
+    return held, near
 
 
 def cells_touching(rings, rows=ROWS, cols=COLS):
@@ -614,9 +638,13 @@ def test_random_lakes_are_rasterized_at_cell_centres_and_flat(rings, seed):
         assert not (cells_touching(rings) & ~cells_near_outline(rings)).any()
         return
     assert_planar(graph)
-    cells, unsure = cells_touching(rings), cells_near_outline(rings)
+    # The graph's lake holds the cells inside or on its shore, and those within a cut's rounding
+    # of it; snapped, its shore lies within the snap distance of the polygon's outline.
+    held, near = shore_cells(graph)
+    assert np.array_equal(graph.flat_cells == 0, held | near)
+    assert graph.flat_z[0] == z[held].min()
+    cells, unsure = cells_touching(rings), cells_near_outline(rings, distance=2 * SNAP_DISTANCE)
     assert np.array_equal((graph.flat_cells == 0)[~unsure], cells[~unsure])
-    assert graph.flat_z[0] == z[graph.flat_cells == 0].min()
     assert np.array_equal(graph.counted, graph.flat_cells < 0)
     shore = (graph.kind & FLAT) > 0
     on_shore = np.unique(graph.segments[shore])

@@ -32,9 +32,9 @@ from tile_checks import conformity_defects, triangle_set
 from dem_simplifier.core.constraints.lines import dem_z_at
 from dem_simplifier.core.dem_options import MIN_TILE_SIZE, SimplifyOptions
 from dem_simplifier.core.dem_tin import simplify_dem
-from dem_simplifier.core.errors import InputError
+from dem_simplifier.core.errors import InputError, InternalError
 from dem_simplifier.core.sampling import grid_positions
-from dem_simplifier.core.tiles import MemorySink
+from dem_simplifier.core.tiles import MemorySink, constrained_tile
 from dem_simplifier.core.tiles.layout import TileLayout
 from dem_simplifier.core.tin.evaluate import tin_at_cells
 
@@ -82,16 +82,16 @@ def lattice(case, tin):
     return u, v
 
 
-def assert_nodata_covered_as_the_mode_allows(case, tin, nodata_mode):
-    """No nodata cell centre inside a triangle in ``holes`` mode, none farther than one cell
-    (Chebyshev) from a valid cell in ``outline`` mode (its tolerance of 1), any in ``fill``."""
+def assert_nodata_covered_as_the_mode_allows(case, tin, nodata_mode, outline_tolerance=1):
+    """No nodata cell centre inside a triangle in ``holes`` mode, none farther than
+    ``outline_tolerance`` cells (Chebyshev) from a valid cell in ``outline`` mode, any in ``fill``."""
     cols, rows = grid_positions(case.geotransform, tin.vertices[:, 0], tin.vertices[:, 1])
     covered = np.zeros(case.shape, dtype=bool)
     for _, cell, _ in tin_at_cells(cols, rows, tin.vertices[:, 2], tin.triangles, case.shape):
         covered.ravel()[cell] = True
     allowed = {
         "holes": case.valid,
-        "outline": ndimage.binary_dilation(case.valid, structure=np.ones((3, 3), bool)),
+        "outline": ndimage.binary_dilation(case.valid, structure=np.ones((3, 3), bool), iterations=outline_tolerance),
         "fill": np.ones(case.shape, dtype=bool),
     }[nodata_mode]
     assert not (covered & ~allowed).any(), np.argwhere(covered & ~allowed)[:5]
@@ -137,8 +137,8 @@ def assert_honoured_beside_voids(case, tin):
         assert_problems_near_voids(case, tin, flat.shore, lake.rings, closed=True)
 
 
-def assert_tiled_honoured(case, tile_size, nodata_mode="outline", method="optimized"):
-    modes = {"nodata_mode": nodata_mode, "method": method}
+def assert_tiled_honoured(case, tile_size, nodata_mode="outline", method="optimized", outline_tolerance=1):
+    modes = {"nodata_mode": nodata_mode, "method": method, "outline_tolerance": outline_tolerance}
     run, tin = tiled(case, tile_size, **modes)
     assert run.tiling_reason == f"a tile size of {tile_size} cells was given" and run.tin.tile_count > 1
     assert run.tin.within_tolerance and run.tin.n_vertices == len(tin.vertices)
@@ -180,7 +180,7 @@ def assert_tiled_honoured(case, tile_size, nodata_mode="outline", method="optimi
     lone = np.setdiff1d(np.arange(len(vertices)), triangles.ravel())
     assert nodata_mode == "holes" or len(lone) == 0
     assert error.n_uncovered == len(lone), error
-    assert_nodata_covered_as_the_mode_allows(case, tin, nodata_mode)
+    assert_nodata_covered_as_the_mode_allows(case, tin, nodata_mode, outline_tolerance)
     return run, tin
 
 
@@ -513,3 +513,81 @@ def test_a_lake_shore_beside_a_void_on_a_seam_leaves_the_lake_flat():
     lake = Lake((to_world(GEOTRANSFORM, cols, rows),), None)
     case = ConstraintCase("lake shore beside a void on a seam", z, valid, GEOTRANSFORM, 2.0, (), (lake,), ())
     assert_tiled_honoured(case, 3, "holes", "greedy")
+
+
+@pytest.mark.parametrize(
+    "surface, shape, seed, voids, tile_size, mode, method, ring, lake_z",
+    [
+        (
+            fractal_window,
+            (15, 17),
+            19088,
+            np.s_[6, 6],
+            3,
+            ("holes", 1),
+            "greedy",
+            [(8.125, 3.953125), (7.78125, 5.53125), (6.0625, 5.8125), (6.0, 4.53125), (4.84375, 3.59375)]
+            + [(6.25, 2.765625), (7.71875, 2.0625), (8.875, 3.1875)],
+            27.366906882182708,
+        ),
+        (
+            smooth_surface,
+            (35, 33),
+            31395,
+            np.s_[21:26, 26:31],
+            4,
+            ("outline", 2),
+            "optimized",
+            [(29.265625, 23.9375), (26.625, 24.625), (25.1875, 25.40625), (23.28125, 23.46875)]
+            + [(23.421875, 21.15625), (26.15625, 19.34375), (28.78125, 20.65625)],
+            None,
+        ),
+    ],
+)
+def test_a_seam_cell_by_a_lake_shore_cut_at_a_void_takes_the_lake_z_in_both_tiles(
+    surface, shape, seed, voids, tile_size, mode, method, ring, lake_z
+):
+    # The shore passes a cell centre on the seam within a cut's rounding, outside the lake: cut
+    # where it leaves the TIN over the void, it ended there, and the tile gave that seam vertex
+    # the lake's z, which the seam had not (found by helper 81's fuzzing).  The cell is the
+    # lake's now (ConstraintLines.ruled_cells), in both tiles.
+    z = surface(*shape, seed=seed, relief=100.0)
+    valid = np.ones(shape, dtype=bool)
+    valid[voids] = False
+    cols, rows = np.array(ring).T
+    lake = Lake((to_world(GEOTRANSFORM, cols, rows),), lake_z)
+    case = ConstraintCase("seam cell by a shore cut at a void", z, valid, GEOTRANSFORM, 5.0, (), (lake,), ())
+    assert_tiled_honoured(case, tile_size, *mode[:1], method, outline_tolerance=mode[1])
+
+
+def test_a_tile_whose_conformed_tin_has_a_hole_inside_fails_its_check(monkeypatch):
+    # The tile's check measures the cells its conforming stage counted: a triangle lost after the
+    # stage leaves them uncovered (the check once set aside every uncovered inner cell).
+    conform_tin = constrained_tile.conform_tin
+
+    def holed(grid, *args, **kwargs):
+        out = conform_tin(grid, *args, **kwargs)
+        rows, cols = out.vertex_rows_exact[out.triangles], out.vertex_cols_exact[out.triangles]
+        height, width = grid.shape
+        inner = (rows.min(axis=1) > 1) & (cols.min(axis=1) > 1)
+        inner &= (rows.max(axis=1) < height - 2) & (cols.max(axis=1) < width - 2)
+        area = np.abs(
+            np.cross(
+                np.column_stack([cols[:, 1] - cols[:, 0], rows[:, 1] - rows[:, 0]]),
+                np.column_stack([cols[:, 2] - cols[:, 0], rows[:, 2] - rows[:, 0]]),
+            )
+        )
+        keep = np.arange(len(out.triangles)) != np.argmax(np.where(inner, area, -1.0))
+        return replace(
+            out,
+            triangles=out.triangles[keep],
+            triangle_flat=out.triangle_flat[keep],
+            triangle_constrained=out.triangle_constrained[keep],
+        )
+
+    monkeypatch.setattr(constrained_tile, "conform_tin", holed)
+    z = fractal_terrain(SIZE, seed=1, relief=300.0)
+    line = Line(to_world(GEOTRANSFORM, [5.3, 60.2], [7.1, 55.8]), hard=False)
+    case = ConstraintCase("a hole in a tile", z, np.ones(z.shape, bool), GEOTRANSFORM, TOLERANCE, (line,))
+    with pytest.raises(InternalError, match=r"tile .*: .* \([1-9]\d* inner counted samples uncovered"):
+        tiled(case, TILE_SIZE)

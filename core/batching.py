@@ -23,3 +23,10 @@ def batch_bounds(lengths, max_total):
         stop = int(np.searchsorted(ends, done + max_total, side="right"))
         bounds.append(max(stop, start + 1))
     return np.array(bounds)
+
+
+def ranks_in_runs(count):
+    """``0, 1, ..., count[i] - 1`` for each ``i``, concatenated (int64): each item's rank in its
+    run when runs of ``count`` items are laid end to end."""
+    count = np.asarray(count, dtype=np.int64)
+    return np.arange(count.sum()) - np.repeat(np.cumsum(count) - count, count)

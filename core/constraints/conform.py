@@ -37,6 +37,7 @@ import numpy as np
 from scipy.sparse import coo_matrix
 from scipy.sparse.csgraph import connected_components
 
+from ..batching import batch_bounds, ranks_in_runs
 from ..errors import InputError, InternalError, check_cancelled
 from ..patches.cdt import KEY
 from ..patches.patch_tin import planning_tolerance
@@ -56,6 +57,8 @@ from .triangulation import (
 
 # Cells enumerated per batch when triangles are measured.
 MAX_CELLS_PER_BATCH = 1 << 20
+# (point, segment) pairs tested per batch for even-odd parity.
+PAIRS_PER_BATCH = 1 << 20
 # Triangles of a region whose centroids vote on whether it is inside a ring.
 VOTING_TRIANGLES = 16
 # Rounds of cutting segments at the outline: a cut piece that still leaves the TIN (where a
@@ -548,19 +551,36 @@ class _Stage:
 
     def parity(self, x, y, kind):
         """Whether rays from tripled lattice points ``(x, y)`` towards +col cross the graph's
-        segments of ``kind`` an odd number of times (exactly: ``(x, y)`` is on none)."""
+        segments of ``kind`` an odd number of times (exactly: ``(x, y)`` is on none).
+
+        Only the segments spanning a point's row can cross its ray: segments and points are
+        put in bands a cell high, and each point meets the segments of its own band."""
         graph = self.graph
         chosen = np.flatnonzero((graph.kind & kind) != 0)
         a, b = graph.segments[chosen, 0], graph.segments[chosen, 1]
         lower = np.where(graph.v[a] <= graph.v[b], a, b)
         upper = np.where(graph.v[a] <= graph.v[b], b, a)
         lx, ly, ux, uy = (3 * c for c in (graph.u[lower], graph.v[lower], graph.u[upper], graph.v[upper]))
-        odd = np.zeros(len(x), dtype=bool)
-        for k in range(0, len(x), 256):
-            px, py = x[k : k + 256, None], y[k : k + 256, None]
-            crosses = (ly <= py) & (py < uy) & (orientation(lx, ly, ux, uy, px, py) > 0)
-            odd[k : k + 256] = crosses.sum(axis=1) % 2 == 1
-        return odd
+        slanted = ly < uy  # a level segment crosses no ray
+        lx, ly, ux, uy = lx[slanted], ly[slanted], ux[slanted], uy[slanted]
+        band_height = 3 * LATTICE
+        first, last = ly // band_height, (uy - 1) // band_height
+        count = last - first + 1
+        segment_band = np.repeat(first, count) + ranks_in_runs(count)
+        order = np.argsort(segment_band, kind="stable")
+        segment_band, segment = segment_band[order], np.repeat(np.arange(len(ly)), count)[order]
+        point_band = np.asarray(y) // band_height
+        start = np.searchsorted(segment_band, point_band)
+        n = np.searchsorted(segment_band, point_band, side="right") - start
+        crossings = np.zeros(len(x), dtype=np.int64)
+        bounds = batch_bounds(n, PAIRS_PER_BATCH)
+        for begin, end in zip(bounds[:-1], bounds[1:]):
+            point = np.repeat(np.arange(begin, end), n[begin:end])
+            s = segment[np.repeat(start[begin:end], n[begin:end]) + ranks_in_runs(n[begin:end])]
+            px, py = x[point], y[point]
+            crosses = (ly[s] <= py) & (py < uy[s]) & (orientation(lx[s], ly[s], ux[s], uy[s], px, py) > 0)
+            crossings += np.bincount(point[crosses], minlength=len(x))
+        return crossings % 2 == 1
 
     def clip(self):
         """Remove the triangles outside the boundary.  Cells left outside every triangle that the

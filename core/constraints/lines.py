@@ -38,6 +38,7 @@ from typing import Optional, Protocol
 
 import numpy as np
 
+from ..batching import ranks_in_runs
 from ..errors import InputError, InternalError
 from ..sampling import DemGrid
 
@@ -457,13 +458,13 @@ def _polygon_cells(u0, v0, u1, v1, rows, cols):
     last = np.minimum(_ceil_div(sv1, LATTICE) - 1, r1 - 1)
     count = np.maximum(last - first + 1, 0)
     segment = np.repeat(np.arange(len(su0)), count)
-    row = np.repeat(first, count) + _ranks(count)
+    row = np.repeat(first, count) + ranks_in_runs(count)
     dv = (sv1 - sv0)[segment]
     # The crossing's u is numerator / dv, dv > 0.
     numerator = su0[segment] * dv + (LATTICE * row - sv0[segment]) * (su1 - su0)[segment]
     order = np.lexsort((numerator / dv, row))
     row, numerator, dv = row[order] - r0, numerator[order], dv[order]
-    rank = _ranks(np.bincount(row, minlength=height))
+    rank = ranks_in_runs(np.bincount(row, minlength=height))
     starts, ends = rank % 2 == 0, rank % 2 == 1
     if starts.sum() != ends.sum():
         raise InternalError("a polygon's outline is not made of closed cycles")
@@ -505,8 +506,8 @@ def _outline_cells(outline, rows, cols):
     Rasterized in the outline's frame, so that every window gets the same crossings, exactly."""
     if not _frames_meet(outline.frame, rows, cols):
         return None
-    r0, r1, c0, c1 = outline.frame
-    lo_r, hi_r, lo_c, hi_c = max(rows[0], r0), min(rows[1], r1), max(cols[0], c0), min(cols[1], c1)
+    r0, _, c0, _ = outline.frame
+    (lo_r, hi_r), (lo_c, hi_c), part = _frame_part(outline.frame, rows, cols)
     u0, v0, u1, v1 = outline.segments.T
     cells = _polygon_cells(
         u0 - LATTICE * c0,
@@ -516,7 +517,15 @@ def _outline_cells(outline, rows, cols):
         (lo_r - r0, hi_r - r0),
         (lo_c - c0, hi_c - c0),
     )
-    return np.s_[lo_r - rows[0] : hi_r - rows[0], lo_c - cols[0] : hi_c - cols[0]], cells
+    return part, cells
+
+
+def _frame_part(frame, rows, cols):
+    """``(rows, cols, part)``: the raster rows and columns (ends excluded) where ``frame`` and the
+    window ``rows``, ``cols`` meet, and the slices of that part of the window."""
+    r0, r1, c0, c1 = frame
+    lo_r, hi_r, lo_c, hi_c = max(rows[0], r0), min(rows[1], r1), max(cols[0], c0), min(cols[1], c1)
+    return (lo_r, hi_r), (lo_c, hi_c), np.s_[lo_r - rows[0] : hi_r - rows[0], lo_c - cols[0] : hi_c - cols[0]]
 
 
 def _frames_meet(frame, rows, cols):
@@ -537,8 +546,9 @@ def _flat_cells(outlines, rows, cols, shores=False):
             flat_cells[inside[0]][inside[1]] = outline.index
     for outline in flats if shores else ():
         if _frames_meet(outline.frame, rows, cols):
-            near = _cells_near_outline(outline.segments, rows, cols) & (flat_cells < 0)
-            flat_cells[near] = outline.index
+            part_rows, part_cols, part = _frame_part(outline.frame, rows, cols)
+            window = flat_cells[part]
+            window[_cells_near_outline(outline.segments, part_rows, part_cols) & (window < 0)] = outline.index
     return flat_cells
 
 
@@ -562,7 +572,7 @@ def _cells_near_outline(segments, rows, cols):
         last = np.minimum(np.maximum(a0, a0 + da) // LATTICE, major[1] - 1)
         count = np.maximum(last - first + 1, 0)
         segment = np.repeat(np.arange(len(a0)), count)
-        k = np.repeat(first, count) + _ranks(count)
+        k = np.repeat(first, count) + ranks_in_runs(count)
         a0, b0, da, db = a0[segment], b0[segment], da[segment], db[segment]
         # Only the nearest centre across can be that close: the line moves less than a lattice
         # unit across for its distance to change by sqrt(1/2) (|db| <= |da|).
@@ -1074,7 +1084,7 @@ def _candidate_pairs(x0, y0, x1, y1, px=None, py=None, side=None):
     start = np.searchsorted(stored_key, query_key, "left")
     count = np.searchsorted(stored_key, query_key, "right") - start
     query = np.repeat(query_item, count)
-    stored = stored_item[np.repeat(start, count) + _ranks(count)]
+    stored = stored_item[np.repeat(start, count) + ranks_in_runs(count)]
     if px is None:
         keep = query < stored
         query, stored = query[keep], stored[keep]
@@ -1087,19 +1097,13 @@ def _bucket_samples(x0, y0, x1, y1, side):
     """(item, bucket x, bucket y) of samples at most ``side`` apart along each segment."""
     steps = np.ceil(np.maximum(np.abs(x1 - x0), np.abs(y1 - y0)) / side).astype(np.int64) + 1
     item = np.repeat(np.arange(len(x0)), steps)
-    t = _ranks(steps) / np.maximum(steps - 1, 1)[item]
+    t = ranks_in_runs(steps) / np.maximum(steps - 1, 1)[item]
     x = x0[item] + t * (x1 - x0)[item]
     y = y0[item] + t * (y1 - y0)[item]
     bx, by = np.floor(x / side).astype(np.int64), np.floor(y / side).astype(np.int64)
     # One entry per item and bucket: consecutive samples of an item mostly share buckets.
     fresh = _group_starts(item) | _group_starts(bx) | _group_starts(by)
     return item[fresh], bx[fresh], by[fresh]
-
-
-def _ranks(count):
-    """0, 1, ..., count[i] - 1 for each i, concatenated."""
-    count = np.asarray(count, dtype=np.int64)
-    return np.arange(count.sum()) - np.repeat(np.cumsum(count) - count, count)
 
 
 def _group_starts(sorted_values):
@@ -1138,7 +1142,7 @@ def _strictly_inside(us, vs, qu, qv):
     start = np.searchsorted(sorted_v, v0, "left")
     count = np.maximum(np.searchsorted(sorted_v, v1, "left") - start, 0)
     segment = np.repeat(np.arange(len(u0)), count)
-    query = order[np.repeat(start, count) + _ranks(count)]
+    query = order[np.repeat(start, count) + ranks_in_runs(count)]
     du, dv = (u1 - u0)[segment], (v1 - v0)[segment]
     left = (u0[segment] - qu[query]) * dv + (qv[query] - v0[segment]) * du < 0
     return np.bincount(query[left], minlength=len(qu)) % 2 == 1

@@ -1266,7 +1266,7 @@ def _point_elevations(table, u, v, ends, origin, inside_flat, flat_z, flat_featu
     feature = np.concatenate([table["feature"][source], np.asarray(flat_features, dtype=np.int64)[flat_index]])
     input_order = np.concatenate([source, np.full(len(inner), -1)])
     forced = (rule == _LAKE) | (rule == _LINEAR)
-    _check_agreement(point[forced], value[forced], feature[forced], u, v, tolerance)
+    _check_agreement(point[forced], value[forced], feature[forced], rule[forced] == _LAKE, u, v, tolerance)
     # Per point, the first lake's z, else the first line's, else the DEM's.
     preference = np.select([rule == _LAKE, rule == _LINEAR, rule == _DEM], [0, 1, 2], 3)
     order = np.lexsort((input_order, preference, point))
@@ -1280,24 +1280,42 @@ def _point_elevations(table, u, v, ends, origin, inside_flat, flat_z, flat_featu
     return point_z
 
 
-def _check_agreement(point, value, feature, u, v, tolerance):
-    """InputError at the first point where two forced z differ by more than ``tolerance``."""
+def _check_agreement(point, value, feature, lake, u, v, tolerance):
+    """InputError at the first point where two forced z differ by more than ``tolerance``;
+    ``lake``: the z is a flat area's, not a breakline's (feature ids are per layer)."""
     if not len(point):
         return
     order = np.lexsort((value, point))
-    point, value, feature = point[order], value[order], feature[order]
+    point, value, feature, lake = point[order], value[order], feature[order], lake[order]
     starts = np.flatnonzero(_group_starts(point))
     ends = np.r_[starts[1:], len(point)] - 1
     spread = value[ends] - value[starts]
     bad = np.flatnonzero(spread > tolerance)
-    if len(bad):
-        lo, hi = starts[bad[0]], ends[bad[0]]
-        p = point[lo]
+    if not len(bad):
+        return
+    lo, hi = starts[bad[0]], ends[bad[0]]
+    p = point[lo]
+    where = f"column {u[p] / LATTICE:.4g}, row {v[p] / LATTICE:.4g}"
+    values = f"z {value[lo]:.6g} and {value[hi]:.6g}"
+    apart = f"more than ε = {tolerance:g} apart"
+    if feature[lo] == feature[hi] and lake[lo] == lake[hi]:
+        if lake[lo]:
+            raise InputError(
+                f"flat area {feature[lo]} has parts meeting at {where} with {values} there, {apart}: give the "
+                "feature a z in the Z field, or make its parts separate features"
+            )
         raise InputError(
-            f"features {feature[lo]} and {feature[hi]} force z {value[lo]:.6g} and {value[hi]:.6g} at column "
-            f"{u[p] / LATTICE:.4g}, row {v[p] / LATTICE:.4g}, more than ε = {tolerance:g} apart: fix their Z values, "
-            "make one breakline soft, or move them apart"
+            f"breakline {feature[lo]} passes {where} twice, with {values} there, {apart}: fix its Z values, make it "
+            "a soft line, or keep it from turning back along or across itself"
         )
+    names = [f"{'flat area' if lake[k] else 'breakline'} {feature[k]}" for k in (lo, hi)]
+    if lake[lo] and lake[hi]:
+        fix = "give them the same z, or move them apart"
+    elif lake[lo] or lake[hi]:
+        fix = "fix the breakline's Z values, make it a soft line, or move it off the flat area"
+    else:
+        fix = "fix their Z values, make one of them a soft line, or move them apart"
+    raise InputError(f"{names[0]} and {names[1]} force {values} at {where}, {apart}: {fix}")
 
 
 def _merged_segments(table, ends, origin):

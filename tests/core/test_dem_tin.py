@@ -216,6 +216,18 @@ def test_constraints_on_a_run_tiled_for_its_tile_size_are_honoured(dem):
     assert run.tin.within_tolerance and run.tin.max_error <= 20.0
 
 
+@pytest.mark.parametrize("tile_size", [0, 33])
+def test_a_line_doubling_back_with_other_z_is_refused_naming_it_once_whole_or_tiled(dem, tile_size):
+    # Tiled, it read "features 7 and 7 force z ... apart" (found by helper 81's fuzzing).
+    line = Breakline(7, np.array([5.0, 50.0, 10.0]), np.full(3, 30.0), np.array([0.0, 200.0, 0.0]), True)
+    with pytest.raises(InputError, match=r"^breakline 7 passes column 10, row 30 twice, with z 0 and 22\.2"):
+        simplify_dem(
+            RasterDem(RasterSource.open(dem)),
+            SimplifyOptions(20.0, tile_size=tile_size),
+            constraints=Constraints(breaklines=(line,)),
+        )
+
+
 def test_a_whole_run_honours_constraints_and_realism_keeps_their_elevations(dem):
     options = SimplifyOptions(10.0, realism="extrema")
     run = simplify_dem(RasterDem(RasterSource.open(dem)), options, constraints=_constraints())

@@ -444,11 +444,28 @@ def test_a_line_entirely_outside_the_dem_is_refused():
 def test_hard_lines_whose_z_disagree_where_they_cross_are_refused():
     first = line(21, [(0, 0), (16, 11)], z=[0.0, 0.0])
     second = line(22, [(0, 11), (16, 0)], z=[5.0, 5.0])
-    refused(r"features 21 and 22 force z 0 and 5 at column 8, row 5.5", Constraints(breaklines=(first, second)))
+    refused(
+        r"breakline 21 and breakline 22 force z 0 and 5 at column 8, row 5.5", Constraints(breaklines=(first, second))
+    )
     # Within ε they agree.
     z, valid = terrain()
     graph = constraint_graph(Constraints(breaklines=(first, second)), z, valid, tolerance=5.0)
     assert graph.z[(graph.u == 128) & (graph.v == 88)] == pytest.approx(0.0)
+
+
+def test_a_feature_forcing_two_z_at_one_point_is_refused_as_itself_not_as_two_features():
+    # A line doubling back along itself and one crossing itself; a lake's parts touching at a
+    # corner; a breakline and a flat area of the same id (ids are per layer) are two features.
+    back = line(1, [(0, 2), (8, 2), (4, 2)], z=[0.0, 10.0, 0.0])
+    refused(r"^breakline 1 passes column 4, row 2 twice, with z 0 and 5 there", Constraints(breaklines=(back,)))
+    bow_tie = line(2, [(0, 0), (8, 8), (8, 0), (0, 8)], z=[0.0, 0.0, 10.0, 10.0])
+    refused(r"^breakline 2 passes column 4, row 4 twice, with z 0 and 10", Constraints(breaklines=(bow_tie,)))
+    west = FlatArea(3, (ring([(1, 1), (5, 1), (5, 6), (1, 6)]),), 2.0)
+    corner = FlatArea(3, (ring([(5, 6), (9, 6), (9, 9), (5, 9)]),), 2.5)
+    parts = Constraints(flat_areas=(west, corner))
+    refused(r"^flat area 3 has parts meeting at column 5, row 6 with z 2 and 2.5", parts, tolerance=0.1)
+    road = line(3, [(0, 2), (8, 2)], z=[10.0, 10.0])
+    refused(r"^flat area 3 and breakline 3 force z 2 and 10", Constraints(breaklines=(road,), flat_areas=(west,)))
 
 
 def test_a_line_without_finite_z_is_refused():
@@ -706,7 +723,7 @@ def test_lakes_sharing_a_shore_are_refused_and_lakes_touching_at_a_corner_kept()
     corner = FlatArea(3, (ring([(5, 6), (9, 6), (9, 9), (5, 9)]),), 2.5)
     graph = constraint_graph(Constraints(flat_areas=(west, corner)), z, valid, tolerance=1.0)
     assert_planar(graph)
-    refused("features 1 and 3 force z 2 and 2.5", Constraints(flat_areas=(west, corner)), tolerance=0.1)
+    refused("flat area 1 and flat area 3 force z 2 and 2.5", Constraints(flat_areas=(west, corner)), tolerance=0.1)
 
 
 def test_overlapping_flat_areas_are_refused():
@@ -752,9 +769,9 @@ def test_polygon_refusals_name_the_feature():
     )
     road = line(3, [(0, 2), (8, 2)], z=[10.0, 10.0])
     lake = FlatArea(4, (ring([(2, 1), (5, 1), (5, 5), (2, 5)]),), 1.0)
-    refused("features (3 and 4|4 and 3) force z", Constraints(breaklines=(road,), flat_areas=(lake,)))
+    refused("flat area 4 and breakline 3 force z", Constraints(breaklines=(road,), flat_areas=(lake,)))
     inside_road = line(5, [(3, 2), (4, 3)], z=[10.0, 10.0])
-    refused("features (5 and 4|4 and 5) force z", Constraints(breaklines=(inside_road,), flat_areas=(lake,)))
+    refused("flat area 4 and breakline 5 force z", Constraints(breaklines=(inside_road,), flat_areas=(lake,)))
 
 
 def test_no_constraints_make_an_empty_graph_that_counts_every_valid_cell():

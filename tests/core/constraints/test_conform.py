@@ -9,8 +9,14 @@ measurement at counted cells.
 
 import numpy as np
 import pytest
-from constraint_checks import assert_boundary_followed, assert_breaklines_honoured, assert_flat, counted_error
-from terrain import GEOTRANSFORM, TERRAINS, fractal_terrain, smooth_surface
+from constraint_checks import (
+    assert_boundary_followed,
+    assert_breaklines_honoured,
+    assert_flat,
+    check_flat_area,
+    counted_error,
+)
+from terrain import GEOTRANSFORM, TERRAINS, fractal_terrain, fractal_window, smooth_surface
 
 from dem_simplifier.core.constraints.conform import ConstrainedTin, conform_tin
 from dem_simplifier.core.constraints.lines import (
@@ -421,6 +427,56 @@ def test_random_lines_lakes_and_a_boundary_under_every_nodata_mode(method, mode)
     )
     flat = out.triangle_flat == 0
     assert (out.vertices[out.triangles[flat], 2] == graph.flat_z[0]).all()
+
+
+@pytest.mark.parametrize(
+    "surface, shape, seed, voids, mode, ring, lake_z",
+    [
+        # The lake crosses the long outline edge of a triangle that also has the DEM's last row
+        # as an outline edge.
+        (
+            smooth_surface,
+            (8, 8),
+            59324,
+            [(2, 5), (6, 7)] + [(r, c) for r in range(3, 6) for c in range(5, 8)],
+            "outline",
+            [(8.359375, 6.53125), (7.859375, 8.3125), (3.59375, 7.984375), (1.765625, 5.234375)]
+            + [(2.09375, 2.859375), (5.796875, 1.46875), (7.046875, 3.171875)],
+            10.849955588174998,
+        ),
+        # The lake's shore crosses the outline twice near a hole's corner between two voids.
+        (
+            fractal_window,
+            (29, 9),
+            56064,
+            [(9, 2), (11, 2)],
+            "holes",
+            [(5.234375, 10.4375), (3.0625, 10.609375), (2.609375, 8.75), (5.71875, 7.8125)],
+            61.200020385264345,
+        ),
+    ],
+)
+def test_a_lake_cut_at_a_triangle_with_two_outline_edges_is_flat_and_the_tin_covers_every_counted_cell(
+    surface, shape, seed, voids, mode, ring, lake_z
+):
+    # The sliver that puts an outline vertex near a shore's crossing was cut off at the
+    # triangle's other outline edge: a whole triangle of valid cells went (InternalError: 4
+    # counted samples uncovered), or the outline moved off the cut and the shore kept leaving
+    # the TIN ("constraint segments keep leaving the TIN after cutting").  Found by helper 81.
+    z = surface(*shape, seed=seed, relief=100.0)
+    z[tuple(np.array(voids).T)] = -9999.0
+    ring = np.array(ring)
+    lake = FlatArea(1, (tuple(ring.T),), lake_z)
+    grid, _, graph, out = _run(z, 20.0, "optimized", mode, Constraints(flat_areas=(lake,)))
+    assert out.stats["outline_slivers"] > 0
+    assert_segments_honoured(out, graph, whole=False)
+    world = [_world(ring)]
+    measured = assert_within_counted(grid, out, 20.0, lakes=[world])
+    lone = np.setdiff1d(np.arange(len(out.vertices)), out.triangles.ravel())
+    assert measured.n_uncovered == (len(lone) if mode == "holes" else 0)
+    # Flat; over the voids the shore leaves the TIN, so its triangles cover less than the lake.
+    flat = check_flat_area(grid.geotransform, grid.z, grid.valid, out.vertices, out.triangles, world, z=lake_z)
+    assert not len(flat.not_flat) and 0 < flat.area_covered <= flat.area_expected + flat.area_tolerance
 
 
 @pytest.mark.parametrize("corners", [True, False])

@@ -87,9 +87,10 @@ class ConstrainedTin(Tin):
         Vertex ids of every constrained edge.
     breakline_kind : ndarray of uint8, shape (k,)
         Their kinds (:mod:`.lines` bit flags).
-    counted_cells : ndarray of bool, shape (rows, cols)
-        The cells whose error counts: the graph's counted valid cells but those set aside where
-        a ring was cut at the TIN's outline and those in or on a lake's triangles.
+    cells_set_aside : ndarray of bool, shape (rows, cols)
+        The valid cells whose error does not count whatever the graph says: those only triangles
+        outside the boundary covered (where its ring was cut at the TIN's outline) and those in or
+        on a lake's triangles.
     stats : dict
         What changed: input triangles kept and changed, vertices inserted and removed,
         refinement rounds, segment pieces.
@@ -101,7 +102,7 @@ class ConstrainedTin(Tin):
     triangle_flat: np.ndarray
     breakline_segments: np.ndarray
     breakline_kind: np.ndarray
-    counted_cells: np.ndarray
+    cells_set_aside: np.ndarray
     stats: dict
 
 
@@ -416,9 +417,9 @@ class _Stage:
         outlines, inside the boundary) less the cells :meth:`clip` and :meth:`flatten` set aside
         where a ring was cut at the TIN's outline (so the TIN's rings and the graph's differ)."""
         counted = self.graph.counted & self.grid.valid
-        aside = counted & (self.cut_cells | self.lake_cells)
-        self.stats["cells_set_aside_at_cuts"] = int(np.count_nonzero(aside))
-        self.counted_cells = counted & ~aside
+        self.cells_set_aside = (self.cut_cells | self.lake_cells) & self.grid.valid
+        self.stats["cells_set_aside_at_cuts"] = int(np.count_nonzero(counted & self.cells_set_aside))
+        self.counted_cells = counted & ~self.cells_set_aside
 
     def refine(self):
         """Insert the worst counted cell of every triangle farther than ε, until none is."""
@@ -678,7 +679,7 @@ class _Stage:
             triangle_flat=flat,
             breakline_segments=edges,
             breakline_kind=self.graph.kind[segment].astype(np.uint8),
-            counted_cells=self.counted_cells,
+            cells_set_aside=self.cells_set_aside,
             stats=dict(self.stats),
         )
 

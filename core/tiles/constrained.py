@@ -160,12 +160,13 @@ class _ConstrainedRun(TiledRun):
                 sink.add(block)
             tile = tiles[index]
             note_side_coverage(covered, segments, by_tile[tile.index], tile, part.side_covered)
+            note_side_coverage(covered, segments, by_tile[tile.index], tile, part.side_set_aside)
             n_inner_counted += part.n_inner_counted
             n_inner_valid += part.n_inner_valid
             max_error = max(max_error, part.max_error)
         joined.check_seams()
         if covers_valid_cells_only(options.nodata_mode, options.outline_tolerance):
-            lone = joined.lone_vertices(segments, seams)
+            lone = joined.lone_vertices(segments, seams, covered)
             if lone is not None:
                 for sink in sinks:
                     sink.add(lone)
@@ -262,15 +263,16 @@ class _JoinedTin:
             constraint=part.constrained,
         )
 
-    def lone_vertices(self, segments, seams):
-        """A block of the seams' cell vertices at counted cells that no tile gave (valid cells no
-        triangle may reach where triangles cover valid cells only: a one-cell strip along a seam),
-        as vertices of no triangle; None when there are none."""
+    def lone_vertices(self, segments, seams, covered):
+        """A block of the seams' cell vertices at counted cells that no tile gave nor ``covered``
+        (per segment, bool along it: covered or set aside by a tile), as vertices of no triangle
+        (valid cells no triangle may reach where triangles cover valid cells only: a one-cell strip
+        along a seam); None when there are none."""
         cells = {}
-        for segment, seam in zip(segments, seams):
+        for segment, seam, cover in zip(segments, seams, covered):
             for (row, col), z in seam.cells.items():
                 position = (col if segment.axis == 0 else row) - segment.start
-                if seam.counted[position] and (LATTICE * col, LATTICE * row) not in self.shared:
+                if seam.counted[position] and not cover[position] and (LATTICE * col, LATTICE * row) not in self.shared:
                     cells.setdefault((row, col), (z, seam.sample_z[position]))
         if not cells:
             return None

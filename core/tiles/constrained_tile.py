@@ -162,6 +162,9 @@ class ConformedTile:
         Its counted and valid cells off its sides.
     side_covered : tuple of 4 bool arrays
         Which cells of its top and bottom rows and left and right columns its triangles cover.
+    side_set_aside : tuple of 4 bool arrays
+        Which counted cells there its conforming stage set aside (a boundary cut at the outline
+        there: as in a whole run, they need no cover and are no lone vertices).
     side_edges : int64 (k, 2)
         Its triangles' edges on its sides (local vertex ids).
     """
@@ -183,6 +186,7 @@ class ConformedTile:
     n_inner_counted: int
     n_inner_valid: int
     side_covered: tuple
+    side_set_aside: tuple
     side_edges: np.ndarray
 
 
@@ -303,9 +307,9 @@ def _unrefined_tin(grid, refinement, tile_task):
 
 def _checked_part(task, grid, coverable, counted, out, is_cancelled):
     """The :class:`ConformedTile` of the conformed TIN ``out`` of a tile, after its independent
-    check at its ``counted`` cells: on its sides, and inside those its conforming stage counted
-    (:attr:`..constraints.conform.ConstrainedTin.counted_cells`: not those it set aside where a
-    ring was cut at the outline or in or on a lake's triangles), as a whole run's check does."""
+    check at its ``counted`` cells: on its sides, and inside but those its conforming stage set
+    aside (:attr:`..constraints.conform.ConstrainedTin.cells_set_aside`: where a ring was cut at
+    the outline, in or on a lake's triangles), as a whole run's check does."""
     tile_task, tile = task.tile_task, task.tile_task.tile
     (r0, _), (c0, _) = tile.rows, tile.cols
     cols, rows, vertex_z = out.vertex_cols_exact, out.vertex_rows_exact, out.vertices[:, 2]
@@ -315,10 +319,11 @@ def _checked_part(task, grid, coverable, counted, out, is_cancelled):
     is_vertex[v[at_cell] // LATTICE, u[at_cell] // LATTICE] = True
     border = np.zeros(grid.shape, dtype=bool)
     border[[0, -1], :] = border[:, [0, -1]] = True
-    measured = counted & (border | out.counted_cells)
+    measured = counted & (border | ~out.cells_set_aside)
     evaluation = evaluate_tin(grid.z, measured, cols, rows, vertex_z, out.triangles, is_cancelled, coverable)
     holes = covers_valid_cells_only(tile_task.nodata_mode, tile_task.outline_tolerance)
     sides = side_coverage(grid.shape, rows, cols, vertex_z, out.triangles)
+    aside = counted & out.cells_set_aside
     n_inner_uncovered = inner_uncovered(evaluation, measured, sides, is_vertex, holes)
     if evaluation.max_error > tile_task.tolerance or n_inner_uncovered or evaluation.n_not_coverable:
         raise InternalError(
@@ -358,6 +363,7 @@ def _checked_part(task, grid, coverable, counted, out, is_cancelled):
         n_inner_counted=int(np.count_nonzero(measured & ~border)),
         n_inner_valid=int(np.count_nonzero(grid.valid & ~border)),
         side_covered=sides,
+        side_set_aside=(aside[0, :], aside[-1, :], aside[:, 0], aside[:, -1]),
         side_edges=np.column_stack([a[same_side], b[same_side]]),
     )
 
@@ -384,6 +390,7 @@ def _empty_part(shape):
         0.0,
         0,
         0,
+        sides,
         sides,
         np.zeros((0, 2), np.int64),
     )

@@ -591,3 +591,17 @@ def test_a_tile_whose_conformed_tin_has_a_hole_inside_fails_its_check(monkeypatc
     case = ConstraintCase("a hole in a tile", z, np.ones(z.shape, bool), GEOTRANSFORM, TOLERANCE, (line,))
     with pytest.raises(InternalError, match=r"tile .*: .* \([1-9]\d* inner counted samples uncovered"):
         tiled(case, TILE_SIZE)
+
+
+def test_a_seam_cell_on_the_boundary_that_a_cut_set_aside_is_no_lone_vertex():
+    # The boundary's side lies on a column seam, a void west of it: the seam cell (7, 9) on the
+    # outline is covered only by triangles the boundary removes, so the tile east sets it aside
+    # (as a whole run does) and the west one cannot reach it.  It was streamed as a vertex of no
+    # triangle (found by helper 81's fuzzing).
+    unit = (0.0, 1.0, 0.0, 0.0, 0.0, -1.0)
+    z = smooth_surface(9, 14, seed=0, relief=100.0)
+    valid = np.ones(z.shape, bool)
+    valid[6:9, 6:9] = False
+    boundary = ((to_world(unit, [0.5, 9.0, 9.0, 0.5], [4.0, 4.0, 7.5, 7.5]),),)
+    case = ConstraintCase("a boundary along a seam beside a void", z, valid, unit, 2.0, boundary=boundary)
+    assert_tiled_honoured(case, 7, "holes", "flip")

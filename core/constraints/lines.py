@@ -948,9 +948,12 @@ def _route(segments, hot, origin):
     [j - 1/2, j + 1/2)`` it passes through, in order.  Returns the chains' pieces ((m, 4) int64)
     and their origins."""
     px, py, qx, qy = segments.T
-    # Buckets holding a few hot pixels each, where the pixels spread over the segments' extent.
+    # Buckets holding a few hot pixels each, where the pixels spread over the segments' extent;
+    # no larger than the median segment, where they crowd along dense lines (a ring drawn with
+    # many vertices a cell).
     extent = max(np.ptp(segments[:, [0, 2]]), np.ptp(segments[:, [1, 3]]), 1.0) if len(segments) else 1.0
-    side = 2 * extent / np.sqrt(max(len(hot), 1))
+    length = np.maximum(np.abs(qx - px), np.abs(qy - py))
+    side = min(2 * extent / np.sqrt(max(len(hot), 1)), float(np.median(length)) if len(length) else 1.0)
     segment, pixel = _candidate_pairs(px, py, qx, qy, hot[:, 0], hot[:, 1], side=side)
     p = segments[segment, :2]
     d = segments[segment, 2:] - p

@@ -23,8 +23,8 @@ from .tile import TileTask, _refine, inner_uncovered, read_window, side_coverage
 def tile_lines(lines, tile, seam_points, side_cells):
     """``lines`` restricted to ``tile`` (step 3 of the module docstring), in global lattice
     coordinates: its segments with both ends in the tile's closed rectangle (no segment crosses a
-    seam, so that is exact) and every ring segment, and its free points on the sides at the seams'
-    z ``seam_points``.
+    seam, so that is exact) and the ring segments across its rows, and its free points on the
+    sides at the seams' z ``seam_points``.
 
     A graph point on a side that no segment of the tile ends at (a line ending on the seam from
     the other side) gets a soft helper segment along the side to the point or cell vertex
@@ -33,10 +33,13 @@ def tile_lines(lines, tile, seam_points, side_cells):
     (r0, r1), (c0, c1) = tile.rows, tile.cols
     inside = (lines.u >= LATTICE * c0) & (lines.u <= LATTICE * c1) & (lines.v >= LATTICE * r0)
     inside &= lines.v <= LATTICE * r1
-    # Every lake shore and boundary segment, those of other tiles too (the conforming stage cuts
-    # them away, outside the tile's TIN): the parity that tells the inside of a ring from its
-    # outside needs the closed rings.
-    mine = inside[lines.segments].all(axis=1) | ((lines.kind & (FLAT | BOUNDARY)) != 0)
+    # The lake shore and boundary segments across the tile's rows, those outside it too (the
+    # conforming stage cuts them away, outside the tile's TIN): the even-odd parity that tells the
+    # inside of a ring from its outside counts the crossings of rays along rows (from the tile's
+    # triangles, which may reach a lattice unit past its sides).
+    a, b = lines.v[lines.segments[:, 0]], lines.v[lines.segments[:, 1]]
+    across = (np.minimum(a, b) <= LATTICE * r1 + 1) & (np.maximum(a, b) >= LATTICE * r0 - 1)
+    mine = inside[lines.segments].all(axis=1) | (((lines.kind & (FLAT | BOUNDARY)) != 0) & across)
     segments = lines.segments[mine]
     points = np.unique(segments.ravel())
     index = np.full(len(lines.u), -1, dtype=np.int64)
@@ -206,13 +209,17 @@ def conform_tile(task, is_cancelled=None, progress=None):
     """
     tile_task, tile = task.tile_task, task.tile_task.tile
     (r0, r1), (c0, c1) = tile.rows, tile.cols
+    lines = task.lines
+    if any(outline.kind == BOUNDARY for outline in lines.outlines) and not np.any((lines.kind & BOUNDARY) != 0):
+        # No boundary segment across the tile's rows (:func:`tile_lines`): no ray from it crosses
+        # the boundary, so the whole tile lies outside it.
+        return _empty_part(tile.shape)
     z, valid, coverable, filled = read_window(
         tile_task.source, tile, tile_task.nodata_mode, tile_task.outline_tolerance
     )
     if filled is None:
         filled = np.full(tile.shape, float(np.mean(tile_task.boundary_z)) if len(tile_task.boundary_z) else 0.0)
-    counted, flat_cells = task.lines.ruled_cells(valid, r0, c0)
-    lines = task.lines
+    counted, flat_cells = lines.ruled_cells(valid, r0, c0)
     refined_z = (
         np.where(flat_cells >= 0, lines.flat_z[np.maximum(flat_cells, 0)], filled) if len(lines.flat_z) else filled
     )

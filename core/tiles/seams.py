@@ -31,8 +31,12 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ..compiled import twin
+from ..errors import InternalError
 from ..realism.profile import clip_lines
 from ..tin.domain import coverable_cells, filled_elevations
+
+_compiled = twin(__package__, "compiled_seams")
 
 # Width, as a fraction of the tolerance, of the interval a fixed elevation is given in the
 # greedy, so that clipping in floating point never misses it; the verification uses the exact value.
@@ -72,7 +76,8 @@ def profile_vertices(x, lo, hi, fixed_start=None, fixed_end=None, sampled=None):
     ``LOOKAHEAD`` positions, else that many spread evenly, then as many around the best).
     Backwards, each vertex's elevation is the middle of the polygon's lines through the next
     vertex's chosen point.  A check at every position follows; a position that rounding left
-    outside its interval becomes a vertex (never needed in the tests).
+    outside its interval becomes a vertex (never needed in the tests).  With numba the greedy runs
+    compiled (:mod:`.compiled_seams`), with the same vertices and elevations bit for bit.
     """
     x, lo, hi = (np.asarray(v, dtype=np.float64) for v in (x, lo, hi))
     n = len(x)
@@ -93,8 +98,36 @@ def profile_vertices(x, lo, hi, fixed_start=None, fixed_end=None, sampled=None):
         # Every position fixed (constraint points and nodes only): all of them, for the same reason.
         return np.arange(n, dtype=np.int64), lo.copy()
     slack = FIXED_SLACK * max(float(np.max(hi - lo)), 1e-300)
-    xs, los, his = x.tolist(), (lo - slack).tolist(), (hi + slack).tolist()
-    steepest = (max(his) - min(los)) / float(np.min(np.diff(x))) + 1.0
+    lows, highs = lo - slack, hi + slack
+    steepest = (float(np.max(highs)) - float(np.min(lows))) / float(np.min(np.diff(x))) + 1.0
+    compiled = _compiled()
+    if compiled is not None:
+        found = compiled.greedy_vertices(
+            x,
+            lows,
+            highs,
+            steepest,
+            np.empty(0) if sampled is None else np.asarray(sampled, dtype=np.float64),
+            fixed_end is not None,
+            0.0 if fixed_end is None else float(fixed_end),
+        )
+    else:
+        found = _greedy_vertices(x.tolist(), lows.tolist(), highs.tolist(), steepest, sampled, fixed_end)
+    if len(found[0]) == 0:
+        raise InternalError("a seam profile found no next vertex inside its corridor (rounding): please report it")
+    index, z = np.asarray(found[0], dtype=np.int64), np.asarray(found[1], dtype=np.float64)
+    if fixed_start is not None:
+        z[0] = fixed_start
+    if sampled is not None:
+        at = np.asarray(sampled, dtype=np.float64)[index]
+        z = np.where(np.isnan(at), z, at)
+    return _repaired(x, lo, hi, index, z)
+
+
+def _greedy_vertices(xs, los, his, steepest, sampled, fixed_end):
+    """The greedy of :func:`profile_vertices` on lists: the vertices' positions and elevations
+    (before the fixed and sampled ones are set), both empty when a vertex has no next one."""
+    n = len(xs)
     reach = _Reach(xs, los, his, steepest)
     vertices = [0]
     links = []  # polygon of each link, through its last position
@@ -123,6 +156,8 @@ def profile_vertices(x, lo, hi, fixed_start=None, fixed_end=None, sampled=None):
                 best = attempt(p, best)
                 if best is not None:
                     break
+        if best is None:
+            return [], []
         _, p, following = best
         links.append(polygons[p - start - 1])
         vertices.append(p)
@@ -132,13 +167,7 @@ def profile_vertices(x, lo, hi, fixed_start=None, fixed_end=None, sampled=None):
     z = [fixed_end if fixed_end is not None else 0.5 * sum(reach.interval(links[-1], vertices[-2], n - 1))]
     for k in range(len(links) - 1, -1, -1):
         z.append(_through(links[k], xs[vertices[k + 1]] - xs[vertices[k]], z[-1]))
-    index, z = np.array(vertices, np.int64), np.array(z[::-1])
-    if fixed_start is not None:
-        z[0] = fixed_start
-    if sampled is not None:
-        at = np.asarray(sampled, dtype=np.float64)[index]
-        z = np.where(np.isnan(at), z, at)
-    return _repaired(x, lo, hi, index, z)
+    return vertices, z[::-1]
 
 
 # Links up to this many positions try every next vertex; longer ones this many, twice.

@@ -63,7 +63,9 @@ def _reach(xs, los, his, steepest, start, low, high, offset, size, a, s):
     a, s = grown(a, 4), grown(s, 4)
     a[0], a[1], a[2], a[3] = low, high, high, low
     s[0], s[1], s[2], s[3] = -steepest, -steepest, steepest, steepest
-    first, count, used, n_polygons = 0, 4, 4, 0
+    # int64 from the start: numba compiles a callee once more for each literal argument.
+    origin = np.int64(0)
+    first, count, used, n_polygons = origin, origin + 4, origin + 4, 0
     cut_a, cut_s, values = np.empty(8), np.empty(8), np.empty(8)
     for k in range(start + 1, xs.size):
         d = xs[k] - xs[start]
@@ -72,16 +74,16 @@ def _reach(xs, los, his, steepest, start, low, high, offset, size, a, s):
             a, s = grown(a, used + 4 * count), grown(s, used + 4 * count)
         if 2 * count > values.size:
             cut_a, cut_s, values = grown(cut_a, 2 * count), grown(cut_s, 2 * count), grown(values, 2 * count)
-        below = _cut(a, s, first, count, 1.0, d, his[k], cut_a, cut_s, 0, values)
+        below = _cut(a, s, first, count, 1.0, d, his[k], cut_a, cut_s, origin, values)
         if below == 0:
             break
         if below < 0:
             above = _cut(a, s, first, count, -1.0, -d, -los[k], a, s, used, values)
         else:
-            above = _cut(cut_a, cut_s, 0, below, -1.0, -d, -los[k], a, s, used, values)
+            above = _cut(cut_a, cut_s, origin, below, -1.0, -d, -los[k], a, s, used, values)
         if above == 0:
             break
-        # Nothing cut, the polygon is shared.
+        # Where neither cut changed it, the polygon is shared with the one before.
         if above > 0:
             first, count = used, above
             used += above
@@ -179,7 +181,8 @@ def greedy_vertices(xs, los, his, steepest, sampled, has_fixed_end, fixed_end):
     offset, size, a, s = empty_index, empty_index, empty, empty
     best_offset, best_size, best_a, best_s = empty_index, empty_index, empty, empty
     trial_offset, trial_size, trial_a, trial_s = empty_index, empty_index, empty, empty
-    n_polygons, offset, size, a, s = _reach(xs, los, his, steepest, 0, los[0], his[0], offset, size, a, s)
+    none = np.int64(-1)  # int64, as for _reach's literals
+    n_polygons, offset, size, a, s = _reach(xs, los, his, steepest, none + 1, los[0], his[0], offset, size, a, s)
     vertices = np.zeros(16, np.int64)
     n_vertices = 1
     # The polygon of each link, through its last position.
@@ -187,10 +190,10 @@ def greedy_vertices(xs, los, his, steepest, sampled, has_fixed_end, fixed_end):
     while vertices[n_vertices - 1] + n_polygons < n - 1:
         start = vertices[n_vertices - 1]
         last = start + n_polygons
-        best_p, best_reach, best_count = -1, -1, 0
+        best_p, best_reach, best_count = none, none, 0
         for phase in range(3):
             if phase == 0:
-                candidates = _candidates(start, last, -1)
+                candidates = _candidates(start, last, none)
             elif phase == 1 and best_p >= 0:
                 candidates = _candidates(start, last, best_p)
             elif phase == 2 and best_p < 0:  # vertices at their samples: every sparse candidate missed its sample

@@ -16,22 +16,13 @@ import sys
 import numpy as np
 import pytest
 from terrain import fractal_terrain
+from twins import both
 
-from dem_simplifier.core import compiled
 from dem_simplifier.core.outputs import write_geotiff
 from dem_simplifier.core.tiles import MemorySink, seams, simplify_raster
 from dem_simplifier.core.tiles.seams import profile_vertices, run_profiles
 
 pytest.importorskip("numba")
-
-
-def both(monkeypatch, compute):
-    """``compute()`` with the Python greedy, then with the compiled one."""
-    results = []
-    for flag in (False, True):
-        monkeypatch.setattr(compiled, "enabled", flag)
-        results.append(compute())
-    return results
 
 
 def assert_same_profile(python, compiled_profile):

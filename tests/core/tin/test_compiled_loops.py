@@ -17,8 +17,8 @@ import pytest
 from scipy.spatial import Delaunay
 from terrain import GEOTRANSFORM, TERRAINS, fractal_terrain, smooth_surface
 from tin_checks import relief
+from twins import both
 
-from dem_simplifier.core import compiled
 from dem_simplifier.core.dem_options import TECHNIQUES
 from dem_simplifier.core.sampling import grid_from_array
 from dem_simplifier.core.tin.domain import NODATA_MODES
@@ -26,15 +26,6 @@ from dem_simplifier.core.tin.evaluate import evaluate_tin
 from dem_simplifier.core.tin.grid_tin import simplify_grid
 
 pytest.importorskip("numba")
-
-
-def both(monkeypatch, compute):
-    """``compute()`` with numpy only, then with the compiled loops."""
-    results = []
-    for flag in (False, True):
-        monkeypatch.setattr(compiled, "enabled", flag)
-        results.append(compute())
-    return results
 
 
 def assert_same_fields(numpy_result, compiled_result):

@@ -4,8 +4,9 @@ as :mod:`.decimation`, bit for bit.
 One pass over the triangles gathers every candidate's star; each candidate is then tested,
 ranked and chosen, and each chosen hole's options made and tested, star by star, its test cells
 visited once against its own link or hole instead of building arrays of every (cell, triangle)
-pair.  Import this module only when :func:`..compiled.use_compiled` is true: importing it
-imports numba.
+pair.  Only the stars that changed since the previous round are sorted: the others keep their
+order of that round's ranking, and the two are merged.  Import this module only when
+:func:`..compiled.use_compiled` is true: importing it imports numba.
 """
 
 import numpy as np
@@ -13,6 +14,13 @@ import numpy as np
 from ..compiled import jit
 from .compiled_scan import plane
 from .compiled_triangulation import _clip_ears, orientation
+
+# The plane :func:`.compiled_scan.plane` computes through a triangle's corners, from any of their
+# orders, is within 24 ulps of ``H + 2 Dh (Uy X + Ux Y) / W`` of the exact plane at a point of
+# the triangle (H: the largest |elevation|, Dh: their span, Ux, Uy: the corners' spans, X, Y:
+# the largest |coordinates|, W: twice its area); a decision on the exact value leaves 21 times
+# that for the rounding.
+PLANE_SLACK = 2.0**-44
 
 
 @jit
@@ -25,29 +33,50 @@ def _far(z, valid, cell, low, high, threshold):
 
 
 @jit
-def _outside_link_range(z, valid, ncols, cols, rows, vertex_z, fit_key, fit_cell, vertex, star, after, before, eps):
-    """:func:`.decimation._outside_link_range` of one ``vertex`` whose star triangles are
-    ``star``, with the link vertices after and before it in each: whether its own valid cell or
-    the worst valid cell of a star triangle is farther than ``eps`` (ε) outside the link
-    vertices' range of elevations."""
+def _outside_link_range(z, valid, ncols, cols, rows, vertex_z, vertex, keys, worst, link, eps):
+    """:func:`.decimation._outside_link_range` of one ``vertex`` whose star triangles have the
+    scan keys ``keys`` and worst cells ``worst`` and whose link vertices are ``link`` (each
+    once: the star is closed): whether its own valid cell or the worst valid cell of a star
+    triangle is farther than ``eps`` (ε) outside the link vertices' range of elevations."""
     high, low = -np.inf, np.inf
-    for q in range(star.size):
-        high = max(high, vertex_z[after[q]], vertex_z[before[q]])
-        low = min(low, vertex_z[after[q]], vertex_z[before[q]])
+    for w in link:
+        high = max(high, vertex_z[w])
+        low = min(low, vertex_z[w])
     if _far(z, valid, rows[vertex] * ncols + cols[vertex], low, high, eps):
         return True
-    for t in star:
-        if fit_key[t] >= 0 and _far(z, valid, fit_cell[t], low, high, eps):
+    for q in range(keys.size):
+        if keys[q] >= 0 and _far(z, valid, worst[q], low, high, eps):
             return True
     return False
 
 
 @jit
+def _beyond_tolerance(weight_a, weight_b, weight_c, ha, hb, hc, h, threshold, largest, spread):
+    """Whether the plane through heights ``ha, hb, hc`` is farther than ``threshold`` from
+    ``h`` at a point of its triangle whose barycentric weights (times twice the area, integers)
+    are ``weight_a, weight_b, weight_c``, from the exact value: 1 surely farther, -1 surely not,
+    from every corner order :func:`.compiled_scan.plane` may take, 0 when rounding could decide
+    (``largest``, ``spread``: the H and 2 Dh (Uy X + Ux Y) of :data:`PLANE_SLACK`)."""
+    area = weight_a + weight_b + weight_c
+    if area <= 0:
+        return 0
+    off = abs(weight_a * ha + weight_b * hb + weight_c * hc - area * h)
+    margin = 2.0 * PLANE_SLACK * (largest * area + spread)
+    if off > area * threshold + margin:
+        return 1
+    if off < area * threshold - margin:
+        return -1
+    return 0
+
+
+@jit
 def _spoils_hole(z, ncols, cols, rows, vertex_z, new_corners, size, cell, threshold):
     """Whether a triangle of ``new_corners[:size]`` (a triangulation of a hole) that holds
-    ``cell`` (inside or on it) is farther than ``threshold`` from it.  A cell strictly inside a
-    triangle is in no other one, so the search stops there."""
+    ``cell`` (inside or on it) is farther than ``threshold`` from it, its plane evaluated only
+    where :func:`_beyond_tolerance` leaves it to rounding.  A cell strictly inside a triangle is
+    in no other one, so the search stops there."""
     x, y = cell % ncols, cell // ncols
+    h = z[cell]
     for q in range(size):
         a, b, c = new_corners[q, 0], new_corners[q, 1], new_corners[q, 2]
         ab = orientation(cols, rows, a, b, x, y)
@@ -59,8 +88,19 @@ def _spoils_hole(z, ncols, cols, rows, vertex_z, new_corners, size, cell, thresh
         ca = orientation(cols, rows, c, a, x, y)
         if ca < 0:
             continue
-        pa, pb, pc = plane(cols, rows, a, b, c, vertex_z[a], vertex_z[b], vertex_z[c])
-        if abs(pa * x + pb * y + pc - z[cell]) > threshold:
+        ha, hb, hc = vertex_z[a], vertex_z[b], vertex_z[c]
+        xa, xb, xc, ya, yb, yc = cols[a], cols[b], cols[c], rows[a], rows[b], rows[c]
+        largest = max(abs(ha), abs(hb), abs(hc)) + abs(h) + threshold
+        reach_x = float(max(abs(x), abs(xa), abs(xb), abs(xc)))
+        reach_y = float(max(abs(y), abs(ya), abs(yb), abs(yc)))
+        spans = (max(ya, yb, yc) - min(ya, yb, yc)) * reach_x + (max(xa, xb, xc) - min(xa, xb, xc)) * reach_y
+        side = _beyond_tolerance(
+            bc, ca, ab, ha, hb, hc, h, threshold, largest, 2.0 * (max(ha, hb, hc) - min(ha, hb, hc)) * spans
+        )
+        if side == 0:
+            pa, pb, pc = plane(cols, rows, a, b, c, ha, hb, hc)
+            side = 1 if abs(pa * x + pb * y + pc - h) > threshold else -1
+        if side > 0:
             return True
         if ab > 0 and bc > 0 and ca > 0:
             return False
@@ -68,17 +108,18 @@ def _spoils_hole(z, ncols, cols, rows, vertex_z, new_corners, size, cell, thresh
 
 
 @jit
-def _test_cells(valid, ncols, cols, rows, fit_key, fit_cell, vertex, pairs, cells):
+def _test_cells(valid, ncols, cols, rows, vertex, keys, worst, cells):
     """Into ``cells``: the valid cells a hole of ``vertex`` is tested at, its own and the worst
-    cell of each of its old star triangles ``pairs``; returns how many."""
+    cell of each of its old star triangles (their scan keys ``keys`` and worst cells ``worst``);
+    returns how many."""
     n = 0
     own = rows[vertex] * ncols + cols[vertex]
     if valid.size == 0 or valid[own]:
         cells[n] = own
         n += 1
-    for t in pairs:
-        if fit_key[t] >= 0 and (valid.size == 0 or valid[fit_cell[t]]):
-            cells[n] = fit_cell[t]
+    for q in range(keys.size):
+        if keys[q] >= 0 and (valid.size == 0 or valid[worst[q]]):
+            cells[n] = worst[q]
             n += 1
     return n
 
@@ -99,10 +140,23 @@ def _failing_cell(z, ncols, cols, rows, vertex_z, corners, size, cells, n_cells,
 def _beyond_every_hole(z, ncols, cols, rows, vertex_z, vertex, polygon, d, threshold):
     """Whether every triangle of link vertices ``polygon[:d]`` that holds the cell of ``vertex``
     is farther than ``threshold`` from it: then every triangulation of its hole fails the cheap
-    tests there, and ear clipping and fans need not be built.  Each plane is evaluated from each
-    of its three counter-clockwise corner orders, so that rounding decides as in the tests."""
+    tests there, and ear clipping and fans need not be built.  A plane counts as near when it is
+    from one of its three counter-clockwise corner orders, so that rounding decides as in the
+    tests; the planes are only evaluated so where the plane's value from the cell's barycentric
+    weights (exact integers: the sum rounds in a few products only) is within
+    :data:`PLANE_SLACK` of the tolerance."""
     x, y = cols[vertex], rows[vertex]
-    cell = y * ncols + x
+    h = z[y * ncols + x]
+    high, low = -np.inf, np.inf
+    left, right, top, bottom = x, x, y, y
+    for i in range(d):
+        w = polygon[i]
+        high, low = max(high, vertex_z[w]), min(low, vertex_z[w])
+        left, right = min(left, cols[w]), max(right, cols[w])
+        top, bottom = min(top, rows[w]), max(bottom, rows[w])
+    largest = max(abs(high), abs(low)) + abs(h) + threshold
+    reach_x, reach_y = float(max(abs(left), abs(right))), float(max(abs(top), abs(bottom)))
+    spread = 2.0 * (high - low) * ((bottom - top) * reach_x + (right - left) * reach_y)
     for i in range(d):
         for k in range(i + 1, d):
             for m in range(k + 1, d):
@@ -112,16 +166,27 @@ def _beyond_every_hole(z, ncols, cols, rows, vertex_z, vertex, polygon, d, thres
                     continue
                 if turn < 0:
                     b, c = c, b
-                if (
-                    orientation(cols, rows, a, b, x, y) >= 0
-                    and orientation(cols, rows, b, c, x, y) >= 0
-                    and orientation(cols, rows, c, a, x, y) >= 0
-                ):
-                    for _ in range(3):
-                        pa, pb, pc = plane(cols, rows, a, b, c, vertex_z[a], vertex_z[b], vertex_z[c])
-                        if abs(pa * x + pb * y + pc - z[cell]) <= threshold:
-                            return False
-                        a, b, c = b, c, a
+                weight_c = orientation(cols, rows, a, b, x, y)
+                if weight_c < 0:
+                    continue
+                weight_a = orientation(cols, rows, b, c, x, y)
+                if weight_a < 0:
+                    continue
+                weight_b = orientation(cols, rows, c, a, x, y)
+                if weight_b < 0:
+                    continue
+                side = _beyond_tolerance(
+                    weight_a, weight_b, weight_c, vertex_z[a], vertex_z[b], vertex_z[c], h, threshold, largest, spread
+                )
+                if side > 0:
+                    continue
+                if side < 0:
+                    return False
+                for _ in range(3):
+                    pa, pb, pc = plane(cols, rows, a, b, c, vertex_z[a], vertex_z[b], vertex_z[c])
+                    if abs(pa * x + pb * y + pc - h) <= threshold:
+                        return False
+                    a, b, c = b, c, a
     return True
 
 
@@ -161,9 +226,10 @@ def _fan(cols, rows, polygon, d, apex, corners):
 
 
 @jit
-def _hole_choice(z, valid, ncols, cols, rows, vertex_z, fit_key, fit_cell, v, polygon, star, attempt, threshold, work):
+def _hole_choice(z, valid, ncols, cols, rows, vertex_z, v, polygon, keys, worst, attempt, threshold, work):
     """The ``attempt``-th option of :func:`.decimation._hole_options` for the hole of ``v``
-    (link ``polygon`` from its start, old star triangles ``star``) that passes the cheap tests,
+    (link ``polygon`` from its start, old star triangles with scan keys ``keys`` and worst
+    cells ``worst``) that passes the cheap tests,
     the options made and tested one after another until it is found: 0 when there is none, 1
     for the ear clipping (in ``ears``), 2 for a fan (in ``option``)."""
     remaining, ears, option, order, length, cells = work
@@ -171,7 +237,7 @@ def _hole_choice(z, valid, ncols, cols, rows, vertex_z, fit_key, fit_cell, v, po
     own = rows[v] * ncols + cols[v]
     if (valid.size == 0 or valid[own]) and _beyond_every_hole(z, ncols, cols, rows, vertex_z, v, polygon, d, threshold):
         return 0
-    n_cells = _test_cells(valid, ncols, cols, rows, fit_key, fit_cell, v, star, cells)
+    n_cells = _test_cells(valid, ncols, cols, rows, v, keys, worst, cells)
     _clip_ears(cols, rows, polygon, d, remaining, ears, 0)
     passed = 0
     failing = _failing_cell(z, ncols, cols, rows, vertex_z, ears, d - 2, cells, n_cells, 0, threshold)
@@ -217,6 +283,35 @@ def _link_cycle(star, after, before, start, link):
 
 
 @jit
+def _before(x, y):
+    """``x < y`` as numba's sorts order floats: NaN last."""
+    return x < y or (np.isnan(y) and not np.isnan(x))
+
+
+@jit
+def _merged(first, second, load):
+    """The vertices of ``first`` and ``second``, each ordered by ``load`` and then by id, merged
+    in that order: a stable sort of them all by ``load``, ties by id."""
+    out = np.empty(first.size + second.size, np.int64)
+    i = j = 0
+    for at in range(out.size):
+        if j == second.size:
+            take_first = True
+        elif i == first.size:
+            take_first = False
+        else:
+            a, b = first[i], second[j]
+            take_first = _before(load[a], load[b]) or (not _before(load[b], load[a]) and a < b)
+        if take_first:
+            out[at] = first[i]
+            i += 1
+        else:
+            out[at] = second[j]
+            j += 1
+    return out
+
+
+@jit
 def decimation_round(
     z,
     valid,
@@ -234,16 +329,21 @@ def decimation_round(
     in_link_range,
     load,
     attempt,
+    ranked,
     threshold,
 ):
     """:func:`.decimation._round_choice`: one pass over the triangles gathers every candidate's
     star, then each candidate is tested, ranked and chosen, and each chosen one's hole option
     found, star by star (``tried`` and ``in_link_range`` updated in place).  ``load`` keeps each
     star's load (its worst error) from its link-range test on while ``in_link_range`` holds: the
-    star has not changed since.
+    star has not changed since.  ``ranked`` is the previous round's ranking (empty in the first
+    round): the candidates whose star is unchanged keep their order there; when they are not
+    all in it, every candidate is sorted anew.  Each chosen vertex blocks its link vertices,
+    which are those whose stars share a triangle with its own.
 
-    Returns ``chosen, starts, owner, corners, hopeful`` and a status: 0 done, 1 no candidate
-    left, 2 a star not closed (a bug; the arrays are then empty).
+    Returns ``chosen, starts, owner, corners, hopeful``, this round's ranking (the candidates in
+    link range, least loaded first, ties by id) and a status: 0 done, 1 no candidate left, 2 a
+    star not closed (a bug; the arrays are then empty).
     """
     n, m = cols.size, corners.shape[0]
     empty = np.zeros(0, np.int64)
@@ -271,10 +371,13 @@ def decimation_round(
         if index[v] >= 0:
             candidates[index[v]] = v
             offset[index[v] + 1] = offset[index[v]] + degree[v]
-    # Each candidate's star triangles in increasing order, with its link corners.
+    # Each candidate's star triangles in increasing order, with its link corners and their scan
+    # keys and worst cells (read here in storage order, not star by star later).
     star = np.empty(offset[-1], np.int64)
     after = np.empty(offset[-1], np.int64)
     before = np.empty(offset[-1], np.int64)
+    keys = np.empty(offset[-1], np.float64)
+    worst = np.empty(offset[-1], np.int64)
     fill = offset[:-1].copy()
     for t in range(m):
         for c in range(3):
@@ -282,15 +385,22 @@ def decimation_round(
             if k >= 0:
                 at = fill[k]
                 star[at], after[at], before[at] = t, corners[t, (c + 1) % 3], corners[t, (c + 2) % 3]
+                keys[at], worst[at] = fit_key[t], fit_cell[t]
                 fill[k] += 1
-    survivor = np.empty(n_candidates, np.int64)
-    survivor_load = np.empty(n_candidates, np.float64)
-    n_survivors = 0
+    # Survivors tested in an earlier round keep their order of ``ranked``; the others are
+    # tested now, sorted, and merged in.
+    kept = np.empty(ranked.size, np.int64)
+    n_kept = 0
+    for v in ranked:
+        if index[v] >= 0 and in_link_range[v]:
+            kept[n_kept] = v
+            n_kept += 1
+    fresh = np.empty(n_candidates, np.int64)
+    n_fresh = n_stale = 0
     for k in range(n_candidates):
         v, first, stop = candidates[k], offset[k], offset[k + 1]
         if in_link_range[v]:
-            survivor[n_survivors], survivor_load[n_survivors] = k, load[v]
-            n_survivors += 1
+            n_stale += 1
             continue
         in_link_range[v] = True
         if _outside_link_range(
@@ -300,43 +410,45 @@ def decimation_round(
             cols,
             rows,
             vertex_z,
-            fit_key,
-            fit_cell,
             v,
-            star[first:stop],
+            keys[first:stop],
+            worst[first:stop],
             after[first:stop],
-            before[first:stop],
             threshold,
         ):
             tried[v] = True
             continue
         load[v] = 0.0
         for q in range(first, stop):
-            load[v] = max(load[v], fit_key[star[q]])
-        survivor[n_survivors], survivor_load[n_survivors] = k, load[v]
-        n_survivors += 1
-    if n_survivors == 0:
-        return none + (1,)
-    # The least loaded first, each chosen when none of its triangles is a chosen one's.
-    taken = np.zeros(m, np.bool_)
-    chosen = np.zeros(n_survivors, np.bool_)
-    for i in np.argsort(survivor_load[:n_survivors], kind="mergesort"):
-        first, stop = offset[survivor[i]], offset[survivor[i] + 1]
-        free = True
-        for q in range(first, stop):
-            free = free and not taken[star[q]]
-        if free:
-            chosen[i] = True
-            for q in range(first, stop):
-                taken[star[q]] = True
+            load[v] = max(load[v], keys[q])
+        fresh[n_fresh] = v
+        n_fresh += 1
+    if n_stale != n_kept:  # not ranked by the previous round: rank them all
+        n_kept, n_fresh = 0, 0
+        for v in candidates:
+            if in_link_range[v] and not tried[v]:
+                fresh[n_fresh] = v
+                n_fresh += 1
+    if n_kept + n_fresh == 0:
+        return none + (ranked, 1)
+    fresh = fresh[:n_fresh][np.argsort(load[fresh[:n_fresh]], kind="mergesort")]
+    ranked = _merged(kept[:n_kept], fresh, load)
+    # The least loaded first, each chosen when no neighbour (no vertex of its triangles) is.
+    blocked = np.zeros(n, np.bool_)
+    chosen = np.zeros(n_candidates, np.bool_)
+    for v in ranked:
+        if not blocked[v]:
+            k = index[v]
+            chosen[k] = True
+            for q in range(offset[k], offset[k + 1]):
+                blocked[after[q]] = True
     n_chosen = np.count_nonzero(chosen)
     vertices, starts = np.empty(n_chosen, np.int64), np.empty(n_chosen, np.int64)
     widest = 3
     size = 0
     j = 0
-    for i in range(n_survivors):
-        if chosen[i]:
-            k = survivor[i]
+    for k in range(n_candidates):
+        if chosen[k]:
             vertices[j], starts[j] = candidates[k], start[candidates[k]]
             widest = max(widest, offset[k + 1] - offset[k])
             size += offset[k + 1] - offset[k] - 2
@@ -360,7 +472,7 @@ def decimation_round(
         first, stop = offset[k], offset[k + 1]
         d = stop - first
         if not _link_cycle(star[first:stop], after[first:stop], before[first:stop], starts[j], link):
-            return none + (2,)
+            return none + (ranked, 2)
         choice = _hole_choice(
             z,
             valid,
@@ -368,11 +480,10 @@ def decimation_round(
             cols,
             rows,
             vertex_z,
-            fit_key,
-            fit_cell,
             v,
             link[:d],
-            star[first:stop],
+            keys[first:stop],
+            worst[first:stop],
             attempt[v],
             threshold,
             work,
@@ -382,4 +493,4 @@ def decimation_round(
             owner[at : at + d - 2] = j
             new_corners[at : at + d - 2] = work[1][: d - 2] if choice == 1 else work[2][: d - 2]
             at += d - 2
-    return vertices, starts, owner[:at], new_corners[:at], hopeful, 0
+    return vertices, starts, owner[:at], new_corners[:at], hopeful, ranked, 0

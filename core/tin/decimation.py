@@ -54,11 +54,12 @@ def decimate(refiner):
     attempt = np.zeros(len(tri.cols), dtype=np.int64)  # triangulations passing the cheap tests tried since then
     in_link_range = np.zeros(len(tri.cols), dtype=bool)  # not hopeless (below) since their star changed
     load = np.zeros(len(tri.cols))  # of the stars in link range: their worst error
+    ranked = np.zeros(0, dtype=np.int64)  # the last round's vertices in link range, least loaded first
     spoils = partial(_removal_spoils, threshold=refiner.threshold)
     n = len(tri.cols)
     for _ in range(MAX_DECIMATION_ROUNDS):
         check_cancelled(refiner.is_cancelled)
-        round_choice = _round_choice(refiner, tried, in_link_range, load, attempt)
+        round_choice, ranked = _round_choice(refiner, tried, in_link_range, load, attempt, ranked)
         if round_choice is None:
             return
         chosen, start, new_owner, corners, hopeful = round_choice
@@ -69,11 +70,12 @@ def decimate(refiner):
         fit, _ = refiner.scan_sparse_first(corners[scanned], spoils)
         spoiled = np.zeros(len(chosen), dtype=bool)
         spoiled[new_owner[scanned][spoils(fit)]] = True
-        removed = np.flatnonzero(hopeful & ~spoiled)
+        going = hopeful & ~spoiled
+        removed = np.flatnonzero(going)
         if removed.size == 0:
             continue
-        done = np.flatnonzero(np.isin(new_owner[scanned], removed))
-        kept = np.isin(new_owner, removed)
+        done = np.flatnonzero(going[new_owner[scanned]])
+        kept = going[new_owner]
         holes = np.searchsorted(removed, new_owner[kept]), corners[kept]
         changed, moved_from, moved_to = tri.remove(chosen[removed], start[removed], holes)
         for cache in (refiner.fit, refiner.void_fit):
@@ -92,22 +94,25 @@ def decimate(refiner):
             return
 
 
-def _round_choice(refiner, tried, in_link_range, star_load, attempt):
+def _round_choice(refiner, tried, in_link_range, star_load, attempt, ranked):
     """One round's choice of vertices to try: the candidates (interior, not fixed, with a
     triangulation left to try), less the hopeless ones (marked ``tried``), the least loaded first
     and no two neighbours, each with its hole triangulation to scan (:func:`_chosen_holes`).
     ``in_link_range`` marks the stars whose link-range test passed, ``star_load`` holds their
-    loads (the compiled loop reads them there while the star is unchanged).
+    loads (the compiled loop reads them there while the star is unchanged), ``ranked`` is the
+    previous round's order of the candidates left (the compiled loop keeps it for those whose
+    star is unchanged and merges the others in).
 
-    Returns ``chosen, starts, new_owner, corners, hopeful`` (a triangle of each chosen star, the
-    holes that passed the cheap tests by index into ``chosen``, and which did), or None when no
-    vertex is left to try.
+    Returns ``choice, ranked``: ``choice`` is ``chosen, starts, new_owner, corners, hopeful`` (a
+    triangle of each chosen star, the holes that passed the cheap tests by index into
+    ``chosen``, and which did), or None when no vertex is left to try; ``ranked`` the
+    candidates left, least loaded first (ties by id).
     """
     tri = refiner.triangulation
     compiled = _compiled()
     if compiled is not None:
         fit = refiner.fit
-        *choice, status = compiled.decimation_round(
+        *choice, ranked, status = compiled.decimation_round(
             *_cells(refiner),
             refiner.ncols,
             tri.cols,
@@ -123,11 +128,12 @@ def _round_choice(refiner, tried, in_link_range, star_load, attempt):
             in_link_range,
             star_load,
             attempt,
+            ranked,
             refiner.threshold,
         )
         if status == 2:
             raise InputError("only interior vertices can be removed: a vertex on the hull has no closed hole")
-        return None if status == 1 else tuple(choice)
+        return (None, ranked[:0]) if status == 1 else (tuple(choice), ranked)
     m, n = len(tri.vertices), len(tri.cols)
     start = np.full(n, -1, dtype=np.int64)
     start[tri.vertices.ravel()] = np.repeat(np.arange(m), 3)
@@ -139,7 +145,7 @@ def _round_choice(refiner, tried, in_link_range, star_load, attempt):
     fixed[: len(refiner.fixed)] = refiner.fixed
     candidates = np.flatnonzero((start >= 0) & ~on_hull & ~fixed & ~tried & ~refiner.removed[:n])
     if candidates.size == 0:
-        return None
+        return None, ranked[:0]
     owner, triangle = stars(tri, candidates, start[candidates])
     # Whatever fills a hole interpolates its link vertices: a test cell of the star
     # farther than ε outside their range of elevations rules the removal out (tested once
@@ -156,14 +162,15 @@ def _round_choice(refiner, tried, in_link_range, star_load, attempt):
     keep = ~hopeless[owner]
     candidates, owner, triangle = candidates[~hopeless], np.cumsum(~hopeless)[owner[keep]] - 1, triangle[keep]
     if candidates.size == 0:
-        return None
+        return None, ranked[:0]
     load = np.maximum.reduceat(np.maximum(refiner.fit.key[triangle], 0.0), np.flatnonzero(np.diff(owner, prepend=-1)))
     star_load[candidates] = load
+    by_load = np.argsort(load, kind="stable")
     rank = np.empty(len(candidates), dtype=np.int64)
-    rank[np.argsort(load, kind="stable")] = np.arange(len(candidates))
+    rank[by_load] = np.arange(len(candidates))
     chosen = candidates[independent_stars(rank[owner], triangle, len(candidates))[rank]]
     new_owner, corners, hopeful = _chosen_holes(refiner, chosen, start[chosen], attempt, owner, triangle, candidates)
-    return chosen, start[chosen], new_owner, corners, hopeful
+    return (chosen, start[chosen], new_owner, corners, hopeful), candidates[by_load]
 
 
 def _outside_link_range(refiner, vertices, owner, triangle):

@@ -67,7 +67,8 @@ def test_large_stars_make_the_same_tin(monkeypatch, method):
 @pytest.mark.parametrize("nodata", [False, True])
 def test_every_decimation_round_chooses_the_same(monkeypatch, nodata):
     """Round by round, the compiled choice (stars, link ranges, ranks, independent stars and hole
-    options in one loop) is the numpy one, and leaves the same flags and loads."""
+    options in one loop, the ranking merged into the previous round's) is the numpy one, ranks
+    the candidates left in the same order, and leaves the same flags and loads."""
     from dem_simplifier.core.tin import decimation
 
     band = fractal_terrain(129, seed=5)
@@ -76,10 +77,11 @@ def test_every_decimation_round_chooses_the_same(monkeypatch, nodata):
     grid = grid_from_array(band, GEOTRANSFORM, nodata=-9999)
     choose = decimation._round_choice
 
-    def recorded(rounds, refiner, tried, in_link_range, load, attempt):
-        choice = choose(refiner, tried, in_link_range, load, attempt)
-        rounds.append((choice, tried.copy(), in_link_range.copy(), np.where(in_link_range & ~tried, load, 0.0)))
-        return choice
+    def recorded(rounds, refiner, tried, in_link_range, load, attempt, ranked):
+        choice, ranked = choose(refiner, tried, in_link_range, load, attempt, ranked)
+        flags = tried.copy(), in_link_range.copy(), np.where(in_link_range & ~tried, load, 0.0), ranked.copy()
+        rounds.append((choice, *flags))
+        return choice, ranked
 
     def rounds():
         made = []
@@ -96,6 +98,76 @@ def test_every_decimation_round_chooses_the_same(monkeypatch, nodata):
         for expected, actual in zip(numpy_choice or (), compiled_choice or ()):
             np.testing.assert_array_equal(expected, actual)
     assert compiled_rounds[0][0][4].any() and not compiled_rounds[0][0][4].all()
+
+
+@pytest.mark.parametrize("seed", range(4))
+def test_a_merged_ranking_is_the_stable_sort_by_load(seed):
+    """The decimation's ranking, kept from round to round, merges two lists ordered by load (ties
+    by id) into the order a stable sort of all of them by load gives, repeated loads, -0.0 and
+    NaN included."""
+    from dem_simplifier.core.tin.compiled_decimation import _merged
+
+    rng = np.random.default_rng(seed)
+    load = rng.choice([0.0, -0.0, 0.5, 1.0, 2.5, np.nan], size=60)
+    vertices = rng.permutation(60)
+    first, second = np.sort(vertices[:25]), np.sort(vertices[25:])
+    ordered = [part[np.argsort(load[part], kind="stable")] for part in (first, second)]
+    everything = np.arange(60)
+    np.testing.assert_array_equal(_merged(*ordered, load), everything[np.argsort(load, kind="stable")])
+
+
+@pytest.mark.parametrize("seed", range(4))
+def test_the_decimation_decides_planes_from_weights_as_every_corner_order_does(seed):
+    """Where the decimation's hole tests decide from a cell's barycentric weights instead of a
+    plane (``_beyond_tolerance``), every corner order's plane decides the same: cells on
+    skinny and wide triangles, within a few ulps of the tolerance either side."""
+    from fractions import Fraction
+
+    from dem_simplifier.core.tin.compiled_decimation import _beyond_tolerance
+    from dem_simplifier.core.tin.compiled_scan import plane
+
+    rng = np.random.default_rng(seed)
+    decided = 0
+    for _ in range(300):
+        cols = rng.integers(0, 5000, 3)
+        rows = rng.integers(0, 5000, 3)
+        if rng.random() < 0.5:  # skinny
+            rows[2] = rows[0] + (rows[1] - rows[0]) * 3 // 4 + rng.integers(-2, 3)
+            cols[2] = cols[0] + (cols[1] - cols[0]) * 3 // 4
+        turn = (cols[1] - cols[0]) * (rows[2] - rows[0]) - (rows[1] - rows[0]) * (cols[2] - cols[0])
+        if turn == 0:
+            continue
+        order = [0, 1, 2] if turn > 0 else [0, 2, 1]
+        cols, rows = cols[order], rows[order]
+        heights = rng.normal(3000.0, 1000.0, 3)
+        w = rng.dirichlet([1, 1, 1])
+        x, y = int(np.rint(w @ cols)), int(np.rint(w @ rows))
+        weights = [
+            int((cols[(i + 2) % 3] - cols[(i + 1) % 3]) * (y - rows[(i + 1) % 3]))
+            - int((rows[(i + 2) % 3] - rows[(i + 1) % 3]) * (x - cols[(i + 1) % 3]))
+            for i in range(3)
+        ]
+        if min(weights) < 0:
+            continue
+        exact = sum(Fraction(int(c)) * Fraction(float(h)) for c, h in zip(weights, heights)) / sum(weights)
+        threshold = float(rng.uniform(0.1, 20.0))
+        largest = float(np.abs(heights).max()) + abs(float(exact)) + 2 * threshold
+        spans = float(np.ptp(rows)) * max(x, cols.max()) + float(np.ptp(cols)) * max(y, rows.max())
+        spread = 2.0 * float(np.ptp(heights)) * spans
+        # Either side of the band rounding could decide, and inside it.
+        margin = 2.0 * 2.0**-44 * (largest + spread / sum(weights))
+        offsets = [step * margin / 4 for step in range(-12, 13)] + [k * 2.0**-50 * largest for k in range(-40, 41)]
+        for offset in offsets:
+            h = float(exact) + (threshold + offset) * rng.choice([-1, 1])
+            side = _beyond_tolerance(*weights, *heights, h, threshold, largest, spread)
+            if side == 0:
+                continue
+            decided += 1
+            for r in range(3):
+                a, b, c = r, (r + 1) % 3, (r + 2) % 3
+                pa, pb, pc = plane(cols, rows, a, b, c, heights[a], heights[b], heights[c])
+                assert (abs(pa * x + pb * y + pc - h) > threshold) == (side > 0)
+    assert decided > 3000
 
 
 @pytest.mark.parametrize("seed", range(6))

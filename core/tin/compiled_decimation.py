@@ -348,31 +348,28 @@ def decimation_round(
     n, m = cols.size, corners.shape[0]
     empty = np.zeros(0, np.int64)
     none = empty, empty, empty, np.zeros((0, 3), np.int64), np.zeros(0, np.bool_)
-    start = np.full(n, -1, np.int64)
     degree = np.zeros(n, np.int64)
     on_hull = np.zeros(n, np.bool_)
     for t in range(m):
         for c in range(3):
-            v = corners[t, c]
-            start[v] = t
-            degree[v] += 1
+            degree[corners[t, c]] += 1
             if neighbours[t, c] < 0:
-                on_hull[v] = True
+                on_hull[corners[t, c]] = True
                 on_hull[corners[t, (c + 1) % 3]] = True
     index = np.full(n, -1, np.int64)
+    candidates = np.empty(n, np.int64)
+    offset = np.zeros(n + 1, np.int64)
     n_candidates = 0
     for v in range(n):
-        if start[v] >= 0 and not on_hull[v] and not (v < fixed.size and fixed[v]) and not tried[v] and not removed[v]:
-            index[v] = n_candidates
+        if degree[v] and not on_hull[v] and not (v < fixed.size and fixed[v]) and not tried[v] and not removed[v]:
+            index[v], candidates[n_candidates] = n_candidates, v
+            offset[n_candidates + 1] = offset[n_candidates] + degree[v]
             n_candidates += 1
-    candidates = np.empty(n_candidates, np.int64)
-    offset = np.zeros(n_candidates + 1, np.int64)
-    for v in range(n):
-        if index[v] >= 0:
-            candidates[index[v]] = v
-            offset[index[v] + 1] = offset[index[v]] + degree[v]
+    candidates, offset = candidates[:n_candidates], offset[: n_candidates + 1]
     # Each candidate's star triangles in increasing order, with its link corners and their scan
-    # keys and worst cells (read here in storage order, not star by star later).
+    # keys and worst cells (read here in storage order, not star by star later); the last is
+    # the candidate's start, as :func:`.decimation._round_choice` takes it.
+    start = np.empty(n_candidates, np.int64)
     star = np.empty(offset[-1], np.int64)
     after = np.empty(offset[-1], np.int64)
     before = np.empty(offset[-1], np.int64)
@@ -386,6 +383,7 @@ def decimation_round(
                 at = fill[k]
                 star[at], after[at], before[at] = t, corners[t, (c + 1) % 3], corners[t, (c + 2) % 3]
                 keys[at], worst[at] = fit_key[t], fit_cell[t]
+                start[k] = t
                 fill[k] += 1
     # Survivors tested in an earlier round keep their order of ``ranked``; the others are
     # tested now, sorted, and merged in.
@@ -449,7 +447,7 @@ def decimation_round(
     j = 0
     for k in range(n_candidates):
         if chosen[k]:
-            vertices[j], starts[j] = candidates[k], start[candidates[k]]
+            vertices[j], starts[j] = candidates[k], start[k]
             widest = max(widest, offset[k + 1] - offset[k])
             size += offset[k + 1] - offset[k] - 2
             j += 1

@@ -87,9 +87,10 @@ def decimate(refiner):
         refiner.void_fit.key[changed] = -1.0
         refiner.removed[chosen[removed]] = True
         # Vertices whose star changed may go now.
-        tried[tri.vertices[changed].ravel()] = False
-        attempt[tri.vertices[changed].ravel()] = 0
-        in_link_range[tri.vertices[changed].ravel()] = False
+        touched = tri.vertices[changed].ravel()
+        tried[touched] = False
+        attempt[touched] = 0
+        in_link_range[touched] = False
         if removed.size < MIN_DECIMATION_SHARE * n:
             return
 

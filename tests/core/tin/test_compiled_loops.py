@@ -68,7 +68,8 @@ def test_large_stars_make_the_same_tin(monkeypatch, method):
 def test_every_decimation_round_chooses_the_same(monkeypatch, nodata):
     """Round by round, the compiled choice (stars, link ranges, ranks, independent stars and hole
     options in one loop, the ranking merged into the previous round's) is the numpy one, ranks
-    the candidates left in the same order, and leaves the same flags and loads."""
+    the candidates left in the same order, and leaves the same flags and loads; without the
+    previous round's ranking it ranks them all anew, to the same choice."""
     from dem_simplifier.core.tin import decimation
 
     band = fractal_terrain(129, seed=5)
@@ -78,7 +79,12 @@ def test_every_decimation_round_chooses_the_same(monkeypatch, nodata):
     choose = decimation._round_choice
 
     def recorded(rounds, refiner, tried, in_link_range, load, attempt, ranked):
+        # Without the previous ranking every candidate is ranked anew, to the same choice.
+        unranked = choose(refiner, tried.copy(), in_link_range.copy(), load.copy(), attempt, ranked[:0])
         choice, ranked = choose(refiner, tried, in_link_range, load, attempt, ranked)
+        for expected, actual in zip(unranked[0] or (), choice or ()):
+            np.testing.assert_array_equal(expected, actual)
+        np.testing.assert_array_equal(unranked[1], ranked)
         flags = tried.copy(), in_link_range.copy(), np.where(in_link_range & ~tried, load, 0.0), ranked.copy()
         rounds.append((choice, *flags))
         return choice, ranked

@@ -357,8 +357,9 @@ def constraint_lines(
     if flat_count:
         midpoint_u = u[segments[:, 0]] + u[segments[:, 1]]
         midpoint_v = v[segments[:, 0]] + v[segments[:, 1]]
+        by_column = _by_column(midpoint_u)
         for pairs in (pairs for pairs in polygon_segments[:flat_count] if len(pairs)):
-            near = np.flatnonzero(_in_box(midpoint_u, midpoint_v, _box(2 * u[pairs], 2 * v[pairs])))
+            near = _points_in_box(midpoint_v, by_column, _box(2 * u[pairs], 2 * v[pairs]))
             z_from_dem[near] &= ~_strictly_inside(2 * u[pairs], 2 * v[pairs], midpoint_u[near], midpoint_v[near])
     return ConstraintLines(
         u=u,
@@ -1163,14 +1164,19 @@ def _check_flats_apart(polygons, polygon_segments, u, v):
         if polygon.kind == FLAT and len(pairs)
     ]
     flat_index, inner = [], []
+    # Points by column and the boxes as arrays: each flat area meets the points and boxes in its
+    # own box only, found without a pass over all of them in Python.
+    by_column = _by_column(u)
+    boxes = np.array([box for _, _, box in flats], dtype=np.int64).reshape(-1, 4)
     for i, (polygon, pairs, box) in enumerate(flats):
-        near = np.flatnonzero(_in_box(u, v, box))
+        near = _points_in_box(v, by_column, box)
         inside = near[_strictly_inside(u[pairs], v[pairs], u[near], v[near]) & ~np.isin(near, pairs)]
         flat_index.append(np.full(len(inside), polygon.index))
         inner.append(inside)
-        for j, (other, other_pairs, other_box) in enumerate(flats):
-            if j == i or not _boxes_meet(box, other_box):
-                continue
+        meeting = (boxes[:, 0] <= box[2]) & (box[0] <= boxes[:, 2]) & (boxes[:, 1] <= box[3]) & (box[1] <= boxes[:, 3])
+        meeting[i] = False
+        for j in np.flatnonzero(meeting):
+            other, other_pairs, _ = flats[j]
             shared = _rows_in(other_pairs, pairs)
             if shared.all() and _rows_in(pairs, other_pairs).all():
                 raise _overlapping_flats(polygon.feature_id, other.feature_id)
@@ -1193,12 +1199,18 @@ def _box(us, vs):
     return us.min(), vs.min(), us.max(), vs.max()
 
 
-def _in_box(us, vs, box):
-    return (us >= box[0]) & (vs >= box[1]) & (us <= box[2]) & (vs <= box[3])
+def _by_column(us):
+    """``(order, sorted_us)`` of the points' ``us``, for :func:`_points_in_box`."""
+    order = np.argsort(us, kind="stable")
+    return order, us[order]
 
 
-def _boxes_meet(first, second):
-    return first[0] <= second[2] and second[0] <= first[2] and first[1] <= second[3] and second[1] <= first[3]
+def _points_in_box(vs, by_column, box):
+    """The ids, ascending, of the points in the closed ``box`` ``(u0, v0, u1, v1)``, their
+    ``vs`` and :func:`_by_column` given: a search in the box's columns, not a pass over all."""
+    order, sorted_us = by_column
+    near = np.sort(order[np.searchsorted(sorted_us, box[0]) : np.searchsorted(sorted_us, box[2], side="right")])
+    return near[(vs[near] >= box[1]) & (vs[near] <= box[3])]
 
 
 def _rows_in(rows, table):

@@ -571,12 +571,8 @@ def test_a_tile_whose_conformed_tin_has_a_hole_inside_fails_its_check(monkeypatc
         height, width = grid.shape
         inner = (rows.min(axis=1) > 1) & (cols.min(axis=1) > 1)
         inner &= (rows.max(axis=1) < height - 2) & (cols.max(axis=1) < width - 2)
-        area = np.abs(
-            np.cross(
-                np.column_stack([cols[:, 1] - cols[:, 0], rows[:, 1] - rows[:, 0]]),
-                np.column_stack([cols[:, 2] - cols[:, 0], rows[:, 2] - rows[:, 0]]),
-            )
-        )
+        du, dv = cols[:, 1:] - cols[:, :1], rows[:, 1:] - rows[:, :1]
+        area = np.abs(du[:, 0] * dv[:, 1] - du[:, 1] * dv[:, 0])
         keep = np.arange(len(out.triangles)) != np.argmax(np.where(inner, area, -1.0))
         return replace(
             out,

@@ -36,6 +36,7 @@ from pathlib import Path
 
 import numpy as np
 
+from .batching import ranks_in_runs
 from .errors import Cancelled, OutputError
 from .outputs import OutputSet, close_dataset, companions, gdal_failures
 from .sampling import gdal_call
@@ -776,7 +777,7 @@ def _bulk_load_rtree(connection, rtree, boxes):
         for nodes, positions in _node_blocks(counts, capacity):
             block_counts = counts[nodes]
             node = np.repeat(np.arange(len(block_counts)), block_counts)
-            slot = np.arange(len(node)) - np.repeat(np.cumsum(block_counts) - block_counts, block_counts)
+            slot = ranks_in_runs(block_counts)
             cells = np.zeros((len(block_counts), capacity), cell)
             cells["id"][node, slot] = order[positions] + first_id
             cells["box"][node, slot] = boxes[order[positions]]

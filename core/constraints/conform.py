@@ -726,7 +726,7 @@ def _cells_in_triangles(mesh, triangles, shape, corners=True):
             hi[level & (dx * (py - ty[:, i]) < 0)] = -1
         width = np.maximum(hi - lo + 1, 0)
         owner = np.repeat(pair, width)
-        col = np.repeat(lo, width) + np.arange(width.sum()) - np.repeat(np.cumsum(width) - width, width)
+        col = np.repeat(lo, width) + ranks_in_runs(width)
         row = np.repeat(row, width)
         if corners:
             yield owner, row * shape[1] + col

@@ -20,6 +20,7 @@ nearer a crossing.  In-circle tests are exact too (int64, or Python integers on 
 
 import numpy as np
 
+from ..batching import ranks_in_runs
 from ..errors import InternalError
 from ..patches.cdt import KEY, ConstrainedTriangulation, FlipMesh, edge_keys
 from ..tin.triangulation import first_claims, orientation, with_room
@@ -77,7 +78,7 @@ def locate_points(tx, ty, px, py):
     width = bx1 - bx0 + 1
     count = width * (by1 - by0 + 1)
     owner = np.repeat(np.arange(len(tx)), count)
-    offset = np.arange(len(owner)) - np.repeat(np.cumsum(count) - count, count)
+    offset = ranks_in_runs(count)
     bucket = (by0[owner] + offset // width[owner]) * (n_side + 2) + bx0[owner] + offset % width[owner]
     order = np.argsort(bucket, kind="stable")
     bucket, owner = bucket[order], owner[order]
@@ -87,7 +88,7 @@ def locate_points(tx, ty, px, py):
     first, last = np.searchsorted(bucket, key), np.searchsorted(bucket, key, side="right")
     n = last - first
     pair_point = np.repeat(point, n)
-    pair_triangle = owner[np.repeat(first, n) + np.arange(n.sum()) - np.repeat(np.cumsum(n) - n, n)]
+    pair_triangle = owner[np.repeat(first, n) + ranks_in_runs(n)]
     x, y = tx[pair_triangle], ty[pair_triangle]
     qx, qy = px[pair_point], py[pair_point]
     hit = np.ones(len(pair_point), dtype=bool)
@@ -273,7 +274,7 @@ def _candidate_pairs(start, end, other_start, other_end):
     # Others starting before this segment ends; those that also end after it starts overlap.
     stop = np.searchsorted(sorted_low, high, side="right")
     seg = np.repeat(np.arange(len(start)), stop)
-    other = order[np.arange(stop.sum()) - np.repeat(np.cumsum(stop) - stop, stop)]
+    other = order[ranks_in_runs(stop)]
     keep = other_high[other] >= low[seg]
     seg, other = seg[keep], other[keep]
     y_low = np.minimum(start[seg, 1], end[seg, 1])

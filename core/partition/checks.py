@@ -22,7 +22,7 @@ from typing import Optional
 import numpy as np
 from numpy.typing import ArrayLike
 
-from ..batching import batch_bounds
+from ..batching import batch_bounds, ranks_in_runs
 
 # The check's tolerance, in units in the last place of the largest coordinate.
 TOLERANCE_ULPS = 256
@@ -140,7 +140,7 @@ def _cells(low, high, origin, side):
     span = last - first + 1
     counts = span[:, 0] * span[:, 1]
     box = np.repeat(np.arange(len(low)), counts)
-    offset = np.arange(box.size) - np.repeat(np.cumsum(counts) - counts, counts)
+    offset = ranks_in_runs(counts)
     index = first[box] + np.column_stack([offset // span[box, 1], offset % span[box, 1]])
     return _cell_keys(index), box
 

@@ -20,7 +20,7 @@ vertex's star changes.
 
 import numpy as np
 
-from ..batching import batch_bounds
+from ..batching import batch_bounds, ranks_in_runs
 from ..errors import check_cancelled
 from ..tin.scan import doubled_areas, planes, row_spans
 
@@ -171,7 +171,7 @@ class _Stars:
         start, stop = self._star_start[vertices], self._star_start[vertices + 1]
         count = stop - start
         owner = np.repeat(np.arange(len(vertices)), count)
-        at = np.repeat(start, count) + np.arange(count.sum()) - np.repeat(np.cumsum(count) - count, count)
+        at = np.repeat(start, count) + ranks_in_runs(count)
         return owner, self._star_triangle[at]
 
     def star_mask(self, vertices):
@@ -293,7 +293,7 @@ def _scan_ok(cols, rows, vertex_z, new, owner, k, grid, tolerance):
         for start, stop in zip(*_batches(length)):
             part = slice(start, stop)
             n_cells = length[part]
-            offset = (np.arange(n_cells.sum()) - np.repeat(np.cumsum(n_cells) - n_cells, n_cells)) * stride
+            offset = ranks_in_runs(n_cells) * stride
             tri = np.repeat(t[part], n_cells)
             col = np.repeat(first[part], n_cells) + offset
             row = np.repeat(r[part], n_cells)

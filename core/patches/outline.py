@@ -21,6 +21,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ..batching import ranks_in_runs
 from ..tin.scan import row_spans
 
 # Directions of boundary edges: east, north, west, south in (col, row) axes.
@@ -275,7 +276,7 @@ def _loop_order(keep, nxt, alive, kept_loop):
 def _cells_of_runs(triangle, row, lo, hi, ncols):
     """Flat cells of row runs, with the triangle of each."""
     length = hi - lo + 1
-    offsets = np.arange(length.sum()) - np.repeat(np.cumsum(length) - length, length)
+    offsets = ranks_in_runs(length)
     return np.repeat(triangle, length), np.repeat(row * ncols + lo, length) + offsets
 
 
@@ -302,7 +303,7 @@ def _empty_segments(cols, rows, u, v, w, patch, flat, count, ncols):
     g = np.gcd(dx, dy)
     steps = g - 1
     owner = np.repeat(np.arange(k), steps)
-    t = np.arange(steps.sum()) - np.repeat(np.cumsum(steps) - steps, steps) + 1
+    t = ranks_in_runs(steps) + 1
     cell = (rows[u][owner] + t * (dy // g)[owner]) * ncols + cols[u][owner] + t * (dx // g)[owner]
     at_v = cell == (rows[v] * ncols + cols[v])[owner]
     bad = (flat[cell] != patch[owner]) | np.where(at_v, count[cell] != 1, count[cell] > 0)

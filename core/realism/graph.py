@@ -16,7 +16,7 @@ from numpy.typing import ArrayLike
 from scipy.sparse import coo_matrix
 from scipy.sparse.csgraph import connected_components
 
-from ..batching import THREADS
+from ..batching import THREADS, ranks_in_runs
 from ..errors import InputError
 from .checks import check_count, check_triangles, real_array
 
@@ -241,7 +241,7 @@ class EdgeGraph:
         starts = np.searchsorted(first_of[by_cell], np.arange(len(distinct)))
         counts = np.bincount(first_of, minlength=len(distinct))
         repeat = counts[which]
-        offsets = np.arange(repeat.sum()) - np.repeat(np.cumsum(repeat) - repeat, repeat)
+        offsets = ranks_in_runs(repeat)
         return by_cell[np.repeat(starts[which], repeat) + offsets], np.repeat(found, repeat)
 
 

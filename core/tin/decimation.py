@@ -11,6 +11,7 @@ from functools import partial
 import numpy as np
 
 from .. import compiled as loops
+from ..batching import ranks_in_runs
 from ..errors import InputError, check_cancelled
 from .fit import independent_stars, stars
 from .scan import planes, repeated_ids
@@ -310,9 +311,7 @@ def _within_after_removal(refiner, vertices, index, new_owner, corners, first_pa
     first = np.searchsorted(new_owner, np.arange(len(vertices)))
     count = np.diff(np.append(first, len(new_owner)))[point_hole]
     point = np.repeat(np.arange(len(cells)), count)
-    candidate = (
-        np.repeat(first[point_hole], count) + np.arange(count.sum()) - np.repeat(np.cumsum(count) - count, count)
-    )
+    candidate = np.repeat(first[point_hole], count) + ranks_in_runs(count)
     x, y = cells[point] % refiner.ncols, cells[point] // refiner.ncols
     c = corners[candidate]
     cols, rows = tri.cols, tri.rows

@@ -1,12 +1,102 @@
-"""Splitting long runs of work into batches of bounded size, to bound working memory, and the
-threads to run independent parts on."""
+"""Splitting long runs of work into batches of bounded size, to bound working memory, and into
+parts to run on threads at once.
+
+Parts run on threads only where their work releases the GIL: numba's loops (compiled ``nogil``)
+and numpy's.  Every part computes its own items' results, so the results do not depend on the
+number of threads.  ``DEM_SIMPLIFIER_THREADS`` sets the number (default: the cores this process
+may run on); the local tile workers share the cores among them (:func:`set_threads`).
+"""
 
 import os
+import threading
+from concurrent.futures import ThreadPoolExecutor
 
 import numpy as np
 
-# Threads for independent parts of numpy work that releases the GIL: one per core.
-THREADS = os.cpu_count() or 1
+
+def _cores():
+    if hasattr(os, "sched_getaffinity"):
+        return len(os.sched_getaffinity(0)) or 1
+    return os.cpu_count() or 1
+
+
+def _threads_from_environment():
+    value = os.environ.get("DEM_SIMPLIFIER_THREADS", "").strip()
+    if not value:
+        return _cores()
+    if not value.isdigit() or int(value) < 1:
+        raise ValueError(f"DEM_SIMPLIFIER_THREADS={value!r} is not a positive whole number; set it to 1 or more")
+    return int(value)
+
+
+# Threads for independent parts of work that releases the GIL: one per core.
+THREADS = _threads_from_environment()
+_pool = None
+_pool_lock = threading.Lock()
+_in_pool = threading.local()
+
+
+def threads():
+    """The number of threads that parts of one piece of work run on."""
+    return THREADS
+
+
+def set_threads(count):
+    """Run parts on ``count`` threads from now on (a tile worker process gets its share of the
+    cores)."""
+    global THREADS, _pool
+    with _pool_lock:
+        THREADS = max(int(count), 1)
+        if _pool is not None:
+            _pool.shutdown(wait=False)
+            _pool = None
+
+
+def _mark_pool_thread():
+    _in_pool.busy = True
+
+
+def _shared_pool():
+    global _pool
+    with _pool_lock:
+        if _pool is None:
+            _pool = ThreadPoolExecutor(
+                max_workers=max(THREADS - 1, 1), thread_name_prefix="dem-simplifier", initializer=_mark_pool_thread
+            )
+        return _pool
+
+
+def thread_parts(weights, min_weight):
+    """Split consecutive items into at most :func:`threads` parts of about equal total
+    ``weights`` (an estimate of each item's work), none lighter than about ``min_weight``.
+
+    Returns the index where each part starts, followed by ``len(weights)``: one part when the
+    work is too light to share or there is one thread, and always within a thread of the pool
+    (whose parts would wait on each other).
+    """
+    n = len(weights)
+    total = float(np.sum(weights)) if n else 0.0
+    parts = min(threads(), n, int(total // min_weight)) if min_weight > 0 else min(threads(), n)
+    if parts < 2 or getattr(_in_pool, "busy", False):
+        return np.array([0, n])
+    cuts = np.searchsorted(np.cumsum(weights), total * np.arange(1, parts) / parts, side="right")
+    return np.unique(np.concatenate([[0], np.minimum(cuts, n), [n]]))
+
+
+def in_parts(function, bounds):
+    """``[function(start, stop) for each part]`` of ``bounds`` (:func:`thread_parts`), the first
+    part on this thread and the others on the shared pool at the same time.  Every part runs to
+    its end before an exception of one is raised again."""
+    spans = [(int(start), int(stop)) for start, stop in zip(bounds[:-1], bounds[1:])]
+    if len(spans) == 1:
+        return [function(*spans[0])]
+    futures = [_shared_pool().submit(function, *span) for span in spans[1:]]
+    try:
+        first = function(*spans[0])
+    finally:
+        for future in futures:
+            future.exception()
+    return [first] + [future.result() for future in futures]
 
 
 def batch_bounds(lengths, max_total):

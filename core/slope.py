@@ -3,6 +3,8 @@ in metres for them, for every package that measures a surface (TINs, realism, re
 
 import numpy as np
 
+from .batching import in_parts, thread_parts
+
 # Triangles per vectorized batch: about 200 bytes of temporaries each.
 TRIANGLES_PER_BATCH = 1 << 16
 # Metres per degree of latitude, and of longitude at the equator (WGS 84 mean values).
@@ -39,13 +41,16 @@ def slope_aspect(vertices, triangles, geographic=False):
         Slope from horizontal; aspect is the downslope azimuth clockwise from north in
         ``[0, 360)``, NaN on flat triangles.
     """
-    slope = aspect = None
-    for start in range(0, max(len(triangles), 1), TRIANGLES_PER_BATCH):
-        part = slice(start, start + TRIANGLES_PER_BATCH)
-        batch_slope, batch_aspect = _slope_aspect(vertices, triangles[part], geographic)
-        if slope is None:
-            slope, aspect = np.empty(len(triangles), batch_slope.dtype), np.empty(len(triangles), batch_aspect.dtype)
-        slope[part], aspect[part] = batch_slope, batch_aspect
+    dtype = np.result_type(np.asarray(vertices).dtype, np.float16)
+    slope, aspect = np.empty(len(triangles), dtype), np.empty(len(triangles), dtype)
+
+    def batches(first, last):
+        for start in range(first, last, TRIANGLES_PER_BATCH):
+            part = slice(start, min(start + TRIANGLES_PER_BATCH, last))
+            slope[part], aspect[part] = _slope_aspect(vertices, triangles[part], geographic)
+
+    # Batches on threads at once: numpy's loops release the GIL.
+    in_parts(batches, thread_parts(np.ones(len(triangles)), TRIANGLES_PER_BATCH))
     return slope, aspect
 
 

@@ -53,7 +53,7 @@ from numpy.typing import ArrayLike, NDArray
 from scipy.sparse import coo_matrix
 from scipy.sparse.csgraph import breadth_first_order, minimum_spanning_tree
 
-from ..batching import THREADS
+from ..batching import threads
 from ..compiled import twin
 from ..errors import InputError, check_cancelled
 from ..hints import IsCancelled
@@ -300,7 +300,7 @@ class _Basins:
             return key
 
         parts = self.graph.cross_edges(label, rank)
-        with ThreadPoolExecutor(max_workers=THREADS) as pool:
+        with ThreadPoolExecutor(max_workers=threads()) as pool:
             parts = list(pool.map(pass_keys, parts))
         if not parts:
             self.pass_cell = np.empty(0, np.int64)
@@ -546,7 +546,7 @@ def _necessary_outlets(basins, hi, drains):
 def _sort(keys):
     """Sort ``keys`` in place: one part per thread (numpy's sort releases the GIL), then one merge
     sort of the whole, which only merges the sorted runs."""
-    parts = min(THREADS, len(keys) // MIN_SORT_PART)
+    parts = min(threads(), len(keys) // MIN_SORT_PART)
     if parts < 2:
         keys.sort()
         return

@@ -16,7 +16,7 @@ from numpy.typing import ArrayLike
 from scipy.sparse import coo_matrix
 from scipy.sparse.csgraph import connected_components
 
-from ..batching import THREADS, ranks_in_runs
+from ..batching import ranks_in_runs, threads
 from ..errors import InputError
 from .checks import check_count, check_triangles, real_array
 
@@ -129,7 +129,7 @@ class GridGraph:
         # gathered on this one.
         lower, higher, equal = (np.zeros(self.shape, dtype=bool) for _ in range(3))
         equal_a, equal_b = [], []
-        with ThreadPoolExecutor(max_workers=THREADS) as pool:
+        with ThreadPoolExecutor(max_workers=threads()) as pool:
             for (first, second, _), (below, above, same, a, b) in zip(self._pairs(), pool.map(compare, self._pairs())):
                 higher[first] |= below
                 lower[second] |= below

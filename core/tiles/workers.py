@@ -29,6 +29,7 @@ import uuid
 from concurrent.futures import FIRST_COMPLETED, CancelledError, ProcessPoolExecutor, wait
 from contextlib import contextmanager, suppress
 
+from ..batching import set_threads, threads
 from ..errors import Cancelled, InputError, InternalError, OutputError, check_cancelled
 from .source import GDAL_CACHE_BYTES
 
@@ -90,7 +91,11 @@ class ProcessWorkers:
         self._cancel = context.Event()
         self._progress = context.Queue()
         self._pool = ProcessPoolExecutor(
-            count, mp_context=context, initializer=_start_worker, initargs=(self._cancel, self._progress)
+            count,
+            mp_context=context,
+            initializer=_start_worker,
+            # The workers share the cores: a worker's scans and fits run on its share of them.
+            initargs=(self._cancel, self._progress, max(threads() // count, 1)),
         )
 
     def map(self, function, tasks, names, is_cancelled=None, progress=None):
@@ -160,7 +165,7 @@ def python_executable():
 _worker: dict = {}
 
 
-def _start_worker(cancel, progress):
+def _start_worker(cancel, progress, thread_count):
     from osgeo import gdal
 
     _die_with_parent()
@@ -169,6 +174,7 @@ def _start_worker(cancel, progress):
         signal.signal(number, signal.SIG_IGN)
     _worker["cancel"], _worker["progress"] = cancel, progress
     gdal.SetCacheMax(GDAL_CACHE_BYTES)
+    set_threads(thread_count)
 
 
 def _die_with_parent():

@@ -13,7 +13,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..batching import batch_bounds
+from ..batching import batch_bounds, in_parts, thread_parts
 from ..compiled import flags, use_compiled
 from ..errors import check_cancelled
 from .scan import repeated_ids
@@ -21,6 +21,8 @@ from .scan import repeated_ids
 # Cells tested per vectorized batch, and triangles whose row crossings are found at once.
 MAX_CELLS_PER_BATCH = 1 << 18
 MAX_TRIANGLES_PER_BATCH = 1 << 16
+# Triangles of the lightest part of the evaluation run on a thread of its own.
+MIN_TRIANGLES_PER_THREAD = 1 << 13
 # Slack, in cells, that keeps centres on an edge inside both triangles sharing it.
 EDGE_SLACK = 1e-9
 # Cells: a vertex this near a cell centre stands on it, as a sample of that cell.
@@ -120,38 +122,43 @@ def evaluate_tin(z, valid, vertex_cols, vertex_rows, vertex_z, triangles, is_can
 
         valid_flags = flags(None if nodata is None else valid, ndim=2)
 
-    for group in range(0, len(triangles), MAX_TRIANGLES_PER_BATCH):
-        part = order[group : group + MAX_TRIANGLES_PER_BATCH]
-        corners = triangles[part]
-        if compiled:
-            check_cancelled(is_cancelled)
-            # Each triangle with corners of its own: the loop then reads them in order.
-            measured = (np.zeros(len(part)),) + tuple(np.zeros(len(part), dtype=np.int64) for _ in range(2))
-            measure_triangles(
-                z,
-                valid_flags,
-                x[corners].ravel(),
-                y[corners].ravel(),
-                h[corners].ravel(),
-                np.arange(corners.size).reshape(-1, 3),
-                EDGE_SLACK,
-                *measured,
-                in_triangle.reshape(z.shape),
-                nodata_hit.reshape(z.shape if nodata_hit.size else (0, 0)),
-            )
-            triangle_max[part], triangle_count[part], triangle_nodata[part] = measured
-            continue
-        crossings = _row_crossings(x[corners], y[corners], h[corners], z.shape)
-        for hit, error, count, n_cells, cell, ok in _measured_rows(z_flat, nodata, z.shape[1], crossings, is_cancelled):
-            hit = part[hit]
-            triangle_max[hit] = np.maximum(triangle_max[hit], error)
-            triangle_count[hit] += count
-            triangle_nodata[hit] += n_cells - count
-            if ok is None:
-                in_triangle[cell] = True
-            else:
-                in_triangle[cell.compress(ok)] = True
-                nodata_hit[cell.compress(~ok)] = True
+    def measure(first, last):
+        # Parts write the rows of their own triangles; the cell flags are only ever set to True.
+        for group in range(first, last, MAX_TRIANGLES_PER_BATCH):
+            part = order[group : min(group + MAX_TRIANGLES_PER_BATCH, last)]
+            corners = triangles[part]
+            if compiled:
+                check_cancelled(is_cancelled)
+                # Each triangle with corners of its own: the loop then reads them in order.
+                measured = (np.zeros(len(part)),) + tuple(np.zeros(len(part), dtype=np.int64) for _ in range(2))
+                measure_triangles(
+                    z,
+                    valid_flags,
+                    x[corners].ravel(),
+                    y[corners].ravel(),
+                    h[corners].ravel(),
+                    np.arange(corners.size).reshape(-1, 3),
+                    EDGE_SLACK,
+                    *measured,
+                    in_triangle.reshape(z.shape),
+                    nodata_hit.reshape(z.shape if nodata_hit.size else (0, 0)),
+                )
+                triangle_max[part], triangle_count[part], triangle_nodata[part] = measured
+                continue
+            crossings = _row_crossings(x[corners], y[corners], h[corners], z.shape)
+            rows = _measured_rows(z_flat, nodata, z.shape[1], crossings, is_cancelled)
+            for hit, error, count, n_cells, cell, ok in rows:
+                hit = part[hit]
+                triangle_max[hit] = np.maximum(triangle_max[hit], error)
+                triangle_count[hit] += count
+                triangle_nodata[hit] += n_cells - count
+                if ok is None:
+                    in_triangle[cell] = True
+                else:
+                    in_triangle[cell.compress(ok)] = True
+                    nodata_hit[cell.compress(~ok)] = True
+
+    in_parts(measure, thread_parts(np.ones(len(triangles)), MIN_TRIANGLES_PER_THREAD))
     # Counted without masks of the whole grid: in_triangle holds valid cells only, nodata_hit
     # nodata cells only.
     n_outside_triangles = int(np.count_nonzero(valid_flat)) - int(np.count_nonzero(in_triangle))

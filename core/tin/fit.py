@@ -26,7 +26,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..batching import batch_bounds
+from ..batching import batch_bounds, in_parts, thread_parts
 from ..compiled import flags, twin
 from .scan import doubled_areas, planes, segment_max, triangle_cells
 from .triangulation import first_claims
@@ -35,6 +35,8 @@ from .triangulation import first_claims
 MAX_CELLS_PER_BATCH = 1 << 17
 # Barycentric weights below this are rounding noise on the edge opposite the vertex.
 MIN_WEIGHT = 1e-9
+# Star cells (about) of the lightest part of a fit run on a thread of its own.
+MIN_CELLS_PER_THREAD = 1 << 15
 
 
 _compiled = twin(__package__, "compiled_fit")
@@ -193,6 +195,15 @@ class StarFit:
         constrained star triangles (``owner, triangle`` pairs) within the bound: they contain the
         full intervals of :meth:`_moves`, so an empty one proves there is no move."""
         cells = worst_cells(triangle)
+
+        def part(vertices, owner, triangle, cells):
+            return self._intervals_at_cells(triangulation, vertex_z, vertices, owner, triangle, cells)
+
+        # A pair costs about as much as a few cells of a full scan.
+        return in_star_parts(part, vertices, owner, np.full(len(owner), 4.0), triangle, cells)
+
+    def _intervals_at_cells(self, triangulation, vertex_z, vertices, owner, triangle, cells):
+        """:meth:`_intervals_at_worst_cells` of the pairs' cells ``cells`` (-1: none)."""
         cols, rows = triangulation.cols, triangulation.rows
         compiled = _compiled()
         if compiled is not None:
@@ -247,19 +258,34 @@ class StarFit:
         fits: the compiled loop stops scanning such a star).
 
         Stars are scanned in batches of whole stars, so that each star's move is known before
-        its cells are scored again.
+        its cells are scored again; parts of whole stars run on threads at once.
         """
+        if triangle.size == 0:
+            unbounded = np.full(len(vertices), -np.inf), np.full(len(vertices), np.inf), np.zeros(len(vertices))
+            return unbounded, np.full(0, -1.0), np.zeros(0, dtype=np.int64)
+        cols, rows = triangulation.cols, triangulation.rows
+        corners = triangulation.vertices[triangle]
+        # Cells per pair, about: half the doubled area, and the corners.
+        cells = np.abs(doubled_areas(cols, rows, corners)) / 2 + 3
+
+        def part(vertices, owner, triangle, corners, cells):
+            return self._star_moves(triangulation, vertex_z, vertices, owner, triangle, corners, cells)
+
+        lower, upper, middle, key, best = in_star_parts(part, vertices, owner, cells, triangle, corners, cells)
+        return (lower, upper, middle), key, best
+
+    def _star_moves(self, triangulation, vertex_z, vertices, owner, triangle, corners, cells):
+        """:meth:`_moves` of some stars, ``corners`` and about ``cells`` per pair, flat:
+        ``lower, upper, middle, key, best``."""
         lower = np.full(len(vertices), -np.inf)
         upper = np.full(len(vertices), np.inf)
         middle = np.zeros(len(vertices))
         key = np.full(len(triangle), -1.0)
         best = np.zeros(len(triangle), dtype=np.int64)
-        if triangle.size == 0:
-            return (lower, upper, middle), key, best
         cols, rows = triangulation.cols, triangulation.rows
         compiled = _compiled()
         if compiled is not None:
-            lower, upper, middle, key, best = compiled.star_intervals(
+            return compiled.star_intervals(
                 self.z,
                 flags(self.valid),
                 self.ncols,
@@ -273,12 +299,9 @@ class StarFit:
                 self.bound,
                 MIN_WEIGHT,
             )
-            return (lower, upper, middle), key, best
-        corners = triangulation.vertices[triangle]
         surface = planes(cols, rows, vertex_z[corners], corners)
         hat = planes(cols, rows, (corners == vertices[owner][:, None]).astype(np.float64), corners)
-        # Cells per star, about: half the doubled areas, and the corners.
-        size = np.bincount(owner, weights=np.abs(doubled_areas(cols, rows, corners)) / 2 + 3, minlength=len(vertices))
+        size = np.bincount(owner, weights=cells, minlength=len(vertices))
         first_pair = np.searchsorted(owner, np.arange(len(vertices) + 1))
         bounds = batch_bounds(size, MAX_CELLS_PER_BATCH)
         for start, stop in zip(bounds[:-1], bounds[1:]):
@@ -323,7 +346,25 @@ class StarFit:
         lower[empty], upper[empty] = np.inf, -np.inf
         stuck = empty[owner]
         key[stuck], best[stuck] = -1.0, 0
-        return (lower, upper, middle), key, best
+        return lower, upper, middle, key, best
+
+
+def in_star_parts(compute, vertices, owner, pair_cells, *pair_arrays):
+    """``compute(vertices, owner, *pair_arrays)`` over parts of whole stars, on threads at once
+    (:func:`..batching.in_parts`): each part gets a run of ``vertices``, the pairs of its stars
+    (``owner`` sorted, made relative to the run) and their entries of each of ``pair_arrays``.
+    ``compute`` returns a tuple of arrays, each per star or per pair; those of the parts are
+    concatenated.  ``pair_cells`` estimates each pair's work, in cells."""
+    star_cells = np.bincount(owner, weights=pair_cells, minlength=len(vertices))
+    bounds = thread_parts(star_cells, MIN_CELLS_PER_THREAD)
+    if len(bounds) == 2:
+        return compute(vertices, owner, *pair_arrays)
+
+    def part(first, last):
+        start, stop = np.searchsorted(owner, [first, last])
+        return compute(vertices[first:last], owner[start:stop] - first, *(a[start:stop] for a in pair_arrays))
+
+    return tuple(np.concatenate(results) for results in zip(*in_parts(part, bounds)))
 
 
 def _plane_at(plane, pair, col, row):

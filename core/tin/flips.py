@@ -8,11 +8,15 @@ the scans of the triangles it makes.  Its candidate search has a compiled twin,
 
 import numpy as np
 
+from ..batching import in_parts, thread_parts
 from ..compiled import twin
 from .scan import planes
 from .triangulation import orientation
 
 _compiled = twin(__package__, "compiled_flips")
+
+# Triangles of the lightest part of the candidate search run on a thread of its own.
+MIN_TRIANGLES_PER_THREAD = 1 << 12
 
 
 def flip_edges(refiner):
@@ -63,26 +67,37 @@ def _flip_candidates(refiner, near):
     convex quadrilateral, and within ε after the flip at the worst cells of both triangles
     (a test at two cells that rejects most candidates before their quadrilaterals are scanned).
     Returns ``triangles, slots, across`` and the corners ``a, b, c, d`` of each: the edge
-    ``a -> b`` of ``(a, b, c)`` becomes ``c - d``."""
+    ``a -> b`` of ``(a, b, c)`` becomes ``c - d``.  Parts of ``near`` run on threads at once."""
+    parts = in_parts(
+        lambda start, stop: _candidates_of(refiner, near[start:stop]),
+        thread_parts(np.ones(len(near)), MIN_TRIANGLES_PER_THREAD),
+    )
+    return tuple(np.concatenate(values) for values in zip(*parts))
+
+
+def _candidates_of(refiner, near):
+    """:func:`_flip_candidates` of some triangles."""
     tri = refiner.triangulation
     fit = refiner.fit
     compiled = _compiled()
     if compiled is not None and not tri.pins_edges:
-        return compiled.flip_candidates(
-            tri.vertices,
-            tri.neighbours,
-            tri.cols,
-            tri.rows,
-            refiner.vertex_z,
-            refiner.z.ravel(),
-            refiner.ncols,
-            refiner.exact,
-            fit.key,
-            fit.cell,
-            fit.n_coverable,
-            fit.n_cells,
-            near,
-            refiner.threshold,
+        return tuple(
+            compiled.flip_candidates(
+                tri.vertices,
+                tri.neighbours,
+                tri.cols,
+                tri.rows,
+                refiner.vertex_z,
+                refiner.z.ravel(),
+                refiner.ncols,
+                refiner.exact,
+                fit.key,
+                fit.cell,
+                fit.n_coverable,
+                fit.n_cells,
+                near,
+                refiner.threshold,
+            )
         )
     triangles, slots = np.repeat(near, 3), np.tile(np.arange(3), near.size)
     across = tri.neighbours[triangles, slots]

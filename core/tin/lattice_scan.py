@@ -13,7 +13,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..batching import batch_bounds
+from ..batching import batch_bounds, in_parts, thread_parts
 from ..compiled import flags, twin
 from ..errors import check_cancelled
 from .scan import doubled_areas, planes, repeated_ids, row_spans, segment_max, tiny_cells
@@ -22,6 +22,8 @@ from .scan import doubled_areas, planes, repeated_ids, row_spans, segment_max, t
 # per scan (run buffers of about 500 bytes per triangle).
 MAX_CELLS_PER_CHUNK = 1 << 17
 MAX_TRIANGLES_PER_SCAN = 1 << 16
+# Cells (about) of the lightest part of a scan run on a thread of its own.
+MIN_CELLS_PER_THREAD = 1 << 15
 # Large triangles are scanned first on a sparse lattice of about this many cells.
 COARSE_SAMPLES = 64
 MAX_COARSE_STRIDE = 64
@@ -176,13 +178,19 @@ def scan_triangles(lattice, cols, rows, vertex_z, corners, preference=None, is_c
     by vertical distance).  ``eligible`` and ``bonus`` (True adds 1) are flat over the lattice
     (None: every cell, no bonus), ``taken`` flat over the DEM.  On a lattice of stride > 1 the
     key is a lower bound of the full scan's, and the counts are of lattice cells.  Cells are
-    returned as flat ids of the DEM.  ``is_cancelled`` is polled between batches.
+    returned as flat ids of the DEM.  ``is_cancelled`` is polled between batches.  Parts of
+    about equal area run on threads at once (:func:`..batching.thread_parts`).
     """
     fit = TriangleScan.empty(len(corners))
-    # Batches of triangles bound the run arrays of a scan.
-    for start in range(0, len(corners), MAX_TRIANGLES_PER_SCAN):
-        part = slice(start, start + MAX_TRIANGLES_PER_SCAN)
-        fit.put(part, _scan(lattice, cols, rows, vertex_z, corners[part], preference, is_cancelled))
+
+    def scan_part(first, last):
+        # Batches of triangles bound the run arrays of a scan.
+        for start in range(first, last, MAX_TRIANGLES_PER_SCAN):
+            part = slice(start, min(start + MAX_TRIANGLES_PER_SCAN, last))
+            fit.put(part, _scan(lattice, cols, rows, vertex_z, corners[part], preference, is_cancelled))
+
+    cells = np.abs(doubled_areas(cols, rows, corners)) / (2 * lattice.stride**2) + 1 if len(corners) else []
+    in_parts(scan_part, thread_parts(cells, MIN_CELLS_PER_THREAD))
     return fit
 
 

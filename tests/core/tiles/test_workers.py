@@ -125,3 +125,23 @@ def test_the_local_pool_keeps_no_result_it_has_yielded():
             assert [ref() for ref in yielded[:-1]] == [None] * (len(yielded) - 1)
     finally:
         pool.close()
+
+
+def worker_threads(task, is_cancelled=None, progress=None):
+    from dem_simplifier.core import batching
+
+    return batching.threads()
+
+
+@pytest.mark.parametrize("count", [1, 2])
+def test_the_workers_share_the_threads(monkeypatch, count):
+    # Each worker's scans and fits run on its share of the cores, so that the workers do not
+    # start more threads than there are cores.
+    monkeypatch.setattr("dem_simplifier.core.batching.THREADS", 4)
+    pool = ProcessWorkers(count)
+    try:
+        assert (
+            sorted(result for _, result in pool.map(worker_threads, [0] * 4, ["a", "b", "c", "d"])) == [4 // count] * 4
+        )
+    finally:
+        pool.close()

@@ -1,0 +1,123 @@
+"""Splitting work into batches and into parts on threads (core/batching.py)."""
+
+import subprocess
+import sys
+import threading
+
+import numpy as np
+import pytest
+
+from dem_simplifier.core import batching
+from dem_simplifier.core.batching import batch_bounds, in_parts, ranks_in_runs, thread_parts
+
+
+@pytest.fixture
+def four_threads(monkeypatch):
+    monkeypatch.setattr(batching, "THREADS", 4)
+    monkeypatch.setattr(batching, "_pool", None)
+    yield
+    if batching._pool is not None:
+        batching._pool.shutdown(wait=True)
+
+
+def test_batches_bound_their_total_length():
+    lengths = np.array([3, 1, 4, 1, 5, 9, 2, 6])
+    bounds = batch_bounds(lengths, 8)
+    assert bounds[0] == 0 and bounds[-1] == len(lengths)
+    for start, stop in zip(bounds[:-1], bounds[1:]):
+        assert stop > start
+        assert lengths[start:stop].sum() <= 8 or stop == start + 1
+
+
+def test_ranks_in_runs_count_from_zero_in_each_run():
+    assert ranks_in_runs([2, 0, 3, 1]).tolist() == [0, 1, 0, 1, 2, 0]
+
+
+@pytest.mark.parametrize("seed", range(5))
+def test_thread_parts_split_the_items_into_parts_of_about_equal_weight(four_threads, seed):
+    weights = np.random.default_rng(seed).exponential(10.0, size=1000)
+    bounds = thread_parts(weights, 1.0)
+    assert bounds[0] == 0 and bounds[-1] == len(weights) and len(bounds) == 5
+    assert np.all(np.diff(bounds) > 0)
+    part_weights = np.add.reduceat(weights, bounds[:-1])
+    # Each part within the heaviest single item of a quarter of the total.
+    assert np.all(np.abs(part_weights - weights.sum() / 4) <= weights.max() + 1e-9)
+
+
+def test_light_work_stays_in_one_part(four_threads):
+    assert thread_parts(np.ones(10), 4.0).tolist() == [0, 5, 10]
+    assert thread_parts(np.ones(10), 100.0).tolist() == [0, 10]
+    assert thread_parts(np.ones(0), 1.0).tolist() == [0, 0]
+    assert thread_parts(np.ones(3), 0.0).tolist() == [0, 1, 2, 3]
+
+
+def test_one_thread_makes_one_part(monkeypatch):
+    monkeypatch.setattr(batching, "THREADS", 1)
+    assert thread_parts(np.ones(10_000), 1.0).tolist() == [0, 10_000]
+
+
+def test_parts_run_on_threads_at_once_and_come_back_in_order(four_threads):
+    barrier = threading.Barrier(4, timeout=30)
+
+    def part(start, stop):
+        # Every part waits for the others: they only get here together if they run at once.
+        barrier.wait()
+        return start, stop, threading.current_thread().name
+
+    results = in_parts(part, np.array([0, 3, 5, 9, 12]))
+    assert [(start, stop) for start, stop, _ in results] == [(0, 3), (3, 5), (5, 9), (9, 12)]
+    assert results[0][2] == threading.current_thread().name
+    assert len({name for _, _, name in results}) == 4
+
+
+def test_a_part_inside_a_part_is_not_split_again(four_threads):
+    def part(start, stop):
+        return thread_parts(np.ones(100), 1.0).tolist()
+
+    results = in_parts(part, np.array([0, 1, 2]))
+    # The first part runs on the caller's thread, which may split; the pool's threads may not.
+    assert results[1] == [0, 100]
+
+
+def test_a_failing_part_fails_the_call_after_every_part_ended(four_threads):
+    ended = []
+
+    def part(start, stop):
+        if start == 0:
+            raise ValueError("part 0 failed")
+        threading.Event().wait(0.2)
+        ended.append(start)
+        return start
+
+    with pytest.raises(ValueError, match="part 0 failed"):
+        in_parts(part, np.array([0, 1, 2, 3]))
+    assert sorted(ended) == [1, 2]
+
+    def late_failure(start, stop):
+        if start == 2:
+            raise RuntimeError("part 2 failed")
+        return start
+
+    with pytest.raises(RuntimeError, match="part 2 failed"):
+        in_parts(late_failure, np.array([0, 1, 2, 3]))
+
+
+def _threads_in_child(value):
+    environment = {"DEM_SIMPLIFIER_THREADS": value, "PYTHONPATH": ":".join(sys.path)}
+    return subprocess.run(
+        [sys.executable, "-c", "from dem_simplifier.core import batching; print(batching.threads())"],
+        env=environment,
+        capture_output=True,
+        text=True,
+    )
+
+
+def test_the_environment_sets_the_threads():
+    assert _threads_in_child("3").stdout.strip() == "3"
+
+
+@pytest.mark.parametrize("value", ["0", "two", "-1"])
+def test_a_bad_thread_count_is_refused_with_the_fix(value):
+    child = _threads_in_child(value)
+    assert child.returncode != 0
+    assert f"DEM_SIMPLIFIER_THREADS={value!r} is not a positive whole number; set it to 1 or more" in child.stderr

@@ -31,6 +31,9 @@ def _threads_from_environment():
 
 # Threads for independent parts of work that releases the GIL: one per core.
 THREADS = _threads_from_environment()
+# Fewer items than this stay in one part without their work being estimated: the estimate and
+# the hand-over cost more than they could save.
+MIN_WEIGHED_ITEMS = 64
 _pool = None
 _pool_lock = threading.Lock()
 _in_pool = threading.local()
@@ -66,21 +69,33 @@ def _shared_pool():
         return _pool
 
 
-def thread_parts(weights, min_weight):
-    """Split consecutive items into at most :func:`threads` parts of about equal total
-    ``weights`` (an estimate of each item's work), none lighter than about ``min_weight``.
+def thread_parts(count, min_weight, weights=None):
+    """Split ``count`` consecutive items into at most :func:`threads` parts of about equal total
+    work, none lighter than about ``min_weight``.
 
-    Returns the index where each part starts, followed by ``len(weights)``: one part when the
-    work is too light to share or there is one thread, and always within a thread of the pool
-    (whose parts would wait on each other).
+    ``weights`` is a function returning each item's estimated work (an array of ``count``); it is
+    called only when the items might be split (more than one thread, and at least
+    :data:`MIN_WEIGHED_ITEMS` items).  Without it each item weighs 1.  Returns the index where
+    each part starts, followed by ``count``: one part when the work is too light to share, with
+    one thread, and always within a thread of the pool (whose parts would wait on each other).
     """
-    n = len(weights)
-    total = float(np.sum(weights)) if n else 0.0
-    parts = min(threads(), n, int(total // min_weight)) if min_weight > 0 else min(threads(), n)
-    if parts < 2 or getattr(_in_pool, "busy", False):
-        return np.array([0, n])
-    cuts = np.searchsorted(np.cumsum(weights), total * np.arange(1, parts) / parts, side="right")
-    return np.unique(np.concatenate([[0], np.minimum(cuts, n), [n]]))
+    one_part = np.array([0, count])
+    if threads() < 2 or getattr(_in_pool, "busy", False):
+        return one_part
+    if weights is None:
+        if count < 2 * min_weight:
+            return one_part
+        work = np.ones(count)
+    elif count < MIN_WEIGHED_ITEMS:
+        return one_part
+    else:
+        work = weights()
+    total = float(np.sum(work))
+    parts = min(threads(), count, int(total // min_weight)) if min_weight > 0 else min(threads(), count)
+    if parts < 2:
+        return one_part
+    cuts = np.searchsorted(np.cumsum(work), total * np.arange(1, parts) / parts, side="right")
+    return np.unique(np.concatenate([[0], np.minimum(cuts, count), [count]]))
 
 
 def in_parts(function, bounds):

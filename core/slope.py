@@ -50,7 +50,7 @@ def slope_aspect(vertices, triangles, geographic=False):
             slope[part], aspect[part] = _slope_aspect(vertices, triangles[part], geographic)
 
     # Batches on threads at once: numpy's loops release the GIL.
-    in_parts(batches, thread_parts(np.ones(len(triangles)), TRIANGLES_PER_BATCH))
+    in_parts(batches, thread_parts(len(triangles), TRIANGLES_PER_BATCH))
     return slope, aspect
 
 

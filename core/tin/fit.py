@@ -200,7 +200,7 @@ class StarFit:
             return self._intervals_at_cells(triangulation, vertex_z, vertices, owner, triangle, cells)
 
         # A pair costs about as much as a few cells of a full scan.
-        return in_star_parts(part, vertices, owner, np.full(len(owner), 4.0), triangle, cells)
+        return in_star_parts(part, vertices, owner, lambda: np.full(len(owner), 4.0), triangle, cells)
 
     def _intervals_at_cells(self, triangulation, vertex_z, vertices, owner, triangle, cells):
         """:meth:`_intervals_at_worst_cells` of the pairs' cells ``cells`` (-1: none)."""
@@ -263,20 +263,18 @@ class StarFit:
         if triangle.size == 0:
             unbounded = np.full(len(vertices), -np.inf), np.full(len(vertices), np.inf), np.zeros(len(vertices))
             return unbounded, np.full(0, -1.0), np.zeros(0, dtype=np.int64)
-        cols, rows = triangulation.cols, triangulation.rows
-        corners = triangulation.vertices[triangle]
-        # Cells per pair, about: half the doubled area, and the corners.
-        cells = np.abs(doubled_areas(cols, rows, corners)) / 2 + 3
 
-        def part(vertices, owner, triangle, corners, cells):
-            return self._star_moves(triangulation, vertex_z, vertices, owner, triangle, corners, cells)
+        def part(vertices, owner, triangle):
+            return self._star_moves(triangulation, vertex_z, vertices, owner, triangle)
 
-        lower, upper, middle, key, best = in_star_parts(part, vertices, owner, cells, triangle, corners, cells)
+        def cells():
+            return _pair_cells(triangulation, triangulation.vertices[triangle])
+
+        lower, upper, middle, key, best = in_star_parts(part, vertices, owner, cells, triangle)
         return (lower, upper, middle), key, best
 
-    def _star_moves(self, triangulation, vertex_z, vertices, owner, triangle, corners, cells):
-        """:meth:`_moves` of some stars, ``corners`` and about ``cells`` per pair, flat:
-        ``lower, upper, middle, key, best``."""
+    def _star_moves(self, triangulation, vertex_z, vertices, owner, triangle):
+        """:meth:`_moves` of some stars, flat: ``lower, upper, middle, key, best``."""
         lower = np.full(len(vertices), -np.inf)
         upper = np.full(len(vertices), np.inf)
         middle = np.zeros(len(vertices))
@@ -299,9 +297,10 @@ class StarFit:
                 self.bound,
                 MIN_WEIGHT,
             )
+        corners = triangulation.vertices[triangle]
         surface = planes(cols, rows, vertex_z[corners], corners)
         hat = planes(cols, rows, (corners == vertices[owner][:, None]).astype(np.float64), corners)
-        size = np.bincount(owner, weights=cells, minlength=len(vertices))
+        size = np.bincount(owner, weights=_pair_cells(triangulation, corners), minlength=len(vertices))
         first_pair = np.searchsorted(owner, np.arange(len(vertices) + 1))
         bounds = batch_bounds(size, MAX_CELLS_PER_BATCH)
         for start, stop in zip(bounds[:-1], bounds[1:]):
@@ -349,14 +348,23 @@ class StarFit:
         return lower, upper, middle, key, best
 
 
+def _pair_cells(triangulation, corners):
+    """About the cells of each star triangle ``corners``: half its doubled area, and its corners."""
+    return np.abs(doubled_areas(triangulation.cols, triangulation.rows, corners)) / 2 + 3
+
+
 def in_star_parts(compute, vertices, owner, pair_cells, *pair_arrays):
     """``compute(vertices, owner, *pair_arrays)`` over parts of whole stars, on threads at once
     (:func:`..batching.in_parts`): each part gets a run of ``vertices``, the pairs of its stars
     (``owner`` sorted, made relative to the run) and their entries of each of ``pair_arrays``.
     ``compute`` returns a tuple of arrays, each per star or per pair; those of the parts are
-    concatenated.  ``pair_cells`` estimates each pair's work, in cells."""
-    star_cells = np.bincount(owner, weights=pair_cells, minlength=len(vertices))
-    bounds = thread_parts(star_cells, MIN_CELLS_PER_THREAD)
+    concatenated.  ``pair_cells()`` estimates each pair's work, in cells (called only when the
+    stars might be split)."""
+    bounds = thread_parts(
+        len(vertices),
+        MIN_CELLS_PER_THREAD,
+        lambda: np.bincount(owner, weights=pair_cells(), minlength=len(vertices)),
+    )
     if len(bounds) == 2:
         return compute(vertices, owner, *pair_arrays)
 

@@ -70,7 +70,7 @@ def _flip_candidates(refiner, near):
     ``a -> b`` of ``(a, b, c)`` becomes ``c - d``.  Parts of ``near`` run on threads at once."""
     parts = in_parts(
         lambda start, stop: _candidates_of(refiner, near[start:stop]),
-        thread_parts(np.ones(len(near)), MIN_TRIANGLES_PER_THREAD),
+        thread_parts(len(near), MIN_TRIANGLES_PER_THREAD),
     )
     return tuple(np.concatenate(values) for values in zip(*parts))
 

@@ -189,8 +189,10 @@ def scan_triangles(lattice, cols, rows, vertex_z, corners, preference=None, is_c
             part = slice(start, min(start + MAX_TRIANGLES_PER_SCAN, last))
             fit.put(part, _scan(lattice, cols, rows, vertex_z, corners[part], preference, is_cancelled))
 
-    cells = np.abs(doubled_areas(cols, rows, corners)) / (2 * lattice.stride**2) + 1 if len(corners) else []
-    in_parts(scan_part, thread_parts(cells, MIN_CELLS_PER_THREAD))
+    def cells():
+        return np.abs(doubled_areas(cols, rows, corners)) / (2 * lattice.stride**2) + 1
+
+    in_parts(scan_part, thread_parts(len(corners), MIN_CELLS_PER_THREAD, cells))
     return fit
 
 

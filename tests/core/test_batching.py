@@ -36,7 +36,7 @@ def test_ranks_in_runs_count_from_zero_in_each_run():
 @pytest.mark.parametrize("seed", range(5))
 def test_thread_parts_split_the_items_into_parts_of_about_equal_weight(four_threads, seed):
     weights = np.random.default_rng(seed).exponential(10.0, size=1000)
-    bounds = thread_parts(weights, 1.0)
+    bounds = thread_parts(len(weights), 1.0, lambda: weights)
     assert bounds[0] == 0 and bounds[-1] == len(weights) and len(bounds) == 5
     assert np.all(np.diff(bounds) > 0)
     part_weights = np.add.reduceat(weights, bounds[:-1])
@@ -45,15 +45,24 @@ def test_thread_parts_split_the_items_into_parts_of_about_equal_weight(four_thre
 
 
 def test_light_work_stays_in_one_part(four_threads):
-    assert thread_parts(np.ones(10), 4.0).tolist() == [0, 5, 10]
-    assert thread_parts(np.ones(10), 100.0).tolist() == [0, 10]
-    assert thread_parts(np.ones(0), 1.0).tolist() == [0, 0]
-    assert thread_parts(np.ones(3), 0.0).tolist() == [0, 1, 2, 3]
+    assert thread_parts(10, 4.0).tolist() == [0, 5, 10]
+    assert thread_parts(10, 100.0).tolist() == [0, 10]
+    assert thread_parts(0, 1.0).tolist() == [0, 0]
+    assert thread_parts(3, 0.0).tolist() == [0, 1, 2, 3]
+
+
+def test_the_work_is_estimated_only_where_it_may_be_split(four_threads, monkeypatch):
+    def never():
+        raise AssertionError("estimated")
+
+    assert thread_parts(batching.MIN_WEIGHED_ITEMS - 1, 1.0, never).tolist() == [0, batching.MIN_WEIGHED_ITEMS - 1]
+    monkeypatch.setattr(batching, "THREADS", 1)
+    assert thread_parts(10_000, 1.0, never).tolist() == [0, 10_000]
 
 
 def test_one_thread_makes_one_part(monkeypatch):
     monkeypatch.setattr(batching, "THREADS", 1)
-    assert thread_parts(np.ones(10_000), 1.0).tolist() == [0, 10_000]
+    assert thread_parts(10_000, 1.0).tolist() == [0, 10_000]
 
 
 def test_parts_run_on_threads_at_once_and_come_back_in_order(four_threads):
@@ -72,7 +81,7 @@ def test_parts_run_on_threads_at_once_and_come_back_in_order(four_threads):
 
 def test_a_part_inside_a_part_is_not_split_again(four_threads):
     def part(start, stop):
-        return thread_parts(np.ones(100), 1.0).tolist()
+        return thread_parts(100, 1.0).tolist()
 
     results = in_parts(part, np.array([0, 1, 2]))
     # The first part runs on the caller's thread, which may split; the pool's threads may not.

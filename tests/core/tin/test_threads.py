@@ -26,6 +26,7 @@ def on_threads(monkeypatch, count, compute):
     also returns how many parts ran on the pool."""
     monkeypatch.setattr(batching, "THREADS", count)
     monkeypatch.setattr(batching, "_pool", None)
+    monkeypatch.setattr(batching, "MIN_WEIGHED_ITEMS", 2)
     for module, name in (
         (lattice_scan, "MIN_CELLS_PER_THREAD"),
         (fit, "MIN_CELLS_PER_THREAD"),

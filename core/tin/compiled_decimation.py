@@ -1,10 +1,12 @@
-"""The decimation's choice of a round as a compiled loop (:mod:`..compiled`): the same results
+"""The decimation's choice of a round as compiled loops (:mod:`..compiled`): the same results
 as :mod:`.decimation`, bit for bit.
 
-One pass over the triangles gathers every candidate's star; each candidate is then tested,
-ranked and chosen, and each chosen hole's options made and tested, star by star, its test cells
-visited once against its own link or hole instead of building arrays of every (cell, triangle)
-pair.  Only the stars that changed since the previous round are sorted: the others keep their
+One pass over the triangles gathers every candidate's star (:func:`gathered_stars`); each
+candidate is then tested (:func:`link_range_tests`), ranked and chosen (:func:`chosen_stars`),
+and each chosen hole's options made and tested (:func:`hole_choices`), star by star, its test
+cells visited once against its own link or hole instead of building arrays of every (cell,
+triangle) pair.  The tests and the hole options of different stars are independent: parts of
+them run on threads at once.  Only the stars that changed since the previous round are sorted: the others keep their
 order of that round's ranking, and the two are merged.  Import this module only when
 :func:`..compiled.use_compiled` is true: importing it imports numba.
 """
@@ -312,42 +314,19 @@ def _merged(first, second, load):
 
 
 @jit
-def decimation_round(
-    z,
-    valid,
-    ncols,
-    cols,
-    rows,
-    corners,
-    neighbours,
-    vertex_z,
-    fit_key,
-    fit_cell,
-    fixed,
-    removed,
-    tried,
-    in_link_range,
-    load,
-    attempt,
-    ranked,
-    threshold,
-):
-    """:func:`.decimation._round_choice`: one pass over the triangles gathers every candidate's
-    star, then each candidate is tested, ranked and chosen, and each chosen one's hole option
-    found, star by star (``tried`` and ``in_link_range`` updated in place).  ``load`` keeps each
-    star's load (its worst error) from its link-range test on while ``in_link_range`` holds: the
-    star has not changed since.  ``ranked`` is the previous round's ranking (empty in the first
-    round): the candidates whose star is unchanged keep their order there; when they are not
-    all in it, every candidate is sorted anew.  Each chosen vertex blocks its link vertices,
-    which are those whose stars share a triangle with its own.
+def gathered_stars(corners, neighbours, fixed, removed, tried, in_link_range, fit_key, fit_cell, n, ranked):
+    """The first step of :func:`.decimation._round_choice`: one pass over the triangles finds
+    the candidates (interior, not fixed, removed or tried), a second gathers each one's star
+    triangles in increasing order with their link corners after and before the candidate and
+    their scan keys and worst cells (read here in storage order, not star by star later); the
+    last triangle found is the candidate's start.  ``kept`` are the vertices of the previous
+    round's ``ranked`` still candidates whose star is unchanged, in that order.
 
-    Returns ``chosen, starts, owner, corners, hopeful``, this round's ranking (the candidates in
-    link range, least loaded first, ties by id) and a status: 0 done, 1 no candidate left, 2 a
-    star not closed (a bug; the arrays are then empty).
+    Returns ``index`` (each vertex's candidate number, -1 for none), ``candidates``, ``offset``
+    (candidate ``k``'s triangles are ``offset[k]`` to ``offset[k + 1]``), ``start``, ``star``,
+    ``after``, ``before``, ``keys``, ``worst`` and ``kept``.
     """
-    n, m = cols.size, corners.shape[0]
-    empty = np.zeros(0, np.int64)
-    none = empty, empty, empty, np.zeros((0, 3), np.int64), np.zeros(0, np.bool_)
+    m = corners.shape[0]
     degree = np.zeros(n, np.int64)
     on_hull = np.zeros(n, np.bool_)
     for t in range(m):
@@ -366,9 +345,6 @@ def decimation_round(
             offset[n_candidates + 1] = offset[n_candidates] + degree[v]
             n_candidates += 1
     candidates, offset = candidates[:n_candidates], offset[: n_candidates + 1]
-    # Each candidate's star triangles in increasing order, with its link corners and their scan
-    # keys and worst cells (read here in storage order, not star by star later); the last is
-    # the candidate's start, as :func:`.decimation._round_choice` takes it.
     start = np.empty(n_candidates, np.int64)
     star = np.empty(offset[-1], np.int64)
     after = np.empty(offset[-1], np.int64)
@@ -385,17 +361,29 @@ def decimation_round(
                 keys[at], worst[at] = fit_key[t], fit_cell[t]
                 start[k] = t
                 fill[k] += 1
-    # Survivors tested in an earlier round keep their order of ``ranked``; the others are
-    # tested now, sorted, and merged in.
     kept = np.empty(ranked.size, np.int64)
     n_kept = 0
     for v in ranked:
         if index[v] >= 0 and in_link_range[v]:
             kept[n_kept] = v
             n_kept += 1
-    fresh = np.empty(n_candidates, np.int64)
+    return index, candidates, offset, start, star, after, before, keys, worst, kept[:n_kept]
+
+
+@jit
+def link_range_tests(
+    z, valid, ncols, cols, rows, vertex_z, candidates, offset, keys, worst, after, tried, in_link_range, load, threshold
+):
+    """The link-range test of each of ``candidates`` (with their stars as :func:`gathered_stars`
+    gives them) whose star changed since its last test: ``tried`` set where it fails, ``load``
+    (the star's worst error) where it passes, ``in_link_range`` set at every one tested.
+
+    Returns the candidates that passed, in order, and how many were not tested (their stars
+    unchanged).  Each candidate's entries are its own: parts of the candidates may run at once.
+    """
+    fresh = np.empty(candidates.size, np.int64)
     n_fresh = n_stale = 0
-    for k in range(n_candidates):
+    for k in range(candidates.size):
         v, first, stop = candidates[k], offset[k], offset[k + 1]
         if in_link_range[v]:
             n_stale += 1
@@ -421,19 +409,32 @@ def decimation_round(
             load[v] = max(load[v], keys[q])
         fresh[n_fresh] = v
         n_fresh += 1
-    if n_stale != n_kept:  # not ranked by the previous round: rank them all
-        n_kept, n_fresh = 0, 0
+    return fresh[:n_fresh], n_stale
+
+
+@jit
+def chosen_stars(candidates, index, offset, start, after, tried, in_link_range, load, kept, fresh, n, all_stale):
+    """The ranking and the independent set of :func:`.decimation._round_choice`: the candidates
+    that passed the link-range test in ``fresh`` (in candidate order) sorted by load and merged
+    into ``kept`` (or, unless ``all_stale``, every candidate in link range sorted anew), then the
+    least loaded first, each chosen when no neighbour (no vertex of its triangles) is.
+
+    Returns ``vertices, starts`` (the chosen, in candidate order, with their start triangles)
+    and the ranking.
+    """
+    if not all_stale:  # not ranked by the previous round: rank them all
+        kept = kept[:0]
+        fresh = np.empty(candidates.size, np.int64)
+        n_fresh = 0
         for v in candidates:
             if in_link_range[v] and not tried[v]:
                 fresh[n_fresh] = v
                 n_fresh += 1
-    if n_kept + n_fresh == 0:
-        return none + (ranked, 1)
-    fresh = fresh[:n_fresh][np.argsort(load[fresh[:n_fresh]], kind="mergesort")]
-    ranked = _merged(kept[:n_kept], fresh, load)
-    # The least loaded first, each chosen when no neighbour (no vertex of its triangles) is.
+        fresh = fresh[:n_fresh]
+    fresh = fresh[np.argsort(load[fresh], kind="mergesort")]
+    ranked = _merged(kept, fresh, load)
     blocked = np.zeros(n, np.bool_)
-    chosen = np.zeros(n_candidates, np.bool_)
+    chosen = np.zeros(candidates.size, np.bool_)
     for v in ranked:
         if not blocked[v]:
             k = index[v]
@@ -442,18 +443,48 @@ def decimation_round(
                 blocked[after[q]] = True
     n_chosen = np.count_nonzero(chosen)
     vertices, starts = np.empty(n_chosen, np.int64), np.empty(n_chosen, np.int64)
-    widest = 3
-    size = 0
     j = 0
-    for k in range(n_candidates):
+    for k in range(candidates.size):
         if chosen[k]:
             vertices[j], starts[j] = candidates[k], start[k]
-            widest = max(widest, offset[k + 1] - offset[k])
-            size += offset[k + 1] - offset[k] - 2
             j += 1
+    return vertices, starts, ranked
+
+
+@jit
+def hole_choices(
+    z,
+    valid,
+    ncols,
+    cols,
+    rows,
+    vertex_z,
+    index,
+    offset,
+    star,
+    after,
+    before,
+    keys,
+    worst,
+    attempt,
+    vertices,
+    starts,
+    first_chosen,
+    threshold,
+):
+    """Each chosen vertex's hole option to scan (:func:`_hole_choice`), for ``vertices`` (with
+    their ``starts``) numbered from ``first_chosen`` among the round's chosen.
+
+    Returns ``owner`` (the chosen number of each new triangle), ``corners``, ``hopeful`` (per
+    vertex) and a status: 0 done, 2 a star not closed (a bug)."""
+    widest, size = 3, 0
+    for j in range(vertices.size):
+        k = index[vertices[j]]
+        widest = max(widest, offset[k + 1] - offset[k])
+        size += offset[k + 1] - offset[k] - 2
     owner = np.empty(size, np.int64)
     new_corners = np.empty((size, 3), np.int64)
-    hopeful = np.zeros(n_chosen, np.bool_)
+    hopeful = np.zeros(vertices.size, np.bool_)
     link = np.empty(widest, np.int64)
     work = (
         np.empty(widest, np.int64),
@@ -464,13 +495,13 @@ def decimation_round(
         np.empty(widest + 1, np.int64),
     )
     at = 0
-    for j in range(n_chosen):
+    for j in range(vertices.size):
         v = vertices[j]
         k = index[v]
         first, stop = offset[k], offset[k + 1]
         d = stop - first
         if not _link_cycle(star[first:stop], after[first:stop], before[first:stop], starts[j], link):
-            return none + (ranked, 2)
+            return owner[:0], new_corners[:0], hopeful, 2
         choice = _hole_choice(
             z,
             valid,
@@ -488,7 +519,7 @@ def decimation_round(
         )
         if choice:
             hopeful[j] = True
-            owner[at : at + d - 2] = j
+            owner[at : at + d - 2] = first_chosen + j
             new_corners[at : at + d - 2] = work[1][: d - 2] if choice == 1 else work[2][: d - 2]
             at += d - 2
-    return vertices, starts, owner[:at], new_corners[:at], hopeful, ranked, 0
+    return owner[:at], new_corners[:at], hopeful, 0

@@ -11,7 +11,7 @@ from functools import partial
 import numpy as np
 
 from .. import compiled as loops
-from ..batching import ranks_in_runs
+from ..batching import in_parts, ranks_in_runs, thread_parts
 from ..errors import InputError, check_cancelled
 from .fit import independent_stars, stars
 from .scan import planes, repeated_ids
@@ -20,6 +20,8 @@ from .triangulation import orientation
 # Decimation stops after this many rounds, or once a round removes under this share of the vertices.
 MAX_DECIMATION_ROUNDS = 20
 MIN_DECIMATION_SHARE = 0.002
+# Star triangles (about) of the lightest part of a round's tests run on a thread of its own.
+MIN_STAR_TRIANGLES_PER_THREAD = 1 << 13
 
 
 _compiled = loops.twin(__package__, "compiled_decimation")
@@ -113,29 +115,7 @@ def _round_choice(refiner, tried, in_link_range, star_load, attempt, ranked):
     tri = refiner.triangulation
     compiled = _compiled()
     if compiled is not None:
-        fit = refiner.fit
-        *choice, ranked, status = compiled.decimation_round(
-            *_cells(refiner),
-            refiner.ncols,
-            tri.cols,
-            tri.rows,
-            tri.vertices,
-            tri.neighbours,
-            refiner.vertex_z,
-            fit.key,
-            fit.cell,
-            refiner.fixed,
-            refiner.removed,
-            tried,
-            in_link_range,
-            star_load,
-            attempt,
-            ranked,
-            refiner.threshold,
-        )
-        if status == 2:
-            raise InputError("only interior vertices can be removed: a vertex on the hull has no closed hole")
-        return (None, ranked[:0]) if status == 1 else (tuple(choice), ranked)
+        return _compiled_round_choice(compiled, refiner, tried, in_link_range, star_load, attempt, ranked)
     m, n = len(tri.vertices), len(tri.cols)
     start = np.full(n, -1, dtype=np.int64)
     start[tri.vertices.ravel()] = np.repeat(np.arange(m), 3)
@@ -173,6 +153,77 @@ def _round_choice(refiner, tried, in_link_range, star_load, attempt, ranked):
     chosen = candidates[independent_stars(rank[owner], triangle, len(candidates))[rank]]
     new_owner, corners, hopeful = _chosen_holes(refiner, chosen, start[chosen], attempt, owner, triangle, candidates)
     return (chosen, start[chosen], new_owner, corners, hopeful), candidates[by_load]
+
+
+def _compiled_round_choice(compiled, refiner, tried, in_link_range, star_load, attempt, ranked):
+    """:func:`_round_choice` by the compiled loops of :mod:`.compiled_decimation`: the stars
+    gathered in one pass, the link-range tests and the hole options in parts on threads (each
+    candidate's and each chosen vertex's own work), the ranking and the choice in between."""
+    tri = refiner.triangulation
+    z, valid = _cells(refiner)
+    n = len(tri.cols)
+    index, candidates, offset, start, star, after, before, keys, worst, kept = compiled.gathered_stars(
+        tri.vertices,
+        tri.neighbours,
+        refiner.fixed,
+        refiner.removed,
+        tried,
+        in_link_range,
+        refiner.fit.key,
+        refiner.fit.cell,
+        n,
+        ranked,
+    )
+    common = z, valid, refiner.ncols, tri.cols, tri.rows, refiner.vertex_z
+
+    def link_range_tests(first, stop):
+        return compiled.link_range_tests(
+            *common,
+            candidates[first:stop],
+            offset[first : stop + 1],
+            keys,
+            worst,
+            after,
+            tried,
+            in_link_range,
+            star_load,
+            refiner.threshold,
+        )
+
+    degree = np.diff(offset)
+    tested = in_parts(link_range_tests, thread_parts(len(candidates), MIN_STAR_TRIANGLES_PER_THREAD, lambda: degree))
+    fresh = np.concatenate([passed for passed, _ in tested])
+    all_stale = sum(n_stale for _, n_stale in tested) == len(kept)
+    vertices, starts, ranked = compiled.chosen_stars(
+        candidates, index, offset, start, after, tried, in_link_range, star_load, kept, fresh, n, all_stale
+    )
+    if ranked.size == 0:
+        return None, ranked
+
+    def hole_choices(first, stop):
+        return compiled.hole_choices(
+            *common,
+            index,
+            offset,
+            star,
+            after,
+            before,
+            keys,
+            worst,
+            attempt,
+            vertices[first:stop],
+            starts[first:stop],
+            first,
+            refiner.threshold,
+        )
+
+    # A hole's options cost about the square of its degree.
+    chosen_degree = degree[index[vertices]]
+    holes = in_parts(hole_choices, thread_parts(len(vertices), MIN_STAR_TRIANGLES_PER_THREAD, lambda: chosen_degree**2))
+    if any(status for *_, status in holes):
+        raise InputError("only interior vertices can be removed: a vertex on the hull has no closed hole")
+    owner, corners, hopeful = (np.concatenate(parts) for parts in list(zip(*holes))[:3])
+    return (vertices, starts, owner, corners, hopeful), ranked
 
 
 def _outside_link_range(refiner, vertices, owner, triangle):

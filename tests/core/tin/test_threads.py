@@ -1,4 +1,4 @@
-"""The ε-TIN does not depend on the number of threads its scans, fits, flips and check run on."""
+"""The ε-TIN does not depend on the number of threads its scans, fits, flips, decimation and check run on."""
 
 import dataclasses
 from functools import partial
@@ -11,7 +11,7 @@ from twins import both
 
 from dem_simplifier.core import batching, slope
 from dem_simplifier.core.sampling import grid_from_array
-from dem_simplifier.core.tin import evaluate, fit, flips, lattice_scan
+from dem_simplifier.core.tin import decimation, evaluate, fit, flips, lattice_scan
 from dem_simplifier.core.tin.grid_tin import simplify_grid
 
 
@@ -34,6 +34,7 @@ def on_threads(monkeypatch, count, compute):
         (evaluate, "MIN_TRIANGLES_PER_THREAD"),
     ):
         monkeypatch.setattr(module, name, 1)
+    monkeypatch.setattr(decimation, "MIN_STAR_TRIANGLES_PER_THREAD", 1)
     monkeypatch.setattr(slope, "TRIANGLES_PER_BATCH", 7)
     submitted = []
     shared_pool = batching._shared_pool

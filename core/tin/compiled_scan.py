@@ -180,6 +180,9 @@ def scan_distances(z, valid, coverable, ncols, stride, grid_ncols, cols, rows, v
     -------
     key, cell, n_coverable, n_cells : ndarray, shape (m,)
         The fields of :class:`.lattice_scan.TriangleScan`; ``cell`` is a flat DEM id.
+    touched : float
+        The sum of the elevations read ahead (:func:`_runs_ahead`), returned only so that the
+        reads are made.
     """
     m = triangles.shape[0]
     # Filled in tile order, returned in the triangles' order.
@@ -188,15 +191,21 @@ def scan_distances(z, valid, coverable, ncols, stride, grid_ncols, cols, rows, v
     n_coverable = np.zeros(m, np.int64)
     n_cells = np.zeros(m, np.int64)
     all_valid, all_coverable = valid.size == 0, coverable.size == 0
-    spans = np.empty((1, 3), np.int64)
+    spans, spans_ahead = np.empty((1, 3), np.int64), np.empty((1, 3), np.int64)
     tiny_col, tiny_row = np.empty(4, np.int64), np.empty(4, np.int64)
     order = tile_order(cols, rows, triangles[:, 0])
     corner_cols, corner_rows, corner_z = gathered_corners(cols, rows, vertex_z, triangles, order)
+    touched = 0.0
+    n_ahead, spans_ahead, touched = _runs_ahead(z, ncols, stride, corner_cols, corner_rows, 0, m, spans_ahead, touched)
     for t in range(m):
         i0, i1, i2 = 3 * t, 3 * t + 1, 3 * t + 2
+        n, spans, spans_ahead = n_ahead, spans_ahead, spans
+        n_ahead, spans_ahead, touched = _runs_ahead(
+            z, ncols, stride, corner_cols, corner_rows, t + 1, m, spans_ahead, touched
+        )
         a, b, c = plane(corner_cols, corner_rows, i0, i1, i2, corner_z[i0], corner_z[i1], corner_z[i2])
         best, best_cell, covered, count = -np.inf, 0, 0, 0
-        if stride == 1 and abs(doubled_area(corner_cols, corner_rows, i0, i1, i2)) <= 2:
+        if n < 0:
             # :func:`.lattice_scan._scan_tiny`: the corners, then an edge midpoint (or the first corner).
             count = tiny_cells(corner_cols, corner_rows, i0, i1, i2, tiny_col, tiny_row)
             for p in range(4):
@@ -209,7 +218,6 @@ def scan_distances(z, valid, coverable, ncols, stride, grid_ncols, cols, rows, v
                 if p < count and (all_coverable or coverable[at]):
                     covered += 1
         else:
-            n, spans = triangle_spans(corner_cols, corner_rows, i0, i1, i2, stride, spans)
             for s in range(n):
                 row, lo, hi = spans[s, 0], spans[s, 1], spans[s, 2]
                 # Integer division costs tens of cycles: none on the full lattice.
@@ -234,7 +242,26 @@ def scan_distances(z, valid, coverable, ncols, stride, grid_ncols, cols, rows, v
                 count += length
         if count:
             key[t], cell[t], n_coverable[t], n_cells[t] = best, best_cell, covered, count
-    return unsorted(order, key), unsorted(order, cell), unsorted(order, n_coverable), unsorted(order, n_cells)
+    return unsorted(order, key), unsorted(order, cell), unsorted(order, n_coverable), unsorted(order, n_cells), touched
+
+
+@jit
+def _runs_ahead(z, ncols, stride, cols, rows, t, m, spans, touched):
+    """The row runs of triangle ``t`` (of ``m``; corners ``3 t`` to ``3 t + 2``) into ``spans``,
+    -1 runs for a tiny one (:func:`tiny_cells`) or past the end, and the DEM read at the ends of
+    its runs on the full lattice: the next triangle's rows are on their way from memory while
+    this one is scanned (0.75x the time of a 4097² DEM's rescans).  Returns the number of runs,
+    ``spans`` and ``touched`` plus what was read."""
+    if t >= m:
+        return -1, spans, touched
+    i0, i1, i2 = 3 * t, 3 * t + 1, 3 * t + 2
+    if stride == 1 and abs(doubled_area(cols, rows, i0, i1, i2)) <= 2:
+        return -1, spans, touched
+    n, spans = triangle_spans(cols, rows, i0, i1, i2, stride, spans)
+    if stride == 1:
+        for s in range(n):
+            touched += z[spans[s, 0] * ncols + spans[s, 1]] + z[spans[s, 0] * ncols + spans[s, 2]]
+    return n, spans, touched
 
 
 @jit

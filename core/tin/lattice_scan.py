@@ -203,20 +203,19 @@ def _scan(lattice, cols, rows, vertex_z, triangles, preference=None, is_cancelle
     compiled = _compiled()
     if compiled is not None and preference is None:
         check_cancelled(is_cancelled)
-        return TriangleScan(
-            *compiled.scan_distances(
-                lattice.z,
-                flags(lattice.valid),
-                flags(lattice.coverable),
-                lattice.ncols,
-                lattice.stride,
-                lattice.grid_ncols,
-                cols,
-                rows,
-                vertex_z,
-                np.ascontiguousarray(triangles, dtype=np.int64),
-            )
+        key, cell, n_coverable, n_cells, _ = compiled.scan_distances(
+            lattice.z,
+            flags(lattice.valid),
+            flags(lattice.coverable),
+            lattice.ncols,
+            lattice.stride,
+            lattice.grid_ncols,
+            cols,
+            rows,
+            vertex_z,
+            np.ascontiguousarray(triangles, dtype=np.int64),
         )
+        return TriangleScan(key, cell, n_coverable, n_cells)
     if lattice.stride == 1:
         tiny = np.abs(doubled_areas(cols, rows, triangles)) <= 2
         if tiny.any():

@@ -7,6 +7,7 @@ number of threads.  ``DEM_SIMPLIFIER_THREADS`` sets the number (default: the cor
 may run on); the local tile workers share the cores among them (:func:`set_threads`).
 """
 
+import itertools
 import os
 import threading
 from concurrent.futures import ThreadPoolExecutor
@@ -34,6 +35,8 @@ THREADS = _threads_from_environment()
 # Fewer items than this stay in one part without their work being estimated: the estimate and
 # the hand-over cost more than they could save.
 MIN_WEIGHED_ITEMS = 64
+# Parts per thread, at most: a thread the system holds back then delays a small part only.
+PARTS_PER_THREAD = 4
 _pool = None
 _pool_lock = threading.Lock()
 _in_pool = threading.local()
@@ -70,8 +73,8 @@ def _shared_pool():
 
 
 def thread_parts(count, min_weight, weights=None):
-    """Split ``count`` consecutive items into at most :func:`threads` parts of about equal total
-    work, none lighter than about ``min_weight``.
+    """Split ``count`` consecutive items into at most :data:`PARTS_PER_THREAD` parts per thread
+    of about equal total work, none lighter than about ``min_weight``.
 
     ``weights`` is a function returning each item's estimated work (an array of ``count``); it is
     called only when the items might be split (more than one thread, and at least
@@ -91,7 +94,8 @@ def thread_parts(count, min_weight, weights=None):
     else:
         work = weights()
     total = float(np.sum(work))
-    parts = min(threads(), count, int(total // min_weight)) if min_weight > 0 else min(threads(), count)
+    most = PARTS_PER_THREAD * threads()
+    parts = min(most, count, int(total // min_weight)) if min_weight > 0 else min(most, count)
     if parts < 2:
         return one_part
     cuts = np.searchsorted(np.cumsum(work), total * np.arange(1, parts) / parts, side="right")
@@ -99,19 +103,34 @@ def thread_parts(count, min_weight, weights=None):
 
 
 def in_parts(function, bounds):
-    """``[function(start, stop) for each part]`` of ``bounds`` (:func:`thread_parts`), the first
-    part on this thread and the others on the shared pool at the same time.  Every part runs to
-    its end before an exception of one is raised again."""
+    """``[function(start, stop) for each part]`` of ``bounds`` (:func:`thread_parts`), on this
+    thread and the shared pool's at once.  Each thread takes the next part left until none is, so
+    that a thread the system holds back does not hold back the others.  After a failure no part
+    is started; every part started runs to its end before the first exception is raised again."""
     spans = [(int(start), int(stop)) for start, stop in zip(bounds[:-1], bounds[1:])]
     if len(spans) == 1:
         return [function(*spans[0])]
-    futures = [_shared_pool().submit(function, *span) for span in spans[1:]]
-    try:
-        first = function(*spans[0])
-    finally:
-        for future in futures:
-            future.exception()
-    return [first] + [future.result() for future in futures]
+    results = [None] * len(spans)
+    claims = itertools.count()  # next() on it is atomic: each part goes to one thread
+    failures = []
+
+    def work():
+        while not failures:
+            k = next(claims)
+            if k >= len(spans):
+                return
+            try:
+                results[k] = function(*spans[k])
+            except BaseException as error:
+                failures.append(error)
+
+    helpers = [_shared_pool().submit(work) for _ in range(min(threads(), len(spans)) - 1)]
+    work()
+    for helper in helpers:
+        helper.result()
+    if failures:
+        raise failures[0]
+    return results
 
 
 def batch_bounds(lengths, max_total):

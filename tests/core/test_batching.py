@@ -37,14 +37,15 @@ def test_ranks_in_runs_count_from_zero_in_each_run():
 def test_thread_parts_split_the_items_into_parts_of_about_equal_weight(four_threads, seed):
     weights = np.random.default_rng(seed).exponential(10.0, size=1000)
     bounds = thread_parts(len(weights), 1.0, lambda: weights)
-    assert bounds[0] == 0 and bounds[-1] == len(weights) and len(bounds) == 5
+    parts = batching.PARTS_PER_THREAD * 4
+    assert bounds[0] == 0 and bounds[-1] == len(weights) and len(bounds) == parts + 1
     assert np.all(np.diff(bounds) > 0)
     part_weights = np.add.reduceat(weights, bounds[:-1])
-    # Each part within the heaviest single item of a quarter of the total.
-    assert np.all(np.abs(part_weights - weights.sum() / 4) <= weights.max() + 1e-9)
+    # Each part within the heaviest single item of an equal share.
+    assert np.all(np.abs(part_weights - weights.sum() / parts) <= weights.max() + 1e-9)
 
 
-def test_light_work_stays_in_one_part(four_threads):
+def test_light_work_stays_in_few_parts(four_threads):
     assert thread_parts(10, 4.0).tolist() == [0, 5, 10]
     assert thread_parts(10, 100.0).tolist() == [0, 10]
     assert thread_parts(0, 1.0).tolist() == [0, 0]
@@ -75,20 +76,39 @@ def test_parts_run_on_threads_at_once_and_come_back_in_order(four_threads):
 
     results = in_parts(part, np.array([0, 3, 5, 9, 12]))
     assert [(start, stop) for start, stop, _ in results] == [(0, 3), (3, 5), (5, 9), (9, 12)]
-    assert results[0][2] == threading.current_thread().name
     assert len({name for _, _, name in results}) == 4
 
 
-def test_a_part_inside_a_part_is_not_split_again(four_threads):
+def test_a_held_back_thread_delays_its_own_part_only(four_threads):
+    # The first part taken sleeps: the other threads take every other part meanwhile.
+    slow = threading.Event()
+    taken = []
+
     def part(start, stop):
-        return thread_parts(100, 1.0).tolist()
+        if not taken:
+            taken.append(threading.current_thread().name)
+            slow.wait(1.0)
+        return threading.current_thread().name
 
-    results = in_parts(part, np.array([0, 1, 2]))
-    # The first part runs on the caller's thread, which may split; the pool's threads may not.
-    assert results[1] == [0, 100]
+    names = in_parts(part, np.arange(0, 41, 1))
+    assert names.count(taken[0]) == 1
+    assert len(names) == 40
 
 
-def test_a_failing_part_fails_the_call_after_every_part_ended(four_threads):
+def test_a_part_inside_a_part_of_the_pool_is_not_split_again(four_threads):
+    def part(start, stop):
+        return threading.current_thread().name.startswith("dem-simplifier"), thread_parts(100, 1.0).tolist()
+
+    results = in_parts(part, np.arange(0, 13))
+    assert any(in_pool for in_pool, _ in results)
+    for in_pool, bounds in results:
+        if in_pool:
+            assert bounds == [0, 100]
+        else:
+            assert len(bounds) > 2
+
+
+def test_a_failing_part_fails_the_call_after_every_started_part_ended(four_threads):
     ended = []
 
     def part(start, stop):
@@ -100,7 +120,10 @@ def test_a_failing_part_fails_the_call_after_every_part_ended(four_threads):
 
     with pytest.raises(ValueError, match="part 0 failed"):
         in_parts(part, np.array([0, 1, 2, 3]))
-    assert sorted(ended) == [1, 2]
+    # Every part that started has ended: none is left running after the call.
+    ended_then = list(ended)
+    threading.Event().wait(0.3)
+    assert ended == ended_then
 
     def late_failure(start, stop):
         if start == 2:

@@ -35,8 +35,8 @@ from .triangulation import first_claims
 MAX_CELLS_PER_BATCH = 1 << 17
 # Barycentric weights below this are rounding noise on the edge opposite the vertex.
 MIN_WEIGHT = 1e-9
-# Star cells (about) of the lightest part of a fit run on a thread of its own.
-MIN_CELLS_PER_THREAD = 1 << 15
+# Star triangles of the lightest part of a fit run on a thread of its own.
+MIN_PAIRS_PER_THREAD = 1 << 11
 
 
 _compiled = twin(__package__, "compiled_fit")
@@ -199,8 +199,7 @@ class StarFit:
         def part(vertices, owner, triangle, cells):
             return self._intervals_at_cells(triangulation, vertex_z, vertices, owner, triangle, cells)
 
-        # A pair costs about as much as a few cells of a full scan.
-        return in_star_parts(part, vertices, owner, lambda: np.full(len(owner), 4.0), triangle, cells)
+        return in_star_parts(part, vertices, owner, triangle, cells)
 
     def _intervals_at_cells(self, triangulation, vertex_z, vertices, owner, triangle, cells):
         """:meth:`_intervals_at_worst_cells` of the pairs' cells ``cells`` (-1: none)."""
@@ -267,10 +266,7 @@ class StarFit:
         def part(vertices, owner, triangle):
             return self._star_moves(triangulation, vertex_z, vertices, owner, triangle)
 
-        def cells():
-            return _pair_cells(triangulation, triangulation.vertices[triangle])
-
-        lower, upper, middle, key, best = in_star_parts(part, vertices, owner, cells, triangle)
+        lower, upper, middle, key, best = in_star_parts(part, vertices, owner, triangle)
         return (lower, upper, middle), key, best
 
     def _star_moves(self, triangulation, vertex_z, vertices, owner, triangle):
@@ -300,7 +296,8 @@ class StarFit:
         corners = triangulation.vertices[triangle]
         surface = planes(cols, rows, vertex_z[corners], corners)
         hat = planes(cols, rows, (corners == vertices[owner][:, None]).astype(np.float64), corners)
-        size = np.bincount(owner, weights=_pair_cells(triangulation, corners), minlength=len(vertices))
+        # Cells per star, about: half the doubled areas, and the corners.
+        size = np.bincount(owner, weights=np.abs(doubled_areas(cols, rows, corners)) / 2 + 3, minlength=len(vertices))
         first_pair = np.searchsorted(owner, np.arange(len(vertices) + 1))
         bounds = batch_bounds(size, MAX_CELLS_PER_BATCH)
         for start, stop in zip(bounds[:-1], bounds[1:]):
@@ -348,23 +345,13 @@ class StarFit:
         return lower, upper, middle, key, best
 
 
-def _pair_cells(triangulation, corners):
-    """About the cells of each star triangle ``corners``: half its doubled area, and its corners."""
-    return np.abs(doubled_areas(triangulation.cols, triangulation.rows, corners)) / 2 + 3
-
-
-def in_star_parts(compute, vertices, owner, pair_cells, *pair_arrays):
+def in_star_parts(compute, vertices, owner, *pair_arrays):
     """``compute(vertices, owner, *pair_arrays)`` over parts of whole stars, on threads at once
     (:func:`..batching.in_parts`): each part gets a run of ``vertices``, the pairs of its stars
     (``owner`` sorted, made relative to the run) and their entries of each of ``pair_arrays``.
     ``compute`` returns a tuple of arrays, each per star or per pair; those of the parts are
-    concatenated.  ``pair_cells()`` estimates each pair's work, in cells (called only when the
-    stars might be split)."""
-    bounds = thread_parts(
-        len(vertices),
-        MIN_CELLS_PER_THREAD,
-        lambda: np.bincount(owner, weights=pair_cells(), minlength=len(vertices)),
-    )
+    concatenated.  A star's work is taken to be its number of pairs."""
+    bounds = thread_parts(len(vertices), MIN_PAIRS_PER_THREAD, lambda: np.bincount(owner, minlength=len(vertices)))
     if len(bounds) == 2:
         return compute(vertices, owner, *pair_arrays)
 

@@ -22,8 +22,9 @@ from .scan import doubled_areas, planes, repeated_ids, row_spans, segment_max, t
 # per scan (run buffers of about 500 bytes per triangle).
 MAX_CELLS_PER_CHUNK = 1 << 17
 MAX_TRIANGLES_PER_SCAN = 1 << 16
-# Cells (about) of the lightest part of a scan run on a thread of its own.
-MIN_CELLS_PER_THREAD = 1 << 15
+# Triangles of the lightest part of a scan run on a thread of its own (the refinement's scans
+# visit some tens of cells per triangle: large triangles go to sparse lattices first).
+MIN_TRIANGLES_PER_THREAD = 1 << 9
 # Large triangles are scanned first on a sparse lattice of about this many cells.
 COARSE_SAMPLES = 64
 MAX_COARSE_STRIDE = 64
@@ -178,8 +179,8 @@ def scan_triangles(lattice, cols, rows, vertex_z, corners, preference=None, is_c
     by vertical distance).  ``eligible`` and ``bonus`` (True adds 1) are flat over the lattice
     (None: every cell, no bonus), ``taken`` flat over the DEM.  On a lattice of stride > 1 the
     key is a lower bound of the full scan's, and the counts are of lattice cells.  Cells are
-    returned as flat ids of the DEM.  ``is_cancelled`` is polled between batches.  Parts of
-    about equal area run on threads at once (:func:`..batching.thread_parts`).
+    returned as flat ids of the DEM.  ``is_cancelled`` is polled between batches.  Parts of the
+    triangles run on threads at once (:func:`..batching.thread_parts`).
     """
     fit = TriangleScan.empty(len(corners))
 
@@ -189,10 +190,7 @@ def scan_triangles(lattice, cols, rows, vertex_z, corners, preference=None, is_c
             part = slice(start, min(start + MAX_TRIANGLES_PER_SCAN, last))
             fit.put(part, _scan(lattice, cols, rows, vertex_z, corners[part], preference, is_cancelled))
 
-    def cells():
-        return np.abs(doubled_areas(cols, rows, corners)) / (2 * lattice.stride**2) + 1
-
-    in_parts(scan_part, thread_parts(len(corners), MIN_CELLS_PER_THREAD, cells))
+    in_parts(scan_part, thread_parts(len(corners), MIN_TRIANGLES_PER_THREAD))
     return fit
 
 

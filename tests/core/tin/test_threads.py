@@ -28,7 +28,7 @@ def on_threads(monkeypatch, count, compute):
     monkeypatch.setattr(batching, "_pool", None)
     monkeypatch.setattr(batching, "MIN_WEIGHED_ITEMS", 2)
     for module, name in (
-        (lattice_scan, "MIN_CELLS_PER_THREAD"),
+        (lattice_scan, "MIN_TRIANGLES_PER_THREAD"),
         (fit, "MIN_PAIRS_PER_THREAD"),
         (flips, "MIN_TRIANGLES_PER_THREAD"),
         (evaluate, "MIN_TRIANGLES_PER_THREAD"),

@@ -468,7 +468,7 @@ def main(argv=None):
         return 0
 
     started = time.perf_counter()
-    from bench_tin import core_fingerprint, git_description, load_grid, versions
+    from bench_tin import core_fingerprint, git_description, load_grid, threads_note, versions
 
     runs = args.runs or (1 if args.quick else RUNS)
     wanted = [
@@ -560,6 +560,7 @@ def main(argv=None):
         "date": time.strftime("%Y-%m-%d %H:%M:%S"),
         "machine": f"{platform.machine()}, {os.cpu_count()} CPUs, Python {platform.python_version()}, "
         f"numpy {np.__version__}, QGIS {warm['qgis_version']}",
+        "threads": threads_note(),
         "versions": versions(),
         "numba in qgis_process": ("this Python's, linked onto QGIS's PYTHONPATH" if numba_linked else "none")
         + ("; **the plugin's log says it is missing**" if warm["numba_missing"] else ""),

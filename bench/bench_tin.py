@@ -21,7 +21,9 @@ fit), ``flip`` (data-dependent edge flips), ``decimate`` (vertices removed after
 ``optimized`` (fit and flips: the default) and ``smallest`` (all three).  Wall time covers
 the simplification call only; for ours it includes core's own independent check inside
 ``simplify_grid``, and it follows a warm-up run on a 65 x 65 corner that loads the compiled loops
-(numba; its seconds are reported apart, as pydelatin's import is left out of its time).  The target
+(numba; its seconds are reported apart, as pydelatin's import is left out of its time).  Ours
+split their scans and fits over the cores the process may use (``core.batching``; the report's
+header says how many, ``DEM_SIMPLIFIER_THREADS=1`` runs them on one); pydelatin runs on one.  The target
 cells (4097 x 4097 at 1 % and 0.2 %, the 600 x 600 DEM at 0.2 %) are timed 3 times for ``optimized``
 and pydelatin, interleaved, and their targets use the medians.  Every mesh is then checked by the
 evaluator in this file, which is independent of ``core``: it rasterizes each triangle over the cell
@@ -1177,6 +1179,7 @@ def main(argv=None):
         "date": time.strftime("%Y-%m-%d %H:%M:%S"),
         "machine": f"{platform.machine()}, {os.cpu_count()} CPUs, Python {platform.python_version()}, "
         f"numpy {np.__version__}",
+        "threads": threads_note(),
         "versions": versions(),
         "mode": "quick" if args.quick else "full",
         "synthetic DEMs": "tests/terrain.py fractal_terrain(size, seed=0), roughness 0.55, relief 1000, "
@@ -1201,6 +1204,16 @@ def core_fingerprint():
     for path in sorted((REPO / "core").rglob("*.py")):
         digest.update(path.name.encode() + b"\0" + path.read_bytes())
     return digest.hexdigest()[:12]
+
+
+def threads_note():
+    """The threads our runs split their work on (core.batching), and pydelatin's one."""
+    import_project()
+    from dem_simplifier.core.batching import threads
+
+    setting = os.environ.get("DEM_SIMPLIFIER_THREADS")
+    source = f"DEM_SIMPLIFIER_THREADS={setting}" if setting else "every core this process may use"
+    return f"ours on {threads()} ({source}), pydelatin on 1"
 
 
 def git_description():

@@ -15,6 +15,10 @@ import numpy as np
 from ..compiled import jit
 from .compiled_scan import grown
 
+# The legalization judges flagged edges this many at a time, gathering what the judgements read in
+# short loops first (as :func:`.compiled_scan.gathered_corners` does): their cache misses overlap.
+JUDGED_AT_ONCE = 128
+
 
 @jit
 def orientation(cols, rows, a, b, px, py):
@@ -24,17 +28,36 @@ def orientation(cols, rows, a, b, px, py):
 
 @jit
 def _in_circle(cols, rows, a, b, c, d):
-    """The sign of the in-circle determinant of :func:`.triangulation.in_circle`, in int64
-    (coordinate differences below ``_EXACT_INT64_SPAN``)."""
-    adx, ady = cols[a] - cols[d], rows[a] - rows[d]
-    bdx, bdy = cols[b] - cols[d], rows[b] - rows[d]
-    cdx, cdy = cols[c] - cols[d], rows[c] - rows[d]
+    """The sign of the in-circle determinant of :func:`.triangulation.in_circle` of vertices
+    ``a, b, c, d`` (ids), in int64 (coordinate differences below ``_EXACT_INT64_SPAN``)."""
+    return _in_circle_sign(
+        cols[a] - cols[d], rows[a] - rows[d], cols[b] - cols[d], rows[b] - rows[d], cols[c] - cols[d], rows[c] - rows[d]
+    )
+
+
+@jit
+def _in_circle_sign(adx, ady, bdx, bdy, cdx, cdy):
+    """:func:`.triangulation._in_circle_sign` of one quadrilateral, in int64."""
     det = (
         (adx * adx + ady * ady) * (bdx * cdy - cdx * bdy)
         + (bdx * bdx + bdy * bdy) * (cdx * ady - adx * cdy)
         + (cdx * cdx + cdy * cdy) * (adx * bdy - bdx * ady)
     )
     return (det > 0) - (det < 0)
+
+
+@jit
+def _in_circle_of(quad_cols, quad_rows, q):
+    """:func:`_in_circle` of the corners in row ``q`` of ``quad_cols, quad_rows``."""
+    x, y = quad_cols[q, 3], quad_rows[q, 3]
+    return _in_circle_sign(
+        quad_cols[q, 0] - x,
+        quad_rows[q, 0] - y,
+        quad_cols[q, 1] - x,
+        quad_rows[q, 1] - y,
+        quad_cols[q, 2] - x,
+        quad_rows[q, 2] - y,
+    )
 
 
 @jit
@@ -77,6 +100,40 @@ def _flip(vertices, neighbours, t, i, u, j):
 
 
 @jit
+def _judged(cols, rows, vertices, neighbours, flagged_t, flagged_s, n_flagged, t_pass, i_pass, u_pass, j_pass):
+    """The illegal ones of the first ``n_flagged`` flagged edges ``(flagged_t, flagged_s)``, in
+    order, into ``t_pass, i_pass``, with the triangle across and its edge towards them into
+    ``u_pass, j_pass``; returns how many.
+
+    :data:`JUDGED_AT_ONCE` edges at a time, what their judgements read is gathered first, in short
+    loops: ``quad`` the corners of each edge's triangle from the edge on, the corner across and
+    the triangle across (-1 on the hull, where triangle 0 stands in while gathering),
+    ``quad_cols, quad_rows`` the corners' coordinates.
+    """
+    quad = np.empty((JUDGED_AT_ONCE, 5), np.int64)
+    quad_cols, quad_rows = np.empty((JUDGED_AT_ONCE, 4), np.int64), np.empty((JUDGED_AT_ONCE, 4), np.int64)
+    n = 0
+    for first in range(0, n_flagged, JUDGED_AT_ONCE):
+        m = min(JUDGED_AT_ONCE, n_flagged - first)
+        for q in range(m):
+            t, i = flagged_t[first + q], flagged_s[first + q]
+            quad[q, 0], quad[q, 1], quad[q, 2] = vertices[t, i], vertices[t, (i + 1) % 3], vertices[t, (i + 2) % 3]
+            quad[q, 4] = neighbours[t, i]
+        for q in range(m):
+            u = max(quad[q, 4], 0)
+            quad[q, 3] = vertices[u, (slot_towards(neighbours, u, flagged_t[first + q]) + 2) % 3]
+        for q in range(m):
+            for k in range(4):
+                quad_cols[q, k], quad_rows[q, k] = cols[quad[q, k]], rows[quad[q, k]]
+        for q in range(m):
+            if quad[q, 4] >= 0 and _in_circle_of(quad_cols, quad_rows, q) > 0:
+                t, u = flagged_t[first + q], quad[q, 4]
+                t_pass[n], i_pass[n], u_pass[n], j_pass[n] = t, flagged_s[first + q], u, slot_towards(neighbours, u, t)
+                n += 1
+    return n
+
+
+@jit
 def _legalize(cols, rows, vertices, neighbours, flagged_t, flagged_s, n_flagged, changed, claim):
     """:meth:`.triangulation.LatticeTriangulation.legalize` of the first ``n_flagged`` edges
     ``(flagged_t, flagged_s)``; sets ``changed`` at the slots that change.  ``claim``, -1 at
@@ -90,17 +147,7 @@ def _legalize(cols, rows, vertices, neighbours, flagged_t, flagged_s, n_flagged,
             u_pass, j_pass = np.empty(n_flagged, np.int64), np.empty(n_flagged, np.int64)
             chosen = np.empty(n_flagged, np.bool_)
         # Every flagged edge is judged on the triangulation as the pass finds it.
-        n = 0
-        for e in range(n_flagged):
-            t, i = flagged_t[e], flagged_s[e]
-            u = neighbours[t, i]
-            if u < 0:
-                continue
-            j = slot_towards(neighbours, u, t)
-            a, b, c = vertices[t, i], vertices[t, (i + 1) % 3], vertices[t, (i + 2) % 3]
-            if _in_circle(cols, rows, a, b, c, vertices[u, (j + 2) % 3]) > 0:
-                t_pass[n], i_pass[n], u_pass[n], j_pass[n] = t, i, u, j
-                n += 1
+        n = _judged(cols, rows, vertices, neighbours, flagged_t, flagged_s, n_flagged, t_pass, i_pass, u_pass, j_pass)
         if n == 0:
             break
         # Each triangle goes to the first illegal edge that touches it; the other edges wait.

@@ -185,15 +185,16 @@ def _legalize(cols, rows, vertices, neighbours, flagged_t, flagged_s, n_flagged,
 
 
 @jit
-def insert_points(cols, rows, vertices, neighbours, n_vertices, n_triangles, triangles, point_cols, point_rows):
+def insert_points(cols, rows, vertices, neighbours, n_vertices, n_triangles, triangles, point_cols, point_rows, claim):
     """:meth:`.triangulation.LatticeTriangulation.insert` on the storage arrays, which must have
-    room for every point and three new triangles per point.
+    room for every point and three new triangles per point; ``claim``, -1 at every slot of the
+    storage, is scratch and left so (the caller keeps it: filling a fresh one per call took as
+    long as inserting a few hundred points).
 
-    Returns ``inserted`` (per point), the mask of changed slots, and the new vertex and triangle
-    counts.
+    Returns ``inserted`` (per point), the changed slots in increasing order, and the new vertex
+    and triangle counts.
     """
     k_all = triangles.size
-    claim = np.full(vertices.shape[0], -1, np.int64)
     changed = np.zeros(vertices.shape[0], np.bool_)
     edge = np.full(k_all, -1, np.int64)
     across = np.full(k_all, -1, np.int64)

@@ -376,6 +376,7 @@ class LatticeTriangulation:
                 triangles,
                 cols,
                 rows,
+                self._position,  # -1 at every slot between calls: the loop's scratch for claims
             )
             return inserted, changed
         edge = self.locate_on_edge(triangles, cols, rows)

@@ -23,7 +23,13 @@ JUDGED_AT_ONCE = 128
 @jit
 def orientation(cols, rows, a, b, px, py):
     """:func:`.triangulation.orientation` of vertices ``a, b`` (ids) and the point ``px, py``."""
-    return (cols[b] - cols[a]) * (py - rows[a]) - (rows[b] - rows[a]) * (px - cols[a])
+    return _orientation_of(cols[a], rows[a], cols[b], rows[b], px, py)
+
+
+@jit
+def _orientation_of(ax, ay, bx, by, px, py):
+    """:func:`.triangulation.orientation` of one triangle given by its coordinates."""
+    return (bx - ax) * (py - ay) - (by - ay) * (px - ax)
 
 
 @jit
@@ -198,14 +204,21 @@ def insert_points(cols, rows, vertices, neighbours, n_vertices, n_triangles, tri
     changed = np.zeros(vertices.shape[0], np.bool_)
     edge = np.full(k_all, -1, np.int64)
     across = np.full(k_all, -1, np.int64)
+    # The corners' coordinates first, in a short loop of their own: its cache misses overlap.
+    corner_cols, corner_rows = np.empty((k_all, 3), np.int64), np.empty((k_all, 3), np.int64)
     for p in range(k_all):
-        t = triangles[p]
         for i in range(3):
-            a, b = vertices[t, i], vertices[t, (i + 1) % 3]
-            if orientation(cols, rows, a, b, point_cols[p], point_rows[p]) == 0:
+            v = vertices[triangles[p], i]
+            corner_cols[p, i], corner_rows[p, i] = cols[v], rows[v]
+    for p in range(k_all):
+        for i in range(3):
+            ax, ay = corner_cols[p, i], corner_rows[p, i]
+            bx, by = corner_cols[p, (i + 1) % 3], corner_rows[p, (i + 1) % 3]
+            if _orientation_of(ax, ay, bx, by, point_cols[p], point_rows[p]) == 0:
                 edge[p] = i
+    for p in range(k_all):
         if edge[p] >= 0:
-            across[p] = neighbours[t, edge[p]]
+            across[p] = neighbours[triangles[p], edge[p]]
     # Each point claims its triangle and the one across its edge; the first claim wins.
     for p in range(k_all):
         for triangle in (triangles[p], across[p]):

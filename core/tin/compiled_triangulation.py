@@ -140,10 +140,16 @@ def _judged(cols, rows, vertices, neighbours, flagged_t, flagged_s, n_flagged, t
 
 
 @jit
-def _legalize(cols, rows, vertices, neighbours, flagged_t, flagged_s, n_flagged, changed, claim):
+def _legalize(cols, rows, vertices, neighbours, flagged_t, flagged_s, n_flagged, claim):
     """:meth:`.triangulation.LatticeTriangulation.legalize` of the first ``n_flagged`` edges
-    ``(flagged_t, flagged_s)``; sets ``changed`` at the slots that change.  ``claim``, -1 at
-    every slot, is scratch and left so."""
+    ``(flagged_t, flagged_s)``; ``claim``, -1 at every slot, is scratch and left so.
+
+    Returns the slots that changed, with repeats: the flagged edges' triangles and those of every
+    flip (a list, not a mask over the whole storage, which took longer than a small batch).
+    """
+    changed = np.empty(2 * n_flagged, np.int64)
+    changed[:n_flagged] = flagged_t[:n_flagged]
+    n_changed = n_flagged
     t_pass, i_pass = np.empty(n_flagged, np.int64), np.empty(n_flagged, np.int64)
     u_pass, j_pass = np.empty(n_flagged, np.int64), np.empty(n_flagged, np.int64)
     chosen = np.empty(n_flagged, np.bool_)
@@ -174,6 +180,7 @@ def _legalize(cols, rows, vertices, neighbours, flagged_t, flagged_s, n_flagged,
         n_flagged = n_waiting + 4 * n_chosen
         if flagged_t.size < n_flagged:
             flagged_t, flagged_s = grown(flagged_t, n_flagged), grown(flagged_s, n_flagged)
+        changed = grown(changed, n_changed + 2 * n_chosen)
         # The exposed edges in the numpy order: t's slot 0, t's slot 2, u's slot 0, u's slot 1.
         k = n_waiting
         for e in range(n):
@@ -181,13 +188,14 @@ def _legalize(cols, rows, vertices, neighbours, flagged_t, flagged_s, n_flagged,
                 continue
             t, u = t_pass[e], u_pass[e]
             _flip(vertices, neighbours, t, i_pass[e], u, j_pass[e])
-            changed[t] = True
-            changed[u] = True
+            changed[n_changed], changed[n_changed + 1] = t, u
+            n_changed += 2
             flagged_t[k], flagged_s[k] = t, 0
             flagged_t[k + n_chosen], flagged_s[k + n_chosen] = t, 2
             flagged_t[k + 2 * n_chosen], flagged_s[k + 2 * n_chosen] = u, 0
             flagged_t[k + 3 * n_chosen], flagged_s[k + 3 * n_chosen] = u, 1
             k += 1
+    return changed[:n_changed]
 
 
 @jit
@@ -197,11 +205,10 @@ def insert_points(cols, rows, vertices, neighbours, n_vertices, n_triangles, tri
     storage, is scratch and left so (the caller keeps it: filling a fresh one per call took as
     long as inserting a few hundred points).
 
-    Returns ``inserted`` (per point), the changed slots in increasing order, and the new vertex
+    Returns ``inserted`` (per point), the slots that changed (with repeats), and the new vertex
     and triangle counts.
     """
     k_all = triangles.size
-    changed = np.zeros(vertices.shape[0], np.bool_)
     edge = np.full(k_all, -1, np.int64)
     across = np.full(k_all, -1, np.int64)
     # The corners' coordinates first, in a short loop of their own: its cache misses overlap.
@@ -265,7 +272,6 @@ def insert_points(cols, rows, vertices, neighbours, n_vertices, n_triangles, tri
             _point_back(neighbours, n2, t, t2)
             for part, triangle in enumerate((t, t1, t2)):
                 flagged_t[part * k_inside + r_inside], flagged_s[part * k_inside + r_inside] = triangle, 0
-                changed[triangle] = True
             r_inside += 1
         else:
             e = edge[p]
@@ -280,8 +286,6 @@ def insert_points(cols, rows, vertices, neighbours, n_vertices, n_triangles, tri
             base = 3 * k_inside
             flagged_t[base + r_edge], flagged_s[base + r_edge] = t, 2
             flagged_t[base + k_edge + r_edge], flagged_s[base + k_edge + r_edge] = pb, 1
-            changed[t] = True
-            changed[pb] = True
             u = across[p]
             if u >= 0:
                 s = slot_towards(neighbours, u, t)
@@ -297,14 +301,12 @@ def insert_points(cols, rows, vertices, neighbours, n_vertices, n_triangles, tri
                 base = 3 * k_inside + 2 * k_edge
                 flagged_t[base + r_paired], flagged_s[base + r_paired] = u, 2
                 flagged_t[base + k_paired + r_paired], flagged_s[base + k_paired + r_paired] = pa, 1
-                changed[u] = True
-                changed[pa] = True
                 r_paired += 1
             r_edge += 1
         point += 1
     n_triangles += 2 * k_inside + k_edge + k_paired
-    _legalize(cols, rows, vertices, neighbours, flagged_t, flagged_s, n_flagged, changed, claim)
-    return inserted, np.flatnonzero(changed[:n_triangles]), point, n_triangles
+    changed = _legalize(cols, rows, vertices, neighbours, flagged_t, flagged_s, n_flagged, claim)
+    return inserted, changed, point, n_triangles
 
 
 @jit

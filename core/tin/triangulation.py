@@ -378,7 +378,7 @@ class LatticeTriangulation:
                 rows,
                 self._position,  # -1 at every slot between calls: the loop's scratch for claims
             )
-            return inserted, changed
+            return inserted, distinct_slots(changed, self._n_triangles)
         edge = self.locate_on_edge(triangles, cols, rows)
         across = np.where(edge >= 0, _entries(self._neighbours, triangles, np.maximum(edge, 0)), -1)
         # Each point claims its triangle, and the one across its edge; the first claim wins.

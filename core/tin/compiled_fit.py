@@ -122,9 +122,10 @@ def by_owner(owner, n_owners):
 
 
 @jit
-def greedy_independent_stars(owner, triangle, n_owners, n_slots):
+def greedy_independent_stars(owner, triangle, n_owners, n_slots, excluded):
     """:func:`.fit.independent_stars` as the sequential greedy it equals: owners by index
-    (``owner`` sorted), each chosen when none of its triangles belongs to an owner chosen before.
+    (``owner`` sorted), each chosen, unless ``excluded`` (size 0: none is), when none of its
+    triangles belongs to an owner chosen before.
 
     The rounds of :func:`.fit.independent_stars` choose an owner exactly when it comes first among
     the undecided on each of its triangles, so each owner waits for every lower owner sharing a
@@ -135,7 +136,7 @@ def greedy_independent_stars(owner, triangle, n_owners, n_slots):
     start = 0
     while start < owner.size:
         stop = start
-        free = True
+        free = excluded.size == 0 or not excluded[owner[start]]
         while stop < owner.size and owner[stop] == owner[start]:
             free = free and not taken[triangle[stop]]
             stop += 1
@@ -177,35 +178,58 @@ def _pairs(cols, rows, vertex_z, corners, vertices, owner, triangle, order):
 
 
 @jit
-def worst_cell_intervals(
-    z, valid, ncols, cols, rows, vertex_z, vertices, corners, owner, triangle, cells, bound, min_weight
+def hopeless_stars(
+    z,
+    valid,
+    ncols,
+    cols,
+    rows,
+    vertex_z,
+    vertices,
+    corners,
+    owner,
+    triangle,
+    key,
+    cell,
+    n_coverable,
+    n_cells,
+    exact,
+    reach,
+    bound,
+    min_weight,
 ):
-    """:meth:`.fit.StarFit._intervals_at_worst_cells`: ``lower, upper`` per vertex from the worst
-    cell ``cells`` (-1: none) of each constrained star triangle (``owner, triangle`` pairs, the
-    triangles' corners in ``corners``) and the vertex's own cell; ``valid`` of size 0 when every
-    cell is valid."""
+    """:meth:`.fit.StarFit._hopeless_stars`: which star triangles (``owner, triangle`` pairs, the
+    triangles' corners in ``corners``) constrain the moves, by the scans ``key, cell,
+    n_coverable, n_cells, exact`` of every slot and ``reach``, and which vertices have an empty
+    interval of moves at the worst cells of those triangles and their own cell; ``valid`` of
+    size 0 when every cell is valid."""
+    use = np.empty(owner.size, np.bool_)
     lower = np.full(vertices.size, -np.inf)
     upper = np.full(vertices.size, np.inf)
     constrained = np.zeros(vertices.size, np.bool_)
-    cell_z = np.zeros(GATHERED_PAIRS)
+    counted, worst = np.empty(GATHERED_PAIRS, np.int64), np.empty(GATHERED_PAIRS, np.int64)
+    cell_z = np.empty(GATHERED_PAIRS)
     # In chunks, so that the gathered corners stay small; no result depends on the order.
     for first in range(0, owner.size, GATHERED_PAIRS):
-        chunk = np.arange(first, min(first + GATHERED_PAIRS, owner.size))
+        n = 0
+        for pair in range(first, min(first + GATHERED_PAIRS, owner.size)):
+            t = triangle[pair]
+            use[pair] = exact[t] and n_coverable[t] == n_cells[t] and key[t] <= reach
+            if use[pair] and key[t] >= 0:
+                counted[n], worst[n] = pair, cell[t]
+                n += 1
+        chunk = counted[:n]
         corner_cols, corner_rows, corner_z, own_col, own_row = _pairs(
             cols, rows, vertex_z, corners, vertices, owner, triangle, chunk
         )
-        for j in range(chunk.size):
-            if cells[chunk[j]] >= 0:
-                cell_z[j] = z[cells[chunk[j]]]
-        for j in range(chunk.size):
-            pair = chunk[j]
-            if cells[pair] < 0:
-                continue
+        for j in range(n):
+            cell_z[j] = z[worst[j]]
+        for j in range(n):
             i0, i1, i2 = 3 * j, 3 * j + 1, 3 * j + 2
-            star = owner[pair]
+            star = owner[chunk[j]]
             s0, s1, s2 = plane(corner_cols, corner_rows, i0, i1, i2, corner_z[i0], corner_z[i1], corner_z[i2])
             w0, w1, w2 = _hat(corner_cols, corner_rows, i0, i1, i2, own_col[j], own_row[j])
-            x, y = float(cells[pair] % ncols), float(cells[pair] // ncols)
+            x, y = float(worst[j] % ncols), float(worst[j] // ncols)
             error = s0 * x + s1 * y + s2 - cell_z[j]
             weight = w0 * x + w1 * y + w2
             constrained[star] = True
@@ -218,7 +242,7 @@ def worst_cell_intervals(
             error = vertex_z[vertices[star]] - z[own]
             lower[star] = max(lower[star], (-bound - error) / 1.0)
             upper[star] = min(upper[star], (bound - error) / 1.0)
-    return lower, upper
+    return use, lower > upper
 
 
 @jit

@@ -40,25 +40,6 @@ def mark_touched(changed, corners, neighbours, unfit, unflippable):
 
 
 @jit
-def settled(triangles, exact, key, n_coverable, n_cells, reach):
-    """:meth:`.refine.Refiner._settled`."""
-    out = np.empty(triangles.size, np.bool_)
-    for k in range(triangles.size):
-        t = triangles[k]
-        out[k] = exact[t] and n_coverable[t] == n_cells[t] and key[t] <= reach
-    return out
-
-
-@jit
-def worst_cells(triangles, key, cell):
-    """:meth:`.refine.Refiner._worst_cells`."""
-    out = np.empty(triangles.size, np.int64)
-    for k in range(triangles.size):
-        out[k] = cell[triangles[k]] if key[triangles[k]] >= 0 else -1
-    return out
-
-
-@jit
 def still_open(open_slots, changed, key, n_coverable, n_cells, void_key, threshold):
     """:meth:`.refine.Refiner.touched`'s open list: the sorted union of ``open_slots`` (sorted,
     without repeats) and ``changed``, keeping the triangles free of uncoverable cells and farther

@@ -137,7 +137,7 @@ class StarFit:
         self.z, self.valid, self.ncols = lattice.z, lattice.valid, lattice.ncols
         self.bound = threshold - margin
 
-    def fit(self, triangulation, vertex_z, vertices, starts, constrained, worst_cells):
+    def fit(self, triangulation, vertex_z, vertices, starts, scan, exact, reach):
         """Move the elevations of a maximal independent subset of ``vertices`` to the middle of
         their intervals.
 
@@ -149,64 +149,64 @@ class StarFit:
         vertices, starts : ndarray of int64, shape (k,)
             Candidate vertices, all different, most urgent first, each with one triangle of its
             star.
-        constrained : callable(triangles) -> ndarray of bool
-            Which triangles' valid cells must be within the bound after a move; the others
-            (triangles to be split anyway) do not constrain.
-        worst_cells : callable(triangles) -> ndarray of int64
-            The flat cell of each triangle's largest distance to a valid sample, -1 for a
-            triangle without one.  These few cells first rule out the vertices whose interval
-            is empty at them, before any star is scanned in full.
+        scan : lattice_scan.TriangleScan
+            The refinement's scan of every triangle slot: the largest distance to a valid sample
+            (-1 for none) and its cell, and the counts of coverable and of all cells.  The worst
+            cells first rule out the vertices whose interval is empty at them, before any star
+            is scanned in full.
+        exact : ndarray of bool
+            Which slots' scans are full, not sparse.
+        reach : float
+            The distance beyond which a triangle is split whatever the fit does.  Only the
+            triangles scanned in full, free of uncoverable cells and within reach must be within
+            the bound after a move; the others (to be split anyway) do not constrain.
 
         Returns
         -------
         StarMoves
         """
         owner, triangle = stars(triangulation, vertices, starts)
-        use = constrained(triangle)
-        lower, upper = self._intervals_at_worst_cells(
-            triangulation, vertex_z, vertices, owner[use], triangle[use], worst_cells
-        )
-        hopeless = lower > upper
-        keep = ~hopeless[owner]
-        owner, triangle, use = owner[keep], triangle[keep], use[keep]
-        chosen = independent_stars(owner, triangle, len(vertices))
-        keep = chosen[owner]
-        owner, triangle, use = owner[keep], triangle[keep], use[keep]
-        step, key, cell = self._moves(triangulation, vertex_z, vertices, owner[use], triangle[use])
+        use, hopeless = self._hopeless_stars(triangulation, vertex_z, vertices, owner, triangle, scan, exact, reach)
+        chosen = independent_stars(owner, triangle, len(vertices), excluded=hopeless)
+        # The constrained triangles of the chosen stars, by owner.
+        picked = use & chosen[owner]
+        picked_owner, picked_triangle = owner[picked], triangle[picked]
+        step, key, cell = self._moves(triangulation, vertex_z, vertices, picked_owner, picked_triangle)
         feasible = chosen & (step[0] <= step[1])
         # The middle of the interval leaves the star the most room for what follows (measured:
         # fewer vertices than the smallest move that fits).  A star without a constrained sample
         # gives no reason to move.
         moving = feasible & (step[2] != 0)
         moved = np.flatnonzero(moving)
-        rescored = moving[owner[use]]
+        rescored = moving[picked_owner]
         return StarMoves(
             moved=vertices[moved],
             new_z=vertex_z[vertices[moved]] + step[2][moved],
             tried=vertices[hopeless | (chosen & ~feasible)],
-            rescored=triangle[use][rescored],
+            rescored=picked_triangle[rescored],
             key=key[rescored],
             cell=cell[rescored],
             stale=triangle[~use & moving[owner]],
         )
 
-    def _intervals_at_worst_cells(self, triangulation, vertex_z, vertices, owner, triangle, worst_cells):
-        """Intervals of moves that keep the vertex's own cell and the worst cell of each of its
-        constrained star triangles (``owner, triangle`` pairs) within the bound: they contain the
-        full intervals of :meth:`_moves`, so an empty one proves there is no move."""
-        cells = worst_cells(triangle)
+    def _hopeless_stars(self, triangulation, vertex_z, vertices, owner, triangle, scan, exact, reach):
+        """Which star triangles (``owner, triangle`` pairs, by owner) constrain the moves (see
+        :meth:`fit`), and which vertices are hopeless: the interval of moves that keeps the
+        vertex's own cell and the worst cell of each of its constrained star triangles within the
+        bound is empty.  That interval contains the full one of :meth:`_moves`, so an empty one
+        proves there is no move."""
 
-        def part(vertices, owner, triangle, cells):
-            return self._intervals_at_cells(triangulation, vertex_z, vertices, owner, triangle, cells)
+        def part(vertices, owner, triangle):
+            return self._hopeless_of_stars(triangulation, vertex_z, vertices, owner, triangle, scan, exact, reach)
 
-        return in_star_parts(part, vertices, owner, triangle, cells)
+        return in_star_parts(part, vertices, owner, triangle)
 
-    def _intervals_at_cells(self, triangulation, vertex_z, vertices, owner, triangle, cells):
-        """:meth:`_intervals_at_worst_cells` of the pairs' cells ``cells`` (-1: none)."""
+    def _hopeless_of_stars(self, triangulation, vertex_z, vertices, owner, triangle, scan, exact, reach):
+        """:meth:`_hopeless_stars` of some stars."""
         cols, rows = triangulation.cols, triangulation.rows
         compiled = _compiled()
         if compiled is not None:
-            return compiled.worst_cell_intervals(
+            return compiled.hopeless_stars(
                 self.z,
                 flags(self.valid),
                 self.ncols,
@@ -217,14 +217,21 @@ class StarFit:
                 triangulation.vertices,
                 owner,
                 triangle,
-                cells,
+                scan.key,
+                scan.cell,
+                scan.n_coverable,
+                scan.n_cells,
+                exact,
+                reach,
                 self.bound,
                 MIN_WEIGHT,
             )
+        use = exact[triangle] & (scan.n_coverable[triangle] == scan.n_cells[triangle]) & (scan.key[triangle] <= reach)
         lower = np.full(len(vertices), -np.inf)
         upper = np.full(len(vertices), np.inf)
-        has = cells >= 0
-        owner, triangle, cells = owner[has], triangle[has], cells[has]
+        has = use & (scan.key[triangle] >= 0)
+        owner, triangle = owner[has], triangle[has]
+        cells = scan.cell[triangle]
         corners = triangulation.vertices[triangle]
         x, y = (cells % self.ncols).astype(np.float64), (cells // self.ncols).astype(np.float64)
         surface = planes(cols, rows, vertex_z[corners], corners)
@@ -246,7 +253,7 @@ class StarFit:
             run = np.flatnonzero(np.diff(owner, prepend=-1))
             lower[owner[run]] = np.maximum.reduceat((-self.bound - error) / weight, run)
             upper[owner[run]] = np.minimum.reduceat((self.bound - error) / weight, run)
-        return lower, upper
+        return use, lower > upper
 
     def _moves(self, triangulation, vertex_z, vertices, owner, triangle):
         """The interval ``[lower, upper]`` of moves of each of ``vertices`` that keeps the valid
@@ -374,16 +381,21 @@ def _plane_at(plane, pair, col, row):
     return value
 
 
-def independent_stars(owner, triangle, n_owners):
+def independent_stars(owner, triangle, n_owners, excluded=None):
     """A maximal set of owners no two of which share a triangle, preferring lower indices (the
-    more urgent): in rounds, an owner that comes first on every triangle of its star among the
-    owners still undecided is chosen, and the owners that share a triangle with it drop out."""
+    more urgent), among those not ``excluded`` (bool per owner, optional): in rounds, an owner
+    that comes first on every triangle of its star among the owners still undecided is chosen,
+    and the owners that share a triangle with it drop out."""
     compiled = _compiled()
     if compiled is not None:
         if np.any(owner[1:] < owner[:-1]):
             order = compiled.by_owner(owner, n_owners)
             owner, triangle = owner[order], triangle[order]
-        return compiled.greedy_independent_stars(owner, triangle, n_owners, int(triangle.max(initial=-1)) + 1)
+        n_slots = int(triangle.max(initial=-1)) + 1
+        return compiled.greedy_independent_stars(owner, triangle, n_owners, n_slots, flags(excluded))
+    if excluded is not None:
+        eligible = ~excluded[owner]
+        owner, triangle = owner[eligible], triangle[eligible]
     n_triangles = int(triangle.max(initial=-1)) + 1
     chosen = np.zeros(n_owners, dtype=bool)
     undecided = np.ones(n_owners, dtype=bool)

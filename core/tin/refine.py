@@ -499,26 +499,6 @@ class Refiner:
         near = near[self.exact[near] & (self.fit.key[near] <= self.reach)]
         return near[np.argsort(-self.fit.key[near], kind="stable")]
 
-    def _settled(self, triangles):
-        """Which triangles a fit must keep within ε: scanned in full, free of uncoverable cells
-        and within reach."""
-        fit = self.fit
-        compiled = _compiled()
-        if compiled is not None:
-            return compiled.settled(triangles, self.exact, fit.key, fit.n_coverable, fit.n_cells, self.reach)
-        return (
-            self.exact[triangles]
-            & (fit.n_coverable[triangles] == fit.n_cells[triangles])
-            & (fit.key[triangles] <= self.reach)
-        )
-
-    def _worst_cells(self, triangles):
-        """The cell of each triangle's largest distance to a valid sample, -1 where it has none."""
-        compiled = _compiled()
-        if compiled is not None:
-            return compiled.worst_cells(triangles, self.fit.key, self.fit.cell)
-        return np.where(self.fit.key[triangles] >= 0, self.fit.cell[triangles], -1)
-
     def fit_elevations(self, fitter):
         """Move vertex elevations to bring triangles within ε, in sweeps of independent stars
         (see :class:`.fit.StarFit`); the fit scores the constrained star triangles itself, the
@@ -529,7 +509,7 @@ class Refiner:
             fresh = ~self.unfit[vertex]
             if not fresh.any():
                 return
-            moves = fitter.fit(tri, self.vertex_z, vertex[fresh], start[fresh], self._settled, self._worst_cells)
+            moves = fitter.fit(tri, self.vertex_z, vertex[fresh], start[fresh], self.fit, self.exact, self.reach)
             self.unfit[moves.tried] = True
             if moves.moved.size == 0:
                 return

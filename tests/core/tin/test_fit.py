@@ -7,7 +7,7 @@ from terrain import fractal_terrain
 
 from dem_simplifier.core.tin.evaluate import tin_at_cells
 from dem_simplifier.core.tin.fit import StarFit, stars
-from dem_simplifier.core.tin.lattice_scan import Lattice
+from dem_simplifier.core.tin.lattice_scan import Lattice, TriangleScan
 from dem_simplifier.core.tin.triangulation import LatticeTriangulation
 
 
@@ -59,13 +59,16 @@ def _star_constraints(tri, vertex_z, z, vertex):
     return np.array(rows)
 
 
-def _worst_cells(tri, vertex_z, z):
-    """Brute force: the cell of each triangle's largest distance to the DEM."""
-    worst = []
+def _scan(tri, vertex_z, z):
+    """Brute force: each triangle's largest distance to the DEM and its cell, every cell coverable."""
+    key, worst, n_cells = [], [], []
     for t in range(len(tri.vertices)):
         _, cell, surface = next(tin_at_cells(tri.cols, tri.rows, vertex_z, tri.vertices[t][None], z.shape))
-        worst.append(cell[np.argmax(np.abs(surface - z.ravel()[cell]))])
-    return np.array(worst)
+        error = np.abs(surface - z.ravel()[cell])
+        key.append(error.max())
+        worst.append(cell[np.argmax(error)])
+        n_cells.append(len(cell))
+    return TriangleScan(np.array(key), np.array(worst), np.array(n_cells), np.array(n_cells))
 
 
 @pytest.mark.parametrize("seed", range(4))
@@ -80,8 +83,8 @@ def test_moves_solve_the_one_vertex_chebyshev_lp(seed):
     fitter = StarFit(lattice, bound, 0.0)
     vertices = np.arange(len(tri.cols))
     starts = np.array([np.flatnonzero((tri.vertices == v).any(axis=1))[0] for v in vertices])
-    worst_cells = _worst_cells(tri, vertex_z, z)
-    moves = fitter.fit(tri, vertex_z, vertices, starts, lambda t: np.ones(len(t), bool), lambda t: worst_cells[t])
+    exact = np.ones(len(tri.vertices), bool)
+    moves = fitter.fit(tri, vertex_z, vertices, starts, _scan(tri, vertex_z, z), exact, np.inf)
     assert moves.moved.size and moves.tried.size
     # Moved vertices have disjoint stars, each scored again by the fit itself.
     touching = (tri.vertices[:, :, None] == moves.moved[None, None, :]).any(axis=1).sum(axis=1)
@@ -117,8 +120,8 @@ def test_triangles_that_need_not_hold_are_left_to_a_rescan():
     starts = np.array([np.flatnonzero((tri.vertices == v).any(axis=1))[0] for v in vertices])
     free = np.zeros(len(tri.vertices), bool)
     free[::3] = True
-    worst_cells = _worst_cells(tri, vertex_z, z)
-    moves = fitter.fit(tri, vertex_z, vertices, starts, lambda t: ~free[t], lambda t: worst_cells[t])
+    # Triangles scanned only sparsely do not constrain the moves.
+    moves = fitter.fit(tri, vertex_z, vertices, starts, _scan(tri, vertex_z, z), ~free, np.inf)
     assert moves.moved.size
     assert not free[moves.rescored].any() and free[moves.stale].all()
     touching = (tri.vertices[:, :, None] == moves.moved[None, None, :]).any(axis=(1, 2))

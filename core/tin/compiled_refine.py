@@ -40,6 +40,19 @@ def mark_touched(changed, corners, neighbours, unfit, unflippable):
 
 
 @jit
+def near(open_slots, key, n_coverable, n_cells, exact, threshold, reach):
+    """:meth:`.refine.Refiner.near` before its sort: the triangles of ``open_slots`` free of
+    uncoverable cells, farther than ``threshold`` but at most ``reach``, and scanned in full."""
+    kept = np.empty(open_slots.size, np.int64)
+    n = 0
+    for t in open_slots:
+        if n_coverable[t] == n_cells[t] and threshold < key[t] <= reach and exact[t]:
+            kept[n] = t
+            n += 1
+    return kept[:n].copy()
+
+
+@jit
 def still_open(open_slots, changed, key, n_coverable, n_cells, void_key, threshold):
     """:meth:`.refine.Refiner.touched`'s open list: the sorted union of ``open_slots`` (sorted,
     without repeats) and ``changed``, keeping the triangles free of uncoverable cells and farther

@@ -495,9 +495,16 @@ class Refiner:
         """Open triangles within reach of the repairs: farther than ε but at most ``reach``,
         and scanned in full (triangles far off, or only scanned sparsely, are split
         whatever their vertices or edges do), most urgent first."""
-        near = self.open[self.too_far(self.open)]
-        near = near[self.exact[near] & (self.fit.key[near] <= self.reach)]
-        return near[np.argsort(-self.fit.key[near], kind="stable")]
+        fit = self.fit
+        compiled = _compiled()
+        if compiled is not None:
+            near = compiled.near(
+                self.open, fit.key, fit.n_coverable, fit.n_cells, self.exact, self.threshold, self.reach
+            )
+        else:
+            near = self.open[self.too_far(self.open)]
+            near = near[self.exact[near] & (fit.key[near] <= self.reach)]
+        return near[np.argsort(-fit.key[near], kind="stable")]
 
     def fit_elevations(self, fitter):
         """Move vertex elevations to bring triangles within ε, in sweeps of independent stars

@@ -202,33 +202,33 @@ def hopeless_stars(
     triangles' corners in ``corners``) constrain the moves, by the scans ``key, cell,
     n_coverable, n_cells, exact`` of every slot and ``reach``, and which vertices have an empty
     interval of moves at the worst cells of those triangles and their own cell; ``valid`` of
-    size 0 when every cell is valid."""
-    use = np.empty(owner.size, np.bool_)
+    size 0 when every cell is valid.  The pairs of a star found hopeless in an earlier chunk are
+    skipped (not marked constrained): whether an interval is empty does not depend on the order
+    of its constraints."""
     lower = np.full(vertices.size, -np.inf)
     upper = np.full(vertices.size, np.inf)
     constrained = np.zeros(vertices.size, np.bool_)
-    counted, worst = np.empty(GATHERED_PAIRS, np.int64), np.empty(GATHERED_PAIRS, np.int64)
-    cell_z = np.empty(GATHERED_PAIRS)
-    # In chunks, so that the gathered corners stay small; no result depends on the order.
+    use = np.zeros(owner.size, np.bool_)
+    star_of, triangle_of = np.empty(GATHERED_PAIRS, np.int64), np.empty(GATHERED_PAIRS, np.int64)
+    # In chunks, so that the gathered corners stay small.
     for first in range(0, owner.size, GATHERED_PAIRS):
         n = 0
         for pair in range(first, min(first + GATHERED_PAIRS, owner.size)):
-            t = triangle[pair]
+            t, star = triangle[pair], owner[pair]
+            if lower[star] > upper[star]:
+                continue
             use[pair] = exact[t] and n_coverable[t] == n_cells[t] and key[t] <= reach
             if use[pair] and key[t] >= 0:
-                counted[n], worst[n] = pair, cell[t]
+                star_of[n], triangle_of[n] = star, t
                 n += 1
-        chunk = counted[:n]
-        corner_cols, corner_rows, corner_z, own_col, own_row = _pairs(
-            cols, rows, vertex_z, corners, vertices, owner, triangle, chunk
-        )
-        for j in range(n):
-            cell_z[j] = z[worst[j]]
+        corner_cols, corner_rows, corner_z = gathered_corners(cols, rows, vertex_z, corners, triangle_of[:n])
+        worst = cell[triangle_of[:n]]
+        cell_z = z[worst]
         for j in range(n):
             i0, i1, i2 = 3 * j, 3 * j + 1, 3 * j + 2
-            star = owner[chunk[j]]
+            star = star_of[j]
             s0, s1, s2 = plane(corner_cols, corner_rows, i0, i1, i2, corner_z[i0], corner_z[i1], corner_z[i2])
-            w0, w1, w2 = _hat(corner_cols, corner_rows, i0, i1, i2, own_col[j], own_row[j])
+            w0, w1, w2 = _hat(corner_cols, corner_rows, i0, i1, i2, cols[vertices[star]], rows[vertices[star]])
             x, y = float(worst[j] % ncols), float(worst[j] // ncols)
             error = s0 * x + s1 * y + s2 - cell_z[j]
             weight = w0 * x + w1 * y + w2

@@ -165,13 +165,20 @@ class StarFit:
         -------
         StarMoves
         """
-        owner, triangle = stars(triangulation, vertices, starts)
-        use, hopeless = self._hopeless_stars(triangulation, vertex_z, vertices, owner, triangle, scan, exact, reach)
-        chosen = independent_stars(owner, triangle, len(vertices), excluded=hopeless)
+        # The triangle that offered each vertex alone proves most of the hopeless stars hopeless,
+        # before any star is walked.
+        ruled_out = self._hopeless_stars(
+            triangulation, vertex_z, vertices, np.arange(len(vertices)), starts, scan, exact, reach
+        )[1]
+        hopeful = np.flatnonzero(~ruled_out)
+        candidates = vertices[hopeful]
+        owner, triangle = stars(triangulation, candidates, starts[hopeful])
+        use, hopeless = self._hopeless_stars(triangulation, vertex_z, candidates, owner, triangle, scan, exact, reach)
+        chosen = independent_stars(owner, triangle, len(candidates), excluded=hopeless)
         # The constrained triangles of the chosen stars, by owner.
         picked = use & chosen[owner]
         picked_owner, picked_triangle = owner[picked], triangle[picked]
-        step, key, cell = self._moves(triangulation, vertex_z, vertices, picked_owner, picked_triangle)
+        step, key, cell = self._moves(triangulation, vertex_z, candidates, picked_owner, picked_triangle)
         feasible = chosen & (step[0] <= step[1])
         # The middle of the interval leaves the star the most room for what follows (measured:
         # fewer vertices than the smallest move that fits).  A star without a constrained sample
@@ -179,10 +186,12 @@ class StarFit:
         moving = feasible & (step[2] != 0)
         moved = np.flatnonzero(moving)
         rescored = moving[picked_owner]
+        tried = ruled_out
+        tried[hopeful] = hopeless | (chosen & ~feasible)
         return StarMoves(
-            moved=vertices[moved],
-            new_z=vertex_z[vertices[moved]] + step[2][moved],
-            tried=vertices[hopeless | (chosen & ~feasible)],
+            moved=candidates[moved],
+            new_z=vertex_z[candidates[moved]] + step[2][moved],
+            tried=vertices[tried],
             rescored=picked_triangle[rescored],
             key=key[rescored],
             cell=cell[rescored],
@@ -190,11 +199,12 @@ class StarFit:
         )
 
     def _hopeless_stars(self, triangulation, vertex_z, vertices, owner, triangle, scan, exact, reach):
-        """Which star triangles (``owner, triangle`` pairs, by owner) constrain the moves (see
-        :meth:`fit`), and which vertices are hopeless: the interval of moves that keeps the
-        vertex's own cell and the worst cell of each of its constrained star triangles within the
-        bound is empty.  That interval contains the full one of :meth:`_moves`, so an empty one
-        proves there is no move."""
+        """Which vertices are hopeless: the interval of moves that keeps the vertex's own cell and
+        the worst cell of each of its constrained triangles among ``owner, triangle`` (pairs, by
+        owner: the whole star, or some of its triangles) within the bound is empty.  That
+        interval contains the full one of :meth:`_moves`, so an empty one proves there is no
+        move.  Returns which pairs constrain the moves (see :meth:`fit`; meaningful in the stars
+        that are not hopeless) and ``hopeless``."""
 
         def part(vertices, owner, triangle):
             return self._hopeless_of_stars(triangulation, vertex_z, vertices, owner, triangle, scan, exact, reach)

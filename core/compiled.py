@@ -26,6 +26,18 @@ def use_compiled():
     return enabled
 
 
+# numpy's loops take the GIL back between calls: a part of numpy work needs this many times the
+# work of a compiled part to gain from a thread of its own (on the 600² DEM at 0.2 %, parts as
+# small as the compiled ones made two threads 1.17x one thread's time on the numpy path).
+NUMPY_PART_FACTOR = 4
+
+
+def lightest_part(minimum):
+    """The least work worth a thread of its own (:func:`.batching.thread_parts`): ``minimum``
+    for the compiled loops, :data:`NUMPY_PART_FACTOR` times more for numpy's."""
+    return minimum if use_compiled() else minimum * NUMPY_PART_FACTOR
+
+
 def flags(mask, ndim=1):
     """``mask`` for the compiled loops, which take an empty mask (of ``ndim`` dimensions) for
     None, "every cell"."""

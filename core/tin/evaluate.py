@@ -14,7 +14,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..batching import batch_bounds, in_parts, thread_parts
-from ..compiled import flags, use_compiled
+from ..compiled import flags, lightest_part, use_compiled
 from ..errors import check_cancelled
 from .scan import repeated_ids
 
@@ -158,7 +158,7 @@ def evaluate_tin(z, valid, vertex_cols, vertex_rows, vertex_z, triangles, is_can
                     in_triangle[cell.compress(ok)] = True
                     nodata_hit[cell.compress(~ok)] = True
 
-    in_parts(measure, thread_parts(len(triangles), MIN_TRIANGLES_PER_THREAD))
+    in_parts(measure, thread_parts(len(triangles), lightest_part(MIN_TRIANGLES_PER_THREAD)))
     # Counted without masks of the whole grid: in_triangle holds valid cells only, nodata_hit
     # nodata cells only.
     n_outside_triangles = int(np.count_nonzero(valid_flat)) - int(np.count_nonzero(in_triangle))

@@ -27,7 +27,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..batching import batch_bounds, in_parts, thread_parts
-from ..compiled import flags, twin
+from ..compiled import flags, lightest_part, twin
 from .scan import doubled_areas, planes, segment_max, triangle_cells
 from .triangulation import first_claims
 
@@ -368,7 +368,9 @@ def in_star_parts(compute, vertices, owner, *pair_arrays):
     (``owner`` sorted, made relative to the run) and their entries of each of ``pair_arrays``.
     ``compute`` returns a tuple of arrays, each per star or per pair; those of the parts are
     concatenated.  A star's work is taken to be its number of pairs."""
-    bounds = thread_parts(len(vertices), MIN_PAIRS_PER_THREAD, lambda: np.bincount(owner, minlength=len(vertices)))
+    bounds = thread_parts(
+        len(vertices), lightest_part(MIN_PAIRS_PER_THREAD), lambda: np.bincount(owner, minlength=len(vertices))
+    )
     if len(bounds) == 2:
         return compute(vertices, owner, *pair_arrays)
 

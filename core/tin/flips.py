@@ -9,7 +9,7 @@ the scans of the triangles it makes.  Its candidate search has a compiled twin,
 import numpy as np
 
 from ..batching import in_parts, thread_parts
-from ..compiled import twin
+from ..compiled import lightest_part, twin
 from .scan import planes
 from .triangulation import orientation
 
@@ -70,7 +70,7 @@ def _flip_candidates(refiner, near):
     ``a -> b`` of ``(a, b, c)`` becomes ``c - d``.  Parts of ``near`` run on threads at once."""
     parts = in_parts(
         lambda start, stop: _candidates_of(refiner, near[start:stop]),
-        thread_parts(len(near), MIN_TRIANGLES_PER_THREAD),
+        thread_parts(len(near), lightest_part(MIN_TRIANGLES_PER_THREAD)),
     )
     return tuple(np.concatenate(values) for values in zip(*parts))
 

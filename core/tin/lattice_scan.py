@@ -14,7 +14,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..batching import batch_bounds, in_parts, thread_parts
-from ..compiled import flags, twin
+from ..compiled import flags, lightest_part, twin
 from ..errors import check_cancelled
 from .scan import doubled_areas, planes, repeated_ids, row_spans, segment_max, tiny_cells
 
@@ -190,7 +190,7 @@ def scan_triangles(lattice, cols, rows, vertex_z, corners, preference=None, is_c
             part = slice(start, min(start + MAX_TRIANGLES_PER_SCAN, last))
             fit.put(part, _scan(lattice, cols, rows, vertex_z, corners[part], preference, is_cancelled))
 
-    in_parts(scan_part, thread_parts(len(corners), MIN_TRIANGLES_PER_THREAD))
+    in_parts(scan_part, thread_parts(len(corners), lightest_part(MIN_TRIANGLES_PER_THREAD)))
     return fit
 
 

@@ -153,3 +153,13 @@ def test_a_bad_thread_count_is_refused_with_the_fix(value):
     child = _threads_in_child(value)
     assert child.returncode != 0
     assert f"DEM_SIMPLIFIER_THREADS={value!r} is not a positive whole number; set it to 1 or more" in child.stderr
+
+
+def test_numpy_parts_are_larger_than_compiled_ones(monkeypatch):
+    # numpy's loops take the GIL back between calls: small parts of them lose on threads.
+    from dem_simplifier.core import compiled
+
+    monkeypatch.setattr(compiled, "enabled", True)
+    assert compiled.lightest_part(100) == 100
+    monkeypatch.setattr(compiled, "enabled", False)
+    assert compiled.lightest_part(100) == 100 * compiled.NUMPY_PART_FACTOR

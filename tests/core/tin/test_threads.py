@@ -9,7 +9,7 @@ from terrain import GEOTRANSFORM, fractal_terrain
 from tin_checks import relief
 from twins import both
 
-from dem_simplifier.core import batching, slope
+from dem_simplifier.core import batching, compiled, slope
 from dem_simplifier.core.sampling import grid_from_array
 from dem_simplifier.core.tin import decimation, evaluate, fit, flips, lattice_scan
 from dem_simplifier.core.tin.grid_tin import simplify_grid
@@ -27,6 +27,7 @@ def on_threads(monkeypatch, count, compute):
     monkeypatch.setattr(batching, "THREADS", count)
     monkeypatch.setattr(batching, "_pool", None)
     monkeypatch.setattr(batching, "MIN_WEIGHED_ITEMS", 2)
+    monkeypatch.setattr(compiled, "NUMPY_PART_FACTOR", 1)
     for module, name in (
         (lattice_scan, "MIN_TRIANGLES_PER_THREAD"),
         (fit, "MIN_PAIRS_PER_THREAD"),

@@ -14,6 +14,8 @@ from concurrent.futures import ThreadPoolExecutor
 
 import numpy as np
 
+from .errors import InputError
+
 
 def _cores():
     if hasattr(os, "sched_getaffinity"):
@@ -26,12 +28,14 @@ def _threads_from_environment():
     if not value:
         return _cores()
     if not value.isdigit() or int(value) < 1:
-        raise ValueError(f"DEM_SIMPLIFIER_THREADS={value!r} is not a positive whole number; set it to 1 or more")
+        raise InputError(f"DEM_SIMPLIFIER_THREADS={value!r} is not a positive whole number; set it to 1 or more")
     return int(value)
 
 
-# Threads for independent parts of work that releases the GIL: one per core.
-THREADS = _threads_from_environment()
+# Threads for independent parts of work that releases the GIL: one per core unless
+# DEM_SIMPLIFIER_THREADS says otherwise, read at the first use (where a bad value fails the run
+# with its message, not the plugin's loading).
+THREADS = None
 # Fewer items than this stay in one part without their work being estimated: the estimate and
 # the hand-over cost more than they could save.
 MIN_WEIGHED_ITEMS = 64
@@ -44,6 +48,9 @@ _in_pool = threading.local()
 
 def threads():
     """The number of threads that parts of one piece of work run on."""
+    global THREADS
+    if THREADS is None:
+        THREADS = _threads_from_environment()
     return THREADS
 
 
@@ -67,7 +74,7 @@ def _shared_pool():
     with _pool_lock:
         if _pool is None:
             _pool = ThreadPoolExecutor(
-                max_workers=max(THREADS - 1, 1), thread_name_prefix="dem-simplifier", initializer=_mark_pool_thread
+                max_workers=max(threads() - 1, 1), thread_name_prefix="dem-simplifier", initializer=_mark_pool_thread
             )
         return _pool
 

@@ -134,14 +134,9 @@ def test_a_failing_part_fails_the_call_after_every_started_part_ended(four_threa
         in_parts(late_failure, np.array([0, 1, 2, 3]))
 
 
-def _threads_in_child(value):
+def _threads_in_child(value, code="from dem_simplifier.core import batching; print(batching.threads())"):
     environment = {"DEM_SIMPLIFIER_THREADS": value, "PYTHONPATH": ":".join(sys.path)}
-    return subprocess.run(
-        [sys.executable, "-c", "from dem_simplifier.core import batching; print(batching.threads())"],
-        env=environment,
-        capture_output=True,
-        text=True,
-    )
+    return subprocess.run([sys.executable, "-c", code], env=environment, capture_output=True, text=True)
 
 
 def test_the_environment_sets_the_threads():
@@ -152,7 +147,10 @@ def test_the_environment_sets_the_threads():
 def test_a_bad_thread_count_is_refused_with_the_fix(value):
     child = _threads_in_child(value)
     assert child.returncode != 0
+    assert "InputError" in child.stderr
     assert f"DEM_SIMPLIFIER_THREADS={value!r} is not a positive whole number; set it to 1 or more" in child.stderr
+    # Only where the threads are asked for: the library (and the plugin) still load.
+    assert _threads_in_child(value, "import dem_simplifier.core; print('loaded')").stdout.strip() == "loaded"
 
 
 def test_numpy_parts_are_larger_than_compiled_ones(monkeypatch):

@@ -229,6 +229,19 @@ def test_vertex_budget_warns_that_tolerance_is_not_reached(run, tmp_path, record
     assert "NOT reached" in warning and f"{results['MAX_ERROR']:g}" in warning
 
 
+def test_a_bad_thread_count_fails_the_run_with_the_fix(run, tmp_path, monkeypatch):
+    from qgis.core import QgsProcessingException
+
+    from dem_simplifier.core import batching
+
+    monkeypatch.setenv("DEM_SIMPLIFIER_THREADS", "many")
+    monkeypatch.setattr(batching, "THREADS", None)
+    message = "DEM_SIMPLIFIER_THREADS='many' is not a positive whole number; set it to 1 or more"
+    with pytest.raises(QgsProcessingException, match=message):
+        simplify(run, FRONT_RANGE, FRONT_RANGE_TOLERANCE, tmp_path / "tin.gpkg")
+    assert not (tmp_path / "tin.gpkg").exists()
+
+
 @pytest.mark.parametrize("tolerance", [0.0, -1.0, math.nan, math.inf])
 def test_tolerance_must_be_positive_and_finite(run, tmp_path, tolerance):
     from qgis.core import QgsProcessingException

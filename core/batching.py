@@ -140,6 +140,15 @@ def in_parts(function, bounds):
     return results
 
 
+def joined_parts(function, bounds):
+    """:func:`in_parts` of a ``function`` returning a tuple of arrays: each array of the parts'
+    tuples concatenated in order (one part's tuple as it is)."""
+    parts = in_parts(function, bounds)
+    if len(parts) == 1:
+        return tuple(parts[0])
+    return tuple(np.concatenate(values) for values in zip(*parts))
+
+
 def batch_bounds(lengths, max_total):
     """Split consecutive items into batches whose ``lengths`` add up to at most ``max_total``.
 

@@ -11,7 +11,7 @@ from functools import partial
 import numpy as np
 
 from .. import compiled as loops
-from ..batching import in_parts, ranks_in_runs, thread_parts
+from ..batching import joined_parts, ranks_in_runs, thread_parts
 from ..errors import InputError, check_cancelled
 from .fit import independent_stars, stars
 from .scan import planes, repeated_ids
@@ -177,7 +177,7 @@ def _compiled_round_choice(compiled, refiner, tried, in_link_range, star_load, a
     common = z, valid, refiner.ncols, tri.cols, tri.rows, refiner.vertex_z
 
     def link_range_tests(first, stop):
-        return compiled.link_range_tests(
+        passed, n_stale = compiled.link_range_tests(
             *common,
             candidates[first:stop],
             offset[first : stop + 1],
@@ -189,11 +189,13 @@ def _compiled_round_choice(compiled, refiner, tried, in_link_range, star_load, a
             star_load,
             refiner.threshold,
         )
+        return passed, np.array([n_stale])
 
     degree = np.diff(offset)
-    tested = in_parts(link_range_tests, thread_parts(len(candidates), MIN_STAR_TRIANGLES_PER_THREAD, lambda: degree))
-    fresh = np.concatenate([passed for passed, _ in tested])
-    all_stale = sum(n_stale for _, n_stale in tested) == len(kept)
+    fresh, n_stale = joined_parts(
+        link_range_tests, thread_parts(len(candidates), MIN_STAR_TRIANGLES_PER_THREAD, lambda: degree)
+    )
+    all_stale = n_stale.sum() == len(kept)
     vertices, starts, ranked = compiled.chosen_stars(
         candidates, index, offset, start, after, tried, in_link_range, star_load, kept, fresh, n, all_stale
     )
@@ -201,7 +203,7 @@ def _compiled_round_choice(compiled, refiner, tried, in_link_range, star_load, a
         return None, ranked
 
     def hole_choices(first, stop):
-        return compiled.hole_choices(
+        *choices, status = compiled.hole_choices(
             *common,
             index,
             offset,
@@ -216,13 +218,15 @@ def _compiled_round_choice(compiled, refiner, tried, in_link_range, star_load, a
             first,
             refiner.threshold,
         )
+        if status:
+            raise InputError("only interior vertices can be removed: a vertex on the hull has no closed hole")
+        return choices
 
     # A hole's options cost about the square of its degree.
     chosen_degree = degree[index[vertices]]
-    holes = in_parts(hole_choices, thread_parts(len(vertices), MIN_STAR_TRIANGLES_PER_THREAD, lambda: chosen_degree**2))
-    if any(status for *_, status in holes):
-        raise InputError("only interior vertices can be removed: a vertex on the hull has no closed hole")
-    owner, corners, hopeful = (np.concatenate(parts) for parts in list(zip(*holes))[:3])
+    owner, corners, hopeful = joined_parts(
+        hole_choices, thread_parts(len(vertices), MIN_STAR_TRIANGLES_PER_THREAD, lambda: chosen_degree**2)
+    )
     return (vertices, starts, owner, corners, hopeful), ranked
 
 

@@ -26,7 +26,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..batching import batch_bounds, in_parts, thread_parts
+from ..batching import batch_bounds, joined_parts, thread_parts
 from ..compiled import flags, lightest_part, twin
 from .scan import doubled_areas, planes, segment_max, triangle_cells
 from .triangulation import first_claims
@@ -364,7 +364,7 @@ class StarFit:
 
 def in_star_parts(compute, vertices, owner, *pair_arrays):
     """``compute(vertices, owner, *pair_arrays)`` over parts of whole stars, on threads at once
-    (:func:`..batching.in_parts`): each part gets a run of ``vertices``, the pairs of its stars
+    (:func:`..batching.joined_parts`): each part gets a run of ``vertices``, the pairs of its stars
     (``owner`` sorted, made relative to the run) and their entries of each of ``pair_arrays``.
     ``compute`` returns a tuple of arrays, each per star or per pair; those of the parts are
     concatenated.  A star's work is taken to be its number of pairs."""
@@ -378,7 +378,7 @@ def in_star_parts(compute, vertices, owner, *pair_arrays):
         start, stop = np.searchsorted(owner, [first, last])
         return compute(vertices[first:last], owner[start:stop] - first, *(a[start:stop] for a in pair_arrays))
 
-    return tuple(np.concatenate(results) for results in zip(*in_parts(part, bounds)))
+    return joined_parts(part, bounds)
 
 
 def _plane_at(plane, pair, col, row):

@@ -8,7 +8,7 @@ the scans of the triangles it makes.  Its candidate search has a compiled twin,
 
 import numpy as np
 
-from ..batching import in_parts, thread_parts
+from ..batching import joined_parts, thread_parts
 from ..compiled import lightest_part, twin
 from .scan import planes
 from .triangulation import orientation
@@ -68,11 +68,10 @@ def _flip_candidates(refiner, near):
     (a test at two cells that rejects most candidates before their quadrilaterals are scanned).
     Returns ``triangles, slots, across`` and the corners ``a, b, c, d`` of each: the edge
     ``a -> b`` of ``(a, b, c)`` becomes ``c - d``.  Parts of ``near`` run on threads at once."""
-    parts = in_parts(
+    return joined_parts(
         lambda start, stop: _candidates_of(refiner, near[start:stop]),
         thread_parts(len(near), lightest_part(MIN_TRIANGLES_PER_THREAD)),
     )
-    return tuple(np.concatenate(values) for values in zip(*parts))
 
 
 def _candidates_of(refiner, near):

@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 from dem_simplifier.core import batching
-from dem_simplifier.core.batching import batch_bounds, in_parts, ranks_in_runs, thread_parts
+from dem_simplifier.core.batching import batch_bounds, in_parts, joined_parts, ranks_in_runs, thread_parts
 
 
 @pytest.fixture
@@ -77,6 +77,19 @@ def test_parts_run_on_threads_at_once_and_come_back_in_order(four_threads):
     results = in_parts(part, np.array([0, 3, 5, 9, 12]))
     assert [(start, stop) for start, stop, _ in results] == [(0, 3), (3, 5), (5, 9), (9, 12)]
     assert len({name for _, _, name in results}) == 4
+
+
+def test_joined_parts_concatenate_each_array_of_the_parts_in_order(four_threads):
+    values = np.arange(100)
+
+    def halves(start, stop):
+        return values[start:stop], -values[start:stop]
+
+    bounds = np.array([0, 10, 11, 60, 100])
+    evens, odds = joined_parts(halves, bounds)
+    assert evens.tolist() == values.tolist() and odds.tolist() == (-values).tolist()
+    one_part = joined_parts(halves, np.array([0, 100]))
+    assert one_part[0].base is values  # the one part's arrays as they are
 
 
 def test_a_held_back_thread_delays_its_own_part_only(four_threads):

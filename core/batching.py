@@ -4,7 +4,8 @@ parts to run on threads at once.
 Parts run on threads only where their work releases the GIL: numba's loops (compiled ``nogil``)
 and numpy's.  Every part computes its own items' results, so the results do not depend on the
 number of threads.  ``DEM_SIMPLIFIER_THREADS`` sets the number (default: the cores this process
-may run on); the local tile workers share the cores among them (:func:`set_threads`).
+may run on); the local tile workers, and the tasks a Dask worker runs at once, share the cores among
+them (:func:`set_threads`).
 """
 
 import itertools

@@ -395,6 +395,23 @@ def _imported():
     return True
 
 
+_dask_threads_lock = threading.Lock()
+_dask_threads_shared = False
+
+
+def _share_worker_threads():
+    """Give each of the tasks a Dask worker runs at once its share of the threads (the parts of
+    every task would otherwise take every core), once per worker process, before its first task's
+    work starts."""
+    from distributed import get_worker
+
+    global _dask_threads_shared
+    with _dask_threads_lock:
+        if not _dask_threads_shared:
+            set_threads(max(threads() // get_worker().state.nthreads, 1))
+            _dask_threads_shared = True
+
+
 def _dask_call(function, task, event):
     """Run one task on a Dask worker, with the run's cancel event checked now and then."""
     from distributed import Event
@@ -402,6 +419,7 @@ def _dask_call(function, task, event):
 
     if gdal.GetCacheMax() > GDAL_CACHE_BYTES:
         gdal.SetCacheMax(GDAL_CACHE_BYTES)
+    _share_worker_threads()
     flag = Event(event)
     last, state = [0.0], [False]
 

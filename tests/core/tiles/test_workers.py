@@ -15,8 +15,8 @@ from terrain import fractal_terrain
 
 from dem_simplifier.core.errors import Cancelled
 from dem_simplifier.core.outputs import write_geotiff
-from dem_simplifier.core.tiles import simplify_raster
-from dem_simplifier.core.tiles.workers import ProcessWorkers, terminate_as_cancel
+from dem_simplifier.core.tiles import simplify_raster, workers
+from dem_simplifier.core.tiles.workers import DaskWorkers, ProcessWorkers, terminate_as_cancel
 
 GEOTRANSFORM = (500000.0, 10.0, 0.0, 4200000.0, 0.0, -10.0)
 
@@ -145,3 +145,15 @@ def test_the_workers_share_the_threads(monkeypatch, count):
         )
     finally:
         pool.close()
+
+
+def test_the_tasks_a_dask_worker_runs_at_once_share_its_threads(monkeypatch):
+    distributed = pytest.importorskip("distributed", reason="dask.distributed is not installed")
+    monkeypatch.setattr("dem_simplifier.core.batching.THREADS", 4)
+    monkeypatch.setattr(workers, "_dask_threads_shared", False)
+    with (
+        distributed.LocalCluster(n_workers=1, threads_per_worker=2, processes=False, dashboard_address=None) as cluster,
+        distributed.Client(cluster) as client,
+    ):
+        shares = [result for _, result in DaskWorkers(client).map(worker_threads, [0] * 4, ["a", "b", "c", "d"])]
+    assert shares == [2] * 4

@@ -41,34 +41,47 @@ def slope_aspect(vertices, triangles, geographic=False):
         Slope from horizontal; aspect is the downslope azimuth clockwise from north in
         ``[0, 360)``, NaN on flat triangles.
     """
-    dtype = np.result_type(np.asarray(vertices).dtype, np.float16)
+    vertices = np.asarray(vertices)
+    dtype = np.result_type(vertices.dtype, np.float16)
     slope, aspect = np.empty(len(triangles), dtype), np.empty(len(triangles), dtype)
+    # Coordinates and corners as contiguous columns: gathers by ``take`` from them cost a third
+    # of ``vertices[triangles]``'s, and each component of the normal is then one pass.
+    x, y, z = (np.ascontiguousarray(vertices[:, k]) for k in range(3))
 
     def batches(first, last):
         for start in range(first, last, TRIANGLES_PER_BATCH):
             part = slice(start, min(start + TRIANGLES_PER_BATCH, last))
-            slope[part], aspect[part] = _slope_aspect(vertices, triangles[part], geographic)
+            corners = [np.ascontiguousarray(triangles[part, k]) for k in range(3)]
+            slope[part], aspect[part] = _slope_aspect(x, y, z, corners, geographic)
 
     # Batches on threads at once: numpy's loops release the GIL.
     in_parts(batches, thread_parts(len(triangles), TRIANGLES_PER_BATCH))
     return slope, aspect
 
 
-def _slope_aspect(vertices, triangles, geographic):
-    """:func:`slope_aspect` of one batch of triangles."""
-    p = vertices[triangles]
-    u = p[:, 1] - p[:, 0]
-    v = p[:, 2] - p[:, 0]
+def _slope_aspect(x, y, z, corners, geographic):
+    """:func:`slope_aspect` of one batch of triangles, with corners ``a, b, c`` (arrays of
+    vertex ids) of the vertices at ``x, y, z``."""
+    a, b, c = corners
+
+    def edges(values):
+        first = values.take(a)
+        return values.take(b) - first, values.take(c) - first
+
+    (ux, vx), (uy, vy), (uz, vz) = edges(x), edges(y), edges(z)
     if geographic:
-        scale = np.column_stack([degree_lengths(p[:, :, 1].mean(axis=1)), np.ones(len(p))])
-        u, v = u * scale, v * scale
-    normal = np.cross(u, v)
-    # Gradient of the plane n . (x, y, z) = d: dz/dx = -nx/nz, dz/dy = -ny/nz.  A triangle with no
-    # area in plan (nz = 0, a sliver of the exact partition) is vertical, facing along (nx, ny).
-    vertical = normal[:, 2] == 0
-    nz = np.where(vertical, 1.0, normal[:, 2])
-    gx = -normal[:, 0] / nz
-    gy = -normal[:, 1] / nz
+        metres_x, metres_y = degree_lengths((y.take(a) + y.take(b) + y.take(c)) / 3.0).T
+        ux, vx, uy, vy = ux * metres_x, vx * metres_x, uy * metres_y, vy * metres_y
+    # The normal u x v.  Gradient of the plane n . (x, y, z) = d: dz/dx = -nx/nz, dz/dy = -ny/nz.
+    # A triangle with no area in plan (nz = 0, a sliver of the exact partition) is vertical,
+    # facing along (nx, ny).
+    gx = uz * vy - uy * vz
+    gy = ux * vz - uz * vx
+    nz = ux * vy - uy * vx
+    vertical = nz == 0
+    nz[vertical] = 1.0
+    gx /= nz
+    gy /= nz
     slope = np.degrees(np.arctan(np.hypot(gx, gy)))
     slope[vertical] = 90.0
     aspect = np.degrees(np.arctan2(-gx, -gy)) % 360.0

@@ -15,7 +15,7 @@ from ..batching import joined_parts, ranks_in_runs, thread_parts
 from ..errors import InputError, check_cancelled
 from .fit import independent_stars, stars
 from .scan import planes, repeated_ids
-from .triangulation import orientation
+from .triangulation import HULL_VERTEX, orientation
 
 # Decimation stops after this many rounds, or once a round removes under this share of the vertices.
 MAX_DECIMATION_ROUNDS = 20
@@ -219,7 +219,7 @@ def _compiled_round_choice(compiled, refiner, tried, in_link_range, star_load, a
             refiner.threshold,
         )
         if status:
-            raise InputError("only interior vertices can be removed: a vertex on the hull has no closed hole")
+            raise InputError(HULL_VERTEX)
         return choices
 
     # A hole's options cost about the square of its degree.

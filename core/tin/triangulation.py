@@ -52,6 +52,9 @@ def _in_circle_sign(adx, ady, bdx, bdy, cdx, cdy):
     return np.sign(det).astype(np.int64)
 
 
+# Why vertices cannot be removed.
+HULL_VERTEX = "only interior vertices can be removed: a vertex on the hull has no closed hole"
+OVERLAPPING_STARS = "vertices removed together must not be neighbours: their stars overlap"
 # The slot after and before each slot of a triangle (lookups: cheaper than ``% 3``).
 _NEXT_SLOT = np.array([1, 2, 0])
 _PREV_SLOT = np.array([2, 0, 1])
@@ -598,11 +601,11 @@ class LatticeTriangulation:
                 self.cols, self.rows, self.vertices, vertices, starts
             )
             if not interior:
-                raise InputError("only interior vertices can be removed: a vertex on the hull has no closed hole")
+                raise InputError(HULL_VERTEX)
             return new_owner, new_corners
         owner, triangle, corner, interior = self.star_cycles(vertices, starts)
         if not interior.all():
-            raise InputError("only interior vertices can be removed: a vertex on the hull has no closed hole")
+            raise InputError(HULL_VERTEX)
         # The link vertex after v in each star triangle, in counter-clockwise order.
         link = self._vertices[triangle, (corner + 1) % 3]
         degree = np.bincount(owner, minlength=len(vertices))
@@ -651,9 +654,9 @@ class LatticeTriangulation:
             return self._compiled_remove(vertices, starts, holes)
         owner, triangle, corner, interior = self.star_cycles(vertices, starts)
         if not interior.all():
-            raise InputError("only interior vertices can be removed: a vertex on the hull has no closed hole")
+            raise InputError(HULL_VERTEX)
         if np.unique(triangle).size < triangle.size:
-            raise InputError("vertices removed together must not be neighbours: their stars overlap")
+            raise InputError(OVERLAPPING_STARS)
         new_owner, corners = self.hole_triangulations(vertices, starts) if holes is None else holes
         degree = np.bincount(owner, minlength=len(vertices))
         first = np.cumsum(degree) - degree
@@ -719,9 +722,9 @@ class LatticeTriangulation:
             np.ascontiguousarray(corners, np.int64),
         )
         if status == 1:
-            raise InputError("only interior vertices can be removed: a vertex on the hull has no closed hole")
+            raise InputError(HULL_VERTEX)
         if status == 2:
-            raise InputError("vertices removed together must not be neighbours: their stars overlap")
+            raise InputError(OVERLAPPING_STARS)
         self._n_triangles -= 2 * len(vertices)
         return changed, moved_from, moved_to
 

@@ -18,10 +18,15 @@ from ..compiled import flags, lightest_part, twin
 from ..errors import check_cancelled
 from .scan import doubled_areas, planes, repeated_ids, row_spans, segment_max, tiny_cells
 
-# Cells scanned per vectorized batch (scan buffers of about 60 bytes per cell), and triangles
-# per scan (run buffers of about 500 bytes per triangle).
+# Cells scored cell by cell per vectorized batch (scan buffers of about 60 bytes per cell), and
+# triangles per scan (run buffers of about 500 bytes per triangle).
 MAX_CELLS_PER_CHUNK = 1 << 17
 MAX_TRIANGLES_PER_SCAN = 1 << 16
+# Runs scored position by position at once (buffers of about 60 bytes per run), and the least
+# number of runs worth a step of their own (fewer are scored cell by cell: a step costs some
+# microseconds whatever its size).
+MAX_RUNS_PER_CHUNK = 1 << 17
+MIN_RUNS_PER_POSITION = 1 << 11
 # Triangles of the lightest part of a scan run on a thread of its own (the refinement's scans
 # visit some tens of cells per triangle: large triangles go to sparse lattices first).
 MIN_TRIANGLES_PER_THREAD = 1 << 9
@@ -114,30 +119,100 @@ class _Runs:
     def __init__(self, first, length, base, slope):
         self.first, self.length, self.base, self.slope = first, length, base, slope
 
-    def keys(self, select, lattice, preference):
-        """Keys of the cells of runs ``select`` (a slice or index array), their flat lattice ids,
-        the run starts, and which cells are coverable (None when the whole grid is)."""
-        length = self.length[select]
+    def maxima(self, start, stop, lattice, preference, is_cancelled=None):
+        """The largest key of each of the runs ``start..stop`` and their counts of coverable cells
+        (None when the whole grid is).
+
+        Cells are scored position by position along the runs while many runs are that long: the
+        ``k``-th cells of the runs longer than ``k`` at once, in arrays of runs that stay in cache
+        and need no gathers by run (0.85x the time of scoring every cell by cell, on the scans of
+        a 4097² DEM at 1 % and of a 600² one at 0.2 %).  The ends of the longest runs are scored
+        cell by cell (:meth:`cellwise`)."""
+        count = stop - start
+        if count < MIN_RUNS_PER_POSITION:
+            return self.cellwise(np.arange(start, stop), lattice, preference, is_cancelled)
+        length = self.length[start:stop]
+        # Longest first, so that the runs longer than k are a prefix (a counting sort; runs past
+        # 65535 cells tie, and only the cell by cell scoring reaches their ends).
+        order = np.argsort((65535 - np.minimum(length, 65535)).astype(np.uint16), kind="stable")
+        first, base, slope = (values[start:stop].take(order, axis=0) for values in (self.first, self.base, self.slope))
+        longer = count - np.cumsum(np.bincount(length))  # runs longer than k, by k
+        best = np.full(count, -np.inf)
+        covered = None if lattice.coverable is None else np.zeros(count, dtype=np.int64)
+        k = 0
+        while longer[k] >= MIN_RUNS_PER_POSITION:
+            check_cancelled(is_cancelled)
+            n = longer[k]
+            cell = first[:n] + k
+            key, inside = _usable_keys(_raw_keys(base[:n], slope[:n], k, lattice, cell), cell, lattice, preference)
+            np.maximum(best[:n], key, out=best[:n])
+            if covered is not None:
+                covered[:n] += inside
+            k += 1
+        n = longer[k]
+        if n:
+            rest, rest_covered = self.cellwise(start + order[:n], lattice, preference, is_cancelled, skip=k)
+            np.maximum(best[:n], rest, out=best[:n])
+            if covered is not None:
+                covered[:n] += rest_covered
+        return _unsorted(order, best), None if covered is None else _unsorted(order, covered)
+
+    def cellwise(self, select, lattice, preference, is_cancelled=None, skip=0):
+        """:meth:`maxima` of runs ``select`` (an index array) but their first ``skip`` cells,
+        scored cell by cell in batches of ``MAX_CELLS_PER_CHUNK``; ``is_cancelled`` is polled
+        between them."""
+        best = np.empty(len(select))
+        covered = None if lattice.coverable is None else np.empty(len(select), dtype=np.int64)
+        bounds = batch_bounds(self.length[select] - skip, MAX_CELLS_PER_CHUNK)
+        for start, stop in zip(bounds[:-1], bounds[1:]):
+            check_cancelled(is_cancelled)
+            key, _, starts, inside = self.keys(select[start:stop], lattice, preference, skip)
+            best[start:stop] = np.maximum.reduceat(key, starts)
+            if covered is not None:
+                covered[start:stop] = np.add.reduceat(inside, starts, dtype=np.int64)
+        return best, covered
+
+    def keys(self, select, lattice, preference, skip=0):
+        """Keys of the cells of runs ``select`` (an index array) but their first ``skip``, their
+        flat lattice ids, the run starts, and which cells are coverable (None when the whole
+        grid is)."""
+        length = self.length[select] - skip if skip else self.length[select]
         starts = np.cumsum(length) - length
         # Each cell's run, then gathers by it (``take``: faster than indexing): cheaper than
         # repeating every per-run array.
         run = repeated_ids(length)
         position = np.arange(len(run))
         k = position - starts.take(run)
-        first, base, slope = self.first[select], self.base[select], self.slope[select]
-        cell = (first - starts).take(run)
+        if skip:
+            k += skip
+        cell = (self.first[select] - starts).take(run)
         cell += position
-        if base.ndim == 2:
-            key = np.min([base[:, j].take(run) + slope[:, j].take(run) * k for j in range(3)], axis=0)
-        else:
-            # In place: a temporary of a chunk's size costs about as much as the arithmetic.
-            key = slope.take(run)
-            key *= k
-            key += base.take(run)
-            key -= _at(lattice.z, cell)
-            np.abs(key, out=key)
-        key, inside = _usable_keys(key, cell, lattice, preference)
+        if skip:
+            cell += skip
+        raw = _raw_keys(self.base[select].take(run, axis=0), self.slope[select].take(run, axis=0), k, lattice, cell)
+        key, inside = _usable_keys(raw, cell, lattice, preference)
         return key, cell, starts, inside
+
+
+def _unsorted(order, values):
+    """``values`` given in ``order`` put back in the original order."""
+    out = np.empty_like(values)
+    out[order] = values
+    return out
+
+
+def _raw_keys(base, slope, k, lattice, cell):
+    """Keys of cells ``cell`` (flat lattice ids) at position ``k`` of their runs, whose planes
+    (or barycentric weights) are ``base`` and ``slope`` (:class:`_Runs`), before
+    :func:`_usable_keys`."""
+    if base.ndim == 2:
+        return np.min([base[:, j] + slope[:, j] * k for j in range(3)], axis=0)
+    # In place: a temporary of the cells' size costs about as much as the arithmetic.
+    key = slope * k
+    key += base
+    key -= _at(lattice.z, cell)
+    np.abs(key, out=key)
+    return key
 
 
 def _at(values, cell):
@@ -253,13 +328,11 @@ def _scan_runs(lattice, cols, rows, vertex_z, triangles, preference, is_cancelle
         )
     run_key = np.empty(len(row))
     run_coverable = runs.length.copy()
-    bounds = batch_bounds(runs.length, MAX_CELLS_PER_CHUNK)
-    for start, stop in zip(bounds[:-1], bounds[1:]):
-        check_cancelled(is_cancelled)
-        key, _, starts, inside = runs.keys(slice(start, stop), lattice, preference)
-        run_key[start:stop] = np.maximum.reduceat(key, starts)
-        if inside is not None:
-            run_coverable[start:stop] = np.add.reduceat(inside, starts, dtype=np.int64)
+    for start in range(0, len(row), MAX_RUNS_PER_CHUNK):
+        stop = min(start + MAX_RUNS_PER_CHUNK, len(row))
+        run_key[start:stop], covered = runs.maxima(start, stop, lattice, preference, is_cancelled)
+        if covered is not None:
+            run_coverable[start:stop] = covered
     triangle_starts = np.flatnonzero(np.diff(triangle, prepend=-1))
     key, best_run = segment_max(run_key, triangle_starts)
     # The worst cell of each triangle lies in its best run: score those runs again for the argmax.

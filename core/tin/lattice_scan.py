@@ -18,14 +18,16 @@ from ..compiled import flags, lightest_part, twin
 from ..errors import check_cancelled
 from .scan import doubled_areas, planes, repeated_ids, row_spans, segment_max, tiny_cells
 
-# Cells scored cell by cell per vectorized batch (scan buffers of about 60 bytes per cell), and
-# triangles per scan (run buffers of about 500 bytes per triangle).
+# Cells scored cell by cell per vectorized batch (scan buffers of about 60 bytes per cell).
 MAX_CELLS_PER_CHUNK = 1 << 17
+# Triangles per call of the compiled scan, and row runs per batch of numpy's (run buffers of
+# about 250 bytes per run): numpy's arrays then stay small enough to be reused by the allocator
+# rather than mapped afresh and faulted in page by page (the numpy scans of fractal4097 at 0.2 %
+# took 0.73x the time of batches of 65536 triangles).
 MAX_TRIANGLES_PER_SCAN = 1 << 16
-# Runs scored position by position at once (buffers of about 60 bytes per run), and the least
-# number of runs worth a step of their own (fewer are scored cell by cell: a step costs some
-# microseconds whatever its size).
-MAX_RUNS_PER_CHUNK = 1 << 17
+MAX_RUNS_PER_SCAN = 1 << 15
+# The least number of runs worth a step of their own when runs are scored position by position
+# (fewer are scored cell by cell: a step costs some microseconds whatever its size).
 MIN_RUNS_PER_POSITION = 1 << 11
 # Triangles of the lightest part of a scan run on a thread of its own (the refinement's scans
 # visit some tens of cells per triangle: large triangles go to sparse lattices first).
@@ -245,7 +247,8 @@ def _usable_keys(key, cell, lattice, preference):
 
 def scan_triangles(lattice, cols, rows, vertex_z, corners, preference=None, is_cancelled=None):
     """Scan the triangles ``corners`` (vertex ids, m x 3) over the cells of ``lattice``, in
-    batches of ``MAX_TRIANGLES_PER_SCAN``; a :class:`TriangleScan` of them.
+    batches of ``MAX_TRIANGLES_PER_SCAN`` (compiled) or of ``MAX_RUNS_PER_SCAN`` row runs
+    (numpy); a :class:`TriangleScan` of them.
 
     The key of a cell is its vertical distance to the triangle's plane, -1 for nodata cells.  With
     ``preference = (eligible, taken, bonus)`` the key is ``depth + bonus`` on eligible cells that
@@ -259,10 +262,19 @@ def scan_triangles(lattice, cols, rows, vertex_z, corners, preference=None, is_c
     """
     fit = TriangleScan.empty(len(corners))
 
+    if _compiled() is not None and preference is None:
+        heights = None
+    else:  # the rows each triangle spans, at most its runs
+        corner_rows = rows.take(corners)
+        heights = (corner_rows.max(axis=1) - corner_rows.min(axis=1)) // lattice.stride + 1
+
     def scan_part(first, last):
-        # Batches of triangles bound the run arrays of a scan.
-        for start in range(first, last, MAX_TRIANGLES_PER_SCAN):
-            part = slice(start, min(start + MAX_TRIANGLES_PER_SCAN, last))
+        if heights is None:
+            bounds = np.append(np.arange(first, last, MAX_TRIANGLES_PER_SCAN), last)
+        else:
+            bounds = first + batch_bounds(heights[first:last], MAX_RUNS_PER_SCAN)
+        for start, stop in zip(bounds[:-1], bounds[1:]):
+            part = slice(start, stop)
             fit.put(part, _scan(lattice, cols, rows, vertex_z, corners[part], preference, is_cancelled))
 
     in_parts(scan_part, thread_parts(len(corners), lightest_part(MIN_TRIANGLES_PER_THREAD)))
@@ -328,8 +340,9 @@ def _scan_runs(lattice, cols, rows, vertex_z, triangles, preference, is_cancelle
         )
     run_key = np.empty(len(row))
     run_coverable = runs.length.copy()
-    for start in range(0, len(row), MAX_RUNS_PER_CHUNK):
-        stop = min(start + MAX_RUNS_PER_CHUNK, len(row))
+    # In chunks of runs: a batch of one tall triangle may hold more.
+    for start in range(0, len(row), MAX_RUNS_PER_SCAN):
+        stop = min(start + MAX_RUNS_PER_SCAN, len(row))
         run_key[start:stop], covered = runs.maxima(start, stop, lattice, preference, is_cancelled)
         if covered is not None:
             run_coverable[start:stop] = covered

@@ -49,13 +49,13 @@ def test_runs_scored_position_by_position_score_as_cell_by_cell(monkeypatch, str
 
     def scan(min_runs, max_runs, max_cells):
         monkeypatch.setattr(lattice_scan, "MIN_RUNS_PER_POSITION", min_runs)
-        monkeypatch.setattr(lattice_scan, "MAX_RUNS_PER_CHUNK", max_runs)
+        monkeypatch.setattr(lattice_scan, "MAX_RUNS_PER_SCAN", max_runs)
         monkeypatch.setattr(lattice_scan, "MAX_CELLS_PER_CHUNK", max_cells)
         return scan_triangles(lattice, cols, rows, vertex_z, triangles, preference)
 
-    expected = scan(10**9, 1 << 17, 1 << 17)  # every cell by cell
-    # Position by position with ends cell by cell, in chunks and batches of every size.
-    for min_runs, max_runs, max_cells in ((1, 1 << 17, 1 << 17), (2, 7, 5), (16, 40, 1)):
+    expected = scan(10**9, 1 << 15, 1 << 17)  # every cell by cell
+    # Position by position with ends cell by cell, in scans, chunks and batches of every size.
+    for min_runs, max_runs, max_cells in ((1, 1 << 15, 1 << 17), (2, 7, 5), (16, 40, 1)):
         actual = scan(min_runs, max_runs, max_cells)
         for name in ("key", "cell", "n_coverable", "n_cells"):
             np.testing.assert_array_equal(getattr(actual, name), getattr(expected, name), err_msg=name)

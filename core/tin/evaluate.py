@@ -18,9 +18,13 @@ from ..compiled import flags, lightest_part, use_compiled
 from ..errors import check_cancelled
 from .scan import repeated_ids
 
-# Cells tested per vectorized batch, and triangles whose row crossings are found at once.
+# Cells tested per vectorized batch; triangles per call of the compiled loop, and rows they span
+# per batch of numpy's row crossings: numpy's arrays then stay small enough to be reused by the
+# allocator rather than mapped and faulted in afresh (0.6x the time of batches of 65536
+# triangles on fractal4097 at 1 %).
 MAX_CELLS_PER_BATCH = 1 << 18
 MAX_TRIANGLES_PER_BATCH = 1 << 16
+MAX_ROWS_PER_BATCH = 1 << 15
 # Triangles of the lightest part of the evaluation run on a thread of its own.
 MIN_TRIANGLES_PER_THREAD = 1 << 13
 # Slack, in cells, that keeps centres on an edge inside both triangles sharing it.
@@ -121,11 +125,17 @@ def evaluate_tin(z, valid, vertex_cols, vertex_rows, vertex_z, triangles, is_can
         from .compiled_evaluate import measure_triangles
 
         valid_flags = flags(None if nodata is None else valid, ndim=2)
+    else:  # the rows each triangle spans, in the order of the batches
+        heights = np.ptp(y.take(triangles[order]), axis=1) + 1
 
     def measure(first, last):
         # Parts write the rows of their own triangles; the cell flags are only ever set to True.
-        for group in range(first, last, MAX_TRIANGLES_PER_BATCH):
-            part = order[group : min(group + MAX_TRIANGLES_PER_BATCH, last)]
+        if compiled:
+            bounds = np.append(np.arange(first, last, MAX_TRIANGLES_PER_BATCH), last)
+        else:
+            bounds = first + batch_bounds(heights[first:last], MAX_ROWS_PER_BATCH)
+        for start, stop in zip(bounds[:-1], bounds[1:]):
+            part = order[start:stop]
             corners = triangles[part]
             if compiled:
                 check_cancelled(is_cancelled)

@@ -1,3 +1,5 @@
+import dataclasses
+
 import numpy as np
 import pytest
 
@@ -129,3 +131,29 @@ def test_coverage_counts_are_those_of_masks_of_the_grid(monkeypatch, compiled, w
     not_coverable = np.count_nonzero(inside & ~valid & ~(valid if coverable is None else coverable))
     assert result.n_not_coverable == not_coverable > 0
     assert 0 < result.n_nodata_inside
+
+
+def test_the_evaluation_does_not_depend_on_its_batches(monkeypatch):
+    from scipy.spatial import Delaunay
+
+    from dem_simplifier.core import compiled as loops
+    from dem_simplifier.core.tin import evaluate
+    from dem_simplifier.core.tin.scan import doubled_areas
+
+    monkeypatch.setattr(loops, "enabled", False)
+    rng = np.random.default_rng(7)
+    z = rng.normal(size=(41, 53))
+    valid = rng.random(z.shape) < 0.9
+    cols, rows = rng.integers(0, 53, 120), rng.integers(0, 41, 120)
+    triangles = Delaunay(np.column_stack([cols, rows]).astype(float), qhull_options="QJ").simplices
+    triangles = triangles[doubled_areas(cols, rows, triangles) != 0]
+
+    def evaluated(max_rows):
+        monkeypatch.setattr(evaluate, "MAX_ROWS_PER_BATCH", max_rows)
+        return evaluate_tin(z, valid, cols, rows, z[rows, cols] + 0.1, triangles)
+
+    expected = evaluated(1 << 15)
+    for max_rows in (1, 7, 60):  # a batch per triangle, and batches of a few
+        actual = evaluated(max_rows)
+        for name in (field.name for field in dataclasses.fields(expected)):
+            np.testing.assert_array_equal(getattr(actual, name), getattr(expected, name), err_msg=name)

@@ -15,7 +15,7 @@ import numpy as np
 
 from ..compiled import jit
 from .compiled_scan import plane
-from .compiled_triangulation import _clip_ears, orientation
+from .compiled_triangulation import _clip_ears, _orientation_of, orientation
 
 # The plane :func:`.compiled_scan.plane` computes through a triangle's corners, from any of their
 # orders, is within 24 ulps of ``H + 2 Dh (Uy X + Ux Y) / W`` of the exact plane at a point of
@@ -35,18 +35,19 @@ def _far(z, valid, cell, low, high, threshold):
 
 
 @jit
-def _outside_link_range(z, valid, ncols, cols, rows, vertex_z, vertex, keys, worst, link, eps):
+def _outside_link_range(z, valid, ncols, cols, rows, vertex_z, vertex, keys, worst, link, first, stop, eps):
     """:func:`.decimation._outside_link_range` of one ``vertex`` whose star triangles have the
-    scan keys ``keys`` and worst cells ``worst`` and whose link vertices are ``link`` (each
-    once: the star is closed): whether its own valid cell or the worst valid cell of a star
-    triangle is farther than ``eps`` (ε) outside the link vertices' range of elevations."""
+    scan keys ``keys[first:stop]`` and worst cells ``worst[first:stop]`` and whose link
+    vertices are ``link[first:stop]`` (each once: the star is closed): whether its own valid
+    cell or the worst valid cell of a star triangle is farther than ``eps`` (ε) outside the link
+    vertices' range of elevations."""
     high, low = -np.inf, np.inf
-    for w in link:
-        high = max(high, vertex_z[w])
-        low = min(low, vertex_z[w])
+    for q in range(first, stop):
+        high = max(high, vertex_z[link[q]])
+        low = min(low, vertex_z[link[q]])
     if _far(z, valid, rows[vertex] * ncols + cols[vertex], low, high, eps):
         return True
-    for q in range(keys.size):
+    for q in range(first, stop):
         if keys[q] >= 0 and _far(z, valid, worst[q], low, high, eps):
             return True
     return False
@@ -72,54 +73,16 @@ def _beyond_tolerance(weight_a, weight_b, weight_c, ha, hb, hc, h, threshold, la
 
 
 @jit
-def _spoils_hole(z, ncols, cols, rows, vertex_z, new_corners, size, cell, threshold):
-    """Whether a triangle of ``new_corners[:size]`` (a triangulation of a hole) that holds
-    ``cell`` (inside or on it) is farther than ``threshold`` from it, its plane evaluated only
-    where :func:`_beyond_tolerance` leaves it to rounding.  A cell strictly inside a triangle is
-    in no other one, so the search stops there."""
-    x, y = cell % ncols, cell // ncols
-    h = z[cell]
-    for q in range(size):
-        a, b, c = new_corners[q, 0], new_corners[q, 1], new_corners[q, 2]
-        ab = orientation(cols, rows, a, b, x, y)
-        if ab < 0:
-            continue
-        bc = orientation(cols, rows, b, c, x, y)
-        if bc < 0:
-            continue
-        ca = orientation(cols, rows, c, a, x, y)
-        if ca < 0:
-            continue
-        ha, hb, hc = vertex_z[a], vertex_z[b], vertex_z[c]
-        xa, xb, xc, ya, yb, yc = cols[a], cols[b], cols[c], rows[a], rows[b], rows[c]
-        largest = max(abs(ha), abs(hb), abs(hc)) + abs(h) + threshold
-        reach_x = float(max(abs(x), abs(xa), abs(xb), abs(xc)))
-        reach_y = float(max(abs(y), abs(ya), abs(yb), abs(yc)))
-        spans = (max(ya, yb, yc) - min(ya, yb, yc)) * reach_x + (max(xa, xb, xc) - min(xa, xb, xc)) * reach_y
-        side = _beyond_tolerance(
-            bc, ca, ab, ha, hb, hc, h, threshold, largest, 2.0 * (max(ha, hb, hc) - min(ha, hb, hc)) * spans
-        )
-        if side == 0:
-            pa, pb, pc = plane(cols, rows, a, b, c, ha, hb, hc)
-            side = 1 if abs(pa * x + pb * y + pc - h) > threshold else -1
-        if side > 0:
-            return True
-        if ab > 0 and bc > 0 and ca > 0:
-            return False
-    return False
-
-
-@jit
-def _test_cells(valid, ncols, cols, rows, vertex, keys, worst, cells):
+def _test_cells(valid, ncols, cols, rows, vertex, keys, worst, first, stop, cells):
     """Into ``cells``: the valid cells a hole of ``vertex`` is tested at, its own and the worst
-    cell of each of its old star triangles (their scan keys ``keys`` and worst cells ``worst``);
-    returns how many."""
+    cell of each of its old star triangles (their scan keys ``keys[first:stop]`` and worst
+    cells ``worst[first:stop]``); returns how many."""
     n = 0
     own = rows[vertex] * ncols + cols[vertex]
     if valid.size == 0 or valid[own]:
         cells[n] = own
         n += 1
-    for q in range(keys.size):
+    for q in range(first, stop):
         if keys[q] >= 0 and (valid.size == 0 or valid[worst[q]]):
             cells[n] = worst[q]
             n += 1
@@ -129,12 +92,44 @@ def _test_cells(valid, ncols, cols, rows, vertex, keys, worst, cells):
 @jit
 def _failing_cell(z, ncols, cols, rows, vertex_z, corners, size, cells, n_cells, first, threshold):
     """The index in ``cells[:n_cells]`` of a cell at which the hole triangles ``corners[:size]``
-    are farther than ``threshold``, ``cells[first]`` tried first (the one that ruled out the
-    previous option usually rules out this one too), or -1 when there is none."""
+    (a triangulation of a hole) are farther than ``threshold``, ``cells[first]`` tried first
+    (the one that ruled out the previous option usually rules out this one too), or -1 when
+    there is none.  A cell fails when a triangle that holds it (inside or on it) is farther than
+    ``threshold`` from it, its plane evaluated only where :func:`_beyond_tolerance` leaves it to
+    rounding; a cell strictly inside a triangle is in no other one.  One loop with no calls
+    that take arrays: each such call costs two reference counts per array."""
     for k in range(n_cells):
         i = (first + k) % n_cells
-        if _spoils_hole(z, ncols, cols, rows, vertex_z, corners, size, cells[i], threshold):
-            return i
+        cell = cells[i]
+        x, y = cell % ncols, cell // ncols
+        h = z[cell]
+        for q in range(size):
+            a, b, c = corners[q, 0], corners[q, 1], corners[q, 2]
+            xa, xb, xc, ya, yb, yc = cols[a], cols[b], cols[c], rows[a], rows[b], rows[c]
+            ab = _orientation_of(xa, ya, xb, yb, x, y)
+            if ab < 0:
+                continue
+            bc = _orientation_of(xb, yb, xc, yc, x, y)
+            if bc < 0:
+                continue
+            ca = _orientation_of(xc, yc, xa, ya, x, y)
+            if ca < 0:
+                continue
+            ha, hb, hc = vertex_z[a], vertex_z[b], vertex_z[c]
+            largest = max(abs(ha), abs(hb), abs(hc)) + abs(h) + threshold
+            reach_x = float(max(abs(x), abs(xa), abs(xb), abs(xc)))
+            reach_y = float(max(abs(y), abs(ya), abs(yb), abs(yc)))
+            spans = (max(ya, yb, yc) - min(ya, yb, yc)) * reach_x + (max(xa, xb, xc) - min(xa, xb, xc)) * reach_y
+            side = _beyond_tolerance(
+                bc, ca, ab, ha, hb, hc, h, threshold, largest, 2.0 * (max(ha, hb, hc) - min(ha, hb, hc)) * spans
+            )
+            if side == 0:
+                pa, pb, pc = plane(cols, rows, a, b, c, ha, hb, hc)
+                side = 1 if abs(pa * x + pb * y + pc - h) > threshold else -1
+            if side > 0:
+                return i
+            if ab > 0 and bc > 0 and ca > 0:
+                break
     return -1
 
 
@@ -228,18 +223,39 @@ def _fan(cols, rows, polygon, d, apex, corners):
 
 
 @jit
-def _hole_choice(z, valid, ncols, cols, rows, vertex_z, v, polygon, keys, worst, attempt, threshold, work):
+def _hole_choice(
+    z,
+    valid,
+    ncols,
+    cols,
+    rows,
+    vertex_z,
+    v,
+    polygon,
+    d,
+    keys,
+    worst,
+    first,
+    attempt,
+    threshold,
+    remaining,
+    ears,
+    option,
+    order,
+    length,
+    cells,
+):
     """The ``attempt``-th option of :func:`.decimation._hole_options` for the hole of ``v``
-    (link ``polygon`` from its start, old star triangles with scan keys ``keys`` and worst
-    cells ``worst``) that passes the cheap tests,
-    the options made and tested one after another until it is found: 0 when there is none, 1
-    for the ear clipping (in ``ears``), 2 for a fan (in ``option``)."""
-    remaining, ears, option, order, length, cells = work
-    d = polygon.size
+    (link ``polygon[:d]`` from its start, old star triangles with scan keys
+    ``keys[first:first + d]`` and worst cells ``worst[first:first + d]``) that passes the cheap
+    tests, the options made and tested one after another until it is found: 0 when there is
+    none, 1 for the ear clipping (in ``ears``), 2 for a fan (in ``option``); ``remaining``,
+    ``order``, ``length`` and ``cells`` are scratch.  Stars come as ranges of whole arrays, not
+    as slices, which would cost reference counts."""
     own = rows[v] * ncols + cols[v]
     if (valid.size == 0 or valid[own]) and _beyond_every_hole(z, ncols, cols, rows, vertex_z, v, polygon, d, threshold):
         return 0
-    n_cells = _test_cells(valid, ncols, cols, rows, v, keys, worst, cells)
+    n_cells = _test_cells(valid, ncols, cols, rows, v, keys, worst, first, first + d, cells)
     _clip_ears(cols, rows, polygon, d, remaining, ears, 0)
     passed = 0
     failing = _failing_cell(z, ncols, cols, rows, vertex_z, ears, d - 2, cells, n_cells, 0, threshold)
@@ -264,21 +280,21 @@ def _hole_choice(z, valid, ncols, cols, rows, vertex_z, v, polygon, keys, worst,
 
 
 @jit
-def _link_cycle(star, after, before, start, link):
-    """Into ``link``: the link vertices of a star (``star`` triangles with the corners ``after``
-    and ``before`` the vertex in each) counter-clockwise from triangle ``start``, as
-    :func:`.compiled_triangulation._links` orders them; False when the star is not closed."""
-    d = star.size
-    current = 0
+def _link_cycle(star, after, before, first, stop, start, link):
+    """Into ``link``: the link vertices of a star (``star[first:stop]`` triangles with the
+    corners ``after`` and ``before`` the vertex in each) counter-clockwise from triangle
+    ``start``, as :func:`.compiled_triangulation._links` orders them; False when the star is not
+    closed."""
+    current = first
     while star[current] != start:
         current += 1
-    for step in range(d):
+    for step in range(stop - first):
         link[step] = after[current]
         # Counter-clockwise, the next triangle has the edge into this one's corner before v.
-        following = 0
-        while following < d and after[following] != before[current]:
+        following = first
+        while following < stop and after[following] != before[current]:
             following += 1
-        if following == d:
+        if following == stop:
             return False
         current = following
     return True
@@ -389,19 +405,7 @@ def link_range_tests(
             n_stale += 1
             continue
         in_link_range[v] = True
-        if _outside_link_range(
-            z,
-            valid,
-            ncols,
-            cols,
-            rows,
-            vertex_z,
-            v,
-            keys[first:stop],
-            worst[first:stop],
-            after[first:stop],
-            threshold,
-        ):
+        if _outside_link_range(z, valid, ncols, cols, rows, vertex_z, v, keys, worst, after, first, stop, threshold):
             tried[v] = True
             continue
         load[v] = 0.0
@@ -485,22 +489,17 @@ def hole_choices(
     owner = np.empty(size, np.int64)
     new_corners = np.empty((size, 3), np.int64)
     hopeful = np.zeros(vertices.size, np.bool_)
-    link = np.empty(widest, np.int64)
-    work = (
-        np.empty(widest, np.int64),
-        np.empty((widest, 3), np.int64),
-        np.empty((widest, 3), np.int64),
-        np.empty(widest, np.int64),
-        np.empty(widest, np.int64),
-        np.empty(widest + 1, np.int64),
-    )
+    link, remaining = np.empty(widest, np.int64), np.empty(widest, np.int64)
+    order, length = np.empty(widest, np.int64), np.empty(widest, np.int64)
+    cells = np.empty(widest + 1, np.int64)
+    ears, option = np.empty((widest, 3), np.int64), np.empty((widest, 3), np.int64)
     at = 0
     for j in range(vertices.size):
         v = vertices[j]
         k = index[v]
         first, stop = offset[k], offset[k + 1]
         d = stop - first
-        if not _link_cycle(star[first:stop], after[first:stop], before[first:stop], starts[j], link):
+        if not _link_cycle(star, after, before, first, stop, starts[j], link):
             return owner[:0], new_corners[:0], hopeful, 2
         choice = _hole_choice(
             z,
@@ -510,16 +509,25 @@ def hole_choices(
             rows,
             vertex_z,
             v,
-            link[:d],
-            keys[first:stop],
-            worst[first:stop],
+            link,
+            d,
+            keys,
+            worst,
+            first,
             attempt[v],
             threshold,
-            work,
+            remaining,
+            ears,
+            option,
+            order,
+            length,
+            cells,
         )
         if choice:
             hopeful[j] = True
-            owner[at : at + d - 2] = first_chosen + j
-            new_corners[at : at + d - 2] = work[1][: d - 2] if choice == 1 else work[2][: d - 2]
-            at += d - 2
+            made = ears if choice == 1 else option
+            for q in range(d - 2):
+                owner[at] = first_chosen + j
+                new_corners[at, 0], new_corners[at, 1], new_corners[at, 2] = made[q, 0], made[q, 1], made[q, 2]
+                at += 1
     return owner[:at], new_corners[:at], hopeful, 0

@@ -107,9 +107,10 @@ def _by_row(xa, xb, xc, ya, yb, yc):
 
 
 @jit
-def row_spans(x0, y0, x1, y1, x2, y2, row_step, out):
+def row_spans(x0, y0, x1, y1, x2, y2, row_step, out, at=0):
     """:func:`.scan.row_spans` of one triangle: writes ``row, lo, hi`` of its non-empty runs on
-    rows that are multiples of ``row_step`` into ``out`` (k x 3, large enough) and returns k."""
+    rows that are multiples of ``row_step`` into ``out`` (k x 3 from row ``at``, large enough)
+    and returns k."""
     xa, xb, xc, ya, yb, yc = _by_row(x0, x1, x2, y0, y1, y2)
     top = math.ceil(ya / row_step) * row_step
     height = max(math.floor((yc - top) / row_step) + 1, 0.0)
@@ -129,7 +130,7 @@ def row_spans(x0, y0, x1, y1, x2, y2, row_step, out):
         else:
             lo, hi = math.ceil(long_edge), math.floor(short_edge)
         if hi >= lo:
-            out[n, 0], out[n, 1], out[n, 2] = int(row), int(lo), int(hi)
+            out[at + n, 0], out[at + n, 1], out[at + n, 2] = int(row), int(lo), int(hi)
             n += 1
     return n
 
@@ -181,7 +182,7 @@ def scan_distances(z, valid, coverable, ncols, stride, grid_ncols, cols, rows, v
     key, cell, n_coverable, n_cells : ndarray, shape (m,)
         The fields of :class:`.lattice_scan.TriangleScan`; ``cell`` is a flat DEM id.
     touched : float
-        The sum of the elevations read ahead (:func:`_runs_ahead`), returned only so that the
+        The sum of the elevations read ahead, returned only so that the
         reads are made.
     """
     m = triangles.shape[0]
@@ -191,18 +192,48 @@ def scan_distances(z, valid, coverable, ncols, stride, grid_ncols, cols, rows, v
     n_coverable = np.zeros(m, np.int64)
     n_cells = np.zeros(m, np.int64)
     all_valid, all_coverable = valid.size == 0, coverable.size == 0
-    spans, spans_ahead = np.empty((1, 3), np.int64), np.empty((1, 3), np.int64)
     tiny_col, tiny_row = np.empty(4, np.int64), np.empty(4, np.int64)
     order = tile_order(cols, rows, triangles[:, 0])
     corner_cols, corner_rows, corner_z = gathered_corners(cols, rows, vertex_z, triangles, order)
-    touched = 0.0
-    n_ahead, spans_ahead, touched = _runs_ahead(z, ncols, stride, corner_cols, corner_rows, 0, m, spans_ahead, touched)
+    # The row runs of this triangle and of the next, in two halves of one buffer tall enough for
+    # any: no arrays are made, swapped or passed per triangle (each would cost reference counts).
+    tallest = 1
     for t in range(m):
         i0, i1, i2 = 3 * t, 3 * t + 1, 3 * t + 2
-        n, spans, spans_ahead = n_ahead, spans_ahead, spans
-        n_ahead, spans_ahead, touched = _runs_ahead(
-            z, ncols, stride, corner_cols, corner_rows, t + 1, m, spans_ahead, touched
+        tallest = max(
+            tallest,
+            max(corner_rows[i0], corner_rows[i1], corner_rows[i2])
+            - min(corner_rows[i0], corner_rows[i1], corner_rows[i2])
+            + 1,
         )
+    runs = np.empty((2 * tallest, 3), np.int64)
+    touched = 0.0
+    n_ahead = -1
+    for t in range(-1, m):
+        n, half = n_ahead, (t % 2) * tallest
+        # The next triangle's runs, -1 for a tiny one (:func:`tiny_cells`) or past the end, and
+        # the DEM read at the ends of its runs on the full lattice: its rows are on their way from
+        # memory while this one is scanned (0.75x the time of a 4097² DEM's rescans).
+        n_ahead, j0 = -1, 3 * t + 3
+        if t + 1 < m and not (stride == 1 and abs(doubled_area(corner_cols, corner_rows, j0, j0 + 1, j0 + 2)) <= 2):
+            at = tallest - half
+            n_ahead = row_spans(
+                float(corner_cols[j0]),
+                float(corner_rows[j0]),
+                float(corner_cols[j0 + 1]),
+                float(corner_rows[j0 + 1]),
+                float(corner_cols[j0 + 2]),
+                float(corner_rows[j0 + 2]),
+                float(stride),
+                runs,
+                at,
+            )
+            if stride == 1:
+                for q in range(at, at + n_ahead):
+                    touched += z[runs[q, 0] * ncols + runs[q, 1]] + z[runs[q, 0] * ncols + runs[q, 2]]
+        if t < 0:
+            continue
+        i0, i1, i2 = 3 * t, 3 * t + 1, 3 * t + 2
         a, b, c = plane(corner_cols, corner_rows, i0, i1, i2, corner_z[i0], corner_z[i1], corner_z[i2])
         best, best_cell, covered, count = -np.inf, 0, 0, 0
         if n < 0:
@@ -218,8 +249,8 @@ def scan_distances(z, valid, coverable, ncols, stride, grid_ncols, cols, rows, v
                 if p < count and (all_coverable or coverable[at]):
                     covered += 1
         else:
-            for s in range(n):
-                row, lo, hi = spans[s, 0], spans[s, 1], spans[s, 2]
+            for q in range(half, half + n):
+                row, lo, hi = runs[q, 0], runs[q, 1], runs[q, 2]
                 # Integer division costs tens of cycles: none on the full lattice.
                 if stride == 1:
                     first, length = row * ncols + lo, hi - lo + 1
@@ -243,25 +274,6 @@ def scan_distances(z, valid, coverable, ncols, stride, grid_ncols, cols, rows, v
         if count:
             key[t], cell[t], n_coverable[t], n_cells[t] = best, best_cell, covered, count
     return unsorted(order, key), unsorted(order, cell), unsorted(order, n_coverable), unsorted(order, n_cells), touched
-
-
-@jit
-def _runs_ahead(z, ncols, stride, cols, rows, t, m, spans, touched):
-    """The row runs of triangle ``t`` (of ``m``; corners ``3 t`` to ``3 t + 2``) into ``spans``,
-    -1 runs for a tiny one (:func:`tiny_cells`) or past the end, and the DEM read at the ends of
-    its runs on the full lattice: the next triangle's rows are on their way from memory while
-    this one is scanned (0.75x the time of a 4097² DEM's rescans).  Returns the number of runs,
-    ``spans`` and ``touched`` plus what was read."""
-    if t >= m:
-        return -1, spans, touched
-    i0, i1, i2 = 3 * t, 3 * t + 1, 3 * t + 2
-    if stride == 1 and abs(doubled_area(cols, rows, i0, i1, i2)) <= 2:
-        return -1, spans, touched
-    n, spans = triangle_spans(cols, rows, i0, i1, i2, stride, spans)
-    if stride == 1:
-        for s in range(n):
-            touched += z[spans[s, 0] * ncols + spans[s, 1]] + z[spans[s, 0] * ncols + spans[s, 2]]
-    return n, spans, touched
 
 
 @jit

@@ -315,7 +315,8 @@ def star_intervals(z, valid, ncols, cols, rows, vertex_z, vertices, corners, own
         )
         if not fits:
             low, high = np.inf, -np.inf
-        first = grown(first, stop - start + 1)
+        if stop - start + 1 > first.size:
+            first = grown(first, stop - start + 1)
         for pair in range(start, stop):
             if low > high:
                 break
@@ -323,8 +324,9 @@ def star_intervals(z, valid, ncols, cols, rows, vertex_z, vertices, corners, own
             s0, s1, s2 = plane(corner_cols, corner_rows, i0, i1, i2, corner_z[i0], corner_z[i1], corner_z[i2])
             w0, w1, w2 = _hat(corner_cols, corner_rows, i0, i1, i2, own_col[pair], own_row[pair])
             count, col, row, spans = lattice_points(corner_cols, corner_rows, i0, i1, i2, col, row, spans)
-            cell, usable = grown(cell, n + count), grown(usable, n + count)
-            error, weight = grown(error, n + count), grown(weight, n + count)
+            if n + count > cell.size:  # only then: each array passed to a call costs reference counts
+                cell, usable = grown(cell, n + count), grown(usable, n + count)
+                error, weight = grown(error, n + count), grown(weight, n + count)
             first[pair - start] = n
             for j in range(count):
                 cell[n] = row[j] * ncols + col[j]

@@ -56,13 +56,15 @@ def walked_stars(corners, neighbours, n_vertices, vertices, starts):
                 following = neighbours[current, (_corner(corners, current, v) + turn) % 3]
                 if following < 0 or following == start:
                     break
-                found = grown(found, count + 1)
+                if count == found.size:
+                    found = grown(found, count + 1)
                 found[count] = following
                 count += 1
                 current = following
             if following != -1:
                 break
-        owner, triangle = grown(owner, n + count), grown(triangle, n + count)
+        if n + count > owner.size:
+            owner, triangle = grown(owner, n + count), grown(triangle, n + count)
         # Sorted by insertion (stars are small), without repeats.
         first = n
         for j in range(count):

@@ -73,6 +73,33 @@ def _beyond_tolerance(weight_a, weight_b, weight_c, ha, hb, hc, h, threshold, la
 
 
 @jit
+def _holding_weights(xa, ya, xb, yb, xc, yc, x, y):
+    """The orientations of the point ``x, y`` against the edges ``ab``, ``bc`` and ``ca`` of a
+    counter-clockwise triangle (its barycentric weights of ``c``, ``a`` and ``b`` times twice the
+    area), or ``-1, -1, -1`` as soon as one is negative: the point is outside."""
+    ab = _orientation_of(xa, ya, xb, yb, x, y)
+    if ab < 0:
+        return -1, -1, -1
+    bc = _orientation_of(xb, yb, xc, yc, x, y)
+    if bc < 0:
+        return -1, -1, -1
+    ca = _orientation_of(xc, yc, xa, ya, x, y)
+    if ca < 0:
+        return -1, -1, -1
+    return ab, bc, ca
+
+
+@jit
+def _slack_scales(high, low, h, threshold, box, reach_x, reach_y):
+    """:func:`_beyond_tolerance`'s ``largest`` and ``spread`` for plane heights in ``[low, high]``
+    over corners in ``box`` (``left, right, top, bottom``), at a cell of height ``h`` and points
+    within ``reach_x, reach_y`` of the origin."""
+    left, right, top, bottom = box
+    largest = max(abs(high), abs(low)) + abs(h) + threshold
+    return largest, 2.0 * (high - low) * ((bottom - top) * reach_x + (right - left) * reach_y)
+
+
+@jit
 def _test_cells(valid, ncols, cols, rows, vertex, keys, worst, first, stop, cells):
     """Into ``cells``: the valid cells a hole of ``vertex`` is tested at, its own and the worst
     cell of each of its old star triangles (their scan keys ``keys[first:stop]`` and worst
@@ -106,23 +133,20 @@ def _failing_cell(z, ncols, cols, rows, vertex_z, corners, size, cells, n_cells,
         for q in range(size):
             a, b, c = corners[q, 0], corners[q, 1], corners[q, 2]
             xa, xb, xc, ya, yb, yc = cols[a], cols[b], cols[c], rows[a], rows[b], rows[c]
-            ab = _orientation_of(xa, ya, xb, yb, x, y)
+            ab, bc, ca = _holding_weights(xa, ya, xb, yb, xc, yc, x, y)
             if ab < 0:
                 continue
-            bc = _orientation_of(xb, yb, xc, yc, x, y)
-            if bc < 0:
-                continue
-            ca = _orientation_of(xc, yc, xa, ya, x, y)
-            if ca < 0:
-                continue
             ha, hb, hc = vertex_z[a], vertex_z[b], vertex_z[c]
-            largest = max(abs(ha), abs(hb), abs(hc)) + abs(h) + threshold
-            reach_x = float(max(abs(x), abs(xa), abs(xb), abs(xc)))
-            reach_y = float(max(abs(y), abs(ya), abs(yb), abs(yc)))
-            spans = (max(ya, yb, yc) - min(ya, yb, yc)) * reach_x + (max(xa, xb, xc) - min(xa, xb, xc)) * reach_y
-            side = _beyond_tolerance(
-                bc, ca, ab, ha, hb, hc, h, threshold, largest, 2.0 * (max(ha, hb, hc) - min(ha, hb, hc)) * spans
+            largest, spread = _slack_scales(
+                max(ha, hb, hc),
+                min(ha, hb, hc),
+                h,
+                threshold,
+                (min(xa, xb, xc), max(xa, xb, xc), min(ya, yb, yc), max(ya, yb, yc)),
+                float(max(abs(x), abs(xa), abs(xb), abs(xc))),
+                float(max(abs(y), abs(ya), abs(yb), abs(yc))),
             )
+            side = _beyond_tolerance(bc, ca, ab, ha, hb, hc, h, threshold, largest, spread)
             if side == 0:
                 pa, pb, pc = plane(cols, rows, a, b, c, ha, hb, hc)
                 side = 1 if abs(pa * x + pb * y + pc - h) > threshold else -1
@@ -151,9 +175,15 @@ def _beyond_every_hole(z, ncols, cols, rows, vertex_z, vertex, polygon, d, thres
         high, low = max(high, vertex_z[w]), min(low, vertex_z[w])
         left, right = min(left, cols[w]), max(right, cols[w])
         top, bottom = min(top, rows[w]), max(bottom, rows[w])
-    largest = max(abs(high), abs(low)) + abs(h) + threshold
-    reach_x, reach_y = float(max(abs(left), abs(right))), float(max(abs(top), abs(bottom)))
-    spread = 2.0 * (high - low) * ((bottom - top) * reach_x + (right - left) * reach_y)
+    largest, spread = _slack_scales(
+        high,
+        low,
+        h,
+        threshold,
+        (left, right, top, bottom),
+        float(max(abs(left), abs(right))),
+        float(max(abs(top), abs(bottom))),
+    )
     for i in range(d):
         for k in range(i + 1, d):
             for m in range(k + 1, d):
@@ -163,14 +193,10 @@ def _beyond_every_hole(z, ncols, cols, rows, vertex_z, vertex, polygon, d, thres
                     continue
                 if turn < 0:
                     b, c = c, b
-                weight_c = orientation(cols, rows, a, b, x, y)
+                weight_c, weight_a, weight_b = _holding_weights(
+                    cols[a], rows[a], cols[b], rows[b], cols[c], rows[c], x, y
+                )
                 if weight_c < 0:
-                    continue
-                weight_a = orientation(cols, rows, b, c, x, y)
-                if weight_a < 0:
-                    continue
-                weight_b = orientation(cols, rows, c, a, x, y)
-                if weight_b < 0:
                     continue
                 side = _beyond_tolerance(
                     weight_a, weight_b, weight_c, vertex_z[a], vertex_z[b], vertex_z[c], h, threshold, largest, spread

@@ -79,8 +79,9 @@ TECHNIQUES = {
 # Every method an option may name: the enum's, then those that measure one technique alone.
 _METHOD_CHOICES = METHOD + tuple((method, method) for method in TECHNIQUES if method not in choice_keys(METHOD))
 METHODS = choice_keys(_METHOD_CHOICES)
-# What a tiled run can make: tiles are refined with their seams fixed, never decimated.
-TILED_METHODS = tuple(method for method, techniques in TECHNIQUES.items() if not techniques.decimate)
+# What a tiled run can make: every method that refines the grid (tiles are refined, and
+# decimated, with their seams fixed); the patch methods need the whole raster.
+TILED_METHODS = tuple(TECHNIQUES)
 
 # Tiles have at least this many cells a side, so that a tile has inner rows and columns.
 MIN_TILE_SIZE = 3
@@ -194,13 +195,8 @@ def check_tiled(options, reason):
     """InputError unless a tiled run can make what ``options`` ask: a tiled method, no vertex
     budget and no realism, which need the whole raster; ``reason`` says why the run is tiled."""
     if options.method not in TILED_METHODS:
-        why = (
-            "tiles are not decimated (their seams are fixed)"
-            if options.method in TECHNIQUES
-            else f"the method is one of {', '.join(TILED_METHODS)} there"
-        )
         raise InputError(
-            f"the raster is tiled ({reason}) and {why}: the {options.method} method needs it whole: choose "
+            f"the raster is tiled ({reason}) and the {options.method} method needs it whole: choose Smallest, "
             "Optimized or Greedy, or give a memory limit it fits in"
         )
     if options.max_vertices:

@@ -184,7 +184,7 @@ def simplify_raster(
         Local worker processes, 0 for every core; 1 runs the tiles in this process.
     client : distributed.Client or str, optional
         A Dask client, or a scheduler address, to run the seams and tiles on instead.
-    method : {"optimized", "greedy", "fit", "flip"}
+    method : {"optimized", "greedy", "smallest", "fit", "flip", "decimate"}
     nodata_mode : {"outline", "holes", "fill"}
     outline_tolerance : int
         As for :func:`..tin.grid_tin.simplify_grid`.

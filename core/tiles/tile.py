@@ -5,7 +5,9 @@ which are all on its border: the tile's rectangle is their convex hull, and the 
 hull edges, which no flip replaces.  The refinement of :mod:`..tin.refine` then refines it with
 those vertices fixed (their elevations never move) and every border cell *taken* (never
 inserted), so the tile's triangles meet the border only in the seam's own edges: the triangles
-of the two tiles beside a seam share its vertices and edges, and the TIN has no T-junction.
+of the two tiles beside a seam share its vertices and edges, and the TIN has no T-junction.  A
+method that decimates (*smallest*) removes inner vertices only, never a fixed one or one on the
+hull, so the seams stay as the refinement left them.
 
 Each seam edge that holds valid cells was given to one of its two tiles (:attr:`.seams.SeamVertices.edge_side`),
 which must end with a triangle on it.  A triangle on it may be left over a void the refinement
@@ -180,13 +182,13 @@ def _refine(task, z, valid, coverable, rows, cols, supported, is_cancelled, prog
         fixed=np.arange(len(all_cols)) < n_boundary,
         taken=taken.ravel(),
     )
-    # A tile is never decimated: its seams are fixed.
+    # A decimated tile keeps its seams: the decimation never removes a fixed vertex or one on the hull.
     refinement = greedy_refinement(
         z,
         valid,
         task.tolerance,
         coverable=coverable,
-        **TECHNIQUES[task.method]._replace(decimate=False)._asdict(),
+        **TECHNIQUES[task.method]._asdict(),
         progress=progress,
         is_cancelled=is_cancelled,
         initial=initial,

@@ -59,14 +59,14 @@ def test_the_declarations_agree():
 
 
 def test_the_tiled_rule_is_one():
-    # Of the dialog's methods only Optimized and Greedy tile; fit and flip do too, never decimation.
-    assert [key for key in choice_keys(METHOD) if key in TILED_METHODS] == ["optimized", "greedy"]
-    assert not any(TECHNIQUES[key].decimate for key in TILED_METHODS)
+    # Of the dialog's methods every refinement tiles (Smallest too); the patch methods do not.
+    assert [key for key in choice_keys(METHOD) if key in TILED_METHODS] == ["optimized", "greedy", "smallest"]
+    assert set(TILED_METHODS) == set(TECHNIQUES)
     for method in TILED_METHODS:
         check_tiled(SimplifyOptions(1.0, method=method), "a tile size was given")
     for options, message in [
         (SimplifyOptions(1.0, method="partition"), r"tiled \(why\).*the partition method needs it whole: choose"),
-        (SimplifyOptions(1.0, method="smallest"), "not decimated.*needs it whole: choose Optimized or Greedy"),
+        (SimplifyOptions(1.0, method="auto"), "the auto method needs it whole: choose Smallest, Optimized or Greedy"),
         (SimplifyOptions(1.0, max_vertices=5), "set Maximum vertices to 0"),
         (SimplifyOptions(1.0, realism="area"), "set Realism to None"),
     ]:

@@ -83,7 +83,6 @@ def test_a_tile_size_tiles_the_run_and_streams_it(dem):
     "options, message",
     [
         ({"method": "partition"}, "the partition method needs it whole"),
-        ({"method": "smallest"}, "tiles are not decimated"),
         ({"max_vertices": 10}, "set Maximum vertices to 0"),
         ({"realism": "extrema"}, "set Realism to None"),
     ],

@@ -110,7 +110,7 @@ def test_cancel_during_a_tiled_run_leaves_no_output(run, tmp_path, dem):
     [
         ({"TILE_SIZE": 2}, "at least 3 cells a side.*TILE_SIZE"),
         ({"MEMORY_LIMIT": 1}, r"memory limit of 1 MiB .* raise it to at least \d+ MiB"),
-        ({"TILE_SIZE": 64, "METHOD": 2}, "needs it whole: choose Optimized or Greedy"),
+        ({"TILE_SIZE": 64, "METHOD": 2}, "needs it whole: choose Smallest, Optimized or Greedy"),
         ({"TILE_SIZE": 64, "MAX_VERTICES": 100}, "set Maximum vertices to 0"),
     ],
 )

@@ -264,8 +264,15 @@ def holed(case, tile_size):
     return replace(case, name=f"{case.name} with voids", valid=valid, lines=lines)
 
 
-# Each nodata mode, with both tiled methods, on terrains of their own.
-VOID_CASES = [("outline", "optimized", 1), ("holes", "optimized", 2), ("fill", "optimized", 3), ("holes", "greedy", 4)]
+# Each nodata mode, with the tiled methods of the dialog, on terrains of their own.
+VOID_CASES = [
+    ("outline", "optimized", 1),
+    ("holes", "optimized", 2),
+    ("fill", "optimized", 3),
+    ("holes", "greedy", 4),
+    ("outline", "smallest", 2),
+    ("holes", "smallest", 3),
+]
 
 
 @pytest.mark.parametrize("nodata_mode, method, seed", VOID_CASES)

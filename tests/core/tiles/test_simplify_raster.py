@@ -42,7 +42,7 @@ def check(path, result, tin, tolerance, outline_tolerance=1):
 
 
 @pytest.mark.parametrize("shape, tile_size, grid_shape", [((129, 129), 65, (2, 2)), ((121, 40), 44, (3, 1))])
-@pytest.mark.parametrize("method", ["optimized", "greedy"])
+@pytest.mark.parametrize("method", ["optimized", "greedy", "smallest"])
 def test_seams_are_within_tolerance_covered_and_conforming(tmp_path, shape, tile_size, grid_shape, method):
     z = fractal_terrain(129, seed=7)[: shape[0], : shape[1]]
     path = geotiff(tmp_path, z)
@@ -69,6 +69,22 @@ def test_tiling_costs_few_vertices(tmp_path):
     assert len(tin.vertices) <= 1.1 * len(untiled.vertices)
 
 
+def test_smallest_tiles_decimate_inside_their_seams(tmp_path):
+    # The decimation removes inner vertices only: the seams' vertices are those of Optimized's run.
+    z = fractal_terrain(129, seed=3)
+    path = geotiff(tmp_path, z)
+    tolerance = 0.01 * np.ptp(z)
+    tins = {method: tiled(path, tolerance, 65, method=method) for method in ("optimized", "smallest")}
+    grid = check(path, *tins["smallest"], tolerance)
+    (_, optimized), (_, smallest) = tins["optimized"], tins["smallest"]
+    assert len(smallest.vertices) < 0.9 * len(optimized.vertices)
+    on_seams = [
+        {(c, r) for c, r in zip(*grid_vertices(grid, tin)) if r in (0, 64, 128) or c in (0, 64, 128)}
+        for tin in (optimized, smallest)
+    ]
+    assert on_seams[0] == on_seams[1]
+
+
 def voids(size=97):
     """A fractal with a void larger than a tile across the middle node, an island inside it
     split by both seams, and a lake across one seam."""
@@ -83,12 +99,13 @@ def voids(size=97):
     return z
 
 
+@pytest.mark.parametrize("method", ["optimized", "smallest"])
 @pytest.mark.parametrize("nodata_mode", ["outline", "holes", "fill"])
-def test_voids_and_islands_across_seams(tmp_path, nodata_mode):
+def test_voids_and_islands_across_seams(tmp_path, nodata_mode, method):
     z = voids()
     path = geotiff(tmp_path, z)
     tolerance = 0.02 * np.nanmax(z)
-    result, tin = tiled(path, tolerance, 25, nodata_mode=nodata_mode)
+    result, tin = tiled(path, tolerance, 25, nodata_mode=nodata_mode, method=method)
     assert result.layout.n_tiles == 16
     check(path, result, tin, tolerance)
 
@@ -184,8 +201,7 @@ def test_unreadable_raster_is_refused_before_any_output(tmp_path):
     [
         ({"tile_size": 2}, "at least 3 cells a side"),
         ({"memory_limit": 100, "workers": 2}, r"raise it to at least \d+ MiB"),
-        ({"tile_size": 33, "method": "partition"}, "the method is one of"),
-        ({"tile_size": 33, "method": "smallest"}, "tiles are not decimated"),
+        ({"tile_size": 33, "method": "partition"}, "the partition method needs it whole"),
         ({"tile_size": 33, "workers": -1}, "number of workers"),
     ],
 )

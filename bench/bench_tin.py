@@ -18,27 +18,27 @@ process reports is that method's alone; loading the DEM happens in that process 
 every method.  Our methods are core's refinement with its techniques one by one: ``greedy`` (vertices
 at their samples, Delaunay: what pydelatin does), ``fit`` (free vertex elevations, the Chebyshev star
 fit), ``flip`` (data-dependent edge flips), ``decimate`` (vertices removed after the refinement),
-``optimized`` (fit and flips: the default) and ``smallest`` (all three).  Wall time covers
+``optimized`` (fit and flips) and ``smallest`` (all three: the default).  Wall time covers
 the simplification call only; for ours it includes core's own independent check inside
 ``simplify_grid``, and it follows a warm-up run on a 65 x 65 corner that loads the compiled loops
 (numba; its seconds are reported apart, as pydelatin's import is left out of its time).  Ours
 split their scans and fits over the cores the process may use (``core.batching``; the report's
 header says how many, ``DEM_SIMPLIFIER_THREADS=1`` runs them on one); pydelatin runs on one.  The target
-cells (4097 x 4097 at 1 % and 0.2 %, the 600 x 600 DEM at 0.2 %) are timed 3 times for ``optimized``
-and pydelatin, interleaved, and their targets use the medians.  Every mesh is then checked by the
+cells (4097 x 4097 at 1 % and 0.2 %, the 600 x 600 DEM at 0.2 %) are timed 3 times for ``optimized``,
+``smallest`` and pydelatin, interleaved; the targets use the default's medians.  Every mesh is then checked by the
 evaluator in this file, which is independent of ``core``: it rasterizes each triangle over the cell
 centres of its bounding box with exact integer edge functions and interpolates barycentrically, so it
 reports the largest vertical error over *all* valid cells (and counts valid cells no triangle covers).
 
-The numba-off column: ``optimized`` runs once more in a child whose environment has
+The numba-off column: the default method runs once more in a child whose environment has
 ``DEM_SIMPLIFIER_COMPILED=0`` (core/compiled.py then never imports numba), on every DEM and ε (the
 target cells 3 times, interleaved with the other two), and its TIN is verified like every other.
 The child reports whether the compiled loops were on and whether numba got imported, and a digest
 of its mesh, which the report compares with the numba run's (core promises the same TIN bit for
 bit).  Issue 24's target is numpy / numba ≤ 2.5× in wall time at the target cells.  ``--no-numpy``
-skips the column; without numba installed it is skipped too, ``optimized`` being numpy already.
+skips the column; without numba installed it is skipped too, the default being numpy already.
 
-DEMs with voids also run ``optimized`` in every nodata mode (holes, outline, fill), with the
+DEMs with voids also run the default in every nodata mode (holes, outline, fill), with the
 coverage each promises; a synthetic coast (tests/terrain.py ``coastal_terrain``) is one of them.
 The GeoPackage rows write the ``optimized`` TIN of the 600 x 600 DEM at 0.2 % (about 446 k
 triangles) and of the 4097 x 4097 terrain at 1 %, directly (core.gpkg; the median of 3 writes) and
@@ -73,6 +73,9 @@ from pathlib import Path
 import numpy as np
 from checkout import import_checkout
 
+import_checkout()
+from dem_simplifier.core.dem_options import DEFAULT_METHOD  # noqa: E402  (the checkout's: import_checkout)
+
 REPO = Path(__file__).resolve().parents[1]
 SHARED_DEMS = REPO.parent / "shared" / "data" / "dems"
 BUNDLED_DEMS = REPO / "resources" / "sample_dem"
@@ -80,10 +83,13 @@ REPORT = REPO / "build" / "bench_tin.md"
 
 FRACTIONS = (0.002, 0.01, 0.03)  # ε as a fraction of the DEM's relief
 OURS = ("greedy", "fit", "flip", "decimate", "optimized", "smallest")  # techniques one by one, then combined
-DEFAULT = "optimized"
+DEFAULT = DEFAULT_METHOD
+# Timed as often as the default at the target cells, for the record (the default's targets are its own).
+TIMED_REFERENCES = tuple(method for method in ("optimized", "smallest") if method != DEFAULT)
+RATIO_COLUMNS = (DEFAULT, *TIMED_REFERENCES, "greedy")  # vertices / pydelatin's, in the first table
 NODATA_MODES = ("holes", "outline", "fill")  # the default, outline, is the DEFAULT row itself
 # Targets of issue 24 (the vertex ratios and times of the default) and issue 8 (the rest).
-TARGET_MEDIAN_VERTEX_RATIO = 0.62  # optimized / pydelatin, median over DEMs without voids x ε
+TARGET_MEDIAN_VERTEX_RATIO = 0.62  # the default / pydelatin, median over DEMs without voids x ε
 TARGET_MAX_VERTEX_RATIO = 0.95  # and in every single case
 TIME_TARGETS = (
     ("fractal4097", 0.01, 0.35),
@@ -687,7 +693,7 @@ def seconds_of(entry, method):
 
 
 def vertex_ratios(dems, results):
-    """(dem, fraction, optimized / pydelatin) over the DEMs without voids."""
+    """(dem, fraction, the default's vertices / pydelatin's) over the DEMs without voids."""
     for dem, fraction, entry in measured(dems, results):
         if not dem["voids"]:
             r = ratio(get(entry.get(DEFAULT), "vertices"), get(entry.get("delatin"), "vertices"))
@@ -719,10 +725,12 @@ def build_report(dems, results, gpkg, meta, with_martini, notes):
         "",
         "## Vertices and seconds, technique by technique",
         "",
-        "| dem | ε (% relief) | delatin V | " + " | ".join(f"{m} V" for m in OURS) + " | optimized / delatin | "
-        "greedy / delatin | smallest / delatin | delatin s | "
+        "| dem | ε (% relief) | delatin V | "
+        + " | ".join(f"{m} V" for m in OURS)
+        + "".join(f" | {m} / delatin" for m in RATIO_COLUMNS)
+        + " | delatin s | "
         + " | ".join(f"{m} s" for m in OURS)
-        + " | t optimized / delatin | optimized peak MB | optimized verified max err |",
+        + f" | t {DEFAULT} / delatin | {DEFAULT} peak MB | {DEFAULT} verified max err |",
         "|---|---|" + "---:|" * (2 * len(OURS) + 8),
     ]
     for dem, fraction, entry in measured(dems, results):
@@ -731,9 +739,7 @@ def build_report(dems, results, gpkg, meta, with_martini, notes):
         name = f"{dem['name']} {dem['rows']}×{dem['cols']}" + (" †" if dem["voids"] else "")
         cells = [name, f"{fmt_num(eps, 4)} ({fraction * 100:g} %)", str(get(d, "vertices") or "–")]
         cells += [str(get(entry.get(m), "vertices") or "FAILED") for m in OURS]
-        cells += [
-            fmt_ratio(ratio(get(entry.get(m), "vertices"), get(d, "vertices"))) for m in (DEFAULT, "greedy", "smallest")
-        ]
+        cells += [fmt_ratio(ratio(get(entry.get(m), "vertices"), get(d, "vertices"))) for m in RATIO_COLUMNS]
         cells += [fmt_num(seconds_of(entry, "delatin"))] + [fmt_num(seconds_of(entry, m)) for m in OURS]
         cells += [
             fmt_ratio(ratio(seconds_of(entry, DEFAULT), seconds_of(entry, "delatin"))),
@@ -765,13 +771,13 @@ def build_report(dems, results, gpkg, meta, with_martini, notes):
     if numpy_rows:
         lines += [
             "",
-            "## Without numba (optimized with DEM_SIMPLIFIER_COMPILED=0)",
+            f"## Without numba ({DEFAULT} with DEM_SIMPLIFIER_COMPILED=0)",
             "",
             "Each in a fresh process, after the same warm-up; cells timed several times (the target cells, "
             "without --quick) show the medians of their interleaved runs. Same TIN: the numpy run's mesh (vertex "
             "cells, heights, triangles) is bit for bit the numba run's.",
             "",
-            "| dem | ε (% relief) | optimized V | numba s | numpy s | numpy / numba | numba peak MB | numpy peak MB "
+            f"| dem | ε (% relief) | {DEFAULT} V | numba s | numpy s | numpy / numba | numba peak MB | numpy peak MB "
             "| numpy verified max err | same TIN |",
             "|---|---|---:|---:|---:|---:|---:|---:|---:|---|",
         ]
@@ -792,7 +798,7 @@ def build_report(dems, results, gpkg, meta, with_martini, notes):
     if void_rows:
         lines += [
             "",
-            "## Nodata modes (optimized; voids cost vertices only in holes mode)",
+            f"## Nodata modes ({DEFAULT}; voids cost vertices only in holes mode)",
             "",
             "| dem | ε | holes V | outline V | fill V | holes: valid cells in no triangle | "
             "outline: in no triangle | fill: in no triangle | nodata centres covered against the mode |",
@@ -841,7 +847,8 @@ def build_report(dems, results, gpkg, meta, with_martini, notes):
     values = [r for _, _, r in ratios]
     worst = max(ratios, key=lambda item: item[2]) if ratios else None
     row(
-        f"median vertex ratio optimized / pydelatin ≤ {TARGET_MEDIAN_VERTEX_RATIO} (DEMs without voids × ε)",
+        f"median vertex ratio {DEFAULT} (the default) / pydelatin ≤ {TARGET_MEDIAN_VERTEX_RATIO} "
+        "(DEMs without voids × ε)",
         float(np.median(values)) if values else None,
         TARGET_MEDIAN_VERTEX_RATIO,
         f"{np.median(values):.3f} over {len(values)} cases" if values else "",
@@ -854,15 +861,17 @@ def build_report(dems, results, gpkg, meta, with_martini, notes):
     )
     for name, fraction, limit in TIME_TARGETS:
         entry = results.get((name, fraction))
-        t_o = seconds_of(entry, DEFAULT) if entry else None
-        t_d = seconds_of(entry, "delatin") if entry else None
-        runs = len([r for r in [entry.get(DEFAULT)] + entry.get("repeats", {}).get(DEFAULT, []) if r]) if entry else 0
-        row(
-            f"{name} at {fraction * 100:g} %: wall time ≤ {limit} × pydelatin's (medians of {TARGET_RUNS})",
-            ratio(t_o, t_d),
-            limit,
-            f"{t_o:.2f} s vs {t_d:.2f} s = {t_o / t_d:.2f}× ({runs} runs)" if t_o and t_d else "",
-        )
+        for method in (DEFAULT, *TIMED_REFERENCES):
+            t_o = seconds_of(entry, method) if entry else None
+            t_d = seconds_of(entry, "delatin") if entry else None
+            runs = len([r for r in [entry.get(method)] + entry.get("repeats", {}).get(method, []) if r]) if entry else 0
+            row(
+                f"{name} at {fraction * 100:g} %: {method}'s wall time ≤ {limit} × pydelatin's (medians of "
+                f"{TARGET_RUNS})" + (" (reference)" if method != DEFAULT else ""),
+                ratio(t_o, t_d),
+                limit,
+                f"{t_o:.2f} s vs {t_d:.2f} s = {t_o / t_d:.2f}× ({runs} runs)" if t_o and t_d else "",
+            )
     for (name, _fraction), r in gpkg.items():
         if r.get("ok") and name == GPKG_CASES[0][0]:
             row(
@@ -874,7 +883,8 @@ def build_report(dems, results, gpkg, meta, with_martini, notes):
     for name, fraction, method, limit in PEAK_TARGETS:
         target = results.get((name, fraction), {}).get(method)
         row(
-            f"peak memory of {method} on {name} at {fraction * 100:g} % ≤ {limit:.0f} MiB",
+            f"peak memory of {method}{' (the default)' if method == DEFAULT else ''} on {name} at "
+            f"{fraction * 100:g} % ≤ {limit:.0f} MiB",
             get(target, "peak_mb"),
             limit,
             f"{get(target, 'peak_mb'):.0f} MiB" if get(target, "peak_mb") else "",
@@ -894,7 +904,7 @@ def build_report(dems, results, gpkg, meta, with_martini, notes):
             t_on, t_off = seconds_of(entry, DEFAULT), seconds_of(entry, NUMPY)
             runs = len([r for r in [entry.get(NUMPY)] + entry.get("repeats", {}).get(NUMPY, []) if r])
             row(
-                f"{name} at {fraction * 100:g} %: optimized without numba ≤ {TARGET_NUMPY_RATIO} × with numba "
+                f"{name} at {fraction * 100:g} %: {DEFAULT} without numba ≤ {TARGET_NUMPY_RATIO} × with numba "
                 f"(medians of {TARGET_RUNS})",
                 ratio(t_off, t_on),
                 TARGET_NUMPY_RATIO,
@@ -903,7 +913,7 @@ def build_report(dems, results, gpkg, meta, with_martini, notes):
     timed = [(n, f) for n, f, _ in TIME_TARGETS if (n, f) in results]
     for name, fraction in timed:
         entry = results[(name, fraction)]
-        for method in (DEFAULT, "delatin", NUMPY):
+        for method in (DEFAULT, *TIMED_REFERENCES, "delatin", NUMPY):
             if method not in entry:
                 continue
             runs = [entry.get(method)] + entry.get("repeats", {}).get(method, [])
@@ -924,8 +934,8 @@ def build_report(dems, results, gpkg, meta, with_martini, notes):
         "mode, no overlapping triangles, every valid cell in a triangle outside holes mode, Tin.max_error "
         "equal to the benchmark's verified error.",
         "",
-        "| dem | ε | optimized T | delatin T | optimized self err | delatin self err | delatin err, DEM z | "
-        "delatin err, core eval | optimized loaded MB | delatin loaded MB | optimized verify s | ours checks |",
+        f"| dem | ε | {DEFAULT} T | delatin T | {DEFAULT} self err | delatin self err | delatin err, DEM z | "
+        f"delatin err, core eval | {DEFAULT} loaded MB | delatin loaded MB | {DEFAULT} verify s | ours checks |",
         "|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---|",
     ]
     for dem, fraction, entry in measured(dems, results):
@@ -1013,7 +1023,7 @@ def main(argv=None):
     )
     parser.add_argument("--no-martini", action="store_true", help="skip pymartini")
     parser.add_argument(
-        "--no-numpy", action="store_true", help="skip the numba-off column (optimized with DEM_SIMPLIFIER_COMPILED=0)"
+        "--no-numpy", action="store_true", help="skip the numba-off column (the default with DEM_SIMPLIFIER_COMPILED=0)"
     )
     parser.add_argument(
         "--pct",
@@ -1035,7 +1045,7 @@ def main(argv=None):
     import_project()
     from dem_simplifier.core.compiled import use_compiled
 
-    # Without numba (or with it switched off here), optimized is the numpy code already.
+    # Without numba (or with it switched off here), the default is the numpy code already.
     numpy_column = not args.no_numpy and use_compiled()
     workdir = tempfile.mkdtemp(prefix="dem_bench_")
     atexit.register(shutil.rmtree, workdir, True)
@@ -1099,7 +1109,7 @@ def main(argv=None):
             if timed and not args.quick:
                 # Extra timing runs, interleaved so that every method sees the same machine load.
                 for _ in range(TARGET_RUNS - 1):
-                    for key in (DEFAULT, "delatin") + ((NUMPY,) if numpy_column else ()):
+                    for key in (DEFAULT, *TIMED_REFERENCES, "delatin") + ((NUMPY,) if numpy_column else ()):
                         spec = dict(base, method=DEFAULT if key == NUMPY else key, verify=False)
                         if key == NUMPY:
                             spec["compiled"] = False

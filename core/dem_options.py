@@ -20,7 +20,8 @@ RESERVE = 0.25
 # Tiled runs expected to last longer than this many hours are refused unless the limit is raised.
 DEFAULT_MAX_HOURS = 8.0
 
-# The methods in the order of the Processing algorithm's METHOD enum.
+# The methods in the order of the Processing algorithm's METHOD enum (saved models and scripts
+# name them by index, so new ones go last).
 METHOD = (
     ("optimized", "Optimized (fewer vertices)"),
     ("greedy", "Greedy"),
@@ -28,6 +29,8 @@ METHOD = (
     ("auto", "Automatic (patches where they pay)"),
     ("smallest", "Smallest (Optimized, then decimation; slower)"),
 )
+# The default method of every interface (the dialog, the command line, the library's functions).
+DEFAULT_METHOD = "optimized"
 # What the triangles may do over nodata (see :mod:`.tin.domain`), in the NODATA_MODE enum's order.
 NODATA_MODE = (
     ("outline", "Outline (follow within the outline tolerance)"),
@@ -128,7 +131,7 @@ class SimplifyOptions:
 
     tolerance: float
     max_vertices: int = 0
-    method: str = "optimized"
+    method: str = DEFAULT_METHOD
     nodata_mode: str = "outline"
     outline_tolerance: int = 1
     realism: Optional[str] = None

@@ -18,6 +18,7 @@ from ..core.compiled import NUMBA_AVAILABLE
 from ..core.dem_options import (
     BREAKLINE_TYPE,
     DEFAULT_MAX_HOURS,
+    DEFAULT_METHOD,
     METHOD,
     NODATA_MODE,
     REALISM,
@@ -137,6 +138,7 @@ class SimplifyDemAlgorithm(CheckedAlgorithm):
                 "corners than Optimized's vertices on its cells; Smallest runs Optimized, then removes every "
                 "vertex it can (20-55 % fewer vertices, in 1.0-2.0 times the time)."
             ),
+            default=DEFAULT_METHOD,
         )
         self.add_choice(
             self.NODATA_MODE,

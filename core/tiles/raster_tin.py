@@ -33,7 +33,15 @@ from typing import Any, Optional, Union
 import numpy as np
 
 from .. import sampling
-from ..dem_options import TECHNIQUES, SimplifyOptions, check_memory_limit, check_tile_size, check_tiled, check_workers
+from ..dem_options import (
+    DEFAULT_METHOD,
+    TECHNIQUES,
+    SimplifyOptions,
+    check_memory_limit,
+    check_tile_size,
+    check_tiled,
+    check_workers,
+)
 from ..errors import InputError, InternalError, OutputError, check_cancelled
 from ..hints import IsCancelled, PathArg, Progress
 from ..outputs import OutputSet
@@ -146,7 +154,7 @@ def simplify_raster(
     tile_size: int = 0,
     workers: int = 0,
     client: Any = None,
-    method: str = "optimized",
+    method: str = DEFAULT_METHOD,
     nodata_mode: str = "outline",
     outline_tolerance: int = 1,
     geographic: bool = False,

@@ -12,7 +12,7 @@ from typing import Optional
 import numpy as np
 
 from ..choices import check_choice
-from ..dem_options import TECHNIQUES, SimplifyOptions
+from ..dem_options import DEFAULT_METHOD, TECHNIQUES, SimplifyOptions
 from ..errors import InternalError
 from ..hints import IsCancelled, Progress
 from ..sampling import DemGrid, cell_centres, check_memory
@@ -90,7 +90,7 @@ def simplify_grid(
     geographic: bool = False,
     progress: Optional[Progress] = None,
     is_cancelled: Optional[IsCancelled] = None,
-    method: str = "optimized",
+    method: str = DEFAULT_METHOD,
     nodata_mode: str = "outline",
     outline_tolerance: int = 1,
 ) -> Tin:

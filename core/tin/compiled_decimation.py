@@ -1,12 +1,13 @@
 """The decimation's choice of a round as compiled loops (:mod:`..compiled`): the same results
 as :mod:`.decimation`, bit for bit.
 
-One pass over the triangles gathers every candidate's star (:func:`gathered_stars`); each
-candidate is then tested (:func:`link_range_tests`), ranked and chosen (:func:`chosen_stars`),
-and each chosen hole's options made and tested (:func:`hole_choices`), star by star, its test
-cells visited once against its own link or hole instead of building arrays of every (cell,
-triangle) pair.  The tests and the hole options of different stars are independent: parts of
-them run on threads at once.  Only the stars that changed since the previous round are sorted: the others keep their
+One pass over the triangles gathers every candidate's star triangles (:func:`gathered_stars`),
+their corners and scans read through them where needed; each candidate is then tested
+(:func:`link_range_tests`), ranked and chosen (:func:`chosen_stars`), and each chosen hole's
+options made and tested (:func:`hole_choices`), star by star, its test cells visited once
+against its own link or hole instead of building arrays of every (cell, triangle) pair.  The
+tests and the hole options of different stars are independent: parts of them run on threads at
+once.  Only the stars that changed since the previous round are sorted: the others keep their
 order of that round's ranking, and the two are merged.  Import this module only when
 :func:`..compiled.use_compiled` is true: importing it imports numba.
 """
@@ -35,20 +36,31 @@ def _far(z, valid, cell, low, high, threshold):
 
 
 @jit
-def _outside_link_range(z, valid, ncols, cols, rows, vertex_z, vertex, keys, worst, link, first, stop, eps):
-    """:func:`.decimation._outside_link_range` of one ``vertex`` whose star triangles have the
-    scan keys ``keys[first:stop]`` and worst cells ``worst[first:stop]`` and whose link
-    vertices are ``link[first:stop]`` (each once: the star is closed): whether its own valid
-    cell or the worst valid cell of a star triangle is farther than ``eps`` (ε) outside the link
-    vertices' range of elevations."""
+def _around(corners, t, v):
+    """The corners after and before ``v`` in triangle ``t`` (counter-clockwise)."""
+    c = 0 if corners[t, 0] == v else (1 if corners[t, 1] == v else 2)
+    return corners[t, (c + 1) % 3], corners[t, (c + 2) % 3]
+
+
+@jit
+def _outside_link_range(
+    z, valid, ncols, cols, rows, vertex_z, corners, fit_key, fit_cell, vertex, star, first, stop, eps
+):
+    """:func:`.decimation._outside_link_range` of one ``vertex`` whose star triangles are
+    ``star[first:stop]`` (of ``corners``, their scan keys and worst cells in ``fit_key`` and
+    ``fit_cell``; the star is closed: the corners after ``vertex`` are its link vertices, each
+    once): whether its own valid cell or the worst valid cell of a star triangle is farther
+    than ``eps`` (ε) outside the link vertices' range of elevations."""
     high, low = -np.inf, np.inf
     for q in range(first, stop):
-        high = max(high, vertex_z[link[q]])
-        low = min(low, vertex_z[link[q]])
+        w = _around(corners, star[q], vertex)[0]
+        high = max(high, vertex_z[w])
+        low = min(low, vertex_z[w])
     if _far(z, valid, rows[vertex] * ncols + cols[vertex], low, high, eps):
         return True
     for q in range(first, stop):
-        if keys[q] >= 0 and _far(z, valid, worst[q], low, high, eps):
+        t = star[q]
+        if fit_key[t] >= 0 and _far(z, valid, fit_cell[t], low, high, eps):
             return True
     return False
 
@@ -100,18 +112,19 @@ def _slack_scales(high, low, h, threshold, box, reach_x, reach_y):
 
 
 @jit
-def _test_cells(valid, ncols, cols, rows, vertex, keys, worst, first, stop, cells):
+def _test_cells(valid, ncols, cols, rows, vertex, fit_key, fit_cell, star, first, stop, cells):
     """Into ``cells``: the valid cells a hole of ``vertex`` is tested at, its own and the worst
-    cell of each of its old star triangles (their scan keys ``keys[first:stop]`` and worst
-    cells ``worst[first:stop]``); returns how many."""
+    cell of each of its old star triangles ``star[first:stop]`` (their scan keys and worst
+    cells in ``fit_key`` and ``fit_cell``); returns how many."""
     n = 0
     own = rows[vertex] * ncols + cols[vertex]
     if valid.size == 0 or valid[own]:
         cells[n] = own
         n += 1
     for q in range(first, stop):
-        if keys[q] >= 0 and (valid.size == 0 or valid[worst[q]]):
-            cells[n] = worst[q]
+        t = star[q]
+        if fit_key[t] >= 0 and (valid.size == 0 or valid[fit_cell[t]]):
+            cells[n] = fit_cell[t]
             n += 1
     return n
 
@@ -259,8 +272,9 @@ def _hole_choice(
     v,
     polygon,
     d,
-    keys,
-    worst,
+    fit_key,
+    fit_cell,
+    star,
     first,
     attempt,
     threshold,
@@ -272,8 +286,8 @@ def _hole_choice(
     cells,
 ):
     """The ``attempt``-th option of :func:`.decimation._hole_options` for the hole of ``v``
-    (link ``polygon[:d]`` from its start, old star triangles with scan keys
-    ``keys[first:first + d]`` and worst cells ``worst[first:first + d]``) that passes the cheap
+    (link ``polygon[:d]`` from its start, old star triangles ``star[first:first + d]`` with
+    scan keys and worst cells in ``fit_key`` and ``fit_cell``) that passes the cheap
     tests, the options made and tested one after another until it is found: 0 when there is
     none, 1 for the ear clipping (in ``ears``), 2 for a fan (in ``option``); ``remaining``,
     ``order``, ``length`` and ``cells`` are scratch.  Stars come as ranges of whole arrays, not
@@ -281,7 +295,7 @@ def _hole_choice(
     own = rows[v] * ncols + cols[v]
     if (valid.size == 0 or valid[own]) and _beyond_every_hole(z, ncols, cols, rows, vertex_z, v, polygon, d, threshold):
         return 0
-    n_cells = _test_cells(valid, ncols, cols, rows, v, keys, worst, first, first + d, cells)
+    n_cells = _test_cells(valid, ncols, cols, rows, v, fit_key, fit_cell, star, first, first + d, cells)
     _clip_ears(cols, rows, polygon, d, remaining, ears, 0)
     passed = 0
     failing = _failing_cell(z, ncols, cols, rows, vertex_z, ears, d - 2, cells, n_cells, 0, threshold)
@@ -306,21 +320,25 @@ def _hole_choice(
 
 
 @jit
-def _link_cycle(star, after, before, first, stop, start, link):
-    """Into ``link``: the link vertices of a star (``star[first:stop]`` triangles with the
-    corners ``after`` and ``before`` the vertex in each) counter-clockwise from triangle
-    ``start``, as :func:`.compiled_triangulation._links` orders them; False when the star is not
-    closed."""
-    current = first
-    while star[current] != start:
-        current += 1
-    for step in range(stop - first):
+def _link_cycle(corners, star, v, first, stop, start, after, before, link):
+    """Into ``link``: the link vertices of the star of ``v`` (triangles ``star[first:stop]`` of
+    ``corners``) counter-clockwise from triangle ``start``, as
+    :func:`.compiled_triangulation._links` orders them; False when the star is not closed.
+    ``after`` and ``before`` are scratch: the corners after and before ``v`` in each triangle."""
+    d = stop - first
+    current = 0
+    for q in range(d):
+        t = star[first + q]
+        after[q], before[q] = _around(corners, t, v)
+        if t == start:
+            current = q
+    for step in range(d):
         link[step] = after[current]
         # Counter-clockwise, the next triangle has the edge into this one's corner before v.
-        following = first
-        while following < stop and after[following] != before[current]:
+        following = 0
+        while following < d and after[following] != before[current]:
             following += 1
-        if following == stop:
+        if following == d:
             return False
         current = following
     return True
@@ -356,17 +374,17 @@ def _merged(first, second, load):
 
 
 @jit
-def gathered_stars(corners, neighbours, fixed, removed, tried, in_link_range, fit_key, fit_cell, n, ranked):
+def gathered_stars(corners, neighbours, fixed, removed, tried, in_link_range, n, ranked):
     """The first step of :func:`.decimation._round_choice`: one pass over the triangles finds
     the candidates (interior, not fixed, removed or tried), a second gathers each one's star
-    triangles in increasing order with their link corners after and before the candidate and
-    their scan keys and worst cells (read here in storage order, not star by star later); the
-    last triangle found is the candidate's start.  ``kept`` are the vertices of the previous
-    round's ``ranked`` still candidates whose star is unchanged, in that order.
+    triangles in increasing order (only them: their corners and scans, read through them
+    later, would take five times the memory); the last triangle found is the candidate's
+    start.  ``kept`` are the vertices of the previous round's ``ranked`` still candidates whose
+    star is unchanged, in that order.
 
     Returns ``index`` (each vertex's candidate number, -1 for none), ``candidates``, ``offset``
-    (candidate ``k``'s triangles are ``offset[k]`` to ``offset[k + 1]``), ``start``, ``star``,
-    ``after``, ``before``, ``keys``, ``worst`` and ``kept``.
+    (candidate ``k``'s triangles are ``offset[k]`` to ``offset[k + 1]``), ``start``, ``star``
+    and ``kept``.
     """
     m = corners.shape[0]
     degree = np.zeros(n, np.int64)
@@ -389,18 +407,12 @@ def gathered_stars(corners, neighbours, fixed, removed, tried, in_link_range, fi
     candidates, offset = candidates[:n_candidates], offset[: n_candidates + 1]
     start = np.empty(n_candidates, np.int64)
     star = np.empty(offset[-1], np.int64)
-    after = np.empty(offset[-1], np.int64)
-    before = np.empty(offset[-1], np.int64)
-    keys = np.empty(offset[-1], np.float64)
-    worst = np.empty(offset[-1], np.int64)
     fill = offset[:-1].copy()
     for t in range(m):
         for c in range(3):
             k = index[corners[t, c]]
             if k >= 0:
-                at = fill[k]
-                star[at], after[at], before[at] = t, corners[t, (c + 1) % 3], corners[t, (c + 2) % 3]
-                keys[at], worst[at] = fit_key[t], fit_cell[t]
+                star[fill[k]] = t
                 start[k] = t
                 fill[k] += 1
     kept = np.empty(ranked.size, np.int64)
@@ -409,12 +421,27 @@ def gathered_stars(corners, neighbours, fixed, removed, tried, in_link_range, fi
         if index[v] >= 0 and in_link_range[v]:
             kept[n_kept] = v
             n_kept += 1
-    return index, candidates, offset, start, star, after, before, keys, worst, kept[:n_kept]
+    return index, candidates, offset, start, star, kept[:n_kept]
 
 
 @jit
 def link_range_tests(
-    z, valid, ncols, cols, rows, vertex_z, candidates, offset, keys, worst, after, tried, in_link_range, load, threshold
+    z,
+    valid,
+    ncols,
+    cols,
+    rows,
+    vertex_z,
+    corners,
+    fit_key,
+    fit_cell,
+    candidates,
+    offset,
+    star,
+    tried,
+    in_link_range,
+    load,
+    threshold,
 ):
     """The link-range test of each of ``candidates`` (with their stars as :func:`gathered_stars`
     gives them) whose star changed since its last test: ``tried`` set where it fails, ``load``
@@ -431,23 +458,27 @@ def link_range_tests(
             n_stale += 1
             continue
         in_link_range[v] = True
-        if _outside_link_range(z, valid, ncols, cols, rows, vertex_z, v, keys, worst, after, first, stop, threshold):
+        if _outside_link_range(
+            z, valid, ncols, cols, rows, vertex_z, corners, fit_key, fit_cell, v, star, first, stop, threshold
+        ):
             tried[v] = True
             continue
         load[v] = 0.0
         for q in range(first, stop):
-            load[v] = max(load[v], keys[q])
+            load[v] = max(load[v], fit_key[star[q]])
         fresh[n_fresh] = v
         n_fresh += 1
     return fresh[:n_fresh], n_stale
 
 
 @jit
-def chosen_stars(candidates, index, offset, start, after, tried, in_link_range, load, kept, fresh, n, all_stale):
+def chosen_stars(
+    corners, candidates, index, offset, start, star, tried, in_link_range, load, kept, fresh, n, all_stale
+):
     """The ranking and the independent set of :func:`.decimation._round_choice`: the candidates
     that passed the link-range test in ``fresh`` (in candidate order) sorted by load and merged
     into ``kept`` (or, unless ``all_stale``, every candidate in link range sorted anew), then the
-    least loaded first, each chosen when no neighbour (no vertex of its triangles) is.
+    least loaded first, each chosen when no neighbour (no corner of its triangles) is.
 
     Returns ``vertices, starts`` (the chosen, in candidate order, with their start triangles)
     and the ranking.
@@ -470,7 +501,8 @@ def chosen_stars(candidates, index, offset, start, after, tried, in_link_range, 
             k = index[v]
             chosen[k] = True
             for q in range(offset[k], offset[k + 1]):
-                blocked[after[q]] = True
+                for c in range(3):
+                    blocked[corners[star[q], c]] = True
     n_chosen = np.count_nonzero(chosen)
     vertices, starts = np.empty(n_chosen, np.int64), np.empty(n_chosen, np.int64)
     j = 0
@@ -489,13 +521,12 @@ def hole_choices(
     cols,
     rows,
     vertex_z,
+    corners,
+    fit_key,
+    fit_cell,
     index,
     offset,
     star,
-    after,
-    before,
-    keys,
-    worst,
     attempt,
     vertices,
     starts,
@@ -516,6 +547,7 @@ def hole_choices(
     new_corners = np.empty((size, 3), np.int64)
     hopeful = np.zeros(vertices.size, np.bool_)
     link, remaining = np.empty(widest, np.int64), np.empty(widest, np.int64)
+    after, before = np.empty(widest, np.int64), np.empty(widest, np.int64)
     order, length = np.empty(widest, np.int64), np.empty(widest, np.int64)
     cells = np.empty(widest + 1, np.int64)
     ears, option = np.empty((widest, 3), np.int64), np.empty((widest, 3), np.int64)
@@ -525,7 +557,7 @@ def hole_choices(
         k = index[v]
         first, stop = offset[k], offset[k + 1]
         d = stop - first
-        if not _link_cycle(star, after, before, first, stop, starts[j], link):
+        if not _link_cycle(corners, star, v, first, stop, starts[j], after, before, link):
             return owner[:0], new_corners[:0], hopeful, 2
         choice = _hole_choice(
             z,
@@ -537,8 +569,9 @@ def hole_choices(
             v,
             link,
             d,
-            keys,
-            worst,
+            fit_key,
+            fit_cell,
+            star,
             first,
             attempt[v],
             threshold,

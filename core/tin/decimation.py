@@ -52,50 +52,62 @@ def decimate(refiner):
     insertion with the same guarantee; the fans make it the edge-collapse decimation of their
     Section 2.4 too, which fits the data where the Delaunay hole does not.
     """
-    tri = refiner.triangulation
-    tried = np.zeros(len(tri.cols), dtype=bool)  # no triangulation left to try since their star changed
-    attempt = np.zeros(len(tri.cols), dtype=np.int64)  # triangulations passing the cheap tests tried since then
-    in_link_range = np.zeros(len(tri.cols), dtype=bool)  # not hopeless (below) since their star changed
-    load = np.zeros(len(tri.cols))  # of the stars in link range: their worst error
+    n = len(refiner.triangulation.cols)
+    tried = np.zeros(n, dtype=bool)  # no triangulation left to try since their star changed
+    attempt = np.zeros(n, dtype=np.int64)  # triangulations passing the cheap tests tried since then
+    in_link_range = np.zeros(n, dtype=bool)  # not hopeless (below) since their star changed
+    load = np.zeros(n)  # of the stars in link range: their worst error
     ranked = np.zeros(0, dtype=np.int64)  # the last round's vertices in link range, least loaded first
-    spoils = partial(_removal_spoils, threshold=refiner.threshold)
-    n = len(tri.cols)
     for _ in range(MAX_DECIMATION_ROUNDS):
         check_cancelled(refiner.is_cancelled)
-        round_choice, ranked = _round_choice(refiner, tried, in_link_range, load, attempt, ranked)
-        if round_choice is None:
+        n_removed, ranked = _decimation_round(refiner, tried, in_link_range, load, attempt, ranked)
+        if n_removed is None or 0 < n_removed < MIN_DECIMATION_SHARE * n:
             return
-        chosen, start, new_owner, corners, hopeful = round_choice
-        tried[chosen[~hopeful]] = True
-        attempt[chosen] += 1
-        # The new triangles of the holes that passed the cheap tests, sparse first.
-        scanned = hopeful[new_owner]
-        fit, _ = refiner.scan_sparse_first(corners[scanned], spoils)
-        spoiled = np.zeros(len(chosen), dtype=bool)
-        spoiled[new_owner[scanned][spoils(fit)]] = True
-        going = hopeful & ~spoiled
-        removed = np.flatnonzero(going)
-        if removed.size == 0:
-            continue
-        done = np.flatnonzero(going[new_owner[scanned]])
-        kept = going[new_owner]
-        holes = np.searchsorted(removed, new_owner[kept]), corners[kept]
-        changed, moved_from, moved_to = tri.remove(chosen[removed], start[removed], holes)
-        for cache in (refiner.fit, refiner.void_fit):
-            cache.put(moved_to, cache.take(moved_from))
-        for flags in (refiner.exact, refiner.unflippable):
-            flags[moved_to] = flags[moved_from]
-        refiner.fit.put(changed, fit.take(done))
-        refiner.exact[changed] = True
-        refiner.void_fit.key[changed] = -1.0
-        refiner.removed[chosen[removed]] = True
-        # Vertices whose star changed may go now.
-        touched = tri.vertices[changed].ravel()
-        tried[touched] = False
-        attempt[touched] = 0
-        in_link_range[touched] = False
-        if removed.size < MIN_DECIMATION_SHARE * n:
-            return
+
+
+def _decimation_round(refiner, tried, in_link_range, load, attempt, ranked):
+    """One round of :func:`decimate`: its choice (:func:`_round_choice`), the scans of the
+    chosen holes and the removals that keep ε, ``tried``, ``in_link_range`` and ``attempt``
+    updated in place.  A function of its own so that its arrays are gone before the next
+    round's choice gathers the stars.
+
+    Returns how many vertices went (None when no vertex was left to try) and the ranking.
+    """
+    tri = refiner.triangulation
+    round_choice, ranked = _round_choice(refiner, tried, in_link_range, load, attempt, ranked)
+    if round_choice is None:
+        return None, ranked
+    chosen, start, new_owner, corners, hopeful = round_choice
+    tried[chosen[~hopeful]] = True
+    attempt[chosen] += 1
+    # The new triangles of the holes that passed the cheap tests, sparse first.
+    spoils = partial(_removal_spoils, threshold=refiner.threshold)
+    scanned = hopeful[new_owner]
+    fit, _ = refiner.scan_sparse_first(corners[scanned], spoils)
+    spoiled = np.zeros(len(chosen), dtype=bool)
+    spoiled[new_owner[scanned][spoils(fit)]] = True
+    going = hopeful & ~spoiled
+    removed = np.flatnonzero(going)
+    if removed.size == 0:
+        return 0, ranked
+    done = np.flatnonzero(going[new_owner[scanned]])
+    kept = going[new_owner]
+    holes = np.searchsorted(removed, new_owner[kept]), corners[kept]
+    changed, moved_from, moved_to = tri.remove(chosen[removed], start[removed], holes)
+    for cache in (refiner.fit, refiner.void_fit):
+        cache.put(moved_to, cache.take(moved_from))
+    for flags in (refiner.exact, refiner.unflippable):
+        flags[moved_to] = flags[moved_from]
+    refiner.fit.put(changed, fit.take(done))
+    refiner.exact[changed] = True
+    refiner.void_fit.key[changed] = -1.0
+    refiner.removed[chosen[removed]] = True
+    # Vertices whose star changed may go now.
+    touched = tri.vertices[changed].ravel()
+    tried[touched] = False
+    attempt[touched] = 0
+    in_link_range[touched] = False
+    return removed.size, ranked
 
 
 def _round_choice(refiner, tried, in_link_range, star_load, attempt, ranked):
@@ -162,28 +174,27 @@ def _compiled_round_choice(compiled, refiner, tried, in_link_range, star_load, a
     tri = refiner.triangulation
     z, valid = _cells(refiner)
     n = len(tri.cols)
-    index, candidates, offset, start, star, after, before, keys, worst, kept = compiled.gathered_stars(
+    index, candidates, offset, start, star, kept = compiled.gathered_stars(
+        tri.vertices, tri.neighbours, refiner.fixed, refiner.removed, tried, in_link_range, n, ranked
+    )
+    common = (
+        z,
+        valid,
+        refiner.ncols,
+        tri.cols,
+        tri.rows,
+        refiner.vertex_z,
         tri.vertices,
-        tri.neighbours,
-        refiner.fixed,
-        refiner.removed,
-        tried,
-        in_link_range,
         refiner.fit.key,
         refiner.fit.cell,
-        n,
-        ranked,
     )
-    common = z, valid, refiner.ncols, tri.cols, tri.rows, refiner.vertex_z
 
     def link_range_tests(first, stop):
         passed, n_stale = compiled.link_range_tests(
             *common,
             candidates[first:stop],
             offset[first : stop + 1],
-            keys,
-            worst,
-            after,
+            star,
             tried,
             in_link_range,
             star_load,
@@ -197,7 +208,7 @@ def _compiled_round_choice(compiled, refiner, tried, in_link_range, star_load, a
     )
     all_stale = n_stale.sum() == len(kept)
     vertices, starts, ranked = compiled.chosen_stars(
-        candidates, index, offset, start, after, tried, in_link_range, star_load, kept, fresh, n, all_stale
+        tri.vertices, candidates, index, offset, start, star, tried, in_link_range, star_load, kept, fresh, n, all_stale
     )
     if ranked.size == 0:
         return None, ranked
@@ -208,10 +219,6 @@ def _compiled_round_choice(compiled, refiner, tried, in_link_range, star_load, a
             index,
             offset,
             star,
-            after,
-            before,
-            keys,
-            worst,
             attempt,
             vertices[first:stop],
             starts[first:stop],

@@ -374,13 +374,13 @@ def _merged(first, second, load):
 
 
 @jit
-def gathered_stars(corners, neighbours, fixed, removed, tried, in_link_range, n, ranked):
+def gathered_stars(corners, neighbours, fixed, removed, tried, in_link_range, n, ranked, star_type):
     """The first step of :func:`.decimation._round_choice`: one pass over the triangles finds
     the candidates (interior, not fixed, removed or tried), a second gathers each one's star
     triangles in increasing order (only them: their corners and scans, read through them
-    later, would take five times the memory); the last triangle found is the candidate's
-    start.  ``kept`` are the vertices of the previous round's ``ranked`` still candidates whose
-    star is unchanged, in that order.
+    later, would take five times the memory), as ``star_type`` (int32 when the slots fit: half
+    the memory); the last triangle found is the candidate's start.  ``kept`` are the vertices
+    of the previous round's ``ranked`` still candidates whose star is unchanged, in that order.
 
     Returns ``index`` (each vertex's candidate number, -1 for none), ``candidates``, ``offset``
     (candidate ``k``'s triangles are ``offset[k]`` to ``offset[k + 1]``), ``start``, ``star``
@@ -406,7 +406,7 @@ def gathered_stars(corners, neighbours, fixed, removed, tried, in_link_range, n,
             n_candidates += 1
     candidates, offset = candidates[:n_candidates], offset[: n_candidates + 1]
     start = np.empty(n_candidates, np.int64)
-    star = np.empty(offset[-1], np.int64)
+    star = np.empty(offset[-1], star_type)
     fill = offset[:-1].copy()
     for t in range(m):
         for c in range(3):
@@ -589,4 +589,5 @@ def hole_choices(
                 owner[at] = first_chosen + j
                 new_corners[at, 0], new_corners[at, 1], new_corners[at, 2] = made[q, 0], made[q, 1], made[q, 2]
                 at += 1
-    return owner[:at], new_corners[:at], hopeful, 0
+    # Copies: most of the room may be unused, and views would keep it.
+    return owner[:at].copy(), new_corners[:at].copy(), hopeful, 0

@@ -80,18 +80,17 @@ def _decimation_round(refiner, tried, in_link_range, load, attempt, ranked):
     chosen, start, new_owner, corners, hopeful = round_choice
     tried[chosen[~hopeful]] = True
     attempt[chosen] += 1
-    # The new triangles of the holes that passed the cheap tests, sparse first.
+    # The new triangles (all of holes that passed the cheap tests), sparse first.
     spoils = partial(_removal_spoils, threshold=refiner.threshold)
-    scanned = hopeful[new_owner]
-    fit, _ = refiner.scan_sparse_first(corners[scanned], spoils)
+    fit, _ = refiner.scan_sparse_first(corners, spoils)
     spoiled = np.zeros(len(chosen), dtype=bool)
-    spoiled[new_owner[scanned][spoils(fit)]] = True
+    spoiled[new_owner[spoils(fit)]] = True
     going = hopeful & ~spoiled
     removed = np.flatnonzero(going)
     if removed.size == 0:
         return 0, ranked
-    done = np.flatnonzero(going[new_owner[scanned]])
     kept = going[new_owner]
+    done = np.flatnonzero(kept)
     holes = np.searchsorted(removed, new_owner[kept]), corners[kept]
     changed, moved_from, moved_to = tri.remove(chosen[removed], start[removed], holes)
     for cache in (refiner.fit, refiner.void_fit):
@@ -120,8 +119,8 @@ def _round_choice(refiner, tried, in_link_range, star_load, attempt, ranked):
     star is unchanged and merges the others in).
 
     Returns ``choice, ranked``: ``choice`` is ``chosen, starts, new_owner, corners, hopeful`` (a
-    triangle of each chosen star, the holes that passed the cheap tests by index into
-    ``chosen``, and which did), or None when no vertex is left to try; ``ranked`` the
+    triangle of each chosen star, the triangles of the holes that passed the cheap tests by
+    index into ``chosen``, and which did), or None when no vertex is left to try; ``ranked`` the
     candidates left, least loaded first (ties by id).
     """
     tri = refiner.triangulation
@@ -170,13 +169,10 @@ def _round_choice(refiner, tried, in_link_range, star_load, attempt, ranked):
 def _compiled_round_choice(compiled, refiner, tried, in_link_range, star_load, attempt, ranked):
     """:func:`_round_choice` by the compiled loops of :mod:`.compiled_decimation`: the stars
     gathered in one pass, the link-range tests and the hole options in parts on threads (each
-    candidate's and each chosen vertex's own work), the ranking and the choice in between."""
+    candidate's and each chosen vertex's own work), the ranking and the choice in between
+    (:func:`_compiled_ranking`)."""
     tri = refiner.triangulation
     z, valid = _cells(refiner)
-    n = len(tri.cols)
-    index, candidates, offset, start, star, kept = compiled.gathered_stars(
-        tri.vertices, tri.neighbours, refiner.fixed, refiner.removed, tried, in_link_range, n, ranked
-    )
     common = (
         z,
         valid,
@@ -188,27 +184,8 @@ def _compiled_round_choice(compiled, refiner, tried, in_link_range, star_load, a
         refiner.fit.key,
         refiner.fit.cell,
     )
-
-    def link_range_tests(first, stop):
-        passed, n_stale = compiled.link_range_tests(
-            *common,
-            candidates[first:stop],
-            offset[first : stop + 1],
-            star,
-            tried,
-            in_link_range,
-            star_load,
-            refiner.threshold,
-        )
-        return passed, np.array([n_stale])
-
-    degree = np.diff(offset)
-    fresh, n_stale = joined_parts(
-        link_range_tests, thread_parts(len(candidates), MIN_STAR_TRIANGLES_PER_THREAD, lambda: degree)
-    )
-    all_stale = n_stale.sum() == len(kept)
-    vertices, starts, ranked = compiled.chosen_stars(
-        tri.vertices, candidates, index, offset, start, star, tried, in_link_range, star_load, kept, fresh, n, all_stale
+    index, offset, star, vertices, starts, ranked = _compiled_ranking(
+        compiled, refiner, common, tried, in_link_range, star_load, ranked
     )
     if ranked.size == 0:
         return None, ranked
@@ -230,11 +207,50 @@ def _compiled_round_choice(compiled, refiner, tried, in_link_range, star_load, a
         return choices
 
     # A hole's options cost about the square of its degree.
-    chosen_degree = degree[index[vertices]]
+    chosen = index[vertices]
+    degree = offset[chosen + 1] - offset[chosen]
     owner, corners, hopeful = joined_parts(
-        hole_choices, thread_parts(len(vertices), MIN_STAR_TRIANGLES_PER_THREAD, lambda: chosen_degree**2)
+        hole_choices, thread_parts(len(vertices), MIN_STAR_TRIANGLES_PER_THREAD, lambda: degree**2)
     )
     return (vertices, starts, owner, corners, hopeful), ranked
+
+
+def _compiled_ranking(compiled, refiner, common, tried, in_link_range, star_load, ranked):
+    """The gathering of the stars, their link-range tests, ranking and choice for
+    :func:`_compiled_round_choice` (``common``: the arrays every compiled loop takes first).
+
+    Returns ``index, offset, star`` of :func:`.compiled_decimation.gathered_stars` (what the
+    hole options need of it: its other arrays go when this returns), the chosen vertices with
+    their start triangles, and the ranking.
+    """
+    tri = refiner.triangulation
+    n = len(tri.cols)
+    star_type = np.int32 if len(tri.vertices) < 2**31 else np.int64
+    index, candidates, offset, start, star, kept = compiled.gathered_stars(
+        tri.vertices, tri.neighbours, refiner.fixed, refiner.removed, tried, in_link_range, n, ranked, star_type
+    )
+
+    def link_range_tests(first, stop):
+        passed, n_stale = compiled.link_range_tests(
+            *common,
+            candidates[first:stop],
+            offset[first : stop + 1],
+            star,
+            tried,
+            in_link_range,
+            star_load,
+            refiner.threshold,
+        )
+        return passed, np.array([n_stale])
+
+    fresh, n_stale = joined_parts(
+        link_range_tests, thread_parts(len(candidates), MIN_STAR_TRIANGLES_PER_THREAD, lambda: np.diff(offset))
+    )
+    all_stale = n_stale.sum() == len(kept)
+    vertices, starts, ranked = compiled.chosen_stars(
+        tri.vertices, candidates, index, offset, start, star, tried, in_link_range, star_load, kept, fresh, n, all_stale
+    )
+    return index, offset, star, vertices, starts, ranked
 
 
 def _outside_link_range(refiner, vertices, owner, triangle):

@@ -9,14 +9,16 @@ it imports numba.
 
 import math
 
+import numpy as np
+
 from ..compiled import jit
 
 
 @jit
 def measure_triangles(
-    z, valid, x, y, h, triangles, slack, triangle_max, triangle_count, triangle_nodata, in_triangle, nodata_hit
+    z, valid, x, y, h, triangles, part, slack, triangle_max, triangle_count, triangle_nodata, in_triangle, nodata_hit
 ):
-    """Measure each triangle at the cell centres inside or on it.
+    """Measure each triangle of ``part`` at the cell centres inside or on it.
 
     Parameters
     ----------
@@ -25,10 +27,12 @@ def measure_triangles(
     x, y, h : ndarray of float64, shape (n,)
         Vertex positions in grid index space and elevations.
     triangles : ndarray of int64, shape (m, 3)
+    part : ndarray of int64
+        The triangles to measure, in the order to visit them.
     slack : float
         :data:`.evaluate.EDGE_SLACK`.
     triangle_max, triangle_count, triangle_nodata : ndarray, shape (m,)
-        Filled with each triangle's largest error at a valid cell (0 without one), its valid
+        Filled, at ``part``, with each triangle's largest error at a valid cell (0 without one), its valid
         cells and its nodata cells.
     in_triangle, nodata_hit : ndarray of bool, shape (rows, cols)
         Set at the valid and the nodata cells inside a triangle; ``nodata_hit`` of shape (0, 0)
@@ -36,8 +40,12 @@ def measure_triangles(
     """
     nrows, ncols = z.shape
     all_valid = valid.size == 0
-    for t in range(triangles.shape[0]):
-        i0, i1, i2 = triangles[t, 0], triangles[t, 1], triangles[t, 2]
+    # Each triangle with corners of its own, gathered in a short loop (its cache misses overlap):
+    # the long loop then reads them in order.
+    m = part.size
+    x, y, h = _gathered(x, triangles, part), _gathered(y, triangles, part), _gathered(h, triangles, part)
+    for t in range(m):
+        i0, i1, i2 = 3 * t, 3 * t + 1, 3 * t + 2
         # A stable sort of the corners by row: top (a), middle (b), bottom (c).
         a, b, c = i0, i1, i2
         if y[b] < y[a]:
@@ -82,4 +90,14 @@ def measure_triangles(
                 else:
                     nodata += 1
                     nodata_hit[row, col] = True
-        triangle_max[t], triangle_count[t], triangle_nodata[t] = worst, count, nodata
+        triangle_max[part[t]], triangle_count[part[t]], triangle_nodata[part[t]] = worst, count, nodata
+
+
+@jit
+def _gathered(values, triangles, part):
+    """``values`` at the corners of the triangles ``part``, corner by corner (3 per triangle)."""
+    out = np.empty(3 * part.size)
+    for t in range(part.size):
+        for k in range(3):
+            out[3 * t + k] = values[triangles[part[t], k]]
+    return out

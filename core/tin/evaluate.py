@@ -136,25 +136,25 @@ def evaluate_tin(z, valid, vertex_cols, vertex_rows, vertex_z, triangles, is_can
             bounds = first + batch_bounds(heights[first:last], MAX_ROWS_PER_BATCH)
         for start, stop in zip(bounds[:-1], bounds[1:]):
             part = order[start:stop]
-            corners = triangles[part]
             if compiled:
                 check_cancelled(is_cancelled)
-                # Each triangle with corners of its own: the loop then reads them in order.
-                measured = (np.zeros(len(part)),) + tuple(np.zeros(len(part), dtype=np.int64) for _ in range(2))
                 measure_triangles(
                     z,
                     valid_flags,
-                    x[corners].ravel(),
-                    y[corners].ravel(),
-                    h[corners].ravel(),
-                    np.arange(corners.size).reshape(-1, 3),
+                    x,
+                    y,
+                    h,
+                    triangles,
+                    part,
                     EDGE_SLACK,
-                    *measured,
+                    triangle_max,
+                    triangle_count,
+                    triangle_nodata,
                     in_triangle.reshape(z.shape),
                     nodata_hit.reshape(z.shape if nodata_hit.size else (0, 0)),
                 )
-                triangle_max[part], triangle_count[part], triangle_nodata[part] = measured
                 continue
+            corners = triangles[part]
             crossings = _row_crossings(x[corners], y[corners], h[corners], z.shape)
             rows = _measured_rows(z_flat, nodata, z.shape[1], crossings, is_cancelled)
             for hit, error, count, n_cells, cell, ok in rows:
@@ -172,8 +172,9 @@ def evaluate_tin(z, valid, vertex_cols, vertex_rows, vertex_z, triangles, is_can
     # Counted without masks of the whole grid: in_triangle holds valid cells only, nodata_hit
     # nodata cells only.
     n_outside_triangles = int(np.count_nonzero(valid_flat)) - int(np.count_nonzero(in_triangle))
-    valid_vertex_cells = np.unique(vertex_cell[vertex_valid])
-    n_uncovered = n_outside_triangles - int(np.count_nonzero(~in_triangle[valid_vertex_cells]))
+    # Valid vertex cells inside no triangle are few (isolated vertices): only they are made unique.
+    valid_vertex_cells = vertex_cell[vertex_valid]
+    n_uncovered = n_outside_triangles - len(np.unique(valid_vertex_cells[~in_triangle[valid_vertex_cells]]))
     coverable_flat = valid_flat if coverable is None else np.asarray(coverable, dtype=bool).ravel()
     n_not_coverable = int(np.count_nonzero(nodata_hit > coverable_flat)) if nodata_hit.size else 0
     return Evaluation(
@@ -218,7 +219,10 @@ def _by_tile(x, y, triangles, ncols, tile=64):
     """The order of ``triangles`` by the ``tile`` x ``tile`` cells tile of their first corner,
     tiles row by row, stable."""
     first = triangles[:, 0]
-    return np.argsort(np.floor(y[first] / tile) * (ncols // tile + 1) + np.floor(x[first] / tile), kind="stable")
+    key = np.floor(y[first] / tile) * (ncols // tile + 1) + np.floor(x[first] / tile)
+    if key.size and 0 <= key.min() and key.max() <= np.iinfo(np.uint16).max:
+        key = key.astype(np.uint16)  # sorted by counting: several times faster
+    return np.argsort(key, kind="stable")
 
 
 def _vertex_arrays(vertex_cols, vertex_rows, vertex_z, triangles):

@@ -14,6 +14,8 @@ from .compiled_scan import doubled_area, gathered_corners, grown, lattice_points
 
 # A star walk takes about this many times as long per vertex as one pass takes per triangle.
 WALK_STEPS_PER_PASS = 150
+# Triangles a star is given room for in a pass over all triangles (stars average six).
+STAR_ROOM = 12
 # A star with a triangle of more cells than this is first tried on every SPARSE_STRIDE-th row and
 # column: an empty interval there proves that no move fits before the star is scanned in full.
 SPARSE_TRY_CELLS = 4096
@@ -85,18 +87,46 @@ def walked_stars(corners, neighbours, n_vertices, vertices, starts):
 @jit
 def _stars_by_pass(corners, n_vertices, vertices):
     """The stars of ``vertices`` (all different, below ``n_vertices``) from one pass over every
-    triangle, by owner, then triangle."""
+    triangle, by owner, then triangle.
+
+    The pass files each triangle under its asked corners in rows of :data:`STAR_ROOM` slots per
+    star; only when a star has more triangles is a second pass made, that counts them first.
+    """
     index = np.full(n_vertices, -1, np.int64)
     index[vertices] = np.arange(vertices.size)
     # Most corners are not asked for: a flag per vertex, eight times smaller, stays in cache.
     asked = np.zeros(n_vertices, np.bool_)
     asked[vertices] = True
-    degree = np.zeros(vertices.size + 1, np.int64)
+    filed = np.empty((vertices.size, STAR_ROOM), np.int64)
+    degree = np.zeros(vertices.size, np.int64)
+    crowded = False
     for t in range(corners.shape[0]):
         for c in range(3):
             if asked[corners[t, c]]:
-                degree[index[corners[t, c]] + 1] += 1
-    offset = np.cumsum(degree)
+                k = index[corners[t, c]]
+                if degree[k] < STAR_ROOM:
+                    filed[k, degree[k]] = t
+                else:
+                    crowded = True
+                degree[k] += 1
+    if crowded:
+        return _stars_by_count(corners, index, asked, degree)
+    total = degree.sum()
+    owner, triangle = np.empty(total, np.int64), np.empty(total, np.int64)
+    at = 0
+    for k in range(vertices.size):
+        for j in range(degree[k]):
+            owner[at], triangle[at] = k, filed[k, j]
+            at += 1
+    return owner, triangle
+
+
+@jit
+def _stars_by_count(corners, index, asked, degree):
+    """:func:`_stars_by_pass` from the star sizes ``degree``, by a second pass over every
+    triangle."""
+    offset = np.zeros(degree.size + 1, np.int64)
+    offset[1:] = np.cumsum(degree)
     owner = np.empty(offset[-1], np.int64)
     triangle = np.empty(offset[-1], np.int64)
     for t in range(corners.shape[0]):

@@ -44,6 +44,27 @@ def test_stars_are_the_triangles_around_each_vertex(backend, seed, few):
         assert list(zip(owner.tolist(), triangle.tolist())) == expected
 
 
+def test_a_star_of_many_triangles_is_found_in_a_pass(backend):
+    # The centre of 20 lattice points on a circle of radius 25 is a corner of 20 triangles: more
+    # than a pass files per star before it counts them.
+    size, centre = 61, 30
+    tri = LatticeTriangulation(np.array([0, size - 1, size - 1, 0]), np.array([0, 0, size - 1, size - 1]))
+    ring = {
+        (a * dx, b * dy)
+        for dx, dy in [(7, 24), (15, 20), (20, 15), (24, 7), (25, 0), (0, 25)]
+        for a in (-1, 1)
+        for b in (-1, 1)
+    }
+    for col, row in [(centre, centre)] + sorted((centre + dx, centre + dy) for dx, dy in ring):
+        tri.insert(np.array([_containing(tri, col, row)]), np.array([col]), np.array([row]))
+    vertices = np.arange(len(tri.cols))
+    starts = np.array([np.flatnonzero((tri.vertices == v).any(axis=1))[-1] for v in vertices])
+    owner, triangle = stars(tri, vertices, starts)
+    expected = [(k, t) for k, v in enumerate(vertices) for t in np.flatnonzero((tri.vertices == v).any(axis=1))]
+    assert list(zip(owner.tolist(), triangle.tolist())) == expected
+    assert np.count_nonzero(owner == 4) == 20
+
+
 def _star_constraints(tri, vertex_z, z, vertex):
     """Rows (w, e) of every cell in the star of ``vertex``: TIN = e + w * Δ - z there."""
     star = np.flatnonzero((tri.vertices == vertex).any(axis=1))

@@ -260,24 +260,28 @@ def scan_triangles(lattice, cols, rows, vertex_z, corners, preference=None, is_c
     returned as flat ids of the DEM.  ``is_cancelled`` is polled between batches.  Parts of the
     triangles run on threads at once (:func:`..batching.thread_parts`).
     """
-    fit = TriangleScan.empty(len(corners))
-
     if _compiled() is not None and preference is None:
         heights = None
     else:  # the rows each triangle spans, at most its runs
         corner_rows = rows.take(corners)
         heights = (corner_rows.max(axis=1) - corner_rows.min(axis=1)) // lattice.stride + 1
 
-    def scan_part(first, last):
+    def batches(first, last):
         if heights is None:
-            bounds = np.append(np.arange(first, last, MAX_TRIANGLES_PER_SCAN), last)
-        else:
-            bounds = first + batch_bounds(heights[first:last], MAX_RUNS_PER_SCAN)
+            return np.append(np.arange(first, last, MAX_TRIANGLES_PER_SCAN), last)
+        return first + batch_bounds(heights[first:last], MAX_RUNS_PER_SCAN)
+
+    def scan_part(first, last):
+        bounds = batches(first, last)
         for start, stop in zip(bounds[:-1], bounds[1:]):
             part = slice(start, stop)
             fit.put(part, _scan(lattice, cols, rows, vertex_z, corners[part], preference, is_cancelled))
 
-    in_parts(scan_part, thread_parts(len(corners), lightest_part(MIN_TRIANGLES_PER_THREAD)))
+    parts = thread_parts(len(corners), lightest_part(MIN_TRIANGLES_PER_THREAD))
+    if len(parts) == 2 and len(batches(0, len(corners))) <= 2:  # one batch: its scan as it is
+        return _scan(lattice, cols, rows, vertex_z, corners, preference, is_cancelled)
+    fit = TriangleScan.empty(len(corners))
+    in_parts(scan_part, parts)
     return fit
 
 

@@ -408,11 +408,14 @@ class Refiner:
         keeping the sparse result where ``proves(fit)`` says it settles the triangle.  Returns
         the fit and which entries come from full scans."""
         tri = self.triangulation
-        corners = triangles if triangles.ndim == 2 else tri.vertices[triangles]
-        fit = TriangleScan.empty(len(corners))
+        corners = triangles if triangles.ndim == 2 else tri.vertices.take(triangles, axis=0)
         exact = np.ones(len(corners), dtype=bool)
         stride = coarse_strides(doubled_areas(tri.cols, tri.rows, corners))
-        for step in np.unique(stride[stride > 1]):
+        sparse = stride > 1
+        if not sparse.any():  # small triangles only, as in most late rounds
+            return self.scan_corners(corners, 1, toward_voids), exact
+        fit = TriangleScan.empty(len(corners))
+        for step in np.unique(stride[sparse]):
             large = np.flatnonzero(stride == step)
             coarse = self.scan_corners(corners[large], int(step), toward_voids)
             proven = proves(coarse)
@@ -449,7 +452,8 @@ class Refiner:
     def touched(self, changed):
         """Bookkeeping after the triangles in slots ``changed`` changed (their scans already
         stored): their vertices may fit again, they and their neighbours may flip again, and
-        the open list is brought up to date."""
+        the open list is brought up to date.  Every change to a slot's scan comes through here,
+        so the open slots not in ``changed`` stay open."""
         tri = self.triangulation
         compiled = _compiled()
         if compiled is not None:
@@ -471,11 +475,19 @@ class Refiner:
         self.unflippable[changed] = False
         across = tri.neighbours[changed].ravel()
         self.unflippable[across[across >= 0]] = False
-        candidates = distinct_slots(np.concatenate([self.open, changed]), len(self.fit.key))
-        self.open = candidates[self.too_far(candidates) | self.over_void(candidates)]
+        # Only the changed slots are tested again: a slot's scan changes only with it.
+        changed = distinct_slots(changed, len(self.fit.key))
+        kept = changed[self.too_far(changed) | self.over_void(changed)]
+        open_ = self.open
+        if changed.size:
+            at = np.minimum(np.searchsorted(changed, open_), changed.size - 1)
+            open_ = open_[changed.take(at) != open_]
+        self.open = np.insert(open_, np.searchsorted(open_, kept), kept)
 
-    def refit(self, changed):
-        """Scan the triangles in slots ``changed`` again, and refresh their void preferences."""
+    def refit(self, changed, rescored=None):
+        """Scan the triangles in slots ``changed`` again, and refresh their void preferences; then
+        :meth:`touched` of them and of the slots ``rescored`` (scans stored by the caller), at
+        once."""
         self._grow()
         # A sparse sample farther than ``split_proof``, or outside the coverable cells, already
         # proves that a triangle must be split, at a fraction of the cost of a full scan.
@@ -489,7 +501,7 @@ class Refiner:
         if over.size:
             void_fit, _ = self.scan_sparse_first(over, lambda f: f.key >= 0, toward_voids=True)
             self.void_fit.put(over, void_fit)
-        self.touched(changed)
+        self.touched(changed if rescored is None else np.concatenate([changed, rescored]))
 
     def near(self):
         """Open triangles within reach of the repairs: farther than ε but at most ``reach``,
@@ -524,8 +536,9 @@ class Refiner:
             self.fit.key[moves.rescored] = moves.key
             self.fit.cell[moves.rescored] = moves.cell
             if moves.stale.size:
-                self.refit(moves.stale)
-            self.touched(moves.rescored)
+                self.refit(moves.stale, moves.rescored)
+            else:
+                self.touched(moves.rescored)
 
     def insertions(self):
         """The cells to insert this round and their triangles, most urgent first."""
@@ -538,10 +551,27 @@ class Refiner:
         too_far = self.too_far(open_)
         far = open_[too_far]
         key, cell, blocked = self._insertable_worst(far)
-        around = tri.neighbours[far]
+        compiled = _compiled()
+        if compiled is not None:
+            fit, void_fit = self.fit, self.void_fit
+            return compiled.insertions(
+                open_,
+                too_far,
+                key,
+                cell,
+                blocked,
+                tri.neighbours,
+                fit.key,
+                fit.n_coverable,
+                fit.n_cells,
+                void_fit.key,
+                void_fit.cell,
+                self.threshold,
+            )
+        around = tri.neighbours.take(far, axis=0)
         inner = around >= 0
-        score = np.full(around.shape, -1.0)
-        score[inner] = np.where(self.too_far(around[inner]), self.fit.key[around[inner]], -1.0)
+        across_edge = np.maximum(around, 0)  # gathers at the whole (far, 3) shape: no masked copies
+        score = np.where(inner & self.too_far(across_edge), self.fit.key.take(across_edge), -1.0)
         if blocked.size:
             # A neighbour whose worst cell is taken competes with its worst insertable one.
             at = np.minimum(np.searchsorted(blocked, around), blocked.size - 1)

@@ -210,22 +210,34 @@ def test_the_numpy_code_runs_without_numba(tmp_path):
 
 @pytest.mark.parametrize("seed", range(4))
 def test_the_open_list_is_the_numpy_union(seed):
-    """The compiled open list keeps what the numpy union and masks keep, ties at ε included."""
+    """The compiled open list keeps what the numpy union and masks keep, ties at ε included, when
+    only the changed slots' scans changed since the open list was made."""
     from dem_simplifier.core.tin.compiled_refine import still_open
 
     rng = np.random.default_rng(seed)
     slots = 500
-    key = rng.choice([-1.0, 0.5, 1.0, 2.0], size=slots)  # 1.0 is ε: not farther
-    n_cells = rng.integers(1, 4, size=slots)
-    n_coverable = np.minimum(n_cells, rng.integers(0, 4, size=slots))
-    void_key = rng.choice([-1.0, 0.0, 0.3], size=slots)
+
+    def scans(size):
+        key = rng.choice([-1.0, 0.5, 1.0, 2.0], size=size)  # 1.0 is ε: not farther
+        n_cells = rng.integers(1, 4, size=size)
+        n_coverable = np.minimum(n_cells, rng.integers(0, 4, size=size))
+        void_key = rng.choice([-1.0, 0.0, 0.3], size=size)
+        return key, n_coverable, n_cells, void_key
+
+    def is_open(slots, key, n_coverable, n_cells, void_key):
+        far = (n_coverable == n_cells)[slots] & (key[slots] > 1.0)
+        return far | ((n_coverable < n_cells)[slots] & (void_key[slots] >= 0))
+
+    before = scans(slots)
     open_slots = np.unique(rng.integers(0, slots, size=120))
+    open_slots = open_slots[is_open(open_slots, *before)]
     changed = rng.integers(0, slots, size=80)  # with repeats, unsorted
+    after = scans(len(changed))
+    for now, new in zip(before, after):
+        now[changed] = new
     candidates = np.union1d(open_slots, changed)
-    far = (n_coverable == n_cells)[candidates] & (key[candidates] > 1.0)
-    over_void = (n_coverable < n_cells)[candidates] & (void_key[candidates] >= 0)
-    expected = candidates[far | over_void]
-    actual = still_open(open_slots, changed, key, n_coverable, n_cells, void_key, 1.0)
+    expected = candidates[is_open(candidates, *before)]
+    actual = still_open(open_slots, changed, *before, 1.0)
     assert np.array_equal(actual, expected)
 
 

@@ -142,6 +142,20 @@ def doubled_area(cols, rows, i0, i1, i2):
 
 
 @jit
+def coarse_strides(cols, rows, corners, samples, largest):
+    """:func:`.lattice_scan.coarse_strides` of the triangles ``corners``, in integers: the
+    largest power of two ``s`` up to ``largest`` whose ``s²`` cells of a doubled area of ``2
+    samples s²`` the triangle covers, or 1 (the floor of half the base-2 logarithm of the area's
+    ratio to ``2 samples``, exactly)."""
+    stride = np.ones(corners.shape[0], np.int64)
+    for t in range(corners.shape[0]):
+        area = doubled_area(cols, rows, corners[t, 0], corners[t, 1], corners[t, 2])
+        while stride[t] < largest and 2 * samples * (2 * stride[t]) ** 2 <= area:
+            stride[t] *= 2
+    return stride
+
+
+@jit
 def triangle_spans(cols, rows, i0, i1, i2, row_step, spans):
     """:func:`row_spans` of triangle ``i0, i1, i2`` into ``spans``, grown to the triangle's rows
     when too small; returns the number of runs and ``spans``."""

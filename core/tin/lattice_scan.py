@@ -5,8 +5,8 @@
 of the coverable ones: a :class:`TriangleScan`.  The key is the vertical distance to the
 triangle's plane, or, for the preferred insertion over voids, the cell's depth in the triangle.
 A :class:`Lattice` of stride > 1 holds every stride-th row and column, for the first, sparse scan
-of large triangles (:func:`coarse_strides`).  The loops of the distance scan have a compiled
-twin, :func:`.compiled_scan.scan_distances`, with the same results.
+of large triangles (:func:`coarse_strides`).  The loops of the distance scan and of the strides
+have compiled twins in :mod:`.compiled_scan`, with the same results.
 """
 
 from dataclasses import dataclass
@@ -399,8 +399,12 @@ def _scan_tiny(lattice, cols, rows, vertex_z, triangles, preference):
     return TriangleScan(key=top, cell=cell, n_coverable=n_coverable, n_cells=count)
 
 
-def coarse_strides(doubled_area):
-    """Sampling stride for a first, sparse scan of triangles: a power of two that leaves about
+def coarse_strides(cols, rows, corners):
+    """Sampling stride for a first, sparse scan of the triangles ``corners`` (vertex ids, m x 3,
+    counter-clockwise) of vertices ``cols, rows``: a power of two that leaves about
     COARSE_SAMPLES cells, or 1 (no sparse scan) for triangles too small to gain from one."""
-    ratio = np.maximum(doubled_area / (2.0 * COARSE_SAMPLES), 1.0)
+    compiled = _compiled()
+    if compiled is not None:
+        return compiled.coarse_strides(cols, rows, corners, COARSE_SAMPLES, MAX_COARSE_STRIDE)
+    ratio = np.maximum(doubled_areas(cols, rows, corners) / (2.0 * COARSE_SAMPLES), 1.0)
     return np.minimum(2 ** np.floor(0.5 * np.log2(ratio)), MAX_COARSE_STRIDE).astype(np.int64)

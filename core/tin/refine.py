@@ -38,7 +38,6 @@ from ..errors import InputError, check_cancelled
 from . import decimation, flips
 from .fit import StarFit, fit_margin
 from .lattice_scan import Lattice, TriangleScan, coarse_strides, scan_triangles
-from .scan import doubled_areas
 from .triangulation import LatticeTriangulation, distinct_slots, with_room
 
 # The elevation fit tries triangles up to this many times ε off (or ε plus one step of a
@@ -410,7 +409,7 @@ class Refiner:
         tri = self.triangulation
         corners = triangles if triangles.ndim == 2 else tri.vertices.take(triangles, axis=0)
         exact = np.ones(len(corners), dtype=bool)
-        stride = coarse_strides(doubled_areas(tri.cols, tri.rows, corners))
+        stride = coarse_strides(tri.cols, tri.rows, corners)
         sparse = stride > 1
         if not sparse.any():  # small triangles only, as in most late rounds
             return self.scan_corners(corners, 1, toward_voids), exact

@@ -253,3 +253,19 @@ def test_tiles_are_visited_row_by_row_in_order():
     assert np.all(np.diff(tile) >= 0)
     same_tile = np.diff(tile) == 0
     assert np.all(np.diff(order)[same_tile] > 0)
+
+
+def test_sparse_strides_are_the_numpy_ones_at_every_threshold(monkeypatch):
+    """The compiled strides, found in integers, are numpy's from logarithms, at every area up to
+    the largest stride's and around powers of two beyond."""
+    from dem_simplifier.core.tin.lattice_scan import COARSE_SAMPLES, MAX_COARSE_STRIDE, coarse_strides
+
+    largest = 2 * COARSE_SAMPLES * MAX_COARSE_STRIDE**2
+    areas = np.concatenate([np.arange(4 * largest), [2**k + d for k in range(12, 40) for d in (-1, 0, 1)]])
+    # Triangle k is (0, 0), (area, 0), (0, 1): its doubled area is ``area``.
+    cols = np.column_stack([np.zeros_like(areas), areas, np.zeros_like(areas)]).ravel()
+    rows = np.tile([0, 0, 1], len(areas))
+    corners = np.arange(cols.size).reshape(-1, 3)
+    numpy_strides, compiled_strides = both(monkeypatch, lambda: coarse_strides(cols, rows, corners))
+    assert np.array_equal(numpy_strides, compiled_strides)
+    assert set(np.unique(compiled_strides)) == {2**k for k in range(7)}

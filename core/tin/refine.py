@@ -381,7 +381,9 @@ class Refiner:
     def over_void(self, triangles):
         """Which ``triangles`` hold an uncoverable cell and a coverable one that is not a vertex."""
         fit = self.fit
-        return (fit.n_coverable[triangles] < fit.n_cells[triangles]) & (self.void_fit.key[triangles] >= 0)
+        return (fit.n_coverable.take(triangles) < fit.n_cells.take(triangles)) & (
+            self.void_fit.key.take(triangles) >= 0
+        )
 
     def _scan(self, triangles, stride=1, toward_voids=False):
         """Scan ``triangles`` on the lattice of ``stride``; with ``toward_voids``, for the
@@ -468,20 +470,24 @@ class Refiner:
                 self.threshold,
             )
             return
-        self.unfit[tri.vertices[changed].ravel()] = False
+        self.unfit[tri.vertices.take(changed, axis=0).ravel()] = False
         self.unfit[: len(self.fixed)] |= self.fixed
         # A flip depends on the triangle and the one across: a change to either may allow it.
         self.unflippable[changed] = False
-        across = tri.neighbours[changed].ravel()
+        across = tri.neighbours.take(changed, axis=0).ravel()
         self.unflippable[across[across >= 0]] = False
-        # Only the changed slots are tested again: a slot's scan changes only with it.
+        # Only the changed slots are tested again: a slot's scan changes only with it.  The open
+        # and the changed slots, two sorted runs, merge in a stable sort in linear time; a slot in
+        # both is kept by the verdict on its changed entry, which comes last.
         changed = distinct_slots(changed, len(self.fit.key))
-        kept = changed[self.too_far(changed) | self.over_void(changed)]
-        open_ = self.open
-        if changed.size:
-            at = np.minimum(np.searchsorted(changed, open_), changed.size - 1)
-            open_ = open_[changed.take(at) != open_]
-        self.open = np.insert(open_, np.searchsorted(open_, kept), kept)
+        merged = np.concatenate([self.open, changed])
+        order = merged.argsort(kind="stable")
+        slots = merged.take(order)
+        last = np.ones(len(slots), dtype=bool)
+        np.not_equal(slots[1:], slots[:-1], out=last[:-1])
+        verdict = np.ones(len(merged), dtype=bool)
+        verdict[len(self.open) :] = self.too_far(changed) | self.over_void(changed)
+        self.open = slots[last & verdict.take(order)]
 
     def refit(self, changed, rescored=None):
         """Scan the triangles in slots ``changed`` again, and refresh their void preferences; then

@@ -7,13 +7,13 @@ collapses) and keeps the refiner's scans of the triangles it makes.
 """
 
 from functools import partial
+from itertools import combinations
 
 import numpy as np
 
 from .. import compiled as loops
-from ..batching import joined_parts, ranks_in_runs, thread_parts
+from ..batching import joined_parts, thread_parts
 from ..errors import InputError, check_cancelled
-from .fit import independent_stars, stars
 from .scan import planes, repeated_ids
 from .triangulation import HULL_VERTEX, orientation
 
@@ -22,6 +22,12 @@ MAX_DECIMATION_ROUNDS = 20
 MIN_DECIMATION_SHARE = 0.002
 # Star triangles (about) of the lightest part of a round's tests run on a thread of its own.
 MIN_STAR_TRIANGLES_PER_THREAD = 1 << 13
+# The plane :func:`.scan.planes` computes through a triangle's corners, from any of their orders,
+# is within 24 ulps of ``H + 2 Dh (Uy X + Ux Y) / W`` of the exact plane at a point of the triangle
+# (as :data:`.compiled_decimation.PLANE_SLACK`, which the numpy path cannot import).
+PLANE_SLACK = 2.0**-44
+# The numpy hole tests take holes of degree d in parts of about this many entries over d³.
+MAX_HOLE_ENTRIES = 1 << 22
 
 
 _compiled = loops.twin(__package__, "compiled_decimation")
@@ -128,8 +134,9 @@ def _round_choice(refiner, tried, in_link_range, star_load, attempt, ranked):
     if compiled is not None:
         return _compiled_round_choice(compiled, refiner, tried, in_link_range, star_load, attempt, ranked)
     m, n = len(tri.vertices), len(tri.cols)
+    corners = tri.vertices.ravel()
     start = np.full(n, -1, dtype=np.int64)
-    start[tri.vertices.ravel()] = np.repeat(np.arange(m), 3)
+    start[corners] = np.repeat(np.arange(m), 3)
     on_hull = np.zeros(n, dtype=bool)
     hull_t, hull_s = np.nonzero(tri.neighbours < 0)
     on_hull[tri.vertices[hull_t, hull_s]] = True
@@ -139,7 +146,9 @@ def _round_choice(refiner, tried, in_link_range, star_load, attempt, ranked):
     candidates = np.flatnonzero((start >= 0) & ~on_hull & ~fixed & ~tried & ~refiner.removed[:n])
     if candidates.size == 0:
         return None, ranked[:0]
-    owner, triangle = stars(tri, candidates, start[candidates])
+    degree = np.bincount(corners, minlength=n)[candidates]
+    triangle, link = _walked_stars(tri, candidates, start[candidates], degree)
+    owner = repeated_ids(degree)
     # Whatever fills a hole interpolates its link vertices: a test cell of the star
     # farther than ε outside their range of elevations rules the removal out (tested once
     # per star: it depends on the star alone).
@@ -153,17 +162,73 @@ def _round_choice(refiner, tried, in_link_range, star_load, attempt, ranked):
     in_link_range[candidates[unchecked]] = True
     tried[candidates[hopeless]] = True
     keep = ~hopeless[owner]
-    candidates, owner, triangle = candidates[~hopeless], np.cumsum(~hopeless)[owner[keep]] - 1, triangle[keep]
+    candidates, degree, triangle, link = candidates[~hopeless], degree[~hopeless], triangle[keep], link[keep]
     if candidates.size == 0:
         return None, ranked[:0]
-    load = np.maximum.reduceat(np.maximum(refiner.fit.key[triangle], 0.0), np.flatnonzero(np.diff(owner, prepend=-1)))
+    first = np.cumsum(degree) - degree
+    load = np.maximum.reduceat(np.maximum(refiner.fit.key[triangle], 0.0), first)
     star_load[candidates] = load
     by_load = np.argsort(load, kind="stable")
     rank = np.empty(len(candidates), dtype=np.int64)
     rank[by_load] = np.arange(len(candidates))
-    chosen = candidates[independent_stars(rank[owner], triangle, len(candidates))[rank]]
-    new_owner, corners, hopeful = _chosen_holes(refiner, chosen, start[chosen], attempt, owner, triangle, candidates)
-    return (chosen, start[chosen], new_owner, corners, hopeful), candidates[by_load]
+    chosen = np.flatnonzero(_least_ranked_independent(candidates, rank, degree, link, n))
+    vertices = candidates[chosen]
+    new_owner, corners, hopeful = _chosen_holes(
+        refiner, vertices, start[vertices], attempt, first[chosen], degree[chosen], link, triangle
+    )
+    return (vertices, start[vertices], new_owner, corners, hopeful), candidates[by_load]
+
+
+def _walked_stars(tri, vertices, starts, degree):
+    """The star triangles of each of ``vertices`` (interior, with ``degree`` triangles and the
+    triangle ``starts`` among them) counter-clockwise from its start, as
+    :meth:`.triangulation.LatticeTriangulation.star_cycles` walks them, by vertex: ``triangle``
+    and ``link``, the link vertex after the vertex in each (the link counter-clockwise).  Each
+    star is written at its place, known from the degrees: no sort."""
+    corners, across = tri.vertices.ravel(), tri.neighbours.ravel()
+    first = np.cumsum(degree) - degree
+    triangle, link = np.empty(int(degree.sum()), dtype=np.int64), np.empty(int(degree.sum()), dtype=np.int64)
+    active, current = np.arange(len(vertices)), np.asarray(starts, dtype=np.int64)
+    for step in range(int(degree.max(initial=0))):
+        going = degree[active] > step
+        if not going.all():
+            active, current = active[going], current[going]
+        at, slot = first[active] + step, _slot_in(corners, current, vertices[active])
+        triangle[at] = current
+        link[at] = corners.take(3 * current + (slot + 1) % 3)
+        # Counter-clockwise around the vertex, the next triangle lies across the edge into it.
+        current = across.take(3 * current + (slot + 2) % 3)
+    return triangle, link
+
+
+def _slot_in(corners, triangle, vertex):
+    """The corner (0, 1 or 2) that ``vertex`` holds in ``triangle``, from the triangles' flat
+    ``corners`` (gathers of single entries: cheaper than of rows)."""
+    base = 3 * triangle
+    return np.where(corners.take(base) == vertex, 0, np.where(corners.take(base + 1) == vertex, 1, 2))
+
+
+def _least_ranked_independent(candidates, rank, degree, link, n):
+    """Which ``candidates`` are chosen when, the least ``rank`` first, each is chosen unless a
+    neighbour (a vertex of its ``link``, ``degree`` entries per candidate) was, as the compiled
+    :func:`.compiled_decimation.chosen_stars` chooses them one by one: in rounds, every
+    undecided candidate whose rank is below that of each undecided neighbour is chosen, and its
+    neighbours drop out.  ``n``: the number of vertices."""
+    index = np.full(n, -1, dtype=np.int64)
+    index[candidates] = np.arange(len(candidates))
+    owner, neighbour = repeated_ids(degree), index[link]
+    chosen = np.zeros(len(candidates), dtype=bool)
+    undecided = np.ones(len(candidates), dtype=bool)
+    while undecided.any():
+        live = (neighbour >= 0) & undecided[owner] & undecided[np.maximum(neighbour, 0)]
+        owner, neighbour = owner[live], neighbour[live]
+        beaten = np.zeros(len(candidates), dtype=bool)
+        beaten[owner[rank[neighbour] < rank[owner]]] = True
+        won = undecided & ~beaten
+        chosen |= won
+        undecided &= ~won
+        undecided[neighbour[won[owner]]] = False
+    return chosen
 
 
 def _compiled_round_choice(compiled, refiner, tried, in_link_range, star_load, attempt, ranked):
@@ -258,11 +323,11 @@ def _outside_link_range(refiner, vertices, owner, triangle):
     valid test cell (their own, or the worst of a star triangle) farther than ε above the
     highest or below the lowest elevation of their link vertices."""
     tri = refiner.triangulation
-    corners = tri.vertices[triangle]
-    link_z = np.where(corners == vertices[owner][:, None], np.nan, refiner.vertex_z[corners])
+    # The link vertex after the vertex in each star triangle: each link vertex once.
+    corners = tri.vertices.ravel()
+    link_z = refiner.vertex_z[corners.take(3 * triangle + (_slot_in(corners, triangle, vertices[owner]) + 1) % 3)]
     starts = np.flatnonzero(np.diff(owner, prepend=-1))
-    high = np.fmax.reduceat(np.nanmax(link_z, axis=1), starts)
-    low = np.fmin.reduceat(np.nanmin(link_z, axis=1), starts)
+    high, low = np.fmax.reduceat(link_z, starts), np.fmin.reduceat(link_z, starts)
     cells = np.concatenate([refiner.fit.cell[triangle], tri.rows[vertices] * refiner.ncols + tri.cols[vertices]])
     who = np.concatenate([owner, np.arange(len(vertices))])
     usable = np.concatenate([refiner.fit.key[triangle] >= 0, np.ones(len(vertices), dtype=bool)])
@@ -283,122 +348,176 @@ def _removal_spoils(fit, threshold):
     return (fit.key > threshold) | ((fit.n_coverable < fit.n_cells) & (fit.key >= 0))
 
 
-def _chosen_holes(refiner, vertices, starts, attempt, owner, triangle, candidates):
+def _chosen_holes(refiner, vertices, starts, attempt, first, degree, link, triangle):
     """The hole triangulation to scan for each of ``vertices`` (with a triangle of each star in
-    ``starts``; their old stars are the ``owner, triangle`` pairs over ``candidates``): its
-    ``attempt[v]``-th option of :func:`_hole_options` (counted from 0) that is within ε at the
-    vertex's own cell and at the worst cells of its old triangles, where those are valid.
+    ``starts``; their stars are the ``degree`` entries from ``first`` of ``triangle`` and
+    ``link``, as :func:`_walked_stars` gives them): its
+    ``attempt[v]``-th option (counted from 0) that is within ε at the vertex's own cell and at
+    the worst cells of its old triangles, where those are valid (:func:`_far_somewhere`).  The
+    options, in the order they are tried, are the ear clipping of
+    :meth:`.triangulation.LatticeTriangulation.hole_triangulations`, then the fans of
+    :func:`_fan_order`.  They are made and tested lazily, holes of one degree at a time in parts
+    of bounded size: none of a hole whose own cell is beyond every triangle of its link
+    (:func:`_beyond_every_triangle`), the ear clipping of the others, then the fans one link
+    position after another, only of the holes still without their option.
 
     Returns ``new_owner, corners`` (the chosen triangles, by index into ``vertices``,
     counter-clockwise) and ``hopeful``: which vertices have such a triangulation.
     """
     tri = refiner.triangulation
-    index = np.searchsorted(candidates, vertices)
-    first_pair = np.searchsorted(owner, np.arange(len(candidates) + 1))
-    option_vertex, option_owner, option_corners = _hole_options(tri, vertices, starts)
-    passes = _within_after_removal(
-        refiner, vertices[option_vertex], index[option_vertex], option_owner, option_corners, first_pair, triangle
-    )
-    # Options are by vertex, in the order they are tried: the attempt-th that passes.
-    passing = np.flatnonzero(passes)
-    n_passing = np.bincount(option_vertex[passing], minlength=len(vertices))
-    rank = np.arange(len(passing)) - (np.cumsum(n_passing) - n_passing)[option_vertex[passing]]
-    picked = passing[rank == attempt[vertices][option_vertex[passing]]]
-    chosen = np.zeros(len(option_vertex), dtype=bool)
-    chosen[picked] = True
-    keep = chosen[option_owner]
-    hopeful = np.zeros(len(vertices), dtype=bool)
-    hopeful[option_vertex[picked]] = True
-    return option_vertex[option_owner[keep]], option_corners[keep], hopeful
-
-
-def _hole_options(tri, vertices, starts):
-    """The triangulations of the hole each of ``vertices`` leaves, in the order decimation tries
-    them: the ear clipping of :meth:`.triangulation.LatticeTriangulation.hole_triangulations`,
-    then the fan from each link vertex whose triangles are all counter-clockwise and which is
-    not in every ear (that fan is the ear clipping), the nearest link vertex first (ties in the
-    link's counter-clockwise order from ``starts``); a quadrilateral has one fan, its other
-    diagonal.
-
-    Returns ``option_vertex`` (the index into ``vertices`` of each option, by vertex, in that
-    order), ``option_owner`` (the option of each triangle, ascending) and ``corners``.
-    """
-    ear_owner, ear_corners = tri.hole_triangulations(vertices, starts)
-    owner, star_triangle, corner, _ = tri.star_cycles(vertices, starts)
-    link = tri.vertices[star_triangle, (corner + 1) % 3]
-    degree = np.bincount(owner, minlength=len(vertices))
-    first = np.cumsum(degree) - degree
-    cols, rows, n = tri.cols, tri.rows, len(tri.cols)
-    # How many ears of its vertex's hole each link vertex is in, by key vertex * n + link vertex.
-    in_ears = np.sort((ear_owner[:, None] * n + ear_corners).ravel())
-    # Fans as (vertex, link position) with their triangles; the ear clipping is position -1.
-    fan_vertex, fan_position, fan_corners = [np.arange(len(vertices))], [np.full(len(vertices), -1)], []
+    holes, made = [np.zeros(0, dtype=np.int64)], [np.zeros((0, 3), dtype=np.int64)]
     for d in np.unique(degree):
         group = np.flatnonzero(degree == d)
-        polygon = link[first[group][:, None] + np.arange(d)]
-        apex = np.arange(d)[:, None]
-        step = np.arange(1, d - 1)[None, :]
-        a = np.broadcast_to(polygon[:, :, None], (len(group), d, d - 2))
-        b, c = polygon[:, (apex + step) % d], polygon[:, (apex + step + 1) % d]
-        area = (cols[b] - cols[a]) * (rows[c] - rows[a]) - (cols[c] - cols[a]) * (rows[b] - rows[a])
-        key = group[:, None] * n + polygon
-        ears_at = np.searchsorted(in_ears, key, side="right") - np.searchsorted(in_ears, key)
-        member, position = np.nonzero((area > 0).all(axis=2) & (ears_at < d - 2))
-        fan_vertex.append(group[member])
-        fan_position.append(position)
-        fan_corners.append(np.stack([a[member, position], b[member, position], c[member, position]], axis=-1))
-    option_vertex, position = np.concatenate(fan_vertex), np.concatenate(fan_position)
-    v, w = vertices[option_vertex], link[first[option_vertex] + np.maximum(position, 0)]
-    length = np.where(position < 0, -1, (cols[v] - cols[w]) ** 2 + (rows[v] - rows[w]) ** 2)
-    order = np.lexsort((position, length, option_vertex))
-    # A quadrilateral's fans from opposite corners are the same: the first is kept.
-    ordered_vertex = option_vertex[order]
-    rank = np.arange(len(order)) - np.searchsorted(ordered_vertex, ordered_vertex)
-    order = order[(degree[ordered_vertex] != 4) | (rank <= 1)]
-    triangles_of = np.concatenate([ear_corners.reshape(-1, 3)] + [fans.reshape(-1, 3) for fans in fan_corners])
-    size = degree[option_vertex] - 2
-    first_triangle = np.cumsum(size) - size
-    # Each option's triangles, the options in trying order.
-    option_owner = repeated_ids(size[order])
-    pick = (
-        first_triangle[order][option_owner]
-        + np.arange(len(option_owner))
-        - (np.cumsum(size[order]) - size[order])[option_owner]
-    )
-    return option_vertex[order], option_owner, triangles_of[pick]
+        size = max(1, MAX_HOLE_ENTRIES // d**3)
+        for part in (group[i : i + size] for i in range(0, len(group), size)):
+            star = first[part][:, None] + np.arange(d)
+            polygon, points = link[star], _test_points(refiner, vertices[part], triangle[star])
+            live = ~_beyond_every_triangle(refiner, vertices[part], polygon, points)
+            part, polygon, points = part[live], polygon[live], [p[live] for p in points]
+            if part.size == 0:
+                continue
+            _, ears = tri.hole_triangulations(vertices[part], starts[part])
+            ears = ears.reshape(len(part), d - 2, 3)
+            # How many passing options come before the one to scan (-1: the ear clipping).
+            skip = attempt[vertices[part]] - ~_far_somewhere(refiner, ears, points)
+            holes.append(part[skip < 0])
+            made.append(ears[skip < 0])
+            fanned = skip >= 0
+            part, polygon, points, skip = part[fanned], polygon[fanned], [p[fanned] for p in points], skip[fanned]
+            order, count = _fan_order(tri, vertices[part], polygon, ears[fanned])
+            for position in range(d):
+                trying = np.flatnonzero((skip >= 0) & (count > position))
+                if trying.size == 0:
+                    break
+                fans = _fans(polygon[trying], order[trying, position])
+                passes = ~_far_somewhere(refiner, fans, [p[trying] for p in points])
+                taken = passes & (skip[trying] == 0)
+                holes.append(part[trying[taken]])
+                made.append(fans[taken])
+                skip[trying[passes]] -= 1
+    hole = np.concatenate(holes)
+    hopeful = np.zeros(len(vertices), dtype=bool)
+    hopeful[hole] = True
+    new_owner = np.repeat(hole, degree[hole] - 2)
+    by_owner = np.argsort(new_owner, kind="stable")
+    return new_owner[by_owner], np.concatenate([m.reshape(-1, 3) for m in made])[by_owner], hopeful
 
 
-def _within_after_removal(refiner, vertices, index, new_owner, corners, first_pair, triangle):
-    """Whether the new triangles of each hole (``new_owner, corners``, one hole per entry of
-    ``vertices``) are within ε at the removed vertex's cell and at the worst cells of its old
-    triangles (``triangle[first_pair[i]:first_pair[i + 1]]`` for the hole's candidate ``i`` in
-    ``index``), where those are valid."""
+def _test_points(refiner, vertices, old):
+    """The cells the holes of ``vertices`` are tested at, a row per vertex: its own cell first,
+    then the worst cell of each of its old star triangles ``old`` (a row per vertex).
+
+    Returns ``cols, rows, z, tested`` of those cells, ``tested`` where the cell is valid and, for
+    a triangle's, the triangle has a valid cell.
+    """
     tri = refiner.triangulation
-    ok = np.ones(len(vertices), dtype=bool)
-    # Test points per hole: the worst cells of the old star, the vertex's own cell.
-    count = first_pair[index + 1] - first_pair[index]
-    hole = repeated_ids(count)
-    pair = first_pair[index][hole] + np.arange(len(hole)) - (np.cumsum(count) - count)[hole]
-    cells = np.concatenate([refiner.fit.cell[triangle[pair]], tri.rows[vertices] * refiner.ncols + tri.cols[vertices]])
-    point_hole = np.concatenate([hole, np.arange(len(vertices))])
-    usable = np.concatenate([refiner.fit.key[triangle[pair]] >= 0, np.ones(len(vertices), dtype=bool)])
+    own = tri.rows[vertices] * refiner.ncols + tri.cols[vertices]
+    cells = np.concatenate([own[:, None], refiner.fit.cell[old]], axis=1)
+    tested = np.concatenate([np.ones((len(vertices), 1), dtype=bool), refiner.fit.key[old] >= 0], axis=1)
     if refiner.valid is not None:
-        usable &= refiner.valid.ravel()[cells]
-    cells, point_hole = cells[usable], point_hole[usable]
-    # Pair each point with the new triangles of its hole; keep the first that holds it.
-    first = np.searchsorted(new_owner, np.arange(len(vertices)))
-    count = np.diff(np.append(first, len(new_owner)))[point_hole]
-    point = np.repeat(np.arange(len(cells)), count)
-    candidate = np.repeat(first[point_hole], count) + ranks_in_runs(count)
-    x, y = cells[point] % refiner.ncols, cells[point] // refiner.ncols
-    c = corners[candidate]
-    cols, rows = tri.cols, tri.rows
-    inside = np.ones(len(point), dtype=bool)
+        tested &= refiner.valid.ravel()[cells]
+    return [cells % refiner.ncols, cells // refiner.ncols, refiner.z.ravel()[cells], tested]
+
+
+def _far_somewhere(refiner, corners, points):
+    """Whether each hole's triangles ``corners`` (shape ``(k, t, 3)``, counter-clockwise) are
+    farther than ε from one of its tested ``points`` (:func:`_test_points`, ``k`` rows) at a
+    triangle that holds it (inside or on it)."""
+    tri = refiner.triangulation
+    x, y, h, tested = (p[:, :, None] for p in points)
+    cx, cy = tri.cols[corners][:, None], tri.rows[corners][:, None]
+    held = tested
     for i in range(3):
         j = (i + 1) % 3
-        inside &= orientation(cols[c[:, i]], rows[c[:, i]], cols[c[:, j]], rows[c[:, j]], x, y) >= 0
-    point, candidate, x, y = point[inside], candidate[inside], x[inside], y[inside]
-    pa, pb, pc = planes(cols, rows, refiner.vertex_z[corners[candidate]], corners[candidate])
-    far = np.abs(pa * x + pb * y + pc - refiner.z.ravel()[cells[point]]) > refiner.threshold
-    ok[point_hole[point[far]]] = False
-    return ok
+        held = held & (orientation(cx[..., i], cy[..., i], cx[..., j], cy[..., j], x, y) >= 0)
+    flat = corners.reshape(-1, 3)
+    pa, pb, pc = (
+        c.reshape(corners.shape[:2])[:, None] for c in planes(tri.cols, tri.rows, refiner.vertex_z[flat], flat)
+    )
+    return (held & (np.abs(pa * x + pb * y + pc - h) > refiner.threshold)).any(axis=(1, 2))
+
+
+def _beyond_every_triangle(refiner, vertices, polygon, points):
+    """Whether the own cell of each of ``vertices`` (the first of its tested ``points``) is
+    valid and farther than ε from every triangle of its link vertices ``polygon`` (a row per
+    vertex) that holds it (inside or on it), from each of its three counter-clockwise corner
+    orders: then every option of its hole fails there, and none need be made.  The twin of
+    :func:`.compiled_decimation._beyond_every_hole`: a plane is decided from the cell's
+    barycentric weights (exact integers) where :data:`PLANE_SLACK` allows, and evaluated in
+    every corner order only where rounding could decide."""
+    tri = refiner.triangulation
+    cols, rows = tri.cols, tri.rows
+    x, y, h = cols[vertices], rows[vertices], points[2][:, 0]
+    px, py, pz = cols[polygon], rows[polygon], refiner.vertex_z[polygon]
+    # The cell against each directed chord of the link: a triangle's three weights add up to its turn.
+    side = orientation(
+        px[:, :, None], py[:, :, None], px[:, None, :], py[:, None, :], x[:, None, None], y[:, None, None]
+    )
+    i, k, m = (np.array(c) for c in zip(*combinations(range(polygon.shape[1]), 3)))
+    ik, km, mi = side[:, i, k], side[:, k, m], side[:, m, i]
+    turn = ik + km + mi
+    held = ((turn > 0) & (ik >= 0) & (km >= 0) & (mi >= 0)) | ((turn < 0) & (ik <= 0) & (km <= 0) & (mi <= 0))
+    vertex, triple = np.nonzero(held)
+    i, k, m, area = i[triple], k[triple], m[triple], np.abs(turn[vertex, triple])
+    weighted = (
+        np.abs(km[vertex, triple]) * pz[vertex, i]
+        + np.abs(mi[vertex, triple]) * pz[vertex, k]
+        + np.abs(ik[vertex, triple]) * pz[vertex, m]
+    )
+    off = np.abs(weighted - area * h[vertex])
+    # The scales of the rounding bound over the link's box (:func:`.compiled_decimation._slack_scales`).
+    high, low = pz.max(axis=1), pz.min(axis=1)
+    left, right = np.minimum(px.min(axis=1), x), np.maximum(px.max(axis=1), x)
+    top, bottom = np.minimum(py.min(axis=1), y), np.maximum(py.max(axis=1), y)
+    largest = np.maximum(np.abs(high), np.abs(low)) + np.abs(h) + refiner.threshold
+    reach_x, reach_y = np.maximum(np.abs(left), np.abs(right)), np.maximum(np.abs(top), np.abs(bottom))
+    spread = 2.0 * (high - low) * ((bottom - top) * reach_x + (right - left) * reach_y)
+    margin = 2.0 * PLANE_SLACK * (largest[vertex] * area + spread[vertex])
+    near = off < area * refiner.threshold - margin
+    unsure = np.flatnonzero(~near & (off <= area * refiner.threshold + margin))
+    ccw = turn[vertex[unsure], triple[unsure]] > 0
+    a, b, c = (polygon[vertex[unsure], corner[unsure]] for corner in (i, k, m))
+    corners = np.stack([a, np.where(ccw, b, c), np.where(ccw, c, b)], axis=1)
+    for _ in range(3):
+        pa, pb, pc = planes(cols, rows, refiner.vertex_z[corners], corners)
+        v = vertex[unsure]
+        near[unsure] |= np.abs(pa * x[v] + pb * y[v] + pc - h[v]) <= refiner.threshold
+        corners = corners[:, [1, 2, 0]]
+    beyond = points[3][:, 0].copy()
+    beyond[vertex[near]] = False
+    return beyond
+
+
+def _fan_order(tri, vertices, polygon, ears):
+    """The fans the holes of ``vertices`` (links ``polygon``, a row per vertex, counter-clockwise
+    from the start; ear clippings ``ears``) are tried with after the ear clipping: from each link
+    vertex whose triangles are all counter-clockwise and which is not in every ear (that fan is
+    the ear clipping), the nearest link vertex first (ties in link order); a quadrilateral has
+    one fan, its other diagonal.
+
+    Returns ``order`` (link positions, a row per vertex, the fans' first) and ``count`` (how many
+    fans each hole has).
+    """
+    cols, rows = tri.cols, tri.rows
+    d = polygon.shape[1]
+    apex = np.arange(d)[:, None]
+    step = np.arange(1, d - 1)[None, :]
+    a, b, c = polygon[:, :, None], polygon[:, (apex + step) % d], polygon[:, (apex + step + 1) % d]
+    convex = (orientation(cols[a], rows[a], cols[b], rows[b], cols[c], rows[c]) > 0).all(axis=2)
+    in_every_ear = (ears[:, None, :, :] == polygon[:, :, None, None]).any(axis=3).all(axis=2)
+    fan = convex & ~in_every_ear
+    length = (cols[vertices][:, None] - cols[polygon]) ** 2 + (rows[vertices][:, None] - rows[polygon]) ** 2
+    order = np.argsort(np.where(fan, length, np.iinfo(np.int64).max), axis=1, kind="stable")
+    count = np.count_nonzero(fan, axis=1)
+    return order, np.minimum(count, 1) if d == 4 else count
+
+
+def _fans(polygon, apex):
+    """The fan triangulation of each polygon (a row, counter-clockwise) from its corner at
+    position ``apex``, shape ``(len(polygon), d - 2, 3)``."""
+    d = polygon.shape[1]
+    at = np.arange(len(polygon))[:, None]
+    b = (apex[:, None] + np.arange(1, d - 1)) % d
+    return np.stack(
+        [np.broadcast_to(polygon[at, apex[:, None]], b.shape), polygon[at, b], polygon[at, (b + 1) % d]], axis=-1
+    )

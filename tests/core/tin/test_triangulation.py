@@ -277,10 +277,10 @@ def test_holes_of_a_data_dependent_triangulation_are_filled_exactly(seed):
 
 @pytest.mark.parametrize("seed", range(3))
 def test_decimation_tries_the_ear_clipping_then_each_distinct_fan(seed):
-    """Every option of :func:`.decimation._hole_options` triangulates its hole: the ear clipping
-    first, then fans (half-edge collapses onto one link vertex), nearest apex first, no two
-    options alike."""
-    from dem_simplifier.core.tin.decimation import _hole_options
+    """After the ear clipping, the decimation tries the fans of :func:`.decimation._fan_order`
+    (half-edge collapses onto one link vertex), nearest apex first: every option triangulates
+    its hole, no two alike."""
+    from dem_simplifier.core.tin.decimation import _fan_order, _fans
 
     rng = np.random.default_rng(seed)
     tri, _ = _grown_triangulation(rng, side=20)
@@ -291,18 +291,18 @@ def test_decimation_tries_the_ear_clipping_then_each_distinct_fan(seed):
     x, y = tri.cols, tri.rows
     area = lambda corners: orientation(*(a for v in corners.T for a in (x[v], y[v])))  # noqa: E731
     ear_owner, ears = tri.hole_triangulations(chosen, starts)
-    option_vertex, option_owner, corners = _hole_options(tri, chosen, starts)
-    assert np.all(np.diff(option_vertex) >= 0) and np.all(np.diff(option_owner) >= 0)
+    owner, triangle, corner, _ = tri.star_cycles(chosen, starts)
+    link = tri.vertices[triangle, (corner + 1) % 3]
     n_fans = 0
     for k, vertex in enumerate(chosen):
         star = tri.vertices[(tri.vertices == vertex).any(axis=1)]
-        link = set(star.ravel().tolist()) - {vertex}
-        options = [corners[option_owner == o] for o in np.flatnonzero(option_vertex == k)]
-        np.testing.assert_array_equal(options[0], ears[ear_owner == k])
+        polygon, ear = link[owner == k][None], ears[ear_owner == k]
+        order, count = _fan_order(tri, chosen[k : k + 1], polygon, ear[None])
+        options = [ear] + [_fans(polygon, order[:, r])[0] for r in range(count[0])]
         seen, apex_distances = set(), []
         for number, option in enumerate(options):
             assert len(option) == len(star) - 2 and (area(option) > 0).all()
-            assert area(option).sum() == area(star).sum() and set(option.ravel().tolist()) == link
+            assert area(option).sum() == area(star).sum() and set(option.ravel().tolist()) == set(polygon[0].tolist())
             canonical = frozenset(frozenset(t) for t in option.tolist())
             assert canonical not in seen
             seen.add(canonical)
@@ -313,6 +313,86 @@ def test_decimation_tries_the_ear_clipping_then_each_distinct_fan(seed):
         assert apex_distances == sorted(apex_distances)
         n_fans += len(options) - 1
     assert n_fans > len(chosen)
+
+
+@pytest.mark.parametrize("seed", range(3))
+def test_the_decimation_walks_stars_and_chooses_independent_ones_least_ranked_first(seed):
+    """The numpy decimation's stars (:func:`.decimation._walked_stars`) are those of
+    :meth:`.LatticeTriangulation.star_cycles`, and its choice among them
+    (:func:`.decimation._least_ranked_independent`) is the one by one greedy choice: the least
+    ranked first, each unless a neighbour was chosen."""
+    from dem_simplifier.core.tin.decimation import _least_ranked_independent, _walked_stars
+
+    rng = np.random.default_rng(seed)
+    tri, _ = _grown_triangulation(rng, side=20)
+    v, n = tri.vertices, len(tri.cols)
+    on_hull = np.zeros(n, bool)
+    for i in range(3):
+        on_hull[v[tri.neighbours[:, i] < 0, i]] = on_hull[v[tri.neighbours[:, i] < 0, (i + 1) % 3]] = True
+    interior = np.flatnonzero(~on_hull)
+    candidates = np.sort(rng.choice(interior, size=len(interior) * 2 // 3, replace=False))
+    starts = np.array([rng.choice(np.flatnonzero((v == c).any(axis=1))) for c in candidates])
+    degree = np.bincount(v.ravel(), minlength=n)[candidates]
+    triangle, link = _walked_stars(tri, candidates, starts, degree)
+    _, expected_triangle, corner, _ = tri.star_cycles(candidates, starts)
+    np.testing.assert_array_equal(triangle, expected_triangle)
+    np.testing.assert_array_equal(link, v[expected_triangle, (corner + 1) % 3])
+    rank = rng.permutation(len(candidates))
+    blocked, expected = np.zeros(n, bool), np.zeros(len(candidates), bool)
+    first = np.cumsum(degree) - degree
+    for k in np.argsort(rank):
+        if not blocked[candidates[k]]:
+            expected[k] = True
+            blocked[link[first[k] : first[k] + degree[k]]] = True
+    np.testing.assert_array_equal(_least_ranked_independent(candidates, rank, degree, link, n), expected)
+
+
+@pytest.mark.parametrize("seed", range(3))
+def test_a_cell_is_beyond_every_triangle_of_its_link_as_each_corner_order_puts_it(seed):
+    """:func:`.decimation._beyond_every_triangle`, which decides most planes from the cell's
+    barycentric weights, finds a vertex's cell beyond every triangle of its link vertices that
+    holds it exactly where each such triangle's plane (:func:`.scan.planes`), from each of its
+    counter-clockwise corner orders, is farther than ε; ε is set at such distances, where the
+    rounding decides."""
+    from itertools import combinations
+    from types import SimpleNamespace
+
+    from dem_simplifier.core.tin.decimation import _beyond_every_triangle
+    from dem_simplifier.core.tin.scan import planes
+
+    rng = np.random.default_rng(seed)
+    tri, _ = _grown_triangulation(rng, side=20)
+    chosen, starts = _independent_interior(tri, rng)
+    x, y = tri.cols, tri.rows
+    vertex_z = rng.normal(size=len(x)) * 10.0 ** rng.integers(-2, 4)
+    h = vertex_z[chosen] + rng.normal(size=len(chosen))
+    owner, triangle, corner, _ = tri.star_cycles(chosen, starts)
+    link = tri.vertices[triangle, (corner + 1) % 3]
+    distances = []
+    for k, vertex in enumerate(chosen):
+        mine = []
+        for a, b, c in combinations(link[owner == k].tolist(), 3):
+            turn = orientation(x[a], y[a], x[b], y[b], x[c], y[c])
+            b, c = (b, c) if turn > 0 else (c, b)
+            held = all(
+                orientation(x[p], y[p], x[q], y[q], x[vertex], y[vertex]) >= 0 for p, q in ((a, b), (b, c), (c, a))
+            )
+            for corners in ((a, b, c), (b, c, a), (c, a, b)) if turn and held else ():
+                pa, pb, pc = planes(x, y, vertex_z[list(corners)][None], np.array([corners]))
+                mine.append(abs(pa[0] * x[vertex] + pb[0] * y[vertex] + pc[0] - h[k]))
+        distances.append(mine)
+    degree = np.bincount(owner)
+    for threshold in rng.choice(np.concatenate(distances), size=8):
+        refiner = SimpleNamespace(triangulation=tri, vertex_z=vertex_z, threshold=threshold)
+        tested = rng.random(len(chosen)) < 0.9
+        expected = tested & np.array([all(d > threshold for d in mine) for mine in distances])
+        for d in np.unique(degree):
+            group = np.flatnonzero(degree == d)
+            polygon = link[np.isin(owner, group)].reshape(-1, d)
+            points = [x[chosen[group]][:, None], y[chosen[group]][:, None], h[group][:, None], tested[group][:, None]]
+            beyond = _beyond_every_triangle(refiner, chosen[group], polygon, points)
+            np.testing.assert_array_equal(beyond, expected[group])
+        assert expected.any() and not expected[tested].all()
 
 
 def test_only_interior_vertices_that_are_not_neighbours_can_be_removed():

@@ -10,7 +10,7 @@ Run from the repository root::
 For every DEM (the bundled ones, ``../shared/data/dems/*.tif``, and synthetic ones made by
 ``tests/terrain.py``: a town of gabled roofs on a slope and a terraced hillside) and every
 ε = 0.2, 1 and 3 % of its relief, five methods run, each in a fresh Python process (its peak
-memory is its own): pydelatin, refinement (``simplify_grid``, method optimized, the default),
+memory is its own): pydelatin, refinement (``simplify_grid``, method optimized),
 refinement with decimation (method smallest), ``partition`` (``simplify_patches``: every planar
 patch kept) and ``auto`` (patches kept where they need fewer vertices than refinement, measured
 tile by tile).  Every mesh is checked by the rasterizing evaluator of ``bench_tin.py``, which

@@ -23,14 +23,15 @@ DEFAULT_MAX_HOURS = 8.0
 # The methods in the order of the Processing algorithm's METHOD enum (saved models and scripts
 # name them by index, so new ones go last).
 METHOD = (
-    ("optimized", "Optimized (fewer vertices)"),
+    ("optimized", "Optimized (faster)"),
     ("greedy", "Greedy"),
     ("partition", "Partition (planar patches)"),
     ("auto", "Automatic (patches where they pay)"),
-    ("smallest", "Smallest (Optimized, then decimation; slower)"),
+    ("smallest", "Smallest (Optimized, then decimation; fewest vertices)"),
 )
-# The default method of every interface (the dialog, the command line, the library's functions).
-DEFAULT_METHOD = "optimized"
+# The default method of every interface (the dialog, the command line, the library's functions):
+# the fewest vertices of the refinements, in about 1.3 times Optimized's time.
+DEFAULT_METHOD = "smallest"
 # What the triangles may do over nodata (see :mod:`.tin.domain`), in the NODATA_MODE enum's order.
 NODATA_MODE = (
     ("outline", "Outline (follow within the outline tolerance)"),

@@ -131,12 +131,13 @@ class SimplifyDemAlgorithm(CheckedAlgorithm):
             self.tr("Method"),
             METHOD,
             self.tr(
+                "Smallest (the default) runs Optimized, then removes every vertex it can: about a fifth fewer "
+                "vertices than Optimized (half on urban DSMs), in 1.0-2.0 times its time (median 1.3); "
                 "Optimized fits each vertex's elevation to the cells around it and flips edges where that fits "
-                "better, for fewer vertices; Greedy keeps every vertex at its cell's value in a Delaunay "
-                "triangulation, as pydelatin does; Partition outlines the DEM's planar patches (roofs, terraces) "
-                "by a few corners and refines the rest; Automatic keeps a patch only where it measured fewer "
-                "corners than Optimized's vertices on its cells; Smallest runs Optimized, then removes every "
-                "vertex it can (20-55 % fewer vertices, in 1.0-2.0 times the time)."
+                "better, for fewer vertices than Greedy; Greedy keeps every vertex at its cell's value in a "
+                "Delaunay triangulation, as pydelatin does; Partition outlines the DEM's planar patches (roofs, "
+                "terraces) by a few corners and refines the rest; Automatic keeps a patch only where it "
+                "measured fewer corners than Optimized's vertices on its cells."
             ),
             default=DEFAULT_METHOD,
         )

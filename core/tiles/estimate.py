@@ -10,11 +10,13 @@ would take longer than a limit is refused until the caller clips the raster or r
 import math
 from dataclasses import dataclass
 
-from ..dem_options import DEFAULT_MAX_HOURS
+from ..dem_options import DEFAULT_MAX_HOURS, TECHNIQUES
 from ..errors import InputError
 
 # Cells one worker simplifies per second: see :func:`estimate_work`'s notes for how it was measured.
 CELLS_PER_SECOND = 350_000
+# How many times as long a method that decimates (smallest) takes, measured as CELLS_PER_SECOND was.
+DECIMATION_SLOWDOWN = 1.7
 
 
 @dataclass(frozen=True)
@@ -43,7 +45,7 @@ class WorkEstimate:
         )
 
 
-def estimate_work(layout, workers, max_hours=DEFAULT_MAX_HOURS, cells_per_second=CELLS_PER_SECOND):
+def estimate_work(layout, workers, max_hours=DEFAULT_MAX_HOURS, rate=CELLS_PER_SECOND):
     """The work of simplifying the tiles of ``layout`` (a :class:`.layout.TileLayout`) on
     ``workers`` processes at once, refused when it would take longer than ``max_hours``.
 
@@ -54,8 +56,9 @@ def estimate_work(layout, workers, max_hours=DEFAULT_MAX_HOURS, cells_per_second
         Workers that run tiles at once (at least 1).
     max_hours : float
         The longest expected run accepted, in hours; 0 accepts any.
-    cells_per_second : float
-        One worker's rate (see :data:`CELLS_PER_SECOND`, and how it was measured).
+    rate : float
+        One worker's cells a second (:func:`cells_per_second` of the method; see
+        :data:`CELLS_PER_SECOND`, and how it was measured).
 
     Returns
     -------
@@ -77,6 +80,10 @@ def estimate_work(layout, workers, max_hours=DEFAULT_MAX_HOURS, cells_per_second
     cells a second with numpy alone and 690 000 with numba; at ε = 1 % (a vertex every 361 cells)
     1.6 million with numpy and 2.5 million with numba.  The estimate takes the slowest, rounded
     down: a small ε without numba.  A smaller ε is slower still, a larger one up to 7 times faster.
+    *Smallest*, which decimates each tile, took 1.68 times as long on the same tiles at 0.2 %
+    without numba (119 000 against 201 000 cells a CPU second, one after the other at be0f3fb on
+    the same machine under load) and 1.38 times with numba (247 000 against 339 000), hence
+    :data:`DECIMATION_SLOWDOWN`.
     """
     max_hours = float(max_hours)
     if not math.isfinite(max_hours) or max_hours < 0:
@@ -87,16 +94,22 @@ def estimate_work(layout, workers, max_hours=DEFAULT_MAX_HOURS, cells_per_second
         cells=layout.shape[0] * layout.shape[1],
         tiles=layout.n_tiles,
         workers=workers,
-        seconds=rounds * rows * cols / cells_per_second,
+        seconds=rounds * rows * cols / rate,
     )
     if max_hours and estimate.seconds > max_hours * 3600:
         raise InputError(
-            f"the tiled run would take {estimate.describe()} (at {cells_per_second:,.0f} cells a second a worker), "
+            f"the tiled run would take {estimate.describe()} (at {rate:,.0f} cells a second a worker), "
             f"longer than the time limit of {max_hours:g} h: clip the raster to the extent you need or resample it "
             f"to a coarser cell size, use more workers, or raise the time limit to at least "
             f"{math.ceil(estimate.seconds / 3600)} h (0 for none)"
         )
     return estimate
+
+
+def cells_per_second(method):
+    """One worker's rate for ``method`` (a key of :data:`..dem_options.TECHNIQUES`): the rate of
+    :data:`CELLS_PER_SECOND`, slowed by :data:`DECIMATION_SLOWDOWN` for a method that decimates."""
+    return CELLS_PER_SECOND / (DECIMATION_SLOWDOWN if TECHNIQUES[method].decimate else 1.0)
 
 
 def duration(seconds):

@@ -47,7 +47,7 @@ from ..hints import IsCancelled, PathArg, Progress
 from ..outputs import OutputSet
 from ..sampling import BYTES_PER_CELL, cell_centres
 from ..tin.domain import covers_valid_cells_only
-from .estimate import DEFAULT_MAX_HOURS, duration, estimate_work
+from .estimate import DEFAULT_MAX_HOURS, cells_per_second, duration, estimate_work
 from .layout import TileLayout, tile_size_for_memory
 from .seams import SeamTask, simplify_seam
 from .sinks import GeoPackageSink, Mesh2dmSink, TinBlock
@@ -315,7 +315,7 @@ def tile_workers(shape, layout, n_workers, options, client=None, pool=None, is_c
         if owned:
             pool = open_workers(client, n_workers)
         try:
-            work = estimate_work(layout, pool.count, options.max_hours)
+            work = estimate_work(layout, pool.count, options.max_hours, cells_per_second(options.method))
             if log is not None:
                 where = f"{pool.count} Dask worker(s)" if isinstance(pool, DaskWorkers) else f"{pool.count} process(es)"
                 log(

@@ -71,9 +71,9 @@ def test_parameters(algorithm):
     assert algorithm.parameterDefinition("BAND").defaultValue() == 1
     assert algorithm.parameterDefinition("TOLERANCE").defaultValue() == 1.0
     assert algorithm.parameterDefinition("MAX_VERTICES").defaultValue() == 0
-    # Optimized and outline are the defaults; greedy and holes reproduce the peers.
+    # Smallest and outline are the defaults; greedy and holes reproduce the peers.
     method, nodata = algorithm.parameterDefinition("METHOD"), algorithm.parameterDefinition("NODATA_MODE")
-    assert method.options()[method.defaultValue()].startswith("Optimized") and "Greedy" in method.options()
+    assert method.options()[method.defaultValue()].startswith("Smallest") and "Greedy" in method.options()
     assert nodata.options()[nodata.defaultValue()].startswith("Outline")
     assert [o.split()[0] for o in nodata.options()] == ["Outline", "Holes", "Fill"]
     assert algorithm.parameterDefinition("OUTLINE_TOLERANCE").defaultValue() == 1

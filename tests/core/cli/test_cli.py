@@ -204,7 +204,7 @@ def test_help_for_the_tool_and_every_subcommand(capsys):
     _, out, _ = run_cli(capsys, "simplify", "--help")
     # The choices are the core's keys, with the core's defaults.
     assert "{optimized,greedy,partition,auto,smallest}" in out and "{outline,holes,fill}" in out
-    assert "(default: optimized)" in out and "(default: 0.25)" in out
+    assert "(default: smallest)" in out and "(default: 0.25)" in out
 
 
 @pytest.mark.parametrize(

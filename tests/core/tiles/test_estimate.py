@@ -10,7 +10,14 @@ from terrain import fractal_terrain
 from dem_simplifier.core.errors import Cancelled
 from dem_simplifier.core.outputs import write_geotiff
 from dem_simplifier.core.tiles import MemorySink, simplify_raster
-from dem_simplifier.core.tiles.estimate import CELLS_PER_SECOND, DEFAULT_MAX_HOURS, duration, estimate_work
+from dem_simplifier.core.tiles.estimate import (
+    CELLS_PER_SECOND,
+    DECIMATION_SLOWDOWN,
+    DEFAULT_MAX_HOURS,
+    cells_per_second,
+    duration,
+    estimate_work,
+)
 from dem_simplifier.core.tiles.layout import TileLayout
 
 GEOTRANSFORM = (500000.0, 10.0, 0.0, 4200000.0, 0.0, -10.0)
@@ -18,10 +25,15 @@ GEOTRANSFORM = (500000.0, 10.0, 0.0, 4200000.0, 0.0, -10.0)
 
 def test_the_estimate_counts_rounds_of_the_largest_tile():
     layout = TileLayout.regular((1000, 1500), 501)  # 2 x 3 tiles of up to 501 x 501 cells
-    estimate = estimate_work(layout, 4, cells_per_second=1000.0)
+    estimate = estimate_work(layout, 4, rate=1000.0)
     assert (estimate.cells, estimate.tiles, estimate.workers) == (1_500_000, 6, 4)
     assert estimate.seconds == pytest.approx(2 * 501 * 501 / 1000.0)  # 6 tiles: 2 rounds on 4 workers
     assert estimate.describe() == "1,500,000 cells in 6 tile(s) on 4 worker(s), about 8 min"
+
+
+def test_a_method_that_decimates_is_expected_to_take_longer():
+    assert cells_per_second("optimized") == cells_per_second("greedy") == CELLS_PER_SECOND
+    assert cells_per_second("smallest") == CELLS_PER_SECOND / DECIMATION_SLOWDOWN < CELLS_PER_SECOND
 
 
 @pytest.mark.parametrize("seconds, said", [(0.2, "1 s"), (40, "40 s"), (1500, "25 min"), (57_600, "16 h")])

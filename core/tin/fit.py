@@ -29,7 +29,7 @@ import numpy as np
 from ..batching import batch_bounds, joined_parts, thread_parts
 from ..compiled import flags, lightest_part, twin
 from .scan import doubled_areas, planes, segment_max, triangle_cells
-from .triangulation import first_claims
+from .triangulation import _slot_of, first_claims
 
 # Cells of star scans per vectorized batch.
 MAX_CELLS_PER_BATCH = 1 << 17
@@ -74,11 +74,12 @@ def stars(triangulation, vertices, starts):
         current = starts[active]
         on_hull = []
         while active.size:
-            slot = (np.argmax(corners[current] == vertices[active, None], axis=1) + turn) % 3
-            current = neighbours[current, slot]
+            # (Flat gathers by column: cheaper than an argmax over rows and 2-d indexing.)
+            slot = (_slot_of(corners.take(current, axis=0), vertices.take(active)) + turn) % 3
+            current = neighbours.take(3 * current + slot)
             outside = current < 0
             on_hull.append(active[outside])
-            going = ~outside & (current != starts[active])
+            going = ~outside & (current != starts.take(active))
             active, current = active[going], current[going]
             owner.append(active)
             triangle.append(current)
@@ -248,8 +249,9 @@ class StarFit:
         hat = planes(cols, rows, (corners == vertices[owner][:, None]).astype(np.float64), corners)
         error = surface[0] * x + surface[1] * y + surface[2] - self.z[cells]
         weight = hat[0] * x + hat[1] * y + hat[2]
-        # The vertex's own cell, where its weight is 1, in every star that has a constraint.
-        constrained = np.unique(owner)
+        # The vertex's own cell, where its weight is 1, in every star that has a constraint
+        # (pairs come by owner: each run's first).
+        constrained = owner[np.flatnonzero(np.diff(owner, prepend=-1))]
         own = rows[vertices[constrained]] * self.ncols + cols[vertices[constrained]]
         if self.valid is not None:
             constrained, own = constrained[self.valid[own]], own[self.valid[own]]

@@ -11,6 +11,7 @@ Install numba for the speed (Plugins ▸ DEM Simplifier ▸ Optional packages…
 numba``); set ``DEM_SIMPLIFIER_COMPILED=0`` to use numpy only.
 """
 
+import functools
 import importlib.util
 import os
 
@@ -57,9 +58,11 @@ def jit(function):
 def twin(package, module):
     """A function returning the compiled twin ``module`` of ``package`` (a name such as
     ``"compiled_fit"``) when the compiled loops are to run (:func:`use_compiled`, read at every
-    call), else None; the twin is imported, and numba with it, only then."""
+    call), else None; the twin is imported, and numba with it, only then (once: a run asks
+    thousands of times)."""
+    load = functools.cache(lambda: importlib.import_module(f".{module}", package))
 
     def compiled():
-        return importlib.import_module(f".{module}", package) if use_compiled() else None
+        return load() if use_compiled() else None
 
     return compiled

@@ -15,7 +15,7 @@ from .. import compiled as loops
 from ..batching import joined_parts, thread_parts
 from ..errors import InputError, check_cancelled
 from .scan import planes, repeated_ids
-from .triangulation import HULL_VERTEX, orientation
+from .triangulation import HULL_VERTEX, _clip_ears, _small, orientation
 
 # Decimation stops after this many rounds, or once a round removes under this share of the vertices.
 MAX_DECIMATION_ROUNDS = 20
@@ -174,7 +174,7 @@ def _round_choice(refiner, tried, in_link_range, star_load, attempt, ranked):
     chosen = np.flatnonzero(_least_ranked_independent(candidates, rank, degree, link, n))
     vertices = candidates[chosen]
     new_owner, corners, hopeful = _chosen_holes(
-        refiner, vertices, start[vertices], attempt, first[chosen], degree[chosen], link, triangle
+        refiner, vertices, attempt, first[chosen], degree[chosen], link, triangle
     )
     return (vertices, start[vertices], new_owner, corners, hopeful), candidates[by_load]
 
@@ -348,10 +348,9 @@ def _removal_spoils(fit, threshold):
     return (fit.key > threshold) | ((fit.n_coverable < fit.n_cells) & (fit.key >= 0))
 
 
-def _chosen_holes(refiner, vertices, starts, attempt, first, degree, link, triangle):
-    """The hole triangulation to scan for each of ``vertices`` (with a triangle of each star in
-    ``starts``; their stars are the ``degree`` entries from ``first`` of ``triangle`` and
-    ``link``, as :func:`_walked_stars` gives them): its
+def _chosen_holes(refiner, vertices, attempt, first, degree, link, triangle):
+    """The hole triangulation to scan for each of ``vertices`` (their stars are the ``degree``
+    entries from ``first`` of ``triangle`` and ``link``, as :func:`_walked_stars` gives them): its
     ``attempt[v]``-th option (counted from 0) that is within ε at the vertex's own cell and at
     the worst cells of its old triangles, where those are valid (:func:`_far_somewhere`).  The
     options, in the order they are tried, are the ear clipping of
@@ -365,6 +364,7 @@ def _chosen_holes(refiner, vertices, starts, attempt, first, degree, link, trian
     counter-clockwise) and ``hopeful``: which vertices have such a triangulation.
     """
     tri = refiner.triangulation
+    small = _small(tri.cols, tri.rows)
     holes, made = [np.zeros(0, dtype=np.int64)], [np.zeros((0, 3), dtype=np.int64)]
     for d in np.unique(degree):
         group = np.flatnonzero(degree == d)
@@ -376,8 +376,8 @@ def _chosen_holes(refiner, vertices, starts, attempt, first, degree, link, trian
             part, polygon, points = part[live], polygon[live], [p[live] for p in points]
             if part.size == 0:
                 continue
-            _, ears = tri.hole_triangulations(vertices[part], starts[part])
-            ears = ears.reshape(len(part), d - 2, 3)
+            # The ear clipping of hole_triangulations, of the links at hand.
+            ears = _clip_ears(tri.cols, tri.rows, polygon, small)
             # How many passing options come before the one to scan (-1: the ear clipping).
             skip = attempt[vertices[part]] - ~_far_somewhere(refiner, ears, points)
             holes.append(part[skip < 0])
@@ -422,19 +422,29 @@ def _test_points(refiner, vertices, old):
 def _far_somewhere(refiner, corners, points):
     """Whether each hole's triangles ``corners`` (shape ``(k, t, 3)``, counter-clockwise) are
     farther than ε from one of its tested ``points`` (:func:`_test_points`, ``k`` rows) at a
-    triangle that holds it (inside or on it)."""
+    triangle that holds it (inside or on it); the own cells first, which rule most holes out."""
     tri = refiner.triangulation
+    flat = corners.reshape(-1, 3)
+    plane = [c.reshape(corners.shape[:2]) for c in planes(tri.cols, tri.rows, refiner.vertex_z[flat], flat)]
+    cx, cy = tri.cols[corners], tri.rows[corners]
+    far = _far_at(refiner.threshold, cx, cy, plane, [p[:, :1] for p in points])
+    rest = np.flatnonzero(~far)
+    far[rest] = _far_at(refiner.threshold, cx[rest], cy[rest], [c[rest] for c in plane], [p[rest, 1:] for p in points])
+    return far
+
+
+def _far_at(threshold, cx, cy, plane, points):
+    """:func:`_far_somewhere` of triangles with corner coordinates ``cx, cy`` (shape ``(k, t,
+    3)``) and planes ``plane`` (``a, b, c`` of :func:`.scan.planes`, shape ``(k, t)``) at
+    ``points``."""
     x, y, h, tested = (p[:, :, None] for p in points)
-    cx, cy = tri.cols[corners][:, None], tri.rows[corners][:, None]
+    cx, cy = cx[:, None], cy[:, None]
     held = tested
     for i in range(3):
         j = (i + 1) % 3
         held = held & (orientation(cx[..., i], cy[..., i], cx[..., j], cy[..., j], x, y) >= 0)
-    flat = corners.reshape(-1, 3)
-    pa, pb, pc = (
-        c.reshape(corners.shape[:2])[:, None] for c in planes(tri.cols, tri.rows, refiner.vertex_z[flat], flat)
-    )
-    return (held & (np.abs(pa * x + pb * y + pc - h) > refiner.threshold)).any(axis=(1, 2))
+    pa, pb, pc = (c[:, None] for c in plane)
+    return (held & (np.abs(pa * x + pb * y + pc - h) > threshold)).any(axis=(1, 2))
 
 
 def _beyond_every_triangle(refiner, vertices, polygon, points):
@@ -447,22 +457,26 @@ def _beyond_every_triangle(refiner, vertices, polygon, points):
     every corner order only where rounding could decide."""
     tri = refiner.triangulation
     cols, rows = tri.cols, tri.rows
+    g, d = polygon.shape
     x, y, h = cols[vertices], rows[vertices], points[2][:, 0]
     px, py, pz = cols[polygon], rows[polygon], refiner.vertex_z[polygon]
-    # The cell against each directed chord of the link: a triangle's three weights add up to its turn.
-    side = orientation(
-        px[:, :, None], py[:, :, None], px[:, None, :], py[:, None, :], x[:, None, None], y[:, None, None]
-    )
-    i, k, m = (np.array(c) for c in zip(*combinations(range(polygon.shape[1]), 3)))
-    ik, km, mi = side[:, i, k], side[:, k, m], side[:, m, i]
+    # The cell against each directed chord of the link (the orientation of chord and cell, the
+    # cross product of the ends' offsets from it): a triangle's three weights add up to its turn.
+    dx, dy = px - x[:, None], py - y[:, None]
+    side = (dx[:, :, None] * dy[:, None, :] - dy[:, :, None] * dx[:, None, :]).reshape(g, d * d)
+    i, k, m = (np.array(c) for c in zip(*combinations(range(d), 3)))
+    ik, km, mi = side[:, i * d + k], side[:, k * d + m], side[:, m * d + i]
     turn = ik + km + mi
     held = ((turn > 0) & (ik >= 0) & (km >= 0) & (mi >= 0)) | ((turn < 0) & (ik <= 0) & (km <= 0) & (mi <= 0))
-    vertex, triple = np.nonzero(held)
-    i, k, m, area = i[triple], k[triple], m[triple], np.abs(turn[vertex, triple])
+    at = np.flatnonzero(held)
+    vertex, triple = np.divmod(at, len(i))
+    i, k, m = d * vertex + i[triple], d * vertex + k[triple], d * vertex + m[triple]
+    turn = turn.ravel().take(at)
+    area, link_z = np.abs(turn), pz.ravel()
     weighted = (
-        np.abs(km[vertex, triple]) * pz[vertex, i]
-        + np.abs(mi[vertex, triple]) * pz[vertex, k]
-        + np.abs(ik[vertex, triple]) * pz[vertex, m]
+        np.abs(km.ravel().take(at)) * link_z.take(i)
+        + np.abs(mi.ravel().take(at)) * link_z.take(k)
+        + np.abs(ik.ravel().take(at)) * link_z.take(m)
     )
     off = np.abs(weighted - area * h[vertex])
     # The scales of the rounding bound over the link's box (:func:`.compiled_decimation._slack_scales`).
@@ -475,12 +489,12 @@ def _beyond_every_triangle(refiner, vertices, polygon, points):
     margin = 2.0 * PLANE_SLACK * (largest[vertex] * area + spread[vertex])
     near = off < area * refiner.threshold - margin
     unsure = np.flatnonzero(~near & (off <= area * refiner.threshold + margin))
-    ccw = turn[vertex[unsure], triple[unsure]] > 0
-    a, b, c = (polygon[vertex[unsure], corner[unsure]] for corner in (i, k, m))
+    ccw = turn[unsure] > 0
+    a, b, c = (polygon.ravel().take(corner[unsure]) for corner in (i, k, m))
     corners = np.stack([a, np.where(ccw, b, c), np.where(ccw, c, b)], axis=1)
+    v = vertex[unsure]
     for _ in range(3):
         pa, pb, pc = planes(cols, rows, refiner.vertex_z[corners], corners)
-        v = vertex[unsure]
         near[unsure] |= np.abs(pa * x[v] + pb * y[v] + pc - h[v]) <= refiner.threshold
         corners = corners[:, [1, 2, 0]]
     beyond = points[3][:, 0].copy()

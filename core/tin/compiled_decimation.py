@@ -24,6 +24,8 @@ from .compiled_triangulation import _clip_ears, _orientation_of, orientation
 # the largest |coordinates|, W: twice its area); a decision on the exact value leaves 21 times
 # that for the rounding.
 PLANE_SLACK = 2.0**-44
+# Ranked vertices whose stars' places :func:`chosen_stars` reads ahead at once.
+RANKED_BLOCK = 1 << 12
 
 
 @jit
@@ -472,13 +474,12 @@ def link_range_tests(
 
 
 @jit
-def chosen_stars(
-    corners, candidates, index, offset, start, star, tried, in_link_range, load, kept, fresh, n, all_stale
-):
+def chosen_stars(n_slots, candidates, index, offset, start, star, tried, in_link_range, load, kept, fresh, all_stale):
     """The ranking and the independent set of :func:`.decimation._round_choice`: the candidates
     that passed the link-range test in ``fresh`` (in candidate order) sorted by load and merged
     into ``kept`` (or, unless ``all_stale``, every candidate in link range sorted anew), then the
-    least loaded first, each chosen when no neighbour (no corner of its triangles) is.
+    least loaded first, each chosen when no neighbour is: when none of its triangles (of
+    ``n_slots``) is a chosen one's (a neighbour shares an edge, hence two triangles).
 
     Returns ``vertices, starts`` (the chosen, in candidate order, with their start triangles)
     and the ranking.
@@ -494,15 +495,29 @@ def chosen_stars(
         fresh = fresh[:n_fresh]
     fresh = fresh[np.argsort(load[fresh], kind="mergesort")]
     ranked = _merged(kept, fresh, load)
-    blocked = np.zeros(n, np.bool_)
+    # Flags by triangle, not by vertex: a star's triangles are at hand, its link is not.
+    taken = np.zeros(n_slots, np.bool_)
     chosen = np.zeros(candidates.size, np.bool_)
-    for v in ranked:
-        if not blocked[v]:
-            k = index[v]
-            chosen[k] = True
-            for q in range(offset[k], offset[k + 1]):
-                for c in range(3):
-                    blocked[corners[star[q], c]] = True
+    # The stars' numbers and ranges read ahead, a block at a time: loads that do not wait on
+    # each other (in ranked order, each one a cache miss) overlap.
+    number = np.empty(RANKED_BLOCK, np.int64)
+    first, stop = np.empty(RANKED_BLOCK, np.int64), np.empty(RANKED_BLOCK, np.int64)
+    for begin in range(0, ranked.size, RANKED_BLOCK):
+        size = min(RANKED_BLOCK, ranked.size - begin)
+        for j in range(size):
+            number[j] = index[ranked[begin + j]]
+        for j in range(size):
+            first[j], stop[j] = offset[number[j]], offset[number[j] + 1]
+        for j in range(size):
+            free = True
+            for q in range(first[j], stop[j]):
+                if taken[star[q]]:
+                    free = False
+                    break
+            if free:
+                chosen[number[j]] = True
+                for q in range(first[j], stop[j]):
+                    taken[star[q]] = True
     n_chosen = np.count_nonzero(chosen)
     vertices, starts = np.empty(n_chosen, np.int64), np.empty(n_chosen, np.int64)
     j = 0

@@ -313,7 +313,18 @@ def _compiled_ranking(compiled, refiner, common, tried, in_link_range, star_load
     )
     all_stale = n_stale.sum() == len(kept)
     vertices, starts, ranked = compiled.chosen_stars(
-        tri.vertices, candidates, index, offset, start, star, tried, in_link_range, star_load, kept, fresh, n, all_stale
+        len(tri.vertices),
+        candidates,
+        index,
+        offset,
+        start,
+        star,
+        tried,
+        in_link_range,
+        star_load,
+        kept,
+        fresh,
+        all_stale,
     )
     return index, offset, star, vertices, starts, ranked
 

@@ -17,13 +17,8 @@ import numpy as np
 from ..compiled import jit
 from .compiled_scan import plane
 from .compiled_triangulation import _clip_ears, _orientation_of, orientation
+from .decimation import PLANE_SLACK
 
-# The plane :func:`.compiled_scan.plane` computes through a triangle's corners, from any of their
-# orders, is within 24 ulps of ``H + 2 Dh (Uy X + Ux Y) / W`` of the exact plane at a point of
-# the triangle (H: the largest |elevation|, Dh: their span, Ux, Uy: the corners' spans, X, Y:
-# the largest |coordinates|, W: twice its area); a decision on the exact value leaves 21 times
-# that for the rounding.
-PLANE_SLACK = 2.0**-44
 # Ranked vertices whose stars' places :func:`chosen_stars` reads ahead at once.
 RANKED_BLOCK = 1 << 12
 
@@ -73,7 +68,7 @@ def _beyond_tolerance(weight_a, weight_b, weight_c, ha, hb, hc, h, threshold, la
     ``h`` at a point of its triangle whose barycentric weights (times twice the area, integers)
     are ``weight_a, weight_b, weight_c``, from the exact value: 1 surely farther, -1 surely not,
     from every corner order :func:`.compiled_scan.plane` may take, 0 when rounding could decide
-    (``largest``, ``spread``: the H and 2 Dh (Uy X + Ux Y) of :data:`PLANE_SLACK`)."""
+    (``largest``, ``spread``: the H and 2 Dh (Uy X + Ux Y) of :data:`.decimation.PLANE_SLACK`)."""
     area = weight_a + weight_b + weight_c
     if area <= 0:
         return 0
@@ -180,7 +175,7 @@ def _beyond_every_hole(z, ncols, cols, rows, vertex_z, vertex, polygon, d, thres
     from one of its three counter-clockwise corner orders, so that rounding decides as in the
     tests; the planes are only evaluated so where the plane's value from the cell's barycentric
     weights (exact integers: the sum rounds in a few products only) is within
-    :data:`PLANE_SLACK` of the tolerance."""
+    :data:`.decimation.PLANE_SLACK` of the tolerance."""
     x, y = cols[vertex], rows[vertex]
     h = z[y * ncols + x]
     high, low = -np.inf, np.inf

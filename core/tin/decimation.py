@@ -22,9 +22,11 @@ MAX_DECIMATION_ROUNDS = 20
 MIN_DECIMATION_SHARE = 0.002
 # Star triangles (about) of the lightest part of a round's tests run on a thread of its own.
 MIN_STAR_TRIANGLES_PER_THREAD = 1 << 13
-# The plane :func:`.scan.planes` computes through a triangle's corners, from any of their orders,
-# is within 24 ulps of ``H + 2 Dh (Uy X + Ux Y) / W`` of the exact plane at a point of the triangle
-# (as :data:`.compiled_decimation.PLANE_SLACK`, which the numpy path cannot import).
+# The plane :func:`.scan.planes` (and :func:`.compiled_scan.plane`) computes through a triangle's
+# corners, from any of their orders, is within 24 ulps of ``H + 2 Dh (Uy X + Ux Y) / W`` of the
+# exact plane at a point of the triangle (H: the largest |elevation|, Dh: their span, Ux, Uy: the
+# corners' spans, X, Y: the largest |coordinates|, W: twice its area); a decision on the exact
+# value leaves 21 times that for the rounding.  Both twins take it from here.
 PLANE_SLACK = 2.0**-44
 # The numpy hole tests take holes of degree d in parts of about this many entries over d³.
 MAX_HOLE_ENTRIES = 1 << 22

@@ -54,7 +54,11 @@ def test_locates_a_vertex_moved_up_by_twice_the_tolerance(grid, tin):
 
 
 def test_counts_the_cells_a_missing_triangle_leaves_uncovered(grid, tin):
-    largest = int(np.argmax(tin.triangle_n_samples))
+    # The largest triangle inside the TIN: each of its edges is another triangle's too.
+    edges = np.sort(tin.triangles[:, [[0, 1], [1, 2], [2, 0]]], axis=2).reshape(-1, 2)
+    _, where, uses = np.unique(edges, axis=0, return_inverse=True, return_counts=True)
+    inner = (uses[where.reshape(-1, 3)] == 2).all(axis=1)
+    largest = int(np.argmax(np.where(inner, tin.triangle_n_samples, -1)))
     measured = measure_tin(grid, tin.vertices, np.delete(tin.triangles, largest, axis=0))
 
     # The cells strictly inside the removed triangle are the uncovered ones (its vertices and

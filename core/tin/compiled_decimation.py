@@ -282,13 +282,13 @@ def _hole_choice(
     length,
     cells,
 ):
-    """The ``attempt``-th option of :func:`.decimation._hole_options` for the hole of ``v``
-    (link ``polygon[:d]`` from its start, old star triangles ``star[first:first + d]`` with
-    scan keys and worst cells in ``fit_key`` and ``fit_cell``) that passes the cheap
-    tests, the options made and tested one after another until it is found: 0 when there is
-    none, 1 for the ear clipping (in ``ears``), 2 for a fan (in ``option``); ``remaining``,
-    ``order``, ``length`` and ``cells`` are scratch.  Stars come as ranges of whole arrays, not
-    as slices, which would cost reference counts."""
+    """The ``attempt``-th option of :func:`.decimation._chosen_holes` (the ear clipping, then the
+    fans of :func:`.decimation._fan_order`) for the hole of ``v`` (link ``polygon[:d]`` from its
+    start, old star triangles ``star[first:first + d]`` with scan keys and worst cells in
+    ``fit_key`` and ``fit_cell``) that passes the cheap tests, the options made and tested one after
+    another until it is found: 0 when there is none, 1 for the ear clipping (in ``ears``), 2 for a
+    fan (in ``option``); ``remaining``, ``order``, ``length`` and ``cells`` are scratch. Stars come
+    as ranges of whole arrays, not as slices, which would cost reference counts."""
     own = rows[v] * ncols + cols[v]
     if (valid.size == 0 or valid[own]) and _beyond_every_hole(z, ncols, cols, rows, vertex_z, v, polygon, d, threshold):
         return 0

@@ -46,7 +46,7 @@ def decimate(refiner):
     disjoint).
 
     The hole a vertex leaves has several triangulations on the current vertex elevations
-    (:func:`_hole_options`): the ear clipping of
+    (:func:`_chosen_holes`, :func:`_fan_order`): the ear clipping of
     :meth:`.triangulation.LatticeTriangulation.hole_triangulations`, then the fan from each link
     vertex the hole is star-shaped from, the nearest first (the half-edge collapse of the vertex
     onto it).  The removed vertex's cell and the worst cells of its old triangles are tested

@@ -21,15 +21,8 @@ from .decimation import PLANE_SLACK
 
 # Ranked vertices whose stars' places :func:`chosen_stars` reads ahead at once.
 RANKED_BLOCK = 1 << 12
-
-
-@jit
-def _far(z, valid, cell, low, high, threshold):
-    """Whether the valid ``cell`` (any cell when ``valid`` is empty) is farther than
-    ``threshold`` below ``low`` or above ``high``."""
-    if valid.size and not valid[cell]:
-        return False
-    return z[cell] > high + threshold or z[cell] < low - threshold
+# Candidates whose link-range tests :func:`link_range_tests` gathers what they read for at once.
+TESTED_AT_ONCE = 256
 
 
 @jit
@@ -37,29 +30,6 @@ def _around(corners, t, v):
     """The corners after and before ``v`` in triangle ``t`` (counter-clockwise)."""
     c = 0 if corners[t, 0] == v else (1 if corners[t, 1] == v else 2)
     return corners[t, (c + 1) % 3], corners[t, (c + 2) % 3]
-
-
-@jit
-def _outside_link_range(
-    z, valid, ncols, cols, rows, vertex_z, corners, fit_key, fit_cell, vertex, star, first, stop, eps
-):
-    """:func:`.decimation._outside_link_range` of one ``vertex`` whose star triangles are
-    ``star[first:stop]`` (of ``corners``, their scan keys and worst cells in ``fit_key`` and
-    ``fit_cell``; the star is closed: the corners after ``vertex`` are its link vertices, each
-    once): whether its own valid cell or the worst valid cell of a star triangle is farther
-    than ``eps`` (ε) outside the link vertices' range of elevations."""
-    high, low = -np.inf, np.inf
-    for q in range(first, stop):
-        w = _around(corners, star[q], vertex)[0]
-        high = max(high, vertex_z[w])
-        low = min(low, vertex_z[w])
-    if _far(z, valid, rows[vertex] * ncols + cols[vertex], low, high, eps):
-        return True
-    for q in range(first, stop):
-        t = star[q]
-        if fit_key[t] >= 0 and _far(z, valid, fit_cell[t], low, high, eps):
-            return True
-    return False
 
 
 @jit
@@ -440,31 +410,72 @@ def link_range_tests(
     load,
     threshold,
 ):
-    """The link-range test of each of ``candidates`` (with their stars as :func:`gathered_stars`
-    gives them) whose star changed since its last test: ``tried`` set where it fails, ``load``
-    (the star's worst error) where it passes, ``in_link_range`` set at every one tested.
+    """The link-range test of :func:`.decimation._outside_link_range` of each of ``candidates``
+    (with their stars as :func:`gathered_stars` gives them; a star is closed: the corners after
+    the candidate are its link vertices, each once) whose star changed since its last test:
+    ``tried`` set where its own valid cell or the worst valid cell of a star triangle is farther
+    than ``threshold`` (ε) outside the link vertices' range of elevations, ``load`` (the star's
+    worst error) where not, ``in_link_range`` set at every one tested.
+
+    :data:`TESTED_AT_ONCE` candidates at a time, what their tests read is gathered first, in
+    short loops (the link vertices and worst cells, then their heights): their cache misses
+    overlap, where one test after another waited for each.
 
     Returns the candidates that passed, in order, and how many were not tested (their stars
     unchanged).  Each candidate's entries are its own: parts of the candidates may run at once.
     """
     fresh = np.empty(candidates.size, np.int64)
     n_fresh = n_stale = 0
-    for k in range(candidates.size):
-        v, first, stop = candidates[k], offset[k], offset[k + 1]
-        if in_link_range[v]:
-            n_stale += 1
-            continue
-        in_link_range[v] = True
-        if _outside_link_range(
-            z, valid, ncols, cols, rows, vertex_z, corners, fit_key, fit_cell, v, star, first, stop, threshold
-        ):
-            tried[v] = True
-            continue
-        load[v] = 0.0
-        for q in range(first, stop):
-            load[v] = max(load[v], fit_key[star[q]])
-        fresh[n_fresh] = v
-        n_fresh += 1
+    widest = 0
+    for begin in range(0, candidates.size, TESTED_AT_ONCE):
+        stop = min(begin + TESTED_AT_ONCE, candidates.size)
+        widest = max(widest, offset[stop] - offset[begin])
+    link_z, key, cell_z = np.empty(widest), np.empty(widest), np.empty(widest)
+    link, cell = np.empty(widest, np.int64), np.empty(widest, np.int64)
+    tested, own_z = np.empty(widest, np.bool_), np.empty(TESTED_AT_ONCE)
+    for begin in range(0, candidates.size, TESTED_AT_ONCE):
+        stop = min(begin + TESTED_AT_ONCE, candidates.size)
+        base = offset[begin]
+        for k in range(begin, stop):
+            v = candidates[k]
+            if in_link_range[v]:
+                continue
+            for q in range(offset[k], offset[k + 1]):
+                t = star[q]
+                link[q - base] = _around(corners, t, v)[0]
+                key[q - base], cell[q - base] = fit_key[t], fit_cell[t]
+        for k in range(begin, stop):
+            v = candidates[k]
+            if in_link_range[v]:
+                continue
+            own = rows[v] * ncols + cols[v]
+            own_z[k - begin] = z[own] if valid.size == 0 or valid[own] else np.nan
+            for q in range(offset[k] - base, offset[k + 1] - base):
+                link_z[q] = vertex_z[link[q]]
+                tested[q] = key[q] >= 0 and (valid.size == 0 or valid[cell[q]])
+                if tested[q]:
+                    cell_z[q] = z[cell[q]]
+        for k in range(begin, stop):
+            v = candidates[k]
+            if in_link_range[v]:
+                n_stale += 1
+                continue
+            in_link_range[v] = True
+            first, last = offset[k] - base, offset[k + 1] - base
+            high, low = -np.inf, np.inf
+            for q in range(first, last):
+                high, low = max(high, link_z[q]), min(low, link_z[q])
+            far = own_z[k - begin] > high + threshold or own_z[k - begin] < low - threshold
+            for q in range(first, last):
+                far = far or (tested[q] and (cell_z[q] > high + threshold or cell_z[q] < low - threshold))
+            if far:
+                tried[v] = True
+                continue
+            load[v] = 0.0
+            for q in range(first, last):
+                load[v] = max(load[v], key[q])
+            fresh[n_fresh] = v
+            n_fresh += 1
     return fresh[:n_fresh], n_stale
 
 

@@ -23,6 +23,8 @@ from .decimation import PLANE_SLACK
 RANKED_BLOCK = 1 << 12
 # Candidates whose link-range tests :func:`link_range_tests` gathers what they read for at once.
 TESTED_AT_ONCE = 256
+# Chosen stars whose hole options :func:`hole_choices` gathers what they read for at once.
+CHOSEN_AT_ONCE = 64
 
 
 @jit
@@ -79,37 +81,20 @@ def _slack_scales(high, low, h, threshold, box, reach_x, reach_y):
 
 
 @jit
-def _test_cells(valid, ncols, cols, rows, vertex, fit_key, fit_cell, star, first, stop, cells):
-    """Into ``cells``: the valid cells a hole of ``vertex`` is tested at, its own and the worst
-    cell of each of its old star triangles ``star[first:stop]`` (their scan keys and worst
-    cells in ``fit_key`` and ``fit_cell``); returns how many."""
-    n = 0
-    own = rows[vertex] * ncols + cols[vertex]
-    if valid.size == 0 or valid[own]:
-        cells[n] = own
-        n += 1
-    for q in range(first, stop):
-        t = star[q]
-        if fit_key[t] >= 0 and (valid.size == 0 or valid[fit_cell[t]]):
-            cells[n] = fit_cell[t]
-            n += 1
-    return n
-
-
-@jit
-def _failing_cell(z, ncols, cols, rows, vertex_z, corners, size, cells, n_cells, first, threshold):
-    """The index in ``cells[:n_cells]`` of a cell at which the hole triangles ``corners[:size]``
-    (a triangulation of a hole) are farther than ``threshold``, ``cells[first]`` tried first
-    (the one that ruled out the previous option usually rules out this one too), or -1 when
-    there is none.  A cell fails when a triangle that holds it (inside or on it) is farther than
-    ``threshold`` from it, its plane evaluated only where :func:`_beyond_tolerance` leaves it to
-    rounding; a cell strictly inside a triangle is in no other one.  One loop with no calls
-    that take arrays: each such call costs two reference counts per array."""
+def _failing_cell(ncols, cols, rows, vertex_z, corners, size, cells, cell_z, n_cells, first, threshold):
+    """The index in ``cells[:n_cells]`` (heights ``cell_z``) of a cell at which the hole
+    triangles ``corners[:size]`` (a triangulation of a hole) are farther than ``threshold``,
+    ``cells[first]`` tried first (the one that ruled out the previous option usually rules out
+    this one too), or -1 when there is none.  A cell fails when a triangle that holds it (inside
+    or on it) is farther than ``threshold`` from it, its plane evaluated only where
+    :func:`_beyond_tolerance` leaves it to rounding; a cell strictly inside a triangle is in no
+    other one.  One loop with no calls that take arrays: each such call costs two reference
+    counts per array."""
     for k in range(n_cells):
         i = (first + k) % n_cells
         cell = cells[i]
         x, y = cell % ncols, cell // ncols
-        h = z[cell]
+        h = cell_z[i]
         for q in range(size):
             a, b, c = corners[q, 0], corners[q, 1], corners[q, 2]
             xa, xb, xc, ya, yb, yc = cols[a], cols[b], cols[c], rows[a], rows[b], rows[c]
@@ -138,16 +123,15 @@ def _failing_cell(z, ncols, cols, rows, vertex_z, corners, size, cells, n_cells,
 
 
 @jit
-def _beyond_every_hole(z, ncols, cols, rows, vertex_z, vertex, polygon, d, threshold):
+def _beyond_every_hole(cols, rows, vertex_z, vertex, h, polygon, d, threshold):
     """Whether every triangle of link vertices ``polygon[:d]`` that holds the cell of ``vertex``
-    is farther than ``threshold`` from it: then every triangulation of its hole fails the cheap
+    (of height ``h``) is farther than ``threshold`` from it: then every triangulation of its hole fails the cheap
     tests there, and ear clipping and fans need not be built.  A plane counts as near when it is
     from one of its three counter-clockwise corner orders, so that rounding decides as in the
     tests; the planes are only evaluated so where the plane's value from the cell's barycentric
     weights (exact integers: the sum rounds in a few products only) is within
     :data:`.decimation.PLANE_SLACK` of the tolerance."""
     x, y = cols[vertex], rows[vertex]
-    h = z[y * ncols + x]
     high, low = -np.inf, np.inf
     left, right, top, bottom = x, x, y, y
     for i in range(d):
@@ -230,8 +214,6 @@ def _fan(cols, rows, polygon, d, apex, corners):
 
 @jit
 def _hole_choice(
-    z,
-    valid,
     ncols,
     cols,
     rows,
@@ -239,10 +221,11 @@ def _hole_choice(
     v,
     polygon,
     d,
-    fit_key,
-    fit_cell,
-    star,
-    first,
+    own_z,
+    own_valid,
+    cells,
+    cell_z,
+    n_cells,
     attempt,
     threshold,
     remaining,
@@ -250,22 +233,18 @@ def _hole_choice(
     option,
     order,
     length,
-    cells,
 ):
     """The ``attempt``-th option of :func:`.decimation._chosen_holes` (the ear clipping, then the
     fans of :func:`.decimation._fan_order`) for the hole of ``v`` (link ``polygon[:d]`` from its
-    start, old star triangles ``star[first:first + d]`` with scan keys and worst cells in
-    ``fit_key`` and ``fit_cell``) that passes the cheap tests, the options made and tested one after
-    another until it is found: 0 when there is none, 1 for the ear clipping (in ``ears``), 2 for a
-    fan (in ``option``); ``remaining``, ``order``, ``length`` and ``cells`` are scratch. Stars come
-    as ranges of whole arrays, not as slices, which would cost reference counts."""
-    own = rows[v] * ncols + cols[v]
-    if (valid.size == 0 or valid[own]) and _beyond_every_hole(z, ncols, cols, rows, vertex_z, v, polygon, d, threshold):
+    start, test cells ``cells[:n_cells]`` with heights ``cell_z``: its own cell, of height
+    ``own_z``, first when ``own_valid``) that passes the cheap tests, the options made and
+    tested one after another until it is found: 0 when there is none, 1 for the ear clipping (in
+    ``ears``), 2 for a fan (in ``option``); ``remaining``, ``order`` and ``length`` are scratch."""
+    if own_valid and _beyond_every_hole(cols, rows, vertex_z, v, own_z, polygon, d, threshold):
         return 0
-    n_cells = _test_cells(valid, ncols, cols, rows, v, fit_key, fit_cell, star, first, first + d, cells)
     _clip_ears(cols, rows, polygon, d, remaining, ears, 0)
     passed = 0
-    failing = _failing_cell(z, ncols, cols, rows, vertex_z, ears, d - 2, cells, n_cells, 0, threshold)
+    failing = _failing_cell(ncols, cols, rows, vertex_z, ears, d - 2, cells, cell_z, n_cells, 0, threshold)
     if failing < 0:
         if attempt == 0:
             return 1
@@ -275,7 +254,7 @@ def _hole_choice(
         apex = order[r]
         if _in_every(polygon[apex], ears, d - 2) or not _fan(cols, rows, polygon, d, apex, option):
             continue
-        failing = _failing_cell(z, ncols, cols, rows, vertex_z, option, d - 2, cells, n_cells, failing, threshold)
+        failing = _failing_cell(ncols, cols, rows, vertex_z, option, d - 2, cells, cell_z, n_cells, failing, threshold)
         if failing < 0:
             failing = 0
             if passed == attempt:
@@ -287,25 +266,18 @@ def _hole_choice(
 
 
 @jit
-def _link_cycle(corners, star, v, first, stop, start, after, before, link):
-    """Into ``link``: the link vertices of the star of ``v`` (triangles ``star[first:stop]`` of
-    ``corners``) counter-clockwise from triangle ``start``, as
-    :func:`.compiled_triangulation._links` orders them; False when the star is not closed.
-    ``after`` and ``before`` are scratch: the corners after and before ``v`` in each triangle."""
-    d = stop - first
-    current = 0
-    for q in range(d):
-        t = star[first + q]
-        after[q], before[q] = _around(corners, t, v)
-        if t == start:
-            current = q
+def _link_cycle(after, before, first, d, current, link):
+    """Into ``link``: the link vertices of a star counter-clockwise from its triangle
+    ``current``, as :func:`.compiled_triangulation._links` orders them, from the corners after
+    and before the vertex in each of its triangles, ``after[first:first + d]`` and
+    ``before[first:first + d]``; False when the star is not closed."""
     for step in range(d):
         link[step] = after[current]
         # Counter-clockwise, the next triangle has the edge into this one's corner before v.
-        following = 0
-        while following < d and after[following] != before[current]:
+        following = first
+        while following < first + d and after[following] != before[current]:
             following += 1
-        if following == d:
+        if following == first + d:
             return False
         current = following
     return True
@@ -568,47 +540,81 @@ def hole_choices(
     new_corners = np.empty((size, 3), np.int64)
     hopeful = np.zeros(vertices.size, np.bool_)
     link, remaining = np.empty(widest, np.int64), np.empty(widest, np.int64)
-    after, before = np.empty(widest, np.int64), np.empty(widest, np.int64)
     order, length = np.empty(widest, np.int64), np.empty(widest, np.int64)
-    cells = np.empty(widest + 1, np.int64)
+    cells, cell_z = np.empty(widest + 1, np.int64), np.empty(widest + 1)
     ears, option = np.empty((widest, 3), np.int64), np.empty((widest, 3), np.int64)
+    # What a block of stars reads, by star triangle: the corners after and before the vertex,
+    # the worst cell, whether it is tested and its height; by star: its own cell's height and
+    # whether it is valid, where its triangles start and which is its start.
+    entries = CHOSEN_AT_ONCE * widest
+    after, before, worst = np.empty(entries, np.int64), np.empty(entries, np.int64), np.empty(entries, np.int64)
+    tested, worst_z = np.empty(entries, np.bool_), np.empty(entries)
+    own_z, own_valid = np.empty(CHOSEN_AT_ONCE), np.empty(CHOSEN_AT_ONCE, np.bool_)
+    place, start = np.empty(CHOSEN_AT_ONCE + 1, np.int64), np.empty(CHOSEN_AT_ONCE, np.int64)
     at = 0
-    for j in range(vertices.size):
-        v = vertices[j]
-        k = index[v]
-        first, stop = offset[k], offset[k + 1]
-        d = stop - first
-        if not _link_cycle(corners, star, v, first, stop, starts[j], after, before, link):
-            return owner[:0], new_corners[:0], hopeful, 2
-        choice = _hole_choice(
-            z,
-            valid,
-            ncols,
-            cols,
-            rows,
-            vertex_z,
-            v,
-            link,
-            d,
-            fit_key,
-            fit_cell,
-            star,
-            first,
-            attempt[v],
-            threshold,
-            remaining,
-            ears,
-            option,
-            order,
-            length,
-            cells,
-        )
-        if choice:
-            hopeful[j] = True
-            made = ears if choice == 1 else option
-            for q in range(d - 2):
-                owner[at] = first_chosen + j
-                new_corners[at, 0], new_corners[at, 1], new_corners[at, 2] = made[q, 0], made[q, 1], made[q, 2]
-                at += 1
+    for begin in range(0, vertices.size, CHOSEN_AT_ONCE):
+        block = min(CHOSEN_AT_ONCE, vertices.size - begin)
+        e = 0
+        for j in range(block):
+            v = vertices[begin + j]
+            k = index[v]
+            place[j], start[j] = e, e
+            for q in range(offset[k], offset[k + 1]):
+                t = star[q]
+                after[e], before[e] = _around(corners, t, v)
+                tested[e], worst[e] = fit_key[t] >= 0, fit_cell[t]
+                if t == starts[begin + j]:
+                    start[j] = e
+                e += 1
+        place[block] = e
+        for j in range(block):
+            v = vertices[begin + j]
+            own = rows[v] * ncols + cols[v]
+            own_valid[j], own_z[j] = valid.size == 0 or valid[own], z[own]
+            for e in range(place[j], place[j + 1]):
+                tested[e] = tested[e] and (valid.size == 0 or valid[worst[e]])
+                if tested[e]:
+                    worst_z[e] = z[worst[e]]
+        for j in range(block):
+            v = vertices[begin + j]
+            first, d = place[j], place[j + 1] - place[j]
+            if not _link_cycle(after, before, first, d, start[j], link):
+                return owner[:0], new_corners[:0], hopeful, 2
+            # The test cells: its own, then the worst cell of each of its old star triangles.
+            n_cells = 0
+            if own_valid[j]:
+                cells[0], cell_z[0], n_cells = rows[v] * ncols + cols[v], own_z[j], 1
+            for e in range(first, first + d):
+                if tested[e]:
+                    cells[n_cells], cell_z[n_cells] = worst[e], worst_z[e]
+                    n_cells += 1
+            choice = _hole_choice(
+                ncols,
+                cols,
+                rows,
+                vertex_z,
+                v,
+                link,
+                d,
+                own_z[j],
+                own_valid[j],
+                cells,
+                cell_z,
+                n_cells,
+                attempt[v],
+                threshold,
+                remaining,
+                ears,
+                option,
+                order,
+                length,
+            )
+            if choice:
+                hopeful[begin + j] = True
+                made = ears if choice == 1 else option
+                for q in range(d - 2):
+                    owner[at] = first_chosen + begin + j
+                    new_corners[at, 0], new_corners[at, 1], new_corners[at, 2] = made[q, 0], made[q, 1], made[q, 2]
+                    at += 1
     # Copies: most of the room may be unused, and views would keep it.
     return owner[:at].copy(), new_corners[:at].copy(), hopeful, 0

@@ -23,6 +23,8 @@ from .decimation import PLANE_SLACK
 RANKED_BLOCK = 1 << 12
 # Candidates whose link-range tests :func:`link_range_tests` gathers what they read for at once.
 TESTED_AT_ONCE = 256
+# The ranking sorts the loads' bits this many at a time.
+RADIX_BITS = 11
 # Chosen stars whose hole options :func:`hole_choices` gathers what they read for at once.
 CHOSEN_AT_ONCE = 64
 
@@ -313,6 +315,48 @@ def _merged(first, second, load):
 
 
 @jit
+def _by_load(vertices, load):
+    """``vertices`` in a stable sort by ``load`` as numba's sorts order floats (NaN last, -0.0 with
+    0.0): an LSD radix sort of the loads' bits, :data:`RADIX_BITS` at a time, each pass a
+    counting sort (passes where every key has the same digit are skipped), where a merge sort
+    compared its way through log n passes."""
+    n = vertices.size
+    heights = np.empty(n)
+    for i in range(n):
+        heights[i] = load[vertices[i]]
+    keys = heights.view(np.uint64)
+    sign = np.uint64(1) << np.uint64(63)
+    for i in range(n):
+        if np.isnan(heights[i]):
+            keys[i] = ~np.uint64(0)
+        elif heights[i] == 0.0:
+            keys[i] = sign
+        elif keys[i] & sign:
+            keys[i] = ~keys[i]
+        else:
+            keys[i] |= sign
+    order, other_keys, other = vertices.copy(), np.empty(n, np.uint64), np.empty(n, np.int64)
+    buckets = 1 << RADIX_BITS
+    count = np.empty(buckets + 1, np.int64)
+    mask = np.uint64(buckets - 1)
+    for shift in range(0, 64, RADIX_BITS):
+        count[:] = 0
+        for i in range(n):
+            count[((keys[i] >> np.uint64(shift)) & mask) + 1] += 1
+        if count.max() == n:
+            continue
+        for b in range(buckets):
+            count[b + 1] += count[b]
+        for i in range(n):
+            digit = (keys[i] >> np.uint64(shift)) & mask
+            at = count[digit]
+            other_keys[at], other[at] = keys[i], order[i]
+            count[digit] = at + 1
+        keys, other_keys, order, other = other_keys, keys, other, order
+    return order
+
+
+@jit
 def gathered_stars(corners, neighbours, fixed, removed, tried, in_link_range, n, ranked, star_type):
     """The first step of :func:`.decimation._round_choice`: one pass over the triangles finds
     the candidates (interior, not fixed, removed or tried), a second gathers each one's star
@@ -471,7 +515,7 @@ def chosen_stars(n_slots, candidates, index, offset, start, star, tried, in_link
                 fresh[n_fresh] = v
                 n_fresh += 1
         fresh = fresh[:n_fresh]
-    fresh = fresh[np.argsort(load[fresh], kind="mergesort")]
+    fresh = _by_load(fresh, load)
     ranked = _merged(kept, fresh, load)
     # Flags by triangle, not by vertex: a star's triangles are at hand, its link is not.
     taken = np.zeros(n_slots, np.bool_)

@@ -123,6 +123,24 @@ def test_a_merged_ranking_is_the_stable_sort_by_load(seed):
 
 
 @pytest.mark.parametrize("seed", range(4))
+def test_the_ranking_sorts_loads_as_numbas_stable_sort_does(seed):
+    """The decimation ranks the stars it tested anew by a radix sort of their loads' bits, in the
+    order numba's stable sort gives: repeated loads, -0.0 with 0.0, negative ones, infinities and
+    NaN (last) included, and loads spread over every bit."""
+    import numba
+
+    from dem_simplifier.core.tin.compiled_decimation import _by_load
+
+    stable = numba.njit(lambda keys: np.argsort(keys, kind="mergesort"))
+    rng = np.random.default_rng(seed)
+    special = rng.choice([0.0, -0.0, 0.5, -1.0, 2.5, np.inf, -np.inf, np.nan, -np.nan], size=300)
+    spread = rng.standard_normal(3000) * 10.0 ** rng.integers(-300, 300, 3000)
+    for load in (special, spread, np.concatenate([special, spread, spread[:500]])):
+        vertices = np.sort(rng.choice(len(load), size=len(load) * 2 // 3, replace=False))
+        np.testing.assert_array_equal(_by_load(vertices, load), vertices[stable(load[vertices])])
+
+
+@pytest.mark.parametrize("seed", range(4))
 def test_the_decimation_decides_planes_from_weights_as_every_corner_order_does(seed):
     """Where the decimation's hole tests decide from a cell's barycentric weights instead of a
     plane (``_beyond_tolerance``), every corner order's plane decides the same: cells on

@@ -223,8 +223,6 @@ def _hole_choice(
     v,
     polygon,
     d,
-    own_z,
-    own_valid,
     cells,
     cell_z,
     n_cells,
@@ -238,12 +236,11 @@ def _hole_choice(
 ):
     """The ``attempt``-th option of :func:`.decimation._chosen_holes` (the ear clipping, then the
     fans of :func:`.decimation._fan_order`) for the hole of ``v`` (link ``polygon[:d]`` from its
-    start, test cells ``cells[:n_cells]`` with heights ``cell_z``: its own cell, of height
-    ``own_z``, first when ``own_valid``) that passes the cheap tests, the options made and
-    tested one after another until it is found: 0 when there is none, 1 for the ear clipping (in
-    ``ears``), 2 for a fan (in ``option``); ``remaining``, ``order`` and ``length`` are scratch."""
-    if own_valid and _beyond_every_hole(cols, rows, vertex_z, v, own_z, polygon, d, threshold):
-        return 0
+    start, test cells ``cells[:n_cells]`` with heights ``cell_z``, its own cell first when
+    valid; a hole whose own cell is not :func:`_beyond_every_hole`) that passes the cheap tests,
+    the options made and tested one after another until it is found: 0 when there is none, 1 for
+    the ear clipping (in ``ears``), 2 for a fan (in ``option``); ``remaining``, ``order`` and
+    ``length`` are scratch."""
     _clip_ears(cols, rows, polygon, d, remaining, ears, 0)
     passed = 0
     failing = _failing_cell(ncols, cols, rows, vertex_z, ears, d - 2, cells, cell_z, n_cells, 0, threshold)
@@ -269,12 +266,12 @@ def _hole_choice(
 
 @jit
 def _link_cycle(after, before, first, d, current, link):
-    """Into ``link``: the link vertices of a star counter-clockwise from its triangle
+    """Into ``link[first:first + d]``: the link vertices of a star counter-clockwise from its triangle
     ``current``, as :func:`.compiled_triangulation._links` orders them, from the corners after
     and before the vertex in each of its triangles, ``after[first:first + d]`` and
     ``before[first:first + d]``; False when the star is not closed."""
     for step in range(d):
-        link[step] = after[current]
+        link[first + step] = after[current]
         # Counter-clockwise, the next triangle has the edge into this one's corner before v.
         following = first
         while following < first + d and after[following] != before[current]:
@@ -587,14 +584,17 @@ def hole_choices(
     order, length = np.empty(widest, np.int64), np.empty(widest, np.int64)
     cells, cell_z = np.empty(widest + 1, np.int64), np.empty(widest + 1)
     ears, option = np.empty((widest, 3), np.int64), np.empty((widest, 3), np.int64)
-    # What a block of stars reads, by star triangle: the corners after and before the vertex,
-    # the worst cell, whether it is tested and its height; by star: its own cell's height and
-    # whether it is valid, where its triangles start and which is its start.
+    # What a block of stars reads, by star triangle: the triangle, the corners after and before
+    # the vertex, the link vertex there, the worst cell, whether it is tested and its height; by
+    # star: its own cell's height and whether it is valid, where its triangles start, which is
+    # its start, and whether its hole has options to try (its own cell is not beyond them all).
     entries = CHOSEN_AT_ONCE * widest
-    after, before, worst = np.empty(entries, np.int64), np.empty(entries, np.int64), np.empty(entries, np.int64)
+    triangle, after, before = np.empty(entries, np.int64), np.empty(entries, np.int64), np.empty(entries, np.int64)
+    links, worst = np.empty(entries, np.int64), np.empty(entries, np.int64)
     tested, worst_z = np.empty(entries, np.bool_), np.empty(entries)
     own_z, own_valid = np.empty(CHOSEN_AT_ONCE), np.empty(CHOSEN_AT_ONCE, np.bool_)
     place, start = np.empty(CHOSEN_AT_ONCE + 1, np.int64), np.empty(CHOSEN_AT_ONCE, np.int64)
+    live = np.empty(CHOSEN_AT_ONCE, np.bool_)
     at = 0
     for begin in range(0, vertices.size, CHOSEN_AT_ONCE):
         block = min(CHOSEN_AT_ONCE, vertices.size - begin)
@@ -605,8 +605,8 @@ def hole_choices(
             place[j], start[j] = e, e
             for q in range(offset[k], offset[k + 1]):
                 t = star[q]
+                triangle[e] = t
                 after[e], before[e] = _around(corners, t, v)
-                tested[e], worst[e] = fit_key[t] >= 0, fit_cell[t]
                 if t == starts[begin + j]:
                     start[j] = e
                 e += 1
@@ -615,15 +615,31 @@ def hole_choices(
             v = vertices[begin + j]
             own = rows[v] * ncols + cols[v]
             own_valid[j], own_z[j] = valid.size == 0 or valid[own], z[own]
-            for e in range(place[j], place[j + 1]):
-                tested[e] = tested[e] and (valid.size == 0 or valid[worst[e]])
-                if tested[e]:
-                    worst_z[e] = z[worst[e]]
+        # The holes beyond every triangle of their link at their own cell first: most go, and
+        # the worst cells of their old triangles are not read.
         for j in range(block):
             v = vertices[begin + j]
             first, d = place[j], place[j + 1] - place[j]
-            if not _link_cycle(after, before, first, d, start[j], link):
+            if not _link_cycle(after, before, first, d, start[j], links):
                 return owner[:0], new_corners[:0], hopeful, 2
+            link[:d] = links[first : first + d]
+            live[j] = not (own_valid[j] and _beyond_every_hole(cols, rows, vertex_z, v, own_z[j], link, d, threshold))
+        for j in range(block):
+            if live[j]:
+                for e in range(place[j], place[j + 1]):
+                    tested[e], worst[e] = fit_key[triangle[e]] >= 0, fit_cell[triangle[e]]
+        for j in range(block):
+            if live[j]:
+                for e in range(place[j], place[j + 1]):
+                    tested[e] = tested[e] and (valid.size == 0 or valid[worst[e]])
+                    if tested[e]:
+                        worst_z[e] = z[worst[e]]
+        for j in range(block):
+            if not live[j]:
+                continue
+            v = vertices[begin + j]
+            first, d = place[j], place[j + 1] - place[j]
+            link[:d] = links[first : first + d]
             # The test cells: its own, then the worst cell of each of its old star triangles.
             n_cells = 0
             if own_valid[j]:
@@ -640,8 +656,6 @@ def hole_choices(
                 v,
                 link,
                 d,
-                own_z[j],
-                own_valid[j],
                 cells,
                 cell_z,
                 n_cells,

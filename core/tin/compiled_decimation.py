@@ -358,13 +358,14 @@ def gathered_stars(corners, neighbours, fixed, removed, tried, in_link_range, n,
     """The first step of :func:`.decimation._round_choice`: one pass over the triangles finds
     the candidates (interior, not fixed, removed or tried), a second gathers each one's star
     triangles in increasing order (only them: their corners and scans, read through them
-    later, would take five times the memory), as ``star_type`` (int32 when the slots fit: half
-    the memory); the last triangle found is the candidate's start.  ``kept`` are the vertices
-    of the previous round's ``ranked`` still candidates whose star is unchanged, in that order.
+    later, would take five times the memory); the last one, ``star[offset[k + 1] - 1]``, is
+    candidate ``k``'s start.  ``star``, ``index`` and the places the second pass fills are of
+    ``star_type`` (int32 when the star entries fit: half the memory, and half the cache misses
+    of the pass's scattered reads and writes).  ``kept`` are the vertices of the previous
+    round's ``ranked`` still candidates whose star is unchanged, in that order.
 
     Returns ``index`` (each vertex's candidate number, -1 for none), ``candidates``, ``offset``
-    (candidate ``k``'s triangles are ``offset[k]`` to ``offset[k + 1]``), ``start``, ``star``
-    and ``kept``.
+    (candidate ``k``'s triangles are ``offset[k]`` to ``offset[k + 1]``), ``star`` and ``kept``.
     """
     m = corners.shape[0]
     degree = np.zeros(n, np.int64)
@@ -375,7 +376,7 @@ def gathered_stars(corners, neighbours, fixed, removed, tried, in_link_range, n,
             if neighbours[t, c] < 0:
                 on_hull[corners[t, c]] = True
                 on_hull[corners[t, (c + 1) % 3]] = True
-    index = np.full(n, -1, np.int64)
+    index = np.full(n, -1, star_type)
     candidates = np.empty(n, np.int64)
     offset = np.zeros(n + 1, np.int64)
     n_candidates = 0
@@ -385,15 +386,13 @@ def gathered_stars(corners, neighbours, fixed, removed, tried, in_link_range, n,
             offset[n_candidates + 1] = offset[n_candidates] + degree[v]
             n_candidates += 1
     candidates, offset = candidates[:n_candidates], offset[: n_candidates + 1]
-    start = np.empty(n_candidates, np.int64)
     star = np.empty(offset[-1], star_type)
-    fill = offset[:-1].copy()
+    fill = offset[:-1].astype(star_type)
     for t in range(m):
         for c in range(3):
             k = index[corners[t, c]]
             if k >= 0:
                 star[fill[k]] = t
-                start[k] = t
                 fill[k] += 1
     kept = np.empty(ranked.size, np.int64)
     n_kept = 0
@@ -401,7 +400,7 @@ def gathered_stars(corners, neighbours, fixed, removed, tried, in_link_range, n,
         if index[v] >= 0 and in_link_range[v]:
             kept[n_kept] = v
             n_kept += 1
-    return index, candidates, offset, start, star, kept[:n_kept]
+    return index, candidates, offset, star, kept[:n_kept]
 
 
 @jit
@@ -493,7 +492,7 @@ def link_range_tests(
 
 
 @jit
-def chosen_stars(n_slots, candidates, index, offset, start, star, tried, in_link_range, load, kept, fresh, all_stale):
+def chosen_stars(n_slots, candidates, index, offset, star, tried, in_link_range, load, kept, fresh, all_stale):
     """The ranking and the independent set of :func:`.decimation._round_choice`: the candidates
     that passed the link-range test in ``fresh`` (in candidate order) sorted by load and merged
     into ``kept`` (or, unless ``all_stale``, every candidate in link range sorted anew), then the
@@ -542,7 +541,7 @@ def chosen_stars(n_slots, candidates, index, offset, start, star, tried, in_link
     j = 0
     for k in range(candidates.size):
         if chosen[k]:
-            vertices[j], starts[j] = candidates[k], start[k]
+            vertices[j], starts[j] = candidates[k], star[offset[k + 1] - 1]
             j += 1
     return vertices, starts, ranked
 

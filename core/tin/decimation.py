@@ -292,8 +292,8 @@ def _compiled_ranking(compiled, refiner, common, tried, in_link_range, star_load
     """
     tri = refiner.triangulation
     n = len(tri.cols)
-    star_type = np.int32 if len(tri.vertices) < 2**31 else np.int64
-    index, candidates, offset, start, star, kept = compiled.gathered_stars(
+    star_type = np.int32 if 3 * len(tri.vertices) < 2**31 else np.int64
+    index, candidates, offset, star, kept = compiled.gathered_stars(
         tri.vertices, tri.neighbours, refiner.fixed, refiner.removed, tried, in_link_range, n, ranked, star_type
     )
 
@@ -319,7 +319,6 @@ def _compiled_ranking(compiled, refiner, common, tried, in_link_range, star_load
         candidates,
         index,
         offset,
-        start,
         star,
         tried,
         in_link_range,

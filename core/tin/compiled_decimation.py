@@ -266,10 +266,10 @@ def _hole_choice(
 
 @jit
 def _link_cycle(after, before, first, d, current, link):
-    """Into ``link[first:first + d]``: the link vertices of a star counter-clockwise from its triangle
-    ``current``, as :func:`.compiled_triangulation._links` orders them, from the corners after
-    and before the vertex in each of its triangles, ``after[first:first + d]`` and
-    ``before[first:first + d]``; False when the star is not closed."""
+    """Into ``link[first:first + d]``: the link vertices of a star counter-clockwise from its
+    triangle ``current``, as :func:`.compiled_triangulation._links` orders them, from the
+    corners after and before the vertex in each of its triangles, ``after[first:first + d]``
+    and ``before[first:first + d]``; False when the star is not closed."""
     for step in range(d):
         link[first + step] = after[current]
         # Counter-clockwise, the next triangle has the edge into this one's corner before v.
@@ -461,6 +461,7 @@ def link_range_tests(
             if in_link_range[v]:
                 continue
             own = rows[v] * ncols + cols[v]
+            # NaN for a cell that is not valid: it is far from no range.
             own_z[k - begin] = z[own] if valid.size == 0 or valid[own] else np.nan
             for q in range(offset[k] - base, offset[k + 1] - base):
                 link_z[q] = vertex_z[link[q]]

@@ -18,6 +18,7 @@ replaced, so callers can cache per-slot data and refresh only the slots listed a
 """
 
 import numpy as np
+from numpy.lib.stride_tricks import sliding_window_view
 
 from ..compiled import use_compiled
 from ..errors import InputError
@@ -140,46 +141,97 @@ def _clip_ears(cols, rows, polygons, small=False):
     -------
     ndarray of int64, shape (h, k - 2, 3)
         Counter-clockwise triangles of each polygon.
+
+    A strictly convex corner whose circumcircle holds no polygon vertex strictly inside is an
+    ear (every point inside or on its triangle but its corners is strictly inside the circle),
+    so only the polygons without such a corner look for an ear.  A clip changes the triangles
+    of its two neighbouring corners alone: only theirs are tested again.
     """
-    h, _ = polygons.shape
+    h, size = polygons.shape
     at = np.arange(h)
-    px, py = cols[polygons], rows[polygons]  # every link vertex, for the circle test
     remaining = polygons
+    empty = _first_empty_circles(cols, rows, polygons, small)
     triangles = []
-    while remaining.shape[1] > 3:
-        size = remaining.shape[1]
-        before, after = np.roll(remaining, 1, axis=1), np.roll(remaining, -1, axis=1)
-        convex = orientation(cols[before], rows[before], cols[remaining], rows[remaining], cols[after], rows[after]) > 0
-        # A polygon vertex other than the ear's own corners inside or on it spoils the ear.
-        hole, corner = np.nonzero(convex)
-        a, b, c = before[hole, corner], remaining[hole, corner], after[hole, corner]
-        (ax, ay), (bx, by), (cx, cy) = ((cols[v][:, None], rows[v][:, None]) for v in (a, b, c))
-        qx, qy = cols[remaining[hole]], rows[remaining[hole]]
-        inside = (
-            (orientation(ax, ay, bx, by, qx, qy) >= 0)
-            & (orientation(bx, by, cx, cy, qx, qy) >= 0)
-            & (orientation(cx, cy, ax, ay, qx, qy) >= 0)
-        )
-        offset = (np.arange(size)[None, :] - corner[:, None]) % size
-        inside &= (offset > 1) & (offset < size - 1)
-        ear = ~inside.any(axis=1)
-        hole, corner = hole[ear], corner[ear]
-        ax, ay, bx, by, cx, cy = ax[ear], ay[ear], bx[ear], by[ear], cx[ear], cy[ear]
-        dx, dy = px[hole], py[hole]
-        if small:
-            circle = _in_circle_sign(ax - dx, ay - dy, bx - dx, by - dy, cx - dx, cy - dy)
-        else:
-            circle = in_circle(ax, ay, bx, by, cx, cy, dx, dy)
-        delaunay = ~(circle > 0).any(axis=1)
-        # The first Delaunay ear, else the first ear (the two-ears theorem promises one).
-        score = np.zeros((h, size), dtype=np.int64)
-        score[hole, corner] = 1 + delaunay
-        choice = np.argmax(score, axis=1)
-        triangles.append(np.column_stack([before[at, choice], remaining[at, choice], after[at, choice]]))
+    while size > 3:
+        choice = np.argmax(empty, axis=1)
+        no_circle = np.flatnonzero(~empty[at, choice])
+        if no_circle.size:
+            choice[no_circle] = _first_ears(cols, rows, remaining[no_circle])
+        before, after = (choice - 1) % size, (choice + 1) % size
+        triangles.append(np.column_stack([remaining[at, before], remaining[at, choice], remaining[at, after]]))
         keep = np.arange(size)[None, :] != choice[:, None]
-        remaining = remaining[keep].reshape(h, size - 1)
+        size -= 1
+        remaining, empty = remaining[keep].reshape(h, size), empty[keep].reshape(h, size)
+        if size > 3:
+            hole, corner = np.concatenate([at, at]), np.concatenate([before - (before > choice), choice % size])
+            empty[hole, corner] = _empty_circles(cols, rows, polygons, remaining, hole, corner, small)
     triangles.append(remaining)
     return np.stack(triangles, axis=1)
+
+
+def _corner_triangles(remaining, hole, corner):
+    """The corners before, at and after positions ``corner`` of the polygons ``remaining[hole]``."""
+    size = remaining.shape[1]
+    return remaining[hole, (corner - 1) % size], remaining[hole, corner], remaining[hole, (corner + 1) % size]
+
+
+def _first_empty_circles(cols, rows, polygons, small):
+    """:func:`_empty_circles` of every corner of ``polygons`` (h x k), each circle tested at the
+    ``k - 3`` polygon vertices other than its corners (on the circle: they never count)."""
+    size = polygons.shape[1]
+    x, y = cols[polygons], rows[polygons]
+    (ax, ay), (bx, by), (cx, cy) = ((np.roll(x, shift, axis=1), np.roll(y, shift, axis=1)) for shift in (1, 0, -1))
+    empty = orientation(ax, ay, bx, by, cx, cy) > 0
+    if size == 3:
+        return empty
+    # The vertices after each corner's triangle, around the polygon: windows of the polygon twice.
+    dx, dy = (sliding_window_view(np.tile(v, 2), size - 3, axis=1)[:, 2 : size + 2] for v in (x, y))
+    (ax, ay), (bx, by), (cx, cy) = ((u[:, :, None], v[:, :, None]) for u, v in ((ax, ay), (bx, by), (cx, cy)))
+    if small:
+        circle = _in_circle_sign(ax - dx, ay - dy, bx - dx, by - dy, cx - dx, cy - dy)
+    else:
+        circle = in_circle(ax, ay, bx, by, cx, cy, dx, dy)
+    return empty & ~(circle > 0).any(axis=2)
+
+
+def _empty_circles(cols, rows, polygons, remaining, hole, corner, small):
+    """Whether the corner at each position ``corner`` of polygon ``remaining[hole]`` is strictly
+    convex with no vertex of ``polygons[hole]`` strictly inside its triangle's circumcircle."""
+    a, b, c = _corner_triangles(remaining, hole, corner)
+    (ax, ay), (bx, by), (cx, cy) = ((cols[v], rows[v]) for v in (a, b, c))
+    empty = orientation(ax, ay, bx, by, cx, cy) > 0
+    hole = hole[empty]
+    (ax, ay), (bx, by), (cx, cy) = ((x[empty][:, None], y[empty][:, None]) for x, y in ((ax, ay), (bx, by), (cx, cy)))
+    link = polygons[hole]
+    dx, dy = cols[link], rows[link]
+    if small:
+        circle = _in_circle_sign(ax - dx, ay - dy, bx - dx, by - dy, cx - dx, cy - dy)
+    else:
+        circle = in_circle(ax, ay, bx, by, cx, cy, dx, dy)
+    empty[empty] = ~(circle > 0).any(axis=1)
+    return empty
+
+
+def _first_ears(cols, rows, polygons):
+    """The position of the first ear of each polygon (a row): a strictly convex corner whose
+    triangle holds no other vertex of the polygon, inside or on it (0 when there is none)."""
+    h, size = polygons.shape
+    hole, corner = np.repeat(np.arange(h), size), np.tile(np.arange(size), h)
+    a, b, c = _corner_triangles(polygons, hole, corner)
+    convex = orientation(cols[a], rows[a], cols[b], rows[b], cols[c], rows[c]) > 0
+    hole, corner, a, b, c = hole[convex], corner[convex], a[convex], b[convex], c[convex]
+    (ax, ay), (bx, by), (cx, cy) = ((cols[v][:, None], rows[v][:, None]) for v in (a, b, c))
+    qx, qy = cols[polygons[hole]], rows[polygons[hole]]
+    inside = (
+        (orientation(ax, ay, bx, by, qx, qy) >= 0)
+        & (orientation(bx, by, cx, cy, qx, qy) >= 0)
+        & (orientation(cx, cy, ax, ay, qx, qy) >= 0)
+    )
+    offset = (np.arange(size)[None, :] - corner[:, None]) % size
+    inside &= (offset > 1) & (offset < size - 1)
+    ear = np.zeros((h, size), dtype=bool)
+    ear[hole, corner] = ~inside.any(axis=1)
+    return np.argmax(ear, axis=1)
 
 
 def _small(cols, rows):

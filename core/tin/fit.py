@@ -252,19 +252,19 @@ class StarFit:
         # The vertex's own cell, where its weight is 1, in every star that has a constraint
         # (pairs come by owner: each run's first).
         constrained = owner[np.flatnonzero(np.diff(owner, prepend=-1))]
-        own = rows[vertices[constrained]] * self.ncols + cols[vertices[constrained]]
-        if self.valid is not None:
-            constrained, own = constrained[self.valid[own]], own[self.valid[own]]
-        owner = np.concatenate([owner, constrained])
-        error = np.concatenate([error, vertex_z[vertices[constrained]] - self.z[own]])
-        weight = np.concatenate([weight, np.ones(len(own))])
-        counts = np.flatnonzero(weight > MIN_WEIGHT)
-        counts = counts[np.argsort(owner[counts], kind="stable")]
+        counts = weight > MIN_WEIGHT
         owner, error, weight = owner[counts], error[counts], weight[counts]
         if owner.size:
             run = np.flatnonzero(np.diff(owner, prepend=-1))
             lower[owner[run]] = np.maximum.reduceat((-self.bound - error) / weight, run)
             upper[owner[run]] = np.minimum.reduceat((self.bound - error) / weight, run)
+        own = rows[vertices[constrained]] * self.ncols + cols[vertices[constrained]]
+        if self.valid is not None:
+            constrained, own = constrained[self.valid[own]], own[self.valid[own]]
+        # Maxima and minima do not depend on the order: the own cells' bounds join their runs'.
+        own_error = vertex_z[vertices[constrained]] - self.z[own]
+        lower[constrained] = np.maximum(lower[constrained], -self.bound - own_error)
+        upper[constrained] = np.minimum(upper[constrained], self.bound - own_error)
         return use, lower > upper
 
     def _moves(self, triangulation, vertex_z, vertices, owner, triangle):

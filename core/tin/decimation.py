@@ -523,15 +523,16 @@ def _fan_order(tri, vertices, polygon, ears):
     Returns ``order`` (link positions, a row per vertex, the fans' first) and ``count`` (how many
     fans each hole has).
     """
-    cols, rows = tri.cols, tri.rows
     d = polygon.shape[1]
-    apex = np.arange(d)[:, None]
-    step = np.arange(1, d - 1)[None, :]
-    a, b, c = polygon[:, :, None], polygon[:, (apex + step) % d], polygon[:, (apex + step + 1) % d]
-    convex = (orientation(cols[a], rows[a], cols[b], rows[b], cols[c], rows[c]) > 0).all(axis=2)
+    px, py = tri.cols[polygon], tri.rows[polygon]
+    # The other link vertices from each apex on, as offsets from it: a fan's triangles turn
+    # counter-clockwise where consecutive offsets do.
+    around = (np.arange(d)[:, None] + np.arange(1, d)) % d
+    ox, oy = px[:, around] - px[:, :, None], py[:, around] - py[:, :, None]
+    convex = (ox[:, :, :-1] * oy[:, :, 1:] - oy[:, :, :-1] * ox[:, :, 1:] > 0).all(axis=2)
     in_every_ear = (ears[:, None, :, :] == polygon[:, :, None, None]).any(axis=3).all(axis=2)
     fan = convex & ~in_every_ear
-    length = (cols[vertices][:, None] - cols[polygon]) ** 2 + (rows[vertices][:, None] - rows[polygon]) ** 2
+    length = (tri.cols[vertices][:, None] - px) ** 2 + (tri.rows[vertices][:, None] - py) ** 2
     order = np.argsort(np.where(fan, length, np.iinfo(np.int64).max), axis=1, kind="stable")
     count = np.count_nonzero(fan, axis=1)
     return order, np.minimum(count, 1) if d == 4 else count

@@ -14,7 +14,7 @@ import numpy as np
 from .. import compiled as loops
 from ..batching import joined_parts, thread_parts
 from ..errors import InputError, check_cancelled
-from .scan import planes, repeated_ids
+from .scan import planes, reduced_rows, repeated_ids
 from .triangulation import HULL_VERTEX, _clip_ears, _small, orientation
 
 # Decimation stops after this many rounds, or once a round removes under this share of the vertices.
@@ -455,7 +455,8 @@ def _far_at(threshold, cx, cy, plane, points):
         j = (i + 1) % 3
         held = held & (orientation(cx[..., i], cy[..., i], cx[..., j], cy[..., j], x, y) >= 0)
     pa, pb, pc = (c[:, None] for c in plane)
-    return (held & (np.abs(pa * x + pb * y + pc - h) > threshold)).any(axis=(1, 2))
+    far = held & (np.abs(pa * x + pb * y + pc - h) > threshold)
+    return reduced_rows(np.logical_or, far.reshape(len(far), far.shape[1] * far.shape[2]))
 
 
 def _beyond_every_triangle(refiner, vertices, polygon, points):
@@ -491,9 +492,9 @@ def _beyond_every_triangle(refiner, vertices, polygon, points):
     )
     off = np.abs(weighted - area * h[vertex])
     # The scales of the rounding bound over the link's box (:func:`.compiled_decimation._slack_scales`).
-    high, low = pz.max(axis=1), pz.min(axis=1)
-    left, right = np.minimum(px.min(axis=1), x), np.maximum(px.max(axis=1), x)
-    top, bottom = np.minimum(py.min(axis=1), y), np.maximum(py.max(axis=1), y)
+    high, low = reduced_rows(np.maximum, pz), reduced_rows(np.minimum, pz)
+    left, right = np.minimum(reduced_rows(np.minimum, px), x), np.maximum(reduced_rows(np.maximum, px), x)
+    top, bottom = np.minimum(reduced_rows(np.minimum, py), y), np.maximum(reduced_rows(np.maximum, py), y)
     largest = np.maximum(np.abs(high), np.abs(low)) + np.abs(h) + refiner.threshold
     reach_x, reach_y = np.maximum(np.abs(left), np.abs(right)), np.maximum(np.abs(top), np.abs(bottom))
     spread = 2.0 * (high - low) * ((bottom - top) * reach_x + (right - left) * reach_y)
@@ -529,8 +530,9 @@ def _fan_order(tri, vertices, polygon, ears):
     # counter-clockwise where consecutive offsets do.
     around = (np.arange(d)[:, None] + np.arange(1, d)) % d
     ox, oy = px[:, around] - px[:, :, None], py[:, around] - py[:, :, None]
-    convex = (ox[:, :, :-1] * oy[:, :, 1:] - oy[:, :, :-1] * ox[:, :, 1:] > 0).all(axis=2)
-    in_every_ear = (ears[:, None, :, :] == polygon[:, :, None, None]).any(axis=3).all(axis=2)
+    convex = reduced_rows(np.logical_and, ox[:, :, :-1] * oy[:, :, 1:] - oy[:, :, :-1] * ox[:, :, 1:] > 0)
+    in_ear = reduced_rows(np.logical_or, ears[:, None, :, :] == polygon[:, :, None, None])
+    in_every_ear = reduced_rows(np.logical_and, in_ear)
     fan = convex & ~in_every_ear
     length = (tri.cols[vertices][:, None] - px) ** 2 + (tri.rows[vertices][:, None] - py) ** 2
     order = np.argsort(np.where(fan, length, np.iinfo(np.int64).max), axis=1, kind="stable")

@@ -8,6 +8,9 @@ with integer arithmetic only, so a centre on an edge is never lost to rounding.
 
 import numpy as np
 
+# :func:`reduced_rows` reduces rows up to this long column by column (measured: faster up to ~24).
+SHORT_ROW = 16
+
 
 def _corner_values(values, triangles):
     """``values`` at the corners of ``triangles`` (m x 3 vertex ids), corner by corner: a 3 x m
@@ -220,6 +223,18 @@ def planes(cols, rows, heights, corners):
     a = -(uy * vh - uh * vy) / normal_z
     b = -(uh * vx - ux * vh) / normal_z
     return a, b, heights[:, 0] - a * x[0] - b * y[0]
+
+
+def reduced_rows(ufunc, values):
+    """``ufunc.reduce(values, axis=-1)`` (a binary ufunc such as ``np.logical_or`` or
+    ``np.maximum``); a short last axis column by column, several times faster than numpy's
+    reduction, which goes row by row there."""
+    if not 0 < values.shape[-1] <= SHORT_ROW:
+        return ufunc.reduce(values, axis=-1)
+    reduced = values[..., 0].copy()
+    for column in range(1, values.shape[-1]):
+        ufunc(reduced, values[..., column], out=reduced)
+    return reduced
 
 
 def segment_max(values, starts, segment=None):

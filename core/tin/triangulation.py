@@ -22,6 +22,7 @@ from numpy.lib.stride_tricks import sliding_window_view
 
 from ..compiled import use_compiled
 from ..errors import InputError
+from .scan import reduced_rows
 
 # In-circle determinants are exact in int64 while coordinate differences stay below this.
 _EXACT_INT64_SPAN = 25_000
@@ -191,7 +192,7 @@ def _first_empty_circles(cols, rows, polygons, small):
         circle = _in_circle_sign(ax - dx, ay - dy, bx - dx, by - dy, cx - dx, cy - dy)
     else:
         circle = in_circle(ax, ay, bx, by, cx, cy, dx, dy)
-    return empty & ~(circle > 0).any(axis=2)
+    return empty & ~reduced_rows(np.logical_or, circle > 0)
 
 
 def _empty_circles(cols, rows, polygons, remaining, hole, corner, small):
@@ -208,7 +209,7 @@ def _empty_circles(cols, rows, polygons, remaining, hole, corner, small):
         circle = _in_circle_sign(ax - dx, ay - dy, bx - dx, by - dy, cx - dx, cy - dy)
     else:
         circle = in_circle(ax, ay, bx, by, cx, cy, dx, dy)
-    empty[empty] = ~(circle > 0).any(axis=1)
+    empty[empty] = ~reduced_rows(np.logical_or, circle > 0)
     return empty
 
 
@@ -230,7 +231,7 @@ def _first_ears(cols, rows, polygons):
     offset = (np.arange(size)[None, :] - corner[:, None]) % size
     inside &= (offset > 1) & (offset < size - 1)
     ear = np.zeros((h, size), dtype=bool)
-    ear[hole, corner] = ~inside.any(axis=1)
+    ear[hole, corner] = ~reduced_rows(np.logical_or, inside)
     return np.argmax(ear, axis=1)
 
 

@@ -1,7 +1,7 @@
 import numpy as np
 import pytest
 
-from dem_simplifier.core.tin.scan import doubled_areas, row_spans, triangle_cells
+from dem_simplifier.core.tin.scan import SHORT_ROW, doubled_areas, reduced_rows, row_spans, triangle_cells
 
 
 def brute_force_cells(x, y):
@@ -71,3 +71,16 @@ def test_triangle_cells_list_every_lattice_point_once_tiny_triangles_included(se
         mine = list(zip(row[triangle == t].tolist(), col[triangle == t].tolist()))
         assert len(mine) == len(set(mine))
         assert set(mine) == brute_force_cells(cols[corners], rows[corners])
+
+
+@pytest.mark.parametrize("width", [0, 1, 3, SHORT_ROW, SHORT_ROW + 1, 40])
+def test_reduced_rows_match_numpy_reductions_of_the_last_axis(width):
+    rng = np.random.default_rng(width)
+    values = rng.integers(-5, 5, size=(7, 3, width))
+    flags = values > 2
+    for ufunc, array in ((np.maximum, values), (np.minimum, values), (np.logical_or, flags), (np.logical_and, flags)):
+        if width == 0 and ufunc in (np.maximum, np.minimum):
+            continue  # no identity: numpy refuses too
+        expected = ufunc.reduce(array, axis=-1)
+        got = reduced_rows(ufunc, array)
+        assert got.dtype == expected.dtype and np.array_equal(got, expected)

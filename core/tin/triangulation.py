@@ -18,7 +18,6 @@ replaced, so callers can cache per-slot data and refresh only the slots listed a
 """
 
 import numpy as np
-from numpy.lib.stride_tricks import sliding_window_view
 
 from ..compiled import use_compiled
 from ..errors import InputError
@@ -178,21 +177,20 @@ def _corner_triangles(remaining, hole, corner):
 
 def _first_empty_circles(cols, rows, polygons, small):
     """:func:`_empty_circles` of every corner of ``polygons`` (h x k), each circle tested at the
-    ``k - 3`` polygon vertices other than its corners (on the circle: they never count)."""
+    ``k - 3`` polygon vertices other than its corners (on the circle: they never count), one
+    position after the corner's triangle at a time (temporaries of the polygons' size)."""
     size = polygons.shape[1]
     x, y = cols[polygons], rows[polygons]
     (ax, ay), (bx, by), (cx, cy) = ((np.roll(x, shift, axis=1), np.roll(y, shift, axis=1)) for shift in (1, 0, -1))
     empty = orientation(ax, ay, bx, by, cx, cy) > 0
-    if size == 3:
-        return empty
-    # The vertices after each corner's triangle, around the polygon: windows of the polygon twice.
-    dx, dy = (sliding_window_view(np.tile(v, 2), size - 3, axis=1)[:, 2 : size + 2] for v in (x, y))
-    (ax, ay), (bx, by), (cx, cy) = ((u[:, :, None], v[:, :, None]) for u, v in ((ax, ay), (bx, by), (cx, cy)))
-    if small:
-        circle = _in_circle_sign(ax - dx, ay - dy, bx - dx, by - dy, cx - dx, cy - dy)
-    else:
-        circle = in_circle(ax, ay, bx, by, cx, cy, dx, dy)
-    return empty & ~reduced_rows(np.logical_or, circle > 0)
+    for shift in range(2, size - 1):
+        dx, dy = np.roll(x, -shift, axis=1), np.roll(y, -shift, axis=1)
+        if small:
+            circle = _in_circle_sign(ax - dx, ay - dy, bx - dx, by - dy, cx - dx, cy - dy)
+        else:
+            circle = in_circle(ax, ay, bx, by, cx, cy, dx, dy)
+        empty &= circle <= 0
+    return empty
 
 
 def _empty_circles(cols, rows, polygons, remaining, hole, corner, small):

@@ -474,14 +474,14 @@ def _beyond_every_triangle(refiner, vertices, polygon, points):
     px, py, pz = cols[polygon], rows[polygon], refiner.vertex_z[polygon]
     # The cell against each directed chord of the link (the orientation of chord and cell, the
     # cross product of the ends' offsets from it): a triangle's three weights add up to its turn.
-    dx, dy = px - x[:, None], py - y[:, None]
-    side = (dx[:, :, None] * dy[:, None, :] - dy[:, :, None] * dx[:, None, :]).reshape(g, d * d)
+    # Offsets by link position, then by vertex: rows of whole parts (numpy is slow on short rows).
+    dx, dy = np.ascontiguousarray((px - x[:, None]).T), np.ascontiguousarray((py - y[:, None]).T)
     i, k, m = (np.array(c) for c in zip(*combinations(range(d), 3)))
-    ik, km, mi = side[:, i * d + k], side[:, k * d + m], side[:, m * d + i]
+    ik, km, mi = (dx[p] * dy[q] - dy[p] * dx[q] for p, q in ((i, k), (k, m), (m, i)))
     turn = ik + km + mi
     held = ((turn > 0) & (ik >= 0) & (km >= 0) & (mi >= 0)) | ((turn < 0) & (ik <= 0) & (km <= 0) & (mi <= 0))
     at = np.flatnonzero(held)
-    vertex, triple = np.divmod(at, len(i))
+    triple, vertex = np.divmod(at, g)
     i, k, m = d * vertex + i[triple], d * vertex + k[triple], d * vertex + m[triple]
     turn = turn.ravel().take(at)
     area, link_z = np.abs(turn), pz.ravel()

@@ -159,7 +159,11 @@ def _round_choice(refiner, tried, in_link_range, star_load, attempt, ranked):
     if unchecked.any():
         in_star = unchecked[owner]
         hopeless[unchecked] = _outside_link_range(
-            refiner, candidates[unchecked], (np.cumsum(unchecked) - 1)[owner[in_star]], triangle[in_star], link[in_star]
+            refiner,
+            candidates[unchecked],
+            (np.cumsum(unchecked) - 1)[owner[in_star]],
+            triangle[in_star],
+            refiner.vertex_z[link[in_star]],
         )
     in_link_range[candidates[unchecked]] = True
     tried[candidates[hopeless]] = True
@@ -330,13 +334,13 @@ def _compiled_ranking(compiled, refiner, common, tried, in_link_range, star_load
     return index, offset, star, vertices, starts, ranked
 
 
-def _outside_link_range(refiner, vertices, owner, triangle, link):
-    """Which of ``vertices`` (with their stars as ``owner, triangle, link`` triples, by owner, as
+def _outside_link_range(refiner, vertices, owner, triangle, link_z):
+    """Which of ``vertices`` (with their stars as ``owner, triangle`` pairs, by owner, and the
+    elevations ``link_z`` of the link vertex after the vertex in each triangle, as
     :func:`_walked_stars` gives them: each link vertex once) have a valid test cell (their own,
     or the worst of a star triangle) farther than ε above the highest or below the lowest
     elevation of their link vertices."""
     tri = refiner.triangulation
-    link_z = refiner.vertex_z[link]
     starts = np.flatnonzero(np.diff(owner, prepend=-1))
     high, low = np.fmax.reduceat(link_z, starts), np.fmin.reduceat(link_z, starts)
     cells = np.concatenate([refiner.fit.cell[triangle], tri.rows[vertices] * refiner.ncols + tri.cols[vertices]])

@@ -342,17 +342,19 @@ def _outside_link_range(refiner, vertices, owner, triangle, link_z):
     elevation of their link vertices."""
     tri = refiner.triangulation
     starts = np.flatnonzero(np.diff(owner, prepend=-1))
-    high, low = np.fmax.reduceat(link_z, starts), np.fmin.reduceat(link_z, starts)
-    cells = np.concatenate([refiner.fit.cell[triangle], tri.rows[vertices] * refiner.ncols + tri.cols[vertices]])
-    who = np.concatenate([owner, np.arange(len(vertices))])
-    usable = np.concatenate([refiner.fit.key[triangle] >= 0, np.ones(len(vertices), dtype=bool)])
-    if refiner.valid is not None:
-        usable &= refiner.valid.ravel()[cells]
-    z = refiner.z.ravel()[cells[usable]]
-    who = who[usable]
-    out = (z > high[who] + refiner.threshold) | (z < low[who] - refiner.threshold)
+    high = np.fmax.reduceat(link_z, starts) + refiner.threshold
+    low = np.fmin.reduceat(link_z, starts) - refiner.threshold
     hopeless = np.zeros(len(vertices), dtype=bool)
-    hopeless[who[out]] = True
+    own = tri.rows[vertices] * refiner.ncols + tri.cols[vertices]
+    # The worst cells of the star triangles that have a valid cell, then the own cells.
+    for who, cells, usable in (
+        (owner, refiner.fit.cell[triangle], refiner.fit.key[triangle] >= 0),
+        (np.arange(len(vertices)), own, np.ones(len(vertices), dtype=bool)),
+    ):
+        if refiner.valid is not None:
+            usable &= refiner.valid.ravel()[cells]
+        who, z = who[usable], refiner.z.ravel()[cells[usable]]
+        hopeless[who[(z > high[who]) | (z < low[who])]] = True
     return hopeless
 
 
